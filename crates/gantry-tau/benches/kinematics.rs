@@ -1,1 +1,3 @@
-fn main(){}
+//! Benchmarks of `gantry_tau::kinematics` (criterion).
+
+fn main() {}

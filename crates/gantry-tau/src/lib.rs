@@ -1,1 +1,38 @@
-//! placeholder
+//! # gantry-tau
+//!
+//! Kinematics, dynamics, calibration and control simulation of the Gantry-Tau parallel kinematic
+//! robot (three carts on linear tracks, six links with spherical joints in a 3-2-1 layout, a
+//! translating plate), after Dressler, Robertsson, Johansson, *Accuracy of Kinematic and Dynamic
+//! Models of a Gantry-Tau Parallel Kinematic Robot*, ICRA 2007 — cited as `[Dressler2007]`.
+//!
+//! Units are SI (m, kg, s, N) and radians throughout; the world frame is the frame of the tracks
+//! and of the measurements. The layers:
+//! - [`robot`]: robot description (TOML) → validated [`robot::Robot`] (general model) and
+//!   [`robot::ChainModel`] (the paper's per-chain models); embedded samples;
+//! - [`kinematics`]: closed-form IK/FK of the per-chain models, Newton IK/FK of the general model,
+//!   Jacobians, velocity and acceleration maps, singularity measures.
+//!
+//! ```
+//! use gantry_tau::kinematics::{chain, Kinematics};
+//! use gantry_tau::robot::{samples, ChainModel};
+//! use gantry_tau::math::Vec3;
+//!
+//! let robot = samples::lth_prototype();
+//! let model = ChainModel::nonparallel(&robot);
+//! let tcp = Vec3::new(0.75, 2.3, -0.7);
+//! let q = chain::inverse(&model, &tcp).unwrap();
+//! let back = chain::forward(&model, &q).unwrap();
+//! assert!((back - tcp).norm() < 1e-12);
+//! // The general model of the same robot agrees (its clusters are parallelograms).
+//! assert!((robot.inverse(&tcp).unwrap() - q).norm() < 1e-9);
+//! ```
+
+pub mod calibration;
+pub mod dynamics;
+pub mod error;
+pub mod kinematics;
+pub mod math;
+pub mod robot;
+pub mod simulation;
+
+pub use error::{KinematicsError, ModelError};

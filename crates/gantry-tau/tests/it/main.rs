@@ -1,1 +1,7 @@
-//! it
+//! The single integration-test binary: one module per library module.
+
+mod calibration;
+mod dynamics;
+mod kinematics;
+mod robot;
+mod simulation;

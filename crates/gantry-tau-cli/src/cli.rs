@@ -1,0 +1,41 @@
+//! Command-line arguments (clap derive). Each subcommand's options live in its `cmd` module.
+
+use clap::{Parser, Subcommand};
+
+use crate::cmd;
+
+/// Kinematics, dynamics, calibration and control simulation of the Gantry-Tau parallel robot.
+#[derive(Debug, Parser)]
+#[command(name = "gantry-tau", version, about, long_about = None)]
+pub struct Cli {
+    /// The subcommand.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Inverse kinematics: cart positions for TCP positions.
+    Ik(cmd::ik::Args),
+    /// Forward kinematics: TCP position (and plate orientation) for cart positions.
+    Fk(cmd::fk::Args),
+    /// Jacobians J (eq. 14) and J⁻¹ (eq. 12) and conditioning at a pose.
+    Jacobian(cmd::jacobian::Args),
+    /// Sample the workspace: reachability, conditioning, cart ranges; CSV and plot of a slice.
+    Workspace(cmd::workspace::Args),
+    /// Show or check robot files.
+    Robot(cmd::robot::Args),
+    /// Inverse and forward dynamics (paper, non-parallel or general model).
+    Dynamics(cmd::dynamics::Args),
+    /// Generate a synthetic laser-tracker measurement campaign.
+    Campaign(cmd::campaign::Args),
+    /// Calibrate the parallel and/or non-parallel model from measurements.
+    Calibrate(cmd::calibrate::Args),
+    /// Validate a robot model against measurements.
+    Validate(cmd::validate::Args),
+    /// Simulate trajectory tracking with feedforward and PID on the general plant.
+    Simulate(cmd::simulate::Args),
+    /// Reproduce the paper's results (Table I, Figs. 5, 7, 8) as a report with plots.
+    Reproduce(cmd::reproduce::Args),
+}

@@ -1,0 +1,32 @@
+//! One module per subcommand: load inputs → call the library → write outputs.
+
+pub mod calibrate;
+pub mod campaign;
+pub mod dynamics;
+pub mod fk;
+pub mod ik;
+pub mod jacobian;
+pub mod reproduce;
+pub mod robot;
+pub mod simulate;
+pub mod validate;
+pub mod workspace;
+
+use crate::cli::{Cli, Command};
+
+/// Runs the parsed command.
+pub fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Ik(a) => ik::run(&a),
+        Command::Fk(a) => fk::run(&a),
+        Command::Jacobian(a) => jacobian::run(&a),
+        Command::Workspace(a) => workspace::run(&a),
+        Command::Robot(a) => robot::run(&a),
+        Command::Dynamics(a) => dynamics::run(&a),
+        Command::Campaign(a) => campaign::run(&a),
+        Command::Calibrate(a) => calibrate::run(&a),
+        Command::Validate(a) => validate::run(&a),
+        Command::Simulate(a) => simulate::run(&a),
+        Command::Reproduce(a) => reproduce::run(&a),
+    }
+}

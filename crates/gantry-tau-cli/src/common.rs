@@ -1,0 +1,150 @@
+//! Helpers shared by the subcommands: loading robots, choosing a model, parsing vectors, CSV.
+
+use std::path::Path;
+
+use anyhow::{Context, Result, bail};
+use gantry_tau::math::Vec3;
+use gantry_tau::robot::{ChainModel, Robot, samples};
+
+/// `--robot FILE|NAME`: a robot file path, or the name of an embedded sample.
+#[derive(Debug, Clone, clap::Args)]
+pub struct RobotArg {
+    /// Robot file (TOML) or embedded sample name (`lth-prototype`, `ideal`, `sec2d-test`).
+    #[arg(long, default_value = samples::DEFAULT)]
+    pub robot: String,
+}
+
+impl RobotArg {
+    /// Loads the robot.
+    pub fn load(&self) -> Result<Robot> {
+        load_robot(&self.robot)
+    }
+}
+
+/// Loads a robot from a file path or an embedded sample name.
+pub fn load_robot(spec: &str) -> Result<Robot> {
+    let path = Path::new(spec);
+    if path.exists() {
+        let text = std::fs::read_to_string(path).with_context(|| format!("reading {spec}"))?;
+        Robot::from_toml_str(&text).with_context(|| format!("loading robot file {spec}"))
+    } else if spec.ends_with(".toml") {
+        bail!("robot file {spec} does not exist")
+    } else {
+        Ok(samples::load(spec)?)
+    }
+}
+
+/// Which kinematic model of the robot to use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ModelKind {
+    /// Parallel tracks, eqs. (1)–(2), along the mean track direction.
+    Parallel,
+    /// Non-parallel tracks, eq. (3).
+    Nonparallel,
+    /// The general model (six links, tilting plate).
+    General,
+}
+
+/// The per-chain model of `robot` for `kind` (`None` for the general model).
+pub fn chain_model(robot: &Robot, kind: ModelKind) -> Option<ChainModel> {
+    match kind {
+        ModelKind::Parallel => Some(ChainModel::parallel(robot, None)),
+        ModelKind::Nonparallel => Some(ChainModel::nonparallel(robot)),
+        ModelKind::General => None,
+    }
+}
+
+/// Parses `X,Y,Z` into a vector.
+pub fn parse_vec3(s: &str) -> Result<Vec3> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != 3 {
+        bail!("expected three comma-separated numbers, got `{s}`");
+    }
+    let mut v = Vec3::zeros();
+    for (i, p) in parts.iter().enumerate() {
+        v[i] = p
+            .parse::<f64>()
+            .with_context(|| format!("`{p}` in `{s}` is not a number"))?;
+        if !v[i].is_finite() {
+            bail!("`{p}` in `{s}` is not finite");
+        }
+    }
+    Ok(v)
+}
+
+/// A numeric CSV table: header names and rows, every cell parsed as a finite number.
+pub struct Table {
+    /// Column names.
+    pub header: Vec<String>,
+    /// Rows of values.
+    pub rows: Vec<Vec<f64>>,
+}
+
+impl Table {
+    /// Index of column `name`.
+    pub fn column(&self, name: &str) -> Result<usize> {
+        self.header
+            .iter()
+            .position(|h| h == name)
+            .with_context(|| format!("missing column `{name}` (have: {})", self.header.join(",")))
+    }
+}
+
+/// Reads a CSV file with a header row; every cell must be a finite number. Errors name the row
+/// (1-based, header = row 1) and column.
+pub fn read_table(path: &Path) -> Result<Table> {
+    let mut rdr = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .comment(Some(b'#'))
+        .from_path(path)
+        .with_context(|| format!("reading {}", path.display()))?;
+    let header: Vec<String> = rdr
+        .headers()
+        .with_context(|| format!("{}: reading the header row", path.display()))?
+        .iter()
+        .map(str::to_owned)
+        .collect();
+    for (i, h) in header.iter().enumerate() {
+        if header[..i].contains(h) {
+            bail!("{}: duplicate column `{h}`", path.display());
+        }
+    }
+    let mut rows = Vec::new();
+    for (r, rec) in rdr.records().enumerate() {
+        let rec = rec.with_context(|| format!("{}: row {}", path.display(), r + 2))?;
+        let mut row = Vec::with_capacity(header.len());
+        for (c, cell) in rec.iter().enumerate() {
+            let v: f64 = cell.parse().with_context(|| {
+                format!(
+                    "{}: row {}, column `{}`: `{cell}` is not a number",
+                    path.display(),
+                    r + 2,
+                    header[c]
+                )
+            })?;
+            if !v.is_finite() {
+                bail!(
+                    "{}: row {}, column `{}`: value is not finite",
+                    path.display(),
+                    r + 2,
+                    header[c]
+                );
+            }
+            row.push(v);
+        }
+        rows.push(row);
+    }
+    Ok(Table { header, rows })
+}
+
+/// Exit code for an error: 1 when the library says the computation has no answer, 2 otherwise.
+pub fn exit_code(e: &anyhow::Error) -> u8 {
+    if e.chain()
+        .any(|c| c.downcast_ref::<gantry_tau::KinematicsError>().is_some())
+    {
+        1
+    } else {
+        2
+    }
+}

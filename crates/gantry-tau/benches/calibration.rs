@@ -1,0 +1,3 @@
+//! Benchmarks of `gantry_tau::calibration` (criterion).
+
+fn main() {}

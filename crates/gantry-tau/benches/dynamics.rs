@@ -1,0 +1,3 @@
+//! Benchmarks of `gantry_tau::dynamics` (criterion).
+
+fn main() {}

@@ -1,0 +1,3 @@
+//! Benchmarks of `gantry_tau::simulation` (criterion).
+
+fn main() {}

@@ -1,0 +1,1 @@
+//! dynamics (filled in by its issue).

@@ -1,0 +1,167 @@
+//! Closed-form kinematics of the per-chain models [Dressler2007, eqs. (1)–(3)].
+//!
+//! Chain $i$ closes $|\Delta_i|^2 = L_i^2$ with $\Delta_i = x - a_i - c_i q_i$ (TCP $x$, world frame).
+
+use super::{check_finite, check_stroke};
+use crate::error::KinematicsError;
+use crate::math::Vec3;
+use crate::robot::{Chain, ChainModel, FkSolution, IkBranch};
+
+/// One inverse-kinematics branch: the cart positions and which root each chain took.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IkSolution {
+    /// Root per chain.
+    pub branch: [IkBranch; 3],
+    /// Cart positions $q$, m.
+    pub q: Vec3,
+    /// Whether every cart is inside its stroke.
+    pub within_stroke: bool,
+}
+
+/// The two roots of chain `chain`'s closure for TCP `x`, `[ahead, behind]`.
+///
+/// $|w|^2 - 2 q\, c\cdot w + q^2 |c|^2 = L^2$ with $w = x - a$, so
+/// $q = (c\cdot w \mp \sqrt{(c\cdot w)^2 - |c|^2(|w|^2 - L^2)})/|c|^2$; the root with $-$ has
+/// $c\cdot\Delta = +\sqrt{\cdot} \ge 0$ (plate ahead of the cart).
+///
+/// # Errors
+/// [`KinematicsError::Unreachable`] when the TCP is farther than $L$ from the track line.
+pub fn chain_roots(chain: &Chain, index: usize, x: &Vec3) -> Result<[f64; 2], KinematicsError> {
+    let w = x - chain.offset;
+    let c = &chain.direction;
+    let cw = c.dot(&w);
+    let cc = c.norm_squared();
+    let disc = cw * cw - cc * (w.norm_squared() - chain.length * chain.length);
+    if disc < 0.0 {
+        let dist = (w.norm_squared() - cw * cw / cc).max(0.0).sqrt();
+        return Err(KinematicsError::Unreachable {
+            chain: index + 1,
+            shortfall: dist - chain.length,
+        });
+    }
+    let r = disc.sqrt();
+    Ok([(cw - r) / cc, (cw + r) / cc])
+}
+
+fn strokes(model: &ChainModel) -> [[f64; 2]; 3] {
+    std::array::from_fn(|i| model.chains()[i].stroke)
+}
+
+/// Inverse kinematics for the given branches: $q$ (m) for TCP `x` (m, world frame).
+///
+/// # Errors
+/// [`KinematicsError::NonFinite`], [`KinematicsError::Unreachable`] (which chain, by how much),
+/// [`KinematicsError::OutOfStroke`].
+pub fn inverse_branch(
+    model: &ChainModel,
+    x: &Vec3,
+    branch: [IkBranch; 3],
+) -> Result<Vec3, KinematicsError> {
+    check_finite(x, "tcp")?;
+    let mut q = Vec3::zeros();
+    for (i, ch) in model.chains().iter().enumerate() {
+        let roots = chain_roots(ch, i, x)?;
+        q[i] = match branch[i] {
+            IkBranch::Ahead => roots[0],
+            IkBranch::Behind => roots[1],
+        };
+    }
+    check_stroke(&q, strokes(model))?;
+    Ok(q)
+}
+
+/// Inverse kinematics of the model's configured branch (its assembly mode).
+///
+/// # Errors
+/// As [`inverse_branch`].
+pub fn inverse(model: &ChainModel, x: &Vec3) -> Result<Vec3, KinematicsError> {
+    inverse_branch(model, x, model.assembly().ik_branch)
+}
+
+/// All $2^3 = 8$ inverse-kinematics branches, stroke limits flagged but not enforced.
+/// Branch `n` takes root `(n >> i) & 1` on chain `i` (0 = ahead).
+///
+/// # Errors
+/// [`KinematicsError::NonFinite`], [`KinematicsError::Unreachable`].
+pub fn inverse_all(model: &ChainModel, x: &Vec3) -> Result<[IkSolution; 8], KinematicsError> {
+    check_finite(x, "tcp")?;
+    let mut roots = [[0.0; 2]; 3];
+    for (i, ch) in model.chains().iter().enumerate() {
+        roots[i] = chain_roots(ch, i, x)?;
+    }
+    let limits = strokes(model);
+    Ok(std::array::from_fn(|n| {
+        let pick = |i: usize| (n >> i) & 1;
+        let q = Vec3::new(roots[0][pick(0)], roots[1][pick(1)], roots[2][pick(2)]);
+        IkSolution {
+            branch: std::array::from_fn(|i| {
+                if pick(i) == 0 {
+                    IkBranch::Ahead
+                } else {
+                    IkBranch::Behind
+                }
+            }),
+            q,
+            within_stroke: check_stroke(&q, limits).is_ok(),
+        }
+    }))
+}
+
+/// Both forward-kinematics solutions `[positive, negative]` (sign of
+/// $\det[\Delta_1;\Delta_2;\Delta_3]$): the intersection of the spheres of radius $L_i$ around
+/// $s_i = a_i + c_i q_i$ [Dressler2007, Sec. II-A], by trilateration.
+///
+/// # Errors
+/// [`KinematicsError::NonFinite`]; [`KinematicsError::NoAssembly`] when the spheres do not meet;
+/// [`KinematicsError::ParallelSingularity`] when the three centres are collinear.
+pub fn forward_both(model: &ChainModel, q: &Vec3) -> Result<[Vec3; 2], KinematicsError> {
+    check_finite(q, "q")?;
+    let ch = model.chains();
+    let s: [Vec3; 3] = std::array::from_fn(|i| ch[i].offset + ch[i].direction * q[i]);
+    let l2: [f64; 3] = std::array::from_fn(|i| ch[i].length * ch[i].length);
+    let d12 = s[1] - s[0];
+    let d13 = s[2] - s[0];
+    let d = d12.norm();
+    let scale = d + d13.norm();
+    if d < 1e-9 * scale.max(1e-300) {
+        return Err(KinematicsError::ParallelSingularity { rcond: 0.0 });
+    }
+    let ex = d12 / d;
+    let i = ex.dot(&d13);
+    let ey_raw = d13 - ex * i;
+    let j = ey_raw.norm();
+    if j < 1e-9 * scale {
+        return Err(KinematicsError::ParallelSingularity { rcond: 0.0 });
+    }
+    let ey = ey_raw / j;
+    let ez = ex.cross(&ey);
+    let xx = (l2[0] - l2[1] + d * d) / (2.0 * d);
+    let yy = (l2[0] - l2[2] + i * i + j * j) / (2.0 * j) - i / j * xx;
+    let zz = l2[0] - xx * xx - yy * yy;
+    if zz < 0.0 {
+        return Err(KinematicsError::NoAssembly { gap: -zz });
+    }
+    let z = zz.sqrt();
+    let base = s[0] + ex * xx + ey * yy;
+    Ok([base + ez * z, base - ez * z])
+}
+
+/// Forward kinematics of the model's configured solution: TCP (m, world frame) for `q` (m).
+///
+/// # Errors
+/// As [`forward_both`], plus [`KinematicsError::OutOfStroke`].
+pub fn forward(model: &ChainModel, q: &Vec3) -> Result<Vec3, KinematicsError> {
+    let both = forward_both(model, q)?;
+    check_stroke(q, strokes(model))?;
+    Ok(match model.assembly().fk_solution {
+        FkSolution::Positive => both[0],
+        FkSolution::Negative => both[1],
+    })
+}
+
+/// The link vectors $\Delta_i = x - a_i - c_i q_i$ (world frame, m).
+#[must_use]
+pub fn link_vectors(model: &ChainModel, x: &Vec3, q: &Vec3) -> [Vec3; 3] {
+    let ch = model.chains();
+    std::array::from_fn(|i| x - ch[i].offset - ch[i].direction * q[i])
+}

@@ -1,0 +1,127 @@
+//! Differential kinematics of the per-chain models [Dressler2007, eqs. (12)–(14)].
+//!
+//! Differentiating $|\Delta_i|^2 = L_i^2$, $\Delta_i = x - a_i - c_i q_i$, gives
+//! $A\dot x = B\dot q$ with $A$ the link matrix (rows $\Delta_i^T$) and
+//! $B = \mathrm{diag}(c_i\cdot\Delta_i)$, so $J^{-1} = B^{-1}A$ (eq. (12), with T4 fixed;
+//! for $c_i = e_x$ its rows are $(1, \Delta Y_i/\Delta X_i, \Delta Z_i/\Delta X_i)$) and
+//! $J = A^{-1}B$ (eq. (14)). Once more: $A\ddot x = B\ddot q - (|\dot\Delta_i|^2)_i$ with
+//! $\dot\Delta_i = \dot x - c_i\dot q_i$ (eq. (13)).
+
+use super::chain::link_vectors;
+use crate::error::KinematicsError;
+use crate::math::{Mat3, Vec3};
+use crate::robot::ChainModel;
+
+/// Below this $|\cos|$ of the angle between a link and the plane normal to its track, the chain is
+/// reported as serially singular.
+pub const SERIAL_TOLERANCE: f64 = 1e-9;
+/// Below this normalised determinant $|\det A| / \prod|\Delta_i|$ the link matrix is reported as
+/// singular (parallel singularity).
+pub const PARALLEL_TOLERANCE: f64 = 1e-9;
+
+/// The link matrix $A$ (rows $\Delta_i^T$) and the diagonal of $B$ ($c_i\cdot\Delta_i$),
+/// checked for singularity.
+///
+/// # Errors
+/// [`KinematicsError::SerialSingularity`], [`KinematicsError::ParallelSingularity`].
+pub fn link_matrices(
+    model: &ChainModel,
+    x: &Vec3,
+    q: &Vec3,
+) -> Result<(Mat3, Vec3), KinematicsError> {
+    let d = link_vectors(model, x, q);
+    let a = Mat3::from_rows(&[d[0].transpose(), d[1].transpose(), d[2].transpose()]);
+    let mut b = Vec3::zeros();
+    for i in 0..3 {
+        let c = &model.chains()[i].direction;
+        b[i] = c.dot(&d[i]);
+        let cos = b[i] / (c.norm() * d[i].norm());
+        if !(cos.abs() >= SERIAL_TOLERANCE) {
+            return Err(KinematicsError::SerialSingularity {
+                chain: i + 1,
+                angle_deg: cos.clamp(-1.0, 1.0).asin().to_degrees(),
+            });
+        }
+    }
+    let rcond = a.determinant() / (d[0].norm() * d[1].norm() * d[2].norm());
+    if !(rcond.abs() >= PARALLEL_TOLERANCE) {
+        return Err(KinematicsError::ParallelSingularity { rcond: rcond.abs() });
+    }
+    Ok((a, b))
+}
+
+/// $J^{-1} = B^{-1}A$: cart velocities per TCP velocity [Dressler2007, eq. (12), T4 fixed].
+///
+/// `x`: TCP (m), `q`: cart positions (m) of a consistent configuration.
+///
+/// # Errors
+/// As [`link_matrices`].
+pub fn inverse_jacobian(model: &ChainModel, x: &Vec3, q: &Vec3) -> Result<Mat3, KinematicsError> {
+    let (a, b) = link_matrices(model, x, q)?;
+    let mut j = a;
+    for i in 0..3 {
+        let inv = 1.0 / b[i];
+        j.row_mut(i).scale_mut(inv);
+    }
+    Ok(j)
+}
+
+/// $J = A^{-1}B$: TCP velocity per cart velocity [Dressler2007, eq. (14)].
+///
+/// # Errors
+/// As [`link_matrices`].
+pub fn jacobian(model: &ChainModel, x: &Vec3, q: &Vec3) -> Result<Mat3, KinematicsError> {
+    let (a, b) = link_matrices(model, x, q)?;
+    let ainv = a
+        .try_inverse()
+        .ok_or(KinematicsError::ParallelSingularity { rcond: 0.0 })?;
+    Ok(ainv * Mat3::from_diagonal(&b))
+}
+
+/// $|\dot\Delta_i|^2$ with $\dot\Delta_i = \dot x - c_i \dot q_i$.
+fn link_rate_sq(model: &ChainModel, xd: &Vec3, qd: &Vec3) -> Vec3 {
+    let ch = model.chains();
+    Vec3::from_fn(|i, _| (xd - ch[i].direction * qd[i]).norm_squared())
+}
+
+/// TCP velocity and acceleration from cart motion:
+/// $\dot x = J\dot q$ (eq. (14)), $\ddot x = J\ddot q - A^{-1}(|\dot\Delta_i|^2)_i$ (eq. (13)).
+///
+/// # Errors
+/// As [`link_matrices`].
+pub fn tcp_motion(
+    model: &ChainModel,
+    x: &Vec3,
+    q: &Vec3,
+    qd: &Vec3,
+    qdd: &Vec3,
+) -> Result<(Vec3, Vec3), KinematicsError> {
+    let (a, b) = link_matrices(model, x, q)?;
+    let lu = a.lu();
+    let xd = lu
+        .solve(&b.component_mul(qd))
+        .ok_or(KinematicsError::ParallelSingularity { rcond: 0.0 })?;
+    let rhs = b.component_mul(qdd) - link_rate_sq(model, &xd, qd);
+    let xdd = lu
+        .solve(&rhs)
+        .ok_or(KinematicsError::ParallelSingularity { rcond: 0.0 })?;
+    Ok((xd, xdd))
+}
+
+/// Cart velocity and acceleration from TCP motion: $\dot q = J^{-1}\dot x$ (eq. (12)),
+/// $\ddot q = B^{-1}(A\ddot x + (|\dot\Delta_i|^2)_i)$ (eq. (13) solved for $\ddot q$).
+///
+/// # Errors
+/// As [`link_matrices`].
+pub fn joint_motion(
+    model: &ChainModel,
+    x: &Vec3,
+    q: &Vec3,
+    xd: &Vec3,
+    xdd: &Vec3,
+) -> Result<(Vec3, Vec3), KinematicsError> {
+    let (a, b) = link_matrices(model, x, q)?;
+    let qd = (a * xd).component_div(&b);
+    let qdd = (a * xdd + link_rate_sq(model, xd, &qd)).component_div(&b);
+    Ok((qd, qdd))
+}

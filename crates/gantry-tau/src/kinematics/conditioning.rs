@@ -1,0 +1,76 @@
+//! Singularity measures: how far a configuration is from a serial or parallel singularity.
+
+use super::chain::link_vectors;
+use super::general::{PlatePose, closure_matrix};
+use crate::math::{Mat3, Vec3};
+use crate::robot::{ChainModel, Robot};
+
+/// Conditioning of one configuration.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Conditioning {
+    /// 2-norm condition number of the link matrix $A$ (rows $\Delta_i/|\Delta_i|$); infinite at
+    /// a parallel singularity.
+    pub link_matrix_condition: f64,
+    /// Per chain, the angle between link and track, degrees (90° = serial singularity).
+    pub link_track_angle_deg: [f64; 3],
+}
+
+fn condition(m: &Mat3) -> f64 {
+    let sv = m.singular_values();
+    let (max, min) = (sv.max(), sv.min());
+    if min > 0.0 { max / min } else { f64::INFINITY }
+}
+
+/// Conditioning of a per-chain model at TCP `x` and cart positions `q`.
+#[must_use]
+pub fn chain_conditioning(model: &ChainModel, x: &Vec3, q: &Vec3) -> Conditioning {
+    let d = link_vectors(model, x, q);
+    let u: [Vec3; 3] = std::array::from_fn(|i| d[i].normalize());
+    let a = Mat3::from_rows(&[u[0].transpose(), u[1].transpose(), u[2].transpose()]);
+    Conditioning {
+        link_matrix_condition: condition(&a),
+        link_track_angle_deg: std::array::from_fn(|i| {
+            let c = model.chains()[i].direction.normalize();
+            c.dot(&u[i]).clamp(-1.0, 1.0).acos().to_degrees()
+        }),
+    }
+}
+
+/// Conditioning of the general model: the link matrix of the representative links and their
+/// angles to the tracks, plus the 2-norm condition number of the 6×6 closure matrix (rows
+/// normalised).
+#[must_use]
+pub fn general_conditioning(robot: &Robot, q: &Vec3, pose: &PlatePose) -> (Conditioning, f64) {
+    let (delta, rho) = super::general::link_vectors(robot, q, pose);
+    let reps: [Vec3; 3] = std::array::from_fn(|i| delta[robot.representative_link(i)].normalize());
+    let a = Mat3::from_rows(&[
+        reps[0].transpose(),
+        reps[1].transpose(),
+        reps[2].transpose(),
+    ]);
+    let mut full = closure_matrix(&delta, &rho);
+    for k in 0..6 {
+        let n = full.row(k).norm();
+        full.row_mut(k).unscale_mut(n);
+    }
+    let sv = full.singular_values();
+    let cond6 = if sv.min() > 0.0 {
+        sv.max() / sv.min()
+    } else {
+        f64::INFINITY
+    };
+    (
+        Conditioning {
+            link_matrix_condition: condition(&a),
+            link_track_angle_deg: std::array::from_fn(|i| {
+                robot.tracks()[i]
+                    .unit
+                    .dot(&reps[i])
+                    .clamp(-1.0, 1.0)
+                    .acos()
+                    .to_degrees()
+            }),
+        },
+        cond6,
+    )
+}

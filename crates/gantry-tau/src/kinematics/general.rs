@@ -1,0 +1,239 @@
+//! Kinematics of the general model [Dressler2007, Sec. II-D]: six independent links, a plate
+//! whose orientation changes.
+//!
+//! Link $k$ on track $t$: cart joint $A_k = o_t + c_t q_t + e_k$, plate joint
+//! $B_k = x + R b_k$, closure $|\Delta_k|^2 = L_k^2$ with $\Delta_k = B_k - A_k$. Newton's method
+//! updates $x \leftarrow x + \delta x$, $R \leftarrow \exp([\delta\theta]_\times) R$; the closure
+//! Jacobian has rows $2[\Delta_k^T, (\rho_k\times\Delta_k)^T]$, $\rho_k = R b_k$.
+
+use super::{chain, check_finite, check_stroke};
+use crate::error::KinematicsError;
+use crate::math::{Mat6, Rot3, Vec3, Vec6, exp_so3};
+use crate::robot::{ChainModel, Robot};
+
+/// The plate pose: `world_from_plate`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlatePose {
+    /// $x$: plate-frame origin, world frame, m.
+    pub position: Vec3,
+    /// $R$: plate orientation, `world_from_plate`.
+    pub rotation: Rot3,
+}
+
+impl PlatePose {
+    /// The TCP $x + R\,t$ in the world frame, m.
+    #[must_use]
+    pub fn tcp(&self, robot: &Robot) -> Vec3 {
+        self.position + self.rotation * robot.plate().tcp
+    }
+    /// The plate's rotation vector (axis times angle, rad) relative to the world frame.
+    #[must_use]
+    pub fn rotation_vector(&self) -> Vec3 {
+        self.rotation.scaled_axis()
+    }
+}
+
+/// Stopping rule of the Newton solvers.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NewtonOptions {
+    /// Maximum iterations. Default 30 (cold starts need 4–6, warm starts 1–3).
+    pub max_iterations: usize,
+    /// Stop when $\max_k \big||\Delta_k|^2 - L_k^2\big|$ falls below this, m². Default `1e-13`
+    /// (a length error of ~2.5e-14 m on 2 m links, i.e. round-off).
+    pub tolerance: f64,
+}
+
+impl Default for NewtonOptions {
+    fn default() -> Self {
+        Self {
+            max_iterations: 30,
+            tolerance: 1e-13,
+        }
+    }
+}
+
+/// A converged solution of the general model with its convergence report.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GeneralSolution {
+    /// Cart positions, m.
+    pub q: Vec3,
+    /// Plate pose.
+    pub pose: PlatePose,
+    /// Newton iterations used.
+    pub iterations: usize,
+    /// Final $\max_k \big||\Delta_k|^2 - L_k^2\big|$, m².
+    pub residual: f64,
+}
+
+/// The link vectors $\Delta_k = x + R b_k - (o_t + c_t q_t + e_k)$ and the lever arms
+/// $\rho_k = R b_k$, world frame, m.
+#[must_use]
+pub fn link_vectors(robot: &Robot, q: &Vec3, pose: &PlatePose) -> ([Vec3; 6], [Vec3; 6]) {
+    let tracks = robot.tracks();
+    let links = robot.links();
+    let rho: [Vec3; 6] = std::array::from_fn(|k| pose.rotation * links[k].plate_joint);
+    let delta = std::array::from_fn(|k| {
+        let l = &links[k];
+        pose.position + rho[k] - tracks[l.chain].point(q[l.chain]) - l.cart_joint
+    });
+    (delta, rho)
+}
+
+fn residuals(robot: &Robot, delta: &[Vec3; 6]) -> Vec6 {
+    let links = robot.links();
+    Vec6::from_fn(|k, _| delta[k].norm_squared() - links[k].length * links[k].length)
+}
+
+/// The closure matrix $A$ with rows $[\Delta_k^T, (\rho_k\times\Delta_k)^T]$.
+#[must_use]
+pub fn closure_matrix(delta: &[Vec3; 6], rho: &[Vec3; 6]) -> Mat6 {
+    let mut a = Mat6::zeros();
+    for k in 0..6 {
+        let m = rho[k].cross(&delta[k]);
+        for j in 0..3 {
+            a[(k, j)] = delta[k][j];
+            a[(k, j + 3)] = m[j];
+        }
+    }
+    a
+}
+
+fn max_abs(v: &Vec6) -> f64 {
+    v.iter().fold(0.0_f64, |m, x| m.max(x.abs()))
+}
+
+/// Forward kinematics of the general model: the plate pose for cart positions `q` (m).
+///
+/// Starts from `guess` (warm start, e.g. the previous control step) or, without one, from the
+/// closed-form FK of the robot's non-parallel chain model with $R = I$ (cold start), then
+/// iterates Newton's method on the six closures.
+///
+/// # Errors
+/// [`KinematicsError::NonFinite`], [`KinematicsError::OutOfStroke`], the cold start's errors,
+/// [`KinematicsError::ParallelSingularity`] (singular closure Jacobian),
+/// [`KinematicsError::NotConverged`] with the final residual.
+pub fn forward(
+    robot: &Robot,
+    q: &Vec3,
+    guess: Option<&PlatePose>,
+    options: &NewtonOptions,
+) -> Result<GeneralSolution, KinematicsError> {
+    check_finite(q, "q")?;
+    check_stroke(q, std::array::from_fn(|i| robot.tracks()[i].stroke))?;
+    let mut pose = match guess {
+        Some(p) => *p,
+        None => {
+            let tcp = chain::forward(&ChainModel::nonparallel(robot), q)?;
+            PlatePose {
+                position: tcp - robot.plate().tcp,
+                rotation: Rot3::identity(),
+            }
+        }
+    };
+    let mut iterations = 0;
+    loop {
+        let (delta, rho) = link_vectors(robot, q, &pose);
+        let r = residuals(robot, &delta);
+        let res = max_abs(&r);
+        if res <= options.tolerance {
+            return Ok(GeneralSolution {
+                q: *q,
+                pose,
+                iterations,
+                residual: res,
+            });
+        }
+        if iterations >= options.max_iterations || !res.is_finite() {
+            return Err(KinematicsError::NotConverged {
+                iterations,
+                residual: res,
+            });
+        }
+        let a = closure_matrix(&delta, &rho);
+        let step = a
+            .lu()
+            .solve(&(-0.5 * r))
+            .ok_or(KinematicsError::ParallelSingularity { rcond: 0.0 })?;
+        pose.position += step.fixed_rows::<3>(0);
+        pose.rotation = exp_so3(&step.fixed_rows::<3>(3).into_owned()) * pose.rotation;
+        iterations += 1;
+    }
+}
+
+/// Inverse kinematics of the general model: cart positions and plate pose that put the TCP at
+/// `tcp` (m, world frame).
+///
+/// Unknowns $q$ and $R$ (the plate position follows, $x = p_{TCP} - R t$); Newton on the six
+/// closures, whose Jacobian has rows $2[-\Delta_k\cdot c_t\,e_t^T,\ (\rho'_k\times\Delta_k)^T]$
+/// with $\rho'_k = R(b_k - t)$. Starts from `guess` or from the closed-form IK of the
+/// non-parallel chain model (configured branches) with $R = I$.
+///
+/// # Errors
+/// As [`forward`], plus [`KinematicsError::Unreachable`] from the cold start and
+/// [`KinematicsError::OutOfStroke`] for the solution.
+pub fn inverse(
+    robot: &Robot,
+    tcp: &Vec3,
+    guess: Option<&GeneralSolution>,
+    options: &NewtonOptions,
+) -> Result<GeneralSolution, KinematicsError> {
+    check_finite(tcp, "tcp")?;
+    let t = robot.plate().tcp;
+    let (mut q, mut rotation) = match guess {
+        Some(g) => (g.q, g.pose.rotation),
+        None => {
+            let model = ChainModel::nonparallel(robot);
+            let branch = robot.assembly().ik_branch;
+            let mut q = Vec3::zeros();
+            for (i, ch) in model.chains().iter().enumerate() {
+                let roots = chain::chain_roots(ch, i, tcp)?;
+                q[i] = roots[usize::from(branch[i] == crate::robot::IkBranch::Behind)];
+            }
+            (q, Rot3::identity())
+        }
+    };
+    let tracks = robot.tracks();
+    let links = robot.links();
+    let mut iterations = 0;
+    loop {
+        let pose = PlatePose {
+            position: tcp - rotation * t,
+            rotation,
+        };
+        let (delta, rho) = link_vectors(robot, &q, &pose);
+        let r = residuals(robot, &delta);
+        let res = max_abs(&r);
+        if res <= options.tolerance {
+            check_stroke(&q, std::array::from_fn(|i| tracks[i].stroke))?;
+            return Ok(GeneralSolution {
+                q,
+                pose,
+                iterations,
+                residual: res,
+            });
+        }
+        if iterations >= options.max_iterations || !res.is_finite() {
+            return Err(KinematicsError::NotConverged {
+                iterations,
+                residual: res,
+            });
+        }
+        let mut jac = Mat6::zeros();
+        let arm = rotation * t;
+        for k in 0..6 {
+            let ch = links[k].chain;
+            jac[(k, ch)] = -delta[k].dot(&tracks[ch].c);
+            let m = (rho[k] - arm).cross(&delta[k]);
+            for j in 0..3 {
+                jac[(k, 3 + j)] = m[j];
+            }
+        }
+        let step = jac
+            .lu()
+            .solve(&(-0.5 * r))
+            .ok_or(KinematicsError::ParallelSingularity { rcond: 0.0 })?;
+        q += step.fixed_rows::<3>(0);
+        rotation = exp_so3(&step.fixed_rows::<3>(3).into_owned()) * rotation;
+        iterations += 1;
+    }
+}

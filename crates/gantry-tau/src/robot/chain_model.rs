@@ -1,0 +1,272 @@
+//! The per-chain kinematic models of [Dressler2007]: parallel tracks, eqs. (1)–(2), and
+//! non-parallel tracks, eq. (3).
+//!
+//! Per chain $i$ one representative link of length $L_i$ closes
+//! $|\Delta_i|^2 = L_i^2$ with $\Delta_i = x - a_i - c_i q_i$ (eqs. (1)–(3)), where $x$ is the TCP,
+//! $a_i = (-d_{i,x},\ Y_i^0 - d_{i,y},\ Z_i^0 - d_{i,z})$ the combined offset of Table I and $c_i$
+//! the track direction. $|c_i|$ is the track scale (Table I's $c_i$ are not unit vectors; see
+//! `docs/notation.md`). The plate orientation is assumed constant.
+
+use serde::{Deserialize, Serialize};
+
+use super::model::Robot;
+use super::params::{AssemblyParams, LinkParams, RobotParams, TrackParams};
+use crate::error::ModelError;
+use crate::math::Vec3;
+
+/// Which per-chain model: one common track direction or one per chain.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TrackLayout {
+    /// All chains share one direction $c$ (eqs. (1)–(2); the nominal model when $c = e_x$).
+    Parallel,
+    /// Each chain has its own direction $c_i$ (eq. (3)).
+    Nonparallel,
+}
+
+/// The parameters of one chain.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Chain {
+    /// $L_i$, m.
+    pub length: f64,
+    /// $a_i = (-d_{i,x}, Y_i^0 - d_{i,y}, Z_i^0 - d_{i,z})$, world frame, m (Table I).
+    pub offset: Vec3,
+    /// $c_i$: cart displacement per unit $q_i$ (direction times scale), world frame.
+    pub direction: Vec3,
+    /// Stroke `[min, max]` of $q_i$, m.
+    pub stroke: [f64; 2],
+}
+
+/// Point masses of the paper's dynamic model [Dressler2007, Sec. II-C], kg.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ChainMasses {
+    /// $m_{c,i}$: carts.
+    pub cart: [f64; 3],
+    /// $m_{a,i}$: link clusters (sum of the cluster's links), at the link midpoint.
+    pub cluster: [f64; 3],
+    /// $m_p$: plate.
+    pub plate: f64,
+}
+
+/// A validated per-chain model (parallel or non-parallel tracks) with the masses of the paper's
+/// dynamic model.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ChainModel {
+    layout: TrackLayout,
+    chains: [Chain; 3],
+    masses: ChainMasses,
+    gravity: Vec3,
+    assembly: AssemblyParams,
+}
+
+impl ChainModel {
+    /// Validates and builds a per-chain model.
+    ///
+    /// # Errors
+    /// [`ModelError::Invalid`] for non-positive lengths, zero or non-finite directions,
+    /// non-finite offsets, inverted strokes, negative masses, or (for
+    /// [`TrackLayout::Parallel`]) directions that differ.
+    pub fn new(
+        layout: TrackLayout,
+        chains: [Chain; 3],
+        masses: ChainMasses,
+        gravity: Vec3,
+        assembly: AssemblyParams,
+    ) -> Result<Self, ModelError> {
+        for (i, c) in chains.iter().enumerate() {
+            let f = |n: &str| format!("chains[{i}].{n}");
+            if !(c.length.is_finite() && c.length > 0.0) {
+                return Err(ModelError::invalid(
+                    f("length"),
+                    format!("must be > 0 (got {})", c.length),
+                ));
+            }
+            if !c.offset.iter().all(|v| v.is_finite()) {
+                return Err(ModelError::invalid(f("offset"), "must be finite"));
+            }
+            if !c.direction.iter().all(|v| v.is_finite()) || c.direction.norm() < 1e-9 {
+                return Err(ModelError::invalid(
+                    f("direction"),
+                    "must be finite and non-zero",
+                ));
+            }
+            if !(c.stroke[0] < c.stroke[1]) {
+                return Err(ModelError::invalid(
+                    f("stroke"),
+                    "must be [min, max] with min < max",
+                ));
+            }
+            if layout == TrackLayout::Parallel
+                && (c.direction - chains[0].direction).norm() > 1e-12 * chains[0].direction.norm()
+            {
+                return Err(ModelError::invalid(
+                    f("direction"),
+                    "must equal chains[0].direction in the parallel model",
+                ));
+            }
+        }
+        let all_masses = masses
+            .cart
+            .iter()
+            .chain(&masses.cluster)
+            .chain([&masses.plate]);
+        if all_masses.clone().any(|m| !(m.is_finite() && *m >= 0.0)) {
+            return Err(ModelError::invalid("masses", "must be finite and >= 0"));
+        }
+        if !gravity.iter().all(|v| v.is_finite()) {
+            return Err(ModelError::invalid("gravity", "must be finite"));
+        }
+        Ok(Self {
+            layout,
+            chains,
+            masses,
+            gravity,
+            assembly,
+        })
+    }
+
+    /// The non-parallel model of a general robot: each chain's representative link (the first of
+    /// its cluster) with the plate orientation fixed at identity, $a_i = o_i + e_r - b_r + t$.
+    /// Exact when the clusters are parallelograms.
+    #[must_use]
+    pub fn nonparallel(robot: &Robot) -> Self {
+        Self::from_robot(robot, TrackLayout::Nonparallel, None)
+    }
+
+    /// The parallel model of a general robot: like [`ChainModel::nonparallel`] but every chain
+    /// moves along one common direction — `direction` if given, else the mean of the robot's
+    /// $c_i$ (which keeps the mean track scale).
+    #[must_use]
+    pub fn parallel(robot: &Robot, direction: Option<Vec3>) -> Self {
+        Self::from_robot(robot, TrackLayout::Parallel, direction)
+    }
+
+    fn from_robot(robot: &Robot, layout: TrackLayout, common: Option<Vec3>) -> Self {
+        let tracks = robot.tracks();
+        let mean = tracks.iter().map(|t| t.c).sum::<Vec3>() / 3.0;
+        let tcp = robot.plate().tcp;
+        let chains = std::array::from_fn(|i| {
+            let link = &robot.links()[robot.representative_link(i)];
+            let t = &tracks[i];
+            Chain {
+                length: link.length,
+                offset: t.origin + link.cart_joint - link.plate_joint + tcp,
+                direction: match layout {
+                    TrackLayout::Nonparallel => t.c,
+                    TrackLayout::Parallel => common.unwrap_or(mean),
+                },
+                stroke: t.stroke,
+            }
+        });
+        let masses = ChainMasses {
+            cart: std::array::from_fn(|i| tracks[i].cart_mass),
+            cluster: std::array::from_fn(|i| robot.cluster_mass(i)),
+            plate: robot.plate().mass,
+        };
+        Self {
+            layout,
+            chains,
+            masses,
+            gravity: robot.gravity(),
+            assembly: robot.assembly(),
+        }
+    }
+
+    /// Builds a general robot whose per-chain model is `self`, taking the plate layout, link
+    /// masses, strokes and everything not in the chain model from `template`.
+    ///
+    /// For each chain the track direction and scale come from $c_i$, all links of the cluster
+    /// get length $L_i$ and the template's plate joints, and their cart joints are placed so the
+    /// cluster is an exact parallelogram; the track origin is chosen so that the representative
+    /// link reproduces $a_i$. Link masses scale with the length; cart and plate masses come from
+    /// [`ChainModel::masses`].
+    ///
+    /// # Errors
+    /// [`ModelError::Invalid`] if the result fails validation.
+    pub fn to_robot(&self, template: &Robot, name: &str) -> Result<Robot, ModelError> {
+        let tp = template.params();
+        let tcp = template.plate().tcp;
+        let mut tracks = Vec::with_capacity(3);
+        for (i, ch) in self.chains.iter().enumerate() {
+            let rep = &template.links()[template.representative_link(i)];
+            let scale = ch.direction.norm();
+            let origin = ch.offset - rep.cart_joint + rep.plate_joint - tcp;
+            tracks.push(TrackParams {
+                origin: origin.into(),
+                direction: (ch.direction / scale).into(),
+                scale,
+                stroke: ch.stroke,
+                cart_mass: self.masses.cart[i],
+            });
+        }
+        let links = template
+            .links()
+            .iter()
+            .zip(&tp.links)
+            .map(|(l, lp)| {
+                let rep = &template.links()[template.representative_link(l.chain)];
+                let length = self.chains[l.chain].length;
+                let cart_joint = l.plate_joint + (rep.cart_joint - rep.plate_joint);
+                LinkParams {
+                    chain: lp.chain,
+                    cart_joint: cart_joint.into(),
+                    plate_joint: lp.plate_joint,
+                    length,
+                    mass: lp.mass * length / lp.length,
+                }
+            })
+            .collect();
+        let mut plate = tp.plate.clone();
+        plate.mass = self.masses.plate;
+        Robot::new(RobotParams {
+            name: name.to_owned(),
+            description: format!(
+                "built from a {} chain model on the layout of `{}`",
+                match self.layout {
+                    TrackLayout::Parallel => "parallel",
+                    TrackLayout::Nonparallel => "nonparallel",
+                },
+                tp.name
+            ),
+            gravity: self.gravity.into(),
+            tracks,
+            links,
+            plate,
+            assembly: self.assembly,
+        })
+    }
+
+    /// Parallel or non-parallel.
+    #[must_use]
+    pub fn layout(&self) -> TrackLayout {
+        self.layout
+    }
+    /// The three chains.
+    #[must_use]
+    pub fn chains(&self) -> &[Chain; 3] {
+        &self.chains
+    }
+    /// Point masses of the dynamic model.
+    #[must_use]
+    pub fn masses(&self) -> &ChainMasses {
+        &self.masses
+    }
+    /// Gravity, world frame, m s⁻².
+    #[must_use]
+    pub fn gravity(&self) -> Vec3 {
+        self.gravity
+    }
+    /// The assembly mode.
+    #[must_use]
+    pub fn assembly(&self) -> AssemblyParams {
+        self.assembly
+    }
+    /// The same model with other masses.
+    #[must_use]
+    pub fn with_masses(&self, masses: ChainMasses) -> Self {
+        Self {
+            masses,
+            ..self.clone()
+        }
+    }
+}

@@ -1,0 +1,14 @@
+//! The robot: the user-editable description ([`RobotParams`]), the validated general model
+//! ([`Robot`]), the per-chain models ([`ChainModel`]) and the embedded samples.
+
+mod chain_model;
+mod model;
+mod params;
+pub mod samples;
+mod validate;
+
+pub use chain_model::{Chain, ChainMasses, ChainModel, TrackLayout};
+pub use model::{Link, Plate, Robot, Track};
+pub use params::{
+    AssemblyParams, FkSolution, IkBranch, LinkParams, PlateParams, RobotParams, TrackParams,
+};

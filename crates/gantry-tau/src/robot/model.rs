@@ -1,0 +1,197 @@
+//! The validated, immutable general robot model [Dressler2007, Sec. II-D].
+
+use super::params::{AssemblyParams, RobotParams};
+use super::validate::validate;
+use crate::error::ModelError;
+use crate::math::{Mat3, Vec3, v3};
+
+/// A validated track: cart reference point $p_i(q_i) = o_i + c_i q_i$, $c_i = s_i u_i$.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Track {
+    /// $o_i$, world frame, m.
+    pub origin: Vec3,
+    /// Unit direction $u_i$, world frame.
+    pub unit: Vec3,
+    /// Scale $s_i$ (m of travel per unit of $q_i$).
+    pub scale: f64,
+    /// $c_i = s_i u_i$: cart velocity per unit $\dot q_i$.
+    pub c: Vec3,
+    /// Stroke `[min, max]` of $q_i$, m.
+    pub stroke: [f64; 2],
+    /// Cart mass, kg.
+    pub cart_mass: f64,
+}
+
+impl Track {
+    /// The cart reference point $p_i(q_i) = o_i + c_i q_i$, world frame, m [Dressler2007, eq. (3)].
+    #[must_use]
+    pub fn point(&self, q: f64) -> Vec3 {
+        self.origin + self.c * q
+    }
+}
+
+/// A validated link.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Link {
+    /// 0-based chain (track) index; the paper's cluster number is `chain + 1`.
+    pub chain: usize,
+    /// $e_k$: cart-side joint relative to the cart reference point, world frame, m.
+    pub cart_joint: Vec3,
+    /// $b_k$: plate-side joint in the plate frame, m.
+    pub plate_joint: Vec3,
+    /// $L_k$, m.
+    pub length: f64,
+    /// Link mass (point mass at the midpoint), kg.
+    pub mass: f64,
+}
+
+/// The validated plate.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Plate {
+    /// Mass, kg.
+    pub mass: f64,
+    /// Centre of mass, plate frame, m.
+    pub com: Vec3,
+    /// Inertia about the centre of mass, plate frame, kg m² (zero for a point mass).
+    pub inertia: Mat3,
+    /// Tool centre point, plate frame, m.
+    pub tcp: Vec3,
+}
+
+/// The general Gantry-Tau model: three arbitrary tracks, six independent links, a plate whose
+/// orientation may change. Built only through [`Robot::new`], so it is always valid.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Robot {
+    params: RobotParams,
+    tracks: [Track; 3],
+    links: [Link; 6],
+    plate: Plate,
+    gravity: Vec3,
+    representative: [usize; 3],
+}
+
+impl Robot {
+    /// Validates `params` and builds the model.
+    ///
+    /// # Errors
+    /// [`ModelError::Invalid`] naming the first offending field.
+    pub fn new(params: RobotParams) -> Result<Self, ModelError> {
+        validate(&params)?;
+        let tracks = std::array::from_fn(|i| {
+            let t = &params.tracks[i];
+            let unit = v3(t.direction).normalize();
+            Track {
+                origin: v3(t.origin),
+                unit,
+                scale: t.scale,
+                c: unit * t.scale,
+                stroke: t.stroke,
+                cart_mass: t.cart_mass,
+            }
+        });
+        let links = std::array::from_fn(|k| {
+            let l = &params.links[k];
+            Link {
+                chain: l.chain - 1,
+                cart_joint: v3(l.cart_joint),
+                plate_joint: v3(l.plate_joint),
+                length: l.length,
+                mass: l.mass,
+            }
+        });
+        let representative = std::array::from_fn(|i| {
+            params
+                .links
+                .iter()
+                .position(|l| l.chain == i + 1)
+                .unwrap_or_default()
+        });
+        let p = &params.plate;
+        let plate = Plate {
+            mass: p.mass,
+            com: v3(p.com),
+            inertia: p
+                .inertia
+                .map_or_else(Mat3::zeros, |i| Mat3::from_fn(|r, c| i[r][c])),
+            tcp: v3(p.tcp),
+        };
+        Ok(Self {
+            gravity: v3(params.gravity),
+            params,
+            tracks,
+            links,
+            plate,
+            representative,
+        })
+    }
+
+    /// Parses and validates a robot file (TOML).
+    ///
+    /// # Errors
+    /// [`ModelError::Parse`] with line, column and field for malformed text;
+    /// [`ModelError::Invalid`] for values that fail validation.
+    pub fn from_toml_str(text: &str) -> Result<Self, ModelError> {
+        let params: RobotParams = toml::from_str(text).map_err(|e| ModelError::Parse {
+            message: e.to_string(),
+        })?;
+        Self::new(params)
+    }
+
+    /// The robot as a TOML robot file.
+    #[must_use]
+    pub fn to_toml_string(&self) -> String {
+        toml::to_string(&self.params).unwrap_or_default()
+    }
+
+    /// The description this model was built from.
+    #[must_use]
+    pub fn params(&self) -> &RobotParams {
+        &self.params
+    }
+    /// The three tracks.
+    #[must_use]
+    pub fn tracks(&self) -> &[Track; 3] {
+        &self.tracks
+    }
+    /// The six links.
+    #[must_use]
+    pub fn links(&self) -> &[Link; 6] {
+        &self.links
+    }
+    /// The plate.
+    #[must_use]
+    pub fn plate(&self) -> &Plate {
+        &self.plate
+    }
+    /// Gravity, world frame, m s⁻².
+    #[must_use]
+    pub fn gravity(&self) -> Vec3 {
+        self.gravity
+    }
+    /// The assembly mode (IK branch per chain, FK solution).
+    #[must_use]
+    pub fn assembly(&self) -> AssemblyParams {
+        self.params.assembly
+    }
+    /// Index of the first link of chain `chain` (0-based), used for the per-chain models.
+    #[must_use]
+    pub fn representative_link(&self, chain: usize) -> usize {
+        self.representative[chain]
+    }
+    /// Total link mass of chain `chain` (0-based), kg.
+    #[must_use]
+    pub fn cluster_mass(&self, chain: usize) -> f64 {
+        self.links
+            .iter()
+            .filter(|l| l.chain == chain)
+            .map(|l| l.mass)
+            .sum()
+    }
+    /// The same robot with another assembly mode.
+    #[must_use]
+    pub fn with_assembly(&self, assembly: AssemblyParams) -> Self {
+        let mut s = self.clone();
+        s.params.assembly = assembly;
+        s
+    }
+}

@@ -1,0 +1,55 @@
+//! Embedded sample robots, selectable by name.
+
+use super::model::Robot;
+use crate::error::ModelError;
+
+/// `(name, robot file)` of every embedded sample; the first is the default.
+pub const SAMPLES: [(&str, &str); 3] = [
+    ("lth-prototype", include_str!("samples/lth-prototype.toml")),
+    ("ideal", include_str!("samples/ideal.toml")),
+    ("sec2d-test", include_str!("samples/sec2d-test.toml")),
+];
+
+/// Name of the default robot: the LTH prototype consistent with Table I.
+pub const DEFAULT: &str = "lth-prototype";
+
+/// The robot file (TOML text, with its comments) of the sample called `name`.
+///
+/// # Errors
+/// [`ModelError::UnknownSample`] listing the available names.
+pub fn text(name: &str) -> Result<&'static str, ModelError> {
+    SAMPLES
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, t)| *t)
+        .ok_or_else(|| ModelError::UnknownSample {
+            name: name.to_owned(),
+            available: SAMPLES.map(|(n, _)| n).join(", "),
+        })
+}
+
+/// The sample called `name`, validated.
+///
+/// # Errors
+/// [`ModelError::UnknownSample`]; never fails for the names in [`SAMPLES`] (tested).
+pub fn load(name: &str) -> Result<Robot, ModelError> {
+    Robot::from_toml_str(text(name)?)
+}
+
+/// The LTH prototype (Table I, nonparallel column; assumptions in its file).
+#[must_use]
+pub fn lth_prototype() -> Robot {
+    load("lth-prototype").expect("embedded sample is valid (tested)")
+}
+
+/// The ideal robot (Table I, parallel column; tracks parallel to x).
+#[must_use]
+pub fn ideal() -> Robot {
+    load("ideal").expect("embedded sample is valid (tested)")
+}
+
+/// The paper's Sec. II-D test robot (tracks turned ±1°, two links ±5 mm): its plate tilts.
+#[must_use]
+pub fn sec2d_test() -> Robot {
+    load("sec2d-test").expect("embedded sample is valid (tested)")
+}

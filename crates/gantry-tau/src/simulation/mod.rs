@@ -1,0 +1,1 @@
+//! simulation (filled in by its issue).

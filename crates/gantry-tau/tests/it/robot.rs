@@ -1,0 +1,1 @@
+//! Tests of `gantry_tau::robot`.
