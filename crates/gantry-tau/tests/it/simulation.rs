@@ -1,1 +1,480 @@
 //! Tests of `gantry_tau::simulation`.
+
+use gantry_tau::kinematics::chain;
+use gantry_tau::math::Vec3;
+use gantry_tau::robot::{ChainModel, samples};
+use gantry_tau::simulation::plant::{CartState, integrate};
+use gantry_tau::simulation::reference::{chain_reference, general_reference, generate};
+use gantry_tau::simulation::trajectory::sample;
+use gantry_tau::simulation::{
+    CartFeedforward, CartPlant, CheckOptions, Controller, DivergenceReason, Helix, JointReference,
+    NoFeedforward, Pid, PidGains, PointToPoint, ReferenceModel, RunOptions, SampleFault,
+    SimulationError, StraightLine, Trajectory, TrajectorySample, TrajectorySpec, run,
+};
+
+/// Central-difference check of velocity and acceleration of a trajectory at interior times.
+fn check_derivatives(traj: &dyn Trajectory, times: &[f64]) {
+    let h = 1e-5;
+    for &t in times {
+        let (a, b, c) = (traj.at(t - h), traj.at(t), traj.at(t + h));
+        let v = (c.x - a.x) / (2.0 * h);
+        let acc = (c.xd - a.xd) / (2.0 * h);
+        // Central differences with h = 1e-5 on O(1) m signals: truncation ~h²·x''' ≈ 1e-10,
+        // round-off ~1e-16/1e-5 = 1e-11.
+        assert!((v - b.xd).norm() < 1e-7, "t = {t}: xd {} vs fd {}", b.xd, v);
+        assert!(
+            (acc - b.xdd).norm() < 1e-6,
+            "t = {t}: xdd {} vs fd {}",
+            b.xdd,
+            acc
+        );
+    }
+}
+
+#[test]
+fn helix_starts_from_rest_and_is_consistent() {
+    let h = Helix::default();
+    let s0 = h.at(0.0);
+    assert_eq!(s0.xd, Vec3::zeros());
+    assert_eq!(s0.xdd, Vec3::zeros());
+    // Starts on the circle at angle 0, at the bottom of the helix.
+    assert!((s0.x.x - (h.centre.x + h.radius)).abs() < 1e-15);
+    assert!(s0.x.z < h.centre.z);
+    check_derivatives(&h, &[0.3, 1.0, 1.999, 2.0, 2.001, 7.7, 19.5]);
+    // Full speed after the ramp: |xd| = sqrt((r ω)² + (h/P)²).
+    let w = std::f64::consts::TAU / h.period;
+    let speed = ((h.radius * w).powi(2) + (h.pitch / h.period).powi(2)).sqrt();
+    assert!((h.at(10.0).xd.norm() - speed).abs() < 1e-12);
+    // Symmetric about the centre height.
+    let mid = 0.5 * (h.at(0.0).x.z + h.at(h.duration).x.z);
+    assert!((mid - h.centre.z).abs() < 1e-12);
+}
+
+#[test]
+fn moves_are_consistent_and_rest_to_rest() {
+    let p = PointToPoint {
+        start: Vec3::new(0.5, 2.2, -0.8),
+        end: Vec3::new(1.0, 2.4, -0.6),
+        move_time: 2.0,
+        hold: 0.5,
+    };
+    check_derivatives(&p, &[0.1, 1.0, 1.7]);
+    assert_eq!(p.at(0.0).xd, Vec3::zeros());
+    assert!((p.at(2.2).x - p.end).norm() < 1e-15);
+    let l = StraightLine {
+        start: p.start,
+        end: p.end,
+        speed: 0.2,
+        ramp: 0.5,
+    };
+    check_derivatives(&l, &[0.2, 0.5, 1.0, l.duration() - 0.3]);
+    assert!((l.at(l.duration()).x - l.end).norm() < 1e-12);
+    assert!(l.at(l.duration()).xd.norm() < 1e-12);
+    assert!((l.at(1.0).xd.norm() - 0.2).abs() < 1e-12);
+    let too_short = TrajectorySpec::StraightLine(StraightLine { speed: 5.0, ..l });
+    assert!(matches!(
+        too_short.validate(),
+        Err(SimulationError::InvalidConfig { .. })
+    ));
+}
+
+#[test]
+fn sampling_at_the_control_rate() {
+    let s = sample(&Helix::default(), 1000.0).unwrap();
+    assert_eq!(s.len(), 20_001);
+    assert!((s[1234].t - 1.234).abs() < 1e-12);
+    assert!(sample(&Helix::default(), 0.0).is_err());
+}
+
+fn nominal() -> ChainModel {
+    ChainModel::nonparallel(&samples::ideal())
+}
+
+#[test]
+fn trajectory_check_names_the_first_bad_sample() {
+    // A line from the middle of the workspace far down in z: links become perpendicular to
+    // their tracks or unreachable somewhere along the way.
+    let line = StraightLine {
+        start: Vec3::new(0.75, 2.3, -0.7),
+        end: Vec3::new(0.75, 2.3, -4.0),
+        speed: 0.5,
+        ramp: 0.5,
+    };
+    let rate = 100.0;
+    let s = sample(&line, rate).unwrap();
+    let model = nominal();
+    let options = CheckOptions::default();
+    let err = generate(&ReferenceModel::Chain(model.clone()), &s, &options).unwrap_err();
+    let SimulationError::Trajectory {
+        index,
+        time,
+        reason,
+    } = err
+    else {
+        panic!("expected a trajectory error, got {err:?}");
+    };
+    assert!(index > 0, "the start is fine");
+    assert!((time - index as f64 / rate).abs() < 1e-12);
+    // The previous sample passes, this one fails with the same reason.
+    assert!(chain_reference(&model, &s[index - 1], &options).is_ok());
+    assert_eq!(
+        chain_reference(&model, &s[index], &options).unwrap_err(),
+        reason
+    );
+    // The same for the general model.
+    let robot = samples::sec2d_test();
+    let err = generate(&ReferenceModel::General(robot), &s, &options).unwrap_err();
+    assert!(matches!(err, SimulationError::Trajectory { index: i, .. } if i > 0));
+    // A non-finite sample is named as such.
+    let mut bad = s[..3].to_vec();
+    bad[2].xd.y = f64::NAN;
+    let err = generate(&ReferenceModel::Chain(model), &bad, &options).unwrap_err();
+    assert!(matches!(
+        err,
+        SimulationError::Trajectory {
+            index: 2,
+            reason: SampleFault::NonFinite,
+            ..
+        }
+    ));
+}
+
+#[test]
+fn the_stroke_margin_is_checked() {
+    let model = nominal();
+    let x = Vec3::new(0.75, 2.3, -0.7);
+    let q = chain::inverse(&model, &x).unwrap();
+    let stroke = model.chains()[0].stroke;
+    // Ask for a margin just larger than cart 1's distance to its nearer stroke end.
+    let margin = (q[0] - stroke[0]).min(stroke[1] - q[0]) + 1e-6;
+    let options = CheckOptions {
+        stroke_margin: margin,
+        ..CheckOptions::default()
+    };
+    let s = TrajectorySample {
+        t: 0.0,
+        x,
+        xd: Vec3::zeros(),
+        xdd: Vec3::zeros(),
+    };
+    assert!(matches!(
+        chain_reference(&model, &s, &options),
+        Err(SampleFault::StrokeMargin { .. })
+    ));
+}
+
+/// Finite-difference check of a reference's velocity and acceleration.
+fn check_reference_derivatives(r: &[JointReference], dt: f64) {
+    for k in (1..r.len() - 1).step_by(37) {
+        let v = (r[k + 1].q - r[k - 1].q) / (2.0 * dt);
+        let a = (r[k + 1].qd - r[k - 1].qd) / (2.0 * dt);
+        // dt = 1e-3 s: truncation dt²·q'''/6 with |q'''| < 10 m/s³ gives < 2e-6.
+        assert!((v - r[k].qd).norm() < 2e-6, "k = {k}: {} vs {}", r[k].qd, v);
+        assert!(
+            (a - r[k].qdd).norm() < 2e-5,
+            "k = {k}: {} vs {}",
+            r[k].qdd,
+            a
+        );
+    }
+}
+
+#[test]
+fn references_are_consistent_with_their_models() {
+    let h = Helix {
+        duration: 3.0,
+        ..Helix::default()
+    };
+    let s = sample(&h, 1000.0).unwrap();
+    let options = CheckOptions::default();
+    let model = nominal();
+    let r = generate(&ReferenceModel::Chain(model.clone()), &s, &options).unwrap();
+    check_reference_derivatives(&r, 1e-3);
+    for (ri, si) in r.iter().zip(&s).step_by(101) {
+        assert!((chain::forward(&model, &ri.q).unwrap() - si.x).norm() < 1e-10);
+    }
+    let robot = samples::sec2d_test();
+    let r = generate(&ReferenceModel::General(robot.clone()), &s, &options).unwrap();
+    check_reference_derivatives(&r, 1e-3);
+    for (ri, si) in r.iter().zip(&s).step_by(101) {
+        assert!((ri.pose.unwrap().tcp(&robot) - si.x).norm() < 1e-10);
+    }
+    // Warm and cold starts agree.
+    let (cold, _) = general_reference(&robot, &s[1500], None, &options).unwrap();
+    assert!((cold.q - r[1500].q).norm() < 1e-10);
+}
+
+/// The free harmonic oscillator $m\ddot q = -kq$: RK4's global error falls as $h^4$.
+#[test]
+fn rk4_has_fourth_order_convergence() {
+    let (m, k) = (2.0_f64, 800.0_f64);
+    let w = (k / m).sqrt(); // 20 rad/s
+    let mut plant = CartPlant {
+        stiffness: Vec3::repeat(k),
+        ..CartPlant::free(m)
+    };
+    let start = CartState {
+        q: Vec3::new(0.01, 0.02, -0.03),
+        qd: Vec3::zeros(),
+    };
+    let t_end = 1.0;
+    let mut errors = Vec::new();
+    for substeps in [100, 200, 400, 800] {
+        let s = integrate(&mut plant, 0.0, &start, &Vec3::zeros(), t_end, substeps).unwrap();
+        let exact = start.q * (w * t_end).cos();
+        errors.push((s.q - exact).norm());
+    }
+    for pair in errors.windows(2) {
+        let ratio = pair[0] / pair[1];
+        // 2⁴ = 16 in the asymptotic range; ω h = 0.2 … 0.025 is close enough for 14.5–17.
+        assert!(
+            (14.5..17.0).contains(&ratio),
+            "ratio {ratio}, errors {errors:?}"
+        );
+    }
+}
+
+fn still_reference(n: usize, dt: f64) -> (Vec<TrajectorySample>, Vec<JointReference>) {
+    let traj = (0..n)
+        .map(|k| TrajectorySample {
+            t: k as f64 * dt,
+            x: Vec3::zeros(),
+            xd: Vec3::zeros(),
+            xdd: Vec3::zeros(),
+        })
+        .collect::<Vec<_>>();
+    let reference = traj
+        .iter()
+        .map(|s| JointReference {
+            t: s.t,
+            q: s.x,
+            qd: s.xd,
+            qdd: s.xdd,
+            pose: None,
+        })
+        .collect();
+    (traj, reference)
+}
+
+/// Integral action: a constant disturbance is rejected and the PID force converges to it; a
+/// start-up offset decays without much overshoot (triple pole at −30 rad/s for m = 30 kg).
+#[test]
+fn pid_rejects_a_constant_force_and_is_well_damped() {
+    let dt = 1e-3;
+    let bias = Vec3::new(100.0, -50.0, 200.0);
+    let mut plant = CartPlant {
+        bias,
+        ..CartPlant::free(30.0)
+    };
+    let mut pid = Pid::new(PidGains::default(), dt).unwrap();
+    let (traj, reference) = still_reference(3001, dt);
+    let offset = Vec3::new(1e-3, -1e-3, 5e-4);
+    let options = RunOptions {
+        initial_offset: offset,
+        settling_time: 2.0,
+        ..RunOptions::default()
+    };
+    let res = run(
+        &mut plant,
+        &mut pid,
+        &mut NoFeedforward,
+        &traj,
+        &reference,
+        &options,
+    )
+    .unwrap();
+    let last = res.log.samples.last().unwrap();
+    // After 3 s the loop is settled to round-off: e^{-90}-small transients.
+    assert!((last.tau_pid + bias).norm() < 1e-6, "{}", last.tau_pid);
+    assert!(last.cart_error.norm() < 1e-9);
+    assert!(res.summary.cart_error_max.iter().all(|e| *e < 1e-7));
+    // Well damped: the error never exceeds twice the initial offset plus the disturbance's
+    // deflection and is below 1 % of it after 0.5 s.
+    let early = res.log.samples[500].cart_error;
+    assert!(early.amax() < 0.01 * 1e-3 + 1e-5, "{early}");
+    assert!(res.summary.cart_error_max_total < 5e-3);
+}
+
+#[test]
+fn exact_feedforward_leaves_the_pid_nothing_to_do() {
+    let dt = 1e-3;
+    let mass = Vec3::new(25.0, 30.0, 35.0);
+    let bias = Vec3::new(10.0, 0.0, -120.0);
+    let mut plant = CartPlant {
+        mass,
+        bias,
+        ..CartPlant::free(1.0)
+    };
+    // The cart plant's "kinematics" is the identity: the TCP reference is the cart reference.
+    let h = Helix {
+        duration: 8.0,
+        ..Helix::default()
+    };
+    let traj = sample(&h, 1.0 / dt).unwrap();
+    let reference: Vec<JointReference> = traj
+        .iter()
+        .map(|s| JointReference {
+            t: s.t,
+            q: s.x,
+            qd: s.xd,
+            qdd: s.xdd,
+            pose: None,
+        })
+        .collect();
+    let mut ff = CartFeedforward { mass, bias: -bias };
+    let mut pid = Pid::new(PidGains::default(), dt).unwrap();
+    let res = run(
+        &mut plant,
+        &mut pid,
+        &mut ff,
+        &traj,
+        &reference,
+        &RunOptions::default(),
+    )
+    .unwrap();
+    // The hold error of the compensated feedforward is O(dt²·τ̈) ≈ 1e-6·30 kg·1 m/s⁴: µN level.
+    assert!(
+        res.summary.pid_force_max_overall < 1e-3,
+        "{:?}",
+        res.summary
+    );
+    assert!(res.summary.tcp_error_max < 1e-7);
+    // Without the compensation the hold error is about m·|x'''|·dt/2 ≈ 30·0.3·5e-4 ≈ 5e-3 N.
+    let plain = run(
+        &mut plant,
+        &mut pid,
+        &mut ff,
+        &traj,
+        &reference,
+        &RunOptions {
+            zoh_compensation: false,
+            ..RunOptions::default()
+        },
+    )
+    .unwrap();
+    assert!(plain.summary.pid_force_max_overall > 10.0 * res.summary.pid_force_max_overall);
+}
+
+#[test]
+fn anti_windup_stops_the_integrator_in_saturation() {
+    let gains = PidGains {
+        output_limit: 50.0,
+        ..PidGains::default()
+    };
+    let mut pid = Pid::new(gains, 1e-3).unwrap();
+    let r = JointReference {
+        t: 0.0,
+        q: Vec3::new(0.1, -0.1, 0.0),
+        qd: Vec3::zeros(),
+        qdd: Vec3::zeros(),
+        pose: None,
+    };
+    let mut u = Vec3::zeros();
+    for k in 0..1000 {
+        u = pid.command(k as f64 * 1e-3, &Vec3::zeros(), &Vec3::zeros(), &r);
+    }
+    assert_eq!(u, Vec3::new(50.0, -50.0, 0.0));
+    // Carts 1 and 2 saturated from the first call: no integration; cart 3 has no error.
+    assert_eq!(pid.integral(), Vec3::zeros());
+    pid.reset();
+    let small = JointReference {
+        q: Vec3::new(1e-5, 0.0, 0.0),
+        ..r
+    };
+    pid.command(0.0, &Vec3::zeros(), &Vec3::zeros(), &small);
+    assert!((pid.integral().x - 1e-8).abs() < 1e-20);
+}
+
+#[test]
+fn divergence_is_reported_with_its_time() {
+    let dt = 1e-3;
+    let (traj, reference) = still_reference(2001, dt);
+    let mut plant = CartPlant::free(25.0);
+    // kd = 1e6 N s/m on 25 kg at 1 kHz: the discrete derivative loop is violently unstable.
+    let absurd = PidGains {
+        kd: 1e6,
+        output_limit: 1e12,
+        ..PidGains::default()
+    };
+    let mut pid = Pid::new(absurd, dt).unwrap();
+    let options = RunOptions {
+        initial_offset: Vec3::new(1e-6, 0.0, 0.0),
+        force_limit: 1e12,
+        ..RunOptions::default()
+    };
+    let err = run(
+        &mut plant,
+        &mut pid,
+        &mut NoFeedforward,
+        &traj,
+        &reference,
+        &options,
+    )
+    .unwrap_err();
+    let SimulationError::Diverged { time, reason } = err else {
+        panic!("expected divergence, got {err:?}");
+    };
+    assert!(time > 0.0 && time < 0.2, "time {time}");
+    assert!(matches!(
+        reason,
+        DivergenceReason::TrackingError { cart: 1, .. }
+    ));
+    // A tracking-error limit below the initial offset stops the run at t = 0.
+    let mut pid = Pid::new(PidGains::default(), dt).unwrap();
+    let strict = RunOptions {
+        initial_offset: Vec3::new(0.0, 0.0, 1e-3),
+        divergence: gantry_tau::simulation::DivergenceLimits {
+            max_tracking_error: 5e-4,
+            ..Default::default()
+        },
+        ..RunOptions::default()
+    };
+    let err = run(
+        &mut plant,
+        &mut pid,
+        &mut NoFeedforward,
+        &traj,
+        &reference,
+        &strict,
+    )
+    .unwrap_err();
+    assert!(matches!(
+        err,
+        SimulationError::Diverged {
+            time: 0.0,
+            reason: DivergenceReason::TrackingError { cart: 3, .. }
+        }
+    ));
+}
+
+#[test]
+fn log_columns_and_summary_window() {
+    let dt = 1e-3;
+    let (traj, reference) = still_reference(1001, dt);
+    let mut plant = CartPlant {
+        bias: Vec3::new(0.0, 30.0, 0.0),
+        ..CartPlant::free(30.0)
+    };
+    let mut pid = Pid::new(PidGains::default(), dt).unwrap();
+    let res = run(
+        &mut plant,
+        &mut pid,
+        &mut NoFeedforward,
+        &traj,
+        &reference,
+        &RunOptions {
+            settling_time: 0.5,
+            ..RunOptions::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(res.log.samples.len(), 1001);
+    assert_eq!(res.summary.samples, 501);
+    let row = res.log.samples[700].values();
+    assert_eq!(row.len(), gantry_tau::simulation::log::COLUMNS.len());
+    assert_eq!(row[0], res.log.samples[700].t);
+    assert_eq!(row[14], res.log.samples[700].tau_pid.y);
+    // The PID holds the 30 N disturbance on cart 2 after settling.
+    assert!((res.summary.pid_force_max[1] - 30.0).abs() < 0.05);
+    assert!(res.summary.pid_force_max[0] < 1e-9);
+}

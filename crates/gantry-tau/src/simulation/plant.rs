@@ -1,0 +1,146 @@
+//! Plants (the simulated "true" robot) and their fixed-step RK4 integration under a
+//! zero-order-held force.
+
+use super::error::SimulationError;
+use crate::math::Vec3;
+
+/// The cart state: positions and velocities.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CartState {
+    /// Cart positions $q$, m.
+    pub q: Vec3,
+    /// Cart velocities $\dot q$, m/s.
+    pub qd: Vec3,
+}
+
+/// A simulated robot seen from its carts: $\ddot q = f(t, q, \dot q, \tau)$.
+pub trait Plant {
+    /// Cart accelerations $\ddot q$ (m/s²) for cart state (`q`, `qd`) and actuator forces `tau`
+    /// (N, along the tracks) at time `t` (s).
+    ///
+    /// # Errors
+    /// When the plant cannot be evaluated (e.g. no assembly, singular).
+    fn acceleration(
+        &mut self,
+        t: f64,
+        q: &Vec3,
+        qd: &Vec3,
+        tau: &Vec3,
+    ) -> Result<Vec3, SimulationError>;
+
+    /// The TCP position (m, world frame) for cart positions `q`, for the log.
+    ///
+    /// # Errors
+    /// When the forward kinematics fails.
+    fn tcp(&mut self, q: &Vec3) -> Result<Vec3, SimulationError>;
+
+    /// The stroke `[min, max]` of each cart, m (for divergence detection).
+    fn strokes(&self) -> [[f64; 2]; 3];
+}
+
+/// Independent carts with mass, spring, damper and a constant external force:
+/// $m_i\ddot q_i = \tau_i + f_i - k_i q_i - c_i\dot q_i$.
+///
+/// A test plant: its closed-loop behaviour under a PID and the exact solution of its free motion
+/// are known analytically. Its "TCP" is $q$ itself.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CartPlant {
+    /// Masses $m_i$, kg (must be > 0).
+    pub mass: Vec3,
+    /// Spring stiffnesses $k_i$, N/m.
+    pub stiffness: Vec3,
+    /// Viscous dampings $c_i$, N s/m.
+    pub damping: Vec3,
+    /// Constant external force $f_i$, N.
+    pub bias: Vec3,
+    /// Strokes, m.
+    pub strokes: [[f64; 2]; 3],
+}
+
+impl CartPlant {
+    /// Free carts of mass `mass` (kg each) with strokes $[-10, 10]$ m.
+    #[must_use]
+    pub fn free(mass: f64) -> Self {
+        Self {
+            mass: Vec3::repeat(mass),
+            stiffness: Vec3::zeros(),
+            damping: Vec3::zeros(),
+            bias: Vec3::zeros(),
+            strokes: [[-10.0, 10.0]; 3],
+        }
+    }
+}
+
+impl Plant for CartPlant {
+    fn acceleration(
+        &mut self,
+        _t: f64,
+        q: &Vec3,
+        qd: &Vec3,
+        tau: &Vec3,
+    ) -> Result<Vec3, SimulationError> {
+        let f = tau + self.bias - self.stiffness.component_mul(q) - self.damping.component_mul(qd);
+        Ok(f.component_div(&self.mass))
+    }
+
+    fn tcp(&mut self, q: &Vec3) -> Result<Vec3, SimulationError> {
+        Ok(*q)
+    }
+
+    fn strokes(&self) -> [[f64; 2]; 3] {
+        self.strokes
+    }
+}
+
+/// One classical RK4 step of length `h` (s) from `state` at time `t` with the force `tau` held
+/// constant:
+/// $k_1 = f(t, y)$, $k_2 = f(t + h/2, y + h k_1/2)$, $k_3 = f(t + h/2, y + h k_2/2)$,
+/// $k_4 = f(t + h, y + h k_3)$, $y^+ = y + h(k_1 + 2k_2 + 2k_3 + k_4)/6$ with
+/// $y = (q, \dot q)$, $f = (\dot q, \ddot q)$. Local error $O(h^5)$, global $O(h^4)$.
+///
+/// # Errors
+/// The plant's errors.
+pub fn rk4_step(
+    plant: &mut dyn Plant,
+    t: f64,
+    state: &CartState,
+    tau: &Vec3,
+    h: f64,
+) -> Result<CartState, SimulationError> {
+    let (q, v) = (state.q, state.qd);
+    let a1 = plant.acceleration(t, &q, &v, tau)?;
+    let (q2, v2) = (q + v * (0.5 * h), v + a1 * (0.5 * h));
+    let a2 = plant.acceleration(t + 0.5 * h, &q2, &v2, tau)?;
+    let (q3, v3) = (q + v2 * (0.5 * h), v + a2 * (0.5 * h));
+    let a3 = plant.acceleration(t + 0.5 * h, &q3, &v3, tau)?;
+    let (q4, v4) = (q + v3 * h, v + a3 * h);
+    let a4 = plant.acceleration(t + h, &q4, &v4, tau)?;
+    Ok(CartState {
+        q: q + (v + v2 * 2.0 + v3 * 2.0 + v4) * (h / 6.0),
+        qd: v + (a1 + a2 * 2.0 + a3 * 2.0 + a4) * (h / 6.0),
+    })
+}
+
+/// Integrates one control period `dt` (s) from `t` in `substeps` equal RK4 steps with `tau`
+/// held (zero-order hold).
+///
+/// # Errors
+/// The plant's errors; [`SimulationError::InvalidConfig`] for zero sub-steps.
+pub fn integrate(
+    plant: &mut dyn Plant,
+    t: f64,
+    state: &CartState,
+    tau: &Vec3,
+    dt: f64,
+    substeps: usize,
+) -> Result<CartState, SimulationError> {
+    if substeps == 0 {
+        return Err(SimulationError::config("substeps", "must be >= 1"));
+    }
+    let h = dt / substeps as f64;
+    let mut s = *state;
+    for j in 0..substeps {
+        s = rk4_step(plant, t + j as f64 * h, &s, tau, h)?;
+    }
+    Ok(s)
+}

@@ -1,0 +1,244 @@
+//! The control loop: reference → feedforward + PID → zero-order hold → RK4 plant, with
+//! divergence detection [Dressler2007, Sec. III-B, Fig. 6].
+
+use serde::{Deserialize, Serialize};
+
+use super::controller::Controller;
+use super::error::{DivergenceReason, SimulationError};
+use super::feedforward::Feedforward;
+use super::log::{LogSample, SimulationLog, Summary};
+use super::plant::{CartState, Plant, integrate};
+use super::reference::JointReference;
+use super::trajectory::TrajectorySample;
+use crate::math::Vec3;
+
+/// When a run counts as diverged.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DivergenceLimits {
+    /// How far a cart may leave its stroke before the run is stopped, m. Default 0.05.
+    pub stroke_margin: f64,
+    /// Largest allowed cart tracking error $|q_{ref,i} - q_i|$, m. Default 0.05 (50 mm, about
+    /// 50 times the paper's start-up oscillations).
+    pub max_tracking_error: f64,
+}
+
+impl Default for DivergenceLimits {
+    fn default() -> Self {
+        Self {
+            stroke_margin: 0.05,
+            max_tracking_error: 0.05,
+        }
+    }
+}
+
+/// Options of the control loop (the period is the spacing of the samples).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RunOptions {
+    /// RK4 steps per control period. Default 4 (RK4 at 4 kHz for a 1 kHz controller).
+    pub substeps: usize,
+    /// Limit of the total force $|\tau_{ff} + \tau_{PID}|$ per cart, N. Default 3 000.
+    pub force_limit: f64,
+    /// Initial cart state minus the reference's first sample, m (the paper's start-up
+    /// oscillations come from such a mismatch). Default zero; velocities always start matched.
+    pub initial_offset: Vec3,
+    /// Hold the feedforward at the mean of its values at both ends of the period,
+    /// $\tfrac12(\tau_{ff}(t_k) + \tau_{ff}(t_{k+1}))$, instead of $\tau_{ff}(t_k)$: this removes
+    /// the first-order error of the zero-order hold (about $\dot\tau\Delta t/2$). Default `true`.
+    pub zoh_compensation: bool,
+    /// When to stop.
+    pub divergence: DivergenceLimits,
+    /// Start of the summary window, s. Default 5 (the paper: the carts follow after about 5 s).
+    pub settling_time: f64,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        Self {
+            substeps: 4,
+            force_limit: 3000.0,
+            initial_offset: Vec3::zeros(),
+            zoh_compensation: true,
+            divergence: DivergenceLimits::default(),
+            settling_time: 5.0,
+        }
+    }
+}
+
+/// A finished run: the time series and its summary.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimulationResult {
+    /// One row per control sample.
+    pub log: SimulationLog,
+    /// Statistics after the settling time.
+    pub summary: Summary,
+}
+
+fn check_state(
+    t: f64,
+    s: &CartState,
+    reference: &JointReference,
+    strokes: [[f64; 2]; 3],
+    limits: &DivergenceLimits,
+) -> Result<(), SimulationError> {
+    let diverged = |reason| Err(SimulationError::Diverged { time: t, reason });
+    if !(s.q.iter().chain(s.qd.iter()).all(|x| x.is_finite())) {
+        return diverged(DivergenceReason::NonFinite);
+    }
+    for i in 0..3 {
+        let [min, max] = strokes[i];
+        let m = limits.stroke_margin;
+        if s.q[i] < min - m || s.q[i] > max + m {
+            return diverged(DivergenceReason::OutOfStroke {
+                cart: i + 1,
+                q: s.q[i],
+                min,
+                max,
+                margin: m,
+            });
+        }
+        let e = (reference.q[i] - s.q[i]).abs();
+        if e > limits.max_tracking_error {
+            return diverged(DivergenceReason::TrackingError {
+                cart: i + 1,
+                error: e,
+                limit: limits.max_tracking_error,
+            });
+        }
+    }
+    Ok(())
+}
+
+fn plant_failure(time: f64, e: &SimulationError) -> SimulationError {
+    SimulationError::Diverged {
+        time,
+        reason: DivergenceReason::Plant {
+            message: e.to_string(),
+        },
+    }
+}
+
+fn validate(
+    trajectory: &[TrajectorySample],
+    reference: &[JointReference],
+    options: &RunOptions,
+) -> Result<(), SimulationError> {
+    if trajectory.is_empty() || trajectory.len() != reference.len() {
+        return Err(SimulationError::config(
+            "reference",
+            format!(
+                "need one reference per trajectory sample (got {} and {})",
+                reference.len(),
+                trajectory.len()
+            ),
+        ));
+    }
+    if trajectory.windows(2).any(|w| !(w[1].t > w[0].t)) {
+        return Err(SimulationError::config(
+            "trajectory",
+            "sample times must increase",
+        ));
+    }
+    if options.substeps == 0 {
+        return Err(SimulationError::config("substeps", "must be >= 1"));
+    }
+    if !(options.force_limit > 0.0) {
+        return Err(SimulationError::config(
+            "force_limit",
+            format!("must be > 0 (got {})", options.force_limit),
+        ));
+    }
+    if !options.initial_offset.iter().all(|x| x.is_finite()) {
+        return Err(SimulationError::config("initial_offset", "must be finite"));
+    }
+    let d = &options.divergence;
+    if !(d.stroke_margin >= 0.0 && d.max_tracking_error > 0.0) {
+        return Err(SimulationError::config(
+            "divergence",
+            "stroke margin must be >= 0 and the tracking-error limit > 0",
+        ));
+    }
+    Ok(())
+}
+
+/// Runs the loop of Fig. 6 [Dressler2007] over the samples: at each $t_k$ the controller sees
+/// the plant's $q_k, \dot q_k$, the force $\tau_k = \mathrm{sat}(\tau_{ff,k} + \tau_{PID,k})$ is
+/// held over $[t_k, t_{k+1}]$ and the plant is integrated by
+/// [`RunOptions::substeps`] RK4 steps. The plant starts at the first reference plus
+/// [`RunOptions::initial_offset`] with the reference velocity.
+///
+/// `trajectory[k]` and `reference[k]` are the TCP and cart references of sample $k$ (same
+/// times); the controller must have been built for their spacing.
+///
+/// # Errors
+/// [`SimulationError::InvalidConfig`]; [`SimulationError::Feedforward`] naming the sample;
+/// [`SimulationError::Diverged`] with the time when the state is non-finite, leaves the stroke
+/// or the tracking-error limit, or the plant fails.
+pub fn run(
+    plant: &mut dyn Plant,
+    controller: &mut dyn Controller,
+    feedforward: &mut dyn Feedforward,
+    trajectory: &[TrajectorySample],
+    reference: &[JointReference],
+    options: &RunOptions,
+) -> Result<SimulationResult, SimulationError> {
+    validate(trajectory, reference, options)?;
+    let n = trajectory.len();
+    let ff_at = trajectory
+        .iter()
+        .zip(reference)
+        .enumerate()
+        .map(|(index, (x, r))| {
+            feedforward
+                .force(r, x)
+                .map_err(|e| SimulationError::Feedforward {
+                    index,
+                    time: x.t,
+                    message: e.to_string(),
+                })
+        })
+        .collect::<Result<Vec<Vec3>, _>>()?;
+    let strokes = plant.strokes();
+    let mut state = CartState {
+        q: reference[0].q + options.initial_offset,
+        qd: reference[0].qd,
+    };
+    controller.reset();
+    let mut log = SimulationLog {
+        samples: Vec::with_capacity(n),
+    };
+    let limit = options.force_limit;
+    for k in 0..n {
+        let (x, r) = (&trajectory[k], &reference[k]);
+        let t = x.t;
+        check_state(t, &state, r, strokes, &options.divergence)?;
+        let tcp = plant.tcp(&state.q).map_err(|e| plant_failure(t, &e))?;
+        let tau_ff = if options.zoh_compensation && k + 1 < n {
+            (ff_at[k] + ff_at[k + 1]) * 0.5
+        } else {
+            ff_at[k]
+        };
+        let tau_pid = controller.command(t, &state.q, &state.qd, r);
+        let tau = (tau_ff + tau_pid).map(|f| f.clamp(-limit, limit));
+        log.samples.push(LogSample {
+            t,
+            q_ref: r.q,
+            q: state.q,
+            cart_error: r.q - state.q,
+            tau_ff,
+            tau_pid,
+            tau,
+            tcp_ref: x.x,
+            tcp,
+            tcp_error: (x.x - tcp).norm(),
+        });
+        if k + 1 < n {
+            let dt = trajectory[k + 1].t - t;
+            state = integrate(plant, t, &state, &tau, dt, options.substeps)
+                .map_err(|e| plant_failure(t, &e))?;
+        }
+    }
+    let summary = log.summary(options.settling_time);
+    Ok(SimulationResult { log, summary })
+}
