@@ -6,6 +6,7 @@
 mod cli;
 mod cmd;
 mod common;
+mod kin;
 
 use std::process::ExitCode;
 

@@ -1,10 +1,97 @@
-//! `gantry-tau fk`.
+//! `gantry-tau fk`: TCP position (and plate orientation) for cart positions.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
+
+use crate::common::{ModelKind, RobotArg, parse_vec3, read_table, write_rows};
+use crate::kin::Kin;
 
 /// Options of `gantry-tau fk`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Robot.
+    #[command(flatten)]
+    pub robot: RobotArg,
+    /// Kinematic model.
+    #[arg(long, value_enum, default_value_t = ModelKind::Nonparallel)]
+    pub model: ModelKind,
+    /// Cart positions `Q1,Q2,Q3` (m).
+    #[arg(long, allow_hyphen_values = true, required_unless_present = "csv")]
+    pub q: Option<String>,
+    /// Also print the other forward-kinematics solution (per-chain models).
+    #[arg(long)]
+    pub both: bool,
+    /// Batch mode: CSV with columns `q1,q2,q3` (header row); writes `x,y,z` per row.
+    #[arg(long, conflicts_with = "q")]
+    pub csv: Option<PathBuf>,
+    /// Output CSV for batch mode (default: standard output).
+    #[arg(long, requires = "csv")]
+    pub out: Option<PathBuf>,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
 
 /// Runs `gantry-tau fk`.
-pub fn run(_args: &Args) -> anyhow::Result<()> {
-    anyhow::bail!("`gantry-tau fk` is not available yet")
+pub fn run(args: &Args) -> Result<()> {
+    let robot = args.robot.load()?;
+    let kin = Kin::new(&robot, args.model);
+    if let Some(path) = &args.csv {
+        let table = read_table(path)?;
+        let cols = [table.column("q1")?, table.column("q2")?, table.column("q3")?];
+        let mut out = Vec::with_capacity(table.rows.len());
+        for (r, row) in table.rows.iter().enumerate() {
+            let q = gantry_tau::math::Vec3::new(row[cols[0]], row[cols[1]], row[cols[2]]);
+            let s = kin
+                .forward(&q)
+                .with_context(|| format!("{}: row {}", path.display(), r + 2))?;
+            let rv = s.plate_rotation_vector.unwrap_or([0.0; 3]);
+            out.push(vec![q.x, q.y, q.z, s.tcp[0], s.tcp[1], s.tcp[2], rv[0], rv[1], rv[2]]);
+        }
+        let header = ["q1", "q2", "q3", "x", "y", "z", "rx", "ry", "rz"];
+        return write_rows(args.out.as_deref(), &header, &out);
+    }
+    let Some(q) = &args.q else {
+        bail!("give --q Q1,Q2,Q3 or --csv FILE")
+    };
+    let q = parse_vec3(q).context("--q")?;
+    let s = kin.forward(&q)?;
+    let both = if args.both {
+        Some(kin.forward_both(&q)?)
+    } else {
+        None
+    };
+    if args.json {
+        let mut v = serde_json::to_value(&s)?;
+        v["model"] = serde_json::to_value(args.model)?;
+        v["robot"] = robot.params().name.clone().into();
+        if let Some(b) = both {
+            v["solutions"] = serde_json::json!({
+                "positive": [b[0].x, b[0].y, b[0].z],
+                "negative": [b[1].x, b[1].y, b[1].z],
+            });
+        }
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        println!(
+            "TCP = ({:.9}, {:.9}, {:.9}) m  [{:?} model]",
+            s.tcp[0], s.tcp[1], s.tcp[2], args.model
+        );
+        if let Some(r) = s.plate_rotation_vector {
+            println!(
+                "plate rotation vector = ({:.6}, {:.6}, {:.6}) deg, {} Newton iterations",
+                r[0].to_degrees(),
+                r[1].to_degrees(),
+                r[2].to_degrees(),
+                s.iterations.unwrap_or(0)
+            );
+        }
+        if let Some(b) = both {
+            for (name, x) in ["positive", "negative"].iter().zip(b) {
+                println!("  {name} solution: ({:.9}, {:.9}, {:.9}) m", x.x, x.y, x.z);
+            }
+        }
+    }
+    Ok(())
 }

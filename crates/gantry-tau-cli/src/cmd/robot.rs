@@ -1,10 +1,103 @@
-//! `gantry-tau robot`.
+//! `gantry-tau robot`: list, show and check robot files.
+
+use anyhow::{Context, Result};
+use gantry_tau::robot::{ChainModel, Robot, samples};
 
 /// Options of `gantry-tau robot`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// What to do.
+    #[command(subcommand)]
+    pub action: Action,
+}
+
+/// `robot` actions.
+#[derive(Debug, clap::Subcommand)]
+pub enum Action {
+    /// List the embedded sample robots.
+    List,
+    /// Print an embedded sample (default: the LTH prototype) as an editable robot file.
+    Show {
+        /// Sample name.
+        #[arg(default_value = samples::DEFAULT)]
+        name: String,
+    },
+    /// Validate a robot file and summarise it.
+    Check {
+        /// Robot file (TOML).
+        file: std::path::PathBuf,
+        /// Print the summary as JSON.
+        #[arg(long)]
+        json: bool,
+    },
+}
 
 /// Runs `gantry-tau robot`.
-pub fn run(_args: &Args) -> anyhow::Result<()> {
-    anyhow::bail!("`gantry-tau robot` is not available yet")
+pub fn run(args: &Args) -> Result<()> {
+    match &args.action {
+        Action::List => {
+            for (name, text) in samples::SAMPLES {
+                let robot = Robot::from_toml_str(text)?;
+                let mark = if name == samples::DEFAULT { " (default)" } else { "" };
+                println!("{name}{mark}: {}", robot.params().description);
+            }
+            Ok(())
+        }
+        Action::Show { name } => {
+            print!("{}", samples::text(name)?);
+            Ok(())
+        }
+        Action::Check { file, json } => {
+            let text = std::fs::read_to_string(file)
+                .with_context(|| format!("reading {}", file.display()))?;
+            let robot = Robot::from_toml_str(&text)
+                .with_context(|| format!("{} is not a valid robot file", file.display()))?;
+            let chains = ChainModel::nonparallel(&robot);
+            if *json {
+                let value = serde_json::json!({
+                    "valid": true,
+                    "name": robot.params().name,
+                    "chains": chains.chains(),
+                    "parallelogram_clusters": parallelogram_clusters(&robot),
+                });
+                println!("{}", serde_json::to_string_pretty(&value)?);
+            } else {
+                println!("{}: valid robot `{}`", file.display(), robot.params().name);
+                for (i, c) in chains.chains().iter().enumerate() {
+                    println!(
+                        "  chain {}: L = {:.6} m, a = ({:.6}, {:.6}, {:.6}) m, c = ({:.6}, {:.6}, {:.6})",
+                        i + 1,
+                        c.length,
+                        c.offset.x,
+                        c.offset.y,
+                        c.offset.z,
+                        c.direction.x,
+                        c.direction.y,
+                        c.direction.z
+                    );
+                }
+                let exact = parallelogram_clusters(&robot);
+                println!(
+                    "  clusters are {}parallelograms{}",
+                    if exact { "" } else { "not " },
+                    if exact {
+                        " (constant plate orientation; the chain models are exact)"
+                    } else {
+                        " (the plate tilts; only the general model is exact)"
+                    }
+                );
+            }
+            Ok(())
+        }
+    }
+}
+
+/// Whether every cluster is an exact parallelogram: equal lengths and equal $e_k - b_k$.
+fn parallelogram_clusters(robot: &Robot) -> bool {
+    let links = robot.links();
+    links.iter().all(|l| {
+        let rep = &links[robot.representative_link(l.chain)];
+        (l.length - rep.length).abs() < 1e-12
+            && ((l.cart_joint - l.plate_joint) - (rep.cart_joint - rep.plate_joint)).norm() < 1e-12
+    })
 }
