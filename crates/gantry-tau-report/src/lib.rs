@@ -1,1 +1,20 @@
-//! placeholder
+//! CSV/JSON writers and plots (SVG and PNG) for gantry-tau results.
+//!
+//! The plotting functions render the same drawing code to both an SVG file and
+//! a PNG file next to each other (`<stem>.svg`, `<stem>.png`). All text uses
+//! the embedded DejaVu Sans font, registered with plotters under the family
+//! name [`plot::FONT_FAMILY`] on first use, so no system fonts are needed.
+//!
+//! Degenerate data is handled without panicking: empty series, single points,
+//! constant values (the axis range is padded) and non-finite values (skipped).
+
+pub mod error;
+pub mod plot;
+pub mod table;
+
+pub use error::ReportError;
+pub use plot::{
+    ColorScatter, Figure, Histogram, LineStyle, Panel, Series, write_color_scatter, write_figure,
+    write_histogram,
+};
+pub use table::{write_csv, write_csv_strings, write_json};
