@@ -7,8 +7,8 @@ use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::{
-    AXIS_DESC_SIZE, CAPTION_SIZE, Drawing, LABEL_SIZE, axis_range, padded_range, palette, render,
-    text, usable,
+    AXIS_DESC_SIZE, CAPTION_SIZE, Drawing, LABEL_SIZE, axis_range, count_label, padded_range,
+    palette, render, text, tick_label, usable,
 };
 use crate::ReportError;
 
@@ -122,6 +122,8 @@ impl Drawing for Histogram {
             .configure_mesh()
             .x_desc(&self.x_label)
             .y_desc("count")
+            .x_label_formatter(&tick_label)
+            .y_label_formatter(&count_label)
             .label_style(text(LABEL_SIZE))
             .axis_desc_style(text(AXIS_DESC_SIZE))
             .light_line_style(RGBColor(238, 238, 238))
@@ -203,7 +205,8 @@ mod tests {
     #[test]
     fn degenerate_histograms() {
         let dir = temp_dir("hist-degenerate");
-        let cases: Vec<(&str, Vec<(String, Vec<f64>)>, usize)> = vec![
+        type Groups = Vec<(String, Vec<f64>)>;
+        let cases: Vec<(&str, Groups, usize)> = vec![
             ("nogroups", vec![], 10),
             ("empty", vec![("empty".into(), vec![])], 10),
             ("one", vec![("one".into(), vec![1.5])], 10),

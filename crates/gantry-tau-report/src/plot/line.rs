@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{
     AXIS_DESC_SIZE, CAPTION_SIZE, Drawing, LABEL_SIZE, TITLE_SIZE, axis_range, finite_segments,
-    palette, render, text, usable,
+    palette, render, text, tick_label, usable,
 };
 use crate::ReportError;
 
@@ -173,6 +173,8 @@ fn draw_panel<DB: DrawingBackend>(
         .configure_mesh()
         .x_desc(&panel.x_label)
         .y_desc(&panel.y_label)
+        .x_label_formatter(&tick_label)
+        .y_label_formatter(&tick_label)
         .label_style(text(LABEL_SIZE))
         .axis_desc_style(text(AXIS_DESC_SIZE))
         .light_line_style(RGBColor(238, 238, 238))

@@ -13,6 +13,8 @@ use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 
 use plotters::coord::Shift;
+use plotters::coord::ranged1d::ValueFormatter;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use crate::ReportError;
@@ -161,6 +163,24 @@ pub(crate) fn finite_segments(points: &[(f64, f64)]) -> Vec<Vec<(f64, f64)>> {
     out
 }
 
+/// Tick label text: plotters' default f64 format, without the sign of `-0`.
+pub(crate) fn tick_label(v: &f64) -> String {
+    let s = <RangedCoordf64 as ValueFormatter<f64>>::format(v);
+    match s.strip_prefix('-') {
+        Some(rest) if rest.parse::<f64>().is_ok_and(|x| x == 0.0) => rest.to_string(),
+        _ => s,
+    }
+}
+
+/// Tick label for counts: integers without a decimal point.
+pub(crate) fn count_label(v: &f64) -> String {
+    if v.fract() == 0.0 && v.abs() < 1e15 {
+        format!("{v:.0}")
+    } else {
+        tick_label(v)
+    }
+}
+
 /// A text style in the registered font family.
 pub(crate) fn text(size: u32) -> TextStyle<'static> {
     (FONT_FAMILY, size).into_font().color(&BLACK)
@@ -201,8 +221,13 @@ pub(crate) mod test_util {
         assert_eq!(&png_bytes[..8], b"\x89PNG\r\n\x1a\n");
     }
 
-    /// Removes a test directory (best effort).
+    /// Removes a test directory (best effort), unless the environment
+    /// variable `GANTRY_TAU_REPORT_KEEP` is set (to inspect the plots).
     pub fn cleanup(dir: &Path) {
+        if std::env::var_os("GANTRY_TAU_REPORT_KEEP").is_some() {
+            eprintln!("kept {}", dir.display());
+            return;
+        }
         let _ = std::fs::remove_dir_all(dir);
     }
 }
@@ -234,6 +259,9 @@ mod tests {
 
     #[test]
     fn suffix_keeps_dots() {
+        assert_eq!(tick_label(&-1e-17), "0.0");
+        assert_eq!(tick_label(&-0.5), "-0.5");
+        assert_eq!(count_label(&35.0), "35");
         assert_eq!(
             with_suffix(Path::new("a/fig.v2"), "svg"),
             PathBuf::from("a/fig.v2.svg")

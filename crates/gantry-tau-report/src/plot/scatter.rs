@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{
     AXIS_DESC_SIZE, CAPTION_SIZE, Drawing, LABEL_SIZE, axis_range, padded_range, render, text,
-    usable,
+    tick_label, usable,
 };
 use crate::ReportError;
 
@@ -127,6 +127,8 @@ impl Drawing for ColorScatter {
             .configure_mesh()
             .x_desc(&self.x_label)
             .y_desc(&self.y_label)
+            .x_label_formatter(&tick_label)
+            .y_label_formatter(&tick_label)
             .label_style(text(LABEL_SIZE))
             .axis_desc_style(text(AXIS_DESC_SIZE))
             .light_line_style(RGBColor(238, 238, 238))
@@ -204,6 +206,7 @@ fn draw_color_bar<DB: DrawingBackend>(
         .disable_x_axis()
         .y_desc(label)
         .y_labels(8)
+        .y_label_formatter(&tick_label)
         .label_style(text(LABEL_SIZE))
         .axis_desc_style(text(AXIS_DESC_SIZE))
         .draw()
@@ -262,7 +265,8 @@ mod tests {
     #[test]
     fn degenerate_scatters() {
         let dir = temp_dir("scatter-degenerate");
-        let cases: Vec<(&str, Vec<(f64, f64, Option<f64>)>)> = vec![
+        type Points = Vec<(f64, f64, Option<f64>)>;
+        let cases: Vec<(&str, Points)> = vec![
             ("empty", vec![]),
             ("one", vec![(1.0, 1.0, Some(3.0))]),
             (
