@@ -152,9 +152,9 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
 /// Writes a numeric CSV to `path`, or to standard output when `None`.
 pub fn write_rows(path: Option<&Path>, header: &[&str], rows: &[Vec<f64>]) -> Result<()> {
     let sink: Box<dyn std::io::Write> = match path {
-        Some(p) => Box::new(
-            std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?,
-        ),
+        Some(p) => {
+            Box::new(std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?)
+        }
         None => Box::new(std::io::stdout()),
     };
     let mut w = csv::Writer::from_writer(sink);

@@ -8,13 +8,17 @@ use serde::Serialize;
 
 use crate::common::ModelKind;
 
-/// A per-chain model or the general model of a robot.
+/// A per-chain model or the general model of a robot (one per command: size is irrelevant).
+#[allow(clippy::large_enum_variant)]
 pub enum Kin {
     /// Parallel or non-parallel per-chain model.
     Chain(ChainModel),
     /// The general model.
     General(Robot),
 }
+
+/// One IK branch: its name, the solution or why there is none, and whether it is in stroke.
+pub type BranchOut = (String, Result<PoseOut, String>, bool);
 
 /// The solution of one IK or FK query, as printed.
 #[derive(Debug, Serialize)]
@@ -80,7 +84,7 @@ impl Kin {
     }
 
     /// All eight IK branches: (branch names, solution or the reason there is none).
-    pub fn inverse_all(&self, tcp: &Vec3) -> Result<Vec<(String, Result<PoseOut, String>, bool)>> {
+    pub fn inverse_all(&self, tcp: &Vec3) -> Result<Vec<BranchOut>> {
         let (model, robot) = match self {
             Self::Chain(m) => (m.clone(), None),
             Self::General(r) => (ChainModel::nonparallel(r), Some(r)),

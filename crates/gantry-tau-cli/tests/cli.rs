@@ -27,10 +27,21 @@ fn vec3(v: &Value) -> [f64; 3] {
 fn ik_then_fk_round_trips_through_the_json_forms() {
     for model in ["parallel", "nonparallel", "general"] {
         for robot in ["lth-prototype", "sec2d-test"] {
-            let ik = json(&["ik", "--tcp", "0.6,2.25,-0.8", "--json", "--model", model, "--robot", robot]);
+            let ik = json(&[
+                "ik",
+                "--tcp",
+                "0.6,2.25,-0.8",
+                "--json",
+                "--model",
+                model,
+                "--robot",
+                robot,
+            ]);
             let q = vec3(&ik["q"]);
             let qs = format!("{},{},{}", q[0], q[1], q[2]);
-            let fk = json(&["fk", "--q", &qs, "--json", "--model", model, "--robot", robot]);
+            let fk = json(&[
+                "fk", "--q", &qs, "--json", "--model", model, "--robot", robot,
+            ]);
             let tcp = vec3(&fk["tcp"]);
             for (a, b) in tcp.iter().zip([0.6, 2.25, -0.8]) {
                 // Shortest round-trip float printing keeps full precision.
@@ -50,21 +61,36 @@ fn ik_all_lists_eight_branches() {
 
 #[test]
 fn unreachable_pose_exits_1_with_the_chain() {
-    let out = gantry().args(["ik", "--tcp", "0.75,9.0,-0.7"]).output().unwrap();
+    let out = gantry()
+        .args(["ik", "--tcp", "0.75,9.0,-0.7"])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("unreachable") && err.contains("chain"), "{err}");
+    assert!(
+        err.contains("unreachable") && err.contains("chain"),
+        "{err}"
+    );
     assert_eq!(err.lines().count(), 1, "one-line reason: {err}");
 }
 
 #[test]
 fn malformed_input_exits_2() {
-    let out = gantry().args(["ik", "--tcp", "0.75,abc,-0.7"]).output().unwrap();
+    let out = gantry()
+        .args(["ik", "--tcp", "0.75,abc,-0.7"])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
-    let out = gantry().args(["fk", "--q", "1,2,3", "--robot", "no-such-robot"]).output().unwrap();
+    let out = gantry()
+        .args(["fk", "--q", "1,2,3", "--robot", "no-such-robot"])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("no embedded robot named `no-such-robot`"), "{err}");
+    assert!(
+        err.contains("no embedded robot named `no-such-robot`"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -84,11 +110,20 @@ fn robot_show_prints_a_file_that_check_accepts() {
 #[test]
 fn robot_check_names_the_bad_field() {
     let dir = tempfile::tempdir().unwrap();
-    let text = gantry().args(["robot", "show", "ideal"]).output().unwrap().stdout;
-    let text = String::from_utf8(text).unwrap().replacen("length = 2.0632", "length = -2.0632", 1);
+    let text = gantry()
+        .args(["robot", "show", "ideal"])
+        .output()
+        .unwrap()
+        .stdout;
+    let text = String::from_utf8(text)
+        .unwrap()
+        .replacen("length = 2.0632", "length = -2.0632", 1);
     let path = dir.path().join("bad.toml");
     std::fs::write(&path, text).unwrap();
-    let out = gantry().args(["robot", "check", path.to_str().unwrap()]).output().unwrap();
+    let out = gantry()
+        .args(["robot", "check", path.to_str().unwrap()])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("links[3].length must be > 0"), "{err}");
@@ -101,14 +136,23 @@ fn batch_ik_writes_one_row_per_input_and_names_bad_rows() {
     std::fs::write(&input, "x,y,z\n0.5,2.2,-0.8\n0.7,2.3,-0.7\n").unwrap();
     let output = dir.path().join("q.csv");
     gantry()
-        .args(["ik", "--csv", input.to_str().unwrap(), "--out", output.to_str().unwrap()])
+        .args([
+            "ik",
+            "--csv",
+            input.to_str().unwrap(),
+            "--out",
+            output.to_str().unwrap(),
+        ])
         .assert()
         .success();
     let text = std::fs::read_to_string(&output).unwrap();
     assert_eq!(text.lines().count(), 3);
     assert!(text.starts_with("x,y,z,q1,q2,q3"));
     std::fs::write(&input, "x,y,z\n0.5,2.2,-0.8\n0.7,oops,-0.7\n").unwrap();
-    let out = gantry().args(["ik", "--csv", input.to_str().unwrap()]).output().unwrap();
+    let out = gantry()
+        .args(["ik", "--csv", input.to_str().unwrap()])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("row 3") && err.contains("`y`"), "{err}");
@@ -118,7 +162,14 @@ fn batch_ik_writes_one_row_per_input_and_names_bad_rows() {
 fn workspace_reports_and_writes_csv_and_plots() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("ws");
-    let v = json(&["workspace", "--n", "5", "--out", out.to_str().unwrap(), "--json"]);
+    let v = json(&[
+        "workspace",
+        "--n",
+        "5",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
     let frac = v["reachable_fraction"].as_f64().unwrap();
     assert!(frac > 0.5 && frac <= 1.0, "{frac}");
     assert!(out.join("workspace.csv").exists());

@@ -39,7 +39,11 @@ pub fn run(args: &Args) -> Result<()> {
     let kin = Kin::new(&robot, args.model);
     if let Some(path) = &args.csv {
         let table = read_table(path)?;
-        let cols = [table.column("q1")?, table.column("q2")?, table.column("q3")?];
+        let cols = [
+            table.column("q1")?,
+            table.column("q2")?,
+            table.column("q3")?,
+        ];
         let mut out = Vec::with_capacity(table.rows.len());
         for (r, row) in table.rows.iter().enumerate() {
             let q = gantry_tau::math::Vec3::new(row[cols[0]], row[cols[1]], row[cols[2]]);
@@ -47,7 +51,9 @@ pub fn run(args: &Args) -> Result<()> {
                 .forward(&q)
                 .with_context(|| format!("{}: row {}", path.display(), r + 2))?;
             let rv = s.plate_rotation_vector.unwrap_or([0.0; 3]);
-            out.push(vec![q.x, q.y, q.z, s.tcp[0], s.tcp[1], s.tcp[2], rv[0], rv[1], rv[2]]);
+            out.push(vec![
+                q.x, q.y, q.z, s.tcp[0], s.tcp[1], s.tcp[2], rv[0], rv[1], rv[2],
+            ]);
         }
         let header = ["q1", "q2", "q3", "x", "y", "z", "rx", "ry", "rz"];
         return write_rows(args.out.as_deref(), &header, &out);

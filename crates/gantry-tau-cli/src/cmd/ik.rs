@@ -48,7 +48,11 @@ pub fn run(args: &Args) -> Result<()> {
                 .with_context(|| format!("{}: row {}", path.display(), r + 2))?;
             out.push(vec![tcp.x, tcp.y, tcp.z, s.q[0], s.q[1], s.q[2]]);
         }
-        return write_rows(args.out.as_deref(), &["x", "y", "z", "q1", "q2", "q3"], &out);
+        return write_rows(
+            args.out.as_deref(),
+            &["x", "y", "z", "q1", "q2", "q3"],
+            &out,
+        );
     }
     let Some(tcp) = &args.tcp else {
         bail!("give --tcp X,Y,Z or --csv FILE")
@@ -73,7 +77,10 @@ pub fn run(args: &Args) -> Result<()> {
                 "tcp": [tcp.x, tcp.y, tcp.z], "q": q, "branches": branches});
             println!("{}", serde_json::to_string_pretty(&v)?);
         } else {
-            println!("TCP ({:.6}, {:.6}, {:.6}) m, {:?} model:", tcp.x, tcp.y, tcp.z, args.model);
+            println!(
+                "TCP ({:.6}, {:.6}, {:.6}) m, {:?} model:",
+                tcp.x, tcp.y, tcp.z, args.model
+            );
             for (name, s, ok) in &all {
                 match s {
                     Ok(p) => println!(

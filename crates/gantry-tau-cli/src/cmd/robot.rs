@@ -38,7 +38,11 @@ pub fn run(args: &Args) -> Result<()> {
         Action::List => {
             for (name, text) in samples::SAMPLES {
                 let robot = Robot::from_toml_str(text)?;
-                let mark = if name == samples::DEFAULT { " (default)" } else { "" };
+                let mark = if name == samples::DEFAULT {
+                    " (default)"
+                } else {
+                    ""
+                };
                 println!("{name}{mark}: {}", robot.params().description);
             }
             Ok(())

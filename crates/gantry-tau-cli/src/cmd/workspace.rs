@@ -21,10 +21,10 @@ pub struct Args {
     #[arg(long, value_enum, default_value_t = ModelKind::Nonparallel)]
     pub model: ModelKind,
     /// Lower corner `X,Y,Z` of the box (m).
-    #[arg(long, allow_hyphen_values = true, default_value = "-0.25,1.9,-1.1")]
+    #[arg(long, allow_hyphen_values = true, default_value = "-0.5,1.2,-1.8")]
     pub min: String,
     /// Upper corner `X,Y,Z` of the box (m).
-    #[arg(long, allow_hyphen_values = true, default_value = "1.75,2.7,-0.3")]
+    #[arg(long, allow_hyphen_values = true, default_value = "2.5,3.4,0.2")]
     pub max: String,
     /// Grid points per axis.
     #[arg(long, default_value_t = 21)]
@@ -79,12 +79,15 @@ fn evaluate(robot: &Robot, kind: ModelKind, tcp: &Vec3) -> Sample {
             gantry_tau::kinematics::chain_diff::link_matrices(&m, tcp, &q)?;
             Ok((q, conditioning::chain_conditioning(&m, tcp, &q)))
         }),
-        None => general::inverse(robot, tcp, None, &general::NewtonOptions::default()).and_then(
-            |g| {
+        None => {
+            general::inverse(robot, tcp, None, &general::NewtonOptions::default()).and_then(|g| {
                 gantry_tau::kinematics::general_diff::closure_system(robot, &g.q, &g.pose)?;
-                Ok((g.q, conditioning::general_conditioning(robot, &g.q, &g.pose).0))
-            },
-        ),
+                Ok((
+                    g.q,
+                    conditioning::general_conditioning(robot, &g.q, &g.pose).0,
+                ))
+            })
+        }
     };
     match result {
         Ok((q, c)) => {
@@ -126,7 +129,11 @@ pub fn run(args: &Args) -> Result<()> {
 
     let slice_z = args.slice_z.unwrap_or_else(|| coord(2, n / 2));
     let iz = (0..n)
-        .min_by(|&a, &b| (coord(2, a) - slice_z).abs().total_cmp(&(coord(2, b) - slice_z).abs()))
+        .min_by(|&a, &b| {
+            (coord(2, a) - slice_z)
+                .abs()
+                .total_cmp(&(coord(2, b) - slice_z).abs())
+        })
         .unwrap_or(0);
     let z = coord(2, iz);
     let scatter = ColorScatter {
@@ -148,7 +155,12 @@ pub fn run(args: &Args) -> Result<()> {
     let reach: Vec<&Sample> = samples.iter().filter(|s| s.q.is_some()).collect();
     let mut conds: Vec<f64> = reach.iter().map(|s| s.condition).collect();
     conds.sort_by(f64::total_cmp);
-    let pick = |f: f64| conds.get(((conds.len() as f64 - 1.0) * f) as usize).copied().unwrap_or(f64::NAN);
+    let pick = |f: f64| {
+        conds
+            .get(((conds.len() as f64 - 1.0) * f) as usize)
+            .copied()
+            .unwrap_or(f64::NAN)
+    };
     let mut cart_range = [[f64::INFINITY, f64::NEG_INFINITY]; 3];
     for s in &reach {
         if let Some(q) = s.q {
@@ -206,10 +218,21 @@ pub fn run(args: &Args) -> Result<()> {
 }
 
 fn write_csv(path: &std::path::Path, samples: &[Sample]) -> Result<()> {
-    let mut w = csv::Writer::from_path(path).with_context(|| format!("creating {}", path.display()))?;
+    let mut w =
+        csv::Writer::from_path(path).with_context(|| format!("creating {}", path.display()))?;
     w.write_record([
-        "x", "y", "z", "reachable", "q1", "q2", "q3", "condition", "angle1_deg", "angle2_deg",
-        "angle3_deg", "reason",
+        "x",
+        "y",
+        "z",
+        "reachable",
+        "q1",
+        "q2",
+        "q3",
+        "condition",
+        "angle1_deg",
+        "angle2_deg",
+        "angle3_deg",
+        "reason",
     ])?;
     for s in samples {
         let mut rec: Vec<String> = vec![
