@@ -36,3 +36,8 @@ pub mod robot;
 pub mod simulation;
 
 pub use error::{KinematicsError, ModelError};
+
+/// The README's example, compiled and run as a doctest.
+#[doc = include_str!("../../../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;
