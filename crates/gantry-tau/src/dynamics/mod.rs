@@ -1,1 +1,24 @@
-//! dynamics (filled in by its issue).
+//! Dynamics of the Gantry-Tau: the paper's point-mass model and the exact general model.
+//!
+//! Three models of the same robot, all with point masses (carts at their reference points, each
+//! link's mass at its midpoint, the plate at its centre of mass):
+//! - [`paper`]: [Dressler2007, eqs. (11)–(14)] with the printing errors T1–T4 fixed (parallel
+//!   tracks, constant plate orientation, one point mass per link cluster);
+//! - [`nonparallel`]: the same point-mass model with each cart on its own direction $c_i$
+//!   (constant plate orientation; exact for parallelogram clusters);
+//! - [`general`]: the exact model of the general robot (six independent links, tilting plate,
+//!   optional plate inertia tensor), $M(q)\ddot q + h(q,\dot q) = \tau + Q_g(q)$.
+//!
+//! [`friction`] adds an optional cart friction (viscous + smooth Coulomb), off by default.
+//! The derivations are in `docs/dynamics.md`. Units: m, kg, s, N; world frame.
+
+mod chain_terms;
+mod error;
+pub mod friction;
+pub mod general;
+pub mod nonparallel;
+pub mod paper;
+
+pub use chain_terms::ChainMatrices;
+pub use error::DynamicsError;
+pub use friction::Friction;

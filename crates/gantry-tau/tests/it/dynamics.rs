@@ -1,1 +1,443 @@
-//! Tests of `gantry_tau::dynamics`.
+//! Tests of `gantry_tau::dynamics`: the paper's model (T1–T4 fixed), the non-parallel model and
+//! the exact general model against each other, against the Lagrangian by finite differences,
+//! energy conservation, friction.
+
+use gantry_tau::dynamics::paper::GravityTerm;
+use gantry_tau::dynamics::{DynamicsError, Friction, general, nonparallel, paper};
+use gantry_tau::kinematics::general::{self as kin, NewtonOptions, PlatePose};
+use gantry_tau::kinematics::general_diff;
+use gantry_tau::math::{Mat3, Vec3};
+use gantry_tau::robot::{ChainModel, Robot, samples};
+use proptest::prelude::*;
+
+/// A state of the general robot: TCP motion and the cart motion that produces it.
+struct State {
+    x: Vec3,
+    xd: Vec3,
+    xdd: Vec3,
+    q: Vec3,
+    qd: Vec3,
+    qdd: Vec3,
+    pose: PlatePose,
+}
+
+/// The general robot at TCP `x` (well-conditioned workspace box) with TCP velocity `xd` and
+/// acceleration `xdd`; cart motion from the general model's differential kinematics.
+fn state(robot: &Robot, x: Vec3, xd: Vec3, xdd: Vec3) -> State {
+    let sol = kin::inverse(robot, &x, None, &NewtonOptions::default()).expect("IK in workspace");
+    let (qd, qdd) =
+        general_diff::joint_motion(robot, &sol.q, &sol.pose, &xd, &xdd).expect("regular pose");
+    State {
+        x,
+        xd,
+        xdd,
+        q: sol.q,
+        qd,
+        qdd,
+        pose: sol.pose,
+    }
+}
+
+/// A vector with components in [-1, 1] scaled to norm `max` at most.
+fn capped(v: [f64; 3], max: f64) -> Vec3 {
+    let v = Vec3::new(v[0], v[1], v[2]);
+    if v.norm() > 1.0 {
+        v / v.norm() * max
+    } else {
+        v * max
+    }
+}
+
+fn tcp_box() -> impl Strategy<Value = Vec3> {
+    (0.0..1.5f64, 2.0..2.6f64, -1.0..-0.4f64).prop_map(|(x, y, z)| Vec3::new(x, y, z))
+}
+
+fn unit3() -> impl Strategy<Value = [f64; 3]> {
+    [-1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64]
+}
+
+/// The sec2d-test robot (tilting plate) with a plate inertia tensor and an off-centre centre of
+/// mass, so the rotational terms of the general model are exercised.
+fn sec2d_with_inertia() -> Robot {
+    let mut p = samples::sec2d_test().params().clone();
+    p.plate.com = [0.03, -0.02, 0.05];
+    p.plate.inertia = Some([[0.20, 0.01, -0.02], [0.01, 0.15, 0.03], [-0.02, 0.03, 0.25]]);
+    Robot::new(p).expect("valid robot")
+}
+
+fn rel(a: &Vec3, b: &Vec3) -> f64 {
+    (a - b).norm() / b.norm().max(1e-300)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// Ideal robot: the corrected paper model equals the general model to round-off; the printed
+    /// G (T2) is off by > 10 N.
+    #[test]
+    fn ideal_general_equals_corrected_paper(x in tcp_box(), v in unit3(), a in unit3()) {
+        let robot = samples::ideal();
+        let model = ChainModel::parallel(&robot, None);
+        let s = state(&robot, x, capped(v, 1.0), capped(a, 10.0));
+        let exact = general::inverse(&robot, &s.q, &s.qd, &s.qdd, &s.pose).unwrap();
+        let by_tcp = paper::inverse_tcp(&model, &s.x, &s.xd, &s.xdd).unwrap();
+        let by_joint = paper::inverse_joint(&model, &s.q, &s.qd, &s.qdd).unwrap();
+        // Both are exact for this robot: only round-off (~1e-13 relative) separates them.
+        prop_assert!(rel(&by_tcp, &exact) < 1e-9, "tcp {by_tcp} vs {exact}");
+        prop_assert!(rel(&by_joint, &exact) < 1e-9, "joint {by_joint} vs {exact}");
+        let printed =
+            paper::inverse_tcp_with(&model, &s.x, &s.xd, &s.xdd, GravityTerm::Printed).unwrap();
+        // The printed G puts g (m_p + sum m_a/2) ~ 135 N into the Y row instead of the Z row.
+        prop_assert!((printed - exact).norm() > 10.0, "printed {printed} vs {exact}");
+    }
+
+    /// LTH prototype (parallelogram clusters, non-parallel tracks): the non-parallel model equals
+    /// the general model to round-off.
+    #[test]
+    fn lth_general_equals_nonparallel(x in tcp_box(), v in unit3(), a in unit3()) {
+        let robot = samples::lth_prototype();
+        let model = ChainModel::nonparallel(&robot);
+        let s = state(&robot, x, capped(v, 1.0), capped(a, 10.0));
+        let exact = general::inverse(&robot, &s.q, &s.qd, &s.qdd, &s.pose).unwrap();
+        let by_tcp = nonparallel::inverse_tcp(&model, &s.x, &s.xd, &s.xdd).unwrap();
+        let by_joint = nonparallel::inverse_joint(&model, &s.q, &s.qd, &s.qdd).unwrap();
+        prop_assert!(rel(&by_tcp, &exact) < 1e-9, "tcp {by_tcp} vs {exact}");
+        prop_assert!(rel(&by_joint, &exact) < 1e-9, "joint {by_joint} vs {exact}");
+        // Cross-check of the mass-matrix path (forward) against the direct inverse.
+        let t = general::terms(&robot, &s.q, &s.qd, &s.pose).unwrap();
+        prop_assert!(rel(&t.force(&s.qdd), &exact) < 1e-11);
+    }
+
+    /// forward(inverse(q̈)) = q̈ for the three models.
+    #[test]
+    fn forward_inverts_inverse(x in tcp_box(), v in unit3(), a in unit3()) {
+        let tol = 1e-10; // relative; M is well conditioned in the workspace box
+        let ideal = samples::ideal();
+        let pm = ChainModel::parallel(&ideal, None);
+        let s = state(&ideal, x, capped(v, 1.0), capped(a, 10.0));
+        let tau = paper::inverse_joint(&pm, &s.q, &s.qd, &s.qdd).unwrap();
+        let back = paper::forward(&pm, &s.q, &s.qd, &tau).unwrap();
+        prop_assert!(rel(&back, &s.qdd) < tol, "paper {back} vs {}", s.qdd);
+
+        let lth = samples::lth_prototype();
+        let nm = ChainModel::nonparallel(&lth);
+        let s = state(&lth, x, capped(v, 1.0), capped(a, 10.0));
+        let tau = nonparallel::inverse_joint(&nm, &s.q, &s.qd, &s.qdd).unwrap();
+        let back = nonparallel::forward(&nm, &s.q, &s.qd, &tau).unwrap();
+        prop_assert!(rel(&back, &s.qdd) < tol, "nonparallel {back} vs {}", s.qdd);
+
+        let robot = sec2d_with_inertia();
+        let s = state(&robot, x, capped(v, 1.0), capped(a, 10.0));
+        let tau = general::inverse(&robot, &s.q, &s.qd, &s.qdd, &s.pose).unwrap();
+        let back = general::forward(&robot, &s.q, &s.qd, &tau, &s.pose).unwrap();
+        prop_assert!(rel(&back, &s.qdd) < tol, "general {back} vs {}", s.qdd);
+        let (back, sol) = general::forward_with_fk(
+            &robot, &s.q, &s.qd, &tau, Some(&s.pose), &NewtonOptions::default()).unwrap();
+        prop_assert!(rel(&back, &s.qdd) < tol);
+        prop_assert!((sol.pose.position - s.pose.position).norm() < 1e-9);
+    }
+
+    /// M symmetric positive definite, and ½ q̇ᵀMq̇ = T from the point velocities; every entry of
+    /// M recovered from T by polarisation.
+    #[test]
+    fn mass_matrix_spd_and_matches_kinetic_energy(x in tcp_box(), v in unit3()) {
+        let robot = sec2d_with_inertia();
+        let s = state(&robot, x, capped(v, 1.0), Vec3::zeros());
+        let t = general::terms(&robot, &s.q, &s.qd, &s.pose).unwrap();
+        let m = t.mass_matrix;
+        prop_assert!((m - m.transpose()).norm() <= 1e-14 * m.norm());
+        let eig = m.symmetric_eigenvalues();
+        prop_assert!(eig.min() > 1.0, "eigenvalues {eig}"); // carts alone give > 20 kg
+        let kin = |qd: &Vec3| general::energy(&robot, &s.q, qd, &s.pose).unwrap().kinetic;
+        let tk = kin(&s.qd);
+        // Two independent computations of the same quadratic form: round-off only.
+        prop_assert!((0.5 * s.qd.dot(&(m * s.qd)) - tk).abs() <= 1e-12 * m.norm() * s.qd.norm_squared().max(1e-300));
+        let e = |i: usize| Vec3::from_fn(|r, _| f64::from(u8::from(r == i)));
+        let polar = Mat3::from_fn(|i, j| kin(&(e(i) + e(j))) - kin(&e(i)) - kin(&e(j)));
+        let diag = Mat3::from_fn(|i, j| if i == j { 2.0 * kin(&e(i)) } else { 0.0 });
+        let from_t = Mat3::from_fn(|i, j| if i == j { diag[(i, i)] } else { polar[(i, j)] });
+        prop_assert!((from_t - m).norm() <= 1e-12 * m.norm(), "{from_t} vs {m}");
+    }
+
+    /// h and Q_g against central finite differences of the Lagrangian built from `energy`:
+    /// h = d/dt(∂T/∂q̇) − ∂T/∂q along q(t) = q + t q̇ (q̈ = 0), Q_g = −∂V/∂q.
+    #[test]
+    fn h_and_gravity_match_lagrangian(x in tcp_box(), v in unit3()) {
+        let robot = sec2d_with_inertia();
+        let s = state(&robot, x, capped(v, 1.0), Vec3::zeros());
+        let opts = NewtonOptions { max_iterations: 30, tolerance: 1e-20 };
+        let pose_at = |q: &Vec3| {
+            // The tight tolerance may not be reachable in floating point; take the best pose.
+            kin::forward(&robot, q, Some(&s.pose), &opts)
+                .map(|g| g.pose)
+                .or_else(|_| kin::forward(&robot, q, Some(&s.pose), &NewtonOptions::default()).map(|g| g.pose))
+                .unwrap()
+        };
+        let energy = |q: &Vec3, qd: &Vec3| general::energy(&robot, q, qd, &pose_at(q)).unwrap();
+        let e = |i: usize| Vec3::from_fn(|r, _| f64::from(u8::from(r == i)));
+        // ∂T/∂q̇ by a central difference of a quadratic: exact up to round-off for any step.
+        let momentum = |q: &Vec3, qd: &Vec3| {
+            Vec3::from_fn(|i, _| (energy(q, &(qd + e(i))).kinetic - energy(q, &(qd - e(i))).kinetic) / 2.0)
+        };
+        let dt = 1e-4; // s; truncation ~dt²|q̇/L|²/6 ~ 1e-10 relative
+        let ddt = (momentum(&(s.q + s.qd * dt), &s.qd) - momentum(&(s.q - s.qd * dt), &s.qd)) / (2.0 * dt);
+        let dq = 1e-5; // m; truncation ~1e-11, round-off ~1e-16 T / dq
+        let dtdq = Vec3::from_fn(|i, _| {
+            (energy(&(s.q + e(i) * dq), &s.qd).kinetic - energy(&(s.q - e(i) * dq), &s.qd).kinetic) / (2.0 * dq)
+        });
+        let dvdq = Vec3::from_fn(|i, _| {
+            (energy(&(s.q + e(i) * dq), &s.qd).potential - energy(&(s.q - e(i) * dq), &s.qd).potential) / (2.0 * dq)
+        });
+        let t = general::terms(&robot, &s.q, &s.qd, &s.pose).unwrap();
+        let h_fd = ddt - dtdq;
+        // Scale of h: |M| |q̇|² / (1 m); FD error budget 1e-6 of it.
+        let h_scale = t.mass_matrix.norm() * s.qd.norm_squared();
+        prop_assert!((h_fd - t.h).norm() <= 1e-6 * h_scale.max(1e-3), "h fd {h_fd} vs {}", t.h);
+        prop_assert!(rel(&(-dvdq), &t.gravity) < 1e-6, "Q_g fd {} vs {}", -dvdq, t.gravity);
+    }
+}
+
+/// The paper model's matrices are literally those of eq. (11) (M1 as printed, M2 and G as
+/// corrected in T2/T3) and J^{-T} that of eq. (12) (T4 fixed) for the ideal robot (c = e_x).
+#[test]
+fn paper_matrices_are_eq_11_literally() {
+    let robot = samples::ideal();
+    let model = ChainModel::parallel(&robot, None);
+    let x = Vec3::new(0.7, 2.3, -0.75);
+    let q = gantry_tau::kinematics::chain::inverse(&model, &x).unwrap();
+    let d = gantry_tau::kinematics::chain::link_vectors(&model, &x, &q);
+    let ms = model.masses();
+    let (mc, ma, mp) = (ms.cart, ms.cluster, ms.plate);
+    let g = 9.81;
+    let ry = |i: usize| d[i].y / d[i].x;
+    let rz = |i: usize| d[i].z / d[i].x;
+    let m1 = Mat3::from_fn(|r, i| match r {
+        0 => mc[i] + ma[i] / 2.0,
+        1 => ry(i) * (mc[i] + ma[i] / 4.0),
+        _ => rz(i) * (mc[i] + ma[i] / 4.0),
+    });
+    let sa: f64 = ma.iter().sum();
+    let sy: f64 = (0..3).map(|i| ma[i] * ry(i) / 4.0).sum();
+    let sz: f64 = (0..3).map(|i| ma[i] * rz(i) / 4.0).sum();
+    let m2 = Mat3::new(
+        mp + sa / 2.0,
+        0.0,
+        0.0,
+        sy,
+        mp + sa / 4.0,
+        0.0,
+        sz,
+        0.0,
+        mp + sa / 4.0,
+    );
+    let gv = Vec3::new(0.0, 0.0, g * (mp + sa / 2.0));
+    let jit = Mat3::from_fn(|r, i| match r {
+        0 => 1.0,
+        1 => ry(i),
+        _ => rz(i),
+    });
+    let mats = paper::matrices(&model, &x, &q, GravityTerm::Corrected).unwrap();
+    // Same arithmetic up to summation order.
+    assert!((mats.m1 - m1).norm() < 1e-12 * m1.norm());
+    assert!((mats.m2 - m2).norm() < 1e-12 * m2.norm());
+    assert!((mats.g - gv).norm() < 1e-12 * gv.norm());
+    assert!((mats.inverse_jacobian_t - jit).norm() < 1e-12 * jit.norm());
+    let printed = paper::matrices(&model, &x, &q, GravityTerm::Printed).unwrap();
+    assert!((printed.g - Vec3::new(0.0, g * (mp + sa / 2.0), 0.0)).norm() < 1e-12);
+}
+
+/// How much the printed G of eq. (11) is off, over the workspace: max |Δτ| > 100 N.
+#[test]
+fn printed_gravity_error_size() {
+    let robot = samples::ideal();
+    let model = ChainModel::parallel(&robot, None);
+    let mut worst: f64 = 0.0;
+    for i in 0..=6 {
+        for j in 0..=3 {
+            for k in 0..=3 {
+                let x = Vec3::new(
+                    0.25 * f64::from(i),
+                    2.0 + 0.2 * f64::from(j),
+                    -1.0 + 0.2 * f64::from(k),
+                );
+                let z = Vec3::zeros();
+                let a = paper::inverse_tcp_with(&model, &x, &z, &z, GravityTerm::Printed).unwrap();
+                let b = paper::inverse_tcp(&model, &x, &z, &z).unwrap();
+                worst = worst.max((a - b).amax());
+            }
+        }
+    }
+    println!("printed G of eq. (11): max |Δτ_i| over the workspace box = {worst:.1} N");
+    assert!(worst > 100.0, "{worst}");
+}
+
+#[test]
+fn paper_rejects_nonparallel_models_and_non_finite_input() {
+    let robot = samples::lth_prototype();
+    let z = Vec3::zeros();
+    let x = Vec3::new(0.7, 2.3, -0.7);
+    assert_eq!(
+        paper::inverse_tcp(&ChainModel::nonparallel(&robot), &x, &z, &z),
+        Err(DynamicsError::NotParallel)
+    );
+    let pm = ChainModel::parallel(&robot, None);
+    let nan = Vec3::new(f64::NAN, 0.0, 0.0);
+    assert!(matches!(
+        paper::inverse_tcp(&pm, &x, &nan, &z),
+        Err(DynamicsError::NonFinite { .. })
+    ));
+    let q = gantry_tau::kinematics::chain::inverse(&pm, &x).unwrap();
+    assert!(matches!(
+        paper::forward(&pm, &q, &z, &nan),
+        Err(DynamicsError::NonFinite { .. })
+    ));
+    let sol = kin::forward(&robot, &q, None, &NewtonOptions::default()).unwrap();
+    assert!(matches!(
+        general::forward(&robot, &q, &nan, &z, &sol.pose),
+        Err(DynamicsError::NonFinite { .. })
+    ));
+    assert!(matches!(
+        general::inverse(
+            &robot,
+            &q,
+            &z,
+            &Vec3::new(0.0, f64::INFINITY, 0.0),
+            &sol.pose
+        ),
+        Err(DynamicsError::NonFinite { .. })
+    ));
+    // Unreachable TCP: a kinematic error, not NaN.
+    assert!(matches!(
+        paper::inverse_tcp(&pm, &Vec3::new(0.7, 2.3, 5.0), &z, &z),
+        Err(DynamicsError::Kinematics(_))
+    ));
+}
+
+/// One RK4 step of the unactuated, frictionless general model; FK warm-started at every stage.
+fn rk4_step(robot: &Robot, q: &Vec3, qd: &Vec3, pose: &mut PlatePose, h: f64) -> (Vec3, Vec3) {
+    let opts = NewtonOptions::default();
+    let tau = Vec3::zeros();
+    let mut f = |q: &Vec3, qd: &Vec3| {
+        let (qdd, sol) = general::forward_with_fk(robot, q, qd, &tau, Some(pose), &opts).unwrap();
+        *pose = sol.pose;
+        qdd
+    };
+    let k1v = *qd;
+    let k1a = f(q, qd);
+    let k2v = qd + k1a * (h / 2.0);
+    let k2a = f(&(q + k1v * (h / 2.0)), &k2v);
+    let k3v = qd + k2a * (h / 2.0);
+    let k3a = f(&(q + k2v * (h / 2.0)), &k3v);
+    let k4v = qd + k3a * h;
+    let k4a = f(&(q + k3v * h), &k4v);
+    let q1 = q + (k1v + k2v * 2.0 + k3v * 2.0 + k4v) * (h / 6.0);
+    let qd1 = qd + (k1a + k2a * 2.0 + k3a * 2.0 + k4a) * (h / 6.0);
+    // Leave the pose at the new q for the next step's first stage.
+    *pose = kin::forward(robot, &q1, Some(pose), &opts).unwrap().pose;
+    (q1, qd1)
+}
+
+/// Relative drift of T + V over `steps` RK4 steps of `h` s; also returns the plate tilt range.
+fn energy_drift(robot: &Robot, q0: Vec3, qd0: Vec3, h: f64, steps: usize) -> (f64, f64) {
+    let mut pose = kin::forward(robot, &q0, None, &NewtonOptions::default())
+        .unwrap()
+        .pose;
+    let (mut q, mut qd) = (q0, qd0);
+    let e0 = general::energy(robot, &q, &qd, &pose).unwrap();
+    let mut drift: f64 = 0.0;
+    let mut tilt: f64 = 0.0;
+    for _ in 0..steps {
+        (q, qd) = rk4_step(robot, &q, &qd, &mut pose, h);
+        let e = general::energy(robot, &q, &qd, &pose).unwrap();
+        drift = drift.max((e.total() - e0.total()).abs());
+        tilt = tilt.max(pose.rotation.angle());
+    }
+    (drift / e0.total().abs(), tilt)
+}
+
+/// Energy conservation, τ = 0, no friction, gravity off, initial velocity: RK4 at 1 ms for 1 s
+/// on the tilting-plate robot (sec2d-test, with a plate inertia) drifts ≤ 1e-9.
+#[test]
+fn energy_is_conserved_unactuated() {
+    let mut p = sec2d_with_inertia().params().clone();
+    p.gravity = [0.0, 0.0, 0.0];
+    let robot = Robot::new(p).unwrap();
+    let x0 = Vec3::new(0.6, 2.3, -0.7);
+    let q0 = kin::inverse(&robot, &x0, None, &NewtonOptions::default())
+        .unwrap()
+        .q;
+    let qd0 = Vec3::new(0.4, -0.3, 0.5);
+    let (drift, tilt) = energy_drift(&robot, q0, qd0, 1e-3, 1000);
+    println!(
+        "energy drift (gravity off, 1 s, h = 1 ms): {drift:.3e}; max plate tilt {:.3} deg",
+        tilt.to_degrees()
+    );
+    assert!(tilt.to_degrees() > 1.0, "the plate must tilt: {tilt}");
+    assert!(drift <= 1e-9, "relative energy drift {drift:.3e}");
+}
+
+/// Same with gravity on, from rest in a non-equilibrium pose (the robot falls), relative to the
+/// kinetic energy gained: drift ≤ 1e-9.
+#[test]
+fn energy_is_conserved_falling() {
+    let robot = sec2d_with_inertia();
+    let x0 = Vec3::new(0.6, 2.3, -0.6);
+    let q0 = kin::inverse(&robot, &x0, None, &NewtonOptions::default())
+        .unwrap()
+        .q;
+    let steps = 400; // 0.4 s: the plate falls ~0.3 m and stays in the workspace
+    let (drift_rel, _) = energy_drift(&robot, q0, Vec3::zeros(), 1e-3, steps);
+    println!("energy drift (gravity on, falling, 0.4 s, h = 1 ms): {drift_rel:.3e} of |E0|");
+    assert!(drift_rel <= 1e-9, "relative energy drift {drift_rel:.3e}");
+}
+
+#[test]
+fn friction_is_odd_bounded_smooth_and_off_by_default() {
+    let off = Friction::default();
+    assert!(off.is_off());
+    assert_eq!(off.force(&Vec3::new(0.3, -1.0, 2.0)), Vec3::zeros());
+    let f = Friction {
+        viscous: [10.0, 20.0, 30.0],
+        coulomb: [5.0, 6.0, 7.0],
+        smoothing_velocity: 1e-2,
+    };
+    for v in [1e-6, 1e-3, 1e-2, 0.1, 1.0, 3.0] {
+        let qd = Vec3::new(v, -2.0 * v, 0.5 * v);
+        let a = f.force(&qd);
+        let b = f.force(&-qd);
+        assert!((a + b).norm() <= 1e-15 * a.norm(), "odd");
+        for i in 0..3 {
+            assert!(
+                a[i].abs() <= f.viscous[i] * qd[i].abs() + f.coulomb[i] + 1e-12,
+                "bounded"
+            );
+            assert!(a[i] * qd[i] > 0.0, "resists the motion");
+        }
+    }
+    assert_eq!(f.force(&Vec3::zeros()), Vec3::zeros());
+    // Smooth at rest: slope b + F_c / v_s, continuous (central difference matches it).
+    let d = 1e-7;
+    let slope = (f.force(&Vec3::repeat(d)) - f.force(&Vec3::repeat(-d))) / (2.0 * d);
+    for i in 0..3 {
+        let exact = f.viscous[i] + f.coulomb[i] / f.smoothing_velocity;
+        assert!(
+            (slope[i] - exact).abs() < 1e-6 * exact,
+            "{} vs {exact}",
+            slope[i]
+        );
+    }
+    // Far from rest the Coulomb part saturates at its level.
+    let big = f.force(&Vec3::repeat(10.0));
+    assert!((big[0] - (100.0 + 5.0)).abs() < 1e-9);
+    // v_s <= 0 gives the discontinuous sign, never NaN.
+    let hard = Friction {
+        smoothing_velocity: 0.0,
+        ..f
+    };
+    assert_eq!(hard.force(&Vec3::zeros()), Vec3::zeros());
+    assert_eq!(hard.force(&Vec3::new(1e-9, 0.0, 0.0))[0], 10.0 * 1e-9 + 5.0);
+    assert_eq!(
+        f.apply(&Vec3::repeat(1.0), &Vec3::zeros()),
+        Vec3::repeat(1.0)
+    );
+}
