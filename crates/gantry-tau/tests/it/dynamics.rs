@@ -190,10 +190,12 @@ proptest! {
         });
         let t = general::terms(&robot, &s.q, &s.qd, &s.pose).unwrap();
         let h_fd = ddt - dtdq;
-        // Scale of h: |M| |q̇|² / (1 m); FD error budget 1e-6 of it.
+        // Scale of h: |M| |q̇|² / (1 m) (50–250 N here, |h| ~ 10 N). The FD error seen is
+        // ≤ 2e-9 of it (≤ 2e-7 N, dominated by the O(dt²) truncation); budget 1e-8.
         let h_scale = t.mass_matrix.norm() * s.qd.norm_squared();
-        prop_assert!((h_fd - t.h).norm() <= 1e-6 * h_scale.max(1e-3), "h fd {h_fd} vs {}", t.h);
-        prop_assert!(rel(&(-dvdq), &t.gravity) < 1e-6, "Q_g fd {} vs {}", -dvdq, t.gravity);
+        prop_assert!((h_fd - t.h).norm() <= 1e-8 * h_scale.max(1e-3), "h fd {h_fd} vs {}", t.h);
+        // Seen ≤ 6e-11 relative (round-off of V ~ 1e3 J over 2e-5 m); budget 1e-9.
+        prop_assert!(rel(&(-dvdq), &t.gravity) < 1e-9, "Q_g fd {} vs {}", -dvdq, t.gravity);
     }
 }
 
@@ -337,26 +339,43 @@ fn rk4_step(robot: &Robot, q: &Vec3, qd: &Vec3, pose: &mut PlatePose, h: f64) ->
     (q1, qd1)
 }
 
-/// Relative drift of T + V over `steps` RK4 steps of `h` s; also returns the plate tilt range.
-fn energy_drift(robot: &Robot, q0: Vec3, qd0: Vec3, h: f64, steps: usize) -> (f64, f64) {
+/// Energy bookkeeping of an RK4 run.
+struct Drift {
+    /// max |E(t) − E(0)|, J.
+    drift: f64,
+    /// max T(t), J.
+    kinetic_max: f64,
+    /// |E(0)|, J.
+    initial: f64,
+    /// max plate rotation angle, rad.
+    tilt: f64,
+}
+
+/// Runs `steps` RK4 steps of `h` s from (`q0`, `qd0`) with τ = 0 and records the energy.
+fn energy_drift(robot: &Robot, q0: Vec3, qd0: Vec3, h: f64, steps: usize) -> Drift {
     let mut pose = kin::forward(robot, &q0, None, &NewtonOptions::default())
         .unwrap()
         .pose;
     let (mut q, mut qd) = (q0, qd0);
     let e0 = general::energy(robot, &q, &qd, &pose).unwrap();
-    let mut drift: f64 = 0.0;
-    let mut tilt: f64 = 0.0;
+    let mut out = Drift {
+        drift: 0.0,
+        kinetic_max: e0.kinetic,
+        initial: e0.total().abs(),
+        tilt: 0.0,
+    };
     for _ in 0..steps {
         (q, qd) = rk4_step(robot, &q, &qd, &mut pose, h);
         let e = general::energy(robot, &q, &qd, &pose).unwrap();
-        drift = drift.max((e.total() - e0.total()).abs());
-        tilt = tilt.max(pose.rotation.angle());
+        out.drift = out.drift.max((e.total() - e0.total()).abs());
+        out.kinetic_max = out.kinetic_max.max(e.kinetic);
+        out.tilt = out.tilt.max(pose.rotation.angle());
     }
-    (drift / e0.total().abs(), tilt)
+    out
 }
 
 /// Energy conservation, τ = 0, no friction, gravity off, initial velocity: RK4 at 1 ms for 1 s
-/// on the tilting-plate robot (sec2d-test, with a plate inertia) drifts ≤ 1e-9.
+/// on the tilting-plate robot (sec2d-test, with a plate inertia) drifts ≤ 1e-9 of E(0) = T(0).
 #[test]
 fn energy_is_conserved_unactuated() {
     let mut p = sec2d_with_inertia().params().clone();
@@ -367,17 +386,18 @@ fn energy_is_conserved_unactuated() {
         .unwrap()
         .q;
     let qd0 = Vec3::new(0.4, -0.3, 0.5);
-    let (drift, tilt) = energy_drift(&robot, q0, qd0, 1e-3, 1000);
+    let d = energy_drift(&robot, q0, qd0, 1e-3, 1000);
+    let rel = d.drift / d.initial;
     println!(
-        "energy drift (gravity off, 1 s, h = 1 ms): {drift:.3e}; max plate tilt {:.3} deg",
-        tilt.to_degrees()
+        "energy drift (gravity off, 1 s, h = 1 ms): {rel:.3e} of E0; max plate tilt {:.3} deg",
+        d.tilt.to_degrees()
     );
-    assert!(tilt.to_degrees() > 1.0, "the plate must tilt: {tilt}");
-    assert!(drift <= 1e-9, "relative energy drift {drift:.3e}");
+    assert!(d.tilt.to_degrees() > 1.0, "the plate must tilt: {}", d.tilt);
+    assert!(rel <= 1e-9, "relative energy drift {rel:.3e}");
 }
 
-/// Same with gravity on, from rest in a non-equilibrium pose (the robot falls), relative to the
-/// kinetic energy gained: drift ≤ 1e-9.
+/// Same with gravity on, from rest in a non-equilibrium pose (the robot falls freely for 1 s):
+/// drift ≤ 1e-9 of the largest kinetic energy reached (|E(0)| depends on the zero of V).
 #[test]
 fn energy_is_conserved_falling() {
     let robot = sec2d_with_inertia();
@@ -385,10 +405,20 @@ fn energy_is_conserved_falling() {
     let q0 = kin::inverse(&robot, &x0, None, &NewtonOptions::default())
         .unwrap()
         .q;
-    let steps = 400; // 0.4 s: the plate falls ~0.3 m and stays in the workspace
-    let (drift_rel, _) = energy_drift(&robot, q0, Vec3::zeros(), 1e-3, steps);
-    println!("energy drift (gravity on, falling, 0.4 s, h = 1 ms): {drift_rel:.3e} of |E0|");
-    assert!(drift_rel <= 1e-9, "relative energy drift {drift_rel:.3e}");
+    let d = energy_drift(&robot, q0, Vec3::zeros(), 1e-3, 1000);
+    let rel = d.drift / d.kinetic_max;
+    println!(
+        "energy drift (gravity on, falling, 1 s, h = 1 ms): {rel:.3e} of max T = {:.1} J ({:.3e} of |E0|); tilt {:.2} deg",
+        d.kinetic_max,
+        d.drift / d.initial,
+        d.tilt.to_degrees()
+    );
+    assert!(
+        d.kinetic_max > 10.0,
+        "the robot must fall: {}",
+        d.kinetic_max
+    );
+    assert!(rel <= 1e-9, "relative energy drift {rel:.3e}");
 }
 
 #[test]
