@@ -1,10 +1,350 @@
-//! `gantry-tau simulate`.
+//! `gantry-tau simulate`: helix (or other) tracking with inverse-dynamics feedforward and a PID
+//! per cart on the general-model plant [Dressler2007, Sec. III-B, Figs. 6–8].
 
-/// Options of `gantry-tau simulate`.
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use gantry_tau::dynamics::Friction;
+use gantry_tau::math::Vec3;
+use gantry_tau::robot::{ChainModel, Robot};
+use gantry_tau::simulation::log::COLUMNS;
+use gantry_tau::simulation::{
+    FeedforwardModel, Helix, PidGains, ReferenceModel, RunOptions, SimulationConfig,
+    SimulationResult, TrajectorySpec, simulate,
+};
+use gantry_tau_report::{Figure, LineStyle, Panel, Series, write_csv, write_figure};
+
+use crate::common::{ModelKind, load_robot, parse_vec3};
+
+/// Which inverse dynamic model the feedforward uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FeedforwardKind {
+    /// The paper's model, eqs. (11)–(14) (parallel tracks along the mean direction).
+    Paper,
+    /// The non-parallel point-mass model.
+    Nonparallel,
+    /// The exact general model of `--model-robot`.
+    General,
+    /// No feedforward (PID only).
+    None,
+}
+
+/// Options of `gantry-tau simulate` (boxed: the option set is large).
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// The options.
+    #[command(flatten)]
+    pub options: Box<Options>,
+}
+
+/// The options of `gantry-tau simulate`.
+#[derive(Debug, clap::Args)]
+pub struct Options {
+    /// The "true" robot simulated by its general model: robot file or sample name.
+    #[arg(long, default_value = "sec2d-test")]
+    pub robot: String,
+    /// The robot the controller believes in (reference and feedforward models are built from it).
+    #[arg(long, default_value = "ideal")]
+    pub model_robot: String,
+    /// Feedforward model.
+    #[arg(long, value_enum, default_value_t = FeedforwardKind::Paper)]
+    pub feedforward: FeedforwardKind,
+    /// Kinematic model for the reference (IK); the chain feedforwards use the same chain model
+    /// (the non-parallel one when this is `general`).
+    #[arg(long, value_enum, default_value_t = ModelKind::Nonparallel)]
+    pub reference_model: ModelKind,
+    /// Helix centre X,Y,Z (m).
+    #[arg(long, default_value = "0.75,2.3,-0.7", allow_hyphen_values = true)]
+    pub centre: String,
+    /// Helix radius (m).
+    #[arg(long, default_value_t = 0.2)]
+    pub radius: f64,
+    /// Helix rise per turn along z (m).
+    #[arg(long, default_value_t = 0.1, allow_hyphen_values = true)]
+    pub pitch: f64,
+    /// Helix period of one turn at full speed (s).
+    #[arg(long, default_value_t = 4.0)]
+    pub period: f64,
+    /// Smooth start from rest (s).
+    #[arg(long, default_value_t = 2.0)]
+    pub ramp: f64,
+    /// Duration (s).
+    #[arg(long, default_value_t = 20.0)]
+    pub duration: f64,
+    /// Control rate (Hz).
+    #[arg(long, default_value_t = 1000.0)]
+    pub control_rate: f64,
+    /// RK4 sub-steps per control period.
+    #[arg(long, default_value_t = 4)]
+    pub substeps: usize,
+    /// PID proportional gain (N/m); default: poles at -30 rad/s for 30 kg.
+    #[arg(long)]
+    pub kp: Option<f64>,
+    /// PID integral gain (N/(m s)).
+    #[arg(long)]
+    pub ki: Option<f64>,
+    /// PID derivative gain (N s/m).
+    #[arg(long)]
+    pub kd: Option<f64>,
+    /// Time constant of the derivative filter (s).
+    #[arg(long)]
+    pub derivative_filter: Option<f64>,
+    /// Output limit of the PID and its anti-windup (N).
+    #[arg(long)]
+    pub pid_limit: Option<f64>,
+    /// Plant cart friction, viscous (N s/m): one value or three comma-separated.
+    #[arg(long, default_value = "0")]
+    pub friction_viscous: String,
+    /// Plant cart friction, Coulomb (N): one value or three comma-separated.
+    #[arg(long, default_value = "0")]
+    pub friction_coulomb: String,
+    /// Limit of the total force per cart (N).
+    #[arg(long, default_value_t = RunOptions::default().force_limit)]
+    pub force_limit: f64,
+    /// Initial cart offset from the reference (m): one value or three comma-separated
+    /// (e.g. 0.001 for the paper's start-up oscillations).
+    #[arg(long, default_value = "0", allow_hyphen_values = true)]
+    pub initial_offset: String,
+    /// Start of the summary window (s).
+    #[arg(long, default_value_t = 5.0)]
+    pub settling_time: f64,
+    /// Stop when a cart's tracking error exceeds this (m).
+    #[arg(long, default_value_t = RunOptions::default().divergence.max_tracking_error)]
+    pub max_tracking_error: f64,
+    /// Write the time series (simulation.csv), the summary (summary.json) and the plots
+    /// (Fig. 7, Fig. 8, TCP error; SVG and PNG) into this directory.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// One number for all three carts, or three comma-separated numbers.
+fn parse_per_cart(s: &str, what: &str) -> Result<Vec3> {
+    if s.contains(',') {
+        parse_vec3(s).with_context(|| what.to_owned())
+    } else {
+        let v: f64 = s
+            .trim()
+            .parse()
+            .with_context(|| format!("{what}: `{s}` is not a number"))?;
+        if !v.is_finite() {
+            bail!("{what}: `{s}` is not finite");
+        }
+        Ok(Vec3::repeat(v))
+    }
+}
+
+/// The configuration described by `args`.
+fn config(args: &Options, plant: Robot, model_robot: &Robot) -> Result<SimulationConfig> {
+    let chain = |kind| match kind {
+        ModelKind::Parallel => ChainModel::parallel(model_robot, None),
+        _ => ChainModel::nonparallel(model_robot),
+    };
+    let chain_model = chain(args.reference_model);
+    let reference = match args.reference_model {
+        ModelKind::General => ReferenceModel::General(model_robot.clone()),
+        _ => ReferenceModel::Chain(chain_model.clone()),
+    };
+    let feedforward = match args.feedforward {
+        FeedforwardKind::Paper => FeedforwardModel::Paper(chain_model),
+        FeedforwardKind::Nonparallel => FeedforwardModel::Nonparallel(chain_model),
+        FeedforwardKind::General => FeedforwardModel::General(model_robot.clone()),
+        FeedforwardKind::None => FeedforwardModel::None,
+    };
+    let d = PidGains::default();
+    let gains = PidGains {
+        kp: args.kp.unwrap_or(d.kp),
+        ki: args.ki.unwrap_or(d.ki),
+        kd: args.kd.unwrap_or(d.kd),
+        derivative_filter: args.derivative_filter.unwrap_or(d.derivative_filter),
+        output_limit: args.pid_limit.unwrap_or(d.output_limit),
+    };
+    let viscous = parse_per_cart(&args.friction_viscous, "--friction-viscous")?;
+    let coulomb = parse_per_cart(&args.friction_coulomb, "--friction-coulomb")?;
+    let friction = Friction {
+        viscous: viscous.into(),
+        coulomb: coulomb.into(),
+        ..Friction::default()
+    };
+    let defaults = RunOptions::default();
+    Ok(SimulationConfig {
+        plant,
+        friction,
+        reference,
+        feedforward,
+        trajectory: TrajectorySpec::Helix(Helix {
+            centre: parse_vec3(&args.centre).context("--centre")?,
+            radius: args.radius,
+            pitch: args.pitch,
+            period: args.period,
+            duration: args.duration,
+            ramp: args.ramp,
+        }),
+        control_rate: args.control_rate,
+        gains,
+        check: Default::default(),
+        run: RunOptions {
+            substeps: args.substeps,
+            force_limit: args.force_limit,
+            initial_offset: parse_per_cart(&args.initial_offset, "--initial-offset")?,
+            settling_time: args.settling_time,
+            divergence: gantry_tau::simulation::DivergenceLimits {
+                max_tracking_error: args.max_tracking_error,
+                ..defaults.divergence
+            },
+            ..defaults
+        },
+    })
+}
+
+/// Every `step`-th sample of column `f` against time.
+fn series(
+    result: &SimulationResult,
+    name: &str,
+    style: LineStyle,
+    f: impl Fn(&gantry_tau::simulation::LogSample) -> f64,
+) -> Series {
+    let n = result.log.samples.len();
+    let step = (n / 4000).max(1);
+    let points = result
+        .log
+        .samples
+        .iter()
+        .step_by(step)
+        .map(|s| (s.t, f(s)))
+        .collect();
+    Series::new(name, points, style)
+}
+
+/// Writes the CSV, the summary and the three figures into `dir`.
+fn write_outputs(
+    dir: &Path,
+    result: &SimulationResult,
+    summary_json: &serde_json::Value,
+) -> Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let csv = dir.join("simulation.csv");
+    let rows: Vec<Vec<f64>> = result
+        .log
+        .samples
+        .iter()
+        .map(|s| s.values().to_vec())
+        .collect();
+    write_csv(&csv, &COLUMNS, &rows)?;
+    let json = dir.join("summary.json");
+    gantry_tau_report::write_json(&json, summary_json)?;
+    let mut written = vec![csv, json];
+    let cart_panels = |y_label: &str, make: &dyn Fn(usize) -> Vec<Series>| -> Vec<Panel> {
+        (0..3)
+            .map(|i| Panel {
+                title: format!("cart {}", i + 1),
+                x_label: "t [s]".into(),
+                y_label: y_label.into(),
+                series: make(i),
+            })
+            .collect()
+    };
+    let fig7 = Figure::new(
+        "Fig. 7: reference (dashed) and actual (solid) cart positions",
+        cart_panels("q [m]", &|i| {
+            vec![
+                series(result, "reference", LineStyle::Dashed, |s| s.q_ref[i]),
+                series(result, "actual", LineStyle::Solid, |s| s.q[i]),
+            ]
+        }),
+    );
+    let fig8 = Figure::new(
+        "Fig. 8: feedforward (solid) and PID (dashed) force per cart",
+        cart_panels("force [N]", &|i| {
+            vec![
+                series(result, "feedforward", LineStyle::Solid, |s| s.tau_ff[i]),
+                series(result, "PID", LineStyle::Dashed, |s| s.tau_pid[i]),
+            ]
+        }),
+    );
+    let tcp = Figure::single(Panel {
+        title: "TCP tracking error |x_ref - x|".into(),
+        x_label: "t [s]".into(),
+        y_label: "error [mm]".into(),
+        series: vec![series(result, "TCP error", LineStyle::Solid, |s| {
+            s.tcp_error * 1e3
+        })],
+    });
+    for (fig, stem) in [
+        (fig7, "fig7_cart_positions"),
+        (fig8, "fig8_forces"),
+        (tcp, "tcp_error"),
+    ] {
+        written.extend(write_figure(&fig, &dir.join(stem))?);
+    }
+    Ok(written)
+}
 
 /// Runs `gantry-tau simulate`.
-pub fn run(_args: &Args) -> anyhow::Result<()> {
-    anyhow::bail!("`gantry-tau simulate` is not available yet")
+pub fn run(args: &Args) -> Result<()> {
+    let args = args.options.as_ref();
+    let plant = load_robot(&args.robot).context("--robot")?;
+    let model_robot = load_robot(&args.model_robot).context("--model-robot")?;
+    let cfg = config(args, plant, &model_robot)?;
+    let result = simulate(&cfg).context("simulation")?;
+    let s = &result.summary;
+    let summary_json = serde_json::json!({
+        "robot": cfg.plant.params().name,
+        "model_robot": model_robot.params().name,
+        "feedforward": args.feedforward,
+        "reference_model": args.reference_model,
+        "duration": args.duration,
+        "control_rate": args.control_rate,
+        "substeps": args.substeps,
+        "summary": s,
+    });
+    if let Some(dir) = &args.out {
+        let written = write_outputs(dir, &result, &summary_json)?;
+        if !args.json {
+            for p in written {
+                println!("wrote {}", p.display());
+            }
+        }
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&summary_json)?);
+    } else {
+        println!(
+            "plant {}, controller model {} ({:?} reference, {:?} feedforward), {} samples",
+            cfg.plant.params().name,
+            model_robot.params().name,
+            args.reference_model,
+            args.feedforward,
+            result.log.samples.len()
+        );
+        println!("after t = {} s:", s.settling_time);
+        println!(
+            "  PID force max  [N]: {:8.3} {:8.3} {:8.3}   overall {:.3}",
+            s.pid_force_max[0], s.pid_force_max[1], s.pid_force_max[2], s.pid_force_max_overall
+        );
+        println!(
+            "  PID force RMS  [N]: {:8.3} {:8.3} {:8.3}   overall {:.3}",
+            s.pid_force_rms[0], s.pid_force_rms[1], s.pid_force_rms[2], s.pid_force_rms_overall
+        );
+        println!(
+            "  feedforward max[N]: {:8.3} {:8.3} {:8.3}",
+            s.ff_force_max[0], s.ff_force_max[1], s.ff_force_max[2]
+        );
+        println!(
+            "  cart error max [mm]: {:.4} {:.4} {:.4} (whole run {:.4})",
+            s.cart_error_max[0] * 1e3,
+            s.cart_error_max[1] * 1e3,
+            s.cart_error_max[2] * 1e3,
+            s.cart_error_max_total * 1e3
+        );
+        println!(
+            "  TCP error [mm]: RMS {:.4}, max {:.4}",
+            s.tcp_error_rms * 1e3,
+            s.tcp_error_max * 1e3
+        );
+    }
+    Ok(())
 }

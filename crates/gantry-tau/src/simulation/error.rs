@@ -2,6 +2,7 @@
 
 use thiserror::Error;
 
+use crate::dynamics::DynamicsError;
 use crate::error::KinematicsError;
 
 /// Why a sample of a trajectory cannot be tracked by the chosen kinematic model.
@@ -91,7 +92,7 @@ pub enum DivergenceReason {
 }
 
 /// An error of the control simulation.
-#[derive(Debug, Error)]
+#[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]
 pub enum SimulationError {
     /// A configuration value is invalid.
@@ -133,6 +134,9 @@ pub enum SimulationError {
     /// A kinematic computation of a plant or model failed.
     #[error(transparent)]
     Kinematics(#[from] KinematicsError),
+    /// A dynamic computation of a plant or model failed.
+    #[error(transparent)]
+    Dynamics(#[from] DynamicsError),
 }
 
 impl SimulationError {

@@ -4,7 +4,10 @@
 use super::error::SimulationError;
 use super::reference::JointReference;
 use super::trajectory::TrajectorySample;
+use crate::dynamics;
+use crate::kinematics::general::{self, NewtonOptions, PlatePose};
 use crate::math::Vec3;
+use crate::robot::{Chain, ChainModel, Robot, TrackLayout};
 
 /// A feedforward force law evaluated on the reference (never on the measured state).
 ///
@@ -55,5 +58,137 @@ impl Feedforward for CartFeedforward {
         _tcp: &TrajectorySample,
     ) -> Result<Vec3, SimulationError> {
         Ok(self.mass.component_mul(&reference.qdd) + self.bias)
+    }
+}
+
+/// The paper's inverse dynamic model [Dressler2007, eqs. (11)–(14), T1–T4 fixed] evaluated on
+/// the TCP reference: $\tau = J^T(M_1\ddot q + M_2\ddot x + G)$.
+///
+/// The model assumes parallel tracks. A non-parallel chain model is projected onto parallel
+/// tracks along the mean of its directions, $\bar c = \tfrac13\sum_i c_i$ (offsets, lengths and
+/// masses kept) — exact when the directions agree, as for the nominal `ideal` robot.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PaperFeedforward {
+    model: ChainModel,
+}
+
+impl PaperFeedforward {
+    /// The paper's feedforward for `model` (projected to parallel tracks if needed).
+    ///
+    /// # Errors
+    /// [`SimulationError::InvalidConfig`] if the projected model fails validation.
+    pub fn new(model: &ChainModel) -> Result<Self, SimulationError> {
+        Ok(Self {
+            model: parallel_projection(model)?,
+        })
+    }
+
+    /// The parallel chain model used.
+    #[must_use]
+    pub fn model(&self) -> &ChainModel {
+        &self.model
+    }
+}
+
+/// `model` with every track direction replaced by the mean direction (a
+/// [`TrackLayout::Parallel`] model); `model` itself if it is already parallel.
+///
+/// # Errors
+/// [`SimulationError::InvalidConfig`] if the result fails validation (e.g. opposite directions
+/// that cancel).
+pub fn parallel_projection(model: &ChainModel) -> Result<ChainModel, SimulationError> {
+    if model.layout() == TrackLayout::Parallel {
+        return Ok(model.clone());
+    }
+    let mean = model.chains().iter().map(|c| c.direction).sum::<Vec3>() / 3.0;
+    let chains = model.chains().map(|c| Chain {
+        direction: mean,
+        ..c
+    });
+    ChainModel::new(
+        TrackLayout::Parallel,
+        chains,
+        *model.masses(),
+        model.gravity(),
+        model.assembly(),
+    )
+    .map_err(|e| SimulationError::config("feedforward", e.to_string()))
+}
+
+impl Feedforward for PaperFeedforward {
+    fn force(
+        &mut self,
+        _reference: &JointReference,
+        tcp: &TrajectorySample,
+    ) -> Result<Vec3, SimulationError> {
+        Ok(dynamics::paper::inverse_tcp(
+            &self.model,
+            &tcp.x,
+            &tcp.xd,
+            &tcp.xdd,
+        )?)
+    }
+}
+
+/// The non-parallel point-mass model (each cart on its own direction $c_i$, constant plate
+/// orientation) evaluated on the TCP reference.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NonparallelFeedforward(pub ChainModel);
+
+impl Feedforward for NonparallelFeedforward {
+    fn force(
+        &mut self,
+        _reference: &JointReference,
+        tcp: &TrajectorySample,
+    ) -> Result<Vec3, SimulationError> {
+        Ok(dynamics::nonparallel::inverse_tcp(
+            &self.0, &tcp.x, &tcp.xd, &tcp.xdd,
+        )?)
+    }
+}
+
+/// The general model's exact inverse dynamics $\tau = M\ddot q + h - Q_g$ evaluated on the cart
+/// reference, with the plate pose from its forward kinematics at $q_{ref}$ (warm-started from
+/// the previous call, or from the reference's pose).
+#[derive(Clone, Debug, PartialEq)]
+pub struct GeneralFeedforward {
+    /// The robot the controller believes in.
+    pub robot: Robot,
+    /// The last plate pose (warm start).
+    pub last_pose: Option<PlatePose>,
+}
+
+impl GeneralFeedforward {
+    /// The general-model feedforward of `robot`.
+    #[must_use]
+    pub fn new(robot: Robot) -> Self {
+        Self {
+            robot,
+            last_pose: None,
+        }
+    }
+}
+
+impl Feedforward for GeneralFeedforward {
+    fn force(
+        &mut self,
+        reference: &JointReference,
+        _tcp: &TrajectorySample,
+    ) -> Result<Vec3, SimulationError> {
+        let guess = self.last_pose.or(reference.pose);
+        let sol = general::forward(
+            &self.robot,
+            &reference.q,
+            guess.as_ref(),
+            &NewtonOptions::default(),
+        )?;
+        self.last_pose = Some(sol.pose);
+        Ok(dynamics::general::inverse(
+            &self.robot,
+            &reference.q,
+            &reference.qd,
+            &reference.qdd,
+            &sol.pose,
+        )?)
     }
 }

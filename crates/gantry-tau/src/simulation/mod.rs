@@ -7,14 +7,25 @@
 //!   sampled at the control rate ([`trajectory::sample`]);
 //! - [`reference`]: $q_{ref}, \dot q_{ref}, \ddot q_{ref}$ by the IK of a [`ReferenceModel`],
 //!   checked sample by sample ([`reference::generate`]);
-//! - [`feedforward`]: trait [`Feedforward`];
+//! - [`feedforward`]: trait [`Feedforward`]; the paper's, the non-parallel and the general
+//!   model ([`PaperFeedforward`], [`NonparallelFeedforward`], [`GeneralFeedforward`]);
 //! - [`controller`]: trait [`Controller`] and the per-cart [`Pid`];
-//! - [`plant`]: trait [`Plant`], the test plant [`CartPlant`], RK4 ([`plant::integrate`]);
+//! - [`plant`]: trait [`Plant`], the general-model plant [`GeneralPlant`], the test plant
+//!   [`CartPlant`], RK4 ([`plant::integrate`]);
 //! - [`run`](mod@run): the loop ([`run()`]) with divergence detection;
-//! - [`log`]: the time series and its [`Summary`].
+//! - [`log`]: the time series and its [`Summary`];
+//! - [`experiment`]: everything in one call, [`simulate`] with a [`SimulationConfig`] whose
+//!   defaults are the paper's experiment.
+//!
+//! ```no_run
+//! use gantry_tau::simulation::{simulate, SimulationConfig};
+//! let result = simulate(&SimulationConfig::default()).unwrap();
+//! println!("PID force after 5 s: max {:.1} N", result.summary.pid_force_max_overall);
+//! ```
 
 pub mod controller;
 pub mod error;
+pub mod experiment;
 pub mod feedforward;
 pub mod log;
 pub mod plant;
@@ -24,9 +35,13 @@ pub mod trajectory;
 
 pub use controller::{Controller, Pid, PidGains};
 pub use error::{DivergenceReason, SampleFault, SimulationError};
-pub use feedforward::{CartFeedforward, Feedforward, NoFeedforward};
+pub use experiment::{FeedforwardModel, SimulationConfig, simulate};
+pub use feedforward::{
+    CartFeedforward, Feedforward, GeneralFeedforward, NoFeedforward, NonparallelFeedforward,
+    PaperFeedforward,
+};
 pub use log::{LogSample, SimulationLog, Summary};
-pub use plant::{CartPlant, CartState, Plant};
+pub use plant::{CartPlant, CartState, GeneralPlant, Plant};
 pub use reference::{CheckOptions, JointReference, ReferenceModel};
 pub use run::{DivergenceLimits, RunOptions, SimulationResult, run};
 pub use trajectory::{

@@ -2,7 +2,10 @@
 //! zero-order-held force.
 
 use super::error::SimulationError;
+use crate::dynamics::{self, Friction};
+use crate::kinematics::general::{self, NewtonOptions, PlatePose};
 use crate::math::Vec3;
+use crate::robot::Robot;
 
 /// The cart state: positions and velocities.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -143,4 +146,65 @@ pub fn integrate(
         s = rk4_step(plant, t + j as f64 * h, &s, tau, h)?;
     }
     Ok(s)
+}
+
+/// The general model of a "true" robot as the plant [Dressler2007, Sec. II-D]:
+/// $M(q)\ddot q + h(q,\dot q) + f(\dot q) = \tau + Q_g(q)$ with the plate pose from the forward
+/// kinematics, warm-started from the last evaluation (the previous RK4 stage), so each
+/// evaluation needs 1–2 Newton iterations.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GeneralPlant {
+    /// The simulated robot.
+    pub robot: Robot,
+    /// Cart friction $f(\dot q)$ (default off).
+    pub friction: Friction,
+    /// Plate pose of the last evaluation (the next warm start); `None` for a cold start.
+    pub last_pose: Option<PlatePose>,
+    /// Stopping rule of the forward kinematics.
+    pub newton: NewtonOptions,
+}
+
+impl GeneralPlant {
+    /// The plant of `robot` with `friction`, cold-started.
+    #[must_use]
+    pub fn new(robot: Robot, friction: Friction) -> Self {
+        Self {
+            robot,
+            friction,
+            last_pose: None,
+            newton: NewtonOptions::default(),
+        }
+    }
+}
+
+impl Plant for GeneralPlant {
+    fn acceleration(
+        &mut self,
+        _t: f64,
+        q: &Vec3,
+        qd: &Vec3,
+        tau: &Vec3,
+    ) -> Result<Vec3, SimulationError> {
+        let net = self.friction.apply(tau, qd);
+        let (qdd, sol) = dynamics::general::forward_with_fk(
+            &self.robot,
+            q,
+            qd,
+            &net,
+            self.last_pose.as_ref(),
+            &self.newton,
+        )?;
+        self.last_pose = Some(sol.pose);
+        Ok(qdd)
+    }
+
+    fn tcp(&mut self, q: &Vec3) -> Result<Vec3, SimulationError> {
+        let sol = general::forward(&self.robot, q, self.last_pose.as_ref(), &self.newton)?;
+        self.last_pose = Some(sol.pose);
+        Ok(sol.pose.tcp(&self.robot))
+    }
+
+    fn strokes(&self) -> [[f64; 2]; 3] {
+        std::array::from_fn(|i| self.robot.tracks()[i].stroke)
+    }
 }

@@ -1,0 +1,115 @@
+//! The whole experiment in one call: [`SimulationConfig`] (defaults = the paper's helix
+//! experiment [Dressler2007, Sec. III-B]) and [`simulate`].
+
+use super::controller::{Pid, PidGains};
+use super::error::SimulationError;
+use super::feedforward::{
+    Feedforward, GeneralFeedforward, NoFeedforward, NonparallelFeedforward, PaperFeedforward,
+};
+use super::plant::GeneralPlant;
+use super::reference::{self, CheckOptions, ReferenceModel};
+use super::run::{RunOptions, SimulationResult, run};
+use super::trajectory::{self, TrajectorySpec};
+use crate::dynamics::Friction;
+use crate::robot::{ChainModel, Robot, samples};
+
+/// Which inverse dynamic model the feedforward evaluates on the reference.
+// Built once per run; boxing would only make construction noisier.
+#[allow(clippy::large_enum_variant)]
+#[derive(Clone, Debug, PartialEq)]
+pub enum FeedforwardModel {
+    /// No feedforward (PID only).
+    None,
+    /// The paper's model, eqs. (11)–(14), of this chain model ([`PaperFeedforward`]; projected
+    /// to parallel tracks if needed).
+    Paper(ChainModel),
+    /// The non-parallel point-mass model of this chain model ([`NonparallelFeedforward`]).
+    Nonparallel(ChainModel),
+    /// The exact general model of this robot ([`GeneralFeedforward`]).
+    General(Robot),
+}
+
+/// Everything that defines a simulation run. `Default` is the paper's experiment with the
+/// nominal model: the Sec. II-D test robot as the plant, the controller built from the
+/// non-parallel chain model of the `ideal` robot (reference and the paper's feedforward), a
+/// 20 s helix, PID at 1 kHz, RK4 at 4 kHz, no friction, matched initial state.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimulationConfig {
+    /// The "true" robot simulated by its general model. Default `sec2d-test`.
+    pub plant: Robot,
+    /// Cart friction of the plant. Default off.
+    pub friction: Friction,
+    /// Kinematic model of the reference generation. Default: non-parallel chain model of
+    /// `ideal`.
+    pub reference: ReferenceModel,
+    /// Feedforward model. Default: the paper's model of the same chain model.
+    pub feedforward: FeedforwardModel,
+    /// The TCP trajectory. Default: [`super::Helix::default`] (centre (0.75, 2.3, −0.7) m,
+    /// radius 0.2 m, pitch 0.1 m, period 4 s, 20 s, 2 s smooth start).
+    pub trajectory: TrajectorySpec,
+    /// Control rate, Hz. Default 1000.
+    pub control_rate: f64,
+    /// PID gains (see [`PidGains::default`]).
+    pub gains: PidGains,
+    /// Limits of the trajectory check.
+    pub check: CheckOptions,
+    /// Sub-steps, force limit, initial offset, divergence limits, settling time (see
+    /// [`RunOptions::default`]).
+    pub run: RunOptions,
+}
+
+impl Default for SimulationConfig {
+    fn default() -> Self {
+        Self::with_model(&ChainModel::nonparallel(&samples::ideal()))
+    }
+}
+
+impl SimulationConfig {
+    /// The paper's experiment with the controller built from `model` (reference by its IK,
+    /// the paper's feedforward of it), everything else default — e.g. the calibrated
+    /// non-parallel model, as in [Dressler2007, Sec. III-B].
+    #[must_use]
+    pub fn with_model(model: &ChainModel) -> Self {
+        Self {
+            plant: samples::sec2d_test(),
+            friction: Friction::default(),
+            reference: ReferenceModel::Chain(model.clone()),
+            feedforward: FeedforwardModel::Paper(model.clone()),
+            trajectory: TrajectorySpec::default(),
+            control_rate: 1000.0,
+            gains: PidGains::default(),
+            check: CheckOptions::default(),
+            run: RunOptions::default(),
+        }
+    }
+}
+
+/// Runs the experiment of `config`: samples the trajectory at the control rate, generates and
+/// checks the reference, builds the feedforward, the PID and the general-model plant, and runs
+/// the loop ([`run()`]).
+///
+/// # Errors
+/// [`SimulationError::InvalidConfig`]; [`SimulationError::Trajectory`] naming the first
+/// untrackable sample; [`SimulationError::Feedforward`]; [`SimulationError::Diverged`] with the
+/// time.
+pub fn simulate(config: &SimulationConfig) -> Result<SimulationResult, SimulationError> {
+    config.trajectory.validate()?;
+    let samples = trajectory::sample(&config.trajectory, config.control_rate)?;
+    let refs = reference::generate(&config.reference, &samples, &config.check)?;
+    let mut ff: Box<dyn Feedforward> = match &config.feedforward {
+        FeedforwardModel::None => Box::new(NoFeedforward),
+        FeedforwardModel::Paper(m) => Box::new(PaperFeedforward::new(m)?),
+        FeedforwardModel::Nonparallel(m) => Box::new(NonparallelFeedforward(m.clone())),
+        FeedforwardModel::General(r) => Box::new(GeneralFeedforward::new(r.clone())),
+    };
+    let mut pid = Pid::new(config.gains, 1.0 / config.control_rate)?;
+    let mut plant = GeneralPlant::new(config.plant.clone(), config.friction);
+    run(
+        &mut plant,
+        &mut pid,
+        ff.as_mut(),
+        &samples,
+        &refs,
+        &config.run,
+    )
+}
