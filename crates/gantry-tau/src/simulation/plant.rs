@@ -4,7 +4,8 @@
 use super::error::SimulationError;
 use crate::dynamics::{self, Friction};
 use crate::kinematics::general::{self, NewtonOptions, PlatePose};
-use crate::math::Vec3;
+use crate::kinematics::general_diff;
+use crate::math::{Mat6x3, Vec3, exp_so3};
 use crate::robot::Robot;
 
 /// The cart state: positions and velocities.
@@ -150,18 +151,24 @@ pub fn integrate(
 
 /// The general model of a "true" robot as the plant [Dressler2007, Sec. II-D]:
 /// $M(q)\ddot q + h(q,\dot q) + f(\dot q) = \tau + Q_g(q)$ with the plate pose from the forward
-/// kinematics, warm-started from the last evaluation (the previous RK4 stage), so each
-/// evaluation needs 1–2 Newton iterations.
+/// kinematics (Newton, converged to [`GeneralPlant::newton`]'s tolerance at every evaluation).
+///
+/// Warm start: at each control sample ([`Plant::tcp`]) the plant stores the pose and the
+/// closure map $G = A^{-1}B$ (plate twist per cart velocity); every RK4 stage then starts
+/// Newton from the first-order prediction
+/// $x \approx x_0 + G_v\,\Delta q$, $R \approx \exp([G_\omega\Delta q]_\times)R_0$,
+/// $\Delta q = q - q_0$, whose error is $O(|\Delta q|^2)$, so one Newton iteration reaches the
+/// tolerance. The prediction only chooses the starting point: the result is the converged FK.
 #[derive(Clone, Debug, PartialEq)]
 pub struct GeneralPlant {
     /// The simulated robot.
     pub robot: Robot,
     /// Cart friction $f(\dot q)$ (default off).
     pub friction: Friction,
-    /// Plate pose of the last evaluation (the next warm start); `None` for a cold start.
-    pub last_pose: Option<PlatePose>,
     /// Stopping rule of the forward kinematics.
     pub newton: NewtonOptions,
+    last_pose: Option<PlatePose>,
+    anchor: Option<(Vec3, PlatePose, Mat6x3)>,
 }
 
 impl GeneralPlant {
@@ -171,8 +178,30 @@ impl GeneralPlant {
         Self {
             robot,
             friction,
-            last_pose: None,
             newton: NewtonOptions::default(),
+            last_pose: None,
+            anchor: None,
+        }
+    }
+
+    /// The plate pose of the last evaluation, if any.
+    #[must_use]
+    pub fn last_pose(&self) -> Option<&PlatePose> {
+        self.last_pose.as_ref()
+    }
+
+    /// The Newton starting point for cart positions `q`.
+    fn guess(&self, q: &Vec3) -> Option<PlatePose> {
+        match &self.anchor {
+            Some((q0, pose, g)) => {
+                let twist = g * (q - q0);
+                let w = Vec3::new(twist[3], twist[4], twist[5]);
+                Some(PlatePose {
+                    position: pose.position + Vec3::new(twist[0], twist[1], twist[2]),
+                    rotation: exp_so3(&w) * pose.rotation,
+                })
+            }
+            None => self.last_pose,
         }
     }
 }
@@ -185,13 +214,18 @@ impl Plant for GeneralPlant {
         qd: &Vec3,
         tau: &Vec3,
     ) -> Result<Vec3, SimulationError> {
-        let net = self.friction.apply(tau, qd);
+        let net = if self.friction.is_off() {
+            *tau
+        } else {
+            self.friction.apply(tau, qd)
+        };
+        let guess = self.guess(q);
         let (qdd, sol) = dynamics::general::forward_with_fk(
             &self.robot,
             q,
             qd,
             &net,
-            self.last_pose.as_ref(),
+            guess.as_ref(),
             &self.newton,
         )?;
         self.last_pose = Some(sol.pose);
@@ -199,8 +233,12 @@ impl Plant for GeneralPlant {
     }
 
     fn tcp(&mut self, q: &Vec3) -> Result<Vec3, SimulationError> {
-        let sol = general::forward(&self.robot, q, self.last_pose.as_ref(), &self.newton)?;
+        let guess = self.guess(q);
+        let sol = general::forward(&self.robot, q, guess.as_ref(), &self.newton)?;
         self.last_pose = Some(sol.pose);
+        self.anchor = general_diff::closure_system(&self.robot, q, &sol.pose)
+            .ok()
+            .map(|sys| (*q, sol.pose, sys.g));
         Ok(sol.pose.tcp(&self.robot))
     }
 

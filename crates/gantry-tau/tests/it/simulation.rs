@@ -478,3 +478,179 @@ fn log_columns_and_summary_window() {
     assert!((res.summary.pid_force_max[1] - 30.0).abs() < 0.05);
     assert!(res.summary.pid_force_max[0] < 1e-9);
 }
+
+// ---- The general-model plant (sec2d-test) and the model feedforwards ----
+
+mod general_plant {
+    use gantry_tau::dynamics::Friction;
+    use gantry_tau::math::Vec3;
+    use gantry_tau::robot::{ChainModel, samples};
+    use gantry_tau::simulation::{
+        DivergenceReason, FeedforwardModel, Helix, PidGains, ReferenceModel, RunOptions,
+        SimulationConfig, SimulationError, SimulationResult, TrajectorySpec, simulate,
+    };
+
+    /// The paper's experiment shortened to 7 s (the loop settles in < 1 s; the window
+    /// 4–7 s covers three quarters of a turn) to keep the test suite fast.
+    fn short(config: SimulationConfig) -> SimulationConfig {
+        SimulationConfig {
+            trajectory: TrajectorySpec::Helix(Helix {
+                duration: 7.0,
+                ..Helix::default()
+            }),
+            run: RunOptions {
+                settling_time: 4.0,
+                ..config.run
+            },
+            ..config
+        }
+    }
+
+    fn run(config: SimulationConfig) -> SimulationResult {
+        simulate(&short(config)).expect("the experiment runs")
+    }
+
+    fn exact() -> SimulationConfig {
+        let plant = samples::sec2d_test();
+        SimulationConfig {
+            reference: ReferenceModel::General(plant.clone()),
+            feedforward: FeedforwardModel::General(plant),
+            ..SimulationConfig::default()
+        }
+    }
+
+    /// Plant and model agree: the PID has nothing to correct but the numerical noise.
+    #[test]
+    fn general_feedforward_of_the_true_plant_leaves_only_noise() {
+        let r = run(exact());
+        let s = &r.summary;
+        // The check is 0.1 N; what is left is the O(dt²) hold error and the Newton
+        // tolerance (measured ~1e-5 N), against feedforward forces of 60–170 N.
+        assert!(s.pid_force_max_overall <= 0.1, "{s:?}");
+        assert!(s.pid_force_max_overall <= 1e-3, "{s:?}");
+        assert!(s.ff_force_max.iter().all(|f| *f > 50.0), "{s:?}");
+        // The TCP follows the reference to far below a micrometre.
+        assert!(s.tcp_error_max < 1e-8, "{s:?}");
+    }
+
+    /// The paper's model of the nominal robot on the test robot: the model error the PID must
+    /// supply is a few newtons (the tracks turned by ±1° tilt the Jacobian), well above the
+    /// exact model's noise and below the paper's 0–60 N (see the report for why).
+    #[test]
+    fn paper_feedforward_leaves_newtons_to_the_pid() {
+        let paper = run(SimulationConfig::default());
+        let s = &paper.summary;
+        assert!(
+            (1.0..10.0).contains(&s.pid_force_max_overall),
+            "PID force {s:?}"
+        );
+        // The nominal kinematics put the TCP centimetres off (carts ~2.5 m along 1°-turned
+        // tracks), while the carts follow their references to micrometres.
+        assert!((0.01..0.08).contains(&s.tcp_error_rms), "{s:?}");
+        assert!(s.cart_error_max.iter().all(|e| *e < 1e-4), "{s:?}");
+        // Better models buy less PID effort: the non-parallel model of the true robot beats the
+        // paper's (parallel-projected) model of it.
+        let true_np = ChainModel::nonparallel(&samples::sec2d_test());
+        let paper_true = run(SimulationConfig::with_model(&true_np));
+        let nonpar_true = run(SimulationConfig {
+            feedforward: FeedforwardModel::Nonparallel(true_np.clone()),
+            ..SimulationConfig::with_model(&true_np)
+        });
+        assert!(
+            nonpar_true.summary.pid_force_max_overall
+                < 0.5 * paper_true.summary.pid_force_max_overall,
+            "{:?} vs {:?}",
+            nonpar_true.summary,
+            paper_true.summary
+        );
+    }
+
+    /// A 1 mm start-up offset makes the carts oscillate at first and has decayed after the
+    /// settling time.
+    #[test]
+    fn an_initial_offset_decays() {
+        let base = run(exact());
+        let mut cfg = exact();
+        cfg.run.initial_offset = Vec3::new(1e-3, -1e-3, 1e-3);
+        let off = run(cfg);
+        assert!((off.summary.cart_error_max_total - 1e-3).abs() < 2e-4);
+        // PID effort at the start (the first 0.1 s) is of the order of kp·1 mm = 81 N.
+        let start_max = off.log.samples[..100]
+            .iter()
+            .map(|s| s.tau_pid.amax())
+            .fold(0.0, f64::max);
+        assert!(start_max > 50.0, "{start_max}");
+        // After settling the difference to the matched start is gone (transient ~e^{-120}).
+        assert!(
+            (off.summary.pid_force_max_overall - base.summary.pid_force_max_overall).abs() < 1e-3
+        );
+        assert!(off.summary.cart_error_max.iter().all(|e| *e < 1e-9));
+    }
+
+    /// Unmodelled viscous friction in the plant is supplied by the PID: after settling
+    /// $\tau_{PID} \approx b\,\dot q_{ref}$.
+    #[test]
+    fn pid_supplies_unmodelled_friction() {
+        let b = [40.0, 60.0, 80.0];
+        let mut cfg = exact();
+        cfg.friction = Friction {
+            viscous: b,
+            ..Friction::default()
+        };
+        let r = run(cfg);
+        let dt = 1e-3;
+        let mut worst = 0.0_f64;
+        for k in 4000..r.log.samples.len() - 1 {
+            let s = &r.log.samples[k];
+            // Reference velocity by central difference of the logged reference.
+            let qd = (r.log.samples[k + 1].q_ref - r.log.samples[k - 1].q_ref) / (2.0 * dt);
+            for i in 0..3 {
+                worst = worst.max((s.tau_pid[i] - b[i] * qd[i]).abs());
+            }
+        }
+        // Friction forces are up to ~27 N and vary slowly (4 s period); the PID's lag behind
+        // them (measured 0.03 N) plus the finite-difference error of q̇_ref stay below 0.1 N.
+        assert!(worst < 0.1, "worst {worst}");
+        assert!(r.summary.pid_force_max_overall > 5.0);
+    }
+
+    #[test]
+    fn divergence_on_the_general_plant_is_reported_with_its_time() {
+        let mut cfg = exact();
+        cfg.gains = PidGains {
+            kp: 1e9,
+            output_limit: 1e12,
+            ..PidGains::default()
+        };
+        cfg.run.force_limit = 1e12;
+        cfg.run.initial_offset = Vec3::new(1e-6, 0.0, 0.0);
+        let err = simulate(&short(cfg)).unwrap_err();
+        let SimulationError::Diverged { time, reason } = err else {
+            panic!("expected divergence, got {err:?}");
+        };
+        assert!(time > 0.0 && time < 1.0, "{time}");
+        assert!(matches!(
+            reason,
+            DivergenceReason::TrackingError { .. }
+                | DivergenceReason::NonFinite
+                | DivergenceReason::Plant { .. }
+        ));
+    }
+
+    #[test]
+    fn an_unreachable_helix_is_rejected_before_running() {
+        let cfg = SimulationConfig {
+            trajectory: TrajectorySpec::Helix(Helix {
+                radius: 1.5,
+                ..Helix::default()
+            }),
+            ..SimulationConfig::default()
+        };
+        let err = simulate(&cfg).unwrap_err();
+        assert!(
+            matches!(err, SimulationError::Trajectory { index, .. } if index > 0),
+            "{err:?}"
+        );
+        assert!(err.to_string().contains("t = "), "{err}");
+    }
+}
