@@ -1,1 +1,34 @@
-//! calibration (filled in by its issue).
+//! Kinematic calibration from laser-tracker measurements [Dressler2007, Sec. III-A].
+//!
+//! The pipeline: [`data`] (measurements and their CSV format) → [`campaign`] (synthetic
+//! campaigns from a "true" robot) → [`per_chain`] (closure-residual least squares per chain,
+//! eq. (15) with T5 fixed, for the parallel and the non-parallel model, solved by [`lm`]) or
+//! [`explicit`] (the TCP residual of the forward kinematics over all chains) → [`report`]
+//! (Table I layout, costs, identifiability) → [`validation`] (FK against measured TCPs, Fig. 5).
+//! The calibrated [`crate::robot::ChainModel`] becomes a robot file through
+//! [`crate::robot::ChainModel::to_robot`]. See `docs/calibration.md`.
+
+pub mod campaign;
+pub mod data;
+pub mod explicit;
+pub mod frame;
+pub mod identify;
+pub mod lm;
+pub mod per_chain;
+pub mod registration;
+pub mod report;
+pub mod validation;
+
+pub use campaign::{
+    Campaign, CampaignError, CampaignOptions, Noise, TrueRobotErrors, generate, perturb,
+};
+pub use data::{DataError, Measurement, MeasurementSet, parse_csv, to_csv};
+pub use explicit::{ExplicitCalibration, calibrate_explicit};
+pub use frame::TrackerFrame;
+pub use lm::{LeastSquaresProblem, LmOptions, LmReport, Termination};
+pub use per_chain::{
+    CalibrationError, CalibrationOptions, ModelCalibration, ParallelDirection, ScaleMode,
+    calibrate_both, calibrate_nonparallel, calibrate_parallel,
+};
+pub use report::{CalibrationReport, ChainReport, FrameReport};
+pub use validation::{ErrorStats, Split, Validation, split, validate, validate_robot};

@@ -1,0 +1,86 @@
+//! The measurement (laser-tracker) frame relative to the robot frame.
+
+use serde::Serialize;
+
+use crate::error::ModelError;
+use crate::math::{Mat3, Rot3, Vec3};
+use crate::robot::{Robot, RobotParams};
+
+/// A rigid transform from the robot frame to the tracker frame: $x_T = R\,x_R + t$.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct TrackerFrame {
+    /// $R$ = `tracker_from_robot`.
+    pub rotation: Rot3,
+    /// $t$: the robot-frame origin in tracker coordinates, m.
+    pub translation: Vec3,
+}
+
+impl Default for TrackerFrame {
+    /// The identity (the tracker frame is the robot frame).
+    fn default() -> Self {
+        Self {
+            rotation: Rot3::identity(),
+            translation: Vec3::zeros(),
+        }
+    }
+}
+
+impl TrackerFrame {
+    /// $R = R_z(\psi)\,R_y(-\epsilon)\,R_x(\phi)$: the robot's $x$ axis appears in the tracker frame
+    /// at yaw $\psi$ and elevation $\epsilon$ (both in degrees), rolled by $\phi$ degrees about it.
+    #[must_use]
+    pub fn from_angles_deg(yaw: f64, elevation: f64, roll: f64, translation: Vec3) -> Self {
+        Self {
+            rotation: Rot3::from_euler_angles(
+                roll.to_radians(),
+                -elevation.to_radians(),
+                yaw.to_radians(),
+            ),
+            translation,
+        }
+    }
+
+    /// The paper-like default of the synthetic campaigns: yaw 1.6°, elevation 0.05°, roll 0.02°,
+    /// offset (2.0, −0.5, 0.3) m (Table I's directions share a yaw of ~1.6°).
+    #[must_use]
+    pub fn paper_like() -> Self {
+        Self::from_angles_deg(1.6, 0.05, 0.02, Vec3::new(2.0, -0.5, 0.3))
+    }
+
+    /// A point, robot frame → tracker frame.
+    #[must_use]
+    pub fn point(&self, x: &Vec3) -> Vec3 {
+        self.rotation * x + self.translation
+    }
+
+    /// The robot expressed in the tracker frame: track origins are mapped as points; track
+    /// directions, cart joints, gravity and — so that the plate's orientation stays the identity
+    /// — the plate-frame vectors (plate joints, TCP, centre of mass, inertia) are rotated.
+    /// Kinematics in the new frame are the old ones mapped by [`TrackerFrame::point`].
+    ///
+    /// # Errors
+    /// [`ModelError`] if the transformed description fails validation (it does not for a valid
+    /// robot).
+    pub fn transform_robot(&self, robot: &Robot) -> Result<Robot, ModelError> {
+        let r = self.rotation;
+        let rot = |v: [f64; 3]| -> [f64; 3] { (r * Vec3::from(v)).into() };
+        let mut p: RobotParams = robot.params().clone();
+        p.gravity = rot(p.gravity);
+        for t in &mut p.tracks {
+            t.origin = self.point(&Vec3::from(t.origin)).into();
+            t.direction = rot(t.direction);
+        }
+        for l in &mut p.links {
+            l.cart_joint = rot(l.cart_joint);
+            l.plate_joint = rot(l.plate_joint);
+        }
+        p.plate.tcp = rot(p.plate.tcp);
+        p.plate.com = rot(p.plate.com);
+        if let Some(i) = p.plate.inertia {
+            let m = Mat3::from_fn(|a, b| i[a][b]);
+            let m = r.matrix() * m * r.matrix().transpose();
+            p.plate.inertia = Some(std::array::from_fn(|a| std::array::from_fn(|b| m[(a, b)])));
+        }
+        Robot::new(p)
+    }
+}
