@@ -216,7 +216,7 @@ pub(crate) fn sqrt_weights(
     }
     for (index, m) in data.iter().enumerate() {
         let finite = m.q.iter().chain(m.tcp.iter()).all(|v| v.is_finite());
-        if !finite || !(m.weight.is_finite() && m.weight > 0.0) {
+        if !(finite && m.weight.is_finite() && m.weight > 0.0) {
             return Err(CalibrationError::InvalidMeasurement { index });
         }
     }

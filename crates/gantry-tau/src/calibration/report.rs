@@ -103,7 +103,7 @@ impl CalibrationReport {
         );
         let _ = writeln!(
             s,
-            "{:>5} {:>9} {:>10} {:>10} {:>10} {:>10} {:>10} {:>10} {:>11} {:>10} {:>6} {}",
+            "{:>5} {:>9} {:>10} {:>10} {:>10} {:>10} {:>10} {:>10} {:>11} {:>10} {:>6} termination",
             "chain",
             "L_i [m]",
             "-d_x [m]",
@@ -115,7 +115,6 @@ impl CalibrationReport {
             "V_i [m^4]",
             "rms [mm]",
             "iter",
-            "termination"
         );
         for c in &self.chains {
             let _ = writeln!(

@@ -1,1 +1,352 @@
 //! Tests of `gantry_tau::calibration`.
+
+use gantry_tau::calibration::lm::LmOptions;
+use gantry_tau::calibration::validation::noise_floor_mean;
+use gantry_tau::calibration::{
+    Campaign, CampaignOptions, DataError, Measurement, MeasurementSet, Noise, ParallelDirection,
+    Split, Termination, TrackerFrame, TrueRobotErrors, calibrate_both, calibrate_explicit,
+    calibrate_nonparallel, generate, parse_csv, perturb, split, to_csv, validate,
+};
+use gantry_tau::math::Vec3;
+use gantry_tau::robot::{ChainModel, Robot, samples};
+
+const HEADER: &str = "q1,q2,q3,x,y,z\n";
+
+#[test]
+fn csv_errors_name_line_and_column() {
+    let text = format!("{HEADER}0.1,0.2,0.3,1,2,3\n0.1,0.2,0.3,1,NaN,3\n");
+    match parse_csv(&text) {
+        Err(DataError::InvalidValue { line, column, .. }) => {
+            assert_eq!(line, 3);
+            assert_eq!(column, "y");
+        }
+        other => panic!("expected InvalidValue, got {other:?}"),
+    }
+    let text = format!("{HEADER}0.1,0.2,0.3,1,2,3\n0.1,0.2,0.3,1,2,inf\n");
+    assert!(matches!(
+        parse_csv(&text),
+        Err(DataError::InvalidValue { line: 3, ref column, .. }) if column == "z"
+    ));
+    let text = format!("{HEADER}0.1,abc,0.3,1,2,3\n");
+    let e = parse_csv(&text).unwrap_err();
+    assert!(matches!(e, DataError::InvalidValue { line: 2, ref column, .. } if column == "q2"));
+    assert!(e.to_string().contains("line 2"), "{e}");
+    assert!(e.to_string().contains("q2"), "{e}");
+}
+
+#[test]
+fn csv_rejects_bad_headers_and_rows() {
+    let dup = "q1,q2,q3,x,y,z,x\n0,0,0,1,2,3,1\n";
+    assert!(
+        matches!(parse_csv(dup), Err(DataError::DuplicateColumn { ref column }) if column == "x")
+    );
+    let missing = "q1,q2,x,y,z\n0,0,1,2,3\n";
+    assert!(
+        matches!(parse_csv(missing), Err(DataError::MissingColumn { ref column }) if column == "q3")
+    );
+    let unknown = "q1,q2,q3,x,y,z,foo\n0,0,0,1,2,3,4\n";
+    assert!(matches!(
+        parse_csv(unknown),
+        Err(DataError::UnknownColumn { .. })
+    ));
+    let both = "q1,q2,q3,x,y,z,sigma,weight\n0,0,0,1,2,3,1,1\n";
+    assert_eq!(parse_csv(both), Err(DataError::ConflictingColumns));
+    let partial_orientation = "q1,q2,q3,x,y,z,rx\n0,0,0,1,2,3,0\n";
+    assert!(
+        matches!(parse_csv(partial_orientation), Err(DataError::MissingColumn { ref column }) if column == "ry")
+    );
+    let short = format!("{HEADER}0,0,0,1,2\n");
+    assert!(matches!(
+        parse_csv(&short),
+        Err(DataError::FieldCount {
+            line: 2,
+            expected: 6,
+            got: 5
+        })
+    ));
+    let neg_sigma = "q1,q2,q3,x,y,z,sigma\n0,0,0,1,2,3,-1\n";
+    assert!(
+        matches!(parse_csv(neg_sigma), Err(DataError::InvalidValue { line: 2, ref column, .. }) if column == "sigma")
+    );
+    assert_eq!(parse_csv(HEADER), Err(DataError::Empty));
+}
+
+#[test]
+fn csv_accepts_any_column_order_comments_and_sigma() {
+    let text = "# a comment\nz,y,x,q3,q2,q1,sigma\n3,2,1,0.3,0.2,0.1,0.5\n";
+    let set = parse_csv(text).unwrap();
+    let m = set.measurements[0];
+    assert_eq!(m.q, Vec3::new(0.1, 0.2, 0.3));
+    assert_eq!(m.tcp, Vec3::new(1.0, 2.0, 3.0));
+    assert_eq!(m.weight, 4.0);
+}
+
+fn lth() -> Robot {
+    samples::lth_prototype()
+}
+
+fn small_options(poses: usize, sigma: f64, seed: u64) -> CampaignOptions {
+    CampaignOptions {
+        poses,
+        layers: 4,
+        noise: Noise {
+            sigma,
+            per_metre: 0.0,
+        },
+        seed,
+        ..CampaignOptions::default()
+    }
+}
+
+/// A true robot (default errors) and a campaign measured in `tracker`.
+fn campaign(options: &CampaignOptions, tracker: &TrackerFrame) -> (Robot, Campaign) {
+    let nominal = lth();
+    let truth = perturb(&nominal, &TrueRobotErrors::default(), 7).unwrap();
+    let c = generate(&truth, &ChainModel::nonparallel(&nominal), tracker, options).unwrap();
+    (truth, c)
+}
+
+#[test]
+fn csv_round_trip_is_exact() {
+    let (_, c) = campaign(&small_options(40, 25e-6, 3), &TrackerFrame::paper_like());
+    let back = parse_csv(&to_csv(&c.measurements)).unwrap();
+    assert_eq!(back, c.measurements);
+}
+
+#[test]
+fn campaign_is_reproducible_and_seeded() {
+    let o = small_options(30, 25e-6, 5);
+    let t = TrackerFrame::paper_like();
+    let (_, a) = campaign(&o, &t);
+    let (_, b) = campaign(&o, &t);
+    assert_eq!(a, b);
+    let (_, c) = campaign(&CampaignOptions { seed: 6, ..o }, &t);
+    assert_ne!(a.measurements, c.measurements);
+    assert_eq!(a.true_tcp, c.true_tcp, "the seed changes only the noise");
+    assert_eq!(a.measurements.len(), 30);
+    assert_eq!(a.skipped, 0);
+}
+
+#[test]
+fn default_campaign_has_the_papers_layout() {
+    let opts = CampaignOptions::default();
+    let pts = gantry_tau::calibration::campaign::grid(&opts);
+    assert_eq!(pts.len(), 779);
+    let mut zs: Vec<f64> = pts.iter().map(|p| p.z).collect();
+    zs.dedup();
+    assert_eq!(zs.len(), 12, "12 layers");
+    // The same pattern on each layer.
+    assert_eq!((pts[0].x, pts[0].y), (pts[65].x, pts[65].y));
+    let (cal, val) = split(
+        &vec![Measurement::new(Vec3::zeros(), Vec3::zeros()); 779],
+        Split::Alternate,
+    );
+    assert_eq!((cal.len(), val.len()), (390, 389));
+}
+
+/// The true robot's non-parallel model in the tracker frame (exact: its clusters are
+/// parallelograms).
+fn truth_model(truth: &Robot, tracker: &TrackerFrame) -> ChainModel {
+    ChainModel::nonparallel(&tracker.transform_robot(truth).unwrap())
+}
+
+#[test]
+fn noise_free_in_family_recovers_parameters() {
+    for tracker in [TrackerFrame::default(), TrackerFrame::paper_like()] {
+        let (truth, c) = campaign(&small_options(120, 0.0, 1), &tracker);
+        let exact = truth_model(&truth, &tracker);
+        // The truth model reproduces the noise-free data (the family claim itself).
+        let v = validate(&exact, &c.measurements.measurements);
+        assert!(v.stats.max < 1e-11, "truth max error {}", v.stats.max);
+        let (cal, val) = split(&c.measurements.measurements, Split::Alternate);
+        let fit =
+            calibrate_nonparallel(&cal, &ChainModel::nonparallel(&lth()), &Default::default())
+                .unwrap();
+        assert!(fit.report.converged(), "{:?}", fit.report.chains);
+        for (got, want) in fit.model.chains().iter().zip(exact.chains()) {
+            // 1e-9: the data are exact to ~1e-13 m; the fit is well conditioned.
+            assert!((got.length - want.length).abs() < 1e-9);
+            assert!((got.offset - want.offset).norm() < 1e-9, "{got:?} {want:?}");
+            assert!((got.direction - want.direction).norm() < 1e-9);
+        }
+        let v = validate(&fit.model, &val);
+        assert!(v.stats.max < 1e-9, "validation max {}", v.stats.max);
+        assert_eq!(v.stats.failed, 0);
+    }
+}
+
+#[test]
+fn paper_like_campaign_nonparallel_reaches_the_noise_floor() {
+    let sigma = 25e-6;
+    let tracker = TrackerFrame::paper_like();
+    let opts = CampaignOptions::default();
+    let (truth, c) = campaign(&opts, &tracker);
+    let ms = &c.measurements.measurements;
+    let (cal, val) = split(ms, Split::Alternate);
+    let nominal = ChainModel::nonparallel(&lth());
+    let (np, par) = calibrate_both(
+        &cal,
+        &nominal,
+        ParallelDirection::NonparallelMean,
+        &Default::default(),
+    )
+    .unwrap();
+    assert!(np.report.converged() && par.report.converged());
+    let vn = validate(&np.model, &val).stats;
+    let vp = validate(&par.model, &val).stats;
+    // The floor: the true model's own error against the noisy validation measurements
+    // (Monte Carlo with this campaign's noise), and its expectation 2σ√(2/π).
+    let floor = validate(&truth_model(&truth, &tracker), &val).stats.mean;
+    let analytic = noise_floor_mean(sigma);
+    assert!(
+        (floor - analytic).abs() < 0.1 * analytic,
+        "{floor} vs {analytic}"
+    );
+    // 21 parameters from 390 poses add a few per cent over the floor.
+    assert!(
+        vn.mean < 1.08 * floor,
+        "nonparallel {} vs floor {floor}",
+        vn.mean
+    );
+    assert!(
+        vp.mean > 2.0 * vn.mean,
+        "parallel {} vs nonparallel {}",
+        vp.mean,
+        vn.mean
+    );
+    // Recovered directions: the truth is in the family, so compare directly.
+    let exact = truth_model(&truth, &tracker);
+    for (got, want) in np.model.chains().iter().zip(exact.chains()) {
+        let ang = got.direction.angle(&want.direction).to_degrees();
+        assert!(ang < 0.01, "direction off by {ang}°");
+    }
+    // The frame: the mean direction turned by the tracker's 1.6° yaw relative to the nominal.
+    let f = &np.report.frame;
+    assert!((f.yaw_vs_nominal_deg - 1.6).abs() < 0.15, "{f:?}");
+    // The explicit fit minimises the TCP error on the calibration set: never worse there.
+    let ex = calibrate_explicit(&cal, &np.model, &LmOptions::default()).unwrap();
+    assert!(ex.termination.converged(), "{:?}", ex.termination);
+    let per_chain_rms = validate(&np.model, &cal).stats.rms;
+    assert!(
+        ex.rms_tcp <= per_chain_rms * (1.0 + 1e-9),
+        "{} vs {per_chain_rms}",
+        ex.rms_tcp
+    );
+    let ve = validate(&ex.model, &val).stats;
+    assert!(
+        ve.mean < 1.08 * floor,
+        "explicit {} vs floor {floor}",
+        ve.mean
+    );
+}
+
+#[test]
+fn explicit_fit_recovers_noise_free_parameters() {
+    let tracker = TrackerFrame::paper_like();
+    let (truth, c) = campaign(&small_options(80, 0.0, 2), &tracker);
+    let exact = truth_model(&truth, &tracker);
+    // Start 0.5 mm / 0.05° away from the truth.
+    let start_chains = exact.chains().map(|ch| gantry_tau::robot::Chain {
+        length: ch.length + 5e-4,
+        offset: ch.offset + Vec3::new(-3e-4, 4e-4, 2e-4),
+        direction: ch.direction + Vec3::new(0.0, 8e-4, -5e-4),
+        ..ch
+    });
+    let start = ChainModel::new(
+        exact.layout(),
+        start_chains,
+        *exact.masses(),
+        exact.gravity(),
+        exact.assembly(),
+    )
+    .unwrap();
+    let ex =
+        calibrate_explicit(&c.measurements.measurements, &start, &LmOptions::default()).unwrap();
+    assert!(ex.termination.converged(), "{:?}", ex.termination);
+    for (got, want) in ex.model.chains().iter().zip(exact.chains()) {
+        assert!((got.length - want.length).abs() < 1e-9);
+        assert!((got.offset - want.offset).norm() < 1e-9);
+        assert!((got.direction - want.direction).norm() < 1e-9);
+    }
+    assert!(ex.identifiability.unidentifiable.is_empty());
+}
+
+#[test]
+fn non_convergence_is_a_report() {
+    let (_, c) = campaign(&small_options(60, 25e-6, 4), &TrackerFrame::paper_like());
+    let opts = gantry_tau::calibration::CalibrationOptions {
+        lm: LmOptions {
+            max_iterations: 1,
+            ..LmOptions::default()
+        },
+        ..Default::default()
+    };
+    let fit = calibrate_nonparallel(
+        &c.measurements.measurements,
+        &ChainModel::nonparallel(&lth()),
+        &opts,
+    )
+    .unwrap();
+    assert!(!fit.report.converged());
+    for ch in &fit.report.chains {
+        assert_eq!(ch.termination, Termination::MaxIterations);
+        assert_eq!(ch.iterations, 1);
+    }
+}
+
+#[test]
+fn too_few_or_invalid_measurements_are_errors() {
+    let nominal = ChainModel::nonparallel(&lth());
+    let few = vec![Measurement::new(Vec3::zeros(), Vec3::zeros()); 3];
+    assert!(calibrate_nonparallel(&few, &nominal, &Default::default()).is_err());
+    let mut bad = vec![Measurement::new(Vec3::zeros(), Vec3::new(0.5, 2.3, -0.7)); 20];
+    bad[4].weight = 0.0;
+    assert!(calibrate_nonparallel(&bad, &nominal, &Default::default()).is_err());
+}
+
+#[test]
+fn report_names_unidentifiable_combinations() {
+    // A degenerate campaign: one pose repeated. Nothing but the closure at that pose is
+    // determined, so most combinations of parameters are not identifiable.
+    let m = Measurement::new(Vec3::new(0.1, 0.2, 0.3), Vec3::new(0.5, 2.3, -0.7));
+    let set: Vec<Measurement> = vec![m; 20];
+    let fit =
+        calibrate_nonparallel(&set, &ChainModel::nonparallel(&lth()), &Default::default()).unwrap();
+    let id = &fit.report.chains[0].identifiability;
+    assert!(!id.unidentifiable.is_empty(), "{id:?}");
+    assert!(id.condition_number > 1e8);
+    assert!(id.std_dev.iter().any(|s| s.is_infinite()));
+}
+
+#[test]
+fn calibrated_model_becomes_a_loadable_robot_file() {
+    let (_, c) = campaign(&small_options(80, 25e-6, 8), &TrackerFrame::paper_like());
+    let nominal = lth();
+    let fit = calibrate_nonparallel(
+        &c.measurements.measurements,
+        &ChainModel::nonparallel(&nominal),
+        &Default::default(),
+    )
+    .unwrap();
+    let robot = fit.model.to_robot(&nominal, "calibrated").unwrap();
+    let reloaded = Robot::from_toml_str(&robot.to_toml_string()).unwrap();
+    let a = validate(&fit.model, &c.measurements.measurements);
+    let b = gantry_tau::calibration::validate_robot(&reloaded, &c.measurements.measurements);
+    for (x, y) in a.errors.iter().zip(&b.errors) {
+        // The general model of the rebuilt robot is the same kinematics (Newton to ~1e-14 m).
+        assert!((x.unwrap() - y.unwrap()).abs() < 1e-9);
+    }
+}
+
+#[test]
+fn stats_are_the_order_statistics() {
+    let e: Vec<Option<f64>> = (1..=21).map(|k| Some(f64::from(k))).chain([None]).collect();
+    let s = gantry_tau::calibration::validation::stats(&e);
+    assert_eq!((s.count, s.failed), (21, 1));
+    assert_eq!(s.mean, 11.0);
+    assert_eq!(s.median, 11.0);
+    assert_eq!(s.max, 21.0);
+    assert!((s.p95 - 20.0).abs() < 1e-12);
+    let set = MeasurementSet::default();
+    assert!(set.is_empty());
+}
