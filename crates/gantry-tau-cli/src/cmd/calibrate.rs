@@ -1,10 +1,314 @@
-//! `gantry-tau calibrate`.
+//! `gantry-tau calibrate`: calibrate the parallel and/or non-parallel model from measurements.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use gantry_tau::calibration::lm::LmOptions;
+use gantry_tau::calibration::{
+    CalibrationOptions, ModelCalibration, ParallelDirection, ScaleMode, Validation,
+    calibrate_explicit, calibrate_nonparallel, calibrate_parallel, split, validate,
+};
+use gantry_tau::robot::{ChainModel, Robot};
+use gantry_tau_report::{
+    Figure, Histogram, LineStyle, Panel, Series, write_figure, write_histogram,
+};
+
+use super::validate::{parse_split, read_data, stats_line, stats_mm};
+use crate::common::{RobotArg, parse_vec3};
+
+/// Which model(s) to calibrate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Which {
+    /// Parallel tracks (one common direction).
+    Parallel,
+    /// Non-parallel tracks.
+    Nonparallel,
+    /// Both (the parallel model's direction = mean of the non-parallel fit).
+    Both,
+}
 
 /// Options of `gantry-tau calibrate`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Measurement file (CSV: q1,q2,q3,x,y,z[,sigma|weight][,rx,ry,rz]).
+    #[arg(long)]
+    pub data: PathBuf,
+    /// Which model(s).
+    #[arg(long, value_enum, default_value = "both")]
+    pub model: Which,
+    /// The nominal robot: initial guess, strokes, masses, and the template of the output files.
+    #[command(flatten)]
+    pub robot: RobotArg,
+    /// Calibration/validation split: `alternate` (even rows calibrate, odd validate: the
+    /// paper), `first:F`, `every:N`, or `all` (calibrate and validate on everything).
+    #[arg(long, default_value = "alternate")]
+    pub split: String,
+    /// Non-parallel scale: `free` (explicit scale |c|) or `fixed` (nominal scale).
+    #[arg(long, default_value = "free")]
+    pub scale: String,
+    /// Common direction of the parallel model `X,Y,Z` (measurement frame); default: the mean
+    /// of the non-parallel fit (or of the registered nominal model with `--model parallel`).
+    #[arg(long, allow_hyphen_values = true)]
+    pub parallel_direction: Option<String>,
+    /// Also refine each model by the explicit TCP-residual fit and report it.
+    #[arg(long)]
+    pub explicit: bool,
+    /// Maximum Levenberg–Marquardt iterations.
+    #[arg(long, default_value_t = 100)]
+    pub max_iterations: usize,
+    /// Output robot file. With `--model both`, `<stem>-nonparallel.toml` and
+    /// `<stem>-parallel.toml` next to it.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Write the Fig. 5 plot (error per validation pose) and a histogram (SVG + PNG) here.
+    #[arg(long)]
+    pub plots: Option<PathBuf>,
+    /// Print JSON (keys `parallel`, `nonparallel`; validation in mm) instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+struct Result1 {
+    key: &'static str,
+    cal: ModelCalibration,
+    validation: Validation,
+    explicit: Option<(gantry_tau::calibration::ExplicitCalibration, Validation)>,
+    file: Option<PathBuf>,
+}
+
+fn out_path(out: &Path, key: &str, both: bool) -> PathBuf {
+    if !both {
+        return out.to_owned();
+    }
+    let stem = out.file_stem().map_or_else(
+        || "calibrated".to_owned(),
+        |s| s.to_string_lossy().into_owned(),
+    );
+    out.with_file_name(format!("{stem}-{key}.toml"))
+}
 
 /// Runs `gantry-tau calibrate`.
-pub fn run(_args: &Args) -> anyhow::Result<()> {
-    anyhow::bail!("`gantry-tau calibrate` is not available yet")
+pub fn run(args: &Args) -> Result<()> {
+    let nominal_robot = args.robot.load()?;
+    let nominal = ChainModel::nonparallel(&nominal_robot);
+    let data = read_data(&args.data)?;
+    let (cal, val) = match parse_split(&args.split)? {
+        None => (data.measurements.clone(), data.measurements.clone()),
+        Some(rule) => split(&data.measurements, rule),
+    };
+    anyhow::ensure!(!val.is_empty(), "the split leaves no validation poses");
+    let options = CalibrationOptions {
+        lm: LmOptions {
+            max_iterations: args.max_iterations,
+            ..LmOptions::default()
+        },
+        scale: match args.scale.as_str() {
+            "free" => ScaleMode::Free,
+            "fixed" => ScaleMode::Fixed,
+            s => anyhow::bail!("--scale must be `free` or `fixed`, got `{s}`"),
+        },
+        register: true,
+    };
+    let given = args
+        .parallel_direction
+        .as_deref()
+        .map(parse_vec3)
+        .transpose()
+        .context("--parallel-direction")?;
+    let mut fits: Vec<(&'static str, ModelCalibration)> = Vec::new();
+    if matches!(args.model, Which::Nonparallel | Which::Both) {
+        fits.push((
+            "nonparallel",
+            calibrate_nonparallel(&cal, &nominal, &options)?,
+        ));
+    }
+    if matches!(args.model, Which::Parallel | Which::Both) {
+        let dir = given.map_or(ParallelDirection::NonparallelMean, ParallelDirection::Given);
+        let c = match dir {
+            ParallelDirection::Given(c) => c,
+            ParallelDirection::NonparallelMean => {
+                let base = match fits.first() {
+                    Some((_, np)) => np.model.clone(),
+                    // No non-parallel fit: the mean direction of the nominal model carried into
+                    // the measurement frame by a rigid registration.
+                    None => {
+                        let reg = gantry_tau::calibration::registration::register(&cal, &nominal)
+                            .context("cannot register the nominal model to the data")?;
+                        let chains =
+                            gantry_tau::calibration::registration::transform_chains(&nominal, &reg);
+                        ChainModel::new(
+                            nominal.layout(),
+                            chains,
+                            *nominal.masses(),
+                            nominal.gravity(),
+                            nominal.assembly(),
+                        )?
+                    }
+                };
+                base.chains()
+                    .iter()
+                    .map(|c| c.direction)
+                    .sum::<gantry_tau::math::Vec3>()
+                    / 3.0
+            }
+        };
+        fits.push(("parallel", calibrate_parallel(&cal, &nominal, c, &options)?));
+    }
+    let both = fits.len() == 2;
+    let mut results = Vec::new();
+    for (key, fit) in fits {
+        let validation = validate(&fit.model, &val);
+        let explicit = if args.explicit {
+            let ex = calibrate_explicit(&cal, &fit.model, &options.lm)?;
+            let v = validate(&ex.model, &val);
+            Some((ex, v))
+        } else {
+            None
+        };
+        let file = match &args.out {
+            Some(out) => {
+                let path = out_path(out, key, both);
+                let robot = fit.model.to_robot(
+                    &nominal_robot,
+                    &format!("{}-calibrated-{key}", nominal_robot.params().name),
+                )?;
+                let text = robot.to_toml_string();
+                Robot::from_toml_str(&text).context("the calibrated robot file does not reload")?;
+                if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+                    std::fs::create_dir_all(dir)?;
+                }
+                std::fs::write(&path, text)
+                    .with_context(|| format!("writing {}", path.display()))?;
+                Some(path)
+            }
+            None => None,
+        };
+        results.push(Result1 {
+            key,
+            cal: fit,
+            validation,
+            explicit,
+            file,
+        });
+    }
+    let plots = match &args.plots {
+        Some(dir) => write_plots(dir, &results)?,
+        None => Vec::new(),
+    };
+    for r in &results {
+        if !r.cal.report.converged() {
+            eprintln!(
+                "warning: the {} fit did not converge on every chain (see termination)",
+                r.key
+            );
+        }
+    }
+    if args.json {
+        let mut out = serde_json::Map::new();
+        out.insert("data".into(), args.data.display().to_string().into());
+        out.insert("calibration_poses".into(), cal.len().into());
+        out.insert("validation_poses".into(), val.len().into());
+        out.insert("split".into(), args.split.clone().into());
+        for r in &results {
+            let mut m = serde_json::json!({
+                "parameters": r.cal.report,
+                "validation": stats_mm(&r.validation.stats),
+                "errors_mm": r.validation.errors.iter().map(|e| e.map(|e| e * 1e3)).collect::<Vec<_>>(),
+                "robot_file": r.file.as_ref().map(|p| p.display().to_string()),
+            });
+            if let Some((ex, v)) = &r.explicit {
+                m["explicit"] = serde_json::json!({
+                    "chains": ex.model.chains(),
+                    "rms_tcp_mm": ex.rms_tcp * 1e3,
+                    "iterations": ex.iterations,
+                    "termination": ex.termination,
+                    "identifiability": ex.identifiability,
+                    "validation": stats_mm(&v.stats),
+                });
+            }
+            out.insert(r.key.into(), m);
+        }
+        out.insert(
+            "plots".into(),
+            plots
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .into(),
+        );
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        println!(
+            "{}: {} calibration poses, {} validation poses (split {})",
+            args.data.display(),
+            cal.len(),
+            val.len(),
+            args.split
+        );
+        for r in &results {
+            println!();
+            print!("{}", r.cal.report.table());
+            println!("validation: {}", stats_line(&r.validation.stats));
+            if let Some((ex, v)) = &r.explicit {
+                println!(
+                    "explicit TCP-residual refit: rms {:.4} mm on the calibration poses, {:?}; validation: {}",
+                    ex.rms_tcp * 1e3,
+                    ex.termination,
+                    stats_line(&v.stats)
+                );
+            }
+            if let Some(f) = &r.file {
+                println!("wrote {}", f.display());
+            }
+        }
+        for p in &plots {
+            println!("wrote {}", p.display());
+        }
+    }
+    Ok(())
+}
+
+fn write_plots(dir: &Path, results: &[Result1]) -> Result<Vec<PathBuf>> {
+    let series = results
+        .iter()
+        .map(|r| {
+            let pts = r
+                .validation
+                .errors
+                .iter()
+                .enumerate()
+                .filter_map(|(k, e)| e.map(|e| ((k + 1) as f64, e * 1e3)))
+                .collect();
+            Series::new(format!("{} model", r.key), pts, LineStyle::Solid)
+        })
+        .collect();
+    let fig = Figure::single(Panel {
+        title: "TCP error per validation pose (Fig. 5)".into(),
+        x_label: "validation pose".into(),
+        y_label: "|FK(q) - x_measured| [mm]".into(),
+        series,
+    });
+    let mut paths = Vec::new();
+    paths.extend(write_figure(&fig, &dir.join("validation_errors"))?);
+    let hist = Histogram {
+        title: "Validation error distribution".into(),
+        x_label: "TCP error [mm]".into(),
+        groups: results
+            .iter()
+            .map(|r| {
+                (
+                    format!("{} model", r.key),
+                    r.validation
+                        .errors
+                        .iter()
+                        .flatten()
+                        .map(|e| e * 1e3)
+                        .collect(),
+                )
+            })
+            .collect(),
+        bins: 0,
+    };
+    paths.extend(write_histogram(&hist, &dir.join("validation_histogram"))?);
+    Ok(paths)
 }

@@ -1,10 +1,158 @@
-//! `gantry-tau campaign`.
+//! `gantry-tau campaign`: a synthetic laser-tracker measurement campaign.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use gantry_tau::calibration::validation::noise_floor_mean;
+use gantry_tau::calibration::{
+    CampaignOptions, Noise, TrackerFrame, TrueRobotErrors, generate, perturb, to_csv,
+};
+use gantry_tau::robot::{ChainModel, Robot};
+
+use crate::common::{RobotArg, load_robot, parse_vec3};
 
 /// Options of `gantry-tau campaign`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// The nominal robot (commands the poses; perturbed into the true robot).
+    #[command(flatten)]
+    pub robot: RobotArg,
+    /// Use this true robot (robot frame, file or sample) instead of perturbing the nominal one.
+    #[arg(long)]
+    pub true_robot: Option<String>,
+    /// Number of poses.
+    #[arg(long, default_value_t = 779)]
+    pub poses: usize,
+    /// Number of layers (constant Z), same pattern on each.
+    #[arg(long, default_value_t = 12)]
+    pub layers: usize,
+    /// Lower corner of the TCP box, robot frame, m.
+    #[arg(long, default_value = "0,2.0,-1.0", allow_hyphen_values = true)]
+    pub min: String,
+    /// Upper corner of the TCP box, robot frame, m.
+    #[arg(long, default_value = "1.5,2.6,-0.4", allow_hyphen_values = true)]
+    pub max: String,
+    /// Tracker noise σ (isotropic Gaussian), m.
+    #[arg(long, default_value_t = 25e-6)]
+    pub sigma: f64,
+    /// Distance-dependent noise: σ = sigma + sigma_per_metre · distance to the tracker.
+    #[arg(long, default_value_t = 0.0)]
+    pub sigma_per_metre: f64,
+    /// Seed of the noise.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Seed of the robot errors.
+    #[arg(long, default_value_t = 7)]
+    pub error_seed: u64,
+    /// Track misalignment σ, degrees.
+    #[arg(long, default_value_t = 0.1)]
+    pub track_misalignment_deg: f64,
+    /// Track scale error σ (relative).
+    #[arg(long, default_value_t = 2e-4)]
+    pub scale_error: f64,
+    /// Link-length error σ per cluster, m.
+    #[arg(long, default_value_t = 0.3e-3)]
+    pub length_error: f64,
+    /// Extra length error σ per individual link, m (breaks the parallelograms).
+    #[arg(long, default_value_t = 0.0)]
+    pub length_spread: f64,
+    /// Cart-joint position error σ per cluster and component, m.
+    #[arg(long, default_value_t = 0.3e-3)]
+    pub cart_joint_error: f64,
+    /// Encoder zero offset σ per track, m.
+    #[arg(long, default_value_t = 0.3e-3)]
+    pub joint_offset: f64,
+    /// Tracker frame yaw relative to the robot, degrees.
+    #[arg(long, default_value_t = 1.6, allow_hyphen_values = true)]
+    pub tracker_yaw_deg: f64,
+    /// Tracker frame elevation, degrees.
+    #[arg(long, default_value_t = 0.05, allow_hyphen_values = true)]
+    pub tracker_elevation_deg: f64,
+    /// Tracker frame roll, degrees.
+    #[arg(long, default_value_t = 0.02, allow_hyphen_values = true)]
+    pub tracker_roll_deg: f64,
+    /// Robot-frame origin in tracker coordinates, m.
+    #[arg(long, default_value = "2.0,-0.5,0.3", allow_hyphen_values = true)]
+    pub tracker_offset: String,
+    /// Record the plate orientation (rx,ry,rz columns).
+    #[arg(long)]
+    pub orientation: bool,
+    /// Output directory (measurements.csv, true_robot.toml, campaign.json).
+    #[arg(long)]
+    pub out: PathBuf,
+}
 
 /// Runs `gantry-tau campaign`.
-pub fn run(_args: &Args) -> anyhow::Result<()> {
-    anyhow::bail!("`gantry-tau campaign` is not available yet")
+pub fn run(args: &Args) -> Result<()> {
+    let nominal = args.robot.load()?;
+    let errors = TrueRobotErrors {
+        track_misalignment_deg: args.track_misalignment_deg,
+        scale: args.scale_error,
+        link_length: args.length_error,
+        link_length_spread: args.length_spread,
+        cart_joint: args.cart_joint_error,
+        joint_offset: args.joint_offset,
+    };
+    let truth = match &args.true_robot {
+        Some(spec) => load_robot(spec)?,
+        None => perturb(&nominal, &errors, args.error_seed).context("perturbing the robot")?,
+    };
+    let tracker = TrackerFrame::from_angles_deg(
+        args.tracker_yaw_deg,
+        args.tracker_elevation_deg,
+        args.tracker_roll_deg,
+        parse_vec3(&args.tracker_offset).context("--tracker-offset")?,
+    );
+    let options = CampaignOptions {
+        poses: args.poses,
+        layers: args.layers,
+        min: parse_vec3(&args.min).context("--min")?,
+        max: parse_vec3(&args.max).context("--max")?,
+        noise: Noise {
+            sigma: args.sigma,
+            per_metre: args.sigma_per_metre,
+        },
+        seed: args.seed,
+        record_orientation: args.orientation,
+    };
+    let campaign = generate(
+        &truth,
+        &ChainModel::nonparallel(&nominal),
+        &tracker,
+        &options,
+    )?;
+    let truth_tracker = tracker
+        .transform_robot(&truth)
+        .context("expressing the true robot in the tracker frame")?;
+    let toml = truth_tracker.to_toml_string();
+    Robot::from_toml_str(&toml).context("the true robot file does not reload")?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    let csv_path = args.out.join("measurements.csv");
+    let robot_path = args.out.join("true_robot.toml");
+    let json_path = args.out.join("campaign.json");
+    std::fs::write(&csv_path, to_csv(&campaign.measurements))
+        .with_context(|| format!("writing {}", csv_path.display()))?;
+    std::fs::write(&robot_path, toml)
+        .with_context(|| format!("writing {}", robot_path.display()))?;
+    let info = serde_json::json!({
+        "nominal": nominal.params().name,
+        "true_robot_file": "true_robot.toml (the true robot expressed in the tracker frame)",
+        "errors": errors,
+        "error_seed": args.error_seed,
+        "tracker_frame": tracker,
+        "options": options,
+        "poses": campaign.measurements.len(),
+        "skipped": campaign.skipped,
+        "noise_floor_mean_mm": noise_floor_mean(args.sigma) * 1e3,
+    });
+    gantry_tau_report::write_json(&json_path, &info)?;
+    println!(
+        "wrote {} poses ({} skipped) to {}, the true robot (tracker frame) to {}",
+        campaign.measurements.len(),
+        campaign.skipped,
+        csv_path.display(),
+        robot_path.display()
+    );
+    Ok(())
 }
