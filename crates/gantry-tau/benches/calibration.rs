@@ -1,3 +1,54 @@
-//! Benchmarks of `gantry_tau::calibration` (criterion).
+//! Benchmarks of `gantry_tau::calibration` (criterion): calibrating both models on the 390
+//! calibration poses of the default paper-like campaign (target ≤ 20 ms in total).
 
-fn main() {}
+use criterion::{Criterion, criterion_group, criterion_main};
+use gantry_tau::calibration::lm::LmOptions;
+use gantry_tau::calibration::{
+    CampaignOptions, ParallelDirection, Split, TrackerFrame, TrueRobotErrors, calibrate_both,
+    calibrate_explicit, generate, perturb, split, validate,
+};
+use gantry_tau::robot::{ChainModel, samples};
+
+fn bench(c: &mut Criterion) {
+    let nominal = samples::lth_prototype();
+    let truth = perturb(&nominal, &TrueRobotErrors::default(), 7).expect("valid errors");
+    let model = ChainModel::nonparallel(&nominal);
+    let campaign = generate(
+        &truth,
+        &model,
+        &TrackerFrame::paper_like(),
+        &CampaignOptions::default(),
+    )
+    .expect("reachable grid");
+    let (cal, val) = split(&campaign.measurements.measurements, Split::Alternate);
+    assert_eq!(cal.len(), 390);
+    let opts = Default::default();
+    c.bench_function("calibrate_both_390_poses", |b| {
+        b.iter(|| {
+            calibrate_both(&cal, &model, ParallelDirection::NonparallelMean, &opts)
+                .expect("calibration runs")
+        });
+    });
+    let (np, _) = calibrate_both(&cal, &model, ParallelDirection::NonparallelMean, &opts)
+        .expect("calibration runs");
+    c.bench_function("explicit_refit_nonparallel_390_poses", |b| {
+        b.iter(|| calibrate_explicit(&cal, &np.model, &LmOptions::default()).expect("runs"));
+    });
+    c.bench_function("validate_389_poses", |b| {
+        b.iter(|| validate(&np.model, &val))
+    });
+    c.bench_function("campaign_779_poses", |b| {
+        b.iter(|| {
+            generate(
+                &truth,
+                &model,
+                &TrackerFrame::paper_like(),
+                &CampaignOptions::default(),
+            )
+            .expect("reachable grid")
+        });
+    });
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -206,3 +206,62 @@ pub fn calibrate_explicit(
         identifiability,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robot::samples;
+
+    #[test]
+    fn jacobian_matches_finite_differences() {
+        let model = ChainModel::nonparallel(&samples::lth_prototype());
+        let data: Vec<Measurement> = [
+            Vec3::new(0.2, 2.1, -0.5),
+            Vec3::new(1.3, 2.5, -0.9),
+            Vec3::new(0.7, 2.3, -0.6),
+        ]
+        .iter()
+        .map(|x| {
+            let q = chain::inverse(&model, x).unwrap();
+            Measurement::new(q, x + Vec3::new(1e-4, -2e-4, 3e-4))
+        })
+        .collect();
+        for free_c in [true, false] {
+            let pr = Explicit {
+                data: &data,
+                sw: vec![1.0, 0.8, 1.2],
+                template: &model,
+                free_c,
+            };
+            let mut p = Vec::new();
+            for ch in model.chains() {
+                p.extend([ch.length, ch.offset.x, ch.offset.y, ch.offset.z]);
+                if free_c {
+                    p.extend(ch.direction.iter());
+                }
+            }
+            let p = DVector::from_vec(p);
+            let (m, n) = (pr.num_residuals(), pr.num_params());
+            let mut j = DMatrix::zeros(m, n);
+            assert!(pr.jacobian(&p, &mut j));
+            let (mut rp, mut rm) = (DVector::zeros(m), DVector::zeros(m));
+            for c in 0..n {
+                let h = 1e-6;
+                let mut pp = p.clone();
+                pp[c] += h;
+                assert!(pr.residuals(&pp, &mut rp));
+                pp[c] -= 2.0 * h;
+                assert!(pr.residuals(&pp, &mut rm));
+                for k in 0..m {
+                    let fd = (rp[k] - rm[k]) / (2.0 * h);
+                    // O(h²) truncation and ~1e-16/h round-off of the FK.
+                    assert!(
+                        (fd - j[(k, c)]).abs() < 1e-6 * (1.0 + fd.abs()),
+                        "col {c}: {fd} vs {}",
+                        j[(k, c)]
+                    );
+                }
+            }
+        }
+    }
+}

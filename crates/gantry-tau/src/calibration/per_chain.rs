@@ -437,3 +437,73 @@ pub fn calibrate_both(
     let p = calibrate_parallel(data, nominal, c, options)?;
     Ok((np, p))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Central differences of the residuals against the analytic Jacobian.
+    fn check(problem: &ChainProblem, p: &[f64]) {
+        let p = DVector::from_column_slice(p);
+        let (m, n) = (problem.num_residuals(), problem.num_params());
+        let mut j = DMatrix::zeros(m, n);
+        assert!(problem.jacobian(&p, &mut j));
+        let (mut rp, mut rm) = (DVector::zeros(m), DVector::zeros(m));
+        for c in 0..n {
+            let h = 1e-6;
+            let mut pp = p.clone();
+            pp[c] += h;
+            problem.residuals(&pp, &mut rp);
+            pp[c] -= 2.0 * h;
+            problem.residuals(&pp, &mut rm);
+            for k in 0..m {
+                let fd = (rp[k] - rm[k]) / (2.0 * h);
+                // Central differences: O(h²) ≈ 1e-12 relative, plus round-off ~1e-16/h.
+                assert!(
+                    (fd - j[(k, c)]).abs() < 1e-7 * (1.0 + fd.abs()),
+                    "col {c}: {fd} vs {}",
+                    j[(k, c)]
+                );
+            }
+        }
+    }
+
+    fn problem(kind: Kind) -> ChainProblem {
+        ChainProblem {
+            q: vec![0.3, 1.1, -0.4, 2.0],
+            x: vec![
+                Vec3::new(0.2, 2.1, -0.5),
+                Vec3::new(1.3, 2.5, -0.9),
+                Vec3::new(0.7, 2.3, -0.6),
+                Vec3::new(1.0, 2.0, -0.8),
+            ],
+            sw: vec![1.0, 0.7, 1.3, 0.9],
+            kind,
+        }
+    }
+
+    #[test]
+    fn jacobians_match_finite_differences() {
+        let e = basis(&Vec3::new(0.99, -0.03, 0.01));
+        check(
+            &problem(Kind::Nonparallel {
+                basis: e,
+                scale: None,
+            }),
+            &[2.06, -1.8, 3.7, 0.1, 0.02, -0.01, 1.0002],
+        );
+        check(
+            &problem(Kind::Nonparallel {
+                basis: e,
+                scale: Some(0.9998),
+            }),
+            &[2.06, -1.8, 3.7, 0.1, -0.03, 0.02],
+        );
+        check(
+            &problem(Kind::Parallel {
+                c: Vec3::new(1.0, 0.01, 0.0),
+            }),
+            &[2.06, -1.8, 3.7, 0.1],
+        );
+    }
+}
