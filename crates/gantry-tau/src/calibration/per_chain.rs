@@ -135,7 +135,7 @@ impl ChainProblem {
             Kind::Parallel { c } => (l, a, c, [Vec3::zeros(); 3]),
             Kind::Nonparallel { basis: e, scale } => {
                 let (th, ph) = (p[4], p[5]);
-                let s = scale.unwrap_or(p[6]);
+                let s = scale.unwrap_or_else(|| p[6]);
                 let (st, ct, sp, cp) = (th.sin(), th.cos(), ph.sin(), ph.cos());
                 let u = e[0] * (cp * ct) + e[1] * (cp * st) + e[2] * sp;
                 let du_th = (e[1] * ct - e[0] * st) * cp;

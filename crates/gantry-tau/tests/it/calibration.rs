@@ -350,3 +350,71 @@ fn stats_are_the_order_statistics() {
     let set = MeasurementSet::default();
     assert!(set.is_empty());
 }
+
+#[test]
+fn fixed_scale_fits_six_parameters_and_misses_the_scale_error() {
+    let tracker = TrackerFrame::paper_like();
+    let (truth, c) = campaign(&small_options(160, 0.0, 9), &tracker);
+    let nominal = ChainModel::nonparallel(&lth());
+    let ms = &c.measurements.measurements;
+    let opts = gantry_tau::calibration::CalibrationOptions {
+        scale: gantry_tau::calibration::ScaleMode::Fixed,
+        ..Default::default()
+    };
+    let fixed = calibrate_nonparallel(ms, &nominal, &opts).unwrap();
+    assert!(fixed.report.converged());
+    for (ch, nom) in fixed.report.chains.iter().zip(nominal.chains()) {
+        assert_eq!(ch.identifiability.names.len(), 6);
+        // The scale is held at the nominal one (the registration is a rotation).
+        assert!((ch.scale - nom.direction.norm()).abs() < 1e-12);
+    }
+    // The true scales differ by ~2e-4, which a fixed scale cannot absorb on noise-free data.
+    let free = calibrate_nonparallel(ms, &nominal, &Default::default()).unwrap();
+    let exact = truth_model(&truth, &tracker);
+    let (ef, ex) = (
+        validate(&free.model, ms).stats,
+        validate(&fixed.model, ms).stats,
+    );
+    assert!(ef.max < 1e-9, "{}", ef.max);
+    assert!(ex.mean > 1e-6, "{}", ex.mean);
+    assert!(validate(&exact, ms).stats.max < 1e-11);
+}
+
+#[test]
+fn distance_dependent_noise_gives_weights() {
+    let opts = CampaignOptions {
+        noise: Noise {
+            sigma: 10e-6,
+            per_metre: 10e-6,
+        },
+        ..small_options(50, 0.0, 3)
+    };
+    let (_, c) = campaign(&opts, &TrackerFrame::paper_like());
+    for (m, (s, x)) in c
+        .measurements
+        .measurements
+        .iter()
+        .zip(c.sigma.iter().zip(&c.true_tcp))
+    {
+        assert!((s - (10e-6 + 10e-6 * x.norm())).abs() < 1e-18);
+        assert!((m.weight - (10e-6 / s).powi(2)).abs() < 1e-12);
+    }
+    let back = parse_csv(&to_csv(&c.measurements)).unwrap();
+    assert_eq!(back, c.measurements, "the weight column round-trips");
+}
+
+#[test]
+fn split_rules() {
+    let ms: Vec<Measurement> = (0..10)
+        .map(|k| Measurement::new(Vec3::new(f64::from(k), 0.0, 0.0), Vec3::zeros()))
+        .collect();
+    let (c, v) = split(&ms, Split::FirstFraction(0.7));
+    assert_eq!((c.len(), v.len()), (7, 3));
+    assert_eq!(v[0].q.x, 7.0);
+    let (c, v) = split(&ms, Split::EveryNth(3));
+    assert_eq!((c.len(), v.len()), (7, 3));
+    assert_eq!(
+        v.iter().map(|m| m.q.x).collect::<Vec<_>>(),
+        vec![2.0, 5.0, 8.0]
+    );
+}
