@@ -152,7 +152,10 @@ fn truth_model(truth: &Robot, tracker: &TrackerFrame) -> ChainModel {
 
 #[test]
 fn noise_free_in_family_recovers_parameters() {
-    for tracker in [TrackerFrame::default(), TrackerFrame::paper_like()] {
+    // Identity, the paper-like frame, and a far-off frame (the registration makes the start
+    // robust to any rigid transform).
+    let far = TrackerFrame::from_angles_deg(40.0, 5.0, 3.0, Vec3::new(5.0, -3.0, 1.0));
+    for tracker in [TrackerFrame::default(), TrackerFrame::paper_like(), far] {
         let (truth, c) = campaign(&small_options(120, 0.0, 1), &tracker);
         let exact = truth_model(&truth, &tracker);
         // The truth model reproduces the noise-free data (the family claim itself).
