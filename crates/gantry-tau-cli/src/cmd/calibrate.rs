@@ -3,6 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
+use gantry_tau::calibration::floor::{FloorOptions, FloorStats, monte_carlo};
 use gantry_tau::calibration::lm::LmOptions;
 use gantry_tau::calibration::{
     CalibrationOptions, ModelCalibration, ParallelDirection, ScaleMode, Validation,
@@ -63,6 +64,13 @@ pub struct Args {
     /// Write the Fig. 5 plot (error per validation pose) and a histogram (SVG + PNG) here.
     #[arg(long)]
     pub plots: Option<PathBuf>,
+    /// Also compute the noise floor by Monte Carlo for tracker noise σ (m): the calibrated
+    /// non-parallel model as the truth, the same poses, `--floor-trials` recalibrations.
+    #[arg(long)]
+    pub floor_sigma: Option<f64>,
+    /// Trials of the Monte Carlo noise floor.
+    #[arg(long, default_value_t = 20)]
+    pub floor_trials: usize,
     /// Print JSON (keys `parallel`, `nonparallel`; validation in mm) instead of text.
     #[arg(long)]
     pub json: bool,
@@ -191,6 +199,34 @@ pub fn run(args: &Args) -> Result<()> {
             file,
         });
     }
+    let floor = match (
+        args.floor_sigma,
+        results.iter().find(|r| r.key == "nonparallel"),
+    ) {
+        (Some(sigma), Some(np)) => {
+            anyhow::ensure!(
+                sigma.is_finite() && sigma > 0.0,
+                "--floor-sigma must be > 0"
+            );
+            let q = |s: &[gantry_tau::calibration::Measurement]| {
+                s.iter().map(|m| m.q).collect::<Vec<_>>()
+            };
+            Some(monte_carlo(
+                &np.cal.model,
+                &nominal,
+                &q(&cal),
+                &q(&val),
+                &FloorOptions {
+                    sigma,
+                    trials: args.floor_trials,
+                    seed: 1,
+                },
+                &options,
+            )?)
+        }
+        (Some(_), None) => anyhow::bail!("--floor-sigma needs the non-parallel model"),
+        (None, _) => None,
+    };
     let plots = match &args.plots {
         Some(dir) => write_plots(dir, &results)?,
         None => Vec::new(),
@@ -228,6 +264,18 @@ pub fn run(args: &Args) -> Result<()> {
             }
             out.insert(r.key.into(), m);
         }
+        if let Some(f) = &floor {
+            out.insert(
+                "noise_floor".into(),
+                serde_json::json!({
+                    "sigma_mm": f.options.sigma * 1e3,
+                    "trials": f.options.trials,
+                    "calibrated": mm(&f.calibrated),
+                    "truth": mm(&f.truth),
+                    "analytic_mean": f.analytic_mean * 1e3,
+                }),
+            );
+        }
         out.insert(
             "plots".into(),
             plots
@@ -261,11 +309,35 @@ pub fn run(args: &Args) -> Result<()> {
                 println!("wrote {}", f.display());
             }
         }
+        if let Some(f) = &floor {
+            println!();
+            println!(
+                "noise floor (Monte Carlo, {} trials, σ = {:.4} mm): calibrated non-parallel mean {:.4} mm \
+                 (median {:.4}, p95 {:.4}, max {:.4}); the truth itself {:.4} mm; analytic 2σ√(2/π) = {:.4} mm",
+                f.options.trials,
+                f.options.sigma * 1e3,
+                f.calibrated.mean * 1e3,
+                f.calibrated.median * 1e3,
+                f.calibrated.p95 * 1e3,
+                f.calibrated.max * 1e3,
+                f.truth.mean * 1e3,
+                f.analytic_mean * 1e3
+            );
+        }
         for p in &plots {
             println!("wrote {}", p.display());
         }
     }
     Ok(())
+}
+
+fn mm(s: &FloorStats) -> serde_json::Value {
+    serde_json::json!({
+        "mean": s.mean * 1e3,
+        "median": s.median * 1e3,
+        "p95": s.p95 * 1e3,
+        "max": s.max * 1e3,
+    })
 }
 
 fn write_plots(dir: &Path, results: &[Result1]) -> Result<Vec<PathBuf>> {

@@ -11,6 +11,7 @@
 pub mod campaign;
 pub mod data;
 pub mod explicit;
+pub mod floor;
 pub mod frame;
 pub mod identify;
 pub mod lm;

@@ -421,3 +421,35 @@ fn split_rules() {
         vec![2.0, 5.0, 8.0]
     );
 }
+
+#[test]
+fn monte_carlo_floor_matches_the_analytic_expectation() {
+    use gantry_tau::calibration::floor::{FloorOptions, monte_carlo};
+    let tracker = TrackerFrame::paper_like();
+    let (truth, c) = campaign(&small_options(200, 0.0, 1), &tracker);
+    let (cal, val) = split(&c.measurements.measurements, Split::Alternate);
+    let q = |s: &[Measurement]| s.iter().map(|m| m.q).collect::<Vec<_>>();
+    let opts = FloorOptions {
+        sigma: 25e-6,
+        trials: 8,
+        seed: 3,
+    };
+    let f = monte_carlo(
+        &truth_model(&truth, &tracker),
+        &ChainModel::nonparallel(&lth()),
+        &q(&cal),
+        &q(&val),
+        &opts,
+        &Default::default(),
+    )
+    .unwrap();
+    // 8 trials × 100 poses: the sample mean of a Maxwell variable (sd ≈ 0.67σ) is within ~1 %
+    // of 2σ√(2/π) (5 % is > 5 standard errors).
+    assert!(
+        (f.truth.mean - f.analytic_mean).abs() < 0.05 * f.analytic_mean,
+        "{f:?}"
+    );
+    // A fitted model is a little worse than the truth (21 parameters from 100 poses), not much.
+    assert!(f.calibrated.mean > f.truth.mean, "{f:?}");
+    assert!(f.calibrated.mean < 1.25 * f.truth.mean, "{f:?}");
+}
