@@ -453,3 +453,96 @@ fn monte_carlo_floor_matches_the_analytic_expectation() {
     assert!(f.calibrated.mean > f.truth.mean, "{f:?}");
     assert!(f.calibrated.mean < 1.25 * f.truth.mean, "{f:?}");
 }
+
+/// Rosenbrock as least squares: r = (10(y − x²), 1 − x), minimum 0 at (1, 1).
+struct Rosenbrock;
+
+impl gantry_tau::calibration::LeastSquaresProblem for Rosenbrock {
+    fn num_params(&self) -> usize {
+        2
+    }
+    fn num_residuals(&self) -> usize {
+        2
+    }
+    fn residuals(&self, p: &nalgebra::DVector<f64>, r: &mut nalgebra::DVector<f64>) -> bool {
+        r[0] = 10.0 * (p[1] - p[0] * p[0]);
+        r[1] = 1.0 - p[0];
+        true
+    }
+    fn jacobian(&self, p: &nalgebra::DVector<f64>, j: &mut nalgebra::DMatrix<f64>) -> bool {
+        j[(0, 0)] = -20.0 * p[0];
+        j[(0, 1)] = 10.0;
+        j[(1, 0)] = -1.0;
+        j[(1, 1)] = 0.0;
+        true
+    }
+}
+
+#[test]
+fn lm_solves_rosenbrock_and_reports_limits() {
+    use gantry_tau::calibration::lm::minimize;
+    let rep = minimize(&Rosenbrock, &[-1.2, 1.0], &LmOptions::default());
+    assert!(rep.termination.converged(), "{rep:?}");
+    assert!((rep.params[0] - 1.0).abs() < 1e-10 && (rep.params[1] - 1.0).abs() < 1e-10);
+    let short = minimize(
+        &Rosenbrock,
+        &[-1.2, 1.0],
+        &LmOptions {
+            max_iterations: 2,
+            ..LmOptions::default()
+        },
+    );
+    assert_eq!(short.termination, Termination::MaxIterations);
+    assert!(short.cost <= short.initial_cost);
+    let bad = minimize(&Rosenbrock, &[f64::NAN, 1.0], &LmOptions::default());
+    assert_eq!(bad.termination, Termination::NonFinite);
+    let wrong = minimize(&Rosenbrock, &[1.0], &LmOptions::default());
+    assert_eq!(wrong.termination, Termination::Underdetermined);
+}
+
+#[test]
+fn reported_standard_deviations_match_the_scatter() {
+    // 24 noisy campaigns of 100 poses from the same in-family truth: the scatter of the fitted
+    // lengths around the truth, in units of the reported standard deviation, has RMS ≈ 1.
+    let tracker = TrackerFrame::paper_like();
+    let nominal = ChainModel::nonparallel(&lth());
+    let mut z2 = 0.0;
+    let mut n = 0.0;
+    let mut exact = None;
+    for seed in 0..24 {
+        let (truth, c) = campaign(&small_options(100, 25e-6, 100 + seed), &tracker);
+        let exact = exact.get_or_insert_with(|| truth_model(&truth, &tracker));
+        let fit =
+            calibrate_nonparallel(&c.measurements.measurements, &nominal, &Default::default())
+                .unwrap();
+        for (i, ch) in fit.report.chains.iter().enumerate() {
+            let sd = ch.identifiability.std_dev[0];
+            let z = (ch.length - exact.chains()[i].length) / sd;
+            z2 += z * z;
+            n += 1.0;
+        }
+    }
+    let rms = (z2 / n).sqrt();
+    // 72 samples of a unit normal: the RMS is 1 ± ~0.08 (1σ); [0.7, 1.35] is > 3.5σ wide.
+    assert!((0.7..1.35).contains(&rms), "rms z = {rms}");
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+    #[test]
+    fn csv_round_trips_any_finite_values(
+        v in proptest::collection::vec(proptest::array::uniform6(-1e6f64..1e6), 1..20),
+        w in 1e-6f64..1e6,
+    ) {
+        let set = MeasurementSet {
+            measurements: v
+                .iter()
+                .map(|r| Measurement {
+                    weight: w,
+                    ..Measurement::new(Vec3::new(r[0], r[1], r[2]), Vec3::new(r[3], r[4], r[5]))
+                })
+                .collect(),
+        };
+        proptest::prop_assert_eq!(parse_csv(&to_csv(&set)).unwrap(), set);
+    }
+}
