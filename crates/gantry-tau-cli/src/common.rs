@@ -140,13 +140,15 @@ pub fn read_table(path: &Path) -> Result<Table> {
 
 /// Exit code for an error: 1 when the library says the computation has no answer, 2 otherwise.
 pub fn exit_code(e: &anyhow::Error) -> u8 {
-    if e.chain()
-        .any(|c| c.downcast_ref::<gantry_tau::KinematicsError>().is_some())
-    {
-        1
-    } else {
-        2
-    }
+    use gantry_tau::simulation::SimulationError;
+    let no_answer = |c: &(dyn std::error::Error + 'static)| {
+        c.downcast_ref::<gantry_tau::KinematicsError>().is_some()
+            || c.downcast_ref::<gantry_tau::dynamics::DynamicsError>()
+                .is_some()
+            || c.downcast_ref::<SimulationError>()
+                .is_some_and(|s| !matches!(s, SimulationError::InvalidConfig { .. }))
+    };
+    if e.chain().any(no_answer) { 1 } else { 2 }
 }
 
 /// Writes a numeric CSV to `path`, or to standard output when `None`.
