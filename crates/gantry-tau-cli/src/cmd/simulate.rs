@@ -219,24 +219,21 @@ fn series(
     Series::new(name, points, style)
 }
 
-/// Writes the CSV, the summary and the three figures into `dir`.
-fn write_outputs(
-    dir: &Path,
-    result: &SimulationResult,
-    summary_json: &serde_json::Value,
-) -> Result<Vec<PathBuf>> {
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    let csv = dir.join("simulation.csv");
+/// Writes the time series of `result` as CSV (columns [`COLUMNS`], SI units) to `path`.
+pub fn write_log_csv(path: &Path, result: &SimulationResult) -> Result<()> {
     let rows: Vec<Vec<f64>> = result
         .log
         .samples
         .iter()
         .map(|s| s.values().to_vec())
         .collect();
-    write_csv(&csv, &COLUMNS, &rows)?;
-    let json = dir.join("summary.json");
-    gantry_tau_report::write_json(&json, summary_json)?;
-    let mut written = vec![csv, json];
+    write_csv(path, &COLUMNS, &rows).with_context(|| format!("writing {}", path.display()))
+}
+
+/// The three figures of a run with their file stems: Fig. 7 (reference vs actual cart
+/// positions), Fig. 8 (feedforward vs PID force per cart), TCP error over time. `label` is
+/// appended to the titles (e.g. the feedforward model).
+pub fn figures(result: &SimulationResult, label: &str) -> [(Figure, &'static str); 3] {
     let cart_panels = |y_label: &str, make: &dyn Fn(usize) -> Vec<Series>| -> Vec<Panel> {
         (0..3)
             .map(|i| Panel {
@@ -247,8 +244,13 @@ fn write_outputs(
             })
             .collect()
     };
+    let suffix = if label.is_empty() {
+        String::new()
+    } else {
+        format!(" ({label})")
+    };
     let fig7 = Figure::new(
-        "Fig. 7: reference (dashed) and actual (solid) cart positions",
+        format!("Fig. 7: reference (dashed) and actual (solid) cart positions{suffix}"),
         cart_panels("q [m]", &|i| {
             vec![
                 series(result, "reference", LineStyle::Dashed, |s| s.q_ref[i]),
@@ -257,7 +259,7 @@ fn write_outputs(
         }),
     );
     let fig8 = Figure::new(
-        "Fig. 8: feedforward (solid) and PID (dashed) force per cart",
+        format!("Fig. 8: feedforward (solid) and PID (dashed) force per cart{suffix}"),
         cart_panels("force [N]", &|i| {
             vec![
                 series(result, "feedforward", LineStyle::Solid, |s| s.tau_ff[i]),
@@ -266,18 +268,35 @@ fn write_outputs(
         }),
     );
     let tcp = Figure::single(Panel {
-        title: "TCP tracking error |x_ref - x|".into(),
+        title: format!("TCP tracking error |x_ref - x|{suffix}"),
         x_label: "t [s]".into(),
         y_label: "error [mm]".into(),
         series: vec![series(result, "TCP error", LineStyle::Solid, |s| {
             s.tcp_error * 1e3
         })],
     });
-    for (fig, stem) in [
+    [
         (fig7, "fig7_cart_positions"),
         (fig8, "fig8_forces"),
         (tcp, "tcp_error"),
-    ] {
+    ]
+}
+
+/// Writes `simulation.csv`, `summary.json` and the three figures (SVG and PNG) into `dir`;
+/// returns the paths written.
+pub fn write_outputs(
+    dir: &Path,
+    result: &SimulationResult,
+    summary_json: &serde_json::Value,
+    label: &str,
+) -> Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let csv = dir.join("simulation.csv");
+    write_log_csv(&csv, result)?;
+    let json = dir.join("summary.json");
+    gantry_tau_report::write_json(&json, summary_json)?;
+    let mut written = vec![csv, json];
+    for (fig, stem) in figures(result, label) {
         written.extend(write_figure(&fig, &dir.join(stem))?);
     }
     Ok(written)
@@ -302,7 +321,8 @@ pub fn run(args: &Args) -> Result<()> {
         "summary": s,
     });
     if let Some(dir) = &args.out {
-        let written = write_outputs(dir, &result, &summary_json)?;
+        let label = format!("{:?} feedforward", args.feedforward).to_lowercase();
+        let written = write_outputs(dir, &result, &summary_json, &label)?;
         if !args.json {
             for p in written {
                 println!("wrote {}", p.display());
