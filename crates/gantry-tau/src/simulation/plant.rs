@@ -167,11 +167,16 @@ pub struct GeneralPlant {
     pub friction: Friction,
     /// Stopping rule of the forward kinematics.
     pub newton: NewtonOptions,
-    last_pose: Option<PlatePose>,
+    last: Option<(Vec3, PlatePose)>,
     anchor: Option<(Vec3, PlatePose, Mat6x3)>,
 }
 
 impl GeneralPlant {
+    /// Largest cart displacement from the last control sample for which the first-order
+    /// prediction is used as the Newton start, m (a control period moves the carts < 1 mm;
+    /// farther away, e.g. when the plant is reused for another run, FK starts cold).
+    pub const PREDICTION_RANGE: f64 = 0.01;
+
     /// The plant of `robot` with `friction`, cold-started.
     #[must_use]
     pub fn new(robot: Robot, friction: Friction) -> Self {
@@ -179,7 +184,7 @@ impl GeneralPlant {
             robot,
             friction,
             newton: NewtonOptions::default(),
-            last_pose: None,
+            last: None,
             anchor: None,
         }
     }
@@ -187,13 +192,15 @@ impl GeneralPlant {
     /// The plate pose of the last evaluation, if any.
     #[must_use]
     pub fn last_pose(&self) -> Option<&PlatePose> {
-        self.last_pose.as_ref()
+        self.last.as_ref().map(|(_, p)| p)
     }
 
-    /// The Newton starting point for cart positions `q`.
+    /// The Newton starting point for cart positions `q`: the prediction from the anchor when
+    /// `q` is within [`GeneralPlant::PREDICTION_RANGE`] of it, else the last pose if that is
+    /// as close, else `None` (a cold start).
     fn guess(&self, q: &Vec3) -> Option<PlatePose> {
         match &self.anchor {
-            Some((q0, pose, g)) => {
+            Some((q0, pose, g)) if (q - q0).amax() <= Self::PREDICTION_RANGE => {
                 let twist = g * (q - q0);
                 let w = Vec3::new(twist[3], twist[4], twist[5]);
                 Some(PlatePose {
@@ -201,7 +208,10 @@ impl GeneralPlant {
                     rotation: exp_so3(&w) * pose.rotation,
                 })
             }
-            None => self.last_pose,
+            _ => self
+                .last
+                .filter(|(q1, _)| (q - q1).amax() <= Self::PREDICTION_RANGE)
+                .map(|(_, p)| p),
         }
     }
 }
@@ -228,14 +238,14 @@ impl Plant for GeneralPlant {
             guess.as_ref(),
             &self.newton,
         )?;
-        self.last_pose = Some(sol.pose);
+        self.last = Some((*q, sol.pose));
         Ok(qdd)
     }
 
     fn tcp(&mut self, q: &Vec3) -> Result<Vec3, SimulationError> {
         let guess = self.guess(q);
         let sol = general::forward(&self.robot, q, guess.as_ref(), &self.newton)?;
-        self.last_pose = Some(sol.pose);
+        self.last = Some((*q, sol.pose));
         self.anchor = general_diff::closure_system(&self.robot, q, &sol.pose)
             .ok()
             .map(|sys| (*q, sol.pose, sys.g));

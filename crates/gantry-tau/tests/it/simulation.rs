@@ -653,4 +653,44 @@ mod general_plant {
         );
         assert!(err.to_string().contains("t = "), "{err}");
     }
+
+    /// The plant's warm start only picks Newton's starting point: a plant reused from another
+    /// run (far away) gives the same trajectory as a fresh one.
+    #[test]
+    fn warm_start_does_not_change_the_result() {
+        use gantry_tau::simulation::reference::generate;
+        use gantry_tau::simulation::trajectory::sample;
+        use gantry_tau::simulation::{GeneralFeedforward, GeneralPlant, Pid, run as run_loop};
+        let robot = samples::sec2d_test();
+        let reference_model = ReferenceModel::General(robot.clone());
+        let helix = |x: f64| Helix {
+            centre: Vec3::new(x, 2.3, -0.7),
+            duration: 1.0,
+            ramp: 0.5,
+            ..Helix::default()
+        };
+        let go = |plant: &mut GeneralPlant, x: f64| {
+            let s = sample(&helix(x), 1000.0).unwrap();
+            let r = generate(&reference_model, &s, &Default::default()).unwrap();
+            let mut pid = Pid::new(PidGains::default(), 1e-3).unwrap();
+            let mut ff = GeneralFeedforward::new(robot.clone());
+            let options = RunOptions {
+                initial_offset: Vec3::new(1e-3, 0.0, -1e-3),
+                ..RunOptions::default()
+            };
+            run_loop(plant, &mut pid, &mut ff, &s, &r, &options).unwrap()
+        };
+        let mut reused = GeneralPlant::new(robot.clone(), Friction::default());
+        go(&mut reused, 0.4);
+        let a = go(&mut reused, 1.1);
+        let b = go(
+            &mut GeneralPlant::new(robot.clone(), Friction::default()),
+            1.1,
+        );
+        for (x, y) in a.log.samples.iter().zip(&b.log.samples) {
+            // Both converge Newton to 1e-13 m² from different starts: positions agree to
+            // round-off amplified over 1000 steps.
+            assert!((x.q - y.q).amax() < 1e-12, "{} vs {}", x.q, y.q);
+        }
+    }
 }
