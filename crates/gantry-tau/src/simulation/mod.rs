@@ -5,7 +5,7 @@
 //! The building blocks, in the order of the loop:
 //! - [`trajectory`]: [`Helix`] (the paper's experiment), [`PointToPoint`], [`StraightLine`],
 //!   sampled at the control rate ([`trajectory::sample`]);
-//! - [`reference`]: $q_{ref}, \dot q_{ref}, \ddot q_{ref}$ by the IK of a [`ReferenceModel`],
+//! - [`reference`](mod@reference): $q_{ref}, \dot q_{ref}, \ddot q_{ref}$ by the IK of a [`ReferenceModel`],
 //!   checked sample by sample ([`reference::generate`]);
 //! - [`feedforward`]: trait [`Feedforward`]; the paper's, the non-parallel and the general
 //!   model ([`PaperFeedforward`], [`NonparallelFeedforward`], [`GeneralFeedforward`]);

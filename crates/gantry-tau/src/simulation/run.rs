@@ -162,7 +162,7 @@ fn validate(
     Ok(())
 }
 
-/// Runs the loop of Fig. 6 [Dressler2007] over the samples: at each $t_k$ the controller sees
+/// Runs the loop of [Dressler2007, Fig. 6] over the samples: at each $t_k$ the controller sees
 /// the plant's $q_k, \dot q_k$, the force $\tau_k = \mathrm{sat}(\tau_{ff,k} + \tau_{PID,k})$ is
 /// held over $[t_k, t_{k+1}]$ and the plant is integrated by
 /// [`RunOptions::substeps`] RK4 steps. The plant starts at the first reference plus

@@ -3,7 +3,7 @@
 //! and constant-speed straight lines.
 //!
 //! Smooth starts use the quintic ("smootherstep") ramp $s(u) = 10u^3 - 15u^4 + 6u^5$,
-//! $u\in[0,1]$, with $s(0)=0$, $s(1)=1$ and $s'$, $s''$ zero at both ends, so position, velocity,
+//! $0 \le u \le 1$, with $s(0)=0$, $s(1)=1$ and $s'$, $s''$ zero at both ends, so position, velocity,
 //! acceleration and jerk are continuous.
 
 use serde::{Deserialize, Serialize};
@@ -28,7 +28,8 @@ pub struct TrajectorySample {
 pub trait Trajectory {
     /// The duration $T$, s.
     fn duration(&self) -> f64;
-    /// Position, velocity and acceleration at time `t` (s), clamped to $[0, T]$ by the caller.
+    /// Position, velocity and acceleration at time `t` (s), $0 \le t \le T$ (outside, the
+    /// formulas are continued and stay finite).
     fn at(&self, t: f64) -> TrajectorySample;
 }
 
@@ -50,7 +51,7 @@ pub fn smootherstep(u: f64) -> [f64; 3] {
     ]
 }
 
-/// $\int_0^u s(v)\,dv = \tfrac52 u^4 - 3u^5 + u^6$ for $u\in[0,1]$, continued linearly
+/// $\int_0^u s(v)\,dv = \tfrac52 u^4 - 3u^5 + u^6$ for $0 \le u \le 1$, continued linearly
 /// ($\tfrac12 + (u-1)$) beyond 1.
 fn smootherstep_integral(u: f64) -> f64 {
     if u <= 0.0 {
