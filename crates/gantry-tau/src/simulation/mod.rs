@@ -10,8 +10,8 @@
 //! - [`feedforward`]: trait [`Feedforward`]; the paper's, the non-parallel and the general
 //!   model ([`PaperFeedforward`], [`NonparallelFeedforward`], [`GeneralFeedforward`]);
 //! - [`controller`]: trait [`Controller`] and the per-cart [`Pid`];
-//! - [`plant`]: trait [`Plant`], the general-model plant [`GeneralPlant`], the test plant
-//!   [`CartPlant`], RK4 ([`plant::integrate`]);
+//! - [`plant`]: trait [`Plant`], the general-model plant [`GeneralPlant`], the per-chain
+//!   plant [`ChainPlant`], the test plant [`CartPlant`], RK4 ([`plant::integrate`]);
 //! - [`run`](mod@run): the loop ([`run()`]) with divergence detection;
 //! - [`log`]: the time series and its [`Summary`];
 //! - [`experiment`]: everything in one call, [`simulate`] with a [`SimulationConfig`] whose
@@ -41,7 +41,7 @@ pub use feedforward::{
     PaperFeedforward,
 };
 pub use log::{LogSample, SimulationLog, Summary};
-pub use plant::{CartPlant, CartState, GeneralPlant, Plant};
+pub use plant::{CartPlant, CartState, ChainPlant, GeneralPlant, Plant};
 pub use reference::{CheckOptions, JointReference, ReferenceModel};
 pub use run::{DivergenceLimits, RunOptions, SimulationResult, run};
 pub use trajectory::{

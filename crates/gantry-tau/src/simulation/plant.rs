@@ -4,9 +4,9 @@
 use super::error::SimulationError;
 use crate::dynamics::{self, Friction};
 use crate::kinematics::general::{self, NewtonOptions, PlatePose};
-use crate::kinematics::general_diff;
+use crate::kinematics::{chain, general_diff};
 use crate::math::{Mat6x3, Vec3, exp_so3};
-use crate::robot::Robot;
+use crate::robot::{ChainModel, Robot};
 
 /// The cart state: positions and velocities.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -254,5 +254,38 @@ impl Plant for GeneralPlant {
 
     fn strokes(&self) -> [[f64; 2]; 3] {
         std::array::from_fn(|i| self.robot.tracks()[i].stroke)
+    }
+}
+
+/// A per-chain model as the plant: the non-parallel point-mass dynamics
+/// $J^T(M_1 + M_2J)\ddot q = \tau - f(\dot q) - J^T(M_2\beta + G)$ of a [`ChainModel`] (for a
+/// parallel model this is the paper's eq. (11)), with closed-form FK. Fast; exact only for robots
+/// whose clusters are parallelograms (constant plate orientation).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ChainPlant {
+    /// The simulated chain model.
+    pub model: ChainModel,
+    /// Cart friction $f(\dot q)$ (default off).
+    pub friction: Friction,
+}
+
+impl Plant for ChainPlant {
+    fn acceleration(
+        &mut self,
+        _t: f64,
+        q: &Vec3,
+        qd: &Vec3,
+        tau: &Vec3,
+    ) -> Result<Vec3, SimulationError> {
+        let net = self.friction.apply(tau, qd);
+        Ok(dynamics::nonparallel::forward(&self.model, q, qd, &net)?)
+    }
+
+    fn tcp(&mut self, q: &Vec3) -> Result<Vec3, SimulationError> {
+        Ok(chain::forward(&self.model, q)?)
+    }
+
+    fn strokes(&self) -> [[f64; 2]; 3] {
+        std::array::from_fn(|i| self.model.chains()[i].stroke)
     }
 }

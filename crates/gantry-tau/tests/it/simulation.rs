@@ -693,4 +693,62 @@ mod general_plant {
             assert!((x.q - y.q).amax() < 1e-12, "{} vs {}", x.q, y.q);
         }
     }
+
+    /// The chain-model feedforwards are the exact inverse of the chain-model plant: the paper's
+    /// model on a parallel-track plant, the non-parallel one on a non-parallel plant.
+    #[test]
+    fn chain_feedforwards_invert_the_chain_plant() {
+        use gantry_tau::simulation::reference::generate;
+        use gantry_tau::simulation::trajectory::sample;
+        use gantry_tau::simulation::{
+            ChainPlant, Feedforward, NonparallelFeedforward, PaperFeedforward, Pid, run as run_loop,
+        };
+        let np = ChainModel::nonparallel(&samples::lth_prototype());
+        let par = ChainModel::parallel(&samples::lth_prototype(), None);
+        let s = sample(
+            &Helix {
+                duration: 3.0,
+                ramp: 1.0,
+                ..Helix::default()
+            },
+            1000.0,
+        )
+        .unwrap();
+        let cases: [(ChainModel, Box<dyn Feedforward>); 2] = [
+            (np.clone(), Box::new(NonparallelFeedforward(np.clone()))),
+            (par.clone(), Box::new(PaperFeedforward::new(&par).unwrap())),
+        ];
+        for (model, mut ff) in cases {
+            let r = generate(
+                &ReferenceModel::Chain(model.clone()),
+                &s,
+                &Default::default(),
+            )
+            .unwrap();
+            let mut plant = ChainPlant {
+                model: model.clone(),
+                friction: Friction::default(),
+            };
+            let mut pid = Pid::new(PidGains::default(), 1e-3).unwrap();
+            let options = RunOptions {
+                settling_time: 1.0,
+                ..RunOptions::default()
+            };
+            let res = run_loop(&mut plant, &mut pid, ff.as_mut(), &s, &r, &options).unwrap();
+            // Only the O(dt²) hold error remains (µN against ~100 N of feedforward).
+            assert!(
+                res.summary.pid_force_max_overall < 1e-3,
+                "{:?}",
+                res.summary
+            );
+            // Cart errors of ~1e-9 m from the same hold error map to the TCP one to one.
+            assert!(res.summary.tcp_error_max < 1e-8, "{:?}", res.summary);
+        }
+        // The paper's model of a non-parallel chain model is its parallel projection.
+        let projected = PaperFeedforward::new(&np).unwrap();
+        assert_eq!(
+            projected.model().layout(),
+            gantry_tau::robot::TrackLayout::Parallel
+        );
+    }
 }
