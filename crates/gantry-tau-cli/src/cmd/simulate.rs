@@ -50,6 +50,10 @@ pub struct Options {
     /// Feedforward model.
     #[arg(long, value_enum, default_value_t = FeedforwardKind::Paper)]
     pub feedforward: FeedforwardKind,
+    /// Robot whose general model the `general` feedforward uses (default: `--model-robot`;
+    /// pass the plant's robot for the exact-model check).
+    #[arg(long)]
+    pub feedforward_robot: Option<String>,
     /// Kinematic model for the reference (IK); the chain feedforwards use the same chain model
     /// (the non-parallel one when this is `general`).
     #[arg(long, value_enum, default_value_t = ModelKind::Nonparallel)]
@@ -138,7 +142,12 @@ fn parse_per_cart(s: &str, what: &str) -> Result<Vec3> {
 }
 
 /// The configuration described by `args`.
-fn config(args: &Options, plant: Robot, model_robot: &Robot) -> Result<SimulationConfig> {
+fn config(
+    args: &Options,
+    plant: Robot,
+    model_robot: &Robot,
+    ff_robot: Option<Robot>,
+) -> Result<SimulationConfig> {
     let chain = |kind| match kind {
         ModelKind::Parallel => ChainModel::parallel(model_robot, None),
         _ => ChainModel::nonparallel(model_robot),
@@ -151,7 +160,9 @@ fn config(args: &Options, plant: Robot, model_robot: &Robot) -> Result<Simulatio
     let feedforward = match args.feedforward {
         FeedforwardKind::Paper => FeedforwardModel::Paper(chain_model),
         FeedforwardKind::Nonparallel => FeedforwardModel::Nonparallel(chain_model),
-        FeedforwardKind::General => FeedforwardModel::General(model_robot.clone()),
+        FeedforwardKind::General => {
+            FeedforwardModel::General(ff_robot.unwrap_or_else(|| model_robot.clone()))
+        }
         FeedforwardKind::None => FeedforwardModel::None,
     };
     let d = PidGains::default();
@@ -307,7 +318,14 @@ pub fn run(args: &Args) -> Result<()> {
     let args = args.options.as_ref();
     let plant = load_robot(&args.robot).context("--robot")?;
     let model_robot = load_robot(&args.model_robot).context("--model-robot")?;
-    let cfg = config(args, plant, &model_robot)?;
+    let ff_robot = match &args.feedforward_robot {
+        Some(spec) => Some(load_robot(spec).context("--feedforward-robot")?),
+        None => None,
+    };
+    if ff_robot.is_some() && args.feedforward != FeedforwardKind::General {
+        bail!("--feedforward-robot needs --feedforward general");
+    }
+    let cfg = config(args, plant, &model_robot, ff_robot)?;
     let result = simulate(&cfg).context("simulation")?;
     let s = &result.summary;
     let summary_json = serde_json::json!({
@@ -341,13 +359,29 @@ pub fn run(args: &Args) -> Result<()> {
             result.log.samples.len()
         );
         println!("after t = {} s:", s.settling_time);
+        let f = |v: f64| {
+            if v != 0.0 && v.abs() < 0.01 {
+                format!("{v:9.2e}")
+            } else {
+                format!("{v:9.3}")
+            }
+        };
+        let row = |a: [f64; 3], all: f64| {
+            format!(
+                "{} {} {}   overall {}",
+                f(a[0]),
+                f(a[1]),
+                f(a[2]),
+                f(all).trim()
+            )
+        };
         println!(
-            "  PID force max  [N]: {:8.3} {:8.3} {:8.3}   overall {:.3}",
-            s.pid_force_max[0], s.pid_force_max[1], s.pid_force_max[2], s.pid_force_max_overall
+            "  PID force max  [N]: {}",
+            row(s.pid_force_max, s.pid_force_max_overall)
         );
         println!(
-            "  PID force RMS  [N]: {:8.3} {:8.3} {:8.3}   overall {:.3}",
-            s.pid_force_rms[0], s.pid_force_rms[1], s.pid_force_rms[2], s.pid_force_rms_overall
+            "  PID force RMS  [N]: {}",
+            row(s.pid_force_rms, s.pid_force_rms_overall)
         );
         println!(
             "  feedforward max[N]: {:8.3} {:8.3} {:8.3}",
