@@ -447,6 +447,56 @@ fn divergence_is_reported_with_its_time() {
     ));
 }
 
+/// A cart pushed by a constant force without feedback leaves its stroke at the analytic time
+/// $t = \sqrt{2(q_{max} + \text{margin})\,m/F}$.
+#[test]
+fn leaving_the_stroke_is_detected_at_the_right_time() {
+    let dt = 1e-3;
+    let (traj, reference) = still_reference(3001, dt);
+    let (m, f) = (30.0_f64, 60.0_f64);
+    let mut plant = CartPlant {
+        bias: Vec3::new(0.0, f, 0.0),
+        strokes: [[-1.0, 1.0]; 3],
+        ..CartPlant::free(m)
+    };
+    let off = PidGains {
+        kp: 0.0,
+        ki: 0.0,
+        kd: 0.0,
+        ..PidGains::default()
+    };
+    let mut pid = Pid::new(off, dt).unwrap();
+    let options = RunOptions {
+        divergence: gantry_tau::simulation::DivergenceLimits {
+            stroke_margin: 0.05,
+            max_tracking_error: 10.0,
+        },
+        ..RunOptions::default()
+    };
+    let err = run(
+        &mut plant,
+        &mut pid,
+        &mut NoFeedforward,
+        &traj,
+        &reference,
+        &options,
+    )
+    .unwrap_err();
+    let SimulationError::Diverged { time, reason } = err else {
+        panic!("expected divergence, got {err:?}");
+    };
+    let expected = (2.0 * 1.05 * m / f).sqrt();
+    // Detected at the first control sample after the crossing.
+    assert!(
+        time >= expected && time < expected + dt,
+        "{time} vs {expected}"
+    );
+    assert!(matches!(
+        reason,
+        DivergenceReason::OutOfStroke { cart: 2, .. }
+    ));
+}
+
 #[test]
 fn log_columns_and_summary_window() {
     let dt = 1e-3;
