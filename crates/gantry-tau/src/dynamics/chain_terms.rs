@@ -15,6 +15,7 @@
 //! fixed) of eq. (11). Derivation: `docs/dynamics.md`.
 
 use super::error::{DynamicsError, check_finite};
+use crate::KinematicsError;
 use crate::kinematics::{chain, chain_diff};
 use crate::math::{Mat3, Vec3};
 use crate::robot::ChainModel;
@@ -49,21 +50,69 @@ pub struct ChainMatrices {
     pub link_matrix_inverse: Mat3,
 }
 
-/// A consistent state of a chain model: TCP and cart positions, velocities, accelerations.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct ChainState {
-    pub x: Vec3,
-    pub xd: Vec3,
-    pub xdd: Vec3,
-    pub q: Vec3,
-    pub qd: Vec3,
-    pub qdd: Vec3,
+/// The link geometry at one configuration: $\Delta_i$ (rows of $A$), $b_i = c_i\cdot\Delta_i$ and
+/// $A^{-1} = [\Delta_2\times\Delta_3,\ \Delta_3\times\Delta_1,\ \Delta_1\times\Delta_2] / \det A$.
+struct Geometry {
+    d: [Vec3; 3],
+    b: Vec3,
+    /// Columns of $A^{-1}$ (the cofactor vectors divided by $\det A$).
+    inv_cols: [Vec3; 3],
 }
 
-fn inverse_link_matrix(a: &Mat3) -> Result<Mat3, DynamicsError> {
-    a.try_inverse().ok_or(DynamicsError::Kinematics(
-        crate::KinematicsError::ParallelSingularity { rcond: 0.0 },
-    ))
+impl Geometry {
+    /// $A^{-T} v$.
+    fn solve_t(&self, v: &Vec3) -> Vec3 {
+        Vec3::new(
+            self.inv_cols[0].dot(v),
+            self.inv_cols[1].dot(v),
+            self.inv_cols[2].dot(v),
+        )
+    }
+    /// $A^{-1} v$.
+    fn solve(&self, v: &Vec3) -> Vec3 {
+        self.inv_cols[0] * v[0] + self.inv_cols[1] * v[1] + self.inv_cols[2] * v[2]
+    }
+    fn ainv(&self) -> Mat3 {
+        Mat3::from_columns(&self.inv_cols)
+    }
+}
+
+/// Link vectors, $B$ and $A^{-1}$ with the singularity tests of
+/// [`chain_diff::link_matrices`] (same tolerances and errors), without square roots.
+fn geometry(model: &ChainModel, x: &Vec3, q: &Vec3) -> Result<Geometry, DynamicsError> {
+    let ch = model.chains();
+    let d = chain::link_vectors(model, x, q);
+    let mut b = Vec3::zeros();
+    for i in 0..3 {
+        let c = &ch[i].direction;
+        b[i] = c.dot(&d[i]);
+        let scale = c.norm_squared() * d[i].norm_squared();
+        let tol = chain_diff::SERIAL_TOLERANCE;
+        if !(b[i] * b[i] >= tol * tol * scale) {
+            let cos = b[i] / scale.sqrt();
+            return Err(KinematicsError::SerialSingularity {
+                chain: i + 1,
+                angle_deg: cos.clamp(-1.0, 1.0).asin().to_degrees(),
+            }
+            .into());
+        }
+    }
+    let cof = [d[1].cross(&d[2]), d[2].cross(&d[0]), d[0].cross(&d[1])];
+    let det = d[0].dot(&cof[0]);
+    let scale = d[0].norm_squared() * d[1].norm_squared() * d[2].norm_squared();
+    let tol = chain_diff::PARALLEL_TOLERANCE;
+    if !(det * det >= tol * tol * scale) {
+        return Err(KinematicsError::ParallelSingularity {
+            rcond: (det.abs() / scale.sqrt()).min(f64::MAX),
+        }
+        .into());
+    }
+    let inv = 1.0 / det;
+    Ok(Geometry {
+        d,
+        b,
+        inv_cols: [cof[0] * inv, cof[1] * inv, cof[2] * inv],
+    })
 }
 
 /// $|\dot\Delta_i|^2 = |\dot x - c_i\dot q_i|^2$, the velocity-product term of eq. (13).
@@ -72,14 +121,8 @@ fn link_rate_sq(model: &ChainModel, xd: &Vec3, qd: &Vec3) -> Vec3 {
     Vec3::from_fn(|i, _| (xd - ch[i].direction * qd[i]).norm_squared())
 }
 
-/// The matrices of eq. (11) from the link matrix `a`, the diagonal `b` of $B$ and $A^{-1}$.
-fn build(
-    model: &ChainModel,
-    a: &Mat3,
-    b: &Vec3,
-    ainv: Mat3,
-    gravity: GravityTerm,
-) -> ChainMatrices {
+/// The matrices of eq. (11) from the geometry.
+fn build(model: &ChainModel, geo: &Geometry, gravity: GravityTerm) -> ChainMatrices {
     let ch = model.chains();
     let ms = model.masses();
     let g = model.gravity();
@@ -91,7 +134,7 @@ fn build(
     let mut gv = -(ms.plate + cluster_sum / 2.0) * g;
     for i in 0..3 {
         let c = ch[i].direction;
-        let r: Vec3 = a.row(i).transpose() / b[i];
+        let r: Vec3 = geo.d[i] / geo.b[i];
         let quarter = ms.cluster[i] / 4.0;
         m1.set_column(
             i,
@@ -104,12 +147,13 @@ fn build(
     if gravity == GravityTerm::Printed {
         gv = Vec3::new(0.0, g.norm() * (ms.plate + cluster_sum / 2.0), 0.0);
     }
+    let ainv = geo.ainv();
     ChainMatrices {
         m1,
         m2,
         g: gv,
         inverse_jacobian_t: jit,
-        jacobian: ainv * Mat3::from_diagonal(b),
+        jacobian: ainv * Mat3::from_diagonal(&geo.b),
         link_matrix_inverse: ainv,
     }
 }
@@ -123,97 +167,180 @@ pub(crate) fn matrices(
 ) -> Result<ChainMatrices, DynamicsError> {
     check_finite(x, "x")?;
     check_finite(q, "q")?;
-    let (a, b) = chain_diff::link_matrices(model, x, q)?;
-    let ainv = inverse_link_matrix(&a)?;
-    Ok(build(model, &a, &b, ainv, gravity))
+    let geo = geometry(model, x, q)?;
+    Ok(build(model, &geo, gravity))
 }
 
-/// State and matrices from cart motion: $x$ by FK, $\dot x = J\dot q$ (eq. (14)),
+/// A consistent state of a chain model with its geometry.
+struct ChainState {
+    xdd: Vec3,
+    qdd: Vec3,
+    geo: Geometry,
+}
+
+/// From cart motion: $x$ by FK, $\dot x = J\dot q$ (eq. (14)),
 /// $\ddot x = J\ddot q - A^{-1}(|\dot\Delta_i|^2)_i$ (eq. (13)).
-pub(crate) fn from_joint(
+fn from_joint(
+    model: &ChainModel,
+    q: &Vec3,
+    qd: &Vec3,
+    qdd: &Vec3,
+) -> Result<(ChainState, Vec3), DynamicsError> {
+    check_finite(q, "q")?;
+    check_finite(qd, "qd")?;
+    check_finite(qdd, "qdd")?;
+    let x = chain::forward(model, q)?;
+    let geo = geometry(model, &x, q)?;
+    let xd = geo.solve(&geo.b.component_mul(qd));
+    let xdd = geo.solve(&(geo.b.component_mul(qdd) - link_rate_sq(model, &xd, qd)));
+    Ok((
+        ChainState {
+            xdd,
+            qdd: *qdd,
+            geo,
+        },
+        x,
+    ))
+}
+
+/// From TCP motion: $q$ by IK, $\dot q = J^{-1}\dot x$ (eq. (12)),
+/// $\ddot q = B^{-1}(A\ddot x + (|\dot\Delta_i|^2)_i)$ (eq. (13)).
+fn from_tcp(
+    model: &ChainModel,
+    x: &Vec3,
+    xd: &Vec3,
+    xdd: &Vec3,
+) -> Result<(ChainState, Vec3), DynamicsError> {
+    check_finite(x, "x")?;
+    check_finite(xd, "xd")?;
+    check_finite(xdd, "xdd")?;
+    let q = chain::inverse(model, x)?;
+    let geo = geometry(model, x, &q)?;
+    let dot = |v: &Vec3| Vec3::new(geo.d[0].dot(v), geo.d[1].dot(v), geo.d[2].dot(v));
+    let qd = dot(xd).component_div(&geo.b);
+    let qdd = (dot(xdd) + link_rate_sq(model, xd, &qd)).component_div(&geo.b);
+    Ok((
+        ChainState {
+            xdd: *xdd,
+            qdd,
+            geo,
+        },
+        q,
+    ))
+}
+
+/// Mass constants of the model: $\mu = m_p + \sum m_{a,i}/4$, $m_g = m_p + \sum m_{a,i}/2$.
+fn mass_sums(model: &ChainModel) -> (f64, f64) {
+    let ms = model.masses();
+    let sa: f64 = ms.cluster.iter().sum();
+    (ms.plate + sa / 4.0, ms.plate + sa / 2.0)
+}
+
+/// $\tau = J^T F_x + F_q$ (virtual work; equal to $J^T(M_1\ddot q + M_2\ddot x + G)$).
+fn tau_direct(model: &ChainModel, st: &ChainState) -> Result<Vec3, DynamicsError> {
+    let ch = model.chains();
+    let ms = model.masses();
+    let g = model.gravity();
+    let (mu, mg) = mass_sums(model);
+    let mut fx = st.xdd * mu - g * mg;
+    let mut fq = Vec3::zeros();
+    for i in 0..3 {
+        let c = &ch[i].direction;
+        let quarter = ms.cluster[i] / 4.0;
+        fx += c * (quarter * st.qdd[i]);
+        fq[i] = (ms.cart[i] + quarter) * c.norm_squared() * st.qdd[i] + quarter * c.dot(&st.xdd)
+            - (ms.cart[i] + ms.cluster[i] / 2.0) * c.dot(&g);
+    }
+    let t = st.geo.b.component_mul(&st.geo.solve_t(&fx)) + fq;
+    check_finite(&t, "tau")?;
+    Ok(t)
+}
+
+/// $\tau$ by the literal eq. (11): $J^T(M_1\ddot q + M_2\ddot x + G)$, with the chosen $G$.
+fn tau_eq11(
+    model: &ChainModel,
+    st: &ChainState,
+    gravity: GravityTerm,
+) -> Result<Vec3, DynamicsError> {
+    let m = build(model, &st.geo, gravity);
+    let t = m.jacobian.transpose() * (m.m1 * st.qdd + m.m2 * st.xdd + m.g);
+    check_finite(&t, "tau")?;
+    Ok(t)
+}
+
+/// $\tau$ for cart motion; the corrected model by virtual work, the printed one by eq. (11).
+pub(crate) fn inverse_joint(
     model: &ChainModel,
     q: &Vec3,
     qd: &Vec3,
     qdd: &Vec3,
     gravity: GravityTerm,
-) -> Result<(ChainState, ChainMatrices), DynamicsError> {
-    check_finite(q, "q")?;
-    check_finite(qd, "qd")?;
-    check_finite(qdd, "qdd")?;
-    let x = chain::forward(model, q)?;
-    let (a, b) = chain_diff::link_matrices(model, &x, q)?;
-    let ainv = inverse_link_matrix(&a)?;
-    let mats = build(model, &a, &b, ainv, gravity);
-    let xd = mats.jacobian * qd;
-    let xdd = mats.jacobian * qdd - ainv * link_rate_sq(model, &xd, qd);
-    let state = ChainState {
-        x,
-        xd,
-        xdd,
-        q: *q,
-        qd: *qd,
-        qdd: *qdd,
-    };
-    Ok((state, mats))
+) -> Result<Vec3, DynamicsError> {
+    let (st, _) = from_joint(model, q, qd, qdd)?;
+    match gravity {
+        GravityTerm::Corrected => tau_direct(model, &st),
+        GravityTerm::Printed => tau_eq11(model, &st, gravity),
+    }
 }
 
-/// State and matrices from TCP motion: $q$ by IK, $\dot q = J^{-1}\dot x$ (eq. (12)),
-/// $\ddot q = B^{-1}(A\ddot x + (|\dot\Delta_i|^2)_i)$ (eq. (13)).
-pub(crate) fn from_tcp(
+/// $\tau$ for TCP motion.
+pub(crate) fn inverse_tcp(
     model: &ChainModel,
     x: &Vec3,
     xd: &Vec3,
     xdd: &Vec3,
     gravity: GravityTerm,
-) -> Result<(ChainState, ChainMatrices), DynamicsError> {
-    check_finite(x, "x")?;
-    check_finite(xd, "xd")?;
-    check_finite(xdd, "xdd")?;
-    let q = chain::inverse(model, x)?;
-    let (a, b) = chain_diff::link_matrices(model, x, &q)?;
-    let ainv = inverse_link_matrix(&a)?;
-    let mats = build(model, &a, &b, ainv, gravity);
-    let qd = (a * xd).component_div(&b);
-    let qdd = (a * xdd + link_rate_sq(model, xd, &qd)).component_div(&b);
-    let state = ChainState {
-        x: *x,
-        xd: *xd,
-        xdd: *xdd,
-        q,
-        qd,
-        qdd,
-    };
-    Ok((state, mats))
+) -> Result<Vec3, DynamicsError> {
+    let (st, _) = from_tcp(model, x, xd, xdd)?;
+    match gravity {
+        GravityTerm::Corrected => tau_direct(model, &st),
+        GravityTerm::Printed => tau_eq11(model, &st, gravity),
+    }
 }
 
-/// $\tau = J^T(M_1\ddot q + M_2\ddot x + G)$, eq. (11) solved for $\tau$ ($(J^{-T})^{-1} = J^T$).
-pub(crate) fn tau(state: &ChainState, mats: &ChainMatrices) -> Result<Vec3, DynamicsError> {
-    let t = mats.jacobian.transpose() * (mats.m1 * state.qdd + mats.m2 * state.xdd + mats.g);
-    check_finite(&t, "tau")?;
-    Ok(t)
+/// $\tau$ for TCP motion by the literal matrix form of eq. (11) (for tests and documentation).
+pub(crate) fn inverse_tcp_eq11(
+    model: &ChainModel,
+    x: &Vec3,
+    xd: &Vec3,
+    xdd: &Vec3,
+) -> Result<Vec3, DynamicsError> {
+    let (st, _) = from_tcp(model, x, xd, xdd)?;
+    tau_eq11(model, &st, GravityTerm::Corrected)
 }
 
-/// Forward dynamics of eq. (11): with $\ddot x = J\ddot q + \beta$,
-/// $\beta = -A^{-1}(|\dot\Delta_i|^2)_i$, $\tau = J^T(M_1 + M_2 J)\ddot q + J^T(M_2\beta + G)$.
+/// Forward dynamics. With $\ddot x = J\ddot q + \beta$, $\beta = -A^{-1}(|\dot\Delta_i|^2)_i$:
+/// $M = \mu J^TJ + J^TC + C^TJ + D$ ($C$ columns $m_{a,i}c_i/4$, $D = \mathrm{diag}((m_{c,i} +
+/// m_{a,i}/4)|c_i|^2)$), equal to $J^T(M_1 + M_2J)$; $\tau_0 = \tau(\ddot q = 0)$.
 pub(crate) fn forward(
     model: &ChainModel,
     q: &Vec3,
     qd: &Vec3,
     tau: &Vec3,
-    gravity: GravityTerm,
 ) -> Result<Vec3, DynamicsError> {
     check_finite(tau, "tau")?;
-    let (state, mats) = from_joint(model, q, qd, &Vec3::zeros(), gravity)?;
-    let jt = mats.jacobian.transpose();
-    let mass = jt * (mats.m1 + mats.m2 * mats.jacobian);
-    let bias = jt * (mats.m2 * state.xdd + mats.g);
-    let sym = (mass + mass.transpose()) * 0.5;
-    let qdd = sym
+    let (st, _) = from_joint(model, q, qd, &Vec3::zeros())?;
+    let tau0 = tau_direct(model, &st)?;
+    let ch = model.chains();
+    let ms = model.masses();
+    let (mu, _) = mass_sums(model);
+    let geo = &st.geo;
+    // Columns of J: A^{-1} e_i b_i.
+    let jc: [Vec3; 3] = std::array::from_fn(|i| geo.inv_cols[i] * geo.b[i]);
+    let cc: [Vec3; 3] = std::array::from_fn(|i| ch[i].direction * (ms.cluster[i] / 4.0));
+    let mut mass = Mat3::zeros();
+    for i in 0..3 {
+        for j in 0..3 {
+            mass[(i, j)] = mu * jc[i].dot(&jc[j]) + jc[i].dot(&cc[j]) + cc[i].dot(&jc[j]);
+        }
+        mass[(i, i)] += (ms.cart[i] + ms.cluster[i] / 4.0) * ch[i].direction.norm_squared();
+    }
+    let qdd = mass
         .cholesky()
         .ok_or(DynamicsError::SingularMassMatrix {
             determinant: mass.determinant(),
         })?
-        .solve(&(tau - bias));
+        .solve(&(tau - tau0));
     check_finite(&qdd, "qdd")?;
     Ok(qdd)
 }

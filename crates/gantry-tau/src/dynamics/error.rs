@@ -9,7 +9,7 @@ use crate::error::KinematicsError;
 #[non_exhaustive]
 pub enum DynamicsError {
     /// The kinematics underneath failed (unreachable pose, singularity, FK not converged, …).
-    #[error("kinematics: {0}")]
+    #[error("kinematic failure")]
     Kinematics(#[from] KinematicsError),
     /// The joint-space mass matrix is not (numerically) symmetric positive definite, so the
     /// forward dynamics has no unique answer (happens only at or near singular configurations).

@@ -31,8 +31,7 @@ pub fn inverse_joint(
     qd: &Vec3,
     qdd: &Vec3,
 ) -> Result<Vec3, DynamicsError> {
-    let (state, mats) = chain_terms::from_joint(model, q, qd, qdd, GravityTerm::Corrected)?;
-    chain_terms::tau(&state, &mats)
+    chain_terms::inverse_joint(model, q, qd, qdd, GravityTerm::Corrected)
 }
 
 /// Actuator forces $\tau$ (N) for TCP motion $x, \dot x, \ddot x$: $q$ by IK (eq. (3)),
@@ -46,8 +45,7 @@ pub fn inverse_tcp(
     xd: &Vec3,
     xdd: &Vec3,
 ) -> Result<Vec3, DynamicsError> {
-    let (state, mats) = chain_terms::from_tcp(model, x, xd, xdd, GravityTerm::Corrected)?;
-    chain_terms::tau(&state, &mats)
+    chain_terms::inverse_tcp(model, x, xd, xdd, GravityTerm::Corrected)
 }
 
 /// Forward dynamics: $\ddot q$ (m/s²) for actuator forces `tau` (N) at $q, \dot q$, from
@@ -56,5 +54,5 @@ pub fn inverse_tcp(
 /// # Errors
 /// As [`inverse_joint`], plus [`DynamicsError::SingularMassMatrix`].
 pub fn forward(model: &ChainModel, q: &Vec3, qd: &Vec3, tau: &Vec3) -> Result<Vec3, DynamicsError> {
-    chain_terms::forward(model, q, qd, tau, GravityTerm::Corrected)
+    chain_terms::forward(model, q, qd, tau)
 }

@@ -65,8 +65,7 @@ pub fn inverse_joint_with(
     gravity: GravityTerm,
 ) -> Result<Vec3, DynamicsError> {
     check_layout(model)?;
-    let (state, mats) = chain_terms::from_joint(model, q, qd, qdd, gravity)?;
-    chain_terms::tau(&state, &mats)
+    chain_terms::inverse_joint(model, q, qd, qdd, gravity)
 }
 
 /// Actuator forces $\tau$ (N) for TCP motion $x, \dot x, \ddot x$ (m, m/s, m/s², world frame):
@@ -97,17 +96,33 @@ pub fn inverse_tcp_with(
     gravity: GravityTerm,
 ) -> Result<Vec3, DynamicsError> {
     check_layout(model)?;
-    let (state, mats) = chain_terms::from_tcp(model, x, xd, xdd, gravity)?;
-    chain_terms::tau(&state, &mats)
+    chain_terms::inverse_tcp(model, x, xd, xdd, gravity)
+}
+
+/// [`inverse_tcp`] evaluated literally as $\tau = J^T(M_1\ddot q + M_2\ddot x + G)$ with the
+/// matrices of [`matrices`]. [`inverse_tcp`] computes the same $\tau$ faster from the virtual-work
+/// form $\tau = J^TF_x + F_q$ (see [`ChainMatrices`]); this is the reference it is tested against.
+///
+/// # Errors
+/// As [`inverse_tcp`].
+pub fn inverse_tcp_matrix_form(
+    model: &ChainModel,
+    x: &Vec3,
+    xd: &Vec3,
+    xdd: &Vec3,
+) -> Result<Vec3, DynamicsError> {
+    check_layout(model)?;
+    chain_terms::inverse_tcp_eq11(model, x, xd, xdd)
 }
 
 /// Forward dynamics of eq. (11): cart accelerations $\ddot q$ (m/s²) for actuator forces `tau`
 /// (N) at $q, \dot q$. With $\ddot x = J\ddot q + \beta$ (eq. (13)) eq. (11) becomes
-/// $J^T(M_1 + M_2J)\ddot q = \tau - J^T(M_2\beta + G)$, solved by Cholesky.
+/// $J^T(M_1 + M_2J)\ddot q = \tau - J^T(M_2\beta + G)$, solved by Cholesky (the mass matrix is
+/// formed as $\mu J^TJ + J^TC + C^TJ + D$, the same matrix, see `docs/dynamics.md`).
 ///
 /// # Errors
 /// As [`inverse_joint`], plus [`DynamicsError::SingularMassMatrix`].
 pub fn forward(model: &ChainModel, q: &Vec3, qd: &Vec3, tau: &Vec3) -> Result<Vec3, DynamicsError> {
     check_layout(model)?;
-    chain_terms::forward(model, q, qd, tau, GravityTerm::Corrected)
+    chain_terms::forward(model, q, qd, tau)
 }

@@ -85,6 +85,9 @@ proptest! {
         // Both are exact for this robot: only round-off (~1e-13 relative) separates them.
         prop_assert!(rel(&by_tcp, &exact) < 1e-9, "tcp {by_tcp} vs {exact}");
         prop_assert!(rel(&by_joint, &exact) < 1e-9, "joint {by_joint} vs {exact}");
+        // The fast virtual-work path equals the literal matrix form of eq. (11).
+        let literal = paper::inverse_tcp_matrix_form(&model, &s.x, &s.xd, &s.xdd).unwrap();
+        prop_assert!(rel(&by_tcp, &literal) < 1e-12, "fast {by_tcp} vs eq. (11) {literal}");
         let printed =
             paper::inverse_tcp_with(&model, &s.x, &s.xd, &s.xdd, GravityTerm::Printed).unwrap();
         // The printed G puts g (m_p + sum m_a/2) ~ 135 N into the Y row instead of the Z row.
