@@ -1,10 +1,270 @@
-//! `gantry-tau dynamics`.
+//! `gantry-tau dynamics`: actuator forces for a motion (inverse dynamics) or cart accelerations
+//! for actuator forces (forward dynamics), with the paper's, the non-parallel or the general model.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
+use gantry_tau::dynamics::{general, nonparallel, paper};
+use gantry_tau::kinematics::general::{self as kin, GeneralSolution, NewtonOptions};
+use gantry_tau::kinematics::general_diff;
+use gantry_tau::math::Vec3;
+use gantry_tau::robot::{ChainModel, Robot};
+use serde::Serialize;
+
+use crate::common::{RobotArg, parse_vec3, read_table, write_rows};
+
+/// The dynamic model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DynModel {
+    /// The paper's model, eqs. (11)–(14) with T1–T4 fixed, parallel tracks along the mean track
+    /// direction.
+    Paper,
+    /// The same point-mass model with each cart on its own track direction.
+    Nonparallel,
+    /// The exact model of the general robot (tilting plate).
+    General,
+}
 
 /// Options of `gantry-tau dynamics`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Robot.
+    #[command(flatten)]
+    pub robot: RobotArg,
+    /// Dynamic model.
+    #[arg(long, value_enum, default_value_t = DynModel::General)]
+    pub model: DynModel,
+    /// Cart positions `Q1,Q2,Q3` (m).
+    #[arg(long, allow_hyphen_values = true, conflicts_with_all = ["x", "csv"])]
+    pub q: Option<String>,
+    /// Cart velocities (m/s), default 0.
+    #[arg(long, allow_hyphen_values = true, requires = "q")]
+    pub qd: Option<String>,
+    /// Cart accelerations (m/s²), default 0; gives the actuator forces τ.
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        requires = "q",
+        conflicts_with = "tau"
+    )]
+    pub qdd: Option<String>,
+    /// Actuator forces (N): compute the cart accelerations q̈ instead (needs `--q`).
+    #[arg(long, allow_hyphen_values = true, requires = "q")]
+    pub tau: Option<String>,
+    /// TCP position `X,Y,Z` (m, world frame).
+    #[arg(long, allow_hyphen_values = true, conflicts_with = "csv")]
+    pub x: Option<String>,
+    /// TCP velocity (m/s), default 0.
+    #[arg(long, allow_hyphen_values = true, requires = "x")]
+    pub xd: Option<String>,
+    /// TCP acceleration (m/s²), default 0.
+    #[arg(long, allow_hyphen_values = true, requires = "x")]
+    pub xdd: Option<String>,
+    /// Trajectory CSV with columns `t,x,y,z,xd,yd,zd,xdd,ydd,zdd` or
+    /// `t,q1,q2,q3,qd1,qd2,qd3,qdd1,qdd2,qdd3`; writes `t,q1,q2,q3,tau1,tau2,tau3`.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Output CSV for `--csv` (default: standard output).
+    #[arg(long, requires = "csv")]
+    pub out: Option<PathBuf>,
+    /// Print one JSON object (with `tau` or `qdd`).
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The robot in the form the chosen model needs.
+enum Model {
+    Chain(DynModel, ChainModel),
+    General(Robot),
+}
+
+impl Model {
+    fn new(robot: &Robot, kind: DynModel) -> Self {
+        match kind {
+            DynModel::Paper => Self::Chain(kind, ChainModel::parallel(robot, None)),
+            DynModel::Nonparallel => Self::Chain(kind, ChainModel::nonparallel(robot)),
+            DynModel::General => Self::General(robot.clone()),
+        }
+    }
+
+    /// τ for cart motion.
+    fn tau_joint(&self, q: &Vec3, qd: &Vec3, qdd: &Vec3) -> Result<Vec3> {
+        Ok(match self {
+            Self::Chain(DynModel::Paper, m) => paper::inverse_joint(m, q, qd, qdd)?,
+            Self::Chain(_, m) => nonparallel::inverse_joint(m, q, qd, qdd)?,
+            Self::General(r) => {
+                let s = kin::forward(r, q, None, &NewtonOptions::default())?;
+                general::inverse(r, q, qd, qdd, &s.pose)?
+            }
+        })
+    }
+
+    /// (q, τ) for TCP motion; `guess` warm-starts the general model's IK (trajectories).
+    fn tau_tcp(
+        &self,
+        x: &Vec3,
+        xd: &Vec3,
+        xdd: &Vec3,
+        guess: &mut Option<GeneralSolution>,
+    ) -> Result<(Vec3, Vec3)> {
+        Ok(match self {
+            Self::Chain(kind, m) => {
+                let q = gantry_tau::kinematics::chain::inverse(m, x)?;
+                let tau = if *kind == DynModel::Paper {
+                    paper::inverse_tcp(m, x, xd, xdd)?
+                } else {
+                    nonparallel::inverse_tcp(m, x, xd, xdd)?
+                };
+                (q, tau)
+            }
+            Self::General(r) => {
+                let s = kin::inverse(r, x, guess.as_ref(), &NewtonOptions::default())?;
+                let (qd, qdd) = general_diff::joint_motion(r, &s.q, &s.pose, xd, xdd)?;
+                *guess = Some(s);
+                (s.q, general::inverse(r, &s.q, &qd, &qdd, &s.pose)?)
+            }
+        })
+    }
+
+    /// q̈ for actuator forces.
+    fn qdd(&self, q: &Vec3, qd: &Vec3, tau: &Vec3) -> Result<Vec3> {
+        Ok(match self {
+            Self::Chain(DynModel::Paper, m) => paper::forward(m, q, qd, tau)?,
+            Self::Chain(_, m) => nonparallel::forward(m, q, qd, tau)?,
+            Self::General(r) => {
+                general::forward_with_fk(r, q, qd, tau, None, &NewtonOptions::default())?.0
+            }
+        })
+    }
+}
+
+fn opt_vec(s: Option<&String>, name: &str) -> Result<Vec3> {
+    s.map_or(Ok(Vec3::zeros()), |s| {
+        parse_vec3(s).with_context(|| format!("--{name}"))
+    })
+}
+
+fn arr(v: &Vec3) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+/// The JSON output of one state.
+#[derive(Serialize)]
+struct Out {
+    robot: String,
+    model: DynModel,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    x: Option<[f64; 3]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    xd: Option<[f64; 3]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    xdd: Option<[f64; 3]>,
+    q: [f64; 3],
+    #[serde(skip_serializing_if = "Option::is_none")]
+    qd: Option<[f64; 3]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    qdd: Option<[f64; 3]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    tau: Option<[f64; 3]>,
+}
+
+fn trajectory(args: &Args, model: &Model, path: &std::path::Path) -> Result<()> {
+    let table = read_table(path)?;
+    let has = |c: &str| table.header.iter().any(|h| h == c);
+    let tcp_cols = ["x", "y", "z", "xd", "yd", "zd", "xdd", "ydd", "zdd"];
+    let joint_cols = [
+        "q1", "q2", "q3", "qd1", "qd2", "qd3", "qdd1", "qdd2", "qdd3",
+    ];
+    let tcp = has("x");
+    let names = if tcp { tcp_cols } else { joint_cols };
+    if !tcp && !has("q1") {
+        bail!(
+            "{}: needs columns t,{} or t,{}",
+            path.display(),
+            tcp_cols.join(","),
+            joint_cols.join(",")
+        );
+    }
+    let t_col = table.column("t")?;
+    let cols: Vec<usize> = names
+        .iter()
+        .map(|n| table.column(n))
+        .collect::<Result<_>>()?;
+    let mut guess = None;
+    let mut rows = Vec::with_capacity(table.rows.len());
+    for (r, row) in table.rows.iter().enumerate() {
+        let v = |k: usize| Vec3::new(row[cols[3 * k]], row[cols[3 * k + 1]], row[cols[3 * k + 2]]);
+        let (p, pd, pdd) = (v(0), v(1), v(2));
+        let (q, tau) = if tcp {
+            model.tau_tcp(&p, &pd, &pdd, &mut guess)
+        } else {
+            model.tau_joint(&p, &pd, &pdd).map(|t| (p, t))
+        }
+        .with_context(|| format!("{}: row {}", path.display(), r + 2))?;
+        rows.push(vec![row[t_col], q.x, q.y, q.z, tau.x, tau.y, tau.z]);
+    }
+    let header = ["t", "q1", "q2", "q3", "tau1", "tau2", "tau3"];
+    write_rows(args.out.as_deref(), &header, &rows)
+}
 
 /// Runs `gantry-tau dynamics`.
-pub fn run(_args: &Args) -> anyhow::Result<()> {
-    anyhow::bail!("`gantry-tau dynamics` is not available yet")
+pub fn run(args: &Args) -> Result<()> {
+    let robot = args.robot.load()?;
+    let model = Model::new(&robot, args.model);
+    if let Some(path) = &args.csv {
+        return trajectory(args, &model, path);
+    }
+    let mut out = Out {
+        robot: robot.params().name.clone(),
+        model: args.model,
+        x: None,
+        xd: None,
+        xdd: None,
+        q: [0.0; 3],
+        qd: None,
+        qdd: None,
+        tau: None,
+    };
+    let result;
+    if let Some(q) = &args.q {
+        let q = parse_vec3(q).context("--q")?;
+        let qd = opt_vec(args.qd.as_ref(), "qd")?;
+        out.q = arr(&q);
+        out.qd = Some(arr(&qd));
+        if let Some(tau) = &args.tau {
+            let tau = parse_vec3(tau).context("--tau")?;
+            let qdd = model.qdd(&q, &qd, &tau)?;
+            out.tau = Some(arr(&tau));
+            out.qdd = Some(arr(&qdd));
+            result = format!("qdd = ({:.9}, {:.9}, {:.9}) m/s²", qdd.x, qdd.y, qdd.z);
+        } else {
+            let qdd = opt_vec(args.qdd.as_ref(), "qdd")?;
+            let tau = model.tau_joint(&q, &qd, &qdd)?;
+            out.qdd = Some(arr(&qdd));
+            out.tau = Some(arr(&tau));
+            result = format!("tau = ({:.6}, {:.6}, {:.6}) N", tau.x, tau.y, tau.z);
+        }
+    } else if let Some(x) = &args.x {
+        let x = parse_vec3(x).context("--x")?;
+        let xd = opt_vec(args.xd.as_ref(), "xd")?;
+        let xdd = opt_vec(args.xdd.as_ref(), "xdd")?;
+        let (q, tau) = model.tau_tcp(&x, &xd, &xdd, &mut None)?;
+        out.x = Some(arr(&x));
+        out.xd = Some(arr(&xd));
+        out.xdd = Some(arr(&xdd));
+        out.q = arr(&q);
+        out.tau = Some(arr(&tau));
+        result = format!("tau = ({:.6}, {:.6}, {:.6}) N", tau.x, tau.y, tau.z);
+    } else {
+        bail!(
+            "give --q Q1,Q2,Q3 [--qd ..] [--qdd .. | --tau ..], --x X,Y,Z [--xd ..] [--xdd ..], or --csv FILE"
+        );
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        println!("{result}  [{:?} model, robot {}]", args.model, out.robot);
+    }
+    Ok(())
 }

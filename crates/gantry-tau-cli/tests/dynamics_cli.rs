@@ -1,0 +1,130 @@
+//! `gantry-tau dynamics` as a specification: the JSON form, model agreement on the ideal robot,
+//! forward/inverse round trip, trajectory CSV, exit codes.
+
+use assert_cmd::Command;
+use serde_json::Value;
+
+fn gantry() -> Command {
+    Command::cargo_bin("gantry-tau").expect("binary built")
+}
+
+fn json(args: &[&str]) -> Value {
+    let out = gantry().args(args).output().expect("runs");
+    assert!(
+        out.status.success(),
+        "{args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("stdout is one JSON object")
+}
+
+fn vec3(v: &Value) -> [f64; 3] {
+    let a = v.as_array().expect("array");
+    assert_eq!(a.len(), 3);
+    std::array::from_fn(|i| a[i].as_f64().expect("number"))
+}
+
+fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+    (0..3).map(|i| (a[i] - b[i]).powi(2)).sum::<f64>().sqrt()
+}
+
+const STATE: [&str; 6] = [
+    "--x",
+    "0.7,2.3,-0.7",
+    "--xd",
+    "0.5,-0.2,0.3",
+    "--xdd",
+    "2,1,-3",
+];
+
+#[test]
+fn the_three_models_agree_on_the_ideal_robot() {
+    let tau = |model: &str| {
+        let mut a = vec!["dynamics", "--robot", "ideal", "--model", model, "--json"];
+        a.extend(STATE);
+        vec3(&json(&a)["tau"])
+    };
+    let general = tau("general");
+    // The corrected paper model is exact for the ideal robot (printed to 17 digits).
+    assert!(dist(tau("paper"), general) < 1e-8, "{general:?}");
+    assert!(dist(tau("nonparallel"), general) < 1e-8);
+}
+
+#[test]
+fn forward_inverts_inverse_through_the_json_forms() {
+    let mut a = vec!["dynamics", "--robot", "sec2d-test", "--json"];
+    a.extend(STATE);
+    let inv = json(&a);
+    let q = vec3(&inv["q"]);
+    let tau = vec3(&inv["tau"]);
+    let s = |v: [f64; 3]| format!("{},{},{}", v[0], v[1], v[2]);
+    let (qs, ts) = (s(q), s(tau));
+    // q̈ for τ at the same state, zero velocity: compare with the joint-space inverse.
+    let fwd = json(&[
+        "dynamics",
+        "--robot",
+        "sec2d-test",
+        "--json",
+        "--q",
+        &qs,
+        "--tau",
+        &ts,
+    ]);
+    let qdd = vec3(&fwd["qdd"]);
+    let back = json(&[
+        "dynamics",
+        "--robot",
+        "sec2d-test",
+        "--json",
+        "--q",
+        &qs,
+        "--qdd",
+        &s(qdd),
+    ]);
+    assert!(dist(vec3(&back["tau"]), tau) < 1e-8);
+}
+
+#[test]
+fn trajectory_csv_gives_one_row_per_sample_and_names_bad_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("traj.csv");
+    std::fs::write(
+        &input,
+        "t,x,y,z,xd,yd,zd,xdd,ydd,zdd\n0,0.7,2.3,-0.7,0,0,0,0,0,0\n0.1,0.75,2.3,-0.7,0.5,0,0,1,0,0\n",
+    )
+    .unwrap();
+    let out = dir.path().join("tau.csv");
+    gantry()
+        .args(["dynamics", "--model", "paper", "--csv"])
+        .arg(&input)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    let text = std::fs::read_to_string(&out).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], "t,q1,q2,q3,tau1,tau2,tau3");
+    assert_eq!(lines.len(), 3);
+    std::fs::write(
+        &input,
+        "t,x,y,z,xd,yd,zd,xdd,ydd,zdd\n0,0.7,2.3,-0.7,0,0,0,0,0,0\n0.1,0.7,2.3,6.0,0,0,0,0,0,0\n",
+    )
+    .unwrap();
+    let o = gantry()
+        .args(["dynamics", "--csv"])
+        .arg(&input)
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "unreachable row: computation has no answer"
+    );
+    assert!(String::from_utf8_lossy(&o.stderr).contains("row 3"));
+}
+
+#[test]
+fn missing_state_is_a_usage_error() {
+    gantry().args(["dynamics"]).assert().code(2);
+    gantry().args(["dynamics", "--q", "1,2"]).assert().code(2);
+}
