@@ -76,7 +76,7 @@ pub struct Args {
 /// The robot in the form the chosen model needs.
 enum Model {
     Chain(DynModel, ChainModel),
-    General(Robot),
+    General(Box<Robot>),
 }
 
 impl Model {
@@ -84,7 +84,7 @@ impl Model {
         match kind {
             DynModel::Paper => Self::Chain(kind, ChainModel::parallel(robot, None)),
             DynModel::Nonparallel => Self::Chain(kind, ChainModel::nonparallel(robot)),
-            DynModel::General => Self::General(robot.clone()),
+            DynModel::General => Self::General(Box::new(robot.clone())),
         }
     }
 
