@@ -73,10 +73,11 @@ pub struct Args {
     pub json: bool,
 }
 
-/// The robot in the form the chosen model needs.
+/// The robot in the form the chosen model needs (one per command: size is irrelevant).
+#[allow(clippy::large_enum_variant)]
 enum Model {
     Chain(DynModel, ChainModel),
-    General(Box<Robot>),
+    General(Robot),
 }
 
 impl Model {
@@ -84,7 +85,7 @@ impl Model {
         match kind {
             DynModel::Paper => Self::Chain(kind, ChainModel::parallel(robot, None)),
             DynModel::Nonparallel => Self::Chain(kind, ChainModel::nonparallel(robot)),
-            DynModel::General => Self::General(Box::new(robot.clone())),
+            DynModel::General => Self::General(robot.clone()),
         }
     }
 
