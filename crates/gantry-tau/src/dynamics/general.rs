@@ -222,7 +222,10 @@ pub fn terms(robot: &Robot, q: &Vec3, qd: &Vec3, pose: &PlatePose) -> Result<Ter
         h,
         gravity,
     };
-    if !(t.mass_matrix.iter().all(|v| v.is_finite()) && crate::math::all_finite(&t.h)) {
+    if !(t.mass_matrix.iter().all(|v| v.is_finite())
+        && crate::math::all_finite(&t.h)
+        && crate::math::all_finite(&t.gravity))
+    {
         return Err(DynamicsError::NonFinite { what: "terms" });
     }
     Ok(t)

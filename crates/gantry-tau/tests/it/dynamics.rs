@@ -168,14 +168,8 @@ proptest! {
     fn h_and_gravity_match_lagrangian(x in tcp_box(), v in unit3()) {
         let robot = sec2d_with_inertia();
         let s = state(&robot, x, capped(v, 1.0), Vec3::zeros());
-        let opts = NewtonOptions { max_iterations: 30, tolerance: 1e-20 };
-        let pose_at = |q: &Vec3| {
-            // The tight tolerance may not be reachable in floating point; take the best pose.
-            kin::forward(&robot, q, Some(&s.pose), &opts)
-                .map(|g| g.pose)
-                .or_else(|_| kin::forward(&robot, q, Some(&s.pose), &NewtonOptions::default()).map(|g| g.pose))
-                .unwrap()
-        };
+        let opts = NewtonOptions::default(); // closure residual ≤ 1e-13 m²: ~1e-14 m in position
+        let pose_at = |q: &Vec3| kin::forward(&robot, q, Some(&s.pose), &opts).unwrap().pose;
         let energy = |q: &Vec3, qd: &Vec3| general::energy(&robot, q, qd, &pose_at(q)).unwrap();
         let e = |i: usize| Vec3::from_fn(|r, _| f64::from(u8::from(r == i)));
         // ∂T/∂q̇ by a central difference of a quadratic: exact up to round-off for any step.
