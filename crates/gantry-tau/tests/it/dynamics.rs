@@ -393,29 +393,35 @@ fn energy_is_conserved_unactuated() {
     assert!(rel <= 1e-9, "relative energy drift {rel:.3e}");
 }
 
-/// Same with gravity on, from rest in a non-equilibrium pose (the robot falls freely for 1 s):
-/// drift ≤ 1e-9 of the largest kinetic energy reached (|E(0)| depends on the zero of V).
+/// Same with gravity on, from rest in a non-equilibrium pose (the robot falls freely for 1 s),
+/// on the sec2d-test robot as shipped and with the plate inertia: drift ≤ 1e-9 of the largest
+/// kinetic energy reached (|E(0)| depends on the zero of V).
 #[test]
 fn energy_is_conserved_falling() {
-    let robot = sec2d_with_inertia();
-    let x0 = Vec3::new(0.6, 2.3, -0.6);
-    let q0 = kin::inverse(&robot, &x0, None, &NewtonOptions::default())
-        .unwrap()
-        .q;
-    let d = energy_drift(&robot, q0, Vec3::zeros(), 1e-3, 1000);
-    let rel = d.drift / d.kinetic_max;
-    println!(
-        "energy drift (gravity on, falling, 1 s, h = 1 ms): {rel:.3e} of max T = {:.1} J ({:.3e} of |E0|); tilt {:.2} deg",
-        d.kinetic_max,
-        d.drift / d.initial,
-        d.tilt.to_degrees()
-    );
-    assert!(
-        d.kinetic_max > 10.0,
-        "the robot must fall: {}",
-        d.kinetic_max
-    );
-    assert!(rel <= 1e-9, "relative energy drift {rel:.3e}");
+    for (name, robot) in [
+        ("sec2d-test", samples::sec2d_test()),
+        ("sec2d-test + inertia", sec2d_with_inertia()),
+    ] {
+        let x0 = Vec3::new(0.6, 2.3, -0.6);
+        let q0 = kin::inverse(&robot, &x0, None, &NewtonOptions::default())
+            .unwrap()
+            .q;
+        let d = energy_drift(&robot, q0, Vec3::zeros(), 1e-3, 1000);
+        let rel = d.drift / d.kinetic_max;
+        println!(
+            "{name}: energy drift (gravity on, falling, 1 s, h = 1 ms): {rel:.3e} of max T = {:.1} J ({:.3e} of |E0|); tilt {:.2} deg",
+            d.kinetic_max,
+            d.drift / d.initial,
+            d.tilt.to_degrees()
+        );
+        assert!(
+            d.kinetic_max > 10.0,
+            "the robot must fall: {}",
+            d.kinetic_max
+        );
+        assert!(d.tilt.to_degrees() > 1.0, "the plate must tilt: {}", d.tilt);
+        assert!(rel <= 1e-9, "{name}: relative energy drift {rel:.3e}");
+    }
 }
 
 #[test]
