@@ -47,6 +47,12 @@ fn bench<M: Measurement + 'static>(c: &mut Criterion<M>) {
             )
         })
     });
+    c.bench_function("kinematics::chain::inverse (IK alone)", |b| {
+        b.iter(|| chain::inverse(black_box(&pm), black_box(&x)))
+    });
+    c.bench_function("kinematics::chain::forward (FK alone)", |b| {
+        b.iter(|| chain::forward(black_box(&pm), black_box(&q)))
+    });
     let tau = paper::inverse_joint(&pm, &q, &qd, &qdd).unwrap();
     c.bench_function("paper::forward", |b| {
         b.iter(|| {

@@ -79,6 +79,7 @@ impl Geometry {
 
 /// Link vectors, $B$ and $A^{-1}$ with the singularity tests of
 /// [`chain_diff::link_matrices`] (same tolerances and errors), without square roots.
+#[inline(always)]
 fn geometry(model: &ChainModel, x: &Vec3, q: &Vec3) -> Result<Geometry, DynamicsError> {
     let ch = model.chains();
     let d = chain::link_vectors(model, x, q);
@@ -116,6 +117,7 @@ fn geometry(model: &ChainModel, x: &Vec3, q: &Vec3) -> Result<Geometry, Dynamics
 }
 
 /// $|\dot\Delta_i|^2 = |\dot x - c_i\dot q_i|^2$, the velocity-product term of eq. (13).
+#[inline(always)]
 fn link_rate_sq(model: &ChainModel, xd: &Vec3, qd: &Vec3) -> Vec3 {
     let ch = model.chains();
     Vec3::from_fn(|i, _| (xd - ch[i].direction * qd[i]).norm_squared())
@@ -180,6 +182,7 @@ struct ChainState {
 
 /// From cart motion: $x$ by FK, $\dot x = J\dot q$ (eq. (14)),
 /// $\ddot x = J\ddot q - A^{-1}(|\dot\Delta_i|^2)_i$ (eq. (13)).
+#[inline(always)]
 fn from_joint(
     model: &ChainModel,
     q: &Vec3,
@@ -205,6 +208,7 @@ fn from_joint(
 
 /// From TCP motion: $q$ by IK, $\dot q = J^{-1}\dot x$ (eq. (12)),
 /// $\ddot q = B^{-1}(A\ddot x + (|\dot\Delta_i|^2)_i)$ (eq. (13)).
+#[inline(always)]
 fn from_tcp(
     model: &ChainModel,
     x: &Vec3,
@@ -230,6 +234,7 @@ fn from_tcp(
 }
 
 /// Mass constants of the model: $\mu = m_p + \sum m_{a,i}/4$, $m_g = m_p + \sum m_{a,i}/2$.
+#[inline(always)]
 fn mass_sums(model: &ChainModel) -> (f64, f64) {
     let ms = model.masses();
     let sa: f64 = ms.cluster.iter().sum();
@@ -237,6 +242,7 @@ fn mass_sums(model: &ChainModel) -> (f64, f64) {
 }
 
 /// $\tau = J^T F_x + F_q$ (virtual work; equal to $J^T(M_1\ddot q + M_2\ddot x + G)$).
+#[inline(always)]
 fn tau_direct(model: &ChainModel, st: &ChainState) -> Result<Vec3, DynamicsError> {
     let ch = model.chains();
     let ms = model.masses();

@@ -89,6 +89,7 @@ struct Motion {
     inertia: Mat3,
 }
 
+#[inline(always)]
 fn motion(robot: &Robot, q: &Vec3, qd: &Vec3, pose: &PlatePose) -> Result<Motion, DynamicsError> {
     check_finite(q, "q")?;
     check_finite(qd, "qd")?;
@@ -112,17 +113,21 @@ fn motion(robot: &Robot, q: &Vec3, qd: &Vec3, pose: &PlatePose) -> Result<Motion
     })
 }
 
+#[inline(always)]
 fn top(v: &Vec6) -> Vec3 {
     Vec3::new(v[0], v[1], v[2])
 }
+#[inline(always)]
 fn bottom(v: &Vec6) -> Vec3 {
     Vec3::new(v[3], v[4], v[5])
 }
+#[inline(always)]
 fn stack(f: &Vec3, n: &Vec3) -> Vec6 {
     Vec6::new(f.x, f.y, f.z, n.x, n.y, n.z)
 }
 
 /// $\sum m(|\rho|^2 I - \rho\rho^T)$ contribution of a point mass `m` at `rho`.
+#[inline(always)]
 fn point_inertia(m: f64, rho: &Vec3) -> Mat3 {
     (Mat3::identity() * rho.norm_squared() - rho * rho.transpose()) * m
 }
@@ -131,6 +136,7 @@ fn point_inertia(m: f64, rho: &Vec3) -> Mat3 {
 /// about the plate origin of the plate (with $I_w$) and of a quarter of each link's mass at its
 /// plate joint; $u_t = G^T\sum_{k\in t}(m_k/4)[c_t; \rho_k\times c_t]$ the cart–plate coupling of
 /// the link midpoints; $D_{tt} = (m_{c,t} + \sum_{k\in t} m_k/4)|c_t|^2$.
+#[inline(always)]
 fn mass_matrix(robot: &Robot, mo: &Motion) -> Mat3 {
     let plate = robot.plate();
     let tracks = robot.tracks();
@@ -172,6 +178,7 @@ fn mass_matrix(robot: &Robot, mo: &Motion) -> Mat3 {
 }
 
 /// $h$ and $Q_g$ by one pass over the point masses (plate-side forces gathered as a wrench).
+#[inline(always)]
 fn velocity_and_gravity(robot: &Robot, mo: &Motion) -> (Vec3, Vec3) {
     let plate = robot.plate();
     let tracks = robot.tracks();
