@@ -11,6 +11,25 @@
 //!
 //! [`friction`] adds an optional cart friction (viscous + smooth Coulomb), off by default.
 //! The derivations are in `docs/dynamics.md`. Units: m, kg, s, N; world frame.
+//!
+//! ```
+//! use gantry_tau::dynamics::{general, paper};
+//! use gantry_tau::kinematics::general::{self as kin, NewtonOptions};
+//! use gantry_tau::math::Vec3;
+//! use gantry_tau::robot::{ChainModel, samples};
+//!
+//! // On the ideal robot the corrected paper model is exact.
+//! let robot = samples::ideal();
+//! let model = ChainModel::parallel(&robot, None);
+//! let (q, qd, qdd) = (Vec3::new(1.0, 0.7, 0.85), Vec3::new(0.3, -0.2, 0.1), Vec3::new(2.0, 0.0, -1.0));
+//! let tau_paper = paper::inverse_joint(&model, &q, &qd, &qdd).unwrap();
+//! let fk = kin::forward(&robot, &q, None, &NewtonOptions::default()).unwrap();
+//! let tau = general::inverse(&robot, &q, &qd, &qdd, &fk.pose).unwrap();
+//! assert!((tau_paper - tau).norm() < 1e-9 * tau.norm());
+//! // Forward dynamics inverts it.
+//! let back = general::forward(&robot, &q, &qd, &tau, &fk.pose).unwrap();
+//! assert!((back - qdd).norm() < 1e-9);
+//! ```
 
 mod chain_terms;
 mod error;
