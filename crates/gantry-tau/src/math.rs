@@ -23,13 +23,13 @@ pub type Rot3 = Rotation3<Real>;
 /// A fixed-size vector of any dimension.
 pub type VecN<const N: usize> = SVector<Real, N>;
 
-/// The cross-product matrix $[v]_\times$ with $[v]_\times w = v \times w$.
+/// The cross-product matrix $S(v)$ with $S(v)\,w = v \times w$.
 #[must_use]
 pub fn skew(v: &Vec3) -> Mat3 {
     Mat3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
 }
 
-/// The rotation $\exp([\theta]_\times)$ (Rodrigues), `theta` in radians about its own axis.
+/// The rotation $\exp(S(\theta))$ (Rodrigues), `theta` in radians about its own axis.
 #[must_use]
 pub fn exp_so3(theta: &Vec3) -> Rot3 {
     Rot3::new(*theta)

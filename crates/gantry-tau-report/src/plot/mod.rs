@@ -1,7 +1,7 @@
 //! Plots rendered to SVG and PNG with plotters.
 //!
-//! Every plot type implements the crate-internal [`Drawing`] trait, whose
-//! `draw` method is generic over the plotters [`DrawingBackend`]; [`render`]
+//! Every plot type implements the crate-internal `Drawing` trait, whose
+//! `draw` method is generic over the plotters [`DrawingBackend`]; `render`
 //! runs it once on the SVG backend and once on the bitmap (PNG) backend.
 
 mod font;

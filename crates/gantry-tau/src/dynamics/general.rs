@@ -12,7 +12,7 @@
 //! $M = \sum m J_p^TJ_p + J_\omega^T I_w J_\omega$, $h = \sum m J_p^T\beta_p + J_\omega^T(I_w\alpha_\beta + \omega\times I_w\omega)$,
 //! $Q_g = \sum m J_p^T g$. Exact (no finite differences), fixed-size, no allocation; $A$ is
 //! factored once per call. Plate-side sums are done as a plate wrench mapped by $G^T$
-//! (a point on the plate has $J_p = [I, -[\rho]_\times]G$, so $J_p^T f = G^T[f; \rho\times f]$).
+//! (a point on the plate has $J_p = [I, -S(\rho)]G$, so $J_p^T f = G^T[f; \rho\times f]$).
 //! Derivation and checks: `docs/dynamics.md`.
 
 use super::error::{DynamicsError, check_finite};

@@ -3,7 +3,7 @@
 //!
 //! Link $k$ on track $t$: cart joint $A_k = o_t + c_t q_t + e_k$, plate joint
 //! $B_k = x + R b_k$, closure $|\Delta_k|^2 = L_k^2$ with $\Delta_k = B_k - A_k$. Newton's method
-//! updates $x \leftarrow x + \delta x$, $R \leftarrow \exp([\delta\theta]_\times) R$; the closure
+//! updates $x \leftarrow x + \delta x$, $R \leftarrow \exp(S(\delta\theta)) R$; the closure
 //! Jacobian has rows $2[\Delta_k^T, (\rho_k\times\Delta_k)^T]$, $\rho_k = R b_k$.
 
 use super::{chain, check_finite, check_stroke};

@@ -105,7 +105,7 @@ impl ClosureSystem {
     }
 }
 
-/// $[I, -[R t]_\times]$: maps a plate twist to the TCP velocity.
+/// $[I, -S(R t)]$: maps a plate twist to the TCP velocity.
 fn tcp_map(robot: &Robot, pose: &PlatePose) -> Mat3x6 {
     let arm = pose.rotation * robot.plate().tcp;
     let mut m = Mat3x6::zeros();
@@ -114,7 +114,7 @@ fn tcp_map(robot: &Robot, pose: &PlatePose) -> Mat3x6 {
     m
 }
 
-/// $J_{TCP} = \partial p_{TCP}/\partial q = [I, -[Rt]_\times]\,A^{-1}B$ (3×3).
+/// $J_{TCP} = \partial p_{TCP}/\partial q = [I, -S(Rt)]\,A^{-1}B$ (3×3).
 ///
 /// # Errors
 /// As [`closure_system`].
