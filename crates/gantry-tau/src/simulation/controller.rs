@@ -22,9 +22,10 @@ pub trait Controller {
 /// The defaults place the three closed-loop poles of one cart of effective mass
 /// $m = 30$ kg (20 kg cart plus its share of the 10 kg plate and the links) at $s = -\omega_c$
 /// with $\omega_c = 30$ rad/s: $k_p = 3m\omega_c^2$, $k_i = m\omega_c^3$, $k_d = 3m\omega_c$
-/// (characteristic polynomial $m s^3 + k_d s^2 + k_p s + k_i = m(s+\omega_c)^3$): stable and
-/// critically damped for effective masses from about 10 to 100 kg, with $\omega_c$ well below the
-/// 1 kHz control rate and the derivative filter.
+/// (characteristic polynomial $m s^3 + k_d s^2 + k_p s + k_i = m(s+\omega_c)^3$). For another
+/// effective mass $m'$ the loop stays stable while $k_d k_p > m' k_i$ (Routh–Hurwitz), i.e. for
+/// $m' < 9m = 270$ kg, and well damped near 30 kg; $\omega_c$ is far below the 1 kHz control
+/// rate and the derivative filter's corner.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PidGains {
@@ -35,7 +36,7 @@ pub struct PidGains {
     /// Derivative gain $k_d$, N s/m. Default 2 700.
     pub kd: f64,
     /// Time constant $T_f$ of the first-order filter on the error before differentiation, s.
-    /// Default 0.002 (a 80 Hz corner, ten times the loop bandwidth; must be ≥ 0).
+    /// Default 0.002 (an 80 Hz corner, about 17 times the 4.8 Hz loop bandwidth; must be ≥ 0).
     pub derivative_filter: f64,
     /// Output limit of the PID (and the anti-windup clamp), N per cart. Default 2 000.
     pub output_limit: f64,

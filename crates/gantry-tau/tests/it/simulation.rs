@@ -295,6 +295,42 @@ fn pid_rejects_a_constant_force_and_is_well_damped() {
     assert!(res.summary.cart_error_max_total < 5e-3);
 }
 
+/// The default gains stay stable for effective masses below $9 \cdot 30 = 270$ kg
+/// (Routh–Hurwitz $k_d k_p > m k_i$) and go unstable above.
+#[test]
+fn default_gains_are_stable_below_the_routh_hurwitz_mass() {
+    let dt = 1e-3;
+    let (traj, reference) = still_reference(6001, dt);
+    let final_error = |m: f64| {
+        let mut plant = CartPlant::free(m);
+        let mut pid = Pid::new(PidGains::default(), dt).unwrap();
+        let options = RunOptions {
+            initial_offset: Vec3::new(1e-3, 0.0, 0.0),
+            divergence: gantry_tau::simulation::DivergenceLimits {
+                max_tracking_error: 1.0,
+                ..Default::default()
+            },
+            ..RunOptions::default()
+        };
+        match run(
+            &mut plant,
+            &mut pid,
+            &mut NoFeedforward,
+            &traj,
+            &reference,
+            &options,
+        ) {
+            Ok(r) => r.log.samples.last().unwrap().cart_error.amax(),
+            Err(_) => f64::INFINITY,
+        }
+    };
+    for m in [10.0, 30.0, 100.0, 200.0] {
+        assert!(final_error(m) < 1e-6, "m = {m}: {}", final_error(m));
+    }
+    // Above the bound the oscillation grows from 1 mm.
+    assert!(final_error(400.0) > 1e-3, "{}", final_error(400.0));
+}
+
 #[test]
 fn exact_feedforward_leaves_the_pid_nothing_to_do() {
     let dt = 1e-3;
