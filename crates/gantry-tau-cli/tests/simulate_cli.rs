@@ -1,0 +1,132 @@
+//! `gantry-tau simulate` as a specification: the JSON summary, the exact-model check, the
+//! output files, exit codes.
+
+use assert_cmd::Command;
+use serde_json::Value;
+
+fn gantry() -> Command {
+    Command::cargo_bin("gantry-tau").expect("binary built")
+}
+
+/// A short run (6 s, summary over 5–6 s) to keep the test fast.
+fn summary(extra: &[&str]) -> Value {
+    let mut args = vec!["simulate", "--duration", "6", "--json"];
+    args.extend_from_slice(extra);
+    let out = gantry().args(&args).output().expect("runs");
+    assert!(
+        out.status.success(),
+        "{args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: Value = serde_json::from_slice(&out.stdout).expect("stdout is one JSON object");
+    v["summary"].clone()
+}
+
+fn num(v: &Value, key: &str) -> f64 {
+    v[key]
+        .as_f64()
+        .unwrap_or_else(|| panic!("{key} missing in {v}"))
+}
+
+#[test]
+fn paper_feedforward_versus_the_exact_model() {
+    let paper = summary(&[]);
+    assert_eq!(num(&paper, "settling_time"), 5.0);
+    assert_eq!(num(&paper, "samples"), 1001.0);
+    // Nominal model on the Sec. II-D robot: newtons of model error for the PID.
+    let pid = num(&paper, "pid_force_max_overall");
+    assert!((0.5..20.0).contains(&pid), "{paper}");
+    let exact = summary(&[
+        "--model-robot",
+        "sec2d-test",
+        "--reference-model",
+        "general",
+        "--feedforward",
+        "general",
+    ]);
+    assert!(num(&exact, "pid_force_max_overall") <= 0.1, "{exact}");
+    assert!(num(&exact, "tcp_error_max") < 1e-8, "{exact}");
+}
+
+#[test]
+fn out_writes_the_time_series_and_the_figures() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = gantry()
+        .args([
+            "simulate",
+            "--duration",
+            "1",
+            "--settling-time",
+            "0.5",
+            "--out",
+        ])
+        .arg(dir.path())
+        .output()
+        .expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv = std::fs::read_to_string(dir.path().join("simulation.csv")).expect("csv written");
+    let mut lines = csv.lines();
+    let header = lines.next().expect("header");
+    assert!(
+        header.starts_with("t,q_ref_1,q_ref_2,q_ref_3,q_1"),
+        "{header}"
+    );
+    assert!(header.contains("tau_pid_3") && header.ends_with("tcp_error"));
+    assert_eq!(lines.count(), 1001);
+    for stem in ["fig7_cart_positions", "fig8_forces", "tcp_error"] {
+        for ext in ["svg", "png"] {
+            let p = dir.path().join(format!("{stem}.{ext}"));
+            assert!(p.metadata().map(|m| m.len() > 0).unwrap_or(false), "{p:?}");
+        }
+    }
+    assert!(dir.path().join("summary.json").exists());
+}
+
+#[test]
+fn exit_codes() {
+    // An unreachable helix: exit 1, naming the first bad sample.
+    let out = gantry()
+        .args(["simulate", "--radius", "1.5"])
+        .output()
+        .expect("runs");
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("trajectory sample") && err.contains("t = "),
+        "{err}"
+    );
+    // Absurd gains: diverged, with the time.
+    let out = gantry()
+        .args([
+            "simulate",
+            "--duration",
+            "1",
+            "--kp",
+            "1e9",
+            "--pid-limit",
+            "1e12",
+            "--force-limit",
+            "1e12",
+            "--initial-offset",
+            "1e-6",
+        ])
+        .output()
+        .expect("runs");
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("diverged at t = "));
+    // A bad setting is a usage error.
+    let out = gantry()
+        .args(["simulate", "--control-rate", "0"])
+        .output()
+        .expect("runs");
+    assert_eq!(out.status.code(), Some(2));
+    let out = gantry()
+        .args(["simulate", "--friction-viscous", "1,2"])
+        .output()
+        .expect("runs");
+    assert_eq!(out.status.code(), Some(2));
+}
