@@ -339,11 +339,14 @@ impl TrajectorySpec {
     }
 }
 
+/// Most samples [`sample`] produces (5 000 s at 1 kHz; a run keeps about 0.5 kB per sample).
+pub const MAX_SAMPLES: usize = 5_000_000;
+
 /// Samples `trajectory` at `rate` Hz: $t_k = k/f$ for $k = 0..=\lfloor T f\rceil$.
 ///
 /// # Errors
 /// [`SimulationError::InvalidConfig`] for a non-positive rate or duration, or more than
-/// $10^8$ samples.
+/// [`MAX_SAMPLES`] samples.
 pub fn sample(
     trajectory: &dyn Trajectory,
     rate: f64,
@@ -362,10 +365,10 @@ pub fn sample(
         ));
     }
     let steps = (duration * rate).round();
-    if steps > 1e8 {
+    if steps >= MAX_SAMPLES as f64 {
         return Err(SimulationError::config(
             "duration",
-            format!("{steps} samples are too many"),
+            format!("{steps} samples exceed the limit of {MAX_SAMPLES}"),
         ));
     }
     let n = steps as usize;

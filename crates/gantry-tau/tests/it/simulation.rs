@@ -50,6 +50,38 @@ fn helix_starts_from_rest_and_is_consistent() {
     assert!((mid - h.centre.z).abs() < 1e-12);
 }
 
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(48))]
+
+    /// Any helix and point-to-point move: velocity and acceleration are the derivatives of
+    /// position, and the motion starts from rest.
+    #[test]
+    fn trajectories_are_differentially_consistent(
+        cx in 0.3..1.2_f64, cy in 2.1..2.5_f64, cz in -0.9..-0.5_f64,
+        radius in 0.0..0.4_f64, pitch in -0.2..0.2_f64, period in 1.0..8.0_f64,
+        ramp in 0.0..3.0_f64, u in 0.01..0.99_f64,
+    ) {
+        let h = Helix {
+            centre: Vec3::new(cx, cy, cz),
+            radius,
+            pitch,
+            period,
+            duration: 10.0,
+            ramp,
+        };
+        check_derivatives(&h, &[u * 10.0]);
+        proptest::prop_assert!(h.at(0.0).xd.norm() < 1e-15 || ramp == 0.0);
+        let p = PointToPoint {
+            start: h.at(0.0).x,
+            end: h.at(3.0).x,
+            move_time: period,
+            hold: 0.0,
+        };
+        check_derivatives(&p, &[u * period]);
+        proptest::prop_assert!(p.at(0.0).xd.norm() == 0.0);
+    }
+}
+
 #[test]
 fn moves_are_consistent_and_rest_to_rest() {
     let p = PointToPoint {
