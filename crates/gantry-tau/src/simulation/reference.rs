@@ -47,7 +47,7 @@ pub struct CheckOptions {
     pub stroke_margin: f64,
     /// Maximum 2-norm condition number of the normalised link matrix (rows $\Delta_i/|\Delta_i|$);
     /// larger means close to a parallel singularity. Default 100 (the well-conditioned
-    /// workspace has about 2–10).
+    /// workspace box X∈[0,1.5], Y∈[2.0,2.6], Z∈[−1.0,−0.4] m of the `ideal` robot has 2.5–4.2).
     pub max_condition: f64,
     /// Minimum distance of every link-track angle from 90° (serial singularity), degrees.
     /// Default 5.
