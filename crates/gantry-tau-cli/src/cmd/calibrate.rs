@@ -341,17 +341,31 @@ fn mm(s: &FloorStats) -> serde_json::Value {
 }
 
 fn write_plots(dir: &Path, results: &[Result1]) -> Result<Vec<PathBuf>> {
-    let series = results
+    let named: Vec<(String, &Validation)> = results
         .iter()
-        .map(|r| {
-            let pts = r
-                .validation
+        .map(|r| (format!("{} model", r.key), &r.validation))
+        .collect();
+    write_validation_plots(dir, &named)
+}
+
+/// Writes the Fig. 5 plot (TCP error per validation pose, one line per model) and a histogram
+/// of the errors into `dir` as `validation_errors.{svg,png}` and `validation_histogram.{svg,png}`.
+pub fn write_validation_plots(
+    dir: &Path,
+    models: &[(String, &Validation)],
+) -> Result<Vec<PathBuf>> {
+    let styles = [LineStyle::Dashed, LineStyle::Solid];
+    let series = models
+        .iter()
+        .enumerate()
+        .map(|(i, (name, v))| {
+            let pts = v
                 .errors
                 .iter()
                 .enumerate()
                 .filter_map(|(k, e)| e.map(|e| ((k + 1) as f64, e * 1e3)))
                 .collect();
-            Series::new(format!("{} model", r.key), pts, LineStyle::Solid)
+            Series::new(name.clone(), pts, styles[i % 2])
         })
         .collect();
     let fig = Figure::single(Panel {
@@ -365,17 +379,12 @@ fn write_plots(dir: &Path, results: &[Result1]) -> Result<Vec<PathBuf>> {
     let hist = Histogram {
         title: "Validation error distribution".into(),
         x_label: "TCP error [mm]".into(),
-        groups: results
+        groups: models
             .iter()
-            .map(|r| {
+            .map(|(name, v)| {
                 (
-                    format!("{} model", r.key),
-                    r.validation
-                        .errors
-                        .iter()
-                        .flatten()
-                        .map(|e| e * 1e3)
-                        .collect(),
+                    name.clone(),
+                    v.errors.iter().flatten().map(|e| e * 1e3).collect(),
                 )
             })
             .collect(),
