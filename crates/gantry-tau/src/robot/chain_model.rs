@@ -178,8 +178,9 @@ impl ChainModel {
     /// For each chain the track direction and scale come from $c_i$, all links of the cluster
     /// get length $L_i$ and the template's plate joints, and their cart joints are placed so the
     /// cluster is an exact parallelogram; the track origin is chosen so that the representative
-    /// link reproduces $a_i$. Link masses scale with the length; cart and plate masses come from
-    /// [`ChainModel::masses`].
+    /// link reproduces $a_i$. The cluster masses $m_{a,i}$, cart and plate masses come from
+    /// [`ChainModel::masses`]; a cluster's mass is shared among its links in the template's
+    /// proportions, so `ChainModel::nonparallel(&model.to_robot(..)?)` has the masses of `model`.
     ///
     /// # Errors
     /// [`ModelError::Invalid`] if the result fails validation.
@@ -207,12 +208,20 @@ impl ChainModel {
                 let rep = &template.links()[template.representative_link(l.chain)];
                 let length = self.chains[l.chain].length;
                 let cart_joint = l.plate_joint + (rep.cart_joint - rep.plate_joint);
+                // The cluster mass of the chain model, shared in the template's proportions
+                // (equally if the template's cluster is massless).
+                let template_cluster = template.cluster_mass(l.chain);
+                let share = if template_cluster > 0.0 {
+                    lp.mass / template_cluster
+                } else {
+                    1.0 / (l.chain + 1) as f64
+                };
                 LinkParams {
                     chain: lp.chain,
                     cart_joint: cart_joint.into(),
                     plate_joint: lp.plate_joint,
                     length,
-                    mass: lp.mass * length / lp.length,
+                    mass: self.masses.cluster[l.chain] * share,
                 }
             })
             .collect();
