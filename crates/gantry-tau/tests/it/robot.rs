@@ -1,1 +1,356 @@
-//! Tests of `gantry_tau::robot`.
+//! Tests of `gantry_tau::robot`: loading, validation, the per-chain models of the samples
+//! (Table I of [Dressler2007]) and the chain model → robot conversion.
+
+use gantry_tau::ModelError;
+use gantry_tau::math::Vec3;
+use gantry_tau::robot::{ChainModel, Robot, RobotParams, TrackLayout, samples};
+use proptest::prelude::*;
+
+/// Table I of [Dressler2007], one chain: `(L, -d_x, Y0 - d_y, Z0 - d_z, c)`.
+type TableRow = (f64, [f64; 3], Option<[f64; 3]>);
+
+/// Table I, nonparallel column.
+const TABLE_I_NONPARALLEL: [TableRow; 3] = [
+    (
+        2.0608,
+        [-1.8089, 3.5093, 0.0038717],
+        Some([0.99935, -0.029265, -0.0021529]),
+    ),
+    (
+        2.0633,
+        [-1.8656, 2.2456, 0.20735],
+        Some([0.99901, -0.026378, -0.0044864]),
+    ),
+    (
+        2.0611,
+        [-1.8086, 3.2774, -1.4434],
+        Some([0.99966, -0.029618, -0.0013514]),
+    ),
+];
+
+/// Table I, parallel column (tracks along x).
+const TABLE_I_PARALLEL: [TableRow; 3] = [
+    (2.0613, [-1.8093, 3.5095, 0.0040631], None),
+    (2.0662, [-1.8688, 2.2455, 0.20754], None),
+    (2.0632, [-1.8109, 3.2774, -1.4436], None),
+];
+
+fn params(name: &str) -> RobotParams {
+    samples::load(name).unwrap().params().clone()
+}
+
+fn invalid_field(p: RobotParams) -> (String, String) {
+    match Robot::new(p) {
+        Err(ModelError::Invalid { field, reason }) => (field, reason),
+        other => panic!("expected ModelError::Invalid, got {other:?}"),
+    }
+}
+
+#[test]
+fn every_sample_loads_and_round_trips_through_toml() {
+    assert_eq!(samples::DEFAULT, "lth-prototype");
+    for (name, text) in samples::SAMPLES {
+        let robot = samples::load(name).unwrap();
+        assert_eq!(robot.params().name, name);
+        assert_eq!(samples::text(name).unwrap(), text);
+        let again = Robot::from_toml_str(&robot.to_toml_string()).unwrap();
+        // Bit-exact: TOML floats are printed with round-trip precision.
+        assert_eq!(again, robot, "{name}");
+    }
+    assert_eq!(
+        samples::lth_prototype(),
+        samples::load("lth-prototype").unwrap()
+    );
+    assert_eq!(samples::ideal(), samples::load("ideal").unwrap());
+    assert_eq!(samples::sec2d_test(), samples::load("sec2d-test").unwrap());
+}
+
+#[test]
+fn unknown_sample_lists_the_available_names() {
+    match samples::load("no-such-robot") {
+        Err(e @ ModelError::UnknownSample { .. }) => {
+            let msg = e.to_string();
+            for (name, _) in samples::SAMPLES {
+                assert!(msg.contains(name), "{msg}");
+            }
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn validation_names_the_field() {
+    let mut p = params("lth-prototype");
+    p.links[3].length = 0.0;
+    let (field, reason) = invalid_field(p);
+    assert_eq!(field, "links[3].length");
+    assert!(reason.starts_with("must be > 0"), "{reason}");
+
+    let mut p = params("lth-prototype");
+    p.links[3].length = -1.0;
+    let err = Robot::new(p).unwrap_err().to_string();
+    assert_eq!(err, "links[3].length must be > 0 (got -1)");
+
+    let mut p = params("lth-prototype");
+    p.tracks[1].direction = [0.0, 0.0, 0.0];
+    assert_eq!(invalid_field(p).0, "tracks[1].direction");
+
+    let mut p = params("lth-prototype");
+    p.tracks[2].direction = [1.0, f64::NAN, 0.0];
+    let (field, reason) = invalid_field(p);
+    assert_eq!(field, "tracks[2].direction[1]");
+    assert!(reason.contains("finite"), "{reason}");
+
+    let mut p = params("lth-prototype");
+    p.tracks[0].origin[2] = f64::INFINITY;
+    assert_eq!(invalid_field(p).0, "tracks[0].origin[2]");
+
+    let mut p = params("lth-prototype");
+    p.tracks[0].stroke = [1.0, 1.0];
+    assert_eq!(invalid_field(p).0, "tracks[0].stroke");
+
+    let mut p = params("lth-prototype");
+    p.tracks[2].scale = 0.0;
+    assert_eq!(invalid_field(p).0, "tracks[2].scale");
+
+    let mut p = params("lth-prototype");
+    p.links[5].mass = -0.1;
+    assert_eq!(invalid_field(p).0, "links[5].mass");
+
+    let mut p = params("lth-prototype");
+    p.links[0].chain = 4;
+    assert_eq!(invalid_field(p).0, "links[0].chain");
+
+    let mut p = params("lth-prototype");
+    p.plate.tcp[0] = f64::NAN;
+    assert_eq!(invalid_field(p).0, "plate.tcp[0]");
+
+    let mut p = params("lth-prototype");
+    p.plate.inertia = Some([[1.0, 0.5, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]);
+    assert_eq!(invalid_field(p).0, "plate.inertia[1][0]");
+}
+
+#[test]
+fn wrong_link_counts_are_reported() {
+    // Chain 3 gets a link of chain 2: 1-3-2 instead of 1-2-3.
+    let mut p = params("lth-prototype");
+    p.links[3].chain = 2;
+    let (field, reason) = invalid_field(p);
+    assert_eq!(field, "links");
+    assert!(
+        reason.contains("chain 2 needs 2 link(s), found 3"),
+        "{reason}"
+    );
+
+    let mut p = params("lth-prototype");
+    p.links.pop();
+    let (field, reason) = invalid_field(p);
+    assert_eq!(field, "links");
+    assert!(reason.contains("exactly 6"), "{reason}");
+
+    let mut p = params("lth-prototype");
+    p.tracks.pop();
+    assert_eq!(invalid_field(p).0, "tracks");
+}
+
+#[test]
+fn parse_errors_name_line_and_field() {
+    let text = samples::text("lth-prototype").unwrap();
+    // An unknown field inside a link table.
+    let bad = text.replacen("length = 2.0608", "length = 2.0608\nlenght = 2.0", 1);
+    let line = bad.lines().position(|l| l.starts_with("lenght")).unwrap() + 1;
+    match Robot::from_toml_str(&bad) {
+        Err(ModelError::Parse { message }) => {
+            assert!(message.contains("lenght"), "{message}");
+            assert!(message.contains(&format!("line {line}")), "{message}");
+        }
+        other => panic!("{other:?}"),
+    }
+    // Malformed TOML.
+    let bad = text.replacen("cart_mass = 20.0", "cart_mass = = 20.0", 1);
+    let line = bad.lines().position(|l| l.contains("= =")).unwrap() + 1;
+    match Robot::from_toml_str(&bad) {
+        Err(ModelError::Parse { message }) => {
+            assert!(message.contains(&format!("line {line}")), "{message}");
+        }
+        other => panic!("{other:?}"),
+    }
+    // A missing required field.
+    let bad = text.replacen("length = 2.0608\n", "", 1);
+    match Robot::from_toml_str(&bad) {
+        Err(ModelError::Parse { message }) => assert!(message.contains("length"), "{message}"),
+        other => panic!("{other:?}"),
+    }
+}
+
+/// Checks a chain model against a Table I column. The samples were written from Table I, so
+/// the offsets agree to round-off of the sums $o_i + e_r - b_r + t$ (1e-12 m) and
+/// $c_i = s_i u_i$ to the 15 printed digits of the unit vector (1e-12).
+fn assert_table(model: &ChainModel, table: &[TableRow; 3], parallel_direction: Vec3) {
+    for (i, (ch, (l, a, c))) in model.chains().iter().zip(table).enumerate() {
+        assert_eq!(ch.length, *l, "L_{}", i + 1);
+        assert!(
+            (ch.offset - Vec3::from(*a)).amax() < 1e-12,
+            "a_{}: {:?} vs {a:?}",
+            i + 1,
+            ch.offset
+        );
+        let expected = c.map_or(parallel_direction, Vec3::from);
+        assert!(
+            (ch.direction - expected).amax() < 1e-12,
+            "c_{}: {:?} vs {expected:?}",
+            i + 1,
+            ch.direction
+        );
+    }
+}
+
+#[test]
+fn lth_nonparallel_model_is_table_i() {
+    let robot = samples::lth_prototype();
+    let model = ChainModel::nonparallel(&robot);
+    assert_eq!(model.layout(), TrackLayout::Nonparallel);
+    assert_table(&model, &TABLE_I_NONPARALLEL, Vec3::zeros());
+    // Masses of Sec. III-B: carts 20 kg, plate 10 kg.
+    assert_eq!(model.masses().cart, [20.0; 3]);
+    assert_eq!(model.masses().plate, 10.0);
+    assert!((model.masses().cluster[2] - 3.0 * robot.links()[5].mass).abs() < 1e-12);
+}
+
+#[test]
+fn ideal_parallel_model_is_table_i() {
+    let robot = samples::ideal();
+    let model = ChainModel::parallel(&robot, None);
+    assert_eq!(model.layout(), TrackLayout::Parallel);
+    assert_table(&model, &TABLE_I_PARALLEL, Vec3::x());
+    // The non-parallel model of a robot with parallel tracks is the same model.
+    let np = ChainModel::nonparallel(&robot);
+    for (a, b) in np.chains().iter().zip(model.chains()) {
+        assert_eq!(a, b);
+    }
+    // An explicit common direction is used as given.
+    let d = Vec3::new(0.9995, -0.03, 0.0);
+    let m = ChainModel::parallel(&samples::lth_prototype(), Some(d));
+    assert!(m.chains().iter().all(|c| c.direction == d));
+}
+
+/// Chain models equal to round-off (1e-12 m, 1e-12 relative for directions, masses).
+fn assert_models_close(a: &ChainModel, b: &ChainModel) {
+    assert_eq!(a.layout(), b.layout());
+    assert_eq!(a.assembly(), b.assembly());
+    assert!((a.gravity() - b.gravity()).amax() < 1e-12);
+    for (i, (x, y)) in a.chains().iter().zip(b.chains()).enumerate() {
+        assert!((x.length - y.length).abs() < 1e-12, "L_{i}");
+        assert!((x.offset - y.offset).amax() < 1e-12, "a_{i}");
+        assert!((x.direction - y.direction).amax() < 1e-12, "c_{i}");
+        assert_eq!(x.stroke, y.stroke, "stroke_{i}");
+    }
+    let (ma, mb) = (a.masses(), b.masses());
+    for i in 0..3 {
+        assert!((ma.cart[i] - mb.cart[i]).abs() < 1e-12);
+        assert!((ma.cluster[i] - mb.cluster[i]).abs() < 1e-12);
+    }
+    assert!((ma.plate - mb.plate).abs() < 1e-12);
+}
+
+#[test]
+fn to_robot_round_trips_the_samples() {
+    for (name, _) in samples::SAMPLES {
+        let robot = samples::load(name).unwrap();
+        let np = ChainModel::nonparallel(&robot);
+        let back = np.to_robot(&robot, "copy").unwrap();
+        assert_models_close(&ChainModel::nonparallel(&back), &np);
+        let p = ChainModel::parallel(&robot, None);
+        let back = p.to_robot(&robot, "copy").unwrap();
+        assert_models_close(&ChainModel::parallel(&back, None), &p);
+        assert_eq!(back.params().name, "copy");
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// A randomly perturbed chain model (lengths ±5 mm, offsets ±5 mm, directions ±0.01,
+    /// scales ±1e-3, other masses) survives chain model → robot → chain model.
+    #[test]
+    fn to_robot_round_trips_perturbed_models(
+        dl in proptest::array::uniform3(-5e-3..5e-3f64),
+        da in proptest::array::uniform3(proptest::array::uniform3(-5e-3..5e-3f64)),
+        dc in proptest::array::uniform3(proptest::array::uniform3(-1e-2..1e-2f64)),
+        cart in 5.0..40.0f64,
+        plate in 1.0..20.0f64,
+        cluster in 0.5..2.0f64,
+    ) {
+        let template = samples::lth_prototype();
+        let nominal = ChainModel::nonparallel(&template);
+        let mut chains = *nominal.chains();
+        let mut masses = *nominal.masses();
+        for i in 0..3 {
+            chains[i].length += dl[i];
+            chains[i].offset += Vec3::from(da[i]);
+            chains[i].direction += Vec3::from(dc[i]);
+            masses.cluster[i] *= cluster + 0.1 * i as f64;
+            masses.cart[i] = cart + i as f64;
+        }
+        masses.plate = plate;
+        let model = ChainModel::new(
+            TrackLayout::Nonparallel, chains, masses, nominal.gravity(), nominal.assembly(),
+        ).unwrap();
+        let robot = model.to_robot(&template, "perturbed").unwrap();
+        assert_models_close(&ChainModel::nonparallel(&robot), &model);
+    }
+}
+
+#[test]
+fn chain_model_new_rejects_bad_chains() {
+    let nominal = ChainModel::nonparallel(&samples::lth_prototype());
+    let build = |f: &dyn Fn(&mut [gantry_tau::robot::Chain; 3])| {
+        let mut c = *nominal.chains();
+        f(&mut c);
+        ChainModel::new(
+            TrackLayout::Nonparallel,
+            c,
+            *nominal.masses(),
+            nominal.gravity(),
+            nominal.assembly(),
+        )
+    };
+    let field = |r: Result<ChainModel, ModelError>| match r {
+        Err(ModelError::Invalid { field, .. }) => field,
+        other => panic!("{other:?}"),
+    };
+    assert_eq!(field(build(&|c| c[1].length = 0.0)), "chains[1].length");
+    assert_eq!(
+        field(build(&|c| c[2].length = f64::NAN)),
+        "chains[2].length"
+    );
+    assert_eq!(
+        field(build(&|c| c[0].direction = Vec3::zeros())),
+        "chains[0].direction"
+    );
+    assert_eq!(
+        field(build(&|c| c[0].direction.x = f64::INFINITY)),
+        "chains[0].direction"
+    );
+    assert_eq!(
+        field(build(&|c| c[2].offset.y = f64::NAN)),
+        "chains[2].offset"
+    );
+    assert_eq!(
+        field(build(&|c| c[1].stroke = [2.0, 1.0])),
+        "chains[1].stroke"
+    );
+    assert_eq!(
+        field(build(&|c| c[1].stroke[0] = f64::NAN)),
+        "chains[1].stroke"
+    );
+    // Non-parallel directions in a parallel model.
+    let r = ChainModel::new(
+        TrackLayout::Parallel,
+        *nominal.chains(),
+        *nominal.masses(),
+        nominal.gravity(),
+        nominal.assembly(),
+    );
+    assert_eq!(field(r), "chains[1].direction");
+}
