@@ -25,22 +25,42 @@ pub struct IkSolution {
 /// $c\cdot\Delta = +\sqrt{\cdot} \ge 0$ (plate ahead of the cart).
 ///
 /// # Errors
-/// [`KinematicsError::Unreachable`] when the TCP is farther than $L$ from the track line.
+/// [`KinematicsError::Unreachable`] when the TCP is farther than $L$ from the track line
+/// (also for non-finite `x`); [`KinematicsError::OutOfStroke`] when a root overflows.
 pub fn chain_roots(chain: &Chain, index: usize, x: &Vec3) -> Result<[f64; 2], KinematicsError> {
     let w = x - chain.offset;
     let c = &chain.direction;
     let cw = c.dot(&w);
     let cc = c.norm_squared();
-    let disc = cw * cw - cc * (w.norm_squared() - chain.length * chain.length);
-    if disc < 0.0 {
-        let dist = (w.norm_squared() - cw * cw / cc).max(0.0).sqrt();
+    // (c·w)² − |c|²(|w|² − L²) = |c|²L² − |c × w|² (Lagrange's identity): no cancellation of
+    // the large terms, and no overflow unless the TCP is ~1e154 m from the track line.
+    let cross = c.cross(&w);
+    let disc = cc * chain.length * chain.length - cross.norm_squared();
+    if !(disc >= 0.0) {
+        // Distance of x from the track line, |c × w| / |c|, computed without overflow.
+        let s = cross.amax();
+        let dist = if s > 0.0 && s.is_finite() {
+            s * (cross / s).norm() / cc.sqrt()
+        } else {
+            f64::MAX
+        };
         return Err(KinematicsError::Unreachable {
             chain: index + 1,
             shortfall: dist - chain.length,
         });
     }
     let r = disc.sqrt();
-    Ok([(cw - r) / cc, (cw + r) / cc])
+    let roots = [(cw - r) / cc, (cw + r) / cc];
+    if let Some(&q) = roots.iter().find(|q| !q.is_finite()) {
+        // Reachable only ~1e308 m along the track.
+        return Err(KinematicsError::OutOfStroke {
+            chain: index + 1,
+            q: q.clamp(-f64::MAX, f64::MAX),
+            min: chain.stroke[0],
+            max: chain.stroke[1],
+        });
+    }
+    Ok(roots)
 }
 
 fn strokes(model: &ChainModel) -> [[f64; 2]; 3] {
@@ -123,6 +143,10 @@ pub fn forward_both(model: &ChainModel, q: &Vec3) -> Result<[Vec3; 2], Kinematic
     let d13 = s[2] - s[0];
     let d = d12.norm();
     let scale = d + d13.norm();
+    if !scale.is_finite() {
+        // Overflow: carts ~1e154 m apart cannot be closed by the links.
+        return Err(KinematicsError::NoAssembly { gap: f64::MAX });
+    }
     if d < 1e-9 * scale.max(1e-300) {
         return Err(KinematicsError::ParallelSingularity { rcond: 0.0 });
     }
@@ -143,7 +167,12 @@ pub fn forward_both(model: &ChainModel, q: &Vec3) -> Result<[Vec3; 2], Kinematic
     }
     let z = zz.sqrt();
     let base = s[0] + ex * xx + ey * yy;
-    Ok([base + ez * z, base - ez * z])
+    let both = [base + ez * z, base - ez * z];
+    if !(zz.is_finite() && both.iter().all(|x| x.iter().all(|v| v.is_finite()))) {
+        // Overflow: carts ~1e154 m apart cannot be closed by the links.
+        return Err(KinematicsError::NoAssembly { gap: f64::MAX });
+    }
+    Ok(both)
 }
 
 /// Forward kinematics of the model's configured solution: TCP (m, world frame) for `q` (m).

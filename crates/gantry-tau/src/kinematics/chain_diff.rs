@@ -8,6 +8,7 @@
 //! $\dot\Delta_i = \dot x - c_i\dot q_i$ (eq. (13)).
 
 use super::chain::link_vectors;
+use super::{check_finite, check_result};
 use crate::error::KinematicsError;
 use crate::math::{Mat3, Vec3};
 use crate::robot::ChainModel;
@@ -19,33 +20,59 @@ pub const SERIAL_TOLERANCE: f64 = 1e-9;
 /// singular (parallel singularity).
 pub const PARALLEL_TOLERANCE: f64 = 1e-9;
 
+/// `v / |v|`, scaled first so that huge vectors do not overflow (zero stays zero).
+fn unit(v: &Vec3) -> Vec3 {
+    let s = v.amax();
+    if s > 0.0 {
+        let w = v / s;
+        w / w.norm()
+    } else {
+        Vec3::zeros()
+    }
+}
+
 /// The link matrix $A$ (rows $\Delta_i^T$) and the diagonal of $B$ ($c_i\cdot\Delta_i$),
 /// checked for singularity.
 ///
 /// # Errors
+/// [`KinematicsError::NonFinite`] for non-finite inputs,
 /// [`KinematicsError::SerialSingularity`], [`KinematicsError::ParallelSingularity`].
 pub fn link_matrices(
     model: &ChainModel,
     x: &Vec3,
     q: &Vec3,
 ) -> Result<(Mat3, Vec3), KinematicsError> {
+    check_finite(x, "tcp")?;
+    check_finite(q, "q")?;
     let d = link_vectors(model, x, q);
+    for (i, di) in d.iter().enumerate() {
+        if !di.iter().all(|v| v.is_finite()) {
+            // |x| or |q| ~1e308: the link vector overflows; no such configuration exists.
+            return Err(KinematicsError::Unreachable {
+                chain: i + 1,
+                shortfall: f64::MAX,
+            });
+        }
+    }
     let a = Mat3::from_rows(&[d[0].transpose(), d[1].transpose(), d[2].transpose()]);
     let mut b = Vec3::zeros();
     for i in 0..3 {
         let c = &model.chains()[i].direction;
         b[i] = c.dot(&d[i]);
-        let cos = b[i] / (c.norm() * d[i].norm());
+        let cos = c.normalize().dot(&unit(&d[i]));
         if !(cos.abs() >= SERIAL_TOLERANCE) {
+            let cos = if cos.is_nan() { 0.0 } else { cos };
             return Err(KinematicsError::SerialSingularity {
                 chain: i + 1,
                 angle_deg: cos.clamp(-1.0, 1.0).asin().to_degrees(),
             });
         }
     }
-    let rcond = a.determinant() / (d[0].norm() * d[1].norm() * d[2].norm());
-    if !(rcond.abs() >= PARALLEL_TOLERANCE) {
-        return Err(KinematicsError::ParallelSingularity { rcond: rcond.abs() });
+    let u: [Vec3; 3] = std::array::from_fn(|i| unit(&d[i]));
+    let rcond = u[0].dot(&u[1].cross(&u[2])).abs();
+    if !(rcond >= PARALLEL_TOLERANCE) {
+        let rcond = if rcond.is_nan() { 0.0 } else { rcond };
+        return Err(KinematicsError::ParallelSingularity { rcond });
     }
     Ok((a, b))
 }
@@ -63,6 +90,7 @@ pub fn inverse_jacobian(model: &ChainModel, x: &Vec3, q: &Vec3) -> Result<Mat3, 
         let inv = 1.0 / b[i];
         j.row_mut(i).scale_mut(inv);
     }
+    check_result(&j, "tcp")?;
     Ok(j)
 }
 
@@ -75,7 +103,9 @@ pub fn jacobian(model: &ChainModel, x: &Vec3, q: &Vec3) -> Result<Mat3, Kinemati
     let ainv = a
         .try_inverse()
         .ok_or(KinematicsError::ParallelSingularity { rcond: 0.0 })?;
-    Ok(ainv * Mat3::from_diagonal(&b))
+    let j = ainv * Mat3::from_diagonal(&b);
+    check_result(&j, "tcp")?;
+    Ok(j)
 }
 
 /// $|\dot\Delta_i|^2$ with $\dot\Delta_i = \dot x - c_i \dot q_i$.
@@ -96,6 +126,8 @@ pub fn tcp_motion(
     qd: &Vec3,
     qdd: &Vec3,
 ) -> Result<(Vec3, Vec3), KinematicsError> {
+    check_finite(qd, "qd")?;
+    check_finite(qdd, "qdd")?;
     let (a, b) = link_matrices(model, x, q)?;
     let lu = a.lu();
     let xd = lu
@@ -105,6 +137,8 @@ pub fn tcp_motion(
     let xdd = lu
         .solve(&rhs)
         .ok_or(KinematicsError::ParallelSingularity { rcond: 0.0 })?;
+    check_result(&xd, "qd")?;
+    check_result(&xdd, "qdd")?;
     Ok((xd, xdd))
 }
 
@@ -120,8 +154,12 @@ pub fn joint_motion(
     xd: &Vec3,
     xdd: &Vec3,
 ) -> Result<(Vec3, Vec3), KinematicsError> {
+    check_finite(xd, "xd")?;
+    check_finite(xdd, "xdd")?;
     let (a, b) = link_matrices(model, x, q)?;
     let qd = (a * xd).component_div(&b);
     let qdd = (a * xdd + link_rate_sq(model, xd, &qd)).component_div(&b);
+    check_result(&qd, "xd")?;
+    check_result(&qdd, "xdd")?;
     Ok((qd, qdd))
 }

@@ -6,7 +6,7 @@
 //! updates $x \leftarrow x + \delta x$, $R \leftarrow \exp([\delta\theta]_\times) R$; the closure
 //! Jacobian has rows $2[\Delta_k^T, (\rho_k\times\Delta_k)^T]$, $\rho_k = R b_k$.
 
-use super::{chain, check_finite, check_stroke};
+use super::{chain, check_finite, check_result, check_stroke};
 use crate::error::KinematicsError;
 use crate::math::{Mat6, Rot3, Vec3, Vec6, exp_so3};
 use crate::robot::{ChainModel, Robot};
@@ -27,10 +27,35 @@ impl PlatePose {
         self.position + self.rotation * robot.plate().tcp
     }
     /// The plate's rotation vector (axis times angle, rad) relative to the world frame.
+    ///
+    /// $\theta = \operatorname{atan2}(|v|, (\operatorname{tr}R - 1)/2)$ with
+    /// $v = \operatorname{vee}(R - R^T)/2 = \sin\theta\,\hat n$, accurate to round-off for
+    /// small angles (where `acos` of the trace loses half the digits).
     #[must_use]
     pub fn rotation_vector(&self) -> Vec3 {
-        self.rotation.scaled_axis()
+        log_so3(&self.rotation)
     }
+}
+
+/// The rotation vector of `r` (axis times angle, rad), the inverse of
+/// [`crate::math::exp_so3`], accurate to round-off for small angles.
+#[must_use]
+pub fn log_so3(r: &Rot3) -> Vec3 {
+    let m = r.matrix();
+    let v = 0.5
+        * Vec3::new(
+            m[(2, 1)] - m[(1, 2)],
+            m[(0, 2)] - m[(2, 0)],
+            m[(1, 0)] - m[(0, 1)],
+        );
+    let s = v.norm();
+    let c = 0.5 * (m.trace() - 1.0);
+    if c < -0.9 {
+        // Near π the skew part vanishes; nalgebra's axis extraction is accurate there.
+        return r.scaled_axis();
+    }
+    let theta = s.atan2(c);
+    if s < 1e-300 { v } else { v * (theta / s) }
 }
 
 /// Stopping rule of the Newton solvers.
@@ -121,7 +146,11 @@ pub fn forward(
     check_finite(q, "q")?;
     check_stroke(q, std::array::from_fn(|i| robot.tracks()[i].stroke))?;
     let mut pose = match guess {
-        Some(p) => *p,
+        Some(p) => {
+            check_finite(&p.position, "guess.position")?;
+            check_result(p.rotation.matrix(), "guess.rotation")?;
+            *p
+        }
         None => {
             let tcp = chain::forward(&ChainModel::nonparallel(robot), q)?;
             PlatePose {
@@ -180,7 +209,11 @@ pub fn inverse(
     check_finite(tcp, "tcp")?;
     let t = robot.plate().tcp;
     let (mut q, mut rotation) = match guess {
-        Some(g) => (g.q, g.pose.rotation),
+        Some(g) => {
+            check_finite(&g.q, "guess.q")?;
+            check_result(g.pose.rotation.matrix(), "guess.rotation")?;
+            (g.q, g.pose.rotation)
+        }
         None => {
             let model = ChainModel::nonparallel(robot);
             let branch = robot.assembly().ik_branch;

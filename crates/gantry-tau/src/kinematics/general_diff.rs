@@ -10,6 +10,7 @@
 //! angular velocity and acceleration, all in the world frame.
 
 use super::general::{PlatePose, closure_matrix, link_vectors};
+use super::{check_finite, check_result};
 use crate::error::KinematicsError;
 use crate::math::{Mat3, Mat3x6, Mat6, Mat6x3, Vec3, Vec6, skew};
 use crate::robot::Robot;
@@ -36,12 +37,16 @@ pub struct ClosureSystem {
 /// Builds and factors the closure system at (`q`, `pose`), a consistent configuration.
 ///
 /// # Errors
+/// [`KinematicsError::NonFinite`] for non-finite inputs (or an overflowing result);
 /// [`KinematicsError::ParallelSingularity`] when $A$ is singular.
 pub fn closure_system(
     robot: &Robot,
     q: &Vec3,
     pose: &PlatePose,
 ) -> Result<ClosureSystem, KinematicsError> {
+    check_finite(q, "q")?;
+    check_finite(&pose.position, "pose.position")?;
+    check_result(pose.rotation.matrix(), "pose.rotation")?;
     let (delta, rho) = link_vectors(robot, q, pose);
     let a: Mat6 = closure_matrix(&delta, &rho);
     let mut b = Mat6x3::zeros();
@@ -52,11 +57,14 @@ pub fn closure_system(
     let rows: f64 = (0..6).map(|k| a.row(k).norm()).product();
     let rcond = lu.determinant().abs() / rows;
     if !(rcond >= CLOSURE_TOLERANCE) {
+        // NaN when the configuration overflows (|q| or |x| ~1e308).
+        let rcond = if rcond.is_nan() { 0.0 } else { rcond };
         return Err(KinematicsError::ParallelSingularity { rcond });
     }
     let g = lu
         .solve(&b)
         .ok_or(KinematicsError::ParallelSingularity { rcond: 0.0 })?;
+    check_result(&g, "q")?;
     Ok(ClosureSystem {
         delta,
         rho,
@@ -135,6 +143,8 @@ pub fn tcp_motion(
     qd: &Vec3,
     qdd: &Vec3,
 ) -> Result<(Vec3, Vec3), KinematicsError> {
+    check_finite(qd, "qd")?;
+    check_finite(qdd, "qdd")?;
     let sys = closure_system(robot, q, pose)?;
     let (twist, acc) = sys.motion(robot, qd, qdd);
     let arm = pose.rotation * robot.plate().tcp;
@@ -142,6 +152,8 @@ pub fn tcp_motion(
     let vel = twist.fixed_rows::<3>(0) + w.cross(&arm);
     let alpha: Vec3 = acc.fixed_rows::<3>(3).into_owned();
     let a = acc.fixed_rows::<3>(0) + alpha.cross(&arm) + w.cross(&w.cross(&arm));
+    check_result(&vel, "qd")?;
+    check_result(&a, "qdd")?;
     Ok((vel, a))
 }
 
@@ -157,6 +169,8 @@ pub fn joint_motion(
     tcp_vel: &Vec3,
     tcp_acc: &Vec3,
 ) -> Result<(Vec3, Vec3), KinematicsError> {
+    check_finite(tcp_vel, "tcp_vel")?;
+    check_finite(tcp_acc, "tcp_acc")?;
     let sys = closure_system(robot, q, pose)?;
     let jt = tcp_map(robot, pose) * sys.g;
     let lu = jt.lu();
@@ -167,5 +181,7 @@ pub fn joint_motion(
     let qdd = lu
         .solve(&(tcp_acc - bias_acc))
         .ok_or(KinematicsError::ParallelSingularity { rcond: 0.0 })?;
+    check_result(&qd, "tcp_vel")?;
+    check_result(&qdd, "tcp_acc")?;
     Ok((qd, qdd))
 }

@@ -91,11 +91,25 @@ pub(crate) fn check_finite(v: &Vec3, what: &'static str) -> Result<(), Kinematic
     }
 }
 
-/// Checks `q[i]` against `strokes[i]`.
+/// Checks that every component of a computed result is finite; an overflow (inputs so large
+/// that the result is not representable) is reported as [`KinematicsError::NonFinite`] naming
+/// the input `what`.
+pub(crate) fn check_result<const R: usize, const C: usize>(
+    m: &nalgebra::SMatrix<f64, R, C>,
+    what: &'static str,
+) -> Result<(), KinematicsError> {
+    if m.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(KinematicsError::NonFinite { what })
+    }
+}
+
+/// Checks `q[i]` against `strokes[i]` (a NaN is out of stroke).
 pub(crate) fn check_stroke(q: &Vec3, strokes: [[f64; 2]; 3]) -> Result<(), KinematicsError> {
     for i in 0..3 {
         let [min, max] = strokes[i];
-        if q[i] < min || q[i] > max {
+        if !(q[i] >= min && q[i] <= max) {
             return Err(KinematicsError::OutOfStroke {
                 chain: i + 1,
                 q: q[i],
