@@ -736,3 +736,116 @@ proptest! {
         prop_assert!((back - theta).norm() < 1e-15 * (1.0 + 10.0 * theta.norm()), "{theta:?} vs {back:?}");
     }
 }
+
+/// Golden values written by `tools/golden_kinematics.py` (an independent NumPy
+/// implementation; format documented at the top of the script).
+const GOLDEN: &str = include_str!("../data/kinematics_golden.json");
+
+fn gv3(v: &serde_json::Value) -> Vec3 {
+    let a = v.as_array().expect("3-vector");
+    assert_eq!(a.len(), 3);
+    Vec3::from_fn(|i, _| a[i].as_f64().expect("number"))
+}
+
+fn gm3(v: &serde_json::Value) -> gantry_tau::math::Mat3 {
+    let rows: Vec<Vec3> = v.as_array().expect("3x3").iter().map(gv3).collect();
+    assert_eq!(rows.len(), 3);
+    gantry_tau::math::Mat3::from_rows(&[
+        rows[0].transpose(),
+        rows[1].transpose(),
+        rows[2].transpose(),
+    ])
+}
+
+/// `|a - b| ≤ 1e-10 · max(1, |b|)` componentwise: both sides are at round-off (~1e-14 m), the
+/// margin covers the Jacobians' conditioning and NumPy's different operation order.
+fn assert_golden<const R: usize, const C: usize>(
+    what: &str,
+    a: &nalgebra::SMatrix<f64, R, C>,
+    b: &nalgebra::SMatrix<f64, R, C>,
+) {
+    for (x, y) in a.iter().zip(b.iter()) {
+        assert!(
+            (x - y).abs() <= 1e-10 * y.abs().max(1.0),
+            "{what}: {a:?} vs golden {b:?}"
+        );
+    }
+}
+
+#[test]
+fn golden_values_match_independent_implementation() {
+    let golden: serde_json::Value = serde_json::from_str(GOLDEN).unwrap();
+    assert_eq!(golden["format"], 1);
+    let sets = golden["chain"].as_array().unwrap();
+    assert_eq!(sets.len(), 4);
+    let mut checked = 0;
+    for set in sets {
+        let name = set["robot"].as_str().unwrap();
+        let robot = samples::load(name).unwrap();
+        let model = match set["model"].as_str().unwrap() {
+            "nonparallel" => ChainModel::nonparallel(&robot),
+            "parallel" => ChainModel::parallel(&robot, None),
+            other => panic!("unknown model {other}"),
+        };
+        let cases = set["cases"].as_array().unwrap();
+        assert!(cases.len() >= 20);
+        for case in cases {
+            let x = gv3(&case["tcp"]);
+            for i in 0..3 {
+                let roots = chain::chain_roots(&model.chains()[i], i, &x).unwrap();
+                let g = &case["roots"][i];
+                assert_golden(
+                    "roots",
+                    &nalgebra::Vector2::from(roots),
+                    &nalgebra::Vector2::new(g[0].as_f64().unwrap(), g[1].as_f64().unwrap()),
+                );
+            }
+            let all = chain::inverse_all(&model, &x).unwrap();
+            for (n, sol) in all.iter().enumerate() {
+                assert_golden(&format!("{name} ik[{n}]"), &sol.q, &gv3(&case["ik"][n]));
+            }
+            let q = all[0].q;
+            assert_golden(
+                "J⁻¹",
+                &chain_diff::inverse_jacobian(&model, &x, &q).unwrap(),
+                &gm3(&case["jinv"]),
+            );
+            assert_golden(
+                "J",
+                &chain_diff::jacobian(&model, &x, &q).unwrap(),
+                &gm3(&case["j"]),
+            );
+            let both = chain::forward_both(&model, &gv3(&case["fk_q"])).unwrap();
+            assert_golden("fk+", &both[0], &gv3(&case["fk"][0]));
+            assert_golden("fk-", &both[1], &gv3(&case["fk"][1]));
+            checked += 1;
+        }
+    }
+    for set in golden["general"].as_array().unwrap() {
+        let robot = samples::load(set["robot"].as_str().unwrap()).unwrap();
+        let cases = set["cases"].as_array().unwrap();
+        assert!(cases.len() >= 20);
+        for case in cases {
+            let ik = general::inverse(&robot, &gv3(&case["tcp"]), None, &opts()).unwrap();
+            assert_golden("general ik q", &ik.q, &gv3(&case["ik_q"]));
+            assert_golden(
+                "general ik R",
+                ik.pose.rotation.matrix(),
+                &gm3(&case["ik_rotation"]),
+            );
+            let fk = general::forward(&robot, &gv3(&case["fk_q"]), None, &opts()).unwrap();
+            assert_golden(
+                "general fk x",
+                &fk.pose.position,
+                &gv3(&case["fk_position"]),
+            );
+            assert_golden(
+                "general fk R",
+                fk.pose.rotation.matrix(),
+                &gm3(&case["fk_rotation"]),
+            );
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 4 * 20 + 2 * 20);
+}
