@@ -123,8 +123,16 @@ pub fn closure_matrix(delta: &[Vec3; 6], rho: &[Vec3; 6]) -> Mat6 {
     a
 }
 
+/// $\max_k |v_k|$, NaN if any component is NaN (`f64::max` would drop it and report a
+/// diverged iteration as converged).
 fn max_abs(v: &Vec6) -> f64 {
-    v.iter().fold(0.0_f64, |m, x| m.max(x.abs()))
+    v.iter().fold(0.0_f64, |m, x| {
+        if x.is_nan() || x.abs() > m {
+            x.abs()
+        } else {
+            m
+        }
+    })
 }
 
 /// Forward kinematics of the general model: the plate pose for cart positions `q` (m).
@@ -175,7 +183,8 @@ pub fn forward(
         if iterations >= options.max_iterations || !res.is_finite() {
             return Err(KinematicsError::NotConverged {
                 iterations,
-                residual: res,
+                // A diverged iteration (NaN) is reported as an infinite residual.
+                residual: if res.is_nan() { f64::INFINITY } else { res },
             });
         }
         let a = closure_matrix(&delta, &rho);
@@ -248,7 +257,8 @@ pub fn inverse(
         if iterations >= options.max_iterations || !res.is_finite() {
             return Err(KinematicsError::NotConverged {
                 iterations,
-                residual: res,
+                // A diverged iteration (NaN) is reported as an infinite residual.
+                residual: if res.is_nan() { f64::INFINITY } else { res },
             });
         }
         let mut jac = Mat6::zeros();
