@@ -215,8 +215,11 @@ proptest! {
                 prop_assert!(e.abs() < 1e-12);
             }
             let fk = general::forward(&robot, &ik.q, None, &opts()).unwrap();
+            // Parallelogram robots (lth, ideal) to round-off like the closed form; the tilting
+            // sec2d-test robot to GENERAL_ROUND_TRIP.
+            let tol = if robot.params().name == "sec2d-test" { GENERAL_ROUND_TRIP } else { ROUND_TRIP };
             prop_assert!(
-                (fk.pose.tcp(&robot) - x).norm() < GENERAL_ROUND_TRIP,
+                (fk.pose.tcp(&robot) - x).norm() < tol,
                 "{}: {:?}", robot.params().name, fk.pose.tcp(&robot) - x
             );
             prop_assert!((fk.pose.rotation.matrix() - ik.pose.rotation.matrix()).amax() < 1e-10);
@@ -663,10 +666,14 @@ fn finite<const R: usize, const C: usize>(m: &nalgebra::SMatrix<f64, R, C>) -> b
 }
 
 /// Every `Ok` value is finite and no error carries a NaN.
-fn check<T>(r: Result<T, KinematicsError>, ok: impl Fn(&T) -> bool) -> Result<(), TestCaseError> {
+fn check<T>(
+    what: &str,
+    r: Result<T, KinematicsError>,
+    ok: impl Fn(&T) -> bool,
+) -> Result<(), TestCaseError> {
     match r {
-        Ok(v) => prop_assert!(ok(&v), "non-finite Ok value"),
-        Err(e) => prop_assert!(!format!("{e:?}").contains("NaN"), "{e:?}"),
+        Ok(v) => prop_assert!(ok(&v), "{what}: non-finite Ok value"),
+        Err(e) => prop_assert!(!format!("{e:?}").contains("NaN"), "{what}: {e:?}"),
     }
     Ok(())
 }
@@ -678,28 +685,28 @@ proptest! {
     fn no_nan_escapes(x in wide3(), q in wide3(), v in wide3(), a in wide3(), rot in wide3()) {
         let robot = samples::sec2d_test();
         let model = ChainModel::nonparallel(&robot);
-        check(chain::inverse(&model, &x), finite)?;
-        check(chain::inverse_all(&model, &x), |s| s.iter().all(|s| finite(&s.q)))?;
-        check(chain::forward(&model, &q), finite)?;
-        check(chain::forward_both(&model, &q), |b| finite(&b[0]) && finite(&b[1]))?;
-        check(chain_diff::inverse_jacobian(&model, &x, &q), finite)?;
-        check(chain_diff::jacobian(&model, &x, &q), finite)?;
-        check(chain_diff::tcp_motion(&model, &x, &q, &v, &a), |(p, r)| finite(p) && finite(r))?;
-        check(chain_diff::joint_motion(&model, &x, &q, &v, &a), |(p, r)| finite(p) && finite(r))?;
+        check("chain::inverse", chain::inverse(&model, &x), finite)?;
+        check("chain::inverse_all", chain::inverse_all(&model, &x), |s| s.iter().all(|s| finite(&s.q)))?;
+        check("chain::forward", chain::forward(&model, &q), finite)?;
+        check("chain::forward_both", chain::forward_both(&model, &q), |b| finite(&b[0]) && finite(&b[1]))?;
+        check("chain_diff::inverse_jacobian", chain_diff::inverse_jacobian(&model, &x, &q), finite)?;
+        check("chain_diff::jacobian", chain_diff::jacobian(&model, &x, &q), finite)?;
+        check("chain_diff::tcp_motion", chain_diff::tcp_motion(&model, &x, &q, &v, &a), |(p, r)| finite(p) && finite(r))?;
+        check("chain_diff::joint_motion", chain_diff::joint_motion(&model, &x, &q, &v, &a), |(p, r)| finite(p) && finite(r))?;
         let pose = PlatePose { position: x, rotation: Rot3::from_scaled_axis(rot.map(|r| r.clamp(-4.0, 4.0))) };
         let sol_ok = |s: &general::GeneralSolution| finite(&s.q) && finite(&s.pose.position)
             && finite(s.pose.rotation.matrix()) && s.residual.is_finite();
-        check(general::forward(&robot, &q, None, &opts()), sol_ok)?;
-        check(general::forward(&robot, &q, Some(&pose), &opts()), sol_ok)?;
-        check(general::inverse(&robot, &x, None, &opts()), sol_ok)?;
-        check(general_diff::closure_system(&robot, &q, &pose), |s| finite(&s.g))?;
-        check(general_diff::tcp_jacobian(&robot, &q, &pose), finite)?;
-        check(general_diff::tcp_motion(&robot, &q, &pose, &v, &a), |(p, r)| finite(p) && finite(r))?;
-        check(general_diff::joint_motion(&robot, &q, &pose, &v, &a), |(p, r)| finite(p) && finite(r))?;
+        check("general::forward", general::forward(&robot, &q, None, &opts()), sol_ok)?;
+        check("general::forward", general::forward(&robot, &q, Some(&pose), &opts()), sol_ok)?;
+        check("general::inverse", general::inverse(&robot, &x, None, &opts()), sol_ok)?;
+        check("general_diff::closure_system", general_diff::closure_system(&robot, &q, &pose), |s| finite(&s.g))?;
+        check("general_diff::tcp_jacobian", general_diff::tcp_jacobian(&robot, &q, &pose), finite)?;
+        check("general_diff::tcp_motion", general_diff::tcp_motion(&robot, &q, &pose, &v, &a), |(p, r)| finite(p) && finite(r))?;
+        check("general_diff::joint_motion", general_diff::joint_motion(&robot, &q, &pose, &v, &a), |(p, r)| finite(p) && finite(r))?;
         // Near-workspace inputs too (wide inputs are mostly rejected early).
         let xn = Vec3::new(0.75, 2.3, -0.7) + x.map(|c| c.clamp(-1.0, 1.0));
-        check(chain::inverse(&model, &xn), finite)?;
-        check(general::inverse(&robot, &xn, None, &opts()), sol_ok)?;
+        check("chain::inverse", chain::inverse(&model, &xn), finite)?;
+        check("general::inverse", general::inverse(&robot, &xn, None, &opts()), sol_ok)?;
         let c = conditioning::chain_conditioning(&model, &xn, &q.map(|c| c.clamp(-1.0, 3.5)));
         prop_assert!(!c.link_matrix_condition.is_nan() && c.link_track_angle_deg.iter().all(|a| a.is_finite()));
     }
