@@ -9,7 +9,7 @@
 use super::{chain, check_finite, check_result, check_stroke};
 use crate::error::KinematicsError;
 use crate::math::{Mat6, Rot3, Vec3, Vec6, exp_so3};
-use crate::robot::{ChainModel, Robot};
+use crate::robot::{ChainModel, FkSolution, IkBranch, Robot};
 
 /// The plate pose: `world_from_plate`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -139,7 +139,10 @@ fn max_abs(v: &Vec6) -> f64 {
 ///
 /// Starts from `guess` (warm start, e.g. the previous control step) or, without one, from the
 /// closed-form FK of the robot's non-parallel chain model with $R = I$ (cold start), then
-/// iterates Newton's method on the six closures.
+/// iterates Newton's method on the six closures. A warm start that does not converge, or
+/// converges on the other assembly (sign of $\det[\Delta_{r_1};\Delta_{r_2};\Delta_{r_3}]$ of
+/// the representative links) than the robot's, falls back to the cold start; `iterations`
+/// counts both.
 ///
 /// # Errors
 /// [`KinematicsError::NonFinite`], [`KinematicsError::OutOfStroke`], the cold start's errors,
@@ -153,20 +156,56 @@ pub fn forward(
 ) -> Result<GeneralSolution, KinematicsError> {
     check_finite(q, "q")?;
     check_stroke(q, std::array::from_fn(|i| robot.tracks()[i].stroke))?;
-    let mut pose = match guess {
-        Some(p) => {
-            check_finite(&p.position, "guess.position")?;
-            check_result(p.rotation.matrix(), "guess.rotation")?;
-            *p
+    let mut spent = 0;
+    if let Some(p) = guess {
+        check_finite(&p.position, "guess.position")?;
+        check_result(p.rotation.matrix(), "guess.rotation")?;
+        match forward_newton(robot, q, *p, options) {
+            Ok(sol) if on_fk_branch(robot, &sol) => return Ok(sol),
+            // Another assembly or no convergence from this guess: fall back to the cold start.
+            Ok(sol) => spent = sol.iterations,
+            Err(KinematicsError::NotConverged { iterations, .. }) => spent = iterations,
+            Err(KinematicsError::ParallelSingularity { .. }) => {}
+            Err(e) => return Err(e),
         }
-        None => {
-            let tcp = chain::forward(&ChainModel::nonparallel(robot), q)?;
-            PlatePose {
-                position: tcp - robot.plate().tcp,
-                rotation: Rot3::identity(),
-            }
-        }
+    }
+    let tcp = chain::forward(&ChainModel::nonparallel(robot), q)?;
+    let start = PlatePose {
+        position: tcp - robot.plate().tcp,
+        rotation: Rot3::identity(),
     };
+    let mut sol = forward_newton(robot, q, start, options)?;
+    sol.iterations += spent;
+    Ok(sol)
+}
+
+/// Whether a forward solution is on the robot's configured FK branch: the sign of
+/// $\det[\Delta_{r_1};\Delta_{r_2};\Delta_{r_3}]$ of the representative links.
+fn on_fk_branch(robot: &Robot, sol: &GeneralSolution) -> bool {
+    let (delta, _) = link_vectors(robot, &sol.q, &sol.pose);
+    let d: [Vec3; 3] = std::array::from_fn(|i| delta[robot.representative_link(i)]);
+    let det = d[0].dot(&d[1].cross(&d[2]));
+    FkSolution::from_sign(det) == robot.assembly().fk_solution
+}
+
+/// Whether an inverse solution is on the robot's configured IK branches: the sign of
+/// $c_i\cdot\Delta_{r_i}$ per chain.
+fn on_ik_branch(robot: &Robot, sol: &GeneralSolution) -> bool {
+    let (delta, _) = link_vectors(robot, &sol.q, &sol.pose);
+    let branch = robot.assembly().ik_branch;
+    (0..3).all(|i| {
+        let d = delta[robot.representative_link(i)];
+        IkBranch::from_sign(robot.tracks()[i].c.dot(&d)) == branch[i]
+    })
+}
+
+/// Newton's method on the six closures for fixed `q`, from `pose`.
+fn forward_newton(
+    robot: &Robot,
+    q: &Vec3,
+    mut pose: PlatePose,
+    options: &NewtonOptions,
+) -> Result<GeneralSolution, KinematicsError> {
     let mut iterations = 0;
     loop {
         let (delta, rho) = link_vectors(robot, q, &pose);
@@ -204,7 +243,9 @@ pub fn forward(
 /// Unknowns $q$ and $R$ (the plate position follows, $x = p_{TCP} - R t$); Newton on the six
 /// closures, whose Jacobian has rows $2[-\Delta_k\cdot c_t\,e_t^T,\ (\rho'_k\times\Delta_k)^T]$
 /// with $\rho'_k = R(b_k - t)$. Starts from `guess` or from the closed-form IK of the
-/// non-parallel chain model (configured branches) with $R = I$.
+/// non-parallel chain model (configured branches) with $R = I$. A warm start that does not
+/// converge, or converges on other IK branches (signs of $c_i\cdot\Delta_{r_i}$ of the
+/// representative links) than the robot's assembly mode, falls back to the cold start.
 ///
 /// # Errors
 /// As [`forward`], plus [`KinematicsError::Unreachable`] from the cold start and
@@ -216,24 +257,44 @@ pub fn inverse(
     options: &NewtonOptions,
 ) -> Result<GeneralSolution, KinematicsError> {
     check_finite(tcp, "tcp")?;
+    let mut spent = 0;
+    if let Some(g) = guess {
+        check_finite(&g.q, "guess.q")?;
+        check_result(g.pose.rotation.matrix(), "guess.rotation")?;
+        match inverse_newton(robot, tcp, g.q, g.pose.rotation, options) {
+            Ok(sol) if on_ik_branch(robot, &sol) => return checked_stroke(robot, sol),
+            Ok(sol) => spent = sol.iterations,
+            Err(KinematicsError::NotConverged { iterations, .. }) => spent = iterations,
+            Err(KinematicsError::ParallelSingularity { .. }) => {}
+            Err(e) => return Err(e),
+        }
+    }
+    let model = ChainModel::nonparallel(robot);
+    let branch = robot.assembly().ik_branch;
+    let mut q = Vec3::zeros();
+    for (i, ch) in model.chains().iter().enumerate() {
+        let roots = chain::chain_roots(ch, i, tcp)?;
+        q[i] = roots[usize::from(branch[i] == IkBranch::Behind)];
+    }
+    let mut sol = inverse_newton(robot, tcp, q, Rot3::identity(), options)?;
+    sol.iterations += spent;
+    checked_stroke(robot, sol)
+}
+
+fn checked_stroke(robot: &Robot, sol: GeneralSolution) -> Result<GeneralSolution, KinematicsError> {
+    check_stroke(&sol.q, std::array::from_fn(|i| robot.tracks()[i].stroke))?;
+    Ok(sol)
+}
+
+/// Newton's method on the six closures for fixed TCP, unknowns $q$ and $R$.
+fn inverse_newton(
+    robot: &Robot,
+    tcp: &Vec3,
+    mut q: Vec3,
+    mut rotation: Rot3,
+    options: &NewtonOptions,
+) -> Result<GeneralSolution, KinematicsError> {
     let t = robot.plate().tcp;
-    let (mut q, mut rotation) = match guess {
-        Some(g) => {
-            check_finite(&g.q, "guess.q")?;
-            check_result(g.pose.rotation.matrix(), "guess.rotation")?;
-            (g.q, g.pose.rotation)
-        }
-        None => {
-            let model = ChainModel::nonparallel(robot);
-            let branch = robot.assembly().ik_branch;
-            let mut q = Vec3::zeros();
-            for (i, ch) in model.chains().iter().enumerate() {
-                let roots = chain::chain_roots(ch, i, tcp)?;
-                q[i] = roots[usize::from(branch[i] == crate::robot::IkBranch::Behind)];
-            }
-            (q, Rot3::identity())
-        }
-    };
     let tracks = robot.tracks();
     let links = robot.links();
     let mut iterations = 0;
@@ -246,7 +307,6 @@ pub fn inverse(
         let r = residuals(robot, &delta);
         let res = max_abs(&r);
         if res <= options.tolerance {
-            check_stroke(&q, std::array::from_fn(|i| tracks[i].stroke))?;
             return Ok(GeneralSolution {
                 q,
                 pose,
