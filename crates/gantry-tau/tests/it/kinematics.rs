@@ -326,6 +326,25 @@ proptest! {
     }
 }
 
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// Newton robustness: FK warm-started from the pose of any other workspace point (up to
+    /// ~1.6 m and a few degrees away) converges to the cold-start solution, i.e. it stays on the
+    /// configured assembly branch.
+    #[test]
+    fn general_fk_from_a_distant_guess(x in workspace(), y in workspace()) {
+        for robot in [samples::lth_prototype(), samples::sec2d_test()] {
+            let target = general::inverse(&robot, &x, None, &opts()).unwrap();
+            let other = general::inverse(&robot, &y, None, &opts()).unwrap();
+            let warm = general::forward(&robot, &target.q, Some(&other.pose), &opts()).unwrap();
+            prop_assert!((warm.pose.tcp(&robot) - x).norm() < GENERAL_ROUND_TRIP);
+            let ik = general::inverse(&robot, &x, Some(&other), &opts()).unwrap();
+            prop_assert!((ik.q - target.q).norm() < GENERAL_ROUND_TRIP);
+        }
+    }
+}
+
 /// A sec2d-test robot whose TCP is off the plate origin.
 fn sec2d_with_tcp() -> Robot {
     let mut p = samples::sec2d_test().params().clone();
@@ -614,26 +633,23 @@ fn general_fk_far_outside_assembly_is_an_error() {
         general::forward(&robot, &q, None, &opts()),
         Err(KinematicsError::NoAssembly { .. })
     ));
-    match general::forward(&robot, &q, Some(&good.pose), &opts()) {
-        Err(KinematicsError::NotConverged {
-            iterations,
-            residual,
-        }) => {
-            assert!(iterations <= opts().max_iterations);
-            assert!(residual.is_finite() && residual > 0.0);
-        }
-        Err(KinematicsError::ParallelSingularity { rcond }) => assert!(!rcond.is_nan()),
-        other => panic!("{other:?}"),
-    }
-    // An absurd warm start.
+    // A warm start does not help: Newton fails, the cold-start fallback reports NoAssembly.
+    assert!(matches!(
+        general::forward(&robot, &q, Some(&good.pose), &opts()),
+        Err(KinematicsError::NoAssembly { .. })
+    ));
+    // An absurd warm start (plate 1e8 m away, turned 172°) diverges; the fallback recovers.
     let far = PlatePose {
         position: Vec3::new(1e8, -1e8, 1e8),
         rotation: Rot3::from_scaled_axis(Vec3::new(3.0, 0.0, 0.0)),
     };
-    assert!(
-        general::forward(&robot, &good.q, Some(&far), &opts())
-            .is_err_and(|e| !format!("{e:?}").contains("NaN"))
-    );
+    let sol = general::forward(&robot, &good.q, Some(&far), &opts()).unwrap();
+    assert!((sol.pose.position - good.pose.position).norm() < GENERAL_ROUND_TRIP);
+    let mut far_ik = good;
+    far_ik.q = Vec3::new(-1e3, 1e3, 0.0);
+    far_ik.pose.rotation = far.rotation;
+    let ik = general::inverse(&robot, &good.pose.tcp(&robot), Some(&far_ik), &opts()).unwrap();
+    assert!((ik.q - good.q).norm() < GENERAL_ROUND_TRIP);
     // A one-iteration budget reports NotConverged with the residual.
     let tight = NewtonOptions {
         max_iterations: 1,
