@@ -11,7 +11,7 @@ use gantry_tau::math::Vec3;
 use gantry_tau::robot::{ChainModel, samples};
 use std::hint::black_box;
 
-/// 16 TCPs spread over the workspace box X∈[0,1.5], Y∈[2.0,2.6], Z∈[−1.0,−0.4] m.
+/// 16 TCPs (a power of two: the benches cycle with a mask, not a division) spread over the workspace box X∈[0,1.5], Y∈[2.0,2.6], Z∈[−1.0,−0.4] m.
 fn poses() -> Vec<Vec3> {
     (0..16)
         .map(|n| {
@@ -29,9 +29,10 @@ fn closed_form(c: &mut Criterion) {
         .map(|x| chain::inverse(&model, x).unwrap())
         .collect();
     let n = xs.len();
+    assert!(n.is_power_of_two());
     let mut i = 0;
     let mut next = || {
-        i = (i + 1) % n;
+        i = (i + 1) & (n - 1);
         i
     };
     c.bench_function("chain IK one branch", |b| {
@@ -71,9 +72,10 @@ fn general_model(c: &mut Criterion) {
     // Warm start: the previous control step, carts 1 mm away (1 m/s at 1 kHz).
     let steps: Vec<Vec3> = sols.iter().map(|s| s.q + Vec3::repeat(1e-3)).collect();
     let n = xs.len();
+    assert!(n.is_power_of_two());
     let mut i = 0;
     let mut next = || {
-        i = (i + 1) % n;
+        i = (i + 1) & (n - 1);
         i
     };
     c.bench_function("general FK warm", |b| {

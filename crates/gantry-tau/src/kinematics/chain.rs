@@ -27,6 +27,7 @@ pub struct IkSolution {
 /// # Errors
 /// [`KinematicsError::Unreachable`] when the TCP is farther than $L$ from the track line
 /// (also for non-finite `x`); [`KinematicsError::OutOfStroke`] when a root overflows.
+#[inline]
 pub fn chain_roots(chain: &Chain, index: usize, x: &Vec3) -> Result<[f64; 2], KinematicsError> {
     let w = x - chain.offset;
     let c = &chain.direction;
@@ -63,6 +64,7 @@ pub fn chain_roots(chain: &Chain, index: usize, x: &Vec3) -> Result<[f64; 2], Ki
     Ok(roots)
 }
 
+#[inline]
 fn strokes(model: &ChainModel) -> [[f64; 2]; 3] {
     std::array::from_fn(|i| model.chains()[i].stroke)
 }
@@ -189,6 +191,7 @@ pub fn forward(model: &ChainModel, q: &Vec3) -> Result<Vec3, KinematicsError> {
 }
 
 /// The link vectors $\Delta_i = x - a_i - c_i q_i$ (world frame, m).
+#[inline]
 #[must_use]
 pub fn link_vectors(model: &ChainModel, x: &Vec3, q: &Vec3) -> [Vec3; 3] {
     let ch = model.chains();

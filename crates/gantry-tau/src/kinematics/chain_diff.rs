@@ -20,17 +20,6 @@ pub const SERIAL_TOLERANCE: f64 = 1e-9;
 /// singular (parallel singularity).
 pub const PARALLEL_TOLERANCE: f64 = 1e-9;
 
-/// `v / |v|`, scaled first so that huge vectors do not overflow (zero stays zero).
-fn unit(v: &Vec3) -> Vec3 {
-    let s = v.amax();
-    if s > 0.0 {
-        let w = v / s;
-        w / w.norm()
-    } else {
-        Vec3::zeros()
-    }
-}
-
 /// The link matrix $A$ (rows $\Delta_i^T$) and the diagonal of $B$ ($c_i\cdot\Delta_i$),
 /// checked for singularity.
 ///
@@ -45,22 +34,22 @@ pub fn link_matrices(
     check_finite(x, "tcp")?;
     check_finite(q, "q")?;
     let d = link_vectors(model, x, q);
-    for (i, di) in d.iter().enumerate() {
-        if !di.iter().all(|v| v.is_finite()) {
-            // |x| or |q| ~1e308: the link vector overflows; no such configuration exists.
+    let mut norms = Vec3::zeros();
+    let mut b = Vec3::zeros();
+    for i in 0..3 {
+        norms[i] = d[i].norm();
+        if !norms[i].is_finite() {
+            // |x| or |q| ~1e154 or more: no such configuration exists.
             return Err(KinematicsError::Unreachable {
                 chain: i + 1,
                 shortfall: f64::MAX,
             });
         }
-    }
-    let a = Mat3::from_rows(&[d[0].transpose(), d[1].transpose(), d[2].transpose()]);
-    let mut b = Vec3::zeros();
-    for i in 0..3 {
         let c = &model.chains()[i].direction;
         b[i] = c.dot(&d[i]);
-        let cos = c.normalize().dot(&unit(&d[i]));
+        let cos = b[i] / (c.norm() * norms[i]);
         if !(cos.abs() >= SERIAL_TOLERANCE) {
+            // NaN for a zero link vector (0/0).
             let cos = if cos.is_nan() { 0.0 } else { cos };
             return Err(KinematicsError::SerialSingularity {
                 chain: i + 1,
@@ -68,9 +57,15 @@ pub fn link_matrices(
             });
         }
     }
-    let u: [Vec3; 3] = std::array::from_fn(|i| unit(&d[i]));
-    let rcond = u[0].dot(&u[1].cross(&u[2])).abs();
-    if !(rcond >= PARALLEL_TOLERANCE) {
+    let a = Mat3::from_rows(&[d[0].transpose(), d[1].transpose(), d[2].transpose()]);
+    let rcond = (a.determinant() / (norms[0] * norms[1] * norms[2])).abs();
+    if !(rcond >= PARALLEL_TOLERANCE && rcond.is_finite()) {
+        // NaN or infinite when the product of the norms under- or overflows.
+        let rcond = if rcond >= PARALLEL_TOLERANCE {
+            0.0
+        } else {
+            rcond
+        };
         let rcond = if rcond.is_nan() { 0.0 } else { rcond };
         return Err(KinematicsError::ParallelSingularity { rcond });
     }

@@ -83,6 +83,7 @@ impl Kinematics for Robot {
 }
 
 /// Checks that every component of `v` is finite.
+#[inline]
 pub(crate) fn check_finite(v: &Vec3, what: &'static str) -> Result<(), KinematicsError> {
     if v.iter().all(|x| x.is_finite()) {
         Ok(())
@@ -106,6 +107,7 @@ pub(crate) fn check_result<const R: usize, const C: usize>(
 }
 
 /// Checks `q[i]` against `strokes[i]` (a NaN is out of stroke).
+#[inline]
 pub(crate) fn check_stroke(q: &Vec3, strokes: [[f64; 2]; 3]) -> Result<(), KinematicsError> {
     for i in 0..3 {
         let [min, max] = strokes[i];

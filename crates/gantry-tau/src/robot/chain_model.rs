@@ -246,26 +246,31 @@ impl ChainModel {
     }
 
     /// Parallel or non-parallel.
+    #[inline]
     #[must_use]
     pub fn layout(&self) -> TrackLayout {
         self.layout
     }
     /// The three chains.
+    #[inline]
     #[must_use]
     pub fn chains(&self) -> &[Chain; 3] {
         &self.chains
     }
     /// Point masses of the dynamic model.
+    #[inline]
     #[must_use]
     pub fn masses(&self) -> &ChainMasses {
         &self.masses
     }
     /// Gravity, world frame, m s⁻².
+    #[inline]
     #[must_use]
     pub fn gravity(&self) -> Vec3 {
         self.gravity
     }
     /// The assembly mode.
+    #[inline]
     #[must_use]
     pub fn assembly(&self) -> AssemblyParams {
         self.assembly

@@ -24,6 +24,7 @@ pub struct Track {
 
 impl Track {
     /// The cart reference point $p_i(q_i) = o_i + c_i q_i$, world frame, m [Dressler2007, eq. (3)].
+    #[inline]
     #[must_use]
     pub fn point(&self, q: f64) -> Vec3 {
         self.origin + self.c * q
@@ -149,31 +150,37 @@ impl Robot {
         &self.params
     }
     /// The three tracks.
+    #[inline]
     #[must_use]
     pub fn tracks(&self) -> &[Track; 3] {
         &self.tracks
     }
     /// The six links.
+    #[inline]
     #[must_use]
     pub fn links(&self) -> &[Link; 6] {
         &self.links
     }
     /// The plate.
+    #[inline]
     #[must_use]
     pub fn plate(&self) -> &Plate {
         &self.plate
     }
     /// Gravity, world frame, m s⁻².
+    #[inline]
     #[must_use]
     pub fn gravity(&self) -> Vec3 {
         self.gravity
     }
     /// The assembly mode (IK branch per chain, FK solution).
+    #[inline]
     #[must_use]
     pub fn assembly(&self) -> AssemblyParams {
         self.params.assembly
     }
     /// Index of the first link of chain `chain` (0-based), used for the per-chain models.
+    #[inline]
     #[must_use]
     pub fn representative_link(&self, chain: usize) -> usize {
         self.representative[chain]
