@@ -51,7 +51,8 @@ pub fn chain_roots(chain: &Chain, index: usize, x: &Vec3) -> Result<[f64; 2], Ki
         });
     }
     let r = disc.sqrt();
-    let roots = [(cw - r) / cc, (cw + r) / cc];
+    let inv = 1.0 / cc;
+    let roots = [(cw - r) * inv, (cw + r) * inv];
     if let Some(&q) = roots.iter().find(|q| !q.is_finite()) {
         // Reachable only ~1e308 m along the track.
         return Err(KinematicsError::OutOfStroke {

@@ -34,11 +34,13 @@ pub fn link_matrices(
     check_finite(x, "tcp")?;
     check_finite(q, "q")?;
     let d = link_vectors(model, x, q);
-    let mut norms = Vec3::zeros();
+    // The tests compare squares (no square roots on the fast path); the angles and the
+    // reciprocal condition are computed only for the error.
+    let mut nsq = Vec3::zeros();
     let mut b = Vec3::zeros();
     for i in 0..3 {
-        norms[i] = d[i].norm();
-        if !norms[i].is_finite() {
+        nsq[i] = d[i].norm_squared();
+        if !nsq[i].is_finite() {
             // |x| or |q| ~1e154 or more: no such configuration exists.
             return Err(KinematicsError::Unreachable {
                 chain: i + 1,
@@ -47,27 +49,30 @@ pub fn link_matrices(
         }
         let c = &model.chains()[i].direction;
         b[i] = c.dot(&d[i]);
-        let cos = b[i] / (c.norm() * norms[i]);
-        if !(cos.abs() >= SERIAL_TOLERANCE) {
-            // NaN for a zero link vector (0/0).
-            let cos = if cos.is_nan() { 0.0 } else { cos };
-            return Err(KinematicsError::SerialSingularity {
-                chain: i + 1,
-                angle_deg: cos.clamp(-1.0, 1.0).asin().to_degrees(),
-            });
+        let bound = SERIAL_TOLERANCE * SERIAL_TOLERANCE * c.norm_squared() * nsq[i];
+        if !(b[i] * b[i] >= bound && bound.is_finite()) {
+            let cos = b[i] / (c.norm() * nsq[i].sqrt());
+            if !(cos.abs() >= SERIAL_TOLERANCE) {
+                // NaN for a zero link vector (0/0).
+                let cos = if cos.is_nan() { 0.0 } else { cos };
+                return Err(KinematicsError::SerialSingularity {
+                    chain: i + 1,
+                    angle_deg: cos.clamp(-1.0, 1.0).asin().to_degrees(),
+                });
+            }
         }
     }
     let a = Mat3::from_rows(&[d[0].transpose(), d[1].transpose(), d[2].transpose()]);
-    let rcond = (a.determinant() / (norms[0] * norms[1] * norms[2])).abs();
-    if !(rcond >= PARALLEL_TOLERANCE && rcond.is_finite()) {
-        // NaN or infinite when the product of the norms under- or overflows.
-        let rcond = if rcond >= PARALLEL_TOLERANCE {
-            0.0
-        } else {
-            rcond
-        };
-        let rcond = if rcond.is_nan() { 0.0 } else { rcond };
-        return Err(KinematicsError::ParallelSingularity { rcond });
+    let det = a.determinant();
+    let nn = nsq[0] * nsq[1] * nsq[2];
+    let tol2 = PARALLEL_TOLERANCE * PARALLEL_TOLERANCE;
+    if !(det * det >= tol2 * nn && nn.is_finite() && nn > 0.0) {
+        // Normalise row by row when the product of the squared norms under- or overflows.
+        let rcond = (0..3).fold(det.abs(), |r, i| r / nsq[i].sqrt());
+        if !(rcond >= PARALLEL_TOLERANCE && rcond.is_finite()) {
+            let rcond = if rcond.is_finite() { rcond } else { 0.0 };
+            return Err(KinematicsError::ParallelSingularity { rcond });
+        }
     }
     Ok((a, b))
 }
