@@ -21,16 +21,13 @@ pub const SERIAL_TOLERANCE: f64 = 1e-9;
 pub const PARALLEL_TOLERANCE: f64 = 1e-9;
 
 /// The link matrix $A$ (rows $\Delta_i^T$) and the diagonal of $B$ ($c_i\cdot\Delta_i$),
-/// checked for singularity.
-///
-/// # Errors
-/// [`KinematicsError::NonFinite`] for non-finite inputs,
-/// [`KinematicsError::SerialSingularity`], [`KinematicsError::ParallelSingularity`].
-pub fn link_matrices(
+/// checked for a serial singularity only ($B$ invertible; $A$ may be singular), and the
+/// squared link lengths $|\Delta_i|^2$.
+fn serial_checked(
     model: &ChainModel,
     x: &Vec3,
     q: &Vec3,
-) -> Result<(Mat3, Vec3), KinematicsError> {
+) -> Result<(Mat3, Vec3, Vec3), KinematicsError> {
     check_finite(x, "tcp")?;
     check_finite(q, "q")?;
     let d = link_vectors(model, x, q);
@@ -63,6 +60,21 @@ pub fn link_matrices(
         }
     }
     let a = Mat3::from_rows(&[d[0].transpose(), d[1].transpose(), d[2].transpose()]);
+    Ok((a, b, nsq))
+}
+
+/// The link matrix $A$ (rows $\Delta_i^T$) and the diagonal of $B$ ($c_i\cdot\Delta_i$),
+/// checked for serial and parallel singularity.
+///
+/// # Errors
+/// [`KinematicsError::NonFinite`] for non-finite inputs,
+/// [`KinematicsError::SerialSingularity`], [`KinematicsError::ParallelSingularity`].
+pub fn link_matrices(
+    model: &ChainModel,
+    x: &Vec3,
+    q: &Vec3,
+) -> Result<(Mat3, Vec3), KinematicsError> {
+    let (a, b, nsq) = serial_checked(model, x, q)?;
     let det = a.determinant();
     let nn = nsq[0] * nsq[1] * nsq[2];
     let tol2 = PARALLEL_TOLERANCE * PARALLEL_TOLERANCE;
@@ -79,12 +91,13 @@ pub fn link_matrices(
 
 /// $J^{-1} = B^{-1}A$: cart velocities per TCP velocity [Dressler2007, eq. (12), T4 fixed].
 ///
-/// `x`: TCP (m), `q`: cart positions (m) of a consistent configuration.
+/// `x`: TCP (m), `q`: cart positions (m) of a consistent configuration. Finite at a parallel
+/// singularity (only $J$ needs $A^{-1}$).
 ///
 /// # Errors
-/// As [`link_matrices`].
+/// [`KinematicsError::NonFinite`], [`KinematicsError::SerialSingularity`].
 pub fn inverse_jacobian(model: &ChainModel, x: &Vec3, q: &Vec3) -> Result<Mat3, KinematicsError> {
-    let (a, b) = link_matrices(model, x, q)?;
+    let (a, b, _) = serial_checked(model, x, q)?;
     let mut j = a;
     for i in 0..3 {
         let inv = 1.0 / b[i];
@@ -145,8 +158,10 @@ pub fn tcp_motion(
 /// Cart velocity and acceleration from TCP motion: $\dot q = J^{-1}\dot x$ (eq. (12)),
 /// $\ddot q = B^{-1}(A\ddot x + (|\dot\Delta_i|^2)_i)$ (eq. (13) solved for $\ddot q$).
 ///
+/// Needs only $B^{-1}$, so it is defined at a parallel singularity.
+///
 /// # Errors
-/// As [`link_matrices`].
+/// [`KinematicsError::NonFinite`], [`KinematicsError::SerialSingularity`].
 pub fn joint_motion(
     model: &ChainModel,
     x: &Vec3,
@@ -156,7 +171,7 @@ pub fn joint_motion(
 ) -> Result<(Vec3, Vec3), KinematicsError> {
     check_finite(xd, "xd")?;
     check_finite(xdd, "xdd")?;
-    let (a, b) = link_matrices(model, x, q)?;
+    let (a, b, _) = serial_checked(model, x, q)?;
     let qd = (a * xd).component_div(&b);
     let qdd = (a * xdd + link_rate_sq(model, xd, &qd)).component_div(&b);
     check_result(&qd, "xd")?;

@@ -598,7 +598,7 @@ fn parallel_singularity_is_reported() {
             assert!(e.abs() < 1e-12, "{name}: {e}");
         }
         for r in [
-            chain_diff::inverse_jacobian(&model, &x, &q).map(drop),
+            chain_diff::link_matrices(&model, &x, &q).map(drop),
             chain_diff::jacobian(&model, &x, &q).map(drop),
             chain_diff::tcp_motion(&model, &x, &q, &Vec3::zeros(), &Vec3::zeros()).map(drop),
         ] {
@@ -607,6 +607,26 @@ fn parallel_singularity_is_reported() {
                 "{name}: {r:?}"
             );
         }
+        // J⁻¹ = B⁻¹A and the inverse motion map need only B⁻¹: finite here, and J⁻¹ still
+        // matches central differences of the IK (h = 1e-6 m, as above).
+        let jinv = chain_diff::inverse_jacobian(&model, &x, &q).unwrap();
+        let h = 1e-6;
+        let branch: [IkBranch; 3] = std::array::from_fn(|i| {
+            let d = chain::link_vectors(&model, &x, &q)[i];
+            IkBranch::from_sign(model.chains()[i].direction.dot(&d))
+        });
+        let ik = |x: Vec3| {
+            let all = chain::inverse_all(&model, &x).unwrap();
+            all.into_iter().find(|s| s.branch == branch).unwrap().q
+        };
+        for c in 0..3 {
+            let e = Vec3::ith(c, h);
+            let fd = (ik(x + e) - ik(x - e)) / (2.0 * h);
+            let col: Vec3 = jinv.column(c).into_owned();
+            assert!(rel_err(&col, &fd) < 1e-7, "{name}: {col:?} vs {fd:?}");
+        }
+        let (qd, _) = chain_diff::joint_motion(&model, &x, &q, &Vec3::x(), &Vec3::zeros()).unwrap();
+        assert!((qd - jinv.column(0)).norm() < 1e-12);
         let cond = conditioning::chain_conditioning(&model, &x, &q);
         assert!(cond.link_matrix_condition > 1e8, "{name}: {cond:?}");
     }
