@@ -141,8 +141,8 @@ fn max_abs(v: &Vec6) -> f64 {
 /// closed-form FK of the robot's non-parallel chain model with $R = I$ (cold start), then
 /// iterates Newton's method on the six closures. A warm start that does not converge, or
 /// converges on the other assembly (sign of $\det[\Delta_{r_1};\Delta_{r_2};\Delta_{r_3}]$ of
-/// the representative links) than the robot's, falls back to the cold start; `iterations`
-/// counts both.
+/// the representative links) than the robot's, or with the plate turned by more than
+/// [`MAX_WARM_START_TILT`], falls back to the cold start; `iterations` counts both.
 ///
 /// # Errors
 /// [`KinematicsError::NonFinite`], [`KinematicsError::OutOfStroke`], the cold start's errors,
@@ -179,9 +179,19 @@ pub fn forward(
     Ok(sol)
 }
 
+/// Largest plate rotation (rad) from the plate frame's nominal orientation that a warm-started
+/// solution may have: beyond it the solution is taken to be another assembly mode (e.g. the
+/// plate turned by 90°, which also closes all six links) and the cold start, which begins at
+/// $R = I$, is used instead. 0.5 rad ≈ 29°; the Sec. II-D test robot tilts by ~4°.
+pub const MAX_WARM_START_TILT: f64 = 0.5;
+
 /// Whether a forward solution is on the robot's configured FK branch: the sign of
-/// $\det[\Delta_{r_1};\Delta_{r_2};\Delta_{r_3}]$ of the representative links.
+/// $\det[\Delta_{r_1};\Delta_{r_2};\Delta_{r_3}]$ of the representative links, and a plate
+/// tilt below [`MAX_WARM_START_TILT`].
 fn on_fk_branch(robot: &Robot, sol: &GeneralSolution) -> bool {
+    if !(sol.pose.rotation.angle() < MAX_WARM_START_TILT) {
+        return false;
+    }
     let (delta, _) = link_vectors(robot, &sol.q, &sol.pose);
     let d: [Vec3; 3] = std::array::from_fn(|i| delta[robot.representative_link(i)]);
     let det = d[0].dot(&d[1].cross(&d[2]));
@@ -189,8 +199,11 @@ fn on_fk_branch(robot: &Robot, sol: &GeneralSolution) -> bool {
 }
 
 /// Whether an inverse solution is on the robot's configured IK branches: the sign of
-/// $c_i\cdot\Delta_{r_i}$ per chain.
+/// $c_i\cdot\Delta_{r_i}$ per chain, and a plate tilt below [`MAX_WARM_START_TILT`].
 fn on_ik_branch(robot: &Robot, sol: &GeneralSolution) -> bool {
+    if !(sol.pose.rotation.angle() < MAX_WARM_START_TILT) {
+        return false;
+    }
     let (delta, _) = link_vectors(robot, &sol.q, &sol.pose);
     let branch = robot.assembly().ik_branch;
     (0..3).all(|i| {
@@ -245,7 +258,8 @@ fn forward_newton(
 /// with $\rho'_k = R(b_k - t)$. Starts from `guess` or from the closed-form IK of the
 /// non-parallel chain model (configured branches) with $R = I$. A warm start that does not
 /// converge, or converges on other IK branches (signs of $c_i\cdot\Delta_{r_i}$ of the
-/// representative links) than the robot's assembly mode, falls back to the cold start.
+/// representative links) than the robot's assembly mode, or with the plate turned by more than
+/// [`MAX_WARM_START_TILT`], falls back to the cold start.
 ///
 /// # Errors
 /// As [`forward`], plus [`KinematicsError::Unreachable`] from the cold start and
