@@ -124,8 +124,12 @@ proptest! {
                 ).determinant();
                 let both = chain::forward_both(&model, &sol.q).unwrap();
                 let idx = usize::from(FkSolution::from_sign(det) == FkSolution::Negative);
+                // Near a parallel singularity the two solutions merge and FK's round-off grows
+                // like eps·|s|²/separation (a double root; sphere centres |s| ~ 4 m): 1e-12 m
+                // plus ten times that.
+                let sep = (both[0] - both[1]).norm();
                 prop_assert!(
-                    (both[idx] - x).norm() < 1e-11,
+                    (both[idx] - x).norm() < 1e-12 * (1.0 + 1e-2 / sep),
                     "{name} branch {n}: det {det}, {both:?} vs {x:?}"
                 );
             }
@@ -258,7 +262,8 @@ proptest! {
     /// `general::forward` (position, and the rotation log(R(t+h)R(t−h)ᵀ)/2h), and the
     /// acceleration against central differences of the analytic twist (so Newton's round-off,
     /// ~1e-13 m, is divided by h and not by h²). h = 1e-4 s: truncation ~h²·|x⁽³⁾| ~ 1e-8,
-    /// round-off ~1e-13/h ~ 1e-9; tolerance 1e-6. On a robot with a tilting plate and a TCP off
+    /// round-off ~1e-13/h ~ 1e-9; tolerance 1e-6 (relative to the acceleration for the
+    /// second derivatives, whose truncation error scales with them). On a robot with a tilting plate and a TCP off
     /// the plate origin so every term matters.
     #[test]
     fn general_motion_matches_finite_differences(
@@ -288,7 +293,7 @@ proptest! {
         prop_assert!((v - fd_v).norm() < 1e-6, "v {v:?} vs {fd_v:?}");
         prop_assert!((w - fd_w).norm() < 1e-7, "ω {w:?} vs {fd_w:?}");
         let fd_acc = (twist_at(h, &pp) - twist_at(-h, &pm)) / (2.0 * h);
-        prop_assert!((acc - fd_acc).norm() < 1e-6, "{acc:?} vs {fd_acc:?}");
+        prop_assert!((acc - fd_acc).norm() < 1e-6 * (1.0 + fd_acc.norm()), "{acc:?} vs {fd_acc:?}");
         let bias = sys.bias_acceleration(&robot, &qd, &twist);
         prop_assert!((sys.motion(&robot, &qd, &Vec3::zeros()).1 - bias).norm() < 1e-15);
 
@@ -300,7 +305,7 @@ proptest! {
             general_diff::tcp_motion(&robot, &q_at(t), pose, &qd_at(t), &Vec3::zeros()).unwrap().0
         };
         let fd_ta = (tcp_vel_at(h, &pp) - tcp_vel_at(-h, &pm)) / (2.0 * h);
-        prop_assert!((ta - fd_ta).norm() < 1e-6, "{ta:?} vs {fd_ta:?}");
+        prop_assert!((ta - fd_ta).norm() < 1e-6 * (1.0 + fd_ta.norm()), "{ta:?} vs {fd_ta:?}");
         let jt = general_diff::tcp_jacobian(&robot, &q0, &p0).unwrap();
         prop_assert!((jt * qd - tv).norm() < 1e-12);
 
@@ -343,6 +348,25 @@ proptest! {
             prop_assert!((ik.q - target.q).norm() < GENERAL_ROUND_TRIP);
         }
     }
+}
+
+#[test]
+fn warm_start_does_not_flip_the_plate() {
+    // Regression: warm-started from this other pose, IK converged with the plate turned 90°
+    // about y (all six links closed, every c·Δ > 0).
+    let robot = samples::sec2d_test();
+    let x = Vec3::new(0.12121669514285137, 2.461325056304498, -0.4);
+    let y = Vec3::new(1.426642046091432, 2.152803608550938, -0.5107827827831609);
+    let target = general::inverse(&robot, &x, None, &opts()).unwrap();
+    let other = general::inverse(&robot, &y, None, &opts()).unwrap();
+    let ik = general::inverse(&robot, &x, Some(&other), &opts()).unwrap();
+    assert!((ik.q - target.q).norm() < GENERAL_ROUND_TRIP, "{:?}", ik.q);
+    assert!(ik.pose.rotation.angle() < general::MAX_WARM_START_TILT);
+    // A tilted warm guess is fine as long as the solution is not.
+    let mut tilted = other;
+    tilted.pose.rotation = Rot3::from_scaled_axis(Vec3::new(0.0, 1.5, 0.0));
+    let fk = general::forward(&robot, &target.q, Some(&tilted.pose), &opts()).unwrap();
+    assert!((fk.pose.tcp(&robot) - x).norm() < GENERAL_ROUND_TRIP);
 }
 
 /// A sec2d-test robot whose TCP is off the plate origin.
