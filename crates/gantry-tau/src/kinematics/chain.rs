@@ -29,6 +29,17 @@ pub struct IkSolution {
 /// (also for non-finite `x`); [`KinematicsError::OutOfStroke`] when a root overflows.
 #[inline]
 pub fn chain_roots(chain: &Chain, index: usize, x: &Vec3) -> Result<[f64; 2], KinematicsError> {
+    let (cw, r, inv) = root_parts(chain, index, x)?;
+    let roots = [(cw - r) * inv, (cw + r) * inv];
+    for q in roots {
+        finite_root(chain, index, q)?;
+    }
+    Ok(roots)
+}
+
+/// $(c\cdot w,\ \sqrt{\text{disc}},\ 1/|c|^2)$: the roots are $(c\cdot w \mp \sqrt{\cdot})/|c|^2$.
+#[inline]
+fn root_parts(chain: &Chain, index: usize, x: &Vec3) -> Result<(f64, f64, f64), KinematicsError> {
     let w = x - chain.offset;
     let c = &chain.direction;
     let cw = c.dot(&w);
@@ -50,19 +61,22 @@ pub fn chain_roots(chain: &Chain, index: usize, x: &Vec3) -> Result<[f64; 2], Ki
             shortfall: dist - chain.length,
         });
     }
-    let r = disc.sqrt();
-    let inv = 1.0 / cc;
-    let roots = [(cw - r) * inv, (cw + r) * inv];
-    if let Some(&q) = roots.iter().find(|q| !q.is_finite()) {
-        // Reachable only ~1e308 m along the track.
-        return Err(KinematicsError::OutOfStroke {
+    Ok((cw, disc.sqrt(), 1.0 / cc))
+}
+
+/// A root that overflowed is reachable only ~1e308 m along the track: out of stroke.
+#[inline]
+fn finite_root(chain: &Chain, index: usize, q: f64) -> Result<f64, KinematicsError> {
+    if q.is_finite() {
+        Ok(q)
+    } else {
+        Err(KinematicsError::OutOfStroke {
             chain: index + 1,
             q: q.clamp(-f64::MAX, f64::MAX),
             min: chain.stroke[0],
             max: chain.stroke[1],
-        });
+        })
     }
-    Ok(roots)
 }
 
 #[inline]
@@ -83,11 +97,9 @@ pub fn inverse_branch(
     check_finite(x, "tcp")?;
     let mut q = Vec3::zeros();
     for (i, ch) in model.chains().iter().enumerate() {
-        let roots = chain_roots(ch, i, x)?;
-        q[i] = match branch[i] {
-            IkBranch::Ahead => roots[0],
-            IkBranch::Behind => roots[1],
-        };
+        // Only the selected root: (c·w − r)/|c|² ahead, (c·w + r)/|c|² behind.
+        let (cw, r, inv) = root_parts(ch, i, x)?;
+        q[i] = finite_root(ch, i, (cw - branch[i].sign() * r) * inv)?;
     }
     check_stroke(&q, strokes(model))?;
     Ok(q)

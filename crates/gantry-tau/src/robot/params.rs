@@ -121,6 +121,7 @@ pub enum IkBranch {
 
 impl IkBranch {
     /// `+1` for [`IkBranch::Ahead`], `-1` for [`IkBranch::Behind`].
+    #[inline]
     #[must_use]
     pub fn sign(self) -> f64 {
         match self {
@@ -148,6 +149,7 @@ pub enum FkSolution {
 
 impl FkSolution {
     /// `+1` or `-1`.
+    #[inline]
     #[must_use]
     pub fn sign(self) -> f64 {
         match self {
