@@ -31,8 +31,13 @@ pub struct IkSolution {
 pub fn chain_roots(chain: &Chain, index: usize, x: &Vec3) -> Result<[f64; 2], KinematicsError> {
     let (cw, r, inv) = root_parts(chain, index, x)?;
     let roots = [(cw - r) * inv, (cw + r) * inv];
-    for q in roots {
-        finite_root(chain, index, q)?;
+    if !(roots[0].is_finite() && roots[1].is_finite()) {
+        let q = if roots[0].is_finite() {
+            roots[1]
+        } else {
+            roots[0]
+        };
+        return Err(overflow(chain, index, q));
     }
     Ok(roots)
 }
@@ -64,18 +69,24 @@ fn root_parts(chain: &Chain, index: usize, x: &Vec3) -> Result<(f64, f64, f64), 
     Ok((cw, disc.sqrt(), 1.0 / cc))
 }
 
-/// A root that overflowed is reachable only ~1e308 m along the track: out of stroke.
+/// `q` as a root, unless it overflowed.
 #[inline]
 fn finite_root(chain: &Chain, index: usize, q: f64) -> Result<f64, KinematicsError> {
     if q.is_finite() {
         Ok(q)
     } else {
-        Err(KinematicsError::OutOfStroke {
-            chain: index + 1,
-            q: q.clamp(-f64::MAX, f64::MAX),
-            min: chain.stroke[0],
-            max: chain.stroke[1],
-        })
+        Err(overflow(chain, index, q))
+    }
+}
+
+/// A root that overflowed is reachable only ~1e308 m along the track: out of stroke.
+#[cold]
+fn overflow(chain: &Chain, index: usize, q: f64) -> KinematicsError {
+    KinematicsError::OutOfStroke {
+        chain: index + 1,
+        q: q.clamp(-f64::MAX, f64::MAX),
+        min: chain.stroke[0],
+        max: chain.stroke[1],
     }
 }
 
@@ -137,7 +148,7 @@ pub fn inverse_all(model: &ChainModel, x: &Vec3) -> Result<[IkSolution; 8], Kine
                 }
             }),
             q,
-            within_stroke: check_stroke(&q, limits).is_ok(),
+            within_stroke: (0..3).all(|i| q[i] >= limits[i][0] && q[i] <= limits[i][1]),
         }
     }))
 }
