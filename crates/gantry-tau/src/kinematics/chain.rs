@@ -25,24 +25,72 @@ pub struct IkSolution {
 /// $c\cdot\Delta = +\sqrt{\cdot} \ge 0$ (plate ahead of the cart).
 ///
 /// # Errors
-/// [`KinematicsError::Unreachable`] when the TCP is farther than $L$ from the track line.
+/// [`KinematicsError::Unreachable`] when the TCP is farther than $L$ from the track line
+/// (also for non-finite `x`); [`KinematicsError::OutOfStroke`] when a root overflows.
+#[inline]
 pub fn chain_roots(chain: &Chain, index: usize, x: &Vec3) -> Result<[f64; 2], KinematicsError> {
+    let (cw, r, inv) = root_parts(chain, index, x)?;
+    let roots = [(cw - r) * inv, (cw + r) * inv];
+    if !(roots[0].is_finite() && roots[1].is_finite()) {
+        let q = if roots[0].is_finite() {
+            roots[1]
+        } else {
+            roots[0]
+        };
+        return Err(overflow(chain, index, q));
+    }
+    Ok(roots)
+}
+
+/// $(c\cdot w,\ \sqrt{\text{disc}},\ 1/|c|^2)$: the roots are $(c\cdot w \mp \sqrt{\cdot})/|c|^2$.
+#[inline]
+fn root_parts(chain: &Chain, index: usize, x: &Vec3) -> Result<(f64, f64, f64), KinematicsError> {
     let w = x - chain.offset;
     let c = &chain.direction;
     let cw = c.dot(&w);
     let cc = c.norm_squared();
-    let disc = cw * cw - cc * (w.norm_squared() - chain.length * chain.length);
-    if disc < 0.0 {
-        let dist = (w.norm_squared() - cw * cw / cc).max(0.0).sqrt();
+    // (c·w)² − |c|²(|w|² − L²) = |c|²L² − |c × w|² (Lagrange's identity): no cancellation of
+    // the large terms, and no overflow unless the TCP is ~1e154 m from the track line.
+    let cross = c.cross(&w);
+    let disc = cc * chain.length * chain.length - cross.norm_squared();
+    if !(disc >= 0.0) {
+        // Distance of x from the track line, |c × w| / |c|, computed without overflow.
+        let s = cross.amax();
+        let dist = if s > 0.0 && s.is_finite() {
+            s * (cross / s).norm() / cc.sqrt()
+        } else {
+            f64::MAX
+        };
         return Err(KinematicsError::Unreachable {
             chain: index + 1,
             shortfall: dist - chain.length,
         });
     }
-    let r = disc.sqrt();
-    Ok([(cw - r) / cc, (cw + r) / cc])
+    Ok((cw, disc.sqrt(), 1.0 / cc))
 }
 
+/// `q` as a root, unless it overflowed.
+#[inline]
+fn finite_root(chain: &Chain, index: usize, q: f64) -> Result<f64, KinematicsError> {
+    if q.is_finite() {
+        Ok(q)
+    } else {
+        Err(overflow(chain, index, q))
+    }
+}
+
+/// A root that overflowed is reachable only ~1e308 m along the track: out of stroke.
+#[cold]
+fn overflow(chain: &Chain, index: usize, q: f64) -> KinematicsError {
+    KinematicsError::OutOfStroke {
+        chain: index + 1,
+        q: q.clamp(-f64::MAX, f64::MAX),
+        min: chain.stroke[0],
+        max: chain.stroke[1],
+    }
+}
+
+#[inline]
 fn strokes(model: &ChainModel) -> [[f64; 2]; 3] {
     std::array::from_fn(|i| model.chains()[i].stroke)
 }
@@ -60,11 +108,9 @@ pub fn inverse_branch(
     check_finite(x, "tcp")?;
     let mut q = Vec3::zeros();
     for (i, ch) in model.chains().iter().enumerate() {
-        let roots = chain_roots(ch, i, x)?;
-        q[i] = match branch[i] {
-            IkBranch::Ahead => roots[0],
-            IkBranch::Behind => roots[1],
-        };
+        // Only the selected root: (c·w − r)/|c|² ahead, (c·w + r)/|c|² behind.
+        let (cw, r, inv) = root_parts(ch, i, x)?;
+        q[i] = finite_root(ch, i, (cw - branch[i].sign() * r) * inv)?;
     }
     check_stroke(&q, strokes(model))?;
     Ok(q)
@@ -102,7 +148,7 @@ pub fn inverse_all(model: &ChainModel, x: &Vec3) -> Result<[IkSolution; 8], Kine
                 }
             }),
             q,
-            within_stroke: check_stroke(&q, limits).is_ok(),
+            within_stroke: (0..3).all(|i| q[i] >= limits[i][0] && q[i] <= limits[i][1]),
         }
     }))
 }
@@ -123,6 +169,10 @@ pub fn forward_both(model: &ChainModel, q: &Vec3) -> Result<[Vec3; 2], Kinematic
     let d13 = s[2] - s[0];
     let d = d12.norm();
     let scale = d + d13.norm();
+    if !scale.is_finite() {
+        // Overflow: carts ~1e154 m apart cannot be closed by the links.
+        return Err(KinematicsError::NoAssembly { gap: f64::MAX });
+    }
     if d < 1e-9 * scale.max(1e-300) {
         return Err(KinematicsError::ParallelSingularity { rcond: 0.0 });
     }
@@ -143,7 +193,12 @@ pub fn forward_both(model: &ChainModel, q: &Vec3) -> Result<[Vec3; 2], Kinematic
     }
     let z = zz.sqrt();
     let base = s[0] + ex * xx + ey * yy;
-    Ok([base + ez * z, base - ez * z])
+    let both = [base + ez * z, base - ez * z];
+    if !(zz.is_finite() && both.iter().all(|x| x.iter().all(|v| v.is_finite()))) {
+        // Overflow: carts ~1e154 m apart cannot be closed by the links.
+        return Err(KinematicsError::NoAssembly { gap: f64::MAX });
+    }
+    Ok(both)
 }
 
 /// Forward kinematics of the model's configured solution: TCP (m, world frame) for `q` (m).
@@ -160,6 +215,7 @@ pub fn forward(model: &ChainModel, q: &Vec3) -> Result<Vec3, KinematicsError> {
 }
 
 /// The link vectors $\Delta_i = x - a_i - c_i q_i$ (world frame, m).
+#[inline]
 #[must_use]
 pub fn link_vectors(model: &ChainModel, x: &Vec3, q: &Vec3) -> [Vec3; 3] {
     let ch = model.chains();

@@ -6,10 +6,10 @@
 //! updates $x \leftarrow x + \delta x$, $R \leftarrow \exp(S(\delta\theta)) R$; the closure
 //! Jacobian has rows $2[\Delta_k^T, (\rho_k\times\Delta_k)^T]$, $\rho_k = R b_k$.
 
-use super::{chain, check_finite, check_stroke};
+use super::{chain, check_finite, check_result, check_stroke};
 use crate::error::KinematicsError;
 use crate::math::{Mat6, Rot3, Vec3, Vec6, exp_so3};
-use crate::robot::{ChainModel, Robot};
+use crate::robot::{ChainModel, FkSolution, IkBranch, Robot};
 
 /// The plate pose: `world_from_plate`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -27,10 +27,35 @@ impl PlatePose {
         self.position + self.rotation * robot.plate().tcp
     }
     /// The plate's rotation vector (axis times angle, rad) relative to the world frame.
+    ///
+    /// $\theta = \operatorname{atan2}(|v|, (\operatorname{tr}R - 1)/2)$ with
+    /// $v = \operatorname{vee}(R - R^T)/2 = \sin\theta\,\hat n$, accurate to round-off for
+    /// small angles (where `acos` of the trace loses half the digits).
     #[must_use]
     pub fn rotation_vector(&self) -> Vec3 {
-        self.rotation.scaled_axis()
+        log_so3(&self.rotation)
     }
+}
+
+/// The rotation vector of `r` (axis times angle, rad), the inverse of
+/// [`crate::math::exp_so3`], accurate to round-off for small angles.
+#[must_use]
+pub fn log_so3(r: &Rot3) -> Vec3 {
+    let m = r.matrix();
+    let v = 0.5
+        * Vec3::new(
+            m[(2, 1)] - m[(1, 2)],
+            m[(0, 2)] - m[(2, 0)],
+            m[(1, 0)] - m[(0, 1)],
+        );
+    let s = v.norm();
+    let c = 0.5 * (m.trace() - 1.0);
+    if c < -0.9 {
+        // Near π the skew part vanishes; nalgebra's axis extraction is accurate there.
+        return r.scaled_axis();
+    }
+    let theta = s.atan2(c);
+    if s < 1e-300 { v } else { v * (theta / s) }
 }
 
 /// Stopping rule of the Newton solvers.
@@ -98,15 +123,26 @@ pub fn closure_matrix(delta: &[Vec3; 6], rho: &[Vec3; 6]) -> Mat6 {
     a
 }
 
+/// $\max_k |v_k|$, NaN if any component is NaN (`f64::max` would drop it and report a
+/// diverged iteration as converged).
 fn max_abs(v: &Vec6) -> f64 {
-    v.iter().fold(0.0_f64, |m, x| m.max(x.abs()))
+    v.iter().fold(0.0_f64, |m, x| {
+        if x.is_nan() || x.abs() > m {
+            x.abs()
+        } else {
+            m
+        }
+    })
 }
 
 /// Forward kinematics of the general model: the plate pose for cart positions `q` (m).
 ///
 /// Starts from `guess` (warm start, e.g. the previous control step) or, without one, from the
 /// closed-form FK of the robot's non-parallel chain model with $R = I$ (cold start), then
-/// iterates Newton's method on the six closures.
+/// iterates Newton's method on the six closures. A warm start that does not converge, or
+/// converges on the other assembly (sign of $\det[\Delta_{r_1};\Delta_{r_2};\Delta_{r_3}]$ of
+/// the representative links) than the robot's, or with the plate turned by more than
+/// [`MAX_WARM_START_TILT`], falls back to the cold start; `iterations` counts both.
 ///
 /// # Errors
 /// [`KinematicsError::NonFinite`], [`KinematicsError::OutOfStroke`], the cold start's errors,
@@ -120,16 +156,69 @@ pub fn forward(
 ) -> Result<GeneralSolution, KinematicsError> {
     check_finite(q, "q")?;
     check_stroke(q, std::array::from_fn(|i| robot.tracks()[i].stroke))?;
-    let mut pose = match guess {
-        Some(p) => *p,
-        None => {
-            let tcp = chain::forward(&ChainModel::nonparallel(robot), q)?;
-            PlatePose {
-                position: tcp - robot.plate().tcp,
-                rotation: Rot3::identity(),
-            }
+    let mut spent = 0;
+    if let Some(p) = guess {
+        check_finite(&p.position, "guess.position")?;
+        check_result(p.rotation.matrix(), "guess.rotation")?;
+        match forward_newton(robot, q, *p, options) {
+            Ok(sol) if on_fk_branch(robot, &sol) => return Ok(sol),
+            // Another assembly or no convergence from this guess: fall back to the cold start.
+            Ok(sol) => spent = sol.iterations,
+            Err(KinematicsError::NotConverged { iterations, .. }) => spent = iterations,
+            Err(KinematicsError::ParallelSingularity { .. }) => {}
+            Err(e) => return Err(e),
         }
+    }
+    let tcp = chain::forward(&ChainModel::nonparallel(robot), q)?;
+    let start = PlatePose {
+        position: tcp - robot.plate().tcp,
+        rotation: Rot3::identity(),
     };
+    let mut sol = forward_newton(robot, q, start, options)?;
+    sol.iterations += spent;
+    Ok(sol)
+}
+
+/// Largest plate rotation (rad) from the plate frame's nominal orientation that a warm-started
+/// solution may have: beyond it the solution is taken to be another assembly mode (e.g. the
+/// plate turned by 90°, which also closes all six links) and the cold start, which begins at
+/// $R = I$, is used instead. 0.5 rad ≈ 29°; the Sec. II-D test robot tilts by ~4°.
+pub const MAX_WARM_START_TILT: f64 = 0.5;
+
+/// Whether a forward solution is on the robot's configured FK branch: the sign of
+/// $\det[\Delta_{r_1};\Delta_{r_2};\Delta_{r_3}]$ of the representative links, and a plate
+/// tilt below [`MAX_WARM_START_TILT`].
+fn on_fk_branch(robot: &Robot, sol: &GeneralSolution) -> bool {
+    if !(sol.pose.rotation.angle() < MAX_WARM_START_TILT) {
+        return false;
+    }
+    let (delta, _) = link_vectors(robot, &sol.q, &sol.pose);
+    let d: [Vec3; 3] = std::array::from_fn(|i| delta[robot.representative_link(i)]);
+    let det = d[0].dot(&d[1].cross(&d[2]));
+    FkSolution::from_sign(det) == robot.assembly().fk_solution
+}
+
+/// Whether an inverse solution is on the robot's configured IK branches: the sign of
+/// $c_i\cdot\Delta_{r_i}$ per chain, and a plate tilt below [`MAX_WARM_START_TILT`].
+fn on_ik_branch(robot: &Robot, sol: &GeneralSolution) -> bool {
+    if !(sol.pose.rotation.angle() < MAX_WARM_START_TILT) {
+        return false;
+    }
+    let (delta, _) = link_vectors(robot, &sol.q, &sol.pose);
+    let branch = robot.assembly().ik_branch;
+    (0..3).all(|i| {
+        let d = delta[robot.representative_link(i)];
+        IkBranch::from_sign(robot.tracks()[i].c.dot(&d)) == branch[i]
+    })
+}
+
+/// Newton's method on the six closures for fixed `q`, from `pose`.
+fn forward_newton(
+    robot: &Robot,
+    q: &Vec3,
+    mut pose: PlatePose,
+    options: &NewtonOptions,
+) -> Result<GeneralSolution, KinematicsError> {
     let mut iterations = 0;
     loop {
         let (delta, rho) = link_vectors(robot, q, &pose);
@@ -146,7 +235,8 @@ pub fn forward(
         if iterations >= options.max_iterations || !res.is_finite() {
             return Err(KinematicsError::NotConverged {
                 iterations,
-                residual: res,
+                // A diverged iteration (NaN) is reported as an infinite residual.
+                residual: if res.is_nan() { f64::INFINITY } else { res },
             });
         }
         let a = closure_matrix(&delta, &rho);
@@ -166,7 +256,10 @@ pub fn forward(
 /// Unknowns $q$ and $R$ (the plate position follows, $x = p_{TCP} - R t$); Newton on the six
 /// closures, whose Jacobian has rows $2[-\Delta_k\cdot c_t\,e_t^T,\ (\rho'_k\times\Delta_k)^T]$
 /// with $\rho'_k = R(b_k - t)$. Starts from `guess` or from the closed-form IK of the
-/// non-parallel chain model (configured branches) with $R = I$.
+/// non-parallel chain model (configured branches) with $R = I$. A warm start that does not
+/// converge, or converges on other IK branches (signs of $c_i\cdot\Delta_{r_i}$ of the
+/// representative links) than the robot's assembly mode, or with the plate turned by more than
+/// [`MAX_WARM_START_TILT`], falls back to the cold start.
 ///
 /// # Errors
 /// As [`forward`], plus [`KinematicsError::Unreachable`] from the cold start and
@@ -178,20 +271,44 @@ pub fn inverse(
     options: &NewtonOptions,
 ) -> Result<GeneralSolution, KinematicsError> {
     check_finite(tcp, "tcp")?;
-    let t = robot.plate().tcp;
-    let (mut q, mut rotation) = match guess {
-        Some(g) => (g.q, g.pose.rotation),
-        None => {
-            let model = ChainModel::nonparallel(robot);
-            let branch = robot.assembly().ik_branch;
-            let mut q = Vec3::zeros();
-            for (i, ch) in model.chains().iter().enumerate() {
-                let roots = chain::chain_roots(ch, i, tcp)?;
-                q[i] = roots[usize::from(branch[i] == crate::robot::IkBranch::Behind)];
-            }
-            (q, Rot3::identity())
+    let mut spent = 0;
+    if let Some(g) = guess {
+        check_finite(&g.q, "guess.q")?;
+        check_result(g.pose.rotation.matrix(), "guess.rotation")?;
+        match inverse_newton(robot, tcp, g.q, g.pose.rotation, options) {
+            Ok(sol) if on_ik_branch(robot, &sol) => return checked_stroke(robot, sol),
+            Ok(sol) => spent = sol.iterations,
+            Err(KinematicsError::NotConverged { iterations, .. }) => spent = iterations,
+            Err(KinematicsError::ParallelSingularity { .. }) => {}
+            Err(e) => return Err(e),
         }
-    };
+    }
+    let model = ChainModel::nonparallel(robot);
+    let branch = robot.assembly().ik_branch;
+    let mut q = Vec3::zeros();
+    for (i, ch) in model.chains().iter().enumerate() {
+        let roots = chain::chain_roots(ch, i, tcp)?;
+        q[i] = roots[usize::from(branch[i] == IkBranch::Behind)];
+    }
+    let mut sol = inverse_newton(robot, tcp, q, Rot3::identity(), options)?;
+    sol.iterations += spent;
+    checked_stroke(robot, sol)
+}
+
+fn checked_stroke(robot: &Robot, sol: GeneralSolution) -> Result<GeneralSolution, KinematicsError> {
+    check_stroke(&sol.q, std::array::from_fn(|i| robot.tracks()[i].stroke))?;
+    Ok(sol)
+}
+
+/// Newton's method on the six closures for fixed TCP, unknowns $q$ and $R$.
+fn inverse_newton(
+    robot: &Robot,
+    tcp: &Vec3,
+    mut q: Vec3,
+    mut rotation: Rot3,
+    options: &NewtonOptions,
+) -> Result<GeneralSolution, KinematicsError> {
+    let t = robot.plate().tcp;
     let tracks = robot.tracks();
     let links = robot.links();
     let mut iterations = 0;
@@ -204,7 +321,6 @@ pub fn inverse(
         let r = residuals(robot, &delta);
         let res = max_abs(&r);
         if res <= options.tolerance {
-            check_stroke(&q, std::array::from_fn(|i| tracks[i].stroke))?;
             return Ok(GeneralSolution {
                 q,
                 pose,
@@ -215,7 +331,8 @@ pub fn inverse(
         if iterations >= options.max_iterations || !res.is_finite() {
             return Err(KinematicsError::NotConverged {
                 iterations,
-                residual: res,
+                // A diverged iteration (NaN) is reported as an infinite residual.
+                residual: if res.is_nan() { f64::INFINITY } else { res },
             });
         }
         let mut jac = Mat6::zeros();
