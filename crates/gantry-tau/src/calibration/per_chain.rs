@@ -77,7 +77,8 @@ impl Default for CalibrationOptions {
 /// A calibrated per-chain model with its report.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ModelCalibration {
-    /// The calibrated model (measurement frame; masses, strokes and assembly from the nominal).
+    /// The calibrated model (measurement frame; strokes and assembly from the nominal; cart and
+    /// plate masses from the nominal, link-cluster masses scaled with the calibrated lengths).
     pub model: ChainModel,
     /// The report.
     pub report: CalibrationReport,
@@ -313,10 +314,16 @@ fn finish(
     registration: Option<Registration>,
     fitted: Fitted,
 ) -> Result<ModelCalibration, CalibrationError> {
+    // Link masses follow the calibrated lengths at the nominal mass per metre, as in
+    // [Dressler2007, Sec. III-B] ("the same density and diameter ... different link lengths").
+    let mut masses = *nominal.masses();
+    for i in 0..3 {
+        masses.cluster[i] *= fitted.chains[i].length / nominal.chains()[i].length;
+    }
     let model = ChainModel::new(
         layout,
         fitted.chains,
-        *nominal.masses(),
+        masses,
         nominal.gravity(),
         nominal.assembly(),
     )?;
