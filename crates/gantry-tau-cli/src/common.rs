@@ -34,6 +34,44 @@ pub fn load_robot(spec: &str) -> Result<Robot> {
     }
 }
 
+/// The options every kinematics command shares: robot, model, JSON output.
+#[derive(Debug, Clone, clap::Args)]
+pub struct KinArgs {
+    /// Robot.
+    #[command(flatten)]
+    pub robot: RobotArg,
+    /// Kinematic model.
+    #[arg(long, value_enum, default_value_t = ModelKind::Nonparallel)]
+    pub model: ModelKind,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Reads the CSV at `path`, takes the three columns `inputs` of each row as a vector and maps it
+/// with `f`; errors name the row.
+pub fn map_rows(
+    path: &Path,
+    inputs: [&str; 3],
+    mut f: impl FnMut(Vec3) -> Result<Vec<f64>>,
+) -> Result<Vec<Vec<f64>>> {
+    let table = read_table(path)?;
+    let cols = [
+        table.column(inputs[0])?,
+        table.column(inputs[1])?,
+        table.column(inputs[2])?,
+    ];
+    table
+        .rows
+        .iter()
+        .enumerate()
+        .map(|(r, row)| {
+            f(Vec3::new(row[cols[0]], row[cols[1]], row[cols[2]]))
+                .with_context(|| format!("{}: row {}", path.display(), r + 2))
+        })
+        .collect()
+}
+
 /// Which kinematic model of the robot to use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
 #[serde(rename_all = "lowercase")]

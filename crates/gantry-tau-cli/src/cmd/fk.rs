@@ -4,18 +4,15 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 
-use crate::common::{ModelKind, RobotArg, parse_vec3, read_table, write_rows};
+use crate::common::{KinArgs, map_rows, parse_vec3, write_rows};
 use crate::kin::Kin;
 
 /// Options of `gantry-tau fk`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Robot.
+    /// Robot, model, output format.
     #[command(flatten)]
-    pub robot: RobotArg,
-    /// Kinematic model.
-    #[arg(long, value_enum, default_value_t = ModelKind::Nonparallel)]
-    pub model: ModelKind,
+    pub kin: KinArgs,
     /// Cart positions `Q1,Q2,Q3` (m).
     #[arg(long, allow_hyphen_values = true, required_unless_present = "csv")]
     pub q: Option<String>,
@@ -28,33 +25,20 @@ pub struct Args {
     /// Output CSV for batch mode (default: standard output).
     #[arg(long, requires = "csv")]
     pub out: Option<PathBuf>,
-    /// Print JSON.
-    #[arg(long)]
-    pub json: bool,
 }
 
 /// Runs `gantry-tau fk`.
 pub fn run(args: &Args) -> Result<()> {
-    let robot = args.robot.load()?;
-    let kin = Kin::new(&robot, args.model);
+    let robot = args.kin.robot.load()?;
+    let kin = Kin::new(&robot, args.kin.model);
     if let Some(path) = &args.csv {
-        let table = read_table(path)?;
-        let cols = [
-            table.column("q1")?,
-            table.column("q2")?,
-            table.column("q3")?,
-        ];
-        let mut out = Vec::with_capacity(table.rows.len());
-        for (r, row) in table.rows.iter().enumerate() {
-            let q = gantry_tau::math::Vec3::new(row[cols[0]], row[cols[1]], row[cols[2]]);
-            let s = kin
-                .forward(&q)
-                .with_context(|| format!("{}: row {}", path.display(), r + 2))?;
+        let out = map_rows(path, ["q1", "q2", "q3"], |q| {
+            let s = kin.forward(&q)?;
             let rv = s.plate_rotation_vector.unwrap_or([0.0; 3]);
-            out.push(vec![
+            Ok(vec![
                 q.x, q.y, q.z, s.tcp[0], s.tcp[1], s.tcp[2], rv[0], rv[1], rv[2],
-            ]);
-        }
+            ])
+        })?;
         let header = ["q1", "q2", "q3", "x", "y", "z", "rx", "ry", "rz"];
         return write_rows(args.out.as_deref(), &header, &out);
     }
@@ -68,9 +52,9 @@ pub fn run(args: &Args) -> Result<()> {
     } else {
         None
     };
-    if args.json {
+    if args.kin.json {
         let mut v = serde_json::to_value(&s)?;
-        v["model"] = serde_json::to_value(args.model)?;
+        v["model"] = serde_json::to_value(args.kin.model)?;
         v["robot"] = robot.params().name.clone().into();
         if let Some(b) = both {
             v["solutions"] = serde_json::json!({
@@ -82,7 +66,7 @@ pub fn run(args: &Args) -> Result<()> {
     } else {
         println!(
             "TCP = ({:.9}, {:.9}, {:.9}) m  [{:?} model]",
-            s.tcp[0], s.tcp[1], s.tcp[2], args.model
+            s.tcp[0], s.tcp[1], s.tcp[2], args.kin.model
         );
         if let Some(r) = s.plate_rotation_vector {
             println!(

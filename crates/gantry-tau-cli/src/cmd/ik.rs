@@ -4,18 +4,15 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 
-use crate::common::{ModelKind, RobotArg, parse_vec3, read_table, write_rows};
+use crate::common::{KinArgs, map_rows, parse_vec3, write_rows};
 use crate::kin::Kin;
 
 /// Options of `gantry-tau ik`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Robot.
+    /// Robot, model, output format.
     #[command(flatten)]
-    pub robot: RobotArg,
-    /// Kinematic model.
-    #[arg(long, value_enum, default_value_t = ModelKind::Nonparallel)]
-    pub model: ModelKind,
+    pub kin: KinArgs,
     /// TCP position `X,Y,Z` (m, world frame).
     #[arg(long, allow_hyphen_values = true, required_unless_present = "csv")]
     pub tcp: Option<String>,
@@ -28,26 +25,17 @@ pub struct Args {
     /// Output CSV for batch mode (default: standard output).
     #[arg(long, requires = "csv")]
     pub out: Option<PathBuf>,
-    /// Print JSON.
-    #[arg(long)]
-    pub json: bool,
 }
 
 /// Runs `gantry-tau ik`.
 pub fn run(args: &Args) -> Result<()> {
-    let robot = args.robot.load()?;
-    let kin = Kin::new(&robot, args.model);
+    let robot = args.kin.robot.load()?;
+    let kin = Kin::new(&robot, args.kin.model);
     if let Some(path) = &args.csv {
-        let table = read_table(path)?;
-        let cols = [table.column("x")?, table.column("y")?, table.column("z")?];
-        let mut out = Vec::with_capacity(table.rows.len());
-        for (r, row) in table.rows.iter().enumerate() {
-            let tcp = gantry_tau::math::Vec3::new(row[cols[0]], row[cols[1]], row[cols[2]]);
-            let s = kin
-                .inverse(&tcp)
-                .with_context(|| format!("{}: row {}", path.display(), r + 2))?;
-            out.push(vec![tcp.x, tcp.y, tcp.z, s.q[0], s.q[1], s.q[2]]);
-        }
+        let out = map_rows(path, ["x", "y", "z"], |tcp| {
+            let s = kin.inverse(&tcp)?;
+            Ok(vec![tcp.x, tcp.y, tcp.z, s.q[0], s.q[1], s.q[2]])
+        })?;
         return write_rows(
             args.out.as_deref(),
             &["x", "y", "z", "q1", "q2", "q3"],
@@ -60,7 +48,7 @@ pub fn run(args: &Args) -> Result<()> {
     let tcp = parse_vec3(tcp).context("--tcp")?;
     if args.all {
         let all = kin.inverse_all(&tcp)?;
-        if args.json {
+        if args.kin.json {
             let branches: Vec<_> = all
                 .iter()
                 .map(|(name, s, ok)| match s {
@@ -73,13 +61,13 @@ pub fn run(args: &Args) -> Result<()> {
                 .iter()
                 .filter_map(|(_, s, _)| s.as_ref().ok().map(|p| p.q))
                 .collect();
-            let v = serde_json::json!({"model": args.model, "robot": robot.params().name,
+            let v = serde_json::json!({"model": args.kin.model, "robot": robot.params().name,
                 "tcp": [tcp.x, tcp.y, tcp.z], "q": q, "branches": branches});
             println!("{}", serde_json::to_string_pretty(&v)?);
         } else {
             println!(
                 "TCP ({:.6}, {:.6}, {:.6}) m, {:?} model:",
-                tcp.x, tcp.y, tcp.z, args.model
+                tcp.x, tcp.y, tcp.z, args.kin.model
             );
             for (name, s, ok) in &all {
                 match s {
@@ -97,9 +85,9 @@ pub fn run(args: &Args) -> Result<()> {
         return Ok(());
     }
     let s = kin.inverse(&tcp)?;
-    if args.json {
+    if args.kin.json {
         let mut v = serde_json::to_value(&s)?;
-        v["model"] = serde_json::to_value(args.model)?;
+        v["model"] = serde_json::to_value(args.kin.model)?;
         v["robot"] = robot.params().name.clone().into();
         v["branch"] = serde_json::to_value(robot.assembly().ik_branch)?;
         println!("{}", serde_json::to_string_pretty(&v)?);
@@ -109,7 +97,7 @@ pub fn run(args: &Args) -> Result<()> {
             s.q[0],
             s.q[1],
             s.q[2],
-            args.model,
+            args.kin.model,
             robot.assembly().ik_branch
         );
         if let Some(r) = s.plate_rotation_vector {

@@ -2,33 +2,27 @@
 
 use anyhow::{Context, Result, bail};
 
-use crate::common::{ModelKind, RobotArg, parse_vec3};
+use crate::common::{KinArgs, parse_vec3};
 use crate::kin::Kin;
 
 /// Options of `gantry-tau jacobian`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Robot.
+    /// Robot, model, output format.
     #[command(flatten)]
-    pub robot: RobotArg,
-    /// Kinematic model.
-    #[arg(long, value_enum, default_value_t = ModelKind::Nonparallel)]
-    pub model: ModelKind,
+    pub kin: KinArgs,
     /// Cart positions `Q1,Q2,Q3` (m).
     #[arg(long, allow_hyphen_values = true, conflicts_with = "tcp")]
     pub q: Option<String>,
     /// TCP position `X,Y,Z` (m); the configured IK branch gives the cart positions.
     #[arg(long, allow_hyphen_values = true)]
     pub tcp: Option<String>,
-    /// Print JSON.
-    #[arg(long)]
-    pub json: bool,
 }
 
 /// Runs `gantry-tau jacobian`.
 pub fn run(args: &Args) -> Result<()> {
-    let robot = args.robot.load()?;
-    let kin = Kin::new(&robot, args.model);
+    let robot = args.kin.robot.load()?;
+    let kin = Kin::new(&robot, args.kin.model);
     let q = match (&args.q, &args.tcp) {
         (Some(q), _) => parse_vec3(q).context("--q")?,
         (None, Some(t)) => {
@@ -39,15 +33,15 @@ pub fn run(args: &Args) -> Result<()> {
         (None, None) => bail!("give --q Q1,Q2,Q3 or --tcp X,Y,Z"),
     };
     let out = kin.jacobians(&q)?;
-    if args.json {
+    if args.kin.json {
         let mut v = serde_json::to_value(&out)?;
-        v["model"] = serde_json::to_value(args.model)?;
+        v["model"] = serde_json::to_value(args.kin.model)?;
         println!("{}", serde_json::to_string_pretty(&v)?);
         return Ok(());
     }
     println!(
         "q = ({:.6}, {:.6}, {:.6}) m, TCP = ({:.6}, {:.6}, {:.6}) m  [{:?} model]",
-        out.q[0], out.q[1], out.q[2], out.tcp[0], out.tcp[1], out.tcp[2], args.model
+        out.q[0], out.q[1], out.q[2], out.tcp[0], out.tcp[1], out.tcp[2], args.kin.model
     );
     for (title, m) in [
         ("J = dx/dq (eq. 14)", out.jacobian),

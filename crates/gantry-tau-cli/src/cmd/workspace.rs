@@ -9,17 +9,14 @@ use gantry_tau::robot::Robot;
 use gantry_tau_report::{ColorScatter, write_color_scatter};
 use serde::Serialize;
 
-use crate::common::{ModelKind, RobotArg, chain_model, parse_vec3};
+use crate::common::{KinArgs, ModelKind, chain_model, parse_vec3};
 
 /// Options of `gantry-tau workspace`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Robot.
+    /// Robot, model, output format.
     #[command(flatten)]
-    pub robot: RobotArg,
-    /// Kinematic model.
-    #[arg(long, value_enum, default_value_t = ModelKind::Nonparallel)]
-    pub model: ModelKind,
+    pub kin: KinArgs,
     /// Lower corner `X,Y,Z` of the box (m).
     #[arg(long, allow_hyphen_values = true, default_value = "-0.5,1.2,-1.8")]
     pub min: String,
@@ -35,9 +32,6 @@ pub struct Args {
     /// Output directory for `workspace.csv` and the slice plot.
     #[arg(long, default_value = "gantry-tau-workspace")]
     pub out: PathBuf,
-    /// Print the summary as JSON.
-    #[arg(long)]
-    pub json: bool,
 }
 
 /// One grid point.
@@ -102,7 +96,7 @@ fn evaluate(robot: &Robot, kind: ModelKind, tcp: &Vec3) -> Sample {
 
 /// Runs `gantry-tau workspace`.
 pub fn run(args: &Args) -> Result<()> {
-    let robot = args.robot.load()?;
+    let robot = args.kin.robot.load()?;
     let lo = parse_vec3(&args.min).context("--min")?;
     let hi = parse_vec3(&args.max).context("--max")?;
     if (0..3).any(|i| lo[i] > hi[i]) {
@@ -118,7 +112,7 @@ pub fn run(args: &Args) -> Result<()> {
         for iy in 0..n {
             for ix in 0..n {
                 let tcp = Vec3::new(coord(0, ix), coord(1, iy), coord(2, iz));
-                samples.push(evaluate(&robot, args.model, &tcp));
+                samples.push(evaluate(&robot, args.kin.model, &tcp));
             }
         }
     }
@@ -140,7 +134,7 @@ pub fn run(args: &Args) -> Result<()> {
         title: format!(
             "{} ({:?} model): link-matrix condition number at z = {z:.3} m",
             robot.params().name,
-            args.model
+            args.kin.model
         ),
         x_label: "x [m]".into(),
         y_label: "y [m]".into(),
@@ -171,7 +165,7 @@ pub fn run(args: &Args) -> Result<()> {
         }
     }
     let summary = Summary {
-        model: args.model,
+        model: args.kin.model,
         robot: robot.params().name.clone(),
         points: samples.len(),
         reachable: reach.len(),
@@ -184,7 +178,7 @@ pub fn run(args: &Args) -> Result<()> {
         csv: csv_path,
         plot: plot.to_vec(),
     };
-    if args.json {
+    if args.kin.json {
         println!("{}", serde_json::to_string_pretty(&summary)?);
         return Ok(());
     }
