@@ -18,10 +18,12 @@ use crate::common::{ModelKind, load_robot, parse_vec3};
 
 /// Which inverse dynamic model the feedforward uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "kebab-case")]
 pub enum FeedforwardKind {
     /// The paper's model, eqs. (11)–(14) (parallel tracks along the mean direction).
     Paper,
+    /// The paper's model with the gravity vector G as printed in eq. (11) (errata T1/T2).
+    PaperPrinted,
     /// The non-parallel point-mass model.
     Nonparallel,
     /// The exact general model of `--model-robot`.
@@ -159,6 +161,7 @@ fn config(
     };
     let feedforward = match args.feedforward {
         FeedforwardKind::Paper => FeedforwardModel::Paper(chain_model),
+        FeedforwardKind::PaperPrinted => FeedforwardModel::PaperPrinted(chain_model),
         FeedforwardKind::Nonparallel => FeedforwardModel::Nonparallel(chain_model),
         FeedforwardKind::General => {
             FeedforwardModel::General(ff_robot.unwrap_or_else(|| model_robot.clone()))

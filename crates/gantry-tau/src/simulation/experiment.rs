@@ -11,6 +11,7 @@ use super::reference::{self, CheckOptions, ReferenceModel};
 use super::run::{RunOptions, SimulationResult, run};
 use super::trajectory::{self, TrajectorySpec};
 use crate::dynamics::Friction;
+use crate::dynamics::paper::GravityTerm;
 use crate::robot::{ChainModel, Robot, samples};
 
 /// Which inverse dynamic model the feedforward evaluates on the reference.
@@ -23,6 +24,9 @@ pub enum FeedforwardModel {
     /// The paper's model, eqs. (11)–(14), of this chain model ([`PaperFeedforward`]; projected
     /// to parallel tracks if needed).
     Paper(ChainModel),
+    /// The paper's model with the gravity vector $G$ as printed in eq. (11) (errata T1/T2),
+    /// for comparison ([`PaperFeedforward::with_gravity`]).
+    PaperPrinted(ChainModel),
     /// The non-parallel point-mass model of this chain model ([`NonparallelFeedforward`]).
     Nonparallel(ChainModel),
     /// The exact general model of this robot ([`GeneralFeedforward`]).
@@ -99,6 +103,9 @@ pub fn simulate(config: &SimulationConfig) -> Result<SimulationResult, Simulatio
     let mut ff: Box<dyn Feedforward> = match &config.feedforward {
         FeedforwardModel::None => Box::new(NoFeedforward),
         FeedforwardModel::Paper(m) => Box::new(PaperFeedforward::new(m)?),
+        FeedforwardModel::PaperPrinted(m) => {
+            Box::new(PaperFeedforward::with_gravity(m, GravityTerm::Printed)?)
+        }
         FeedforwardModel::Nonparallel(m) => Box::new(NonparallelFeedforward(m.clone())),
         FeedforwardModel::General(r) => Box::new(GeneralFeedforward::new(r.clone())),
     };

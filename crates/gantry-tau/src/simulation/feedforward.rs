@@ -5,6 +5,7 @@ use super::error::SimulationError;
 use super::reference::JointReference;
 use super::trajectory::TrajectorySample;
 use crate::dynamics;
+use crate::dynamics::paper::GravityTerm;
 use crate::kinematics::general::{self, NewtonOptions, PlatePose};
 use crate::math::Vec3;
 use crate::robot::{Chain, ChainModel, Robot, TrackLayout};
@@ -67,19 +68,34 @@ impl Feedforward for CartFeedforward {
 /// The model assumes parallel tracks. A non-parallel chain model is projected onto parallel
 /// tracks along the mean of its directions, $\bar c = \tfrac13\sum_i c_i$ (offsets, lengths and
 /// masses kept) — exact when the directions agree, as for the nominal `ideal` robot.
+///
+/// [`PaperFeedforward::with_gravity`] with [`GravityTerm::Printed`] evaluates the gravity vector
+/// $G$ as printed in eq. (11) (wrong, errata T1/T2) — to show what an implementation of the
+/// printed equations would leave to the PID.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PaperFeedforward {
     model: ChainModel,
+    gravity: GravityTerm,
 }
 
 impl PaperFeedforward {
-    /// The paper's feedforward for `model` (projected to parallel tracks if needed).
+    /// The paper's feedforward (corrected $G$) for `model` (projected to parallel tracks if
+    /// needed).
     ///
     /// # Errors
     /// [`SimulationError::InvalidConfig`] if the projected model fails validation.
     pub fn new(model: &ChainModel) -> Result<Self, SimulationError> {
+        Self::with_gravity(model, GravityTerm::Corrected)
+    }
+
+    /// As [`PaperFeedforward::new`] with the chosen gravity vector $G$ of eq. (11).
+    ///
+    /// # Errors
+    /// As [`PaperFeedforward::new`].
+    pub fn with_gravity(model: &ChainModel, gravity: GravityTerm) -> Result<Self, SimulationError> {
         Ok(Self {
             model: parallel_projection(model)?,
+            gravity,
         })
     }
 
@@ -121,11 +137,12 @@ impl Feedforward for PaperFeedforward {
         _reference: &JointReference,
         tcp: &TrajectorySample,
     ) -> Result<Vec3, SimulationError> {
-        Ok(dynamics::paper::inverse_tcp(
+        Ok(dynamics::paper::inverse_tcp_with(
             &self.model,
             &tcp.x,
             &tcp.xd,
             &tcp.xdd,
+            self.gravity,
         )?)
     }
 }

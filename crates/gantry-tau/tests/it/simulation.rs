@@ -666,6 +666,17 @@ mod general_plant {
         // tracks), while the carts follow their references to micrometres.
         assert!((0.01..0.08).contains(&s.tcp_error_rms), "{s:?}");
         assert!(s.cart_error_max.iter().all(|e| *e < 1e-4), "{s:?}");
+        // The gravity vector as printed (errata T1/T2) is off by ~100–200 N.
+        let nominal = ChainModel::nonparallel(&samples::ideal());
+        let printed = run(SimulationConfig {
+            feedforward: FeedforwardModel::PaperPrinted(nominal),
+            ..SimulationConfig::default()
+        });
+        assert!(
+            printed.summary.pid_force_max_overall > 50.0,
+            "{:?}",
+            printed.summary
+        );
         // Better models buy less PID effort: the non-parallel model of the true robot beats the
         // paper's (parallel-projected) model of it.
         let true_np = ChainModel::nonparallel(&samples::sec2d_test());
