@@ -176,3 +176,50 @@ fn workspace_reports_and_writes_csv_and_plots() {
     assert!(out.join("workspace_slice.svg").exists());
     assert!(out.join("workspace_slice.png").exists());
 }
+
+#[test]
+fn reproduce_writes_the_report_with_table_one_and_figures() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("report");
+    let run = gantry()
+        .args([
+            "reproduce",
+            "--quiet",
+            "--duration",
+            "6",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("### Table I, side by side"));
+    assert!(
+        report.contains("| L_1 (m) | 2.0613 |"),
+        "paper values beside ours"
+    );
+    for f in [
+        "calibration/validation_errors.png",
+        "calibration/measurements.csv",
+        "calibration/calibrated_nonparallel.toml",
+        "control/fig7_cart_positions.png",
+        "control/fig8_forces.svg",
+        "control/sim_paper.csv",
+        "control/plant.toml",
+    ] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    let calibrated = out.join("calibration/calibrated_nonparallel.toml");
+    let v = json(&["robot", "check", calibrated.to_str().unwrap(), "--json"]);
+    assert_eq!(v["valid"], true);
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(
+        stdout.contains("non-parallel") && stdout.contains("report:"),
+        "{stdout}"
+    );
+}

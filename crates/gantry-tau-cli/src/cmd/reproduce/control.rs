@@ -1,0 +1,251 @@
+//! Steps 2–3 of `reproduce`: calibration on the Sec. II-D test robot and the helix experiment
+//! of Sec. III-B with the paper's, the non-parallel and the general-model feedforward.
+
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use gantry_tau::calibration::{
+    CalibrationOptions, CampaignOptions, TrackerFrame, Validation, calibrate_nonparallel, generate,
+    split, validate, validation::Split,
+};
+use gantry_tau::math::Vec3;
+use gantry_tau::robot::{ChainModel, Robot};
+use gantry_tau::simulation::{
+    FeedforwardModel, ReferenceModel, SimulationConfig, SimulationResult, Summary, TrajectorySpec,
+    log::COLUMNS, simulate,
+};
+use gantry_tau_report::{Figure, LineStyle, Panel, Series, write_csv, write_figure};
+use indicatif::ProgressBar;
+
+/// Initial cart offset of the experiments (state minus reference), m: the paper's start-up
+/// oscillations come from such a mismatch.
+const INITIAL_OFFSET: [f64; 3] = [1e-3, -1e-3, 0.5e-3];
+
+/// One simulated experiment.
+pub struct Run {
+    /// What the controller used.
+    pub description: String,
+    /// Whether the initial state matched the reference.
+    pub matched_start: bool,
+    /// The summary after settling, or why the run stopped.
+    pub outcome: Result<Summary, String>,
+}
+
+/// The results of the control experiments.
+pub struct Control {
+    /// The plant.
+    pub plant: Robot,
+    /// Its validation on the plant's measurements.
+    pub calibration_validation: Validation,
+    /// The runs, the paper's first.
+    pub runs: Vec<Run>,
+    /// Largest plate tilt along the reference, degrees.
+    pub max_tilt_deg: f64,
+}
+
+/// Runs the experiments on `plant` and writes logs and Figs. 7–8 into `out/control`.
+pub fn experiments(
+    plant: &Robot,
+    seed: u64,
+    duration: f64,
+    out: &Path,
+    bar: &ProgressBar,
+) -> Result<Control> {
+    // As the paper did: calibrate the non-parallel model on measurements of the plant.
+    let nominal = ChainModel::nonparallel(plant);
+    let options = CampaignOptions {
+        seed: seed + 1,
+        ..CampaignOptions::default()
+    };
+    let campaign = generate(plant, &nominal, &TrackerFrame::default(), &options)?;
+    let (calib, valid) = split(&campaign.measurements.measurements, Split::Alternate);
+    let calibrated = calibrate_nonparallel(&calib, &nominal, &CalibrationOptions::default())?;
+    let calibration_validation = validate(&calibrated.model, &valid);
+    let model = calibrated.model;
+    bar.inc(1);
+
+    let dir = out.join("control");
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    super::calibration::write(&dir.join("plant.toml"), &plant.to_toml_string())?;
+    let calibrated_robot = model.to_robot(plant, "calibrated-on-plant")?;
+    super::calibration::write(
+        &dir.join("controller_model.toml"),
+        &calibrated_robot.to_toml_string(),
+    )?;
+
+    let offset = Vec3::from(INITIAL_OFFSET);
+    let base = |feedforward: FeedforwardModel, reference: ReferenceModel, matched: bool| {
+        let mut c = SimulationConfig::with_model(&model);
+        c.plant = plant.clone();
+        c.feedforward = feedforward;
+        c.reference = reference;
+        if let TrajectorySpec::Helix(h) = &mut c.trajectory {
+            h.duration = duration;
+        }
+        if !matched {
+            c.run.initial_offset = offset;
+        }
+        c
+    };
+    let chain_ref = ReferenceModel::Chain(model.clone());
+    let cases = [
+        (
+            "paper",
+            "paper's model (11)–(14) of the calibrated non-parallel model",
+            base(
+                FeedforwardModel::Paper(model.clone()),
+                chain_ref.clone(),
+                false,
+            ),
+            false,
+        ),
+        (
+            "paper_printed",
+            "paper's model with G as printed in eq. (11) (errata T1/T2)",
+            base(
+                FeedforwardModel::PaperPrinted(model.clone()),
+                chain_ref.clone(),
+                false,
+            ),
+            false,
+        ),
+        (
+            "nonparallel",
+            "non-parallel point-mass model of the calibrated model",
+            base(
+                FeedforwardModel::Nonparallel(model.clone()),
+                chain_ref.clone(),
+                false,
+            ),
+            false,
+        ),
+        (
+            "general_calibrated",
+            "general model of the calibrated robot (parallelogram clusters)",
+            base(
+                FeedforwardModel::General(calibrated_robot.clone()),
+                chain_ref.clone(),
+                false,
+            ),
+            false,
+        ),
+        (
+            "pid_only",
+            "no feedforward (PID only)",
+            base(FeedforwardModel::None, chain_ref, false),
+            false,
+        ),
+        (
+            "general_true",
+            "general model of the true plant, reference from its IK (model check)",
+            base(
+                FeedforwardModel::General(plant.clone()),
+                ReferenceModel::General(plant.clone()),
+                true,
+            ),
+            true,
+        ),
+    ];
+    let mut runs = Vec::new();
+    let mut max_tilt_deg = 0.0_f64;
+    for (key, description, config, matched) in cases {
+        bar.set_message(format!("helix experiment: {description}"));
+        let outcome = match simulate(&config) {
+            Ok(result) => {
+                write_log(&dir.join(format!("sim_{key}.csv")), &result)?;
+                if key == "paper" {
+                    write_figures(&dir, &result)?;
+                }
+                if key == "general_true" {
+                    max_tilt_deg = max_tilt(plant, &result);
+                }
+                Ok(result.summary)
+            }
+            Err(e) => Err(e.to_string()),
+        };
+        runs.push(Run {
+            description: description.to_owned(),
+            matched_start: matched,
+            outcome,
+        });
+        bar.inc(1);
+    }
+    Ok(Control {
+        plant: plant.clone(),
+        calibration_validation,
+        runs,
+        max_tilt_deg,
+    })
+}
+
+fn max_tilt(plant: &Robot, result: &SimulationResult) -> f64 {
+    use gantry_tau::kinematics::general;
+    let mut guess = None;
+    let mut tilt = 0.0_f64;
+    for s in result.log.samples.iter().step_by(50) {
+        if let Ok(sol) = general::forward(plant, &s.q, guess.as_ref(), &Default::default()) {
+            tilt = tilt.max(sol.pose.rotation.angle().to_degrees());
+            guess = Some(sol.pose);
+        }
+    }
+    tilt
+}
+
+fn write_log(path: &Path, result: &SimulationResult) -> Result<()> {
+    let rows: Vec<Vec<f64>> = result
+        .log
+        .samples
+        .iter()
+        .map(|s| s.values().to_vec())
+        .collect();
+    Ok(write_csv(path, &COLUMNS, &rows)?)
+}
+
+/// Figs. 7 and 8 and the TCP error of one run.
+fn write_figures(dir: &Path, result: &SimulationResult) -> Result<()> {
+    let s = &result.log.samples;
+    let series =
+        |name: &str, style: LineStyle, f: &dyn Fn(&gantry_tau::simulation::LogSample) -> f64| {
+            Series::new(name, s.iter().map(|x| (x.t, f(x))).collect(), style)
+        };
+    let fig7 = Figure::new(
+        "Fig. 7: reference (dashed) and actual (solid) cart positions",
+        (0..3)
+            .map(|i| Panel {
+                title: format!("cart {}", i + 1),
+                x_label: "t [s]".into(),
+                y_label: format!("q{} [m]", i + 1),
+                series: vec![
+                    series("reference", LineStyle::Dashed, &|x| x.q_ref[i]),
+                    series("actual", LineStyle::Solid, &|x| x.q[i]),
+                ],
+            })
+            .collect(),
+    );
+    write_figure(&fig7, &dir.join("fig7_cart_positions"))?;
+    let fig8 = Figure::new(
+        "Fig. 8: inverse-dynamics feedforward (solid) and PID force (dashed)",
+        (0..3)
+            .map(|i| Panel {
+                title: format!("cart {}", i + 1),
+                x_label: "t [s]".into(),
+                y_label: format!("force on cart {} [N]", i + 1),
+                series: vec![
+                    series("feedforward", LineStyle::Solid, &|x| x.tau_ff[i]),
+                    series("PID", LineStyle::Dashed, &|x| x.tau_pid[i]),
+                ],
+            })
+            .collect(),
+    );
+    write_figure(&fig8, &dir.join("fig8_forces"))?;
+    let tcp = Figure::single(Panel {
+        title: "TCP tracking error".into(),
+        x_label: "t [s]".into(),
+        y_label: "|x_ref - x| [mm]".into(),
+        series: vec![series("TCP error", LineStyle::Solid, &|x| {
+            x.tcp_error * 1e3
+        })],
+    });
+    write_figure(&tcp, &dir.join("tcp_error"))?;
+    Ok(())
+}
