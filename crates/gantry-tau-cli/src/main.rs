@@ -13,6 +13,7 @@ use std::process::ExitCode;
 use clap::Parser;
 
 fn main() -> ExitCode {
+    restore_sigpipe();
     let args = cli::Cli::parse();
     match cmd::run(args) {
         Ok(()) => ExitCode::SUCCESS,
@@ -20,5 +21,15 @@ fn main() -> ExitCode {
             eprintln!("error: {e:#}");
             ExitCode::from(common::exit_code(&e))
         }
+    }
+}
+
+/// Lets `gantry-tau ... | head` end quietly, as command-line tools do, instead of panicking on
+/// the broken pipe.
+fn restore_sigpipe() {
+    #[cfg(unix)]
+    // SAFETY: called once at start-up before any thread exists; SIG_DFL is a valid handler.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
 }
