@@ -1,23 +1,19 @@
 //! `gantry-tau campaign | calibrate | validate`, end to end.
 
-use assert_cmd::Command;
-
-fn bin() -> Command {
-    Command::cargo_bin("gantry-tau").expect("binary built")
-}
+use crate::util::gantry;
 
 #[test]
 fn campaign_calibrate_validate() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    bin()
+    gantry()
         .args(["campaign", "--poses", "200", "--layers", "4", "--out"])
         .arg(d)
         .assert()
         .success();
     let data = d.join("measurements.csv");
     assert!(d.join("true_robot.toml").exists());
-    let out = bin()
+    let out = gantry()
         .args(["calibrate", "--json", "--model", "both", "--data"])
         .arg(&data)
         .arg("--out")
@@ -41,7 +37,7 @@ fn campaign_calibrate_validate() {
     assert!(mean("nonparallel") < 0.05, "{}", mean("nonparallel"));
     assert!(mean("parallel") > 2.0 * mean("nonparallel"));
     let np = d.join("cal-nonparallel.toml");
-    let out = bin()
+    let out = gantry()
         .args(["validate", "--json", "--split", "alternate", "--robot"])
         .arg(&np)
         .arg("--data")
@@ -64,7 +60,7 @@ fn bad_data_is_a_usage_error_naming_line_and_column() {
     let dir = tempfile::tempdir().unwrap();
     let f = dir.path().join("m.csv");
     std::fs::write(&f, "q1,q2,q3,x,y,z\n0,0,0,1,2,3\n0,0,0,1,nan,3\n").unwrap();
-    let out = bin()
+    let out = gantry()
         .args(["calibrate", "--data"])
         .arg(&f)
         .output()

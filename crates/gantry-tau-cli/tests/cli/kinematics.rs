@@ -1,27 +1,7 @@
-//! The command line as a specification: exit codes, JSON forms scripts rely on, error messages.
+//! Kinematics, robot, workspace and reproduce commands: exit codes, the JSON forms scripts rely
+//! on, error messages.
 
-use assert_cmd::Command;
-use serde_json::Value;
-
-fn gantry() -> Command {
-    Command::cargo_bin("gantry-tau").expect("binary built")
-}
-
-fn json(args: &[&str]) -> Value {
-    let out = gantry().args(args).output().expect("runs");
-    assert!(
-        out.status.success(),
-        "{args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("stdout is one JSON object")
-}
-
-fn vec3(v: &Value) -> [f64; 3] {
-    let a = v.as_array().expect("array");
-    assert_eq!(a.len(), 3);
-    std::array::from_fn(|i| a[i].as_f64().expect("number"))
-}
+use crate::util::{gantry, json, vec3};
 
 #[test]
 fn ik_then_fk_round_trips_through_the_json_forms() {

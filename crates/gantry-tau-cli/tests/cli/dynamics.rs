@@ -1,28 +1,7 @@
 //! `gantry-tau dynamics` as a specification: the JSON form, model agreement on the ideal robot,
 //! forward/inverse round trip, trajectory CSV, exit codes.
 
-use assert_cmd::Command;
-use serde_json::Value;
-
-fn gantry() -> Command {
-    Command::cargo_bin("gantry-tau").expect("binary built")
-}
-
-fn json(args: &[&str]) -> Value {
-    let out = gantry().args(args).output().expect("runs");
-    assert!(
-        out.status.success(),
-        "{args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("stdout is one JSON object")
-}
-
-fn vec3(v: &Value) -> [f64; 3] {
-    let a = v.as_array().expect("array");
-    assert_eq!(a.len(), 3);
-    std::array::from_fn(|i| a[i].as_f64().expect("number"))
-}
+use crate::util::{gantry, json, vec3};
 
 fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
     (0..3).map(|i| (a[i] - b[i]).powi(2)).sum::<f64>().sqrt()

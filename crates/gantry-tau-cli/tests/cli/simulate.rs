@@ -1,12 +1,9 @@
 //! `gantry-tau simulate` as a specification: the JSON summary, the exact-model check, the
 //! output files, exit codes.
 
-use assert_cmd::Command;
 use serde_json::Value;
 
-fn gantry() -> Command {
-    Command::cargo_bin("gantry-tau").expect("binary built")
-}
+use crate::util::gantry;
 
 /// A short run (6 s, summary over 5–6 s) to keep the test fast.
 fn summary(extra: &[&str]) -> Value {

@@ -1,0 +1,8 @@
+//! The command line as a specification (one integration-test binary): exit codes, JSON forms
+//! scripts rely on, error messages, files written.
+
+mod calibration;
+mod dynamics;
+mod kinematics;
+mod simulate;
+mod util;
