@@ -17,8 +17,8 @@
 
 use super::error::{DynamicsError, check_finite};
 use crate::kinematics::general::{self as kin, GeneralSolution, NewtonOptions, PlatePose};
-use crate::kinematics::general_diff::{ClosureSystem, closure_system};
-use crate::math::{Mat3, Mat6, Vec3, Vec6, skew};
+use crate::kinematics::general_diff::{closure_factors, gamma_of};
+use crate::math::{Mat3, Mat6, Mat6x3, Vec3, Vec6, skew};
 use crate::robot::Robot;
 
 /// The terms of $M(q)\ddot q + h(q,\dot q) = \tau + Q_g(q)$ at one state.
@@ -78,7 +78,10 @@ impl Energy {
 
 /// The velocity-level state shared by the functions of this module.
 struct Motion {
-    sys: ClosureSystem,
+    /// $\rho_k = R b_k$, world frame, m.
+    rho: [Vec3; 6],
+    /// $G = A^{-1}B$.
+    g: Mat6x3,
     /// Plate twist $[v;\omega]$.
     twist: Vec6,
     /// Bias acceleration $A^{-1}\gamma$ (plate acceleration at $\ddot q = 0$).
@@ -99,13 +102,28 @@ fn motion(robot: &Robot, q: &Vec3, qd: &Vec3, pose: &PlatePose) -> Result<Motion
             what: "pose.rotation",
         });
     }
-    let sys = closure_system(robot, q, pose)?;
-    let twist = sys.twist(qd);
-    let bias = sys.bias_acceleration(robot, qd, &twist);
+    let (delta, rho) = kin::link_vectors(robot, q, pose);
+    motion_at(robot, qd, pose, &delta, &rho)
+}
+
+/// [`motion`] from the link vectors at `pose` (inputs already checked, except `qd`).
+#[inline(always)]
+fn motion_at(
+    robot: &Robot,
+    qd: &Vec3,
+    pose: &PlatePose,
+    delta: &[Vec3; 6],
+    rho: &[Vec3; 6],
+) -> Result<Motion, DynamicsError> {
+    let sys = closure_factors(robot, delta, rho)?;
+    let twist = sys.g * qd;
+    let gamma = gamma_of(robot, delta, rho, qd, &twist);
+    let bias = sys.lu.solve(&gamma).unwrap_or_else(Vec6::zeros);
     let r = pose.rotation.matrix();
     let plate = robot.plate();
     Ok(Motion {
-        sys,
+        rho: *rho,
+        g: sys.g,
         twist,
         bias,
         rho_g: r * plate.com,
@@ -140,7 +158,7 @@ fn point_inertia(m: f64, rho: &Vec3) -> Mat3 {
 fn mass_matrix(robot: &Robot, mo: &Motion) -> Mat3 {
     let plate = robot.plate();
     let tracks = robot.tracks();
-    let g = &mo.sys.g;
+    let g = &mo.g;
     let mut mass = plate.mass;
     let mut first = mo.rho_g * plate.mass;
     let mut rot = point_inertia(plate.mass, &mo.rho_g) + mo.inertia;
@@ -148,7 +166,7 @@ fn mass_matrix(robot: &Robot, mo: &Motion) -> Mat3 {
     let mut diag = Vec3::from_fn(|t, _| tracks[t].cart_mass);
     for (k, l) in robot.links().iter().enumerate() {
         let quarter = l.mass / 4.0;
-        let rho = &mo.sys.rho[k];
+        let rho = &mo.rho[k];
         let c = &tracks[l.chain].c;
         mass += quarter;
         first += rho * quarter;
@@ -197,7 +215,7 @@ fn velocity_and_gravity(robot: &Robot, mo: &Motion) -> (Vec3, Vec3) {
     let mut mass_g = plate.mass;
     let mut first_g = mo.rho_g * plate.mass;
     for (k, l) in robot.links().iter().enumerate() {
-        let rho = &mo.sys.rho[k];
+        let rho = &mo.rho[k];
         let c = &tracks[l.chain].c;
         // Midpoint bias acceleration is half the plate joint's; J_mid^T f = (e_t c·f + G^T[f; ρ×f])/2.
         let f = point_bias(rho) * (l.mass / 2.0);
@@ -209,7 +227,7 @@ fn velocity_and_gravity(robot: &Robot, mo: &Motion) -> (Vec3, Vec3) {
         mass_g += half;
         first_g += rho * half;
     }
-    let gt = mo.sys.g.transpose();
+    let gt = mo.g.transpose();
     let h = h_cart + gt * stack(&force, &moment);
     let qg = qg_cart + gt * stack(&(g * mass_g), &first_g.cross(&g));
     (h, qg)
@@ -221,9 +239,13 @@ fn velocity_and_gravity(robot: &Robot, mo: &Motion) -> (Vec3, Vec3) {
 /// # Errors
 /// [`DynamicsError::NonFinite`]; a singular closure matrix as [`DynamicsError::Kinematics`].
 pub fn terms(robot: &Robot, q: &Vec3, qd: &Vec3, pose: &PlatePose) -> Result<Terms, DynamicsError> {
-    let mo = motion(robot, q, qd, pose)?;
-    let mass_matrix = mass_matrix(robot, &mo);
-    let (h, gravity) = velocity_and_gravity(robot, &mo);
+    terms_of(robot, &motion(robot, q, qd, pose)?)
+}
+
+#[inline(always)]
+fn terms_of(robot: &Robot, mo: &Motion) -> Result<Terms, DynamicsError> {
+    let mass_matrix = mass_matrix(robot, mo);
+    let (h, gravity) = velocity_and_gravity(robot, mo);
     let t = Terms {
         mass_matrix,
         h,
@@ -256,7 +278,7 @@ pub fn inverse(
     let plate = robot.plate();
     let tracks = robot.tracks();
     let g = robot.gravity();
-    let acc = mo.sys.g * qdd + mo.bias;
+    let acc = mo.g * qdd + mo.bias;
     let w = bottom(&mo.twist);
     let a = top(&acc);
     let alpha = bottom(&acc);
@@ -269,7 +291,7 @@ pub fn inverse(
     let mut force = fp;
     let mut moment = mo.rho_g.cross(&fp) + mo.inertia * alpha + w.cross(&(mo.inertia * w));
     for (k, l) in robot.links().iter().enumerate() {
-        let rho = &mo.sys.rho[k];
+        let rho = &mo.rho[k];
         let c = &tracks[l.chain].c;
         let mid = (c * qdd[l.chain] + point_acc(rho)) * 0.5;
         let f = (mid - g) * l.mass;
@@ -277,7 +299,7 @@ pub fn inverse(
         force += f * 0.5;
         moment += rho.cross(&f) * 0.5;
     }
-    let tau = tau + mo.sys.g.transpose() * stack(&force, &moment);
+    let tau = tau + mo.g.transpose() * stack(&force, &moment);
     check_finite(&tau, "tau")?;
     Ok(tau)
 }
@@ -311,8 +333,12 @@ pub fn forward_with_fk(
     guess: Option<&PlatePose>,
     options: &NewtonOptions,
 ) -> Result<(Vec3, GeneralSolution), DynamicsError> {
-    let sol = kin::forward(robot, q, guess, options)?;
-    let qdd = forward(robot, q, qd, tau, &sol.pose)?;
+    let (sol, (delta, rho)) = kin::forward_with_links(robot, q, guess, options)?;
+    check_finite(tau, "tau")?;
+    check_finite(qd, "qd")?;
+    // The FK's final residual evaluation already gave the link vectors at the solution.
+    let mo = motion_at(robot, qd, &sol.pose, &delta, &rho)?;
+    let qdd = terms_of(robot, &mo)?.acceleration(tau)?;
     Ok((qdd, sol))
 }
 
@@ -342,7 +368,7 @@ pub fn energy(
     }
     for (k, l) in robot.links().iter().enumerate() {
         let t = l.chain;
-        let rho = &mo.sys.rho[k];
+        let rho = &mo.rho[k];
         let tr = &tracks[t];
         let vel = (tr.c * qd[t] + v + w.cross(rho)) * 0.5;
         let pos = (tr.point(q[t]) + l.cart_joint + x + rho) * 0.5;

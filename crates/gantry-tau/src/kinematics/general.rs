@@ -6,6 +6,7 @@
 //! updates $x \leftarrow x + \delta x$, $R \leftarrow \exp(S(\delta\theta)) R$; the closure
 //! Jacobian has rows $2[\Delta_k^T, (\rho_k\times\Delta_k)^T]$, $\rho_k = R b_k$.
 
+use super::general_diff::{Lu6, closure_rows};
 use super::{chain, check_finite, check_result, check_stroke};
 use crate::error::KinematicsError;
 use crate::math::{Mat6, Rot3, Vec3, Vec6, exp_so3};
@@ -93,6 +94,7 @@ pub struct GeneralSolution {
 /// The link vectors $\Delta_k = x + R b_k - (o_t + c_t q_t + e_k)$ and the lever arms
 /// $\rho_k = R b_k$, world frame, m.
 #[must_use]
+#[inline]
 pub fn link_vectors(robot: &Robot, q: &Vec3, pose: &PlatePose) -> ([Vec3; 6], [Vec3; 6]) {
     let tracks = robot.tracks();
     let links = robot.links();
@@ -104,6 +106,7 @@ pub fn link_vectors(robot: &Robot, q: &Vec3, pose: &PlatePose) -> ([Vec3; 6], [V
     (delta, rho)
 }
 
+#[inline]
 fn residuals(robot: &Robot, delta: &[Vec3; 6]) -> Vec6 {
     let links = robot.links();
     Vec6::from_fn(|k, _| delta[k].norm_squared() - links[k].length * links[k].length)
@@ -125,6 +128,7 @@ pub fn closure_matrix(delta: &[Vec3; 6], rho: &[Vec3; 6]) -> Mat6 {
 
 /// $\max_k |v_k|$, NaN if any component is NaN (`f64::max` would drop it and report a
 /// diverged iteration as converged).
+#[inline]
 fn max_abs(v: &Vec6) -> f64 {
     v.iter().fold(0.0_f64, |m, x| {
         if x.is_nan() || x.abs() > m {
@@ -154,6 +158,25 @@ pub fn forward(
     guess: Option<&PlatePose>,
     options: &NewtonOptions,
 ) -> Result<GeneralSolution, KinematicsError> {
+    forward_with_links(robot, q, guess, options).map(|(sol, _)| sol)
+}
+
+/// The link vectors $\Delta_k$ and lever arms $\rho_k$ at a converged pose (world frame, m),
+/// as [`link_vectors`] returns them.
+pub(crate) type Links = ([Vec3; 6], [Vec3; 6]);
+
+/// [`forward`], also returning the link vectors at the solution (those of the final residual
+/// evaluation, so that callers need not recompute them).
+///
+/// # Errors
+/// As [`forward`].
+#[inline]
+pub(crate) fn forward_with_links(
+    robot: &Robot,
+    q: &Vec3,
+    guess: Option<&PlatePose>,
+    options: &NewtonOptions,
+) -> Result<(GeneralSolution, Links), KinematicsError> {
     check_finite(q, "q")?;
     check_stroke(q, std::array::from_fn(|i| robot.tracks()[i].stroke))?;
     let mut spent = 0;
@@ -161,9 +184,9 @@ pub fn forward(
         check_finite(&p.position, "guess.position")?;
         check_result(p.rotation.matrix(), "guess.rotation")?;
         match forward_newton(robot, q, *p, options) {
-            Ok(sol) if on_fk_branch(robot, &sol) => return Ok(sol),
+            Ok((sol, links)) if on_fk_branch(robot, &sol, &links.0) => return Ok((sol, links)),
             // Another assembly or no convergence from this guess: fall back to the cold start.
-            Ok(sol) => spent = sol.iterations,
+            Ok((sol, _)) => spent = sol.iterations,
             Err(KinematicsError::NotConverged { iterations, .. }) => spent = iterations,
             Err(KinematicsError::ParallelSingularity { .. }) => {}
             Err(e) => return Err(e),
@@ -174,9 +197,9 @@ pub fn forward(
         position: tcp - robot.plate().tcp,
         rotation: Rot3::identity(),
     };
-    let mut sol = forward_newton(robot, q, start, options)?;
+    let (mut sol, links) = forward_newton(robot, q, start, options)?;
     sol.iterations += spent;
-    Ok(sol)
+    Ok((sol, links))
 }
 
 /// Largest plate rotation (rad) from the plate frame's nominal orientation that a warm-started
@@ -188,11 +211,10 @@ pub const MAX_WARM_START_TILT: f64 = 0.5;
 /// Whether a forward solution is on the robot's configured FK branch: the sign of
 /// $\det[\Delta_{r_1};\Delta_{r_2};\Delta_{r_3}]$ of the representative links, and a plate
 /// tilt below [`MAX_WARM_START_TILT`].
-fn on_fk_branch(robot: &Robot, sol: &GeneralSolution) -> bool {
+fn on_fk_branch(robot: &Robot, sol: &GeneralSolution, delta: &[Vec3; 6]) -> bool {
     if !(sol.pose.rotation.angle() < MAX_WARM_START_TILT) {
         return false;
     }
-    let (delta, _) = link_vectors(robot, &sol.q, &sol.pose);
     let d: [Vec3; 3] = std::array::from_fn(|i| delta[robot.representative_link(i)]);
     let det = d[0].dot(&d[1].cross(&d[2]));
     FkSolution::from_sign(det) == robot.assembly().fk_solution
@@ -212,25 +234,28 @@ fn on_ik_branch(robot: &Robot, sol: &GeneralSolution) -> bool {
     })
 }
 
-/// Newton's method on the six closures for fixed `q`, from `pose`.
+/// Newton's method on the six closures for fixed `q`, from `pose`; returns the solution with
+/// its link vectors.
+#[inline]
 fn forward_newton(
     robot: &Robot,
     q: &Vec3,
     mut pose: PlatePose,
     options: &NewtonOptions,
-) -> Result<GeneralSolution, KinematicsError> {
+) -> Result<(GeneralSolution, Links), KinematicsError> {
     let mut iterations = 0;
     loop {
         let (delta, rho) = link_vectors(robot, q, &pose);
         let r = residuals(robot, &delta);
         let res = max_abs(&r);
         if res <= options.tolerance {
-            return Ok(GeneralSolution {
+            let sol = GeneralSolution {
                 q: *q,
                 pose,
                 iterations,
                 residual: res,
-            });
+            };
+            return Ok((sol, (delta, rho)));
         }
         if iterations >= options.max_iterations || !res.is_finite() {
             return Err(KinematicsError::NotConverged {
@@ -239,9 +264,7 @@ fn forward_newton(
                 residual: if res.is_nan() { f64::INFINITY } else { res },
             });
         }
-        let a = closure_matrix(&delta, &rho);
-        let step = a
-            .lu()
+        let step = Lu6::new(closure_rows(&delta, &rho))
             .solve(&(-0.5 * r))
             .ok_or(KinematicsError::ParallelSingularity { rcond: 0.0 })?;
         pose.position += step.fixed_rows::<3>(0);
@@ -335,18 +358,15 @@ fn inverse_newton(
                 residual: if res.is_nan() { f64::INFINITY } else { res },
             });
         }
-        let mut jac = Mat6::zeros();
         let arm = rotation * t;
-        for k in 0..6 {
+        let jac: [[f64; 6]; 6] = std::array::from_fn(|k| {
             let ch = links[k].chain;
-            jac[(k, ch)] = -delta[k].dot(&tracks[ch].c);
             let m = (rho[k] - arm).cross(&delta[k]);
-            for j in 0..3 {
-                jac[(k, 3 + j)] = m[j];
-            }
-        }
-        let step = jac
-            .lu()
+            let mut row = [0.0, 0.0, 0.0, m.x, m.y, m.z];
+            row[ch] = -delta[k].dot(&tracks[ch].c);
+            row
+        });
+        let step = Lu6::new(jac)
             .solve(&(-0.5 * r))
             .ok_or(KinematicsError::ParallelSingularity { rcond: 0.0 })?;
         q += step.fixed_rows::<3>(0);

@@ -74,6 +74,168 @@ pub fn closure_system(
     })
 }
 
+/// LU factors with partial pivoting of a 6×6 matrix, $PA = LU$, stored row-major in place
+/// (unit lower triangle below the diagonal). A hand-written fixed-size factorisation for the
+/// closure matrix: no generic dispatch, and the determinant comes for free.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Lu6 {
+    lu: [[f64; 6]; 6],
+    perm: [usize; 6],
+    det: f64,
+}
+
+impl Lu6 {
+    /// Factors `a` (rows). A zero pivot column is skipped (the determinant is then zero and
+    /// [`Lu6::solve`] fails), as nalgebra's LU does.
+    #[inline]
+    pub(crate) fn new(mut a: [[f64; 6]; 6]) -> Self {
+        let mut perm = [0, 1, 2, 3, 4, 5];
+        let mut det = 1.0;
+        for k in 0..6 {
+            let mut p = k;
+            let mut max = a[k][k].abs();
+            for (i, row) in a.iter().enumerate().skip(k + 1) {
+                let v = row[k].abs();
+                if v > max {
+                    max = v;
+                    p = i;
+                }
+            }
+            if p != k {
+                a.swap(p, k);
+                perm.swap(p, k);
+                det = -det;
+            }
+            let pivot = a[k][k];
+            det *= pivot;
+            if pivot == 0.0 {
+                continue;
+            }
+            let pk = a[k];
+            for row in a.iter_mut().skip(k + 1) {
+                let f = row[k] / pivot;
+                row[k] = f;
+                for j in k + 1..6 {
+                    row[j] -= f * pk[j];
+                }
+            }
+        }
+        Self { lu: a, perm, det }
+    }
+
+    /// $\det A$.
+    #[inline]
+    pub(crate) fn determinant(&self) -> f64 {
+        self.det
+    }
+
+    /// $A^{-1}b$, `None` when a pivot is zero.
+    #[inline]
+    pub(crate) fn solve(&self, b: &Vec6) -> Option<Vec6> {
+        let mut x = [0.0; 6];
+        for i in 0..6 {
+            let mut s = b[self.perm[i]];
+            for (j, xj) in x.iter().enumerate().take(i) {
+                s -= self.lu[i][j] * xj;
+            }
+            x[i] = s;
+        }
+        for i in (0..6).rev() {
+            let mut s = x[i];
+            for j in i + 1..6 {
+                s -= self.lu[i][j] * x[j];
+            }
+            let d = self.lu[i][i];
+            if d == 0.0 {
+                return None;
+            }
+            x[i] = s / d;
+        }
+        Some(Vec6::from(x))
+    }
+}
+
+/// The rows $[\Delta_k^T, (\rho_k\times\Delta_k)^T]$ of the closure matrix $A$.
+#[inline]
+pub(crate) fn closure_rows(delta: &[Vec3; 6], rho: &[Vec3; 6]) -> [[f64; 6]; 6] {
+    std::array::from_fn(|k| {
+        let d = &delta[k];
+        let m = rho[k].cross(d);
+        [d.x, d.y, d.z, m.x, m.y, m.z]
+    })
+}
+
+/// The factored closure system at link vectors `delta`, lever arms `rho` (a consistent
+/// configuration): [`Lu6`] of $A$ and $G = A^{-1}B$; the fast path of [`closure_system`]
+/// (same checks: Hadamard ratio below [`CLOSURE_TOLERANCE`], non-finite $G$).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct ClosureFactors {
+    /// LU factors of $A$.
+    pub(crate) lu: Lu6,
+    /// $G = A^{-1}B$.
+    pub(crate) g: Mat6x3,
+}
+
+/// Builds and factors the closure system from the link vectors (see [`ClosureFactors`]).
+///
+/// # Errors
+/// As [`closure_system`] after its input checks.
+#[inline]
+pub(crate) fn closure_factors(
+    robot: &Robot,
+    delta: &[Vec3; 6],
+    rho: &[Vec3; 6],
+) -> Result<ClosureFactors, KinematicsError> {
+    let rows = closure_rows(delta, rho);
+    let norms: f64 = rows
+        .iter()
+        .map(|r| r.iter().map(|v| v * v).sum::<f64>().sqrt())
+        .product();
+    let lu = Lu6::new(rows);
+    let rcond = lu.determinant().abs() / norms;
+    if !(rcond >= CLOSURE_TOLERANCE) {
+        // NaN when the configuration overflows (|q| or |x| ~1e308).
+        let rcond = if rcond.is_nan() { 0.0 } else { rcond };
+        return Err(KinematicsError::ParallelSingularity { rcond });
+    }
+    let tracks = robot.tracks();
+    let mut b = [Vec6::zeros(); 3];
+    for (k, l) in robot.links().iter().enumerate() {
+        b[l.chain][k] = delta[k].dot(&tracks[l.chain].c);
+    }
+    let mut g = Mat6x3::zeros();
+    for (t, bt) in b.iter().enumerate() {
+        let col = lu
+            .solve(bt)
+            .ok_or(KinematicsError::ParallelSingularity { rcond: 0.0 })?;
+        g.set_column(t, &col);
+    }
+    check_result(&g, "q")?;
+    Ok(ClosureFactors { lu, g })
+}
+
+/// $\gamma_k = -|\dot\Delta_k|^2 - \Delta_k\cdot(\omega\times(\omega\times\rho_k))$, see
+/// [`ClosureSystem::gamma`].
+#[inline]
+pub(crate) fn gamma_of(
+    robot: &Robot,
+    delta: &[Vec3; 6],
+    rho: &[Vec3; 6],
+    qd: &Vec3,
+    twist: &Vec6,
+) -> Vec6 {
+    let v: Vec3 = twist.fixed_rows::<3>(0).into_owned();
+    let w: Vec3 = twist.fixed_rows::<3>(3).into_owned();
+    let links = robot.links();
+    let tracks = robot.tracks();
+    Vec6::from_fn(|k, _| {
+        let t = links[k].chain;
+        let wr = w.cross(&rho[k]);
+        let dd = v + wr - tracks[t].c * qd[t];
+        -dd.norm_squared() - delta[k].dot(&w.cross(&wr))
+    })
+}
+
 impl ClosureSystem {
     /// Plate twist $[v;\omega] = G\dot q$.
     #[must_use]
@@ -85,15 +247,7 @@ impl ClosureSystem {
     /// for plate twist `twist` and cart velocities `qd`, so that $A[a;\alpha] = B\ddot q + \gamma$.
     #[must_use]
     pub fn gamma(&self, robot: &Robot, qd: &Vec3, twist: &Vec6) -> Vec6 {
-        let v: Vec3 = twist.fixed_rows::<3>(0).into_owned();
-        let w: Vec3 = twist.fixed_rows::<3>(3).into_owned();
-        let links = robot.links();
-        let tracks = robot.tracks();
-        Vec6::from_fn(|k, _| {
-            let t = links[k].chain;
-            let dd = v + w.cross(&self.rho[k]) - tracks[t].c * qd[t];
-            -dd.norm_squared() - self.delta[k].dot(&w.cross(&w.cross(&self.rho[k])))
-        })
+        gamma_of(robot, &self.delta, &self.rho, qd, twist)
     }
 
     /// Plate acceleration $[a;\alpha] = G\ddot q + A^{-1}\gamma$ for cart motion (`qd`, `qdd`),
