@@ -59,6 +59,39 @@ pub fn log_so3(r: &Rot3) -> Vec3 {
     if s < 1e-300 { v } else { v * (theta / s) }
 }
 
+/// $\exp(S(\theta))$ by Rodrigues' formula $I + a S + b S^2$, $a = \sin t/t$,
+/// $b = (1-\cos t)/t^2$, $t = |\theta|$ (rad), with the Taylor series of $a$ and $b$ (to
+/// $t^4$, truncation below $10^{-18}$) for $t < 10^{-3}$: the same rotation as
+/// [`crate::math::exp_so3`] to round-off, without trigonometric calls for the small Newton
+/// updates and warm-start predictions.
+#[inline]
+#[must_use]
+pub(crate) fn exp_rotation(theta: &Vec3) -> Rot3 {
+    let t2 = theta.norm_squared();
+    let (a, b) = if t2 < 1e-6 {
+        (
+            1.0 - t2 / 6.0 * (1.0 - t2 / 20.0),
+            0.5 - t2 / 24.0 * (1.0 - t2 / 30.0),
+        )
+    } else {
+        let t = t2.sqrt();
+        let (sin, cos) = t.sin_cos();
+        (sin / t, (1.0 - cos) / t2)
+    };
+    let (x, y, z) = (theta.x, theta.y, theta.z);
+    Rot3::from_matrix_unchecked(crate::math::Mat3::new(
+        1.0 + b * (x * x - t2),
+        b * x * y - a * z,
+        b * x * z + a * y,
+        b * x * y + a * z,
+        1.0 + b * (y * y - t2),
+        b * y * z - a * x,
+        b * x * z - a * y,
+        b * y * z + a * x,
+        1.0 + b * (z * z - t2),
+    ))
+}
+
 /// Stopping rule of the Newton solvers.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NewtonOptions {
@@ -268,7 +301,7 @@ fn forward_newton(
             .solve(&(-0.5 * r))
             .ok_or(KinematicsError::ParallelSingularity { rcond: 0.0 })?;
         pose.position += step.fixed_rows::<3>(0);
-        pose.rotation = exp_so3(&step.fixed_rows::<3>(3).into_owned()) * pose.rotation;
+        pose.rotation = exp_rotation(&step.fixed_rows::<3>(3).into_owned()) * pose.rotation;
         iterations += 1;
     }
 }

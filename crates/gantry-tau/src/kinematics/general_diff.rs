@@ -75,11 +75,13 @@ pub fn closure_system(
 }
 
 /// LU factors with partial pivoting of a 6×6 matrix, $PA = LU$, stored row-major in place
-/// (unit lower triangle below the diagonal). A hand-written fixed-size factorisation for the
-/// closure matrix: no generic dispatch, and the determinant comes for free.
+/// (unit lower triangle below the diagonal, reciprocals of $U$'s diagonal kept). A hand-written
+/// fixed-size factorisation for the closure matrix: no generic dispatch, and the determinant
+/// comes for free.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Lu6 {
     lu: [[f64; 6]; 6],
+    inv_diag: [f64; 6],
     perm: [usize; 6],
     det: f64,
 }
@@ -88,14 +90,16 @@ impl Lu6 {
     /// Factors `a` (rows). A zero pivot column is skipped (the determinant is then zero and
     /// [`Lu6::solve`] fails), as nalgebra's LU does.
     #[inline]
+    #[allow(clippy::needless_range_loop)]
     pub(crate) fn new(mut a: [[f64; 6]; 6]) -> Self {
         let mut perm = [0, 1, 2, 3, 4, 5];
+        let mut inv_diag = [0.0; 6];
         let mut det = 1.0;
         for k in 0..6 {
             let mut p = k;
             let mut max = a[k][k].abs();
-            for (i, row) in a.iter().enumerate().skip(k + 1) {
-                let v = row[k].abs();
+            for i in k + 1..6 {
+                let v = a[i][k].abs();
                 if v > max {
                     max = v;
                     p = i;
@@ -111,16 +115,22 @@ impl Lu6 {
             if pivot == 0.0 {
                 continue;
             }
-            let pk = a[k];
-            for row in a.iter_mut().skip(k + 1) {
-                let f = row[k] / pivot;
-                row[k] = f;
+            let inv = 1.0 / pivot;
+            inv_diag[k] = inv;
+            for i in k + 1..6 {
+                let f = a[i][k] * inv;
+                a[i][k] = f;
                 for j in k + 1..6 {
-                    row[j] -= f * pk[j];
+                    a[i][j] -= f * a[k][j];
                 }
             }
         }
-        Self { lu: a, perm, det }
+        Self {
+            lu: a,
+            inv_diag,
+            perm,
+            det,
+        }
     }
 
     /// $\det A$.
@@ -132,26 +142,39 @@ impl Lu6 {
     /// $A^{-1}b$, `None` when a pivot is zero.
     #[inline]
     pub(crate) fn solve(&self, b: &Vec6) -> Option<Vec6> {
-        let mut x = [0.0; 6];
+        let [x] = self.solve_n([[b[0], b[1], b[2], b[3], b[4], b[5]]])?;
+        Some(Vec6::from(x))
+    }
+
+    /// $A^{-1}b_j$ for `N` right-hand sides at once (one pass over the factors), `None` when a
+    /// pivot is zero.
+    #[inline]
+    #[allow(clippy::needless_range_loop)]
+    pub(crate) fn solve_n<const N: usize>(&self, b: [[f64; 6]; N]) -> Option<[[f64; 6]; N]> {
+        if self.det == 0.0 {
+            return None;
+        }
+        let mut x = [[0.0; 6]; N];
         for i in 0..6 {
-            let mut s = b[self.perm[i]];
-            for (j, xj) in x.iter().enumerate().take(i) {
-                s -= self.lu[i][j] * xj;
+            let r = self.perm[i];
+            for n in 0..N {
+                let mut s = b[n][r];
+                for j in 0..i {
+                    s -= self.lu[i][j] * x[n][j];
+                }
+                x[n][i] = s;
             }
-            x[i] = s;
         }
         for i in (0..6).rev() {
-            let mut s = x[i];
-            for j in i + 1..6 {
-                s -= self.lu[i][j] * x[j];
+            for n in 0..N {
+                let mut s = x[n][i];
+                for j in i + 1..6 {
+                    s -= self.lu[i][j] * x[n][j];
+                }
+                x[n][i] = s * self.inv_diag[i];
             }
-            let d = self.lu[i][i];
-            if d == 0.0 {
-                return None;
-            }
-            x[i] = s / d;
         }
-        Some(Vec6::from(x))
+        Some(x)
     }
 }
 
@@ -187,10 +210,12 @@ pub(crate) fn closure_factors(
     rho: &[Vec3; 6],
 ) -> Result<ClosureFactors, KinematicsError> {
     let rows = closure_rows(delta, rho);
+    // $\prod_k |A_{k,:}|$ with one square root.
     let norms: f64 = rows
         .iter()
-        .map(|r| r.iter().map(|v| v * v).sum::<f64>().sqrt())
-        .product();
+        .map(|r| r.iter().map(|v| v * v).sum::<f64>())
+        .product::<f64>()
+        .sqrt();
     let lu = Lu6::new(rows);
     let rcond = lu.determinant().abs() / norms;
     if !(rcond >= CLOSURE_TOLERANCE) {
@@ -199,17 +224,14 @@ pub(crate) fn closure_factors(
         return Err(KinematicsError::ParallelSingularity { rcond });
     }
     let tracks = robot.tracks();
-    let mut b = [Vec6::zeros(); 3];
+    let mut b = [[0.0; 6]; 3];
     for (k, l) in robot.links().iter().enumerate() {
         b[l.chain][k] = delta[k].dot(&tracks[l.chain].c);
     }
-    let mut g = Mat6x3::zeros();
-    for (t, bt) in b.iter().enumerate() {
-        let col = lu
-            .solve(bt)
-            .ok_or(KinematicsError::ParallelSingularity { rcond: 0.0 })?;
-        g.set_column(t, &col);
-    }
+    let cols = lu
+        .solve_n(b)
+        .ok_or(KinematicsError::ParallelSingularity { rcond: 0.0 })?;
+    let g = Mat6x3::from_fn(|i, t| cols[t][i]);
     check_result(&g, "q")?;
     Ok(ClosureFactors { lu, g })
 }

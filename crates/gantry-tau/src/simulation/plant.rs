@@ -5,7 +5,7 @@ use super::error::SimulationError;
 use crate::dynamics::{self, Friction};
 use crate::kinematics::general::{self, NewtonOptions, PlatePose};
 use crate::kinematics::{chain, general_diff};
-use crate::math::{Mat6x3, Vec3, exp_so3};
+use crate::math::{Mat6x3, Vec3};
 use crate::robot::{ChainModel, Robot};
 
 /// The cart state: positions and velocities.
@@ -205,7 +205,7 @@ impl GeneralPlant {
                 let w = Vec3::new(twist[3], twist[4], twist[5]);
                 Some(PlatePose {
                     position: pose.position + Vec3::new(twist[0], twist[1], twist[2]),
-                    rotation: exp_so3(&w) * pose.rotation,
+                    rotation: general::exp_rotation(&w) * pose.rotation,
                 })
             }
             _ => self
