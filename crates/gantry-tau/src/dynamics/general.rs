@@ -17,7 +17,7 @@
 
 use super::error::{DynamicsError, check_finite};
 use crate::kinematics::general::{self as kin, GeneralSolution, NewtonOptions, PlatePose};
-use crate::kinematics::general_diff::{closure_factors, gamma_of};
+use crate::kinematics::general_diff::closure_motion;
 use crate::math::{Mat3, Mat6, Mat6x3, Vec3, Vec6, skew};
 use crate::robot::Robot;
 
@@ -77,9 +77,9 @@ impl Energy {
 }
 
 /// The velocity-level state shared by the functions of this module.
-struct Motion {
+struct Motion<'a> {
     /// $\rho_k = R b_k$, world frame, m.
-    rho: [Vec3; 6],
+    rho: &'a [Vec3; 6],
     /// $G = A^{-1}B$.
     g: Mat6x3,
     /// Plate twist $[v;\omega]$.
@@ -92,8 +92,14 @@ struct Motion {
     inertia: Mat3,
 }
 
+/// The checked inputs' link vectors $(\Delta_k, \rho_k)$ at `pose`.
 #[inline(always)]
-fn motion(robot: &Robot, q: &Vec3, qd: &Vec3, pose: &PlatePose) -> Result<Motion, DynamicsError> {
+fn checked_links(
+    robot: &Robot,
+    q: &Vec3,
+    qd: &Vec3,
+    pose: &PlatePose,
+) -> Result<([Vec3; 6], [Vec3; 6]), DynamicsError> {
     check_finite(q, "q")?;
     check_finite(qd, "qd")?;
     check_finite(&pose.position, "pose.position")?;
@@ -102,28 +108,24 @@ fn motion(robot: &Robot, q: &Vec3, qd: &Vec3, pose: &PlatePose) -> Result<Motion
             what: "pose.rotation",
         });
     }
-    let (delta, rho) = kin::link_vectors(robot, q, pose);
-    motion_at(robot, qd, pose, &delta, &rho)
+    Ok(kin::link_vectors(robot, q, pose))
 }
 
-/// [`motion`] from the link vectors at `pose` (inputs already checked, except `qd`).
+/// The [`Motion`] from the link vectors at `pose` (inputs already checked).
 #[inline(always)]
-fn motion_at(
+fn motion_at<'a>(
     robot: &Robot,
     qd: &Vec3,
     pose: &PlatePose,
     delta: &[Vec3; 6],
-    rho: &[Vec3; 6],
-) -> Result<Motion, DynamicsError> {
-    let sys = closure_factors(robot, delta, rho)?;
-    let twist = sys.g * qd;
-    let gamma = gamma_of(robot, delta, rho, qd, &twist);
-    let bias = sys.lu.solve(&gamma).unwrap_or_else(Vec6::zeros);
+    rho: &'a [Vec3; 6],
+) -> Result<Motion<'a>, DynamicsError> {
+    let (g, twist, bias) = closure_motion(robot, delta, rho, qd)?;
     let r = pose.rotation.matrix();
     let plate = robot.plate();
     Ok(Motion {
-        rho: *rho,
-        g: sys.g,
+        rho,
+        g,
         twist,
         bias,
         rho_g: r * plate.com,
@@ -239,7 +241,8 @@ fn velocity_and_gravity(robot: &Robot, mo: &Motion) -> (Vec3, Vec3) {
 /// # Errors
 /// [`DynamicsError::NonFinite`]; a singular closure matrix as [`DynamicsError::Kinematics`].
 pub fn terms(robot: &Robot, q: &Vec3, qd: &Vec3, pose: &PlatePose) -> Result<Terms, DynamicsError> {
-    terms_of(robot, &motion(robot, q, qd, pose)?)
+    let (delta, rho) = checked_links(robot, q, qd, pose)?;
+    terms_of(robot, &motion_at(robot, qd, pose, &delta, &rho)?)
 }
 
 #[inline(always)]
@@ -274,7 +277,8 @@ pub fn inverse(
     pose: &PlatePose,
 ) -> Result<Vec3, DynamicsError> {
     check_finite(qdd, "qdd")?;
-    let mo = motion(robot, q, qd, pose)?;
+    let (delta, rho) = checked_links(robot, q, qd, pose)?;
+    let mo = motion_at(robot, qd, pose, &delta, &rho)?;
     let plate = robot.plate();
     let tracks = robot.tracks();
     let g = robot.gravity();
@@ -353,7 +357,8 @@ pub fn energy(
     qd: &Vec3,
     pose: &PlatePose,
 ) -> Result<Energy, DynamicsError> {
-    let mo = motion(robot, q, qd, pose)?;
+    let (delta, rho) = checked_links(robot, q, qd, pose)?;
+    let mo = motion_at(robot, qd, pose, &delta, &rho)?;
     let plate = robot.plate();
     let tracks = robot.tracks();
     let g = robot.gravity();

@@ -203,7 +203,7 @@ pub(crate) type Links = ([Vec3; 6], [Vec3; 6]);
 ///
 /// # Errors
 /// As [`forward`].
-#[inline]
+#[inline(always)]
 pub(crate) fn forward_with_links(
     robot: &Robot,
     q: &Vec3,
@@ -241,11 +241,22 @@ pub(crate) fn forward_with_links(
 /// $R = I$, is used instead. 0.5 rad ≈ 29°; the Sec. II-D test robot tilts by ~4°.
 pub const MAX_WARM_START_TILT: f64 = 0.5;
 
+/// $\cos$ of [`MAX_WARM_START_TILT`].
+const COS_MAX_WARM_START_TILT: f64 = 0.877_582_561_890_372_8;
+
+/// Whether the rotation angle of `r` is below [`MAX_WARM_START_TILT`]:
+/// $(\operatorname{tr}R - 1)/2 > \cos(\text{tilt})$, without an `acos` (which is NaN when
+/// round-off puts the trace of a near-identity rotation above 3). `false` for NaN.
+#[inline]
+fn within_tilt(r: &Rot3) -> bool {
+    0.5 * (r.matrix().trace() - 1.0) > COS_MAX_WARM_START_TILT
+}
+
 /// Whether a forward solution is on the robot's configured FK branch: the sign of
 /// $\det[\Delta_{r_1};\Delta_{r_2};\Delta_{r_3}]$ of the representative links, and a plate
 /// tilt below [`MAX_WARM_START_TILT`].
 fn on_fk_branch(robot: &Robot, sol: &GeneralSolution, delta: &[Vec3; 6]) -> bool {
-    if !(sol.pose.rotation.angle() < MAX_WARM_START_TILT) {
+    if !within_tilt(&sol.pose.rotation) {
         return false;
     }
     let d: [Vec3; 3] = std::array::from_fn(|i| delta[robot.representative_link(i)]);
@@ -256,7 +267,7 @@ fn on_fk_branch(robot: &Robot, sol: &GeneralSolution, delta: &[Vec3; 6]) -> bool
 /// Whether an inverse solution is on the robot's configured IK branches: the sign of
 /// $c_i\cdot\Delta_{r_i}$ per chain, and a plate tilt below [`MAX_WARM_START_TILT`].
 fn on_ik_branch(robot: &Robot, sol: &GeneralSolution) -> bool {
-    if !(sol.pose.rotation.angle() < MAX_WARM_START_TILT) {
+    if !within_tilt(&sol.pose.rotation) {
         return false;
     }
     let (delta, _) = link_vectors(robot, &sol.q, &sol.pose);
@@ -269,7 +280,7 @@ fn on_ik_branch(robot: &Robot, sol: &GeneralSolution) -> bool {
 
 /// Newton's method on the six closures for fixed `q`, from `pose`; returns the solution with
 /// its link vectors.
-#[inline]
+#[inline(always)]
 fn forward_newton(
     robot: &Robot,
     q: &Vec3,

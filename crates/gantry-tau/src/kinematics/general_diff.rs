@@ -188,27 +188,21 @@ pub(crate) fn closure_rows(delta: &[Vec3; 6], rho: &[Vec3; 6]) -> [[f64; 6]; 6] 
     })
 }
 
-/// The factored closure system at link vectors `delta`, lever arms `rho` (a consistent
-/// configuration): [`Lu6`] of $A$ and $G = A^{-1}B$; the fast path of [`closure_system`]
-/// (same checks: Hadamard ratio below [`CLOSURE_TOLERANCE`], non-finite $G$).
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct ClosureFactors {
-    /// LU factors of $A$.
-    pub(crate) lu: Lu6,
-    /// $G = A^{-1}B$.
-    pub(crate) g: Mat6x3,
-}
-
-/// Builds and factors the closure system from the link vectors (see [`ClosureFactors`]).
+/// The velocity-level closure quantities at link vectors `delta`, lever arms `rho` (a
+/// consistent configuration) and cart velocities `qd`: $G = A^{-1}B$, the twist $G\dot q$ and
+/// the bias acceleration $A^{-1}\gamma$, from one [`Lu6`] of $A$; the fast path of
+/// [`closure_system`] and [`ClosureSystem::motion`] (same checks: Hadamard ratio below
+/// [`CLOSURE_TOLERANCE`], non-finite $G$).
 ///
 /// # Errors
 /// As [`closure_system`] after its input checks.
-#[inline]
-pub(crate) fn closure_factors(
+#[inline(always)]
+pub(crate) fn closure_motion(
     robot: &Robot,
     delta: &[Vec3; 6],
     rho: &[Vec3; 6],
-) -> Result<ClosureFactors, KinematicsError> {
+    qd: &Vec3,
+) -> Result<(Mat6x3, Vec6, Vec6), KinematicsError> {
     let rows = closure_rows(delta, rho);
     // $\prod_k |A_{k,:}|$ with one square root.
     let norms: f64 = rows
@@ -233,7 +227,10 @@ pub(crate) fn closure_factors(
         .ok_or(KinematicsError::ParallelSingularity { rcond: 0.0 })?;
     let g = Mat6x3::from_fn(|i, t| cols[t][i]);
     check_result(&g, "q")?;
-    Ok(ClosureFactors { lu, g })
+    let twist = g * qd;
+    let gamma = gamma_of(robot, delta, rho, qd, &twist);
+    let bias = lu.solve(&gamma).unwrap_or_else(Vec6::zeros);
+    Ok((g, twist, bias))
 }
 
 /// $\gamma_k = -|\dot\Delta_k|^2 - \Delta_k\cdot(\omega\times(\omega\times\rho_k))$, see
