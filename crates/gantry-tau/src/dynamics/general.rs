@@ -44,7 +44,7 @@ impl Terms {
         let sym = (m + m.transpose()) * 0.5;
         let qdd = sym
             .cholesky()
-            .ok_or(DynamicsError::SingularMassMatrix {
+            .ok_or_else(|| DynamicsError::SingularMassMatrix {
                 determinant: m.determinant(),
             })?
             .solve(&(tau + self.gravity - self.h));
@@ -337,13 +337,30 @@ pub fn forward_with_fk(
     guess: Option<&PlatePose>,
     options: &NewtonOptions,
 ) -> Result<(Vec3, GeneralSolution), DynamicsError> {
+    forward_with_fk_map(robot, q, qd, tau, guess, options).map(|(qdd, sol, _)| (qdd, sol))
+}
+
+/// [`forward_with_fk`], also returning $G = A^{-1}B$ at the solution (plate twist per cart
+/// velocity), e.g. for the first-order pose prediction of the next evaluation.
+///
+/// # Errors
+/// As [`forward_with_fk`].
+#[inline(always)]
+pub(crate) fn forward_with_fk_map(
+    robot: &Robot,
+    q: &Vec3,
+    qd: &Vec3,
+    tau: &Vec3,
+    guess: Option<&PlatePose>,
+    options: &NewtonOptions,
+) -> Result<(Vec3, GeneralSolution, Mat6x3), DynamicsError> {
     let (sol, (delta, rho)) = kin::forward_with_links(robot, q, guess, options)?;
     check_finite(tau, "tau")?;
     check_finite(qd, "qd")?;
     // The FK's final residual evaluation already gave the link vectors at the solution.
     let mo = motion_at(robot, qd, &sol.pose, &delta, &rho)?;
     let qdd = terms_of(robot, &mo)?.acceleration(tau)?;
-    Ok((qdd, sol))
+    Ok((qdd, sol, mo.g))
 }
 
 /// Kinetic and potential energy at `q`, `qd` and the FK pose `pose`, from the point velocities

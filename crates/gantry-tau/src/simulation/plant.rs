@@ -153,9 +153,9 @@ pub fn integrate(
 /// $M(q)\ddot q + h(q,\dot q) + f(\dot q) = \tau + Q_g(q)$ with the plate pose from the forward
 /// kinematics (Newton, converged to [`GeneralPlant::newton`]'s tolerance at every evaluation).
 ///
-/// Warm start: at each control sample ([`Plant::tcp`]) the plant stores the pose and the
-/// closure map $G = A^{-1}B$ (plate twist per cart velocity); every RK4 stage then starts
-/// Newton from the first-order prediction
+/// Warm start: at each evaluation (RK4 stage or control sample, [`Plant::tcp`]) the plant
+/// stores the pose and the closure map $G = A^{-1}B$ (plate twist per cart velocity); the next
+/// evaluation then starts Newton from the first-order prediction
 /// $x \approx x_0 + G_v\,\Delta q$, $R \approx \exp([G_\omega\Delta q]_\times)R_0$,
 /// $\Delta q = q - q_0$, whose error is $O(|\Delta q|^2)$, so one Newton iteration reaches the
 /// tolerance. The prediction only chooses the starting point: the result is the converged FK.
@@ -172,7 +172,7 @@ pub struct GeneralPlant {
 }
 
 impl GeneralPlant {
-    /// Largest cart displacement from the last control sample for which the first-order
+    /// Largest cart displacement from the anchor (the last evaluation) for which the first-order
     /// prediction is used as the Newton start, m (a control period moves the carts < 1 mm;
     /// farther away, e.g. when the plant is reused for another run, FK starts cold).
     pub const PREDICTION_RANGE: f64 = 0.01;
@@ -230,7 +230,7 @@ impl Plant for GeneralPlant {
             self.friction.apply(tau, qd)
         };
         let guess = self.guess(q);
-        let (qdd, sol) = dynamics::general::forward_with_fk(
+        let (qdd, sol, g) = dynamics::general::forward_with_fk_map(
             &self.robot,
             q,
             qd,
@@ -239,6 +239,8 @@ impl Plant for GeneralPlant {
             &self.newton,
         )?;
         self.last = Some((*q, sol.pose));
+        // The dynamics computed G at this pose anyway: predict the next stage from here.
+        self.anchor = Some((*q, sol.pose, g));
         Ok(qdd)
     }
 
