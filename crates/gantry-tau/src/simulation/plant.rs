@@ -246,11 +246,12 @@ impl Plant for GeneralPlant {
 
     fn tcp(&mut self, q: &Vec3) -> Result<Vec3, SimulationError> {
         let guess = self.guess(q);
-        let sol = general::forward(&self.robot, q, guess.as_ref(), &self.newton)?;
+        let (sol, (delta, rho)) =
+            general::forward_with_links(&self.robot, q, guess.as_ref(), &self.newton)?;
         self.last = Some((*q, sol.pose));
-        self.anchor = general_diff::closure_system(&self.robot, q, &sol.pose)
+        self.anchor = general_diff::closure_motion(&self.robot, &delta, &rho, &Vec3::zeros())
             .ok()
-            .map(|sys| (*q, sol.pose, sys.g));
+            .map(|(g, _, _)| (*q, sol.pose, g));
         Ok(sol.pose.tcp(&self.robot))
     }
 
