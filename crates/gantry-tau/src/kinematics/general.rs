@@ -402,15 +402,18 @@ fn inverse_newton(
                 residual: if res.is_nan() { f64::INFINITY } else { res },
             });
         }
+        let mut jac = Mat6::zeros();
         let arm = rotation * t;
-        let jac: [[f64; 6]; 6] = std::array::from_fn(|k| {
+        for k in 0..6 {
             let ch = links[k].chain;
+            jac[(k, ch)] = -delta[k].dot(&tracks[ch].c);
             let m = (rho[k] - arm).cross(&delta[k]);
-            let mut row = [0.0, 0.0, 0.0, m.x, m.y, m.z];
-            row[ch] = -delta[k].dot(&tracks[ch].c);
-            row
-        });
-        let step = Lu6::new(jac)
+            for j in 0..3 {
+                jac[(k, 3 + j)] = m[j];
+            }
+        }
+        let step = jac
+            .lu()
             .solve(&(-0.5 * r))
             .ok_or(KinematicsError::ParallelSingularity { rcond: 0.0 })?;
         q += step.fixed_rows::<3>(0);
