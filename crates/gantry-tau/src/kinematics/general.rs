@@ -6,6 +6,7 @@
 //! updates $x \leftarrow x + \delta x$, $R \leftarrow \exp(S(\delta\theta)) R$; the closure
 //! Jacobian has rows $2[\Delta_k^T, (\rho_k\times\Delta_k)^T]$, $\rho_k = R b_k$.
 
+use super::general_diff::{Lu6, closure_rows};
 use super::{chain, check_finite, check_result, check_stroke};
 use crate::error::KinematicsError;
 use crate::math::{Mat6, Rot3, Vec3, Vec6, exp_so3};
@@ -58,6 +59,39 @@ pub fn log_so3(r: &Rot3) -> Vec3 {
     if s < 1e-300 { v } else { v * (theta / s) }
 }
 
+/// $\exp(S(\theta))$ by Rodrigues' formula $I + a S + b S^2$, $a = \sin t/t$,
+/// $b = (1-\cos t)/t^2$, $t = |\theta|$ (rad), with the Taylor series of $a$ and $b$ (to
+/// $t^4$, truncation below $10^{-18}$) for $t < 10^{-3}$: the same rotation as
+/// [`crate::math::exp_so3`] to round-off, without trigonometric calls for the small Newton
+/// updates and warm-start predictions.
+#[inline]
+#[must_use]
+pub(crate) fn exp_rotation(theta: &Vec3) -> Rot3 {
+    let t2 = theta.norm_squared();
+    let (a, b) = if t2 < 1e-6 {
+        (
+            1.0 - t2 / 6.0 * (1.0 - t2 / 20.0),
+            0.5 - t2 / 24.0 * (1.0 - t2 / 30.0),
+        )
+    } else {
+        let t = t2.sqrt();
+        let (sin, cos) = t.sin_cos();
+        (sin / t, (1.0 - cos) / t2)
+    };
+    let (x, y, z) = (theta.x, theta.y, theta.z);
+    Rot3::from_matrix_unchecked(crate::math::Mat3::new(
+        1.0 + b * (x * x - t2),
+        b * x * y - a * z,
+        b * x * z + a * y,
+        b * x * y + a * z,
+        1.0 + b * (y * y - t2),
+        b * y * z - a * x,
+        b * x * z - a * y,
+        b * y * z + a * x,
+        1.0 + b * (z * z - t2),
+    ))
+}
+
 /// Stopping rule of the Newton solvers.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NewtonOptions {
@@ -93,6 +127,7 @@ pub struct GeneralSolution {
 /// The link vectors $\Delta_k = x + R b_k - (o_t + c_t q_t + e_k)$ and the lever arms
 /// $\rho_k = R b_k$, world frame, m.
 #[must_use]
+#[inline]
 pub fn link_vectors(robot: &Robot, q: &Vec3, pose: &PlatePose) -> ([Vec3; 6], [Vec3; 6]) {
     let tracks = robot.tracks();
     let links = robot.links();
@@ -104,6 +139,7 @@ pub fn link_vectors(robot: &Robot, q: &Vec3, pose: &PlatePose) -> ([Vec3; 6], [V
     (delta, rho)
 }
 
+#[inline]
 fn residuals(robot: &Robot, delta: &[Vec3; 6]) -> Vec6 {
     let links = robot.links();
     Vec6::from_fn(|k, _| delta[k].norm_squared() - links[k].length * links[k].length)
@@ -125,6 +161,7 @@ pub fn closure_matrix(delta: &[Vec3; 6], rho: &[Vec3; 6]) -> Mat6 {
 
 /// $\max_k |v_k|$, NaN if any component is NaN (`f64::max` would drop it and report a
 /// diverged iteration as converged).
+#[inline]
 fn max_abs(v: &Vec6) -> f64 {
     v.iter().fold(0.0_f64, |m, x| {
         if x.is_nan() || x.abs() > m {
@@ -154,6 +191,25 @@ pub fn forward(
     guess: Option<&PlatePose>,
     options: &NewtonOptions,
 ) -> Result<GeneralSolution, KinematicsError> {
+    forward_with_links(robot, q, guess, options).map(|(sol, _)| sol)
+}
+
+/// The link vectors $\Delta_k$ and lever arms $\rho_k$ at a converged pose (world frame, m),
+/// as [`link_vectors`] returns them.
+pub(crate) type Links = ([Vec3; 6], [Vec3; 6]);
+
+/// [`forward`], also returning the link vectors at the solution (those of the final residual
+/// evaluation, so that callers need not recompute them).
+///
+/// # Errors
+/// As [`forward`].
+#[inline(always)]
+pub(crate) fn forward_with_links(
+    robot: &Robot,
+    q: &Vec3,
+    guess: Option<&PlatePose>,
+    options: &NewtonOptions,
+) -> Result<(GeneralSolution, Links), KinematicsError> {
     check_finite(q, "q")?;
     check_stroke(q, std::array::from_fn(|i| robot.tracks()[i].stroke))?;
     let mut spent = 0;
@@ -161,9 +217,9 @@ pub fn forward(
         check_finite(&p.position, "guess.position")?;
         check_result(p.rotation.matrix(), "guess.rotation")?;
         match forward_newton(robot, q, *p, options) {
-            Ok(sol) if on_fk_branch(robot, &sol) => return Ok(sol),
+            Ok((sol, links)) if on_fk_branch(robot, &sol, &links.0) => return Ok((sol, links)),
             // Another assembly or no convergence from this guess: fall back to the cold start.
-            Ok(sol) => spent = sol.iterations,
+            Ok((sol, _)) => spent = sol.iterations,
             Err(KinematicsError::NotConverged { iterations, .. }) => spent = iterations,
             Err(KinematicsError::ParallelSingularity { .. }) => {}
             Err(e) => return Err(e),
@@ -174,9 +230,9 @@ pub fn forward(
         position: tcp - robot.plate().tcp,
         rotation: Rot3::identity(),
     };
-    let mut sol = forward_newton(robot, q, start, options)?;
+    let (mut sol, links) = forward_newton(robot, q, start, options)?;
     sol.iterations += spent;
-    Ok(sol)
+    Ok((sol, links))
 }
 
 /// Largest plate rotation (rad) from the plate frame's nominal orientation that a warm-started
@@ -185,14 +241,24 @@ pub fn forward(
 /// $R = I$, is used instead. 0.5 rad ≈ 29°; the Sec. II-D test robot tilts by ~4°.
 pub const MAX_WARM_START_TILT: f64 = 0.5;
 
+/// $\cos$ of [`MAX_WARM_START_TILT`].
+const COS_MAX_WARM_START_TILT: f64 = 0.877_582_561_890_372_8;
+
+/// Whether the rotation angle of `r` is below [`MAX_WARM_START_TILT`]:
+/// $(\operatorname{tr}R - 1)/2 > \cos(\text{tilt})$, without an `acos` (which is NaN when
+/// round-off puts the trace of a near-identity rotation above 3). `false` for NaN.
+#[inline]
+fn within_tilt(r: &Rot3) -> bool {
+    0.5 * (r.matrix().trace() - 1.0) > COS_MAX_WARM_START_TILT
+}
+
 /// Whether a forward solution is on the robot's configured FK branch: the sign of
 /// $\det[\Delta_{r_1};\Delta_{r_2};\Delta_{r_3}]$ of the representative links, and a plate
 /// tilt below [`MAX_WARM_START_TILT`].
-fn on_fk_branch(robot: &Robot, sol: &GeneralSolution) -> bool {
-    if !(sol.pose.rotation.angle() < MAX_WARM_START_TILT) {
+fn on_fk_branch(robot: &Robot, sol: &GeneralSolution, delta: &[Vec3; 6]) -> bool {
+    if !within_tilt(&sol.pose.rotation) {
         return false;
     }
-    let (delta, _) = link_vectors(robot, &sol.q, &sol.pose);
     let d: [Vec3; 3] = std::array::from_fn(|i| delta[robot.representative_link(i)]);
     let det = d[0].dot(&d[1].cross(&d[2]));
     FkSolution::from_sign(det) == robot.assembly().fk_solution
@@ -201,7 +267,7 @@ fn on_fk_branch(robot: &Robot, sol: &GeneralSolution) -> bool {
 /// Whether an inverse solution is on the robot's configured IK branches: the sign of
 /// $c_i\cdot\Delta_{r_i}$ per chain, and a plate tilt below [`MAX_WARM_START_TILT`].
 fn on_ik_branch(robot: &Robot, sol: &GeneralSolution) -> bool {
-    if !(sol.pose.rotation.angle() < MAX_WARM_START_TILT) {
+    if !within_tilt(&sol.pose.rotation) {
         return false;
     }
     let (delta, _) = link_vectors(robot, &sol.q, &sol.pose);
@@ -212,25 +278,28 @@ fn on_ik_branch(robot: &Robot, sol: &GeneralSolution) -> bool {
     })
 }
 
-/// Newton's method on the six closures for fixed `q`, from `pose`.
+/// Newton's method on the six closures for fixed `q`, from `pose`; returns the solution with
+/// its link vectors.
+#[inline(always)]
 fn forward_newton(
     robot: &Robot,
     q: &Vec3,
     mut pose: PlatePose,
     options: &NewtonOptions,
-) -> Result<GeneralSolution, KinematicsError> {
+) -> Result<(GeneralSolution, Links), KinematicsError> {
     let mut iterations = 0;
     loop {
         let (delta, rho) = link_vectors(robot, q, &pose);
         let r = residuals(robot, &delta);
         let res = max_abs(&r);
         if res <= options.tolerance {
-            return Ok(GeneralSolution {
+            let sol = GeneralSolution {
                 q: *q,
                 pose,
                 iterations,
                 residual: res,
-            });
+            };
+            return Ok((sol, (delta, rho)));
         }
         if iterations >= options.max_iterations || !res.is_finite() {
             return Err(KinematicsError::NotConverged {
@@ -239,13 +308,11 @@ fn forward_newton(
                 residual: if res.is_nan() { f64::INFINITY } else { res },
             });
         }
-        let a = closure_matrix(&delta, &rho);
-        let step = a
-            .lu()
+        let step = Lu6::new(closure_rows(&delta, &rho))
             .solve(&(-0.5 * r))
             .ok_or(KinematicsError::ParallelSingularity { rcond: 0.0 })?;
         pose.position += step.fixed_rows::<3>(0);
-        pose.rotation = exp_so3(&step.fixed_rows::<3>(3).into_owned()) * pose.rotation;
+        pose.rotation = exp_rotation(&step.fixed_rows::<3>(3).into_owned()) * pose.rotation;
         iterations += 1;
     }
 }

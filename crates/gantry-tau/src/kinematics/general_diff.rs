@@ -74,6 +74,187 @@ pub fn closure_system(
     })
 }
 
+/// LU factors with partial pivoting of a 6×6 matrix, $PA = LU$, stored row-major in place
+/// (unit lower triangle below the diagonal, reciprocals of $U$'s diagonal kept). A hand-written
+/// fixed-size factorisation for the closure matrix: no generic dispatch, and the determinant
+/// comes for free.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Lu6 {
+    lu: [[f64; 6]; 6],
+    inv_diag: [f64; 6],
+    perm: [usize; 6],
+    det: f64,
+}
+
+impl Lu6 {
+    /// Factors `a` (rows). A zero pivot column is skipped (the determinant is then zero and
+    /// [`Lu6::solve`] fails), as nalgebra's LU does.
+    #[inline]
+    #[allow(clippy::needless_range_loop)]
+    pub(crate) fn new(mut a: [[f64; 6]; 6]) -> Self {
+        let mut perm = [0, 1, 2, 3, 4, 5];
+        let mut inv_diag = [0.0; 6];
+        let mut det = 1.0;
+        for k in 0..6 {
+            let mut p = k;
+            let mut max = a[k][k].abs();
+            for i in k + 1..6 {
+                let v = a[i][k].abs();
+                if v > max {
+                    max = v;
+                    p = i;
+                }
+            }
+            if p != k {
+                a.swap(p, k);
+                perm.swap(p, k);
+                det = -det;
+            }
+            let pivot = a[k][k];
+            det *= pivot;
+            if pivot == 0.0 {
+                continue;
+            }
+            let inv = 1.0 / pivot;
+            inv_diag[k] = inv;
+            for i in k + 1..6 {
+                let f = a[i][k] * inv;
+                a[i][k] = f;
+                for j in k + 1..6 {
+                    a[i][j] -= f * a[k][j];
+                }
+            }
+        }
+        Self {
+            lu: a,
+            inv_diag,
+            perm,
+            det,
+        }
+    }
+
+    /// $\det A$.
+    #[inline]
+    pub(crate) fn determinant(&self) -> f64 {
+        self.det
+    }
+
+    /// $A^{-1}b$, `None` when a pivot is zero.
+    #[inline]
+    pub(crate) fn solve(&self, b: &Vec6) -> Option<Vec6> {
+        let [x] = self.solve_n([[b[0], b[1], b[2], b[3], b[4], b[5]]])?;
+        Some(Vec6::from(x))
+    }
+
+    /// $A^{-1}b_j$ for `N` right-hand sides at once (one pass over the factors), `None` when a
+    /// pivot is zero.
+    #[inline]
+    #[allow(clippy::needless_range_loop)]
+    pub(crate) fn solve_n<const N: usize>(&self, b: [[f64; 6]; N]) -> Option<[[f64; 6]; N]> {
+        if self.det == 0.0 {
+            return None;
+        }
+        let mut x = [[0.0; 6]; N];
+        for i in 0..6 {
+            let r = self.perm[i];
+            for n in 0..N {
+                let mut s = b[n][r];
+                for j in 0..i {
+                    s -= self.lu[i][j] * x[n][j];
+                }
+                x[n][i] = s;
+            }
+        }
+        for i in (0..6).rev() {
+            for n in 0..N {
+                let mut s = x[n][i];
+                for j in i + 1..6 {
+                    s -= self.lu[i][j] * x[n][j];
+                }
+                x[n][i] = s * self.inv_diag[i];
+            }
+        }
+        Some(x)
+    }
+}
+
+/// The rows $[\Delta_k^T, (\rho_k\times\Delta_k)^T]$ of the closure matrix $A$.
+#[inline]
+pub(crate) fn closure_rows(delta: &[Vec3; 6], rho: &[Vec3; 6]) -> [[f64; 6]; 6] {
+    std::array::from_fn(|k| {
+        let d = &delta[k];
+        let m = rho[k].cross(d);
+        [d.x, d.y, d.z, m.x, m.y, m.z]
+    })
+}
+
+/// The velocity-level closure quantities at link vectors `delta`, lever arms `rho` (a
+/// consistent configuration) and cart velocities `qd`: $G = A^{-1}B$, the twist $G\dot q$ and
+/// the bias acceleration $A^{-1}\gamma$, from one [`Lu6`] of $A$; the fast path of
+/// [`closure_system`] and [`ClosureSystem::motion`] (same checks: Hadamard ratio below
+/// [`CLOSURE_TOLERANCE`], non-finite $G$).
+///
+/// # Errors
+/// As [`closure_system`] after its input checks.
+#[inline(always)]
+pub(crate) fn closure_motion(
+    robot: &Robot,
+    delta: &[Vec3; 6],
+    rho: &[Vec3; 6],
+    qd: &Vec3,
+) -> Result<(Mat6x3, Vec6, Vec6), KinematicsError> {
+    let rows = closure_rows(delta, rho);
+    // $\prod_k |A_{k,:}|$ with one square root.
+    let norms: f64 = rows
+        .iter()
+        .map(|r| r.iter().map(|v| v * v).sum::<f64>())
+        .product::<f64>()
+        .sqrt();
+    let lu = Lu6::new(rows);
+    let rcond = lu.determinant().abs() / norms;
+    if !(rcond >= CLOSURE_TOLERANCE) {
+        // NaN when the configuration overflows (|q| or |x| ~1e308).
+        let rcond = if rcond.is_nan() { 0.0 } else { rcond };
+        return Err(KinematicsError::ParallelSingularity { rcond });
+    }
+    let tracks = robot.tracks();
+    let mut b = [[0.0; 6]; 3];
+    for (k, l) in robot.links().iter().enumerate() {
+        b[l.chain][k] = delta[k].dot(&tracks[l.chain].c);
+    }
+    let cols = lu
+        .solve_n(b)
+        .ok_or(KinematicsError::ParallelSingularity { rcond: 0.0 })?;
+    let g = Mat6x3::from_fn(|i, t| cols[t][i]);
+    check_result(&g, "q")?;
+    let twist = g * qd;
+    let gamma = gamma_of(robot, delta, rho, qd, &twist);
+    let bias = lu.solve(&gamma).unwrap_or_else(Vec6::zeros);
+    Ok((g, twist, bias))
+}
+
+/// $\gamma_k = -|\dot\Delta_k|^2 - \Delta_k\cdot(\omega\times(\omega\times\rho_k))$, see
+/// [`ClosureSystem::gamma`].
+#[inline]
+pub(crate) fn gamma_of(
+    robot: &Robot,
+    delta: &[Vec3; 6],
+    rho: &[Vec3; 6],
+    qd: &Vec3,
+    twist: &Vec6,
+) -> Vec6 {
+    let v: Vec3 = twist.fixed_rows::<3>(0).into_owned();
+    let w: Vec3 = twist.fixed_rows::<3>(3).into_owned();
+    let links = robot.links();
+    let tracks = robot.tracks();
+    Vec6::from_fn(|k, _| {
+        let t = links[k].chain;
+        let wr = w.cross(&rho[k]);
+        let dd = v + wr - tracks[t].c * qd[t];
+        -dd.norm_squared() - delta[k].dot(&w.cross(&wr))
+    })
+}
+
 impl ClosureSystem {
     /// Plate twist $[v;\omega] = G\dot q$.
     #[must_use]
@@ -85,15 +266,7 @@ impl ClosureSystem {
     /// for plate twist `twist` and cart velocities `qd`, so that $A[a;\alpha] = B\ddot q + \gamma$.
     #[must_use]
     pub fn gamma(&self, robot: &Robot, qd: &Vec3, twist: &Vec6) -> Vec6 {
-        let v: Vec3 = twist.fixed_rows::<3>(0).into_owned();
-        let w: Vec3 = twist.fixed_rows::<3>(3).into_owned();
-        let links = robot.links();
-        let tracks = robot.tracks();
-        Vec6::from_fn(|k, _| {
-            let t = links[k].chain;
-            let dd = v + w.cross(&self.rho[k]) - tracks[t].c * qd[t];
-            -dd.norm_squared() - self.delta[k].dot(&w.cross(&w.cross(&self.rho[k])))
-        })
+        gamma_of(robot, &self.delta, &self.rho, qd, twist)
     }
 
     /// Plate acceleration $[a;\alpha] = G\ddot q + A^{-1}\gamma$ for cart motion (`qd`, `qdd`),

@@ -5,7 +5,7 @@ use super::error::SimulationError;
 use crate::dynamics::{self, Friction};
 use crate::kinematics::general::{self, NewtonOptions, PlatePose};
 use crate::kinematics::{chain, general_diff};
-use crate::math::{Mat6x3, Vec3, exp_so3};
+use crate::math::{Mat6x3, Vec3};
 use crate::robot::{ChainModel, Robot};
 
 /// The cart state: positions and velocities.
@@ -153,9 +153,9 @@ pub fn integrate(
 /// $M(q)\ddot q + h(q,\dot q) + f(\dot q) = \tau + Q_g(q)$ with the plate pose from the forward
 /// kinematics (Newton, converged to [`GeneralPlant::newton`]'s tolerance at every evaluation).
 ///
-/// Warm start: at each control sample ([`Plant::tcp`]) the plant stores the pose and the
-/// closure map $G = A^{-1}B$ (plate twist per cart velocity); every RK4 stage then starts
-/// Newton from the first-order prediction
+/// Warm start: at each evaluation (RK4 stage or control sample, [`Plant::tcp`]) the plant
+/// stores the pose and the closure map $G = A^{-1}B$ (plate twist per cart velocity); the next
+/// evaluation then starts Newton from the first-order prediction
 /// $x \approx x_0 + G_v\,\Delta q$, $R \approx \exp([G_\omega\Delta q]_\times)R_0$,
 /// $\Delta q = q - q_0$, whose error is $O(|\Delta q|^2)$, so one Newton iteration reaches the
 /// tolerance. The prediction only chooses the starting point: the result is the converged FK.
@@ -172,7 +172,7 @@ pub struct GeneralPlant {
 }
 
 impl GeneralPlant {
-    /// Largest cart displacement from the last control sample for which the first-order
+    /// Largest cart displacement from the anchor (the last evaluation) for which the first-order
     /// prediction is used as the Newton start, m (a control period moves the carts < 1 mm;
     /// farther away, e.g. when the plant is reused for another run, FK starts cold).
     pub const PREDICTION_RANGE: f64 = 0.01;
@@ -205,7 +205,7 @@ impl GeneralPlant {
                 let w = Vec3::new(twist[3], twist[4], twist[5]);
                 Some(PlatePose {
                     position: pose.position + Vec3::new(twist[0], twist[1], twist[2]),
-                    rotation: exp_so3(&w) * pose.rotation,
+                    rotation: general::exp_rotation(&w) * pose.rotation,
                 })
             }
             _ => self
@@ -230,7 +230,7 @@ impl Plant for GeneralPlant {
             self.friction.apply(tau, qd)
         };
         let guess = self.guess(q);
-        let (qdd, sol) = dynamics::general::forward_with_fk(
+        let (qdd, sol, g) = dynamics::general::forward_with_fk_map(
             &self.robot,
             q,
             qd,
@@ -239,16 +239,19 @@ impl Plant for GeneralPlant {
             &self.newton,
         )?;
         self.last = Some((*q, sol.pose));
+        // The dynamics computed G at this pose anyway: predict the next stage from here.
+        self.anchor = Some((*q, sol.pose, g));
         Ok(qdd)
     }
 
     fn tcp(&mut self, q: &Vec3) -> Result<Vec3, SimulationError> {
         let guess = self.guess(q);
-        let sol = general::forward(&self.robot, q, guess.as_ref(), &self.newton)?;
+        let (sol, (delta, rho)) =
+            general::forward_with_links(&self.robot, q, guess.as_ref(), &self.newton)?;
         self.last = Some((*q, sol.pose));
-        self.anchor = general_diff::closure_system(&self.robot, q, &sol.pose)
+        self.anchor = general_diff::closure_motion(&self.robot, &delta, &rho, &Vec3::zeros())
             .ok()
-            .map(|sys| (*q, sol.pose, sys.g));
+            .map(|(g, _, _)| (*q, sol.pose, g));
         Ok(sol.pose.tcp(&self.robot))
     }
 
