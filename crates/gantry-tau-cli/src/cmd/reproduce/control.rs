@@ -12,10 +12,12 @@ use gantry_tau::math::Vec3;
 use gantry_tau::robot::{ChainModel, Robot};
 use gantry_tau::simulation::{
     FeedforwardModel, ReferenceModel, SimulationConfig, SimulationResult, Summary, TrajectorySpec,
-    log::COLUMNS, simulate,
+    simulate,
 };
-use gantry_tau_report::{Figure, LineStyle, Panel, Series, write_csv, write_figure};
+use gantry_tau_report::write_figure;
 use indicatif::ProgressBar;
+
+use crate::cmd::simulate::{figures, write_log_csv};
 
 /// Initial cart offset of the experiments (state minus reference), m: the paper's start-up
 /// oscillations come from such a mismatch.
@@ -152,9 +154,11 @@ pub fn experiments(
         bar.set_message(format!("helix experiment: {description}"));
         let outcome = match simulate(&config) {
             Ok(result) => {
-                write_log(&dir.join(format!("sim_{key}.csv")), &result)?;
+                write_log_csv(&dir.join(format!("sim_{key}.csv")), &result)?;
                 if key == "paper" {
-                    write_figures(&dir, &result)?;
+                    for (fig, stem) in figures(&result, "paper's feedforward") {
+                        write_figure(&fig, &dir.join(stem))?;
+                    }
                 }
                 if key == "general_true" {
                     max_tilt_deg = max_tilt(plant, &result);
@@ -189,63 +193,4 @@ fn max_tilt(plant: &Robot, result: &SimulationResult) -> f64 {
         }
     }
     tilt
-}
-
-fn write_log(path: &Path, result: &SimulationResult) -> Result<()> {
-    let rows: Vec<Vec<f64>> = result
-        .log
-        .samples
-        .iter()
-        .map(|s| s.values().to_vec())
-        .collect();
-    Ok(write_csv(path, &COLUMNS, &rows)?)
-}
-
-/// Figs. 7 and 8 and the TCP error of one run.
-fn write_figures(dir: &Path, result: &SimulationResult) -> Result<()> {
-    let s = &result.log.samples;
-    let series =
-        |name: &str, style: LineStyle, f: &dyn Fn(&gantry_tau::simulation::LogSample) -> f64| {
-            Series::new(name, s.iter().map(|x| (x.t, f(x))).collect(), style)
-        };
-    let fig7 = Figure::new(
-        "Fig. 7: reference (dashed) and actual (solid) cart positions",
-        (0..3)
-            .map(|i| Panel {
-                title: format!("cart {}", i + 1),
-                x_label: "t [s]".into(),
-                y_label: format!("q{} [m]", i + 1),
-                series: vec![
-                    series("reference", LineStyle::Dashed, &|x| x.q_ref[i]),
-                    series("actual", LineStyle::Solid, &|x| x.q[i]),
-                ],
-            })
-            .collect(),
-    );
-    write_figure(&fig7, &dir.join("fig7_cart_positions"))?;
-    let fig8 = Figure::new(
-        "Fig. 8: inverse-dynamics feedforward (solid) and PID force (dashed)",
-        (0..3)
-            .map(|i| Panel {
-                title: format!("cart {}", i + 1),
-                x_label: "t [s]".into(),
-                y_label: format!("force on cart {} [N]", i + 1),
-                series: vec![
-                    series("feedforward", LineStyle::Solid, &|x| x.tau_ff[i]),
-                    series("PID", LineStyle::Dashed, &|x| x.tau_pid[i]),
-                ],
-            })
-            .collect(),
-    );
-    write_figure(&fig8, &dir.join("fig8_forces"))?;
-    let tcp = Figure::single(Panel {
-        title: "TCP tracking error".into(),
-        x_label: "t [s]".into(),
-        y_label: "|x_ref - x| [mm]".into(),
-        series: vec![series("TCP error", LineStyle::Solid, &|x| {
-            x.tcp_error * 1e3
-        })],
-    });
-    write_figure(&tcp, &dir.join("tcp_error"))?;
-    Ok(())
 }
