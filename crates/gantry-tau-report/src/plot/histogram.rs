@@ -7,8 +7,8 @@ use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::{
-    AXIS_DESC_SIZE, CAPTION_SIZE, Drawing, LABEL_SIZE, axis_range, count_label, padded_range,
-    palette, render, text, tick_label, usable,
+    CAPTION_SIZE, Drawing, axis_range, count_label, draw_legend, draw_mesh, padded_range, palette,
+    render, text, usable,
 };
 use crate::ReportError;
 
@@ -118,18 +118,7 @@ impl Drawing for Histogram {
         let mut chart = builder
             .build_cartesian_2d(x0..x1, 0.0..y1)
             .map_err(ReportError::plot)?;
-        chart
-            .configure_mesh()
-            .x_desc(&self.x_label)
-            .y_desc("count")
-            .x_label_formatter(&tick_label)
-            .y_label_formatter(&count_label)
-            .label_style(text(LABEL_SIZE))
-            .axis_desc_style(text(AXIS_DESC_SIZE))
-            .light_line_style(RGBColor(238, 238, 238))
-            .bold_line_style(RGBColor(215, 215, 215))
-            .draw()
-            .map_err(ReportError::plot)?;
+        draw_mesh(&mut chart, &self.x_label, "count", &count_label)?;
 
         for (i, ((name, _), counts)) in self.groups.iter().zip(&b.counts).enumerate() {
             let color = palette(i);
@@ -157,14 +146,7 @@ impl Drawing for Histogram {
             }
         }
         if self.groups.iter().any(|(n, _)| !n.is_empty()) {
-            chart
-                .configure_series_labels()
-                .label_font(text(LABEL_SIZE))
-                .background_style(WHITE.mix(0.85))
-                .border_style(RGBColor(160, 160, 160))
-                .position(SeriesLabelPosition::UpperRight)
-                .draw()
-                .map_err(ReportError::plot)?;
+            draw_legend(&mut chart)?;
         }
         Ok(())
     }

@@ -8,7 +8,7 @@ use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::{
-    AXIS_DESC_SIZE, CAPTION_SIZE, Drawing, LABEL_SIZE, TITLE_SIZE, axis_range, finite_segments,
+    CAPTION_SIZE, Drawing, TITLE_SIZE, axis_range, draw_legend, draw_mesh, finite_segments,
     palette, render, text, tick_label, usable,
 };
 use crate::ReportError;
@@ -169,18 +169,7 @@ fn draw_panel<DB: DrawingBackend>(
     let mut chart = builder
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(ReportError::plot)?;
-    chart
-        .configure_mesh()
-        .x_desc(&panel.x_label)
-        .y_desc(&panel.y_label)
-        .x_label_formatter(&tick_label)
-        .y_label_formatter(&tick_label)
-        .label_style(text(LABEL_SIZE))
-        .axis_desc_style(text(AXIS_DESC_SIZE))
-        .light_line_style(RGBColor(238, 238, 238))
-        .bold_line_style(RGBColor(215, 215, 215))
-        .draw()
-        .map_err(ReportError::plot)?;
+    draw_mesh(&mut chart, &panel.x_label, &panel.y_label, &tick_label)?;
 
     for (i, s) in panel.series.iter().enumerate() {
         let color = s
@@ -248,14 +237,7 @@ fn draw_panel<DB: DrawingBackend>(
     }
 
     if panel.series.iter().any(|s| !s.name.is_empty()) {
-        chart
-            .configure_series_labels()
-            .label_font(text(LABEL_SIZE))
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(160, 160, 160))
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(ReportError::plot)?;
+        draw_legend(&mut chart)?;
     }
     Ok(())
 }

@@ -181,6 +181,44 @@ pub(crate) fn count_label(v: &f64) -> String {
     }
 }
 
+/// A chart on f64 × f64 axes, as every plot here draws.
+pub(crate) type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// Draws the grid, ticks and axis descriptions in the common style; `y_format` formats the y ticks.
+pub(crate) fn draw_mesh<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    x_label: &str,
+    y_label: &str,
+    y_format: &dyn Fn(&f64) -> String,
+) -> Result<(), ReportError> {
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .x_label_formatter(&tick_label)
+        .y_label_formatter(y_format)
+        .label_style(text(LABEL_SIZE))
+        .axis_desc_style(text(AXIS_DESC_SIZE))
+        .light_line_style(RGBColor(238, 238, 238))
+        .bold_line_style(RGBColor(215, 215, 215))
+        .draw()
+        .map_err(ReportError::plot)
+}
+
+/// Draws the legend of the labelled series in the upper right corner.
+pub(crate) fn draw_legend<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart<'a, DB>,
+) -> Result<(), ReportError> {
+    chart
+        .configure_series_labels()
+        .label_font(text(LABEL_SIZE))
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(160, 160, 160))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(ReportError::plot)
+}
+
 /// A text style in the registered font family.
 pub(crate) fn text(size: u32) -> TextStyle<'static> {
     (FONT_FAMILY, size).into_font().color(&BLACK)

@@ -7,8 +7,8 @@ use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::{
-    AXIS_DESC_SIZE, CAPTION_SIZE, Drawing, LABEL_SIZE, axis_range, padded_range, render, text,
-    tick_label, usable,
+    AXIS_DESC_SIZE, CAPTION_SIZE, Drawing, LABEL_SIZE, axis_range, draw_legend, draw_mesh,
+    padded_range, render, text, tick_label, usable,
 };
 use crate::ReportError;
 
@@ -123,18 +123,7 @@ impl Drawing for ColorScatter {
             .y_label_area_size(80)
             .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(ReportError::plot)?;
-        chart
-            .configure_mesh()
-            .x_desc(&self.x_label)
-            .y_desc(&self.y_label)
-            .x_label_formatter(&tick_label)
-            .y_label_formatter(&tick_label)
-            .label_style(text(LABEL_SIZE))
-            .axis_desc_style(text(AXIS_DESC_SIZE))
-            .light_line_style(RGBColor(238, 238, 238))
-            .bold_line_style(RGBColor(215, 215, 215))
-            .draw()
-            .map_err(ReportError::plot)?;
+        draw_mesh(&mut chart, &self.x_label, &self.y_label, &tick_label)?;
 
         let missing: Vec<(f64, f64)> = finite()
             .filter(|p| value(p.2).is_none())
@@ -167,14 +156,7 @@ impl Drawing for ColorScatter {
                 .legend(|(x, y)| Circle::new((x + 10, y), 4, viridis(0.5).filled()));
         }
         if n_missing > 0 || range.is_some() {
-            chart
-                .configure_series_labels()
-                .label_font(text(LABEL_SIZE))
-                .background_style(WHITE.mix(0.85))
-                .border_style(RGBColor(160, 160, 160))
-                .position(SeriesLabelPosition::UpperRight)
-                .draw()
-                .map_err(ReportError::plot)?;
+            draw_legend(&mut chart)?;
         }
 
         if let Some((lo, hi)) = range {
