@@ -41,6 +41,40 @@ pub fn all_finite<const N: usize>(v: &VecN<N>) -> bool {
     v.iter().all(|x| x.is_finite())
 }
 
+/// $x = M^{-1}b$ for a symmetric positive definite 3×3 `m` by Cholesky, $M = LL^T$ (only the
+/// lower triangle of `m` is read). `None` when a pivot is not positive (or NaN): `m` is not
+/// positive definite. Written out for the 3×3 mass matrices of the dynamics, where it is a
+/// few times faster than the generic factorisation.
+#[must_use]
+#[inline]
+pub fn solve_spd3(m: &Mat3, b: &Vec3) -> Option<Vec3> {
+    let d0 = m[(0, 0)];
+    if !(d0 > 0.0) {
+        return None;
+    }
+    let l00 = d0.sqrt();
+    let l10 = m[(1, 0)] / l00;
+    let l20 = m[(2, 0)] / l00;
+    let d1 = m[(1, 1)] - l10 * l10;
+    if !(d1 > 0.0) {
+        return None;
+    }
+    let l11 = d1.sqrt();
+    let l21 = (m[(2, 1)] - l20 * l10) / l11;
+    let d2 = m[(2, 2)] - l20 * l20 - l21 * l21;
+    if !(d2 > 0.0) {
+        return None;
+    }
+    let l22 = d2.sqrt();
+    let y0 = b.x / l00;
+    let y1 = (b.y - l10 * y0) / l11;
+    let y2 = (b.z - l20 * y0 - l21 * y1) / l22;
+    let x2 = y2 / l22;
+    let x1 = (y1 - l21 * x2) / l11;
+    let x0 = (y0 - l10 * x1 - l20 * x2) / l00;
+    Some(Vec3::new(x0, x1, x2))
+}
+
 /// A 3-vector from an array.
 #[must_use]
 pub fn v3(a: [Real; 3]) -> Vec3 {
@@ -50,6 +84,20 @@ pub fn v3(a: [Real; 3]) -> Vec3 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn spd_solve_matches_the_generic_cholesky() {
+        let a = Mat3::new(2.0, 0.3, -0.7, 0.1, 1.5, 0.4, 0.9, -0.2, 3.0);
+        let m = a * a.transpose() + Mat3::identity() * 0.1;
+        let b = Vec3::new(1.0, -2.0, 0.5);
+        let x = solve_spd3(&m, &b).expect("positive definite");
+        let reference = m.cholesky().expect("positive definite").solve(&b);
+        assert!((x - reference).norm() < 1e-13 * reference.norm());
+        assert!((m * x - b).norm() < 1e-13);
+        let indefinite = Mat3::from_diagonal(&Vec3::new(1.0, -1.0, 1.0));
+        assert_eq!(solve_spd3(&indefinite, &b), None);
+        assert_eq!(solve_spd3(&(m * f64::NAN), &b), None);
+    }
 
     #[test]
     fn skew_is_cross_product() {

@@ -341,12 +341,10 @@ pub(crate) fn forward(
         }
         mass[(i, i)] += (ms.cart[i] + ms.cluster[i] / 4.0) * ch[i].direction.norm_squared();
     }
-    let qdd = mass
-        .cholesky()
-        .ok_or(DynamicsError::SingularMassMatrix {
+    let qdd =
+        crate::math::solve_spd3(&mass, &(tau - tau0)).ok_or(DynamicsError::SingularMassMatrix {
             determinant: mass.determinant(),
-        })?
-        .solve(&(tau - tau0));
+        })?;
     check_finite(&qdd, "qdd")?;
     Ok(qdd)
 }

@@ -18,7 +18,8 @@
 use super::error::{DynamicsError, check_finite};
 use crate::kinematics::general::{self as kin, GeneralSolution, NewtonOptions, PlatePose};
 use crate::kinematics::general_diff::closure_motion;
-use crate::math::{Mat3, Mat6, Mat6x3, Vec3, Vec6, skew};
+use crate::kinematics::lu6::PivotHint;
+use crate::math::{Mat3, Mat6, Mat6x3, Vec3, Vec6, skew, solve_spd3};
 use crate::robot::Robot;
 
 /// The terms of $M(q)\ddot q + h(q,\dot q) = \tau + Q_g(q)$ at one state.
@@ -42,12 +43,11 @@ impl Terms {
         check_finite(tau, "tau")?;
         let m = &self.mass_matrix;
         let sym = (m + m.transpose()) * 0.5;
-        let qdd = sym
-            .cholesky()
-            .ok_or_else(|| DynamicsError::SingularMassMatrix {
+        let qdd = solve_spd3(&sym, &(tau + self.gravity - self.h)).ok_or_else(|| {
+            DynamicsError::SingularMassMatrix {
                 determinant: m.determinant(),
-            })?
-            .solve(&(tau + self.gravity - self.h));
+            }
+        })?;
         check_finite(&qdd, "qdd")?;
         Ok(qdd)
     }
@@ -119,8 +119,9 @@ fn motion_at<'a>(
     pose: &PlatePose,
     delta: &[Vec3; 6],
     rho: &'a [Vec3; 6],
+    pivots: &mut PivotHint,
 ) -> Result<Motion<'a>, DynamicsError> {
-    let (g, twist, bias) = closure_motion(robot, delta, rho, qd)?;
+    let (g, twist, bias) = closure_motion(robot, delta, rho, qd, pivots)?;
     let r = pose.rotation.matrix();
     let plate = robot.plate();
     Ok(Motion {
@@ -242,7 +243,10 @@ fn velocity_and_gravity(robot: &Robot, mo: &Motion) -> (Vec3, Vec3) {
 /// [`DynamicsError::NonFinite`]; a singular closure matrix as [`DynamicsError::Kinematics`].
 pub fn terms(robot: &Robot, q: &Vec3, qd: &Vec3, pose: &PlatePose) -> Result<Terms, DynamicsError> {
     let (delta, rho) = checked_links(robot, q, qd, pose)?;
-    terms_of(robot, &motion_at(robot, qd, pose, &delta, &rho)?)
+    terms_of(
+        robot,
+        &motion_at(robot, qd, pose, &delta, &rho, &mut PivotHint::default())?,
+    )
 }
 
 #[inline(always)]
@@ -278,7 +282,7 @@ pub fn inverse(
 ) -> Result<Vec3, DynamicsError> {
     check_finite(qdd, "qdd")?;
     let (delta, rho) = checked_links(robot, q, qd, pose)?;
-    let mo = motion_at(robot, qd, pose, &delta, &rho)?;
+    let mo = motion_at(robot, qd, pose, &delta, &rho, &mut PivotHint::default())?;
     let plate = robot.plate();
     let tracks = robot.tracks();
     let g = robot.gravity();
@@ -337,30 +341,47 @@ pub fn forward_with_fk(
     guess: Option<&PlatePose>,
     options: &NewtonOptions,
 ) -> Result<(Vec3, GeneralSolution), DynamicsError> {
-    forward_with_fk_map(robot, q, qd, tau, guess, options).map(|(qdd, sol, _)| (qdd, sol))
+    let mut pivots = PivotHint::default();
+    let (sol, links) = kin::forward_with_links(robot, q, guess, options, &mut pivots)?;
+    forward_at_links(robot, qd, tau, &sol.pose, &links, &mut pivots).map(|(qdd, _)| (qdd, sol))
 }
 
-/// [`forward_with_fk`], also returning $G = A^{-1}B$ at the solution (plate twist per cart
-/// velocity), e.g. for the first-order pose prediction of the next evaluation.
+/// The plate's motion at one evaluation of [`forward_at_links`]: what a caller needs to
+/// predict the pose at nearby cart positions.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct PlateMotion {
+    /// $G = A^{-1}B$: plate twist $[v;\omega]$ per cart velocity.
+    pub(crate) g: Mat6x3,
+    /// $A^{-1}\gamma(\dot q)$: the plate acceleration $[a;\alpha]$ at $\ddot q = 0$, m/s², rad/s².
+    pub(crate) bias: Vec6,
+}
+
+/// [`forward`] at a converged FK pose `pose` whose link vectors `links` are known (those the
+/// FK's final residual evaluation computed), also returning the [`PlateMotion`] there. The
+/// closure matrix is factored with the caller's pivot order `pivots` (see [`PivotHint`]).
 ///
 /// # Errors
-/// As [`forward_with_fk`].
+/// As [`forward`].
 #[inline(always)]
-pub(crate) fn forward_with_fk_map(
+pub(crate) fn forward_at_links(
     robot: &Robot,
-    q: &Vec3,
     qd: &Vec3,
     tau: &Vec3,
-    guess: Option<&PlatePose>,
-    options: &NewtonOptions,
-) -> Result<(Vec3, GeneralSolution, Mat6x3), DynamicsError> {
-    let (sol, (delta, rho)) = kin::forward_with_links(robot, q, guess, options)?;
+    pose: &PlatePose,
+    links: &kin::Links,
+    pivots: &mut PivotHint,
+) -> Result<(Vec3, PlateMotion), DynamicsError> {
     check_finite(tau, "tau")?;
     check_finite(qd, "qd")?;
-    // The FK's final residual evaluation already gave the link vectors at the solution.
-    let mo = motion_at(robot, qd, &sol.pose, &delta, &rho)?;
+    let mo = motion_at(robot, qd, pose, &links.0, &links.1, pivots)?;
     let qdd = terms_of(robot, &mo)?.acceleration(tau)?;
-    Ok((qdd, sol, mo.g))
+    Ok((
+        qdd,
+        PlateMotion {
+            g: mo.g,
+            bias: mo.bias,
+        },
+    ))
 }
 
 /// Kinetic and potential energy at `q`, `qd` and the FK pose `pose`, from the point velocities
@@ -375,7 +396,7 @@ pub fn energy(
     pose: &PlatePose,
 ) -> Result<Energy, DynamicsError> {
     let (delta, rho) = checked_links(robot, q, qd, pose)?;
-    let mo = motion_at(robot, qd, pose, &delta, &rho)?;
+    let mo = motion_at(robot, qd, pose, &delta, &rho, &mut PivotHint::default())?;
     let plate = robot.plate();
     let tracks = robot.tracks();
     let g = robot.gravity();

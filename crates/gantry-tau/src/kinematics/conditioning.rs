@@ -15,6 +15,55 @@ pub struct Conditioning {
     pub link_track_angle_deg: [f64; 3],
 }
 
+/// Whether unit link directions `u` (rows of the link matrix) and unit track directions `c`
+/// are certainly within `max_condition` and at least `margin_deg` from a serial singularity,
+/// decided without singular values or `acos`: $\kappa_2(A) \le \|A\|_F\|A^{-1}\|_F$ with
+/// $\|A\|_F = \sqrt3$ and $A^{-1} = [u_1\times u_2,\ u_2\times u_0,\ u_0\times u_1]/\det A$;
+/// $|\angle(c_i, u_i) - 90°| \ge m \iff |c_i\cdot u_i| \ge \sin m$ (tested with a margin of
+/// 1e-9 so that round-off cannot decide). `false` means "not certain" (or NaN).
+fn certainly_within(u: &[Vec3; 3], c: &[Vec3; 3], max_condition: f64, margin_deg: f64) -> bool {
+    let inverse_rows = [u[1].cross(&u[2]), u[2].cross(&u[0]), u[0].cross(&u[1])];
+    let det = u[0].dot(&inverse_rows[0]);
+    let inverse_norm2: f64 = inverse_rows.iter().map(|r| r.norm_squared()).sum();
+    let bound = (3.0 * inverse_norm2).sqrt() / det.abs();
+    let min_cos = margin_deg.to_radians().sin() + 1e-9;
+    bound <= max_condition && (0..3).all(|i| c[i].dot(&u[i]).abs() >= min_cos)
+}
+
+/// A quick sufficient test of a per-chain configuration: `true` when [`chain_conditioning`]
+/// would certainly report a link matrix condition within `max_condition` and link–track angles
+/// at least `margin_deg` from 90°; `false` when that needs the exact measure (or a value is
+/// not finite). About 20 times cheaper than [`chain_conditioning`].
+#[must_use]
+pub fn chain_certainly_within(
+    model: &ChainModel,
+    x: &Vec3,
+    q: &Vec3,
+    max_condition: f64,
+    margin_deg: f64,
+) -> bool {
+    let d = link_vectors(model, x, q);
+    let u: [Vec3; 3] = std::array::from_fn(|i| d[i].normalize());
+    let c: [Vec3; 3] = std::array::from_fn(|i| model.chains()[i].direction.normalize());
+    certainly_within(&u, &c, max_condition, margin_deg)
+}
+
+/// [`chain_certainly_within`] for the general model (representative links, as
+/// [`general_conditioning`]).
+#[must_use]
+pub fn general_certainly_within(
+    robot: &Robot,
+    q: &Vec3,
+    pose: &PlatePose,
+    max_condition: f64,
+    margin_deg: f64,
+) -> bool {
+    let (delta, _) = super::general::link_vectors(robot, q, pose);
+    let u: [Vec3; 3] = std::array::from_fn(|i| delta[robot.representative_link(i)].normalize());
+    let c: [Vec3; 3] = std::array::from_fn(|i| robot.tracks()[i].unit);
+    certainly_within(&u, &c, max_condition, margin_deg)
+}
+
 fn condition(m: &Mat3) -> f64 {
     let sv = m.singular_values();
     let (max, min) = (sv.max(), sv.min());

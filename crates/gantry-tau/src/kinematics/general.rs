@@ -6,7 +6,8 @@
 //! updates $x \leftarrow x + \delta x$, $R \leftarrow \exp(S(\delta\theta)) R$; the closure
 //! Jacobian has rows $2[\Delta_k^T, (\rho_k\times\Delta_k)^T]$, $\rho_k = R b_k$.
 
-use super::general_diff::{Lu6, closure_rows};
+use super::general_diff::closure_rows;
+use super::lu6::{Lu6, PivotHint};
 use super::{chain, check_finite, check_result, check_stroke};
 use crate::error::KinematicsError;
 use crate::math::{Mat6, Rot3, Vec3, Vec6, exp_so3};
@@ -191,7 +192,7 @@ pub fn forward(
     guess: Option<&PlatePose>,
     options: &NewtonOptions,
 ) -> Result<GeneralSolution, KinematicsError> {
-    forward_with_links(robot, q, guess, options).map(|(sol, _)| sol)
+    forward_with_links(robot, q, guess, options, &mut PivotHint::default()).map(|(sol, _)| sol)
 }
 
 /// The link vectors $\Delta_k$ and lever arms $\rho_k$ at a converged pose (world frame, m),
@@ -199,7 +200,9 @@ pub fn forward(
 pub(crate) type Links = ([Vec3; 6], [Vec3; 6]);
 
 /// [`forward`], also returning the link vectors at the solution (those of the final residual
-/// evaluation, so that callers need not recompute them).
+/// evaluation, so that callers need not recompute them); the Newton steps factor the closure
+/// matrix with the pivot order `pivots` of the caller's previous factorisation (see
+/// [`Lu6::with_hint`]).
 ///
 /// # Errors
 /// As [`forward`].
@@ -209,6 +212,7 @@ pub(crate) fn forward_with_links(
     q: &Vec3,
     guess: Option<&PlatePose>,
     options: &NewtonOptions,
+    pivots: &mut PivotHint,
 ) -> Result<(GeneralSolution, Links), KinematicsError> {
     check_finite(q, "q")?;
     check_stroke(q, std::array::from_fn(|i| robot.tracks()[i].stroke))?;
@@ -216,7 +220,7 @@ pub(crate) fn forward_with_links(
     if let Some(p) = guess {
         check_finite(&p.position, "guess.position")?;
         check_result(p.rotation.matrix(), "guess.rotation")?;
-        match forward_newton(robot, q, *p, options) {
+        match forward_newton(robot, q, *p, options, pivots) {
             Ok((sol, links)) if on_fk_branch(robot, &sol, &links.0) => return Ok((sol, links)),
             // Another assembly or no convergence from this guess: fall back to the cold start.
             Ok((sol, _)) => spent = sol.iterations,
@@ -230,7 +234,7 @@ pub(crate) fn forward_with_links(
         position: tcp - robot.plate().tcp,
         rotation: Rot3::identity(),
     };
-    let (mut sol, links) = forward_newton(robot, q, start, options)?;
+    let (mut sol, links) = forward_newton(robot, q, start, options, pivots)?;
     sol.iterations += spent;
     Ok((sol, links))
 }
@@ -286,6 +290,7 @@ fn forward_newton(
     q: &Vec3,
     mut pose: PlatePose,
     options: &NewtonOptions,
+    pivots: &mut PivotHint,
 ) -> Result<(GeneralSolution, Links), KinematicsError> {
     let mut iterations = 0;
     loop {
@@ -308,7 +313,7 @@ fn forward_newton(
                 residual: if res.is_nan() { f64::INFINITY } else { res },
             });
         }
-        let step = Lu6::new(closure_rows(&delta, &rho))
+        let step = Lu6::with_hint(closure_rows(&delta, &rho), pivots)
             .solve(&(-0.5 * r))
             .ok_or(KinematicsError::ParallelSingularity { rcond: 0.0 })?;
         pose.position += step.fixed_rows::<3>(0);

@@ -10,6 +10,7 @@
 //! angular velocity and acceleration, all in the world frame.
 
 use super::general::{PlatePose, closure_matrix, link_vectors};
+use super::lu6::{Lu6, PivotHint};
 use super::{check_finite, check_result};
 use crate::error::KinematicsError;
 use crate::math::{Mat3, Mat3x6, Mat6, Mat6x3, Vec3, Vec6, skew};
@@ -74,110 +75,6 @@ pub fn closure_system(
     })
 }
 
-/// LU factors with partial pivoting of a 6×6 matrix, $PA = LU$, stored row-major in place
-/// (unit lower triangle below the diagonal, reciprocals of $U$'s diagonal kept). A hand-written
-/// fixed-size factorisation for the closure matrix: no generic dispatch, and the determinant
-/// comes for free.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct Lu6 {
-    lu: [[f64; 6]; 6],
-    inv_diag: [f64; 6],
-    perm: [usize; 6],
-    det: f64,
-}
-
-impl Lu6 {
-    /// Factors `a` (rows). A zero pivot column is skipped (the determinant is then zero and
-    /// [`Lu6::solve`] fails), as nalgebra's LU does.
-    #[inline]
-    #[allow(clippy::needless_range_loop)]
-    pub(crate) fn new(mut a: [[f64; 6]; 6]) -> Self {
-        let mut perm = [0, 1, 2, 3, 4, 5];
-        let mut inv_diag = [0.0; 6];
-        let mut det = 1.0;
-        for k in 0..6 {
-            let mut p = k;
-            let mut max = a[k][k].abs();
-            for i in k + 1..6 {
-                let v = a[i][k].abs();
-                if v > max {
-                    max = v;
-                    p = i;
-                }
-            }
-            if p != k {
-                a.swap(p, k);
-                perm.swap(p, k);
-                det = -det;
-            }
-            let pivot = a[k][k];
-            det *= pivot;
-            if pivot == 0.0 {
-                continue;
-            }
-            let inv = 1.0 / pivot;
-            inv_diag[k] = inv;
-            for i in k + 1..6 {
-                let f = a[i][k] * inv;
-                a[i][k] = f;
-                for j in k + 1..6 {
-                    a[i][j] -= f * a[k][j];
-                }
-            }
-        }
-        Self {
-            lu: a,
-            inv_diag,
-            perm,
-            det,
-        }
-    }
-
-    /// $\det A$.
-    #[inline]
-    pub(crate) fn determinant(&self) -> f64 {
-        self.det
-    }
-
-    /// $A^{-1}b$, `None` when a pivot is zero.
-    #[inline]
-    pub(crate) fn solve(&self, b: &Vec6) -> Option<Vec6> {
-        let [x] = self.solve_n([[b[0], b[1], b[2], b[3], b[4], b[5]]])?;
-        Some(Vec6::from(x))
-    }
-
-    /// $A^{-1}b_j$ for `N` right-hand sides at once (one pass over the factors), `None` when a
-    /// pivot is zero.
-    #[inline]
-    #[allow(clippy::needless_range_loop)]
-    pub(crate) fn solve_n<const N: usize>(&self, b: [[f64; 6]; N]) -> Option<[[f64; 6]; N]> {
-        if self.det == 0.0 {
-            return None;
-        }
-        let mut x = [[0.0; 6]; N];
-        for i in 0..6 {
-            let r = self.perm[i];
-            for n in 0..N {
-                let mut s = b[n][r];
-                for j in 0..i {
-                    s -= self.lu[i][j] * x[n][j];
-                }
-                x[n][i] = s;
-            }
-        }
-        for i in (0..6).rev() {
-            for n in 0..N {
-                let mut s = x[n][i];
-                for j in i + 1..6 {
-                    s -= self.lu[i][j] * x[n][j];
-                }
-                x[n][i] = s * self.inv_diag[i];
-            }
-        }
-        Some(x)
-    }
-}
-
 /// The rows $[\Delta_k^T, (\rho_k\times\Delta_k)^T]$ of the closure matrix $A$.
 #[inline]
 pub(crate) fn closure_rows(delta: &[Vec3; 6], rho: &[Vec3; 6]) -> [[f64; 6]; 6] {
@@ -192,7 +89,8 @@ pub(crate) fn closure_rows(delta: &[Vec3; 6], rho: &[Vec3; 6]) -> [[f64; 6]; 6] 
 /// consistent configuration) and cart velocities `qd`: $G = A^{-1}B$, the twist $G\dot q$ and
 /// the bias acceleration $A^{-1}\gamma$, from one [`Lu6`] of $A$; the fast path of
 /// [`closure_system`] and [`ClosureSystem::motion`] (same checks: Hadamard ratio below
-/// [`CLOSURE_TOLERANCE`], non-finite $G$).
+/// [`CLOSURE_TOLERANCE`], non-finite $G$). `pivots` is the pivot order of the caller's
+/// previous factorisation (see [`Lu6::with_hint`]).
 ///
 /// # Errors
 /// As [`closure_system`] after its input checks.
@@ -202,6 +100,7 @@ pub(crate) fn closure_motion(
     delta: &[Vec3; 6],
     rho: &[Vec3; 6],
     qd: &Vec3,
+    pivots: &mut PivotHint,
 ) -> Result<(Mat6x3, Vec6, Vec6), KinematicsError> {
     let rows = closure_rows(delta, rho);
     // $\prod_k |A_{k,:}|$ with one square root.
@@ -210,7 +109,7 @@ pub(crate) fn closure_motion(
         .map(|r| r.iter().map(|v| v * v).sum::<f64>())
         .product::<f64>()
         .sqrt();
-    let lu = Lu6::new(rows);
+    let lu = Lu6::with_hint(rows, pivots);
     let rcond = lu.determinant().abs() / norms;
     if !(rcond >= CLOSURE_TOLERANCE) {
         // NaN when the configuration overflows (|q| or |x| ~1e308).

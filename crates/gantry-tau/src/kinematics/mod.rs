@@ -16,6 +16,7 @@ pub mod chain_diff;
 pub mod conditioning;
 pub mod general;
 pub mod general_diff;
+pub(crate) mod lu6;
 
 use crate::error::KinematicsError;
 use crate::math::{Mat3, Rot3, Vec3};

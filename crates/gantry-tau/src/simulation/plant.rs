@@ -2,10 +2,12 @@
 //! zero-order-held force.
 
 use super::error::SimulationError;
+use crate::dynamics::general::PlateMotion;
 use crate::dynamics::{self, Friction};
-use crate::kinematics::general::{self, NewtonOptions, PlatePose};
-use crate::kinematics::{chain, general_diff};
-use crate::math::{Mat6x3, Vec3};
+use crate::kinematics::chain;
+use crate::kinematics::general::{self, Links, NewtonOptions, PlatePose};
+use crate::kinematics::lu6::PivotHint;
+use crate::math::Vec3;
 use crate::robot::{ChainModel, Robot};
 
 /// The cart state: positions and velocities.
@@ -153,12 +155,19 @@ pub fn integrate(
 /// $M(q)\ddot q + h(q,\dot q) + f(\dot q) = \tau + Q_g(q)$ with the plate pose from the forward
 /// kinematics (Newton, converged to [`GeneralPlant::newton`]'s tolerance at every evaluation).
 ///
-/// Warm start: at each evaluation (RK4 stage or control sample, [`Plant::tcp`]) the plant
-/// stores the pose and the closure map $G = A^{-1}B$ (plate twist per cart velocity); the next
-/// evaluation then starts Newton from the first-order prediction
-/// $x \approx x_0 + G_v\,\Delta q$, $R \approx \exp([G_\omega\Delta q]_\times)R_0$,
-/// $\Delta q = q - q_0$, whose error is $O(|\Delta q|^2)$, so one Newton iteration reaches the
-/// tolerance. The prediction only chooses the starting point: the result is the converged FK.
+/// Warm start: at each evaluation (RK4 stage) the plant keeps the cart state, the pose, the
+/// closure map $G = A^{-1}B$ (plate twist per cart velocity) and the bias acceleration
+/// $b = A^{-1}\gamma(\dot q_0)$ (plate acceleration at $\ddot q = 0$). The next evaluation starts
+/// Newton from the Taylor expansion of the pose along the path $q_0 + s\dot q_0$:
+/// $[\delta x; \delta\theta] = G\,\Delta q + \tfrac12 s^2 b$, $x \approx x_0 + \delta x$,
+/// $R \approx \exp([\delta\theta]_\times)R_0$, with $\Delta q = q - q_0$ and
+/// $s = \Delta q\cdot\dot q_0/|\dot q_0|^2$. Between RK4 stages $\Delta q$ is parallel to
+/// $\dot q_0$ up to $O(h^2)$, so the prediction's error is $O(|\Delta q|^3)$ and usually within
+/// the Newton tolerance already; otherwise one iteration reaches it. The prediction only chooses
+/// the starting point: the result is the converged FK. The FK solution of [`Plant::tcp`] is kept
+/// for the next evaluation at the same cart positions (the first RK4 stage of the control
+/// period), and the pivot order of the last factorisation of the closure matrix is reused
+/// while it stays stable (see `kinematics::lu6`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct GeneralPlant {
     /// The simulated robot.
@@ -168,11 +177,22 @@ pub struct GeneralPlant {
     /// Stopping rule of the forward kinematics.
     pub newton: NewtonOptions,
     last: Option<(Vec3, PlatePose)>,
-    anchor: Option<(Vec3, PlatePose, Mat6x3)>,
+    anchor: Option<Anchor>,
+    at_tcp: Option<(Vec3, PlatePose, Links)>,
+    pivots: PivotHint,
+}
+
+/// The last evaluation of the dynamics, the base of the next pose prediction.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Anchor {
+    q: Vec3,
+    qd: Vec3,
+    pose: PlatePose,
+    motion: PlateMotion,
 }
 
 impl GeneralPlant {
-    /// Largest cart displacement from the anchor (the last evaluation) for which the first-order
+    /// Largest cart displacement from the anchor (the last evaluation) for which the
     /// prediction is used as the Newton start, m (a control period moves the carts < 1 mm;
     /// farther away, e.g. when the plant is reused for another run, FK starts cold).
     pub const PREDICTION_RANGE: f64 = 0.01;
@@ -186,6 +206,8 @@ impl GeneralPlant {
             newton: NewtonOptions::default(),
             last: None,
             anchor: None,
+            at_tcp: None,
+            pivots: PivotHint::default(),
         }
     }
 
@@ -200,12 +222,19 @@ impl GeneralPlant {
     /// as close, else `None` (a cold start).
     fn guess(&self, q: &Vec3) -> Option<PlatePose> {
         match &self.anchor {
-            Some((q0, pose, g)) if (q - q0).amax() <= Self::PREDICTION_RANGE => {
-                let twist = g * (q - q0);
-                let w = Vec3::new(twist[3], twist[4], twist[5]);
+            Some(a) if (q - a.q).amax() <= Self::PREDICTION_RANGE => {
+                let dq = q - a.q;
+                let speed2 = a.qd.norm_squared();
+                let s = if speed2 > 0.0 {
+                    dq.dot(&a.qd) / speed2
+                } else {
+                    0.0
+                };
+                let step = a.motion.g * dq + a.motion.bias * (0.5 * s * s);
                 Some(PlatePose {
-                    position: pose.position + Vec3::new(twist[0], twist[1], twist[2]),
-                    rotation: general::exp_rotation(&w) * pose.rotation,
+                    position: a.pose.position + Vec3::new(step[0], step[1], step[2]),
+                    rotation: general::exp_rotation(&Vec3::new(step[3], step[4], step[5]))
+                        * a.pose.rotation,
                 })
             }
             _ => self
@@ -213,6 +242,20 @@ impl GeneralPlant {
                 .filter(|(q1, _)| (q - q1).amax() <= Self::PREDICTION_RANGE)
                 .map(|(_, p)| p),
         }
+    }
+
+    /// The converged FK at `q` with its link vectors, warm-started from [`Self::guess`].
+    fn forward_kinematics(&mut self, q: &Vec3) -> Result<(PlatePose, Links), SimulationError> {
+        let guess = self.guess(q);
+        let (sol, links) = general::forward_with_links(
+            &self.robot,
+            q,
+            guess.as_ref(),
+            &self.newton,
+            &mut self.pivots,
+        )?;
+        self.last = Some((*q, sol.pose));
+        Ok((sol.pose, links))
     }
 }
 
@@ -229,30 +272,32 @@ impl Plant for GeneralPlant {
         } else {
             self.friction.apply(tau, qd)
         };
-        let guess = self.guess(q);
-        let (qdd, sol, g) = dynamics::general::forward_with_fk_map(
+        let (pose, links) = match self.at_tcp.take() {
+            Some((q0, pose, links)) if q0 == *q => (pose, links),
+            _ => self.forward_kinematics(q)?,
+        };
+        let (qdd, motion) = dynamics::general::forward_at_links(
             &self.robot,
-            q,
             qd,
             &net,
-            guess.as_ref(),
-            &self.newton,
+            &pose,
+            &links,
+            &mut self.pivots,
         )?;
-        self.last = Some((*q, sol.pose));
-        // The dynamics computed G at this pose anyway: predict the next stage from here.
-        self.anchor = Some((*q, sol.pose, g));
+        // The dynamics computed G and b at this pose anyway: predict the next stage from here.
+        self.anchor = Some(Anchor {
+            q: *q,
+            qd: *qd,
+            pose,
+            motion,
+        });
         Ok(qdd)
     }
 
     fn tcp(&mut self, q: &Vec3) -> Result<Vec3, SimulationError> {
-        let guess = self.guess(q);
-        let (sol, (delta, rho)) =
-            general::forward_with_links(&self.robot, q, guess.as_ref(), &self.newton)?;
-        self.last = Some((*q, sol.pose));
-        self.anchor = general_diff::closure_motion(&self.robot, &delta, &rho, &Vec3::zeros())
-            .ok()
-            .map(|(g, _, _)| (*q, sol.pose, g));
-        Ok(sol.pose.tcp(&self.robot))
+        let (pose, links) = self.forward_kinematics(q)?;
+        self.at_tcp = Some((*q, pose, links));
+        Ok(pose.tcp(&self.robot))
     }
 
     fn strokes(&self) -> [[f64; 2]; 3] {

@@ -4,7 +4,9 @@
 
 use super::error::{SampleFault, SimulationError};
 use super::trajectory::TrajectorySample;
-use crate::kinematics::conditioning::{chain_conditioning, general_conditioning};
+use crate::kinematics::conditioning::{
+    chain_certainly_within, chain_conditioning, general_certainly_within, general_conditioning,
+};
 use crate::kinematics::general::{GeneralSolution, NewtonOptions, PlatePose};
 use crate::kinematics::{chain, chain_diff, general, general_diff};
 use crate::math::Vec3;
@@ -132,7 +134,15 @@ pub fn chain_reference(
         std::array::from_fn(|i| model.chains()[i].stroke),
         options.stroke_margin,
     )?;
-    check_conditioning(&chain_conditioning(model, &sample.x, &q), options)?;
+    if !chain_certainly_within(
+        model,
+        &sample.x,
+        &q,
+        options.max_condition,
+        options.serial_margin_deg,
+    ) {
+        check_conditioning(&chain_conditioning(model, &sample.x, &q), options)?;
+    }
     let (qd, qdd) = chain_diff::joint_motion(model, &sample.x, &q, &sample.xd, &sample.xdd)?;
     Ok(JointReference {
         t: sample.t,
@@ -162,7 +172,15 @@ pub fn general_reference(
         std::array::from_fn(|i| robot.tracks()[i].stroke),
         options.stroke_margin,
     )?;
-    check_conditioning(&general_conditioning(robot, &sol.q, &sol.pose).0, options)?;
+    if !general_certainly_within(
+        robot,
+        &sol.q,
+        &sol.pose,
+        options.max_condition,
+        options.serial_margin_deg,
+    ) {
+        check_conditioning(&general_conditioning(robot, &sol.q, &sol.pose).0, options)?;
+    }
     let (qd, qdd) = general_diff::joint_motion(robot, &sol.q, &sol.pose, &sample.xd, &sample.xdd)?;
     Ok((
         JointReference {

@@ -614,6 +614,77 @@ fn parallel_singular_configuration(model: &ChainModel) -> (Vec3, Vec3) {
     (0.5 * (both[0] + both[1]), q)
 }
 
+/// The quick conditioning test never passes a configuration the exact measure rejects, and
+/// decides the well-conditioned workspace on its own.
+#[test]
+fn quick_conditioning_test_is_sufficient() {
+    let exact_ok = |c: &conditioning::Conditioning, max: f64, margin: f64| {
+        c.link_matrix_condition <= max
+            && c.link_track_angle_deg
+                .iter()
+                .all(|a| (a - 90.0).abs() >= margin)
+    };
+    let limits = [
+        (100.0, 5.0),
+        (10.0, 20.0),
+        (5.0, 40.0),
+        (3.5, 60.0),
+        (2.5, 5.0),
+    ];
+    let (mut quick, mut total) = (0, 0);
+    for (name, model) in chain_models() {
+        let (xs, qs) = parallel_singular_configuration(&model);
+        let mut configs: Vec<(Vec3, Vec3)> = grid()
+            .into_iter()
+            .map(|x| (x, chain::inverse(&model, &x).unwrap()))
+            .collect();
+        configs.push((xs, qs));
+        configs.extend((0..3).map(|i| serial_singular_configuration(&model, i)));
+        for (x, q) in configs {
+            let c = conditioning::chain_conditioning(&model, &x, &q);
+            for (max, margin) in limits {
+                total += 1;
+                if conditioning::chain_certainly_within(&model, &x, &q, max, margin) {
+                    quick += 1;
+                    assert!(
+                        exact_ok(&c, max, margin),
+                        "{name} {x} {max} {margin}: {c:?}"
+                    );
+                }
+            }
+            assert!(!conditioning::chain_certainly_within(
+                &model, &xs, &qs, 100.0, 5.0
+            ));
+        }
+        for x in grid() {
+            let q = chain::inverse(&model, &x).unwrap();
+            assert!(
+                conditioning::chain_certainly_within(&model, &x, &q, 100.0, 5.0),
+                "{name} {x}"
+            );
+        }
+    }
+    assert!(quick > total / 3 && quick < total, "{quick} of {total}");
+    let robot = samples::sec2d_test();
+    for x in grid() {
+        let sol = general::inverse(&robot, &x, None, &opts()).unwrap();
+        let (c, _) = conditioning::general_conditioning(&robot, &sol.q, &sol.pose);
+        assert!(conditioning::general_certainly_within(
+            &robot, &sol.q, &sol.pose, 100.0, 5.0
+        ));
+        for (max, margin) in limits {
+            if conditioning::general_certainly_within(&robot, &sol.q, &sol.pose, max, margin) {
+                assert!(exact_ok(&c, max, margin), "{x} {max} {margin}: {c:?}");
+            }
+        }
+    }
+    let nan = Vec3::repeat(f64::NAN);
+    let model = ChainModel::nonparallel(&robot);
+    assert!(!conditioning::chain_certainly_within(
+        &model, &nan, &nan, 100.0, 5.0
+    ));
+}
+
 #[test]
 fn parallel_singularity_is_reported() {
     for (name, model) in chain_models() {

@@ -1,0 +1,256 @@
+//! LU factorisation of 6×6 matrices (the general model's closure matrix $A$), with partial
+//! pivoting or with the pivot order of a previous factorisation (threshold pivoting).
+//!
+//! A simulation factors a closure matrix that changes little from one evaluation to the next,
+//! so the row order partial pivoting chose last time is almost always acceptable again.
+//! Reusing it removes the pivot searches, which sit on the factorisation's critical path
+//! (the factorisation is latency-bound: about 75 instead of 130 ns here). The order is kept only
+//! while every multiplier stays within [`GROWTH_LIMIT`] (partial pivoting keeps them within 1);
+//! otherwise the matrix is factored again with partial pivoting and its order becomes the new
+//! hint. With the same order both paths perform identical arithmetic.
+
+/// Largest multiplier $|l_{ik}|$ accepted with a reused pivot order (threshold pivoting; partial
+/// pivoting has $|l_{ik}| \le 1$). Bounds the element growth as partial pivoting does, up to a
+/// factor $2^k$ at step $k$.
+pub(crate) const GROWTH_LIMIT: f64 = 2.0;
+
+/// The pivot order (and its sign) of a previous factorisation, for [`Lu6::with_hint`]; empty
+/// until the first factorisation. Scratch data of one caller (e.g. one simulated plant).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(crate) struct PivotHint(Option<([usize; 6], bool)>);
+
+/// LU factors with row pivoting of a 6×6 matrix, $PA = LU$. The rows stay in their original
+/// places: row `perm[i]` holds row $i$ of $L$ (unit, strictly left of column $i$) and of $U$;
+/// the reciprocals of $U$'s diagonal are kept, and the determinant comes for free.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Lu6 {
+    lu: [[f64; 6]; 6],
+    inv_diag: [f64; 6],
+    perm: [usize; 6],
+    odd: bool,
+    det: f64,
+}
+
+impl Lu6 {
+    /// Factors `a` (rows) with partial pivoting. A zero pivot column is skipped (the
+    /// determinant is then zero and [`Lu6::solve`] fails), as nalgebra's LU does.
+    #[inline]
+    #[allow(clippy::needless_range_loop)]
+    pub(crate) fn new(mut a: [[f64; 6]; 6]) -> Self {
+        let mut perm = [0, 1, 2, 3, 4, 5];
+        let mut odd = false;
+        let mut inv_diag = [0.0; 6];
+        let mut det = 1.0;
+        for k in 0..6 {
+            let mut best = k;
+            let mut max = a[perm[k]][k].abs();
+            for i in k + 1..6 {
+                let v = a[perm[i]][k].abs();
+                if v > max {
+                    max = v;
+                    best = i;
+                }
+            }
+            if best != k {
+                perm.swap(best, k);
+                odd = !odd;
+            }
+            let pivot_row = a[perm[k]];
+            let pivot = pivot_row[k];
+            det *= pivot;
+            if pivot == 0.0 {
+                continue;
+            }
+            let inv = 1.0 / pivot;
+            inv_diag[k] = inv;
+            for i in k + 1..6 {
+                let row = &mut a[perm[i]];
+                let f = row[k] * inv;
+                row[k] = f;
+                for j in k + 1..6 {
+                    row[j] -= f * pivot_row[j];
+                }
+            }
+        }
+        Self {
+            lu: a,
+            inv_diag,
+            perm,
+            odd,
+            det: if odd { -det } else { det },
+        }
+    }
+
+    /// Factors `a` with the pivot order of `hint` when that order keeps every multiplier
+    /// within [`GROWTH_LIMIT`] and every pivot non-zero; otherwise with partial pivoting
+    /// ([`Lu6::new`]), whose order is stored in `hint` for the next call.
+    #[inline]
+    pub(crate) fn with_hint(a: [[f64; 6]; 6], hint: &mut PivotHint) -> Self {
+        if let Some((perm, odd)) = hint.0
+            && let Some(lu) = Self::with_order(a, perm, odd)
+        {
+            return lu;
+        }
+        let lu = Self::new(a);
+        hint.0 = Some((lu.perm, lu.odd));
+        lu
+    }
+
+    /// Elimination in the row order `perm` (of parity `odd`), `None` when a multiplier exceeds
+    /// [`GROWTH_LIMIT`] or a pivot is zero (the multipliers are then not finite).
+    #[inline]
+    #[allow(clippy::needless_range_loop)]
+    fn with_order(mut a: [[f64; 6]; 6], perm: [usize; 6], odd: bool) -> Option<Self> {
+        let mut inv_diag = [0.0; 6];
+        let mut det = 1.0;
+        let mut bounded = true;
+        for k in 0..6 {
+            let pivot_row = a[perm[k]];
+            let pivot = pivot_row[k];
+            det *= pivot;
+            let inv = 1.0 / pivot;
+            inv_diag[k] = inv;
+            for i in k + 1..6 {
+                let row = &mut a[perm[i]];
+                let f = row[k] * inv;
+                // `!(|f| > limit)` would let NaN through.
+                bounded &= f.abs() <= GROWTH_LIMIT;
+                row[k] = f;
+                for j in k + 1..6 {
+                    row[j] -= f * pivot_row[j];
+                }
+            }
+        }
+        (bounded && inv_diag[5].is_finite()).then_some(Self {
+            lu: a,
+            inv_diag,
+            perm,
+            odd,
+            det: if odd { -det } else { det },
+        })
+    }
+
+    /// $\det A$.
+    #[inline]
+    pub(crate) fn determinant(&self) -> f64 {
+        self.det
+    }
+
+    /// $A^{-1}b$, `None` when a pivot is zero.
+    #[inline]
+    pub(crate) fn solve(&self, b: &crate::math::Vec6) -> Option<crate::math::Vec6> {
+        let [x] = self.solve_n([[b[0], b[1], b[2], b[3], b[4], b[5]]])?;
+        Some(crate::math::Vec6::from(x))
+    }
+
+    /// $A^{-1}b_j$ for `N` right-hand sides at once (one pass over the factors), `None` when a
+    /// pivot is zero.
+    #[inline]
+    #[allow(clippy::needless_range_loop)]
+    pub(crate) fn solve_n<const N: usize>(&self, b: [[f64; 6]; N]) -> Option<[[f64; 6]; N]> {
+        if self.det == 0.0 {
+            return None;
+        }
+        let mut x = [[0.0; 6]; N];
+        for i in 0..6 {
+            let row = &self.lu[self.perm[i]];
+            for n in 0..N {
+                let mut s = b[n][self.perm[i]];
+                for j in 0..i {
+                    s -= row[j] * x[n][j];
+                }
+                x[n][i] = s;
+            }
+        }
+        for i in (0..6).rev() {
+            let row = &self.lu[self.perm[i]];
+            for n in 0..N {
+                let mut s = x[n][i];
+                for j in i + 1..6 {
+                    s -= row[j] * x[n][j];
+                }
+                x[n][i] = s * self.inv_diag[i];
+            }
+        }
+        Some(x)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::{Mat6, Vec6};
+
+    fn rows(m: &Mat6) -> [[f64; 6]; 6] {
+        std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]))
+    }
+
+    fn test_matrix(shift: f64) -> Mat6 {
+        Mat6::from_fn(|i, j| {
+            let (i, j) = (i as f64, j as f64);
+            (1.0 + 2.3 * i + 0.7 * j + 0.31 * i * j).sin() + shift * (i + 2.0 * j)
+        })
+    }
+
+    #[test]
+    fn partial_pivoting_solves_and_gives_the_determinant() {
+        let a = test_matrix(0.0);
+        let lu = Lu6::new(rows(&a));
+        let b = Vec6::new(1.0, -2.0, 3.0, 0.5, -1.5, 2.5);
+        let x = lu.solve(&b).expect("regular");
+        assert!((a * x - b).norm() < 1e-12 * b.norm() * a.norm());
+        let det = a.determinant();
+        assert!((lu.determinant() - det).abs() < 1e-12 * det.abs());
+    }
+
+    #[test]
+    fn a_reused_order_gives_the_same_factors_when_it_is_still_the_pivoting_order() {
+        let a = test_matrix(0.0);
+        let mut hint = PivotHint::default();
+        let first = Lu6::with_hint(rows(&a), &mut hint);
+        let stored = hint;
+        // A small change keeps partial pivoting's order: both paths do the same arithmetic.
+        let a2 = test_matrix(1e-6);
+        let reused = Lu6::with_hint(rows(&a2), &mut hint);
+        let fresh = Lu6::new(rows(&a2));
+        assert_eq!(hint, stored, "the hint was accepted");
+        assert_eq!(first.perm, fresh.perm);
+        assert_eq!(reused.lu, fresh.lu);
+        assert_eq!(reused.inv_diag, fresh.inv_diag);
+        assert_eq!(reused.det, fresh.det);
+    }
+
+    #[test]
+    fn an_order_that_needs_large_multipliers_is_replaced() {
+        let mut a = test_matrix(0.0);
+        // A small first pivot: the identity order would need multipliers ~1e3.
+        a.row_mut(0).scale_mut(1e-3);
+        let identity = PivotHint(Some(([0, 1, 2, 3, 4, 5], false)));
+        let fresh = Lu6::new(rows(&a));
+        assert_ne!(fresh.perm, [0, 1, 2, 3, 4, 5], "the test needs pivoting");
+        let mut hint = identity;
+        let lu = Lu6::with_hint(rows(&a), &mut hint);
+        assert_eq!(hint, PivotHint(Some((fresh.perm, fresh.odd))));
+        assert_eq!(lu.lu, fresh.lu);
+        // A zero pivot in the hinted order also falls back.
+        let mut z = a;
+        z[(0, 0)] = 0.0;
+        let mut hint = identity;
+        let lu = Lu6::with_hint(rows(&z), &mut hint);
+        let b = Vec6::repeat(1.0);
+        assert!((z * lu.solve(&b).expect("regular") - b).norm() < 1e-10);
+    }
+
+    #[test]
+    fn a_singular_matrix_has_no_solution() {
+        let mut a = test_matrix(0.0);
+        let r = a.row(1).into_owned();
+        a.set_row(4, &(r * 2.0));
+        let mut hint = PivotHint::default();
+        let lu = Lu6::with_hint(rows(&a), &mut hint);
+        assert!(lu.determinant().abs() < 1e-10);
+        let mut zero = a;
+        zero.fill_column(2, 0.0);
+        assert!(Lu6::new(rows(&zero)).solve(&Vec6::repeat(1.0)).is_none());
+    }
+}
