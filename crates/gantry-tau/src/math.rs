@@ -41,38 +41,35 @@ pub fn all_finite<const N: usize>(v: &VecN<N>) -> bool {
     v.iter().all(|x| x.is_finite())
 }
 
-/// $x = M^{-1}b$ for a symmetric positive definite 3×3 `m` by Cholesky, $M = LL^T$ (only the
-/// lower triangle of `m` is read). `None` when a pivot is not positive (or NaN): `m` is not
-/// positive definite. Written out for the 3×3 mass matrices of the dynamics, where it is a
-/// few times faster than the generic factorisation.
+/// $x = M^{-1}b$ for a symmetric positive definite 3×3 `m` (only the lower triangle is read),
+/// by the adjugate: $x = \operatorname{adj}(M)\,b/\det M$, as nalgebra inverts 3×3 matrices.
+/// `None` unless $M$ is positive definite by Sylvester's criterion ($m_{00} > 0$, the leading
+/// 2×2 minor $> 0$, $\det M > 0$; NaN fails). All cofactors are independent products, so the
+/// solve has one division on its dependency chain (a Cholesky factorisation has three square
+/// roots and several divisions in sequence), which matters inside an integrator where each
+/// evaluation waits for the previous one. The forward error is $O(\kappa(M)\,\varepsilon)$ as
+/// for Cholesky.
 #[must_use]
 #[inline]
 pub fn solve_spd3(m: &Mat3, b: &Vec3) -> Option<Vec3> {
-    let d0 = m[(0, 0)];
-    if !(d0 > 0.0) {
+    let (m00, m10, m20) = (m[(0, 0)], m[(1, 0)], m[(2, 0)]);
+    let (m11, m21, m22) = (m[(1, 1)], m[(2, 1)], m[(2, 2)]);
+    let c00 = m11 * m22 - m21 * m21;
+    let c10 = m20 * m21 - m10 * m22;
+    let c20 = m10 * m21 - m11 * m20;
+    let c11 = m00 * m22 - m20 * m20;
+    let c21 = m10 * m20 - m00 * m21;
+    let c22 = m00 * m11 - m10 * m10;
+    let det = m00 * c00 + m10 * c10 + m20 * c20;
+    if !(m00 > 0.0 && c22 > 0.0 && det > 0.0) {
         return None;
     }
-    let l00 = d0.sqrt();
-    let l10 = m[(1, 0)] / l00;
-    let l20 = m[(2, 0)] / l00;
-    let d1 = m[(1, 1)] - l10 * l10;
-    if !(d1 > 0.0) {
-        return None;
-    }
-    let l11 = d1.sqrt();
-    let l21 = (m[(2, 1)] - l20 * l10) / l11;
-    let d2 = m[(2, 2)] - l20 * l20 - l21 * l21;
-    if !(d2 > 0.0) {
-        return None;
-    }
-    let l22 = d2.sqrt();
-    let y0 = b.x / l00;
-    let y1 = (b.y - l10 * y0) / l11;
-    let y2 = (b.z - l20 * y0 - l21 * y1) / l22;
-    let x2 = y2 / l22;
-    let x1 = (y1 - l21 * x2) / l11;
-    let x0 = (y0 - l10 * x1 - l20 * x2) / l00;
-    Some(Vec3::new(x0, x1, x2))
+    let inv = 1.0 / det;
+    Some(Vec3::new(
+        (c00 * b.x + c10 * b.y + c20 * b.z) * inv,
+        (c10 * b.x + c11 * b.y + c21 * b.z) * inv,
+        (c20 * b.x + c21 * b.y + c22 * b.z) * inv,
+    ))
 }
 
 /// A 3-vector from an array.

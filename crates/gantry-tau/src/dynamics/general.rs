@@ -19,8 +19,8 @@ use super::error::{DynamicsError, check_finite};
 use crate::kinematics::general::{self as kin, GeneralSolution, NewtonOptions, PlatePose};
 use crate::kinematics::general_diff::closure_motion;
 use crate::kinematics::lu6::PivotHint;
-use crate::math::{Mat3, Mat6, Mat6x3, Vec3, Vec6, skew, solve_spd3};
-use crate::robot::Robot;
+use crate::math::{Mat3, Mat6x3, Vec3, Vec6, solve_spd3};
+use crate::robot::{MassDistribution, Robot};
 
 /// The terms of $M(q)\ddot q + h(q,\dot q) = \tau + Q_g(q)$ at one state.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -80,16 +80,25 @@ impl Energy {
 struct Motion<'a> {
     /// $\rho_k = R b_k$, world frame, m.
     rho: &'a [Vec3; 6],
+    /// $R$, `world_from_plate`.
+    rotation: Mat3,
     /// $G = A^{-1}B$.
     g: Mat6x3,
     /// Plate twist $[v;\omega]$.
     twist: Vec6,
     /// Bias acceleration $A^{-1}\gamma$ (plate acceleration at $\ddot q = 0$).
     bias: Vec6,
-    /// $\rho_g = R r_g$.
-    rho_g: Vec3,
-    /// $I_w = R I R^T$.
-    inertia: Mat3,
+}
+
+impl Motion<'_> {
+    /// $\rho_g = R r_g$: the plate's centre of mass relative to the plate origin, world frame, m.
+    fn plate_com(&self, robot: &Robot) -> Vec3 {
+        self.rotation * robot.plate().com
+    }
+    /// $I_w = R I R^T$: the plate's inertia about its centre of mass, world frame, kg m².
+    fn plate_inertia(&self, robot: &Robot) -> Mat3 {
+        self.rotation * robot.plate().inertia * self.rotation.transpose()
+    }
 }
 
 /// The checked inputs' link vectors $(\Delta_k, \rho_k)$ at `pose`.
@@ -122,15 +131,12 @@ fn motion_at<'a>(
     pivots: &mut PivotHint,
 ) -> Result<Motion<'a>, DynamicsError> {
     let (g, twist, bias) = closure_motion(robot, delta, rho, qd, pivots)?;
-    let r = pose.rotation.matrix();
-    let plate = robot.plate();
     Ok(Motion {
         rho,
+        rotation: *pose.rotation.matrix(),
         g,
         twist,
         bias,
-        rho_g: r * plate.com,
-        inertia: r * plate.inertia * r.transpose(),
     })
 }
 
@@ -147,92 +153,90 @@ fn stack(f: &Vec3, n: &Vec3) -> Vec6 {
     Vec6::new(f.x, f.y, f.z, n.x, n.y, n.z)
 }
 
-/// $\sum m(|\rho|^2 I - \rho\rho^T)$ contribution of a point mass `m` at `rho`.
-#[inline(always)]
-fn point_inertia(m: f64, rho: &Vec3) -> Mat3 {
-    (Mat3::identity() * rho.norm_squared() - rho * rho.transpose()) * m
+/// The plate-side rigid body of [`MassDistribution`] in the world frame at one pose.
+struct PlateBody {
+    /// $m$ (plate plus quarter links), kg.
+    mass: f64,
+    /// $F = R f$: first moment about the plate origin, kg m.
+    first: Vec3,
+    /// $J = R J_0 R^T$: rotational inertia about the plate origin, kg m².
+    inertia: Mat3,
+    /// Per chain $\sigma_t = R s_t$: first moment of the coupling quarters, kg m.
+    coupling_first: [Vec3; 3],
 }
 
-/// $M = D + \sum_t (e_t u_t^T + u_t e_t^T) + G^T\mathbb{M}G$: $\mathbb{M}$ the 6×6 spatial inertia
-/// about the plate origin of the plate (with $I_w$) and of a quarter of each link's mass at its
-/// plate joint; $u_t = G^T\sum_{k\in t}(m_k/4)[c_t; \rho_k\times c_t]$ the cart–plate coupling of
-/// the link midpoints; $D_{tt} = (m_{c,t} + \sum_{k\in t} m_k/4)|c_t|^2$.
 #[inline(always)]
-fn mass_matrix(robot: &Robot, mo: &Motion) -> Mat3 {
-    let plate = robot.plate();
-    let tracks = robot.tracks();
-    let g = &mo.g;
-    let mut mass = plate.mass;
-    let mut first = mo.rho_g * plate.mass;
-    let mut rot = point_inertia(plate.mass, &mo.rho_g) + mo.inertia;
-    let mut w = [Vec6::zeros(); 3];
-    let mut diag = Vec3::from_fn(|t, _| tracks[t].cart_mass);
-    for (k, l) in robot.links().iter().enumerate() {
-        let quarter = l.mass / 4.0;
-        let rho = &mo.rho[k];
-        let c = &tracks[l.chain].c;
-        mass += quarter;
-        first += rho * quarter;
-        rot += point_inertia(quarter, rho);
-        w[l.chain] += stack(c, &rho.cross(c)) * quarter;
-        diag[l.chain] += quarter;
+fn plate_body(d: &MassDistribution, r: &Mat3) -> PlateBody {
+    PlateBody {
+        mass: d.plate_mass,
+        first: r * d.plate_first_moment,
+        inertia: r * d.plate_inertia * r.transpose(),
+        coupling_first: std::array::from_fn(|t| r * d.coupling_first_moment[t]),
     }
-    let sk = skew(&first);
-    let mut spatial = Mat6::zeros();
-    spatial
-        .fixed_view_mut::<3, 3>(0, 0)
-        .copy_from(&(Mat3::identity() * mass));
-    spatial.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-sk));
-    spatial.fixed_view_mut::<3, 3>(3, 0).copy_from(&sk);
-    spatial.fixed_view_mut::<3, 3>(3, 3).copy_from(&rot);
-    let gt = g.transpose();
-    let mut m = gt * spatial * g;
+}
+
+/// $M = D + \sum_t (e_t u_t^T + u_t e_t^T) + G^T\mathbb{M}G$ with the plate body's 6×6 spatial
+/// inertia $\mathbb{M} = [m1, -S(F); S(F), J]$ about the plate origin, the couplings
+/// $u_t = G^T[\mu_t c_t; \sigma_t\times c_t]$ of the link midpoints and
+/// $D_{tt} = (m_{c,t} + \mu_t)|c_t|^2$ (see [`MassDistribution`]). With $G$'s columns
+/// $[g^v_s; g^\omega_s]$: $(\mathbb{M}G)_s = [m g^v_s - F\times g^\omega_s;\ F\times g^v_s + J g^\omega_s]$.
+#[inline(always)]
+fn mass_matrix(robot: &Robot, body: &PlateBody, g: &Mat6x3) -> Mat3 {
+    let d = robot.mass_distribution();
+    let tracks = robot.tracks();
+    let gv: [Vec3; 3] = std::array::from_fn(|s| Vec3::new(g[(0, s)], g[(1, s)], g[(2, s)]));
+    let gw: [Vec3; 3] = std::array::from_fn(|s| Vec3::new(g[(3, s)], g[(4, s)], g[(5, s)]));
+    let mg: [(Vec3, Vec3); 3] = std::array::from_fn(|s| {
+        (
+            gv[s] * body.mass - body.first.cross(&gw[s]),
+            body.first.cross(&gv[s]) + body.inertia * gw[s],
+        )
+    });
+    // Coupling of cart t with the plate: [μ_t c_t; σ_t × c_t].
+    let w: [(Vec3, Vec3); 3] = std::array::from_fn(|t| {
+        let c = &tracks[t].c;
+        (c * d.coupling_mass[t], body.coupling_first[t].cross(c))
+    });
+    let mut m = Mat3::zeros();
     for t in 0..3 {
-        let u = gt * w[t];
-        for j in 0..3 {
-            m[(t, j)] += u[j];
-            m[(j, t)] += u[j];
+        for s in t..3 {
+            let plate = gv[t].dot(&mg[s].0) + gw[t].dot(&mg[s].1);
+            // u_t[s] + u_s[t]: the coupling of cart t with the plate motion of cart s and back.
+            let coupling =
+                gv[s].dot(&w[t].0) + gw[s].dot(&w[t].1) + gv[t].dot(&w[s].0) + gw[t].dot(&w[s].1);
+            m[(t, s)] = plate + coupling;
+            m[(s, t)] = m[(t, s)];
         }
-        m[(t, t)] += diag[t] * tracks[t].c.norm_squared();
+        m[(t, t)] += d.cart_inertia[t];
     }
-    (m + m.transpose()) * 0.5
+    m
 }
 
-/// $h$ and $Q_g$ by one pass over the point masses (plate-side forces gathered as a wrench).
+/// $h$ and $Q_g$ from the plate body: the plate-side wrench of the bias accelerations
+/// $[m a_b + \alpha\times F + \omega\times(\omega\times F);\ F\times a_b + J\alpha + \omega\times J\omega]$
+/// (exact for the point masses and the plate inertia together), mapped by $G^T$, plus the carts'
+/// share $c_t\cdot(\mu_t a_b + \alpha\times\sigma_t + \omega\times(\omega\times\sigma_t))$ of the link
+/// midpoints; $Q_g = G^T[m_g g; F_g\times g] + $ the constant cart part.
 #[inline(always)]
-fn velocity_and_gravity(robot: &Robot, mo: &Motion) -> (Vec3, Vec3) {
-    let plate = robot.plate();
+fn velocity_and_gravity(robot: &Robot, body: &PlateBody, mo: &Motion) -> (Vec3, Vec3) {
+    let d = robot.mass_distribution();
     let tracks = robot.tracks();
-    let g = robot.gravity();
+    let gravity = robot.gravity();
     let w = bottom(&mo.twist);
     let ab = top(&mo.bias);
     let alpha = bottom(&mo.bias);
-    let point_bias = |rho: &Vec3| ab + alpha.cross(rho) + w.cross(&w.cross(rho));
-    // h: carts have no bias acceleration.
-    let mut h_cart = Vec3::zeros();
-    let fg = point_bias(&mo.rho_g) * plate.mass;
-    let mut force = fg;
-    let mut moment = mo.rho_g.cross(&fg) + mo.inertia * alpha + w.cross(&(mo.inertia * w));
-    // Q_g.
-    let mut qg_cart = Vec3::from_fn(|t, _| tracks[t].cart_mass * tracks[t].c.dot(&g));
-    let mut mass_g = plate.mass;
-    let mut first_g = mo.rho_g * plate.mass;
-    for (k, l) in robot.links().iter().enumerate() {
-        let rho = &mo.rho[k];
-        let c = &tracks[l.chain].c;
-        // Midpoint bias acceleration is half the plate joint's; J_mid^T f = (e_t c·f + G^T[f; ρ×f])/2.
-        let f = point_bias(rho) * (l.mass / 2.0);
-        h_cart[l.chain] += 0.5 * c.dot(&f);
-        force += f * 0.5;
-        moment += rho.cross(&f) * 0.5;
-        let half = l.mass / 2.0;
-        qg_cart[l.chain] += half * c.dot(&g);
-        mass_g += half;
-        first_g += rho * half;
-    }
+    let force = ab * body.mass + alpha.cross(&body.first) + w.cross(&w.cross(&body.first));
+    let moment = body.first.cross(&ab) + body.inertia * alpha + w.cross(&(body.inertia * w));
+    let h_cart = Vec3::from_fn(|t, _| {
+        let sigma = &body.coupling_first[t];
+        let f = ab * d.coupling_mass[t] + alpha.cross(sigma) + w.cross(&w.cross(sigma));
+        tracks[t].c.dot(&f)
+    });
     let gt = mo.g.transpose();
     let h = h_cart + gt * stack(&force, &moment);
-    let qg = qg_cart + gt * stack(&(g * mass_g), &first_g.cross(&g));
+    let first_g = mo.rotation * d.gravity_plate_first_moment;
+    let qg =
+        d.cart_gravity + gt * stack(&(gravity * d.gravity_plate_mass), &first_g.cross(&gravity));
     (h, qg)
 }
 
@@ -251,8 +255,9 @@ pub fn terms(robot: &Robot, q: &Vec3, qd: &Vec3, pose: &PlatePose) -> Result<Ter
 
 #[inline(always)]
 fn terms_of(robot: &Robot, mo: &Motion) -> Result<Terms, DynamicsError> {
-    let mass_matrix = mass_matrix(robot, mo);
-    let (h, gravity) = velocity_and_gravity(robot, mo);
+    let body = plate_body(robot.mass_distribution(), &mo.rotation);
+    let mass_matrix = mass_matrix(robot, &body, &mo.g);
+    let (h, gravity) = velocity_and_gravity(robot, &body, mo);
     let t = Terms {
         mass_matrix,
         h,
@@ -295,9 +300,10 @@ pub fn inverse(
         let c = &tracks[t].c;
         tracks[t].cart_mass * c.dot(&(c * qdd[t] - g))
     });
-    let fp = (point_acc(&mo.rho_g) - g) * plate.mass;
+    let (rho_g, inertia) = (mo.plate_com(robot), mo.plate_inertia(robot));
+    let fp = (point_acc(&rho_g) - g) * plate.mass;
     let mut force = fp;
-    let mut moment = mo.rho_g.cross(&fp) + mo.inertia * alpha + w.cross(&(mo.inertia * w));
+    let mut moment = rho_g.cross(&fp) + inertia * alpha + w.cross(&(inertia * w));
     for (k, l) in robot.links().iter().enumerate() {
         let rho = &mo.rho[k];
         let c = &tracks[l.chain].c;
@@ -313,7 +319,7 @@ pub fn inverse(
 }
 
 /// Forward dynamics $\ddot q = M^{-1}(\tau + Q_g - h)$ (m/s²) for actuator forces `tau` (N) at
-/// `q`, `qd` and the FK pose `pose` (Cholesky of $M$).
+/// `q`, `qd` and the FK pose `pose` ($M$ checked positive definite, see [`crate::math::solve_spd3`]).
 ///
 /// # Errors
 /// As [`terms`], plus [`DynamicsError::SingularMassMatrix`].
@@ -418,9 +424,10 @@ pub fn energy(
         kinetic += 0.5 * l.mass * vel.norm_squared();
         potential -= l.mass * g.dot(&pos);
     }
-    let vg = v + w.cross(&mo.rho_g);
-    kinetic += 0.5 * plate.mass * vg.norm_squared() + 0.5 * w.dot(&(mo.inertia * w));
-    potential -= plate.mass * g.dot(&(x + mo.rho_g));
+    let (rho_g, inertia) = (mo.plate_com(robot), mo.plate_inertia(robot));
+    let vg = v + w.cross(&rho_g);
+    kinetic += 0.5 * plate.mass * vg.norm_squared() + 0.5 * w.dot(&(inertia * w));
+    potential -= plate.mass * g.dot(&(x + rho_g));
     if !(kinetic.is_finite() && potential.is_finite()) {
         return Err(DynamicsError::NonFinite { what: "energy" });
     }

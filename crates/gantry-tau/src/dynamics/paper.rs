@@ -117,7 +117,7 @@ pub fn inverse_tcp_matrix_form(
 
 /// Forward dynamics of eq. (11): cart accelerations $\ddot q$ (m/s²) for actuator forces `tau`
 /// (N) at $q, \dot q$. With $\ddot x = J\ddot q + \beta$ (eq. (13)) eq. (11) becomes
-/// $J^T(M_1 + M_2J)\ddot q = \tau - J^T(M_2\beta + G)$, solved by Cholesky (the mass matrix is
+/// $J^T(M_1 + M_2J)\ddot q = \tau - J^T(M_2\beta + G)$, solved as a positive definite system (the mass matrix is
 /// formed as $\mu J^TJ + J^TC + C^TJ + D$, the same matrix, see `docs/dynamics.md`).
 ///
 /// # Errors

@@ -2,12 +2,14 @@
 //! ([`Robot`]), the per-chain models ([`ChainModel`]) and the embedded samples.
 
 mod chain_model;
+mod mass;
 mod model;
 mod params;
 pub mod samples;
 mod validate;
 
 pub use chain_model::{Chain, ChainMasses, ChainModel, TrackLayout};
+pub use mass::MassDistribution;
 pub use model::{Link, Plate, Robot, Track};
 pub use params::{
     AssemblyParams, FkSolution, IkBranch, LinkParams, PlateParams, RobotParams, TrackParams,

@@ -1,5 +1,6 @@
 //! The validated, immutable general robot model [Dressler2007, Sec. II-D].
 
+use super::mass::MassDistribution;
 use super::params::{AssemblyParams, RobotParams};
 use super::validate::validate;
 use crate::error::ModelError;
@@ -69,6 +70,7 @@ pub struct Robot {
     plate: Plate,
     gravity: Vec3,
     representative: [usize; 3],
+    masses: MassDistribution,
 }
 
 impl Robot {
@@ -116,13 +118,16 @@ impl Robot {
                 .map_or_else(Mat3::zeros, |i| Mat3::from_fn(|r, c| i[r][c])),
             tcp: v3(p.tcp),
         };
+        let gravity = v3(params.gravity);
+        let masses = MassDistribution::new(&tracks, &links, &plate, &gravity);
         Ok(Self {
-            gravity: v3(params.gravity),
+            gravity,
             params,
             tracks,
             links,
             plate,
             representative,
+            masses,
         })
     }
 
@@ -172,6 +177,12 @@ impl Robot {
     #[must_use]
     pub fn gravity(&self) -> Vec3 {
         self.gravity
+    }
+    /// The point masses gathered as the general model's dynamics uses them.
+    #[inline]
+    #[must_use]
+    pub fn mass_distribution(&self) -> &MassDistribution {
+        &self.masses
     }
     /// The assembly mode (IK branch per chain, FK solution).
     #[inline]

@@ -272,8 +272,12 @@ impl Plant for GeneralPlant {
         } else {
             self.friction.apply(tau, qd)
         };
-        let (pose, links) = match self.at_tcp.take() {
-            Some((q0, pose, links)) if q0 == *q => (pose, links),
+        let (pose, links) = match &self.at_tcp {
+            Some((q0, pose, links)) if q0 == q => {
+                let cached = (*pose, *links);
+                self.at_tcp = None;
+                cached
+            }
             _ => self.forward_kinematics(q)?,
         };
         let (qdd, motion) = dynamics::general::forward_at_links(

@@ -65,6 +65,37 @@ fn sec2d_with_inertia() -> Robot {
     Robot::new(p).expect("valid robot")
 }
 
+/// The gathered mass properties keep every kilogram: a quarter of each link with the plate in
+/// M and h, half of it in Q_g, and the plate's inertia moved to the plate origin.
+#[test]
+fn mass_distribution_shares_the_link_masses() {
+    let robot = sec2d_with_inertia();
+    let d = robot.mass_distribution();
+    let plate = robot.plate();
+    let links: f64 = robot.links().iter().map(|l| l.mass).sum();
+    assert!((d.plate_mass - (plate.mass + links / 4.0)).abs() < 1e-12);
+    assert!((d.gravity_plate_mass - (plate.mass + links / 2.0)).abs() < 1e-12);
+    assert!((d.coupling_mass.iter().sum::<f64>() - links / 4.0).abs() < 1e-12);
+    let mut first = plate.com * plate.mass;
+    let mut inertia = plate.inertia
+        + (Mat3::identity() * plate.com.norm_squared() - plate.com * plate.com.transpose())
+            * plate.mass;
+    for l in robot.links() {
+        let b = l.plate_joint;
+        first += b * (l.mass / 4.0);
+        inertia += (Mat3::identity() * b.norm_squared() - b * b.transpose()) * (l.mass / 4.0);
+    }
+    assert!((d.plate_first_moment - first).norm() < 1e-12);
+    assert!((d.plate_inertia - inertia).norm() < 1e-12);
+    for (t, track) in robot.tracks().iter().enumerate() {
+        let cluster = robot.cluster_mass(t);
+        let g = robot.gravity();
+        let expected = (track.cart_mass + cluster / 2.0) * track.c.dot(&g);
+        assert!((d.cart_gravity[t] - expected).abs() < 1e-9);
+        assert!((d.coupling_mass[t] - cluster / 4.0).abs() < 1e-12);
+    }
+}
+
 fn rel(a: &Vec3, b: &Vec3) -> f64 {
     (a - b).norm() / b.norm().max(1e-300)
 }
