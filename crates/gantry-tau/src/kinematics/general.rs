@@ -70,9 +70,10 @@ pub fn log_so3(r: &Rot3) -> Vec3 {
 pub(crate) fn exp_rotation(theta: &Vec3) -> Rot3 {
     let t2 = theta.norm_squared();
     let (a, b) = if t2 < 1e-6 {
+        // Multiplications by the coefficients' reciprocals: no division on this path.
         (
-            1.0 - t2 / 6.0 * (1.0 - t2 / 20.0),
-            0.5 - t2 / 24.0 * (1.0 - t2 / 30.0),
+            1.0 - t2 * (1.0 / 6.0) * (1.0 - t2 * (1.0 / 20.0)),
+            0.5 - t2 * (1.0 / 24.0) * (1.0 - t2 * (1.0 / 30.0)),
         )
     } else {
         let t = t2.sqrt();

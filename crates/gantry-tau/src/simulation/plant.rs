@@ -187,6 +187,8 @@ pub struct GeneralPlant {
 struct Anchor {
     q: Vec3,
     qd: Vec3,
+    /// $1/|\dot q_0|^2$, zero (no second-order term) below 1e-12 m/s.
+    inv_speed2: f64,
     pose: PlatePose,
     motion: PlateMotion,
 }
@@ -218,30 +220,29 @@ impl GeneralPlant {
     }
 
     /// The Newton starting point for cart positions `q`: the prediction from the anchor when
-    /// `q` is within [`GeneralPlant::PREDICTION_RANGE`] of it, else the last pose if that is
-    /// as close, else `None` (a cold start).
+    /// `q` is within [`GeneralPlant::PREDICTION_RANGE`] of it and the prediction is finite,
+    /// else the last pose if that is as close, else `None` (a cold start).
     fn guess(&self, q: &Vec3) -> Option<PlatePose> {
-        match &self.anchor {
-            Some(a) if (q - a.q).amax() <= Self::PREDICTION_RANGE => {
+        let predicted = self
+            .anchor
+            .as_ref()
+            .filter(|a| (q - a.q).amax() <= Self::PREDICTION_RANGE)
+            .and_then(|a| {
                 let dq = q - a.q;
-                let speed2 = a.qd.norm_squared();
-                let s = if speed2 > 0.0 {
-                    dq.dot(&a.qd) / speed2
-                } else {
-                    0.0
-                };
+                let s = dq.dot(&a.qd) * a.inv_speed2;
                 let step = a.motion.g * dq + a.motion.bias * (0.5 * s * s);
-                Some(PlatePose {
+                // Near a singularity G may be huge: then start from the last pose instead.
+                step.iter().all(|v| v.is_finite()).then(|| PlatePose {
                     position: a.pose.position + Vec3::new(step[0], step[1], step[2]),
                     rotation: general::exp_rotation(&Vec3::new(step[3], step[4], step[5]))
                         * a.pose.rotation,
                 })
-            }
-            _ => self
-                .last
+            });
+        predicted.or_else(|| {
+            self.last
                 .filter(|(q1, _)| (q - q1).amax() <= Self::PREDICTION_RANGE)
-                .map(|(_, p)| p),
-        }
+                .map(|(_, p)| p)
+        })
     }
 
     /// The converged FK at `q` with its link vectors, warm-started from [`Self::guess`].
@@ -289,9 +290,12 @@ impl Plant for GeneralPlant {
             &mut self.pivots,
         )?;
         // The dynamics computed G and b at this pose anyway: predict the next stage from here.
+        let speed2 = qd.norm_squared();
         self.anchor = Some(Anchor {
             q: *q,
             qd: *qd,
+            // Below 1e-12 m/s the second-order term is negligible (and 1/|q̇|² could overflow).
+            inv_speed2: if speed2 > 1e-24 { 1.0 / speed2 } else { 0.0 },
             pose,
             motion,
         });

@@ -881,3 +881,35 @@ mod general_plant {
         );
     }
 }
+
+/// Every evaluation of the warm-started general plant (pose prediction, reused pivot order,
+/// the FK kept from `tcp`) equals a cold evaluation of the general dynamics to round-off, at
+/// helix speeds, at rest and at speeds so small that the prediction's 1/|q̇|² would overflow.
+#[test]
+fn the_warm_started_plant_equals_cold_evaluations() {
+    use gantry_tau::dynamics::Friction;
+    use gantry_tau::dynamics::general::forward_with_fk;
+    use gantry_tau::kinematics::general::NewtonOptions;
+    use gantry_tau::simulation::{GeneralPlant, Plant};
+    let robot = samples::sec2d_test();
+    let tau = Vec3::new(120.0, 60.0, 160.0);
+    for speed in [0.4, 1e-3, 1e-160, 0.0] {
+        let mut plant = GeneralPlant::new(robot.clone(), Friction::default());
+        let mut q = Vec3::new(2.6, 2.5, 2.7);
+        let qd = Vec3::new(0.7, -0.4, 0.6).normalize() * speed;
+        plant.tcp(&q).unwrap();
+        let h = 2.5e-4;
+        for k in 0..40 {
+            let stage = q + qd * (0.5 * h * (k % 3) as f64);
+            let warm = plant.acceleration(0.0, &stage, &qd, &tau).unwrap();
+            let (cold, _) =
+                forward_with_fk(&robot, &stage, &qd, &tau, None, &NewtonOptions::default())
+                    .unwrap();
+            assert!(
+                (warm - cold).norm() < 1e-9 * cold.norm(),
+                "speed {speed} k {k}: {warm} vs {cold}"
+            );
+            q += qd * h;
+        }
+    }
+}
