@@ -37,8 +37,18 @@ pub fn exp_so3(theta: &Vec3) -> Rot3 {
 
 /// `true` when every component is finite.
 #[must_use]
+#[inline]
 pub fn all_finite<const N: usize>(v: &VecN<N>) -> bool {
-    v.iter().all(|x| x.is_finite())
+    finite_values(v.as_slice())
+}
+
+/// `true` when every value is finite, without a branch per value: $x \cdot 0$ is $0$ for a
+/// finite $x$ and NaN for $\pm\infty$ or NaN, so the sum of the products is $0$ exactly when all
+/// values are finite.
+#[must_use]
+#[inline]
+pub fn finite_values(values: &[f64]) -> bool {
+    values.iter().fold(0.0, |sum, x| sum + x * 0.0) == 0.0
 }
 
 /// $x = M^{-1}b$ for a symmetric positive definite 3×3 `m` (only the lower triangle is read),
@@ -94,6 +104,20 @@ mod tests {
         let indefinite = Mat3::from_diagonal(&Vec3::new(1.0, -1.0, 1.0));
         assert_eq!(solve_spd3(&indefinite, &b), None);
         assert_eq!(solve_spd3(&(m * f64::NAN), &b), None);
+    }
+
+    #[test]
+    fn finite_values_finds_every_non_finite_value() {
+        assert!(finite_values(&[1.0, -2.0, f64::MAX, f64::MIN_POSITIVE, 0.0]));
+        assert!(finite_values(&[]));
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            for i in 0..4 {
+                let mut v = [1.0, f64::MAX, -3.0, 0.0];
+                v[i] = bad;
+                assert!(!finite_values(&v), "{v:?}");
+            }
+        }
+        assert!(!finite_values(&[f64::INFINITY, f64::NEG_INFINITY]));
     }
 
     #[test]

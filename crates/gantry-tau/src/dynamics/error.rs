@@ -33,6 +33,7 @@ pub enum DynamicsError {
 }
 
 /// `Ok` when every component of `v` is finite, else [`DynamicsError::NonFinite`].
+#[inline]
 pub(crate) fn check_finite<const N: usize>(
     v: &crate::math::VecN<N>,
     what: &'static str,

@@ -112,7 +112,7 @@ fn checked_links(
     check_finite(q, "q")?;
     check_finite(qd, "qd")?;
     check_finite(&pose.position, "pose.position")?;
-    if !pose.rotation.matrix().iter().all(|v| v.is_finite()) {
+    if !crate::math::finite_values(pose.rotation.matrix().as_slice()) {
         return Err(DynamicsError::NonFinite {
             what: "pose.rotation",
         });
@@ -263,7 +263,7 @@ fn terms_of(robot: &Robot, mo: &Motion) -> Result<Terms, DynamicsError> {
         h,
         gravity,
     };
-    if !(t.mass_matrix.iter().all(|v| v.is_finite())
+    if !(crate::math::finite_values(t.mass_matrix.as_slice())
         && crate::math::all_finite(&t.h)
         && crate::math::all_finite(&t.gravity))
     {

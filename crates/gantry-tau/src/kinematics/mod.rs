@@ -86,7 +86,7 @@ impl Kinematics for Robot {
 /// Checks that every component of `v` is finite.
 #[inline]
 pub(crate) fn check_finite(v: &Vec3, what: &'static str) -> Result<(), KinematicsError> {
-    if v.iter().all(|x| x.is_finite()) {
+    if crate::math::finite_values(v.as_slice()) {
         Ok(())
     } else {
         Err(KinematicsError::NonFinite { what })
@@ -96,11 +96,12 @@ pub(crate) fn check_finite(v: &Vec3, what: &'static str) -> Result<(), Kinematic
 /// Checks that every component of a computed result is finite; an overflow (inputs so large
 /// that the result is not representable) is reported as [`KinematicsError::NonFinite`] naming
 /// the input `what`.
+#[inline]
 pub(crate) fn check_result<const R: usize, const C: usize>(
     m: &nalgebra::SMatrix<f64, R, C>,
     what: &'static str,
 ) -> Result<(), KinematicsError> {
-    if m.iter().all(|x| x.is_finite()) {
+    if crate::math::finite_values(m.as_slice()) {
         Ok(())
     } else {
         Err(KinematicsError::NonFinite { what })

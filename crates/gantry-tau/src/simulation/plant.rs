@@ -232,7 +232,7 @@ impl GeneralPlant {
                 let s = dq.dot(&a.qd) * a.inv_speed2;
                 let step = a.motion.g * dq + a.motion.bias * (0.5 * s * s);
                 // Near a singularity G may be huge: then start from the last pose instead.
-                step.iter().all(|v| v.is_finite()).then(|| PlatePose {
+                crate::math::all_finite(&step).then(|| PlatePose {
                     position: a.pose.position + Vec3::new(step[0], step[1], step[2]),
                     rotation: general::exp_rotation(&Vec3::new(step[3], step[4], step[5]))
                         * a.pose.rotation,
