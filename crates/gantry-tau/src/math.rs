@@ -108,7 +108,13 @@ mod tests {
 
     #[test]
     fn finite_values_finds_every_non_finite_value() {
-        assert!(finite_values(&[1.0, -2.0, f64::MAX, f64::MIN_POSITIVE, 0.0]));
+        assert!(finite_values(&[
+            1.0,
+            -2.0,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+            0.0
+        ]));
         assert!(finite_values(&[]));
         for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
             for i in 0..4 {
