@@ -184,8 +184,9 @@ fn plate_body(d: &MassDistribution, r: &Mat3) -> PlateBody {
 fn mass_matrix(robot: &Robot, body: &PlateBody, g: &Mat6x3) -> Mat3 {
     let d = robot.mass_distribution();
     let tracks = robot.tracks();
-    let gv: [Vec3; 3] = std::array::from_fn(|s| Vec3::new(g[(0, s)], g[(1, s)], g[(2, s)]));
-    let gw: [Vec3; 3] = std::array::from_fn(|s| Vec3::new(g[(3, s)], g[(4, s)], g[(5, s)]));
+    let columns: [Vec6; 3] = std::array::from_fn(|s| g.column(s).into_owned());
+    let gv = columns.map(|c| top(&c));
+    let gw = columns.map(|c| bottom(&c));
     let mg: [(Vec3, Vec3); 3] = std::array::from_fn(|s| {
         (
             gv[s] * body.mass - body.first.cross(&gw[s]),

@@ -30,6 +30,36 @@ fn certainly_within(u: &[Vec3; 3], c: &[Vec3; 3], max_condition: f64, margin_deg
     bound <= max_condition && (0..3).all(|i| c[i].dot(&u[i]).abs() >= min_cos)
 }
 
+/// Unit link directions $u_i = \Delta_i/|\Delta_i|$ and unit track directions of a per-chain
+/// model at TCP `x` and cart positions `q`.
+fn chain_directions(model: &ChainModel, x: &Vec3, q: &Vec3) -> ([Vec3; 3], [Vec3; 3]) {
+    let d = link_vectors(model, x, q);
+    (
+        std::array::from_fn(|i| d[i].normalize()),
+        std::array::from_fn(|i| model.chains()[i].direction.normalize()),
+    )
+}
+
+/// Unit directions of the general model's representative links (link vectors `delta`) and
+/// of the tracks.
+fn general_directions(robot: &Robot, delta: &[Vec3; 6]) -> ([Vec3; 3], [Vec3; 3]) {
+    (
+        std::array::from_fn(|i| delta[robot.representative_link(i)].normalize()),
+        std::array::from_fn(|i| robot.tracks()[i].unit),
+    )
+}
+
+/// The exact [`Conditioning`] of unit link directions `u` and unit track directions `c`.
+fn conditioning_of(u: &[Vec3; 3], c: &[Vec3; 3]) -> Conditioning {
+    let a = Mat3::from_rows(&[u[0].transpose(), u[1].transpose(), u[2].transpose()]);
+    Conditioning {
+        link_matrix_condition: condition(&a),
+        link_track_angle_deg: std::array::from_fn(|i| {
+            c[i].dot(&u[i]).clamp(-1.0, 1.0).acos().to_degrees()
+        }),
+    }
+}
+
 /// A quick sufficient test of a per-chain configuration: `true` when [`chain_conditioning`]
 /// would certainly report a link matrix condition within `max_condition` and link–track angles
 /// at least `margin_deg` from 90°; `false` when that needs the exact measure (or a value is
@@ -42,9 +72,7 @@ pub fn chain_certainly_within(
     max_condition: f64,
     margin_deg: f64,
 ) -> bool {
-    let d = link_vectors(model, x, q);
-    let u: [Vec3; 3] = std::array::from_fn(|i| d[i].normalize());
-    let c: [Vec3; 3] = std::array::from_fn(|i| model.chains()[i].direction.normalize());
+    let (u, c) = chain_directions(model, x, q);
     certainly_within(&u, &c, max_condition, margin_deg)
 }
 
@@ -59,8 +87,7 @@ pub fn general_certainly_within(
     margin_deg: f64,
 ) -> bool {
     let (delta, _) = super::general::link_vectors(robot, q, pose);
-    let u: [Vec3; 3] = std::array::from_fn(|i| delta[robot.representative_link(i)].normalize());
-    let c: [Vec3; 3] = std::array::from_fn(|i| robot.tracks()[i].unit);
+    let (u, c) = general_directions(robot, &delta);
     certainly_within(&u, &c, max_condition, margin_deg)
 }
 
@@ -73,16 +100,8 @@ fn condition(m: &Mat3) -> f64 {
 /// Conditioning of a per-chain model at TCP `x` and cart positions `q`.
 #[must_use]
 pub fn chain_conditioning(model: &ChainModel, x: &Vec3, q: &Vec3) -> Conditioning {
-    let d = link_vectors(model, x, q);
-    let u: [Vec3; 3] = std::array::from_fn(|i| d[i].normalize());
-    let a = Mat3::from_rows(&[u[0].transpose(), u[1].transpose(), u[2].transpose()]);
-    Conditioning {
-        link_matrix_condition: condition(&a),
-        link_track_angle_deg: std::array::from_fn(|i| {
-            let c = model.chains()[i].direction.normalize();
-            c.dot(&u[i]).clamp(-1.0, 1.0).acos().to_degrees()
-        }),
-    }
+    let (u, c) = chain_directions(model, x, q);
+    conditioning_of(&u, &c)
 }
 
 /// Conditioning of the general model: the link matrix of the representative links and their
@@ -91,12 +110,7 @@ pub fn chain_conditioning(model: &ChainModel, x: &Vec3, q: &Vec3) -> Conditionin
 #[must_use]
 pub fn general_conditioning(robot: &Robot, q: &Vec3, pose: &PlatePose) -> (Conditioning, f64) {
     let (delta, rho) = super::general::link_vectors(robot, q, pose);
-    let reps: [Vec3; 3] = std::array::from_fn(|i| delta[robot.representative_link(i)].normalize());
-    let a = Mat3::from_rows(&[
-        reps[0].transpose(),
-        reps[1].transpose(),
-        reps[2].transpose(),
-    ]);
+    let (u, c) = general_directions(robot, &delta);
     let mut full = closure_matrix(&delta, &rho);
     for k in 0..6 {
         let n = full.row(k).norm();
@@ -108,18 +122,5 @@ pub fn general_conditioning(robot: &Robot, q: &Vec3, pose: &PlatePose) -> (Condi
     } else {
         f64::INFINITY
     };
-    (
-        Conditioning {
-            link_matrix_condition: condition(&a),
-            link_track_angle_deg: std::array::from_fn(|i| {
-                robot.tracks()[i]
-                    .unit
-                    .dot(&reps[i])
-                    .clamp(-1.0, 1.0)
-                    .acos()
-                    .to_degrees()
-            }),
-        },
-        cond6,
-    )
+    (conditioning_of(&u, &c), cond6)
 }

@@ -35,50 +35,8 @@ impl Lu6 {
     /// Factors `a` (rows) with partial pivoting. A zero pivot column is skipped (the
     /// determinant is then zero and [`Lu6::solve`] fails), as nalgebra's LU does.
     #[inline]
-    #[allow(clippy::needless_range_loop)]
-    pub(crate) fn new(mut a: [[f64; 6]; 6]) -> Self {
-        let mut perm = [0, 1, 2, 3, 4, 5];
-        let mut odd = false;
-        let mut inv_diag = [0.0; 6];
-        let mut det = 1.0;
-        for k in 0..6 {
-            let mut best = k;
-            let mut max = a[perm[k]][k].abs();
-            for i in k + 1..6 {
-                let v = a[perm[i]][k].abs();
-                if v > max {
-                    max = v;
-                    best = i;
-                }
-            }
-            if best != k {
-                perm.swap(best, k);
-                odd = !odd;
-            }
-            let pivot_row = a[perm[k]];
-            let pivot = pivot_row[k];
-            det *= pivot;
-            if pivot == 0.0 {
-                continue;
-            }
-            let inv = 1.0 / pivot;
-            inv_diag[k] = inv;
-            for i in k + 1..6 {
-                let row = &mut a[perm[i]];
-                let f = row[k] * inv;
-                row[k] = f;
-                for j in k + 1..6 {
-                    row[j] -= f * pivot_row[j];
-                }
-            }
-        }
-        Self {
-            lu: a,
-            inv_diag,
-            perm,
-            odd,
-            det: if odd { -det } else { det },
-        }
+    pub(crate) fn new(a: [[f64; 6]; 6]) -> Self {
+        Self::eliminate::<true>(a, [0, 1, 2, 3, 4, 5], false).0
     }
 
     /// Factors `a` with the pivot order of `hint` when that order keeps every multiplier
@@ -86,48 +44,79 @@ impl Lu6 {
     /// ([`Lu6::new`]), whose order is stored in `hint` for the next call.
     #[inline]
     pub(crate) fn with_hint(a: [[f64; 6]; 6], hint: &mut PivotHint) -> Self {
-        if let Some((perm, odd)) = hint.0
-            && let Some(lu) = Self::with_order(a, perm, odd)
-        {
-            return lu;
+        if let Some((perm, odd)) = hint.0 {
+            let (lu, stable) = Self::eliminate::<false>(a, perm, odd);
+            if stable {
+                return lu;
+            }
         }
         let lu = Self::new(a);
         hint.0 = Some((lu.perm, lu.odd));
         lu
     }
 
-    /// Elimination in the row order `perm` (of parity `odd`), `None` when a multiplier exceeds
-    /// [`GROWTH_LIMIT`] or a pivot is zero (the multipliers are then not finite).
+    /// Gaussian elimination of `a` in the row order `perm` (of parity `odd`); with `SEARCH`,
+    /// partial pivoting chooses the order on the way, starting from `perm`. Also returns
+    /// whether the order was stable: every pivot non-zero and finite, every multiplier within
+    /// [`GROWTH_LIMIT`] (always so with `SEARCH`, unless a pivot column is zero, which partial
+    /// pivoting skips).
     #[inline]
     #[allow(clippy::needless_range_loop)]
-    fn with_order(mut a: [[f64; 6]; 6], perm: [usize; 6], odd: bool) -> Option<Self> {
+    fn eliminate<const SEARCH: bool>(
+        mut a: [[f64; 6]; 6],
+        mut perm: [usize; 6],
+        mut odd: bool,
+    ) -> (Self, bool) {
         let mut inv_diag = [0.0; 6];
         let mut det = 1.0;
-        let mut bounded = true;
+        let mut stable = true;
         for k in 0..6 {
+            if SEARCH {
+                let mut best = k;
+                let mut max = a[perm[k]][k].abs();
+                for i in k + 1..6 {
+                    let v = a[perm[i]][k].abs();
+                    if v > max {
+                        max = v;
+                        best = i;
+                    }
+                }
+                if best != k {
+                    perm.swap(best, k);
+                    odd = !odd;
+                }
+            }
             let pivot_row = a[perm[k]];
             let pivot = pivot_row[k];
             det *= pivot;
+            // Partial pivoting skips a zero pivot column; a given order is just marked unstable
+            // (a zero or non-finite pivot makes its reciprocal or the multipliers non-finite).
+            if SEARCH && pivot == 0.0 {
+                stable = false;
+                continue;
+            }
             let inv = 1.0 / pivot;
+            stable &= inv.is_finite();
             inv_diag[k] = inv;
             for i in k + 1..6 {
                 let row = &mut a[perm[i]];
                 let f = row[k] * inv;
                 // `!(|f| > limit)` would let NaN through.
-                bounded &= f.abs() <= GROWTH_LIMIT;
+                stable &= f.abs() <= GROWTH_LIMIT;
                 row[k] = f;
                 for j in k + 1..6 {
                     row[j] -= f * pivot_row[j];
                 }
             }
         }
-        (bounded && inv_diag[5].is_finite()).then_some(Self {
+        let lu = Self {
             lu: a,
             inv_diag,
             perm,
             odd,
             det: if odd { -det } else { det },
-        })
+        };
+        (lu, stable)
     }
 
     /// $\det A$.
