@@ -5,6 +5,13 @@
 
 use thiserror::Error;
 
+use crate::robot::IkBranch;
+
+/// `ahead,behind,ahead`: the branch names of the three chains.
+fn branch_names(b: &[IkBranch; 3]) -> String {
+    b.iter().map(|b| b.name()).collect::<Vec<_>>().join(",")
+}
+
 /// A robot description or parameter set that cannot be turned into a model.
 #[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]
@@ -95,6 +102,30 @@ pub enum KinematicsError {
     ParallelSingularity {
         /// Reciprocal condition estimate of the link matrix (0 = singular).
         rcond: f64,
+    },
+    /// The general model's inverse kinematics converged on other IK branches than requested
+    /// (see [`crate::kinematics::general::inverse_branch`]).
+    #[error(
+        "the general model's IK converged on branches {} instead of the requested {}",
+        branch_names(.found),
+        branch_names(.requested)
+    )]
+    OtherBranch {
+        /// The requested branch per chain.
+        requested: [IkBranch; 3],
+        /// The branch per chain of the converged solution.
+        found: [IkBranch; 3],
+    },
+    /// Cart positions and a plate pose that do not close the six links of the general model
+    /// (see [`crate::kinematics::GeneralState::new`]).
+    #[error(
+        "cart positions and plate pose do not belong together: closure residual {residual:.3e} m² > tolerance {tolerance:.3e} m²"
+    )]
+    InconsistentState {
+        /// $\max_k ig||\Delta_k|^2 - L_k^2ig|$, m².
+        residual: f64,
+        /// The tolerance it was checked against, m².
+        tolerance: f64,
     },
     /// The Newton iteration of the general model did not converge.
     #[error(

@@ -13,7 +13,8 @@
 //!   Jacobians, velocity and acceleration maps, singularity measures.
 //!
 //! ```
-//! use gantry_tau::kinematics::{chain, Kinematics};
+//! use gantry_tau::kinematics::chain;
+//! use gantry_tau::model::{Model, ModelKind};
 //! use gantry_tau::robot::{samples, ChainModel};
 //! use gantry_tau::math::Vec3;
 //!
@@ -24,7 +25,8 @@
 //! let back = chain::forward(&model, &q).unwrap();
 //! assert!((back - tcp).norm() < 1e-12);
 //! // The general model of the same robot agrees (its clusters are parallelograms).
-//! assert!((robot.inverse(&tcp).unwrap() - q).norm() < 1e-9);
+//! let general = Model::new(&robot, ModelKind::General);
+//! assert!((general.inverse(&tcp).unwrap() - q).norm() < 1e-9);
 //! ```
 
 pub mod calibration;
@@ -32,10 +34,12 @@ pub mod dynamics;
 pub mod error;
 pub mod kinematics;
 pub mod math;
+pub mod model;
 pub mod robot;
 pub mod simulation;
 
 pub use error::{KinematicsError, ModelError};
+pub use model::{Model, ModelKind};
 
 /// The README's example, compiled and run as a doctest.
 #[doc = include_str!("../../../README.md")]

@@ -12,7 +12,7 @@ use thiserror::Error;
 use super::data::{Measurement, MeasurementSet};
 use super::frame::TrackerFrame;
 use crate::error::ModelError;
-use crate::kinematics::{chain, general};
+use crate::kinematics::{Workspace, chain, general};
 use crate::math::{Rot3, Vec3};
 use crate::robot::{ChainModel, Robot};
 
@@ -262,21 +262,17 @@ pub fn generate(
         sigma: Vec::new(),
         skipped: 0,
     };
-    let newton = general::NewtonOptions::default();
-    let mut warm: Option<general::PlatePose> = None;
+    let mut workspace = Workspace::default();
     for x in grid(options) {
         let Ok(q) = chain::inverse(commanded, &x) else {
             out.skipped += 1;
             continue;
         };
-        let sol = general::forward(true_robot, &q, warm.as_ref(), &newton)
-            .or_else(|_| general::forward(true_robot, &q, None, &newton));
-        let Ok(sol) = sol else {
+        let Ok(state) = general::forward(true_robot, &q, &mut workspace) else {
             out.skipped += 1;
             continue;
         };
-        warm = Some(sol.pose);
-        let tcp = tracker.point(&sol.pose.tcp(true_robot));
+        let tcp = tracker.point(&state.tcp(true_robot));
         let sigma = n.sigma + n.per_metre * tcp.norm();
         let noise = Vec3::from_fn(|_, _| normal(&mut rng)) * sigma;
         let weight = if sigma > 0.0 && n.per_metre > 0.0 && n.sigma > 0.0 {
@@ -285,7 +281,7 @@ pub fn generate(
             1.0
         };
         let orientation = options.record_orientation.then(|| {
-            let r = tracker.rotation * sol.pose.rotation * tracker.rotation.inverse();
+            let r = tracker.rotation * state.pose().rotation * tracker.rotation.inverse();
             r.scaled_axis()
         });
         out.measurements.measurements.push(Measurement {

@@ -4,7 +4,7 @@
 use serde::Serialize;
 
 use super::data::Measurement;
-use crate::kinematics::{chain, general};
+use crate::kinematics::{Workspace, chain, general};
 use crate::robot::{ChainModel, Robot};
 
 /// How to split a measurement set into calibration and validation poses.
@@ -126,16 +126,12 @@ pub fn validate(model: &ChainModel, data: &[Measurement]) -> Validation {
 /// pose) of each pose's $q$ against its measured TCP.
 #[must_use]
 pub fn validate_robot(robot: &Robot, data: &[Measurement]) -> Validation {
-    let opts = general::NewtonOptions::default();
-    let mut warm = None;
+    let mut workspace = Workspace::default();
     let errors: Vec<Option<f64>> = data
         .iter()
         .map(|m| {
-            let sol = general::forward(robot, &m.q, warm.as_ref(), &opts)
-                .or_else(|_| general::forward(robot, &m.q, None, &opts))
-                .ok()?;
-            warm = Some(sol.pose);
-            Some((sol.pose.tcp(robot) - m.tcp).norm())
+            let state = general::forward(robot, &m.q, &mut workspace).ok()?;
+            Some((state.tcp(robot) - m.tcp).norm())
         })
         .collect();
     Validation {

@@ -9,7 +9,7 @@ use crate::error::KinematicsError;
 #[non_exhaustive]
 pub enum DynamicsError {
     /// The kinematics underneath failed (unreachable pose, singularity, FK not converged, …).
-    #[error("kinematic failure")]
+    #[error(transparent)]
     Kinematics(#[from] KinematicsError),
     /// The joint-space mass matrix is not (numerically) symmetric positive definite, so the
     /// forward dynamics has no unique answer (happens only at or near singular configurations).

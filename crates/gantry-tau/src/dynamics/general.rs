@@ -5,7 +5,7 @@
 //! $(A_k + B_k)/2$, $A_k = p_{t(k)} + e_k$, $B_k = x + \rho_k$, $\rho_k = R b_k$; the plate ($m_p$)
 //! at $x + \rho_g$, $\rho_g = R r_g$, plus an optional inertia tensor $I$ (plate frame, about the
 //! centre of mass), $I_w = R I R^T$. The closure system of
-//! [`crate::kinematics::general_diff`] gives the plate twist $[v;\omega] = G\dot q$
+//! [`crate::kinematics::closure`] gives the plate twist $[v;\omega] = G\dot q$
 //! ($G = A^{-1}B$) and acceleration $[a;\alpha] = G\ddot q + A^{-1}\gamma$, so every point moves
 //! with velocity $J_p\dot q$ and acceleration $J_p\ddot q + \beta_p$. Kane's equations give
 //! $$M(q)\ddot q + h(q,\dot q) = \tau + Q_g(q),$$
@@ -16,9 +16,7 @@
 //! Derivation and checks: `docs/dynamics.md`.
 
 use super::error::{DynamicsError, check_finite};
-use crate::kinematics::general::{self as kin, GeneralSolution, NewtonOptions, PlatePose};
-use crate::kinematics::general_diff::closure_motion;
-use crate::kinematics::lu6::PivotHint;
+use crate::kinematics::Motion;
 use crate::math::{Mat3, Mat6x3, Vec3, Vec6, solve_spd3};
 use crate::robot::{MassDistribution, Robot};
 
@@ -76,68 +74,10 @@ impl Energy {
     }
 }
 
-/// The velocity-level state shared by the functions of this module.
-struct Motion<'a> {
-    /// $\rho_k = R b_k$, world frame, m.
-    rho: &'a [Vec3; 6],
-    /// $R$, `world_from_plate`.
-    rotation: Mat3,
-    /// $G = A^{-1}B$.
-    g: Mat6x3,
-    /// Plate twist $[v;\omega]$.
-    twist: Vec6,
-    /// Bias acceleration $A^{-1}\gamma$ (plate acceleration at $\ddot q = 0$).
-    bias: Vec6,
-}
-
-impl Motion<'_> {
-    /// $\rho_g = R r_g$: the plate's centre of mass relative to the plate origin, world frame, m.
-    fn plate_com(&self, robot: &Robot) -> Vec3 {
-        self.rotation * robot.plate().com
-    }
-    /// $I_w = R I R^T$: the plate's inertia about its centre of mass, world frame, kg m².
-    fn plate_inertia(&self, robot: &Robot) -> Mat3 {
-        self.rotation * robot.plate().inertia * self.rotation.transpose()
-    }
-}
-
-/// The checked inputs' link vectors $(\Delta_k, \rho_k)$ at `pose`.
+/// $R$ of the motion's plate pose, `world_from_plate`.
 #[inline(always)]
-fn checked_links(
-    robot: &Robot,
-    q: &Vec3,
-    qd: &Vec3,
-    pose: &PlatePose,
-) -> Result<([Vec3; 6], [Vec3; 6]), DynamicsError> {
-    check_finite(q, "q")?;
-    check_finite(qd, "qd")?;
-    check_finite(&pose.position, "pose.position")?;
-    if !crate::math::finite_values(pose.rotation.matrix().as_slice()) {
-        return Err(DynamicsError::NonFinite {
-            what: "pose.rotation",
-        });
-    }
-    Ok(kin::link_vectors(robot, q, pose))
-}
-
-/// The [`Motion`] from the link vectors at `pose` (inputs already checked).
-#[inline(always)]
-fn motion_at<'a>(
-    robot: &Robot,
-    qd: &Vec3,
-    pose: &PlatePose,
-    delta: &[Vec3; 6],
-    rho: &'a [Vec3; 6],
-    pivots: &mut PivotHint,
-) -> Result<Motion<'a>, DynamicsError> {
-    let (g, twist, bias) = closure_motion(robot, delta, rho, qd, pivots)?;
-    Ok(Motion {
-        rho,
-        rotation: *pose.rotation.matrix(),
-        g,
-        twist,
-        bias,
-    })
+fn rotation(mo: &Motion) -> Mat3 {
+    *mo.state().pose().rotation.matrix()
 }
 
 #[inline(always)]
@@ -223,9 +163,9 @@ fn velocity_and_gravity(robot: &Robot, body: &PlateBody, mo: &Motion) -> (Vec3, 
     let d = robot.mass_distribution();
     let tracks = robot.tracks();
     let gravity = robot.gravity();
-    let w = bottom(&mo.twist);
-    let ab = top(&mo.bias);
-    let alpha = bottom(&mo.bias);
+    let w = bottom(mo.twist());
+    let ab = top(mo.bias_acceleration());
+    let alpha = bottom(mo.bias_acceleration());
     let force = ab * body.mass + alpha.cross(&body.first) + w.cross(&w.cross(&body.first));
     let moment = body.first.cross(&ab) + body.inertia * alpha + w.cross(&(body.inertia * w));
     let h_cart = Vec3::from_fn(|t, _| {
@@ -233,32 +173,24 @@ fn velocity_and_gravity(robot: &Robot, body: &PlateBody, mo: &Motion) -> (Vec3, 
         let f = ab * d.coupling_mass[t] + alpha.cross(sigma) + w.cross(&w.cross(sigma));
         tracks[t].c.dot(&f)
     });
-    let gt = mo.g.transpose();
+    let gt = mo.velocity_map().transpose();
     let h = h_cart + gt * stack(&force, &moment);
-    let first_g = mo.rotation * d.gravity_plate_first_moment;
+    let first_g = rotation(mo) * d.gravity_plate_first_moment;
     let qg =
         d.cart_gravity + gt * stack(&(gravity * d.gravity_plate_mass), &first_g.cross(&gravity));
     (h, qg)
 }
 
-/// $M(q)$, $h(q,\dot q)$ and $Q_g(q)$ at cart positions `q` (m), velocities `qd` (m/s) and the
-/// plate pose `pose` (the FK solution at `q`, see [`kin::forward`]).
+/// $M(q)$, $h(q,\dot q)$ and $Q_g(q)$ at the state and cart velocities of `motion` (see
+/// [`crate::kinematics::GeneralState::motion`]).
 ///
 /// # Errors
-/// [`DynamicsError::NonFinite`]; a singular closure matrix as [`DynamicsError::Kinematics`].
-pub fn terms(robot: &Robot, q: &Vec3, qd: &Vec3, pose: &PlatePose) -> Result<Terms, DynamicsError> {
-    let (delta, rho) = checked_links(robot, q, qd, pose)?;
-    terms_of(
-        robot,
-        &motion_at(robot, qd, pose, &delta, &rho, &mut PivotHint::default())?,
-    )
-}
-
+/// [`DynamicsError::NonFinite`] when a term overflows.
 #[inline(always)]
-fn terms_of(robot: &Robot, mo: &Motion) -> Result<Terms, DynamicsError> {
-    let body = plate_body(robot.mass_distribution(), &mo.rotation);
-    let mass_matrix = mass_matrix(robot, &body, &mo.g);
-    let (h, gravity) = velocity_and_gravity(robot, &body, mo);
+pub fn terms(robot: &Robot, motion: &Motion) -> Result<Terms, DynamicsError> {
+    let body = plate_body(robot.mass_distribution(), &rotation(motion));
+    let mass_matrix = mass_matrix(robot, &body, motion.velocity_map());
+    let (h, gravity) = velocity_and_gravity(robot, &body, motion);
     let t = Terms {
         mass_matrix,
         h,
@@ -273,162 +205,93 @@ fn terms_of(robot: &Robot, mo: &Motion) -> Result<Terms, DynamicsError> {
     Ok(t)
 }
 
-/// Inverse dynamics $\tau = M\ddot q + h - Q_g$ (N) for cart motion `q`, `qd`, `qdd` at the FK
-/// pose `pose`, computed directly from the point accelerations (no mass matrix):
-/// $\tau = \sum m J_p^T(\ddot r_p - g) + J_\omega^T(I_w\alpha + \omega\times I_w\omega)$.
+/// Inverse dynamics $\tau = M\ddot q + h - Q_g$ (N) for cart accelerations `qdd` (m/s²) at the
+/// state and velocities of `motion`, computed directly from the point accelerations (no mass
+/// matrix): $\tau = \sum m J_p^T(\ddot r_p - g) + J_\omega^T(I_w\alpha + \omega\times I_w\omega)$.
 ///
 /// # Errors
-/// As [`terms`].
-pub fn inverse(
-    robot: &Robot,
-    q: &Vec3,
-    qd: &Vec3,
-    qdd: &Vec3,
-    pose: &PlatePose,
-) -> Result<Vec3, DynamicsError> {
+/// [`DynamicsError::NonFinite`] for a non-finite `qdd` or an overflowing result.
+pub fn inverse(robot: &Robot, motion: &Motion, qdd: &Vec3) -> Result<Vec3, DynamicsError> {
     check_finite(qdd, "qdd")?;
-    let (delta, rho) = checked_links(robot, q, qd, pose)?;
-    let mo = motion_at(robot, qd, pose, &delta, &rho, &mut PivotHint::default())?;
     let plate = robot.plate();
     let tracks = robot.tracks();
-    let g = robot.gravity();
-    let acc = mo.g * qdd + mo.bias;
-    let w = bottom(&mo.twist);
+    let gravity = robot.gravity();
+    let r = rotation(motion);
+    let acc = motion.acceleration(qdd);
+    let w = bottom(motion.twist());
     let a = top(&acc);
     let alpha = bottom(&acc);
     let point_acc = |rho: &Vec3| a + alpha.cross(rho) + w.cross(&w.cross(rho));
     let mut tau = Vec3::from_fn(|t, _| {
         let c = &tracks[t].c;
-        tracks[t].cart_mass * c.dot(&(c * qdd[t] - g))
+        tracks[t].cart_mass * c.dot(&(c * qdd[t] - gravity))
     });
-    let (rho_g, inertia) = (mo.plate_com(robot), mo.plate_inertia(robot));
-    let fp = (point_acc(&rho_g) - g) * plate.mass;
+    let rho_g = r * plate.com;
+    let inertia = r * plate.inertia * r.transpose();
+    let fp = (point_acc(&rho_g) - gravity) * plate.mass;
     let mut force = fp;
     let mut moment = rho_g.cross(&fp) + inertia * alpha + w.cross(&(inertia * w));
     for (k, l) in robot.links().iter().enumerate() {
-        let rho = &mo.rho[k];
+        let rho = &motion.state().links().rho[k];
         let c = &tracks[l.chain].c;
         let mid = (c * qdd[l.chain] + point_acc(rho)) * 0.5;
-        let f = (mid - g) * l.mass;
+        let f = (mid - gravity) * l.mass;
         tau[l.chain] += 0.5 * c.dot(&f);
         force += f * 0.5;
         moment += rho.cross(&f) * 0.5;
     }
-    let tau = tau + mo.g.transpose() * stack(&force, &moment);
+    let tau = tau + motion.velocity_map().transpose() * stack(&force, &moment);
     check_finite(&tau, "tau")?;
     Ok(tau)
 }
 
 /// Forward dynamics $\ddot q = M^{-1}(\tau + Q_g - h)$ (m/s²) for actuator forces `tau` (N) at
-/// `q`, `qd` and the FK pose `pose` ($M$ checked positive definite, see [`crate::math::solve_spd3`]).
+/// the state and velocities of `motion` ($M$ checked positive definite, see
+/// [`crate::math::solve_spd3`]).
 ///
 /// # Errors
-/// As [`terms`], plus [`DynamicsError::SingularMassMatrix`].
-pub fn forward(
-    robot: &Robot,
-    q: &Vec3,
-    qd: &Vec3,
-    tau: &Vec3,
-    pose: &PlatePose,
-) -> Result<Vec3, DynamicsError> {
-    check_finite(tau, "tau")?;
-    terms(robot, q, qd, pose)?.acceleration(tau)
-}
-
-/// Forward kinematics (Newton, warm-started from `guess`, e.g. the previous integration stage)
-/// followed by [`forward`]: returns $\ddot q$ (m/s²) and the FK solution at `q`.
-///
-/// # Errors
-/// FK failures as [`DynamicsError::Kinematics`], and those of [`forward`].
-pub fn forward_with_fk(
-    robot: &Robot,
-    q: &Vec3,
-    qd: &Vec3,
-    tau: &Vec3,
-    guess: Option<&PlatePose>,
-    options: &NewtonOptions,
-) -> Result<(Vec3, GeneralSolution), DynamicsError> {
-    let mut pivots = PivotHint::default();
-    let (sol, links) = kin::forward_with_links(robot, q, guess, options, &mut pivots)?;
-    forward_at_links(robot, qd, tau, &sol.pose, &links, &mut pivots).map(|(qdd, _)| (qdd, sol))
-}
-
-/// The plate's motion at one evaluation of [`forward_at_links`]: what a caller needs to
-/// predict the pose at nearby cart positions.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct PlateMotion {
-    /// $G = A^{-1}B$: plate twist $[v;\omega]$ per cart velocity.
-    pub(crate) g: Mat6x3,
-    /// $A^{-1}\gamma(\dot q)$: the plate acceleration $[a;\alpha]$ at $\ddot q = 0$, m/s², rad/s².
-    pub(crate) bias: Vec6,
-}
-
-/// [`forward`] at a converged FK pose `pose` whose link vectors `links` are known (those the
-/// FK's final residual evaluation computed), also returning the [`PlateMotion`] there. The
-/// closure matrix is factored with the caller's pivot order `pivots` (see [`PivotHint`]).
-///
-/// # Errors
-/// As [`forward`].
+/// As [`terms`], plus [`DynamicsError::SingularMassMatrix`] and a non-finite `tau`.
 #[inline(always)]
-pub(crate) fn forward_at_links(
-    robot: &Robot,
-    qd: &Vec3,
-    tau: &Vec3,
-    pose: &PlatePose,
-    links: &kin::Links,
-    pivots: &mut PivotHint,
-) -> Result<(Vec3, PlateMotion), DynamicsError> {
+pub fn forward(robot: &Robot, motion: &Motion, tau: &Vec3) -> Result<Vec3, DynamicsError> {
     check_finite(tau, "tau")?;
-    check_finite(qd, "qd")?;
-    let mo = motion_at(robot, qd, pose, &links.0, &links.1, pivots)?;
-    let qdd = terms_of(robot, &mo)?.acceleration(tau)?;
-    Ok((
-        qdd,
-        PlateMotion {
-            g: mo.g,
-            bias: mo.bias,
-        },
-    ))
+    terms(robot, motion)?.acceleration(tau)
 }
 
-/// Kinetic and potential energy at `q`, `qd` and the FK pose `pose`, from the point velocities
-/// and positions directly (independent of [`terms`]).
+/// Kinetic and potential energy at the state and velocities of `motion`, from the point
+/// velocities and positions directly (independent of [`terms`]).
 ///
 /// # Errors
-/// As [`terms`].
-pub fn energy(
-    robot: &Robot,
-    q: &Vec3,
-    qd: &Vec3,
-    pose: &PlatePose,
-) -> Result<Energy, DynamicsError> {
-    let (delta, rho) = checked_links(robot, q, qd, pose)?;
-    let mo = motion_at(robot, qd, pose, &delta, &rho, &mut PivotHint::default())?;
+/// [`DynamicsError::NonFinite`] when the energy overflows.
+pub fn energy(robot: &Robot, motion: &Motion) -> Result<Energy, DynamicsError> {
+    let state = motion.state();
+    let (q, qd) = (state.q(), motion.qd());
     let plate = robot.plate();
     let tracks = robot.tracks();
-    let g = robot.gravity();
-    let v = top(&mo.twist);
-    let w = bottom(&mo.twist);
-    let x = pose.position;
+    let gravity = robot.gravity();
+    let r = rotation(motion);
+    let v = top(motion.twist());
+    let w = bottom(motion.twist());
+    let x = state.pose().position;
     let mut kinetic = 0.0;
     let mut potential = 0.0;
     for (t, tr) in tracks.iter().enumerate() {
         kinetic += 0.5 * tr.cart_mass * (tr.c * qd[t]).norm_squared();
-        potential -= tr.cart_mass * g.dot(&tr.point(q[t]));
+        potential -= tr.cart_mass * gravity.dot(&tr.point(q[t]));
     }
     for (k, l) in robot.links().iter().enumerate() {
         let t = l.chain;
-        let rho = &mo.rho[k];
+        let rho = &state.links().rho[k];
         let tr = &tracks[t];
         let vel = (tr.c * qd[t] + v + w.cross(rho)) * 0.5;
         let pos = (tr.point(q[t]) + l.cart_joint + x + rho) * 0.5;
         kinetic += 0.5 * l.mass * vel.norm_squared();
-        potential -= l.mass * g.dot(&pos);
+        potential -= l.mass * gravity.dot(&pos);
     }
-    let (rho_g, inertia) = (mo.plate_com(robot), mo.plate_inertia(robot));
+    let rho_g = r * plate.com;
+    let inertia = r * plate.inertia * r.transpose();
     let vg = v + w.cross(&rho_g);
     kinetic += 0.5 * plate.mass * vg.norm_squared() + 0.5 * w.dot(&(inertia * w));
-    potential -= plate.mass * g.dot(&(x + rho_g));
+    potential -= plate.mass * gravity.dot(&(x + rho_g));
     if !(kinetic.is_finite() && potential.is_finite()) {
         return Err(DynamicsError::NonFinite { what: "energy" });
     }

@@ -14,7 +14,7 @@
 //!
 //! ```
 //! use gantry_tau::dynamics::{general, paper};
-//! use gantry_tau::kinematics::general::{self as kin, NewtonOptions};
+//! use gantry_tau::kinematics::{general as kin, Workspace};
 //! use gantry_tau::math::Vec3;
 //! use gantry_tau::robot::{ChainModel, samples};
 //!
@@ -23,11 +23,12 @@
 //! let model = ChainModel::parallel(&robot, None);
 //! let (q, qd, qdd) = (Vec3::new(1.0, 0.7, 0.85), Vec3::new(0.3, -0.2, 0.1), Vec3::new(2.0, 0.0, -1.0));
 //! let tau_paper = paper::inverse_joint(&model, &q, &qd, &qdd).unwrap();
-//! let fk = kin::forward(&robot, &q, None, &NewtonOptions::default()).unwrap();
-//! let tau = general::inverse(&robot, &q, &qd, &qdd, &fk.pose).unwrap();
+//! let state = kin::forward(&robot, &q, &mut Workspace::default()).unwrap();
+//! let motion = state.motion(&robot, &qd).unwrap();
+//! let tau = general::inverse(&robot, &motion, &qdd).unwrap();
 //! assert!((tau_paper - tau).norm() < 1e-9 * tau.norm());
 //! // Forward dynamics inverts it.
-//! let back = general::forward(&robot, &q, &qd, &tau, &fk.pose).unwrap();
+//! let back = general::forward(&robot, &motion, &tau).unwrap();
 //! assert!((back - qdd).norm() < 1e-9);
 //! ```
 

@@ -1,7 +1,7 @@
 //! Singularity measures: how far a configuration is from a serial or parallel singularity.
 
 use super::chain::link_vectors;
-use super::general::{PlatePose, closure_matrix};
+use super::state::GeneralState;
 use crate::math::{Mat3, Vec3};
 use crate::robot::{ChainModel, Robot};
 
@@ -81,13 +81,11 @@ pub fn chain_certainly_within(
 #[must_use]
 pub fn general_certainly_within(
     robot: &Robot,
-    q: &Vec3,
-    pose: &PlatePose,
+    state: &GeneralState,
     max_condition: f64,
     margin_deg: f64,
 ) -> bool {
-    let (delta, _) = super::general::link_vectors(robot, q, pose);
-    let (u, c) = general_directions(robot, &delta);
+    let (u, c) = general_directions(robot, &state.links().delta);
     certainly_within(&u, &c, max_condition, margin_deg)
 }
 
@@ -108,10 +106,10 @@ pub fn chain_conditioning(model: &ChainModel, x: &Vec3, q: &Vec3) -> Conditionin
 /// angles to the tracks, plus the 2-norm condition number of the 6×6 closure matrix (rows
 /// normalised).
 #[must_use]
-pub fn general_conditioning(robot: &Robot, q: &Vec3, pose: &PlatePose) -> (Conditioning, f64) {
-    let (delta, rho) = super::general::link_vectors(robot, q, pose);
-    let (u, c) = general_directions(robot, &delta);
-    let mut full = closure_matrix(&delta, &rho);
+pub fn general_conditioning(robot: &Robot, state: &GeneralState) -> (Conditioning, f64) {
+    let links = state.links();
+    let (u, c) = general_directions(robot, &links.delta);
+    let mut full = links.closure_matrix();
     for k in 0..6 {
         let n = full.row(k).norm();
         full.row_mut(k).unscale_mut(n);

@@ -6,12 +6,13 @@
 //! updates $x \leftarrow x + \delta x$, $R \leftarrow \exp(S(\delta\theta)) R$; the closure
 //! Jacobian has rows $2[\Delta_k^T, (\rho_k\times\Delta_k)^T]$, $\rho_k = R b_k$.
 
-use super::general_diff::closure_rows;
-use super::lu6::{Lu6, PivotHint};
+use super::closure::{Closure, LinkVectors};
+use super::lu6::Lu6;
+use super::state::{GeneralState, Workspace, max_abs};
 use super::{chain, check_finite, check_result, check_stroke};
 use crate::error::KinematicsError;
-use crate::math::{Mat6, Rot3, Vec3, Vec6, exp_so3};
-use crate::robot::{ChainModel, FkSolution, IkBranch, Robot};
+use crate::math::{Rot3, Vec3, Vec6};
+use crate::robot::{ChainModel, FkSolution, IkBranch, Robot}; 
 
 /// The plate pose: `world_from_plate`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -113,118 +114,39 @@ impl Default for NewtonOptions {
     }
 }
 
-/// A converged solution of the general model with its convergence report.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct GeneralSolution {
-    /// Cart positions, m.
-    pub q: Vec3,
-    /// Plate pose.
-    pub pose: PlatePose,
-    /// Newton iterations used.
-    pub iterations: usize,
-    /// Final $\max_k \big||\Delta_k|^2 - L_k^2\big|$, m².
-    pub residual: f64,
-}
-
-/// The link vectors $\Delta_k = x + R b_k - (o_t + c_t q_t + e_k)$ and the lever arms
-/// $\rho_k = R b_k$, world frame, m.
-#[must_use]
-#[inline]
-pub fn link_vectors(robot: &Robot, q: &Vec3, pose: &PlatePose) -> ([Vec3; 6], [Vec3; 6]) {
-    let tracks = robot.tracks();
-    let links = robot.links();
-    let rho: [Vec3; 6] = std::array::from_fn(|k| pose.rotation * links[k].plate_joint);
-    let delta = std::array::from_fn(|k| {
-        let l = &links[k];
-        pose.position + rho[k] - tracks[l.chain].point(q[l.chain]) - l.cart_joint
-    });
-    (delta, rho)
-}
-
-#[inline]
-fn residuals(robot: &Robot, delta: &[Vec3; 6]) -> Vec6 {
-    let links = robot.links();
-    Vec6::from_fn(|k, _| delta[k].norm_squared() - links[k].length * links[k].length)
-}
-
-/// The closure matrix $A$ with rows $[\Delta_k^T, (\rho_k\times\Delta_k)^T]$.
-#[must_use]
-pub fn closure_matrix(delta: &[Vec3; 6], rho: &[Vec3; 6]) -> Mat6 {
-    let mut a = Mat6::zeros();
-    for k in 0..6 {
-        let m = rho[k].cross(&delta[k]);
-        for j in 0..3 {
-            a[(k, j)] = delta[k][j];
-            a[(k, j + 3)] = m[j];
-        }
-    }
-    a
-}
-
-/// $\max_k |v_k|$, NaN if any component is NaN (`f64::max` would drop it and report a
-/// diverged iteration as converged).
-#[inline]
-fn max_abs(v: &Vec6) -> f64 {
-    v.iter().fold(0.0_f64, |m, x| {
-        if x.is_nan() || x.abs() > m {
-            x.abs()
-        } else {
-            m
-        }
-    })
-}
-
-/// Forward kinematics of the general model: the plate pose for cart positions `q` (m).
+/// Forward kinematics of the general model: the state at cart positions `q` (m).
 ///
-/// Starts from `guess` (warm start, e.g. the previous control step) or, without one, from the
-/// closed-form FK of the robot's non-parallel chain model with $R = I$ (cold start), then
-/// iterates Newton's method on the six closures. A warm start that does not converge, or
-/// converges on the other assembly (sign of $\det[\Delta_{r_1};\Delta_{r_2};\Delta_{r_3}]$ of
-/// the representative links) than the robot's, or with the plate turned by more than
-/// [`MAX_WARM_START_TILT`], falls back to the cold start; `iterations` counts both.
+/// Starts from the workspace's warm start (e.g. the previous control step) or, without one,
+/// from the closed-form FK of the robot's non-parallel chain model with $R = I$ (cold start),
+/// then iterates Newton's method on the six closures ([`super::closure`]). A warm start that
+/// does not converge, or converges on the other assembly (sign of
+/// $\det[\Delta_{r_1};\Delta_{r_2};\Delta_{r_3}]$ of the representative links) than the
+/// robot's, or with the plate turned by more than [`MAX_WARM_START_TILT`], falls back to the
+/// cold start; `iterations` counts both. The solution becomes the workspace's next warm start.
 ///
 /// # Errors
-/// [`KinematicsError::NonFinite`], [`KinematicsError::OutOfStroke`], the cold start's errors,
-/// [`KinematicsError::ParallelSingularity`] (singular closure Jacobian),
-/// [`KinematicsError::NotConverged`] with the final residual.
+/// [`KinematicsError::NonFinite`] (`q` or the warm start), [`KinematicsError::OutOfStroke`],
+/// the cold start's errors, [`KinematicsError::ParallelSingularity`] (singular closure
+/// Jacobian), [`KinematicsError::NotConverged`] with the final residual.
+#[inline(always)]
 pub fn forward(
     robot: &Robot,
     q: &Vec3,
-    guess: Option<&PlatePose>,
-    options: &NewtonOptions,
-) -> Result<GeneralSolution, KinematicsError> {
-    forward_with_links(robot, q, guess, options, &mut PivotHint::default()).map(|(sol, _)| sol)
-}
-
-/// The link vectors $\Delta_k$ and lever arms $\rho_k$ at a converged pose (world frame, m),
-/// as [`link_vectors`] returns them.
-pub(crate) type Links = ([Vec3; 6], [Vec3; 6]);
-
-/// [`forward`], also returning the link vectors at the solution (those of the final residual
-/// evaluation, so that callers need not recompute them); the Newton steps factor the closure
-/// matrix with the pivot order `pivots` of the caller's previous factorisation (see
-/// [`Lu6::with_hint`]).
-///
-/// # Errors
-/// As [`forward`].
-#[inline(always)]
-pub(crate) fn forward_with_links(
-    robot: &Robot,
-    q: &Vec3,
-    guess: Option<&PlatePose>,
-    options: &NewtonOptions,
-    pivots: &mut PivotHint,
-) -> Result<(GeneralSolution, Links), KinematicsError> {
+    ws: &mut Workspace,
+) -> Result<GeneralState, KinematicsError> {
     check_finite(q, "q")?;
     check_stroke(q, std::array::from_fn(|i| robot.tracks()[i].stroke))?;
     let mut spent = 0;
-    if let Some(p) = guess {
-        check_finite(&p.position, "guess.position")?;
-        check_result(p.rotation.matrix(), "guess.rotation")?;
-        match forward_newton(robot, q, *p, options, pivots) {
-            Ok((sol, links)) if on_fk_branch(robot, &sol, &links.0) => return Ok((sol, links)),
+    if let Some((_, p)) = ws.start().copied() {
+        check_finite(&p.position, "start.position")?;
+        check_result(p.rotation.matrix(), "start.rotation")?;
+        match newton(robot, PoseUnknowns { q: *q, pose: p }, ws) {
+            Ok(s) if on_fk_branch(robot, &s) => {
+                ws.start_from(&s);
+                return Ok(s);
+            }
             // Another assembly or no convergence from this guess: fall back to the cold start.
-            Ok((sol, _)) => spent = sol.iterations,
+            Ok(s) => spent = s.iterations(),
             Err(KinematicsError::NotConverged { iterations, .. }) => spent = iterations,
             Err(KinematicsError::ParallelSingularity { .. }) => {}
             Err(e) => return Err(e),
@@ -235,9 +157,9 @@ pub(crate) fn forward_with_links(
         position: tcp - robot.plate().tcp,
         rotation: Rot3::identity(),
     };
-    let (mut sol, links) = forward_newton(robot, q, start, options, pivots)?;
-    sol.iterations += spent;
-    Ok((sol, links))
+    let s = newton(robot, PoseUnknowns { q: *q, pose: start }, ws)?.after(spent);
+    ws.start_from(&s);
+    Ok(s)
 }
 
 /// Largest plate rotation (rad) from the plate frame's nominal orientation that a warm-started
@@ -257,55 +179,132 @@ fn within_tilt(r: &Rot3) -> bool {
     0.5 * (r.matrix().trace() - 1.0) > COS_MAX_WARM_START_TILT
 }
 
-/// Whether a forward solution is on the robot's configured FK branch: the sign of
-/// $\det[\Delta_{r_1};\Delta_{r_2};\Delta_{r_3}]$ of the representative links, and a plate
-/// tilt below [`MAX_WARM_START_TILT`].
-fn on_fk_branch(robot: &Robot, sol: &GeneralSolution, delta: &[Vec3; 6]) -> bool {
-    if !within_tilt(&sol.pose.rotation) {
-        return false;
-    }
+/// The FK solution a state is on: the sign of $\det[\Delta_{r_1};\Delta_{r_2};\Delta_{r_3}]$
+/// of the representative links.
+#[must_use]
+pub fn fk_solution_of(robot: &Robot, state: &GeneralState) -> FkSolution {
+    let delta = &state.links().delta;
     let d: [Vec3; 3] = std::array::from_fn(|i| delta[robot.representative_link(i)]);
-    let det = d[0].dot(&d[1].cross(&d[2]));
-    FkSolution::from_sign(det) == robot.assembly().fk_solution
+    FkSolution::from_sign(d[0].dot(&d[1].cross(&d[2])))
 }
 
-/// Whether an inverse solution is on the robot's configured IK branches: the sign of
-/// $c_i\cdot\Delta_{r_i}$ per chain, and a plate tilt below [`MAX_WARM_START_TILT`].
-fn on_ik_branch(robot: &Robot, sol: &GeneralSolution) -> bool {
-    if !within_tilt(&sol.pose.rotation) {
-        return false;
-    }
-    let (delta, _) = link_vectors(robot, &sol.q, &sol.pose);
-    let branch = robot.assembly().ik_branch;
-    (0..3).all(|i| {
-        let d = delta[robot.representative_link(i)];
-        IkBranch::from_sign(robot.tracks()[i].c.dot(&d)) == branch[i]
+/// The IK branch per chain a state is on: the sign of $c_i\cdot\Delta_{r_i}$ of the
+/// representative links.
+#[must_use]
+pub fn ik_branch_of(robot: &Robot, state: &GeneralState) -> [IkBranch; 3] {
+    let delta = &state.links().delta;
+    std::array::from_fn(|i| {
+        IkBranch::from_sign(robot.tracks()[i].c.dot(&delta[robot.representative_link(i)]))
     })
 }
 
-/// Newton's method on the six closures for fixed `q`, from `pose`; returns the solution with
-/// its link vectors.
+/// Whether a forward solution is on the robot's configured FK solution with a plate tilt below
+/// [`MAX_WARM_START_TILT`].
+fn on_fk_branch(robot: &Robot, s: &GeneralState) -> bool {
+    within_tilt(&s.pose().rotation) && fk_solution_of(robot, s) == robot.assembly().fk_solution
+}
+
+/// Whether an inverse solution is on the robot's configured IK branches with a plate tilt
+/// below [`MAX_WARM_START_TILT`].
+fn on_ik_branch(robot: &Robot, s: &GeneralState) -> bool {
+    within_tilt(&s.pose().rotation) && ik_branch_of(robot, s) == robot.assembly().ik_branch
+}
+
+/// The unknowns of one of the two Newton problems on the six closures.
+trait Unknowns {
+    /// Whether the Newton step solves with the closure matrix $A$ itself (forward kinematics)
+    /// rather than with [`Unknowns::step_rows`].
+    const STEPS_WITH_CLOSURE: bool;
+    /// The configuration at the current iterate.
+    fn configuration(&self) -> (Vec3, PlatePose);
+    /// The rows of the closure Jacobian with respect to these unknowns (unless
+    /// [`Unknowns::STEPS_WITH_CLOSURE`]).
+    fn step_rows(&self, robot: &Robot, links: &LinkVectors) -> [[f64; 6]; 6];
+    /// Applies a Newton step.
+    fn update(&mut self, step: &Vec6);
+}
+
+/// Forward kinematics: unknowns $x$ and $R$ for fixed $q$; the Jacobian of $\tfrac12$ the
+/// closures is $A$. Update $x \leftarrow x + \delta x$, $R \leftarrow \exp(S(\delta\theta))R$.
+struct PoseUnknowns {
+    q: Vec3,
+    pose: PlatePose,
+}
+
+impl Unknowns for PoseUnknowns {
+    const STEPS_WITH_CLOSURE: bool = true;
+    #[inline(always)]
+    fn configuration(&self) -> (Vec3, PlatePose) {
+        (self.q, self.pose)
+    }
+    fn step_rows(&self, _: &Robot, links: &LinkVectors) -> [[f64; 6]; 6] {
+        links.rows()
+    }
+    #[inline(always)]
+    fn update(&mut self, step: &Vec6) {
+        self.pose.position += step.fixed_rows::<3>(0);
+        self.pose.rotation = exp_rotation(&step.fixed_rows::<3>(3).into_owned()) * self.pose.rotation;
+    }
+}
+
+/// Inverse kinematics: unknowns $q$ and $R$ for a fixed TCP $p$ (the plate position follows,
+/// $x = p - R t$); the Jacobian of $\tfrac12$ the closures has rows
+/// $[-\Delta_k\cdot c_t\,e_t^T,\ (\rho'_k\times\Delta_k)^T]$ with $\rho'_k = R(b_k - t)$.
+struct TcpUnknowns {
+    tcp: Vec3,
+    tool: Vec3,
+    q: Vec3,
+    rotation: Rot3,
+}
+
+impl Unknowns for TcpUnknowns {
+    const STEPS_WITH_CLOSURE: bool = false;
+    fn configuration(&self) -> (Vec3, PlatePose) {
+        let pose = PlatePose {
+            position: self.tcp - self.rotation * self.tool,
+            rotation: self.rotation,
+        };
+        (self.q, pose)
+    }
+    fn step_rows(&self, robot: &Robot, links: &LinkVectors) -> [[f64; 6]; 6] {
+        let tracks = robot.tracks();
+        let arm = self.rotation * self.tool;
+        std::array::from_fn(|k| {
+            let ch = robot.links()[k].chain;
+            let d = &links.delta[k];
+            let m = (links.rho[k] - arm).cross(d);
+            let mut row = [0.0, 0.0, 0.0, m.x, m.y, m.z];
+            row[ch] = -d.dot(&tracks[ch].c);
+            row
+        })
+    }
+    fn update(&mut self, step: &Vec6) {
+        self.q += step.fixed_rows::<3>(0);
+        self.rotation = exp_rotation(&step.fixed_rows::<3>(3).into_owned()) * self.rotation;
+    }
+}
+
+/// Newton's method on the six closures $\tfrac12(|\Delta_k|^2 - L_k^2) = 0$ from the unknowns'
+/// start: the one solver of the general model. Every iterate's closure matrix is factored
+/// once: for the step (forward kinematics) or, at the converged iterate, for the state.
 #[inline(always)]
-fn forward_newton(
+fn newton<U: Unknowns>(
     robot: &Robot,
-    q: &Vec3,
-    mut pose: PlatePose,
-    options: &NewtonOptions,
-    pivots: &mut PivotHint,
-) -> Result<(GeneralSolution, Links), KinematicsError> {
+    mut unknowns: U,
+    ws: &mut Workspace,
+) -> Result<GeneralState, KinematicsError> {
+    let options = ws.options;
     let mut iterations = 0;
     loop {
-        let (delta, rho) = link_vectors(robot, q, &pose);
-        let r = residuals(robot, &delta);
+        let (q, pose) = unknowns.configuration();
+        let links = LinkVectors::new(robot, &q, &pose);
+        let r = links.residuals(robot);
         let res = max_abs(&r);
         if res <= options.tolerance {
-            let sol = GeneralSolution {
-                q: *q,
-                pose,
-                iterations,
-                residual: res,
-            };
-            return Ok((sol, (delta, rho)));
+            let closure = Closure::factor(&links, &mut ws.closure_pivots);
+            return Ok(GeneralState::converged(
+                q, pose, links, closure, iterations, res,
+            ));
         }
         if iterations >= options.max_iterations || !res.is_finite() {
             return Err(KinematicsError::NotConverged {
@@ -314,116 +313,100 @@ fn forward_newton(
                 residual: if res.is_nan() { f64::INFINITY } else { res },
             });
         }
-        let step = Lu6::with_hint(closure_rows(&delta, &rho), pivots)
+        let lu = if U::STEPS_WITH_CLOSURE {
+            Lu6::with_hint(links.rows(), &mut ws.closure_pivots)
+        } else {
+            Lu6::with_hint(unknowns.step_rows(robot, &links), &mut ws.step_pivots)
+        };
+        let step = lu
             .solve(&(-0.5 * r))
             .ok_or(KinematicsError::ParallelSingularity { rcond: 0.0 })?;
-        pose.position += step.fixed_rows::<3>(0);
-        pose.rotation = exp_rotation(&step.fixed_rows::<3>(3).into_owned()) * pose.rotation;
+        unknowns.update(&step);
         iterations += 1;
     }
 }
 
-/// Inverse kinematics of the general model: cart positions and plate pose that put the TCP at
-/// `tcp` (m, world frame).
+/// Inverse kinematics of the general model on the robot's configured IK branches: the state
+/// whose TCP is at `tcp` (m, world frame).
 ///
-/// Unknowns $q$ and $R$ (the plate position follows, $x = p_{TCP} - R t$); Newton on the six
-/// closures, whose Jacobian has rows $2[-\Delta_k\cdot c_t\,e_t^T,\ (\rho'_k\times\Delta_k)^T]$
-/// with $\rho'_k = R(b_k - t)$. Starts from `guess` or from the closed-form IK of the
-/// non-parallel chain model (configured branches) with $R = I$. A warm start that does not
-/// converge, or converges on other IK branches (signs of $c_i\cdot\Delta_{r_i}$ of the
+/// Starts from the workspace's warm start ($q$ and $R$) when it has one; a warm start that does
+/// not converge, or converges on other IK branches (signs of $c_i\cdot\Delta_{r_i}$ of the
 /// representative links) than the robot's assembly mode, or with the plate turned by more than
-/// [`MAX_WARM_START_TILT`], falls back to the cold start.
+/// [`MAX_WARM_START_TILT`], falls back to [`inverse_branch`] of the configured branches. The
+/// solution becomes the workspace's next warm start.
 ///
 /// # Errors
-/// As [`forward`], plus [`KinematicsError::Unreachable`] from the cold start and
-/// [`KinematicsError::OutOfStroke`] for the solution.
+/// As [`inverse_branch`].
 pub fn inverse(
     robot: &Robot,
     tcp: &Vec3,
-    guess: Option<&GeneralSolution>,
-    options: &NewtonOptions,
-) -> Result<GeneralSolution, KinematicsError> {
+    ws: &mut Workspace,
+) -> Result<GeneralState, KinematicsError> {
     check_finite(tcp, "tcp")?;
     let mut spent = 0;
-    if let Some(g) = guess {
-        check_finite(&g.q, "guess.q")?;
-        check_result(g.pose.rotation.matrix(), "guess.rotation")?;
-        match inverse_newton(robot, tcp, g.q, g.pose.rotation, options) {
-            Ok(sol) if on_ik_branch(robot, &sol) => return checked_stroke(robot, sol),
-            Ok(sol) => spent = sol.iterations,
+    if let Some((q, p)) = ws.start().copied() {
+        check_finite(&q, "start.q")?;
+        check_result(p.rotation.matrix(), "start.rotation")?;
+        let start = TcpUnknowns {
+            tcp: *tcp,
+            tool: robot.plate().tcp,
+            q,
+            rotation: p.rotation,
+        };
+        match newton(robot, start, ws) {
+            Ok(s) if on_ik_branch(robot, &s) => {
+                check_stroke(s.q(), std::array::from_fn(|i| robot.tracks()[i].stroke))?;
+                ws.start_from(&s);
+                return Ok(s);
+            }
+            Ok(s) => spent = s.iterations(),
             Err(KinematicsError::NotConverged { iterations, .. }) => spent = iterations,
             Err(KinematicsError::ParallelSingularity { .. }) => {}
             Err(e) => return Err(e),
         }
     }
+    inverse_branch(robot, tcp, robot.assembly().ik_branch, ws).map(|s| s.after(spent))
+}
+
+/// Inverse kinematics of the general model on the IK branches `branch` (one of the 8
+/// assembly branches, a sign of $c_i\cdot\Delta_{r_i}$ per chain): Newton on the six closures
+/// (unknowns $q$ and $R$, the plate position following from $x = p_{TCP} - R t$), seeded from
+/// the closed-form IK of the non-parallel chain model on the same branches with $R = I$.
+/// The solution becomes the workspace's next warm start.
+///
+/// # Errors
+/// [`KinematicsError::NonFinite`]; [`KinematicsError::Unreachable`] from the seed;
+/// [`KinematicsError::OtherBranch`] when Newton converges on other branches than `branch`;
+/// [`KinematicsError::OutOfStroke`] for the solution; the solver's
+/// [`KinematicsError::ParallelSingularity`] and [`KinematicsError::NotConverged`].
+pub fn inverse_branch(
+    robot: &Robot,
+    tcp: &Vec3,
+    branch: [IkBranch; 3],
+    ws: &mut Workspace,
+) -> Result<GeneralState, KinematicsError> {
+    check_finite(tcp, "tcp")?;
     let model = ChainModel::nonparallel(robot);
-    let branch = robot.assembly().ik_branch;
     let mut q = Vec3::zeros();
     for (i, ch) in model.chains().iter().enumerate() {
         let roots = chain::chain_roots(ch, i, tcp)?;
         q[i] = roots[usize::from(branch[i] == IkBranch::Behind)];
     }
-    let mut sol = inverse_newton(robot, tcp, q, Rot3::identity(), options)?;
-    sol.iterations += spent;
-    checked_stroke(robot, sol)
-}
-
-fn checked_stroke(robot: &Robot, sol: GeneralSolution) -> Result<GeneralSolution, KinematicsError> {
-    check_stroke(&sol.q, std::array::from_fn(|i| robot.tracks()[i].stroke))?;
-    Ok(sol)
-}
-
-/// Newton's method on the six closures for fixed TCP, unknowns $q$ and $R$.
-fn inverse_newton(
-    robot: &Robot,
-    tcp: &Vec3,
-    mut q: Vec3,
-    mut rotation: Rot3,
-    options: &NewtonOptions,
-) -> Result<GeneralSolution, KinematicsError> {
-    let t = robot.plate().tcp;
-    let tracks = robot.tracks();
-    let links = robot.links();
-    let mut iterations = 0;
-    loop {
-        let pose = PlatePose {
-            position: tcp - rotation * t,
-            rotation,
-        };
-        let (delta, rho) = link_vectors(robot, &q, &pose);
-        let r = residuals(robot, &delta);
-        let res = max_abs(&r);
-        if res <= options.tolerance {
-            return Ok(GeneralSolution {
-                q,
-                pose,
-                iterations,
-                residual: res,
-            });
-        }
-        if iterations >= options.max_iterations || !res.is_finite() {
-            return Err(KinematicsError::NotConverged {
-                iterations,
-                // A diverged iteration (NaN) is reported as an infinite residual.
-                residual: if res.is_nan() { f64::INFINITY } else { res },
-            });
-        }
-        let mut jac = Mat6::zeros();
-        let arm = rotation * t;
-        for k in 0..6 {
-            let ch = links[k].chain;
-            jac[(k, ch)] = -delta[k].dot(&tracks[ch].c);
-            let m = (rho[k] - arm).cross(&delta[k]);
-            for j in 0..3 {
-                jac[(k, 3 + j)] = m[j];
-            }
-        }
-        let step = jac
-            .lu()
-            .solve(&(-0.5 * r))
-            .ok_or(KinematicsError::ParallelSingularity { rcond: 0.0 })?;
-        q += step.fixed_rows::<3>(0);
-        rotation = exp_so3(&step.fixed_rows::<3>(3).into_owned()) * rotation;
-        iterations += 1;
+    let start = TcpUnknowns {
+        tcp: *tcp,
+        tool: robot.plate().tcp,
+        q,
+        rotation: Rot3::identity(),
+    };
+    let s = newton(robot, start, ws)?;
+    let found = ik_branch_of(robot, &s);
+    if found != branch {
+        return Err(KinematicsError::OtherBranch {
+            requested: branch,
+            found,
+        });
     }
+    check_stroke(s.q(), std::array::from_fn(|i| robot.tracks()[i].stroke))?;
+    ws.start_from(&s);
+    Ok(s)
 }

@@ -4,23 +4,31 @@
 //!   tracks, eqs. (1)–(2); non-parallel tracks, eq. (3)), all branches;
 //! - [`chain_diff`]: their Jacobians $J^{-1}$ (eq. (12)), $J$ (eq. (14)) and acceleration map
 //!   (eq. (13));
-//! - [`general`]: the general model (Sec. II-D): forward and inverse kinematics by Newton's
-//!   method on the six closure equations;
+//! - [`closure`]: the general model's six closure equations (Sec. II-D): link vectors, the
+//!   closure matrix $A$, the track matrix $B$, the factorisation of $A$ and its conditioning;
+//! - [`state`]: [`GeneralState`] (a consistent configuration), [`Motion`] (with velocities) and
+//!   the caller's [`Workspace`] (warm start, pivot orders);
+//! - [`general`]: forward and inverse kinematics of the general model by Newton's method on
+//!   the closures, on the configured or any IK branch;
 //! - [`general_diff`]: velocity and acceleration maps of the general model;
 //! - [`conditioning`]: singularity measures.
 //!
-//! [`Kinematics`] puts the three behind one interface for callers that pick a model at run time.
+//! [`crate::model::Model`] puts the three behind one selector for callers that pick a model at
+//! run time.
 
 pub mod chain;
 pub mod chain_diff;
+pub mod closure;
 pub mod conditioning;
 pub mod general;
 pub mod general_diff;
 pub(crate) mod lu6;
+pub mod state;
+
+pub use state::{GeneralState, Motion, Workspace};
 
 use crate::error::KinematicsError;
-use crate::math::{Mat3, Rot3, Vec3};
-use crate::robot::{ChainModel, Robot};
+use crate::math::{Rot3, Vec3};
 
 /// A TCP position with the plate orientation that goes with it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -29,58 +37,6 @@ pub struct TcpPose {
     pub tcp: Vec3,
     /// Plate orientation, `world_from_plate` (identity for the per-chain models).
     pub rotation: Rot3,
-}
-
-/// One interface over the per-chain models and the general model.
-pub trait Kinematics {
-    /// Inverse kinematics of the configured branch: cart positions $q$ (m) for a TCP position.
-    ///
-    /// # Errors
-    /// Unreachable poses, out-of-stroke carts, non-finite input, solver failure.
-    fn inverse(&self, tcp: &Vec3) -> Result<Vec3, KinematicsError>;
-    /// Forward kinematics of the configured solution: TCP pose for cart positions $q$ (m).
-    ///
-    /// # Errors
-    /// No assembly, out-of-stroke carts, non-finite input, solver failure.
-    fn forward(&self, q: &Vec3) -> Result<TcpPose, KinematicsError>;
-    /// $J = \partial x_{TCP} / \partial q$ at cart positions `q` (eq. (14) for the chain models).
-    ///
-    /// # Errors
-    /// Serial or parallel singularity, plus the errors of [`Kinematics::forward`].
-    fn jacobian(&self, q: &Vec3) -> Result<Mat3, KinematicsError>;
-}
-
-impl Kinematics for ChainModel {
-    fn inverse(&self, tcp: &Vec3) -> Result<Vec3, KinematicsError> {
-        chain::inverse(self, tcp)
-    }
-    fn forward(&self, q: &Vec3) -> Result<TcpPose, KinematicsError> {
-        Ok(TcpPose {
-            tcp: chain::forward(self, q)?,
-            rotation: Rot3::identity(),
-        })
-    }
-    fn jacobian(&self, q: &Vec3) -> Result<Mat3, KinematicsError> {
-        let x = chain::forward(self, q)?;
-        chain_diff::jacobian(self, &x, q)
-    }
-}
-
-impl Kinematics for Robot {
-    fn inverse(&self, tcp: &Vec3) -> Result<Vec3, KinematicsError> {
-        Ok(general::inverse(self, tcp, None, &general::NewtonOptions::default())?.q)
-    }
-    fn forward(&self, q: &Vec3) -> Result<TcpPose, KinematicsError> {
-        let s = general::forward(self, q, None, &general::NewtonOptions::default())?;
-        Ok(TcpPose {
-            tcp: s.pose.tcp(self),
-            rotation: s.pose.rotation,
-        })
-    }
-    fn jacobian(&self, q: &Vec3) -> Result<Mat3, KinematicsError> {
-        let s = general::forward(self, q, None, &general::NewtonOptions::default())?;
-        general_diff::tcp_jacobian(self, q, &s.pose)
-    }
 }
 
 /// Checks that every component of `v` is finite.

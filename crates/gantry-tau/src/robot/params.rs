@@ -134,6 +134,14 @@ impl IkBranch {
     pub fn from_sign(x: f64) -> Self {
         if x >= 0.0 { Self::Ahead } else { Self::Behind }
     }
+    /// The name used in robot files and output: `ahead` or `behind`.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Ahead => "ahead",
+            Self::Behind => "behind",
+        }
+    }
 }
 
 /// One of the two forward-kinematics solutions, by the sign of $\det[\Delta_1;\Delta_2;\Delta_3]$.

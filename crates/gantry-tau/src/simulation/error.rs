@@ -84,10 +84,10 @@ pub enum DivergenceReason {
         limit: f64,
     },
     /// The plant could not be evaluated (e.g. its forward kinematics failed).
-    #[error("the plant failed: {message}")]
+    #[error("the plant failed: {reason}")]
     Plant {
-        /// The plant's error message.
-        message: String,
+        /// The plant's error.
+        reason: Box<SimulationError>,
     },
 }
 
@@ -114,14 +114,14 @@ pub enum SimulationError {
         reason: SampleFault,
     },
     /// The feedforward could not be evaluated on the reference.
-    #[error("feedforward at sample {index} (t = {time:.4} s): {message}")]
+    #[error("feedforward at sample {index} (t = {time:.4} s): {reason}")]
     Feedforward {
         /// 0-based sample index.
         index: usize,
         /// Time, s.
         time: f64,
-        /// The model's error message.
-        message: String,
+        /// The model's error.
+        reason: Box<SimulationError>,
     },
     /// The simulation diverged (or the plant failed) at `time`.
     #[error("simulation diverged at t = {time:.4} s: {reason}")]

@@ -92,10 +92,12 @@ impl SimulationConfig {
 /// checks the reference, builds the feedforward, the PID and the general-model plant, and runs
 /// the loop ([`run()`]).
 ///
+/// A diverged run is a result with [`super::run::Termination::Diverged`] and the log up to the
+/// divergence.
+///
 /// # Errors
 /// [`SimulationError::InvalidConfig`]; [`SimulationError::Trajectory`] naming the first
-/// untrackable sample; [`SimulationError::Feedforward`]; [`SimulationError::Diverged`] with the
-/// time.
+/// untrackable sample; [`SimulationError::Feedforward`].
 pub fn simulate(config: &SimulationConfig) -> Result<SimulationResult, SimulationError> {
     config.trajectory.validate()?;
     let samples = trajectory::sample(&config.trajectory, config.control_rate)?;

@@ -6,7 +6,7 @@ use super::reference::JointReference;
 use super::trajectory::TrajectorySample;
 use crate::dynamics;
 use crate::dynamics::paper::GravityTerm;
-use crate::kinematics::general::{self, NewtonOptions, PlatePose};
+use crate::kinematics::{Workspace, general};
 use crate::math::Vec3;
 use crate::robot::{Chain, ChainModel, Robot, TrackLayout};
 
@@ -167,12 +167,10 @@ impl Feedforward for NonparallelFeedforward {
 /// The general model's exact inverse dynamics $\tau = M\ddot q + h - Q_g$ evaluated on the cart
 /// reference, with the plate pose from its forward kinematics at $q_{ref}$ (warm-started from
 /// the previous call, or from the reference's pose).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct GeneralFeedforward {
-    /// The robot the controller believes in.
-    pub robot: Robot,
-    /// The last plate pose (warm start).
-    pub last_pose: Option<PlatePose>,
+    robot: Robot,
+    workspace: Workspace,
 }
 
 impl GeneralFeedforward {
@@ -181,8 +179,14 @@ impl GeneralFeedforward {
     pub fn new(robot: Robot) -> Self {
         Self {
             robot,
-            last_pose: None,
+            workspace: Workspace::default(),
         }
+    }
+
+    /// The robot the controller believes in.
+    #[must_use]
+    pub fn robot(&self) -> &Robot {
+        &self.robot
     }
 }
 
@@ -192,20 +196,17 @@ impl Feedforward for GeneralFeedforward {
         reference: &JointReference,
         _tcp: &TrajectorySample,
     ) -> Result<Vec3, SimulationError> {
-        let guess = self.last_pose.or(reference.pose);
-        let sol = general::forward(
-            &self.robot,
-            &reference.q,
-            guess.as_ref(),
-            &NewtonOptions::default(),
-        )?;
-        self.last_pose = Some(sol.pose);
+        if self.workspace.start().is_none() {
+            if let Some(pose) = &reference.pose {
+                self.workspace.start_at(&reference.q, pose);
+            }
+        }
+        let state = general::forward(&self.robot, &reference.q, &mut self.workspace)?;
+        let motion = state.motion(&self.robot, &reference.qd)?;
         Ok(dynamics::general::inverse(
             &self.robot,
-            &reference.q,
-            &reference.qd,
+            &motion,
             &reference.qdd,
-            &sol.pose,
         )?)
     }
 }

@@ -27,10 +27,13 @@ pub struct LogSample {
     pub tcp: Vec3,
     /// TCP error $|x_{ref} - x|$, m.
     pub tcp_error: f64,
+    /// Plate orientation of the plant as a rotation vector (axis times angle, rad, world
+    /// frame; zero for plants whose plate does not turn).
+    pub plate_rotation: Vec3,
 }
 
 /// Names of the columns of [`LogSample::values`], for a CSV header.
-pub const COLUMNS: [&str; 26] = [
+pub const COLUMNS: [&str; 29] = [
     "t",
     "q_ref_1",
     "q_ref_2",
@@ -57,13 +60,16 @@ pub const COLUMNS: [&str; 26] = [
     "tcp_y",
     "tcp_z",
     "tcp_error",
+    "plate_rx",
+    "plate_ry",
+    "plate_rz",
 ];
 
 impl LogSample {
     /// The row as numbers in the order of [`COLUMNS`] (SI units).
     #[must_use]
-    pub fn values(&self) -> [f64; 26] {
-        let mut v = [0.0; 26];
+    pub fn values(&self) -> [f64; 29] {
+        let mut v = [0.0; 29];
         v[0] = self.t;
         for (j, x) in [
             self.q_ref,
@@ -83,7 +89,17 @@ impl LogSample {
             }
         }
         v[25] = self.tcp_error;
+        for i in 0..3 {
+            v[26 + i] = self.plate_rotation[i];
+        }
         v
+    }
+
+    /// The plate's tilt: the angle of its rotation from the plate frame's nominal orientation,
+    /// rad.
+    #[must_use]
+    pub fn plate_tilt(&self) -> f64 {
+        self.plate_rotation.norm()
     }
 }
 
@@ -123,6 +139,15 @@ pub struct SimulationLog {
 }
 
 impl SimulationLog {
+    /// The largest plate tilt over the run, rad (see [`LogSample::plate_tilt`]).
+    #[must_use]
+    pub fn max_plate_tilt(&self) -> f64 {
+        self.samples
+            .iter()
+            .map(LogSample::plate_tilt)
+            .fold(0.0, f64::max)
+    }
+
     /// Summary statistics over the samples with $t \ge$ `settling_time` (all zero if none).
     #[must_use]
     pub fn summary(&self, settling_time: f64) -> Summary {

@@ -43,7 +43,7 @@ pub use feedforward::{
 pub use log::{LogSample, SimulationLog, Summary};
 pub use plant::{CartPlant, CartState, ChainPlant, GeneralPlant, Plant};
 pub use reference::{CheckOptions, JointReference, ReferenceModel};
-pub use run::{DivergenceLimits, RunOptions, SimulationResult, run};
+pub use run::{DivergenceLimits, RunOptions, SimulationResult, Termination, run};
 pub use trajectory::{
     Helix, PointToPoint, StraightLine, Trajectory, TrajectorySample, TrajectorySpec,
 };

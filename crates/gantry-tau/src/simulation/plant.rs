@@ -2,12 +2,10 @@
 //! zero-order-held force.
 
 use super::error::SimulationError;
-use crate::dynamics::general::PlateMotion;
 use crate::dynamics::{self, Friction};
-use crate::kinematics::chain;
-use crate::kinematics::general::{self, Links, NewtonOptions, PlatePose};
-use crate::kinematics::lu6::PivotHint;
-use crate::math::Vec3;
+use crate::kinematics::general::{self, NewtonOptions, PlatePose};
+use crate::kinematics::{GeneralState, TcpPose, Workspace, chain};
+use crate::math::{Mat6x3, Rot3, Vec3, Vec6};
 use crate::robot::{ChainModel, Robot};
 
 /// The cart state: positions and velocities.
@@ -34,11 +32,12 @@ pub trait Plant {
         tau: &Vec3,
     ) -> Result<Vec3, SimulationError>;
 
-    /// The TCP position (m, world frame) for cart positions `q`, for the log.
+    /// The TCP position (m, world frame) and plate orientation for cart positions `q`, for
+    /// the log.
     ///
     /// # Errors
     /// When the forward kinematics fails.
-    fn tcp(&mut self, q: &Vec3) -> Result<Vec3, SimulationError>;
+    fn pose(&mut self, q: &Vec3) -> Result<TcpPose, SimulationError>;
 
     /// The stroke `[min, max]` of each cart, m (for divergence detection).
     fn strokes(&self) -> [[f64; 2]; 3];
@@ -89,8 +88,11 @@ impl Plant for CartPlant {
         Ok(f.component_div(&self.mass))
     }
 
-    fn tcp(&mut self, q: &Vec3) -> Result<Vec3, SimulationError> {
-        Ok(*q)
+    fn pose(&mut self, q: &Vec3) -> Result<TcpPose, SimulationError> {
+        Ok(TcpPose {
+            tcp: *q,
+            rotation: Rot3::identity(),
+        })
     }
 
     fn strokes(&self) -> [[f64; 2]; 3] {
@@ -153,33 +155,29 @@ pub fn integrate(
 
 /// The general model of a "true" robot as the plant [Dressler2007, Sec. II-D]:
 /// $M(q)\ddot q + h(q,\dot q) + f(\dot q) = \tau + Q_g(q)$ with the plate pose from the forward
-/// kinematics (Newton, converged to [`GeneralPlant::newton`]'s tolerance at every evaluation).
+/// kinematics (Newton, converged to the workspace's tolerance at every evaluation).
 ///
-/// Warm start: at each evaluation (RK4 stage) the plant keeps the cart state, the pose, the
-/// closure map $G = A^{-1}B$ (plate twist per cart velocity) and the bias acceleration
-/// $b = A^{-1}\gamma(\dot q_0)$ (plate acceleration at $\ddot q = 0$). The next evaluation starts
-/// Newton from the Taylor expansion of the pose along the path $q_0 + s\dot q_0$:
-/// $[\delta x; \delta\theta] = G\,\Delta q + \tfrac12 s^2 b$, $x \approx x_0 + \delta x$,
-/// $R \approx \exp([\delta\theta]_\times)R_0$, with $\Delta q = q - q_0$ and
-/// $s = \Delta q\cdot\dot q_0/|\dot q_0|^2$. Between RK4 stages $\Delta q$ is parallel to
-/// $\dot q_0$ up to $O(h^2)$, so the prediction's error is $O(|\Delta q|^3)$ and usually within
-/// the Newton tolerance already; otherwise one iteration reaches it. The prediction only chooses
-/// the starting point: the result is the converged FK. The FK solution of [`Plant::tcp`] is kept
-/// for the next evaluation at the same cart positions (the first RK4 stage of the control
-/// period), and the pivot order of the last factorisation of the closure matrix is reused
-/// while it stays stable (see `kinematics::lu6`).
-#[derive(Clone, Debug, PartialEq)]
+/// A thin owner of a robot, a [`Workspace`] and the last evaluation; nothing in it can go stale
+/// because nothing of it is public to change. Warm start: at each evaluation (RK4 stage) the
+/// plant keeps the cart state, the pose, the closure map $G = A^{-1}B$ (plate twist per cart
+/// velocity) and the bias acceleration $b = A^{-1}\gamma(\dot q_0)$ (plate acceleration at
+/// $\ddot q = 0$). The next evaluation starts Newton from the Taylor expansion of the pose along
+/// the path $q_0 + s\dot q_0$: $[\delta x; \delta\theta] = G\,\Delta q + \tfrac12 s^2 b$,
+/// $x \approx x_0 + \delta x$, $R \approx \exp([\delta\theta]_\times)R_0$, with
+/// $\Delta q = q - q_0$ and $s = \Delta q\cdot\dot q_0/|\dot q_0|^2$. Between RK4 stages
+/// $\Delta q$ is parallel to $\dot q_0$ up to $O(h^2)$, so the prediction's error is
+/// $O(|\Delta q|^3)$ and usually within the Newton tolerance already; otherwise one iteration
+/// reaches it. The prediction only chooses the starting point: the result is the converged FK.
+/// The state of [`Plant::pose`] is kept for the next evaluation at the same cart positions (the
+/// first RK4 stage of the control period), and the workspace reuses the pivot order of the last
+/// factorisation of the closure matrix while it stays stable (see `kinematics::lu6`).
+#[derive(Clone, Debug)]
 pub struct GeneralPlant {
-    /// The simulated robot.
-    pub robot: Robot,
-    /// Cart friction $f(\dot q)$ (default off).
-    pub friction: Friction,
-    /// Stopping rule of the forward kinematics.
-    pub newton: NewtonOptions,
-    last: Option<(Vec3, PlatePose)>,
+    robot: Robot,
+    friction: Friction,
+    workspace: Workspace,
     anchor: Option<Anchor>,
-    at_tcp: Option<(Vec3, PlatePose, Links)>,
-    pivots: PivotHint,
+    at_pose: Option<GeneralState>,
 }
 
 /// The last evaluation of the dynamics, the base of the next pose prediction.
@@ -190,7 +188,10 @@ struct Anchor {
     /// $1/|\dot q_0|^2$, zero (no second-order term) below 1e-12 m/s.
     inv_speed2: f64,
     pose: PlatePose,
-    motion: PlateMotion,
+    /// $G = A^{-1}B$ at the anchor.
+    velocity_map: Mat6x3,
+    /// $A^{-1}\gamma(\dot q_0)$ at the anchor.
+    bias: Vec6,
 }
 
 impl GeneralPlant {
@@ -199,30 +200,47 @@ impl GeneralPlant {
     /// farther away, e.g. when the plant is reused for another run, FK starts cold).
     pub const PREDICTION_RANGE: f64 = 0.01;
 
-    /// The plant of `robot` with `friction`, cold-started.
+    /// The plant of `robot` with `friction`, cold-started, FK to the default
+    /// [`NewtonOptions`].
     #[must_use]
     pub fn new(robot: Robot, friction: Friction) -> Self {
+        Self::with_newton(robot, friction, NewtonOptions::default())
+    }
+
+    /// The plant of `robot` with `friction` and the FK stopping rule `newton`.
+    #[must_use]
+    pub fn with_newton(robot: Robot, friction: Friction, newton: NewtonOptions) -> Self {
         Self {
             robot,
             friction,
-            newton: NewtonOptions::default(),
-            last: None,
+            workspace: Workspace::new(newton),
             anchor: None,
-            at_tcp: None,
-            pivots: PivotHint::default(),
+            at_pose: None,
         }
     }
 
-    /// The plate pose of the last evaluation, if any.
+    /// The simulated robot.
     #[must_use]
-    pub fn last_pose(&self) -> Option<&PlatePose> {
-        self.last.as_ref().map(|(_, p)| p)
+    pub fn robot(&self) -> &Robot {
+        &self.robot
     }
 
-    /// The Newton starting point for cart positions `q`: the prediction from the anchor when
-    /// `q` is within [`GeneralPlant::PREDICTION_RANGE`] of it and the prediction is finite,
-    /// else the last pose if that is as close, else `None` (a cold start).
-    fn guess(&self, q: &Vec3) -> Option<PlatePose> {
+    /// The cart friction $f(\dot q)$.
+    #[must_use]
+    pub fn friction(&self) -> &Friction {
+        &self.friction
+    }
+
+    /// The plate pose of the last forward kinematics, if any.
+    #[must_use]
+    pub fn last_pose(&self) -> Option<&PlatePose> {
+        self.workspace.start().map(|(_, p)| p)
+    }
+
+    /// Sets the workspace's Newton start for cart positions `q`: the prediction from the anchor
+    /// when `q` is within [`GeneralPlant::PREDICTION_RANGE`] of it and the prediction is
+    /// finite, else the last pose if that is as close, else none (a cold start).
+    fn predict_start(&mut self, q: &Vec3) {
         let predicted = self
             .anchor
             .as_ref()
@@ -230,7 +248,7 @@ impl GeneralPlant {
             .and_then(|a| {
                 let dq = q - a.q;
                 let s = dq.dot(&a.qd) * a.inv_speed2;
-                let step = a.motion.g * dq + a.motion.bias * (0.5 * s * s);
+                let step = a.velocity_map * dq + a.bias * (0.5 * s * s);
                 // Near a singularity G may be huge: then start from the last pose instead.
                 crate::math::all_finite(&step).then(|| PlatePose {
                     position: a.pose.position + Vec3::new(step[0], step[1], step[2]),
@@ -238,25 +256,24 @@ impl GeneralPlant {
                         * a.pose.rotation,
                 })
             });
-        predicted.or_else(|| {
-            self.last
-                .filter(|(q1, _)| (q - q1).amax() <= Self::PREDICTION_RANGE)
-                .map(|(_, p)| p)
-        })
+        match predicted {
+            Some(pose) => self.workspace.start_at(q, &pose),
+            None => {
+                let near = self
+                    .workspace
+                    .start()
+                    .is_some_and(|(q1, _)| (q - q1).amax() <= Self::PREDICTION_RANGE);
+                if !near {
+                    self.workspace.forget_start();
+                }
+            }
+        }
     }
 
-    /// The converged FK at `q` with its link vectors, warm-started from [`Self::guess`].
-    fn forward_kinematics(&mut self, q: &Vec3) -> Result<(PlatePose, Links), SimulationError> {
-        let guess = self.guess(q);
-        let (sol, links) = general::forward_with_links(
-            &self.robot,
-            q,
-            guess.as_ref(),
-            &self.newton,
-            &mut self.pivots,
-        )?;
-        self.last = Some((*q, sol.pose));
-        Ok((sol.pose, links))
+    /// The converged FK state at `q`, warm-started from [`Self::predict_start`].
+    fn forward_kinematics(&mut self, q: &Vec3) -> Result<GeneralState, SimulationError> {
+        self.predict_start(q);
+        Ok(general::forward(&self.robot, q, &mut self.workspace)?)
     }
 }
 
@@ -273,22 +290,12 @@ impl Plant for GeneralPlant {
         } else {
             self.friction.apply(tau, qd)
         };
-        let (pose, links) = match &self.at_tcp {
-            Some((q0, pose, links)) if q0 == q => {
-                let cached = (*pose, *links);
-                self.at_tcp = None;
-                cached
-            }
+        let state = match self.at_pose.take() {
+            Some(s) if s.q() == q => s,
             _ => self.forward_kinematics(q)?,
         };
-        let (qdd, motion) = dynamics::general::forward_at_links(
-            &self.robot,
-            qd,
-            &net,
-            &pose,
-            &links,
-            &mut self.pivots,
-        )?;
+        let motion = state.motion(&self.robot, qd)?;
+        let qdd = dynamics::general::forward(&self.robot, &motion, &net)?;
         // The dynamics computed G and b at this pose anyway: predict the next stage from here.
         let speed2 = qd.norm_squared();
         self.anchor = Some(Anchor {
@@ -296,16 +303,20 @@ impl Plant for GeneralPlant {
             qd: *qd,
             // Below 1e-12 m/s the second-order term is negligible (and 1/|q̇|² could overflow).
             inv_speed2: if speed2 > 1e-24 { 1.0 / speed2 } else { 0.0 },
-            pose,
-            motion,
+            pose: *state.pose(),
+            velocity_map: *motion.velocity_map(),
+            bias: *motion.bias_acceleration(),
         });
         Ok(qdd)
     }
 
-    fn tcp(&mut self, q: &Vec3) -> Result<Vec3, SimulationError> {
-        let (pose, links) = self.forward_kinematics(q)?;
-        self.at_tcp = Some((*q, pose, links));
-        Ok(pose.tcp(&self.robot))
+    fn pose(&mut self, q: &Vec3) -> Result<TcpPose, SimulationError> {
+        let state = self.forward_kinematics(q)?;
+        self.at_pose = Some(state);
+        Ok(TcpPose {
+            tcp: state.tcp(&self.robot),
+            rotation: state.pose().rotation,
+        })
     }
 
     fn strokes(&self) -> [[f64; 2]; 3] {
@@ -337,8 +348,11 @@ impl Plant for ChainPlant {
         Ok(dynamics::nonparallel::forward(&self.model, q, qd, &net)?)
     }
 
-    fn tcp(&mut self, q: &Vec3) -> Result<Vec3, SimulationError> {
-        Ok(chain::forward(&self.model, q)?)
+    fn pose(&mut self, q: &Vec3) -> Result<TcpPose, SimulationError> {
+        Ok(TcpPose {
+            tcp: chain::forward(&self.model, q)?,
+            rotation: Rot3::identity(),
+        })
     }
 
     fn strokes(&self) -> [[f64; 2]; 3] {

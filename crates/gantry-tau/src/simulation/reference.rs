@@ -7,23 +7,18 @@ use super::trajectory::TrajectorySample;
 use crate::kinematics::conditioning::{
     chain_certainly_within, chain_conditioning, general_certainly_within, general_conditioning,
 };
-use crate::kinematics::general::{GeneralSolution, NewtonOptions, PlatePose};
-use crate::kinematics::{chain, chain_diff, general, general_diff};
+use crate::kinematics::general::PlatePose;
+use crate::kinematics::{Workspace, chain, chain_diff, general, general_diff};
 use crate::math::Vec3;
+use crate::model::Model;
 use crate::robot::{ChainModel, Robot};
 
-/// The kinematic model the controller uses to turn TCP references into cart references.
-// Built once per run; boxing would only make construction noisier.
-#[allow(clippy::large_enum_variant)]
-#[derive(Clone, Debug, PartialEq)]
-pub enum ReferenceModel {
-    /// A per-chain model (parallel, eqs. (1)–(2), or non-parallel tracks, eq. (3)): closed-form
-    /// IK, $\dot q = J^{-1}\dot x$ (eq. (12)), $\ddot q$ from eq. (13).
-    Chain(ChainModel),
-    /// The general model (Sec. II-D): Newton IK warm-started from the previous sample, velocity
-    /// and acceleration from its closure systems.
-    General(Robot),
-}
+/// The kinematic model the controller uses to turn TCP references into cart references: a
+/// per-chain model (parallel, eqs. (1)–(2), or non-parallel tracks, eq. (3): closed-form IK,
+/// $\dot q = J^{-1}\dot x$ (eq. (12)), $\ddot q$ from eq. (13)) or the general model
+/// (Sec. II-D: Newton IK warm-started from the previous sample, velocity and acceleration from
+/// its closure system).
+pub type ReferenceModel = Model;
 
 /// The cart reference at one control sample.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -153,45 +148,41 @@ pub fn chain_reference(
     })
 }
 
-/// Cart reference of the general model for one TCP sample: Newton IK (warm-started from
-/// `guess`), then $\dot q = J_{TCP}^{-1}\dot p$, $\ddot q = J_{TCP}^{-1}(\ddot p - \ddot p|_{\ddot q = 0})$.
-/// Returns the reference and the IK solution (the next sample's warm start).
+/// Cart reference of the general model for one TCP sample: Newton IK (warm-started from the
+/// workspace, which then holds this sample's solution), then $\dot q = J_{TCP}^{-1}\dot p$,
+/// $\ddot q = J_{TCP}^{-1}(\ddot p - \ddot p|_{\ddot q = 0})$.
 ///
 /// # Errors
 /// The fault of this sample.
 pub fn general_reference(
     robot: &Robot,
     sample: &TrajectorySample,
-    guess: Option<&GeneralSolution>,
+    workspace: &mut Workspace,
     options: &CheckOptions,
-) -> Result<(JointReference, GeneralSolution), SampleFault> {
+) -> Result<JointReference, SampleFault> {
     finite_sample(sample)?;
-    let sol = general::inverse(robot, &sample.x, guess, &NewtonOptions::default())?;
+    let state = general::inverse(robot, &sample.x, workspace)?;
     check_margin(
-        &sol.q,
+        state.q(),
         std::array::from_fn(|i| robot.tracks()[i].stroke),
         options.stroke_margin,
     )?;
     if !general_certainly_within(
         robot,
-        &sol.q,
-        &sol.pose,
+        &state,
         options.max_condition,
         options.serial_margin_deg,
     ) {
-        check_conditioning(&general_conditioning(robot, &sol.q, &sol.pose).0, options)?;
+        check_conditioning(&general_conditioning(robot, &state).0, options)?;
     }
-    let (qd, qdd) = general_diff::joint_motion(robot, &sol.q, &sol.pose, &sample.xd, &sample.xdd)?;
-    Ok((
-        JointReference {
-            t: sample.t,
-            q: sol.q,
-            qd,
-            qdd,
-            pose: Some(sol.pose),
-        },
-        sol,
-    ))
+    let (qd, qdd) = general_diff::joint_motion(robot, &state, &sample.xd, &sample.xdd)?;
+    Ok(JointReference {
+        t: sample.t,
+        q: *state.q(),
+        qd,
+        qdd,
+        pose: Some(*state.pose()),
+    })
 }
 
 /// Cart references for every sample of a TCP trajectory, checked sample by sample.
@@ -204,15 +195,11 @@ pub fn generate(
     options: &CheckOptions,
 ) -> Result<Vec<JointReference>, SimulationError> {
     let mut out = Vec::with_capacity(samples.len());
-    let mut guess: Option<GeneralSolution> = None;
+    let mut workspace = Workspace::default();
     for (index, s) in samples.iter().enumerate() {
         let r = match model {
-            ReferenceModel::Chain(m) => chain_reference(m, s, options),
-            ReferenceModel::General(robot) => general_reference(robot, s, guess.as_ref(), options)
-                .map(|(r, sol)| {
-                    guess = Some(sol);
-                    r
-                }),
+            Model::Chain(m) => chain_reference(m, s, options),
+            Model::General(robot) => general_reference(robot, s, &mut workspace, options),
         };
         out.push(r.map_err(|reason| SimulationError::Trajectory {
             index,

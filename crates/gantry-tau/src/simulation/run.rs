@@ -10,6 +10,7 @@ use super::log::{LogSample, SimulationLog, Summary};
 use super::plant::{CartState, Plant, integrate};
 use super::reference::JointReference;
 use super::trajectory::TrajectorySample;
+use crate::kinematics::general::log_so3;
 use crate::math::Vec3;
 
 /// When a run counts as diverged.
@@ -66,23 +67,53 @@ impl Default for RunOptions {
     }
 }
 
-/// A finished run: the time series and its summary.
+/// How a run ended.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Termination {
+    /// Every sample was simulated.
+    Completed,
+    /// The run was stopped at `time`: the log ends with the last sample before it.
+    Diverged {
+        /// Simulation time of the control sample at which the divergence was detected, s.
+        time: f64,
+        /// What happened.
+        reason: DivergenceReason,
+    },
+}
+
+/// A run: the time series (up to the divergence, if any), its summary and how it ended.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SimulationResult {
-    /// One row per control sample.
+    /// One row per simulated control sample.
     pub log: SimulationLog,
     /// Statistics after the settling time.
     pub summary: Summary,
+    /// Whether the run completed or why it was stopped.
+    pub termination: Termination,
+}
+
+impl SimulationResult {
+    /// The result if the run completed.
+    ///
+    /// # Errors
+    /// [`SimulationError::Diverged`] with the time and reason of a stopped run.
+    pub fn completed(self) -> Result<Self, SimulationError> {
+        match self.termination {
+            Termination::Completed => Ok(self),
+            Termination::Diverged { time, reason } => {
+                Err(SimulationError::Diverged { time, reason })
+            }
+        }
+    }
 }
 
 fn check_state(
-    t: f64,
     s: &CartState,
     reference: &JointReference,
     strokes: [[f64; 2]; 3],
     limits: &DivergenceLimits,
-) -> Result<(), SimulationError> {
-    let diverged = |reason| Err(SimulationError::Diverged { time: t, reason });
+) -> Result<(), DivergenceReason> {
+    let diverged = Err;
     if !(s.q.iter().chain(s.qd.iter()).all(|x| x.is_finite())) {
         return diverged(DivergenceReason::NonFinite);
     }
@@ -110,12 +141,9 @@ fn check_state(
     Ok(())
 }
 
-fn plant_failure(time: f64, e: &SimulationError) -> SimulationError {
-    SimulationError::Diverged {
-        time,
-        reason: DivergenceReason::Plant {
-            message: e.to_string(),
-        },
+fn plant_failure(e: SimulationError) -> DivergenceReason {
+    DivergenceReason::Plant {
+        reason: Box::new(e),
     }
 }
 
@@ -171,10 +199,13 @@ fn validate(
 /// `trajectory[k]` and `reference[k]` are the TCP and cart references of sample $k$ (same
 /// times); the controller must have been built for their spacing.
 ///
+/// A run whose state becomes non-finite, leaves the stroke or the tracking-error limit, or whose
+/// plant fails, is stopped: the result has the log up to that sample and
+/// [`Termination::Diverged`] with the time and reason ([`SimulationResult::completed`] turns it
+/// into an error).
+///
 /// # Errors
-/// [`SimulationError::InvalidConfig`]; [`SimulationError::Feedforward`] naming the sample;
-/// [`SimulationError::Diverged`] with the time when the state is non-finite, leaves the stroke
-/// or the tracking-error limit, or the plant fails.
+/// [`SimulationError::InvalidConfig`]; [`SimulationError::Feedforward`] naming the sample.
 pub fn run(
     plant: &mut dyn Plant,
     controller: &mut dyn Controller,
@@ -195,7 +226,7 @@ pub fn run(
                 .map_err(|e| SimulationError::Feedforward {
                     index,
                     time: x.t,
-                    message: e.to_string(),
+                    reason: Box::new(e),
                 })
         })
         .collect::<Result<Vec<Vec3>, _>>()?;
@@ -209,11 +240,20 @@ pub fn run(
         samples: Vec::with_capacity(n),
     };
     let limit = options.force_limit;
+    let mut termination = Termination::Completed;
     for k in 0..n {
         let (x, r) = (&trajectory[k], &reference[k]);
         let t = x.t;
-        check_state(t, &state, r, strokes, &options.divergence)?;
-        let tcp = plant.tcp(&state.q).map_err(|e| plant_failure(t, &e))?;
+        let pose = check_state(&state, r, strokes, &options.divergence)
+            .and_then(|()| plant.pose(&state.q).map_err(plant_failure));
+        let pose = match pose {
+            Ok(p) => p,
+            Err(reason) => {
+                termination = Termination::Diverged { time: t, reason };
+                break;
+            }
+        };
+        let tcp = pose.tcp;
         let tau_ff = if options.zoh_compensation && k + 1 < n {
             (ff_at[k] + ff_at[k + 1]) * 0.5
         } else {
@@ -232,13 +272,26 @@ pub fn run(
             tcp_ref: x.x,
             tcp,
             tcp_error: (x.x - tcp).norm(),
+            plate_rotation: log_so3(&pose.rotation),
         });
         if k + 1 < n {
             let dt = trajectory[k + 1].t - t;
-            state = integrate(plant, t, &state, &tau, dt, options.substeps)
-                .map_err(|e| plant_failure(t, &e))?;
+            match integrate(plant, t, &state, &tau, dt, options.substeps) {
+                Ok(next) => state = next,
+                Err(e) => {
+                    termination = Termination::Diverged {
+                        time: t,
+                        reason: plant_failure(e),
+                    };
+                    break;
+                }
+            }
         }
     }
     let summary = log.summary(options.settling_time);
-    Ok(SimulationResult { log, summary })
+    Ok(SimulationResult {
+        log,
+        summary,
+        termination,
+    })
 }
