@@ -12,7 +12,7 @@ use std::hint::black_box;
 use criterion::measurement::{Measurement, ValueFormatter, WallTime};
 use criterion::{Criterion, Throughput};
 use gantry_tau::dynamics::{general, nonparallel, paper};
-use gantry_tau::kinematics::general::{self as kin, NewtonOptions};
+use gantry_tau::kinematics::{Workspace, general as kin};
 use gantry_tau::kinematics::{chain, general_diff};
 use gantry_tau::math::Vec3;
 use gantry_tau::robot::{ChainModel, samples};
@@ -78,70 +78,66 @@ fn bench<M: Measurement + 'static>(c: &mut Criterion<M>) {
     });
 
     let robot = samples::sec2d_test();
-    let sol = kin::inverse(&robot, &x, None, &NewtonOptions::default()).unwrap();
-    let (gqd, gqdd) = general_diff::joint_motion(&robot, &sol.q, &sol.pose, &xd, &xdd).unwrap();
+    let sol = kin::inverse(&robot, &x, &mut Workspace::default()).unwrap();
+    let (gqd, gqdd) = general_diff::joint_motion(&robot, &sol, &xd, &xdd).unwrap();
     c.bench_function("general::terms (M, h, Q_g)", |b| {
         b.iter(|| {
-            general::terms(
+            let motion = black_box(&sol).motion(&robot, black_box(&gqd))?;
+            Ok::<_, gantry_tau::dynamics::DynamicsError>(general::terms(
                 black_box(&robot),
-                black_box(&sol.q),
-                black_box(&gqd),
-                black_box(&sol.pose),
-            )
+                &motion,
+            )?)
         })
     });
     c.bench_function("general::inverse", |b| {
         b.iter(|| {
-            general::inverse(
+            let motion = black_box(&sol).motion(&robot, black_box(&gqd))?;
+            Ok::<_, gantry_tau::dynamics::DynamicsError>(general::inverse(
                 black_box(&robot),
-                black_box(&sol.q),
-                black_box(&gqd),
+                &motion,
                 black_box(&gqdd),
-                black_box(&sol.pose),
-            )
+            )?)
         })
     });
-    let gtau = general::inverse(&robot, &sol.q, &gqd, &gqdd, &sol.pose).unwrap();
-    c.bench_function("general::forward (given pose)", |b| {
+    let gtau = general::inverse(&robot, &sol.motion(&robot, &gqd).unwrap(), &gqdd).unwrap();
+    c.bench_function("general::forward (given state)", |b| {
         b.iter(|| {
-            general::forward(
+            let motion = black_box(&sol).motion(&robot, black_box(&gqd))?;
+            Ok::<_, gantry_tau::dynamics::DynamicsError>(general::forward(
                 black_box(&robot),
-                black_box(&sol.q),
-                black_box(&gqd),
+                &motion,
                 black_box(&gtau),
-                black_box(&sol.pose),
-            )
+            )?)
         })
     });
     // Warm start as in a 1 kHz simulation: the pose of the previous step, 1 ms earlier.
-    let prev = kin::forward(
-        &robot,
-        &(sol.q - gqd * 1e-3),
-        Some(&sol.pose),
-        &NewtonOptions::default(),
-    )
-    .unwrap()
-    .pose;
-    let opts = NewtonOptions::default();
-    c.bench_function("general::forward_with_fk (warm FK + forward)", |b| {
+    let q_prev = sol.q() - gqd * 1e-3;
+    let prev = *kin::forward(&robot, &q_prev, &mut Workspace::starting_at(&q_prev, sol.pose()))
+        .unwrap()
+        .pose();
+    c.bench_function("general FK warm + forward dynamics", |b| {
         b.iter(|| {
-            general::forward_with_fk(
+            let q = black_box(sol.q());
+            let state = kin::forward(
                 black_box(&robot),
-                black_box(&sol.q),
-                black_box(&gqd),
+                q,
+                &mut Workspace::starting_at(q, black_box(&prev)),
+            )?;
+            let motion = state.motion(&robot, black_box(&gqd))?;
+            Ok::<_, gantry_tau::dynamics::DynamicsError>(general::forward(
+                &robot,
+                &motion,
                 black_box(&gtau),
-                Some(black_box(&prev)),
-                &opts,
-            )
+            )?)
         })
     });
     c.bench_function("kinematics::general::forward (warm FK alone)", |b| {
         b.iter(|| {
+            let q = black_box(sol.q());
             kin::forward(
                 black_box(&robot),
-                black_box(&sol.q),
-                Some(black_box(&prev)),
-                &opts,
+                q,
+                &mut Workspace::starting_at(q, black_box(&prev)),
             )
         })
     });

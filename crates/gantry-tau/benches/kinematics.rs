@@ -5,7 +5,7 @@
 //! Inputs cycle through a fixed set of workspace poses so no call sees a constant.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use gantry_tau::kinematics::general::{self, GeneralSolution, NewtonOptions};
+use gantry_tau::kinematics::{GeneralState, Workspace, general};
 use gantry_tau::kinematics::{chain, chain_diff};
 use gantry_tau::math::Vec3;
 use gantry_tau::robot::{ChainModel, samples};
@@ -63,14 +63,13 @@ fn closed_form(c: &mut Criterion) {
 
 fn general_model(c: &mut Criterion) {
     let robot = samples::sec2d_test();
-    let opts = NewtonOptions::default();
     let xs = poses();
-    let sols: Vec<GeneralSolution> = xs
+    let sols: Vec<GeneralState> = xs
         .iter()
-        .map(|x| general::inverse(&robot, x, None, &opts).unwrap())
+        .map(|x| general::inverse(&robot, x, &mut Workspace::default()).unwrap())
         .collect();
     // Warm start: the previous control step, carts 1 mm away (1 m/s at 1 kHz).
-    let steps: Vec<Vec3> = sols.iter().map(|s| s.q + Vec3::repeat(1e-3)).collect();
+    let steps: Vec<Vec3> = sols.iter().map(|s| s.q() + Vec3::repeat(1e-3)).collect();
     let n = xs.len();
     assert!(n.is_power_of_two());
     let mut i = 0;
@@ -84,16 +83,27 @@ fn general_model(c: &mut Criterion) {
             general::forward(
                 black_box(&robot),
                 black_box(&steps[k]),
-                Some(&sols[k].pose),
-                &opts,
+                &mut Workspace::starting_at(&steps[k], sols[k].pose()),
             )
         })
     });
     c.bench_function("general FK cold", |b| {
-        b.iter(|| general::forward(black_box(&robot), black_box(&sols[next()].q), None, &opts))
+        b.iter(|| {
+            general::forward(
+                black_box(&robot),
+                black_box(sols[next()].q()),
+                &mut Workspace::default(),
+            )
+        })
     });
     c.bench_function("general IK cold", |b| {
-        b.iter(|| general::inverse(black_box(&robot), black_box(&xs[next()]), None, &opts))
+        b.iter(|| {
+            general::inverse(
+                black_box(&robot),
+                black_box(&xs[next()]),
+                &mut Workspace::default(),
+            )
+        })
     });
 }
 

@@ -5,8 +5,8 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use gantry_tau::kinematics::general::{NewtonOptions, forward};
-use gantry_tau::kinematics::general_diff::closure_system;
+use gantry_tau::kinematics::general::forward;
+use gantry_tau::kinematics::{GeneralState, Workspace};
 use gantry_tau::math::Vec3;
 use gantry_tau::robot::samples;
 use gantry_tau::simulation::plant::{CartState, integrate};
@@ -44,31 +44,35 @@ fn plant(c: &mut Criterion) {
     let tau = Vec3::new(100.0, 50.0, 150.0);
     // One control period: 4 RK4 steps = 16 plant evaluations (FK + forward dynamics).
     let mut plant = GeneralPlant::new(robot.clone(), Default::default());
-    plant.tcp(&q).expect("assembles");
+    plant.pose(&q).expect("assembles");
     let start = CartState { q, qd };
     c.bench_function("plant/one_control_period_rk4x4", |b| {
         b.iter(|| integrate(&mut plant, 0.0, black_box(&start), &tau, 1e-3, 4).expect("ok"));
     });
     // The parts of one evaluation.
-    let s0 = forward(&robot, &q, None, &NewtonOptions::default()).expect("ok");
+    let s0 = forward(&robot, &q, &mut Workspace::default()).expect("ok");
     let q1 = q + Vec3::new(4e-5, -4e-5, 2e-5);
     c.bench_function("plant/fk_warm_start_from_previous_pose", |b| {
         b.iter(|| {
             forward(
                 &robot,
                 black_box(&q1),
-                Some(&s0.pose),
-                &NewtonOptions::default(),
+                &mut Workspace::starting_at(&q1, s0.pose()),
             )
         })
     });
     c.bench_function("plant/general_forward_dynamics", |b| {
         b.iter(|| {
-            gantry_tau::dynamics::general::forward(&robot, black_box(&q), &qd, &tau, &s0.pose)
+            let motion = s0.motion(&robot, black_box(&qd))?;
+            Ok::<_, gantry_tau::dynamics::DynamicsError>(gantry_tau::dynamics::general::forward(
+                &robot, &motion, &tau,
+            )?)
         })
     });
-    c.bench_function("plant/closure_system", |b| {
-        b.iter(|| closure_system(&robot, black_box(&q), &s0.pose))
+    c.bench_function("plant/closure_system (state + G)", |b| {
+        b.iter(|| {
+            GeneralState::new(&robot, black_box(&q), s0.pose(), 1e-12)?.velocity_map(&robot)
+        })
     });
 }
 

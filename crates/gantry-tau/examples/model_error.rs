@@ -11,7 +11,7 @@
 //! Run: `cargo run --release -p gantry-tau --example model_error [samples]`
 
 use gantry_tau::dynamics::{general, nonparallel, paper};
-use gantry_tau::kinematics::general::{self as kin, NewtonOptions};
+use gantry_tau::kinematics::{Workspace, general as kin};
 use gantry_tau::kinematics::general_diff;
 use gantry_tau::math::Vec3;
 use gantry_tau::robot::{ChainModel, samples};
@@ -66,22 +66,25 @@ fn main() {
             );
             let xd = ball(&mut rng, 1.0);
             let xdd = ball(&mut rng, 10.0);
-            let Ok(sol) = kin::inverse(&robot, &x, None, &NewtonOptions::default()) else {
+            let Ok(sol) = kin::inverse(&robot, &x, &mut Workspace::default()) else {
                 continue;
             };
-            let Ok((qd, qdd)) = general_diff::joint_motion(&robot, &sol.q, &sol.pose, &xd, &xdd)
-            else {
+            let Ok((qd, qdd)) = general_diff::joint_motion(&robot, &sol, &xd, &xdd) else {
                 continue;
             };
-            let Ok(exact) = general::inverse(&robot, &sol.q, &qd, &qdd, &sol.pose) else {
+            let Ok(motion) = sol.motion(&robot, &qd) else {
                 continue;
             };
+            let Ok(exact) = general::inverse(&robot, &motion, &qdd) else {
+                continue;
+            };
+            let q = *sol.q();
             tau_max = tau_max.max(exact.norm());
             let candidates = [
                 paper::inverse_tcp(&pm, &x, &xd, &xdd),
-                paper::inverse_joint(&pm, &sol.q, &qd, &qdd),
+                paper::inverse_joint(&pm, &q, &qd, &qdd),
                 nonparallel::inverse_tcp(&nm, &x, &xd, &xdd),
-                nonparallel::inverse_joint(&nm, &sol.q, &qd, &qdd),
+                nonparallel::inverse_joint(&nm, &q, &qd, &qdd),
             ];
             for (k, c) in candidates.into_iter().enumerate() {
                 match c {

@@ -141,7 +141,8 @@ impl GeneralState {
     /// $G\dot q$ and the bias acceleration $A^{-1}\gamma$.
     ///
     /// # Errors
-    /// As [`GeneralState::velocity_map`]; [`KinematicsError::NonFinite`] for a non-finite `qd`.
+    /// As [`GeneralState::velocity_map`]; [`KinematicsError::NonFinite`] for a non-finite `qd`
+    /// or one so large that the twist or the bias acceleration overflow.
     #[inline(always)]
     pub fn motion(&self, robot: &Robot, qd: &Vec3) -> Result<Motion<'_>, KinematicsError> {
         check_finite(qd, "qd")?;
@@ -149,6 +150,8 @@ impl GeneralState {
         let twist = g * qd;
         let gamma = self.links.gamma(robot, qd, &twist);
         let bias = self.closure.solve(&gamma).unwrap_or_else(Vec6::zeros);
+        // Velocities so large that the twist or γ overflow.
+        check_result(&(twist + bias), "qd")?;
         Ok(Motion {
             state: self,
             qd: *qd,

@@ -4,8 +4,9 @@
 
 use gantry_tau::dynamics::paper::GravityTerm;
 use gantry_tau::dynamics::{DynamicsError, Friction, general, nonparallel, paper};
-use gantry_tau::kinematics::general::{self as kin, NewtonOptions, PlatePose};
-use gantry_tau::kinematics::general_diff;
+use gantry_tau::KinematicsError;
+use gantry_tau::kinematics::general::{self as kin, PlatePose};
+use gantry_tau::kinematics::{GeneralState, Motion, Workspace, general_diff};
 use gantry_tau::math::{Mat3, Vec3};
 use gantry_tau::robot::{ChainModel, Robot, samples};
 use proptest::prelude::*;
@@ -18,23 +19,33 @@ struct State {
     q: Vec3,
     qd: Vec3,
     qdd: Vec3,
-    pose: PlatePose,
+    general: GeneralState,
+}
+
+impl State {
+    /// The general model's motion at this state.
+    fn motion(&self, robot: &Robot) -> Motion<'_> {
+        self.general.motion(robot, &self.qd).expect("regular pose")
+    }
+    /// The plate pose.
+    fn pose(&self) -> PlatePose {
+        *self.general.pose()
+    }
 }
 
 /// The general robot at TCP `x` (well-conditioned workspace box) with TCP velocity `xd` and
 /// acceleration `xdd`; cart motion from the general model's differential kinematics.
 fn state(robot: &Robot, x: Vec3, xd: Vec3, xdd: Vec3) -> State {
-    let sol = kin::inverse(robot, &x, None, &NewtonOptions::default()).expect("IK in workspace");
-    let (qd, qdd) =
-        general_diff::joint_motion(robot, &sol.q, &sol.pose, &xd, &xdd).expect("regular pose");
+    let sol = kin::inverse(robot, &x, &mut Workspace::default()).expect("IK in workspace");
+    let (qd, qdd) = general_diff::joint_motion(robot, &sol, &xd, &xdd).expect("regular pose");
     State {
         x,
         xd,
         xdd,
-        q: sol.q,
+        q: *sol.q(),
         qd,
         qdd,
-        pose: sol.pose,
+        general: sol,
     }
 }
 
@@ -110,7 +121,7 @@ proptest! {
         let robot = samples::ideal();
         let model = ChainModel::parallel(&robot, None);
         let s = state(&robot, x, capped(v, 1.0), capped(a, 10.0));
-        let exact = general::inverse(&robot, &s.q, &s.qd, &s.qdd, &s.pose).unwrap();
+        let exact = general::inverse(&robot, &s.motion(&robot), &s.qdd).unwrap();
         let by_tcp = paper::inverse_tcp(&model, &s.x, &s.xd, &s.xdd).unwrap();
         let by_joint = paper::inverse_joint(&model, &s.q, &s.qd, &s.qdd).unwrap();
         // Both are exact for this robot: only round-off (~1e-13 relative) separates them.
@@ -132,13 +143,13 @@ proptest! {
         let robot = samples::lth_prototype();
         let model = ChainModel::nonparallel(&robot);
         let s = state(&robot, x, capped(v, 1.0), capped(a, 10.0));
-        let exact = general::inverse(&robot, &s.q, &s.qd, &s.qdd, &s.pose).unwrap();
+        let exact = general::inverse(&robot, &s.motion(&robot), &s.qdd).unwrap();
         let by_tcp = nonparallel::inverse_tcp(&model, &s.x, &s.xd, &s.xdd).unwrap();
         let by_joint = nonparallel::inverse_joint(&model, &s.q, &s.qd, &s.qdd).unwrap();
         prop_assert!(rel(&by_tcp, &exact) < 1e-9, "tcp {by_tcp} vs {exact}");
         prop_assert!(rel(&by_joint, &exact) < 1e-9, "joint {by_joint} vs {exact}");
         // Cross-check of the mass-matrix path (forward) against the direct inverse.
-        let t = general::terms(&robot, &s.q, &s.qd, &s.pose).unwrap();
+        let t = general::terms(&robot, &s.motion(&robot)).unwrap();
         prop_assert!(rel(&t.force(&s.qdd), &exact) < 1e-11);
     }
 
@@ -162,13 +173,13 @@ proptest! {
 
         let robot = sec2d_with_inertia();
         let s = state(&robot, x, capped(v, 1.0), capped(a, 10.0));
-        let tau = general::inverse(&robot, &s.q, &s.qd, &s.qdd, &s.pose).unwrap();
-        let back = general::forward(&robot, &s.q, &s.qd, &tau, &s.pose).unwrap();
+        let tau = general::inverse(&robot, &s.motion(&robot), &s.qdd).unwrap();
+        let back = general::forward(&robot, &s.motion(&robot), &tau).unwrap();
         prop_assert!(rel(&back, &s.qdd) < tol, "general {back} vs {}", s.qdd);
-        let (back, sol) = general::forward_with_fk(
-            &robot, &s.q, &s.qd, &tau, Some(&s.pose), &NewtonOptions::default()).unwrap();
+        let sol = kin::forward(&robot, &s.q, &mut Workspace::starting_at(&s.q, &s.pose())).unwrap();
+        let back = general::forward(&robot, &sol.motion(&robot, &s.qd).unwrap(), &tau).unwrap();
         prop_assert!(rel(&back, &s.qdd) < tol);
-        prop_assert!((sol.pose.position - s.pose.position).norm() < 1e-9);
+        prop_assert!((sol.pose().position - s.pose().position).norm() < 1e-9);
     }
 
     /// M symmetric positive definite, and ½ q̇ᵀMq̇ = T from the point velocities; every entry of
@@ -177,12 +188,12 @@ proptest! {
     fn mass_matrix_spd_and_matches_kinetic_energy(x in tcp_box(), v in unit3()) {
         let robot = sec2d_with_inertia();
         let s = state(&robot, x, capped(v, 1.0), Vec3::zeros());
-        let t = general::terms(&robot, &s.q, &s.qd, &s.pose).unwrap();
+        let t = general::terms(&robot, &s.motion(&robot)).unwrap();
         let m = t.mass_matrix;
         prop_assert!((m - m.transpose()).norm() <= 1e-14 * m.norm());
         let eig = m.symmetric_eigenvalues();
         prop_assert!(eig.min() > 1.0, "eigenvalues {eig}"); // carts alone give > 20 kg
-        let kin = |qd: &Vec3| general::energy(&robot, &s.q, qd, &s.pose).unwrap().kinetic;
+        let kin = |qd: &Vec3| general::energy(&robot, &s.general.motion(&robot, qd).unwrap()).unwrap().kinetic;
         let tk = kin(&s.qd);
         // Two independent computations of the same quadratic form: round-off only.
         prop_assert!((0.5 * s.qd.dot(&(m * s.qd)) - tk).abs() <= 1e-12 * m.norm() * s.qd.norm_squared().max(1e-300));
@@ -199,9 +210,9 @@ proptest! {
     fn h_and_gravity_match_lagrangian(x in tcp_box(), v in unit3()) {
         let robot = sec2d_with_inertia();
         let s = state(&robot, x, capped(v, 1.0), Vec3::zeros());
-        let opts = NewtonOptions::default(); // closure residual ≤ 1e-13 m²: ~1e-14 m in position
-        let pose_at = |q: &Vec3| kin::forward(&robot, q, Some(&s.pose), &opts).unwrap().pose;
-        let energy = |q: &Vec3, qd: &Vec3| general::energy(&robot, q, qd, &pose_at(q)).unwrap();
+        // Default Newton tolerance: closure residual ≤ 1e-13 m², ~1e-14 m in position.
+        let state_at = |q: &Vec3| kin::forward(&robot, q, &mut Workspace::starting_at(q, &s.pose())).unwrap();
+        let energy = |q: &Vec3, qd: &Vec3| general::energy(&robot, &state_at(q).motion(&robot, qd).unwrap()).unwrap();
         let e = |i: usize| Vec3::from_fn(|r, _| f64::from(u8::from(r == i)));
         // ∂T/∂q̇ by a central difference of a quadratic: exact up to round-off for any step.
         let momentum = |q: &Vec3, qd: &Vec3| {
@@ -216,7 +227,7 @@ proptest! {
         let dvdq = Vec3::from_fn(|i, _| {
             (energy(&(s.q + e(i) * dq), &s.qd).potential - energy(&(s.q - e(i) * dq), &s.qd).potential) / (2.0 * dq)
         });
-        let t = general::terms(&robot, &s.q, &s.qd, &s.pose).unwrap();
+        let t = general::terms(&robot, &s.motion(&robot)).unwrap();
         let h_fd = ddt - dtdq;
         // Scale of h: |M| |q̇|² / (1 m) (50–250 N here, |h| ~ 10 N). The FD error seen is
         // ≤ 2e-9 of it (≤ 2e-7 N, dominated by the O(dt²) truncation); budget 1e-8.
@@ -321,19 +332,18 @@ fn paper_rejects_nonparallel_models_and_non_finite_input() {
         paper::forward(&pm, &q, &z, &nan),
         Err(DynamicsError::NonFinite { .. })
     ));
-    let sol = kin::forward(&robot, &q, None, &NewtonOptions::default()).unwrap();
+    let sol = kin::forward(&robot, &q, &mut Workspace::default()).unwrap();
     assert!(matches!(
-        general::forward(&robot, &q, &nan, &z, &sol.pose),
+        sol.motion(&robot, &nan),
+        Err(KinematicsError::NonFinite { .. })
+    ));
+    let still = sol.motion(&robot, &z).unwrap();
+    assert!(matches!(
+        general::forward(&robot, &still, &nan),
         Err(DynamicsError::NonFinite { .. })
     ));
     assert!(matches!(
-        general::inverse(
-            &robot,
-            &q,
-            &z,
-            &Vec3::new(0.0, f64::INFINITY, 0.0),
-            &sol.pose
-        ),
+        general::inverse(&robot, &still, &Vec3::new(0.0, f64::INFINITY, 0.0)),
         Err(DynamicsError::NonFinite { .. })
     ));
     // Unreachable TCP: a kinematic error, not NaN.
@@ -344,13 +354,11 @@ fn paper_rejects_nonparallel_models_and_non_finite_input() {
 }
 
 /// One RK4 step of the unactuated, frictionless general model; FK warm-started at every stage.
-fn rk4_step(robot: &Robot, q: &Vec3, qd: &Vec3, pose: &mut PlatePose, h: f64) -> (Vec3, Vec3) {
-    let opts = NewtonOptions::default();
+fn rk4_step(robot: &Robot, q: &Vec3, qd: &Vec3, ws: &mut Workspace, h: f64) -> (Vec3, Vec3) {
     let tau = Vec3::zeros();
     let mut f = |q: &Vec3, qd: &Vec3| {
-        let (qdd, sol) = general::forward_with_fk(robot, q, qd, &tau, Some(pose), &opts).unwrap();
-        *pose = sol.pose;
-        qdd
+        let sol = kin::forward(robot, q, ws).unwrap();
+        general::forward(robot, &sol.motion(robot, qd).unwrap(), &tau).unwrap()
     };
     let k1v = *qd;
     let k1a = f(q, qd);
@@ -362,8 +370,8 @@ fn rk4_step(robot: &Robot, q: &Vec3, qd: &Vec3, pose: &mut PlatePose, h: f64) ->
     let k4a = f(&(q + k3v * h), &k4v);
     let q1 = q + (k1v + k2v * 2.0 + k3v * 2.0 + k4v) * (h / 6.0);
     let qd1 = qd + (k1a + k2a * 2.0 + k3a * 2.0 + k4a) * (h / 6.0);
-    // Leave the pose at the new q for the next step's first stage.
-    *pose = kin::forward(robot, &q1, Some(pose), &opts).unwrap().pose;
+    // Leave the warm start at the new q for the next step's first stage.
+    kin::forward(robot, &q1, ws).unwrap();
     (q1, qd1)
 }
 
@@ -381,11 +389,14 @@ struct Drift {
 
 /// Runs `steps` RK4 steps of `h` s from (`q0`, `qd0`) with τ = 0 and records the energy.
 fn energy_drift(robot: &Robot, q0: Vec3, qd0: Vec3, h: f64, steps: usize) -> Drift {
-    let mut pose = kin::forward(robot, &q0, None, &NewtonOptions::default())
-        .unwrap()
-        .pose;
+    let mut ws = Workspace::default();
+    let energy = |q: &Vec3, qd: &Vec3, ws: &mut Workspace| {
+        let state = kin::forward(robot, q, ws).unwrap();
+        let e = general::energy(robot, &state.motion(robot, qd).unwrap()).unwrap();
+        (e, state.pose().rotation.angle())
+    };
     let (mut q, mut qd) = (q0, qd0);
-    let e0 = general::energy(robot, &q, &qd, &pose).unwrap();
+    let (e0, _) = energy(&q, &qd, &mut ws);
     let mut out = Drift {
         drift: 0.0,
         kinetic_max: e0.kinetic,
@@ -393,11 +404,11 @@ fn energy_drift(robot: &Robot, q0: Vec3, qd0: Vec3, h: f64, steps: usize) -> Dri
         tilt: 0.0,
     };
     for _ in 0..steps {
-        (q, qd) = rk4_step(robot, &q, &qd, &mut pose, h);
-        let e = general::energy(robot, &q, &qd, &pose).unwrap();
+        (q, qd) = rk4_step(robot, &q, &qd, &mut ws, h);
+        let (e, tilt) = energy(&q, &qd, &mut ws);
         out.drift = out.drift.max((e.total() - e0.total()).abs());
         out.kinetic_max = out.kinetic_max.max(e.kinetic);
-        out.tilt = out.tilt.max(pose.rotation.angle());
+        out.tilt = out.tilt.max(tilt);
     }
     out
 }
@@ -410,9 +421,9 @@ fn energy_is_conserved_unactuated() {
     p.gravity = [0.0, 0.0, 0.0];
     let robot = Robot::new(p).unwrap();
     let x0 = Vec3::new(0.6, 2.3, -0.7);
-    let q0 = kin::inverse(&robot, &x0, None, &NewtonOptions::default())
+    let q0 = *kin::inverse(&robot, &x0, &mut Workspace::default())
         .unwrap()
-        .q;
+        .q();
     let qd0 = Vec3::new(0.4, -0.3, 0.5);
     let d = energy_drift(&robot, q0, qd0, 1e-3, 1000);
     let rel = d.drift / d.initial;
@@ -434,9 +445,9 @@ fn energy_is_conserved_falling() {
         ("sec2d-test + inertia", sec2d_with_inertia()),
     ] {
         let x0 = Vec3::new(0.6, 2.3, -0.6);
-        let q0 = kin::inverse(&robot, &x0, None, &NewtonOptions::default())
+        let q0 = *kin::inverse(&robot, &x0, &mut Workspace::default())
             .unwrap()
-            .q;
+            .q();
         let d = energy_drift(&robot, q0, Vec3::zeros(), 1e-3, 1000);
         let rel = d.drift / d.kinetic_max;
         println!(
@@ -541,12 +552,13 @@ fn general_forward_matches_golden_vectors() {
             rotation: gantry_tau::math::Rot3::from_matrix(&m3(&c["plate_rotation"])),
         };
         // Re-converge the FK from the stored pose: it must be the same assembly.
-        let sol = kin::forward(&robot, &q, Some(&stored), &NewtonOptions::default()).unwrap();
+        let sol = kin::forward(&robot, &q, &mut Workspace::starting_at(&q, &stored)).unwrap();
         assert!(
-            (sol.pose.position - stored.position).norm() < 1e-9,
+            (sol.pose().position - stored.position).norm() < 1e-9,
             "case {n}: pose"
         );
-        let qdd = general::forward(&robot, &q, &v3(&c["qd"]), &v3(&c["tau"]), &sol.pose).unwrap();
+        let motion = sol.motion(&robot, &v3(&c["qd"])).unwrap();
+        let qdd = general::forward(&robot, &motion, &v3(&c["tau"])).unwrap();
         let expect = v3(&c["qdd"]);
         let e = rel(&qdd, &expect);
         worst = worst.max(e);
@@ -555,7 +567,7 @@ fn general_forward_matches_golden_vectors() {
             "case {n}: qdd {qdd} vs golden {expect} (rel {e:.2e} > {tol:.0e})"
         );
         if !c["mass_matrix"].is_null() {
-            let t = general::terms(&robot, &q, &v3(&c["qd"]), &sol.pose).unwrap();
+            let t = general::terms(&robot, &motion).unwrap();
             let m = m3(&c["mass_matrix"]);
             let em = (t.mass_matrix - m).norm() / m.norm();
             worst_m = worst_m.max(em);

@@ -4,8 +4,11 @@
 //! implementation (`tools/golden_kinematics.py`).
 
 use gantry_tau::KinematicsError;
+use gantry_tau::kinematics::closure::LinkVectors;
 use gantry_tau::kinematics::general::{self, NewtonOptions, PlatePose};
-use gantry_tau::kinematics::{Kinematics, chain, chain_diff, conditioning, general_diff};
+use gantry_tau::kinematics::{GeneralState, Workspace};
+use gantry_tau::model::Model;
+use gantry_tau::kinematics::{chain, chain_diff, conditioning, general_diff};
 use gantry_tau::math::{Rot3, Vec3, Vec6};
 use gantry_tau::robot::{ChainModel, FkSolution, IkBranch, Robot, TrackLayout, samples};
 use proptest::prelude::*;
@@ -66,7 +69,7 @@ fn closure_errors(model: &ChainModel, x: &Vec3, q: &Vec3) -> [f64; 3] {
 
 /// $|\Delta_k| - L_k$ per link of the general model.
 fn general_closure_errors(robot: &Robot, q: &Vec3, pose: &PlatePose) -> [f64; 6] {
-    let (d, _) = general::link_vectors(robot, q, pose);
+    let d = LinkVectors::new(robot, q, pose).delta;
     std::array::from_fn(|k| d[k].norm() - robot.links()[k].length)
 }
 
@@ -91,7 +94,8 @@ proptest! {
             let q = chain::inverse(&model, &x).unwrap();
             let back = chain::forward(&model, &q).unwrap();
             prop_assert!((back - x).norm() < ROUND_TRIP, "{name}: {x:?} -> {back:?}");
-            let via_trait = Kinematics::forward(&model, &Kinematics::inverse(&model, &x).unwrap());
+            let m = Model::Chain(model.clone());
+            let via_trait = m.forward(&m.inverse(&x).unwrap());
             prop_assert_eq!(via_trait.unwrap().tcp, back);
         }
     }
@@ -181,7 +185,7 @@ proptest! {
                 prop_assert!(rel_err(&col, &fd_fk) < 1e-7, "{name} J col {c}: {col:?} vs {fd_fk:?}");
             }
             prop_assert!((j * jinv - gantry_tau::math::Mat3::identity()).amax() < 1e-12);
-            let via_trait = Kinematics::jacobian(&model, &q).unwrap();
+            let via_trait = Model::Chain(model.clone()).jacobian(&q).unwrap();
             prop_assert!((via_trait - j).amax() < 1e-12);
         }
     }
@@ -213,23 +217,23 @@ proptest! {
     #[test]
     fn general_ik_fk_round_trip(x in workspace()) {
         for robot in [samples::lth_prototype(), samples::sec2d_test(), samples::ideal()] {
-            let ik = general::inverse(&robot, &x, None, &opts()).unwrap();
-            prop_assert!((ik.pose.tcp(&robot) - x).norm() < 1e-14);
-            for e in general_closure_errors(&robot, &ik.q, &ik.pose) {
+            let ik = general::inverse(&robot, &x, &mut Workspace::default()).unwrap();
+            prop_assert!((ik.pose().tcp(&robot) - x).norm() < 1e-14);
+            for e in general_closure_errors(&robot, &ik.q(), &ik.pose()) {
                 prop_assert!(e.abs() < 1e-12);
             }
-            let fk = general::forward(&robot, &ik.q, None, &opts()).unwrap();
+            let fk = general::forward(&robot, &ik.q(), &mut Workspace::default()).unwrap();
             // Parallelogram robots (lth, ideal) to round-off like the closed form; the tilting
             // sec2d-test robot to GENERAL_ROUND_TRIP.
             let tol = if robot.params().name == "sec2d-test" { GENERAL_ROUND_TRIP } else { ROUND_TRIP };
             prop_assert!(
-                (fk.pose.tcp(&robot) - x).norm() < tol,
-                "{}: {:?}", robot.params().name, fk.pose.tcp(&robot) - x
+                (fk.pose().tcp(&robot) - x).norm() < tol,
+                "{}: {:?}", robot.params().name, fk.pose().tcp(&robot) - x
             );
-            prop_assert!((fk.pose.rotation.matrix() - ik.pose.rotation.matrix()).amax() < 1e-10);
-            prop_assert!(fk.residual <= opts().tolerance);
-            let tq = Kinematics::inverse(&robot, &x).unwrap();
-            prop_assert!((tq - ik.q).norm() < 1e-12);
+            prop_assert!((fk.pose().rotation.matrix() - ik.pose().rotation.matrix()).amax() < 1e-10);
+            prop_assert!(fk.residual() <= opts().tolerance);
+            let tq = Model::General(robot.clone()).inverse(&x).unwrap();
+            prop_assert!((tq - ik.q()).norm() < 1e-12);
         }
     }
 
@@ -273,44 +277,45 @@ proptest! {
     ) {
         let robot = sec2d_with_tcp();
         let (qd, qdd) = (Vec3::from(qd), Vec3::from(qdd));
-        let q0 = general::inverse(&robot, &x, None, &opts()).unwrap().q;
+        let q0 = *general::inverse(&robot, &x, &mut Workspace::default()).unwrap().q();
         let q_at = |t: f64| q0 + qd * t + qdd * (t * t / 2.0);
         let qd_at = |t: f64| qd + qdd * t;
-        let guess = general::forward(&robot, &q0, None, &opts()).unwrap().pose;
-        let pose_at = |t: f64| general::forward(&robot, &q_at(t), Some(&guess), &opts()).unwrap().pose;
+        let guess = *general::forward(&robot, &q0, &mut Workspace::default()).unwrap().pose();
+        let state_at = |t: f64| general::forward(&robot, &q_at(t), &mut Workspace::starting_at(&q_at(t), &guess)).unwrap();
         let h = 1e-4;
-        let (pm, p0, pp) = (pose_at(-h), pose_at(0.0), pose_at(h));
-        let twist_at = |t: f64, pose: &PlatePose| -> Vec6 {
-            general_diff::closure_system(&robot, &q_at(t), pose).unwrap().twist(&qd_at(t))
+        let (sm, s0, sp) = (state_at(-h), state_at(0.0), state_at(h));
+        let (pm, pp) = (*sm.pose(), *sp.pose());
+        let twist_at = |t: f64, state: &GeneralState| -> Vec6 {
+            *state.motion(&robot, &qd_at(t)).unwrap().twist()
         };
 
-        let sys = general_diff::closure_system(&robot, &q0, &p0).unwrap();
-        let (twist, acc) = sys.motion(&robot, &qd, &qdd);
+        let sys = s0.motion(&robot, &qd).unwrap();
+        let (twist, acc) = (*sys.twist(), sys.acceleration(&qdd));
         let v: Vec3 = twist.fixed_rows::<3>(0).into_owned();
         let w: Vec3 = twist.fixed_rows::<3>(3).into_owned();
         let fd_v = (pp.position - pm.position) / (2.0 * h);
         let fd_w = general::log_so3(&(pp.rotation * pm.rotation.inverse())) / (2.0 * h);
         prop_assert!((v - fd_v).norm() < 1e-6, "v {v:?} vs {fd_v:?}");
         prop_assert!((w - fd_w).norm() < 1e-7, "ω {w:?} vs {fd_w:?}");
-        let fd_acc = (twist_at(h, &pp) - twist_at(-h, &pm)) / (2.0 * h);
+        let fd_acc = (twist_at(h, &sp) - twist_at(-h, &sm)) / (2.0 * h);
         prop_assert!((acc - fd_acc).norm() < 1e-6 * (1.0 + fd_acc.norm()), "{acc:?} vs {fd_acc:?}");
-        let bias = sys.bias_acceleration(&robot, &qd, &twist);
-        prop_assert!((sys.motion(&robot, &qd, &Vec3::zeros()).1 - bias).norm() < 1e-15);
+        let bias = sys.bias_acceleration();
+        prop_assert!((sys.acceleration(&Vec3::zeros()) - bias).norm() < 1e-15);
 
         // TCP velocity / acceleration (with the lever arm R t) and the TCP Jacobian.
-        let (tv, ta) = general_diff::tcp_motion(&robot, &q0, &p0, &qd, &qdd).unwrap();
+        let (tv, ta) = general_diff::tcp_motion(&robot, &s0, &qd, &qdd).unwrap();
         let fd_tv = (pp.tcp(&robot) - pm.tcp(&robot)) / (2.0 * h);
         prop_assert!((tv - fd_tv).norm() < 1e-6, "{tv:?} vs {fd_tv:?}");
-        let tcp_vel_at = |t: f64, pose: &PlatePose| {
-            general_diff::tcp_motion(&robot, &q_at(t), pose, &qd_at(t), &Vec3::zeros()).unwrap().0
+        let tcp_vel_at = |t: f64, state: &GeneralState| {
+            general_diff::tcp_motion(&robot, state, &qd_at(t), &Vec3::zeros()).unwrap().0
         };
-        let fd_ta = (tcp_vel_at(h, &pp) - tcp_vel_at(-h, &pm)) / (2.0 * h);
+        let fd_ta = (tcp_vel_at(h, &sp) - tcp_vel_at(-h, &sm)) / (2.0 * h);
         prop_assert!((ta - fd_ta).norm() < 1e-6 * (1.0 + fd_ta.norm()), "{ta:?} vs {fd_ta:?}");
-        let jt = general_diff::tcp_jacobian(&robot, &q0, &p0).unwrap();
+        let jt = general_diff::tcp_jacobian(&robot, &s0).unwrap();
         prop_assert!((jt * qd - tv).norm() < 1e-12);
 
         // joint_motion inverts tcp_motion.
-        let (qd2, qdd2) = general_diff::joint_motion(&robot, &q0, &p0, &tv, &ta).unwrap();
+        let (qd2, qdd2) = general_diff::joint_motion(&robot, &s0, &tv, &ta).unwrap();
         prop_assert!((qd2 - qd).norm() < 1e-10 && (qdd2 - qdd).norm() < 1e-9);
     }
 
@@ -319,14 +324,14 @@ proptest! {
     #[test]
     fn warm_started_general_fk_is_fast(x in workspace(), dq in proptest::array::uniform3(-1e-3..1e-3f64)) {
         for robot in [samples::lth_prototype(), samples::sec2d_test()] {
-            let start = general::inverse(&robot, &x, None, &opts()).unwrap();
-            let q = start.q + Vec3::from(dq);
-            let warm = general::forward(&robot, &q, Some(&start.pose), &opts()).unwrap();
-            prop_assert!(warm.iterations <= 3, "{} iterations", warm.iterations);
-            let cold = general::forward(&robot, &q, None, &opts()).unwrap();
-            prop_assert!((warm.pose.position - cold.pose.position).norm() < 1e-10);
-            let ik_warm = general::inverse(&robot, &x, Some(&start), &opts()).unwrap();
-            prop_assert_eq!(ik_warm.iterations, 0);
+            let start = general::inverse(&robot, &x, &mut Workspace::default()).unwrap();
+            let q = start.q() + Vec3::from(dq);
+            let warm = general::forward(&robot, &q, &mut Workspace::starting_at(&q, &start.pose())).unwrap();
+            prop_assert!(warm.iterations() <= 3, "{} iterations", warm.iterations());
+            let cold = general::forward(&robot, &q, &mut Workspace::default()).unwrap();
+            prop_assert!((warm.pose().position - cold.pose().position).norm() < 1e-10);
+            let ik_warm = general::inverse(&robot, &x, &mut Workspace::starting_at(start.q(), start.pose())).unwrap();
+            prop_assert_eq!(ik_warm.iterations(), 0);
         }
     }
 }
@@ -340,12 +345,12 @@ proptest! {
     #[test]
     fn general_fk_from_a_distant_guess(x in workspace(), y in workspace()) {
         for robot in [samples::lth_prototype(), samples::sec2d_test()] {
-            let target = general::inverse(&robot, &x, None, &opts()).unwrap();
-            let other = general::inverse(&robot, &y, None, &opts()).unwrap();
-            let warm = general::forward(&robot, &target.q, Some(&other.pose), &opts()).unwrap();
-            prop_assert!((warm.pose.tcp(&robot) - x).norm() < GENERAL_ROUND_TRIP);
-            let ik = general::inverse(&robot, &x, Some(&other), &opts()).unwrap();
-            prop_assert!((ik.q - target.q).norm() < GENERAL_ROUND_TRIP);
+            let target = general::inverse(&robot, &x, &mut Workspace::default()).unwrap();
+            let other = general::inverse(&robot, &y, &mut Workspace::default()).unwrap();
+            let warm = general::forward(&robot, &target.q(), &mut Workspace::starting_at(&target.q(), &other.pose())).unwrap();
+            prop_assert!((warm.pose().tcp(&robot) - x).norm() < GENERAL_ROUND_TRIP);
+            let ik = general::inverse(&robot, &x, &mut Workspace::starting_at(other.q(), other.pose())).unwrap();
+            prop_assert!((ik.q() - target.q()).norm() < GENERAL_ROUND_TRIP);
         }
     }
 }
@@ -357,16 +362,16 @@ fn warm_start_does_not_flip_the_plate() {
     let robot = samples::sec2d_test();
     let x = Vec3::new(0.12121669514285137, 2.461325056304498, -0.4);
     let y = Vec3::new(1.426642046091432, 2.152803608550938, -0.5107827827831609);
-    let target = general::inverse(&robot, &x, None, &opts()).unwrap();
-    let other = general::inverse(&robot, &y, None, &opts()).unwrap();
-    let ik = general::inverse(&robot, &x, Some(&other), &opts()).unwrap();
-    assert!((ik.q - target.q).norm() < GENERAL_ROUND_TRIP, "{:?}", ik.q);
-    assert!(ik.pose.rotation.angle() < general::MAX_WARM_START_TILT);
+    let target = general::inverse(&robot, &x, &mut Workspace::default()).unwrap();
+    let other = general::inverse(&robot, &y, &mut Workspace::default()).unwrap();
+    let ik = general::inverse(&robot, &x, &mut Workspace::starting_at(other.q(), other.pose())).unwrap();
+    assert!((ik.q() - target.q()).norm() < GENERAL_ROUND_TRIP, "{:?}", ik.q());
+    assert!(ik.pose().rotation.angle() < general::MAX_WARM_START_TILT);
     // A tilted warm guess is fine as long as the solution is not.
-    let mut tilted = other;
-    tilted.pose.rotation = Rot3::from_scaled_axis(Vec3::new(0.0, 1.5, 0.0));
-    let fk = general::forward(&robot, &target.q, Some(&tilted.pose), &opts()).unwrap();
-    assert!((fk.pose.tcp(&robot) - x).norm() < GENERAL_ROUND_TRIP);
+    let mut tilted = *other.pose();
+    tilted.rotation = Rot3::from_scaled_axis(Vec3::new(0.0, 1.5, 0.0));
+    let fk = general::forward(&robot, target.q(), &mut Workspace::starting_at(target.q(), &tilted)).unwrap();
+    assert!((fk.pose().tcp(&robot) - x).norm() < GENERAL_ROUND_TRIP);
 }
 
 /// A sec2d-test robot whose TCP is off the plate origin.
@@ -380,14 +385,14 @@ fn sec2d_with_tcp() -> Robot {
 /// residual and the plate rotation, which must stay at identity, are at round-off).
 fn assert_general_equals_chain(robot: &Robot, model: &ChainModel, x: &Vec3) {
     let q = chain::inverse(model, x).unwrap();
-    let ik = general::inverse(robot, x, None, &opts()).unwrap();
-    assert!((ik.q - q).norm() < 1e-9, "{:?} vs {q:?}", ik.q);
-    assert!(ik.pose.rotation.angle() < 1e-12);
-    let fk = general::forward(robot, &q, None, &opts()).unwrap();
-    assert!((fk.pose.tcp(robot) - x).norm() < 1e-9);
-    assert!(fk.pose.rotation.angle() < 1e-12);
+    let ik = general::inverse(robot, x, &mut Workspace::default()).unwrap();
+    assert!((ik.q() - q).norm() < 1e-9, "{:?} vs {q:?}", ik.q());
+    assert!(ik.pose().rotation.angle() < 1e-12);
+    let fk = general::forward(robot, &q, &mut Workspace::default()).unwrap();
+    assert!((fk.pose().tcp(robot) - x).norm() < 1e-9);
+    assert!(fk.pose().rotation.angle() < 1e-12);
     let j = chain_diff::jacobian(model, x, &q).unwrap();
-    let jg = general_diff::tcp_jacobian(robot, &q, &fk.pose).unwrap();
+    let jg = general_diff::tcp_jacobian(robot, &fk).unwrap();
     assert!((j - jg).amax() < 1e-8);
 }
 
@@ -410,13 +415,13 @@ fn sec2d_plate_tilts_and_round_trips() {
     let robot = samples::sec2d_test();
     let mut angles = Vec::new();
     for x in grid() {
-        let ik = general::inverse(&robot, &x, None, &opts()).unwrap();
-        let fk = general::forward(&robot, &ik.q, None, &opts()).unwrap();
-        assert!((fk.pose.tcp(&robot) - x).norm() < GENERAL_ROUND_TRIP);
-        angles.push(fk.pose.rotation.angle().to_degrees());
+        let ik = general::inverse(&robot, &x, &mut Workspace::default()).unwrap();
+        let fk = general::forward(&robot, &ik.q(), &mut Workspace::default()).unwrap();
+        assert!((fk.pose().tcp(&robot) - x).norm() < GENERAL_ROUND_TRIP);
+        angles.push(fk.pose().rotation.angle().to_degrees());
         // Per-chain model of the same robot is off by millimetres, not round-off.
         let q_np = chain::inverse(&ChainModel::nonparallel(&robot), &x).unwrap();
-        assert!((q_np - ik.q).norm() > 1e-4);
+        assert!((q_np - ik.q()).norm() > 1e-4);
     }
     let max = angles.iter().copied().fold(0.0, f64::max);
     let min = angles.iter().copied().fold(f64::INFINITY, f64::min);
@@ -463,7 +468,7 @@ fn unreachable_tcp_names_chain_and_shortfall() {
     let model = ChainModel::nonparallel(&robot);
     for i in 0..3 {
         let x = beyond_reach(&model, i, 0.05);
-        match general::inverse(&robot, &x, None, &opts()) {
+        match general::inverse(&robot, &x, &mut Workspace::default()) {
             Err(KinematicsError::Unreachable { chain, shortfall }) => {
                 assert_eq!(chain, i + 1);
                 assert!((shortfall - 0.05).abs() < 1e-12);
@@ -505,11 +510,11 @@ fn out_of_stroke_is_reported() {
     let robot = samples::sec2d_test();
     let q = Vec3::new(1.0, 1.0, -1.5);
     assert!(matches!(
-        general::forward(&robot, &q, None, &opts()),
+        general::forward(&robot, &q, &mut Workspace::default()),
         Err(KinematicsError::OutOfStroke { chain: 3, .. })
     ));
     assert!(matches!(
-        general::inverse(&robot, &Vec3::new(6.5, 2.3, -0.7), None, &opts()),
+        general::inverse(&robot, &Vec3::new(6.5, 2.3, -0.7), &mut Workspace::default()),
         Err(KinematicsError::OutOfStroke { .. })
     ));
 }
@@ -534,19 +539,21 @@ fn nan_inputs_are_non_finite_errors() {
         nonfinite(chain_diff::jacobian(&model, &x, &b).map(drop));
         nonfinite(chain_diff::tcp_motion(&model, &x, &q, &b, &q).map(drop));
         nonfinite(chain_diff::joint_motion(&model, &x, &q, &x, &b).map(drop));
-        nonfinite(general::forward(&robot, &b, None, &opts()).map(drop));
-        nonfinite(general::inverse(&robot, &b, None, &opts()).map(drop));
+        nonfinite(general::forward(&robot, &b, &mut Workspace::default()).map(drop));
+        nonfinite(general::inverse(&robot, &b, &mut Workspace::default()).map(drop));
         let pose = PlatePose {
             position: b,
             rotation: Rot3::identity(),
         };
-        nonfinite(general::forward(&robot, &q, Some(&pose), &opts()).map(drop));
-        nonfinite(general_diff::closure_system(&robot, &q, &pose).map(drop));
-        nonfinite(general_diff::closure_system(&robot, &b, &pose).map(drop));
-        nonfinite(general_diff::tcp_motion(&robot, &q, &pose, &b, &q).map(drop));
-        nonfinite(Kinematics::inverse(&robot, &b).map(drop));
-        nonfinite(Kinematics::forward(&model, &b).map(drop));
-        nonfinite(Kinematics::jacobian(&robot, &b).map(drop));
+        nonfinite(general::forward(&robot, &q, &mut Workspace::starting_at(&q, &pose)).map(drop));
+        nonfinite(GeneralState::new(&robot, &q, &pose, 1e-13).map(drop));
+        nonfinite(GeneralState::new(&robot, &b, &pose, 1e-13).map(drop));
+        let state = general::forward(&robot, &q, &mut Workspace::default()).unwrap();
+        nonfinite(general_diff::tcp_motion(&robot, &state, &b, &q).map(drop));
+        nonfinite(state.motion(&robot, &b).map(drop));
+        nonfinite(Model::General(robot.clone()).inverse(&b).map(drop));
+        nonfinite(Model::Chain(model.clone()).forward(&b).map(drop));
+        nonfinite(Model::General(robot.clone()).jacobian(&b).map(drop));
     }
 }
 
@@ -667,13 +674,13 @@ fn quick_conditioning_test_is_sufficient() {
     assert!(quick > total / 3 && quick < total, "{quick} of {total}");
     let robot = samples::sec2d_test();
     for x in grid() {
-        let sol = general::inverse(&robot, &x, None, &opts()).unwrap();
-        let (c, _) = conditioning::general_conditioning(&robot, &sol.q, &sol.pose);
+        let sol = general::inverse(&robot, &x, &mut Workspace::default()).unwrap();
+        let (c, _) = conditioning::general_conditioning(&robot, &sol);
         assert!(conditioning::general_certainly_within(
-            &robot, &sol.q, &sol.pose, 100.0, 5.0
+            &robot, &sol, 100.0, 5.0
         ));
         for (max, margin) in limits {
-            if conditioning::general_certainly_within(&robot, &sol.q, &sol.pose, max, margin) {
+            if conditioning::general_certainly_within(&robot, &sol, max, margin) {
                 assert!(exact_ok(&c, max, margin), "{x} {max} {margin}: {c:?}");
             }
         }
@@ -732,8 +739,13 @@ fn parallel_singularity_is_reported() {
         position: x - robot.plate().tcp,
         rotation: Rot3::identity(),
     };
+    let state = GeneralState::new(&robot, &q, &pose, 1e-12).unwrap();
     assert!(matches!(
-        general_diff::closure_system(&robot, &q, &pose),
+        state.velocity_map(&robot),
+        Err(KinematicsError::ParallelSingularity { .. })
+    ));
+    assert!(matches!(
+        general_diff::tcp_jacobian(&robot, &state),
         Err(KinematicsError::ParallelSingularity { .. })
     ));
 }
@@ -741,16 +753,16 @@ fn parallel_singularity_is_reported() {
 #[test]
 fn general_fk_far_outside_assembly_is_an_error() {
     let robot = samples::sec2d_test();
-    let good = general::inverse(&robot, &Vec3::new(0.75, 2.3, -0.7), None, &opts()).unwrap();
+    let good = general::inverse(&robot, &Vec3::new(0.75, 2.3, -0.7), &mut Workspace::default()).unwrap();
     // Carts 4.5 m apart: the links cannot close.
     let q = Vec3::new(3.5, -1.0, 3.5);
     assert!(matches!(
-        general::forward(&robot, &q, None, &opts()),
+        general::forward(&robot, &q, &mut Workspace::default()),
         Err(KinematicsError::NoAssembly { .. })
     ));
     // A warm start does not help: Newton fails, the cold-start fallback reports NoAssembly.
     assert!(matches!(
-        general::forward(&robot, &q, Some(&good.pose), &opts()),
+        general::forward(&robot, &q, &mut Workspace::starting_at(&q, &good.pose())),
         Err(KinematicsError::NoAssembly { .. })
     ));
     // An absurd warm start (plate 1e8 m away, turned 172°) diverges; the fallback recovers.
@@ -758,20 +770,20 @@ fn general_fk_far_outside_assembly_is_an_error() {
         position: Vec3::new(1e8, -1e8, 1e8),
         rotation: Rot3::from_scaled_axis(Vec3::new(3.0, 0.0, 0.0)),
     };
-    let sol = general::forward(&robot, &good.q, Some(&far), &opts()).unwrap();
-    assert!((sol.pose.position - good.pose.position).norm() < GENERAL_ROUND_TRIP);
-    let mut far_ik = good;
-    far_ik.q = Vec3::new(-1e3, 1e3, 0.0);
-    far_ik.pose.rotation = far.rotation;
-    let ik = general::inverse(&robot, &good.pose.tcp(&robot), Some(&far_ik), &opts()).unwrap();
-    assert!((ik.q - good.q).norm() < GENERAL_ROUND_TRIP);
+    let sol = general::forward(&robot, &good.q(), &mut Workspace::starting_at(&good.q(), &far)).unwrap();
+    assert!((sol.pose().position - good.pose().position).norm() < GENERAL_ROUND_TRIP);
+    let far_q = Vec3::new(-1e3, 1e3, 0.0);
+    let mut far_pose = *good.pose();
+    far_pose.rotation = far.rotation;
+    let ik = general::inverse(&robot, &good.pose().tcp(&robot), &mut Workspace::starting_at(&far_q, &far_pose)).unwrap();
+    assert!((ik.q() - good.q()).norm() < GENERAL_ROUND_TRIP);
     // A one-iteration budget reports NotConverged with the residual.
     let tight = NewtonOptions {
         max_iterations: 1,
         ..opts()
     };
     assert!(matches!(
-        general::forward(&robot, &good.q, None, &tight),
+        general::forward(&robot, good.q(), &mut Workspace::new(tight)),
         Err(KinematicsError::NotConverged { iterations: 1, .. })
     ));
 }
@@ -825,19 +837,24 @@ proptest! {
         check("chain_diff::tcp_motion", chain_diff::tcp_motion(&model, &x, &q, &v, &a), |(p, r)| finite(p) && finite(r))?;
         check("chain_diff::joint_motion", chain_diff::joint_motion(&model, &x, &q, &v, &a), |(p, r)| finite(p) && finite(r))?;
         let pose = PlatePose { position: x, rotation: Rot3::from_scaled_axis(rot.map(|r| r.clamp(-4.0, 4.0))) };
-        let sol_ok = |s: &general::GeneralSolution| finite(&s.q) && finite(&s.pose.position)
-            && finite(s.pose.rotation.matrix()) && s.residual.is_finite();
-        check("general::forward", general::forward(&robot, &q, None, &opts()), sol_ok)?;
-        check("general::forward", general::forward(&robot, &q, Some(&pose), &opts()), sol_ok)?;
-        check("general::inverse", general::inverse(&robot, &x, None, &opts()), sol_ok)?;
-        check("general_diff::closure_system", general_diff::closure_system(&robot, &q, &pose), |s| finite(&s.g))?;
-        check("general_diff::tcp_jacobian", general_diff::tcp_jacobian(&robot, &q, &pose), finite)?;
-        check("general_diff::tcp_motion", general_diff::tcp_motion(&robot, &q, &pose, &v, &a), |(p, r)| finite(p) && finite(r))?;
-        check("general_diff::joint_motion", general_diff::joint_motion(&robot, &q, &pose, &v, &a), |(p, r)| finite(p) && finite(r))?;
+        let sol_ok = |s: &GeneralState| finite(s.q()) && finite(&s.pose().position)
+            && finite(s.pose().rotation.matrix()) && s.residual().is_finite();
+        check("general::forward", general::forward(&robot, &q, &mut Workspace::default()), sol_ok)?;
+        check("general::forward", general::forward(&robot, &q, &mut Workspace::starting_at(&q, &pose)), sol_ok)?;
+        check("general::inverse", general::inverse(&robot, &x, &mut Workspace::default()), sol_ok)?;
+        check("GeneralState::new", GeneralState::new(&robot, &q, &pose, 1e-13), sol_ok)?;
+        // The differential maps at an FK state (wide q are mostly rejected by the FK itself).
+        let qn = Vec3::new(1.02, 0.76, 0.89) + q.map(|c| c.clamp(-0.3, 0.3));
+        if let Ok(state) = general::forward(&robot, &qn, &mut Workspace::default()) {
+            check("GeneralState::motion", state.motion(&robot, &v), |m| finite(m.velocity_map()) && finite(m.twist()) && finite(m.bias_acceleration()))?;
+            check("general_diff::tcp_jacobian", general_diff::tcp_jacobian(&robot, &state), finite)?;
+            check("general_diff::tcp_motion", general_diff::tcp_motion(&robot, &state, &v, &a), |(p, r)| finite(p) && finite(r))?;
+            check("general_diff::joint_motion", general_diff::joint_motion(&robot, &state, &v, &a), |(p, r)| finite(p) && finite(r))?;
+        }
         // Near-workspace inputs too (wide inputs are mostly rejected early).
         let xn = Vec3::new(0.75, 2.3, -0.7) + x.map(|c| c.clamp(-1.0, 1.0));
         check("chain::inverse", chain::inverse(&model, &xn), finite)?;
-        check("general::inverse", general::inverse(&robot, &xn, None, &opts()), sol_ok)?;
+        check("general::inverse", general::inverse(&robot, &xn, &mut Workspace::default()), sol_ok)?;
         let c = conditioning::chain_conditioning(&model, &xn, &q.map(|c| c.clamp(-1.0, 3.5)));
         prop_assert!(!c.link_matrix_condition.is_nan() && c.link_track_angle_deg.iter().all(|a| a.is_finite()));
     }
@@ -847,15 +864,16 @@ proptest! {
 fn trait_matches_free_functions() {
     let robot = samples::sec2d_test();
     let x = Vec3::new(0.3, 2.5, -0.5);
-    let q = Kinematics::inverse(&robot, &x).unwrap();
-    let pose = Kinematics::forward(&robot, &q).unwrap();
+    let model = Model::General(robot.clone());
+    let q = model.inverse(&x).unwrap();
+    let pose = model.forward(&q).unwrap();
     assert!((pose.tcp - x).norm() < GENERAL_ROUND_TRIP);
-    let j = Kinematics::jacobian(&robot, &q).unwrap();
-    let fk = general::forward(&robot, &q, None, &opts()).unwrap();
-    assert_eq!(j, general_diff::tcp_jacobian(&robot, &q, &fk.pose).unwrap());
+    let j = model.jacobian(&q).unwrap();
+    let fk = general::forward(&robot, &q, &mut Workspace::default()).unwrap();
+    assert_eq!(j, general_diff::tcp_jacobian(&robot, &fk).unwrap());
     // The twist map of the closure system is the general Jacobian's source.
-    let sys = general_diff::closure_system(&robot, &q, &fk.pose).unwrap();
-    let tw: Vec6 = sys.twist(&Vec3::x());
+    let sys = fk.motion(&robot, &Vec3::x()).unwrap();
+    let tw: Vec6 = *sys.twist();
     assert!((tw.fixed_rows::<3>(0) - j.column(0)).norm() < 1e-12);
 }
 
@@ -964,22 +982,22 @@ fn golden_values_match_independent_implementation() {
         let cases = set["cases"].as_array().unwrap();
         assert!(cases.len() >= 20);
         for case in cases {
-            let ik = general::inverse(&robot, &gv3(&case["tcp"]), None, &opts()).unwrap();
-            assert_golden("general ik q", &ik.q, &gv3(&case["ik_q"]));
+            let ik = general::inverse(&robot, &gv3(&case["tcp"]), &mut Workspace::default()).unwrap();
+            assert_golden("general ik q", &ik.q(), &gv3(&case["ik_q"]));
             assert_golden(
                 "general ik R",
-                ik.pose.rotation.matrix(),
+                ik.pose().rotation.matrix(),
                 &gm3(&case["ik_rotation"]),
             );
-            let fk = general::forward(&robot, &gv3(&case["fk_q"]), None, &opts()).unwrap();
+            let fk = general::forward(&robot, &gv3(&case["fk_q"]), &mut Workspace::default()).unwrap();
             assert_golden(
                 "general fk x",
-                &fk.pose.position,
+                &fk.pose().position,
                 &gv3(&case["fk_position"]),
             );
             assert_golden(
                 "general fk R",
-                fk.pose.rotation.matrix(),
+                fk.pose().rotation.matrix(),
                 &gm3(&case["fk_rotation"]),
             );
             checked += 1;

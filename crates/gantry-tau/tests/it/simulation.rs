@@ -1,6 +1,6 @@
 //! Tests of `gantry_tau::simulation`.
 
-use gantry_tau::kinematics::chain;
+use gantry_tau::kinematics::{Workspace, chain};
 use gantry_tau::math::Vec3;
 use gantry_tau::robot::{ChainModel, samples};
 use gantry_tau::simulation::plant::{CartState, integrate};
@@ -232,7 +232,7 @@ fn references_are_consistent_with_their_models() {
         assert!((ri.pose.unwrap().tcp(&robot) - si.x).norm() < 1e-10);
     }
     // Warm and cold starts agree.
-    let (cold, _) = general_reference(&robot, &s[1500], None, &options).unwrap();
+    let cold = general_reference(&robot, &s[1500], &mut Workspace::default(), &options).unwrap();
     assert!((cold.q - r[1500].q).norm() < 1e-10);
 }
 
@@ -478,6 +478,8 @@ fn divergence_is_reported_with_its_time() {
         &reference,
         &options,
     )
+    .unwrap()
+    .completed()
     .unwrap_err();
     let SimulationError::Diverged { time, reason } = err else {
         panic!("expected divergence, got {err:?}");
@@ -505,6 +507,8 @@ fn divergence_is_reported_with_its_time() {
         &reference,
         &strict,
     )
+    .unwrap()
+    .completed()
     .unwrap_err();
     assert!(matches!(
         err,
@@ -549,6 +553,8 @@ fn leaving_the_stroke_is_detected_at_the_right_time() {
         &reference,
         &options,
     )
+    .unwrap()
+    .completed()
     .unwrap_err();
     let SimulationError::Diverged { time, reason } = err else {
         panic!("expected divergence, got {err:?}");
@@ -753,7 +759,9 @@ mod general_plant {
         };
         cfg.run.force_limit = 1e12;
         cfg.run.initial_offset = Vec3::new(1e-6, 0.0, 0.0);
-        let err = simulate(&short(cfg)).unwrap_err();
+        let result = simulate(&short(cfg)).unwrap();
+        assert!(!result.log.samples.is_empty(), "the log up to the divergence is kept");
+        let err = result.completed().unwrap_err();
         let SimulationError::Diverged { time, reason } = err else {
             panic!("expected divergence, got {err:?}");
         };
@@ -888,8 +896,8 @@ mod general_plant {
 #[test]
 fn the_warm_started_plant_equals_cold_evaluations() {
     use gantry_tau::dynamics::Friction;
-    use gantry_tau::dynamics::general::forward_with_fk;
-    use gantry_tau::kinematics::general::NewtonOptions;
+    use gantry_tau::dynamics::general;
+    use gantry_tau::kinematics::{Workspace, general as kin};
     use gantry_tau::simulation::{GeneralPlant, Plant};
     let robot = samples::sec2d_test();
     let tau = Vec3::new(120.0, 60.0, 160.0);
@@ -897,14 +905,14 @@ fn the_warm_started_plant_equals_cold_evaluations() {
         let mut plant = GeneralPlant::new(robot.clone(), Friction::default());
         let mut q = Vec3::new(2.6, 2.5, 2.7);
         let qd = Vec3::new(0.7, -0.4, 0.6).normalize() * speed;
-        plant.tcp(&q).unwrap();
+        plant.pose(&q).unwrap();
         let h = 2.5e-4;
         for k in 0..40 {
             let stage = q + qd * (0.5 * h * (k % 3) as f64);
             let warm = plant.acceleration(0.0, &stage, &qd, &tau).unwrap();
-            let (cold, _) =
-                forward_with_fk(&robot, &stage, &qd, &tau, None, &NewtonOptions::default())
-                    .unwrap();
+            let cold_state = kin::forward(&robot, &stage, &mut Workspace::default()).unwrap();
+            let cold = general::forward(&robot, &cold_state.motion(&robot, &qd).unwrap(), &tau)
+                .unwrap();
             assert!(
                 (warm - cold).norm() < 1e-9 * cold.norm(),
                 "speed {speed} k {k}: {warm} vs {cold}"
