@@ -3,6 +3,7 @@
 use std::path::Path;
 
 use anyhow::{Context, Result, bail};
+use gantry_tau::Model;
 use gantry_tau::math::Vec3;
 use gantry_tau::robot::{ChainModel, Robot, samples};
 
@@ -41,7 +42,7 @@ pub struct KinArgs {
     #[command(flatten)]
     pub robot: RobotArg,
     /// Kinematic model.
-    #[arg(long, value_enum, default_value_t = ModelKind::Nonparallel)]
+    #[arg(long, default_value_t = ModelKind::Nonparallel, value_parser = model_kind())]
     pub model: ModelKind,
     /// Print JSON.
     #[arg(long)]
@@ -72,24 +73,25 @@ pub fn map_rows(
         .collect()
 }
 
-/// Which kinematic model of the robot to use.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum ModelKind {
-    /// Parallel tracks, eqs. (1)–(2), along the mean track direction.
-    Parallel,
-    /// Non-parallel tracks, eq. (3).
-    Nonparallel,
-    /// The general model (six links, tilting plate).
-    General,
+pub use gantry_tau::ModelKind;
+
+/// The `--model` parser: `parallel` (alias `paper`), `nonparallel`, `general`, listed in
+/// `--help`.
+pub fn model_kind() -> impl clap::builder::TypedValueParser<Value = ModelKind> {
+    use clap::builder::TypedValueParser;
+    clap::builder::PossibleValuesParser::new(["parallel", "nonparallel", "general", "paper"]).map(
+        |s| {
+            s.parse::<ModelKind>()
+                .expect("the possible values are model names")
+        },
+    )
 }
 
 /// The per-chain model of `robot` for `kind` (`None` for the general model).
 pub fn chain_model(robot: &Robot, kind: ModelKind) -> Option<ChainModel> {
-    match kind {
-        ModelKind::Parallel => Some(ChainModel::parallel(robot, None)),
-        ModelKind::Nonparallel => Some(ChainModel::nonparallel(robot)),
-        ModelKind::General => None,
+    match Model::new(robot, kind) {
+        Model::Chain(m) => Some(m),
+        Model::General(_) => None,
     }
 }
 

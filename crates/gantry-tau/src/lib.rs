@@ -35,6 +35,7 @@ pub mod error;
 pub mod kinematics;
 pub mod math;
 pub mod model;
+pub mod reachability;
 pub mod robot;
 pub mod simulation;
 

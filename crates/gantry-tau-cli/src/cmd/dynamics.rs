@@ -4,27 +4,14 @@
 use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
+use gantry_tau::Model;
 use gantry_tau::dynamics::{general, nonparallel, paper};
-use gantry_tau::kinematics::general::{self as kin, GeneralSolution, NewtonOptions};
-use gantry_tau::kinematics::general_diff;
+use gantry_tau::kinematics::{Workspace, chain, general as kin, general_diff};
 use gantry_tau::math::Vec3;
-use gantry_tau::robot::{ChainModel, Robot};
+use gantry_tau::robot::TrackLayout;
 use serde::Serialize;
 
-use crate::common::{RobotArg, parse_vec3, read_table, write_rows};
-
-/// The dynamic model.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum DynModel {
-    /// The paper's model, eqs. (11)–(14) with T1–T4 fixed, parallel tracks along the mean track
-    /// direction.
-    Paper,
-    /// The same point-mass model with each cart on its own track direction.
-    Nonparallel,
-    /// The exact model of the general robot (tilting plate).
-    General,
-}
+use crate::common::{ModelKind, RobotArg, model_kind, parse_vec3, read_table, write_rows};
 
 /// Options of `gantry-tau dynamics`.
 #[derive(Debug, clap::Args)]
@@ -32,9 +19,11 @@ pub struct Args {
     /// Robot.
     #[command(flatten)]
     pub robot: RobotArg,
-    /// Dynamic model.
-    #[arg(long, value_enum, default_value_t = DynModel::General)]
-    pub model: DynModel,
+    /// Dynamic model: `parallel` (alias `paper`: the paper's model, eqs. (11)–(14) with T1–T4
+    /// fixed, along the mean track direction), `nonparallel` (the same point-mass model on each
+    /// cart's own track) or `general` (the exact model of the general robot).
+    #[arg(long, default_value_t = ModelKind::General, value_parser = model_kind())]
+    pub model: ModelKind,
     /// Cart positions `Q1,Q2,Q3` (m).
     #[arg(long, allow_hyphen_values = true, conflicts_with_all = ["x", "csv"])]
     pub q: Option<String>,
@@ -73,71 +62,26 @@ pub struct Args {
     pub json: bool,
 }
 
-/// The robot in the form the chosen model needs (one per command: size is irrelevant).
-#[allow(clippy::large_enum_variant)]
-enum Model {
-    Chain(DynModel, ChainModel),
-    General(Robot),
-}
-
-impl Model {
-    fn new(robot: &Robot, kind: DynModel) -> Self {
-        match kind {
-            DynModel::Paper => Self::Chain(kind, ChainModel::parallel(robot, None)),
-            DynModel::Nonparallel => Self::Chain(kind, ChainModel::nonparallel(robot)),
-            DynModel::General => Self::General(robot.clone()),
+/// (q, τ) for TCP motion `x`, `xd`, `xdd`; `ws` warm-starts the general model's IK
+/// (trajectories).
+fn tau_tcp(
+    model: &Model,
+    x: &Vec3,
+    xd: &Vec3,
+    xdd: &Vec3,
+    ws: &mut Workspace,
+) -> Result<(Vec3, Vec3)> {
+    Ok(match model {
+        Model::Chain(m) if m.layout() == TrackLayout::Parallel => {
+            (chain::inverse(m, x)?, paper::inverse_tcp(m, x, xd, xdd)?)
         }
-    }
-
-    /// τ for cart motion.
-    fn tau_joint(&self, q: &Vec3, qd: &Vec3, qdd: &Vec3) -> Result<Vec3> {
-        Ok(match self {
-            Self::Chain(DynModel::Paper, m) => paper::inverse_joint(m, q, qd, qdd)?,
-            Self::Chain(_, m) => nonparallel::inverse_joint(m, q, qd, qdd)?,
-            Self::General(r) => {
-                let s = kin::forward(r, q, None, &NewtonOptions::default())?;
-                general::inverse(r, q, qd, qdd, &s.pose)?
-            }
-        })
-    }
-
-    /// (q, τ) for TCP motion; `guess` warm-starts the general model's IK (trajectories).
-    fn tau_tcp(
-        &self,
-        x: &Vec3,
-        xd: &Vec3,
-        xdd: &Vec3,
-        guess: &mut Option<GeneralSolution>,
-    ) -> Result<(Vec3, Vec3)> {
-        Ok(match self {
-            Self::Chain(kind, m) => {
-                let q = gantry_tau::kinematics::chain::inverse(m, x)?;
-                let tau = if *kind == DynModel::Paper {
-                    paper::inverse_tcp(m, x, xd, xdd)?
-                } else {
-                    nonparallel::inverse_tcp(m, x, xd, xdd)?
-                };
-                (q, tau)
-            }
-            Self::General(r) => {
-                let s = kin::inverse(r, x, guess.as_ref(), &NewtonOptions::default())?;
-                let (qd, qdd) = general_diff::joint_motion(r, &s.q, &s.pose, xd, xdd)?;
-                *guess = Some(s);
-                (s.q, general::inverse(r, &s.q, &qd, &qdd, &s.pose)?)
-            }
-        })
-    }
-
-    /// q̈ for actuator forces.
-    fn qdd(&self, q: &Vec3, qd: &Vec3, tau: &Vec3) -> Result<Vec3> {
-        Ok(match self {
-            Self::Chain(DynModel::Paper, m) => paper::forward(m, q, qd, tau)?,
-            Self::Chain(_, m) => nonparallel::forward(m, q, qd, tau)?,
-            Self::General(r) => {
-                general::forward_with_fk(r, q, qd, tau, None, &NewtonOptions::default())?.0
-            }
-        })
-    }
+        Model::Chain(m) => (chain::inverse(m, x)?, nonparallel::inverse_tcp(m, x, xd, xdd)?),
+        Model::General(r) => {
+            let s = kin::inverse(r, x, ws)?;
+            let (qd, qdd) = general_diff::joint_motion(r, &s, xd, xdd)?;
+            (*s.q(), general::inverse(r, &s.motion(r, &qd)?, &qdd)?)
+        }
+    })
 }
 
 fn opt_vec(s: Option<&String>, name: &str) -> Result<Vec3> {
@@ -154,7 +98,7 @@ fn arr(v: &Vec3) -> [f64; 3] {
 #[derive(Serialize)]
 struct Out {
     robot: String,
-    model: DynModel,
+    model: ModelKind,
     #[serde(skip_serializing_if = "Option::is_none")]
     x: Option<[f64; 3]>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -192,15 +136,18 @@ fn trajectory(args: &Args, model: &Model, path: &std::path::Path) -> Result<()> 
         .iter()
         .map(|n| table.column(n))
         .collect::<Result<_>>()?;
-    let mut guess = None;
+    let mut ws = Workspace::default();
     let mut rows = Vec::with_capacity(table.rows.len());
     for (r, row) in table.rows.iter().enumerate() {
         let v = |k: usize| Vec3::new(row[cols[3 * k]], row[cols[3 * k + 1]], row[cols[3 * k + 2]]);
         let (p, pd, pdd) = (v(0), v(1), v(2));
         let (q, tau) = if tcp {
-            model.tau_tcp(&p, &pd, &pdd, &mut guess)
+            tau_tcp(model, &p, &pd, &pdd, &mut ws)
         } else {
-            model.tau_joint(&p, &pd, &pdd).map(|t| (p, t))
+            model
+                .inverse_dynamics(&p, &pd, &pdd)
+                .map(|t| (p, t))
+                .map_err(Into::into)
         }
         .with_context(|| format!("{}: row {}", path.display(), r + 2))?;
         rows.push(vec![row[t_col], q.x, q.y, q.z, tau.x, tau.y, tau.z]);
@@ -235,13 +182,13 @@ pub fn run(args: &Args) -> Result<()> {
         out.qd = Some(arr(&qd));
         if let Some(tau) = &args.tau {
             let tau = parse_vec3(tau).context("--tau")?;
-            let qdd = model.qdd(&q, &qd, &tau)?;
+            let qdd = model.forward_dynamics(&q, &qd, &tau)?;
             out.tau = Some(arr(&tau));
             out.qdd = Some(arr(&qdd));
             result = format!("qdd = ({:.9}, {:.9}, {:.9}) m/s²", qdd.x, qdd.y, qdd.z);
         } else {
             let qdd = opt_vec(args.qdd.as_ref(), "qdd")?;
-            let tau = model.tau_joint(&q, &qd, &qdd)?;
+            let tau = model.inverse_dynamics(&q, &qd, &qdd)?;
             out.qdd = Some(arr(&qdd));
             out.tau = Some(arr(&tau));
             result = format!("tau = ({:.6}, {:.6}, {:.6}) N", tau.x, tau.y, tau.z);
@@ -250,7 +197,7 @@ pub fn run(args: &Args) -> Result<()> {
         let x = parse_vec3(x).context("--x")?;
         let xd = opt_vec(args.xd.as_ref(), "xd")?;
         let xdd = opt_vec(args.xdd.as_ref(), "xdd")?;
-        let (q, tau) = model.tau_tcp(&x, &xd, &xdd, &mut None)?;
+        let (q, tau) = tau_tcp(&model, &x, &xd, &xdd, &mut Workspace::default())?;
         out.x = Some(arr(&x));
         out.xd = Some(arr(&xd));
         out.xdd = Some(arr(&xdd));
@@ -265,7 +212,7 @@ pub fn run(args: &Args) -> Result<()> {
     if args.json {
         println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
-        println!("{result}  [{:?} model, robot {}]", args.model, out.robot);
+        println!("{result}  [{} model, robot {}]", args.model, out.robot);
     }
     Ok(())
 }

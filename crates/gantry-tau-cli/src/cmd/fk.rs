@@ -5,7 +5,8 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 
 use crate::common::{KinArgs, map_rows, parse_vec3, write_rows};
-use crate::kin::Kin;
+use crate::kin;
+use gantry_tau::Model;
 
 /// Options of `gantry-tau fk`.
 #[derive(Debug, clap::Args)]
@@ -30,10 +31,10 @@ pub struct Args {
 /// Runs `gantry-tau fk`.
 pub fn run(args: &Args) -> Result<()> {
     let robot = args.kin.robot.load()?;
-    let kin = Kin::new(&robot, args.kin.model);
+    let model = Model::new(&robot, args.kin.model);
     if let Some(path) = &args.csv {
         let out = map_rows(path, ["q1", "q2", "q3"], |q| {
-            let s = kin.forward(&q)?;
+            let s = kin::forward(&model, &q)?;
             let rv = s.plate_rotation_vector.unwrap_or([0.0; 3]);
             Ok(vec![
                 q.x, q.y, q.z, s.tcp[0], s.tcp[1], s.tcp[2], rv[0], rv[1], rv[2],
@@ -46,9 +47,9 @@ pub fn run(args: &Args) -> Result<()> {
         bail!("give --q Q1,Q2,Q3 or --csv FILE")
     };
     let q = parse_vec3(q).context("--q")?;
-    let s = kin.forward(&q)?;
+    let s = kin::forward(&model, &q)?;
     let both = if args.both {
-        Some(kin.forward_both(&q)?)
+        Some(kin::forward_both(&model, &q)?)
     } else {
         None
     };

@@ -5,7 +5,8 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 
 use crate::common::{KinArgs, map_rows, parse_vec3, write_rows};
-use crate::kin::Kin;
+use crate::kin;
+use gantry_tau::Model;
 
 /// Options of `gantry-tau ik`.
 #[derive(Debug, clap::Args)]
@@ -30,10 +31,10 @@ pub struct Args {
 /// Runs `gantry-tau ik`.
 pub fn run(args: &Args) -> Result<()> {
     let robot = args.kin.robot.load()?;
-    let kin = Kin::new(&robot, args.kin.model);
+    let model = Model::new(&robot, args.kin.model);
     if let Some(path) = &args.csv {
         let out = map_rows(path, ["x", "y", "z"], |tcp| {
-            let s = kin.inverse(&tcp)?;
+            let s = kin::inverse(&model, &tcp)?;
             Ok(vec![tcp.x, tcp.y, tcp.z, s.q[0], s.q[1], s.q[2]])
         })?;
         return write_rows(
@@ -47,7 +48,7 @@ pub fn run(args: &Args) -> Result<()> {
     };
     let tcp = parse_vec3(tcp).context("--tcp")?;
     if args.all {
-        let all = kin.inverse_all(&tcp)?;
+        let all = kin::inverse_all(&model, &tcp)?;
         if args.kin.json {
             let branches: Vec<_> = all
                 .iter()
@@ -84,7 +85,7 @@ pub fn run(args: &Args) -> Result<()> {
         }
         return Ok(());
     }
-    let s = kin.inverse(&tcp)?;
+    let s = kin::inverse(&model, &tcp)?;
     if args.kin.json {
         let mut v = serde_json::to_value(&s)?;
         v["model"] = serde_json::to_value(args.kin.model)?;

@@ -3,7 +3,8 @@
 use anyhow::{Context, Result, bail};
 
 use crate::common::{KinArgs, parse_vec3};
-use crate::kin::Kin;
+use crate::kin;
+use gantry_tau::Model;
 
 /// Options of `gantry-tau jacobian`.
 #[derive(Debug, clap::Args)]
@@ -22,17 +23,17 @@ pub struct Args {
 /// Runs `gantry-tau jacobian`.
 pub fn run(args: &Args) -> Result<()> {
     let robot = args.kin.robot.load()?;
-    let kin = Kin::new(&robot, args.kin.model);
+    let model = Model::new(&robot, args.kin.model);
     let q = match (&args.q, &args.tcp) {
         (Some(q), _) => parse_vec3(q).context("--q")?,
         (None, Some(t)) => {
             let tcp = parse_vec3(t).context("--tcp")?;
-            let s = kin.inverse(&tcp)?;
+            let s = kin::inverse(&model, &tcp)?;
             gantry_tau::math::Vec3::from(s.q)
         }
         (None, None) => bail!("give --q Q1,Q2,Q3 or --tcp X,Y,Z"),
     };
-    let out = kin.jacobians(&q)?;
+    let out = kin::jacobians(&model, &q)?;
     if args.kin.json {
         let mut v = serde_json::to_value(&out)?;
         v["model"] = serde_json::to_value(args.kin.model)?;

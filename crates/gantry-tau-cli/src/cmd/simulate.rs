@@ -8,13 +8,14 @@ use gantry_tau::dynamics::Friction;
 use gantry_tau::math::Vec3;
 use gantry_tau::robot::{ChainModel, Robot};
 use gantry_tau::simulation::log::COLUMNS;
+use gantry_tau::Model;
 use gantry_tau::simulation::{
-    FeedforwardModel, Helix, PidGains, ReferenceModel, RunOptions, SimulationConfig,
-    SimulationResult, TrajectorySpec, simulate,
+    FeedforwardModel, Helix, PidGains, RunOptions, SimulationConfig, SimulationResult,
+    Termination, TrajectorySpec, simulate,
 };
 use gantry_tau_report::{Figure, LineStyle, Panel, Series, write_csv, write_figure};
 
-use crate::common::{ModelKind, load_robot, parse_vec3};
+use crate::common::{ModelKind, load_robot, model_kind, parse_vec3};
 
 /// Which inverse dynamic model the feedforward uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
@@ -58,7 +59,7 @@ pub struct Options {
     pub feedforward_robot: Option<String>,
     /// Kinematic model for the reference (IK); the chain feedforwards use the same chain model
     /// (the non-parallel one when this is `general`).
-    #[arg(long, value_enum, default_value_t = ModelKind::Nonparallel)]
+    #[arg(long, default_value_t = ModelKind::Nonparallel, value_parser = model_kind())]
     pub reference_model: ModelKind,
     /// Helix centre X,Y,Z (m).
     #[arg(long, default_value = "0.75,2.3,-0.7", allow_hyphen_values = true)]
@@ -150,14 +151,12 @@ fn config(
     model_robot: &Robot,
     ff_robot: Option<Robot>,
 ) -> Result<SimulationConfig> {
-    let chain = |kind| match kind {
-        ModelKind::Parallel => ChainModel::parallel(model_robot, None),
-        _ => ChainModel::nonparallel(model_robot),
-    };
-    let chain_model = chain(args.reference_model);
-    let reference = match args.reference_model {
-        ModelKind::General => ReferenceModel::General(model_robot.clone()),
-        _ => ReferenceModel::Chain(chain_model.clone()),
+    let reference = Model::new(model_robot, args.reference_model);
+    // The per-chain feedforwards use the reference's chain model (the non-parallel one of a
+    // general reference).
+    let chain_model = match &reference {
+        Model::Chain(m) => m.clone(),
+        Model::General(r) => ChainModel::nonparallel(r),
     };
     let feedforward = match args.feedforward {
         FeedforwardKind::Paper => FeedforwardModel::Paper(chain_model),
@@ -330,6 +329,7 @@ pub fn run(args: &Args) -> Result<()> {
     }
     let cfg = config(args, plant, &model_robot, ff_robot)?;
     let result = simulate(&cfg).context("simulation")?;
+    let diverged = matches!(result.termination, Termination::Diverged { .. });
     let s = &result.summary;
     let summary_json = serde_json::json!({
         "robot": cfg.plant.params().name,
@@ -350,17 +350,23 @@ pub fn run(args: &Args) -> Result<()> {
             }
         }
     }
-    if args.json {
+    if args.json && !diverged {
         println!("{}", serde_json::to_string_pretty(&summary_json)?);
-    } else {
+    } else if !args.json {
         println!(
-            "plant {}, controller model {} ({:?} reference, {:?} feedforward), {} samples",
+            "plant {}, controller model {} ({} reference, {:?} feedforward), {} samples",
             cfg.plant.params().name,
             model_robot.params().name,
             args.reference_model,
             args.feedforward,
             result.log.samples.len()
         );
+    }
+    if diverged {
+        // The log up to the divergence has been written; the run has no summary to print.
+        return Err(result.completed().unwrap_err()).context("simulation");
+    }
+    if !args.json {
         println!("after t = {} s:", s.settling_time);
         let f = |v: f64| {
             if v != 0.0 && v.abs() < 0.01 {

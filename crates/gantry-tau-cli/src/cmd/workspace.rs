@@ -2,14 +2,13 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result, bail};
-use gantry_tau::kinematics::{chain, conditioning, general};
-use gantry_tau::math::Vec3;
-use gantry_tau::robot::Robot;
+use anyhow::{Context, Result};
+use gantry_tau::Model;
+use gantry_tau::reachability::{self, Grid, Reachability};
 use gantry_tau_report::{ColorScatter, write_color_scatter};
 use serde::Serialize;
 
-use crate::common::{KinArgs, ModelKind, chain_model, parse_vec3};
+use crate::common::{KinArgs, ModelKind, parse_vec3};
 
 /// Options of `gantry-tau workspace`.
 #[derive(Debug, clap::Args)]
@@ -34,15 +33,6 @@ pub struct Args {
     pub out: PathBuf,
 }
 
-/// One grid point.
-struct Sample {
-    tcp: Vec3,
-    q: Option<Vec3>,
-    condition: f64,
-    angles: [f64; 3],
-    reason: String,
-}
-
 /// The summary printed at the end.
 #[derive(Debug, Serialize)]
 struct Summary {
@@ -60,116 +50,48 @@ struct Summary {
     plot: Vec<PathBuf>,
 }
 
-fn evaluate(robot: &Robot, kind: ModelKind, tcp: &Vec3) -> Sample {
-    let mut s = Sample {
-        tcp: *tcp,
-        q: None,
-        condition: f64::INFINITY,
-        angles: [f64::NAN; 3],
-        reason: String::new(),
-    };
-    let result = match chain_model(robot, kind) {
-        Some(m) => chain::inverse(&m, tcp).and_then(|q| {
-            gantry_tau::kinematics::chain_diff::link_matrices(&m, tcp, &q)?;
-            Ok((q, conditioning::chain_conditioning(&m, tcp, &q)))
-        }),
-        None => {
-            general::inverse(robot, tcp, None, &general::NewtonOptions::default()).and_then(|g| {
-                gantry_tau::kinematics::general_diff::closure_system(robot, &g.q, &g.pose)?;
-                Ok((
-                    g.q,
-                    conditioning::general_conditioning(robot, &g.q, &g.pose).0,
-                ))
-            })
-        }
-    };
-    match result {
-        Ok((q, c)) => {
-            s.q = Some(q);
-            s.condition = c.link_matrix_condition;
-            s.angles = c.link_track_angle_deg;
-        }
-        Err(e) => s.reason = e.to_string(),
-    }
-    s
-}
-
 /// Runs `gantry-tau workspace`.
 pub fn run(args: &Args) -> Result<()> {
     let robot = args.kin.robot.load()?;
     let lo = parse_vec3(&args.min).context("--min")?;
     let hi = parse_vec3(&args.max).context("--max")?;
-    if (0..3).any(|i| lo[i] > hi[i]) {
-        bail!("--min must be below --max on every axis");
-    }
-    if args.n < 2 || args.n > 201 {
-        bail!("--n must be between 2 and 201 (got {})", args.n);
-    }
-    let n = args.n;
-    let coord = |i: usize, k: usize| lo[i] + (hi[i] - lo[i]) * k as f64 / (n - 1) as f64;
-    let mut samples = Vec::with_capacity(n * n * n);
-    for iz in 0..n {
-        for iy in 0..n {
-            for ix in 0..n {
-                let tcp = Vec3::new(coord(0, ix), coord(1, iy), coord(2, iz));
-                samples.push(evaluate(&robot, args.kin.model, &tcp));
-            }
-        }
-    }
+    let grid = Grid::new(lo, hi, args.n)?;
+    let sweep = reachability::sweep(&Model::new(&robot, args.kin.model), &grid);
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let csv_path = args.out.join("workspace.csv");
-    write_csv(&csv_path, &samples)?;
+    write_csv(&csv_path, &sweep)?;
 
-    let slice_z = args.slice_z.unwrap_or_else(|| coord(2, n / 2));
-    let iz = (0..n)
-        .min_by(|&a, &b| {
-            (coord(2, a) - slice_z)
-                .abs()
-                .total_cmp(&(coord(2, b) - slice_z).abs())
-        })
-        .unwrap_or(0);
-    let z = coord(2, iz);
+    let n = grid.points_per_axis();
+    let iz = grid.nearest_layer(args.slice_z.unwrap_or_else(|| grid.coordinate(2, n / 2)));
+    let z = grid.coordinate(2, iz);
     let scatter = ColorScatter {
         title: format!(
-            "{} ({:?} model): link-matrix condition number at z = {z:.3} m",
+            "{} ({} model): link-matrix condition number at z = {z:.3} m",
             robot.params().name,
             args.kin.model
         ),
         x_label: "x [m]".into(),
         y_label: "y [m]".into(),
         value_label: "condition number (grey: unreachable)".into(),
-        points: samples[iz * n * n..(iz + 1) * n * n]
+        points: sweep
+            .layer(iz)
             .iter()
-            .map(|s| (s.tcp.x, s.tcp.y, s.q.map(|_| s.condition)))
+            .map(|p| (p.tcp.x, p.tcp.y, p.result.as_ref().ok().map(|r| r.condition)))
             .collect(),
     };
     let plot = write_color_scatter(&scatter, &args.out.join("workspace_slice"))?;
-
-    let reach: Vec<&Sample> = samples.iter().filter(|s| s.q.is_some()).collect();
-    let mut conds: Vec<f64> = reach.iter().map(|s| s.condition).collect();
-    conds.sort_by(f64::total_cmp);
-    let pick = |f: f64| {
-        conds
-            .get(((conds.len() as f64 - 1.0) * f) as usize)
-            .copied()
-            .unwrap_or(f64::NAN)
-    };
-    let mut cart_range = [[f64::INFINITY, f64::NEG_INFINITY]; 3];
-    for s in &reach {
-        if let Some(q) = s.q {
-            for i in 0..3 {
-                cart_range[i][0] = cart_range[i][0].min(q[i]);
-                cart_range[i][1] = cart_range[i][1].max(q[i]);
-            }
-        }
-    }
+    let pick = |f: f64| sweep.condition_quantile(f).unwrap_or(f64::NAN);
+    let cart_range = sweep
+        .cart_range()
+        .unwrap_or([[f64::INFINITY, f64::NEG_INFINITY]; 3]);
+    let reachable = sweep.reachable().count();
     let summary = Summary {
         model: args.kin.model,
         robot: robot.params().name.clone(),
-        points: samples.len(),
-        reachable: reach.len(),
-        reachable_fraction: reach.len() as f64 / samples.len() as f64,
+        points: sweep.points.len(),
+        reachable,
+        reachable_fraction: reachable as f64 / sweep.points.len() as f64,
         condition_min: pick(0.0),
         condition_median: pick(0.5),
         condition_max: pick(1.0),
@@ -183,7 +105,7 @@ pub fn run(args: &Args) -> Result<()> {
         return Ok(());
     }
     println!(
-        "{} ({:?} model): {} of {} grid points reachable ({:.1} %)",
+        "{} ({} model): {} of {} grid points reachable ({:.1} %)",
         summary.robot,
         summary.model,
         summary.reachable,
@@ -211,7 +133,7 @@ pub fn run(args: &Args) -> Result<()> {
     Ok(())
 }
 
-fn write_csv(path: &std::path::Path, samples: &[Sample]) -> Result<()> {
+fn write_csv(path: &std::path::Path, sweep: &Reachability) -> Result<()> {
     let mut w =
         csv::Writer::from_path(path).with_context(|| format!("creating {}", path.display()))?;
     w.write_record([
@@ -228,22 +150,25 @@ fn write_csv(path: &std::path::Path, samples: &[Sample]) -> Result<()> {
         "angle3_deg",
         "reason",
     ])?;
-    for s in samples {
+    for p in &sweep.points {
         let mut rec: Vec<String> = vec![
-            s.tcp.x.to_string(),
-            s.tcp.y.to_string(),
-            s.tcp.z.to_string(),
-            u8::from(s.q.is_some()).to_string(),
+            p.tcp.x.to_string(),
+            p.tcp.y.to_string(),
+            p.tcp.z.to_string(),
+            u8::from(p.result.is_ok()).to_string(),
         ];
-        match s.q {
-            Some(q) => {
-                rec.extend(q.iter().map(f64::to_string));
-                rec.push(s.condition.to_string());
-                rec.extend(s.angles.iter().map(f64::to_string));
+        match &p.result {
+            Ok(r) => {
+                rec.extend(r.q.iter().map(f64::to_string));
+                rec.push(r.condition.to_string());
+                rec.extend(r.link_track_angle_deg.iter().map(f64::to_string));
+                rec.push(String::new());
             }
-            None => rec.extend(std::iter::repeat_n(String::new(), 7)),
+            Err(e) => {
+                rec.extend(std::iter::repeat_n(String::new(), 7));
+                rec.push(e.to_string());
+            }
         }
-        rec.push(s.reason.clone());
         w.write_record(&rec)?;
     }
     w.flush()?;

@@ -11,7 +11,7 @@ use gantry_tau::calibration::{
 use gantry_tau::math::Vec3;
 use gantry_tau::robot::{ChainModel, Robot};
 use gantry_tau::simulation::{
-    FeedforwardModel, ReferenceModel, SimulationConfig, SimulationResult, Summary, TrajectorySpec,
+    FeedforwardModel, ReferenceModel, SimulationConfig, Summary, TrajectorySpec,
     simulate,
 };
 use gantry_tau_report::write_figure;
@@ -161,9 +161,13 @@ pub fn experiments(
                     }
                 }
                 if key == "general_true" {
-                    max_tilt_deg = max_tilt(plant, &result);
+                    max_tilt_deg = result.log.max_plate_tilt().to_degrees();
                 }
-                Ok(result.summary)
+                let summary = result.summary;
+                result
+                    .completed()
+                    .map(|_| summary)
+                    .map_err(|e| e.to_string())
             }
             Err(e) => Err(e.to_string()),
         };
@@ -180,17 +184,4 @@ pub fn experiments(
         runs,
         max_tilt_deg,
     })
-}
-
-fn max_tilt(plant: &Robot, result: &SimulationResult) -> f64 {
-    use gantry_tau::kinematics::general;
-    let mut guess = None;
-    let mut tilt = 0.0_f64;
-    for s in result.log.samples.iter().step_by(50) {
-        if let Ok(sol) = general::forward(plant, &s.q, guess.as_ref(), &Default::default()) {
-            tilt = tilt.max(sol.pose.rotation.angle().to_degrees());
-            guess = Some(sol.pose);
-        }
-    }
-    tilt
 }
