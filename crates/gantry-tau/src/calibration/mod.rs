@@ -5,16 +5,20 @@
 //! eq. (15) with T5 fixed, for the parallel and the non-parallel model, solved by [`lm`]) or
 //! [`explicit`] (the TCP residual of the forward kinematics over all chains) → [`report`]
 //! (Table I layout, costs, identifiability) → [`validation`] (FK against measured TCPs, Fig. 5).
+//! [`experiment`] runs the whole pipeline on a synthetic robot (the paper's experiment);
+//! [`paper`] holds the paper's Table I.
 //! The calibrated [`crate::robot::ChainModel`] becomes a robot file through
 //! [`crate::robot::ChainModel::to_robot`]. See `docs/calibration.md`.
 
 pub mod campaign;
 pub mod data;
+pub mod experiment;
 pub mod explicit;
 pub mod floor;
 pub mod frame;
 pub mod identify;
 pub mod lm;
+pub mod paper;
 pub mod per_chain;
 pub mod registration;
 pub mod report;
@@ -24,12 +28,16 @@ pub use campaign::{
     Campaign, CampaignError, CampaignOptions, Noise, TrueRobotErrors, generate, perturb,
 };
 pub use data::{DataError, Measurement, MeasurementSet, parse_csv, to_csv};
+pub use experiment::{
+    CalibrationExperiment, CalibrationExperimentResult, run_calibration_experiment,
+};
 pub use explicit::{ExplicitCalibration, calibrate_explicit};
 pub use frame::TrackerFrame;
 pub use lm::{LeastSquaresProblem, LmOptions, LmReport, Termination};
+pub use paper::{TABLE_I, TableI, TableIChain};
 pub use per_chain::{
     CalibrationError, CalibrationOptions, ModelCalibration, ParallelDirection, ScaleMode,
-    calibrate_both, calibrate_nonparallel, calibrate_parallel,
+    calibrate_both, calibrate_nonparallel, calibrate_parallel, parallel_direction,
 };
 pub use report::{CalibrationReport, ChainReport, FrameReport};
 pub use validation::{ErrorStats, Split, Validation, split, validate, validate_robot};

@@ -20,6 +20,7 @@ use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 use thiserror::Error;
 
+use super::campaign::CampaignError;
 use super::data::Measurement;
 use super::identify::analyse;
 use super::lm::{LeastSquaresProblem, LmOptions, LmReport, minimize};
@@ -41,11 +42,12 @@ pub enum ScaleMode {
     Fixed,
 }
 
-/// The common direction of the parallel model.
+/// The common direction of the parallel model, resolved by [`parallel_direction`].
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub enum ParallelDirection {
     /// The mean of the non-parallel fit's $c_i$ (keeps the mean scale), as the paper used the mean
-    /// of earlier measured directions (default).
+    /// of earlier measured directions (default). Without a non-parallel fit: the mean $c_i$ of
+    /// the nominal model carried into the measurement frame by a rigid registration.
     #[default]
     NonparallelMean,
     /// A given $c$ (measurement frame; its norm is the scale).
@@ -106,6 +108,13 @@ pub enum CalibrationError {
     /// diverged fit).
     #[error("the fitted parameters are not a valid model: {0}")]
     Model(#[from] ModelError),
+    /// The nominal model cannot be registered to the data (fewer than 3 poses where its forward
+    /// kinematics has a solution).
+    #[error("cannot register the nominal model to the data")]
+    Registration,
+    /// The synthetic campaign of an experiment could not be generated.
+    #[error("the campaign could not be generated: {0}")]
+    Campaign(#[from] CampaignError),
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -422,9 +431,33 @@ pub fn calibrate_parallel(
     finish(TrackLayout::Parallel, words, data, nominal, reg, fitted)
 }
 
+/// The common direction $c$ of the parallel model (measurement frame) chosen by `direction`:
+/// the given $c$, or the mean $\frac13 \sum_i c_i$ of `nonparallel` (the non-parallel fit on
+/// `data`), or — without one — of `nominal` carried into the frame of `data` by a rigid
+/// registration ([`register`]).
+///
+/// # Errors
+/// [`CalibrationError::Registration`] when the registration is needed and fails.
+pub fn parallel_direction(
+    direction: ParallelDirection,
+    data: &[Measurement],
+    nominal: &ChainModel,
+    nonparallel: Option<&ChainModel>,
+) -> Result<Vec3, CalibrationError> {
+    let mean = |chains: &[Chain; 3]| chains.iter().map(|c| c.direction).sum::<Vec3>() / 3.0;
+    match (direction, nonparallel) {
+        (ParallelDirection::Given(c), _) => Ok(c),
+        (ParallelDirection::NonparallelMean, Some(np)) => Ok(mean(np.chains())),
+        (ParallelDirection::NonparallelMean, None) => {
+            let reg = register(data, nominal).ok_or(CalibrationError::Registration)?;
+            Ok(mean(&transform_chains(nominal, &reg)))
+        }
+    }
+}
+
 /// Calibrates both models: first the non-parallel, then the parallel with the common direction
-/// `direction` ([`ParallelDirection::NonparallelMean`]: the mean of the non-parallel $c_i$).
-/// Returns `(nonparallel, parallel)`.
+/// [`parallel_direction`] of `direction` and the non-parallel fit. Returns
+/// `(nonparallel, parallel)`.
 ///
 /// # Errors
 /// As [`calibrate_nonparallel`].
@@ -435,12 +468,7 @@ pub fn calibrate_both(
     options: &CalibrationOptions,
 ) -> Result<(ModelCalibration, ModelCalibration), CalibrationError> {
     let np = calibrate_nonparallel(data, nominal, options)?;
-    let c = match direction {
-        ParallelDirection::Given(c) => c,
-        ParallelDirection::NonparallelMean => {
-            np.model.chains().iter().map(|c| c.direction).sum::<Vec3>() / 3.0
-        }
-    };
+    let c = parallel_direction(direction, data, nominal, Some(&np.model))?;
     let p = calibrate_parallel(data, nominal, c, options)?;
     Ok((np, p))
 }

@@ -5,7 +5,8 @@
 //! $|\Delta_i|^2 = L_i^2$ with $\Delta_i = x - a_i - c_i q_i$ (eqs. (1)–(3)), where $x$ is the TCP,
 //! $a_i = (-d_{i,x},\ Y_i^0 - d_{i,y},\ Z_i^0 - d_{i,z})$ the combined offset of Table I and $c_i$
 //! the track direction. $|c_i|$ is the track scale (Table I's $c_i$ are not unit vectors; see
-//! `docs/notation.md`). The plate orientation is assumed constant.
+//! `docs/notation.md`; the paper's values are [`crate::calibration::TABLE_I`]). The plate
+//! orientation is assumed constant.
 
 use serde::{Deserialize, Serialize};
 

@@ -10,7 +10,8 @@ pub const SAMPLES: [(&str, &str); 3] = [
     ("sec2d-test", include_str!("samples/sec2d-test.toml")),
 ];
 
-/// Name of the default robot: the LTH prototype consistent with Table I.
+/// Name of the default robot: the LTH prototype consistent with Table I
+/// ([`crate::calibration::TABLE_I`]).
 pub const DEFAULT: &str = "lth-prototype";
 
 /// The robot file (TOML text, with its comments) of the sample called `name`.
@@ -36,13 +37,15 @@ pub fn load(name: &str) -> Result<Robot, ModelError> {
     Robot::from_toml_str(text(name)?)
 }
 
-/// The LTH prototype (Table I, nonparallel column; assumptions in its file).
+/// The LTH prototype: its non-parallel model is the non-parallel column of
+/// [`crate::calibration::TABLE_I`] (assumptions in its file).
 #[must_use]
 pub fn lth_prototype() -> Robot {
     load("lth-prototype").expect("embedded sample is valid (tested)")
 }
 
-/// The ideal robot (Table I, parallel column; tracks parallel to x).
+/// The ideal robot: its parallel model is the parallel column of
+/// [`crate::calibration::TABLE_I`] (tracks parallel to x).
 #[must_use]
 pub fn ideal() -> Robot {
     load("ideal").expect("embedded sample is valid (tested)")

@@ -3,9 +3,10 @@
 use gantry_tau::calibration::lm::LmOptions;
 use gantry_tau::calibration::validation::noise_floor_mean;
 use gantry_tau::calibration::{
-    Campaign, CampaignOptions, DataError, Measurement, MeasurementSet, Noise, ParallelDirection,
-    Split, Termination, TrackerFrame, TrueRobotErrors, calibrate_both, calibrate_explicit,
-    calibrate_nonparallel, generate, parse_csv, perturb, split, to_csv, validate,
+    CalibrationExperiment, Campaign, CampaignOptions, DataError, Measurement, MeasurementSet,
+    Noise, ParallelDirection, Split, Termination, TrackerFrame, TrueRobotErrors, calibrate_both,
+    calibrate_explicit, calibrate_nonparallel, generate, parse_csv, perturb,
+    run_calibration_experiment, split, to_csv, validate, validate_robot,
 };
 use gantry_tau::math::Vec3;
 use gantry_tau::robot::{ChainModel, Robot, samples};
@@ -544,5 +545,70 @@ proptest::proptest! {
                 .collect(),
         };
         proptest::prop_assert_eq!(parse_csv(&to_csv(&set)).unwrap(), set);
+    }
+}
+
+#[test]
+fn calibration_experiment_is_the_pipeline_and_reaches_the_floor() {
+    let nominal = lth();
+    let sigma = 25e-6;
+    let options = CalibrationExperiment {
+        campaign: small_options(160, sigma, 3),
+        errors_seed: 5,
+        ..CalibrationExperiment::default()
+    };
+    let r = run_calibration_experiment(&nominal, &options).unwrap();
+    // The experiment is its steps: the same true robot, campaign, split and fits.
+    let truth = perturb(&nominal, &options.errors, 5).unwrap();
+    assert_eq!(r.truth, truth);
+    let commanded = ChainModel::nonparallel(&nominal);
+    let c = generate(&truth, &commanded, &options.tracker, &options.campaign).unwrap();
+    assert_eq!(r.campaign, c);
+    let (cal, val) = split(&c.measurements.measurements, Split::Alternate);
+    assert_eq!((&r.calibration_data, &r.validation_data), (&cal, &val));
+    let (np, par) = calibrate_both(
+        &cal,
+        &commanded,
+        ParallelDirection::NonparallelMean,
+        &Default::default(),
+    )
+    .unwrap();
+    assert_eq!((&r.nonparallel, &r.parallel), (&np, &par));
+    assert_eq!(r.nonparallel_validation, validate(&np.model, &val));
+    assert_eq!(r.parallel_validation, validate(&par.model, &val));
+    assert_eq!(r.floor, validate_robot(&truth, &val));
+    // The floor is the truth's own error on noisy poses: E = 2σ√(2/π); 80 poses put the sample
+    // mean (sd ≈ 0.67σ/√80 ≈ 5 % of E) well within 20 %.
+    let floor = r.floor.stats.mean;
+    let analytic = noise_floor_mean(sigma);
+    assert!(
+        (floor - analytic).abs() < 0.2 * analytic,
+        "{floor} vs {analytic}"
+    );
+    // The truth is in the non-parallel family: 21 parameters from 80 poses stay near the floor;
+    // the parallel model cannot follow the ~0.1° track misalignments.
+    let (vn, vp) = (r.nonparallel_validation.stats, r.parallel_validation.stats);
+    assert!(
+        vn.mean < 1.3 * floor,
+        "nonparallel {} vs floor {floor}",
+        vn.mean
+    );
+    assert!(
+        vp.mean > vn.mean,
+        "parallel {} vs nonparallel {}",
+        vp.mean,
+        vn.mean
+    );
+    // The recovered directions are much closer to the truth than the nominal ones are.
+    let true_chains = ChainModel::nonparallel(&truth);
+    for i in 0..3 {
+        let want = true_chains.chains()[i].direction;
+        let got = np.model.chains()[i].direction.angle(&want).to_degrees();
+        let nominal_error = commanded.chains()[i].direction.angle(&want).to_degrees();
+        assert!((r.direction_error_deg[i] - got).abs() < 1e-9, "track {i}");
+        assert!(
+            got < 0.2 * nominal_error,
+            "track {i}: {got}° vs nominal {nominal_error}°"
+        );
     }
 }

@@ -2,38 +2,10 @@
 //! (Table I of [Dressler2007]) and the chain model → robot conversion.
 
 use gantry_tau::ModelError;
+use gantry_tau::calibration::{TABLE_I, TableIChain};
 use gantry_tau::math::Vec3;
 use gantry_tau::robot::{ChainModel, Robot, RobotParams, TrackLayout, samples};
 use proptest::prelude::*;
-
-/// Table I of [Dressler2007], one chain: `(L, -d_x, Y0 - d_y, Z0 - d_z, c)`.
-type TableRow = (f64, [f64; 3], Option<[f64; 3]>);
-
-/// Table I, nonparallel column.
-const TABLE_I_NONPARALLEL: [TableRow; 3] = [
-    (
-        2.0608,
-        [-1.8089, 3.5093, 0.0038717],
-        Some([0.99935, -0.029265, -0.0021529]),
-    ),
-    (
-        2.0633,
-        [-1.8656, 2.2456, 0.20735],
-        Some([0.99901, -0.026378, -0.0044864]),
-    ),
-    (
-        2.0611,
-        [-1.8086, 3.2774, -1.4434],
-        Some([0.99966, -0.029618, -0.0013514]),
-    ),
-];
-
-/// Table I, parallel column (tracks along x).
-const TABLE_I_PARALLEL: [TableRow; 3] = [
-    (2.0613, [-1.8093, 3.5095, 0.0040631], None),
-    (2.0662, [-1.8688, 2.2455, 0.20754], None),
-    (2.0632, [-1.8109, 3.2774, -1.4436], None),
-];
 
 fn params(name: &str) -> RobotParams {
     samples::load(name).unwrap().params().clone()
@@ -186,8 +158,9 @@ fn parse_errors_name_line_and_field() {
 /// Checks a chain model against a Table I column. The samples were written from Table I, so
 /// the offsets agree to round-off of the sums $o_i + e_r - b_r + t$ (1e-12 m) and
 /// $c_i = s_i u_i$ to the 15 printed digits of the unit vector (1e-12).
-fn assert_table(model: &ChainModel, table: &[TableRow; 3], parallel_direction: Vec3) {
-    for (i, (ch, (l, a, c))) in model.chains().iter().zip(table).enumerate() {
+fn assert_table(model: &ChainModel, table: &[TableIChain; 3], parallel_direction: Vec3) {
+    for (i, (ch, row)) in model.chains().iter().zip(table).enumerate() {
+        let (l, a, c) = (&row.length, &row.offset, &row.direction);
         assert_eq!(ch.length, *l, "L_{}", i + 1);
         assert!(
             (ch.offset - Vec3::from(*a)).amax() < 1e-12,
@@ -210,7 +183,7 @@ fn lth_nonparallel_model_is_table_i() {
     let robot = samples::lth_prototype();
     let model = ChainModel::nonparallel(&robot);
     assert_eq!(model.layout(), TrackLayout::Nonparallel);
-    assert_table(&model, &TABLE_I_NONPARALLEL, Vec3::zeros());
+    assert_table(&model, &TABLE_I.nonparallel, Vec3::zeros());
     // Masses of Sec. III-B: carts 20 kg, plate 10 kg.
     assert_eq!(model.masses().cart, [20.0; 3]);
     assert_eq!(model.masses().plate, 10.0);
@@ -222,7 +195,7 @@ fn ideal_parallel_model_is_table_i() {
     let robot = samples::ideal();
     let model = ChainModel::parallel(&robot, None);
     assert_eq!(model.layout(), TrackLayout::Parallel);
-    assert_table(&model, &TABLE_I_PARALLEL, Vec3::x());
+    assert_table(&model, &TABLE_I.parallel, Vec3::x());
     // The non-parallel model of a robot with parallel tracks is the same model.
     let np = ChainModel::nonparallel(&robot);
     for (a, b) in np.chains().iter().zip(model.chains()) {
