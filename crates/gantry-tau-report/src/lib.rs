@@ -1,4 +1,5 @@
-//! CSV/JSON writers and plots (SVG and PNG) for gantry-tau results.
+//! CSV/JSON writers and plots (SVG and PNG) for gantry-tau results, and the paper's figures
+//! built from the library's result types ([`figures`]).
 //!
 //! The plotting functions render the same drawing code to both an SVG file and
 //! a PNG file next to each other (`<stem>.svg`, `<stem>.png`). All text uses
@@ -9,10 +10,13 @@
 //! constant values (the axis range is padded) and non-finite values (skipped).
 
 pub mod error;
+pub mod figures;
 pub mod plot;
 pub mod table;
 
 pub use error::ReportError;
+pub use figures::control::control_figures;
+pub use figures::fig5::{validation_errors, validation_histogram, write_validation_plots};
 pub use plot::{
     ColorScatter, Figure, Histogram, LineStyle, Panel, Series, write_color_scatter, write_figure,
     write_histogram,

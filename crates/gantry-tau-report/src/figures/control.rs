@@ -1,0 +1,81 @@
+//! Figs. 7–8 of [Dressler2007] and the TCP error, from the time series of a simulation log.
+
+use gantry_tau::simulation::{LogSample, SimulationLog};
+
+use crate::{Figure, LineStyle, Panel, Series};
+
+/// Most points drawn per series: longer logs are thinned to every `n / 4000`-th sample.
+const MAX_POINTS: usize = 4000;
+
+/// Every `step`-th sample of `f` against time, `step = max(1, samples / 4000)`.
+fn series(
+    log: &SimulationLog,
+    name: &str,
+    style: LineStyle,
+    f: impl Fn(&LogSample) -> f64,
+) -> Series {
+    let step = (log.samples.len() / MAX_POINTS).max(1);
+    let points = log
+        .samples
+        .iter()
+        .step_by(step)
+        .map(|s| (s.t, f(s)))
+        .collect();
+    Series::new(name, points, style)
+}
+
+/// One panel per cart against time, with the series `make(i)` of cart `i`.
+fn cart_panels(y_label: &str, make: &dyn Fn(usize) -> Vec<Series>) -> Vec<Panel> {
+    (0..3)
+        .map(|i| Panel {
+            title: format!("cart {}", i + 1),
+            x_label: "t [s]".into(),
+            y_label: y_label.into(),
+            series: make(i),
+        })
+        .collect()
+}
+
+/// The three figures of a run with their file stems: Fig. 7 (reference vs actual cart
+/// positions $q_{\text{ref}}, q$ in m), Fig. 8 (feedforward vs PID force per cart in N), and
+/// the TCP tracking error over time in mm. `label` is appended to the titles in parentheses
+/// (e.g. the feedforward model; nothing when empty).
+#[must_use]
+pub fn control_figures(log: &SimulationLog, label: &str) -> [(Figure, &'static str); 3] {
+    let suffix = if label.is_empty() {
+        String::new()
+    } else {
+        format!(" ({label})")
+    };
+    let fig7 = Figure::new(
+        format!("Fig. 7: reference (dashed) and actual (solid) cart positions{suffix}"),
+        cart_panels("q [m]", &|i| {
+            vec![
+                series(log, "reference", LineStyle::Dashed, |s| s.q_ref[i]),
+                series(log, "actual", LineStyle::Solid, |s| s.q[i]),
+            ]
+        }),
+    );
+    let fig8 = Figure::new(
+        format!("Fig. 8: feedforward (solid) and PID (dashed) force per cart{suffix}"),
+        cart_panels("force [N]", &|i| {
+            vec![
+                series(log, "feedforward", LineStyle::Solid, |s| s.tau_ff[i]),
+                series(log, "PID", LineStyle::Dashed, |s| s.tau_pid[i]),
+            ]
+        }),
+    );
+    let tcp = Figure::single(Panel {
+        title: format!("TCP tracking error |x_ref - x|{suffix}"),
+        x_label: "t [s]".into(),
+        y_label: "error [mm]".into(),
+        series: vec![series(log, "TCP error", LineStyle::Solid, |s| {
+            s.tcp_error * 1e3
+        })],
+    });
+    [
+        (fig7, "fig7_cart_positions"),
+        (fig8, "fig8_forces"),
+        (tcp, "tcp_error"),
+    ]
+}

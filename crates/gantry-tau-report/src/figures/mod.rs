@@ -1,0 +1,5 @@
+//! The paper's figures built from gantry-tau result types: Fig. 5 ([`fig5`]: validation errors)
+//! and Figs. 7–8 ([`control`]: the time series of a simulation log).
+
+pub mod control;
+pub mod fig5;
