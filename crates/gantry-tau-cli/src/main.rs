@@ -7,6 +7,8 @@ mod cli;
 mod cmd;
 mod common;
 mod kin;
+mod measurements;
+mod output;
 
 use std::process::ExitCode;
 

@@ -7,15 +7,15 @@ use gantry_tau::calibration::floor::{FloorOptions, FloorStats, monte_carlo};
 use gantry_tau::calibration::lm::LmOptions;
 use gantry_tau::calibration::{
     CalibrationOptions, ModelCalibration, ParallelDirection, ScaleMode, Validation,
-    calibrate_explicit, calibrate_nonparallel, calibrate_parallel, split, validate,
+    calibrate_explicit, calibrate_nonparallel, calibrate_parallel, parallel_direction, split,
+    validate,
 };
 use gantry_tau::robot::{ChainModel, Robot};
-use gantry_tau_report::{
-    Figure, Histogram, LineStyle, Panel, Series, write_figure, write_histogram,
-};
+use gantry_tau_report::write_validation_plots;
 
-use super::validate::{parse_split, read_data, stats_line, stats_mm};
 use crate::common::{RobotArg, parse_vec3};
+use crate::measurements::{parse_split, read_data};
+use crate::output::{stats_line, stats_mm};
 
 /// Which model(s) to calibrate.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -131,35 +131,9 @@ pub fn run(args: &Args) -> Result<()> {
         ));
     }
     if matches!(args.model, Which::Parallel | Which::Both) {
-        let dir = given.map_or(ParallelDirection::NonparallelMean, ParallelDirection::Given);
-        let c = match dir {
-            ParallelDirection::Given(c) => c,
-            ParallelDirection::NonparallelMean => {
-                let base = match fits.first() {
-                    Some((_, np)) => np.model.clone(),
-                    // No non-parallel fit: the mean direction of the nominal model carried into
-                    // the measurement frame by a rigid registration.
-                    None => {
-                        let reg = gantry_tau::calibration::registration::register(&cal, &nominal)
-                            .context("cannot register the nominal model to the data")?;
-                        let chains =
-                            gantry_tau::calibration::registration::transform_chains(&nominal, &reg);
-                        ChainModel::new(
-                            nominal.layout(),
-                            chains,
-                            *nominal.masses(),
-                            nominal.gravity(),
-                            nominal.assembly(),
-                        )?
-                    }
-                };
-                base.chains()
-                    .iter()
-                    .map(|c| c.direction)
-                    .sum::<gantry_tau::math::Vec3>()
-                    / 3.0
-            }
-        };
+        let rule = given.map_or(ParallelDirection::NonparallelMean, ParallelDirection::Given);
+        let nonparallel = fits.first().map(|(_, np)| &np.model);
+        let c = parallel_direction(rule, &cal, &nominal, nonparallel)?;
         fits.push(("parallel", calibrate_parallel(&cal, &nominal, c, &options)?));
     }
     let both = fits.len() == 2;
@@ -345,51 +319,5 @@ fn write_plots(dir: &Path, results: &[Result1]) -> Result<Vec<PathBuf>> {
         .iter()
         .map(|r| (format!("{} model", r.key), &r.validation))
         .collect();
-    write_validation_plots(dir, &named)
-}
-
-/// Writes the Fig. 5 plot (TCP error per validation pose, one line per model) and a histogram
-/// of the errors into `dir` as `validation_errors.{svg,png}` and `validation_histogram.{svg,png}`.
-pub fn write_validation_plots(
-    dir: &Path,
-    models: &[(String, &Validation)],
-) -> Result<Vec<PathBuf>> {
-    let styles = [LineStyle::Dashed, LineStyle::Solid];
-    let series = models
-        .iter()
-        .enumerate()
-        .map(|(i, (name, v))| {
-            let pts = v
-                .errors
-                .iter()
-                .enumerate()
-                .filter_map(|(k, e)| e.map(|e| ((k + 1) as f64, e * 1e3)))
-                .collect();
-            Series::new(name.clone(), pts, styles[i % 2])
-        })
-        .collect();
-    let fig = Figure::single(Panel {
-        title: "TCP error per validation pose (Fig. 5)".into(),
-        x_label: "validation pose".into(),
-        y_label: "|FK(q) - x_measured| [mm]".into(),
-        series,
-    });
-    let mut paths = Vec::new();
-    paths.extend(write_figure(&fig, &dir.join("validation_errors"))?);
-    let hist = Histogram {
-        title: "Validation error distribution".into(),
-        x_label: "TCP error [mm]".into(),
-        groups: models
-            .iter()
-            .map(|(name, v)| {
-                (
-                    name.clone(),
-                    v.errors.iter().flatten().map(|e| e * 1e3).collect(),
-                )
-            })
-            .collect(),
-        bins: 0,
-    };
-    paths.extend(write_histogram(&hist, &dir.join("validation_histogram"))?);
-    Ok(paths)
+    Ok(write_validation_plots(dir, &named)?)
 }

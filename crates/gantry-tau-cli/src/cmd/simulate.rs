@@ -7,14 +7,14 @@ use anyhow::{Context, Result, bail};
 use gantry_tau::dynamics::Friction;
 use gantry_tau::math::Vec3;
 use gantry_tau::robot::{ChainModel, Robot};
-use gantry_tau::simulation::log::COLUMNS;
 use gantry_tau::simulation::{
     FeedforwardModel, Helix, PidGains, ReferenceModel, RunOptions, SimulationConfig,
     SimulationResult, TrajectorySpec, simulate,
 };
-use gantry_tau_report::{Figure, LineStyle, Panel, Series, write_csv, write_figure};
+use gantry_tau_report::{control_figures, write_figure};
 
 use crate::common::{ModelKind, load_robot, parse_vec3};
+use crate::output::write_log_csv;
 
 /// Which inverse dynamic model the feedforward uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
@@ -214,88 +214,6 @@ fn config(
     })
 }
 
-/// Every `step`-th sample of column `f` against time.
-fn series(
-    result: &SimulationResult,
-    name: &str,
-    style: LineStyle,
-    f: impl Fn(&gantry_tau::simulation::LogSample) -> f64,
-) -> Series {
-    let n = result.log.samples.len();
-    let step = (n / 4000).max(1);
-    let points = result
-        .log
-        .samples
-        .iter()
-        .step_by(step)
-        .map(|s| (s.t, f(s)))
-        .collect();
-    Series::new(name, points, style)
-}
-
-/// Writes the time series of `result` as CSV (columns [`COLUMNS`], SI units) to `path`.
-pub fn write_log_csv(path: &Path, result: &SimulationResult) -> Result<()> {
-    let rows: Vec<Vec<f64>> = result
-        .log
-        .samples
-        .iter()
-        .map(|s| s.values().to_vec())
-        .collect();
-    write_csv(path, &COLUMNS, &rows).with_context(|| format!("writing {}", path.display()))
-}
-
-/// The three figures of a run with their file stems: Fig. 7 (reference vs actual cart
-/// positions), Fig. 8 (feedforward vs PID force per cart), TCP error over time. `label` is
-/// appended to the titles (e.g. the feedforward model).
-pub fn figures(result: &SimulationResult, label: &str) -> [(Figure, &'static str); 3] {
-    let cart_panels = |y_label: &str, make: &dyn Fn(usize) -> Vec<Series>| -> Vec<Panel> {
-        (0..3)
-            .map(|i| Panel {
-                title: format!("cart {}", i + 1),
-                x_label: "t [s]".into(),
-                y_label: y_label.into(),
-                series: make(i),
-            })
-            .collect()
-    };
-    let suffix = if label.is_empty() {
-        String::new()
-    } else {
-        format!(" ({label})")
-    };
-    let fig7 = Figure::new(
-        format!("Fig. 7: reference (dashed) and actual (solid) cart positions{suffix}"),
-        cart_panels("q [m]", &|i| {
-            vec![
-                series(result, "reference", LineStyle::Dashed, |s| s.q_ref[i]),
-                series(result, "actual", LineStyle::Solid, |s| s.q[i]),
-            ]
-        }),
-    );
-    let fig8 = Figure::new(
-        format!("Fig. 8: feedforward (solid) and PID (dashed) force per cart{suffix}"),
-        cart_panels("force [N]", &|i| {
-            vec![
-                series(result, "feedforward", LineStyle::Solid, |s| s.tau_ff[i]),
-                series(result, "PID", LineStyle::Dashed, |s| s.tau_pid[i]),
-            ]
-        }),
-    );
-    let tcp = Figure::single(Panel {
-        title: format!("TCP tracking error |x_ref - x|{suffix}"),
-        x_label: "t [s]".into(),
-        y_label: "error [mm]".into(),
-        series: vec![series(result, "TCP error", LineStyle::Solid, |s| {
-            s.tcp_error * 1e3
-        })],
-    });
-    [
-        (fig7, "fig7_cart_positions"),
-        (fig8, "fig8_forces"),
-        (tcp, "tcp_error"),
-    ]
-}
-
 /// Writes `simulation.csv`, `summary.json` and the three figures (SVG and PNG) into `dir`;
 /// returns the paths written.
 pub fn write_outputs(
@@ -306,11 +224,11 @@ pub fn write_outputs(
 ) -> Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let csv = dir.join("simulation.csv");
-    write_log_csv(&csv, result)?;
+    write_log_csv(&csv, &result.log)?;
     let json = dir.join("summary.json");
     gantry_tau_report::write_json(&json, summary_json)?;
     let mut written = vec![csv, json];
-    for (fig, stem) in figures(result, label) {
+    for (fig, stem) in control_figures(&result.log, label) {
         written.extend(write_figure(&fig, &dir.join(stem))?);
     }
     Ok(written)

@@ -14,10 +14,10 @@ use gantry_tau::simulation::{
     FeedforwardModel, ReferenceModel, SimulationConfig, SimulationResult, Summary, TrajectorySpec,
     simulate,
 };
-use gantry_tau_report::write_figure;
+use gantry_tau_report::{control_figures, write_figure};
 use indicatif::ProgressBar;
 
-use crate::cmd::simulate::{figures, write_log_csv};
+use crate::output::{write_log_csv, write_text};
 
 /// Initial cart offset of the experiments (state minus reference), m: the paper's start-up
 /// oscillations come from such a mismatch.
@@ -68,9 +68,9 @@ pub fn experiments(
 
     let dir = out.join("control");
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    super::calibration::write(&dir.join("plant.toml"), &plant.to_toml_string())?;
+    write_text(&dir.join("plant.toml"), &plant.to_toml_string())?;
     let calibrated_robot = model.to_robot(plant, "calibrated-on-plant")?;
-    super::calibration::write(
+    write_text(
         &dir.join("controller_model.toml"),
         &calibrated_robot.to_toml_string(),
     )?;
@@ -154,9 +154,9 @@ pub fn experiments(
         bar.set_message(format!("helix experiment: {description}"));
         let outcome = match simulate(&config) {
             Ok(result) => {
-                write_log_csv(&dir.join(format!("sim_{key}.csv")), &result)?;
+                write_log_csv(&dir.join(format!("sim_{key}.csv")), &result.log)?;
                 if key == "paper" {
-                    for (fig, stem) in figures(&result, "paper's feedforward") {
+                    for (fig, stem) in control_figures(&result.log, "paper's feedforward") {
                         write_figure(&fig, &dir.join(stem))?;
                     }
                 }

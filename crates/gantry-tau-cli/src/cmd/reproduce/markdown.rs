@@ -2,30 +2,11 @@
 
 use std::fmt::Write;
 
-use gantry_tau::calibration::{ErrorStats, ModelCalibration};
+use gantry_tau::calibration::{ErrorStats, ModelCalibration, TABLE_I};
 
 use super::Args;
 use super::calibration::TableOne;
 use super::control::Control;
-
-/// Table I of [Dressler2007]: per chain L, −d_x, Y⁰−d_y, Z⁰−d_z, c_x, c_y, c_z (parallel
-/// column has no c) and V.
-const PAPER_PARALLEL: [[f64; 5]; 3] = [
-    [2.0613, -1.8093, 3.5095, 0.0040631, 9.2981e-5],
-    [2.0662, -1.8688, 2.2455, 0.20754, 8.1309e-4],
-    [2.0632, -1.8109, 3.2774, -1.4436, 5.8639e-4],
-];
-const PAPER_NONPARALLEL: [[f64; 8]; 3] = [
-    [
-        2.0608, -1.8089, 3.5093, 0.0038717, 0.99935, -0.029265, -0.0021529, 7.2422e-5,
-    ],
-    [
-        2.0633, -1.8656, 2.2456, 0.20735, 0.99901, -0.026378, -0.0044864, 7.4559e-5,
-    ],
-    [
-        2.0611, -1.8086, 3.2774, -1.4434, 0.99966, -0.029618, -0.0013514, 3.4325e-5,
-    ],
-];
 
 /// Three decimals, or three significant digits in scientific notation below 0.01.
 fn num(x: f64) -> String {
@@ -56,66 +37,67 @@ fn table_one(cal: &TableOne) -> String {
     s.push_str("| parameter | paper, parallel | ours, parallel | paper, non-parallel | ours, non-parallel |\n");
     s.push_str("|---|---|---|---|---|\n");
     for i in 0..3 {
-        let p = ours(&cal.parallel, i);
-        let n = ours(&cal.nonparallel, i);
-        let pp = PAPER_PARALLEL[i];
-        let pn = PAPER_NONPARALLEL[i];
+        let p = ours(&cal.result.parallel, i);
+        let n = ours(&cal.result.nonparallel, i);
+        let pp = TABLE_I.parallel[i];
+        let pn = TABLE_I.nonparallel[i];
+        let pn_c = pn.direction.unwrap_or_default();
         let k = i + 1;
         let rows: [(String, String, String, String, String); 8] = [
             (
                 format!("L_{k} (m)"),
-                format!("{:.4}", pp[0]),
+                format!("{:.4}", pp.length),
                 format!("{:.4}", p.length),
-                format!("{:.4}", pn[0]),
+                format!("{:.4}", pn.length),
                 format!("{:.4}", n.length),
             ),
             (
                 format!("−d_{k},x (m)"),
-                format!("{:.4}", pp[1]),
+                format!("{:.4}", pp.offset[0]),
                 format!("{:.4}", p.offset[0]),
-                format!("{:.4}", pn[1]),
+                format!("{:.4}", pn.offset[0]),
                 format!("{:.4}", n.offset[0]),
             ),
             (
                 format!("Y⁰_{k}−d_{k},y (m)"),
-                format!("{:.4}", pp[2]),
+                format!("{:.4}", pp.offset[1]),
                 format!("{:.4}", p.offset[1]),
-                format!("{:.4}", pn[2]),
+                format!("{:.4}", pn.offset[1]),
                 format!("{:.4}", n.offset[1]),
             ),
             (
                 format!("Z⁰_{k}−d_{k},z (m)"),
-                format!("{:.5}", pp[3]),
+                format!("{:.5}", pp.offset[2]),
                 format!("{:.5}", p.offset[2]),
-                format!("{:.5}", pn[3]),
+                format!("{:.5}", pn.offset[2]),
                 format!("{:.5}", n.offset[2]),
             ),
             (
                 format!("c_{k},x"),
                 "–".into(),
                 format!("({:.5})", p.direction[0]),
-                format!("{:.5}", pn[4]),
+                format!("{:.5}", pn_c[0]),
                 format!("{:.5}", n.direction[0]),
             ),
             (
                 format!("c_{k},y"),
                 "–".into(),
                 format!("({:.6})", p.direction[1]),
-                format!("{:.6}", pn[5]),
+                format!("{:.6}", pn_c[1]),
                 format!("{:.6}", n.direction[1]),
             ),
             (
                 format!("c_{k},z"),
                 "–".into(),
                 format!("({:.6})", p.direction[2]),
-                format!("{:.6}", pn[6]),
+                format!("{:.6}", pn_c[2]),
                 format!("{:.6}", n.direction[2]),
             ),
             (
                 format!("V_{k} (m⁴)"),
-                format!("{:.4e}", pp[4]),
+                format!("{:.4e}", pp.cost),
                 format!("{:.4e}", p.cost),
-                format!("{:.4e}", pn[7]),
+                format!("{:.4e}", pn.cost),
                 format!("{:.4e}", n.cost),
             ),
         ];
@@ -175,10 +157,10 @@ pub fn report(cal: &TableOne, ctl: &Control, args: &Args) -> String {
          (tracker) frame already, so its ~−1.6° common yaw is part of the robot here.\n",
         cal.nominal.params().name,
         args.seed,
-        cal.poses[0],
-        cal.sigma * 1e6,
-        cal.poses[1],
-        cal.poses[2]
+        cal.poses()[0],
+        cal.options.campaign.noise.sigma * 1e6,
+        cal.poses()[1],
+        cal.poses()[2]
     );
     s.push_str("### Table I, side by side\n\n");
     s.push_str(&table_one(cal));
@@ -189,23 +171,25 @@ pub fn report(cal: &TableOne, ctl: &Control, args: &Args) -> String {
          printed as c = scale·unit like Table I. Recovered track directions vs the true ones: \
          {:.4}°, {:.4}°, {:.4}°. Full reports: `calibration/report_*.txt`; calibrated robot \
          files: `calibration/calibrated_*.toml`.\n",
-        cal.direction_error_deg[0], cal.direction_error_deg[1], cal.direction_error_deg[2]
+        cal.result.direction_error_deg[0],
+        cal.result.direction_error_deg[1],
+        cal.result.direction_error_deg[2]
     );
     s.push_str("### Validation (absolute TCP error on the validation poses, mm)\n\n");
     s.push_str("| model | mean | median | p95 | max | paper, mean |\n|---|---|---|---|---|---|\n");
     s.push_str(&stats_row(
         "parallel",
-        &cal.parallel_validation.stats,
+        &cal.result.parallel_validation.stats,
         "≈ 0.7",
     ));
     s.push_str(&stats_row(
         "non-parallel",
-        &cal.nonparallel_validation.stats,
+        &cal.result.nonparallel_validation.stats,
         "≈ 0.23",
     ));
     s.push_str(&stats_row(
         "true robot (noise floor)",
-        &cal.floor.stats,
+        &cal.result.floor.stats,
         "–",
     ));
     s.push_str(
@@ -264,10 +248,10 @@ pub fn summary(cal: &TableOne, ctl: &Control) -> String {
         s,
         "calibration ({} poses): mean validation error parallel {} mm (paper ≈ 0.7), \
          non-parallel {} mm (paper ≈ 0.23), noise floor {} mm",
-        cal.poses[0],
-        mm(cal.parallel_validation.stats.mean),
-        mm(cal.nonparallel_validation.stats.mean),
-        mm(cal.floor.stats.mean)
+        cal.poses()[0],
+        mm(cal.result.parallel_validation.stats.mean),
+        mm(cal.result.nonparallel_validation.stats.mean),
+        mm(cal.result.floor.stats.mean)
     );
     for r in &ctl.runs {
         match &r.outcome {
