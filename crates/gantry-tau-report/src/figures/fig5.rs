@@ -74,3 +74,30 @@ pub fn write_validation_plots(
     )?);
     Ok(paths)
 }
+
+#[cfg(test)]
+mod tests {
+    use gantry_tau::calibration::validation::stats;
+
+    use super::*;
+
+    #[test]
+    fn one_series_per_model_at_one_based_poses_without_failed_ones() {
+        let errors = vec![Some(1e-3), None, Some(2e-4)];
+        let v = Validation {
+            stats: stats(&errors),
+            errors,
+        };
+        let models = [("a".to_owned(), &v), ("b".to_owned(), &v)];
+        let fig = validation_errors(&models);
+        let series = &fig.panels[0].series;
+        assert_eq!(series.len(), 2);
+        assert_eq!(series[0].points, vec![(1.0, 1e-3 * 1e3), (3.0, 2e-4 * 1e3)]);
+        assert_eq!(
+            (series[0].style, series[1].style),
+            (LineStyle::Dashed, LineStyle::Solid)
+        );
+        let h = validation_histogram(&models);
+        assert_eq!(h.groups[1], ("b".to_owned(), vec![1e-3 * 1e3, 2e-4 * 1e3]));
+    }
+}
