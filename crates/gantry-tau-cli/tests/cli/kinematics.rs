@@ -180,7 +180,10 @@ fn reproduce_writes_the_report_with_table_one_and_figures() {
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(report.contains("### Table I, side by side"));
     assert!(
-        report.contains("| L_1 (m) | 2.0613 |"),
+        report.contains(&format!(
+            "| L_1 (m) | {:.4} |",
+            gantry_tau::calibration::TABLE_I.parallel[0].length
+        )),
         "paper values beside ours"
     );
     for f in [
