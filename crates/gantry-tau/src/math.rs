@@ -29,11 +29,61 @@ pub fn skew(v: &Vec3) -> Mat3 {
     Mat3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
 }
 
-/// The rotation $\exp(S(\theta))$ (Rodrigues), `theta` in radians about its own axis.
+/// The rotation vector of `r` (axis times angle, rad), the inverse of
+/// [`exp_so3`], accurate to round-off for small angles.
+#[must_use]
+pub fn log_so3(r: &Rot3) -> Vec3 {
+    let m = r.matrix();
+    let v = 0.5
+        * Vec3::new(
+            m[(2, 1)] - m[(1, 2)],
+            m[(0, 2)] - m[(2, 0)],
+            m[(1, 0)] - m[(0, 1)],
+        );
+    let s = v.norm();
+    let c = 0.5 * (m.trace() - 1.0);
+    if c < -0.9 {
+        // Near π the skew part vanishes; nalgebra's axis extraction is accurate there.
+        return r.scaled_axis();
+    }
+    let theta = s.atan2(c);
+    if s < 1e-300 { v } else { v * (theta / s) }
+}
+
+/// The rotation $\exp(S(\theta))$, `theta` in radians about its own axis, by Rodrigues'
+/// formula $I + a S + b S^2$, $a = \sin t/t$, $b = (1-\cos t)/t^2$, $t = |\theta|$, with the
+/// Taylor series of $a$ and $b$ (to $t^4$, truncation below $10^{-18}$) for $t < 10^{-3}$: no
+/// trigonometric calls and no division for the small Newton updates and warm-start
+/// predictions.
+#[inline]
 #[must_use]
 pub fn exp_so3(theta: &Vec3) -> Rot3 {
-    Rot3::new(*theta)
+    let t2 = theta.norm_squared();
+    let (a, b) = if t2 < 1e-6 {
+        // Multiplications by the coefficients' reciprocals: no division on this path.
+        (
+            1.0 - t2 * (1.0 / 6.0) * (1.0 - t2 * (1.0 / 20.0)),
+            0.5 - t2 * (1.0 / 24.0) * (1.0 - t2 * (1.0 / 30.0)),
+        )
+    } else {
+        let t = t2.sqrt();
+        let (sin, cos) = t.sin_cos();
+        (sin / t, (1.0 - cos) / t2)
+    };
+    let (x, y, z) = (theta.x, theta.y, theta.z);
+    Rot3::from_matrix_unchecked(Mat3::new(
+        1.0 + b * (x * x - t2),
+        b * x * y - a * z,
+        b * x * z + a * y,
+        b * x * y + a * z,
+        1.0 + b * (y * y - t2),
+        b * y * z - a * x,
+        b * x * z - a * y,
+        b * y * z + a * x,
+        1.0 + b * (z * z - t2),
+    ))
 }
+
 
 /// `true` when every component is finite.
 #[must_use]

@@ -39,6 +39,58 @@ fn ik_all_lists_eight_branches() {
     assert_eq!(v["branches"].as_array().map(Vec::len), Some(8));
 }
 
+/// `ik --all --model general` solves each of the eight branches: the rows are distinct, and
+/// each row's cart positions and plate pose close the six links of the robot (strokes lifted)
+/// and are what the general FK of the robot assembled on that branch returns.
+#[test]
+fn ik_all_of_the_general_model_gives_eight_distinct_branches_that_round_trip() {
+    use gantry_tau::kinematics::{GeneralState, Workspace, general};
+    use gantry_tau::math::{Rot3, Vec3};
+    use gantry_tau::robot::{AssemblyParams, IkBranch, Robot, samples};
+    let v = json(&[
+        "ik", "--tcp", "0.75,2.3,-0.7", "--all", "--json", "--model", "general", "--robot",
+        "sec2d-test",
+    ]);
+    let tcp = Vec3::new(0.75, 2.3, -0.7);
+    let mut p = samples::sec2d_test().params().clone();
+    for t in &mut p.tracks {
+        t.stroke = [-1e6, 1e6];
+    }
+    let free = Robot::new(p).unwrap();
+    let rows = v["branches"].as_array().expect("branches");
+    assert_eq!(rows.len(), 8);
+    let mut qs: Vec<Vec3> = Vec::new();
+    for row in rows {
+        let q = Vec3::from(vec3(&row["q"]));
+        let rotation = Rot3::from_scaled_axis(Vec3::from(vec3(&row["plate_rotation_vector"])));
+        let pose = general::PlatePose {
+            position: tcp - rotation * free.plate().tcp,
+            rotation,
+        };
+        // Printed to shortest round-trip precision: the closures hold to round-off.
+        let state = GeneralState::new(&free, &q, &pose, 1e-12).expect("q and pose belong together");
+        let name = row["branch"].as_str().unwrap();
+        let branch: Vec<IkBranch> = name
+            .split(',')
+            .map(|b| if b == "ahead" { IkBranch::Ahead } else { IkBranch::Behind })
+            .collect();
+        let branch = [branch[0], branch[1], branch[2]];
+        assert_eq!(general::ik_branch_of(&free, &state), branch, "{name}");
+        let assembled = free.with_assembly(AssemblyParams {
+            ik_branch: branch,
+            fk_solution: general::fk_solution_of(&free, &state),
+        });
+        let start = general::PlatePose {
+            position: pose.position + Vec3::repeat(1e-3),
+            ..pose
+        };
+        let fk = general::forward(&assembled, &q, &mut Workspace::starting_at(&q, &start)).unwrap();
+        assert!((fk.tcp(&assembled) - tcp).norm() < 1e-9, "{name}");
+        assert!(qs.iter().all(|other| (other - q).norm() > 1e-3), "{name} printed twice");
+        qs.push(q);
+    }
+}
+
 #[test]
 fn unreachable_pose_exits_1_with_the_chain() {
     let out = gantry()

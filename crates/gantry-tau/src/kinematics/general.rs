@@ -11,7 +11,7 @@ use super::lu6::Lu6;
 use super::state::{GeneralState, Workspace, max_abs};
 use super::{chain, check_finite, check_result, check_stroke};
 use crate::error::KinematicsError;
-use crate::math::{Rot3, Vec3, Vec6};
+use crate::math::{Rot3, Vec3, Vec6, exp_so3, log_so3};
 use crate::robot::{ChainModel, FkSolution, IkBranch, Robot}; 
 
 /// The plate pose: `world_from_plate`.
@@ -38,61 +38,6 @@ impl PlatePose {
     pub fn rotation_vector(&self) -> Vec3 {
         log_so3(&self.rotation)
     }
-}
-
-/// The rotation vector of `r` (axis times angle, rad), the inverse of
-/// [`crate::math::exp_so3`], accurate to round-off for small angles.
-#[must_use]
-pub fn log_so3(r: &Rot3) -> Vec3 {
-    let m = r.matrix();
-    let v = 0.5
-        * Vec3::new(
-            m[(2, 1)] - m[(1, 2)],
-            m[(0, 2)] - m[(2, 0)],
-            m[(1, 0)] - m[(0, 1)],
-        );
-    let s = v.norm();
-    let c = 0.5 * (m.trace() - 1.0);
-    if c < -0.9 {
-        // Near π the skew part vanishes; nalgebra's axis extraction is accurate there.
-        return r.scaled_axis();
-    }
-    let theta = s.atan2(c);
-    if s < 1e-300 { v } else { v * (theta / s) }
-}
-
-/// $\exp(S(\theta))$ by Rodrigues' formula $I + a S + b S^2$, $a = \sin t/t$,
-/// $b = (1-\cos t)/t^2$, $t = |\theta|$ (rad), with the Taylor series of $a$ and $b$ (to
-/// $t^4$, truncation below $10^{-18}$) for $t < 10^{-3}$: the same rotation as
-/// [`crate::math::exp_so3`] to round-off, without trigonometric calls for the small Newton
-/// updates and warm-start predictions.
-#[inline]
-#[must_use]
-pub(crate) fn exp_rotation(theta: &Vec3) -> Rot3 {
-    let t2 = theta.norm_squared();
-    let (a, b) = if t2 < 1e-6 {
-        // Multiplications by the coefficients' reciprocals: no division on this path.
-        (
-            1.0 - t2 * (1.0 / 6.0) * (1.0 - t2 * (1.0 / 20.0)),
-            0.5 - t2 * (1.0 / 24.0) * (1.0 - t2 * (1.0 / 30.0)),
-        )
-    } else {
-        let t = t2.sqrt();
-        let (sin, cos) = t.sin_cos();
-        (sin / t, (1.0 - cos) / t2)
-    };
-    let (x, y, z) = (theta.x, theta.y, theta.z);
-    Rot3::from_matrix_unchecked(crate::math::Mat3::new(
-        1.0 + b * (x * x - t2),
-        b * x * y - a * z,
-        b * x * z + a * y,
-        b * x * y + a * z,
-        1.0 + b * (y * y - t2),
-        b * y * z - a * x,
-        b * x * z - a * y,
-        b * y * z + a * x,
-        1.0 + b * (z * z - t2),
-    ))
 }
 
 /// Stopping rule of the Newton solvers.
@@ -243,7 +188,7 @@ impl Unknowns for PoseUnknowns {
     #[inline(always)]
     fn update(&mut self, step: &Vec6) {
         self.pose.position += step.fixed_rows::<3>(0);
-        self.pose.rotation = exp_rotation(&step.fixed_rows::<3>(3).into_owned()) * self.pose.rotation;
+        self.pose.rotation = exp_so3(&step.fixed_rows::<3>(3).into_owned()) * self.pose.rotation;
     }
 }
 
@@ -280,7 +225,7 @@ impl Unknowns for TcpUnknowns {
     }
     fn update(&mut self, step: &Vec6) {
         self.q += step.fixed_rows::<3>(0);
-        self.rotation = exp_rotation(&step.fixed_rows::<3>(3).into_owned()) * self.rotation;
+        self.rotation = exp_so3(&step.fixed_rows::<3>(3).into_owned()) * self.rotation;
     }
 }
 

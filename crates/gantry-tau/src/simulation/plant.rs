@@ -252,7 +252,7 @@ impl GeneralPlant {
                 // Near a singularity G may be huge: then start from the last pose instead.
                 crate::math::all_finite(&step).then(|| PlatePose {
                     position: a.pose.position + Vec3::new(step[0], step[1], step[2]),
-                    rotation: general::exp_rotation(&Vec3::new(step[3], step[4], step[5]))
+                    rotation: crate::math::exp_so3(&Vec3::new(step[3], step[4], step[5]))
                         * a.pose.rotation,
                 })
             });

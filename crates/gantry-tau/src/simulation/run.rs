@@ -10,8 +10,7 @@ use super::log::{LogSample, SimulationLog, Summary};
 use super::plant::{CartState, Plant, integrate};
 use super::reference::JointReference;
 use super::trajectory::TrajectorySample;
-use crate::kinematics::general::log_so3;
-use crate::math::Vec3;
+use crate::math::{Vec3, log_so3};
 
 /// When a run counts as diverged.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]

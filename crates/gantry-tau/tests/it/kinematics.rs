@@ -294,7 +294,7 @@ proptest! {
         let v: Vec3 = twist.fixed_rows::<3>(0).into_owned();
         let w: Vec3 = twist.fixed_rows::<3>(3).into_owned();
         let fd_v = (pp.position - pm.position) / (2.0 * h);
-        let fd_w = general::log_so3(&(pp.rotation * pm.rotation.inverse())) / (2.0 * h);
+        let fd_w = gantry_tau::math::log_so3(&(pp.rotation * pm.rotation.inverse())) / (2.0 * h);
         prop_assert!((v - fd_v).norm() < 1e-6, "v {v:?} vs {fd_v:?}");
         prop_assert!((w - fd_w).norm() < 1e-7, "ω {w:?} vs {fd_w:?}");
         let fd_acc = (twist_at(h, &sp) - twist_at(-h, &sm)) / (2.0 * h);
@@ -880,7 +880,7 @@ fn trait_matches_free_functions() {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
 
-    /// `log_so3` inverts `exp_so3` to round-off from tiny angles up to π − 0.01 (where it
+    /// `math::log_so3` inverts `exp_so3` to round-off from tiny angles up to π − 0.01 (where it
     /// switches to nalgebra's axis extraction).
     #[test]
     fn rotation_vector_inverts_exp(axis in proptest::array::uniform3(-1.0..1.0f64), e in -12.0..0.49f64) {
@@ -1004,4 +1004,86 @@ fn golden_values_match_independent_implementation() {
         }
     }
     assert_eq!(checked, 4 * 20 + 2 * 20);
+}
+
+/// The robot with its strokes lifted, so that every IK branch is in stroke.
+fn unbounded(robot: &Robot) -> Robot {
+    let mut p = robot.params().clone();
+    for t in &mut p.tracks {
+        t.stroke = [-1e6, 1e6];
+    }
+    Robot::new(p).unwrap()
+}
+
+/// `inverse_branch` finds each of the 8 branches on the robots with and without parallelogram
+/// clusters: the solution is on the requested branch, closes the links, puts the TCP where asked,
+/// and the general FK of a robot assembled in that mode returns the same plate pose from a
+/// nearby start. The eight solutions are distinct; `inverse` is the configured branch's.
+#[test]
+fn general_ik_on_every_branch_round_trips_through_fk() {
+    use gantry_tau::robot::AssemblyParams;
+    for robot in [samples::sec2d_test(), samples::lth_prototype()] {
+        let free = unbounded(&robot);
+        for x in [Vec3::new(0.75, 2.3, -0.7), Vec3::new(0.3, 2.5, -0.5)] {
+            let branches = chain::inverse_all(&ChainModel::nonparallel(&robot), &x).unwrap();
+            let mut found: Vec<Vec3> = Vec::new();
+            for b in &branches {
+                let name = robot.params().name.clone();
+                let s = general::inverse_branch(&free, &x, b.branch, &mut Workspace::default())
+                    .unwrap_or_else(|e| panic!("{name} {x:?} {:?}: {e}", b.branch));
+                assert_eq!(general::ik_branch_of(&free, &s), b.branch);
+                assert!((s.tcp(&free) - x).norm() < 1e-14);
+                assert!(general_closure_errors(&free, s.q(), s.pose()).iter().all(|e| e.abs() < 1e-12));
+                let assembled = free.with_assembly(AssemblyParams {
+                    ik_branch: b.branch,
+                    fk_solution: general::fk_solution_of(&free, &s),
+                });
+                // From a start 1 mm and 0.6° away (the cold start, the chain model's FK, has no
+                // solution near some of these branches' parallel singularities).
+                let start = PlatePose {
+                    position: s.pose().position + Vec3::repeat(1e-3),
+                    rotation: Rot3::from_scaled_axis(Vec3::new(0.01, -0.005, 0.0)) * s.pose().rotation,
+                };
+                let fk = general::forward(&assembled, s.q(), &mut Workspace::starting_at(s.q(), &start))
+                    .unwrap_or_else(|e| panic!("{name} {x:?} {:?}: {e}", b.branch));
+                assert!((fk.tcp(&assembled) - x).norm() < GENERAL_ROUND_TRIP, "{name} {:?}", b.branch);
+                assert!((fk.pose().rotation.matrix() - s.pose().rotation.matrix()).amax() < 1e-9);
+                assert!(found.iter().all(|q| (q - s.q()).norm() > 1e-3), "{name}: a branch twice");
+                found.push(*s.q());
+                // With the robot's own strokes: the same solution, or out of stroke.
+                match general::inverse_branch(&robot, &x, b.branch, &mut Workspace::default()) {
+                    Ok(t) => assert!((t.q() - s.q()).norm() < 1e-12 && b.within_stroke),
+                    Err(e) => assert!(matches!(e, KinematicsError::OutOfStroke { .. }), "{e}"),
+                }
+            }
+            assert_eq!(found.len(), 8);
+            let configured = general::inverse(&robot, &x, &mut Workspace::default()).unwrap();
+            let branch = general::inverse_branch(&robot, &x, robot.assembly().ik_branch, &mut Workspace::default()).unwrap();
+            assert_eq!(configured.q(), branch.q());
+        }
+    }
+}
+
+/// A state is only built from cart positions and a plate pose that close the six links.
+#[test]
+fn a_state_cannot_be_built_from_a_mismatched_pose() {
+    let robot = samples::sec2d_test();
+    let tol = NewtonOptions::default().tolerance;
+    let fk = general::forward(&robot, &Vec3::new(1.0, 0.8, 0.9), &mut Workspace::default()).unwrap();
+    let same = GeneralState::new(&robot, fk.q(), fk.pose(), tol).unwrap();
+    assert_eq!(same.pose(), fk.pose());
+    assert!(same.residual() <= tol);
+    let moved = fk.q() + Vec3::new(1e-3, 0.0, 0.0);
+    assert!(matches!(
+        GeneralState::new(&robot, &moved, fk.pose(), tol),
+        Err(KinematicsError::InconsistentState { .. })
+    ));
+    let mut turned = *fk.pose();
+    turned.rotation = Rot3::from_scaled_axis(Vec3::new(0.0, 0.0, 1e-3)) * turned.rotation;
+    let err = GeneralState::new(&robot, fk.q(), &turned, tol).unwrap_err();
+    let KinematicsError::InconsistentState { residual, tolerance } = err else {
+        panic!("{err:?}");
+    };
+    assert!(residual > 1e-6 && tolerance == tol, "{residual}");
+    assert!(err.to_string().contains("do not belong together"));
 }
