@@ -17,6 +17,7 @@ pub mod table;
 pub use error::ReportError;
 pub use figures::control::control_figures;
 pub use figures::fig5::{validation_errors, validation_histogram, write_validation_plots};
+pub use figures::workspace::{workspace_slice, write_workspace_slice};
 pub use plot::{
     ColorScatter, Figure, Histogram, LineStyle, Panel, Series, write_color_scatter, write_figure,
     write_histogram,

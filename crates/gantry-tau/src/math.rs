@@ -84,7 +84,6 @@ pub fn exp_so3(theta: &Vec3) -> Rot3 {
     ))
 }
 
-
 /// `true` when every component is finite.
 #[must_use]
 #[inline]

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 use gantry_tau::calibration::{Validation, split, validate, validate_robot};
 
-use crate::common::{ModelKind, RobotArg, chain_model};
+use crate::common::{ModelKind, RobotArg, chain_model, model_kind};
 use crate::measurements::{parse_split, read_data};
 use crate::output::{stats_line, stats_mm};
 
@@ -19,7 +19,7 @@ pub struct Args {
     #[arg(long)]
     pub data: PathBuf,
     /// Which model of the robot to evaluate.
-    #[arg(long, value_enum, default_value = "general")]
+    #[arg(long, default_value_t = ModelKind::General, value_parser = model_kind())]
     pub model: ModelKind,
     /// Which poses: `all`, `alternate` (the odd rows, the paper's validation half),
     /// `first:F` (rows after the first fraction F), `every:N`.

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use gantry_tau::Model;
 use gantry_tau::reachability::{self, Grid, Reachability};
-use gantry_tau_report::{ColorScatter, write_color_scatter};
+use gantry_tau_report::write_workspace_slice;
 use serde::Serialize;
 
 use crate::common::{KinArgs, ModelKind, parse_vec3};
@@ -64,23 +64,13 @@ pub fn run(args: &Args) -> Result<()> {
 
     let n = grid.points_per_axis();
     let iz = grid.nearest_layer(args.slice_z.unwrap_or_else(|| grid.coordinate(2, n / 2)));
-    let z = grid.coordinate(2, iz);
-    let scatter = ColorScatter {
-        title: format!(
-            "{} ({} model): link-matrix condition number at z = {z:.3} m",
-            robot.params().name,
-            args.kin.model
-        ),
-        x_label: "x [m]".into(),
-        y_label: "y [m]".into(),
-        value_label: "condition number (grey: unreachable)".into(),
-        points: sweep
-            .layer(iz)
-            .iter()
-            .map(|p| (p.tcp.x, p.tcp.y, p.result.as_ref().ok().map(|r| r.condition)))
-            .collect(),
-    };
-    let plot = write_color_scatter(&scatter, &args.out.join("workspace_slice"))?;
+    let plot = write_workspace_slice(
+        &sweep,
+        iz,
+        &robot.params().name,
+        args.kin.model.name(),
+        &args.out.join("workspace_slice"),
+    )?;
     let pick = |f: f64| sweep.condition_quantile(f).unwrap_or(f64::NAN);
     let cart_range = sweep
         .cart_range()
@@ -98,7 +88,7 @@ pub fn run(args: &Args) -> Result<()> {
         cart_range,
         stroke: std::array::from_fn(|i| robot.tracks()[i].stroke),
         csv: csv_path,
-        plot: plot.to_vec(),
+        plot,
     };
     if args.kin.json {
         println!("{}", serde_json::to_string_pretty(&summary)?);

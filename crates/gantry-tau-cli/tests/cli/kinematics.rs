@@ -48,7 +48,14 @@ fn ik_all_of_the_general_model_gives_eight_distinct_branches_that_round_trip() {
     use gantry_tau::math::{Rot3, Vec3};
     use gantry_tau::robot::{AssemblyParams, IkBranch, Robot, samples};
     let v = json(&[
-        "ik", "--tcp", "0.75,2.3,-0.7", "--all", "--json", "--model", "general", "--robot",
+        "ik",
+        "--tcp",
+        "0.75,2.3,-0.7",
+        "--all",
+        "--json",
+        "--model",
+        "general",
+        "--robot",
         "sec2d-test",
     ]);
     let tcp = Vec3::new(0.75, 2.3, -0.7);
@@ -72,7 +79,13 @@ fn ik_all_of_the_general_model_gives_eight_distinct_branches_that_round_trip() {
         let name = row["branch"].as_str().unwrap();
         let branch: Vec<IkBranch> = name
             .split(',')
-            .map(|b| if b == "ahead" { IkBranch::Ahead } else { IkBranch::Behind })
+            .map(|b| {
+                if b == "ahead" {
+                    IkBranch::Ahead
+                } else {
+                    IkBranch::Behind
+                }
+            })
             .collect();
         let branch = [branch[0], branch[1], branch[2]];
         assert_eq!(general::ik_branch_of(&free, &state), branch, "{name}");
@@ -86,7 +99,10 @@ fn ik_all_of_the_general_model_gives_eight_distinct_branches_that_round_trip() {
         };
         let fk = general::forward(&assembled, &q, &mut Workspace::starting_at(&q, &start)).unwrap();
         assert!((fk.tcp(&assembled) - tcp).norm() < 1e-9, "{name}");
-        assert!(qs.iter().all(|other| (other - q).norm() > 1e-3), "{name} printed twice");
+        assert!(
+            qs.iter().all(|other| (other - q).norm() > 1e-3),
+            "{name} printed twice"
+        );
         qs.push(q);
     }
 }

@@ -12,7 +12,7 @@ use super::state::{GeneralState, Workspace, max_abs};
 use super::{chain, check_finite, check_result, check_stroke};
 use crate::error::KinematicsError;
 use crate::math::{Rot3, Vec3, Vec6, exp_so3, log_so3};
-use crate::robot::{ChainModel, FkSolution, IkBranch, Robot}; 
+use crate::robot::{ChainModel, FkSolution, IkBranch, Robot};
 
 /// The plate pose: `world_from_plate`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -139,7 +139,11 @@ pub fn fk_solution_of(robot: &Robot, state: &GeneralState) -> FkSolution {
 pub fn ik_branch_of(robot: &Robot, state: &GeneralState) -> [IkBranch; 3] {
     let delta = &state.links().delta;
     std::array::from_fn(|i| {
-        IkBranch::from_sign(robot.tracks()[i].c.dot(&delta[robot.representative_link(i)]))
+        IkBranch::from_sign(
+            robot.tracks()[i]
+                .c
+                .dot(&delta[robot.representative_link(i)]),
+        )
     })
 }
 

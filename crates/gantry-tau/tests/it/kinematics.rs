@@ -7,9 +7,9 @@ use gantry_tau::KinematicsError;
 use gantry_tau::kinematics::closure::LinkVectors;
 use gantry_tau::kinematics::general::{self, NewtonOptions, PlatePose};
 use gantry_tau::kinematics::{GeneralState, Workspace};
-use gantry_tau::model::Model;
 use gantry_tau::kinematics::{chain, chain_diff, conditioning, general_diff};
 use gantry_tau::math::{Rot3, Vec3, Vec6};
+use gantry_tau::model::Model;
 use gantry_tau::robot::{ChainModel, FkSolution, IkBranch, Robot, TrackLayout, samples};
 use proptest::prelude::*;
 
@@ -364,13 +364,27 @@ fn warm_start_does_not_flip_the_plate() {
     let y = Vec3::new(1.426642046091432, 2.152803608550938, -0.5107827827831609);
     let target = general::inverse(&robot, &x, &mut Workspace::default()).unwrap();
     let other = general::inverse(&robot, &y, &mut Workspace::default()).unwrap();
-    let ik = general::inverse(&robot, &x, &mut Workspace::starting_at(other.q(), other.pose())).unwrap();
-    assert!((ik.q() - target.q()).norm() < GENERAL_ROUND_TRIP, "{:?}", ik.q());
+    let ik = general::inverse(
+        &robot,
+        &x,
+        &mut Workspace::starting_at(other.q(), other.pose()),
+    )
+    .unwrap();
+    assert!(
+        (ik.q() - target.q()).norm() < GENERAL_ROUND_TRIP,
+        "{:?}",
+        ik.q()
+    );
     assert!(ik.pose().rotation.angle() < general::MAX_WARM_START_TILT);
     // A tilted warm guess is fine as long as the solution is not.
     let mut tilted = *other.pose();
     tilted.rotation = Rot3::from_scaled_axis(Vec3::new(0.0, 1.5, 0.0));
-    let fk = general::forward(&robot, target.q(), &mut Workspace::starting_at(target.q(), &tilted)).unwrap();
+    let fk = general::forward(
+        &robot,
+        target.q(),
+        &mut Workspace::starting_at(target.q(), &tilted),
+    )
+    .unwrap();
     assert!((fk.pose().tcp(&robot) - x).norm() < GENERAL_ROUND_TRIP);
 }
 
@@ -514,7 +528,11 @@ fn out_of_stroke_is_reported() {
         Err(KinematicsError::OutOfStroke { chain: 3, .. })
     ));
     assert!(matches!(
-        general::inverse(&robot, &Vec3::new(6.5, 2.3, -0.7), &mut Workspace::default()),
+        general::inverse(
+            &robot,
+            &Vec3::new(6.5, 2.3, -0.7),
+            &mut Workspace::default()
+        ),
         Err(KinematicsError::OutOfStroke { .. })
     ));
 }
@@ -753,7 +771,12 @@ fn parallel_singularity_is_reported() {
 #[test]
 fn general_fk_far_outside_assembly_is_an_error() {
     let robot = samples::sec2d_test();
-    let good = general::inverse(&robot, &Vec3::new(0.75, 2.3, -0.7), &mut Workspace::default()).unwrap();
+    let good = general::inverse(
+        &robot,
+        &Vec3::new(0.75, 2.3, -0.7),
+        &mut Workspace::default(),
+    )
+    .unwrap();
     // Carts 4.5 m apart: the links cannot close.
     let q = Vec3::new(3.5, -1.0, 3.5);
     assert!(matches!(
@@ -770,12 +793,22 @@ fn general_fk_far_outside_assembly_is_an_error() {
         position: Vec3::new(1e8, -1e8, 1e8),
         rotation: Rot3::from_scaled_axis(Vec3::new(3.0, 0.0, 0.0)),
     };
-    let sol = general::forward(&robot, &good.q(), &mut Workspace::starting_at(&good.q(), &far)).unwrap();
+    let sol = general::forward(
+        &robot,
+        &good.q(),
+        &mut Workspace::starting_at(&good.q(), &far),
+    )
+    .unwrap();
     assert!((sol.pose().position - good.pose().position).norm() < GENERAL_ROUND_TRIP);
     let far_q = Vec3::new(-1e3, 1e3, 0.0);
     let mut far_pose = *good.pose();
     far_pose.rotation = far.rotation;
-    let ik = general::inverse(&robot, &good.pose().tcp(&robot), &mut Workspace::starting_at(&far_q, &far_pose)).unwrap();
+    let ik = general::inverse(
+        &robot,
+        &good.pose().tcp(&robot),
+        &mut Workspace::starting_at(&far_q, &far_pose),
+    )
+    .unwrap();
     assert!((ik.q() - good.q()).norm() < GENERAL_ROUND_TRIP);
     // A one-iteration budget reports NotConverged with the residual.
     let tight = NewtonOptions {
@@ -982,14 +1015,16 @@ fn golden_values_match_independent_implementation() {
         let cases = set["cases"].as_array().unwrap();
         assert!(cases.len() >= 20);
         for case in cases {
-            let ik = general::inverse(&robot, &gv3(&case["tcp"]), &mut Workspace::default()).unwrap();
+            let ik =
+                general::inverse(&robot, &gv3(&case["tcp"]), &mut Workspace::default()).unwrap();
             assert_golden("general ik q", &ik.q(), &gv3(&case["ik_q"]));
             assert_golden(
                 "general ik R",
                 ik.pose().rotation.matrix(),
                 &gm3(&case["ik_rotation"]),
             );
-            let fk = general::forward(&robot, &gv3(&case["fk_q"]), &mut Workspace::default()).unwrap();
+            let fk =
+                general::forward(&robot, &gv3(&case["fk_q"]), &mut Workspace::default()).unwrap();
             assert_golden(
                 "general fk x",
                 &fk.pose().position,
@@ -1033,7 +1068,11 @@ fn general_ik_on_every_branch_round_trips_through_fk() {
                     .unwrap_or_else(|e| panic!("{name} {x:?} {:?}: {e}", b.branch));
                 assert_eq!(general::ik_branch_of(&free, &s), b.branch);
                 assert!((s.tcp(&free) - x).norm() < 1e-14);
-                assert!(general_closure_errors(&free, s.q(), s.pose()).iter().all(|e| e.abs() < 1e-12));
+                assert!(
+                    general_closure_errors(&free, s.q(), s.pose())
+                        .iter()
+                        .all(|e| e.abs() < 1e-12)
+                );
                 let assembled = free.with_assembly(AssemblyParams {
                     ik_branch: b.branch,
                     fk_solution: general::fk_solution_of(&free, &s),
@@ -1042,13 +1081,25 @@ fn general_ik_on_every_branch_round_trips_through_fk() {
                 // solution near some of these branches' parallel singularities).
                 let start = PlatePose {
                     position: s.pose().position + Vec3::repeat(1e-3),
-                    rotation: Rot3::from_scaled_axis(Vec3::new(0.01, -0.005, 0.0)) * s.pose().rotation,
+                    rotation: Rot3::from_scaled_axis(Vec3::new(0.01, -0.005, 0.0))
+                        * s.pose().rotation,
                 };
-                let fk = general::forward(&assembled, s.q(), &mut Workspace::starting_at(s.q(), &start))
-                    .unwrap_or_else(|e| panic!("{name} {x:?} {:?}: {e}", b.branch));
-                assert!((fk.tcp(&assembled) - x).norm() < GENERAL_ROUND_TRIP, "{name} {:?}", b.branch);
+                let fk = general::forward(
+                    &assembled,
+                    s.q(),
+                    &mut Workspace::starting_at(s.q(), &start),
+                )
+                .unwrap_or_else(|e| panic!("{name} {x:?} {:?}: {e}", b.branch));
+                assert!(
+                    (fk.tcp(&assembled) - x).norm() < GENERAL_ROUND_TRIP,
+                    "{name} {:?}",
+                    b.branch
+                );
                 assert!((fk.pose().rotation.matrix() - s.pose().rotation.matrix()).amax() < 1e-9);
-                assert!(found.iter().all(|q| (q - s.q()).norm() > 1e-3), "{name}: a branch twice");
+                assert!(
+                    found.iter().all(|q| (q - s.q()).norm() > 1e-3),
+                    "{name}: a branch twice"
+                );
                 found.push(*s.q());
                 // With the robot's own strokes: the same solution, or out of stroke.
                 match general::inverse_branch(&robot, &x, b.branch, &mut Workspace::default()) {
@@ -1058,7 +1109,13 @@ fn general_ik_on_every_branch_round_trips_through_fk() {
             }
             assert_eq!(found.len(), 8);
             let configured = general::inverse(&robot, &x, &mut Workspace::default()).unwrap();
-            let branch = general::inverse_branch(&robot, &x, robot.assembly().ik_branch, &mut Workspace::default()).unwrap();
+            let branch = general::inverse_branch(
+                &robot,
+                &x,
+                robot.assembly().ik_branch,
+                &mut Workspace::default(),
+            )
+            .unwrap();
             assert_eq!(configured.q(), branch.q());
         }
     }
@@ -1069,7 +1126,8 @@ fn general_ik_on_every_branch_round_trips_through_fk() {
 fn a_state_cannot_be_built_from_a_mismatched_pose() {
     let robot = samples::sec2d_test();
     let tol = NewtonOptions::default().tolerance;
-    let fk = general::forward(&robot, &Vec3::new(1.0, 0.8, 0.9), &mut Workspace::default()).unwrap();
+    let fk =
+        general::forward(&robot, &Vec3::new(1.0, 0.8, 0.9), &mut Workspace::default()).unwrap();
     let same = GeneralState::new(&robot, fk.q(), fk.pose(), tol).unwrap();
     assert_eq!(same.pose(), fk.pose());
     assert!(same.residual() <= tol);
@@ -1081,7 +1139,11 @@ fn a_state_cannot_be_built_from_a_mismatched_pose() {
     let mut turned = *fk.pose();
     turned.rotation = Rot3::from_scaled_axis(Vec3::new(0.0, 0.0, 1e-3)) * turned.rotation;
     let err = GeneralState::new(&robot, fk.q(), &turned, tol).unwrap_err();
-    let KinematicsError::InconsistentState { residual, tolerance } = err else {
+    let KinematicsError::InconsistentState {
+        residual,
+        tolerance,
+    } = err
+    else {
         panic!("{err:?}");
     };
     assert!(residual > 1e-6 && tolerance == tol, "{residual}");
