@@ -11,7 +11,7 @@ use std::hint::black_box;
 
 use criterion::measurement::{Measurement, ValueFormatter, WallTime};
 use criterion::{Criterion, Throughput};
-use gantry_tau::dynamics::{general, nonparallel, paper};
+use gantry_tau::dynamics::{DynamicsError, general, nonparallel, paper};
 use gantry_tau::kinematics::{Workspace, general as kin};
 use gantry_tau::kinematics::{chain, general_diff};
 use gantry_tau::math::Vec3;
@@ -82,32 +82,27 @@ fn bench<M: Measurement + 'static>(c: &mut Criterion<M>) {
     let (gqd, gqdd) = general_diff::joint_motion(&robot, &sol, &xd, &xdd).unwrap();
     c.bench_function("general::terms (M, h, Q_g)", |b| {
         b.iter(|| {
-            let motion = black_box(&sol).motion(&robot, black_box(&gqd))?;
-            Ok::<_, gantry_tau::dynamics::DynamicsError>(general::terms(
-                black_box(&robot),
-                &motion,
-            )?)
+            let motion = black_box(&sol)
+                .motion(&robot, black_box(&gqd))
+                .map_err(DynamicsError::from)?;
+            general::terms(black_box(&robot), &motion)
         })
     });
     c.bench_function("general::inverse", |b| {
         b.iter(|| {
-            let motion = black_box(&sol).motion(&robot, black_box(&gqd))?;
-            Ok::<_, gantry_tau::dynamics::DynamicsError>(general::inverse(
-                black_box(&robot),
-                &motion,
-                black_box(&gqdd),
-            )?)
+            let motion = black_box(&sol)
+                .motion(&robot, black_box(&gqd))
+                .map_err(DynamicsError::from)?;
+            general::inverse(black_box(&robot), &motion, black_box(&gqdd))
         })
     });
     let gtau = general::inverse(&robot, &sol.motion(&robot, &gqd).unwrap(), &gqdd).unwrap();
     c.bench_function("general::forward (given state)", |b| {
         b.iter(|| {
-            let motion = black_box(&sol).motion(&robot, black_box(&gqd))?;
-            Ok::<_, gantry_tau::dynamics::DynamicsError>(general::forward(
-                black_box(&robot),
-                &motion,
-                black_box(&gtau),
-            )?)
+            let motion = black_box(&sol)
+                .motion(&robot, black_box(&gqd))
+                .map_err(DynamicsError::from)?;
+            general::forward(black_box(&robot), &motion, black_box(&gtau))
         })
     });
     // Warm start as in a 1 kHz simulation: the pose of the previous step, 1 ms earlier.
@@ -127,12 +122,10 @@ fn bench<M: Measurement + 'static>(c: &mut Criterion<M>) {
                 q,
                 &mut Workspace::starting_at(q, black_box(&prev)),
             )?;
-            let motion = state.motion(&robot, black_box(&gqd))?;
-            Ok::<_, gantry_tau::dynamics::DynamicsError>(general::forward(
-                &robot,
-                &motion,
-                black_box(&gtau),
-            )?)
+            let motion = state
+                .motion(&robot, black_box(&gqd))
+                .map_err(DynamicsError::from)?;
+            general::forward(&robot, &motion, black_box(&gtau))
         })
     });
     c.bench_function("kinematics::general::forward (warm FK alone)", |b| {

@@ -5,6 +5,7 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use gantry_tau::dynamics::DynamicsError;
 use gantry_tau::kinematics::general::forward;
 use gantry_tau::kinematics::{GeneralState, Workspace};
 use gantry_tau::math::Vec3;
@@ -63,10 +64,10 @@ fn plant(c: &mut Criterion) {
     });
     c.bench_function("plant/general_forward_dynamics", |b| {
         b.iter(|| {
-            let motion = s0.motion(&robot, black_box(&qd))?;
-            Ok::<_, gantry_tau::dynamics::DynamicsError>(gantry_tau::dynamics::general::forward(
-                &robot, &motion, &tau,
-            )?)
+            let motion = s0
+                .motion(&robot, black_box(&qd))
+                .map_err(DynamicsError::from)?;
+            gantry_tau::dynamics::general::forward(&robot, &motion, &tau)
         })
     });
     c.bench_function("plant/closure_system (state + G)", |b| {

@@ -59,10 +59,10 @@ pub const COLUMNS: [&str; 29] = [
     "tcp_x",
     "tcp_y",
     "tcp_z",
-    "tcp_error",
     "plate_rx",
     "plate_ry",
     "plate_rz",
+    "tcp_error",
 ];
 
 impl LogSample {
@@ -88,10 +88,10 @@ impl LogSample {
                 v[1 + 3 * j + i] = x[i];
             }
         }
-        v[25] = self.tcp_error;
         for i in 0..3 {
-            v[26 + i] = self.plate_rotation[i];
+            v[25 + i] = self.plate_rotation[i];
         }
+        v[28] = self.tcp_error;
         v
     }
 
