@@ -112,9 +112,13 @@ fn bench<M: Measurement + 'static>(c: &mut Criterion<M>) {
     });
     // Warm start as in a 1 kHz simulation: the pose of the previous step, 1 ms earlier.
     let q_prev = sol.q() - gqd * 1e-3;
-    let prev = *kin::forward(&robot, &q_prev, &mut Workspace::starting_at(&q_prev, sol.pose()))
-        .unwrap()
-        .pose();
+    let prev = *kin::forward(
+        &robot,
+        &q_prev,
+        &mut Workspace::starting_at(&q_prev, sol.pose()),
+    )
+    .unwrap()
+    .pose();
     c.bench_function("general FK warm + forward dynamics", |b| {
         b.iter(|| {
             let q = black_box(sol.q());

@@ -70,9 +70,7 @@ fn plant(c: &mut Criterion) {
         })
     });
     c.bench_function("plant/closure_system (state + G)", |b| {
-        b.iter(|| {
-            GeneralState::new(&robot, black_box(&q), s0.pose(), 1e-12)?.velocity_map(&robot)
-        })
+        b.iter(|| GeneralState::new(&robot, black_box(&q), s0.pose(), 1e-12)?.velocity_map(&robot))
     });
 }
 

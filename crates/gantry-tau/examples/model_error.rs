@@ -11,8 +11,8 @@
 //! Run: `cargo run --release -p gantry-tau --example model_error [samples]`
 
 use gantry_tau::dynamics::{general, nonparallel, paper};
-use gantry_tau::kinematics::{Workspace, general as kin};
 use gantry_tau::kinematics::general_diff;
+use gantry_tau::kinematics::{Workspace, general as kin};
 use gantry_tau::math::Vec3;
 use gantry_tau::robot::{ChainModel, samples};
 use rand::rngs::StdRng;

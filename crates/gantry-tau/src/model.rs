@@ -156,12 +156,7 @@ impl Model {
     ///
     /// # Errors
     /// The kinematic failures at `q` and non-finite inputs, as [`DynamicsError`].
-    pub fn inverse_dynamics(
-        &self,
-        q: &Vec3,
-        qd: &Vec3,
-        qdd: &Vec3,
-    ) -> Result<Vec3, DynamicsError> {
+    pub fn inverse_dynamics(&self, q: &Vec3, qd: &Vec3, qdd: &Vec3) -> Result<Vec3, DynamicsError> {
         match self {
             Self::Chain(m) if m.layout() == TrackLayout::Parallel => {
                 dynamics::paper::inverse_joint(m, q, qd, qdd)
@@ -178,12 +173,7 @@ impl Model {
     ///
     /// # Errors
     /// As [`Model::inverse_dynamics`], plus a singular mass matrix.
-    pub fn forward_dynamics(
-        &self,
-        q: &Vec3,
-        qd: &Vec3,
-        tau: &Vec3,
-    ) -> Result<Vec3, DynamicsError> {
+    pub fn forward_dynamics(&self, q: &Vec3, qd: &Vec3, tau: &Vec3) -> Result<Vec3, DynamicsError> {
         match self {
             Self::Chain(m) if m.layout() == TrackLayout::Parallel => {
                 dynamics::paper::forward(m, q, qd, tau)

@@ -14,7 +14,9 @@ use crate::model::Model;
 #[non_exhaustive]
 pub enum GridError {
     /// A corner is not finite, or `min` is above `max` on an axis.
-    #[error("the box corners must be finite with min <= max on every axis (min {min:?}, max {max:?})")]
+    #[error(
+        "the box corners must be finite with min <= max on every axis (min {min:?}, max {max:?})"
+    )]
     Box {
         /// Lower corner, m.
         min: [f64; 3],
@@ -22,7 +24,11 @@ pub enum GridError {
         max: [f64; 3],
     },
     /// The points per axis are outside [`Grid::MIN_POINTS`]..=[`Grid::MAX_POINTS`].
-    #[error("points per axis must be between {} and {} (got {n})", Grid::MIN_POINTS, Grid::MAX_POINTS)]
+    #[error(
+        "points per axis must be between {} and {} (got {n})",
+        Grid::MIN_POINTS,
+        Grid::MAX_POINTS
+    )]
     Points {
         /// The requested points per axis.
         n: usize,

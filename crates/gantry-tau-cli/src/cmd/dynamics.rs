@@ -75,7 +75,10 @@ fn tau_tcp(
         Model::Chain(m) if m.layout() == TrackLayout::Parallel => {
             (chain::inverse(m, x)?, paper::inverse_tcp(m, x, xd, xdd)?)
         }
-        Model::Chain(m) => (chain::inverse(m, x)?, nonparallel::inverse_tcp(m, x, xd, xdd)?),
+        Model::Chain(m) => (
+            chain::inverse(m, x)?,
+            nonparallel::inverse_tcp(m, x, xd, xdd)?,
+        ),
         Model::General(r) => {
             let s = kin::inverse(r, x, ws)?;
             let (qd, qdd) = general_diff::joint_motion(r, &s, xd, xdd)?;

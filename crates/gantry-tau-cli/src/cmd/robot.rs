@@ -75,9 +75,9 @@ pub fn run(args: &Args) -> Result<()> {
                         c.offset.x,
                         c.offset.y,
                         c.offset.z,
-                        c.direction.x,
-                        c.direction.y,
-                        c.direction.z
+                        c.c.x,
+                        c.c.y,
+                        c.c.z
                     );
                 }
                 let exact = parallelogram_clusters(&robot);

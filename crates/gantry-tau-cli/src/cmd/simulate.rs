@@ -4,13 +4,13 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
+use gantry_tau::Model;
 use gantry_tau::dynamics::Friction;
 use gantry_tau::math::Vec3;
 use gantry_tau::robot::{ChainModel, Robot};
-use gantry_tau::Model;
 use gantry_tau::simulation::{
-    FeedforwardModel, Helix, PidGains, RunOptions, SimulationConfig, SimulationResult,
-    Termination, TrajectorySpec, simulate,
+    FeedforwardModel, Helix, PidGains, RunOptions, SimulationConfig, SimulationResult, Termination,
+    TrajectorySpec, simulate,
 };
 use gantry_tau_report::{control_figures, write_figure};
 

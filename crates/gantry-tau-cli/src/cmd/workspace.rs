@@ -77,7 +77,13 @@ pub fn run(args: &Args) -> Result<()> {
         points: sweep
             .layer(iz)
             .iter()
-            .map(|p| (p.tcp.x, p.tcp.y, p.result.as_ref().ok().map(|r| r.condition)))
+            .map(|p| {
+                (
+                    p.tcp.x,
+                    p.tcp.y,
+                    p.result.as_ref().ok().map(|r| r.condition),
+                )
+            })
             .collect(),
     };
     let plot = write_color_scatter(&scatter, &args.out.join("workspace_slice"))?;

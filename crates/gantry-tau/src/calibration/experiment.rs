@@ -138,8 +138,8 @@ pub fn run_calibration_experiment(
 /// Angle between each track direction of `model` and of `truth`, degrees.
 fn direction_errors_deg(model: &ChainModel, truth: &ChainModel) -> [f64; 3] {
     std::array::from_fn(|i| {
-        let a = model.chains()[i].direction.normalize();
-        let b = truth.chains()[i].direction.normalize();
+        let a = model.chains()[i].c.normalize();
+        let b = truth.chains()[i].c.normalize();
         a.dot(&b).clamp(-1.0, 1.0).acos().to_degrees()
     })
 }

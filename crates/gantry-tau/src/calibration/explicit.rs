@@ -10,7 +10,7 @@
 //! up to the factor 2 that cancels).
 //!
 //! Parameters: per chain $L_i, a_i$ and, for the non-parallel layout, the three components of
-//! $c_i$ (direction and scale); for the parallel layout the common $c$ stays fixed.
+//! $c_i$ (track vectors: unit direction and scale); for the parallel layout the common $c$ stays fixed.
 
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
@@ -59,10 +59,10 @@ impl Explicit<'_> {
             Chain {
                 length: p[b],
                 offset: Vec3::new(p[b + 1], p[b + 2], p[b + 3]),
-                direction: if self.free_c {
+                c: if self.free_c {
                     Vec3::new(p[b + 4], p[b + 5], p[b + 6])
                 } else {
-                    o.direction
+                    o.c
                 },
                 stroke: o.stroke,
             }
@@ -157,7 +157,7 @@ pub fn calibrate_explicit(
     for ch in initial.chains() {
         p0.extend([ch.length, ch.offset.x, ch.offset.y, ch.offset.z]);
         if problem.free_c {
-            p0.extend(ch.direction.iter());
+            p0.extend(ch.c.iter());
         }
     }
     let rep = minimize(&problem, &p0, options);
@@ -237,7 +237,7 @@ mod tests {
             for ch in model.chains() {
                 p.extend([ch.length, ch.offset.x, ch.offset.y, ch.offset.z]);
                 if free_c {
-                    p.extend(ch.direction.iter());
+                    p.extend(ch.c.iter());
                 }
             }
             let p = DVector::from_vec(p);

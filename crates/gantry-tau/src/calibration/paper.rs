@@ -13,9 +13,11 @@ pub struct TableIChain {
     pub length: f64,
     /// $a_i = (-d_{i,x},\ Y_i^0 - d_{i,y},\ Z_i^0 - d_{i,z})$, m.
     pub offset: [f64; 3],
-    /// $c_i$ (direction times scale, not a unit vector); `None` in the parallel column, whose
-    /// tracks share one direction the table does not print.
-    pub direction: Option<[f64; 3]>,
+    /// $c_i = s_i u_i$ (unit track direction times track scale, not a unit vector); `None` in
+    /// the parallel column, whose tracks share one $c$ the table does not print. Serialised as
+    /// `direction`.
+    #[serde(rename = "direction")]
+    pub c: Option<[f64; 3]>,
     /// $V_i$, the cost of eq. (15), m⁴.
     pub cost: f64,
 }
@@ -37,19 +39,19 @@ pub const TABLE_I: TableI = TableI {
         TableIChain {
             length: 2.0613,
             offset: [-1.8093, 3.5095, 0.0040631],
-            direction: None,
+            c: None,
             cost: 9.2981e-5,
         },
         TableIChain {
             length: 2.0662,
             offset: [-1.8688, 2.2455, 0.20754],
-            direction: None,
+            c: None,
             cost: 8.1309e-4,
         },
         TableIChain {
             length: 2.0632,
             offset: [-1.8109, 3.2774, -1.4436],
-            direction: None,
+            c: None,
             cost: 5.8639e-4,
         },
     ],
@@ -57,19 +59,19 @@ pub const TABLE_I: TableI = TableI {
         TableIChain {
             length: 2.0608,
             offset: [-1.8089, 3.5093, 0.0038717],
-            direction: Some([0.99935, -0.029265, -0.0021529]),
+            c: Some([0.99935, -0.029265, -0.0021529]),
             cost: 7.2422e-5,
         },
         TableIChain {
             length: 2.0633,
             offset: [-1.8656, 2.2456, 0.20735],
-            direction: Some([0.99901, -0.026378, -0.0044864]),
+            c: Some([0.99901, -0.026378, -0.0044864]),
             cost: 7.4559e-5,
         },
         TableIChain {
             length: 2.0611,
             offset: [-1.8086, 3.2774, -1.4434],
-            direction: Some([0.99966, -0.029618, -0.0013514]),
+            c: Some([0.99966, -0.029618, -0.0013514]),
             cost: 3.4325e-5,
         },
     ],

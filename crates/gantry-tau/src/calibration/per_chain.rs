@@ -262,7 +262,7 @@ fn fit(
             p0.extend([0.0, 0.0]);
         }
         if n > 6 {
-            p0.push(ch.direction.norm());
+            p0.push(ch.c.norm());
         }
         let rep: LmReport = minimize(&problem, &p0, lm);
         let p = DVector::from_vec(rep.params.clone());
@@ -276,14 +276,14 @@ fn fit(
         chains[i] = Chain {
             length: l,
             offset: a,
-            direction: c,
+            c,
             stroke: ch.stroke,
         };
         reports.push(ChainReport {
             chain: i + 1,
             length: l,
             offset: a.into(),
-            direction: c.into(),
+            c: c.into(),
             unit: c.normalize().into(),
             scale: c.norm(),
             yaw_deg: yaw,
@@ -370,10 +370,10 @@ pub fn calibrate_nonparallel(
         data,
         &start,
         |ch| Kind::Nonparallel {
-            basis: basis(&ch.direction),
+            basis: basis(&ch.c),
             scale: match options.scale {
                 ScaleMode::Free => None,
-                ScaleMode::Fixed => Some(ch.direction.norm()),
+                ScaleMode::Fixed => Some(ch.c.norm()),
             },
         },
         &options.lm,
@@ -397,17 +397,17 @@ pub fn calibrate_nonparallel(
 }
 
 /// Calibrates the parallel model [Dressler2007, eqs. (1)–(2)]: per chain $L_i, a_i$ with the
-/// common track direction `direction` (measurement frame; its norm is the scale).
+/// common track vector `c` (measurement frame; its norm is the track scale).
 ///
 /// # Errors
 /// As [`calibrate_nonparallel`].
 pub fn calibrate_parallel(
     data: &[Measurement],
     nominal: &ChainModel,
-    direction: Vec3,
+    c: Vec3,
     options: &CalibrationOptions,
 ) -> Result<ModelCalibration, CalibrationError> {
-    if !(direction.iter().all(|v| v.is_finite()) && direction.norm() > 1e-9) {
+    if !(c.iter().all(|v| v.is_finite()) && c.norm() > 1e-9) {
         return Err(ModelError::Invalid {
             field: "parallel direction".into(),
             reason: "must be finite and non-zero".into(),
@@ -416,22 +416,17 @@ pub fn calibrate_parallel(
     }
     let (reg, mut start) = start_chains(data, nominal, options);
     for ch in &mut start {
-        ch.direction = direction;
+        ch.c = c;
     }
-    let fitted = fit(
-        data,
-        &start,
-        |_| Kind::Parallel { c: direction },
-        &options.lm,
-    )?;
+    let fitted = fit(data, &start, |_| Kind::Parallel { c }, &options.lm)?;
     let words = format!(
         "per chain L, a; common c = ({:.6}, {:.6}, {:.6}) given",
-        direction.x, direction.y, direction.z
+        c.x, c.y, c.z
     );
     finish(TrackLayout::Parallel, words, data, nominal, reg, fitted)
 }
 
-/// The common direction $c$ of the parallel model (measurement frame) chosen by `direction`:
+/// The common track vector $c$ of the parallel model (measurement frame) chosen by `direction`:
 /// the given $c$, or the mean $\frac13 \sum_i c_i$ of `nonparallel` (the non-parallel fit on
 /// `data`), or — without one — of `nominal` carried into the frame of `data` by a rigid
 /// registration ([`register`]).
@@ -444,7 +439,7 @@ pub fn parallel_direction(
     nominal: &ChainModel,
     nonparallel: Option<&ChainModel>,
 ) -> Result<Vec3, CalibrationError> {
-    let mean = |chains: &[Chain; 3]| chains.iter().map(|c| c.direction).sum::<Vec3>() / 3.0;
+    let mean = |chains: &[Chain; 3]| chains.iter().map(|c| c.c).sum::<Vec3>() / 3.0;
     match (direction, nonparallel) {
         (ParallelDirection::Given(c), _) => Ok(c),
         (ParallelDirection::NonparallelMean, Some(np)) => Ok(mean(np.chains())),

@@ -76,7 +76,7 @@ pub fn register(data: &[Measurement], nominal: &ChainModel) -> Option<Registrati
 pub fn transform_chains(model: &ChainModel, reg: &Registration) -> [Chain; 3] {
     model.chains().map(|c| Chain {
         offset: reg.rotation * c.offset + reg.translation,
-        direction: reg.rotation * c.direction,
+        c: reg.rotation * c.c,
         ..c
     })
 }

@@ -18,9 +18,11 @@ pub struct ChainReport {
     pub length: f64,
     /// $a_i = (-d_{i,x},\ Y_i^0 - d_{i,y},\ Z_i^0 - d_{i,z})$, measurement frame, m (Table I).
     pub offset: [f64; 3],
-    /// $c_i$ = `scale` · `unit` (Table I's $c_i$), measurement frame.
-    pub direction: [f64; 3],
-    /// The unit track direction.
+    /// $c_i = s_i u_i$ = `scale` · `unit` (Table I's $c_i$), measurement frame. Serialised as
+    /// `direction`.
+    #[serde(rename = "direction")]
+    pub c: [f64; 3],
+    /// $u_i$: the unit track direction.
     pub unit: [f64; 3],
     /// $|c_i|$: the track scale (m of travel per unit of $q_i$).
     pub scale: f64,
@@ -125,9 +127,9 @@ impl CalibrationReport {
                 c.offset[0],
                 c.offset[1],
                 c.offset[2],
-                c.direction[0],
-                c.direction[1],
-                c.direction[2],
+                c.c[0],
+                c.c[1],
+                c.c[2],
                 c.cost,
                 c.rms_length * 1e3,
                 c.iterations,
@@ -187,7 +189,7 @@ pub fn mean_unit(model: &ChainModel) -> Vec3 {
     model
         .chains()
         .iter()
-        .map(|c| c.direction.normalize())
+        .map(|c| c.c.normalize())
         .sum::<Vec3>()
         .normalize()
 }
@@ -204,6 +206,6 @@ pub fn frame_report(model: &ChainModel, nominal: &ChainModel) -> FrameReport {
         mean_elevation_deg: el,
         yaw_vs_nominal_deg: yaw - nyaw,
         elevation_vs_nominal_deg: el - nel,
-        track_deviation_deg: std::array::from_fn(|i| angle_deg(&model.chains()[i].direction, &m)),
+        track_deviation_deg: std::array::from_fn(|i| angle_deg(&model.chains()[i].c, &m)),
     }
 }

@@ -1,5 +1,5 @@
-//! The per-chain point-mass model in the matrix form of [Dressler2007, eq. (11)], for any track
-//! directions $c_i$ (shared by [`super::paper`] and [`super::nonparallel`]).
+//! The per-chain point-mass model in the matrix form of [Dressler2007, eq. (11)], for any
+//! track vectors $c_i$ (shared by [`super::paper`] and [`super::nonparallel`]).
 //!
 //! Point masses: cart $i$ ($m_{c,i}$) at $p_i = o_i + c_i q_i$, the link cluster's mass
 //! $m_{a,i}$ at the link midpoint (velocity $(\dot x + c_i\dot q_i)/2$), the plate $m_p$ moving
@@ -85,7 +85,7 @@ fn geometry(model: &ChainModel, x: &Vec3, q: &Vec3) -> Result<Geometry, Dynamics
     let d = chain::link_vectors(model, x, q);
     let mut b = Vec3::zeros();
     for i in 0..3 {
-        let c = &ch[i].direction;
+        let c = &ch[i].c;
         b[i] = c.dot(&d[i]);
         let scale = c.norm_squared() * d[i].norm_squared();
         let tol = chain_diff::SERIAL_TOLERANCE;
@@ -120,7 +120,7 @@ fn geometry(model: &ChainModel, x: &Vec3, q: &Vec3) -> Result<Geometry, Dynamics
 #[inline(always)]
 fn link_rate_sq(model: &ChainModel, xd: &Vec3, qd: &Vec3) -> Vec3 {
     let ch = model.chains();
-    Vec3::from_fn(|i, _| (xd - ch[i].direction * qd[i]).norm_squared())
+    Vec3::from_fn(|i, _| (xd - ch[i].c * qd[i]).norm_squared())
 }
 
 /// The matrices of eq. (11) from the geometry.
@@ -135,7 +135,7 @@ fn build(model: &ChainModel, geo: &Geometry, gravity: GravityTerm) -> ChainMatri
     let mut jit = Mat3::zeros();
     let mut gv = -(ms.plate + cluster_sum / 2.0) * g;
     for i in 0..3 {
-        let c = ch[i].direction;
+        let c = ch[i].c;
         let r: Vec3 = geo.d[i] / geo.b[i];
         let quarter = ms.cluster[i] / 4.0;
         m1.set_column(
@@ -251,7 +251,7 @@ fn tau_direct(model: &ChainModel, st: &ChainState) -> Result<Vec3, DynamicsError
     let mut fx = st.xdd * mu - g * mg;
     let mut fq = Vec3::zeros();
     for i in 0..3 {
-        let c = &ch[i].direction;
+        let c = &ch[i].c;
         let quarter = ms.cluster[i] / 4.0;
         fx += c * (quarter * st.qdd[i]);
         fq[i] = (ms.cart[i] + quarter) * c.norm_squared() * st.qdd[i] + quarter * c.dot(&st.xdd)
@@ -333,13 +333,13 @@ pub(crate) fn forward(
     let geo = &st.geo;
     // Columns of J: A^{-1} e_i b_i.
     let jc: [Vec3; 3] = std::array::from_fn(|i| geo.inv_cols[i] * geo.b[i]);
-    let cc: [Vec3; 3] = std::array::from_fn(|i| ch[i].direction * (ms.cluster[i] / 4.0));
+    let cc: [Vec3; 3] = std::array::from_fn(|i| ch[i].c * (ms.cluster[i] / 4.0));
     let mut mass = Mat3::zeros();
     for i in 0..3 {
         for j in 0..3 {
             mass[(i, j)] = mu * jc[i].dot(&jc[j]) + jc[i].dot(&cc[j]) + cc[i].dot(&jc[j]);
         }
-        mass[(i, i)] += (ms.cart[i] + ms.cluster[i] / 4.0) * ch[i].direction.norm_squared();
+        mass[(i, i)] += (ms.cart[i] + ms.cluster[i] / 4.0) * ch[i].c.norm_squared();
     }
     let qdd =
         crate::math::solve_spd3(&mass, &(tau - tau0)).ok_or(DynamicsError::SingularMassMatrix {

@@ -4,7 +4,7 @@
 //! link's mass at its midpoint, the plate at its centre of mass):
 //! - [`paper`]: [Dressler2007, eqs. (11)–(14)] with the printing errors T1–T4 fixed (parallel
 //!   tracks, constant plate orientation, one point mass per link cluster);
-//! - [`nonparallel`]: the same point-mass model with each cart on its own direction $c_i$
+//! - [`nonparallel`]: the same point-mass model with each cart on its own track (track vector $c_i$)
 //!   (constant plate orientation; exact for parallelogram clusters);
 //! - [`general`]: the exact model of the general robot (six independent links, tilting plate,
 //!   optional plate inertia tensor), $M(q)\ddot q + h(q,\dot q) = \tau + Q_g(q)$.

@@ -1,4 +1,4 @@
-//! The point-mass model of [`super::paper`] with each cart on its own track direction $c_i$
+//! The point-mass model of [`super::paper`] with each cart on its own track (track vector $c_i$)
 //! ([Dressler2007, eq. (3)]), constant plate orientation.
 //!
 //! Virtual work on the point masses (carts along $c_i$, each cluster's mass at its link midpoint

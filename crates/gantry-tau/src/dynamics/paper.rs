@@ -1,7 +1,7 @@
 //! The paper's inverse dynamic model [Dressler2007, eqs. (11)–(14)] with the printing errors
 //! T1–T4 fixed (see `docs/dynamics.md`).
 //!
-//! Parallel tracks along the common direction $c$ of a [`TrackLayout::Parallel`] chain model,
+//! Parallel tracks along the common track vector $c$ of a [`TrackLayout::Parallel`] chain model,
 //! constant plate orientation, point masses: carts, one mass per link cluster at the link
 //! midpoint, the plate at the TCP. $J^{-T}\tau = M_1\ddot q + M_2\ddot x + G$; for $c = e_x$ and
 //! gravity along $-z$ the matrices are literally those of eq. (11) (with $M_2$ and $G$

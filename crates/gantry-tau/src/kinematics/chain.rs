@@ -46,7 +46,7 @@ pub fn chain_roots(chain: &Chain, index: usize, x: &Vec3) -> Result<[f64; 2], Ki
 #[inline]
 fn root_parts(chain: &Chain, index: usize, x: &Vec3) -> Result<(f64, f64, f64), KinematicsError> {
     let w = x - chain.offset;
-    let c = &chain.direction;
+    let c = &chain.c;
     let cw = c.dot(&w);
     let cc = c.norm_squared();
     // (c·w)² − |c|²(|w|² − L²) = |c|²L² − |c × w|² (Lagrange's identity): no cancellation of
@@ -163,7 +163,7 @@ pub fn inverse_all(model: &ChainModel, x: &Vec3) -> Result<[IkSolution; 8], Kine
 pub fn forward_both(model: &ChainModel, q: &Vec3) -> Result<[Vec3; 2], KinematicsError> {
     check_finite(q, "q")?;
     let ch = model.chains();
-    let s: [Vec3; 3] = std::array::from_fn(|i| ch[i].offset + ch[i].direction * q[i]);
+    let s: [Vec3; 3] = std::array::from_fn(|i| ch[i].offset + ch[i].c * q[i]);
     let l2: [f64; 3] = std::array::from_fn(|i| ch[i].length * ch[i].length);
     let d12 = s[1] - s[0];
     let d13 = s[2] - s[0];
@@ -219,5 +219,5 @@ pub fn forward(model: &ChainModel, q: &Vec3) -> Result<Vec3, KinematicsError> {
 #[must_use]
 pub fn link_vectors(model: &ChainModel, x: &Vec3, q: &Vec3) -> [Vec3; 3] {
     let ch = model.chains();
-    std::array::from_fn(|i| x - ch[i].offset - ch[i].direction * q[i])
+    std::array::from_fn(|i| x - ch[i].offset - ch[i].c * q[i])
 }

@@ -44,7 +44,7 @@ fn serial_checked(
                 shortfall: f64::MAX,
             });
         }
-        let c = &model.chains()[i].direction;
+        let c = &model.chains()[i].c;
         b[i] = c.dot(&d[i]);
         let bound = SERIAL_TOLERANCE * SERIAL_TOLERANCE * c.norm_squared() * nsq[i];
         if !(b[i] * b[i] >= bound && bound.is_finite()) {
@@ -124,7 +124,7 @@ pub fn jacobian(model: &ChainModel, x: &Vec3, q: &Vec3) -> Result<Mat3, Kinemati
 /// $|\dot\Delta_i|^2$ with $\dot\Delta_i = \dot x - c_i \dot q_i$.
 fn link_rate_sq(model: &ChainModel, xd: &Vec3, qd: &Vec3) -> Vec3 {
     let ch = model.chains();
-    Vec3::from_fn(|i, _| (xd - ch[i].direction * qd[i]).norm_squared())
+    Vec3::from_fn(|i, _| (xd - ch[i].c * qd[i]).norm_squared())
 }
 
 /// TCP velocity and acceleration from cart motion:

@@ -15,28 +15,38 @@ pub struct Conditioning {
     pub link_track_angle_deg: [f64; 3],
 }
 
-/// Whether unit link directions `u` (rows of the link matrix) and unit track directions `c`
-/// are certainly within `max_condition` and at least `margin_deg` from a serial singularity,
+/// Whether unit link directions `link` ($w_i$, rows of the link matrix) and unit track
+/// directions `track` ($u_i$) are certainly within `max_condition` and at least `margin_deg`
+/// from a serial singularity,
 /// decided without singular values or `acos`: $\kappa_2(A) \le \|A\|_F\|A^{-1}\|_F$ with
-/// $\|A\|_F = \sqrt3$ and $A^{-1} = [u_1\times u_2,\ u_2\times u_0,\ u_0\times u_1]/\det A$;
-/// $|\angle(c_i, u_i) - 90°| \ge m \iff |c_i\cdot u_i| \ge \sin m$ (tested with a margin of
+/// $\|A\|_F = \sqrt3$ and $A^{-1} = [w_1\times w_2,\ w_2\times w_0,\ w_0\times w_1]/\det A$;
+/// $|\angle(u_i, w_i) - 90°| \ge m \iff |u_i\cdot w_i| \ge \sin m$ (tested with a margin of
 /// 1e-9 so that round-off cannot decide). `false` means "not certain" (or NaN).
-fn certainly_within(u: &[Vec3; 3], c: &[Vec3; 3], max_condition: f64, margin_deg: f64) -> bool {
-    let inverse_rows = [u[1].cross(&u[2]), u[2].cross(&u[0]), u[0].cross(&u[1])];
-    let det = u[0].dot(&inverse_rows[0]);
+fn certainly_within(
+    link: &[Vec3; 3],
+    track: &[Vec3; 3],
+    max_condition: f64,
+    margin_deg: f64,
+) -> bool {
+    let inverse_rows = [
+        link[1].cross(&link[2]),
+        link[2].cross(&link[0]),
+        link[0].cross(&link[1]),
+    ];
+    let det = link[0].dot(&inverse_rows[0]);
     let inverse_norm2: f64 = inverse_rows.iter().map(|r| r.norm_squared()).sum();
     let bound = (3.0 * inverse_norm2).sqrt() / det.abs();
     let min_cos = margin_deg.to_radians().sin() + 1e-9;
-    bound <= max_condition && (0..3).all(|i| c[i].dot(&u[i]).abs() >= min_cos)
+    bound <= max_condition && (0..3).all(|i| track[i].dot(&link[i]).abs() >= min_cos)
 }
 
-/// Unit link directions $u_i = \Delta_i/|\Delta_i|$ and unit track directions of a per-chain
+/// Unit link directions $w_i = \Delta_i/|\Delta_i|$ and unit track directions $u_i$ of a per-chain
 /// model at TCP `x` and cart positions `q`.
 fn chain_directions(model: &ChainModel, x: &Vec3, q: &Vec3) -> ([Vec3; 3], [Vec3; 3]) {
     let d = link_vectors(model, x, q);
     (
         std::array::from_fn(|i| d[i].normalize()),
-        std::array::from_fn(|i| model.chains()[i].direction.normalize()),
+        std::array::from_fn(|i| model.chains()[i].c.normalize()),
     )
 }
 
@@ -49,13 +59,18 @@ fn general_directions(robot: &Robot, delta: &[Vec3; 6]) -> ([Vec3; 3], [Vec3; 3]
     )
 }
 
-/// The exact [`Conditioning`] of unit link directions `u` and unit track directions `c`.
-fn conditioning_of(u: &[Vec3; 3], c: &[Vec3; 3]) -> Conditioning {
-    let a = Mat3::from_rows(&[u[0].transpose(), u[1].transpose(), u[2].transpose()]);
+/// The exact [`Conditioning`] of unit link directions `link` ($w_i$) and unit track
+/// directions `track` ($u_i$).
+fn conditioning_of(link: &[Vec3; 3], track: &[Vec3; 3]) -> Conditioning {
+    let a = Mat3::from_rows(&[
+        link[0].transpose(),
+        link[1].transpose(),
+        link[2].transpose(),
+    ]);
     Conditioning {
         link_matrix_condition: condition(&a),
         link_track_angle_deg: std::array::from_fn(|i| {
-            c[i].dot(&u[i]).clamp(-1.0, 1.0).acos().to_degrees()
+            track[i].dot(&link[i]).clamp(-1.0, 1.0).acos().to_degrees()
         }),
     }
 }
@@ -72,8 +87,8 @@ pub fn chain_certainly_within(
     max_condition: f64,
     margin_deg: f64,
 ) -> bool {
-    let (u, c) = chain_directions(model, x, q);
-    certainly_within(&u, &c, max_condition, margin_deg)
+    let (link, track) = chain_directions(model, x, q);
+    certainly_within(&link, &track, max_condition, margin_deg)
 }
 
 /// [`chain_certainly_within`] for the general model (representative links, as
@@ -85,8 +100,8 @@ pub fn general_certainly_within(
     max_condition: f64,
     margin_deg: f64,
 ) -> bool {
-    let (u, c) = general_directions(robot, &state.links().delta);
-    certainly_within(&u, &c, max_condition, margin_deg)
+    let (link, track) = general_directions(robot, &state.links().delta);
+    certainly_within(&link, &track, max_condition, margin_deg)
 }
 
 fn condition(m: &Mat3) -> f64 {
@@ -98,8 +113,8 @@ fn condition(m: &Mat3) -> f64 {
 /// Conditioning of a per-chain model at TCP `x` and cart positions `q`.
 #[must_use]
 pub fn chain_conditioning(model: &ChainModel, x: &Vec3, q: &Vec3) -> Conditioning {
-    let (u, c) = chain_directions(model, x, q);
-    conditioning_of(&u, &c)
+    let (link, track) = chain_directions(model, x, q);
+    conditioning_of(&link, &track)
 }
 
 /// Conditioning of the general model: the link matrix of the representative links and their
@@ -108,7 +123,7 @@ pub fn chain_conditioning(model: &ChainModel, x: &Vec3, q: &Vec3) -> Conditionin
 #[must_use]
 pub fn general_conditioning(robot: &Robot, state: &GeneralState) -> (Conditioning, f64) {
     let links = state.links();
-    let (u, c) = general_directions(robot, &links.delta);
+    let (link, track) = general_directions(robot, &links.delta);
     let mut full = links.closure_matrix();
     for k in 0..6 {
         let n = full.row(k).norm();
@@ -120,5 +135,5 @@ pub fn general_conditioning(robot: &Robot, state: &GeneralState) -> (Conditionin
     } else {
         f64::INFINITY
     };
-    (conditioning_of(&u, &c), cond6)
+    (conditioning_of(&link, &track), cond6)
 }

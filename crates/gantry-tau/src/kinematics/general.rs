@@ -12,7 +12,7 @@ use super::state::{GeneralState, Workspace, max_abs};
 use super::{chain, check_finite, check_result, check_stroke};
 use crate::error::KinematicsError;
 use crate::math::{Rot3, Vec3, Vec6};
-use crate::robot::{ChainModel, FkSolution, IkBranch, Robot}; 
+use crate::robot::{ChainModel, FkSolution, IkBranch, Robot};
 
 /// The plate pose: `world_from_plate`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -194,7 +194,11 @@ pub fn fk_solution_of(robot: &Robot, state: &GeneralState) -> FkSolution {
 pub fn ik_branch_of(robot: &Robot, state: &GeneralState) -> [IkBranch; 3] {
     let delta = &state.links().delta;
     std::array::from_fn(|i| {
-        IkBranch::from_sign(robot.tracks()[i].c.dot(&delta[robot.representative_link(i)]))
+        IkBranch::from_sign(
+            robot.tracks()[i]
+                .c
+                .dot(&delta[robot.representative_link(i)]),
+        )
     })
 }
 
@@ -243,7 +247,8 @@ impl Unknowns for PoseUnknowns {
     #[inline(always)]
     fn update(&mut self, step: &Vec6) {
         self.pose.position += step.fixed_rows::<3>(0);
-        self.pose.rotation = exp_rotation(&step.fixed_rows::<3>(3).into_owned()) * self.pose.rotation;
+        self.pose.rotation =
+            exp_rotation(&step.fixed_rows::<3>(3).into_owned()) * self.pose.rotation;
     }
 }
 

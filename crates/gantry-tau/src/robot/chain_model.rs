@@ -3,8 +3,9 @@
 //!
 //! Per chain $i$ one representative link of length $L_i$ closes
 //! $|\Delta_i|^2 = L_i^2$ with $\Delta_i = x - a_i - c_i q_i$ (eqs. (1)–(3)), where $x$ is the TCP,
-//! $a_i = (-d_{i,x},\ Y_i^0 - d_{i,y},\ Z_i^0 - d_{i,z})$ the combined offset of Table I and $c_i$
-//! the track direction. $|c_i|$ is the track scale (Table I's $c_i$ are not unit vectors; see
+//! $a_i = (-d_{i,x},\ Y_i^0 - d_{i,y},\ Z_i^0 - d_{i,z})$ the combined offset of Table I and
+//! $c_i = s_i u_i$ the track vector (unit track direction $u_i$ times track scale $s_i$).
+//! $|c_i| = s_i$ is the track scale (Table I's $c_i$ are not unit vectors; see
 //! `docs/notation.md`; the paper's values are [`crate::calibration::TABLE_I`]). The plate
 //! orientation is assumed constant.
 
@@ -15,13 +16,13 @@ use super::params::{AssemblyParams, LinkParams, RobotParams, TrackParams};
 use crate::error::ModelError;
 use crate::math::Vec3;
 
-/// Which per-chain model: one common track direction or one per chain.
+/// Which per-chain model: one common track vector or one per chain.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum TrackLayout {
-    /// All chains share one direction $c$ (eqs. (1)–(2); the nominal model when $c = e_x$).
+    /// All chains share one track vector $c$ (eqs. (1)–(2); the nominal model when $c = e_x$).
     Parallel,
-    /// Each chain has its own direction $c_i$ (eq. (3)).
+    /// Each chain has its own track vector $c_i$ (eq. (3)).
     Nonparallel,
 }
 
@@ -32,8 +33,11 @@ pub struct Chain {
     pub length: f64,
     /// $a_i = (-d_{i,x}, Y_i^0 - d_{i,y}, Z_i^0 - d_{i,z})$, world frame, m (Table I).
     pub offset: Vec3,
-    /// $c_i$: cart displacement per unit $q_i$ (direction times scale), world frame.
-    pub direction: Vec3,
+    /// $c_i = s_i u_i$, the track vector: cart displacement per unit $q_i$ (unit track direction
+    /// $u_i$ times track scale $s_i$; not a unit vector), world frame. Serialised as `direction`
+    /// (the key of the CLI's JSON output), and validation errors name it `chains[i].direction`.
+    #[serde(rename = "direction")]
+    pub c: Vec3,
     /// Stroke `[min, max]` of $q_i$, m.
     pub stroke: [f64; 2],
 }
@@ -64,9 +68,9 @@ impl ChainModel {
     /// Validates and builds a per-chain model.
     ///
     /// # Errors
-    /// [`ModelError::Invalid`] for non-positive lengths, zero or non-finite directions,
+    /// [`ModelError::Invalid`] for non-positive lengths, zero or non-finite track vectors,
     /// non-finite offsets, inverted strokes, negative masses, or (for
-    /// [`TrackLayout::Parallel`]) directions that differ.
+    /// [`TrackLayout::Parallel`]) track vectors that differ.
     pub fn new(
         layout: TrackLayout,
         chains: [Chain; 3],
@@ -74,31 +78,31 @@ impl ChainModel {
         gravity: Vec3,
         assembly: AssemblyParams,
     ) -> Result<Self, ModelError> {
-        for (i, c) in chains.iter().enumerate() {
+        for (i, ch) in chains.iter().enumerate() {
             let f = |n: &str| format!("chains[{i}].{n}");
-            if !(c.length.is_finite() && c.length > 0.0) {
+            if !(ch.length.is_finite() && ch.length > 0.0) {
                 return Err(ModelError::invalid(
                     f("length"),
-                    format!("must be > 0 (got {})", c.length),
+                    format!("must be > 0 (got {})", ch.length),
                 ));
             }
-            if !c.offset.iter().all(|v| v.is_finite()) {
+            if !ch.offset.iter().all(|v| v.is_finite()) {
                 return Err(ModelError::invalid(f("offset"), "must be finite"));
             }
-            if !c.direction.iter().all(|v| v.is_finite()) || c.direction.norm() < 1e-9 {
+            if !ch.c.iter().all(|v| v.is_finite()) || ch.c.norm() < 1e-9 {
                 return Err(ModelError::invalid(
                     f("direction"),
                     "must be finite and non-zero",
                 ));
             }
-            if !(c.stroke[0] < c.stroke[1]) {
+            if !(ch.stroke[0] < ch.stroke[1]) {
                 return Err(ModelError::invalid(
                     f("stroke"),
                     "must be [min, max] with min < max",
                 ));
             }
             if layout == TrackLayout::Parallel
-                && (c.direction - chains[0].direction).norm() > 1e-12 * chains[0].direction.norm()
+                && (ch.c - chains[0].c).norm() > 1e-12 * chains[0].c.norm()
             {
                 return Err(ModelError::invalid(
                     f("direction"),
@@ -135,11 +139,11 @@ impl ChainModel {
     }
 
     /// The parallel model of a general robot: like [`ChainModel::nonparallel`] but every chain
-    /// moves along one common direction — `direction` if given, else the mean of the robot's
+    /// moves along one common track vector — `c` if given, else the mean of the robot's
     /// $c_i$ (which keeps the mean track scale).
     #[must_use]
-    pub fn parallel(robot: &Robot, direction: Option<Vec3>) -> Self {
-        Self::from_robot(robot, TrackLayout::Parallel, direction)
+    pub fn parallel(robot: &Robot, c: Option<Vec3>) -> Self {
+        Self::from_robot(robot, TrackLayout::Parallel, c)
     }
 
     fn from_robot(robot: &Robot, layout: TrackLayout, common: Option<Vec3>) -> Self {
@@ -152,7 +156,7 @@ impl ChainModel {
             Chain {
                 length: link.length,
                 offset: t.origin + link.cart_joint - link.plate_joint + tcp,
-                direction: match layout {
+                c: match layout {
                     TrackLayout::Nonparallel => t.c,
                     TrackLayout::Parallel => common.unwrap_or(mean),
                 },
@@ -176,7 +180,7 @@ impl ChainModel {
     /// Builds a general robot whose per-chain model is `self`, taking the plate layout, link
     /// masses, strokes and everything not in the chain model from `template`.
     ///
-    /// For each chain the track direction and scale come from $c_i$, all links of the cluster
+    /// For each chain the unit track direction and the track scale come from $c_i$, all links of the cluster
     /// get length $L_i$ and the template's plate joints, and their cart joints are placed so the
     /// cluster is an exact parallelogram; the track origin is chosen so that the representative
     /// link reproduces $a_i$. The cluster masses $m_{a,i}$, cart and plate masses come from
@@ -191,11 +195,11 @@ impl ChainModel {
         let mut tracks = Vec::with_capacity(3);
         for (i, ch) in self.chains.iter().enumerate() {
             let rep = &template.links()[template.representative_link(i)];
-            let scale = ch.direction.norm();
+            let scale = ch.c.norm();
             let origin = ch.offset - rep.cart_joint + rep.plate_joint - tcp;
             tracks.push(TrackParams {
                 origin: origin.into(),
-                direction: (ch.direction / scale).into(),
+                direction: (ch.c / scale).into(),
                 scale,
                 stroke: ch.stroke,
                 cart_mass: self.masses.cart[i],

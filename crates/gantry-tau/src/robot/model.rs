@@ -11,11 +11,11 @@ use crate::math::{Mat3, Vec3, v3};
 pub struct Track {
     /// $o_i$, world frame, m.
     pub origin: Vec3,
-    /// Unit direction $u_i$, world frame.
+    /// $u_i$, the unit track direction, world frame.
     pub unit: Vec3,
-    /// Scale $s_i$ (m of travel per unit of $q_i$).
+    /// $s_i$, the track scale (m of travel per unit of $q_i$).
     pub scale: f64,
-    /// $c_i = s_i u_i$: cart velocity per unit $\dot q_i$.
+    /// $c_i = s_i u_i$, the track vector: cart velocity per unit $\dot q_i$, world frame.
     pub c: Vec3,
     /// Stroke `[min, max]` of $q_i$, m.
     pub stroke: [f64; 2],

@@ -40,7 +40,9 @@ pub struct RobotParams {
 pub struct TrackParams {
     /// $o_i$: the cart reference point at $q_i = 0$, world frame, m.
     pub origin: [f64; 3],
-    /// $u_i$: direction of positive travel, world frame; normalised when the model is built.
+    /// $\tilde u_i$, the track direction: direction of positive travel, world frame, any
+    /// non-zero length (only its direction is used); normalised to the unit track direction
+    /// $u_i = \tilde u_i/|\tilde u_i|$ when the model is built.
     pub direction: [f64; 3],
     /// $s_i$: metres travelled per unit of the articular coordinate (encoder scale), default 1.
     #[serde(default = "one")]

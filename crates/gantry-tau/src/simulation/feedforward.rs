@@ -66,8 +66,8 @@ impl Feedforward for CartFeedforward {
 /// the TCP reference: $\tau = J^T(M_1\ddot q + M_2\ddot x + G)$.
 ///
 /// The model assumes parallel tracks. A non-parallel chain model is projected onto parallel
-/// tracks along the mean of its directions, $\bar c = \tfrac13\sum_i c_i$ (offsets, lengths and
-/// masses kept) — exact when the directions agree, as for the nominal `ideal` robot.
+/// tracks along the mean of its track vectors, $\bar c = \tfrac13\sum_i c_i$ (offsets, lengths and
+/// masses kept) — exact when the track vectors agree, as for the nominal `ideal` robot.
 ///
 /// [`PaperFeedforward::with_gravity`] with [`GravityTerm::Printed`] evaluates the gravity vector
 /// $G$ as printed in eq. (11) (wrong, errata T1/T2) — to show what an implementation of the
@@ -106,21 +106,18 @@ impl PaperFeedforward {
     }
 }
 
-/// `model` with every track direction replaced by the mean direction (a
+/// `model` with every track vector replaced by the mean track vector (a
 /// [`TrackLayout::Parallel`] model); `model` itself if it is already parallel.
 ///
 /// # Errors
-/// [`SimulationError::InvalidConfig`] if the result fails validation (e.g. opposite directions
+/// [`SimulationError::InvalidConfig`] if the result fails validation (e.g. opposite track vectors
 /// that cancel).
 pub fn parallel_projection(model: &ChainModel) -> Result<ChainModel, SimulationError> {
     if model.layout() == TrackLayout::Parallel {
         return Ok(model.clone());
     }
-    let mean = model.chains().iter().map(|c| c.direction).sum::<Vec3>() / 3.0;
-    let chains = model.chains().map(|c| Chain {
-        direction: mean,
-        ..c
-    });
+    let mean = model.chains().iter().map(|c| c.c).sum::<Vec3>() / 3.0;
+    let chains = model.chains().map(|c| Chain { c: mean, ..c });
     ChainModel::new(
         TrackLayout::Parallel,
         chains,
@@ -147,7 +144,7 @@ impl Feedforward for PaperFeedforward {
     }
 }
 
-/// The non-parallel point-mass model (each cart on its own direction $c_i$, constant plate
+/// The non-parallel point-mass model (each cart on its own track (track vector $c_i$), constant plate
 /// orientation) evaluated on the TCP reference.
 #[derive(Clone, Debug, PartialEq)]
 pub struct NonparallelFeedforward(pub ChainModel);

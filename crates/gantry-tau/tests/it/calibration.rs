@@ -171,7 +171,7 @@ fn noise_free_in_family_recovers_parameters() {
             // 1e-9: the data are exact to ~1e-13 m; the fit is well conditioned.
             assert!((got.length - want.length).abs() < 1e-9);
             assert!((got.offset - want.offset).norm() < 1e-9, "{got:?} {want:?}");
-            assert!((got.direction - want.direction).norm() < 1e-9);
+            assert!((got.c - want.c).norm() < 1e-9);
         }
         let v = validate(&fit.model, &val);
         assert!(v.stats.max < 1e-9, "validation max {}", v.stats.max);
@@ -221,7 +221,7 @@ fn paper_like_campaign_nonparallel_reaches_the_noise_floor() {
     // Recovered directions: the truth is in the family, so compare directly.
     let exact = truth_model(&truth, &tracker);
     for (got, want) in np.model.chains().iter().zip(exact.chains()) {
-        let ang = got.direction.angle(&want.direction).to_degrees();
+        let ang = got.c.angle(&want.c).to_degrees();
         assert!(ang < 0.01, "direction off by {ang}°");
     }
     // The frame: the mean direction turned by the tracker's 1.6° yaw relative to the nominal.
@@ -253,7 +253,7 @@ fn explicit_fit_recovers_noise_free_parameters() {
     let start_chains = exact.chains().map(|ch| gantry_tau::robot::Chain {
         length: ch.length + 5e-4,
         offset: ch.offset + Vec3::new(-3e-4, 4e-4, 2e-4),
-        direction: ch.direction + Vec3::new(0.0, 8e-4, -5e-4),
+        c: ch.c + Vec3::new(0.0, 8e-4, -5e-4),
         ..ch
     });
     let start = ChainModel::new(
@@ -270,7 +270,7 @@ fn explicit_fit_recovers_noise_free_parameters() {
     for (got, want) in ex.model.chains().iter().zip(exact.chains()) {
         assert!((got.length - want.length).abs() < 1e-9);
         assert!((got.offset - want.offset).norm() < 1e-9);
-        assert!((got.direction - want.direction).norm() < 1e-9);
+        assert!((got.c - want.c).norm() < 1e-9);
     }
     assert!(ex.identifiability.unidentifiable.is_empty());
 }
@@ -370,7 +370,7 @@ fn fixed_scale_fits_six_parameters_and_misses_the_scale_error() {
     for (ch, nom) in fixed.report.chains.iter().zip(nominal.chains()) {
         assert_eq!(ch.identifiability.names.len(), 6);
         // The scale is held at the nominal one (the registration is a rotation).
-        assert!((ch.scale - nom.direction.norm()).abs() < 1e-12);
+        assert!((ch.scale - nom.c.norm()).abs() < 1e-12);
     }
     // The true scales differ by ~2e-4, which a fixed scale cannot absorb on noise-free data.
     let free = calibrate_nonparallel(ms, &nominal, &Default::default()).unwrap();
@@ -602,8 +602,8 @@ fn calibration_experiment_is_the_pipeline_and_reaches_the_floor() {
     // The direction errors are the angles to the true tracks.
     let true_chains = ChainModel::nonparallel(&truth);
     for i in 0..3 {
-        let want = true_chains.chains()[i].direction;
-        let got = np.model.chains()[i].direction.angle(&want).to_degrees();
+        let want = true_chains.chains()[i].c;
+        let got = np.model.chains()[i].c.angle(&want).to_degrees();
         assert!((r.direction_error_deg[i] - got).abs() < 1e-9, "track {i}");
     }
 }

@@ -2,9 +2,9 @@
 //! the exact general model against each other, against the Lagrangian by finite differences,
 //! energy conservation, friction.
 
+use gantry_tau::KinematicsError;
 use gantry_tau::dynamics::paper::GravityTerm;
 use gantry_tau::dynamics::{DynamicsError, Friction, general, nonparallel, paper};
-use gantry_tau::KinematicsError;
 use gantry_tau::kinematics::general::{self as kin, PlatePose};
 use gantry_tau::kinematics::{GeneralState, Motion, Workspace, general_diff};
 use gantry_tau::math::{Mat3, Vec3};

@@ -7,9 +7,9 @@ use gantry_tau::KinematicsError;
 use gantry_tau::kinematics::closure::LinkVectors;
 use gantry_tau::kinematics::general::{self, NewtonOptions, PlatePose};
 use gantry_tau::kinematics::{GeneralState, Workspace};
-use gantry_tau::model::Model;
 use gantry_tau::kinematics::{chain, chain_diff, conditioning, general_diff};
 use gantry_tau::math::{Rot3, Vec3, Vec6};
+use gantry_tau::model::Model;
 use gantry_tau::robot::{ChainModel, FkSolution, IkBranch, Robot, TrackLayout, samples};
 use proptest::prelude::*;
 
@@ -116,7 +116,7 @@ proptest! {
                 );
                 let d = chain::link_vectors(&model, &x, &sol.q);
                 for i in 0..3 {
-                    let c = model.chains()[i].direction;
+                    let c = model.chains()[i].c;
                     // Closure to round-off (|Δ| ~ 2 m).
                     prop_assert!((d[i].norm() - model.chains()[i].length).abs() < 1e-13);
                     // The branch is the sign of c_i·Δ_i.
@@ -252,7 +252,7 @@ proptest! {
         for i in 0..3 {
             chains[i].length += dl[i];
             chains[i].offset += Vec3::from(da[i]);
-            chains[i].direction += Vec3::from(dc[i]);
+            chains[i].c += Vec3::from(dc[i]);
         }
         let model = ChainModel::new(
             TrackLayout::Nonparallel, chains, *nominal.masses(), nominal.gravity(),
@@ -364,13 +364,27 @@ fn warm_start_does_not_flip_the_plate() {
     let y = Vec3::new(1.426642046091432, 2.152803608550938, -0.5107827827831609);
     let target = general::inverse(&robot, &x, &mut Workspace::default()).unwrap();
     let other = general::inverse(&robot, &y, &mut Workspace::default()).unwrap();
-    let ik = general::inverse(&robot, &x, &mut Workspace::starting_at(other.q(), other.pose())).unwrap();
-    assert!((ik.q() - target.q()).norm() < GENERAL_ROUND_TRIP, "{:?}", ik.q());
+    let ik = general::inverse(
+        &robot,
+        &x,
+        &mut Workspace::starting_at(other.q(), other.pose()),
+    )
+    .unwrap();
+    assert!(
+        (ik.q() - target.q()).norm() < GENERAL_ROUND_TRIP,
+        "{:?}",
+        ik.q()
+    );
     assert!(ik.pose().rotation.angle() < general::MAX_WARM_START_TILT);
     // A tilted warm guess is fine as long as the solution is not.
     let mut tilted = *other.pose();
     tilted.rotation = Rot3::from_scaled_axis(Vec3::new(0.0, 1.5, 0.0));
-    let fk = general::forward(&robot, target.q(), &mut Workspace::starting_at(target.q(), &tilted)).unwrap();
+    let fk = general::forward(
+        &robot,
+        target.q(),
+        &mut Workspace::starting_at(target.q(), &tilted),
+    )
+    .unwrap();
     assert!((fk.pose().tcp(&robot) - x).norm() < GENERAL_ROUND_TRIP);
 }
 
@@ -435,11 +449,11 @@ fn beyond_reach(model: &ChainModel, i: usize, extra: f64) -> Vec3 {
     let ch = model.chains();
     let x0 = Vec3::new(0.75, 0.0, 0.0);
     let foot = |k: usize| {
-        let c = ch[k].direction;
+        let c = ch[k].c;
         ch[k].offset + c * (c.dot(&(x0 - ch[k].offset)) / c.norm_squared())
     };
     let others: Vec3 = (0..3).filter(|&k| k != i).map(foot).sum::<Vec3>() / 2.0;
-    let c = ch[i].direction.normalize();
+    let c = ch[i].c.normalize();
     let toward = others - foot(i);
     let n = (toward - c * c.dot(&toward)).normalize();
     foot(i) + n * (ch[i].length + extra)
@@ -514,7 +528,11 @@ fn out_of_stroke_is_reported() {
         Err(KinematicsError::OutOfStroke { chain: 3, .. })
     ));
     assert!(matches!(
-        general::inverse(&robot, &Vec3::new(6.5, 2.3, -0.7), &mut Workspace::default()),
+        general::inverse(
+            &robot,
+            &Vec3::new(6.5, 2.3, -0.7),
+            &mut Workspace::default()
+        ),
         Err(KinematicsError::OutOfStroke { .. })
     ));
 }
@@ -569,7 +587,7 @@ fn serial_singular_configuration(model: &ChainModel, i: usize) -> (Vec3, Vec3) {
         }
         q
     });
-    let c = model.chains()[i].direction;
+    let c = model.chains()[i].c;
     q[i] = c.dot(&(x - model.chains()[i].offset)) / c.norm_squared();
     (x, q)
 }
@@ -715,7 +733,7 @@ fn parallel_singularity_is_reported() {
         let h = 1e-6;
         let branch: [IkBranch; 3] = std::array::from_fn(|i| {
             let d = chain::link_vectors(&model, &x, &q)[i];
-            IkBranch::from_sign(model.chains()[i].direction.dot(&d))
+            IkBranch::from_sign(model.chains()[i].c.dot(&d))
         });
         let ik = |x: Vec3| {
             let all = chain::inverse_all(&model, &x).unwrap();
@@ -753,7 +771,12 @@ fn parallel_singularity_is_reported() {
 #[test]
 fn general_fk_far_outside_assembly_is_an_error() {
     let robot = samples::sec2d_test();
-    let good = general::inverse(&robot, &Vec3::new(0.75, 2.3, -0.7), &mut Workspace::default()).unwrap();
+    let good = general::inverse(
+        &robot,
+        &Vec3::new(0.75, 2.3, -0.7),
+        &mut Workspace::default(),
+    )
+    .unwrap();
     // Carts 4.5 m apart: the links cannot close.
     let q = Vec3::new(3.5, -1.0, 3.5);
     assert!(matches!(
@@ -770,12 +793,22 @@ fn general_fk_far_outside_assembly_is_an_error() {
         position: Vec3::new(1e8, -1e8, 1e8),
         rotation: Rot3::from_scaled_axis(Vec3::new(3.0, 0.0, 0.0)),
     };
-    let sol = general::forward(&robot, &good.q(), &mut Workspace::starting_at(&good.q(), &far)).unwrap();
+    let sol = general::forward(
+        &robot,
+        &good.q(),
+        &mut Workspace::starting_at(&good.q(), &far),
+    )
+    .unwrap();
     assert!((sol.pose().position - good.pose().position).norm() < GENERAL_ROUND_TRIP);
     let far_q = Vec3::new(-1e3, 1e3, 0.0);
     let mut far_pose = *good.pose();
     far_pose.rotation = far.rotation;
-    let ik = general::inverse(&robot, &good.pose().tcp(&robot), &mut Workspace::starting_at(&far_q, &far_pose)).unwrap();
+    let ik = general::inverse(
+        &robot,
+        &good.pose().tcp(&robot),
+        &mut Workspace::starting_at(&far_q, &far_pose),
+    )
+    .unwrap();
     assert!((ik.q() - good.q()).norm() < GENERAL_ROUND_TRIP);
     // A one-iteration budget reports NotConverged with the residual.
     let tight = NewtonOptions {
@@ -982,14 +1015,16 @@ fn golden_values_match_independent_implementation() {
         let cases = set["cases"].as_array().unwrap();
         assert!(cases.len() >= 20);
         for case in cases {
-            let ik = general::inverse(&robot, &gv3(&case["tcp"]), &mut Workspace::default()).unwrap();
+            let ik =
+                general::inverse(&robot, &gv3(&case["tcp"]), &mut Workspace::default()).unwrap();
             assert_golden("general ik q", &ik.q(), &gv3(&case["ik_q"]));
             assert_golden(
                 "general ik R",
                 ik.pose().rotation.matrix(),
                 &gm3(&case["ik_rotation"]),
             );
-            let fk = general::forward(&robot, &gv3(&case["fk_q"]), &mut Workspace::default()).unwrap();
+            let fk =
+                general::forward(&robot, &gv3(&case["fk_q"]), &mut Workspace::default()).unwrap();
             assert_golden(
                 "general fk x",
                 &fk.pose().position,

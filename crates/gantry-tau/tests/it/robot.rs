@@ -158,9 +158,9 @@ fn parse_errors_name_line_and_field() {
 /// Checks a chain model against a Table I column. The samples were written from Table I, so
 /// the offsets agree to round-off of the sums $o_i + e_r - b_r + t$ (1e-12 m) and
 /// $c_i = s_i u_i$ to the 15 printed digits of the unit vector (1e-12).
-fn assert_table(model: &ChainModel, table: &[TableIChain; 3], parallel_direction: Vec3) {
+fn assert_table(model: &ChainModel, table: &[TableIChain; 3], parallel_c: Vec3) {
     for (i, (ch, row)) in model.chains().iter().zip(table).enumerate() {
-        let (l, a, c) = (&row.length, &row.offset, &row.direction);
+        let (l, a, c) = (&row.length, &row.offset, &row.c);
         assert_eq!(ch.length, *l, "L_{}", i + 1);
         assert!(
             (ch.offset - Vec3::from(*a)).amax() < 1e-12,
@@ -168,12 +168,12 @@ fn assert_table(model: &ChainModel, table: &[TableIChain; 3], parallel_direction
             i + 1,
             ch.offset
         );
-        let expected = c.map_or(parallel_direction, Vec3::from);
+        let expected = c.map_or(parallel_c, Vec3::from);
         assert!(
-            (ch.direction - expected).amax() < 1e-12,
+            (ch.c - expected).amax() < 1e-12,
             "c_{}: {:?} vs {expected:?}",
             i + 1,
-            ch.direction
+            ch.c
         );
     }
 }
@@ -204,7 +204,7 @@ fn ideal_parallel_model_is_table_i() {
     // An explicit common direction is used as given.
     let d = Vec3::new(0.9995, -0.03, 0.0);
     let m = ChainModel::parallel(&samples::lth_prototype(), Some(d));
-    assert!(m.chains().iter().all(|c| c.direction == d));
+    assert!(m.chains().iter().all(|c| c.c == d));
 }
 
 /// Chain models equal to round-off (1e-12 m, 1e-12 relative for directions, masses).
@@ -215,7 +215,7 @@ fn assert_models_close(a: &ChainModel, b: &ChainModel) {
     for (i, (x, y)) in a.chains().iter().zip(b.chains()).enumerate() {
         assert!((x.length - y.length).abs() < 1e-12, "L_{i}");
         assert!((x.offset - y.offset).amax() < 1e-12, "a_{i}");
-        assert!((x.direction - y.direction).amax() < 1e-12, "c_{i}");
+        assert!((x.c - y.c).amax() < 1e-12, "c_{i}");
         assert_eq!(x.stroke, y.stroke, "stroke_{i}");
     }
     let (ma, mb) = (a.masses(), b.masses());
@@ -261,7 +261,7 @@ proptest! {
         for i in 0..3 {
             chains[i].length += dl[i];
             chains[i].offset += Vec3::from(da[i]);
-            chains[i].direction += Vec3::from(dc[i]);
+            chains[i].c += Vec3::from(dc[i]);
             masses.cluster[i] *= cluster + 0.1 * i as f64;
             masses.cart[i] = cart + i as f64;
         }
@@ -298,11 +298,11 @@ fn chain_model_new_rejects_bad_chains() {
         "chains[2].length"
     );
     assert_eq!(
-        field(build(&|c| c[0].direction = Vec3::zeros())),
+        field(build(&|c| c[0].c = Vec3::zeros())),
         "chains[0].direction"
     );
     assert_eq!(
-        field(build(&|c| c[0].direction.x = f64::INFINITY)),
+        field(build(&|c| c[0].c.x = f64::INFINITY)),
         "chains[0].direction"
     );
     assert_eq!(

@@ -760,7 +760,10 @@ mod general_plant {
         cfg.run.force_limit = 1e12;
         cfg.run.initial_offset = Vec3::new(1e-6, 0.0, 0.0);
         let result = simulate(&short(cfg)).unwrap();
-        assert!(!result.log.samples.is_empty(), "the log up to the divergence is kept");
+        assert!(
+            !result.log.samples.is_empty(),
+            "the log up to the divergence is kept"
+        );
         let err = result.completed().unwrap_err();
         let SimulationError::Diverged { time, reason } = err else {
             panic!("expected divergence, got {err:?}");
@@ -911,8 +914,8 @@ fn the_warm_started_plant_equals_cold_evaluations() {
             let stage = q + qd * (0.5 * h * (k % 3) as f64);
             let warm = plant.acceleration(0.0, &stage, &qd, &tau).unwrap();
             let cold_state = kin::forward(&robot, &stage, &mut Workspace::default()).unwrap();
-            let cold = general::forward(&robot, &cold_state.motion(&robot, &qd).unwrap(), &tau)
-                .unwrap();
+            let cold =
+                general::forward(&robot, &cold_state.motion(&robot, &qd).unwrap(), &tau).unwrap();
             assert!(
                 (warm - cold).norm() < 1e-9 * cold.norm(),
                 "speed {speed} k {k}: {warm} vs {cold}"

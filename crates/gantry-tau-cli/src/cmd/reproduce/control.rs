@@ -11,8 +11,7 @@ use gantry_tau::calibration::{
 use gantry_tau::math::Vec3;
 use gantry_tau::robot::{ChainModel, Robot};
 use gantry_tau::simulation::{
-    FeedforwardModel, ReferenceModel, SimulationConfig, Summary, TrajectorySpec,
-    simulate,
+    FeedforwardModel, ReferenceModel, SimulationConfig, Summary, TrajectorySpec, simulate,
 };
 use gantry_tau_report::{control_figures, write_figure};
 use indicatif::ProgressBar;

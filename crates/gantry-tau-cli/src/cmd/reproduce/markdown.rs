@@ -41,7 +41,7 @@ fn table_one(cal: &TableOne) -> String {
         let n = ours(&cal.result.nonparallel, i);
         let pp = TABLE_I.parallel[i];
         let pn = TABLE_I.nonparallel[i];
-        let pn_c = pn.direction.unwrap_or_default();
+        let pn_c = pn.c.unwrap_or_default();
         let k = i + 1;
         let rows: [(String, String, String, String, String); 8] = [
             (
@@ -75,23 +75,23 @@ fn table_one(cal: &TableOne) -> String {
             (
                 format!("c_{k},x"),
                 "–".into(),
-                format!("({:.5})", p.direction[0]),
+                format!("({:.5})", p.c[0]),
                 format!("{:.5}", pn_c[0]),
-                format!("{:.5}", n.direction[0]),
+                format!("{:.5}", n.c[0]),
             ),
             (
                 format!("c_{k},y"),
                 "–".into(),
-                format!("({:.6})", p.direction[1]),
+                format!("({:.6})", p.c[1]),
                 format!("{:.6}", pn_c[1]),
-                format!("{:.6}", n.direction[1]),
+                format!("{:.6}", n.c[1]),
             ),
             (
                 format!("c_{k},z"),
                 "–".into(),
-                format!("({:.6})", p.direction[2]),
+                format!("({:.6})", p.c[2]),
                 format!("{:.6}", pn_c[2]),
-                format!("{:.6}", n.direction[2]),
+                format!("{:.6}", n.c[2]),
             ),
             (
                 format!("V_{k} (m⁴)"),
