@@ -40,8 +40,8 @@ pub struct ChainMatrices {
     pub m1: Mat3,
     /// $M_2$, kg: $\mu I + \sum_i (m_{a,i}/4)\, r_i c_i^T$.
     pub m2: Mat3,
-    /// $G$, N.
-    pub g: Vec3,
+    /// $G$, the gravity vector of eq. (11) (as chosen by [`GravityTerm`]), N.
+    pub gravity_vector: Vec3,
     /// $J^{-T}$ of eq. (12) (T4 fixed): columns $r_i = \Delta_i/(c_i\cdot\Delta_i)$.
     pub inverse_jacobian_t: Mat3,
     /// $J = A^{-1}\mathrm{diag}(c_i\cdot\Delta_i)$ of eq. (14): TCP velocity per cart velocity.
@@ -124,16 +124,16 @@ fn link_rate_sq(model: &ChainModel, xd: &Vec3, qd: &Vec3) -> Vec3 {
 }
 
 /// The matrices of eq. (11) from the geometry.
-fn build(model: &ChainModel, geo: &Geometry, gravity: GravityTerm) -> ChainMatrices {
+fn build(model: &ChainModel, geo: &Geometry, term: GravityTerm) -> ChainMatrices {
     let ch = model.chains();
     let ms = model.masses();
-    let g = model.gravity();
+    let gravity = model.gravity();
     let cluster_sum: f64 = ms.cluster.iter().sum();
     let mu = ms.plate + cluster_sum / 4.0;
     let mut m1 = Mat3::zeros();
     let mut m2 = Mat3::identity() * mu;
     let mut jit = Mat3::zeros();
-    let mut gv = -(ms.plate + cluster_sum / 2.0) * g;
+    let mut gravity_vector = -(ms.plate + cluster_sum / 2.0) * gravity;
     for i in 0..3 {
         let c = ch[i].c;
         let r: Vec3 = geo.d[i] / geo.b[i];
@@ -143,17 +143,17 @@ fn build(model: &ChainModel, geo: &Geometry, gravity: GravityTerm) -> ChainMatri
             &(r * ((ms.cart[i] + quarter) * c.norm_squared()) + c * quarter),
         );
         m2 += r * c.transpose() * quarter;
-        gv -= r * ((ms.cart[i] + ms.cluster[i] / 2.0) * c.dot(&g));
+        gravity_vector -= r * ((ms.cart[i] + ms.cluster[i] / 2.0) * c.dot(&gravity));
         jit.set_column(i, &r);
     }
-    if gravity == GravityTerm::Printed {
-        gv = Vec3::new(0.0, g.norm() * (ms.plate + cluster_sum / 2.0), 0.0);
+    if term == GravityTerm::Printed {
+        gravity_vector = Vec3::new(0.0, gravity.norm() * (ms.plate + cluster_sum / 2.0), 0.0);
     }
     let ainv = geo.ainv();
     ChainMatrices {
         m1,
         m2,
-        g: gv,
+        gravity_vector,
         inverse_jacobian_t: jit,
         jacobian: ainv * Mat3::from_diagonal(&geo.b),
         link_matrix_inverse: ainv,
@@ -165,12 +165,12 @@ pub(crate) fn matrices(
     model: &ChainModel,
     x: &Vec3,
     q: &Vec3,
-    gravity: GravityTerm,
+    term: GravityTerm,
 ) -> Result<ChainMatrices, DynamicsError> {
     check_finite(x, "x")?;
     check_finite(q, "q")?;
     let geo = geometry(model, x, q)?;
-    Ok(build(model, &geo, gravity))
+    Ok(build(model, &geo, term))
 }
 
 /// A consistent state of a chain model with its geometry.
@@ -246,16 +246,16 @@ fn mass_sums(model: &ChainModel) -> (f64, f64) {
 fn tau_direct(model: &ChainModel, st: &ChainState) -> Result<Vec3, DynamicsError> {
     let ch = model.chains();
     let ms = model.masses();
-    let g = model.gravity();
+    let gravity = model.gravity();
     let (mu, mg) = mass_sums(model);
-    let mut fx = st.xdd * mu - g * mg;
+    let mut fx = st.xdd * mu - gravity * mg;
     let mut fq = Vec3::zeros();
     for i in 0..3 {
         let c = &ch[i].c;
         let quarter = ms.cluster[i] / 4.0;
         fx += c * (quarter * st.qdd[i]);
         fq[i] = (ms.cart[i] + quarter) * c.norm_squared() * st.qdd[i] + quarter * c.dot(&st.xdd)
-            - (ms.cart[i] + ms.cluster[i] / 2.0) * c.dot(&g);
+            - (ms.cart[i] + ms.cluster[i] / 2.0) * c.dot(&gravity);
     }
     let t = st.geo.b.component_mul(&st.geo.solve_t(&fx)) + fq;
     check_finite(&t, "tau")?;
@@ -263,13 +263,9 @@ fn tau_direct(model: &ChainModel, st: &ChainState) -> Result<Vec3, DynamicsError
 }
 
 /// $\tau$ by the literal eq. (11): $J^T(M_1\ddot q + M_2\ddot x + G)$, with the chosen $G$.
-fn tau_eq11(
-    model: &ChainModel,
-    st: &ChainState,
-    gravity: GravityTerm,
-) -> Result<Vec3, DynamicsError> {
-    let m = build(model, &st.geo, gravity);
-    let t = m.jacobian.transpose() * (m.m1 * st.qdd + m.m2 * st.xdd + m.g);
+fn tau_eq11(model: &ChainModel, st: &ChainState, term: GravityTerm) -> Result<Vec3, DynamicsError> {
+    let m = build(model, &st.geo, term);
+    let t = m.jacobian.transpose() * (m.m1 * st.qdd + m.m2 * st.xdd + m.gravity_vector);
     check_finite(&t, "tau")?;
     Ok(t)
 }
@@ -280,12 +276,12 @@ pub(crate) fn inverse_joint(
     q: &Vec3,
     qd: &Vec3,
     qdd: &Vec3,
-    gravity: GravityTerm,
+    term: GravityTerm,
 ) -> Result<Vec3, DynamicsError> {
     let (st, _) = from_joint(model, q, qd, qdd)?;
-    match gravity {
+    match term {
         GravityTerm::Corrected => tau_direct(model, &st),
-        GravityTerm::Printed => tau_eq11(model, &st, gravity),
+        GravityTerm::Printed => tau_eq11(model, &st, term),
     }
 }
 
@@ -295,12 +291,12 @@ pub(crate) fn inverse_tcp(
     x: &Vec3,
     xd: &Vec3,
     xdd: &Vec3,
-    gravity: GravityTerm,
+    term: GravityTerm,
 ) -> Result<Vec3, DynamicsError> {
     let (st, _) = from_tcp(model, x, xd, xdd)?;
-    match gravity {
+    match term {
         GravityTerm::Corrected => tau_direct(model, &st),
-        GravityTerm::Printed => tau_eq11(model, &st, gravity),
+        GravityTerm::Printed => tau_eq11(model, &st, term),
     }
 }
 

@@ -118,13 +118,14 @@ fn plate_body(d: &MassDistribution, r: &Mat3) -> PlateBody {
 /// $M = D + \sum_t (e_t u_t^T + u_t e_t^T) + G^T\mathbb{M}G$ with the plate body's 6×6 spatial
 /// inertia $\mathbb{M} = [m1, -S(F); S(F), J]$ about the plate origin, the couplings
 /// $u_t = G^T[\mu_t c_t; \sigma_t\times c_t]$ of the link midpoints and
-/// $D_{tt} = (m_{c,t} + \mu_t)|c_t|^2$ (see [`MassDistribution`]). With $G$'s columns
-/// $[g^v_s; g^\omega_s]$: $(\mathbb{M}G)_s = [m g^v_s - F\times g^\omega_s;\ F\times g^v_s + J g^\omega_s]$.
+/// $D_{tt} = (m_{c,t} + \mu_t)|c_t|^2$ (see [`MassDistribution`]). With the columns
+/// $[G^v_s; G^\omega_s]$ of $G = A^{-1}B$ (`velocity_map`):
+/// $(\mathbb{M}G)_s = [m G^v_s - F\times G^\omega_s;\ F\times G^v_s + J G^\omega_s]$.
 #[inline(always)]
-fn mass_matrix(robot: &Robot, body: &PlateBody, g: &Mat6x3) -> Mat3 {
+fn mass_matrix(robot: &Robot, body: &PlateBody, velocity_map: &Mat6x3) -> Mat3 {
     let d = robot.mass_distribution();
     let tracks = robot.tracks();
-    let columns: [Vec6; 3] = std::array::from_fn(|s| g.column(s).into_owned());
+    let columns: [Vec6; 3] = std::array::from_fn(|s| velocity_map.column(s).into_owned());
     let gv = columns.map(|c| top(&c));
     let gw = columns.map(|c| bottom(&c));
     let mg: [(Vec3, Vec3); 3] = std::array::from_fn(|s| {
@@ -173,11 +174,15 @@ fn velocity_and_gravity(robot: &Robot, body: &PlateBody, mo: &Motion) -> (Vec3, 
         let f = ab * d.coupling_mass[t] + alpha.cross(sigma) + w.cross(&w.cross(sigma));
         tracks[t].c.dot(&f)
     });
-    let gt = mo.velocity_map().transpose();
-    let h = h_cart + gt * stack(&force, &moment);
-    let first_g = rotation(mo) * d.gravity_plate_first_moment;
-    let qg =
-        d.cart_gravity + gt * stack(&(gravity * d.gravity_plate_mass), &first_g.cross(&gravity));
+    let gmap_t = mo.velocity_map().transpose();
+    let h = h_cart + gmap_t * stack(&force, &moment);
+    let first_moment = rotation(mo) * d.gravity_plate_first_moment;
+    let qg = d.cart_gravity
+        + gmap_t
+            * stack(
+                &(gravity * d.gravity_plate_mass),
+                &first_moment.cross(&gravity),
+            );
     (h, qg)
 }
 

@@ -31,10 +31,10 @@ pub fn matrices(
     model: &ChainModel,
     x: &Vec3,
     q: &Vec3,
-    gravity: GravityTerm,
+    term: GravityTerm,
 ) -> Result<ChainMatrices, DynamicsError> {
     check_layout(model)?;
-    chain_terms::matrices(model, x, q, gravity)
+    chain_terms::matrices(model, x, q, term)
 }
 
 /// Actuator forces $\tau$ (N) for cart motion $q, \dot q, \ddot q$ (m, m/s, m/s²):
@@ -62,10 +62,10 @@ pub fn inverse_joint_with(
     q: &Vec3,
     qd: &Vec3,
     qdd: &Vec3,
-    gravity: GravityTerm,
+    term: GravityTerm,
 ) -> Result<Vec3, DynamicsError> {
     check_layout(model)?;
-    chain_terms::inverse_joint(model, q, qd, qdd, gravity)
+    chain_terms::inverse_joint(model, q, qd, qdd, term)
 }
 
 /// Actuator forces $\tau$ (N) for TCP motion $x, \dot x, \ddot x$ (m, m/s, m/s², world frame):
@@ -93,10 +93,10 @@ pub fn inverse_tcp_with(
     x: &Vec3,
     xd: &Vec3,
     xdd: &Vec3,
-    gravity: GravityTerm,
+    term: GravityTerm,
 ) -> Result<Vec3, DynamicsError> {
     check_layout(model)?;
-    chain_terms::inverse_tcp(model, x, xd, xdd, gravity)
+    chain_terms::inverse_tcp(model, x, xd, xdd, term)
 }
 
 /// [`inverse_tcp`] evaluated literally as $\tau = J^T(M_1\ddot q + M_2\ddot x + G)$ with the

@@ -281,10 +281,10 @@ fn paper_matrices_are_eq_11_literally() {
     // Same arithmetic up to summation order.
     assert!((mats.m1 - m1).norm() < 1e-12 * m1.norm());
     assert!((mats.m2 - m2).norm() < 1e-12 * m2.norm());
-    assert!((mats.g - gv).norm() < 1e-12 * gv.norm());
+    assert!((mats.gravity_vector - gv).norm() < 1e-12 * gv.norm());
     assert!((mats.inverse_jacobian_t - jit).norm() < 1e-12 * jit.norm());
     let printed = paper::matrices(&model, &x, &q, GravityTerm::Printed).unwrap();
-    assert!((printed.g - Vec3::new(0.0, g * (mp + sa / 2.0), 0.0)).norm() < 1e-12);
+    assert!((printed.gravity_vector - Vec3::new(0.0, g * (mp + sa / 2.0), 0.0)).norm() < 1e-12);
 }
 
 /// How much the printed G of eq. (11) is off, over the workspace: max |Δτ| > 100 N.
