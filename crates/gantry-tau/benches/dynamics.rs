@@ -28,7 +28,7 @@ fn bench<M: Measurement + 'static>(c: &mut Criterion<M>) {
     let (qd, qdd) =
         gantry_tau::kinematics::chain_diff::joint_motion(&pm, &x, &q, &xd, &xdd).unwrap();
     c.bench_function("paper::inverse_tcp (IK, eqs. 12-13, 11)", |b| {
-        b.iter(|| {
+        b.iter(|| -> Result<_, gantry_tau::dynamics::DynamicsError> {
             paper::inverse_tcp(
                 black_box(&pm),
                 black_box(&x),
@@ -83,31 +83,20 @@ fn bench<M: Measurement + 'static>(c: &mut Criterion<M>) {
     c.bench_function("general::terms (M, h, Q_g)", |b| {
         b.iter(|| {
             let motion = black_box(&sol).motion(&robot, black_box(&gqd))?;
-            Ok::<_, gantry_tau::dynamics::DynamicsError>(general::terms(
-                black_box(&robot),
-                &motion,
-            )?)
+            general::terms(black_box(&robot), &motion)
         })
     });
     c.bench_function("general::inverse", |b| {
-        b.iter(|| {
+        b.iter(|| -> Result<_, gantry_tau::dynamics::DynamicsError> {
             let motion = black_box(&sol).motion(&robot, black_box(&gqd))?;
-            Ok::<_, gantry_tau::dynamics::DynamicsError>(general::inverse(
-                black_box(&robot),
-                &motion,
-                black_box(&gqdd),
-            )?)
+            general::inverse(black_box(&robot), &motion, black_box(&gqdd))
         })
     });
     let gtau = general::inverse(&robot, &sol.motion(&robot, &gqd).unwrap(), &gqdd).unwrap();
     c.bench_function("general::forward (given state)", |b| {
-        b.iter(|| {
+        b.iter(|| -> Result<_, gantry_tau::dynamics::DynamicsError> {
             let motion = black_box(&sol).motion(&robot, black_box(&gqd))?;
-            Ok::<_, gantry_tau::dynamics::DynamicsError>(general::forward(
-                black_box(&robot),
-                &motion,
-                black_box(&gtau),
-            )?)
+            general::forward(black_box(&robot), &motion, black_box(&gtau))
         })
     });
     // Warm start as in a 1 kHz simulation: the pose of the previous step, 1 ms earlier.
@@ -120,7 +109,7 @@ fn bench<M: Measurement + 'static>(c: &mut Criterion<M>) {
     .unwrap()
     .pose();
     c.bench_function("general FK warm + forward dynamics", |b| {
-        b.iter(|| {
+        b.iter(|| -> Result<_, gantry_tau::dynamics::DynamicsError> {
             let q = black_box(sol.q());
             let state = kin::forward(
                 black_box(&robot),
@@ -128,11 +117,7 @@ fn bench<M: Measurement + 'static>(c: &mut Criterion<M>) {
                 &mut Workspace::starting_at(q, black_box(&prev)),
             )?;
             let motion = state.motion(&robot, black_box(&gqd))?;
-            Ok::<_, gantry_tau::dynamics::DynamicsError>(general::forward(
-                &robot,
-                &motion,
-                black_box(&gtau),
-            )?)
+            general::forward(&robot, &motion, black_box(&gtau))
         })
     });
     c.bench_function("kinematics::general::forward (warm FK alone)", |b| {

@@ -64,9 +64,7 @@ fn plant(c: &mut Criterion) {
     c.bench_function("plant/general_forward_dynamics", |b| {
         b.iter(|| {
             let motion = s0.motion(&robot, black_box(&qd))?;
-            Ok::<_, gantry_tau::dynamics::DynamicsError>(gantry_tau::dynamics::general::forward(
-                &robot, &motion, &tau,
-            )?)
+            gantry_tau::dynamics::general::forward(&robot, &motion, &tau)
         })
     });
     c.bench_function("plant/closure_system (state + G)", |b| {

@@ -193,10 +193,10 @@ impl Feedforward for GeneralFeedforward {
         reference: &JointReference,
         _tcp: &TrajectorySample,
     ) -> Result<Vec3, SimulationError> {
-        if self.workspace.start().is_none() {
-            if let Some(pose) = &reference.pose {
-                self.workspace.start_at(&reference.q, pose);
-            }
+        if self.workspace.start().is_none()
+            && let Some(pose) = &reference.pose
+        {
+            self.workspace.start_at(&reference.q, pose);
         }
         let state = general::forward(&self.robot, &reference.q, &mut self.workspace)?;
         let motion = state.motion(&self.robot, &reference.qd)?;

@@ -219,10 +219,10 @@ proptest! {
         for robot in [samples::lth_prototype(), samples::sec2d_test(), samples::ideal()] {
             let ik = general::inverse(&robot, &x, &mut Workspace::default()).unwrap();
             prop_assert!((ik.pose().tcp(&robot) - x).norm() < 1e-14);
-            for e in general_closure_errors(&robot, &ik.q(), &ik.pose()) {
+            for e in general_closure_errors(&robot, ik.q(), ik.pose()) {
                 prop_assert!(e.abs() < 1e-12);
             }
-            let fk = general::forward(&robot, &ik.q(), &mut Workspace::default()).unwrap();
+            let fk = general::forward(&robot, ik.q(), &mut Workspace::default()).unwrap();
             // Parallelogram robots (lth, ideal) to round-off like the closed form; the tilting
             // sec2d-test robot to GENERAL_ROUND_TRIP.
             let tol = if robot.params().name == "sec2d-test" { GENERAL_ROUND_TRIP } else { ROUND_TRIP };
@@ -326,7 +326,7 @@ proptest! {
         for robot in [samples::lth_prototype(), samples::sec2d_test()] {
             let start = general::inverse(&robot, &x, &mut Workspace::default()).unwrap();
             let q = start.q() + Vec3::from(dq);
-            let warm = general::forward(&robot, &q, &mut Workspace::starting_at(&q, &start.pose())).unwrap();
+            let warm = general::forward(&robot, &q, &mut Workspace::starting_at(&q, start.pose())).unwrap();
             prop_assert!(warm.iterations() <= 3, "{} iterations", warm.iterations());
             let cold = general::forward(&robot, &q, &mut Workspace::default()).unwrap();
             prop_assert!((warm.pose().position - cold.pose().position).norm() < 1e-10);
@@ -347,7 +347,7 @@ proptest! {
         for robot in [samples::lth_prototype(), samples::sec2d_test()] {
             let target = general::inverse(&robot, &x, &mut Workspace::default()).unwrap();
             let other = general::inverse(&robot, &y, &mut Workspace::default()).unwrap();
-            let warm = general::forward(&robot, &target.q(), &mut Workspace::starting_at(&target.q(), &other.pose())).unwrap();
+            let warm = general::forward(&robot, target.q(), &mut Workspace::starting_at(target.q(), other.pose())).unwrap();
             prop_assert!((warm.pose().tcp(&robot) - x).norm() < GENERAL_ROUND_TRIP);
             let ik = general::inverse(&robot, &x, &mut Workspace::starting_at(other.q(), other.pose())).unwrap();
             prop_assert!((ik.q() - target.q()).norm() < GENERAL_ROUND_TRIP);
@@ -430,7 +430,7 @@ fn sec2d_plate_tilts_and_round_trips() {
     let mut angles = Vec::new();
     for x in grid() {
         let ik = general::inverse(&robot, &x, &mut Workspace::default()).unwrap();
-        let fk = general::forward(&robot, &ik.q(), &mut Workspace::default()).unwrap();
+        let fk = general::forward(&robot, ik.q(), &mut Workspace::default()).unwrap();
         assert!((fk.pose().tcp(&robot) - x).norm() < GENERAL_ROUND_TRIP);
         angles.push(fk.pose().rotation.angle().to_degrees());
         // Per-chain model of the same robot is off by millimetres, not round-off.
@@ -785,7 +785,7 @@ fn general_fk_far_outside_assembly_is_an_error() {
     ));
     // A warm start does not help: Newton fails, the cold-start fallback reports NoAssembly.
     assert!(matches!(
-        general::forward(&robot, &q, &mut Workspace::starting_at(&q, &good.pose())),
+        general::forward(&robot, &q, &mut Workspace::starting_at(&q, good.pose())),
         Err(KinematicsError::NoAssembly { .. })
     ));
     // An absurd warm start (plate 1e8 m away, turned 172°) diverges; the fallback recovers.
@@ -795,8 +795,8 @@ fn general_fk_far_outside_assembly_is_an_error() {
     };
     let sol = general::forward(
         &robot,
-        &good.q(),
-        &mut Workspace::starting_at(&good.q(), &far),
+        good.q(),
+        &mut Workspace::starting_at(good.q(), &far),
     )
     .unwrap();
     assert!((sol.pose().position - good.pose().position).norm() < GENERAL_ROUND_TRIP);
@@ -1017,7 +1017,7 @@ fn golden_values_match_independent_implementation() {
         for case in cases {
             let ik =
                 general::inverse(&robot, &gv3(&case["tcp"]), &mut Workspace::default()).unwrap();
-            assert_golden("general ik q", &ik.q(), &gv3(&case["ik_q"]));
+            assert_golden("general ik q", ik.q(), &gv3(&case["ik_q"]));
             assert_golden(
                 "general ik R",
                 ik.pose().rotation.matrix(),
