@@ -14,7 +14,7 @@ use crate::math::{Mat3, Vec3};
 /// Constant mass properties derived from the tracks, links and plate (in
 /// [`super::Robot::new`]). Plate-frame quantities are about the plate-frame origin.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct MassDistribution {
+pub(crate) struct MassDistribution {
     /// $m_p + \sum_k m_k/4$: the plate with the plate-side quarter of every link, kg.
     pub plate_mass: f64,
     /// $m_p r_g + \sum_k (m_k/4) b_k$, plate frame, kg m.
@@ -77,5 +77,44 @@ impl MassDistribution {
             d.cart_gravity[t] = cart_gravity_mass[t] * track.c.dot(gravity);
         }
         d
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robot::{Robot, samples};
+
+    /// The gathered mass properties keep every kilogram: a quarter of each link with the plate in
+    /// M and h, half of it in Q_g, and the plate's inertia moved to the plate origin (sec2d-test
+    /// with a plate inertia and an off-centre centre of mass). Tolerances: sums of a few terms
+    /// of order 1 (1e-12), the cart gravity of order 100 N (1e-9).
+    #[test]
+    fn shares_the_link_masses() {
+        let mut p = samples::sec2d_test().params().clone();
+        p.plate.com = [0.03, -0.02, 0.05];
+        p.plate.inertia = Some([[0.20, 0.01, -0.02], [0.01, 0.15, 0.03], [-0.02, 0.03, 0.25]]);
+        let robot = Robot::new(p).expect("valid robot");
+        let d = robot.mass_distribution();
+        let plate = robot.plate();
+        let links: f64 = robot.links().iter().map(|l| l.mass).sum();
+        assert!((d.plate_mass - (plate.mass + links / 4.0)).abs() < 1e-12);
+        assert!((d.gravity_plate_mass - (plate.mass + links / 2.0)).abs() < 1e-12);
+        assert!((d.coupling_mass.iter().sum::<f64>() - links / 4.0).abs() < 1e-12);
+        let mut first = plate.com * plate.mass;
+        let mut inertia = plate.inertia + point_inertia(plate.mass, &plate.com);
+        for l in robot.links() {
+            first += l.plate_joint * (l.mass / 4.0);
+            inertia += point_inertia(l.mass / 4.0, &l.plate_joint);
+        }
+        assert!((d.plate_first_moment - first).norm() < 1e-12);
+        assert!((d.plate_inertia - inertia).norm() < 1e-12);
+        let gravity = robot.gravity();
+        for (t, track) in robot.tracks().iter().enumerate() {
+            let cluster = robot.cluster_mass(t);
+            let expected = (track.cart_mass + cluster / 2.0) * track.c.dot(&gravity);
+            assert!((d.cart_gravity[t] - expected).abs() < 1e-9);
+            assert!((d.coupling_mass[t] - cluster / 4.0).abs() < 1e-12);
+        }
     }
 }

@@ -9,7 +9,7 @@ pub mod samples;
 mod validate;
 
 pub use chain_model::{Chain, ChainMasses, ChainModel, TrackLayout};
-pub use mass::MassDistribution;
+pub(crate) use mass::MassDistribution;
 pub use model::{Link, Plate, Robot, Track};
 pub use params::{
     AssemblyParams, FkSolution, IkBranch, LinkParams, PlateParams, RobotParams, TrackParams,

@@ -181,7 +181,7 @@ impl Robot {
     /// The point masses gathered as the general model's dynamics uses them.
     #[inline]
     #[must_use]
-    pub fn mass_distribution(&self) -> &MassDistribution {
+    pub(crate) fn mass_distribution(&self) -> &MassDistribution {
         &self.masses
     }
     /// The assembly mode (IK branch per chain, FK solution).

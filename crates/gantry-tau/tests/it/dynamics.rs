@@ -76,34 +76,36 @@ fn sec2d_with_inertia() -> Robot {
     Robot::new(p).expect("valid robot")
 }
 
-/// The gathered mass properties keep every kilogram: a quarter of each link with the plate in
-/// M and h, half of it in Q_g, and the plate's inertia moved to the plate origin.
+/// The general dynamics keep every kilogram: when all carts of the ideal robot (one common
+/// track vector $c$) move together, the whole mechanism translates rigidly, so
+/// $\mathbf 1^T M \mathbf 1 = m|c|^2$ and $\sum_t Q_{g,t} = m\,c\cdot g$ with $m$ the total mass
+/// of carts, links and plate — with a plate inertia and an off-centre centre of mass, which a
+/// pure translation must not see. Tolerance: 1e-12 relative (a few hundred kg, sums of a
+/// handful of terms).
 #[test]
-fn mass_distribution_shares_the_link_masses() {
-    let robot = sec2d_with_inertia();
-    let d = robot.mass_distribution();
-    let plate = robot.plate();
-    let links: f64 = robot.links().iter().map(|l| l.mass).sum();
-    assert!((d.plate_mass - (plate.mass + links / 4.0)).abs() < 1e-12);
-    assert!((d.gravity_plate_mass - (plate.mass + links / 2.0)).abs() < 1e-12);
-    assert!((d.coupling_mass.iter().sum::<f64>() - links / 4.0).abs() < 1e-12);
-    let mut first = plate.com * plate.mass;
-    let mut inertia = plate.inertia
-        + (Mat3::identity() * plate.com.norm_squared() - plate.com * plate.com.transpose())
-            * plate.mass;
-    for l in robot.links() {
-        let b = l.plate_joint;
-        first += b * (l.mass / 4.0);
-        inertia += (Mat3::identity() * b.norm_squared() - b * b.transpose()) * (l.mass / 4.0);
-    }
-    assert!((d.plate_first_moment - first).norm() < 1e-12);
-    assert!((d.plate_inertia - inertia).norm() < 1e-12);
-    for (t, track) in robot.tracks().iter().enumerate() {
-        let cluster = robot.cluster_mass(t);
-        let g = robot.gravity();
-        let expected = (track.cart_mass + cluster / 2.0) * track.c.dot(&g);
-        assert!((d.cart_gravity[t] - expected).abs() < 1e-9);
-        assert!((d.coupling_mass[t] - cluster / 4.0).abs() < 1e-12);
+fn general_dynamics_keep_every_kilogram() {
+    let mut p = samples::ideal().params().clone();
+    p.plate.com = [0.03, -0.02, 0.05];
+    p.plate.inertia = Some([[0.20, 0.01, -0.02], [0.01, 0.15, 0.03], [-0.02, 0.03, 0.25]]);
+    let robot = Robot::new(p).expect("valid robot");
+    let c = robot.tracks()[0].c;
+    assert!(robot.tracks().iter().all(|t| t.c == c), "one common c");
+    let total: f64 = robot.tracks().iter().map(|t| t.cart_mass).sum::<f64>()
+        + robot.links().iter().map(|l| l.mass).sum::<f64>()
+        + robot.plate().mass;
+    let ones = Vec3::new(1.0, 1.0, 1.0);
+    for x in [Vec3::new(0.75, 2.3, -0.7), Vec3::new(0.2, 2.1, -0.5)] {
+        let st = state(&robot, x, Vec3::zeros(), Vec3::zeros());
+        let t = general::terms(&robot, &st.motion(&robot)).unwrap();
+        let m = ones.dot(&(t.mass_matrix * ones));
+        let want_m = total * c.norm_squared();
+        assert!((m - want_m).abs() < 1e-12 * want_m, "{m} vs {want_m}");
+        let qg = t.gravity.sum();
+        let want_g = total * c.dot(&robot.gravity());
+        assert!(
+            (qg - want_g).abs() <= 1e-12 * (total * 9.81),
+            "{qg} vs {want_g}"
+        );
     }
 }
 
