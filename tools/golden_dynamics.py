@@ -6,7 +6,7 @@ Usage (see tools/README.md):
     python3 -m venv /tmp/venv-gold && /tmp/venv-gold/bin/pip install pin numpy
     /tmp/venv-gold/bin/python tools/golden_dynamics.py
 
-Mechanism (paper-notes §5): cart t at p_t = o_t + c_t q_t, c_t = scale_t * unit(direction_t), a
+Mechanism (docs/dynamics.md §4): cart t at p_t = o_t + c_t q_t, c_t = scale_t * unit(direction_t), a
 point mass; link k on chain t from A_k = p_t + e_k to B_k = x + R b_k, |B_k - A_k| = L_k, a point
 mass at its midpoint; the plate a free body (mass at `com`, optional inertia about the COM).
 
@@ -34,12 +34,12 @@ Cross-checks run before writing (the script aborts if one fails; all numbers are
   1. an own KKT solve from pin.crba, pin.nle, the frames' world-aligned Jacobians and their
      classical accelerations (pinocchio's lower-level routines, dense numpy LU) at eps = 1e-9 and
      1e-11 (no 1/eps round-off amplification: shows the O(eps) regularisation error alone);
-  2. an independent NumPy Kane model of the point-mass mechanism (paper-notes §5, no inertia
+  2. an independent NumPy Kane model of the point-mass mechanism (docs/dynamics.md §4, no inertia
      regularisation);
   3. raw constraintDynamics with eps = 1e-9 and 1e-11 (reported, not used);
   4. gravity compensation: tau = S^T g_pin (S the tree velocity per unit q̇) at q̇ = 0 gives q̈ ~ 0,
      and tau equals the Kane model's -Q_g;
-  5. for `ideal`: the corrected paper model (paper-notes §1, eqs. (11)-(14) with T1-T4 fixed).
+  5. for `ideal`: the corrected paper model (docs/dynamics.md "The corrections", eqs. (11)-(14) with T1-T4 fixed).
 The cart-space mass matrix stored per case is S^T M_pin S (the KKT reduction onto the
 constraint-consistent velocities with zero link spin), extrapolated the same way (M is affine in
 eps, so this is exact up to round-off).
@@ -65,7 +65,7 @@ OUT = ROOT / "crates/gantry-tau/tests/data/dynamics_golden.json"
 # EPS_HI = 3e-4 measured best (max rel. deviation from the Kane model: 9e-12 at 1e-3, 2e-12 at
 # 3e-4, 2e-11 at 1e-4, 1e-10 at 1e-5). An optional first argument overrides it (for that study).
 EPS_HI = float(sys.argv[1]) if len(sys.argv) > 1 else 3e-4
-EPS = 1e-9  # for the raw (non-extrapolated) comparison the brief asks for
+EPS = 1e-9  # for the raw (non-extrapolated) constraintDynamics comparison
 EPS_CHECK = 1e-11
 # Axial inertia factor of the links (about the link axis, times m L^2). An axisymmetric body whose
 # COM is on the axis and whose only loads (tip constraint force, gravity at the COM) pass through the
@@ -306,7 +306,7 @@ class PinModel:
 
 
 # ----------------------------------------------------------------------------------------------
-# Independent NumPy Kane model (paper-notes §5)
+# Independent NumPy Kane model (docs/dynamics.md §4)
 # ----------------------------------------------------------------------------------------------
 def kane(rob, q, qd, x, R):
     v, w, d, rho, A, B = rob.twist(q, qd, x, R)
@@ -345,7 +345,7 @@ def kane(rob, q, qd, x, R):
 
 
 # ----------------------------------------------------------------------------------------------
-# Corrected paper model (paper-notes §1), ideal robot only
+# Corrected paper model (docs/dynamics.md "The corrections"), ideal robot only
 # ----------------------------------------------------------------------------------------------
 def paper_forward(rob, q, qd, tau, x, R):
     reps = [rob.chain.index(t) for t in range(3)]
@@ -423,7 +423,7 @@ def main():
             qdd_b, _ = pb.forward_dynamics(qp, vp, tau)
             qdd_c, _ = pc.forward_dynamics(qp, vp, tau)
             qdd = richardson(qdd_a, qdd_b, qdd_c)  # golden value (EPS -> 0)
-            # raw constraintDynamics at the brief's EPS values
+            # raw constraintDynamics at EPS = 1e-9 and 1e-11
             qdd_9, _ = p9.forward_dynamics(qp, vp, tau)
             qdd_11, _ = p11.forward_dynamics(qp, vp, tau)
             stat("raw_cd_1e-9_vs_gold", relerr(qdd_9, qdd))

@@ -648,7 +648,7 @@ mod general_plant {
     fn general_feedforward_of_the_true_plant_leaves_only_noise() {
         let r = run(exact());
         let s = &r.summary;
-        // The check is 0.1 N; what is left is the O(dt²) hold error and the Newton
+        // The requirement is 0.1 N; what is left is the O(dt²) hold error and the Newton
         // tolerance (measured ~1e-5 N), against feedforward forces of 60–170 N.
         assert!(s.pid_force_max_overall <= 0.1, "{s:?}");
         assert!(s.pid_force_max_overall <= 1e-3, "{s:?}");
