@@ -6,11 +6,32 @@
 //! Models of a Gantry-Tau Parallel Kinematic Robot*, ICRA 2007 — cited as `[Dressler2007]`.
 //!
 //! Units are SI (m, kg, s, N) and radians throughout; the world frame is the frame of the tracks
-//! and of the measurements. The layers:
+//! and of the measurements. Chains (= tracks = carts = link clusters) and links are numbered
+//! from 1 in robot files, in file output and in every message (`chain 2`, `cart 3`), and from 0
+//! in code (`q[1]` is $q_2$, `robot.links()[5]` is link 6); a field path in a message
+//! (`tracks[1].direction`) is the zero-based index into the file's array. Symbols and their Rust
+//! names: `docs/notation.md`.
+//!
+//! The layers:
 //! - [`robot`]: robot description (TOML) → validated [`robot::Robot`] (general model) and
 //!   [`robot::ChainModel`] (the paper's per-chain models); embedded samples;
 //! - [`kinematics`]: closed-form IK/FK of the per-chain models, Newton IK/FK of the general model,
-//!   Jacobians, velocity and acceleration maps, singularity measures.
+//!   the closure system (link vectors, $A$, $B$, $G = A^{-1}B$), Jacobians, singularity measures;
+//! - [`dynamics`]: the paper's model (eqs. (11)–(14) corrected), the non-parallel model and the
+//!   exact general model $M\ddot q + h = \tau + Q_g$, friction;
+//! - [`model`]: [`Model`] and [`ModelKind`], one selector for the three models;
+//! - [`reachability`]: the workspace sweep (reachable, well-conditioned poses of a model);
+//! - [`calibration`]: measurements, synthetic campaigns, per-chain Levenberg–Marquardt
+//!   calibration (eq. (15)), validation, the paper's experiment and its Table I;
+//! - [`simulation`]: trajectories, references, feedforward, PID, plants, the RK4 loop and logs;
+//! - [`error`]: the typed errors [`ModelError`] and [`KinematicsError`];
+//! - [`math`]: the scalar and fixed-size nalgebra types and small numerical helpers.
+//!
+//! A result that depends on $q$ is a value the caller passes on — a
+//! [`kinematics::GeneralState`] (configuration, plate pose, link vectors, factorised closure) and
+//! its [`kinematics::Motion`] (with velocities) — while the [`kinematics::Workspace`] the caller
+//! owns only holds what chooses where Newton starts (options, warm start, pivot orders), never a
+//! result.
 //!
 //! ```
 //! use gantry_tau::kinematics::chain;

@@ -1,4 +1,4 @@
-//! Figs. 7–8 of [Dressler2007] and the TCP error, from the time series of a simulation log.
+//! [Dressler2007, Figs. 7–8] and the TCP error, from the time series of a simulation log.
 
 use gantry_tau::simulation::{LogSample, SimulationLog};
 

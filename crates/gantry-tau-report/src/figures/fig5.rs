@@ -1,4 +1,4 @@
-//! Fig. 5 of [Dressler2007]: the TCP error per validation pose, one line per model, and the
+//! [Dressler2007, Fig. 5]: the TCP error per validation pose, one line per model, and the
 //! distribution of the errors.
 
 use std::path::{Path, PathBuf};

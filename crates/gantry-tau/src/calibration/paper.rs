@@ -1,4 +1,4 @@
-//! The paper's calibration results: Table I of [Dressler2007], the one copy in the workspace.
+//! The paper's calibration results: [Dressler2007, Table I], the one copy in the workspace.
 //!
 //! The sample robots are written from it (`tools/make_samples.py`: the LTH prototype's
 //! non-parallel model is the non-parallel column, the ideal robot's parallel model the parallel
@@ -6,7 +6,7 @@
 
 use serde::Serialize;
 
-/// One chain's row of Table I [Dressler2007] (tracker frame).
+/// One chain's row of [Dressler2007, Table I] (tracker frame).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct TableIChain {
     /// $L_i$, m.
@@ -22,7 +22,7 @@ pub struct TableIChain {
     pub cost: f64,
 }
 
-/// Table I [Dressler2007]: the calibrated parameters of both models, chains 1–3.
+/// [Dressler2007, Table I]: the calibrated parameters of both models, chains 1–3.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct TableI {
     /// The parallel model (eqs. (1)–(2)).
@@ -31,7 +31,7 @@ pub struct TableI {
     pub nonparallel: [TableIChain; 3],
 }
 
-/// Table I of [Dressler2007] (Dressler, Robertsson, Johansson, *Accuracy of Kinematic and
+/// Table I of `[Dressler2007]` (Dressler, Robertsson, Johansson, *Accuracy of Kinematic and
 /// Dynamic Models of a Gantry-Tau Parallel Kinematic Robot*, ICRA 2007): the parallel and the
 /// non-parallel model calibrated on the LTH prototype's laser-tracker measurements.
 pub const TABLE_I: TableI = TableI {

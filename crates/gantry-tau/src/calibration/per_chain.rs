@@ -99,9 +99,9 @@ pub enum CalibrationError {
         got: usize,
     },
     /// A measurement has a non-finite value or a non-positive weight.
-    #[error("measurement {index} is not finite or has a weight <= 0")]
+    #[error("measurement {} is not finite or has a weight <= 0", .index + 1)]
     InvalidMeasurement {
-        /// 0-based index.
+        /// 0-based index into the measurements (the message counts from 1).
         index: usize,
     },
     /// The fitted parameters do not form a valid model (e.g. a negative length after a
