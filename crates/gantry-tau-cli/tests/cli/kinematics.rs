@@ -84,6 +84,10 @@ fn robot_show_prints_a_file_that_check_accepts() {
         let v = json(&["robot", "check", path.to_str().unwrap(), "--json"]);
         assert_eq!(v["valid"], true);
         assert_eq!(v["parallelogram_clusters"], name != "sec2d-test");
+        // The track vector c_i (`Chain::c` in code) keeps its JSON key `direction`.
+        let c = &v["chains"][0]["direction"];
+        assert_eq!(c.as_array().map(Vec::len), Some(3), "{v}");
+        assert!(v["chains"][0].get("c").is_none(), "{v}");
     }
 }
 
