@@ -2,9 +2,9 @@
 //! time (the command line, the simulation's reference generation, scripts).
 //!
 //! - [`ModelKind::Parallel`]: the paper's parallel-track model (eqs. (1)–(2)) along the mean
-//!   track direction, with the paper's dynamic model (eqs. (11)–(14), T1–T4 fixed);
+//!   track vector, with the paper's dynamic model (eqs. (11)–(14), T1–T4 fixed);
 //! - [`ModelKind::Nonparallel`]: the non-parallel-track model (eq. (3)) with the same point-mass
-//!   dynamics on each cart's own direction;
+//!   dynamics on each cart's own track vector;
 //! - [`ModelKind::General`]: the general model (Sec. II-D), Newton kinematics and exact
 //!   dynamics.
 
@@ -22,7 +22,7 @@ use crate::robot::{ChainModel, Robot, TrackLayout};
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum ModelKind {
-    /// Parallel tracks along the mean track direction: eqs. (1)–(2), dynamics eqs. (11)–(14).
+    /// Parallel tracks along the mean track vector: eqs. (1)–(2), dynamics eqs. (11)–(14).
     Parallel,
     /// Non-parallel tracks, eq. (3).
     Nonparallel,

@@ -1,5 +1,5 @@
-//! The per-chain point-mass model in the matrix form of [Dressler2007, eq. (11)], for any track
-//! directions $c_i$ (shared by [`super::paper`] and [`super::nonparallel`]).
+//! The per-chain point-mass model in the matrix form of [Dressler2007, eq. (11)], for any
+//! track vectors $c_i$ (shared by [`super::paper`] and [`super::nonparallel`]).
 //!
 //! Point masses: cart $i$ ($m_{c,i}$) at $p_i = o_i + c_i q_i$, the link cluster's mass
 //! $m_{a,i}$ at the link midpoint (velocity $(\dot x + c_i\dot q_i)/2$), the plate $m_p$ moving
@@ -40,8 +40,8 @@ pub struct ChainMatrices {
     pub m1: Mat3,
     /// $M_2$, kg: $\mu I + \sum_i (m_{a,i}/4)\, r_i c_i^T$.
     pub m2: Mat3,
-    /// $G$, N.
-    pub g: Vec3,
+    /// $G$, the gravity vector of eq. (11) (as chosen by [`GravityTerm`]), N.
+    pub gravity_vector: Vec3,
     /// $J^{-T}$ of eq. (12) (T4 fixed): columns $r_i = \Delta_i/(c_i\cdot\Delta_i)$.
     pub inverse_jacobian_t: Mat3,
     /// $J = A^{-1}\mathrm{diag}(c_i\cdot\Delta_i)$ of eq. (14): TCP velocity per cart velocity.
@@ -85,7 +85,7 @@ fn geometry(model: &ChainModel, x: &Vec3, q: &Vec3) -> Result<Geometry, Dynamics
     let d = chain::link_vectors(model, x, q);
     let mut b = Vec3::zeros();
     for i in 0..3 {
-        let c = &ch[i].direction;
+        let c = &ch[i].c;
         b[i] = c.dot(&d[i]);
         let scale = c.norm_squared() * d[i].norm_squared();
         let tol = chain_diff::SERIAL_TOLERANCE;
@@ -120,22 +120,22 @@ fn geometry(model: &ChainModel, x: &Vec3, q: &Vec3) -> Result<Geometry, Dynamics
 #[inline(always)]
 fn link_rate_sq(model: &ChainModel, xd: &Vec3, qd: &Vec3) -> Vec3 {
     let ch = model.chains();
-    Vec3::from_fn(|i, _| (xd - ch[i].direction * qd[i]).norm_squared())
+    Vec3::from_fn(|i, _| (xd - ch[i].c * qd[i]).norm_squared())
 }
 
 /// The matrices of eq. (11) from the geometry.
-fn build(model: &ChainModel, geo: &Geometry, gravity: GravityTerm) -> ChainMatrices {
+fn build(model: &ChainModel, geo: &Geometry, term: GravityTerm) -> ChainMatrices {
     let ch = model.chains();
     let ms = model.masses();
-    let g = model.gravity();
+    let gravity = model.gravity();
     let cluster_sum: f64 = ms.cluster.iter().sum();
     let mu = ms.plate + cluster_sum / 4.0;
     let mut m1 = Mat3::zeros();
     let mut m2 = Mat3::identity() * mu;
     let mut jit = Mat3::zeros();
-    let mut gv = -(ms.plate + cluster_sum / 2.0) * g;
+    let mut gravity_vector = -(ms.plate + cluster_sum / 2.0) * gravity;
     for i in 0..3 {
-        let c = ch[i].direction;
+        let c = ch[i].c;
         let r: Vec3 = geo.d[i] / geo.b[i];
         let quarter = ms.cluster[i] / 4.0;
         m1.set_column(
@@ -143,17 +143,17 @@ fn build(model: &ChainModel, geo: &Geometry, gravity: GravityTerm) -> ChainMatri
             &(r * ((ms.cart[i] + quarter) * c.norm_squared()) + c * quarter),
         );
         m2 += r * c.transpose() * quarter;
-        gv -= r * ((ms.cart[i] + ms.cluster[i] / 2.0) * c.dot(&g));
+        gravity_vector -= r * ((ms.cart[i] + ms.cluster[i] / 2.0) * c.dot(&gravity));
         jit.set_column(i, &r);
     }
-    if gravity == GravityTerm::Printed {
-        gv = Vec3::new(0.0, g.norm() * (ms.plate + cluster_sum / 2.0), 0.0);
+    if term == GravityTerm::Printed {
+        gravity_vector = Vec3::new(0.0, gravity.norm() * (ms.plate + cluster_sum / 2.0), 0.0);
     }
     let ainv = geo.ainv();
     ChainMatrices {
         m1,
         m2,
-        g: gv,
+        gravity_vector,
         inverse_jacobian_t: jit,
         jacobian: ainv * Mat3::from_diagonal(&geo.b),
         link_matrix_inverse: ainv,
@@ -165,12 +165,12 @@ pub(crate) fn matrices(
     model: &ChainModel,
     x: &Vec3,
     q: &Vec3,
-    gravity: GravityTerm,
+    term: GravityTerm,
 ) -> Result<ChainMatrices, DynamicsError> {
     check_finite(x, "x")?;
     check_finite(q, "q")?;
     let geo = geometry(model, x, q)?;
-    Ok(build(model, &geo, gravity))
+    Ok(build(model, &geo, term))
 }
 
 /// A consistent state of a chain model with its geometry.
@@ -246,16 +246,16 @@ fn mass_sums(model: &ChainModel) -> (f64, f64) {
 fn tau_direct(model: &ChainModel, st: &ChainState) -> Result<Vec3, DynamicsError> {
     let ch = model.chains();
     let ms = model.masses();
-    let g = model.gravity();
+    let gravity = model.gravity();
     let (mu, mg) = mass_sums(model);
-    let mut fx = st.xdd * mu - g * mg;
+    let mut fx = st.xdd * mu - gravity * mg;
     let mut fq = Vec3::zeros();
     for i in 0..3 {
-        let c = &ch[i].direction;
+        let c = &ch[i].c;
         let quarter = ms.cluster[i] / 4.0;
         fx += c * (quarter * st.qdd[i]);
         fq[i] = (ms.cart[i] + quarter) * c.norm_squared() * st.qdd[i] + quarter * c.dot(&st.xdd)
-            - (ms.cart[i] + ms.cluster[i] / 2.0) * c.dot(&g);
+            - (ms.cart[i] + ms.cluster[i] / 2.0) * c.dot(&gravity);
     }
     let t = st.geo.b.component_mul(&st.geo.solve_t(&fx)) + fq;
     check_finite(&t, "tau")?;
@@ -263,13 +263,9 @@ fn tau_direct(model: &ChainModel, st: &ChainState) -> Result<Vec3, DynamicsError
 }
 
 /// $\tau$ by the literal eq. (11): $J^T(M_1\ddot q + M_2\ddot x + G)$, with the chosen $G$.
-fn tau_eq11(
-    model: &ChainModel,
-    st: &ChainState,
-    gravity: GravityTerm,
-) -> Result<Vec3, DynamicsError> {
-    let m = build(model, &st.geo, gravity);
-    let t = m.jacobian.transpose() * (m.m1 * st.qdd + m.m2 * st.xdd + m.g);
+fn tau_eq11(model: &ChainModel, st: &ChainState, term: GravityTerm) -> Result<Vec3, DynamicsError> {
+    let m = build(model, &st.geo, term);
+    let t = m.jacobian.transpose() * (m.m1 * st.qdd + m.m2 * st.xdd + m.gravity_vector);
     check_finite(&t, "tau")?;
     Ok(t)
 }
@@ -280,12 +276,12 @@ pub(crate) fn inverse_joint(
     q: &Vec3,
     qd: &Vec3,
     qdd: &Vec3,
-    gravity: GravityTerm,
+    term: GravityTerm,
 ) -> Result<Vec3, DynamicsError> {
     let (st, _) = from_joint(model, q, qd, qdd)?;
-    match gravity {
+    match term {
         GravityTerm::Corrected => tau_direct(model, &st),
-        GravityTerm::Printed => tau_eq11(model, &st, gravity),
+        GravityTerm::Printed => tau_eq11(model, &st, term),
     }
 }
 
@@ -295,12 +291,12 @@ pub(crate) fn inverse_tcp(
     x: &Vec3,
     xd: &Vec3,
     xdd: &Vec3,
-    gravity: GravityTerm,
+    term: GravityTerm,
 ) -> Result<Vec3, DynamicsError> {
     let (st, _) = from_tcp(model, x, xd, xdd)?;
-    match gravity {
+    match term {
         GravityTerm::Corrected => tau_direct(model, &st),
-        GravityTerm::Printed => tau_eq11(model, &st, gravity),
+        GravityTerm::Printed => tau_eq11(model, &st, term),
     }
 }
 
@@ -333,13 +329,13 @@ pub(crate) fn forward(
     let geo = &st.geo;
     // Columns of J: A^{-1} e_i b_i.
     let jc: [Vec3; 3] = std::array::from_fn(|i| geo.inv_cols[i] * geo.b[i]);
-    let cc: [Vec3; 3] = std::array::from_fn(|i| ch[i].direction * (ms.cluster[i] / 4.0));
+    let cc: [Vec3; 3] = std::array::from_fn(|i| ch[i].c * (ms.cluster[i] / 4.0));
     let mut mass = Mat3::zeros();
     for i in 0..3 {
         for j in 0..3 {
             mass[(i, j)] = mu * jc[i].dot(&jc[j]) + jc[i].dot(&cc[j]) + cc[i].dot(&jc[j]);
         }
-        mass[(i, i)] += (ms.cart[i] + ms.cluster[i] / 4.0) * ch[i].direction.norm_squared();
+        mass[(i, i)] += (ms.cart[i] + ms.cluster[i] / 4.0) * ch[i].c.norm_squared();
     }
     let qdd =
         crate::math::solve_spd3(&mass, &(tau - tau0)).ok_or(DynamicsError::SingularMassMatrix {

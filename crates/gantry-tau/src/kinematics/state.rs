@@ -146,8 +146,8 @@ impl GeneralState {
     #[inline(always)]
     pub fn motion(&self, robot: &Robot, qd: &Vec3) -> Result<Motion<'_>, KinematicsError> {
         check_finite(qd, "qd")?;
-        let g = self.velocity_map(robot)?;
-        let twist = g * qd;
+        let velocity_map = self.velocity_map(robot)?;
+        let twist = velocity_map * qd;
         let gamma = self.links.gamma(robot, qd, &twist);
         let bias = self.closure.solve(&gamma).unwrap_or_else(Vec6::zeros);
         // Velocities so large that the twist or γ overflow.
@@ -155,7 +155,7 @@ impl GeneralState {
         Ok(Motion {
             state: self,
             qd: *qd,
-            g,
+            velocity_map,
             twist,
             bias,
         })
@@ -169,7 +169,7 @@ impl GeneralState {
 pub struct Motion<'a> {
     state: &'a GeneralState,
     qd: Vec3,
-    g: Mat6x3,
+    velocity_map: Mat6x3,
     twist: Vec6,
     bias: Vec6,
 }
@@ -191,7 +191,7 @@ impl Motion<'_> {
     #[must_use]
     #[inline]
     pub fn velocity_map(&self) -> &Mat6x3 {
-        &self.g
+        &self.velocity_map
     }
     /// Plate twist $[v;\omega] = G\dot q$ (m/s, rad/s).
     #[must_use]
@@ -209,7 +209,7 @@ impl Motion<'_> {
     #[must_use]
     #[inline]
     pub fn acceleration(&self, qdd: &Vec3) -> Vec6 {
-        self.g * qdd + self.bias
+        self.velocity_map * qdd + self.bias
     }
 }
 

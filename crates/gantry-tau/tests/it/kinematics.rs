@@ -116,7 +116,7 @@ proptest! {
                 );
                 let d = chain::link_vectors(&model, &x, &sol.q);
                 for i in 0..3 {
-                    let c = model.chains()[i].direction;
+                    let c = model.chains()[i].c;
                     // Closure to round-off (|Δ| ~ 2 m).
                     prop_assert!((d[i].norm() - model.chains()[i].length).abs() < 1e-13);
                     // The branch is the sign of c_i·Δ_i.
@@ -252,7 +252,7 @@ proptest! {
         for i in 0..3 {
             chains[i].length += dl[i];
             chains[i].offset += Vec3::from(da[i]);
-            chains[i].direction += Vec3::from(dc[i]);
+            chains[i].c += Vec3::from(dc[i]);
         }
         let model = ChainModel::new(
             TrackLayout::Nonparallel, chains, *nominal.masses(), nominal.gravity(),
@@ -449,11 +449,11 @@ fn beyond_reach(model: &ChainModel, i: usize, extra: f64) -> Vec3 {
     let ch = model.chains();
     let x0 = Vec3::new(0.75, 0.0, 0.0);
     let foot = |k: usize| {
-        let c = ch[k].direction;
+        let c = ch[k].c;
         ch[k].offset + c * (c.dot(&(x0 - ch[k].offset)) / c.norm_squared())
     };
     let others: Vec3 = (0..3).filter(|&k| k != i).map(foot).sum::<Vec3>() / 2.0;
-    let c = ch[i].direction.normalize();
+    let c = ch[i].c.normalize();
     let toward = others - foot(i);
     let n = (toward - c * c.dot(&toward)).normalize();
     foot(i) + n * (ch[i].length + extra)
@@ -587,7 +587,7 @@ fn serial_singular_configuration(model: &ChainModel, i: usize) -> (Vec3, Vec3) {
         }
         q
     });
-    let c = model.chains()[i].direction;
+    let c = model.chains()[i].c;
     q[i] = c.dot(&(x - model.chains()[i].offset)) / c.norm_squared();
     (x, q)
 }
@@ -733,7 +733,7 @@ fn parallel_singularity_is_reported() {
         let h = 1e-6;
         let branch: [IkBranch; 3] = std::array::from_fn(|i| {
             let d = chain::link_vectors(&model, &x, &q)[i];
-            IkBranch::from_sign(model.chains()[i].direction.dot(&d))
+            IkBranch::from_sign(model.chains()[i].c.dot(&d))
         });
         let ik = |x: Vec3| {
             let all = chain::inverse_all(&model, &x).unwrap();
