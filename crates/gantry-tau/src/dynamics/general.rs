@@ -105,13 +105,20 @@ struct PlateBody {
     coupling_first: [Vec3; 3],
 }
 
+/// `[f(0), f(1), f(2)]`, always inlined (`std::array::from_fn`'s closure is not always inlined
+/// into the large evaluation of the plant, which measured ~4 % of its time).
+#[inline(always)]
+fn three<T>(f: impl Fn(usize) -> T) -> [T; 3] {
+    [f(0), f(1), f(2)]
+}
+
 #[inline(always)]
 fn plate_body(d: &MassDistribution, r: &Mat3) -> PlateBody {
     PlateBody {
         mass: d.plate_mass,
         first: r * d.plate_first_moment,
         inertia: r * d.plate_inertia * r.transpose(),
-        coupling_first: std::array::from_fn(|t| r * d.coupling_first_moment[t]),
+        coupling_first: three(|t| r * d.coupling_first_moment[t]),
     }
 }
 
@@ -125,17 +132,17 @@ fn plate_body(d: &MassDistribution, r: &Mat3) -> PlateBody {
 fn mass_matrix(robot: &Robot, body: &PlateBody, velocity_map: &Mat6x3) -> Mat3 {
     let d = robot.mass_distribution();
     let tracks = robot.tracks();
-    let columns: [Vec6; 3] = std::array::from_fn(|s| velocity_map.column(s).into_owned());
-    let gv = columns.map(|c| top(&c));
-    let gw = columns.map(|c| bottom(&c));
-    let mg: [(Vec3, Vec3); 3] = std::array::from_fn(|s| {
+    let columns: [Vec6; 3] = three(|s| velocity_map.column(s).into_owned());
+    let gv = three(|s| top(&columns[s]));
+    let gw = three(|s| bottom(&columns[s]));
+    let mg: [(Vec3, Vec3); 3] = three(|s| {
         (
             gv[s] * body.mass - body.first.cross(&gw[s]),
             body.first.cross(&gv[s]) + body.inertia * gw[s],
         )
     });
     // Coupling of cart t with the plate: [μ_t c_t; σ_t × c_t].
-    let w: [(Vec3, Vec3); 3] = std::array::from_fn(|t| {
+    let w: [(Vec3, Vec3); 3] = three(|t| {
         let c = &tracks[t].c;
         (c * d.coupling_mass[t], body.coupling_first[t].cross(c))
     });

@@ -6,7 +6,7 @@
 //! updates $x \leftarrow x + \delta x$, $R \leftarrow \exp(S(\delta\theta)) R$; the closure
 //! Jacobian has rows $2[\Delta_k^T, (\rho_k\times\Delta_k)^T]$, $\rho_k = R b_k$.
 
-use super::closure::{Closure, LinkVectors};
+use super::closure::LinkVectors;
 use super::lu6::Lu6;
 use super::state::{GeneralState, Workspace, max_abs};
 use super::{chain, check_finite, check_result, check_stroke};
@@ -234,8 +234,8 @@ impl Unknowns for TcpUnknowns {
 }
 
 /// Newton's method on the six closures $\tfrac12(|\Delta_k|^2 - L_k^2) = 0$ from the unknowns'
-/// start: the one solver of the general model. Every iterate's closure matrix is factored
-/// once: for the step (forward kinematics) or, at the converged iterate, for the state.
+/// start: the one solver of the general model. The converged state keeps the workspace's pivot
+/// order for the factorisation of its closure matrix ([`GeneralState::motion`]).
 #[inline(always)]
 fn newton<U: Unknowns>(
     robot: &Robot,
@@ -250,9 +250,13 @@ fn newton<U: Unknowns>(
         let r = links.residuals(robot);
         let res = max_abs(&r);
         if res <= options.tolerance {
-            let closure = Closure::factor(&links, &mut ws.closure_pivots);
             return Ok(GeneralState::converged(
-                q, pose, links, closure, iterations, res,
+                q,
+                pose,
+                links,
+                ws.closure_pivots,
+                iterations,
+                res,
             ));
         }
         if iterations >= options.max_iterations || !res.is_finite() {

@@ -1,11 +1,15 @@
 //! The general model's state and the caller's workspace, after MuJoCo's `mjModel`/`mjData` and
 //! Pinocchio's `Model`/`Data`: the [`Robot`] is the immutable model; a [`GeneralState`] is one
-//! consistent configuration (cart positions, plate pose, link vectors, the factorised closure
-//! matrix), produced by the general forward or inverse kinematics or checked by
-//! [`GeneralState::new`]; a [`Motion`] adds cart velocities; a [`Workspace`] is the scratch
-//! data a caller owns and reuses between solves (Newton options, the warm start, the pivot
-//! orders). Dynamics and velocity maps take a state or a motion, so a $q$ and a pose that do
-//! not belong together cannot reach them.
+//! consistent configuration (cart positions, plate pose, link vectors, the pivot order of its
+//! closure matrix), produced by the general forward or inverse kinematics or checked by
+//! [`GeneralState::new`]; a [`Motion`] adds cart velocities and holds the factorised closure
+//! matrix; a [`Workspace`] is the scratch data a caller owns and reuses between solves (Newton
+//! options, the warm start, the pivot orders). Dynamics and velocity maps take a state or a
+//! motion, so a $q$ and a pose that do not belong together cannot reach them.
+//!
+//! The closure matrix is factored when velocities are needed ([`GeneralState::motion`]), not by
+//! the kinematics: forward kinematics alone (calibration, validation, workspace sweeps) does not
+//! pay for a factorisation it does not use.
 
 use super::closure::{Closure, LinkVectors};
 use super::general::{NewtonOptions, PlatePose};
@@ -16,14 +20,14 @@ use crate::math::{Mat6x3, Vec3, Vec6};
 use crate::robot::Robot;
 
 /// One configuration of the general model whose six closures hold: cart positions $q$, the plate
-/// pose, the link vectors and the factorised closure matrix $A$ there, with the report of the
-/// solver that produced it.
-#[derive(Clone, Copy, Debug)]
+/// pose and the link vectors there, with the report of the solver that produced it (and the
+/// pivot order its closure matrix is factored with).
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GeneralState {
     q: Vec3,
     pose: PlatePose,
     links: LinkVectors,
-    closure: Closure,
+    pivots: PivotHint,
     iterations: usize,
     residual: f64,
 }
@@ -57,8 +61,14 @@ impl GeneralState {
                 tolerance,
             });
         }
-        let closure = Closure::factor(&links, &mut PivotHint::default());
-        Ok(Self::converged(*q, *pose, links, closure, 0, residual))
+        Ok(Self::converged(
+            *q,
+            *pose,
+            links,
+            PivotHint::default(),
+            0,
+            residual,
+        ))
     }
 
     /// A state whose closures the caller has checked (a converged Newton iterate).
@@ -67,7 +77,7 @@ impl GeneralState {
         q: Vec3,
         pose: PlatePose,
         links: LinkVectors,
-        closure: Closure,
+        pivots: PivotHint,
         iterations: usize,
         residual: f64,
     ) -> Self {
@@ -75,7 +85,7 @@ impl GeneralState {
             q,
             pose,
             links,
-            closure,
+            pivots,
             iterations,
             residual,
         }
@@ -111,11 +121,11 @@ impl GeneralState {
     pub fn links(&self) -> &LinkVectors {
         &self.links
     }
-    /// The factorised closure matrix $A$ and its conditioning.
+    /// The factorised closure matrix $A$ at this state and its conditioning (factored on each
+    /// call; a [`Motion`] keeps its factorisation).
     #[must_use]
-    #[inline]
-    pub fn closure(&self) -> &Closure {
-        &self.closure
+    pub fn closure(&self) -> Closure {
+        Closure::factor(&self.links, &mut self.pivots.clone())
     }
     /// Newton iterations that produced this state (0 for [`GeneralState::new`]).
     #[must_use]
@@ -134,11 +144,11 @@ impl GeneralState {
     /// [`KinematicsError::ParallelSingularity`] when the Hadamard ratio of $A$ is below
     /// [`super::closure::CLOSURE_TOLERANCE`]; [`KinematicsError::NonFinite`] on overflow.
     pub fn velocity_map(&self, robot: &Robot) -> Result<Mat6x3, KinematicsError> {
-        self.closure.velocity_map(robot, &self.links)
+        self.closure().velocity_map(robot, &self.links)
     }
 
-    /// The velocity-level quantities at cart velocities `qd` (m/s): $G$, the plate twist
-    /// $G\dot q$ and the bias acceleration $A^{-1}\gamma$.
+    /// The velocity-level quantities at cart velocities `qd` (m/s): the factorised closure
+    /// matrix, $G$, the plate twist $G\dot q$ and the bias acceleration $A^{-1}\gamma$.
     ///
     /// # Errors
     /// As [`GeneralState::velocity_map`]; [`KinematicsError::NonFinite`] for a non-finite `qd`
@@ -146,14 +156,18 @@ impl GeneralState {
     #[inline(always)]
     pub fn motion(&self, robot: &Robot, qd: &Vec3) -> Result<Motion<'_>, KinematicsError> {
         check_finite(qd, "qd")?;
-        let velocity_map = self.velocity_map(robot)?;
+        let mut pivots = self.pivots;
+        let closure = Closure::factor(&self.links, &mut pivots);
+        let velocity_map = closure.velocity_map(robot, &self.links)?;
         let twist = velocity_map * qd;
         let gamma = self.links.gamma(robot, qd, &twist);
-        let bias = self.closure.solve(&gamma).unwrap_or_else(Vec6::zeros);
+        let bias = closure.solve(&gamma).unwrap_or_else(Vec6::zeros);
         // Velocities so large that the twist or γ overflow.
         check_result(&(twist + bias), "qd")?;
         Ok(Motion {
             state: self,
+            closure,
+            pivots,
             qd: *qd,
             velocity_map,
             twist,
@@ -168,6 +182,9 @@ impl GeneralState {
 #[derive(Clone, Copy, Debug)]
 pub struct Motion<'a> {
     state: &'a GeneralState,
+    closure: Closure,
+    /// The pivot order the factorisation ended with (for the caller's next state).
+    pub(crate) pivots: PivotHint,
     qd: Vec3,
     velocity_map: Mat6x3,
     twist: Vec6,
@@ -180,6 +197,12 @@ impl Motion<'_> {
     #[inline]
     pub fn state(&self) -> &GeneralState {
         self.state
+    }
+    /// The factorised closure matrix $A$ and its conditioning.
+    #[must_use]
+    #[inline]
+    pub fn closure(&self) -> &Closure {
+        &self.closure
     }
     /// Cart velocities $\dot q$, m/s.
     #[must_use]

@@ -295,6 +295,8 @@ impl Plant for GeneralPlant {
             _ => self.forward_kinematics(q)?,
         };
         let motion = state.motion(&self.robot, qd)?;
+        // Keep the pivot order the factorisation settled on for the next evaluation.
+        self.workspace.closure_pivots = motion.pivots;
         let qdd = dynamics::general::forward(&self.robot, &motion, &net)?;
         // The dynamics computed G and b at this pose anyway: predict the next stage from here.
         let speed2 = qd.norm_squared();
