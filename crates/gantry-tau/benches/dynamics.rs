@@ -138,6 +138,17 @@ fn bench<M: Measurement + 'static>(c: &mut Criterion<M>) {
             )
         })
     });
+    let mut ws = Workspace::default();
+    c.bench_function(
+        "kinematics::general::forward (warm FK alone, reused workspace)",
+        |b| {
+            b.iter(|| {
+                let q = black_box(sol.q());
+                ws.start_at(q, black_box(&prev));
+                kin::forward(black_box(&robot), q, &mut ws)
+            })
+        },
+    );
 }
 
 /// `struct timespec` of Linux on 64-bit targets.

@@ -17,7 +17,15 @@ pub(crate) const GROWTH_LIMIT: f64 = 2.0;
 /// The pivot order (and its sign) of a previous factorisation, for [`Lu6::with_hint`]; empty
 /// until the first factorisation. Scratch data of one caller (e.g. one simulated plant).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub(crate) struct PivotHint(Option<([usize; 6], bool)>);
+pub(crate) struct PivotHint(Option<([u8; 6], bool)>);
+
+impl PivotHint {
+    /// The hint of a factorisation with row order `perm` of parity `odd` (stored compactly:
+    /// it travels inside every general-model state).
+    fn of(perm: [usize; 6], odd: bool) -> Self {
+        Self(Some((perm.map(|i| i as u8), odd)))
+    }
+}
 
 /// LU factors with row pivoting of a 6×6 matrix, $PA = LU$. The rows stay in their original
 /// places: row `perm[i]` holds row $i$ of $L$ (unit, strictly left of column $i$) and of $U$;
@@ -45,13 +53,13 @@ impl Lu6 {
     #[inline]
     pub(crate) fn with_hint(a: [[f64; 6]; 6], hint: &mut PivotHint) -> Self {
         if let Some((perm, odd)) = hint.0 {
-            let (lu, stable) = Self::eliminate::<false>(a, perm, odd);
+            let (lu, stable) = Self::eliminate::<false>(a, perm.map(usize::from), odd);
             if stable {
                 return lu;
             }
         }
         let lu = Self::new(a);
-        hint.0 = Some((lu.perm, lu.odd));
+        *hint = PivotHint::of(lu.perm, lu.odd);
         lu
     }
 
@@ -214,12 +222,12 @@ mod tests {
         let mut a = test_matrix(0.0);
         // A small first pivot: the identity order would need multipliers ~1e3.
         a.row_mut(0).scale_mut(1e-3);
-        let identity = PivotHint(Some(([0, 1, 2, 3, 4, 5], false)));
+        let identity = PivotHint::of([0, 1, 2, 3, 4, 5], false);
         let fresh = Lu6::new(rows(&a));
         assert_ne!(fresh.perm, [0, 1, 2, 3, 4, 5], "the test needs pivoting");
         let mut hint = identity;
         let lu = Lu6::with_hint(rows(&a), &mut hint);
-        assert_eq!(hint, PivotHint(Some((fresh.perm, fresh.odd))));
+        assert_eq!(hint, PivotHint::of(fresh.perm, fresh.odd));
         assert_eq!(lu.lu, fresh.lu);
         // A zero pivot in the hinted order also falls back.
         let mut z = a;
