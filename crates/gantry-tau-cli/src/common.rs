@@ -26,7 +26,7 @@ impl RobotArg {
 pub fn load_robot(spec: &str) -> Result<Robot> {
     let path = Path::new(spec);
     if path.exists() {
-        let text = std::fs::read_to_string(path).with_context(|| format!("reading {spec}"))?;
+        let text = read_text(path, MAX_ROBOT_FILE_BYTES, MAX_LINE_BYTES)?;
         Robot::from_toml_str(&text).with_context(|| format!("loading robot file {spec}"))
     } else if spec.ends_with(".toml") {
         bail!("robot file {spec} does not exist")
@@ -134,11 +134,11 @@ impl Table {
 /// Reads a CSV file with a header row; every cell must be a finite number. Errors name the row
 /// (1-based, header = row 1) and column.
 pub fn read_table(path: &Path) -> Result<Table> {
+    let text = read_text(path, MAX_CSV_BYTES, MAX_LINE_BYTES)?;
     let mut rdr = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
         .comment(Some(b'#'))
-        .from_path(path)
-        .with_context(|| format!("reading {}", path.display()))?;
+        .from_reader(text.as_bytes());
     let header: Vec<String> = rdr
         .headers()
         .with_context(|| format!("{}: reading the header row", path.display()))?
@@ -187,6 +187,7 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
                 .is_some()
             || c.downcast_ref::<SimulationError>()
                 .is_some_and(|s| !matches!(s, SimulationError::InvalidConfig { .. }))
+            || c.downcast_ref::<NoAnswer>().is_some()
     };
     if e.chain().any(no_answer) { 1 } else { 2 }
 }
@@ -206,4 +207,88 @@ pub fn write_rows(path: Option<&Path>, header: &[&str], rows: &[Vec<f64>]) -> Re
     }
     w.flush()?;
     Ok(())
+}
+
+/// The computation ran but has no answer (nothing reachable, every pose failed, every run
+/// stopped): exit code 1.
+#[derive(Debug)]
+pub struct NoAnswer(pub String);
+
+impl std::fmt::Display for NoAnswer {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for NoAnswer {}
+
+/// Largest robot file read, bytes (1 MiB).
+pub const MAX_ROBOT_FILE_BYTES: u64 = 1 << 20;
+/// Largest CSV input read, bytes (1 GiB).
+pub const MAX_CSV_BYTES: u64 = 1 << 30;
+/// Longest line of any text input, bytes (64 KiB).
+pub const MAX_LINE_BYTES: usize = 1 << 16;
+
+/// Reads the UTF-8 text file at `path`, streaming and bounded: at most `max_bytes` bytes in
+/// all and `max_line` bytes per line (so `/dev/zero` or a huge file fail at once with the cap
+/// in the message instead of filling the memory).
+pub fn read_text(path: &Path, max_bytes: u64, max_line: usize) -> Result<String> {
+    use std::io::{BufRead, Read};
+    let file = std::fs::File::open(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut reader = std::io::BufReader::new(file).take(max_bytes + 1);
+    let mut bytes = Vec::new();
+    let mut line = 1_u64;
+    loop {
+        let start = bytes.len();
+        let n = (&mut reader)
+            .take(max_line as u64 + 1)
+            .read_until(b'\n', &mut bytes)
+            .with_context(|| format!("reading {}", path.display()))?;
+        if n == 0 {
+            break;
+        }
+        let body = bytes.len() - start - usize::from(bytes.last() == Some(&b'\n'));
+        if body > max_line {
+            bail!(
+                "{}: line {line} is longer than the limit of {max_line} bytes",
+                path.display()
+            );
+        }
+        if bytes.len() as u64 > max_bytes {
+            bail!(
+                "{} is larger than the limit of {max_bytes} bytes",
+                path.display()
+            );
+        }
+        line += 1;
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        anyhow::anyhow!(
+            "{}: not UTF-8 text (byte {})",
+            path.display(),
+            e.utf8_error().valid_up_to()
+        )
+    })
+}
+
+/// A number as a user reads it at any magnitude: plain in [1e-4, 1e9), else `1e308` style.
+pub fn num(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-4..1e9).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
+/// Checks that `v` is finite and within `[lo, hi]`; the error names the option and the bounds.
+pub fn check_range(option: &str, v: f64, lo: f64, hi: f64) -> Result<f64> {
+    if !(v.is_finite() && v >= lo && v <= hi) {
+        bail!(
+            "{option} must be in [{}, {}] (got {})",
+            num(lo),
+            num(hi),
+            num(v)
+        );
+    }
+    Ok(v)
 }

@@ -7,8 +7,11 @@ use gantry_tau::calibration::{MeasurementSet, Split, parse_csv};
 
 /// Reads and parses a measurement file.
 pub fn read_data(path: &Path) -> Result<MeasurementSet> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let text = crate::common::read_text(
+        path,
+        crate::common::MAX_CSV_BYTES,
+        crate::common::MAX_LINE_BYTES,
+    )?;
     parse_csv(&text).with_context(|| format!("{}", path.display()))
 }
 

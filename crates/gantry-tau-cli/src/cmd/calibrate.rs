@@ -13,7 +13,7 @@ use gantry_tau::calibration::{
 use gantry_tau::robot::{ChainModel, Robot};
 use gantry_tau_report::write_validation_plots;
 
-use crate::common::{RobotArg, parse_vec3};
+use crate::common::{RobotArg, check_range, parse_vec3};
 use crate::measurements::{parse_split, read_data};
 use crate::output::{stats_line, stats_mm};
 
@@ -95,8 +95,43 @@ fn out_path(out: &Path, key: &str, both: bool) -> PathBuf {
     out.with_file_name(format!("{stem}-{key}.toml"))
 }
 
+/// Most noise-floor trials (`--floor-trials`).
+const MAX_FLOOR_TRIALS: usize = 10_000;
+
+/// `X,Y,Z` as a unit vector; any non-zero finite vector (scaled by its largest component first,
+/// so that neither `1e308,1e308,0` nor `1e-300,0,0` over- or underflows).
+fn parse_direction(s: &str) -> Result<gantry_tau::math::Vec3> {
+    let v = parse_vec3(s)?;
+    let m = v.amax();
+    if m == 0.0 {
+        anyhow::bail!("`{s}` is the zero vector, which has no direction");
+    }
+    let u = (v / m).normalize();
+    anyhow::ensure!(
+        u.iter().all(|c| c.is_finite()),
+        "`{s}` cannot be normalised"
+    );
+    Ok(u)
+}
+
 /// Runs `gantry-tau calibrate`.
 pub fn run(args: &Args) -> Result<()> {
+    // Every option is checked before anything is computed or written.
+    if let Some(sigma) = args.floor_sigma {
+        check_range("--floor-sigma", sigma, f64::MIN_POSITIVE, 1.0)?;
+    }
+    if !(2..=MAX_FLOOR_TRIALS).contains(&args.floor_trials) {
+        anyhow::bail!(
+            "--floor-trials must be in [2, {MAX_FLOOR_TRIALS}] (got {})",
+            args.floor_trials
+        );
+    }
+    let given = args
+        .parallel_direction
+        .as_deref()
+        .map(parse_direction)
+        .transpose()
+        .context("--parallel-direction")?;
     let nominal_robot = args.robot.load()?;
     let nominal = ChainModel::nonparallel(&nominal_robot);
     let data = read_data(&args.data)?;
@@ -117,12 +152,6 @@ pub fn run(args: &Args) -> Result<()> {
         },
         register: true,
     };
-    let given = args
-        .parallel_direction
-        .as_deref()
-        .map(parse_vec3)
-        .transpose()
-        .context("--parallel-direction")?;
     let mut fits: Vec<(&'static str, ModelCalibration)> = Vec::new();
     if matches!(args.model, Which::Nonparallel | Which::Both) {
         fits.push((
@@ -178,10 +207,6 @@ pub fn run(args: &Args) -> Result<()> {
         results.iter().find(|r| r.key == "nonparallel"),
     ) {
         (Some(sigma), Some(np)) => {
-            anyhow::ensure!(
-                sigma.is_finite() && sigma > 0.0,
-                "--floor-sigma must be > 0"
-            );
             let q = |s: &[gantry_tau::calibration::Measurement]| {
                 s.iter().map(|m| m.q).collect::<Vec<_>>()
             };

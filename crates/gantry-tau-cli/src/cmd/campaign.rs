@@ -2,14 +2,15 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use gantry_tau::calibration::validation::noise_floor_mean;
 use gantry_tau::calibration::{
-    CampaignOptions, Noise, TrackerFrame, TrueRobotErrors, generate, perturb, to_csv,
+    CampaignOptions, MAX_POSES, MAX_SIGMA, Noise, TrackerFrame, TrueRobotErrors, generate, perturb,
+    to_csv,
 };
 use gantry_tau::robot::{ChainModel, Robot};
 
-use crate::common::{RobotArg, load_robot, parse_vec3};
+use crate::common::{RobotArg, check_range, load_robot, parse_vec3};
 
 /// Options of `gantry-tau campaign`.
 #[derive(Debug, clap::Args)]
@@ -84,6 +85,23 @@ pub struct Args {
 
 /// Runs `gantry-tau campaign`.
 pub fn run(args: &Args) -> Result<()> {
+    if args.poses == 0 || args.poses > MAX_POSES {
+        bail!("--poses must be in [1, {MAX_POSES}] (got {})", args.poses);
+    }
+    if args.layers == 0 || args.layers > args.poses {
+        bail!("--layers must be in [1, --poses] (got {})", args.layers);
+    }
+    check_range("--sigma", args.sigma, 0.0, MAX_SIGMA)?;
+    check_range("--sigma-per-metre", args.sigma_per_metre, 0.0, MAX_SIGMA)?;
+    let min = parse_vec3(&args.min).context("--min")?;
+    let max = parse_vec3(&args.max).context("--max")?;
+    if (0..3).any(|i| min[i] > max[i]) {
+        bail!(
+            "--min must not exceed --max on any axis (min {}, max {})",
+            args.min,
+            args.max
+        );
+    }
     let nominal = args.robot.load()?;
     let errors = TrueRobotErrors {
         track_misalignment_deg: args.track_misalignment_deg,
@@ -106,8 +124,8 @@ pub fn run(args: &Args) -> Result<()> {
     let options = CampaignOptions {
         poses: args.poses,
         layers: args.layers,
-        min: parse_vec3(&args.min).context("--min")?,
-        max: parse_vec3(&args.max).context("--max")?,
+        min,
+        max,
         noise: Noise {
             sigma: args.sigma,
             per_metre: args.sigma_per_metre,

@@ -42,7 +42,7 @@ pub struct Args {
     #[arg(long, allow_hyphen_values = true, requires = "q")]
     pub tau: Option<String>,
     /// TCP position `X,Y,Z` (m, world frame).
-    #[arg(long, allow_hyphen_values = true, conflicts_with = "csv")]
+    #[arg(long, allow_hyphen_values = true, conflicts_with_all = ["csv", "tau"])]
     pub x: Option<String>,
     /// TCP velocity (m/s), default 0.
     #[arg(long, allow_hyphen_values = true, requires = "x")]

@@ -30,6 +30,9 @@ pub struct Args {
 
 /// Runs `gantry-tau ik`.
 pub fn run(args: &Args) -> Result<()> {
+    if args.out.is_some() && args.csv.is_none() {
+        bail!("--out writes the batch output of --csv; give --csv FILE or drop --out");
+    }
     let robot = args.kin.robot.load()?;
     let model = Model::new(&robot, args.kin.model);
     if let Some(path) = &args.csv {

@@ -39,9 +39,13 @@ pub struct Args {
     pub quiet: bool,
 }
 
+/// Longest helix run of `reproduce` (`--duration`), s.
+const MAX_DURATION: f64 = 3600.0;
+
 /// Runs `gantry-tau reproduce`.
 pub fn run(args: &Args) -> Result<()> {
     let start = std::time::Instant::now();
+    crate::common::check_range("--duration", args.duration, 1e-3, MAX_DURATION)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let bar = if args.quiet {
@@ -59,6 +63,14 @@ pub fn run(args: &Args) -> Result<()> {
     let cal = calibration::table_one(&nominal, args.seed, &args.out, &bar)?;
     bar.set_message("calibration on the Sec. II-D test robot");
     let ctl = control::experiments(&plant, args.seed, args.duration, &args.out, &bar)?;
+    if ctl.runs.iter().all(|r| r.outcome.is_err()) {
+        let why = ctl.runs.first().and_then(|r| r.outcome.as_ref().err());
+        return Err(crate::common::NoAnswer(format!(
+            "every control run stopped (the first: {})",
+            why.map_or("-", String::as_str)
+        ))
+        .into());
+    }
     bar.set_message("writing the report");
     let report = markdown::report(&cal, &ctl, args);
     let path = args.out.join("report.md");

@@ -14,7 +14,7 @@ use gantry_tau::simulation::{
 };
 use gantry_tau_report::{control_figures, write_figure};
 
-use crate::common::{ModelKind, load_robot, model_kind, parse_vec3};
+use crate::common::{ModelKind, check_range, load_robot, model_kind, num, parse_vec3};
 use crate::output::write_log_csv;
 
 /// Which inverse dynamic model the feedforward uses.
@@ -144,6 +144,56 @@ fn parse_per_cart(s: &str, what: &str) -> Result<Vec3> {
     }
 }
 
+/// Most RK4 substeps per control period (`--substeps`).
+pub const MAX_SUBSTEPS: usize = 1000;
+/// Most RK4 steps of one run (samples × substeps): 125 times the default run's 80 000.
+pub const MAX_STEPS: f64 = 1e7;
+
+/// The option checks the library leaves to the caller: work bounds, settling time, friction.
+fn check_options(args: &Options) -> Result<()> {
+    if args.substeps == 0 || args.substeps > MAX_SUBSTEPS {
+        bail!(
+            "--substeps must be in [1, {MAX_SUBSTEPS}] (got {})",
+            args.substeps
+        );
+    }
+    check_range("--duration", args.duration, f64::MIN_POSITIVE, f64::MAX)?;
+    check_range(
+        "--control-rate",
+        args.control_rate,
+        f64::MIN_POSITIVE,
+        f64::MAX,
+    )?;
+    let steps = (args.duration * args.control_rate).ceil() * args.substeps as f64;
+    if !(steps <= MAX_STEPS) {
+        bail!(
+            "--duration × --control-rate × --substeps = {} integration steps exceed the limit of {}",
+            num(steps),
+            num(MAX_STEPS)
+        );
+    }
+    if !(args.settling_time.is_finite()
+        && args.settling_time >= 0.0
+        && args.settling_time < args.duration)
+    {
+        bail!(
+            "--settling-time must be in [0, --duration = {}) (got {})",
+            num(args.duration),
+            num(args.settling_time)
+        );
+    }
+    for (what, s) in [
+        ("--friction-viscous", &args.friction_viscous),
+        ("--friction-coulomb", &args.friction_coulomb),
+    ] {
+        let v = parse_per_cart(s, what)?;
+        if v.iter().any(|c| *c < 0.0) {
+            bail!("{what} must be >= 0 (got {s})");
+        }
+    }
+    Ok(())
+}
+
 /// The configuration described by `args`.
 fn config(
     args: &Options,
@@ -236,6 +286,7 @@ pub fn write_outputs(
 /// Runs `gantry-tau simulate`.
 pub fn run(args: &Args) -> Result<()> {
     let args = args.options.as_ref();
+    check_options(args)?;
     let plant = load_robot(&args.robot).context("--robot")?;
     let model_robot = load_robot(&args.model_robot).context("--model-robot")?;
     let ff_robot = match &args.feedforward_robot {

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 use gantry_tau::calibration::{Validation, split, validate, validate_robot};
 
-use crate::common::{ModelKind, RobotArg, chain_model, model_kind};
+use crate::common::{ModelKind, NoAnswer, RobotArg, chain_model, model_kind};
 use crate::measurements::{parse_split, read_data};
 use crate::output::{stats_line, stats_mm};
 
@@ -42,6 +42,20 @@ pub fn run(args: &Args) -> Result<()> {
         Some(m) => validate(&m, &poses),
         None => validate_robot(&robot, &poses),
     };
+    if v.stats.count == 0 {
+        return Err(NoAnswer(format!(
+            "no pose validated: the forward kinematics failed on all {} poses of {}",
+            v.stats.failed,
+            args.data.display()
+        ))
+        .into());
+    }
+    if ![v.stats.mean, v.stats.median, v.stats.p95, v.stats.max]
+        .iter()
+        .all(|x| x.is_finite())
+    {
+        anyhow::bail!("the validation errors are not finite (measurements far from the robot?)");
+    }
     if args.json {
         let out = serde_json::json!({
             "robot": robot.params().name,

@@ -2,13 +2,13 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use gantry_tau::Model;
 use gantry_tau::reachability::{self, Grid, Reachability};
 use gantry_tau_report::write_workspace_slice;
 use serde::Serialize;
 
-use crate::common::{KinArgs, ModelKind, parse_vec3};
+use crate::common::{KinArgs, ModelKind, NoAnswer, num, parse_vec3};
 
 /// Options of `gantry-tau workspace`.
 #[derive(Debug, clap::Args)]
@@ -56,7 +56,35 @@ pub fn run(args: &Args) -> Result<()> {
     let lo = parse_vec3(&args.min).context("--min")?;
     let hi = parse_vec3(&args.max).context("--max")?;
     let grid = Grid::new(lo, hi, args.n)?;
+    if let Some(z) = args.slice_z {
+        if !(z.is_finite() && z >= lo.z && z <= hi.z) {
+            bail!(
+                "--slice-z must be a finite z within the box [{}, {}] (got {})",
+                num(lo.z),
+                num(hi.z),
+                num(z)
+            );
+        }
+    }
     let sweep = reachability::sweep(&Model::new(&robot, args.kin.model), &grid);
+    let reachable = sweep.reachable().count();
+    let (Some(cart_range), Some(c_min), Some(c_median), Some(c_max)) = (
+        sweep.cart_range(),
+        sweep.condition_quantile(0.0),
+        sweep.condition_quantile(0.5),
+        sweep.condition_quantile(1.0),
+    ) else {
+        return Err(NoAnswer(format!(
+            "no point of the {} grid points in the box is reachable",
+            sweep.points.len()
+        ))
+        .into());
+    };
+    if ![c_min, c_median, c_max].iter().all(|c| c.is_finite())
+        || !cart_range.iter().flatten().all(|q| q.is_finite())
+    {
+        bail!("the sweep gave non-finite values (box too large for the robot?)");
+    }
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let csv_path = args.out.join("workspace.csv");
@@ -71,20 +99,15 @@ pub fn run(args: &Args) -> Result<()> {
         args.kin.model.name(),
         &args.out.join("workspace_slice"),
     )?;
-    let pick = |f: f64| sweep.condition_quantile(f).unwrap_or(f64::NAN);
-    let cart_range = sweep
-        .cart_range()
-        .unwrap_or([[f64::INFINITY, f64::NEG_INFINITY]; 3]);
-    let reachable = sweep.reachable().count();
     let summary = Summary {
         model: args.kin.model,
         robot: robot.params().name.clone(),
         points: sweep.points.len(),
         reachable,
         reachable_fraction: reachable as f64 / sweep.points.len() as f64,
-        condition_min: pick(0.0),
-        condition_median: pick(0.5),
-        condition_max: pick(1.0),
+        condition_min: c_min,
+        condition_median: c_median,
+        condition_max: c_max,
         cart_range,
         stroke: std::array::from_fn(|i| robot.tracks()[i].stroke),
         csv: csv_path,

@@ -164,6 +164,11 @@ pub struct Campaign {
     pub skipped: usize,
 }
 
+/// Most poses of one campaign ([`CampaignOptions::poses`]).
+pub const MAX_POSES: usize = 1_000_000;
+/// Largest noise σ (and σ per metre of distance) of a campaign, m (m/m).
+pub const MAX_SIGMA: f64 = 1.0;
+
 /// Why a campaign could not be generated.
 #[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]
@@ -203,7 +208,7 @@ pub fn grid(options: &CampaignOptions) -> Vec<Vec3> {
     let layers = options.layers.max(1);
     let per_layer = options.poses.div_ceil(layers);
     let (lo, hi) = (options.min, options.max);
-    let mut pts = Vec::with_capacity(options.poses);
+    let mut pts = Vec::with_capacity(options.poses.min(MAX_POSES));
     for l in 0..layers {
         let z = if layers == 1 {
             0.5 * (lo.z + hi.z)
@@ -228,7 +233,8 @@ pub fn grid(options: &CampaignOptions) -> Vec<Vec3> {
 /// `tracker`, plus noise. Seeded by `options.seed`: the same inputs give the same campaign.
 ///
 /// # Errors
-/// [`CampaignError::InvalidOption`] for zero poses or a negative/non-finite noise;
+/// [`CampaignError::InvalidOption`] for zero or more than [`MAX_POSES`] poses, a noise outside
+/// `[0, MAX_SIGMA]`, a non-finite box or one with `min > max` on an axis;
 /// [`CampaignError::NoPoses`] when no grid point is reachable.
 pub fn generate(
     true_robot: &Robot,
@@ -242,17 +248,30 @@ pub fn generate(
             reason: "must be > 0",
         });
     }
+    if options.poses > MAX_POSES {
+        return Err(CampaignError::InvalidOption {
+            option: "poses",
+            reason: "must be <= 1000000 (MAX_POSES)",
+        });
+    }
     let n = options.noise;
-    if !(n.sigma.is_finite() && n.sigma >= 0.0 && n.per_metre.is_finite() && n.per_metre >= 0.0) {
+    let bounded = |s: f64| (0.0..=MAX_SIGMA).contains(&s);
+    if !(bounded(n.sigma) && bounded(n.per_metre)) {
         return Err(CampaignError::InvalidOption {
             option: "noise",
-            reason: "must be finite and >= 0",
+            reason: "must be in [0, 1] m (MAX_SIGMA)",
         });
     }
     if !(options.min.iter().chain(options.max.iter())).all(|v| v.is_finite()) {
         return Err(CampaignError::InvalidOption {
             option: "workspace",
             reason: "must be finite",
+        });
+    }
+    if (0..3).any(|i| options.min[i] > options.max[i]) {
+        return Err(CampaignError::InvalidOption {
+            option: "workspace",
+            reason: "min must not exceed max on any axis",
         });
     }
     let mut rng = StdRng::seed_from_u64(options.seed);

@@ -6,7 +6,10 @@
 //! deviation, m; weight $1/\sigma^2$) *or* `weight` (a relative weight > 0), and `rx,ry,rz` (the
 //! plate orientation as a rotation vector, rad; all three or none). Columns may come in any
 //! order; lines starting with `#` are comments. Unknown, duplicate or missing columns and
-//! non-finite values are errors naming the line and column.
+//! non-finite values are errors naming the line and column. Bounds (errors naming the line and
+//! column): every coordinate (`q*`, `x,y,z`, `rx,ry,rz`) within ±[`MAX_COORDINATE`] (1 km, or
+//! rad); a weight (given, or $1/\sigma^2$ of a `sigma`) within [[`MIN_WEIGHT`], [`MAX_WEIGHT`]],
+//! so that every file [`to_csv`] writes reads back.
 
 use serde::Serialize;
 use thiserror::Error;
@@ -120,6 +123,13 @@ pub enum DataError {
     Empty,
 }
 
+/// Largest |coordinate| of a measurement file: m for `q1..q3` and `x,y,z`, rad for `rx,ry,rz`.
+pub const MAX_COORDINATE: f64 = 1e3;
+/// Smallest weight of a measurement (given, or $1/\sigma^2$).
+pub const MIN_WEIGHT: f64 = 1e-100;
+/// Largest weight of a measurement (given, or $1/\sigma^2$).
+pub const MAX_WEIGHT: f64 = 1e100;
+
 const REQUIRED: [&str; 6] = ["q1", "q2", "q3", "x", "y", "z"];
 const ORIENTATION: [&str; 3] = ["rx", "ry", "rz"];
 
@@ -200,34 +210,43 @@ pub fn parse_csv(text: &str) -> Result<MeasurementSet, DataError> {
                 reason,
             };
             let v: f64 = cell.parse().map_err(|_| invalid("is not a number"))?;
-            if v.is_finite() {
-                Ok(v)
-            } else {
+            if !v.is_finite() {
                 Err(invalid("is not finite"))
+            } else if v.abs() > MAX_COORDINATE && c != sigma.or(weight).unwrap_or(usize::MAX) {
+                Err(invalid("is beyond the bound of ±1000 (MAX_COORDINATE)"))
+            } else {
+                Ok(v)
             }
         };
         let v3 = |cols: &[usize]| -> Result<Vec3, DataError> {
             Ok(Vec3::new(value(cols[0])?, value(cols[1])?, value(cols[2])?))
         };
-        let positive = |c: usize| -> Result<f64, DataError> {
-            let v = value(c)?;
-            if v > 0.0 {
-                Ok(v)
-            } else {
-                Err(DataError::InvalidValue {
-                    line,
-                    column: header[c].clone(),
-                    value: rec[c].to_owned(),
-                    reason: "must be > 0",
-                })
-            }
+        let in_weight_range = |w: f64| (MIN_WEIGHT..=MAX_WEIGHT).contains(&w);
+        let bad = |c: usize, reason| DataError::InvalidValue {
+            line,
+            column: header[c].clone(),
+            value: rec[c].to_owned(),
+            reason,
         };
         let w = match (sigma, weight) {
             (Some(c), _) => {
-                let s = positive(c)?;
-                1.0 / (s * s)
+                let s = value(c)?;
+                if s <= 0.0 {
+                    return Err(bad(c, "must be > 0"));
+                }
+                let w = (1.0 / s).powi(2);
+                if !in_weight_range(w) {
+                    return Err(bad(c, "gives a weight 1/sigma² outside [1e-100, 1e100]"));
+                }
+                w
             }
-            (None, Some(c)) => positive(c)?,
+            (None, Some(c)) => {
+                let w = value(c)?;
+                if !in_weight_range(w) {
+                    return Err(bad(c, "must be in [1e-100, 1e100]"));
+                }
+                w
+            }
             (None, None) => 1.0,
         };
         measurements.push(Measurement {

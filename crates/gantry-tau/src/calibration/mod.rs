@@ -25,9 +25,13 @@ pub mod report;
 pub mod validation;
 
 pub use campaign::{
-    Campaign, CampaignError, CampaignOptions, Noise, TrueRobotErrors, generate, perturb,
+    Campaign, CampaignError, CampaignOptions, MAX_POSES, MAX_SIGMA, Noise, TrueRobotErrors,
+    generate, perturb,
 };
-pub use data::{DataError, Measurement, MeasurementSet, parse_csv, to_csv};
+pub use data::{
+    DataError, MAX_COORDINATE, MAX_WEIGHT, MIN_WEIGHT, Measurement, MeasurementSet, parse_csv,
+    to_csv,
+};
 pub use experiment::{
     CalibrationExperiment, CalibrationExperimentResult, run_calibration_experiment,
 };
