@@ -3,6 +3,7 @@
 
 mod calibration;
 mod dynamics;
+mod hostile;
 mod kinematics;
 mod simulate;
 mod util;

@@ -213,7 +213,7 @@ pub fn parse_csv(text: &str) -> Result<MeasurementSet, DataError> {
             if !v.is_finite() {
                 Err(invalid("is not finite"))
             } else if v.abs() > MAX_COORDINATE && c != sigma.or(weight).unwrap_or(usize::MAX) {
-                Err(invalid("is beyond the bound of ±1000 (MAX_COORDINATE)"))
+                Err(invalid("is beyond ±1000, the bound of a coordinate"))
             } else {
                 Ok(v)
             }
