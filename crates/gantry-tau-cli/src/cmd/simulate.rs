@@ -113,9 +113,10 @@ pub struct Options {
     /// (e.g. 0.001 for the paper's start-up oscillations).
     #[arg(long, default_value = "0", allow_hyphen_values = true)]
     pub initial_offset: String,
-    /// Start of the summary window (s).
-    #[arg(long, default_value_t = 5.0)]
-    pub settling_time: f64,
+    /// Start of the summary window (s), in [0, --duration) [default: 5, or half the duration
+    /// when the run is not longer than 5 s].
+    #[arg(long, allow_hyphen_values = true)]
+    pub settling_time: Option<f64>,
     /// Stop when a cart's tracking error exceeds this (m).
     #[arg(long, default_value_t = RunOptions::default().divergence.max_tracking_error)]
     pub max_tracking_error: f64,
@@ -149,6 +150,16 @@ pub const MAX_SUBSTEPS: usize = 1000;
 /// Most RK4 steps of one run (samples × substeps): 125 times the default run's 80 000.
 pub const MAX_STEPS: f64 = 1e7;
 
+/// `--settling-time`, or its default: 5 s, or half the duration when the run is not longer.
+fn settling_time(args: &Options) -> f64 {
+    let default = if args.duration > 5.0 {
+        5.0
+    } else {
+        0.5 * args.duration
+    };
+    args.settling_time.unwrap_or(default)
+}
+
 /// The option checks the library leaves to the caller: work bounds, settling time, friction.
 fn check_options(args: &Options) -> Result<()> {
     if args.substeps == 0 || args.substeps > MAX_SUBSTEPS {
@@ -172,14 +183,12 @@ fn check_options(args: &Options) -> Result<()> {
             num(MAX_STEPS)
         );
     }
-    if !(args.settling_time.is_finite()
-        && args.settling_time >= 0.0
-        && args.settling_time < args.duration)
-    {
+    let settling = settling_time(args);
+    if !(settling.is_finite() && settling >= 0.0 && settling < args.duration) {
         bail!(
             "--settling-time must be in [0, --duration = {}) (got {})",
             num(args.duration),
-            num(args.settling_time)
+            num(settling)
         );
     }
     for (what, s) in [
@@ -253,7 +262,7 @@ fn config(
             substeps: args.substeps,
             force_limit: args.force_limit,
             initial_offset: parse_per_cart(&args.initial_offset, "--initial-offset")?,
-            settling_time: args.settling_time,
+            settling_time: settling_time(args),
             divergence: gantry_tau::simulation::DivergenceLimits {
                 max_tracking_error: args.max_tracking_error,
                 ..defaults.divergence

@@ -56,15 +56,15 @@ pub fn run(args: &Args) -> Result<()> {
     let lo = parse_vec3(&args.min).context("--min")?;
     let hi = parse_vec3(&args.max).context("--max")?;
     let grid = Grid::new(lo, hi, args.n)?;
-    if let Some(z) = args.slice_z {
-        if !(z.is_finite() && z >= lo.z && z <= hi.z) {
-            bail!(
-                "--slice-z must be a finite z within the box [{}, {}] (got {})",
-                num(lo.z),
-                num(hi.z),
-                num(z)
-            );
-        }
+    if let Some(z) = args.slice_z
+        && !(z.is_finite() && z >= lo.z && z <= hi.z)
+    {
+        bail!(
+            "--slice-z must be a finite z within the box [{}, {}] (got {})",
+            num(lo.z),
+            num(hi.z),
+            num(z)
+        );
     }
     let sweep = reachability::sweep(&Model::new(&robot, args.kin.model), &grid);
     let reachable = sweep.reachable().count();
