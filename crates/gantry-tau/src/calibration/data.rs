@@ -7,7 +7,7 @@
 //! plate orientation as a rotation vector, rad; all three or none). Columns may come in any
 //! order; lines starting with `#` are comments. Unknown, duplicate or missing columns and
 //! non-finite values are errors naming the line and column. Bounds (errors naming the line and
-//! column): every coordinate (`q*`, `x,y,z`, `rx,ry,rz`) within ±[`MAX_COORDINATE`] (1 km, or
+//! column): every coordinate (`q*`, `x,y,z`, `rx,ry,rz`) within ±[`MAX_COORDINATE`] (1000 km, or
 //! rad); a weight (given, or $1/\sigma^2$ of a `sigma`) within [[`MIN_WEIGHT`], [`MAX_WEIGHT`]],
 //! so that every file [`to_csv`] writes reads back.
 
@@ -124,7 +124,7 @@ pub enum DataError {
 }
 
 /// Largest |coordinate| of a measurement file: m for `q1..q3` and `x,y,z`, rad for `rx,ry,rz`.
-pub const MAX_COORDINATE: f64 = 1e3;
+pub const MAX_COORDINATE: f64 = 1e6;
 /// Smallest weight of a measurement (given, or $1/\sigma^2$).
 pub const MIN_WEIGHT: f64 = 1e-100;
 /// Largest weight of a measurement (given, or $1/\sigma^2$).
@@ -213,7 +213,7 @@ pub fn parse_csv(text: &str) -> Result<MeasurementSet, DataError> {
             if !v.is_finite() {
                 Err(invalid("is not finite"))
             } else if v.abs() > MAX_COORDINATE && c != sigma.or(weight).unwrap_or(usize::MAX) {
-                Err(invalid("is beyond ±1000, the bound of a coordinate"))
+                Err(invalid("is beyond ±1e6, the bound of a coordinate"))
             } else {
                 Ok(v)
             }
