@@ -88,8 +88,8 @@ pub fn run(args: &Args) -> Result<()> {
     if args.poses == 0 || args.poses > MAX_POSES {
         bail!("--poses must be in [1, {MAX_POSES}] (got {})", args.poses);
     }
-    if args.layers == 0 || args.layers > args.poses {
-        bail!("--layers must be in [1, --poses] (got {})", args.layers);
+    if args.layers == 0 || args.layers > MAX_POSES {
+        bail!("--layers must be in [1, {MAX_POSES}] (got {})", args.layers);
     }
     check_range("--sigma", args.sigma, 0.0, MAX_SIGMA)?;
     check_range("--sigma-per-metre", args.sigma_per_metre, 0.0, MAX_SIGMA)?;

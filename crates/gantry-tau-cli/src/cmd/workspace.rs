@@ -55,6 +55,13 @@ pub fn run(args: &Args) -> Result<()> {
     let robot = args.kin.robot.load()?;
     let lo = parse_vec3(&args.min).context("--min")?;
     let hi = parse_vec3(&args.max).context("--max")?;
+    if !(hi - lo).iter().all(|d| d.is_finite()) {
+        bail!(
+            "the box --min {} --max {} is too large (its size is not finite)",
+            args.min,
+            args.max
+        );
+    }
     let grid = Grid::new(lo, hi, args.n)?;
     if let Some(z) = args.slice_z
         && !(z.is_finite() && z >= lo.z && z <= hi.z)

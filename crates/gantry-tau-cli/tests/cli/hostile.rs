@@ -134,9 +134,9 @@ fn simulate_rejects_negative_friction() {
 fn workspace_with_nothing_reachable_is_no_answer() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("ws");
-    for (lo, hi) in [
-        ("100,100,100", "101,101,101"),
-        ("-1e308,-1e308,-1e308", "1e308,1e308,1e308"),
+    for (lo, hi, code) in [
+        ("100,100,100", "101,101,101", 1),
+        ("-1e308,-1e308,-1e308", "1e308,1e308,1e308", 2),
     ] {
         fails(
             &[
@@ -151,8 +151,8 @@ fn workspace_with_nothing_reachable_is_no_answer() {
                 "--out",
                 s(&out),
             ],
-            1,
-            &["reachable"],
+            code,
+            &[if code == 1 { "reachable" } else { "too large" }],
         );
     }
     assert!(!out.exists(), "nothing written without an answer");
