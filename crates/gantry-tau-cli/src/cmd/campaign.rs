@@ -93,6 +93,29 @@ pub fn run(args: &Args) -> Result<()> {
     }
     check_range("--sigma", args.sigma, 0.0, MAX_SIGMA)?;
     check_range("--sigma-per-metre", args.sigma_per_metre, 0.0, MAX_SIGMA)?;
+    // The robot errors are standard deviations; beyond these bounds a perturbed robot is noise.
+    check_range(
+        "--track-misalignment-deg",
+        args.track_misalignment_deg,
+        0.0,
+        90.0,
+    )?;
+    check_range("--scale-error", args.scale_error, 0.0, 0.5)?;
+    for (option, v) in [
+        ("--length-error", args.length_error),
+        ("--length-spread", args.length_spread),
+        ("--cart-joint-error", args.cart_joint_error),
+        ("--joint-offset", args.joint_offset),
+    ] {
+        check_range(option, v, 0.0, 1.0)?;
+    }
+    for (option, v) in [
+        ("--tracker-yaw-deg", args.tracker_yaw_deg),
+        ("--tracker-elevation-deg", args.tracker_elevation_deg),
+        ("--tracker-roll-deg", args.tracker_roll_deg),
+    ] {
+        check_range(option, v, -360.0, 360.0)?;
+    }
     let min = parse_vec3(&args.min).context("--min")?;
     let max = parse_vec3(&args.max).context("--max")?;
     if (0..3).any(|i| min[i] > max[i]) {

@@ -38,6 +38,9 @@ pub fn run(args: &Args) -> Result<()> {
         None => data.measurements,
         Some(rule) => split(&data.measurements, rule).1,
     };
+    if poses.is_empty() {
+        anyhow::bail!("--split {} leaves no poses to validate", args.split);
+    }
     let v: Validation = match chain_model(&robot, args.model) {
         Some(m) => validate(&m, &poses),
         None => validate_robot(&robot, &poses),

@@ -254,7 +254,37 @@ fn campaign_rejects_absurd_noise_and_an_inverted_box() {
         2,
         &["--min", "--max"],
     );
+    for (option, v) in [
+        ("--tracker-yaw-deg", "1e308"),
+        ("--scale-error", "1e308"),
+        ("--track-misalignment-deg", "1e308"),
+        ("--length-error", "-1"),
+    ] {
+        fails(
+            &["campaign", &format!("{option}={v}"), "--out", out],
+            2,
+            &[option],
+        );
+    }
     assert!(!dir.path().join("measurements.csv").exists());
+}
+
+#[test]
+fn validate_with_a_split_that_leaves_nothing_is_a_usage_error() {
+    let dir = tempfile::tempdir().unwrap();
+    campaign(dir.path());
+    let data = dir.path().join("campaign/measurements.csv");
+    fails(
+        &[
+            "validate",
+            "--data",
+            s(&data),
+            "--split",
+            "first:0.9999999999",
+        ],
+        2,
+        &["--split", "no poses"],
+    );
 }
 
 #[test]
