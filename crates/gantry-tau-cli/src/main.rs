@@ -22,11 +22,16 @@ fn main() -> ExitCode {
         // (`error: ...`), exit 2.
         Err(e) if !e.use_stderr() => e.exit(),
         Err(e) => {
+            // The message lines before `Usage:` (clap puts the missing arguments on their own
+            // lines), joined.
             let text = e.to_string();
-            eprintln!(
-                "{}",
-                readable_numbers(text.lines().next().unwrap_or("error"))
-            );
+            let lines: Vec<&str> = text
+                .lines()
+                .map(str::trim)
+                .take_while(|l| !l.starts_with("Usage:") && !l.starts_with("For more information"))
+                .filter(|l| !l.is_empty())
+                .collect();
+            eprintln!("{}", readable_numbers(&lines.join(" ")));
             return ExitCode::from(2);
         }
     };

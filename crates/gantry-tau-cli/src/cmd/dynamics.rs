@@ -161,6 +161,10 @@ fn trajectory(args: &Args, model: &Model, path: &std::path::Path) -> Result<()> 
 
 /// Runs `gantry-tau dynamics`.
 pub fn run(args: &Args) -> Result<()> {
+    // clap's `requires = "csv"` on `--out` is not enforced here, so check it.
+    if args.out.is_some() && args.csv.is_none() {
+        anyhow::bail!("--out writes the batch output of --csv; give --csv FILE or drop --out");
+    }
     let robot = args.robot.load()?;
     let model = Model::new(&robot, args.model);
     if let Some(path) = &args.csv {

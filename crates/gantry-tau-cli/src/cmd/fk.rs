@@ -30,6 +30,10 @@ pub struct Args {
 
 /// Runs `gantry-tau fk`.
 pub fn run(args: &Args) -> Result<()> {
+    // clap's `requires = "csv"` on `--out` is not enforced here, so check it.
+    if args.out.is_some() && args.csv.is_none() {
+        anyhow::bail!("--out writes the batch output of --csv; give --csv FILE or drop --out");
+    }
     let robot = args.kin.robot.load()?;
     let model = Model::new(&robot, args.kin.model);
     if let Some(path) = &args.csv {

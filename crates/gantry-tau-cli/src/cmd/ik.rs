@@ -30,6 +30,7 @@ pub struct Args {
 
 /// Runs `gantry-tau ik`.
 pub fn run(args: &Args) -> Result<()> {
+    // clap's `requires = "csv"` on `--out` is not enforced here, so check it.
     if args.out.is_some() && args.csv.is_none() {
         bail!("--out writes the batch output of --csv; give --csv FILE or drop --out");
     }

@@ -52,8 +52,11 @@ pub fn run(args: &Args) -> Result<()> {
             Ok(())
         }
         Action::Check { file, json } => {
-            let text = std::fs::read_to_string(file)
-                .with_context(|| format!("reading {}", file.display()))?;
+            let text = crate::common::read_text(
+                file,
+                crate::common::MAX_ROBOT_FILE_BYTES,
+                crate::common::MAX_LINE_BYTES,
+            )?;
             let robot = Robot::from_toml_str(&text)
                 .with_context(|| format!("{} is not a valid robot file", file.display()))?;
             let chains = ChainModel::nonparallel(&robot);

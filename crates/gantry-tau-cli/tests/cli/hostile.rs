@@ -73,6 +73,7 @@ fn endless_inputs_stop_at_the_line_cap() {
         2,
         &["line 1", "65536 bytes"],
     );
+    fails(&["robot", "check", "/dev/zero"], 2, &["65536 bytes"]);
 }
 
 #[test]
@@ -436,6 +437,17 @@ fn options_that_would_be_ignored_are_usage_errors() {
         2,
         &["--x", "--tau"],
     );
+    fails(
+        &["fk", "--q", "1,1,1", "--out", s(&f)],
+        2,
+        &["--out", "--csv"],
+    );
+    fails(
+        &["dynamics", "--q", "1,1,1", "--out", s(&f)],
+        2,
+        &["--out", "--csv"],
+    );
+    assert!(!f.exists());
 }
 
 #[test]
@@ -451,6 +463,8 @@ fn errors_are_one_readable_line() {
     assert!(!e.contains(" | "), "no source excerpt: {e}");
     // Clap's usage errors: the first line only.
     fails(&["robot", "check", "--robot", "x"], 2, &["--robot"]);
+    // A missing argument is named on the same line.
+    fails(&["dynamics", "--qd", "1,1,1"], 2, &["required", "--q"]);
     // A 1e308 coordinate is echoed as 2.935052e306, not in 300 digits.
     let e = fails(&["ik", "--tcp", "1e308,2.3,-0.7"], 1, &["e306"]);
     assert!(!e.contains("0000000000"), "{e}");
