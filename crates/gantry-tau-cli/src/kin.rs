@@ -135,7 +135,7 @@ pub fn jacobians(model: &Model, q: &Vec3) -> Result<JacobianOut> {
             let x = chain::forward(m, q)?;
             let j = chain_diff::jacobian(m, &x, q)?;
             let jinv = chain_diff::inverse_jacobian(m, &x, q)?;
-            let c = conditioning::chain_conditioning(m, &x, q);
+            let c = conditioning::chain_conditioning(m, &x, q)?;
             Ok(JacobianOut {
                 tcp: arr(&x),
                 q: arr(q),
@@ -152,7 +152,7 @@ pub fn jacobians(model: &Model, q: &Vec3) -> Result<JacobianOut> {
             let jinv = j
                 .try_inverse()
                 .ok_or(gantry_tau::KinematicsError::ParallelSingularity { rcond: 0.0 })?;
-            let (c, c6) = conditioning::general_conditioning(r, &s);
+            let (c, c6) = conditioning::general_conditioning(r, &s)?;
             Ok(JacobianOut {
                 tcp: arr(&s.tcp(r)),
                 q: arr(q),

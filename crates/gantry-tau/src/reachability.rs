@@ -187,12 +187,12 @@ pub fn evaluate(model: &Model, tcp: &Vec3) -> Result<Reach, KinematicsError> {
         Model::Chain(m) => {
             let q = chain::inverse(m, tcp)?;
             chain_diff::link_matrices(m, tcp, &q)?;
-            (q, conditioning::chain_conditioning(m, tcp, &q))
+            (q, conditioning::chain_conditioning(m, tcp, &q)?)
         }
         Model::General(r) => {
             let s = general::inverse(r, tcp, &mut Workspace::default())?;
             s.velocity_map(r)?;
-            (*s.q(), conditioning::general_conditioning(r, &s).0)
+            (*s.q(), conditioning::general_conditioning(r, &s)?.0)
         }
     };
     Ok(Reach {

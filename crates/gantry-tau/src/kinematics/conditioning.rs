@@ -2,7 +2,9 @@
 
 use super::chain::link_vectors;
 use super::state::GeneralState;
-use crate::math::{Mat3, Vec3};
+use super::{check_finite, check_result};
+use crate::error::KinematicsError;
+use crate::math::{Mat3, Mat6, Vec3, finite_values};
 use crate::robot::{ChainModel, Robot};
 
 /// Conditioning of one configuration.
@@ -61,18 +63,31 @@ fn general_directions(robot: &Robot, delta: &[Vec3; 6]) -> ([Vec3; 3], [Vec3; 3]
 
 /// The exact [`Conditioning`] of unit link directions `link` ($w_i$) and unit track
 /// directions `track` ($u_i$).
-fn conditioning_of(link: &[Vec3; 3], track: &[Vec3; 3]) -> Conditioning {
+///
+/// # Errors
+/// [`KinematicsError::NonFinite`] naming `what` when a direction is not finite (a zero or
+/// overflowing link vector): the singular value decomposition is never started on it, since
+/// it does not terminate on NaN.
+fn conditioning_of(
+    link: &[Vec3; 3],
+    track: &[Vec3; 3],
+    what: &'static str,
+) -> Result<Conditioning, KinematicsError> {
     let a = Mat3::from_rows(&[
         link[0].transpose(),
         link[1].transpose(),
         link[2].transpose(),
     ]);
-    Conditioning {
+    check_result(&a, what)?;
+    for t in track {
+        check_result(t, what)?;
+    }
+    Ok(Conditioning {
         link_matrix_condition: condition(&a),
         link_track_angle_deg: std::array::from_fn(|i| {
             track[i].dot(&link[i]).clamp(-1.0, 1.0).acos().to_degrees()
         }),
-    }
+    })
 }
 
 /// A quick sufficient test of a per-chain configuration: `true` when [`chain_conditioning`]
@@ -104,36 +119,58 @@ pub fn general_certainly_within(
     certainly_within(&link, &track, max_condition, margin_deg)
 }
 
+/// The 2-norm condition number of a finite `m` (infinite when `m` is singular). The callers
+/// check finiteness first: nalgebra's SVD does not terminate on NaN.
 fn condition(m: &Mat3) -> f64 {
+    debug_assert!(finite_values(m.as_slice()));
     let sv = m.singular_values();
     let (max, min) = (sv.max(), sv.min());
     if min > 0.0 { max / min } else { f64::INFINITY }
 }
 
-/// Conditioning of a per-chain model at TCP `x` and cart positions `q`.
-#[must_use]
-pub fn chain_conditioning(model: &ChainModel, x: &Vec3, q: &Vec3) -> Conditioning {
+/// Conditioning of a per-chain model at TCP `x` (m) and cart positions `q` (m).
+///
+/// # Errors
+/// [`KinematicsError::NonFinite`] for a non-finite `x` or `q`, or when a link vector is zero
+/// or overflows (no link direction exists).
+pub fn chain_conditioning(
+    model: &ChainModel,
+    x: &Vec3,
+    q: &Vec3,
+) -> Result<Conditioning, KinematicsError> {
+    check_finite(x, "tcp")?;
+    check_finite(q, "q")?;
     let (link, track) = chain_directions(model, x, q);
-    conditioning_of(&link, &track)
+    conditioning_of(&link, &track, "link vectors")
 }
 
 /// Conditioning of the general model: the link matrix of the representative links and their
 /// angles to the tracks, plus the 2-norm condition number of the 6×6 closure matrix (rows
 /// normalised).
-#[must_use]
-pub fn general_conditioning(robot: &Robot, state: &GeneralState) -> (Conditioning, f64) {
+///
+/// # Errors
+/// [`KinematicsError::NonFinite`] naming `q` when a link vector or a row of the closure
+/// matrix is zero or not finite (checked before any singular value decomposition, which does
+/// not terminate on NaN).
+pub fn general_conditioning(
+    robot: &Robot,
+    state: &GeneralState,
+) -> Result<(Conditioning, f64), KinematicsError> {
+    check_finite(state.q(), "q")?;
     let links = state.links();
     let (link, track) = general_directions(robot, &links.delta);
-    let mut full = links.closure_matrix();
+    let cond3 = conditioning_of(&link, &track, "q")?;
+    let mut full: Mat6 = links.closure_matrix();
     for k in 0..6 {
         let n = full.row(k).norm();
         full.row_mut(k).unscale_mut(n);
     }
+    check_result(&full, "q")?;
     let sv = full.singular_values();
     let cond6 = if sv.min() > 0.0 {
         sv.max() / sv.min()
     } else {
         f64::INFINITY
     };
-    (conditioning_of(&link, &track), cond6)
+    Ok((cond3, cond6))
 }

@@ -136,7 +136,7 @@ pub fn chain_reference(
         options.max_condition,
         options.serial_margin_deg,
     ) {
-        check_conditioning(&chain_conditioning(model, &sample.x, &q), options)?;
+        check_conditioning(&chain_conditioning(model, &sample.x, &q)?, options)?;
     }
     let (qd, qdd) = chain_diff::joint_motion(model, &sample.x, &q, &sample.xd, &sample.xdd)?;
     Ok(JointReference {
@@ -173,7 +173,7 @@ pub fn general_reference(
         options.max_condition,
         options.serial_margin_deg,
     ) {
-        check_conditioning(&general_conditioning(robot, &state).0, options)?;
+        check_conditioning(&general_conditioning(robot, &state)?.0, options)?;
     }
     let (qd, qdd) = general_diff::joint_motion(robot, &state, &sample.xd, &sample.xdd)?;
     Ok(JointReference {

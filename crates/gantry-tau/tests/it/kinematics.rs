@@ -612,7 +612,7 @@ fn serial_singularity_is_reported() {
                     other => panic!("{name} chain {}: {other:?}", i + 1),
                 }
             }
-            let cond = conditioning::chain_conditioning(&model, &x, &q);
+            let cond = conditioning::chain_conditioning(&model, &x, &q).unwrap();
             assert!((cond.link_track_angle_deg[i] - 90.0).abs() < 1e-6);
         }
     }
@@ -666,7 +666,7 @@ fn quick_conditioning_test_is_sufficient() {
         configs.push((xs, qs));
         configs.extend((0..3).map(|i| serial_singular_configuration(&model, i)));
         for (x, q) in configs {
-            let c = conditioning::chain_conditioning(&model, &x, &q);
+            let c = conditioning::chain_conditioning(&model, &x, &q).unwrap();
             for (max, margin) in limits {
                 total += 1;
                 if conditioning::chain_certainly_within(&model, &x, &q, max, margin) {
@@ -693,7 +693,7 @@ fn quick_conditioning_test_is_sufficient() {
     let robot = samples::sec2d_test();
     for x in grid() {
         let sol = general::inverse(&robot, &x, &mut Workspace::default()).unwrap();
-        let (c, _) = conditioning::general_conditioning(&robot, &sol);
+        let (c, _) = conditioning::general_conditioning(&robot, &sol).unwrap();
         assert!(conditioning::general_certainly_within(
             &robot, &sol, 100.0, 5.0
         ));
@@ -747,7 +747,7 @@ fn parallel_singularity_is_reported() {
         }
         let (qd, _) = chain_diff::joint_motion(&model, &x, &q, &Vec3::x(), &Vec3::zeros()).unwrap();
         assert!((qd - jinv.column(0)).norm() < 1e-12);
-        let cond = conditioning::chain_conditioning(&model, &x, &q);
+        let cond = conditioning::chain_conditioning(&model, &x, &q).unwrap();
         assert!(cond.link_matrix_condition > 1e8, "{name}: {cond:?}");
     }
     // The general model at the same singular configuration (lth: parallelograms).
@@ -888,8 +888,8 @@ proptest! {
         let xn = Vec3::new(0.75, 2.3, -0.7) + x.map(|c| c.clamp(-1.0, 1.0));
         check("chain::inverse", chain::inverse(&model, &xn), finite)?;
         check("general::inverse", general::inverse(&robot, &xn, &mut Workspace::default()), sol_ok)?;
-        let c = conditioning::chain_conditioning(&model, &xn, &q.map(|c| c.clamp(-1.0, 3.5)));
-        prop_assert!(!c.link_matrix_condition.is_nan() && c.link_track_angle_deg.iter().all(|a| a.is_finite()));
+        check("conditioning::chain_conditioning", conditioning::chain_conditioning(&model, &xn, &q.map(|c| c.clamp(-1.0, 3.5))),
+            |c| !c.link_matrix_condition.is_nan() && c.link_track_angle_deg.iter().all(|a| a.is_finite()))?;
     }
 }
 
@@ -1148,4 +1148,54 @@ fn a_state_cannot_be_built_from_a_mismatched_pose() {
     };
     assert!(residual > 1e-6 && tolerance == tol, "{residual}");
     assert!(err.to_string().contains("do not belong together"));
+}
+
+/// Conditioning never starts a singular value decomposition on a non-finite matrix (nalgebra's
+/// SVD does not terminate on NaN): a NaN input, or a state whose link vectors overflow, is
+/// reported as `NonFinite`.
+#[test]
+fn conditioning_of_non_finite_inputs_is_an_error() {
+    let robot = samples::sec2d_test();
+    let model = ChainModel::nonparallel(&robot);
+    let x = Vec3::new(0.75, 2.3, -0.7);
+    let q = chain::inverse(&model, &x).unwrap();
+    assert!(conditioning::chain_conditioning(&model, &x, &q).is_ok());
+    for (xb, qb, what) in [
+        (x, Vec3::new(f64::NAN, q.y, q.z), "q"),
+        (Vec3::new(0.75, f64::INFINITY, -0.7), q, "tcp"),
+    ] {
+        match conditioning::chain_conditioning(&model, &xb, &qb) {
+            Err(KinematicsError::NonFinite { what: w }) => assert_eq!(w, what),
+            other => panic!("{other:?}"),
+        }
+    }
+    // A TCP on cart 1's joint: a zero link vector has no direction.
+    let on_cart = model.chains()[0].offset;
+    assert!(matches!(
+        conditioning::chain_conditioning(&model, &on_cart, &Vec3::new(0.0, q.y, q.z)),
+        Err(KinematicsError::NonFinite {
+            what: "link vectors"
+        })
+    ));
+    // The general model: with a track scale of 2, q = f64::MAX puts the carts at infinity; a
+    // state accepted with an infinite tolerance has infinite link vectors.
+    let mut p = robot.params().clone();
+    for t in &mut p.tracks {
+        t.scale = 2.0;
+    }
+    let robot = Robot::new(p).unwrap();
+    let state = GeneralState::new(
+        &robot,
+        &Vec3::repeat(f64::MAX),
+        &PlatePose {
+            position: x,
+            rotation: Rot3::identity(),
+        },
+        f64::INFINITY,
+    )
+    .unwrap();
+    assert!(matches!(
+        conditioning::general_conditioning(&robot, &state),
+        Err(KinematicsError::NonFinite { what: "q" })
+    ));
 }
