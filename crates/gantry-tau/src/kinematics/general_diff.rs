@@ -5,6 +5,7 @@
 //! velocity and acceleration $\omega, \alpha$, world frame) the TCP at $x + Rt$ moves with
 //! $\dot p = v + \omega\times Rt$ and $\ddot p = a + \alpha\times Rt + \omega\times(\omega\times Rt)$.
 
+use super::chain_diff::SERIAL_TOLERANCE;
 use super::state::GeneralState;
 use super::{check_finite, check_result};
 use crate::error::KinematicsError;
@@ -20,11 +21,46 @@ fn tcp_map(robot: &Robot, state: &GeneralState) -> Mat3x6 {
     m
 }
 
+/// The serial-singularity test of the general model, with the per-chain models' tolerance
+/// [`SERIAL_TOLERANCE`]: chain $i$ is serially singular when every link $k$ of its cluster is
+/// within that tolerance of perpendicular to the track, $|u_i\cdot\Delta_k| <
+/// \varepsilon\,|\Delta_k|$. Then column $i$ of $B$ (entries $c_i\cdot\Delta_k$) vanishes and
+/// $J_{TCP}$ loses rank: cart $i$ moves without moving the plate.
+///
+/// # Errors
+/// [`KinematicsError::SerialSingularity`] with the angle of the cluster's link that is
+/// furthest from perpendicular (for a parallelogram cluster, every link's angle).
+fn check_serial(robot: &Robot, state: &GeneralState) -> Result<(), KinematicsError> {
+    let delta = &state.links().delta;
+    for (i, track) in robot.tracks().iter().enumerate() {
+        // The signed sine of the angle between link k and the plane normal to the track.
+        let sine = |k: usize| track.unit.dot(&delta[k]) / delta[k].norm();
+        let worst = robot
+            .links()
+            .iter()
+            .enumerate()
+            .filter(|(_, l)| l.chain == i)
+            .map(|(k, _)| sine(k))
+            .fold(0.0_f64, |m, s| if s.abs() > m.abs() { s } else { m });
+        // NaN (a zero link vector) counts as singular.
+        if !(worst.abs() >= SERIAL_TOLERANCE) {
+            return Err(KinematicsError::SerialSingularity {
+                chain: i + 1,
+                angle_deg: worst.clamp(-1.0, 1.0).asin().to_degrees(),
+            });
+        }
+    }
+    Ok(())
+}
+
 /// $J_{TCP} = \partial p_{TCP}/\partial q = [I, -S(Rt)]\,A^{-1}B$ (3×3).
 ///
 /// # Errors
+/// [`KinematicsError::SerialSingularity`] when a chain's links are perpendicular to its track
+/// (the test of the per-chain models, [`SERIAL_TOLERANCE`]);
 /// [`KinematicsError::ParallelSingularity`] (see [`GeneralState::velocity_map`]).
 pub fn tcp_jacobian(robot: &Robot, state: &GeneralState) -> Result<Mat3, KinematicsError> {
+    check_serial(robot, state)?;
     Ok(tcp_map(robot, state) * state.velocity_map(robot)?)
 }
 
@@ -58,8 +94,8 @@ pub fn tcp_motion(
 /// `tcp_acc`: $\dot q = J_{TCP}^{-1}\dot p$, $\ddot q = J_{TCP}^{-1}(\ddot p - \ddot p|_{\ddot q=0})$.
 ///
 /// # Errors
-/// As [`GeneralState::velocity_map`]; [`KinematicsError::ParallelSingularity`] when $J_{TCP}$
-/// is singular.
+/// As [`tcp_jacobian`] (a serial or parallel singularity);
+/// [`KinematicsError::ParallelSingularity`] when $J_{TCP}$ is singular.
 pub fn joint_motion(
     robot: &Robot,
     state: &GeneralState,

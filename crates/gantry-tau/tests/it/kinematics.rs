@@ -618,6 +618,57 @@ fn serial_singularity_is_reported() {
     }
 }
 
+/// The general model reports a serial singularity as the per-chain models do (it used to
+/// return a finite J_TCP with J⁻¹ ~ 1e16, and `joint_motion` called it a parallel singularity).
+#[test]
+fn general_serial_singularity_is_reported() {
+    let check = |robot: &Robot, state: &GeneralState, i: usize, what: &str| {
+        for r in [
+            general_diff::tcp_jacobian(robot, state).map(drop),
+            general_diff::joint_motion(robot, state, &Vec3::x(), &Vec3::zeros()).map(drop),
+            Model::General(robot.clone()).jacobian(state.q()).map(drop),
+        ] {
+            match r {
+                Err(KinematicsError::SerialSingularity { chain, angle_deg }) => {
+                    assert_eq!(chain, i + 1, "{what}");
+                    assert!(angle_deg.abs() < 1e-6, "{what}: {angle_deg}");
+                }
+                other => panic!("{what} chain {}: {other:?}", i + 1),
+            }
+        }
+    };
+    // lth: parallelogram clusters, so the per-chain model's singular configurations are the
+    // general model's.
+    let robot = samples::lth_prototype();
+    let model = ChainModel::nonparallel(&robot);
+    for i in 0..3 {
+        let (x, q) = serial_singular_configuration(&model, i);
+        let pose = PlatePose {
+            position: x - robot.plate().tcp,
+            rotation: Rot3::identity(),
+        };
+        let state = GeneralState::new(&robot, &q, &pose, 1e-12).unwrap();
+        check(&robot, &state, i, "lth");
+    }
+    // The pose of the report: chain 1 of the ideal robot exactly perpendicular to its track.
+    let robot = samples::ideal();
+    let x = Vec3::new(0.5, 1.835_552_226_015_919_4, -1.198_790_398_965_582);
+    let state = general::inverse(&robot, &x, &mut Workspace::default()).unwrap();
+    let singular = (0..3).find(|&i| {
+        let d = state.links().delta[robot.representative_link(i)];
+        (robot.tracks()[i].unit.dot(&d) / d.norm()).abs() < 1e-9
+    });
+    check(&robot, &state, singular.unwrap(), "ideal");
+    // Away from it the general Jacobian is unchanged.
+    let state = general::inverse(
+        &robot,
+        &Vec3::new(0.75, 2.3, -0.7),
+        &mut Workspace::default(),
+    )
+    .unwrap();
+    assert!(general_diff::tcp_jacobian(&robot, &state).is_ok());
+}
+
 /// Cart positions on the boundary of the assembly region (the two FK solutions coincide),
 /// found by bisection along cart 1 from the workspace centre, with the TCP there.
 fn parallel_singular_configuration(model: &ChainModel) -> (Vec3, Vec3) {
