@@ -14,3 +14,7 @@ pub use model::{Link, Plate, Robot, Track};
 pub use params::{
     AssemblyParams, FkSolution, IkBranch, LinkParams, PlateParams, RobotParams, TrackParams,
 };
+pub use validate::{
+    MAX_COORDINATE, MAX_GRAVITY, MAX_INERTIA, MAX_LENGTH, MAX_MASS, MAX_TRACK_SCALE, MIN_LENGTH,
+    MIN_TRACK_SCALE,
+};

@@ -2,7 +2,7 @@
 
 use super::mass::MassDistribution;
 use super::params::{AssemblyParams, RobotParams};
-use super::validate::validate;
+use super::validate::{unit_direction, validate};
 use crate::error::ModelError;
 use crate::math::{Mat3, Vec3, v3};
 
@@ -76,13 +76,29 @@ pub struct Robot {
 impl Robot {
     /// Validates `params` and builds the model.
     ///
+    /// Every magnitude is bounded (see [`super::MAX_COORDINATE`] and the other limits of
+    /// [`crate::robot`]), so that the kinematics and dynamics of a valid robot are finite
+    /// everywhere in its workspace.
+    ///
     /// # Errors
     /// [`ModelError::Invalid`] naming the first offending field.
     pub fn new(params: RobotParams) -> Result<Self, ModelError> {
         validate(&params)?;
+        // The derived values are validated too: the unit direction (normalised without
+        // overflow) and the track vector c = s u.
+        let mut units = [Vec3::zeros(); 3];
+        for (i, t) in params.tracks.iter().enumerate() {
+            units[i] = unit_direction(&format!("tracks[{i}].direction"), &t.direction)?;
+            if !(units[i] * t.scale).iter().all(|v| v.is_finite()) {
+                return Err(ModelError::invalid(
+                    format!("tracks[{i}].scale"),
+                    format!("gives a non-finite track vector (got {:e})", t.scale),
+                ));
+            }
+        }
         let tracks = std::array::from_fn(|i| {
             let t = &params.tracks[i];
-            let unit = v3(t.direction).normalize();
+            let unit = units[i];
             Track {
                 origin: v3(t.origin),
                 unit,

@@ -41,10 +41,12 @@ pub struct TrackParams {
     /// $o_i$: the cart reference point at $q_i = 0$, world frame, m.
     pub origin: [f64; 3],
     /// $\tilde u_i$, the track direction: direction of positive travel, world frame, any
-    /// non-zero length (only its direction is used); normalised to the unit track direction
+    /// non-zero length (only its direction is used; each component at most
+    /// [`super::MAX_COORDINATE`] in magnitude); normalised to the unit track direction
     /// $u_i = \tilde u_i/|\tilde u_i|$ when the model is built.
     pub direction: [f64; 3],
-    /// $s_i$: metres travelled per unit of the articular coordinate (encoder scale), default 1.
+    /// $s_i$: metres travelled per unit of the articular coordinate (encoder scale), default 1;
+    /// in [[`super::MIN_TRACK_SCALE`], [`super::MAX_TRACK_SCALE`]].
     #[serde(default = "one")]
     pub scale: f64,
     /// Stroke limits `[min, max]` of the articular coordinate $q_i$, m.

@@ -1,7 +1,32 @@
 //! Field-by-field validation of a [`RobotParams`], with errors that name the field.
+//!
+//! Besides finiteness and signs, every magnitude is bounded so that what the models derive
+//! from a valid robot (norms, unit vectors, track vectors $c_i = s_i u_i$, cart positions
+//! $o_i + c_i q_i$ within the stroke, squared link vectors, masses times accelerations) is finite
+//! everywhere in the workspace. The bounds are far beyond any real Gantry-Tau and are
+//! documented in `docs/robot-file.md`.
 
 use super::params::RobotParams;
 use crate::error::ModelError;
+use crate::math::Vec3;
+
+/// Largest magnitude of a coordinate, m: each component of a track origin, a joint position,
+/// the plate's centre of mass and TCP, a stroke limit, and of a track direction.
+pub const MAX_COORDINATE: f64 = 1e6;
+/// Smallest link length $L_k$, m.
+pub const MIN_LENGTH: f64 = 1e-6;
+/// Largest link length $L_k$, m.
+pub const MAX_LENGTH: f64 = 1e6;
+/// Smallest track scale $s_i = |c_i|$ (m of travel per unit of $q_i$).
+pub const MIN_TRACK_SCALE: f64 = 1e-12;
+/// Largest track scale $s_i = |c_i|$.
+pub const MAX_TRACK_SCALE: f64 = 1e6;
+/// Largest mass of a cart, a link or the plate, kg.
+pub const MAX_MASS: f64 = 1e9;
+/// Largest magnitude of a plate inertia entry, kg m².
+pub const MAX_INERTIA: f64 = 1e12;
+/// Largest norm of the gravity vector, m s⁻².
+pub const MAX_GRAVITY: f64 = 1e3;
 
 fn finite(field: &str, values: &[f64]) -> Result<(), ModelError> {
     match values.iter().position(|v| !v.is_finite()) {
@@ -17,30 +42,97 @@ fn finite(field: &str, values: &[f64]) -> Result<(), ModelError> {
     }
 }
 
-fn positive(field: &str, v: f64) -> Result<(), ModelError> {
-    finite(field, &[v])?;
-    if v > 0.0 {
-        Ok(())
-    } else {
-        Err(ModelError::invalid(field, format!("must be > 0 (got {v})")))
+/// Finite, and every component at most `max` in magnitude; the error names the component
+/// (`field[i]`).
+pub(super) fn bounded(field: &str, values: &[f64], max: f64) -> Result<(), ModelError> {
+    finite(field, values)?;
+    match values.iter().position(|v| v.abs() > max) {
+        Some(i) if values.len() > 1 => Err(too_large(&format!("{field}[{i}]"), values[i], max)),
+        Some(_) => Err(too_large(field, values[0], max)),
+        None => Ok(()),
     }
 }
 
-fn non_negative(field: &str, v: f64) -> Result<(), ModelError> {
+fn too_large(field: &str, v: f64, max: f64) -> ModelError {
+    ModelError::invalid(
+        field,
+        format!("must be at most {max:e} in magnitude (got {v:e})"),
+    )
+}
+
+/// Finite and in `[min, max]` (`min > 0`).
+pub(super) fn in_range(field: &str, v: f64, min: f64, max: f64) -> Result<(), ModelError> {
     finite(field, &[v])?;
-    if v >= 0.0 {
-        Ok(())
-    } else {
-        Err(ModelError::invalid(
+    if !(v > 0.0) {
+        return Err(ModelError::invalid(field, format!("must be > 0 (got {v})")));
+    }
+    if v < min || v > max {
+        return Err(ModelError::invalid(
+            field,
+            format!("must be in [{min:e}, {max:e}] (got {v:e})"),
+        ));
+    }
+    Ok(())
+}
+
+/// Finite and in `[0, max]`.
+pub(super) fn mass(field: &str, v: f64, max: f64) -> Result<(), ModelError> {
+    finite(field, &[v])?;
+    if !(v >= 0.0) {
+        return Err(ModelError::invalid(
             field,
             format!("must be >= 0 (got {v})"),
-        ))
+        ));
     }
+    if v > max {
+        return Err(ModelError::invalid(
+            field,
+            format!("must be at most {max:e} kg (got {v:e})"),
+        ));
+    }
+    Ok(())
+}
+
+/// Gravity: finite, with a norm of at most [`MAX_GRAVITY`].
+pub(super) fn gravity(field: &str, g: &[f64; 3]) -> Result<(), ModelError> {
+    bounded(field, g, MAX_GRAVITY)?;
+    let n = Vec3::from(*g).norm();
+    if n > MAX_GRAVITY {
+        return Err(ModelError::invalid(
+            field,
+            format!("must have a norm of at most {MAX_GRAVITY:e} m/s² (got {n:e})"),
+        ));
+    }
+    Ok(())
+}
+
+/// The unit track direction $u = \tilde u/|\tilde u|$ of a finite, bounded, non-zero
+/// `direction`, normalised without under- or overflow: the vector is first divided by its
+/// largest component magnitude (exact for a direction along an axis, however small).
+///
+/// # Errors
+/// [`ModelError::Invalid`] naming `field` for a non-finite, too large or zero direction.
+pub(super) fn unit_direction(field: &str, direction: &[f64; 3]) -> Result<Vec3, ModelError> {
+    bounded(field, direction, MAX_COORDINATE)?;
+    let largest = direction.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    if !(largest > 0.0) {
+        return Err(ModelError::invalid(field, "must not be zero"));
+    }
+    let scaled = Vec3::from(*direction) / largest;
+    let n = scaled.norm();
+    let unit = scaled / n;
+    if !(n.is_finite() && n >= 1.0 && unit.iter().all(|v| v.is_finite())) {
+        return Err(ModelError::invalid(
+            field,
+            format!("cannot be normalised (got {direction:?})"),
+        ));
+    }
+    Ok(unit)
 }
 
 /// Checks every field of `p`; the first problem found is returned.
 pub(super) fn validate(p: &RobotParams) -> Result<(), ModelError> {
-    finite("gravity", &p.gravity)?;
+    gravity("gravity", &p.gravity)?;
     if p.tracks.len() != 3 {
         return Err(ModelError::invalid(
             "tracks",
@@ -49,21 +141,17 @@ pub(super) fn validate(p: &RobotParams) -> Result<(), ModelError> {
     }
     for (i, t) in p.tracks.iter().enumerate() {
         let f = |name: &str| format!("tracks[{i}].{name}");
-        finite(&f("origin"), &t.origin)?;
-        finite(&f("direction"), &t.direction)?;
-        let n = t.direction.iter().map(|x| x * x).sum::<f64>().sqrt();
-        if n < 1e-9 {
-            return Err(ModelError::invalid(f("direction"), "must not be zero"));
-        }
-        positive(&f("scale"), t.scale)?;
-        finite(&f("stroke"), &t.stroke)?;
+        bounded(&f("origin"), &t.origin, MAX_COORDINATE)?;
+        unit_direction(&f("direction"), &t.direction)?;
+        in_range(&f("scale"), t.scale, MIN_TRACK_SCALE, MAX_TRACK_SCALE)?;
+        bounded(&f("stroke"), &t.stroke, MAX_COORDINATE)?;
         if t.stroke[0] >= t.stroke[1] {
             return Err(ModelError::invalid(
                 f("stroke"),
                 format!("must be [min, max] with min < max (got {:?})", t.stroke),
             ));
         }
-        non_negative(&f("cart_mass"), t.cart_mass)?;
+        mass(&f("cart_mass"), t.cart_mass, MAX_MASS)?;
     }
     if p.links.len() != 6 {
         return Err(ModelError::invalid(
@@ -81,10 +169,10 @@ pub(super) fn validate(p: &RobotParams) -> Result<(), ModelError> {
             ));
         }
         count[l.chain - 1] += 1;
-        finite(&f("cart_joint"), &l.cart_joint)?;
-        finite(&f("plate_joint"), &l.plate_joint)?;
-        positive(&f("length"), l.length)?;
-        non_negative(&f("mass"), l.mass)?;
+        bounded(&f("cart_joint"), &l.cart_joint, MAX_COORDINATE)?;
+        bounded(&f("plate_joint"), &l.plate_joint, MAX_COORDINATE)?;
+        in_range(&f("length"), l.length, MIN_LENGTH, MAX_LENGTH)?;
+        mass(&f("mass"), l.mass, MAX_MASS)?;
     }
     for (i, &n) in count.iter().enumerate() {
         if n != i + 1 {
@@ -98,9 +186,9 @@ pub(super) fn validate(p: &RobotParams) -> Result<(), ModelError> {
             ));
         }
     }
-    non_negative("plate.mass", p.plate.mass)?;
-    finite("plate.com", &p.plate.com)?;
-    finite("plate.tcp", &p.plate.tcp)?;
+    mass("plate.mass", p.plate.mass, MAX_MASS)?;
+    bounded("plate.com", &p.plate.com, MAX_COORDINATE)?;
+    bounded("plate.tcp", &p.plate.tcp, MAX_COORDINATE)?;
     if let Some(inertia) = &p.plate.inertia {
         validate_inertia(inertia)?;
     }
@@ -109,7 +197,7 @@ pub(super) fn validate(p: &RobotParams) -> Result<(), ModelError> {
 
 fn validate_inertia(i: &[[f64; 3]; 3]) -> Result<(), ModelError> {
     for (r, row) in i.iter().enumerate() {
-        finite(&format!("plate.inertia[{r}]"), row)?;
+        bounded(&format!("plate.inertia[{r}]"), row, MAX_INERTIA)?;
     }
     let scale = i.iter().flatten().fold(0.0_f64, |m, v| m.max(v.abs()));
     for r in 0..3 {

@@ -327,3 +327,92 @@ fn chain_model_new_rejects_bad_chains() {
     );
     assert_eq!(field(r), "chains[1].direction");
 }
+
+/// Derived values are validated, not only the numbers read: a norm that overflows, a track
+/// vector, a mass or gravity so large that the models' products overflow are rejected with the
+/// field; a tiny but valid direction is normalised exactly.
+#[test]
+fn validation_bounds_what_the_models_derive() {
+    let rejected = |f: &dyn Fn(&mut RobotParams), expected: &str| {
+        let mut p = params("lth-prototype");
+        f(&mut p);
+        let (field, reason) = invalid_field(p);
+        assert!(field.starts_with(expected), "{field}: {reason}");
+        assert!(
+            !reason.contains("NaN") && !reason.contains("inf"),
+            "{reason}"
+        );
+    };
+    // |d|² overflows: the direction used to become 0 or NaN inside a validated robot.
+    rejected(
+        &|p| p.tracks[0].direction = [1e200, 1e200, 0.0],
+        "tracks[0].direction",
+    );
+    rejected(
+        &|p| p.tracks[0].direction = [1.79e308, 0.0, 0.0],
+        "tracks[0].direction",
+    );
+    rejected(&|p| p.tracks[1].scale = 1e155, "tracks[1].scale");
+    rejected(&|p| p.tracks[1].scale = 1e-300, "tracks[1].scale");
+    rejected(&|p| p.links[3].mass = 1e154, "links[3].mass");
+    rejected(&|p| p.tracks[2].cart_mass = 1e154, "tracks[2].cart_mass");
+    rejected(&|p| p.plate.mass = 1e154, "plate.mass");
+    rejected(&|p| p.gravity = [0.0, 0.0, -1e308], "gravity");
+    // Every component within the bound, the norm beyond it.
+    rejected(&|p| p.gravity = [900.0, 900.0, 0.0], "gravity");
+    rejected(&|p| p.links[0].length = 1e200, "links[0].length");
+    rejected(&|p| p.tracks[0].origin[1] = 1e300, "tracks[0].origin[1]");
+    rejected(
+        &|p| p.tracks[0].stroke = [-1e300, 1e300],
+        "tracks[0].stroke[0]",
+    );
+    rejected(
+        &|p| p.links[2].plate_joint[2] = -1e200,
+        "links[2].plate_joint[2]",
+    );
+    rejected(&|p| p.plate.tcp[0] = 1e155, "plate.tcp[0]");
+    rejected(
+        &|p| p.plate.inertia = Some([[1e300, 0.0, 0.0], [0.0, 1e300, 0.0], [0.0, 0.0, 1e300]]),
+        "plate.inertia[0]",
+    );
+    // A tiny direction along an axis is normalised exactly, however small; an oblique one
+    // without underflow.
+    let reference = samples::lth_prototype();
+    for d in [[1e-10, 0.0, 0.0], [5e-324, 0.0, 0.0], [2e-300, 0.0, 0.0]] {
+        let mut p = params("lth-prototype");
+        p.tracks[1].direction = d;
+        let robot = Robot::new(p).unwrap();
+        assert_eq!(robot.tracks()[1].unit, Vec3::x());
+        assert_eq!(robot.tracks()[1].c, Vec3::x() * robot.tracks()[1].scale);
+        assert_eq!(robot.tracks()[0], reference.tracks()[0]);
+    }
+    let mut p = params("lth-prototype");
+    p.tracks[1].direction = [1e-300, 1e-300, 0.0];
+    let robot = Robot::new(p).unwrap();
+    let u = robot.tracks()[1].unit;
+    assert!(
+        (u - Vec3::new(1.0, 1.0, 0.0) / 2f64.sqrt()).amax() < 1e-15,
+        "{u:?}"
+    );
+    // A robot at the largest bounds still evaluates to finite numbers in its workspace.
+    let mut p = params("lth-prototype");
+    for t in &mut p.tracks {
+        t.cart_mass = gantry_tau::robot::MAX_MASS;
+    }
+    for l in &mut p.links {
+        l.mass = gantry_tau::robot::MAX_MASS;
+    }
+    p.plate.mass = gantry_tau::robot::MAX_MASS;
+    p.gravity = [0.0, 0.0, -gantry_tau::robot::MAX_GRAVITY];
+    let robot = Robot::new(p).unwrap();
+    let model = gantry_tau::Model::new(&robot, gantry_tau::ModelKind::General);
+    let q = model.inverse(&Vec3::new(0.75, 2.3, -0.7)).unwrap();
+    let tau = model
+        .inverse_dynamics(&q, &Vec3::repeat(1.0), &Vec3::repeat(1.0))
+        .unwrap();
+    assert!(tau.iter().all(|t| t.is_finite()), "{tau:?}");
+    let qdd = model
+        .forward_dynamics(&q, &Vec3::repeat(1.0), &tau)
+        .unwrap();
+    assert!((qdd - Vec3::repeat(1.0)).amax() < 1e-6, "{qdd:?}");
+}
