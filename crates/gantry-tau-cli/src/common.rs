@@ -88,11 +88,11 @@ pub fn model_kind() -> impl clap::builder::TypedValueParser<Value = ModelKind> {
 }
 
 /// The per-chain model of `robot` for `kind` (`None` for the general model).
-pub fn chain_model(robot: &Robot, kind: ModelKind) -> Option<ChainModel> {
-    match Model::new(robot, kind) {
+pub fn chain_model(robot: &Robot, kind: ModelKind) -> Result<Option<ChainModel>> {
+    Ok(match Model::new(robot, kind)? {
         Model::Chain(m) => Some(m),
         Model::General(_) => None,
-    }
+    })
 }
 
 /// Parses `X,Y,Z` into a vector.

@@ -23,7 +23,7 @@ fn bench<M: Measurement + 'static>(c: &mut Criterion<M>) {
     let xdd = Vec3::new(3.0, 4.0, -5.0);
 
     let ideal = samples::ideal();
-    let pm = ChainModel::parallel(&ideal, None);
+    let pm = ChainModel::parallel(&ideal, None).unwrap();
     let q = chain::inverse(&pm, &x).unwrap();
     let (qd, qdd) =
         gantry_tau::kinematics::chain_diff::joint_motion(&pm, &x, &q, &xd, &xdd).unwrap();

@@ -52,7 +52,7 @@ fn main() {
     );
     for name in ["lth-prototype", "sec2d-test", "ideal"] {
         let robot = samples::load(name).expect("sample");
-        let pm = ChainModel::parallel(&robot, None);
+        let pm = ChainModel::parallel(&robot, None).unwrap();
         let nm = ChainModel::nonparallel(&robot);
         let mut rng = StdRng::seed_from_u64(2007);
         let mut err: [Vec<f64>; 4] = Default::default();

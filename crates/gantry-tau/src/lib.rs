@@ -46,7 +46,7 @@
 //! let back = chain::forward(&model, &q).unwrap();
 //! assert!((back - tcp).norm() < 1e-12);
 //! // The general model of the same robot agrees (its clusters are parallelograms).
-//! let general = Model::new(&robot, ModelKind::General);
+//! let general = Model::new(&robot, ModelKind::General).unwrap();
 //! assert!((general.inverse(&tcp).unwrap() - q).norm() < 1e-9);
 //! ```
 

@@ -12,7 +12,7 @@ use std::fmt;
 use std::str::FromStr;
 
 use crate::dynamics::{self, DynamicsError};
-use crate::error::KinematicsError;
+use crate::error::{KinematicsError, ModelError};
 use crate::kinematics::general;
 use crate::kinematics::{TcpPose, Workspace, chain, chain_diff, general_diff};
 use crate::math::{Mat3, Rot3, Vec3};
@@ -79,13 +79,16 @@ pub enum Model {
 
 impl Model {
     /// The model `kind` of `robot`.
-    #[must_use]
-    pub fn new(robot: &Robot, kind: ModelKind) -> Self {
-        match kind {
-            ModelKind::Parallel => Self::Chain(ChainModel::parallel(robot, None)),
+    ///
+    /// # Errors
+    /// [`ModelError::Invalid`] for the parallel model of a robot whose track vectors cancel
+    /// (see [`ChainModel::parallel`]).
+    pub fn new(robot: &Robot, kind: ModelKind) -> Result<Self, ModelError> {
+        Ok(match kind {
+            ModelKind::Parallel => Self::Chain(ChainModel::parallel(robot, None)?),
             ModelKind::Nonparallel => Self::Chain(ChainModel::nonparallel(robot)),
             ModelKind::General => Self::General(robot.clone()),
-        }
+        })
     }
 
     /// Which model this is.

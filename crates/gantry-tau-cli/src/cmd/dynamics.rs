@@ -162,7 +162,7 @@ fn trajectory(args: &Args, model: &Model, path: &std::path::Path) -> Result<()> 
 /// Runs `gantry-tau dynamics`.
 pub fn run(args: &Args) -> Result<()> {
     let robot = args.robot.load()?;
-    let model = Model::new(&robot, args.model);
+    let model = Model::new(&robot, args.model)?;
     if let Some(path) = &args.csv {
         return trajectory(args, &model, path);
     }

@@ -31,7 +31,7 @@ pub struct Args {
 /// Runs `gantry-tau ik`.
 pub fn run(args: &Args) -> Result<()> {
     let robot = args.kin.robot.load()?;
-    let model = Model::new(&robot, args.kin.model);
+    let model = Model::new(&robot, args.kin.model)?;
     if let Some(path) = &args.csv {
         let out = map_rows(path, ["x", "y", "z"], |tcp| {
             let s = kin::inverse(&model, &tcp)?;

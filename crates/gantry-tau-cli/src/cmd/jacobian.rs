@@ -23,7 +23,7 @@ pub struct Args {
 /// Runs `gantry-tau jacobian`.
 pub fn run(args: &Args) -> Result<()> {
     let robot = args.kin.robot.load()?;
-    let model = Model::new(&robot, args.kin.model);
+    let model = Model::new(&robot, args.kin.model)?;
     let q = match (&args.q, &args.tcp) {
         (Some(q), _) => parse_vec3(q).context("--q")?,
         (None, Some(t)) => {

@@ -151,7 +151,7 @@ fn config(
     model_robot: &Robot,
     ff_robot: Option<Robot>,
 ) -> Result<SimulationConfig> {
-    let reference = Model::new(model_robot, args.reference_model);
+    let reference = Model::new(model_robot, args.reference_model)?;
     // The per-chain feedforwards use the reference's chain model (the non-parallel one of a
     // general reference).
     let chain_model = match &reference {

@@ -38,7 +38,7 @@ pub fn run(args: &Args) -> Result<()> {
         None => data.measurements,
         Some(rule) => split(&data.measurements, rule).1,
     };
-    let v: Validation = match chain_model(&robot, args.model) {
+    let v: Validation = match chain_model(&robot, args.model)? {
         Some(m) => validate(&m, &poses),
         None => validate_robot(&robot, &poses),
     };

@@ -56,7 +56,7 @@ pub fn run(args: &Args) -> Result<()> {
     let lo = parse_vec3(&args.min).context("--min")?;
     let hi = parse_vec3(&args.max).context("--max")?;
     let grid = Grid::new(lo, hi, args.n)?;
-    let sweep = reachability::sweep(&Model::new(&robot, args.kin.model), &grid);
+    let sweep = reachability::sweep(&Model::new(&robot, args.kin.model)?, &grid);
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let csv_path = args.out.join("workspace.csv");

@@ -20,7 +20,7 @@
 //!
 //! // On the ideal robot the corrected paper model is exact.
 //! let robot = samples::ideal();
-//! let model = ChainModel::parallel(&robot, None);
+//! let model = ChainModel::parallel(&robot, None).unwrap();
 //! let (q, qd, qdd) = (Vec3::new(1.0, 0.7, 0.85), Vec3::new(0.3, -0.2, 0.1), Vec3::new(2.0, 0.0, -1.0));
 //! let tau_paper = paper::inverse_joint(&model, &q, &qd, &qdd).unwrap();
 //! let state = kin::forward(&robot, &q, &mut Workspace::default()).unwrap();

@@ -13,6 +13,10 @@ use serde::{Deserialize, Serialize};
 
 use super::model::Robot;
 use super::params::{AssemblyParams, LinkParams, RobotParams, TrackParams};
+use super::validate::{
+    MAX_COORDINATE, MAX_LENGTH, MAX_MASS, MAX_TRACK_SCALE, MIN_LENGTH, MIN_TRACK_SCALE,
+    bounded_vector, gravity as check_gravity, in_range, mass,
+};
 use crate::error::ModelError;
 use crate::math::Vec3;
 
@@ -54,8 +58,9 @@ pub struct ChainMasses {
 }
 
 /// A validated per-chain model (parallel or non-parallel tracks) with the masses of the paper's
-/// dynamic model.
+/// dynamic model. Deserialising one validates it as [`ChainModel::new`] does.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "ChainModelParams")]
 pub struct ChainModel {
     layout: TrackLayout,
     chains: [Chain; 3],
@@ -64,13 +69,43 @@ pub struct ChainModel {
     assembly: AssemblyParams,
 }
 
+/// The fields of a [`ChainModel`] as read, before validation.
+#[derive(Deserialize)]
+struct ChainModelParams {
+    layout: TrackLayout,
+    chains: [Chain; 3],
+    masses: ChainMasses,
+    gravity: Vec3,
+    assembly: AssemblyParams,
+}
+
+impl TryFrom<ChainModelParams> for ChainModel {
+    type Error = ModelError;
+
+    fn try_from(p: ChainModelParams) -> Result<Self, ModelError> {
+        Self::new(p.layout, p.chains, p.masses, p.gravity, p.assembly)
+    }
+}
+
+/// Relative round-off allowed on a track vector's norm: $|c_i| = s_i|u_i|$ of a valid robot may
+/// fall a few ulps outside the track scale limits.
+const NORM_ROUND_OFF: f64 = 8.0 * f64::EPSILON;
+
 impl ChainModel {
     /// Validates and builds a per-chain model.
     ///
+    /// The limits are those of a robot file ([`crate::robot::MAX_COORDINATE`] and the others):
+    /// $L_i \in$ [`MIN_LENGTH`, `MAX_LENGTH`]; $|c_i| \in$ [`MIN_TRACK_SCALE`,
+    /// `MAX_TRACK_SCALE`] (up to round-off); offsets up to 4 × `MAX_COORDINATE` per component
+    /// (the sum of a track origin, two joint positions and the TCP); strokes up to
+    /// `MAX_COORDINATE`; cart and plate masses up to `MAX_MASS`, cluster masses up to
+    /// 3 × `MAX_MASS`; $|g| \le$ `MAX_GRAVITY`.
+    ///
     /// # Errors
-    /// [`ModelError::Invalid`] for non-positive lengths, zero or non-finite track vectors,
-    /// non-finite offsets, inverted strokes, negative masses, or (for
-    /// [`TrackLayout::Parallel`]) track vectors that differ.
+    /// [`ModelError::Invalid`] naming the field (`chains[i].length`, `chains[i].offset`,
+    /// `chains[i].direction` for the track vector, `chains[i].stroke`, `masses.cart[i]`,
+    /// `masses.cluster[i]`, `masses.plate`, `gravity`) for values outside these limits or not
+    /// finite, inverted strokes, or (for [`TrackLayout::Parallel`]) track vectors that differ.
     pub fn new(
         layout: TrackLayout,
         chains: [Chain; 3],
@@ -80,21 +115,22 @@ impl ChainModel {
     ) -> Result<Self, ModelError> {
         for (i, ch) in chains.iter().enumerate() {
             let f = |n: &str| format!("chains[{i}].{n}");
-            if !(ch.length.is_finite() && ch.length > 0.0) {
-                return Err(ModelError::invalid(
-                    f("length"),
-                    format!("must be > 0 (got {})", ch.length),
-                ));
-            }
-            if !ch.offset.iter().all(|v| v.is_finite()) {
-                return Err(ModelError::invalid(f("offset"), "must be finite"));
-            }
-            if !ch.c.iter().all(|v| v.is_finite()) || ch.c.norm() < 1e-9 {
+            in_range(&f("length"), ch.length, MIN_LENGTH, MAX_LENGTH)?;
+            bounded_vector(&f("offset"), ch.offset.as_slice(), 4.0 * MAX_COORDINATE)?;
+            bounded_vector(&f("direction"), ch.c.as_slice(), MAX_TRACK_SCALE)?;
+            let n = ch.c.norm();
+            let scales =
+                MIN_TRACK_SCALE * (1.0 - NORM_ROUND_OFF)..=MAX_TRACK_SCALE * (1.0 + NORM_ROUND_OFF);
+            if !scales.contains(&n) {
                 return Err(ModelError::invalid(
                     f("direction"),
-                    "must be finite and non-zero",
+                    format!(
+                        "must have a norm (the track scale) in [{MIN_TRACK_SCALE:e}, \
+                         {MAX_TRACK_SCALE:e}] (got {n:e})"
+                    ),
                 ));
             }
+            bounded_vector(&f("stroke"), &ch.stroke, MAX_COORDINATE)?;
             if !(ch.stroke[0] < ch.stroke[1]) {
                 return Err(ModelError::invalid(
                     f("stroke"),
@@ -110,17 +146,16 @@ impl ChainModel {
                 ));
             }
         }
-        let all_masses = masses
-            .cart
-            .iter()
-            .chain(&masses.cluster)
-            .chain([&masses.plate]);
-        if all_masses.clone().any(|m| !(m.is_finite() && *m >= 0.0)) {
-            return Err(ModelError::invalid("masses", "must be finite and >= 0"));
+        for i in 0..3 {
+            mass(&format!("masses.cart[{i}]"), masses.cart[i], MAX_MASS)?;
+            mass(
+                &format!("masses.cluster[{i}]"),
+                masses.cluster[i],
+                3.0 * MAX_MASS,
+            )?;
         }
-        if !gravity.iter().all(|v| v.is_finite()) {
-            return Err(ModelError::invalid("gravity", "must be finite"));
-        }
+        mass("masses.plate", masses.plate, MAX_MASS)?;
+        check_gravity("gravity", &gravity.into())?;
         Ok(Self {
             layout,
             chains,
@@ -132,23 +167,75 @@ impl ChainModel {
 
     /// The non-parallel model of a general robot: each chain's representative link (the first of
     /// its cluster) with the plate orientation fixed at identity, $a_i = o_i + e_r - b_r + t$.
-    /// Exact when the clusters are parallelograms.
+    /// Exact when the clusters are parallelograms. Infallible: the limits of a robot imply
+    /// those of [`ChainModel::new`].
     #[must_use]
     pub fn nonparallel(robot: &Robot) -> Self {
-        Self::from_robot(robot, TrackLayout::Nonparallel, None)
+        let (chains, masses) = Self::chains_of(robot, |t| t.c);
+        debug_assert!(
+            Self::new(
+                TrackLayout::Nonparallel,
+                chains,
+                masses,
+                robot.gravity(),
+                robot.assembly()
+            )
+            .is_ok()
+        );
+        Self {
+            layout: TrackLayout::Nonparallel,
+            chains,
+            masses,
+            gravity: robot.gravity(),
+            assembly: robot.assembly(),
+        }
     }
 
     /// The parallel model of a general robot: like [`ChainModel::nonparallel`] but every chain
     /// moves along one common track vector — `c` if given, else the mean of the robot's
     /// $c_i$ (which keeps the mean track scale).
-    #[must_use]
-    pub fn parallel(robot: &Robot, c: Option<Vec3>) -> Self {
-        Self::from_robot(robot, TrackLayout::Parallel, c)
+    ///
+    /// # Errors
+    /// [`ModelError::Invalid`] as [`ChainModel::new`] for a given `c` (field
+    /// `chains[0].direction`); naming `tracks` when the robot's track vectors cancel, so that
+    /// their mean is zero up to round-off (below 1e-9 of the mean track scale).
+    pub fn parallel(robot: &Robot, c: Option<Vec3>) -> Result<Self, ModelError> {
+        let tracks = robot.tracks();
+        let c = match c {
+            Some(c) => c,
+            None => {
+                let mean = tracks.iter().map(|t| t.c).sum::<Vec3>() / 3.0;
+                let mean_scale = tracks.iter().map(|t| t.scale).sum::<f64>() / 3.0;
+                if !(mean.norm() >= 1e-9 * mean_scale) {
+                    return Err(ModelError::invalid(
+                        "tracks",
+                        format!(
+                            "the track vectors cancel: their mean has norm {:e} (mean track \
+                             scale {mean_scale:e}), so the parallel model has no direction",
+                            mean.norm()
+                        ),
+                    ));
+                }
+                mean
+            }
+        };
+        let (chains, masses) = Self::chains_of(robot, |_| c);
+        Self::new(
+            TrackLayout::Parallel,
+            chains,
+            masses,
+            robot.gravity(),
+            robot.assembly(),
+        )
     }
 
-    fn from_robot(robot: &Robot, layout: TrackLayout, common: Option<Vec3>) -> Self {
+    /// The chains of `robot`'s representative links, with track vector `c(track)`, and its
+    /// masses.
+    fn chains_of(
+        robot: &Robot,
+        c: impl Fn(&super::model::Track) -> Vec3,
+    ) -> ([Chain; 3], ChainMasses) {
         let tracks = robot.tracks();
-        let mean = tracks.iter().map(|t| t.c).sum::<Vec3>() / 3.0;
         let tcp = robot.plate().tcp;
         let chains = std::array::from_fn(|i| {
             let link = &robot.links()[robot.representative_link(i)];
@@ -156,10 +243,7 @@ impl ChainModel {
             Chain {
                 length: link.length,
                 offset: t.origin + link.cart_joint - link.plate_joint + tcp,
-                c: match layout {
-                    TrackLayout::Nonparallel => t.c,
-                    TrackLayout::Parallel => common.unwrap_or(mean),
-                },
+                c: c(t),
                 stroke: t.stroke,
             }
         });
@@ -168,13 +252,7 @@ impl ChainModel {
             cluster: std::array::from_fn(|i| robot.cluster_mass(i)),
             plate: robot.plate().mass,
         };
-        Self {
-            layout,
-            chains,
-            masses,
-            gravity: robot.gravity(),
-            assembly: robot.assembly(),
-        }
+        (chains, masses)
     }
 
     /// Builds a general robot whose per-chain model is `self`, taking the plate layout, link
@@ -281,11 +359,17 @@ impl ChainModel {
         self.assembly
     }
     /// The same model with other masses.
-    #[must_use]
-    pub fn with_masses(&self, masses: ChainMasses) -> Self {
-        Self {
+    ///
+    /// # Errors
+    /// [`ModelError::Invalid`] naming the mass (`masses.cart[i]`, `masses.cluster[i]`,
+    /// `masses.plate`) outside the limits of [`ChainModel::new`].
+    pub fn with_masses(&self, masses: ChainMasses) -> Result<Self, ModelError> {
+        Self::new(
+            self.layout,
+            self.chains,
             masses,
-            ..self.clone()
-        }
+            self.gravity,
+            self.assembly,
+        )
     }
 }

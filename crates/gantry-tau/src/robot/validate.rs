@@ -53,6 +53,18 @@ pub(super) fn bounded(field: &str, values: &[f64], max: f64) -> Result<(), Model
     }
 }
 
+/// As [`bounded`], but the error names the whole `field`.
+pub(super) fn bounded_vector(field: &str, values: &[f64], max: f64) -> Result<(), ModelError> {
+    match values.iter().find(|v| !(v.abs() <= max)) {
+        Some(v) if !v.is_finite() => Err(ModelError::invalid(
+            field,
+            format!("must be finite (got {v})"),
+        )),
+        Some(&v) => Err(too_large(field, v, max)),
+        None => Ok(()),
+    }
+}
+
 fn too_large(field: &str, v: f64, max: f64) -> ModelError {
     ModelError::invalid(
         field,

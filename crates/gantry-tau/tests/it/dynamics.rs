@@ -121,7 +121,7 @@ proptest! {
     #[test]
     fn ideal_general_equals_corrected_paper(x in tcp_box(), v in unit3(), a in unit3()) {
         let robot = samples::ideal();
-        let model = ChainModel::parallel(&robot, None);
+        let model = ChainModel::parallel(&robot, None).unwrap();
         let s = state(&robot, x, capped(v, 1.0), capped(a, 10.0));
         let exact = general::inverse(&robot, &s.motion(&robot), &s.qdd).unwrap();
         let by_tcp = paper::inverse_tcp(&model, &s.x, &s.xd, &s.xdd).unwrap();
@@ -160,7 +160,7 @@ proptest! {
     fn forward_inverts_inverse(x in tcp_box(), v in unit3(), a in unit3()) {
         let tol = 1e-10; // relative; M is well conditioned in the workspace box
         let ideal = samples::ideal();
-        let pm = ChainModel::parallel(&ideal, None);
+        let pm = ChainModel::parallel(&ideal, None).unwrap();
         let s = state(&ideal, x, capped(v, 1.0), capped(a, 10.0));
         let tau = paper::inverse_joint(&pm, &s.q, &s.qd, &s.qdd).unwrap();
         let back = paper::forward(&pm, &s.q, &s.qd, &tau).unwrap();
@@ -245,7 +245,7 @@ proptest! {
 #[test]
 fn paper_matrices_are_eq_11_literally() {
     let robot = samples::ideal();
-    let model = ChainModel::parallel(&robot, None);
+    let model = ChainModel::parallel(&robot, None).unwrap();
     let x = Vec3::new(0.7, 2.3, -0.75);
     let q = gantry_tau::kinematics::chain::inverse(&model, &x).unwrap();
     let d = gantry_tau::kinematics::chain::link_vectors(&model, &x, &q);
@@ -293,7 +293,7 @@ fn paper_matrices_are_eq_11_literally() {
 #[test]
 fn printed_gravity_error_size() {
     let robot = samples::ideal();
-    let model = ChainModel::parallel(&robot, None);
+    let model = ChainModel::parallel(&robot, None).unwrap();
     let mut worst: f64 = 0.0;
     for i in 0..=6 {
         for j in 0..=3 {
@@ -323,7 +323,7 @@ fn paper_rejects_nonparallel_models_and_non_finite_input() {
         paper::inverse_tcp(&ChainModel::nonparallel(&robot), &x, &z, &z),
         Err(DynamicsError::NotParallel)
     );
-    let pm = ChainModel::parallel(&robot, None);
+    let pm = ChainModel::parallel(&robot, None).unwrap();
     let nan = Vec3::new(f64::NAN, 0.0, 0.0);
     assert!(matches!(
         paper::inverse_tcp(&pm, &x, &nan, &z),

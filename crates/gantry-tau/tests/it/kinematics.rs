@@ -40,11 +40,11 @@ fn chain_models() -> Vec<(&'static str, ChainModel)> {
     vec![
         (
             "ideal parallel",
-            ChainModel::parallel(&samples::ideal(), None),
+            ChainModel::parallel(&samples::ideal(), None).unwrap(),
         ),
         (
             "lth parallel",
-            ChainModel::parallel(&samples::lth_prototype(), None),
+            ChainModel::parallel(&samples::lth_prototype(), None).unwrap(),
         ),
         (
             "lth nonparallel",
@@ -418,7 +418,7 @@ fn general_equals_nonparallel_on_lth_prototype() {
         assert_general_equals_chain(&robot, &model, &x);
     }
     let robot = samples::ideal();
-    let model = ChainModel::parallel(&robot, None);
+    let model = ChainModel::parallel(&robot, None).unwrap();
     for x in grid() {
         assert_general_equals_chain(&robot, &model, &x);
     }
@@ -1024,7 +1024,7 @@ fn golden_values_match_independent_implementation() {
         let robot = samples::load(name).unwrap();
         let model = match set["model"].as_str().unwrap() {
             "nonparallel" => ChainModel::nonparallel(&robot),
-            "parallel" => ChainModel::parallel(&robot, None),
+            "parallel" => ChainModel::parallel(&robot, None).unwrap(),
             other => panic!("unknown model {other}"),
         };
         let cases = set["cases"].as_array().unwrap();

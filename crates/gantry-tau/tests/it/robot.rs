@@ -193,7 +193,7 @@ fn lth_nonparallel_model_is_table_i() {
 #[test]
 fn ideal_parallel_model_is_table_i() {
     let robot = samples::ideal();
-    let model = ChainModel::parallel(&robot, None);
+    let model = ChainModel::parallel(&robot, None).unwrap();
     assert_eq!(model.layout(), TrackLayout::Parallel);
     assert_table(&model, &TABLE_I.parallel, Vec3::x());
     // The non-parallel model of a robot with parallel tracks is the same model.
@@ -203,7 +203,7 @@ fn ideal_parallel_model_is_table_i() {
     }
     // An explicit common direction is used as given.
     let d = Vec3::new(0.9995, -0.03, 0.0);
-    let m = ChainModel::parallel(&samples::lth_prototype(), Some(d));
+    let m = ChainModel::parallel(&samples::lth_prototype(), Some(d)).unwrap();
     assert!(m.chains().iter().all(|c| c.c == d));
 }
 
@@ -233,9 +233,9 @@ fn to_robot_round_trips_the_samples() {
         let np = ChainModel::nonparallel(&robot);
         let back = np.to_robot(&robot, "copy").unwrap();
         assert_models_close(&ChainModel::nonparallel(&back), &np);
-        let p = ChainModel::parallel(&robot, None);
+        let p = ChainModel::parallel(&robot, None).unwrap();
         let back = p.to_robot(&robot, "copy").unwrap();
-        assert_models_close(&ChainModel::parallel(&back, None), &p);
+        assert_models_close(&ChainModel::parallel(&back, None).unwrap(), &p);
         assert_eq!(back.params().name, "copy");
     }
 }
@@ -405,7 +405,7 @@ fn validation_bounds_what_the_models_derive() {
     p.plate.mass = gantry_tau::robot::MAX_MASS;
     p.gravity = [0.0, 0.0, -gantry_tau::robot::MAX_GRAVITY];
     let robot = Robot::new(p).unwrap();
-    let model = gantry_tau::Model::new(&robot, gantry_tau::ModelKind::General);
+    let model = gantry_tau::Model::new(&robot, gantry_tau::ModelKind::General).unwrap();
     let q = model.inverse(&Vec3::new(0.75, 2.3, -0.7)).unwrap();
     let tau = model
         .inverse_dynamics(&q, &Vec3::repeat(1.0), &Vec3::repeat(1.0))
@@ -415,4 +415,86 @@ fn validation_bounds_what_the_models_derive() {
         .forward_dynamics(&q, &Vec3::repeat(1.0), &tau)
         .unwrap();
     assert!((qdd - Vec3::repeat(1.0)).amax() < 1e-6, "{qdd:?}");
+}
+
+/// `ChainModel::parallel`, `with_masses` and deserialisation validate as `ChainModel::new`.
+#[test]
+fn every_chain_model_constructor_validates() {
+    let field = |r: Result<ChainModel, ModelError>| match r {
+        Err(ModelError::Invalid { field, .. }) => field,
+        other => panic!("{other:?}"),
+    };
+    let lth = samples::lth_prototype();
+    // A given common direction: a tiny one is valid and kept exactly; zero or non-finite not.
+    let tiny = Vec3::new(1e-10, 0.0, 0.0);
+    let m = ChainModel::parallel(&lth, Some(tiny)).unwrap();
+    assert!(m.chains().iter().all(|c| c.c == tiny));
+    assert_eq!(
+        field(ChainModel::parallel(&lth, Some(Vec3::zeros()))),
+        "chains[0].direction"
+    );
+    assert_eq!(
+        field(ChainModel::parallel(&lth, Some(Vec3::new(1e-17, 0.0, 0.0)))),
+        "chains[0].direction"
+    );
+    assert_eq!(
+        field(ChainModel::parallel(
+            &lth,
+            Some(Vec3::new(1e308, 1e308, 0.0))
+        )),
+        "chains[0].direction"
+    );
+    // Tracks whose track vectors cancel: the mean is ~1e-17 (it used to give τ = 0).
+    let mut p = params("ideal");
+    p.tracks[0].direction = [1.0, 0.0, 0.0];
+    p.tracks[1].direction = [-0.5, 0.866_025_403_784_438_6, 0.0];
+    p.tracks[2].direction = [-0.5, -0.866_025_403_784_438_6, 0.0];
+    let cancelling = Robot::new(p).unwrap();
+    assert_eq!(field(ChainModel::parallel(&cancelling, None)), "tracks");
+    assert!(gantry_tau::Model::new(&cancelling, gantry_tau::ModelKind::Parallel).is_err());
+    assert!(gantry_tau::Model::new(&cancelling, gantry_tau::ModelKind::Nonparallel).is_ok());
+    // Masses.
+    let np = ChainModel::nonparallel(&lth);
+    let mut masses = *np.masses();
+    masses.cluster[1] = -1.0;
+    assert_eq!(field(np.with_masses(masses)), "masses.cluster[1]");
+    masses.cluster[1] = 1e154;
+    assert_eq!(field(np.with_masses(masses)), "masses.cluster[1]");
+    let mut masses = *np.masses();
+    masses.plate = f64::NAN;
+    assert_eq!(field(np.with_masses(masses)), "masses.plate");
+    let mut masses = *np.masses();
+    masses.cart[2] = 3.0;
+    assert_eq!(np.with_masses(masses).unwrap().masses().cart[2], 3.0);
+    // Deserialisation: a valid model round-trips, an invalid one is rejected with the field.
+    let json = serde_json::to_value(&np).unwrap();
+    assert_eq!(
+        serde_json::from_value::<ChainModel>(json.clone()).unwrap(),
+        np
+    );
+    for (path, value, expected) in [
+        (
+            "/chains/0/direction",
+            serde_json::json!([0.0, 0.0, 0.0]),
+            "chains[0].direction",
+        ),
+        (
+            "/chains/2/length",
+            serde_json::json!(-1.0),
+            "chains[2].length",
+        ),
+        (
+            "/masses/cluster/0",
+            serde_json::json!(-5.0),
+            "masses.cluster[0]",
+        ),
+        ("/gravity", serde_json::json!([0.0, 0.0, -1e300]), "gravity"),
+    ] {
+        let mut bad = json.clone();
+        *bad.pointer_mut(path).unwrap() = value;
+        let err = serde_json::from_value::<ChainModel>(bad)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains(expected), "{path}: {err}");
+    }
 }

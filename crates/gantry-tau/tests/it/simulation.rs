@@ -844,7 +844,7 @@ mod general_plant {
             ChainPlant, Feedforward, NonparallelFeedforward, PaperFeedforward, Pid, run as run_loop,
         };
         let np = ChainModel::nonparallel(&samples::lth_prototype());
-        let par = ChainModel::parallel(&samples::lth_prototype(), None);
+        let par = ChainModel::parallel(&samples::lth_prototype(), None).unwrap();
         let s = sample(
             &Helix {
                 duration: 3.0,
