@@ -166,7 +166,7 @@ pub fn run(args: &Args) -> Result<()> {
         anyhow::bail!("--out writes the batch output of --csv; give --csv FILE or drop --out");
     }
     let robot = args.robot.load()?;
-    let model = Model::new(&robot, args.model);
+    let model = Model::new(&robot, args.model)?;
     if let Some(path) = &args.csv {
         return trajectory(args, &model, path);
     }

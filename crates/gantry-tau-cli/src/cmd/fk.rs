@@ -35,7 +35,7 @@ pub fn run(args: &Args) -> Result<()> {
         anyhow::bail!("--out writes the batch output of --csv; give --csv FILE or drop --out");
     }
     let robot = args.kin.robot.load()?;
-    let model = Model::new(&robot, args.kin.model);
+    let model = Model::new(&robot, args.kin.model)?;
     if let Some(path) = &args.csv {
         let out = map_rows(path, ["q1", "q2", "q3"], |q| {
             let s = kin::forward(&model, &q)?;

@@ -41,7 +41,7 @@ pub fn run(args: &Args) -> Result<()> {
     if poses.is_empty() {
         anyhow::bail!("--split {} leaves no poses to validate", args.split);
     }
-    let v: Validation = match chain_model(&robot, args.model) {
+    let v: Validation = match chain_model(&robot, args.model)? {
         Some(m) => validate(&m, &poses),
         None => validate_robot(&robot, &poses),
     };

@@ -73,7 +73,7 @@ pub fn run(args: &Args) -> Result<()> {
             num(z)
         );
     }
-    let sweep = reachability::sweep(&Model::new(&robot, args.kin.model), &grid);
+    let sweep = reachability::sweep(&Model::new(&robot, args.kin.model)?, &grid);
     let reachable = sweep.reachable().count();
     let (Some(cart_range), Some(c_min), Some(c_median), Some(c_max)) = (
         sweep.cart_range(),

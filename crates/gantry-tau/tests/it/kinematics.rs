@@ -40,11 +40,11 @@ fn chain_models() -> Vec<(&'static str, ChainModel)> {
     vec![
         (
             "ideal parallel",
-            ChainModel::parallel(&samples::ideal(), None),
+            ChainModel::parallel(&samples::ideal(), None).unwrap(),
         ),
         (
             "lth parallel",
-            ChainModel::parallel(&samples::lth_prototype(), None),
+            ChainModel::parallel(&samples::lth_prototype(), None).unwrap(),
         ),
         (
             "lth nonparallel",
@@ -418,7 +418,7 @@ fn general_equals_nonparallel_on_lth_prototype() {
         assert_general_equals_chain(&robot, &model, &x);
     }
     let robot = samples::ideal();
-    let model = ChainModel::parallel(&robot, None);
+    let model = ChainModel::parallel(&robot, None).unwrap();
     for x in grid() {
         assert_general_equals_chain(&robot, &model, &x);
     }
@@ -612,10 +612,61 @@ fn serial_singularity_is_reported() {
                     other => panic!("{name} chain {}: {other:?}", i + 1),
                 }
             }
-            let cond = conditioning::chain_conditioning(&model, &x, &q);
+            let cond = conditioning::chain_conditioning(&model, &x, &q).unwrap();
             assert!((cond.link_track_angle_deg[i] - 90.0).abs() < 1e-6);
         }
     }
+}
+
+/// The general model reports a serial singularity as the per-chain models do (it used to
+/// return a finite J_TCP with J⁻¹ ~ 1e16, and `joint_motion` called it a parallel singularity).
+#[test]
+fn general_serial_singularity_is_reported() {
+    let check = |robot: &Robot, state: &GeneralState, i: usize, what: &str| {
+        for r in [
+            general_diff::tcp_jacobian(robot, state).map(drop),
+            general_diff::joint_motion(robot, state, &Vec3::x(), &Vec3::zeros()).map(drop),
+            Model::General(robot.clone()).jacobian(state.q()).map(drop),
+        ] {
+            match r {
+                Err(KinematicsError::SerialSingularity { chain, angle_deg }) => {
+                    assert_eq!(chain, i + 1, "{what}");
+                    assert!(angle_deg.abs() < 1e-6, "{what}: {angle_deg}");
+                }
+                other => panic!("{what} chain {}: {other:?}", i + 1),
+            }
+        }
+    };
+    // lth: parallelogram clusters, so the per-chain model's singular configurations are the
+    // general model's.
+    let robot = samples::lth_prototype();
+    let model = ChainModel::nonparallel(&robot);
+    for i in 0..3 {
+        let (x, q) = serial_singular_configuration(&model, i);
+        let pose = PlatePose {
+            position: x - robot.plate().tcp,
+            rotation: Rot3::identity(),
+        };
+        let state = GeneralState::new(&robot, &q, &pose, 1e-12).unwrap();
+        check(&robot, &state, i, "lth");
+    }
+    // The pose of the report: chain 1 of the ideal robot exactly perpendicular to its track.
+    let robot = samples::ideal();
+    let x = Vec3::new(0.5, 1.835_552_226_015_919_4, -1.198_790_398_965_582);
+    let state = general::inverse(&robot, &x, &mut Workspace::default()).unwrap();
+    let singular = (0..3).find(|&i| {
+        let d = state.links().delta[robot.representative_link(i)];
+        (robot.tracks()[i].unit.dot(&d) / d.norm()).abs() < 1e-9
+    });
+    check(&robot, &state, singular.unwrap(), "ideal");
+    // Away from it the general Jacobian is unchanged.
+    let state = general::inverse(
+        &robot,
+        &Vec3::new(0.75, 2.3, -0.7),
+        &mut Workspace::default(),
+    )
+    .unwrap();
+    assert!(general_diff::tcp_jacobian(&robot, &state).is_ok());
 }
 
 /// Cart positions on the boundary of the assembly region (the two FK solutions coincide),
@@ -666,7 +717,7 @@ fn quick_conditioning_test_is_sufficient() {
         configs.push((xs, qs));
         configs.extend((0..3).map(|i| serial_singular_configuration(&model, i)));
         for (x, q) in configs {
-            let c = conditioning::chain_conditioning(&model, &x, &q);
+            let c = conditioning::chain_conditioning(&model, &x, &q).unwrap();
             for (max, margin) in limits {
                 total += 1;
                 if conditioning::chain_certainly_within(&model, &x, &q, max, margin) {
@@ -693,7 +744,7 @@ fn quick_conditioning_test_is_sufficient() {
     let robot = samples::sec2d_test();
     for x in grid() {
         let sol = general::inverse(&robot, &x, &mut Workspace::default()).unwrap();
-        let (c, _) = conditioning::general_conditioning(&robot, &sol);
+        let (c, _) = conditioning::general_conditioning(&robot, &sol).unwrap();
         assert!(conditioning::general_certainly_within(
             &robot, &sol, 100.0, 5.0
         ));
@@ -747,7 +798,7 @@ fn parallel_singularity_is_reported() {
         }
         let (qd, _) = chain_diff::joint_motion(&model, &x, &q, &Vec3::x(), &Vec3::zeros()).unwrap();
         assert!((qd - jinv.column(0)).norm() < 1e-12);
-        let cond = conditioning::chain_conditioning(&model, &x, &q);
+        let cond = conditioning::chain_conditioning(&model, &x, &q).unwrap();
         assert!(cond.link_matrix_condition > 1e8, "{name}: {cond:?}");
     }
     // The general model at the same singular configuration (lth: parallelograms).
@@ -888,8 +939,8 @@ proptest! {
         let xn = Vec3::new(0.75, 2.3, -0.7) + x.map(|c| c.clamp(-1.0, 1.0));
         check("chain::inverse", chain::inverse(&model, &xn), finite)?;
         check("general::inverse", general::inverse(&robot, &xn, &mut Workspace::default()), sol_ok)?;
-        let c = conditioning::chain_conditioning(&model, &xn, &q.map(|c| c.clamp(-1.0, 3.5)));
-        prop_assert!(!c.link_matrix_condition.is_nan() && c.link_track_angle_deg.iter().all(|a| a.is_finite()));
+        check("conditioning::chain_conditioning", conditioning::chain_conditioning(&model, &xn, &q.map(|c| c.clamp(-1.0, 3.5))),
+            |c| !c.link_matrix_condition.is_nan() && c.link_track_angle_deg.iter().all(|a| a.is_finite()))?;
     }
 }
 
@@ -973,7 +1024,7 @@ fn golden_values_match_independent_implementation() {
         let robot = samples::load(name).unwrap();
         let model = match set["model"].as_str().unwrap() {
             "nonparallel" => ChainModel::nonparallel(&robot),
-            "parallel" => ChainModel::parallel(&robot, None),
+            "parallel" => ChainModel::parallel(&robot, None).unwrap(),
             other => panic!("unknown model {other}"),
         };
         let cases = set["cases"].as_array().unwrap();
@@ -1148,4 +1199,54 @@ fn a_state_cannot_be_built_from_a_mismatched_pose() {
     };
     assert!(residual > 1e-6 && tolerance == tol, "{residual}");
     assert!(err.to_string().contains("do not belong together"));
+}
+
+/// Conditioning never starts a singular value decomposition on a non-finite matrix (nalgebra's
+/// SVD does not terminate on NaN): a NaN input, or a state whose link vectors overflow, is
+/// reported as `NonFinite`.
+#[test]
+fn conditioning_of_non_finite_inputs_is_an_error() {
+    let robot = samples::sec2d_test();
+    let model = ChainModel::nonparallel(&robot);
+    let x = Vec3::new(0.75, 2.3, -0.7);
+    let q = chain::inverse(&model, &x).unwrap();
+    assert!(conditioning::chain_conditioning(&model, &x, &q).is_ok());
+    for (xb, qb, what) in [
+        (x, Vec3::new(f64::NAN, q.y, q.z), "q"),
+        (Vec3::new(0.75, f64::INFINITY, -0.7), q, "tcp"),
+    ] {
+        match conditioning::chain_conditioning(&model, &xb, &qb) {
+            Err(KinematicsError::NonFinite { what: w }) => assert_eq!(w, what),
+            other => panic!("{other:?}"),
+        }
+    }
+    // A TCP on cart 1's joint: a zero link vector has no direction.
+    let on_cart = model.chains()[0].offset;
+    assert!(matches!(
+        conditioning::chain_conditioning(&model, &on_cart, &Vec3::new(0.0, q.y, q.z)),
+        Err(KinematicsError::NonFinite {
+            what: "link vectors"
+        })
+    ));
+    // The general model: with a track scale of 2, q = f64::MAX puts the carts at infinity; a
+    // state accepted with an infinite tolerance has infinite link vectors.
+    let mut p = robot.params().clone();
+    for t in &mut p.tracks {
+        t.scale = 2.0;
+    }
+    let robot = Robot::new(p).unwrap();
+    let state = GeneralState::new(
+        &robot,
+        &Vec3::repeat(f64::MAX),
+        &PlatePose {
+            position: x,
+            rotation: Rot3::identity(),
+        },
+        f64::INFINITY,
+    )
+    .unwrap();
+    assert!(matches!(
+        conditioning::general_conditioning(&robot, &state),
+        Err(KinematicsError::NonFinite { what: "q" })
+    ));
 }

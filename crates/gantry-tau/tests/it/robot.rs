@@ -193,7 +193,7 @@ fn lth_nonparallel_model_is_table_i() {
 #[test]
 fn ideal_parallel_model_is_table_i() {
     let robot = samples::ideal();
-    let model = ChainModel::parallel(&robot, None);
+    let model = ChainModel::parallel(&robot, None).unwrap();
     assert_eq!(model.layout(), TrackLayout::Parallel);
     assert_table(&model, &TABLE_I.parallel, Vec3::x());
     // The non-parallel model of a robot with parallel tracks is the same model.
@@ -203,7 +203,7 @@ fn ideal_parallel_model_is_table_i() {
     }
     // An explicit common direction is used as given.
     let d = Vec3::new(0.9995, -0.03, 0.0);
-    let m = ChainModel::parallel(&samples::lth_prototype(), Some(d));
+    let m = ChainModel::parallel(&samples::lth_prototype(), Some(d)).unwrap();
     assert!(m.chains().iter().all(|c| c.c == d));
 }
 
@@ -233,9 +233,9 @@ fn to_robot_round_trips_the_samples() {
         let np = ChainModel::nonparallel(&robot);
         let back = np.to_robot(&robot, "copy").unwrap();
         assert_models_close(&ChainModel::nonparallel(&back), &np);
-        let p = ChainModel::parallel(&robot, None);
+        let p = ChainModel::parallel(&robot, None).unwrap();
         let back = p.to_robot(&robot, "copy").unwrap();
-        assert_models_close(&ChainModel::parallel(&back, None), &p);
+        assert_models_close(&ChainModel::parallel(&back, None).unwrap(), &p);
         assert_eq!(back.params().name, "copy");
     }
 }
@@ -326,4 +326,175 @@ fn chain_model_new_rejects_bad_chains() {
         nominal.assembly(),
     );
     assert_eq!(field(r), "chains[1].direction");
+}
+
+/// Derived values are validated, not only the numbers read: a norm that overflows, a track
+/// vector, a mass or gravity so large that the models' products overflow are rejected with the
+/// field; a tiny but valid direction is normalised exactly.
+#[test]
+fn validation_bounds_what_the_models_derive() {
+    let rejected = |f: &dyn Fn(&mut RobotParams), expected: &str| {
+        let mut p = params("lth-prototype");
+        f(&mut p);
+        let (field, reason) = invalid_field(p);
+        assert!(field.starts_with(expected), "{field}: {reason}");
+        assert!(
+            !reason.contains("NaN") && !reason.contains("inf"),
+            "{reason}"
+        );
+    };
+    // |d|² overflows: the direction used to become 0 or NaN inside a validated robot.
+    rejected(
+        &|p| p.tracks[0].direction = [1e200, 1e200, 0.0],
+        "tracks[0].direction",
+    );
+    rejected(
+        &|p| p.tracks[0].direction = [1.79e308, 0.0, 0.0],
+        "tracks[0].direction",
+    );
+    rejected(&|p| p.tracks[1].scale = 1e155, "tracks[1].scale");
+    rejected(&|p| p.tracks[1].scale = 1e-300, "tracks[1].scale");
+    rejected(&|p| p.links[3].mass = 1e154, "links[3].mass");
+    rejected(&|p| p.tracks[2].cart_mass = 1e154, "tracks[2].cart_mass");
+    rejected(&|p| p.plate.mass = 1e154, "plate.mass");
+    rejected(&|p| p.gravity = [0.0, 0.0, -1e308], "gravity");
+    // Every component within the bound, the norm beyond it.
+    rejected(&|p| p.gravity = [900.0, 900.0, 0.0], "gravity");
+    rejected(&|p| p.links[0].length = 1e200, "links[0].length");
+    rejected(&|p| p.tracks[0].origin[1] = 1e300, "tracks[0].origin[1]");
+    rejected(
+        &|p| p.tracks[0].stroke = [-1e300, 1e300],
+        "tracks[0].stroke[0]",
+    );
+    rejected(
+        &|p| p.links[2].plate_joint[2] = -1e200,
+        "links[2].plate_joint[2]",
+    );
+    rejected(&|p| p.plate.tcp[0] = 1e155, "plate.tcp[0]");
+    rejected(
+        &|p| p.plate.inertia = Some([[1e300, 0.0, 0.0], [0.0, 1e300, 0.0], [0.0, 0.0, 1e300]]),
+        "plate.inertia[0]",
+    );
+    // A tiny direction along an axis is normalised exactly, however small; an oblique one
+    // without underflow.
+    let reference = samples::lth_prototype();
+    for d in [[1e-10, 0.0, 0.0], [5e-324, 0.0, 0.0], [2e-300, 0.0, 0.0]] {
+        let mut p = params("lth-prototype");
+        p.tracks[1].direction = d;
+        let robot = Robot::new(p).unwrap();
+        assert_eq!(robot.tracks()[1].unit, Vec3::x());
+        assert_eq!(robot.tracks()[1].c, Vec3::x() * robot.tracks()[1].scale);
+        assert_eq!(robot.tracks()[0], reference.tracks()[0]);
+    }
+    let mut p = params("lth-prototype");
+    p.tracks[1].direction = [1e-300, 1e-300, 0.0];
+    let robot = Robot::new(p).unwrap();
+    let u = robot.tracks()[1].unit;
+    assert!(
+        (u - Vec3::new(1.0, 1.0, 0.0) / 2f64.sqrt()).amax() < 1e-15,
+        "{u:?}"
+    );
+    // A robot at the largest bounds still evaluates to finite numbers in its workspace.
+    let mut p = params("lth-prototype");
+    for t in &mut p.tracks {
+        t.cart_mass = gantry_tau::robot::MAX_MASS;
+    }
+    for l in &mut p.links {
+        l.mass = gantry_tau::robot::MAX_MASS;
+    }
+    p.plate.mass = gantry_tau::robot::MAX_MASS;
+    p.gravity = [0.0, 0.0, -gantry_tau::robot::MAX_GRAVITY];
+    let robot = Robot::new(p).unwrap();
+    let model = gantry_tau::Model::new(&robot, gantry_tau::ModelKind::General).unwrap();
+    let q = model.inverse(&Vec3::new(0.75, 2.3, -0.7)).unwrap();
+    let tau = model
+        .inverse_dynamics(&q, &Vec3::repeat(1.0), &Vec3::repeat(1.0))
+        .unwrap();
+    assert!(tau.iter().all(|t| t.is_finite()), "{tau:?}");
+    let qdd = model
+        .forward_dynamics(&q, &Vec3::repeat(1.0), &tau)
+        .unwrap();
+    assert!((qdd - Vec3::repeat(1.0)).amax() < 1e-6, "{qdd:?}");
+}
+
+/// `ChainModel::parallel`, `with_masses` and deserialisation validate as `ChainModel::new`.
+#[test]
+fn every_chain_model_constructor_validates() {
+    let field = |r: Result<ChainModel, ModelError>| match r {
+        Err(ModelError::Invalid { field, .. }) => field,
+        other => panic!("{other:?}"),
+    };
+    let lth = samples::lth_prototype();
+    // A given common direction: a tiny one is valid and kept exactly; zero or non-finite not.
+    let tiny = Vec3::new(1e-10, 0.0, 0.0);
+    let m = ChainModel::parallel(&lth, Some(tiny)).unwrap();
+    assert!(m.chains().iter().all(|c| c.c == tiny));
+    assert_eq!(
+        field(ChainModel::parallel(&lth, Some(Vec3::zeros()))),
+        "chains[0].direction"
+    );
+    assert_eq!(
+        field(ChainModel::parallel(&lth, Some(Vec3::new(1e-17, 0.0, 0.0)))),
+        "chains[0].direction"
+    );
+    assert_eq!(
+        field(ChainModel::parallel(
+            &lth,
+            Some(Vec3::new(1e308, 1e308, 0.0))
+        )),
+        "chains[0].direction"
+    );
+    // Tracks whose track vectors cancel: the mean is ~1e-17 (it used to give τ = 0).
+    let mut p = params("ideal");
+    p.tracks[0].direction = [1.0, 0.0, 0.0];
+    p.tracks[1].direction = [-0.5, 0.866_025_403_784_438_6, 0.0];
+    p.tracks[2].direction = [-0.5, -0.866_025_403_784_438_6, 0.0];
+    let cancelling = Robot::new(p).unwrap();
+    assert_eq!(field(ChainModel::parallel(&cancelling, None)), "tracks");
+    assert!(gantry_tau::Model::new(&cancelling, gantry_tau::ModelKind::Parallel).is_err());
+    assert!(gantry_tau::Model::new(&cancelling, gantry_tau::ModelKind::Nonparallel).is_ok());
+    // Masses.
+    let np = ChainModel::nonparallel(&lth);
+    let mut masses = *np.masses();
+    masses.cluster[1] = -1.0;
+    assert_eq!(field(np.with_masses(masses)), "masses.cluster[1]");
+    masses.cluster[1] = 1e154;
+    assert_eq!(field(np.with_masses(masses)), "masses.cluster[1]");
+    let mut masses = *np.masses();
+    masses.plate = f64::NAN;
+    assert_eq!(field(np.with_masses(masses)), "masses.plate");
+    let mut masses = *np.masses();
+    masses.cart[2] = 3.0;
+    assert_eq!(np.with_masses(masses).unwrap().masses().cart[2], 3.0);
+    // Deserialisation: a valid model round-trips, an invalid one is rejected with the field.
+    let json = serde_json::to_value(&np).unwrap();
+    assert_eq!(
+        serde_json::from_value::<ChainModel>(json.clone()).unwrap(),
+        np
+    );
+    for (path, value, expected) in [
+        (
+            "/chains/0/direction",
+            serde_json::json!([0.0, 0.0, 0.0]),
+            "chains[0].direction",
+        ),
+        (
+            "/chains/2/length",
+            serde_json::json!(-1.0),
+            "chains[2].length",
+        ),
+        (
+            "/masses/cluster/0",
+            serde_json::json!(-5.0),
+            "masses.cluster[0]",
+        ),
+        ("/gravity", serde_json::json!([0.0, 0.0, -1e300]), "gravity"),
+    ] {
+        let mut bad = json.clone();
+        *bad.pointer_mut(path).unwrap() = value;
+        let err = serde_json::from_value::<ChainModel>(bad)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains(expected), "{path}: {err}");
+    }
 }
