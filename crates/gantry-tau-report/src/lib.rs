@@ -6,14 +6,19 @@
 //! the embedded DejaVu Sans font, registered with plotters under the family
 //! name [`plot::FONT_FAMILY`] on first use, so no system fonts are needed.
 //!
+//! Every file is written atomically ([`atomic`]): to a temporary file in the target directory,
+//! renamed over the target when complete.
+//!
 //! Degenerate data is handled without panicking: empty series, single points,
 //! constant values (the axis range is padded) and non-finite values (skipped).
 
+pub mod atomic;
 pub mod error;
 pub mod figures;
 pub mod plot;
 pub mod table;
 
+pub use atomic::{AtomicFile, write_atomic, write_atomic_via_path, write_bytes_atomic};
 pub use error::ReportError;
 pub use figures::control::control_figures;
 pub use figures::fig5::{validation_errors, validation_histogram, write_validation_plots};

@@ -1,15 +1,14 @@
 //! CSV and JSON table writers.
 
-use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::Write;
 use std::path::Path;
 
 use serde::Serialize;
 
 use crate::ReportError;
-use crate::error::create_parent;
+use crate::atomic::write_atomic;
 
-/// Writes a CSV file with a header and rows of numbers (creating parent directories).
+/// Writes a CSV file with a header and rows of numbers (atomically, creating parent directories).
 ///
 /// Numbers use Rust's shortest round-trip `{}` formatting (`0.1`, `1`, `NaN`,
 /// `inf`), so parsing them back with `str::parse::<f64>` is exact. Every row
@@ -41,39 +40,38 @@ where
     R::Item: IntoIterator<Item = C>,
     C: AsRef<[u8]>,
 {
-    create_parent(path)?;
     let csv_err = |source| ReportError::Csv {
         path: path.to_path_buf(),
         source,
     };
-    let mut w = csv::Writer::from_path(path).map_err(csv_err)?;
-    w.write_record(header).map_err(csv_err)?;
-    for row in rows {
-        w.write_record(row).map_err(csv_err)?;
-    }
-    w.flush().map_err(|source| ReportError::Io {
-        path: path.to_path_buf(),
-        source,
+    write_atomic(path, |file| {
+        let mut w = csv::Writer::from_writer(file);
+        w.write_record(header).map_err(csv_err)?;
+        for row in rows {
+            w.write_record(row).map_err(csv_err)?;
+        }
+        w.flush().map_err(|source| ReportError::Io {
+            path: path.to_path_buf(),
+            source,
+        })
     })
 }
 
-/// Writes `value` as pretty-printed JSON (creating parent directories).
+/// Writes `value` as pretty-printed JSON (atomically, creating parent directories).
 ///
 /// Note that serde_json writes non-finite floats as `null`.
 pub fn write_json<T: Serialize + ?Sized>(path: &Path, value: &T) -> Result<(), ReportError> {
-    create_parent(path)?;
     let io_err = |source| ReportError::Io {
         path: path.to_path_buf(),
         source,
     };
-    let file = File::create(path).map_err(io_err)?;
-    let mut w = BufWriter::new(file);
-    serde_json::to_writer_pretty(&mut w, value).map_err(|source| ReportError::Json {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    w.write_all(b"\n").map_err(io_err)?;
-    w.flush().map_err(io_err)
+    write_atomic(path, |w| {
+        serde_json::to_writer_pretty(&mut *w, value).map_err(|source| ReportError::Json {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        w.write_all(b"\n").map_err(io_err)
+    })
 }
 
 #[cfg(test)]

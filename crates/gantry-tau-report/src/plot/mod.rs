@@ -18,7 +18,7 @@ use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use crate::ReportError;
-use crate::error::create_parent;
+use crate::atomic::{write_atomic_via_path, write_bytes_atomic};
 
 pub use font::{FONT_FAMILY, ensure_font};
 pub use histogram::{Histogram, write_histogram};
@@ -75,7 +75,8 @@ fn with_suffix(stem: &Path, ext: &str) -> PathBuf {
     PathBuf::from(s)
 }
 
-/// Renders `d` to `<stem>.svg` and `<stem>.png`, creating parent directories.
+/// Renders `d` to `<stem>.svg` and `<stem>.png` (each written atomically), creating parent
+/// directories.
 pub(crate) fn render<D: Drawing>(d: &D, stem: &Path) -> Result<[PathBuf; 2], ReportError> {
     let (w, h) = d.size();
     if !(MIN_SIZE..=MAX_SIZE).contains(&w) || !(MIN_SIZE..=MAX_SIZE).contains(&h) {
@@ -87,19 +88,22 @@ pub(crate) fn render<D: Drawing>(d: &D, stem: &Path) -> Result<[PathBuf; 2], Rep
         return Err(ReportError::Plot("empty output path stem".into()));
     }
     ensure_font()?;
-    create_parent(stem)?;
     let svg = with_suffix(stem, "svg");
     let png = with_suffix(stem, "png");
+    // Both images are drawn before either is renamed into place, so a drawing error leaves the
+    // previous pair untouched.
+    let mut svg_text = String::new();
     {
-        let root = SVGBackend::new(&svg, (w, h)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg_text, (w, h)).into_drawing_area();
         d.draw(&root)?;
         root.present().map_err(ReportError::plot)?;
     }
-    {
-        let root = BitMapBackend::new(&png, (w, h)).into_drawing_area();
+    write_atomic_via_path(&png, |tmp| {
+        let root = BitMapBackend::new(tmp, (w, h)).into_drawing_area();
         d.draw(&root)?;
-        root.present().map_err(ReportError::plot)?;
-    }
+        root.present().map_err(ReportError::plot)
+    })?;
+    write_bytes_atomic(&svg, svg_text)?;
     Ok([svg, png])
 }
 

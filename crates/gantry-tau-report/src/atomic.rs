@@ -1,0 +1,236 @@
+//! Atomic file writes: a file is written to a temporary file in its target directory and renamed
+//! over the target only when the whole content has been written and flushed.
+//!
+//! An existing output is therefore replaced as a whole or not at all, and a write cut short
+//! (an error, a panic, a killed process) leaves no truncated target: at worst a hidden
+//! `.<name>.<random>.tmp` file that is removed when the [`AtomicFile`] is dropped without
+//! [`AtomicFile::commit`].
+
+use std::io::{self, BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use crate::ReportError;
+use crate::error::create_parent;
+
+/// A file being written atomically: a temporary file beside `path`, renamed over `path` by
+/// [`commit`](Self::commit). Dropping it without committing removes the temporary file and
+/// leaves the target untouched.
+#[derive(Debug)]
+pub struct AtomicFile {
+    target: PathBuf,
+    file: BufWriter<tempfile::NamedTempFile>,
+}
+
+impl AtomicFile {
+    /// Creates the temporary file for `path` (creating the parent directories of `path`).
+    ///
+    /// # Errors
+    /// [`ReportError::Io`] when the directory or the temporary file cannot be created.
+    pub fn create(path: &Path) -> Result<Self, ReportError> {
+        let tmp = temp_beside(path, "")?;
+        Ok(Self {
+            target: path.to_path_buf(),
+            file: BufWriter::new(tmp),
+        })
+    }
+
+    /// The target path (where the file appears on [`commit`](Self::commit)).
+    pub fn target(&self) -> &Path {
+        &self.target
+    }
+
+    /// Flushes and syncs the content and renames the temporary file over the target.
+    ///
+    /// # Errors
+    /// [`ReportError::Io`] when flushing, syncing or renaming fails (the temporary file is then
+    /// removed and the target is unchanged).
+    pub fn commit(self) -> Result<(), ReportError> {
+        let target = self.target;
+        let io_err = |source| ReportError::Io {
+            path: target.clone(),
+            source,
+        };
+        let tmp = self.file.into_inner().map_err(|e| io_err(e.into_error()))?;
+        persist(tmp, &target)
+    }
+}
+
+impl Write for AtomicFile {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        self.file.write(buf)
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        self.file.flush()
+    }
+}
+
+/// Writes `path` atomically: `write` fills a temporary file in the same directory, which is
+/// renamed over `path` only when `write` succeeds. Parent directories are created.
+///
+/// ```
+/// # fn main() -> Result<(), Box<dyn std::error::Error>> {
+/// # let dir = std::env::temp_dir().join(format!("gt-atomic-doc-{}", std::process::id()));
+/// use std::io::Write;
+/// let path = dir.join("hello.txt");
+/// gantry_tau_report::atomic::write_atomic(&path, |w| {
+///     w.write_all(b"hello\n")?;
+///     Ok::<_, Box<dyn std::error::Error>>(())
+/// })?;
+/// assert_eq!(std::fs::read_to_string(&path).unwrap(), "hello\n");
+/// # std::fs::remove_dir_all(&dir).unwrap();
+/// # Ok(())
+/// # }
+/// ```
+///
+/// # Errors
+/// The error of `write` (the target is then unchanged and the temporary file removed), or
+/// [`ReportError::Io`] (converted into `E`) when the file cannot be created or renamed.
+pub fn write_atomic<T, E, F>(path: &Path, write: F) -> Result<T, E>
+where
+    F: FnOnce(&mut AtomicFile) -> Result<T, E>,
+    E: From<ReportError>,
+{
+    let mut file = AtomicFile::create(path)?;
+    let value = write(&mut file)?;
+    file.commit()?;
+    Ok(value)
+}
+
+/// Writes `bytes` to `path` atomically (see [`write_atomic`]).
+///
+/// # Errors
+/// [`ReportError::Io`] when the file cannot be created, written or renamed.
+pub fn write_bytes_atomic(path: &Path, bytes: impl AsRef<[u8]>) -> Result<(), ReportError> {
+    write_atomic(path, |w| {
+        w.write_all(bytes.as_ref())
+            .map_err(|source| ReportError::Io {
+                path: path.to_path_buf(),
+                source,
+            })
+    })
+}
+
+/// Like [`write_atomic`] for writers that need a path rather than a `Write` (e.g. image
+/// encoders that choose the format from the extension): `write` gets the path of a temporary
+/// file in the target directory, with the target's extension, which is renamed over `path`
+/// when `write` succeeds.
+///
+/// # Errors
+/// The error of `write`, or [`ReportError::Io`] (converted into `E`) when the temporary file
+/// cannot be created or renamed.
+pub fn write_atomic_via_path<T, E, F>(path: &Path, write: F) -> Result<T, E>
+where
+    F: FnOnce(&Path) -> Result<T, E>,
+    E: From<ReportError>,
+{
+    let ext = path
+        .extension()
+        .map(|e| format!(".{}", e.to_string_lossy()))
+        .unwrap_or_default();
+    let tmp = temp_beside(path, &ext)?;
+    let value = write(tmp.path())?;
+    persist(tmp, path)?;
+    Ok(value)
+}
+
+/// A temporary file `.<name>.<random>.tmp<suffix>` in the directory of `path`.
+fn temp_beside(path: &Path, suffix: &str) -> Result<tempfile::NamedTempFile, ReportError> {
+    create_parent(path)?;
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let name = path.file_name().ok_or_else(|| ReportError::Io {
+        path: path.to_path_buf(),
+        source: io::Error::new(io::ErrorKind::InvalidInput, "not a file path"),
+    })?;
+    tempfile::Builder::new()
+        .prefix(&format!(".{}.", name.to_string_lossy()))
+        .suffix(&format!(".tmp{suffix}"))
+        .tempfile_in(dir)
+        .map_err(|source| ReportError::Io {
+            path: path.to_path_buf(),
+            source,
+        })
+}
+
+/// Syncs `tmp` and renames it over `target`.
+fn persist(tmp: tempfile::NamedTempFile, target: &Path) -> Result<(), ReportError> {
+    let io_err = |source| ReportError::Io {
+        path: target.to_path_buf(),
+        source,
+    };
+    // The content of a file written by path (plotters) is reopened here to sync it.
+    std::fs::File::open(tmp.path())
+        .and_then(|f| f.sync_all())
+        .map_err(io_err)?;
+    tmp.persist(target).map_err(|e| io_err(e.error))?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plot::test_util::{cleanup, temp_dir};
+
+    fn entries(dir: &Path) -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(dir)
+            .expect("read_dir")
+            .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    }
+
+    #[test]
+    fn replaces_whole_file_and_leaves_nothing_on_error() {
+        let dir = temp_dir("atomic");
+        let path = dir.join("sub/out.txt");
+        write_bytes_atomic(&path, "first\n").expect("write");
+        assert_eq!(std::fs::read_to_string(&path).expect("read"), "first\n");
+        // A failing writer after partial output: the old content stays, no temp file is left.
+        let r: Result<(), ReportError> = write_atomic(&path, |w| {
+            w.write_all(b"partial").expect("write");
+            Err(ReportError::Plot("cut short".into()))
+        });
+        assert!(r.is_err());
+        assert_eq!(std::fs::read_to_string(&path).expect("read"), "first\n");
+        assert_eq!(entries(&dir.join("sub")), vec!["out.txt".to_string()]);
+        // A panicking writer: the same.
+        let p = std::panic::catch_unwind(|| {
+            let _: Result<(), ReportError> = write_atomic(&path, |w| {
+                w.write_all(b"partial").expect("write");
+                panic!("killed");
+            });
+        });
+        assert!(p.is_err());
+        assert_eq!(std::fs::read_to_string(&path).expect("read"), "first\n");
+        assert_eq!(entries(&dir.join("sub")), vec!["out.txt".to_string()]);
+        // A successful rewrite replaces the whole file.
+        write_bytes_atomic(&path, "2\n").expect("write");
+        assert_eq!(std::fs::read_to_string(&path).expect("read"), "2\n");
+        cleanup(&dir);
+    }
+
+    #[test]
+    fn via_path_keeps_the_extension_and_renames() {
+        let dir = temp_dir("atomic-path");
+        let path = dir.join("fig.png");
+        write_atomic_via_path(&path, |tmp| {
+            assert_eq!(tmp.extension().and_then(|e| e.to_str()), Some("png"));
+            assert_eq!(tmp.parent(), Some(dir.as_path()));
+            std::fs::write(tmp, b"png").map_err(|source| ReportError::Io {
+                path: tmp.to_path_buf(),
+                source,
+            })
+        })
+        .expect("write");
+        assert_eq!(std::fs::read(&path).expect("read"), b"png");
+        assert_eq!(entries(&dir), vec!["fig.png".to_string()]);
+        // A directory as the target fails without touching it.
+        assert!(write_bytes_atomic(&dir, "x").is_err());
+        assert_eq!(entries(&dir), vec!["fig.png".to_string()]);
+        cleanup(&dir);
+    }
+}
