@@ -191,19 +191,21 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
     if e.chain().any(no_answer) { 1 } else { 2 }
 }
 
-/// Writes a numeric CSV to `path`, or to standard output when `None`.
+/// Writes a numeric CSV to `path` (atomically: a temporary file renamed over `path`), or to
+/// standard output when `None`.
 pub fn write_rows(path: Option<&Path>, header: &[&str], rows: &[Vec<f64>]) -> Result<()> {
-    let sink: Box<dyn std::io::Write> = match path {
-        Some(p) => {
-            Box::new(std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?)
+    fn write_to<W: std::io::Write>(sink: W, header: &[&str], rows: &[Vec<f64>]) -> Result<()> {
+        let mut w = csv::Writer::from_writer(sink);
+        w.write_record(header)?;
+        for row in rows {
+            w.write_record(row.iter().map(f64::to_string))?;
         }
-        None => Box::new(std::io::stdout()),
-    };
-    let mut w = csv::Writer::from_writer(sink);
-    w.write_record(header)?;
-    for row in rows {
-        w.write_record(row.iter().map(f64::to_string))?;
+        w.flush()?;
+        Ok(())
     }
-    w.flush()?;
-    Ok(())
+    match path {
+        Some(p) => gantry_tau_report::write_atomic(p, |f| write_to(f, header, rows))
+            .with_context(|| format!("writing {}", p.display())),
+        None => write_to(std::io::stdout().lock(), header, rows),
+    }
 }

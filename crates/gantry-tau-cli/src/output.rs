@@ -7,7 +7,7 @@ use anyhow::{Context, Result};
 use gantry_tau::calibration::ErrorStats;
 use gantry_tau::simulation::SimulationLog;
 use gantry_tau::simulation::log::COLUMNS;
-use gantry_tau_report::write_csv;
+use gantry_tau_report::{write_bytes_atomic, write_csv};
 
 /// Statistics in millimetres, keyed `mean`, `median`, `p95`, `max`, `rms`, `count`, `failed`.
 pub fn stats_mm(s: &ErrorStats) -> serde_json::Value {
@@ -39,9 +39,10 @@ pub fn stats_line(s: &ErrorStats) -> String {
     )
 }
 
-/// Writes `text` to `path`.
+/// Writes `text` to `path` atomically (a temporary file renamed over `path`; parent directories
+/// are created).
 pub fn write_text(path: &Path, text: &str) -> Result<()> {
-    std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
+    write_bytes_atomic(path, text).with_context(|| format!("writing {}", path.display()))
 }
 
 /// Writes the time series of `log` as CSV (columns [`COLUMNS`], SI units) to `path`.

@@ -15,7 +15,7 @@ use gantry_tau_report::write_validation_plots;
 
 use crate::common::{RobotArg, parse_vec3};
 use crate::measurements::{parse_split, read_data};
-use crate::output::{stats_line, stats_mm};
+use crate::output::{stats_line, stats_mm, write_text};
 
 /// Which model(s) to calibrate.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -81,7 +81,8 @@ struct Result1 {
     cal: ModelCalibration,
     validation: Validation,
     explicit: Option<(gantry_tau::calibration::ExplicitCalibration, Validation)>,
-    file: Option<PathBuf>,
+    /// The output robot file and its text (written once everything else succeeded).
+    file: Option<(PathBuf, String)>,
 }
 
 fn out_path(out: &Path, key: &str, both: bool) -> PathBuf {
@@ -97,6 +98,18 @@ fn out_path(out: &Path, key: &str, both: bool) -> PathBuf {
 
 /// Runs `gantry-tau calibrate`.
 pub fn run(args: &Args) -> Result<()> {
+    // Every option is checked before anything is computed or written.
+    if let Some(sigma) = args.floor_sigma {
+        anyhow::ensure!(
+            sigma.is_finite() && sigma > 0.0,
+            "--floor-sigma must be > 0 (got {sigma})"
+        );
+        anyhow::ensure!(args.floor_trials > 0, "--floor-trials must be > 0");
+        anyhow::ensure!(
+            args.model != Which::Parallel,
+            "--floor-sigma needs the non-parallel model"
+        );
+    }
     let nominal_robot = args.robot.load()?;
     let nominal = ChainModel::nonparallel(&nominal_robot);
     let data = read_data(&args.data)?;
@@ -156,12 +169,7 @@ pub fn run(args: &Args) -> Result<()> {
                 )?;
                 let text = robot.to_toml_string();
                 Robot::from_toml_str(&text).context("the calibrated robot file does not reload")?;
-                if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-                    std::fs::create_dir_all(dir)?;
-                }
-                std::fs::write(&path, text)
-                    .with_context(|| format!("writing {}", path.display()))?;
-                Some(path)
+                Some((path, text))
             }
             None => None,
         };
@@ -201,6 +209,10 @@ pub fn run(args: &Args) -> Result<()> {
         (Some(_), None) => anyhow::bail!("--floor-sigma needs the non-parallel model"),
         (None, _) => None,
     };
+    // Nothing is written before every computation has succeeded; each file is atomic.
+    for (path, text) in results.iter().filter_map(|r| r.file.as_ref()) {
+        write_text(path, text)?;
+    }
     let plots = match &args.plots {
         Some(dir) => write_plots(dir, &results)?,
         None => Vec::new(),
@@ -224,7 +236,7 @@ pub fn run(args: &Args) -> Result<()> {
                 "parameters": r.cal.report,
                 "validation": stats_mm(&r.validation.stats),
                 "errors_mm": r.validation.errors.iter().map(|e| e.map(|e| e * 1e3)).collect::<Vec<_>>(),
-                "robot_file": r.file.as_ref().map(|p| p.display().to_string()),
+                "robot_file": r.file.as_ref().map(|(p, _)| p.display().to_string()),
             });
             if let Some((ex, v)) = &r.explicit {
                 m["explicit"] = serde_json::json!({
@@ -279,7 +291,7 @@ pub fn run(args: &Args) -> Result<()> {
                     stats_line(&v.stats)
                 );
             }
-            if let Some(f) = &r.file {
+            if let Some((f, _)) = &r.file {
                 println!("wrote {}", f.display());
             }
         }

@@ -10,6 +10,7 @@ use gantry_tau::calibration::{
 use gantry_tau::robot::{ChainModel, Robot};
 
 use crate::common::{RobotArg, load_robot, parse_vec3};
+use crate::output::write_text;
 
 /// Options of `gantry-tau campaign`.
 #[derive(Debug, clap::Args)]
@@ -126,15 +127,12 @@ pub fn run(args: &Args) -> Result<()> {
         .context("expressing the true robot in the tracker frame")?;
     let toml = truth_tracker.to_toml_string();
     Robot::from_toml_str(&toml).context("the true robot file does not reload")?;
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
     let csv_path = args.out.join("measurements.csv");
     let robot_path = args.out.join("true_robot.toml");
     let json_path = args.out.join("campaign.json");
-    std::fs::write(&csv_path, to_csv(&campaign.measurements))
-        .with_context(|| format!("writing {}", csv_path.display()))?;
-    std::fs::write(&robot_path, toml)
-        .with_context(|| format!("writing {}", robot_path.display()))?;
+    // Each file is written atomically (the directory is created by the first write).
+    write_text(&csv_path, &to_csv(&campaign.measurements))?;
+    write_text(&robot_path, &toml)?;
     let info = serde_json::json!({
         "nominal": nominal.params().name,
         "true_robot_file": "true_robot.toml (the true robot expressed in the tracker frame)",

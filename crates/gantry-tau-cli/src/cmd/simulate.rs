@@ -221,7 +221,7 @@ pub fn write_outputs(
     summary_json: &serde_json::Value,
     label: &str,
 ) -> Result<Vec<PathBuf>> {
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    // Each file is written atomically; the directory is created by the first write.
     let csv = dir.join("simulation.csv");
     write_log_csv(&csv, &result.log)?;
     let json = dir.join("summary.json");

@@ -57,8 +57,6 @@ pub fn run(args: &Args) -> Result<()> {
     let hi = parse_vec3(&args.max).context("--max")?;
     let grid = Grid::new(lo, hi, args.n)?;
     let sweep = reachability::sweep(&Model::new(&robot, args.kin.model), &grid);
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
     let csv_path = args.out.join("workspace.csv");
     write_csv(&csv_path, &sweep)?;
 
@@ -123,9 +121,14 @@ pub fn run(args: &Args) -> Result<()> {
     Ok(())
 }
 
+/// Writes the sweep as CSV, atomically (creating the directory).
 fn write_csv(path: &std::path::Path, sweep: &Reachability) -> Result<()> {
-    let mut w =
-        csv::Writer::from_path(path).with_context(|| format!("creating {}", path.display()))?;
+    gantry_tau_report::write_atomic(path, |f| write_records(f, sweep))
+        .with_context(|| format!("writing {}", path.display()))
+}
+
+fn write_records(f: &mut gantry_tau_report::AtomicFile, sweep: &Reachability) -> Result<()> {
+    let mut w = csv::Writer::from_writer(f);
     w.write_record([
         "x",
         "y",

@@ -233,6 +233,15 @@ fn workspace_reports_and_writes_csv_and_plots() {
 fn reproduce_writes_the_report_with_table_one_and_figures() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("report");
+    // A previous run's manifest: its files are removed, a file it does not list is kept.
+    std::fs::create_dir_all(out.join("control")).unwrap();
+    std::fs::write(out.join("control/fig9_stale.svg"), "stale").unwrap();
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    std::fs::write(
+        out.join("manifest.txt"),
+        "# old run\ncontrol/fig9_stale.svg\n",
+    )
+    .unwrap();
     let run = gantry()
         .args([
             "reproduce",
@@ -268,6 +277,21 @@ fn reproduce_writes_the_report_with_table_one_and_figures() {
         "control/plant.toml",
     ] {
         assert!(out.join(f).exists(), "{f} missing");
+    }
+    assert!(
+        !out.join("control/fig9_stale.svg").exists(),
+        "stale file kept"
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("notes.txt")).unwrap(),
+        "mine"
+    );
+    let manifest = std::fs::read_to_string(out.join("manifest.txt")).unwrap();
+    let listed: Vec<&str> = manifest.lines().filter(|l| !l.starts_with('#')).collect();
+    assert!(listed.contains(&"report.md") && listed.contains(&"control/fig8_forces.svg"));
+    assert!(!listed.contains(&"notes.txt") && !listed.contains(&"manifest.txt"));
+    for f in &listed {
+        assert!(out.join(f).is_file(), "{f} listed but missing");
     }
     let calibrated = out.join("calibration/calibrated_nonparallel.toml");
     let v = json(&["robot", "check", calibrated.to_str().unwrap(), "--json"]);

@@ -3,6 +3,7 @@
 
 mod calibration;
 mod dynamics;
+mod files;
 mod kinematics;
 mod simulate;
 mod util;

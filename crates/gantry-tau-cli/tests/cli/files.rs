@@ -1,0 +1,117 @@
+//! Files: every output is written atomically, nothing is written when a command fails, and
+//! `reproduce` never mixes runs in one report directory.
+
+use std::path::Path;
+
+use crate::util::gantry;
+
+/// The names of the entries of `dir`, sorted (hidden temporary files included).
+fn entries(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn calibrate_with_a_bad_option_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    gantry()
+        .args(["campaign", "--poses", "60", "--layers", "2", "--out"])
+        .arg(d.join("c"))
+        .assert()
+        .success();
+    for bad in ["--floor-sigma=0", "--floor-sigma=nan", "--floor-sigma=-1"] {
+        let out = gantry()
+            .args(["calibrate", "--data"])
+            .arg(d.join("c/measurements.csv"))
+            .arg("--out")
+            .arg(d.join("out/p.toml"))
+            .arg(bad)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{bad}");
+        assert!(
+            String::from_utf8_lossy(&out.stderr).contains("--floor-sigma"),
+            "{bad}"
+        );
+        assert!(!d.join("out").exists(), "{bad} wrote {:?}", entries(d));
+    }
+}
+
+#[test]
+fn an_existing_output_is_replaced_as_a_whole() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("q.csv");
+    std::fs::write(
+        &out,
+        "old content that is longer than the new one\n".repeat(50),
+    )
+    .unwrap();
+    gantry()
+        .args(["ik", "--csv"])
+        .arg({
+            let input = dir.path().join("in.csv");
+            std::fs::write(&input, "x,y,z\n0.5,2.3,-0.7\n").unwrap();
+            input
+        })
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(!text.contains("old content"), "{text}");
+    assert_eq!(
+        entries(dir.path()),
+        ["in.csv", "q.csv"],
+        "no temporary file left"
+    );
+}
+
+#[test]
+fn reproduce_with_a_bad_robot_creates_no_directory() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("report");
+    let run = gantry()
+        .args(["reproduce", "--quiet", "--robot", "no-such-robot", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(run.status.code(), Some(2));
+    assert!(!out.exists());
+}
+
+#[test]
+fn reproduce_refuses_a_non_empty_directory_without_a_manifest() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("report");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("mine.txt"), "keep").unwrap();
+    let run = gantry()
+        .args(["reproduce", "--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(run.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&run.stderr).contains("manifest.txt"));
+    assert_eq!(entries(&out), ["mine.txt"]);
+}
+
+#[test]
+fn reproduce_manifest_that_points_outside_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("report");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(dir.path().join("precious.txt"), "keep").unwrap();
+    std::fs::write(out.join("manifest.txt"), "../precious.txt\n").unwrap();
+    let run = gantry()
+        .args(["reproduce", "--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(run.status.code(), Some(2));
+    assert!(dir.path().join("precious.txt").exists());
+}
