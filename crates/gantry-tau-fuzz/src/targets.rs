@@ -804,7 +804,11 @@ fn cal_data(ctx: &Ctx, c: &CalInput) -> Vec<Measurement> {
     let mut rng = StdRng::seed_from_u64(c.data_seed);
     let mut data = Vec::with_capacity(c.poses);
     let first = random_q(&mut rng, robot);
-    while data.len() < c.poses {
+    // Bounded: degenerate poses may be unreachable (then the set is short or empty).
+    for _ in 0..20 * c.poses {
+        if data.len() == c.poses {
+            break;
+        }
         let mut q = random_q(&mut rng, robot);
         match c.degenerate {
             1 => q = first,
@@ -817,8 +821,6 @@ fn cal_data(ctx: &Ctx, c: &CalInput) -> Vec<Measurement> {
         if let Ok(x) = chain::forward(model, &q) {
             let noise = near(&mut rng, &Vec3::zeros(), 1.0) * c.noise;
             data.push(Measurement::new(q, x + noise));
-        } else if c.degenerate == 1 {
-            break;
         }
     }
     for &(row, field, value) in &c.cells {
