@@ -30,9 +30,29 @@ pub struct Identifiability {
 }
 
 /// Analyses the Jacobian `j` ($m\times n$) of a fit with final cost `cost` $= \sum r^2$.
+///
+/// A Jacobian without parameters, or with a non-finite entry (the model could not be evaluated
+/// at some pose), identifies nothing: every parameter is reported unidentifiable, condition
+/// number infinite (nalgebra's eigen-decomposition is not asked to work on it: it panics on an
+/// empty matrix and may not return on NaN).
 #[must_use]
 pub fn analyse(j: &DMatrix<f64>, cost: f64, names: Vec<String>) -> Identifiability {
     let (m, n) = j.shape();
+    if n == 0 || !crate::math::finite_values(j.as_slice()) {
+        let unidentifiable = if names.is_empty() {
+            Vec::new()
+        } else {
+            vec![format!("all parameters ({})", names.join(", "))]
+        };
+        return Identifiability {
+            std_dev: vec![f64::INFINITY; names.len()],
+            singular_values: Vec::new(),
+            condition_number: f64::INFINITY,
+            unidentifiable,
+            residual_sigma: (cost / m.saturating_sub(n).max(1) as f64).sqrt(),
+            names,
+        };
+    }
     let jtj = j.tr_mul(j);
     let d = DVector::from_fn(n, |k, _| jtj[(k, k)].sqrt().max(f64::MIN_POSITIVE));
     let norm = DMatrix::from_fn(n, n, |a, b| jtj[(a, b)] / (d[a] * d[b]));

@@ -38,8 +38,8 @@ impl GeneralState {
     /// [`NewtonOptions::tolerance`]).
     ///
     /// # Errors
-    /// [`KinematicsError::NonFinite`]; [`KinematicsError::InconsistentState`] when `q` and
-    /// `pose` do not close the links.
+    /// [`KinematicsError::NonFinite`] (also for a tolerance that is not a finite number ≥ 0);
+    /// [`KinematicsError::InconsistentState`] when `q` and `pose` do not close the links.
     pub fn new(
         robot: &Robot,
         q: &Vec3,
@@ -49,6 +49,9 @@ impl GeneralState {
         check_finite(q, "q")?;
         check_finite(&pose.position, "pose.position")?;
         check_result(pose.rotation.matrix(), "pose.rotation")?;
+        if !(tolerance.is_finite() && tolerance >= 0.0) {
+            return Err(KinematicsError::NonFinite { what: "tolerance" });
+        }
         let links = LinkVectors::new(robot, q, pose);
         let residual = max_abs(&links.residuals(robot));
         if !(residual <= tolerance) {

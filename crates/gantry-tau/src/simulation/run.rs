@@ -32,11 +32,18 @@ impl Default for DivergenceLimits {
     }
 }
 
+/// Most RK4 steps per control period ([`RunOptions::substeps`]).
+pub const MAX_SUBSTEPS: usize = 1000;
+
+/// Most RK4 steps of one run (samples × substeps): 125 times the paper's experiment.
+pub const MAX_INTEGRATION_STEPS: usize = 10_000_000;
+
 /// Options of the control loop (the period is the spacing of the samples).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RunOptions {
-    /// RK4 steps per control period. Default 4 (RK4 at 4 kHz for a 1 kHz controller).
+    /// RK4 steps per control period, at most [`MAX_SUBSTEPS`]. Default 4 (RK4 at 4 kHz for a
+    /// 1 kHz controller).
     pub substeps: usize,
     /// Limit of the total force $|\tau_{ff} + \tau_{PID}|$ per cart, N. Default 3 000.
     pub force_limit: f64,
@@ -167,8 +174,31 @@ fn validate(
             "sample times must increase",
         ));
     }
-    if options.substeps == 0 {
-        return Err(SimulationError::config("substeps", "must be >= 1"));
+    if !(1..=MAX_SUBSTEPS).contains(&options.substeps) {
+        return Err(SimulationError::config(
+            "substeps",
+            format!("must be in [1, {MAX_SUBSTEPS}] (got {})", options.substeps),
+        ));
+    }
+    let steps = trajectory.len().saturating_mul(options.substeps);
+    if steps > MAX_INTEGRATION_STEPS {
+        return Err(SimulationError::config(
+            "substeps",
+            format!(
+                "{} samples × {} substeps = {steps} RK4 steps exceed the limit of {MAX_INTEGRATION_STEPS}",
+                trajectory.len(),
+                options.substeps
+            ),
+        ));
+    }
+    if !(options.settling_time.is_finite() && options.settling_time >= 0.0) {
+        return Err(SimulationError::config(
+            "settling_time",
+            format!(
+                "must be a finite time >= 0 s (got {})",
+                options.settling_time
+            ),
+        ));
     }
     if !(options.force_limit > 0.0) {
         return Err(SimulationError::config(

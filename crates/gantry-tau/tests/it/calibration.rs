@@ -607,3 +607,21 @@ fn calibration_experiment_is_the_pipeline_and_reaches_the_floor() {
         assert!((r.direction_error_deg[i] - got).abs() < 1e-9, "track {i}");
     }
 }
+
+/// The identifiability analysis of a Jacobian without parameters or with a non-finite entry (a
+/// pose the model cannot evaluate) reports nothing identifiable instead of panicking in the
+/// eigen-decomposition (`calibrate --explicit` with one row past the stroke panicked there).
+#[test]
+fn identifiability_of_an_empty_or_non_finite_jacobian_is_a_report() {
+    use gantry_tau::calibration::identify::analyse;
+    use nalgebra::DMatrix;
+    let empty = analyse(&DMatrix::zeros(1, 0), 2.0, Vec::new());
+    assert!(empty.condition_number.is_infinite() && empty.singular_values.is_empty());
+    let mut j = DMatrix::from_element(4, 2, 1.0);
+    j[(1, 1)] = f64::NAN;
+    let r = analyse(&j, 1.0, vec!["L".into(), "a_x".into()]);
+    assert!(r.condition_number.is_infinite());
+    assert_eq!(r.std_dev, vec![f64::INFINITY; 2]);
+    assert_eq!(r.unidentifiable.len(), 1);
+    assert!(r.residual_sigma.is_finite());
+}

@@ -1228,25 +1228,24 @@ fn conditioning_of_non_finite_inputs_is_an_error() {
             what: "link vectors"
         })
     ));
-    // The general model: with a track scale of 2, q = f64::MAX puts the carts at infinity; a
-    // state accepted with an infinite tolerance has infinite link vectors.
+    // The general model: with a track scale of 2, q = f64::MAX puts the carts at infinity. Such
+    // a state (infinite link vectors) cannot be built: an infinite tolerance is refused, and
+    // any finite one fails the closure check.
     let mut p = robot.params().clone();
     for t in &mut p.tracks {
         t.scale = 2.0;
     }
     let robot = Robot::new(p).unwrap();
-    let state = GeneralState::new(
-        &robot,
-        &Vec3::repeat(f64::MAX),
-        &PlatePose {
-            position: x,
-            rotation: Rot3::identity(),
-        },
-        f64::INFINITY,
-    )
-    .unwrap();
-    assert!(matches!(
-        conditioning::general_conditioning(&robot, &state),
-        Err(KinematicsError::NonFinite { what: "q" })
-    ));
+    let far = PlatePose {
+        position: x,
+        rotation: Rot3::identity(),
+    };
+    for (tolerance, expected) in [(f64::INFINITY, true), (f64::NAN, true), (1e300, false)] {
+        let r = GeneralState::new(&robot, &Vec3::repeat(f64::MAX), &far, tolerance);
+        assert!(
+            matches!(r, Err(KinematicsError::NonFinite { what: "tolerance" })) == expected
+                && r.is_err(),
+            "{tolerance}: {r:?}"
+        );
+    }
 }

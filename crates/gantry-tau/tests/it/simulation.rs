@@ -924,3 +924,61 @@ fn the_warm_started_plant_equals_cold_evaluations() {
         }
     }
 }
+
+/// Work and settling time are bounded: too many sub-steps, too many RK4 steps in total, or a
+/// settling time that is not a finite time are configuration errors before anything runs.
+#[test]
+fn run_options_bound_the_work_and_the_settling_time() {
+    use gantry_tau::simulation::run::{MAX_INTEGRATION_STEPS, MAX_SUBSTEPS};
+    let dt = 1e-3;
+    let (traj, reference) = still_reference(11, dt);
+    let mut plant = CartPlant::free(10.0);
+    let mut pid = Pid::new(PidGains::default(), dt).unwrap();
+    let bad = [
+        RunOptions {
+            substeps: MAX_SUBSTEPS + 1,
+            ..RunOptions::default()
+        },
+        RunOptions {
+            settling_time: f64::NAN,
+            ..RunOptions::default()
+        },
+        RunOptions {
+            settling_time: f64::NEG_INFINITY,
+            ..RunOptions::default()
+        },
+    ];
+    for options in bad {
+        let r = run(
+            &mut plant,
+            &mut pid,
+            &mut NoFeedforward,
+            &traj,
+            &reference,
+            &options,
+        );
+        assert!(
+            matches!(r, Err(SimulationError::InvalidConfig { .. })),
+            "{options:?}: {r:?}"
+        );
+    }
+    let n = MAX_INTEGRATION_STEPS / MAX_SUBSTEPS + 2;
+    let (traj, reference) = still_reference(n, dt);
+    let options = RunOptions {
+        substeps: MAX_SUBSTEPS,
+        ..RunOptions::default()
+    };
+    let r = run(
+        &mut plant,
+        &mut pid,
+        &mut NoFeedforward,
+        &traj,
+        &reference,
+        &options,
+    );
+    let Err(SimulationError::InvalidConfig { field, reason }) = r else {
+        panic!("{r:?}");
+    };
+    assert_eq!(field, "substeps");
+    assert!(reason.contains("exceed the limit"), "{reason}");
+}
