@@ -106,7 +106,7 @@ impl Model {
     pub fn strokes(&self) -> [[f64; 2]; 3] {
         match self {
             Self::Chain(m) => std::array::from_fn(|i| m.chains()[i].stroke),
-            Self::General(r) => std::array::from_fn(|i| r.tracks()[i].stroke),
+            Self::General(r) => r.strokes(),
         }
     }
 

@@ -114,7 +114,7 @@ pub fn run(args: &Args) -> Result<()> {
         condition_median: c_median,
         condition_max: c_max,
         cart_range,
-        stroke: std::array::from_fn(|i| robot.tracks()[i].stroke),
+        stroke: robot.strokes(),
         csv: csv_path,
         plot,
     };

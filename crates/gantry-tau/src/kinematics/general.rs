@@ -80,7 +80,7 @@ pub fn forward(
     ws: &mut Workspace,
 ) -> Result<GeneralState, KinematicsError> {
     check_finite(q, "q")?;
-    check_stroke(q, std::array::from_fn(|i| robot.tracks()[i].stroke))?;
+    check_stroke(q, robot.strokes())?;
     let mut spent = 0;
     if let Some((_, p)) = ws.start().copied() {
         check_finite(&p.position, "start.position")?;
@@ -308,7 +308,7 @@ pub fn inverse(
         };
         match newton(robot, start, ws) {
             Ok(s) if on_ik_branch(robot, &s) => {
-                check_stroke(s.q(), std::array::from_fn(|i| robot.tracks()[i].stroke))?;
+                check_stroke(s.q(), robot.strokes())?;
                 ws.start_from(&s);
                 return Ok(s);
             }
@@ -359,7 +359,7 @@ pub fn inverse_branch(
             found,
         });
     }
-    check_stroke(s.q(), std::array::from_fn(|i| robot.tracks()[i].stroke))?;
+    check_stroke(s.q(), robot.strokes())?;
     ws.start_from(&s);
     Ok(s)
 }

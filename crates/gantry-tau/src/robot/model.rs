@@ -176,6 +176,12 @@ impl Robot {
     pub fn tracks(&self) -> &[Track; 3] {
         &self.tracks
     }
+    /// The stroke `[min, max]` of each cart, m.
+    #[inline]
+    #[must_use]
+    pub fn strokes(&self) -> [[f64; 2]; 3] {
+        std::array::from_fn(|i| self.tracks[i].stroke)
+    }
     /// The six links.
     #[inline]
     #[must_use]

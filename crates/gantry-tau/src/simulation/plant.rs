@@ -322,7 +322,7 @@ impl Plant for GeneralPlant {
     }
 
     fn strokes(&self) -> [[f64; 2]; 3] {
-        std::array::from_fn(|i| self.robot.tracks()[i].stroke)
+        self.robot.strokes()
     }
 }
 

@@ -162,11 +162,7 @@ pub fn general_reference(
 ) -> Result<JointReference, SampleFault> {
     finite_sample(sample)?;
     let state = general::inverse(robot, &sample.x, workspace)?;
-    check_margin(
-        state.q(),
-        std::array::from_fn(|i| robot.tracks()[i].stroke),
-        options.stroke_margin,
-    )?;
+    check_margin(state.q(), robot.strokes(), options.stroke_margin)?;
     if !general_certainly_within(
         robot,
         &state,
