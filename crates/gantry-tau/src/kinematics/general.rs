@@ -85,16 +85,13 @@ pub fn forward(
     if let Some((_, p)) = ws.start().copied() {
         check_finite(&p.position, "start.position")?;
         check_result(p.rotation.matrix(), "start.rotation")?;
-        match newton(robot, PoseUnknowns { q: *q, pose: p }, ws) {
-            Ok(s) if on_fk_branch(robot, &s) => {
+        let attempt = newton(robot, PoseUnknowns { q: *q, pose: p }, ws);
+        match warm_attempt(attempt, |s| on_fk_branch(robot, s))? {
+            Ok(s) => {
                 ws.start_from(&s);
                 return Ok(s);
             }
-            // Another assembly or no convergence from this guess: fall back to the cold start.
-            Ok(s) => spent = s.iterations(),
-            Err(KinematicsError::NotConverged { iterations, .. }) => spent = iterations,
-            Err(KinematicsError::ParallelSingularity { .. }) => {}
-            Err(e) => return Err(e),
+            Err(iterations) => spent = iterations,
         }
     }
     let tcp = chain::forward(&ChainModel::nonparallel(robot), q)?;
@@ -145,6 +142,24 @@ pub fn ik_branch_of(robot: &Robot, state: &GeneralState) -> [IkBranch; 3] {
                 .dot(&delta[robot.representative_link(i)]),
         )
     })
+}
+
+/// The outcome of a warm-started solve: `Ok(Ok(state))` when it converged and `accept`s the
+/// state, `Ok(Err(iterations))` when the caller should fall back to the cold start (another
+/// branch, no convergence or a singular step from this guess; `iterations` spent), `Err` for
+/// the errors a cold start cannot mend.
+#[inline(always)]
+fn warm_attempt(
+    attempt: Result<GeneralState, KinematicsError>,
+    accept: impl Fn(&GeneralState) -> bool,
+) -> Result<Result<GeneralState, usize>, KinematicsError> {
+    match attempt {
+        Ok(s) if accept(&s) => Ok(Ok(s)),
+        Ok(s) => Ok(Err(s.iterations())),
+        Err(KinematicsError::NotConverged { iterations, .. }) => Ok(Err(iterations)),
+        Err(KinematicsError::ParallelSingularity { .. }) => Ok(Err(0)),
+        Err(e) => Err(e),
+    }
 }
 
 /// Whether a forward solution is on the robot's configured FK solution with a plate tilt below
@@ -306,16 +321,13 @@ pub fn inverse(
             q,
             rotation: p.rotation,
         };
-        match newton(robot, start, ws) {
-            Ok(s) if on_ik_branch(robot, &s) => {
+        match warm_attempt(newton(robot, start, ws), |s| on_ik_branch(robot, s))? {
+            Ok(s) => {
                 check_stroke(s.q(), robot.strokes())?;
                 ws.start_from(&s);
                 return Ok(s);
             }
-            Ok(s) => spent = s.iterations(),
-            Err(KinematicsError::NotConverged { iterations, .. }) => spent = iterations,
-            Err(KinematicsError::ParallelSingularity { .. }) => {}
-            Err(e) => return Err(e),
+            Err(iterations) => spent = iterations,
         }
     }
     inverse_branch(robot, tcp, robot.assembly().ik_branch, ws).map(|s| s.after(spent))
