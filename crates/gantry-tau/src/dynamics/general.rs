@@ -74,6 +74,13 @@ impl Energy {
     }
 }
 
+/// The plate's centre of mass relative to the plate origin, $\rho_g = R r_g$ (m), and its
+/// inertia about the centre of mass, $I_w = R I R^T$ (kg m²), in the world frame.
+#[inline(always)]
+fn plate_in_world(plate: &crate::robot::Plate, r: &Mat3) -> (Vec3, Mat3) {
+    (r * plate.com, r * plate.inertia * r.transpose())
+}
+
 /// $R$ of the motion's plate pose, `world_from_plate`.
 #[inline(always)]
 fn rotation(mo: &Motion) -> Mat3 {
@@ -238,8 +245,7 @@ pub fn inverse(robot: &Robot, motion: &Motion, qdd: &Vec3) -> Result<Vec3, Dynam
         let c = &tracks[t].c;
         tracks[t].cart_mass * c.dot(&(c * qdd[t] - gravity))
     });
-    let rho_g = r * plate.com;
-    let inertia = r * plate.inertia * r.transpose();
+    let (rho_g, inertia) = plate_in_world(plate, &r);
     let fp = (point_acc(&rho_g) - gravity) * plate.mass;
     let mut force = fp;
     let mut moment = rho_g.cross(&fp) + inertia * alpha + w.cross(&(inertia * w));
@@ -299,8 +305,7 @@ pub fn energy(robot: &Robot, motion: &Motion) -> Result<Energy, DynamicsError> {
         kinetic += 0.5 * l.mass * vel.norm_squared();
         potential -= l.mass * gravity.dot(&pos);
     }
-    let rho_g = r * plate.com;
-    let inertia = r * plate.inertia * r.transpose();
+    let (rho_g, inertia) = plate_in_world(plate, &r);
     let vg = v + w.cross(&rho_g);
     kinetic += 0.5 * plate.mass * vg.norm_squared() + 0.5 * w.dot(&(inertia * w));
     potential -= plate.mass * gravity.dot(&(x + rho_g));
