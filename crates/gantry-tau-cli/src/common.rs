@@ -3,9 +3,8 @@
 use std::path::Path;
 
 use anyhow::{Context, Result, bail};
-use gantry_tau::Model;
 use gantry_tau::math::Vec3;
-use gantry_tau::robot::{ChainModel, Robot, samples};
+use gantry_tau::robot::{Robot, samples};
 
 /// `--robot FILE|NAME`: a robot file path, or the name of an embedded sample.
 #[derive(Debug, Clone, clap::Args)]
@@ -85,14 +84,6 @@ pub fn model_kind() -> impl clap::builder::TypedValueParser<Value = ModelKind> {
                 .expect("the possible values are model names")
         },
     )
-}
-
-/// The per-chain model of `robot` for `kind` (`None` for the general model).
-pub fn chain_model(robot: &Robot, kind: ModelKind) -> Result<Option<ChainModel>> {
-    Ok(match Model::new(robot, kind)? {
-        Model::Chain(m) => Some(m),
-        Model::General(_) => None,
-    })
 }
 
 /// Parses `X,Y,Z` into a vector.

@@ -3,9 +3,10 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
+use gantry_tau::Model;
 use gantry_tau::calibration::{Validation, split, validate, validate_robot};
 
-use crate::common::{ModelKind, NoAnswer, RobotArg, chain_model, model_kind};
+use crate::common::{ModelKind, NoAnswer, RobotArg, model_kind};
 use crate::measurements::{parse_split, read_data};
 use crate::output::{stats_line, stats_mm};
 
@@ -41,9 +42,9 @@ pub fn run(args: &Args) -> Result<()> {
     if poses.is_empty() {
         anyhow::bail!("--split {} leaves no poses to validate", args.split);
     }
-    let v: Validation = match chain_model(&robot, args.model)? {
-        Some(m) => validate(&m, &poses),
-        None => validate_robot(&robot, &poses),
+    let v: Validation = match Model::new(&robot, args.model)? {
+        Model::Chain(m) => validate(&m, &poses),
+        Model::General(r) => validate_robot(&r, &poses),
     };
     if v.stats.count == 0 {
         return Err(NoAnswer(format!(
