@@ -119,15 +119,14 @@ fn check_state(
     strokes: [[f64; 2]; 3],
     limits: &DivergenceLimits,
 ) -> Result<(), DivergenceReason> {
-    let diverged = Err;
     if !(s.q.iter().chain(s.qd.iter()).all(|x| x.is_finite())) {
-        return diverged(DivergenceReason::NonFinite);
+        return Err(DivergenceReason::NonFinite);
     }
     for i in 0..3 {
         let [min, max] = strokes[i];
         let m = limits.stroke_margin;
         if s.q[i] < min - m || s.q[i] > max + m {
-            return diverged(DivergenceReason::OutOfStroke {
+            return Err(DivergenceReason::OutOfStroke {
                 cart: i + 1,
                 q: s.q[i],
                 min,
@@ -137,7 +136,7 @@ fn check_state(
         }
         let e = (reference.q[i] - s.q[i]).abs();
         if e > limits.max_tracking_error {
-            return diverged(DivergenceReason::TrackingError {
+            return Err(DivergenceReason::TrackingError {
                 cart: i + 1,
                 error: e,
                 limit: limits.max_tracking_error,
