@@ -231,7 +231,8 @@ impl GeneralPlant {
         &self.friction
     }
 
-    /// The plate pose of the last forward kinematics, if any.
+    /// The plate pose the workspace holds as the next warm start: the last converged pose (or,
+    /// after a failed evaluation, the prediction it started from), if any.
     #[must_use]
     pub fn last_pose(&self) -> Option<&PlatePose> {
         self.workspace.start().map(|(_, p)| p)
