@@ -2,8 +2,8 @@
 //! Pinocchio's `Model`/`Data`: the [`Robot`] is the immutable model; a [`GeneralState`] is one
 //! consistent configuration (cart positions, plate pose, link vectors, the pivot order of its
 //! closure matrix), produced by the general forward or inverse kinematics or checked by
-//! [`GeneralState::new`]; a [`Motion`] adds cart velocities and holds the factorised closure
-//! matrix; a [`Workspace`] is the scratch data a caller owns and reuses between solves (Newton
+//! [`GeneralState::new`]; a [`Motion`] adds cart velocities (G and the bias acceleration, from
+//! one factorisation of the closure matrix); a [`Workspace`] is the scratch data a caller owns and reuses between solves (Newton
 //! options, the warm start, the pivot orders). Dynamics and velocity maps take a state or a
 //! motion, so a $q$ and a pose that do not belong together cannot reach them.
 //!
@@ -125,7 +125,7 @@ impl GeneralState {
         &self.links
     }
     /// The factorised closure matrix $A$ at this state and its conditioning (factored on each
-    /// call; a [`Motion`] keeps its factorisation).
+    /// call).
     #[must_use]
     pub fn closure(&self) -> Closure {
         Closure::factor(&self.links, &mut self.pivots.clone())
@@ -150,8 +150,9 @@ impl GeneralState {
         self.closure().velocity_map(robot, &self.links)
     }
 
-    /// The velocity-level quantities at cart velocities `qd` (m/s): the factorised closure
-    /// matrix, $G$, the plate twist $G\dot q$ and the bias acceleration $A^{-1}\gamma$.
+    /// The velocity-level quantities at cart velocities `qd` (m/s), from one factorisation of
+    /// the closure matrix: $G$, the plate twist $G\dot q$ and the bias acceleration
+    /// $A^{-1}\gamma$.
     ///
     /// # Errors
     /// As [`GeneralState::velocity_map`]; [`KinematicsError::NonFinite`] for a non-finite `qd`
@@ -169,7 +170,6 @@ impl GeneralState {
         check_result(&(twist + bias), "qd")?;
         Ok(Motion {
             state: self,
-            closure,
             pivots,
             qd: *qd,
             velocity_map,
@@ -185,7 +185,6 @@ impl GeneralState {
 #[derive(Clone, Copy, Debug)]
 pub struct Motion<'a> {
     state: &'a GeneralState,
-    closure: Closure,
     /// The pivot order the factorisation ended with (for the caller's next state).
     pub(crate) pivots: PivotHint,
     qd: Vec3,
@@ -200,12 +199,6 @@ impl Motion<'_> {
     #[inline]
     pub fn state(&self) -> &GeneralState {
         self.state
-    }
-    /// The factorised closure matrix $A$ and its conditioning.
-    #[must_use]
-    #[inline]
-    pub fn closure(&self) -> &Closure {
-        &self.closure
     }
     /// Cart velocities $\dot q$, m/s.
     #[must_use]
