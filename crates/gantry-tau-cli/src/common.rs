@@ -179,6 +179,13 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
             || c.downcast_ref::<SimulationError>()
                 .is_some_and(|s| !matches!(s, SimulationError::InvalidConfig { .. }))
             || c.downcast_ref::<NoAnswer>().is_some()
+            || c.downcast_ref::<gantry_tau::calibration::CalibrationError>()
+                .is_some_and(|e| {
+                    matches!(
+                        e,
+                        gantry_tau::calibration::CalibrationError::NotIdentifiable(_)
+                    )
+                })
     };
     if e.chain().any(no_answer) { 1 } else { 2 }
 }

@@ -9,7 +9,7 @@
 use std::fmt::Debug;
 
 use gantry_tau::calibration::{
-    CalibrationOptions, LmOptions, Measurement, ScaleMode, calibrate_explicit,
+    CalibrationOptions, LmOptions, Measurement, ParallelDirection, ScaleMode, calibrate_explicit,
     calibrate_nonparallel, calibrate_parallel, parse_csv, to_csv,
 };
 use gantry_tau::dynamics::Friction;
@@ -857,6 +857,7 @@ fn run_calibration(ctx: &Ctx, c: &CalInput) -> Result<(), Problem> {
             ScaleMode::Free
         },
         register: c.register,
+        ..CalibrationOptions::default()
     };
     match c.op {
         0 => {
@@ -865,7 +866,12 @@ fn run_calibration(ctx: &Ctx, c: &CalInput) -> Result<(), Problem> {
             }
         }
         1 => {
-            if let Ok(fit) = calibrate_parallel(&data, nominal, c.direction, &options) {
+            let direction = if c.fixed_scale {
+                ParallelDirection::Given(c.direction)
+            } else {
+                ParallelDirection::Fit
+            };
+            if let Ok(fit) = calibrate_parallel(&data, nominal, direction, &options) {
                 finite("calibrate_parallel", &fit)?;
             }
         }

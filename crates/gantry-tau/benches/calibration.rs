@@ -1,5 +1,6 @@
 //! Benchmarks of `gantry_tau::calibration` (criterion): calibrating both models on the 390
-//! calibration poses of the default paper-like campaign (target ≤ 20 ms in total).
+//! calibration poses of the default paper-like campaign, with the parallel model's direction
+//! at the non-parallel mean (the paper) and fitted jointly (target ≤ 0.15 ms).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use gantry_tau::calibration::lm::LmOptions;
@@ -27,6 +28,11 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             calibrate_both(&cal, &model, ParallelDirection::NonparallelMean, &opts)
                 .expect("calibration runs")
+        });
+    });
+    c.bench_function("calibrate_both_390_poses_joint_parallel_fit", |b| {
+        b.iter(|| {
+            calibrate_both(&cal, &model, ParallelDirection::Fit, &opts).expect("calibration runs")
         });
     });
     let (np, _) = calibrate_both(&cal, &model, ParallelDirection::NonparallelMean, &opts)

@@ -4,11 +4,14 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use gantry_tau::calibration::floor::{FloorOptions, FloorStats, monte_carlo};
+use gantry_tau::calibration::import::{check_units, join, parse_joints, parse_points};
 use gantry_tau::calibration::lm::LmOptions;
+use gantry_tau::calibration::robust::{outliers, tcp_residuals};
 use gantry_tau::calibration::{
-    CalibrationOptions, ModelCalibration, ParallelDirection, ScaleMode, Validation,
-    calibrate_explicit, calibrate_nonparallel, calibrate_parallel, parallel_direction, split,
-    validate,
+    CalibrationOptions, LengthUnit, Measurement, MeasurementSet, ModelCalibration, Outlier,
+    OutlierOptions, OutlierPolicy, ParallelDirection, ScaleMode, TrackerFrame, Validation,
+    calibrate_both, calibrate_explicit, calibrate_nonparallel, calibrate_parallel, split_indices,
+    to_robot_frame, validate,
 };
 use gantry_tau::robot::{ChainModel, Robot};
 use gantry_tau_report::write_validation_plots;
@@ -24,16 +27,53 @@ pub enum Which {
     Parallel,
     /// Non-parallel tracks.
     Nonparallel,
-    /// Both (the parallel model's direction = mean of the non-parallel fit).
+    /// Both, on the same poses.
     Both,
+}
+
+/// `--units`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Units {
+    /// Metres.
+    M,
+    /// Millimetres.
+    Mm,
+}
+
+/// `--outliers`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Outliers {
+    /// Find blunders (5 robust σ), fit without them, list them.
+    Reject,
+    /// Find and list them, fit on every pose.
+    Report,
+    /// No detection.
+    Keep,
+}
+
+/// `--frame`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Frame {
+    /// The written robot in the robot frame; the tracker frame in its own file.
+    Robot,
+    /// The written robot in the tracker (measurement) frame.
+    Tracker,
 }
 
 /// Options of `gantry-tau calibrate`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Measurement file (CSV: q1,q2,q3,x,y,z[,sigma|weight][,rx,ry,rz]).
+    /// Measurement file (CSV: q1,q2,q3,x,y,z[,sigma|weight][,rx,ry,rz]); with `--joints`, a
+    /// tracker export of points (columns x,y,z by header name, optional point name and sigma).
     #[arg(long)]
     pub data: PathBuf,
+    /// Log of the commanded cart positions (columns q1,q2,q3, optional point name), joined with
+    /// `--data` by point name when both name their points, else by row order.
+    #[arg(long)]
+    pub joints: Option<PathBuf>,
+    /// Unit of every length in the data files (coordinates, cart positions, sigma).
+    #[arg(long, value_enum, default_value = "m")]
+    pub units: Units,
     /// Which model(s).
     #[arg(long, value_enum, default_value = "both")]
     pub model: Which,
@@ -47,18 +87,31 @@ pub struct Args {
     /// Non-parallel scale: `free` (explicit scale |c|) or `fixed` (nominal scale).
     #[arg(long, default_value = "free")]
     pub scale: String,
-    /// Common direction of the parallel model `X,Y,Z` (measurement frame); default: the mean
-    /// of the non-parallel fit (or of the registered nominal model with `--model parallel`).
-    #[arg(long, allow_hyphen_values = true)]
-    pub parallel_direction: Option<String>,
-    /// Also refine each model by the explicit TCP-residual fit and report it.
+    /// Common track direction of the parallel model: `fit` (fitted jointly with the chains: the
+    /// model's least-squares fit), `mean` (the mean of the non-parallel fit, as the paper) or a
+    /// fixed unit direction `X,Y,Z` (measurement frame).
+    #[arg(long, default_value = "fit", allow_hyphen_values = true)]
+    pub parallel_direction: String,
+    /// Blunders: `reject` (fit without poses beyond 5 robust σ, list them), `report` (list
+    /// only) or `keep`.
+    #[arg(long, value_enum, default_value = "reject")]
+    pub outliers: Outliers,
+    /// Write the robot file(s) even when the identifiability guard fails (its warnings are
+    /// printed); without it such a calibration exits 1 and writes nothing.
+    #[arg(long)]
+    pub force: bool,
+    /// Frame of the written robot: `robot` (the registered tracker transform removed and written
+    /// to `<stem>-tracker.toml`, so `ik`/`simulate` take robot-frame coordinates) or `tracker`.
+    #[arg(long, value_enum, default_value = "robot")]
+    pub frame: Frame,
+    /// Also refine each model by the explicit TCP-residual fit; the refit is what `--out` writes.
     #[arg(long)]
     pub explicit: bool,
     /// Maximum Levenberg–Marquardt iterations.
     #[arg(long, default_value_t = 100)]
     pub max_iterations: usize,
     /// Output robot file. With `--model both`, `<stem>-nonparallel.toml` and
-    /// `<stem>-parallel.toml` next to it.
+    /// `<stem>-parallel.toml` next to it; with `--frame robot` also `<stem>-tracker.toml`.
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Write the Fig. 5 plot (error per validation pose) and a histogram (SVG + PNG) here.
@@ -81,8 +134,8 @@ struct Result1 {
     cal: ModelCalibration,
     validation: Validation,
     explicit: Option<(gantry_tau::calibration::ExplicitCalibration, Validation)>,
-    /// The output robot file and its text (written once everything else succeeded).
-    file: Option<(PathBuf, String)>,
+    /// The output robot file, its text and what it holds (written once everything succeeded).
+    file: Option<(PathBuf, String, String)>,
 }
 
 fn out_path(out: &Path, key: &str, both: bool) -> PathBuf {
@@ -115,7 +168,77 @@ fn parse_direction(s: &str) -> Result<gantry_tau::math::Vec3> {
     Ok(u)
 }
 
+/// Reads the measurements: a plain measurement file, or a tracker export joined with a joint
+/// log; converted to m and checked for the wrong unit.
+fn load(args: &Args) -> Result<MeasurementSet> {
+    let unit = match args.units {
+        Units::M => LengthUnit::M,
+        Units::Mm => LengthUnit::Mm,
+    };
+    let read = |p: &Path| {
+        crate::common::read_text(
+            p,
+            crate::common::MAX_CSV_BYTES,
+            crate::common::MAX_LINE_BYTES,
+        )
+    };
+    let set = match &args.joints {
+        Some(joints) => {
+            let points = parse_points(&read(&args.data)?, unit)
+                .with_context(|| args.data.display().to_string())?;
+            let q =
+                parse_joints(&read(joints)?, unit).with_context(|| joints.display().to_string())?;
+            join(&points, &q).context("joining the tracker points with the joint log")?
+        }
+        None => {
+            let mut set = read_data(&args.data)?;
+            let f = unit.metres();
+            if f != 1.0 {
+                for m in &mut set.measurements {
+                    m.q *= f;
+                    m.tcp *= f;
+                    m.weight /= f * f;
+                }
+            }
+            set
+        }
+    };
+    check_units(&set, unit).with_context(|| args.data.display().to_string())?;
+    Ok(set)
+}
+
+fn parse_parallel_direction(s: &str) -> Result<ParallelDirection> {
+    Ok(match s {
+        "fit" => ParallelDirection::Fit,
+        "mean" => ParallelDirection::NonparallelMean,
+        _ => ParallelDirection::Given(
+            parse_direction(s)
+                .context("--parallel-direction must be `fit`, `mean` or a direction X,Y,Z")?,
+        ),
+    })
+}
+
+/// Blunders among the validation poses: the non-parallel model's residuals against the robust
+/// σ of its calibration, by the same rule.
+fn validation_outliers(
+    detector: &ModelCalibration,
+    val: &[Measurement],
+    options: &OutlierOptions,
+) -> Vec<Outlier> {
+    let Some(sigma) = detector.report.outliers.robust_sigma_m else {
+        return Vec::new();
+    };
+    let mean = val.iter().map(|m| m.weight).sum::<f64>() / val.len().max(1) as f64;
+    let s: Vec<f64> = val.iter().map(|m| (m.weight / mean).sqrt()).collect();
+    outliers(
+        &tcp_residuals(&detector.model, val, &s),
+        sigma,
+        options.threshold,
+    )
+}
+
 /// Runs `gantry-tau calibrate`.
+#[allow(clippy::too_many_lines)]
 pub fn run(args: &Args) -> Result<()> {
     // Every option is checked before anything is computed or written.
     if let Some(sigma) = args.floor_sigma {
@@ -131,20 +254,29 @@ pub fn run(args: &Args) -> Result<()> {
             args.floor_trials
         );
     }
-    let given = args
-        .parallel_direction
-        .as_deref()
-        .map(parse_direction)
-        .transpose()
-        .context("--parallel-direction")?;
+    let direction = parse_parallel_direction(&args.parallel_direction)?;
     let nominal_robot = args.robot.load()?;
     let nominal = ChainModel::nonparallel(&nominal_robot);
-    let data = read_data(&args.data)?;
-    let (cal, val) = match parse_split(&args.split)? {
-        None => (data.measurements.clone(), data.measurements.clone()),
-        Some(rule) => split(&data.measurements, rule),
+    let data = load(args)?;
+    let (cal_rows, val_rows) = match parse_split(&args.split)? {
+        None => {
+            let all: Vec<usize> = (0..data.len()).collect();
+            (all.clone(), all)
+        }
+        Some(rule) => split_indices(data.len(), rule),
     };
+    let pick = |rows: &[usize]| {
+        rows.iter()
+            .map(|&k| data.measurements[k])
+            .collect::<Vec<_>>()
+    };
+    let (cal, val) = (pick(&cal_rows), pick(&val_rows));
     anyhow::ensure!(!val.is_empty(), "the split leaves no validation poses");
+    let policy = match args.outliers {
+        Outliers::Reject => OutlierPolicy::Reject,
+        Outliers::Report => OutlierPolicy::Report,
+        Outliers::Keep => OutlierPolicy::Keep,
+    };
     let options = CalibrationOptions {
         lm: LmOptions {
             max_iterations: args.max_iterations,
@@ -156,27 +288,70 @@ pub fn run(args: &Args) -> Result<()> {
             s => anyhow::bail!("--scale must be `free` or `fixed`, got `{s}`"),
         },
         register: true,
+        outliers: OutlierOptions {
+            policy,
+            ..OutlierOptions::default()
+        },
+        enforce_guard: !args.force,
+        ..CalibrationOptions::default()
     };
     let mut fits: Vec<(&'static str, ModelCalibration)> = Vec::new();
-    if matches!(args.model, Which::Nonparallel | Which::Both) {
-        fits.push((
+    match args.model {
+        Which::Both => {
+            let (np, p) = calibrate_both(&cal, &nominal, direction, &options)?;
+            fits.push(("nonparallel", np));
+            fits.push(("parallel", p));
+        }
+        Which::Nonparallel => fits.push((
             "nonparallel",
             calibrate_nonparallel(&cal, &nominal, &options)?,
-        ));
+        )),
+        Which::Parallel => fits.push((
+            "parallel",
+            calibrate_parallel(&cal, &nominal, direction, &options)?,
+        )),
     }
-    if matches!(args.model, Which::Parallel | Which::Both) {
-        let rule = given.map_or(ParallelDirection::NonparallelMean, ParallelDirection::Given);
-        let nonparallel = fits.first().map(|(_, np)| &np.model);
-        let c = parallel_direction(rule, &cal, &nominal, nonparallel)?;
-        fits.push(("parallel", calibrate_parallel(&cal, &nominal, c, &options)?));
-    }
+    // Blunders among the validation poses, judged by the non-parallel model.
+    let detector = match fits.iter().find(|(k, _)| *k == "nonparallel") {
+        Some((_, np)) => Some(np.clone()),
+        None if policy != OutlierPolicy::Keep => Some(calibrate_nonparallel(
+            &cal,
+            &nominal,
+            &CalibrationOptions {
+                enforce_guard: false,
+                ..options
+            },
+        )?),
+        None => None,
+    };
+    let val_outliers = match (&detector, policy) {
+        (Some(d), OutlierPolicy::Reject | OutlierPolicy::Report) => {
+            validation_outliers(d, &val, &options.outliers)
+        }
+        _ => Vec::new(),
+    };
+    let val_used: Vec<Measurement> = if policy == OutlierPolicy::Reject {
+        let mut keep = vec![true; val.len()];
+        for o in &val_outliers {
+            keep[o.index] = false;
+        }
+        val.iter()
+            .zip(&keep)
+            .filter(|(_, k)| **k)
+            .map(|(m, _)| *m)
+            .collect()
+    } else {
+        val.clone()
+    };
+    anyhow::ensure!(!val_used.is_empty(), "every validation pose is an outlier");
     let both = fits.len() == 2;
+    let mut tracker_frame: Option<TrackerFrame> = None;
     let mut results = Vec::new();
     for (key, fit) in fits {
-        let validation = validate(&fit.model, &val);
+        let validation = validate(&fit.model, &val_used);
         let explicit = if args.explicit {
             let ex = calibrate_explicit(&cal, &fit.model, &options.lm)?;
-            let v = validate(&ex.model, &val);
+            let v = validate(&ex.model, &val_used);
             Some((ex, v))
         } else {
             None
@@ -184,13 +359,26 @@ pub fn run(args: &Args) -> Result<()> {
         let file = match &args.out {
             Some(out) => {
                 let path = out_path(out, key, both);
-                let robot = fit.model.to_robot(
+                let (chosen, what) = match &explicit {
+                    Some((ex, _)) => (&ex.model, "the explicit TCP-residual refit"),
+                    None => (&fit.model, "the closure-residual calibration"),
+                };
+                let (written, frame_words) = match args.frame {
+                    Frame::Robot => {
+                        let (m, tf) = to_robot_frame(chosen, &fit.report.outliers, &cal, &nominal)?;
+                        tracker_frame = Some(tf);
+                        (m, "robot frame")
+                    }
+                    Frame::Tracker => (chosen.clone(), "tracker frame"),
+                };
+                let robot = written.to_robot(
                     &nominal_robot,
                     &format!("{}-calibrated-{key}", nominal_robot.params().name),
                 )?;
                 let text = robot.to_toml_string();
                 Robot::from_toml_str(&text).context("the calibrated robot file does not reload")?;
-                Some((path, text))
+                let words = format!("{what} of the {key} model, {frame_words}");
+                Some((path, text, words))
             }
             None => None,
         };
@@ -207,14 +395,12 @@ pub fn run(args: &Args) -> Result<()> {
         results.iter().find(|r| r.key == "nonparallel"),
     ) {
         (Some(sigma), Some(np)) => {
-            let q = |s: &[gantry_tau::calibration::Measurement]| {
-                s.iter().map(|m| m.q).collect::<Vec<_>>()
-            };
+            let q = |s: &[Measurement]| s.iter().map(|m| m.q).collect::<Vec<_>>();
             Some(monte_carlo(
                 &np.cal.model,
                 &nominal,
                 &q(&cal),
-                &q(&val),
+                &q(&val_used),
                 &FloorOptions {
                     sigma,
                     trials: args.floor_trials,
@@ -227,8 +413,21 @@ pub fn run(args: &Args) -> Result<()> {
         (None, _) => None,
     };
     // Nothing is written before every computation has succeeded; each file is atomic.
-    for (path, text) in results.iter().filter_map(|r| r.file.as_ref()) {
+    let tracker_file = match (&args.out, tracker_frame) {
+        (Some(out), Some(tf)) => {
+            let stem = out.file_stem().map_or_else(
+                || "calibrated".to_owned(),
+                |s| s.to_string_lossy().into_owned(),
+            );
+            Some((out.with_file_name(format!("{stem}-tracker.toml")), tf))
+        }
+        _ => None,
+    };
+    for (path, text, _) in results.iter().filter_map(|r| r.file.as_ref()) {
         write_text(path, text)?;
+    }
+    if let Some((path, tf)) = &tracker_file {
+        write_text(path, &tf.to_toml_string())?;
     }
     let plots = match &args.plots {
         Some(dir) => write_plots(dir, &results)?,
@@ -242,18 +441,47 @@ pub fn run(args: &Args) -> Result<()> {
             );
         }
     }
+    // Outliers as 1-based data rows of the file.
+    let rows = |list: &[Outlier], rows: &[usize], set: &str| -> Vec<serde_json::Value> {
+        list.iter()
+            .map(|o| {
+                serde_json::json!({
+                    "row": rows[o.index] + 1,
+                    "set": set,
+                    "residual_mm": o.residual_m.map(|e| e * 1e3),
+                    "standardized": o.standardized,
+                })
+            })
+            .collect()
+    };
+    let cal_outliers = results
+        .first()
+        .map(|r| r.cal.report.outliers.clone())
+        .expect("one model at least");
+    let mut outlier_rows = rows(&cal_outliers.outliers, &cal_rows, "calibration");
+    outlier_rows.extend(rows(&val_outliers, &val_rows, "validation"));
     if args.json {
         let mut out = serde_json::Map::new();
         out.insert("data".into(), args.data.display().to_string().into());
         out.insert("calibration_poses".into(), cal.len().into());
-        out.insert("validation_poses".into(), val.len().into());
+        out.insert("validation_poses".into(), val_used.len().into());
         out.insert("split".into(), args.split.clone().into());
+        out.insert(
+            "outliers".into(),
+            serde_json::json!({
+                "policy": policy,
+                "threshold": cal_outliers.options.threshold,
+                "robust_sigma_mm": cal_outliers.robust_sigma_m.map(|s| s * 1e3),
+                "rows": outlier_rows,
+            }),
+        );
         for r in &results {
             let mut m = serde_json::json!({
                 "parameters": r.cal.report,
                 "validation": stats_mm(&r.validation.stats),
                 "errors_mm": r.validation.errors.iter().map(|e| e.map(|e| e * 1e3)).collect::<Vec<_>>(),
-                "robot_file": r.file.as_ref().map(|(p, _)| p.display().to_string()),
+                "robot_file": r.file.as_ref().map(|(p, _, _)| p.display().to_string()),
+                "robot_file_holds": r.file.as_ref().map(|(_, _, w)| w.clone()),
             });
             if let Some((ex, v)) = &r.explicit {
                 m["explicit"] = serde_json::json!({
@@ -266,6 +494,19 @@ pub fn run(args: &Args) -> Result<()> {
                 });
             }
             out.insert(r.key.into(), m);
+        }
+        if let Some((path, tf)) = &tracker_file {
+            let (yaw, elevation, roll) = tf.angles_deg();
+            out.insert(
+                "tracker_frame".into(),
+                serde_json::json!({
+                    "file": path.display().to_string(),
+                    "yaw_deg": yaw,
+                    "elevation_deg": elevation,
+                    "roll_deg": roll,
+                    "translation_m": tf.translation,
+                }),
+            );
         }
         if let Some(f) = &floor {
             out.insert(
@@ -293,24 +534,40 @@ pub fn run(args: &Args) -> Result<()> {
             "{}: {} calibration poses, {} validation poses (split {})",
             args.data.display(),
             cal.len(),
-            val.len(),
+            val_used.len(),
             args.split
         );
+        print_outliers(&cal_outliers, &outlier_rows, policy);
         for r in &results {
             println!();
             print!("{}", r.cal.report.table());
             println!("validation: {}", stats_line(&r.validation.stats));
             if let Some((ex, v)) = &r.explicit {
                 println!(
-                    "explicit TCP-residual refit: rms {:.4} mm on the calibration poses, {:?}; validation: {}",
+                    "explicit TCP-residual refit: rms {:.4} mm on the calibration poses, {}; validation: {}",
                     ex.rms_tcp * 1e3,
-                    ex.termination,
+                    if ex.termination.converged() {
+                        "converged"
+                    } else {
+                        "NOT converged"
+                    },
                     stats_line(&v.stats)
                 );
             }
-            if let Some((f, _)) = &r.file {
-                println!("wrote {}", f.display());
+            if let Some((f, _, what)) = &r.file {
+                println!("wrote {} ({what})", f.display());
             }
+        }
+        if let Some((path, tf)) = &tracker_file {
+            let (yaw, elevation, roll) = tf.angles_deg();
+            println!(
+                "wrote {} (tracker frame: yaw {yaw:.4}°, elevation {elevation:.4}°, roll {roll:.4}°, \
+                 robot origin at ({:.4}, {:.4}, {:.4}) m in tracker coordinates)",
+                path.display(),
+                tf.translation.x,
+                tf.translation.y,
+                tf.translation.z
+            );
         }
         if let Some(f) = &floor {
             println!();
@@ -332,6 +589,49 @@ pub fn run(args: &Args) -> Result<()> {
         }
     }
     Ok(())
+}
+
+fn print_outliers(
+    report: &gantry_tau::calibration::OutlierReport,
+    rows: &[serde_json::Value],
+    policy: OutlierPolicy,
+) {
+    if policy == OutlierPolicy::Keep {
+        println!("outliers: not checked (--outliers keep)");
+        return;
+    }
+    let sigma = report.robust_sigma_m.unwrap_or(0.0) * 1e3;
+    let verb = if policy == OutlierPolicy::Reject {
+        "rejected"
+    } else {
+        "found (kept in the fit)"
+    };
+    if rows.is_empty() {
+        println!(
+            "outliers: none beyond {} robust σ (σ̂ = {sigma:.4} mm)",
+            report.options.threshold
+        );
+        return;
+    }
+    let list: Vec<String> = rows
+        .iter()
+        .map(|r| {
+            let residual = r["residual_mm"]
+                .as_f64()
+                .map_or_else(|| "no FK".to_owned(), |e| format!("{e:.3} mm"));
+            format!(
+                "row {} ({}, {residual})",
+                r["row"],
+                r["set"].as_str().unwrap_or("")
+            )
+        })
+        .collect();
+    println!(
+        "outliers: {} {verb} beyond {} robust σ (σ̂ = {sigma:.4} mm): {}",
+        rows.len(),
+        report.options.threshold,
+        list.join(", ")
+    );
 }
 
 fn mm(s: &FloorStats) -> serde_json::Value {

@@ -84,3 +84,74 @@ impl TrackerFrame {
         Robot::new(p)
     }
 }
+
+impl TrackerFrame {
+    /// The frame of a registration of the nominal (robot-frame) model to measurements.
+    #[must_use]
+    pub fn from_registration(registration: &super::registration::Registration) -> Self {
+        Self {
+            rotation: registration.rotation,
+            translation: registration.translation,
+        }
+    }
+
+    /// A point, tracker frame → robot frame: $x_R = R^T (x_T - t)$.
+    #[must_use]
+    pub fn point_to_robot(&self, x: &Vec3) -> Vec3 {
+        self.rotation.inverse() * (x - self.translation)
+    }
+
+    /// Yaw, elevation and roll in degrees, the inverse of [`TrackerFrame::from_angles_deg`].
+    #[must_use]
+    pub fn angles_deg(&self) -> (f64, f64, f64) {
+        let (roll, pitch, yaw) = self.rotation.euler_angles();
+        (yaw.to_degrees(), -pitch.to_degrees(), roll.to_degrees())
+    }
+
+    /// A per-chain model given in the tracker frame, expressed in the robot frame:
+    /// $a_i \leftarrow R^T(a_i - t)$, $c_i \leftarrow R^T c_i$ (lengths, strokes, masses, gravity
+    /// and assembly unchanged).
+    ///
+    /// # Errors
+    /// [`ModelError`] if the result fails validation (it does not for a valid model).
+    pub fn chain_model_to_robot(
+        &self,
+        model: &crate::robot::ChainModel,
+    ) -> Result<crate::robot::ChainModel, ModelError> {
+        let inv = self.rotation.inverse();
+        let chains = model.chains().map(|c| crate::robot::Chain {
+            offset: self.point_to_robot(&c.offset),
+            c: inv * c.c,
+            ..c
+        });
+        crate::robot::ChainModel::new(
+            model.layout(),
+            chains,
+            *model.masses(),
+            model.gravity(),
+            model.assembly(),
+        )
+    }
+
+    /// The frame as TOML text: `rotation` (rows of $R$), `translation` (m) and the angles, with
+    /// a header comment stating $x_T = R x_R + t$.
+    #[must_use]
+    pub fn to_toml_string(&self) -> String {
+        let r = self.rotation.matrix();
+        let (yaw, elevation, roll) = self.angles_deg();
+        let row = |i: usize| format!("[{:?}, {:?}, {:?}]", r[(i, 0)], r[(i, 1)], r[(i, 2)]);
+        format!(
+            "# The tracker (measurement) frame relative to the robot frame: x_tracker = R x_robot + t.\n\
+             # Written by `gantry-tau calibrate`; map tracker coordinates to the robot frame with\n\
+             # x_robot = R^T (x_tracker - t).\n\
+             yaw_deg = {yaw:?}\nelevation_deg = {elevation:?}\nroll_deg = {roll:?}\n\
+             translation = [{:?}, {:?}, {:?}]\nrotation = [{}, {}, {}]\n",
+            self.translation.x,
+            self.translation.y,
+            self.translation.z,
+            row(0),
+            row(1),
+            row(2)
+        )
+    }
+}

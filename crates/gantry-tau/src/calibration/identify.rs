@@ -39,21 +39,39 @@ pub struct Identifiability {
 pub fn analyse(j: &DMatrix<f64>, cost: f64, names: Vec<String>) -> Identifiability {
     let (m, n) = j.shape();
     if n == 0 || !crate::math::finite_values(j.as_slice()) {
-        let unidentifiable = if names.is_empty() {
-            Vec::new()
-        } else {
-            vec![format!("all parameters ({})", names.join(", "))]
-        };
-        return Identifiability {
-            std_dev: vec![f64::INFINITY; names.len()],
-            singular_values: Vec::new(),
-            condition_number: f64::INFINITY,
-            unidentifiable,
-            residual_sigma: (cost / m.saturating_sub(n).max(1) as f64).sqrt(),
-            names,
-        };
+        return nothing_identified(m, n, cost, names);
     }
-    let jtj = j.tr_mul(j);
+    analyse_normal(&j.tr_mul(j), m, cost, names)
+}
+
+fn nothing_identified(m: usize, n: usize, cost: f64, names: Vec<String>) -> Identifiability {
+    let unidentifiable = if names.is_empty() {
+        Vec::new()
+    } else {
+        vec![format!("all parameters ({})", names.join(", "))]
+    };
+    Identifiability {
+        std_dev: vec![f64::INFINITY; names.len()],
+        singular_values: Vec::new(),
+        condition_number: f64::INFINITY,
+        unidentifiable,
+        residual_sigma: (cost / m.saturating_sub(n).max(1) as f64).sqrt(),
+        names,
+    }
+}
+
+/// [`analyse`] from the normal matrix $J^TJ$ ($n\times n$) of a fit with `m` residuals.
+#[must_use]
+pub fn analyse_normal(
+    jtj: &DMatrix<f64>,
+    m: usize,
+    cost: f64,
+    names: Vec<String>,
+) -> Identifiability {
+    let n = jtj.nrows();
+    if n == 0 || jtj.ncols() != n || !crate::math::finite_values(jtj.as_slice()) {
+        return nothing_identified(m, n, cost, names);
+    }
     let d = DVector::from_fn(n, |k, _| jtj[(k, k)].sqrt().max(f64::MIN_POSITIVE));
     let norm = DMatrix::from_fn(n, n, |a, b| jtj[(a, b)] / (d[a] * d[b]));
     let eig = norm.symmetric_eigen();
@@ -107,5 +125,18 @@ pub fn analyse(j: &DMatrix<f64>, cost: f64, names: Vec<String>) -> Identifiabili
         unidentifiable,
         std_dev,
         residual_sigma: s2.sqrt(),
+    }
+}
+
+impl Identifiability {
+    /// The parameters at `indices` (names and σ's; the singular values, condition number and
+    /// unidentifiable combinations stay those of the whole problem).
+    #[must_use]
+    pub fn subset(&self, indices: &[usize]) -> Self {
+        Self {
+            names: indices.iter().map(|&k| self.names[k].clone()).collect(),
+            std_dev: indices.iter().map(|&k| self.std_dev[k]).collect(),
+            ..self.clone()
+        }
     }
 }

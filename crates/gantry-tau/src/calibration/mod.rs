@@ -11,17 +11,22 @@
 //! [`crate::robot::ChainModel::to_robot`]. See `docs/calibration.md`.
 
 pub mod campaign;
+mod closure_fit;
 pub mod data;
 pub mod experiment;
 pub mod explicit;
 pub mod floor;
 pub mod frame;
+pub mod guard;
 pub mod identify;
+pub mod import;
 pub mod lm;
+mod normal_lm;
 pub mod paper;
 pub mod per_chain;
 pub mod registration;
 pub mod report;
+pub mod robust;
 pub mod validation;
 
 pub use campaign::{
@@ -37,11 +42,16 @@ pub use experiment::{
 };
 pub use explicit::{ExplicitCalibration, calibrate_explicit};
 pub use frame::TrackerFrame;
+pub use guard::{GuardCheck, GuardFailure, GuardLimits};
+pub use import::{ImportError, LengthUnit};
 pub use lm::{LeastSquaresProblem, LmOptions, LmReport, Termination};
 pub use paper::{TABLE_I, TableI, TableIChain};
 pub use per_chain::{
     CalibrationError, CalibrationOptions, ModelCalibration, ParallelDirection, ScaleMode,
-    calibrate_both, calibrate_nonparallel, calibrate_parallel, parallel_direction,
+    calibrate_both, calibrate_nonparallel, calibrate_parallel, to_robot_frame,
 };
 pub use report::{CalibrationReport, ChainReport, FrameReport};
-pub use validation::{ErrorStats, Split, Validation, split, validate, validate_robot};
+pub use robust::{Outlier, OutlierOptions, OutlierPolicy, OutlierReport};
+pub use validation::{
+    ErrorStats, Split, Validation, split, split_indices, validate, validate_robot,
+};

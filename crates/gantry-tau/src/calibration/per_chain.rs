@@ -2,53 +2,67 @@
 //!
 //! For chain $i$ and pose $k$ the closure residual is
 //! $r_{ik} = L_i^2 - |x_k - a_i - c_i q_{ik}|^2$ and the cost is the sum of squares
-//! $V_i = \sum_k w_k r_{ik}^2$ (eq. (15) with T5 fixed). Each chain is an independent small
-//! problem, solved by Levenberg–Marquardt ([`super::lm`]) with analytic Jacobians:
-//! $\partial r/\partial L = 2L$, $\partial r/\partial a = 2\Delta$, $\partial r/\partial c = 2q\Delta$.
+//! $V = \sum_{ik} w_k r_{ik}^2$ (eq. (15) with T5 fixed; weights normalised to mean 1 over the
+//! poses used). The problems are solved by Levenberg–Marquardt on their normal equations
+//! ([`super::closure_fit`], [`super::normal_lm`]) with analytic derivatives.
 //!
-//! - Parallel model: parameters $L_i, a_i$ (4 per chain) with one common, given $c$.
-//! - Non-parallel model: additionally the direction by two angles $(\theta, \phi)$ relative to the
-//!   initial direction and, by default, an explicit scale $s = |c_i|$:
-//!   $c_i = s\,(\cos\phi\cos\theta\, e_1 + \cos\phi\sin\theta\, e_2 + \sin\phi\, e_3)$ with
-//!   $e_1$ the initial unit direction (7 parameters per chain; 6 with a fixed scale).
+//! - **Non-parallel model**: per chain $L_i, a_i$ and the track vector $c_i$ — free (direction
+//!   and scale, 7 parameters per chain; [`ScaleMode::Free`]) or by two angles at the nominal
+//!   scale (6; [`ScaleMode::Fixed`]). The chains are independent problems.
+//! - **Parallel model**: per chain $L_i, a_i$ with one common $c$: fitted jointly with all
+//!   chains ([`ParallelDirection::Fit`], the model's least-squares fit; 15 parameters, 14 at a
+//!   fixed scale), or fixed at the mean of the non-parallel $c_i$ (the paper's choice,
+//!   [`ParallelDirection::NonparallelMean`]) or at a given vector.
 //!
-//! The initial guess is the nominal model carried into the measurement frame by a rigid
-//! registration ([`super::registration`]), so a tracker frame rotated by degrees and offset by
-//! metres converges as fast as the identity.
+//! The pipeline: the nominal model is carried into the measurement frame by a rigid registration
+//! ([`super::registration`]), so a tracker rotated by degrees and offset by metres converges as
+//! fast as the identity; blunders are found and left out ([`super::robust`], with the
+//! non-parallel model); the result is checked by the identifiability guard ([`super::guard`]).
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, SVector};
 use serde::Serialize;
 use thiserror::Error;
 
 use super::campaign::CampaignError;
+use super::closure_fit::{ChainFit, JointParallelFit, Poses, Track, basis};
 use super::data::Measurement;
-use super::identify::analyse;
-use super::lm::{LeastSquaresProblem, LmOptions, LmReport, minimize};
+use super::frame::TrackerFrame;
+use super::guard::{ChainCheck, GuardFailure, GuardLimits, check, pose_hint};
+use super::identify::{Identifiability, analyse_normal};
+use super::lm::{LmOptions, Termination};
+use super::normal_lm::minimize_normal;
 use super::registration::{Registration, register, transform_chains};
 use super::report::{CalibrationReport, ChainReport, frame_report, yaw_elevation_deg};
+use super::robust::{
+    OutlierOptions, OutlierPolicy, OutlierReport, SCREEN_THRESHOLD, inliers, outliers,
+    robust_sigma, tcp_residuals,
+};
 use crate::error::ModelError;
+use crate::kinematics::chain;
 use crate::math::Vec3;
 use crate::robot::{Chain, ChainModel, TrackLayout};
 
-/// Whether the non-parallel fit estimates the track scale $|c_i|$.
+/// Whether the track scale $|c_i|$ is estimated.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum ScaleMode {
-    /// Direction by two angles plus an explicit scale $s_i = |c_i|$ (default; absorbs encoder
-    /// scale errors as Table I's non-unit $c_i$ do).
+    /// The track vector is free: direction and scale (default; absorbs encoder scale errors as
+    /// Table I's non-unit $c_i$ do).
     #[default]
     Free,
     /// Direction by two angles; the scale stays at the initial (nominal) $|c_i|$.
     Fixed,
 }
 
-/// The common direction of the parallel model, resolved by [`parallel_direction`].
+/// The common track vector of the parallel model.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub enum ParallelDirection {
-    /// The mean of the non-parallel fit's $c_i$ (keeps the mean scale), as the paper used the mean
-    /// of earlier measured directions (default). Without a non-parallel fit: the mean $c_i$ of
-    /// the nominal model carried into the measurement frame by a rigid registration.
+    /// Fitted jointly with the per-chain parameters (the parallel model's least-squares fit;
+    /// default), starting from the mean of the non-parallel fit's $c_i$.
     #[default]
+    Fit,
+    /// The mean of the non-parallel fit's $c_i$, as the paper used the mean of earlier measured
+    /// directions.
     NonparallelMean,
     /// A given $c$ (measurement frame; its norm is the scale).
     Given(Vec3),
@@ -59,11 +73,18 @@ pub enum ParallelDirection {
 pub struct CalibrationOptions {
     /// Solver options. Default [`LmOptions::default`].
     pub lm: LmOptions,
-    /// Scale of the non-parallel model. Default [`ScaleMode::Free`].
+    /// Scale of the track vectors. Default [`ScaleMode::Free`].
     pub scale: ScaleMode,
     /// Register the nominal model rigidly to the data for the initial guess. Default `true`
     /// (needed when the measurement frame differs from the nominal model's frame).
     pub register: bool,
+    /// Blunder detection. Default [`OutlierOptions::default`] (reject at 5 robust σ).
+    pub outliers: OutlierOptions,
+    /// Limits of the identifiability guard. Default [`GuardLimits::default`].
+    pub guard: GuardLimits,
+    /// Fail with [`CalibrationError::NotIdentifiable`] when a check of the guard fails (default
+    /// `true`); with `false` the failures are only listed in [`CalibrationReport::guard`].
+    pub enforce_guard: bool,
 }
 
 impl Default for CalibrationOptions {
@@ -72,6 +93,9 @@ impl Default for CalibrationOptions {
             lm: LmOptions::default(),
             scale: ScaleMode::Free,
             register: true,
+            outliers: OutlierOptions::default(),
+            guard: GuardLimits::default(),
+            enforce_guard: true,
         }
     }
 }
@@ -86,7 +110,7 @@ pub struct ModelCalibration {
     pub report: CalibrationReport,
 }
 
-/// Why a calibration could not be run.
+/// Why a calibration could not be run or cannot be trusted.
 #[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]
 pub enum CalibrationError {
@@ -95,7 +119,7 @@ pub enum CalibrationError {
     TooFewMeasurements {
         /// Minimum.
         needed: usize,
-        /// Given.
+        /// Given (after outliers are removed).
         got: usize,
     },
     /// A measurement has a non-finite value or a non-positive weight.
@@ -104,8 +128,7 @@ pub enum CalibrationError {
         /// 0-based index into the measurements (the message counts from 1).
         index: usize,
     },
-    /// The fitted parameters do not form a valid model (e.g. a negative length after a
-    /// diverged fit).
+    /// The fitted parameters do not form a valid model (e.g. a diverged fit).
     #[error("the fitted parameters are not a valid model: {0}")]
     Model(#[from] ModelError),
     /// The nominal model cannot be registered to the data (fewer than 3 poses where its forward
@@ -115,102 +138,13 @@ pub enum CalibrationError {
     /// The synthetic campaign of an experiment could not be generated.
     #[error("the campaign could not be generated: {0}")]
     Campaign(#[from] CampaignError),
-}
-
-#[derive(Clone, Copy, Debug)]
-enum Kind {
-    Parallel {
-        c: Vec3,
-    },
-    Nonparallel {
-        basis: [Vec3; 3],
-        scale: Option<f64>,
-    },
-}
-
-/// One chain's closure-residual problem.
-struct ChainProblem {
-    q: Vec<f64>,
-    x: Vec<Vec3>,
-    sw: Vec<f64>,
-    kind: Kind,
-}
-
-impl ChainProblem {
-    /// $(L, a, c, \partial c/\partial p_{4..})$.
-    fn unpack(&self, p: &DVector<f64>) -> (f64, Vec3, Vec3, [Vec3; 3]) {
-        let l = p[0];
-        let a = Vec3::new(p[1], p[2], p[3]);
-        match self.kind {
-            Kind::Parallel { c } => (l, a, c, [Vec3::zeros(); 3]),
-            Kind::Nonparallel { basis: e, scale } => {
-                let (th, ph) = (p[4], p[5]);
-                let s = scale.unwrap_or_else(|| p[6]);
-                let (st, ct, sp, cp) = (th.sin(), th.cos(), ph.sin(), ph.cos());
-                let u = e[0] * (cp * ct) + e[1] * (cp * st) + e[2] * sp;
-                let du_th = (e[1] * ct - e[0] * st) * cp;
-                let du_ph = -(e[0] * ct + e[1] * st) * sp + e[2] * cp;
-                (l, a, u * s, [du_th * s, du_ph * s, u])
-            }
-        }
-    }
-}
-
-impl LeastSquaresProblem for ChainProblem {
-    fn num_params(&self) -> usize {
-        match self.kind {
-            Kind::Parallel { .. } => 4,
-            Kind::Nonparallel { scale: Some(_), .. } => 6,
-            Kind::Nonparallel { scale: None, .. } => 7,
-        }
-    }
-    fn num_residuals(&self) -> usize {
-        self.q.len()
-    }
-    fn residuals(&self, p: &DVector<f64>, r: &mut DVector<f64>) -> bool {
-        let (l, a, c, _) = self.unpack(p);
-        for k in 0..self.q.len() {
-            let d = self.x[k] - a - c * self.q[k];
-            r[k] = self.sw[k] * (l * l - d.norm_squared());
-        }
-        true
-    }
-    fn jacobian(&self, p: &DVector<f64>, j: &mut DMatrix<f64>) -> bool {
-        let (l, a, c, dc) = self.unpack(p);
-        let n = self.num_params();
-        for k in 0..self.q.len() {
-            let w = self.sw[k];
-            let d = self.x[k] - a - c * self.q[k];
-            j[(k, 0)] = w * 2.0 * l;
-            for m in 0..3 {
-                j[(k, 1 + m)] = w * 2.0 * d[m];
-            }
-            for m in 4..n {
-                j[(k, m)] = w * 2.0 * self.q[k] * d.dot(&dc[m - 4]);
-            }
-        }
-        true
-    }
-}
-
-fn param_names(n: usize) -> Vec<String> {
-    ["L", "a_x", "a_y", "a_z", "theta", "phi", "scale"][..n]
-        .iter()
-        .map(|s| (*s).to_owned())
-        .collect()
-}
-
-/// Orthonormal basis with `e[0]` along `u`.
-fn basis(u: &Vec3) -> [Vec3; 3] {
-    let e0 = u.normalize();
-    let helper = if e0.z.abs() < 0.9 {
-        Vec3::z()
-    } else {
-        Vec3::x()
-    };
-    let e2 = e0.cross(&helper).cross(&e0).normalize();
-    let e1 = e2.cross(&e0);
-    [e0, e1, e2]
+    /// The result failed a check of the identifiability guard (the first failure; all are in
+    /// the report when the guard is not enforced).
+    #[error(transparent)]
+    NotIdentifiable(Box<GuardFailure>),
+    /// The solver's cost is not finite (extreme values in the data).
+    #[error("the fit cannot be evaluated on these measurements (non-finite cost)")]
+    NonFinite,
 }
 
 /// Checks the measurements and returns the square roots of the weights normalised to mean 1.
@@ -234,306 +168,618 @@ pub(crate) fn sqrt_weights(
     Ok(data.iter().map(|m| (m.weight / mean).sqrt()).collect())
 }
 
+/// Fewest poses of a per-chain fit.
+const MIN_POSES: usize = 8;
+
+/// The fitted chains and their reports.
 struct Fitted {
     chains: [Chain; 3],
     reports: Vec<ChainReport>,
+    joint: Option<Identifiability>,
 }
 
-fn fit(
-    data: &[Measurement],
-    start: &[Chain; 3],
-    kind_of: impl Fn(&Chain) -> Kind,
+fn chain_names(i: usize, track: &Track) -> Vec<String> {
+    let mut v = vec![
+        format!("L{i}"),
+        format!("a{i}_x"),
+        format!("a{i}_y"),
+        format!("a{i}_z"),
+    ];
+    v.extend(track.names().iter().map(|n| match n.strip_prefix("c_") {
+        Some(axis) => format!("c{i}_{axis}"),
+        None => format!("{n}{i}"),
+    }));
+    v
+}
+
+/// One chain's report. `cost` is its share of $V$ with `residuals` closure residuals.
+#[allow(clippy::too_many_arguments)]
+fn chain_report(
+    i: usize,
+    chain: &Chain,
+    cost: f64,
+    residuals: usize,
+    iterations: usize,
+    termination: Termination,
+    identifiability: Identifiability,
+) -> ChainReport {
+    let (l, c) = (chain.length, chain.c);
+    let rms = (cost / residuals.max(1) as f64).sqrt();
+    let (yaw, el) = yaw_elevation_deg(&c);
+    ChainReport {
+        chain: i + 1,
+        length: l,
+        offset: chain.offset.into(),
+        c: c.into(),
+        unit: c.normalize().into(),
+        scale: c.norm(),
+        yaw_deg: yaw,
+        elevation_deg: el,
+        cost,
+        rms_closure: rms,
+        rms_length: rms / (2.0 * l.abs().max(f64::MIN_POSITIVE)),
+        iterations,
+        termination,
+        identifiability,
+    }
+}
+
+fn fit_chain_n<const N: usize>(
+    poses: &Poses,
+    i: usize,
+    start: &Chain,
+    track: Track,
     lm: &LmOptions,
-) -> Result<Fitted, CalibrationError> {
-    let sw = sqrt_weights(data, 8)?;
+) -> (Chain, ChainReport) {
+    let problem = ChainFit {
+        poses,
+        chain: i,
+        track,
+    };
+    let w = track.start(&start.c);
+    let mut p0 = SVector::<f64, N>::zeros();
+    p0[0] = start.length;
+    for m in 0..3 {
+        p0[1 + m] = start.offset[m];
+    }
+    for m in 4..N {
+        p0[m] = w[m - 4];
+    }
+    let rep = minimize_normal(&problem, p0, lm);
+    let (l, a, c) = problem.unpack(rep.params.as_slice());
+    // $L$ enters squared: its sign is a gauge.
+    let fitted = Chain {
+        length: l.abs(),
+        offset: a,
+        c,
+        stroke: start.stroke,
+    };
+    let jtj = DMatrix::from_column_slice(N, N, rep.jtj.as_slice());
+    let id = analyse_normal(&jtj, poses.len(), rep.cost, chain_names(i + 1, &track));
+    let report = chain_report(
+        i,
+        &fitted,
+        rep.cost,
+        poses.len(),
+        rep.iterations,
+        rep.termination,
+        id,
+    );
+    (fitted, report)
+}
+
+fn fit_chains(
+    poses: &Poses,
+    start: &[Chain; 3],
+    track_of: impl Fn(&Chain) -> Track,
+    lm: &LmOptions,
+) -> Fitted {
     let mut chains = *start;
     let mut reports = Vec::with_capacity(3);
     for i in 0..3 {
-        let ch = &start[i];
-        let problem = ChainProblem {
-            q: data.iter().map(|m| m.q[i]).collect(),
-            x: data.iter().map(|m| m.tcp).collect(),
-            sw: sw.clone(),
-            kind: kind_of(ch),
+        let track = track_of(&start[i]);
+        let (chain, report) = match track.dims() {
+            0 => fit_chain_n::<4>(poses, i, &start[i], track, lm),
+            2 => fit_chain_n::<6>(poses, i, &start[i], track, lm),
+            _ => fit_chain_n::<7>(poses, i, &start[i], track, lm),
         };
-        let n = problem.num_params();
-        let mut p0 = vec![ch.length, ch.offset.x, ch.offset.y, ch.offset.z];
-        if n > 4 {
-            p0.extend([0.0, 0.0]);
-        }
-        if n > 6 {
-            p0.push(ch.c.norm());
-        }
-        let rep: LmReport = minimize(&problem, &p0, lm);
-        let p = DVector::from_vec(rep.params.clone());
-        let (l, a, c, _) = problem.unpack(&p);
-        let mut j = DMatrix::zeros(problem.num_residuals(), n);
-        problem.jacobian(&p, &mut j);
-        let identifiability = analyse(&j, rep.cost, param_names(n));
-        let nres = problem.num_residuals() as f64;
-        let rms = (rep.cost / nres).sqrt();
-        let (yaw, el) = yaw_elevation_deg(&c);
-        chains[i] = Chain {
-            length: l,
-            offset: a,
-            c,
-            stroke: ch.stroke,
-        };
-        reports.push(ChainReport {
-            chain: i + 1,
-            length: l,
-            offset: a.into(),
-            c: c.into(),
-            unit: c.normalize().into(),
-            scale: c.norm(),
-            yaw_deg: yaw,
-            elevation_deg: el,
-            cost: rep.cost,
-            rms_closure: rms,
-            rms_length: rms / (2.0 * l.abs().max(f64::MIN_POSITIVE)),
-            iterations: rep.iterations,
-            termination: rep.termination,
-            identifiability,
-        });
+        chains[i] = chain;
+        reports.push(report);
     }
-    Ok(Fitted { chains, reports })
+    Fitted {
+        chains,
+        reports,
+        joint: None,
+    }
 }
 
-fn start_chains(
+/// $\sum_k s_k^2 (L^2 - |\Delta_k|^2)^2$ of one chain.
+fn chain_cost(poses: &Poses, i: usize, chain: &Chain) -> f64 {
+    let fit = ChainFit {
+        poses,
+        chain: i,
+        track: Track::Given(chain.c),
+    };
+    let mut p = SVector::<f64, 4>::zeros();
+    p[0] = chain.length;
+    for m in 0..3 {
+        p[1 + m] = chain.offset[m];
+    }
+    super::normal_lm::NormalEquations::<4>::normal(&fit, &p).map_or(f64::INFINITY, |n| n.cost)
+}
+
+fn fit_joint_n<const N: usize>(
+    poses: &Poses,
+    start: &[Chain; 3],
+    c0: Vec3,
+    track: Track,
+    lm: &LmOptions,
+) -> Fitted {
+    let problem = JointParallelFit { poses, track };
+    let mut p0 = SVector::<f64, N>::zeros();
+    for (i, ch) in start.iter().enumerate() {
+        p0[4 * i] = ch.length;
+        for m in 0..3 {
+            p0[4 * i + 1 + m] = ch.offset[m];
+        }
+    }
+    let w = track.start(&c0);
+    for m in 12..N {
+        p0[m] = w[m - 12];
+    }
+    let rep = minimize_normal(&problem, p0, lm);
+    let (la, c) = problem.unpack(rep.params.as_slice());
+    let chains: [Chain; 3] = std::array::from_fn(|i| Chain {
+        length: la[i].0.abs(),
+        offset: la[i].1,
+        c,
+        stroke: start[i].stroke,
+    });
+    let mut names: Vec<String> = (1..=3)
+        .flat_map(|i| chain_names(i, &Track::Given(c)))
+        .collect();
+    names.extend(track.names().iter().map(|n| (*n).to_owned()));
+    let jtj = DMatrix::from_column_slice(N, N, rep.jtj.as_slice());
+    let joint = analyse_normal(&jtj, 3 * poses.len(), rep.cost, names);
+    let shared: Vec<usize> = (12..N).collect();
+    let reports = (0..3)
+        .map(|i| {
+            let mut idx: Vec<usize> = (4 * i..4 * i + 4).collect();
+            idx.extend(&shared);
+            chain_report(
+                i,
+                &chains[i],
+                chain_cost(poses, i, &chains[i]),
+                poses.len(),
+                rep.iterations,
+                rep.termination,
+                joint.subset(&idx),
+            )
+        })
+        .collect();
+    Fitted {
+        chains,
+        reports,
+        joint: Some(joint),
+    }
+}
+
+/// The nominal model in the measurement frame and the poses of the first fit.
+struct Start {
+    registration: Option<Registration>,
+    chains: [Chain; 3],
+    use_it: Vec<bool>,
+}
+
+/// Registers the nominal model to the data; with [`OutlierPolicy::Reject`], screens gross
+/// blunders by the registered nominal model's residuals ([`super::robust`]) and registers again
+/// without them.
+fn start(
     data: &[Measurement],
+    s: &[f64],
     nominal: &ChainModel,
     options: &CalibrationOptions,
-) -> (Option<Registration>, [Chain; 3]) {
-    let reg = if options.register {
+) -> Start {
+    let mut use_it = vec![true; data.len()];
+    let mut registration = if options.register {
         register(data, nominal)
     } else {
         None
     };
-    let chains = reg
+    if let (Some(reg), OutlierPolicy::Reject) = (&registration, options.outliers.policy) {
+        let residuals: Vec<Option<f64>> = data
+            .iter()
+            .zip(s)
+            .map(|(m, s)| {
+                chain::forward(nominal, &m.q)
+                    .ok()
+                    .map(|x| s * (reg.rotation * x + reg.translation - m.tcp).norm())
+            })
+            .collect();
+        let sigma = robust_sigma(&residuals, options.outliers.min_sigma);
+        let gross = outliers(&residuals, sigma, SCREEN_THRESHOLD);
+        if !gross.is_empty() && data.len() - gross.len() >= MIN_POSES {
+            use_it = inliers(data.len(), &gross);
+            let kept: Vec<Measurement> = data
+                .iter()
+                .zip(&use_it)
+                .filter(|(_, u)| **u)
+                .map(|(m, _)| *m)
+                .collect();
+            registration = register(&kept, nominal).or(registration);
+        }
+    }
+    let chains = registration
         .as_ref()
         .map_or(*nominal.chains(), |r| transform_chains(nominal, r));
-    (reg, chains)
+    Start {
+        registration,
+        chains,
+        use_it,
+    }
 }
 
+/// A model of `layout` with the fitted chains; link-cluster masses follow the calibrated lengths
+/// at the nominal mass per metre, as in [Dressler2007, Sec. III-B] ("the same density and
+/// diameter ... different link lengths").
+fn model_of(
+    layout: TrackLayout,
+    chains: [Chain; 3],
+    nominal: &ChainModel,
+) -> Result<ChainModel, CalibrationError> {
+    let mut masses = *nominal.masses();
+    for i in 0..3 {
+        masses.cluster[i] *= chains[i].length / nominal.chains()[i].length;
+    }
+    Ok(ChainModel::new(
+        layout,
+        chains,
+        masses,
+        nominal.gravity(),
+        nominal.assembly(),
+    )?)
+}
+
+fn check_finite(fitted: &Fitted) -> Result<(), CalibrationError> {
+    if fitted.reports.iter().all(|r| r.cost.is_finite()) {
+        Ok(())
+    } else {
+        Err(CalibrationError::NonFinite)
+    }
+}
+
+/// The non-parallel fit with blunder detection.
+struct Nonparallel {
+    start: Start,
+    use_it: Vec<bool>,
+    fitted: Fitted,
+    model: ChainModel,
+    outliers: OutlierReport,
+}
+
+fn fit_nonparallel(
+    data: &[Measurement],
+    s: &[f64],
+    nominal: &ChainModel,
+    options: &CalibrationOptions,
+) -> Result<Nonparallel, CalibrationError> {
+    let start = start(data, s, nominal, options);
+    let scale = options.scale;
+    let track_of = |ch: &Chain| match scale {
+        ScaleMode::Free => Track::Free,
+        ScaleMode::Fixed => Track::Angles {
+            basis: basis(&ch.c),
+            scale: ch.c.norm(),
+        },
+    };
+    let o = options.outliers;
+    let mut use_it = start.use_it.clone();
+    let mut rounds = 0;
+    loop {
+        rounds += 1;
+        let poses = Poses::new(data, &use_it);
+        if poses.len() < MIN_POSES {
+            return Err(CalibrationError::TooFewMeasurements {
+                needed: MIN_POSES,
+                got: poses.len(),
+            });
+        }
+        let fitted = fit_chains(&poses, &start.chains, track_of, &options.lm);
+        check_finite(&fitted)?;
+        let model = model_of(TrackLayout::Nonparallel, fitted.chains, nominal)?;
+        let (done, report) = if o.policy == OutlierPolicy::Keep {
+            (true, OutlierReport::none(o))
+        } else {
+            let residuals = tcp_residuals(&model, data, s);
+            let sigma = robust_sigma(&residuals, o.min_sigma);
+            let found = outliers(&residuals, sigma, o.threshold);
+            let next = inliers(data.len(), &found);
+            let usable = next.iter().filter(|u| **u).count() >= MIN_POSES;
+            let done = o.policy == OutlierPolicy::Report
+                || next == use_it
+                || rounds >= o.max_rounds.max(1)
+                || !usable;
+            if !done {
+                use_it = next;
+            }
+            let report = OutlierReport {
+                options: o,
+                robust_sigma_m: Some(sigma),
+                rounds,
+                outliers: found,
+            };
+            (done, report)
+        };
+        if done {
+            return Ok(Nonparallel {
+                start,
+                use_it,
+                fitted,
+                model,
+                outliers: report,
+            });
+        }
+    }
+}
+
+fn hint(data: &[Measurement], use_it: &[bool], nominal: &ChainModel) -> String {
+    let used = || data.iter().zip(use_it).filter(|(_, u)| **u).map(|(m, _)| m);
+    let x: Vec<Vec3> = used().map(|m| m.tcp).collect();
+    let q: Vec<Vec3> = used().map(|m| m.q).collect();
+    let strokes = nominal.chains().map(|c| c.stroke[1] - c.stroke[0]);
+    pose_hint(&x, &q, strokes)
+}
+
+/// The report, with the guard's verdict; an error when the guard fails and is enforced.
+#[allow(clippy::too_many_arguments)]
 fn finish(
     layout: TrackLayout,
     parameterisation: String,
     data: &[Measurement],
+    use_it: &[bool],
     nominal: &ChainModel,
-    registration: Option<Registration>,
+    start: &Start,
     fitted: Fitted,
+    model: ChainModel,
+    outliers: OutlierReport,
+    noise_ratio: f64,
+    options: &CalibrationOptions,
 ) -> Result<ModelCalibration, CalibrationError> {
-    // Link masses follow the calibrated lengths at the nominal mass per metre, as in
-    // [Dressler2007, Sec. III-B] ("the same density and diameter ... different link lengths").
-    let mut masses = *nominal.masses();
-    for i in 0..3 {
-        masses.cluster[i] *= fitted.chains[i].length / nominal.chains()[i].length;
+    let checks: Vec<ChainCheck<'_>> = (0..3)
+        .map(|i| ChainCheck {
+            chain: i + 1,
+            fitted: &fitted.chains[i],
+            nominal: &start.chains[i],
+            identifiability: &fitted.reports[i].identifiability,
+            noise_ratio,
+        })
+        .collect();
+    let guard = check(layout, &checks, &options.guard, &|| {
+        hint(data, use_it, nominal)
+    });
+    if options.enforce_guard
+        && let Some(first) = guard.first()
+    {
+        return Err(CalibrationError::NotIdentifiable(Box::new(first.clone())));
     }
-    let model = ChainModel::new(
-        layout,
-        fitted.chains,
-        masses,
-        nominal.gravity(),
-        nominal.assembly(),
-    )?;
     let frame = frame_report(&model, nominal);
     Ok(ModelCalibration {
         report: CalibrationReport {
             layout,
             parameterisation,
-            measurements: data.len(),
-            registration,
+            measurements: use_it.iter().filter(|u| **u).count(),
+            registration: start.registration,
             chains: fitted.reports,
+            joint: fitted.joint,
             frame,
+            outliers,
+            guard,
         },
         model,
     })
+}
+
+fn nonparallel_words(scale: ScaleMode) -> &'static str {
+    match scale {
+        ScaleMode::Free => "per chain L, a and the track vector c (direction and scale)",
+        ScaleMode::Fixed => {
+            "per chain L, a, direction by two angles, scale fixed at the nominal |c|"
+        }
+    }
 }
 
 /// Calibrates the non-parallel model [Dressler2007, eq. (3)] per chain by closure residuals.
 ///
 /// `nominal` (e.g. [`ChainModel::nonparallel`] of the nominal robot, robot frame) supplies the
 /// initial guess, strokes, masses and assembly mode. The result is in the measurement frame.
-/// A fit that does not converge is reported in [`ChainReport::termination`].
+/// Blunders are handled by [`CalibrationOptions::outliers`]; a fit that does not converge is
+/// reported in [`ChainReport::termination`].
 ///
 /// # Errors
 /// [`CalibrationError::TooFewMeasurements`] (fewer than 8),
 /// [`CalibrationError::InvalidMeasurement`], [`CalibrationError::Model`] when the fitted values
-/// are not a valid model.
+/// are not a valid model, [`CalibrationError::NotIdentifiable`] when the guard fails.
 pub fn calibrate_nonparallel(
     data: &[Measurement],
     nominal: &ChainModel,
     options: &CalibrationOptions,
 ) -> Result<ModelCalibration, CalibrationError> {
-    let (reg, start) = start_chains(data, nominal, options);
-    let fitted = fit(
-        data,
-        &start,
-        |ch| Kind::Nonparallel {
-            basis: basis(&ch.c),
-            scale: match options.scale {
-                ScaleMode::Free => None,
-                ScaleMode::Fixed => Some(ch.c.norm()),
-            },
-        },
-        &options.lm,
-    )?;
-    let words = match options.scale {
-        ScaleMode::Free => {
-            "per chain L, a, direction by two angles, explicit scale |c|; c = scale·unit"
-        }
-        ScaleMode::Fixed => {
-            "per chain L, a, direction by two angles, scale fixed at the nominal |c|"
-        }
-    };
+    let s = sqrt_weights(data, MIN_POSES)?;
+    let np = fit_nonparallel(data, &s, nominal, options)?;
     finish(
         TrackLayout::Nonparallel,
-        words.to_owned(),
+        nonparallel_words(options.scale).to_owned(),
         data,
+        &np.use_it,
         nominal,
-        reg,
-        fitted,
+        &np.start,
+        np.fitted,
+        np.model,
+        np.outliers,
+        1.0,
+        options,
     )
 }
 
-/// Calibrates the parallel model [Dressler2007, eqs. (1)–(2)]: per chain $L_i, a_i$ with the
-/// common track vector `c` (measurement frame; its norm is the track scale).
-///
-/// # Errors
-/// As [`calibrate_nonparallel`].
-pub fn calibrate_parallel(
+/// The parallel model on the poses and from the start of a non-parallel fit.
+fn fit_parallel(
     data: &[Measurement],
     nominal: &ChainModel,
-    c: Vec3,
+    np: &Nonparallel,
+    direction: ParallelDirection,
     options: &CalibrationOptions,
 ) -> Result<ModelCalibration, CalibrationError> {
-    if !(c.iter().all(|v| v.is_finite()) && c.norm() > 1e-9) {
+    let mean = np.fitted.chains.iter().map(|c| c.c).sum::<Vec3>() / 3.0;
+    let poses = Poses::new(data, &np.use_it);
+    let (fitted, words) = match direction {
+        ParallelDirection::Fit => {
+            let (fitted, words) = match options.scale {
+                ScaleMode::Free => (
+                    fit_joint_n::<15>(&poses, &np.start.chains, mean, Track::Free, &options.lm),
+                    "per chain L, a; the common track vector c (direction and scale) fitted jointly",
+                ),
+                ScaleMode::Fixed => (
+                    fit_joint_n::<14>(
+                        &poses,
+                        &np.start.chains,
+                        mean,
+                        Track::Angles {
+                            basis: basis(&mean),
+                            scale: mean.norm(),
+                        },
+                        &options.lm,
+                    ),
+                    "per chain L, a; the common direction fitted jointly (two angles), scale fixed",
+                ),
+            };
+            (fitted, words.to_owned())
+        }
+        ParallelDirection::NonparallelMean | ParallelDirection::Given(_) => {
+            let (c, rule) = match direction {
+                ParallelDirection::Given(c) => (c, "given"),
+                _ => (mean, "the mean of the non-parallel fit"),
+            };
+            let fitted = fit_chains(&poses, &np.start.chains, |_| Track::Given(c), &options.lm);
+            let words = format!(
+                "per chain L, a; common c = ({:.6}, {:.6}, {:.6}), {rule}",
+                c.x, c.y, c.z
+            );
+            (fitted, words)
+        }
+    };
+    check_finite(&fitted)?;
+    let model = model_of(TrackLayout::Parallel, fitted.chains, nominal)?;
+    let total = |f: &Fitted| f.reports.iter().map(|r| r.cost).sum::<f64>();
+    let noise_ratio = (total(&np.fitted) / total(&fitted)).sqrt().min(1.0);
+    finish(
+        TrackLayout::Parallel,
+        words,
+        data,
+        &np.use_it,
+        nominal,
+        &np.start,
+        fitted,
+        model,
+        np.outliers.clone(),
+        if noise_ratio.is_finite() {
+            noise_ratio
+        } else {
+            1.0
+        },
+        options,
+    )
+}
+
+fn check_direction(direction: ParallelDirection) -> Result<(), CalibrationError> {
+    if let ParallelDirection::Given(c) = direction
+        && !(c.iter().all(|v| v.is_finite()) && c.norm() > 1e-9 && c.norm() < 1e6)
+    {
         return Err(ModelError::Invalid {
             field: "parallel direction".into(),
-            reason: "must be finite and non-zero".into(),
+            reason: "must be finite, non-zero and below 1e6".into(),
         }
         .into());
     }
-    let (reg, mut start) = start_chains(data, nominal, options);
-    for ch in &mut start {
-        ch.c = c;
-    }
-    let fitted = fit(data, &start, |_| Kind::Parallel { c }, &options.lm)?;
-    let words = format!(
-        "per chain L, a; common c = ({:.6}, {:.6}, {:.6}) given",
-        c.x, c.y, c.z
-    );
-    finish(TrackLayout::Parallel, words, data, nominal, reg, fitted)
+    Ok(())
 }
 
-/// The common track vector $c$ of the parallel model (measurement frame) chosen by `direction`:
-/// the given $c$, or the mean $\frac13 \sum_i c_i$ of `nonparallel` (the non-parallel fit on
-/// `data`), or — without one — of `nominal` carried into the frame of `data` by a rigid
-/// registration ([`register`]).
+/// Calibrates the parallel model [Dressler2007, eqs. (1)–(2)]: per chain $L_i, a_i$ with the
+/// common track vector chosen by `direction`. Blunders are found with a non-parallel fit (see
+/// [`super::robust`]), whose mean direction also starts [`ParallelDirection::Fit`].
 ///
 /// # Errors
-/// [`CalibrationError::Registration`] when the registration is needed and fails.
-pub fn parallel_direction(
-    direction: ParallelDirection,
+/// As [`calibrate_nonparallel`]; [`CalibrationError::Model`] for a given direction that is zero
+/// or not finite.
+pub fn calibrate_parallel(
     data: &[Measurement],
     nominal: &ChainModel,
-    nonparallel: Option<&ChainModel>,
-) -> Result<Vec3, CalibrationError> {
-    let mean = |chains: &[Chain; 3]| chains.iter().map(|c| c.c).sum::<Vec3>() / 3.0;
-    match (direction, nonparallel) {
-        (ParallelDirection::Given(c), _) => Ok(c),
-        (ParallelDirection::NonparallelMean, Some(np)) => Ok(mean(np.chains())),
-        (ParallelDirection::NonparallelMean, None) => {
-            let reg = register(data, nominal).ok_or(CalibrationError::Registration)?;
-            Ok(mean(&transform_chains(nominal, &reg)))
-        }
-    }
+    direction: ParallelDirection,
+    options: &CalibrationOptions,
+) -> Result<ModelCalibration, CalibrationError> {
+    check_direction(direction)?;
+    let s = sqrt_weights(data, MIN_POSES)?;
+    let np = fit_nonparallel(data, &s, nominal, options)?;
+    fit_parallel(data, nominal, &np, direction, options)
 }
 
-/// Calibrates both models: first the non-parallel, then the parallel with the common direction
-/// [`parallel_direction`] of `direction` and the non-parallel fit. Returns
-/// `(nonparallel, parallel)`.
+/// Calibrates both models on the same poses: first the non-parallel (with blunder detection),
+/// then the parallel with the common direction of `direction`. Returns `(nonparallel, parallel)`.
 ///
 /// # Errors
-/// As [`calibrate_nonparallel`].
+/// As [`calibrate_nonparallel`] and [`calibrate_parallel`].
 pub fn calibrate_both(
     data: &[Measurement],
     nominal: &ChainModel,
     direction: ParallelDirection,
     options: &CalibrationOptions,
 ) -> Result<(ModelCalibration, ModelCalibration), CalibrationError> {
-    let np = calibrate_nonparallel(data, nominal, options)?;
-    let c = parallel_direction(direction, data, nominal, Some(&np.model))?;
-    let p = calibrate_parallel(data, nominal, c, options)?;
-    Ok((np, p))
+    check_direction(direction)?;
+    let s = sqrt_weights(data, MIN_POSES)?;
+    let np = fit_nonparallel(data, &s, nominal, options)?;
+    let parallel = fit_parallel(data, nominal, &np, direction, options)?;
+    let nonparallel = finish(
+        TrackLayout::Nonparallel,
+        nonparallel_words(options.scale).to_owned(),
+        data,
+        &np.use_it,
+        nominal,
+        &np.start,
+        np.fitted,
+        np.model,
+        np.outliers,
+        1.0,
+        options,
+    )?;
+    Ok((nonparallel, parallel))
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Central differences of the residuals against the analytic Jacobian.
-    fn check(problem: &ChainProblem, p: &[f64]) {
-        let p = DVector::from_column_slice(p);
-        let (m, n) = (problem.num_residuals(), problem.num_params());
-        let mut j = DMatrix::zeros(m, n);
-        assert!(problem.jacobian(&p, &mut j));
-        let (mut rp, mut rm) = (DVector::zeros(m), DVector::zeros(m));
-        for c in 0..n {
-            let h = 1e-6;
-            let mut pp = p.clone();
-            pp[c] += h;
-            problem.residuals(&pp, &mut rp);
-            pp[c] -= 2.0 * h;
-            problem.residuals(&pp, &mut rm);
-            for k in 0..m {
-                let fd = (rp[k] - rm[k]) / (2.0 * h);
-                // Central differences: O(h²) ≈ 1e-12 relative, plus round-off ~1e-16/h.
-                assert!(
-                    (fd - j[(k, c)]).abs() < 1e-7 * (1.0 + fd.abs()),
-                    "col {c}: {fd} vs {}",
-                    j[(k, c)]
-                );
-            }
-        }
-    }
-
-    fn problem(kind: Kind) -> ChainProblem {
-        ChainProblem {
-            q: vec![0.3, 1.1, -0.4, 2.0],
-            x: vec![
-                Vec3::new(0.2, 2.1, -0.5),
-                Vec3::new(1.3, 2.5, -0.9),
-                Vec3::new(0.7, 2.3, -0.6),
-                Vec3::new(1.0, 2.0, -0.8),
-            ],
-            sw: vec![1.0, 0.7, 1.3, 0.9],
-            kind,
-        }
-    }
-
-    #[test]
-    fn jacobians_match_finite_differences() {
-        let e = basis(&Vec3::new(0.99, -0.03, 0.01));
-        check(
-            &problem(Kind::Nonparallel {
-                basis: e,
-                scale: None,
-            }),
-            &[2.06, -1.8, 3.7, 0.1, 0.02, -0.01, 1.0002],
-        );
-        check(
-            &problem(Kind::Nonparallel {
-                basis: e,
-                scale: Some(0.9998),
-            }),
-            &[2.06, -1.8, 3.7, 0.1, -0.03, 0.02],
-        );
-        check(
-            &problem(Kind::Parallel {
-                c: Vec3::new(1.0, 0.01, 0.0),
-            }),
-            &[2.06, -1.8, 3.7, 0.1],
-        );
-    }
+/// A calibrated model (measurement frame; `outliers` from its calibration) expressed in the robot frame, and the tracker frame
+/// that relates them: the nominal model registered rigidly to the poses the calibration used
+/// (`data` without the rejected outliers) gives $x_T = R x_R + t$, and the model is mapped by
+/// its inverse ([`TrackerFrame::chain_model_to_robot`]). Robot-frame coordinates then mean what
+/// they mean for the nominal robot (up to its errors), so a robot-frame trajectory runs on the
+/// calibrated model without conversion.
+///
+/// # Errors
+/// [`CalibrationError::Registration`] when the registration fails; [`CalibrationError::Model`].
+pub fn to_robot_frame(
+    model: &ChainModel,
+    outliers: &OutlierReport,
+    data: &[Measurement],
+    nominal: &ChainModel,
+) -> Result<(ChainModel, TrackerFrame), CalibrationError> {
+    let keep = if outliers.options.policy == OutlierPolicy::Reject {
+        inliers(data.len(), &outliers.outliers)
+    } else {
+        vec![true; data.len()]
+    };
+    let used: Vec<Measurement> = data
+        .iter()
+        .zip(&keep)
+        .filter(|(_, k)| **k)
+        .map(|(m, _)| *m)
+        .collect();
+    let registration = register(&used, nominal).ok_or(CalibrationError::Registration)?;
+    let frame = TrackerFrame::from_registration(&registration);
+    Ok((frame.chain_model_to_robot(model)?, frame))
 }

@@ -3,9 +3,11 @@
 
 use serde::Serialize;
 
+use super::guard::GuardFailure;
 use super::identify::Identifiability;
 use super::lm::Termination;
 use super::registration::Registration;
+use super::robust::OutlierReport;
 use crate::math::Vec3;
 use crate::robot::{ChainModel, TrackLayout};
 
@@ -77,8 +79,15 @@ pub struct CalibrationReport {
     pub registration: Option<Registration>,
     /// Per chain.
     pub chains: Vec<ChainReport>,
+    /// The identifiability of the joint problem when the parallel model's common direction was
+    /// fitted (parameters `L1, a1_x, …, a3_z` and the common `c_x, c_y, c_z`).
+    pub joint: Option<Identifiability>,
     /// The recovered frame.
     pub frame: FrameReport,
+    /// The blunder detection (found with the non-parallel model).
+    pub outliers: OutlierReport,
+    /// The failed checks of the identifiability guard (empty: trusted).
+    pub guard: Vec<GuardFailure>,
 }
 
 impl CalibrationReport {
@@ -149,6 +158,7 @@ impl CalibrationReport {
             f.track_deviation_deg[1],
             f.track_deviation_deg[2]
         );
+        s.push_str(&self.sigma_table());
         for c in &self.chains {
             let id = &c.identifiability;
             let _ = writeln!(
@@ -162,6 +172,39 @@ impl CalibrationReport {
                     id.unidentifiable.join("; ")
                 }
             );
+        }
+        for g in &self.guard {
+            let _ = writeln!(s, "WARNING: {g}");
+        }
+        s
+    }
+
+    /// The standard deviations of the parameters, one row per chain: lengths and offsets in mm,
+    /// track-vector components in µm/m (angles in µrad); `inf` for an unidentifiable one.
+    #[must_use]
+    pub fn sigma_table(&self) -> String {
+        use std::fmt::Write;
+        let mut s = String::from("standard deviations (lengths mm, track vector µm/m or µrad):\n");
+        for c in &self.chains {
+            let id = &c.identifiability;
+            let cells: Vec<String> = id
+                .names
+                .iter()
+                .zip(&id.std_dev)
+                .map(|(name, sd)| {
+                    let scale = if name.starts_with('L') || name.starts_with('a') {
+                        1e3
+                    } else {
+                        1e6
+                    };
+                    if sd.is_finite() {
+                        format!("σ({name}) {:.4}", sd * scale)
+                    } else {
+                        format!("σ({name}) inf")
+                    }
+                })
+                .collect();
+            let _ = writeln!(s, "  chain {}: {}", c.chain, cells.join(", "));
         }
         s
     }

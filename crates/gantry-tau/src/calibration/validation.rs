@@ -23,7 +23,16 @@ pub enum Split {
 /// Splits `data` into `(calibration, validation)`, keeping the order.
 #[must_use]
 pub fn split(data: &[Measurement], rule: Split) -> (Vec<Measurement>, Vec<Measurement>) {
-    let n = data.len();
+    let (cal, val) = split_indices(data.len(), rule);
+    (
+        cal.iter().map(|&k| data[k]).collect(),
+        val.iter().map(|&k| data[k]).collect(),
+    )
+}
+
+/// The 0-based row indices of [`split`]: `(calibration, validation)`.
+#[must_use]
+pub fn split_indices(n: usize, rule: Split) -> (Vec<usize>, Vec<usize>) {
     let is_validation = |k: usize| match rule {
         Split::Alternate => k % 2 == 1,
         Split::FirstFraction(f) => {
@@ -36,15 +45,7 @@ pub fn split(data: &[Measurement], rule: Split) -> (Vec<Measurement>, Vec<Measur
         }
         Split::EveryNth(m) => m >= 2 && k % m == m - 1,
     };
-    let (mut cal, mut val) = (Vec::new(), Vec::new());
-    for (k, m) in data.iter().enumerate() {
-        if is_validation(k) {
-            val.push(*m);
-        } else {
-            cal.push(*m);
-        }
-    }
-    (cal, val)
+    (0..n).partition(|&k| !is_validation(k))
 }
 
 /// Summary statistics of the absolute TCP errors, m.

@@ -314,8 +314,20 @@ fn report_names_unidentifiable_combinations() {
     // determined, so most combinations of parameters are not identifiable.
     let m = Measurement::new(Vec3::new(0.1, 0.2, 0.3), Vec3::new(0.5, 2.3, -0.7));
     let set: Vec<Measurement> = vec![m; 20];
-    let fit =
-        calibrate_nonparallel(&set, &ChainModel::nonparallel(&lth()), &Default::default()).unwrap();
+    let nominal = ChainModel::nonparallel(&lth());
+    // The guard refuses it, naming a parameter and the poses' geometry.
+    let err = calibrate_nonparallel(&set, &nominal, &Default::default()).unwrap_err();
+    let text = err.to_string();
+    assert!(
+        text.contains("not identifiable") && text.contains("σ(L1)") && text.contains("one line"),
+        "{text}"
+    );
+    let unguarded = gantry_tau::calibration::CalibrationOptions {
+        enforce_guard: false,
+        ..Default::default()
+    };
+    let fit = calibrate_nonparallel(&set, &nominal, &unguarded).unwrap();
+    assert!(!fit.report.guard.is_empty());
     let id = &fit.report.chains[0].identifiability;
     assert!(!id.unidentifiable.is_empty(), "{id:?}");
     assert!(id.condition_number > 1e8);

@@ -1,0 +1,441 @@
+//! The closure-residual problems of the per-chain calibration, as normal equations
+//! ([`super::normal_lm`]).
+//!
+//! For chain $i$ and pose $k$: $r_{ik} = s_k\,(L_i^2 - |\Delta_{ik}|^2)$,
+//! $\Delta_{ik} = x_k - a_i - c_i q_{ik}$ [Dressler2007, eq. (15)] with T5 fixed, $s_k$ the square
+//! root of the pose's weight (normalised to mean 1 over the poses used). Its gradient row:
+//! $\partial r/\partial L_i = 2 s L_i$, $\partial r/\partial a_i = 2 s \Delta$,
+//! $\partial r/\partial w = 2 s q\, \Delta^T \partial c/\partial w$ for the track parameters $w$.
+//!
+//! - [`ChainFit`]: one chain, $(L_i, a_i, w_i)$ — the non-parallel model ($c_i$ free, or by two
+//!   angles at a fixed scale) or the parallel model with a given $c$.
+//! - [`JointParallelFit`]: the parallel model with its common $c$ fitted jointly with all three
+//!   chains' $(L_i, a_i)$: 12 + 3 (or 12 + 2 at a fixed scale) parameters, each residual row
+//!   touching only its chain's 4 and the shared ones, accumulated block-wise.
+
+use nalgebra::{SMatrix, SVector};
+
+use super::data::Measurement;
+use super::normal_lm::{Normal, NormalEquations};
+use crate::math::Vec3;
+
+/// The poses a fit uses: TCP (measurement frame, m), cart positions (m) and $s_k$.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Poses {
+    x: Vec<Vec3>,
+    q: Vec<Vec3>,
+    s: Vec<f64>,
+}
+
+impl Poses {
+    /// The measurements whose `use_it` flag is set, with $s_k = \sqrt{w_k/\bar w}$ ($\bar w$ the
+    /// mean weight of those used). The weights must be finite and positive (checked by
+    /// [`super::per_chain::sqrt_weights`]).
+    pub(crate) fn new(data: &[Measurement], use_it: &[bool]) -> Self {
+        let used = || data.iter().zip(use_it).filter(|(_, u)| **u).map(|(m, _)| m);
+        let n = used().count().max(1) as f64;
+        let mean = used().map(|m| m.weight).sum::<f64>() / n;
+        Self {
+            x: used().map(|m| m.tcp).collect(),
+            q: used().map(|m| m.q).collect(),
+            s: used().map(|m| (m.weight / mean).sqrt()).collect(),
+        }
+    }
+
+    /// Number of poses.
+    pub(crate) fn len(&self) -> usize {
+        self.x.len()
+    }
+}
+
+/// How a track vector $c$ depends on its parameters $w$.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Track {
+    /// $c$ fixed (no parameters).
+    Given(Vec3),
+    /// $c = w$ (three parameters: direction and scale).
+    Free,
+    /// $c = s\,(\cos\phi\cos\theta\, e_1 + \cos\phi\sin\theta\, e_2 + \sin\phi\, e_3)$,
+    /// $w = (\theta, \phi)$, the scale $s$ fixed, $e_1$ along the initial direction.
+    Angles {
+        /// $e_1, e_2, e_3$.
+        basis: [Vec3; 3],
+        /// $s$.
+        scale: f64,
+    },
+}
+
+impl Track {
+    /// Number of parameters.
+    pub(crate) fn dims(&self) -> usize {
+        match self {
+            Self::Given(_) => 0,
+            Self::Free => 3,
+            Self::Angles { .. } => 2,
+        }
+    }
+
+    /// The initial parameters for an initial vector `c0` (the one `Angles` was built around).
+    pub(crate) fn start(&self, c0: &Vec3) -> [f64; 3] {
+        match self {
+            Self::Free => [c0.x, c0.y, c0.z],
+            Self::Given(_) | Self::Angles { .. } => [0.0; 3],
+        }
+    }
+
+    /// $c(w)$ and the columns $\partial c/\partial w_j$.
+    pub(crate) fn eval(&self, w: &[f64]) -> (Vec3, [Vec3; 3]) {
+        match *self {
+            Self::Given(c) => (c, [Vec3::zeros(); 3]),
+            Self::Free => (
+                Vec3::new(w[0], w[1], w[2]),
+                [Vec3::x(), Vec3::y(), Vec3::z()],
+            ),
+            Self::Angles { basis: e, scale } => {
+                let (st, ct) = w[0].sin_cos();
+                let (sp, cp) = w[1].sin_cos();
+                let u = e[0] * (cp * ct) + e[1] * (cp * st) + e[2] * sp;
+                let du_th = (e[1] * ct - e[0] * st) * cp;
+                let du_ph = -(e[0] * ct + e[1] * st) * sp + e[2] * cp;
+                (u * scale, [du_th * scale, du_ph * scale, Vec3::zeros()])
+            }
+        }
+    }
+
+    /// The parameter names (`c_x`, … or `theta`, `phi`).
+    pub(crate) fn names(&self) -> &'static [&'static str] {
+        match self {
+            Self::Given(_) => &[],
+            Self::Free => &["c_x", "c_y", "c_z"],
+            Self::Angles { .. } => &["theta", "phi"],
+        }
+    }
+}
+
+/// Orthonormal basis with `e[0]` along `u`.
+pub(crate) fn basis(u: &Vec3) -> [Vec3; 3] {
+    let e0 = u.normalize();
+    let helper = if e0.z.abs() < 0.9 {
+        Vec3::z()
+    } else {
+        Vec3::x()
+    };
+    let e2 = e0.cross(&helper).cross(&e0).normalize();
+    let e1 = e2.cross(&e0);
+    [e0, e1, e2]
+}
+
+/// Chain `chain`'s residuals at $(L, a, c)$ with the track parameters' columns `dc`
+/// ($M = 4 + $ `dc.len()` local parameters $(L, a_x, a_y, a_z, w)$): $V$, the upper triangle of
+/// $J^TJ$ and $J^Tr$.
+fn chain_normal<const M: usize>(
+    poses: &Poses,
+    chain: usize,
+    (l, a, c): (f64, Vec3, Vec3),
+    dc: &[Vec3; 3],
+) -> Normal<M> {
+    // Plain arrays with constant bounds: the loops unroll and need no bounds checks.
+    let mut h = [[0.0; M]; M];
+    let mut g = [0.0; M];
+    let mut cost = 0.0;
+    let mut v = [0.0; M];
+    for ((x, q), s) in poses.x.iter().zip(&poses.q).zip(&poses.s) {
+        let q = q[chain];
+        let s2 = 2.0 * s;
+        let d = x - a - c * q;
+        let r = 0.5 * s2 * (l * l - d.norm_squared());
+        v[0] = s2 * l;
+        v[1] = s2 * d.x;
+        v[2] = s2 * d.y;
+        v[3] = s2 * d.z;
+        for j in 4..M {
+            v[j] = s2 * q * d.dot(&dc[j - 4]);
+        }
+        cost += r * r;
+        for col in 0..M {
+            g[col] += v[col] * r;
+            for row in 0..=col {
+                h[col][row] += v[row] * v[col];
+            }
+        }
+    }
+    Normal {
+        cost,
+        // `h[col][row]` holds row ≤ col: as a column-major matrix that is the upper triangle.
+        jtj: SMatrix::from_fn(|row, col| if row <= col { h[col][row] } else { 0.0 }),
+        jtr: SVector::from(g),
+    }
+}
+
+/// Fills the lower triangle of a matrix whose upper triangle (row ≤ column) was accumulated.
+fn symmetrise<const N: usize>(m: &mut SMatrix<f64, N, N>) {
+    for r in 0..N {
+        for c in 0..r {
+            m[(r, c)] = m[(c, r)];
+        }
+    }
+}
+
+/// One chain's problem, parameters $(L, a_x, a_y, a_z, w)$ with $N = 4 + $ `track.dims()`.
+pub(crate) struct ChainFit<'a> {
+    pub poses: &'a Poses,
+    pub chain: usize,
+    pub track: Track,
+}
+
+impl ChainFit<'_> {
+    /// $(L, a, c)$ at `p`.
+    pub(crate) fn unpack(&self, p: &[f64]) -> (f64, Vec3, Vec3) {
+        (
+            p[0],
+            Vec3::new(p[1], p[2], p[3]),
+            self.track.eval(&p[4..]).0,
+        )
+    }
+}
+
+impl<const N: usize> NormalEquations<N> for ChainFit<'_> {
+    fn normal(&self, p: &SVector<f64, N>) -> Option<Normal<N>> {
+        debug_assert_eq!(N, 4 + self.track.dims());
+        let (c, dc) = self.track.eval(&p.as_slice()[4..]);
+        let a = Vec3::new(p[1], p[2], p[3]);
+        let mut out = chain_normal::<N>(self.poses, self.chain, (p[0], a, c), &dc);
+        symmetrise(&mut out.jtj);
+        Some(out)
+    }
+    fn num_residuals(&self) -> usize {
+        self.poses.len()
+    }
+}
+
+/// The parallel model with the common track vector fitted: parameters
+/// $(L_1, a_1, L_2, a_2, L_3, a_3, w)$, $N = 12 + $ `track.dims()`.
+pub(crate) struct JointParallelFit<'a> {
+    pub poses: &'a Poses,
+    pub track: Track,
+}
+
+impl JointParallelFit<'_> {
+    /// $(L_i, a_i)$ per chain and the common $c$ at `p`.
+    pub(crate) fn unpack(&self, p: &[f64]) -> ([(f64, Vec3); 3], Vec3) {
+        let chains = std::array::from_fn(|i| {
+            let b = 4 * i;
+            (p[b], Vec3::new(p[b + 1], p[b + 2], p[b + 3]))
+        });
+        (chains, self.track.eval(&p[12..]).0)
+    }
+}
+
+impl JointParallelFit<'_> {
+    /// The chains' local normal equations ($M = 4 + K$ parameters each) scattered into the
+    /// joint ones: chain $i$'s $(L_i, a_i)$ at $4i..4i+4$, the shared $w$ at $12..N$.
+    fn scatter<const N: usize, const M: usize>(&self, p: &SVector<f64, N>) -> Normal<N> {
+        let (c, dc) = self.track.eval(&p.as_slice()[12..]);
+        let mut out = Normal::<N>::zero();
+        for i in 0..3 {
+            let b = 4 * i;
+            let a = Vec3::new(p[b + 1], p[b + 2], p[b + 3]);
+            let local = chain_normal::<M>(self.poses, i, (p[b], a, c), &dc);
+            let index = |u: usize| if u < 4 { b + u } else { 8 + u };
+            out.cost += local.cost;
+            for u in 0..M {
+                out.jtr[index(u)] += local.jtr[u];
+                for w in u..M {
+                    out.jtj[(index(u), index(w))] += local.jtj[(u, w)];
+                }
+            }
+        }
+        // Accumulated at row ≤ column only (the index map is increasing).
+        symmetrise(&mut out.jtj);
+        out
+    }
+}
+
+impl<const N: usize> NormalEquations<N> for JointParallelFit<'_> {
+    fn normal(&self, p: &SVector<f64, N>) -> Option<Normal<N>> {
+        debug_assert_eq!(N, 12 + self.track.dims());
+        Some(match N - 12 {
+            3 => self.scatter::<N, 7>(p),
+            2 => self.scatter::<N, 6>(p),
+            _ => self.scatter::<N, 4>(p),
+        })
+    }
+    fn num_residuals(&self) -> usize {
+        3 * self.poses.len()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::calibration::lm::LeastSquaresProblem;
+    use nalgebra::{DMatrix, DVector};
+
+    fn poses() -> Poses {
+        let x = [
+            Vec3::new(0.2, 2.1, -0.5),
+            Vec3::new(1.3, 2.5, -0.9),
+            Vec3::new(0.7, 2.3, -0.6),
+            Vec3::new(1.0, 2.0, -0.8),
+            Vec3::new(0.4, 2.6, -0.7),
+        ];
+        let data: Vec<Measurement> = x
+            .iter()
+            .enumerate()
+            .map(|(k, x)| {
+                let f = k as f64;
+                let mut m = Measurement::new(Vec3::new(0.3 + f, 1.1 - 0.2 * f, 0.5 * f), *x);
+                m.weight = 1.0 + 0.3 * f;
+                m
+            })
+            .collect();
+        Poses::new(&data, &[true; 5])
+    }
+
+    /// The residual vector of `problem` at `p` via a dense problem, for finite differences.
+    struct Dense<'a, F: Fn(&[f64]) -> Vec<f64>> {
+        f: F,
+        n: usize,
+        m: usize,
+        _p: std::marker::PhantomData<&'a ()>,
+    }
+
+    impl<F: Fn(&[f64]) -> Vec<f64>> LeastSquaresProblem for Dense<'_, F> {
+        fn num_params(&self) -> usize {
+            self.n
+        }
+        fn num_residuals(&self) -> usize {
+            self.m
+        }
+        fn residuals(&self, p: &DVector<f64>, r: &mut DVector<f64>) -> bool {
+            r.copy_from_slice(&(self.f)(p.as_slice()));
+            true
+        }
+        fn jacobian(&self, p: &DVector<f64>, j: &mut DMatrix<f64>) -> bool {
+            for c in 0..self.n {
+                let h = 1e-6;
+                let mut pp = p.clone();
+                pp[c] += h;
+                let rp = (self.f)(pp.as_slice());
+                pp[c] -= 2.0 * h;
+                let rm = (self.f)(pp.as_slice());
+                for k in 0..self.m {
+                    j[(k, c)] = (rp[k] - rm[k]) / (2.0 * h);
+                }
+            }
+            true
+        }
+    }
+
+    fn residuals(poses: &Poses, chain: usize, l: f64, a: Vec3, c: Vec3) -> Vec<f64> {
+        (0..poses.len())
+            .map(|k| {
+                let d = poses.x[k] - a - c * poses.q[k][chain];
+                poses.s[k] * (l * l - d.norm_squared())
+            })
+            .collect()
+    }
+
+    /// $J^TJ$, $J^Tr$ and $V$ from the normal equations against central differences.
+    fn check<const N: usize>(ne: &Normal<N>, dense: &impl LeastSquaresProblem, p: &[f64]) {
+        let p = DVector::from_column_slice(p);
+        let (m, n) = (dense.num_residuals(), dense.num_params());
+        let (mut j, mut r) = (DMatrix::zeros(m, n), DVector::zeros(m));
+        dense.jacobian(&p, &mut j);
+        dense.residuals(&p, &mut r);
+        let jtj = j.tr_mul(&j);
+        let jtr = j.tr_mul(&r);
+        assert!((ne.cost - r.norm_squared()).abs() < 1e-12 * (1.0 + ne.cost));
+        for a in 0..n {
+            assert!(
+                (jtr[a] - ne.jtr[a]).abs() < 1e-7 * (1.0 + jtr[a].abs()),
+                "g {a}"
+            );
+            for b in 0..n {
+                let (fd, an) = (jtj[(a, b)], ne.jtj[(a, b)]);
+                assert!(
+                    (fd - an).abs() < 1e-7 * (1.0 + fd.abs()),
+                    "H {a},{b}: {fd} vs {an}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn chain_normal_equations_match_finite_differences() {
+        let poses = poses();
+        let c0 = Vec3::new(0.99, -0.03, 0.01);
+        let p7 = [2.06, -1.8, 3.7, 0.1, 0.98, -0.02, 0.015];
+        let fit = ChainFit {
+            poses: &poses,
+            chain: 1,
+            track: Track::Free,
+        };
+        let f = |p: &[f64]| {
+            let (l, a, c) = fit.unpack(p);
+            residuals(&poses, 1, l, a, c)
+        };
+        let ne = NormalEquations::<7>::normal(&fit, &SVector::from_column_slice(&p7)).unwrap();
+        let dense = Dense {
+            f,
+            n: 7,
+            m: 5,
+            _p: Default::default(),
+        };
+        check(&ne, &dense, &p7);
+
+        let angles = ChainFit {
+            poses: &poses,
+            chain: 2,
+            track: Track::Angles {
+                basis: basis(&c0),
+                scale: 1.0002,
+            },
+        };
+        let p6 = [2.06, -1.8, 3.7, 0.1, 0.02, -0.01];
+        let f = |p: &[f64]| {
+            let (l, a, c) = angles.unpack(p);
+            residuals(&poses, 2, l, a, c)
+        };
+        let ne = NormalEquations::<6>::normal(&angles, &SVector::from_column_slice(&p6)).unwrap();
+        check(
+            &ne,
+            &Dense {
+                f,
+                n: 6,
+                m: 5,
+                _p: Default::default(),
+            },
+            &p6,
+        );
+    }
+
+    #[test]
+    fn joint_normal_equations_match_finite_differences() {
+        let poses = poses();
+        let p15 = [
+            2.06, -1.8, 3.7, 0.1, 2.1, -1.7, 3.6, 0.2, 1.9, -1.9, 3.5, 0.0, 0.99, -0.02, 0.015,
+        ];
+        let fit = JointParallelFit {
+            poses: &poses,
+            track: Track::Free,
+        };
+        let f = |p: &[f64]| {
+            let (chains, c) = fit.unpack(p);
+            (0..3)
+                .flat_map(|i| residuals(&poses, i, chains[i].0, chains[i].1, c))
+                .collect()
+        };
+        let ne = NormalEquations::<15>::normal(&fit, &SVector::from_column_slice(&p15)).unwrap();
+        check(
+            &ne,
+            &Dense {
+                f,
+                n: 15,
+                m: 15,
+                _p: Default::default(),
+            },
+            &p15,
+        );
+    }
+}

@@ -1,0 +1,417 @@
+//! Measurements as a lab has them: a laser-tracker export of named points and a separate log of
+//! the commanded cart positions, in m or mm, joined into a [`MeasurementSet`].
+//!
+//! - **Columns by header name**, case-insensitive, with a unit suffix in brackets or parentheses
+//!   ignored (`X [mm]`, `y(mm)`): TCP `x, y, z`; point name `point`, `name`, `id` or `label`;
+//!   cart positions `q1, q2, q3`; optional `sigma` (same unit as the coordinates). Other columns
+//!   (time stamps, temperatures, …) are ignored. The delimiter is `,`, `;` or a tab, whichever
+//!   the header line uses; `#` starts a comment line.
+//! - **The join** ([`join`]): by point name when both files name their points (every point of
+//!   the tracker file must have exactly one joint row), otherwise by row order (equal counts).
+//! - **Units** ([`LengthUnit`]): every length of both files (coordinates, cart positions,
+//!   σ) is in the given unit and converted to m. [`check_units`] refuses values that look like
+//!   the other unit.
+
+use std::collections::HashMap;
+
+use serde::Serialize;
+use thiserror::Error;
+
+use super::data::{MAX_COORDINATE, Measurement, MeasurementSet};
+use crate::math::Vec3;
+
+/// The unit of the lengths in a measurement file.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LengthUnit {
+    /// Metres (default).
+    #[default]
+    M,
+    /// Millimetres.
+    Mm,
+}
+
+impl LengthUnit {
+    /// Metres per unit.
+    #[must_use]
+    pub fn metres(self) -> f64 {
+        match self {
+            Self::M => 1.0,
+            Self::Mm => 1e-3,
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            Self::M => "m",
+            Self::Mm => "mm",
+        }
+    }
+}
+
+/// Why an import failed.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum ImportError {
+    /// The CSV could not be read.
+    #[error("line {line}: {message}")]
+    Syntax {
+        /// 1-based line.
+        line: u64,
+        /// The reader's message.
+        message: String,
+    },
+    /// A needed column is missing.
+    #[error("no column `{column}` (the header has: {header})")]
+    MissingColumn {
+        /// The column.
+        column: String,
+        /// The header's columns.
+        header: String,
+    },
+    /// A cell is not a finite number within the bounds.
+    #[error("line {line}, column `{column}`: `{value}` is not a finite number within ±1e6 m")]
+    InvalidValue {
+        /// 1-based line.
+        line: u64,
+        /// The column.
+        column: String,
+        /// The cell.
+        value: String,
+    },
+    /// The file has no data rows.
+    #[error("no rows")]
+    Empty,
+    /// A point name occurs twice.
+    #[error("line {line}: point `{name}` occurs twice in the {file} file")]
+    DuplicateName {
+        /// 1-based line.
+        line: u64,
+        /// The name.
+        name: String,
+        /// `tracker` or `joint`.
+        file: &'static str,
+    },
+    /// A tracker point has no joint row.
+    #[error("tracker point `{name}` (line {line}) has no row in the joint file")]
+    Unmatched {
+        /// 1-based line in the tracker file.
+        line: u64,
+        /// The name.
+        name: String,
+    },
+    /// Joined by row order with different counts.
+    #[error(
+        "the tracker file has {points} rows, the joint file {joints}: join by row order needs equal counts (or name the points in both)"
+    )]
+    CountMismatch {
+        /// Tracker rows.
+        points: usize,
+        /// Joint rows.
+        joints: usize,
+    },
+    /// The values look like another unit.
+    #[error("{what} look like {likely}, not {given} ({evidence}): pass --units {likely}")]
+    WrongUnit {
+        /// Which values.
+        what: &'static str,
+        /// The unit given.
+        given: &'static str,
+        /// The unit they look like.
+        likely: &'static str,
+        /// Why.
+        evidence: String,
+    },
+}
+
+/// One row of a table: its line and its values by column role.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Row {
+    /// 1-based line in its file.
+    pub line: u64,
+    /// The point name, if the file has a name column.
+    pub name: Option<String>,
+    /// The three values (x, y, z or q1, q2, q3), m.
+    pub values: Vec3,
+    /// σ, m (tracker files with a `sigma` column).
+    pub sigma: Option<f64>,
+}
+
+fn normalise(header: &str) -> String {
+    let h = header.trim().to_lowercase();
+    let h = h.split(['[', '(']).next().unwrap_or("").trim().to_owned();
+    h.replace([' ', '_'], "")
+}
+
+fn delimiter(text: &str) -> u8 {
+    let header = text
+        .lines()
+        .find(|l| !l.trim_start().starts_with('#') && !l.trim().is_empty())
+        .unwrap_or("");
+    if header.contains('\t') {
+        b'\t'
+    } else if header.contains(';') && !header.contains(',') {
+        b';'
+    } else {
+        b','
+    }
+}
+
+/// Reads the rows of a table with the value columns `names` (normalised header names) in `unit`.
+fn parse_table(text: &str, names: [&str; 3], unit: LengthUnit) -> Result<Vec<Row>, ImportError> {
+    let mut rdr = csv::ReaderBuilder::new()
+        .delimiter(delimiter(text))
+        .trim(csv::Trim::All)
+        .comment(Some(b'#'))
+        .flexible(true)
+        .from_reader(text.as_bytes());
+    let syntax = |e: csv::Error| ImportError::Syntax {
+        line: e.position().map_or(0, csv::Position::line),
+        message: e.to_string(),
+    };
+    let header: Vec<String> = rdr
+        .headers()
+        .map_err(syntax)?
+        .iter()
+        .map(str::to_owned)
+        .collect();
+    let index: HashMap<String, usize> = header
+        .iter()
+        .enumerate()
+        .map(|(i, h)| (normalise(h), i))
+        .collect();
+    let find = |n: &str| index.get(n).copied();
+    let col = |n: &str| {
+        find(n).ok_or_else(|| ImportError::MissingColumn {
+            column: n.to_owned(),
+            header: header.join(", "),
+        })
+    };
+    let cols = [col(names[0])?, col(names[1])?, col(names[2])?];
+    let name_col = ["point", "name", "id", "label", "pointname", "pointid"]
+        .iter()
+        .find_map(|n| find(n));
+    let sigma_col = find("sigma");
+    let mut rows = Vec::new();
+    for rec in rdr.records() {
+        let rec = rec.map_err(syntax)?;
+        let line = rec.position().map_or(0, csv::Position::line);
+        let value = |c: usize| -> Result<f64, ImportError> {
+            let cell = rec.get(c).unwrap_or("");
+            let invalid = || ImportError::InvalidValue {
+                line,
+                column: header[c].clone(),
+                value: cell.to_owned(),
+            };
+            let v: f64 = cell.parse().map_err(|_| invalid())?;
+            let v = v * unit.metres();
+            if v.is_finite() && v.abs() <= MAX_COORDINATE {
+                Ok(v)
+            } else {
+                Err(invalid())
+            }
+        };
+        let sigma = sigma_col.map(value).transpose()?;
+        if sigma.is_some_and(|s| s <= 0.0 || s > 1.0) {
+            return Err(ImportError::InvalidValue {
+                line,
+                column: "sigma".into(),
+                value: rec.get(sigma_col.unwrap_or(0)).unwrap_or("").to_owned(),
+            });
+        }
+        rows.push(Row {
+            line,
+            name: name_col.and_then(|c| rec.get(c)).map(str::to_owned),
+            values: Vec3::new(value(cols[0])?, value(cols[1])?, value(cols[2])?),
+            sigma,
+        });
+    }
+    if rows.is_empty() {
+        return Err(ImportError::Empty);
+    }
+    Ok(rows)
+}
+
+/// The rows of a tracker export (columns `x, y, z`, optional name and `sigma`), m.
+///
+/// # Errors
+/// [`ImportError`] naming the line and column.
+pub fn parse_points(text: &str, unit: LengthUnit) -> Result<Vec<Row>, ImportError> {
+    parse_table(text, ["x", "y", "z"], unit)
+}
+
+/// The rows of a joint log (columns `q1, q2, q3`, optional name), m.
+///
+/// # Errors
+/// [`ImportError`] naming the line and column.
+pub fn parse_joints(text: &str, unit: LengthUnit) -> Result<Vec<Row>, ImportError> {
+    parse_table(text, ["q1", "q2", "q3"], unit)
+}
+
+/// Joins tracker points with joint rows: by name when both have names, else by row order. The
+/// result keeps the tracker file's order.
+///
+/// # Errors
+/// [`ImportError::DuplicateName`], [`ImportError::Unmatched`], [`ImportError::CountMismatch`].
+pub fn join(points: &[Row], joints: &[Row]) -> Result<MeasurementSet, ImportError> {
+    let measurement = |p: &Row, q: &Row| {
+        let mut m = Measurement::new(q.values, p.values);
+        if let Some(s) = p.sigma {
+            m.weight = (1.0 / s).powi(2);
+        }
+        m
+    };
+    let named = |rows: &[Row]| {
+        rows.iter()
+            .all(|r| r.name.as_deref().is_some_and(|n| !n.is_empty()))
+    };
+    let measurements = if named(points) && named(joints) {
+        let mut by_name = HashMap::new();
+        for j in joints {
+            let name = j.name.clone().unwrap_or_default();
+            if by_name.insert(name.clone(), j).is_some() {
+                return Err(ImportError::DuplicateName {
+                    line: j.line,
+                    name,
+                    file: "joint",
+                });
+            }
+        }
+        let mut seen = std::collections::HashSet::new();
+        points
+            .iter()
+            .map(|p| {
+                let name = p.name.clone().unwrap_or_default();
+                if !seen.insert(name.clone()) {
+                    return Err(ImportError::DuplicateName {
+                        line: p.line,
+                        name,
+                        file: "tracker",
+                    });
+                }
+                let j = by_name.get(&name).ok_or_else(|| ImportError::Unmatched {
+                    line: p.line,
+                    name: name.clone(),
+                })?;
+                Ok(measurement(p, j))
+            })
+            .collect::<Result<Vec<_>, _>>()?
+    } else {
+        if points.len() != joints.len() {
+            return Err(ImportError::CountMismatch {
+                points: points.len(),
+                joints: joints.len(),
+            });
+        }
+        points
+            .iter()
+            .zip(joints)
+            .map(|(p, j)| measurement(p, j))
+            .collect()
+    };
+    Ok(MeasurementSet { measurements })
+}
+
+/// Refuses measurements (m, after conversion from `given`) that look like another unit: in m, a
+/// TCP or cart coordinate beyond 100 m (a Gantry-Tau spans a few metres; a tracker stands within
+/// tens); in mm, TCPs that all lie within 10 mm of each other (metres read as millimetres).
+///
+/// # Errors
+/// [`ImportError::WrongUnit`] with the evidence.
+pub fn check_units(set: &MeasurementSet, given: LengthUnit) -> Result<(), ImportError> {
+    let ms = &set.measurements;
+    let largest =
+        |f: &dyn Fn(&Measurement) -> Vec3| ms.iter().map(|m| f(m).amax()).fold(0.0_f64, f64::max);
+    match given {
+        LengthUnit::M => {
+            for (what, v) in [
+                ("the TCP coordinates", largest(&|m| m.tcp)),
+                ("the cart positions", largest(&|m| m.q)),
+            ] {
+                if v > 100.0 {
+                    return Err(ImportError::WrongUnit {
+                        what,
+                        given: given.name(),
+                        likely: LengthUnit::Mm.name(),
+                        evidence: format!("largest |value| {v:.1}"),
+                    });
+                }
+            }
+        }
+        LengthUnit::Mm => {
+            let (lo, hi) = ms.iter().fold(
+                (Vec3::repeat(f64::INFINITY), Vec3::repeat(f64::NEG_INFINITY)),
+                |(lo, hi), m| (lo.inf(&m.tcp), hi.sup(&m.tcp)),
+            );
+            let spread = (hi - lo).amax();
+            if ms.len() > 1 && spread < 0.01 {
+                return Err(ImportError::WrongUnit {
+                    what: "the TCP coordinates",
+                    given: given.name(),
+                    likely: LengthUnit::M.name(),
+                    evidence: format!("all within {:.3} mm of each other", spread * 1e3),
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn header_names_are_matched_loosely() {
+        assert_eq!(normalise(" X [mm] "), "x");
+        assert_eq!(normalise("Point Name"), "pointname");
+        assert_eq!(normalise("q_1"), "q1");
+    }
+
+    #[test]
+    fn named_points_join_in_any_order_and_report_unmatched() {
+        let points = parse_points(
+            "Point;X [mm];Y [mm];Z [mm];Temp\nP2;1000;2000;-500;20.1\nP1;1100;2100;-600;20.2\n",
+            LengthUnit::Mm,
+        )
+        .unwrap();
+        let joints = parse_joints(
+            "point,q1,q2,q3\nP1,0.1,0.2,0.3\nP2,0.4,0.5,0.6\n",
+            LengthUnit::M,
+        )
+        .unwrap();
+        let set = join(&points, &joints).unwrap();
+        assert_eq!(set.measurements[0].q, Vec3::new(0.4, 0.5, 0.6));
+        assert!((set.measurements[0].tcp - Vec3::new(1.0, 2.0, -0.5)).norm() < 1e-15);
+        let joints = parse_joints("point,q1,q2,q3\nP1,0.1,0.2,0.3\n", LengthUnit::M).unwrap();
+        let e = join(&points, &joints).unwrap_err();
+        assert!(e.to_string().contains("`P2`"), "{e}");
+    }
+
+    #[test]
+    fn values_in_the_wrong_unit_are_refused() {
+        let set = MeasurementSet {
+            measurements: vec![
+                Measurement::new(
+                    Vec3::new(100.0, 200.0, 300.0),
+                    Vec3::new(2730.1, 2100.0, -600.0),
+                ),
+                Measurement::new(
+                    Vec3::new(110.0, 200.0, 300.0),
+                    Vec3::new(2700.0, 2150.0, -650.0),
+                ),
+            ],
+        };
+        let e = check_units(&set, LengthUnit::M).unwrap_err();
+        assert!(e.to_string().contains("--units mm"), "{e}");
+        let metres_as_mm = MeasurementSet {
+            measurements: set
+                .measurements
+                .iter()
+                .map(|m| Measurement::new(m.q * 1e-6, m.tcp * 1e-6))
+                .collect(),
+        };
+        assert!(check_units(&metres_as_mm, LengthUnit::Mm).is_err());
+        assert!(check_units(&set, LengthUnit::Mm).is_ok());
+    }
+}

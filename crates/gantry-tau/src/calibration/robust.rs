@@ -1,0 +1,169 @@
+//! Blunder detection: standardized TCP residuals against a robust scale, iterated.
+//!
+//! **The rule.** After a fit, every pose $k$ gets its TCP residual
+//! $e_k = s_k\,|\mathrm{FK}(q_k) - x_k|$ (the calibrated model's forward kinematics at the recorded
+//! cart positions against the measured TCP, $s_k$ the square root of the pose's normalised
+//! weight; a pose where the forward kinematics has no solution has $e_k = \infty$). The robust
+//! scale is $\hat\sigma = \max(\operatorname{median}_k e_k / 1.5382,\ \sigma_{\min})$ — for an
+//! isotropic Gaussian error of σ per axis, $|e|/\sigma$ is χ-distributed with 3 degrees of
+//! freedom, whose median is 1.5382. A pose with $e_k > t\,\hat\sigma$ ($t$ = 5 by default: a
+//! clean pose exceeds it with probability $1.4\cdot10^{-5}$) is an outlier. With
+//! [`OutlierPolicy::Reject`] the fit is repeated without the outliers and the rule re-applied to
+//! *every* pose with the new fit (a pose rejected early can come back), until the set does not
+//! change (at most [`OutlierOptions::max_rounds`] fits).
+//!
+//! **The start.** A gross blunder (a wrong row, a cart position from another pose) can pull the
+//! first fit far away. Before it, the nominal model's registration residuals screen the poses
+//! with the same rule at $t_0 = 10$ against their own robust scale (the nominal model's error,
+//! ~mm), and the registration is repeated without them. The screen only chooses the first fit's
+//! poses; every later round judges all poses again.
+//!
+//! Blunders are found with the non-parallel model, whose residuals on a real Gantry-Tau are
+//! tracker noise plus sub-noise model error; the parallel model is fitted on the same poses
+//! (its residuals carry the track misalignment, which is systematic, not a blunder).
+
+use serde::Serialize;
+
+use super::data::Measurement;
+use crate::kinematics::chain;
+use crate::robot::ChainModel;
+
+/// The median of $|e|/\sigma$ for a 3-D isotropic Gaussian error (χ with 3 degrees of freedom).
+pub const CHI3_MEDIAN: f64 = 1.538_172_254_021_6;
+
+/// What to do with outliers.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum OutlierPolicy {
+    /// Find them, fit without them, list them (default).
+    #[default]
+    Reject,
+    /// Find and list them, but fit on every pose.
+    Report,
+    /// No detection.
+    Keep,
+}
+
+/// Options of the blunder detection.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct OutlierOptions {
+    /// Policy. Default [`OutlierPolicy::Reject`].
+    pub policy: OutlierPolicy,
+    /// $t$: a pose is an outlier when $e_k > t\hat\sigma$. Default 5.
+    pub threshold: f64,
+    /// $\sigma_{\min}$, m: the robust scale is never taken below this (noise-free synthetic
+    /// data would otherwise call round-off an outlier). Default 1 µm.
+    pub min_sigma: f64,
+    /// Most fits. Default 10.
+    pub max_rounds: usize,
+}
+
+impl Default for OutlierOptions {
+    fn default() -> Self {
+        Self {
+            policy: OutlierPolicy::Reject,
+            threshold: 5.0,
+            min_sigma: 1e-6,
+            max_rounds: 10,
+        }
+    }
+}
+
+/// The threshold of the screen before the first fit (against the nominal model).
+pub(crate) const SCREEN_THRESHOLD: f64 = 10.0;
+
+/// One outlier.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Outlier {
+    /// 0-based index into the measurements given to the calibration.
+    pub index: usize,
+    /// $e_k$, m (`None`: the forward kinematics has no solution at its $q$).
+    pub residual_m: Option<f64>,
+    /// $e_k/\hat\sigma$ (`None` with `residual_m`).
+    pub standardized: Option<f64>,
+}
+
+/// The outcome of the blunder detection.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct OutlierReport {
+    /// The options used.
+    pub options: OutlierOptions,
+    /// $\hat\sigma$ of the last round, m (`None` without detection).
+    pub robust_sigma_m: Option<f64>,
+    /// Fits made.
+    pub rounds: usize,
+    /// The outliers (with [`OutlierPolicy::Reject`]: the poses left out of the fit).
+    pub outliers: Vec<Outlier>,
+}
+
+impl OutlierReport {
+    /// The report of a fit without detection.
+    #[must_use]
+    pub fn none(options: OutlierOptions) -> Self {
+        Self {
+            options,
+            robust_sigma_m: None,
+            rounds: 1,
+            outliers: Vec::new(),
+        }
+    }
+}
+
+/// $e_k$ of every pose (`None` where the forward kinematics of `model` has no solution), m;
+/// `s` the square roots of the normalised weights.
+#[must_use]
+pub fn tcp_residuals(model: &ChainModel, data: &[Measurement], s: &[f64]) -> Vec<Option<f64>> {
+    data.iter()
+        .zip(s)
+        .map(|(m, s)| {
+            chain::forward(model, &m.q)
+                .ok()
+                .map(|x| s * (x - m.tcp).norm())
+                .filter(|e| e.is_finite())
+        })
+        .collect()
+}
+
+/// $\hat\sigma$ of residuals (`None` counts as infinite), floored at `min_sigma`.
+#[must_use]
+pub fn robust_sigma(residuals: &[Option<f64>], min_sigma: f64) -> f64 {
+    let mut v: Vec<f64> = residuals
+        .iter()
+        .map(|e| e.unwrap_or(f64::INFINITY))
+        .collect();
+    if v.is_empty() {
+        return min_sigma;
+    }
+    let mid = v.len() / 2;
+    let (_, median, _) = v.select_nth_unstable_by(mid, f64::total_cmp);
+    let median = *median;
+    if median.is_finite() {
+        (median / CHI3_MEDIAN).max(min_sigma)
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// The poses with $e_k > t\hat\sigma$ (or no forward kinematics).
+#[must_use]
+pub fn outliers(residuals: &[Option<f64>], sigma: f64, threshold: f64) -> Vec<Outlier> {
+    residuals
+        .iter()
+        .enumerate()
+        .filter(|(_, e)| e.is_none_or(|e| e > threshold * sigma))
+        .map(|(index, e)| Outlier {
+            index,
+            residual_m: *e,
+            standardized: e.map(|e| e / sigma),
+        })
+        .collect()
+}
+
+/// The use-flags of the poses that pass: those not in `outliers`.
+pub(crate) fn inliers(n: usize, outliers: &[Outlier]) -> Vec<bool> {
+    let mut keep = vec![true; n];
+    for o in outliers {
+        keep[o.index] = false;
+    }
+    keep
+}
