@@ -38,4 +38,6 @@ pub enum Command {
     Simulate(cmd::simulate::Args),
     /// Reproduce the paper's results (Table I, Figs. 5, 7, 8) as a report with plots.
     Reproduce(cmd::reproduce::Args),
+    /// Print a shell completion script (bash, zsh, fish, powershell, elvish).
+    Completions(cmd::completions::Args),
 }

@@ -2,6 +2,7 @@
 
 pub mod calibrate;
 pub mod campaign;
+pub mod completions;
 pub mod dynamics;
 pub mod fk;
 pub mod ik;
@@ -28,5 +29,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Validate(a) => validate::run(&a),
         Command::Simulate(a) => simulate::run(&a),
         Command::Reproduce(a) => reproduce::run(&a),
+        Command::Completions(a) => completions::run(&a),
     }
 }

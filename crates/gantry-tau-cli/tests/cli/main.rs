@@ -2,6 +2,7 @@
 //! scripts rely on, error messages, files written.
 
 mod calibration;
+mod completions;
 mod dynamics;
 mod files;
 mod hostile;
