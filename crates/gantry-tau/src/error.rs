@@ -122,7 +122,7 @@ pub enum KinematicsError {
         "cart positions and plate pose do not belong together: closure residual {residual:.3e} m² > tolerance {tolerance:.3e} m²"
     )]
     InconsistentState {
-        /// $\max_k ig||\Delta_k|^2 - L_k^2ig|$, m².
+        /// $\max_k \big||\Delta_k|^2 - L_k^2\big|$, m².
         residual: f64,
         /// The tolerance it was checked against, m².
         tolerance: f64,

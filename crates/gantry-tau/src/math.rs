@@ -23,7 +23,7 @@ pub type Rot3 = Rotation3<Real>;
 /// A fixed-size vector of any dimension.
 pub type VecN<const N: usize> = SVector<Real, N>;
 
-/// The cross-product matrix $S(v)$ with $S(v)\,w = v \times w$.
+/// The cross-product matrix $S(v)$ with $S(v) w = v \times w$.
 #[must_use]
 pub fn skew(v: &Vec3) -> Mat3 {
     Mat3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
@@ -101,12 +101,12 @@ pub fn finite_values(values: &[f64]) -> bool {
 }
 
 /// $x = M^{-1}b$ for a symmetric positive definite 3×3 `m` (only the lower triangle is read),
-/// by the adjugate: $x = \operatorname{adj}(M)\,b/\det M$, as nalgebra inverts 3×3 matrices.
+/// by the adjugate: $x = \operatorname{adj}(M) b/\det M$, as nalgebra inverts 3×3 matrices.
 /// `None` unless $M$ is positive definite by Sylvester's criterion ($m_{00} > 0$, the leading
 /// 2×2 minor $> 0$, $\det M > 0$; NaN fails). All cofactors are independent products, so the
 /// solve has one division on its dependency chain (a Cholesky factorisation has three square
 /// roots and several divisions in sequence), which matters inside an integrator where each
-/// evaluation waits for the previous one. The forward error is $O(\kappa(M)\,\varepsilon)$ as
+/// evaluation waits for the previous one. The forward error is $O(\kappa(M) \varepsilon)$ as
 /// for Cholesky.
 #[must_use]
 #[inline]

@@ -4,13 +4,13 @@
 //! Point masses: cart $i$ ($m_{c,i}$) at $p_i = o_i + c_i q_i$, the link cluster's mass
 //! $m_{a,i}$ at the link midpoint (velocity $(\dot x + c_i\dot q_i)/2$), the plate $m_p$ moving
 //! with the TCP $x$ (constant orientation). Virtual work gives $\tau = J^T F_x + F_q$ with
-//! $$F_x = \mu\ddot x + \textstyle\sum_i \tfrac{m_{a,i}}{4} c_i\ddot q_i - (m_p + \sum_i \tfrac{m_{a,i}}{2})\,g,\quad \mu = m_p + \sum_i \tfrac{m_{a,i}}{4},$$
-//! $$F_{q,i} = (m_{c,i} + \tfrac{m_{a,i}}{4})|c_i|^2\ddot q_i + \tfrac{m_{a,i}}{4} c_i\cdot\ddot x - (m_{c,i} + \tfrac{m_{a,i}}{2})\,c_i\cdot g,$$
+//! $$F_x = \mu\ddot x + \textstyle\sum_i \tfrac{m_{a,i}}{4} c_i\ddot q_i - (m_p + \sum_i \tfrac{m_{a,i}}{2}) g,\quad \mu = m_p + \sum_i \tfrac{m_{a,i}}{4},$$
+//! $$F_{q,i} = (m_{c,i} + \tfrac{m_{a,i}}{4})|c_i|^2\ddot q_i + \tfrac{m_{a,i}}{4} c_i\cdot\ddot x - (m_{c,i} + \tfrac{m_{a,i}}{2}) c_i\cdot g,$$
 //! and multiplying by $J^{-T}$ (columns $r_i = \Delta_i / (c_i\cdot\Delta_i)$, eq. (12)) the form
 //! $J^{-T}\tau = M_1\ddot q + M_2\ddot x + G$ of eq. (11) with
 //! $M_1(:,i) = (m_{c,i} + \tfrac{m_{a,i}}{4})|c_i|^2 r_i + \tfrac{m_{a,i}}{4} c_i$,
 //! $M_2 = \mu I + \sum_i \tfrac{m_{a,i}}{4} r_i c_i^T$,
-//! $G = -(m_p + \sum_i \tfrac{m_{a,i}}{2})\,g - \sum_i (m_{c,i} + \tfrac{m_{a,i}}{2})(c_i\cdot g)\, r_i$.
+//! $G = -(m_p + \sum_i \tfrac{m_{a,i}}{2}) g - \sum_i (m_{c,i} + \tfrac{m_{a,i}}{2})(c_i\cdot g) r_i$.
 //! For $c_i = e_x$, $g = (0, 0, -g)$ these are literally $M_1$, $M_2$ (T3 fixed) and $G$ (T2
 //! fixed) of eq. (11). Derivation: `docs/dynamics.md`.
 
@@ -23,11 +23,11 @@ use crate::robot::ChainModel;
 /// Which gravity vector $G$ of [Dressler2007, eq. (11)] to use.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum GravityTerm {
-    /// $G$ corrected (T2): $g\,(0, 0, m_p + \sum_i m_{a,i}/2)^T$ for $c = e_x$, in general
-    /// $-(m_p + \sum_i m_{a,i}/2)\,g - \sum_i (m_{c,i} + m_{a,i}/2)(c_i\cdot g)\,r_i$.
+    /// $G$ corrected (T2): $g (0, 0, m_p + \sum_i m_{a,i}/2)^T$ for $c = e_x$, in general
+    /// $-(m_p + \sum_i m_{a,i}/2) g - \sum_i (m_{c,i} + m_{a,i}/2)(c_i\cdot g) r_i$.
     #[default]
     Corrected,
-    /// $G$ as printed in eq. (11): $|g|\,(0,\ m_p + \sum_i m_{a,i}/2,\ 0)^T$, gravity in the
+    /// $G$ as printed in eq. (11): $|g| (0,\ m_p + \sum_i m_{a,i}/2,\ 0)^T$, gravity in the
     /// $Y$ row (wrong, T1/T2). Only to show by how much the printed equations are off.
     Printed,
 }
@@ -38,7 +38,7 @@ pub enum GravityTerm {
 pub struct ChainMatrices {
     /// $M_1$, kg: column $i$ is $(m_{c,i} + m_{a,i}/4)|c_i|^2 r_i + (m_{a,i}/4) c_i$.
     pub m1: Mat3,
-    /// $M_2$, kg: $\mu I + \sum_i (m_{a,i}/4)\, r_i c_i^T$.
+    /// $M_2$, kg: $\mu I + \sum_i (m_{a,i}/4) r_i c_i^T$.
     pub m2: Mat3,
     /// $G$, the gravity vector of eq. (11) (as chosen by [`GravityTerm`]), N.
     pub gravity_vector: Vec3,

@@ -62,7 +62,7 @@ impl Terms {
 pub struct Energy {
     /// $T = \tfrac12\sum m|v_p|^2 + \tfrac12\omega^T I_w\omega = \tfrac12\dot q^TM\dot q$, J.
     pub kinetic: f64,
-    /// $V = -\sum m\, g\cdot r_p$ (zero at the world origin), J.
+    /// $V = -\sum m g\cdot r_p$ (zero at the world origin), J.
     pub potential: f64,
 }
 

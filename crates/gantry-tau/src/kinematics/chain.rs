@@ -20,7 +20,7 @@ pub struct IkSolution {
 
 /// The two roots of chain `chain`'s closure for TCP `x`, `[ahead, behind]`.
 ///
-/// $|w|^2 - 2 q\, c\cdot w + q^2 |c|^2 = L^2$ with $w = x - a$, so
+/// $|w|^2 - 2 q c\cdot w + q^2 |c|^2 = L^2$ with $w = x - a$, so
 /// $q = (c\cdot w \mp \sqrt{(c\cdot w)^2 - |c|^2(|w|^2 - L^2)})/|c|^2$; the root with $-$ has
 /// $c\cdot\Delta = +\sqrt{\cdot} \ge 0$ (plate ahead of the cart).
 ///

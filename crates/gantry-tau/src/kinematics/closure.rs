@@ -5,11 +5,11 @@
 //! Link $k$ on track $t = t(k)$: cart joint $A_k = o_t + c_t q_t + e_k$, plate joint
 //! $B_k = x + \rho_k$ with the lever arm $\rho_k = R b_k$; closure $|\Delta_k|^2 = L_k^2$ with
 //! the link vector $\Delta_k = B_k - A_k$ (world frame, m). Differentiating the closures gives
-//! $A\,[v;\omega] = B\dot q$ with
+//! $A [v;\omega] = B\dot q$ with
 //! - $A$ (6×6): rows $[\Delta_k^T, (\rho_k\times\Delta_k)^T]$,
 //! - $B$ (6×3): $B_{k,t(k)} = \Delta_k\cdot c_{t(k)}$, zero elsewhere,
 //!
-//! and, once more, $A\,[a;\alpha] = B\ddot q + \gamma$ with
+//! and, once more, $A [a;\alpha] = B\ddot q + \gamma$ with
 //! $\gamma_k = -|\dot\Delta_k|^2 - \Delta_k\cdot(\omega\times(\omega\times\rho_k))$,
 //! $\dot\Delta_k = v + \omega\times\rho_k - c_t\dot q_t$ (the factor 2 of the derivative
 //! cancels on both sides). Newton's method on the closures (forward kinematics) steps with the

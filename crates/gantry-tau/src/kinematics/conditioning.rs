@@ -19,9 +19,9 @@ pub struct Conditioning {
 
 /// Whether unit link directions `link` ($w_i$, rows of the link matrix) and unit track
 /// directions `track` ($u_i$) are certainly within `max_condition` and at least `margin_deg`
-/// from a serial singularity,
-/// decided without singular values or `acos`: $\kappa_2(A) \le \|A\|_F\|A^{-1}\|_F$ with
-/// $\|A\|_F = \sqrt3$ and $A^{-1} = [w_1\times w_2,\ w_2\times w_0,\ w_0\times w_1]/\det A$;
+/// from a serial singularity, decided without singular values or `acos`:
+/// $\kappa_2(A) \le \Vert A\Vert_F \Vert A^{-1}\Vert_F$ with $\Vert A\Vert_F = \sqrt3$ and
+/// $A^{-1} = [w_1\times w_2,\ w_2\times w_0,\ w_0\times w_1]/\det A$;
 /// $|\angle(u_i, w_i) - 90°| \ge m \iff |u_i\cdot w_i| \ge \sin m$ (tested with a margin of
 /// 1e-9 so that round-off cannot decide). `false` means "not certain" (or NaN).
 fn certainly_within(

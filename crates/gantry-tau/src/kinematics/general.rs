@@ -24,7 +24,7 @@ pub struct PlatePose {
 }
 
 impl PlatePose {
-    /// The TCP $x + R\,t$ in the world frame, m.
+    /// The TCP $x + R t$ in the world frame, m.
     #[must_use]
     pub fn tcp(&self, robot: &Robot) -> Vec3 {
         self.position + self.rotation * robot.plate().tcp
@@ -32,7 +32,7 @@ impl PlatePose {
     /// The plate's rotation vector (axis times angle, rad) relative to the world frame.
     ///
     /// $\theta = \operatorname{atan2}(|v|, (\operatorname{tr}R - 1)/2)$ with
-    /// $v = \operatorname{vee}(R - R^T)/2 = \sin\theta\,\hat n$, accurate to round-off for
+    /// $v = \operatorname{vee}(R - R^T)/2 = \sin\theta \hat n$, accurate to round-off for
     /// small angles (where `acos` of the trace loses half the digits).
     #[must_use]
     pub fn rotation_vector(&self) -> Vec3 {
@@ -213,7 +213,7 @@ impl Unknowns for PoseUnknowns {
 
 /// Inverse kinematics: unknowns $q$ and $R$ for a fixed TCP $p$ (the plate position follows,
 /// $x = p - R t$); the Jacobian of $\tfrac12$ the closures has rows
-/// $[-\Delta_k\cdot c_t\,e_t^T,\ (\rho'_k\times\Delta_k)^T]$ with $\rho'_k = R(b_k - t)$.
+/// $[-\Delta_k\cdot c_t e_t^T,\ (\rho'_k\times\Delta_k)^T]$ with $\rho'_k = R(b_k - t)$.
 struct TcpUnknowns {
     tcp: Vec3,
     tool: Vec3,

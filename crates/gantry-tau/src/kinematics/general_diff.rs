@@ -1,7 +1,7 @@
 //! Velocity and acceleration maps of the general model at a [`GeneralState`].
 //!
-//! From the closure system of [`super::closure`] ($A\,[v;\omega] = B\dot q$,
-//! $A\,[a;\alpha] = B\ddot q + \gamma$; plate-origin velocity and acceleration $v, a$, angular
+//! From the closure system of [`super::closure`] ($A [v;\omega] = B\dot q$,
+//! $A [a;\alpha] = B\ddot q + \gamma$; plate-origin velocity and acceleration $v, a$, angular
 //! velocity and acceleration $\omega, \alpha$, world frame) the TCP at $x + Rt$ moves with
 //! $\dot p = v + \omega\times Rt$ and $\ddot p = a + \alpha\times Rt + \omega\times(\omega\times Rt)$.
 
@@ -24,7 +24,7 @@ fn tcp_map(robot: &Robot, state: &GeneralState) -> Mat3x6 {
 /// The serial-singularity test of the general model, with the per-chain models' tolerance
 /// [`SERIAL_TOLERANCE`]: chain $i$ is serially singular when every link $k$ of its cluster is
 /// within that tolerance of perpendicular to the track, $|u_i\cdot\Delta_k| <
-/// \varepsilon\,|\Delta_k|$. Then column $i$ of $B$ (entries $c_i\cdot\Delta_k$) vanishes and
+/// \varepsilon |\Delta_k|$. Then column $i$ of $B$ (entries $c_i\cdot\Delta_k$) vanishes and
 /// $J_{TCP}$ loses rank: cart $i$ moves without moving the plate.
 ///
 /// # Errors
@@ -53,7 +53,7 @@ fn check_serial(robot: &Robot, state: &GeneralState) -> Result<(), KinematicsErr
     Ok(())
 }
 
-/// $J_{TCP} = \partial p_{TCP}/\partial q = [I, -S(Rt)]\,A^{-1}B$ (3×3).
+/// $J_{TCP} = \partial p_{TCP}/\partial q = [I, -S(Rt)] A^{-1}B$ (3×3).
 ///
 /// # Errors
 /// [`KinematicsError::SerialSingularity`] when a chain's links are perpendicular to its track

@@ -32,7 +32,7 @@ pub(crate) struct MassDistribution {
     pub gravity_plate_mass: f64,
     /// $m_p r_g + \sum_k (m_k/2) b_k$, plate frame, kg m.
     pub gravity_plate_first_moment: Vec3,
-    /// Per cart: $(m_{c,t} + \sum_{k\in t} m_k/2)\,c_t\cdot g$, the cart-side part of $Q_g$, N.
+    /// Per cart: $(m_{c,t} + \sum_{k\in t} m_k/2) c_t\cdot g$, the cart-side part of $Q_g$, N.
     pub cart_gravity: Vec3,
 }
 

@@ -162,7 +162,7 @@ pub fn integrate(
 /// plant keeps the cart state, the pose, the closure map $G = A^{-1}B$ (plate twist per cart
 /// velocity) and the bias acceleration $b = A^{-1}\gamma(\dot q_0)$ (plate acceleration at
 /// $\ddot q = 0$). The next evaluation starts Newton from the Taylor expansion of the pose along
-/// the path $q_0 + s\dot q_0$: $[\delta x; \delta\theta] = G\,\Delta q + \tfrac12 s^2 b$,
+/// the path $q_0 + s\dot q_0$: $[\delta x; \delta\theta] = G \Delta q + \tfrac12 s^2 b$,
 /// $x \approx x_0 + \delta x$, $R \approx \exp([\delta\theta]_\times)R_0$, with
 /// $\Delta q = q - q_0$ and $s = \Delta q\cdot\dot q_0/|\dot q_0|^2$. Between RK4 stages
 /// $\Delta q$ is parallel to $\dot q_0$ up to $O(h^2)$, so the prediction's error is

@@ -51,7 +51,7 @@ pub fn smootherstep(u: f64) -> [f64; 3] {
     ]
 }
 
-/// $\int_0^u s(v)\,dv = \tfrac52 u^4 - 3u^5 + u^6$ for $0 \le u \le 1$, continued linearly
+/// $\int_0^u s(v)\ dv = \tfrac52 u^4 - 3u^5 + u^6$ for $0 \le u \le 1$, continued linearly
 /// ($\tfrac12 + (u-1)$) beyond 1.
 fn smootherstep_integral(u: f64) -> f64 {
     if u <= 0.0 {
@@ -66,11 +66,11 @@ fn smootherstep_integral(u: f64) -> f64 {
 
 /// A helix about a vertical (z) axis, starting from rest.
 ///
-/// The phase $\varphi(t)$ has rate $\dot\varphi = \omega\, s(t/T_r)$ with $\omega = 2\pi/P$
+/// The phase $\varphi(t)$ has rate $\dot\varphi = \omega s(t/T_r)$ with $\omega = 2\pi/P$
 /// (period $P$) and the quintic ramp $s$ over the start time $T_r$, so the TCP starts at rest with
 /// zero acceleration. Position:
 /// $x = c_x + r\cos\varphi$, $y = c_y + r\sin\varphi$,
-/// $z = c_z + h\,(\varphi - \varphi(T)/2)/(2\pi)$ (pitch $h$ per turn), i.e. the helix is centred
+/// $z = c_z + h (\varphi - \varphi(T)/2)/(2\pi)$ (pitch $h$ per turn), i.e. the helix is centred
 /// vertically on the centre point.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -146,7 +146,7 @@ impl Trajectory for Helix {
 }
 
 /// A rest-to-rest move along the straight line from `start` to `end` with the quintic
-/// (minimum-jerk-like) profile $x = x_0 + (x_1 - x_0)\,s(t/T)$, then a hold at `end`.
+/// (minimum-jerk-like) profile $x = x_0 + (x_1 - x_0) s(t/T)$, then a hold at `end`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PointToPoint {
@@ -180,7 +180,7 @@ impl Trajectory for PointToPoint {
 /// A straight line from `start` to `end` travelled at constant `speed`, with quintic-ramped
 /// acceleration from rest over `ramp` seconds and deceleration to rest over the same time.
 ///
-/// The speed profile is $v(t) = v_{max}\,s(t/T_r)$ at the start and mirrored at the end; the
+/// The speed profile is $v(t) = v_{max} s(t/T_r)$ at the start and mirrored at the end; the
 /// distance covered during each ramp is $v_{max}T_r/2$.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
