@@ -49,6 +49,39 @@
 //! let general = Model::new(&robot, ModelKind::General).unwrap();
 //! assert!((general.inverse(&tcp).unwrap() - q).norm() < 1e-9);
 //! ```
+//!
+//! The main entry points each have a runnable example: robot files
+//! ([`robot::Robot::from_toml_str`], [`robot::samples`]), the per-chain kinematics
+//! ([`kinematics::chain::inverse`]), the general model with its workspace
+//! ([`kinematics::general::inverse`]), its dynamics ([`dynamics::general::terms`]) and the
+//! simulation ([`simulation::simulate`]). Calibration, from a synthetic campaign of a perturbed
+//! robot ([`calibration::perturb`], [`calibration::generate`]) to the calibrated model's
+//! validation error:
+//!
+//! ```
+//! use gantry_tau::calibration::{
+//!     CalibrationOptions, CampaignOptions, Split, TrackerFrame, TrueRobotErrors,
+//!     calibrate_nonparallel, generate, perturb, split, validate,
+//! };
+//! use gantry_tau::robot::{ChainModel, samples};
+//!
+//! let nominal = samples::lth_prototype();
+//! // The "true" robot: the nominal one with random track, link and joint errors (seeded).
+//! let truth = perturb(&nominal, &TrueRobotErrors::default(), 7)?;
+//! // 120 poses on 3 layers, commanded by the nominal model, measured with 25 µm of noise.
+//! let options = CampaignOptions { poses: 120, layers: 3, ..CampaignOptions::default() };
+//! let model = ChainModel::nonparallel(&nominal);
+//! let campaign = generate(&truth, &model, &TrackerFrame::default(), &options)?;
+//! let (calibration, validation) = split(&campaign.measurements.measurements, Split::Alternate);
+//! let calibrated = calibrate_nonparallel(&calibration, &model, &CalibrationOptions::default())?;
+//! // Absolute TCP error on the poses the fit did not see, before and after calibration.
+//! let before = validate(&model, &validation).stats;
+//! let after = validate(&calibrated.model, &validation).stats;
+//! println!("mean error {:.3} mm -> {:.3} mm", before.mean * 1e3, after.mean * 1e3);
+//! // The calibrated model is at the noise floor (a mean of 1.6 σ for isotropic noise σ).
+//! assert!(before.mean > 0.3e-3 && after.mean < 2.5 * options.noise.sigma);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 pub mod calibration;
 pub mod dynamics;

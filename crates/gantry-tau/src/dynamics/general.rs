@@ -203,6 +203,32 @@ fn velocity_and_gravity(robot: &Robot, body: &PlateBody, mo: &Motion) -> (Vec3, 
 /// $M(q)$, $h(q,\dot q)$ and $Q_g(q)$ at the state and cart velocities of `motion` (see
 /// [`crate::kinematics::GeneralState::motion`]).
 ///
+/// ```
+/// use gantry_tau::dynamics::general;
+/// use gantry_tau::kinematics::{Workspace, general as kin};
+/// use gantry_tau::math::Vec3;
+/// use gantry_tau::robot::samples;
+///
+/// let robot = samples::sec2d_test();
+/// let mut ws = Workspace::default();
+/// // A configuration (q and the plate pose that closes the links), then its velocities.
+/// let state = kin::inverse(&robot, &Vec3::new(0.75, 2.3, -0.7), &mut ws)?;
+/// let motion = state.motion(&robot, &Vec3::new(0.3, -0.2, 0.1))?; // q̇, m/s
+/// let terms = general::terms(&robot, &motion)?;
+/// let m = terms.mass_matrix;
+/// assert!((m - m.transpose()).norm() < 1e-9 * m.norm());
+/// assert!(m.symmetric_eigenvalues().min() > 0.0);
+/// // Inverse dynamics (from the point accelerations) agrees with M q̈ + h − Q_g ...
+/// let qdd = Vec3::new(2.0, 0.0, -1.0); // m/s²
+/// let tau = general::inverse(&robot, &motion, &qdd)?;
+/// assert!((tau - terms.force(&qdd)).norm() < 1e-9 * tau.norm());
+/// // ... and forward dynamics inverts it.
+/// let back = general::forward(&robot, &motion, &tau)?;
+/// assert!((back - qdd).norm() < 1e-9);
+/// println!("tau = ({:.2}, {:.2}, {:.2}) N", tau.x, tau.y, tau.z);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+///
 /// # Errors
 /// [`DynamicsError::NonFinite`] when a term overflows.
 #[inline(always)]

@@ -118,6 +118,28 @@ pub fn inverse_branch(
 
 /// Inverse kinematics of the model's configured branch (its assembly mode).
 ///
+/// ```
+/// use gantry_tau::kinematics::chain;
+/// use gantry_tau::math::Vec3;
+/// use gantry_tau::robot::{ChainModel, samples};
+///
+/// // The paper's non-parallel model, eq. (3), of the LTH prototype.
+/// let model = ChainModel::nonparallel(&samples::lth_prototype());
+/// let tcp = Vec3::new(0.75, 2.3, -0.7);
+/// let q = chain::inverse(&model, &tcp)?;
+/// println!("q = ({:.4}, {:.4}, {:.4}) m", q.x, q.y, q.z);
+/// // Forward kinematics of the configured solution returns the TCP.
+/// assert!((chain::forward(&model, &q)? - tcp).norm() < 1e-12);
+/// // Each of the 8 branches closes the links too: one of the two FK solutions is the TCP.
+/// for branch in chain::inverse_all(&model, &tcp)? {
+///     let both = chain::forward_both(&model, &branch.q)?;
+///     assert!(both.iter().any(|x| (x - tcp).norm() < 1e-9));
+/// }
+/// // A TCP out of reach is an error, not a NaN.
+/// assert!(chain::inverse(&model, &Vec3::new(0.75, 2.3, -9.0)).is_err());
+/// # Ok::<(), gantry_tau::KinematicsError>(())
+/// ```
+///
 /// # Errors
 /// As [`inverse_branch`].
 pub fn inverse(model: &ChainModel, x: &Vec3) -> Result<Vec3, KinematicsError> {

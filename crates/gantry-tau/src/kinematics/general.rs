@@ -303,6 +303,27 @@ fn newton<U: Unknowns>(
 /// [`MAX_WARM_START_TILT`], falls back to [`inverse_branch`] of the configured branches. The
 /// solution becomes the workspace's next warm start.
 ///
+/// ```
+/// use gantry_tau::kinematics::{Workspace, general};
+/// use gantry_tau::math::Vec3;
+/// use gantry_tau::robot::samples;
+///
+/// let robot = samples::sec2d_test(); // tracks turned by ±1°: the plate tilts
+/// // The caller's scratch data: the warm start and pivot orders, reused between solves.
+/// let mut ws = Workspace::default();
+/// let tcp = Vec3::new(0.75, 2.3, -0.7);
+/// let ik = general::inverse(&robot, &tcp, &mut ws)?;
+/// let fk = general::forward(&robot, ik.q(), &mut ws)?;
+/// assert!((fk.tcp(&robot) - tcp).norm() < 1e-12);
+/// let tilt = ik.pose().rotation.angle().to_degrees();
+/// println!("q = ({:.4}, {:.4}, {:.4}) m, plate tilt {tilt:.3}°", ik.q().x, ik.q().y, ik.q().z);
+/// assert!(tilt > 0.1);
+/// // A nearby pose, warm-started from the last solution: fewer Newton iterations.
+/// let next = general::inverse(&robot, &(tcp + Vec3::new(1e-3, 0.0, 0.0)), &mut ws)?;
+/// assert!(next.iterations() <= ik.iterations());
+/// # Ok::<(), gantry_tau::KinematicsError>(())
+/// ```
+///
 /// # Errors
 /// As [`inverse_branch`].
 pub fn inverse(

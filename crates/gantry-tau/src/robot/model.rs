@@ -149,6 +149,22 @@ impl Robot {
 
     /// Parses and validates a robot file (TOML).
     ///
+    /// ```
+    /// use gantry_tau::ModelError;
+    /// use gantry_tau::robot::{Robot, samples};
+    ///
+    /// // A robot file round-trips: what `to_toml_string` writes parses back to the same robot.
+    /// let robot = samples::sec2d_test();
+    /// let text = robot.to_toml_string();
+    /// assert_eq!(Robot::from_toml_str(&text)?, robot);
+    /// // An edited field is validated, and the error names it.
+    /// let edited = text.replacen("length = ", "length = -", 1);
+    /// let err = Robot::from_toml_str(&edited).unwrap_err();
+    /// assert!(matches!(err, ModelError::Invalid { .. }));
+    /// assert!(err.to_string().contains("links[0].length"), "{err}");
+    /// # Ok::<(), ModelError>(())
+    /// ```
+    ///
     /// # Errors
     /// [`ModelError::Parse`] with line, column and field for malformed text;
     /// [`ModelError::Invalid`] for values that fail validation.

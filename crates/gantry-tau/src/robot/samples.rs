@@ -1,4 +1,17 @@
 //! Embedded sample robots, selectable by name.
+//!
+//! ```
+//! use gantry_tau::robot::samples;
+//!
+//! for (name, _) in samples::SAMPLES {
+//!     let robot = samples::load(name)?;
+//!     assert_eq!(robot.params().name, name);
+//! }
+//! // An unknown name lists the available ones.
+//! let err = samples::load("lth").unwrap_err().to_string();
+//! assert!(err.contains("lth-prototype, ideal, sec2d-test"), "{err}");
+//! # Ok::<(), gantry_tau::ModelError>(())
+//! ```
 
 use super::model::Robot;
 use crate::error::ModelError;

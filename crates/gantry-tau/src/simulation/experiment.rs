@@ -95,6 +95,42 @@ impl SimulationConfig {
 /// A diverged run is a result with [`super::run::Termination::Diverged`] and the log up to the
 /// divergence.
 ///
+/// ```
+/// use gantry_tau::robot::{ChainModel, samples};
+/// use gantry_tau::simulation::{
+///     FeedforwardModel, ReferenceModel, SimulationConfig, TrajectorySpec, simulate,
+/// };
+///
+/// // The paper's helix experiment on the Sec. II-D plant with the controller built from the
+/// // plant's non-parallel model; 2 s of it (the paper: 20 s), summarised after 1 s.
+/// let plant = samples::sec2d_test();
+/// let mut config = SimulationConfig::with_model(&ChainModel::nonparallel(&plant));
+/// if let TrajectorySpec::Helix(helix) = &mut config.trajectory {
+///     helix.duration = 2.0;
+/// }
+/// config.run.settling_time = 1.0;
+/// let chain = simulate(&config)?.completed()?;
+/// assert_eq!(chain.log.samples.len(), 2001); // 1 kHz, both ends
+/// // The same with the plant's own general model for the reference and the feedforward: the
+/// // model is exact, so the PID is left with round-off only.
+/// config.reference = ReferenceModel::General(plant.clone());
+/// config.feedforward = FeedforwardModel::General(plant.clone());
+/// let exact = simulate(&config)?.completed()?;
+/// let (c, e) = (&chain.summary, &exact.summary);
+/// println!(
+///     "PID force max {:.2} N, TCP error RMS {:.2} mm (non-parallel model); \
+///      {:.1e} N, {:.1e} mm (general model)",
+///     c.pid_force_max_overall,
+///     c.tcp_error_rms * 1e3,
+///     e.pid_force_max_overall,
+///     e.tcp_error_rms * 1e3
+/// );
+/// // The chain model does not know the plate's tilt: millimetres of TCP error.
+/// assert!(chain.summary.tcp_error_rms > 1e-3);
+/// assert!(exact.summary.tcp_error_max < 1e-9 && exact.summary.pid_force_max_overall < 1e-3);
+/// # Ok::<(), gantry_tau::simulation::SimulationError>(())
+/// ```
+///
 /// # Errors
 /// [`SimulationError::InvalidConfig`]; [`SimulationError::Trajectory`] naming the first
 /// untrackable sample; [`SimulationError::Feedforward`].
