@@ -26,6 +26,9 @@ pub enum ReportError {
         #[source]
         source: csv::Error,
     },
+    /// An HTML page could not be built (e.g. a figure to inline is not an SVG).
+    #[error("HTML report: {0}")]
+    Html(String),
     /// Serialising or writing a JSON file failed.
     #[error("JSON error on {}: {source}", path.display())]
     Json {

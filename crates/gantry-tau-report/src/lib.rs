@@ -1,5 +1,6 @@
-//! CSV/JSON writers and plots (SVG and PNG) for gantry-tau results, and the paper's figures
-//! built from the library's result types ([`figures`]).
+//! CSV/JSON writers and plots (SVG and PNG) for gantry-tau results, the paper's figures
+//! built from the library's result types ([`figures`]), and Markdown reports as self-contained
+//! HTML pages with the figures inline ([`html`]).
 //!
 //! The plotting functions render the same drawing code to both an SVG file and
 //! a PNG file next to each other (`<stem>.svg`, `<stem>.png`). All text uses
@@ -15,6 +16,7 @@
 pub mod atomic;
 pub mod error;
 pub mod figures;
+pub mod html;
 pub mod plot;
 pub mod table;
 

@@ -5,7 +5,8 @@
 //! 2. a campaign on the Sec. II-D test robot, the non-parallel model calibrated on it, the helix
 //!    experiment with the paper's feedforward (Figs. 7 and 8);
 //! 3. the same experiment with the non-parallel and the general-model feedforward;
-//! 4. everything in one directory with a Markdown report.
+//! 4. everything in one directory with a Markdown report (`report.md`, figures as files) and
+//!    the same report as one self-contained HTML page (`report.html`, figures inline as SVG).
 //!
 //! The report directory holds one run: `manifest.txt` lists the files a run wrote, and the next
 //! run into the same directory first removes exactly those files (never any other); a non-empty
@@ -41,6 +42,15 @@ pub struct Args {
     /// Duration of the helix experiment, s.
     #[arg(long, default_value_t = 20.0)]
     pub duration: f64,
+    /// Write every N-th control sample into the `control/sim_*.csv` time series (1: every
+    /// sample, 1 kHz); the figures and the tables use every sample.
+    #[arg(
+        long,
+        value_name = "N",
+        default_value_t = crate::output::DEFAULT_LOG_EVERY,
+        value_parser = crate::output::parse_log_every
+    )]
+    pub log_every: std::num::NonZeroUsize,
     /// Do not show the progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -82,7 +92,7 @@ fn run_into(
     bar.set_message("calibration campaign on the LTH prototype");
     let cal = calibration::table_one(nominal, args.seed, &args.out, &bar)?;
     bar.set_message("calibration on the Sec. II-D test robot");
-    let ctl = control::experiments(plant, args.seed, args.duration, &args.out, &bar)?;
+    let ctl = control::experiments(plant, args, &bar)?;
     if ctl.runs.iter().all(|r| r.outcome.is_err()) {
         let why = ctl.runs.first().and_then(|r| r.outcome.as_ref().err());
         return Err(crate::common::NoAnswer(format!(
@@ -95,6 +105,10 @@ fn run_into(
     let report = markdown::report(&cal, &ctl, args);
     let path = args.out.join("report.md");
     crate::output::write_text(&path, &report)?;
+    let html = gantry_tau_report::html::page(markdown::TITLE, &report, |figure| {
+        inline_figure(&args.out, figure)
+    })?;
+    crate::output::write_text(&args.out.join("report.html"), &html)?;
     bar.inc(1);
     bar.finish_and_clear();
     println!("{}", markdown::summary(&cal, &ctl));
@@ -104,6 +118,14 @@ fn run_into(
         start.elapsed().as_secs_f64()
     );
     Ok(())
+}
+
+/// The SVG of the figure that the report shows as `figure` (a PNG path relative to `out`): the
+/// SVG written beside it.
+fn inline_figure(out: &Path, figure: &str) -> Result<String, gantry_tau_report::ReportError> {
+    let path = out.join(figure).with_extension("svg");
+    std::fs::read_to_string(&path)
+        .map_err(|source| gantry_tau_report::ReportError::Io { path, source })
 }
 
 /// The manifest of a report directory: the files the last run wrote, relative to the directory.

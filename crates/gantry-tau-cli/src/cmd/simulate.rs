@@ -1,6 +1,7 @@
 //! `gantry-tau simulate`: helix (or other) tracking with inverse-dynamics feedforward and a PID
 //! per cart on the general-model plant [Dressler2007, Sec. III-B, Figs. 6–8].
 
+use std::num::NonZeroUsize;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
@@ -15,7 +16,7 @@ use gantry_tau::simulation::{
 use gantry_tau_report::{control_figures, write_figure};
 
 use crate::common::{ModelKind, check_range, load_robot, model_kind, num, parse_vec3};
-use crate::output::write_log_csv;
+use crate::output::{DEFAULT_LOG_EVERY, every_nth, write_log_csv};
 
 /// Which inverse dynamic model the feedforward uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
@@ -124,6 +125,10 @@ pub struct Options {
     /// (Fig. 7, Fig. 8, TCP error; SVG and PNG) into this directory.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// With --out: write every N-th control sample into simulation.csv (1: every sample); the
+    /// figures and the summary use every sample [default: 20, 50 Hz at 1 kHz].
+    #[arg(long, value_name = "N", value_parser = crate::output::parse_log_every)]
+    pub log_every: Option<NonZeroUsize>,
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
@@ -272,22 +277,35 @@ fn config(
     })
 }
 
-/// Writes `simulation.csv`, `summary.json` and the three figures (SVG and PNG) into `dir`;
-/// returns the paths written.
+/// Writes `simulation.csv` (every `log_every`-th sample), `summary.json` (with `log_every`) and
+/// the three figures (SVG and PNG, from every sample) into `dir`; returns the paths written, each
+/// with a note.
 pub fn write_outputs(
     dir: &Path,
     result: &SimulationResult,
     summary_json: &serde_json::Value,
     label: &str,
-) -> Result<Vec<PathBuf>> {
+    log_every: NonZeroUsize,
+) -> Result<Vec<(PathBuf, String)>> {
     // Each file is written atomically; the directory is created by the first write.
     let csv = dir.join("simulation.csv");
-    write_log_csv(&csv, &result.log)?;
+    let rows = write_log_csv(&csv, &result.log, log_every)?;
+    let note = format!(
+        " ({} of {}: {rows} rows)",
+        every_nth(log_every),
+        result.log.samples.len()
+    );
     let json = dir.join("summary.json");
-    gantry_tau_report::write_json(&json, summary_json)?;
-    let mut written = vec![csv, json];
+    let mut file_json = summary_json.clone();
+    file_json["log_every"] = log_every.get().into();
+    gantry_tau_report::write_json(&json, &file_json)?;
+    let mut written = vec![(csv, note), (json, String::new())];
     for (fig, stem) in control_figures(&result.log, label) {
-        written.extend(write_figure(&fig, &dir.join(stem))?);
+        written.extend(
+            write_figure(&fig, &dir.join(stem))?
+                .into_iter()
+                .map(|p| (p, String::new())),
+        );
     }
     Ok(written)
 }
@@ -305,6 +323,9 @@ pub fn run(args: &Args) -> Result<()> {
     if ff_robot.is_some() && args.feedforward != FeedforwardKind::General {
         bail!("--feedforward-robot needs --feedforward general");
     }
+    if args.log_every.is_some() && args.out.is_none() {
+        bail!("--log-every needs --out (it decimates the CSV written there)");
+    }
     let cfg = config(args, plant, &model_robot, ff_robot)?;
     let result = simulate(&cfg).context("simulation")?;
     let diverged = matches!(result.termination, Termination::Diverged { .. });
@@ -321,10 +342,11 @@ pub fn run(args: &Args) -> Result<()> {
     });
     if let Some(dir) = &args.out {
         let label = format!("{:?} feedforward", args.feedforward).to_lowercase();
-        let written = write_outputs(dir, &result, &summary_json, &label)?;
+        let log_every = args.log_every.unwrap_or(DEFAULT_LOG_EVERY);
+        let written = write_outputs(dir, &result, &summary_json, &label, log_every)?;
         if !args.json {
-            for p in written {
-                println!("wrote {}", p.display());
+            for (p, note) in written {
+                println!("wrote {}{note}", p.display());
             }
         }
     }

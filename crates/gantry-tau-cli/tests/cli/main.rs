@@ -7,5 +7,6 @@ mod dynamics;
 mod files;
 mod hostile;
 mod kinematics;
+mod report;
 mod simulate;
 mod util;

@@ -45,9 +45,8 @@ fn paper_feedforward_versus_the_exact_model() {
     assert!(num(&exact, "tcp_error_max") < 1e-8, "{exact}");
 }
 
-#[test]
-fn out_writes_the_time_series_and_the_figures() {
-    let dir = tempfile::tempdir().expect("temp dir");
+/// Runs a 1 s `simulate --out DIR` with `extra` options; returns the standard output.
+fn simulate_into(dir: &std::path::Path, extra: &[&str]) -> String {
     let out = gantry()
         .args([
             "simulate",
@@ -57,7 +56,8 @@ fn out_writes_the_time_series_and_the_figures() {
             "0.5",
             "--out",
         ])
-        .arg(dir.path())
+        .arg(dir)
+        .args(extra)
         .output()
         .expect("runs");
     assert!(
@@ -65,22 +65,86 @@ fn out_writes_the_time_series_and_the_figures() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// The `t` column of a time-series CSV.
+fn times(csv: &str) -> Vec<f64> {
+    csv.lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect()
+}
+
+#[test]
+fn out_writes_the_time_series_and_the_figures() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let stdout = simulate_into(dir.path(), &[]);
+    // 1 s at 1 kHz is 1001 samples; by default every 20th is written: t = 0, 0.02, …, 1.
+    assert!(
+        stdout.contains("simulation.csv (every 20th sample of 1001: 51 rows)"),
+        "{stdout}"
+    );
     let csv = std::fs::read_to_string(dir.path().join("simulation.csv")).expect("csv written");
-    let mut lines = csv.lines();
-    let header = lines.next().expect("header");
+    let header = csv.lines().next().expect("header");
     assert!(
         header.starts_with("t,q_ref_1,q_ref_2,q_ref_3,q_1"),
         "{header}"
     );
     assert!(header.contains("tau_pid_3") && header.ends_with("tcp_error"));
-    assert_eq!(lines.count(), 1001);
+    let t = times(&csv);
+    assert_eq!(t.len(), 51);
+    for (k, t) in t.iter().enumerate() {
+        assert!((t - 0.02 * k as f64).abs() < 1e-9, "row {k}: t = {t}");
+    }
     for stem in ["fig7_cart_positions", "fig8_forces", "tcp_error"] {
         for ext in ["svg", "png"] {
             let p = dir.path().join(format!("{stem}.{ext}"));
             assert!(p.metadata().map(|m| m.len() > 0).unwrap_or(false), "{p:?}");
         }
     }
-    assert!(dir.path().join("summary.json").exists());
+    let summary: Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("summary.json")).expect("summary written"),
+    )
+    .expect("JSON");
+    assert_eq!(summary["log_every"], 20);
+    // `--log-every 1`: every sample; the figures are drawn from every sample either way.
+    let full = tempfile::tempdir().expect("temp dir");
+    simulate_into(full.path(), &["--log-every", "1"]);
+    let csv = std::fs::read_to_string(full.path().join("simulation.csv")).expect("csv written");
+    assert_eq!(times(&csv).len(), 1001);
+    for fig in [
+        "fig7_cart_positions.svg",
+        "fig8_forces.png",
+        "tcp_error.svg",
+    ] {
+        assert!(
+            std::fs::read(dir.path().join(fig)).unwrap()
+                == std::fs::read(full.path().join(fig)).unwrap(),
+            "{fig} depends on --log-every"
+        );
+    }
+}
+
+#[test]
+fn log_every_is_checked() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    for (args, needle) in [
+        (vec!["--log-every", "0", "--out", "x"], "--log-every"),
+        (vec!["--log-every=-3", "--out", "x"], "--log-every"),
+        (vec!["--log-every", "5"], "--log-every needs --out"),
+    ] {
+        let out = gantry()
+            .current_dir(dir.path())
+            .arg("simulate")
+            .args(&args)
+            .output()
+            .expect("runs");
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+    assert!(!dir.path().join("x").exists());
 }
 
 #[test]

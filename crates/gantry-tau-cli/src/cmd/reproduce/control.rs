@@ -1,8 +1,6 @@
 //! Steps 2–3 of `reproduce`: calibration on the Sec. II-D test robot and the helix experiment
 //! of Sec. III-B with the paper's, the non-parallel and the general-model feedforward.
 
-use std::path::Path;
-
 use anyhow::{Context, Result};
 use gantry_tau::calibration::{
     CalibrationOptions, CampaignOptions, TrackerFrame, Validation, calibrate_nonparallel, generate,
@@ -16,6 +14,7 @@ use gantry_tau::simulation::{
 use gantry_tau_report::{control_figures, write_figure};
 use indicatif::ProgressBar;
 
+use super::Args;
 use crate::output::{write_log_csv, write_text};
 
 /// Initial cart offset of the experiments (state minus reference), m: the paper's start-up
@@ -42,16 +41,14 @@ pub struct Control {
     pub runs: Vec<Run>,
     /// Largest plate tilt along the reference, degrees.
     pub max_tilt_deg: f64,
+    /// Control rate of the runs (one log sample per control period), Hz.
+    pub control_rate: f64,
 }
 
-/// Runs the experiments on `plant` and writes logs and Figs. 7–8 into `out/control`.
-pub fn experiments(
-    plant: &Robot,
-    seed: u64,
-    duration: f64,
-    out: &Path,
-    bar: &ProgressBar,
-) -> Result<Control> {
+/// Runs the experiments on `plant` (seed, duration, report directory and log decimation from
+/// `args`) and writes logs and Figs. 7–8 into `out/control`.
+pub fn experiments(plant: &Robot, args: &Args, bar: &ProgressBar) -> Result<Control> {
+    let (seed, duration, out) = (args.seed, args.duration, args.out.as_path());
     // As the paper did: calibrate the non-parallel model on measurements of the plant.
     let nominal = ChainModel::nonparallel(plant);
     let options = CampaignOptions {
@@ -149,11 +146,13 @@ pub fn experiments(
     ];
     let mut runs = Vec::new();
     let mut max_tilt_deg = 0.0_f64;
+    let control_rate = cases[0].2.control_rate;
     for (key, description, config, matched) in cases {
         bar.set_message(format!("helix experiment: {description}"));
         let outcome = match simulate(&config) {
             Ok(result) => {
-                write_log_csv(&dir.join(format!("sim_{key}.csv")), &result.log)?;
+                let csv = dir.join(format!("sim_{key}.csv"));
+                write_log_csv(&csv, &result.log, args.log_every)?;
                 if key == "paper" {
                     for (fig, stem) in control_figures(&result.log, "paper's feedforward") {
                         write_figure(&fig, &dir.join(stem))?;
@@ -182,5 +181,6 @@ pub fn experiments(
         calibration_validation,
         runs,
         max_tilt_deg,
+        control_rate,
     })
 }
