@@ -2,9 +2,11 @@
 //! scripts rely on, error messages, files written.
 
 mod calibration;
+mod completions;
 mod dynamics;
 mod files;
 mod hostile;
 mod kinematics;
+mod report;
 mod simulate;
 mod util;

@@ -24,7 +24,7 @@ pub struct PlatePose {
 }
 
 impl PlatePose {
-    /// The TCP $x + R\,t$ in the world frame, m.
+    /// The TCP $x + R t$ in the world frame, m.
     #[must_use]
     pub fn tcp(&self, robot: &Robot) -> Vec3 {
         self.position + self.rotation * robot.plate().tcp
@@ -32,7 +32,7 @@ impl PlatePose {
     /// The plate's rotation vector (axis times angle, rad) relative to the world frame.
     ///
     /// $\theta = \operatorname{atan2}(|v|, (\operatorname{tr}R - 1)/2)$ with
-    /// $v = \operatorname{vee}(R - R^T)/2 = \sin\theta\,\hat n$, accurate to round-off for
+    /// $v = \operatorname{vee}(R - R^T)/2 = \sin\theta \hat n$, accurate to round-off for
     /// small angles (where `acos` of the trace loses half the digits).
     #[must_use]
     pub fn rotation_vector(&self) -> Vec3 {
@@ -213,7 +213,7 @@ impl Unknowns for PoseUnknowns {
 
 /// Inverse kinematics: unknowns $q$ and $R$ for a fixed TCP $p$ (the plate position follows,
 /// $x = p - R t$); the Jacobian of $\tfrac12$ the closures has rows
-/// $[-\Delta_k\cdot c_t\,e_t^T,\ (\rho'_k\times\Delta_k)^T]$ with $\rho'_k = R(b_k - t)$.
+/// $[-\Delta_k\cdot c_t e_t^T,\ (\rho'_k\times\Delta_k)^T]$ with $\rho'_k = R(b_k - t)$.
 struct TcpUnknowns {
     tcp: Vec3,
     tool: Vec3,
@@ -302,6 +302,27 @@ fn newton<U: Unknowns>(
 /// representative links) than the robot's assembly mode, or with the plate turned by more than
 /// [`MAX_WARM_START_TILT`], falls back to [`inverse_branch`] of the configured branches. The
 /// solution becomes the workspace's next warm start.
+///
+/// ```
+/// use gantry_tau::kinematics::{Workspace, general};
+/// use gantry_tau::math::Vec3;
+/// use gantry_tau::robot::samples;
+///
+/// let robot = samples::sec2d_test(); // tracks turned by ±1°: the plate tilts
+/// // The caller's scratch data: the warm start and pivot orders, reused between solves.
+/// let mut ws = Workspace::default();
+/// let tcp = Vec3::new(0.75, 2.3, -0.7);
+/// let ik = general::inverse(&robot, &tcp, &mut ws)?;
+/// let fk = general::forward(&robot, ik.q(), &mut ws)?;
+/// assert!((fk.tcp(&robot) - tcp).norm() < 1e-12);
+/// let tilt = ik.pose().rotation.angle().to_degrees();
+/// println!("q = ({:.4}, {:.4}, {:.4}) m, plate tilt {tilt:.3}°", ik.q().x, ik.q().y, ik.q().z);
+/// assert!(tilt > 0.1);
+/// // A nearby pose, warm-started from the last solution: fewer Newton iterations.
+/// let next = general::inverse(&robot, &(tcp + Vec3::new(1e-3, 0.0, 0.0)), &mut ws)?;
+/// assert!(next.iterations() <= ik.iterations());
+/// # Ok::<(), gantry_tau::KinematicsError>(())
+/// ```
 ///
 /// # Errors
 /// As [`inverse_branch`].
