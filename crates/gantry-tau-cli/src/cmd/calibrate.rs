@@ -377,7 +377,12 @@ pub fn run(args: &Args) -> Result<()> {
                 )?;
                 let text = robot.to_toml_string();
                 Robot::from_toml_str(&text).context("the calibrated robot file does not reload")?;
-                let words = format!("{what} of the {key} model, {frame_words}");
+                let model_name = if key == "parallel" {
+                    "parallel"
+                } else {
+                    "non-parallel"
+                };
+                let words = format!("{what} of the {model_name} model, {frame_words}");
                 Some((path, text, words))
             }
             None => None,

@@ -14,7 +14,15 @@ fn campaign_calibrate_validate() {
     let data = d.join("measurements.csv");
     assert!(d.join("true_robot.toml").exists());
     let out = gantry()
-        .args(["calibrate", "--json", "--model", "both", "--data"])
+        .args([
+            "calibrate",
+            "--json",
+            "--model",
+            "both",
+            "--frame",
+            "tracker",
+            "--data",
+        ])
         .arg(&data)
         .arg("--out")
         .arg(d.join("cal.toml"))

@@ -302,6 +302,7 @@ fn calibrate_normalises_any_finite_parallel_direction_and_rejects_zero() {
                 "--model",
                 "parallel",
                 "--json",
+                "--force",
                 "--parallel-direction",
                 d,
             ])

@@ -7,6 +7,7 @@ mod dynamics;
 mod files;
 mod hostile;
 mod kinematics;
+mod real_data;
 mod report;
 mod simulate;
 mod util;

@@ -97,24 +97,32 @@ impl GuardFailure {
             TrackLayout::Parallel => "parallel",
             TrackLayout::Nonparallel => "non-parallel",
         };
+        let p = &self.parameter;
+        let length = p.starts_with('L') || p.starts_with('a');
+        let q = |v: f64| {
+            if !v.is_finite() {
+                "unbounded".to_owned()
+            } else if length {
+                format!("{} mm", sci(v * 1e3))
+            } else {
+                sci(v)
+            }
+        };
         let what = match self.check {
             GuardCheck::Conditioning => format!(
-                "{}: condition number {} exceeds the limit {}",
-                self.parameter,
+                "{p}: condition number {} exceeds the limit {}",
                 sci(self.value),
                 sci(self.limit)
             ),
             GuardCheck::Precision => format!(
-                "σ({}) = {} exceeds the limit {}",
-                self.parameter,
-                sci(self.value),
-                sci(self.limit)
+                "σ({p}) = {} exceeds the limit {}",
+                q(self.value),
+                q(self.limit)
             ),
             GuardCheck::Plausibility => format!(
-                "{} moved {} from the nominal (limit {})",
-                self.parameter,
-                sci(self.value),
-                sci(self.limit)
+                "{p} moved {} from the nominal (limit {})",
+                q(self.value),
+                q(self.limit)
             ),
         };
         format!(
@@ -127,8 +135,8 @@ impl GuardFailure {
 fn sci(v: f64) -> String {
     if !v.is_finite() {
         "unbounded".to_owned()
-    } else if (1e-3..1e4).contains(&v.abs()) {
-        format!("{v:.4}")
+    } else if v == 0.0 || (1e-2..1e5).contains(&v.abs()) {
+        format!("{}", (v * 1e4).round() / 1e4)
     } else {
         format!("{v:.3e}")
     }

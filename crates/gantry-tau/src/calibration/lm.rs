@@ -89,6 +89,23 @@ pub enum Termination {
     Underdetermined,
 }
 
+impl std::fmt::Display for Termination {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::Converged { test } => match test {
+                ConvergenceTest::Gradient => "converged (gradient)",
+                ConvergenceTest::Step => "converged (step)",
+                ConvergenceTest::Cost => "converged (cost)",
+                ConvergenceTest::ZeroCost => "converged (zero cost)",
+            },
+            Self::MaxIterations => "NOT converged (iteration limit)",
+            Self::Stalled => "NOT converged (stalled)",
+            Self::NonFinite => "NOT converged (not finite)",
+            Self::Underdetermined => "NOT converged (underdetermined)",
+        })
+    }
+}
+
 impl Termination {
     /// `true` for [`Termination::Converged`].
     #[must_use]

@@ -172,6 +172,7 @@ pub(crate) fn sqrt_weights(
 const MIN_POSES: usize = 8;
 
 /// The fitted chains and their reports.
+#[derive(Clone)]
 struct Fitted {
     chains: [Chain; 3],
     reports: Vec<ChainReport>,
@@ -365,6 +366,7 @@ fn fit_joint_n<const N: usize>(
 }
 
 /// The nominal model in the measurement frame and the poses of the first fit.
+#[derive(Clone)]
 struct Start {
     registration: Option<Registration>,
     chains: [Chain; 3],
@@ -736,7 +738,7 @@ pub fn calibrate_both(
     check_direction(direction)?;
     let s = sqrt_weights(data, MIN_POSES)?;
     let np = fit_nonparallel(data, &s, nominal, options)?;
-    let parallel = fit_parallel(data, nominal, &np, direction, options)?;
+    // The non-parallel model is judged first: its guard failure is the more telling one.
     let nonparallel = finish(
         TrackLayout::Nonparallel,
         nonparallel_words(options.scale).to_owned(),
@@ -744,12 +746,13 @@ pub fn calibrate_both(
         &np.use_it,
         nominal,
         &np.start,
-        np.fitted,
-        np.model,
-        np.outliers,
+        np.fitted.clone(),
+        np.model.clone(),
+        np.outliers.clone(),
         1.0,
         options,
     )?;
+    let parallel = fit_parallel(data, nominal, &np, direction, options)?;
     Ok((nonparallel, parallel))
 }
 

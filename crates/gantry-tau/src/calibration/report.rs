@@ -104,7 +104,7 @@ impl CalibrationReport {
         let mut s = String::new();
         let _ = writeln!(
             s,
-            "{} model ({}), {} measurements",
+            "{} model ({}), {} measurements; parameters in the measurement frame",
             match self.layout {
                 TrackLayout::Parallel => "parallel",
                 TrackLayout::Nonparallel => "non-parallel",
@@ -130,7 +130,7 @@ impl CalibrationReport {
         for c in &self.chains {
             let _ = writeln!(
                 s,
-                "{:>5} {:>9.5} {:>10.5} {:>10.5} {:>10.5} {:>10.6} {:>10.6} {:>10.6} {:>11.3e} {:>10.4} {:>6} {:?}",
+                "{:>5} {:>9.5} {:>10.5} {:>10.5} {:>10.5} {:>10.6} {:>10.6} {:>10.6} {:>11.3e} {:>10.4} {:>6} {}",
                 c.chain,
                 c.length,
                 c.offset[0],

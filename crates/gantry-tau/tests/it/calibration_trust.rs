@@ -2,10 +2,9 @@
 //! blunders, degenerate pose sets, frames.
 
 use gantry_tau::calibration::{
-    CalibrationError, CalibrationOptions, CampaignOptions, GuardCheck, Measurement,
-    OutlierOptions, OutlierPolicy, ParallelDirection, Split, TrackerFrame, TrueRobotErrors,
-    calibrate_both, calibrate_nonparallel, generate, parse_csv, perturb, split, to_robot_frame,
-    validate,
+    CalibrationError, CalibrationOptions, CampaignOptions, GuardCheck, Measurement, OutlierOptions,
+    OutlierPolicy, ParallelDirection, Split, TrackerFrame, TrueRobotErrors, calibrate_both,
+    calibrate_nonparallel, generate, parse_csv, perturb, split, to_robot_frame, validate,
 };
 use gantry_tau::math::Vec3;
 use gantry_tau::robot::{ChainModel, samples};
@@ -64,29 +63,45 @@ fn joint_parallel_fit_matches_scipy_and_beats_the_mean_direction() {
                 r.report.chains.iter().map(|c| c.cost).sum::<f64>()
             };
             let e_np = rel(cost(&np), sel["nonparallel"]["cost"].as_f64().unwrap());
-            let e_joint = rel(cost(&joint), sel["parallel_joint"]["cost"].as_f64().unwrap());
+            let e_joint = rel(
+                cost(&joint),
+                sel["parallel_joint"]["cost"].as_f64().unwrap(),
+            );
             // The fit at the mean direction is not stationary in c: compare at SciPy's c.
             let c_mean = vec3(&sel["parallel_mean"]["c"]);
-            let (_, mean) =
-                calibrate_both(&data, &nominal, ParallelDirection::Given(c_mean), &keep_all())
-                    .unwrap();
+            let (_, mean) = calibrate_both(
+                &data,
+                &nominal,
+                ParallelDirection::Given(c_mean),
+                &keep_all(),
+            )
+            .unwrap();
             let e_mean = rel(cost(&mean), sel["parallel_mean"]["cost"].as_f64().unwrap());
             for (w, e) in worst.iter_mut().zip([e_np, e_mean, e_joint]) {
                 *w = w.max(e);
             }
-            assert!(e_np < 1e-8 && e_mean < 1e-8 && e_joint < 1e-8, "{name}: {e_np:e} {e_mean:e} {e_joint:e}");
+            assert!(
+                e_np < 1e-8 && e_mean < 1e-8 && e_joint < 1e-8,
+                "{name}: {e_np:e} {e_mean:e} {e_joint:e}"
+            );
             let c = joint.model.chains()[0].c;
             let dc = (c - vec3(&sel["parallel_joint"]["c"])).amax();
             assert!(dc < 1e-8, "{name}: common c differs by {dc:e}");
             for (i, ch) in joint.model.chains().iter().enumerate() {
                 let g = &sel["parallel_joint"]["chains"][i];
-                assert!((ch.length - g["length"].as_f64().unwrap()).abs() < 1e-8, "{name}");
+                assert!(
+                    (ch.length - g["length"].as_f64().unwrap()).abs() < 1e-8,
+                    "{name}"
+                );
                 assert!((ch.offset - vec3(&g["offset"])).amax() < 1e-8, "{name}");
             }
             assert!(cost(&joint) < 0.5 * cost(&mean), "{name}");
         }
     }
-    eprintln!("worst relative cost error vs SciPy: non-parallel {:.1e}, mean {:.1e}, joint {:.1e}", worst[0], worst[1], worst[2]);
+    eprintln!(
+        "worst relative cost error vs SciPy: non-parallel {:.1e}, mean {:.1e}, joint {:.1e}",
+        worst[0], worst[1], worst[2]
+    );
 }
 
 fn campaign(options: &CampaignOptions) -> (ChainModel, Vec<Measurement>) {
@@ -111,7 +126,13 @@ fn eight_blunders_of_five_mm_are_found_and_the_fit_equals_the_clean_one_within_s
     let reference = calibrate_nonparallel(&clean, &nominal, &options).unwrap();
     assert!(reference.report.outliers.outliers.is_empty());
     let fit = calibrate_nonparallel(&dirty, &nominal, &options).unwrap();
-    let found: Vec<usize> = fit.report.outliers.outliers.iter().map(|o| o.index).collect();
+    let found: Vec<usize> = fit
+        .report
+        .outliers
+        .outliers
+        .iter()
+        .map(|o| o.index)
+        .collect();
     assert_eq!(found, rows);
     for o in &fit.report.outliers.outliers {
         assert!(o.residual_m.unwrap() > 4e-3, "{o:?}");
@@ -142,7 +163,13 @@ fn one_wild_row_is_rejected_instead_of_failing_the_fit() {
     data[101].tcp.z += 1.0;
     let (np, par) =
         calibrate_both(&data, &nominal, ParallelDirection::Fit, &Default::default()).unwrap();
-    let found: Vec<usize> = np.report.outliers.outliers.iter().map(|o| o.index).collect();
+    let found: Vec<usize> = np
+        .report
+        .outliers
+        .outliers
+        .iter()
+        .map(|o| o.index)
+        .collect();
     assert_eq!(found, [100, 101]);
     assert!(validate(&np.model, &all).stats.median < 1e-4);
     assert!(par.report.guard.is_empty());
