@@ -16,6 +16,7 @@ use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
 use super::data::Measurement;
+use super::guard::{GuardCheck, GuardFailure, GuardLimits, pose_hint};
 use super::identify::{Identifiability, analyse};
 use super::lm::{LeastSquaresProblem, LmOptions, Termination, minimize};
 use super::per_chain::{CalibrationError, sqrt_weights};
@@ -140,7 +141,8 @@ impl LeastSquaresProblem for Explicit<'_> {
 /// # Errors
 /// [`CalibrationError::TooFewMeasurements`] (fewer than 8),
 /// [`CalibrationError::InvalidMeasurement`]; [`CalibrationError::Model`] if the result is not a
-/// valid model.
+/// valid model; [`CalibrationError::NonFinite`] when the cost overflows;
+/// [`CalibrationError::NotIdentifiable`] when a parameter is not identifiable (unbounded σ).
 pub fn calibrate_explicit(
     data: &[Measurement],
     initial: &ChainModel,
@@ -197,6 +199,27 @@ pub fn calibrate_explicit(
     } else {
         analyse(&DMatrix::zeros(1, 0), rep.cost, Vec::new())
     };
+    if !rep.cost.is_finite() {
+        return Err(CalibrationError::NonFinite);
+    }
+    if let Some((name, _)) = identifiability
+        .names
+        .iter()
+        .zip(&identifiability.std_dev)
+        .find(|(_, sd)| !sd.is_finite())
+    {
+        let x: Vec<Vec3> = data.iter().map(|m| m.tcp).collect();
+        let q: Vec<Vec3> = data.iter().map(|m| m.q).collect();
+        let strokes = initial.chains().map(|c| c.stroke[1] - c.stroke[0]);
+        return Err(CalibrationError::NotIdentifiable(Box::new(GuardFailure {
+            layout: initial.layout(),
+            check: GuardCheck::Precision,
+            parameter: name.clone(),
+            value: f64::INFINITY,
+            limit: GuardLimits::default().max_sigma_length_m,
+            hint: pose_hint(&x, &q, strokes),
+        })));
+    }
     Ok(ExplicitCalibration {
         model,
         cost: rep.cost,
