@@ -3,6 +3,7 @@
 //! at the non-parallel mean (the paper) and fitted jointly (target ≤ 0.15 ms).
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use gantry_tau::calibration::floor::{FloorOptions, monte_carlo};
 use gantry_tau::calibration::lm::LmOptions;
 use gantry_tau::calibration::{
     CampaignOptions, ParallelDirection, Split, TrackerFrame, TrueRobotErrors, calibrate_both,
@@ -39,6 +40,16 @@ fn bench(c: &mut Criterion) {
         .expect("calibration runs");
     c.bench_function("explicit_refit_nonparallel_390_poses", |b| {
         b.iter(|| calibrate_explicit(&cal, &np.model, &LmOptions::default()).expect("runs"));
+    });
+    let floor_q =
+        |s: &[gantry_tau::calibration::Measurement]| s.iter().map(|m| m.q).collect::<Vec<_>>();
+    let (cq, vq) = (floor_q(&cal), floor_q(&val));
+    // Run with RAYON_NUM_THREADS=1 and =2 to compare (the trials run in parallel).
+    c.bench_function("noise_floor_20_trials", |b| {
+        b.iter(|| {
+            monte_carlo(&np.model, &model, &cq, &vq, &FloorOptions::default(), &opts)
+                .expect("floor runs")
+        });
     });
     c.bench_function("validate_389_poses", |b| {
         b.iter(|| validate(&np.model, &val))

@@ -25,6 +25,9 @@ pub(crate) struct Poses {
     x: Vec<Vec3>,
     q: Vec<Vec3>,
     s: Vec<f64>,
+    /// Per chain, the moments $\sum_k s_k^2 \varphi_k \varphi_k^T$ of the features
+    /// $\varphi = (1, x, q x, q, q^2)$ (see [`chain_normal`]).
+    moments: [SMatrix<f64, 9, 9>; 3],
 }
 
 impl Poses {
@@ -35,10 +38,28 @@ impl Poses {
         let used = || data.iter().zip(use_it).filter(|(_, u)| **u).map(|(m, _)| m);
         let n = used().count().max(1) as f64;
         let mean = used().map(|m| m.weight).sum::<f64>() / n;
+        let mut moments = [SMatrix::<f64, 9, 9>::zeros(); 3];
+        for m in used() {
+            let w = m.weight / mean;
+            for (i, mi) in moments.iter_mut().enumerate() {
+                let (x, q) = (m.tcp, m.q[i]);
+                let phi = [1.0, x.x, x.y, x.z, q * x.x, q * x.y, q * x.z, q, q * q];
+                for col in 0..9 {
+                    let wc = w * phi[col];
+                    for row in 0..=col {
+                        mi[(row, col)] += wc * phi[row];
+                    }
+                }
+            }
+        }
+        for mi in &mut moments {
+            symmetrise(mi);
+        }
         Self {
             x: used().map(|m| m.tcp).collect(),
             q: used().map(|m| m.q).collect(),
             s: used().map(|m| (m.weight / mean).sqrt()).collect(),
+            moments,
         }
     }
 
@@ -126,19 +147,26 @@ pub(crate) fn basis(u: &Vec3) -> [Vec3; 3] {
 }
 
 /// Chain `chain`'s residuals at $(L, a, c)$ with the track parameters' columns `dc`
-/// ($M = 4 + $ `dc.len()` local parameters $(L, a_x, a_y, a_z, w)$): $V$, the upper triangle of
-/// $J^TJ$ and $J^Tr$.
+/// ($M = 4 + K$ local parameters $(L, a_x, a_y, a_z, w_1..w_K)$): $V$, $J^TJ$ and $J^Tr$.
+///
+/// $V$ and $J^Tr$ are summed over the poses (the residuals are small differences of large
+/// numbers and must be formed pose by pose). $J^TJ$ comes from the moments instead: the residual
+/// is linear in the features, $r = s\,(\vartheta^T\varphi - |x|^2)$ with
+/// $\varphi = (1, x, q x, q, q^2)$ and
+/// $\vartheta = (L^2 - |a|^2,\ 2a,\ 2c,\ -2a^Tc,\ -|c|^2)$, so with
+/// $D = \partial\vartheta/\partial p$ (9×M) the rows are $s\,\varphi^T D$ and
+/// $J^TJ = D^T \big(\sum_k s_k^2 \varphi_k\varphi_k^T\big) D$ — exact, and independent of the
+/// number of poses.
 fn chain_normal<const M: usize>(
     poses: &Poses,
     chain: usize,
     (l, a, c): (f64, Vec3, Vec3),
     dc: &[Vec3; 3],
 ) -> Normal<M> {
-    // Plain arrays with constant bounds: the loops unroll and need no bounds checks.
-    let mut h = [[0.0; M]; M];
     let mut g = [0.0; M];
     let mut cost = 0.0;
     let mut v = [0.0; M];
+    let dcs: [Vec3; 3] = *dc;
     for ((x, q), s) in poses.x.iter().zip(&poses.q).zip(&poses.s) {
         let q = q[chain];
         let s2 = 2.0 * s;
@@ -149,20 +177,32 @@ fn chain_normal<const M: usize>(
         v[2] = s2 * d.y;
         v[3] = s2 * d.z;
         for j in 4..M {
-            v[j] = s2 * q * d.dot(&dc[j - 4]);
+            v[j] = s2 * q * d.dot(&dcs[j - 4]);
         }
         cost += r * r;
         for col in 0..M {
             g[col] += v[col] * r;
-            for row in 0..=col {
-                h[col][row] += v[row] * v[col];
-            }
         }
     }
+    let mut dm = SMatrix::<f64, 9, M>::zeros();
+    dm[(0, 0)] = 2.0 * l;
+    for m in 0..3 {
+        dm[(0, 1 + m)] = -2.0 * a[m];
+        dm[(1 + m, 1 + m)] = 2.0;
+        dm[(7, 1 + m)] = -2.0 * c[m];
+    }
+    for j in 4..M {
+        let col = dcs[j - 4];
+        for m in 0..3 {
+            dm[(4 + m, j)] = 2.0 * col[m];
+        }
+        dm[(7, j)] = -2.0 * a.dot(&col);
+        dm[(8, j)] = -2.0 * c.dot(&col);
+    }
+    let jtj = dm.transpose() * poses.moments[chain] * dm;
     Normal {
         cost,
-        // `h[col][row]` holds row ≤ col: as a column-major matrix that is the upper triangle.
-        jtj: SMatrix::from_fn(|row, col| if row <= col { h[col][row] } else { 0.0 }),
+        jtj,
         jtr: SVector::from(g),
     }
 }
@@ -199,9 +239,7 @@ impl<const N: usize> NormalEquations<N> for ChainFit<'_> {
         debug_assert_eq!(N, 4 + self.track.dims());
         let (c, dc) = self.track.eval(&p.as_slice()[4..]);
         let a = Vec3::new(p[1], p[2], p[3]);
-        let mut out = chain_normal::<N>(self.poses, self.chain, (p[0], a, c), &dc);
-        symmetrise(&mut out.jtj);
-        Some(out)
+        Some(chain_normal::<N>(self.poses, self.chain, (p[0], a, c), &dc))
     }
     fn num_residuals(&self) -> usize {
         self.poses.len()
@@ -240,13 +278,11 @@ impl JointParallelFit<'_> {
             out.cost += local.cost;
             for u in 0..M {
                 out.jtr[index(u)] += local.jtr[u];
-                for w in u..M {
+                for w in 0..M {
                     out.jtj[(index(u), index(w))] += local.jtj[(u, w)];
                 }
             }
         }
-        // Accumulated at row ≤ column only (the index map is increasing).
-        symmetrise(&mut out.jtj);
         out
     }
 }

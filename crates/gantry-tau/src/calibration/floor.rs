@@ -14,7 +14,7 @@ use serde::Serialize;
 
 use super::data::Measurement;
 use super::per_chain::{CalibrationError, CalibrationOptions, calibrate_nonparallel};
-use super::validation::{noise_floor_mean, validate};
+use super::validation::{ErrorStats, noise_floor_mean, validate};
 use crate::kinematics::chain;
 use crate::math::Vec3;
 use crate::robot::ChainModel;
@@ -78,7 +78,8 @@ fn simulate(truth: &ChainModel, q: &[Vec3], sigma: f64, rng: &mut StdRng) -> Vec
 
 /// The noise floor for calibrating on the cart positions `calibration_q` and validating on
 /// `validation_q`, with `truth` (measurement frame, non-parallel family) and the `nominal` model
-/// as the initial guess. Seeded and reproducible.
+/// as the initial guess. Seeded and reproducible (independent of the number of threads: the
+/// trials run in parallel with rayon, trial $k$ seeded with `seed + k`).
 ///
 /// # Errors
 /// [`CalibrationError`] from the calibrations (e.g. too few poses).
@@ -90,21 +91,30 @@ pub fn monte_carlo(
     options: &FloorOptions,
     calibration: &CalibrationOptions,
 ) -> Result<NoiseFloor, CalibrationError> {
-    let mut rng = StdRng::seed_from_u64(options.seed);
-    let (mut cal, mut tru) = (FloorStats::default(), FloorStats::default());
+    use rayon::prelude::*;
     let trials = options.trials.max(1);
-    let add = |acc: &mut FloorStats, s: &super::validation::ErrorStats| {
+    // Trials run in parallel; trial k draws from its own seeded stream, so the result does not
+    // depend on the number of threads.
+    let per_trial: Vec<(ErrorStats, ErrorStats)> = (0..trials)
+        .into_par_iter()
+        .map(|k| {
+            let mut rng = StdRng::seed_from_u64(options.seed.wrapping_add(k as u64));
+            let c = simulate(truth, calibration_q, options.sigma, &mut rng);
+            let v = simulate(truth, validation_q, options.sigma, &mut rng);
+            let fit = calibrate_nonparallel(&c, nominal, calibration)?;
+            Ok((validate(&fit.model, &v).stats, validate(truth, &v).stats))
+        })
+        .collect::<Result<_, CalibrationError>>()?;
+    let (mut cal, mut tru) = (FloorStats::default(), FloorStats::default());
+    let add = |acc: &mut FloorStats, s: &ErrorStats| {
         acc.mean += s.mean / trials as f64;
         acc.median += s.median / trials as f64;
         acc.p95 += s.p95 / trials as f64;
         acc.max += s.max / trials as f64;
     };
-    for _ in 0..trials {
-        let c = simulate(truth, calibration_q, options.sigma, &mut rng);
-        let v = simulate(truth, validation_q, options.sigma, &mut rng);
-        let fit = calibrate_nonparallel(&c, nominal, calibration)?;
-        add(&mut cal, &validate(&fit.model, &v).stats);
-        add(&mut tru, &validate(truth, &v).stats);
+    for (c, t) in &per_trial {
+        add(&mut cal, c);
+        add(&mut tru, t);
     }
     Ok(NoiseFloor {
         options: *options,

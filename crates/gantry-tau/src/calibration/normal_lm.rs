@@ -56,6 +56,9 @@ pub(crate) struct NormalReport<const N: usize> {
     pub termination: Termination,
 }
 
+/// The relative round-off of a cost below which a rejected step ends the fit.
+const ROUND_OFF: f64 = 1e-11;
+
 fn finite<const N: usize>(v: &SVector<f64, N>) -> bool {
     v.iter().all(|x| x.is_finite())
 }
@@ -147,7 +150,10 @@ pub(crate) fn minimize_normal<const N: usize, P: NormalEquations<N>>(
                 return done(p, &ne, it + 1, converged(ConvergenceTest::Cost));
             }
         } else {
-            if small(&step, &p) {
+            // Rejected although the model predicted a decrease within the round-off of $V$
+            // (the residuals are differences of squares of metres: $V$ itself carries a relative
+            // error of ~1e-12): the minimum is reached.
+            if small(&step, &p) || predicted <= ROUND_OFF * ne.cost {
                 return done(p, &ne, it + 1, converged(ConvergenceTest::Step));
             }
             lambda *= 10.0;

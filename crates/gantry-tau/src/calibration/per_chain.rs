@@ -453,6 +453,7 @@ fn check_finite(fitted: &Fitted) -> Result<(), CalibrationError> {
 /// The non-parallel fit with blunder detection.
 struct Nonparallel {
     start: Start,
+    poses: Poses,
     use_it: Vec<bool>,
     fitted: Fitted,
     model: ChainModel,
@@ -515,6 +516,7 @@ fn fit_nonparallel(
         if done {
             return Ok(Nonparallel {
                 start,
+                poses,
                 use_it,
                 fitted,
                 model,
@@ -632,18 +634,20 @@ fn fit_parallel(
     options: &CalibrationOptions,
 ) -> Result<ModelCalibration, CalibrationError> {
     let mean = np.fitted.chains.iter().map(|c| c.c).sum::<Vec3>() / 3.0;
-    let poses = Poses::new(data, &np.use_it);
+    let poses = &np.poses;
+    // The non-parallel fit's chains start the parallel one: closer than the registered nominal.
+    let begin = &np.fitted.chains;
     let (fitted, words) = match direction {
         ParallelDirection::Fit => {
             let (fitted, words) = match options.scale {
                 ScaleMode::Free => (
-                    fit_joint_n::<15>(&poses, &np.start.chains, mean, Track::Free, &options.lm),
+                    fit_joint_n::<15>(poses, begin, mean, Track::Free, &options.lm),
                     "per chain L, a; the common track vector c (direction and scale) fitted jointly",
                 ),
                 ScaleMode::Fixed => (
                     fit_joint_n::<14>(
-                        &poses,
-                        &np.start.chains,
+                        poses,
+                        begin,
                         mean,
                         Track::Angles {
                             basis: basis(&mean),
@@ -661,7 +665,7 @@ fn fit_parallel(
                 ParallelDirection::Given(c) => (c, "given"),
                 _ => (mean, "the mean of the non-parallel fit"),
             };
-            let fitted = fit_chains(&poses, &np.start.chains, |_| Track::Given(c), &options.lm);
+            let fitted = fit_chains(poses, begin, |_| Track::Given(c), &options.lm);
             let words = format!(
                 "per chain L, a; common c = ({:.6}, {:.6}, {:.6}), {rule}",
                 c.x, c.y, c.z
