@@ -10,6 +10,9 @@
 //! column): every coordinate (`q*`, `x,y,z`, `rx,ry,rz`) within ±[`MAX_COORDINATE`] (1000 km, or
 //! rad); a weight (given, or $1/\sigma^2$ of a `sigma`) within [[`MIN_WEIGHT`], [`MAX_WEIGHT`]],
 //! so that every file [`to_csv`] writes reads back.
+//!
+//! [`MeasurementReader`] streams a file from any [`std::io::Read`] one row at a time (constant
+//! memory, the caps of [`Limits`] enforced as it reads); [`parse_csv`] collects it from text.
 
 use serde::Serialize;
 use thiserror::Error;
@@ -121,6 +124,26 @@ pub enum DataError {
     /// The file has a header but no data rows.
     #[error("no measurements")]
     Empty,
+    /// The input is larger than the cap [`Limits::max_bytes`].
+    #[error("the input is larger than the limit of {max_bytes} bytes")]
+    TooLarge {
+        /// The cap, bytes.
+        max_bytes: u64,
+    },
+    /// A line is longer than the cap [`Limits::max_line`].
+    #[error("line {line} is longer than the limit of {max_line} bytes")]
+    LineTooLong {
+        /// 1-based line number.
+        line: u64,
+        /// The cap, bytes (the line's `\n` not counted).
+        max_line: usize,
+    },
+    /// The reader failed.
+    #[error("read error: {message}")]
+    Io {
+        /// The reader's message.
+        message: String,
+    },
 }
 
 /// Largest |coordinate| of a measurement file: m for `q1..q3` and `x,y,z`, rad for `rx,ry,rz`.
@@ -133,87 +156,175 @@ pub const MAX_WEIGHT: f64 = 1e100;
 const REQUIRED: [&str; 6] = ["q1", "q2", "q3", "x", "y", "z"];
 const ORIENTATION: [&str; 3] = ["rx", "ry", "rz"];
 
-/// Parses the CSV text of a measurement file (format in the module docs).
-///
-/// # Errors
-/// [`DataError`] naming the 1-based line and the column.
-pub fn parse_csv(text: &str) -> Result<MeasurementSet, DataError> {
-    let mut rdr = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .comment(Some(b'#'))
-        .flexible(true)
-        .from_reader(text.as_bytes());
-    let syntax = |e: csv::Error| DataError::Syntax {
-        line: e.position().map_or(0, csv::Position::line),
-        message: e.to_string(),
+/// Caps on a streamed input: a file without newlines (`/dev/zero`) or a huge file fails at once
+/// with the cap in the error instead of filling the memory.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Limits {
+    /// Most bytes read in all. Default 1 GiB.
+    pub max_bytes: u64,
+    /// Most bytes of one line, its `\n` not counted. Default 64 KiB.
+    pub max_line: usize,
+}
+
+impl Limits {
+    /// No caps (for text that is already in memory).
+    pub const NONE: Self = Self {
+        max_bytes: u64::MAX,
+        max_line: usize::MAX,
     };
-    let header: Vec<String> = rdr
-        .headers()
-        .map_err(syntax)?
-        .iter()
-        .map(str::to_owned)
-        .collect();
-    let mut index = std::collections::HashMap::new();
-    for (i, h) in header.iter().enumerate() {
-        let known = REQUIRED.contains(&h.as_str())
-            || ORIENTATION.contains(&h.as_str())
-            || h == "sigma"
-            || h == "weight";
-        if !known {
-            return Err(DataError::UnknownColumn { column: h.clone() });
-        }
-        if index.insert(h.as_str(), i).is_some() {
-            return Err(DataError::DuplicateColumn { column: h.clone() });
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Self {
+            max_bytes: 1 << 30,
+            max_line: 1 << 16,
         }
     }
-    let col = |name: &str| {
-        index
-            .get(name)
-            .copied()
-            .ok_or_else(|| DataError::MissingColumn {
-                column: name.to_owned(),
-            })
-    };
-    let req: Vec<usize> = REQUIRED.iter().map(|n| col(n)).collect::<Result<_, _>>()?;
-    let sigma = index.get("sigma").copied();
-    let weight = index.get("weight").copied();
-    if sigma.is_some() && weight.is_some() {
-        return Err(DataError::ConflictingColumns);
+}
+
+/// A reader that enforces [`Limits`] on the bytes it passes on: a read that would take the total
+/// past `max_bytes`, or a line past `max_line`, fails with an [`std::io::Error`] of kind
+/// `InvalidData` that wraps [`DataError::TooLarge`] or [`DataError::LineTooLong`] (recovered by
+/// [`MeasurementReader`]; its `Display` is the same one line).
+#[derive(Debug)]
+pub struct LimitedReader<R> {
+    inner: R,
+    limits: Limits,
+    /// Bytes passed on so far.
+    total: u64,
+    /// 1-based number of the current line.
+    line: u64,
+    /// Bytes of the current line so far.
+    line_len: usize,
+}
+
+impl<R> LimitedReader<R> {
+    /// Wraps `inner`.
+    pub fn new(inner: R, limits: Limits) -> Self {
+        Self {
+            inner,
+            limits,
+            total: 0,
+            line: 1,
+            line_len: 0,
+        }
     }
-    let orient = if ORIENTATION.iter().any(|n| index.contains_key(n)) {
-        Some(
-            ORIENTATION
-                .iter()
-                .map(|n| col(n))
-                .collect::<Result<Vec<_>, _>>()?,
-        )
-    } else {
-        None
-    };
-    let mut measurements = Vec::new();
-    for rec in rdr.records() {
-        let rec = rec.map_err(syntax)?;
+
+    fn exceeded(e: DataError) -> std::io::Error {
+        std::io::Error::new(std::io::ErrorKind::InvalidData, e)
+    }
+}
+
+impl<R: std::io::Read> std::io::Read for LimitedReader<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        let mut lines = buf[..n].split(|&b| b == b'\n');
+        // The first piece continues the current line; each later one starts a new line.
+        let mut piece = lines.next().unwrap_or_default();
+        loop {
+            self.line_len = self.line_len.saturating_add(piece.len());
+            if self.line_len > self.limits.max_line {
+                return Err(Self::exceeded(DataError::LineTooLong {
+                    line: self.line,
+                    max_line: self.limits.max_line,
+                }));
+            }
+            let Some(next) = lines.next() else { break };
+            self.line += 1;
+            self.line_len = 0;
+            piece = next;
+        }
+        self.total = self.total.saturating_add(n as u64);
+        if self.total > self.limits.max_bytes {
+            return Err(Self::exceeded(DataError::TooLarge {
+                max_bytes: self.limits.max_bytes,
+            }));
+        }
+        Ok(n)
+    }
+}
+
+/// The columns of a measurement file, from its header row.
+#[derive(Debug)]
+struct Layout {
+    header: Vec<String>,
+    /// `q1,q2,q3,x,y,z`.
+    required: [usize; 6],
+    sigma: Option<usize>,
+    weight: Option<usize>,
+    orientation: Option<[usize; 3]>,
+}
+
+impl Layout {
+    fn new(header: Vec<String>) -> Result<Self, DataError> {
+        let mut index = std::collections::HashMap::new();
+        for (i, h) in header.iter().enumerate() {
+            let known = REQUIRED.contains(&h.as_str())
+                || ORIENTATION.contains(&h.as_str())
+                || h == "sigma"
+                || h == "weight";
+            if !known {
+                return Err(DataError::UnknownColumn { column: h.clone() });
+            }
+            if index.insert(h.as_str(), i).is_some() {
+                return Err(DataError::DuplicateColumn { column: h.clone() });
+            }
+        }
+        let col = |name: &str| {
+            index
+                .get(name)
+                .copied()
+                .ok_or_else(|| DataError::MissingColumn {
+                    column: name.to_owned(),
+                })
+        };
+        let mut required = [0; 6];
+        for (r, name) in required.iter_mut().zip(REQUIRED) {
+            *r = col(name)?;
+        }
+        let sigma = index.get("sigma").copied();
+        let weight = index.get("weight").copied();
+        if sigma.is_some() && weight.is_some() {
+            return Err(DataError::ConflictingColumns);
+        }
+        let orientation = if ORIENTATION.iter().any(|n| index.contains_key(n)) {
+            Some([col("rx")?, col("ry")?, col("rz")?])
+        } else {
+            None
+        };
+        Ok(Self {
+            header,
+            required,
+            sigma,
+            weight,
+            orientation,
+        })
+    }
+
+    /// The measurement of one data row.
+    fn measurement(&self, rec: &csv::StringRecord) -> Result<Measurement, DataError> {
         let line = rec.position().map_or(0, csv::Position::line);
-        if rec.len() != header.len() {
+        if rec.len() != self.header.len() {
             return Err(DataError::FieldCount {
                 line,
-                expected: header.len(),
+                expected: self.header.len(),
                 got: rec.len(),
             });
         }
+        let bad = |c: usize, reason| DataError::InvalidValue {
+            line,
+            column: self.header[c].clone(),
+            value: rec[c].to_owned(),
+            reason,
+        };
+        let weight_column = self.sigma.or(self.weight);
         let value = |c: usize| -> Result<f64, DataError> {
-            let cell = &rec[c];
-            let invalid = |reason| DataError::InvalidValue {
-                line,
-                column: header[c].clone(),
-                value: cell.to_owned(),
-                reason,
-            };
-            let v: f64 = cell.parse().map_err(|_| invalid("is not a number"))?;
+            let v: f64 = rec[c].parse().map_err(|_| bad(c, "is not a number"))?;
             if !v.is_finite() {
-                Err(invalid("is not finite"))
-            } else if v.abs() > MAX_COORDINATE && c != sigma.or(weight).unwrap_or(usize::MAX) {
-                Err(invalid("is beyond ±1e6, the bound of a coordinate"))
+                Err(bad(c, "is not finite"))
+            } else if v.abs() > MAX_COORDINATE && Some(c) != weight_column {
+                Err(bad(c, "is beyond ±1e6, the bound of a coordinate"))
             } else {
                 Ok(v)
             }
@@ -222,13 +333,7 @@ pub fn parse_csv(text: &str) -> Result<MeasurementSet, DataError> {
             Ok(Vec3::new(value(cols[0])?, value(cols[1])?, value(cols[2])?))
         };
         let in_weight_range = |w: f64| (MIN_WEIGHT..=MAX_WEIGHT).contains(&w);
-        let bad = |c: usize, reason| DataError::InvalidValue {
-            line,
-            column: header[c].clone(),
-            value: rec[c].to_owned(),
-            reason,
-        };
-        let w = match (sigma, weight) {
+        let weight = match (self.sigma, self.weight) {
             (Some(c), _) => {
                 let s = value(c)?;
                 if s <= 0.0 {
@@ -249,13 +354,119 @@ pub fn parse_csv(text: &str) -> Result<MeasurementSet, DataError> {
             }
             (None, None) => 1.0,
         };
-        measurements.push(Measurement {
-            q: v3(&req[0..3])?,
-            tcp: v3(&req[3..6])?,
-            weight: w,
-            orientation: orient.as_deref().map(v3).transpose()?,
-        });
+        Ok(Measurement {
+            q: v3(&self.required[0..3])?,
+            tcp: v3(&self.required[3..6])?,
+            weight,
+            orientation: self.orientation.as_ref().map(|c| v3(c)).transpose()?,
+        })
     }
+}
+
+/// The [`DataError`] of a CSV reader error: the cap of a [`LimitedReader`], an I/O error, or a
+/// syntax error at its line.
+fn csv_error(e: csv::Error) -> DataError {
+    if let csv::ErrorKind::Io(io) = e.kind() {
+        return match io.get_ref().and_then(|i| i.downcast_ref::<DataError>()) {
+            Some(limit) => limit.clone(),
+            None => DataError::Io {
+                message: io.to_string(),
+            },
+        };
+    }
+    DataError::Syntax {
+        line: e.position().map_or(0, csv::Position::line),
+        message: e.to_string(),
+    }
+}
+
+/// Streams the measurements of a CSV measurement file (format in the module docs) from any
+/// reader, one row at a time in constant memory, with the same line/column errors as
+/// [`parse_csv`] and the caps of [`Limits`].
+///
+/// The header is read by [`MeasurementReader::new`]; the iterator then yields one
+/// `Result<Measurement, DataError>` per data row and ends after the first error. A file with a
+/// header and no rows yields nothing (it is not [`DataError::Empty`] here; [`parse_csv`] says
+/// so).
+///
+/// ```
+/// use gantry_tau::calibration::data::{Limits, MeasurementReader};
+/// let text = "q1,q2,q3,x,y,z\n0.9,0.7,0.8,0.75,2.3,-0.7\n";
+/// let rows: Vec<_> = MeasurementReader::new(text.as_bytes(), Limits::default())?
+///     .collect::<Result<_, _>>()?;
+/// assert_eq!(rows.len(), 1);
+/// # Ok::<(), gantry_tau::calibration::DataError>(())
+/// ```
+#[derive(Debug)]
+pub struct MeasurementReader<R> {
+    reader: csv::Reader<LimitedReader<R>>,
+    layout: Layout,
+    record: csv::StringRecord,
+    done: bool,
+}
+
+impl<R: std::io::Read> MeasurementReader<R> {
+    /// Reads the header row of `reader` within `limits`.
+    ///
+    /// # Errors
+    /// [`DataError`]: a header without the required columns, an unknown or duplicate column, a
+    /// cap exceeded, a read error.
+    pub fn new(reader: R, limits: Limits) -> Result<Self, DataError> {
+        let mut reader = csv::ReaderBuilder::new()
+            .trim(csv::Trim::All)
+            .comment(Some(b'#'))
+            .flexible(true)
+            .from_reader(LimitedReader::new(reader, limits));
+        let header = reader
+            .headers()
+            .map_err(csv_error)?
+            .iter()
+            .map(str::to_owned)
+            .collect();
+        Ok(Self {
+            reader,
+            layout: Layout::new(header)?,
+            record: csv::StringRecord::new(),
+            done: false,
+        })
+    }
+
+    /// The column names of the header row, in file order.
+    #[must_use]
+    pub fn header(&self) -> &[String] {
+        &self.layout.header
+    }
+}
+
+impl<R: std::io::Read> Iterator for MeasurementReader<R> {
+    type Item = Result<Measurement, DataError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        if self.done {
+            return None;
+        }
+        let row = match self.reader.read_record(&mut self.record) {
+            Ok(false) => {
+                self.done = true;
+                return None;
+            }
+            Ok(true) => self.layout.measurement(&self.record),
+            Err(e) => Err(csv_error(e)),
+        };
+        self.done = row.is_err();
+        Some(row)
+    }
+}
+
+/// Parses the CSV text of a measurement file (format in the module docs): all the rows of a
+/// [`MeasurementReader`] without caps.
+///
+/// # Errors
+/// [`DataError`] naming the 1-based line and the column; [`DataError::Empty`] for a header
+/// without rows.
+pub fn parse_csv(text: &str) -> Result<MeasurementSet, DataError> {
+    let measurements: Vec<Measurement> =
+        MeasurementReader::new(text.as_bytes(), Limits::NONE)?.collect::<Result<_, _>>()?;
     if measurements.is_empty() {
         return Err(DataError::Empty);
     }

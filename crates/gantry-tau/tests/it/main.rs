@@ -1,6 +1,7 @@
 //! The single integration-test binary: one module per library module.
 
 mod calibration;
+mod data;
 mod dynamics;
 mod kinematics;
 mod robot;
