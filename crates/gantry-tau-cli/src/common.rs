@@ -1,8 +1,11 @@
 //! Helpers shared by the subcommands: loading robots, choosing a model, parsing vectors, CSV.
 
-use std::path::Path;
+use std::fs::File;
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
+use gantry_tau::calibration::data::{LimitedReader, Limits};
 use gantry_tau::math::Vec3;
 use gantry_tau::robot::{Robot, samples};
 
@@ -48,28 +51,60 @@ pub struct KinArgs {
     pub json: bool,
 }
 
-/// Reads the CSV at `path`, takes the three columns `inputs` of each row as a vector and maps it
-/// with `f`; errors name the row.
-pub fn map_rows(
+/// Streams the CSV at `path`, one row at a time: takes the three columns `inputs` of each row
+/// as a vector, maps it with `f` and writes the row — the inputs, the `outputs` and a `status`
+/// cell, `ok` or the one-line reason why `f` failed (its output cells then empty) — to `out`
+/// (standard output when `None`, else a file replaced atomically once every row is written).
+///
+/// A failed row does not stop the run; if any failed, the result is a [`NoAnswer`] (exit 1)
+/// with the count, after the whole output is written. A malformed input row is an error naming
+/// the row (exit 2; a file `out` is then left as it was).
+pub fn map_rows<const N: usize>(
     path: &Path,
     inputs: [&str; 3],
-    mut f: impl FnMut(Vec3) -> Result<Vec<f64>>,
-) -> Result<Vec<Vec<f64>>> {
-    let table = read_table(path)?;
+    outputs: [&str; N],
+    out: Option<&Path>,
+    mut f: impl FnMut(Vec3) -> Result<[f64; N]>,
+) -> Result<()> {
+    let mut rows = CsvRows::open(path, csv_limits())?;
     let cols = [
-        table.column(inputs[0])?,
-        table.column(inputs[1])?,
-        table.column(inputs[2])?,
+        rows.column(inputs[0])?,
+        rows.column(inputs[1])?,
+        rows.column(inputs[2])?,
     ];
-    table
-        .rows
-        .iter()
-        .enumerate()
-        .map(|(r, row)| {
-            f(Vec3::new(row[cols[0]], row[cols[1]], row[cols[2]]))
-                .with_context(|| format!("{}: row {}", path.display(), r + 2))
-        })
-        .collect()
+    let (total, failed) = with_output(out, |sink| {
+        let mut w = RowWriter::new(sink);
+        w.text(inputs.iter().chain(&outputs).chain(&["status"]))?;
+        let (mut total, mut failed) = (0_u64, 0_u64);
+        while let Some(row) = rows.next_row()? {
+            let v = Vec3::new(row[cols[0]], row[cols[1]], row[cols[2]]);
+            total += 1;
+            w.numbers(&v)?;
+            match f(v) {
+                Ok(y) => {
+                    w.numbers(&y)?;
+                    w.cell("ok")?;
+                }
+                Err(e) => {
+                    failed += 1;
+                    for _ in 0..N {
+                        w.cell("")?;
+                    }
+                    w.cell(&crate::output::one_line(&e))?;
+                }
+            }
+            w.end()?;
+        }
+        w.flush()?;
+        Ok((total, failed))
+    })?;
+    if failed > 0 {
+        return Err(NoAnswer(format!(
+            "{failed} of {total} rows failed; see the status column"
+        ))
+        .into());
+    }
+    Ok(())
 }
 
 pub use gantry_tau::ModelKind;
@@ -104,15 +139,60 @@ pub fn parse_vec3(s: &str) -> Result<Vec3> {
     Ok(v)
 }
 
-/// A numeric CSV table: header names and rows, every cell parsed as a finite number.
-pub struct Table {
-    /// Column names.
-    pub header: Vec<String>,
-    /// Rows of values.
-    pub rows: Vec<Vec<f64>>,
+/// The caps of every CSV input: [`MAX_CSV_BYTES`] in all, [`MAX_LINE_BYTES`] per line.
+pub fn csv_limits() -> Limits {
+    Limits {
+        max_bytes: MAX_CSV_BYTES,
+        max_line: MAX_LINE_BYTES,
+    }
 }
 
-impl Table {
+/// A numeric CSV file with a header row, read one row at a time within [`Limits`]; every cell
+/// must be a finite number. Errors name the row (1-based, header = row 1) and column.
+pub struct CsvRows {
+    path: PathBuf,
+    reader: csv::Reader<LimitedReader<File>>,
+    header: Vec<String>,
+    record: csv::StringRecord,
+    values: Vec<f64>,
+    /// Rows read so far, the header included.
+    row: u64,
+}
+
+impl CsvRows {
+    /// Opens `path` and reads its header row.
+    pub fn open(path: &Path, limits: Limits) -> Result<Self> {
+        let file = File::open(path).with_context(|| format!("reading {}", path.display()))?;
+        let mut reader = csv::ReaderBuilder::new()
+            .trim(csv::Trim::All)
+            .comment(Some(b'#'))
+            .from_reader(LimitedReader::new(file, limits));
+        let header: Vec<String> = reader
+            .headers()
+            .with_context(|| format!("{}: reading the header row", path.display()))?
+            .iter()
+            .map(str::to_owned)
+            .collect();
+        for (i, h) in header.iter().enumerate() {
+            if header[..i].contains(h) {
+                bail!("{}: duplicate column `{h}`", path.display());
+            }
+        }
+        Ok(Self {
+            path: path.to_path_buf(),
+            reader,
+            header,
+            record: csv::StringRecord::new(),
+            values: Vec::new(),
+            row: 1,
+        })
+    }
+
+    /// Column names.
+    pub fn header(&self) -> &[String] {
+        &self.header
+    }
+
     /// Index of column `name`.
     pub fn column(&self, name: &str) -> Result<usize> {
         self.header
@@ -120,53 +200,121 @@ impl Table {
             .position(|h| h == name)
             .with_context(|| format!("missing column `{name}` (have: {})", self.header.join(",")))
     }
-}
 
-/// Reads a CSV file with a header row; every cell must be a finite number. Errors name the row
-/// (1-based, header = row 1) and column.
-pub fn read_table(path: &Path) -> Result<Table> {
-    let text = read_text(path, MAX_CSV_BYTES, MAX_LINE_BYTES)?;
-    let mut rdr = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .comment(Some(b'#'))
-        .from_reader(text.as_bytes());
-    let header: Vec<String> = rdr
-        .headers()
-        .with_context(|| format!("{}: reading the header row", path.display()))?
-        .iter()
-        .map(str::to_owned)
-        .collect();
-    for (i, h) in header.iter().enumerate() {
-        if header[..i].contains(h) {
-            bail!("{}: duplicate column `{h}`", path.display());
-        }
+    /// The 1-based number of the row last returned by [`next_row`](Self::next_row) (header = 1).
+    pub fn row(&self) -> u64 {
+        self.row
     }
-    let mut rows = Vec::new();
-    for (r, rec) in rdr.records().enumerate() {
-        let rec = rec.with_context(|| format!("{}: row {}", path.display(), r + 2))?;
-        let mut row = Vec::with_capacity(header.len());
-        for (c, cell) in rec.iter().enumerate() {
+
+    /// The values of the next row, `None` at the end of the file.
+    pub fn next_row(&mut self) -> Result<Option<&[f64]>> {
+        let path = self.path.display();
+        let more = self
+            .reader
+            .read_record(&mut self.record)
+            .with_context(|| format!("{path}: row {}", self.row + 1))?;
+        if !more {
+            return Ok(None);
+        }
+        self.row += 1;
+        self.values.clear();
+        for (c, cell) in self.record.iter().enumerate() {
             let v: f64 = cell.parse().with_context(|| {
                 format!(
-                    "{}: row {}, column `{}`: `{cell}` is not a number",
-                    path.display(),
-                    r + 2,
-                    header[c]
+                    "{path}: row {}, column `{}`: `{cell}` is not a number",
+                    self.row, self.header[c]
                 )
             })?;
             if !v.is_finite() {
                 bail!(
-                    "{}: row {}, column `{}`: value is not finite",
-                    path.display(),
-                    r + 2,
-                    header[c]
+                    "{path}: row {}, column `{}`: value is not finite",
+                    self.row,
+                    self.header[c]
                 );
             }
-            row.push(v);
+            self.values.push(v);
         }
-        rows.push(row);
+        Ok(Some(&self.values))
     }
-    Ok(Table { header, rows })
+}
+
+/// Runs `write` on the output: standard output when `path` is `None`, else a temporary file
+/// renamed over `path` only when `write` succeeds (an existing file is replaced as a whole or
+/// not at all), or, when `path` is a device or a pipe, `path` itself.
+pub fn with_output<T>(
+    path: Option<&Path>,
+    write: impl FnOnce(&mut dyn Write) -> Result<T>,
+) -> Result<T> {
+    match path {
+        // A device or a pipe (`--out /dev/null`) is written in place: a rename would replace it.
+        Some(p) if std::fs::metadata(p).is_ok_and(|m| !m.is_file() && !m.is_dir()) => {
+            let file = std::fs::OpenOptions::new()
+                .write(true)
+                .open(p)
+                .with_context(|| format!("writing {}", p.display()))?;
+            let mut sink = std::io::BufWriter::new(file);
+            let value = write(&mut sink)?;
+            sink.flush()
+                .with_context(|| format!("writing {}", p.display()))?;
+            Ok(value)
+        }
+        Some(p) => gantry_tau_report::write_atomic(p, |f| write(f)),
+        None => write(&mut std::io::stdout().lock()),
+    }
+}
+
+/// A CSV writer of rows of numbers (Rust's shortest round-trip form) and text cells, without an
+/// allocation per cell.
+pub struct RowWriter<W: Write> {
+    w: csv::Writer<W>,
+    cell: String,
+}
+
+impl<W: Write> RowWriter<W> {
+    /// A writer into `sink`.
+    pub fn new(sink: W) -> Self {
+        Self {
+            w: csv::Writer::from_writer(sink),
+            cell: String::new(),
+        }
+    }
+
+    /// Writes a whole record of text cells (e.g. the header).
+    pub fn text<S: AsRef<str>>(&mut self, cells: impl IntoIterator<Item = S>) -> Result<()> {
+        self.w
+            .write_record(cells.into_iter().map(|c| c.as_ref().to_owned()))
+            .context("writing the output")
+    }
+
+    /// Appends number cells to the current record.
+    pub fn numbers<'a>(&mut self, values: impl IntoIterator<Item = &'a f64>) -> Result<()> {
+        for v in values {
+            use std::fmt::Write as _;
+            self.cell.clear();
+            let _ = write!(self.cell, "{v}");
+            self.w
+                .write_field(&self.cell)
+                .context("writing the output")?;
+        }
+        Ok(())
+    }
+
+    /// Appends a text cell to the current record (quoted as needed).
+    pub fn cell(&mut self, text: &str) -> Result<()> {
+        self.w.write_field(text).context("writing the output")
+    }
+
+    /// Ends the current record.
+    pub fn end(&mut self) -> Result<()> {
+        self.w
+            .write_record(None::<&[u8]>)
+            .context("writing the output")
+    }
+
+    /// Flushes the writer.
+    pub fn flush(&mut self) -> Result<()> {
+        self.w.flush().context("writing the output")
+    }
 }
 
 /// Exit code for an error: 1 when the library says the computation has no answer, 2 otherwise.
@@ -181,25 +329,6 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
             || c.downcast_ref::<NoAnswer>().is_some()
     };
     if e.chain().any(no_answer) { 1 } else { 2 }
-}
-
-/// Writes a numeric CSV to `path` (atomically: a temporary file renamed over `path`), or to
-/// standard output when `None`.
-pub fn write_rows(path: Option<&Path>, header: &[&str], rows: &[Vec<f64>]) -> Result<()> {
-    fn write_to<W: std::io::Write>(sink: W, header: &[&str], rows: &[Vec<f64>]) -> Result<()> {
-        let mut w = csv::Writer::from_writer(sink);
-        w.write_record(header)?;
-        for row in rows {
-            w.write_record(row.iter().map(f64::to_string))?;
-        }
-        w.flush()?;
-        Ok(())
-    }
-    match path {
-        Some(p) => gantry_tau_report::write_atomic(p, |f| write_to(f, header, rows))
-            .with_context(|| format!("writing {}", p.display())),
-        None => write_to(std::io::stdout().lock(), header, rows),
-    }
 }
 
 /// The computation ran but has no answer (nothing reachable, every pose failed, every run
@@ -226,35 +355,18 @@ pub const MAX_LINE_BYTES: usize = 1 << 16;
 /// all and `max_line` bytes per line (so `/dev/zero` or a huge file fail at once with the cap
 /// in the message instead of filling the memory).
 pub fn read_text(path: &Path, max_bytes: u64, max_line: usize) -> Result<String> {
-    use std::io::{BufRead, Read};
-    let file = std::fs::File::open(path).with_context(|| format!("reading {}", path.display()))?;
-    let mut reader = std::io::BufReader::new(file).take(max_bytes + 1);
+    let reading = || format!("reading {}", path.display());
+    let file = File::open(path).with_context(reading)?;
     let mut bytes = Vec::new();
-    let mut line = 1_u64;
-    loop {
-        let start = bytes.len();
-        let n = (&mut reader)
-            .take(max_line as u64 + 1)
-            .read_until(b'\n', &mut bytes)
-            .with_context(|| format!("reading {}", path.display()))?;
-        if n == 0 {
-            break;
-        }
-        let body = bytes.len() - start - usize::from(bytes.last() == Some(&b'\n'));
-        if body > max_line {
-            bail!(
-                "{}: line {line} is longer than the limit of {max_line} bytes",
-                path.display()
-            );
-        }
-        if bytes.len() as u64 > max_bytes {
-            bail!(
-                "{} is larger than the limit of {max_bytes} bytes",
-                path.display()
-            );
-        }
-        line += 1;
-    }
+    LimitedReader::new(
+        file,
+        Limits {
+            max_bytes,
+            max_line,
+        },
+    )
+    .read_to_end(&mut bytes)
+    .with_context(reading)?;
     String::from_utf8(bytes).map_err(|e| {
         anyhow::anyhow!(
             "{}: not UTF-8 text (byte {})",
@@ -284,4 +396,45 @@ pub fn check_range(option: &str, v: f64, lo: f64, hi: f64) -> Result<f64> {
         );
     }
     Ok(v)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rows(text: &str, limits: Limits) -> Result<Vec<Vec<f64>>> {
+        let dir = tempfile::tempdir()?;
+        let path = dir.path().join("t.csv");
+        std::fs::write(&path, text)?;
+        let mut table = CsvRows::open(&path, limits)?;
+        let mut out = Vec::new();
+        while let Some(r) = table.next_row()? {
+            out.push(r.to_vec());
+        }
+        Ok(out)
+    }
+
+    #[test]
+    fn table_rows_stream_within_the_byte_and_line_caps() {
+        let text = format!("x,y,z\n{}", "0.5,2.25,-0.8\n".repeat(1000));
+        let n = text.len() as u64;
+        let caps = |max_bytes, max_line| Limits {
+            max_bytes,
+            max_line,
+        };
+        // Each data line is 13 bytes.
+        assert_eq!(rows(&text, caps(n, 13)).unwrap().len(), 1000);
+        let e = format!("{:#}", rows(&text, caps(n - 1, 13)).unwrap_err());
+        assert!(
+            e.contains(&format!("larger than the limit of {} bytes", n - 1)),
+            "{e}"
+        );
+        let e = format!("{:#}", rows(&text, caps(n, 12)).unwrap_err());
+        assert!(
+            e.contains("line 2 is longer than the limit of 12 bytes"),
+            "{e}"
+        );
+        let e = format!("{:#}", rows("x,y,z\n1,2,x\n", csv_limits()).unwrap_err());
+        assert!(e.contains("row 2, column `z`: `x` is not a number"), "{e}");
+    }
 }

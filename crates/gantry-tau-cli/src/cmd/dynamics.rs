@@ -11,7 +11,9 @@ use gantry_tau::math::Vec3;
 use gantry_tau::robot::TrackLayout;
 use serde::Serialize;
 
-use crate::common::{ModelKind, RobotArg, model_kind, parse_vec3, read_table, write_rows};
+use crate::common::{
+    CsvRows, ModelKind, RobotArg, RowWriter, csv_limits, model_kind, parse_vec3, with_output,
+};
 
 /// Options of `gantry-tau dynamics`.
 #[derive(Debug, clap::Args)]
@@ -118,8 +120,8 @@ struct Out {
 }
 
 fn trajectory(args: &Args, model: &Model, path: &std::path::Path) -> Result<()> {
-    let table = read_table(path)?;
-    let has = |c: &str| table.header.iter().any(|h| h == c);
+    let mut rows = CsvRows::open(path, csv_limits())?;
+    let has = |c: &str| rows.header().iter().any(|h| h == c);
     let tcp_cols = ["x", "y", "z", "xd", "yd", "zd", "xdd", "ydd", "zdd"];
     let joint_cols = [
         "q1", "q2", "q3", "qd1", "qd2", "qd3", "qdd1", "qdd2", "qdd3",
@@ -134,29 +136,34 @@ fn trajectory(args: &Args, model: &Model, path: &std::path::Path) -> Result<()> 
             joint_cols.join(",")
         );
     }
-    let t_col = table.column("t")?;
+    let t_col = rows.column("t")?;
     let cols: Vec<usize> = names
         .iter()
-        .map(|n| table.column(n))
+        .map(|n| rows.column(n))
         .collect::<Result<_>>()?;
     let mut ws = Workspace::default();
-    let mut rows = Vec::with_capacity(table.rows.len());
-    for (r, row) in table.rows.iter().enumerate() {
-        let v = |k: usize| Vec3::new(row[cols[3 * k]], row[cols[3 * k + 1]], row[cols[3 * k + 2]]);
-        let (p, pd, pdd) = (v(0), v(1), v(2));
-        let (q, tau) = if tcp {
-            tau_tcp(model, &p, &pd, &pdd, &mut ws)
-        } else {
-            model
-                .inverse_dynamics(&p, &pd, &pdd)
-                .map(|t| (p, t))
-                .map_err(Into::into)
+    with_output(args.out.as_deref(), |sink| {
+        let mut w = RowWriter::new(sink);
+        w.text(["t", "q1", "q2", "q3", "tau1", "tau2", "tau3"])?;
+        while let Some(row) = rows.next_row()? {
+            let v =
+                |k: usize| Vec3::new(row[cols[3 * k]], row[cols[3 * k + 1]], row[cols[3 * k + 2]]);
+            let (p, pd, pdd) = (v(0), v(1), v(2));
+            let t = row[t_col];
+            let (q, tau) = if tcp {
+                tau_tcp(model, &p, &pd, &pdd, &mut ws)
+            } else {
+                model
+                    .inverse_dynamics(&p, &pd, &pdd)
+                    .map(|t| (p, t))
+                    .map_err(Into::into)
+            }
+            .with_context(|| format!("{}: row {}", path.display(), rows.row()))?;
+            w.numbers(&[t, q.x, q.y, q.z, tau.x, tau.y, tau.z])?;
+            w.end()?;
         }
-        .with_context(|| format!("{}: row {}", path.display(), r + 2))?;
-        rows.push(vec![row[t_col], q.x, q.y, q.z, tau.x, tau.y, tau.z]);
-    }
-    let header = ["t", "q1", "q2", "q3", "tau1", "tau2", "tau3"];
-    write_rows(args.out.as_deref(), &header, &rows)
+        w.flush()
+    })
 }
 
 /// Runs `gantry-tau dynamics`.

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 
-use crate::common::{KinArgs, map_rows, parse_vec3, write_rows};
+use crate::common::{KinArgs, map_rows, parse_vec3};
 use crate::kin;
 use gantry_tau::Model;
 
@@ -20,7 +20,10 @@ pub struct Args {
     /// Also print the other forward-kinematics solution (per-chain models).
     #[arg(long)]
     pub both: bool,
-    /// Batch mode: CSV with columns `q1,q2,q3` (header row); writes `x,y,z` per row.
+    /// Batch mode: CSV with columns `q1,q2,q3` (header row), read and written one row at a time;
+    /// writes `q1,q2,q3,x,y,z,rx,ry,rz,status` per row (the plate's rotation vector in rad, 0
+    /// for the per-chain models), `status` being `ok` or the reason the row has no solution (its
+    /// output cells empty). Exit 1 if any row failed (the count on stderr), 2 on a malformed row.
     #[arg(long, conflicts_with = "q")]
     pub csv: Option<PathBuf>,
     /// Output CSV for batch mode (default: standard output).
@@ -37,15 +40,18 @@ pub fn run(args: &Args) -> Result<()> {
     let robot = args.kin.robot.load()?;
     let model = Model::new(&robot, args.kin.model)?;
     if let Some(path) = &args.csv {
-        let out = map_rows(path, ["q1", "q2", "q3"], |q| {
-            let s = kin::forward(&model, &q)?;
-            let rv = s.plate_rotation_vector.unwrap_or([0.0; 3]);
-            Ok(vec![
-                q.x, q.y, q.z, s.tcp[0], s.tcp[1], s.tcp[2], rv[0], rv[1], rv[2],
-            ])
-        })?;
-        let header = ["q1", "q2", "q3", "x", "y", "z", "rx", "ry", "rz"];
-        return write_rows(args.out.as_deref(), &header, &out);
+        let outputs = ["x", "y", "z", "rx", "ry", "rz"];
+        return map_rows(
+            path,
+            ["q1", "q2", "q3"],
+            outputs,
+            args.out.as_deref(),
+            |q| {
+                let s = kin::forward(&model, &q)?;
+                let [rx, ry, rz] = s.plate_rotation_vector.unwrap_or([0.0; 3]);
+                Ok([s.tcp[0], s.tcp[1], s.tcp[2], rx, ry, rz])
+            },
+        );
     }
     let Some(q) = &args.q else {
         bail!("give --q Q1,Q2,Q3 or --csv FILE")

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 
-use crate::common::{KinArgs, map_rows, parse_vec3, write_rows};
+use crate::common::{KinArgs, map_rows, parse_vec3};
 use crate::kin;
 use gantry_tau::Model;
 
@@ -20,7 +20,10 @@ pub struct Args {
     /// Report all eight branches instead of the robot's configured one.
     #[arg(long)]
     pub all: bool,
-    /// Batch mode: CSV with columns `x,y,z` (header row); writes `q1,q2,q3` per row.
+    /// Batch mode: CSV with columns `x,y,z` (header row), read and written one row at a time;
+    /// writes `x,y,z,q1,q2,q3,status` per row, `status` being `ok` or the reason the row has no
+    /// solution (its q cells empty). Exit 1 if any row failed (the count on stderr), 2 on a
+    /// malformed row.
     #[arg(long, conflicts_with = "tcp")]
     pub csv: Option<PathBuf>,
     /// Output CSV for batch mode (default: standard output).
@@ -37,15 +40,10 @@ pub fn run(args: &Args) -> Result<()> {
     let robot = args.kin.robot.load()?;
     let model = Model::new(&robot, args.kin.model)?;
     if let Some(path) = &args.csv {
-        let out = map_rows(path, ["x", "y", "z"], |tcp| {
-            let s = kin::inverse(&model, &tcp)?;
-            Ok(vec![tcp.x, tcp.y, tcp.z, s.q[0], s.q[1], s.q[2]])
-        })?;
-        return write_rows(
-            args.out.as_deref(),
-            &["x", "y", "z", "q1", "q2", "q3"],
-            &out,
-        );
+        let outputs = ["q1", "q2", "q3"];
+        return map_rows(path, ["x", "y", "z"], outputs, args.out.as_deref(), |tcp| {
+            Ok(kin::inverse(&model, &tcp)?.q)
+        });
     }
     let Some(tcp) = &args.tcp else {
         bail!("give --tcp X,Y,Z or --csv FILE")

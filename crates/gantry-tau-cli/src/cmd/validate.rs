@@ -1,13 +1,17 @@
 //! `gantry-tau validate`: a robot model against measurements.
 
+use std::io::Write;
 use std::path::PathBuf;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use gantry_tau::Model;
-use gantry_tau::calibration::{Validation, split, validate, validate_robot};
+use gantry_tau::calibration::validation::quantile;
+use gantry_tau::calibration::{DataError, ErrorStats, Split};
+use gantry_tau::kinematics::{Workspace, chain, general};
+use serde::Serialize;
 
 use crate::common::{ModelKind, NoAnswer, RobotArg, model_kind};
-use crate::measurements::{parse_split, read_data};
+use crate::measurements::{is_validation, open_data, parse_split};
 use crate::output::{stats_line, stats_mm};
 
 /// Options of `gantry-tau validate`.
@@ -16,14 +20,15 @@ pub struct Args {
     /// The robot (e.g. a calibrated robot file).
     #[command(flatten)]
     pub robot: RobotArg,
-    /// Measurement file (CSV: q1,q2,q3,x,y,z[,sigma|weight][,rx,ry,rz]).
+    /// Measurement file (CSV: q1,q2,q3,x,y,z[,sigma|weight][,rx,ry,rz]), read one row at a
+    /// time.
     #[arg(long)]
     pub data: PathBuf,
     /// Which model of the robot to evaluate.
     #[arg(long, default_value_t = ModelKind::General, value_parser = model_kind())]
     pub model: ModelKind,
     /// Which poses: `all`, `alternate` (the odd rows, the paper's validation half),
-    /// `first:F` (rows after the first fraction F), `every:N`.
+    /// `first:F` (rows after the first fraction F; the file is read twice), `every:N`.
     #[arg(long, default_value = "all")]
     pub split: String,
     /// Print JSON (statistics in mm) instead of text.
@@ -31,51 +36,142 @@ pub struct Args {
     pub json: bool,
 }
 
-/// Runs `gantry-tau validate`.
+/// Runs `gantry-tau validate`: streams the file and keeps one number per validation pose, the
+/// TCP error of [`gantry_tau::calibration::validate`] (chain models) or
+/// [`gantry_tau::calibration::validate_robot`] (general model, FK warm-started from the
+/// previous validation pose), NaN where the forward kinematics failed.
 pub fn run(args: &Args) -> Result<()> {
     let robot = args.robot.load()?;
-    let data = read_data(&args.data)?;
-    let poses = match parse_split(&args.split)? {
-        None => data.measurements,
-        Some(rule) => split(&data.measurements, rule).1,
+    let rule = parse_split(&args.split)?;
+    let model = Model::new(&robot, args.model)?;
+    let path = || format!("{}", args.data.display());
+    let total = match rule {
+        Some(Split::FirstFraction(_)) => count_rows(&args.data)?,
+        _ => 0,
     };
-    if poses.is_empty() {
+    let mut workspace = Workspace::default();
+    let mut errors: Vec<f64> = Vec::new();
+    let mut rows = 0;
+    for (k, m) in open_data(&args.data)?.enumerate() {
+        let m = m.with_context(path)?;
+        rows += 1;
+        if !is_validation(rule, k, total) {
+            continue;
+        }
+        let error = match &model {
+            Model::Chain(c) => chain::forward(c, &m.q).ok().map(|x| (x - m.tcp).norm()),
+            Model::General(r) => general::forward(r, &m.q, &mut workspace)
+                .ok()
+                .map(|s| (s.tcp(r) - m.tcp).norm()),
+        };
+        if error.is_some_and(|e| !e.is_finite()) {
+            anyhow::bail!(
+                "the validation errors are not finite (measurements far from the robot?)"
+            );
+        }
+        errors.push(error.unwrap_or(f64::NAN));
+    }
+    if rows == 0 {
+        return Err(DataError::Empty).with_context(path);
+    }
+    if errors.is_empty() {
         anyhow::bail!("--split {} leaves no poses to validate", args.split);
     }
-    let v: Validation = match Model::new(&robot, args.model)? {
-        Model::Chain(m) => validate(&m, &poses),
-        Model::General(r) => validate_robot(&r, &poses),
+    let stats = if args.json {
+        let mut sorted: Vec<f64> = errors.iter().copied().filter(|e| !e.is_nan()).collect();
+        error_stats(&mut sorted, errors.len())
+    } else {
+        let n = errors.len();
+        errors.retain(|e| !e.is_nan());
+        error_stats(&mut errors, n)
     };
-    if v.stats.count == 0 {
+    if stats.count == 0 {
         return Err(NoAnswer(format!(
             "no pose validated: the forward kinematics failed on all {} poses of {}",
-            v.stats.failed,
+            stats.failed,
             args.data.display()
         ))
         .into());
     }
-    if ![v.stats.mean, v.stats.median, v.stats.p95, v.stats.max]
-        .iter()
-        .all(|x| x.is_finite())
-    {
-        anyhow::bail!("the validation errors are not finite (measurements far from the robot?)");
-    }
     if args.json {
-        let out = serde_json::json!({
-            "robot": robot.params().name,
-            "model": args.model,
-            "stats": stats_mm(&v.stats),
-            "errors_mm": v.errors.iter().map(|e| e.map(|e| e * 1e3)).collect::<Vec<_>>(),
-        });
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        // The keys in the alphabetical order of a `serde_json::Value` object.
+        #[derive(Serialize)]
+        struct Out<'a> {
+            errors_mm: Millimetres<'a>,
+            model: ModelKind,
+            robot: &'a str,
+            stats: serde_json::Value,
+        }
+        let out = Out {
+            errors_mm: Millimetres(&errors),
+            model: args.model,
+            robot: &robot.params().name,
+            stats: stats_mm(&stats),
+        };
+        let mut stdout = std::io::BufWriter::new(std::io::stdout().lock());
+        serde_json::to_writer_pretty(&mut stdout, &out)?;
+        writeln!(stdout)?;
+        stdout.flush()?;
     } else {
         println!(
             "{} ({:?} model) on {}: {}",
             robot.params().name,
             args.model,
             args.data.display(),
-            stats_line(&v.stats)
+            stats_line(&stats)
         );
     }
     Ok(())
+}
+
+/// Data rows of a measurement file (each checked).
+fn count_rows(path: &std::path::Path) -> Result<usize> {
+    let mut n = 0;
+    for m in open_data(path)? {
+        m.with_context(|| format!("{}", path.display()))?;
+        n += 1;
+    }
+    Ok(n)
+}
+
+/// [`gantry_tau::calibration::validation::stats`] of the `successes` (sorted here, in place)
+/// among `total` poses: the same sums in the same (sorted) order, without a copy.
+fn error_stats(successes: &mut [f64], total: usize) -> ErrorStats {
+    successes.sort_unstable_by(f64::total_cmp);
+    let v = &*successes;
+    let n = v.len();
+    let nf = n.max(1) as f64;
+    ErrorStats {
+        count: n,
+        failed: total - n,
+        mean: v.iter().sum::<f64>() / nf,
+        median: quantile(v, 0.5),
+        p95: quantile(v, 0.95),
+        max: v.last().copied().unwrap_or(0.0),
+        rms: (v.iter().map(|e| e * e).sum::<f64>() / nf).sqrt(),
+    }
+}
+
+/// Errors in m (NaN: failed) serialised in mm (`null`: failed), without a copy.
+struct Millimetres<'a>(&'a [f64]);
+
+impl Serialize for Millimetres<'_> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_seq(self.0.iter().map(|e| (!e.is_nan()).then(|| e * 1e3)))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_statistics_are_the_library_statistics_bit_for_bit() {
+        let errors: Vec<Option<f64>> = (0..997)
+            .map(|k| (k % 13 != 0).then(|| ((k * 7919) % 1009) as f64 * 1.3e-5 + 1e-7))
+            .collect();
+        let mut successes: Vec<f64> = errors.iter().flatten().copied().collect();
+        let ours = error_stats(&mut successes, errors.len());
+        assert_eq!(ours, gantry_tau::calibration::validation::stats(&errors));
+    }
 }

@@ -1,6 +1,7 @@
 //! The command line as a specification (one integration-test binary): exit codes, JSON forms
 //! scripts rely on, error messages, files written.
 
+mod batch;
 mod calibration;
 mod dynamics;
 mod files;
