@@ -11,6 +11,16 @@
 //!
 //! and records the slowest input. One summary line per target; the exit code is nonzero when
 //! anything was found.
+//!
+//! Work and the hang limit: the library bounds the work of a simulation by caps sized for users
+//! (5 × 10⁶ samples, 10⁷ RK4 steps: 125 times the paper's run, up to a minute and a gigabyte),
+//! far beyond a 2 s watchdog, and lowering those caps to the watchdog would forbid legitimate
+//! runs. So the fuzzer asks the library for the declared work of each simulation
+//! (`SimulationConfig::work`, the caps' arithmetic on extreme numbers, fuzzed on every input)
+//! and runs it only when that work fits `targets::HANG_MARGIN` of the hang limit at
+//! `targets::SECONDS_PER_WORK_UNIT`; the others are counted in the summary as "accepted but not
+//! run". A hang is then a run that took several times longer than its declared work allows:
+//! non-termination or a cost that grows faster than the work, not a long legitimate run.
 
 mod mutate;
 mod targets;
@@ -122,7 +132,7 @@ fn main() -> ExitCode {
         eprintln!("error: --time-limit must be > 0");
         return ExitCode::from(2);
     }
-    let ctx = Arc::new(Ctx::new());
+    let ctx = Arc::new(Ctx::new(args.hang_secs));
     let enabled: Vec<Vec<&'static Case>> = targets
         .iter()
         .map(|t| {
@@ -307,12 +317,21 @@ fn report(
         || "-".to_owned(),
         |(d, case, index)| format!("{:.2} ms ({case} #{index})", d.as_secs_f64() * 1e3),
     );
+    let not_run = ctx.not_run.swap(0, Ordering::Relaxed);
     println!(
-        "{target}: {} executions, {} panics, 0 hangs, {} non-finite, {} round-trip failures, slowest {slowest}{}",
+        "{target}: {} executions, {} panics, 0 hangs, {} non-finite, {} round-trip failures, slowest {slowest}{}{}",
         stats.executions,
         stats.panics,
         stats.non_finite,
         stats.round_trip,
+        if not_run == 0 {
+            String::new()
+        } else {
+            format!(
+                "; {not_run} simulations accepted but not run (declared work over the budget of {} samples + RK4 steps)",
+                ctx.simulation_budget
+            )
+        },
         if per_case.is_empty() {
             String::new()
         } else {

@@ -7,6 +7,7 @@
 //! Errors (`Err`) are the expected answer to hostile input and are not findings.
 
 use std::fmt::Debug;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use gantry_tau::calibration::{
     CalibrationOptions, LmOptions, Measurement, ScaleMode, calibrate_explicit,
@@ -94,8 +95,26 @@ const CSV_DICT: [&str; 12] = [
     "0,0,0,0,0,0\n",
 ];
 
+/// Wall time of one unit of simulation work (a sample or an RK4 step of
+/// [`gantry_tau::simulation::Work`]) at worst, with a margin, s. Measured in a release build on
+/// the 2-core machine under load: 5.3 µs per RK4 step of the general plant (86 samples × 1000
+/// sub-steps in 0.45 s, `simulation.huge_work` execution 12771 of seed 1), 3.9 µs per unit with
+/// the general feedforward (1.8 × 10⁶ samples and 7.3 × 10⁶ steps in 35.8 s, execution 1034).
+pub const SECONDS_PER_WORK_UNIT: f64 = 8e-6;
+
+/// The fraction of the hang limit a simulation the fuzzer runs may take at
+/// [`SECONDS_PER_WORK_UNIT`] (125 000 units at the default 2 s): a run that exceeds the hang
+/// limit took at least three times longer than its declared work takes at the worst measured
+/// cost.
+pub const HANG_MARGIN: f64 = 0.5;
+
 /// The fixed inputs shared by every execution: the sample robots, their models and the corpus.
 pub struct Ctx {
+    /// Most work units ([`gantry_tau::simulation::Work`], samples + RK4 steps) of a simulation
+    /// that is run; one that declares more is only checked ([`SimulationConfig::work`]).
+    pub simulation_budget: usize,
+    /// Simulations accepted by the library but not run: their declared work is over the budget.
+    pub not_run: AtomicU64,
     robots: Vec<Robot>,
     /// Per robot: the parallel and non-parallel chain models.
     chains: Vec<[ChainModel; 2]>,
@@ -108,8 +127,9 @@ pub struct Ctx {
 }
 
 impl Ctx {
-    /// Loads the samples and the corpus.
-    pub fn new() -> Self {
+    /// Loads the samples and the corpus; `hang_secs` is the watchdog's limit, from which the
+    /// simulation budget follows.
+    pub fn new(hang_secs: f64) -> Self {
         let robots: Vec<Robot> = samples::SAMPLES
             .iter()
             .map(|(n, _)| samples::load(n).expect("embedded sample is valid"))
@@ -148,6 +168,8 @@ impl Ctx {
             .map(|(n, t)| ((*n).to_owned(), (*t).to_owned()))
             .collect();
         Self {
+            simulation_budget: (HANG_MARGIN * hang_secs / SECONDS_PER_WORK_UNIT) as usize,
+            not_run: AtomicU64::new(0),
             robots,
             chains,
             models,
@@ -880,7 +902,8 @@ fn run_calibration(ctx: &Ctx, c: &CalInput) -> Result<(), Problem> {
     Ok(())
 }
 
-fn run_simulation(ctx: &Ctx, s: &SimInput) -> Result<(), Problem> {
+/// The simulation of `s`.
+fn sim_config(ctx: &Ctx, s: &SimInput) -> SimulationConfig {
     let plant = &ctx.robots[s.plant];
     let model = ChainModel::nonparallel(plant);
     let mut config = SimulationConfig::with_model(&model);
@@ -911,6 +934,23 @@ fn run_simulation(ctx: &Ctx, s: &SimInput) -> Result<(), Problem> {
     config.run.settling_time = s.settling_time;
     config.run.initial_offset = s.offset;
     config.run.force_limit = s.force_limit;
+    config
+}
+
+/// Runs the simulation of `s` when its declared work fits the budget: the library's caps
+/// ([`gantry_tau::simulation::run::MAX_INTEGRATION_STEPS`], 125 times the paper's run) are
+/// sized for users, not for a 2 s watchdog, so a run within them but over the budget is only
+/// checked through [`SimulationConfig::work`] (the caps' arithmetic on extreme numbers) and
+/// counted in [`Ctx::not_run`].
+fn run_simulation(ctx: &Ctx, s: &SimInput) -> Result<(), Problem> {
+    let config = sim_config(ctx, s);
+    let Ok(work) = config.work() else {
+        return Ok(());
+    };
+    if work.samples.saturating_add(work.integration_steps) > ctx.simulation_budget {
+        ctx.not_run.fetch_add(1, Ordering::Relaxed);
+        return Ok(());
+    }
     if let Ok(result) = simulate(&config) {
         for sample in &result.log.samples {
             if let Some(v) = sample.values().iter().find(|v| !v.is_finite()) {

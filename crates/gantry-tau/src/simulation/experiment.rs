@@ -8,7 +8,7 @@ use super::feedforward::{
 };
 use super::plant::GeneralPlant;
 use super::reference::{self, CheckOptions, ReferenceModel};
-use super::run::{RunOptions, SimulationResult, run};
+use super::run::{RunOptions, SimulationResult, integration_steps, run};
 use super::trajectory::{self, TrajectorySpec};
 use crate::dynamics::Friction;
 use crate::dynamics::paper::GravityTerm;
@@ -88,6 +88,37 @@ impl SimulationConfig {
     }
 }
 
+/// The work a run of a [`SimulationConfig`] declares ([`SimulationConfig::work`]); its time is
+/// proportional to `samples + integration_steps`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Work {
+    /// Trajectory samples: one reference (IK), one feedforward and one PID update each, and one
+    /// log sample (about 0.5 kB).
+    pub samples: usize,
+    /// RK4 steps of the plant (four general-model forward dynamics each).
+    pub integration_steps: usize,
+}
+
+impl SimulationConfig {
+    /// The work of a run of this configuration, checked against the caps
+    /// ([`trajectory::MAX_SAMPLES`], [`super::run::MAX_SUBSTEPS`],
+    /// [`super::run::MAX_INTEGRATION_STEPS`]) without computing anything: [`simulate`] checks
+    /// it first, so a run beyond a cap fails at once, and a caller (a fuzzer's watchdog, a
+    /// progress bar) knows the size of a run before it starts.
+    ///
+    /// # Errors
+    /// [`SimulationError::InvalidConfig`]: an invalid trajectory, control rate or sub-step
+    /// count, or work beyond a cap.
+    pub fn work(&self) -> Result<Work, SimulationError> {
+        self.trajectory.validate()?;
+        let samples = trajectory::sample_count(&self.trajectory, self.control_rate)?;
+        Ok(Work {
+            samples,
+            integration_steps: integration_steps(samples, self.run.substeps)?,
+        })
+    }
+}
+
 /// Runs the experiment of `config`: samples the trajectory at the control rate, generates and
 /// checks the reference, builds the feedforward, the PID and the general-model plant, and runs
 /// the loop ([`run()`]).
@@ -99,7 +130,7 @@ impl SimulationConfig {
 /// [`SimulationError::InvalidConfig`]; [`SimulationError::Trajectory`] naming the first
 /// untrackable sample; [`SimulationError::Feedforward`].
 pub fn simulate(config: &SimulationConfig) -> Result<SimulationResult, SimulationError> {
-    config.trajectory.validate()?;
+    config.work()?;
     let samples = trajectory::sample(&config.trajectory, config.control_rate)?;
     let refs = reference::generate(&config.reference, &samples, &config.check)?;
     let mut ff: Box<dyn Feedforward> = match &config.feedforward {

@@ -35,7 +35,7 @@ pub mod trajectory;
 
 pub use controller::{Controller, Pid, PidGains};
 pub use error::{DivergenceReason, SampleFault, SimulationError};
-pub use experiment::{FeedforwardModel, SimulationConfig, simulate};
+pub use experiment::{FeedforwardModel, SimulationConfig, Work, simulate};
 pub use feedforward::{
     CartFeedforward, Feedforward, GeneralFeedforward, NoFeedforward, NonparallelFeedforward,
     PaperFeedforward,

@@ -152,6 +152,31 @@ fn plant_failure(e: SimulationError) -> DivergenceReason {
     }
 }
 
+/// The RK4 steps of a run over `samples` trajectory samples with `substeps` steps per control
+/// period: `samples × substeps`, checked against the caps before anything runs.
+///
+/// # Errors
+/// [`SimulationError::InvalidConfig`] for `substeps` outside [1, [`MAX_SUBSTEPS`]] or more
+/// than [`MAX_INTEGRATION_STEPS`] steps.
+pub fn integration_steps(samples: usize, substeps: usize) -> Result<usize, SimulationError> {
+    if !(1..=MAX_SUBSTEPS).contains(&substeps) {
+        return Err(SimulationError::config(
+            "substeps",
+            format!("must be in [1, {MAX_SUBSTEPS}] (got {substeps})"),
+        ));
+    }
+    let steps = samples.saturating_mul(substeps);
+    if steps > MAX_INTEGRATION_STEPS {
+        return Err(SimulationError::config(
+            "substeps",
+            format!(
+                "{samples} samples × {substeps} substeps = {steps} RK4 steps exceed the limit of {MAX_INTEGRATION_STEPS}"
+            ),
+        ));
+    }
+    Ok(steps)
+}
+
 fn validate(
     trajectory: &[TrajectorySample],
     reference: &[JointReference],
@@ -173,23 +198,7 @@ fn validate(
             "sample times must increase",
         ));
     }
-    if !(1..=MAX_SUBSTEPS).contains(&options.substeps) {
-        return Err(SimulationError::config(
-            "substeps",
-            format!("must be in [1, {MAX_SUBSTEPS}] (got {})", options.substeps),
-        ));
-    }
-    let steps = trajectory.len().saturating_mul(options.substeps);
-    if steps > MAX_INTEGRATION_STEPS {
-        return Err(SimulationError::config(
-            "substeps",
-            format!(
-                "{} samples × {} substeps = {steps} RK4 steps exceed the limit of {MAX_INTEGRATION_STEPS}",
-                trajectory.len(),
-                options.substeps
-            ),
-        ));
-    }
+    integration_steps(trajectory.len(), options.substeps)?;
     if !(options.settling_time.is_finite() && options.settling_time >= 0.0) {
         return Err(SimulationError::config(
             "settling_time",

@@ -342,15 +342,13 @@ impl TrajectorySpec {
 /// Most samples [`sample`] produces (5 000 s at 1 kHz; a run keeps about 0.5 kB per sample).
 pub const MAX_SAMPLES: usize = 5_000_000;
 
-/// Samples `trajectory` at `rate` Hz: $t_k = k/f$ for $k = 0..=\lfloor T f\rceil$.
+/// The number of samples [`sample`] produces for `trajectory` at `rate` Hz,
+/// $\lfloor T f\rceil + 1$, computed without producing them.
 ///
 /// # Errors
 /// [`SimulationError::InvalidConfig`] for a non-positive rate or duration, or more than
 /// [`MAX_SAMPLES`] samples.
-pub fn sample(
-    trajectory: &dyn Trajectory,
-    rate: f64,
-) -> Result<Vec<TrajectorySample>, SimulationError> {
+pub fn sample_count(trajectory: &dyn Trajectory, rate: f64) -> Result<usize, SimulationError> {
     if !(rate.is_finite() && rate > 0.0) {
         return Err(SimulationError::config(
             "control_rate",
@@ -371,6 +369,18 @@ pub fn sample(
             format!("{steps} samples exceed the limit of {MAX_SAMPLES}"),
         ));
     }
-    let n = steps as usize;
-    Ok((0..=n).map(|k| trajectory.at(k as f64 / rate)).collect())
+    Ok(steps as usize + 1)
+}
+
+/// Samples `trajectory` at `rate` Hz: $t_k = k/f$ for $k = 0..=\lfloor T f\rceil$.
+///
+/// # Errors
+/// [`SimulationError::InvalidConfig`] for a non-positive rate or duration, or more than
+/// [`MAX_SAMPLES`] samples ([`sample_count`]).
+pub fn sample(
+    trajectory: &dyn Trajectory,
+    rate: f64,
+) -> Result<Vec<TrajectorySample>, SimulationError> {
+    let n = sample_count(trajectory, rate)?;
+    Ok((0..n).map(|k| trajectory.at(k as f64 / rate)).collect())
 }

@@ -982,3 +982,70 @@ fn run_options_bound_the_work_and_the_settling_time() {
     assert_eq!(field, "substeps");
     assert!(reason.contains("exceed the limit"), "{reason}");
 }
+
+/// The work of a run is known before it starts, and a run beyond a cap fails before anything
+/// is computed (it used to sample the trajectory and generate the reference first: 4 × 10⁶
+/// samples, seconds and about a gigabyte, before the RK4-step cap rejected them).
+#[test]
+fn the_work_of_a_run_is_checked_before_anything_runs() {
+    use gantry_tau::simulation::run::MAX_INTEGRATION_STEPS;
+    use gantry_tau::simulation::{SimulationConfig, Work, simulate};
+    let config = SimulationConfig::default();
+    assert_eq!(
+        config.work().unwrap(),
+        Work {
+            samples: 20_001,
+            integration_steps: 80_004
+        }
+    );
+    let huge = SimulationConfig {
+        trajectory: TrajectorySpec::Helix(Helix {
+            duration: 4000.0,
+            ..Helix::default()
+        }),
+        run: RunOptions {
+            substeps: 1000,
+            ..RunOptions::default()
+        },
+        ..SimulationConfig::default()
+    };
+    let started = std::time::Instant::now();
+    let r = simulate(&huge);
+    let Err(SimulationError::InvalidConfig { field, reason }) = &r else {
+        panic!("{r:?}");
+    };
+    assert!(
+        started.elapsed().as_secs_f64() < 0.5,
+        "{:?}",
+        started.elapsed()
+    );
+    assert_eq!(*field, "substeps");
+    assert!(
+        reason.contains(&format!("exceed the limit of {MAX_INTEGRATION_STEPS}")),
+        "{reason}"
+    );
+    assert_eq!(
+        huge.work().map_err(|e| e.to_string()),
+        Err(r.unwrap_err().to_string())
+    );
+    // Non-finite or absurd rates and durations are configuration errors, not work.
+    for (rate, duration) in [
+        (f64::NAN, 1.0),
+        (1e300, 1.0),
+        (1e3, 1e300),
+        (f64::INFINITY, 1.0),
+    ] {
+        let c = SimulationConfig {
+            control_rate: rate,
+            trajectory: TrajectorySpec::Helix(Helix {
+                duration,
+                ..Helix::default()
+            }),
+            ..SimulationConfig::default()
+        };
+        assert!(
+            matches!(c.work(), Err(SimulationError::InvalidConfig { .. })),
+            "{rate} Hz, {duration} s"
+        );
+    }
+}
