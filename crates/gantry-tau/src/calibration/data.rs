@@ -66,7 +66,8 @@ impl MeasurementSet {
     }
 }
 
-/// Why a measurement file could not be read.
+/// Why a measurement file could not be read. Every message is one line: text taken from the
+/// file (a column name, a cell) is shown with its control characters escaped.
 #[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]
 pub enum DataError {
@@ -85,13 +86,16 @@ pub enum DataError {
         column: String,
     },
     /// A column appears twice in the header.
-    #[error("duplicate column `{column}`")]
+    #[error("duplicate column `{}`", column.escape_debug())]
     DuplicateColumn {
         /// The column's name.
         column: String,
     },
     /// The header has a column this format does not define.
-    #[error("unknown column `{column}` (allowed: q1,q2,q3,x,y,z,sigma|weight,rx,ry,rz)")]
+    #[error(
+        "unknown column `{}` (allowed: q1,q2,q3,x,y,z,sigma|weight,rx,ry,rz)",
+        column.escape_debug()
+    )]
     UnknownColumn {
         /// The column's name.
         column: String,
@@ -110,7 +114,11 @@ pub enum DataError {
         got: usize,
     },
     /// A cell is not a valid value.
-    #[error("line {line}, column `{column}`: `{value}` {reason}")]
+    #[error(
+        "line {line}, column `{}`: `{}` {reason}",
+        column.escape_debug(),
+        value.escape_debug()
+    )]
     InvalidValue {
         /// 1-based line number.
         line: u64,

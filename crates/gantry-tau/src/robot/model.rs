@@ -154,7 +154,7 @@ impl Robot {
     /// [`ModelError::Invalid`] for values that fail validation.
     pub fn from_toml_str(text: &str) -> Result<Self, ModelError> {
         let params: RobotParams = toml::from_str(text).map_err(|e| ModelError::Parse {
-            message: e.to_string(),
+            message: parse_message(text, &e),
         })?;
         Self::new(params)
     }
@@ -233,5 +233,25 @@ impl Robot {
         let mut s = self.clone();
         s.params.assembly = assembly;
         s
+    }
+}
+
+/// A TOML error on one line: `line L, column C: what is wrong` (the parser's message without its
+/// source excerpt, its lines joined by `; `; the column counts characters from 1).
+fn parse_message(text: &str, e: &toml::de::Error) -> String {
+    let what: Vec<&str> = e
+        .message()
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect();
+    let what = what.join("; ");
+    match e.span().and_then(|span| text.get(..span.start)) {
+        Some(before) => {
+            let line = before.matches('\n').count() + 1;
+            let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+            format!("line {line}, column {column}: {what}")
+        }
+        None => what,
     }
 }

@@ -144,3 +144,17 @@ fn read_errors_and_limits_are_typed() {
     assert_eq!(e.kind(), std::io::ErrorKind::InvalidData);
     assert_eq!(e.to_string(), "line 2 is longer than the limit of 4 bytes");
 }
+
+#[test]
+fn messages_are_one_line_even_when_the_file_text_is_not() {
+    let cell = "q1,q2,q3,x,y,z\n\"0\n1\",0,0,0,0,0\n";
+    let e = parse_csv(cell).unwrap_err();
+    assert!(matches!(&e, DataError::InvalidValue { value, .. } if value == "0\n1"));
+    assert_eq!(
+        e.to_string(),
+        "line 2, column `q1`: `0\\n1` is not a number"
+    );
+    let header = "q1,q2,q3,x,y,z,\"a\r\nb\"\n0,0,0,0,0,0,0\n";
+    let e = parse_csv(header).unwrap_err();
+    assert!(!e.to_string().contains(['\n', '\r']), "{e}");
+}

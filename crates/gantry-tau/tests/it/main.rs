@@ -4,5 +4,6 @@ mod calibration;
 mod data;
 mod dynamics;
 mod kinematics;
+mod properties;
 mod robot;
 mod simulation;

@@ -38,6 +38,14 @@ fn every_sample_loads_and_round_trips_through_toml() {
 }
 
 #[test]
+fn a_toml_error_is_one_line_with_line_and_column() {
+    let e = Robot::from_toml_str("name = \"x\"\na = [\n").unwrap_err();
+    let msg = e.to_string();
+    assert!(msg.starts_with("robot file: line 2, column "), "{msg}");
+    assert!(!msg.contains('\n') && !msg.contains(" | "), "{msg}");
+}
+
+#[test]
 fn unknown_sample_lists_the_available_names() {
     match samples::load("no-such-robot") {
         Err(e @ ModelError::UnknownSample { .. }) => {
