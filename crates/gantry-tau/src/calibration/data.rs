@@ -222,12 +222,35 @@ impl<R> LimitedReader<R> {
     fn exceeded(e: DataError) -> std::io::Error {
         std::io::Error::new(std::io::ErrorKind::InvalidData, e)
     }
+
+    /// Adds `n` bytes to the total: `Ok(n)`, or the byte cap's error.
+    fn count(&mut self, n: usize) -> std::io::Result<usize> {
+        self.total = self.total.saturating_add(n as u64);
+        if self.total > self.limits.max_bytes {
+            return Err(Self::exceeded(DataError::TooLarge {
+                max_bytes: self.limits.max_bytes,
+            }));
+        }
+        Ok(n)
+    }
 }
 
 impl<R: std::io::Read> std::io::Read for LimitedReader<R> {
     fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
         let n = self.inner.read(buf)?;
-        let mut lines = buf[..n].split(|&b| b == b'\n');
+        let chunk = &buf[..n];
+        if self.line_len.saturating_add(n) <= self.limits.max_line {
+            // No line can pass the cap within this chunk: count the lines and keep the last.
+            match chunk.iter().rposition(|&b| b == b'\n') {
+                Some(last) => {
+                    self.line += chunk.iter().filter(|&&b| b == b'\n').count() as u64;
+                    self.line_len = n - last - 1;
+                }
+                None => self.line_len += n,
+            }
+            return self.count(n);
+        }
+        let mut lines = chunk.split(|&b| b == b'\n');
         // The first piece continues the current line; each later one starts a new line.
         let mut piece = lines.next().unwrap_or_default();
         loop {
@@ -243,13 +266,7 @@ impl<R: std::io::Read> std::io::Read for LimitedReader<R> {
             self.line_len = 0;
             piece = next;
         }
-        self.total = self.total.saturating_add(n as u64);
-        if self.total > self.limits.max_bytes {
-            return Err(Self::exceeded(DataError::TooLarge {
-                max_bytes: self.limits.max_bytes,
-            }));
-        }
-        Ok(n)
+        self.count(n)
     }
 }
 

@@ -158,3 +158,22 @@ fn messages_are_one_line_even_when_the_file_text_is_not() {
     let e = parse_csv(header).unwrap_err();
     assert!(!e.to_string().contains(['\n', '\r']), "{e}");
 }
+
+#[test]
+fn the_line_cap_names_the_line_after_many_reads() {
+    let text = format!(
+        "q1,q2,q3,x,y,z\n{}0,0,0,1,2,{}\n",
+        "0,0,0,1,2,3\n".repeat(5000),
+        "3".repeat(70_000)
+    );
+    let items: Vec<_> = MeasurementReader::new(text.as_bytes(), Limits::default())
+        .unwrap()
+        .collect();
+    assert_eq!(
+        items.last(),
+        Some(&Err(DataError::LineTooLong {
+            line: 5002,
+            max_line: 1 << 16
+        }))
+    );
+}
