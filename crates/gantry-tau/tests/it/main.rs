@@ -2,7 +2,9 @@
 
 mod calibration;
 mod calibration_trust;
+mod data;
 mod dynamics;
 mod kinematics;
+mod properties;
 mod robot;
 mod simulation;
