@@ -155,12 +155,23 @@ fn temp_beside(path: &Path, suffix: &str) -> Result<tempfile::NamedTempFile, Rep
         })
 }
 
-/// Syncs `tmp` and renames it over `target`.
+/// Syncs `tmp` and renames it over `target` — or, when `target` is a device or a pipe
+/// (`--out /dev/null`), copies it into `target`: a rename would replace the device with a
+/// regular file.
 fn persist(tmp: tempfile::NamedTempFile, target: &Path) -> Result<(), ReportError> {
     let io_err = |source| ReportError::Io {
         path: target.to_path_buf(),
         source,
     };
+    if std::fs::metadata(target).is_ok_and(|m| !m.is_file() && !m.is_dir()) {
+        let mut src = std::fs::File::open(tmp.path()).map_err(io_err)?;
+        let mut dst = std::fs::OpenOptions::new()
+            .write(true)
+            .open(target)
+            .map_err(io_err)?;
+        std::io::copy(&mut src, &mut dst).map_err(io_err)?;
+        return Ok(());
+    }
     // The content of a file written by path (plotters) is reopened here to sync it.
     std::fs::File::open(tmp.path())
         .and_then(|f| f.sync_all())
@@ -211,6 +222,26 @@ mod tests {
         write_bytes_atomic(&path, "2\n").expect("write");
         assert_eq!(std::fs::read_to_string(&path).expect("read"), "2\n");
         cleanup(&dir);
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_pipe_is_written_in_place_not_replaced() {
+        use std::os::unix::fs::FileTypeExt;
+        let dir = tempfile::tempdir().unwrap();
+        let fifo = dir.path().join("pipe");
+        let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+        if !made.is_ok_and(|s| s.success()) {
+            return; // no mkfifo on this machine: nothing to test
+        }
+        let reader = {
+            let fifo = fifo.clone();
+            std::thread::spawn(move || std::fs::read(&fifo).unwrap())
+        };
+        write_bytes_atomic(&fifo, b"through the pipe").unwrap();
+        assert_eq!(reader.join().unwrap(), b"through the pipe");
+        assert!(std::fs::metadata(&fifo).unwrap().file_type().is_fifo());
+        assert_eq!(entries(dir.path()), ["pipe"]);
     }
 
     #[test]
