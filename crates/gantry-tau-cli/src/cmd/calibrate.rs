@@ -218,23 +218,18 @@ fn parse_parallel_direction(s: &str) -> Result<ParallelDirection> {
     })
 }
 
-/// Blunders among the validation poses: the non-parallel model's residuals against the robust
-/// σ of its calibration, by the same rule.
-fn validation_outliers(
-    detector: &ModelCalibration,
-    val: &[Measurement],
-    options: &OutlierOptions,
-) -> Vec<Outlier> {
-    let Some(sigma) = detector.report.outliers.robust_sigma_m else {
+/// Blunders among the validation poses: the non-parallel model's residuals against the limit of
+/// its calibration (the same rule, the same robust σ).
+fn validation_outliers(detector: &ModelCalibration, val: &[Measurement]) -> Vec<Outlier> {
+    let (Some(sigma), Some(limit_m)) = (
+        detector.report.outliers.robust_sigma_m,
+        detector.report.outliers.limit_m,
+    ) else {
         return Vec::new();
     };
     let mean = val.iter().map(|m| m.weight).sum::<f64>() / val.len().max(1) as f64;
     let s: Vec<f64> = val.iter().map(|m| (m.weight / mean).sqrt()).collect();
-    outliers(
-        &tcp_residuals(&detector.model, val, &s),
-        sigma,
-        options.threshold,
-    )
+    outliers(&tcp_residuals(&detector.model, val, &s), sigma, limit_m)
 }
 
 /// Runs `gantry-tau calibrate`.
@@ -325,9 +320,7 @@ pub fn run(args: &Args) -> Result<()> {
         None => None,
     };
     let val_outliers = match (&detector, policy) {
-        (Some(d), OutlierPolicy::Reject | OutlierPolicy::Report) => {
-            validation_outliers(d, &val, &options.outliers)
-        }
+        (Some(d), OutlierPolicy::Reject | OutlierPolicy::Report) => validation_outliers(d, &val),
         _ => Vec::new(),
     };
     let val_used: Vec<Measurement> = if policy == OutlierPolicy::Reject {
@@ -477,6 +470,8 @@ pub fn run(args: &Args) -> Result<()> {
                 "policy": policy,
                 "threshold": cal_outliers.options.threshold,
                 "robust_sigma_mm": cal_outliers.robust_sigma_m.map(|s| s * 1e3),
+                "limit_mm": cal_outliers.limit_m.map(|s| s * 1e3),
+                "systematic": cal_outliers.systematic,
                 "rows": outlier_rows,
             }),
         );
@@ -606,16 +601,27 @@ fn print_outliers(
         return;
     }
     let sigma = report.robust_sigma_m.unwrap_or(0.0) * 1e3;
+    let limit = report.limit_m.unwrap_or(0.0) * 1e3;
+    let rule = if report.systematic {
+        format!(
+            "beyond {limit:.3} mm (σ̂ = {sigma:.4} mm; more than {:.0} % of the poses exceed {} σ̂: \
+             the residuals are the model's misfit, so the limit is twice their 95th percentile)",
+            report.options.max_fraction * 100.0,
+            report.options.threshold
+        )
+    } else {
+        format!(
+            "beyond {} robust σ (σ̂ = {sigma:.4} mm, limit {limit:.3} mm)",
+            report.options.threshold
+        )
+    };
     let verb = if policy == OutlierPolicy::Reject {
         "rejected"
     } else {
         "found (kept in the fit)"
     };
     if rows.is_empty() {
-        println!(
-            "outliers: none beyond {} robust σ (σ̂ = {sigma:.4} mm)",
-            report.options.threshold
-        );
+        println!("outliers: none {rule}");
         return;
     }
     let list: Vec<String> = rows
@@ -632,9 +638,8 @@ fn print_outliers(
         })
         .collect();
     println!(
-        "outliers: {} {verb} beyond {} robust σ (σ̂ = {sigma:.4} mm): {}",
+        "outliers: {} {verb} {rule}: {}",
         rows.len(),
-        report.options.threshold,
         list.join(", ")
     );
 }

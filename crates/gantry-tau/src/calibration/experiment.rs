@@ -84,6 +84,12 @@ pub struct CalibrationExperimentResult {
     pub nonparallel: ModelCalibration,
     /// Validation of the parallel model on [`Self::validation_data`].
     pub parallel_validation: Validation,
+    /// The parallel model's own least-squares fit (common direction fitted jointly,
+    /// [`ParallelDirection::Fit`]) on the same poses, for comparison with [`Self::parallel`]
+    /// when that used another direction rule.
+    pub parallel_fit: ModelCalibration,
+    /// Validation of [`Self::parallel_fit`].
+    pub parallel_fit_validation: Validation,
     /// Validation of the non-parallel model on [`Self::validation_data`].
     pub nonparallel_validation: Validation,
     /// Validation of the true robot itself (its general model): the noise floor.
@@ -117,6 +123,19 @@ pub fn run_calibration_experiment(
         &options.calibration,
     )?;
     let parallel_validation = validate(&parallel.model, &validation_data);
+    let parallel_fit = match options.direction {
+        ParallelDirection::Fit => parallel.clone(),
+        _ => {
+            calibrate_both(
+                &calibration_data,
+                &commanded,
+                ParallelDirection::Fit,
+                &options.calibration,
+            )?
+            .1
+        }
+    };
+    let parallel_fit_validation = validate(&parallel_fit.model, &validation_data);
     let nonparallel_validation = validate(&nonparallel.model, &validation_data);
     let floor = validate_robot(&truth, &validation_data);
     let direction_error_deg =
@@ -129,6 +148,8 @@ pub fn run_calibration_experiment(
         parallel,
         nonparallel,
         parallel_validation,
+        parallel_fit,
+        parallel_fit_validation,
         nonparallel_validation,
         floor,
         direction_error_deg,

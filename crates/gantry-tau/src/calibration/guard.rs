@@ -31,7 +31,9 @@ pub struct GuardLimits {
     /// Largest condition number of the column-scaled Jacobian. Default $10^6$ (a well-spread
     /// campaign gives $10^3$–$10^4$; one layer of poses $\sim 10^5$–$10^6$ with σ's of 0.1 m).
     pub max_condition_number: f64,
-    /// Largest σ of a length $L_i$ or an offset component $a_{i,\cdot}$, m. Default 1 mm.
+    /// Largest σ of a length $L_i$ or an offset component $a_{i,\cdot}$, m. Default 2 mm (a
+    /// robot outside the model's family, e.g. `sec2d-test` with twisted clusters, reaches ~1 mm
+    /// at 390 well-spread poses through its misfit; a degenerate pose set 10–100 mm).
     pub max_sigma_length_m: f64,
     /// Largest σ of a track-vector component (m/m) or a direction angle (rad). Default
     /// $10^{-3}$ (0.057°).
@@ -51,7 +53,7 @@ impl Default for GuardLimits {
     fn default() -> Self {
         Self {
             max_condition_number: 1e6,
-            max_sigma_length_m: 1e-3,
+            max_sigma_length_m: 2e-3,
             max_sigma_direction: 1e-3,
             max_length_change_m: 0.05,
             max_offset_change_m: 0.05,

@@ -34,7 +34,7 @@ use super::normal_lm::minimize_normal;
 use super::registration::{Registration, register, transform_chains};
 use super::report::{CalibrationReport, ChainReport, frame_report, yaw_elevation_deg};
 use super::robust::{
-    OutlierOptions, OutlierPolicy, OutlierReport, SCREEN_THRESHOLD, inliers, outliers,
+    OutlierOptions, OutlierPolicy, OutlierReport, SCREEN_THRESHOLD, inliers, limit, outliers,
     robust_sigma, tcp_residuals,
 };
 use crate::error::ModelError;
@@ -399,7 +399,7 @@ fn start(
             })
             .collect();
         let sigma = robust_sigma(&residuals, options.outliers.min_sigma);
-        let gross = outliers(&residuals, sigma, SCREEN_THRESHOLD);
+        let gross = outliers(&residuals, sigma, SCREEN_THRESHOLD * sigma);
         if !gross.is_empty() && data.len() - gross.len() >= MIN_POSES {
             use_it = inliers(data.len(), &gross);
             let kept: Vec<Measurement> = data
@@ -495,7 +495,8 @@ fn fit_nonparallel(
         } else {
             let residuals = tcp_residuals(&model, data, s);
             let sigma = robust_sigma(&residuals, o.min_sigma);
-            let found = outliers(&residuals, sigma, o.threshold);
+            let (limit_m, systematic) = limit(&residuals, sigma, &o);
+            let found = outliers(&residuals, sigma, limit_m);
             let next = inliers(data.len(), &found);
             let usable = next.iter().filter(|u| **u).count() >= MIN_POSES;
             let done = o.policy == OutlierPolicy::Report
@@ -508,6 +509,8 @@ fn fit_nonparallel(
             let report = OutlierReport {
                 options: o,
                 robust_sigma_m: Some(sigma),
+                limit_m: Some(limit_m),
+                systematic,
                 rounds,
                 outliers: found,
             };

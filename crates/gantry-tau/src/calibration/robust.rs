@@ -10,7 +10,9 @@
 //! clean pose exceeds it with probability $1.4\cdot10^{-5}$) is an outlier. With
 //! [`OutlierPolicy::Reject`] the fit is repeated without the outliers and the rule re-applied to
 //! *every* pose with the new fit (a pose rejected early can come back), until the set does not
-//! change (at most [`OutlierOptions::max_rounds`] fits).
+//! change (at most [`OutlierOptions::max_rounds`] fits). Blunders are rare: when more than 5 % of
+//! the poses exceed the limit, the residuals are the model's misfit (a robot outside the model's
+//! family), and the limit is raised to twice the 95th percentile ([`OutlierOptions::max_fraction`]).
 //!
 //! **The start.** A gross blunder (a wrong row, a cart position from another pose) can pull the
 //! first fit far away. Before it, the nominal model's registration residuals screen the poses
@@ -56,6 +58,11 @@ pub struct OutlierOptions {
     pub min_sigma: f64,
     /// Most fits. Default 10.
     pub max_rounds: usize,
+    /// Blunders are rare: when more than this fraction of the poses exceed $t\hat\sigma$, the
+    /// residuals are the model's systematic misfit, not blunders, and the limit becomes
+    /// $\max(t\hat\sigma,\ 2\,e_{(1-f)})$ with $e_{(1-f)}$ the $(1-f)$-quantile of the
+    /// residuals: a blunder must stand out from the misfit too. Default 0.05.
+    pub max_fraction: f64,
 }
 
 impl Default for OutlierOptions {
@@ -65,6 +72,7 @@ impl Default for OutlierOptions {
             threshold: 5.0,
             min_sigma: 1e-6,
             max_rounds: 10,
+            max_fraction: 0.05,
         }
     }
 }
@@ -90,6 +98,12 @@ pub struct OutlierReport {
     pub options: OutlierOptions,
     /// $\hat\sigma$ of the last round, m (`None` without detection).
     pub robust_sigma_m: Option<f64>,
+    /// The limit of the last round, m: $t\hat\sigma$, or the raised limit when the residuals
+    /// are systematic (`None` without detection).
+    pub limit_m: Option<f64>,
+    /// `true` when more than [`OutlierOptions::max_fraction`] of the poses exceeded
+    /// $t\hat\sigma$ (the model does not fit to the noise: see [`OutlierOptions::max_fraction`]).
+    pub systematic: bool,
     /// Fits made.
     pub rounds: usize,
     /// The outliers (with [`OutlierPolicy::Reject`]: the poses left out of the fit).
@@ -103,6 +117,8 @@ impl OutlierReport {
         Self {
             options,
             robust_sigma_m: None,
+            limit_m: None,
+            systematic: false,
             rounds: 1,
             outliers: Vec::new(),
         }
@@ -144,13 +160,35 @@ pub fn robust_sigma(residuals: &[Option<f64>], min_sigma: f64) -> f64 {
     }
 }
 
-/// The poses with $e_k > t\hat\sigma$ (or no forward kinematics).
+/// The limit of the rule, m, and whether the residuals are systematic: $t\hat\sigma$, raised to
+/// $2\,e_{(1-f)}$ when more than the fraction $f$ of the poses exceed it
+/// ([`OutlierOptions::max_fraction`]).
 #[must_use]
-pub fn outliers(residuals: &[Option<f64>], sigma: f64, threshold: f64) -> Vec<Outlier> {
+pub fn limit(residuals: &[Option<f64>], sigma: f64, options: &OutlierOptions) -> (f64, bool) {
+    let base = options.threshold * sigma;
+    let n = residuals.len();
+    let beyond = residuals
+        .iter()
+        .filter(|e| e.is_none_or(|e| e > base))
+        .count();
+    if n == 0 || beyond as f64 <= options.max_fraction * n as f64 {
+        return (base, false);
+    }
+    let mut finite: Vec<f64> = residuals.iter().flatten().copied().collect();
+    finite.sort_by(f64::total_cmp);
+    let k = (((1.0 - options.max_fraction) * finite.len() as f64) as usize)
+        .min(finite.len().saturating_sub(1));
+    let quantile = finite.get(k).copied().unwrap_or(f64::INFINITY);
+    (base.max(2.0 * quantile), true)
+}
+
+/// The poses with $e_k >$ `limit_m` (or no forward kinematics), standardized by `sigma`.
+#[must_use]
+pub fn outliers(residuals: &[Option<f64>], sigma: f64, limit_m: f64) -> Vec<Outlier> {
     residuals
         .iter()
         .enumerate()
-        .filter(|(_, e)| e.is_none_or(|e| e > threshold * sigma))
+        .filter(|(_, e)| e.is_none_or(|e| e > limit_m))
         .map(|(index, e)| Outlier {
             index,
             residual_m: *e,

@@ -221,3 +221,34 @@ fn the_robot_frame_model_undoes_the_tracker_frame() {
         assert!((c.offset - n.offset).norm() < 5e-3);
     }
 }
+
+#[test]
+fn a_robot_outside_the_models_family_is_misfit_not_blunders() {
+    // `sec2d-test`: twisted clusters (the plate tilts by degrees), tracks turned by ±1°. The
+    // non-parallel model's residuals are systematic (up to ~1 mm at σ̂ ≈ 0.1 mm): more than 5 %
+    // of the poses exceed 5σ̂, so the limit rises and no real pose is thrown away — but a 5 mm
+    // blunder still stands out.
+    let truth = samples::sec2d_test();
+    let nominal = ChainModel::nonparallel(&truth);
+    let c = generate(
+        &truth,
+        &nominal,
+        &TrackerFrame::default(),
+        &CampaignOptions::default(),
+    )
+    .unwrap();
+    let (mut cal, _) = split(&c.measurements.measurements, Split::Alternate);
+    let fit = calibrate_nonparallel(&cal, &nominal, &Default::default()).unwrap();
+    let o = &fit.report.outliers;
+    assert!(o.systematic && o.outliers.is_empty(), "{o:?}");
+    cal[200].tcp.z += 5e-3;
+    let fit = calibrate_nonparallel(&cal, &nominal, &Default::default()).unwrap();
+    let found: Vec<usize> = fit
+        .report
+        .outliers
+        .outliers
+        .iter()
+        .map(|o| o.index)
+        .collect();
+    assert_eq!(found, [200]);
+}

@@ -171,8 +171,10 @@ pub fn report(cal: &TableOne, ctl: &Control, args: &Args) -> String {
     let _ = writeln!(
         s,
         "\nParallel model: one common direction, the mean of the non-parallel fit (in \
-         parentheses). Non-parallel model: direction by two angles and an explicit scale, \
-         printed as c = scale·unit like Table I. Recovered track directions vs the true ones: \
+         parentheses), as the paper took the mean of earlier measured directions; that mean is \
+         not the parallel model's best fit, which the validation table adds (`calibrate \
+         --parallel-direction fit`, the CLI's default). Non-parallel model: the track vector \
+         c = scale·unit like Table I. Recovered track directions vs the true ones: \
          {:.4}°, {:.4}°, {:.4}°. Full reports: `calibration/report_*.txt`; calibrated robot \
          files: `calibration/calibrated_*.toml`.\n",
         cal.result.direction_error_deg[0],
@@ -185,6 +187,11 @@ pub fn report(cal: &TableOne, ctl: &Control, args: &Args) -> String {
         "parallel",
         &cal.result.parallel_validation.stats,
         "≈ 0.7",
+    ));
+    s.push_str(&stats_row(
+        "parallel, common direction fitted jointly (beyond the paper)",
+        &cal.result.parallel_fit_validation.stats,
+        "–",
     ));
     s.push_str(&stats_row(
         "non-parallel",
