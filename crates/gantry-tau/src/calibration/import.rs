@@ -49,12 +49,13 @@ impl LengthUnit {
     }
 }
 
-/// Why an import failed.
+/// Why an import failed. Text from a file (header, cell, point name) is shown with its control
+/// characters escaped, so every message is one line.
 #[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]
 pub enum ImportError {
     /// The CSV could not be read.
-    #[error("line {line}: {message}")]
+    #[error("line {line}: {}", message.escape_debug())]
     Syntax {
         /// 1-based line.
         line: u64,
@@ -62,7 +63,7 @@ pub enum ImportError {
         message: String,
     },
     /// A needed column is missing.
-    #[error("no column `{column}` (the header has: {header})")]
+    #[error("no column `{column}` (the header has: {})", header.escape_debug())]
     MissingColumn {
         /// The column.
         column: String,
@@ -70,7 +71,11 @@ pub enum ImportError {
         header: String,
     },
     /// A cell is not a finite number within the bounds.
-    #[error("line {line}, column `{column}`: `{value}` is not a finite number within ±1e6 m")]
+    #[error(
+        "line {line}, column `{}`: `{}` is not a finite number within ±1e6 m",
+        column.escape_debug(),
+        value.escape_debug()
+    )]
     InvalidValue {
         /// 1-based line.
         line: u64,
@@ -83,7 +88,7 @@ pub enum ImportError {
     #[error("no rows")]
     Empty,
     /// A point name occurs twice.
-    #[error("line {line}: point `{name}` occurs twice in the {file} file")]
+    #[error("line {line}: point `{}` occurs twice in the {file} file", name.escape_debug())]
     DuplicateName {
         /// 1-based line.
         line: u64,
@@ -93,7 +98,10 @@ pub enum ImportError {
         file: &'static str,
     },
     /// A tracker point has no joint row.
-    #[error("tracker point `{name}` (line {line}) has no row in the joint file")]
+    #[error(
+        "tracker point `{}` (line {line}) has no row in the joint file",
+        name.escape_debug()
+    )]
     Unmatched {
         /// 1-based line in the tracker file.
         line: u64,

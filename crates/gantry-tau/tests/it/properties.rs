@@ -413,3 +413,57 @@ fn most_drawn_robots_validate_and_assemble() {
         "{assembled} of {valid} assemble at mid-stroke"
     );
 }
+
+/// A tracker export and a joint log (the formats of `calibration::import`).
+const POINTS: &str =
+    "Point;X [mm];Y [mm];Z [mm];Temp\nP1;750;2300;-700;20.1\nP2;800;2200;-750;20.2\n";
+const JOINTS: &str = "point,q1,q2,q3\nP2,1100,600,900\nP1,900,700,800\n";
+
+/// The import parsers and the join: a set or a one-line error, never a panic or a non-finite
+/// value; the unit check on what joins.
+fn check_import(points: &str, joints: &str) {
+    use gantry_tau::calibration::LengthUnit;
+    use gantry_tau::calibration::import::{check_units, join, parse_joints, parse_points};
+    for unit in [LengthUnit::M, LengthUnit::Mm] {
+        let p = parse_points(points, unit);
+        let j = parse_joints(joints, unit);
+        if let Err(e) = &p {
+            assert_one_line("parse_points", e);
+        }
+        if let Err(e) = &j {
+            assert_one_line("parse_joints", e);
+        }
+        if let (Ok(p), Ok(j)) = (p, j) {
+            match join(&p, &j) {
+                Ok(set) => {
+                    for m in &set.measurements {
+                        let v = [m.q, m.tcp];
+                        assert!(v.iter().all(|v| v.iter().all(|x| x.is_finite())));
+                        assert!(m.weight.is_finite() && m.weight > 0.0);
+                    }
+                    if let Err(e) = check_units(&set, unit) {
+                        assert_one_line("check_units", &e);
+                    }
+                }
+                Err(e) => assert_one_line("join", &e),
+            }
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(256))]
+
+    #[test]
+    fn any_text_into_the_import_parsers_is_data_or_a_one_line_error(
+        points in prop_oneof![any::<String>(), "(point;x;y;z;sigma\n)?[-0-9.e;,\n# \"a-zP]{0,200}"],
+        joints in prop_oneof![any::<String>(), "(point,q1,q2,q3\n)?[-0-9.e,;\n# \"a-zP]{0,200}"],
+    ) {
+        check_import(&points, &joints);
+    }
+
+    #[test]
+    fn a_mutated_tracker_export_is_data_or_a_one_line_error(a in edits(), b in edits()) {
+        check_import(&mutate(POINTS, &a), &mutate(JOINTS, &b));
+    }
+}
