@@ -248,3 +248,44 @@ fn blunders_are_listed_by_row_and_left_out() {
     }
     assert!(mean(&v, "nonparallel") < 0.05);
 }
+
+#[test]
+fn explicit_writes_the_refit_and_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    campaign(dir.path());
+    let d = dir.path();
+    let run = |explicit: bool, out: &str| {
+        let mut c = gantry();
+        c.current_dir(d).args([
+            "calibrate",
+            "--model",
+            "nonparallel",
+            "--data",
+            "c/measurements.csv",
+            "--out",
+            out,
+        ]);
+        if explicit {
+            c.arg("--explicit");
+        }
+        let o = c.output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8(o.stdout).unwrap()
+    };
+    let text = run(true, "ex.toml");
+    assert!(
+        text.contains(
+            "wrote ex.toml (the explicit TCP-residual refit of the non-parallel model, robot frame)"
+        ),
+        "{text}"
+    );
+    let plain = run(false, "cl.toml");
+    assert!(
+        plain.contains("(the closure-residual calibration of the non-parallel model, robot frame)")
+    );
+    let (a, b) = (
+        std::fs::read_to_string(d.join("ex.toml")).unwrap(),
+        std::fs::read_to_string(d.join("cl.toml")).unwrap(),
+    );
+    assert_ne!(a, b, "the explicit refit is a different model");
+}
