@@ -4,7 +4,8 @@
 //!
 //! The building blocks, in the order of the loop:
 //! - [`trajectory`]: [`Helix`] (the paper's experiment), [`PointToPoint`], [`StraightLine`],
-//!   sampled at the control rate ([`trajectory::sample`]);
+//!   and [`sampled`] data ([`Sampled`] TCP samples, [`JointTrajectory`] cart samples), sampled at
+//!   the control rate ([`trajectory::sample`]);
 //! - [`reference`](mod@reference): $q_{ref}, \dot q_{ref}, \ddot q_{ref}$ by the IK of a [`ReferenceModel`],
 //!   checked sample by sample ([`reference::generate`]);
 //! - [`feedforward`]: trait [`Feedforward`]; the paper's, the non-parallel and the general
@@ -31,6 +32,7 @@ pub mod log;
 pub mod plant;
 pub mod reference;
 pub mod run;
+pub mod sampled;
 pub mod trajectory;
 
 pub use controller::{Controller, Pid, PidGains};
@@ -44,6 +46,7 @@ pub use log::{LogSample, SimulationLog, Summary};
 pub use plant::{CartPlant, CartState, ChainPlant, GeneralPlant, Plant};
 pub use reference::{CheckOptions, JointReference, ReferenceModel};
 pub use run::{DivergenceLimits, RunOptions, SimulationResult, Termination, run};
+pub use sampled::{JointTrajectory, KnotDerivatives, Sampled, SampledData};
 pub use trajectory::{
     Helix, PointToPoint, StraightLine, Trajectory, TrajectorySample, TrajectorySpec,
 };

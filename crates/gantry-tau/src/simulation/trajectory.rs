@@ -9,6 +9,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::error::SimulationError;
+use super::sampled::{JointTrajectory, Sampled};
 use crate::math::Vec3;
 
 /// One sample of a TCP trajectory (world frame).
@@ -234,7 +235,7 @@ impl Trajectory for StraightLine {
 }
 
 /// One of the built-in trajectories, selectable in a configuration.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum TrajectorySpec {
     /// [`Helix`].
@@ -243,6 +244,12 @@ pub enum TrajectorySpec {
     PointToPoint(PointToPoint),
     /// [`StraightLine`].
     StraightLine(StraightLine),
+    /// TCP samples, interpolated ([`Sampled`]).
+    Sampled(Sampled),
+    /// Cart samples, interpolated in cart space and mapped by a model's forward kinematics
+    /// ([`JointTrajectory`]; not serialised: it holds a model).
+    #[serde(skip)]
+    Joint(JointTrajectory),
 }
 
 impl Default for TrajectorySpec {
@@ -257,6 +264,8 @@ impl Trajectory for TrajectorySpec {
             Self::Helix(h) => h.duration(),
             Self::PointToPoint(p) => p.duration(),
             Self::StraightLine(l) => l.duration(),
+            Self::Sampled(s) => s.duration(),
+            Self::Joint(j) => j.duration(),
         }
     }
     fn at(&self, t: f64) -> TrajectorySample {
@@ -264,6 +273,8 @@ impl Trajectory for TrajectorySpec {
             Self::Helix(h) => h.at(t),
             Self::PointToPoint(p) => p.at(t),
             Self::StraightLine(l) => l.at(t),
+            Self::Sampled(s) => s.at(t),
+            Self::Joint(j) => j.at(t),
         }
     }
 }
@@ -335,6 +346,8 @@ impl TrajectorySpec {
                 }
                 Ok(())
             }
+            // Checked when built.
+            Self::Sampled(_) | Self::Joint(_) => Ok(()),
         }
     }
 }

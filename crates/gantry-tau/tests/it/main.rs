@@ -5,4 +5,5 @@ mod calibration_trust;
 mod dynamics;
 mod kinematics;
 mod robot;
+mod sampled;
 mod simulation;
