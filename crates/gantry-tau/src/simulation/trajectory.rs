@@ -249,7 +249,7 @@ pub enum TrajectorySpec {
     /// Cart samples, interpolated in cart space and mapped by a model's forward kinematics
     /// ([`JointTrajectory`]; not serialised: it holds a model).
     #[serde(skip)]
-    Joint(JointTrajectory),
+    Joint(Box<JointTrajectory>),
 }
 
 impl Default for TrajectorySpec {

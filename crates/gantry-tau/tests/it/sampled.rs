@@ -224,7 +224,7 @@ fn cart_samples_map_through_the_model_and_simulate() {
         );
     }
     let mut config = SimulationConfig::with_model(&model);
-    config.trajectory = TrajectorySpec::Joint(joint);
+    config.trajectory = TrajectorySpec::Joint(Box::new(joint));
     config.run.settling_time = 1.0;
     let result = simulate(&config)
         .expect("runs")
