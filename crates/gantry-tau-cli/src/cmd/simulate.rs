@@ -1,5 +1,9 @@
-//! `gantry-tau simulate`: helix (or other) tracking with inverse-dynamics feedforward and a PID
-//! per cart on the general-model plant [Dressler2007, Sec. III-B, Figs. 6–8].
+//! `gantry-tau simulate`: trajectory tracking (the paper's helix, a point-to-point move, a
+//! straight line or a trajectory file) with inverse-dynamics feedforward and a PID per cart on
+//! the general-model plant [Dressler2007, Sec. III-B, Figs. 6–8].
+
+mod controller_model;
+mod trajectory_file;
 
 use std::num::NonZeroUsize;
 use std::path::{Path, PathBuf};
@@ -10,8 +14,9 @@ use gantry_tau::dynamics::Friction;
 use gantry_tau::math::Vec3;
 use gantry_tau::robot::{ChainModel, Robot};
 use gantry_tau::simulation::{
-    FeedforwardModel, Helix, PidGains, RunOptions, SimulationConfig, SimulationResult, Termination,
-    TrajectorySpec, simulate,
+    FeedforwardModel, Helix, JointTrajectory, PidGains, PointToPoint, RunOptions, Sampled,
+    SimulationConfig, SimulationResult, StraightLine, Termination, Trajectory, TrajectorySpec,
+    simulate,
 };
 use gantry_tau_report::{control_figures, write_figure};
 
@@ -34,6 +39,17 @@ pub enum FeedforwardKind {
     None,
 }
 
+/// The built-in trajectories of `--trajectory`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum TrajectoryKind {
+    /// The paper's helix (`--centre`, `--radius`, `--pitch`, `--period`, `--ramp`, `--duration`).
+    Helix,
+    /// A rest-to-rest quintic move from `--start` to `--end` in `--move-time`, then `--hold`.
+    PointToPoint,
+    /// A straight line from `--start` to `--end` at `--speed`, ramped over `--ramp` at each end.
+    Line,
+}
+
 /// Options of `gantry-tau simulate` (boxed: the option set is large).
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -45,11 +61,14 @@ pub struct Args {
 /// The options of `gantry-tau simulate`.
 #[derive(Debug, clap::Args)]
 pub struct Options {
-    /// The "true" robot simulated by its general model: robot file or sample name.
+    /// The "true" robot simulated by its general model: robot file or sample name (the
+    /// Sec. II-D test robot, whose plate tilts, by default).
     #[arg(long, default_value = "sec2d-test")]
     pub robot: String,
-    /// The robot the controller believes in (reference and feedforward models are built from it).
-    #[arg(long, default_value = "ideal")]
+    /// The robot the controller believes in (reference and feedforward models are built from
+    /// it): a robot file, a sample name, or `calibrated`, the non-parallel model calibrated on
+    /// a synthetic measurement campaign of `--robot` (seed 2), as `reproduce` does.
+    #[arg(long, default_value = controller_model::CALIBRATED)]
     pub model_robot: String,
     /// Feedforward model.
     #[arg(long, value_enum, default_value_t = FeedforwardKind::Paper)]
@@ -62,6 +81,33 @@ pub struct Options {
     /// (the non-parallel one when this is `general`).
     #[arg(long, default_value_t = ModelKind::Nonparallel, value_parser = model_kind())]
     pub reference_model: ModelKind,
+    /// The trajectory: the paper's helix, a point-to-point move or a straight line.
+    #[arg(long, value_enum, default_value_t = TrajectoryKind::Helix, conflicts_with = "trajectory_file")]
+    pub trajectory: TrajectoryKind,
+    /// A trajectory file (CSV, `#` comments): columns `t,x,y,z` (s; TCP, robot frame, m) with
+    /// optional `vx,vy,vz` (m/s) and `ax,ay,az` (m/s²), or `t,q1,q2,q3` (cart positions, m)
+    /// with optional `qd1,qd2,qd3` and `qdd1,qdd2,qdd3`. Times must increase strictly; the run
+    /// starts at the first. Interpolated by quintic Hermite polynomials; missing velocities and
+    /// accelerations from the natural cubic spline through the positions, missing accelerations
+    /// alone from three-point differences of the velocities. Cart samples are mapped to the
+    /// TCP by the forward kinematics of the controller's reference model.
+    #[arg(long, value_name = "F.csv")]
+    pub trajectory_file: Option<PathBuf>,
+    /// Point-to-point and line: start X,Y,Z (robot frame, m).
+    #[arg(long, default_value = "0.75,2.3,-0.7", allow_hyphen_values = true)]
+    pub start: String,
+    /// Point-to-point and line: end X,Y,Z (robot frame, m).
+    #[arg(long, default_value = "0.95,2.4,-0.6", allow_hyphen_values = true)]
+    pub end: String,
+    /// Point-to-point: duration of the move (s).
+    #[arg(long, default_value_t = 2.0)]
+    pub move_time: f64,
+    /// Point-to-point: time at rest at the end (s).
+    #[arg(long, default_value_t = 1.0)]
+    pub hold: f64,
+    /// Line: cruise speed (m/s).
+    #[arg(long, default_value_t = 0.2)]
+    pub speed: f64,
     /// Helix centre X,Y,Z (m).
     #[arg(long, default_value = "0.75,2.3,-0.7", allow_hyphen_values = true)]
     pub centre: String,
@@ -74,12 +120,13 @@ pub struct Options {
     /// Helix period of one turn at full speed (s).
     #[arg(long, default_value_t = 4.0)]
     pub period: f64,
-    /// Smooth start from rest (s).
-    #[arg(long, default_value_t = 2.0)]
-    pub ramp: f64,
-    /// Duration (s).
-    #[arg(long, default_value_t = 20.0)]
-    pub duration: f64,
+    /// Helix: smooth start from rest; line: ramp at each end (s) [default: 2 for the helix,
+    /// 0.5 for the line].
+    #[arg(long)]
+    pub ramp: Option<f64>,
+    /// Helix: duration (s) [default: 20]. The other trajectories last as long as they take.
+    #[arg(long)]
+    pub duration: Option<f64>,
     /// Control rate (Hz).
     #[arg(long, default_value_t = 1000.0)]
     pub control_rate: f64,
@@ -114,7 +161,7 @@ pub struct Options {
     /// (e.g. 0.001 for the paper's start-up oscillations).
     #[arg(long, default_value = "0", allow_hyphen_values = true)]
     pub initial_offset: String,
-    /// Start of the summary window (s), in [0, --duration) [default: 5, or half the duration
+    /// Start of the summary window (s), in [0, duration) [default: 5, or half the duration
     /// when the run is not longer than 5 s].
     #[arg(long, allow_hyphen_values = true)]
     pub settling_time: Option<f64>,
@@ -150,49 +197,48 @@ fn parse_per_cart(s: &str, what: &str) -> Result<Vec3> {
     }
 }
 
+/// TCP error RMS (m) above which the text output says where it comes from.
+const LARGE_TCP_ERROR: f64 = 1e-3;
+
 /// Most RK4 substeps per control period (`--substeps`).
 pub const MAX_SUBSTEPS: usize = 1000;
 /// Most RK4 steps of one run (samples × substeps): 125 times the default run's 80 000.
 pub const MAX_STEPS: f64 = 1e7;
 
 /// `--settling-time`, or its default: 5 s, or half the duration when the run is not longer.
-fn settling_time(args: &Options) -> f64 {
-    let default = if args.duration > 5.0 {
-        5.0
-    } else {
-        0.5 * args.duration
-    };
+fn settling_time(args: &Options, duration: f64) -> f64 {
+    let default = if duration > 5.0 { 5.0 } else { 0.5 * duration };
     args.settling_time.unwrap_or(default)
 }
 
 /// The option checks the library leaves to the caller: work bounds, settling time, friction.
-fn check_options(args: &Options) -> Result<()> {
+fn check_options(args: &Options, duration: f64) -> Result<()> {
     if args.substeps == 0 || args.substeps > MAX_SUBSTEPS {
         bail!(
             "--substeps must be in [1, {MAX_SUBSTEPS}] (got {})",
             args.substeps
         );
     }
-    check_range("--duration", args.duration, f64::MIN_POSITIVE, f64::MAX)?;
+    check_range("duration", duration, f64::MIN_POSITIVE, f64::MAX)?;
     check_range(
         "--control-rate",
         args.control_rate,
         f64::MIN_POSITIVE,
         f64::MAX,
     )?;
-    let steps = (args.duration * args.control_rate).ceil() * args.substeps as f64;
+    let steps = (duration * args.control_rate).ceil() * args.substeps as f64;
     if !(steps <= MAX_STEPS) {
         bail!(
-            "--duration × --control-rate × --substeps = {} integration steps exceed the limit of {}",
+            "duration × --control-rate × --substeps = {} integration steps exceed the limit of {}",
             num(steps),
             num(MAX_STEPS)
         );
     }
-    let settling = settling_time(args);
-    if !(settling.is_finite() && settling >= 0.0 && settling < args.duration) {
+    let settling = settling_time(args, duration);
+    if !(settling.is_finite() && settling >= 0.0 && settling < duration) {
         bail!(
-            "--settling-time must be in [0, --duration = {}) (got {})",
-            num(args.duration),
+            "--settling-time must be in [0, duration = {}) (got {})",
+            num(duration),
             num(settling)
         );
     }
@@ -208,7 +254,60 @@ fn check_options(args: &Options) -> Result<()> {
     Ok(())
 }
 
-/// The configuration described by `args`.
+/// The trajectory of `--trajectory` / `--trajectory-file`; cart samples are mapped by
+/// `reference` (the controller's reference model).
+fn trajectory(args: &Options, reference: &Model) -> Result<TrajectorySpec> {
+    if let Some(path) = &args.trajectory_file {
+        if args.duration.is_some() || args.ramp.is_some() {
+            bail!("--duration and --ramp do not apply to --trajectory-file (it has its times)");
+        }
+        let (space, data) = trajectory_file::read(path)?;
+        let context = || format!("{}", path.display());
+        let samples = Sampled::new(data).with_context(context)?;
+        return Ok(match space {
+            trajectory_file::Space::Tcp => TrajectorySpec::Sampled(samples),
+            trajectory_file::Space::Carts => TrajectorySpec::Joint(Box::new(
+                JointTrajectory::new(samples, reference.clone()).with_context(context)?,
+            )),
+        });
+    }
+    if args.trajectory != TrajectoryKind::Helix && args.duration.is_some() {
+        bail!(
+            "--duration applies to the helix; a point-to-point move lasts --move-time + --hold, a line its length / --speed + --ramp"
+        );
+    }
+    let spec = match args.trajectory {
+        TrajectoryKind::Helix => TrajectorySpec::Helix(Helix {
+            centre: parse_vec3(&args.centre).context("--centre")?,
+            radius: args.radius,
+            pitch: args.pitch,
+            period: args.period,
+            duration: args.duration.unwrap_or(20.0),
+            ramp: args.ramp.unwrap_or(2.0),
+        }),
+        TrajectoryKind::PointToPoint => {
+            if args.ramp.is_some() {
+                bail!("--ramp applies to the helix and the line, not to a point-to-point move");
+            }
+            TrajectorySpec::PointToPoint(PointToPoint {
+                start: parse_vec3(&args.start).context("--start")?,
+                end: parse_vec3(&args.end).context("--end")?,
+                move_time: args.move_time,
+                hold: args.hold,
+            })
+        }
+        TrajectoryKind::Line => TrajectorySpec::StraightLine(StraightLine {
+            start: parse_vec3(&args.start).context("--start")?,
+            end: parse_vec3(&args.end).context("--end")?,
+            speed: args.speed,
+            ramp: args.ramp.unwrap_or(0.5),
+        }),
+    };
+    spec.validate()?;
+    Ok(spec)
+}
+
+/// The configuration described by `args`, with the reference model built from `model_robot`.
 fn config(
     args: &Options,
     plant: Robot,
@@ -216,6 +315,9 @@ fn config(
     ff_robot: Option<Robot>,
 ) -> Result<SimulationConfig> {
     let reference = Model::new(model_robot, args.reference_model)?;
+    let trajectory = trajectory(args, &reference)?;
+    let duration = trajectory.duration();
+    check_options(args, duration)?;
     // The per-chain feedforwards use the reference's chain model (the non-parallel one of a
     // general reference).
     let chain_model = match &reference {
@@ -252,14 +354,7 @@ fn config(
         friction,
         reference,
         feedforward,
-        trajectory: TrajectorySpec::Helix(Helix {
-            centre: parse_vec3(&args.centre).context("--centre")?,
-            radius: args.radius,
-            pitch: args.pitch,
-            period: args.period,
-            duration: args.duration,
-            ramp: args.ramp,
-        }),
+        trajectory,
         control_rate: args.control_rate,
         gains,
         check: Default::default(),
@@ -267,7 +362,7 @@ fn config(
             substeps: args.substeps,
             force_limit: args.force_limit,
             initial_offset: parse_per_cart(&args.initial_offset, "--initial-offset")?,
-            settling_time: settling_time(args),
+            settling_time: settling_time(args, duration),
             divergence: gantry_tau::simulation::DivergenceLimits {
                 max_tracking_error: args.max_tracking_error,
                 ..defaults.divergence
@@ -275,6 +370,17 @@ fn config(
             ..defaults
         },
     })
+}
+
+/// The trajectory in a few words, for the summary line.
+fn describe(spec: &TrajectorySpec) -> String {
+    match spec {
+        TrajectorySpec::Helix(_) => "helix".to_owned(),
+        TrajectorySpec::PointToPoint(_) => "point-to-point move".to_owned(),
+        TrajectorySpec::StraightLine(_) => "straight line".to_owned(),
+        TrajectorySpec::Sampled(s) => format!("{} TCP samples", s.len()),
+        TrajectorySpec::Joint(j) => format!("{} cart samples", j.samples().len()),
+    }
 }
 
 /// Writes `simulation.csv` (every `log_every`-th sample), `summary.json` (with `log_every`) and
@@ -313,9 +419,12 @@ pub fn write_outputs(
 /// Runs `gantry-tau simulate`.
 pub fn run(args: &Args) -> Result<()> {
     let args = args.options.as_ref();
-    check_options(args)?;
     let plant = load_robot(&args.robot).context("--robot")?;
-    let model_robot = load_robot(&args.model_robot).context("--model-robot")?;
+    let model_robot = if args.model_robot == controller_model::CALIBRATED {
+        controller_model::calibrated(&plant).context("--model-robot calibrated")?
+    } else {
+        load_robot(&args.model_robot).context("--model-robot")?
+    };
     let ff_robot = match &args.feedforward_robot {
         Some(spec) => Some(load_robot(spec).context("--feedforward-robot")?),
         None => None,
@@ -335,7 +444,8 @@ pub fn run(args: &Args) -> Result<()> {
         "model_robot": model_robot.params().name,
         "feedforward": args.feedforward,
         "reference_model": args.reference_model,
-        "duration": args.duration,
+        "trajectory": describe(&cfg.trajectory),
+        "duration": cfg.trajectory.duration(),
         "control_rate": args.control_rate,
         "substeps": args.substeps,
         "summary": s,
@@ -354,11 +464,12 @@ pub fn run(args: &Args) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&summary_json)?);
     } else if !args.json {
         println!(
-            "plant {}, controller model {} ({} reference, {:?} feedforward), {} samples",
+            "plant {}, controller model {} ({} reference, {:?} feedforward), {}, {} samples",
             cfg.plant.params().name,
             model_robot.params().name,
             args.reference_model,
             args.feedforward,
+            describe(&cfg.trajectory),
             result.log.samples.len()
         );
     }
@@ -408,6 +519,16 @@ pub fn run(args: &Args) -> Result<()> {
             s.tcp_error_rms * 1e3,
             s.tcp_error_max * 1e3
         );
+        if s.tcp_error_rms > LARGE_TCP_ERROR && s.tcp_error_rms > 10.0 * s.cart_error_max_total {
+            println!(
+                "  note: the carts follow their references, the TCP misses by the controller \
+                 model's error: its kinematics ({} of {}) differ from the plant's general model \
+                 ({}); `--model-robot calibrated` (the default) calibrates it on the plant",
+                args.reference_model,
+                model_robot.params().name,
+                cfg.plant.params().name
+            );
+        }
     }
     Ok(())
 }
