@@ -3,7 +3,7 @@
 
 use serde_json::Value;
 
-use crate::util::gantry;
+use crate::util::{self, gantry};
 
 /// A short run (6 s, summary over 5–6 s) to keep the test fast.
 fn summary(extra: &[&str]) -> Value {
@@ -187,6 +187,194 @@ fn exit_codes() {
     assert_eq!(out.status.code(), Some(2));
     let out = gantry()
         .args(["simulate", "--friction-viscous", "1,2"])
+        .output()
+        .expect("runs");
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
+fn the_default_controller_model_is_calibrated_on_the_plant() {
+    // As `reproduce`: the non-parallel model calibrated on the plant leaves a TCP error of a
+    // fraction of a millimetre (the nominal `ideal` model: ~30 mm).
+    let out = gantry()
+        .args(["simulate", "--duration", "6"])
+        .output()
+        .expect("runs");
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("controller model calibrated-on-plant"),
+        "{text}"
+    );
+    assert!(!text.contains("note:"), "{text}");
+    let calibrated = summary(&[]);
+    assert!(num(&calibrated, "tcp_error_rms") < 1e-3, "{calibrated}");
+    // The nominal model: the text says why the TCP error is large.
+    let out = gantry()
+        .args(["simulate", "--duration", "6", "--model-robot", "ideal"])
+        .output()
+        .expect("runs");
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("note: the carts follow their references") && text.contains("ideal"),
+        "{text}"
+    );
+}
+
+#[test]
+fn point_to_point_and_line_moves() {
+    let ptp = util::json(&["simulate", "--trajectory", "point-to-point", "--json"]);
+    // 2 s move + 1 s hold at 1 kHz, summary over the second half.
+    assert_eq!(ptp["trajectory"], "point-to-point move");
+    assert_eq!(ptp["duration"], 3.0);
+    assert_eq!(num(&ptp["summary"], "samples"), 1501.0);
+    assert!(num(&ptp["summary"], "tcp_error_max") < 1e-3, "{ptp}");
+    let line = util::json(&[
+        "simulate",
+        "--trajectory",
+        "line",
+        "--start",
+        "0.6,2.2,-0.8",
+        "--end",
+        "0.9,2.4,-0.6",
+        "--speed",
+        "0.3",
+        "--ramp",
+        "0.4",
+        "--json",
+    ]);
+    // |end − start| = sqrt(0.09 + 0.04 + 0.04) m at 0.3 m/s, plus one ramp time.
+    let expected = 0.17_f64.sqrt() / 0.3 + 0.4;
+    assert!(
+        (line["duration"].as_f64().unwrap() - expected).abs() < 1e-12,
+        "{line}"
+    );
+    assert!(num(&line["summary"], "tcp_error_max") < 1e-3, "{line}");
+    // --duration belongs to the helix.
+    let out = gantry()
+        .args(["simulate", "--trajectory", "line", "--duration", "3"])
+        .output()
+        .expect("runs");
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--duration applies to the helix"));
+}
+
+/// Writes `text` into `dir/name` and returns the path as a string.
+fn file(dir: &std::path::Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).expect("write");
+    p.to_string_lossy().into_owned()
+}
+
+#[test]
+fn trajectory_files_of_tcp_and_cart_samples() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    // A 2 s TCP move sampled at 10 Hz, positions only (natural spline).
+    let mut tcp = String::from("# a smooth move\nt,x,y,z\n");
+    let mut carts = String::from("t,q1,q2,q3\n");
+    for k in 0..=20 {
+        let t = 0.1 * f64::from(k);
+        let s = 0.5 - 0.5 * (std::f64::consts::PI * t / 2.0).cos();
+        tcp.push_str(&format!(
+            "{t},{},{},{}\n",
+            0.75 + 0.1 * s,
+            2.3 + 0.05 * s,
+            -0.7 + 0.05 * s
+        ));
+        carts.push_str(&format!(
+            "{t},{},{},{}\n",
+            1.0 + 0.01 * s,
+            0.8,
+            0.9 - 0.01 * s
+        ));
+    }
+    let tcp = file(dir.path(), "tcp.csv", &tcp);
+    let v = util::json(&["simulate", "--trajectory-file", &tcp, "--json"]);
+    assert_eq!(v["trajectory"], "21 TCP samples");
+    assert_eq!(v["duration"], 2.0);
+    assert!(num(&v["summary"], "tcp_error_max") < 1e-3, "{v}");
+    // The exact model follows the file's path to round-off.
+    let exact = util::json(&[
+        "simulate",
+        "--trajectory-file",
+        &tcp,
+        "--model-robot",
+        "sec2d-test",
+        "--reference-model",
+        "general",
+        "--feedforward",
+        "general",
+        "--json",
+    ]);
+    assert!(num(&exact["summary"], "tcp_error_max") < 1e-8, "{exact}");
+    let carts = file(dir.path(), "carts.csv", &carts);
+    let v = util::json(&["simulate", "--trajectory-file", &carts, "--json"]);
+    assert_eq!(v["trajectory"], "21 cart samples");
+    assert!(num(&v["summary"], "cart_error_max_total") < 1e-3, "{v}");
+}
+
+#[test]
+fn bad_trajectory_files_name_line_and_column() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let head = "t,x,y,z\n0,0.75,2.3,-0.7\n";
+    for (name, text, needles) in [
+        (
+            "word.csv",
+            format!("{head}# comment\n\n1,0.76,abc,-0.7\n"),
+            vec!["line 5", "column `y`", "`abc` is not a number"],
+        ),
+        (
+            "nan.csv",
+            format!("{head}1,0.76,2.3,NaN\n"),
+            vec!["line 3", "column `z`", "not finite"],
+        ),
+        (
+            "time.csv",
+            format!("{head}1,0.76,2.3,-0.7\n1,0.77,2.3,-0.7\n"),
+            vec!["line 4", "column `t`", "increase strictly"],
+        ),
+        (
+            "short.csv",
+            format!("{head}1,0.76,2.3\n"),
+            vec!["line 3", "3 fields"],
+        ),
+        (
+            "partial.csv",
+            "t,x,y,z,vx,vy\n0,0.75,2.3,-0.7,0,0\n".to_owned(),
+            vec!["vx,vy,vz", "missing `vz`"],
+        ),
+        (
+            "unknown.csv",
+            "t,x,y,z,speed\n".to_owned(),
+            vec!["unknown column `speed`"],
+        ),
+        (
+            "mixed.csv",
+            "t,x,y,z,q1,q2,q3\n".to_owned(),
+            vec!["both TCP"],
+        ),
+        ("one.csv", head.to_owned(), vec!["at least 2 samples"]),
+        (
+            "accel.csv",
+            "t,x,y,z,ax,ay,az\n0,0.75,2.3,-0.7,0,0,0\n".to_owned(),
+            vec!["need velocities"],
+        ),
+    ] {
+        let path = file(dir.path(), name, &text);
+        let out = gantry()
+            .args(["simulate", "--trajectory-file", &path])
+            .output()
+            .expect("runs");
+        assert_eq!(out.status.code(), Some(2), "{name}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        for needle in needles {
+            assert!(err.contains(needle), "{name}: `{needle}` not in {err}");
+        }
+    }
+    // A missing file is a usage error too.
+    let out = gantry()
+        .args(["simulate", "--trajectory-file", "no-such.csv"])
         .output()
         .expect("runs");
     assert_eq!(out.status.code(), Some(2));
