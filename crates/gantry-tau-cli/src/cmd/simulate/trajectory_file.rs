@@ -146,13 +146,13 @@ pub fn read(path: &Path) -> Result<(Space, SampledData)> {
             Ok(v)
         };
         let tk = cell(t_col)?;
-        if let Some(&prev) = t.last() {
-            if !(tk > prev) {
-                bail!(
-                    "{name}: line {line}, column `t`: times must increase strictly \
-                     ({tk} s after {prev} s)"
-                );
-            }
+        if let Some(&prev) = t.last()
+            && !(tk > prev)
+        {
+            bail!(
+                "{name}: line {line}, column `t`: times must increase strictly \
+                 ({tk} s after {prev} s)"
+            );
         }
         t.push(tk);
         for (g, c) in cols.iter().enumerate() {
