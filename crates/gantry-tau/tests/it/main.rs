@@ -7,4 +7,5 @@ mod dynamics;
 mod kinematics;
 mod properties;
 mod robot;
+mod sampled;
 mod simulation;
