@@ -9,6 +9,7 @@ mod common;
 mod kin;
 mod measurements;
 mod output;
+mod plot_args;
 
 use std::process::ExitCode;
 

@@ -23,10 +23,17 @@ pub mod table;
 pub use atomic::{AtomicFile, write_atomic, write_atomic_via_path, write_bytes_atomic};
 pub use error::ReportError;
 pub use figures::control::control_figures;
-pub use figures::fig5::{validation_errors, validation_histogram, write_validation_plots};
-pub use figures::workspace::{workspace_slice, write_workspace_slice};
+pub use figures::fig5::{
+    model_label, model_style, validation_errors, validation_histogram, write_validation_plots,
+};
+pub use figures::robot::{mid_stroke_state, robot_drawing, write_robot_drawing};
+pub use figures::view::View;
+pub use figures::workspace::{
+    workspace_slice, workspace_view, write_workspace_slice, write_workspace_views,
+};
 pub use plot::{
-    ColorScatter, Figure, Histogram, LineStyle, Panel, Series, write_color_scatter, write_figure,
-    write_histogram,
+    ColorScatter, Figure, Histogram, LineStyle, Marker, Panel, PlotOptions, Series,
+    write_color_scatter, write_color_scatter_with, write_figure, write_figure_with,
+    write_histogram, write_histogram_with,
 };
 pub use table::{write_csv, write_csv_strings, write_json};

@@ -3,6 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
+use gantry_tau::ModelKind;
 use gantry_tau::calibration::floor::{FloorOptions, FloorStats, monte_carlo};
 use gantry_tau::calibration::import::{check_units, join, parse_joints, parse_points};
 use gantry_tau::calibration::lm::LmOptions;
@@ -19,6 +20,7 @@ use gantry_tau_report::write_validation_plots;
 use crate::common::{RobotArg, check_range, parse_vec3};
 use crate::measurements::{parse_split, read_data};
 use crate::output::{stats_line, stats_mm, write_text};
+use crate::plot_args::PlotArgs;
 
 /// Which model(s) to calibrate.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -117,6 +119,9 @@ pub struct Args {
     /// Write the Fig. 5 plot (error per validation pose) and a histogram (SVG + PNG) here.
     #[arg(long)]
     pub plots: Option<PathBuf>,
+    /// Size and resolution of the plots.
+    #[command(flatten)]
+    pub plot: PlotArgs,
     /// Also compute the noise floor by Monte Carlo for tracker noise σ (m): the calibrated
     /// non-parallel model as the truth, the same poses, `--floor-trials` recalibrations.
     #[arg(long)]
@@ -435,7 +440,7 @@ pub fn run(args: &Args) -> Result<()> {
         write_text(path, &tf.to_toml_string())?;
     }
     let plots = match &args.plots {
-        Some(dir) => write_plots(dir, &results)?,
+        Some(dir) => write_plots(dir, &results, &args.plot)?,
         None => Vec::new(),
     };
     for r in &results {
@@ -648,10 +653,17 @@ fn mm(s: &FloorStats) -> serde_json::Value {
     })
 }
 
-fn write_plots(dir: &Path, results: &[Result1]) -> Result<Vec<PathBuf>> {
-    let named: Vec<(String, &Validation)> = results
+fn write_plots(dir: &Path, results: &[Result1], plot: &PlotArgs) -> Result<Vec<PathBuf>> {
+    let named: Vec<(ModelKind, &Validation)> = results
         .iter()
-        .map(|r| (format!("{} model", r.key), &r.validation))
+        .map(|r| {
+            let kind = if r.key == "parallel" {
+                ModelKind::Parallel
+            } else {
+                ModelKind::Nonparallel
+            };
+            (kind, &r.validation)
+        })
         .collect();
-    Ok(write_validation_plots(dir, &named)?)
+    Ok(write_validation_plots(dir, &named, &plot.options()?)?)
 }

@@ -51,6 +51,9 @@ pub struct Args {
         value_parser = crate::output::parse_log_every
     )]
     pub log_every: std::num::NonZeroUsize,
+    /// Size and resolution of the figures.
+    #[command(flatten)]
+    pub plot: crate::plot_args::PlotArgs,
     /// Do not show the progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -63,6 +66,7 @@ const MAX_DURATION: f64 = 3600.0;
 pub fn run(args: &Args) -> Result<()> {
     let start = std::time::Instant::now();
     crate::common::check_range("--duration", args.duration, 1e-3, MAX_DURATION)?;
+    args.plot.options()?;
     // Inputs first: a bad robot or duration leaves the directory untouched.
     let nominal = crate::common::load_robot(&args.robot)?;
     let plant = crate::common::load_robot(&args.plant)?;
@@ -90,7 +94,7 @@ fn run_into(
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     bar.set_message("calibration campaign on the LTH prototype");
-    let cal = calibration::table_one(nominal, args.seed, &args.out, &bar)?;
+    let cal = calibration::table_one(nominal, args, &bar)?;
     bar.set_message("calibration on the Sec. II-D test robot");
     let ctl = control::experiments(plant, args, &bar)?;
     if ctl.runs.iter().all(|r| r.outcome.is_err()) {

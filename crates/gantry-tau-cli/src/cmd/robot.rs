@@ -21,6 +21,13 @@ pub enum Action {
         /// Sample name.
         #[arg(default_value = samples::DEFAULT)]
         name: String,
+        /// Also draw the robot with every cart at mid-stroke (x-y, x-z, y-z views) into this
+        /// directory as `robot.svg` and `robot.png`.
+        #[arg(long, value_name = "DIR")]
+        plot: Option<std::path::PathBuf>,
+        /// Size and resolution of the drawing.
+        #[command(flatten)]
+        plot_args: crate::plot_args::PlotArgs,
     },
     /// Validate a robot file and summarise it.
     Check {
@@ -47,8 +54,29 @@ pub fn run(args: &Args) -> Result<()> {
             }
             Ok(())
         }
-        Action::Show { name } => {
-            print!("{}", samples::text(name)?);
+        Action::Show {
+            name,
+            plot,
+            plot_args,
+        } => {
+            let text = samples::text(name)?;
+            if let Some(dir) = plot {
+                let robot = Robot::from_toml_str(text)?;
+                let state = gantry_tau_report::mid_stroke_state(&robot)
+                    .with_context(|| format!("`{name}` with every cart at mid-stroke"))?;
+                let paths = gantry_tau_report::write_robot_drawing(
+                    &robot,
+                    &state,
+                    None,
+                    &dir.join("robot"),
+                    &plot_args.options()?,
+                )?;
+                // The robot file stays alone on standard output.
+                for p in paths {
+                    eprintln!("wrote {}", p.display());
+                }
+            }
+            print!("{text}");
             Ok(())
         }
         Action::Check { file, json } => {

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use gantry_tau::Model;
 use gantry_tau::reachability::{self, Grid, Reachability};
-use gantry_tau_report::write_workspace_slice;
+use gantry_tau_report::write_workspace_views;
 use serde::Serialize;
 
 use crate::common::{KinArgs, ModelKind, NoAnswer, num, parse_vec3};
@@ -28,9 +28,13 @@ pub struct Args {
     /// z of the plotted slice (m; default: the grid layer nearest the box centre).
     #[arg(long, allow_hyphen_values = true)]
     pub slice_z: Option<f64>,
-    /// Output directory for `workspace.csv` and the slice plot.
+    /// Output directory for `workspace.csv` and the three views (`workspace_slice`: x-y at
+    /// `--slice-z`; `workspace_xz`, `workspace_yz`: through the box centre).
     #[arg(long, default_value = "gantry-tau-workspace")]
     pub out: PathBuf,
+    /// Size and resolution of the plots.
+    #[command(flatten)]
+    pub plot: crate::plot_args::PlotArgs,
 }
 
 /// The summary printed at the end.
@@ -97,12 +101,12 @@ pub fn run(args: &Args) -> Result<()> {
 
     let n = grid.points_per_axis();
     let iz = grid.nearest_layer(args.slice_z.unwrap_or_else(|| grid.coordinate(2, n / 2)));
-    let plot = write_workspace_slice(
+    let plot = write_workspace_views(
         &sweep,
-        iz,
-        &robot.params().name,
-        args.kin.model.name(),
-        &args.out.join("workspace_slice"),
+        [n / 2, n / 2, iz],
+        (&robot.params().name, args.kin.model.name()),
+        &args.out,
+        &args.plot.options()?,
     )?;
     let summary = Summary {
         model: args.kin.model,

@@ -4,6 +4,11 @@ use gantry_tau::simulation::{LogSample, SimulationLog};
 
 use crate::{Figure, LineStyle, Panel, Series};
 
+/// Colour of the reference in Fig. 7 (drawn on top of the actual position).
+const REFERENCE: (u8, u8, u8) = (20, 20, 20);
+/// Colour of the actual position in Fig. 7.
+const ACTUAL: (u8, u8, u8) = (90, 160, 230);
+
 /// Most points drawn per series: longer logs are thinned to every `n / 4000`-th sample.
 const MAX_POINTS: usize = 4000;
 
@@ -32,13 +37,16 @@ fn cart_panels(y_label: &str, make: &dyn Fn(usize) -> Vec<Series>) -> Vec<Panel>
             x_label: "t [s]".into(),
             y_label: y_label.into(),
             series: make(i),
+            equal_aspect: false,
         })
         .collect()
 }
 
 /// The three figures of a run with their file stems: Fig. 7 (reference vs actual cart
-/// positions $q_{\text{ref}}, q$ in m), Fig. 8 (feedforward vs PID force per cart in N), and
-/// the TCP tracking error over time in mm. `label` is appended to the titles in parentheses
+/// positions $q_{\text{ref}}, q$ in m, the reference dashed on top of the actual, and a fourth
+/// panel of the tracking errors $q_{\text{ref}} - q$ of the three carts in mm, where the
+/// start-up transient can be read), Fig. 8 (feedforward vs PID force per cart in N), and the
+/// TCP tracking error over time in mm. `label` is appended to the titles in parentheses
 /// (e.g. the feedforward model; nothing when empty).
 #[must_use]
 pub fn control_figures(log: &SimulationLog, label: &str) -> [(Figure, &'static str); 3] {
@@ -47,14 +55,33 @@ pub fn control_figures(log: &SimulationLog, label: &str) -> [(Figure, &'static s
     } else {
         format!(" ({label})")
     };
+    let mut panels = cart_panels("q [m]", &|i| {
+        vec![
+            series(log, "actual", LineStyle::Solid, |s| s.q[i])
+                .with_color(ACTUAL)
+                .with_width(3),
+            series(log, "reference", LineStyle::Dashed, |s| s.q_ref[i])
+                .with_color(REFERENCE)
+                .with_width(1),
+        ]
+    });
+    panels.push(Panel {
+        title: "tracking error".into(),
+        x_label: "t [s]".into(),
+        y_label: "q_ref - q [mm]".into(),
+        series: (0..3)
+            .map(|i| {
+                series(log, &format!("cart {}", i + 1), LineStyle::Solid, |s| {
+                    (s.q_ref[i] - s.q[i]) * 1e3
+                })
+                .with_width(1)
+            })
+            .collect(),
+        equal_aspect: false,
+    });
     let fig7 = Figure::new(
         format!("Fig. 7: reference (dashed) and actual (solid) cart positions{suffix}"),
-        cart_panels("q [m]", &|i| {
-            vec![
-                series(log, "reference", LineStyle::Dashed, |s| s.q_ref[i]),
-                series(log, "actual", LineStyle::Solid, |s| s.q[i]),
-            ]
-        }),
+        panels,
     );
     let fig8 = Figure::new(
         format!("Fig. 8: feedforward (solid) and PID (dashed) force per cart{suffix}"),
@@ -72,6 +99,7 @@ pub fn control_figures(log: &SimulationLog, label: &str) -> [(Figure, &'static s
         series: vec![series(log, "TCP error", LineStyle::Solid, |s| {
             s.tcp_error * 1e3
         })],
+        equal_aspect: false,
     });
     [
         (fig7, "fig7_cart_positions"),

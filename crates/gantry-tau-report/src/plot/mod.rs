@@ -6,7 +6,9 @@
 
 mod font;
 mod histogram;
+mod legend;
 mod line;
+mod options;
 mod scatter;
 
 use std::ffi::OsString;
@@ -21,9 +23,13 @@ use crate::ReportError;
 use crate::atomic::{write_atomic_via_path, write_bytes_atomic};
 
 pub use font::{FONT_FAMILY, ensure_font};
-pub use histogram::{Histogram, write_histogram};
-pub use line::{Figure, LineStyle, Panel, Series, write_figure};
-pub use scatter::{ColorScatter, write_color_scatter};
+pub use histogram::{Histogram, write_histogram, write_histogram_with};
+pub use legend::Marker;
+pub use line::{Figure, LineStyle, Panel, Series, write_figure, write_figure_with};
+pub use options::PlotOptions;
+pub use scatter::{ColorScatter, write_color_scatter, write_color_scatter_with};
+
+pub(crate) use legend::{Glyph, draw_legend_row, legend_height};
 
 /// Smallest accepted image width or height in pixels.
 pub const MIN_SIZE: u32 = 100;
@@ -59,12 +65,33 @@ pub(crate) fn palette(i: usize) -> RGBColor {
     RGBColor(r, g, b)
 }
 
+/// The pixel scale of one rendering: every font size, margin, line width and marker radius is
+/// multiplied by it (1 for the SVG, `dpi / 96` for the PNG).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Px(pub f64);
+
+impl Px {
+    /// `n` nominal pixels at this scale (at least 1).
+    pub fn n(self, n: u32) -> u32 {
+        (f64::from(n) * self.0).round().max(1.0) as u32
+    }
+
+    /// `n` nominal pixels at this scale, signed.
+    pub fn i(self, n: i32) -> i32 {
+        (f64::from(n) * self.0).round() as i32
+    }
+}
+
 /// A plot that can be drawn on any plotters backend.
 pub(crate) trait Drawing {
-    /// Image size in pixels (width, height).
+    /// Nominal image size in pixels (width, height).
     fn size(&self) -> (u32, u32);
-    /// Draws the plot onto `root`.
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), ReportError>;
+    /// Draws the plot onto `root`, sizes scaled by `px`.
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        px: Px,
+    ) -> Result<(), ReportError>;
 }
 
 /// `<stem>.<ext>` (appending, so dots inside the stem are kept).
@@ -76,9 +103,13 @@ fn with_suffix(stem: &Path, ext: &str) -> PathBuf {
 }
 
 /// Renders `d` to `<stem>.svg` and `<stem>.png` (each written atomically), creating parent
-/// directories.
-pub(crate) fn render<D: Drawing>(d: &D, stem: &Path) -> Result<[PathBuf; 2], ReportError> {
-    let (w, h) = d.size();
+/// directories; `options` sets the width and the PNG's resolution.
+pub(crate) fn render<D: Drawing>(
+    d: &D,
+    stem: &Path,
+    options: &PlotOptions,
+) -> Result<[PathBuf; 2], ReportError> {
+    let (w, h) = options.size(d.size());
     if !(MIN_SIZE..=MAX_SIZE).contains(&w) || !(MIN_SIZE..=MAX_SIZE).contains(&h) {
         return Err(ReportError::Plot(format!(
             "image size {w}x{h} outside the supported range {MIN_SIZE}..={MAX_SIZE} pixels"
@@ -95,12 +126,14 @@ pub(crate) fn render<D: Drawing>(d: &D, stem: &Path) -> Result<[PathBuf; 2], Rep
     let mut svg_text = String::new();
     {
         let root = SVGBackend::with_string(&mut svg_text, (w, h)).into_drawing_area();
-        d.draw(&root)?;
+        d.draw(&root, Px(1.0))?;
         root.present().map_err(ReportError::plot)?;
     }
+    let scale = options.png_scale();
+    let png_size = (Px(scale).n(w), Px(scale).n(h));
     write_atomic_via_path(&png, |tmp| {
-        let root = BitMapBackend::new(tmp, (w, h)).into_drawing_area();
-        d.draw(&root)?;
+        let root = BitMapBackend::new(tmp, png_size).into_drawing_area();
+        d.draw(&root, Px(scale))?;
         root.present().map_err(ReportError::plot)
     })?;
     write_bytes_atomic(&svg, svg_text)?;
@@ -185,40 +218,87 @@ pub(crate) fn count_label(v: &f64) -> String {
     }
 }
 
+/// The number of decimals the ticks of an axis over `lo..hi` need: those of the step of about
+/// `labels` ticks that plotters picks (a 1, 2 or 5 times a power of ten), so that every tick
+/// of one axis has the same number of decimals and integer steps print as integers ("50").
+/// `None` when the span is outside `1e-9..1e9` (plotters' own format is used then).
+pub(crate) fn tick_decimals(lo: f64, hi: f64, labels: usize) -> Option<usize> {
+    let span = hi - lo;
+    if !(span.is_finite() && (1e-9..=1e9).contains(&span)) {
+        return None;
+    }
+    let raw = span / labels.max(1) as f64;
+    let mag = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 5.0, 10.0]
+        .into_iter()
+        .map(|m| m * mag)
+        .find(|s| *s >= raw * (1.0 - 1e-9))
+        .unwrap_or(10.0 * mag);
+    Some((-step.log10().floor()).max(0.0) as usize)
+}
+
+/// A tick label with `decimals` decimals (more where `v` needs them), without the sign of `-0`.
+pub(crate) fn fixed_label(v: f64, decimals: Option<usize>) -> String {
+    let Some(d) = decimals else {
+        return tick_label(&v);
+    };
+    let tol = 10f64.powi(-(i32::try_from(d).unwrap_or(12)) - 6) * v.abs().max(1.0);
+    let d = (d..d + 4)
+        .find(|&k| {
+            let s = format!("{v:.k$}");
+            s.parse::<f64>().is_ok_and(|x| (x - v).abs() <= tol)
+        })
+        .unwrap_or(d);
+    let s = format!("{v:.d$}");
+    match s.strip_prefix('-') {
+        Some(rest) if rest.parse::<f64>().is_ok_and(|x| x == 0.0) => rest.to_string(),
+        _ => s,
+    }
+}
+
+/// Ticks plotters draws per axis by default (its `x_labels`/`y_labels`).
+pub(crate) const TICKS: usize = 10;
+
 /// A chart on f64 × f64 axes, as every plot here draws.
 pub(crate) type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
-/// Draws the grid, ticks and axis descriptions in the common style; `y_format` formats the y ticks.
+/// Draws the grid, ticks and axis descriptions in the common style; ticks of both axes carry
+/// the decimals their step needs ([`tick_decimals`]); with `y_counts` only integer y ticks are
+/// labelled.
 pub(crate) fn draw_mesh<DB: DrawingBackend>(
     chart: &mut Chart<'_, DB>,
     x_label: &str,
     y_label: &str,
-    y_format: &dyn Fn(&f64) -> String,
+    y_counts: bool,
+    px: Px,
 ) -> Result<(), ReportError> {
+    let (xr, yr) = (chart.x_range(), chart.y_range());
+    let xd = tick_decimals(xr.start, xr.end, TICKS);
+    let yd = tick_decimals(yr.start, yr.end, TICKS);
+    let x_format = move |v: &f64| fixed_label(*v, xd);
+    // Counts label only their integer ticks.
+    let y_format = move |v: &f64| {
+        if !y_counts {
+            fixed_label(*v, yd)
+        } else if v.fract() == 0.0 {
+            count_label(v)
+        } else {
+            String::new()
+        }
+    };
     chart
         .configure_mesh()
         .x_desc(x_label)
         .y_desc(y_label)
-        .x_label_formatter(&tick_label)
-        .y_label_formatter(y_format)
-        .label_style(text(LABEL_SIZE))
-        .axis_desc_style(text(AXIS_DESC_SIZE))
+        .x_labels(TICKS)
+        .y_labels(TICKS)
+        .x_label_formatter(&x_format)
+        .y_label_formatter(&y_format)
+        .label_style(text(px.n(LABEL_SIZE)))
+        .axis_desc_style(text(px.n(AXIS_DESC_SIZE)))
         .light_line_style(RGBColor(238, 238, 238))
         .bold_line_style(RGBColor(215, 215, 215))
-        .draw()
-        .map_err(ReportError::plot)
-}
-
-/// Draws the legend of the labelled series in the upper right corner.
-pub(crate) fn draw_legend<'a, DB: DrawingBackend + 'a>(
-    chart: &mut Chart<'a, DB>,
-) -> Result<(), ReportError> {
-    chart
-        .configure_series_labels()
-        .label_font(text(LABEL_SIZE))
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(160, 160, 160))
-        .position(SeriesLabelPosition::UpperRight)
+        .set_all_tick_mark_size(px.i(5))
         .draw()
         .map_err(ReportError::plot)
 }
@@ -304,6 +384,11 @@ mod tests {
         assert_eq!(tick_label(&-1e-17), "0.0");
         assert_eq!(tick_label(&-0.5), "-0.5");
         assert_eq!(count_label(&35.0), "35");
+        assert_eq!(fixed_label(50.0, tick_decimals(0.0, 400.0, TICKS)), "50");
+        assert_eq!(fixed_label(0.5, tick_decimals(0.0, 2.0, TICKS)), "0.5");
+        assert_eq!(fixed_label(1.0, tick_decimals(0.0, 2.0, TICKS)), "1.0");
+        assert_eq!(fixed_label(-1e-17, tick_decimals(-1.0, 1.0, TICKS)), "0.0");
+        assert_eq!(fixed_label(0.25, tick_decimals(0.0, 2.0, TICKS)), "0.25");
         assert_eq!(
             with_suffix(Path::new("a/fig.v2"), "svg"),
             PathBuf::from("a/fig.v2.svg")

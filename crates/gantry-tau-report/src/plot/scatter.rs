@@ -7,8 +7,9 @@ use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::{
-    AXIS_DESC_SIZE, CAPTION_SIZE, Drawing, LABEL_SIZE, axis_range, draw_legend, draw_mesh,
-    padded_range, render, text, tick_label, usable,
+    AXIS_DESC_SIZE, CAPTION_SIZE, Drawing, Glyph, LABEL_SIZE, Marker, PlotOptions, Px, axis_range,
+    draw_legend_row, draw_mesh, fixed_label, legend_height, padded_range, render, text,
+    tick_decimals, usable,
 };
 use crate::ReportError;
 
@@ -35,11 +36,24 @@ pub struct ColorScatter {
     pub value_label: String,
     /// `(x, y, value)` triples.
     pub points: Vec<(f64, f64, Option<f64>)>,
+    /// The values at the ends of the colour scale (`None`: the points' min and max); several
+    /// views of one quantity share it so that a colour means one value in all of them.
+    #[serde(default)]
+    pub value_range: Option<(f64, f64)>,
 }
 
 /// Writes `<stem>.svg` and `<stem>.png` (creating parent directories); returns the two paths.
 pub fn write_color_scatter(s: &ColorScatter, stem: &Path) -> Result<[PathBuf; 2], ReportError> {
-    render(s, stem)
+    render(s, stem, &PlotOptions::default())
+}
+
+/// [`write_color_scatter`] with the size and resolution of `options`.
+pub fn write_color_scatter_with(
+    s: &ColorScatter,
+    stem: &Path,
+    options: &PlotOptions,
+) -> Result<[PathBuf; 2], ReportError> {
+    render(s, stem, options)
 }
 
 /// Viridis colour map, `t` in `[0, 1]` (clamped), piecewise linear.
@@ -74,8 +88,16 @@ fn value(v: Option<f64>) -> Option<f64> {
 }
 
 impl ColorScatter {
-    /// `(min, max)` of the finite values (padded if equal), `None` if there are none.
-    fn value_range(&self) -> Option<(f64, f64)> {
+    /// `(min, max)` of the colour scale: [`Self::value_range`] if it is a finite, increasing
+    /// pair, else of the finite values (padded if equal); `None` if there are none.
+    fn color_range(&self) -> Option<(f64, f64)> {
+        if let Some((lo, hi)) = self.value_range
+            && usable(lo)
+            && usable(hi)
+            && lo < hi
+        {
+            return Some((lo, hi));
+        }
         let (lo, hi) = self
             .points
             .iter()
@@ -98,99 +120,119 @@ impl Drawing for ColorScatter {
         (900, 700)
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), ReportError> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        px: Px,
+    ) -> Result<(), ReportError> {
         root.fill(&WHITE).map_err(ReportError::plot)?;
         let body = if self.title.is_empty() {
             root.clone()
         } else {
-            root.titled(&self.title, text(CAPTION_SIZE + 2))
+            root.titled(&self.title, text(px.n(CAPTION_SIZE + 2)))
                 .map_err(ReportError::plot)?
         };
-        let range = self.value_range();
-        let (w, _) = body.dim_in_pixel();
-        let (main, bar) = body.split_horizontally(w.saturating_sub(BAR_AREA_WIDTH));
-
+        let range = self.color_range();
         let finite = || {
             self.points
                 .iter()
                 .filter(|(x, y, _)| usable(*x) && usable(*y))
         };
-        let (x0, x1) = axis_range(finite().map(|p| p.0));
-        let (y0, y1) = axis_range(finite().map(|p| p.1));
-        let mut chart = ChartBuilder::on(&main)
-            .margin(15)
-            .x_label_area_size(45)
-            .y_label_area_size(80)
-            .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(ReportError::plot)?;
-        draw_mesh(&mut chart, &self.x_label, &self.y_label, &tick_label)?;
-
         let missing: Vec<(f64, f64)> = finite()
             .filter(|p| value(p.2).is_none())
             .map(|p| (p.0, p.1))
             .collect();
-        let n_missing = missing.len();
-        let anno = chart
+        let n_valued = finite().filter(|p| value(p.2).is_some()).count();
+        let mut entries = Vec::new();
+        if range.is_some() {
+            entries.push((
+                format!("{} (n = {n_valued})", self.value_label),
+                Glyph::Line {
+                    color: viridis(0.5),
+                    dashed: false,
+                    width: 0,
+                    marker: Some(Marker::Dot),
+                },
+            ));
+        }
+        if !missing.is_empty() {
+            entries.push((
+                format!("unreachable (n = {})", missing.len()),
+                Glyph::Line {
+                    color: MISSING,
+                    dashed: false,
+                    width: 0,
+                    marker: Some(Marker::Dot),
+                },
+            ));
+        }
+        let (legend, body) = body.split_vertically(legend_height(entries.len(), px));
+        draw_legend_row(&legend, &entries, px)?;
+        let (w, _) = body.dim_in_pixel();
+        let (main, bar) = body.split_horizontally(w.saturating_sub(px.n(BAR_AREA_WIDTH)));
+
+        let (x0, x1) = axis_range(finite().map(|p| p.0));
+        let (y0, y1) = axis_range(finite().map(|p| p.1));
+        let mut chart = ChartBuilder::on(&main)
+            .margin(px.n(15))
+            .x_label_area_size(px.n(45))
+            .y_label_area_size(px.n(80))
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(ReportError::plot)?;
+        draw_mesh(&mut chart, &self.x_label, &self.y_label, false, px)?;
+        let r = px.i(3).max(1);
+        chart
             .draw_series(
                 missing
                     .into_iter()
-                    .map(|p| Circle::new(p, 3, MISSING.filled())),
+                    .map(|p| Circle::new(p, r, MISSING.filled())),
             )
             .map_err(ReportError::plot)?;
-        if n_missing > 0 {
-            anno.label(format!("unreachable (n = {n_missing})"))
-                .legend(|(x, y)| Circle::new((x + 10, y), 4, MISSING.filled()));
-        }
         if let Some((lo, hi)) = range {
             let half = hi / 2.0 - lo / 2.0;
-            let anno = chart
+            chart
                 .draw_series(finite().filter_map(|&(x, y, v)| {
                     value(v).map(|v| {
                         let t = (v / 2.0 - lo / 2.0) / half;
-                        Circle::new((x, y), 3, viridis(t).filled())
+                        Circle::new((x, y), r, viridis(t).filled())
                     })
                 }))
                 .map_err(ReportError::plot)?;
-            let n = finite().filter(|p| value(p.2).is_some()).count();
-            anno.label(format!("{} (n = {n})", self.value_label))
-                .legend(|(x, y)| Circle::new((x + 10, y), 4, viridis(0.5).filled()));
-        }
-        if n_missing > 0 || range.is_some() {
-            draw_legend(&mut chart)?;
-        }
-
-        if let Some((lo, hi)) = range {
-            draw_color_bar(&bar, lo, hi, &self.value_label)?;
+            draw_color_bar(&bar, lo, hi, &self.value_label, px)?;
         }
         Ok(())
     }
 }
 
-/// Draws a vertical viridis colour bar for `lo..hi` filling `area`.
+/// Draws a vertical viridis colour bar for `lo..hi` filling `area`, its two ends labelled with
+/// their values.
 fn draw_color_bar<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     lo: f64,
     hi: f64,
     label: &str,
+    px: Px,
 ) -> Result<(), ReportError> {
     const STEPS: usize = 128;
     let mut chart = ChartBuilder::on(area)
-        .margin_top(15)
-        .margin_bottom(15 + 45)
-        .margin_left(5)
-        .margin_right(10)
-        .set_label_area_size(LabelAreaPosition::Right, 95)
+        .margin_top(px.n(15 + 16))
+        .margin_bottom(px.n(15 + 45 + 16))
+        .margin_left(px.n(5))
+        .margin_right(px.n(10))
+        .set_label_area_size(LabelAreaPosition::Right, px.n(95))
         .build_cartesian_2d(0.0..1.0, lo..hi)
         .map_err(ReportError::plot)?;
+    let decimals = tick_decimals(lo, hi, 8);
+    let format = move |v: &f64| fixed_label(*v, decimals);
     chart
         .configure_mesh()
         .disable_mesh()
         .disable_x_axis()
         .y_desc(label)
         .y_labels(8)
-        .y_label_formatter(&tick_label)
-        .label_style(text(LABEL_SIZE))
-        .axis_desc_style(text(AXIS_DESC_SIZE))
+        .y_label_formatter(&format)
+        .label_style(text(px.n(LABEL_SIZE)))
+        .axis_desc_style(text(px.n(AXIS_DESC_SIZE)))
         .draw()
         .map_err(ReportError::plot)?;
     let half = hi / 2.0 - lo / 2.0;
@@ -202,6 +244,26 @@ fn draw_color_bar<DB: DrawingBackend>(
             Rectangle::new([(0.0, y(a)), (1.0, y(b))], viridis((a + b) / 2.0).filled())
         }))
         .map_err(ReportError::plot)?;
+    // The ends: the values the darkest and the brightest colour stand for.
+    let end = |v: f64| fixed_label(v, decimals.map(|d| d + 1));
+    let (top, bottom) = (
+        chart.backend_coord(&(0.0, hi)),
+        chart.backend_coord(&(0.0, lo)),
+    );
+    let (ox, oy) = area.get_base_pixel();
+    let style = text(px.n(LABEL_SIZE));
+    area.draw(&Text::new(
+        format!("max {}", end(hi)),
+        (top.0 - ox, top.1 - oy - px.i(16)),
+        style.clone(),
+    ))
+    .map_err(ReportError::plot)?;
+    area.draw(&Text::new(
+        format!("min {}", end(lo)),
+        (bottom.0 - ox, bottom.1 - oy + px.i(4)),
+        style,
+    ))
+    .map_err(ReportError::plot)?;
     Ok(())
 }
 
@@ -217,6 +279,7 @@ mod tests {
             y_label: "y [m]".into(),
             value_label: "condition number".into(),
             points,
+            value_range: None,
         }
     }
 

@@ -1,17 +1,20 @@
 //! Step 1 of `reproduce`: the calibration experiment of Sec. III-A (Table I, Fig. 5), run by the
 //! library; here its files and figures are written.
 
-use std::path::Path;
-
 use anyhow::{Context, Result};
+use gantry_tau::ModelKind;
 use gantry_tau::calibration::{
     CalibrationExperiment, CalibrationExperimentResult, run_calibration_experiment, to_csv,
 };
 use gantry_tau::robot::Robot;
-use gantry_tau_report::write_validation_plots;
+use gantry_tau_report::{mid_stroke_state, write_robot_drawing, write_validation_plots};
 use indicatif::ProgressBar;
 
+use super::Args;
 use crate::output::write_text;
+
+/// File stem (in `calibration/`) of the drawing of the nominal robot at mid-stroke.
+pub const ROBOT_DRAWING: &str = "robot";
 
 /// The calibration experiment: what ran and what it found.
 pub struct TableOne {
@@ -35,10 +38,12 @@ impl TableOne {
     }
 }
 
-/// Runs the experiment with `seed` on `nominal` and writes the data, robot files, reports and
-/// Fig. 5 into `out/calibration`.
-pub fn table_one(nominal: &Robot, seed: u64, out: &Path, bar: &ProgressBar) -> Result<TableOne> {
-    let options = CalibrationExperiment::seeded(seed);
+/// Runs the experiment with `args.seed` on `nominal` and writes the data, robot files, reports,
+/// Fig. 5 and the drawing of the nominal robot into `args.out/calibration`.
+pub fn table_one(nominal: &Robot, args: &Args, bar: &ProgressBar) -> Result<TableOne> {
+    let out = args.out.as_path();
+    let plot = args.plot.options()?;
+    let options = CalibrationExperiment::seeded(args.seed);
     let result = run_calibration_experiment(nominal, &options)?;
     bar.inc(2);
 
@@ -63,12 +68,18 @@ pub fn table_one(nominal: &Robot, seed: u64, out: &Path, bar: &ProgressBar) -> R
     write_validation_plots(
         &dir,
         &[
-            ("parallel model".to_owned(), &result.parallel_validation),
-            (
-                "non-parallel model".to_owned(),
-                &result.nonparallel_validation,
-            ),
+            (ModelKind::Parallel, &result.parallel_validation),
+            (ModelKind::Nonparallel, &result.nonparallel_validation),
         ],
+        &plot,
+    )?;
+    let state = mid_stroke_state(nominal).context("the nominal robot at mid-stroke")?;
+    write_robot_drawing(
+        nominal,
+        &state,
+        Some(&options.tracker),
+        &dir.join(ROBOT_DRAWING),
+        &plot,
     )?;
     bar.inc(1);
     Ok(TableOne {

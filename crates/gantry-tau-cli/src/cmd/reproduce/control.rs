@@ -11,7 +11,7 @@ use gantry_tau::robot::{ChainModel, Robot};
 use gantry_tau::simulation::{
     FeedforwardModel, ReferenceModel, SimulationConfig, Summary, TrajectorySpec, simulate,
 };
-use gantry_tau_report::{control_figures, write_figure};
+use gantry_tau_report::{control_figures, write_figure_with};
 use indicatif::ProgressBar;
 
 use super::Args;
@@ -155,7 +155,7 @@ pub fn experiments(plant: &Robot, args: &Args, bar: &ProgressBar) -> Result<Cont
                 write_log_csv(&csv, &result.log, args.log_every)?;
                 if key == "paper" {
                     for (fig, stem) in control_figures(&result.log, "paper's feedforward") {
-                        write_figure(&fig, &dir.join(stem))?;
+                        write_figure_with(&fig, &dir.join(stem), &args.plot.options()?)?;
                     }
                 }
                 if key == "general_true" {

@@ -202,7 +202,11 @@ pub fn report(cal: &TableOne, ctl: &Control, args: &Args) -> String {
          deflection), hence its 0.23 mm. The parallel model's error comes from the ~0.1° track \
          misalignment, as in the paper.\n\n\
          ![Fig. 5](calibration/validation_errors.png)\n\n\
-         ![histogram](calibration/validation_histogram.png)\n\n",
+         ![histogram](calibration/validation_histogram.png)\n\n\
+         The nominal robot with every cart at mid-stroke (general-model forward kinematics), \
+         in three views at one scale; the tracker frame of the campaign is drawn at its \
+         origin:\n\n\
+         ![robot](calibration/robot.png)\n\n",
     );
     let v = &ctl.calibration_validation.stats;
     let _ = writeln!(
