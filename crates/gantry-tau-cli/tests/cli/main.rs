@@ -4,6 +4,7 @@
 mod calibration;
 mod completions;
 mod dynamics;
+mod figures;
 mod files;
 mod hostile;
 mod kinematics;

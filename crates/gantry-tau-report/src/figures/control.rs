@@ -29,6 +29,31 @@ fn series(
     Series::new(name, points, style)
 }
 
+/// Length of the start-up window that Fig. 7's first error panel shows, s.
+const STARTUP: f64 = 1.0;
+
+/// The tracking errors $q_{\text{ref}} - q$ of the three carts in mm over `samples` (thinned
+/// to at most 4000 points each).
+fn error_panel(title: &str, samples: &[LogSample]) -> Panel {
+    let step = (samples.len() / MAX_POINTS).max(1);
+    Panel {
+        title: title.into(),
+        x_label: "t [s]".into(),
+        y_label: "q_ref - q [mm]".into(),
+        series: (0..3)
+            .map(|i| {
+                let points = samples
+                    .iter()
+                    .step_by(step)
+                    .map(|s| (s.t, (s.q_ref[i] - s.q[i]) * 1e3))
+                    .collect();
+                Series::new(format!("cart {}", i + 1), points, LineStyle::Solid).with_width(1)
+            })
+            .collect(),
+        equal_aspect: false,
+    }
+}
+
 /// One panel per cart against time, with the series `make(i)` of cart `i`.
 fn cart_panels(y_label: &str, make: &dyn Fn(usize) -> Vec<Series>) -> Vec<Panel> {
     (0..3)
@@ -43,9 +68,9 @@ fn cart_panels(y_label: &str, make: &dyn Fn(usize) -> Vec<Series>) -> Vec<Panel>
 }
 
 /// The three figures of a run with their file stems: Fig. 7 (reference vs actual cart
-/// positions $q_{\text{ref}}, q$ in m, the reference dashed on top of the actual, and a fourth
-/// panel of the tracking errors $q_{\text{ref}} - q$ of the three carts in mm, where the
-/// start-up transient can be read), Fig. 8 (feedforward vs PID force per cart in N), and the
+/// positions $q_{\text{ref}}, q$ in m, the reference dashed on top of the actual, then the
+/// tracking errors $q_{\text{ref}} - q$ of the three carts in mm over the first second, where
+/// the start-up transient can be read, and after it), Fig. 8 (feedforward vs PID force per cart in N), and the
 /// TCP tracking error over time in mm. `label` is appended to the titles in parentheses
 /// (e.g. the feedforward model; nothing when empty).
 #[must_use]
@@ -65,20 +90,16 @@ pub fn control_figures(log: &SimulationLog, label: &str) -> [(Figure, &'static s
                 .with_width(1),
         ]
     });
-    panels.push(Panel {
-        title: "tracking error".into(),
-        x_label: "t [s]".into(),
-        y_label: "q_ref - q [mm]".into(),
-        series: (0..3)
-            .map(|i| {
-                series(log, &format!("cart {}", i + 1), LineStyle::Solid, |s| {
-                    (s.q_ref[i] - s.q[i]) * 1e3
-                })
-                .with_width(1)
-            })
-            .collect(),
-        equal_aspect: false,
-    });
+    let t0 = log.samples.first().map_or(0.0, |s| s.t);
+    let end = t0 + STARTUP;
+    panels.push(error_panel(
+        &format!("tracking error, start-up (first {STARTUP} s)"),
+        &log.samples[..log.samples.partition_point(|s| s.t <= end)],
+    ));
+    panels.push(error_panel(
+        &format!("tracking error after the start-up (t > {STARTUP} s)"),
+        &log.samples[log.samples.partition_point(|s| s.t <= end)..],
+    ));
     let fig7 = Figure::new(
         format!("Fig. 7: reference (dashed) and actual (solid) cart positions{suffix}"),
         panels,
