@@ -102,7 +102,8 @@ fn default_report_is_small_and_its_html_is_self_contained_and_complete() {
     }
     // Every figure, inline: its SVG (after the root tag) and its caption.
     let figs = figures(&md);
-    assert_eq!(figs.len(), 5, "{figs:?}");
+    // Fig. 5, its histogram, the robot drawing, Figs. 7, 8, the TCP error.
+    assert_eq!(figs.len(), 6, "{figs:?}");
     assert_eq!(html.matches("<svg ").count(), figs.len());
     for (caption, png) in &figs {
         let svg = std::fs::read_to_string(out.join(png).with_extension("svg")).unwrap();
