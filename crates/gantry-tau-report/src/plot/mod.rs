@@ -131,6 +131,12 @@ pub(crate) fn render<D: Drawing>(
     }
     let scale = options.png_scale();
     let png_size = (Px(scale).n(w), Px(scale).n(h));
+    if png_size.0 > MAX_SIZE || png_size.1 > MAX_SIZE {
+        return Err(ReportError::Plot(format!(
+            "PNG size {}x{} (at {} dpi) above {MAX_SIZE} pixels",
+            png_size.0, png_size.1, options.dpi
+        )));
+    }
     write_atomic_via_path(&png, |tmp| {
         let root = BitMapBackend::new(tmp, png_size).into_drawing_area();
         d.draw(&root, Px(scale))?;

@@ -90,5 +90,11 @@ mod tests {
         assert_eq!(o.size((900, 400)), (1800, 800));
         assert_eq!(o.png_scale(), 2.0);
         assert_eq!(PlotOptions::default().size((900, 400)), (900, 400));
+        // A PNG beyond 16000 pixels is refused, not allocated.
+        let huge = PlotOptions::new(Some(16_000), 600).expect("valid");
+        let fig = crate::Figure::single(crate::Panel::default());
+        let dir = crate::plot::test_util::temp_dir("huge");
+        assert!(crate::write_figure_with(&fig, &dir.join("x"), &huge).is_err());
+        crate::plot::test_util::cleanup(&dir);
     }
 }
