@@ -5,6 +5,7 @@ mod batch;
 mod calibration;
 mod completions;
 mod dynamics;
+mod figures;
 mod files;
 mod hostile;
 mod kinematics;
