@@ -4,7 +4,7 @@
 //! $r_{ik} = L_i^2 - |x_k - a_i - c_i q_{ik}|^2$ and the cost is the sum of squares
 //! $V = \sum_{ik} w_k r_{ik}^2$ (eq. (15) with T5 fixed; weights normalised to mean 1 over the
 //! poses used). The problems are solved by Levenberg–Marquardt on their normal equations
-//! ([`super::closure_fit`], [`super::normal_lm`]) with analytic derivatives.
+//! (`calibration::closure_fit`, `calibration::normal_lm`, both private) with analytic derivatives.
 //!
 //! - **Non-parallel model**: per chain $L_i, a_i$ and the track vector $c_i$ — free (direction
 //!   and scale, 7 parameters per chain; [`ScaleMode::Free`]) or by two angles at the nominal

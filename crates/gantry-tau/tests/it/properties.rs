@@ -113,7 +113,11 @@ fn mutate(text: &str, edits: &[(f64, u8, usize)]) -> String {
             _ => {
                 // Replace the number under the cursor (or insert one).
                 let is_num = |c: char| c.is_ascii_digit() || c == '.' || c == 'e' || c == '-';
-                let start = s[..i].rfind(|c| !is_num(c)).map_or(0, |p| p + 1);
+                let start = s[..i]
+                    .char_indices()
+                    .rev()
+                    .find(|(_, c)| !is_num(*c))
+                    .map_or(0, |(p, c)| p + c.len_utf8());
                 let end = s[i..].find(|c| !is_num(c)).map_or(s.len(), |p| i + p);
                 s.replace_range(start..end, PIECES[11 + piece % 9]);
             }
