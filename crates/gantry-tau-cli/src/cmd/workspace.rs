@@ -126,6 +126,14 @@ pub fn run(args: &Args) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&summary)?);
         return Ok(());
     }
+    let z_used = grid.coordinate(2, iz);
+    match args.slice_z {
+        Some(z) if (z - z_used).abs() > 1e-12 => println!(
+            "x-y view at z = {z_used:.4} m: the grid layer nearest to --slice-z {z} (layers are {:.4} m apart)",
+            grid.coordinate(2, 1) - grid.coordinate(2, 0)
+        ),
+        _ => println!("x-y view at z = {z_used:.4} m"),
+    }
     println!(
         "{} ({} model): {} of {} grid points reachable ({:.1} %)",
         summary.robot,

@@ -121,3 +121,19 @@ fn workspace_writes_three_views_sharing_one_colour_scale() {
     }
     assert!(ends.iter().all(|e| *e == ends[0]), "{ends:?}");
 }
+
+#[test]
+fn workspace_says_which_layer_the_slice_shows() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = crate::util::gantry()
+        .args(["workspace", "--n", "7", "--slice-z", "-0.7", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("x-y view at z = ") && text.contains("nearest to --slice-z -0.7"),
+        "{text}"
+    );
+}
