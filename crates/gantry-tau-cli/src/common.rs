@@ -109,6 +109,26 @@ pub fn map_rows<const N: usize>(
 
 pub use gantry_tau::ModelKind;
 
+/// Under `--json`, the object a batch run prints once its output file is written: `robot`,
+/// `model`, `input`, `out` (paths).
+pub fn batch_json(
+    json: bool,
+    robot: &Robot,
+    model: ModelKind,
+    input: &Path,
+    out: Option<&Path>,
+) -> Result<()> {
+    if json {
+        crate::json::print(&serde_json::json!({
+            "robot": robot.params().name,
+            "model": model,
+            "input": input.display().to_string(),
+            "out": out.map(|p| p.display().to_string()),
+        }))?;
+    }
+    Ok(())
+}
+
 /// The `--model` parser: `parallel` (alias `paper`), `nonparallel`, `general`, listed in
 /// `--help`.
 pub fn model_kind() -> impl clap::builder::TypedValueParser<Value = ModelKind> {
@@ -351,6 +371,19 @@ impl std::fmt::Display for NoAnswer {
 
 impl std::error::Error for NoAnswer {}
 
+/// The command line is wrong (an option out of its range, a missing or conflicting option):
+/// exit code 2, JSON error kind `usage`.
+#[derive(Debug)]
+pub struct Usage(pub String);
+
+impl std::fmt::Display for Usage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for Usage {}
+
 /// Largest robot file read, bytes (1 MiB).
 pub const MAX_ROBOT_FILE_BYTES: u64 = 1 << 20;
 /// Largest CSV input read, bytes (1 GiB).
@@ -395,12 +428,13 @@ pub fn num(v: f64) -> String {
 /// Checks that `v` is finite and within `[lo, hi]`; the error names the option and the bounds.
 pub fn check_range(option: &str, v: f64, lo: f64, hi: f64) -> Result<f64> {
     if !(v.is_finite() && v >= lo && v <= hi) {
-        bail!(
+        return Err(Usage(format!(
             "{option} must be in [{}, {}] (got {})",
             num(lo),
             num(hi),
             num(v)
-        );
+        ))
+        .into());
     }
     Ok(v)
 }

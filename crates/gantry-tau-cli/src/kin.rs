@@ -16,12 +16,18 @@ pub type BranchOut = (String, Result<PoseOut, String>, bool);
 /// The solution of one IK or FK query, as printed.
 #[derive(Debug, Serialize)]
 pub struct PoseOut {
-    /// TCP position, m.
+    /// TCP position, m (JSON `tcp_m`).
+    #[serde(rename = "tcp_m")]
     pub tcp: [f64; 3],
-    /// Cart positions, m.
+    /// Cart positions, m (JSON `q_m`).
+    #[serde(rename = "q_m")]
     pub q: [f64; 3],
-    /// Plate orientation as a rotation vector (rad), general model only.
-    #[serde(skip_serializing_if = "Option::is_none")]
+    /// Plate orientation as a rotation vector (rad), general model only (JSON
+    /// `plate_rotation_vector_rad`).
+    #[serde(
+        rename = "plate_rotation_vector_rad",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub plate_rotation_vector: Option<[f64; 3]>,
     /// Plate orientation matrix (rows), general model only.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -178,9 +184,11 @@ fn unbounded(robot: &Robot) -> Result<Robot> {
 /// Output of `jacobian`.
 #[derive(Debug, Serialize)]
 pub struct JacobianOut {
-    /// TCP, m.
+    /// TCP, m (JSON `tcp_m`).
+    #[serde(rename = "tcp_m")]
     pub tcp: [f64; 3],
-    /// Cart positions, m.
+    /// Cart positions, m (JSON `q_m`).
+    #[serde(rename = "q_m")]
     pub q: [f64; 3],
     /// J = ∂x/∂q (eq. 14), rows.
     pub jacobian: [[f64; 3]; 3],

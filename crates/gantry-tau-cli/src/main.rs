@@ -2,10 +2,13 @@
 //!
 //! Exit codes: 0 success; 1 the computation ran but has no answer (unreachable pose, singular,
 //! not converged, diverged; a row of a batch `ik`/`fk` failed); 2 usage, file or data errors.
+//! Under `--json` an error is also printed on standard output as
+//! `{"error": {"kind", "message", "exit_code"}}` (`docs/json.md`).
 
 mod cli;
 mod cmd;
 mod common;
+mod json;
 mod kin;
 mod measurements;
 mod output;
@@ -31,15 +34,28 @@ fn main() -> ExitCode {
                 .take_while(|l| !l.starts_with("Usage:") && !l.starts_with("For more information"))
                 .filter(|l| !l.is_empty())
                 .collect();
-            eprintln!("{}", output::readable_numbers(&lines.join(" ")));
+            let message = output::readable_numbers(&lines.join(" "));
+            eprintln!("{message}");
+            if json::requested() {
+                let message = message.strip_prefix("error: ").unwrap_or(&message);
+                println!("{}", json::error_object("usage", message, 2));
+            }
             return ExitCode::from(2);
         }
     };
     match cmd::run(args) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {}", output::one_line(&e));
-            ExitCode::from(common::exit_code(&e))
+            let message = output::one_line(&e);
+            let code = common::exit_code(&e);
+            eprintln!("error: {message}");
+            if json::requested() {
+                println!(
+                    "{}",
+                    json::error_object(json::error_kind(&e, code), &message, code)
+                );
+            }
+            ExitCode::from(code)
         }
     }
 }

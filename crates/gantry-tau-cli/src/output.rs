@@ -1,4 +1,4 @@
-//! Output helpers shared by several subcommands: validation statistics as text and JSON, text
+//! Output helpers shared by several subcommands: validation statistics as text, text
 //! files, the simulation log as CSV (decimated by `--log-every`), and errors as one readable line.
 
 use std::num::NonZeroUsize;
@@ -9,19 +9,6 @@ use gantry_tau::calibration::ErrorStats;
 use gantry_tau::simulation::SimulationLog;
 use gantry_tau::simulation::log::COLUMNS;
 use gantry_tau_report::{write_bytes_atomic, write_csv};
-
-/// Statistics in millimetres, keyed `mean`, `median`, `p95`, `max`, `rms`, `count`, `failed`.
-pub fn stats_mm(s: &ErrorStats) -> serde_json::Value {
-    serde_json::json!({
-        "mean": s.mean * 1e3,
-        "median": s.median * 1e3,
-        "p95": s.p95 * 1e3,
-        "max": s.max * 1e3,
-        "rms": s.rms * 1e3,
-        "count": s.count,
-        "failed": s.failed,
-    })
-}
 
 /// One line of statistics in mm.
 pub fn stats_line(s: &ErrorStats) -> String {

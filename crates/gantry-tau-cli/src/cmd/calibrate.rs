@@ -17,8 +17,9 @@ use gantry_tau::robot::{ChainModel, Robot};
 use gantry_tau_report::write_validation_plots;
 
 use crate::common::{RobotArg, check_range, parse_vec3};
+use crate::json;
 use crate::measurements::{parse_split, read_data};
-use crate::output::{stats_line, stats_mm, write_text};
+use crate::output::{stats_line, write_text};
 
 /// Which model(s) to calibrate.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -460,6 +461,11 @@ pub fn run(args: &Args) -> Result<()> {
     outlier_rows.extend(rows(&val_outliers, &val_rows, "validation"));
     if args.json {
         let mut out = serde_json::Map::new();
+        out.insert("robot".into(), nominal_robot.params().name.clone().into());
+        out.insert(
+            "models".into(),
+            results.iter().map(|r| r.key).collect::<Vec<_>>().into(),
+        );
         out.insert("data".into(), args.data.display().to_string().into());
         out.insert("calibration_poses".into(), cal.len().into());
         out.insert("validation_poses".into(), val_used.len().into());
@@ -468,7 +474,7 @@ pub fn run(args: &Args) -> Result<()> {
             "outliers".into(),
             serde_json::json!({
                 "policy": policy,
-                "threshold": cal_outliers.options.threshold,
+                "threshold_sigma": cal_outliers.options.threshold,
                 "robust_sigma_mm": cal_outliers.robust_sigma_m.map(|s| s * 1e3),
                 "limit_mm": cal_outliers.limit_m.map(|s| s * 1e3),
                 "systematic": cal_outliers.systematic,
@@ -477,20 +483,22 @@ pub fn run(args: &Args) -> Result<()> {
         );
         for r in &results {
             let mut m = serde_json::json!({
-                "parameters": r.cal.report,
-                "validation": stats_mm(&r.validation.stats),
-                "errors_mm": r.validation.errors.iter().map(|e| e.map(|e| e * 1e3)).collect::<Vec<_>>(),
+                "parameters": json::calibration_report(&r.cal.report)?,
+                "converged": r.cal.report.converged(),
+                "validation": json::stats_mm(&r.validation.stats),
+                "errors_mm": json::errors_mm(&r.validation.errors),
                 "robot_file": r.file.as_ref().map(|(p, _, _)| p.display().to_string()),
                 "robot_file_holds": r.file.as_ref().map(|(_, _, w)| w.clone()),
             });
             if let Some((ex, v)) = &r.explicit {
                 m["explicit"] = serde_json::json!({
-                    "chains": ex.model.chains(),
+                    "chains": json::chains(ex.model.chains()),
                     "rms_tcp_mm": ex.rms_tcp * 1e3,
                     "iterations": ex.iterations,
                     "termination": ex.termination,
-                    "identifiability": ex.identifiability,
-                    "validation": stats_mm(&v.stats),
+                    "converged": ex.termination.converged(),
+                    "identifiability": json::identifiability(&ex.identifiability, "m")?,
+                    "validation": json::stats_mm(&v.stats),
                 });
             }
             out.insert(r.key.into(), m);
@@ -516,7 +524,7 @@ pub fn run(args: &Args) -> Result<()> {
                     "trials": f.options.trials,
                     "calibrated": mm(&f.calibrated),
                     "truth": mm(&f.truth),
-                    "analytic_mean": f.analytic_mean * 1e3,
+                    "analytic_mean_mm": f.analytic_mean * 1e3,
                 }),
             );
         }
@@ -646,10 +654,10 @@ fn print_outliers(
 
 fn mm(s: &FloorStats) -> serde_json::Value {
     serde_json::json!({
-        "mean": s.mean * 1e3,
-        "median": s.median * 1e3,
-        "p95": s.p95 * 1e3,
-        "max": s.max * 1e3,
+        "mean_mm": s.mean * 1e3,
+        "median_mm": s.median * 1e3,
+        "p95_mm": s.p95 * 1e3,
+        "max_mm": s.max * 1e3,
     })
 }
 

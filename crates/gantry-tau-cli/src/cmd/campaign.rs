@@ -82,6 +82,9 @@ pub struct Args {
     /// Output directory (measurements.csv, true_robot.toml, campaign.json).
     #[arg(long)]
     pub out: PathBuf,
+    /// Print a JSON summary (the files written, the pose counts, σ in m) instead of text.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Runs `gantry-tau campaign`.
@@ -186,6 +189,20 @@ pub fn run(args: &Args) -> Result<()> {
         "noise_floor_mean_mm": noise_floor_mean(args.sigma) * 1e3,
     });
     gantry_tau_report::write_json(&json_path, &info)?;
+    if args.json {
+        return crate::json::print(&serde_json::json!({
+            "robot": nominal.params().name,
+            "true_robot": args.true_robot,
+            "poses": campaign.measurements.len(),
+            "skipped": campaign.skipped,
+            "sigma_m": args.sigma,
+            "sigma_per_metre": args.sigma_per_metre,
+            "noise_floor_mean_mm": noise_floor_mean(args.sigma) * 1e3,
+            "measurements": csv_path.display().to_string(),
+            "true_robot_file": robot_path.display().to_string(),
+            "campaign_file": json_path.display().to_string(),
+        }));
+    }
     println!(
         "wrote {} poses ({} skipped) to {}, the true robot (tracker frame) to {}",
         campaign.measurements.len(),

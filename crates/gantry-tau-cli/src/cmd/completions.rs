@@ -15,12 +15,23 @@ pub struct Args {
     /// The shell to complete in.
     #[arg(value_enum)]
     pub shell: Shell,
+    /// Print `{"shell": .., "script": ..}` instead of the bare script.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Runs `gantry-tau completions`: writes the script for `args.shell` to standard output.
 pub fn run(args: &Args) -> Result<()> {
     let mut cmd = crate::cli::Cli::command();
     let name = cmd.get_name().to_owned();
+    if args.json {
+        let mut script = Vec::new();
+        clap_complete::generate(args.shell, &mut cmd, name, &mut script);
+        return crate::json::print(&serde_json::json!({
+            "shell": args.shell.to_string(),
+            "script": String::from_utf8(script)?,
+        }));
+    }
     clap_complete::generate(args.shell, &mut cmd, name, &mut std::io::stdout());
     Ok(())
 }

@@ -59,7 +59,7 @@ pub struct Args {
     /// Output CSV for `--csv` (default: standard output).
     #[arg(long, requires = "csv")]
     pub out: Option<PathBuf>,
-    /// Print one JSON object (with `tau` or `qdd`).
+    /// Print one JSON object (with `tau_n` or `qdd_m_s2`).
     #[arg(long)]
     pub json: bool,
 }
@@ -99,23 +99,31 @@ fn arr(v: &Vec3) -> [f64; 3] {
     [v.x, v.y, v.z]
 }
 
-/// The JSON output of one state.
+/// The JSON output of one state; each key names its unit (`docs/json.md`).
 #[derive(Serialize)]
 struct Out {
     robot: String,
     model: ModelKind,
-    #[serde(skip_serializing_if = "Option::is_none")]
+    /// TCP position, m.
+    #[serde(rename = "x_m", skip_serializing_if = "Option::is_none")]
     x: Option<[f64; 3]>,
-    #[serde(skip_serializing_if = "Option::is_none")]
+    /// TCP velocity, m/s.
+    #[serde(rename = "xd_m_s", skip_serializing_if = "Option::is_none")]
     xd: Option<[f64; 3]>,
-    #[serde(skip_serializing_if = "Option::is_none")]
+    /// TCP acceleration, m/s².
+    #[serde(rename = "xdd_m_s2", skip_serializing_if = "Option::is_none")]
     xdd: Option<[f64; 3]>,
+    /// Cart positions, m.
+    #[serde(rename = "q_m")]
     q: [f64; 3],
-    #[serde(skip_serializing_if = "Option::is_none")]
+    /// Cart velocities, m/s.
+    #[serde(rename = "qd_m_s", skip_serializing_if = "Option::is_none")]
     qd: Option<[f64; 3]>,
-    #[serde(skip_serializing_if = "Option::is_none")]
+    /// Cart accelerations, m/s².
+    #[serde(rename = "qdd_m_s2", skip_serializing_if = "Option::is_none")]
     qdd: Option<[f64; 3]>,
-    #[serde(skip_serializing_if = "Option::is_none")]
+    /// Actuator forces, N.
+    #[serde(rename = "tau_n", skip_serializing_if = "Option::is_none")]
     tau: Option<[f64; 3]>,
 }
 
@@ -172,10 +180,17 @@ pub fn run(args: &Args) -> Result<()> {
     if args.out.is_some() && args.csv.is_none() {
         anyhow::bail!("--out writes the batch output of --csv; give --csv FILE or drop --out");
     }
+    if args.json && args.csv.is_some() && args.out.is_none() {
+        return Err(crate::common::Usage(
+            "--json with --csv needs --out FILE (the CSV would take standard output)".into(),
+        )
+        .into());
+    }
     let robot = args.robot.load()?;
     let model = Model::new(&robot, args.model)?;
     if let Some(path) = &args.csv {
-        return trajectory(args, &model, path);
+        trajectory(args, &model, path)?;
+        return crate::common::batch_json(args.json, &robot, args.model, path, args.out.as_deref());
     }
     let mut out = Out {
         robot: robot.params().name.clone(),

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 
-use crate::common::{KinArgs, map_rows, parse_vec3};
+use crate::common::{KinArgs, batch_json, map_rows, parse_vec3};
 use crate::kin;
 use gantry_tau::Model;
 
@@ -37,11 +37,17 @@ pub fn run(args: &Args) -> Result<()> {
     if args.out.is_some() && args.csv.is_none() {
         anyhow::bail!("--out writes the batch output of --csv; give --csv FILE or drop --out");
     }
+    if args.kin.json && args.csv.is_some() && args.out.is_none() {
+        return Err(crate::common::Usage(
+            "--json with --csv needs --out FILE (the CSV would take standard output)".into(),
+        )
+        .into());
+    }
     let robot = args.kin.robot.load()?;
     let model = Model::new(&robot, args.kin.model)?;
     if let Some(path) = &args.csv {
         let outputs = ["x", "y", "z", "rx", "ry", "rz"];
-        return map_rows(
+        map_rows(
             path,
             ["q1", "q2", "q3"],
             outputs,
@@ -51,6 +57,13 @@ pub fn run(args: &Args) -> Result<()> {
                 let [rx, ry, rz] = s.plate_rotation_vector.unwrap_or([0.0; 3]);
                 Ok([s.tcp[0], s.tcp[1], s.tcp[2], rx, ry, rz])
             },
+        )?;
+        return batch_json(
+            args.kin.json,
+            &robot,
+            args.kin.model,
+            path,
+            args.out.as_deref(),
         );
     }
     let Some(q) = &args.q else {
@@ -69,14 +82,14 @@ pub fn run(args: &Args) -> Result<()> {
         v["robot"] = robot.params().name.clone().into();
         if let Some(b) = both {
             v["solutions"] = serde_json::json!({
-                "positive": [b[0].x, b[0].y, b[0].z],
-                "negative": [b[1].x, b[1].y, b[1].z],
+                "positive_m": [b[0].x, b[0].y, b[0].z],
+                "negative_m": [b[1].x, b[1].y, b[1].z],
             });
         }
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
         println!(
-            "TCP = ({:.9}, {:.9}, {:.9}) m  [{:?} model]",
+            "TCP = ({:.9}, {:.9}, {:.9}) m  [{} model]",
             s.tcp[0], s.tcp[1], s.tcp[2], args.kin.model
         );
         if let Some(r) = s.plate_rotation_vector {

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 
-use crate::common::{KinArgs, map_rows, parse_vec3};
+use crate::common::{KinArgs, batch_json, map_rows, parse_vec3};
 use crate::kin;
 use gantry_tau::Model;
 
@@ -37,13 +37,26 @@ pub fn run(args: &Args) -> Result<()> {
     if args.out.is_some() && args.csv.is_none() {
         bail!("--out writes the batch output of --csv; give --csv FILE or drop --out");
     }
+    if args.kin.json && args.csv.is_some() && args.out.is_none() {
+        return Err(crate::common::Usage(
+            "--json with --csv needs --out FILE (the CSV would take standard output)".into(),
+        )
+        .into());
+    }
     let robot = args.kin.robot.load()?;
     let model = Model::new(&robot, args.kin.model)?;
     if let Some(path) = &args.csv {
         let outputs = ["q1", "q2", "q3"];
-        return map_rows(path, ["x", "y", "z"], outputs, args.out.as_deref(), |tcp| {
+        map_rows(path, ["x", "y", "z"], outputs, args.out.as_deref(), |tcp| {
             Ok(kin::inverse(&model, &tcp)?.q)
-        });
+        })?;
+        return batch_json(
+            args.kin.json,
+            &robot,
+            args.kin.model,
+            path,
+            args.out.as_deref(),
+        );
     }
     let Some(tcp) = &args.tcp else {
         bail!("give --tcp X,Y,Z or --csv FILE")
@@ -55,8 +68,8 @@ pub fn run(args: &Args) -> Result<()> {
             let branches: Vec<_> = all
                 .iter()
                 .map(|(name, s, ok)| match s {
-                    Ok(p) => serde_json::json!({"branch": name, "q": p.q, "within_stroke": ok,
-                        "plate_rotation_vector": p.plate_rotation_vector}),
+                    Ok(p) => serde_json::json!({"branch": name, "q_m": p.q, "within_stroke": ok,
+                        "plate_rotation_vector_rad": p.plate_rotation_vector}),
                     Err(e) => serde_json::json!({"branch": name, "error": e}),
                 })
                 .collect();
@@ -65,11 +78,11 @@ pub fn run(args: &Args) -> Result<()> {
                 .filter_map(|(_, s, _)| s.as_ref().ok().map(|p| p.q))
                 .collect();
             let v = serde_json::json!({"model": args.kin.model, "robot": robot.params().name,
-                "tcp": [tcp.x, tcp.y, tcp.z], "q": q, "branches": branches});
+                "tcp_m": [tcp.x, tcp.y, tcp.z], "q_m": q, "branches": branches});
             println!("{}", serde_json::to_string_pretty(&v)?);
         } else {
             println!(
-                "TCP ({:.6}, {:.6}, {:.6}) m, {:?} model:",
+                "TCP ({:.6}, {:.6}, {:.6}) m, {} model:",
                 tcp.x, tcp.y, tcp.z, args.kin.model
             );
             for (name, s, ok) in &all {
@@ -96,12 +109,12 @@ pub fn run(args: &Args) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
         println!(
-            "q = ({:.9}, {:.9}, {:.9}) m  [{:?} model, branch {:?}]",
+            "q = ({:.9}, {:.9}, {:.9}) m  [{} model, branch {}]",
             s.q[0],
             s.q[1],
             s.q[2],
             args.kin.model,
-            robot.assembly().ik_branch
+            robot.assembly().ik_branch.map(|b| b.name()).join(",")
         );
         if let Some(r) = s.plate_rotation_vector {
             println!(

@@ -37,11 +37,12 @@ pub fn run(args: &Args) -> Result<()> {
     if args.kin.json {
         let mut v = serde_json::to_value(&out)?;
         v["model"] = serde_json::to_value(args.kin.model)?;
+        v["robot"] = robot.params().name.clone().into();
         println!("{}", serde_json::to_string_pretty(&v)?);
         return Ok(());
     }
     println!(
-        "q = ({:.6}, {:.6}, {:.6}) m, TCP = ({:.6}, {:.6}, {:.6}) m  [{:?} model]",
+        "q = ({:.6}, {:.6}, {:.6}) m, TCP = ({:.6}, {:.6}, {:.6}) m  [{} model]",
         out.q[0], out.q[1], out.q[2], out.tcp[0], out.tcp[1], out.tcp[2], args.kin.model
     );
     for (title, m) in [

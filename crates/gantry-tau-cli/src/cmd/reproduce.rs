@@ -14,6 +14,7 @@
 
 mod calibration;
 mod control;
+mod json;
 mod markdown;
 
 use std::collections::BTreeMap;
@@ -54,6 +55,10 @@ pub struct Args {
     /// Do not show the progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Print the summary as one JSON object (with the paths of the reports) instead of text;
+    /// implies `--quiet`.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Longest helix run of `reproduce` (`--duration`), s.
@@ -80,7 +85,7 @@ fn run_into(
     plant: &gantry_tau::robot::Robot,
     start: std::time::Instant,
 ) -> Result<()> {
-    let bar = if args.quiet {
+    let bar = if args.quiet || args.json {
         ProgressBar::hidden()
     } else {
         ProgressBar::new(8)
@@ -111,6 +116,13 @@ fn run_into(
     crate::output::write_text(&args.out.join("report.html"), &html)?;
     bar.inc(1);
     bar.finish_and_clear();
+    if args.json {
+        let mut v = json::summary(&cal, &ctl);
+        v["report_md"] = path.display().to_string().into();
+        v["report_html"] = args.out.join("report.html").display().to_string().into();
+        v["elapsed_s"] = start.elapsed().as_secs_f64().into();
+        return crate::json::print(&v);
+    }
     println!("{}", markdown::summary(&cal, &ctl));
     println!(
         "report: {} ({:.1} s)",

@@ -9,6 +9,10 @@ pub struct Args {
     /// What to do.
     #[command(subcommand)]
     pub action: Action,
+    /// Print one JSON object (`list`: the samples; `show`: the name and the file's text;
+    /// `check`: the summary).
+    #[arg(long, global = true)]
+    pub json: bool,
 }
 
 /// `robot` actions.
@@ -26,15 +30,24 @@ pub enum Action {
     Check {
         /// Robot file (TOML).
         file: std::path::PathBuf,
-        /// Print the summary as JSON.
-        #[arg(long)]
-        json: bool,
     },
 }
 
 /// Runs `gantry-tau robot`.
 pub fn run(args: &Args) -> Result<()> {
     match &args.action {
+        Action::List if args.json => {
+            let mut list = Vec::new();
+            for (name, text) in samples::SAMPLES {
+                let robot = Robot::from_toml_str(text)?;
+                list.push(serde_json::json!({
+                    "name": name,
+                    "description": robot.params().description,
+                    "default": name == samples::DEFAULT,
+                }));
+            }
+            crate::json::print(&serde_json::json!({"default": samples::DEFAULT, "robots": list}))
+        }
         Action::List => {
             for (name, text) in samples::SAMPLES {
                 let robot = Robot::from_toml_str(text)?;
@@ -47,11 +60,15 @@ pub fn run(args: &Args) -> Result<()> {
             }
             Ok(())
         }
+        Action::Show { name } if args.json => {
+            let text = samples::text(name)?;
+            crate::json::print(&serde_json::json!({"robot": name, "toml": text}))
+        }
         Action::Show { name } => {
             print!("{}", samples::text(name)?);
             Ok(())
         }
-        Action::Check { file, json } => {
+        Action::Check { file } => {
             let text = crate::common::read_text(
                 file,
                 crate::common::MAX_ROBOT_FILE_BYTES,
@@ -60,11 +77,12 @@ pub fn run(args: &Args) -> Result<()> {
             let robot = Robot::from_toml_str(&text)
                 .with_context(|| format!("{} is not a valid robot file", file.display()))?;
             let chains = ChainModel::nonparallel(&robot);
-            if *json {
+            if args.json {
                 let value = serde_json::json!({
                     "valid": true,
-                    "name": robot.params().name,
-                    "chains": chains.chains(),
+                    "robot": robot.params().name,
+                    "file": file.display().to_string(),
+                    "chains": crate::json::chains(chains.chains()),
                     "parallelogram_clusters": parallelogram_clusters(&robot),
                 });
                 println!("{}", serde_json::to_string_pretty(&value)?);

@@ -129,9 +129,14 @@ pub struct Options {
     /// figures and the summary use every sample [default: 20, 50 Hz at 1 kHz].
     #[arg(long, value_name = "N", value_parser = crate::output::parse_log_every)]
     pub log_every: Option<NonZeroUsize>,
-    /// Print the summary as JSON.
+    /// Print the summary as JSON (forces in N, errors in mm, times in s; `docs/json.md`).
     #[arg(long)]
     pub json: bool,
+}
+
+/// The name of `kind` as `--feedforward` takes it (`paper-printed`).
+fn feedforward_name(kind: FeedforwardKind) -> String {
+    clap::ValueEnum::to_possible_value(&kind).map_or_else(String::new, |v| v.get_name().to_owned())
 }
 
 /// One number for all three carts, or three comma-separated numbers.
@@ -335,13 +340,13 @@ pub fn run(args: &Args) -> Result<()> {
         "model_robot": model_robot.params().name,
         "feedforward": args.feedforward,
         "reference_model": args.reference_model,
-        "duration": args.duration,
-        "control_rate": args.control_rate,
+        "duration_s": args.duration,
+        "control_rate_hz": args.control_rate,
         "substeps": args.substeps,
-        "summary": s,
+        "summary": crate::json::simulation_summary(s),
     });
     if let Some(dir) = &args.out {
-        let label = format!("{:?} feedforward", args.feedforward).to_lowercase();
+        let label = format!("{} feedforward", feedforward_name(args.feedforward));
         let log_every = args.log_every.unwrap_or(DEFAULT_LOG_EVERY);
         let written = write_outputs(dir, &result, &summary_json, &label, log_every)?;
         if !args.json {
@@ -354,11 +359,11 @@ pub fn run(args: &Args) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&summary_json)?);
     } else if !args.json {
         println!(
-            "plant {}, controller model {} ({} reference, {:?} feedforward), {} samples",
+            "plant {}, controller model {} ({} reference, {} feedforward), {} samples",
             cfg.plant.params().name,
             model_robot.params().name,
             args.reference_model,
-            args.feedforward,
+            feedforward_name(args.feedforward),
             result.log.samples.len()
         );
     }

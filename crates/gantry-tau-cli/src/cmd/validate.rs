@@ -11,8 +11,9 @@ use gantry_tau::kinematics::{Workspace, chain, general};
 use serde::Serialize;
 
 use crate::common::{ModelKind, NoAnswer, RobotArg, model_kind};
+use crate::json::stats_mm;
 use crate::measurements::{is_validation, open_data, parse_split};
-use crate::output::{stats_line, stats_mm};
+use crate::output::stats_line;
 
 /// Options of `gantry-tau validate`.
 #[derive(Debug, clap::Args)]
@@ -31,7 +32,7 @@ pub struct Args {
     /// `first:F` (rows after the first fraction F; the file is read twice), `every:N`.
     #[arg(long, default_value = "all")]
     pub split: String,
-    /// Print JSON (statistics in mm) instead of text.
+    /// Print JSON (statistics in mm, keys `mean_mm`, …) instead of text.
     #[arg(long)]
     pub json: bool,
 }
@@ -123,7 +124,7 @@ pub fn run(args: &Args) -> Result<()> {
         stdout.flush()?;
     } else {
         println!(
-            "{} ({:?} model) on {}: {}",
+            "{} ({} model) on {}: {}",
             robot.params().name,
             args.model,
             args.data.display(),

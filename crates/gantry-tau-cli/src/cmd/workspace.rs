@@ -44,7 +44,9 @@ struct Summary {
     condition_min: f64,
     condition_median: f64,
     condition_max: f64,
+    #[serde(rename = "cart_range_m")]
     cart_range: [[f64; 2]; 3],
+    #[serde(rename = "stroke_m")]
     stroke: [[f64; 2]; 3],
     csv: PathBuf,
     plot: Vec<PathBuf>,

@@ -18,9 +18,12 @@ use crate::robot::{Chain, ChainModel};
 pub struct Registration {
     /// $R$, nominal (robot) frame → measurement frame.
     pub rotation: Rot3,
-    /// $t$, m.
+    /// $t$, m. Serialised as `translation_m`.
+    #[serde(rename = "translation_m")]
     pub translation: Vec3,
     /// RMS distance $|R\hat x_k + t - x_k|$ after registration, m (the nominal model's error).
+    /// Serialised as `rms_m`.
+    #[serde(rename = "rms_m")]
     pub rms: f64,
     /// Poses used (those where the nominal forward kinematics has a solution).
     pub used: usize,

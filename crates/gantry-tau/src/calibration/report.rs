@@ -16,9 +16,12 @@ use crate::robot::{ChainModel, TrackLayout};
 pub struct ChainReport {
     /// The paper's cluster number (1-based).
     pub chain: usize,
-    /// $L_i$, m.
+    /// $L_i$, m. Serialised as `length_m`.
+    #[serde(rename = "length_m")]
     pub length: f64,
     /// $a_i = (-d_{i,x},\ Y_i^0 - d_{i,y},\ Z_i^0 - d_{i,z})$, measurement frame, m (Table I).
+    /// Serialised as `offset_m`.
+    #[serde(rename = "offset_m")]
     pub offset: [f64; 3],
     /// $c_i = s_i u_i$ = `scale` · `unit` (Table I's $c_i$), measurement frame. Serialised as
     /// `direction`.
@@ -33,11 +36,15 @@ pub struct ChainReport {
     /// Elevation of the unit direction, $\arcsin u_z$, degrees.
     pub elevation_deg: f64,
     /// $V_i = \sum_k w_k (L_i^2 - |\Delta_{ik}|^2)^2$, m⁴ [Dressler2007, eq. (15)] with T5
-    /// (weights normalised to mean 1).
+    /// (weights normalised to mean 1). Serialised as `cost_m4`.
+    #[serde(rename = "cost_m4")]
     pub cost: f64,
-    /// RMS closure residual $\sqrt{V_i/N}$, m².
+    /// RMS closure residual $\sqrt{V_i/N}$, m². Serialised as `rms_closure_m2`.
+    #[serde(rename = "rms_closure_m2")]
     pub rms_closure: f64,
     /// The RMS closure residual as a length along the link, $\sqrt{V_i/N}/(2L_i)$, m.
+    /// Serialised as `rms_length_m`.
+    #[serde(rename = "rms_length_m")]
     pub rms_length: f64,
     /// Levenberg–Marquardt iterations.
     pub iterations: usize,

@@ -54,7 +54,9 @@ pub struct OutlierOptions {
     /// $t$: a pose is an outlier when $e_k > t\hat\sigma$. Default 5.
     pub threshold: f64,
     /// $\sigma_{\min}$, m: the robust scale is never taken below this (noise-free synthetic
-    /// data would otherwise call round-off an outlier). Default 1 µm.
+    /// data would otherwise call round-off an outlier). Default 1 µm. Serialised as
+    /// `min_sigma_m`.
+    #[serde(rename = "min_sigma_m")]
     pub min_sigma: f64,
     /// Most fits. Default 10.
     pub max_rounds: usize,
