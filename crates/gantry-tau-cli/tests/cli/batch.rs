@@ -303,9 +303,9 @@ fn streamed_validation_is_the_library_validation_for_every_split() {
                 }
             }
             assert!(want.iter().any(Option::is_none), "{arg}: some pose fails");
-            for k in ["mean", "median", "p95", "max", "rms"] {
+            for k in ["mean_mm", "median_mm", "p95_mm", "max_mm", "rms_mm"] {
                 let got = v["stats"][k].as_f64().unwrap();
-                let want = serde_json::to_value(expected.stats).unwrap()[k]
+                let want = serde_json::to_value(expected.stats).unwrap()[k.trim_end_matches("_mm")]
                     .as_f64()
                     .unwrap()
                     * 1e3;

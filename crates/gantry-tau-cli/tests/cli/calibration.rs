@@ -34,9 +34,9 @@ fn campaign_calibrate_validate() {
         String::from_utf8_lossy(&out.stderr)
     );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let mean = |k: &str| v[k]["validation"]["mean"].as_f64().unwrap();
+    let mean = |k: &str| v[k]["validation"]["mean_mm"].as_f64().unwrap();
     for k in ["parallel", "nonparallel"] {
-        for s in ["mean", "median", "p95", "max"] {
+        for s in ["mean_mm", "median_mm", "p95_mm", "max_mm"] {
             assert!(v[k]["validation"][s].as_f64().unwrap() > 0.0, "{k}.{s}");
         }
         assert_eq!(v[k]["parameters"]["chains"].as_array().unwrap().len(), 3);
@@ -59,7 +59,7 @@ fn campaign_calibrate_validate() {
     );
     let w: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     // The robot file reproduces the calibrated model's validation (general FK = per-chain FK).
-    let diff = (w["stats"]["mean"].as_f64().unwrap() - mean("nonparallel")).abs();
+    let diff = (w["stats"]["mean_mm"].as_f64().unwrap() - mean("nonparallel")).abs();
     assert!(diff < 1e-6, "{diff}");
 }
 

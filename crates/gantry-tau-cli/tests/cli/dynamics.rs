@@ -21,7 +21,7 @@ fn the_three_models_agree_on_the_ideal_robot() {
     let tau = |model: &str| {
         let mut a = vec!["dynamics", "--robot", "ideal", "--model", model, "--json"];
         a.extend(STATE);
-        vec3(&json(&a)["tau"])
+        vec3(&json(&a)["tau_n"])
     };
     let general = tau("general");
     // The corrected paper model is exact for the ideal robot (printed to 17 digits).
@@ -34,8 +34,8 @@ fn forward_inverts_inverse_through_the_json_forms() {
     let mut a = vec!["dynamics", "--robot", "sec2d-test", "--json"];
     a.extend(STATE);
     let inv = json(&a);
-    let q = vec3(&inv["q"]);
-    let tau = vec3(&inv["tau"]);
+    let q = vec3(&inv["q_m"]);
+    let tau = vec3(&inv["tau_n"]);
     let s = |v: [f64; 3]| format!("{},{},{}", v[0], v[1], v[2]);
     let (qs, ts) = (s(q), s(tau));
     // q̈ for τ at the same state, zero velocity: compare with the joint-space inverse.
@@ -49,7 +49,7 @@ fn forward_inverts_inverse_through_the_json_forms() {
         "--tau",
         &ts,
     ]);
-    let qdd = vec3(&fwd["qdd"]);
+    let qdd = vec3(&fwd["qdd_m_s2"]);
     let back = json(&[
         "dynamics",
         "--robot",
@@ -60,7 +60,7 @@ fn forward_inverts_inverse_through_the_json_forms() {
         "--qdd",
         &s(qdd),
     ]);
-    assert!(dist(vec3(&back["tau"]), tau) < 1e-8);
+    assert!(dist(vec3(&back["tau_n"]), tau) < 1e-8);
 }
 
 #[test]

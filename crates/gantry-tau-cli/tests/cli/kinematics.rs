@@ -17,12 +17,12 @@ fn ik_then_fk_round_trips_through_the_json_forms() {
                 "--robot",
                 robot,
             ]);
-            let q = vec3(&ik["q"]);
+            let q = vec3(&ik["q_m"]);
             let qs = format!("{},{},{}", q[0], q[1], q[2]);
             let fk = json(&[
                 "fk", "--q", &qs, "--json", "--model", model, "--robot", robot,
             ]);
-            let tcp = vec3(&fk["tcp"]);
+            let tcp = vec3(&fk["tcp_m"]);
             for (a, b) in tcp.iter().zip([0.6, 2.25, -0.8]) {
                 // Shortest round-trip float printing keeps full precision.
                 assert!((a - b).abs() < 1e-10, "{model} {robot}: {tcp:?}");
@@ -35,7 +35,7 @@ fn ik_then_fk_round_trips_through_the_json_forms() {
 #[test]
 fn ik_all_lists_eight_branches() {
     let v = json(&["ik", "--tcp", "0.75,2.3,-0.7", "--all", "--json"]);
-    assert_eq!(v["q"].as_array().map(Vec::len), Some(8));
+    assert_eq!(v["q_m"].as_array().map(Vec::len), Some(8));
     assert_eq!(v["branches"].as_array().map(Vec::len), Some(8));
 }
 
@@ -68,8 +68,8 @@ fn ik_all_of_the_general_model_gives_eight_distinct_branches_that_round_trip() {
     assert_eq!(rows.len(), 8);
     let mut qs: Vec<Vec3> = Vec::new();
     for row in rows {
-        let q = Vec3::from(vec3(&row["q"]));
-        let rotation = Rot3::from_scaled_axis(Vec3::from(vec3(&row["plate_rotation_vector"])));
+        let q = Vec3::from(vec3(&row["q_m"]));
+        let rotation = Rot3::from_scaled_axis(Vec3::from(vec3(&row["plate_rotation_vector_rad"])));
         let pose = general::PlatePose {
             position: tcp - rotation * free.plate().tcp,
             rotation,

@@ -7,6 +7,7 @@ mod completions;
 mod dynamics;
 mod files;
 mod hostile;
+mod json;
 mod kinematics;
 mod real_data;
 mod report;

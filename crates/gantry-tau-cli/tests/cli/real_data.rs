@@ -35,7 +35,7 @@ fn json(args: &[&str], dir: &Path) -> serde_json::Value {
 }
 
 fn mean(v: &serde_json::Value, model: &str) -> f64 {
-    v[model]["validation"]["mean"].as_f64().unwrap()
+    v[model]["validation"]["mean_mm"].as_f64().unwrap()
 }
 
 #[test]

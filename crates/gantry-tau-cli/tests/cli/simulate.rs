@@ -28,10 +28,10 @@ fn num(v: &Value, key: &str) -> f64 {
 #[test]
 fn paper_feedforward_versus_the_exact_model() {
     let paper = summary(&[]);
-    assert_eq!(num(&paper, "settling_time"), 5.0);
+    assert_eq!(num(&paper, "settling_time_s"), 5.0);
     assert_eq!(num(&paper, "samples"), 1001.0);
     // Nominal model on the Sec. II-D robot: newtons of model error for the PID.
-    let pid = num(&paper, "pid_force_max_overall");
+    let pid = num(&paper, "pid_force_max_overall_n");
     assert!((0.5..20.0).contains(&pid), "{paper}");
     let exact = summary(&[
         "--model-robot",
@@ -41,8 +41,8 @@ fn paper_feedforward_versus_the_exact_model() {
         "--feedforward",
         "general",
     ]);
-    assert!(num(&exact, "pid_force_max_overall") <= 0.1, "{exact}");
-    assert!(num(&exact, "tcp_error_max") < 1e-8, "{exact}");
+    assert!(num(&exact, "pid_force_max_overall_n") <= 0.1, "{exact}");
+    assert!(num(&exact, "tcp_error_max_mm") < 1e-5, "{exact}");
 }
 
 /// Runs a 1 s `simulate --out DIR` with `extra` options; returns the standard output.
