@@ -8,6 +8,7 @@ mod dynamics;
 mod figures;
 mod files;
 mod hostile;
+mod json;
 mod kinematics;
 mod real_data;
 mod report;

@@ -28,10 +28,10 @@ fn num(v: &Value, key: &str) -> f64 {
 #[test]
 fn paper_feedforward_versus_the_exact_model() {
     let paper = summary(&[]);
-    assert_eq!(num(&paper, "settling_time"), 5.0);
+    assert_eq!(num(&paper, "settling_time_s"), 5.0);
     assert_eq!(num(&paper, "samples"), 1001.0);
     // Nominal model on the Sec. II-D robot: newtons of model error for the PID.
-    let pid = num(&paper, "pid_force_max_overall");
+    let pid = num(&paper, "pid_force_max_overall_n");
     assert!((0.5..20.0).contains(&pid), "{paper}");
     let exact = summary(&[
         "--model-robot",
@@ -41,8 +41,8 @@ fn paper_feedforward_versus_the_exact_model() {
         "--feedforward",
         "general",
     ]);
-    assert!(num(&exact, "pid_force_max_overall") <= 0.1, "{exact}");
-    assert!(num(&exact, "tcp_error_max") < 1e-8, "{exact}");
+    assert!(num(&exact, "pid_force_max_overall_n") <= 0.1, "{exact}");
+    assert!(num(&exact, "tcp_error_max_mm") < 1e-5, "{exact}");
 }
 
 /// Runs a 1 s `simulate --out DIR` with `extra` options; returns the standard output.
@@ -208,7 +208,7 @@ fn the_default_controller_model_is_calibrated_on_the_plant() {
     );
     assert!(!text.contains("note:"), "{text}");
     let calibrated = summary(&[]);
-    assert!(num(&calibrated, "tcp_error_rms") < 1e-3, "{calibrated}");
+    assert!(num(&calibrated, "tcp_error_rms_mm") < 1.0, "{calibrated}");
     // The nominal model: the text says why the TCP error is large.
     let out = gantry()
         .args(["simulate", "--duration", "6", "--model-robot", "ideal"])
@@ -227,9 +227,9 @@ fn point_to_point_and_line_moves() {
     let ptp = util::json(&["simulate", "--trajectory", "point-to-point", "--json"]);
     // 2 s move + 1 s hold at 1 kHz, summary over the second half.
     assert_eq!(ptp["trajectory"], "point-to-point move");
-    assert_eq!(ptp["duration"], 3.0);
+    assert_eq!(ptp["duration_s"], 3.0);
     assert_eq!(num(&ptp["summary"], "samples"), 1501.0);
-    assert!(num(&ptp["summary"], "tcp_error_max") < 1e-3, "{ptp}");
+    assert!(num(&ptp["summary"], "tcp_error_max_mm") < 1.0, "{ptp}");
     let line = util::json(&[
         "simulate",
         "--trajectory",
@@ -247,10 +247,10 @@ fn point_to_point_and_line_moves() {
     // |end − start| = sqrt(0.09 + 0.04 + 0.04) m at 0.3 m/s, plus one ramp time.
     let expected = 0.17_f64.sqrt() / 0.3 + 0.4;
     assert!(
-        (line["duration"].as_f64().unwrap() - expected).abs() < 1e-12,
+        (line["duration_s"].as_f64().unwrap() - expected).abs() < 1e-12,
         "{line}"
     );
-    assert!(num(&line["summary"], "tcp_error_max") < 1e-3, "{line}");
+    assert!(num(&line["summary"], "tcp_error_max_mm") < 1.0, "{line}");
     // --duration belongs to the helix.
     let out = gantry()
         .args(["simulate", "--trajectory", "line", "--duration", "3"])
@@ -292,8 +292,8 @@ fn trajectory_files_of_tcp_and_cart_samples() {
     let tcp = file(dir.path(), "tcp.csv", &tcp);
     let v = util::json(&["simulate", "--trajectory-file", &tcp, "--json"]);
     assert_eq!(v["trajectory"], "21 TCP samples");
-    assert_eq!(v["duration"], 2.0);
-    assert!(num(&v["summary"], "tcp_error_max") < 1e-3, "{v}");
+    assert_eq!(v["duration_s"], 2.0);
+    assert!(num(&v["summary"], "tcp_error_max_mm") < 1.0, "{v}");
     // The exact model follows the file's path to round-off.
     let exact = util::json(&[
         "simulate",
@@ -307,11 +307,11 @@ fn trajectory_files_of_tcp_and_cart_samples() {
         "general",
         "--json",
     ]);
-    assert!(num(&exact["summary"], "tcp_error_max") < 1e-8, "{exact}");
+    assert!(num(&exact["summary"], "tcp_error_max_mm") < 1e-5, "{exact}");
     let carts = file(dir.path(), "carts.csv", &carts);
     let v = util::json(&["simulate", "--trajectory-file", &carts, "--json"]);
     assert_eq!(v["trajectory"], "21 cart samples");
-    assert!(num(&v["summary"], "cart_error_max_total") < 1e-3, "{v}");
+    assert!(num(&v["summary"], "cart_error_max_total_mm") < 1.0, "{v}");
 }
 
 #[test]
