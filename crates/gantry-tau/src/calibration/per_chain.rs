@@ -35,7 +35,7 @@ use super::registration::{Registration, register, transform_chains};
 use super::report::{CalibrationReport, ChainReport, frame_report, yaw_elevation_deg};
 use super::robust::{
     OutlierOptions, OutlierPolicy, OutlierReport, SCREEN_THRESHOLD, inliers, limit, outliers,
-    robust_sigma, tcp_residuals,
+    robust_sigma, selected, tcp_residuals,
 };
 use crate::error::ModelError;
 use crate::kinematics::chain;
@@ -402,13 +402,7 @@ fn start(
         let gross = outliers(&residuals, sigma, SCREEN_THRESHOLD * sigma);
         if !gross.is_empty() && data.len() - gross.len() >= MIN_POSES {
             use_it = inliers(data.len(), &gross);
-            let kept: Vec<Measurement> = data
-                .iter()
-                .zip(&use_it)
-                .filter(|(_, u)| **u)
-                .map(|(m, _)| *m)
-                .collect();
-            registration = register(&kept, nominal).or(registration);
+            registration = register(&selected(data, &use_it), nominal).or(registration);
         }
     }
     let chains = registration
@@ -783,13 +777,8 @@ pub fn to_robot_frame(
     } else {
         vec![true; data.len()]
     };
-    let used: Vec<Measurement> = data
-        .iter()
-        .zip(&keep)
-        .filter(|(_, k)| **k)
-        .map(|(m, _)| *m)
-        .collect();
-    let registration = register(&used, nominal).ok_or(CalibrationError::Registration)?;
+    let registration =
+        register(&selected(data, &keep), nominal).ok_or(CalibrationError::Registration)?;
     let frame = TrackerFrame::from_registration(&registration);
     Ok((frame.chain_model_to_robot(model)?, frame))
 }

@@ -207,3 +207,12 @@ pub(crate) fn inliers(n: usize, outliers: &[Outlier]) -> Vec<bool> {
     }
     keep
 }
+
+/// The measurements whose flag in `use_it` is set.
+pub(crate) fn selected(data: &[Measurement], use_it: &[bool]) -> Vec<Measurement> {
+    data.iter()
+        .zip(use_it)
+        .filter(|(_, u)| **u)
+        .map(|(m, _)| *m)
+        .collect()
+}

@@ -104,6 +104,16 @@ fn joint_parallel_fit_matches_scipy_and_beats_the_mean_direction() {
     );
 }
 
+/// The indices of the poses the calibration found to be outliers.
+fn rejected(fit: &gantry_tau::calibration::ModelCalibration) -> Vec<usize> {
+    fit.report
+        .outliers
+        .outliers
+        .iter()
+        .map(|o| o.index)
+        .collect()
+}
+
 fn campaign(options: &CampaignOptions) -> (ChainModel, Vec<Measurement>) {
     let nominal = samples::lth_prototype();
     let truth = perturb(&nominal, &TrueRobotErrors::default(), 7).unwrap();
@@ -126,13 +136,7 @@ fn eight_blunders_of_five_mm_are_found_and_the_fit_equals_the_clean_one_within_s
     let reference = calibrate_nonparallel(&clean, &nominal, &options).unwrap();
     assert!(reference.report.outliers.outliers.is_empty());
     let fit = calibrate_nonparallel(&dirty, &nominal, &options).unwrap();
-    let found: Vec<usize> = fit
-        .report
-        .outliers
-        .outliers
-        .iter()
-        .map(|o| o.index)
-        .collect();
+    let found = rejected(&fit);
     assert_eq!(found, rows);
     for o in &fit.report.outliers.outliers {
         assert!(o.residual_m.unwrap() > 4e-3, "{o:?}");
@@ -163,13 +167,7 @@ fn one_wild_row_is_rejected_instead_of_failing_the_fit() {
     data[101].tcp.z += 1.0;
     let (np, par) =
         calibrate_both(&data, &nominal, ParallelDirection::Fit, &Default::default()).unwrap();
-    let found: Vec<usize> = np
-        .report
-        .outliers
-        .outliers
-        .iter()
-        .map(|o| o.index)
-        .collect();
+    let found = rejected(&np);
     assert_eq!(found, [100, 101]);
     assert!(validate(&np.model, &all).stats.median < 1e-4);
     assert!(par.report.guard.is_empty());
@@ -243,12 +241,6 @@ fn a_robot_outside_the_models_family_is_misfit_not_blunders() {
     assert!(o.systematic && o.outliers.is_empty(), "{o:?}");
     cal[200].tcp.z += 5e-3;
     let fit = calibrate_nonparallel(&cal, &nominal, &Default::default()).unwrap();
-    let found: Vec<usize> = fit
-        .report
-        .outliers
-        .outliers
-        .iter()
-        .map(|o| o.index)
-        .collect();
+    let found = rejected(&fit);
     assert_eq!(found, [200]);
 }
