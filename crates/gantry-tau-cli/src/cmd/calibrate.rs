@@ -281,7 +281,7 @@ pub fn run(args: &Args) -> Result<()> {
     let options = CalibrationOptions {
         lm: LmOptions {
             max_iterations: args.max_iterations,
-            ..LmOptions::default()
+            ..CalibrationOptions::default().lm
         },
         scale: match args.scale.as_str() {
             "free" => ScaleMode::Free,

@@ -31,7 +31,7 @@ use super::guard::{ChainCheck, GuardFailure, GuardLimits, check, pose_hint};
 use super::identify::{Identifiability, analyse_normal};
 use super::lm::{LmOptions, Termination};
 use super::normal_lm::minimize_normal;
-use super::registration::{Registration, register, transform_chains};
+use super::registration::{Registration, register, register_pairs, transform_chains};
 use super::report::{CalibrationReport, ChainReport, frame_report, yaw_elevation_deg};
 use super::robust::{
     OutlierOptions, OutlierPolicy, OutlierReport, SCREEN_THRESHOLD, inliers, limit, outliers,
@@ -71,7 +71,7 @@ pub enum ParallelDirection {
 /// Options of the per-chain calibration.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct CalibrationOptions {
-    /// Solver options. Default [`LmOptions::default`].
+    /// Solver options. Default [`LmOptions::default`] with an initial damping of $10^{-7}$.
     pub lm: LmOptions,
     /// Scale of the track vectors. Default [`ScaleMode::Free`].
     pub scale: ScaleMode,
@@ -90,7 +90,13 @@ pub struct CalibrationOptions {
 impl Default for CalibrationOptions {
     fn default() -> Self {
         Self {
-            lm: LmOptions::default(),
+            // The registered nominal starts within ~mm of the solution: with the usual initial
+            // damping of 1e-3 the first steps crawl along the weakly determined directions
+            // (6–7 iterations per chain); 1e-7 needs 2–3, with the same minimum.
+            lm: LmOptions {
+                initial_lambda: 1e-7,
+                ..LmOptions::default()
+            },
             scale: ScaleMode::Free,
             register: true,
             outliers: OutlierOptions::default(),
@@ -383,26 +389,38 @@ fn start(
     options: &CalibrationOptions,
 ) -> Start {
     let mut use_it = vec![true; data.len()];
+    // The nominal FK at every pose, once: for the registration and for the screen.
+    let fk: Vec<Option<Vec3>> = if options.register {
+        data.iter()
+            .map(|m| chain::forward(nominal, &m.q).ok())
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let pairs = |keep: &[bool]| -> Vec<(Vec3, Vec3)> {
+        fk.iter()
+            .zip(data)
+            .zip(keep)
+            .filter_map(|((x, m), k)| x.filter(|_| *k).map(|x| (x, m.tcp)))
+            .collect()
+    };
     let mut registration = if options.register {
-        register(data, nominal)
+        register_pairs(&pairs(&use_it))
     } else {
         None
     };
     if let (Some(reg), OutlierPolicy::Reject) = (&registration, options.outliers.policy) {
-        let residuals: Vec<Option<f64>> = data
+        let residuals: Vec<Option<f64>> = fk
             .iter()
+            .zip(data)
             .zip(s)
-            .map(|(m, s)| {
-                chain::forward(nominal, &m.q)
-                    .ok()
-                    .map(|x| s * (reg.rotation * x + reg.translation - m.tcp).norm())
-            })
+            .map(|((x, m), s)| x.map(|x| s * (reg.rotation * x + reg.translation - m.tcp).norm()))
             .collect();
         let sigma = robust_sigma(&residuals, options.outliers.min_sigma);
         let gross = outliers(&residuals, sigma, SCREEN_THRESHOLD * sigma);
         if !gross.is_empty() && data.len() - gross.len() >= MIN_POSES {
             use_it = inliers(data.len(), &gross);
-            registration = register(&selected(data, &use_it), nominal).or(registration);
+            registration = register_pairs(&pairs(&use_it)).or(registration);
         }
     }
     let chains = registration

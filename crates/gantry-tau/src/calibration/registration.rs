@@ -37,6 +37,12 @@ pub fn register(data: &[Measurement], nominal: &ChainModel) -> Option<Registrati
         .iter()
         .filter_map(|m| chain::forward(nominal, &m.q).ok().map(|x| (x, m.tcp)))
         .collect();
+    register_pairs(&pairs)
+}
+
+/// [`register`] from the pairs (nominal FK $\hat x_k$, robot frame; measured $x_k$).
+#[must_use]
+pub fn register_pairs(pairs: &[(Vec3, Vec3)]) -> Option<Registration> {
     if pairs.len() < 3 {
         return None;
     }
