@@ -100,13 +100,18 @@ pub fn run(args: &Args) -> Result<()> {
             Ok(())
         }
         Action::Check { file } => {
-            let text = crate::common::read_text(
-                file,
-                crate::common::MAX_ROBOT_FILE_BYTES,
-                crate::common::MAX_LINE_BYTES,
-            )?;
-            let robot = Robot::from_toml_str(&text)
-                .with_context(|| format!("{} is not a valid robot file", file.display()))?;
+            // A file, or an embedded sample by name (as every `--robot` takes).
+            let robot = if file.exists() || file.extension().is_some() {
+                let text = crate::common::read_text(
+                    file,
+                    crate::common::MAX_ROBOT_FILE_BYTES,
+                    crate::common::MAX_LINE_BYTES,
+                )?;
+                Robot::from_toml_str(&text)
+                    .with_context(|| format!("{} is not a valid robot file", file.display()))?
+            } else {
+                crate::common::load_robot(&file.to_string_lossy())?
+            };
             let chains = ChainModel::nonparallel(&robot);
             if args.json {
                 let value = serde_json::json!({

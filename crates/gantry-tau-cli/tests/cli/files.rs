@@ -115,3 +115,22 @@ fn reproduce_manifest_that_points_outside_is_refused() {
     assert_eq!(run.status.code(), Some(2));
     assert!(dir.path().join("precious.txt").exists());
 }
+
+#[test]
+fn robot_check_takes_a_sample_name_like_every_robot_option() {
+    let out = crate::util::gantry()
+        .args(["robot", "check", "lth-prototype"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("valid robot"));
+    let out = crate::util::gantry()
+        .args(["robot", "check", "no-such-robot.toml"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+}
