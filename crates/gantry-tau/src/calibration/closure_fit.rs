@@ -38,23 +38,24 @@ impl Poses {
         let used = || data.iter().zip(use_it).filter(|(_, u)| **u).map(|(m, _)| m);
         let n = used().count().max(1) as f64;
         let mean = used().map(|m| m.weight).sum::<f64>() / n;
-        let mut moments = [SMatrix::<f64, 9, 9>::zeros(); 3];
+        // Upper triangles in plain arrays (constant bounds: unrolled, no bounds checks).
+        let mut upper = [[[0.0; 9]; 9]; 3];
         for m in used() {
             let w = m.weight / mean;
-            for (i, mi) in moments.iter_mut().enumerate() {
-                let (x, q) = (m.tcp, m.q[i]);
+            let x = m.tcp;
+            for (i, h) in upper.iter_mut().enumerate() {
+                let q = m.q[i];
                 let phi = [1.0, x.x, x.y, x.z, q * x.x, q * x.y, q * x.z, q, q * q];
                 for col in 0..9 {
                     let wc = w * phi[col];
                     for row in 0..=col {
-                        mi[(row, col)] += wc * phi[row];
+                        h[col][row] += wc * phi[row];
                     }
                 }
             }
         }
-        for mi in &mut moments {
-            symmetrise(mi);
-        }
+        let moments = upper
+            .map(|h| SMatrix::<f64, 9, 9>::from_fn(|r, c| if r <= c { h[c][r] } else { h[r][c] }));
         Self {
             x: used().map(|m| m.tcp).collect(),
             q: used().map(|m| m.q).collect(),
@@ -146,6 +147,40 @@ pub(crate) fn basis(u: &Vec3) -> [Vec3; 3] {
     [e0, e1, e2]
 }
 
+/// $V$ and $J^Tr$ of chain `chain`, summed pose by pose (`IDENTITY`: ∂c/∂w is the identity).
+fn residual_sums<const M: usize, const IDENTITY: bool>(
+    poses: &Poses,
+    chain: usize,
+    (l, a, c): (f64, Vec3, Vec3),
+    dcs: &[Vec3; 3],
+) -> (f64, [f64; M]) {
+    let mut g = [0.0; M];
+    let mut cost = 0.0;
+    let mut v = [0.0; M];
+    for ((x, q), s) in poses.x.iter().zip(&poses.q).zip(&poses.s) {
+        let q = q[chain];
+        let s2 = 2.0 * s;
+        let d = x - a - c * q;
+        let r = 0.5 * s2 * (l * l - d.norm_squared());
+        v[0] = s2 * l;
+        v[1] = s2 * d.x;
+        v[2] = s2 * d.y;
+        v[3] = s2 * d.z;
+        for j in 4..M {
+            v[j] = if IDENTITY {
+                q * v[j - 3]
+            } else {
+                s2 * q * d.dot(&dcs[j - 4])
+            };
+        }
+        cost += r * r;
+        for col in 0..M {
+            g[col] += v[col] * r;
+        }
+    }
+    (cost, g)
+}
+
 /// Chain `chain`'s residuals at $(L, a, c)$ with the track parameters' columns `dc`
 /// ($M = 4 + K$ local parameters $(L, a_x, a_y, a_z, w_1..w_K)$): $V$, $J^TJ$ and $J^Tr$.
 ///
@@ -163,27 +198,14 @@ fn chain_normal<const M: usize>(
     (l, a, c): (f64, Vec3, Vec3),
     dc: &[Vec3; 3],
 ) -> Normal<M> {
-    let mut g = [0.0; M];
-    let mut cost = 0.0;
-    let mut v = [0.0; M];
     let dcs: [Vec3; 3] = *dc;
-    for ((x, q), s) in poses.x.iter().zip(&poses.q).zip(&poses.s) {
-        let q = q[chain];
-        let s2 = 2.0 * s;
-        let d = x - a - c * q;
-        let r = 0.5 * s2 * (l * l - d.norm_squared());
-        v[0] = s2 * l;
-        v[1] = s2 * d.x;
-        v[2] = s2 * d.y;
-        v[3] = s2 * d.z;
-        for j in 4..M {
-            v[j] = s2 * q * d.dot(&dcs[j - 4]);
-        }
-        cost += r * r;
-        for col in 0..M {
-            g[col] += v[col] * r;
-        }
-    }
+    // With a free track vector ∂c/∂w is the identity: the rows need no dot products.
+    let identity = M == 7 && dcs == [Vec3::x(), Vec3::y(), Vec3::z()];
+    let (cost, g) = if identity {
+        residual_sums::<M, true>(poses, chain, (l, a, c), &dcs)
+    } else {
+        residual_sums::<M, false>(poses, chain, (l, a, c), &dcs)
+    };
     let mut dm = SMatrix::<f64, 9, M>::zeros();
     dm[(0, 0)] = 2.0 * l;
     for m in 0..3 {
@@ -204,15 +226,6 @@ fn chain_normal<const M: usize>(
         cost,
         jtj,
         jtr: SVector::from(g),
-    }
-}
-
-/// Fills the lower triangle of a matrix whose upper triangle (row ≤ column) was accumulated.
-fn symmetrise<const N: usize>(m: &mut SMatrix<f64, N, N>) {
-    for r in 0..N {
-        for c in 0..r {
-            m[(r, c)] = m[(c, r)];
-        }
     }
 }
 
