@@ -135,7 +135,7 @@ impl Drawing for Histogram {
                     format!(
                         "{name} (n = {}, bin width {})",
                         b.total,
-                        super::fixed_label(width, super::tick_decimals(0.0, width * 10.0, 10))
+                        three_significant(width)
                     ),
                     Glyph::Swatch(color.mix(0.45)),
                 )]
@@ -172,10 +172,27 @@ impl Drawing for Histogram {
     }
 }
 
+/// `v` with three significant digits (a bin width of 0.136 is not "0.1").
+fn three_significant(v: f64) -> String {
+    if !(v.is_finite() && v > 0.0) {
+        return format!("{v}");
+    }
+    let decimals = (2 - v.log10().floor() as i32).max(0) as usize;
+    format!("{v:.decimals$}")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::plot::test_util::{check_outputs, cleanup, temp_dir};
+
+    #[test]
+    fn bin_widths_keep_three_significant_digits() {
+        assert_eq!(three_significant(0.136_2), "0.136");
+        assert_eq!(three_significant(0.012_34), "0.0123");
+        assert_eq!(three_significant(2.5), "2.50");
+        assert_eq!(three_significant(125.0), "125");
+    }
 
     fn hist(groups: Vec<(String, Vec<f64>)>, bins: usize) -> Histogram {
         Histogram {
