@@ -5,9 +5,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use gantry_tau::ModelKind;
 use gantry_tau::calibration::floor::{FloorOptions, FloorStats, monte_carlo};
-use gantry_tau::calibration::import::{check_units, join, parse_joints, parse_points};
+use gantry_tau::calibration::import::{check_units, join, parse_joints, parse_points, to_metres};
 use gantry_tau::calibration::lm::LmOptions;
-use gantry_tau::calibration::robust::{outliers, tcp_residuals};
 use gantry_tau::calibration::{
     CalibrationOptions, LengthUnit, Measurement, MeasurementSet, ModelCalibration, Outlier,
     OutlierOptions, OutlierPolicy, ParallelDirection, ScaleMode, TrackerFrame, Validation,
@@ -198,14 +197,7 @@ fn load(args: &Args) -> Result<MeasurementSet> {
         }
         None => {
             let mut set = read_data(&args.data)?;
-            let f = unit.metres();
-            if f != 1.0 {
-                for m in &mut set.measurements {
-                    m.q *= f;
-                    m.tcp *= f;
-                    m.weight /= f * f;
-                }
-            }
+            to_metres(&mut set, unit);
             set
         }
     };
@@ -222,20 +214,6 @@ fn parse_parallel_direction(s: &str) -> Result<ParallelDirection> {
                 .context("--parallel-direction must be `fit`, `mean` or a direction X,Y,Z")?,
         ),
     })
-}
-
-/// Blunders among the validation poses: the non-parallel model's residuals against the limit of
-/// its calibration (the same rule, the same robust σ).
-fn validation_outliers(detector: &ModelCalibration, val: &[Measurement]) -> Vec<Outlier> {
-    let (Some(sigma), Some(limit_m)) = (
-        detector.report.outliers.robust_sigma_m,
-        detector.report.outliers.limit_m,
-    ) else {
-        return Vec::new();
-    };
-    let mean = val.iter().map(|m| m.weight).sum::<f64>() / val.len().max(1) as f64;
-    let s: Vec<f64> = val.iter().map(|m| (m.weight / mean).sqrt()).collect();
-    outliers(&tcp_residuals(&detector.model, val, &s), sigma, limit_m)
 }
 
 /// Runs `gantry-tau calibrate`.
@@ -312,7 +290,7 @@ pub fn run(args: &Args) -> Result<()> {
             calibrate_parallel(&cal, &nominal, direction, &options)?,
         )),
     }
-    // Blunders among the validation poses, judged by the non-parallel model.
+    // Blunders among the validation poses are judged by the non-parallel model.
     let detector = match fits.iter().find(|(k, _)| *k == "nonparallel") {
         Some((_, np)) => Some(np.clone()),
         None if policy != OutlierPolicy::Keep => Some(calibrate_nonparallel(
@@ -325,23 +303,14 @@ pub fn run(args: &Args) -> Result<()> {
         )?),
         None => None,
     };
-    let val_outliers = match (&detector, policy) {
-        (Some(d), OutlierPolicy::Reject | OutlierPolicy::Report) => validation_outliers(d, &val),
-        _ => Vec::new(),
-    };
-    let val_used: Vec<Measurement> = if policy == OutlierPolicy::Reject {
-        let mut keep = vec![true; val.len()];
-        for o in &val_outliers {
-            keep[o.index] = false;
-        }
-        val.iter()
-            .zip(&keep)
-            .filter(|(_, k)| **k)
-            .map(|(m, _)| *m)
-            .collect()
-    } else {
-        val.clone()
-    };
+    // Blunders among the validation poses: the calibration's rule, σ̂ and limit.
+    let val_outliers = detector
+        .as_ref()
+        .map_or_else(Vec::new, |d| d.report.outliers.judge(&d.model, &val));
+    let val_used = detector.as_ref().map_or_else(
+        || val.clone(),
+        |d| d.report.outliers.kept(&val, &val_outliers),
+    );
     anyhow::ensure!(!val_used.is_empty(), "every validation pose is an outlier");
     let both = fits.len() == 2;
     let mut tracker_frame: Option<TrackerFrame> = None;

@@ -320,6 +320,20 @@ pub fn join(points: &[Row], joints: &[Row]) -> Result<MeasurementSet, ImportErro
     Ok(MeasurementSet { measurements })
 }
 
+/// Converts a measurement set read in `unit` (a plain measurement file in mm) to m: cart
+/// positions and TCPs scaled, weights $1/\sigma^2$ divided by the square of the scale; plate
+/// orientations (rad) unchanged.
+pub fn to_metres(set: &mut MeasurementSet, unit: LengthUnit) {
+    let f = unit.metres();
+    if f != 1.0 {
+        for m in &mut set.measurements {
+            m.q *= f;
+            m.tcp *= f;
+            m.weight /= f * f;
+        }
+    }
+}
+
 /// Refuses measurements (m, after conversion from `given`) that look like another unit: in m, a
 /// TCP or cart coordinate beyond 100 m (a Gantry-Tau spans a few metres; a tracker stands within
 /// tens); in mm, TCPs that all lie within 10 mm of each other (metres read as millimetres).

@@ -34,8 +34,8 @@ use super::normal_lm::minimize_normal;
 use super::registration::{Registration, register, register_pairs, transform_chains};
 use super::report::{CalibrationReport, ChainReport, frame_report, yaw_elevation_deg};
 use super::robust::{
-    OutlierOptions, OutlierPolicy, OutlierReport, SCREEN_THRESHOLD, inliers, limit, outliers,
-    robust_sigma, selected, tcp_residuals,
+    OutlierOptions, OutlierPolicy, OutlierReport, SCREEN_THRESHOLD, inliers, limit,
+    normalised_sqrt_weights, outliers, robust_sigma, selected, tcp_residuals,
 };
 use crate::error::ModelError;
 use crate::kinematics::chain;
@@ -170,8 +170,7 @@ pub(crate) fn sqrt_weights(
             return Err(CalibrationError::InvalidMeasurement { index });
         }
     }
-    let mean = data.iter().map(|m| m.weight).sum::<f64>() / data.len() as f64;
-    Ok(data.iter().map(|m| (m.weight / mean).sqrt()).collect())
+    Ok(normalised_sqrt_weights(data))
 }
 
 /// Fewest poses of a per-chain fit.
@@ -542,9 +541,9 @@ fn fit_nonparallel(
 }
 
 fn hint(data: &[Measurement], use_it: &[bool], nominal: &ChainModel) -> String {
-    let used = || data.iter().zip(use_it).filter(|(_, u)| **u).map(|(m, _)| m);
-    let x: Vec<Vec3> = used().map(|m| m.tcp).collect();
-    let q: Vec<Vec3> = used().map(|m| m.q).collect();
+    let used = selected(data, use_it);
+    let x: Vec<Vec3> = used.iter().map(|m| m.tcp).collect();
+    let q: Vec<Vec3> = used.iter().map(|m| m.q).collect();
     let strokes = nominal.chains().map(|c| c.stroke[1] - c.stroke[0]);
     pose_hint(&x, &q, strokes)
 }
@@ -790,13 +789,8 @@ pub fn to_robot_frame(
     data: &[Measurement],
     nominal: &ChainModel,
 ) -> Result<(ChainModel, TrackerFrame), CalibrationError> {
-    let keep = if outliers.options.policy == OutlierPolicy::Reject {
-        inliers(data.len(), &outliers.outliers)
-    } else {
-        vec![true; data.len()]
-    };
-    let registration =
-        register(&selected(data, &keep), nominal).ok_or(CalibrationError::Registration)?;
+    let used = outliers.kept(data, &outliers.outliers);
+    let registration = register(&used, nominal).ok_or(CalibrationError::Registration)?;
     let frame = TrackerFrame::from_registration(&registration);
     Ok((frame.chain_model_to_robot(model)?, frame))
 }

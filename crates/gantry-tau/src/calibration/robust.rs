@@ -216,3 +216,36 @@ pub(crate) fn selected(data: &[Measurement], use_it: &[bool]) -> Vec<Measurement
         .map(|(m, _)| *m)
         .collect()
 }
+
+/// $s_k = \sqrt{w_k/\bar w}$: the square roots of the weights normalised to mean 1.
+pub(crate) fn normalised_sqrt_weights(data: &[Measurement]) -> Vec<f64> {
+    let mean = data.iter().map(|m| m.weight).sum::<f64>() / data.len().max(1) as f64;
+    data.iter().map(|m| (m.weight / mean).sqrt()).collect()
+}
+
+impl OutlierReport {
+    /// The outliers among other poses `data` (e.g. the validation poses) by this report's rule:
+    /// the residuals of `model` (the calibration's detector, the non-parallel model) against the
+    /// same robust σ and limit. Empty without detection.
+    #[must_use]
+    pub fn judge(&self, model: &ChainModel, data: &[Measurement]) -> Vec<Outlier> {
+        match (self.robust_sigma_m, self.limit_m) {
+            (Some(sigma), Some(limit)) => {
+                let s = normalised_sqrt_weights(data);
+                outliers(&tcp_residuals(model, data, &s), sigma, limit)
+            }
+            _ => Vec::new(),
+        }
+    }
+
+    /// The poses of `data` a fit under this report's policy uses: without `outliers` when the
+    /// policy is [`OutlierPolicy::Reject`], all of them otherwise.
+    #[must_use]
+    pub fn kept(&self, data: &[Measurement], outliers: &[Outlier]) -> Vec<Measurement> {
+        if self.options.policy == OutlierPolicy::Reject {
+            selected(data, &inliers(data.len(), outliers))
+        } else {
+            data.to_vec()
+        }
+    }
+}
