@@ -597,15 +597,6 @@ fn finish(
     })
 }
 
-fn nonparallel_words(scale: ScaleMode) -> &'static str {
-    match scale {
-        ScaleMode::Free => "per chain L, a and the track vector c (direction and scale)",
-        ScaleMode::Fixed => {
-            "per chain L, a, direction by two angles, scale fixed at the nominal |c|"
-        }
-    }
-}
-
 /// Calibrates the non-parallel model [Dressler2007, eq. (3)] per chain by closure residuals.
 ///
 /// `nominal` (e.g. [`ChainModel::nonparallel`] of the nominal robot, robot frame) supplies the
@@ -624,16 +615,32 @@ pub fn calibrate_nonparallel(
 ) -> Result<ModelCalibration, CalibrationError> {
     let s = sqrt_weights(data, MIN_POSES)?;
     let np = fit_nonparallel(data, &s, nominal, options)?;
+    finish_nonparallel(data, nominal, &np, options)
+}
+
+/// The report of the non-parallel fit `np`, with the guard's verdict.
+fn finish_nonparallel(
+    data: &[Measurement],
+    nominal: &ChainModel,
+    np: &Nonparallel,
+    options: &CalibrationOptions,
+) -> Result<ModelCalibration, CalibrationError> {
+    let words = match options.scale {
+        ScaleMode::Free => "per chain L, a and the track vector c (direction and scale)",
+        ScaleMode::Fixed => {
+            "per chain L, a, direction by two angles, scale fixed at the nominal |c|"
+        }
+    };
     finish(
         TrackLayout::Nonparallel,
-        nonparallel_words(options.scale).to_owned(),
+        words.to_owned(),
         data,
         &np.use_it,
         nominal,
         &np.start,
-        np.fitted,
-        np.model,
-        np.outliers,
+        np.fitted.clone(),
+        np.model.clone(),
+        np.outliers.clone(),
         1.0,
         options,
     )
@@ -757,19 +764,7 @@ pub fn calibrate_both(
     let s = sqrt_weights(data, MIN_POSES)?;
     let np = fit_nonparallel(data, &s, nominal, options)?;
     // The non-parallel model is judged first: its guard failure is the more telling one.
-    let nonparallel = finish(
-        TrackLayout::Nonparallel,
-        nonparallel_words(options.scale).to_owned(),
-        data,
-        &np.use_it,
-        nominal,
-        &np.start,
-        np.fitted.clone(),
-        np.model.clone(),
-        np.outliers.clone(),
-        1.0,
-        options,
-    )?;
+    let nonparallel = finish_nonparallel(data, nominal, &np, options)?;
     let parallel = fit_parallel(data, nominal, &np, direction, options)?;
     Ok((nonparallel, parallel))
 }
