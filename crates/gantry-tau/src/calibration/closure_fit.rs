@@ -36,37 +36,104 @@ impl Poses {
     /// [`super::per_chain::sqrt_weights`]).
     pub(crate) fn new(data: &[Measurement], use_it: &[bool]) -> Self {
         let used = || data.iter().zip(use_it).filter(|(_, u)| **u).map(|(m, _)| m);
-        let n = used().count().max(1) as f64;
-        let mean = used().map(|m| m.weight).sum::<f64>() / n;
-        // Upper triangles in plain arrays (constant bounds: unrolled, no bounds checks).
-        let mut upper = [[[0.0; 9]; 9]; 3];
+        let n = used().count();
+        let mean = used().map(|m| m.weight).sum::<f64>() / n.max(1) as f64;
+        let (mut x, mut q, mut s) = (
+            Vec::with_capacity(n),
+            Vec::with_capacity(n),
+            Vec::with_capacity(n),
+        );
+        let mut sums = MomentSums::default();
         for m in used() {
             let w = m.weight / mean;
-            let x = m.tcp;
-            for (i, h) in upper.iter_mut().enumerate() {
-                let q = m.q[i];
-                let phi = [1.0, x.x, x.y, x.z, q * x.x, q * x.y, q * x.z, q, q * q];
-                for col in 0..9 {
-                    let wc = w * phi[col];
-                    for row in 0..=col {
-                        h[col][row] += wc * phi[row];
-                    }
-                }
-            }
+            sums.add(w, &m.tcp, &m.q);
+            x.push(m.tcp);
+            q.push(m.q);
+            s.push(w.sqrt());
         }
-        let moments = upper
-            .map(|h| SMatrix::<f64, 9, 9>::from_fn(|r, c| if r <= c { h[c][r] } else { h[r][c] }));
         Self {
-            x: used().map(|m| m.tcp).collect(),
-            q: used().map(|m| m.q).collect(),
-            s: used().map(|m| (m.weight / mean).sqrt()).collect(),
-            moments,
+            x,
+            q,
+            s,
+            moments: std::array::from_fn(|i| sums.moments(i)),
         }
     }
 
     /// Number of poses.
     pub(crate) fn len(&self) -> usize {
         self.x.len()
+    }
+}
+
+/// The distinct monomials of the moments $\sum_k w_k \varphi_k \varphi_k^T$,
+/// $\varphi = (1, x, q x, q, q^2)$: every entry is $\sum_k w_k q_k^d\, \beta_k$ with $\beta$ one of
+/// $(1, x_a, x_a x_b)$ (10 values, shared by the chains) and $d \le 4$ — 10 sums shared by the
+/// chains and 25 per chain instead of 45 per chain.
+#[derive(Default)]
+struct MomentSums {
+    /// $\sum w \beta$ ($\beta = 1, x, y, z, xx, xy, xz, yy, yz, zz$).
+    base: [f64; 10],
+    /// Per chain $\sum w q \beta$, $\sum w q^2 \beta$.
+    q1: [[f64; 10]; 3],
+    q2: [[f64; 10]; 3],
+    /// Per chain $\sum w q^3 (1, x)$ and $\sum w q^4$.
+    q3: [[f64; 4]; 3],
+    q4: [f64; 3],
+}
+
+/// The index in $\beta$ of $x_a x_b$.
+const fn product(a: usize, b: usize) -> usize {
+    let (a, b) = if a <= b { (a, b) } else { (b, a) };
+    [[4, 5, 6], [5, 7, 8], [6, 8, 9]][a][b]
+}
+
+impl MomentSums {
+    fn add(&mut self, w: f64, x: &Vec3, q: &Vec3) {
+        let (a, b, c) = (x.x, x.y, x.z);
+        let beta = [1.0, a, b, c, a * a, a * b, a * c, b * b, b * c, c * c];
+        for k in 0..10 {
+            self.base[k] += w * beta[k];
+        }
+        for i in 0..3 {
+            let wq = w * q[i];
+            let wq2 = wq * q[i];
+            let wq3 = wq2 * q[i];
+            for k in 0..10 {
+                self.q1[i][k] += wq * beta[k];
+                self.q2[i][k] += wq2 * beta[k];
+            }
+            for k in 0..4 {
+                self.q3[i][k] += wq3 * beta[k];
+            }
+            self.q4[i] += wq3 * q[i];
+        }
+    }
+
+    /// Chain `i`'s 9×9 moment matrix.
+    fn moments(&self, i: usize) -> SMatrix<f64, 9, 9> {
+        let (q1, q2, q3) = (&self.q1[i], &self.q2[i], &self.q3[i]);
+        let mut h = SMatrix::<f64, 9, 9>::zeros();
+        h[(0, 0)] = self.base[0];
+        h[(0, 7)] = q1[0];
+        h[(0, 8)] = q2[0];
+        h[(7, 7)] = q2[0];
+        h[(7, 8)] = q3[0];
+        h[(8, 8)] = self.q4[i];
+        for a in 0..3 {
+            h[(0, 1 + a)] = self.base[1 + a];
+            h[(0, 4 + a)] = q1[1 + a];
+            h[(1 + a, 7)] = q1[1 + a];
+            h[(1 + a, 8)] = q2[1 + a];
+            h[(4 + a, 7)] = q2[1 + a];
+            h[(4 + a, 8)] = q3[1 + a];
+            for b in 0..3 {
+                let ab = product(a, b);
+                h[(1 + a, 1 + b)] = self.base[ab];
+                h[(1 + a, 4 + b)] = q1[ab];
+                h[(4 + a, 4 + b)] = q2[ab];
+            }
+        }
+        SMatrix::from_fn(|r, c| if r <= c { h[(r, c)] } else { h[(c, r)] })
     }
 }
 
@@ -224,6 +291,7 @@ fn chain_normal<const M: usize>(
     let jtj = dm.transpose() * poses.moments[chain] * dm;
     Normal {
         cost,
+        parts: [0.0; 3],
         jtj,
         jtr: SVector::from(g),
     }
@@ -289,6 +357,7 @@ impl JointParallelFit<'_> {
             let local = chain_normal::<M>(self.poses, i, (p[b], a, c), &dc);
             let index = |u: usize| if u < 4 { b + u } else { 8 + u };
             out.cost += local.cost;
+            out.parts[i] = local.cost;
             for u in 0..M {
                 out.jtr[index(u)] += local.jtr[u];
                 for w in 0..M {

@@ -1,7 +1,7 @@
 //! Identifiability of a fit: singular values of the (column-normalised) identification Jacobian,
 //! the combinations of parameters the data cannot determine, and parameter standard deviations.
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, SMatrix};
 use serde::Serialize;
 
 /// A normalised singular value below this fraction of the largest marks a combination of
@@ -74,13 +74,11 @@ pub fn analyse_normal(
     }
     let d = DVector::from_fn(n, |k, _| jtj[(k, k)].sqrt().max(f64::MIN_POSITIVE));
     let norm = DMatrix::from_fn(n, n, |a, b| jtj[(a, b)] / (d[a] * d[b]));
-    let eig = norm.symmetric_eigen();
-    let mut order: Vec<usize> = (0..n).collect();
-    order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
-    let sv: Vec<f64> = order
+    let mut sv: Vec<f64> = symmetric_eigenvalues(&norm)
         .iter()
-        .map(|&k| eig.eigenvalues[k].max(0.0).sqrt())
+        .map(|lam| lam.max(0.0).sqrt())
         .collect();
+    sv.sort_by(|a, b| b.total_cmp(a));
     let smax = sv.first().copied().unwrap_or(0.0);
     let smin = sv.last().copied().unwrap_or(0.0);
     let condition_number = if smin > 0.0 {
@@ -92,23 +90,34 @@ pub fn analyse_normal(
     let s2 = cost / dof;
     let mut unidentifiable = Vec::new();
     let mut bad = vec![false; n];
-    let mut inv = DMatrix::zeros(n, n);
-    for &k in &order {
-        let lam = eig.eigenvalues[k];
-        let v = eig.eigenvectors.column(k);
-        if lam.max(0.0).sqrt() < UNIDENTIFIABLE_RATIO * smax || lam <= 0.0 {
-            let mut terms = Vec::new();
-            for p in 0..n {
-                if v[p].abs() > 0.1 {
-                    bad[p] = true;
-                    terms.push(format!("{:+.2}·{}", v[p], names[p]));
+    // Every combination identifiable (the usual case): the inverse by Cholesky, no eigenvectors.
+    let well_posed = smin >= UNIDENTIFIABLE_RATIO * smax && smin > 0.0;
+    let inv = match norm.clone().cholesky().filter(|_| well_posed) {
+        Some(ch) => ch.inverse(),
+        None => {
+            let eig = norm.symmetric_eigen();
+            let mut inv = DMatrix::zeros(n, n);
+            for k in 0..n {
+                let lam = eig.eigenvalues[k];
+                let v = eig.eigenvectors.column(k);
+                if lam.max(0.0).sqrt() < UNIDENTIFIABLE_RATIO * smax || lam <= 0.0 {
+                    let mut terms = Vec::new();
+                    for p in 0..n {
+                        if v[p].abs() > 0.1 {
+                            bad[p] = true;
+                            terms.push(format!("{:+.2}·{}", v[p], names[p]));
+                        }
+                    }
+                    unidentifiable.push((lam, terms.join(" ")));
+                } else {
+                    inv += v * v.transpose() / lam;
                 }
             }
-            unidentifiable.push(terms.join(" "));
-        } else {
-            inv += v * v.transpose() / lam;
+            unidentifiable.sort_by(|a, b| b.0.total_cmp(&a.0));
+            inv
         }
-    }
+    };
+    let unidentifiable = unidentifiable.into_iter().map(|(_, t)| t).collect();
     let std_dev = (0..n)
         .map(|p| {
             if bad[p] {
@@ -125,6 +134,27 @@ pub fn analyse_normal(
         unidentifiable,
         std_dev,
         residual_sigma: s2.sqrt(),
+    }
+}
+
+/// The eigenvalues of a symmetric matrix (fixed-size for the sizes of the per-chain fits: no
+/// allocation, unrolled loops).
+fn symmetric_eigenvalues(m: &DMatrix<f64>) -> Vec<f64> {
+    macro_rules! fixed {
+        ($n:literal) => {
+            SMatrix::<f64, $n, $n>::from_iterator(m.iter().copied())
+                .symmetric_eigenvalues()
+                .as_slice()
+                .to_vec()
+        };
+    }
+    match m.nrows() {
+        4 => fixed!(4),
+        6 => fixed!(6),
+        7 => fixed!(7),
+        14 => fixed!(14),
+        15 => fixed!(15),
+        _ => m.symmetric_eigenvalues().as_slice().to_vec(),
     }
 }
 

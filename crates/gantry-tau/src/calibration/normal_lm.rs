@@ -17,6 +17,9 @@ use super::lm::{ConvergenceTest, LmOptions, Termination};
 pub(crate) struct Normal<const N: usize> {
     /// $V = \sum_k r_k^2$.
     pub cost: f64,
+    /// The shares of $V$ of up to three blocks of residuals (the chains of a joint problem;
+    /// zero where the problem has no blocks).
+    pub parts: [f64; 3],
     /// $J^TJ$.
     pub jtj: SMatrix<f64, N, N>,
     /// $J^Tr$.
@@ -27,6 +30,7 @@ impl<const N: usize> Normal<N> {
     pub(crate) fn zero() -> Self {
         Self {
             cost: 0.0,
+            parts: [0.0; 3],
             jtj: SMatrix::zeros(),
             jtr: SVector::zeros(),
         }
@@ -48,6 +52,8 @@ pub(crate) struct NormalReport<const N: usize> {
     pub params: SVector<f64, N>,
     /// $V$ at `params`.
     pub cost: f64,
+    /// [`Normal::parts`] at `params`.
+    pub parts: [f64; 3],
     /// $J^TJ$ at `params` (for the identifiability analysis).
     pub jtj: SMatrix<f64, N, N>,
     /// Iterations (accepted and rejected steps).
@@ -73,6 +79,7 @@ pub(crate) fn minimize_normal<const N: usize, P: NormalEquations<N>>(
     let done = |p: SVector<f64, N>, ne: &Normal<N>, iterations, termination| NormalReport {
         params: p,
         cost: ne.cost,
+        parts: ne.parts,
         jtj: ne.jtj,
         iterations,
         termination,

@@ -19,7 +19,7 @@
 //! fast as the identity; blunders are found and left out ([`super::robust`], with the
 //! non-parallel model); the result is checked by the identifiability guard ([`super::guard`]).
 
-use nalgebra::{DMatrix, SVector};
+use nalgebra::{DMatrix, SMatrix, SVector};
 use serde::Serialize;
 use thiserror::Error;
 
@@ -39,7 +39,7 @@ use super::robust::{
 };
 use crate::error::ModelError;
 use crate::kinematics::chain;
-use crate::math::Vec3;
+use crate::math::{Mat3, Vec3};
 use crate::robot::{Chain, ChainModel, TrackLayout};
 
 /// Whether the track scale $|c_i|$ is estimated.
@@ -182,6 +182,9 @@ struct Fitted {
     chains: [Chain; 3],
     reports: Vec<ChainReport>,
     joint: Option<Identifiability>,
+    /// Per chain (separate fits only) $J^TJ$ at the solution in its parameters $(L, a, w)$, with
+    /// the sign of $L$ taken as reported.
+    normal: Vec<DMatrix<f64>>,
 }
 
 fn chain_names(i: usize, track: &Track) -> Vec<String> {
@@ -236,7 +239,7 @@ fn fit_chain_n<const N: usize>(
     start: &Chain,
     track: Track,
     lm: &LmOptions,
-) -> (Chain, ChainReport) {
+) -> (Chain, ChainReport, DMatrix<f64>) {
     let problem = ChainFit {
         poses,
         chain: i,
@@ -260,7 +263,11 @@ fn fit_chain_n<const N: usize>(
         c,
         stroke: start.stroke,
     };
-    let jtj = DMatrix::from_column_slice(N, N, rep.jtj.as_slice());
+    let mut jtj = DMatrix::from_column_slice(N, N, rep.jtj.as_slice());
+    if rep.params[0] < 0.0 {
+        jtj.row_mut(0).neg_mut();
+        jtj.column_mut(0).neg_mut();
+    }
     let id = analyse_normal(&jtj, poses.len(), rep.cost, chain_names(i + 1, &track));
     let report = chain_report(
         i,
@@ -271,7 +278,7 @@ fn fit_chain_n<const N: usize>(
         rep.termination,
         id,
     );
-    (fitted, report)
+    (fitted, report, jtj)
 }
 
 fn fit_chains(
@@ -282,36 +289,63 @@ fn fit_chains(
 ) -> Fitted {
     let mut chains = *start;
     let mut reports = Vec::with_capacity(3);
+    let mut normal = Vec::with_capacity(3);
     for i in 0..3 {
         let track = track_of(&start[i]);
-        let (chain, report) = match track.dims() {
+        let (chain, report, jtj) = match track.dims() {
             0 => fit_chain_n::<4>(poses, i, &start[i], track, lm),
             2 => fit_chain_n::<6>(poses, i, &start[i], track, lm),
             _ => fit_chain_n::<7>(poses, i, &start[i], track, lm),
         };
         chains[i] = chain;
         reports.push(report);
+        normal.push(jtj);
     }
     Fitted {
         chains,
         reports,
         joint: None,
+        normal,
     }
 }
 
-/// $\sum_k s_k^2 (L^2 - |\Delta_k|^2)^2$ of one chain.
-fn chain_cost(poses: &Poses, i: usize, chain: &Chain) -> f64 {
-    let fit = ChainFit {
-        poses,
-        chain: i,
-        track: Track::Given(chain.c),
-    };
-    let mut p = SVector::<f64, 4>::zeros();
-    p[0] = chain.length;
-    for m in 0..3 {
-        p[1 + m] = chain.offset[m];
+/// The start of the joint parallel fit from the separate (non-parallel, free track vector) fits:
+/// with each chain's cost near its minimum $p_i^*$ modelled by $J_i^TJ_i$,
+/// $V_i \approx V_i^* + (p_i - p_i^*)^T J_i^TJ_i (p_i - p_i^*)$, $p_i = (u_i, c_i)$ with
+/// $u_i = (L_i, a_i)$, the common $c$ that minimises $\sum_i V_i$ is
+/// $c = (\sum_i S_i)^{-1} \sum_i S_i c_i^*$ with the Schur complements
+/// $S_i = H_{cc} - H_{cu} H_{uu}^{-1} H_{uc}$, and $u_i = u_i^* - H_{uu}^{-1} H_{uc} (c - c_i^*)$.
+/// The fit then starts within the quadratic model's error of its minimum (one step instead of
+/// three from the mean direction). `None` when a block is not positive definite.
+fn combined_start(np: &Fitted) -> Option<([Chain; 3], Vec3)> {
+    if np.normal.len() != 3 || np.normal.iter().any(|h| h.nrows() != 7) {
+        return None;
     }
-    super::normal_lm::NormalEquations::<4>::normal(&fit, &p).map_or(f64::INFINITY, |n| n.cost)
+    let mut blocks = Vec::with_capacity(3);
+    let (mut s_sum, mut b_sum) = (Mat3::zeros(), Vec3::zeros());
+    for (h, ch) in np.normal.iter().zip(&np.chains) {
+        let h = SMatrix::<f64, 7, 7>::from_column_slice(h.as_slice());
+        let huu: SMatrix<f64, 4, 4> = h.fixed_view::<4, 4>(0, 0).into_owned();
+        let huc: SMatrix<f64, 4, 3> = h.fixed_view::<4, 3>(0, 4).into_owned();
+        let hcc: Mat3 = h.fixed_view::<3, 3>(4, 4).into_owned();
+        let k = huu.cholesky()?.solve(&huc);
+        let s = hcc - huc.transpose() * k;
+        s_sum += s;
+        b_sum += s * ch.c;
+        blocks.push(k);
+    }
+    let c = s_sum.cholesky()?.solve(&b_sum);
+    let chains = std::array::from_fn(|i| {
+        let ch = &np.chains[i];
+        let du = blocks[i] * (c - ch.c);
+        Chain {
+            length: ch.length - du[0],
+            offset: ch.offset - Vec3::new(du[1], du[2], du[3]),
+            c,
+            stroke: ch.stroke,
+        }
+    });
+    Some((chains, c))
 }
 
 fn fit_joint_n<const N: usize>(
@@ -355,7 +389,7 @@ fn fit_joint_n<const N: usize>(
             chain_report(
                 i,
                 &chains[i],
-                chain_cost(poses, i, &chains[i]),
+                rep.parts[i],
                 poses.len(),
                 rep.iterations,
                 rep.termination,
@@ -367,6 +401,7 @@ fn fit_joint_n<const N: usize>(
         chains,
         reports,
         joint: Some(joint),
+        normal: Vec::new(),
     }
 }
 
@@ -662,7 +697,15 @@ fn fit_parallel(
         ParallelDirection::Fit => {
             let (fitted, words) = match options.scale {
                 ScaleMode::Free => (
-                    fit_joint_n::<15>(poses, begin, mean, Track::Free, &options.lm),
+                    {
+                        let (begin, c0) = combined_start(&np.fitted)
+                            .filter(|(ch, c)| {
+                                c.iter().all(|v| v.is_finite())
+                                    && ch.iter().all(|ch| ch.length.is_finite())
+                            })
+                            .unwrap_or((*begin, mean));
+                        fit_joint_n::<15>(poses, &begin, c0, Track::Free, &options.lm)
+                    },
                     "per chain L, a; the common track vector c (direction and scale) fitted jointly",
                 ),
                 ScaleMode::Fixed => (
