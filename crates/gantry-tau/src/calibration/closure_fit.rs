@@ -19,11 +19,14 @@ use super::data::Measurement;
 use super::normal_lm::{Normal, NormalEquations};
 use crate::math::Vec3;
 
-/// The poses a fit uses: TCP (measurement frame, m), cart positions (m) and $s_k$.
+/// The poses a fit uses: TCP (measurement frame, m), cart positions (m) and $s_k$, a column per
+/// coordinate (the sums over poses run over contiguous slices).
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Poses {
-    x: Vec<Vec3>,
-    q: Vec<Vec3>,
+    /// $x_k$ by coordinate.
+    x: [Vec<f64>; 3],
+    /// $q_{ik}$ by chain.
+    q: [Vec<f64>; 3],
     s: Vec<f64>,
     /// Per chain, the moments $\sum_k s_k^2 \varphi_k \varphi_k^T$ of the features
     /// $\varphi = (1, x, q x, q, q^2)$ (see [`chain_normal`]).
@@ -38,17 +41,20 @@ impl Poses {
         let used = || data.iter().zip(use_it).filter(|(_, u)| **u).map(|(m, _)| m);
         let n = used().count();
         let mean = used().map(|m| m.weight).sum::<f64>() / n.max(1) as f64;
+        let column = || Vec::with_capacity(n);
         let (mut x, mut q, mut s) = (
-            Vec::with_capacity(n),
-            Vec::with_capacity(n),
-            Vec::with_capacity(n),
+            [column(), column(), column()],
+            [column(), column(), column()],
+            column(),
         );
         let mut sums = MomentSums::default();
         for m in used() {
             let w = m.weight / mean;
             sums.add(w, &m.tcp, &m.q);
-            x.push(m.tcp);
-            q.push(m.q);
+            for i in 0..3 {
+                x[i].push(m.tcp[i]);
+                q[i].push(m.q[i]);
+            }
             s.push(w.sqrt());
         }
         Self {
@@ -61,7 +67,7 @@ impl Poses {
 
     /// Number of poses.
     pub(crate) fn len(&self) -> usize {
-        self.x.len()
+        self.s.len()
     }
 }
 
@@ -214,38 +220,39 @@ pub(crate) fn basis(u: &Vec3) -> [Vec3; 3] {
     [e0, e1, e2]
 }
 
-/// $V$ and $J^Tr$ of chain `chain`, summed pose by pose (`IDENTITY`: ∂c/∂w is the identity).
-fn residual_sums<const M: usize, const IDENTITY: bool>(
-    poses: &Poses,
-    chain: usize,
-    (l, a, c): (f64, Vec3, Vec3),
-    dcs: &[Vec3; 3],
-) -> (f64, [f64; M]) {
-    let mut g = [0.0; M];
-    let mut cost = 0.0;
-    let mut v = [0.0; M];
-    for ((x, q), s) in poses.x.iter().zip(&poses.q).zip(&poses.s) {
-        let q = q[chain];
-        let s2 = 2.0 * s;
-        let d = x - a - c * q;
-        let r = 0.5 * s2 * (l * l - d.norm_squared());
-        v[0] = s2 * l;
-        v[1] = s2 * d.x;
-        v[2] = s2 * d.y;
-        v[3] = s2 * d.z;
-        for j in 4..M {
-            v[j] = if IDENTITY {
-                q * v[j - 3]
-            } else {
-                s2 * q * d.dot(&dcs[j - 4])
-            };
-        }
-        cost += r * r;
-        for col in 0..M {
-            g[col] += v[col] * r;
-        }
+/// The pose sums of one chain at $(L, a, c)$ from which $V$ and $J^Tr$ follow: with
+/// $r_k = s_k (L^2 - |\Delta_k|^2)$ and $t_k = 2 s_k r_k$, $J^Tr$ has the entries
+/// $L \sum t$ (for $L$), $\sum t\Delta$ (for $a$) and $(\partial c/\partial w_j)^T \sum t q \Delta$
+/// (for $w_j$).
+#[derive(Clone, Copy, Default)]
+struct ClosureSums {
+    /// $V = \sum r^2$.
+    cost: f64,
+    /// $\sum t$.
+    t: f64,
+    /// $\sum t \Delta$.
+    t_delta: Vec3,
+    /// $\sum t q \Delta$.
+    tq_delta: Vec3,
+}
+
+/// [`ClosureSums`] of chain `chain`, formed pose by pose (the residuals are small differences of
+/// large numbers).
+fn closure_sums(poses: &Poses, chain: usize, (l, a, c): (f64, Vec3, Vec3)) -> ClosureSums {
+    let l2 = l * l;
+    let [xs, ys, zs] = &poses.x;
+    let mut sums = ClosureSums::default();
+    let columns = xs.iter().zip(ys).zip(zs).zip(&poses.q[chain]).zip(&poses.s);
+    for ((((x, y), z), q), s) in columns {
+        let d = Vec3::new(x - a.x - c.x * q, y - a.y - c.y * q, z - a.z - c.z * q);
+        let r = s * (l2 - d.norm_squared());
+        let t = 2.0 * s * r;
+        sums.cost += r * r;
+        sums.t += t;
+        sums.t_delta += d * t;
+        sums.tq_delta += d * (t * q);
     }
-    (cost, g)
+    sums
 }
 
 /// Chain `chain`'s residuals at $(L, a, c)$ with the track parameters' columns `dc`
@@ -266,13 +273,15 @@ fn chain_normal<const M: usize>(
     dc: &[Vec3; 3],
 ) -> Normal<M> {
     let dcs: [Vec3; 3] = *dc;
-    // With a free track vector ∂c/∂w is the identity: the rows need no dot products.
-    let identity = M == 7 && dcs == [Vec3::x(), Vec3::y(), Vec3::z()];
-    let (cost, g) = if identity {
-        residual_sums::<M, true>(poses, chain, (l, a, c), &dcs)
-    } else {
-        residual_sums::<M, false>(poses, chain, (l, a, c), &dcs)
-    };
+    let sums = closure_sums(poses, chain, (l, a, c));
+    let mut g = SVector::<f64, M>::zeros();
+    g[0] = l * sums.t;
+    for m in 0..3 {
+        g[1 + m] = sums.t_delta[m];
+    }
+    for j in 4..M {
+        g[j] = dcs[j - 4].dot(&sums.tq_delta);
+    }
     let mut dm = SMatrix::<f64, 9, M>::zeros();
     dm[(0, 0)] = 2.0 * l;
     for m in 0..3 {
@@ -290,10 +299,10 @@ fn chain_normal<const M: usize>(
     }
     let jtj = dm.transpose() * poses.moments[chain] * dm;
     Normal {
-        cost,
+        cost: sums.cost,
         parts: [0.0; 3],
         jtj,
-        jtr: SVector::from(g),
+        jtr: g,
     }
 }
 
@@ -448,7 +457,8 @@ mod tests {
     fn residuals(poses: &Poses, chain: usize, l: f64, a: Vec3, c: Vec3) -> Vec<f64> {
         (0..poses.len())
             .map(|k| {
-                let d = poses.x[k] - a - c * poses.q[k][chain];
+                let x = Vec3::new(poses.x[0][k], poses.x[1][k], poses.x[2][k]);
+                let d = x - a - c * poses.q[chain][k];
                 poses.s[k] * (l * l - d.norm_squared())
             })
             .collect()
