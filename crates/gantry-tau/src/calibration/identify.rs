@@ -1,7 +1,7 @@
 //! Identifiability of a fit: singular values of the (column-normalised) identification Jacobian,
 //! the combinations of parameters the data cannot determine, and parameter standard deviations.
 
-use nalgebra::{DMatrix, DVector, SMatrix};
+use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
 /// A normalised singular value below this fraction of the largest marks a combination of
@@ -74,7 +74,8 @@ pub fn analyse_normal(
     }
     let d = DVector::from_fn(n, |k, _| jtj[(k, k)].sqrt().max(f64::MIN_POSITIVE));
     let norm = DMatrix::from_fn(n, n, |a, b| jtj[(a, b)] / (d[a] * d[b]));
-    let mut sv: Vec<f64> = symmetric_eigenvalues(&norm)
+    let mut sv: Vec<f64> = super::symmetric::eigenvalues(&norm)
+        .unwrap_or_else(|| norm.symmetric_eigenvalues().as_slice().to_vec())
         .iter()
         .map(|lam| lam.max(0.0).sqrt())
         .collect();
@@ -90,10 +91,11 @@ pub fn analyse_normal(
     let s2 = cost / dof;
     let mut unidentifiable = Vec::new();
     let mut bad = vec![false; n];
-    // Every combination identifiable (the usual case): the inverse by Cholesky, no eigenvectors.
+    // Every combination identifiable (the usual case): the inverse's diagonal by Cholesky, no
+    // eigenvectors.
     let well_posed = smin >= UNIDENTIFIABLE_RATIO * smax && smin > 0.0;
-    let inv = match norm.clone().cholesky().filter(|_| well_posed) {
-        Some(ch) => ch.inverse(),
+    let inv = match super::symmetric::inverse_diagonal(&norm).filter(|_| well_posed) {
+        Some(diag) => diag,
         None => {
             let eig = norm.symmetric_eigen();
             let mut inv = DMatrix::zeros(n, n);
@@ -114,7 +116,7 @@ pub fn analyse_normal(
                 }
             }
             unidentifiable.sort_by(|a, b| b.0.total_cmp(&a.0));
-            inv
+            (0..n).map(|p| inv[(p, p)]).collect()
         }
     };
     let unidentifiable = unidentifiable.into_iter().map(|(_, t)| t).collect();
@@ -123,7 +125,7 @@ pub fn analyse_normal(
             if bad[p] {
                 f64::INFINITY
             } else {
-                (s2 * inv[(p, p)]).max(0.0).sqrt() / d[p]
+                (s2 * inv[p]).max(0.0).sqrt() / d[p]
             }
         })
         .collect();
@@ -134,27 +136,6 @@ pub fn analyse_normal(
         unidentifiable,
         std_dev,
         residual_sigma: s2.sqrt(),
-    }
-}
-
-/// The eigenvalues of a symmetric matrix (fixed-size for the sizes of the per-chain fits: no
-/// allocation, unrolled loops).
-fn symmetric_eigenvalues(m: &DMatrix<f64>) -> Vec<f64> {
-    macro_rules! fixed {
-        ($n:literal) => {
-            SMatrix::<f64, $n, $n>::from_iterator(m.iter().copied())
-                .symmetric_eigenvalues()
-                .as_slice()
-                .to_vec()
-        };
-    }
-    match m.nrows() {
-        4 => fixed!(4),
-        6 => fixed!(6),
-        7 => fixed!(7),
-        14 => fixed!(14),
-        15 => fixed!(15),
-        _ => m.symmetric_eigenvalues().as_slice().to_vec(),
     }
 }
 

@@ -27,6 +27,7 @@ pub mod per_chain;
 pub mod registration;
 pub mod report;
 pub mod robust;
+mod symmetric;
 pub mod validation;
 
 pub use campaign::{

@@ -115,9 +115,22 @@ impl ChainModel {
     ) -> Result<Self, ModelError> {
         for (i, ch) in chains.iter().enumerate() {
             let f = |n: &str| format!("chains[{i}].{n}");
-            in_range(&f("length"), ch.length, MIN_LENGTH, MAX_LENGTH)?;
-            bounded_vector(&f("offset"), ch.offset.as_slice(), 4.0 * MAX_COORDINATE)?;
-            bounded_vector(&f("direction"), ch.c.as_slice(), MAX_TRACK_SCALE)?;
+            in_range(
+                format_args!("chains[{i}].length"),
+                ch.length,
+                MIN_LENGTH,
+                MAX_LENGTH,
+            )?;
+            bounded_vector(
+                format_args!("chains[{i}].offset"),
+                ch.offset.as_slice(),
+                4.0 * MAX_COORDINATE,
+            )?;
+            bounded_vector(
+                format_args!("chains[{i}].direction"),
+                ch.c.as_slice(),
+                MAX_TRACK_SCALE,
+            )?;
             let n = ch.c.norm();
             let scales =
                 MIN_TRACK_SCALE * (1.0 - NORM_ROUND_OFF)..=MAX_TRACK_SCALE * (1.0 + NORM_ROUND_OFF);
@@ -130,7 +143,11 @@ impl ChainModel {
                     ),
                 ));
             }
-            bounded_vector(&f("stroke"), &ch.stroke, MAX_COORDINATE)?;
+            bounded_vector(
+                format_args!("chains[{i}].stroke"),
+                &ch.stroke,
+                MAX_COORDINATE,
+            )?;
             if !(ch.stroke[0] < ch.stroke[1]) {
                 return Err(ModelError::invalid(
                     f("stroke"),
@@ -147,9 +164,9 @@ impl ChainModel {
             }
         }
         for i in 0..3 {
-            mass(&format!("masses.cart[{i}]"), masses.cart[i], MAX_MASS)?;
+            mass(format_args!("masses.cart[{i}]"), masses.cart[i], MAX_MASS)?;
             mass(
-                &format!("masses.cluster[{i}]"),
+                format_args!("masses.cluster[{i}]"),
                 masses.cluster[i],
                 3.0 * MAX_MASS,
             )?;

@@ -8,6 +8,8 @@
 
 use super::params::RobotParams;
 use crate::error::ModelError;
+use std::fmt::Display;
+
 use crate::math::Vec3;
 
 /// Largest magnitude of a coordinate, m: each component of a track origin, a joint position,
@@ -28,36 +30,46 @@ pub const MAX_INERTIA: f64 = 1e12;
 /// Largest norm of the gravity vector, m s⁻².
 pub const MAX_GRAVITY: f64 = 1e3;
 
-fn finite(field: &str, values: &[f64]) -> Result<(), ModelError> {
+fn finite(field: impl Display + Copy, values: &[f64]) -> Result<(), ModelError> {
     match values.iter().position(|v| !v.is_finite()) {
         Some(i) if values.len() > 1 => Err(ModelError::invalid(
             format!("{field}[{i}]"),
             format!("must be finite (got {})", values[i]),
         )),
         Some(_) => Err(ModelError::invalid(
-            field,
+            field.to_string(),
             format!("must be finite (got {})", values[0]),
         )),
         None => Ok(()),
     }
 }
 
+/// Field names are formatted only for an error (pass `format_args!(…)` for a composed name).
+///
 /// Finite, and every component at most `max` in magnitude; the error names the component
 /// (`field[i]`).
-pub(super) fn bounded(field: &str, values: &[f64], max: f64) -> Result<(), ModelError> {
+pub(super) fn bounded(
+    field: impl Display + Copy,
+    values: &[f64],
+    max: f64,
+) -> Result<(), ModelError> {
     finite(field, values)?;
     match values.iter().position(|v| v.abs() > max) {
-        Some(i) if values.len() > 1 => Err(too_large(&format!("{field}[{i}]"), values[i], max)),
+        Some(i) if values.len() > 1 => Err(too_large(format_args!("{field}[{i}]"), values[i], max)),
         Some(_) => Err(too_large(field, values[0], max)),
         None => Ok(()),
     }
 }
 
 /// As [`bounded`], but the error names the whole `field`.
-pub(super) fn bounded_vector(field: &str, values: &[f64], max: f64) -> Result<(), ModelError> {
+pub(super) fn bounded_vector(
+    field: impl Display + Copy,
+    values: &[f64],
+    max: f64,
+) -> Result<(), ModelError> {
     match values.iter().find(|v| !(v.abs() <= max)) {
         Some(v) if !v.is_finite() => Err(ModelError::invalid(
-            field,
+            field.to_string(),
             format!("must be finite (got {v})"),
         )),
         Some(&v) => Err(too_large(field, v, max)),
@@ -65,22 +77,30 @@ pub(super) fn bounded_vector(field: &str, values: &[f64], max: f64) -> Result<()
     }
 }
 
-fn too_large(field: &str, v: f64, max: f64) -> ModelError {
+fn too_large(field: impl Display + Copy, v: f64, max: f64) -> ModelError {
     ModelError::invalid(
-        field,
+        field.to_string(),
         format!("must be at most {max:e} in magnitude (got {v:e})"),
     )
 }
 
 /// Finite and in `[min, max]` (`min > 0`).
-pub(super) fn in_range(field: &str, v: f64, min: f64, max: f64) -> Result<(), ModelError> {
+pub(super) fn in_range(
+    field: impl Display + Copy,
+    v: f64,
+    min: f64,
+    max: f64,
+) -> Result<(), ModelError> {
     finite(field, &[v])?;
     if !(v > 0.0) {
-        return Err(ModelError::invalid(field, format!("must be > 0 (got {v})")));
+        return Err(ModelError::invalid(
+            field.to_string(),
+            format!("must be > 0 (got {v})"),
+        ));
     }
     if v < min || v > max {
         return Err(ModelError::invalid(
-            field,
+            field.to_string(),
             format!("must be in [{min:e}, {max:e}] (got {v:e})"),
         ));
     }
@@ -88,17 +108,17 @@ pub(super) fn in_range(field: &str, v: f64, min: f64, max: f64) -> Result<(), Mo
 }
 
 /// Finite and in `[0, max]`.
-pub(super) fn mass(field: &str, v: f64, max: f64) -> Result<(), ModelError> {
+pub(super) fn mass(field: impl Display + Copy, v: f64, max: f64) -> Result<(), ModelError> {
     finite(field, &[v])?;
     if !(v >= 0.0) {
         return Err(ModelError::invalid(
-            field,
+            field.to_string(),
             format!("must be >= 0 (got {v})"),
         ));
     }
     if v > max {
         return Err(ModelError::invalid(
-            field,
+            field.to_string(),
             format!("must be at most {max:e} kg (got {v:e})"),
         ));
     }
@@ -106,12 +126,12 @@ pub(super) fn mass(field: &str, v: f64, max: f64) -> Result<(), ModelError> {
 }
 
 /// Gravity: finite, with a norm of at most [`MAX_GRAVITY`].
-pub(super) fn gravity(field: &str, g: &[f64; 3]) -> Result<(), ModelError> {
+pub(super) fn gravity(field: impl Display + Copy, g: &[f64; 3]) -> Result<(), ModelError> {
     bounded(field, g, MAX_GRAVITY)?;
     let n = Vec3::from(*g).norm();
     if n > MAX_GRAVITY {
         return Err(ModelError::invalid(
-            field,
+            field.to_string(),
             format!("must have a norm of at most {MAX_GRAVITY:e} m/s² (got {n:e})"),
         ));
     }
