@@ -164,12 +164,13 @@ pub(crate) fn check(
     hint: &dyn Fn() -> String,
 ) -> Vec<GuardFailure> {
     let mut out = Vec::new();
-    let mut fail = |check, parameter: String, value: f64, limit: f64| {
+    // The parameter's name is formatted only for a failure.
+    let mut fail = |check, parameter: &dyn Fn() -> String, value: f64, limit: f64| {
         if value.is_nan() || value > limit {
             out.push(GuardFailure {
                 layout,
                 check,
-                parameter,
+                parameter: parameter(),
                 value,
                 limit,
                 hint: String::new(),
@@ -186,7 +187,7 @@ pub(crate) fn check(
             };
             fail(
                 GuardCheck::Precision,
-                name.clone(),
+                &|| name.clone(),
                 sigma * c.noise_ratio,
                 limit,
             );
@@ -197,26 +198,26 @@ pub(crate) fn check(
         let (f, n) = (c.fitted, c.nominal);
         fail(
             GuardCheck::Plausibility,
-            format!("L{i}"),
+            &|| format!("L{i}"),
             (f.length - n.length).abs(),
             limits.max_length_change_m,
         );
         fail(
             GuardCheck::Plausibility,
-            format!("a{i}"),
+            &|| format!("a{i}"),
             (f.offset - n.offset).norm(),
             limits.max_offset_change_m,
         );
         let angle = f.c.cross(&n.c).norm().atan2(f.c.dot(&n.c)).to_degrees();
         fail(
             GuardCheck::Plausibility,
-            format!("direction c{i} (degrees)"),
+            &|| format!("direction c{i} (degrees)"),
             angle,
             limits.max_direction_change_deg,
         );
         fail(
             GuardCheck::Plausibility,
-            format!("scale |c{i}| (relative)"),
+            &|| format!("scale |c{i}| (relative)"),
             (f.c.norm() / n.c.norm() - 1.0).abs(),
             limits.max_scale_change,
         );
@@ -224,7 +225,7 @@ pub(crate) fn check(
     for c in chains {
         fail(
             GuardCheck::Conditioning,
-            format!("chain {}", c.chain),
+            &|| format!("chain {}", c.chain),
             c.identifiability.condition_number,
             limits.max_condition_number,
         );

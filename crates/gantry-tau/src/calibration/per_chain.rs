@@ -187,18 +187,31 @@ struct Fitted {
     normal: Vec<DMatrix<f64>>,
 }
 
+/// The parameter names of chain `i` (1-based): `L1, a1_x, a1_y, a1_z` and the track's
+/// (`c1_x, c1_y, c1_z` or `theta1, phi1`).
 fn chain_names(i: usize, track: &Track) -> Vec<String> {
-    let mut v = vec![
-        format!("L{i}"),
-        format!("a{i}_x"),
-        format!("a{i}_y"),
-        format!("a{i}_z"),
+    const NAMES: [[&str; 9]; 3] = [
+        [
+            "L1", "a1_x", "a1_y", "a1_z", "c1_x", "c1_y", "c1_z", "theta1", "phi1",
+        ],
+        [
+            "L2", "a2_x", "a2_y", "a2_z", "c2_x", "c2_y", "c2_z", "theta2", "phi2",
+        ],
+        [
+            "L3", "a3_x", "a3_y", "a3_z", "c3_x", "c3_y", "c3_z", "theta3", "phi3",
+        ],
     ];
-    v.extend(track.names().iter().map(|n| match n.strip_prefix("c_") {
-        Some(axis) => format!("c{i}_{axis}"),
-        None => format!("{n}{i}"),
-    }));
-    v
+    let names = &NAMES[i - 1];
+    let track_names: &[&str] = match track {
+        Track::Given(_) => &[],
+        Track::Free => &names[4..7],
+        Track::Angles { .. } => &names[7..9],
+    };
+    names[..4]
+        .iter()
+        .chain(track_names)
+        .map(|n| (*n).to_owned())
+        .collect()
 }
 
 /// One chain's report. `cost` is its share of $V$ with `residuals` closure residuals.
@@ -650,14 +663,14 @@ pub fn calibrate_nonparallel(
 ) -> Result<ModelCalibration, CalibrationError> {
     let s = sqrt_weights(data, MIN_POSES)?;
     let np = fit_nonparallel(data, &s, nominal, options)?;
-    finish_nonparallel(data, nominal, &np, options)
+    finish_nonparallel(data, nominal, np, options)
 }
 
 /// The report of the non-parallel fit `np`, with the guard's verdict.
 fn finish_nonparallel(
     data: &[Measurement],
     nominal: &ChainModel,
-    np: &Nonparallel,
+    np: Nonparallel,
     options: &CalibrationOptions,
 ) -> Result<ModelCalibration, CalibrationError> {
     let words = match options.scale {
@@ -673,9 +686,9 @@ fn finish_nonparallel(
         &np.use_it,
         nominal,
         &np.start,
-        np.fitted.clone(),
-        np.model.clone(),
-        np.outliers.clone(),
+        np.fitted,
+        np.model,
+        np.outliers,
         1.0,
         options,
     )
@@ -806,10 +819,10 @@ pub fn calibrate_both(
     check_direction(direction)?;
     let s = sqrt_weights(data, MIN_POSES)?;
     let np = fit_nonparallel(data, &s, nominal, options)?;
+    let parallel = fit_parallel(data, nominal, &np, direction, options);
     // The non-parallel model is judged first: its guard failure is the more telling one.
-    let nonparallel = finish_nonparallel(data, nominal, &np, options)?;
-    let parallel = fit_parallel(data, nominal, &np, direction, options)?;
-    Ok((nonparallel, parallel))
+    let nonparallel = finish_nonparallel(data, nominal, np, options)?;
+    Ok((nonparallel, parallel?))
 }
 
 /// A calibrated model (measurement frame; `outliers` from its calibration) expressed in the robot frame, and the tracker frame
