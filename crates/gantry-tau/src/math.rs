@@ -84,6 +84,38 @@ pub fn exp_so3(theta: &Vec3) -> Rot3 {
     ))
 }
 
+/// The left Jacobian of SO(3), $J_l(\phi) = I + \frac{1-\cos t}{t^2} S(\phi) +
+/// \frac{t-\sin t}{t^3} S(\phi)^2$, $t = |\phi|$: $\exp(S(\phi + d\phi)) =
+/// \exp(S(J_l(\phi)\,d\phi))\exp(S(\phi))$ to first order (Taylor series for $t < 10^{-3}$).
+#[must_use]
+pub fn left_jacobian_so3(phi: &Vec3) -> Mat3 {
+    let t2 = phi.norm_squared();
+    let (a, b) = if t2 < 1e-6 {
+        (0.5 - t2 / 24.0, 1.0 / 6.0 - t2 / 120.0)
+    } else {
+        let t = t2.sqrt();
+        ((1.0 - t.cos()) / t2, (t - t.sin()) / (t2 * t))
+    };
+    let s = skew(phi);
+    Mat3::identity() + s * a + s * s * b
+}
+
+/// The inverse of [`left_jacobian_so3`],
+/// $J_l^{-1}(\phi) = I - \tfrac12 S(\phi) + \big(\frac{1}{t^2} - \frac{1+\cos t}{2t\sin t}\big) S(\phi)^2$
+/// (Taylor series for $t < 10^{-3}$): $\log(\exp(S(\delta))\exp(S(\phi))) \approx \phi + J_l^{-1}(\phi)\,\delta$.
+#[must_use]
+pub fn left_jacobian_inv_so3(phi: &Vec3) -> Mat3 {
+    let t2 = phi.norm_squared();
+    let c = if t2 < 1e-6 {
+        1.0 / 12.0 + t2 / 720.0
+    } else {
+        let t = t2.sqrt();
+        1.0 / t2 - (1.0 + t.cos()) / (2.0 * t * t.sin())
+    };
+    let s = skew(phi);
+    Mat3::identity() - s * 0.5 + s * s * c
+}
+
 /// `true` when every component is finite.
 #[must_use]
 #[inline]
@@ -173,6 +205,29 @@ mod tests {
             }
         }
         assert!(!finite_values(&[f64::INFINITY, f64::NEG_INFINITY]));
+    }
+
+    #[test]
+    fn left_jacobian_matches_finite_differences_and_its_inverse() {
+        for phi in [Vec3::new(0.3, -0.5, 0.2), Vec3::new(1e-4, 2e-4, -1e-4)] {
+            let jl = left_jacobian_so3(&phi);
+            assert!((jl * left_jacobian_inv_so3(&phi) - Mat3::identity()).norm() < 1e-14);
+            let r0 = exp_so3(&phi);
+            for i in 0..3 {
+                let h = 1e-6;
+                let mut d = Vec3::zeros();
+                d[i] = h;
+                let (rp, rm) = (exp_so3(&(phi + d)), exp_so3(&(phi - d)));
+                // exp(S(phi + d)) exp(S(phi))^T = exp(S(J_l d)).
+                let fd =
+                    (log_so3(&(rp * r0.inverse())) - log_so3(&(rm * r0.inverse()))) / (2.0 * h);
+                assert!(
+                    (fd - jl.column(i)).norm() < 1e-9,
+                    "{fd} vs {}",
+                    jl.column(i)
+                );
+            }
+        }
     }
 
     #[test]

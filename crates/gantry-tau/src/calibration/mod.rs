@@ -17,6 +17,8 @@ pub mod experiment;
 pub mod explicit;
 pub mod floor;
 pub mod frame;
+pub mod general_jacobian;
+pub mod general_params;
 pub mod guard;
 pub mod identify;
 pub mod import;
@@ -42,6 +44,11 @@ pub use experiment::{
 };
 pub use explicit::{ExplicitCalibration, calibrate_explicit};
 pub use frame::TrackerFrame;
+pub use general_jacobian::{
+    GeneralModel, JacobianError, PosePrediction, identification_jacobian,
+    identification_jacobian_with_orientation,
+};
+pub use general_params::{GeneralParams, ParamGroup, PriorSigmas};
 pub use guard::{GuardCheck, GuardFailure, GuardLimits};
 pub use import::{ImportError, LengthUnit};
 pub use lm::{LeastSquaresProblem, LmOptions, LmReport, Termination};

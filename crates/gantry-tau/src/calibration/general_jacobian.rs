@@ -1,0 +1,262 @@
+//! The analytic parameter Jacobian of the general model's measured TCP (and plate orientation),
+//! by implicit differentiation of the six closures [Dressler2007, Sec. II-D].
+//!
+//! The closures $\Phi_k = |\Delta_k|^2 - L_k^2 = 0$ with
+//! $\Delta_k = x + R b_k - o_t - s_t u_t (q_t + z_t) - e_k$ ($t$ the track of link $k$) define
+//! the plate pose $s = (x, \omega)$ (left perturbation $dR = S(d\omega) R$) as a function of the
+//! parameters $\theta$ ([`super::general_params`]); $\partial\Phi/\partial s = 2A$ with $A$ the
+//! closure matrix of [`crate::kinematics::closure`], so
+//! $$\frac{\partial s}{\partial\theta} = -A^{-1} h, \qquad h = \tfrac12 \frac{\partial\Phi}{\partial\theta},$$
+//! with, for link $k$: $h_{L_k} = -L_k$, $h_{e_k} = -\Delta_k$, $h_{b_k} = R^T\Delta_k$,
+//! $h_{o_t} = -\Delta_k$, $h_{\psi_t} = -(q_t+z_t) s_t \Delta_k\cdot\partial_\psi u_t$ (likewise
+//! $\varepsilon_t$), $h_{s_t} = -(q_t+z_t)\Delta_k\cdot u_t$, $h_{z_t} = -\Delta_k\cdot s_t u_t$.
+//! The TCP $p = x + R\,t_{\mathrm{tcp}}$ moves by $dp = dx - S(R\,t_{\mathrm{tcp}})\,d\omega$ and is
+//! measured at $y = R_f p + t_f$: $\partial y/\partial t_f = I$,
+//! $\partial y/\partial\phi = -S(R_f p) J_l(\phi)$ ([`crate::math::left_jacobian_so3`]). The
+//! measured orientation $R_m = R_f R R_f^T$ (as [`super::campaign`] records it) moves by
+//! $dR_m = S(\delta) R_m$ with $\delta = R_f\,d\omega + (I - R_m) J_l(\phi)\,d\phi$.
+
+use nalgebra::{DMatrix, SMatrix};
+use thiserror::Error;
+
+use super::general_params::{
+    FRAME_BASE, GeneralParams, NUM_PARAMS, PER_LINK, PER_TRACK, PriorSigmas, TRACK_BASE, direction,
+};
+use crate::error::{KinematicsError, ModelError};
+use crate::kinematics::{Workspace, general};
+use crate::math::{Mat3, Rot3, Vec3, Vec6, left_jacobian_so3, skew};
+use crate::robot::Robot;
+
+/// A 3×[`NUM_PARAMS`] block of the Jacobian (one pose).
+pub type PoseBlock = SMatrix<f64, 3, NUM_PARAMS>;
+
+/// The general model at one point $\theta$ of its parameter space: the parameters and the robot
+/// they describe (built once, so the two cannot disagree).
+#[derive(Clone, Debug, PartialEq)]
+pub struct GeneralModel {
+    params: GeneralParams,
+    robot: Robot,
+}
+
+impl GeneralModel {
+    /// The model of `params`, with masses, strokes, plate (its TCP) and assembly from
+    /// `template`.
+    ///
+    /// # Errors
+    /// [`ModelError::Invalid`] when the parameters do not form a valid robot.
+    pub fn new(params: GeneralParams, template: &Robot) -> Result<Self, ModelError> {
+        let robot = params.to_robot(template, &template.params().name)?;
+        Ok(Self { params, robot })
+    }
+
+    /// $\theta$.
+    #[must_use]
+    pub fn params(&self) -> &GeneralParams {
+        &self.params
+    }
+
+    /// The robot (robot frame; encoder zeros folded into the track origins).
+    #[must_use]
+    pub fn robot(&self) -> &Robot {
+        &self.robot
+    }
+}
+
+/// The model's prediction of one measurement and its derivatives.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PosePrediction {
+    /// The TCP $y = R_f p + t_f$, measurement frame, m.
+    pub tcp: Vec3,
+    /// The plate orientation in the measurement frame, $R_m = R_f R R_f^T$.
+    pub rotation: Rot3,
+    /// $\partial y/\partial\theta$, m per unit of each parameter.
+    pub d_tcp: PoseBlock,
+    /// $\partial\delta/\partial\theta$ with $dR_m = S(\delta) R_m$, rad per unit of each parameter.
+    pub d_rotation: PoseBlock,
+}
+
+/// The prediction of the measurement at cart positions `q` (m, as recorded) and its analytic
+/// parameter Jacobian (see the module documentation). `ws` warm-starts the forward kinematics
+/// (e.g. from the previous pose).
+///
+/// # Errors
+/// The forward kinematics' errors; [`KinematicsError::ParallelSingularity`] when $A$ is
+/// singular.
+pub fn predict(
+    model: &GeneralModel,
+    q: &Vec3,
+    ws: &mut Workspace,
+) -> Result<PosePrediction, KinematicsError> {
+    let robot = &model.robot;
+    let theta = model.params.values();
+    let state = general::forward(robot, q, ws)?;
+    let closure = state.closure();
+    closure.check_regular()?;
+    // Columns of A⁻¹.
+    let mut ainv = [[0.0; 6]; 6];
+    for (i, col) in ainv.iter_mut().enumerate() {
+        let mut e = Vec6::zeros();
+        e[i] = 1.0;
+        let c = closure
+            .solve(&e)
+            .ok_or(KinematicsError::ParallelSingularity { rcond: 0.0 })?;
+        col.copy_from_slice(c.as_slice());
+    }
+    let frame = model.params.frame();
+    let rf = frame.rotation.matrix();
+    let pose = state.pose();
+    let r = pose.rotation.matrix();
+    let p = pose.tcp(robot);
+    let rho = r * robot.plate().tcp;
+    // Per link k: m_p = R_f [I, -S(ρ)] A⁻¹ e_k and m_r = R_f [0, I] A⁻¹ e_k, so that
+    // ∂y/∂θ_j = -Σ_k m_p[k] h_kj and ∂δ/∂θ_j = -Σ_k m_r[k] h_kj.
+    let mp: [Vec3; 6] = std::array::from_fn(|k| {
+        let c = &ainv[k];
+        let dx = Vec3::new(c[0], c[1], c[2]);
+        let dw = Vec3::new(c[3], c[4], c[5]);
+        rf * (dx - rho.cross(&dw))
+    });
+    let mr: [Vec3; 6] = std::array::from_fn(|k| {
+        let c = &ainv[k];
+        rf * Vec3::new(c[3], c[4], c[5])
+    });
+    let mut d_tcp = PoseBlock::zeros();
+    let mut d_rot = PoseBlock::zeros();
+    let mut add = |j: usize, k: usize, minus_h: f64| {
+        for i in 0..3 {
+            d_tcp[(i, j)] += mp[k][i] * minus_h;
+            d_rot[(i, j)] += mr[k][i] * minus_h;
+        }
+    };
+    let delta = &state.links().delta;
+    for (k, l) in robot.links().iter().enumerate() {
+        let d = delta[k];
+        let b = PER_LINK * k;
+        add(b, k, l.length);
+        let rtd = r.transpose() * d;
+        for c in 0..3 {
+            add(b + 1 + c, k, d[c]);
+            add(b + 4 + c, k, -rtd[c]);
+        }
+        let t = l.chain;
+        let tb = TRACK_BASE + PER_TRACK * t;
+        let qt = q[t] + theta[tb + 6];
+        let scale = theta[tb + 5];
+        let (u, du_yaw, du_elev) = direction(theta[tb + 3], theta[tb + 4]);
+        for c in 0..3 {
+            add(tb + c, k, d[c]);
+        }
+        add(tb + 3, k, qt * scale * d.dot(&du_yaw));
+        add(tb + 4, k, qt * scale * d.dot(&du_elev));
+        add(tb + 5, k, qt * d.dot(&u));
+        add(tb + 6, k, scale * d.dot(&u));
+    }
+    let phi = Vec3::new(
+        theta[FRAME_BASE + 3],
+        theta[FRAME_BASE + 4],
+        theta[FRAME_BASE + 5],
+    );
+    let jl = left_jacobian_so3(&phi);
+    let rfp = rf * p;
+    let rm = frame.rotation * pose.rotation * frame.rotation.inverse();
+    let dy_dphi = -skew(&rfp) * jl;
+    let dd_dphi = (Mat3::identity() - rm.matrix()) * jl;
+    for i in 0..3 {
+        d_tcp[(i, FRAME_BASE + i)] = 1.0;
+        for c in 0..3 {
+            d_tcp[(i, FRAME_BASE + 3 + c)] = dy_dphi[(i, c)];
+            d_rot[(i, FRAME_BASE + 3 + c)] = dd_dphi[(i, c)];
+        }
+    }
+    let out = PosePrediction {
+        tcp: rfp + frame.translation,
+        rotation: rm,
+        d_tcp,
+        d_rotation: d_rot,
+    };
+    crate::kinematics::check_result(&out.d_tcp, "q")?;
+    Ok(out)
+}
+
+/// Why an identification Jacobian could not be formed.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum JacobianError {
+    /// The robot or the priors are not valid.
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    /// The forward kinematics failed at a pose.
+    #[error("pose {}: {source}", .index + 1)]
+    Pose {
+        /// 0-based index of the pose (the message counts from 1).
+        index: usize,
+        /// Why.
+        source: KinematicsError,
+    },
+}
+
+/// The σ-scaled identification Jacobian of the general model's TCP positions at the cart
+/// positions `q` (m) of a campaign: $3N\times$[`NUM_PARAMS`], rows $3k..3k+3$ the TCP
+/// $(x, y, z)$ of pose $k$ (m), column $j$ the derivative by parameter $j$ of
+/// [`super::general_params`] times its prior σ (`priors`), i.e. m per prior σ. The robot is
+/// taken as measured in its own frame (tracker frame the identity; its six columns are exact
+/// gauges of the robot's geometry either way), encoder zeros 0.
+///
+/// Its numerical rank is the number of identifiable combinations (30 for a 12-layer campaign
+/// on the LTH prototype) (see `docs/calibration.md`).
+///
+/// # Errors
+/// [`JacobianError::Model`] for invalid priors; [`JacobianError::Pose`] naming the first pose
+/// where the forward kinematics fails.
+pub fn identification_jacobian(
+    robot: &Robot,
+    q: &[Vec3],
+    priors: &PriorSigmas,
+) -> Result<DMatrix<f64>, JacobianError> {
+    stacked_jacobian(robot, q, priors, false)
+}
+
+/// As [`identification_jacobian`], with the measured plate orientation: 6 rows per pose, rows
+/// $6k..6k+3$ the TCP (m per prior σ) and $6k+3..6k+6$ the orientation $\delta$ (rad per prior
+/// σ; divide by the orientation's measurement σ over the position's to weight them as a fit
+/// does).
+///
+/// # Errors
+/// As [`identification_jacobian`].
+pub fn identification_jacobian_with_orientation(
+    robot: &Robot,
+    q: &[Vec3],
+    priors: &PriorSigmas,
+) -> Result<DMatrix<f64>, JacobianError> {
+    stacked_jacobian(robot, q, priors, true)
+}
+
+fn stacked_jacobian(
+    robot: &Robot,
+    q: &[Vec3],
+    priors: &PriorSigmas,
+    orientation: bool,
+) -> Result<DMatrix<f64>, JacobianError> {
+    priors.validate()?;
+    let sigma = priors.per_param();
+    let model = GeneralModel::new(
+        GeneralParams::from_robot(robot, &super::frame::TrackerFrame::default()),
+        robot,
+    )?;
+    let rows = if orientation { 6 } else { 3 };
+    let mut j = DMatrix::zeros(rows * q.len(), NUM_PARAMS);
+    let mut ws = Workspace::default();
+    for (index, qk) in q.iter().enumerate() {
+        let p =
+            predict(&model, qk, &mut ws).map_err(|source| JacobianError::Pose { index, source })?;
+        for c in 0..NUM_PARAMS {
+            for i in 0..3 {
+                j[(rows * index + i, c)] = p.d_tcp[(i, c)] * sigma[c];
+                if orientation {
+                    j[(rows * index + 3 + i, c)] = p.d_rotation[(i, c)] * sigma[c];
+                }
+            }
+        }
+    }
+    Ok(j)
+}
