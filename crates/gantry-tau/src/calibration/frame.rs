@@ -95,6 +95,16 @@ impl TrackerFrame {
         }
     }
 
+    /// The inverse transform, tracker frame → robot frame: $(R^T, -R^T t)$.
+    #[must_use]
+    pub fn inverse(&self) -> Self {
+        let rotation = self.rotation.inverse();
+        Self {
+            rotation,
+            translation: -(rotation * self.translation),
+        }
+    }
+
     /// A point, tracker frame → robot frame: $x_R = R^T (x_T - t)$.
     #[must_use]
     pub fn point_to_robot(&self, x: &Vec3) -> Vec3 {

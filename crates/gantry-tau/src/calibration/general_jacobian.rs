@@ -23,8 +23,10 @@ use super::general_params::{
     FRAME_BASE, GeneralParams, NUM_PARAMS, PER_LINK, PER_TRACK, PriorSigmas, TRACK_BASE, direction,
 };
 use crate::error::{KinematicsError, ModelError};
+use crate::kinematics::closure::CLOSURE_TOLERANCE;
+use crate::kinematics::lu6::Lu6;
 use crate::kinematics::{Workspace, general};
-use crate::math::{Mat3, Rot3, Vec3, Vec6, left_jacobian_so3, skew};
+use crate::math::{Mat3, Rot3, Vec3, left_jacobian_so3, skew};
 use crate::robot::Robot;
 
 /// A 3×[`NUM_PARAMS`] block of the Jacobian (one pose).
@@ -36,6 +38,8 @@ pub type PoseBlock = SMatrix<f64, 3, NUM_PARAMS>;
 pub struct GeneralModel {
     params: GeneralParams,
     robot: Robot,
+    /// Per track $(u, \partial u/\partial\psi, \partial u/\partial\varepsilon)$.
+    directions: [(Vec3, Vec3, Vec3); 3],
 }
 
 impl GeneralModel {
@@ -46,7 +50,16 @@ impl GeneralModel {
     /// [`ModelError::Invalid`] when the parameters do not form a valid robot.
     pub fn new(params: GeneralParams, template: &Robot) -> Result<Self, ModelError> {
         let robot = params.to_robot(template, &template.params().name)?;
-        Ok(Self { params, robot })
+        let v = params.values();
+        let directions = std::array::from_fn(|t| {
+            let b = TRACK_BASE + PER_TRACK * t;
+            direction(v[b + 3], v[b + 4])
+        });
+        Ok(Self {
+            params,
+            robot,
+            directions,
+        })
     }
 
     /// $\theta$.
@@ -90,36 +103,45 @@ pub fn predict(
     let robot = &model.robot;
     let theta = model.params.values();
     let state = general::forward(robot, q, ws)?;
-    let closure = state.closure();
-    closure.check_regular()?;
-    // Columns of A⁻¹.
-    let mut ainv = [[0.0; 6]; 6];
-    for (i, col) in ainv.iter_mut().enumerate() {
-        let mut e = Vec6::zeros();
-        e[i] = 1.0;
-        let c = closure
-            .solve(&e)
-            .ok_or(KinematicsError::ParallelSingularity { rcond: 0.0 })?;
-        col.copy_from_slice(c.as_slice());
-    }
     let frame = model.params.frame();
     let rf = frame.rotation.matrix();
     let pose = state.pose();
     let r = pose.rotation.matrix();
     let p = pose.tcp(robot);
     let rho = r * robot.plate().tcp;
-    // Per link k: m_p = R_f [I, -S(ρ)] A⁻¹ e_k and m_r = R_f [0, I] A⁻¹ e_k, so that
-    // ∂y/∂θ_j = -Σ_k m_p[k] h_kj and ∂δ/∂θ_j = -Σ_k m_r[k] h_kj.
-    let mp: [Vec3; 6] = std::array::from_fn(|k| {
-        let c = &ainv[k];
-        let dx = Vec3::new(c[0], c[1], c[2]);
-        let dw = Vec3::new(c[3], c[4], c[5]);
-        rf * (dx - rho.cross(&dw))
+    // The rows m_i of M_p = R_f [I, -S(ρ)] A⁻¹ and M_r = R_f [0, I] A⁻¹ (one entry per link k)
+    // solve Aᵀ m_i = [f_i; ρ × f_i] and Aᵀ m_i = [0; f_i] with f_i the i-th row of R_f: one
+    // factorisation of Aᵀ, six right-hand sides.
+    let rows = state.links().rows();
+    let at: [[f64; 6]; 6] = std::array::from_fn(|i| std::array::from_fn(|k| rows[k][i]));
+    let lu = Lu6::new(at);
+    // The singularity test of [`crate::kinematics::closure::Closure`]: the Hadamard ratio
+    // |det A| / Π_k |A_k,:| (det Aᵀ = det A).
+    let norms: f64 = rows
+        .iter()
+        .map(|row| row.iter().map(|v| v * v).sum::<f64>())
+        .product::<f64>()
+        .sqrt();
+    let rcond = lu.determinant().abs() / norms;
+    if !(rcond >= CLOSURE_TOLERANCE) {
+        return Err(KinematicsError::ParallelSingularity {
+            rcond: if rcond.is_nan() { 0.0 } else { rcond },
+        });
+    }
+    let rhs: [[f64; 6]; 6] = std::array::from_fn(|c| {
+        let f = Vec3::new(rf[(c % 3, 0)], rf[(c % 3, 1)], rf[(c % 3, 2)]);
+        if c < 3 {
+            let m = rho.cross(&f);
+            [f.x, f.y, f.z, m.x, m.y, m.z]
+        } else {
+            [0.0, 0.0, 0.0, f.x, f.y, f.z]
+        }
     });
-    let mr: [Vec3; 6] = std::array::from_fn(|k| {
-        let c = &ainv[k];
-        rf * Vec3::new(c[3], c[4], c[5])
-    });
+    let sol = lu
+        .solve_n(rhs)
+        .ok_or(KinematicsError::ParallelSingularity { rcond: 0.0 })?;
+    let mp: [Vec3; 6] = std::array::from_fn(|k| Vec3::new(sol[0][k], sol[1][k], sol[2][k]));
+    let mr: [Vec3; 6] = std::array::from_fn(|k| Vec3::new(sol[3][k], sol[4][k], sol[5][k]));
     let mut d_tcp = PoseBlock::zeros();
     let mut d_rot = PoseBlock::zeros();
     let mut add = |j: usize, k: usize, minus_h: f64| {
@@ -142,7 +164,7 @@ pub fn predict(
         let tb = TRACK_BASE + PER_TRACK * t;
         let qt = q[t] + theta[tb + 6];
         let scale = theta[tb + 5];
-        let (u, du_yaw, du_elev) = direction(theta[tb + 3], theta[tb + 4]);
+        let (u, du_yaw, du_elev) = model.directions[t];
         for c in 0..3 {
             add(tb + c, k, d[c]);
         }
@@ -176,6 +198,25 @@ pub fn predict(
     };
     crate::kinematics::check_result(&out.d_tcp, "q")?;
     Ok(out)
+}
+
+/// The model's prediction of the measurement at cart positions `q` (m) without derivatives:
+/// the TCP $y = R_f p + t_f$ (measurement frame, m) and the orientation $R_f R R_f^T$.
+///
+/// # Errors
+/// The forward kinematics' errors.
+pub fn measure(
+    model: &GeneralModel,
+    q: &Vec3,
+    ws: &mut Workspace,
+) -> Result<(Vec3, Rot3), KinematicsError> {
+    let state = general::forward(&model.robot, q, ws)?;
+    let frame = model.params.frame();
+    let pose = state.pose();
+    Ok((
+        frame.point(&pose.tcp(&model.robot)),
+        frame.rotation * pose.rotation * frame.rotation.inverse(),
+    ))
 }
 
 /// Why an identification Jacobian could not be formed.

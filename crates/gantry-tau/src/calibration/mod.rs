@@ -17,6 +17,8 @@ pub mod experiment;
 pub mod explicit;
 pub mod floor;
 pub mod frame;
+pub mod general_fit;
+pub mod general_identify;
 pub mod general_jacobian;
 pub mod general_params;
 pub mod guard;
@@ -44,6 +46,11 @@ pub use experiment::{
 };
 pub use explicit::{ExplicitCalibration, calibrate_explicit};
 pub use frame::TrackerFrame;
+pub use general_fit::{
+    GeneralCalibration, GeneralCalibrationError, GeneralFitMode, GeneralGuardFailure,
+    GeneralOptions, GeneralReport, calibrate_general, general_to_robot_frame,
+};
+pub use general_identify::GeneralIdentifiability;
 pub use general_jacobian::{
     GeneralModel, JacobianError, PosePrediction, identification_jacobian,
     identification_jacobian_with_orientation,

@@ -1,13 +1,18 @@
 //! Tests of the general model's calibration: `calibration::{general_params, general_jacobian}`.
 
+use gantry_tau::calibration::general_identify::Status;
 use gantry_tau::calibration::general_jacobian::predict;
-use gantry_tau::calibration::general_params::{NUM_PARAMS, name};
+use gantry_tau::calibration::general_params::{NUM_PARAMS, PER_TRACK, TRACK_BASE, direction, name};
 use gantry_tau::calibration::{
-    GeneralModel, GeneralParams, PriorSigmas, TrackerFrame, identification_jacobian,
-    identification_jacobian_with_orientation,
+    CalibrationError, Campaign, CampaignOptions, GeneralCalibrationError, GeneralFitMode,
+    GeneralModel, GeneralOptions, GeneralParams, Measurement, Noise, PriorSigmas, Split,
+    TrackerFrame, calibrate_general, general_to_robot_frame, generate, identification_jacobian,
+    identification_jacobian_with_orientation, split_indices, to_robot_frame, validate,
+    validate_robot,
 };
 use gantry_tau::kinematics::{Workspace, general};
 use gantry_tau::math::{Vec3, log_so3};
+use gantry_tau::robot::ChainModel;
 use gantry_tau::robot::{Robot, samples};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
@@ -184,4 +189,362 @@ fn tcp_positions_identify_30_combinations_and_orientations_more() {
     let (ro, _, next) =
         rank(&identification_jacobian_with_orientation(&robot, &q, &priors).unwrap());
     assert!(ro > r && next < 1e-12, "{ro} {next:e}");
+}
+
+/// A robot whose clusters are not parallelograms: `perturb` with a link-length spread of
+/// 0.3 mm, tracks misaligned by 0.1°, and every cart- and plate-side joint moved by 0.3 mm
+/// (normal, per link and axis).
+fn twisted(nominal: &Robot, seed: u64) -> Robot {
+    let errors = gantry_tau::calibration::TrueRobotErrors {
+        link_length_spread: 0.3e-3,
+        ..Default::default()
+    };
+    let base = gantry_tau::calibration::perturb(nominal, &errors, seed).unwrap();
+    let mut rng = StdRng::seed_from_u64(seed + 1000);
+    let mut p = base.params().clone();
+    for l in &mut p.links {
+        for a in 0..3 {
+            l.cart_joint[a] += 0.3e-3 * rng.sample::<f64, _>(StandardNormal);
+            l.plate_joint[a] += 0.3e-3 * rng.sample::<f64, _>(StandardNormal);
+        }
+    }
+    Robot::new(p).unwrap()
+}
+
+/// Mean |FK(q) − true TCP| of `robot` (measurement frame) over the poses `idx` of `campaign`.
+fn truth_error(robot: &Robot, campaign: &gantry_tau::calibration::Campaign, idx: &[usize]) -> f64 {
+    let mut ws = Workspace::default();
+    idx.iter()
+        .map(|&k| {
+            let m = &campaign.measurements.measurements[k];
+            let s = general::forward(robot, &m.q, &mut ws).unwrap();
+            (s.tcp(robot) - campaign.true_tcp[k]).norm()
+        })
+        .sum::<f64>()
+        / idx.len() as f64
+}
+
+fn chain_truth_error(
+    model: &gantry_tau::robot::ChainModel,
+    campaign: &gantry_tau::calibration::Campaign,
+    idx: &[usize],
+) -> f64 {
+    idx.iter()
+        .map(|&k| {
+            let m = &campaign.measurements.measurements[k];
+            let x = gantry_tau::kinematics::chain::forward(model, &m.q).unwrap();
+            (x - campaign.true_tcp[k]).norm()
+        })
+        .sum::<f64>()
+        / idx.len() as f64
+}
+
+/// A campaign of `truth` (robot frame) measured through `tracker` with noise `sigma`, split
+/// every second pose: (campaign, calibration poses, validation indices).
+fn campaign_of(
+    truth: &Robot,
+    tracker: &TrackerFrame,
+    sigma: f64,
+    orientation: bool,
+) -> (Campaign, Vec<Measurement>, Vec<usize>) {
+    let nominal = samples::lth_prototype();
+    let campaign = generate(
+        truth,
+        &ChainModel::nonparallel(&nominal),
+        tracker,
+        &CampaignOptions {
+            noise: Noise {
+                sigma,
+                per_metre: 0.0,
+            },
+            record_orientation: orientation,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let data = &campaign.measurements.measurements;
+    let (ci, vi) = split_indices(data.len(), Split::Alternate);
+    let cal = ci.iter().map(|&k| data[k]).collect();
+    (campaign, cal, vi)
+}
+
+fn poses(campaign: &Campaign, idx: &[usize]) -> Vec<Measurement> {
+    idx.iter()
+        .map(|&k| campaign.measurements.measurements[k])
+        .collect()
+}
+
+#[test]
+fn noise_free_data_of_a_robot_with_every_kind_of_error_is_fitted_to_round_off() {
+    let nominal = samples::lth_prototype();
+    // Every parameter of the general model off by 0.3 prior σ (per-link lengths and joints,
+    // track origins, directions, scales, encoder zeros) and a tracker frame off the default.
+    let truth = every_error(&nominal, &TrackerFrame::paper_like(), 0.3, 11);
+    let (campaign, cal, vi) = campaign_of(truth.robot(), &truth.params().frame(), 0.0, false);
+    // A vanishing prior (σ's × 1000): the exact general model, fitted to noise-free data.
+    let options = GeneralOptions {
+        mode: GeneralFitMode::Prior { factor: 1e3 },
+        ..Default::default()
+    };
+    let g = calibrate_general(&cal, &nominal, &options).unwrap();
+    assert!(g.report.converged(), "{}", g.report.termination);
+    assert_eq!(g.report.identifiability.rank, 30);
+    let val = validate_robot(&g.robot, &poses(&campaign, &vi));
+    // Noise-free validation: ~0 (round-off of the closure solves and the invisible splits).
+    assert!(
+        val.stats.mean < 1e-9 && val.stats.max < 3e-9,
+        "{:?}",
+        val.stats
+    );
+    // The non-parallel model it started from is 20 µm off: the general model is not.
+    let np = validate(&g.start.model, &poses(&campaign, &vi));
+    assert!(np.stats.mean > 1e-5, "{:?}", np.stats);
+    // The identifiable, gauge-invariant parameters: each track's direction in the tracker
+    // frame and its scale.
+    let (t, f) = (truth.params().values(), g.params.values());
+    for tr in 0..3 {
+        let b = TRACK_BASE + PER_TRACK * tr;
+        let u = |v: &[f64], p: &GeneralParams| p.frame().rotation * direction(v[b + 3], v[b + 4]).0;
+        let angle = u(t, truth.params()).cross(&u(f, &g.params)).norm();
+        assert!(angle < 3e-9, "track {tr}: {angle:e} rad");
+        assert!((t[b + 5] - f[b + 5]).abs() < 3e-9, "scale {tr}");
+    }
+}
+
+#[test]
+fn the_general_model_beats_the_nonparallel_one_on_robots_whose_clusters_are_not_parallelograms() {
+    let nominal = samples::lth_prototype();
+    let tracker = TrackerFrame::paper_like();
+    for seed in [4, 9] {
+        // Link-length spread 0.3 mm, joints 0.3 mm, tracks 0.1°, σ = 25 µm.
+        let truth = twisted(&nominal, seed);
+        let (campaign, cal, vi) = campaign_of(&truth, &tracker, 25e-6, false);
+        let g = calibrate_general(&cal, &nominal, &GeneralOptions::default()).unwrap();
+        assert!(g.report.converged(), "{}", g.report.termination);
+        assert!(g.report.guard.is_empty(), "{:?}", g.report.guard);
+        let general = truth_error(&g.robot, &campaign, &vi);
+        let nonparallel = chain_truth_error(&g.start.model, &campaign, &vi);
+        let ratio = general / nonparallel;
+        assert!(
+            ratio <= 0.6,
+            "seed {seed}: {general:e} / {nonparallel:e} = {ratio}"
+        );
+        let val = validate_robot(&g.robot, &poses(&campaign, &vi));
+        let floor = validate_robot(
+            &tracker.transform_robot(&truth).unwrap(),
+            &poses(&campaign, &vi),
+        );
+        let excess = val.stats.mean / floor.stats.mean - 1.0;
+        assert!(
+            excess <= 0.05,
+            "seed {seed}: {:e} vs floor {:e}",
+            val.stats.mean,
+            floor.stats.mean
+        );
+        // The subspace fit (the independent SciPy fit's way) meets the same bound.
+        let s = calibrate_general(
+            &cal,
+            &nominal,
+            &GeneralOptions {
+                mode: GeneralFitMode::Subspace,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let ratio_s = truth_error(&s.robot, &campaign, &vi) / nonparallel;
+        assert!(ratio_s <= 0.6, "seed {seed}: subspace {ratio_s}");
+        println!(
+            "seed {seed}: truth error general {general:.3e} m (prior), {:.3e} m (subspace), \
+             non-parallel {nonparallel:.3e} m: ratios {ratio:.3} / {ratio_s:.3}; validation \
+             {:.3e} m, floor {:.3e} m ({:+.1} %)",
+            ratio_s * nonparallel,
+            val.stats.mean,
+            floor.stats.mean,
+            100.0 * excess
+        );
+    }
+}
+
+#[test]
+fn orientation_measurements_identify_the_plate_frame_and_the_robot_frame_turns() {
+    let nominal = samples::lth_prototype();
+    let tracker = TrackerFrame::paper_like();
+    let truth = twisted(&nominal, 4);
+    let (campaign, mut cal, vi) = campaign_of(&truth, &tracker, 25e-6, true);
+    // Orientation noise of 0.1 mrad (the campaign records it noise-free).
+    let mut rng = StdRng::seed_from_u64(3);
+    for m in &mut cal {
+        let o = m.orientation.unwrap();
+        let n = Vec3::from_fn(|_, _| 1e-4 * rng.sample::<f64, _>(StandardNormal));
+        m.orientation = Some(log_so3(
+            &(gantry_tau::math::exp_so3(&n) * gantry_tau::math::exp_so3(&o)),
+        ));
+    }
+    let with = calibrate_general(&cal, &nominal, &GeneralOptions::default()).unwrap();
+    let without = calibrate_general(
+        &cal,
+        &nominal,
+        &GeneralOptions {
+            orientation: false,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(with.report.orientation_measurements, cal.len());
+    assert_eq!(without.report.identifiability.rank, 30);
+    assert_eq!(with.report.position_only.as_ref().unwrap().rank, 30);
+    // Three more: the plate frame's orientation, which TCP positions cannot see.
+    assert_eq!(with.report.identifiability.rank, 33);
+    let gained: Vec<&str> = with
+        .report
+        .gained_with_orientation
+        .iter()
+        .map(|c| c.words.as_str())
+        .collect();
+    assert_eq!(gained.len(), 6, "{gained:?}");
+    assert!(
+        gained
+            .iter()
+            .filter(|w| w.starts_with("the plate frame's rotation"))
+            .count()
+            == 3
+    );
+    assert!(
+        gained
+            .iter()
+            .filter(|w| w.starts_with("the robot frame turned"))
+            .count()
+            == 3
+    );
+    // Turning the robot frame and the plate frame together stays invisible.
+    let together: Vec<_> = with
+        .report
+        .identifiability
+        .combinations
+        .iter()
+        .filter(|c| c.words.contains("turned together"))
+        .collect();
+    assert_eq!(together.len(), 3);
+    assert!(together.iter().all(|c| c.status == Status::NotIdentifiable));
+    let text = with.report.identifiability.text();
+    assert!(
+        text.contains("identifiable combinations: 33 of 69"),
+        "{text}"
+    );
+    // Both fit the TCPs alike.
+    let e_with = truth_error(&with.robot, &campaign, &vi);
+    let e_without = truth_error(&without.robot, &campaign, &vi);
+    assert!(e_with < 1.2 * e_without, "{e_with:e} vs {e_without:e}");
+    println!("truth error with orientations {e_with:.3e} m, without {e_without:.3e} m");
+}
+
+#[test]
+fn the_report_says_which_combinations_are_identifiable() {
+    let nominal = samples::lth_prototype();
+    let truth = twisted(&nominal, 4);
+    let (_, cal, _) = campaign_of(&truth, &TrackerFrame::paper_like(), 25e-6, false);
+    let g = calibrate_general(&cal, &nominal, &GeneralOptions::default()).unwrap();
+    let id = &g.report.identifiability;
+    let text = id.text();
+    assert!(
+        text.contains("identifiable combinations: 30 of 69"),
+        "{text}"
+    );
+    // All 39 invisible directions are named: 18 joint splits, 9 track origins against their
+    // cart joints, 3 encoder zeros, 3 plate-frame rotations, 6 robot-frame moves.
+    let hidden = |prefix: &str| {
+        id.combinations
+            .iter()
+            .filter(|c| c.status == Status::NotIdentifiable && c.words.contains(prefix))
+            .count()
+    };
+    assert_eq!(hidden("cart and plate joints moved together"), 18);
+    assert_eq!(hidden("origin against its cluster's cart joints"), 9);
+    assert_eq!(hidden("encoder zero"), 3);
+    assert_eq!(hidden("the plate frame's rotation"), 3);
+    assert_eq!(hidden("the robot frame moved"), 3);
+    assert_eq!(hidden("the robot frame turned about"), 3);
+    // The identifiable ones have σ's; individual link lengths of a cluster are determined
+    // only in combinations, and the scales are.
+    let scale = id
+        .identifiable()
+        .find(|c| c.words == "s1")
+        .expect("the scale of track 1 is identifiable");
+    assert!(scale.sigma.unwrap() < 1e-4, "{scale:?}");
+    assert!(id.identifiable().any(|c| c.group == "cluster 3 lengths"));
+    assert_eq!(g.report.std_dev.len(), 69);
+    assert!(g.report.std_dev[TRACK_BASE + 5].is_finite());
+    assert!(g.report.std_dev[TRACK_BASE + 6].is_infinite());
+}
+
+#[test]
+fn the_calibrated_robot_is_a_robot_file_and_maps_to_the_robot_frame() {
+    let nominal = samples::lth_prototype();
+    let tracker = TrackerFrame::paper_like();
+    let truth = twisted(&nominal, 9);
+    let (campaign, cal, vi) = campaign_of(&truth, &tracker, 25e-6, false);
+    let g = calibrate_general(&cal, &nominal, &GeneralOptions::default()).unwrap();
+    let text = g.robot.to_toml_string();
+    let back = Robot::from_toml_str(&text).unwrap();
+    let val = poses(&campaign, &vi);
+    assert_eq!(
+        validate_robot(&back, &val).stats,
+        validate_robot(&g.robot, &val).stats
+    );
+    let (robot_frame, frame) = general_to_robot_frame(&g, &cal, &nominal).unwrap();
+    let mut ws = Workspace::default();
+    for m in &val[..20] {
+        let a = general::forward(&robot_frame, &m.q, &mut ws)
+            .unwrap()
+            .tcp(&robot_frame);
+        let b = general::forward(&g.robot, &m.q, &mut Workspace::default())
+            .unwrap()
+            .tcp(&g.robot);
+        assert!((frame.point(&a) - b).norm() < 1e-9);
+    }
+    // The same frame as the per-chain calibration's.
+    let (_, chain_frame) = to_robot_frame(
+        &g.start.model,
+        &g.start.report.outliers,
+        &cal,
+        &ChainModel::nonparallel(&nominal),
+    )
+    .unwrap();
+    assert_eq!(frame, chain_frame);
+}
+
+#[test]
+fn poses_on_one_plane_fail_the_guard() {
+    let nominal = samples::lth_prototype();
+    let truth = twisted(&nominal, 4);
+    let campaign = generate(
+        &truth,
+        &ChainModel::nonparallel(&nominal),
+        &TrackerFrame::paper_like(),
+        &CampaignOptions {
+            poses: 200,
+            layers: 1,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let e = calibrate_general(
+        &campaign.measurements.measurements,
+        &nominal,
+        &GeneralOptions::default(),
+    )
+    .unwrap_err();
+    // The non-parallel calibration that starts the fit fails its guard first.
+    assert!(
+        matches!(
+            e,
+            GeneralCalibrationError::Calibration(CalibrationError::NotIdentifiable(_))
+                | GeneralCalibrationError::NotIdentifiable(_)
+        ),
+        "{e}"
+    );
+    assert!(e.to_string().contains("plane"), "{e}");
+    let few = &campaign.measurements.measurements[..20];
+    let e = calibrate_general(few, &nominal, &GeneralOptions::default()).unwrap_err();
+    assert!(e.to_string().contains("at least 30"), "{e}");
 }

@@ -1,0 +1,784 @@
+//! Geometric calibration of the general model: TCP-residual Levenberg–Marquardt over the 69
+//! parameters of [`super::general_params`] with the analytic Jacobian of
+//! [`super::general_jacobian`].
+//!
+//! The residual of pose $k$ is $\sqrt{w_k}\,(y_k(\theta) - x_k)$ (m; $w_k$ the pose weights
+//! normalised to mean 1), and, for a pose with a measured orientation $R_k$ (the `rx,ry,rz`
+//! columns) when [`GeneralOptions::orientation`] is set,
+//! $\sqrt{w_k}\,(\sigma_p/\sigma_o)\log(R_m(\theta) R_k^T)$ with the position and orientation
+//! σ's of [`GeneralOptions`]. Most of the 69 parameters are not identifiable from TCP positions
+//! (rank 30 on a well-spread campaign: [`super::general_identify`]), so the fit is posed in one
+//! of two ways ([`GeneralFitMode`]):
+//! - **all parameters with the priors as regularisation** (default): the residuals
+//!   $\sigma_p(\theta_j - \theta_{0,j})/(f\sigma_j)$ are appended ($f$ the prior's widening, 1 by
+//!   default: the maximum a-posteriori estimate; on a campaign of a twisted robot it is 10–15 %
+//!   closer to the truth than the subspace fit and converges in 3 iterations instead of ~30);
+//! - **in the identifiable subspace**: $\theta = \theta_0 + D V_r z$ with
+//!   $D = \operatorname{diag}(\sigma)$ the prior σ's and $V_r$ the right singular vectors of
+//!   the σ-scaled Jacobian at the start with singular values above
+//!   [`GeneralOptions::rank_tolerance`] of the largest; the invisible combinations keep their
+//!   start values;
+//!
+//! The pipeline is that of the per-chain calibration: the non-parallel model is calibrated first
+//! ([`super::per_chain::calibrate_nonparallel`], with its registration, blunder rule
+//! ([`super::robust`]) and guard), its poses without the blunders are used, it is mapped to the
+//! robot frame as [`super::per_chain::to_robot_frame`] maps it and becomes the start $\theta_0$
+//! (exact parallelograms, tracker frame from the registration). The result is checked by the
+//! guard's limits ([`GuardLimits`]): conditioning of the identifiable subspace, the σ of the
+//! predicted TCP, the change of each parameter from the start.
+
+use nalgebra::{DMatrix, DVector, SMatrix, SVector};
+use serde::Serialize;
+use thiserror::Error;
+
+use super::data::Measurement;
+use super::frame::TrackerFrame;
+use super::general_identify::{
+    Combination, GeneralIdentifiability, STRUCTURED, Status, Subspace, eigen_basis,
+    subspace_of_normal,
+};
+use super::general_jacobian::{GeneralModel, measure, predict};
+use super::general_params::{GeneralParams, NUM_PARAMS, ParamGroup, PriorSigmas, group, name};
+use super::guard::{GuardCheck, GuardLimits, pose_hint};
+use super::lm::{LmOptions, Termination};
+use super::normal_lm::{Normal, NormalEquations, minimize_normal};
+use super::per_chain::{
+    CalibrationError, CalibrationOptions, ModelCalibration, calibrate_nonparallel, to_robot_frame,
+};
+use super::registration::register;
+use super::robust::{OutlierReport, normalised_sqrt_weights};
+use crate::error::ModelError;
+use crate::kinematics::Workspace;
+use crate::math::{Vec3, exp_so3, left_jacobian_inv_so3, log_so3};
+use crate::robot::{ChainModel, Robot};
+
+/// How the unidentifiable combinations are handled.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum GeneralFitMode {
+    /// Least squares in the identifiable subspace at the start.
+    Subspace,
+    /// All parameters, the prior σ's (widened by `factor`) as regularisation (default, factor
+    /// 1: the maximum a-posteriori estimate with the tolerances as priors).
+    Prior {
+        /// Widening of the prior σ's (> 0): 1 takes them as they are, 10 is a weak prior,
+        /// $10^3$ nearly none (an exact fit of noise-free data).
+        factor: f64,
+    },
+}
+
+/// Options of [`calibrate_general`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct GeneralOptions {
+    /// Options of the non-parallel calibration that starts the fit (registration, blunders,
+    /// guard limits and whether they are enforced). Default [`CalibrationOptions::default`].
+    pub per_chain: CalibrationOptions,
+    /// Solver options of the general fit. Default [`LmOptions::default`] with an initial
+    /// damping of $10^{-9}$, a cost tolerance of $10^{-7}$ and a step tolerance of $10^{-9}$.
+    pub lm: LmOptions,
+    /// Prior σ's of the parameter groups. Default [`PriorSigmas::default`].
+    pub priors: PriorSigmas,
+    /// Subspace or prior. Default [`GeneralFitMode::Prior`] with factor 1.
+    pub mode: GeneralFitMode,
+    /// Singular values of the σ-scaled Jacobian below this fraction of the largest count as
+    /// zero. Default $10^{-6}$ (the LTH campaign's smallest identifiable one is $3\cdot10^{-5}$,
+    /// the invisible ones round-off, $\sim10^{-8}$ through the normal equations).
+    pub rank_tolerance: f64,
+    /// Use the measured orientations (`rx,ry,rz`) where a pose has them. Default `true`.
+    pub orientation: bool,
+    /// σ of a TCP coordinate, m: weights the orientation residuals against the positions (and
+    /// the prior). Default 25 µm.
+    pub position_sigma_m: f64,
+    /// σ of a measured orientation component, rad. Default $10^{-4}$ (0.006°).
+    pub orientation_sigma_rad: f64,
+}
+
+impl Default for GeneralOptions {
+    fn default() -> Self {
+        Self {
+            per_chain: CalibrationOptions::default(),
+            // The start is within ~0.1 mm of the solution and the problem nearly linear: two
+            // or three Gauss–Newton steps (damping 1e-9) land there. The residuals carry the
+            // round-off of 390 Newton solves (relative cost changes ~1e-9 at a 10 nm misfit), so
+            // the cost and step tolerances stop there instead of crawling through it.
+            lm: LmOptions {
+                initial_lambda: 1e-9,
+                cost_tolerance: 1e-7,
+                step_tolerance: 1e-9,
+                ..LmOptions::default()
+            },
+            priors: PriorSigmas::default(),
+            mode: GeneralFitMode::Prior { factor: 1.0 },
+            rank_tolerance: 1e-6,
+            orientation: true,
+            position_sigma_m: 25e-6,
+            orientation_sigma_rad: 1e-4,
+        }
+    }
+}
+
+/// A failed check of the general model's guard.
+#[derive(Clone, Debug, PartialEq, Error, Serialize)]
+#[error(
+    "the general model is not identifiable from these poses: {parameter}: {what} {value:.3e} exceeds the limit {limit:.3e}; {hint}",
+    what = match check {
+        GuardCheck::Conditioning => "condition number",
+        GuardCheck::Precision => "σ",
+        GuardCheck::Plausibility => "change from the start",
+    }
+)]
+pub struct GeneralGuardFailure {
+    /// The check.
+    pub check: GuardCheck,
+    /// The parameter (`L4`, `yaw2`, …), `TCP` for the precision or `subspace` for the
+    /// conditioning.
+    pub parameter: String,
+    /// Its value (condition number; σ in m; change in m, degrees or relative scale).
+    pub value: f64,
+    /// The limit.
+    pub limit: f64,
+    /// What in the poses explains it.
+    pub hint: String,
+}
+
+/// Why a general calibration could not be run or cannot be trusted.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum GeneralCalibrationError {
+    /// The non-parallel calibration that starts it failed, or the result is not a valid robot.
+    #[error(transparent)]
+    Calibration(#[from] CalibrationError),
+    /// The general model cannot be evaluated at a pose of the start.
+    #[error("the general model cannot be evaluated at the start: pose {}: {reason}", .index + 1)]
+    Start {
+        /// 0-based index into the poses used.
+        index: usize,
+        /// Why.
+        reason: String,
+    },
+    /// The guard failed.
+    #[error(transparent)]
+    NotIdentifiable(Box<GeneralGuardFailure>),
+}
+
+impl From<ModelError> for GeneralCalibrationError {
+    fn from(e: ModelError) -> Self {
+        Self::Calibration(CalibrationError::Model(e))
+    }
+}
+
+/// The report of a general calibration.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct GeneralReport {
+    /// Poses used (after the blunders are left out).
+    pub measurements: usize,
+    /// Of them, poses whose orientation was used.
+    pub orientation_measurements: usize,
+    /// The mode.
+    pub mode: GeneralFitMode,
+    /// Cost of the measurement residuals at the start (the non-parallel calibration), m².
+    pub initial_cost: f64,
+    /// Cost of the measurement residuals at the solution, m² (prior rows not counted).
+    pub cost: f64,
+    /// RMS TCP residual per pose, $\sqrt{\sum_k w_k|y_k - x_k|^2/N}$, m.
+    pub rms_tcp: f64,
+    /// Levenberg–Marquardt iterations.
+    pub iterations: usize,
+    /// Why the solver stopped.
+    pub termination: Termination,
+    /// The identifiable combinations at the solution (with the measurements used).
+    pub identifiability: GeneralIdentifiability,
+    /// With orientations: the identifiability from the TCP positions alone.
+    pub position_only: Option<GeneralIdentifiability>,
+    /// With orientations: the structured combinations (gauges and splits) invisible to the
+    /// positions that the orientations see (identified, or partly: together with others).
+    pub gained_with_orientation: Vec<Combination>,
+    /// Per parameter (order of [`super::general_params::names`]): its σ when it is identifiable
+    /// by itself, else `f64::INFINITY`.
+    pub std_dev: Vec<f64>,
+    /// Largest σ of the predicted TCP over the poses used, m.
+    pub max_tcp_sigma_m: f64,
+    /// The blunders, as the non-parallel calibration found them.
+    pub outliers: OutlierReport,
+    /// Failed checks of the guard (empty when it passed, or listed when it is not enforced).
+    pub guard: Vec<GeneralGuardFailure>,
+}
+
+impl GeneralReport {
+    /// `true` when the solver converged.
+    #[must_use]
+    pub fn converged(&self) -> bool {
+        self.termination.converged()
+    }
+}
+
+/// A calibrated general model.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct GeneralCalibration {
+    /// The calibrated robot in the measurement frame (a robot file every command loads;
+    /// encoder zeros folded into the track origins).
+    #[serde(skip)]
+    pub robot: Robot,
+    /// $\theta$ at the solution: robot-frame geometry and the tracker frame.
+    pub params: GeneralParams,
+    /// $\theta_0$: the start (the non-parallel calibration in the robot frame).
+    pub start_params: GeneralParams,
+    /// The non-parallel calibration the fit started from.
+    pub start: ModelCalibration,
+    /// The report.
+    pub report: GeneralReport,
+}
+
+/// How the fit's coordinates $p$ map to $\theta$.
+enum Map {
+    /// $\theta = \theta_0 + T p$, $T = D V$ with $V$ all right singular vectors of the start;
+    /// the coordinates from `rank` on (invisible) are pinned to 0 by a unit residual.
+    Subspace { t: DMatrix<f64>, rank: usize },
+    /// $\theta = p$ with the prior residuals $w_j(\theta_j - \theta_{0,j})$.
+    Prior { w: Vec<f64> },
+}
+
+/// The least-squares problem.
+struct Problem<'a> {
+    data: &'a [Measurement],
+    sw: Vec<f64>,
+    /// σ_p/σ_o, or 0 without orientation rows.
+    orient_w: f64,
+    /// First row of each pose.
+    row0: Vec<usize>,
+    /// Measurement rows.
+    rows: usize,
+    template: &'a Robot,
+    theta0: Vec<f64>,
+    map: Map,
+}
+
+type P69 = SVector<f64, NUM_PARAMS>;
+
+impl Problem<'_> {
+    fn theta(&self, p: &P69) -> Vec<f64> {
+        match &self.map {
+            Map::Subspace { t, .. } => {
+                let d = t * DVector::from_column_slice(p.as_slice());
+                self.theta0
+                    .iter()
+                    .zip(d.iter())
+                    .map(|(a, b)| a + b)
+                    .collect()
+            }
+            Map::Prior { .. } => p.iter().copied().collect(),
+        }
+    }
+    fn has_orientation(&self, k: usize) -> bool {
+        self.orient_w > 0.0 && self.data[k].orientation.is_some()
+    }
+    /// The measurement residuals of `model` (TCP and orientation rows, weighted).
+    fn residuals(&self, model: &GeneralModel) -> Option<DVector<f64>> {
+        let mut r = DVector::zeros(self.rows);
+        let mut ws = Workspace::default();
+        for (k, m) in self.data.iter().enumerate() {
+            let (y, rot) = measure(model, &m.q, &mut ws).ok()?;
+            let i = self.row0[k];
+            r.fixed_rows_mut::<3>(i)
+                .copy_from(&((y - m.tcp) * self.sw[k]));
+            if let (true, Some(o)) = (self.has_orientation(k), m.orientation) {
+                let e = log_so3(&(rot * exp_so3(&o).inverse()));
+                r.fixed_rows_mut::<3>(i + 3)
+                    .copy_from(&(e * (self.sw[k] * self.orient_w)));
+            }
+        }
+        Some(r)
+    }
+    /// The measurement residuals of `model` and their Jacobian by θ (rows × 69), weighted.
+    fn evaluate(
+        &self,
+        model: &GeneralModel,
+    ) -> Result<(DVector<f64>, DMatrix<f64>), (usize, String)> {
+        self.evaluate_range(model, 0..self.data.len())
+    }
+    /// [`Problem::evaluate`] for the poses `range` (rows from the range's first pose).
+    fn evaluate_range(
+        &self,
+        model: &GeneralModel,
+        range: std::ops::Range<usize>,
+    ) -> Result<(DVector<f64>, DMatrix<f64>), (usize, String)> {
+        let first = self.row0.get(range.start).copied().unwrap_or(self.rows);
+        let end = self.row0.get(range.end).copied().unwrap_or(self.rows);
+        let mut r = DVector::zeros(end - first);
+        let mut j = DMatrix::zeros(end - first, NUM_PARAMS);
+        let mut ws = Workspace::default();
+        for k in range {
+            let m = &self.data[k];
+            let p = predict(model, &m.q, &mut ws).map_err(|e| (k, e.to_string()))?;
+            let i = self.row0[k] - first;
+            r.fixed_rows_mut::<3>(i)
+                .copy_from(&((p.tcp - m.tcp) * self.sw[k]));
+            j.view_mut((i, 0), (3, NUM_PARAMS))
+                .copy_from(&(p.d_tcp * self.sw[k]));
+            if let (true, Some(o)) = (self.has_orientation(k), m.orientation) {
+                let w = self.sw[k] * self.orient_w;
+                let e = log_so3(&(p.rotation * exp_so3(&o).inverse()));
+                r.fixed_rows_mut::<3>(i + 3).copy_from(&(e * w));
+                let block = left_jacobian_inv_so3(&e) * p.d_rotation * w;
+                j.view_mut((i + 3, 0), (3, NUM_PARAMS)).copy_from(&block);
+            }
+        }
+        Ok((r, j))
+    }
+    /// $V$, $J^TJ$ and $J^Tr$ of the measurement rows by θ at `model`, accumulated over
+    /// chunks of poses in parallel (rayon); dense products (matrixmultiply), not nalgebra's
+    /// dot-product `tr_mul`.
+    fn data_normal(&self, model: &GeneralModel) -> Option<(f64, DMatrix<f64>, DVector<f64>)> {
+        use rayon::prelude::*;
+        let n = self.data.len();
+        let chunks = rayon::current_num_threads().clamp(1, 8).min(n.max(1));
+        let parts: Option<Vec<_>> = (0..chunks)
+            .into_par_iter()
+            .map(|c| {
+                let (r, j) = self
+                    .evaluate_range(model, c * n / chunks..(c + 1) * n / chunks)
+                    .ok()?;
+                let jt = j.transpose();
+                Some((r.norm_squared(), &jt * &j, &jt * &r))
+            })
+            .collect();
+        parts?
+            .into_iter()
+            .reduce(|a, b| (a.0 + b.0, a.1 + b.1, a.2 + b.2))
+    }
+}
+
+impl NormalEquations<NUM_PARAMS> for Problem<'_> {
+    fn normal(&self, p: &P69) -> Option<Normal<NUM_PARAMS>> {
+        let params = GeneralParams::from_values(self.theta(p))?;
+        let model = GeneralModel::new(params, self.template).ok()?;
+        let (cost, jtj, jtr) = self.data_normal(&model)?;
+        let mut ne = Normal::zero();
+        ne.cost = cost;
+        match &self.map {
+            Map::Subspace { t, rank } => {
+                let tt = t.transpose();
+                let a = &tt * &jtj * t;
+                let g = &tt * &jtr;
+                ne.jtj = SMatrix::from_fn(|i, c| a[(i, c)]);
+                ne.jtr = SVector::from_fn(|i, _| g[i]);
+                for c in *rank..NUM_PARAMS {
+                    ne.jtj[(c, c)] += 1.0;
+                    ne.jtr[c] += p[c];
+                    ne.cost += p[c] * p[c];
+                }
+            }
+            Map::Prior { w } => {
+                ne.jtj = SMatrix::from_fn(|i, c| jtj[(i, c)]);
+                ne.jtr = SVector::from_fn(|i, _| jtr[i]);
+                for c in 0..NUM_PARAMS {
+                    let d = p[c] - self.theta0[c];
+                    ne.jtj[(c, c)] += w[c] * w[c];
+                    ne.jtr[c] += w[c] * w[c] * d;
+                    ne.cost += (w[c] * d).powi(2);
+                }
+            }
+        }
+        Some(ne)
+    }
+    fn num_residuals(&self) -> usize {
+        self.rows + NUM_PARAMS
+    }
+}
+
+/// Fewest poses of a general calibration.
+const MIN_POSES: usize = 30;
+
+/// Calibrates the general model (all 69 parameters of [`super::general_params`]) on the
+/// measurements `data` (measurement frame), starting from the non-parallel calibration of
+/// `nominal` (robot frame; it supplies strokes, masses, plate, TCP and assembly). See the
+/// module documentation.
+///
+/// # Errors
+/// [`GeneralCalibrationError::Calibration`] when the non-parallel calibration fails (too few
+/// measurements — at least 30 —, invalid ones, its guard, the registration) or the priors or the
+/// result are not valid; [`GeneralCalibrationError::Start`] when the start cannot be
+/// evaluated; [`GeneralCalibrationError::NotIdentifiable`] when the guard fails and
+/// [`CalibrationOptions::enforce_guard`] is set.
+pub fn calibrate_general(
+    data: &[Measurement],
+    nominal: &Robot,
+    options: &GeneralOptions,
+) -> Result<GeneralCalibration, GeneralCalibrationError> {
+    if data.len() < MIN_POSES {
+        return Err(CalibrationError::TooFewMeasurements {
+            needed: MIN_POSES,
+            got: data.len(),
+        }
+        .into());
+    }
+    options.priors.validate()?;
+    check_options(options)?;
+    let nominal_chain = ChainModel::nonparallel(nominal);
+    let start = calibrate_nonparallel(data, &nominal_chain, &options.per_chain)?;
+    let used = start
+        .report
+        .outliers
+        .kept(data, &start.report.outliers.outliers);
+    let (robot_frame_chain, frame) =
+        to_robot_frame(&start.model, &start.report.outliers, data, &nominal_chain)?;
+    let start_robot = robot_frame_chain.to_robot(nominal, &nominal.params().name)?;
+    let theta0 = GeneralParams::from_robot(&start_robot, &frame);
+    fit(&used, nominal, theta0, start, options)
+}
+
+fn check_options(options: &GeneralOptions) -> Result<(), ModelError> {
+    let positive = |v: f64| v.is_finite() && v > 0.0;
+    if !(positive(options.rank_tolerance) && options.rank_tolerance < 1.0) {
+        return Err(ModelError::Invalid {
+            field: "rank_tolerance".into(),
+            reason: "must be in (0, 1)".into(),
+        });
+    }
+    if !positive(options.position_sigma_m) {
+        return Err(ModelError::Invalid {
+            field: "position_sigma_m".into(),
+            reason: "must be finite and > 0".into(),
+        });
+    }
+    if !positive(options.orientation_sigma_rad) {
+        return Err(ModelError::Invalid {
+            field: "orientation_sigma_rad".into(),
+            reason: "must be finite and > 0".into(),
+        });
+    }
+    if let GeneralFitMode::Prior { factor } = options.mode
+        && !positive(factor)
+    {
+        return Err(ModelError::Invalid {
+            field: "prior factor".into(),
+            reason: "must be finite and > 0".into(),
+        });
+    }
+    Ok(())
+}
+
+/// The fit from `theta0` on the poses `used`.
+fn fit(
+    used: &[Measurement],
+    nominal: &Robot,
+    theta0: GeneralParams,
+    start: ModelCalibration,
+    options: &GeneralOptions,
+) -> Result<GeneralCalibration, GeneralCalibrationError> {
+    let sigma = options.priors.per_param();
+    let orient_w = if options.orientation {
+        options.position_sigma_m / options.orientation_sigma_rad
+    } else {
+        0.0
+    };
+    let mut row0 = Vec::with_capacity(used.len());
+    let mut rows = 0;
+    let mut with_orientation = 0;
+    for m in used {
+        row0.push(rows);
+        rows += 3;
+        if orient_w > 0.0 && m.orientation.is_some() {
+            rows += 3;
+            with_orientation += 1;
+        }
+    }
+    let mut problem = Problem {
+        data: used,
+        sw: normalised_sqrt_weights(used),
+        orient_w,
+        row0,
+        rows,
+        template: nominal,
+        theta0: theta0.values().to_vec(),
+        map: Map::Prior { w: Vec::new() },
+    };
+    let model0 = GeneralModel::new(theta0.clone(), nominal)?;
+    let start_error = |(index, reason)| GeneralCalibrationError::Start { index, reason };
+    let (r0, j0) = problem.evaluate(&model0).map_err(start_error)?;
+    let initial_cost = r0.norm_squared();
+    let j0 = scaled(&j0, &sigma);
+    let (_, full_basis) = eigen_basis(&normal_matrix(&j0));
+    let sub0 = subspace_of_normal(&normal_matrix(&j0), options.rank_tolerance);
+    let p0: P69 = match options.mode {
+        GeneralFitMode::Subspace => {
+            let v = DMatrix::from_fn(NUM_PARAMS, NUM_PARAMS, |i, c| sigma[i] * full_basis[(i, c)]);
+            problem.map = Map::Subspace {
+                t: v,
+                rank: sub0.rank,
+            };
+            P69::zeros()
+        }
+        GeneralFitMode::Prior { factor } => {
+            problem.map = Map::Prior {
+                w: sigma
+                    .iter()
+                    .map(|s| options.position_sigma_m / (factor * s))
+                    .collect(),
+            };
+            P69::from_column_slice(theta0.values())
+        }
+    };
+    let rep = minimize_normal(&problem, p0, &options.lm);
+    let theta = GeneralParams::from_values(problem.theta(&rep.params))
+        .filter(|t| t.values().iter().all(|v| v.is_finite()))
+        .ok_or(CalibrationError::NonFinite)?;
+    let model = GeneralModel::new(theta.clone(), nominal)?;
+    let r = problem
+        .residuals(&model)
+        .ok_or(CalibrationError::NonFinite)?;
+    let cost = r.norm_squared();
+    if !cost.is_finite() {
+        return Err(CalibrationError::NonFinite.into());
+    }
+    let tcp_cost: f64 = (0..used.len())
+        .map(|k| r.fixed_rows::<3>(problem.row0[k]).norm_squared())
+        .sum();
+    // The σ-scaled normal matrix of the measurements at the solution, from the solver's last
+    // normal equations (without the prior or the pins).
+    let mut n = DMatrix::from_fn(NUM_PARAMS, NUM_PARAMS, |i, c| rep.jtj[(i, c)]);
+    let n_scaled = match &problem.map {
+        Map::Prior { w } => {
+            for c in 0..NUM_PARAMS {
+                n[(c, c)] -= w[c] * w[c];
+            }
+            DMatrix::from_fn(NUM_PARAMS, NUM_PARAMS, |i, c| {
+                sigma[i] * n[(i, c)] * sigma[c]
+            })
+        }
+        Map::Subspace { rank, .. } => {
+            for c in *rank..NUM_PARAMS {
+                n[(c, c)] -= 1.0;
+            }
+            &full_basis * n * full_basis.transpose()
+        }
+    };
+    // The identifiability at the solution, in the identifiable subspace of the start (the
+    // joint splits that a twisted solution makes visible, weakly, are not counted).
+    let sub = restrict(&n_scaled, &sub0.basis);
+    let dof = rows.saturating_sub(sub.rank).max(1);
+    let residual_sigma = (cost / dof as f64).sqrt();
+    let identifiability =
+        GeneralIdentifiability::new(&sub, &options.priors, residual_sigma, nominal, &theta0);
+    let (position_only, gained) = if with_orientation > 0 {
+        // The positions alone, at the start.
+        let pos_rows: Vec<usize> = (0..used.len())
+            .flat_map(|k| problem.row0[k]..problem.row0[k] + 3)
+            .collect();
+        let sp = subspace_of_normal(
+            &normal_matrix(&j0.select_rows(&pos_rows)),
+            options.rank_tolerance,
+        );
+        let dofp = pos_rows.len().saturating_sub(sp.rank).max(1);
+        let ip = GeneralIdentifiability::new(
+            &sp,
+            &options.priors,
+            (tcp_cost / dofp as f64).sqrt(),
+            nominal,
+            &theta0,
+        );
+        let gained = gained_combinations(&ip, &identifiability);
+        (Some(ip), gained)
+    } else {
+        (None, Vec::new())
+    };
+    let std_dev = std_devs(&sub, &sigma, residual_sigma);
+    let max_tcp_sigma_m = max_tcp_sigma(&j0, &sub, residual_sigma, &problem.row0);
+    let robot_meas = theta.frame().transform_robot(
+        &theta.to_robot(nominal, &format!("{}-general", nominal.params().name))?,
+    )?;
+    let mut report = GeneralReport {
+        measurements: used.len(),
+        orientation_measurements: with_orientation,
+        mode: options.mode,
+        initial_cost,
+        cost,
+        rms_tcp: (tcp_cost / used.len() as f64).sqrt(),
+        iterations: rep.iterations,
+        termination: rep.termination,
+        identifiability,
+        position_only,
+        gained_with_orientation: gained,
+        std_dev,
+        max_tcp_sigma_m,
+        outliers: start.report.outliers.clone(),
+        guard: Vec::new(),
+    };
+    report.guard = guard(
+        &report,
+        &theta,
+        &theta0,
+        used,
+        nominal,
+        &options.per_chain.guard,
+    );
+    if options.per_chain.enforce_guard
+        && let Some(f) = report.guard.first()
+    {
+        return Err(GeneralCalibrationError::NotIdentifiable(Box::new(
+            f.clone(),
+        )));
+    }
+    Ok(GeneralCalibration {
+        robot: robot_meas,
+        params: theta,
+        start_params: theta0,
+        start,
+        report,
+    })
+}
+
+/// $J^TJ$ by a dense product.
+fn normal_matrix(j: &DMatrix<f64>) -> DMatrix<f64> {
+    j.transpose() * j
+}
+
+/// $J D$.
+fn scaled(j: &DMatrix<f64>, sigma: &[f64]) -> DMatrix<f64> {
+    let mut js = j.clone();
+    for (c, s) in sigma.iter().enumerate() {
+        js.column_mut(c).scale_mut(*s);
+    }
+    js
+}
+
+/// The subspace spanned by `basis` with the singular values of $J_s$ within it ($J_s^TJ_s$ =
+/// `n_scaled`).
+fn restrict(n_scaled: &DMatrix<f64>, basis: &DMatrix<f64>) -> Subspace {
+    let inner = subspace_of_normal(&(basis.transpose() * n_scaled * basis), 0.0);
+    let rank = inner.rank.min(basis.ncols());
+    let mut singular_values = inner.singular_values;
+    singular_values.resize(n_scaled.ncols(), 0.0);
+    Subspace {
+        singular_values,
+        rank,
+        basis: basis * inner.basis.columns(0, rank),
+    }
+}
+
+/// σ of each parameter identifiable by itself, else infinity.
+fn std_devs(sub: &Subspace, sigma: &[f64], residual_sigma: f64) -> Vec<f64> {
+    (0..NUM_PARAMS)
+        .map(|j| {
+            let row = sub.basis.row(j);
+            if (row.norm_squared() - 1.0).abs() > 1e-6 {
+                return f64::INFINITY;
+            }
+            let var: f64 = (0..sub.rank)
+                .map(|c| (row[c] / sub.singular_values[c]).powi(2))
+                .sum();
+            sigma[j] * residual_sigma * var.sqrt()
+        })
+        .collect()
+}
+
+/// The largest σ of a predicted TCP over the poses: $\hat\sigma\,|J_k V_r \Lambda^{-1/2}|_F$
+/// (the pose's three TCP rows, weights divided out).
+fn max_tcp_sigma(js: &DMatrix<f64>, sub: &Subspace, residual_sigma: f64, row0: &[usize]) -> f64 {
+    let jz = js * &sub.basis;
+    row0.iter()
+        .map(|&i| {
+            let mut v = 0.0;
+            for a in 0..3 {
+                for c in 0..sub.rank {
+                    v += (jz[(i + a, c)] / sub.singular_values[c]).powi(2);
+                }
+            }
+            residual_sigma * v.sqrt()
+        })
+        .fold(0.0, f64::max)
+}
+
+/// The structured combinations (gauges and splits) that are invisible to the positions and
+/// seen (identified, or partly: together with other invisible ones) with orientations.
+fn gained_combinations(
+    positions: &GeneralIdentifiability,
+    with: &GeneralIdentifiability,
+) -> Vec<Combination> {
+    with.combinations
+        .iter()
+        .filter(|c| c.group == STRUCTURED && c.status != Status::NotIdentifiable)
+        .filter(|c| {
+            positions
+                .combinations
+                .iter()
+                .any(|p| p.words == c.words && p.status == Status::NotIdentifiable)
+        })
+        .cloned()
+        .collect()
+}
+
+/// The guard's checks of a general fit.
+fn guard(
+    report: &GeneralReport,
+    theta: &GeneralParams,
+    theta0: &GeneralParams,
+    used: &[Measurement],
+    nominal: &Robot,
+    limits: &GuardLimits,
+) -> Vec<GeneralGuardFailure> {
+    let x: Vec<Vec3> = used.iter().map(|m| m.tcp).collect();
+    let q: Vec<Vec3> = used.iter().map(|m| m.q).collect();
+    let strokes = nominal.strokes().map(|s| s[1] - s[0]);
+    let hint = || pose_hint(&x, &q, strokes);
+    let mut out = Vec::new();
+    let cond = report.identifiability.condition_number;
+    if !(cond <= limits.max_condition_number) {
+        out.push(GeneralGuardFailure {
+            check: GuardCheck::Conditioning,
+            parameter: "subspace".into(),
+            value: cond,
+            limit: limits.max_condition_number,
+            hint: hint(),
+        });
+    }
+    if !(report.max_tcp_sigma_m <= limits.max_sigma_length_m) {
+        out.push(GeneralGuardFailure {
+            check: GuardCheck::Precision,
+            parameter: "TCP".into(),
+            value: report.max_tcp_sigma_m,
+            limit: limits.max_sigma_length_m,
+            hint: hint(),
+        });
+    }
+    for j in 0..NUM_PARAMS {
+        let (a, b) = (theta.values()[j], theta0.values()[j]);
+        let (value, limit) = match group(j) {
+            ParamGroup::Length => ((a - b).abs(), limits.max_length_change_m),
+            ParamGroup::TrackAngle => ((a - b).abs().to_degrees(), limits.max_direction_change_deg),
+            ParamGroup::TrackScale => ((a / b - 1.0).abs(), limits.max_scale_change),
+            ParamGroup::FrameTranslation | ParamGroup::FrameRotation => continue,
+            _ => ((a - b).abs(), limits.max_offset_change_m),
+        };
+        if !(value <= limit) {
+            out.push(GeneralGuardFailure {
+                check: GuardCheck::Plausibility,
+                parameter: name(j),
+                value,
+                limit,
+                hint: hint(),
+            });
+        }
+    }
+    out
+}
+
+/// A general calibration expressed in the robot frame, as [`to_robot_frame`] expresses a
+/// per-chain one: the nominal model registered rigidly to the poses the calibration used gives
+/// the tracker frame $x_T = R x_R + t$, and the measurement-frame robot is mapped by its
+/// inverse ([`TrackerFrame::transform_robot`]).
+///
+/// # Errors
+/// [`CalibrationError::Registration`] when the registration fails; [`CalibrationError::Model`].
+pub fn general_to_robot_frame(
+    calibration: &GeneralCalibration,
+    data: &[Measurement],
+    nominal: &Robot,
+) -> Result<(Robot, TrackerFrame), CalibrationError> {
+    let outliers = &calibration.report.outliers;
+    let used = outliers.kept(data, &outliers.outliers);
+    let registration =
+        register(&used, &ChainModel::nonparallel(nominal)).ok_or(CalibrationError::Registration)?;
+    let frame = TrackerFrame::from_registration(&registration);
+    Ok((frame.inverse().transform_robot(&calibration.robot)?, frame))
+}
