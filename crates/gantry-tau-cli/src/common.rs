@@ -354,6 +354,17 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
                         gantry_tau::calibration::CalibrationError::NotIdentifiable(_)
                     )
                 })
+            || c.downcast_ref::<gantry_tau::calibration::GeneralCalibrationError>()
+                .is_some_and(|e| {
+                    use gantry_tau::calibration::{CalibrationError, GeneralCalibrationError};
+                    matches!(
+                        e,
+                        GeneralCalibrationError::NotIdentifiable(_)
+                            | GeneralCalibrationError::Calibration(
+                                CalibrationError::NotIdentifiable(_)
+                            )
+                    )
+                })
     };
     if e.chain().any(no_answer) { 1 } else { 2 }
 }

@@ -2,8 +2,9 @@
 //! built from library results. Rule: every dimensional key names its unit as a suffix (`_m`,
 //! `_mm`, `_deg`, `_n`, …); dimensionless keys have none.
 
+use gantry_tau::calibration::general_identify::Combination;
 use gantry_tau::calibration::identify::Identifiability;
-use gantry_tau::calibration::{CalibrationReport, ErrorStats};
+use gantry_tau::calibration::{CalibrationReport, ErrorStats, GeneralCalibration, GeneralFitMode};
 use gantry_tau::robot::Chain;
 use gantry_tau::simulation::Summary;
 use serde_json::{Value, json};
@@ -111,6 +112,58 @@ pub fn calibration_report(report: &CalibrationReport) -> anyhow::Result<Value> {
         rename(joint, "residual_sigma", "residual_sigma_m2");
     }
     Ok(v)
+}
+
+/// A general-model calibration: the fit, the identifiable combinations (`sigma` in the
+/// combination's `unit`), θ with its σ's (`null` for a parameter not identifiable by itself),
+/// the guard's failures.
+pub fn general_calibration(g: &GeneralCalibration) -> anyhow::Result<Value> {
+    let r = &g.report;
+    let id = &r.identifiability;
+    let finite = |v: f64| v.is_finite().then_some(v);
+    let (fit, factor) = match r.mode {
+        GeneralFitMode::Prior { factor } => ("prior", Some(factor)),
+        GeneralFitMode::Subspace => ("subspace", None),
+    };
+    let combination = |c: &Combination| {
+        json!({
+            "group": c.group,
+            "status": c.status,
+            "words": c.words,
+            "params": c.params,
+            "coefficients": c.coefficients,
+            "sigma": c.sigma,
+            "sigma_prior": c.sigma_prior,
+            "unit": c.unit,
+        })
+    };
+    Ok(json!({
+        "model": "general",
+        "fit": fit,
+        "prior_factor": factor,
+        "measurements": r.measurements,
+        "orientation_measurements": r.orientation_measurements,
+        "initial_rms_tcp_mm": (r.initial_cost / r.measurements.max(1) as f64).sqrt() * 1e3,
+        "rms_tcp_mm": r.rms_tcp * 1e3,
+        "iterations": r.iterations,
+        "termination": r.termination,
+        "max_tcp_sigma_mm": r.max_tcp_sigma_m * 1e3,
+        "rank": id.rank,
+        "parameter_count": id.num_params,
+        "condition_number": finite(id.condition_number),
+        "singular_values": id.singular_values,
+        "residual_sigma_m": id.residual_sigma_m,
+        "combinations": id.combinations.iter().map(combination).collect::<Vec<_>>(),
+        "position_only_rank": r.position_only.as_ref().map(|p| p.rank),
+        "gained_with_orientation":
+            r.gained_with_orientation.iter().map(combination).collect::<Vec<_>>(),
+        "names": gantry_tau::calibration::general_params::names(),
+        "values": g.params.values(),
+        "start_values": g.start_params.values(),
+        "std_dev": r.std_dev.iter().map(|v| finite(*v)).collect::<Vec<_>>(),
+        "guard": serde_json::to_value(&r.guard)?,
+        "outliers": serde_json::to_value(&r.outliers)?,
+    }))
 }
 
 /// Renames key `from` of the object `v` to `to` (nothing when `v` has no such key).

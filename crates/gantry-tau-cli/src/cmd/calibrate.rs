@@ -1,4 +1,5 @@
-//! `gantry-tau calibrate`: calibrate the parallel and/or non-parallel model from measurements.
+//! `gantry-tau calibrate`: calibrate the parallel, non-parallel and/or general model from
+//! measurements.
 
 use std::path::{Path, PathBuf};
 
@@ -8,10 +9,11 @@ use gantry_tau::calibration::floor::{FloorOptions, FloorStats, monte_carlo};
 use gantry_tau::calibration::import::{check_units, join, parse_joints, parse_points, to_metres};
 use gantry_tau::calibration::lm::LmOptions;
 use gantry_tau::calibration::{
-    CalibrationOptions, LengthUnit, Measurement, MeasurementSet, ModelCalibration, Outlier,
-    OutlierOptions, OutlierPolicy, ParallelDirection, ScaleMode, TrackerFrame, Validation,
-    calibrate_both, calibrate_explicit, calibrate_nonparallel, calibrate_parallel, split_indices,
-    to_robot_frame, validate,
+    CalibrationOptions, GeneralCalibration, GeneralFitMode, GeneralOptions, LengthUnit,
+    Measurement, MeasurementSet, ModelCalibration, Outlier, OutlierOptions, OutlierPolicy,
+    ParallelDirection, PriorSigmas, ScaleMode, TrackerFrame, Validation, calibrate_both,
+    calibrate_explicit, calibrate_general, calibrate_nonparallel, calibrate_parallel,
+    general_to_robot_frame, split_indices, to_robot_frame, validate, validate_robot,
 };
 use gantry_tau::robot::{ChainModel, Robot};
 use gantry_tau_report::write_validation_plots;
@@ -29,8 +31,22 @@ pub enum Which {
     Parallel,
     /// Non-parallel tracks.
     Nonparallel,
-    /// Both, on the same poses.
+    /// Both per-chain models, on the same poses.
     Both,
+    /// The general model (69 parameters: every link, joint and track; from the non-parallel
+    /// calibration).
+    General,
+    /// Parallel, non-parallel and general side by side, on the same poses.
+    All,
+}
+
+/// `--general-fit`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum GeneralFit {
+    /// All 69 parameters with the prior σ's (`--priors`, × `--prior-factor`) as regularisation.
+    Prior,
+    /// Least squares in the identifiable subspace of the start.
+    Subspace,
 }
 
 /// `--units`.
@@ -112,8 +128,9 @@ pub struct Args {
     /// Maximum Levenberg–Marquardt iterations.
     #[arg(long, default_value_t = 100)]
     pub max_iterations: usize,
-    /// Output robot file. With `--model both`, `<stem>-nonparallel.toml` and
-    /// `<stem>-parallel.toml` next to it; with `--frame robot` also `<stem>-tracker.toml`.
+    /// Output robot file. With several models (`--model both` or `all`), `<stem>-nonparallel.toml`,
+    /// `<stem>-parallel.toml` and `<stem>-general.toml` next to it; with `--frame robot` also
+    /// `<stem>-tracker.toml`.
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Write the Fig. 5 plot (error per validation pose) and a histogram (SVG + PNG) here.
@@ -129,7 +146,29 @@ pub struct Args {
     /// Trials of the Monte Carlo noise floor.
     #[arg(long, default_value_t = 20)]
     pub floor_trials: usize,
-    /// Print JSON (keys `parallel`, `nonparallel`; validation in mm) instead of text.
+    /// General model: the prior σ's of the parameter groups, a TOML file with any of the keys
+    /// `length_m`, `cart_joint_m`, `plate_joint_m`, `track_origin_m`, `track_angle_rad`,
+    /// `track_scale`, `encoder_zero_m`, `frame_translation_m`, `frame_rotation_rad` (defaults
+    /// 1 mm, 0.1°, 1e-3).
+    #[arg(long)]
+    pub priors: Option<PathBuf>,
+    /// General model: how the combinations the poses do not identify are handled.
+    #[arg(long, value_enum, default_value = "prior")]
+    pub general_fit: GeneralFit,
+    /// General model, `--general-fit prior`: widening of the prior σ's (1: as they are).
+    #[arg(long, default_value_t = 1.0)]
+    pub prior_factor: f64,
+    /// General model: σ of a measured TCP coordinate (m), which weighs the orientations
+    /// and the priors against the positions.
+    #[arg(long, default_value_t = 25e-6)]
+    pub tcp_sigma: f64,
+    /// General model: σ of a measured orientation component (`rx,ry,rz` columns), rad.
+    #[arg(long, default_value_t = 1e-4)]
+    pub orientation_sigma: f64,
+    /// General model: ignore the `rx,ry,rz` columns.
+    #[arg(long)]
+    pub no_orientation: bool,
+    /// Print JSON (keys `parallel`, `nonparallel`, `general`; validation in mm) instead of text.
     #[arg(long)]
     pub json: bool,
 }
@@ -223,7 +262,7 @@ pub fn run(args: &Args) -> Result<()> {
     if let Some(sigma) = args.floor_sigma {
         check_range("--floor-sigma", sigma, f64::MIN_POSITIVE, 1.0)?;
         anyhow::ensure!(
-            args.model != Which::Parallel,
+            !matches!(args.model, Which::Parallel | Which::General),
             "--floor-sigma needs the non-parallel model"
         );
     }
@@ -274,9 +313,11 @@ pub fn run(args: &Args) -> Result<()> {
         enforce_guard: !args.force,
         ..CalibrationOptions::default()
     };
+    let general_options = general_options(args, &options)?;
     let mut fits: Vec<(&'static str, ModelCalibration)> = Vec::new();
     match args.model {
-        Which::Both => {
+        Which::General => {}
+        Which::Both | Which::All => {
             let (np, p) = calibrate_both(&cal, &nominal, direction, &options)?;
             fits.push(("nonparallel", np));
             fits.push(("parallel", p));
@@ -290,9 +331,16 @@ pub fn run(args: &Args) -> Result<()> {
             calibrate_parallel(&cal, &nominal, direction, &options)?,
         )),
     }
+    let general = match args.model {
+        Which::General | Which::All => {
+            Some(calibrate_general(&cal, &nominal_robot, &general_options)?)
+        }
+        _ => None,
+    };
     // Blunders among the validation poses are judged by the non-parallel model.
     let detector = match fits.iter().find(|(k, _)| *k == "nonparallel") {
         Some((_, np)) => Some(np.clone()),
+        None if general.is_some() => general.as_ref().map(|g| g.start.clone()),
         None if policy != OutlierPolicy::Keep => Some(calibrate_nonparallel(
             &cal,
             &nominal,
@@ -312,7 +360,7 @@ pub fn run(args: &Args) -> Result<()> {
         |d| d.report.outliers.kept(&val, &val_outliers),
     );
     anyhow::ensure!(!val_used.is_empty(), "every validation pose is an outlier");
-    let both = fits.len() == 2;
+    let both = fits.len() + usize::from(general.is_some()) > 1;
     let mut tracker_frame: Option<TrackerFrame> = None;
     let mut results = Vec::new();
     for (key, fit) in fits {
@@ -363,6 +411,20 @@ pub fn run(args: &Args) -> Result<()> {
             file,
         });
     }
+    let general = match general {
+        Some(g) => Some(general_result(
+            args,
+            g,
+            &cal,
+            &val_used,
+            &nominal_robot,
+            both,
+        )?),
+        None => None,
+    };
+    if let Some(tf) = general.as_ref().and_then(|g| g.frame) {
+        tracker_frame = Some(tf);
+    }
     let floor = match (
         args.floor_sigma,
         results.iter().find(|r| r.key == "nonparallel"),
@@ -396,7 +458,11 @@ pub fn run(args: &Args) -> Result<()> {
         }
         _ => None,
     };
-    for (path, text, _) in results.iter().filter_map(|r| r.file.as_ref()) {
+    for (path, text, _) in results
+        .iter()
+        .filter_map(|r| r.file.as_ref())
+        .chain(general.iter().filter_map(|g| g.file.as_ref()))
+    {
         write_text(path, text)?;
     }
     if let Some((path, tf)) = &tracker_file {
@@ -412,6 +478,14 @@ pub fn run(args: &Args) -> Result<()> {
                 "warning: the {} fit did not converge on every chain (see termination)",
                 r.key
             );
+        }
+    }
+    if let Some(g) = &general {
+        if !g.cal.report.converged() {
+            eprintln!("warning: the general fit did not converge (see termination)");
+        }
+        for f in &g.cal.report.guard {
+            eprintln!("warning: {f}");
         }
     }
     // Outliers as 1-based data rows of the file.
@@ -430,16 +504,18 @@ pub fn run(args: &Args) -> Result<()> {
     let cal_outliers = results
         .first()
         .map(|r| r.cal.report.outliers.clone())
+        .or_else(|| general.as_ref().map(|g| g.cal.report.outliers.clone()))
         .expect("one model at least");
     let mut outlier_rows = rows(&cal_outliers.outliers, &cal_rows, "calibration");
     outlier_rows.extend(rows(&val_outliers, &val_rows, "validation"));
     if args.json {
         let mut out = serde_json::Map::new();
         out.insert("robot".into(), nominal_robot.params().name.clone().into());
-        out.insert(
-            "models".into(),
-            results.iter().map(|r| r.key).collect::<Vec<_>>().into(),
-        );
+        let mut models: Vec<&str> = results.iter().map(|r| r.key).collect();
+        if general.is_some() {
+            models.push("general");
+        }
+        out.insert("models".into(), models.into());
         out.insert("data".into(), args.data.display().to_string().into());
         out.insert("calibration_poses".into(), cal.len().into());
         out.insert("validation_poses".into(), val_used.len().into());
@@ -476,6 +552,19 @@ pub fn run(args: &Args) -> Result<()> {
                 });
             }
             out.insert(r.key.into(), m);
+        }
+        if let Some(g) = &general {
+            out.insert(
+                "general".into(),
+                serde_json::json!({
+                    "parameters": json::general_calibration(&g.cal)?,
+                    "converged": g.cal.report.converged(),
+                    "validation": json::stats_mm(&g.validation.stats),
+                    "errors_mm": json::errors_mm(&g.validation.errors),
+                    "robot_file": g.file.as_ref().map(|(p, _, _)| p.display().to_string()),
+                    "robot_file_holds": g.file.as_ref().map(|(_, _, w)| w.clone()),
+                }),
+            );
         }
         if let Some((path, tf)) = &tracker_file {
             let (yaw, elevation, roll) = tf.angles_deg();
@@ -540,6 +629,14 @@ pub fn run(args: &Args) -> Result<()> {
                 println!("wrote {} ({what})", f.display());
             }
         }
+        if let Some(g) = &general {
+            println!();
+            print!("{}", g.cal.table());
+            println!("validation: {}", stats_line(&g.validation.stats));
+            if let Some((f, _, what)) = &g.file {
+                println!("wrote {} ({what})", f.display());
+            }
+        }
         if let Some((path, tf)) = &tracker_file {
             let (yaw, elevation, roll) = tf.angles_deg();
             println!(
@@ -571,6 +668,99 @@ pub fn run(args: &Args) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// The general model's calibration with its validation and output file.
+struct GeneralResult {
+    cal: GeneralCalibration,
+    validation: Validation,
+    /// The output robot file, its text and what it holds.
+    file: Option<(PathBuf, String, String)>,
+    /// The tracker frame of `--frame robot`.
+    frame: Option<TrackerFrame>,
+}
+
+/// The options of the general fit from the command line.
+fn general_options(args: &Args, options: &CalibrationOptions) -> Result<GeneralOptions> {
+    check_range("--prior-factor", args.prior_factor, 1e-6, 1e6)?;
+    check_range("--tcp-sigma", args.tcp_sigma, 1e-9, 1.0)?;
+    check_range("--orientation-sigma", args.orientation_sigma, 1e-9, 1.0)?;
+    let priors = match &args.priors {
+        Some(path) => {
+            let text = crate::common::read_text(
+                path,
+                crate::common::MAX_CSV_BYTES,
+                crate::common::MAX_LINE_BYTES,
+            )?;
+            let p: PriorSigmas =
+                toml::from_str(&text).with_context(|| format!("reading {}", path.display()))?;
+            p.validate().with_context(|| path.display().to_string())?;
+            p
+        }
+        None => PriorSigmas::default(),
+    };
+    Ok(GeneralOptions {
+        per_chain: *options,
+        lm: LmOptions {
+            max_iterations: args.max_iterations,
+            ..GeneralOptions::default().lm
+        },
+        priors,
+        mode: match args.general_fit {
+            GeneralFit::Prior => GeneralFitMode::Prior {
+                factor: args.prior_factor,
+            },
+            GeneralFit::Subspace => GeneralFitMode::Subspace,
+        },
+        orientation: !args.no_orientation,
+        position_sigma_m: args.tcp_sigma,
+        orientation_sigma_rad: args.orientation_sigma,
+        ..GeneralOptions::default()
+    })
+}
+
+/// Validates the general calibration `g` and prepares its robot file.
+fn general_result(
+    args: &Args,
+    g: GeneralCalibration,
+    cal: &[Measurement],
+    val: &[Measurement],
+    nominal: &Robot,
+    several: bool,
+) -> Result<GeneralResult> {
+    let validation = validate_robot(&g.robot, val);
+    let mut frame = None;
+    let file = match &args.out {
+        Some(out) => {
+            let (robot, frame_words) = match args.frame {
+                Frame::Robot => {
+                    let (r, tf) = general_to_robot_frame(&g, cal, nominal)?;
+                    frame = Some(tf);
+                    (r, "robot frame")
+                }
+                Frame::Tracker => (g.robot.clone(), "tracker frame"),
+            };
+            let mut p = robot.params().clone();
+            p.name = format!("{}-calibrated-general", nominal.params().name);
+            p.description = format!(
+                "general-model calibration (69 parameters) of `{}` from {} poses of {}",
+                nominal.params().name,
+                g.report.measurements,
+                args.data.display()
+            );
+            let text = Robot::new(p)?.to_toml_string();
+            Robot::from_toml_str(&text).context("the calibrated robot file does not reload")?;
+            let words = format!("the general-model calibration, {frame_words}");
+            Some((out_path(out, "general", several), text, words))
+        }
+        None => None,
+    };
+    Ok(GeneralResult {
+        cal: g,
+        validation,
+        file,
+        frame,
+    })
 }
 
 fn print_outliers(

@@ -77,3 +77,116 @@ fn bad_data_is_a_usage_error_naming_line_and_column() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("line 3") && err.contains("`y`"), "{err}");
 }
+
+#[test]
+fn calibrate_all_models_side_by_side_and_the_general_robot_file_validates() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // Clusters that are not parallelograms: only the general model can represent the robot.
+    gantry()
+        .args(["campaign", "--length-spread", "0.3e-3", "--out"])
+        .arg(d)
+        .assert()
+        .success();
+    let data = d.join("measurements.csv");
+    let out = gantry()
+        .args([
+            "calibrate",
+            "--json",
+            "--model",
+            "all",
+            "--frame",
+            "tracker",
+            "--data",
+        ])
+        .arg(&data)
+        .arg("--out")
+        .arg(d.join("cal.toml"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(
+        v["models"],
+        serde_json::json!(["nonparallel", "parallel", "general"])
+    );
+    let mean = |k: &str| v[k]["validation"]["mean_mm"].as_f64().unwrap();
+    // The same statistics for every model; the general one closest to the noise floor.
+    for k in ["parallel", "nonparallel", "general"] {
+        for s in ["mean_mm", "median_mm", "p95_mm", "max_mm", "rms_mm"] {
+            assert!(v[k]["validation"][s].as_f64().unwrap() > 0.0, "{k}.{s}");
+        }
+        assert_eq!(v[k]["errors_mm"].as_array().unwrap().len(), 389);
+        assert_eq!(v[k]["converged"], true);
+    }
+    assert!(mean("general") < mean("nonparallel"), "{v}");
+    let g = &v["general"]["parameters"];
+    assert_eq!(g["rank"], 30);
+    assert_eq!(g["parameter_count"], 69);
+    assert_eq!(g["names"].as_array().unwrap().len(), 69);
+    assert!(g["combinations"].as_array().unwrap().iter().any(|c| {
+        c["status"] == "not_identifiable"
+            && c["words"]
+                .as_str()
+                .unwrap()
+                .contains("encoder zero z2 against the track 2 origin")
+    }));
+    // The general robot file (tracker frame) validates to the same numbers with `validate`.
+    let file = d.join("cal-general.toml");
+    assert_eq!(v["general"]["robot_file"], file.display().to_string());
+    let w = crate::util::json(&[
+        "validate",
+        "--json",
+        "--split",
+        "alternate",
+        "--model",
+        "general",
+        "--robot",
+        file.to_str().unwrap(),
+        "--data",
+        data.to_str().unwrap(),
+    ]);
+    let m = w["stats"]["mean_mm"].as_f64().unwrap();
+    assert!(
+        (m - mean("general")).abs() < 1e-9,
+        "{m} vs {}",
+        mean("general")
+    );
+    // The text names the identifiable combinations and what is not identifiable.
+    let out = gantry()
+        .args(["calibrate", "--model", "general", "--data"])
+        .arg(&data)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success());
+    assert!(
+        text.contains("identifiable combinations: 30 of 69 parameters"),
+        "{text}"
+    );
+    assert!(
+        text.contains("link 4 cart and plate joints moved together along x"),
+        "{text}"
+    );
+    assert!(
+        text.contains("parameters identifiable by themselves"),
+        "{text}"
+    );
+    // Priors from a file; a bad one is named.
+    let priors = d.join("priors.toml");
+    std::fs::write(&priors, "length_m = 0.002\ntrack_angle_rad = 0.0\n").unwrap();
+    let out = gantry()
+        .args(["calibrate", "--model", "general", "--priors"])
+        .arg(&priors)
+        .arg("--data")
+        .arg(&data)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("priors.track_angle_rad"), "{err}");
+}

@@ -236,6 +236,8 @@ fn campaign_calibrate_validate_simulate_reproduce_follow_the_schema() {
         s(&robot),
     ]);
     assert!(v["nonparallel"]["validation"]["mean_mm"].is_number(), "{v}");
+    let v = success(&["calibrate", "--data", s(&data), "--json", "--model", "all"]);
+    assert!(v["general"]["validation"]["mean_mm"].is_number(), "{v}");
     failure(
         &["calibrate", "--data", s(&d.join("none.csv")), "--json"],
         2,

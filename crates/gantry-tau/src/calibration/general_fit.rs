@@ -238,6 +238,78 @@ enum Map {
     Prior { w: Vec<f64> },
 }
 
+impl GeneralCalibration {
+    /// The result as text: the fit, the identifiable combinations in words with their σ's, what
+    /// orientations add, the σ of each parameter identifiable by itself, the guard's failures.
+    #[must_use]
+    pub fn table(&self) -> String {
+        use std::fmt::Write;
+        let r = &self.report;
+        let mut s = String::new();
+        let fit = match r.mode {
+            GeneralFitMode::Prior { factor } => {
+                format!("all parameters, the prior σ's (× {factor}) as regularisation")
+            }
+            GeneralFitMode::Subspace => "in the identifiable subspace".to_owned(),
+        };
+        let _ = writeln!(
+            s,
+            "general model (69 parameters: per link L, e, b; per track origin, yaw, elevation, \
+             scale, encoder zero; the tracker frame), fit {fit}; {} measurements ({} with \
+             orientation)",
+            r.measurements, r.orientation_measurements
+        );
+        let _ = writeln!(
+            s,
+            "rms TCP residual {:.4} mm (start {:.4} mm), {} iterations, {}; largest TCP σ {:.4} mm",
+            r.rms_tcp * 1e3,
+            (r.initial_cost / r.measurements.max(1) as f64).sqrt() * 1e3,
+            r.iterations,
+            r.termination,
+            r.max_tcp_sigma_m * 1e3
+        );
+        s.push_str(&r.identifiability.text());
+        if let Some(p) = &r.position_only {
+            let _ = writeln!(
+                s,
+                "with orientations: {} identifiable combinations, {} from the positions alone; \
+                 the orientations also see:",
+                r.identifiability.rank, p.rank
+            );
+            for c in &r.gained_with_orientation {
+                let how = if c.status == Status::Identifiable {
+                    "identified"
+                } else {
+                    "partly (together with other invisible ones)"
+                };
+                let _ = writeln!(s, "  {} — {how}", c.words);
+            }
+        }
+        let _ = writeln!(s, "parameters identifiable by themselves (value, σ):");
+        let names = super::general_params::names();
+        for (j, sd) in r.std_dev.iter().enumerate() {
+            if sd.is_finite() {
+                let v = self.params.values()[j];
+                let (unit, scale) = match group(j) {
+                    ParamGroup::TrackAngle | ParamGroup::FrameRotation => ("µrad", 1e6),
+                    ParamGroup::TrackScale => ("ppm", 1e6),
+                    _ => ("µm", 1e6),
+                };
+                let _ = writeln!(
+                    s,
+                    "  {:<8} {v:>14.9}  σ = {:.3} {unit}",
+                    names[j],
+                    sd * scale
+                );
+            }
+        }
+        for g in &r.guard {
+            let _ = writeln!(s, "guard: {g}");
+        }
+        s
+    }
+}
+
 /// The least-squares problem.
 struct Problem<'a> {
     data: &'a [Measurement],
