@@ -194,7 +194,7 @@ fn tcp_positions_identify_30_combinations_and_orientations_more() {
 /// A robot whose clusters are not parallelograms: `perturb` with a link-length spread of
 /// 0.3 mm, tracks misaligned by 0.1°, and every cart- and plate-side joint moved by 0.3 mm
 /// (normal, per link and axis).
-fn twisted(nominal: &Robot, seed: u64) -> Robot {
+pub(crate) fn twisted(nominal: &Robot, seed: u64) -> Robot {
     let errors = gantry_tau::calibration::TrueRobotErrors {
         link_length_spread: 0.3e-3,
         ..Default::default()
@@ -212,7 +212,11 @@ fn twisted(nominal: &Robot, seed: u64) -> Robot {
 }
 
 /// Mean |FK(q) − true TCP| of `robot` (measurement frame) over the poses `idx` of `campaign`.
-fn truth_error(robot: &Robot, campaign: &gantry_tau::calibration::Campaign, idx: &[usize]) -> f64 {
+pub(crate) fn truth_error(
+    robot: &Robot,
+    campaign: &gantry_tau::calibration::Campaign,
+    idx: &[usize],
+) -> f64 {
     let mut ws = Workspace::default();
     idx.iter()
         .map(|&k| {

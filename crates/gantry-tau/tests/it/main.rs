@@ -3,6 +3,7 @@
 mod calibration;
 mod calibration_trust;
 mod data;
+mod design;
 mod dynamics;
 mod general_calibration;
 mod kinematics;
