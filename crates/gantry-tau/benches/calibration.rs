@@ -1,13 +1,15 @@
 //! Benchmarks of `gantry_tau::calibration` (criterion): calibrating both models on the 390
 //! calibration poses of the default paper-like campaign, with the parallel model's direction
-//! at the non-parallel mean (the paper) and fitted jointly (target ≤ 0.15 ms).
+//! at the non-parallel mean (the paper) and fitted jointly (target ≤ 0.15 ms); designing 60
+//! calibration poses of 2000 candidates for the general model (target ≤ 0.2 s).
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use gantry_tau::calibration::design::{DesignOptions, design_general};
 use gantry_tau::calibration::floor::{FloorOptions, monte_carlo};
 use gantry_tau::calibration::lm::LmOptions;
 use gantry_tau::calibration::{
-    CampaignOptions, ParallelDirection, Split, TrackerFrame, TrueRobotErrors, calibrate_both,
-    calibrate_explicit, generate, perturb, split, validate,
+    CampaignOptions, ParallelDirection, PriorSigmas, Split, TrackerFrame, TrueRobotErrors,
+    calibrate_both, calibrate_explicit, generate, perturb, split, validate,
 };
 use gantry_tau::robot::{ChainModel, samples};
 
@@ -53,6 +55,27 @@ fn bench(c: &mut Criterion) {
     });
     c.bench_function("validate_389_poses", |b| {
         b.iter(|| validate(&np.model, &val))
+    });
+    let candidates = generate(
+        &truth,
+        &model,
+        &TrackerFrame::paper_like(),
+        &CampaignOptions {
+            poses: 2000,
+            ..CampaignOptions::default()
+        },
+    )
+    .expect("reachable grid");
+    let q: Vec<_> = candidates
+        .measurements
+        .measurements
+        .iter()
+        .map(|m| m.q)
+        .collect();
+    let priors = PriorSigmas::default();
+    let design_options = DesignOptions::default();
+    c.bench_function("design_60_of_2000_candidates_general", |b| {
+        b.iter(|| design_general(&nominal, &q, 60, &priors, &design_options).expect("design"));
     });
     c.bench_function("campaign_779_poses", |b| {
         b.iter(|| {

@@ -3,10 +3,11 @@
 use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
+use gantry_tau::calibration::design::{Design, DesignOptions, design_general};
 use gantry_tau::calibration::validation::noise_floor_mean;
 use gantry_tau::calibration::{
-    CampaignOptions, MAX_POSES, MAX_SIGMA, Noise, TrackerFrame, TrueRobotErrors, generate, perturb,
-    to_csv,
+    Campaign, CampaignOptions, MAX_POSES, MAX_SIGMA, Noise, PriorSigmas, TrackerFrame,
+    TrueRobotErrors, generate, perturb, to_csv,
 };
 use gantry_tau::robot::{ChainModel, Robot};
 
@@ -79,6 +80,12 @@ pub struct Args {
     /// Record the plate orientation (rx,ry,rz columns).
     #[arg(long)]
     pub orientation: bool,
+    /// Measure only N poses, chosen from the `--poses` candidates by greedy D-optimal design
+    /// for the general model's calibration (the nominal robot's identification Jacobian with
+    /// the default prior σ's); the observability indices O1–O4 of the design and of all
+    /// candidates are printed and written to campaign.json.
+    #[arg(long, value_name = "N")]
+    pub design: Option<usize>,
     /// Output directory (measurements.csv, true_robot.toml, campaign.json).
     #[arg(long)]
     pub out: PathBuf,
@@ -160,12 +167,16 @@ pub fn run(args: &Args) -> Result<()> {
         seed: args.seed,
         record_orientation: args.orientation,
     };
-    let campaign = generate(
+    let mut campaign = generate(
         &truth,
         &ChainModel::nonparallel(&nominal),
         &tracker,
         &options,
     )?;
+    let design = match args.design {
+        Some(n) => Some(design_campaign(&nominal, &mut campaign, n)?),
+        None => None,
+    };
     let truth_tracker = tracker
         .transform_robot(&truth)
         .context("expressing the true robot in the tracker frame")?;
@@ -187,6 +198,7 @@ pub fn run(args: &Args) -> Result<()> {
         "poses": campaign.measurements.len(),
         "skipped": campaign.skipped,
         "noise_floor_mean_mm": noise_floor_mean(args.sigma) * 1e3,
+        "design": design,
     });
     gantry_tau_report::write_json(&json_path, &info)?;
     if args.json {
@@ -198,10 +210,14 @@ pub fn run(args: &Args) -> Result<()> {
             "sigma_m": args.sigma,
             "sigma_per_metre": args.sigma_per_metre,
             "noise_floor_mean_mm": noise_floor_mean(args.sigma) * 1e3,
+            "design": design,
             "measurements": csv_path.display().to_string(),
             "true_robot_file": robot_path.display().to_string(),
             "campaign_file": json_path.display().to_string(),
         }));
+    }
+    if let Some(d) = &design {
+        print_design(d);
     }
     println!(
         "wrote {} poses ({} skipped) to {}, the true robot (tracker frame) to {}",
@@ -211,4 +227,65 @@ pub fn run(args: &Args) -> Result<()> {
         robot_path.display()
     );
     Ok(())
+}
+
+/// Keeps the `n` poses of `campaign` chosen by D-optimal design for the general model of
+/// `nominal` (the candidates' measurement noise stays as drawn: the same as measuring them).
+fn design_campaign(nominal: &Robot, campaign: &mut Campaign, n: usize) -> Result<Design> {
+    let candidates = campaign.measurements.len();
+    if n == 0 || n > candidates {
+        bail!("--design must be in [1, {candidates}] (the candidates from --poses; got {n})");
+    }
+    let q: Vec<_> = campaign
+        .measurements
+        .measurements
+        .iter()
+        .map(|m| m.q)
+        .collect();
+    let design = design_general(
+        nominal,
+        &q,
+        n,
+        &PriorSigmas::default(),
+        &DesignOptions::default(),
+    )
+    .context("designing the calibration poses")?;
+    campaign.measurements.measurements = keep(&campaign.measurements.measurements, &design);
+    campaign.true_tcp = keep(&campaign.true_tcp, &design);
+    campaign.sigma = keep(&campaign.sigma, &design);
+    Ok(design)
+}
+
+fn keep<T: Copy>(v: &[T], design: &Design) -> Vec<T> {
+    design.selected.iter().map(|&k| v[k]).collect()
+}
+
+fn print_design(d: &Design) {
+    println!(
+        "design: {} of {} candidate poses (greedy D-optimal, general model, {} identifiable \
+         combinations)",
+        d.design.poses, d.candidates.poses, d.design.rank
+    );
+    println!("  index                          designed    all candidates");
+    let rows = [
+        ("O1 (D-optimal, per pose)", d.design.o1, d.candidates.o1),
+        (
+            "O2 (condition number)",
+            d.design.o2_condition_number,
+            d.candidates.o2_condition_number,
+        ),
+        (
+            "O3 (smallest singular value)",
+            d.design.o3_min_singular_value,
+            d.candidates.o3_min_singular_value,
+        ),
+        (
+            "O4 (noise amplification)",
+            d.design.o4_noise_amplification,
+            d.candidates.o4_noise_amplification,
+        ),
+    ];
+    for (name, a, b) in rows {
+        println!("  {name:<30} {a:>10.4e}    {b:>10.4e}");
+    }
 }

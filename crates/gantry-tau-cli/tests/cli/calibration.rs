@@ -1,6 +1,6 @@
 //! `gantry-tau campaign | calibrate | validate`, end to end.
 
-use crate::util::gantry;
+use crate::util::{gantry, json};
 
 #[test]
 fn campaign_calibrate_validate() {
@@ -189,4 +189,38 @@ fn calibrate_all_models_side_by_side_and_the_general_robot_file_validates() {
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("priors.track_angle_rad"), "{err}");
+}
+
+#[test]
+fn campaign_design_writes_the_chosen_poses_and_their_observability() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().to_str().unwrap();
+    let v = json(&[
+        "campaign", "--poses", "600", "--design", "40", "--out", out, "--json",
+    ]);
+    assert_eq!(v["poses"], 40);
+    let design = &v["design"];
+    assert_eq!(design["selected"].as_array().unwrap().len(), 40);
+    assert_eq!(design["design"]["poses"], 40);
+    assert_eq!(design["candidates"]["poses"], 600);
+    let (o1, all) = (
+        design["design"]["o1_m"].as_f64().unwrap(),
+        design["candidates"]["o1_m"].as_f64().unwrap(),
+    );
+    assert!(
+        o1 > all,
+        "a designed set is better per pose than the whole grid: {o1} vs {all}"
+    );
+    let csv = std::fs::read_to_string(dir.path().join("measurements.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 41);
+    let saved: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("campaign.json")).unwrap())
+            .unwrap();
+    assert_eq!(saved["design"]["selected"], design["selected"]);
+    let refused = gantry()
+        .args(["campaign", "--poses", "100", "--design", "5", "--out", out])
+        .output()
+        .unwrap();
+    assert!(!refused.status.success());
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("ask for at least 10"));
 }

@@ -220,6 +220,20 @@ fn campaign_calibrate_validate_simulate_reproduce_follow_the_schema() {
         2,
         "data",
     );
+    let designed = success(&[
+        "campaign",
+        "--poses",
+        "300",
+        "--design",
+        "30",
+        "--json",
+        "--out",
+        s(&d.join("designed")),
+    ]);
+    assert!(
+        designed["design"]["design"]["o1_m"].is_number(),
+        "{designed}"
+    );
     let data = camp.join("measurements.csv");
     let robot = d.join("cal.toml");
     let v = success(&[
