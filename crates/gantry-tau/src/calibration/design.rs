@@ -203,7 +203,7 @@ pub fn design_d_optimal(
 ) -> Result<Design, DesignError> {
     let m = rows_per_pose;
     let rows = jacobian.nrows();
-    if m == 0 || rows % m != 0 || !crate::math::finite_values(jacobian.as_slice()) {
+    if m == 0 || !rows.is_multiple_of(m) || !crate::math::finite_values(jacobian.as_slice()) {
         return Err(DesignError::InvalidJacobian {
             rows,
             rows_per_pose: m,
@@ -237,7 +237,7 @@ pub fn design_d_optimal(
     let mut c: Vec<DMatrix<f64>> = (0..count)
         .map(|k| {
             let bk = b.rows(m * k, m);
-            &bk * bk.transpose() / eps
+            bk * bk.transpose() / eps
         })
         .collect();
     let mut chosen = vec![false; count];
