@@ -24,6 +24,7 @@
 //! - [`calibration`]: measurements, synthetic campaigns, per-chain Levenberg–Marquardt
 //!   calibration (eq. (15)), validation, the paper's experiment and its Table I;
 //! - [`simulation`]: trajectories, references, feedforward, PID, plants, the RK4 loop and logs;
+//! - [`export`]: the robot as a MuJoCo model (MJCF text);
 //! - [`error`]: the typed errors [`ModelError`] and [`KinematicsError`];
 //! - [`math`]: the scalar and fixed-size nalgebra types and small numerical helpers.
 //!
@@ -86,6 +87,7 @@
 pub mod calibration;
 pub mod dynamics;
 pub mod error;
+pub mod export;
 pub mod kinematics;
 pub mod math;
 pub mod model;

@@ -4,6 +4,7 @@ pub mod calibrate;
 pub mod campaign;
 pub mod completions;
 pub mod dynamics;
+pub mod export;
 pub mod fk;
 pub mod ik;
 pub mod jacobian;
@@ -28,6 +29,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Calibrate(a) => calibrate::run(&a),
         Command::Validate(a) => validate::run(&a),
         Command::Simulate(a) => simulate::run(&a),
+        Command::Export(a) => export::run(&a),
         Command::Reproduce(a) => reproduce::run(&a),
         Command::Completions(a) => completions::run(&a),
     }

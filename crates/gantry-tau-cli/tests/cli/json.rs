@@ -196,6 +196,14 @@ fn robot_workspace_completions_follow_the_schema() {
         1,
         "no_answer",
     );
+    let xml = dir.path().join("robot.xml");
+    success(&["export", "--json", "--out", s(&xml)]);
+    failure(&["export", "--json"], 2, "usage");
+    failure(
+        &["export", "--q", "40,0,0", "--json", "--out", s(&xml)],
+        1,
+        "no_answer",
+    );
     success(&["completions", "bash", "--json"]);
     failure(&["completions", "tcsh", "--json"], 2, "usage");
 }

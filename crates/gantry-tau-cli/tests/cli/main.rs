@@ -5,6 +5,7 @@ mod batch;
 mod calibration;
 mod completions;
 mod dynamics;
+mod export;
 mod figures;
 mod files;
 mod hostile;
