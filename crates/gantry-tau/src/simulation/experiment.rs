@@ -1,7 +1,7 @@
 //! The whole experiment in one call: [`SimulationConfig`] (defaults = the paper's helix
 //! experiment [Dressler2007, Sec. III-B]) and [`simulate`].
 
-use super::controller::{Pid, PidGains};
+use super::controller::{Controller, Pid, PidGains};
 use super::error::SimulationError;
 use super::feedforward::{
     Feedforward, GeneralFeedforward, NoFeedforward, NonparallelFeedforward, PaperFeedforward,
@@ -166,6 +166,22 @@ impl SimulationConfig {
 /// [`SimulationError::InvalidConfig`]; [`SimulationError::Trajectory`] naming the first
 /// untrackable sample; [`SimulationError::Feedforward`].
 pub fn simulate(config: &SimulationConfig) -> Result<SimulationResult, SimulationError> {
+    let mut pid = Pid::new(config.gains, 1.0 / config.control_rate)?;
+    simulate_with(config, &mut pid)
+}
+
+/// [`simulate`] with another feedback controller in place of the PID of `config.gains` (e.g. a
+/// computed-torque law, or a controller written in another language through the bindings); the
+/// feedforward of `config.feedforward` is added to its output as to the PID's, and the log's
+/// `tau_pid` is its output. The controller must have been built for the control period
+/// `1 / config.control_rate`; it is reset before the run.
+///
+/// # Errors
+/// As [`simulate`].
+pub fn simulate_with(
+    config: &SimulationConfig,
+    controller: &mut dyn Controller,
+) -> Result<SimulationResult, SimulationError> {
     config.work()?;
     let samples = trajectory::sample(&config.trajectory, config.control_rate)?;
     let refs = reference::generate(&config.reference, &samples, &config.check)?;
@@ -178,11 +194,10 @@ pub fn simulate(config: &SimulationConfig) -> Result<SimulationResult, Simulatio
         FeedforwardModel::Nonparallel(m) => Box::new(NonparallelFeedforward(m.clone())),
         FeedforwardModel::General(r) => Box::new(GeneralFeedforward::new(r.clone())),
     };
-    let mut pid = Pid::new(config.gains, 1.0 / config.control_rate)?;
     let mut plant = GeneralPlant::new(config.plant.clone(), config.friction);
     run(
         &mut plant,
-        &mut pid,
+        controller,
         ff.as_mut(),
         &samples,
         &refs,

@@ -37,7 +37,7 @@ pub mod trajectory;
 
 pub use controller::{Controller, Pid, PidGains};
 pub use error::{DivergenceReason, SampleFault, SimulationError};
-pub use experiment::{FeedforwardModel, SimulationConfig, Work, simulate};
+pub use experiment::{FeedforwardModel, SimulationConfig, Work, simulate, simulate_with};
 pub use feedforward::{
     CartFeedforward, Feedforward, GeneralFeedforward, NoFeedforward, NonparallelFeedforward,
     PaperFeedforward,

@@ -1,0 +1,117 @@
+"""gantry_tau: kinematics, dynamics, calibration and control simulation of the Gantry-Tau
+parallel robot (Dressler et al., ICRA 2007), from the Rust library of the same name.
+
+>>> import numpy as np, gantry_tau as gt
+>>> robot = gt.Robot.sample("lth-prototype")
+>>> q, status = robot.ik(np.array([[0.75, 2.3, -0.7]]))
+
+Units are SI (m, kg, s, N, rad). Batch functions take (N, 3) arrays and return a status per row
+(0 = ok, ``STATUS[code]`` names the reason); a single row of shape (3,) returns the value and
+raises. Errors are exceptions derived from ``GantryTauError`` with ``kind`` (the library's
+error variant, e.g. ``"OutOfStroke"``), ``message`` and ``row``.
+"""
+
+import json as _json
+
+from ._native import (  # noqa: F401
+    STATUS,
+    CalibrationError,
+    CampaignError,
+    DataError,
+    DynamicsError,
+    GantryTauError,
+    KinematicsError,
+    Robot,
+    RobotError,
+    SimulationError,
+    campaign,
+    read_measurements,
+)
+from . import _native
+
+__all__ = [
+    "STATUS",
+    "CalibrationError",
+    "CampaignError",
+    "DataError",
+    "DynamicsError",
+    "GantryTauError",
+    "KinematicsError",
+    "Result",
+    "Robot",
+    "RobotError",
+    "SimulationError",
+    "SimulationResult",
+    "CalibrationResult",
+    "calibrate",
+    "campaign",
+    "read_measurements",
+    "simulate",
+]
+
+
+class Result(dict):
+    """A JSON object of the CLI with attribute access (``r.nonparallel.validation.mean_mm``)."""
+
+    def __getattr__(self, name):
+        try:
+            return self[name]
+        except KeyError:
+            raise AttributeError(name) from None
+
+    @staticmethod
+    def wrap(value):
+        if isinstance(value, dict):
+            return Result({k: Result.wrap(v) for k, v in value.items()})
+        if isinstance(value, list):
+            return [Result.wrap(v) for v in value]
+        return value
+
+
+class CalibrationResult(Result):
+    """The fields of ``gantry-tau calibrate --json`` (``robot``, ``models``,
+    ``calibration_poses``, ``validation_poses``, per model ``parameters``, ``converged``,
+    ``validation``, ``errors_mm``) and ``robots``: the calibrated ``Robot`` per model
+    (measurement frame)."""
+
+
+class SimulationResult(Result):
+    """``summary`` (the fields of ``gantry-tau simulate --json``'s ``summary``), ``log`` (a dict
+    of numpy arrays) and ``termination`` (``kind``: ``completed`` or ``diverged`` with
+    ``time_s`` and ``reason``)."""
+
+
+def calibrate(nominal, q=None, tcp=None, *, file=None, models="both", split="alternate"):
+    """Calibrates the per-chain models of ``nominal`` (a ``Robot``) from measured cart positions
+    ``q`` and TCPs ``tcp`` ((N, 3) arrays, m) or from a measurement ``file`` (CSV as written by
+    ``gantry-tau campaign``). ``models``: ``both``, ``nonparallel`` or ``parallel``;
+    ``split``: ``alternate`` (even rows calibrate, odd rows validate) or ``none``.
+    Returns a ``CalibrationResult``; raises ``CalibrationError``."""
+    if file is not None:
+        if q is not None or tcp is not None:
+            raise ValueError("give either q and tcp or file, not both")
+        data = read_measurements(file)
+        q, tcp = data["q"], data["tcp"]
+    if q is None or tcp is None:
+        raise ValueError("give q and tcp, or file")
+    text, robots = _native.calibrate_native(nominal, q, tcp, models, split)
+    result = CalibrationResult(Result.wrap(_json.loads(text)))
+    result["robots"] = dict(robots)
+    return result
+
+
+def simulate(plant=None, model_robot=None, *, model="nonparallel", feedforward="paper",
+             duration=20.0, settling_time=5.0, control_rate=1000.0, initial_offset=None,
+             controller=None):
+    """Simulates the paper's helix experiment (``gantry-tau simulate``): the general-model
+    ``plant`` (default ``sec2d-test``), reference by the IK of ``model`` of ``model_robot``
+    (default ``ideal``), ``feedforward`` (``paper``, ``nonparallel``, ``general``, ``none``)
+    and the built-in PID, or ``controller(t, q, qd, q_ref, qd_ref, qdd_ref) -> forces (3,)``
+    (N; its optional ``reset()`` is called first). Returns a ``SimulationResult``; a diverged
+    run is a result (``termination.kind == "diverged"``), an invalid configuration raises
+    ``SimulationError``, and an exception of the controller is raised as it is."""
+    summary, log, termination = _native.simulate_native(
+        plant, model_robot, model, feedforward, duration, settling_time, control_rate,
+        None if initial_offset is None else [float(v) for v in initial_offset], controller)
+    return SimulationResult(summary=Result.wrap(_json.loads(summary)), log=dict(log),
+                            termination=Result.wrap(_json.loads(termination)))
