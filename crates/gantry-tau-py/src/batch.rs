@@ -44,7 +44,9 @@ pub fn same_rows(n: &[usize], what: &str) -> PyResult<usize> {
     if n.windows(2).all(|w| w[0] == w[1]) {
         Ok(n[0])
     } else {
-        Err(value_error(format!("{what}: the inputs have different row counts {n:?}")))
+        Err(value_error(format!(
+            "{what}: the inputs have different row counts {n:?}"
+        )))
     }
 }
 

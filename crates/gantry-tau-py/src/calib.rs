@@ -19,7 +19,10 @@ use crate::errors::{OrRaise, value_error};
 use crate::robot::PyRobot;
 
 /// Rows of `Vec3` as an (N, 3) array.
-fn array<'py>(py: Python<'py>, v: impl ExactSizeIterator<Item = Vec3>) -> Bound<'py, PyArray2<f64>> {
+fn array<'py>(
+    py: Python<'py>,
+    v: impl ExactSizeIterator<Item = Vec3>,
+) -> Bound<'py, PyArray2<f64>> {
     let n = v.len();
     let flat: Vec<f64> = v.flat_map(|x| [x[0], x[1], x[2]]).collect();
     Array2::from_shape_vec((n, 3), flat)
@@ -41,7 +44,10 @@ fn set_dict<'py>(py: Python<'py>, set: &MeasurementSet) -> PyResult<Bound<'py, P
 /// `gantry-tau campaign` writes and `gantry-tau calibrate` reads): a dict with `q`, `tcp`,
 /// `weight`.
 #[pyfunction]
-fn read_measurements<'py>(py: Python<'py>, path: std::path::PathBuf) -> PyResult<Bound<'py, PyDict>> {
+fn read_measurements<'py>(
+    py: Python<'py>,
+    path: std::path::PathBuf,
+) -> PyResult<Bound<'py, PyDict>> {
     let text = std::fs::read_to_string(&path)
         .map_err(|e| pyo3::exceptions::PyOSError::new_err(format!("{}: {e}", path.display())))?;
     set_dict(py, &parse_csv(&text).or_raise()?)
@@ -71,13 +77,23 @@ fn campaign<'py>(
         layers,
         min: min.map_or(d.min, Vec3::from),
         max: max.map_or(d.max, Vec3::from),
-        noise: Noise { sigma, ..Noise::default() },
+        noise: Noise {
+            sigma,
+            ..Noise::default()
+        },
         seed,
         ..d
     };
     let commanded = ChainModel::nonparallel(&nominal.unwrap_or(true_robot).robot);
     let c = py
-        .detach(|| generate(&true_robot.robot, &commanded, &TrackerFrame::default(), &options))
+        .detach(|| {
+            generate(
+                &true_robot.robot,
+                &commanded,
+                &TrackerFrame::default(),
+                &options,
+            )
+        })
         .or_raise()?;
     let out = set_dict(py, &c.measurements)?;
     out.set_item("true_tcp", array(py, c.true_tcp.iter().copied()))?;
@@ -125,7 +141,7 @@ fn report(r: &gantry_tau::calibration::CalibrationReport) -> PyResult<Value> {
 /// Calibrates the per-chain models of `nominal` from measured cart positions `q` (N, 3, m) and
 /// TCPs `tcp` (N, 3, m, tracker frame), as `gantry-tau calibrate --frame tracker` with the
 /// default options: `models` `both` (default), `nonparallel` or `parallel`; `split`
-/// `alternate` (even rows calibrate, odd rows validate) or `none` (all rows calibrate and
+/// `alternate` (even rows calibrate, odd rows validate) or `all` (all rows calibrate and
 /// validate). Returns `(json_text, robots)`: the JSON object of the CLI's fields (`robot`,
 /// `models`, `calibration_poses`, `validation_poses`, per model `parameters`, `converged`,
 /// `validation`, `errors_mm`) and the calibrated robots by model name.
@@ -152,8 +168,12 @@ fn calibrate_native<'py>(
         .collect();
     let (cal, val) = match split_rule {
         "alternate" => split(&data, Split::Alternate),
-        "none" => (data.clone(), data.clone()),
-        other => return Err(value_error(format!("unknown split `{other}` (alternate or none)"))),
+        "all" => (data.clone(), data.clone()),
+        other => {
+            return Err(value_error(format!(
+                "unknown split `{other}` (alternate or all)"
+            )));
+        }
     };
     let chain = ChainModel::nonparallel(&nominal.robot);
     let options = CalibrationOptions::default();
@@ -161,13 +181,18 @@ fn calibrate_native<'py>(
     let fits = py.detach(|| match models {
         "both" => calibrate_both(&cal, &chain, direction, &options)
             .map(|(np, p)| Some(vec![("parallel", p), ("nonparallel", np)])),
-        "nonparallel" => calibrate_nonparallel(&cal, &chain, &options).map(|f| Some(vec![("nonparallel", f)])),
-        "parallel" => calibrate_parallel(&cal, &chain, direction, &options).map(|f| Some(vec![("parallel", f)])),
+        "nonparallel" => {
+            calibrate_nonparallel(&cal, &chain, &options).map(|f| Some(vec![("nonparallel", f)]))
+        }
+        "parallel" => calibrate_parallel(&cal, &chain, direction, &options)
+            .map(|f| Some(vec![("parallel", f)])),
         _ => Ok(None),
     });
-    let fits = fits
-        .or_raise()?
-        .ok_or_else(|| value_error(format!("unknown models `{models}` (both, nonparallel, parallel)")))?;
+    let fits = fits.or_raise()?.ok_or_else(|| {
+        value_error(format!(
+            "unknown models `{models}` (both, nonparallel, parallel)"
+        ))
+    })?;
     let robots = PyDict::new(py);
     let mut out = json!({
         "robot": nominal.robot.params().name,

@@ -17,13 +17,48 @@ create_exception!(
     PyException,
     "Base class of every gantry-tau error; `kind`, `message`, `row` attributes."
 );
-create_exception!(gantry_tau, RobotError, GantryTauError, "An invalid robot file or parameter (ModelError).");
-create_exception!(gantry_tau, KinematicsError_, GantryTauError, "A kinematic computation without (unique, finite) answer.");
-create_exception!(gantry_tau, DynamicsError_, GantryTauError, "A dynamics computation without answer.");
-create_exception!(gantry_tau, CalibrationError_, GantryTauError, "A calibration that could not be run.");
-create_exception!(gantry_tau, CampaignError_, GantryTauError, "A campaign that could not be generated.");
-create_exception!(gantry_tau, DataError_, GantryTauError, "Invalid measurement data.");
-create_exception!(gantry_tau, SimulationError_, GantryTauError, "A simulation that could not be run or diverged.");
+create_exception!(
+    gantry_tau,
+    RobotError,
+    GantryTauError,
+    "An invalid robot file or parameter (ModelError)."
+);
+create_exception!(
+    gantry_tau,
+    KinematicsError_,
+    GantryTauError,
+    "A kinematic computation without (unique, finite) answer."
+);
+create_exception!(
+    gantry_tau,
+    DynamicsError_,
+    GantryTauError,
+    "A dynamics computation without answer."
+);
+create_exception!(
+    gantry_tau,
+    CalibrationError_,
+    GantryTauError,
+    "A calibration that could not be run."
+);
+create_exception!(
+    gantry_tau,
+    CampaignError_,
+    GantryTauError,
+    "A campaign that could not be generated."
+);
+create_exception!(
+    gantry_tau,
+    DataError_,
+    GantryTauError,
+    "Invalid measurement data."
+);
+create_exception!(
+    gantry_tau,
+    SimulationError_,
+    GantryTauError,
+    "A simulation that could not be run or diverged."
+);
 
 /// The variant names of a `Debug` text, outermost first: `Kinematics(OutOfStroke { .. })` gives
 /// `["Kinematics", "OutOfStroke"]`.
@@ -31,7 +66,10 @@ fn variants(debug: &str) -> Vec<String> {
     let mut out = Vec::new();
     let mut rest = debug;
     loop {
-        let name: String = rest.chars().take_while(|c| c.is_alphanumeric() || *c == '_').collect();
+        let name: String = rest
+            .chars()
+            .take_while(|c| c.is_alphanumeric() || *c == '_')
+            .collect();
         if name.is_empty() {
             break;
         }

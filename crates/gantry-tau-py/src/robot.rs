@@ -8,8 +8,8 @@ use gantry_tau::kinematics::{Workspace, chain, general};
 use gantry_tau::math::Vec3;
 use gantry_tau::robot::{Robot, samples};
 use gantry_tau::{KinematicsError, Model, ModelError, ModelKind};
-use numpy::{IntoPyArray, PyArray1, PyArray2};
 use numpy::ndarray::{Array1, Array2};
+use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -30,7 +30,10 @@ pub struct PyRobot {
 impl PyRobot {
     /// The robot with its models.
     pub fn new(robot: Robot) -> Self {
-        let models = ModelKind::ALL.iter().map(|k| Model::new(&robot, *k)).collect();
+        let models = ModelKind::ALL
+            .iter()
+            .map(|k| Model::new(&robot, *k))
+            .collect();
         Self { robot, models }
     }
 
@@ -38,7 +41,9 @@ impl PyRobot {
     fn model(&self, name: &str) -> PyResult<&Model> {
         let kind = ModelKind::from_str(name).map_err(value_error)?;
         let i = ModelKind::ALL.iter().position(|k| *k == kind).unwrap_or(0);
-        self.models[i].as_ref().map_err(|e| crate::errors::ToPy::to_py(e, None))
+        self.models[i]
+            .as_ref()
+            .map_err(|e| crate::errors::ToPy::to_py(e, None))
     }
 }
 
@@ -69,8 +74,9 @@ impl PyRobot {
     /// Reads, parses and validates a robot file.
     #[staticmethod]
     fn from_file(path: std::path::PathBuf) -> PyResult<Self> {
-        let text = std::fs::read_to_string(&path)
-            .map_err(|e| pyo3::exceptions::PyOSError::new_err(format!("{}: {e}", path.display())))?;
+        let text = std::fs::read_to_string(&path).map_err(|e| {
+            pyo3::exceptions::PyOSError::new_err(format!("{}: {e}", path.display()))
+        })?;
         Self::from_toml(&text)
     }
 
@@ -126,11 +132,13 @@ impl PyRobot {
                 |_, k| chain::inverse(c, &vec3(x, k)).map(|q| [q[0], q[1], q[2]]),
                 kinematics_code,
             ),
+            // Each row from a cold start (a fresh workspace), as the CLI solves it: a row's
+            // answer does not depend on its neighbours or on the batch's split over threads.
             Model::General(r) => evaluate(
                 n,
-                Workspace::default,
-                |ws, k| {
-                    general::inverse(r, &vec3(x, k), ws).map(|s| {
+                || (),
+                |_, k| {
+                    general::inverse(r, &vec3(x, k), &mut Workspace::default()).map(|s| {
                         let q = s.q();
                         [q[0], q[1], q[2]]
                     })
@@ -166,9 +174,9 @@ impl PyRobot {
             ),
             Model::General(r) => evaluate(
                 n,
-                Workspace::default,
-                |ws, k| {
-                    general::forward(r, &vec3(qs, k), ws).map(|s| {
+                || (),
+                |_, k| {
+                    general::forward(r, &vec3(qs, k), &mut Workspace::default()).map(|s| {
                         let x = s.tcp(r);
                         let v = s.pose().rotation_vector();
                         [x[0], x[1], x[2], v[0], v[1], v[2]]
@@ -180,11 +188,17 @@ impl PyRobot {
         let both = finish(py, result, n, single, &[2, 3], strict)?;
         // Split the (…, 2, 3) block into the TCP and the rotation vector.
         let take = |i: usize| -> PyResult<Bound<'py, PyAny>> {
-            let arr = if single { both.clone() } else { both.get_item(0)? };
+            let arr = if single {
+                both.clone()
+            } else {
+                both.get_item(0)?
+            };
             let idx = if single {
                 (i,).into_pyobject(py)?.into_any()
             } else {
-                (pyo3::types::PySlice::full(py), i).into_pyobject(py)?.into_any()
+                (pyo3::types::PySlice::full(py), i)
+                    .into_pyobject(py)?
+                    .into_any()
             };
             arr.get_item(idx)
         };
@@ -270,7 +284,9 @@ impl PyRobot {
             None => vec![0.0; 3],
         };
         if !single || qdv.len() != 3 {
-            return Err(value_error("dynamics_terms takes one state: q and qd of shape (3,)"));
+            return Err(value_error(
+                "dynamics_terms takes one state: q and qd of shape (3,)",
+            ));
         }
         let r = &self.robot;
         let state = general::forward(r, &vec3(&qv, 0), &mut Workspace::default()).or_raise()?;
@@ -283,7 +299,10 @@ impl PyRobot {
         d.set_item("h", v3(&t.h).into_pyarray(py))?;
         d.set_item("Q_g", v3(&t.gravity).into_pyarray(py))?;
         d.set_item("position", v3(&state.pose().position).into_pyarray(py))?;
-        d.set_item("rotation", m3(state.pose().rotation.matrix()).into_pyarray(py))?;
+        d.set_item(
+            "rotation",
+            m3(state.pose().rotation.matrix()).into_pyarray(py),
+        )?;
         Ok(d)
     }
 
@@ -325,13 +344,19 @@ impl PyRobot {
         forward: bool,
     ) -> PyResult<Bound<'py, PyAny>> {
         let m = self.model(model)?;
-        let names = if forward { ["q", "qd", "tau"] } else { ["q", "qd", "qdd"] };
+        let names = if forward {
+            ["q", "qd", "tau"]
+        } else {
+            ["q", "qd", "qdd"]
+        };
         let a = rows(&inputs[0], names[0])?;
         let b = rows(&inputs[1], names[1])?;
         let c = rows(&inputs[2], names[2])?;
         let n = same_rows(&[a.1, b.1, c.1], "dynamics")?;
         if a.2 != b.2 || a.2 != c.2 {
-            return Err(value_error("dynamics: give all inputs as (3,) or all as (N, 3)"));
+            return Err(value_error(
+                "dynamics: give all inputs as (3,) or all as (N, 3)",
+            ));
         }
         let single = a.2;
         let (x, y, z): (&[f64], &[f64], &[f64]) = (&a.0, &b.0, &c.0);

@@ -85,7 +85,7 @@ def calibrate(nominal, q=None, tcp=None, *, file=None, models="both", split="alt
     """Calibrates the per-chain models of ``nominal`` (a ``Robot``) from measured cart positions
     ``q`` and TCPs ``tcp`` ((N, 3) arrays, m) or from a measurement ``file`` (CSV as written by
     ``gantry-tau campaign``). ``models``: ``both``, ``nonparallel`` or ``parallel``;
-    ``split``: ``alternate`` (even rows calibrate, odd rows validate) or ``none``.
+    ``split``: ``alternate`` (even rows calibrate, odd rows validate) or ``all``.
     Returns a ``CalibrationResult``; raises ``CalibrationError``."""
     if file is not None:
         if q is not None or tcp is not None:

@@ -1,0 +1,65 @@
+"""Simulation from Python: the built-in PID equals the CLI; a Python controller in the loop."""
+
+import numpy as np
+import pytest
+
+import gantry_tau as gt
+
+
+def test_pid_run_equals_the_cli(cli):
+    ideal = gt.Robot.sample("ideal")
+    ref = cli("simulate", "--duration", "2", "--settling-time", "1", "--model-robot", "ideal")
+    r = gt.simulate(model_robot=ideal, duration=2.0, settling_time=1.0)
+    assert r.termination.kind == "completed"
+    for key, value in ref["summary"].items():
+        assert r.summary[key] == pytest.approx(value, rel=1e-9, abs=1e-12), key
+    log = r.log
+    assert log["t"].shape == (2001,) and log["q"].shape == (2001, 3)
+    np.testing.assert_allclose(log["tau"], log["tau_ff"] + log["tau_pid"], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(log["cart_error"], log["q_ref"] - log["q"], rtol=0, atol=0)
+
+
+class ComputedTorque:
+    """τ = M̂(q)(q̈_ref + k_p e + k_d ė) + ĥ − Q̂_g with the plant's own general model."""
+
+    def __init__(self, robot, omega=30.0):
+        self.robot, self.kp, self.kd = robot, omega**2, 2 * omega
+        self.calls = 0
+
+    def reset(self):
+        self.calls = 0
+
+    def __call__(self, t, q, qd, q_ref, qd_ref, qdd_ref):
+        self.calls += 1
+        qdd = qdd_ref + self.kp * (q_ref - q) + self.kd * (qd_ref - qd)
+        return self.robot.inverse_dynamics(q, qd, qdd)
+
+
+def test_a_python_controller_closes_the_loop():
+    plant = gt.Robot.sample("sec2d-test")
+    ct = ComputedTorque(plant)
+    r = gt.simulate(plant, plant, model="general", feedforward="none", duration=1.0,
+                    settling_time=0.5, initial_offset=[1e-3, -1e-3, 0.5e-3], controller=ct)
+    assert r.termination.kind == "completed" and ct.calls == 1001
+    # The exact model in the loop: the 1 mm start error decays with the double pole at -30/s.
+    assert np.abs(r.log["cart_error"][0]).max() == pytest.approx(1e-3)
+    assert r.summary.cart_error_max_total_mm == pytest.approx(1.0)
+    assert max(r.summary.cart_error_max_mm) < 1e-3  # after 0.5 s: below 1 µm
+    np.testing.assert_allclose(r.log["tau_ff"], 0.0)
+
+
+def test_controller_failures_are_raised():
+    def broken(t, *args):
+        if t > 0.1:
+            raise RuntimeError("controller failed")
+        return np.zeros(3)
+
+    with pytest.raises(RuntimeError, match="controller failed"):
+        gt.simulate(duration=1.0, settling_time=0.5, controller=broken)
+    with pytest.raises(ValueError, match="2 values"):
+        gt.simulate(duration=1.0, settling_time=0.5, controller=lambda *a: [0.0, 0.0])
+    with pytest.raises(gt.SimulationError) as e:
+        gt.simulate(duration=-1.0)
+    assert e.value.kind
+    with pytest.raises(ValueError, match="feedforward"):
+        gt.simulate(duration=1.0, feedforward="magic")
