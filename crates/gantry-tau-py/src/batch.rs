@@ -64,7 +64,8 @@ where
     K: Fn(&E) -> u8 + Sync,
     E: Send,
 {
-    let mut out = vec![f64::NAN; n * O];
+    // Zeroed (calloc: pages mapped on first write); failed rows are set to NaN below.
+    let mut out = vec![0.0; n * O];
     let mut status = vec![0u8; n];
     let chunk = |start: usize, out: &mut [f64], status: &mut [u8]| {
         let mut ctx = make();
@@ -73,6 +74,7 @@ where
             match f(&mut ctx, start + j) {
                 Ok(v) => out[j * O..(j + 1) * O].copy_from_slice(&v),
                 Err(e) => {
+                    out[j * O..(j + 1) * O].fill(f64::NAN);
                     *s = code(&e).max(1);
                     if first.is_none() {
                         first = Some((start + j, e));

@@ -104,6 +104,38 @@ impl PyRobot {
         Array1::from_iter(self.robot.gravity().iter().copied()).into_pyarray(py)
     }
 
+    /// The per-chain model `model` (`parallel` or `nonparallel`, eqs. (1)–(3)) as arrays:
+    /// `offset` a_i (3, 3, m), `direction` c_i (3, 3, m of travel per m of q), `length` L_i
+    /// (3, m), `stroke` (3, 2, m), rows by chain; its IK is $q_i = (c_i\cdot w \mp
+    /// \sqrt{(c_i\cdot w)^2 - |c_i|^2(|w|^2 - L_i^2)})/|c_i|^2$ with $w = x - a_i$.
+    #[pyo3(signature = (model = "nonparallel"))]
+    fn chains<'py>(&self, py: Python<'py>, model: &str) -> PyResult<Bound<'py, PyDict>> {
+        let Model::Chain(m) = self.model(model)? else {
+            return Err(value_error(
+                "chains: the general model has no chains (parallel or nonparallel)",
+            ));
+        };
+        let c = m.chains();
+        let d = PyDict::new(py);
+        d.set_item(
+            "offset",
+            Array2::from_shape_fn((3, 3), |(i, j)| c[i].offset[j]).into_pyarray(py),
+        )?;
+        d.set_item(
+            "direction",
+            Array2::from_shape_fn((3, 3), |(i, j)| c[i].c[j]).into_pyarray(py),
+        )?;
+        d.set_item(
+            "length",
+            Array1::from_iter(c.iter().map(|x| x.length)).into_pyarray(py),
+        )?;
+        d.set_item(
+            "stroke",
+            Array2::from_shape_fn((3, 2), |(i, j)| c[i].stroke[j]).into_pyarray(py),
+        )?;
+        Ok(d)
+    }
+
     fn __repr__(&self) -> String {
         format!("Robot({:?})", self.robot.params().name)
     }

@@ -117,3 +117,16 @@ def test_bad_input_raises_typed_errors(sec2d):
     with pytest.raises(ValueError, match="unknown model"):
         sec2d.ik([0.75, 2.3, -0.7], model="paperish")
     assert issubclass(gt.KinematicsError, gt.GantryTauError)
+
+
+def test_the_chain_parameters_give_the_closed_form_ik(lth):
+    ch = lth.chains("nonparallel")
+    x = grid(100)
+    w = x[:, None, :] - ch["offset"][None]
+    c = ch["direction"][None]
+    cw, cc = (c * w).sum(-1), (c * c).sum(-1)
+    q_np = (cw - np.sqrt(cw**2 - cc * ((w * w).sum(-1) - ch["length"] ** 2))) / cc
+    q, status = lth.ik(x)
+    np.testing.assert_allclose(q[status == 0], q_np[status == 0], rtol=0, atol=1e-12)
+    with pytest.raises(ValueError):
+        lth.chains("general")

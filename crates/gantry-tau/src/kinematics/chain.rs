@@ -100,6 +100,7 @@ fn strokes(model: &ChainModel) -> [[f64; 2]; 3] {
 /// # Errors
 /// [`KinematicsError::NonFinite`], [`KinematicsError::Unreachable`] (which chain, by how much),
 /// [`KinematicsError::OutOfStroke`].
+#[inline]
 pub fn inverse_branch(
     model: &ChainModel,
     x: &Vec3,
@@ -142,6 +143,7 @@ pub fn inverse_branch(
 ///
 /// # Errors
 /// As [`inverse_branch`].
+#[inline]
 pub fn inverse(model: &ChainModel, x: &Vec3) -> Result<Vec3, KinematicsError> {
     inverse_branch(model, x, model.assembly().ik_branch)
 }

@@ -643,6 +643,71 @@ mod general_plant {
         }
     }
 
+    /// A feedback controller that counts its calls and commands nothing.
+    #[derive(Default)]
+    struct Silent {
+        resets: usize,
+        calls: usize,
+    }
+
+    impl gantry_tau::simulation::Controller for Silent {
+        fn reset(&mut self) {
+            self.resets += 1;
+        }
+        fn command(
+            &mut self,
+            _t: f64,
+            _q: &Vec3,
+            _qd: &Vec3,
+            _r: &gantry_tau::simulation::JointReference,
+        ) -> Vec3 {
+            self.calls += 1;
+            Vec3::zeros()
+        }
+    }
+
+    /// `simulate` is `simulate_with` the configured PID; another controller takes its place
+    /// (reset once, called once per sample, its output in the log's `tau_pid`).
+    #[test]
+    fn simulate_with_takes_any_controller() {
+        let config = SimulationConfig {
+            trajectory: TrajectorySpec::Helix(Helix {
+                duration: 1.0,
+                ..Helix::default()
+            }),
+            run: RunOptions {
+                settling_time: 0.5,
+                ..RunOptions::default()
+            },
+            ..exact()
+        };
+        let mut pid = gantry_tau::simulation::Pid::new(config.gains, 1.0 / config.control_rate)
+            .expect("default gains");
+        let with_pid = gantry_tau::simulation::simulate_with(&config, &mut pid).expect("runs");
+        assert_eq!(with_pid, simulate(&config).expect("runs"));
+        let mut silent = Silent::default();
+        let open_loop = gantry_tau::simulation::simulate_with(&config, &mut silent)
+            .expect("runs")
+            .completed()
+            .expect("completes");
+        assert_eq!((silent.resets, silent.calls), (1, 1001));
+        assert!(
+            open_loop
+                .log
+                .samples
+                .iter()
+                .all(|s| s.tau_pid == Vec3::zeros())
+        );
+        assert!(open_loop.log.samples.iter().all(|s| s.tau == s.tau_ff));
+        // The exact feedforward alone tracks (the matched start), to the hold error.
+        assert!(
+            open_loop.summary.tcp_error_max < 1e-5,
+            "{:?}",
+            open_loop.summary
+        );
+        assert_ne!(open_loop.log, with_pid.log);
+    }
+
     /// Plant and model agree: the PID has nothing to correct but the numerical noise.
     #[test]
     fn general_feedforward_of_the_true_plant_leaves_only_noise() {

@@ -1,0 +1,116 @@
+"""Type stubs of gantry_tau (the native module `gantry_tau._native` and the Python layer)."""
+
+from os import PathLike
+from typing import Any, Callable, Literal, Mapping, Optional, Sequence, Tuple, Union, overload
+
+import numpy as np
+import numpy.typing as npt
+
+ArrayLike = npt.ArrayLike
+F64 = npt.NDArray[np.float64]
+U8 = npt.NDArray[np.uint8]
+ModelName = Literal["parallel", "paper", "nonparallel", "non-parallel", "general"]
+PathType = Union[str, PathLike]
+
+STATUS: list[str]
+"""Names of the per-row status codes: ``STATUS[0] == "ok"``, then the error variants."""
+
+class GantryTauError(Exception):
+    """Base of every gantry-tau error."""
+
+    kind: str
+    """The library's error variant, e.g. ``"OutOfStroke"`` (innermost for wrapped errors)."""
+    message: str
+    """The library's message."""
+    row: Optional[int]
+    """The 0-based input row of a batch, or ``None``."""
+
+class RobotError(GantryTauError): ...
+class KinematicsError(GantryTauError): ...
+class DynamicsError(GantryTauError): ...
+class CalibrationError(GantryTauError): ...
+class CampaignError(GantryTauError): ...
+class DataError(GantryTauError): ...
+class SimulationError(GantryTauError): ...
+
+class Robot:
+    """A validated Gantry-Tau robot with its parallel, non-parallel and general models."""
+
+    @staticmethod
+    def sample(name: str) -> Robot:
+        """The embedded sample ``lth-prototype``, ``ideal`` or ``sec2d-test``."""
+    @staticmethod
+    def samples() -> list[str]: ...
+    @staticmethod
+    def from_toml(text: str) -> Robot:
+        """Parses and validates a robot file; raises ``RobotError`` (kind ``Parse``/``Invalid``)."""
+    @staticmethod
+    def from_file(path: PathType) -> Robot: ...
+    def to_toml(self) -> str: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def strokes(self) -> F64:
+        """(3, 2) stroke [min, max] per cart, m."""
+    @property
+    def gravity(self) -> F64: ...
+    def chains(self, model: ModelName = "nonparallel") -> dict[str, F64]:
+        """The per-chain model's ``offset`` (3, 3), ``direction`` (3, 3), ``length`` (3,),
+        ``stroke`` (3, 2)."""
+    @overload
+    def ik(self, tcp: Sequence[float], model: ModelName = ..., strict: bool = ...) -> F64: ...
+    @overload
+    def ik(self, tcp: ArrayLike, model: ModelName = ..., strict: bool = ...) -> Union[F64, Tuple[F64, U8]]:
+        """IK: (3,) → q (3,), raising; (N, 3) → (q (N, 3) with NaN rows, status (N,))."""
+    def fk(self, q: ArrayLike, model: ModelName = "nonparallel", strict: bool = False) -> Union[
+            Tuple[F64, F64], Tuple[F64, F64, U8]]:
+        """FK: (3,) → (tcp, rotation_vector); (N, 3) → (tcp, rotation_vector, status)."""
+    def jacobian(self, q: ArrayLike, model: ModelName = "nonparallel", strict: bool = False) -> Union[
+            F64, Tuple[F64, U8]]:
+        """J = ∂x/∂q: (3,) → (3, 3); (N, 3) → ((N, 3, 3), status)."""
+    def inverse_dynamics(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike,
+                         model: ModelName = "general", strict: bool = False) -> Union[F64, Tuple[F64, U8]]:
+        """τ (N) for q, q̇, q̈; shapes as ``ik``."""
+    def forward_dynamics(self, q: ArrayLike, qd: ArrayLike, tau: ArrayLike,
+                         model: ModelName = "general", strict: bool = False) -> Union[F64, Tuple[F64, U8]]:
+        """q̈ (m/s²) for q, q̇, τ; shapes as ``ik``."""
+    def dynamics_terms(self, q: ArrayLike, qd: Optional[ArrayLike] = None) -> dict[str, F64]:
+        """General model at one state: ``M`` (3, 3), ``h``, ``Q_g`` (3,), ``position``, ``rotation``."""
+    def to_mjcf(self, q: Optional[Sequence[float]] = None, point_radius: Optional[float] = None,
+                impedance: Optional[float] = None) -> str:
+        """The MuJoCo model (MJCF text) assembled at q (default mid-stroke)."""
+
+def read_measurements(path: PathType) -> dict[str, Any]:
+    """A measurement CSV as ``q`` (N, 3), ``tcp`` (N, 3), ``weight`` (N,)."""
+
+def campaign(true_robot: Robot, nominal: Optional[Robot] = None, poses: int = 779, layers: int = 12,
+             min: Optional[Sequence[float]] = None, max: Optional[Sequence[float]] = None,
+             sigma: float = 25e-6, seed: int = 1) -> dict[str, Any]:
+    """A synthetic campaign: ``q``, ``tcp``, ``weight``, ``true_tcp``, ``sigma``, ``skipped``."""
+
+class Result(dict):
+    """A CLI JSON object with attribute access."""
+    def __getattr__(self, name: str) -> Any: ...
+    @staticmethod
+    def wrap(value: Any) -> Any: ...
+
+class CalibrationResult(Result):
+    robots: dict[str, Robot]
+
+class SimulationResult(Result):
+    summary: Result
+    log: dict[str, F64]
+    termination: Result
+
+def calibrate(nominal: Robot, q: Optional[ArrayLike] = None, tcp: Optional[ArrayLike] = None, *,
+              file: Optional[PathType] = None, models: Literal["both", "nonparallel", "parallel"] = "both",
+              split: Literal["alternate", "all"] = "alternate") -> CalibrationResult: ...
+
+Controller = Callable[[float, F64, F64, F64, F64, F64], ArrayLike]
+
+def simulate(plant: Optional[Robot] = None, model_robot: Optional[Robot] = None, *,
+             model: ModelName = "nonparallel",
+             feedforward: Literal["paper", "nonparallel", "general", "none"] = "paper",
+             duration: float = 20.0, settling_time: float = 5.0, control_rate: float = 1000.0,
+             initial_offset: Optional[Sequence[float]] = None,
+             controller: Optional[Controller] = None) -> SimulationResult: ...

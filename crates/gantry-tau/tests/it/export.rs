@@ -1,0 +1,146 @@
+//! `export::mjcf`: the XML's bodies close the six loops at the reference configuration, the
+//! coordinates and gears are the documented ones, bad options are refused. (MuJoCo's dynamics
+//! of it: `crates/gantry-tau-py/tests/test_mjcf.py`.)
+
+use gantry_tau::ModelError;
+use gantry_tau::export::{MjcfOptions, mjcf};
+use gantry_tau::kinematics::{Workspace, general};
+use gantry_tau::math::Vec3;
+use gantry_tau::robot::samples;
+use nalgebra::{Quaternion, UnitQuaternion};
+
+/// The numbers of attribute `attr` of the element whose `name` is `name` and tag is `tag`.
+fn attr(xml: &str, tag: &str, name: &str, attr: &str) -> Vec<f64> {
+    let start = xml
+        .find(&format!("<{tag} name=\"{name}\""))
+        .unwrap_or_else(|| panic!("<{tag} name=\"{name}\">"));
+    let element = &xml[start..start + xml[start..].find('>').expect("closed")];
+    let key = format!(" {attr}=\"");
+    let from = element
+        .find(&key)
+        .unwrap_or_else(|| panic!("{attr} of {name}"))
+        + key.len();
+    let text = &element[from..from + element[from..].find('"').expect("quoted")];
+    text.split_whitespace()
+        .map(|v| v.parse().expect("a number"))
+        .collect()
+}
+
+fn v3(v: &[f64]) -> Vec3 {
+    Vec3::new(v[0], v[1], v[2])
+}
+
+fn quat(v: &[f64]) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_quaternion(Quaternion::new(v[0], v[1], v[2], v[3]))
+}
+
+#[test]
+fn the_bodies_close_the_loops_at_the_reference() {
+    for robot in [
+        samples::lth_prototype(),
+        samples::sec2d_test(),
+        samples::ideal(),
+    ] {
+        let q = Vec3::new(1.1, 0.9, 1.3);
+        let state = general::forward(&robot, &q, &mut Workspace::default()).expect("assembles");
+        let xml = mjcf(&robot, &state, &MjcfOptions::default()).expect("valid options");
+        let plate_pos = v3(&attr(&xml, "body", "plate", "pos"));
+        let plate_rot = quat(&attr(&xml, "body", "plate", "quat"));
+        assert!((plate_pos - state.pose().position).norm() < 1e-15);
+        assert!(
+            plate_rot
+                .to_rotation_matrix()
+                .angle_to(&state.pose().rotation)
+                < 1e-15
+        );
+        for (i, t) in robot.tracks().iter().enumerate() {
+            let n = i + 1;
+            let cart = v3(&attr(&xml, "body", &format!("cart{n}"), "pos"));
+            assert!((cart - t.point(q[i])).norm() < 1e-15);
+            // MuJoCo's coordinate is the travel s q; the motor's gear makes its control τ.
+            let r = attr(&xml, "joint", &format!("cart{n}"), "ref")[0];
+            assert!((r - t.scale * q[i]).abs() < 1e-15);
+            let gear = attr(&xml, "motor", &format!("cart{n}"), "gear")[0];
+            assert!((gear * t.scale - 1.0).abs() < 1e-15);
+        }
+        for (k, l) in robot.links().iter().enumerate() {
+            let m = k + 1;
+            let cart = v3(&attr(&xml, "body", &format!("cart{}", l.chain + 1), "pos"));
+            let at = v3(&attr(&xml, "body", &format!("link{m}"), "pos"));
+            let rot = quat(&attr(&xml, "body", &format!("link{m}"), "quat"));
+            let end = v3(&attr(&xml, "site", &format!("link{m}_end"), "pos"));
+            let joint = v3(&attr(&xml, "site", &format!("plate_joint{m}"), "pos"));
+            let link_end = cart + at + rot * end;
+            let plate_end = plate_pos + plate_rot * joint;
+            assert!(
+                (link_end - plate_end).norm() < 1e-12,
+                "{} link {m}",
+                robot.params().name
+            );
+            assert_eq!(end[2], l.length);
+        }
+    }
+}
+
+#[test]
+fn masses_and_bad_options() {
+    let robot = samples::sec2d_test();
+    let state = general::forward(&robot, &Vec3::new(1.0, 1.0, 1.0), &mut Workspace::default())
+        .expect("assembles");
+    let xml = mjcf(&robot, &state, &MjcfOptions::default()).expect("valid");
+    let masses: f64 = xml
+        .split("mass=\"")
+        .skip(1)
+        .map(|s| {
+            s[..s.find('"').expect("quoted")]
+                .parse::<f64>()
+                .expect("number")
+        })
+        .sum();
+    let expected = robot.tracks().iter().map(|t| t.cart_mass).sum::<f64>()
+        + robot.links().iter().map(|l| l.mass).sum::<f64>()
+        + robot.plate().mass;
+    assert!((masses - expected).abs() < 1e-12 * expected);
+    for (options, field) in [
+        (
+            MjcfOptions {
+                point_radius: 0.0,
+                ..MjcfOptions::default()
+            },
+            "point_radius",
+        ),
+        (
+            MjcfOptions {
+                timestep: f64::NAN,
+                ..MjcfOptions::default()
+            },
+            "timestep",
+        ),
+        (
+            MjcfOptions {
+                impedance: 1.0,
+                ..MjcfOptions::default()
+            },
+            "impedance",
+        ),
+        (
+            MjcfOptions {
+                solver_iterations: 0,
+                ..MjcfOptions::default()
+            },
+            "solver_iterations",
+        ),
+    ] {
+        let err = mjcf(&robot, &state, &options).expect_err("refused");
+        assert!(
+            matches!(&err, ModelError::Invalid { field: f, .. } if f == field),
+            "{err}"
+        );
+    }
+    // The robot's name is escaped in the attribute.
+    let mut params = robot.params().clone();
+    params.name = "a<b>&\"c\"".into();
+    let odd = gantry_tau::robot::Robot::new(params).expect("any name");
+    let xml = mjcf(&odd, &state, &MjcfOptions::default()).expect("valid");
+    assert!(xml.contains("model=\"a&lt;b&gt;&amp;&quot;c&quot;\""));
+}
