@@ -6,8 +6,9 @@ constraint-space inverse inertia, d ≤ 0.9999), so three comparisons are made p
 `raw` (mj_forward at d = 0.9999), `extrapolated` (Richardson extrapolation of mj_forward over
 d = 0.9999, 0.9998, 0.9996 to a hard constraint; the error is a power series in (1 - d)/d) and
 `kkt` (a hard KKT solve with MuJoCo's own mass matrix, bias forces and constraint Jacobian: the
-model itself, without MuJoCo's solver). At rest only: MuJoCo's constraint acceleration omits
-the J̇ q̇ term. Run this file as a script to print the numbers.
+model itself, without MuJoCo's solver). MuJoCo's constraint acceleration omits the J̇ q̇ term, so
+its solver is compared at rest; with velocities only the KKT solve is (J̇ v by central
+differences of MuJoCo's constraint Jacobian). Run this file as a script to print the numbers.
 """
 
 import os
@@ -143,6 +144,72 @@ def test_constrained_forward_dynamics_at_rest_matches_ours():
     assert fine["kkt"] < 1e-8, fine
 
 
+def consistent_qvel(model, data, qd):
+    """MuJoCo velocities for cart velocities qd (m/s): the carts' s q̇, no link spin, and the
+    rest solving the 18 velocity constraints efc_J v = 0."""
+    mujoco.mj_forward(model, data)
+    nv = model.nv
+    adr, scale = cart_dofs(model)
+    rows, rhs = [data.efc_J.reshape(data.nefc, nv)], [np.zeros(data.nefc)]
+    fixed = np.zeros((9, nv))
+    for i, a in enumerate(adr):
+        fixed[i, a] = 1.0
+    for k in range(6):
+        fixed[3 + k, model.jnt_dofadr[model.joint(f"link{k + 1}").id] + 2] = 1.0  # local z: spin
+    rows.append(fixed)
+    rhs.append(np.concatenate([np.asarray(qd) * scale, np.zeros(6)]))
+    return np.linalg.solve(np.vstack(rows), np.concatenate(rhs))
+
+
+def jacobian_at(model, data, qpos):
+    data.qpos[:] = qpos
+    mujoco.mj_forward(model, data)
+    return data.efc_J.reshape(data.nefc, model.nv).copy()
+
+
+def kkt_qdd_moving(model, data, qd, tau, h=1e-6):
+    """q̈ of the hard constraints at cart velocities qd, with the J̇ v term (which MuJoCo's
+    solver omits) by central differences of MuJoCo's constraint Jacobian along v."""
+    v = consistent_qvel(model, data, qd)
+    q0 = data.qpos.copy()
+    plus, minus = q0.copy(), q0.copy()
+    mujoco.mj_integratePos(model, plus, v, h)
+    mujoco.mj_integratePos(model, minus, v, -h)
+    jdot_v = (jacobian_at(model, data, plus) - jacobian_at(model, data, minus)) @ v / (2 * h)
+    data.qpos[:] = q0
+    data.qvel[:] = v
+    data.ctrl[:] = tau
+    mujoco.mj_forward(model, data)
+    nv, ne = model.nv, data.nefc
+    m = np.zeros((nv, nv))
+    mujoco.mj_fullM(model, m, data.qM) if hasattr(data, "qM") else mujoco.mj_fullM(model, data, m)
+    j = data.efc_J.reshape(ne, nv)
+    kkt = np.block([[m, j.T], [j, np.zeros((ne, ne))]])
+    rhs = np.concatenate([data.qfrc_actuator + data.qfrc_passive - data.qfrc_bias, -jdot_v])
+    sol = np.linalg.lstsq(kkt, rhs, rcond=None)[0]
+    adr, scale = cart_dofs(model)
+    return sol[adr] / scale
+
+
+def moving_agreement():
+    """Largest relative q̈ difference of the KKT solve with velocities (|q̇_i| ≤ 1 m/s)."""
+    rng = np.random.default_rng(11)
+    worst = 0.0
+    for _, robot, q, tau in CASES:
+        qd = rng.uniform(-1.0, 1.0, 3)
+        ours = robot.forward_dynamics(q, qd, tau)
+        model, data = load(robot, q, point_radius=1e-4)
+        worst = max(worst, rel(kkt_qdd_moving(model, data, qd, tau), ours))
+    return worst
+
+
+def test_with_velocities_the_model_s_kkt_solution_matches_ours():
+    """The velocity terms h(q, q̇) too: MuJoCo's Coriolis/centrifugal forces and the constraint
+    bias J̇ v (by differences of its Jacobian) in a hard KKT solve."""
+    worst = moving_agreement()
+    assert worst < 1e-6, worst
+
+
 def test_gravity_holds_still_under_gravity_compensation():
     _, robot, q, _ = CASES[0]
     t = robot.dynamics_terms(q)
@@ -155,3 +222,4 @@ if __name__ == "__main__":
     print("MuJoCo", mujoco.__version__, len(CASES), "states at rest, random tau in [-100, 100] N")
     print("point radius 1 mm:  ", agreement())
     print("point radius 0.1 mm:", agreement(point_radius=1e-4))
+    print("with velocities (KKT, J̇v by differences, r = 0.1 mm):", moving_agreement())
