@@ -3,8 +3,8 @@
 
 use gantry_tau::calibration::{
     CalibrationOptions, CampaignOptions, ErrorStats, Measurement, MeasurementSet, Noise,
-    ParallelDirection, Split, TrackerFrame, Validation, calibrate_both, calibrate_nonparallel,
-    calibrate_parallel, generate, parse_csv, split, validate,
+    ParallelDirection, Split, TrackerFrame, TrueRobotErrors, Validation, calibrate_both,
+    calibrate_nonparallel, calibrate_parallel, generate, parse_csv, perturb, split, validate,
 };
 use gantry_tau::math::Vec3;
 use gantry_tau::robot::ChainModel;
@@ -100,6 +100,36 @@ fn campaign<'py>(
     out.set_item("sigma", c.sigma.clone().into_pyarray(py))?;
     out.set_item("skipped", c.skipped)?;
     Ok(out)
+}
+
+/// A "true" robot: `nominal` with random track, link and joint errors (`gantry-tau campaign`'s
+/// defaults and seed 7 give its `true_robot.toml`): track misalignment σ (degrees), track scale
+/// σ (relative), link length σ per cluster and per link (m), cart joint σ (m), encoder zero
+/// offset σ (m).
+#[pyfunction(name = "perturb")]
+#[pyo3(signature = (nominal, seed = 7, track_misalignment_deg = 0.1, scale = 2e-4, link_length = 0.3e-3, link_length_spread = 0.0, cart_joint = 0.3e-3, joint_offset = 0.3e-3))]
+#[allow(clippy::too_many_arguments)]
+fn perturb_robot(
+    nominal: &PyRobot,
+    seed: u64,
+    track_misalignment_deg: f64,
+    scale: f64,
+    link_length: f64,
+    link_length_spread: f64,
+    cart_joint: f64,
+    joint_offset: f64,
+) -> PyResult<PyRobot> {
+    let errors = TrueRobotErrors {
+        track_misalignment_deg,
+        scale,
+        link_length,
+        link_length_spread,
+        cart_joint,
+        joint_offset,
+    };
+    Ok(PyRobot::new(
+        perturb(&nominal.robot, &errors, seed).or_raise()?,
+    ))
 }
 
 /// Validation statistics as `gantry-tau calibrate --json` writes them (mm).
@@ -219,6 +249,7 @@ fn calibrate_native<'py>(
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(read_measurements, m)?)?;
     m.add_function(wrap_pyfunction!(campaign, m)?)?;
+    m.add_function(wrap_pyfunction!(perturb_robot, m)?)?;
     m.add_function(wrap_pyfunction!(calibrate_native, m)?)?;
     Ok(())
 }

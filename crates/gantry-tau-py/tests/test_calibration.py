@@ -21,6 +21,14 @@ def test_campaign_equals_the_cli(campaign_dir, lth):
     np.testing.assert_allclose(c["q"], data["q"], rtol=0, atol=1e-12)
     np.testing.assert_allclose(c["tcp"], data["tcp"], rtol=0, atol=1e-12)
     assert np.abs(c["tcp"] - c["true_tcp"]).max() < 10 * 25e-6
+    # The CLI's true robot is `perturb` with its default errors and seed (the CLI writes it in
+    # the tracker frame: compare the frame-invariant link lengths).
+    def lengths(robot):
+        return [float(line.split("=")[1]) for line in robot.to_toml().splitlines()
+                if line.startswith("length")]
+    assert lengths(gt.perturb(lth)) == pytest.approx(lengths(truth), rel=1e-15)
+    assert lengths(gt.perturb(lth, seed=8)) != pytest.approx(lengths(truth), rel=1e-6)
+    assert lengths(gt.perturb(lth)) != pytest.approx(lengths(lth), rel=1e-6)
 
 
 def test_calibration_from_a_file_or_arrays_equals_the_cli(cli, campaign_dir, lth):

@@ -25,6 +25,7 @@ from ._native import (  # noqa: F401
     RobotError,
     SimulationError,
     campaign,
+    perturb,
     read_measurements,
 )
 from . import _native
@@ -45,6 +46,7 @@ __all__ = [
     "CalibrationResult",
     "calibrate",
     "campaign",
+    "perturb",
     "read_measurements",
     "simulate",
 ]

@@ -83,6 +83,11 @@ class Robot:
 def read_measurements(path: PathType) -> dict[str, Any]:
     """A measurement CSV as ``q`` (N, 3), ``tcp`` (N, 3), ``weight`` (N,)."""
 
+def perturb(nominal: Robot, seed: int = 7, track_misalignment_deg: float = 0.1, scale: float = 2e-4,
+            link_length: float = 0.3e-3, link_length_spread: float = 0.0, cart_joint: float = 0.3e-3,
+            joint_offset: float = 0.3e-3) -> Robot:
+    """``nominal`` with random track, link and joint errors (the CLI campaign's true robot)."""
+
 def campaign(true_robot: Robot, nominal: Optional[Robot] = None, poses: int = 779, layers: int = 12,
              min: Optional[Sequence[float]] = None, max: Optional[Sequence[float]] = None,
              sigma: float = 25e-6, seed: int = 1) -> dict[str, Any]:
