@@ -7,7 +7,8 @@
 - NumPy's batched closed form of the same non-parallel IK, for comparison;
 - one forward-dynamics call (general and non-parallel model) and one single-pose IK call.
 
-Each figure is the best of several repetitions (the machine is shared).
+Each figure is the best of several repetitions (the machine is shared); GANTRY_BENCH_CPU=1
+measures process CPU time instead of wall time.
 """
 
 import os
@@ -20,12 +21,18 @@ import numpy as np
 import gantry_tau as gt
 
 
+CPU = os.environ.get("GANTRY_BENCH_CPU") == "1"
+CLOCK = time.process_time if CPU else time.perf_counter
+
+
 def best(f, reps):
+    """Best and median of `reps` runs: wall time, or with GANTRY_BENCH_CPU=1 the process's CPU
+    time (all threads; robust against a loaded machine, for one thread)."""
     times = []
     for _ in range(reps):
-        t0 = time.perf_counter()
+        t0 = CLOCK()
         f()
-        times.append(time.perf_counter() - t0)
+        times.append(CLOCK() - t0)
     return min(times), float(np.median(times))
 
 
@@ -44,7 +51,7 @@ def main():
     rng = np.random.default_rng(1)
     n = 100_000
     x = rng.uniform([0.0, 2.0, -1.0], [1.5, 2.6, -0.4], size=(n, 3))
-    threads = os.environ.get("RAYON_NUM_THREADS", "default")
+    threads = os.environ.get("RAYON_NUM_THREADS", "default") + (", CPU time" if CPU else "")
     for model in ("nonparallel", "parallel", "general"):
         m = n if model != "general" else 10_000
         b, med = best(lambda: robot.ik(x[:m], model=model), 30 if model != "general" else 5)

@@ -158,10 +158,11 @@ impl PyRobot {
         let (x, n, single) = rows(&tcp, "tcp")?;
         let x: &[f64] = &x;
         let result = py.detach(|| match m {
+            // A copy of the model per task: its parameters stay in registers or on the stack.
             Model::Chain(c) => evaluate(
                 n,
-                || (),
-                |_, k| chain::inverse(c, &vec3(x, k)).map(|q| [q[0], q[1], q[2]]),
+                || c.clone(),
+                |c, k| chain::inverse(c, &vec3(x, k)).map(|q| [q[0], q[1], q[2]]),
                 kinematics_code,
             ),
             // Each row from a cold start (a fresh workspace), as the CLI solves it: a row's
@@ -200,8 +201,8 @@ impl PyRobot {
         let result = py.detach(|| match m {
             Model::Chain(c) => evaluate(
                 n,
-                || (),
-                |_, k| chain::forward(c, &vec3(qs, k)).map(|x| [x[0], x[1], x[2], 0.0, 0.0, 0.0]),
+                || c.clone(),
+                |c, k| chain::forward(c, &vec3(qs, k)).map(|x| [x[0], x[1], x[2], 0.0, 0.0, 0.0]),
                 kinematics_code,
             ),
             Model::General(r) => evaluate(
