@@ -3,10 +3,11 @@
 
 use std::str::FromStr;
 
+use gantry_tau::dynamics::Friction;
 use gantry_tau::math::Vec3;
 use gantry_tau::robot::{ChainModel, samples};
 use gantry_tau::simulation::{
-    Controller, FeedforwardModel, Helix, JointReference, RunOptions, SimulationConfig,
+    Controller, FeedforwardModel, Helix, JointReference, PidGains, RunOptions, SimulationConfig,
     SimulationResult, Summary, Termination, TrajectorySpec, simulate, simulate_with,
 };
 use gantry_tau::{Model, ModelKind};
@@ -116,11 +117,13 @@ fn log_dict<'py>(py: Python<'py>, r: &SimulationResult) -> PyResult<Bound<'py, P
 /// (default `ideal`), the feedforward `feedforward` (`paper`, `nonparallel`, `general`,
 /// `none`) of the same robot, and the built-in PID (default gains) or `controller`, a Python
 /// callable `controller(t, q, qd, q_ref, qd_ref, qdd_ref) -> forces (3,)` (N). Returns
-/// `(summary_json, log, termination_json)`; the log is a dict of numpy arrays (`t` (N,), `q`,
+/// `gains` `[kp, ki, kd]` (N/m, N/(m s), N s/m; `None` entries keep the defaults) and
+/// `friction` `(viscous (3,), coulomb (3,))` (N s/m, N) as `gantry-tau simulate --kp … --friction-…`.
+/// Returns `(summary_json, log, termination_json)`; the log is a dict of numpy arrays (`t` (N,), `q`,
 /// `q_ref`, `cart_error`, `tau_ff`, `tau_pid` (the controller's output), `tau`, `tcp`,
 /// `tcp_ref`, `plate_rotation` (N, 3), `tcp_error` (N,)).
 #[pyfunction]
-#[pyo3(signature = (plant = None, model_robot = None, model = "nonparallel", feedforward = "paper", duration = 20.0, settling_time = 5.0, control_rate = 1000.0, initial_offset = None, controller = None))]
+#[pyo3(signature = (plant = None, model_robot = None, model = "nonparallel", feedforward = "paper", duration = 20.0, settling_time = 5.0, control_rate = 1000.0, initial_offset = None, controller = None, gains = None, friction = None))]
 #[allow(clippy::too_many_arguments)]
 fn simulate_native<'py>(
     py: Python<'py>,
@@ -133,6 +136,8 @@ fn simulate_native<'py>(
     control_rate: f64,
     initial_offset: Option<[f64; 3]>,
     controller: Option<Py<PyAny>>,
+    gains: Option<[Option<f64>; 3]>,
+    friction: Option<([f64; 3], [f64; 3])>,
 ) -> PyResult<(String, Bound<'py, PyDict>, String)> {
     let plant = plant.map_or_else(samples::sec2d_test, |p| p.robot.clone());
     let robot = model_robot.map_or_else(samples::ideal, |p| p.robot.clone());
@@ -154,8 +159,22 @@ fn simulate_native<'py>(
         }
     };
     let base = SimulationConfig::with_model(&chain);
+    let [kp, ki, kd] = gains.unwrap_or_default();
+    let gains = PidGains {
+        kp: kp.unwrap_or(base.gains.kp),
+        ki: ki.unwrap_or(base.gains.ki),
+        kd: kd.unwrap_or(base.gains.kd),
+        ..base.gains
+    };
+    let friction = friction.map_or(base.friction, |(viscous, coulomb)| Friction {
+        viscous,
+        coulomb,
+        ..base.friction
+    });
     let config = SimulationConfig {
         plant,
+        gains,
+        friction,
         reference,
         feedforward,
         trajectory: TrajectorySpec::Helix(Helix {

@@ -19,6 +19,22 @@ def test_pid_run_equals_the_cli(cli):
     np.testing.assert_allclose(log["cart_error"], log["q_ref"] - log["q"], rtol=0, atol=0)
 
 
+def test_gains_and_friction_equal_the_cli(cli):
+    ideal = gt.Robot.sample("ideal")
+    ref = cli("simulate", "--duration", "1.5", "--settling-time", "1", "--model-robot", "ideal",
+              "--kp", "50000", "--kd", "2000", "--friction-viscous", "20,30,40",
+              "--friction-coulomb", "5,5,5")
+    r = gt.simulate(model_robot=ideal, duration=1.5, settling_time=1.0, kp=5e4, kd=2e3,
+                    friction_viscous=[20, 30, 40], friction_coulomb=[5, 5, 5])
+    plain = gt.simulate(model_robot=ideal, duration=1.5, settling_time=1.0)
+    for key, value in ref["summary"].items():
+        assert r.summary[key] == pytest.approx(value, rel=1e-9, abs=1e-12), key
+    assert r.summary.pid_force_max_overall_n > 2 * plain.summary.pid_force_max_overall_n
+    with pytest.raises(gt.SimulationError) as e:
+        gt.simulate(duration=1.0, kp=-1.0)
+    assert "kp" in e.value.message
+
+
 class ComputedTorque:
     """τ = M̂(q)(q̈_ref + k_p e + k_d ė) + ĥ − Q̂_g with the plant's own general model."""
 

@@ -104,16 +104,25 @@ def calibrate(nominal, q=None, tcp=None, *, file=None, models="both", split="alt
 
 def simulate(plant=None, model_robot=None, *, model="nonparallel", feedforward="paper",
              duration=20.0, settling_time=5.0, control_rate=1000.0, initial_offset=None,
-             controller=None):
+             controller=None, kp=None, ki=None, kd=None, friction_viscous=None,
+             friction_coulomb=None):
     """Simulates the paper's helix experiment (``gantry-tau simulate``): the general-model
     ``plant`` (default ``sec2d-test``), reference by the IK of ``model`` of ``model_robot``
     (default ``ideal``), ``feedforward`` (``paper``, ``nonparallel``, ``general``, ``none``)
     and the built-in PID, or ``controller(t, q, qd, q_ref, qd_ref, qdd_ref) -> forces (3,)``
     (N; its optional ``reset()`` is called first). Returns a ``SimulationResult``; a diverged
     run is a result (``termination.kind == "diverged"``), an invalid configuration raises
-    ``SimulationError``, and an exception of the controller is raised as it is."""
+    ``SimulationError``, and an exception of the controller is raised as it is. ``kp``, ``ki``,
+    ``kd`` (N/m, N/(m s), N s/m) replace the PID's default gains; ``friction_viscous`` and
+    ``friction_coulomb`` (3 values each, N s/m and N) add cart friction to the plant."""
+    gains = None if kp is None and ki is None and kd is None else [kp, ki, kd]
+    friction = None
+    if friction_viscous is not None or friction_coulomb is not None:
+        friction = ([float(v) for v in (friction_viscous if friction_viscous is not None else [0, 0, 0])],
+                    [float(v) for v in (friction_coulomb if friction_coulomb is not None else [0, 0, 0])])
     summary, log, termination = _native.simulate_native(
         plant, model_robot, model, feedforward, duration, settling_time, control_rate,
-        None if initial_offset is None else [float(v) for v in initial_offset], controller)
+        None if initial_offset is None else [float(v) for v in initial_offset], controller,
+        gains, friction)
     return SimulationResult(summary=Result.wrap(_json.loads(summary)), log=dict(log),
                             termination=Result.wrap(_json.loads(termination)))

@@ -118,4 +118,7 @@ def simulate(plant: Optional[Robot] = None, model_robot: Optional[Robot] = None,
              feedforward: Literal["paper", "nonparallel", "general", "none"] = "paper",
              duration: float = 20.0, settling_time: float = 5.0, control_rate: float = 1000.0,
              initial_offset: Optional[Sequence[float]] = None,
-             controller: Optional[Controller] = None) -> SimulationResult: ...
+             controller: Optional[Controller] = None, kp: Optional[float] = None,
+             ki: Optional[float] = None, kd: Optional[float] = None,
+             friction_viscous: Optional[Sequence[float]] = None,
+             friction_coulomb: Optional[Sequence[float]] = None) -> SimulationResult: ...
