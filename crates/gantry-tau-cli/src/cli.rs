@@ -36,7 +36,7 @@ pub enum Command {
     Validate(cmd::validate::Args),
     /// Simulate trajectory tracking with feedforward and PID on the general plant.
     Simulate(cmd::simulate::Args),
-    /// Export the robot as a MuJoCo model (MJCF).
+    /// Export the robot as a MuJoCo model (MJCF) or a URDF with its loop closures.
     Export(cmd::export::Args),
     /// Reproduce the paper's results (Table I, Figs. 5, 7, 8) as a report with plots.
     Reproduce(cmd::reproduce::Args),

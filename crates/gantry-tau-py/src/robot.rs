@@ -364,6 +364,27 @@ impl PyRobot {
         };
         mjcf(r, &state, &options).or_raise()
     }
+
+    /// The robot's open tree as URDF and its loop closures as JSON text (`docs/export.md`),
+    /// assembled at cart positions `q` (default: mid-stroke; all joint angles are 0 there):
+    /// `(urdf, closures_json)`.
+    #[pyo3(signature = (q = None, point_radius = None))]
+    fn to_urdf(
+        &self,
+        q: Option<[f64; 3]>,
+        point_radius: Option<f64>,
+    ) -> PyResult<(String, String)> {
+        let r = &self.robot;
+        let s = r.strokes();
+        let q = q.map_or_else(
+            || Vec3::from_fn(|i, _| 0.5 * (s[i][0] + s[i][1])),
+            Vec3::from,
+        );
+        let state = general::forward(r, &q, &mut Workspace::default()).or_raise()?;
+        let radius = point_radius.unwrap_or(MjcfOptions::default().point_radius);
+        let u = gantry_tau::export::urdf(r, &state, radius).or_raise()?;
+        Ok((u.urdf, u.closures))
+    }
 }
 
 impl PyRobot {

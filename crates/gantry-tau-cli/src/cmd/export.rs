@@ -1,9 +1,9 @@
-//! `gantry-tau export`: the robot as a MuJoCo model (MJCF).
+//! `gantry-tau export`: the robot as a MuJoCo model (MJCF) or a URDF with its loop closures.
 
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
-use gantry_tau::export::{MjcfOptions, mjcf};
+use gantry_tau::export::{MjcfOptions, mjcf, urdf};
 use gantry_tau::kinematics::{Workspace, general};
 use gantry_tau::math::Vec3;
 
@@ -15,6 +15,18 @@ pub enum Format {
     /// MuJoCo's XML: carts on slide joints, links on ball joints, a free plate, the loops closed
     /// by `connect` equalities, motors on the carts (docs/export.md).
     Mjcf,
+    /// URDF of the open tree (spherical joints as three revolute joints, the plate on link 1),
+    /// with the five remaining loop closures in `<out stem>.closures.json` (needs `--out`).
+    Urdf,
+}
+
+impl Format {
+    fn name(self) -> &'static str {
+        match self {
+            Self::Mjcf => "mjcf",
+            Self::Urdf => "urdf",
+        }
+    }
 }
 
 /// Options of `gantry-tau export`.
@@ -44,6 +56,12 @@ pub struct Args {
 
 /// Runs `gantry-tau export`.
 pub fn run(args: &Args) -> Result<()> {
+    if args.format == Format::Urdf && args.out.is_none() {
+        return Err(crate::common::Usage(
+            "--format urdf needs --out FILE (the closures go to a second file next to it)".into(),
+        )
+        .into());
+    }
     if args.json && args.out.is_none() {
         return Err(crate::common::Usage(
             "--json needs --out FILE (the model would take standard output)".into(),
@@ -64,23 +82,38 @@ pub fn run(args: &Args) -> Result<()> {
         point_radius: args.point_radius,
         ..MjcfOptions::default()
     };
+    let mut closures = None;
     let text = match args.format {
         Format::Mjcf => mjcf(&robot, &state, &options).context("--point-radius")?,
+        Format::Urdf => {
+            let u = urdf(&robot, &state, args.point_radius).context("--point-radius")?;
+            closures = Some(u.closures);
+            u.urdf
+        }
     };
     match &args.out {
         Some(path) => crate::output::write_text(path, &text)?,
         None => print!("{text}"),
     }
+    let closures_file = match (&closures, &args.out) {
+        (Some(json), Some(path)) => {
+            let file = path.with_extension("closures.json");
+            crate::output::write_text(&file, json)?;
+            Some(file)
+        }
+        _ => None,
+    };
     if args.json {
         return crate::json::print(&serde_json::json!({
             "robot": robot.params().name,
-            "format": "mjcf",
+            "format": args.format.name(),
             "q_m": [q[0], q[1], q[2]],
             "tcp_m": state.tcp(&robot).as_slice(),
             "out": args.out.as_ref().map(|p| p.display().to_string()),
+            "closures": closures_file.as_ref().map(|p| p.display().to_string()),
         }));
     }
-    if let Some(path) = &args.out {
+    for path in args.out.iter().chain(&closures_file) {
         eprintln!("wrote {}", path.display());
     }
     Ok(())

@@ -140,3 +140,44 @@ fn mjcf_refuses_an_unreachable_reference_and_a_bad_radius() {
     let out = gantry().args(["export", "--json"]).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
 }
+
+#[test]
+fn urdf_is_well_formed_and_lists_the_five_other_closures() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("robot.urdf");
+    let v = json(&[
+        "export",
+        "--format",
+        "urdf",
+        "--robot",
+        "sec2d-test",
+        "--out",
+        file.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(v["format"], "urdf");
+    let closures_file = dir.path().join("robot.closures.json");
+    assert_eq!(v["closures"].as_str(), closures_file.to_str());
+    let xml = std::fs::read_to_string(&file).unwrap();
+    let names = elements(xml.trim_start_matches("<?xml version=\"1.0\"?>"));
+    assert_eq!(names[0], "robot");
+    // world, 3 carts, 6 links with 2 intermediate links each, the plate with 2, the TCP.
+    assert_eq!(count(&names, "link"), 1 + 3 + 6 * 3 + 3 + 1);
+    assert_eq!(count(&names, "joint"), 3 + 6 * 3 + 3 + 1);
+    assert_eq!(xml.matches("type=\"prismatic\"").count(), 3);
+    assert_eq!(xml.matches("type=\"continuous\"").count(), 21);
+    assert_eq!(count(&names, "inertial"), 3 + 6 + 1);
+    let closures: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&closures_file).unwrap()).unwrap();
+    let list = closures["closures"].as_array().unwrap();
+    assert_eq!(list.len(), 5);
+    assert!(list.iter().all(|c| c["frame2"] == "plate"));
+    assert_eq!(closures["reference"].as_object().unwrap().len(), 3 + 21);
+    assert_eq!(closures["cart_scale"].as_array().unwrap().len(), 3);
+    let out = gantry()
+        .args(["export", "--format", "urdf"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--out"));
+}

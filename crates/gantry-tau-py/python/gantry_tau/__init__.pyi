@@ -79,6 +79,9 @@ class Robot:
     def to_mjcf(self, q: Optional[Sequence[float]] = None, point_radius: Optional[float] = None,
                 impedance: Optional[float] = None) -> str:
         """The MuJoCo model (MJCF text) assembled at q (default mid-stroke)."""
+    def to_urdf(self, q: Optional[Sequence[float]] = None,
+                point_radius: Optional[float] = None) -> Tuple[str, str]:
+        """The open tree (URDF) and its loop closures (JSON text), assembled at q."""
 
 def read_measurements(path: PathType) -> dict[str, Any]:
     """A measurement CSV as ``q`` (N, 3), ``tcp`` (N, 3), ``weight`` (N,)."""

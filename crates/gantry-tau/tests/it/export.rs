@@ -48,9 +48,7 @@ fn the_bodies_close_the_loops_at_the_reference() {
         let plate_rot = quat(&attr(&xml, "body", "plate", "quat"));
         assert!((plate_pos - state.pose().position).norm() < 1e-15);
         assert!(
-            plate_rot
-                .to_rotation_matrix()
-                .angle_to(&state.pose().rotation)
+            (plate_rot.to_rotation_matrix().matrix() - state.pose().rotation.matrix()).norm()
                 < 1e-15
         );
         for (i, t) in robot.tracks().iter().enumerate() {
@@ -143,4 +141,76 @@ fn masses_and_bad_options() {
     let odd = gantry_tau::robot::Robot::new(params).expect("any name");
     let xml = mjcf(&odd, &state, &MjcfOptions::default()).expect("valid");
     assert!(xml.contains("model=\"a&lt;b&gt;&amp;&quot;c&quot;\""));
+}
+
+/// `xyz` and `rpy` of the origin of joint `name`.
+fn joint_origin(xml: &str, name: &str) -> (Vec3, gantry_tau::math::Rot3) {
+    let start = xml
+        .find(&format!("<joint name=\"{name}\""))
+        .unwrap_or_else(|| panic!("joint {name}"));
+    let element = &xml[start..start + xml[start..].find("</joint>").expect("closed")];
+    let o = &element[element.find("<origin").expect("origin")..];
+    let read = |key: &str| -> Vec<f64> {
+        let from = o.find(&format!("{key}=\"")).expect("attribute") + key.len() + 2;
+        o[from..from + o[from..].find('"').expect("quoted")]
+            .split_whitespace()
+            .map(|v| v.parse().expect("number"))
+            .collect()
+    };
+    let (xyz, rpy) = (read("xyz"), read("rpy"));
+    (
+        v3(&xyz),
+        gantry_tau::math::Rot3::from_euler_angles(rpy[0], rpy[1], rpy[2]),
+    )
+}
+
+#[test]
+fn the_urdf_tree_closes_the_listed_loops_at_the_reference() {
+    for robot in [samples::lth_prototype(), samples::sec2d_test()] {
+        let q = Vec3::new(0.9, 1.2, 1.0);
+        let state = general::forward(&robot, &q, &mut Workspace::default()).expect("assembles");
+        let u = gantry_tau::export::urdf(&robot, &state, 1e-3).expect("valid");
+        let closures: serde_json::Value = serde_json::from_str(&u.closures).expect("JSON");
+        // Link frames at the reference (every revolute angle 0).
+        let frame = |k: usize| {
+            let l = &robot.links()[k];
+            let t = &robot.tracks()[l.chain];
+            let (cart, _) = joint_origin(&u.urdf, &format!("cart{}", l.chain + 1));
+            let value = closures["reference"][format!("cart{}", l.chain + 1)]
+                .as_f64()
+                .expect("reference");
+            let (at, rot) = joint_origin(&u.urdf, &format!("link{}_x", k + 1));
+            (cart + t.unit * value + at, rot)
+        };
+        let (a1, r1) = frame(0);
+        let (at, rp) = joint_origin(&u.urdf, "plate_x");
+        let (plate_pos, plate_rot) = (a1 + r1 * at, r1 * rp);
+        assert!((plate_rot.matrix() - state.pose().rotation.matrix()).norm() < 1e-12);
+        let b0 = robot.links()[0].plate_joint;
+        assert!((plate_pos - state.pose().position - state.pose().rotation * b0).norm() < 1e-12);
+        let (tcp_at, _) = joint_origin(&u.urdf, "tcp");
+        assert!((plate_pos + plate_rot * tcp_at - state.tcp(&robot)).norm() < 1e-12);
+        let list = closures["closures"].as_array().expect("closures");
+        assert_eq!(list.len(), 5);
+        for c in list {
+            let k: usize = c["frame1"].as_str().expect("name")[4..]
+                .parse()
+                .expect("link{k}");
+            let p = |key: &str| -> Vec3 {
+                let a = c[key].as_array().expect("point");
+                Vec3::new(
+                    a[0].as_f64().unwrap(),
+                    a[1].as_f64().unwrap(),
+                    a[2].as_f64().unwrap(),
+                )
+            };
+            let (a, r) = frame(k - 1);
+            let gap = (a + r * p("point1_m")) - (plate_pos + plate_rot * p("point2_m"));
+            assert!(
+                gap.norm() < 1e-12,
+                "{} loop {k}: {gap}",
+                robot.params().name
+            );
+        }
+    }
 }
