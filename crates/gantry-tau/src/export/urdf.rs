@@ -10,7 +10,7 @@
 //! revolute joints `plate_x/_y/_z`, its frame at that plate joint with the plate's orientation
 //! (so plate-frame points $p$ are at $p - b_1$ in it); a fixed frame `tcp`. The five other
 //! links are closed by point constraints `link{k}` $(0, 0, L_k)$ = `plate` $(b_k - b_1)$.
-//! Point masses get the sphere inertia of [`super::mjcf`]. Zero angles at the reference keep the
+//! Point masses get the sphere inertia of [`super::mjcf()`]. Zero angles at the reference keep the
 //! three-revolute spherical joints far from their gimbal singularity (a 90° turn about y).
 
 use std::fmt::Write;
