@@ -5,6 +5,7 @@ mod calibration_trust;
 mod data;
 mod design;
 mod dynamics;
+mod export;
 mod general_calibration;
 mod kinematics;
 mod properties;
