@@ -34,7 +34,7 @@ use thiserror::Error;
 use super::data::Measurement;
 use super::frame::TrackerFrame;
 use super::general_identify::{
-    Combination, GeneralIdentifiability, STRUCTURED, Status, Subspace, eigen_basis,
+    Combination, GeneralIdentifiability, STRUCTURED, Status, Subspace, eigen_basis, subspace_of,
     subspace_of_normal,
 };
 use super::general_jacobian::{GeneralModel, measure, predict};
@@ -229,6 +229,9 @@ pub struct GeneralCalibration {
     pub report: GeneralReport,
 }
 
+/// Poses per block of the accumulated normal equations.
+const POSE_BLOCK: usize = 32;
+
 /// How the fit's coordinates $p$ map to $\theta$.
 enum Map {
     /// $\theta = \theta_0 + T p$, $T = D V$ with $V$ all right singular vectors of the start;
@@ -407,11 +410,26 @@ impl Problem<'_> {
         let parts: Option<Vec<_>> = (0..chunks)
             .into_par_iter()
             .map(|c| {
-                let (r, j) = self
-                    .evaluate_range(model, c * n / chunks..(c + 1) * n / chunks)
-                    .ok()?;
-                let jt = j.transpose();
-                Some((r.norm_squared(), &jt * &j, &jt * &r))
+                let (from, to) = (c * n / chunks, (c + 1) * n / chunks);
+                let mut acc = (
+                    0.0,
+                    DMatrix::zeros(NUM_PARAMS, NUM_PARAMS),
+                    DVector::zeros(NUM_PARAMS),
+                );
+                // Blocks of poses small enough (≤ 32 poses, ≤ 106 KB) to stay in the
+                // allocator's heap and the cache: a 390-pose Jacobian (645 KB) would be
+                // mapped, zeroed and unmapped at every evaluation.
+                let mut k = from;
+                while k < to {
+                    let end = (k + POSE_BLOCK).min(to);
+                    let (r, j) = self.evaluate_range(model, k..end).ok()?;
+                    let jt = j.transpose();
+                    acc.0 += r.norm_squared();
+                    acc.1.gemm(1.0, &jt, &j, 1.0);
+                    acc.2.gemv(1.0, &jt, &r, 1.0);
+                    k = end;
+                }
+                Some(acc)
             })
             .collect();
         parts?
@@ -570,8 +588,8 @@ fn fit(
     let (r0, j0) = problem.evaluate(&model0).map_err(start_error)?;
     let initial_cost = r0.norm_squared();
     let j0 = scaled(&j0, &sigma);
-    let (_, full_basis) = eigen_basis(&normal_matrix(&j0));
-    let sub0 = subspace_of_normal(&normal_matrix(&j0), options.rank_tolerance);
+    let (singular_values0, full_basis) = eigen_basis(&normal_matrix(&j0));
+    let sub0 = subspace_of(singular_values0, &full_basis, options.rank_tolerance);
     let p0: P69 = match options.mode {
         GeneralFitMode::Subspace => {
             let v = DMatrix::from_fn(NUM_PARAMS, NUM_PARAMS, |i, c| sigma[i] * full_basis[(i, c)]);

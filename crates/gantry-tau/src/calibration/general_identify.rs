@@ -76,6 +76,13 @@ pub fn eigen_basis(jtj: &DMatrix<f64>) -> (Vec<f64>, DMatrix<f64>) {
 #[must_use]
 pub fn subspace_of_normal(jtj: &DMatrix<f64>, tolerance: f64) -> Subspace {
     let (singular_values, all) = eigen_basis(jtj);
+    subspace_of(singular_values, &all, tolerance)
+}
+
+/// The identifiable subspace from the singular values and right singular vectors of
+/// [`eigen_basis`]: singular values above `tolerance` times the largest.
+#[must_use]
+pub fn subspace_of(singular_values: Vec<f64>, all: &DMatrix<f64>, tolerance: f64) -> Subspace {
     let top = singular_values.first().copied().unwrap_or(0.0);
     let rank = singular_values
         .iter()

@@ -142,6 +142,11 @@ pub fn predict(
         .ok_or(KinematicsError::ParallelSingularity { rcond: 0.0 })?;
     let mp: [Vec3; 6] = std::array::from_fn(|k| Vec3::new(sol[0][k], sol[1][k], sol[2][k]));
     let mr: [Vec3; 6] = std::array::from_fn(|k| Vec3::new(sol[3][k], sol[4][k], sol[5][k]));
+    // The derivatives are products of these with bounded geometry (a valid robot): finite
+    // when they are.
+    if !sol.iter().all(|c| c.iter().all(|v| v.is_finite())) {
+        return Err(KinematicsError::NonFinite { what: "q" });
+    }
     let mut d_tcp = PoseBlock::zeros();
     let mut d_rot = PoseBlock::zeros();
     let mut add = |j: usize, k: usize, minus_h: f64| {
@@ -196,7 +201,6 @@ pub fn predict(
         d_tcp,
         d_rotation: d_rot,
     };
-    crate::kinematics::check_result(&out.d_tcp, "q")?;
     Ok(out)
 }
 
