@@ -469,7 +469,7 @@ pub fn run(args: &Args) -> Result<()> {
         write_text(path, &tf.to_toml_string())?;
     }
     let plots = match &args.plots {
-        Some(dir) => write_plots(dir, &results, &args.plot)?,
+        Some(dir) => write_plots(dir, &results, general.as_ref(), &args.plot)?,
         None => Vec::new(),
     };
     for r in &results {
@@ -825,8 +825,13 @@ fn mm(s: &FloorStats) -> serde_json::Value {
     })
 }
 
-fn write_plots(dir: &Path, results: &[Result1], plot: &PlotArgs) -> Result<Vec<PathBuf>> {
-    let named: Vec<(ModelKind, &Validation)> = results
+fn write_plots(
+    dir: &Path,
+    results: &[Result1],
+    general: Option<&GeneralResult>,
+    plot: &PlotArgs,
+) -> Result<Vec<PathBuf>> {
+    let mut named: Vec<(ModelKind, &Validation)> = results
         .iter()
         .map(|r| {
             let kind = if r.key == "parallel" {
@@ -837,5 +842,8 @@ fn write_plots(dir: &Path, results: &[Result1], plot: &PlotArgs) -> Result<Vec<P
             (kind, &r.validation)
         })
         .collect();
+    if let Some(g) = general {
+        named.push((ModelKind::General, &g.validation));
+    }
     Ok(write_validation_plots(dir, &named, &plot.options()?)?)
 }

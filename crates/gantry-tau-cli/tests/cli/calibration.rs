@@ -160,9 +160,14 @@ fn calibrate_all_models_side_by_side_and_the_general_robot_file_validates() {
     let out = gantry()
         .args(["calibrate", "--model", "general", "--data"])
         .arg(&data)
+        .arg("--plots")
+        .arg(d.join("plots"))
         .output()
         .unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
+    for f in ["validation_errors.svg", "validation_histogram.png"] {
+        assert!(d.join("plots").join(f).exists(), "{f}");
+    }
     assert!(out.status.success());
     assert!(
         text.contains("identifiable combinations: 30 of 69 parameters"),
