@@ -614,16 +614,28 @@ fn fit(
         .filter(|t| t.values().iter().all(|v| v.is_finite()))
         .ok_or(CalibrationError::NonFinite)?;
     let model = GeneralModel::new(theta.clone(), nominal)?;
-    let r = problem
-        .residuals(&model)
-        .ok_or(CalibrationError::NonFinite)?;
-    let cost = r.norm_squared();
+    // The measurement cost: the solver's cost without the prior (or pin) residuals; with
+    // orientations the TCP part from one more pass over the poses.
+    let regularisation: f64 = match &problem.map {
+        Map::Prior { w } => (0..NUM_PARAMS)
+            .map(|c| (w[c] * (rep.params[c] - problem.theta0[c])).powi(2))
+            .sum(),
+        Map::Subspace { rank, .. } => (*rank..NUM_PARAMS).map(|c| rep.params[c].powi(2)).sum(),
+    };
+    let cost = (rep.cost - regularisation).max(0.0);
     if !cost.is_finite() {
         return Err(CalibrationError::NonFinite.into());
     }
-    let tcp_cost: f64 = (0..used.len())
-        .map(|k| r.fixed_rows::<3>(problem.row0[k]).norm_squared())
-        .sum();
+    let tcp_cost: f64 = if with_orientation > 0 {
+        let r = problem
+            .residuals(&model)
+            .ok_or(CalibrationError::NonFinite)?;
+        (0..used.len())
+            .map(|k| r.fixed_rows::<3>(problem.row0[k]).norm_squared())
+            .sum()
+    } else {
+        cost
+    };
     // The σ-scaled normal matrix of the measurements at the solution, from the solver's last
     // normal equations (without the prior or the pins).
     let mut n = DMatrix::from_fn(NUM_PARAMS, NUM_PARAMS, |i, c| rep.jtj[(i, c)]);
