@@ -14,6 +14,7 @@
 
 mod calibration;
 mod control;
+mod general_calibration;
 mod json;
 mod markdown;
 
@@ -110,8 +111,10 @@ fn run_into(
         ))
         .into());
     }
+    bar.set_message("general-model calibration (beyond the paper)");
+    let general = general_calibration::run(nominal, args)?;
     bar.set_message("writing the report");
-    let report = markdown::report(&cal, &ctl, args);
+    let report = markdown::report(&cal, &ctl, args) + &general_calibration::markdown(&general);
     let path = args.out.join("report.md");
     crate::output::write_text(&path, &report)?;
     let html = gantry_tau_report::html::page(markdown::TITLE, &report, |figure| {
@@ -122,6 +125,7 @@ fn run_into(
     bar.finish_and_clear();
     if args.json {
         let mut v = json::summary(&cal, &ctl);
+        v["general_calibration"] = general_calibration::json(&general);
         v["report_md"] = path.display().to_string().into();
         v["report_html"] = args.out.join("report.html").display().to_string().into();
         v["elapsed_s"] = start.elapsed().as_secs_f64().into();

@@ -98,6 +98,25 @@ pub fn perturb(nominal: &Robot, errors: &TrueRobotErrors, seed: u64) -> Result<R
     Robot::new(p)
 }
 
+/// `robot` with every link's cart- and plate-side joint moved by a normal error of σ `sigma`
+/// (m) per component, independently per link (seeded by `seed`): its link clusters are no
+/// longer parallelograms, so the plate tilts (the general model's calibration experiment;
+/// [`perturb`] moves the joints of a cluster together).
+///
+/// # Errors
+/// [`ModelError`] if the result fails validation.
+pub fn perturb_joints(robot: &Robot, sigma: f64, seed: u64) -> Result<Robot, ModelError> {
+    let mut rng = StdRng::seed_from_u64(seed);
+    let mut p = robot.params().clone();
+    for l in &mut p.links {
+        for a in 0..3 {
+            l.cart_joint[a] += sigma * normal(&mut rng);
+            l.plate_joint[a] += sigma * normal(&mut rng);
+        }
+    }
+    Robot::new(p)
+}
+
 /// The tracker noise: isotropic Gaussian with standard deviation
 /// $\sigma = \sigma_0 + \sigma_d\,|x_T|$ (distance from the tracker, at the tracker-frame origin),
 /// as a tracker's maximum permissible error grows with distance.

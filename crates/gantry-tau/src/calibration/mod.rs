@@ -35,7 +35,7 @@ pub mod validation;
 
 pub use campaign::{
     Campaign, CampaignError, CampaignOptions, MAX_POSES, MAX_SIGMA, Noise, TrueRobotErrors,
-    generate, perturb,
+    generate, perturb, perturb_joints,
 };
 pub use data::{
     DataError, MAX_COORDINATE, MAX_WEIGHT, MIN_WEIGHT, Measurement, MeasurementSet, parse_csv,

@@ -200,15 +200,13 @@ fn twisted(nominal: &Robot, seed: u64) -> Robot {
         ..Default::default()
     };
     let base = gantry_tau::calibration::perturb(nominal, &errors, seed).unwrap();
-    let mut rng = StdRng::seed_from_u64(seed + 1000);
-    let mut p = base.params().clone();
-    for l in &mut p.links {
-        for a in 0..3 {
-            l.cart_joint[a] += 0.3e-3 * rng.sample::<f64, _>(StandardNormal);
-            l.plate_joint[a] += 0.3e-3 * rng.sample::<f64, _>(StandardNormal);
-        }
+    let truth = gantry_tau::calibration::perturb_joints(&base, 0.3e-3, seed + 1000).unwrap();
+    // Every joint moved on its own: no cluster is a parallelogram any more.
+    for (a, b) in truth.links().iter().zip(base.links()) {
+        assert!((a.cart_joint - b.cart_joint).norm() > 1e-6);
+        assert!((a.plate_joint - b.plate_joint).norm() > 1e-6);
     }
-    Robot::new(p).unwrap()
+    truth
 }
 
 /// Mean |FK(q) − true TCP| of `robot` (measurement frame) over the poses `idx` of `campaign`.
