@@ -546,22 +546,3 @@ fn poses_on_one_plane_fail_the_guard() {
     let e = calibrate_general(few, &nominal, &GeneralOptions::default()).unwrap_err();
     assert!(e.to_string().contains("at least 30"), "{e}");
 }
-
-/// For timing under `perf stat -e task-clock` (CPU time, which other processes on a loaded
-/// machine do not inflate as they do wall time): `GT_LOOPS` general calibrations of 390 poses.
-/// Speed targets are measured by `benches/general_calibration.rs`.
-#[test]
-#[ignore = "timing helper: cargo test --release … -- --ignored"]
-fn general_calibration_loop() {
-    let nominal = samples::lth_prototype();
-    let truth = twisted(&nominal, 4);
-    let (_, cal, _) = campaign_of(&truth, &TrackerFrame::paper_like(), 25e-6, false);
-    let n: usize = std::env::var("GT_LOOPS")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(1);
-    for _ in 0..n {
-        let g = calibrate_general(&cal, &nominal, &GeneralOptions::default()).unwrap();
-        assert!(g.report.converged());
-    }
-}
