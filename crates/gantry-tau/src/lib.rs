@@ -86,6 +86,7 @@
 pub mod calibration;
 pub mod dynamics;
 pub mod error;
+pub mod identification;
 pub mod kinematics;
 pub mod math;
 pub mod model;

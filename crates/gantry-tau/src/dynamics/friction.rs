@@ -64,3 +64,15 @@ impl Friction {
         tau - self.force(qd)
     }
 }
+
+impl From<&crate::robot::FrictionParams> for Friction {
+    /// The viscous and Coulomb parts of a robot file's `[friction]` (its offsets are not
+    /// friction: see [`crate::robot::FrictionParams::offset`]).
+    fn from(f: &crate::robot::FrictionParams) -> Self {
+        Self {
+            viscous: f.viscous,
+            coulomb: f.coulomb,
+            smoothing_velocity: f.smoothing_velocity,
+        }
+    }
+}

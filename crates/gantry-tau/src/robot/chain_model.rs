@@ -325,6 +325,7 @@ impl ChainModel {
             links,
             plate,
             assembly: self.assembly,
+            friction: tp.friction,
         })
     }
 

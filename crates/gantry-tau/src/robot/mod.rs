@@ -12,9 +12,10 @@ pub use chain_model::{Chain, ChainMasses, ChainModel, TrackLayout};
 pub(crate) use mass::MassDistribution;
 pub use model::{Link, Plate, Robot, Track};
 pub use params::{
-    AssemblyParams, FkSolution, IkBranch, LinkParams, PlateParams, RobotParams, TrackParams,
+    AssemblyParams, FkSolution, FrictionParams, IkBranch, LinkParams, PlateParams, RobotParams,
+    TrackParams,
 };
 pub use validate::{
-    MAX_COORDINATE, MAX_GRAVITY, MAX_INERTIA, MAX_LENGTH, MAX_MASS, MAX_TRACK_SCALE, MIN_LENGTH,
-    MIN_TRACK_SCALE,
+    MAX_COORDINATE, MAX_FRICTION, MAX_GRAVITY, MAX_INERTIA, MAX_LENGTH, MAX_MASS, MAX_TRACK_SCALE,
+    MIN_LENGTH, MIN_TRACK_SCALE,
 };

@@ -31,6 +31,32 @@ pub struct RobotParams {
     /// Which solution of the kinematics the robot is assembled in.
     #[serde(default)]
     pub assembly: AssemblyParams,
+    /// Optional cart friction and force offsets (`[friction]`), e.g. identified by
+    /// `gantry-tau identify`; absent means none. Used by the feedforward of a controller that
+    /// believes in this robot, never by the geometry.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub friction: Option<FrictionParams>,
+}
+
+/// Cart friction of a robot file: the force the drive of cart $i$ must add to move it at
+/// $\dot q_i$, $f_i = b_i\dot q_i + F_{c,i}\tanh(\dot q_i/v_s) + f_{0,i}$ (N), per track.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrictionParams {
+    /// Viscous coefficients $b_i$, N s m⁻¹, each ≥ 0.
+    pub viscous: [f64; 3],
+    /// Coulomb levels $F_{c,i}$, N, each ≥ 0.
+    pub coulomb: [f64; 3],
+    /// Constant force offsets $f_{0,i}$, N (any sign). Default zero.
+    #[serde(default)]
+    pub offset: [f64; 3],
+    /// Smoothing velocity $v_s$ of the Coulomb sign, m s⁻¹, > 0. Default `1e-3`.
+    #[serde(default = "default_smoothing_velocity")]
+    pub smoothing_velocity: f64,
+}
+
+fn default_smoothing_velocity() -> f64 {
+    1e-3
 }
 
 /// One linear track with its cart: cart reference point $p_i(q_i) = o_i + s_i u_i q_i$

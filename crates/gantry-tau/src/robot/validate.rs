@@ -204,6 +204,36 @@ pub(super) fn validate(p: &RobotParams) -> Result<(), ModelError> {
     if let Some(inertia) = &p.plate.inertia {
         validate_inertia(inertia)?;
     }
+    if let Some(f) = &p.friction {
+        validate_friction(f)?;
+    }
+    Ok(())
+}
+
+/// Largest friction coefficient or force offset, N (or N s m⁻¹).
+pub const MAX_FRICTION: f64 = 1e9;
+
+fn validate_friction(f: &super::params::FrictionParams) -> Result<(), ModelError> {
+    for (field, values) in [
+        ("friction.viscous", &f.viscous),
+        ("friction.coulomb", &f.coulomb),
+    ] {
+        bounded(field, values, MAX_FRICTION)?;
+        if let Some(i) = values.iter().position(|v| *v < 0.0) {
+            return Err(ModelError::invalid(
+                format!("{field}[{i}]"),
+                format!("must be >= 0 (got {})", values[i]),
+            ));
+        }
+    }
+    bounded("friction.offset", &f.offset, MAX_FRICTION)?;
+    let v = f.smoothing_velocity;
+    if !(v.is_finite() && v > 0.0 && v <= MAX_COORDINATE) {
+        return Err(ModelError::invalid(
+            "friction.smoothing_velocity",
+            format!("must be in (0, {MAX_COORDINATE:e}] m/s (got {v})"),
+        ));
+    }
     Ok(())
 }
 

@@ -4,6 +4,7 @@ mod calibration;
 mod calibration_trust;
 mod data;
 mod dynamics;
+mod identification;
 mod kinematics;
 mod properties;
 mod robot;

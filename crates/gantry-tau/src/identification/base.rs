@@ -1,0 +1,298 @@
+//! Base parameters: the combinations of the parameters that a stacked regressor identifies.
+//!
+//! The columns of the stacked regressor $W$ ($n\times p$) are scaled to unit norm,
+//! $W_n = WD^{-1}$, and factored by Householder QR with column pivoting,
+//! $W_nP = QR$ (at each step the remaining column of largest norm is taken). Its numerical rank
+//! $r$ is the number of pivots with $|R_{ii}| > \epsilon|R_{00}|$ ([`BaseOptions::rank_tolerance`]).
+//! With $P = [P_1, P_2]$ (the first $r$ pivots: the *independent* parameters $\theta_1$; the
+//! others *dependent*, $\theta_2$) and $R = [R_{11}, R_{12}; 0, R_{22}]$, $W_2 \approx W_1K$ with
+//! $K = D_1^{-1}R_{11}^{-1}R_{12}D_2$, so
+//! $$W\theta \approx W_1\beta,\qquad \beta = \theta_1 + K\theta_2:$$
+//! the base parameters $\beta$ are what the data determine; exact when $R_{22} = 0$ (a
+//! structural dependency), an approximation of relative size $|R_{22}|$ otherwise.
+
+use nalgebra::{DMatrix, DVector};
+
+use super::parameters::Parameter;
+
+/// Options of [`base_parameters`].
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BaseOptions {
+    /// A pivot counts while $|R_{ii}|/|R_{00}|$ exceeds this. Default `1e-3`: on the
+    /// sec2d-test robot the per-link masses' differences within a cluster (which act only
+    /// through the plate's few-degree tilt) fall below it (seen ~2e-4), the parameters of the
+    /// default set stay above it (seen ≥ 4e-3 on an excitation).
+    pub rank_tolerance: f64,
+}
+
+impl Default for BaseOptions {
+    fn default() -> Self {
+        Self {
+            rank_tolerance: 1e-3,
+        }
+    }
+}
+
+/// The base parameters of a stacked regressor.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BaseParameters {
+    /// Indices (into the parameter list) of the independent parameters, in pivot order.
+    pub independent: Vec<usize>,
+    /// Indices of the dependent parameters, in pivot order.
+    pub dependent: Vec<usize>,
+    /// $K$ ($r \times (p - r)$): $\beta_i = \theta_{independent[i]} + \sum_j K_{ij}\theta_{dependent[j]}$.
+    pub coefficients: DMatrix<f64>,
+    /// $K$ for unit-norm columns, $R_{11}^{-1}R_{12}$: entry $(i, j)$ is how much of dependent
+    /// column $j$ (scaled to unit norm) independent column $i$ (likewise) stands for.
+    pub normalised: DMatrix<f64>,
+    /// $|R_{ii}|/|R_{00}|$ of every pivot, in pivot order (length $p$).
+    pub pivot_ratios: Vec<f64>,
+}
+
+/// A dependent parameter counts as part of a base parameter in [`BaseParameters::words`] when
+/// its normalised coefficient exceeds this.
+pub const MEMBER_THRESHOLD: f64 = 0.1;
+
+impl BaseParameters {
+    /// The numerical rank $r$.
+    #[must_use]
+    pub fn rank(&self) -> usize {
+        self.independent.len()
+    }
+
+    /// $\beta$ of full parameter values `theta` (length $p$).
+    #[must_use]
+    pub fn of(&self, theta: &[f64]) -> Vec<f64> {
+        self.independent
+            .iter()
+            .enumerate()
+            .map(|(i, &ind)| {
+                theta[ind]
+                    + self
+                        .dependent
+                        .iter()
+                        .enumerate()
+                        .map(|(j, &d)| self.coefficients[(i, j)] * theta[d])
+                        .sum::<f64>()
+            })
+            .collect()
+    }
+
+    /// The parameters for base values `beta` with the dependent ones at `theta_prior`'s:
+    /// $\theta_2 = \theta_{2,prior}$, $\theta_1 = \beta - K\theta_{2,prior}$.
+    #[must_use]
+    pub fn parameters(&self, beta: &[f64], theta_prior: &[f64]) -> Vec<f64> {
+        let mut theta = theta_prior.to_vec();
+        for (i, &ind) in self.independent.iter().enumerate() {
+            theta[ind] = beta[i]
+                - self
+                    .dependent
+                    .iter()
+                    .enumerate()
+                    .map(|(j, &d)| self.coefficients[(i, j)] * theta_prior[d])
+                    .sum::<f64>();
+        }
+        theta
+    }
+
+    /// Each base parameter as a formula in the parameters' names, e.g. `m_l2 + 1.002 m_l3`
+    /// (terms whose normalised coefficient is below `1e-3` are left out).
+    #[must_use]
+    pub fn formulas(&self, parameters: &[Parameter]) -> Vec<String> {
+        self.independent
+            .iter()
+            .enumerate()
+            .map(|(i, &ind)| {
+                let mut s = parameters[ind].name();
+                for (j, &d) in self.dependent.iter().enumerate() {
+                    let k = self.coefficients[(i, j)];
+                    if self.normalised[(i, j)].abs() > 1e-3 {
+                        let sign = if k < 0.0 { '-' } else { '+' };
+                        s.push_str(&format!(" {sign} {:.4} {}", k.abs(), parameters[d].name()));
+                    }
+                }
+                s
+            })
+            .collect()
+    }
+
+    /// The base parameters in words: one line per base parameter that combines several
+    /// parameters ("link 2 mass and link 3 mass: only their sum (m_l2 + 1.0002 m_l3)"), one
+    /// line for the parameters identified alone, and one per dependent parameter that no base
+    /// parameter contains ("… not identifiable: held at the prior"). A dependent parameter is
+    /// a member of a base parameter when its normalised coefficient exceeds
+    /// [`MEMBER_THRESHOLD`]; smaller terms stay in the formula.
+    #[must_use]
+    pub fn words(&self, parameters: &[Parameter]) -> Vec<String> {
+        let formulas = self.formulas(parameters);
+        let mut lines = Vec::new();
+        let mut alone = Vec::new();
+        for (i, &ind) in self.independent.iter().enumerate() {
+            let mut members: Vec<(usize, f64)> = std::iter::once((ind, 1.0))
+                .chain(
+                    self.dependent
+                        .iter()
+                        .enumerate()
+                        .filter(|(j, _)| self.normalised[(i, *j)].abs() > MEMBER_THRESHOLD)
+                        .map(|(j, &d)| (d, self.coefficients[(i, j)])),
+                )
+                .collect();
+            members.sort_by_key(|(p, _)| *p);
+            if members.len() == 1 {
+                alone.push((ind, parameters[ind].name()));
+                continue;
+            }
+            let names: Vec<String> = members
+                .iter()
+                .map(|(p, _)| parameters[*p].words())
+                .collect();
+            let sum = members.iter().all(|(_, k)| (k - 1.0).abs() < 0.05);
+            let what = if sum {
+                "only their sum"
+            } else {
+                "only this combination"
+            };
+            lines.push(format!("{}: {what} ({})", join_words(&names), formulas[i]));
+        }
+        for (j, &d) in self.dependent.iter().enumerate() {
+            let used = (0..self.rank()).any(|i| self.normalised[(i, j)].abs() > MEMBER_THRESHOLD);
+            if !used {
+                lines.push(format!(
+                    "{}: not identifiable, held at the prior",
+                    parameters[d].words()
+                ));
+            }
+        }
+        if !alone.is_empty() {
+            alone.sort();
+            let names: Vec<String> = alone.into_iter().map(|(_, n)| n).collect();
+            lines.insert(0, format!("identified alone: {}", names.join(", ")));
+        }
+        lines
+    }
+}
+
+fn join_words(names: &[String]) -> String {
+    match names {
+        [] => String::new(),
+        [a] => a.clone(),
+        [rest @ .., last] => format!("{} and {last}", rest.join(", ")),
+    }
+}
+
+/// Householder QR with column pivoting of `a` ($n\times p$, overwritten), applied to `rhs` as
+/// well ($Q^T b$). Returns $R$ ($p\times p$; rows beyond $n$ zero) and the pivot order.
+pub(crate) fn qr_pivoted(
+    a: &mut DMatrix<f64>,
+    mut rhs: Option<&mut DVector<f64>>,
+) -> (DMatrix<f64>, Vec<usize>) {
+    let (n, p) = a.shape();
+    let mut perm: Vec<usize> = (0..p).collect();
+    let steps = n.min(p);
+    for k in 0..steps {
+        // The remaining column of largest norm (recomputed: no downdating error).
+        let mut best = k;
+        let mut best_norm = -1.0;
+        for j in k..p {
+            let v: f64 = a.as_slice()[j * n + k..(j + 1) * n]
+                .iter()
+                .map(|x| x * x)
+                .sum();
+            if v > best_norm {
+                best_norm = v;
+                best = j;
+            }
+        }
+        if best != k {
+            a.swap_columns(k, best);
+            perm.swap(k, best);
+        }
+        let norm = best_norm.sqrt();
+        if norm == 0.0 {
+            continue;
+        }
+        let alpha = if a[(k, k)] > 0.0 { -norm } else { norm };
+        // v = x − alpha e1; H = I − 2 v vᵀ / (vᵀv).
+        let data = a.as_mut_slice();
+        let mut v: Vec<f64> = data[k * n + k..(k + 1) * n].to_vec();
+        v[0] -= alpha;
+        let vv: f64 = v.iter().map(|x| x * x).sum();
+        if vv == 0.0 {
+            continue;
+        }
+        let reflect = |col: &mut [f64]| {
+            let dot: f64 = v.iter().zip(col.iter()).map(|(x, y)| x * y).sum();
+            let f = 2.0 * dot / vv;
+            for (c, x) in col.iter_mut().zip(&v) {
+                *c -= f * x;
+            }
+        };
+        for j in k..p {
+            reflect(&mut data[j * n + k..(j + 1) * n]);
+        }
+        if let Some(b) = rhs.as_deref_mut() {
+            reflect(&mut b.as_mut_slice()[k..n]);
+        }
+    }
+    let r = DMatrix::from_fn(p, p, |i, j| if i <= j && i < n { a[(i, j)] } else { 0.0 });
+    (r, perm)
+}
+
+/// Solves the upper-triangular $R_{[0..r,0..r]}X = B$ by back substitution.
+pub(crate) fn back_substitute(r: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
+    let n = b.nrows();
+    let mut x = b.clone();
+    for c in 0..b.ncols() {
+        for i in (0..n).rev() {
+            let s: f64 = (i + 1..n).map(|j| r[(i, j)] * x[(j, c)]).sum();
+            x[(i, c)] = (x[(i, c)] - s) / r[(i, i)];
+        }
+    }
+    x
+}
+
+/// The base parameters of the stacked regressor `w` (rows: equations, columns: parameters).
+#[must_use]
+pub fn base_parameters(w: &DMatrix<f64>, options: &BaseOptions) -> BaseParameters {
+    let p = w.ncols();
+    let norms: Vec<f64> = (0..p).map(|j| w.column(j).norm()).collect();
+    let mut a = w.clone();
+    for j in 0..p {
+        if norms[j] > 0.0 {
+            a.column_mut(j).scale_mut(1.0 / norms[j]);
+        }
+    }
+    let (r, perm) = qr_pivoted(&mut a, None);
+    let r00 = r[(0, 0)].abs();
+    let pivot_ratios: Vec<f64> = (0..p)
+        .map(|i| {
+            if r00 > 0.0 {
+                r[(i, i)].abs() / r00
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let rank = pivot_ratios
+        .iter()
+        .take_while(|x| **x > options.rank_tolerance)
+        .count();
+    let r11 = r.view((0, 0), (rank, rank)).into_owned();
+    let r12 = r.view((0, rank), (rank, p - rank)).into_owned();
+    let kn = back_substitute(&r11, &r12);
+    let independent: Vec<usize> = perm[..rank].to_vec();
+    let dependent: Vec<usize> = perm[rank..].to_vec();
+    let coefficients = DMatrix::from_fn(rank, p - rank, |i, j| {
+        let d1 = norms[independent[i]];
+        let d2 = norms[dependent[j]];
+        if d1 > 0.0 { kn[(i, j)] * d2 / d1 } else { 0.0 }
+    });
+    BaseParameters {
+        independent,
+        dependent,
+        coefficients,
+        normalised: kn,
+        pivot_ratios,
+    }
+}

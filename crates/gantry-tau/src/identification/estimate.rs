@@ -1,0 +1,653 @@
+//! Estimation of the base parameters from a log of cart positions and forces.
+//!
+//! From a log at the control rate $f_s$ (positions $q_k$, forces $\tau_k$, what a drive
+//! gives), [`estimate`]:
+//! 1. low-passes $q$ by a zero-phase Butterworth filter ([`super::filter`], order 4 forward and
+//!    backward, $f_q$ = 100 Hz by default) and differentiates by central differences for
+//!    $\dot q$, $\ddot q$;
+//! 2. corrects the zero-order hold: the force logged at $t_k$ acts over $[t_k, t_{k+1})$, and the
+//!    central difference at $t_k$ averages the acceleration over $[t_{k-1}, t_{k+1}]$ with a
+//!    triangular weight, so the force that belongs to it is $\tfrac12(\tau_{k-1} + \tau_k)$
+//!    (regressing $\tau_k$ instead biases the viscous friction by many σ);
+//! 3. evaluates the regressor $Y(q_k, \dot q_k, \ddot q_k)$ at every sample (general forward
+//!    kinematics warm-started along the log) and subtracts the known term;
+//! 4. low-passes every regressor column and the forces by the same zero-phase filter
+//!    ("parallel filtering", $f_p$ = 10 Hz by default): what the $q$ filter and the
+//!    differences leave at high frequency, and the force noise, are removed alike from both
+//!    sides of $\tau = Y\theta$;
+//! 5. drops a margin at each end (0.5 s) and keeps every $D$-th sample
+//!    ($D = \lfloor f_s/(10 f_p)\rfloor$; the filtered signals have no content above $f_p$);
+//! 6. finds the base parameters ([`super::base`]) and solves the weighted least squares with
+//!    rows scaled by $1/\sigma_{\tau,i}$ (the force noise of cart $i$);
+//! 7. gives each base parameter its σ from the known noise: for white force noise the
+//!    covariance of the estimate is $(W^TW)^{-1}$ over the weighted rows at the full rate,
+//!    i.e. $(W_D^TW_D)^{-1}/D$ over the decimated filtered rows (the zero-phase filter passes
+//!    the band-limited columns unchanged). The position noise's share is neglected (after
+//!    both filters it is far below the force noise's at 1 µm and 1 N). Without a known noise,
+//!    the σ's come from the residual of the filtered equations, which counts the filtered
+//!    noise only and understates them;
+//! 8. optionally imposes physical consistency — masses ≥ a minimum, $|s_j| \le r_{max}m_p$ for
+//!    each component of the plate's first moment, friction ≥ 0 — as a least squares under
+//!    these linear inequalities (active set from the prior), never by clipping.
+//!
+//! [`estimate_from_states`] takes exact $q, \dot q, \ddot q$ (no filtering, no hold): the
+//! noise-free check of the regression itself.
+
+use nalgebra::{DMatrix, DVector};
+
+use super::base::{BaseOptions, BaseParameters, back_substitute, base_parameters, qr_pivoted};
+use super::bounded;
+use super::error::IdentificationError;
+use super::filter::{Butterworth, central_differences};
+use super::parameters::{Parameter, PhysicalParameters};
+use super::regressor::Regressor;
+use crate::kinematics::{Workspace, general};
+use crate::math::Vec3;
+use crate::robot::Robot;
+
+/// A log of cart positions and drive forces at a uniform rate.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MotionLog {
+    /// Sample times, s, uniformly spaced.
+    pub time: Vec<f64>,
+    /// Cart positions $q_k$, m.
+    pub q: Vec<Vec3>,
+    /// Drive forces $\tau_k$ acting over $[t_k, t_{k+1})$, N.
+    pub tau: Vec<Vec3>,
+}
+
+/// Exact states and forces (no filtering or hold): for synthetic data.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct StateSamples {
+    /// $q$, m.
+    pub q: Vec<Vec3>,
+    /// $\dot q$, m/s.
+    pub qd: Vec<Vec3>,
+    /// $\ddot q$, m/s².
+    pub qdd: Vec<Vec3>,
+    /// $\tau$, N.
+    pub tau: Vec<Vec3>,
+}
+
+/// The filters of [`estimate`].
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FilterOptions {
+    /// Cutoff $f_q$ of the low-pass on the positions before differentiation, Hz. Default 100;
+    /// must be below half the sample rate.
+    pub position_cutoff: f64,
+    /// Cutoff $f_p$ of the parallel low-pass on the regressor and the forces, Hz. Default 10.
+    pub parallel_cutoff: f64,
+    /// Order of each Butterworth pass (even, 2–16). Default 4.
+    pub order: usize,
+    /// Time dropped at each end of the log, s. Default 0.5.
+    pub trim: f64,
+    /// Keep every `decimation`-th filtered sample; 0 (default) chooses
+    /// $\max(1, \lfloor f_s/(10 f_p)\rfloor)$.
+    pub decimation: usize,
+}
+
+impl Default for FilterOptions {
+    fn default() -> Self {
+        Self {
+            position_cutoff: 100.0,
+            parallel_cutoff: 10.0,
+            order: 4,
+            trim: 0.5,
+            decimation: 0,
+        }
+    }
+}
+
+/// Physical consistency imposed by [`EstimationOptions::consistency`].
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Consistency {
+    /// Smallest mass of a cart, link, cluster or the plate, kg. Default 0.
+    pub min_mass: f64,
+    /// Largest $|r_{g,j}|$, each component of the plate's centre of mass, m. Default 0.2.
+    pub max_com: f64,
+    /// Viscous and Coulomb friction ≥ 0. Default `true`.
+    pub nonnegative_friction: bool,
+}
+
+impl Default for Consistency {
+    fn default() -> Self {
+        Self {
+            min_mass: 0.0,
+            max_com: 0.2,
+            nonnegative_friction: true,
+        }
+    }
+}
+
+/// Options of [`estimate`] and [`estimate_from_states`].
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EstimationOptions {
+    /// The filters (log path only).
+    pub filter: FilterOptions,
+    /// Regress $\tfrac12(\tau_{k-1} + \tau_k)$ instead of $\tau_k$ (log path only). Default
+    /// `true`.
+    pub zoh_correction: bool,
+    /// Standard deviation of the force noise per cart, N (white, at the log's rate): the row
+    /// weights and the σ's. `None` (default): unit weights, σ's from the residual.
+    pub force_noise: Option<[f64; 3]>,
+    /// The rank decision.
+    pub base: BaseOptions,
+    /// Physical consistency as inequality constraints; `None` (default): plain least squares.
+    pub consistency: Option<Consistency>,
+}
+
+impl Default for EstimationOptions {
+    fn default() -> Self {
+        Self {
+            filter: FilterOptions::default(),
+            zoh_correction: true,
+            force_noise: None,
+            base: BaseOptions::default(),
+            consistency: None,
+        }
+    }
+}
+
+/// The result of an identification.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Identification {
+    /// The parameters of the regressor.
+    pub parameters: Vec<Parameter>,
+    /// The base parameters the data determine.
+    pub base: BaseParameters,
+    /// $\hat\beta$: the estimate (the constrained one when consistency was asked for).
+    pub estimate: Vec<f64>,
+    /// The weighted least-squares estimate without constraints.
+    pub unconstrained: Vec<f64>,
+    /// σ of each base parameter (of the unconstrained estimate).
+    pub sigma: Vec<f64>,
+    /// $\beta$ of the prior robot.
+    pub prior: Vec<f64>,
+    /// The parameters $\theta$ (dependent ones at the prior's values).
+    pub theta: Vec<f64>,
+    /// The physical parameters of $\theta$.
+    pub physical: PhysicalParameters,
+    /// Condition number of the column-normalised, weighted base regressor.
+    pub condition_number: f64,
+    /// Number of equations (3 per kept sample).
+    pub equations: usize,
+    /// RMS of the residual of the (filtered) equations per cart, N.
+    pub residual_rms: [f64; 3],
+    /// Decimation factor used (1 for exact states).
+    pub decimation: usize,
+    /// Sample rate of the log, Hz (0 for exact states).
+    pub rate: f64,
+    /// The constraints active at the constrained estimate, in words.
+    pub active_constraints: Vec<String>,
+}
+
+impl Identification {
+    /// The identified robot: the prior's geometry with the identified masses, centre of mass,
+    /// (plate inertia, if estimated) and `[friction]`, named `name`.
+    ///
+    /// # Errors
+    /// [`IdentificationError::Robot`] when the values do not make a valid robot (e.g. a
+    /// negative mass from an unconstrained fit).
+    pub fn robot(&self, regressor: &Regressor, name: &str) -> Result<Robot, IdentificationError> {
+        let params =
+            self.physical
+                .robot_params(regressor.prior(), name, regressor.set().plate_inertia);
+        Ok(Robot::new(params)?)
+    }
+}
+
+/// Estimates the base parameters from exact states (see the module documentation).
+///
+/// # Errors
+/// [`IdentificationError::Invalid`] for mismatched lengths or too few samples;
+/// [`IdentificationError::Kinematics`] at an unreachable sample;
+/// [`IdentificationError::NoExcitation`].
+pub fn estimate_from_states(
+    regressor: &Regressor,
+    samples: &StateSamples,
+    options: &EstimationOptions,
+) -> Result<Identification, IdentificationError> {
+    let n = samples.q.len();
+    if samples.qd.len() != n || samples.qdd.len() != n || samples.tau.len() != n {
+        return Err(IdentificationError::invalid(
+            "samples",
+            "q, qd, qdd and tau need the same length",
+        ));
+    }
+    let p = regressor.parameters().len();
+    let robot = regressor.prior();
+    let mut ws = Workspace::default();
+    let mut rows = vec![0.0; 3 * p];
+    let mut w = DMatrix::zeros(3 * n, p);
+    let mut y = DVector::zeros(3 * n);
+    let weights = weights(options)?;
+    for k in 0..n {
+        let (q, qd, qdd) = (&samples.q[k], &samples.qd[k], &samples.qdd[k]);
+        let state = general::forward(robot, q, &mut ws).map_err(|reason| {
+            IdentificationError::Kinematics {
+                index: k,
+                time: f64::NAN,
+                reason,
+            }
+        })?;
+        let motion = state
+            .motion(robot, qd)
+            .map_err(|reason| IdentificationError::Kinematics {
+                index: k,
+                time: f64::NAN,
+                reason,
+            })?;
+        let known = regressor.fill(&motion, qdd, &mut rows);
+        for i in 0..3 {
+            for j in 0..p {
+                w[(3 * k + i, j)] = rows[i * p + j] * weights[i];
+            }
+            y[3 * k + i] = (samples.tau[k][i] - known[i]) * weights[i];
+        }
+    }
+    solve(regressor, &w, &y, options, 1, 0.0)
+}
+
+/// `1/σ_i` per cart, or ones.
+fn weights(options: &EstimationOptions) -> Result<[f64; 3], IdentificationError> {
+    match options.force_noise {
+        None => Ok([1.0; 3]),
+        Some(s) => {
+            if let Some(i) = s.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
+                return Err(IdentificationError::invalid(
+                    format!("force_noise[{i}]"),
+                    format!("must be > 0 N (got {})", s[i]),
+                ));
+            }
+            Ok(s.map(|v| 1.0 / v))
+        }
+    }
+}
+
+/// The uniform spacing of `time`, s.
+fn spacing(time: &[f64]) -> Result<f64, IdentificationError> {
+    let n = time.len();
+    if let Some(k) = time.iter().position(|t| !t.is_finite()) {
+        return Err(IdentificationError::invalid(
+            format!("t[{k}]"),
+            "must be finite",
+        ));
+    }
+    let h = (time[n - 1] - time[0]) / (n - 1) as f64;
+    if !(h > 0.0) {
+        return Err(IdentificationError::invalid("t", "times must increase"));
+    }
+    for k in 1..n {
+        let d = time[k] - time[k - 1];
+        if (d - h).abs() > 1e-3 * h {
+            return Err(IdentificationError::invalid(
+                format!("t[{k}]"),
+                format!(
+                    "samples must be uniformly spaced (step {d} s, mean {h} s); log every control sample"
+                ),
+            ));
+        }
+    }
+    Ok(h)
+}
+
+/// Estimates the base parameters from a log of positions and forces (see the module
+/// documentation for the steps and their defaults).
+///
+/// # Errors
+/// [`IdentificationError::Invalid`] for mismatched lengths, non-uniform or too few samples,
+/// non-finite values, or cutoffs not below half the sample rate;
+/// [`IdentificationError::Kinematics`] at a sample whose positions have no forward kinematics;
+/// [`IdentificationError::NoExcitation`].
+pub fn estimate(
+    regressor: &Regressor,
+    log: &MotionLog,
+    options: &EstimationOptions,
+) -> Result<Identification, IdentificationError> {
+    let n = log.time.len();
+    if log.q.len() != n || log.tau.len() != n {
+        return Err(IdentificationError::invalid(
+            "log",
+            format!(
+                "t, q and tau need the same length (got {}, {}, {})",
+                n,
+                log.q.len(),
+                log.tau.len()
+            ),
+        ));
+    }
+    if n < 10 {
+        return Err(IdentificationError::invalid(
+            "log",
+            format!("needs at least 10 samples (got {n})"),
+        ));
+    }
+    for (k, (q, tau)) in log.q.iter().zip(&log.tau).enumerate() {
+        if !(q.iter().chain(tau.iter()).all(|v| v.is_finite())) {
+            return Err(IdentificationError::invalid(
+                format!("log row {k}"),
+                "q and tau must be finite",
+            ));
+        }
+    }
+    let h = spacing(&log.time)?;
+    let rate = 1.0 / h;
+    let f = &options.filter;
+    let filter = |cutoff: f64, what: &str| {
+        Butterworth::low_pass(f.order, cutoff, rate).ok_or_else(|| {
+            IdentificationError::invalid(
+                format!("filter.{what}"),
+                format!(
+                    "needs an even order in [2, 16] (got {}) and a cutoff in (0, {}) Hz, half the sample rate (got {cutoff})",
+                    f.order,
+                    0.5 * rate
+                ),
+            )
+        })
+    };
+    let position_filter = filter(f.position_cutoff, "position_cutoff")?;
+    let parallel_filter = filter(f.parallel_cutoff, "parallel_cutoff")?;
+    if !(f.trim.is_finite() && f.trim >= 0.0) {
+        return Err(IdentificationError::invalid(
+            "filter.trim",
+            "must be >= 0 s",
+        ));
+    }
+    let trim = ((f.trim * rate).ceil() as usize).max(1);
+    let decimation = if f.decimation == 0 {
+        ((rate / (10.0 * f.parallel_cutoff)).floor() as usize).max(1)
+    } else {
+        f.decimation
+    };
+    if n <= 2 * trim + 3 * decimation {
+        return Err(IdentificationError::invalid(
+            "log",
+            format!("{n} samples leave too few after dropping {trim} at each end (filter.trim)"),
+        ));
+    }
+    let weights = weights(options)?;
+
+    // 1. Positions: zero-phase low-pass, central differences.
+    let mut qf: Vec<f64> = log.q.iter().flat_map(|q| [q.x, q.y, q.z]).collect();
+    position_filter.filtfilt(&mut qf, 3, &[true; 3]);
+    let mut derivatives = Vec::with_capacity(3);
+    for i in 0..3 {
+        let qi: Vec<f64> = (0..n).map(|k| qf[3 * k + i]).collect();
+        derivatives.push(central_differences(&qi, h));
+    }
+    let state_at = |k: usize| {
+        (
+            Vec3::new(qf[3 * k], qf[3 * k + 1], qf[3 * k + 2]),
+            Vec3::from_fn(|i, _| derivatives[i].0[k]),
+            Vec3::from_fn(|i, _| derivatives[i].1[k]),
+        )
+    };
+
+    // 2.–3. Regressor rows and the held forces, sample-major: 3p columns of Y, 3 of y.
+    let p = regressor.parameters().len();
+    let m = 3 * p + 3;
+    let (first, last) = (1, n - 1);
+    let count = last - first;
+    let mut block = vec![0.0; count * m];
+    let robot = regressor.prior();
+    let mut ws = Workspace::default();
+    for (row, k) in (first..last).enumerate() {
+        let (q, qd, qdd) = state_at(k);
+        let kin_error = |reason| IdentificationError::Kinematics {
+            index: k,
+            time: log.time[k],
+            reason,
+        };
+        let state = general::forward(robot, &q, &mut ws).map_err(kin_error)?;
+        let motion = state.motion(robot, &qd).map_err(kin_error)?;
+        let out = &mut block[row * m..(row + 1) * m];
+        let known = regressor.fill(&motion, &qdd, &mut out[..3 * p]);
+        let tau = if options.zoh_correction {
+            (log.tau[k - 1] + log.tau[k]) * 0.5
+        } else {
+            log.tau[k]
+        };
+        for i in 0..3 {
+            out[3 * p + i] = tau[i] - known[i];
+        }
+    }
+
+    // 4. Parallel filtering of the non-constant signals.
+    let active: Vec<bool> = (0..m)
+        .map(|j| {
+            let v0 = block[j];
+            block.iter().skip(j).step_by(m).any(|v| *v != v0)
+        })
+        .collect();
+    parallel_filter.filtfilt(&mut block, m, &active);
+
+    // 5. Trim and decimate; weight the rows.
+    let kept: Vec<usize> = (trim..n - trim)
+        .step_by(decimation)
+        .map(|k| k - first)
+        .collect();
+    let mut w = DMatrix::zeros(3 * kept.len(), p);
+    let mut y = DVector::zeros(3 * kept.len());
+    for (r, &row) in kept.iter().enumerate() {
+        let values = &block[row * m..(row + 1) * m];
+        for i in 0..3 {
+            for j in 0..p {
+                w[(3 * r + i, j)] = values[i * p + j] * weights[i];
+            }
+            y[3 * r + i] = values[3 * p + i] * weights[i];
+        }
+    }
+    solve(regressor, &w, &y, options, decimation, rate)
+}
+
+/// Steps 6–8 on the stacked weighted equations `w θ = y`.
+fn solve(
+    regressor: &Regressor,
+    w: &DMatrix<f64>,
+    y: &DVector<f64>,
+    options: &EstimationOptions,
+    decimation: usize,
+    rate: f64,
+) -> Result<Identification, IdentificationError> {
+    let parameters = regressor.parameters().to_vec();
+    let base = base_parameters(w, &options.base);
+    let r = base.rank();
+    if r == 0 {
+        return Err(IdentificationError::NoExcitation);
+    }
+    // The base regressor W₁, column-normalised.
+    let rows = w.nrows();
+    let norms: Vec<f64> = base
+        .independent
+        .iter()
+        .map(|&j| w.column(j).norm())
+        .collect();
+    let mut w1 = DMatrix::from_fn(rows, r, |i, c| w[(i, base.independent[c])] / norms[c]);
+    let w1_raw = DMatrix::from_fn(rows, r, |i, c| w[(i, base.independent[c])]);
+    let mut qty = y.clone();
+    let (rr, perm) = qr_pivoted(&mut w1, Some(&mut qty));
+    let r11 = rr.view((0, 0), (r, r)).into_owned();
+    let z = back_substitute(
+        &r11,
+        &DMatrix::from_column_slice(r, 1, &qty.as_slice()[..r]),
+    );
+    let mut beta = vec![0.0; r];
+    for (i, &c) in perm.iter().enumerate() {
+        beta[c] = z[(i, 0)] / norms[c];
+    }
+    // Covariance: (W₁ᵀW₁)⁻¹ = D⁻¹ P R⁻¹R⁻ᵀ Pᵀ D⁻¹, times the noise factor.
+    let rinv = back_substitute(&r11, &DMatrix::identity(r, r));
+    let cov_n = &rinv * rinv.transpose();
+    let residual = y - &w1_raw * DVector::from_column_slice(&beta);
+    let factor = if options.force_noise.is_some() {
+        1.0 / decimation as f64
+    } else {
+        residual.norm_squared() / (rows.saturating_sub(r).max(1)) as f64
+    };
+    let mut sigma = vec![0.0; r];
+    for (i, &c) in perm.iter().enumerate() {
+        sigma[c] = (cov_n[(i, i)] * factor).sqrt() / norms[c];
+    }
+    let sv = r11.singular_values();
+    let condition_number = sv.max() / sv.min();
+    let weights = weights(options)?;
+    let mut residual_rms = [0.0; 3];
+    for i in 0..3 {
+        let (s, count) = residual
+            .iter()
+            .skip(i)
+            .step_by(3)
+            .fold((0.0, 0usize), |(s, c), v| (s + v * v, c + 1));
+        residual_rms[i] = (s / count.max(1) as f64).sqrt() / weights[i];
+    }
+    let theta_prior = regressor.parameters_of(&PhysicalParameters::of(regressor.prior()));
+    let prior = base.of(&theta_prior);
+    let (estimate, active_constraints) = match &options.consistency {
+        None => (beta.clone(), Vec::new()),
+        Some(c) => {
+            let problem = Problem {
+                base: &base,
+                parameters: &parameters,
+                theta_prior: &theta_prior,
+                w1: &w1_raw,
+                y,
+                prior: &prior,
+            };
+            constrained(&problem, &beta, c)?
+        }
+    };
+    let theta = base.parameters(&estimate, &theta_prior);
+    let physical = regressor.physical(&theta)?;
+    Ok(Identification {
+        parameters,
+        base,
+        estimate,
+        unconstrained: beta,
+        sigma,
+        prior,
+        theta,
+        physical,
+        condition_number,
+        equations: rows,
+        residual_rms,
+        decimation,
+        rate,
+        active_constraints,
+    })
+}
+
+/// The linear constraints $c^T\theta \le d$ of `consistency`, each with its description.
+fn constraints(parameters: &[Parameter], c: &Consistency) -> Vec<(Vec<f64>, f64, String)> {
+    let p = parameters.len();
+    let unit = |j: usize, s: f64| {
+        let mut v = vec![0.0; p];
+        v[j] = s;
+        v
+    };
+    let mut out = Vec::new();
+    let plate = parameters.iter().position(|x| *x == Parameter::PlateMass);
+    for (j, par) in parameters.iter().enumerate() {
+        if par.is_mass() {
+            out.push((
+                unit(j, -1.0),
+                -c.min_mass,
+                format!("{} >= {} kg", par.name(), c.min_mass),
+            ));
+        }
+        if c.nonnegative_friction && matches!(par, Parameter::Viscous(_) | Parameter::Coulomb(_)) {
+            out.push((unit(j, -1.0), 0.0, format!("{} >= 0", par.name())));
+        }
+        if let (Parameter::PlateFirstMoment(_), Some(mp)) = (par, plate) {
+            for s in [1.0, -1.0] {
+                let mut v = unit(j, s);
+                v[mp] = -c.max_com;
+                let side = if s > 0.0 { "<=" } else { ">=" };
+                let bound = if s > 0.0 { "" } else { "-" };
+                out.push((
+                    v,
+                    0.0,
+                    format!("{} {side} {bound}{} m * m_p", par.name(), c.max_com),
+                ));
+            }
+        }
+    }
+    out
+}
+
+/// The weighted base least squares $W_1\beta \approx y$ and what maps β back to θ.
+struct Problem<'a> {
+    base: &'a BaseParameters,
+    parameters: &'a [Parameter],
+    theta_prior: &'a [f64],
+    w1: &'a DMatrix<f64>,
+    y: &'a DVector<f64>,
+    prior: &'a [f64],
+}
+
+/// The least squares in β under the consistency constraints (mapped from θ to β through
+/// $\theta = \theta(\beta)$, affine), from the prior's β.
+fn constrained(
+    problem: &Problem,
+    unconstrained: &[f64],
+    consistency: &Consistency,
+) -> Result<(Vec<f64>, Vec<String>), IdentificationError> {
+    let Problem {
+        base,
+        parameters,
+        theta_prior,
+        w1,
+        y,
+        prior,
+    } = *problem;
+    let r = base.rank();
+    let theta0 = base.parameters(&vec![0.0; r], theta_prior);
+    let mut rows = Vec::new();
+    let mut rhs = Vec::new();
+    let mut names = Vec::new();
+    for (c, d, what) in constraints(parameters, consistency) {
+        let cb: Vec<f64> = base.independent.iter().map(|&j| c[j]).collect();
+        let offset: f64 = c.iter().zip(&theta0).map(|(a, b)| a * b).sum();
+        if cb.iter().all(|v| *v == 0.0) {
+            continue;
+        }
+        let at_prior: f64 = cb.iter().zip(prior).map(|(a, b)| a * b).sum::<f64>() + offset;
+        if at_prior > d + 1e-9 * (1.0 + d.abs()) {
+            return Err(IdentificationError::invalid(
+                "consistency",
+                format!("the prior robot violates `{what}`: it cannot start the constrained fit"),
+            ));
+        }
+        rows.push(cb);
+        rhs.push(d - offset);
+        names.push(what);
+    }
+    if rows.is_empty() {
+        return Ok((unconstrained.to_vec(), Vec::new()));
+    }
+    let cmat = DMatrix::from_fn(rows.len(), r, |i, j| rows[i][j]);
+    let h = w1.transpose() * w1;
+    let g = w1.transpose() * y;
+    let sol = bounded::solve(
+        &h,
+        &g,
+        &cmat,
+        &DVector::from_vec(rhs),
+        &DVector::from_column_slice(prior),
+    );
+    if !sol.converged {
+        return Err(IdentificationError::invalid(
+            "consistency",
+            format!(
+                "the constrained fit did not converge in {} iterations",
+                sol.iterations
+            ),
+        ));
+    }
+    Ok((
+        sol.x.iter().copied().collect(),
+        sol.active.iter().map(|&i| names[i].clone()).collect(),
+    ))
+}

@@ -1,0 +1,200 @@
+//! Zero-phase low-pass filtering and numerical differentiation of uniformly sampled signals.
+//!
+//! The filter is a Butterworth low-pass of even order $N$ (default 4) designed by the bilinear
+//! transform with the cutoff pre-warped ($K = \tan(\pi f_c/f_s)$), as $N/2$ second-order
+//! sections with $Q_k = 1/(2\sin(\pi(2k-1)/(2N)))$:
+//! $$b = \frac{K^2}{1 + K/Q + K^2}(1, 2, 1),\quad a = \Big(1, \frac{2(K^2-1)}{1 + K/Q + K^2}, \frac{1 - K/Q + K^2}{1 + K/Q + K^2}\Big).$$
+//! It is run forward and then backward over the signal ("filtfilt"): no phase shift, magnitude
+//! $|H|^2 = 1/(1 + (f/f_c)^{2N})$ (−6 dB at $f_c$). Both ends are extended by the odd
+//! reflection $2x_0 - x_i$ over $3 f_s/f_c$ samples (at most the signal length) so that the
+//! start-up transient falls outside the signal; callers still drop a margin at each end.
+
+/// One second-order section, direct form II transposed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Section {
+    b: [f64; 3],
+    a: [f64; 2],
+}
+
+/// A digital Butterworth low-pass as second-order sections.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Butterworth {
+    sections: Vec<Section>,
+    /// Padding length of [`Butterworth::filtfilt`], samples.
+    pad: usize,
+}
+
+impl Butterworth {
+    /// The low-pass of even `order` ≥ 2 with cutoff `cutoff` (Hz) at sample rate `rate` (Hz),
+    /// or `None` unless $0 < f_c < f_s/2$ and the order is even and ≤ 16.
+    #[must_use]
+    pub fn low_pass(order: usize, cutoff: f64, rate: f64) -> Option<Self> {
+        if !((2..=16).contains(&order) && order.is_multiple_of(2)) {
+            return None;
+        }
+        if !(cutoff > 0.0 && rate.is_finite() && cutoff < 0.5 * rate) {
+            return None;
+        }
+        let k = (std::f64::consts::PI * cutoff / rate).tan();
+        let n = order as f64;
+        let sections = (1..=order / 2)
+            .map(|i| {
+                let q =
+                    1.0 / (2.0 * (std::f64::consts::PI * (2.0 * i as f64 - 1.0) / (2.0 * n)).sin());
+                let norm = 1.0 / (1.0 + k / q + k * k);
+                let b0 = k * k * norm;
+                Section {
+                    b: [b0, 2.0 * b0, b0],
+                    a: [2.0 * (k * k - 1.0) * norm, (1.0 - k / q + k * k) * norm],
+                }
+            })
+            .collect();
+        let pad = (3.0 * rate / cutoff).ceil() as usize;
+        Some(Self { sections, pad })
+    }
+
+    /// Filters `m` interleaved signals in place, forward then backward: `data` holds `n`
+    /// samples of `m` values each (sample-major, `data[k * m + j]` is signal `j` at sample
+    /// `k`). Signals whose `active[j]` is `false` are left as they are (constant or zero
+    /// signals, which the filter would return unchanged).
+    pub fn filtfilt(&self, data: &mut [f64], m: usize, active: &[bool]) {
+        if m == 0 || data.len() < m {
+            return;
+        }
+        let n = data.len() / m;
+        let pad = self.pad.min(n - 1);
+        let idx: Vec<usize> = (0..m).filter(|&j| active[j]).collect();
+        let w = idx.len();
+        if w == 0 {
+            return;
+        }
+        // Gather the active signals with their odd extensions: (pad + n + pad) × w.
+        let len = n + 2 * pad;
+        let mut x = vec![0.0; len * w];
+        for (c, &j) in idx.iter().enumerate() {
+            let first = data[j];
+            let last = data[(n - 1) * m + j];
+            for i in 0..pad {
+                x[(pad - 1 - i) * w + c] = 2.0 * first - data[(i + 1) * m + j];
+                x[(pad + n + i) * w + c] = 2.0 * last - data[(n - 2 - i) * m + j];
+            }
+            for k in 0..n {
+                x[(pad + k) * w + c] = data[k * m + j];
+            }
+        }
+        for s in &self.sections {
+            run_section(s, &mut x, w, false);
+        }
+        for s in &self.sections {
+            run_section(s, &mut x, w, true);
+        }
+        for (c, &j) in idx.iter().enumerate() {
+            for k in 0..n {
+                data[k * m + j] = x[(pad + k) * w + c];
+            }
+        }
+    }
+
+    /// Filters one signal in place (see [`Butterworth::filtfilt`]).
+    pub fn filtfilt_one(&self, x: &mut [f64]) {
+        self.filtfilt(x, 1, &[true]);
+    }
+}
+
+/// One section over `w` interleaved signals, forward or backward in time, starting from rest.
+fn run_section(s: &Section, x: &mut [f64], w: usize, backward: bool) {
+    let n = x.len() / w;
+    let mut z1 = vec![0.0; w];
+    let mut z2 = vec![0.0; w];
+    let [b0, b1, b2] = s.b;
+    let [a1, a2] = s.a;
+    // Start each signal at its steady state for its first value (a step from rest would
+    // ring through the padding).
+    let first = if backward { n - 1 } else { 0 };
+    for c in 0..w {
+        let x0 = x[first * w + c];
+        // Steady state of DF2T for constant input x0 (output x0, DC gain 1).
+        z1[c] = x0 - b0 * x0;
+        z2[c] = b2 * x0 - a2 * x0;
+    }
+    for step in 0..n {
+        let k = if backward { n - 1 - step } else { step };
+        let row = &mut x[k * w..(k + 1) * w];
+        for c in 0..w {
+            let xi = row[c];
+            let y = b0 * xi + z1[c];
+            z1[c] = b1 * xi - a1 * y + z2[c];
+            z2[c] = b2 * xi - a2 * y;
+            row[c] = y;
+        }
+    }
+}
+
+/// Central differences of uniformly sampled `q` (spacing `h`, s): $\dot q_k = (q_{k+1} - q_{k-1})/2h$,
+/// $\ddot q_k = (q_{k+1} - 2q_k + q_{k-1})/h^2$; the end samples copy their neighbours'
+/// (callers drop them).
+#[must_use]
+pub fn central_differences(q: &[f64], h: f64) -> (Vec<f64>, Vec<f64>) {
+    let n = q.len();
+    let mut qd = vec![0.0; n];
+    let mut qdd = vec![0.0; n];
+    if n < 3 {
+        return (qd, qdd);
+    }
+    for k in 1..n - 1 {
+        qd[k] = (q[k + 1] - q[k - 1]) / (2.0 * h);
+        qdd[k] = (q[k + 1] - 2.0 * q[k] + q[k - 1]) / (h * h);
+    }
+    qd[0] = qd[1];
+    qdd[0] = qdd[1];
+    qd[n - 1] = qd[n - 2];
+    qdd[n - 1] = qdd[n - 2];
+    (qd, qdd)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// DC passes unchanged; a sine at the cutoff comes out at half its amplitude (−6 dB, two
+    /// passes of −3 dB) without phase shift; at twice the cutoff at $1/(1 + 2^8)$ (order 4).
+    /// Tolerances: the discrete filter's response away from the ends, 1e-3 of the amplitude.
+    #[test]
+    fn zero_phase_response() {
+        let rate = 1000.0;
+        let f = Butterworth::low_pass(4, 10.0, rate).unwrap();
+        let mut dc = vec![3.0; 2000];
+        f.filtfilt_one(&mut dc);
+        assert!(dc.iter().all(|v| (v - 3.0).abs() < 1e-9));
+        for (freq, gain) in [(10.0, 0.5), (20.0, 1.0 / (1.0 + 256.0))] {
+            let mut x: Vec<f64> = (0..4000)
+                .map(|k| (2.0 * std::f64::consts::PI * freq * k as f64 / rate).sin())
+                .collect();
+            let orig = x.clone();
+            f.filtfilt_one(&mut x);
+            for k in 1000..3000 {
+                assert!(
+                    (x[k] - gain * orig[k]).abs() < 1e-3,
+                    "{freq} Hz at {k}: {} vs {}",
+                    x[k],
+                    gain * orig[k]
+                );
+            }
+        }
+        assert!(Butterworth::low_pass(3, 10.0, rate).is_none());
+        assert!(Butterworth::low_pass(4, 600.0, rate).is_none());
+    }
+
+    /// Central differences of a cubic are exact in the interior.
+    #[test]
+    fn differences_of_a_cubic() {
+        let h = 1e-3;
+        let q: Vec<f64> = (0..100).map(|k| (k as f64 * h).powi(3)).collect();
+        let (qd, qdd) = central_differences(&q, h);
+        for k in 1..99 {
+            let t = k as f64 * h;
+            assert!((qd[k] - (3.0 * t * t + h * h)).abs() < 1e-9);
+            assert!((qdd[k] - 6.0 * t).abs() < 1e-6);
+        }
+    }
+}

@@ -1,0 +1,412 @@
+//! Dynamic identification: the regressor against the inverse dynamics, base parameters,
+//! estimation from logs, excitation design.
+
+use gantry_tau::dynamics::{Friction, general};
+use gantry_tau::identification::{
+    LinkMasses, ParameterSet, PhysicalParameters, Regressor, full_rows,
+};
+use gantry_tau::kinematics::{Workspace, general as kin};
+use gantry_tau::math::{Mat3, Vec3};
+use gantry_tau::robot::{FrictionParams, Robot, samples};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+
+/// A random physical robot on the geometry of `template`: masses ×[0.5, 1.5], a centre of mass
+/// within 5 cm, a random positive definite inertia, friction and offsets.
+fn random_robot(template: &Robot, rng: &mut StdRng) -> Robot {
+    let mut p = template.params().clone();
+    for t in &mut p.tracks {
+        t.cart_mass *= rng.random_range(0.5..1.5);
+    }
+    for l in &mut p.links {
+        l.mass *= rng.random_range(0.5..1.5);
+    }
+    p.plate.mass *= rng.random_range(0.5..1.5);
+    p.plate.com = std::array::from_fn(|_| rng.random_range(-0.05..0.05));
+    // A body with principal moments (0.15..0.25) kg m² in a random orientation.
+    let axis = Vec3::from_fn(|_, _| rng.random_range(-1.0..1.0));
+    let r = gantry_tau::math::exp_so3(&axis);
+    let d = Mat3::from_diagonal(&Vec3::from_fn(|_, _| rng.random_range(0.15..0.25)));
+    let i = r.matrix() * d * r.matrix().transpose();
+    let i = (i + i.transpose()) * 0.5;
+    p.plate.inertia = Some(std::array::from_fn(|a| std::array::from_fn(|b| i[(a, b)])));
+    p.friction = Some(FrictionParams {
+        viscous: std::array::from_fn(|_| rng.random_range(0.0..50.0)),
+        coulomb: std::array::from_fn(|_| rng.random_range(0.0..20.0)),
+        offset: std::array::from_fn(|_| rng.random_range(-5.0..5.0)),
+        smoothing_velocity: 1e-3,
+    });
+    Robot::new(p).expect("valid random robot")
+}
+
+/// A random state: TCP in the box around the helix centre, |ẋ|, |q̈| of order 1.
+fn random_state(
+    robot: &Robot,
+    rng: &mut StdRng,
+) -> (gantry_tau::kinematics::GeneralState, Vec3, Vec3) {
+    let tcp = Vec3::new(
+        rng.random_range(0.5..1.0),
+        rng.random_range(2.1..2.5),
+        rng.random_range(-0.9..-0.5),
+    );
+    let state = kin::inverse(robot, &tcp, &mut Workspace::default()).expect("reachable");
+    let qd = Vec3::from_fn(|_, _| rng.random_range(-0.8..0.8));
+    let qdd = Vec3::from_fn(|_, _| rng.random_range(-5.0..5.0));
+    (state, qd, qdd)
+}
+
+/// The exact drive force of `robot` with its friction and offsets: inverse dynamics plus
+/// $b\dot q + F_c\tanh(\dot q/v_s) + f_0$.
+fn exact_force(robot: &Robot, motion: &gantry_tau::kinematics::Motion, qdd: &Vec3) -> Vec3 {
+    let f = robot.params().friction.expect("has friction");
+    general::inverse(robot, motion, qdd).unwrap()
+        + Friction::from(&f).force(motion.qd())
+        + Vec3::from(f.offset)
+}
+
+/// Y·π of the full 28 parameters equals the inverse dynamics with friction and offsets of a
+/// robot built from π, for random π and states (sec2d-test geometry: the plate tilts, so the
+/// rotational columns are exercised). Tolerance: round-off of forces of order 100 N (1e-10
+/// relative; seen ~1e-14).
+#[test]
+fn full_regressor_reproduces_the_inverse_dynamics() {
+    let template = samples::sec2d_test();
+    let mut rng = StdRng::seed_from_u64(14);
+    let mut worst = 0.0_f64;
+    for _ in 0..40 {
+        let truth = random_robot(&template, &mut rng);
+        let pi = nalgebra::SVector::<f64, 28>::from_column_slice(
+            &PhysicalParameters::of(&truth).to_vector(),
+        );
+        for _ in 0..4 {
+            let (state, qd, qdd) = random_state(&truth, &mut rng);
+            let motion = state.motion(&truth, &qd).unwrap();
+            // The regressor is built from the geometry only: evaluate it on the template's.
+            let y = full_rows(&template, &motion, &qdd, 1e-3);
+            let tau = exact_force(&truth, &motion, &qdd);
+            let rel = (y * pi - tau).norm() / tau.norm();
+            worst = worst.max(rel);
+        }
+    }
+    assert!(worst < 1e-10, "worst relative error {worst:e}");
+}
+
+/// A regressor of a parameter set reproduces the truth as Y θ + τ_known: all parameters
+/// per link with the plate inertia (nothing known), and the default per-cluster set on a
+/// truth whose clusters are the prior's scaled and whose plate inertia about the plate origin
+/// is the prior's. `physical(parameters_of(p))` returns p where the set covers p.
+#[test]
+fn parameter_sets_reproduce_the_inverse_dynamics() {
+    let template = samples::sec2d_test();
+    let mut rng = StdRng::seed_from_u64(15);
+    let prior = random_robot(&template, &mut rng);
+    let all = ParameterSet {
+        links: LinkMasses::PerLink,
+        plate_inertia: true,
+        friction: true,
+        offset: true,
+    };
+    let per_link = Regressor::new(&prior, all);
+    assert_eq!(per_link.parameters().len(), 28);
+    let truth = random_robot(&template, &mut rng);
+    let theta = per_link.parameters_of(&PhysicalParameters::of(&truth));
+    let back = per_link.physical(&theta).unwrap();
+    assert_eq!(back.to_vector(), PhysicalParameters::of(&truth).to_vector());
+
+    // Per cluster: scale each cluster of the prior by its own factor, move the centre of mass
+    // and keep J_O (so the plate inertia about the centre of mass changes with it).
+    let mut p = prior.params().clone();
+    let factors = [0.85, 1.15, 0.9];
+    for l in &mut p.links {
+        l.mass *= factors[l.chain - 1];
+    }
+    p.tracks[0].cart_mass *= 1.15;
+    p.plate.mass *= 0.87;
+    let j_o = PhysicalParameters::of(&prior).plate_inertia;
+    let com = Vec3::new(0.02, -0.01, 0.03);
+    let i = gantry_tau::identification::regressor::inertia_about_origin(&j_o, -p.plate.mass, &com);
+    p.plate.com = com.into();
+    p.plate.inertia = Some(std::array::from_fn(|a| std::array::from_fn(|b| i[(a, b)])));
+    let scaled = Robot::new(p).unwrap();
+    let cluster = Regressor::new(&prior, ParameterSet::default());
+    assert_eq!(cluster.parameters().len(), 19);
+    let mut worst = 0.0_f64;
+    for (reg, robot) in [(&per_link, &truth), (&cluster, &scaled)] {
+        let theta = nalgebra::DVector::from_vec(reg.parameters_of(&PhysicalParameters::of(robot)));
+        for _ in 0..20 {
+            let (state, qd, qdd) = random_state(robot, &mut rng);
+            let motion = state.motion(robot, &qd).unwrap();
+            let rows = reg.evaluate(&motion, &qdd).unwrap();
+            let tau = exact_force(robot, &motion, &qdd);
+            let model = &rows.y * &theta;
+            let err = Vec3::new(model[0], model[1], model[2]) + rows.known - tau;
+            worst = worst.max(err.norm() / tau.norm());
+        }
+    }
+    assert!(worst < 1e-10, "worst relative error {worst:e}");
+}
+
+use gantry_tau::identification::{
+    DesignOptions, EstimationOptions, ExcitationDesign, MotionLog, StateSamples, design, estimate,
+    estimate_from_states, trajectory_condition_number,
+};
+use gantry_tau::simulation::reference::{CheckOptions, general_reference};
+use gantry_tau::simulation::trajectory::Trajectory;
+use std::sync::OnceLock;
+
+/// The nominal robot of the identification tests: sec2d-test (its plate tilts) with a plate
+/// inertia, so that a truth with another centre of mass can keep its inertia about the plate
+/// origin (which the default parameter set holds at the prior's).
+fn nominal() -> Robot {
+    let mut p = samples::sec2d_test().params().clone();
+    p.plate.inertia = Some([[0.2, 0.0, 0.0], [0.0, 0.15, 0.0], [0.0, 0.0, 0.25]]);
+    Robot::new(p).unwrap()
+}
+
+/// The "true" robot: carts +15 %, −15 %, +10 %, clusters −15 %, +15 %, −10 % (each cluster's
+/// links by one factor), plate +12 % with its centre of mass at (2, −1, 3) cm and the nominal
+/// inertia about the plate origin, viscous friction (40, 55, 30) N s/m, Coulomb (12, 8, 15) N,
+/// offsets (3, −2, 1.5) N.
+fn truth() -> Robot {
+    let prior = nominal();
+    let mut p = prior.params().clone();
+    for (t, f) in p.tracks.iter_mut().zip([1.15, 0.85, 1.10]) {
+        t.cart_mass *= f;
+    }
+    for l in &mut p.links {
+        l.mass *= [0.85, 1.15, 0.90][l.chain - 1];
+    }
+    p.plate.mass *= 1.12;
+    let com = Vec3::new(0.02, -0.01, 0.03);
+    let j_o = PhysicalParameters::of(&prior).plate_inertia;
+    let i = gantry_tau::identification::regressor::inertia_about_origin(&j_o, -p.plate.mass, &com);
+    p.plate.com = com.into();
+    p.plate.inertia = Some(std::array::from_fn(|a| std::array::from_fn(|b| i[(a, b)])));
+    p.friction = Some(FrictionParams {
+        viscous: [40.0, 55.0, 30.0],
+        coulomb: [12.0, 8.0, 15.0],
+        offset: [3.0, -2.0, 1.5],
+        smoothing_velocity: 1e-3,
+    });
+    Robot::new(p).unwrap()
+}
+
+/// The excitation designed on the nominal robot (default options), shared by the tests.
+fn excitation() -> &'static ExcitationDesign {
+    static DESIGN: OnceLock<ExcitationDesign> = OnceLock::new();
+    DESIGN.get_or_init(|| {
+        // A shorter search than the default's (test profile).
+        let options = DesignOptions {
+            candidates: 8,
+            iterations: 30,
+            samples_per_period: 100,
+            ..DesignOptions::default()
+        };
+        design(&nominal(), ParameterSet::default(), &options).expect("design")
+    })
+}
+
+/// Exact states of `robot` along `trajectory` at `rate` (Hz) and its exact drive forces.
+fn exact_states(robot: &Robot, trajectory: &dyn Trajectory, rate: f64) -> StateSamples {
+    let n = (trajectory.duration() * rate).round() as usize;
+    let mut ws = Workspace::default();
+    let mut out = StateSamples::default();
+    for k in 0..=n {
+        let s = trajectory.at(k as f64 / rate);
+        let r = general_reference(robot, &s, &mut ws, &CheckOptions::default()).unwrap();
+        let state = kin::forward(robot, &r.q, &mut ws).unwrap();
+        let motion = state.motion(robot, &r.qd).unwrap();
+        out.tau.push(exact_force(robot, &motion, &r.qdd));
+        out.q.push(r.q);
+        out.qd.push(r.qd);
+        out.qdd.push(r.qdd);
+    }
+    out
+}
+
+/// Noise-free exact states along the excitation: every base parameter of the default set
+/// (here all 19 are identifiable) within 1e-8 relative of the truth's (seen ~1e-12).
+#[test]
+fn noise_free_states_give_the_base_parameters() {
+    let prior = nominal();
+    let truth = truth();
+    let regressor = Regressor::new(&prior, ParameterSet::default());
+    let data = exact_states(&truth, &excitation().trajectory, 100.0);
+    let id = estimate_from_states(&regressor, &data, &EstimationOptions::default()).unwrap();
+    assert_eq!(id.base.rank(), 19, "{:?}", id.base.pivot_ratios);
+    let theta = regressor.parameters_of(&PhysicalParameters::of(&truth));
+    let expected = id.base.of(&theta);
+    let mut worst = 0.0_f64;
+    for (b, e) in id.estimate.iter().zip(&expected) {
+        worst = worst.max((b - e).abs() / e.abs());
+    }
+    println!(
+        "noise-free worst relative error {worst:e}, cond {:.1}",
+        id.condition_number
+    );
+    assert!(worst < 1e-8, "worst relative error {worst:e}");
+    // The identified robot has the truth's masses and friction.
+    let robot = id.robot(&regressor, "identified").unwrap();
+    for (a, b) in robot.tracks().iter().zip(truth.tracks()) {
+        assert!((a.cart_mass - b.cart_mass).abs() < 1e-8 * b.cart_mass);
+    }
+    let f = robot.params().friction.unwrap();
+    assert!((f.viscous[1] - 55.0).abs() < 1e-6 && (f.offset[0] - 3.0).abs() < 1e-6);
+}
+
+/// Per-link masses on the same data: the pivoted QR finds rank 16 at the default tolerance,
+/// and the words name the per-cluster sums.
+#[test]
+fn per_link_masses_are_identified_as_cluster_sums() {
+    let prior = nominal();
+    let set = ParameterSet {
+        links: LinkMasses::PerLink,
+        ..ParameterSet::default()
+    };
+    let regressor = Regressor::new(&prior, set);
+    let data = exact_states(&truth(), &excitation().trajectory, 50.0);
+    let id = estimate_from_states(&regressor, &data, &EstimationOptions::default()).unwrap();
+    let words = id.base.words(regressor.parameters());
+    println!(
+        "pivot ratios {:?}\n{}",
+        id.base.pivot_ratios,
+        words.join("\n")
+    );
+    assert_eq!(id.base.rank(), 19, "22 parameters, rank 19");
+    assert!(
+        words
+            .iter()
+            .any(|w| w.contains("link 2 mass and link 3 mass: only their sum")),
+        "{words:?}"
+    );
+    assert!(
+        words
+            .iter()
+            .any(|w| w.contains("link 4 mass, link 5 mass and link 6 mass: only their sum")),
+        "{words:?}"
+    );
+    assert!(
+        words[0].starts_with("identified alone: m_c1, m_c2, m_c3, m_l1, m_p, s_x"),
+        "{words:?}"
+    );
+}
+
+use gantry_tau::simulation::{
+    FeedforwardModel, Helix, ReferenceModel, Sampled, SimulationConfig, TrajectorySpec, simulate,
+};
+use rand_distr::{Distribution, Normal};
+
+/// The truth as a simulated plant: [`truth`] without force offsets (the plant has none).
+fn truth_plant() -> Robot {
+    let mut p = truth().params().clone();
+    if let Some(f) = &mut p.friction {
+        f.offset = [0.0; 3];
+    }
+    Robot::new(p).unwrap()
+}
+
+/// A closed-loop run of the excitation on `plant` (its friction included) with the nominal
+/// general model as the controller's (reference and feedforward): the log of positions and
+/// applied forces at 1 kHz.
+fn excitation_log(plant: &Robot) -> MotionLog {
+    let mut cfg = SimulationConfig::default();
+    cfg.plant = plant.clone();
+    cfg.friction = Friction::from(&plant.params().friction.unwrap());
+    cfg.reference = ReferenceModel::General(nominal());
+    cfg.feedforward = FeedforwardModel::General(nominal());
+    cfg.trajectory =
+        TrajectorySpec::Sampled(Sampled::new(excitation().trajectory.to_sampled(100.0)).unwrap());
+    let result = simulate(&cfg).unwrap().completed().unwrap();
+    MotionLog {
+        time: result.log.samples.iter().map(|s| s.t).collect(),
+        q: result.log.samples.iter().map(|s| s.q).collect(),
+        tau: result.log.samples.iter().map(|s| s.tau).collect(),
+    }
+}
+
+/// From a simulated closed-loop log (RK4 plant, zero-order-held forces): noise-free, the
+/// filters and differences leave a bias far below the noise (asserted < 0.5σ of 1 N force
+/// noise for every base parameter; seen ≤ 0.2σ); with
+/// 1 µm position noise and 1 N force noise, over 20 seeds, the base parameters fall within 3σ
+/// of the truth at the rate of a normal distribution (asserted: ≥ 98 % within 3σ, 55–85 %
+/// within 1σ, none beyond 4.5σ). The coverage is printed.
+#[test]
+fn simulated_log_with_noise_covers_the_truth() {
+    let prior = nominal();
+    let plant = truth_plant();
+    let regressor = Regressor::new(&prior, ParameterSet::default());
+    let log = excitation_log(&plant);
+    let expected = regressor.parameters_of(&PhysicalParameters::of(&plant));
+    let options = EstimationOptions {
+        force_noise: Some([1.0; 3]),
+        ..EstimationOptions::default()
+    };
+    let clean = estimate(&regressor, &log, &options).unwrap();
+    assert_eq!(clean.base.rank(), 19);
+    let expected = clean.base.of(&expected);
+    let mut worst_bias = 0.0_f64;
+    for (j, &ind) in clean.base.independent.iter().enumerate() {
+        let err = (clean.estimate[j] - expected[j]).abs();
+        println!(
+            "{:6} truth {:10.5} noise-free {:10.5} σ {:.2e} (err {:.2e}, {:.3} σ)",
+            regressor.parameters()[ind].name(),
+            expected[j],
+            clean.estimate[j],
+            clean.sigma[j],
+            err,
+            err / clean.sigma[j]
+        );
+        worst_bias = worst_bias.max(err / clean.sigma[j]);
+    }
+    assert!(worst_bias < 0.5, "noise-free bias {worst_bias} σ");
+    let position = Normal::new(0.0, 1e-6).unwrap();
+    let force = Normal::new(0.0, 1.0).unwrap();
+    let (mut within1, mut within3, mut total, mut worst) = (0, 0, 0, 0.0_f64);
+    for seed in 0..20 {
+        let mut rng = StdRng::seed_from_u64(1000 + seed);
+        let mut noisy = log.clone();
+        for q in &mut noisy.q {
+            *q += Vec3::from_fn(|_, _| position.sample(&mut rng));
+        }
+        for t in &mut noisy.tau {
+            *t += Vec3::from_fn(|_, _| force.sample(&mut rng));
+        }
+        let id = estimate(&regressor, &noisy, &options).unwrap();
+        assert_eq!(id.base.independent, clean.base.independent);
+        for j in 0..id.base.rank() {
+            let z = (id.estimate[j] - expected[j]).abs() / id.sigma[j];
+            within1 += usize::from(z <= 1.0);
+            within3 += usize::from(z <= 3.0);
+            total += 1;
+            worst = worst.max(z);
+        }
+    }
+    let (c1, c3) = (within1 as f64 / total as f64, within3 as f64 / total as f64);
+    println!(
+        "coverage over 20 seeds: {:.1} % within 1σ, {:.1} % within 3σ, worst {worst:.2}σ",
+        100.0 * c1,
+        100.0 * c3
+    );
+    assert!(
+        c3 >= 0.98 && (0.55..=0.85).contains(&c1) && worst < 4.5,
+        "{c1} {c3} {worst}"
+    );
+}
+
+/// The designed excitation has a lower column-normalised condition number than one turn of
+/// the paper's helix (after its 2 s start), for the default parameter set on the nominal robot.
+#[test]
+fn excitation_beats_the_helix() {
+    let helix = trajectory_condition_number(
+        &nominal(),
+        ParameterSet::default(),
+        &Helix::default(),
+        2.0,
+        4.0,
+        200,
+    )
+    .unwrap();
+    let design = excitation().condition_number;
+    println!("condition number: excitation {design:.1}, helix {helix:.1}");
+    assert!(design < 0.5 * helix, "excitation {design}, helix {helix}");
+}
