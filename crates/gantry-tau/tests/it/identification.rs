@@ -309,13 +309,16 @@ fn truth_plant() -> Robot {
 /// general model as the controller's (reference and feedforward): the log of positions and
 /// applied forces at 1 kHz.
 fn excitation_log(plant: &Robot) -> MotionLog {
-    let mut cfg = SimulationConfig::default();
-    cfg.plant = plant.clone();
-    cfg.friction = Friction::from(&plant.params().friction.unwrap());
-    cfg.reference = ReferenceModel::General(nominal());
-    cfg.feedforward = FeedforwardModel::General(nominal());
-    cfg.trajectory =
-        TrajectorySpec::Sampled(Sampled::new(excitation().trajectory.to_sampled(100.0)).unwrap());
+    let cfg = SimulationConfig {
+        plant: plant.clone(),
+        friction: Friction::from(&plant.params().friction.unwrap()),
+        reference: ReferenceModel::General(nominal()),
+        feedforward: FeedforwardModel::General(nominal()),
+        trajectory: TrajectorySpec::Sampled(
+            Sampled::new(excitation().trajectory.to_sampled(100.0)).unwrap(),
+        ),
+        ..SimulationConfig::default()
+    };
     let result = simulate(&cfg).unwrap().completed().unwrap();
     MotionLog {
         time: result.log.samples.iter().map(|s| s.t).collect(),
