@@ -36,6 +36,8 @@ pub enum Command {
     Validate(cmd::validate::Args),
     /// Simulate trajectory tracking with feedforward and PID on the general plant.
     Simulate(cmd::simulate::Args),
+    /// Identify masses and friction from a log of positions and forces; `design` an excitation.
+    Identify(cmd::identify::Args),
     /// Reproduce the paper's results (Table I, Figs. 5, 7, 8) as a report with plots.
     Reproduce(cmd::reproduce::Args),
     /// Print a shell completion script (bash, zsh, fish, powershell, elvish).

@@ -5,6 +5,7 @@ pub mod campaign;
 pub mod completions;
 pub mod dynamics;
 pub mod fk;
+pub mod identify;
 pub mod ik;
 pub mod jacobian;
 pub mod reproduce;
@@ -28,6 +29,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Calibrate(a) => calibrate::run(&a),
         Command::Validate(a) => validate::run(&a),
         Command::Simulate(a) => simulate::run(&a),
+        Command::Identify(a) => identify::run(&a),
         Command::Reproduce(a) => reproduce::run(&a),
         Command::Completions(a) => completions::run(&a),
     }

@@ -11,12 +11,13 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use gantry_tau::Model;
 use gantry_tau::dynamics::Friction;
+use gantry_tau::identification::{DesignOptions, ParameterSet, design};
 use gantry_tau::math::Vec3;
 use gantry_tau::robot::{ChainModel, Robot};
 use gantry_tau::simulation::{
-    FeedforwardModel, Helix, JointTrajectory, PidGains, PointToPoint, RunOptions, Sampled,
-    SimulationConfig, SimulationResult, StraightLine, Termination, Trajectory, TrajectorySpec,
-    simulate,
+    FeedforwardModel, Helix, JointTrajectory, Measurement, PidGains, PointToPoint, RunOptions,
+    Sampled, SimulationConfig, SimulationResult, StraightLine, Termination, Trajectory,
+    TrajectorySpec, simulate,
 };
 use gantry_tau_report::{control_figures, write_figure};
 
@@ -48,6 +49,10 @@ pub enum TrajectoryKind {
     PointToPoint,
     /// A straight line from `--start` to `--end` at `--speed`, ramped over `--ramp` at each end.
     Line,
+    /// The excitation for dynamic identification designed on `--model-robot` (as `identify
+    /// design` with its defaults: Fourier series of 0.2 Hz per axis around `--centre`,
+    /// `--duration`, default 20 s).
+    Excitation,
 }
 
 /// Options of `gantry-tau simulate` (boxed: the option set is large).
@@ -65,6 +70,12 @@ pub struct Options {
     /// Sec. II-D test robot, whose plate tilts, by default).
     #[arg(long, default_value = "sec2d-test")]
     pub robot: String,
+    /// The plant's dynamics when they differ from `--robot`'s (e.g. masses off and a
+    /// `[friction]`): a robot file or sample name simulated instead of `--robot`, whose
+    /// geometry still builds the calibrated controller model. Its `[friction]` is the plant's
+    /// friction unless `--friction-viscous`/`--friction-coulomb` are given.
+    #[arg(long)]
+    pub plant: Option<String>,
     /// The robot the controller believes in (reference and feedforward models are built from
     /// it): a robot file, a sample name, or `calibrated`, the non-parallel model calibrated on
     /// a synthetic measurement campaign of `--robot` (seed 2), as `reproduce` does.
@@ -73,8 +84,10 @@ pub struct Options {
     /// Feedforward model.
     #[arg(long, value_enum, default_value_t = FeedforwardKind::Paper)]
     pub feedforward: FeedforwardKind,
-    /// Robot whose general model the `general` feedforward uses (default: `--model-robot`;
-    /// pass the plant's robot for the exact-model check).
+    /// Robot whose dynamics the feedforward uses (default: `--model-robot`): the `general`
+    /// feedforward its general model (pass the plant's robot for the exact-model check), the
+    /// chain feedforwards its masses on the reference's geometry; its `[friction]` (e.g. from
+    /// `gantry-tau identify --out`) is added on the reference velocity.
     #[arg(long)]
     pub feedforward_robot: Option<String>,
     /// Kinematic model for the reference (IK); the chain feedforwards use the same chain model
@@ -154,6 +167,22 @@ pub struct Options {
     /// Plant cart friction, Coulomb (N): one value or three comma-separated.
     #[arg(long, default_value = "0")]
     pub friction_coulomb: String,
+    /// Measurement noise on the cart positions the controller sees and the log records
+    /// (standard deviation, m).
+    #[arg(long, default_value_t = 0.0)]
+    pub position_noise: f64,
+    /// Measurement noise on the logged drive forces (standard deviation, N; not applied).
+    #[arg(long, default_value_t = 0.0)]
+    pub force_noise: f64,
+    /// Encoder resolution of the measured positions (m; 0: none).
+    #[arg(long, default_value_t = 0.0)]
+    pub encoder_resolution: f64,
+    /// Control delay in whole samples.
+    #[arg(long, default_value_t = 0)]
+    pub delay: usize,
+    /// Seed of the measurement noise.
+    #[arg(long, default_value_t = 0)]
+    pub noise_seed: u64,
     /// Limit of the total force per cart (N).
     #[arg(long, default_value_t = RunOptions::default().force_limit)]
     pub force_limit: f64,
@@ -261,7 +290,7 @@ fn check_options(args: &Options, duration: f64) -> Result<()> {
 
 /// The trajectory of `--trajectory` / `--trajectory-file`; cart samples are mapped by
 /// `reference` (the controller's reference model).
-fn trajectory(args: &Options, reference: &Model) -> Result<TrajectorySpec> {
+fn trajectory(args: &Options, reference: &Model, model_robot: &Robot) -> Result<TrajectorySpec> {
     if let Some(path) = &args.trajectory_file {
         if args.duration.is_some() || args.ramp.is_some() {
             bail!("--duration and --ramp do not apply to --trajectory-file (it has its times)");
@@ -276,7 +305,11 @@ fn trajectory(args: &Options, reference: &Model) -> Result<TrajectorySpec> {
             )),
         });
     }
-    if args.trajectory != TrajectoryKind::Helix && args.duration.is_some() {
+    if !matches!(
+        args.trajectory,
+        TrajectoryKind::Helix | TrajectoryKind::Excitation
+    ) && args.duration.is_some()
+    {
         bail!(
             "--duration applies to the helix; a point-to-point move lasts --move-time + --hold, a line its length / --speed + --ramp"
         );
@@ -301,6 +334,26 @@ fn trajectory(args: &Options, reference: &Model) -> Result<TrajectorySpec> {
                 hold: args.hold,
             })
         }
+        TrajectoryKind::Excitation => {
+            if args.ramp.is_some() {
+                bail!("--ramp does not apply to the excitation (it fades in over 1 s)");
+            }
+            let Model::General(robot) =
+                Model::new(model_robot, gantry_tau::model::ModelKind::General)?
+            else {
+                bail!("the excitation is designed on the general model");
+            };
+            let options = DesignOptions {
+                centre: parse_vec3(&args.centre).context("--centre")?,
+                duration: args.duration.unwrap_or(20.0),
+                ..DesignOptions::default()
+            };
+            let design = design(&robot, ParameterSet::default(), &options)
+                .context("designing the excitation")?;
+            TrajectorySpec::Sampled(Sampled::new(
+                design.trajectory.to_sampled(args.control_rate.min(1000.0)),
+            )?)
+        }
         TrajectoryKind::Line => TrajectorySpec::StraightLine(StraightLine {
             start: parse_vec3(&args.start).context("--start")?,
             end: parse_vec3(&args.end).context("--end")?,
@@ -320,7 +373,7 @@ fn config(
     ff_robot: Option<Robot>,
 ) -> Result<SimulationConfig> {
     let reference = Model::new(model_robot, args.reference_model)?;
-    let trajectory = trajectory(args, &reference)?;
+    let trajectory = trajectory(args, &reference, model_robot)?;
     let duration = trajectory.duration();
     check_options(args, duration)?;
     // The per-chain feedforwards use the reference's chain model (the non-parallel one of a
@@ -329,6 +382,14 @@ fn config(
         Model::Chain(m) => m.clone(),
         Model::General(r) => ChainModel::nonparallel(r),
     };
+    // The chain feedforwards take the feedforward robot's masses on the reference's geometry.
+    let chain_model = match &ff_robot {
+        Some(r) => chain_model
+            .with_masses(*ChainModel::nonparallel(r).masses())
+            .context("--feedforward-robot masses")?,
+        None => chain_model,
+    };
+    let feedforward_friction = ff_robot.as_ref().and_then(|r| r.params().friction);
     let feedforward = match args.feedforward {
         FeedforwardKind::Paper => FeedforwardModel::Paper(chain_model),
         FeedforwardKind::PaperPrinted => FeedforwardModel::PaperPrinted(chain_model),
@@ -348,10 +409,14 @@ fn config(
     };
     let viscous = parse_per_cart(&args.friction_viscous, "--friction-viscous")?;
     let coulomb = parse_per_cart(&args.friction_coulomb, "--friction-coulomb")?;
-    let friction = Friction {
-        viscous: viscous.into(),
-        coulomb: coulomb.into(),
-        ..Friction::default()
+    let options_given = args.friction_viscous != "0" || args.friction_coulomb != "0";
+    let friction = match plant.params().friction {
+        Some(f) if !options_given => Friction::from(&f),
+        _ => Friction {
+            viscous: viscous.into(),
+            coulomb: coulomb.into(),
+            ..Friction::default()
+        },
     };
     let defaults = RunOptions::default();
     Ok(SimulationConfig {
@@ -359,6 +424,7 @@ fn config(
         friction,
         reference,
         feedforward,
+        feedforward_friction,
         trajectory,
         control_rate: args.control_rate,
         gains,
@@ -371,6 +437,13 @@ fn config(
             divergence: gantry_tau::simulation::DivergenceLimits {
                 max_tracking_error: args.max_tracking_error,
                 ..defaults.divergence
+            },
+            measurement: Measurement {
+                position_noise: args.position_noise,
+                force_noise: args.force_noise,
+                encoder_resolution: args.encoder_resolution,
+                delay: args.delay,
+                seed: args.noise_seed,
             },
             ..defaults
         },
@@ -424,9 +497,13 @@ pub fn write_outputs(
 /// Runs `gantry-tau simulate`.
 pub fn run(args: &Args) -> Result<()> {
     let args = args.options.as_ref();
-    let plant = load_robot(&args.robot).context("--robot")?;
+    let nominal = load_robot(&args.robot).context("--robot")?;
+    let plant = match &args.plant {
+        Some(spec) => load_robot(spec).context("--plant")?,
+        None => nominal.clone(),
+    };
     let model_robot = if args.model_robot == controller_model::CALIBRATED {
-        controller_model::calibrated(&plant).context("--model-robot calibrated")?
+        controller_model::calibrated(&nominal).context("--model-robot calibrated")?
     } else {
         load_robot(&args.model_robot).context("--model-robot")?
     };
@@ -434,8 +511,8 @@ pub fn run(args: &Args) -> Result<()> {
         Some(spec) => Some(load_robot(spec).context("--feedforward-robot")?),
         None => None,
     };
-    if ff_robot.is_some() && args.feedforward != FeedforwardKind::General {
-        bail!("--feedforward-robot needs --feedforward general");
+    if ff_robot.is_some() && args.feedforward == FeedforwardKind::None {
+        bail!("--feedforward-robot needs a feedforward (not `--feedforward none`)");
     }
     if args.log_every.is_some() && args.out.is_none() {
         bail!("--log-every needs --out (it decimates the CSV written there)");

@@ -5,6 +5,7 @@ use super::controller::{Pid, PidGains};
 use super::error::SimulationError;
 use super::feedforward::{
     Feedforward, GeneralFeedforward, NoFeedforward, NonparallelFeedforward, PaperFeedforward,
+    WithFriction,
 };
 use super::plant::GeneralPlant;
 use super::reference::{self, CheckOptions, ReferenceModel};
@@ -12,7 +13,7 @@ use super::run::{RunOptions, SimulationResult, integration_steps, run};
 use super::trajectory::{self, TrajectorySpec};
 use crate::dynamics::Friction;
 use crate::dynamics::paper::GravityTerm;
-use crate::robot::{ChainModel, Robot, samples};
+use crate::robot::{ChainModel, FrictionParams, Robot, samples};
 
 /// Which inverse dynamic model the feedforward evaluates on the reference.
 // Built once per run; boxing would only make construction noisier.
@@ -48,6 +49,10 @@ pub struct SimulationConfig {
     pub reference: ReferenceModel,
     /// Feedforward model. Default: the paper's model of the same chain model.
     pub feedforward: FeedforwardModel,
+    /// Friction and force offsets the feedforward adds on the reference velocity
+    /// ([`super::feedforward::WithFriction`]), e.g. the `[friction]` of an identified robot
+    /// file. Default `None`.
+    pub feedforward_friction: Option<FrictionParams>,
     /// The TCP trajectory. Default: [`super::Helix::default`] (centre (0.75, 2.3, −0.7) m,
     /// radius 0.2 m, pitch 0.1 m, period 4 s, 20 s, 2 s smooth start).
     pub trajectory: TrajectorySpec,
@@ -79,6 +84,7 @@ impl SimulationConfig {
             friction: Friction::default(),
             reference: ReferenceModel::Chain(model.clone()),
             feedforward: FeedforwardModel::Paper(model.clone()),
+            feedforward_friction: None,
             trajectory: TrajectorySpec::default(),
             control_rate: 1000.0,
             gains: PidGains::default(),
@@ -178,6 +184,12 @@ pub fn simulate(config: &SimulationConfig) -> Result<SimulationResult, Simulatio
         FeedforwardModel::Nonparallel(m) => Box::new(NonparallelFeedforward(m.clone())),
         FeedforwardModel::General(r) => Box::new(GeneralFeedforward::new(r.clone())),
     };
+    if let Some(friction) = config.feedforward_friction {
+        ff = Box::new(WithFriction {
+            inner: ff,
+            friction,
+        });
+    }
     let mut pid = Pid::new(config.gains, 1.0 / config.control_rate)?;
     let mut plant = GeneralPlant::new(config.plant.clone(), config.friction);
     run(

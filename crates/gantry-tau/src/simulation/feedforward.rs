@@ -207,3 +207,24 @@ impl Feedforward for GeneralFeedforward {
         )?)
     }
 }
+
+/// A feedforward plus the friction and force offsets of a robot file's `[friction]` on the
+/// reference velocity: $\tau_{ff} + b\dot q_{ref} + F_c\tanh(\dot q_{ref}/v_s) + f_0$, e.g.
+/// with identified friction ([`crate::identification`]).
+pub struct WithFriction {
+    /// The feedforward without friction.
+    pub inner: Box<dyn Feedforward>,
+    /// The friction it adds.
+    pub friction: crate::robot::FrictionParams,
+}
+
+impl Feedforward for WithFriction {
+    fn force(
+        &mut self,
+        reference: &JointReference,
+        tcp: &TrajectorySample,
+    ) -> Result<Vec3, SimulationError> {
+        let f = dynamics::Friction::from(&self.friction).force(&reference.qd);
+        Ok(self.inner.force(reference, tcp)? + f + Vec3::from(self.friction.offset))
+    }
+}

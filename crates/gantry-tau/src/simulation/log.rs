@@ -30,10 +30,20 @@ pub struct LogSample {
     /// Plate orientation of the plant as a rotation vector (axis times angle, rad, world
     /// frame; zero for plants whose plate does not turn).
     pub plate_rotation: Vec3,
+    /// Cart positions as the controller measured them (noise and encoder resolution of
+    /// [`super::run::Measurement`]; equal to `q` without), m.
+    pub q_measured: Vec3,
+    /// The applied force as the drive measures it (`tau` plus the force noise of
+    /// [`super::run::Measurement`]), N.
+    pub tau_measured: Vec3,
 }
 
-/// Names of the columns of [`LogSample::values`], for a CSV header.
-pub const COLUMNS: [&str; 29] = [
+/// Number of columns of [`LogSample::values`].
+pub const COLUMN_COUNT: usize = 35;
+
+/// Names of the columns of [`LogSample::values`], for a CSV header. The measured positions
+/// and forces (`q_meas_i`, `tau_meas_i`) come last: what `gantry-tau identify` reads.
+pub const COLUMNS: [&str; COLUMN_COUNT] = [
     "t",
     "q_ref_1",
     "q_ref_2",
@@ -63,13 +73,19 @@ pub const COLUMNS: [&str; 29] = [
     "plate_ry",
     "plate_rz",
     "tcp_error",
+    "q_meas_1",
+    "q_meas_2",
+    "q_meas_3",
+    "tau_meas_1",
+    "tau_meas_2",
+    "tau_meas_3",
 ];
 
 impl LogSample {
     /// The row as numbers in the order of [`COLUMNS`] (SI units).
     #[must_use]
-    pub fn values(&self) -> [f64; 29] {
-        let mut v = [0.0; 29];
+    pub fn values(&self) -> [f64; COLUMN_COUNT] {
+        let mut v = [0.0; COLUMN_COUNT];
         v[0] = self.t;
         for (j, x) in [
             self.q_ref,
@@ -92,6 +108,10 @@ impl LogSample {
             v[25 + i] = self.plate_rotation[i];
         }
         v[28] = self.tcp_error;
+        for i in 0..3 {
+            v[29 + i] = self.q_measured[i];
+            v[32 + i] = self.tau_measured[i];
+        }
         v
     }
 

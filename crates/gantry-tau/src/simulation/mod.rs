@@ -40,12 +40,12 @@ pub use error::{DivergenceReason, SampleFault, SimulationError};
 pub use experiment::{FeedforwardModel, SimulationConfig, Work, simulate};
 pub use feedforward::{
     CartFeedforward, Feedforward, GeneralFeedforward, NoFeedforward, NonparallelFeedforward,
-    PaperFeedforward,
+    PaperFeedforward, WithFriction,
 };
 pub use log::{LogSample, SimulationLog, Summary};
 pub use plant::{CartPlant, CartState, ChainPlant, GeneralPlant, Plant};
 pub use reference::{CheckOptions, JointReference, ReferenceModel};
-pub use run::{DivergenceLimits, RunOptions, SimulationResult, Termination, run};
+pub use run::{DivergenceLimits, Measurement, RunOptions, SimulationResult, Termination, run};
 pub use sampled::{JointTrajectory, KnotDerivatives, Sampled, SampledData};
 pub use trajectory::{
     Helix, PointToPoint, StraightLine, Trajectory, TrajectorySample, TrajectorySpec,

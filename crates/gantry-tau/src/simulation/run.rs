@@ -32,6 +32,56 @@ impl Default for DivergenceLimits {
     }
 }
 
+/// What the controller and the log see of the plant: measurement noise, encoder resolution and
+/// a control delay (what real drives add). Default: none of them (exact, immediate).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Measurement {
+    /// Standard deviation of white noise on each measured cart position, m. Default 0.
+    pub position_noise: f64,
+    /// Standard deviation of white noise on each logged (measured) drive force, N. It does not
+    /// act on the plant. Default 0.
+    pub force_noise: f64,
+    /// Encoder resolution: measured positions are rounded to multiples of it, m (0: none).
+    /// Default 0.
+    pub encoder_resolution: f64,
+    /// Control delay in whole samples: the force computed at $t_k$ acts over
+    /// $[t_{k+d}, t_{k+d+1})$; until the first command arrives the drive holds it. Default 0.
+    pub delay: usize,
+    /// Seed of the noise. Default 0.
+    pub seed: u64,
+}
+
+impl Measurement {
+    /// `true` when the controller sees the exact state (no noise, no quantisation).
+    #[must_use]
+    pub fn is_exact(&self) -> bool {
+        self.position_noise == 0.0 && self.encoder_resolution == 0.0
+    }
+
+    fn validate(&self) -> Result<(), SimulationError> {
+        for (field, v) in [
+            ("measurement.position_noise", self.position_noise),
+            ("measurement.force_noise", self.force_noise),
+            ("measurement.encoder_resolution", self.encoder_resolution),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(SimulationError::config(
+                    field,
+                    format!("must be a finite value >= 0 (got {v})"),
+                ));
+            }
+        }
+        if self.delay > 10_000 {
+            return Err(SimulationError::config(
+                "measurement.delay",
+                format!("must be at most 10000 samples (got {})", self.delay),
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// Most RK4 steps per control period ([`RunOptions::substeps`]).
 pub const MAX_SUBSTEPS: usize = 1000;
 
@@ -58,6 +108,8 @@ pub struct RunOptions {
     pub divergence: DivergenceLimits,
     /// Start of the summary window, s. Default 5 (the paper: the carts follow after about 5 s).
     pub settling_time: f64,
+    /// Measurement noise, encoder resolution and control delay. Default none.
+    pub measurement: Measurement,
 }
 
 impl Default for RunOptions {
@@ -69,6 +121,7 @@ impl Default for RunOptions {
             zoh_compensation: true,
             divergence: DivergenceLimits::default(),
             settling_time: 5.0,
+            measurement: Measurement::default(),
         }
     }
 }
@@ -146,6 +199,53 @@ fn check_state(
     Ok(())
 }
 
+/// The noise of a [`Measurement`], drawn from its seed (nothing drawn when it is zero).
+struct NoiseSource {
+    rng: rand::rngs::StdRng,
+    position: Option<rand_distr::Normal<f64>>,
+    force: Option<rand_distr::Normal<f64>>,
+    resolution: f64,
+}
+
+impl NoiseSource {
+    fn new(m: &Measurement) -> Self {
+        use rand::SeedableRng;
+        let normal = |s: f64| {
+            (s > 0.0)
+                .then(|| rand_distr::Normal::new(0.0, s).ok())
+                .flatten()
+        };
+        Self {
+            rng: rand::rngs::StdRng::seed_from_u64(m.seed),
+            position: normal(m.position_noise),
+            force: normal(m.force_noise),
+            resolution: m.encoder_resolution,
+        }
+    }
+
+    fn draw(rng: &mut rand::rngs::StdRng, d: Option<&rand_distr::Normal<f64>>, v: &Vec3) -> Vec3 {
+        use rand_distr::Distribution;
+        match d {
+            Some(d) => v + Vec3::from_fn(|_, _| d.sample(rng)),
+            None => *v,
+        }
+    }
+
+    /// A measured position: noise, then rounding to the encoder resolution.
+    fn position(&mut self, q: &Vec3) -> Vec3 {
+        let noisy = Self::draw(&mut self.rng, self.position.as_ref(), q);
+        if self.resolution > 0.0 {
+            noisy.map(|x| (x / self.resolution).round() * self.resolution)
+        } else {
+            noisy
+        }
+    }
+
+    fn force(&mut self, tau: &Vec3) -> Vec3 {
+        Self::draw(&mut self.rng, self.force.as_ref(), tau)
+    }
+}
+
 fn plant_failure(e: SimulationError) -> DivergenceReason {
     DivergenceReason::Plant {
         reason: Box::new(e),
@@ -217,6 +317,7 @@ fn validate(
     if !options.initial_offset.iter().all(|x| x.is_finite()) {
         return Err(SimulationError::config("initial_offset", "must be finite"));
     }
+    options.measurement.validate()?;
     let d = &options.divergence;
     if !(d.stroke_margin >= 0.0 && d.max_tracking_error > 0.0) {
         return Err(SimulationError::config(
@@ -232,6 +333,12 @@ fn validate(
 /// held over $[t_k, t_{k+1}]$ and the plant is integrated by
 /// [`RunOptions::substeps`] RK4 steps. The plant starts at the first reference plus
 /// [`RunOptions::initial_offset`] with the reference velocity.
+///
+/// With a [`Measurement`] ([`RunOptions::measurement`]) the controller sees the measured
+/// positions (noise, then rounding to the encoder resolution) and their backward differences
+/// as velocities, the force computed at $t_k$ acts from $t_{k+d}$ (delay $d$), and the log
+/// records the measured positions and the applied force plus the force noise next to the
+/// true values. Without one (the default) the loop is exactly the one above.
 ///
 /// `trajectory[k]` and `reference[k]` are the TCP and cart references of sample $k$ (same
 /// times); the controller must have been built for their spacing.
@@ -278,6 +385,10 @@ pub fn run(
     };
     let limit = options.force_limit;
     let mut termination = Termination::Completed;
+    let meas = options.measurement;
+    let mut noise = NoiseSource::new(&meas);
+    let mut pending: std::collections::VecDeque<Vec3> = std::collections::VecDeque::new();
+    let mut previous_measured: Option<Vec3> = None;
     for k in 0..n {
         let (x, r) = (&trajectory[k], &reference[k]);
         let t = x.t;
@@ -296,8 +407,33 @@ pub fn run(
         } else {
             ff_at[k]
         };
-        let tau_pid = controller.command(t, &state.q, &state.qd, r);
-        let tau = (tau_ff + tau_pid).map(|f| f.clamp(-limit, limit));
+        let (q_measured, qd_measured) = if meas.is_exact() {
+            (state.q, state.qd)
+        } else {
+            let q = noise.position(&state.q);
+            let dt = if k + 1 < n {
+                trajectory[k + 1].t - t
+            } else {
+                t - trajectory[k.max(1) - 1].t
+            };
+            let qd = previous_measured.map_or(state.qd, |p| (q - p) / dt.max(f64::MIN_POSITIVE));
+            previous_measured = Some(q);
+            (q, qd)
+        };
+        let tau_pid = controller.command(t, &q_measured, &qd_measured, r);
+        let command = (tau_ff + tau_pid).map(|f| f.clamp(-limit, limit));
+        // Control delay: the command of sample k acts from sample k + d; the drive holds the
+        // first command until then.
+        let tau = if meas.delay == 0 {
+            command
+        } else {
+            if pending.is_empty() {
+                pending.extend(std::iter::repeat_n(command, meas.delay));
+            }
+            pending.push_back(command);
+            pending.pop_front().unwrap_or(command)
+        };
+        let tau_measured = noise.force(&tau);
         log.samples.push(LogSample {
             t,
             q_ref: r.q,
@@ -310,6 +446,8 @@ pub fn run(
             tcp,
             tcp_error: (x.x - tcp).norm(),
             plate_rotation: log_so3(&pose.rotation),
+            q_measured,
+            tau_measured,
         });
         if k + 1 < n {
             let dt = trajectory[k + 1].t - t;
