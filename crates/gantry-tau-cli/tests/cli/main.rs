@@ -8,6 +8,7 @@ mod dynamics;
 mod figures;
 mod files;
 mod hostile;
+mod identify;
 mod json;
 mod kinematics;
 mod real_data;

@@ -91,7 +91,8 @@ fn out_writes_the_time_series_and_the_figures() {
         header.starts_with("t,q_ref_1,q_ref_2,q_ref_3,q_1"),
         "{header}"
     );
-    assert!(header.contains("tau_pid_3") && header.ends_with("tcp_error"));
+    assert!(header.contains("tau_pid_3") && header.contains("tcp_error"));
+    assert!(header.ends_with("q_meas_1,q_meas_2,q_meas_3,tau_meas_1,tau_meas_2,tau_meas_3"));
     let t = times(&csv);
     assert_eq!(t.len(), 51);
     for (k, t) in t.iter().enumerate() {
