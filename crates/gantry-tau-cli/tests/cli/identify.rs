@@ -154,7 +154,7 @@ fn refuses_a_decimated_log() {
         .unwrap();
     assert_eq!(
         r.status.code(),
-        Some(1),
+        Some(2),
         "{}",
         String::from_utf8_lossy(&r.stderr)
     );
