@@ -255,6 +255,29 @@ pub(crate) fn back_substitute(r: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64
 /// The base parameters of the stacked regressor `w` (rows: equations, columns: parameters).
 #[must_use]
 pub fn base_parameters(w: &DMatrix<f64>, options: &BaseOptions) -> BaseParameters {
+    factor(w, None, options).base
+}
+
+/// The factorisation behind [`base_parameters`], for the least squares on the base columns:
+/// the first $r$ Householder steps of the pivoted QR are the QR of the independent columns
+/// (in pivot order), so $W_1 = Q_1R_{11}$ and $Q_1^Ty$ come with it.
+pub(crate) struct Factored {
+    /// The base parameters.
+    pub base: BaseParameters,
+    /// $R_{11}$ of the column-normalised independent columns ($r\times r$, pivot order).
+    pub r11: DMatrix<f64>,
+    /// The first $r$ entries of $Q^Ty$ (zero without a right-hand side).
+    pub qty: Vec<f64>,
+    /// The norms of the independent columns (pivot order).
+    pub norms: Vec<f64>,
+}
+
+/// Factors `w` (and `y`, if given) as described on [`Factored`].
+pub(crate) fn factor(
+    w: &DMatrix<f64>,
+    y: Option<&DVector<f64>>,
+    options: &BaseOptions,
+) -> Factored {
     let p = w.ncols();
     let norms: Vec<f64> = (0..p).map(|j| w.column(j).norm()).collect();
     let mut a = w.clone();
@@ -263,7 +286,8 @@ pub fn base_parameters(w: &DMatrix<f64>, options: &BaseOptions) -> BaseParameter
             a.column_mut(j).scale_mut(1.0 / norms[j]);
         }
     }
-    let (r, perm) = qr_pivoted(&mut a, None);
+    let mut rhs = y.cloned();
+    let (r, perm) = qr_pivoted(&mut a, rhs.as_mut());
     let r00 = r[(0, 0)].abs();
     let pivot_ratios: Vec<f64> = (0..p)
         .map(|i| {
@@ -288,11 +312,18 @@ pub fn base_parameters(w: &DMatrix<f64>, options: &BaseOptions) -> BaseParameter
         let d2 = norms[dependent[j]];
         if d1 > 0.0 { kn[(i, j)] * d2 / d1 } else { 0.0 }
     });
-    BaseParameters {
-        independent,
-        dependent,
-        coefficients,
-        normalised: kn,
-        pivot_ratios,
+    let qty = rhs.map_or_else(|| vec![0.0; rank], |b| b.as_slice()[..rank].to_vec());
+    let independent_norms = independent.iter().map(|&j| norms[j]).collect();
+    Factored {
+        base: BaseParameters {
+            independent,
+            dependent,
+            coefficients,
+            normalised: kn,
+            pivot_ratios,
+        },
+        r11,
+        qty,
+        norms: independent_norms,
     }
 }

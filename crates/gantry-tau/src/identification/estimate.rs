@@ -34,8 +34,9 @@
 //! noise-free check of the regression itself.
 
 use nalgebra::{DMatrix, DVector};
+use rayon::prelude::*;
 
-use super::base::{BaseOptions, BaseParameters, back_substitute, base_parameters, qr_pivoted};
+use super::base::{BaseOptions, BaseParameters, Factored, back_substitute, factor};
 use super::bounded;
 use super::error::IdentificationError;
 use super::filter::{Butterworth, central_differences};
@@ -393,35 +394,59 @@ pub fn estimate(
     let count = last - first;
     let mut block = vec![0.0; count * m];
     let robot = regressor.prior();
-    let mut ws = Workspace::default();
-    for (row, k) in (first..last).enumerate() {
-        let (q, qd, qdd) = state_at(k);
-        let kin_error = |reason| IdentificationError::Kinematics {
-            index: k,
-            time: log.time[k],
-            reason,
-        };
-        let state = general::forward(robot, &q, &mut ws).map_err(kin_error)?;
-        let motion = state.motion(robot, &qd).map_err(kin_error)?;
-        let out = &mut block[row * m..(row + 1) * m];
-        let known = regressor.fill(&motion, &qdd, &mut out[..3 * p]);
-        let tau = if options.zoh_correction {
-            (log.tau[k - 1] + log.tau[k]) * 0.5
-        } else {
-            log.tau[k]
-        };
-        for i in 0..3 {
-            out[3 * p + i] = tau[i] - known[i];
-        }
-    }
+    // In chunks on the rayon pool: each chunk starts its forward kinematics cold and then
+    // warm-starts from its previous sample; the rows do not depend on the chunking.
+    let chunk = count.div_ceil(rayon::current_num_threads().max(1)).max(1);
+    block.par_chunks_mut(chunk * m).enumerate().try_for_each(
+        |(c, rows)| -> Result<(), IdentificationError> {
+            let mut ws = Workspace::default();
+            for (row, out) in rows.chunks_exact_mut(m).enumerate() {
+                let k = first + c * chunk + row;
+                let (q, qd, qdd) = state_at(k);
+                let kin_error = |reason| IdentificationError::Kinematics {
+                    index: k,
+                    time: log.time[k],
+                    reason,
+                };
+                let state = general::forward(robot, &q, &mut ws).map_err(kin_error)?;
+                let motion = state.motion(robot, &qd).map_err(kin_error)?;
+                let known = regressor.fill(&motion, &qdd, &mut out[..3 * p]);
+                // Newton's start for the next sample: the pose moved along the plate twist,
+                // [δx; δθ] = G Δq + ½ A⁻¹γ h² (as the plant predicts its stages).
+                if k + 1 < last {
+                    let dq = state_at(k + 1).0 - q;
+                    let step =
+                        motion.velocity_map() * dq + motion.bias_acceleration() * (0.5 * h * h);
+                    if crate::math::all_finite(&step) {
+                        let pose = crate::kinematics::general::PlatePose {
+                            position: state.pose().position + Vec3::new(step[0], step[1], step[2]),
+                            rotation: crate::math::exp_so3(&Vec3::new(step[3], step[4], step[5]))
+                                * state.pose().rotation,
+                        };
+                        ws.start_at(&(q + dq), &pose);
+                    }
+                }
+                let tau = if options.zoh_correction {
+                    (log.tau[k - 1] + log.tau[k]) * 0.5
+                } else {
+                    log.tau[k]
+                };
+                for i in 0..3 {
+                    out[3 * p + i] = tau[i] - known[i];
+                }
+            }
+            Ok(())
+        },
+    )?;
 
     // 4. Parallel filtering of the non-constant signals.
-    let active: Vec<bool> = (0..m)
-        .map(|j| {
-            let v0 = block[j];
-            block.iter().skip(j).step_by(m).any(|v| *v != v0)
-        })
-        .collect();
+    let mut active = vec![false; m];
+    let row0: Vec<f64> = block[..m].to_vec();
+    for row in block.chunks_exact(m).skip(1) {
+        for ((a, v), v0) in active.iter_mut().zip(row).zip(&row0) {
+            *a |= v != v0;
+        }
+    }
     parallel_filter.filtfilt(&mut block, m, &active);
 
     // 5. Trim and decimate; weight the rows.
@@ -453,32 +478,23 @@ fn solve(
     rate: f64,
 ) -> Result<Identification, IdentificationError> {
     let parameters = regressor.parameters().to_vec();
-    let base = base_parameters(w, &options.base);
+    let Factored {
+        base,
+        r11,
+        qty,
+        norms,
+    } = factor(w, Some(y), &options.base);
     let r = base.rank();
     if r == 0 {
         return Err(IdentificationError::NoExcitation);
     }
-    // The base regressor W₁, column-normalised.
     let rows = w.nrows();
-    let norms: Vec<f64> = base
-        .independent
-        .iter()
-        .map(|&j| w.column(j).norm())
-        .collect();
-    let mut w1 = DMatrix::from_fn(rows, r, |i, c| w[(i, base.independent[c])] / norms[c]);
+    // β for unit-norm columns, then in the parameters' units (base parameter i belongs to
+    // the i-th pivot).
+    let z = back_substitute(&r11, &DMatrix::from_column_slice(r, 1, &qty));
+    let beta: Vec<f64> = (0..r).map(|i| z[(i, 0)] / norms[i]).collect();
     let w1_raw = DMatrix::from_fn(rows, r, |i, c| w[(i, base.independent[c])]);
-    let mut qty = y.clone();
-    let (rr, perm) = qr_pivoted(&mut w1, Some(&mut qty));
-    let r11 = rr.view((0, 0), (r, r)).into_owned();
-    let z = back_substitute(
-        &r11,
-        &DMatrix::from_column_slice(r, 1, &qty.as_slice()[..r]),
-    );
-    let mut beta = vec![0.0; r];
-    for (i, &c) in perm.iter().enumerate() {
-        beta[c] = z[(i, 0)] / norms[c];
-    }
-    // Covariance: (W₁ᵀW₁)⁻¹ = D⁻¹ P R⁻¹R⁻ᵀ Pᵀ D⁻¹, times the noise factor.
+    // Covariance: (W₁ᵀW₁)⁻¹ = D⁻¹ R₁₁⁻¹R₁₁⁻ᵀ D⁻¹, times the noise factor.
     let rinv = back_substitute(&r11, &DMatrix::identity(r, r));
     let cov_n = &rinv * rinv.transpose();
     let residual = y - &w1_raw * DVector::from_column_slice(&beta);
@@ -487,10 +503,9 @@ fn solve(
     } else {
         residual.norm_squared() / (rows.saturating_sub(r).max(1)) as f64
     };
-    let mut sigma = vec![0.0; r];
-    for (i, &c) in perm.iter().enumerate() {
-        sigma[c] = (cov_n[(i, i)] * factor).sqrt() / norms[c];
-    }
+    let sigma: Vec<f64> = (0..r)
+        .map(|i| (cov_n[(i, i)] * factor).sqrt() / norms[i])
+        .collect();
     let sv = r11.singular_values();
     let condition_number = sv.max() / sv.min();
     let weights = weights(options)?;

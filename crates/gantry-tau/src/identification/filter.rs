@@ -71,26 +71,32 @@ impl Butterworth {
         // Gather the active signals with their odd extensions: (pad + n + pad) × w.
         let len = n + 2 * pad;
         let mut x = vec![0.0; len * w];
-        for (c, &j) in idx.iter().enumerate() {
-            let first = data[j];
-            let last = data[(n - 1) * m + j];
-            for i in 0..pad {
+        // Sample-major loops (the signals of one sample are contiguous in both layouts).
+        for k in 0..n {
+            let (src, dst) = (
+                &data[k * m..(k + 1) * m],
+                &mut x[(pad + k) * w..(pad + k + 1) * w],
+            );
+            for (d, &j) in dst.iter_mut().zip(&idx) {
+                *d = src[j];
+            }
+        }
+        for i in 0..pad {
+            for (c, &j) in idx.iter().enumerate() {
+                let (first, last) = (data[j], data[(n - 1) * m + j]);
                 x[(pad - 1 - i) * w + c] = 2.0 * first - data[(i + 1) * m + j];
                 x[(pad + n + i) * w + c] = 2.0 * last - data[(n - 2 - i) * m + j];
             }
-            for k in 0..n {
-                x[(pad + k) * w + c] = data[k * m + j];
-            }
         }
-        for s in &self.sections {
-            run_section(s, &mut x, w, false);
-        }
-        for s in &self.sections {
-            run_section(s, &mut x, w, true);
-        }
-        for (c, &j) in idx.iter().enumerate() {
-            for k in 0..n {
-                data[k * m + j] = x[(pad + k) * w + c];
+        run_cascade(&self.sections, &mut x, w, false);
+        run_cascade(&self.sections, &mut x, w, true);
+        for k in 0..n {
+            let (src, dst) = (
+                &x[(pad + k) * w..(pad + k + 1) * w],
+                &mut data[k * m..(k + 1) * m],
+            );
+            for (v, &j) in src.iter().zip(&idx) {
+                dst[j] = *v;
             }
         }
     }
@@ -101,31 +107,40 @@ impl Butterworth {
     }
 }
 
-/// One section over `w` interleaved signals, forward or backward in time, starting from rest.
-fn run_section(s: &Section, x: &mut [f64], w: usize, backward: bool) {
+/// The cascade of `sections` over `w` interleaved signals, forward or backward in time, each
+/// section starting at its steady state for the first value (a step from rest would ring
+/// through the padding).
+fn run_cascade(sections: &[Section], x: &mut [f64], w: usize, backward: bool) {
     let n = x.len() / w;
-    let mut z1 = vec![0.0; w];
-    let mut z2 = vec![0.0; w];
-    let [b0, b1, b2] = s.b;
-    let [a1, a2] = s.a;
-    // Start each signal at its steady state for its first value (a step from rest would
-    // ring through the padding).
+    let ns = sections.len();
     let first = if backward { n - 1 } else { 0 };
-    for c in 0..w {
-        let x0 = x[first * w + c];
-        // Steady state of DF2T for constant input x0 (output x0, DC gain 1).
-        z1[c] = x0 - b0 * x0;
-        z2[c] = b2 * x0 - a2 * x0;
+    let mut z1 = vec![0.0; ns * w];
+    let mut z2 = vec![0.0; ns * w];
+    for (s, sec) in sections.iter().enumerate() {
+        let [b0, _, b2] = sec.b;
+        let a2 = sec.a[1];
+        for c in 0..w {
+            // Steady state of DF2T for a constant input x0 (DC gain 1: output x0).
+            let x0 = x[first * w + c];
+            z1[s * w + c] = x0 - b0 * x0;
+            z2[s * w + c] = b2 * x0 - a2 * x0;
+        }
     }
     for step in 0..n {
         let k = if backward { n - 1 - step } else { step };
         let row = &mut x[k * w..(k + 1) * w];
-        for c in 0..w {
-            let xi = row[c];
-            let y = b0 * xi + z1[c];
-            z1[c] = b1 * xi - a1 * y + z2[c];
-            z2[c] = b2 * xi - a2 * y;
-            row[c] = y;
+        for (s, sec) in sections.iter().enumerate() {
+            let [b0, b1, b2] = sec.b;
+            let [a1, a2] = sec.a;
+            let z1s = &mut z1[s * w..(s + 1) * w];
+            let z2s = &mut z2[s * w..(s + 1) * w];
+            for ((xi, p), q) in row.iter_mut().zip(z1s.iter_mut()).zip(z2s.iter_mut()) {
+                let input = *xi;
+                let y = b0 * input + *p;
+                *p = b1 * input - a1 * y + *q;
+                *q = b2 * input - a2 * y;
+                *xi = y;
+            }
         }
     }
 }
