@@ -309,6 +309,15 @@ fn truth_plant() -> Robot {
 /// general model as the controller's (reference and feedforward): the log of positions and
 /// applied forces at 1 kHz.
 fn excitation_log(plant: &Robot) -> MotionLog {
+    excitation_log_measured(plant, gantry_tau::simulation::Measurement::default())
+}
+
+/// As [`excitation_log`] with a measurement model: the log of the measured positions and
+/// forces (the controller sees the measured positions too).
+fn excitation_log_measured(
+    plant: &Robot,
+    measurement: gantry_tau::simulation::Measurement,
+) -> MotionLog {
     let cfg = SimulationConfig {
         plant: plant.clone(),
         friction: Friction::from(&plant.params().friction.unwrap()),
@@ -317,13 +326,17 @@ fn excitation_log(plant: &Robot) -> MotionLog {
         trajectory: TrajectorySpec::Sampled(
             Sampled::new(excitation().trajectory.to_sampled(100.0)).unwrap(),
         ),
+        run: gantry_tau::simulation::RunOptions {
+            measurement,
+            ..Default::default()
+        },
         ..SimulationConfig::default()
     };
     let result = simulate(&cfg).unwrap().completed().unwrap();
     MotionLog {
         time: result.log.samples.iter().map(|s| s.t).collect(),
-        q: result.log.samples.iter().map(|s| s.q).collect(),
-        tau: result.log.samples.iter().map(|s| s.tau).collect(),
+        q: result.log.samples.iter().map(|s| s.q_measured).collect(),
+        tau: result.log.samples.iter().map(|s| s.tau_measured).collect(),
     }
 }
 
@@ -412,4 +425,57 @@ fn excitation_beats_the_helix() {
     let design = excitation().condition_number;
     println!("condition number: excitation {design:.1}, helix {helix:.1}");
     assert!(design < 0.5 * helix, "excitation {design}, helix {helix}");
+}
+
+/// The paper's Fig. 8 before and after: on a plant whose masses are 10–15 % off the nominal
+/// and which has friction, one excitation experiment (closed loop, 1 µm position noise seen by
+/// the controller, 1 N force noise in the log) identifies the model, and the helix's PID RMS
+/// force with the identified model's feedforward (general model plus `[friction]`) is at most
+/// 20 % of that with the nominal model's (seen: ~0.1 %). 8 s of the helix, summary after 5 s.
+#[test]
+fn identified_feedforward_relieves_the_pid_on_the_helix() {
+    let prior = nominal();
+    let plant = truth_plant();
+    let measurement = gantry_tau::simulation::Measurement {
+        position_noise: 1e-6,
+        force_noise: 1.0,
+        seed: 3,
+        ..Default::default()
+    };
+    let log = excitation_log_measured(&plant, measurement);
+    let regressor = Regressor::new(&prior, ParameterSet::default());
+    let options = EstimationOptions {
+        force_noise: Some([1.0; 3]),
+        ..EstimationOptions::default()
+    };
+    let identified = estimate(&regressor, &log, &options)
+        .unwrap()
+        .robot(&regressor, "identified")
+        .unwrap();
+    let helix = |model: &Robot| {
+        let cfg = SimulationConfig {
+            plant: plant.clone(),
+            friction: Friction::from(&plant.params().friction.unwrap()),
+            reference: ReferenceModel::General(prior.clone()),
+            feedforward: FeedforwardModel::General(model.clone()),
+            feedforward_friction: model.params().friction,
+            trajectory: TrajectorySpec::Helix(Helix {
+                duration: 8.0,
+                ..Helix::default()
+            }),
+            ..SimulationConfig::default()
+        };
+        simulate(&cfg)
+            .unwrap()
+            .completed()
+            .unwrap()
+            .summary
+            .pid_force_rms_overall
+    };
+    let (before, after) = (helix(&prior), helix(&identified));
+    println!("helix PID RMS force: nominal feedforward {before:.3} N, identified {after:.4} N");
+    assert!(
+        before > 5.0 && after <= 0.2 * before,
+        "nominal {before} N, identified {after} N"
+    );
 }

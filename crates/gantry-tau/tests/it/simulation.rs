@@ -1049,3 +1049,130 @@ fn the_work_of_a_run_is_checked_before_anything_runs() {
         );
     }
 }
+
+/// Measurement noise, encoder resolution and control delay (`RunOptions::measurement`).
+mod measurement {
+    use gantry_tau::dynamics::Friction;
+    use gantry_tau::robot::{FrictionParams, samples};
+    use gantry_tau::simulation::{
+        FeedforwardModel, Helix, Measurement, ReferenceModel, RunOptions, SimulationConfig,
+        SimulationResult, TrajectorySpec, simulate,
+    };
+
+    /// 2 s of the exact-model helix on sec2d-test, with `measurement`.
+    fn run(measurement: Measurement) -> SimulationResult {
+        let plant = samples::sec2d_test();
+        let cfg = SimulationConfig {
+            reference: ReferenceModel::General(plant.clone()),
+            feedforward: FeedforwardModel::General(plant),
+            trajectory: TrajectorySpec::Helix(Helix {
+                duration: 2.0,
+                ..Helix::default()
+            }),
+            run: RunOptions {
+                settling_time: 1.0,
+                measurement,
+                ..RunOptions::default()
+            },
+            ..SimulationConfig::default()
+        };
+        simulate(&cfg).unwrap().completed().unwrap()
+    }
+
+    /// Without a measurement model the log's measured columns are the true ones.
+    #[test]
+    fn default_measures_exactly() {
+        let r = run(Measurement::default());
+        assert!(
+            r.log
+                .samples
+                .iter()
+                .all(|s| s.q_measured == s.q && s.tau_measured == s.tau)
+        );
+    }
+
+    /// A delay of d samples applies the command of sample k − d at sample k (before: the
+    /// first command, held).
+    #[test]
+    fn delay_shifts_the_applied_force() {
+        let d = 3;
+        let r = run(Measurement {
+            delay: d,
+            ..Measurement::default()
+        });
+        let s = &r.log.samples;
+        for k in 0..s.len() {
+            let j = k.saturating_sub(d);
+            let command = s[j].tau_ff + s[j].tau_pid;
+            assert!((s[k].tau - command).norm() < 1e-12, "sample {k}");
+        }
+    }
+
+    /// Position noise of 1 µm: the measured positions scatter by 1 µm around the true ones
+    /// (sample standard deviation within 5 %), reproducibly for a seed; force noise of 1 N on
+    /// the logged force only; an encoder of 0.1 µm rounds every measured position.
+    #[test]
+    fn noise_and_resolution() {
+        let m = Measurement {
+            position_noise: 1e-6,
+            force_noise: 1.0,
+            encoder_resolution: 1e-7,
+            delay: 0,
+            seed: 7,
+        };
+        let a = run(m);
+        let b = run(m);
+        assert_eq!(a.log, b.log);
+        let n = a.log.samples.len() as f64 * 3.0;
+        let (mut sq, mut fq) = (0.0, 0.0);
+        for s in &a.log.samples {
+            sq += (s.q_measured - s.q).norm_squared();
+            fq += (s.tau_measured - s.tau).norm_squared();
+            for v in s.q_measured.iter() {
+                let units = v / 1e-7;
+                assert!(
+                    (units - units.round()).abs() < 1e-6,
+                    "{v} is not a multiple of 0.1 µm"
+                );
+            }
+        }
+        let (sq, fq) = ((sq / n).sqrt(), (fq / n).sqrt());
+        assert!((sq / 1e-6 - 1.0).abs() < 0.05, "position noise {sq}");
+        assert!((fq - 1.0).abs() < 0.05, "force noise {fq}");
+    }
+
+    /// The feedforward's friction term removes what the plant's friction leaves to the PID.
+    #[test]
+    fn feedforward_friction_compensates_the_plant() {
+        let plant = samples::sec2d_test();
+        let friction = FrictionParams {
+            viscous: [40.0, 55.0, 30.0],
+            coulomb: [12.0, 8.0, 15.0],
+            offset: [0.0; 3],
+            smoothing_velocity: 1e-3,
+        };
+        let base = SimulationConfig {
+            friction: Friction::from(&friction),
+            reference: ReferenceModel::General(plant.clone()),
+            feedforward: FeedforwardModel::General(plant),
+            trajectory: TrajectorySpec::Helix(Helix {
+                duration: 6.0,
+                ..Helix::default()
+            }),
+            ..SimulationConfig::default()
+        };
+        let without = simulate(&base).unwrap().completed().unwrap();
+        let with = simulate(&SimulationConfig {
+            feedforward_friction: Some(friction),
+            ..base
+        })
+        .unwrap()
+        .completed()
+        .unwrap();
+        let (a, b) = (
+            without.summary.pid_force_rms_overall,
+            with.summary.pid_force_rms_overall,
+        );
+        assert!(a > 10.0 && b < 0.05 * a, "without {a} N, with {b} N");
+    }
+}
