@@ -14,6 +14,7 @@
 
 mod calibration;
 mod control;
+mod dynamic_identification;
 mod json;
 mod markdown;
 
@@ -110,8 +111,9 @@ fn run_into(
         ))
         .into());
     }
+    let ident = dynamic_identification::section(plant, args, &bar)?;
     bar.set_message("writing the report");
-    let report = markdown::report(&cal, &ctl, args);
+    let report = markdown::report(&cal, &ctl, args) + &ident.markdown;
     let path = args.out.join("report.md");
     crate::output::write_text(&path, &report)?;
     let html = gantry_tau_report::html::page(markdown::TITLE, &report, |figure| {
@@ -122,12 +124,13 @@ fn run_into(
     bar.finish_and_clear();
     if args.json {
         let mut v = json::summary(&cal, &ctl);
+        v["dynamic_identification"] = ident.json;
         v["report_md"] = path.display().to_string().into();
         v["report_html"] = args.out.join("report.html").display().to_string().into();
         v["elapsed_s"] = start.elapsed().as_secs_f64().into();
         return crate::json::print(&v);
     }
-    println!("{}", markdown::summary(&cal, &ctl));
+    println!("{}\n{}", markdown::summary(&cal, &ctl), ident.summary);
     println!(
         "report: {} ({:.1} s)",
         path.display(),

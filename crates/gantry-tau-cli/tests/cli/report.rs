@@ -102,8 +102,9 @@ fn default_report_is_small_and_its_html_is_self_contained_and_complete() {
     }
     // Every figure, inline: its SVG (after the root tag) and its caption.
     let figs = figures(&md);
-    // Fig. 5, its histogram, the robot drawing, Figs. 7, 8, the TCP error.
-    assert_eq!(figs.len(), 6, "{figs:?}");
+    // Fig. 5, its histogram, the robot drawing, Figs. 7, 8, the TCP error; Fig. 8 before and
+    // after the dynamic identification.
+    assert_eq!(figs.len(), 8, "{figs:?}");
     assert_eq!(html.matches("<svg ").count(), figs.len());
     for (caption, png) in &figs {
         let svg = std::fs::read_to_string(out.join(png).with_extension("svg")).unwrap();
@@ -116,7 +117,8 @@ fn default_report_is_small_and_its_html_is_self_contained_and_complete() {
     }
     // Every table, every row.
     let tabs = tables(&md);
-    assert_eq!(tabs.len(), 3);
+    // Table I, the control runs, the identified base parameters.
+    assert_eq!(tabs.len(), 4);
     assert_eq!(html.matches("<table>").count(), tabs.len());
     let rows: usize = tabs.iter().map(Vec::len).sum();
     assert_eq!(html.matches("<tr>").count(), rows);
