@@ -479,3 +479,37 @@ fn identified_feedforward_relieves_the_pid_on_the_helix() {
         "nominal {before} N, identified {after} N"
     );
 }
+
+/// Physical consistency as a bounded least squares: with |r_g| ≤ 5 mm per component (the truth
+/// has 3 cm), the fit ends on the constraints, within them, with the other parameters
+/// re-fitted (not clipped: more than the three first moments differ from the unconstrained
+/// estimate).
+#[test]
+fn consistency_is_a_bounded_least_squares() {
+    let prior = nominal();
+    let regressor = Regressor::new(&prior, ParameterSet::default());
+    let data = exact_states(&truth(), &excitation().trajectory, 50.0);
+    let consistency = gantry_tau::identification::Consistency {
+        max_com: 0.005,
+        ..Default::default()
+    };
+    let options = EstimationOptions {
+        consistency: Some(consistency),
+        ..EstimationOptions::default()
+    };
+    let id = estimate_from_states(&regressor, &data, &options).unwrap();
+    assert!(!id.active_constraints.is_empty(), "no active constraint");
+    let p = &id.physical;
+    let com = p.plate_first_moment / p.plate_mass;
+    assert!(com.amax() <= 0.005 + 1e-9, "{com}");
+    // Changed parameters besides the first moments: the masses moved to absorb the constraint.
+    let free = estimate_from_states(&regressor, &data, &EstimationOptions::default()).unwrap();
+    let moved = id
+        .estimate
+        .iter()
+        .zip(&free.estimate)
+        .filter(|(a, b)| (*a - *b).abs() > 1e-9 * b.abs().max(1.0))
+        .count();
+    assert!(moved > 3, "only {moved} parameters moved");
+    println!("active: {:?}", id.active_constraints);
+}

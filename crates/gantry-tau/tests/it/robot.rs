@@ -506,3 +506,35 @@ fn every_chain_model_constructor_validates() {
         assert!(err.contains(expected), "{path}: {err}");
     }
 }
+
+/// The optional `[friction]` of a robot file: round-trips through TOML, and a negative
+/// coefficient or a non-positive smoothing velocity is an error naming the field.
+#[test]
+fn friction_section_round_trips_and_is_validated() {
+    let text = samples::text("sec2d-test").unwrap().to_owned()
+        + "\n[friction]\nviscous = [40.0, 55.0, 30.0]\ncoulomb = [12.0, 8.0, 15.0]\n";
+    let robot = gantry_tau::robot::Robot::from_toml_str(&text).unwrap();
+    let f = robot.params().friction.unwrap();
+    assert_eq!(f.offset, [0.0; 3]);
+    assert_eq!(f.smoothing_velocity, 1e-3);
+    assert_eq!(
+        gantry_tau::robot::Robot::from_toml_str(&robot.to_toml_string()).unwrap(),
+        robot
+    );
+    let bad = text.replace("viscous = [40.0, 55.0", "viscous = [40.0, -55.0");
+    let err = gantry_tau::robot::Robot::from_toml_str(&bad)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("friction.viscous[1]"), "{err}");
+    let bad = text.clone() + "smoothing_velocity = 0.0\n";
+    let err = gantry_tau::robot::Robot::from_toml_str(&bad)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("friction.smoothing_velocity"), "{err}");
+    // Without a [friction] nothing is written.
+    assert!(
+        !samples::sec2d_test()
+            .to_toml_string()
+            .contains("[friction]")
+    );
+}
