@@ -83,9 +83,17 @@ pub struct FilterOptions {
     pub order: usize,
     /// Time dropped at each end of the log, s. Default 0.5.
     pub trim: f64,
-    /// Keep every `decimation`-th filtered sample; 0 (default) chooses
-    /// $\max(1, \lfloor f_s/(10 f_p)\rfloor)$.
+    /// Keep every `decimation`-th filtered sample (of the regressor's samples); 0 (default)
+    /// chooses $\max(1, \lfloor f_r/(10 f_p)\rfloor)$ at the regressor's rate $f_r$.
     pub decimation: usize,
+    /// Evaluate the regressor (and run the parallel filter) at every `regressor_stride`-th
+    /// sample only, $f_r = f_s/$stride; 0 or 1 (default): every sample. Stride 2 halves the
+    /// work; with the hold correction the rows' forces $\tfrac12(\tau_{k-1} + \tau_k)$ then use
+    /// disjoint pairs of samples, so the force noise keeps its low-frequency density and the
+    /// σ's stay those of the full rate. But the parallel filter then sees the sequences
+    /// without an anti-alias filter: on a noise-free closed-loop log it moved the estimate by
+    /// up to 0.8σ (of 1 N force noise), against 0.2σ at stride 1.
+    pub regressor_stride: usize,
 }
 
 impl Default for FilterOptions {
@@ -96,6 +104,7 @@ impl Default for FilterOptions {
             order: 4,
             trim: 0.5,
             decimation: 0,
+            regressor_stride: 0,
         }
     }
 }
@@ -177,7 +186,8 @@ pub struct Identification {
     pub equations: usize,
     /// RMS of the residual of the (filtered) equations per cart, N.
     pub residual_rms: [f64; 3],
-    /// Decimation factor used (1 for exact states).
+    /// Every how many log samples an equation was kept (regressor stride × decimation; 1 for
+    /// exact states).
     pub decimation: usize,
     /// Sample rate of the log, Hz (0 for exact states).
     pub rate: f64,
@@ -337,7 +347,7 @@ pub fn estimate(
     let h = spacing(&log.time)?;
     let rate = 1.0 / h;
     let f = &options.filter;
-    let filter = |cutoff: f64, what: &str| {
+    let filter = |cutoff: f64, what: &str, rate: f64| {
         Butterworth::low_pass(f.order, cutoff, rate).ok_or_else(|| {
             IdentificationError::invalid(
                 format!("filter.{what}"),
@@ -349,24 +359,30 @@ pub fn estimate(
             )
         })
     };
-    let position_filter = filter(f.position_cutoff, "position_cutoff")?;
-    let parallel_filter = filter(f.parallel_cutoff, "parallel_cutoff")?;
+    let position_filter = filter(f.position_cutoff, "position_cutoff", rate)?;
+    let stride = f.regressor_stride.max(1);
+    let row_rate = rate / stride as f64;
+    let parallel_filter = filter(f.parallel_cutoff, "parallel_cutoff", row_rate)?;
     if !(f.trim.is_finite() && f.trim >= 0.0) {
         return Err(IdentificationError::invalid(
             "filter.trim",
             "must be >= 0 s",
         ));
     }
-    let trim = ((f.trim * rate).ceil() as usize).max(1);
+    let trim = ((f.trim * row_rate).ceil() as usize).max(1);
     let decimation = if f.decimation == 0 {
-        ((rate / (10.0 * f.parallel_cutoff)).floor() as usize).max(1)
+        ((row_rate / (10.0 * f.parallel_cutoff)).floor() as usize).max(1)
     } else {
         f.decimation
     };
-    if n <= 2 * trim + 3 * decimation {
+    let count = (n - 2).div_ceil(stride);
+    if count <= 2 * trim + 3 * decimation {
         return Err(IdentificationError::invalid(
             "log",
-            format!("{n} samples leave too few after dropping {trim} at each end (filter.trim)"),
+            format!(
+                "{n} samples leave too few after dropping {} s at each end (filter.trim)",
+                f.trim
+            ),
         ));
     }
     let weights = weights(options)?;
@@ -390,8 +406,9 @@ pub fn estimate(
     // 2.–3. Regressor rows and the held forces, sample-major: 3p columns of Y, 3 of y.
     let p = regressor.parameters().len();
     let m = 3 * p + 3;
+    // Rows at k = 1, 1 + stride, … < n − 1 (central differences and τ_{k−1} need both
+    // neighbours).
     let (first, last) = (1, n - 1);
-    let count = last - first;
     let mut block = vec![0.0; count * m];
     let robot = regressor.prior();
     // In chunks on the rayon pool: each chunk starts its forward kinematics cold and then
@@ -401,7 +418,7 @@ pub fn estimate(
         |(c, rows)| -> Result<(), IdentificationError> {
             let mut ws = Workspace::default();
             for (row, out) in rows.chunks_exact_mut(m).enumerate() {
-                let k = first + c * chunk + row;
+                let k = first + (c * chunk + row) * stride;
                 let (q, qd, qdd) = state_at(k);
                 let kin_error = |reason| IdentificationError::Kinematics {
                     index: k,
@@ -413,10 +430,11 @@ pub fn estimate(
                 let known = regressor.fill(&motion, &qdd, &mut out[..3 * p]);
                 // Newton's start for the next sample: the pose moved along the plate twist,
                 // [δx; δθ] = G Δq + ½ A⁻¹γ h² (as the plant predicts its stages).
-                if k + 1 < last {
-                    let dq = state_at(k + 1).0 - q;
+                if k + stride < last {
+                    let dt = h * stride as f64;
+                    let dq = state_at(k + stride).0 - q;
                     let step =
-                        motion.velocity_map() * dq + motion.bias_acceleration() * (0.5 * h * h);
+                        motion.velocity_map() * dq + motion.bias_acceleration() * (0.5 * dt * dt);
                     if crate::math::all_finite(&step) {
                         let pose = crate::kinematics::general::PlatePose {
                             position: state.pose().position + Vec3::new(step[0], step[1], step[2]),
@@ -450,10 +468,7 @@ pub fn estimate(
     parallel_filter.filtfilt(&mut block, m, &active);
 
     // 5. Trim and decimate; weight the rows.
-    let kept: Vec<usize> = (trim..n - trim)
-        .step_by(decimation)
-        .map(|k| k - first)
-        .collect();
+    let kept: Vec<usize> = (trim..count - trim).step_by(decimation).collect();
     let mut w = DMatrix::zeros(3 * kept.len(), p);
     let mut y = DVector::zeros(3 * kept.len());
     for (r, &row) in kept.iter().enumerate() {
@@ -465,7 +480,7 @@ pub fn estimate(
             y[3 * r + i] = values[3 * p + i] * weights[i];
         }
     }
-    solve(regressor, &w, &y, options, decimation, rate)
+    solve(regressor, &w, &y, options, stride * decimation, rate)
 }
 
 /// Steps 6–8 on the stacked weighted equations `w θ = y`.
