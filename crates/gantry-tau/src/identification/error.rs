@@ -2,7 +2,6 @@
 
 use thiserror::Error;
 
-use crate::dynamics::DynamicsError;
 use crate::error::{KinematicsError, ModelError};
 
 /// Why an identification (regressor, estimation, excitation design) has no answer.
@@ -19,13 +18,13 @@ pub enum IdentificationError {
         /// The kinematic failure.
         reason: KinematicsError,
     },
-    /// The dynamics at a sample failed.
+    /// The kinematics at a sample of exact states failed.
     #[error("sample {index}: {reason}")]
-    Dynamics {
+    StateKinematics {
         /// 0-based sample index.
         index: usize,
-        /// The dynamic failure.
-        reason: DynamicsError,
+        /// The kinematic failure.
+        reason: KinematicsError,
     },
     /// An option or an input is out of its range; `field` names it.
     #[error("{field}: {message}")]

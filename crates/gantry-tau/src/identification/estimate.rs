@@ -237,20 +237,11 @@ pub fn estimate_from_states(
     let weights = weights(options)?;
     for k in 0..n {
         let (q, qd, qdd) = (&samples.q[k], &samples.qd[k], &samples.qdd[k]);
-        let state = general::forward(robot, q, &mut ws).map_err(|reason| {
-            IdentificationError::Kinematics {
-                index: k,
-                time: f64::NAN,
-                reason,
-            }
-        })?;
+        let state = general::forward(robot, q, &mut ws)
+            .map_err(|reason| IdentificationError::StateKinematics { index: k, reason })?;
         let motion = state
             .motion(robot, qd)
-            .map_err(|reason| IdentificationError::Kinematics {
-                index: k,
-                time: f64::NAN,
-                reason,
-            })?;
+            .map_err(|reason| IdentificationError::StateKinematics { index: k, reason })?;
         let known = regressor.fill(&motion, qdd, &mut rows);
         for i in 0..3 {
             for j in 0..p {
