@@ -24,6 +24,8 @@
 //! - [`calibration`]: measurements, synthetic campaigns, per-chain Levenberg–Marquardt
 //!   calibration (eq. (15)), validation, the paper's experiment and its Table I;
 //! - [`simulation`]: trajectories, references, feedforward, PID, plants, the RK4 loop and logs;
+//! - [`identification`]: the regressor $\tau = Y\pi$ of the general model, base parameters,
+//!   estimation of masses and friction from a log of positions and forces, excitation design;
 //! - [`error`]: the typed errors [`ModelError`] and [`KinematicsError`];
 //! - [`math`]: the scalar and fixed-size nalgebra types and small numerical helpers.
 //!

@@ -41,7 +41,8 @@ pub struct BaseParameters {
     pub independent: Vec<usize>,
     /// Indices of the dependent parameters, in pivot order.
     pub dependent: Vec<usize>,
-    /// $K$ ($r \times (p - r)$): $\beta_i = \theta_{independent[i]} + \sum_j K_{ij}\theta_{dependent[j]}$.
+    /// $K$ ($r \times (p - r)$): $\beta_i = \theta_{a_i} + \sum_j K_{ij}\theta_{d_j}$ with
+    /// $a$ = `independent`, $d$ = `dependent`.
     pub coefficients: DMatrix<f64>,
     /// $K$ for unit-norm columns, $R_{11}^{-1}R_{12}$: entry $(i, j)$ is how much of dependent
     /// column $j$ (scaled to unit norm) independent column $i$ (likewise) stands for.
