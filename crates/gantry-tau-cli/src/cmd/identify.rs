@@ -232,7 +232,18 @@ fn run_estimate(args: &EstimateArgs) -> Result<()> {
         consistency: args.consistent.then(Consistency::default),
     };
     let regressor = Regressor::new(&prior, set);
-    let id = estimate(&regressor, &log, &options).context("identification")?;
+    let id = estimate(&regressor, &log, &options).with_context(|| {
+        let rate = match log.time.as_slice() {
+            [a, b, ..] => format!("{:.1} Hz", 1.0 / (b - a)),
+            _ => "-".to_owned(),
+        };
+        format!(
+            "identification from {} ({} rows at {rate}; it needs every control sample: \
+             `simulate --out DIR --log-every 1`)",
+            data.display(),
+            log.time.len()
+        )
+    })?;
     let robot = id
         .robot(&regressor, &format!("{}-identified", prior.params().name))
         .context("the identified parameters")?;
