@@ -367,24 +367,51 @@ pub fn design(
             best = (phases, s, c, peaks);
         }
     }
-    let (phases, scale, condition, peaks) = best;
+    let (phases, scale, condition, _) = best;
     let mut trajectory = trajectory(&phases, scale);
     trajectory.ramp = o.ramp;
-    // The fade-in changes the path: check the whole written trajectory at the design's rate.
+    // The fade-in changes the path: check the whole written trajectory at the design's rate,
+    // and shrink the amplitudes until it keeps the limits too.
     let step = period / o.samples_per_period as f64;
     let all: Vec<f64> = (0..=((o.duration / step).floor() as usize))
         .map(|k| k as f64 * step)
         .collect();
-    let Some((_, written_peaks)) = evaluate(prior, &regressor, &trajectory, &all, &o.check) else {
+    let mut written = None;
+    for _ in 0..10 {
+        let Some((_, p)) = evaluate(prior, &regressor, &trajectory, &all, &o.check) else {
+            break;
+        };
+        if within(p) {
+            written = Some(p);
+            break;
+        }
+        let shrink = (o.max_cart_speed / p[0])
+            .min(o.max_cart_acceleration / p[1])
+            .min(o.max_force / p[2])
+            .min(1.0);
+        trajectory.amplitude *= 0.99 * shrink;
+    }
+    let Some(written_peaks) = written else {
         return Err(IdentificationError::invalid(
             "excitation",
-            "the faded-in trajectory fails the trajectory check (lengthen the ramp)",
+            "the faded-in trajectory fails the trajectory check or the limits (lengthen the ramp)",
         ));
+    };
+    let condition_number = if trajectory.amplitude == o.max_amplitude * scale {
+        condition
+    } else {
+        // Shrunk for the fade-in: the condition number of what is written.
+        let times: Vec<f64> = (0..o.samples_per_period).map(|k| k as f64 * step).collect();
+        let unramped = FourierExcitation {
+            ramp: 0.0,
+            ..trajectory.clone()
+        };
+        evaluate(prior, &regressor, &unramped, &times, &o.check).map_or(condition, |(c, _)| c)
     };
     Ok(ExcitationDesign {
         trajectory,
-        condition_number: condition,
-        peaks: [0, 1, 2].map(|i| peaks[i].max(written_peaks[i])),
+        condition_number,
+        peaks: written_peaks,
         evaluations,
     })
 }

@@ -410,7 +410,8 @@ fn simulated_log_with_noise_covers_the_truth() {
 }
 
 /// The designed excitation has a lower column-normalised condition number than one turn of
-/// the paper's helix (after its 2 s start), for the default parameter set on the nominal robot.
+/// the paper's helix (after its 2 s start), for the default parameter set on the nominal robot,
+/// and stays within its speed, acceleration and force limits.
 #[test]
 fn excitation_beats_the_helix() {
     let helix = trajectory_condition_number(
@@ -422,9 +423,23 @@ fn excitation_beats_the_helix() {
         200,
     )
     .unwrap();
-    let design = excitation().condition_number;
-    println!("condition number: excitation {design:.1}, helix {helix:.1}");
+    let e = excitation();
+    let design = e.condition_number;
+    println!(
+        "condition number: excitation {design:.1}, helix {helix:.1}; peaks {:?}",
+        e.peaks
+    );
     assert!(design < 0.5 * helix, "excitation {design}, helix {helix}");
+    // Within the limits of the design (defaults: 0.8 m/s, 10 m/s², 1500 N), the written
+    // trajectory with its fade-in included.
+    let o = DesignOptions::default();
+    assert!(e.peaks[0] <= o.max_cart_speed && e.peaks[1] <= o.max_cart_acceleration);
+    assert!(e.peaks[2] <= o.max_force);
+    // The file form reproduces the trajectory at its samples.
+    let s = e.trajectory.to_sampled(200.0);
+    let mid = s.t.len() / 2;
+    let at = e.trajectory.at(s.t[mid]);
+    assert!((s.position[mid] - at.x).norm() < 1e-15);
 }
 
 /// The paper's Fig. 8 before and after: on a plant whose masses are 10–15 % off the nominal
