@@ -90,9 +90,9 @@ pub struct FilterOptions {
     /// sample only, $f_r = f_s/$stride; 0 or 1 (default): every sample. Stride 2 halves the
     /// work; with the hold correction the rows' forces $\tfrac12(\tau_{k-1} + \tau_k)$ then use
     /// disjoint pairs of samples, so the force noise keeps its low-frequency density and the
-    /// σ's stay those of the full rate. But the parallel filter then sees the sequences
-    /// without an anti-alias filter: on a noise-free closed-loop log it moved the estimate by
-    /// up to 0.8σ (of 1 N force noise), against 0.2σ at stride 1.
+    /// σ's stay those of the full rate. But on a noise-free closed-loop log it moved the
+    /// estimate by up to 0.8σ (of 1 N force noise), against 0.2σ at stride 1 (cause not
+    /// established; an anti-alias filter on the forces did not remove it).
     pub regressor_stride: usize,
 }
 
