@@ -38,6 +38,8 @@ pub enum Command {
     Simulate(cmd::simulate::Args),
     /// Export the robot as a MuJoCo model (MJCF) or a URDF with its loop closures.
     Export(cmd::export::Args),
+    /// Identify masses and friction from a log of positions and forces; `design` an excitation.
+    Identify(cmd::identify::Args),
     /// Reproduce the paper's results (Table I, Figs. 5, 7, 8) as a report with plots.
     Reproduce(cmd::reproduce::Args),
     /// Print a shell completion script (bash, zsh, fish, powershell, elvish).

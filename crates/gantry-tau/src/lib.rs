@@ -25,6 +25,8 @@
 //!   calibration (eq. (15)), validation, the paper's experiment and its Table I;
 //! - [`simulation`]: trajectories, references, feedforward, PID, plants, the RK4 loop and logs;
 //! - [`export`]: the robot as a MuJoCo model (MJCF text);
+//! - [`identification`]: the regressor $\tau = Y\pi$ of the general model, base parameters,
+//!   estimation of masses and friction from a log of positions and forces, excitation design;
 //! - [`error`]: the typed errors [`ModelError`] and [`KinematicsError`];
 //! - [`math`]: the scalar and fixed-size nalgebra types and small numerical helpers.
 //!
@@ -88,6 +90,7 @@ pub mod calibration;
 pub mod dynamics;
 pub mod error;
 pub mod export;
+pub mod identification;
 pub mod kinematics;
 pub mod math;
 pub mod model;

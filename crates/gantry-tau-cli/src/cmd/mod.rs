@@ -6,6 +6,7 @@ pub mod completions;
 pub mod dynamics;
 pub mod export;
 pub mod fk;
+pub mod identify;
 pub mod ik;
 pub mod jacobian;
 pub mod reproduce;
@@ -30,6 +31,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Validate(a) => validate::run(&a),
         Command::Simulate(a) => simulate::run(&a),
         Command::Export(a) => export::run(&a),
+        Command::Identify(a) => identify::run(&a),
         Command::Reproduce(a) => reproduce::run(&a),
         Command::Completions(a) => completions::run(&a),
     }

@@ -9,6 +9,7 @@ mod export;
 mod figures;
 mod files;
 mod hostile;
+mod identify;
 mod json;
 mod kinematics;
 mod real_data;

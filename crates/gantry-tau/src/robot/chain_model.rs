@@ -342,6 +342,7 @@ impl ChainModel {
             links,
             plate,
             assembly: self.assembly,
+            friction: tp.friction,
         })
     }
 

@@ -7,6 +7,7 @@ mod design;
 mod dynamics;
 mod export;
 mod general_calibration;
+mod identification;
 mod kinematics;
 mod properties;
 mod robot;
