@@ -82,8 +82,8 @@ impl LinkVectors {
         Mat6x3::from_fn(|k, t| cols[t][k])
     }
 
-    /// The columns of $B$.
-    #[inline]
+    /// The columns of $B$ (always inlined, as `Lu6::solve_n`).
+    #[inline(always)]
     fn track_columns(&self, robot: &Robot) -> [[f64; 6]; 3] {
         let tracks = robot.tracks();
         let mut b = [[0.0; 6]; 3];

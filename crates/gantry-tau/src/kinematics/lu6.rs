@@ -141,8 +141,9 @@ impl Lu6 {
     }
 
     /// $A^{-1}b_j$ for `N` right-hand sides at once (one pass over the factors), `None` when a
-    /// pivot is zero.
-    #[inline]
+    /// pivot is zero. Always inlined: the plant's acceleration calls it once per RK4 stage, and a
+    /// call moves the right-hand sides through memory (+8 M instructions in a 6 s simulation).
+    #[inline(always)]
     #[allow(clippy::needless_range_loop)]
     pub(crate) fn solve_n<const N: usize>(&self, b: [[f64; 6]; N]) -> Option<[[f64; 6]; N]> {
         if self.det == 0.0 {
