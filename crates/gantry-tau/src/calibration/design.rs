@@ -143,18 +143,7 @@ fn subspace(jacobian: &DMatrix<f64>, tolerance: f64) -> DMatrix<f64> {
 pub fn observability(jacobian: &DMatrix<f64>, basis: &DMatrix<f64>, poses: usize) -> Observability {
     let r = basis.ncols();
     let reduced = jacobian * basis;
-    let mut s: Vec<f64> = super::symmetric::eigenvalues(&reduced.tr_mul(&reduced))
-        .unwrap_or_else(|| {
-            reduced
-                .tr_mul(&reduced)
-                .symmetric_eigenvalues()
-                .as_slice()
-                .to_vec()
-        })
-        .iter()
-        .map(|l| l.max(0.0).sqrt())
-        .collect();
-    s.sort_by(|a, b| b.total_cmp(a));
+    let s = super::symmetric::singular_values_of_normal(&reduced.tr_mul(&reduced));
     let (top, bottom) = (
         s.first().copied().unwrap_or(0.0),
         s.last().copied().unwrap_or(0.0),

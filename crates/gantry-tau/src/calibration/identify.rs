@@ -74,12 +74,7 @@ pub fn analyse_normal(
     }
     let d = DVector::from_fn(n, |k, _| jtj[(k, k)].sqrt().max(f64::MIN_POSITIVE));
     let norm = DMatrix::from_fn(n, n, |a, b| jtj[(a, b)] / (d[a] * d[b]));
-    let mut sv: Vec<f64> = super::symmetric::eigenvalues(&norm)
-        .unwrap_or_else(|| norm.symmetric_eigenvalues().as_slice().to_vec())
-        .iter()
-        .map(|lam| lam.max(0.0).sqrt())
-        .collect();
-    sv.sort_by(|a, b| b.total_cmp(a));
+    let sv = super::symmetric::singular_values_of_normal(&norm);
     let smax = sv.first().copied().unwrap_or(0.0);
     let smin = sv.last().copied().unwrap_or(0.0);
     let condition_number = if smin > 0.0 {

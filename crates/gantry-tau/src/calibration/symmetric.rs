@@ -28,6 +28,20 @@ pub(crate) fn eigenvalues(a: &DMatrix<f64>) -> Option<Vec<f64>> {
     Some(d)
 }
 
+/// The singular values of a matrix $J$ from its normal matrix `jtj` $= J^TJ$, descending:
+/// the square roots of [`eigenvalues`] clipped at 0 (nalgebra's eigenvalues should the QL
+/// iteration not converge).
+#[must_use]
+pub(crate) fn singular_values_of_normal(jtj: &DMatrix<f64>) -> Vec<f64> {
+    let mut s: Vec<f64> = eigenvalues(jtj)
+        .unwrap_or_else(|| jtj.symmetric_eigenvalues().as_slice().to_vec())
+        .iter()
+        .map(|lam| lam.max(0.0).sqrt())
+        .collect();
+    s.sort_by(|a, b| b.total_cmp(a));
+    s
+}
+
 /// Householder reduction of the `n`×`n` row-major `w` (lower triangle; overwritten) to a
 /// tridiagonal matrix with diagonal `d` and sub-diagonal `e[1..]` (`e[0] = 0`).
 fn tridiagonalise(w: &mut [f64], n: usize) -> (Vec<f64>, Vec<f64>) {
