@@ -67,16 +67,21 @@ fn plant_of(nominal: &Robot) -> Result<Robot> {
     Ok(Robot::new(p)?)
 }
 
+/// The cart friction of a robot file's `[friction]` section (none without one).
+fn friction_of(robot: &Robot) -> Friction {
+    robot
+        .params()
+        .friction
+        .map(|f| Friction::from(&f))
+        .unwrap_or_default()
+}
+
 /// The helix (`args.duration`) on `plant` with the general model of `model` (plus its
 /// `[friction]`) as the feedforward and the nominal's IK as the reference.
 fn helix(plant: &Robot, nominal: &Robot, model: &Robot, args: &Args) -> Result<SimulationResult> {
     let cfg = SimulationConfig {
         plant: plant.clone(),
-        friction: plant
-            .params()
-            .friction
-            .map(|f| Friction::from(&f))
-            .unwrap_or_default(),
+        friction: friction_of(plant),
         reference: ReferenceModel::General(nominal.clone()),
         feedforward: FeedforwardModel::General(model.clone()),
         feedforward_friction: model.params().friction,
@@ -121,11 +126,7 @@ pub fn section(nominal: &Robot, args: &Args, bar: &ProgressBar) -> Result<Sectio
     };
     let experiment = simulate(&SimulationConfig {
         plant: plant.clone(),
-        friction: plant
-            .params()
-            .friction
-            .map(|f| Friction::from(&f))
-            .unwrap_or_default(),
+        friction: friction_of(&plant),
         reference: ReferenceModel::General(nominal.clone()),
         feedforward: FeedforwardModel::General(nominal.clone()),
         trajectory: TrajectorySpec::Sampled(Sampled::new(excitation.trajectory.to_sampled(100.0))?),
