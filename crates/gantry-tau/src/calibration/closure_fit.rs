@@ -38,25 +38,28 @@ impl Poses {
     /// mean weight of those used). The weights must be finite and positive (checked by
     /// [`super::per_chain::sqrt_weights`]).
     pub(crate) fn new(data: &[Measurement], use_it: &[bool]) -> Self {
-        let used = || data.iter().zip(use_it).filter(|(_, u)| **u).map(|(m, _)| m);
-        let n = used().count();
-        let mean = used().map(|m| m.weight).sum::<f64>() / n.max(1) as f64;
-        let column = || Vec::with_capacity(n);
-        let (mut x, mut q, mut s) = (
-            [column(), column(), column()],
-            [column(), column(), column()],
-            column(),
-        );
-        let mut sums = MomentSums::default();
-        for m in used() {
-            let w = m.weight / mean;
-            sums.add(w, &m.tcp, &m.q);
-            for i in 0..3 {
-                x[i].push(m.tcp[i]);
-                q[i].push(m.q[i]);
-            }
-            s.push(w.sqrt());
-        }
+        let used: Vec<&Measurement> = data
+            .iter()
+            .zip(use_it)
+            .filter(|(_, u)| **u)
+            .map(|(m, _)| m)
+            .collect();
+        let column =
+            |f: &dyn Fn(&Measurement) -> f64| -> Vec<f64> { used.iter().map(|m| f(m)).collect() };
+        let x = [
+            column(&|m| m.tcp.x),
+            column(&|m| m.tcp.y),
+            column(&|m| m.tcp.z),
+        ];
+        let q = [column(&|m| m.q.x), column(&|m| m.q.y), column(&|m| m.q.z)];
+        let first = used.first().map_or(1.0, |m| m.weight);
+        let s = if used.iter().all(|m| m.weight == first) {
+            vec![1.0; used.len()]
+        } else {
+            let mean = used.iter().map(|m| m.weight).sum::<f64>() / used.len() as f64;
+            column(&|m| (m.weight / mean).sqrt())
+        };
+        let sums = MomentSums::of(&x, &q, &s);
         Self {
             x,
             q,
@@ -87,6 +90,37 @@ struct MomentSums {
     q4: [f64; 3],
 }
 
+/// $\sum_k a_k b_k$ in four lanes (vectorised; the order of the additions is fixed).
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(a, b)| a * b)
+        .sum();
+    let mut lanes = [0.0; 4];
+    for (a, b) in ca.zip(cb) {
+        for j in 0..4 {
+            lanes[j] += a[j] * b[j];
+        }
+    }
+    (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]) + tail
+}
+
+/// $\sum_k a_k$ in four lanes.
+fn lane_sum(a: &[f64]) -> f64 {
+    let chunks = a.chunks_exact(4);
+    let tail: f64 = chunks.remainder().iter().sum();
+    let mut lanes = [0.0; 4];
+    for c in chunks {
+        for j in 0..4 {
+            lanes[j] += c[j];
+        }
+    }
+    (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]) + tail
+}
+
 /// The index in $\beta$ of $x_a x_b$.
 const fn product(a: usize, b: usize) -> usize {
     let (a, b) = if a <= b { (a, b) } else { (b, a) };
@@ -94,25 +128,50 @@ const fn product(a: usize, b: usize) -> usize {
 }
 
 impl MomentSums {
-    fn add(&mut self, w: f64, x: &Vec3, q: &Vec3) {
-        let (a, b, c) = (x.x, x.y, x.z);
-        let beta = [1.0, a, b, c, a * a, a * b, a * c, b * b, b * c, c * c];
-        for k in 0..10 {
-            self.base[k] += w * beta[k];
-        }
+    /// The sums over the poses (`x`, `q` by coordinate, $s_k = \sqrt{w_k}$) as dot products of
+    /// the columns $w q^d$ ($d \le 4$) with the columns $\beta$ (85 vectorised dot products
+    /// instead of 85 running sums per pose).
+    fn of(x: &[Vec<f64>; 3], q: &[Vec<f64>; 3], s: &[f64]) -> Self {
+        let w: Vec<f64> = s.iter().map(|s| s * s).collect();
+        let products: [Vec<f64>; 6] = [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)]
+            .map(|(a, c)| x[a].iter().zip(&x[c]).map(|(a, c)| a * c).collect());
+        // $\beta_1 … \beta_9$ ($\beta_0 = 1$: its sums are sums of the weights).
+        let beta: [&[f64]; 9] = [
+            &x[0],
+            &x[1],
+            &x[2],
+            &products[0],
+            &products[1],
+            &products[2],
+            &products[3],
+            &products[4],
+            &products[5],
+        ];
+        let sums = |weights: &[f64], count: usize| -> [f64; 10] {
+            let mut out = [0.0; 10];
+            out[0] = lane_sum(weights);
+            for k in 1..count {
+                out[k] = dot(weights, beta[k - 1]);
+            }
+            out
+        };
+        let mut out = Self {
+            base: sums(&w, 10),
+            ..Self::default()
+        };
+        let times =
+            |v: &[f64], q: &[f64]| -> Vec<f64> { v.iter().zip(q).map(|(v, q)| v * q).collect() };
         for i in 0..3 {
-            let wq = w * q[i];
-            let wq2 = wq * q[i];
-            let wq3 = wq2 * q[i];
-            for k in 0..10 {
-                self.q1[i][k] += wq * beta[k];
-                self.q2[i][k] += wq2 * beta[k];
-            }
-            for k in 0..4 {
-                self.q3[i][k] += wq3 * beta[k];
-            }
-            self.q4[i] += wq3 * q[i];
+            let wq = times(&w, &q[i]);
+            let wq2 = times(&wq, &q[i]);
+            let wq3 = times(&wq2, &q[i]);
+            out.q1[i] = sums(&wq, 10);
+            out.q2[i] = sums(&wq2, 10);
+            let q3 = sums(&wq3, 4);
+            out.q3[i] = [q3[0], q3[1], q3[2], q3[3]];
+            out.q4[i] = dot(&wq3, &q[i]);
         }
+        out
     }
 
     /// Chain `i`'s 9×9 moment matrix.
@@ -220,68 +279,98 @@ pub(crate) fn basis(u: &Vec3) -> [Vec3; 3] {
     [e0, e1, e2]
 }
 
-/// The pose sums of one chain at $(L, a, c)$ from which $V$ and $J^Tr$ follow: with
-/// $r_k = s_k (L^2 - |\Delta_k|^2)$ and $t_k = 2 s_k r_k$, $J^Tr$ has the entries
-/// $L \sum t$ (for $L$), $\sum t\Delta$ (for $a$) and $(\partial c/\partial w_j)^T \sum t q \Delta$
-/// (for $w_j$).
-#[derive(Clone, Copy, Default)]
-struct ClosureSums {
-    /// $V = \sum r^2$.
-    cost: f64,
-    /// $\sum t$.
-    t: f64,
-    /// $\sum t \Delta$.
-    t_delta: Vec3,
-    /// $\sum t q \Delta$.
-    tq_delta: Vec3,
+/// The residuals of one chain at one point $(L_0, a_0, c_0)$, summed pose by pose: the exact
+/// reference from which [`chain_normal`] gets $V$ and $J^Tr$ at any other point.
+///
+/// The residual is linear in the features, $r = s\,(\vartheta^T\varphi - |x|^2)$ with
+/// $\varphi = (1, x, q x, q, q^2)$ and
+/// $\vartheta = (L^2 - |a|^2,\ 2a,\ 2c,\ -2a^Tc,\ -|c|^2)$, so with
+/// $\delta\vartheta = \vartheta - \vartheta_0$, $r = r_0 + s\,\varphi^T\delta\vartheta$ and
+/// $V = V_0 + 2\,\delta\vartheta^T g_0 + \delta\vartheta^T H \delta\vartheta$,
+/// $\sum_k s_k r_k \varphi_k = g_0 + H\,\delta\vartheta$, where $g_0 = \sum s r_0 \varphi$ and
+/// $H = \sum s^2 \varphi\varphi^T$ (the moments of [`Poses`]). These are identities, not a
+/// model: only $V_0$ and $g_0$ need the poses, and the terms in $\delta\vartheta$ are small
+/// where the fit moves (the residuals, small differences of large numbers, are never formed
+/// from the moments alone).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Reference {
+    /// $(L_0, a_0, c_0)$.
+    at: (f64, Vec3, Vec3),
+    /// $V_0 = \sum r_0^2$.
+    pub cost: f64,
+    /// $g_0 = \sum_k s_k r_{0k} \varphi_k$.
+    g: SVector<f64, 9>,
 }
 
-/// [`ClosureSums`] of chain `chain`, formed pose by pose (the residuals are small differences of
-/// large numbers).
-fn closure_sums(poses: &Poses, chain: usize, (l, a, c): (f64, Vec3, Vec3)) -> ClosureSums {
+/// The [`Reference`] of chain `chain` at $(L, a, c)$: one pass over the poses.
+pub(crate) fn reference(poses: &Poses, chain: usize, (l, a, c): (f64, Vec3, Vec3)) -> Reference {
     let l2 = l * l;
     let [xs, ys, zs] = &poses.x;
-    let mut sums = ClosureSums::default();
+    let (mut cost, mut sr, mut sq, mut sq2) = (0.0, 0.0, 0.0, 0.0);
+    let (mut srx, mut srqx) = (Vec3::zeros(), Vec3::zeros());
     let columns = xs.iter().zip(ys).zip(zs).zip(&poses.q[chain]).zip(&poses.s);
     for ((((x, y), z), q), s) in columns {
         let d = Vec3::new(x - a.x - c.x * q, y - a.y - c.y * q, z - a.z - c.z * q);
         let r = s * (l2 - d.norm_squared());
-        let t = 2.0 * s * r;
-        sums.cost += r * r;
-        sums.t += t;
-        sums.t_delta += d * t;
-        sums.tq_delta += d * (t * q);
+        let t = s * r;
+        let tq = t * q;
+        let p = Vec3::new(*x, *y, *z);
+        cost += r * r;
+        sr += t;
+        srx += p * t;
+        srqx += p * tq;
+        sq += tq;
+        sq2 += tq * q;
     }
-    sums
+    let mut g = SVector::<f64, 9>::zeros();
+    g[0] = sr;
+    for m in 0..3 {
+        g[1 + m] = srx[m];
+        g[4 + m] = srqx[m];
+    }
+    g[7] = sq;
+    g[8] = sq2;
+    Reference {
+        at: (l, a, c),
+        cost,
+        g,
+    }
+}
+
+/// $\vartheta(L, a, c) - \vartheta(L_0, a_0, c_0)$ from the parameter differences (no
+/// cancellation of the large $\vartheta$ themselves).
+fn theta_change((l, a, c): (f64, Vec3, Vec3), (l0, a0, c0): (f64, Vec3, Vec3)) -> SVector<f64, 9> {
+    let (dl, da, dc) = (l - l0, a - a0, c - c0);
+    let mut d = SVector::<f64, 9>::zeros();
+    d[0] = (l + l0) * dl - (a + a0).dot(&da);
+    for m in 0..3 {
+        d[1 + m] = 2.0 * da[m];
+        d[4 + m] = 2.0 * dc[m];
+    }
+    d[7] = -2.0 * (da.dot(&c) + a0.dot(&dc));
+    d[8] = -(c + c0).dot(&dc);
+    d
 }
 
 /// Chain `chain`'s residuals at $(L, a, c)$ with the track parameters' columns `dc`
-/// ($M = 4 + K$ local parameters $(L, a_x, a_y, a_z, w_1..w_K)$): $V$, $J^TJ$ and $J^Tr$.
+/// ($M = 4 + K$ local parameters $(L, a_x, a_y, a_z, w_1..w_K)$): $V$, $J^TJ$ and $J^Tr$, from
+/// the exact sums at `reference` (see [`Reference`]) — no pass over the poses.
 ///
-/// $V$ and $J^Tr$ are summed over the poses (the residuals are small differences of large
-/// numbers and must be formed pose by pose). $J^TJ$ comes from the moments instead: the residual
-/// is linear in the features, $r = s\,(\vartheta^T\varphi - |x|^2)$ with
-/// $\varphi = (1, x, q x, q, q^2)$ and
-/// $\vartheta = (L^2 - |a|^2,\ 2a,\ 2c,\ -2a^Tc,\ -|c|^2)$, so with
-/// $D = \partial\vartheta/\partial p$ (9×M) the rows are $s\,\varphi^T D$ and
-/// $J^TJ = D^T \big(\sum_k s_k^2 \varphi_k\varphi_k^T\big) D$ — exact, and independent of the
-/// number of poses.
+/// With $D = \partial\vartheta/\partial p$ (9×M) the rows of $J$ are $s\,\varphi^T D$, so
+/// $J^TJ = D^T H D$ and $J^Tr = D^T (g_0 + H\,\delta\vartheta)$ — exact, and independent of
+/// the number of poses.
 fn chain_normal<const M: usize>(
     poses: &Poses,
     chain: usize,
+    reference: &Reference,
     (l, a, c): (f64, Vec3, Vec3),
     dc: &[Vec3; 3],
 ) -> Normal<M> {
-    let dcs: [Vec3; 3] = *dc;
-    let sums = closure_sums(poses, chain, (l, a, c));
-    let mut g = SVector::<f64, M>::zeros();
-    g[0] = l * sums.t;
-    for m in 0..3 {
-        g[1 + m] = sums.t_delta[m];
-    }
-    for j in 4..M {
-        g[j] = dcs[j - 4].dot(&sums.tq_delta);
-    }
+    let h = &poses.moments[chain];
+    let delta = theta_change((l, a, c), reference.at);
+    let h_delta = h * delta;
+    let cost = reference.cost + 2.0 * delta.dot(&reference.g) + delta.dot(&h_delta);
+    let g = reference.g + h_delta;
     let mut dm = SMatrix::<f64, 9, M>::zeros();
     dm[(0, 0)] = 2.0 * l;
     for m in 0..3 {
@@ -290,19 +379,18 @@ fn chain_normal<const M: usize>(
         dm[(7, 1 + m)] = -2.0 * c[m];
     }
     for j in 4..M {
-        let col = dcs[j - 4];
+        let col = dc[j - 4];
         for m in 0..3 {
             dm[(4 + m, j)] = 2.0 * col[m];
         }
         dm[(7, j)] = -2.0 * a.dot(&col);
         dm[(8, j)] = -2.0 * c.dot(&col);
     }
-    let jtj = dm.transpose() * poses.moments[chain] * dm;
     Normal {
-        cost: sums.cost,
+        cost,
         parts: [0.0; 3],
-        jtj,
-        jtr: g,
+        jtj: dm.transpose() * h * dm,
+        jtr: dm.transpose() * g,
     }
 }
 
@@ -311,17 +399,13 @@ pub(crate) struct ChainFit<'a> {
     pub poses: &'a Poses,
     pub chain: usize,
     pub track: Track,
+    /// The exact sums at a point near the solution (see [`Reference`]).
+    pub reference: Reference,
 }
 
-impl ChainFit<'_> {
-    /// $(L, a, c)$ at `p`.
-    pub(crate) fn unpack(&self, p: &[f64]) -> (f64, Vec3, Vec3) {
-        (
-            p[0],
-            Vec3::new(p[1], p[2], p[3]),
-            self.track.eval(&p[4..]).0,
-        )
-    }
+/// $(L, a, c)$ of one chain's parameters `p` $= (L, a, w)$.
+pub(crate) fn chain_point(track: &Track, p: &[f64]) -> (f64, Vec3, Vec3) {
+    (p[0], Vec3::new(p[1], p[2], p[3]), track.eval(&p[4..]).0)
 }
 
 impl<const N: usize> NormalEquations<N> for ChainFit<'_> {
@@ -329,7 +413,13 @@ impl<const N: usize> NormalEquations<N> for ChainFit<'_> {
         debug_assert_eq!(N, 4 + self.track.dims());
         let (c, dc) = self.track.eval(&p.as_slice()[4..]);
         let a = Vec3::new(p[1], p[2], p[3]);
-        Some(chain_normal::<N>(self.poses, self.chain, (p[0], a, c), &dc))
+        Some(chain_normal::<N>(
+            self.poses,
+            self.chain,
+            &self.reference,
+            (p[0], a, c),
+            &dc,
+        ))
     }
     fn num_residuals(&self) -> usize {
         self.poses.len()
@@ -341,17 +431,17 @@ impl<const N: usize> NormalEquations<N> for ChainFit<'_> {
 pub(crate) struct JointParallelFit<'a> {
     pub poses: &'a Poses,
     pub track: Track,
+    /// Per chain, the exact sums at a point near the solution (see [`Reference`]).
+    pub references: [Reference; 3],
 }
 
-impl JointParallelFit<'_> {
-    /// $(L_i, a_i)$ per chain and the common $c$ at `p`.
-    pub(crate) fn unpack(&self, p: &[f64]) -> ([(f64, Vec3); 3], Vec3) {
-        let chains = std::array::from_fn(|i| {
-            let b = 4 * i;
-            (p[b], Vec3::new(p[b + 1], p[b + 2], p[b + 3]))
-        });
-        (chains, self.track.eval(&p[12..]).0)
-    }
+/// $(L_i, a_i)$ per chain and the common $c$ of the joint parameters `p` $= (L_1, a_1, …, w)$.
+pub(crate) fn joint_point(track: &Track, p: &[f64]) -> ([(f64, Vec3); 3], Vec3) {
+    let chains = std::array::from_fn(|i| {
+        let b = 4 * i;
+        (p[b], Vec3::new(p[b + 1], p[b + 2], p[b + 3]))
+    });
+    (chains, track.eval(&p[12..]).0)
 }
 
 impl JointParallelFit<'_> {
@@ -363,7 +453,7 @@ impl JointParallelFit<'_> {
         for i in 0..3 {
             let b = 4 * i;
             let a = Vec3::new(p[b + 1], p[b + 2], p[b + 3]);
-            let local = chain_normal::<M>(self.poses, i, (p[b], a, c), &dc);
+            let local = chain_normal::<M>(self.poses, i, &self.references[i], (p[b], a, c), &dc);
             let index = |u: usize| if u < 4 { b + u } else { 8 + u };
             out.cost += local.cost;
             out.parts[i] = local.cost;
@@ -464,6 +554,15 @@ mod tests {
             .collect()
     }
 
+    /// A point near $(L, a, c)$ (centimetres and a degree away).
+    fn elsewhere((l, a): (f64, Vec3), c: Vec3) -> (f64, Vec3, Vec3) {
+        (
+            l + 0.013,
+            a + Vec3::new(-0.021, 0.008, 0.017),
+            c + Vec3::new(0.004, -0.015, 0.011),
+        )
+    }
+
     /// $J^TJ$, $J^Tr$ and $V$ from the normal equations against central differences.
     fn check<const N: usize>(ne: &Normal<N>, dense: &impl LeastSquaresProblem, p: &[f64]) {
         let p = DVector::from_column_slice(p);
@@ -494,13 +593,16 @@ mod tests {
         let poses = poses();
         let c0 = Vec3::new(0.99, -0.03, 0.01);
         let p7 = [2.06, -1.8, 3.7, 0.1, 0.98, -0.02, 0.015];
+        // The reference away from the evaluated point: the identities of `Reference` hold
+        // anywhere.
         let fit = ChainFit {
             poses: &poses,
             chain: 1,
             track: Track::Free,
+            reference: reference(&poses, 1, elsewhere((2.06, Vec3::new(-1.8, 3.7, 0.1)), c0)),
         };
         let f = |p: &[f64]| {
-            let (l, a, c) = fit.unpack(p);
+            let (l, a, c) = chain_point(&fit.track, p);
             residuals(&poses, 1, l, a, c)
         };
         let ne = NormalEquations::<7>::normal(&fit, &SVector::from_column_slice(&p7)).unwrap();
@@ -519,10 +621,11 @@ mod tests {
                 basis: basis(&c0),
                 scale: 1.0002,
             },
+            reference: reference(&poses, 2, elsewhere((2.06, Vec3::new(-1.8, 3.7, 0.1)), c0)),
         };
         let p6 = [2.06, -1.8, 3.7, 0.1, 0.02, -0.01];
         let f = |p: &[f64]| {
-            let (l, a, c) = angles.unpack(p);
+            let (l, a, c) = chain_point(&angles.track, p);
             residuals(&poses, 2, l, a, c)
         };
         let ne = NormalEquations::<6>::normal(&angles, &SVector::from_column_slice(&p6)).unwrap();
@@ -538,18 +641,67 @@ mod tests {
         );
     }
 
+    /// On poses of a robot's size (metres, 400 poses) with a reference a millimetre from the
+    /// evaluated point, $V$ and $J^Tr$ from the identities equal a pass over the poses to the
+    /// identities' round-off.
+    #[test]
+    fn identities_equal_a_pass_over_the_poses() {
+        let (l, a, c) = (
+            1.06,
+            Vec3::new(-0.4, 1.2, 0.3),
+            Vec3::new(0.998, 0.03, -0.02),
+        );
+        let data: Vec<Measurement> = (0..400)
+            .map(|k| {
+                let f = k as f64;
+                let q = Vec3::new(
+                    0.1 + (f * 0.37) % 1.5,
+                    0.2 + (f * 0.53) % 1.4,
+                    (f * 0.71) % 1.6,
+                );
+                let dir = Vec3::new((f * 0.9).sin(), 0.8, (f * 1.3).cos()).normalize();
+                // On the chain's sphere, then 30 µm of "noise".
+                let x = a + c * q[0] + dir * l + Vec3::new(3e-5 * (f * 2.1).sin(), 0.0, 0.0);
+                Measurement::new(q, x)
+            })
+            .collect();
+        let poses = Poses::new(&data, &vec![true; data.len()]);
+        let near = reference(
+            &poses,
+            0,
+            (l + 1e-3, a + Vec3::new(8e-4, -6e-4, 1e-3), c * 1.001),
+        );
+        let dc = [Vec3::x(), Vec3::y(), Vec3::z()];
+        let from_identities = chain_normal::<7>(&poses, 0, &near, (l, a, c), &dc);
+        let exact = reference(&poses, 0, (l, a, c));
+        let at_point = chain_normal::<7>(&poses, 0, &exact, (l, a, c), &dc);
+        assert!(near.cost > 100.0 * exact.cost, "the reference is elsewhere");
+        assert!((from_identities.cost - exact.cost).abs() < 1e-9 * exact.cost);
+        let scale = at_point.jtr.abs().max();
+        for k in 0..7 {
+            let (got, want) = (from_identities.jtr[k], at_point.jtr[k]);
+            assert!((got - want).abs() < 1e-9 * scale, "g {k}: {got} vs {want}");
+        }
+    }
+
     #[test]
     fn joint_normal_equations_match_finite_differences() {
         let poses = poses();
         let p15 = [
             2.06, -1.8, 3.7, 0.1, 2.1, -1.7, 3.6, 0.2, 1.9, -1.9, 3.5, 0.0, 0.99, -0.02, 0.015,
         ];
+        let c0 = Vec3::new(0.99, -0.02, 0.015);
         let fit = JointParallelFit {
             poses: &poses,
             track: Track::Free,
+            references: std::array::from_fn(|i| {
+                let b = 4 * i;
+                let la = (p15[b], Vec3::new(p15[b + 1], p15[b + 2], p15[b + 3]));
+                reference(&poses, i, elsewhere(la, c0))
+            }),
         };
         let f = |p: &[f64]| {
-            let (chains, c) = fit.unpack(p);
+            let (chains, c) = joint_point(&fit.track, p);
             (0..3)
                 .flat_map(|i| residuals(&poses, i, chains[i].0, chains[i].1, c))
                 .collect()

@@ -24,13 +24,15 @@ use serde::Serialize;
 use thiserror::Error;
 
 use super::campaign::CampaignError;
-use super::closure_fit::{ChainFit, JointParallelFit, Poses, Track, basis};
+use super::closure_fit::{
+    self, ChainFit, JointParallelFit, Poses, Reference, Track, basis, chain_point, joint_point,
+};
 use super::data::Measurement;
 use super::frame::TrackerFrame;
 use super::guard::{ChainCheck, GuardFailure, GuardLimits, check, pose_hint};
 use super::identify::{Identifiability, analyse_normal};
 use super::lm::{LmOptions, Termination};
-use super::normal_lm::minimize_normal;
+use super::normal_lm::{NormalReport, minimize_normal};
 use super::registration::{Registration, register, register_pairs, transform_chains};
 use super::report::{CalibrationReport, ChainReport, frame_report, yaw_elevation_deg};
 use super::robust::{
@@ -185,6 +187,8 @@ struct Fitted {
     /// Per chain (separate fits only) $J^TJ$ at the solution in its parameters $(L, a, w)$, with
     /// the sign of $L$ taken as reported.
     normal: Vec<DMatrix<f64>>,
+    /// Per chain, the exact sums at the solution (see `closure_fit::Reference`).
+    references: Option<[Reference; 3]>,
 }
 
 /// The parameter names of chain `i` (1-based): `L1, a1_x, a1_y, a1_z` and the track's
@@ -246,17 +250,62 @@ fn chain_report(
     }
 }
 
+/// The relative difference between the cost of the moments' identities and the pose-by-pose
+/// sum above which a fit is continued from a new reference (see [`refined`]).
+const REFERENCE_DRIFT: f64 = 1e-9;
+
+/// Runs `solve` from `p0` with the exact sums `initial` (taken at `p0` or near it), then sums the
+/// poses at the solution (`at`). When that cost differs from the solver's by more than
+/// [`REFERENCE_DRIFT`] (the identities' round-off grows with the reference's cost: on
+/// noise-free data, where the cost falls by many orders of magnitude, it matters), the solver
+/// continues from the solution with the new reference. Returns the solver's report with the
+/// pose-by-pose cost, and the references at the solution.
+///
+/// On the campaigns of the tests the identities' cost is within ~1e-11 of the pose-by-pose one
+/// (the features $\varphi$ are strongly collinear, so $\delta\vartheta^T H \delta\vartheta$
+/// cancels); the reported costs are always the pose-by-pose sums.
+fn refined<const N: usize, const R: usize>(
+    p0: SVector<f64, N>,
+    initial: [Reference; R],
+    at: impl Fn(&SVector<f64, N>) -> [Reference; R],
+    solve: impl Fn(SVector<f64, N>, [Reference; R]) -> NormalReport<N>,
+) -> (NormalReport<N>, [Reference; R]) {
+    let mut rep = solve(p0, initial);
+    let mut references = initial;
+    for round in 0..3 {
+        let next = at(&rep.params);
+        let exact: f64 = next.iter().map(|r| r.cost).sum();
+        let drift = (exact - rep.cost).abs();
+        let settled = !(drift > REFERENCE_DRIFT * exact) || !exact.is_finite();
+        references = next;
+        rep.cost = exact;
+        for (part, r) in rep.parts.iter_mut().zip(&references) {
+            *part = r.cost;
+        }
+        if settled || round == 2 {
+            break;
+        }
+        let iterations = rep.iterations;
+        rep = solve(rep.params, references);
+        rep.iterations += iterations;
+    }
+    (rep, references)
+}
+
+/// Fits chain `i` from `start`; `near` are exact sums near it (else they are taken at `start`).
 fn fit_chain_n<const N: usize>(
     poses: &Poses,
     i: usize,
     start: &Chain,
+    near: Option<Reference>,
     track: Track,
     lm: &LmOptions,
-) -> (Chain, ChainReport, DMatrix<f64>) {
-    let problem = ChainFit {
+) -> (Chain, ChainReport, DMatrix<f64>, Reference) {
+    let problem = |reference| ChainFit {
         poses,
         chain: i,
         track,
+        reference,
     };
     let w = track.start(&start.c);
     let mut p0 = SVector::<f64, N>::zeros();
@@ -267,8 +316,13 @@ fn fit_chain_n<const N: usize>(
     for m in 4..N {
         p0[m] = w[m - 4];
     }
-    let rep = minimize_normal(&problem, p0, lm);
-    let (l, a, c) = problem.unpack(rep.params.as_slice());
+    let unpack = |p: &SVector<f64, N>| chain_point(&track, p.as_slice());
+    let at = |p: &SVector<f64, N>| [closure_fit::reference(poses, i, unpack(p))];
+    let initial = near.map_or_else(|| at(&p0), |r| [r]);
+    let (rep, [reference]) = refined(p0, initial, at, |p, [r]| {
+        minimize_normal(&problem(r), p, lm)
+    });
+    let (l, a, c) = unpack(&rep.params);
     // $L$ enters squared: its sign is a gauge.
     let fitted = Chain {
         length: l.abs(),
@@ -291,34 +345,41 @@ fn fit_chain_n<const N: usize>(
         rep.termination,
         id,
     );
-    (fitted, report, jtj)
+    (fitted, report, jtj, reference)
 }
 
+/// Fits the chains separately from `start`; `near` are exact sums near it (else they are
+/// taken at `start`).
 fn fit_chains(
     poses: &Poses,
     start: &[Chain; 3],
+    near: Option<&[Reference; 3]>,
     track_of: impl Fn(&Chain) -> Track,
     lm: &LmOptions,
 ) -> Fitted {
     let mut chains = *start;
     let mut reports = Vec::with_capacity(3);
     let mut normal = Vec::with_capacity(3);
+    let mut references = Vec::with_capacity(3);
     for i in 0..3 {
         let track = track_of(&start[i]);
-        let (chain, report, jtj) = match track.dims() {
-            0 => fit_chain_n::<4>(poses, i, &start[i], track, lm),
-            2 => fit_chain_n::<6>(poses, i, &start[i], track, lm),
-            _ => fit_chain_n::<7>(poses, i, &start[i], track, lm),
+        let near = near.map(|r| r[i]);
+        let (chain, report, jtj, reference) = match track.dims() {
+            0 => fit_chain_n::<4>(poses, i, &start[i], near, track, lm),
+            2 => fit_chain_n::<6>(poses, i, &start[i], near, track, lm),
+            _ => fit_chain_n::<7>(poses, i, &start[i], near, track, lm),
         };
         chains[i] = chain;
         reports.push(report);
         normal.push(jtj);
+        references.push(reference);
     }
     Fitted {
         chains,
         reports,
         joint: None,
         normal,
+        references: references.try_into().ok(),
     }
 }
 
@@ -361,14 +422,21 @@ fn combined_start(np: &Fitted) -> Option<([Chain; 3], Vec3)> {
     Some((chains, c))
 }
 
+/// The joint parallel fit from `start` and `c0`; `near` are exact sums near them (else they are
+/// taken at the start).
 fn fit_joint_n<const N: usize>(
     poses: &Poses,
     start: &[Chain; 3],
     c0: Vec3,
+    near: Option<&[Reference; 3]>,
     track: Track,
     lm: &LmOptions,
 ) -> Fitted {
-    let problem = JointParallelFit { poses, track };
+    let problem = |references| JointParallelFit {
+        poses,
+        track,
+        references,
+    };
     let mut p0 = SVector::<f64, N>::zeros();
     for (i, ch) in start.iter().enumerate() {
         p0[4 * i] = ch.length;
@@ -380,8 +448,14 @@ fn fit_joint_n<const N: usize>(
     for m in 12..N {
         p0[m] = w[m - 12];
     }
-    let rep = minimize_normal(&problem, p0, lm);
-    let (la, c) = problem.unpack(rep.params.as_slice());
+    let unpack = |p: &SVector<f64, N>| joint_point(&track, p.as_slice());
+    let at = |p: &SVector<f64, N>| {
+        let (la, c) = unpack(p);
+        std::array::from_fn(|i| closure_fit::reference(poses, i, (la[i].0, la[i].1, c)))
+    };
+    let initial = near.copied().unwrap_or_else(|| at(&p0));
+    let (rep, references) = refined(p0, initial, at, |p, r| minimize_normal(&problem(r), p, lm));
+    let (la, c) = unpack(&rep.params);
     let chains: [Chain; 3] = std::array::from_fn(|i| Chain {
         length: la[i].0.abs(),
         offset: la[i].1,
@@ -415,6 +489,7 @@ fn fit_joint_n<const N: usize>(
         reports,
         joint: Some(joint),
         normal: Vec::new(),
+        references: Some(references),
     }
 }
 
@@ -546,7 +621,7 @@ fn fit_nonparallel(
                 got: poses.len(),
             });
         }
-        let fitted = fit_chains(&poses, &start.chains, track_of, &options.lm);
+        let fitted = fit_chains(&poses, &start.chains, None, track_of, &options.lm);
         check_finite(&fitted)?;
         let model = model_of(TrackLayout::Nonparallel, fitted.chains, nominal)?;
         let (done, report) = if o.policy == OutlierPolicy::Keep {
@@ -706,6 +781,7 @@ fn fit_parallel(
     let poses = &np.poses;
     // The non-parallel fit's chains start the parallel one: closer than the registered nominal.
     let begin = &np.fitted.chains;
+    let near = np.fitted.references.as_ref();
     let (fitted, words) = match direction {
         ParallelDirection::Fit => {
             let (fitted, words) = match options.scale {
@@ -717,7 +793,7 @@ fn fit_parallel(
                                     && ch.iter().all(|ch| ch.length.is_finite())
                             })
                             .unwrap_or((*begin, mean));
-                        fit_joint_n::<15>(poses, &begin, c0, Track::Free, &options.lm)
+                        fit_joint_n::<15>(poses, &begin, c0, near, Track::Free, &options.lm)
                     },
                     "per chain L, a; the common track vector c (direction and scale) fitted jointly",
                 ),
@@ -726,6 +802,7 @@ fn fit_parallel(
                         poses,
                         begin,
                         mean,
+                        near,
                         Track::Angles {
                             basis: basis(&mean),
                             scale: mean.norm(),
@@ -742,7 +819,7 @@ fn fit_parallel(
                 ParallelDirection::Given(c) => (c, "given"),
                 _ => (mean, "the mean of the non-parallel fit"),
             };
-            let fitted = fit_chains(poses, begin, |_| Track::Given(c), &options.lm);
+            let fitted = fit_chains(poses, begin, near, |_| Track::Given(c), &options.lm);
             let words = format!(
                 "per chain L, a; common c = ({:.6}, {:.6}, {:.6}), {rule}",
                 c.x, c.y, c.z
