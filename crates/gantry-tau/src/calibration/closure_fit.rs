@@ -44,20 +44,14 @@ impl Poses {
             .filter(|(_, u)| **u)
             .map(|(m, _)| m)
             .collect();
-        let column =
-            |f: &dyn Fn(&Measurement) -> f64| -> Vec<f64> { used.iter().map(|m| f(m)).collect() };
-        let x = [
-            column(&|m| m.tcp.x),
-            column(&|m| m.tcp.y),
-            column(&|m| m.tcp.z),
-        ];
-        let q = [column(&|m| m.q.x), column(&|m| m.q.y), column(&|m| m.q.z)];
+        let x = std::array::from_fn(|i| used.iter().map(|m| m.tcp[i]).collect());
+        let q = std::array::from_fn(|i| used.iter().map(|m| m.q[i]).collect());
         let first = used.first().map_or(1.0, |m| m.weight);
         let s = if used.iter().all(|m| m.weight == first) {
             vec![1.0; used.len()]
         } else {
             let mean = used.iter().map(|m| m.weight).sum::<f64>() / used.len() as f64;
-            column(&|m| (m.weight / mean).sqrt())
+            used.iter().map(|m| (m.weight / mean).sqrt()).collect()
         };
         let sums = MomentSums::of(&x, &q, &s);
         Self {
@@ -90,35 +84,45 @@ struct MomentSums {
     q4: [f64; 3],
 }
 
-/// $\sum_k a_k b_k$ in four lanes (vectorised; the order of the additions is fixed).
+/// Independent partial sums of [`dot`] and [`lane_sum`]: enough to hide the latency of the
+/// additions (the order of the additions is fixed, so the result is deterministic).
+const LANES: usize = 8;
+
+/// The lanes' total.
+fn total(lanes: &[f64; LANES], tail: f64) -> f64 {
+    let half: [f64; 4] = std::array::from_fn(|j| lanes[j] + lanes[j + 4]);
+    ((half[0] + half[1]) + (half[2] + half[3])) + tail
+}
+
+/// $\sum_k a_k b_k$ in [`LANES`] lanes (vectorised).
 fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ca, cb) = (a.chunks_exact(LANES), b.chunks_exact(LANES));
     let tail: f64 = ca
         .remainder()
         .iter()
         .zip(cb.remainder())
         .map(|(a, b)| a * b)
         .sum();
-    let mut lanes = [0.0; 4];
+    let mut lanes = [0.0; LANES];
     for (a, b) in ca.zip(cb) {
-        for j in 0..4 {
+        for j in 0..LANES {
             lanes[j] += a[j] * b[j];
         }
     }
-    (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]) + tail
+    total(&lanes, tail)
 }
 
-/// $\sum_k a_k$ in four lanes.
+/// $\sum_k a_k$ in [`LANES`] lanes.
 fn lane_sum(a: &[f64]) -> f64 {
-    let chunks = a.chunks_exact(4);
+    let chunks = a.chunks_exact(LANES);
     let tail: f64 = chunks.remainder().iter().sum();
-    let mut lanes = [0.0; 4];
+    let mut lanes = [0.0; LANES];
     for c in chunks {
-        for j in 0..4 {
+        for j in 0..LANES {
             lanes[j] += c[j];
         }
     }
-    (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]) + tail
+    total(&lanes, tail)
 }
 
 /// The index in $\beta$ of $x_a x_b$.
@@ -304,38 +308,82 @@ pub(crate) struct Reference {
 
 /// The [`Reference`] of chain `chain` at $(L, a, c)$: one pass over the poses.
 pub(crate) fn reference(poses: &Poses, chain: usize, (l, a, c): (f64, Vec3, Vec3)) -> Reference {
-    let l2 = l * l;
+    // The ten sums $(V, \sum t, \sum t x, \sum t q x, \sum t q, \sum t q^2)$ in
+    // [`SUM_LANES`] lanes of poses side by side (vectorised), added in a fixed order.
+    let mut acc = [[0.0; SUM_LANES]; 10];
     let [xs, ys, zs] = &poses.x;
-    let (mut cost, mut sr, mut sq, mut sq2) = (0.0, 0.0, 0.0, 0.0);
-    let (mut srx, mut srqx) = (Vec3::zeros(), Vec3::zeros());
-    let columns = xs.iter().zip(ys).zip(zs).zip(&poses.q[chain]).zip(&poses.s);
-    for ((((x, y), z), q), s) in columns {
-        let d = Vec3::new(x - a.x - c.x * q, y - a.y - c.y * q, z - a.z - c.z * q);
-        let r = s * (l2 - d.norm_squared());
-        let t = s * r;
-        let tq = t * q;
-        let p = Vec3::new(*x, *y, *z);
-        cost += r * r;
-        sr += t;
-        srx += p * t;
-        srqx += p * tq;
-        sq += tq;
-        sq2 += tq * q;
+    let (qs, ss) = (&poses.q[chain], &poses.s);
+    let n = poses.len();
+    let whole = n - n % SUM_LANES;
+    for k in (0..whole).step_by(SUM_LANES) {
+        let lane = |v: &[f64]| -> [f64; SUM_LANES] { std::array::from_fn(|j| v[k + j]) };
+        add_terms(
+            &mut acc,
+            [lane(xs), lane(ys), lane(zs)],
+            lane(qs),
+            lane(ss),
+            (l, a, c),
+        );
     }
-    let mut g = SVector::<f64, 9>::zeros();
-    g[0] = sr;
-    for m in 0..3 {
-        g[1 + m] = srx[m];
-        g[4 + m] = srqx[m];
+    for k in whole..n {
+        let mut one = [[0.0; 1]; 10];
+        add_terms(
+            &mut one,
+            [[xs[k]], [ys[k]], [zs[k]]],
+            [qs[k]],
+            [ss[k]],
+            (l, a, c),
+        );
+        for (acc, one) in acc.iter_mut().zip(one) {
+            acc[0] += one[0];
+        }
     }
-    g[7] = sq;
-    g[8] = sq2;
+    let sums: [f64; 10] = std::array::from_fn(|k| acc[k].iter().sum());
     Reference {
         at: (l, a, c),
-        cost,
-        g,
+        cost: sums[0],
+        g: SVector::<f64, 9>::from_column_slice(&sums[1..]),
     }
 }
+
+/// Adds the terms of [`reference`]'s sums of `L` poses (TCP `x` by coordinate, carts `q`,
+/// $s$) to the lanes `acc`.
+#[inline(always)]
+fn add_terms<const L: usize>(
+    acc: &mut [[f64; L]; 10],
+    x: [[f64; L]; 3],
+    q: [f64; L],
+    s: [f64; L],
+    (l, a, c): (f64, Vec3, Vec3),
+) {
+    let d: [[f64; L]; 3] =
+        std::array::from_fn(|m| std::array::from_fn(|j| x[m][j] - a[m] - c[m] * q[j]));
+    let r: [f64; L] = std::array::from_fn(|j| {
+        s[j] * (l * l - (d[0][j] * d[0][j] + d[1][j] * d[1][j] + d[2][j] * d[2][j]))
+    });
+    let t: [f64; L] = std::array::from_fn(|j| s[j] * r[j]);
+    let tq: [f64; L] = std::array::from_fn(|j| t[j] * q[j]);
+    for j in 0..L {
+        let terms = [
+            r[j] * r[j],
+            t[j],
+            x[0][j] * t[j],
+            x[1][j] * t[j],
+            x[2][j] * t[j],
+            x[0][j] * tq[j],
+            x[1][j] * tq[j],
+            x[2][j] * tq[j],
+            tq[j],
+            tq[j] * q[j],
+        ];
+        for (acc, term) in acc.iter_mut().zip(terms) {
+            acc[j] += term;
+        }
+    }
+}
+
+/// Lanes of the pose sums in [`reference`].
+const SUM_LANES: usize = 2;
 
 /// $\vartheta(L, a, c) - \vartheta(L_0, a_0, c_0)$ from the parameter differences (no
 /// cancellation of the large $\vartheta$ themselves).

@@ -513,9 +513,8 @@ fn start(
     let mut use_it = vec![true; data.len()];
     // The nominal FK at every pose, once: for the registration and for the screen.
     let fk: Vec<Option<Vec3>> = if options.register {
-        data.iter()
-            .map(|m| chain::forward(nominal, &m.q).ok())
-            .collect()
+        let q: Vec<Vec3> = data.iter().map(|m| m.q).collect();
+        chain::forward_many(nominal, &q)
     } else {
         Vec::new()
     };

@@ -28,6 +28,7 @@ use serde::Serialize;
 
 use super::data::Measurement;
 use crate::kinematics::chain;
+use crate::math::Vec3;
 use crate::robot::ChainModel;
 
 /// The median of $|e|/\sigma$ for a 3-D isotropic Gaussian error (χ with 3 degrees of freedom).
@@ -131,14 +132,12 @@ impl OutlierReport {
 /// `s` the square roots of the normalised weights.
 #[must_use]
 pub fn tcp_residuals(model: &ChainModel, data: &[Measurement], s: &[f64]) -> Vec<Option<f64>> {
-    data.iter()
+    let q: Vec<Vec3> = data.iter().map(|m| m.q).collect();
+    chain::forward_many(model, &q)
+        .into_iter()
+        .zip(data)
         .zip(s)
-        .map(|(m, s)| {
-            chain::forward(model, &m.q)
-                .ok()
-                .map(|x| s * (x - m.tcp).norm())
-                .filter(|e| e.is_finite())
-        })
+        .map(|((x, m), s)| x.map(|x| s * (x - m.tcp).norm()).filter(|e| e.is_finite()))
         .collect()
 }
 
@@ -219,6 +218,11 @@ pub(crate) fn selected(data: &[Measurement], use_it: &[bool]) -> Vec<Measurement
 
 /// $s_k = \sqrt{w_k/\bar w}$: the square roots of the weights normalised to mean 1.
 pub(crate) fn normalised_sqrt_weights(data: &[Measurement]) -> Vec<f64> {
+    let first = data.first().map_or(1.0, |m| m.weight);
+    if data.iter().all(|m| m.weight == first) {
+        // Equal weights (no `sigma` column): exactly 1, without a square root per pose.
+        return vec![1.0; data.len()];
+    }
     let mean = data.iter().map(|m| m.weight).sum::<f64>() / data.len().max(1) as f64;
     data.iter().map(|m| (m.weight / mean).sqrt()).collect()
 }

@@ -136,8 +136,9 @@ fn ql_implicit(d: &mut [f64], e: &mut [f64]) -> Option<()> {
                     deflated = true;
                     break;
                 }
-                s = f / r;
-                c = g / r;
+                let inv_r = 1.0 / r;
+                s = f * inv_r;
+                c = g * inv_r;
                 g = d[i + 1] - p;
                 r = (d[i] - g) * s + 2.0 * c * b;
                 p = s * r;

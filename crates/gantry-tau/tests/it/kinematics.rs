@@ -10,7 +10,9 @@ use gantry_tau::kinematics::{GeneralState, Workspace};
 use gantry_tau::kinematics::{chain, chain_diff, conditioning, general_diff};
 use gantry_tau::math::{Rot3, Vec3, Vec6};
 use gantry_tau::model::Model;
-use gantry_tau::robot::{ChainModel, FkSolution, IkBranch, Robot, TrackLayout, samples};
+use gantry_tau::robot::{
+    AssemblyParams, ChainModel, FkSolution, IkBranch, Robot, TrackLayout, samples,
+};
 use proptest::prelude::*;
 
 /// A TCP in the well-conditioned workspace box X∈[0,1.5], Y∈[2.0,2.6], Z∈[−1.0,−0.4] m.
@@ -1247,5 +1249,43 @@ fn conditioning_of_non_finite_inputs_is_an_error() {
                 && r.is_err(),
             "{tolerance}: {r:?}"
         );
+    }
+}
+
+/// The batched FK equals the pose-by-pose one bit for bit, solution and failure alike: poses in
+/// the workspace, out of stroke, without assembly, non-finite; both FK solutions; a count of
+/// poses that is not a multiple of the lanes.
+#[test]
+fn batched_forward_kinematics_equals_the_pose_by_pose_one() {
+    let negative = samples::lth_prototype().with_assembly(AssemblyParams {
+        ik_branch: [IkBranch::Ahead; 3],
+        fk_solution: FkSolution::Negative,
+    });
+    let mut models = chain_models();
+    models.push(("lth negative", ChainModel::nonparallel(&negative)));
+    for (name, model) in models {
+        let mut q: Vec<Vec3> = grid()
+            .iter()
+            .filter_map(|x| chain::inverse(&model, x).ok())
+            .collect();
+        assert!(q.len() > 30, "{name}");
+        q.extend([
+            Vec3::new(-5.0, 0.5, 0.5),
+            Vec3::new(0.5, 50.0, 0.5),
+            Vec3::new(f64::NAN, 0.5, 0.5),
+            Vec3::new(0.5, f64::INFINITY, 0.5),
+            Vec3::new(1e300, 1e300, 0.5),
+            Vec3::new(0.0, 2.5, 0.0),
+            Vec3::new(0.7, 0.7, 0.7),
+        ]);
+        let batched = chain::forward_many(&model, &q);
+        assert_eq!(batched.len(), q.len());
+        let mut failures = 0;
+        for (k, (qk, got)) in q.iter().zip(&batched).enumerate() {
+            let want = chain::forward(&model, qk).ok();
+            assert_eq!(got, &want, "{name}: pose {k}, q = {qk:?}");
+            failures += usize::from(want.is_none());
+        }
+        assert!(failures >= 4, "{name}: the failing poses fail");
     }
 }
