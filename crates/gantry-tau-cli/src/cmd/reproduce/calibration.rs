@@ -1,10 +1,12 @@
 //! Step 1 of `reproduce`: the calibration experiment of Sec. III-A (Table I, Fig. 5), run by the
-//! library; here its files and figures are written.
+//! library, with the general model calibrated on the same poses beside the paper's two; here
+//! its files and figures are written.
 
 use anyhow::{Context, Result};
 use gantry_tau::ModelKind;
 use gantry_tau::calibration::{
-    CalibrationExperiment, CalibrationExperimentResult, run_calibration_experiment, to_csv,
+    CalibrationExperiment, CalibrationExperimentResult, GeneralCalibration, GeneralOptions,
+    Validation, calibrate_general, run_calibration_experiment, to_csv, validate_robot,
 };
 use gantry_tau::robot::Robot;
 use gantry_tau_report::{mid_stroke_state, write_robot_drawing, write_validation_plots};
@@ -24,6 +26,11 @@ pub struct TableOne {
     pub options: CalibrationExperiment,
     /// Its results.
     pub result: CalibrationExperimentResult,
+    /// The general model calibrated on the same poses (beyond the paper; its per-chain
+    /// reduction extends Table I, its validation Fig. 5).
+    pub general: GeneralCalibration,
+    /// The general model's validation.
+    pub general_validation: Validation,
 }
 
 impl TableOne {
@@ -45,6 +52,13 @@ pub fn table_one(nominal: &Robot, args: &Args, bar: &ProgressBar) -> Result<Tabl
     let plot = args.plot.options()?;
     let options = CalibrationExperiment::seeded(args.seed);
     let result = run_calibration_experiment(nominal, &options)?;
+    let general = calibrate_general(
+        &result.calibration_data,
+        nominal,
+        &GeneralOptions::default(),
+    )
+    .context("the general model on the poses of Table I")?;
+    let general_validation = validate_robot(&general.robot, &result.validation_data);
     bar.inc(2);
 
     let dir = out.join("calibration");
@@ -65,11 +79,17 @@ pub fn table_one(nominal: &Robot, args: &Args, bar: &ProgressBar) -> Result<Tabl
         )?;
         write_text(&dir.join(format!("report_{name}.txt")), &m.report.table())?;
     }
+    write_text(
+        &dir.join("calibrated_general.toml"),
+        &general.robot.to_toml_string(),
+    )?;
+    write_text(&dir.join("report_general.txt"), &general.table())?;
     write_validation_plots(
         &dir,
         &[
             (ModelKind::Parallel, &result.parallel_validation),
             (ModelKind::Nonparallel, &result.nonparallel_validation),
+            (ModelKind::General, &general_validation),
         ],
         &plot,
     )?;
@@ -86,5 +106,7 @@ pub fn table_one(nominal: &Robot, args: &Args, bar: &ProgressBar) -> Result<Tabl
         nominal: nominal.clone(),
         options,
         result,
+        general,
+        general_validation,
     })
 }

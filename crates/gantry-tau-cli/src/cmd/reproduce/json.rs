@@ -36,6 +36,7 @@ pub fn summary(cal: &TableOne, ctl: &Control) -> Value {
             "validation_poses": validation,
             "parallel": crate::json::stats_mm(&r.parallel_validation.stats),
             "nonparallel": crate::json::stats_mm(&r.nonparallel_validation.stats),
+            "general": crate::json::stats_mm(&cal.general_validation.stats),
             "noise_floor": crate::json::stats_mm(&r.floor.stats),
             "direction_error_deg": r.direction_error_deg,
         },

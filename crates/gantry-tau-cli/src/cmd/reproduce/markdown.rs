@@ -2,7 +2,10 @@
 
 use std::fmt::Write;
 
-use gantry_tau::calibration::{ErrorStats, ModelCalibration, TABLE_I};
+use gantry_tau::calibration::{
+    ErrorStats, GeneralParams, ModelCalibration, TABLE_I, TrackerFrame, general_params,
+};
+use gantry_tau::robot::ChainModel;
 
 use super::Args;
 use super::calibration::TableOne;
@@ -35,22 +38,25 @@ fn stats_row(name: &str, s: &ErrorStats, paper_mean: &str) -> String {
 fn table_one(cal: &TableOne) -> String {
     let mut s = String::new();
     let ours = |m: &ModelCalibration, i: usize| m.report.chains[i].clone();
-    s.push_str("| parameter | paper, parallel | ours, parallel | paper, non-parallel | ours, non-parallel |\n");
-    s.push_str("|---|---|---|---|---|\n");
+    let general = ChainModel::nonparallel(&cal.general.robot);
+    s.push_str("| parameter | paper, parallel | ours, parallel | paper, non-parallel | ours, non-parallel | ours, general (per chain) |\n");
+    s.push_str("|---|---|---|---|---|---|\n");
     for i in 0..3 {
         let p = ours(&cal.result.parallel, i);
         let n = ours(&cal.result.nonparallel, i);
+        let g = general.chains()[i];
         let pp = TABLE_I.parallel[i];
         let pn = TABLE_I.nonparallel[i];
         let pn_c = pn.c.unwrap_or_default();
         let k = i + 1;
-        let rows: [(String, String, String, String, String); 8] = [
+        let rows: [(String, String, String, String, String, String); 8] = [
             (
                 format!("L_{k} (m)"),
                 format!("{:.4}", pp.length),
                 format!("{:.4}", p.length),
                 format!("{:.4}", pn.length),
                 format!("{:.4}", n.length),
+                format!("{:.4}", g.length),
             ),
             (
                 format!("−d_{k},x (m)"),
@@ -58,6 +64,7 @@ fn table_one(cal: &TableOne) -> String {
                 format!("{:.4}", p.offset[0]),
                 format!("{:.4}", pn.offset[0]),
                 format!("{:.4}", n.offset[0]),
+                format!("{:.4}", g.offset[0]),
             ),
             (
                 format!("Y⁰_{k}−d_{k},y (m)"),
@@ -65,6 +72,7 @@ fn table_one(cal: &TableOne) -> String {
                 format!("{:.4}", p.offset[1]),
                 format!("{:.4}", pn.offset[1]),
                 format!("{:.4}", n.offset[1]),
+                format!("{:.4}", g.offset[1]),
             ),
             (
                 format!("Z⁰_{k}−d_{k},z (m)"),
@@ -72,6 +80,7 @@ fn table_one(cal: &TableOne) -> String {
                 format!("{:.5}", p.offset[2]),
                 format!("{:.5}", pn.offset[2]),
                 format!("{:.5}", n.offset[2]),
+                format!("{:.5}", g.offset[2]),
             ),
             (
                 format!("c_{k},x"),
@@ -79,6 +88,7 @@ fn table_one(cal: &TableOne) -> String {
                 format!("({:.5})", p.c[0]),
                 format!("{:.5}", pn_c[0]),
                 format!("{:.5}", n.c[0]),
+                format!("{:.5}", g.c[0]),
             ),
             (
                 format!("c_{k},y"),
@@ -86,6 +96,7 @@ fn table_one(cal: &TableOne) -> String {
                 format!("({:.6})", p.c[1]),
                 format!("{:.6}", pn_c[1]),
                 format!("{:.6}", n.c[1]),
+                format!("{:.6}", g.c[1]),
             ),
             (
                 format!("c_{k},z"),
@@ -93,6 +104,7 @@ fn table_one(cal: &TableOne) -> String {
                 format!("({:.6})", p.c[2]),
                 format!("{:.6}", pn_c[2]),
                 format!("{:.6}", n.c[2]),
+                format!("{:.6}", g.c[2]),
             ),
             (
                 format!("V_{k} (m⁴)"),
@@ -100,11 +112,73 @@ fn table_one(cal: &TableOne) -> String {
                 format!("{:.4e}", p.cost),
                 format!("{:.4e}", pn.cost),
                 format!("{:.4e}", n.cost),
+                "–".into(),
             ),
         ];
-        for (a, b, c, d, e) in rows {
-            let _ = writeln!(s, "| {a} | {b} | {c} | {d} | {e} |");
+        for (a, b, c, d, e, f) in rows {
+            let _ = writeln!(s, "| {a} | {b} | {c} | {d} | {e} | {f} |");
         }
+    }
+    s
+}
+
+/// Table I's extension: the general model's own parameters (robot frame) that the per-chain
+/// models cannot express, with each one's σ where it is identifiable by itself.
+fn general_table(cal: &TableOne) -> String {
+    let g = &cal.general;
+    let nominal = GeneralParams::from_robot(&cal.nominal, &TrackerFrame::default());
+    let index: std::collections::HashMap<String, usize> = general_params::names()
+        .into_iter()
+        .enumerate()
+        .map(|(j, n)| (n, j))
+        .collect();
+    let at = |name: String| index[&name];
+    let value = |name: String| g.params.values()[at(name)];
+    let sigma = |name: String, unit: f64| {
+        let sd = g.report.std_dev[at(name)];
+        if sd.is_finite() {
+            format!("{:.2}", sd * unit)
+        } else {
+            "only in combinations".to_owned()
+        }
+    };
+    let change = |prefix: &str, k: usize| {
+        let d: f64 = ["x", "y", "z"]
+            .iter()
+            .map(|a| {
+                let name = format!("{prefix}{k}_{a}");
+                let j = at(name.clone());
+                (value(name) - nominal.values()[j]).powi(2)
+            })
+            .sum();
+        format!("{:.3}", d.sqrt() * 1e3)
+    };
+    let mut s = String::from(
+        "| link | L (m) | σ_L (mm) | cart joint moved (mm) | plate joint moved (mm) |\n|---|---|---|---|---|\n",
+    );
+    for k in 1..=6 {
+        let _ = writeln!(
+            s,
+            "| {k} | {:.5} | {} | {} | {} |",
+            value(format!("L{k}")),
+            sigma(format!("L{k}"), 1e3),
+            change("e", k),
+            change("b", k),
+        );
+    }
+    s.push_str(
+        "\n| track | yaw (°) | elevation (°) | scale | σ_scale (ppm) | encoder zero (mm) |\n|---|---|---|---|---|---|\n",
+    );
+    for t in 1..=3 {
+        let _ = writeln!(
+            s,
+            "| {t} | {:.4} | {:.4} | {:.6} | {} | {:.3} |",
+            value(format!("yaw{t}")).to_degrees(),
+            value(format!("elev{t}")).to_degrees(),
+            value(format!("s{t}")),
+            sigma(format!("s{t}"), 1e6),
+            value(format!("z{t}")) * 1e3,
+        );
     }
     s
 }
@@ -181,6 +255,23 @@ pub fn report(cal: &TableOne, ctl: &Control, args: &Args) -> String {
         cal.result.direction_error_deg[1],
         cal.result.direction_error_deg[2]
     );
+    let _ = writeln!(
+        s,
+        "General model (beyond the paper): its 69 parameters calibrated on the same poses from \
+         the non-parallel calibration (`calibration/report_general.txt`, \
+         `calibration/calibrated_general.toml`; `docs/calibration.md`, 4a); the TCP positions \
+         identify {} combinations of them. Its column above is its per-chain reduction (each \
+         chain's first link; exact where the clusters are parallelograms). What Table I has no \
+         place for — every link on its own, each joint, the encoder zeros (robot frame; moved = \
+         distance from the nominal) — is below, with each parameter's σ: a link length on its \
+         own is determined only to millimetres (its combinations with the cluster's other \
+         links and joints are what the data fix), a track scale to ppm. This true robot has \
+         parallelogram clusters, as the paper's experiment assumes, so the general model \
+         validates as the non-parallel one (Fig. 5 draws all three); section 3 calibrates one \
+         where they are not.\n",
+        cal.general.report.identifiability.rank
+    );
+    s.push_str(&general_table(cal));
     s.push_str("### Validation (absolute TCP error on the validation poses, mm)\n\n");
     s.push_str("| model | mean | median | p95 | max | paper, mean |\n|---|---|---|---|---|---|\n");
     s.push_str(&stats_row(
@@ -197,6 +288,11 @@ pub fn report(cal: &TableOne, ctl: &Control, args: &Args) -> String {
         "non-parallel",
         &cal.result.nonparallel_validation.stats,
         "≈ 0.23",
+    ));
+    s.push_str(&stats_row(
+        "general (beyond the paper)",
+        &cal.general_validation.stats,
+        "–",
     ));
     s.push_str(&stats_row(
         "true robot (noise floor)",
