@@ -27,6 +27,8 @@
 //! guard's limits ([`GuardLimits`]): conditioning of the identifiable subspace, the σ of the
 //! predicted TCP, the change of each parameter from the start.
 
+use std::sync::{Mutex, PoisonError};
+
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 use serde::Serialize;
 use thiserror::Error;
@@ -37,11 +39,11 @@ use super::general_identify::{
     Combination, GeneralIdentifiability, STRUCTURED, Status, Subspace, eigen_basis, subspace_of,
     subspace_of_normal,
 };
-use super::general_jacobian::{GeneralModel, measure, predict};
+use super::general_jacobian::{GeneralModel, predict};
 use super::general_params::{GeneralParams, NUM_PARAMS, ParamGroup, PriorSigmas, group, name};
 use super::guard::{GuardCheck, GuardLimits, pose_hint};
 use super::lm::{LmOptions, Termination};
-use super::normal_lm::{Normal, NormalEquations, minimize_normal};
+use super::normal_lm::{Normal, NormalEquations, minimize_normal_from};
 use super::per_chain::{
     CalibrationError, CalibrationOptions, ModelCalibration, calibrate_nonparallel, to_robot_frame,
 };
@@ -319,16 +321,84 @@ struct Problem<'a> {
     sw: Vec<f64>,
     /// σ_p/σ_o, or 0 without orientation rows.
     orient_w: f64,
-    /// First row of each pose.
-    row0: Vec<usize>,
     /// Measurement rows.
     rows: usize,
     template: &'a Robot,
     theta0: Vec<f64>,
     map: Map,
+    /// Per pose the forward kinematics' workspace of its last evaluation: the solution
+    /// warm-starts the pose's next evaluation (θ moves by less than a millimetre between
+    /// evaluations, the poses of a campaign by ~0.1 m), and Newton's method converges to the
+    /// same closure tolerance from either start.
+    workspaces: Vec<Mutex<Workspace>>,
 }
 
 type P69 = SVector<f64, NUM_PARAMS>;
+
+/// A pose the model cannot be evaluated at: its index into the poses used, and why.
+type PoseFailure = (usize, String);
+
+/// The weighted measurement rows of a block of poses and their Jacobian by θ: the TCP rows
+/// (3 per pose, in pose order) and the orientation rows (3 per pose with a used orientation).
+struct Rows {
+    r_tcp: DVector<f64>,
+    j_tcp: DMatrix<f64>,
+    r_rot: DVector<f64>,
+    j_rot: DMatrix<f64>,
+}
+
+/// $V$, $J^TJ$ and $J^Tr$ of the measurement rows at one θ (without the prior or pin rows).
+struct DataNormal {
+    /// $V$ of the TCP rows and of the orientation rows.
+    parts: [f64; 2],
+    /// $J^TJ$ of the TCP rows.
+    jtj_tcp: DMatrix<f64>,
+    /// $J^TJ$ of the orientation rows.
+    jtj_rot: DMatrix<f64>,
+    /// $J^Tr$ of all rows.
+    jtr: DVector<f64>,
+}
+
+impl DataNormal {
+    fn zero() -> Self {
+        Self {
+            parts: [0.0; 2],
+            jtj_tcp: DMatrix::zeros(NUM_PARAMS, NUM_PARAMS),
+            jtj_rot: DMatrix::zeros(NUM_PARAMS, NUM_PARAMS),
+            jtr: DVector::zeros(NUM_PARAMS),
+        }
+    }
+    /// Adds the rows' shares (dense products, matrixmultiply, not nalgebra's dot-product
+    /// `tr_mul`).
+    fn add(&mut self, rows: &Rows) {
+        let jt = rows.j_tcp.transpose();
+        self.parts[0] += rows.r_tcp.norm_squared();
+        self.jtj_tcp.gemm(1.0, &jt, &rows.j_tcp, 1.0);
+        self.jtr.gemv(1.0, &jt, &rows.r_tcp, 1.0);
+        if rows.r_rot.nrows() > 0 {
+            let jt = rows.j_rot.transpose();
+            self.parts[1] += rows.r_rot.norm_squared();
+            self.jtj_rot.gemm(1.0, &jt, &rows.j_rot, 1.0);
+            self.jtr.gemv(1.0, &jt, &rows.r_rot, 1.0);
+        }
+    }
+    fn merge(mut self, other: Self) -> Self {
+        self.parts[0] += other.parts[0];
+        self.parts[1] += other.parts[1];
+        self.jtj_tcp += other.jtj_tcp;
+        self.jtj_rot += other.jtj_rot;
+        self.jtr += other.jtr;
+        self
+    }
+    /// $V$ of all measurement rows.
+    fn cost(&self) -> f64 {
+        self.parts[0] + self.parts[1]
+    }
+    /// $J^TJ$ of all measurement rows.
+    fn jtj(&self) -> DMatrix<f64> {
+        &self.jtj_tcp + &self.jtj_rot
+    }
+}
 
 impl Problem<'_> {
     fn theta(&self, p: &P69) -> Vec<f64> {
@@ -347,109 +417,116 @@ impl Problem<'_> {
     fn has_orientation(&self, k: usize) -> bool {
         self.orient_w > 0.0 && self.data[k].orientation.is_some()
     }
-    /// The measurement residuals of `model` (TCP and orientation rows, weighted).
-    fn residuals(&self, model: &GeneralModel) -> Option<DVector<f64>> {
-        let mut r = DVector::zeros(self.rows);
-        let mut ws = Workspace::default();
-        for (k, m) in self.data.iter().enumerate() {
-            let (y, rot) = measure(model, &m.q, &mut ws).ok()?;
-            let i = self.row0[k];
-            r.fixed_rows_mut::<3>(i)
-                .copy_from(&((y - m.tcp) * self.sw[k]));
-            if let (true, Some(o)) = (self.has_orientation(k), m.orientation) {
-                let e = log_so3(&(rot * exp_so3(&o).inverse()));
-                r.fixed_rows_mut::<3>(i + 3)
-                    .copy_from(&(e * (self.sw[k] * self.orient_w)));
-            }
-        }
-        Some(r)
-    }
-    /// The measurement residuals of `model` and their Jacobian by θ (rows × 69), weighted.
-    fn evaluate(
-        &self,
-        model: &GeneralModel,
-    ) -> Result<(DVector<f64>, DMatrix<f64>), (usize, String)> {
-        self.evaluate_range(model, 0..self.data.len())
-    }
-    /// [`Problem::evaluate`] for the poses `range` (rows from the range's first pose).
+    /// The rows of the poses `range` at `model`. A pose evaluated for the first time starts
+    /// from the previous pose's solution.
     fn evaluate_range(
         &self,
         model: &GeneralModel,
         range: std::ops::Range<usize>,
-    ) -> Result<(DVector<f64>, DMatrix<f64>), (usize, String)> {
-        let first = self.row0.get(range.start).copied().unwrap_or(self.rows);
-        let end = self.row0.get(range.end).copied().unwrap_or(self.rows);
-        let mut r = DVector::zeros(end - first);
-        let mut j = DMatrix::zeros(end - first, NUM_PARAMS);
-        let mut ws = Workspace::default();
-        for k in range {
+    ) -> Result<Rows, PoseFailure> {
+        let n = range.len();
+        let n_rot = range.clone().filter(|&k| self.has_orientation(k)).count();
+        let mut rows = Rows {
+            r_tcp: DVector::zeros(3 * n),
+            j_tcp: DMatrix::zeros(3 * n, NUM_PARAMS),
+            r_rot: DVector::zeros(3 * n_rot),
+            j_rot: DMatrix::zeros(3 * n_rot, NUM_PARAMS),
+        };
+        let mut previous: Option<Workspace> = None;
+        let mut o = 0;
+        for (i, k) in range.enumerate() {
             let m = &self.data[k];
+            let mut ws = self.workspaces[k]
+                .lock()
+                .unwrap_or_else(PoisonError::into_inner);
+            if let (None, Some(w)) = (ws.start(), previous) {
+                *ws = w;
+            }
             let p = predict(model, &m.q, &mut ws).map_err(|e| (k, e.to_string()))?;
-            let i = self.row0[k] - first;
-            r.fixed_rows_mut::<3>(i)
+            previous = Some(*ws);
+            drop(ws);
+            rows.r_tcp
+                .fixed_rows_mut::<3>(3 * i)
                 .copy_from(&((p.tcp - m.tcp) * self.sw[k]));
-            j.view_mut((i, 0), (3, NUM_PARAMS))
+            rows.j_tcp
+                .view_mut((3 * i, 0), (3, NUM_PARAMS))
                 .copy_from(&(p.d_tcp * self.sw[k]));
-            if let (true, Some(o)) = (self.has_orientation(k), m.orientation) {
+            if let (true, Some(or)) = (self.has_orientation(k), m.orientation) {
                 let w = self.sw[k] * self.orient_w;
-                let e = log_so3(&(p.rotation * exp_so3(&o).inverse()));
-                r.fixed_rows_mut::<3>(i + 3).copy_from(&(e * w));
+                let e = log_so3(&(p.rotation * exp_so3(&or).inverse()));
+                rows.r_rot.fixed_rows_mut::<3>(3 * o).copy_from(&(e * w));
                 let block = left_jacobian_inv_so3(&e) * p.d_rotation * w;
-                j.view_mut((i + 3, 0), (3, NUM_PARAMS)).copy_from(&block);
+                rows.j_rot
+                    .view_mut((3 * o, 0), (3, NUM_PARAMS))
+                    .copy_from(&block);
+                o += 1;
             }
         }
-        Ok((r, j))
+        Ok(rows)
     }
-    /// $V$, $J^TJ$ and $J^Tr$ of the measurement rows by θ at `model`, accumulated over
-    /// chunks of poses in parallel (rayon); dense products (matrixmultiply), not nalgebra's
-    /// dot-product `tr_mul`.
-    fn data_normal(&self, model: &GeneralModel) -> Option<(f64, DMatrix<f64>, DVector<f64>)> {
+    /// The normal equations of the measurement rows at `model`, accumulated over chunks of
+    /// poses in parallel (rayon) and within a chunk over blocks of [`POSE_BLOCK`] poses; with
+    /// `keep`, also the weighted TCP rows' Jacobian (3 rows per pose, pose order).
+    fn data_normal(
+        &self,
+        model: &GeneralModel,
+        keep: bool,
+    ) -> Result<(DataNormal, Option<DMatrix<f64>>), PoseFailure> {
         use rayon::prelude::*;
         let n = self.data.len();
         let chunks = rayon::current_num_threads().clamp(1, 8).min(n.max(1));
-        let parts: Option<Vec<_>> = (0..chunks)
+        let parts: Vec<(DataNormal, Vec<DMatrix<f64>>)> = (0..chunks)
             .into_par_iter()
             .map(|c| {
                 let (from, to) = (c * n / chunks, (c + 1) * n / chunks);
-                let mut acc = (
-                    0.0,
-                    DMatrix::zeros(NUM_PARAMS, NUM_PARAMS),
-                    DVector::zeros(NUM_PARAMS),
-                );
+                let mut acc = DataNormal::zero();
+                let mut kept = Vec::new();
                 // Blocks of poses small enough (≤ 32 poses, ≤ 106 KB) to stay in the
                 // allocator's heap and the cache: a 390-pose Jacobian (645 KB) would be
                 // mapped, zeroed and unmapped at every evaluation.
                 let mut k = from;
                 while k < to {
                     let end = (k + POSE_BLOCK).min(to);
-                    let (r, j) = self.evaluate_range(model, k..end).ok()?;
-                    let jt = j.transpose();
-                    acc.0 += r.norm_squared();
-                    acc.1.gemm(1.0, &jt, &j, 1.0);
-                    acc.2.gemv(1.0, &jt, &r, 1.0);
+                    let rows = self.evaluate_range(model, k..end)?;
+                    acc.add(&rows);
+                    if keep {
+                        kept.push(rows.j_tcp);
+                    }
                     k = end;
                 }
-                Some(acc)
+                Ok((acc, kept))
             })
-            .collect();
-        parts?
-            .into_iter()
-            .reduce(|a, b| (a.0 + b.0, a.1 + b.1, a.2 + b.2))
+            .collect::<Result<_, _>>()?;
+        let mut total = DataNormal::zero();
+        let mut blocks = Vec::new();
+        for (acc, kept) in parts {
+            total = total.merge(acc);
+            blocks.extend(kept);
+        }
+        let jacobian = keep.then(|| {
+            let mut j = DMatrix::zeros(3 * n, NUM_PARAMS);
+            let mut i = 0;
+            for b in &blocks {
+                j.view_mut((i, 0), (b.nrows(), NUM_PARAMS)).copy_from(b);
+                i += b.nrows();
+            }
+            j
+        });
+        Ok((total, jacobian))
     }
-}
-
-impl NormalEquations<NUM_PARAMS> for Problem<'_> {
-    fn normal(&self, p: &P69) -> Option<Normal<NUM_PARAMS>> {
-        let params = GeneralParams::from_values(self.theta(p))?;
-        let model = GeneralModel::new(params, self.template).ok()?;
-        let (cost, jtj, jtr) = self.data_normal(&model)?;
+    /// The solver's normal equations at `p` from the measurements' `data` there: with the
+    /// prior residuals, or mapped to the subspace coordinates with the pins.
+    fn normal_of(&self, p: &P69, data: &DataNormal) -> Normal<NUM_PARAMS> {
+        let jtj = data.jtj();
+        let jtr = &data.jtr;
         let mut ne = Normal::zero();
-        ne.cost = cost;
+        ne.cost = data.cost();
+        ne.parts = [data.parts[0], data.parts[1], 0.0];
         match &self.map {
             Map::Subspace { t, rank } => {
                 let tt = t.transpose();
                 let a = &tt * &jtj * t;
-                let g = &tt * &jtr;
+                let g = &tt * jtr;
                 ne.jtj = SMatrix::from_fn(|i, c| a[(i, c)]);
                 ne.jtr = SVector::from_fn(|i, _| g[i]);
                 for c in *rank..NUM_PARAMS {
@@ -469,7 +546,16 @@ impl NormalEquations<NUM_PARAMS> for Problem<'_> {
                 }
             }
         }
-        Some(ne)
+        ne
+    }
+}
+
+impl NormalEquations<NUM_PARAMS> for Problem<'_> {
+    fn normal(&self, p: &P69) -> Option<Normal<NUM_PARAMS>> {
+        let params = GeneralParams::from_values(self.theta(p))?;
+        let model = GeneralModel::new(params, self.template).ok()?;
+        let (data, _) = self.data_normal(&model, false).ok()?;
+        Some(self.normal_of(p, &data))
     }
     fn num_residuals(&self) -> usize {
         self.rows + NUM_PARAMS
@@ -562,11 +648,9 @@ fn fit(
     } else {
         0.0
     };
-    let mut row0 = Vec::with_capacity(used.len());
     let mut rows = 0;
     let mut with_orientation = 0;
     for m in used {
-        row0.push(rows);
         rows += 3;
         if orient_w > 0.0 && m.orientation.is_some() {
             rows += 3;
@@ -577,18 +661,20 @@ fn fit(
         data: used,
         sw: normalised_sqrt_weights(used),
         orient_w,
-        row0,
         rows,
         template: nominal,
         theta0: theta0.values().to_vec(),
         map: Map::Prior { w: Vec::new() },
+        workspaces: used.iter().map(|_| Mutex::default()).collect(),
     };
     let model0 = GeneralModel::new(theta0.clone(), nominal)?;
     let start_error = |(index, reason)| GeneralCalibrationError::Start { index, reason };
-    let (r0, j0) = problem.evaluate(&model0).map_err(start_error)?;
-    let initial_cost = r0.norm_squared();
-    let j0 = scaled(&j0, &sigma);
-    let (singular_values0, full_basis) = eigen_basis(&normal_matrix(&j0));
+    // One pass at the start gives its identifiable subspace, the TCP rows' Jacobian (for the
+    // σ of the predicted TCP) and the solver's first normal equations.
+    let (data0, j0) = problem.data_normal(&model0, true).map_err(start_error)?;
+    let j0 = scaled(&j0.ok_or(CalibrationError::NonFinite)?, &sigma);
+    let initial_cost = data0.cost();
+    let (singular_values0, full_basis) = eigen_basis(&scaled_normal(&data0.jtj(), &sigma));
     let sub0 = subspace_of(singular_values0, &full_basis, options.rank_tolerance);
     let p0: P69 = match options.mode {
         GeneralFitMode::Subspace => {
@@ -609,33 +695,18 @@ fn fit(
             P69::from_column_slice(theta0.values())
         }
     };
-    let rep = minimize_normal(&problem, p0, &options.lm);
+    let ne0 = problem.normal_of(&p0, &data0);
+    let rep = minimize_normal_from(&problem, p0, ne0, &options.lm);
     let theta = GeneralParams::from_values(problem.theta(&rep.params))
         .filter(|t| t.values().iter().all(|v| v.is_finite()))
         .ok_or(CalibrationError::NonFinite)?;
-    let model = GeneralModel::new(theta.clone(), nominal)?;
-    // The measurement cost: the solver's cost without the prior (or pin) residuals; with
-    // orientations the TCP part from one more pass over the poses.
-    let regularisation: f64 = match &problem.map {
-        Map::Prior { w } => (0..NUM_PARAMS)
-            .map(|c| (w[c] * (rep.params[c] - problem.theta0[c])).powi(2))
-            .sum(),
-        Map::Subspace { rank, .. } => (*rank..NUM_PARAMS).map(|c| rep.params[c].powi(2)).sum(),
-    };
-    let cost = (rep.cost - regularisation).max(0.0);
+    // The measurement cost (the solver's cost without the prior or pin residuals) and its TCP
+    // part.
+    let tcp_cost = rep.parts[0];
+    let cost = rep.parts[0] + rep.parts[1];
     if !cost.is_finite() {
         return Err(CalibrationError::NonFinite.into());
     }
-    let tcp_cost: f64 = if with_orientation > 0 {
-        let r = problem
-            .residuals(&model)
-            .ok_or(CalibrationError::NonFinite)?;
-        (0..used.len())
-            .map(|k| r.fixed_rows::<3>(problem.row0[k]).norm_squared())
-            .sum()
-    } else {
-        cost
-    };
     // The σ-scaled normal matrix of the measurements at the solution, from the solver's last
     // normal equations (without the prior or the pins).
     let mut n = DMatrix::from_fn(NUM_PARAMS, NUM_PARAMS, |i, c| rep.jtj[(i, c)]);
@@ -644,9 +715,7 @@ fn fit(
             for c in 0..NUM_PARAMS {
                 n[(c, c)] -= w[c] * w[c];
             }
-            DMatrix::from_fn(NUM_PARAMS, NUM_PARAMS, |i, c| {
-                sigma[i] * n[(i, c)] * sigma[c]
-            })
+            scaled_normal(&n, &sigma)
         }
         Map::Subspace { rank, .. } => {
             for c in *rank..NUM_PARAMS {
@@ -664,14 +733,11 @@ fn fit(
         GeneralIdentifiability::new(&sub, &options.priors, residual_sigma, nominal, &theta0);
     let (position_only, gained) = if with_orientation > 0 {
         // The positions alone, at the start.
-        let pos_rows: Vec<usize> = (0..used.len())
-            .flat_map(|k| problem.row0[k]..problem.row0[k] + 3)
-            .collect();
         let sp = subspace_of_normal(
-            &normal_matrix(&j0.select_rows(&pos_rows)),
+            &scaled_normal(&data0.jtj_tcp, &sigma),
             options.rank_tolerance,
         );
-        let dofp = pos_rows.len().saturating_sub(sp.rank).max(1);
+        let dofp = (3 * used.len()).saturating_sub(sp.rank).max(1);
         let ip = GeneralIdentifiability::new(
             &sp,
             &options.priors,
@@ -685,7 +751,7 @@ fn fit(
         (None, Vec::new())
     };
     let std_dev = std_devs(&sub, &sigma, residual_sigma);
-    let max_tcp_sigma_m = max_tcp_sigma(&j0, &sub, residual_sigma, &problem.row0);
+    let max_tcp_sigma_m = max_tcp_sigma(&j0, &sub, residual_sigma);
     let robot_meas = theta.frame().transform_robot(
         &theta.to_robot(nominal, &format!("{}-general", nominal.params().name))?,
     )?;
@@ -730,9 +796,11 @@ fn fit(
     })
 }
 
-/// $J^TJ$ by a dense product.
-fn normal_matrix(j: &DMatrix<f64>) -> DMatrix<f64> {
-    j.transpose() * j
+/// $D N D$ with $D = \operatorname{diag}(\sigma)$: the normal matrix of $J D$ from that of $J$.
+fn scaled_normal(n: &DMatrix<f64>, sigma: &[f64]) -> DMatrix<f64> {
+    DMatrix::from_fn(NUM_PARAMS, NUM_PARAMS, |i, c| {
+        sigma[i] * n[(i, c)] * sigma[c]
+    })
 }
 
 /// $J D$.
@@ -775,11 +843,12 @@ fn std_devs(sub: &Subspace, sigma: &[f64], residual_sigma: f64) -> Vec<f64> {
 }
 
 /// The largest σ of a predicted TCP over the poses: $\hat\sigma\,|J_k V_r \Lambda^{-1/2}|_F$
-/// (the pose's three TCP rows, weights divided out).
-fn max_tcp_sigma(js: &DMatrix<f64>, sub: &Subspace, residual_sigma: f64, row0: &[usize]) -> f64 {
+/// (`js` the σ-scaled, weighted TCP rows, three per pose).
+fn max_tcp_sigma(js: &DMatrix<f64>, sub: &Subspace, residual_sigma: f64) -> f64 {
     let jz = js * &sub.basis;
-    row0.iter()
-        .map(|&i| {
+    (0..js.nrows())
+        .step_by(3)
+        .map(|i| {
             let mut v = 0.0;
             for a in 0..3 {
                 for c in 0..sub.rank {

@@ -69,10 +69,41 @@ fn finite<const N: usize>(v: &SVector<f64, N>) -> bool {
     v.iter().all(|x| x.is_finite())
 }
 
+/// Whether normal equations are finite (usable by the solver).
+fn evaluated<const N: usize>(ne: &Normal<N>) -> bool {
+    ne.cost.is_finite() && finite(&ne.jtr) && ne.jtj.iter().all(|x| x.is_finite())
+}
+
 /// Minimises `problem` from `p0` (rules of [`super::lm::minimize`]).
 pub(crate) fn minimize_normal<const N: usize, P: NormalEquations<N>>(
     problem: &P,
     p0: SVector<f64, N>,
+    options: &LmOptions,
+) -> NormalReport<N> {
+    let ne0 = if N == 0 || problem.num_residuals() < N {
+        // Not evaluated: [`minimize_normal_from`] reports the problem underdetermined.
+        Normal::zero()
+    } else {
+        problem.normal(&p0).unwrap_or_else(nonfinite)
+    };
+    minimize_normal_from(problem, p0, ne0, options)
+}
+
+/// Normal equations that could not be evaluated: an infinite cost.
+fn nonfinite<const N: usize>() -> Normal<N> {
+    Normal {
+        cost: f64::INFINITY,
+        ..Normal::zero()
+    }
+}
+
+/// [`minimize_normal`] from `p0` whose normal equations `ne0` the caller has already evaluated
+/// (e.g. in a pass over the data that also formed the start's identifiability): the same
+/// iterations as [`minimize_normal`] without its first evaluation.
+pub(crate) fn minimize_normal_from<const N: usize, P: NormalEquations<N>>(
+    problem: &P,
+    p0: SVector<f64, N>,
+    ne0: Normal<N>,
     options: &LmOptions,
 ) -> NormalReport<N> {
     let mut p = p0;
@@ -84,21 +115,13 @@ pub(crate) fn minimize_normal<const N: usize, P: NormalEquations<N>>(
         iterations,
         termination,
     };
-    let nonfinite = Normal {
-        cost: f64::INFINITY,
-        ..Normal::zero()
-    };
     if N == 0 || problem.num_residuals() < N {
-        return done(p, &nonfinite, 0, Termination::Underdetermined);
+        return done(p, &nonfinite(), 0, Termination::Underdetermined);
     }
-    let mut ne = match problem.normal(&p) {
-        Some(ne)
-            if ne.cost.is_finite() && finite(&ne.jtr) && ne.jtj.iter().all(|x| x.is_finite()) =>
-        {
-            ne
-        }
-        _ => return done(p, &nonfinite, 0, Termination::NonFinite),
-    };
+    if !evaluated(&ne0) {
+        return done(p, &nonfinite(), 0, Termination::NonFinite);
+    }
+    let mut ne = ne0;
     let mut lambda = options.initial_lambda;
     let mut fresh = true;
     let small = |step: &SVector<f64, N>, p: &SVector<f64, N>| {
@@ -140,9 +163,7 @@ pub(crate) fn minimize_normal<const N: usize, P: NormalEquations<N>>(
         // Near the solution nearly every step is accepted, so the trial point's normal
         // equations are accumulated in the same pass as its cost.
         let p_new = p + step;
-        let trial = problem.normal(&p_new).filter(|n| {
-            n.cost.is_finite() && finite(&n.jtr) && n.jtj.iter().all(|x| x.is_finite())
-        });
+        let trial = problem.normal(&p_new).filter(evaluated);
         if let Some(next) = trial.filter(|n| n.cost < ne.cost) {
             let decrease = (ne.cost - next.cost) / ne.cost;
             let small_step = small(&step, &p);
