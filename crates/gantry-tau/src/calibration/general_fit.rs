@@ -29,7 +29,7 @@
 
 use std::sync::{Mutex, PoisonError};
 
-use nalgebra::{DMatrix, DVector, SMatrix, SVector};
+use nalgebra::{DMatrix, DMatrixView, DVector, SMatrix, SVector};
 use serde::Serialize;
 use thiserror::Error;
 
@@ -39,7 +39,7 @@ use super::general_identify::{
     Combination, GeneralIdentifiability, STRUCTURED, Status, Subspace, eigen_basis, subspace_of,
     subspace_of_normal,
 };
-use super::general_jacobian::{GeneralModel, predict};
+use super::general_jacobian::{GeneralModel, predict_factored};
 use super::general_params::{GeneralParams, NUM_PARAMS, ParamGroup, PriorSigmas, group, name};
 use super::guard::{GuardCheck, GuardLimits, pose_hint};
 use super::lm::{LmOptions, Termination};
@@ -51,7 +51,7 @@ use super::registration::register;
 use super::robust::{OutlierReport, normalised_sqrt_weights};
 use crate::error::ModelError;
 use crate::kinematics::Workspace;
-use crate::math::{Vec3, exp_so3, left_jacobian_inv_so3, log_so3};
+use crate::math::{Mat3, Vec3, exp_so3, left_jacobian_inv_so3, log_so3};
 use crate::robot::{ChainModel, Robot};
 
 /// How the unidentifiable combinations are handled.
@@ -369,17 +369,13 @@ impl DataNormal {
         }
     }
     /// Adds the rows' shares (dense products, matrixmultiply, not nalgebra's dot-product
-    /// `tr_mul`).
+    /// `tr_mul`; of $J^TJ$ only the blocks on and above the diagonal of [`BLOCKS`]).
     fn add(&mut self, rows: &Rows) {
-        let jt = rows.j_tcp.transpose();
         self.parts[0] += rows.r_tcp.norm_squared();
-        self.jtj_tcp.gemm(1.0, &jt, &rows.j_tcp, 1.0);
-        self.jtr.gemv(1.0, &jt, &rows.r_tcp, 1.0);
+        add_upper(&mut self.jtj_tcp, &mut self.jtr, &rows.j_tcp, &rows.r_tcp);
         if rows.r_rot.nrows() > 0 {
-            let jt = rows.j_rot.transpose();
             self.parts[1] += rows.r_rot.norm_squared();
-            self.jtj_rot.gemm(1.0, &jt, &rows.j_rot, 1.0);
-            self.jtr.gemv(1.0, &jt, &rows.r_rot, 1.0);
+            add_upper(&mut self.jtj_rot, &mut self.jtr, &rows.j_rot, &rows.r_rot);
         }
     }
     fn merge(mut self, other: Self) -> Self {
@@ -397,6 +393,40 @@ impl DataNormal {
     /// $J^TJ$ of all measurement rows.
     fn jtj(&self) -> DMatrix<f64> {
         &self.jtj_tcp + &self.jtj_rot
+    }
+}
+
+/// Boundaries of the blocks of parameters in which $J^TJ$ is accumulated: only the blocks on
+/// and above the diagonal are formed (two thirds of the products), [`mirror_upper`] fills the
+/// rest.
+const BLOCKS: [usize; 4] = [0, 23, 46, NUM_PARAMS];
+
+/// Adds $J^TJ$ (its blocks on and above the diagonal of [`BLOCKS`]) to `jtj` and $J^Tr$ to
+/// `jtr`.
+fn add_upper(jtj: &mut DMatrix<f64>, jtr: &mut DVector<f64>, j: &DMatrix<f64>, r: &DVector<f64>) {
+    let m = j.nrows();
+    // Jᵀ as a view of J's column-major storage (no copy).
+    let jt = DMatrixView::from_slice_with_strides(j.as_slice(), NUM_PARAMS, m, m, 1);
+    for w in BLOCKS.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        jtj.view_mut((a, a), (b - a, NUM_PARAMS - a)).gemm(
+            1.0,
+            &jt.rows(a, b - a),
+            &j.columns(a, NUM_PARAMS - a),
+            1.0,
+        );
+    }
+    jtr.gemv_tr(1.0, j, r, 1.0);
+}
+
+/// Copies the blocks of `m` above the diagonal of [`BLOCKS`] to those below it.
+fn mirror_upper(m: &mut DMatrix<f64>) {
+    for w in BLOCKS.windows(2) {
+        for r in w[0]..w[1] {
+            for c in 0..w[0] {
+                m[(r, c)] = m[(c, r)];
+            }
+        }
     }
 }
 
@@ -442,23 +472,30 @@ impl Problem<'_> {
             if let (None, Some(w)) = (ws.start(), previous) {
                 *ws = w;
             }
-            let p = predict(model, &m.q, &mut ws).map_err(|e| (k, e.to_string()))?;
+            let (tcp, rotation, f) =
+                predict_factored(model, &m.q, &mut ws).map_err(|e| (k, e.to_string()))?;
             previous = Some(*ws);
             drop(ws);
+            let s = self.sw[k];
             rows.r_tcp
                 .fixed_rows_mut::<3>(3 * i)
-                .copy_from(&((p.tcp - m.tcp) * self.sw[k]));
-            rows.j_tcp
-                .view_mut((3 * i, 0), (3, NUM_PARAMS))
-                .copy_from(&(p.d_tcp * self.sw[k]));
+                .copy_from(&((tcp - m.tcp) * s));
+            f.write_rows(
+                &Mat3::from_diagonal_element(s),
+                false,
+                &mut rows.j_tcp,
+                3 * i,
+            );
             if let (true, Some(or)) = (self.has_orientation(k), m.orientation) {
-                let w = self.sw[k] * self.orient_w;
-                let e = log_so3(&(p.rotation * exp_so3(&or).inverse()));
+                let w = s * self.orient_w;
+                let e = log_so3(&(rotation * exp_so3(&or).inverse()));
                 rows.r_rot.fixed_rows_mut::<3>(3 * o).copy_from(&(e * w));
-                let block = left_jacobian_inv_so3(&e) * p.d_rotation * w;
-                rows.j_rot
-                    .view_mut((3 * o, 0), (3, NUM_PARAMS))
-                    .copy_from(&block);
+                f.write_rows(
+                    &(left_jacobian_inv_so3(&e) * w),
+                    true,
+                    &mut rows.j_rot,
+                    3 * o,
+                );
                 o += 1;
             }
         }
@@ -503,6 +540,8 @@ impl Problem<'_> {
             total = total.merge(acc);
             blocks.extend(kept);
         }
+        mirror_upper(&mut total.jtj_tcp);
+        mirror_upper(&mut total.jtj_rot);
         let jacobian = keep.then(|| {
             let mut j = DMatrix::zeros(3 * n, NUM_PARAMS);
             let mut i = 0;

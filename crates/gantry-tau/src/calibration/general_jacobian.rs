@@ -16,7 +16,7 @@
 //! measured orientation $R_m = R_f R R_f^T$ (as [`super::campaign`] records it) moves by
 //! $dR_m = S(\delta) R_m$ with $\delta = R_f\,d\omega + (I - R_m) J_l(\phi)\,d\phi$.
 
-use nalgebra::{DMatrix, SMatrix};
+use nalgebra::{Const, DMatrix, Matrix, SMatrix, StorageMut, U3};
 use thiserror::Error;
 
 use super::general_params::{
@@ -88,6 +88,88 @@ pub struct PosePrediction {
     pub d_rotation: PoseBlock,
 }
 
+/// The parameter Jacobian of one pose in factored form: with $H$ the $6\times$[`NUM_PARAMS`]
+/// matrix of $-h$ (one row per link, nonzero only at the link's own 7 parameters and its
+/// track's 7) and $E$ the selection of the tracker frame's 6 columns,
+/// $\partial y/\partial\theta = M_p H + F_p E$ and $\partial\delta/\partial\theta = M_r H + F_r E$
+/// (see the module documentation; $M_p$, $M_r$ are $3\times6$, one column per link).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct FactoredJacobian {
+    /// Columns of $M_p = R_f[I, -S(\rho)]A^{-1}$, m per m².
+    pub m_tcp: [Vec3; 6],
+    /// Columns of $M_r = R_f[0, I]A^{-1}$, rad per m².
+    pub m_rot: [Vec3; 6],
+    /// Row $k$ of $H$: its entries at link $k$'s 7 parameters, then at its track's 7.
+    pub h: [[f64; 2 * PER_LINK]; 6],
+    /// First column of link $k$'s track's parameters.
+    pub track_base: [usize; 6],
+    /// $F_p = \partial y/\partial(t_f, \phi)$.
+    pub frame_tcp: SMatrix<f64, 3, 6>,
+    /// $F_r = \partial\delta/\partial(t_f, \phi)$.
+    pub frame_rot: SMatrix<f64, 3, 6>,
+}
+
+impl FactoredJacobian {
+    /// Column of $\theta$ of entry `c` of row `k` of [`FactoredJacobian::h`].
+    #[inline(always)]
+    pub(crate) fn column(&self, k: usize, c: usize) -> usize {
+        if c < PER_LINK {
+            PER_LINK * k + c
+        } else {
+            self.track_base[k] + c - PER_LINK
+        }
+    }
+    /// $\partial y/\partial\theta$ as a dense block.
+    fn d_tcp(&self) -> PoseBlock {
+        let mut d = PoseBlock::zeros();
+        self.write(&self.m_tcp, &self.frame_tcp, &mut d);
+        d
+    }
+    /// $\partial\delta/\partial\theta$ as a dense block.
+    fn d_rotation(&self) -> PoseBlock {
+        let mut d = PoseBlock::zeros();
+        self.write(&self.m_rot, &self.frame_rot, &mut d);
+        d
+    }
+    /// Writes $T(M H + F E)$ to the rows `row..row + 3` of `out` (zero there before):
+    /// $T$ (3×3) applied to the TCP (`orientation` false) or orientation derivatives.
+    pub(crate) fn write_rows(
+        &self,
+        t: &Mat3,
+        orientation: bool,
+        out: &mut DMatrix<f64>,
+        row: usize,
+    ) {
+        let (m, f) = if orientation {
+            (&self.m_rot, &self.frame_rot)
+        } else {
+            (&self.m_tcp, &self.frame_tcp)
+        };
+        let m: [Vec3; 6] = std::array::from_fn(|k| t * m[k]);
+        let mut view = out.fixed_view_mut::<3, NUM_PARAMS>(row, 0);
+        self.write(&m, &(t * f), &mut view);
+    }
+    /// Writes $M H + F E$ of $M$ (`m`, columns per link) and $F$ (`f`) to `d` (zero before).
+    fn write<S>(
+        &self,
+        m: &[Vec3; 6],
+        f: &SMatrix<f64, 3, 6>,
+        d: &mut Matrix<f64, U3, Const<NUM_PARAMS>, S>,
+    ) where
+        S: StorageMut<f64, U3, Const<NUM_PARAMS>>,
+    {
+        for k in 0..6 {
+            for c in 0..2 * PER_LINK {
+                let j = self.column(k, c);
+                for i in 0..3 {
+                    d[(i, j)] += m[k][i] * self.h[k][c];
+                }
+            }
+        }
+        d.fixed_columns_mut::<6>(FRAME_BASE).copy_from(f);
+    }
+}
+
 /// The prediction of the measurement at cart positions `q` (m, as recorded) and its analytic
 /// parameter Jacobian (see the module documentation). `ws` warm-starts the forward kinematics
 /// (e.g. from the previous pose).
@@ -100,6 +182,25 @@ pub fn predict(
     q: &Vec3,
     ws: &mut Workspace,
 ) -> Result<PosePrediction, KinematicsError> {
+    let (tcp, rotation, f) = predict_factored(model, q, ws)?;
+    Ok(PosePrediction {
+        tcp,
+        rotation,
+        d_tcp: f.d_tcp(),
+        d_rotation: f.d_rotation(),
+    })
+}
+
+/// [`predict`] with the Jacobian in factored form: the TCP $y$, the orientation $R_m$ and
+/// their derivatives.
+///
+/// # Errors
+/// As [`predict`].
+pub(crate) fn predict_factored(
+    model: &GeneralModel,
+    q: &Vec3,
+    ws: &mut Workspace,
+) -> Result<(Vec3, Rot3, FactoredJacobian), KinematicsError> {
     let robot = &model.robot;
     let theta = model.params.values();
     let state = general::forward(robot, q, ws)?;
@@ -140,43 +241,38 @@ pub fn predict(
     let sol = lu
         .solve_n(rhs)
         .ok_or(KinematicsError::ParallelSingularity { rcond: 0.0 })?;
-    let mp: [Vec3; 6] = std::array::from_fn(|k| Vec3::new(sol[0][k], sol[1][k], sol[2][k]));
-    let mr: [Vec3; 6] = std::array::from_fn(|k| Vec3::new(sol[3][k], sol[4][k], sol[5][k]));
+    let m_tcp: [Vec3; 6] = std::array::from_fn(|k| Vec3::new(sol[0][k], sol[1][k], sol[2][k]));
+    let m_rot: [Vec3; 6] = std::array::from_fn(|k| Vec3::new(sol[3][k], sol[4][k], sol[5][k]));
     // The derivatives are products of these with bounded geometry (a valid robot): finite
     // when they are.
     if !sol.iter().all(|c| c.iter().all(|v| v.is_finite())) {
         return Err(KinematicsError::NonFinite { what: "q" });
     }
-    let mut d_tcp = PoseBlock::zeros();
-    let mut d_rot = PoseBlock::zeros();
-    let mut add = |j: usize, k: usize, minus_h: f64| {
-        for i in 0..3 {
-            d_tcp[(i, j)] += mp[k][i] * minus_h;
-            d_rot[(i, j)] += mr[k][i] * minus_h;
-        }
-    };
     let delta = &state.links().delta;
+    let mut h = [[0.0; 2 * PER_LINK]; 6];
+    let mut track_base = [0; 6];
     for (k, l) in robot.links().iter().enumerate() {
         let d = delta[k];
-        let b = PER_LINK * k;
-        add(b, k, l.length);
+        let hk = &mut h[k];
+        hk[0] = l.length;
         let rtd = r.transpose() * d;
         for c in 0..3 {
-            add(b + 1 + c, k, d[c]);
-            add(b + 4 + c, k, -rtd[c]);
+            hk[1 + c] = d[c];
+            hk[4 + c] = -rtd[c];
         }
         let t = l.chain;
         let tb = TRACK_BASE + PER_TRACK * t;
+        track_base[k] = tb;
         let qt = q[t] + theta[tb + 6];
         let scale = theta[tb + 5];
         let (u, du_yaw, du_elev) = model.directions[t];
         for c in 0..3 {
-            add(tb + c, k, d[c]);
+            hk[PER_LINK + c] = d[c];
         }
-        add(tb + 3, k, qt * scale * d.dot(&du_yaw));
-        add(tb + 4, k, qt * scale * d.dot(&du_elev));
-        add(tb + 5, k, qt * d.dot(&u));
-        add(tb + 6, k, scale * d.dot(&u));
+        hk[PER_LINK + 3] = qt * scale * d.dot(&du_yaw);
+        hk[PER_LINK + 4] = qt * scale * d.dot(&du_elev);
+        hk[PER_LINK + 5] = qt * d.dot(&u);
+        hk[PER_LINK + 6] = scale * d.dot(&u);
     }
     let phi = Vec3::new(
         theta[FRAME_BASE + 3],
@@ -188,20 +284,20 @@ pub fn predict(
     let rm = frame.rotation * pose.rotation * frame.rotation.inverse();
     let dy_dphi = -skew(&rfp) * jl;
     let dd_dphi = (Mat3::identity() - rm.matrix()) * jl;
-    for i in 0..3 {
-        d_tcp[(i, FRAME_BASE + i)] = 1.0;
-        for c in 0..3 {
-            d_tcp[(i, FRAME_BASE + 3 + c)] = dy_dphi[(i, c)];
-            d_rot[(i, FRAME_BASE + 3 + c)] = dd_dphi[(i, c)];
-        }
-    }
-    let out = PosePrediction {
-        tcp: rfp + frame.translation,
-        rotation: rm,
-        d_tcp,
-        d_rotation: d_rot,
+    let mut frame_tcp = SMatrix::<f64, 3, 6>::zeros();
+    let mut frame_rot = SMatrix::<f64, 3, 6>::zeros();
+    frame_tcp.fixed_columns_mut::<3>(0).fill_with_identity();
+    frame_tcp.fixed_columns_mut::<3>(3).copy_from(&dy_dphi);
+    frame_rot.fixed_columns_mut::<3>(3).copy_from(&dd_dphi);
+    let jacobian = FactoredJacobian {
+        m_tcp,
+        m_rot,
+        h,
+        track_base,
+        frame_tcp,
+        frame_rot,
     };
-    Ok(out)
+    Ok((rfp + frame.translation, rm, jacobian))
 }
 
 /// The model's prediction of the measurement at cart positions `q` (m) without derivatives:
