@@ -620,6 +620,36 @@ pub fn calibrate_general(
     nominal: &Robot,
     options: &GeneralOptions,
 ) -> Result<GeneralCalibration, GeneralCalibrationError> {
+    let (used, start, theta0) = start_of(data, nominal, options)?;
+    fit(&used, nominal, theta0, start, options)
+}
+
+/// [`calibrate_general`] from the parameters `start` instead of the non-parallel calibration
+/// (e.g. the previous general calibration of the same robot; frames as in
+/// [`GeneralCalibration::params`]). The non-parallel calibration still runs: its blunder rule
+/// chooses the poses, and it is the report's [`GeneralCalibration::start`]. In
+/// [`GeneralFitMode::Subspace`] the subspace is that of the Jacobian at `start`, in
+/// [`GeneralFitMode::Prior`] the prior is centred on `start`.
+///
+/// # Errors
+/// As [`calibrate_general`].
+pub fn calibrate_general_from(
+    data: &[Measurement],
+    nominal: &Robot,
+    start: &GeneralParams,
+    options: &GeneralOptions,
+) -> Result<GeneralCalibration, GeneralCalibrationError> {
+    let (used, nonparallel, _) = start_of(data, nominal, options)?;
+    fit(&used, nominal, start.clone(), nonparallel, options)
+}
+
+/// The checks, the non-parallel calibration, the poses it keeps and its parameters in the
+/// robot frame ($\theta_0$ of [`calibrate_general`]).
+fn start_of(
+    data: &[Measurement],
+    nominal: &Robot,
+    options: &GeneralOptions,
+) -> Result<(Vec<Measurement>, ModelCalibration, GeneralParams), GeneralCalibrationError> {
     if data.len() < MIN_POSES {
         return Err(CalibrationError::TooFewMeasurements {
             needed: MIN_POSES,
@@ -639,7 +669,7 @@ pub fn calibrate_general(
         to_robot_frame(&start.model, &start.report.outliers, data, &nominal_chain)?;
     let start_robot = robot_frame_chain.to_robot(nominal, &nominal.params().name)?;
     let theta0 = GeneralParams::from_robot(&start_robot, &frame);
-    fit(&used, nominal, theta0, start, options)
+    Ok((used, start, theta0))
 }
 
 fn check_options(options: &GeneralOptions) -> Result<(), ModelError> {

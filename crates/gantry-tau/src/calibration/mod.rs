@@ -50,7 +50,8 @@ pub use explicit::{ExplicitCalibration, calibrate_explicit};
 pub use frame::TrackerFrame;
 pub use general_fit::{
     GeneralCalibration, GeneralCalibrationError, GeneralFitMode, GeneralGuardFailure,
-    GeneralOptions, GeneralReport, calibrate_general, general_to_robot_frame,
+    GeneralOptions, GeneralReport, calibrate_general, calibrate_general_from,
+    general_to_robot_frame,
 };
 pub use general_identify::GeneralIdentifiability;
 pub use general_jacobian::{

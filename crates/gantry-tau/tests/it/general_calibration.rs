@@ -1,14 +1,14 @@
 //! Tests of the general model's calibration: `calibration::{general_params, general_jacobian}`.
 
-use gantry_tau::calibration::general_identify::Status;
+use gantry_tau::calibration::general_identify::{Status, eigen_basis, subspace_of};
 use gantry_tau::calibration::general_jacobian::predict;
 use gantry_tau::calibration::general_params::{NUM_PARAMS, PER_TRACK, TRACK_BASE, direction, name};
 use gantry_tau::calibration::{
     CalibrationError, Campaign, CampaignOptions, GeneralCalibrationError, GeneralFitMode,
     GeneralModel, GeneralOptions, GeneralParams, Measurement, Noise, PriorSigmas, Split,
-    TrackerFrame, calibrate_general, general_to_robot_frame, generate, identification_jacobian,
-    identification_jacobian_with_orientation, split_indices, to_robot_frame, validate,
-    validate_robot,
+    TrackerFrame, calibrate_general, calibrate_general_from, general_to_robot_frame, generate,
+    identification_jacobian, identification_jacobian_with_orientation, split_indices,
+    to_robot_frame, validate, validate_robot,
 };
 use gantry_tau::kinematics::{Workspace, general};
 use gantry_tau::math::{Vec3, log_so3};
@@ -549,4 +549,85 @@ fn poses_on_one_plane_fail_the_guard() {
     let few = &campaign.measurements.measurements[..20];
     let e = calibrate_general(few, &nominal, &GeneralOptions::default()).unwrap_err();
     assert!(e.to_string().contains("at least 30"), "{e}");
+}
+
+/// The largest |entry| of `v`.
+fn max_abs(v: impl IntoIterator<Item = f64>) -> f64 {
+    v.into_iter().fold(0.0, |m, x| m.max(x.abs()))
+}
+
+#[test]
+fn noise_free_data_of_a_truth_in_the_identifiable_subspace_is_recovered_to_1e_9_of_its_prior_sigmas()
+ {
+    let nominal = samples::lth_prototype();
+    let tracker = TrackerFrame::paper_like();
+    let sigma = PriorSigmas::default().per_param();
+    // The start: the nominal robot (exact parallelograms) seen through the tracker frame.
+    let start = GeneralParams::from_robot(&nominal, &tracker);
+    // The calibration poses (commanded through the nominal model: the same for every truth).
+    let (_, cal0, _) = campaign_of(&nominal, &tracker, 0.0, false);
+    // The σ-scaled normal matrix at the start and its right singular vectors V (the subspace
+    // fit's $V_r$ is the first 30 of them, to round-off).
+    let model0 = GeneralModel::new(start.clone(), &nominal).unwrap();
+    let mut n = nalgebra::DMatrix::zeros(NUM_PARAMS, NUM_PARAMS);
+    let mut ws = Workspace::default();
+    for m in &cal0 {
+        assert_eq!(m.weight, 1.0);
+        let p = predict(&model0, &m.q, &mut ws).unwrap();
+        let js = nalgebra::DMatrix::from_fn(3, NUM_PARAMS, |i, c| p.d_tcp[(i, c)] * sigma[c]);
+        n += js.transpose() * js;
+    }
+    let (sv, v) = eigen_basis(&n);
+    let r = subspace_of(sv.clone(), &v, 1e-6).rank;
+    assert_eq!(r, 30);
+    // The truth θ = θ₀ + D V_r z with z ~ 0.3 N(0, 1): every identifiable combination off,
+    // and with them every kind of parameter (each of the 20 groups by more than 1e-3 of its σ).
+    let mut rng = StdRng::seed_from_u64(5);
+    let z = nalgebra::DVector::from_fn(r, |_, _| 0.3 * rng.sample::<f64, _>(StandardNormal));
+    let dz = v.columns(0, r) * &z;
+    let theta: Vec<f64> = (0..NUM_PARAMS)
+        .map(|j| start.values()[j] + sigma[j] * dz[j])
+        .collect();
+    let truth = GeneralModel::new(GeneralParams::from_values(theta).unwrap(), &nominal).unwrap();
+    let group_of =
+        |j: usize| -> String { name(j).chars().filter(|c| !c.is_ascii_digit()).collect() };
+    let mut groups = std::collections::BTreeMap::<String, f64>::new();
+    for j in 0..NUM_PARAMS {
+        let e = groups.entry(group_of(j)).or_default();
+        *e = e.max(dz[j].abs());
+    }
+    assert_eq!(groups.len(), 20, "{groups:?}");
+    assert!(groups.values().all(|d| *d > 1e-3), "{groups:?}");
+    let (campaign, cal, vi) = campaign_of(truth.robot(), &truth.params().frame(), 0.0, false);
+    assert!(cal.iter().zip(&cal0).all(|(a, b)| a.q == b.q));
+    // The fit in the identifiable subspace at the start: the truth lies in it, with zero
+    // residual, and is its unique solution.
+    let options = GeneralOptions {
+        mode: GeneralFitMode::Subspace,
+        orientation: false,
+        ..Default::default()
+    };
+    let g = calibrate_general_from(&cal, &nominal, &start, &options).unwrap();
+    assert!(g.report.converged(), "{}", g.report.termination);
+    assert_eq!(g.start_params, start);
+    let val = validate_robot(&g.robot, &poses(&campaign, &vi));
+    assert!(val.stats.max < 1e-13, "{:?}", val.stats);
+    // The error per identifiable combination v_iᵀ D⁻¹(θ̂ − θ), in prior σ's: within 1e-9 for
+    // all but the weakest, which the round-off of the predicted TCPs (~1e-15 m) limits to
+    // ~1e-15 m / s_30 (s_30/s_1 = 1.4e-5): within 1e-8.
+    let err = nalgebra::DVector::from_fn(NUM_PARAMS, |j, _| {
+        (g.params.values()[j] - truth.params().values()[j]) / sigma[j]
+    });
+    let along = v.transpose() * &err;
+    let weakest = sv[r - 1] / sv[0];
+    assert!(weakest < 1e-4 && sv[r - 2] / sv[0] > 1e-5, "{weakest:e}");
+    let strong = max_abs(along.rows(0, r - 1).iter().copied());
+    assert!(strong < 1e-9, "{strong:e} σ");
+    assert!(along[r - 1].abs() < 1e-8, "{:e} σ", along[r - 1]);
+    // The invisible combinations keep their start values up to the tilt of the subspace that
+    // the round-off of the normal matrix leaves (ε (s_1/s_30)² ≈ 6e-7 at most): every
+    // parameter within 1e-7 of its σ.
+    let invisible = max_abs(along.rows(r, NUM_PARAMS - r).iter().copied());
+    assert!(invisible < 1e-7, "{invisible:e} σ");
+    assert!(max_abs(err.iter().copied()) < 1e-7, "{err}");
 }
