@@ -743,16 +743,23 @@ fn fit(
     let (data0, j0) = problem.data_normal(&model0, true).map_err(start_error)?;
     let j0 = scaled(&j0.ok_or(CalibrationError::NonFinite)?, &sigma);
     let initial_cost = data0.cost();
-    let (singular_values0, full_basis) = eigen_basis(&scaled_normal(&data0.jtj(), &sigma));
-    let sub0 = subspace_of(singular_values0, &full_basis, options.rank_tolerance);
-    let p0: P69 = match options.mode {
+    let start_subspace = || {
+        let (singular_values0, full_basis) = eigen_basis(&scaled_normal(&data0.jtj(), &sigma));
+        let sub0 = subspace_of(singular_values0, &full_basis, options.rank_tolerance);
+        (full_basis, sub0)
+    };
+    let ((full_basis, sub0), rep) = match options.mode {
         GeneralFitMode::Subspace => {
+            let (full_basis, sub0) = start_subspace();
             let v = DMatrix::from_fn(NUM_PARAMS, NUM_PARAMS, |i, c| sigma[i] * full_basis[(i, c)]);
             problem.map = Map::Subspace {
                 t: v,
                 rank: sub0.rank,
             };
-            P69::zeros()
+            let p0 = P69::zeros();
+            let ne0 = problem.normal_of(&p0, &data0);
+            let rep = minimize_normal_from(&problem, p0, ne0, &options.lm);
+            ((full_basis, sub0), rep)
         }
         GeneralFitMode::Prior { factor } => {
             problem.map = Map::Prior {
@@ -761,11 +768,15 @@ fn fit(
                     .map(|s| options.position_sigma_m / (factor * s))
                     .collect(),
             };
-            P69::from_column_slice(theta0.values())
+            let p0 = P69::from_column_slice(theta0.values());
+            let ne0 = problem.normal_of(&p0, &data0);
+            // The start's subspace is needed only after the fit: it is formed while the fit
+            // runs (a thread of its own when one is free).
+            rayon::join(start_subspace, || {
+                minimize_normal_from(&problem, p0, ne0, &options.lm)
+            })
         }
     };
-    let ne0 = problem.normal_of(&p0, &data0);
-    let rep = minimize_normal_from(&problem, p0, ne0, &options.lm);
     let theta = GeneralParams::from_values(problem.theta(&rep.params))
         .filter(|t| t.values().iter().all(|v| v.is_finite()))
         .ok_or(CalibrationError::NonFinite)?;
