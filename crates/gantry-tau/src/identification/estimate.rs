@@ -8,21 +8,31 @@
 //! 2. corrects the zero-order hold: the force logged at $t_k$ acts over $[t_k, t_{k+1})$, and the
 //!    central difference at $t_k$ averages the acceleration over $[t_{k-1}, t_{k+1}]$ with a
 //!    triangular weight, so the force that belongs to it is $\tfrac12(\tau_{k-1} + \tau_k)$
-//!    (regressing $\tau_k$ instead biases the viscous friction by many σ);
-//! 3. evaluates the regressor $Y(q_k, \dot q_k, \ddot q_k)$ at every sample (general forward
+//!    (regressing $\tau_k$ instead biases the viscous friction by many σ). These forces and the
+//!    Coulomb columns $\tanh(\dot q_k/v_s)$ are low-passed at the full rate by the position
+//!    filter, as $\ddot q$ was: the acceleration is the filtered one, so the step of the
+//!    friction at a velocity reversal is smoothed in $M\ddot q$ and must be in the Coulomb
+//!    column too, and the forces' content above $f_q$ (the drive's reaction to what the
+//!    filter removed from $\ddot q$, and the noise) is removed alike. Both sides are then
+//!    band-limited to about $f_q$; without this, a sharp step sampled at the regressor's
+//!    rate misplaces each reversal by up to half a row interval, which biased strided
+//!    estimates by up to 2σ;
+//! 3. evaluates the regressor $Y(q_k, \dot q_k, \ddot q_k)$ at every $s$-th sample, at
+//!    $f_r = f_s/s \ge 2.5 f_q$ ([`FilterOptions::regressor_stride`]; general forward
 //!    kinematics warm-started along the log) and subtracts the known term;
 //! 4. low-passes every regressor column and the forces by the same zero-phase filter
-//!    ("parallel filtering", $f_p$ = 10 Hz by default): what the $q$ filter and the
+//!    ("parallel filtering", $f_p$ = 10 Hz by default, at $f_r$): what the $q$ filter and the
 //!    differences leave at high frequency, and the force noise, are removed alike from both
 //!    sides of $\tau = Y\theta$;
-//! 5. drops a margin at each end (0.5 s) and keeps every $D$-th sample
-//!    ($D = \lfloor f_s/(10 f_p)\rfloor$; the filtered signals have no content above $f_p$);
+//! 5. drops a margin at each end (0.5 s) and keeps every $D$-th row
+//!    ($D = \lfloor f_r/(10 f_p)\rfloor$; the filtered signals have no content above $f_p$);
 //! 6. finds the base parameters ([`super::base`]) and solves the weighted least squares with
 //!    rows scaled by $1/\sigma_{\tau,i}$ (the force noise of cart $i$);
 //! 7. gives each base parameter its σ from the known noise: for white force noise the
 //!    covariance of the estimate is $(W^TW)^{-1}$ over the weighted rows at the full rate,
-//!    i.e. $(W_D^TW_D)^{-1}/D$ over the decimated filtered rows (the zero-phase filter passes
-//!    the band-limited columns unchanged). The position noise's share is neglected (after
+//!    i.e. $(W_D^TW_D)^{-1}/(sD)$ over the decimated filtered rows (the zero-phase filters pass
+//!    the band-limited columns unchanged, and the noise low-passed at $f_q$ keeps its density
+//!    in the band $f_p$ when it is subsampled at $f_r$). The position noise's share is neglected (after
 //!    both filters it is far below the force noise's at 1 µm and 1 N). Without a known noise,
 //!    the σ's come from the residual of the filtered equations, which counts the filtered
 //!    noise only and understates them;
@@ -70,6 +80,14 @@ pub struct StateSamples {
     pub tau: Vec<Vec3>,
 }
 
+/// The smallest regressor rate $f_r$ of the automatic [`FilterOptions::regressor_stride`], in
+/// multiples of the position cutoff $f_q$: subsampling at $f_r$ folds the content near $f_r$
+/// into the parallel filter's band, and at $2.5 f_q$ the position filter has attenuated it to
+/// $1/(1 + 2.4^8) \approx 10^{-3}$ in amplitude (order 4; the $\ddot q$ noise of the position
+/// noise, which grows as $f^4$, included: coverage unchanged up to $f_r = 2 f_q$ in the tests,
+/// degraded at $1.7 f_q$).
+pub const ROW_RATE_PER_POSITION_CUTOFF: f64 = 2.5;
+
 /// The filters of [`estimate`].
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -87,12 +105,11 @@ pub struct FilterOptions {
     /// chooses $\max(1, \lfloor f_r/(10 f_p)\rfloor)$ at the regressor's rate $f_r$.
     pub decimation: usize,
     /// Evaluate the regressor (and run the parallel filter) at every `regressor_stride`-th
-    /// sample only, $f_r = f_s/$stride; 0 or 1 (default): every sample. Stride 2 halves the
-    /// work; with the hold correction the rows' forces $\tfrac12(\tau_{k-1} + \tau_k)$ then use
-    /// disjoint pairs of samples, so the force noise keeps its low-frequency density and the
-    /// σ's stay those of the full rate. But on a noise-free closed-loop log it moved the
-    /// estimate by up to 0.8σ (of 1 N force noise), against 0.2σ at stride 1 (cause not
-    /// established; an anti-alias filter on the forces did not remove it).
+    /// sample only, at $f_r = f_s/$stride. 0 (default) chooses the largest stride with
+    /// $f_r \ge$ [`ROW_RATE_PER_POSITION_CUTOFF`] $f_q$ (4 at 1 kHz and 100 Hz); 1: every
+    /// sample. The held forces and the Coulomb columns are low-passed at the full rate by the
+    /// position filter first, so that both sides of $\tau = Y\theta$ are band-limited to about
+    /// $f_q$ before they are subsampled (see the module documentation, step 2).
     pub regressor_stride: usize,
 }
 
@@ -351,7 +368,10 @@ pub fn estimate(
         })
     };
     let position_filter = filter(f.position_cutoff, "position_cutoff", rate)?;
-    let stride = f.regressor_stride.max(1);
+    let stride = match f.regressor_stride {
+        0 => ((rate / (ROW_RATE_PER_POSITION_CUTOFF * f.position_cutoff)).floor() as usize).max(1),
+        s => s,
+    };
     let row_rate = rate / stride as f64;
     let parallel_filter = filter(f.parallel_cutoff, "parallel_cutoff", row_rate)?;
     if !(f.trim.is_finite() && f.trim >= 0.0) {
@@ -386,6 +406,26 @@ pub fn estimate(
         let qi: Vec<f64> = (0..n).map(|k| qf[3 * k + i]).collect();
         derivatives.push(central_differences(&qi, h));
     }
+    // 2. The held forces and the Coulomb columns' sign at every sample with both neighbours
+    // (k = 1 … n − 2), low-passed by the position filter like q̈: 6 interleaved signals.
+    let mut held: Vec<f64> = Vec::with_capacity(6 * (n - 2));
+    for k in 1..n - 1 {
+        let tau = if options.zoh_correction {
+            (log.tau[k - 1] + log.tau[k]) * 0.5
+        } else {
+            log.tau[k]
+        };
+        held.extend_from_slice(tau.as_slice());
+        for d in &derivatives {
+            held.push(regressor.coulomb_sign(d.0[k]));
+        }
+    }
+    let active = non_constant(&held, 6);
+    position_filter.filtfilt(&mut held, 6, &active);
+    let held_at = |k: usize| {
+        let v = &held[6 * (k - 1)..6 * k];
+        (Vec3::new(v[0], v[1], v[2]), Vec3::new(v[3], v[4], v[5]))
+    };
     let state_at = |k: usize| {
         (
             Vec3::new(qf[3 * k], qf[3 * k + 1], qf[3 * k + 2]),
@@ -418,7 +458,8 @@ pub fn estimate(
                 };
                 let state = general::forward(robot, &q, &mut ws).map_err(kin_error)?;
                 let motion = state.motion(robot, &qd).map_err(kin_error)?;
-                let known = regressor.fill(&motion, &qdd, &mut out[..3 * p]);
+                let (tau, sign) = held_at(k);
+                let known = regressor.fill_with_sign(&motion, &qdd, &sign, &mut out[..3 * p]);
                 // Newton's start for the next sample: the pose moved along the plate twist,
                 // [δx; δθ] = G Δq + ½ A⁻¹γ h² (as the plant predicts its stages).
                 if k + stride < last {
@@ -435,11 +476,6 @@ pub fn estimate(
                         ws.start_at(&(q + dq), &pose);
                     }
                 }
-                let tau = if options.zoh_correction {
-                    (log.tau[k - 1] + log.tau[k]) * 0.5
-                } else {
-                    log.tau[k]
-                };
                 for i in 0..3 {
                     out[3 * p + i] = tau[i] - known[i];
                 }
@@ -449,13 +485,7 @@ pub fn estimate(
     )?;
 
     // 4. Parallel filtering of the non-constant signals.
-    let mut active = vec![false; m];
-    let row0: Vec<f64> = block[..m].to_vec();
-    for row in block.chunks_exact(m).skip(1) {
-        for ((a, v), v0) in active.iter_mut().zip(row).zip(&row0) {
-            *a |= v != v0;
-        }
-    }
+    let active = non_constant(&block, m);
     parallel_filter.filtfilt(&mut block, m, &active);
 
     // 5. Trim and decimate; weight the rows.
@@ -472,6 +502,20 @@ pub fn estimate(
         }
     }
     solve(regressor, &w, &y, options, stride * decimation, rate)
+}
+
+/// Which of the `m` interleaved signals of `data` (sample-major) are not constant.
+fn non_constant(data: &[f64], m: usize) -> Vec<bool> {
+    let mut active = vec![false; m];
+    let Some(row0) = data.get(..m) else {
+        return active;
+    };
+    for row in data.chunks_exact(m).skip(1) {
+        for ((a, v), v0) in active.iter_mut().zip(row).zip(row0) {
+            *a |= v != v0;
+        }
+    }
+    active
 }
 
 /// Steps 6–8 on the stacked weighted equations `w θ = y`.

@@ -14,8 +14,8 @@ pub mod regressor;
 pub use base::{BaseOptions, BaseParameters, base_parameters};
 pub use error::IdentificationError;
 pub use estimate::{
-    Consistency, EstimationOptions, FilterOptions, Identification, MotionLog, StateSamples,
-    estimate, estimate_from_states,
+    Consistency, EstimationOptions, FilterOptions, Identification, MotionLog,
+    ROW_RATE_PER_POSITION_CUTOFF, StateSamples, estimate, estimate_from_states,
 };
 pub use excitation::{
     DesignOptions, ExcitationDesign, FourierExcitation, condition_number, design,

@@ -39,10 +39,13 @@ fn bottom(v: &Vec6) -> Vec3 {
 }
 
 /// The Coulomb column's sign function: $\tanh(\dot q/v_s)$, or the sign for $v_s \le 0$.
+/// Beyond $|\dot q/v_s| > 20$ the tanh rounds to ±1 in `f64`, which is returned without
+/// evaluating it.
 #[inline]
-fn smooth_sign(v: f64, vs: f64) -> f64 {
+pub(crate) fn smooth_sign(v: f64, vs: f64) -> f64 {
     if vs.is_finite() && vs > 0.0 {
-        (v / vs).tanh()
+        let x = v / vs;
+        if x.abs() > 20.0 { x.signum() } else { x.tanh() }
     } else if v > 0.0 {
         1.0
     } else if v < 0.0 {
@@ -58,6 +61,20 @@ fn smooth_sign(v: f64, vs: f64) -> f64 {
 /// ([`PhysicalParameters::to_vector`]). The masses of `robot` are not used.
 #[must_use]
 pub fn full_rows(robot: &Robot, motion: &Motion, qdd: &Vec3, smoothing_velocity: f64) -> FullRows {
+    let qd = motion.qd();
+    let sign = Vec3::from_fn(|t, _| smooth_sign(qd[t], smoothing_velocity));
+    full_rows_with_sign(robot, motion, qdd, &sign)
+}
+
+/// [`full_rows`] with the Coulomb columns' values `sign` given (per cart, e.g. the smoothed
+/// sign low-passed along a log) instead of $\tanh(\dot q_t/v_s)$ at this state.
+#[must_use]
+pub(crate) fn full_rows_with_sign(
+    robot: &Robot,
+    motion: &Motion,
+    qdd: &Vec3,
+    sign: &Vec3,
+) -> FullRows {
     let tracks = robot.tracks();
     let g = robot.gravity();
     let acc = motion.acceleration(qdd);
@@ -105,7 +122,7 @@ pub fn full_rows(robot: &Robot, motion: &Motion, qdd: &Vec3, smoothing_velocity:
     let qd = motion.qd();
     for t in 0..3 {
         y[(t, VISCOUS + t)] = qd[t];
-        y[(t, COULOMB + t)] = smooth_sign(qd[t], smoothing_velocity);
+        y[(t, COULOMB + t)] = sign[t];
         y[(t, OFFSET + t)] = 1.0;
     }
     y
@@ -274,7 +291,28 @@ impl Regressor {
     /// $\tau_{known}$ (N).
     #[inline]
     pub(crate) fn fill(&self, motion: &Motion, qdd: &Vec3, out: &mut [f64]) -> Vec3 {
-        let full = full_rows(&self.prior, motion, qdd, self.smoothing_velocity);
+        let qd = motion.qd();
+        let sign = Vec3::from_fn(|t, _| self.coulomb_sign(qd[t]));
+        self.fill_with_sign(motion, qdd, &sign, out)
+    }
+
+    /// The Coulomb column's value at cart velocity `qd` (m/s): $\tanh(\dot q/v_s)$.
+    #[inline]
+    pub(crate) fn coulomb_sign(&self, qd: f64) -> f64 {
+        smooth_sign(qd, self.smoothing_velocity)
+    }
+
+    /// [`Regressor::fill`] with the Coulomb columns' values `sign` given (also in
+    /// $\tau_{known}$ when the friction is not estimated).
+    #[inline]
+    pub(crate) fn fill_with_sign(
+        &self,
+        motion: &Motion,
+        qdd: &Vec3,
+        sign: &Vec3,
+        out: &mut [f64],
+    ) -> Vec3 {
+        let full = full_rows_with_sign(&self.prior, motion, qdd, sign);
         let p = self.parameters.len();
         for (j, c) in self.columns.iter().enumerate() {
             for row in 0..3 {

@@ -352,14 +352,14 @@ fn simulated_log_with_noise_covers_the_truth() {
     let plant = truth_plant();
     let regressor = Regressor::new(&prior, ParameterSet::default());
     let log = excitation_log(&plant);
-    let expected = regressor.parameters_of(&PhysicalParameters::of(&plant));
+    let theta = regressor.parameters_of(&PhysicalParameters::of(&plant));
     let options = EstimationOptions {
         force_noise: Some([1.0; 3]),
         ..EstimationOptions::default()
     };
     let clean = estimate(&regressor, &log, &options).unwrap();
     assert_eq!(clean.base.rank(), 19);
-    let expected = clean.base.of(&expected);
+    let expected = clean.base.of(&theta);
     let mut worst_bias = 0.0_f64;
     for (j, &ind) in clean.base.independent.iter().enumerate() {
         let err = (clean.estimate[j] - expected[j]).abs();
@@ -388,7 +388,14 @@ fn simulated_log_with_noise_covers_the_truth() {
             *t += Vec3::from_fn(|_, _| force.sample(&mut rng));
         }
         let id = estimate(&regressor, &noisy, &options).unwrap();
-        assert_eq!(id.base.independent, clean.base.independent);
+        // The same base parameters (all 19); the pivot order of nearly tied columns may differ.
+        let sorted = |b: &gantry_tau::identification::BaseParameters| {
+            let mut v = b.independent.clone();
+            v.sort_unstable();
+            v
+        };
+        assert_eq!(sorted(&id.base), sorted(&clean.base));
+        let expected = id.base.of(&theta);
         for j in 0..id.base.rank() {
             let z = (id.estimate[j] - expected[j]).abs() / id.sigma[j];
             within1 += usize::from(z <= 1.0);
