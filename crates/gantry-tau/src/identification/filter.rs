@@ -57,6 +57,11 @@ impl Butterworth {
     /// samples of `m` values each (sample-major, `data[k * m + j]` is signal `j` at sample
     /// `k`). Signals whose `active[j]` is `false` are left as they are (constant or zero
     /// signals, which the filter would return unchanged).
+    ///
+    /// The padded signal is never built: the forward pass runs over the front extension
+    /// computed on the fly (its outputs are not needed), then over `data` in place, then over
+    /// the end extension (kept, `pad` samples); the backward pass runs over that and `data`
+    /// (its outputs over the front extension would be dropped, so it stops there).
     pub fn filtfilt(&self, data: &mut [f64], m: usize, active: &[bool]) {
         if m == 0 || data.len() < m {
             return;
@@ -68,35 +73,67 @@ impl Butterworth {
         if w == 0 {
             return;
         }
-        // Gather the active signals with their odd extensions: (pad + n + pad) × w.
-        let len = n + 2 * pad;
-        let mut x = vec![0.0; len * w];
-        // Sample-major loops (the signals of one sample are contiguous in both layouts).
-        for k in 0..n {
-            let (src, dst) = (
-                &data[k * m..(k + 1) * m],
-                &mut x[(pad + k) * w..(pad + k + 1) * w],
-            );
-            for (d, &j) in dst.iter_mut().zip(&idx) {
-                *d = src[j];
-            }
-        }
+        let at = |data: &[f64], k: usize, c: usize| data[k * m + idx[c]];
+        let first: Vec<f64> = (0..w).map(|c| at(data, 0, c)).collect();
+        let last: Vec<f64> = (0..w).map(|c| at(data, n - 1, c)).collect();
+        // The end extension 2x_{n−1} − x_{n−2−i} from the unfiltered values.
+        let mut tail = vec![0.0; pad * w];
         for i in 0..pad {
-            for (c, &j) in idx.iter().enumerate() {
-                let (first, last) = (data[j], data[(n - 1) * m + j]);
-                x[(pad - 1 - i) * w + c] = 2.0 * first - data[(i + 1) * m + j];
-                x[(pad + n + i) * w + c] = 2.0 * last - data[(n - 2 - i) * m + j];
+            for c in 0..w {
+                tail[i * w + c] = 2.0 * last[c] - at(data, n - 2 - i, c);
             }
         }
-        run_cascade(&self.sections, &mut x, w, false);
-        run_cascade(&self.sections, &mut x, w, true);
+        let mut row = vec![0.0; w];
+        let mut cascade = Cascade::new(&self.sections, w);
+        // Forward: the front extension 2x_0 − x_i, i = pad … 1, then the data, then the end.
+        for (c, v) in row.iter_mut().enumerate() {
+            *v = if pad > 0 {
+                2.0 * first[c] - at(data, pad, c)
+            } else {
+                first[c]
+            };
+        }
+        cascade.start(&row);
+        for i in (0..pad).rev() {
+            for (c, v) in row.iter_mut().enumerate() {
+                *v = 2.0 * first[c] - at(data, i + 1, c);
+            }
+            cascade.step(&mut row);
+        }
         for k in 0..n {
-            let (src, dst) = (
-                &x[(pad + k) * w..(pad + k + 1) * w],
-                &mut data[k * m..(k + 1) * m],
-            );
-            for (v, &j) in src.iter().zip(&idx) {
-                dst[j] = *v;
+            let src = &mut data[k * m..(k + 1) * m];
+            for (v, &j) in row.iter_mut().zip(&idx) {
+                *v = src[j];
+            }
+            cascade.step(&mut row);
+            for (v, &j) in row.iter().zip(&idx) {
+                src[j] = *v;
+            }
+        }
+        for t in tail.chunks_exact_mut(w) {
+            cascade.step(t);
+        }
+        // Backward from the end of the extension.
+        match tail.rchunks_exact(w).next() {
+            Some(end) => row.copy_from_slice(end),
+            None => {
+                for (v, &j) in row.iter_mut().zip(&idx) {
+                    *v = data[(n - 1) * m + j];
+                }
+            }
+        }
+        cascade.start(&row);
+        for t in tail.chunks_exact_mut(w).rev() {
+            cascade.step(t);
+        }
+        for k in (0..n).rev() {
+            let src = &mut data[k * m..(k + 1) * m];
+            for (v, &j) in row.iter_mut().zip(&idx) {
+                *v = src[j];
+            }
+            cascade.step(&mut row);
+            for (v, &j) in row.iter().zip(&idx) {
+                src[j] = *v;
             }
         }
     }
@@ -107,33 +144,47 @@ impl Butterworth {
     }
 }
 
-/// The cascade of `sections` over `w` interleaved signals, forward or backward in time, each
-/// section starting at its steady state for the first value (a step from rest would ring
-/// through the padding).
-fn run_cascade(sections: &[Section], x: &mut [f64], w: usize, backward: bool) {
-    let n = x.len() / w;
-    let ns = sections.len();
-    let first = if backward { n - 1 } else { 0 };
-    let mut z1 = vec![0.0; ns * w];
-    let mut z2 = vec![0.0; ns * w];
-    for (s, sec) in sections.iter().enumerate() {
-        let [b0, _, b2] = sec.b;
-        let a2 = sec.a[1];
-        for c in 0..w {
-            // Steady state of DF2T for a constant input x0 (DC gain 1: output x0).
-            let x0 = x[first * w + c];
-            z1[s * w + c] = x0 - b0 * x0;
-            z2[s * w + c] = b2 * x0 - a2 * x0;
+/// The cascade of second-order sections over `w` signals at a time, with its state.
+struct Cascade<'a> {
+    sections: &'a [Section],
+    w: usize,
+    z1: Vec<f64>,
+    z2: Vec<f64>,
+}
+
+impl<'a> Cascade<'a> {
+    fn new(sections: &'a [Section], w: usize) -> Self {
+        Self {
+            sections,
+            w,
+            z1: vec![0.0; sections.len() * w],
+            z2: vec![0.0; sections.len() * w],
         }
     }
-    for step in 0..n {
-        let k = if backward { n - 1 - step } else { step };
-        let row = &mut x[k * w..(k + 1) * w];
-        for (s, sec) in sections.iter().enumerate() {
+
+    /// Each section at its steady state for the constant input `x0` (one value per signal):
+    /// a step from rest would ring through the padding. DF2T with DC gain 1 puts out `x0`.
+    fn start(&mut self, x0: &[f64]) {
+        let w = self.w;
+        for (s, sec) in self.sections.iter().enumerate() {
+            let [b0, _, b2] = sec.b;
+            let a2 = sec.a[1];
+            for (c, &x) in x0.iter().enumerate() {
+                self.z1[s * w + c] = x - b0 * x;
+                self.z2[s * w + c] = b2 * x - a2 * x;
+            }
+        }
+    }
+
+    /// One sample of every signal through the cascade, in place (direct form II transposed).
+    #[inline]
+    fn step(&mut self, row: &mut [f64]) {
+        let w = self.w;
+        for (s, sec) in self.sections.iter().enumerate() {
             let [b0, b1, b2] = sec.b;
             let [a1, a2] = sec.a;
-            let z1s = &mut z1[s * w..(s + 1) * w];
-            let z2s = &mut z2[s * w..(s + 1) * w];
+            let z1s = &mut self.z1[s * w..(s + 1) * w];
+            let z2s = &mut self.z2[s * w..(s + 1) * w];
             for ((xi, p), q) in row.iter_mut().zip(z1s.iter_mut()).zip(z2s.iter_mut()) {
                 let input = *xi;
                 let y = b0 * input + *p;
@@ -198,6 +249,59 @@ mod tests {
         }
         assert!(Butterworth::low_pass(3, 10.0, rate).is_none());
         assert!(Butterworth::low_pass(4, 600.0, rate).is_none());
+    }
+
+    /// The in-place filtfilt equals the textbook one on the padded signal (built in full,
+    /// each pass from its steady state) exactly, for several signals (one inactive), short
+    /// signals (padding clipped to the length) and order 2 and 6.
+    #[test]
+    fn in_place_equals_the_padded_reference() {
+        fn reference(f: &Butterworth, x: &[f64]) -> Vec<f64> {
+            let n = x.len();
+            let pad = f.pad.min(n - 1);
+            let mut ext: Vec<f64> = (0..pad).rev().map(|i| 2.0 * x[0] - x[i + 1]).collect();
+            ext.extend_from_slice(x);
+            ext.extend((0..pad).map(|i| 2.0 * x[n - 1] - x[n - 2 - i]));
+            for backward in [false, true] {
+                if backward {
+                    ext.reverse();
+                }
+                let mut c = Cascade::new(&f.sections, 1);
+                c.start(&ext[..1]);
+                for v in &mut ext {
+                    let mut row = [*v];
+                    c.step(&mut row);
+                    *v = row[0];
+                }
+                if backward {
+                    ext.reverse();
+                }
+            }
+            ext[pad..pad + n].to_vec()
+        }
+        for (order, n) in [(4, 500), (2, 40), (6, 7), (4, 2)] {
+            let f = Butterworth::low_pass(order, 20.0, 1000.0).unwrap();
+            let signals: Vec<Vec<f64>> = (0..3)
+                .map(|j| {
+                    (0..n)
+                        .map(|k| (0.01 * (k * (j + 1)) as f64).sin() + 0.1 * j as f64)
+                        .collect()
+                })
+                .collect();
+            let mut data: Vec<f64> = (0..n)
+                .flat_map(|k| signals.iter().map(move |s| s[k]))
+                .collect();
+            f.filtfilt(&mut data, 3, &[true, false, true]);
+            for j in 0..3 {
+                let expected = if j == 1 {
+                    signals[1].clone()
+                } else {
+                    reference(&f, &signals[j])
+                };
+                let got: Vec<f64> = (0..n).map(|k| data[3 * k + j]).collect();
+                assert_eq!(got, expected, "order {order}, n {n}, signal {j}");
+            }
+        }
     }
 
     /// Central differences of a cubic are exact in the interior.
