@@ -504,18 +504,20 @@ pub fn estimate(
     solve(regressor, &w, &y, options, stride * decimation, rate)
 }
 
-/// Which of the `m` interleaved signals of `data` (sample-major) are not constant.
+/// Which of the `m` interleaved signals of `data` (sample-major) are not constant (bit for
+/// bit: a signal mixing 0 and −0 counts as varying, and is filtered to zeros).
 fn non_constant(data: &[f64], m: usize) -> Vec<bool> {
-    let mut active = vec![false; m];
     let Some(row0) = data.get(..m) else {
-        return active;
+        return vec![false; m];
     };
+    let row0: Vec<u64> = row0.iter().map(|v| v.to_bits()).collect();
+    let mut differs = vec![0_u64; m];
     for row in data.chunks_exact(m).skip(1) {
-        for ((a, v), v0) in active.iter_mut().zip(row).zip(row0) {
-            *a |= v != v0;
+        for ((d, v), v0) in differs.iter_mut().zip(row).zip(&row0) {
+            *d |= v.to_bits() ^ v0;
         }
     }
-    active
+    differs.into_iter().map(|d| d != 0).collect()
 }
 
 /// Steps 6–8 on the stacked weighted equations `w θ = y`.

@@ -140,6 +140,10 @@ pub struct Regressor {
     columns: Vec<Vec<(usize, f64)>>,
     /// The prior's values of the entries no estimated parameter covers (zero elsewhere).
     fixed: [f64; FULL],
+    /// `columns` flattened: (parameter, full-vector entry, weight), by parameter.
+    entries: Vec<(usize, usize, f64)>,
+    /// The nonzero entries of `fixed`: (full-vector entry, value), ascending.
+    known: Vec<(usize, f64)>,
     smoothing_velocity: f64,
 }
 
@@ -215,12 +219,23 @@ impl Regressor {
                 fixed[*i] = 0.0;
             }
         }
+        let entries = columns
+            .iter()
+            .enumerate()
+            .flat_map(|(j, c)| c.iter().map(move |&(i, w)| (j, i, w)))
+            .collect();
+        let known = (0..FULL)
+            .filter(|&i| fixed[i] != 0.0)
+            .map(|i| (i, fixed[i]))
+            .collect();
         Self {
             prior: prior.clone(),
             set,
             parameters,
             columns,
             fixed,
+            entries,
+            known,
             smoothing_velocity: prior
                 .params()
                 .friction
@@ -314,13 +329,18 @@ impl Regressor {
     ) -> Vec3 {
         let full = full_rows_with_sign(&self.prior, motion, qdd, sign);
         let p = self.parameters.len();
-        for (j, c) in self.columns.iter().enumerate() {
-            for row in 0..3 {
-                out[row * p + j] = c.iter().map(|(i, w)| full[(row, *i)] * w).sum();
+        for row in 0..3 {
+            let out = &mut out[row * p..(row + 1) * p];
+            out.fill(0.0);
+            for &(j, i, w) in &self.entries {
+                out[j] += full[(row, i)] * w;
             }
         }
-        let fixed = nalgebra::SVector::<f64, FULL>::from_column_slice(&self.fixed);
-        full * fixed
+        let mut known = Vec3::zeros();
+        for &(i, value) in &self.known {
+            known += full.column(i) * value;
+        }
+        known
     }
 
     /// $Y$ (3 × p) and $\tau_{known}$ (N) at the state and velocities of `motion` and cart
