@@ -101,14 +101,7 @@ impl Butterworth {
             cascade.step(&mut row);
         }
         for k in 0..n {
-            let src = &mut data[k * m..(k + 1) * m];
-            for (v, &j) in row.iter_mut().zip(&idx) {
-                *v = src[j];
-            }
-            cascade.step(&mut row);
-            for (v, &j) in row.iter().zip(&idx) {
-                src[j] = *v;
-            }
+            step_at(&mut cascade, &mut data[k * m..(k + 1) * m], &idx, &mut row);
         }
         for t in tail.chunks_exact_mut(w) {
             cascade.step(t);
@@ -127,20 +120,30 @@ impl Butterworth {
             cascade.step(t);
         }
         for k in (0..n).rev() {
-            let src = &mut data[k * m..(k + 1) * m];
-            for (v, &j) in row.iter_mut().zip(&idx) {
-                *v = src[j];
-            }
-            cascade.step(&mut row);
-            for (v, &j) in row.iter().zip(&idx) {
-                src[j] = *v;
-            }
+            step_at(&mut cascade, &mut data[k * m..(k + 1) * m], &idx, &mut row);
         }
     }
 
     /// Filters one signal in place (see [`Butterworth::filtfilt`]).
     pub fn filtfilt_one(&self, x: &mut [f64]) {
         self.filtfilt(x, 1, &[true]);
+    }
+}
+
+/// One sample `src` (all `m` signals) through `cascade`: the active signals `idx` in place
+/// when they are all of them, else gathered into `row` and back.
+#[inline]
+fn step_at(cascade: &mut Cascade, src: &mut [f64], idx: &[usize], row: &mut [f64]) {
+    if idx.len() == src.len() {
+        cascade.step(src);
+        return;
+    }
+    for (v, &j) in row.iter_mut().zip(idx) {
+        *v = src[j];
+    }
+    cascade.step(row);
+    for (v, &j) in row.iter().zip(idx) {
+        src[j] = *v;
     }
 }
 
