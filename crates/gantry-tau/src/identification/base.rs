@@ -182,8 +182,56 @@ fn join_words(names: &[String]) -> String {
     }
 }
 
+/// $\sum_i a_ib_i$ in four interleaved partial sums (independent additions pipeline; the
+/// rounding differs from one running sum only at round-off level).
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut s = [0.0; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in ca.zip(cb) {
+        for l in 0..4 {
+            s[l] += x[l] * y[l];
+        }
+    }
+    (s[0] + s[1]) + (s[2] + s[3]) + tail
+}
+
+/// `col -= f v` and returns $\sum_{i \ge 1}$ col$_i^2$ of the result (the column's norm below
+/// the current row, for the next pivot), in four partial sums as [`dot`].
+#[inline]
+fn reflect_and_norm(col: &mut [f64], v: &[f64], f: f64) -> f64 {
+    let Some((c0, rest)) = col.split_first_mut() else {
+        return 0.0;
+    };
+    *c0 -= f * v[0];
+    let v = &v[1..];
+    let mut s = [0.0; 4];
+    let mut tail = 0.0;
+    let mut cc = rest.chunks_exact_mut(4);
+    let mut cv = v.chunks_exact(4);
+    for (c, x) in (&mut cc).zip(&mut cv) {
+        for l in 0..4 {
+            c[l] -= f * x[l];
+            s[l] += c[l] * c[l];
+        }
+    }
+    for (c, x) in cc.into_remainder().iter_mut().zip(cv.remainder()) {
+        *c -= f * x;
+        tail += *c * *c;
+    }
+    (s[0] + s[1]) + (s[2] + s[3]) + tail
+}
+
 /// Householder QR with column pivoting of `a` ($n\times p$, overwritten), applied to `rhs` as
-/// well ($Q^T b$). Returns $R$ ($p\times p$; rows beyond $n$ zero) and the pivot order.
+/// well ($Q^T b$). Returns $R$ ($p\times p$; rows beyond $n$ zero) and the pivot order. The
+/// pivot is the remaining column of largest norm below the current row, recomputed from the
+/// reflected entries at every step (no downdating error).
 pub(crate) fn qr_pivoted(
     a: &mut DMatrix<f64>,
     mut rhs: Option<&mut DVector<f64>>,
@@ -191,23 +239,26 @@ pub(crate) fn qr_pivoted(
     let (n, p) = a.shape();
     let mut perm: Vec<usize> = (0..p).collect();
     let steps = n.min(p);
+    let mut norms: Vec<f64> = (0..p)
+        .map(|j| {
+            let c = &a.as_slice()[j * n..(j + 1) * n];
+            dot(c, c)
+        })
+        .collect();
+    let mut v = Vec::with_capacity(n);
     for k in 0..steps {
-        // The remaining column of largest norm (recomputed: no downdating error).
         let mut best = k;
         let mut best_norm = -1.0;
-        for j in k..p {
-            let v: f64 = a.as_slice()[j * n + k..(j + 1) * n]
-                .iter()
-                .map(|x| x * x)
-                .sum();
-            if v > best_norm {
-                best_norm = v;
+        for (j, &value) in norms.iter().enumerate().skip(k) {
+            if value > best_norm {
+                best_norm = value;
                 best = j;
             }
         }
         if best != k {
             a.swap_columns(k, best);
             perm.swap(k, best);
+            norms.swap(k, best);
         }
         let norm = best_norm.sqrt();
         if norm == 0.0 {
@@ -216,24 +267,22 @@ pub(crate) fn qr_pivoted(
         let alpha = if a[(k, k)] > 0.0 { -norm } else { norm };
         // v = x − alpha e1; H = I − 2 v vᵀ / (vᵀv).
         let data = a.as_mut_slice();
-        let mut v: Vec<f64> = data[k * n + k..(k + 1) * n].to_vec();
+        v.clear();
+        v.extend_from_slice(&data[k * n + k..(k + 1) * n]);
         v[0] -= alpha;
-        let vv: f64 = v.iter().map(|x| x * x).sum();
+        let vv = dot(&v, &v);
         if vv == 0.0 {
             continue;
         }
-        let reflect = |col: &mut [f64]| {
-            let dot: f64 = v.iter().zip(col.iter()).map(|(x, y)| x * y).sum();
-            let f = 2.0 * dot / vv;
-            for (c, x) in col.iter_mut().zip(&v) {
-                *c -= f * x;
-            }
-        };
         for j in k..p {
-            reflect(&mut data[j * n + k..(j + 1) * n]);
+            let col = &mut data[j * n + k..(j + 1) * n];
+            let f = 2.0 * dot(&v, col) / vv;
+            norms[j] = reflect_and_norm(col, &v, f);
         }
         if let Some(b) = rhs.as_deref_mut() {
-            reflect(&mut b.as_mut_slice()[k..n]);
+            let col = &mut b.as_mut_slice()[k..n];
+            let f = 2.0 * dot(&v, col) / vv;
+            reflect_and_norm(col, &v, f);
         }
     }
     let r = DMatrix::from_fn(p, p, |i, j| if i <= j && i < n { a[(i, j)] } else { 0.0 });

@@ -63,7 +63,10 @@ pub(crate) fn solve(
             work.pop();
             continue;
         };
-        if p.norm() <= 1e-12 * (1.0 + x.norm()) {
+        // A step this small is the KKT solve's round-off at a minimiser of the working set
+        // (seen 5e-11 (1 + |x|) on the identification's problems; a bound of 1e-12 took it
+        // for a step and cycled).
+        if p.norm() <= 1e-9 * (1.0 + x.norm()) {
             // Multipliers of the inequalities Cx ≤ d are ≥ 0 at the optimum (λ here is
             // the multiplier of C_W p = 0 in H p + C_Wᵀ λ = −∇).
             match lambda
