@@ -1,8 +1,8 @@
 //! Benchmarks of `gantry_tau::identification` (criterion, wall time).
 //!
 //! Target (issue 14): identification from a 20 s log at 1 kHz (20 001 samples: filters,
-//! 20 001 warm-started general FKs and regressor rows, parallel filtering, base parameters,
-//! weighted least squares and σ's) ≤ 20 ms.
+//! 5 000 warm-started general FKs and regressor rows at the default regressor stride 4,
+//! parallel filtering, base parameters, weighted least squares and σ's) ≤ 20 ms.
 
 use std::hint::black_box;
 

@@ -398,33 +398,47 @@ pub fn estimate(
     }
     let weights = weights(options)?;
 
-    // 1. Positions: zero-phase low-pass, central differences.
-    let mut qf: Vec<f64> = log.q.iter().flat_map(|q| [q.x, q.y, q.z]).collect();
-    position_filter.filtfilt(&mut qf, 3, &[true; 3]);
-    let mut derivatives = Vec::with_capacity(3);
-    for i in 0..3 {
-        let qi: Vec<f64> = (0..n).map(|k| qf[3 * k + i]).collect();
-        derivatives.push(central_differences(&qi, h));
-    }
-    // 2. The held forces and the Coulomb columns' sign at every sample with both neighbours
-    // (k = 1 … n − 2), low-passed by the position filter like q̈: 6 interleaved signals.
-    let mut held: Vec<f64> = Vec::with_capacity(6 * (n - 2));
+    // 1. Positions: zero-phase low-pass, central differences; at the same time (rayon) the
+    // held forces at every sample with both neighbours (k = 1 … n − 2), low-passed by the
+    // position filter like q̈ (step 2).
+    let positions = || {
+        let mut qf: Vec<f64> = log.q.iter().flat_map(|q| [q.x, q.y, q.z]).collect();
+        position_filter.filtfilt(&mut qf, 3, &[true; 3]);
+        let derivatives: Vec<(Vec<f64>, Vec<f64>)> = (0..3)
+            .map(|i| {
+                let qi: Vec<f64> = (0..n).map(|k| qf[3 * k + i]).collect();
+                central_differences(&qi, h)
+            })
+            .collect();
+        (qf, derivatives)
+    };
+    let forces = || {
+        let mut held: Vec<f64> = Vec::with_capacity(3 * (n - 2));
+        for k in 1..n - 1 {
+            let tau = if options.zoh_correction {
+                (log.tau[k - 1] + log.tau[k]) * 0.5
+            } else {
+                log.tau[k]
+            };
+            held.extend_from_slice(tau.as_slice());
+        }
+        let active = non_constant(&held, 3);
+        position_filter.filtfilt(&mut held, 3, &active);
+        held
+    };
+    let ((qf, derivatives), held) = rayon::join(positions, forces);
+    // 2. The Coulomb columns' sign at the same samples, low-passed likewise.
+    let mut sign: Vec<f64> = Vec::with_capacity(3 * (n - 2));
     for k in 1..n - 1 {
-        let tau = if options.zoh_correction {
-            (log.tau[k - 1] + log.tau[k]) * 0.5
-        } else {
-            log.tau[k]
-        };
-        held.extend_from_slice(tau.as_slice());
         for d in &derivatives {
-            held.push(regressor.coulomb_sign(d.0[k]));
+            sign.push(regressor.coulomb_sign(d.0[k]));
         }
     }
-    let active = non_constant(&held, 6);
-    position_filter.filtfilt(&mut held, 6, &active);
+    let active = non_constant(&sign, 3);
+    position_filter.filtfilt(&mut sign, 3, &active);
     let held_at = |k: usize| {
-        let v = &held[6 * (k - 1)..6 * k];
-        (Vec3::new(v[0], v[1], v[2]), Vec3::new(v[3], v[4], v[5]))
+        let (t, c) = (&held[3 * (k - 1)..3 * k], &sign[3 * (k - 1)..3 * k]);
+        (Vec3::new(t[0], t[1], t[2]), Vec3::new(c[0], c[1], c[2]))
     };
     let state_at = |k: usize| {
         (
