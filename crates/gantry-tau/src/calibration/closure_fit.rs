@@ -17,6 +17,7 @@ use nalgebra::{SMatrix, SVector};
 
 use super::data::Measurement;
 use super::normal_lm::{Normal, NormalEquations};
+use super::robust::normalised_sqrt_weights;
 use crate::math::Vec3;
 
 /// The poses a fit uses: TCP (measurement frame, m), cart positions (m) and $s_k$, a column per
@@ -46,13 +47,7 @@ impl Poses {
             .collect();
         let x = std::array::from_fn(|i| used.iter().map(|m| m.tcp[i]).collect());
         let q = std::array::from_fn(|i| used.iter().map(|m| m.q[i]).collect());
-        let first = used.first().map_or(1.0, |m| m.weight);
-        let s = if used.iter().all(|m| m.weight == first) {
-            vec![1.0; used.len()]
-        } else {
-            let mean = used.iter().map(|m| m.weight).sum::<f64>() / used.len() as f64;
-            used.iter().map(|m| (m.weight / mean).sqrt()).collect()
-        };
+        let s = normalised_sqrt_weights(used.iter().copied());
         let sums = MomentSums::of(&x, &q, &s);
         Self {
             x,

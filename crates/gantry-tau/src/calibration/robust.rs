@@ -217,14 +217,19 @@ pub(crate) fn selected(data: &[Measurement], use_it: &[bool]) -> Vec<Measurement
 }
 
 /// $s_k = \sqrt{w_k/\bar w}$: the square roots of the weights normalised to mean 1.
-pub(crate) fn normalised_sqrt_weights(data: &[Measurement]) -> Vec<f64> {
-    let first = data.first().map_or(1.0, |m| m.weight);
-    if data.iter().all(|m| m.weight == first) {
+pub(crate) fn normalised_sqrt_weights<'a, I>(data: I) -> Vec<f64>
+where
+    I: IntoIterator<Item = &'a Measurement>,
+    I::IntoIter: Clone + ExactSizeIterator,
+{
+    let data = data.into_iter();
+    let first = data.clone().next().map_or(1.0, |m| m.weight);
+    if data.clone().all(|m| m.weight == first) {
         // Equal weights (no `sigma` column): exactly 1, without a square root per pose.
         return vec![1.0; data.len()];
     }
-    let mean = data.iter().map(|m| m.weight).sum::<f64>() / data.len().max(1) as f64;
-    data.iter().map(|m| (m.weight / mean).sqrt()).collect()
+    let mean = data.clone().map(|m| m.weight).sum::<f64>() / data.len().max(1) as f64;
+    data.map(|m| (m.weight / mean).sqrt()).collect()
 }
 
 impl OutlierReport {
