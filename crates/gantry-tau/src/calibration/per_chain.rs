@@ -188,7 +188,7 @@ struct Fitted {
     /// the sign of $L$ taken as reported.
     normal: Vec<DMatrix<f64>>,
     /// Per chain, the exact sums at the solution (see `closure_fit::Reference`).
-    references: Option<[Reference; 3]>,
+    references: [Reference; 3],
 }
 
 /// The parameter names of chain `i` (1-based): `L1, a1_x, a1_y, a1_z` and the track's
@@ -357,29 +357,23 @@ fn fit_chains(
     track_of: impl Fn(&Chain) -> Track,
     lm: &LmOptions,
 ) -> Fitted {
-    let mut chains = *start;
-    let mut reports = Vec::with_capacity(3);
-    let mut normal = Vec::with_capacity(3);
-    let mut references = Vec::with_capacity(3);
-    for i in 0..3 {
+    let fits: [_; 3] = std::array::from_fn(|i| {
         let track = track_of(&start[i]);
         let near = near.map(|r| r[i]);
-        let (chain, report, jtj, reference) = match track.dims() {
+        match track.dims() {
             0 => fit_chain_n::<4>(poses, i, &start[i], near, track, lm),
             2 => fit_chain_n::<6>(poses, i, &start[i], near, track, lm),
             _ => fit_chain_n::<7>(poses, i, &start[i], near, track, lm),
-        };
-        chains[i] = chain;
-        reports.push(report);
-        normal.push(jtj);
-        references.push(reference);
-    }
+        }
+    });
+    let [a, b, c] = fits;
+    let (chains, references) = ([a.0, b.0, c.0], [a.3, b.3, c.3]);
     Fitted {
         chains,
-        reports,
+        reports: vec![a.1, b.1, c.1],
         joint: None,
-        normal,
-        references: references.try_into().ok(),
+        normal: vec![a.2, b.2, c.2],
+        references,
     }
 }
 
@@ -422,13 +416,13 @@ fn combined_start(np: &Fitted) -> Option<([Chain; 3], Vec3)> {
     Some((chains, c))
 }
 
-/// The joint parallel fit from `start` and `c0`; `near` are exact sums near them (else they are
-/// taken at the start).
+/// The joint parallel fit from `start` and `c0`; `near` are exact sums near them (the
+/// non-parallel solution's).
 fn fit_joint_n<const N: usize>(
     poses: &Poses,
     start: &[Chain; 3],
     c0: Vec3,
-    near: Option<&[Reference; 3]>,
+    near: &[Reference; 3],
     track: Track,
     lm: &LmOptions,
 ) -> Fitted {
@@ -453,8 +447,7 @@ fn fit_joint_n<const N: usize>(
         let (la, c) = unpack(p);
         std::array::from_fn(|i| closure_fit::reference(poses, i, (la[i].0, la[i].1, c)))
     };
-    let initial = near.copied().unwrap_or_else(|| at(&p0));
-    let (rep, references) = refined(p0, initial, at, |p, r| minimize_normal(&problem(r), p, lm));
+    let (rep, references) = refined(p0, *near, at, |p, r| minimize_normal(&problem(r), p, lm));
     let (la, c) = unpack(&rep.params);
     let chains: [Chain; 3] = std::array::from_fn(|i| Chain {
         length: la[i].0.abs(),
@@ -489,7 +482,7 @@ fn fit_joint_n<const N: usize>(
         reports,
         joint: Some(joint),
         normal: Vec::new(),
-        references: Some(references),
+        references,
     }
 }
 
@@ -780,7 +773,7 @@ fn fit_parallel(
     let poses = &np.poses;
     // The non-parallel fit's chains start the parallel one: closer than the registered nominal.
     let begin = &np.fitted.chains;
-    let near = np.fitted.references.as_ref();
+    let near = &np.fitted.references;
     let (fitted, words) = match direction {
         ParallelDirection::Fit => {
             let (fitted, words) = match options.scale {
@@ -818,7 +811,7 @@ fn fit_parallel(
                 ParallelDirection::Given(c) => (c, "given"),
                 _ => (mean, "the mean of the non-parallel fit"),
             };
-            let fitted = fit_chains(poses, begin, near, |_| Track::Given(c), &options.lm);
+            let fitted = fit_chains(poses, begin, Some(near), |_| Track::Given(c), &options.lm);
             let words = format!(
                 "per chain L, a; common c = ({:.6}, {:.6}, {:.6}), {rule}",
                 c.x, c.y, c.z
