@@ -125,59 +125,58 @@ fn table_one(cal: &TableOne) -> String {
 /// Table I's extension: the general model's own parameters (robot frame) that the per-chain
 /// models cannot express, with each one's σ where it is identifiable by itself.
 fn general_table(cal: &TableOne) -> String {
+    use general_params::{PER_LINK, PER_TRACK, TRACK_BASE};
     let g = &cal.general;
-    let nominal = GeneralParams::from_robot(&cal.nominal, &TrackerFrame::default());
-    let index: std::collections::HashMap<String, usize> = general_params::names()
-        .into_iter()
-        .enumerate()
-        .map(|(j, n)| (n, j))
-        .collect();
-    let at = |name: String| index[&name];
-    let value = |name: String| g.params.values()[at(name)];
-    let sigma = |name: String, unit: f64| {
-        let sd = g.report.std_dev[at(name)];
+    let (theta, nominal) = (
+        g.params.values(),
+        GeneralParams::from_robot(&cal.nominal, &TrackerFrame::default()),
+    );
+    let sigma = |j: usize, unit: f64| {
+        let sd = g.report.std_dev[j];
         if sd.is_finite() {
             format!("{:.2}", sd * unit)
         } else {
             "only in combinations".to_owned()
         }
     };
-    let change = |prefix: &str, k: usize| {
-        let d: f64 = ["x", "y", "z"]
-            .iter()
-            .map(|a| {
-                let name = format!("{prefix}{k}_{a}");
-                let j = at(name.clone());
-                (value(name) - nominal.values()[j]).powi(2)
-            })
+    // |θ − θ_nominal| of the 3-vector at `j..j + 3`, mm.
+    let moved = |j: usize| {
+        let d: f64 = (j..j + 3)
+            .map(|i| (theta[i] - nominal.values()[i]).powi(2))
             .sum();
         format!("{:.3}", d.sqrt() * 1e3)
     };
     let mut s = String::from(
         "| link | L (m) | σ_L (mm) | cart joint moved (mm) | plate joint moved (mm) |\n|---|---|---|---|---|\n",
     );
-    for k in 1..=6 {
+    // Per link (`general_params::name`): L, e (cart joint), b (plate joint).
+    for k in 0..6 {
+        let j = k * PER_LINK;
         let _ = writeln!(
             s,
-            "| {k} | {:.5} | {} | {} | {} |",
-            value(format!("L{k}")),
-            sigma(format!("L{k}"), 1e3),
-            change("e", k),
-            change("b", k),
+            "| {} | {:.5} | {} | {} | {} |",
+            k + 1,
+            theta[j],
+            sigma(j, 1e3),
+            moved(j + 1),
+            moved(j + 4),
         );
     }
     s.push_str(
         "\n| track | yaw (°) | elevation (°) | scale | σ_scale (ppm) | encoder zero (mm) |\n|---|---|---|---|---|---|\n",
     );
-    for t in 1..=3 {
+    // Per track: origin (3), yaw, elevation, scale, encoder zero.
+    for t in 0..3 {
+        let j = TRACK_BASE + t * PER_TRACK;
         let _ = writeln!(
             s,
-            "| {t} | {:.4} | {:.4} | {:.6} | {} | {:.3} |",
-            value(format!("yaw{t}")).to_degrees(),
-            value(format!("elev{t}")).to_degrees(),
-            value(format!("s{t}")),
-            sigma(format!("s{t}"), 1e6),
-            value(format!("z{t}")) * 1e3,
+            "| {} | {:.4} | {:.4} | {:.6} | {} | {:.3} |",
+            t + 1,
+            theta[j + 3].to_degrees(),
+            theta[j + 4].to_degrees(),
+            theta[j + 5],
+            sigma(j + 5, 1e6),
+            theta[j + 6] * 1e3,
         );
     }
     s
