@@ -8,24 +8,20 @@ use gantry_tau::calibration::design::{DesignOptions, design_general};
 use gantry_tau::calibration::floor::{FloorOptions, monte_carlo};
 use gantry_tau::calibration::lm::LmOptions;
 use gantry_tau::calibration::{
-    CampaignOptions, ParallelDirection, PriorSigmas, Split, TrackerFrame, TrueRobotErrors,
-    calibrate_both, calibrate_explicit, generate, perturb, split, validate,
+    CampaignOptions, ParallelDirection, PriorSigmas, TrackerFrame, TrueRobotErrors, calibrate_both,
+    calibrate_explicit, generate, validate,
 };
-use gantry_tau::robot::{ChainModel, samples};
+
+mod common;
 
 fn bench(c: &mut Criterion) {
-    let nominal = samples::lth_prototype();
-    let truth = perturb(&nominal, &TrueRobotErrors::default(), 7).expect("valid errors");
-    let model = ChainModel::nonparallel(&nominal);
-    let campaign = generate(
-        &truth,
-        &model,
-        &TrackerFrame::paper_like(),
-        &CampaignOptions::default(),
-    )
-    .expect("reachable grid");
-    let (cal, val) = split(&campaign.measurements.measurements, Split::Alternate);
-    assert_eq!(cal.len(), 390);
+    let common::BenchCampaign {
+        nominal,
+        model,
+        truth,
+        cal,
+        val,
+    } = common::campaign(&TrueRobotErrors::default());
     let opts = Default::default();
     c.bench_function("calibrate_both_390_poses", |b| {
         b.iter(|| {

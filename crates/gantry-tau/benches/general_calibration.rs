@@ -5,28 +5,19 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use gantry_tau::calibration::{
-    CampaignOptions, GeneralFitMode, GeneralOptions, PriorSigmas, Split, TrackerFrame,
-    TrueRobotErrors, calibrate_general, generate, identification_jacobian, perturb, split,
+    GeneralFitMode, GeneralOptions, PriorSigmas, TrueRobotErrors, calibrate_general,
+    identification_jacobian,
 };
-use gantry_tau::robot::{ChainModel, samples};
+
+// This bench needs only the nominal robot and the calibration poses of the shared campaign.
+#[allow(dead_code)]
+mod common;
 
 fn bench(c: &mut Criterion) {
-    let nominal = samples::lth_prototype();
-    let errors = TrueRobotErrors {
+    let common::BenchCampaign { nominal, cal, .. } = common::campaign(&TrueRobotErrors {
         link_length_spread: 0.3e-3,
         ..Default::default()
-    };
-    let truth = perturb(&nominal, &errors, 7).expect("valid errors");
-    let model = ChainModel::nonparallel(&nominal);
-    let campaign = generate(
-        &truth,
-        &model,
-        &TrackerFrame::paper_like(),
-        &CampaignOptions::default(),
-    )
-    .expect("reachable grid");
-    let (cal, _) = split(&campaign.measurements.measurements, Split::Alternate);
-    assert_eq!(cal.len(), 390);
+    });
     let q: Vec<_> = cal.iter().map(|m| m.q).collect();
     c.bench_function("identification_jacobian_390_poses", |b| {
         b.iter(|| identification_jacobian(&nominal, &q, &PriorSigmas::default()).expect("runs"));
