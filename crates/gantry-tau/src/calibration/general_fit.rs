@@ -29,7 +29,7 @@
 
 use std::sync::{Mutex, PoisonError};
 
-use nalgebra::{DMatrix, DMatrixView, DVector, SMatrix, SVector};
+use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 use serde::Serialize;
 use thiserror::Error;
 
@@ -403,10 +403,14 @@ const BLOCKS: [usize; 4] = [0, 23, 46, NUM_PARAMS];
 
 /// Adds $J^TJ$ (its blocks on and above the diagonal of [`BLOCKS`]) to `jtj` and $J^Tr$ to
 /// `jtr`.
+///
+/// Every operand of nalgebra's products here has row stride 1: $J^T$ is an owned copy, not a
+/// strided view of $J$'s storage. A view with row stride > 1 reaches nalgebra's `axcpy`
+/// through `gemm`'s small-matrix path (fewer than 6 rows: a block of one pose) and writes past
+/// its bounding box (nalgebra issue #1616; `free(): invalid next size` on 65–67 poses). The
+/// workspace's `clippy.toml` forbids creating such views.
 fn add_upper(jtj: &mut DMatrix<f64>, jtr: &mut DVector<f64>, j: &DMatrix<f64>, r: &DVector<f64>) {
-    let m = j.nrows();
-    // Jᵀ as a view of J's column-major storage (no copy).
-    let jt = DMatrixView::from_slice_with_strides(j.as_slice(), NUM_PARAMS, m, m, 1);
+    let jt = j.transpose();
     for w in BLOCKS.windows(2) {
         let (a, b) = (w[0], w[1]);
         jtj.view_mut((a, a), (b - a, NUM_PARAMS - a)).gemm(
@@ -416,7 +420,7 @@ fn add_upper(jtj: &mut DMatrix<f64>, jtr: &mut DVector<f64>, j: &DMatrix<f64>, r
             1.0,
         );
     }
-    jtr.gemv_tr(1.0, j, r, 1.0);
+    jtr.gemv(1.0, &jt, r, 1.0);
 }
 
 /// Copies the blocks of `m` above the diagonal of [`BLOCKS`] to those below it.
@@ -1032,4 +1036,34 @@ pub fn general_to_robot_frame(
         register(&used, &ChainModel::nonparallel(nominal)).ok_or(CalibrationError::Registration)?;
     let frame = TrackerFrame::from_registration(&registration);
     Ok((frame.inverse().transform_robot(&calibration.robot)?, frame))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The normal-matrix accumulation on blocks of 1, 2 and 32 poses (3, 6 and 96 rows) equals
+    /// the naive $J^TJ$, $J^Tr$. With a strided view of $J$ as $J^T$ (nalgebra issue #1616) the
+    /// block of one pose wrote past its columns: wrong sums here, a heap corruption in use.
+    #[test]
+    fn normal_accumulation_of_small_blocks_is_exact() {
+        for m in [3, 6, 9, 96] {
+            let j = DMatrix::from_fn(m, NUM_PARAMS, |r, c| ((r * 31 + c * 7) % 13) as f64 - 6.0);
+            let r = DVector::from_fn(m, |i, _| i as f64 * 0.5 - 1.0);
+            let mut jtj = DMatrix::zeros(NUM_PARAMS, NUM_PARAMS);
+            let mut jtr = DVector::zeros(NUM_PARAMS);
+            add_upper(&mut jtj, &mut jtr, &j, &r);
+            mirror_upper(&mut jtj);
+            let mut expect = DMatrix::<f64>::zeros(NUM_PARAMS, NUM_PARAMS);
+            for a in 0..NUM_PARAMS {
+                for b in 0..NUM_PARAMS {
+                    expect[(a, b)] = (0..m).map(|k| j[(k, a)] * j[(k, b)]).sum();
+                }
+            }
+            let expect_r =
+                DVector::from_fn(NUM_PARAMS, |a, _| (0..m).map(|k| j[(k, a)] * r[k]).sum());
+            assert_eq!(jtj, expect, "J^TJ of {m} rows");
+            assert_eq!(jtr, expect_r, "J^Tr of {m} rows");
+        }
+    }
 }

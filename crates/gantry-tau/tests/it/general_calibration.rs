@@ -631,3 +631,59 @@ fn noise_free_data_of_a_truth_in_the_identifiable_subspace_is_recovered_to_1e_9_
     assert!(invisible < 1e-7, "{invisible:e} σ");
     assert!(max_abs(err.iter().copied()) < 1e-7, "{err}");
 }
+
+/// The general calibration of 65, 66 and 67 poses (split all), on one and on two threads:
+/// the chunk of poses on a thread then ends with a block of one or two poses, whose normal
+/// matrix nalgebra's small-matrix product formed through a strided view of $J$ and wrote past
+/// its buffer (nalgebra issue #1616; the CLI aborted with `free(): invalid next size`). A
+/// single orientation row in a campaign did the same through the orientation block.
+#[test]
+fn campaigns_whose_last_block_holds_one_pose_calibrate() {
+    let nominal = samples::lth_prototype();
+    let truth = every_error(&nominal, &TrackerFrame::paper_like(), 0.3, 5);
+    for threads in [1, 2] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        for poses in [65, 66, 67] {
+            let campaign = generate(
+                truth.robot(),
+                &ChainModel::nonparallel(&nominal),
+                &truth.params().frame(),
+                &CampaignOptions {
+                    poses,
+                    noise: Noise {
+                        sigma: 1e-5,
+                        per_metre: 0.0,
+                    },
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            let mut data = campaign.measurements.measurements.clone();
+            let g = pool
+                .install(|| calibrate_general(&data, &nominal, &GeneralOptions::default()))
+                .unwrap();
+            assert!(
+                g.report.converged(),
+                "{poses} poses: {}",
+                g.report.termination
+            );
+            // One orientation (of the identity, as a tracker export's zeros) among the poses.
+            data[7].orientation = Some(Vec3::zeros());
+            let options = GeneralOptions {
+                orientation: true,
+                ..Default::default()
+            };
+            // The measured orientation is the identity, not the truth's: a residual the fit
+            // spreads, but a result (or a typed refusal), and finite where it is one.
+            if let Ok(g) = pool.install(|| calibrate_general(&data, &nominal, &options)) {
+                assert!(
+                    g.params.values().iter().all(|v| v.is_finite()),
+                    "{poses} poses"
+                );
+            }
+        }
+    }
+}
