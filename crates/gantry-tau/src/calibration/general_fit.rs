@@ -51,7 +51,7 @@ use super::registration::register;
 use super::robust::{OutlierReport, normalised_sqrt_weights};
 use crate::error::ModelError;
 use crate::kinematics::Workspace;
-use crate::math::{Mat3, Vec3, exp_so3, left_jacobian_inv_so3, log_so3};
+use crate::math::{Mat3, Vec3, exp_so3, finite_values, left_jacobian_inv_so3, log_so3};
 use crate::robot::{ChainModel, Robot};
 
 /// How the unidentifiable combinations are handled.
@@ -654,6 +654,7 @@ fn start_of(
     nominal: &Robot,
     options: &GeneralOptions,
 ) -> Result<(Vec<Measurement>, ModelCalibration, GeneralParams), GeneralCalibrationError> {
+    options.validate()?;
     if data.len() < MIN_POSES {
         return Err(CalibrationError::TooFewMeasurements {
             needed: MIN_POSES,
@@ -661,8 +662,6 @@ fn start_of(
         }
         .into());
     }
-    options.priors.validate()?;
-    check_options(options)?;
     let nominal_chain = ChainModel::nonparallel(nominal);
     let start = calibrate_nonparallel(data, &nominal_chain, &options.per_chain)?;
     let used = start
@@ -676,35 +675,47 @@ fn start_of(
     Ok((used, start, theta0))
 }
 
-fn check_options(options: &GeneralOptions) -> Result<(), ModelError> {
-    let positive = |v: f64| v.is_finite() && v > 0.0;
-    if !(positive(options.rank_tolerance) && options.rank_tolerance < 1.0) {
-        return Err(ModelError::Invalid {
-            field: "rank_tolerance".into(),
-            reason: "must be in (0, 1)".into(),
-        });
+/// Range of [`GeneralOptions::position_sigma_m`] (m) and
+/// [`GeneralOptions::orientation_sigma_rad`] (rad): their ratio weighs the orientation rows and
+/// the prior against the positions, so both stay within nine decades of each other.
+pub const SIGMA_RANGE: std::ops::RangeInclusive<f64> = 1e-9..=1.0;
+/// Range of the prior's widening factor of [`GeneralFitMode::Prior`].
+pub const PRIOR_FACTOR_RANGE: std::ops::RangeInclusive<f64> = 1e-6..=1e6;
+/// Range of [`GeneralOptions::rank_tolerance`].
+pub const RANK_TOLERANCE_RANGE: std::ops::RangeInclusive<f64> = 1e-12..=0.5;
+
+impl GeneralOptions {
+    /// Checks every option: [`GeneralOptions::per_chain`] ([`CalibrationOptions::validate`]),
+    /// [`GeneralOptions::lm`], the prior σ's ([`PriorSigmas::validate`]), the σ's in
+    /// [`SIGMA_RANGE`], the prior factor in [`PRIOR_FACTOR_RANGE`], the rank tolerance in
+    /// [`RANK_TOLERANCE_RANGE`]. Within these ranges every weight of the fit
+    /// ($\sigma_p/\sigma_o$, $\sigma_p/(f\sigma_j)$ and its square, $\sigma_j^2 (J^TJ)_{jj}$)
+    /// is a normal, finite number.
+    ///
+    /// # Errors
+    /// [`CalibrationError::InvalidOption`] naming the option (`position_sigma_m`,
+    /// `orientation_sigma_rad`, `mode.factor`, `rank_tolerance`, `priors.length_m`, `lm.…`,
+    /// `outliers.…`, `guard.…`).
+    pub fn validate(&self) -> Result<(), CalibrationError> {
+        self.per_chain.validate()?;
+        super::per_chain::validate_lm(&self.lm, "lm")?;
+        self.priors.validate().map_err(CalibrationError::option)?;
+        CalibrationError::check_range("position_sigma_m", self.position_sigma_m, SIGMA_RANGE)?;
+        CalibrationError::check_range(
+            "orientation_sigma_rad",
+            self.orientation_sigma_rad,
+            SIGMA_RANGE,
+        )?;
+        CalibrationError::check_range(
+            "rank_tolerance",
+            self.rank_tolerance,
+            RANK_TOLERANCE_RANGE,
+        )?;
+        if let GeneralFitMode::Prior { factor } = self.mode {
+            CalibrationError::check_range("mode.factor", factor, PRIOR_FACTOR_RANGE)?;
+        }
+        Ok(())
     }
-    if !positive(options.position_sigma_m) {
-        return Err(ModelError::Invalid {
-            field: "position_sigma_m".into(),
-            reason: "must be finite and > 0".into(),
-        });
-    }
-    if !positive(options.orientation_sigma_rad) {
-        return Err(ModelError::Invalid {
-            field: "orientation_sigma_rad".into(),
-            reason: "must be finite and > 0".into(),
-        });
-    }
-    if let GeneralFitMode::Prior { factor } = options.mode
-        && !positive(factor)
-    {
-        return Err(ModelError::Invalid {
-            field: "prior factor".into(),
-            reason: "must be finite and > 0".into(),
-        });
-    }
-    Ok(())
 }
 
 /// The fit from `theta0` on the poses `used`.
@@ -747,6 +758,13 @@ fn fit(
     let (data0, j0) = problem.data_normal(&model0, true).map_err(start_error)?;
     let j0 = scaled(&j0.ok_or(CalibrationError::NonFinite)?, &sigma);
     let initial_cost = data0.cost();
+    if !(initial_cost.is_finite()
+        && finite_values(data0.jtj().as_slice())
+        && finite_values(data0.jtr.as_slice())
+        && finite_values(j0.as_slice()))
+    {
+        return Err(CalibrationError::NonFinite.into());
+    }
     let start_subspace = || {
         let (singular_values0, full_basis) = eigen_basis(&scaled_normal(&data0.jtj(), &sigma));
         let sub0 = subspace_of(singular_values0, &full_basis, options.rank_tolerance);
@@ -781,6 +799,9 @@ fn fit(
             })
         }
     };
+    if sub0.rank == 0 {
+        return Err(nothing_identifiable(used, nominal, &options.per_chain.guard));
+    }
     let theta = GeneralParams::from_values(problem.theta(&rep.params))
         .filter(|t| t.values().iter().all(|v| v.is_finite()))
         .ok_or(CalibrationError::NonFinite)?;
@@ -808,6 +829,9 @@ fn fit(
             &full_basis * n * full_basis.transpose()
         }
     };
+    if !finite_values(n_scaled.as_slice()) {
+        return Err(CalibrationError::NonFinite.into());
+    }
     // The identifiability at the solution, in the identifiable subspace of the start (the
     // joint splits that a twisted solution makes visible, weakly, are not counted).
     let sub = restrict(&n_scaled, &sub0.basis);
@@ -856,6 +880,9 @@ fn fit(
         outliers: start.report.outliers.clone(),
         guard: Vec::new(),
     };
+    if !finite_report(&report) {
+        return Err(CalibrationError::NonFinite.into());
+    }
     report.guard = guard(
         &report,
         &theta,
@@ -878,6 +905,45 @@ fn fit(
         start,
         report,
     })
+}
+
+/// The error of a start whose σ-scaled Jacobian has rank 0 (nothing identifiable, e.g. all
+/// of it round-off): the conditioning check of the guard with an infinite condition number,
+/// whether the guard is enforced or not (there is no fit to report).
+fn nothing_identifiable(
+    used: &[Measurement],
+    nominal: &Robot,
+    limits: &GuardLimits,
+) -> GeneralCalibrationError {
+    let x: Vec<Vec3> = used.iter().map(|m| m.tcp).collect();
+    let q: Vec<Vec3> = used.iter().map(|m| m.q).collect();
+    let strokes = nominal.strokes().map(|s| s[1] - s[0]);
+    GeneralCalibrationError::NotIdentifiable(Box::new(GeneralGuardFailure {
+        check: GuardCheck::Conditioning,
+        parameter: "subspace".into(),
+        value: f64::INFINITY,
+        limit: limits.max_condition_number,
+        hint: pose_hint(&x, &q, strokes),
+    }))
+}
+
+/// `true` when every number of the report is finite, except the σ's documented as infinite
+/// (a parameter not identifiable by itself) — never NaN.
+fn finite_report(r: &GeneralReport) -> bool {
+    let identifiability = |i: &GeneralIdentifiability| {
+        i.residual_sigma_m.is_finite()
+            && !i.condition_number.is_nan()
+            && finite_values(&i.singular_values)
+            && i.combinations
+                .iter()
+                .all(|c| c.sigma.is_none_or(f64::is_finite) && finite_values(&c.coefficients))
+    };
+    [r.initial_cost, r.cost, r.rms_tcp, r.max_tcp_sigma_m]
+        .iter()
+        .all(|v| v.is_finite())
+        && r.std_dev.iter().all(|v| !v.is_nan())
+        && identifiability(&r.identifiability)
+        && r.position_only.as_ref().is_none_or(identifiability)
 }
 
 /// $D N D$ with $D = \operatorname{diag}(\sigma)$: the normal matrix of $J D$ from that of $J$.

@@ -57,9 +57,16 @@ impl Subspace {
 
 /// The singular values (descending) and all right singular vectors (columns, same order) of a
 /// Jacobian $J$ from its normal matrix `jtj` $= J^TJ$ (eigenvalues clipped at 0).
+///
+/// A matrix that is empty, not square or has a non-finite entry identifies nothing: its
+/// singular values are all 0 and its basis the identity (nalgebra's eigen-decomposition is not
+/// asked to work on it: it panics on an empty matrix and may not return on NaN).
 #[must_use]
 pub fn eigen_basis(jtj: &DMatrix<f64>) -> (Vec<f64>, DMatrix<f64>) {
     let n = jtj.ncols();
+    if n == 0 || jtj.nrows() != n || !crate::math::finite_values(jtj.as_slice()) {
+        return (vec![0.0; n], DMatrix::identity(n, n));
+    }
     let eig = jtj.clone().symmetric_eigen();
     let mut order: Vec<usize> = (0..n).collect();
     order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));

@@ -101,6 +101,9 @@ impl Default for PriorSigmas {
     }
 }
 
+/// Range of every prior σ of [`PriorSigmas`] (m, rad or 1, as the field).
+pub const PRIOR_SIGMA_RANGE: std::ops::RangeInclusive<f64> = 1e-9..=1e3;
+
 impl PriorSigmas {
     /// The σ of a group.
     #[must_use]
@@ -124,7 +127,9 @@ impl PriorSigmas {
         (0..NUM_PARAMS).map(|j| self.of(group(j))).collect()
     }
 
-    /// Checks that every σ is finite and > 0.
+    /// Checks that every σ is in [`PRIOR_SIGMA_RANGE`] ($10^{-9}$ to $10^3$, in the field's
+    /// unit): a σ that is 0, subnormal or so small that its square underflows would scale its
+    /// column of the identification Jacobian to nothing and weigh its prior row infinitely.
     ///
     /// # Errors
     /// [`ModelError::Invalid`] naming the field.
@@ -141,10 +146,10 @@ impl PriorSigmas {
             ("frame_rotation_rad", self.frame_rotation_rad),
         ];
         for (name, v) in fields {
-            if !(v.is_finite() && v > 0.0 && v <= 1e3) {
+            if !PRIOR_SIGMA_RANGE.contains(&v) {
                 return Err(ModelError::invalid(
                     format!("priors.{name}"),
-                    format!("must be finite, > 0 and <= 1000 (got {v:e})"),
+                    format!("must be in [1e-9, 1e3] (got {v:e})"),
                 ));
             }
         }

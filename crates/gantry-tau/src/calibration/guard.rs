@@ -22,6 +22,7 @@ use serde::Serialize;
 use thiserror::Error;
 
 use super::identify::Identifiability;
+use super::per_chain::CalibrationError;
 use crate::math::{Mat3, Vec3};
 use crate::robot::{Chain, TrackLayout};
 
@@ -60,6 +61,34 @@ impl Default for GuardLimits {
             max_direction_change_deg: 2.0,
             max_scale_change: 0.02,
         }
+    }
+}
+
+impl GuardLimits {
+    /// Checks that every limit is finite and > 0 (an infinite or NaN limit would turn its check
+    /// off, or fail every calibration; [`super::CalibrationOptions::enforce_guard`] is the way
+    /// to not enforce the guard) and the condition number's at least 1.
+    ///
+    /// # Errors
+    /// [`CalibrationError::InvalidOption`] naming the limit (`guard.max_sigma_length_m`, …).
+    pub fn validate(&self) -> Result<(), CalibrationError> {
+        let limits = [
+            ("guard.max_sigma_length_m", self.max_sigma_length_m),
+            ("guard.max_sigma_direction", self.max_sigma_direction),
+            ("guard.max_length_change_m", self.max_length_change_m),
+            ("guard.max_offset_change_m", self.max_offset_change_m),
+            ("guard.max_direction_change_deg", self.max_direction_change_deg),
+            ("guard.max_scale_change", self.max_scale_change),
+        ];
+        CalibrationError::check_range(
+            "guard.max_condition_number",
+            self.max_condition_number,
+            1.0..=f64::MAX,
+        )?;
+        for (name, v) in limits {
+            CalibrationError::check_range(name, v, f64::MIN_POSITIVE..=f64::MAX)?;
+        }
+        Ok(())
     }
 }
 

@@ -39,7 +39,7 @@ use super::robust::{
     OutlierOptions, OutlierPolicy, OutlierReport, SCREEN_THRESHOLD, inliers, limit,
     normalised_sqrt_weights, outliers, robust_sigma, selected, tcp_residuals,
 };
-use crate::error::ModelError;
+use crate::error::{KinematicsError, ModelError};
 use crate::kinematics::chain;
 use crate::math::{Mat3, Vec3};
 use crate::robot::{Chain, ChainModel, TrackLayout};
@@ -130,8 +130,14 @@ pub enum CalibrationError {
         /// Given (after outliers are removed).
         got: usize,
     },
-    /// A measurement has a non-finite value or a non-positive weight.
-    #[error("measurement {} is not finite or has a weight <= 0", .index + 1)]
+    /// A measurement has a non-finite value (cart positions, TCP or orientation), an
+    /// orientation component beyond ±[`super::data::MAX_COORDINATE`] rad, or a weight that is
+    /// not finite and > 0.
+    #[error(
+        "measurement {} has a non-finite value (q, x,y,z or rx,ry,rz), an orientation beyond \
+         ±1e6 rad or a weight that is not finite and > 0",
+        .index + 1
+    )]
     InvalidMeasurement {
         /// 0-based index into the measurements (the message counts from 1).
         index: usize,
@@ -153,6 +159,110 @@ pub enum CalibrationError {
     /// The solver's cost is not finite (extreme values in the data).
     #[error("the fit cannot be evaluated on these measurements (non-finite cost)")]
     NonFinite,
+    /// An option is outside its range.
+    #[error("option `{option}` {reason}")]
+    InvalidOption {
+        /// The option's path, e.g. `outliers.min_sigma_m` or `position_sigma_m`.
+        option: String,
+        /// Its range and the value given.
+        reason: String,
+    },
+    /// The forward kinematics of the initial model has no solution at a measurement (an
+    /// explicit fit cannot start; leave that pose out, e.g. as the blunder the closure fit
+    /// found).
+    #[error("the initial model has no forward kinematics at measurement {}: {source}", .index + 1)]
+    Start {
+        /// 0-based index into the measurements (the message counts from 1).
+        index: usize,
+        /// Why.
+        #[source]
+        source: KinematicsError,
+    },
+}
+
+impl CalibrationError {
+    /// [`CalibrationError::InvalidOption`] unless `value` is in `range` (NaN never is).
+    ///
+    /// # Errors
+    /// [`CalibrationError::InvalidOption`] naming `option`, its range and `value`.
+    pub(crate) fn check_range(
+        option: &str,
+        value: f64,
+        range: std::ops::RangeInclusive<f64>,
+    ) -> Result<(), Self> {
+        if range.contains(&value) {
+            Ok(())
+        } else {
+            Err(Self::InvalidOption {
+                option: option.to_owned(),
+                reason: format!(
+                    "must be in [{:e}, {:e}] (got {value:e})",
+                    range.start(),
+                    range.end()
+                ),
+            })
+        }
+    }
+
+    /// [`CalibrationError::InvalidOption`] for a validation error of an option struct (e.g.
+    /// [`super::PriorSigmas::validate`]'s [`ModelError::Invalid`]).
+    pub(crate) fn option(e: ModelError) -> Self {
+        match e {
+            ModelError::Invalid { field, reason } => Self::InvalidOption {
+                option: field,
+                reason,
+            },
+            other => Self::Model(other),
+        }
+    }
+}
+
+/// Largest [`LmOptions::max_iterations`] of a calibration.
+pub const MAX_LM_ITERATIONS: usize = 100_000;
+
+impl CalibrationOptions {
+    /// Checks every option ([`LmOptions`], [`OutlierOptions`], [`GuardLimits`]; ranges in
+    /// their `validate`).
+    ///
+    /// # Errors
+    /// [`CalibrationError::InvalidOption`] naming the first option out of its range.
+    pub fn validate(&self) -> Result<(), CalibrationError> {
+        validate_lm(&self.lm, "lm")?;
+        self.outliers.validate()?;
+        self.guard.validate()
+    }
+}
+
+/// Checks solver options: `max_iterations` in [1, [`MAX_LM_ITERATIONS`]], the tolerances in
+/// [0, 1], `initial_lambda` in [1e-300, `max_lambda`], `max_lambda` at most 1e300 (`prefix`
+/// names the struct in the error, e.g. `lm`).
+///
+/// # Errors
+/// [`CalibrationError::InvalidOption`] naming the option.
+pub(crate) fn validate_lm(lm: &LmOptions, prefix: &str) -> Result<(), CalibrationError> {
+    if !(1..=MAX_LM_ITERATIONS).contains(&lm.max_iterations) {
+        return Err(CalibrationError::InvalidOption {
+            option: format!("{prefix}.max_iterations"),
+            reason: format!(
+                "must be in [1, {MAX_LM_ITERATIONS}] (got {})",
+                lm.max_iterations
+            ),
+        });
+    }
+    let name = |field: &str| format!("{prefix}.{field}");
+    CalibrationError::check_range(&name("cost_tolerance"), lm.cost_tolerance, 0.0..=1.0)?;
+    CalibrationError::check_range(&name("step_tolerance"), lm.step_tolerance, 0.0..=1.0)?;
+    CalibrationError::check_range(
+        &name("gradient_tolerance"),
+        lm.gradient_tolerance,
+        0.0..=1.0,
+    )?;
+    CalibrationError::check_range(&name("max_lambda"), lm.max_lambda, 1e-300..=1e300)?;
+    CalibrationError::check_range(
+        &name("initial_lambda"),
+        lm.initial_lambda,
+        1e-300..=lm.max_lambda,
+    )
 }
 
 /// Checks the measurements and returns the square roots of the weights normalised to mean 1.
@@ -168,7 +278,11 @@ pub(crate) fn sqrt_weights(
     }
     for (index, m) in data.iter().enumerate() {
         let finite = m.q.iter().chain(m.tcp.iter()).all(|v| v.is_finite());
-        if !(finite && m.weight.is_finite() && m.weight > 0.0) {
+        let orientation = m.orientation.is_none_or(|r| {
+            r.iter()
+                .all(|v| v.is_finite() && v.abs() <= super::data::MAX_COORDINATE)
+        });
+        if !(finite && orientation && m.weight.is_finite() && m.weight > 0.0) {
             return Err(CalibrationError::InvalidMeasurement { index });
         }
     }
@@ -720,7 +834,8 @@ fn finish(
 /// reported in [`ChainReport::termination`].
 ///
 /// # Errors
-/// [`CalibrationError::TooFewMeasurements`] (fewer than 8),
+/// [`CalibrationError::InvalidOption`] for an option out of its range
+/// ([`CalibrationOptions::validate`]); [`CalibrationError::TooFewMeasurements`] (fewer than 8),
 /// [`CalibrationError::InvalidMeasurement`], [`CalibrationError::Model`] when the fitted values
 /// are not a valid model, [`CalibrationError::NotIdentifiable`] when the guard fails.
 pub fn calibrate_nonparallel(
@@ -728,6 +843,7 @@ pub fn calibrate_nonparallel(
     nominal: &ChainModel,
     options: &CalibrationOptions,
 ) -> Result<ModelCalibration, CalibrationError> {
+    options.validate()?;
     let s = sqrt_weights(data, MIN_POSES)?;
     let np = fit_nonparallel(data, &s, nominal, options)?;
     finish_nonparallel(data, nominal, np, options)
@@ -869,6 +985,7 @@ pub fn calibrate_parallel(
     options: &CalibrationOptions,
 ) -> Result<ModelCalibration, CalibrationError> {
     check_direction(direction)?;
+    options.validate()?;
     let s = sqrt_weights(data, MIN_POSES)?;
     let np = fit_nonparallel(data, &s, nominal, options)?;
     fit_parallel(data, nominal, &np, direction, options)
@@ -886,6 +1003,7 @@ pub fn calibrate_both(
     options: &CalibrationOptions,
 ) -> Result<(ModelCalibration, ModelCalibration), CalibrationError> {
     check_direction(direction)?;
+    options.validate()?;
     let s = sqrt_weights(data, MIN_POSES)?;
     let np = fit_nonparallel(data, &s, nominal, options)?;
     let parallel = fit_parallel(data, nominal, &np, direction, options);

@@ -27,6 +27,7 @@
 use serde::Serialize;
 
 use super::data::Measurement;
+use super::per_chain::CalibrationError;
 use crate::kinematics::chain;
 use crate::math::Vec3;
 use crate::robot::ChainModel;
@@ -77,6 +78,38 @@ impl Default for OutlierOptions {
             max_rounds: 10,
             max_fraction: 0.05,
         }
+    }
+}
+
+/// Range of [`OutlierOptions::threshold`]: below 1 σ̂ most clean poses are "blunders", above
+/// $10^3$ none ever is.
+pub const THRESHOLD_RANGE: std::ops::RangeInclusive<f64> = 1.0..=1e3;
+/// Range of [`OutlierOptions::min_sigma`], m: a floor above 1 cm (a limit of 5 cm at the
+/// default threshold) turns the rule off as an infinite one would; below 1 pm the standardized
+/// residuals $e_k/\hat\sigma$ can overflow.
+pub const MIN_SIGMA_RANGE: std::ops::RangeInclusive<f64> = 1e-12..=1e-2;
+/// Most fits of [`OutlierOptions::max_rounds`].
+pub const MAX_ROUNDS: usize = 1000;
+
+impl OutlierOptions {
+    /// Checks the options: [`OutlierOptions::threshold`] in [`THRESHOLD_RANGE`],
+    /// [`OutlierOptions::min_sigma`] in [`MIN_SIGMA_RANGE`], [`OutlierOptions::max_rounds`] in
+    /// [1, [`MAX_ROUNDS`]], [`OutlierOptions::max_fraction`] in [0, 0.5] (more than half the
+    /// poses cannot be blunders: the median would be one).
+    ///
+    /// # Errors
+    /// [`CalibrationError::InvalidOption`] naming the option (`outliers.min_sigma_m`, …).
+    pub fn validate(&self) -> Result<(), CalibrationError> {
+        CalibrationError::check_range("outliers.threshold", self.threshold, THRESHOLD_RANGE)?;
+        CalibrationError::check_range("outliers.min_sigma_m", self.min_sigma, MIN_SIGMA_RANGE)?;
+        CalibrationError::check_range("outliers.max_fraction", self.max_fraction, 0.0..=0.5)?;
+        if !(1..=MAX_ROUNDS).contains(&self.max_rounds) {
+            return Err(CalibrationError::InvalidOption {
+                option: "outliers.max_rounds".into(),
+                reason: format!("must be in [1, {MAX_ROUNDS}] (got {})", self.max_rounds),
+            });
+        }
+        Ok(())
     }
 }
 

@@ -244,3 +244,75 @@ fn a_robot_outside_the_models_family_is_misfit_not_blunders() {
     let found = rejected(&fit);
     assert_eq!(found, [200]);
 }
+
+/// Issue 21: the blunder rule's options were never validated: `min_sigma = inf` made σ̂
+/// infinite, so no pose was ever beyond the limit and blunder rejection was silently off (the
+/// 1 cm blunder here stayed in the fit). Each option out of its range, and each limit of the
+/// guard and option of the solver, is refused naming the option.
+#[test]
+fn calibration_options_out_of_range_are_refused_naming_the_option() {
+    let (nominal, all) = campaign(&CampaignOptions {
+        poses: 100,
+        ..Default::default()
+    });
+    let mut data = all;
+    data[10].tcp.z += 0.01;
+    let fit = calibrate_nonparallel(&data, &nominal, &CalibrationOptions::default()).unwrap();
+    assert_eq!(rejected(&fit), [10]);
+    let outliers = |f: &dyn Fn(&mut OutlierOptions)| {
+        let mut o = OutlierOptions::default();
+        f(&mut o);
+        CalibrationOptions {
+            outliers: o,
+            ..Default::default()
+        }
+    };
+    let guard = |f: &dyn Fn(&mut gantry_tau::calibration::GuardLimits)| {
+        let mut g = gantry_tau::calibration::GuardLimits::default();
+        f(&mut g);
+        CalibrationOptions {
+            guard: g,
+            ..Default::default()
+        }
+    };
+    let lm = |f: &dyn Fn(&mut gantry_tau::calibration::LmOptions)| {
+        let mut l = CalibrationOptions::default().lm;
+        f(&mut l);
+        CalibrationOptions {
+            lm: l,
+            ..Default::default()
+        }
+    };
+    let mut cases = Vec::new();
+    for v in [f64::INFINITY, f64::NAN, 0.0, -1e-6, 5e-324, 1.0] {
+        cases.push(("outliers.min_sigma_m", outliers(&|o| o.min_sigma = v)));
+    }
+    for v in [f64::INFINITY, f64::NAN, 0.0, 0.5, 1e300] {
+        cases.push(("outliers.threshold", outliers(&|o| o.threshold = v)));
+    }
+    for v in [f64::NAN, -0.1, 0.9, f64::INFINITY] {
+        cases.push(("outliers.max_fraction", outliers(&|o| o.max_fraction = v)));
+    }
+    cases.push(("outliers.max_rounds", outliers(&|o| o.max_rounds = 0)));
+    cases.push(("outliers.max_rounds", outliers(&|o| o.max_rounds = usize::MAX)));
+    for v in [f64::INFINITY, f64::NAN, 0.0, -1.0] {
+        cases.push(("guard.max_sigma_length_m", guard(&|g| g.max_sigma_length_m = v)));
+        cases.push(("guard.max_condition_number", guard(&|g| g.max_condition_number = v)));
+        cases.push(("lm.initial_lambda", lm(&|l| l.initial_lambda = v)));
+        cases.push(("lm.cost_tolerance", lm(&|l| l.cost_tolerance = v + f64::INFINITY)));
+    }
+    cases.push(("lm.max_iterations", lm(&|l| l.max_iterations = 0)));
+    cases.push(("lm.max_iterations", lm(&|l| l.max_iterations = usize::MAX)));
+    for (option, options) in cases {
+        let what = format!("{option} in {options:?}");
+        let e = calibrate_nonparallel(&data, &nominal, &options);
+        let e = e.map(|f| rejected(&f)).unwrap_err();
+        assert!(
+            matches!(&e, CalibrationError::InvalidOption { option: o, .. } if o == option),
+            "{what}: {e}"
+        );
+        assert!(e.to_string().contains(option), "{e}");
+        let e = calibrate_both(&data, &nominal, ParallelDirection::Fit, &options).unwrap_err();
+        assert!(e.to_string().contains(option), "{what}: {e}");
+    }
+}

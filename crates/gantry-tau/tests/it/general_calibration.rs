@@ -687,3 +687,214 @@ fn campaigns_whose_last_block_holds_one_pose_calibrate() {
         }
     }
 }
+
+/// A small noisy campaign (96 poses, 48 calibrating) of a robot with every kind of error.
+fn small_campaign(orientation: bool) -> (Robot, Vec<Measurement>) {
+    let nominal = samples::lth_prototype();
+    let truth = every_error(&nominal, &TrackerFrame::paper_like(), 0.3, 3);
+    let campaign = generate(
+        truth.robot(),
+        &ChainModel::nonparallel(&nominal),
+        &truth.params().frame(),
+        &CampaignOptions {
+            poses: 96,
+            noise: Noise {
+                sigma: 1e-5,
+                per_metre: 0.0,
+            },
+            record_orientation: orientation,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    (nominal, campaign.measurements.measurements)
+}
+
+/// Every finite number of a result is finite: θ, the costs, the σ's (infinite only for a
+/// parameter not identifiable by itself, never NaN).
+fn assert_finite(g: &gantry_tau::calibration::GeneralCalibration, what: &str) {
+    let r = &g.report;
+    assert!(
+        g.params.values().iter().all(|v| v.is_finite()),
+        "{what}: θ"
+    );
+    for v in [r.cost, r.initial_cost, r.rms_tcp, r.max_tcp_sigma_m] {
+        assert!(v.is_finite(), "{what}: {v}");
+    }
+    assert!(r.std_dev.iter().all(|v| !v.is_nan()), "{what}: σ NaN");
+    assert!(
+        r.identifiability.singular_values.iter().all(|v| v.is_finite()),
+        "{what}: singular values"
+    );
+}
+
+/// Issue 21: prior σ's whose squares underflow scaled the Jacobian to zero: the start's
+/// identifiable subspace had rank 0, and the subspace fit panicked ("empty matrix") in the
+/// tridiagonalisation. Now the σ's are refused before anything runs, and a start with nothing
+/// identifiable is the guard's conditioning failure, never a panic.
+#[test]
+fn a_start_with_nothing_identifiable_is_a_typed_error_not_a_panic() {
+    let (nominal, data) = small_campaign(false);
+    let tiny = 1e-200;
+    let priors = PriorSigmas {
+        length_m: tiny,
+        cart_joint_m: tiny,
+        plate_joint_m: tiny,
+        track_origin_m: tiny,
+        track_angle_rad: tiny,
+        track_scale: tiny,
+        encoder_zero_m: tiny,
+        frame_translation_m: tiny,
+        frame_rotation_rad: tiny,
+    };
+    for mode in [GeneralFitMode::Subspace, GeneralFitMode::Prior { factor: 1.0 }] {
+        let options = GeneralOptions {
+            priors,
+            mode,
+            ..Default::default()
+        };
+        let e = calibrate_general(&data, &nominal, &options).unwrap_err();
+        assert!(e.to_string().contains("priors.length_m"), "{mode:?}: {e}");
+    }
+}
+
+/// Issue 21: a measured orientation with NaN or inf was never checked: the rows of its pose
+/// were NaN, and the fit panicked or returned NaN. It is a data error naming the row, for the
+/// general and the per-chain calibrations alike (a file never has one: `parse_csv` refuses it).
+#[test]
+fn an_orientation_that_is_not_finite_is_refused_naming_its_row() {
+    let (nominal, data) = small_campaign(true);
+    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 1e300] {
+        let mut d = data.clone();
+        d[17].orientation = Some(Vec3::new(0.0, bad, 0.0));
+        let e = calibrate_general(&d, &nominal, &GeneralOptions::default()).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                GeneralCalibrationError::Calibration(CalibrationError::InvalidMeasurement {
+                    index: 17
+                })
+            ),
+            "{bad}: {e}"
+        );
+        assert!(e.to_string().contains("measurement 18"), "{e}");
+        let e = gantry_tau::calibration::calibrate_nonparallel(
+            &d,
+            &ChainModel::nonparallel(&nominal),
+            &Default::default(),
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("measurement 18"), "{bad}: {e}");
+    }
+    for (column, value) in [("rx", "nan"), ("ry", "inf"), ("rz", "-inf"), ("rx", "2e6")] {
+        let text = format!(
+            "q1,q2,q3,x,y,z,rx,ry,rz\n0.5,0.5,0.5,1,2,3,0,0,0\n0.5,0.5,0.5,1,2,3,{}\n",
+            ["rx", "ry", "rz"]
+                .map(|c| if c == column { value } else { "0" })
+                .join(",")
+        );
+        let e = gantry_tau::calibration::parse_csv(&text).unwrap_err();
+        assert!(
+            e.to_string().contains("line 3") && e.to_string().contains(column),
+            "{e}"
+        );
+    }
+}
+
+/// Issue 21: the σ options of the general fit took 0, subnormal, infinite, NaN and absurd
+/// values (1e300): weights of 0, inf or NaN in the fit. Each is refused naming the option.
+#[test]
+fn extreme_sigma_options_are_refused_naming_the_option() {
+    let (nominal, data) = small_campaign(true);
+    let bad = [0.0, 5e-324, 1e-300, f64::INFINITY, f64::NAN, 1e300, -1e-5];
+    for v in bad {
+        let cases = [
+            (
+                "position_sigma_m",
+                GeneralOptions {
+                    position_sigma_m: v,
+                    ..Default::default()
+                },
+            ),
+            (
+                "orientation_sigma_rad",
+                GeneralOptions {
+                    orientation_sigma_rad: v,
+                    ..Default::default()
+                },
+            ),
+            (
+                "mode.factor",
+                GeneralOptions {
+                    mode: GeneralFitMode::Prior { factor: v },
+                    ..Default::default()
+                },
+            ),
+            (
+                "rank_tolerance",
+                GeneralOptions {
+                    rank_tolerance: v,
+                    ..Default::default()
+                },
+            ),
+        ];
+        for (option, options) in cases {
+            let e = calibrate_general(&data, &nominal, &options).unwrap_err();
+            assert!(
+                matches!(
+                    &e,
+                    GeneralCalibrationError::Calibration(CalibrationError::InvalidOption {
+                        option: o, ..
+                    }) if o == option
+                ),
+                "{option} = {v:e}: {e}"
+            );
+            assert!(e.to_string().contains(option), "{e}");
+        }
+    }
+}
+
+/// Issue 21: subnormal prior σ's passed the check (> 0) and gave inf/NaN in an Ok result.
+/// They are refused naming the field; the smallest accepted σ gives a finite result.
+#[test]
+fn subnormal_prior_sigmas_are_refused_and_the_smallest_accepted_ones_are_finite() {
+    let (nominal, data) = small_campaign(false);
+    let unguarded = gantry_tau::calibration::CalibrationOptions {
+        enforce_guard: false,
+        ..Default::default()
+    };
+    for v in [5e-324, 1e-310, 1e-160] {
+        let options = GeneralOptions {
+            priors: PriorSigmas {
+                track_scale: v,
+                ..Default::default()
+            },
+            per_chain: unguarded,
+            ..Default::default()
+        };
+        let e = calibrate_general(&data, &nominal, &options).unwrap_err();
+        assert!(
+            matches!(
+                &e,
+                GeneralCalibrationError::Calibration(CalibrationError::InvalidOption {
+                    option, ..
+                }) if option == "priors.track_scale"
+            ),
+            "{v:e}: {e}"
+        );
+    }
+    for mode in [GeneralFitMode::Prior { factor: 1.0 }, GeneralFitMode::Subspace] {
+        let options = GeneralOptions {
+            priors: PriorSigmas {
+                track_scale: 1e-9,
+                length_m: 1e-9,
+                ..Default::default()
+            },
+            mode,
+            per_chain: unguarded,
+            ..Default::default()
+        };
+        let g = calibrate_general(&data, &nominal, &options).unwrap();
+        assert_finite(&g, &format!("{mode:?}"));
+    }
+}
