@@ -18,7 +18,7 @@ use gantry_tau::calibration::{
 use gantry_tau::robot::{ChainModel, Robot};
 use gantry_tau_report::write_validation_plots;
 
-use crate::common::{RobotArg, check_range, parse_vec3};
+use crate::common::{NoAnswer, RobotArg, check_range, parse_vec3};
 use crate::json;
 use crate::measurements::{parse_split, read_data};
 use crate::output::{stats_line, write_text};
@@ -366,7 +366,7 @@ pub fn run(args: &Args) -> Result<()> {
     for (key, fit) in fits {
         let validation = validate(&fit.model, &val_used);
         let explicit = if args.explicit {
-            let ex = calibrate_explicit(&cal, &fit.model, &options.lm)?;
+            let ex = explicit_refit(&cal, &fit, key, &options)?;
             let v = validate(&ex.model, &val_used);
             Some((ex, v))
         } else {
@@ -668,6 +668,29 @@ pub fn run(args: &Args) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// The explicit TCP-residual refit of `fit` on the calibration poses `cal` it kept (its
+/// blunders, a pose without forward kinematics among them, left out). A refit that cannot start
+/// or does not converge is an error (exit 1: no answer), before anything is written.
+fn explicit_refit(
+    cal: &[Measurement],
+    fit: &ModelCalibration,
+    key: &str,
+    options: &CalibrationOptions,
+) -> Result<gantry_tau::calibration::ExplicitCalibration> {
+    let outliers = &fit.report.outliers;
+    let kept = outliers.kept(cal, &outliers.outliers);
+    let what = format!("the explicit TCP-residual refit of the {key} model");
+    let ex = calibrate_explicit(&kept, &fit.model, &options.lm).with_context(|| what.clone())?;
+    if !ex.termination.converged() {
+        return Err(anyhow::Error::new(NoAnswer(format!(
+            "{what} on {} poses: {}; nothing written",
+            kept.len(),
+            ex.termination
+        ))));
+    }
+    Ok(ex)
 }
 
 /// The general model's calibration with its validation and output file.

@@ -229,3 +229,93 @@ fn campaign_design_writes_the_chosen_poses_and_their_observability() {
     assert!(!refused.status.success());
     assert!(String::from_utf8_lossy(&refused.stderr).contains("ask for at least 10"));
 }
+
+/// A 120-pose campaign in `dir/c` whose 6th data row has q1 past the stroke (3.6 m): the
+/// forward kinematics has no solution there, and the blunder rule rejects it.
+fn campaign_with_a_row_without_fk(dir: &std::path::Path) -> std::path::PathBuf {
+    gantry()
+        .args(["campaign", "--poses", "120", "--out"])
+        .arg(dir.join("c"))
+        .assert()
+        .success();
+    let path = dir.join("c/measurements.csv");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut lines: Vec<String> = text.lines().map(str::to_owned).collect();
+    let mut cells: Vec<String> = lines[6].split(',').map(str::to_owned).collect();
+    cells[0] = "3.6".into();
+    lines[6] = cells.join(",");
+    std::fs::write(&path, lines.join("\n") + "\n").unwrap();
+    path
+}
+
+/// Issue 21: `calibrate --explicit` refitted on every calibration row, the blunder whose
+/// forward kinematics fails among them: the refit could not start, printed "rms 0.0000 mm,
+/// NOT converged", wrote that refit and exited 0. It refits on the rows the closure fit kept.
+#[test]
+fn calibrate_explicit_refits_on_the_rows_the_calibration_kept() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = campaign_with_a_row_without_fk(dir.path());
+    let out = dir.path().join("cal.toml");
+    let o = gantry()
+        .args([
+            "calibrate",
+            "--model",
+            "nonparallel",
+            "--split",
+            "all",
+            "--explicit",
+            "--json",
+            "--data",
+        ])
+        .arg(&data)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let rows: Vec<u64> = v["outliers"]["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["row"].as_u64().unwrap())
+        .collect();
+    assert!(rows.contains(&6), "{rows:?}");
+    let ex = &v["nonparallel"]["explicit"];
+    assert_eq!(ex["converged"], true, "{ex}");
+    let rms = ex["rms_tcp_mm"].as_f64().unwrap();
+    assert!(rms > 1e-4 && rms < 0.1, "{rms}");
+    assert!(out.exists());
+}
+
+/// Issue 21: an explicit refit that cannot run (here: the row without forward kinematics is
+/// kept, `--outliers keep`) exits 1 with the reason and writes nothing.
+#[test]
+fn calibrate_explicit_that_cannot_refit_exits_1_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = campaign_with_a_row_without_fk(dir.path());
+    let out = dir.path().join("cal.toml");
+    let o = gantry()
+        .args([
+            "calibrate",
+            "--model",
+            "nonparallel",
+            "--split",
+            "all",
+            "--explicit",
+            "--outliers",
+            "keep",
+            "--force",
+            "--data",
+        ])
+        .arg(&data)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("explicit") && err.contains("measurement 6"), "{err}");
+    assert!(!out.exists());
+    assert!(!dir.path().join("cal-tracker.toml").exists());
+}

@@ -60,10 +60,12 @@ pub struct Observability {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct DesignOptions {
     /// Singular values of the candidates' $J_s$ below this fraction of the largest are not
-    /// identifiable. Default $10^{-6}$ (as the general calibration's rank tolerance).
+    /// identifiable. Default $10^{-6}$ (as the general calibration's rank tolerance); in
+    /// [`RANK_TOLERANCE_RANGE`].
     pub rank_tolerance: f64,
     /// The ridge $\varepsilon$ that starts the greedy search, relative to the mean information
-    /// per pose and direction ($\operatorname{tr}(J_s^TJ_s)/(N_c r)$). Default $10^{-6}$.
+    /// per pose and direction ($\operatorname{tr}(J_s^TJ_s)/(N_c r)$). Default $10^{-6}$; in
+    /// [`RIDGE_RANGE`].
     pub ridge: f64,
 }
 
@@ -76,10 +78,42 @@ impl Default for DesignOptions {
     }
 }
 
+/// Range of [`DesignOptions::rank_tolerance`].
+pub const RANK_TOLERANCE_RANGE: std::ops::RangeInclusive<f64> = 1e-12..=0.5;
+/// Range of [`DesignOptions::ridge`]: the greedy search starts from $M^{-1} = I/\varepsilon$,
+/// at most $10^{15}$ times the mean information.
+pub const RIDGE_RANGE: std::ops::RangeInclusive<f64> = 1e-15..=1e3;
+
+impl DesignOptions {
+    /// Checks the options against [`RANK_TOLERANCE_RANGE`] and [`RIDGE_RANGE`].
+    ///
+    /// # Errors
+    /// [`DesignError::InvalidOption`] naming the option.
+    pub fn validate(&self) -> Result<(), DesignError> {
+        for (option, v, range) in [
+            ("rank_tolerance", self.rank_tolerance, RANK_TOLERANCE_RANGE),
+            ("ridge", self.ridge, RIDGE_RANGE),
+        ] {
+            if !range.contains(&v) {
+                return Err(DesignError::InvalidOption {
+                    option,
+                    reason: format!(
+                        "must be in [{:e}, {:e}] (got {v:e})",
+                        range.start(),
+                        range.end()
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
 /// A designed pose set.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Design {
-    /// Indices of the chosen candidates, in the order they were chosen.
+    /// Indices of the chosen candidates, in the order they were chosen (always as many as
+    /// requested).
     pub selected: Vec<usize>,
     /// The indices of the chosen set.
     pub design: Observability,
@@ -91,9 +125,11 @@ pub struct Design {
 #[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]
 pub enum DesignError {
-    /// The Jacobian does not hold whole poses, or has a non-finite entry.
+    /// The Jacobian does not hold whole poses, has no columns, or has a non-finite entry (or
+    /// one so large that $J^TJ$ overflows).
     #[error(
-        "the identification Jacobian ({rows} rows) is not {rows_per_pose} finite rows per pose"
+        "the identification Jacobian ({rows} rows) is not {rows_per_pose} finite rows per pose \
+         with at least one column (and a finite J^TJ)"
     )]
     InvalidJacobian {
         /// Rows of the Jacobian.
@@ -130,29 +166,113 @@ pub enum DesignError {
     /// The Jacobian of a candidate could not be evaluated.
     #[error(transparent)]
     Jacobian(#[from] JacobianError),
+    /// An option is outside its range.
+    #[error("option `{option}` {reason}")]
+    InvalidOption {
+        /// The option (`rank_tolerance`, `ridge`, `priors.length_m`, …).
+        option: &'static str,
+        /// Its range and the value given.
+        reason: String,
+    },
+    /// The subspace basis does not fit the Jacobian: it must have as many rows as the Jacobian
+    /// has columns, at least one column, and finite entries.
+    #[error(
+        "the subspace basis ({basis_rows}×{basis_cols}) does not fit a Jacobian of {columns} \
+         columns (finite, at least one basis column)"
+    )]
+    BasisShape {
+        /// Columns of the Jacobian (parameters).
+        columns: usize,
+        /// Rows of the basis.
+        basis_rows: usize,
+        /// Columns of the basis.
+        basis_cols: usize,
+    },
+    /// A pose index is not a candidate.
+    #[error("pose index {index} is out of range ({candidates} candidates)")]
+    IndexOutOfRange {
+        /// The index (0-based).
+        index: usize,
+        /// Number of candidates.
+        candidates: usize,
+    },
+    /// The greedy search lost the positive definiteness of its information matrix even after
+    /// forming it anew (not seen on finite input within the option ranges).
+    #[error("the greedy design became numerically singular after {chosen} of {requested} poses")]
+    Degenerate {
+        /// Poses chosen when it stopped.
+        chosen: usize,
+        /// Poses requested.
+        requested: usize,
+    },
+}
+
+/// $J^TJ$ of `jacobian`, or [`DesignError::InvalidJacobian`] when it is empty or not finite
+/// (no eigen-solver is asked to work on it then).
+fn normal_of(jacobian: &DMatrix<f64>, m: usize) -> Result<DMatrix<f64>, DesignError> {
+    let invalid = DesignError::InvalidJacobian {
+        rows: jacobian.nrows(),
+        rows_per_pose: m,
+    };
+    if jacobian.ncols() == 0 || !crate::math::finite_values(jacobian.as_slice()) {
+        return Err(invalid);
+    }
+    let jtj = jacobian.tr_mul(jacobian);
+    if crate::math::finite_values(jtj.as_slice()) {
+        Ok(jtj)
+    } else {
+        Err(invalid)
+    }
 }
 
 /// The identifiable subspace $V_r$ of the rows of `jacobian`.
-fn subspace(jacobian: &DMatrix<f64>, tolerance: f64) -> DMatrix<f64> {
-    subspace_of_normal(&jacobian.tr_mul(jacobian), tolerance).basis
+fn subspace(jacobian: &DMatrix<f64>, m: usize, tolerance: f64) -> Result<DMatrix<f64>, DesignError> {
+    Ok(subspace_of_normal(&normal_of(jacobian, m)?, tolerance).basis)
 }
 
 /// The indices of a set of $N$ poses whose scaled Jacobian rows are `jacobian`, in the subspace
 /// `basis` ($V_r$, parameters × $r$).
-#[must_use]
-pub fn observability(jacobian: &DMatrix<f64>, basis: &DMatrix<f64>, poses: usize) -> Observability {
+///
+/// # Errors
+/// [`DesignError::BasisShape`] when `basis` has not as many rows as `jacobian` has columns,
+/// no column, or a non-finite entry; [`DesignError::InvalidJacobian`] when `jacobian` is empty
+/// or not finite (or its products overflow).
+pub fn observability(
+    jacobian: &DMatrix<f64>,
+    basis: &DMatrix<f64>,
+    poses: usize,
+) -> Result<Observability, DesignError> {
     let r = basis.ncols();
+    if basis.nrows() != jacobian.ncols() || r == 0 || !crate::math::finite_values(basis.as_slice())
+    {
+        return Err(DesignError::BasisShape {
+            columns: jacobian.ncols(),
+            basis_rows: basis.nrows(),
+            basis_cols: r,
+        });
+    }
+    let invalid = DesignError::InvalidJacobian {
+        rows: jacobian.nrows(),
+        rows_per_pose: 0,
+    };
+    if jacobian.nrows() == 0 || !crate::math::finite_values(jacobian.as_slice()) {
+        return Err(invalid);
+    }
     let reduced = jacobian * basis;
-    let s = super::symmetric::singular_values_of_normal(&reduced.tr_mul(&reduced));
+    let normal = reduced.tr_mul(&reduced);
+    if !crate::math::finite_values(normal.as_slice()) {
+        return Err(invalid);
+    }
+    let s = super::symmetric::singular_values_of_normal(&normal);
     let (top, bottom) = (
         s.first().copied().unwrap_or(0.0),
         s.last().copied().unwrap_or(0.0),
     );
     let log_det = 2.0 * s.iter().map(|v| v.ln()).sum::<f64>();
-    Observability {
+    Ok(Observability {
         poses,
         rank: r,
-        o1: (log_det / (2.0 * r.max(1) as f64)).exp() / (poses.max(1) as f64).sqrt(),
+        o1: (log_det / (2.0 * r as f64)).exp() / (poses.max(1) as f64).sqrt(),
         o2_condition_number: if bottom > 0.0 {
             top / bottom
         } else {
@@ -165,15 +285,127 @@ pub fn observability(jacobian: &DMatrix<f64>, basis: &DMatrix<f64>, poses: usize
             0.0
         },
         log_det,
-    }
+    })
 }
 
 /// The rows of the poses `idx` of a Jacobian with `m` rows per pose.
-#[must_use]
-pub fn pose_rows(jacobian: &DMatrix<f64>, m: usize, idx: &[usize]) -> DMatrix<f64> {
-    DMatrix::from_fn(m * idx.len(), jacobian.ncols(), |row, c| {
+///
+/// # Errors
+/// [`DesignError::InvalidJacobian`] when `m` is 0 or does not divide the rows;
+/// [`DesignError::IndexOutOfRange`] for an index that is not a pose of `jacobian`.
+pub fn pose_rows(
+    jacobian: &DMatrix<f64>,
+    m: usize,
+    idx: &[usize],
+) -> Result<DMatrix<f64>, DesignError> {
+    let rows = jacobian.nrows();
+    if m == 0 || !rows.is_multiple_of(m) {
+        return Err(DesignError::InvalidJacobian {
+            rows,
+            rows_per_pose: m,
+        });
+    }
+    let count = rows / m;
+    if let Some(&index) = idx.iter().find(|&&k| k >= count) {
+        return Err(DesignError::IndexOutOfRange {
+            index,
+            candidates: count,
+        });
+    }
+    Ok(DMatrix::from_fn(m * idx.len(), jacobian.ncols(), |row, c| {
         jacobian[(m * idx[row / m] + row % m, c)]
-    })
+    }))
+}
+
+/// The state of the greedy search: $M^{-1}$ and every candidate's $C_k = B_k M^{-1} B_k^T$.
+struct Greedy<'a> {
+    /// $B = J_s V_r$, normalised to a mean information of 1 per pose and direction.
+    b: &'a DMatrix<f64>,
+    m: usize,
+    eps: f64,
+    m_inv: DMatrix<f64>,
+    c: Vec<DMatrix<f64>>,
+}
+
+impl<'a> Greedy<'a> {
+    fn new(b: &'a DMatrix<f64>, m: usize, eps: f64, count: usize) -> Self {
+        let r = b.ncols();
+        let c = (0..count)
+            .map(|k| {
+                let bk = b.rows(m * k, m);
+                bk * bk.transpose() / eps
+            })
+            .collect();
+        Self {
+            b,
+            m,
+            eps,
+            m_inv: DMatrix::identity(r, r) / eps,
+            c,
+        }
+    }
+
+    /// The unchosen candidate with the largest gain $\log\det(I + C_k)$ (ties: the lowest
+    /// index), or `None` when a gain is not a finite number $\ge 0$ (the updates lost the
+    /// positive definiteness of $M$).
+    fn best(&self, chosen: &[bool]) -> Option<usize> {
+        let identity = DMatrix::<f64>::identity(self.m, self.m);
+        let mut best: Option<(f64, usize)> = None;
+        for k in (0..chosen.len()).filter(|&k| !chosen[k]) {
+            let gain = (&identity + &self.c[k]).determinant().ln();
+            if !(gain.is_finite() && gain >= -1e-9) {
+                return None;
+            }
+            if best.is_none_or(|(g, _)| gain > g) {
+                best = Some((gain, k));
+            }
+        }
+        best.map(|(_, k)| k)
+    }
+
+    /// The rank-$m$ Woodbury update for the chosen candidate `j`: $M^{-1} \leftarrow M^{-1} -
+    /// U S U^T$ with $U = M^{-1}B_j^T$, $S = (I + C_j)^{-1}$. `false` when $I + C_j$ is singular.
+    fn add(&mut self, j: usize, chosen: &[bool]) -> bool {
+        let m = self.m;
+        let identity = DMatrix::<f64>::identity(m, m);
+        let bj = self.b.rows(m * j, m).into_owned();
+        let u = &self.m_inv * bj.transpose();
+        let Some(s) = (&identity + &self.c[j]).try_inverse() else {
+            return false;
+        };
+        for k in (0..chosen.len()).filter(|&k| !chosen[k]) {
+            let w = self.b.rows(m * k, m) * &u;
+            self.c[k] -= &w * &s * w.transpose();
+        }
+        self.m_inv -= &u * &s * u.transpose();
+        true
+    }
+
+    /// Forms $M = \varepsilon I + \sum_{j\ \text{chosen}} B_j^TB_j$ anew, factors it
+    /// (Cholesky, $M = LL^T$) and sets $M^{-1}$ and every $C_k = W_k^TW_k$ with
+    /// $W_k = L^{-1}B_k^T$: positive semi-definite by construction. `false` when $M$ is not
+    /// positive definite to working precision.
+    fn refactor(&mut self, chosen: &[bool]) -> bool {
+        let (m, r) = (self.m, self.b.ncols());
+        let mut info = DMatrix::<f64>::identity(r, r) * self.eps;
+        for j in (0..chosen.len()).filter(|&j| chosen[j]) {
+            let bj = self.b.rows(m * j, m);
+            info += bj.transpose() * bj;
+        }
+        let Some(ch) = info.cholesky() else {
+            return false;
+        };
+        self.m_inv = ch.inverse();
+        for k in (0..chosen.len()).filter(|&k| !chosen[k]) {
+            let mut w = self.b.rows(m * k, m).transpose();
+            // `l_dirty` holds L in its lower triangle (the upper one is not read).
+            if !ch.l_dirty().solve_lower_triangular_mut(&mut w) {
+                return false;
+            }
+            self.c[k] = w.tr_mul(&w);
+        }
+        true
+    }
 }
 
 /// Chooses `n` of the candidate poses whose σ-scaled identification Jacobian is `jacobian`
@@ -181,18 +413,27 @@ pub fn pose_rows(jacobian: &DMatrix<f64>, m: usize, idx: &[usize]) -> DMatrix<f6
 /// candidates' identifiable subspace (see the module documentation). Deterministic: ties go to
 /// the lowest index.
 ///
+/// The Woodbury updates lose the positive definiteness of the information in round-off when
+/// it spans many decades (a small ridge, weakly identifiable combinations): a gain that is not
+/// a finite number $\ge 0$ makes the search form $M$ anew and factor it (Cholesky) before it
+/// goes on, so the design always has `n` poses.
+///
 /// # Errors
-/// [`DesignError::InvalidJacobian`], [`DesignError::TooFewCandidates`],
-/// [`DesignError::NothingIdentifiable`], [`DesignError::TooFewPoses`] when $nm < r$.
+/// [`DesignError::InvalidOption`]; [`DesignError::InvalidJacobian`] (not whole poses, no
+/// columns, not finite); [`DesignError::TooFewCandidates`];
+/// [`DesignError::NothingIdentifiable`]; [`DesignError::TooFewPoses`] when $nm < r$;
+/// [`DesignError::Degenerate`] should the information matrix formed anew not be positive
+/// definite.
 pub fn design_d_optimal(
     jacobian: &DMatrix<f64>,
     rows_per_pose: usize,
     n: usize,
     options: &DesignOptions,
 ) -> Result<Design, DesignError> {
+    options.validate()?;
     let m = rows_per_pose;
     let rows = jacobian.nrows();
-    if m == 0 || !rows.is_multiple_of(m) || !crate::math::finite_values(jacobian.as_slice()) {
+    if m == 0 || !rows.is_multiple_of(m) {
         return Err(DesignError::InvalidJacobian {
             rows,
             rows_per_pose: m,
@@ -205,7 +446,7 @@ pub fn design_d_optimal(
             candidates: count,
         });
     }
-    let basis = subspace(jacobian, options.rank_tolerance);
+    let basis = subspace(jacobian, m, options.rank_tolerance)?;
     let r = basis.ncols();
     if r == 0 {
         return Err(DesignError::NothingIdentifiable);
@@ -218,48 +459,39 @@ pub fn design_d_optimal(
             minimum: r.div_ceil(m),
         });
     }
-    let b = jacobian * &basis;
+    // B normalised to a mean information of 1 per pose and direction (log det gains do not
+    // depend on the scale): the ridge ε is then the options' number, and M⁻¹ = I/ε finite.
+    let mut b = jacobian * &basis;
     let trace: f64 = b.iter().map(|v| v * v).sum();
-    let eps = (options.ridge * trace / (count * r) as f64).max(f64::MIN_POSITIVE);
-    // M⁻¹ and every candidate's C_k = B_k M⁻¹ B_kᵀ (m×m, row-major), from M = εI.
-    let mut m_inv = DMatrix::<f64>::identity(r, r) / eps;
-    let mut c: Vec<DMatrix<f64>> = (0..count)
-        .map(|k| {
-            let bk = b.rows(m * k, m);
-            bk * bk.transpose() / eps
-        })
-        .collect();
+    b /= (trace / (count * r) as f64).sqrt();
+    let mut greedy = Greedy::new(&b, m, options.ridge, count);
     let mut chosen = vec![false; count];
     let mut selected = Vec::with_capacity(n);
-    let identity = DMatrix::<f64>::identity(m, m);
-    for _ in 0..n {
-        let mut best = (f64::NEG_INFINITY, usize::MAX);
-        for k in (0..count).filter(|&k| !chosen[k]) {
-            let gain = (&identity + &c[k]).determinant().ln();
-            if gain > best.0 {
-                best = (gain, k);
+    while selected.len() < n {
+        let j = match greedy.best(&chosen) {
+            Some(j) => j,
+            None => {
+                let degenerate = DesignError::Degenerate {
+                    chosen: selected.len(),
+                    requested: n,
+                };
+                if !greedy.refactor(&chosen) {
+                    return Err(degenerate);
+                }
+                greedy.best(&chosen).ok_or(degenerate)?
             }
-        }
-        let j = best.1;
-        if j == usize::MAX {
-            break;
-        }
+        };
         chosen[j] = true;
         selected.push(j);
-        // Woodbury: M⁻¹ ← M⁻¹ − U S Uᵀ with U = M⁻¹B_jᵀ, S = (I + C_j)⁻¹.
-        let bj = b.rows(m * j, m).into_owned();
-        let u = &m_inv * bj.transpose();
-        let Some(s) = (&identity + &c[j]).try_inverse() else {
-            break;
-        };
-        for k in (0..count).filter(|&k| !chosen[k]) {
-            let w = b.rows(m * k, m) * &u;
-            c[k] -= &w * &s * w.transpose();
+        if selected.len() < n && !greedy.add(j, &chosen) && !greedy.refactor(&chosen) {
+            return Err(DesignError::Degenerate {
+                chosen: selected.len(),
+                requested: n,
+            });
         }
-        m_inv -= &u * &s * u.transpose();
     }
-    let design = observability(&pose_rows(jacobian, m, &selected), &basis, selected.len());
-    let candidates = observability(jacobian, &basis, count);
+    let design = observability(&pose_rows(jacobian, m, &selected)?, &basis, selected.len())?;
+    let candidates = observability(jacobian, &basis, count)?;
     Ok(Design {
         selected,
         design,
@@ -272,7 +504,8 @@ pub fn design_d_optimal(
 /// are compared within; pass `q` itself to judge a set on its own).
 ///
 /// # Errors
-/// [`DesignError::Jacobian`] when a pose's forward kinematics fails.
+/// [`DesignError::InvalidOption`] for options or prior σ's out of their ranges;
+/// [`DesignError::Jacobian`] when a pose's forward kinematics fails; as [`observability`].
 pub fn general_observability(
     robot: &Robot,
     q: &[Vec3],
@@ -280,10 +513,15 @@ pub fn general_observability(
     priors: &PriorSigmas,
     options: &DesignOptions,
 ) -> Result<Observability, DesignError> {
+    options.validate()?;
+    check_priors(priors)?;
     let reference = identification_jacobian(robot, reference_q, priors)?;
-    let basis = subspace(&reference, options.rank_tolerance);
+    let basis = subspace(&reference, 3, options.rank_tolerance)?;
+    if basis.ncols() == 0 {
+        return Err(DesignError::NothingIdentifiable);
+    }
     let j = identification_jacobian(robot, q, priors)?;
-    Ok(observability(&j, &basis, q.len()))
+    observability(&j, &basis, q.len())
 }
 
 /// Chooses `n` of the candidate cart positions `candidates` for calibrating `robot`'s general
@@ -291,8 +529,9 @@ pub fn general_observability(
 /// [`super::general_jacobian::identification_jacobian`] with the prior σ's `priors`).
 ///
 /// # Errors
-/// As [`design_d_optimal`]; [`DesignError::Jacobian`] when a candidate's forward kinematics
-/// fails (leave unreachable candidates out first).
+/// As [`design_d_optimal`]; [`DesignError::InvalidOption`] for prior σ's out of their range;
+/// [`DesignError::Jacobian`] when a candidate's forward kinematics fails (leave unreachable
+/// candidates out first).
 pub fn design_general(
     robot: &Robot,
     candidates: &[Vec3],
@@ -300,8 +539,17 @@ pub fn design_general(
     priors: &PriorSigmas,
     options: &DesignOptions,
 ) -> Result<Design, DesignError> {
+    check_priors(priors)?;
     let j = identification_jacobian(robot, candidates, priors)?;
     design_d_optimal(&j, 3, n, options)
+}
+
+/// [`PriorSigmas::validate`] as a [`DesignError::InvalidOption`].
+fn check_priors(priors: &PriorSigmas) -> Result<(), DesignError> {
+    priors.validate().map_err(|e| DesignError::InvalidOption {
+        option: "priors",
+        reason: e.to_string(),
+    })
 }
 
 /// A random subset of `n` of `count` indices (for comparing a design with random pose sets),
@@ -341,7 +589,7 @@ mod tests {
         let (count, m, p, n) = (40, 3, 9, 6);
         let j = jacobian(count, m, p, 3);
         let d = design_d_optimal(&j, m, n, &DesignOptions::default()).unwrap();
-        let basis = subspace(&j, 1e-6);
+        let basis = subspace(&j, m, 1e-6).unwrap();
         assert_eq!(basis.ncols(), p - 2);
         let b = &j * &basis;
         let r = basis.ncols();
@@ -369,8 +617,8 @@ mod tests {
     #[test]
     fn indices_follow_their_definitions() {
         let j = jacobian(30, 3, 6, 9);
-        let basis = subspace(&j, 1e-6);
-        let o = observability(&j, &basis, 30);
+        let basis = subspace(&j, 3, 1e-6).unwrap();
+        let o = observability(&j, &basis, 30).unwrap();
         let s = (&j * &basis).singular_values();
         let mut s: Vec<f64> = s.iter().copied().collect();
         s.sort_by(|a, b| b.total_cmp(a));
@@ -425,9 +673,9 @@ mod tests {
     #[test]
     fn observability_of_a_rank_deficient_set_is_singular() {
         let j = jacobian(30, 3, 6, 2);
-        let basis = subspace(&j, 1e-6);
-        let few = pose_rows(&j, 3, &[0]);
-        let o = observability(&few, &basis, 1);
+        let basis = subspace(&j, 3, 1e-6).unwrap();
+        let few = pose_rows(&j, 3, &[0]).unwrap();
+        let o = observability(&few, &basis, 1).unwrap();
         assert_eq!(o.rank, 4);
         assert!(o.o2_condition_number > 1e6, "{}", o.o2_condition_number);
     }

@@ -19,7 +19,7 @@ use super::data::Measurement;
 use super::guard::{GuardCheck, GuardFailure, GuardLimits, pose_hint};
 use super::identify::{Identifiability, analyse};
 use super::lm::{LeastSquaresProblem, LmOptions, Termination, minimize};
-use super::per_chain::{CalibrationError, sqrt_weights};
+use super::per_chain::{CalibrationError, sqrt_weights, validate_lm};
 use crate::kinematics::chain;
 use crate::math::{Mat3, Vec3};
 use crate::robot::{Chain, ChainModel, TrackLayout};
@@ -139,8 +139,12 @@ impl LeastSquaresProblem for Explicit<'_> {
 /// direction fixed; a non-parallel one has free $c_i$.
 ///
 /// # Errors
+/// [`CalibrationError::InvalidOption`] for solver options out of their ranges;
 /// [`CalibrationError::TooFewMeasurements`] (fewer than 8),
-/// [`CalibrationError::InvalidMeasurement`]; [`CalibrationError::Model`] if the result is not a
+/// [`CalibrationError::InvalidMeasurement`]; [`CalibrationError::Start`] when the forward
+/// kinematics of `initial` has no solution at a pose (leave it out: e.g. the blunders of the
+/// calibration that gave `initial`, [`super::OutlierReport::kept`]);
+/// [`CalibrationError::Model`] if the result is not a
 /// valid model; [`CalibrationError::NonFinite`] when the cost overflows;
 /// [`CalibrationError::NotIdentifiable`] when a parameter is not identifiable (unbounded σ).
 pub fn calibrate_explicit(
@@ -148,7 +152,13 @@ pub fn calibrate_explicit(
     initial: &ChainModel,
     options: &LmOptions,
 ) -> Result<ExplicitCalibration, CalibrationError> {
+    validate_lm(options, "lm")?;
     let sw = sqrt_weights(data, 8)?;
+    // The solver cannot start where the initial model has no forward kinematics (its report
+    // would be a cost of 0 at the start, "not finite"): name the first such pose.
+    for (index, m) in data.iter().enumerate() {
+        chain::forward(initial, &m.q).map_err(|source| CalibrationError::Start { index, source })?;
+    }
     let problem = Explicit {
         data,
         sw,

@@ -30,7 +30,8 @@ pub struct Registration {
 }
 
 /// Fits [`Registration`] from the nominal model's FK at the recorded $q$ to the measured TCPs.
-/// `None` when fewer than 3 poses have a nominal FK solution or the points are degenerate.
+/// `None` when fewer than 3 poses have a nominal FK solution, the points are degenerate or a
+/// coordinate is not finite.
 #[must_use]
 pub fn register(data: &[Measurement], nominal: &ChainModel) -> Option<Registration> {
     let pairs: Vec<(Vec3, Vec3)> = data
@@ -40,7 +41,8 @@ pub fn register(data: &[Measurement], nominal: &ChainModel) -> Option<Registrati
     register_pairs(&pairs)
 }
 
-/// [`register`] from the pairs (nominal FK $\hat x_k$, robot frame; measured $x_k$).
+/// [`register`] from the pairs (nominal FK $\hat x_k$, robot frame; measured $x_k$); `None`
+/// as [`register`] (no SVD is asked to work on a non-finite matrix).
 #[must_use]
 pub fn register_pairs(pairs: &[(Vec3, Vec3)]) -> Option<Registration> {
     if pairs.len() < 3 {
@@ -53,6 +55,10 @@ pub fn register_pairs(pairs: &[(Vec3, Vec3)]) -> Option<Registration> {
         .iter()
         .map(|(a, b)| (a - cn) * (b - cm).transpose())
         .sum();
+    // nalgebra's SVD may not return on NaN or inf.
+    if !(crate::math::finite_values(h.as_slice()) && cn.iter().chain(cm.iter()).all(|v| v.is_finite())) {
+        return None;
+    }
     let svd = h.svd(true, true);
     let (u, vt) = (svd.u?, svd.v_t?);
     let mut d = Mat3::identity();

@@ -2,7 +2,8 @@
 //! of the general model calibrated on each.
 
 use gantry_tau::calibration::design::{
-    DesignOptions, design_general, general_observability, random_subset,
+    DesignError, DesignOptions, design_d_optimal, design_general, general_observability,
+    observability, pose_rows, random_subset,
 };
 use gantry_tau::calibration::{
     Campaign, CampaignOptions, GeneralOptions, Measurement, Noise, PriorSigmas, Split,
@@ -108,4 +109,121 @@ fn sixty_designed_poses_beat_the_median_of_twenty_random_sets() {
         designed < median,
         "designed {designed:e} vs median {median:e}"
     );
+}
+
+/// A seeded random Jacobian of `count` poses of `m` rows and `p` columns, entries in ±0.5.
+fn random_jacobian(count: usize, m: usize, p: usize, seed: u64) -> nalgebra::DMatrix<f64> {
+    let mut s = seed;
+    let mut next = move || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    nalgebra::DMatrix::from_fn(count * m, p, |_, _| next())
+}
+
+/// Issue 21: `design_d_optimal` panicked on a Jacobian without columns (the eigen-solver of an
+/// empty matrix); one whose $J^TJ$ overflows would have reached it with inf.
+#[test]
+fn a_design_of_an_empty_or_overflowing_jacobian_is_refused() {
+    let o = DesignOptions::default();
+    for j in [
+        nalgebra::DMatrix::<f64>::zeros(30, 0),
+        random_jacobian(10, 3, 6, 1) * 1e200,
+    ] {
+        let e = design_d_optimal(&j, 3, 5, &o).unwrap_err();
+        assert!(matches!(e, DesignError::InvalidJacobian { .. }), "{e}");
+    }
+    assert!(matches!(
+        design_d_optimal(&nalgebra::DMatrix::zeros(0, 6), 3, 1, &o),
+        Err(DesignError::TooFewCandidates { .. })
+    ));
+}
+
+/// Issue 21: with a small ridge the greedy Woodbury updates lost the positive definiteness of
+/// the information: every gain became NaN and the search stopped quietly, an Ok with fewer
+/// poses than asked (19 of 20 at a ridge of 1e-20, none at 1e-300). Ridges out of their range
+/// are refused; within it the search forms the information anew when a gain is not a finite
+/// number ≥ 0, and a design always has the poses asked for, each once.
+#[test]
+fn a_design_always_has_the_poses_asked_for() {
+    let (count, m, p, n) = (60, 3, 12, 20);
+    let base = random_jacobian(count, m, p, 7);
+    let mut scaled = base.clone();
+    for c in 0..p {
+        scaled.column_mut(c).scale_mut(10f64.powi(c as i32 - 6));
+    }
+    for ridge in [1e-20, 1e-300, 0.0, f64::NAN, 1e300] {
+        let o = DesignOptions {
+            ridge,
+            ..Default::default()
+        };
+        let e = design_d_optimal(&base, m, n, &o).unwrap_err();
+        assert!(
+            matches!(e, DesignError::InvalidOption { option: "ridge", .. }),
+            "{ridge:e}: {e}"
+        );
+    }
+    for (j, what) in [
+        (&base, "random"),
+        (&scaled, "columns over 12 decades"),
+        (&(&base * 1e-150), "tiny"),
+    ] {
+        for ridge in [1e-15, 1e-12, 1e-9, 1e-6, 1.0, 1e3] {
+            for tol in [1e-12, 1e-6] {
+                let o = DesignOptions {
+                    ridge,
+                    rank_tolerance: tol,
+                };
+                let d = design_d_optimal(j, m, n, &o).unwrap();
+                let mut s = d.selected.clone();
+                s.sort_unstable();
+                s.dedup();
+                assert_eq!(s.len(), n, "{what}, ridge {ridge:e}, tol {tol:e}");
+                assert!(!d.design.log_det.is_nan(), "{what}, ridge {ridge:e}");
+            }
+        }
+    }
+}
+
+/// Issue 21: `observability` panicked on a basis of the wrong shape, `pose_rows` on an index
+/// out of range. Both are typed errors now.
+#[test]
+fn observability_and_pose_rows_refuse_bad_shapes_and_indices() {
+    let j = random_jacobian(10, 3, 6, 2);
+    let basis = nalgebra::DMatrix::<f64>::identity(6, 6);
+    let o = observability(&j, &basis, 10).unwrap();
+    assert_eq!(o.rank, 6);
+    for bad in [
+        nalgebra::DMatrix::<f64>::identity(5, 5),
+        nalgebra::DMatrix::<f64>::identity(7, 3),
+        nalgebra::DMatrix::<f64>::zeros(6, 0),
+        nalgebra::DMatrix::<f64>::from_element(6, 2, f64::NAN),
+    ] {
+        let e = observability(&j, &bad, 10).unwrap_err();
+        assert!(matches!(e, DesignError::BasisShape { .. }), "{e}");
+    }
+    let mut nan = j.clone();
+    nan[(4, 2)] = f64::INFINITY;
+    assert!(matches!(
+        observability(&nan, &basis, 10),
+        Err(DesignError::InvalidJacobian { .. })
+    ));
+    assert_eq!(pose_rows(&j, 3, &[9, 0]).unwrap().nrows(), 6);
+    assert_eq!(
+        pose_rows(&j, 3, &[0, 10]),
+        Err(DesignError::IndexOutOfRange {
+            index: 10,
+            candidates: 10
+        })
+    );
+    assert!(matches!(
+        pose_rows(&j, 0, &[0]),
+        Err(DesignError::InvalidJacobian { .. })
+    ));
+    assert!(matches!(
+        pose_rows(&j, 4, &[0]),
+        Err(DesignError::InvalidJacobian { .. })
+    ));
 }
