@@ -315,7 +315,10 @@ fn calibrate_explicit_that_cannot_refit_exits_1_and_writes_nothing() {
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{err}");
-    assert!(err.contains("explicit") && err.contains("measurement 6"), "{err}");
+    assert!(
+        err.contains("explicit") && err.contains("measurement 6"),
+        "{err}"
+    );
     assert!(!out.exists());
     assert!(!dir.path().join("cal-tracker.toml").exists());
 }

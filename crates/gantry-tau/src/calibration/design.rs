@@ -226,7 +226,11 @@ fn normal_of(jacobian: &DMatrix<f64>, m: usize) -> Result<DMatrix<f64>, DesignEr
 }
 
 /// The identifiable subspace $V_r$ of the rows of `jacobian`.
-fn subspace(jacobian: &DMatrix<f64>, m: usize, tolerance: f64) -> Result<DMatrix<f64>, DesignError> {
+fn subspace(
+    jacobian: &DMatrix<f64>,
+    m: usize,
+    tolerance: f64,
+) -> Result<DMatrix<f64>, DesignError> {
     Ok(subspace_of_normal(&normal_of(jacobian, m)?, tolerance).basis)
 }
 
@@ -312,9 +316,11 @@ pub fn pose_rows(
             candidates: count,
         });
     }
-    Ok(DMatrix::from_fn(m * idx.len(), jacobian.ncols(), |row, c| {
-        jacobian[(m * idx[row / m] + row % m, c)]
-    }))
+    Ok(DMatrix::from_fn(
+        m * idx.len(),
+        jacobian.ncols(),
+        |row, c| jacobian[(m * idx[row / m] + row % m, c)],
+    ))
 }
 
 /// The state of the greedy search: $M^{-1}$ and every candidate's $C_k = B_k M^{-1} B_k^T$.

@@ -157,7 +157,8 @@ pub fn calibrate_explicit(
     // The solver cannot start where the initial model has no forward kinematics (its report
     // would be a cost of 0 at the start, "not finite"): name the first such pose.
     for (index, m) in data.iter().enumerate() {
-        chain::forward(initial, &m.q).map_err(|source| CalibrationError::Start { index, source })?;
+        chain::forward(initial, &m.q)
+            .map_err(|source| CalibrationError::Start { index, source })?;
     }
     let problem = Explicit {
         data,

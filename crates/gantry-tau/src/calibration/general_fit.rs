@@ -706,11 +706,7 @@ impl GeneralOptions {
             self.orientation_sigma_rad,
             SIGMA_RANGE,
         )?;
-        CalibrationError::check_range(
-            "rank_tolerance",
-            self.rank_tolerance,
-            RANK_TOLERANCE_RANGE,
-        )?;
+        CalibrationError::check_range("rank_tolerance", self.rank_tolerance, RANK_TOLERANCE_RANGE)?;
         if let GeneralFitMode::Prior { factor } = self.mode {
             CalibrationError::check_range("mode.factor", factor, PRIOR_FACTOR_RANGE)?;
         }
@@ -800,7 +796,11 @@ fn fit(
         }
     };
     if sub0.rank == 0 {
-        return Err(nothing_identifiable(used, nominal, &options.per_chain.guard));
+        return Err(nothing_identifiable(
+            used,
+            nominal,
+            &options.per_chain.guard,
+        ));
     }
     let theta = GeneralParams::from_values(problem.theta(&rep.params))
         .filter(|t| t.values().iter().all(|v| v.is_finite()))

@@ -77,7 +77,10 @@ impl GuardLimits {
             ("guard.max_sigma_direction", self.max_sigma_direction),
             ("guard.max_length_change_m", self.max_length_change_m),
             ("guard.max_offset_change_m", self.max_offset_change_m),
-            ("guard.max_direction_change_deg", self.max_direction_change_deg),
+            (
+                "guard.max_direction_change_deg",
+                self.max_direction_change_deg,
+            ),
             ("guard.max_scale_change", self.max_scale_change),
         ];
         CalibrationError::check_range(

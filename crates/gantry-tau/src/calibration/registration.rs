@@ -56,7 +56,9 @@ pub fn register_pairs(pairs: &[(Vec3, Vec3)]) -> Option<Registration> {
         .map(|(a, b)| (a - cn) * (b - cm).transpose())
         .sum();
     // nalgebra's SVD may not return on NaN or inf.
-    if !(crate::math::finite_values(h.as_slice()) && cn.iter().chain(cm.iter()).all(|v| v.is_finite())) {
+    if !(crate::math::finite_values(h.as_slice())
+        && cn.iter().chain(cm.iter()).all(|v| v.is_finite()))
+    {
         return None;
     }
     let svd = h.svd(true, true);

@@ -294,12 +294,24 @@ fn calibration_options_out_of_range_are_refused_naming_the_option() {
         cases.push(("outliers.max_fraction", outliers(&|o| o.max_fraction = v)));
     }
     cases.push(("outliers.max_rounds", outliers(&|o| o.max_rounds = 0)));
-    cases.push(("outliers.max_rounds", outliers(&|o| o.max_rounds = usize::MAX)));
+    cases.push((
+        "outliers.max_rounds",
+        outliers(&|o| o.max_rounds = usize::MAX),
+    ));
     for v in [f64::INFINITY, f64::NAN, 0.0, -1.0] {
-        cases.push(("guard.max_sigma_length_m", guard(&|g| g.max_sigma_length_m = v)));
-        cases.push(("guard.max_condition_number", guard(&|g| g.max_condition_number = v)));
+        cases.push((
+            "guard.max_sigma_length_m",
+            guard(&|g| g.max_sigma_length_m = v),
+        ));
+        cases.push((
+            "guard.max_condition_number",
+            guard(&|g| g.max_condition_number = v),
+        ));
         cases.push(("lm.initial_lambda", lm(&|l| l.initial_lambda = v)));
-        cases.push(("lm.cost_tolerance", lm(&|l| l.cost_tolerance = v + f64::INFINITY)));
+        cases.push((
+            "lm.cost_tolerance",
+            lm(&|l| l.cost_tolerance = v + f64::INFINITY),
+        ));
     }
     cases.push(("lm.max_iterations", lm(&|l| l.max_iterations = 0)));
     cases.push(("lm.max_iterations", lm(&|l| l.max_iterations = usize::MAX)));

@@ -161,7 +161,13 @@ fn a_design_always_has_the_poses_asked_for() {
         };
         let e = design_d_optimal(&base, m, n, &o).unwrap_err();
         assert!(
-            matches!(e, DesignError::InvalidOption { option: "ridge", .. }),
+            matches!(
+                e,
+                DesignError::InvalidOption {
+                    option: "ridge",
+                    ..
+                }
+            ),
             "{ridge:e}: {e}"
         );
     }

@@ -714,16 +714,16 @@ fn small_campaign(orientation: bool) -> (Robot, Vec<Measurement>) {
 /// parameter not identifiable by itself, never NaN).
 fn assert_finite(g: &gantry_tau::calibration::GeneralCalibration, what: &str) {
     let r = &g.report;
-    assert!(
-        g.params.values().iter().all(|v| v.is_finite()),
-        "{what}: θ"
-    );
+    assert!(g.params.values().iter().all(|v| v.is_finite()), "{what}: θ");
     for v in [r.cost, r.initial_cost, r.rms_tcp, r.max_tcp_sigma_m] {
         assert!(v.is_finite(), "{what}: {v}");
     }
     assert!(r.std_dev.iter().all(|v| !v.is_nan()), "{what}: σ NaN");
     assert!(
-        r.identifiability.singular_values.iter().all(|v| v.is_finite()),
+        r.identifiability
+            .singular_values
+            .iter()
+            .all(|v| v.is_finite()),
         "{what}: singular values"
     );
 }
@@ -747,7 +747,10 @@ fn a_start_with_nothing_identifiable_is_a_typed_error_not_a_panic() {
         frame_translation_m: tiny,
         frame_rotation_rad: tiny,
     };
-    for mode in [GeneralFitMode::Subspace, GeneralFitMode::Prior { factor: 1.0 }] {
+    for mode in [
+        GeneralFitMode::Subspace,
+        GeneralFitMode::Prior { factor: 1.0 },
+    ] {
         let options = GeneralOptions {
             priors,
             mode,
@@ -883,7 +886,10 @@ fn subnormal_prior_sigmas_are_refused_and_the_smallest_accepted_ones_are_finite(
             "{v:e}: {e}"
         );
     }
-    for mode in [GeneralFitMode::Prior { factor: 1.0 }, GeneralFitMode::Subspace] {
+    for mode in [
+        GeneralFitMode::Prior { factor: 1.0 },
+        GeneralFitMode::Subspace,
+    ] {
         let options = GeneralOptions {
             priors: PriorSigmas {
                 track_scale: 1e-9,
