@@ -76,10 +76,51 @@ pub(super) fn full_inertia(i: &Mat3) -> String {
     )
 }
 
-/// XML attribute text.
+/// `s` as the text of an XML 1.0 attribute value between double quotes (or of an element):
+/// `&`, `<`, `>`, `"` and `'` as entities; tab, newline and carriage return as character
+/// references (a parser would otherwise read them back as spaces); a character that XML 1.0
+/// cannot carry at all (the other C0 controls, U+FFFE, U+FFFF) as U+FFFD, so that the document
+/// stays well-formed whatever `s` is (a validated robot name has none of the last two kinds).
 pub(super) fn escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&apos;"),
+            '\t' => out.push_str("&#9;"),
+            '\n' => out.push_str("&#10;"),
+            '\r' => out.push_str("&#13;"),
+            '\u{0}'..='\u{1f}' | '\u{fffe}' | '\u{ffff}' => out.push('\u{fffd}'),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::escape;
+
+    #[test]
+    fn escaped_text_is_a_well_formed_attribute_and_reads_back() {
+        // Every ASCII character, the two XML cannot carry above it, and some that it can.
+        let mut s: String = (0u8..=0x7f).map(char::from).collect();
+        s.push_str("\u{85}\u{fffe}\u{ffff}\u{fffd}日本 🤖");
+        let xml = format!("<a v=\"{}\">{}</a>", escape(&s), escape(&s));
+        let doc = roxmltree::Document::parse(&xml).expect("well-formed");
+        let expected: String = s
+            .chars()
+            .map(|c| match c {
+                '\t' | '\n' | '\r' => c,
+                '\u{0}'..='\u{1f}' | '\u{fffe}' | '\u{ffff}' => '\u{fffd}',
+                c => c,
+            })
+            .collect();
+        assert_eq!(doc.root_element().attribute("v"), Some(expected.as_str()));
+        // Element text: a parser normalises a literal CR (here a reference) the same way.
+        assert_eq!(doc.root_element().text(), Some(expected.as_str()));
+    }
 }

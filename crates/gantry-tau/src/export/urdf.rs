@@ -15,7 +15,9 @@
 
 use std::fmt::Write;
 
-use super::text::{mass, num, plate_inertia, sphere};
+use serde::Serialize;
+
+use super::text::{escape, mass, num, plate_inertia, sphere};
 use crate::error::ModelError;
 use crate::kinematics::GeneralState;
 use crate::math::{Mat3, Rot3, Vec3};
@@ -115,7 +117,7 @@ pub fn urdf(
     let q = reference.q();
     let pose = reference.pose();
     let links = robot.links();
-    let name = super::text::escape(&robot.params().name);
+    let name = escape(&robot.params().name);
     let mut x = format!(
         "<?xml version=\"1.0\"?>\n<!-- Written by gantry-tau (docs/export.md): the open tree; the loop closures are in the companion JSON. -->\n<robot name=\"{name}\">\n  <link name=\"world\"/>\n"
     );
@@ -202,35 +204,60 @@ pub fn urdf(
     for a in ["x", "y", "z"] {
         reference_values.push((format!("plate_{a}"), 0.0));
     }
-    let v = |p: &Vec3| format!("[{}, {}, {}]", num(p.x), num(p.y), num(p.z));
-    let closures: Vec<String> = (1..6)
-        .map(|k| {
-            format!(
-                "    {{\"name\": \"loop{m}\", \"frame1\": \"link{m}\", \"point1_m\": {}, \"frame2\": \"plate\", \"point2_m\": {}}}",
-                v(&Vec3::new(0.0, 0.0, links[k].length)),
-                v(&(links[k].plate_joint - b0)),
-                m = k + 1
-            )
+    let closures: Vec<Closure> = (1..6)
+        .map(|k| Closure {
+            name: format!("loop{}", k + 1),
+            frame1: format!("link{}", k + 1),
+            point1_m: Vec3::new(0.0, 0.0, links[k].length).into(),
+            frame2: "plate",
+            point2_m: (links[k].plate_joint - b0).into(),
         })
         .collect();
-    let values: Vec<String> = reference_values
-        .iter()
-        .map(|(n, q)| format!("\"{n}\": {}", num(*q)))
-        .collect();
-    let scales: Vec<String> = robot.tracks().iter().map(|t| num(t.scale)).collect();
-    let json = format!(
-        "{{\n  \"robot\": \"{}\",\n  \"closures\": [\n{}\n  ],\n  \"reference\": {{{}}},\n  \"cart_scale\": [{}]\n}}\n",
-        robot
-            .params()
-            .name
-            .replace('\\', "\\\\")
-            .replace('"', "\\\""),
-        closures.join(",\n"),
-        values.join(", "),
-        scales.join(", ")
-    );
+    let companion = Companion {
+        robot: &robot.params().name,
+        closures,
+        reference: Ordered(reference_values),
+        cart_scale: robot.tracks().iter().map(|t| t.scale).collect(),
+    };
+    let mut json = serde_json::to_string_pretty(&companion).map_err(|e| {
+        ModelError::invalid("robot", format!("cannot be written as JSON: {e}"))
+    })?;
+    json.push('\n');
     Ok(Urdf {
         urdf: x,
         closures: json,
     })
+}
+
+/// The companion JSON of [`urdf()`] (see [`Urdf::closures`]), written by `serde_json`.
+#[derive(Serialize)]
+struct Companion<'a> {
+    robot: &'a str,
+    closures: Vec<Closure>,
+    reference: Ordered,
+    cart_scale: Vec<f64>,
+}
+
+/// One point constraint: `point1_m` in `frame1` coincides with `point2_m` in `frame2` (m).
+#[derive(Serialize)]
+struct Closure {
+    name: String,
+    frame1: String,
+    point1_m: [f64; 3],
+    frame2: &'static str,
+    point2_m: [f64; 3],
+}
+
+/// `{joint: value}` in the order of the tree.
+struct Ordered(Vec<(String, f64)>);
+
+impl Serialize for Ordered {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut map = s.serialize_map(Some(self.0.len()))?;
+        for (joint, value) in &self.0 {
+            map.serialize_entry(joint, value)?;
+        }
+        map.end()
+    }
 }

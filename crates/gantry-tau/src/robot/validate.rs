@@ -162,8 +162,41 @@ pub(super) fn unit_direction(field: &str, direction: &[f64; 3]) -> Result<Vec3, 
     Ok(unit)
 }
 
+/// Whether `c` is a Unicode noncharacter: U+FDD0–U+FDEF and the last two code points of every
+/// plane (U+FFFE, U+FFFF, U+1FFFE, …).
+fn is_noncharacter(c: char) -> bool {
+    let u = u32::from(c);
+    (0xFDD0..=0xFDEF).contains(&u) || u & 0xFFFE == 0xFFFE
+}
+
+/// The robot's `name`: text that every format the robot is written in can carry as it is (TOML,
+/// XML attributes of the MJCF and URDF exports, JSON): no control character (U+0000–U+001F,
+/// U+007F–U+009F: tab, newline, …) and no Unicode noncharacter (U+FDD0–U+FDEF, U+FFFE, U+FFFF
+/// and their equivalents in the other planes). Everything else, spaces, quotes, `<`, `&` and
+/// any script, is allowed (the exporters escape it).
+///
+/// # Errors
+/// [`ModelError::Invalid`] naming `name` and the first character that is not allowed.
+pub(super) fn name(name: &str) -> Result<(), ModelError> {
+    match name
+        .char_indices()
+        .find(|&(_, c)| c.is_control() || is_noncharacter(c))
+    {
+        Some((at, c)) => Err(ModelError::invalid(
+            "name",
+            format!(
+                "must not contain control characters or Unicode noncharacters \
+                 (got U+{:04X} at byte {at}); letters, digits, spaces and punctuation are allowed",
+                u32::from(c)
+            ),
+        )),
+        None => Ok(()),
+    }
+}
+
 /// Checks every field of `p`; the first problem found is returned.
 pub(super) fn validate(p: &RobotParams) -> Result<(), ModelError> {
+    name(&p.name)?;
     gravity("gravity", &p.gravity)?;
     if p.tracks.len() != 3 {
         return Err(ModelError::invalid(

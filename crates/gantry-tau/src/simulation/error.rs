@@ -59,6 +59,20 @@ pub enum DivergenceReason {
     /// A cart position or velocity became NaN or infinite.
     #[error("the state is not finite")]
     NonFinite,
+    /// The force command of cart `cart` (feedforward plus feedback, before the saturation) is
+    /// NaN or infinite: a controller (or feedforward) without an answer. The run stops before
+    /// the command is applied, so the log ends with the last finite sample.
+    #[error(
+        "the force command of cart {cart} is not finite (feedforward {feedforward} N, feedback {feedback} N)"
+    )]
+    NonFiniteCommand {
+        /// 1-based cart number.
+        cart: usize,
+        /// The feedforward force of that cart, N.
+        feedforward: f64,
+        /// The controller's force of that cart, N.
+        feedback: f64,
+    },
     /// Cart `cart` left its stroke by more than the allowed margin.
     #[error("cart {cart} at q = {q:.6} m left its stroke [{min}, {max}] m by more than {margin} m")]
     OutOfStroke {

@@ -343,8 +343,8 @@ fn validate(
 /// `trajectory[k]` and `reference[k]` are the TCP and cart references of sample $k$ (same
 /// times); the controller must have been built for their spacing.
 ///
-/// A run whose state becomes non-finite, leaves the stroke or the tracking-error limit, or whose
-/// plant fails, is stopped: the result has the log up to that sample and
+/// A run whose state or force command becomes non-finite, leaves the stroke or the
+/// tracking-error limit, or whose plant fails, is stopped: the result has the log up to that sample and
 /// [`Termination::Diverged`] with the time and reason ([`SimulationResult::completed`] turns it
 /// into an error).
 ///
@@ -421,6 +421,19 @@ pub fn run(
             (q, qd)
         };
         let tau_pid = controller.command(t, &q_measured, &qd_measured, r);
+        // A non-finite command would be clamped (inf) or integrated into a NaN state (NaN)
+        // whose log looks like a short, perfect run: it ends the run here, typed.
+        if let Some(i) = (0..3).find(|&i| !(tau_ff[i] + tau_pid[i]).is_finite()) {
+            termination = Termination::Diverged {
+                time: t,
+                reason: DivergenceReason::NonFiniteCommand {
+                    cart: i + 1,
+                    feedforward: tau_ff[i],
+                    feedback: tau_pid[i],
+                },
+            };
+            break;
+        }
         let command = (tau_ff + tau_pid).map(|f| f.clamp(-limit, limit));
         // Control delay: the command of sample k acts from sample k + d; the drive holds the
         // first command until then.

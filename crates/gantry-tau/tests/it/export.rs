@@ -214,3 +214,62 @@ fn the_urdf_tree_closes_the_listed_loops_at_the_reference() {
         }
     }
 }
+
+/// `robot` renamed `name` (validated as a robot file would be).
+fn named(name: &str) -> Result<gantry_tau::robot::Robot, ModelError> {
+    let mut p = samples::lth_prototype().params().clone();
+    p.name = name.to_owned();
+    gantry_tau::robot::Robot::new(p)
+}
+
+#[test]
+fn a_robot_name_with_a_control_character_or_a_noncharacter_is_refused() {
+    for bad in [
+        "a\u{0}b", "tab\there", "new\nline", "cr\r", "\u{1b}[31m", "del\u{7f}", "nel\u{85}",
+        "\u{9f}", "\u{fffe}", "x\u{ffff}", "\u{fdd0}", "\u{1fffe}", "\u{10ffff}",
+    ] {
+        match named(bad) {
+            Err(ModelError::Invalid { field, reason }) => {
+                assert_eq!(field, "name", "{bad:?}");
+                assert!(reason.contains("control characters"), "{reason}");
+            }
+            other => panic!("{bad:?}: {other:?}"),
+        }
+    }
+    for good in ["", " ", "lth-prototype", "a b", "日本語 🤖", "\u{fffd}", "\u{e000}"] {
+        named(good).unwrap_or_else(|e| panic!("{good:?}: {e}"));
+    }
+}
+
+#[test]
+fn the_exports_are_well_formed_xml_and_json_for_names_with_every_special_character() {
+    let specials = [
+        r#"<robot name="x">"#,
+        "a & b; &amp; &#10; &lt;",
+        "quotes \" and ' and `",
+        "]]> -- <!-- <![CDATA[ x ]]> ?>",
+        "back\\slash \\\" \\u0000 {}[],:",
+        "  leading and trailing  ",
+        "é ß 日本語 🤖 \u{200b} \u{fffd} \u{e000}",
+        "",
+    ];
+    let all: String = specials.concat();
+    for name in specials.iter().copied().chain([all.as_str()]) {
+        let robot = named(name).unwrap_or_else(|e| panic!("{name:?}: {e}"));
+        let state = general::forward(&robot, &Vec3::new(1.0, 1.2, 1.1), &mut Workspace::default())
+            .expect("assembles");
+        let xml = mjcf(&robot, &state, &MjcfOptions::default()).expect("mjcf");
+        let doc = roxmltree::Document::parse(&xml).unwrap_or_else(|e| panic!("{name:?}: {e}"));
+        assert_eq!(doc.root_element().tag_name().name(), "mujoco");
+        assert_eq!(doc.root_element().attribute("model"), Some(name));
+        let u = gantry_tau::export::urdf(&robot, &state, 1e-3).expect("urdf");
+        let doc = roxmltree::Document::parse(&u.urdf).unwrap_or_else(|e| panic!("{name:?}: {e}"));
+        assert_eq!(doc.root_element().tag_name().name(), "robot");
+        assert_eq!(doc.root_element().attribute("name"), Some(name));
+        let json: serde_json::Value =
+            serde_json::from_str(&u.closures).unwrap_or_else(|e| panic!("{name:?}: {e}"));
+        assert_eq!(json["robot"], name);
+        assert_eq!(json["closures"].as_array().map(Vec::len), Some(5));
+        assert_eq!(json["reference"].as_object().map(|m| m.len()), Some(3 + 18 + 3));
+    }
+}

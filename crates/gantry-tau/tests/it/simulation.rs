@@ -814,6 +814,76 @@ mod general_plant {
         assert!(r.summary.pid_force_max_overall > 5.0);
     }
 
+    /// A controller that commands nothing until its `at`-th call, then `value` on cart 2.
+    struct Broken {
+        calls: usize,
+        at: usize,
+        value: f64,
+    }
+
+    impl gantry_tau::simulation::Controller for Broken {
+        fn reset(&mut self) {
+            self.calls = 0;
+        }
+        fn command(
+            &mut self,
+            _t: f64,
+            _q: &Vec3,
+            _qd: &Vec3,
+            _r: &gantry_tau::simulation::JointReference,
+        ) -> Vec3 {
+            self.calls += 1;
+            if self.calls > self.at {
+                Vec3::new(0.0, self.value, 0.0)
+            } else {
+                Vec3::zeros()
+            }
+        }
+    }
+
+    /// A NaN or infinite command ends the run, typed, at its sample: never clamped (inf) nor
+    /// integrated into a NaN state whose short log summarises as perfect tracking (NaN).
+    #[test]
+    fn a_non_finite_command_ends_the_run_as_diverged_at_its_sample() {
+        let config = SimulationConfig {
+            trajectory: TrajectorySpec::Helix(Helix {
+                duration: 1.0,
+                ..Helix::default()
+            }),
+            run: RunOptions {
+                settling_time: 0.5,
+                ..RunOptions::default()
+            },
+            ..exact()
+        };
+        for (at, value) in [(0, f64::NAN), (700, f64::NAN), (3, f64::INFINITY), (600, -f64::INFINITY)] {
+            let mut c = Broken { calls: 0, at, value };
+            let r = gantry_tau::simulation::simulate_with(&config, &mut c).expect("runs");
+            assert_eq!(r.log.samples.len(), at, "the log ends before the bad command");
+            match &r.termination {
+                gantry_tau::simulation::Termination::Diverged {
+                    time,
+                    reason:
+                        DivergenceReason::NonFiniteCommand {
+                            cart: 2, feedback, ..
+                        },
+                } => {
+                    assert!((time - at as f64 * 1e-3).abs() < 1e-9, "{time}");
+                    assert!(feedback.is_nan() == value.is_nan());
+                }
+                other => panic!("{at} {value}: {other:?}"),
+            }
+            assert!(r.log.samples.iter().all(|s| s.tau.iter().all(|f| f.is_finite())));
+            assert!(matches!(
+                r.completed(),
+                Err(SimulationError::Diverged {
+                    reason: DivergenceReason::NonFiniteCommand { .. },
+                    ..
+                })
+            ));
+        }
+    }
+
     #[test]
     fn divergence_on_the_general_plant_is_reported_with_its_time() {
         let mut cfg = exact();
