@@ -12,7 +12,8 @@ use gantry_tau::robot::TrackLayout;
 use serde::Serialize;
 
 use crate::common::{
-    CsvRows, ModelKind, RobotArg, RowWriter, csv_limits, model_kind, parse_vec3, with_output,
+    CsvRows, ModelKind, NoAnswer, RobotArg, RowWriter, csv_limits, model_kind, parse_vec3,
+    with_output,
 };
 
 /// Options of `gantry-tau dynamics`.
@@ -53,7 +54,10 @@ pub struct Args {
     #[arg(long, allow_hyphen_values = true, requires = "x")]
     pub xdd: Option<String>,
     /// Trajectory CSV with columns `t,x,y,z,xd,yd,zd,xdd,ydd,zdd` or
-    /// `t,q1,q2,q3,qd1,qd2,qd3,qdd1,qdd2,qdd3`; writes `t,q1,q2,q3,tau1,tau2,tau3`.
+    /// `t,q1,q2,q3,qd1,qd2,qd3,qdd1,qdd2,qdd3`, read and written one row at a time; writes
+    /// `t,q1,q2,q3,tau1,tau2,tau3,status`, `status` being `ok` or the reason the row has no
+    /// answer (its τ cells empty, and its q cells too for TCP input). Exit 1 if any row failed
+    /// (the count on stderr), 2 on a malformed row.
     #[arg(long)]
     pub csv: Option<PathBuf>,
     /// Output CSV for `--csv` (default: standard output).
@@ -150,28 +154,59 @@ fn trajectory(args: &Args, model: &Model, path: &std::path::Path) -> Result<()> 
         .map(|n| rows.column(n))
         .collect::<Result<_>>()?;
     let mut ws = Workspace::default();
-    with_output(args.out.as_deref(), |sink| {
+    let (total, failed) = with_output(args.out.as_deref(), |sink| {
         let mut w = RowWriter::new(sink);
-        w.text(["t", "q1", "q2", "q3", "tau1", "tau2", "tau3"])?;
+        w.text(["t", "q1", "q2", "q3", "tau1", "tau2", "tau3", "status"])?;
+        let (mut total, mut failed) = (0_u64, 0_u64);
         while let Some(row) = rows.next_row()? {
             let v =
                 |k: usize| Vec3::new(row[cols[3 * k]], row[cols[3 * k + 1]], row[cols[3 * k + 2]]);
             let (p, pd, pdd) = (v(0), v(1), v(2));
             let t = row[t_col];
-            let (q, tau) = if tcp {
+            total += 1;
+            let answer = if tcp {
                 tau_tcp(model, &p, &pd, &pdd, &mut ws)
             } else {
                 model
                     .inverse_dynamics(&p, &pd, &pdd)
                     .map(|t| (p, t))
                     .map_err(Into::into)
+            };
+            w.numbers(&[t])?;
+            match answer {
+                Ok((q, tau)) => {
+                    w.numbers(&[q.x, q.y, q.z, tau.x, tau.y, tau.z])?;
+                    w.cell("ok")?;
+                }
+                Err(e) => {
+                    failed += 1;
+                    // Joint-space rows keep their own cart positions (inputs, as `ik` keeps
+                    // its TCP); the answer's cells are empty.
+                    if tcp {
+                        w.cell("")?;
+                        w.cell("")?;
+                        w.cell("")?;
+                    } else {
+                        w.numbers(&[p.x, p.y, p.z])?;
+                    }
+                    w.cell("")?;
+                    w.cell("")?;
+                    w.cell("")?;
+                    w.cell(&crate::output::one_line(&e))?;
+                }
             }
-            .with_context(|| format!("{}: row {}", path.display(), rows.row()))?;
-            w.numbers(&[t, q.x, q.y, q.z, tau.x, tau.y, tau.z])?;
             w.end()?;
         }
-        w.flush()
-    })
+        w.flush()?;
+        Ok((total, failed))
+    })?;
+    if failed > 0 {
+        return Err(NoAnswer(format!(
+            "{failed} of {total} rows failed; see the status column"
+        ))
+        .into());
+    }
+    Ok(())
 }
 
 /// Runs `gantry-tau dynamics`.

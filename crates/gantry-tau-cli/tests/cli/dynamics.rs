@@ -63,8 +63,18 @@ fn forward_inverts_inverse_through_the_json_forms() {
     assert!(dist(vec3(&back["tau_n"]), tau) < 1e-8);
 }
 
+/// The cells of a CSV text, header included.
+fn cells(text: &str) -> Vec<Vec<String>> {
+    csv::ReaderBuilder::new()
+        .has_headers(false)
+        .from_reader(text.as_bytes())
+        .records()
+        .map(|r| r.unwrap().iter().map(str::to_owned).collect())
+        .collect()
+}
+
 #[test]
-fn trajectory_csv_gives_one_row_per_sample_and_names_bad_rows() {
+fn trajectory_csv_gives_one_row_per_sample_with_a_status() {
     let dir = tempfile::tempdir().unwrap();
     let input = dir.path().join("traj.csv");
     std::fs::write(
@@ -80,13 +90,74 @@ fn trajectory_csv_gives_one_row_per_sample_and_names_bad_rows() {
         .arg(&out)
         .assert()
         .success();
-    let text = std::fs::read_to_string(&out).unwrap();
-    let lines: Vec<&str> = text.lines().collect();
-    assert_eq!(lines[0], "t,q1,q2,q3,tau1,tau2,tau3");
-    assert_eq!(lines.len(), 3);
+    let rows = cells(&std::fs::read_to_string(&out).unwrap());
+    assert_eq!(
+        rows[0],
+        ["t", "q1", "q2", "q3", "tau1", "tau2", "tau3", "status"]
+    );
+    assert_eq!(rows.len(), 3);
+    assert!(rows[1..].iter().all(|r| r[7] == "ok" && r[..7].iter().all(|c| !c.is_empty())));
+}
+
+/// As `ik --csv`/`fk --csv`: a failed row gets its reason in `status` and empty answer cells,
+/// the rows after it are computed, and the run exits 1 with the count on stderr.
+#[test]
+fn trajectory_csv_goes_on_past_a_failed_row_and_exits_1_with_the_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("traj.csv");
     std::fs::write(
         &input,
-        "t,x,y,z,xd,yd,zd,xdd,ydd,zdd\n0,0.7,2.3,-0.7,0,0,0,0,0,0\n0.1,0.7,2.3,6.0,0,0,0,0,0,0\n",
+        "t,x,y,z,xd,yd,zd,xdd,ydd,zdd\n0,0.7,2.3,-0.7,0,0,0,0,0,0\n0.1,0.7,2.3,6.0,0,0,0,0,0,0\n\
+         0.2,0.75,2.3,-0.7,0.5,0,0,1,0,0\n",
+    )
+    .unwrap();
+    for model in ["paper", "nonparallel", "general"] {
+        let o = gantry()
+            .args(["dynamics", "--model", model, "--csv"])
+            .arg(&input)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(1), "{model}: a row without an answer");
+        assert_eq!(
+            String::from_utf8_lossy(&o.stderr),
+            "error: 1 of 3 rows failed; see the status column\n",
+            "{model}"
+        );
+        let rows = cells(&String::from_utf8(o.stdout).unwrap());
+        assert_eq!(rows.len(), 4, "{model}");
+        assert_eq!(rows[1][7], "ok");
+        assert_eq!(rows[3][7], "ok", "{model}: the row after the failed one");
+        assert_eq!(rows[2][..7], ["0.1", "", "", "", "", "", ""], "{model}");
+        assert!(rows[2][7].contains("unreachable"), "{model}: {:?}", rows[2]);
+    }
+    // Joint-space input: the cart positions are the row's own, kept; τ is empty.
+    std::fs::write(
+        &input,
+        "t,q1,q2,q3,qd1,qd2,qd3,qdd1,qdd2,qdd3\n0,1,1,1,0,0,0,0,0,0\n0.1,1,1,1,0,0,0,1e308,0,0\n",
+    )
+    .unwrap();
+    let out = dir.path().join("tau.csv");
+    let o = gantry()
+        .args(["dynamics", "--model", "paper", "--csv"])
+        .arg(&input)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let rows = cells(&std::fs::read_to_string(&out).unwrap());
+    assert_eq!(rows[1][7], "ok");
+    assert_eq!(rows[2][..7], ["0.1", "1", "1", "1", "", "", ""]);
+    assert!(!rows[2][7].is_empty() && rows[2][7] != "ok");
+}
+
+#[test]
+fn a_malformed_trajectory_row_is_a_data_error_naming_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("traj.csv");
+    std::fs::write(
+        &input,
+        "t,x,y,z,xd,yd,zd,xdd,ydd,zdd\n0,0.7,2.3,-0.7,0,0,0,0,0,0\n0.1,0.7,abc,-0.7,0,0,0,0,0,0\n",
     )
     .unwrap();
     let o = gantry()
@@ -94,11 +165,7 @@ fn trajectory_csv_gives_one_row_per_sample_and_names_bad_rows() {
         .arg(&input)
         .output()
         .unwrap();
-    assert_eq!(
-        o.status.code(),
-        Some(1),
-        "unreachable row: computation has no answer"
-    );
+    assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("row 3"));
 }
 
