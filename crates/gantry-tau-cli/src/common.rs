@@ -221,11 +221,6 @@ impl CsvRows {
             .with_context(|| format!("missing column `{name}` (have: {})", self.header.join(",")))
     }
 
-    /// The 1-based number of the row last returned by [`next_row`](Self::next_row) (header = 1).
-    pub fn row(&self) -> u64 {
-        self.row
-    }
-
     /// The values of the next row, `None` at the end of the file.
     pub fn next_row(&mut self) -> Result<Option<&[f64]>> {
         let path = self.path.display();

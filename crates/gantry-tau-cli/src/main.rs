@@ -11,6 +11,7 @@ mod common;
 mod json;
 mod kin;
 mod measurements;
+mod out_dir;
 mod output;
 mod plot_args;
 

@@ -33,6 +33,38 @@ pub fn write_text(path: &Path, text: &str) -> Result<()> {
     write_bytes_atomic(path, text).with_context(|| format!("writing {}", path.display()))
 }
 
+/// Writes a set of text files that belong together (one run's outputs) so that a run killed at
+/// any moment never leaves them mixed with an earlier run's: every content is first written in
+/// full to a temporary file beside its target; then, for more than one file, the old targets
+/// are removed before the first rename. At any instant the set is the old one, a part of the
+/// old one, a part of the new one or the new one; no file is ever partial.
+pub fn write_texts(files: &[(&Path, &str)]) -> Result<()> {
+    use std::io::Write as _;
+    let mut staged = Vec::with_capacity(files.len());
+    for (path, text) in files {
+        let mut f = gantry_tau_report::AtomicFile::create(path)
+            .with_context(|| format!("writing {}", path.display()))?;
+        f.write_all(text.as_bytes())
+            .and_then(|()| f.flush())
+            .with_context(|| format!("writing {}", path.display()))?;
+        staged.push(f);
+    }
+    if staged.len() > 1 {
+        for (path, _) in files {
+            if std::fs::symlink_metadata(path).is_ok_and(|m| m.is_file()) {
+                std::fs::remove_file(path)
+                    .with_context(|| format!("replacing {}", path.display()))?;
+            }
+        }
+    }
+    for f in staged {
+        let path = f.target().to_path_buf();
+        f.commit()
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    Ok(())
+}
+
 /// Default of `--log-every`: every 20th control sample goes into a time-series CSV (50 Hz at the
 /// default 1 kHz control rate; a 20 s run is 1 001 rows, ~0.6 MB, instead of 20 001).
 pub const DEFAULT_LOG_EVERY: NonZeroUsize = NonZeroUsize::new(20).expect("20 > 0");

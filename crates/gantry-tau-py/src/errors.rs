@@ -2,8 +2,6 @@
 //! with `kind` (the variant's name, the innermost one for wrapped errors, e.g. `OutOfStroke`),
 //! `message` (the library's text) and `row` (the 0-based input row, or `None`).
 
-use pyo3::create_exception;
-use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 
 use gantry_tau::calibration::{CalibrationError, CampaignError, DataError};
@@ -11,54 +9,67 @@ use gantry_tau::dynamics::DynamicsError;
 use gantry_tau::simulation::SimulationError;
 use gantry_tau::{KinematicsError, ModelError};
 
-create_exception!(
-    gantry_tau,
-    GantryTauError,
-    PyException,
-    "Base class of every gantry-tau error; `kind`, `message`, `row` attributes."
-);
-create_exception!(
-    gantry_tau,
-    RobotError,
-    GantryTauError,
-    "An invalid robot file or parameter (ModelError)."
-);
-create_exception!(
-    gantry_tau,
-    KinematicsError_,
-    GantryTauError,
-    "A kinematic computation without (unique, finite) answer."
-);
-create_exception!(
-    gantry_tau,
-    DynamicsError_,
-    GantryTauError,
-    "A dynamics computation without answer."
-);
-create_exception!(
-    gantry_tau,
-    CalibrationError_,
-    GantryTauError,
-    "A calibration that could not be run."
-);
-create_exception!(
-    gantry_tau,
-    CampaignError_,
-    GantryTauError,
-    "A campaign that could not be generated."
-);
-create_exception!(
-    gantry_tau,
-    DataError_,
-    GantryTauError,
-    "Invalid measurement data."
-);
-create_exception!(
-    gantry_tau,
-    SimulationError_,
-    GantryTauError,
-    "A simulation that could not be run or diverged."
-);
+/// The exception classes under their Python names (`gantry_tau.CalibrationError`, …), in a
+/// module of their own so that they do not clash with the library's error types of the same
+/// name: `create_exception!` takes the Rust name as the class name.
+pub mod exc {
+    use pyo3::create_exception;
+    use pyo3::exceptions::PyException;
+
+    create_exception!(
+        gantry_tau,
+        GantryTauError,
+        PyException,
+        "Base class of every gantry-tau error; `kind`, `message`, `row` attributes."
+    );
+    create_exception!(
+        gantry_tau,
+        RobotError,
+        GantryTauError,
+        "An invalid robot file or parameter (ModelError)."
+    );
+    create_exception!(
+        gantry_tau,
+        KinematicsError,
+        GantryTauError,
+        "A kinematic computation without (unique, finite) answer."
+    );
+    create_exception!(
+        gantry_tau,
+        DynamicsError,
+        GantryTauError,
+        "A dynamics computation without answer."
+    );
+    create_exception!(
+        gantry_tau,
+        CalibrationError,
+        GantryTauError,
+        "A calibration that could not be run."
+    );
+    create_exception!(
+        gantry_tau,
+        CampaignError,
+        GantryTauError,
+        "A campaign that could not be generated."
+    );
+    create_exception!(
+        gantry_tau,
+        DataError,
+        GantryTauError,
+        "Invalid measurement data."
+    );
+    create_exception!(
+        gantry_tau,
+        SimulationError,
+        GantryTauError,
+        "A simulation that could not be run or diverged."
+    );
+}
+use exc::{
+    CalibrationError as PyCalibrationError, CampaignError as PyCampaignError,
+    DataError as PyDataError, DynamicsError as PyDynamicsError, GantryTauError,
+    KinematicsError as PyKinematicsError, RobotError, SimulationError as PySimulationError,
+};
 
 /// The variant names of a `Debug` text, outermost first: `Kinematics(OutOfStroke { .. })` gives
 /// `["Kinematics", "OutOfStroke"]`.
@@ -116,35 +127,35 @@ impl ToPy for ModelError {
 }
 impl ToPy for KinematicsError {
     fn to_py(&self, row: Option<usize>) -> PyErr {
-        raise::<KinematicsError_>(&self.kind(), self.to_string(), row)
+        raise::<PyKinematicsError>(&self.kind(), self.to_string(), row)
     }
 }
 impl ToPy for DynamicsError {
     fn to_py(&self, row: Option<usize>) -> PyErr {
         match self {
             DynamicsError::Kinematics(k) => k.to_py(row),
-            _ => raise::<DynamicsError_>(&self.kind(), self.to_string(), row),
+            _ => raise::<PyDynamicsError>(&self.kind(), self.to_string(), row),
         }
     }
 }
 impl ToPy for CalibrationError {
     fn to_py(&self, row: Option<usize>) -> PyErr {
-        raise::<CalibrationError_>(&self.kind(), self.to_string(), row)
+        raise::<PyCalibrationError>(&self.kind(), self.to_string(), row)
     }
 }
 impl ToPy for CampaignError {
     fn to_py(&self, row: Option<usize>) -> PyErr {
-        raise::<CampaignError_>(&self.kind(), self.to_string(), row)
+        raise::<PyCampaignError>(&self.kind(), self.to_string(), row)
     }
 }
 impl ToPy for DataError {
     fn to_py(&self, row: Option<usize>) -> PyErr {
-        raise::<DataError_>(&self.kind(), self.to_string(), row)
+        raise::<PyDataError>(&self.kind(), self.to_string(), row)
     }
 }
 impl ToPy for SimulationError {
     fn to_py(&self, row: Option<usize>) -> PyErr {
-        raise::<SimulationError_>(&self.kind(), self.to_string(), row)
+        raise::<PySimulationError>(&self.kind(), self.to_string(), row)
     }
 }
 
@@ -207,12 +218,12 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("GantryTauError", py.get_type::<GantryTauError>())?;
     m.add("RobotError", py.get_type::<RobotError>())?;
-    m.add("KinematicsError", py.get_type::<KinematicsError_>())?;
-    m.add("DynamicsError", py.get_type::<DynamicsError_>())?;
-    m.add("CalibrationError", py.get_type::<CalibrationError_>())?;
-    m.add("CampaignError", py.get_type::<CampaignError_>())?;
-    m.add("DataError", py.get_type::<DataError_>())?;
-    m.add("SimulationError", py.get_type::<SimulationError_>())?;
+    m.add("KinematicsError", py.get_type::<PyKinematicsError>())?;
+    m.add("DynamicsError", py.get_type::<PyDynamicsError>())?;
+    m.add("CalibrationError", py.get_type::<PyCalibrationError>())?;
+    m.add("CampaignError", py.get_type::<PyCampaignError>())?;
+    m.add("DataError", py.get_type::<PyDataError>())?;
+    m.add("SimulationError", py.get_type::<PySimulationError>())?;
     m.add("STATUS", STATUS.to_vec())?;
     Ok(())
 }

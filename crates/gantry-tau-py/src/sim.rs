@@ -7,8 +7,9 @@ use gantry_tau::dynamics::Friction;
 use gantry_tau::math::Vec3;
 use gantry_tau::robot::{ChainModel, samples};
 use gantry_tau::simulation::{
-    Controller, FeedforwardModel, Helix, JointReference, PidGains, RunOptions, SimulationConfig,
-    SimulationResult, Summary, Termination, TrajectorySpec, simulate, simulate_with,
+    Controller, DivergenceReason, FeedforwardModel, Helix, JointReference, PidGains, RunOptions,
+    SimulationConfig, SimulationError, SimulationResult, Summary, Termination, TrajectorySpec,
+    simulate, simulate_with,
 };
 use gantry_tau::{Model, ModelKind};
 use numpy::ndarray::Array2;
@@ -17,7 +18,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use serde_json::json;
 
-use crate::errors::{OrRaise, value_error};
+use crate::errors::{OrRaise, ToPy, value_error};
 use crate::robot::PyRobot;
 
 /// A Python callable as the feedback controller: `controller(t, q, qd, q_ref, qd_ref, qdd_ref)`
@@ -203,6 +204,13 @@ fn simulate_native<'py>(
             r.or_raise()?
         }
     };
+    if let Termination::Diverged {
+        time,
+        reason: reason @ DivergenceReason::NonFiniteCommand { .. },
+    } = &result.termination
+    {
+        return Err(non_finite_command(py, &result, *time, reason));
+    }
     let termination = match &result.termination {
         Termination::Completed => json!({"kind": "completed"}),
         Termination::Diverged { time, reason } => {
@@ -214,6 +222,40 @@ fn simulate_native<'py>(
         log_dict(py, &result)?,
         termination.to_string(),
     ))
+}
+
+/// `SimulationError` (kind `NonFiniteCommand`) for a run that the controller (or the
+/// feedforward) stopped with a NaN or infinite force: a run without an answer, not a diverged
+/// plant. The partial result is attached: `log` (the dict of arrays up to the last finite
+/// sample), `summary` and `termination` (dicts, as in a result).
+fn non_finite_command(
+    py: Python<'_>,
+    result: &SimulationResult,
+    time: f64,
+    reason: &DivergenceReason,
+) -> PyErr {
+    let err = SimulationError::Diverged {
+        time,
+        reason: reason.clone(),
+    }
+    .to_py(None);
+    let termination = json!({"kind": "diverged", "time_s": time, "reason": reason.to_string()});
+    let attach = || -> PyResult<()> {
+        let loads = py.import("json")?.getattr("loads")?;
+        let value = err.value(py);
+        value.setattr("kind", "NonFiniteCommand")?;
+        value.setattr("log", log_dict(py, result)?)?;
+        value.setattr(
+            "summary",
+            loads.call1((summary(&result.summary).to_string(),))?,
+        )?;
+        value.setattr("termination", loads.call1((termination.to_string(),))?)?;
+        Ok(())
+    };
+    match attach() {
+        Ok(()) => err,
+        Err(e) => e,
+    }
 }
 
 /// Registers the functions.

@@ -79,3 +79,25 @@ def test_controller_failures_are_raised():
     assert e.value.kind
     with pytest.raises(ValueError, match="feedforward"):
         gt.simulate(duration=1.0, feedforward="magic")
+
+
+@pytest.mark.parametrize("value, at", [(float("nan"), 0), (float("nan"), 700),
+                                       (float("inf"), 3), (-float("inf"), 600)])
+def test_a_controller_that_returns_a_non_finite_force_raises_with_the_partial_log(value, at):
+    calls = []
+
+    def broken(t, q, qd, q_ref, qd_ref, qdd_ref):
+        calls.append(t)
+        return [0.0, value, 0.0] if len(calls) > at else [0.0, 0.0, 0.0]
+
+    with pytest.raises(gt.SimulationError) as e:
+        gt.simulate(duration=1.0, settling_time=0.5, controller=broken)
+    err = e.value
+    assert err.kind == "NonFiniteCommand"
+    assert "cart 2" in err.message and "not finite" in err.message
+    # The partial log ends with the last finite sample; the summary counts what it has.
+    assert err.log["t"].shape == (at,) and err.log["q"].shape == (at, 3)
+    assert np.isfinite(err.log["tau"]).all()
+    assert err.termination["kind"] == "diverged"
+    assert err.termination["time_s"] == pytest.approx(at * 1e-3)
+    assert err.summary["samples"] == max(0, at - 500)

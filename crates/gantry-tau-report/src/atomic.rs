@@ -5,6 +5,9 @@
 //! (an error, a panic, a killed process) leaves no truncated target: at worst a hidden
 //! `.<name>.<random>.tmp` file that is removed when the [`AtomicFile`] is dropped without
 //! [`AtomicFile::commit`].
+//!
+//! A new file gets the mode `File::create` would give it (0666 less the umask), a replaced
+//! file keeps its mode.
 
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -145,14 +148,35 @@ fn temp_beside(path: &Path, suffix: &str) -> Result<tempfile::NamedTempFile, Rep
         path: path.to_path_buf(),
         source: io::Error::new(io::ErrorKind::InvalidInput, "not a file path"),
     })?;
-    tempfile::Builder::new()
-        .prefix(&format!(".{}.", name.to_string_lossy()))
-        .suffix(&format!(".tmp{suffix}"))
-        .tempfile_in(dir)
-        .map_err(|source| ReportError::Io {
-            path: path.to_path_buf(),
-            source,
-        })
+    let io_err = |source| ReportError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let (prefix, suffix) = (
+        format!(".{}.", name.to_string_lossy()),
+        format!(".tmp{suffix}"),
+    );
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(&prefix).suffix(&suffix);
+    // The mode `File::create` would give: 0666 less the umask (the kernel applies it to the
+    // mode of `open`), not tempfile's private 0600.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        builder.permissions(std::fs::Permissions::from_mode(0o666));
+    }
+    let tmp = builder.tempfile_in(dir).map_err(io_err)?;
+    // A file that is replaced keeps its mode, as with `File::create`.
+    #[cfg(unix)]
+    if let Ok(m) = std::fs::metadata(path)
+        && m.is_file()
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let mode = m.permissions().mode() & 0o777;
+        std::fs::set_permissions(tmp.path(), std::fs::Permissions::from_mode(mode))
+            .map_err(io_err)?;
+    }
+    Ok(tmp)
 }
 
 /// Syncs `tmp` and renames it over `target` — or, when `target` is a device or a pipe
@@ -242,6 +266,35 @@ mod tests {
         assert_eq!(reader.join().unwrap(), b"through the pipe");
         assert!(std::fs::metadata(&fifo).unwrap().file_type().is_fifo());
         assert_eq!(entries(dir.path()), ["pipe"]);
+    }
+
+    /// The mode of a new file is the umask's (`0666 & !umask`, as `File::create` gives), not
+    /// the temporary file's 0600; a replaced file keeps its own mode, as with `File::create`.
+    #[cfg(unix)]
+    #[test]
+    fn a_written_file_has_the_mode_file_create_gives() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = tempfile::tempdir().unwrap();
+        let mode = |p: &Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o7777;
+        let reference = dir.path().join("by-create");
+        std::fs::File::create(&reference).unwrap();
+        let expected = mode(&reference);
+        assert_ne!(expected, 0o600, "this test needs a umask other than 077");
+        let path = dir.path().join("new.txt");
+        write_bytes_atomic(&path, "x").unwrap();
+        assert_eq!(mode(&path), expected, "write_bytes_atomic");
+        let png = dir.path().join("fig.png");
+        write_atomic_via_path(&png, |tmp| {
+            std::fs::write(tmp, b"png").map_err(|source| ReportError::Io {
+                path: tmp.to_path_buf(),
+                source,
+            })
+        })
+        .unwrap();
+        assert_eq!(mode(&png), expected, "write_atomic_via_path");
+        std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o640)).unwrap();
+        write_bytes_atomic(&path, "again").unwrap();
+        assert_eq!(mode(&path), 0o640, "a replaced file keeps its mode");
     }
 
     #[test]

@@ -21,7 +21,7 @@ use gantry_tau_report::write_validation_plots;
 use crate::common::{RobotArg, check_range, parse_vec3};
 use crate::json;
 use crate::measurements::{parse_split, read_data};
-use crate::output::{stats_line, write_text};
+use crate::output::{stats_line, write_texts};
 use crate::plot_args::PlotArgs;
 
 /// Which model(s) to calibrate.
@@ -458,16 +458,21 @@ pub fn run(args: &Args) -> Result<()> {
         }
         _ => None,
     };
-    for (path, text, _) in results
+    // One run's files as a set: a killed run never leaves them mixed with an earlier run's.
+    let tracker_text = tracker_file.as_ref().map(|(_, tf)| tf.to_toml_string());
+    let files: Vec<(&Path, &str)> = results
         .iter()
         .filter_map(|r| r.file.as_ref())
         .chain(general.iter().filter_map(|g| g.file.as_ref()))
-    {
-        write_text(path, text)?;
-    }
-    if let Some((path, tf)) = &tracker_file {
-        write_text(path, &tf.to_toml_string())?;
-    }
+        .map(|(path, text, _)| (path.as_path(), text.as_str()))
+        .chain(
+            tracker_file
+                .as_ref()
+                .zip(tracker_text.as_deref())
+                .map(|((path, _), text)| (path.as_path(), text)),
+        )
+        .collect();
+    write_texts(&files)?;
     let plots = match &args.plots {
         Some(dir) => write_plots(dir, &results, general.as_ref(), &args.plot)?,
         None => Vec::new(),

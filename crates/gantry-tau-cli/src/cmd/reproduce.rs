@@ -10,7 +10,8 @@
 //!
 //! The report directory holds one run: `manifest.txt` lists the files a run wrote, and the next
 //! run into the same directory first removes exactly those files (never any other); a non-empty
-//! directory without a manifest is refused.
+//! directory without a manifest is refused; a killed run is cleaned up by the next
+//! (`crate::out_dir`).
 
 mod calibration;
 mod control;
@@ -19,11 +20,9 @@ mod general_calibration;
 mod json;
 mod markdown;
 
-use std::collections::BTreeMap;
-use std::path::{Component, Path, PathBuf};
-use std::time::SystemTime;
+use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use indicatif::{ProgressBar, ProgressStyle};
 
 /// Options of `gantry-tau reproduce`.
@@ -77,11 +76,11 @@ pub fn run(args: &Args) -> Result<()> {
     // Inputs first: a bad robot or duration leaves the directory untouched.
     let nominal = crate::common::load_robot(&args.robot)?;
     let plant = crate::common::load_robot(&args.plant)?;
-    let before = prepare(&args.out)?;
+    let prepared = crate::out_dir::prepare(&args.out, "reproduce")?;
     let result = run_into(args, &nominal, &plant, start);
     // The manifest is written even when the run failed part-way, so the next run removes what
-    // this one left.
-    let manifest = write_manifest(&args.out, &before);
+    // this one left (a killed run leaves the manifest `prepare` wrote, which does the same).
+    let manifest = crate::out_dir::finish(&args.out, &prepared);
     result.and(manifest)
 }
 
@@ -151,90 +150,4 @@ fn inline_figure(out: &Path, figure: &str) -> Result<String, gantry_tau_report::
     let path = out.join(figure).with_extension("svg");
     std::fs::read_to_string(&path)
         .map_err(|source| gantry_tau_report::ReportError::Io { path, source })
-}
-
-/// The manifest of a report directory: the files the last run wrote, relative to the directory.
-pub const MANIFEST: &str = "manifest.txt";
-
-const MANIFEST_HEADER: &str = "# gantry-tau reproduce: the files the last run wrote into this \
-     directory (relative paths); the next run into it removes exactly these files";
-
-/// Removes the files listed in the manifest of `out` (then the manifest) and returns the files
-/// left, with their modification times; refuses a non-empty `out` without a manifest.
-fn prepare(out: &Path) -> Result<BTreeMap<PathBuf, Option<SystemTime>>> {
-    if !out.exists() {
-        return Ok(BTreeMap::new());
-    }
-    anyhow::ensure!(out.is_dir(), "--out {} is not a directory", out.display());
-    let manifest = out.join(MANIFEST);
-    if manifest.is_file() {
-        let text = std::fs::read_to_string(&manifest)
-            .with_context(|| format!("reading {}", manifest.display()))?;
-        for line in text.lines().map(str::trim) {
-            if line.is_empty() || line.starts_with('#') {
-                continue;
-            }
-            let rel = Path::new(line);
-            // Only plain relative paths inside `out` are ever removed.
-            anyhow::ensure!(
-                rel.components().all(|c| matches!(c, Component::Normal(_))),
-                "{}: refusing to remove `{line}` (not a plain path inside the directory)",
-                manifest.display()
-            );
-            let path = out.join(rel);
-            match std::fs::symlink_metadata(&path) {
-                Ok(m) if m.is_file() || m.is_symlink() => std::fs::remove_file(&path)
-                    .with_context(|| format!("removing {}", path.display()))?,
-                _ => {}
-            }
-        }
-        std::fs::remove_file(&manifest)
-            .with_context(|| format!("removing {}", manifest.display()))?;
-    } else {
-        anyhow::ensure!(
-            files_under(out)?.is_empty(),
-            "--out {} is not empty and has no {MANIFEST} from an earlier `reproduce`; \
-             choose another directory or empty it",
-            out.display()
-        );
-    }
-    files_under(out)
-}
-
-/// Writes the manifest of `out`: every file that is new or changed since `before`.
-fn write_manifest(out: &Path, before: &BTreeMap<PathBuf, Option<SystemTime>>) -> Result<()> {
-    if !out.is_dir() {
-        return Ok(());
-    }
-    let mut text = format!("{MANIFEST_HEADER}\n");
-    for (rel, mtime) in files_under(out)? {
-        if rel.as_os_str() != MANIFEST && before.get(&rel) != Some(&mtime) {
-            text.push_str(&rel.to_string_lossy());
-            text.push('\n');
-        }
-    }
-    crate::output::write_text(&out.join(MANIFEST), &text)
-}
-
-/// The files below `dir` (recursively; relative paths) with their modification times.
-fn files_under(dir: &Path) -> Result<BTreeMap<PathBuf, Option<SystemTime>>> {
-    let mut files = BTreeMap::new();
-    let mut stack = vec![PathBuf::new()];
-    while let Some(rel) = stack.pop() {
-        let abs = dir.join(&rel);
-        for entry in
-            std::fs::read_dir(&abs).with_context(|| format!("listing {}", abs.display()))?
-        {
-            let entry = entry.with_context(|| format!("listing {}", abs.display()))?;
-            let meta = std::fs::symlink_metadata(entry.path())
-                .with_context(|| format!("reading {}", entry.path().display()))?;
-            let rel = rel.join(entry.file_name());
-            if meta.is_dir() {
-                stack.push(rel);
-            } else {
-                files.insert(rel, meta.modified().ok());
-            }
-        }
-    }
-    Ok(files)
 }

@@ -198,7 +198,9 @@ pub struct Options {
     #[arg(long, default_value_t = RunOptions::default().divergence.max_tracking_error)]
     pub max_tracking_error: f64,
     /// Write the time series (simulation.csv), the summary (summary.json) and the plots
-    /// (Fig. 7, Fig. 8, TCP error; SVG and PNG) into this directory.
+    /// (Fig. 7, Fig. 8, TCP error; SVG and PNG) into this directory, with `manifest.txt`
+    /// listing them: the next run removes exactly those files; a non-empty directory without a
+    /// manifest is refused (as `reproduce --out`).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// With --out: write every N-th control sample into simulation.csv (1: every sample); the
@@ -535,7 +537,11 @@ pub fn run(args: &Args) -> Result<()> {
     if let Some(dir) = &args.out {
         let label = format!("{} feedforward", feedforward_name(args.feedforward));
         let log_every = args.log_every.unwrap_or(DEFAULT_LOG_EVERY);
-        let written = write_outputs(dir, &result, &summary_json, &label, log_every)?;
+        // One run per directory, as `reproduce --out` (the manifest rule, `crate::out_dir`).
+        let prepared = crate::out_dir::prepare(dir, "simulate")?;
+        let written = write_outputs(dir, &result, &summary_json, &label, log_every);
+        crate::out_dir::finish(dir, &prepared)?;
+        let written = written?;
         if !args.json {
             for (p, note) in written {
                 println!("wrote {}{note}", p.display());

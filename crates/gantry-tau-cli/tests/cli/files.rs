@@ -134,3 +134,55 @@ fn robot_check_takes_a_sample_name_like_every_robot_option() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
 }
+
+/// Every file a command writes (through temporary file and rename) has the mode `File::create`
+/// gives under the caller's umask, 0666 & !umask, not the temporary file's 0600.
+#[cfg(unix)]
+#[test]
+fn written_files_get_the_umask_mode_not_0600() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().unwrap();
+    let bin = env!("CARGO_BIN_EXE_gantry-tau");
+    for (umask, expected) in [("022", 0o644), ("027", 0o640), ("002", 0o664)] {
+        let out = dir.path().join(format!("c{umask}"));
+        let robot = dir.path().join(format!("r{umask}.toml"));
+        let run = |args: &[&std::ffi::OsStr]| {
+            let status = std::process::Command::new("sh")
+                .arg("-c")
+                .arg(format!("umask {umask} && exec \"$0\" \"$@\""))
+                .arg(&bin)
+                .args(args)
+                .output()
+                .unwrap();
+            assert!(status.status.success(), "{args:?}: {status:?}");
+        };
+        run(&[
+            "campaign".as_ref(),
+            "--poses".as_ref(),
+            "60".as_ref(),
+            "--layers".as_ref(),
+            "2".as_ref(),
+            "--out".as_ref(),
+            out.as_os_str(),
+        ]);
+        run(&[
+            "calibrate".as_ref(),
+            "--data".as_ref(),
+            out.join("measurements.csv").as_os_str(),
+            "--model".as_ref(),
+            "nonparallel".as_ref(),
+            "--out".as_ref(),
+            robot.as_os_str(),
+        ]);
+        let mut files: Vec<_> = std::fs::read_dir(&out)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .collect();
+        files.push(robot);
+        assert!(files.len() >= 3, "{files:?}");
+        for f in files {
+            let mode = std::fs::metadata(&f).unwrap().permissions().mode() & 0o7777;
+            assert_eq!(mode, expected, "umask {umask}: {} is {mode:o}", f.display());
+        }
+    }
+}

@@ -11,6 +11,7 @@ mod files;
 mod hostile;
 mod identify;
 mod json;
+mod kill;
 mod kinematics;
 mod real_data;
 mod report;

@@ -112,7 +112,9 @@ def simulate(plant=None, model_robot=None, *, model="nonparallel", feedforward="
     and the built-in PID, or ``controller(t, q, qd, q_ref, qd_ref, qdd_ref) -> forces (3,)``
     (N; its optional ``reset()`` is called first). Returns a ``SimulationResult``; a diverged
     run is a result (``termination.kind == "diverged"``), an invalid configuration raises
-    ``SimulationError``, and an exception of the controller is raised as it is. ``kp``, ``ki``,
+    ``SimulationError``, an exception of the controller is raised as it is, and a NaN or
+    infinite force of the controller raises ``SimulationError`` (kind ``NonFiniteCommand``)
+    with the partial run attached as ``log``, ``summary`` and ``termination``. ``kp``, ``ki``,
     ``kd`` (N/m, N/(m s), N s/m) replace the PID's default gains; ``friction_viscous`` and
     ``friction_coulomb`` (3 values each, N s/m and N) add cart friction to the plant."""
     gains = None if kp is None and ki is None and kd is None else [kp, ki, kd]

@@ -31,7 +31,16 @@ class DynamicsError(GantryTauError): ...
 class CalibrationError(GantryTauError): ...
 class CampaignError(GantryTauError): ...
 class DataError(GantryTauError): ...
-class SimulationError(GantryTauError): ...
+class SimulationError(GantryTauError):
+    """A simulation that could not be run, or (kind ``NonFiniteCommand``) one that the
+    controller stopped with a NaN or infinite force; the latter carries the partial run."""
+
+    log: dict[str, F64]
+    """Kind ``NonFiniteCommand`` only: the log up to the last finite sample."""
+    summary: dict[str, Any]
+    """Kind ``NonFiniteCommand`` only: the summary of that partial log."""
+    termination: dict[str, Any]
+    """Kind ``NonFiniteCommand`` only: ``kind`` ``diverged``, ``time_s``, ``reason``."""
 
 class Robot:
     """A validated Gantry-Tau robot with its parallel, non-parallel and general models."""
