@@ -51,6 +51,11 @@ pub fn prepare(out: &Path, command: &'static str) -> Result<Prepared> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let manifest = out.join(MANIFEST);
     let present = files_under(out)?;
+    // A killed write's temporary files are never a user's: not kept, not counted as content.
+    let temporary = |rel: &Path| {
+        rel.file_name()
+            .is_some_and(|f| gantry_tau_report::is_temporary(&f.to_string_lossy()))
+    };
     let keep: Vec<PathBuf> = if manifest.is_file() {
         let text = std::fs::read_to_string(&manifest)
             .with_context(|| format!("reading {}", manifest.display()))?;
@@ -71,12 +76,14 @@ pub fn prepare(out: &Path, command: &'static str) -> Result<Prepared> {
         }
         present
             .keys()
-            .filter(|p| p.as_os_str() != MANIFEST && (listed.contains(*p) == running))
+            .filter(|p| {
+                p.as_os_str() != MANIFEST && !temporary(p) && (listed.contains(*p) == running)
+            })
             .cloned()
             .collect()
     } else {
         anyhow::ensure!(
-            present.is_empty(),
+            present.keys().all(|p| temporary(p)),
             "--out {} is not empty and has no {MANIFEST} from an earlier `{command}`; \
              choose another directory or empty it",
             out.display()

@@ -137,7 +137,30 @@ where
     Ok(value)
 }
 
-/// A temporary file `.<name>.<random>.tmp<suffix>` in the directory of `path`.
+/// Length of the random part of a temporary file's name.
+const RANDOM_LEN: usize = 6;
+
+fn is_random_part(s: &str) -> bool {
+    s.len() == RANDOM_LEN && s.chars().all(|c| c.is_ascii_alphanumeric())
+}
+
+/// Whether the file name `file` is that of a temporary file of an atomic write
+/// (`.<name>.<random>.tmp<suffix>`): what a write killed before its rename leaves.
+#[must_use]
+pub fn is_temporary(file: &str) -> bool {
+    let Some(at) = file.rfind(".tmp") else {
+        return false;
+    };
+    let head = &file[..at];
+    file.starts_with('.')
+        && head.len() > RANDOM_LEN + 1
+        && head.is_char_boundary(head.len() - RANDOM_LEN)
+        && is_random_part(&head[head.len() - RANDOM_LEN..])
+        && head[..head.len() - RANDOM_LEN].ends_with('.')
+}
+
+/// A temporary file `.<name>.<random>.tmp<suffix>` in the directory of `path`; a leftover one
+/// of the same target and suffix (from a killed write) is removed first.
 fn temp_beside(path: &Path, suffix: &str) -> Result<tempfile::NamedTempFile, ReportError> {
     create_parent(path)?;
     let dir = match path.parent() {
@@ -156,8 +179,23 @@ fn temp_beside(path: &Path, suffix: &str) -> Result<tempfile::NamedTempFile, Rep
         format!(".{}.", name.to_string_lossy()),
         format!(".tmp{suffix}"),
     );
+    // A temporary file of an earlier write of the same target that was killed (SIGKILL runs
+    // no destructor) is removed: it is never anything but a partial copy.
+    if let Ok(entries) = std::fs::read_dir(dir) {
+        for e in entries.flatten() {
+            let file = e.file_name();
+            let file = file.to_string_lossy();
+            if file
+                .strip_prefix(&prefix)
+                .and_then(|r| r.strip_suffix(&suffix))
+                .is_some_and(is_random_part)
+            {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
+    }
     let mut builder = tempfile::Builder::new();
-    builder.prefix(&prefix).suffix(&suffix);
+    builder.prefix(&prefix).suffix(&suffix).rand_bytes(RANDOM_LEN);
     // The mode `File::create` would give: 0666 less the umask (the kernel applies it to the
     // mode of `open`), not tempfile's private 0600.
     #[cfg(unix)]
@@ -295,6 +333,24 @@ mod tests {
         std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o640)).unwrap();
         write_bytes_atomic(&path, "again").unwrap();
         assert_eq!(mode(&path), 0o640, "a replaced file keeps its mode");
+    }
+
+    /// What a killed write leaves (a temporary file of the same target) is removed by the next
+    /// write of that target; another target's, or a user's hidden file, is not.
+    #[test]
+    fn a_killed_writes_temporary_file_is_removed_by_the_next_write() {
+        let dir = tempfile::tempdir().unwrap();
+        for f in [".out.txt.Ab12Cd.tmp", ".other.txt.Xy34Zw.tmp", ".out.txt.keep"] {
+            std::fs::write(dir.path().join(f), "half").unwrap();
+        }
+        assert!(is_temporary(".out.txt.Ab12Cd.tmp") && is_temporary(".fig.png.a1B2c3.tmp.png"));
+        assert!(!is_temporary(".out.txt.keep") && !is_temporary("out.tmp"));
+        assert!(!is_temporary(".x.Ab1.tmp") && !is_temporary(".tmp"));
+        write_bytes_atomic(&dir.path().join("out.txt"), "x").unwrap();
+        assert_eq!(
+            entries(dir.path()),
+            [".other.txt.Xy34Zw.tmp", ".out.txt.keep", "out.txt"]
+        );
     }
 
     #[test]

@@ -20,7 +20,9 @@ pub mod html;
 pub mod plot;
 pub mod table;
 
-pub use atomic::{AtomicFile, write_atomic, write_atomic_via_path, write_bytes_atomic};
+pub use atomic::{
+    AtomicFile, is_temporary, write_atomic, write_atomic_via_path, write_bytes_atomic,
+};
 pub use error::ReportError;
 pub use figures::control::control_figures;
 pub use figures::fig5::{
