@@ -195,7 +195,10 @@ fn temp_beside(path: &Path, suffix: &str) -> Result<tempfile::NamedTempFile, Rep
         }
     }
     let mut builder = tempfile::Builder::new();
-    builder.prefix(&prefix).suffix(&suffix).rand_bytes(RANDOM_LEN);
+    builder
+        .prefix(&prefix)
+        .suffix(&suffix)
+        .rand_bytes(RANDOM_LEN);
     // The mode `File::create` would give: 0666 less the umask (the kernel applies it to the
     // mode of `open`), not tempfile's private 0600.
     #[cfg(unix)]
@@ -340,7 +343,11 @@ mod tests {
     #[test]
     fn a_killed_writes_temporary_file_is_removed_by_the_next_write() {
         let dir = tempfile::tempdir().unwrap();
-        for f in [".out.txt.Ab12Cd.tmp", ".other.txt.Xy34Zw.tmp", ".out.txt.keep"] {
+        for f in [
+            ".out.txt.Ab12Cd.tmp",
+            ".other.txt.Xy34Zw.tmp",
+            ".out.txt.keep",
+        ] {
             std::fs::write(dir.path().join(f), "half").unwrap();
         }
         assert!(is_temporary(".out.txt.Ab12Cd.tmp") && is_temporary(".fig.png.a1B2c3.tmp.png"));

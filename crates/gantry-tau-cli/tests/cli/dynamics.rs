@@ -96,7 +96,11 @@ fn trajectory_csv_gives_one_row_per_sample_with_a_status() {
         ["t", "q1", "q2", "q3", "tau1", "tau2", "tau3", "status"]
     );
     assert_eq!(rows.len(), 3);
-    assert!(rows[1..].iter().all(|r| r[7] == "ok" && r[..7].iter().all(|c| !c.is_empty())));
+    assert!(
+        rows[1..]
+            .iter()
+            .all(|r| r[7] == "ok" && r[..7].iter().all(|c| !c.is_empty()))
+    );
 }
 
 /// As `ik --csv`/`fk --csv`: a failed row gets its reason in `status` and empty answer cells,

@@ -150,7 +150,7 @@ fn written_files_get_the_umask_mode_not_0600() {
             let status = std::process::Command::new("sh")
                 .arg("-c")
                 .arg(format!("umask {umask} && exec \"$0\" \"$@\""))
-                .arg(&bin)
+                .arg(bin)
                 .args(args)
                 .output()
                 .unwrap();

@@ -144,11 +144,13 @@ fn a_killed_calibrate_never_mixes_its_robot_files_with_an_earlier_runs() {
     let dir = tempfile::tempdir().unwrap();
     let data = ["1", "2"].map(|seed| {
         let c = dir.path().join(format!("campaign{seed}"));
-        complete(&[
-            s(&["campaign", "--poses", "60", "--layers", "2", "--seed", seed]),
-            vec!["--out".into(), c.display().to_string()],
-        ]
-        .concat());
+        complete(
+            &[
+                s(&["campaign", "--poses", "60", "--layers", "2", "--seed", seed]),
+                vec!["--out".into(), c.display().to_string()],
+            ]
+            .concat(),
+        );
         c.join("measurements.csv").display().to_string()
     });
     let args = |data: &str, out: &Path| {

@@ -219,9 +219,8 @@ pub fn urdf(
         reference: Ordered(reference_values),
         cart_scale: robot.tracks().iter().map(|t| t.scale).collect(),
     };
-    let mut json = serde_json::to_string_pretty(&companion).map_err(|e| {
-        ModelError::invalid("robot", format!("cannot be written as JSON: {e}"))
-    })?;
+    let mut json = serde_json::to_string_pretty(&companion)
+        .map_err(|e| ModelError::invalid("robot", format!("cannot be written as JSON: {e}")))?;
     json.push('\n');
     Ok(Urdf {
         urdf: x,

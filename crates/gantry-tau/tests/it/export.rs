@@ -225,8 +225,19 @@ fn named(name: &str) -> Result<gantry_tau::robot::Robot, ModelError> {
 #[test]
 fn a_robot_name_with_a_control_character_or_a_noncharacter_is_refused() {
     for bad in [
-        "a\u{0}b", "tab\there", "new\nline", "cr\r", "\u{1b}[31m", "del\u{7f}", "nel\u{85}",
-        "\u{9f}", "\u{fffe}", "x\u{ffff}", "\u{fdd0}", "\u{1fffe}", "\u{10ffff}",
+        "a\u{0}b",
+        "tab\there",
+        "new\nline",
+        "cr\r",
+        "\u{1b}[31m",
+        "del\u{7f}",
+        "nel\u{85}",
+        "\u{9f}",
+        "\u{fffe}",
+        "x\u{ffff}",
+        "\u{fdd0}",
+        "\u{1fffe}",
+        "\u{10ffff}",
     ] {
         match named(bad) {
             Err(ModelError::Invalid { field, reason }) => {
@@ -236,7 +247,15 @@ fn a_robot_name_with_a_control_character_or_a_noncharacter_is_refused() {
             other => panic!("{bad:?}: {other:?}"),
         }
     }
-    for good in ["", " ", "lth-prototype", "a b", "日本語 🤖", "\u{fffd}", "\u{e000}"] {
+    for good in [
+        "",
+        " ",
+        "lth-prototype",
+        "a b",
+        "日本語 🤖",
+        "\u{fffd}",
+        "\u{e000}",
+    ] {
         named(good).unwrap_or_else(|e| panic!("{good:?}: {e}"));
     }
 }
@@ -270,6 +289,9 @@ fn the_exports_are_well_formed_xml_and_json_for_names_with_every_special_charact
             serde_json::from_str(&u.closures).unwrap_or_else(|e| panic!("{name:?}: {e}"));
         assert_eq!(json["robot"], name);
         assert_eq!(json["closures"].as_array().map(Vec::len), Some(5));
-        assert_eq!(json["reference"].as_object().map(|m| m.len()), Some(3 + 18 + 3));
+        assert_eq!(
+            json["reference"].as_object().map(|m| m.len()),
+            Some(3 + 18 + 3)
+        );
     }
 }

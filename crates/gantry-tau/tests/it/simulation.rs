@@ -856,10 +856,23 @@ mod general_plant {
             },
             ..exact()
         };
-        for (at, value) in [(0, f64::NAN), (700, f64::NAN), (3, f64::INFINITY), (600, -f64::INFINITY)] {
-            let mut c = Broken { calls: 0, at, value };
+        for (at, value) in [
+            (0, f64::NAN),
+            (700, f64::NAN),
+            (3, f64::INFINITY),
+            (600, -f64::INFINITY),
+        ] {
+            let mut c = Broken {
+                calls: 0,
+                at,
+                value,
+            };
             let r = gantry_tau::simulation::simulate_with(&config, &mut c).expect("runs");
-            assert_eq!(r.log.samples.len(), at, "the log ends before the bad command");
+            assert_eq!(
+                r.log.samples.len(),
+                at,
+                "the log ends before the bad command"
+            );
             match &r.termination {
                 gantry_tau::simulation::Termination::Diverged {
                     time,
@@ -873,7 +886,12 @@ mod general_plant {
                 }
                 other => panic!("{at} {value}: {other:?}"),
             }
-            assert!(r.log.samples.iter().all(|s| s.tau.iter().all(|f| f.is_finite())));
+            assert!(
+                r.log
+                    .samples
+                    .iter()
+                    .all(|s| s.tau.iter().all(|f| f.is_finite()))
+            );
             assert!(matches!(
                 r.completed(),
                 Err(SimulationError::Diverged {
