@@ -5,6 +5,9 @@
 //! (an error, a panic, a killed process) leaves no truncated target: at worst a hidden
 //! `.<name>.<random>.tmp` file that is removed when the [`AtomicFile`] is dropped without
 //! [`AtomicFile::commit`].
+//!
+//! A new file gets the mode `File::create` would give it (0666 less the umask), a replaced
+//! file keeps its mode.
 
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -134,7 +137,30 @@ where
     Ok(value)
 }
 
-/// A temporary file `.<name>.<random>.tmp<suffix>` in the directory of `path`.
+/// Length of the random part of a temporary file's name.
+const RANDOM_LEN: usize = 6;
+
+fn is_random_part(s: &str) -> bool {
+    s.len() == RANDOM_LEN && s.chars().all(|c| c.is_ascii_alphanumeric())
+}
+
+/// Whether the file name `file` is that of a temporary file of an atomic write
+/// (`.<name>.<random>.tmp<suffix>`): what a write killed before its rename leaves.
+#[must_use]
+pub fn is_temporary(file: &str) -> bool {
+    let Some(at) = file.rfind(".tmp") else {
+        return false;
+    };
+    let head = &file[..at];
+    file.starts_with('.')
+        && head.len() > RANDOM_LEN + 1
+        && head.is_char_boundary(head.len() - RANDOM_LEN)
+        && is_random_part(&head[head.len() - RANDOM_LEN..])
+        && head[..head.len() - RANDOM_LEN].ends_with('.')
+}
+
+/// A temporary file `.<name>.<random>.tmp<suffix>` in the directory of `path`; a leftover one
+/// of the same target and suffix (from a killed write) is removed first.
 fn temp_beside(path: &Path, suffix: &str) -> Result<tempfile::NamedTempFile, ReportError> {
     create_parent(path)?;
     let dir = match path.parent() {
@@ -145,14 +171,53 @@ fn temp_beside(path: &Path, suffix: &str) -> Result<tempfile::NamedTempFile, Rep
         path: path.to_path_buf(),
         source: io::Error::new(io::ErrorKind::InvalidInput, "not a file path"),
     })?;
-    tempfile::Builder::new()
-        .prefix(&format!(".{}.", name.to_string_lossy()))
-        .suffix(&format!(".tmp{suffix}"))
-        .tempfile_in(dir)
-        .map_err(|source| ReportError::Io {
-            path: path.to_path_buf(),
-            source,
-        })
+    let io_err = |source| ReportError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let (prefix, suffix) = (
+        format!(".{}.", name.to_string_lossy()),
+        format!(".tmp{suffix}"),
+    );
+    // A temporary file of an earlier write of the same target that was killed (SIGKILL runs
+    // no destructor) is removed: it is never anything but a partial copy.
+    if let Ok(entries) = std::fs::read_dir(dir) {
+        for e in entries.flatten() {
+            let file = e.file_name();
+            let file = file.to_string_lossy();
+            if file
+                .strip_prefix(&prefix)
+                .and_then(|r| r.strip_suffix(&suffix))
+                .is_some_and(is_random_part)
+            {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
+    }
+    let mut builder = tempfile::Builder::new();
+    builder
+        .prefix(&prefix)
+        .suffix(&suffix)
+        .rand_bytes(RANDOM_LEN);
+    // The mode `File::create` would give: 0666 less the umask (the kernel applies it to the
+    // mode of `open`), not tempfile's private 0600.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        builder.permissions(std::fs::Permissions::from_mode(0o666));
+    }
+    let tmp = builder.tempfile_in(dir).map_err(io_err)?;
+    // A file that is replaced keeps its mode, as with `File::create`.
+    #[cfg(unix)]
+    if let Ok(m) = std::fs::metadata(path)
+        && m.is_file()
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let mode = m.permissions().mode() & 0o777;
+        std::fs::set_permissions(tmp.path(), std::fs::Permissions::from_mode(mode))
+            .map_err(io_err)?;
+    }
+    Ok(tmp)
 }
 
 /// Syncs `tmp` and renames it over `target` — or, when `target` is a device or a pipe
@@ -242,6 +307,57 @@ mod tests {
         assert_eq!(reader.join().unwrap(), b"through the pipe");
         assert!(std::fs::metadata(&fifo).unwrap().file_type().is_fifo());
         assert_eq!(entries(dir.path()), ["pipe"]);
+    }
+
+    /// The mode of a new file is the umask's (`0666 & !umask`, as `File::create` gives), not
+    /// the temporary file's 0600; a replaced file keeps its own mode, as with `File::create`.
+    #[cfg(unix)]
+    #[test]
+    fn a_written_file_has_the_mode_file_create_gives() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = tempfile::tempdir().unwrap();
+        let mode = |p: &Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o7777;
+        let reference = dir.path().join("by-create");
+        std::fs::File::create(&reference).unwrap();
+        let expected = mode(&reference);
+        assert_ne!(expected, 0o600, "this test needs a umask other than 077");
+        let path = dir.path().join("new.txt");
+        write_bytes_atomic(&path, "x").unwrap();
+        assert_eq!(mode(&path), expected, "write_bytes_atomic");
+        let png = dir.path().join("fig.png");
+        write_atomic_via_path(&png, |tmp| {
+            std::fs::write(tmp, b"png").map_err(|source| ReportError::Io {
+                path: tmp.to_path_buf(),
+                source,
+            })
+        })
+        .unwrap();
+        assert_eq!(mode(&png), expected, "write_atomic_via_path");
+        std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o640)).unwrap();
+        write_bytes_atomic(&path, "again").unwrap();
+        assert_eq!(mode(&path), 0o640, "a replaced file keeps its mode");
+    }
+
+    /// What a killed write leaves (a temporary file of the same target) is removed by the next
+    /// write of that target; another target's, or a user's hidden file, is not.
+    #[test]
+    fn a_killed_writes_temporary_file_is_removed_by_the_next_write() {
+        let dir = tempfile::tempdir().unwrap();
+        for f in [
+            ".out.txt.Ab12Cd.tmp",
+            ".other.txt.Xy34Zw.tmp",
+            ".out.txt.keep",
+        ] {
+            std::fs::write(dir.path().join(f), "half").unwrap();
+        }
+        assert!(is_temporary(".out.txt.Ab12Cd.tmp") && is_temporary(".fig.png.a1B2c3.tmp.png"));
+        assert!(!is_temporary(".out.txt.keep") && !is_temporary("out.tmp"));
+        assert!(!is_temporary(".x.Ab1.tmp") && !is_temporary(".tmp"));
+        write_bytes_atomic(&dir.path().join("out.txt"), "x").unwrap();
+        assert_eq!(
+            entries(dir.path()),
+            [".other.txt.Xy34Zw.tmp", ".out.txt.keep", "out.txt"]
+        );
     }
 
     #[test]
