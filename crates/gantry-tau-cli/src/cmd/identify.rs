@@ -345,7 +345,10 @@ fn run_design(args: &DesignArgs) -> Result<()> {
     let d = design(&robot, set, &options).context("excitation design")?;
     let helix = trajectory_condition_number(&robot, set, &Helix::default(), 2.0, 4.0, 250).ok();
     if let Some(out) = &args.out {
-        let s = d.trajectory.to_sampled(args.rate);
+        let s = d
+            .trajectory
+            .to_sampled(args.rate)
+            .context("sampling the excitation")?;
         let mut text = format!(
             "# excitation for dynamic identification on {} (gantry-tau identify design): condition number {:.1}\nt,x,y,z,vx,vy,vz,ax,ay,az\n",
             robot.params().name,

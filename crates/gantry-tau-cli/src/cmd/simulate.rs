@@ -351,7 +351,10 @@ fn trajectory(args: &Options, reference: &Model, model_robot: &Robot) -> Result<
             let design = design(&robot, ParameterSet::default(), &options)
                 .context("designing the excitation")?;
             TrajectorySpec::Sampled(Sampled::new(
-                design.trajectory.to_sampled(args.control_rate.min(1000.0)),
+                design
+                    .trajectory
+                    .to_sampled(args.control_rate.min(1000.0))
+                    .context("sampling the excitation")?,
             )?)
         }
         TrajectoryKind::Line => TrajectorySpec::StraightLine(StraightLine {

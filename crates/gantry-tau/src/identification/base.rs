@@ -13,17 +13,41 @@
 
 use nalgebra::{DMatrix, DVector};
 
+use super::error::IdentificationError;
 use super::parameters::Parameter;
 
 /// Options of [`base_parameters`].
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct BaseOptions {
-    /// A pivot counts while $|R_{ii}|/|R_{00}|$ exceeds this. Default `1e-3`: on the
+    /// A pivot counts while $|R_{ii}|/|R_{00}|$ exceeds this; in
+    /// [[`MIN_RANK_TOLERANCE`], 1) (a smaller one counts round-off as rank). Default `1e-3`: on the
     /// sec2d-test robot the per-link masses' differences within a cluster (which act only
     /// through the plate's few-degree tilt) fall below it (seen ~2e-4), the parameters of the
     /// default set stay above it (seen ≥ 4e-3 on an excitation).
     pub rank_tolerance: f64,
+}
+
+/// The smallest [`BaseOptions::rank_tolerance`]: pivots below a few units of round-off are
+/// noise, whatever the tolerance.
+pub const MIN_RANK_TOLERANCE: f64 = 1e-14;
+
+impl BaseOptions {
+    /// Checks the options.
+    ///
+    /// # Errors
+    /// [`IdentificationError::Invalid`] naming `base.rank_tolerance` when it is not in
+    /// [[`MIN_RANK_TOLERANCE`], 1).
+    pub fn validate(&self) -> Result<(), IdentificationError> {
+        let t = self.rank_tolerance;
+        if !(t.is_finite() && (MIN_RANK_TOLERANCE..1.0).contains(&t)) {
+            return Err(IdentificationError::invalid(
+                "base.rank_tolerance",
+                format!("must be in [{MIN_RANK_TOLERANCE:e}, 1) (got {t})"),
+            ));
+        }
+        Ok(())
+    }
 }
 
 impl Default for BaseOptions {
@@ -303,9 +327,35 @@ pub(crate) fn back_substitute(r: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64
 }
 
 /// The base parameters of the stacked regressor `w` (rows: equations, columns: parameters).
-#[must_use]
-pub fn base_parameters(w: &DMatrix<f64>, options: &BaseOptions) -> BaseParameters {
-    factor(w, None, options).base
+///
+/// # Errors
+/// [`IdentificationError::Invalid`] for a matrix without columns, a non-finite entry (named
+/// by its row and column), column norms so far apart that the coefficients $K$ overflow, or
+/// an invalid [`BaseOptions::rank_tolerance`].
+pub fn base_parameters(
+    w: &DMatrix<f64>,
+    options: &BaseOptions,
+) -> Result<BaseParameters, IdentificationError> {
+    Ok(factor(w, None, options)?.base)
+}
+
+/// The first non-finite entry of `w`, as `(row, column)`.
+pub(crate) fn first_non_finite(w: &DMatrix<f64>) -> Option<(usize, usize)> {
+    let n = w.nrows();
+    w.as_slice()
+        .iter()
+        .position(|v| !v.is_finite())
+        .map(|i| (i % n.max(1), i / n.max(1)))
+}
+
+/// The Euclidean norm of `x` without overflow or underflow of its squares: scaled by the
+/// largest magnitude (finite entries give a finite norm up to $\sqrt n$ times `f64::MAX`).
+pub(crate) fn scaled_norm(x: &[f64]) -> f64 {
+    let m = x.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    if m == 0.0 || !m.is_finite() {
+        return m;
+    }
+    m * x.iter().map(|v| (v / m) * (v / m)).sum::<f64>().sqrt()
 }
 
 /// The factorisation behind [`base_parameters`], for the least squares on the base columns:
@@ -323,17 +373,42 @@ pub(crate) struct Factored {
 }
 
 /// Factors `w` (and `y`, if given) as described on [`Factored`].
+///
+/// # Errors
+/// As [`base_parameters`]; a non-finite entry of `y` names `y[i]`.
 pub(crate) fn factor(
     w: &DMatrix<f64>,
     y: Option<&DVector<f64>>,
     options: &BaseOptions,
-) -> Factored {
-    let p = w.ncols();
-    let norms: Vec<f64> = (0..p).map(|j| w.column(j).norm()).collect();
+) -> Result<Factored, IdentificationError> {
+    options.validate()?;
+    let (n, p) = w.shape();
+    if p == 0 {
+        return Err(IdentificationError::invalid(
+            "w",
+            "the regressor has no columns (no parameter)",
+        ));
+    }
+    if let Some((i, j)) = first_non_finite(w) {
+        return Err(IdentificationError::invalid(
+            format!("w[({i}, {j})]"),
+            format!("must be finite (got {})", w[(i, j)]),
+        ));
+    }
+    if let Some(i) = y.and_then(|y| y.iter().position(|v| !v.is_finite())) {
+        return Err(IdentificationError::invalid(
+            format!("y[{i}]"),
+            "must be finite",
+        ));
+    }
+    let norms: Vec<f64> = (0..p)
+        .map(|j| scaled_norm(&w.as_slice()[j * n..(j + 1) * n]))
+        .collect();
     let mut a = w.clone();
-    for j in 0..p {
-        if norms[j] > 0.0 {
-            a.column_mut(j).scale_mut(1.0 / norms[j]);
+    for (j, &norm) in norms.iter().enumerate() {
+        if norm > 0.0 {
+            // Divided, not scaled by 1/norm: the reciprocal of a subnormal norm overflows.
+            a.column_mut(j).apply(|v| *v /= norm);
         }
     }
     let mut rhs = y.cloned();
@@ -348,8 +423,10 @@ pub(crate) fn factor(
             }
         })
         .collect();
+    // At most min(n, p) pivots: R has no more non-zero rows.
     let rank = pivot_ratios
         .iter()
+        .take(n.min(p))
         .take_while(|x| **x > options.rank_tolerance)
         .count();
     let r11 = r.view((0, 0), (rank, rank)).into_owned();
@@ -362,9 +439,19 @@ pub(crate) fn factor(
         let d2 = norms[dependent[j]];
         if d1 > 0.0 { kn[(i, j)] * d2 / d1 } else { 0.0 }
     });
+    if let Some(k) = coefficients.iter().position(|v| !v.is_finite()) {
+        let (i, j) = (k % rank, k / rank);
+        return Err(IdentificationError::invalid(
+            "w",
+            format!(
+                "the coefficient of parameter {} in base parameter {i} overflows: the column norms ({:e}, {:e}) are too far apart; scale the columns",
+                dependent[j], norms[dependent[j]], norms[independent[i]]
+            ),
+        ));
+    }
     let qty = rhs.map_or_else(|| vec![0.0; rank], |b| b.as_slice()[..rank].to_vec());
     let independent_norms = independent.iter().map(|&j| norms[j]).collect();
-    Factored {
+    Ok(Factored {
         base: BaseParameters {
             independent,
             dependent,
@@ -375,5 +462,5 @@ pub(crate) fn factor(
         r11,
         qty,
         norms: independent_norms,
-    }
+    })
 }

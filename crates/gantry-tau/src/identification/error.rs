@@ -37,6 +37,13 @@ pub enum IdentificationError {
     /// The data do not excite any parameter (an empty or all-zero regressor).
     #[error("the data excite no parameter (regressor rank 0)")]
     NoExcitation,
+    /// A number of the result is not finite (the equations overflow or are singular beyond
+    /// what the input checks catch); `what` names it.
+    #[error("the identification's {what} is not finite: the data or the options are out of a usable range")]
+    NotFinite {
+        /// The quantity (`estimate[3]`, `sigma[0]`, `condition_number`, …).
+        what: String,
+    },
     /// The identified parameters do not make a valid robot.
     #[error("identified robot: {0}")]
     Robot(#[from] ModelError),

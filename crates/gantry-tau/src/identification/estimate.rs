@@ -50,6 +50,7 @@ use super::base::{BaseOptions, BaseParameters, Factored, back_substitute, factor
 use super::bounded;
 use super::error::IdentificationError;
 use super::filter::{Butterworth, central_differences};
+use super::guard::{self, CartMotion, Unidentifiable};
 use super::parameters::{Parameter, PhysicalParameters};
 use super::regressor::Regressor;
 use crate::kinematics::{Workspace, general};
@@ -87,6 +88,22 @@ pub struct StateSamples {
 /// noise, which grows as $f^4$, included: coverage unchanged up to $f_r = 2 f_q$ in the tests,
 /// degraded at $1.7 f_q$).
 pub const ROW_RATE_PER_POSITION_CUTOFF: f64 = 2.5;
+
+/// Largest $|\tau|$ of a log or of exact states, N: far beyond any drive (a gantry's are
+/// kN), and small enough that the weighted equations' squares stay finite.
+pub const MAX_FORCE: f64 = 1e9;
+
+/// Largest $|q|$, $|\dot q|$, $|\ddot q|$ of exact states (m, m/s, m/s²), and $|q|$ of a log.
+pub const MAX_STATE: f64 = 1e6;
+
+/// Highest sample rate of a log, Hz (a time step of at least 1 µs).
+pub const MAX_RATE: f64 = 1e6;
+
+/// Largest [`FilterOptions::trim`], s (a day).
+pub const MAX_TRIM: f64 = 86_400.0;
+
+/// Largest [`FilterOptions::decimation`] and [`FilterOptions::regressor_stride`].
+pub const MAX_STEP: usize = 1_000_000;
 
 /// The filters of [`estimate`].
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -138,6 +155,29 @@ pub struct Consistency {
     pub nonnegative_friction: bool,
 }
 
+impl Consistency {
+    /// Checks the options.
+    ///
+    /// # Errors
+    /// [`IdentificationError::Invalid`] naming `consistency.min_mass` (finite, ≥ 0 kg) or
+    /// `consistency.max_com` (finite, > 0 m).
+    pub fn validate(&self) -> Result<(), IdentificationError> {
+        if !(self.min_mass.is_finite() && self.min_mass >= 0.0) {
+            return Err(IdentificationError::invalid(
+                "consistency.min_mass",
+                format!("must be finite and >= 0 kg (got {})", self.min_mass),
+            ));
+        }
+        if !(self.max_com.is_finite() && self.max_com > 0.0) {
+            return Err(IdentificationError::invalid(
+                "consistency.max_com",
+                format!("must be finite and > 0 m (got {})", self.max_com),
+            ));
+        }
+        Ok(())
+    }
+}
+
 impl Default for Consistency {
     fn default() -> Self {
         Self {
@@ -166,6 +206,22 @@ pub struct EstimationOptions {
     pub consistency: Option<Consistency>,
 }
 
+impl EstimationOptions {
+    /// Checks the options every estimation uses (the filters are checked against the log's
+    /// rate by [`estimate`]).
+    ///
+    /// # Errors
+    /// [`IdentificationError::Invalid`] naming the option.
+    pub fn validate(&self) -> Result<(), IdentificationError> {
+        weights(self)?;
+        self.base.validate()?;
+        if let Some(c) = &self.consistency {
+            c.validate()?;
+        }
+        Ok(())
+    }
+}
+
 impl Default for EstimationOptions {
     fn default() -> Self {
         Self {
@@ -189,8 +245,11 @@ pub struct Identification {
     pub estimate: Vec<f64>,
     /// The weighted least-squares estimate without constraints.
     pub unconstrained: Vec<f64>,
-    /// σ of each base parameter (of the unconstrained estimate).
+    /// σ of each base parameter (of the unconstrained estimate); never 0 merely because the
+    /// residual is ([`SigmaSource::RoundOff`]).
     pub sigma: Vec<f64>,
+    /// Where the σ's come from.
+    pub sigma_source: SigmaSource,
     /// $\beta$ of the prior robot.
     pub prior: Vec<f64>,
     /// The parameters $\theta$ (dependent ones at the prior's values).
@@ -210,7 +269,30 @@ pub struct Identification {
     pub rate: f64,
     /// The constraints active at the constrained estimate, in words.
     pub active_constraints: Vec<String>,
+    /// The rank exciting motion through the data's positions gives ([`super::guard`]).
+    pub structural_rank: usize,
+    /// The identifiability guard's failure: what the data leave undetermined (`None`: the data
+    /// reach the structural rank).
+    pub unidentifiable: Option<Unidentifiable>,
 }
+
+/// Where the σ's of an [`Identification`] come from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SigmaSource {
+    /// The stated [`EstimationOptions::force_noise`].
+    ForceNoise,
+    /// The residual of the (filtered) equations, which understates them.
+    Residual,
+    /// No force noise given and the residual at round-off (the equations fit exactly: exact
+    /// synthetic data, or data too poor to leave a residual): the residual's variance is
+    /// floored at [`ROUND_OFF`] of the equations' RMS, so the σ's are the round-off of the
+    /// solution, not a measure of the noise. State the force noise.
+    RoundOff,
+}
+
+/// The relative round-off floor of the residual of [`SigmaSource::RoundOff`]: 64 ε.
+pub const ROUND_OFF: f64 = 64.0 * f64::EPSILON;
 
 impl Identification {
     /// The identified robot: the prior's geometry with the identified masses, centre of mass,
@@ -230,9 +312,11 @@ impl Identification {
 /// Estimates the base parameters from exact states (see the module documentation).
 ///
 /// # Errors
-/// [`IdentificationError::Invalid`] for mismatched lengths or too few samples;
-/// [`IdentificationError::Kinematics`] at an unreachable sample;
-/// [`IdentificationError::NoExcitation`].
+/// [`IdentificationError::Invalid`] for mismatched lengths, a value that is not finite or
+/// beyond [`MAX_STATE`] ([`MAX_FORCE`] for τ; named by its sample and component, e.g.
+/// `samples.qdd[12][0]`), or invalid options;
+/// [`IdentificationError::StateKinematics`] at an unreachable sample;
+/// [`IdentificationError::NoExcitation`]; [`IdentificationError::NotFinite`].
 pub fn estimate_from_states(
     regressor: &Regressor,
     samples: &StateSamples,
@@ -245,6 +329,11 @@ pub fn estimate_from_states(
             "q, qd, qdd and tau need the same length",
         ));
     }
+    check_values("samples.q", &samples.q, MAX_STATE, "m")?;
+    check_values("samples.qd", &samples.qd, MAX_STATE, "m/s")?;
+    check_values("samples.qdd", &samples.qdd, MAX_STATE, "m/s²")?;
+    check_values("samples.tau", &samples.tau, MAX_FORCE, "N")?;
+    options.validate()?;
     let p = regressor.parameters().len();
     let robot = regressor.prior();
     let mut ws = Workspace::default();
@@ -267,22 +356,68 @@ pub fn estimate_from_states(
             y[3 * k + i] = (samples.tau[k][i] - known[i]) * weights[i];
         }
     }
-    solve(regressor, &w, &y, options, 1, 0.0)
+    let data = Equations {
+        w: &w,
+        y: &y,
+        decimation: 1,
+        rate: 0.0,
+        positions: &samples.q,
+        motion: CartMotion::of(&samples.q, &samples.qd),
+    };
+    solve(regressor, &data, options)
 }
+
+/// Smallest [`EstimationOptions::force_noise`], N (a µN; below it $1/\sigma$ scales the
+/// equations towards overflow: a subnormal σ made the weight infinite).
+pub const MIN_FORCE_NOISE: f64 = 1e-6;
 
 /// `1/σ_i` per cart, or ones.
 fn weights(options: &EstimationOptions) -> Result<[f64; 3], IdentificationError> {
     match options.force_noise {
         None => Ok([1.0; 3]),
         Some(s) => {
-            if let Some(i) = s.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
+            if let Some(i) = s
+                .iter()
+                .position(|v| !(v.is_finite() && (MIN_FORCE_NOISE..=MAX_FORCE).contains(v)))
+            {
                 return Err(IdentificationError::invalid(
                     format!("force_noise[{i}]"),
-                    format!("must be > 0 N (got {})", s[i]),
+                    format!(
+                        "must be in [{MIN_FORCE_NOISE:e}, {MAX_FORCE:e}] N (got {})",
+                        s[i]
+                    ),
                 ));
             }
             Ok(s.map(|v| 1.0 / v))
         }
+    }
+}
+
+/// The first entry of `values` (index, component) that is not finite or beyond `limit`.
+fn out_of_range(values: &[Vec3], limit: f64) -> Option<(usize, usize)> {
+    values.iter().enumerate().find_map(|(k, v)| {
+        v.iter()
+            .position(|x| !(x.is_finite() && x.abs() <= limit))
+            .map(|i| (k, i))
+    })
+}
+
+/// Checks every value of `values` (named `name`, unit `unit`): finite and within `limit`.
+fn check_values(
+    name: &str,
+    values: &[Vec3],
+    limit: f64,
+    unit: &str,
+) -> Result<(), IdentificationError> {
+    match out_of_range(values, limit) {
+        None => Ok(()),
+        Some((k, i)) => Err(IdentificationError::invalid(
+            format!("{name}[{k}][{i}]"),
+            format!(
+                "must be finite and within ±{limit:e} {unit} (got {})",
+                values[k][i]
+            ),
+        )),
     }
 }
 
@@ -298,6 +433,14 @@ fn spacing(time: &[f64]) -> Result<f64, IdentificationError> {
     let h = (time[n - 1] - time[0]) / (n - 1) as f64;
     if !(h > 0.0) {
         return Err(IdentificationError::invalid("t", "times must increase"));
+    }
+    if !(h.is_finite() && h >= 1.0 / MAX_RATE) {
+        return Err(IdentificationError::invalid(
+            "t",
+            format!(
+                "the time step {h} s is below 1/{MAX_RATE:e} Hz or not finite (are the times in s?)"
+            ),
+        ));
     }
     for k in 1..n {
         let d = time[k] - time[k - 1];
@@ -317,10 +460,12 @@ fn spacing(time: &[f64]) -> Result<f64, IdentificationError> {
 /// documentation for the steps and their defaults).
 ///
 /// # Errors
-/// [`IdentificationError::Invalid`] for mismatched lengths, non-uniform or too few samples,
-/// non-finite values, or cutoffs not below half the sample rate;
+/// [`IdentificationError::Invalid`] for mismatched lengths, non-uniform or too few samples, a
+/// sample rate above [`MAX_RATE`], values that are not finite or beyond [`MAX_STATE`] (q) or
+/// [`MAX_FORCE`] (τ), cutoffs not below half the sample rate, or other options out of their
+/// ranges (named by their field);
 /// [`IdentificationError::Kinematics`] at a sample whose positions have no forward kinematics;
-/// [`IdentificationError::NoExcitation`].
+/// [`IdentificationError::NoExcitation`]; [`IdentificationError::NotFinite`].
 pub fn estimate(
     regressor: &Regressor,
     log: &MotionLog,
@@ -352,6 +497,9 @@ pub fn estimate(
             ));
         }
     }
+    check_values("log.q", &log.q, MAX_STATE, "m")?;
+    check_values("log.tau", &log.tau, MAX_FORCE, "N")?;
+    options.validate()?;
     let h = spacing(&log.time)?;
     let rate = 1.0 / h;
     let f = &options.filter;
@@ -368,25 +516,38 @@ pub fn estimate(
         })
     };
     let position_filter = filter(f.position_cutoff, "position_cutoff", rate)?;
+    for (what, v) in [
+        ("decimation", f.decimation),
+        ("regressor_stride", f.regressor_stride),
+    ] {
+        if v > MAX_STEP {
+            return Err(IdentificationError::invalid(
+                format!("filter.{what}"),
+                format!("must be at most {MAX_STEP} (got {v})"),
+            ));
+        }
+    }
     let stride = match f.regressor_stride {
-        0 => ((rate / (ROW_RATE_PER_POSITION_CUTOFF * f.position_cutoff)).floor() as usize).max(1),
+        0 => ((rate / (ROW_RATE_PER_POSITION_CUTOFF * f.position_cutoff)).floor() as usize)
+            .clamp(1, MAX_STEP),
         s => s,
     };
     let row_rate = rate / stride as f64;
     let parallel_filter = filter(f.parallel_cutoff, "parallel_cutoff", row_rate)?;
-    if !(f.trim.is_finite() && f.trim >= 0.0) {
+    if !(f.trim.is_finite() && (0.0..=MAX_TRIM).contains(&f.trim)) {
         return Err(IdentificationError::invalid(
             "filter.trim",
-            "must be >= 0 s",
+            format!("must be in [0, {MAX_TRIM}] s (got {})", f.trim),
         ));
     }
     let trim = ((f.trim * row_rate).ceil() as usize).max(1);
     let decimation = if f.decimation == 0 {
-        ((row_rate / (10.0 * f.parallel_cutoff)).floor() as usize).max(1)
+        ((row_rate / (10.0 * f.parallel_cutoff)).floor() as usize).clamp(1, MAX_STEP)
     } else {
         f.decimation
     };
     let count = (n - 2).div_ceil(stride);
+    // Bounded (rate ≤ MAX_RATE, trim ≤ MAX_TRIM, decimation ≤ MAX_STEP): no overflow.
     if count <= 2 * trim + 3 * decimation {
         return Err(IdentificationError::invalid(
             "log",
@@ -515,7 +676,28 @@ pub fn estimate(
             y[3 * r + i] = values[3 * p + i] * weights[i];
         }
     }
-    solve(regressor, &w, &y, options, stride * decimation, rate)
+    let positions: Vec<Vec3> = kept
+        .iter()
+        .map(|&row| state_at(first + row * stride).0)
+        .collect();
+    let motion = {
+        let (q, qd): (Vec<Vec3>, Vec<Vec3>) = (first..last)
+            .map(|k| {
+                let (q, qd, _) = state_at(k);
+                (q, qd)
+            })
+            .unzip();
+        CartMotion::of(&q, &qd)
+    };
+    let data = Equations {
+        w: &w,
+        y: &y,
+        decimation: stride * decimation,
+        rate,
+        positions: &positions,
+        motion,
+    };
+    solve(regressor, &data, options)
 }
 
 /// Which of the `m` interleaved signals of `data` (sample-major) are not constant (bit for
@@ -534,22 +716,34 @@ fn non_constant(data: &[f64], m: usize) -> Vec<bool> {
     differs.into_iter().map(|d| d != 0).collect()
 }
 
-/// Steps 6–8 on the stacked weighted equations `w θ = y`.
+/// The stacked weighted equations $W\theta = y$ and what the result reports of them.
+struct Equations<'a> {
+    w: &'a DMatrix<f64>,
+    y: &'a DVector<f64>,
+    /// Every how many log samples an equation was kept.
+    decimation: usize,
+    /// The log's rate, Hz (0 for exact states).
+    rate: f64,
+    /// The positions of the equations (for the structural rank).
+    positions: &'a [Vec3],
+    /// The carts' motion.
+    motion: CartMotion,
+}
+
+/// Steps 6–8 on the stacked weighted equations, and the guard.
 fn solve(
     regressor: &Regressor,
-    w: &DMatrix<f64>,
-    y: &DVector<f64>,
+    data: &Equations,
     options: &EstimationOptions,
-    decimation: usize,
-    rate: f64,
 ) -> Result<Identification, IdentificationError> {
+    let (w, y) = (data.w, data.y);
     let parameters = regressor.parameters().to_vec();
     let Factored {
         base,
         r11,
         qty,
         norms,
-    } = factor(w, Some(y), &options.base);
+    } = factor(w, Some(y), &options.base)?;
     let r = base.rank();
     if r == 0 {
         return Err(IdentificationError::NoExcitation);
@@ -564,16 +758,17 @@ fn solve(
     let rinv = back_substitute(&r11, &DMatrix::identity(r, r));
     let cov_n = &rinv * rinv.transpose();
     let residual = y - &w1_raw * DVector::from_column_slice(&beta);
-    let factor = if options.force_noise.is_some() {
-        1.0 / decimation as f64
-    } else {
-        residual.norm_squared() / (rows.saturating_sub(r).max(1)) as f64
-    };
+    let (factor, sigma_source) = noise_factor(&residual, y, r, data.decimation, options);
     let sigma: Vec<f64> = (0..r)
         .map(|i| (cov_n[(i, i)] * factor).sqrt() / norms[i])
         .collect();
+    finite("estimate", &beta)?;
+    finite("sigma", &sigma)?;
+    // R₁₁ of unit-norm columns with finite β: finite, so its SVD terminates.
+    finite("r11", r11.as_slice())?;
     let sv = r11.singular_values();
     let condition_number = sv.max() / sv.min();
+    finite("condition_number", &[condition_number])?;
     let weights = weights(options)?;
     let mut residual_rms = [0.0; 3];
     for i in 0..3 {
@@ -584,6 +779,7 @@ fn solve(
             .fold((0.0, 0usize), |(s, c), v| (s + v * v, c + 1));
         residual_rms[i] = (s / count.max(1) as f64).sqrt() / weights[i];
     }
+    finite("residual_rms", &residual_rms)?;
     let theta_prior = regressor.parameters_of(&PhysicalParameters::of(regressor.prior()));
     let prior = base.of(&theta_prior);
     let (estimate, active_constraints) = match &options.consistency {
@@ -600,24 +796,65 @@ fn solve(
             constrained(&problem, &beta, c)?
         }
     };
+    finite("estimate", &estimate)?;
     let theta = base.parameters(&estimate, &theta_prior);
+    finite("theta", &theta)?;
     let physical = regressor.physical(&theta)?;
+    let structural = guard::structural_base(regressor, data.positions, &options.base)?;
+    let unidentifiable = guard::check(regressor, &base, &structural, data.motion);
     Ok(Identification {
         parameters,
         base,
         estimate,
         unconstrained: beta,
         sigma,
+        sigma_source,
         prior,
         theta,
         physical,
         condition_number,
         equations: rows,
         residual_rms,
-        decimation,
-        rate,
+        decimation: data.decimation,
+        rate: data.rate,
         active_constraints,
+        structural_rank: structural.rank(),
+        unidentifiable,
     })
+}
+
+/// The factor of the covariance of the unit-norm estimate (step 7) and where it comes from:
+/// $1/(sD)$ for a known noise; else the residual's variance per degree of freedom, floored at
+/// ([`ROUND_OFF`] × the RMS of `y`)² ([`SigmaSource::RoundOff`]).
+fn noise_factor(
+    residual: &DVector<f64>,
+    y: &DVector<f64>,
+    rank: usize,
+    decimation: usize,
+    options: &EstimationOptions,
+) -> (f64, SigmaSource) {
+    if options.force_noise.is_some() {
+        return (1.0 / decimation as f64, SigmaSource::ForceNoise);
+    }
+    let rows = residual.len();
+    let variance = residual.norm_squared() / (rows.saturating_sub(rank).max(1)) as f64;
+    let floor = (ROUND_OFF * y.norm() / (rows.max(1) as f64).sqrt()).powi(2);
+    if variance > floor {
+        (variance, SigmaSource::Residual)
+    } else {
+        // y = 0 exactly leaves no scale at all: the round-off of unit forces.
+        (floor.max(ROUND_OFF * ROUND_OFF), SigmaSource::RoundOff)
+    }
+}
+
+/// [`IdentificationError::NotFinite`] naming the first non-finite entry of `values`.
+fn finite(what: &str, values: &[f64]) -> Result<(), IdentificationError> {
+    match values.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(i) => Err(IdentificationError::NotFinite {
+            what: format!("{what}[{i}]"),
+        }),
+    }
 }
 
 /// The linear constraints $c^T\theta \le d$ of `consistency`, each with its description.

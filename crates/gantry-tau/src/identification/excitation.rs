@@ -13,7 +13,7 @@
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
-use super::base::qr_pivoted;
+use super::base::{first_non_finite, qr_pivoted, scaled_norm};
 use super::error::IdentificationError;
 use super::parameters::ParameterSet;
 use super::regressor::Regressor;
@@ -81,18 +81,48 @@ impl FourierExcitation {
     /// Samples at `rate` (Hz) over $[0, T]$ with exact velocities and accelerations: the data
     /// of a trajectory file (`simulate --trajectory-file`), whose quintic Hermite interpolation
     /// matches position, velocity and acceleration at every sample.
-    #[must_use]
-    pub fn to_sampled(&self, rate: f64) -> crate::simulation::SampledData {
-        let n = ((self.duration * rate).round() as usize).max(1);
+    ///
+    /// # Errors
+    /// [`IdentificationError::Invalid`] for a rate or a duration that is not finite and
+    /// positive (`rate`, `duration`), or more than
+    /// [`MAX_KNOTS`](crate::simulation::sampled::MAX_KNOTS) samples (`rate`).
+    pub fn to_sampled(
+        &self,
+        rate: f64,
+    ) -> Result<crate::simulation::SampledData, IdentificationError> {
+        use crate::simulation::sampled::MAX_KNOTS;
+        if !(rate.is_finite() && rate > 0.0) {
+            return Err(IdentificationError::invalid(
+                "rate",
+                format!("must be > 0 Hz (got {rate})"),
+            ));
+        }
+        if !(self.duration.is_finite() && self.duration > 0.0) {
+            return Err(IdentificationError::invalid(
+                "duration",
+                format!("must be > 0 s (got {})", self.duration),
+            ));
+        }
+        let intervals = (self.duration * rate).round().max(1.0);
+        if intervals >= MAX_KNOTS as f64 {
+            return Err(IdentificationError::invalid(
+                "rate",
+                format!(
+                    "{} s at {rate} Hz is {intervals} samples, more than the limit of {MAX_KNOTS}",
+                    self.duration
+                ),
+            ));
+        }
+        let n = intervals as usize;
         let samples: Vec<TrajectorySample> = (0..=n)
             .map(|k| self.at(self.duration * k as f64 / n as f64))
             .collect();
-        crate::simulation::SampledData {
+        Ok(crate::simulation::SampledData {
             t: samples.iter().map(|s| s.t).collect(),
             position: samples.iter().map(|s| s.x).collect(),
             velocity: Some(samples.iter().map(|s| s.xd).collect()),
             acceleration: Some(samples.iter().map(|s| s.xdd).collect()),
-        }
+        })
     }
 }
 
@@ -111,7 +141,7 @@ pub struct DesignOptions {
     pub harmonics: usize,
     /// Largest first-harmonic amplitude per axis before scaling, m. Default (0.35, 0.2, 0.2).
     pub max_amplitude: Vec3,
-    /// Duration of the written trajectory, s. Default 20.
+    /// Duration of the written trajectory, s, at most [`MAX_DURATION`]. Default 20.
     pub duration: f64,
     /// Fade-in, s. Default 1.
     pub ramp: f64,
@@ -123,9 +153,10 @@ pub struct DesignOptions {
     pub max_force: f64,
     /// Stroke margin and conditioning limits of the trajectory check.
     pub check: CheckOptions,
-    /// Samples per period for the condition number and the limits. Default 250.
+    /// Samples per period for the condition number and the limits, 10 to
+    /// [`MAX_SAMPLES_PER_PERIOD`]. Default 250.
     pub samples_per_period: usize,
-    /// Random candidates before the local search. Default 24.
+    /// Random candidates before the local search (0 counts as 1). Default 24.
     pub candidates: usize,
     /// Local perturbation steps. Default 120.
     pub iterations: usize,
@@ -154,6 +185,114 @@ impl Default for DesignOptions {
     }
 }
 
+/// Longest [`DesignOptions::duration`], s (an hour; the written file at 1 kHz is then the
+/// simulation's [`MAX_KNOTS`](crate::simulation::sampled::MAX_KNOTS)).
+pub const MAX_DURATION: f64 = 3600.0;
+
+/// Most [`DesignOptions::samples_per_period`] (the search stacks a regressor of three rows per
+/// sample).
+pub const MAX_SAMPLES_PER_PERIOD: usize = 10_000;
+
+/// Most trajectory samples one [`design`] evaluates ([`DesignOptions::work`]): about 35 times
+/// the default design's 298 000 (each sample one inverse kinematics, one inverse dynamics and
+/// one regressor row; about a minute).
+pub const MAX_DESIGN_SAMPLES: usize = 10_000_000;
+
+/// Bisection steps of the scale of one candidate.
+const SCALE_STEPS: usize = 8;
+
+/// Amplitude shrinks of the faded-in trajectory.
+const SHRINK_STEPS: usize = 10;
+
+/// The work a [`design`] with some [`DesignOptions`] declares ([`DesignOptions::work`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct DesignWork {
+    /// Trajectory samples evaluated at most: the search's (candidates and iterations, each up
+    /// to [`SCALE_STEPS`] scales of one period) and the written trajectory's checks.
+    pub samples: usize,
+    /// Samples of the written trajectory at the design's rate.
+    pub written_samples: usize,
+}
+
+impl DesignOptions {
+    /// Checks every option and the work of a [`design`] with them against the caps
+    /// ([`MAX_DURATION`], [`MAX_SAMPLES_PER_PERIOD`], [`MAX_DESIGN_SAMPLES`]) without computing
+    /// anything: [`design`] checks it first, so a design beyond a cap fails at once.
+    ///
+    /// # Errors
+    /// [`IdentificationError::Invalid`] naming the option (and the limit it exceeds).
+    pub fn work(&self) -> Result<DesignWork, IdentificationError> {
+        let o = self;
+        for (field, v) in [
+            ("base_frequency", o.base_frequency),
+            ("duration", o.duration),
+            ("max_cart_speed", o.max_cart_speed),
+            ("max_cart_acceleration", o.max_cart_acceleration),
+            ("max_force", o.max_force),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(IdentificationError::invalid(
+                    field,
+                    format!("must be > 0 (got {v})"),
+                ));
+            }
+        }
+        if o.duration > MAX_DURATION {
+            return Err(IdentificationError::invalid(
+                "duration",
+                format!("must be at most {MAX_DURATION} s (got {} s)", o.duration),
+            ));
+        }
+        if !(1..=50).contains(&o.harmonics) {
+            return Err(IdentificationError::invalid(
+                "harmonics",
+                format!("must be in 1..=50 (got {})", o.harmonics),
+            ));
+        }
+        if !(10..=MAX_SAMPLES_PER_PERIOD).contains(&o.samples_per_period) {
+            return Err(IdentificationError::invalid(
+                "samples_per_period",
+                format!(
+                    "must be in 10..={MAX_SAMPLES_PER_PERIOD} (got {})",
+                    o.samples_per_period
+                ),
+            ));
+        }
+        if !(o.ramp.is_finite() && o.ramp >= 0.0) {
+            return Err(IdentificationError::invalid(
+                "ramp",
+                format!("must be >= 0 s (got {})", o.ramp),
+            ));
+        }
+        if !(o.centre.iter().all(|c| c.is_finite())
+            && o.max_amplitude.iter().all(|a| a.is_finite() && *a >= 0.0))
+        {
+            return Err(IdentificationError::invalid(
+                "max_amplitude",
+                "the centre must be finite and the amplitudes >= 0 m",
+            ));
+        }
+        // In f64: the counts of absurd options overflow usize.
+        let spp = o.samples_per_period as f64;
+        // As `design` computes it.
+        let written = (o.duration / ((1.0 / o.base_frequency) / spp)).floor() + 1.0;
+        let search = (o.candidates.max(1) as f64 + o.iterations as f64) * SCALE_STEPS as f64 * spp;
+        let total = search + SHRINK_STEPS as f64 * written + spp;
+        if total > MAX_DESIGN_SAMPLES as f64 {
+            return Err(IdentificationError::invalid(
+                "excitation",
+                format!(
+                    "the design would evaluate up to {total:e} trajectory samples, more than the limit of {MAX_DESIGN_SAMPLES} (fewer candidates, iterations or samples_per_period, or a shorter duration)"
+                ),
+            ));
+        }
+        Ok(DesignWork {
+            samples: total as usize,
+            written_samples: written as usize,
+        })
+    }
+}
+
 /// The designed excitation and its figures of merit.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ExcitationDesign {
@@ -167,9 +306,52 @@ pub struct ExcitationDesign {
     pub evaluations: usize,
 }
 
+/// $|\dot q|_\infty$, $|\ddot q|_\infty$ and the prior's $|\tau|_\infty$ of one sample of
+/// `trajectory` at `t` (s), and its regressor rows into `fill` (when given); `None` when the
+/// sample fails the trajectory check.
+fn sample_at(
+    prior: &Robot,
+    trajectory: &dyn Trajectory,
+    t: f64,
+    ws: &mut Workspace,
+    check: &CheckOptions,
+    fill: Option<(&Regressor, &mut [f64])>,
+) -> Option<[f64; 3]> {
+    let s = trajectory.at(t);
+    let r = general_reference(prior, &s, ws, check).ok()?;
+    let state = kinematics::inverse(prior, &s.x, ws).ok()?;
+    let motion = state.motion(prior, &r.qd).ok()?;
+    let tau = dynamics::inverse(prior, &motion, &r.qdd).ok()?;
+    if let Some((regressor, rows)) = fill {
+        regressor.fill(&motion, &r.qdd, rows);
+    }
+    Some([r.qd.amax(), r.qdd.amax(), tau.amax()])
+}
+
+/// The peaks of $|\dot q|$, $|\ddot q|$ and the prior's $|\tau|$ over the samples of
+/// `trajectory` at `times` (s), without a regressor; `None` when a sample fails the trajectory
+/// check.
+fn peaks(
+    prior: &Robot,
+    trajectory: &dyn Trajectory,
+    times: impl Iterator<Item = f64>,
+    check: &CheckOptions,
+) -> Option<[f64; 3]> {
+    let mut ws = Workspace::default();
+    let mut peaks = [0.0_f64; 3];
+    for t in times {
+        let p = sample_at(prior, trajectory, t, &mut ws, check, None)?;
+        for (a, b) in peaks.iter_mut().zip(p) {
+            *a = a.max(b);
+        }
+    }
+    Some(peaks)
+}
+
 /// Column-normalised condition number of the regressor of `set` on `prior` stacked over the
 /// samples of `trajectory` at `times` (s); also the peaks of $|\dot q|$, $|\ddot q|$ and the
-/// prior's $|\tau|$. `None` when a sample fails the trajectory check.
+/// prior's $|\tau|$. `None` when a sample fails the trajectory check or its regressor is not
+/// finite.
 fn evaluate(
     prior: &Robot,
     regressor: &Regressor,
@@ -183,43 +365,56 @@ fn evaluate(
     let mut ws = Workspace::default();
     let mut peaks = [0.0_f64; 3];
     for (k, &t) in times.iter().enumerate() {
-        let s = trajectory.at(t);
-        let r = general_reference(prior, &s, &mut ws, check).ok()?;
-        let state = kinematics::inverse(prior, &s.x, &mut ws).ok()?;
-        let motion = state.motion(prior, &r.qd).ok()?;
-        let tau = dynamics::inverse(prior, &motion, &r.qdd).ok()?;
-        peaks[0] = peaks[0].max(r.qd.amax());
-        peaks[1] = peaks[1].max(r.qdd.amax());
-        peaks[2] = peaks[2].max(tau.amax());
-        regressor.fill(&motion, &r.qdd, &mut rows);
+        let at = sample_at(
+            prior,
+            trajectory,
+            t,
+            &mut ws,
+            check,
+            Some((regressor, &mut rows)),
+        )?;
+        for (a, b) in peaks.iter_mut().zip(at) {
+            *a = a.max(b);
+        }
         for i in 0..3 {
             for j in 0..p {
                 w[(3 * k + i, j)] = rows[i * p + j];
             }
         }
     }
-    Some((condition_number(&w), peaks))
+    Some((condition_number(&w).ok()?, peaks))
 }
 
-/// Condition number of `w` with its columns scaled to unit norm (zero columns left out).
-#[must_use]
-pub fn condition_number(w: &DMatrix<f64>) -> f64 {
-    let cols: Vec<usize> = (0..w.ncols())
-        .filter(|&j| w.column(j).norm() > 0.0)
-        .collect();
-    if cols.is_empty() {
-        return f64::INFINITY;
+/// Condition number of `w` with its columns scaled to unit norm (zero columns left out),
+/// $\sigma_{max}/\sigma_{min}$ of $R$ of its pivoted QR; infinite when the scaled columns are
+/// dependent (or `w` has no non-zero column).
+///
+/// # Errors
+/// [`IdentificationError::Invalid`] naming the first non-finite entry of `w` (the SVD would
+/// not terminate on it).
+pub fn condition_number(w: &DMatrix<f64>) -> Result<f64, IdentificationError> {
+    if let Some((i, j)) = first_non_finite(w) {
+        return Err(IdentificationError::invalid(
+            format!("w[({i}, {j})]"),
+            format!("must be finite (got {})", w[(i, j)]),
+        ));
     }
-    let mut a = DMatrix::from_fn(w.nrows(), cols.len(), |i, c| {
-        w[(i, cols[c])] / w.column(cols[c]).norm()
-    });
+    let n = w.nrows();
+    let norms: Vec<(usize, f64)> = (0..w.ncols())
+        .map(|j| (j, scaled_norm(&w.as_slice()[j * n..(j + 1) * n])))
+        .filter(|&(_, norm)| norm > 0.0)
+        .collect();
+    if norms.is_empty() {
+        return Ok(f64::INFINITY);
+    }
+    let mut a = DMatrix::from_fn(n, norms.len(), |i, c| w[(i, norms[c].0)] / norms[c].1);
     let (r, _) = qr_pivoted(&mut a, None);
     let sv = r.singular_values();
-    if sv.min() > 0.0 {
+    Ok(if sv.min() > 0.0 {
         sv.max() / sv.min()
     } else {
         f64::INFINITY
-    }
+    })
 }
 
 /// The column-normalised condition number of the regressor of `set` on `prior` over one
@@ -227,7 +422,9 @@ pub fn condition_number(w: &DMatrix<f64>) -> f64 {
 /// the start (a fade-in). For comparing trajectories, e.g. an excitation with the helix.
 ///
 /// # Errors
-/// [`IdentificationError::Invalid`] when a sample fails the trajectory check.
+/// [`IdentificationError::Invalid`] for `samples` not in 1..=[`MAX_SAMPLES_PER_PERIOD`], `skip`
+/// not finite and ≥ 0, `period` not finite and > 0, or when a sample fails the trajectory
+/// check.
 pub fn trajectory_condition_number(
     prior: &Robot,
     set: ParameterSet,
@@ -236,6 +433,18 @@ pub fn trajectory_condition_number(
     period: f64,
     samples: usize,
 ) -> Result<f64, IdentificationError> {
+    if !(1..=MAX_SAMPLES_PER_PERIOD).contains(&samples) {
+        return Err(IdentificationError::invalid(
+            "samples",
+            format!("must be in 1..={MAX_SAMPLES_PER_PERIOD} (got {samples})"),
+        ));
+    }
+    if !(skip.is_finite() && skip >= 0.0) || !(period.is_finite() && period > 0.0) {
+        return Err(IdentificationError::invalid(
+            "period",
+            format!("skip must be >= 0 s and period > 0 s (got {skip}, {period})"),
+        ));
+    }
     let regressor = Regressor::new(prior, set);
     let times: Vec<f64> = (0..samples)
         .map(|k| skip + period * k as f64 / samples as f64)
@@ -263,35 +472,7 @@ pub fn design(
     options: &DesignOptions,
 ) -> Result<ExcitationDesign, IdentificationError> {
     let o = options;
-    for (field, v) in [
-        ("base_frequency", o.base_frequency),
-        ("duration", o.duration),
-        ("max_cart_speed", o.max_cart_speed),
-        ("max_cart_acceleration", o.max_cart_acceleration),
-        ("max_force", o.max_force),
-    ] {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(IdentificationError::invalid(
-                field,
-                format!("must be > 0 (got {v})"),
-            ));
-        }
-    }
-    if !(1..=50).contains(&o.harmonics) || o.samples_per_period < 10 {
-        return Err(IdentificationError::invalid(
-            "harmonics",
-            "needs 1–50 harmonics and at least 10 samples per period",
-        ));
-    }
-    if !(o.ramp.is_finite()
-        && o.ramp >= 0.0
-        && o.max_amplitude.iter().all(|a| a.is_finite() && *a >= 0.0))
-    {
-        return Err(IdentificationError::invalid(
-            "ramp",
-            "ramp and amplitudes must be >= 0",
-        ));
-    }
+    let work = o.work()?;
     let regressor = Regressor::new(prior, set);
     let period = 1.0 / o.base_frequency;
     let times: Vec<f64> = (0..o.samples_per_period)
@@ -315,7 +496,7 @@ pub fn design(
     let mut score = |phases: &[Vec<f64>; 3]| -> Option<(f64, f64, [f64; 3])> {
         let mut ok: Option<(f64, f64, [f64; 3])> = None;
         let (mut lo, mut hi) = (0.0, 1.0);
-        for attempt in 0..8 {
+        for attempt in 0..SCALE_STEPS {
             let s = if attempt == 0 { 1.0 } else { 0.5 * (lo + hi) };
             evaluations += 1;
             match evaluate(prior, &regressor, &trajectory(phases, s), &times, &o.check) {
@@ -373,12 +554,10 @@ pub fn design(
     // The fade-in changes the path: check the whole written trajectory at the design's rate,
     // and shrink the amplitudes until it keeps the limits too.
     let step = period / o.samples_per_period as f64;
-    let all: Vec<f64> = (0..=((o.duration / step).floor() as usize))
-        .map(|k| k as f64 * step)
-        .collect();
+    let all = (0..work.written_samples).map(|k| k as f64 * step);
     let mut written = None;
-    for _ in 0..10 {
-        let Some((_, p)) = evaluate(prior, &regressor, &trajectory, &all, &o.check) else {
+    for _ in 0..SHRINK_STEPS {
+        let Some(p) = peaks(prior, &trajectory, all.clone(), &o.check) else {
             break;
         };
         if within(p) {

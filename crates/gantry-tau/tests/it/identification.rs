@@ -234,6 +234,7 @@ fn noise_free_states_give_the_base_parameters() {
     let data = exact_states(&truth, &excitation().trajectory, 100.0);
     let id = estimate_from_states(&regressor, &data, &EstimationOptions::default()).unwrap();
     assert_eq!(id.base.rank(), 19, "{:?}", id.base.pivot_ratios);
+    assert_eq!(id.unidentifiable, None, "the guard passes");
     let theta = regressor.parameters_of(&PhysicalParameters::of(&truth));
     let expected = id.base.of(&theta);
     let mut worst = 0.0_f64;
@@ -273,6 +274,7 @@ fn per_link_masses_are_identified_as_cluster_sums() {
         words.join("\n")
     );
     assert_eq!(id.base.rank(), 19, "22 parameters, rank 19");
+    assert_eq!(id.structural_rank, 19, "{:?}", id.unidentifiable);
     assert!(
         words
             .iter()
@@ -324,7 +326,7 @@ fn excitation_log_measured(
         reference: ReferenceModel::General(nominal()),
         feedforward: FeedforwardModel::General(nominal()),
         trajectory: TrajectorySpec::Sampled(
-            Sampled::new(excitation().trajectory.to_sampled(100.0)).unwrap(),
+            Sampled::new(excitation().trajectory.to_sampled(100.0).unwrap()).unwrap(),
         ),
         run: gantry_tau::simulation::RunOptions {
             measurement,
@@ -358,6 +360,8 @@ fn simulated_log_with_noise_covers_the_truth() {
         ..EstimationOptions::default()
     };
     let clean = estimate(&regressor, &log, &options).unwrap();
+    assert_eq!(clean.unidentifiable, None, "the guard passes");
+    assert_eq!(clean.sigma_source, SigmaSource::ForceNoise);
     assert_eq!(clean.base.rank(), 19);
     let expected = clean.base.of(&theta);
     let mut worst_bias = 0.0_f64;
@@ -443,7 +447,7 @@ fn excitation_beats_the_helix() {
     assert!(e.peaks[0] <= o.max_cart_speed && e.peaks[1] <= o.max_cart_acceleration);
     assert!(e.peaks[2] <= o.max_force);
     // The file form reproduces the trajectory at its samples.
-    let s = e.trajectory.to_sampled(200.0);
+    let s = e.trajectory.to_sampled(200.0).unwrap();
     let mid = s.t.len() / 2;
     let at = e.trajectory.at(s.t[mid]);
     assert!((s.position[mid] - at.x).norm() < 1e-15);
@@ -534,4 +538,383 @@ fn consistency_is_a_bounded_least_squares() {
         .count();
     assert!(moved > 3, "only {moved} parameters moved");
     println!("active: {:?}", id.active_constraints);
+}
+
+// Hostile inputs: each case was a hang, a panic or a silent wrong answer (issue 21).
+
+use gantry_tau::identification::{
+    BaseOptions, Consistency, FourierExcitation, IdentificationError, SigmaSource,
+    base_parameters, condition_number,
+};
+use nalgebra::DMatrix;
+
+/// The field of an [`IdentificationError::Invalid`], or a panic with the error.
+fn invalid_field<T: std::fmt::Debug>(r: Result<T, IdentificationError>) -> String {
+    match r {
+        Err(IdentificationError::Invalid { field, .. }) => field,
+        other => panic!("expected Invalid, got {other:?}"),
+    }
+}
+
+/// A short log (2 s at 1 kHz) of small sinusoidal cart motions about the IK of the excitation's
+/// centre on the nominal robot, with constant forces plus smooth arbitrary ones in proportion
+/// to `amplitude` (m): enough rows for the filters.
+fn short_log(amplitude: f64) -> MotionLog {
+    let robot = nominal();
+    let q0 = *kin::inverse(&robot, &Vec3::new(0.75, 2.3, -0.7), &mut Workspace::default())
+        .unwrap()
+        .q();
+    let mut log = MotionLog::default();
+    for k in 0..2000 {
+        let t = k as f64 * 1e-3;
+        let s = |f: f64, phi: f64| (2.0 * std::f64::consts::PI * f * t + phi).sin();
+        log.time.push(t);
+        log.q.push(
+            q0 + amplitude * Vec3::new(s(1.0, 0.0), s(1.3, 1.0), s(0.7, 2.0)),
+        );
+        let swing = Vec3::new(s(1.0, 0.3), s(1.3, 1.1), s(0.7, 2.4)) * (5000.0 * amplitude);
+        log.tau.push(Vec3::new(100.0, 80.0, 90.0) + swing);
+    }
+    log
+}
+
+fn random_matrix(rows: usize, cols: usize, seed: u64) -> DMatrix<f64> {
+    let mut rng = StdRng::seed_from_u64(seed);
+    DMatrix::from_fn(rows, cols, |_, _| rng.random_range(-1.0..1.0))
+}
+
+/// One inf entry: nalgebra's SVD looped forever on it; now an error naming the entry.
+#[test]
+fn condition_number_of_a_non_finite_matrix_is_an_error() {
+    let mut w = random_matrix(30, 4, 1);
+    assert!(condition_number(&w).unwrap().is_finite());
+    w[(3, 1)] = f64::INFINITY;
+    assert_eq!(invalid_field(condition_number(&w)), "w[(3, 1)]");
+    w[(3, 1)] = f64::NAN;
+    assert_eq!(invalid_field(condition_number(&w)), "w[(3, 1)]");
+}
+
+/// A subnormal force noise made the weights infinite: the SVD of the NaN equations hung
+/// (and alone the rank decision said `NoExcitation`). Now the option is refused by name.
+#[test]
+fn a_subnormal_force_noise_is_refused() {
+    let regressor = Regressor::new(&nominal(), ParameterSet::default());
+    let log = short_log(0.02);
+    for sigma in [5e-324, 1e-310, 0.0, -1.0, f64::NAN, f64::INFINITY] {
+        let options = EstimationOptions {
+            force_noise: Some([1.0, sigma, 1.0]),
+            ..EstimationOptions::default()
+        };
+        assert_eq!(
+            invalid_field(estimate(&regressor, &log, &options)),
+            "force_noise[1]",
+            "σ = {sigma:e}"
+        );
+    }
+}
+
+/// The design's duration had no upper limit: 1e5 s hung, 1e10 s aborted on allocation, 1e300 s
+/// panicked with "capacity overflow". Now the option and its limit are named at once; other
+/// work caps likewise.
+#[test]
+fn the_excitation_design_caps_its_work() {
+    let prior = nominal();
+    for duration in [1e5, 1e10, 1e300] {
+        let options = DesignOptions {
+            duration,
+            ..DesignOptions::default()
+        };
+        let e = design(&prior, ParameterSet::default(), &options).unwrap_err();
+        let text = e.to_string();
+        assert!(
+            text.starts_with("duration:") && text.contains("3600"),
+            "{duration:e}: {text}"
+        );
+    }
+    let work = DesignOptions::default().work().unwrap();
+    assert_eq!(work.written_samples, 1001);
+    assert!(work.samples < 400_000, "{work:?}");
+    for options in [
+        DesignOptions {
+            samples_per_period: usize::MAX,
+            ..DesignOptions::default()
+        },
+        DesignOptions {
+            candidates: usize::MAX,
+            ..DesignOptions::default()
+        },
+        DesignOptions {
+            iterations: 1 << 40,
+            ..DesignOptions::default()
+        },
+    ] {
+        assert!(
+            design(&prior, ParameterSet::default(), &options).is_err(),
+            "{options:?}"
+        );
+    }
+}
+
+/// Sampling a trajectory: an infinite rate panicked with "capacity overflow".
+#[test]
+fn sampling_an_excitation_is_bounded() {
+    let e = FourierExcitation {
+        centre: Vec3::new(0.75, 2.3, -0.7),
+        base_frequency: 0.2,
+        amplitude: Vec3::new(0.01, 0.01, 0.01),
+        phases: [vec![0.0], vec![1.0], vec![2.0]],
+        duration: 10.0,
+        ramp: 1.0,
+    };
+    assert_eq!(e.to_sampled(10.0).unwrap().t.len(), 101);
+    for rate in [f64::INFINITY, 1e300, 0.0, f64::NAN] {
+        assert_eq!(invalid_field(e.to_sampled(rate)), "rate", "{rate}");
+    }
+    let long = FourierExcitation {
+        duration: f64::INFINITY,
+        ..e
+    };
+    assert_eq!(invalid_field(long.to_sampled(10.0)), "duration");
+}
+
+/// A matrix without columns panicked on R₀₀.
+#[test]
+fn base_parameters_of_no_columns_is_an_error() {
+    let w = DMatrix::<f64>::zeros(12, 0);
+    assert_eq!(invalid_field(base_parameters(&w, &BaseOptions::default())), "w");
+    // No rows: rank 0, an answer.
+    let w = DMatrix::<f64>::zeros(0, 3);
+    let b = base_parameters(&w, &BaseOptions::default()).unwrap();
+    assert_eq!(b.rank(), 0);
+}
+
+/// A negative rank tolerance counted more pivots than rows, and a slice panicked; every
+/// tolerance outside [1e-14, 1) is refused by name, and the rank never exceeds the rows.
+#[test]
+fn a_rank_tolerance_out_of_range_is_refused() {
+    let w = random_matrix(5, 8, 2);
+    for t in [-1.0, 0.0, 1e-300, 1.0, f64::NAN] {
+        let options = BaseOptions { rank_tolerance: t };
+        assert_eq!(
+            invalid_field(base_parameters(&w, &options)),
+            "base.rank_tolerance",
+            "{t}"
+        );
+    }
+    let b = base_parameters(&w, &BaseOptions { rank_tolerance: 1e-14 }).unwrap();
+    assert_eq!(b.rank(), 5);
+    let regressor = Regressor::new(&nominal(), ParameterSet::default());
+    let options = EstimationOptions {
+        base: BaseOptions {
+            rank_tolerance: -1.0,
+        },
+        ..EstimationOptions::default()
+    };
+    assert_eq!(
+        invalid_field(estimate(&regressor, &short_log(0.02), &options)),
+        "base.rank_tolerance"
+    );
+}
+
+/// Column norms that overflow or underflow in their squares: the columns were scaled by 0 or
+/// by an infinite reciprocal; now the rank and the pivots do not depend on the scale.
+#[test]
+fn base_parameters_do_not_depend_on_the_scale() {
+    let mut w = random_matrix(40, 6, 3);
+    // Column 5 depends on columns 0 and 1.
+    for i in 0..40 {
+        w[(i, 5)] = w[(i, 0)] - 2.0 * w[(i, 1)];
+    }
+    let reference = base_parameters(&w, &BaseOptions::default()).unwrap();
+    assert_eq!(reference.rank(), 5);
+    for scale in [1e300, 1e-300] {
+        let b = base_parameters(&(&w * scale), &BaseOptions::default()).unwrap();
+        assert_eq!(b.independent, reference.independent, "scale {scale:e}");
+        assert!(condition_number(&(&w * scale)).unwrap() > 1e10);
+    }
+}
+
+/// A time step of 1e-300 s overflowed `2 trim + 3 decimation`; explicit huge strides and
+/// decimations likewise. Each is refused by name.
+#[test]
+fn absurd_time_steps_and_strides_are_refused() {
+    let regressor = Regressor::new(&nominal(), ParameterSet::default());
+    let mut log = short_log(0.02);
+    let options = EstimationOptions::default();
+    let tiny = MotionLog {
+        time: (0..log.time.len()).map(|k| k as f64 * 1e-300).collect(),
+        ..log.clone()
+    };
+    assert_eq!(invalid_field(estimate(&regressor, &tiny, &options)), "t");
+    for (decimation, regressor_stride, field) in [
+        (usize::MAX, 0, "filter.decimation"),
+        (0, usize::MAX, "filter.regressor_stride"),
+    ] {
+        let options = EstimationOptions {
+            filter: gantry_tau::identification::FilterOptions {
+                decimation,
+                regressor_stride,
+                ..Default::default()
+            },
+            ..EstimationOptions::default()
+        };
+        assert_eq!(invalid_field(estimate(&regressor, &log, &options)), field);
+    }
+    let options = EstimationOptions {
+        filter: gantry_tau::identification::FilterOptions {
+            trim: 1e300,
+            ..Default::default()
+        },
+        ..EstimationOptions::default()
+    };
+    assert_eq!(invalid_field(estimate(&regressor, &log, &options)), "filter.trim");
+    // A parallel cutoff of 1e-300 Hz: its automatic decimation saturated usize.
+    let options = EstimationOptions {
+        filter: gantry_tau::identification::FilterOptions {
+            parallel_cutoff: 1e-300,
+            ..Default::default()
+        },
+        ..EstimationOptions::default()
+    };
+    assert!(estimate(&regressor, &log, &options).is_err());
+    log.time.truncate(5);
+    assert!(estimate(&regressor, &log, &options).is_err());
+}
+
+/// A NaN q̈ (or any non-finite state) was accepted and changed the estimates; now the error
+/// names the sample and the component.
+#[test]
+fn non_finite_states_are_refused_by_sample() {
+    let prior = nominal();
+    let regressor = Regressor::new(&prior, ParameterSet::default());
+    let data = exact_states(&truth(), &excitation().trajectory, 20.0);
+    let mut bad = data.clone();
+    bad.qdd[12][1] = f64::NAN;
+    let options = EstimationOptions::default();
+    assert_eq!(
+        invalid_field(estimate_from_states(&regressor, &bad, &options)),
+        "samples.qdd[12][1]"
+    );
+    let mut bad = data.clone();
+    bad.q[3][0] = f64::INFINITY;
+    assert_eq!(
+        invalid_field(estimate_from_states(&regressor, &bad, &options)),
+        "samples.q[3][0]"
+    );
+    let mut bad = data;
+    bad.tau[7][2] = 1e300;
+    assert_eq!(
+        invalid_field(estimate_from_states(&regressor, &bad, &options)),
+        "samples.tau[7][2]"
+    );
+}
+
+/// Finite but absurd forces (1e300 N) gave Ok with inf and NaN; now the error names the
+/// sample. Every number of an Ok result is finite.
+#[test]
+fn absurd_forces_are_refused() {
+    let regressor = Regressor::new(&nominal(), ParameterSet::default());
+    let mut log = short_log(0.02);
+    log.tau[100][0] = 1e300;
+    assert_eq!(
+        invalid_field(estimate(&regressor, &log, &EstimationOptions::default())),
+        "log.tau[100][0]"
+    );
+    let mut log = short_log(0.02);
+    for t in &mut log.tau {
+        *t *= 1e6;
+    }
+    for options in [
+        EstimationOptions::default(),
+        EstimationOptions {
+            force_noise: Some([1e-6; 3]),
+            ..EstimationOptions::default()
+        },
+    ] {
+        if let Ok(id) = estimate(&regressor, &log, &options) {
+            let all = id
+                .estimate
+                .iter()
+                .chain(&id.sigma)
+                .chain(&id.theta)
+                .chain(&id.residual_rms)
+                .chain(std::iter::once(&id.condition_number));
+            assert!(all.clone().all(|v| v.is_finite()), "{id:?}");
+        }
+    }
+}
+
+/// Unvalidated consistency options (a NaN minimum mass) are refused by name.
+#[test]
+fn consistency_options_are_validated() {
+    let regressor = Regressor::new(&nominal(), ParameterSet::default());
+    for (c, field) in [
+        (
+            Consistency {
+                min_mass: f64::NAN,
+                ..Consistency::default()
+            },
+            "consistency.min_mass",
+        ),
+        (
+            Consistency {
+                max_com: -1.0,
+                ..Consistency::default()
+            },
+            "consistency.max_com",
+        ),
+    ] {
+        let options = EstimationOptions {
+            consistency: Some(c),
+            ..EstimationOptions::default()
+        };
+        assert_eq!(
+            invalid_field(estimate(&regressor, &short_log(0.02), &options)),
+            field
+        );
+    }
+}
+
+/// Zero trajectory samples gave an "infinite" condition number as an answer.
+#[test]
+fn trajectory_condition_number_needs_samples() {
+    let e = &excitation().trajectory;
+    let prior = nominal();
+    for samples in [0, usize::MAX] {
+        assert_eq!(
+            invalid_field(trajectory_condition_number(
+                &prior,
+                ParameterSet::default(),
+                e,
+                0.0,
+                5.0,
+                samples
+            )),
+            "samples"
+        );
+    }
+}
+
+/// Carts that stand still: rank 3 of 19 with σ's of 0 from a zero residual, as if the masses
+/// were known exactly. Now the guard names what the data leave undetermined (what the same
+/// positions with exciting motion identify), and no σ is 0: without a force noise they are
+/// floored at round-off and marked so.
+#[test]
+fn standing_carts_fail_the_guard() {
+    let regressor = Regressor::new(&nominal(), ParameterSet::default());
+    let log = short_log(0.0);
+    let id = estimate(&regressor, &log, &EstimationOptions::default()).unwrap();
+    assert_eq!(id.base.rank(), 3, "{:?}", id.base.pivot_ratios);
+    assert_eq!(id.structural_rank, 19);
+    assert_eq!(id.sigma_source, SigmaSource::RoundOff);
+    assert!(id.sigma.iter().all(|s| *s > 0.0), "{:?}", id.sigma);
+    let u = id.unidentifiable.expect("the guard fails");
+    let text = u.to_string();
+    println!("{text}");
+    assert!(text.contains("m_c1") && text.contains("b_1"), "{text}");
+    assert!(text.contains("cart 1 moves 0.0 mm"), "{text}");
+    // A moving log passes it.
+    let id = estimate(&regressor, &short_log(0.02), &EstimationOptions::default()).unwrap();
+    assert_eq!(id.sigma_source, SigmaSource::Residual);
+    println!("moving: rank {} of structural {}", id.base.rank(), id.structural_rank);
 }
