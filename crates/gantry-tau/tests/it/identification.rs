@@ -714,6 +714,20 @@ fn a_rank_tolerance_out_of_range_is_refused() {
         invalid_field(estimate(&regressor, &short_log(0.02), &options)),
         "base.rank_tolerance"
     );
+    // Fewer equations (6) than parameters (19): the slice of Qᵀy panicked.
+    let log = short_log(0.02);
+    let two = StateSamples {
+        q: log.q[..2].to_vec(),
+        qd: vec![Vec3::new(0.1, 0.2, 0.3); 2],
+        qdd: vec![Vec3::new(1.0, 0.5, 0.2); 2],
+        tau: log.tau[..2].to_vec(),
+    };
+    assert_eq!(
+        invalid_field(estimate_from_states(&regressor, &two, &options)),
+        "base.rank_tolerance"
+    );
+    let id = estimate_from_states(&regressor, &two, &EstimationOptions::default()).unwrap();
+    assert!(id.base.rank() <= 6);
 }
 
 /// Column norms that overflow or underflow in their squares: the columns were scaled by 0 or
