@@ -7,6 +7,7 @@
 
 mod cli;
 mod cmd;
+mod columns;
 mod common;
 mod json;
 mod kin;

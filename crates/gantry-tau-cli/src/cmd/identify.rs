@@ -3,18 +3,32 @@
 //! `simulate --out DIR --log-every 1`'s `simulation.csv`), and `identify design`: the
 //! excitation trajectory for it (`docs/dynamics.md`, section 7).
 
+use std::fs::File;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
+use gantry_tau::calibration::data::{LimitedReader, Limits};
 use gantry_tau::identification::{
-    BaseOptions, Consistency, DesignOptions, EstimationOptions, FilterOptions, LinkMasses,
-    MotionLog, ParameterSet, Regressor, design, estimate, trajectory_condition_number,
+    BaseOptions, Consistency, DesignOptions, EstimationOptions, FilterOptions, Identification,
+    LinkMasses, MotionLog, ParameterSet, Regressor, SigmaSource, design, estimate,
+    trajectory_condition_number,
 };
 use gantry_tau::math::Vec3;
 use gantry_tau::simulation::Helix;
 
-use crate::common::{MAX_CSV_BYTES, MAX_LINE_BYTES, load_robot, parse_vec3, read_text};
+use crate::columns::ColumnMap;
+use crate::common::{MAX_LINE_BYTES, NoAnswer, load_robot, parse_vec3};
 use crate::output::write_text;
+
+/// Largest log read, bytes (16 GiB: hours of a wide `simulate` log; it is streamed, only the
+/// seven used columns are kept).
+pub const MAX_LOG_BYTES: u64 = 1 << 34;
+
+/// Most rows of a log (about 5.5 h at 1 kHz; 56 bytes each in memory).
+pub const MAX_LOG_ROWS: usize = 20_000_000;
+
+/// The canonical keys of `identify --columns`, in the order of [`LogColumns`].
+pub const LOG_KEYS: [&str; 7] = ["t", "q1", "q2", "q3", "tau1", "tau2", "tau3"];
 
 /// Options of `gantry-tau identify`.
 #[derive(Debug, clap::Args)]
@@ -39,10 +53,22 @@ pub enum Action {
 /// Options of the identification.
 #[derive(Debug, clap::Args)]
 pub struct EstimateArgs {
-    /// The log (CSV): columns `t` and `q_meas_1..3` (or `q_1..3`), `tau_meas_1..3` (or
-    /// `tau_1..3`), SI units, one row per control sample (`simulate --log-every 1`).
+    /// The log (CSV): time, three cart positions and three drive forces, SI units (s, m, N),
+    /// one row per control sample (`simulate --log-every 1`). Columns by header name: time
+    /// `t` or `time`; positions `q_meas_i`, `q_i`, `qi` or `pos_i`; forces `tau_meas_i`,
+    /// `tau_i`, `taui` or `force_i` (i = 1..3; the first present in this order; other columns
+    /// are ignored); or as `--columns` maps them.
     #[arg(long, value_name = "LOG.csv")]
     pub data: Option<PathBuf>,
+    /// Which column holds what, `KEY=COLUMN,…` with the keys `t`, `q1`, `q2`, `q3`, `tau1`,
+    /// `tau2`, `tau3` (e.g. `t=time,q1=pos_1,tau1=force_1`); keys not given take the names of
+    /// `--data`.
+    #[arg(long, value_name = "MAP")]
+    pub columns: Option<String>,
+    /// Write the robot file even when the identifiability guard fails (the failure is printed
+    /// as a warning); without it such an identification exits 1 and writes nothing.
+    #[arg(long)]
+    pub force: bool,
     /// The prior robot: its geometry, and the values of what is not identified.
     #[arg(long, default_value = "sec2d-test")]
     pub robot: String,
@@ -133,61 +159,124 @@ pub fn run(args: &Args) -> Result<()> {
     }
 }
 
-/// The index of the first of `names` in `header`.
-fn column(header: &[&str], names: &[&str]) -> Option<usize> {
-    names
-        .iter()
-        .find_map(|n| header.iter().position(|h| h == n))
+/// The column indices of a log, in the order of [`LOG_KEYS`].
+type LogColumns = [usize; 7];
+
+/// The names a column of `key` may have without `--columns`, in order of preference.
+fn default_names(key: &str) -> Vec<String> {
+    match key {
+        "t" => vec!["t".into(), "time".into()],
+        k => {
+            let (stem, i) = k.split_at(k.len() - 1);
+            let (meas, alt) = if stem == "q" {
+                ("q_meas", "pos")
+            } else {
+                ("tau_meas", "force")
+            };
+            vec![
+                format!("{meas}_{i}"),
+                format!("{stem}_{i}"),
+                format!("{stem}{i}"),
+                format!("{alt}_{i}"),
+            ]
+        }
+    }
 }
 
-/// Reads `t`, the measured (or true) positions and forces of a simulate log.
-fn read_log(path: &Path) -> Result<MotionLog> {
-    let name = path.display();
-    let text = read_text(path, MAX_CSV_BYTES, MAX_LINE_BYTES)?;
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .map(|(i, l)| (i + 1, l.trim()))
-        .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
-    let (_, header) = lines
-        .next()
-        .with_context(|| format!("{name}: no header line"))?;
-    let header: Vec<&str> = header.split(',').map(str::trim).collect();
-    let need = |names: &[&str]| {
-        column(&header, names)
-            .with_context(|| format!("{name}: no column `{}`", names.join("` or `")))
-    };
-    let t = need(&["t"])?;
-    let mut q = [0; 3];
-    let mut tau = [0; 3];
-    for i in 0..3 {
-        q[i] = need(&[&format!("q_meas_{}", i + 1), &format!("q_{}", i + 1)])?;
-        tau[i] = need(&[&format!("tau_meas_{}", i + 1), &format!("tau_{}", i + 1)])?;
-    }
-    let mut log = MotionLog::default();
-    for (line, l) in lines {
-        let cells: Vec<&str> = l.split(',').map(str::trim).collect();
-        let cell = |c: usize| -> Result<f64> {
-            let s = cells
-                .get(c)
-                .with_context(|| format!("{name}: line {line}: missing column {}", c + 1))?;
-            let v: f64 = s.parse().with_context(|| {
+/// The columns of `header` for every key: the `--columns` name, else the first default name
+/// present (names compared case-insensitively).
+fn log_columns(header: &[String], map: &ColumnMap, name: &str) -> Result<LogColumns> {
+    let find = |n: &str| header.iter().position(|h| h.eq_ignore_ascii_case(n));
+    let mut cols = [0; 7];
+    for (c, key) in cols.iter_mut().zip(LOG_KEYS) {
+        *c = match map.get(key) {
+            Some(n) => find(n).with_context(|| {
                 format!(
-                    "{name}: line {line}, column {}: `{s}` is not a number",
-                    c + 1
+                    "{name}: no column `{}` (--columns {key}=…; the header has: {})",
+                    n.escape_debug(),
+                    header.join(",").escape_debug()
                 )
-            })?;
-            if !v.is_finite() {
-                bail!("{name}: line {line}, column {}: `{s}` is not finite", c + 1);
+            })?,
+            None => {
+                let names = default_names(key);
+                names.iter().find_map(|n| find(n)).with_context(|| {
+                    format!(
+                        "{name}: no column `{}` (name it with --columns {key}=COLUMN; the header has: {})",
+                        names.join("` or `"),
+                        header.join(",").escape_debug()
+                    )
+                })?
             }
-            Ok(v)
         };
-        log.time.push(cell(t)?);
-        log.q.push(Vec3::new(cell(q[0])?, cell(q[1])?, cell(q[2])?));
-        log.tau
-            .push(Vec3::new(cell(tau[0])?, cell(tau[1])?, cell(tau[2])?));
+    }
+    Ok(cols)
+}
+
+/// Reads the time, positions and forces of a log row by row (streamed: only the seven used
+/// columns are kept, as arrays), within [`MAX_LOG_BYTES`], [`MAX_LINE_BYTES`] per line and
+/// [`MAX_LOG_ROWS`] rows. `#` starts a comment line.
+fn read_log(path: &Path, map: &ColumnMap) -> Result<MotionLog> {
+    let name = path.display();
+    let file = File::open(path).with_context(|| format!("reading {name}"))?;
+    let limits = Limits {
+        max_bytes: MAX_LOG_BYTES,
+        max_line: MAX_LINE_BYTES,
+    };
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .comment(Some(b'#'))
+        .from_reader(std::io::BufReader::with_capacity(
+            1 << 16,
+            LimitedReader::new(file, limits),
+        ));
+    let header: Vec<String> = reader
+        .headers()
+        .with_context(|| format!("{name}: reading the header line"))?
+        .iter()
+        .map(str::to_owned)
+        .collect();
+    if header.iter().all(String::is_empty) {
+        bail!("{name}: no header line");
+    }
+    let cols = log_columns(&header, map, &name.to_string())?;
+    let mut log = MotionLog::default();
+    let mut record = csv::ByteRecord::new();
+    let mut values = [0.0; 7];
+    while reader
+        .read_byte_record(&mut record)
+        .with_context(|| format!("{name}: reading"))?
+    {
+        if log.time.len() >= MAX_LOG_ROWS {
+            bail!("{name}: more than {MAX_LOG_ROWS} rows");
+        }
+        let line = record.position().map_or(0, csv::Position::line);
+        for (v, &c) in values.iter_mut().zip(&cols) {
+            *v = cell(&record, c, line, &header, &name.to_string())?;
+        }
+        log.time.push(values[0]);
+        log.q.push(Vec3::new(values[1], values[2], values[3]));
+        log.tau.push(Vec3::new(values[4], values[5], values[6]));
     }
     Ok(log)
+}
+
+/// The finite number in column `c` of `record` (at `line` of the file `name`).
+fn cell(record: &csv::ByteRecord, c: usize, line: u64, header: &[String], name: &str) -> Result<f64> {
+    let column = &header[c];
+    let bytes = record
+        .get(c)
+        .with_context(|| format!("{name}: line {line}: missing column `{column}`"))?;
+    let text = std::str::from_utf8(bytes).unwrap_or("");
+    let v: f64 = text.parse().with_context(|| {
+        format!(
+            "{name}: line {line}, column `{column}`: `{}` is not a number",
+            String::from_utf8_lossy(bytes).escape_debug()
+        )
+    })?;
+    if !v.is_finite() {
+        bail!("{name}: line {line}, column `{column}`: `{text}` is not finite");
+    }
+    Ok(v)
 }
 
 fn run_estimate(args: &EstimateArgs) -> Result<()> {
@@ -195,7 +284,8 @@ fn run_estimate(args: &EstimateArgs) -> Result<()> {
         bail!("--data LOG.csv is required (or `identify design`)");
     };
     let prior = load_robot(&args.robot).context("--robot")?;
-    let log = read_log(data)?;
+    let map = ColumnMap::parse(args.columns.as_deref(), &LOG_KEYS)?;
+    let log = read_log(data, &map)?;
     let set = ParameterSet {
         links: if args.per_link {
             LinkMasses::PerLink
@@ -244,6 +334,22 @@ fn run_estimate(args: &EstimateArgs) -> Result<()> {
             log.time.len()
         )
     })?;
+    if let Some(u) = &id.unidentifiable {
+        if !args.force {
+            return Err(anyhow::Error::new(NoAnswer(u.hint()))
+                .context(u.to_string())
+                .context(format!(
+                    "not identifiable from {}, nothing written (--force writes it anyway)",
+                    data.display()
+                )));
+        }
+        eprintln!("warning: {u} ({})", u.hint());
+    }
+    if id.sigma_source == SigmaSource::RoundOff {
+        eprintln!(
+            "warning: the equations fit to round-off and no --force-noise is given: the sigmas are the round-off of the solution, not a measure of the noise"
+        );
+    }
     let robot = id
         .robot(&regressor, &format!("{}-identified", prior.params().name))
         .context("the identified parameters")?;
@@ -279,6 +385,12 @@ fn run_estimate(args: &EstimateArgs) -> Result<()> {
             "equations": id.equations,
             "parameters": names.len(),
             "rank": id.base.rank(),
+            "structural_rank": id.structural_rank,
+            "sigma_source": sigma_source(&id),
+            "unidentifiable": id.unidentifiable.as_ref().map(|u| serde_json::json!({
+                "parameters": u.unidentified,
+                "message": format!("{u} ({})", u.hint()),
+            })),
             "condition_number": id.condition_number,
             "base": base,
             "words": words,
@@ -300,8 +412,12 @@ fn run_estimate(args: &EstimateArgs) -> Result<()> {
         id.condition_number
     );
     println!(
-        "{:<48} {:>12} {:>12} {:>10}  unit",
-        "base parameter", "prior", "estimate", "sigma"
+        "{:<48} {:>12} {:>12} {:>10}  unit (sigma from the {})",
+        "base parameter",
+        "prior",
+        "estimate",
+        "sigma",
+        sigma_source(&id).replace('_', " ")
     );
     for (j, &i) in id.base.independent.iter().enumerate() {
         println!(
@@ -327,6 +443,15 @@ fn run_estimate(args: &EstimateArgs) -> Result<()> {
         println!("wrote {}", out.display());
     }
     Ok(())
+}
+
+/// Where the σ's come from, as the JSON names it.
+fn sigma_source(id: &Identification) -> &'static str {
+    match id.sigma_source {
+        SigmaSource::ForceNoise => "force_noise",
+        SigmaSource::Residual => "residual",
+        SigmaSource::RoundOff => "round_off",
+    }
 }
 
 fn run_design(args: &DesignArgs) -> Result<()> {

@@ -64,9 +64,8 @@ impl CartMotion {
 /// same positions.
 #[derive(Clone, Debug, PartialEq, Error)]
 #[error(
-    "rank {rank} of {parameters} parameters where exciting motion through the same positions gives {structural_rank}: {} not identifiable from these data ({})",
-    self.names(),
-    self.hint()
+    "rank {rank} of {parameters} parameters where exciting motion through the same positions gives {structural_rank}: {} not identifiable from these data",
+    self.names()
 )]
 pub struct Unidentifiable {
     /// The data's rank.
@@ -90,7 +89,7 @@ impl Unidentifiable {
         }
     }
 
-    /// The carts' motion in words.
+    /// The carts' motion in words: what explains the failure.
     #[must_use]
     pub fn hint(&self) -> String {
         let m = &self.motion;

@@ -923,7 +923,7 @@ fn standing_carts_fail_the_guard() {
     assert_eq!(id.sigma_source, SigmaSource::RoundOff);
     assert!(id.sigma.iter().all(|s| *s > 0.0), "{:?}", id.sigma);
     let u = id.unidentifiable.expect("the guard fails");
-    let text = u.to_string();
+    let text = format!("{u}: {}", u.hint());
     println!("{text}");
     assert!(text.contains("m_c1") && text.contains("b_1"), "{text}");
     assert!(text.contains("cart 1 moves 0.0 mm"), "{text}");
