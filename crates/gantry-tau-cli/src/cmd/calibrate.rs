@@ -6,7 +6,9 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use gantry_tau::ModelKind;
 use gantry_tau::calibration::floor::{FloorOptions, FloorStats, monte_carlo};
-use gantry_tau::calibration::import::{check_units, join, parse_joints, parse_points, to_metres};
+use gantry_tau::calibration::import::{
+    check_units, join, parse_joints, parse_joints_named, parse_points, to_metres,
+};
 use gantry_tau::calibration::lm::LmOptions;
 use gantry_tau::calibration::{
     CalibrationOptions, GeneralCalibration, GeneralFitMode, GeneralOptions, LengthUnit,
@@ -85,10 +87,15 @@ pub struct Args {
     /// tracker export of points (columns x,y,z by header name, optional point name and sigma).
     #[arg(long)]
     pub data: PathBuf,
-    /// Log of the commanded cart positions (columns q1,q2,q3, optional point name), joined with
-    /// `--data` by point name when both name their points, else by row order.
+    /// Log of the commanded cart positions (columns `q1,q2,q3`, `pos_1..3` or
+    /// `position_1..3`, optional point name), joined with `--data` by point name when both name
+    /// their points, else by row order.
     #[arg(long)]
     pub joints: Option<PathBuf>,
+    /// The cart columns of `--joints`, `KEY=COLUMN,…` with the keys `q1`, `q2`, `q3` (e.g.
+    /// `q1=Achse1,q2=Achse2,q3=Achse3`; all three).
+    #[arg(long, value_name = "MAP", requires = "joints")]
+    pub columns: Option<String>,
     /// Unit of every length in the data files (coordinates, cart positions, sigma).
     #[arg(long, value_enum, default_value = "m")]
     pub units: Units,
@@ -230,8 +237,8 @@ fn load(args: &Args) -> Result<MeasurementSet> {
         Some(joints) => {
             let points = parse_points(&read(&args.data)?, unit)
                 .with_context(|| args.data.display().to_string())?;
-            let q =
-                parse_joints(&read(joints)?, unit).with_context(|| joints.display().to_string())?;
+            let q = read_joints(&read(joints)?, unit, args.columns.as_deref())
+                .with_context(|| joints.display().to_string())?;
             join(&points, &q).context("joining the tracker points with the joint log")?
         }
         None => {
@@ -242,6 +249,27 @@ fn load(args: &Args) -> Result<MeasurementSet> {
     };
     check_units(&set, unit).with_context(|| args.data.display().to_string())?;
     Ok(set)
+}
+
+/// The rows of the joint log `text`: its cart columns by the usual names, or by `--columns`.
+fn read_joints(
+    text: &str,
+    unit: LengthUnit,
+    columns: Option<&str>,
+) -> Result<Vec<gantry_tau::calibration::import::Row>> {
+    let keys = ["q1", "q2", "q3"];
+    let map = crate::columns::ColumnMap::parse(columns, &keys)?;
+    if columns.is_none() {
+        return Ok(parse_joints(text, unit)?);
+    }
+    let named = keys.map(|k| map.get(k));
+    let [Some(a), Some(b), Some(c)] = named else {
+        return Err(crate::common::Usage(
+            "--columns: name all three cart columns (q1=…,q2=…,q3=…)".into(),
+        )
+        .into());
+    };
+    Ok(parse_joints_named(text, unit, [a, b, c])?)
 }
 
 fn parse_parallel_direction(s: &str) -> Result<ParallelDirection> {

@@ -289,3 +289,64 @@ fn explicit_writes_the_refit_and_says_so() {
     );
     assert_ne!(a, b, "the explicit refit is a different model");
 }
+
+/// Joint logs from drives name the carts `pos_1..3` (found by themselves) or anything else
+/// (`--columns q1=…,q2=…,q3=…`); before, only `q1..q3` were found. The result is the same.
+#[test]
+fn joint_log_columns_by_common_names_or_mapped() {
+    let dir = tempfile::tempdir().unwrap();
+    let examples = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/examples");
+    let points = format!("{examples}/tracker_points.csv");
+    let log = std::fs::read_to_string(format!("{examples}/joint_log.csv")).unwrap();
+    let renamed = |names: &str| {
+        let text = log.replace("point,q1,q2,q3", &format!("point,{names}"));
+        let path = dir.path().join(format!("{}.csv", names.replace(',', "-")));
+        std::fs::write(&path, text).unwrap();
+        path.display().to_string()
+    };
+    let run = |joints: &str, extra: &[&str]| {
+        let mut args = vec![
+            "calibrate",
+            "--data",
+            &points,
+            "--joints",
+            joints,
+            "--units",
+            "mm",
+            "--split",
+            "all",
+        ];
+        args.extend_from_slice(extra);
+        json(&args, dir.path())
+    };
+    let reference = run(&renamed("q1,q2,q3"), &[]);
+    let drive = run(&renamed("pos_1,pos_2,pos_3"), &[]);
+    let mapped = run(
+        &renamed("Achse1,Achse2,Achse3"),
+        &["--columns", "q1=Achse1,q2=Achse2,q3=Achse3"],
+    );
+    for model in ["nonparallel", "parallel"] {
+        let a = &reference[model]["errors_mm"];
+        assert!(a.as_array().is_some_and(|e| e.len() == 24), "{reference}");
+        for v in [&drive, &mapped] {
+            assert_eq!(&v[model]["errors_mm"], a, "{model}");
+        }
+    }
+    let out = gantry()
+        .current_dir(dir.path())
+        .args(["calibrate", "--data", &points, "--joints", &renamed("A,B,C")])
+        .args(["--units", "mm"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("no column `q1` or `pos1` or `position1`"), "{err}");
+    let out = gantry()
+        .current_dir(dir.path())
+        .args(["calibrate", "--data", &points, "--joints", &renamed("A,B,C")])
+        .args(["--units", "mm", "--columns", "q1=A"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("all three"));
+}

@@ -165,8 +165,9 @@ fn delimiter(text: &str) -> u8 {
     }
 }
 
-/// Reads the rows of a table with the value columns `names` (normalised header names) in `unit`.
-fn parse_table(text: &str, names: [&str; 3], unit: LengthUnit) -> Result<Vec<Row>, ImportError> {
+/// Reads the rows of a table in `unit` whose value columns are the first of each of `names`
+/// present (normalised header names, in order of preference).
+fn parse_table(text: &str, names: [&[&str]; 3], unit: LengthUnit) -> Result<Vec<Row>, ImportError> {
     let mut rdr = csv::ReaderBuilder::new()
         .delimiter(delimiter(text))
         .trim(csv::Trim::All)
@@ -189,11 +190,13 @@ fn parse_table(text: &str, names: [&str; 3], unit: LengthUnit) -> Result<Vec<Row
         .map(|(i, h)| (normalise(h), i))
         .collect();
     let find = |n: &str| index.get(n).copied();
-    let col = |n: &str| {
-        find(n).ok_or_else(|| ImportError::MissingColumn {
-            column: n.to_owned(),
-            header: header.join(", "),
-        })
+    let col = |n: &[&str]| {
+        n.iter()
+            .find_map(|c| find(c))
+            .ok_or_else(|| ImportError::MissingColumn {
+                column: n.join("` or `"),
+                header: header.join(", "),
+            })
     };
     let cols = [col(names[0])?, col(names[1])?, col(names[2])?];
     let name_col = ["point", "name", "id", "label", "pointname", "pointid"]
@@ -245,15 +248,38 @@ fn parse_table(text: &str, names: [&str; 3], unit: LengthUnit) -> Result<Vec<Row
 /// # Errors
 /// [`ImportError`] naming the line and column.
 pub fn parse_points(text: &str, unit: LengthUnit) -> Result<Vec<Row>, ImportError> {
-    parse_table(text, ["x", "y", "z"], unit)
+    parse_table(text, [&["x"], &["y"], &["z"]], unit)
 }
 
-/// The rows of a joint log (columns `q1, q2, q3`, optional name), m.
+/// The names of cart `i`'s column (1-based) a joint log may use, normalised, in order of
+/// preference: `q1` (also `q_1`, `Q1 [mm]`), `pos1` (`pos_1`), `position1`.
+fn joint_names(i: usize) -> [String; 3] {
+    [format!("q{i}"), format!("pos{i}"), format!("position{i}")]
+}
+
+/// The rows of a joint log (cart columns `q1, q2, q3`, or `pos_1…`/`position_1…`; optional
+/// name), m.
 ///
 /// # Errors
 /// [`ImportError`] naming the line and column.
 pub fn parse_joints(text: &str, unit: LengthUnit) -> Result<Vec<Row>, ImportError> {
-    parse_table(text, ["q1", "q2", "q3"], unit)
+    let names = [joint_names(1), joint_names(2), joint_names(3)];
+    let refs = names.each_ref().map(|n| n.each_ref().map(String::as_str));
+    parse_table(text, [&refs[0], &refs[1], &refs[2]], unit)
+}
+
+/// [`parse_joints`] with the cart columns named by `columns` (header names, matched as every
+/// header name is: case, spaces, `_` and a unit suffix ignored) in place of the usual names.
+///
+/// # Errors
+/// [`ImportError`] naming the line and column.
+pub fn parse_joints_named(
+    text: &str,
+    unit: LengthUnit,
+    columns: [&str; 3],
+) -> Result<Vec<Row>, ImportError> {
+    let names = columns.map(normalise);
+    parse_table(text, [&[&names[0]], &[&names[1]], &[&names[2]]], unit)
 }
 
 /// Joins tracker points with joint rows: by name when both have names, else by row order. The
@@ -408,6 +434,21 @@ mod tests {
         let joints = parse_joints("point,q1,q2,q3\nP1,0.1,0.2,0.3\n", LengthUnit::M).unwrap();
         let e = join(&points, &joints).unwrap_err();
         assert!(e.to_string().contains("`P2`"), "{e}");
+    }
+
+    /// Drive logs name the carts `pos_1` or `position 1`, or anything (`--columns`); before,
+    /// only `q1` (`q_1`) was found.
+    #[test]
+    fn joint_columns_by_common_names_or_mapped() {
+        let q = |text: &str| parse_joints(text, LengthUnit::M).map(|r| r[0].values);
+        let want = Vec3::new(0.1, 0.2, 0.3);
+        assert_eq!(q("time,pos_1,pos_2,pos_3\n0,0.1,0.2,0.3\n").unwrap(), want);
+        assert_eq!(q("Position 1,Position 2,Position 3\n0.1,0.2,0.3\n").unwrap(), want);
+        assert_eq!(q("q1,q2,q3,pos_1,pos_2,pos_3\n0.1,0.2,0.3,9,9,9\n").unwrap(), want);
+        let e = q("A1,A2,A3\n0.1,0.2,0.3\n").unwrap_err().to_string();
+        assert!(e.contains("no column `q1` or `pos1` or `position1`"), "{e}");
+        let rows = parse_joints_named("A1,A2,A3\n0.1,0.2,0.3\n", LengthUnit::M, ["a1", "A2", "a_3"]);
+        assert_eq!(rows.unwrap()[0].values, want);
     }
 
     #[test]
