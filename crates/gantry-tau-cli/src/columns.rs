@@ -66,7 +66,10 @@ mod tests {
         assert_eq!(m.get("q2"), None);
         for bad in ["x=1", "q1", "q1=", "q1=a,q1=b"] {
             let e = ColumnMap::parse(Some(bad), &keys).unwrap_err().to_string();
-            assert!(e.starts_with("--columns:") && e.contains("keys: q1, q2, t"), "{e}");
+            assert!(
+                e.starts_with("--columns:") && e.contains("keys: q1, q2, t"),
+                "{e}"
+            );
         }
         assert_eq!(ColumnMap::parse(None, &keys).unwrap(), ColumnMap::default());
     }

@@ -4,6 +4,7 @@
 //! excitation trajectory for it (`docs/dynamics.md`, section 7).
 
 use std::fs::File;
+use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
@@ -212,46 +213,63 @@ fn log_columns(header: &[String], map: &ColumnMap, name: &str) -> Result<LogColu
     Ok(cols)
 }
 
-/// Reads the time, positions and forces of a log row by row (streamed: only the seven used
-/// columns are kept, as arrays), within [`MAX_LOG_BYTES`], [`MAX_LINE_BYTES`] per line and
-/// [`MAX_LOG_ROWS`] rows. `#` starts a comment line.
+/// Reads the time, positions and forces of a log row by row (streamed through a `BufRead`
+/// line buffer: only the seven used columns are kept, as arrays), within [`MAX_LOG_BYTES`],
+/// [`MAX_LINE_BYTES`] per line and [`MAX_LOG_ROWS`] rows. Cells are separated by `,` and
+/// trimmed; empty lines and lines starting with `#` are skipped.
 fn read_log(path: &Path, map: &ColumnMap) -> Result<MotionLog> {
-    let name = path.display();
+    let name = path.display().to_string();
     let file = File::open(path).with_context(|| format!("reading {name}"))?;
     let limits = Limits {
         max_bytes: MAX_LOG_BYTES,
         max_line: MAX_LINE_BYTES,
     };
-    let mut reader = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .comment(Some(b'#'))
-        .from_reader(std::io::BufReader::with_capacity(
-            1 << 16,
-            LimitedReader::new(file, limits),
-        ));
-    let header: Vec<String> = reader
-        .headers()
-        .with_context(|| format!("{name}: reading the header line"))?
-        .iter()
-        .map(str::to_owned)
-        .collect();
-    if header.iter().all(String::is_empty) {
+    let mut reader = BufReader::with_capacity(1 << 16, LimitedReader::new(file, limits));
+    let mut line = String::new();
+    let mut number = 0_u64;
+    // The next line that is not empty or a comment, trimmed; `None` at the end.
+    let mut next = |line: &mut String| -> Result<Option<u64>> {
+        loop {
+            line.clear();
+            if reader
+                .read_line(line)
+                .with_context(|| format!("reading {name}"))?
+                == 0
+            {
+                return Ok(None);
+            }
+            number += 1;
+            let t = line.trim();
+            if !t.is_empty() && !t.starts_with('#') {
+                return Ok(Some(number));
+            }
+        }
+    };
+    if next(&mut line)?.is_none() {
         bail!("{name}: no header line");
     }
-    let cols = log_columns(&header, map, &name.to_string())?;
+    let header: Vec<String> = line
+        .trim()
+        .split(',')
+        .map(|h| h.trim().to_owned())
+        .collect();
+    let cols = log_columns(&header, map, &name)?;
     let mut log = MotionLog::default();
-    let mut record = csv::ByteRecord::new();
     let mut values = [0.0; 7];
-    while reader
-        .read_byte_record(&mut record)
-        .with_context(|| format!("{name}: reading"))?
-    {
+    let last = cols.iter().copied().max().unwrap_or(0);
+    while let Some(at) = next(&mut line)? {
         if log.time.len() >= MAX_LOG_ROWS {
             bail!("{name}: more than {MAX_LOG_ROWS} rows");
         }
-        let line = record.position().map_or(0, csv::Position::line);
-        for (v, &c) in values.iter_mut().zip(&cols) {
-            *v = cell(&record, c, line, &header, &name.to_string())?;
+        let mut seen = 0;
+        for (i, text) in line.trim().split(',').enumerate().take(last + 1) {
+            seen = i + 1;
+            for (v, _) in values.iter_mut().zip(&cols).filter(|(_, c)| **c == i) {
+                *v = cell(text.trim(), i, at, &header, &name)?;
+            }
+        }
+        if seen <= last {
+            bail!("{name}: line {at}: missing column `{}`", header[last]);
         }
         log.time.push(values[0]);
         log.q.push(Vec3::new(values[1], values[2], values[3]));
@@ -260,17 +278,13 @@ fn read_log(path: &Path, map: &ColumnMap) -> Result<MotionLog> {
     Ok(log)
 }
 
-/// The finite number in column `c` of `record` (at `line` of the file `name`).
-fn cell(record: &csv::ByteRecord, c: usize, line: u64, header: &[String], name: &str) -> Result<f64> {
+/// The finite number `text` of column `c` (at `line` of the file `name`).
+fn cell(text: &str, c: usize, line: u64, header: &[String], name: &str) -> Result<f64> {
     let column = &header[c];
-    let bytes = record
-        .get(c)
-        .with_context(|| format!("{name}: line {line}: missing column `{column}`"))?;
-    let text = std::str::from_utf8(bytes).unwrap_or("");
     let v: f64 = text.parse().with_context(|| {
         format!(
             "{name}: line {line}, column `{column}`: `{}` is not a number",
-            String::from_utf8_lossy(bytes).escape_debug()
+            text.escape_debug()
         )
     })?;
     if !v.is_finite() {

@@ -203,11 +203,21 @@ fn synthetic_log(amplitude: f64, names: [&str; 7]) -> String {
 }
 
 const CANONICAL: [&str; 7] = [
-    "t", "q_meas_1", "q_meas_2", "q_meas_3", "tau_meas_1", "tau_meas_2", "tau_meas_3",
+    "t",
+    "q_meas_1",
+    "q_meas_2",
+    "q_meas_3",
+    "tau_meas_1",
+    "tau_meas_2",
+    "tau_meas_3",
 ];
 
 /// `identify --json` on `text` (written to a file in `dir`) with `extra` options.
-fn identify_json(dir: &std::path::Path, text: &str, extra: &[&str]) -> (Option<i32>, serde_json::Value, String) {
+fn identify_json(
+    dir: &std::path::Path,
+    text: &str,
+    extra: &[&str],
+) -> (Option<i32>, serde_json::Value, String) {
     let path = dir.join("log.csv");
     std::fs::write(&path, text).unwrap();
     let mut args = vec!["identify", "--data", path.to_str().unwrap(), "--json"];
@@ -235,7 +245,9 @@ fn standing_carts_fail_the_identifiability_guard() {
     assert_eq!(code, Some(1), "{err}");
     assert_eq!(v["error"]["kind"], "no_answer", "{v}");
     assert!(
-        err.contains("not identifiable") && err.contains("m_c1") && err.contains("cart 1 moves 0.0 mm"),
+        err.contains("not identifiable")
+            && err.contains("m_c1")
+            && err.contains("cart 1 moves 0.0 mm"),
         "{err}"
     );
     assert!(!out.exists(), "nothing written");
@@ -261,7 +273,9 @@ fn standing_carts_fail_the_identifiability_guard() {
 /// the same numbers (here parsed from the text as the previous reader did).
 #[test]
 fn the_streamed_log_gives_the_library_estimates() {
-    use gantry_tau::identification::{EstimationOptions, MotionLog, ParameterSet, Regressor, estimate};
+    use gantry_tau::identification::{
+        EstimationOptions, MotionLog, ParameterSet, Regressor, estimate,
+    };
     use gantry_tau::math::Vec3;
     let dir = tempfile::tempdir().unwrap();
     let text = synthetic_log(0.02, CANONICAL);
@@ -311,7 +325,9 @@ fn columns_are_found_or_mapped() {
     let plain = run(["t", "q1", "q2", "q3", "tau1", "tau2", "tau3"], &[]);
     assert_eq!(plain, reference);
     let drive = run(
-        ["time", "pos_1", "pos_2", "pos_3", "force_1", "force_2", "force_3"],
+        [
+            "time", "pos_1", "pos_2", "pos_3", "force_1", "force_2", "force_3",
+        ],
         &[],
     );
     assert_eq!(drive, reference);
@@ -320,7 +336,10 @@ fn columns_are_found_or_mapped() {
     assert_eq!(run(odd, &["--columns", map]), reference);
     let (code, _, err) = identify_json(dir.path(), &synthetic_log(0.02, odd), &[]);
     assert_eq!(code, Some(2));
-    assert!(err.contains("--columns t=COLUMN") && err.contains("Zeit"), "{err}");
+    assert!(
+        err.contains("--columns t=COLUMN") && err.contains("Zeit"),
+        "{err}"
+    );
     let (code, v, err) = identify_json(
         dir.path(),
         &synthetic_log(0.02, odd),

@@ -334,16 +334,31 @@ fn joint_log_columns_by_common_names_or_mapped() {
     }
     let out = gantry()
         .current_dir(dir.path())
-        .args(["calibrate", "--data", &points, "--joints", &renamed("A,B,C")])
+        .args([
+            "calibrate",
+            "--data",
+            &points,
+            "--joints",
+            &renamed("A,B,C"),
+        ])
         .args(["--units", "mm"])
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("no column `q1` or `pos1` or `position1`"), "{err}");
+    assert!(
+        err.contains("no column `q1` or `pos1` or `position1`"),
+        "{err}"
+    );
     let out = gantry()
         .current_dir(dir.path())
-        .args(["calibrate", "--data", &points, "--joints", &renamed("A,B,C")])
+        .args([
+            "calibrate",
+            "--data",
+            &points,
+            "--joints",
+            &renamed("A,B,C"),
+        ])
         .args(["--units", "mm", "--columns", "q1=A"])
         .output()
         .unwrap();

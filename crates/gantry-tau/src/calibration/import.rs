@@ -443,11 +443,21 @@ mod tests {
         let q = |text: &str| parse_joints(text, LengthUnit::M).map(|r| r[0].values);
         let want = Vec3::new(0.1, 0.2, 0.3);
         assert_eq!(q("time,pos_1,pos_2,pos_3\n0,0.1,0.2,0.3\n").unwrap(), want);
-        assert_eq!(q("Position 1,Position 2,Position 3\n0.1,0.2,0.3\n").unwrap(), want);
-        assert_eq!(q("q1,q2,q3,pos_1,pos_2,pos_3\n0.1,0.2,0.3,9,9,9\n").unwrap(), want);
+        assert_eq!(
+            q("Position 1,Position 2,Position 3\n0.1,0.2,0.3\n").unwrap(),
+            want
+        );
+        assert_eq!(
+            q("q1,q2,q3,pos_1,pos_2,pos_3\n0.1,0.2,0.3,9,9,9\n").unwrap(),
+            want
+        );
         let e = q("A1,A2,A3\n0.1,0.2,0.3\n").unwrap_err().to_string();
         assert!(e.contains("no column `q1` or `pos1` or `position1`"), "{e}");
-        let rows = parse_joints_named("A1,A2,A3\n0.1,0.2,0.3\n", LengthUnit::M, ["a1", "A2", "a_3"]);
+        let rows = parse_joints_named(
+            "A1,A2,A3\n0.1,0.2,0.3\n",
+            LengthUnit::M,
+            ["a1", "A2", "a_3"],
+        );
         assert_eq!(rows.unwrap()[0].values, want);
     }
 

@@ -348,6 +348,18 @@ pub(crate) fn first_non_finite(w: &DMatrix<f64>) -> Option<(usize, usize)> {
         .map(|i| (i % n.max(1), i / n.max(1)))
 }
 
+/// The Euclidean norm of column `j` of `w`: nalgebra's (the sum of squares), unless its squares
+/// overflow or underflow, then [`scaled_norm`] (the same results as before on ordinary data).
+pub(crate) fn column_norm(w: &DMatrix<f64>, j: usize) -> f64 {
+    let plain = w.column(j).norm();
+    if plain.is_finite() && plain > 1e-150 {
+        plain
+    } else {
+        let n = w.nrows();
+        scaled_norm(&w.as_slice()[j * n..(j + 1) * n])
+    }
+}
+
 /// The Euclidean norm of `x` without overflow or underflow of its squares: scaled by the
 /// largest magnitude (finite entries give a finite norm up to $\sqrt n$ times `f64::MAX`).
 pub(crate) fn scaled_norm(x: &[f64]) -> f64 {
@@ -401,14 +413,17 @@ pub(crate) fn factor(
             "must be finite",
         ));
     }
-    let norms: Vec<f64> = (0..p)
-        .map(|j| scaled_norm(&w.as_slice()[j * n..(j + 1) * n]))
-        .collect();
+    let norms: Vec<f64> = (0..p).map(|j| column_norm(w, j)).collect();
     let mut a = w.clone();
     for (j, &norm) in norms.iter().enumerate() {
         if norm > 0.0 {
-            // Divided, not scaled by 1/norm: the reciprocal of a subnormal norm overflows.
-            a.column_mut(j).apply(|v| *v /= norm);
+            let inverse = 1.0 / norm;
+            if inverse.is_finite() {
+                a.column_mut(j).scale_mut(inverse);
+            } else {
+                // The reciprocal of a tiny norm overflows: divide.
+                a.column_mut(j).apply(|v| *v /= norm);
+            }
         }
     }
     let mut rhs = y.cloned();

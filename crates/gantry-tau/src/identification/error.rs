@@ -39,7 +39,9 @@ pub enum IdentificationError {
     NoExcitation,
     /// A number of the result is not finite (the equations overflow or are singular beyond
     /// what the input checks catch); `what` names it.
-    #[error("the identification's {what} is not finite: the data or the options are out of a usable range")]
+    #[error(
+        "the identification's {what} is not finite: the data or the options are out of a usable range"
+    )]
     NotFinite {
         /// The quantity (`estimate[3]`, `sigma[0]`, `condition_number`, …).
         what: String,

@@ -676,19 +676,18 @@ pub fn estimate(
             y[3 * r + i] = values[3 * p + i] * weights[i];
         }
     }
-    let positions: Vec<Vec3> = kept
-        .iter()
-        .map(|&row| state_at(first + row * stride).0)
+    // The guard's positions (those `guard::structural_base` picks) and the carts' motion.
+    let picks = kept.len().min(guard::STRUCTURAL_POSITIONS);
+    let positions: Vec<Vec3> = (0..picks)
+        .map(|c| state_at(first + kept[c * kept.len() / picks] * stride).0)
         .collect();
-    let motion = {
-        let (q, qd): (Vec<Vec3>, Vec<Vec3>) = (first..last)
-            .map(|k| {
-                let (q, qd, _) = state_at(k);
-                (q, qd)
-            })
-            .unzip();
-        CartMotion::of(&q, &qd)
-    };
+    let motion = CartMotion::from_samples((first..last).map(|k| {
+        let (q, qd, _) = state_at(k);
+        (q, qd)
+    }));
+    // The full-rate signals are not needed any more: free them before the factorisation
+    // (about half of the peak memory of a long log).
+    drop((block, held, sign, qf, derivatives));
     let data = Equations {
         w: &w,
         y: &y,

@@ -13,7 +13,7 @@
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
-use super::base::{first_non_finite, qr_pivoted, scaled_norm};
+use super::base::{column_norm, first_non_finite, qr_pivoted};
 use super::error::IdentificationError;
 use super::parameters::ParameterSet;
 use super::regressor::Regressor;
@@ -401,7 +401,7 @@ pub fn condition_number(w: &DMatrix<f64>) -> Result<f64, IdentificationError> {
     }
     let n = w.nrows();
     let norms: Vec<(usize, f64)> = (0..w.ncols())
-        .map(|j| (j, scaled_norm(&w.as_slice()[j * n..(j + 1) * n])))
+        .map(|j| (j, column_norm(w, j)))
         .filter(|&(_, norm)| norm > 0.0)
         .collect();
     if norms.is_empty() {
@@ -439,7 +439,7 @@ pub fn trajectory_condition_number(
             format!("must be in 1..={MAX_SAMPLES_PER_PERIOD} (got {samples})"),
         ));
     }
-    if !(skip.is_finite() && skip >= 0.0) || !(period.is_finite() && period > 0.0) {
+    if !(skip.is_finite() && skip >= 0.0 && period.is_finite() && period > 0.0) {
         return Err(IdentificationError::invalid(
             "period",
             format!("skip must be >= 0 s and period > 0 s (got {skip}, {period})"),

@@ -46,15 +46,23 @@ impl CartMotion {
     /// The range and peak speed of `q`, `qd` (per sample, m and m/s).
     #[must_use]
     pub fn of(q: &[Vec3], qd: &[Vec3]) -> Self {
+        Self::from_samples(q.iter().copied().zip(qd.iter().copied()))
+    }
+
+    /// The range and peak speed of samples $(q, \dot q)$ (m, m/s).
+    #[must_use]
+    pub fn from_samples(samples: impl Iterator<Item = (Vec3, Vec3)>) -> Self {
+        let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
         let mut m = Self::default();
+        for (q, qd) in samples {
+            for i in 0..3 {
+                lo[i] = lo[i].min(q[i]);
+                hi[i] = hi[i].max(q[i]);
+                m.peak_speed[i] = m.peak_speed[i].max(qd[i].abs());
+            }
+        }
         for i in 0..3 {
-            let (lo, hi) = q
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-                    (lo.min(v[i]), hi.max(v[i]))
-                });
-            m.range[i] = if hi >= lo { hi - lo } else { 0.0 };
-            m.peak_speed[i] = qd.iter().fold(0.0, |a, v| a.max(v[i].abs()));
+            m.range[i] = if hi[i] >= lo[i] { hi[i] - lo[i] } else { 0.0 };
         }
         m
     }
@@ -103,7 +111,10 @@ impl Unidentifiable {
                 )
             })
             .collect();
-        format!("{}; excite the robot with `identify design`", carts.join("; "))
+        format!(
+            "{}; excite the robot with `identify design`",
+            carts.join("; ")
+        )
     }
 }
 

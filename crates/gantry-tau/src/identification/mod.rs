@@ -15,9 +15,9 @@ pub mod regressor;
 pub use base::{BaseOptions, BaseParameters, MIN_RANK_TOLERANCE, base_parameters};
 pub use error::IdentificationError;
 pub use estimate::{
-    Consistency, EstimationOptions, FilterOptions, Identification, MAX_FORCE, MAX_RATE,
-    MAX_STATE, MIN_FORCE_NOISE, MotionLog, ROW_RATE_PER_POSITION_CUTOFF, SigmaSource,
-    StateSamples, estimate, estimate_from_states,
+    Consistency, EstimationOptions, FilterOptions, Identification, MAX_FORCE, MAX_RATE, MAX_STATE,
+    MIN_FORCE_NOISE, MotionLog, ROW_RATE_PER_POSITION_CUTOFF, SigmaSource, StateSamples, estimate,
+    estimate_from_states,
 };
 pub use excitation::{
     DesignOptions, DesignWork, ExcitationDesign, FourierExcitation, MAX_DESIGN_SAMPLES,

@@ -543,8 +543,8 @@ fn consistency_is_a_bounded_least_squares() {
 // Hostile inputs: each case was a hang, a panic or a silent wrong answer (issue 21).
 
 use gantry_tau::identification::{
-    BaseOptions, Consistency, FourierExcitation, IdentificationError, SigmaSource,
-    base_parameters, condition_number,
+    BaseOptions, Consistency, FourierExcitation, IdentificationError, SigmaSource, base_parameters,
+    condition_number,
 };
 use nalgebra::DMatrix;
 
@@ -561,17 +561,20 @@ fn invalid_field<T: std::fmt::Debug>(r: Result<T, IdentificationError>) -> Strin
 /// to `amplitude` (m): enough rows for the filters.
 fn short_log(amplitude: f64) -> MotionLog {
     let robot = nominal();
-    let q0 = *kin::inverse(&robot, &Vec3::new(0.75, 2.3, -0.7), &mut Workspace::default())
-        .unwrap()
-        .q();
+    let q0 = *kin::inverse(
+        &robot,
+        &Vec3::new(0.75, 2.3, -0.7),
+        &mut Workspace::default(),
+    )
+    .unwrap()
+    .q();
     let mut log = MotionLog::default();
     for k in 0..2000 {
         let t = k as f64 * 1e-3;
         let s = |f: f64, phi: f64| (2.0 * std::f64::consts::PI * f * t + phi).sin();
         log.time.push(t);
-        log.q.push(
-            q0 + amplitude * Vec3::new(s(1.0, 0.0), s(1.3, 1.0), s(0.7, 2.0)),
-        );
+        log.q
+            .push(q0 + amplitude * Vec3::new(s(1.0, 0.0), s(1.3, 1.0), s(0.7, 2.0)));
         let swing = Vec3::new(s(1.0, 0.3), s(1.3, 1.1), s(0.7, 2.4)) * (5000.0 * amplitude);
         log.tau.push(Vec3::new(100.0, 80.0, 90.0) + swing);
     }
@@ -681,7 +684,10 @@ fn sampling_an_excitation_is_bounded() {
 #[test]
 fn base_parameters_of_no_columns_is_an_error() {
     let w = DMatrix::<f64>::zeros(12, 0);
-    assert_eq!(invalid_field(base_parameters(&w, &BaseOptions::default())), "w");
+    assert_eq!(
+        invalid_field(base_parameters(&w, &BaseOptions::default())),
+        "w"
+    );
     // No rows: rank 0, an answer.
     let w = DMatrix::<f64>::zeros(0, 3);
     let b = base_parameters(&w, &BaseOptions::default()).unwrap();
@@ -701,7 +707,13 @@ fn a_rank_tolerance_out_of_range_is_refused() {
             "{t}"
         );
     }
-    let b = base_parameters(&w, &BaseOptions { rank_tolerance: 1e-14 }).unwrap();
+    let b = base_parameters(
+        &w,
+        &BaseOptions {
+            rank_tolerance: 1e-14,
+        },
+    )
+    .unwrap();
     assert_eq!(b.rank(), 5);
     let regressor = Regressor::new(&nominal(), ParameterSet::default());
     let options = EstimationOptions {
@@ -781,7 +793,10 @@ fn absurd_time_steps_and_strides_are_refused() {
         },
         ..EstimationOptions::default()
     };
-    assert_eq!(invalid_field(estimate(&regressor, &log, &options)), "filter.trim");
+    assert_eq!(
+        invalid_field(estimate(&regressor, &log, &options)),
+        "filter.trim"
+    );
     // A parallel cutoff of 1e-300 Hz: its automatic decimation saturated usize.
     let options = EstimationOptions {
         filter: gantry_tau::identification::FilterOptions {
@@ -930,5 +945,9 @@ fn standing_carts_fail_the_guard() {
     // A moving log passes it.
     let id = estimate(&regressor, &short_log(0.02), &EstimationOptions::default()).unwrap();
     assert_eq!(id.sigma_source, SigmaSource::Residual);
-    println!("moving: rank {} of structural {}", id.base.rank(), id.structural_rank);
+    println!(
+        "moving: rank {} of structural {}",
+        id.base.rank(),
+        id.structural_rank
+    );
 }

@@ -129,7 +129,9 @@ pub fn section(nominal: &Robot, args: &Args, bar: &ProgressBar) -> Result<Sectio
         friction: friction_of(&plant),
         reference: ReferenceModel::General(nominal.clone()),
         feedforward: FeedforwardModel::General(nominal.clone()),
-        trajectory: TrajectorySpec::Sampled(Sampled::new(excitation.trajectory.to_sampled(100.0)?)?),
+        trajectory: TrajectorySpec::Sampled(Sampled::new(
+            excitation.trajectory.to_sampled(100.0)?,
+        )?),
         run: RunOptions {
             measurement,
             ..RunOptions::default()
