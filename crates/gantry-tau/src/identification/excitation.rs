@@ -208,7 +208,7 @@ const SHRINK_STEPS: usize = 10;
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct DesignWork {
     /// Trajectory samples evaluated at most: the search's (candidates and iterations, each up
-    /// to [`SCALE_STEPS`] scales of one period) and the written trajectory's checks.
+    /// to 8 scales of one period) and the written trajectory's checks (up to 10 shrinks).
     pub samples: usize,
     /// Samples of the written trajectory at the design's rate.
     pub written_samples: usize,
