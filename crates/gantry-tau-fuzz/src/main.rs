@@ -22,8 +22,10 @@
 //! run". A hang is then a run that took several times longer than its declared work allows:
 //! non-termination or a cost that grows faster than the work, not a long legitimate run.
 
+mod more;
 mod mutate;
 mod targets;
+mod xml;
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::process::ExitCode;
@@ -48,7 +50,8 @@ struct Args {
     /// Seed of the input generator.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Target: all, robot, csv, kinematics, dynamics, calibration, simulation.
+    /// Target: all, robot, csv, kinematics, dynamics, calibration, simulation,
+    /// general_calibration, pose_design, identification, export.
     #[arg(long, default_value = "all")]
     target: String,
     /// Wall-clock budget in seconds for the whole run, shared equally by the targets.
@@ -92,6 +95,7 @@ struct Stats {
     panics: u64,
     non_finite: u64,
     round_trip: u64,
+    contract: u64,
     slowest: Option<(Duration, &'static str, u64)>,
 }
 
@@ -259,6 +263,10 @@ fn main() -> ExitCode {
                     stats.round_trip += 1;
                     format!("round trip: {w}")
                 }
+                Ok(Err(Problem::Contract(w))) => {
+                    stats.contract += 1;
+                    format!("broken contract: {w}")
+                }
                 Err(_) => {
                     stats.panics += 1;
                     let msg = last_panic.lock().map(|m| m.clone()).unwrap_or_default();
@@ -319,11 +327,12 @@ fn report(
     );
     let not_run = ctx.not_run.swap(0, Ordering::Relaxed);
     println!(
-        "{target}: {} executions, {} panics, 0 hangs, {} non-finite, {} round-trip failures, slowest {slowest}{}{}",
+        "{target}: {} executions, {} panics, 0 hangs, {} non-finite, {} round-trip failures, {} broken contracts, slowest {slowest}{}{}",
         stats.executions,
         stats.panics,
         stats.non_finite,
         stats.round_trip,
+        stats.contract,
         if not_run == 0 {
             String::new()
         } else {

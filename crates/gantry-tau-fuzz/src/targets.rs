@@ -35,6 +35,10 @@ pub enum Problem {
     NonFinite(String),
     /// A successful result that does not survive its round trip (written, then rejected).
     RoundTrip(String),
+    /// A successful result that breaks its contract: of the wrong size (fewer poses than asked
+    /// for), of an input or an option that holds a non-finite number (which must be refused),
+    /// or exported text that is not well-formed.
+    Contract(String),
 }
 
 /// The seed corpus (committed under `corpus/`) plus the embedded sample robots.
@@ -115,13 +119,15 @@ pub struct Ctx {
     pub simulation_budget: usize,
     /// Simulations accepted by the library but not run: their declared work is over the budget.
     pub not_run: AtomicU64,
-    robots: Vec<Robot>,
+    pub(crate) robots: Vec<Robot>,
     /// Per robot: the parallel and non-parallel chain models.
     chains: Vec<[ChainModel; 2]>,
     /// Per robot: the three models, in [`ModelKind::ALL`] order.
     models: Vec<[Model; 3]>,
     /// Per robot: the TCP at mid-stroke (a point inside the workspace).
-    centres: Vec<Vec3>,
+    pub(crate) centres: Vec<Vec3>,
+    /// The base data of the newer targets ([`crate::more`]).
+    pub(crate) more: crate::more::Data,
     robot_seeds: Vec<(String, String)>,
     csv_seeds: Vec<(String, String)>,
 }
@@ -167,7 +173,9 @@ impl Ctx {
             .iter()
             .map(|(n, t)| ((*n).to_owned(), (*t).to_owned()))
             .collect();
+        let more = crate::more::Data::new(&robots);
         Self {
+            more,
             simulation_budget: (HANG_MARGIN * hang_secs / SECONDS_PER_WORK_UNIT) as usize,
             not_run: AtomicU64::new(0),
             robots,
@@ -180,7 +188,7 @@ impl Ctx {
     }
 }
 
-fn mid_stroke(r: &Robot) -> Vec3 {
+pub(crate) fn mid_stroke(r: &Robot) -> Vec3 {
     Vec3::from_fn(|i, _| {
         let [lo, hi] = r.tracks()[i].stroke;
         0.5 * (lo + hi)
@@ -188,7 +196,7 @@ fn mid_stroke(r: &Robot) -> Vec3 {
 }
 
 /// Cart positions over the stroke widened by 5 % on each side.
-fn random_q(rng: &mut StdRng, r: &Robot) -> Vec3 {
+pub(crate) fn random_q(rng: &mut StdRng, r: &Robot) -> Vec3 {
     Vec3::from_fn(|i, _| {
         let [lo, hi] = r.tracks()[i].stroke;
         let m = 0.05 * (hi - lo);
@@ -225,6 +233,14 @@ pub enum Input {
     Calibration(CalInput),
     /// A short simulation.
     Simulation(SimInput),
+    /// A general-model calibration.
+    GeneralCalibration(crate::more::GenCalInput),
+    /// A calibration-pose design query.
+    PoseDesign(crate::more::PoseDesignInput),
+    /// A dynamic-identification query.
+    Identification(crate::more::IdentInput),
+    /// An MJCF/URDF export.
+    Export(crate::more::ExportInput),
 }
 
 /// A kinematics or conditioning query.
@@ -308,6 +324,33 @@ macro_rules! cal_case {
         Case {
             name: $name,
             generate: |c, r| cal_input(c, r, $op, $mode),
+        }
+    };
+}
+
+macro_rules! gen_cal_case {
+    ($name:literal, $mode:literal) => {
+        Case {
+            name: $name,
+            generate: |c, r| Input::GeneralCalibration(crate::more::gen_cal_input(c, r, $mode)),
+        }
+    };
+}
+
+macro_rules! design_case {
+    ($name:literal, $op:literal, $mode:literal) => {
+        Case {
+            name: $name,
+            generate: |c, r| Input::PoseDesign(crate::more::pose_design_input(c, r, $op, $mode)),
+        }
+    };
+}
+
+macro_rules! ident_case {
+    ($name:literal, $op:literal, $mode:literal) => {
+        Case {
+            name: $name,
+            generate: |c, r| Input::Identification(crate::more::ident_input(c, r, $op, $mode)),
         }
     };
 }
@@ -405,18 +448,79 @@ pub fn cases(target: &str) -> &'static [Case] {
                 generate: |c, r| sim_input(c, r, 2),
             },
         ],
+        "general_calibration" => &[
+            gen_cal_case!("general_calibration.clean", 0),
+            gen_cal_case!("general_calibration.extreme_options", 1),
+            gen_cal_case!("general_calibration.extreme_priors", 2),
+            gen_cal_case!("general_calibration.extreme_outlier_options", 3),
+            gen_cal_case!("general_calibration.extreme_cells", 4),
+            gen_cal_case!("general_calibration.degenerate", 5),
+        ],
+        "pose_design" => &[
+            design_case!("pose_design.d_optimal", 0, 0),
+            design_case!("pose_design.d_optimal_extreme", 0, 1),
+            design_case!("pose_design.d_optimal_shapes", 0, 2),
+            design_case!("pose_design.observability", 1, 0),
+            design_case!("pose_design.observability_extreme", 1, 1),
+            design_case!("pose_design.observability_shapes", 1, 2),
+            design_case!("pose_design.pose_rows", 2, 0),
+            design_case!("pose_design.pose_rows_out_of_range", 2, 2),
+            design_case!("pose_design.general", 3, 0),
+            design_case!("pose_design.general_extreme", 3, 1),
+            design_case!("pose_design.general_observability", 4, 0),
+            design_case!("pose_design.general_observability_extreme", 4, 1),
+        ],
+        "identification" => &[
+            ident_case!("identification.regressor", 0, 0),
+            ident_case!("identification.regressor_extreme", 0, 1),
+            ident_case!("identification.base_parameters", 1, 0),
+            ident_case!("identification.base_parameters_extreme", 1, 1),
+            ident_case!("identification.base_parameters_options", 1, 2),
+            ident_case!("identification.estimate", 2, 0),
+            ident_case!("identification.estimate_extreme", 2, 1),
+            ident_case!("identification.estimate_options", 2, 2),
+            ident_case!("identification.states", 3, 0),
+            ident_case!("identification.states_extreme", 3, 1),
+            ident_case!("identification.states_options", 3, 2),
+            ident_case!("identification.excitation", 4, 0),
+            ident_case!("identification.excitation_options", 4, 2),
+            ident_case!("identification.excitation_huge_duration", 4, 3),
+            ident_case!("identification.condition_number", 5, 0),
+            ident_case!("identification.condition_number_extreme", 5, 1),
+            ident_case!("identification.condition_number_non_finite", 5, 3),
+            ident_case!("identification.physical", 6, 0),
+            ident_case!("identification.physical_extreme", 6, 1),
+        ],
+        "export" => &[
+            Case {
+                name: "export.names",
+                generate: |c, r| Input::Export(crate::more::export_input(c, r, 0)),
+            },
+            Case {
+                name: "export.values",
+                generate: |c, r| Input::Export(crate::more::export_input(c, r, 1)),
+            },
+            Case {
+                name: "export.options",
+                generate: |c, r| Input::Export(crate::more::export_input(c, r, 2)),
+            },
+        ],
         _ => &[],
     }
 }
 
 /// Every target name, in the order `--target all` runs them.
-pub const TARGETS: [&str; 6] = [
+pub const TARGETS: [&str; 10] = [
     "robot",
     "csv",
     "kinematics",
     "dynamics",
     "calibration",
     "simulation",
+    "general_calibration",
+    "pose_design",
+    "identification",
+    "export",
 ];
 
 /// The input of execution `index` of `target` under `seed`, with the enabled cases.
@@ -633,7 +737,7 @@ fn sim_input(ctx: &Ctx, rng: &mut StdRng, mode: u8) -> Input {
 }
 
 /// Whether `value`'s `{:?}` holds a non-finite number.
-fn finite<T: Debug>(what: &str, value: &T) -> Result<(), Problem> {
+pub(crate) fn finite<T: Debug>(what: &str, value: &T) -> Result<(), Problem> {
     match non_finite_in(&format!("{value:?}")) {
         None => Ok(()),
         Some(at) => Err(Problem::NonFinite(format!("{what}: {at}"))),
@@ -654,6 +758,10 @@ pub fn execute(ctx: &Ctx, input: &Input) -> Result<(), Problem> {
         Input::Dynamics(d) => run_dynamics(ctx, d),
         Input::Calibration(c) => run_calibration(ctx, c),
         Input::Simulation(s) => run_simulation(ctx, s),
+        Input::GeneralCalibration(c) => crate::more::run_gen_cal(ctx, c),
+        Input::PoseDesign(d) => crate::more::run_pose_design(ctx, d),
+        Input::Identification(i) => crate::more::run_ident(ctx, i),
+        Input::Export(e) => crate::more::run_export(ctx, e),
     }
 }
 
