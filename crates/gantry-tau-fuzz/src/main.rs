@@ -69,6 +69,9 @@ struct Args {
     /// List the cases of every target and exit.
     #[arg(long)]
     list: bool,
+    /// Findings printed per case (with their replay commands).
+    #[arg(long, default_value_t = 3)]
+    show: usize,
 }
 
 /// What the watchdog needs to know about the running execution.
@@ -275,7 +278,7 @@ fn main() -> ExitCode {
             };
             findings.push(Finding { case, index, what });
         }
-        report(&ctx, target, &enabled[ti], args.seed, &stats, &findings);
+        report(&ctx, target, &enabled[ti], args.seed, &stats, &findings, args.show);
         any |= !findings.is_empty();
     }
     done.store(true, Ordering::Relaxed);
@@ -287,7 +290,7 @@ fn main() -> ExitCode {
     }
 }
 
-/// Prints the findings (the first three of each case) on stderr and the summary line.
+/// Prints the findings (the first `show` of each case) on stderr and the summary line.
 fn report(
     ctx: &Ctx,
     target: &str,
@@ -295,6 +298,7 @@ fn report(
     seed: u64,
     stats: &Stats,
     findings: &[Finding],
+    show: usize,
 ) {
     let mut shown: Vec<(&str, usize)> = Vec::new();
     for f in findings {
@@ -308,7 +312,7 @@ fn report(
                 1
             }
         };
-        if n <= 3 {
+        if n <= show {
             let (_, input) = generate(ctx, enabled, seed, f.index);
             eprintln!(
                 "FINDING {} execution {} (replay: --target {target} --seed {seed} --replay {}): {}; input: {}",

@@ -18,7 +18,7 @@ use gantry_tau::calibration::design::{
     general_observability, observability, pose_rows,
 };
 use gantry_tau::calibration::{
-    CalibrationOptions, CampaignOptions, GeneralFitMode, GeneralOptions, LmOptions, Measurement,
+    CalibrationOptions, CampaignOptions, GeneralFitMode, GuardCheck, GeneralOptions, LmOptions, Measurement,
     OutlierOptions, OutlierPolicy, PriorSigmas, TrackerFrame, TrueRobotErrors, calibrate_general,
     generate, perturb,
 };
@@ -352,11 +352,26 @@ pub fn run_gen_cal(ctx: &Ctx, c: &GenCalInput) -> Result<(), Problem> {
     let Ok(cal) = calibrate_general(&data, &ctx.robots[c.robot], &c.options) else {
         return Ok(());
     };
-    finite("calibrate_general", &cal)?;
+    // A failed check of the guard (not enforced) reports its value: a condition number or a σ,
+    // +inf when singular or unidentifiable.
+    let mut checked = cal.clone();
+    let inf = |check: GuardCheck, v: &mut f64| {
+        if check != GuardCheck::Plausibility && *v == f64::INFINITY {
+            *v = f64::MAX;
+        }
+    };
+    for g in &mut checked.report.guard {
+        inf(g.check, &mut g.value);
+    }
+    for g in &mut checked.start.report.guard {
+        inf(g.check, &mut g.value);
+    }
+    finite("calibrate_general", &checked)?;
     let bad_row = data.iter().position(|m| {
         !(m.q.iter().chain(m.tcp.iter()).all(|v| v.is_finite())
             && m.weight.is_finite()
-            && m.orientation.is_none_or(|o| o.iter().all(|v| v.is_finite())))
+            && (!c.options.orientation
+                || m.orientation.is_none_or(|o| o.iter().all(|v| v.is_finite()))))
     });
     if let Some(k) = bad_row
         && !cal.report.outliers.outliers.iter().any(|o| o.index == k)

@@ -241,7 +241,8 @@ fn line_edit(rng: &mut StdRng, t: &mut Vec<u8>) {
 
 /// The first number in `debug` (a `{:?}` rendering) that is not finite: a `NaN`/`inf` token
 /// outside string literals, with its context. A `+inf` in a field whose name contains
-/// `condition` is accepted: the condition number of a singular matrix is +inf by definition.
+/// `condition` is accepted: the condition number of a singular matrix is +inf by definition;
+/// so is one in a `std_dev` list (documented `+inf` for an unidentifiable parameter).
 pub fn non_finite_in(debug: &str) -> Option<String> {
     let b = debug.as_bytes();
     let mut i = 0;
@@ -264,7 +265,9 @@ pub fn non_finite_in(debug: &str) -> Option<String> {
                 last_field = tok;
             }
             let negative = s > 0 && b[s - 1] == b'-';
-            let condition_inf = tok == "inf" && !negative && last_field.contains("condition");
+            let condition_inf = tok == "inf"
+                && !negative
+                && (last_field.contains("condition") || last_field == "std_dev");
             if (tok == "NaN" || tok == "inf") && !condition_inf {
                 let from = (0..=s.saturating_sub(60))
                     .rev()
@@ -298,6 +301,9 @@ mod tests {
         assert!(non_finite_in("Foo { condition_number: inf, b: 1.0 }").is_none());
         assert!(non_finite_in("Foo { condition_number: -inf }").is_some());
         assert!(non_finite_in("Foo { condition_number: NaN }").is_some());
+        assert!(non_finite_in("Foo { std_dev: [1.0, inf], x: 1.0 }").is_none());
+        assert!(non_finite_in("Foo { std_dev: [1.0, NaN] }").is_some());
+        assert!(non_finite_in("Foo { std_dev: [1.0], x: inf }").is_some());
     }
 
     #[test]
