@@ -8,6 +8,9 @@
 //!   input and the process exits with code 3),
 //! - non-finite numbers in successful results and failed round trips (a result written back
 //!   that is then rejected),
+//! - broken contracts of successful results (`more`): fewer poses than asked for, an `Ok` of
+//!   an input or option holding a non-finite number, exported XML that is not well-formed or
+//!   does not name the robot, a companion JSON that does not parse,
 //!
 //! and records the slowest input. One summary line per target; the exit code is nonzero when
 //! anything was found.
@@ -51,7 +54,7 @@ struct Args {
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Target: all, robot, csv, kinematics, dynamics, calibration, simulation,
-    /// general_calibration, pose_design, identification, export.
+    /// general_calibration, pose_design, identification, export, or a comma-separated list.
     #[arg(long, default_value = "all")]
     target: String,
     /// Wall-clock budget in seconds for the whole run, shared equally by the targets.
@@ -104,18 +107,20 @@ struct Stats {
 
 fn main() -> ExitCode {
     let args = Args::parse();
-    let targets: Vec<&'static str> = if args.target == "all" {
-        TARGETS.to_vec()
-    } else if let Some(t) = TARGETS.iter().find(|t| **t == args.target) {
-        vec![*t]
-    } else {
-        eprintln!(
-            "error: unknown --target `{}` (expected all, {})",
-            args.target,
-            TARGETS.join(", ")
-        );
-        return ExitCode::from(2);
-    };
+    let mut targets: Vec<&'static str> = Vec::new();
+    for name in args.target.split(',') {
+        if name == "all" {
+            targets.extend(TARGETS);
+        } else if let Some(t) = TARGETS.iter().find(|t| **t == name) {
+            targets.push(t);
+        } else {
+            eprintln!(
+                "error: unknown --target `{name}` (expected all, {}, or a comma-separated list)",
+                TARGETS.join(", ")
+            );
+            return ExitCode::from(2);
+        }
+    }
     if args.list {
         for t in TARGETS {
             for c in cases(t) {
