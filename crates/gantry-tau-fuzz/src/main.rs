@@ -283,7 +283,15 @@ fn main() -> ExitCode {
             };
             findings.push(Finding { case, index, what });
         }
-        report(&ctx, target, &enabled[ti], args.seed, &stats, &findings, args.show);
+        report(
+            &ctx,
+            target,
+            &enabled[ti],
+            args.seed,
+            &stats,
+            &findings,
+            args.show,
+        );
         any |= !findings.is_empty();
     }
     done.store(true, Ordering::Relaxed);

@@ -18,16 +18,15 @@ use gantry_tau::calibration::design::{
     general_observability, observability, pose_rows,
 };
 use gantry_tau::calibration::{
-    CalibrationOptions, CampaignOptions, GeneralFitMode, GuardCheck, GeneralOptions, LmOptions, Measurement,
-    OutlierOptions, OutlierPolicy, PriorSigmas, TrackerFrame, TrueRobotErrors, calibrate_general,
-    generate, perturb,
+    CalibrationOptions, CampaignOptions, GeneralFitMode, GeneralOptions, GuardCheck, LmOptions,
+    Measurement, OutlierOptions, OutlierPolicy, PriorSigmas, TrackerFrame, TrueRobotErrors,
+    calibrate_general, generate, perturb,
 };
 use gantry_tau::export::{MjcfOptions, mjcf, urdf};
 use gantry_tau::identification::{
-    BaseOptions, Consistency, DesignOptions as ExcitationOptions, EstimationOptions,
-    FilterOptions, LinkMasses, MotionLog, ParameterSet, Regressor, StateSamples,
-    base_parameters, condition_number, design as excitation_design, estimate,
-    estimate_from_states,
+    BaseOptions, Consistency, DesignOptions as ExcitationOptions, EstimationOptions, FilterOptions,
+    LinkMasses, MotionLog, ParameterSet, Regressor, StateSamples, base_parameters,
+    condition_number, design as excitation_design, estimate, estimate_from_states,
 };
 use gantry_tau::kinematics::{Workspace, general};
 use gantry_tau::math::Vec3;
@@ -186,7 +185,11 @@ pub fn gen_cal_input(ctx: &Ctx, rng: &mut StdRng, mode: u8) -> GenCalInput {
     let mut cells = Vec::new();
     if mode == 4 {
         for _ in 0..rng.random_range(1..=3) {
-            cells.push((rng.random_range(0..n), rng.random_range(0..10u8), extreme(rng)));
+            cells.push((
+                rng.random_range(0..n),
+                rng.random_range(0..10u8),
+                extreme(rng),
+            ));
         }
     }
     let zero_orientation = (mode == 4 && rng.random_bool(0.3)).then(|| rng.random_range(0..n));
@@ -287,7 +290,7 @@ pub fn gen_cal_input(ctx: &Ctx, rng: &mut StdRng, mode: u8) -> GenCalInput {
 
 fn gen_cal_data(ctx: &Ctx, c: &GenCalInput) -> Vec<Measurement> {
     let campaign = &ctx.more.campaigns[c.robot];
-    let mut data: Vec<Measurement> = c.rows.iter().map(|&k| campaign[k].clone()).collect();
+    let mut data: Vec<Measurement> = c.rows.iter().map(|&k| campaign[k]).collect();
     for (k, m) in data.iter_mut().enumerate() {
         if c.drop_orientation == 1 || (c.drop_orientation == 2 && k % 2 == 1) {
             m.orientation = None;
@@ -371,7 +374,8 @@ pub fn run_gen_cal(ctx: &Ctx, c: &GenCalInput) -> Result<(), Problem> {
         !(m.q.iter().chain(m.tcp.iter()).all(|v| v.is_finite())
             && m.weight.is_finite()
             && (!c.options.orientation
-                || m.orientation.is_none_or(|o| o.iter().all(|v| v.is_finite()))))
+                || m.orientation
+                    .is_none_or(|o| o.iter().all(|v| v.is_finite()))))
     });
     if let Some(k) = bad_row
         && !cal.report.outliers.outliers.iter().any(|o| o.index == k)
@@ -633,18 +637,14 @@ pub fn run_pose_design(ctx: &Ctx, d: &PoseDesignInput) -> Result<(), Problem> {
         }
         3 => {
             let robot = &ctx.robots[d.robot];
-            if let Ok(design) =
-                design_general(robot, &d.q, d.requested, &d.priors, &d.options)
-            {
+            if let Ok(design) = design_general(robot, &d.q, d.requested, &d.priors, &d.options) {
                 check_design("design_general", &design, d.q.len())?;
             }
         }
         _ => {
             let robot = &ctx.robots[d.robot];
             let half = d.q.len() / 2;
-            if let Ok(o) =
-                general_observability(robot, &d.q[..half], &d.q, &d.priors, &d.options)
-            {
+            if let Ok(o) = general_observability(robot, &d.q[..half], &d.q, &d.priors, &d.options) {
                 check_observability("general_observability", &o, half)?;
             }
         }
@@ -964,9 +964,15 @@ fn ident_log(ctx: &Ctx, i: &IdentInput) -> MotionLog {
     let end = (i.start + i.len).min(l.time.len());
     let start = i.start.min(end);
     let mut log = MotionLog {
-        time: l.time[start..end].iter().map(|t| t * i.time_scale).collect(),
+        time: l.time[start..end]
+            .iter()
+            .map(|t| t * i.time_scale)
+            .collect(),
         q: l.q[start..end].to_vec(),
-        tau: l.tau[start..end].iter().map(|t| t * i.force_scale).collect(),
+        tau: l.tau[start..end]
+            .iter()
+            .map(|t| t * i.force_scale)
+            .collect(),
     };
     for &(row, field, value) in &i.cells {
         if row < log.time.len() {
@@ -985,7 +991,8 @@ fn ident_states(ctx: &Ctx, i: &IdentInput) -> StateSamples {
     let l = &ctx.more.logs[i.robot];
     let end = (i.start + i.len).min(l.time.len());
     let start = i.start.min(end);
-    let pick = |v: &[Vec3]| -> Vec<Vec3> { v[start..end].iter().step_by(i.step).copied().collect() };
+    let pick =
+        |v: &[Vec3]| -> Vec<Vec3> { v[start..end].iter().step_by(i.step).copied().collect() };
     let mut s = StateSamples {
         q: pick(&l.q),
         qd: pick(&l.qd),
@@ -1076,7 +1083,9 @@ pub fn run_ident(ctx: &Ctx, i: &IdentInput) -> Result<(), Problem> {
                     ));
                 }
                 if !estimation_options_finite(&i.options, false) {
-                    return Err(contract("estimate_from_states: Ok with a non-finite option"));
+                    return Err(contract(
+                        "estimate_from_states: Ok with a non-finite option",
+                    ));
                 }
             }
         }
@@ -1150,9 +1159,39 @@ pub struct ExportInput {
 /// Pieces of hostile names: XML's special characters, controls, non-characters, bidi marks,
 /// JSON's escapes.
 const NAME_PIECES: [&str; 34] = [
-    "robot", "lth", "-", "_", " ", "é", "😀", "<", ">", "&", "\"", "'", "]]>", "--", "&amp;",
-    "&#0;", "\n", "\r", "\t", "\u{0}", "\u{1}", "\u{1b}", "\u{7f}", "\u{85}", "\u{2028}",
-    "\u{202e}", "\u{feff}", "\u{fffe}", "\u{ffff}", "\u{d7ff}", "\u{e000}", "\u{10ffff}", "\\",
+    "robot",
+    "lth",
+    "-",
+    "_",
+    " ",
+    "é",
+    "😀",
+    "<",
+    ">",
+    "&",
+    "\"",
+    "'",
+    "]]>",
+    "--",
+    "&amp;",
+    "&#0;",
+    "\n",
+    "\r",
+    "\t",
+    "\u{0}",
+    "\u{1}",
+    "\u{1b}",
+    "\u{7f}",
+    "\u{85}",
+    "\u{2028}",
+    "\u{202e}",
+    "\u{feff}",
+    "\u{fffe}",
+    "\u{ffff}",
+    "\u{d7ff}",
+    "\u{e000}",
+    "\u{10ffff}",
+    "\\",
     "<!--",
 ];
 
@@ -1260,7 +1299,13 @@ fn numbers_finite(what: &str, elements: &[xml::Element]) -> Result<(), Problem> 
 
 /// The XML check of an exported document: well-formed, root `root` whose `attribute` is the
 /// robot's name, finite numbers.
-fn check_xml(what: &str, text: &str, root: &str, attribute: &str, name: &str) -> Result<(), Problem> {
+fn check_xml(
+    what: &str,
+    text: &str,
+    root: &str,
+    attribute: &str,
+    name: &str,
+) -> Result<(), Problem> {
     let elements = xml::parse(text).map_err(|e| contract(format!("{what}: {e}")))?;
     let r = &elements[0];
     let value = r

@@ -38,7 +38,10 @@ impl Parser<'_> {
     }
     fn err(&self, what: &str) -> String {
         let context: String = self.rest().chars().take(40).collect();
-        format!("not well-formed XML at byte {}: {what} (at {context:?})", self.i)
+        format!(
+            "not well-formed XML at byte {}: {what} (at {context:?})",
+            self.i
+        )
     }
     fn eat(&mut self, prefix: &str) -> bool {
         if self.rest().starts_with(prefix) {

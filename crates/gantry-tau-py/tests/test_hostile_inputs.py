@@ -48,6 +48,11 @@ MODELS = ["parallel", "paper", "nonparallel", "non-parallel", "general"]
 # ----------------------------------------------------------------------------------------------
 # Values.
 
+def _pick(rng, values):
+    """One of ``values`` (of any types)."""
+    return values[int(rng.integers(len(values)))]
+
+
 def _robot(rng):
     return gt.Robot.sample(ROBOTS[rng.integers(len(ROBOTS))])
 
@@ -338,9 +343,9 @@ def _campaign(rng):
     return (robot if rng.random() < 0.95 else _hostile(rng),), {
         "nominal": None if rng.random() < 0.7 else _robot(rng),
         "poses": int(rng.choice([1, 5, 40])) if rng.random() < 0.8
-        else rng.choice([0, -1, 2 ** 64, 10 ** 7, None, "5", 2.5]),
+        else _pick(rng, [0, -1, 2 ** 64, 10 ** 7, None, "5", 2.5]),
         "layers": int(rng.choice([1, 2, 12])) if rng.random() < 0.8
-        else rng.choice([0, -1, 2 ** 64, 10 ** 9, None]),
+        else _pick(rng, [0, -1, 2 ** 64, 10 ** 9, None]),
         "min": None if rng.random() < 0.7 else _vec3(rng, np.array([0.3, 1.8, -1.0]), 0.3),
         "max": None if rng.random() < 0.7 else _vec3(rng, np.array([1.2, 2.8, -0.4]), 0.3),
         "sigma": _maybe(rng, 25e-6),
@@ -414,7 +419,7 @@ TABLE = {
     "campaign": (_fn(gt.campaign, _campaign), 30),
     "calibrate": (_fn(gt.calibrate, _calibrate), 25),
     "simulate": (_fn(gt.simulate, _simulate_kwargs), 30),
-    "Result.wrap": (_fn(gt.Result.wrap, lambda r: ((r.choice([{"a": [1, {"b": 2}]}, [], None, 1.0, "x"]),), {})), 5),
+    "Result.wrap": (_fn(gt.Result.wrap, lambda r: ((_pick(r, [{"a": [1, {"b": 2}]}, [], None, 1.0, "x"]),), {})), 5),
     "_native.calibrate_native": (_fn(_native.calibrate_native, _calibrate_native), 20),
     "_native.simulate_native": (_fn(_native.simulate_native, _simulate_native), 20),
     "_native.campaign": (_fn(_native.campaign, _campaign), 10),
@@ -504,11 +509,10 @@ def _check_result(name, value):
             v = np.asarray(v)
             if v.shape[:1] != status.shape:
                 return f"output {i} has shape {v.shape} for {status.shape} statuses"
-            flat = v.reshape(len(status), -1)
             ok = status == 0
-            if not np.all(np.isfinite(flat[ok])):
+            if not np.all(np.isfinite(v[ok])):
                 return f"output {i}: non-finite values in rows with status 0"
-            if not np.all(np.isnan(flat[~ok])):
+            if not np.all(np.isnan(v[~ok])):
                 return f"output {i}: a failed row that is not NaN"
         if np.any(status >= len(gt.STATUS)):
             return f"status code {int(status.max())} has no name in STATUS"
@@ -596,16 +600,13 @@ def test_exception_classes_have_their_documented_names():
         assert cls.__name__ == n and cls.__module__ == "gantry_tau", (cls.__module__, cls.__name__)
 
 
-@pytest.mark.xfail(strict=True, reason="issue 21 item 3: simulate with a controller that "
-                   "returns NaN returns normally with an all-zero summary (helper C fixes it)")
-def test_simulate_with_a_nan_controller_is_not_a_perfect_run():
-    try:
-        r = gt.simulate(duration=0.05, settling_time=0.0,
-                        controller=lambda *_: [math.nan, math.nan, math.nan])
-    except gt.SimulationError:
-        return
-    s = r.summary
-    assert r.termination.kind != "completed" or s.tcp_error_max_mm != 0.0, dict(s)
+@pytest.mark.xfail(strict=False, reason="issue 21 item 3: simulate with a controller that "
+                   "returns NaN returns normally (helper C makes it raise SimulationError, or "
+                   "gives a summary that cannot be mistaken: then adapt this test)")
+def test_simulate_with_a_nan_controller_raises():
+    with pytest.raises(gt.SimulationError):
+        gt.simulate(duration=0.05, settling_time=0.0,
+                    controller=lambda *_: [math.nan, math.nan, math.nan])
 
 
 if __name__ == "__main__":
