@@ -8,6 +8,9 @@
 //!   input and the process exits with code 3),
 //! - non-finite numbers in successful results and failed round trips (a result written back
 //!   that is then rejected),
+//! - broken contracts of successful results (`more`): fewer poses than asked for, an `Ok` of
+//!   an input or option holding a non-finite number, exported XML that is not well-formed or
+//!   does not name the robot, a companion JSON that does not parse,
 //!
 //! and records the slowest input. One summary line per target; the exit code is nonzero when
 //! anything was found.
@@ -22,8 +25,10 @@
 //! run". A hang is then a run that took several times longer than its declared work allows:
 //! non-termination or a cost that grows faster than the work, not a long legitimate run.
 
+mod more;
 mod mutate;
 mod targets;
+mod xml;
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::process::ExitCode;
@@ -48,7 +53,8 @@ struct Args {
     /// Seed of the input generator.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Target: all, robot, csv, kinematics, dynamics, calibration, simulation.
+    /// Target: all, robot, csv, kinematics, dynamics, calibration, simulation,
+    /// general_calibration, pose_design, identification, export, or a comma-separated list.
     #[arg(long, default_value = "all")]
     target: String,
     /// Wall-clock budget in seconds for the whole run, shared equally by the targets.
@@ -66,6 +72,9 @@ struct Args {
     /// List the cases of every target and exit.
     #[arg(long)]
     list: bool,
+    /// Findings printed per case (with their replay commands).
+    #[arg(long, default_value_t = 3)]
+    show: usize,
 }
 
 /// What the watchdog needs to know about the running execution.
@@ -92,23 +101,26 @@ struct Stats {
     panics: u64,
     non_finite: u64,
     round_trip: u64,
+    contract: u64,
     slowest: Option<(Duration, &'static str, u64)>,
 }
 
 fn main() -> ExitCode {
     let args = Args::parse();
-    let targets: Vec<&'static str> = if args.target == "all" {
-        TARGETS.to_vec()
-    } else if let Some(t) = TARGETS.iter().find(|t| **t == args.target) {
-        vec![*t]
-    } else {
-        eprintln!(
-            "error: unknown --target `{}` (expected all, {})",
-            args.target,
-            TARGETS.join(", ")
-        );
-        return ExitCode::from(2);
-    };
+    let mut targets: Vec<&'static str> = Vec::new();
+    for name in args.target.split(',') {
+        if name == "all" {
+            targets.extend(TARGETS);
+        } else if let Some(t) = TARGETS.iter().find(|t| **t == name) {
+            targets.push(t);
+        } else {
+            eprintln!(
+                "error: unknown --target `{name}` (expected all, {}, or a comma-separated list)",
+                TARGETS.join(", ")
+            );
+            return ExitCode::from(2);
+        }
+    }
     if args.list {
         for t in TARGETS {
             for c in cases(t) {
@@ -259,6 +271,10 @@ fn main() -> ExitCode {
                     stats.round_trip += 1;
                     format!("round trip: {w}")
                 }
+                Ok(Err(Problem::Contract(w))) => {
+                    stats.contract += 1;
+                    format!("broken contract: {w}")
+                }
                 Err(_) => {
                     stats.panics += 1;
                     let msg = last_panic.lock().map(|m| m.clone()).unwrap_or_default();
@@ -267,7 +283,15 @@ fn main() -> ExitCode {
             };
             findings.push(Finding { case, index, what });
         }
-        report(&ctx, target, &enabled[ti], args.seed, &stats, &findings);
+        report(
+            &ctx,
+            target,
+            &enabled[ti],
+            args.seed,
+            &stats,
+            &findings,
+            args.show,
+        );
         any |= !findings.is_empty();
     }
     done.store(true, Ordering::Relaxed);
@@ -279,7 +303,7 @@ fn main() -> ExitCode {
     }
 }
 
-/// Prints the findings (the first three of each case) on stderr and the summary line.
+/// Prints the findings (the first `show` of each case) on stderr and the summary line.
 fn report(
     ctx: &Ctx,
     target: &str,
@@ -287,6 +311,7 @@ fn report(
     seed: u64,
     stats: &Stats,
     findings: &[Finding],
+    show: usize,
 ) {
     let mut shown: Vec<(&str, usize)> = Vec::new();
     for f in findings {
@@ -300,7 +325,7 @@ fn report(
                 1
             }
         };
-        if n <= 3 {
+        if n <= show {
             let (_, input) = generate(ctx, enabled, seed, f.index);
             eprintln!(
                 "FINDING {} execution {} (replay: --target {target} --seed {seed} --replay {}): {}; input: {}",
@@ -319,11 +344,12 @@ fn report(
     );
     let not_run = ctx.not_run.swap(0, Ordering::Relaxed);
     println!(
-        "{target}: {} executions, {} panics, 0 hangs, {} non-finite, {} round-trip failures, slowest {slowest}{}{}",
+        "{target}: {} executions, {} panics, 0 hangs, {} non-finite, {} round-trip failures, {} broken contracts, slowest {slowest}{}{}",
         stats.executions,
         stats.panics,
         stats.non_finite,
         stats.round_trip,
+        stats.contract,
         if not_run == 0 {
             String::new()
         } else {
