@@ -347,6 +347,7 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
                     matches!(
                         e,
                         gantry_tau::calibration::CalibrationError::NotIdentifiable(_)
+                            | gantry_tau::calibration::CalibrationError::NoForwardKinematics { .. }
                     )
                 })
             || c.downcast_ref::<gantry_tau::calibration::GeneralCalibrationError>()
@@ -357,6 +358,7 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
                         GeneralCalibrationError::NotIdentifiable(_)
                             | GeneralCalibrationError::Calibration(
                                 CalibrationError::NotIdentifiable(_)
+                                    | CalibrationError::NoForwardKinematics { .. }
                             )
                     )
                 })

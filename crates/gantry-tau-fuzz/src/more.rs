@@ -618,13 +618,22 @@ pub fn run_pose_design(ctx: &Ctx, d: &PoseDesignInput) -> Result<(), Problem> {
                 None => DMatrix::identity(j.ncols(), j.ncols()),
             };
             let poses = j.nrows() / d.rows_per_pose.max(1);
-            let o = observability(&j, &basis, poses);
-            if j.iter().chain(basis.iter()).all(|v| v.is_finite()) {
+            if let Ok(o) = observability(&j, &basis, poses) {
                 check_observability("observability", &o, poses)?;
             }
         }
         2 => {
-            let rows = pose_rows(&j, d.rows_per_pose, &d.indices);
+            let in_range = d.rows_per_pose > 0
+                && j.nrows().is_multiple_of(d.rows_per_pose)
+                && d.indices.iter().all(|&k| k < j.nrows() / d.rows_per_pose);
+            let rows = match pose_rows(&j, d.rows_per_pose, &d.indices) {
+                Ok(rows) => rows,
+                Err(_) if !in_range => return Ok(()),
+                Err(e) => return Err(contract(format!("pose_rows of indices in range: {e}"))),
+            };
+            if !in_range {
+                return Err(contract("pose_rows: Ok with an index out of range"));
+            }
             if rows.nrows() != d.rows_per_pose * d.indices.len() || rows.ncols() != j.ncols() {
                 return Err(contract(format!(
                     "pose_rows: a {}×{} matrix for {} poses of {} rows",
@@ -1039,7 +1048,9 @@ pub fn run_ident(ctx: &Ctx, i: &IdentInput) -> Result<(), Problem> {
         }
         1 => {
             let w = i.matrix.build();
-            let b = base_parameters(&w, &i.base);
+            let Ok(b) = base_parameters(&w, &i.base) else {
+                return Ok(());
+            };
             let (n, cols) = (w.nrows(), w.ncols());
             let r = b.rank();
             let mut all: Vec<usize> = b.independent.iter().chain(&b.dependent).copied().collect();
@@ -1113,7 +1124,9 @@ pub fn run_ident(ctx: &Ctx, i: &IdentInput) -> Result<(), Problem> {
         }
         5 => {
             let w = i.matrix.build();
-            let c = condition_number(&w);
+            let Ok(c) = condition_number(&w) else {
+                return Ok(());
+            };
             if c.is_nan() || c < 1.0 && w.iter().any(|v| *v != 0.0) {
                 return Err(Problem::NonFinite(format!(
                     "condition_number of a {}×{} matrix is {c}",

@@ -159,6 +159,19 @@ pub enum CalibrationError {
     /// The solver's cost is not finite (extreme values in the data).
     #[error("the fit cannot be evaluated on these measurements (non-finite cost)")]
     NonFinite,
+    /// The fitted model has no forward kinematics at more than half of the poses, so no
+    /// robust σ of the residuals exists (a blunder so large that it pulls the whole fit, e.g.
+    /// a cart position read as 0).
+    #[error(
+        "the fitted model has no forward kinematics at {failed} of {of} measurements: a blunder \
+         too large for the fit pulls it (check the rows the report lists)"
+    )]
+    NoForwardKinematics {
+        /// Measurements without forward kinematics at the fitted model.
+        failed: usize,
+        /// Measurements in the fit.
+        of: usize,
+    },
     /// An option is outside its range.
     #[error("option `{option}` {reason}")]
     InvalidOption {
@@ -735,6 +748,12 @@ fn fit_nonparallel(
         } else {
             let residuals = tcp_residuals(&model, data, s);
             let sigma = robust_sigma(&residuals, o.min_sigma);
+            if !sigma.is_finite() {
+                return Err(CalibrationError::NoForwardKinematics {
+                    failed: residuals.iter().filter(|e| e.is_none()).count(),
+                    of: residuals.len(),
+                });
+            }
             let (limit_m, systematic) = limit(&residuals, sigma, &o);
             let found = outliers(&residuals, sigma, limit_m);
             let next = inliers(data.len(), &found);

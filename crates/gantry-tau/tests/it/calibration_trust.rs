@@ -2,9 +2,10 @@
 //! blunders, degenerate pose sets, frames.
 
 use gantry_tau::calibration::{
-    CalibrationError, CalibrationOptions, CampaignOptions, GuardCheck, Measurement, OutlierOptions,
-    OutlierPolicy, ParallelDirection, Split, TrackerFrame, TrueRobotErrors, calibrate_both,
-    calibrate_nonparallel, generate, parse_csv, perturb, split, to_robot_frame, validate,
+    CalibrationError, CalibrationOptions, CampaignOptions, GuardCheck, LmOptions, Measurement,
+    OutlierOptions, OutlierPolicy, ParallelDirection, Split, TrackerFrame, TrueRobotErrors,
+    calibrate_both, calibrate_nonparallel, generate, parse_csv, perturb, split, to_robot_frame,
+    validate,
 };
 use gantry_tau::math::Vec3;
 use gantry_tau::robot::{ChainModel, samples};
@@ -326,5 +327,54 @@ fn calibration_options_out_of_range_are_refused_naming_the_option() {
         assert!(e.to_string().contains(option), "{e}");
         let e = calibrate_both(&data, &nominal, ParallelDirection::Fit, &options).unwrap_err();
         assert!(e.to_string().contains(option), "{what}: {e}");
+    }
+}
+
+/// Two poses whose q₂ is read as 0 (1.3e-304 and −0): the first non-parallel fit, pulled by
+/// them, has no forward kinematics at most poses, so the robust σ is infinite. The calibration
+/// returned `Ok` with σ̂ = ∞ and a model that fits no pose (found by the fuzzer's
+/// `general_calibration.extreme_cells`); it is a typed error naming how many poses failed.
+#[test]
+fn a_fit_without_forward_kinematics_at_most_poses_is_an_error_not_an_infinite_sigma() {
+    let nominal = samples::lth_prototype();
+    let truth = perturb(&nominal, &TrueRobotErrors::default(), 7).unwrap();
+    let campaign = generate(
+        &truth,
+        &ChainModel::nonparallel(&nominal),
+        &TrackerFrame::default(),
+        &CampaignOptions {
+            poses: 120,
+            layers: 3,
+            seed: 1,
+            record_orientation: true,
+            ..CampaignOptions::default()
+        },
+    )
+    .unwrap();
+    let mut data: Vec<Measurement> = campaign.measurements.measurements[49..84].to_vec();
+    for m in &mut data {
+        m.orientation = None;
+    }
+    data[10].q[1] = 1.287_334_610_674_595_1e-304;
+    data[18].q[1] = -0.0;
+    // The fuzzer's options: a short start fit from a small λ, the guard not enforced.
+    let options = CalibrationOptions {
+        lm: LmOptions {
+            max_iterations: 14,
+            initial_lambda: 1e-7,
+            ..LmOptions::default()
+        },
+        enforce_guard: false,
+        ..CalibrationOptions::default()
+    };
+    match calibrate_nonparallel(&data, &ChainModel::nonparallel(&nominal), &options) {
+        Ok(c) => {
+            let sigma = c.report.outliers.robust_sigma_m.unwrap();
+            assert!(sigma.is_finite(), "Ok with robust σ {sigma}");
+        }
+        Err(e) => assert!(
+            matches!(e, CalibrationError::NoForwardKinematics { .. }),
+            "{e}"
+        ),
     }
 }
