@@ -591,18 +591,9 @@ def test_hostile_inputs(name):
     assert not problems, f"{name}: " + "\n".join(json.dumps(p) for p in problems[:5])
 
 
-@pytest.mark.xfail(strict=True, reason="issue 21 item 4: the exception classes are named "
-                   "CalibrationError_ etc. in tracebacks (helper C renames them)")
-def test_exception_classes_have_their_documented_names():
-    for n in ["KinematicsError", "DynamicsError", "CalibrationError", "CampaignError",
-              "DataError", "SimulationError", "RobotError", "GantryTauError"]:
-        cls = getattr(gt, n)
-        assert cls.__name__ == n and cls.__module__ == "gantry_tau", (cls.__module__, cls.__name__)
+# The exception classes' names are checked in test_errors.py.
 
 
-@pytest.mark.xfail(strict=False, reason="issue 21 item 3: simulate with a controller that "
-                   "returns NaN returns normally (helper C makes it raise SimulationError, or "
-                   "gives a summary that cannot be mistaken: then adapt this test)")
 def test_simulate_with_a_nan_controller_raises():
     with pytest.raises(gt.SimulationError):
         gt.simulate(duration=0.05, settling_time=0.0,

@@ -268,6 +268,11 @@ pub fn observability(
         return Err(invalid);
     }
     let s = super::symmetric::singular_values_of_normal(&normal);
+    // A normal matrix whose eigenvalues span more than the floating-point range (columns
+    // scaled by 10³⁰ against 10⁻³) gives singular values of inf or NaN: no measure exists.
+    if s.iter().any(|v| !v.is_finite() || *v < 0.0) {
+        return Err(invalid);
+    }
     let (top, bottom) = (
         s.first().copied().unwrap_or(0.0),
         s.last().copied().unwrap_or(0.0),

@@ -233,3 +233,28 @@ fn observability_and_pose_rows_refuse_bad_shapes_and_indices() {
         Err(DesignError::InvalidJacobian { .. })
     ));
 }
+
+/// Finite but wildly scaled columns (10⁻³ … 7·10³³, cells of 10⁸¹): the singular values of
+/// the normal matrix left the solver's range and `observability` returned `Ok` with o₁ and
+/// the log-determinant NaN (the fuzzer's `pose_design.observability_extreme`). An `Ok` is
+/// finite where it is not documented as ±∞; otherwise the Jacobian is refused.
+#[test]
+fn observability_of_wildly_scaled_columns_is_finite_or_refused() {
+    let scales = [
+        1.0, 1.0, 10.0, 0.01, 0.001, 0.01, 100.0, 7.08e33, 0.01, 0.001, 1.0, 0.001,
+    ];
+    for seed in 0..40 {
+        let mut j = random_jacobian(21, 1, 12, seed);
+        for (c, s) in scales.iter().enumerate() {
+            j.column_mut(c).scale_mut(*s);
+        }
+        j[(7, 8)] = 2.216e81;
+        j[(11, 7)] = 1e-155;
+        j[(19, 1)] = 2.635e72;
+        let basis = nalgebra::DMatrix::identity(12, 12);
+        if let Ok(o) = observability(&j, &basis, 21) {
+            assert!(!o.o1.is_nan() && !o.log_det.is_nan(), "seed {seed}: {o:?}");
+            assert!(o.o3_min_singular_value.is_finite() && o.o4_noise_amplification.is_finite());
+        }
+    }
+}
