@@ -4,14 +4,45 @@
 use std::borrow::Cow;
 
 use numpy::ndarray::{ArrayD, IxDyn};
-use numpy::{AllowTypeChange, IntoPyArray, PyArrayLikeDyn, PyUntypedArrayMethods};
+use numpy::{
+    AllowTypeChange, IntoPyArray, PyArrayDescrMethods, PyArrayLikeDyn, PyUntypedArray,
+    PyUntypedArrayMethods,
+};
+use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use rayon::prelude::*;
 
 use crate::errors::{ToPy, value_error};
 
-/// An array-like argument of shape `(3,)` or `(N, 3)`, converted to float64.
-pub type Rows<'py> = PyArrayLikeDyn<'py, f64, AllowTypeChange>;
+/// An array-like argument of shape `(3,)` or `(N, 3)`, converted to float64. A complex array
+/// is refused with `TypeError`: numpy's conversion would drop the imaginary part with only a
+/// `ComplexWarning`.
+pub struct Rows<'py>(PyArrayLikeDyn<'py, f64, AllowTypeChange>);
+
+impl<'a, 'py> FromPyObject<'a, 'py> for Rows<'py> {
+    type Error = PyErr;
+
+    fn extract(ob: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        if let Ok(array) = ob.cast::<PyUntypedArray>()
+            && array.dtype().kind() == b'c'
+        {
+            return Err(PyTypeError::new_err(
+                "complex values are not accepted: give real numbers (float64)",
+            ));
+        }
+        Ok(Self(
+            <PyArrayLikeDyn<'py, f64, AllowTypeChange> as FromPyObject>::extract(ob)?,
+        ))
+    }
+}
+
+impl<'py> std::ops::Deref for Rows<'py> {
+    type Target = PyArrayLikeDyn<'py, f64, AllowTypeChange>;
+
+    fn deref(&self) -> &Self::Target {
+        &self.0
+    }
+}
 
 /// Rows of at least this count are split over the threads of rayon's pool.
 const PARALLEL_ROWS: usize = 8192;

@@ -130,3 +130,13 @@ def test_the_chain_parameters_give_the_closed_form_ik(lth):
     np.testing.assert_allclose(q[status == 0], q_np[status == 0], rtol=0, atol=1e-12)
     with pytest.raises(ValueError):
         lth.chains("general")
+
+
+def test_complex_arrays_are_refused_not_truncated():
+    # numpy's float64 conversion would drop the imaginary part with only a ComplexWarning.
+    r = gt.Robot.sample("lth-prototype")
+    tcp = np.array(POSES) + 1j
+    with pytest.raises(TypeError, match="complex"):
+        r.ik(tcp)
+    with pytest.raises(TypeError, match="complex"):
+        r.fk(np.array([[1.02, 0.76, 0.89]], dtype=complex))
