@@ -98,6 +98,12 @@ pub fn map_rows<const N: usize>(
         w.flush()?;
         Ok((total, failed))
     })?;
+    failed_rows(total, failed)
+}
+
+/// The end of a batch run with a `status` column: [`NoAnswer`] (exit 1) with the count when any
+/// of the `total` rows failed.
+pub fn failed_rows(total: u64, failed: u64) -> Result<()> {
     if failed > 0 {
         return Err(NoAnswer(format!(
             "{failed} of {total} rows failed; see the status column"

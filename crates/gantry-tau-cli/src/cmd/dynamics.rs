@@ -12,7 +12,7 @@ use gantry_tau::robot::TrackLayout;
 use serde::Serialize;
 
 use crate::common::{
-    CsvRows, ModelKind, NoAnswer, RobotArg, RowWriter, csv_limits, model_kind, parse_vec3,
+    CsvRows, ModelKind, RobotArg, RowWriter, csv_limits, failed_rows, model_kind, parse_vec3,
     with_output,
 };
 
@@ -200,13 +200,7 @@ fn trajectory(args: &Args, model: &Model, path: &std::path::Path) -> Result<()> 
         w.flush()?;
         Ok((total, failed))
     })?;
-    if failed > 0 {
-        return Err(NoAnswer(format!(
-            "{failed} of {total} rows failed; see the status column"
-        ))
-        .into());
-    }
-    Ok(())
+    failed_rows(total, failed)
 }
 
 /// Runs `gantry-tau dynamics`.

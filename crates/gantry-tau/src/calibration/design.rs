@@ -297,6 +297,21 @@ pub fn observability(
     })
 }
 
+/// The poses of a Jacobian with `m` rows per pose.
+///
+/// # Errors
+/// [`DesignError::InvalidJacobian`] when `m` is 0 or does not divide the rows.
+fn pose_count(jacobian: &DMatrix<f64>, m: usize) -> Result<usize, DesignError> {
+    let rows = jacobian.nrows();
+    if m == 0 || !rows.is_multiple_of(m) {
+        return Err(DesignError::InvalidJacobian {
+            rows,
+            rows_per_pose: m,
+        });
+    }
+    Ok(rows / m)
+}
+
 /// The rows of the poses `idx` of a Jacobian with `m` rows per pose.
 ///
 /// # Errors
@@ -307,14 +322,7 @@ pub fn pose_rows(
     m: usize,
     idx: &[usize],
 ) -> Result<DMatrix<f64>, DesignError> {
-    let rows = jacobian.nrows();
-    if m == 0 || !rows.is_multiple_of(m) {
-        return Err(DesignError::InvalidJacobian {
-            rows,
-            rows_per_pose: m,
-        });
-    }
-    let count = rows / m;
+    let count = pose_count(jacobian, m)?;
     if let Some(&index) = idx.iter().find(|&&k| k >= count) {
         return Err(DesignError::IndexOutOfRange {
             index,
@@ -443,14 +451,7 @@ pub fn design_d_optimal(
 ) -> Result<Design, DesignError> {
     options.validate()?;
     let m = rows_per_pose;
-    let rows = jacobian.nrows();
-    if m == 0 || !rows.is_multiple_of(m) {
-        return Err(DesignError::InvalidJacobian {
-            rows,
-            rows_per_pose: m,
-        });
-    }
-    let count = rows / m;
+    let count = pose_count(jacobian, m)?;
     if n > count || n == 0 {
         return Err(DesignError::TooFewCandidates {
             requested: n,
