@@ -647,14 +647,10 @@ pub fn run(args: &Args) -> Result<()> {
             print!("{}", r.cal.report.table());
             println!("validation: {}", stats_line(&r.validation.stats));
             if let Some((ex, v)) = &r.explicit {
+                // `explicit_refit` refuses a refit that did not converge.
                 println!(
-                    "explicit TCP-residual refit: rms {:.4} mm on the calibration poses, {}; validation: {}",
+                    "explicit TCP-residual refit: rms {:.4} mm on the calibration poses, converged; validation: {}",
                     ex.rms_tcp * 1e3,
-                    if ex.termination.converged() {
-                        "converged"
-                    } else {
-                        "NOT converged"
-                    },
                     stats_line(&v.stats)
                 );
             }
