@@ -3,6 +3,7 @@
 
 mod batch;
 mod calib;
+mod convert;
 mod errors;
 mod robot;
 mod sim;

@@ -13,6 +13,8 @@
 //! names: `docs/notation.md`.
 //!
 //! The layers:
+//! - [`api`]: one call per command (a typed request in, a `Serialize` result out), what the
+//!   CLI, the Python bindings and `reproduce` translate;
 //! - [`robot`]: robot description (TOML) → validated [`robot::Robot`] (general model) and
 //!   [`robot::ChainModel`] (the paper's per-chain models); embedded samples;
 //! - [`kinematics`]: closed-form IK/FK of the per-chain models, Newton IK/FK of the general model,
@@ -86,6 +88,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub mod api;
 pub mod calibration;
 pub mod dynamics;
 pub mod error;

@@ -1,0 +1,1 @@
+//! Synthetic campaigns and pose design: `gantry-tau campaign`.

@@ -1,0 +1,1 @@
+//! MJCF and URDF export: `gantry-tau export`.

@@ -1,0 +1,1 @@
+//! Dynamic identification and excitation design: `gantry-tau identify`.

@@ -1,0 +1,1 @@
+//! Inverse and forward kinematics and Jacobians: `gantry-tau ik`, `fk`, `jacobian`.

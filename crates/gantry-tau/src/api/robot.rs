@@ -1,0 +1,1 @@
+//! Robot files and samples: `gantry-tau robot`.

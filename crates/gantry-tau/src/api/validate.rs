@@ -1,0 +1,1 @@
+//! Validation of a robot against measurements: `gantry-tau validate`.

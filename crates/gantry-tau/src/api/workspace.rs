@@ -1,0 +1,1 @@
+//! The workspace sweep: `gantry-tau workspace`.
