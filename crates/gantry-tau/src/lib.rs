@@ -90,6 +90,7 @@
 
 pub mod api;
 pub mod calibration;
+pub mod columns;
 pub mod dynamics;
 pub mod error;
 pub mod export;

@@ -258,7 +258,7 @@ fn read_joints(
     columns: Option<&str>,
 ) -> Result<Vec<gantry_tau::calibration::import::Row>> {
     let keys = ["q1", "q2", "q3"];
-    let map = crate::columns::ColumnMap::parse(columns, &keys)?;
+    let map = crate::columns::parse(columns, &keys)?;
     if columns.is_none() {
         return Ok(parse_joints(text, unit)?);
     }

@@ -298,7 +298,7 @@ fn run_estimate(args: &EstimateArgs) -> Result<()> {
         bail!("--data LOG.csv is required (or `identify design`)");
     };
     let prior = load_robot(&args.robot).context("--robot")?;
-    let map = ColumnMap::parse(args.columns.as_deref(), &LOG_KEYS)?;
+    let map = crate::columns::parse(args.columns.as_deref(), &LOG_KEYS)?;
     let log = read_log(data, &map)?;
     let set = ParameterSet {
         links: if args.per_link {
