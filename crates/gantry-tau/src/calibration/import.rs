@@ -14,14 +14,15 @@
 
 use std::collections::HashMap;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use super::data::{MAX_COORDINATE, Measurement, MeasurementSet};
+use super::data::{DataError, MAX_COORDINATE, Measurement, MeasurementSet, parse_csv};
+use crate::columns::{ColumnMap, ColumnsError};
 use crate::math::Vec3;
 
 /// The unit of the lengths in a measurement file.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum LengthUnit {
     /// Metres (default).
@@ -403,6 +404,104 @@ pub fn check_units(set: &MeasurementSet, given: LengthUnit) -> Result<(), Import
         }
     }
     Ok(())
+}
+
+/// Why the measurements of a calibration could not be read: which input, and the reason.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum MeasurementsError {
+    /// The measurement file (`q1,q2,q3,x,y,z…`, without a joint log).
+    #[error(transparent)]
+    Data(DataError),
+    /// The tracker export (with a joint log).
+    #[error(transparent)]
+    Points(ImportError),
+    /// The column mapping of the joint log is malformed.
+    #[error("columns: {0}")]
+    Columns(ColumnsError),
+    /// The column mapping of the joint log does not name all three cart columns.
+    #[error("columns: name all three cart columns (q1=…,q2=…,q3=…)")]
+    ColumnsIncomplete,
+    /// A column mapping without a joint log to apply it to.
+    #[error("columns: a column mapping needs a joint log")]
+    ColumnsWithoutJoints,
+    /// The joint log.
+    #[error(transparent)]
+    Joints(ImportError),
+    /// The join of the tracker points with the joint log.
+    #[error(transparent)]
+    Join(ImportError),
+    /// The values look like another unit than the one given.
+    #[error(transparent)]
+    Units(ImportError),
+}
+
+/// The measurements of a calibration from the texts of its files, in m: a measurement file
+/// (`data`: CSV `q1,q2,q3,x,y,z[,sigma|weight][,rx,ry,rz]`), or a tracker export `data` of
+/// points joined with the joint log `joints` (its cart columns by the usual names, or by
+/// `columns`, `q1=…,q2=…,q3=…`). Every length of both files is in `unit`; values that look like
+/// the other unit are refused ([`check_units`]).
+///
+/// # Errors
+/// [`MeasurementsError`] naming the input that failed.
+pub fn parse_measurements(
+    data: &str,
+    joints: Option<&str>,
+    columns: Option<&str>,
+    unit: LengthUnit,
+) -> Result<MeasurementSet, MeasurementsError> {
+    let set = match joints {
+        Some(joints) => join_export(data, joints, columns, unit)?,
+        None if columns.is_some() => return Err(MeasurementsError::ColumnsWithoutJoints),
+        None => parse_csv(data).map_err(MeasurementsError::Data)?,
+    };
+    in_metres(set, unit)
+}
+
+/// A tracker export of points (`points`) joined with the joint log `joints` (its cart columns
+/// by the usual names, or by `columns`), lengths in `unit` (not yet converted).
+///
+/// # Errors
+/// [`MeasurementsError::Points`], `Columns…`, `Joints` or `Join`.
+pub fn join_export(
+    points: &str,
+    joints: &str,
+    columns: Option<&str>,
+    unit: LengthUnit,
+) -> Result<MeasurementSet, MeasurementsError> {
+    let points = parse_points(points, unit).map_err(MeasurementsError::Points)?;
+    let q = joint_rows(joints, unit, columns)?;
+    join(&points, &q).map_err(MeasurementsError::Join)
+}
+
+/// `set` (lengths in `unit`) in m, refused when its values look like the other unit.
+///
+/// # Errors
+/// [`MeasurementsError::Units`].
+pub fn in_metres(
+    mut set: MeasurementSet,
+    unit: LengthUnit,
+) -> Result<MeasurementSet, MeasurementsError> {
+    to_metres(&mut set, unit);
+    check_units(&set, unit).map_err(MeasurementsError::Units)?;
+    Ok(set)
+}
+
+/// The rows of the joint log `text`: its cart columns by the usual names, or by `columns`.
+fn joint_rows(
+    text: &str,
+    unit: LengthUnit,
+    columns: Option<&str>,
+) -> Result<Vec<Row>, MeasurementsError> {
+    let keys = ["q1", "q2", "q3"];
+    let map = ColumnMap::parse(columns, &keys).map_err(MeasurementsError::Columns)?;
+    if columns.is_none() {
+        return parse_joints(text, unit).map_err(MeasurementsError::Joints);
+    }
+    let [Some(a), Some(b), Some(c)] = keys.map(|k| map.get(k)) else {
+        return Err(MeasurementsError::ColumnsIncomplete);
+    };
+    parse_joints_named(text, unit, [a, b, c]).map_err(MeasurementsError::Joints)
 }
 
 #[cfg(test)]
