@@ -1,28 +1,21 @@
 //! `gantry-tau calibrate`: calibrate the parallel, non-parallel and/or general model from
-//! measurements.
+//! measurements. The study is [`gantry_tau::api::calibrate`]; here the arguments become its
+//! request, and its result is printed (text or `--json`) and its files written.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use gantry_tau::ModelKind;
-use gantry_tau::calibration::floor::{FloorOptions, FloorStats, monte_carlo};
-use gantry_tau::calibration::import::{
-    check_units, join, parse_joints, parse_joints_named, parse_points, to_metres,
+use gantry_tau::api::calibrate::{
+    CalibrateError, CalibrateOptions, CalibrateRequest, Calibration, OutlierRow, PriorsError,
+    calibrate, parse_priors,
 };
-use gantry_tau::calibration::lm::LmOptions;
-use gantry_tau::calibration::{
-    CalibrationOptions, GeneralCalibration, GeneralFitMode, GeneralOptions, LengthUnit,
-    Measurement, MeasurementSet, ModelCalibration, Outlier, OutlierOptions, OutlierPolicy,
-    ParallelDirection, PriorSigmas, ScaleMode, TrackerFrame, Validation, calibrate_both,
-    calibrate_explicit, calibrate_general, calibrate_nonparallel, calibrate_parallel,
-    general_to_robot_frame, split_indices, to_robot_frame, validate, validate_robot,
-};
-use gantry_tau::robot::{ChainModel, Robot};
+use gantry_tau::calibration::import::{MeasurementsError, check_units, in_metres, join_export};
+use gantry_tau::calibration::{LengthUnit, MeasurementSet, OutlierPolicy, OutlierReport};
 use gantry_tau_report::write_validation_plots;
 
-use crate::common::{NoAnswer, RobotArg, check_range, parse_vec3};
-use crate::json;
-use crate::measurements::{parse_split, read_data};
+use crate::common::{MAX_CSV_BYTES, MAX_LINE_BYTES, NoAnswer, RobotArg, Usage, read_text};
+use crate::measurements::read_data;
 use crate::output::{stats_line, write_texts};
 use crate::plot_args::PlotArgs;
 
@@ -180,646 +173,220 @@ pub struct Args {
     pub json: bool,
 }
 
-struct Result1 {
-    key: &'static str,
-    cal: ModelCalibration,
-    validation: Validation,
-    explicit: Option<(gantry_tau::calibration::ExplicitCalibration, Validation)>,
-    /// The output robot file, its text and what it holds (written once everything succeeded).
-    file: Option<(PathBuf, String, String)>,
+/// Runs `gantry-tau calibrate`: every option is checked before anything is read, computed or
+/// written; nothing is written before every computation has succeeded, and the run's files are
+/// written as one set (a killed run never leaves them mixed with an earlier run's).
+pub fn run(args: &Args) -> Result<()> {
+    let mut options = options(args)?;
+    options.check().map_err(study_error)?;
+    let nominal = args.robot.load()?;
+    let measurements = load(args, options.units)?;
+    options.priors = args.priors.as_deref().map(priors).transpose()?;
+    let request = CalibrateRequest {
+        options,
+        nominal,
+        measurements,
+        data: args.data.display().to_string(),
+        out: args.out.as_ref().map(|p| p.display().to_string()),
+    };
+    let result = calibrate(&request).map_err(study_error)?;
+    let files: Vec<(&Path, &str)> = result
+        .files()
+        .into_iter()
+        .map(|f| (Path::new(&f.path), f.contents.as_str()))
+        .collect();
+    write_texts(&files)?;
+    let plots = match &args.plots {
+        Some(dir) => write_plots(dir, &result, &args.plot)?,
+        None => Vec::new(),
+    };
+    warn(&result);
+    if args.json {
+        let mut v = serde_json::to_value(&result)?;
+        v["plots"] = plots
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .into();
+        return crate::json::print(&v);
+    }
+    print_text(&result, &plots);
+    Ok(())
 }
 
-fn out_path(out: &Path, key: &str, both: bool) -> PathBuf {
-    if !both {
-        return out.to_owned();
-    }
-    let stem = out.file_stem().map_or_else(
-        || "calibrated".to_owned(),
-        |s| s.to_string_lossy().into_owned(),
-    );
-    out.with_file_name(format!("{stem}-{key}.toml"))
+/// A clap choice as the library's option of the same name (both spell its values alike).
+fn same<T: serde::de::DeserializeOwned>(v: impl clap::ValueEnum) -> Result<T> {
+    let name = v.to_possible_value().context("a choice without a name")?;
+    Ok(serde_json::from_value(name.get_name().into())?)
 }
 
-/// Most noise-floor trials (`--floor-trials`).
-const MAX_FLOOR_TRIALS: usize = 10_000;
+/// The study's options from the command line (the priors file is read later).
+fn options(args: &Args) -> Result<CalibrateOptions> {
+    Ok(CalibrateOptions {
+        units: same(args.units)?,
+        columns: args.columns.clone(),
+        model: same(args.model)?,
+        split: args.split.clone(),
+        scale: args.scale.clone(),
+        parallel_direction: args.parallel_direction.clone(),
+        outliers: same(args.outliers)?,
+        force: args.force,
+        frame: same(args.frame)?,
+        explicit: args.explicit,
+        max_iterations: args.max_iterations,
+        floor_sigma: args.floor_sigma,
+        floor_trials: args.floor_trials,
+        priors: None,
+        general_fit: same(args.general_fit)?,
+        prior_factor: args.prior_factor,
+        tcp_sigma: args.tcp_sigma,
+        orientation_sigma: args.orientation_sigma,
+        no_orientation: args.no_orientation,
+    })
+}
 
-/// `X,Y,Z` as a unit vector; any non-zero finite vector (scaled by its largest component first,
-/// so that neither `1e308,1e308,0` nor `1e-300,0,0` over- or underflows).
-fn parse_direction(s: &str) -> Result<gantry_tau::math::Vec3> {
-    let v = parse_vec3(s)?;
-    let m = v.amax();
-    if m == 0.0 {
-        anyhow::bail!("`{s}` is the zero vector, which has no direction");
+/// The study's refusal with the CLI's exit code and error kind (usage 2, no answer 1, data 2).
+fn study_error(e: CalibrateError) -> anyhow::Error {
+    match e {
+        CalibrateError::Usage(m) => Usage(m).into(),
+        CalibrateError::Invalid(m) => anyhow::anyhow!(m),
+        CalibrateError::Calibration(e) => e.into(),
+        CalibrateError::General(e) => e.into(),
+        CalibrateError::Explicit { what, source } => anyhow::Error::new(source).context(what),
+        CalibrateError::NotConverged(m) => NoAnswer(m).into(),
+        CalibrateError::Model(e) => e.into(),
+        CalibrateError::Reload(e) => {
+            anyhow::Error::new(e).context("the calibrated robot file does not reload")
+        }
+        e => e.into(),
     }
-    let u = (v / m).normalize();
-    anyhow::ensure!(
-        u.iter().all(|c| c.is_finite()),
-        "`{s}` cannot be normalised"
-    );
-    Ok(u)
+}
+
+/// The general model's prior σ's from the TOML file `path`.
+fn priors(path: &Path) -> Result<gantry_tau::calibration::PriorSigmas> {
+    let text = read_text(path, MAX_CSV_BYTES, MAX_LINE_BYTES)?;
+    parse_priors(&text).map_err(|e| match e {
+        PriorsError::Toml(e) => {
+            anyhow::Error::new(e).context(format!("reading {}", path.display()))
+        }
+        PriorsError::Invalid(e) => anyhow::Error::new(e).context(path.display().to_string()),
+        e => e.into(),
+    })
 }
 
 /// Reads the measurements: a plain measurement file, or a tracker export joined with a joint
 /// log; converted to m and checked for the wrong unit.
-fn load(args: &Args) -> Result<MeasurementSet> {
-    let unit = match args.units {
-        Units::M => LengthUnit::M,
-        Units::Mm => LengthUnit::Mm,
-    };
-    let read = |p: &Path| {
-        crate::common::read_text(
-            p,
-            crate::common::MAX_CSV_BYTES,
-            crate::common::MAX_LINE_BYTES,
-        )
-    };
+fn load(args: &Args, unit: LengthUnit) -> Result<MeasurementSet> {
+    let data = args.data.display().to_string();
     let set = match &args.joints {
+        None => return in_metres(read_data(&args.data)?, unit).with_context(|| data),
         Some(joints) => {
-            let points = parse_points(&read(&args.data)?, unit)
-                .with_context(|| args.data.display().to_string())?;
-            let q = read_joints(&read(joints)?, unit, args.columns.as_deref())
-                .with_context(|| joints.display().to_string())?;
-            join(&points, &q).context("joining the tracker points with the joint log")?
-        }
-        None => {
-            let mut set = read_data(&args.data)?;
-            to_metres(&mut set, unit);
-            set
+            let read = |p: &Path| read_text(p, MAX_CSV_BYTES, MAX_LINE_BYTES);
+            let (points, log) = (read(&args.data)?, read(joints)?);
+            let joints = joints.display().to_string();
+            join_export(&points, &log, args.columns.as_deref(), unit).map_err(|e| match e {
+                MeasurementsError::Points(e) => anyhow::Error::new(e).context(data.clone()),
+                MeasurementsError::Columns(e) => {
+                    anyhow::Error::new(Usage(format!("--columns: {e}"))).context(joints)
+                }
+                MeasurementsError::ColumnsIncomplete => anyhow::Error::new(Usage(
+                    "--columns: name all three cart columns (q1=…,q2=…,q3=…)".into(),
+                ))
+                .context(joints),
+                MeasurementsError::Joints(e) => anyhow::Error::new(e).context(joints),
+                MeasurementsError::Join(e) => {
+                    anyhow::Error::new(e).context("joining the tracker points with the joint log")
+                }
+                e => anyhow::Error::new(e).context(data.clone()),
+            })?
         }
     };
-    check_units(&set, unit).with_context(|| args.data.display().to_string())?;
+    check_units(&set, unit).with_context(|| data)?;
     Ok(set)
 }
 
-/// The rows of the joint log `text`: its cart columns by the usual names, or by `--columns`.
-fn read_joints(
-    text: &str,
-    unit: LengthUnit,
-    columns: Option<&str>,
-) -> Result<Vec<gantry_tau::calibration::import::Row>> {
-    let keys = ["q1", "q2", "q3"];
-    let map = crate::columns::parse(columns, &keys)?;
-    if columns.is_none() {
-        return Ok(parse_joints(text, unit)?);
-    }
-    let named = keys.map(|k| map.get(k));
-    let [Some(a), Some(b), Some(c)] = named else {
-        return Err(crate::common::Usage(
-            "--columns: name all three cart columns (q1=…,q2=…,q3=…)".into(),
-        )
-        .into());
-    };
-    Ok(parse_joints_named(text, unit, [a, b, c])?)
-}
-
-fn parse_parallel_direction(s: &str) -> Result<ParallelDirection> {
-    Ok(match s {
-        "fit" => ParallelDirection::Fit,
-        "mean" => ParallelDirection::NonparallelMean,
-        _ => ParallelDirection::Given(
-            parse_direction(s)
-                .context("--parallel-direction must be `fit`, `mean` or a direction X,Y,Z")?,
-        ),
-    })
-}
-
-/// Runs `gantry-tau calibrate`.
-#[allow(clippy::too_many_lines)]
-pub fn run(args: &Args) -> Result<()> {
-    // Every option is checked before anything is computed or written.
-    if let Some(sigma) = args.floor_sigma {
-        check_range("--floor-sigma", sigma, f64::MIN_POSITIVE, 1.0)?;
-        anyhow::ensure!(
-            !matches!(args.model, Which::Parallel | Which::General),
-            "--floor-sigma needs the non-parallel model"
-        );
-    }
-    if !(2..=MAX_FLOOR_TRIALS).contains(&args.floor_trials) {
-        anyhow::bail!(
-            "--floor-trials must be in [2, {MAX_FLOOR_TRIALS}] (got {})",
-            args.floor_trials
-        );
-    }
-    let direction = parse_parallel_direction(&args.parallel_direction)?;
-    let nominal_robot = args.robot.load()?;
-    let nominal = ChainModel::nonparallel(&nominal_robot);
-    let data = load(args)?;
-    let (cal_rows, val_rows) = match parse_split(&args.split)? {
-        None => {
-            let all: Vec<usize> = (0..data.len()).collect();
-            (all.clone(), all)
-        }
-        Some(rule) => split_indices(data.len(), rule),
-    };
-    let pick = |rows: &[usize]| {
-        rows.iter()
-            .map(|&k| data.measurements[k])
-            .collect::<Vec<_>>()
-    };
-    let (cal, val) = (pick(&cal_rows), pick(&val_rows));
-    anyhow::ensure!(!val.is_empty(), "the split leaves no validation poses");
-    let policy = match args.outliers {
-        Outliers::Reject => OutlierPolicy::Reject,
-        Outliers::Report => OutlierPolicy::Report,
-        Outliers::Keep => OutlierPolicy::Keep,
-    };
-    let options = CalibrationOptions {
-        lm: LmOptions {
-            max_iterations: args.max_iterations,
-            ..CalibrationOptions::default().lm
-        },
-        scale: match args.scale.as_str() {
-            "free" => ScaleMode::Free,
-            "fixed" => ScaleMode::Fixed,
-            s => anyhow::bail!("--scale must be `free` or `fixed`, got `{s}`"),
-        },
-        register: true,
-        outliers: OutlierOptions {
-            policy,
-            ..OutlierOptions::default()
-        },
-        enforce_guard: !args.force,
-        ..CalibrationOptions::default()
-    };
-    let general_options = general_options(args, &options)?;
-    let mut fits: Vec<(&'static str, ModelCalibration)> = Vec::new();
-    match args.model {
-        Which::General => {}
-        Which::Both | Which::All => {
-            let (np, p) = calibrate_both(&cal, &nominal, direction, &options)?;
-            fits.push(("nonparallel", np));
-            fits.push(("parallel", p));
-        }
-        Which::Nonparallel => fits.push((
-            "nonparallel",
-            calibrate_nonparallel(&cal, &nominal, &options)?,
-        )),
-        Which::Parallel => fits.push((
-            "parallel",
-            calibrate_parallel(&cal, &nominal, direction, &options)?,
-        )),
-    }
-    let general = match args.model {
-        Which::General | Which::All => {
-            Some(calibrate_general(&cal, &nominal_robot, &general_options)?)
-        }
-        _ => None,
-    };
-    // Blunders among the validation poses are judged by the non-parallel model.
-    let detector = match fits.iter().find(|(k, _)| *k == "nonparallel") {
-        Some((_, np)) => Some(np.clone()),
-        None if general.is_some() => general.as_ref().map(|g| g.start.clone()),
-        None if policy != OutlierPolicy::Keep => Some(calibrate_nonparallel(
-            &cal,
-            &nominal,
-            &CalibrationOptions {
-                enforce_guard: false,
-                ..options
-            },
-        )?),
-        None => None,
-    };
-    // Blunders among the validation poses: the calibration's rule, σ̂ and limit.
-    let val_outliers = detector
-        .as_ref()
-        .map_or_else(Vec::new, |d| d.report.outliers.judge(&d.model, &val));
-    let val_used = detector.as_ref().map_or_else(
-        || val.clone(),
-        |d| d.report.outliers.kept(&val, &val_outliers),
-    );
-    anyhow::ensure!(!val_used.is_empty(), "every validation pose is an outlier");
-    let both = fits.len() + usize::from(general.is_some()) > 1;
-    let mut tracker_frame: Option<TrackerFrame> = None;
-    let mut results = Vec::new();
-    for (key, fit) in fits {
-        let validation = validate(&fit.model, &val_used);
-        let explicit = if args.explicit {
-            let ex = explicit_refit(&cal, &fit, key, &options)?;
-            let v = validate(&ex.model, &val_used);
-            Some((ex, v))
-        } else {
-            None
-        };
-        let file = match &args.out {
-            Some(out) => {
-                let path = out_path(out, key, both);
-                let (chosen, what) = match &explicit {
-                    Some((ex, _)) => (&ex.model, "the explicit TCP-residual refit"),
-                    None => (&fit.model, "the closure-residual calibration"),
-                };
-                let (written, frame_words) = match args.frame {
-                    Frame::Robot => {
-                        let (m, tf) = to_robot_frame(chosen, &fit.report.outliers, &cal, &nominal)?;
-                        tracker_frame = Some(tf);
-                        (m, "robot frame")
-                    }
-                    Frame::Tracker => (chosen.clone(), "tracker frame"),
-                };
-                let robot = written.to_robot(
-                    &nominal_robot,
-                    &format!("{}-calibrated-{key}", nominal_robot.params().name),
-                )?;
-                let text = robot.to_toml_string();
-                Robot::from_toml_str(&text).context("the calibrated robot file does not reload")?;
-                let model_name = if key == "parallel" {
-                    "parallel"
-                } else {
-                    "non-parallel"
-                };
-                let words = format!("{what} of the {model_name} model, {frame_words}");
-                Some((path, text, words))
-            }
-            None => None,
-        };
-        results.push(Result1 {
-            key,
-            cal: fit,
-            validation,
-            explicit,
-            file,
-        });
-    }
-    let general = match general {
-        Some(g) => Some(general_result(
-            args,
-            g,
-            &cal,
-            &val_used,
-            &nominal_robot,
-            both,
-        )?),
-        None => None,
-    };
-    if let Some(tf) = general.as_ref().and_then(|g| g.frame) {
-        tracker_frame = Some(tf);
-    }
-    let floor = match (
-        args.floor_sigma,
-        results.iter().find(|r| r.key == "nonparallel"),
-    ) {
-        (Some(sigma), Some(np)) => {
-            let q = |s: &[Measurement]| s.iter().map(|m| m.q).collect::<Vec<_>>();
-            Some(monte_carlo(
-                &np.cal.model,
-                &nominal,
-                &q(&cal),
-                &q(&val_used),
-                &FloorOptions {
-                    sigma,
-                    trials: args.floor_trials,
-                    seed: 1,
-                },
-                &options,
-            )?)
-        }
-        (Some(_), None) => anyhow::bail!("--floor-sigma needs the non-parallel model"),
-        (None, _) => None,
-    };
-    // Nothing is written before every computation has succeeded; each file is atomic.
-    let tracker_file = match (&args.out, tracker_frame) {
-        (Some(out), Some(tf)) => {
-            let stem = out.file_stem().map_or_else(
-                || "calibrated".to_owned(),
-                |s| s.to_string_lossy().into_owned(),
-            );
-            Some((out.with_file_name(format!("{stem}-tracker.toml")), tf))
-        }
-        _ => None,
-    };
-    // One run's files as a set: a killed run never leaves them mixed with an earlier run's.
-    let tracker_text = tracker_file.as_ref().map(|(_, tf)| tf.to_toml_string());
-    let files: Vec<(&Path, &str)> = results
-        .iter()
-        .filter_map(|r| r.file.as_ref())
-        .chain(general.iter().filter_map(|g| g.file.as_ref()))
-        .map(|(path, text, _)| (path.as_path(), text.as_str()))
-        .chain(
-            tracker_file
-                .as_ref()
-                .zip(tracker_text.as_deref())
-                .map(|((path, _), text)| (path.as_path(), text)),
-        )
-        .collect();
-    write_texts(&files)?;
-    let plots = match &args.plots {
-        Some(dir) => write_plots(dir, &results, general.as_ref(), &args.plot)?,
-        None => Vec::new(),
-    };
-    for r in &results {
-        if !r.cal.report.converged() {
+/// The warnings of a study that has an answer: a fit that did not converge, the general
+/// model's guard.
+fn warn(r: &Calibration) {
+    for m in r.per_chain() {
+        if !m.converged {
             eprintln!(
                 "warning: the {} fit did not converge on every chain (see termination)",
-                r.key
+                m.key
             );
         }
     }
-    if let Some(g) = &general {
-        if !g.cal.report.converged() {
+    if let Some(g) = &r.general {
+        if !g.converged {
             eprintln!("warning: the general fit did not converge (see termination)");
         }
-        for f in &g.cal.report.guard {
+        for f in &g.calibration.report.guard {
             eprintln!("warning: {f}");
         }
     }
-    // Outliers as 1-based data rows of the file.
-    let rows = |list: &[Outlier], rows: &[usize], set: &str| -> Vec<serde_json::Value> {
-        list.iter()
-            .map(|o| {
-                serde_json::json!({
-                    "row": rows[o.index] + 1,
-                    "set": set,
-                    "residual_mm": o.residual_m.map(|e| e * 1e3),
-                    "standardized": o.standardized,
-                })
-            })
-            .collect()
+}
+
+fn print_text(r: &Calibration, plots: &[PathBuf]) {
+    println!(
+        "{}: {} calibration poses, {} validation poses (split {})",
+        r.data, r.calibration_poses, r.validation_poses, r.split
+    );
+    print_outliers(&r.outliers.report, &r.outliers.rows, r.outliers.policy);
+    let wrote = |file: &Option<String>, what: &Option<String>| {
+        if let (Some(f), Some(what)) = (file, what) {
+            println!("wrote {f} ({what})");
+        }
     };
-    let cal_outliers = results
-        .first()
-        .map(|r| r.cal.report.outliers.clone())
-        .or_else(|| general.as_ref().map(|g| g.cal.report.outliers.clone()))
-        .expect("one model at least");
-    let mut outlier_rows = rows(&cal_outliers.outliers, &cal_rows, "calibration");
-    outlier_rows.extend(rows(&val_outliers, &val_rows, "validation"));
-    if args.json {
-        let mut out = serde_json::Map::new();
-        out.insert("robot".into(), nominal_robot.params().name.clone().into());
-        let mut models: Vec<&str> = results.iter().map(|r| r.key).collect();
-        if general.is_some() {
-            models.push("general");
-        }
-        out.insert("models".into(), models.into());
-        out.insert("data".into(), args.data.display().to_string().into());
-        out.insert("calibration_poses".into(), cal.len().into());
-        out.insert("validation_poses".into(), val_used.len().into());
-        out.insert("split".into(), args.split.clone().into());
-        out.insert(
-            "outliers".into(),
-            serde_json::json!({
-                "policy": policy,
-                "threshold_sigma": cal_outliers.options.threshold,
-                "robust_sigma_mm": cal_outliers.robust_sigma_m.map(|s| s * 1e3),
-                "limit_mm": cal_outliers.limit_m.map(|s| s * 1e3),
-                "systematic": cal_outliers.systematic,
-                "rows": outlier_rows,
-            }),
-        );
-        for r in &results {
-            let mut m = serde_json::json!({
-                "parameters": json::calibration_report(&r.cal.report)?,
-                "converged": r.cal.report.converged(),
-                "validation": json::stats_mm(&r.validation.stats),
-                "errors_mm": json::errors_mm(&r.validation.errors),
-                "robot_file": r.file.as_ref().map(|(p, _, _)| p.display().to_string()),
-                "robot_file_holds": r.file.as_ref().map(|(_, _, w)| w.clone()),
-            });
-            if let Some((ex, v)) = &r.explicit {
-                m["explicit"] = serde_json::json!({
-                    "chains": json::chains(ex.model.chains()),
-                    "rms_tcp_mm": ex.rms_tcp * 1e3,
-                    "iterations": ex.iterations,
-                    "termination": ex.termination,
-                    "converged": ex.termination.converged(),
-                    "identifiability": json::identifiability(&ex.identifiability, "m")?,
-                    "validation": json::stats_mm(&v.stats),
-                });
-            }
-            out.insert(r.key.into(), m);
-        }
-        if let Some(g) = &general {
-            out.insert(
-                "general".into(),
-                serde_json::json!({
-                    "parameters": json::general_calibration(&g.cal)?,
-                    "converged": g.cal.report.converged(),
-                    "validation": json::stats_mm(&g.validation.stats),
-                    "errors_mm": json::errors_mm(&g.validation.errors),
-                    "robot_file": g.file.as_ref().map(|(p, _, _)| p.display().to_string()),
-                    "robot_file_holds": g.file.as_ref().map(|(_, _, w)| w.clone()),
-                }),
+    for m in r.per_chain() {
+        println!();
+        print!("{}", m.fit.report.table());
+        println!("validation: {}", stats_line(&m.validation.stats));
+        if let Some(ex) = &m.explicit {
+            // The library refuses a refit that did not converge.
+            println!(
+                "explicit TCP-residual refit: rms {:.4} mm on the calibration poses, converged; validation: {}",
+                ex.rms_tcp * 1e3,
+                stats_line(&ex.validation.stats)
             );
         }
-        if let Some((path, tf)) = &tracker_file {
-            let (yaw, elevation, roll) = tf.angles_deg();
-            out.insert(
-                "tracker_frame".into(),
-                serde_json::json!({
-                    "file": path.display().to_string(),
-                    "yaw_deg": yaw,
-                    "elevation_deg": elevation,
-                    "roll_deg": roll,
-                    "translation_m": tf.translation,
-                }),
-            );
-        }
-        if let Some(f) = &floor {
-            out.insert(
-                "noise_floor".into(),
-                serde_json::json!({
-                    "sigma_mm": f.options.sigma * 1e3,
-                    "trials": f.options.trials,
-                    "calibrated": mm(&f.calibrated),
-                    "truth": mm(&f.truth),
-                    "analytic_mean_mm": f.analytic_mean * 1e3,
-                }),
-            );
-        }
-        out.insert(
-            "plots".into(),
-            plots
-                .iter()
-                .map(|p| p.display().to_string())
-                .collect::<Vec<_>>()
-                .into(),
-        );
-        println!("{}", serde_json::to_string_pretty(&out)?);
-    } else {
+        wrote(&m.robot_file, &m.robot_file_holds);
+    }
+    if let Some(g) = &r.general {
+        println!();
+        print!("{}", g.calibration.table());
+        println!("validation: {}", stats_line(&g.validation.stats));
+        wrote(&g.robot_file, &g.robot_file_holds);
+    }
+    if let Some(t) = &r.tracker_frame {
+        let p = t.translation_m;
         println!(
-            "{}: {} calibration poses, {} validation poses (split {})",
-            args.data.display(),
-            cal.len(),
-            val_used.len(),
-            args.split
+            "wrote {} (tracker frame: yaw {:.4}°, elevation {:.4}°, roll {:.4}°, \
+             robot origin at ({:.4}, {:.4}, {:.4}) m in tracker coordinates)",
+            t.file, t.yaw_deg, t.elevation_deg, t.roll_deg, p.x, p.y, p.z
         );
-        print_outliers(&cal_outliers, &outlier_rows, policy);
-        for r in &results {
-            println!();
-            print!("{}", r.cal.report.table());
-            println!("validation: {}", stats_line(&r.validation.stats));
-            if let Some((ex, v)) = &r.explicit {
-                // `explicit_refit` refuses a refit that did not converge.
-                println!(
-                    "explicit TCP-residual refit: rms {:.4} mm on the calibration poses, converged; validation: {}",
-                    ex.rms_tcp * 1e3,
-                    stats_line(&v.stats)
-                );
-            }
-            if let Some((f, _, what)) = &r.file {
-                println!("wrote {} ({what})", f.display());
-            }
-        }
-        if let Some(g) = &general {
-            println!();
-            print!("{}", g.cal.table());
-            println!("validation: {}", stats_line(&g.validation.stats));
-            if let Some((f, _, what)) = &g.file {
-                println!("wrote {} ({what})", f.display());
-            }
-        }
-        if let Some((path, tf)) = &tracker_file {
-            let (yaw, elevation, roll) = tf.angles_deg();
-            println!(
-                "wrote {} (tracker frame: yaw {yaw:.4}°, elevation {elevation:.4}°, roll {roll:.4}°, \
-                 robot origin at ({:.4}, {:.4}, {:.4}) m in tracker coordinates)",
-                path.display(),
-                tf.translation.x,
-                tf.translation.y,
-                tf.translation.z
-            );
-        }
-        if let Some(f) = &floor {
-            println!();
-            println!(
-                "noise floor (Monte Carlo, {} trials, σ = {:.4} mm): calibrated non-parallel mean {:.4} mm \
-                 (median {:.4}, p95 {:.4}, max {:.4}); the truth itself {:.4} mm; analytic 2σ√(2/π) = {:.4} mm",
-                f.options.trials,
-                f.options.sigma * 1e3,
-                f.calibrated.mean * 1e3,
-                f.calibrated.median * 1e3,
-                f.calibrated.p95 * 1e3,
-                f.calibrated.max * 1e3,
-                f.truth.mean * 1e3,
-                f.analytic_mean * 1e3
-            );
-        }
-        for p in &plots {
-            println!("wrote {}", p.display());
-        }
     }
-    Ok(())
-}
-
-/// The explicit TCP-residual refit of `fit` on the calibration poses `cal` it kept (its
-/// blunders, a pose without forward kinematics among them, left out). A refit that cannot start
-/// or does not converge is an error (exit 1: no answer), before anything is written.
-fn explicit_refit(
-    cal: &[Measurement],
-    fit: &ModelCalibration,
-    key: &str,
-    options: &CalibrationOptions,
-) -> Result<gantry_tau::calibration::ExplicitCalibration> {
-    let outliers = &fit.report.outliers;
-    let kept = outliers.kept(cal, &outliers.outliers);
-    let what = format!("the explicit TCP-residual refit of the {key} model");
-    let ex = calibrate_explicit(&kept, &fit.model, &options.lm).with_context(|| what.clone())?;
-    if !ex.termination.converged() {
-        return Err(anyhow::Error::new(NoAnswer(format!(
-            "{what} on {} poses: {}; nothing written",
-            kept.len(),
-            ex.termination
-        ))));
+    if let Some(f) = &r.noise_floor {
+        let f = &f.0;
+        println!();
+        println!(
+            "noise floor (Monte Carlo, {} trials, σ = {:.4} mm): calibrated non-parallel mean {:.4} mm \
+             (median {:.4}, p95 {:.4}, max {:.4}); the truth itself {:.4} mm; analytic 2σ√(2/π) = {:.4} mm",
+            f.options.trials,
+            f.options.sigma * 1e3,
+            f.calibrated.mean * 1e3,
+            f.calibrated.median * 1e3,
+            f.calibrated.p95 * 1e3,
+            f.calibrated.max * 1e3,
+            f.truth.mean * 1e3,
+            f.analytic_mean * 1e3
+        );
     }
-    Ok(ex)
+    for p in plots {
+        println!("wrote {}", p.display());
+    }
 }
 
-/// The general model's calibration with its validation and output file.
-struct GeneralResult {
-    cal: GeneralCalibration,
-    validation: Validation,
-    /// The output robot file, its text and what it holds.
-    file: Option<(PathBuf, String, String)>,
-    /// The tracker frame of `--frame robot`.
-    frame: Option<TrackerFrame>,
-}
-
-/// The options of the general fit from the command line.
-fn general_options(args: &Args, options: &CalibrationOptions) -> Result<GeneralOptions> {
-    check_range("--prior-factor", args.prior_factor, 1e-6, 1e6)?;
-    check_range("--tcp-sigma", args.tcp_sigma, 1e-9, 1.0)?;
-    check_range("--orientation-sigma", args.orientation_sigma, 1e-9, 1.0)?;
-    let priors = match &args.priors {
-        Some(path) => {
-            let text = crate::common::read_text(
-                path,
-                crate::common::MAX_CSV_BYTES,
-                crate::common::MAX_LINE_BYTES,
-            )?;
-            let p: PriorSigmas =
-                toml::from_str(&text).with_context(|| format!("reading {}", path.display()))?;
-            p.validate().with_context(|| path.display().to_string())?;
-            p
-        }
-        None => PriorSigmas::default(),
-    };
-    Ok(GeneralOptions {
-        per_chain: *options,
-        lm: LmOptions {
-            max_iterations: args.max_iterations,
-            ..GeneralOptions::default().lm
-        },
-        priors,
-        mode: match args.general_fit {
-            GeneralFit::Prior => GeneralFitMode::Prior {
-                factor: args.prior_factor,
-            },
-            GeneralFit::Subspace => GeneralFitMode::Subspace,
-        },
-        orientation: !args.no_orientation,
-        position_sigma_m: args.tcp_sigma,
-        orientation_sigma_rad: args.orientation_sigma,
-        ..GeneralOptions::default()
-    })
-}
-
-/// Validates the general calibration `g` and prepares its robot file.
-fn general_result(
-    args: &Args,
-    g: GeneralCalibration,
-    cal: &[Measurement],
-    val: &[Measurement],
-    nominal: &Robot,
-    several: bool,
-) -> Result<GeneralResult> {
-    let validation = validate_robot(&g.robot, val);
-    let mut frame = None;
-    let file = match &args.out {
-        Some(out) => {
-            let (robot, frame_words) = match args.frame {
-                Frame::Robot => {
-                    let (r, tf) = general_to_robot_frame(&g, cal, nominal)?;
-                    frame = Some(tf);
-                    (r, "robot frame")
-                }
-                Frame::Tracker => (g.robot.clone(), "tracker frame"),
-            };
-            let mut p = robot.params().clone();
-            p.name = format!("{}-calibrated-general", nominal.params().name);
-            p.description = format!(
-                "general-model calibration (69 parameters) of `{}` from {} poses of {}",
-                nominal.params().name,
-                g.report.measurements,
-                args.data.display()
-            );
-            let text = Robot::new(p)?.to_toml_string();
-            Robot::from_toml_str(&text).context("the calibrated robot file does not reload")?;
-            let words = format!("the general-model calibration, {frame_words}");
-            Some((out_path(out, "general", several), text, words))
-        }
-        None => None,
-    };
-    Ok(GeneralResult {
-        cal: g,
-        validation,
-        file,
-        frame,
-    })
-}
-
-fn print_outliers(
-    report: &gantry_tau::calibration::OutlierReport,
-    rows: &[serde_json::Value],
-    policy: OutlierPolicy,
-) {
+fn print_outliers(report: &OutlierReport, rows: &[OutlierRow], policy: OutlierPolicy) {
     if policy == OutlierPolicy::Keep {
         println!("outliers: not checked (--outliers keep)");
         return;
@@ -851,14 +418,10 @@ fn print_outliers(
     let list: Vec<String> = rows
         .iter()
         .map(|r| {
-            let residual = r["residual_mm"]
-                .as_f64()
-                .map_or_else(|| "no FK".to_owned(), |e| format!("{e:.3} mm"));
-            format!(
-                "row {} ({}, {residual})",
-                r["row"],
-                r["set"].as_str().unwrap_or("")
-            )
+            let residual = r
+                .residual
+                .map_or_else(|| "no FK".to_owned(), |e| format!("{:.3} mm", e * 1e3));
+            format!("row {} ({}, {residual})", r.row, r.set)
         })
         .collect();
     println!(
@@ -868,33 +431,20 @@ fn print_outliers(
     );
 }
 
-fn mm(s: &FloorStats) -> serde_json::Value {
-    serde_json::json!({
-        "mean_mm": s.mean * 1e3,
-        "median_mm": s.median * 1e3,
-        "p95_mm": s.p95 * 1e3,
-        "max_mm": s.max * 1e3,
-    })
-}
-
-fn write_plots(
-    dir: &Path,
-    results: &[Result1],
-    general: Option<&GeneralResult>,
-    plot: &PlotArgs,
-) -> Result<Vec<PathBuf>> {
-    let mut named: Vec<(ModelKind, &Validation)> = results
-        .iter()
-        .map(|r| {
-            let kind = if r.key == "parallel" {
+fn write_plots(dir: &Path, r: &Calibration, plot: &PlotArgs) -> Result<Vec<PathBuf>> {
+    let mut named: Vec<(ModelKind, &gantry_tau::calibration::Validation)> = r
+        .per_chain()
+        .into_iter()
+        .map(|m| {
+            let kind = if m.key == "parallel" {
                 ModelKind::Parallel
             } else {
                 ModelKind::Nonparallel
             };
-            (kind, &r.validation)
+            (kind, &m.validation)
         })
         .collect();
-    if let Some(g) = general {
+    if let Some(g) = &r.general {
         named.push((ModelKind::General, &g.validation));
     }
     Ok(write_validation_plots(dir, &named, &plot.options()?)?)

@@ -450,16 +450,20 @@ pub fn parse_measurements(
     columns: Option<&str>,
     unit: LengthUnit,
 ) -> Result<MeasurementSet, MeasurementsError> {
-    let set = match joints {
-        Some(joints) => join_export(data, joints, columns, unit)?,
-        None if columns.is_some() => return Err(MeasurementsError::ColumnsWithoutJoints),
-        None => parse_csv(data).map_err(MeasurementsError::Data)?,
-    };
-    in_metres(set, unit)
+    match joints {
+        Some(joints) => {
+            let set = join_export(data, joints, columns, unit)?;
+            check_units(&set, unit).map_err(MeasurementsError::Units)?;
+            Ok(set)
+        }
+        None if columns.is_some() => Err(MeasurementsError::ColumnsWithoutJoints),
+        None => in_metres(parse_csv(data).map_err(MeasurementsError::Data)?, unit),
+    }
 }
 
 /// A tracker export of points (`points`) joined with the joint log `joints` (its cart columns
-/// by the usual names, or by `columns`), lengths in `unit` (not yet converted).
+/// by the usual names, or by `columns`), lengths in `unit`; the measurements in m (not yet
+/// checked for the wrong unit: [`check_units`]).
 ///
 /// # Errors
 /// [`MeasurementsError::Points`], `Columns…`, `Joints` or `Join`.
@@ -474,7 +478,8 @@ pub fn join_export(
     join(&points, &q).map_err(MeasurementsError::Join)
 }
 
-/// `set` (lengths in `unit`) in m, refused when its values look like the other unit.
+/// `set` (a measurement file's, lengths in `unit`) in m, refused when its values look like the
+/// other unit.
 ///
 /// # Errors
 /// [`MeasurementsError::Units`].
