@@ -1,10 +1,16 @@
-//! Campaigns and calibration: arrays or files in, the CLI's JSON fields out (as a JSON text the
-//! Python package turns into a `Result`), calibrated robots as `Robot`s.
+//! Campaigns and calibration: arrays or files in; the calibration study is the library's
+//! ([`gantry_tau::api::calibrate`]), its result the CLI's `--json` object (through
+//! [`crate::convert`]), calibrated robots as `Robot`s.
 
+use std::path::{Path, PathBuf};
+
+use gantry_tau::api::calibrate::{
+    CalibrateError, CalibrateOptions, CalibrateRequest, calibrate, parse_priors,
+};
+use gantry_tau::calibration::import::{MeasurementsError, parse_measurements};
 use gantry_tau::calibration::{
-    CalibrationOptions, CampaignOptions, ErrorStats, Measurement, MeasurementSet, Noise,
-    ParallelDirection, Split, TrackerFrame, TrueRobotErrors, Validation, calibrate_both,
-    calibrate_nonparallel, calibrate_parallel, generate, parse_csv, perturb, split, validate,
+    CampaignOptions, Measurement, MeasurementSet, Noise, TrackerFrame, TrueRobotErrors, generate,
+    parse_csv, perturb,
 };
 use gantry_tau::math::Vec3;
 use gantry_tau::robot::ChainModel;
@@ -12,10 +18,11 @@ use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use serde_json::{Value, json};
 
 use crate::batch::{Rows, rows, same_rows};
-use crate::errors::{OrRaise, value_error};
+use crate::convert::{from_py, to_py};
+use crate::errors::exc::{CalibrationError as PyCalibrationError, DataError as PyDataError};
+use crate::errors::{OrRaise, ToPy, raise, value_error};
 use crate::robot::PyRobot;
 
 /// Rows of `Vec3` as an (N, 3) array.
@@ -132,117 +139,134 @@ fn perturb_robot(
     ))
 }
 
-/// Validation statistics as `gantry-tau calibrate --json` writes them (mm).
-fn stats_mm(s: &ErrorStats) -> Value {
-    json!({
-        "mean_mm": s.mean * 1e3,
-        "median_mm": s.median * 1e3,
-        "p95_mm": s.p95 * 1e3,
-        "max_mm": s.max * 1e3,
-        "rms_mm": s.rms * 1e3,
-        "count": s.count,
-        "failed": s.failed,
-    })
-}
-
-/// The calibration report as the CLI writes it (`residual_sigma` → `residual_sigma_m2`).
-fn report(r: &gantry_tau::calibration::CalibrationReport) -> PyResult<Value> {
-    let mut v = serde_json::to_value(r).map_err(|e| value_error(e.to_string()))?;
-    let rename = |v: &mut Value| {
-        if let Some(m) = v.as_object_mut()
-            && let Some(x) = m.remove("residual_sigma")
-        {
-            m.insert("residual_sigma_m2".into(), x);
-        }
-    };
-    if let Some(chains) = v.get_mut("chains").and_then(Value::as_array_mut) {
-        for c in chains {
-            if let Some(id) = c.get_mut("identifiability") {
-                rename(id);
+/// The study's refusal as a Python exception: an option → `ValueError`, a calibration that
+/// cannot run → `CalibrationError`, an invalid calibrated robot → `RobotError`.
+impl ToPy for CalibrateError {
+    fn to_py(&self, row: Option<usize>) -> PyErr {
+        match self {
+            Self::Usage(m) | Self::Invalid(m) => value_error(m.clone()),
+            Self::Calibration(e) => e.to_py(row),
+            Self::Explicit { source, .. } => {
+                raise::<PyCalibrationError>(&source.kind(), self.to_string(), row)
             }
+            Self::Model(e) | Self::Reload(e) => e.to_py(row),
+            _ => raise::<PyCalibrationError>(&self.kind(), self.to_string(), row),
         }
     }
-    if let Some(j) = v.get_mut("joint") {
-        rename(j);
-    }
-    Ok(v)
 }
 
-/// Calibrates the per-chain models of `nominal` from measured cart positions `q` (N, 3, m) and
-/// TCPs `tcp` (N, 3, m, tracker frame), as `gantry-tau calibrate --frame tracker` with the
-/// default options: `models` `both` (default), `nonparallel` or `parallel`; `split`
-/// `alternate` (even rows calibrate, odd rows validate) or `all` (all rows calibrate and
-/// validate). Returns `(json_text, robots)`: the JSON object of the CLI's fields (`robot`,
-/// `models`, `calibration_poses`, `validation_poses`, per model `parameters`, `converged`,
-/// `validation`, `errors_mm`) and the calibrated robots by model name.
+/// A measurement file's refusal as a `DataError` (a malformed column map: `ValueError`).
+impl ToPy for MeasurementsError {
+    fn to_py(&self, row: Option<usize>) -> PyErr {
+        match self {
+            Self::Data(e) => e.to_py(row),
+            Self::Columns(_) | Self::ColumnsIncomplete | Self::ColumnsWithoutJoints => {
+                value_error(self.to_string())
+            }
+            _ => raise::<PyDataError>(&self.kind(), self.to_string(), row),
+        }
+    }
+}
+
+/// The text of the file at `path` (`OSError` naming it).
+fn read(path: &Path) -> PyResult<String> {
+    std::fs::read_to_string(path)
+        .map_err(|e| pyo3::exceptions::PyOSError::new_err(format!("{}: {e}", path.display())))
+}
+
+/// The measurements of a study: the file `data` (with the joint log `joints`), or the arrays
+/// `q` and `tcp` (N, 3, m).
+fn measurements(
+    options: &CalibrateOptions,
+    q: Option<Rows<'_>>,
+    tcp: Option<Rows<'_>>,
+    data: Option<&Path>,
+    joints: Option<&Path>,
+) -> PyResult<MeasurementSet> {
+    match (data, q, tcp) {
+        (Some(data), None, None) => {
+            let joints = joints.map(read).transpose()?;
+            parse_measurements(
+                &read(data)?,
+                joints.as_deref(),
+                options.columns.as_deref(),
+                options.units,
+            )
+            .or_raise()
+        }
+        (None, Some(q), Some(tcp)) if joints.is_none() => {
+            let (qv, nq, _) = rows(&q, "q")?;
+            let (xv, nx, _) = rows(&tcp, "tcp")?;
+            let n = same_rows(&[nq, nx], "calibrate")?;
+            let v = |a: &[f64], k: usize| Vec3::new(a[3 * k], a[3 * k + 1], a[3 * k + 2]);
+            Ok(MeasurementSet {
+                measurements: (0..n)
+                    .map(|k| Measurement::new(v(&qv, k), v(&xv, k)))
+                    .collect(),
+            })
+        }
+        _ => Err(value_error(
+            "give q and tcp (arrays), or data (a file, with joints optionally)",
+        )),
+    }
+}
+
+/// The calibration study (`gantry-tau calibrate`, [`gantry_tau::api::calibrate`]): `options`
+/// a dict of the CLI's options by their names (`model`, `split`, `outliers`, `frame`,
+/// `explicit`, `floor_sigma`, the general model's `priors`, `general_fit`, …); the
+/// measurements from the arrays `q`, `tcp` (N, 3, m) or the file `data` (with the joint log
+/// `joints`; lengths in `units`); `priors_file` a TOML file of prior σ's; `out` the robot file
+/// to name. Returns `(result, robots, files)`: the CLI's `--json` object, the calibrated robots
+/// by model (tracker frame) and the files to write (path → text).
 #[pyfunction]
-#[pyo3(signature = (nominal, q, tcp, models = "both", split_rule = "alternate"))]
+#[pyo3(signature = (nominal, options = None, q = None, tcp = None, data = None, joints = None, priors_file = None, out = None))]
+#[allow(clippy::too_many_arguments)]
 fn calibrate_native<'py>(
     py: Python<'py>,
     nominal: &PyRobot,
-    q: Rows<'py>,
-    tcp: Rows<'py>,
-    models: &str,
-    split_rule: &str,
-) -> PyResult<(String, Bound<'py, PyDict>)> {
-    let (qv, nq, _) = rows(&q, "q")?;
-    let (xv, nx, _) = rows(&tcp, "tcp")?;
-    let n = same_rows(&[nq, nx], "calibrate")?;
-    let data: Vec<Measurement> = (0..n)
-        .map(|k| {
-            Measurement::new(
-                Vec3::new(qv[3 * k], qv[3 * k + 1], qv[3 * k + 2]),
-                Vec3::new(xv[3 * k], xv[3 * k + 1], xv[3 * k + 2]),
-            )
-        })
-        .collect();
-    let (cal, val) = match split_rule {
-        "alternate" => split(&data, Split::Alternate),
-        "all" => (data.clone(), data.clone()),
-        other => {
-            return Err(value_error(format!(
-                "unknown split `{other}` (alternate or all)"
-            )));
-        }
+    options: Option<&Bound<'py, PyAny>>,
+    q: Option<Rows<'py>>,
+    tcp: Option<Rows<'py>>,
+    data: Option<PathBuf>,
+    joints: Option<PathBuf>,
+    priors_file: Option<PathBuf>,
+    out: Option<String>,
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyDict>, Bound<'py, PyDict>)> {
+    let mut options: CalibrateOptions = match options {
+        Some(o) => from_py(o)?,
+        None => CalibrateOptions::default(),
     };
-    let chain = ChainModel::nonparallel(&nominal.robot);
-    let options = CalibrationOptions::default();
-    let direction = ParallelDirection::default();
-    let fits = py.detach(|| match models {
-        "both" => calibrate_both(&cal, &chain, direction, &options)
-            .map(|(np, p)| Some(vec![("parallel", p), ("nonparallel", np)])),
-        "nonparallel" => {
-            calibrate_nonparallel(&cal, &chain, &options).map(|f| Some(vec![("nonparallel", f)]))
-        }
-        "parallel" => calibrate_parallel(&cal, &chain, direction, &options)
-            .map(|f| Some(vec![("parallel", f)])),
-        _ => Ok(None),
-    });
-    let fits = fits.or_raise()?.ok_or_else(|| {
-        value_error(format!(
-            "unknown models `{models}` (both, nonparallel, parallel)"
-        ))
-    })?;
-    let robots = PyDict::new(py);
-    let mut out = json!({
-        "robot": nominal.robot.params().name,
-        "models": fits.iter().map(|(k, _)| *k).collect::<Vec<_>>(),
-        "calibration_poses": cal.len(),
-        "validation_poses": val.len(),
-    });
-    for (key, fit) in &fits {
-        let v: Validation = validate(&fit.model, &val);
-        out[*key] = json!({
-            "parameters": report(&fit.report)?,
-            "converged": fit.report.converged(),
-            "validation": stats_mm(&v.stats),
-            "errors_mm": v.errors.iter().map(|e| e.map(|e| e * 1e3)).collect::<Vec<_>>(),
-        });
-        let name = format!("{}-calibrated-{key}", nominal.robot.params().name);
-        let robot = fit.model.to_robot(&nominal.robot, &name).or_raise()?;
-        robots.set_item(*key, PyRobot::new(robot))?;
+    options.check().or_raise()?;
+    let measurements = measurements(&options, q, tcp, data.as_deref(), joints.as_deref())?;
+    if let Some(path) = &priors_file {
+        let p = parse_priors(&read(path)?)
+            .map_err(|e| value_error(format!("{}: {e}", path.display())))?;
+        options.priors = Some(p);
     }
-    Ok((out.to_string(), robots))
+    let request = CalibrateRequest {
+        options,
+        nominal: nominal.robot.clone(),
+        measurements,
+        data: data.map_or_else(|| "<arrays>".to_owned(), |p| p.display().to_string()),
+        out,
+    };
+    let result = py.detach(|| calibrate(&request)).or_raise()?;
+    // The CLI's `--json` object itself (its non-finite numbers `null`).
+    let json = serde_json::to_value(&result).map_err(|e| value_error(e.to_string()))?;
+    let robots = PyDict::new(py);
+    for m in result.per_chain() {
+        let robot = m.tracker_robot(&request.nominal).or_raise()?;
+        robots.set_item(m.key, PyRobot::new(robot))?;
+    }
+    if let Some(g) = &result.general {
+        let robot = g.tracker_robot(&request.nominal).or_raise()?;
+        robots.set_item("general", PyRobot::new(robot))?;
+    }
+    let files = PyDict::new(py);
+    for f in result.files() {
+        files.set_item(&f.path, &f.contents)?;
+    }
+    Ok((to_py(py, &json)?, robots, files))
 }
 
 /// Registers the functions.

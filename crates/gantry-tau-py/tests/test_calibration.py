@@ -37,7 +37,8 @@ def test_calibration_from_a_file_or_arrays_equals_the_cli(cli, campaign_dir, lth
     from_file = gt.calibrate(lth, file=csv)
     data = gt.read_measurements(csv)
     from_arrays = gt.calibrate(lth, data["q"], data["tcp"])
-    assert from_file.models == ["parallel", "nonparallel"]
+    # The CLI's order (the earlier Python result listed parallel first).
+    assert from_file.models == ref["models"] == ["nonparallel", "parallel"]
     for key in ("parallel", "nonparallel"):
         for r in (from_file, from_arrays):
             assert r[key].converged == ref[key]["converged"] is True

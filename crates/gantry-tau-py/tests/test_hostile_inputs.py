@@ -321,8 +321,30 @@ def _calibrate(rng):
     kwargs = {
         "models": str(rng.choice(["both", "nonparallel", "parallel"])) if rng.random() < 0.9
         else _hostile(rng),
-        "split": str(rng.choice(["alternate", "all"])) if rng.random() < 0.9 else _hostile(rng),
+        "split": str(rng.choice(["alternate", "all", "every:3", "first:0.6"])) if rng.random() < 0.9
+        else _hostile(rng),
     }
+    # The other options of `gantry-tau calibrate`, a few at a time.
+    options = {
+        "outliers": lambda r: str(r.choice(["reject", "report", "keep"])),
+        "frame": lambda r: str(r.choice(["robot", "tracker"])),
+        "explicit": _flag,
+        "scale": lambda r: str(r.choice(["free", "fixed", "odd"])),
+        "parallel_direction": lambda r: _pick(r, ["fit", "mean", "0,1,0", "0,0,0", "1e308,1e308,0"]),
+        "max_iterations": lambda r: _pick(r, [1, 5, 100, 0, -1, 2 ** 64]),
+        "floor_sigma": lambda r: _maybe(r, 25e-6),
+        "floor_trials": lambda r: _pick(r, [2, 3, 1, 10 ** 6]),
+        "prior_factor": lambda r: _maybe(r, 1.0),
+        "tcp_sigma": lambda r: _maybe(r, 25e-6),
+        "orientation_sigma": lambda r: _maybe(r, 1e-4),
+        "no_orientation": _flag,
+        "general_fit": lambda r: str(r.choice(["prior", "subspace"])),
+        "priors": lambda r: _pick(r, [{"length_m": 1e-3}, {"length_m": -1.0}, {"nope": 1.0}]),
+        "out": lambda r: _pick(r, ["c.toml", "", "/"]),
+        "modle": lambda r: 1,
+    }
+    for name in rng.choice(sorted(options), size=int(rng.integers(0, 3)), replace=False):
+        kwargs[str(name)] = options[str(name)](rng) if rng.random() < 0.85 else _hostile(rng)
     if rng.random() < 0.15:
         kwargs["file"] = _path(rng, _csv)
         return (robot,), kwargs
@@ -335,7 +357,11 @@ def _calibrate_native(rng):
         q, tcp = _campaign_data(rng, _robot(rng))
     else:
         q, tcp = rest
-    return (robot, q, tcp, kwargs.get("models", "both"), kwargs.get("split", "alternate")), {}
+    options = {"model" if k == "models" else k: v for k, v in kwargs.items()
+               if k not in ("file", "out")}
+    if rng.random() < 0.1:
+        options = _hostile(rng)
+    return (robot, options, q, tcp), {"out": kwargs.get("out") if rng.random() < 0.5 else None}
 
 
 def _campaign(rng):

@@ -12,6 +12,7 @@ error variant, e.g. ``"OutOfStroke"``), ``message`` and ``row``.
 """
 
 import json as _json
+import os as _os
 
 from ._native import (  # noqa: F401
     STATUS,
@@ -71,10 +72,11 @@ class Result(dict):
 
 
 class CalibrationResult(Result):
-    """The fields of ``gantry-tau calibrate --json`` (``robot``, ``models``,
-    ``calibration_poses``, ``validation_poses``, per model ``parameters``, ``converged``,
-    ``validation``, ``errors_mm``) and ``robots``: the calibrated ``Robot`` per model
-    (measurement frame)."""
+    """The fields of ``gantry-tau calibrate --json`` (``robot``, ``models``, ``data``,
+    ``calibration_poses``, ``validation_poses``, ``split``, ``outliers``, per model
+    ``parameters``, ``converged``, ``validation``, ``errors_mm``, ``robot_file``, ``explicit``;
+    ``tracker_frame``, ``noise_floor``), ``robots``: the calibrated ``Robot`` per model
+    (measurement frame), and ``files``: the robot files ``out`` names (path → text)."""
 
 
 class SimulationResult(Result):
@@ -83,22 +85,55 @@ class SimulationResult(Result):
     ``time_s`` and ``reason``)."""
 
 
-def calibrate(nominal, q=None, tcp=None, *, file=None, models="both", split="alternate"):
-    """Calibrates the per-chain models of ``nominal`` (a ``Robot``) from measured cart positions
-    ``q`` and TCPs ``tcp`` ((N, 3) arrays, m) or from a measurement ``file`` (CSV as written by
-    ``gantry-tau campaign``). ``models``: ``both``, ``nonparallel`` or ``parallel``;
-    ``split``: ``alternate`` (even rows calibrate, odd rows validate) or ``all``.
-    Returns a ``CalibrationResult``; raises ``CalibrationError``."""
+def calibrate(nominal, q=None, tcp=None, *, data=None, joints=None, out=None, priors=None,
+              file=None, models=None, **options):
+    """The calibration study of ``gantry-tau calibrate``, every option under the CLI's name
+    (``--some-option`` is ``some_option``) with the CLI's default: ``model`` (``both``,
+    ``nonparallel``, ``parallel``, ``general``, ``all``), ``split``, ``scale``,
+    ``parallel_direction``, ``outliers``, ``force``, ``frame``, ``explicit``,
+    ``max_iterations``, ``floor_sigma``, ``floor_trials``, ``units``, ``columns`` and the
+    general model's ``priors`` (a TOML file, or a dict of its keys), ``general_fit``,
+    ``prior_factor``, ``tcp_sigma``, ``orientation_sigma``, ``no_orientation``.
+
+    The measurements are the cart positions ``q`` and TCPs ``tcp`` ((N, 3) arrays, m, tracker
+    frame) or the measurement file ``data`` (``--data``; with ``joints``, a tracker export
+    joined with that joint log). ``out`` names the robot file as ``--out`` does; the files the
+    CLI would write are then in ``files`` (path → text). ``file`` and ``models`` are the old
+    names of ``data`` and ``model``.
+
+    Returns a ``CalibrationResult``: the fields of ``gantry-tau calibrate --json`` (without
+    ``plots``), ``robots`` (the calibrated ``Robot`` per model, tracker frame) and ``files``.
+    Raises ``CalibrationError``, ``DataError``, ``RobotError``, ``ValueError`` (an invalid
+    option) or ``OSError``."""
     if file is not None:
-        if q is not None or tcp is not None:
-            raise ValueError("give either q and tcp or file, not both")
-        data = read_measurements(file)
-        q, tcp = data["q"], data["tcp"]
-    if q is None or tcp is None:
-        raise ValueError("give q and tcp, or file")
-    text, robots = _native.calibrate_native(nominal, q, tcp, models, split)
-    result = CalibrationResult(Result.wrap(_json.loads(text)))
+        if data is not None:
+            raise ValueError("give data or file (its old name), not both")
+        data = file
+    if data is not None and (q is not None or tcp is not None):
+        raise ValueError("give either q and tcp or data, not both")
+    if data is None and (q is None or tcp is None):
+        raise ValueError("give q and tcp, or data")
+    if models is not None:
+        if "model" in options:
+            raise ValueError("give model or models (its old name), not both")
+        if not isinstance(models, str) or models not in ("both", "nonparallel", "parallel",
+                                                         "general", "all"):
+            raise ValueError(f"unknown models `{models}` (both, nonparallel, parallel, general, all)")
+        options["model"] = models
+    priors_file = None
+    if isinstance(priors, (str, bytes, _os.PathLike)):
+        priors_file = priors
+    elif priors is not None:
+        options["priors"] = priors
+    if out is not None:
+        out = _os.fspath(out)
+        if not isinstance(out, str):
+            raise TypeError("out must be a path")
+    result, robots, files = _native.calibrate_native(
+        nominal, options, q, tcp, data, joints, priors_file, out)
+    result = CalibrationResult(Result.wrap(result))
     result["robots"] = dict(robots)
+    result["files"] = dict(files)
     return result
 
 

@@ -113,6 +113,7 @@ class Result(dict):
 
 class CalibrationResult(Result):
     robots: dict[str, Robot]
+    files: dict[str, str]
 
 class SimulationResult(Result):
     summary: Result
@@ -120,8 +121,23 @@ class SimulationResult(Result):
     termination: Result
 
 def calibrate(nominal: Robot, q: Optional[ArrayLike] = None, tcp: Optional[ArrayLike] = None, *,
-              file: Optional[PathType] = None, models: Literal["both", "nonparallel", "parallel"] = "both",
-              split: Literal["alternate", "all"] = "alternate") -> CalibrationResult: ...
+              data: Optional[PathType] = None, joints: Optional[PathType] = None,
+              out: Optional[PathType] = None,
+              priors: Union[PathType, dict[str, float], None] = None,
+              file: Optional[PathType] = None,
+              models: Optional[Literal["both", "nonparallel", "parallel", "general", "all"]] = None,
+              model: Literal["both", "nonparallel", "parallel", "general", "all"] = "both",
+              split: str = "alternate", scale: Literal["free", "fixed"] = "free",
+              parallel_direction: str = "fit",
+              outliers: Literal["reject", "report", "keep"] = "reject", force: bool = False,
+              frame: Literal["robot", "tracker"] = "robot", explicit: bool = False,
+              max_iterations: int = 100, floor_sigma: Optional[float] = None,
+              floor_trials: int = 20, units: Literal["m", "mm"] = "m",
+              columns: Optional[str] = None,
+              general_fit: Literal["prior", "subspace"] = "prior", prior_factor: float = 1.0,
+              tcp_sigma: float = 25e-6, orientation_sigma: float = 1e-4,
+              no_orientation: bool = False) -> CalibrationResult:
+    """The calibration study of ``gantry-tau calibrate`` (every CLI option by its name)."""
 
 Controller = Callable[[float, F64, F64, F64, F64, F64], ArrayLike]
 
