@@ -6,20 +6,17 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use gantry_tau::ModelKind;
-use gantry_tau::api::calibrate::{
-    CalibrateError, CalibrateOptions, CalibrateRequest, Calibration, PriorsError, calibrate,
-    parse_priors,
-};
-use gantry_tau::calibration::import::{MeasurementsError, check_units, in_metres, join_export};
-use gantry_tau::calibration::{LengthUnit, MeasurementSet};
+use gantry_tau::api::calibrate::{CalibrateOptions, CalibrateRequest, Calibration, calibrate};
 use gantry_tau_report::write_validation_plots;
 
-use crate::common::{MAX_CSV_BYTES, MAX_LINE_BYTES, NoAnswer, RobotArg, Usage, read_text};
-use crate::measurements::read_data;
+use crate::common::RobotArg;
 use crate::output::write_texts;
 use crate::plot_args::PlotArgs;
 
+mod inputs;
 mod text;
+
+use inputs::{load, priors, study_error};
 
 /// Which model(s) to calibrate.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -245,66 +242,6 @@ fn options(args: &Args) -> Result<CalibrateOptions> {
         orientation_sigma: args.orientation_sigma,
         no_orientation: args.no_orientation,
     })
-}
-
-/// The study's refusal with the CLI's exit code and error kind (usage 2, no answer 1, data 2).
-fn study_error(e: CalibrateError) -> anyhow::Error {
-    match e {
-        CalibrateError::Usage(m) => Usage(m).into(),
-        CalibrateError::Invalid(m) => anyhow::anyhow!(m),
-        CalibrateError::Calibration(e) => e.into(),
-        CalibrateError::General(e) => e.into(),
-        CalibrateError::Explicit { what, source } => anyhow::Error::new(source).context(what),
-        CalibrateError::NotConverged(m) => NoAnswer(m).into(),
-        CalibrateError::Model(e) => e.into(),
-        CalibrateError::Reload(e) => {
-            anyhow::Error::new(e).context("the calibrated robot file does not reload")
-        }
-        e => e.into(),
-    }
-}
-
-/// The general model's prior σ's from the TOML file `path`.
-fn priors(path: &Path) -> Result<gantry_tau::calibration::PriorSigmas> {
-    let text = read_text(path, MAX_CSV_BYTES, MAX_LINE_BYTES)?;
-    parse_priors(&text).map_err(|e| match e {
-        PriorsError::Toml(e) => {
-            anyhow::Error::new(e).context(format!("reading {}", path.display()))
-        }
-        PriorsError::Invalid(e) => anyhow::Error::new(e).context(path.display().to_string()),
-        e => e.into(),
-    })
-}
-
-/// Reads the measurements: a plain measurement file, or a tracker export joined with a joint
-/// log; converted to m and checked for the wrong unit.
-fn load(args: &Args, unit: LengthUnit) -> Result<MeasurementSet> {
-    let data = args.data.display().to_string();
-    let set = match &args.joints {
-        None => return in_metres(read_data(&args.data)?, unit).with_context(|| data),
-        Some(joints) => {
-            let read = |p: &Path| read_text(p, MAX_CSV_BYTES, MAX_LINE_BYTES);
-            let (points, log) = (read(&args.data)?, read(joints)?);
-            let joints = joints.display().to_string();
-            join_export(&points, &log, args.columns.as_deref(), unit).map_err(|e| match e {
-                MeasurementsError::Points(e) => anyhow::Error::new(e).context(data.clone()),
-                MeasurementsError::Columns(e) => {
-                    anyhow::Error::new(Usage(format!("--columns: {e}"))).context(joints)
-                }
-                MeasurementsError::ColumnsIncomplete => anyhow::Error::new(Usage(
-                    "--columns: name all three cart columns (q1=…,q2=…,q3=…)".into(),
-                ))
-                .context(joints),
-                MeasurementsError::Joints(e) => anyhow::Error::new(e).context(joints),
-                MeasurementsError::Join(e) => {
-                    anyhow::Error::new(e).context("joining the tracker points with the joint log")
-                }
-                e => anyhow::Error::new(e).context(data.clone()),
-            })?
-        }
-    };
-    check_units(&set, unit).with_context(|| data)?;
-    Ok(set)
 }
 
 /// The warnings of a study that has an answer: a fit that did not converge, the general

@@ -8,6 +8,7 @@
 
 mod error;
 mod json;
+mod models;
 mod options;
 mod result;
 
@@ -22,14 +23,12 @@ use crate::robot::{ChainModel, Robot};
 use options::Plan;
 
 pub use error::{CalibrateError, PriorsError};
+pub use models::{ExplicitRefit, GeneralResult, ModelResult};
 pub use options::{
     CalibrateOptions, Frame, GeneralFit, MAX_FLOOR_TRIALS, Outliers, Which, parse_priors,
     parse_split,
 };
-pub use result::{
-    Calibration, ExplicitRefit, GeneralResult, ModelResult, NoiseFloorResult, OutlierRow,
-    OutlierSummary, TrackerFrameFile,
-};
+pub use result::{Calibration, NoiseFloorResult, OutlierRow, OutlierSummary, TrackerFrameFile};
 
 /// A calibration study: the options, the nominal robot and the measurements.
 #[derive(Clone, Debug)]
