@@ -255,6 +255,7 @@ pub fn calibrate(request: &CalibrateRequest) -> Result<Calibration, CalibrateErr
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::calibration::LengthUnit;
 
     #[test]
     fn options_deserialise_by_the_cli_names_and_refuse_unknown_ones() {
