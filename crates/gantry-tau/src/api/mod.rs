@@ -29,6 +29,7 @@ pub mod dynamics;
 pub mod export;
 pub mod identify;
 pub mod kinematics;
+pub mod reproduce;
 pub mod robot;
 pub mod simulate;
 pub mod units;
