@@ -18,6 +18,7 @@ pub mod error;
 pub mod figures;
 pub mod html;
 pub mod plot;
+pub mod reproduce;
 pub mod table;
 
 pub use atomic::{

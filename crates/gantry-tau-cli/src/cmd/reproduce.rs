@@ -1,29 +1,28 @@
 //! `gantry-tau reproduce`: the paper's experiments on the embedded default robot, as one report.
 //!
-//! 1. a synthetic laser-tracker campaign on the LTH prototype (779 poses, 12 layers), both models
-//!    calibrated, Table I side by side with the paper's, Fig. 5 and the validation statistics;
-//! 2. a campaign on the Sec. II-D test robot, the non-parallel model calibrated on it, the helix
-//!    experiment with the paper's feedforward (Figs. 7 and 8);
-//! 3. the same experiment with the non-parallel and the general-model feedforward;
-//! 4. everything in one directory with a Markdown report (`report.md`, figures as files) and
-//!    the same report as one self-contained HTML page (`report.html`, figures inline as SVG).
+//! The library runs them (`gantry_tau::api::reproduce`: the calibration of Table I and Fig. 5,
+//! the helix experiments of Figs. 7 and 8, the general model beyond the paper, the dynamic
+//! identification) and names the data files; `gantry_tau_report::reproduce` renders the
+//! Markdown report (`report.md`, figures as files), the same report as one self-contained HTML
+//! page (`report.html`, figures inline as SVG) and draws the figures. Here: the options, the
+//! progress bar, the files and the printed summary.
 //!
 //! The report directory holds one run: `manifest.txt` lists the files a run wrote, and the next
 //! run into the same directory first removes exactly those files (never any other); a non-empty
 //! directory without a manifest is refused; a killed run is cleaned up by the next
 //! (`crate::out_dir`).
 
-mod calibration;
-mod control;
-mod dynamic_identification;
-mod general_calibration;
-mod json;
-mod markdown;
-
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::Result;
+use gantry_tau::api::reproduce::{
+    self as api, Progress, ReproduceError, ReproduceOptions, ReproduceRequest, Reproduction,
+};
+use gantry_tau::robot::Robot;
+use gantry_tau_report::reproduce as report;
 use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::output::write_text;
 
 /// Options of `gantry-tau reproduce`.
 #[derive(Debug, clap::Args)]
@@ -49,7 +48,7 @@ pub struct Args {
     #[arg(
         long,
         value_name = "N",
-        default_value_t = crate::output::DEFAULT_LOG_EVERY,
+        default_value_t = api::DEFAULT_LOG_EVERY,
         value_parser = crate::output::parse_log_every
     )]
     pub log_every: std::num::NonZeroUsize,
@@ -65,77 +64,63 @@ pub struct Args {
     pub json: bool,
 }
 
-/// Longest helix run of `reproduce` (`--duration`), s.
-const MAX_DURATION: f64 = 3600.0;
+impl Args {
+    /// The library's options.
+    fn options(&self) -> ReproduceOptions {
+        ReproduceOptions {
+            out: self.out.display().to_string(),
+            seed: self.seed,
+            robot: self.robot.clone(),
+            plant: self.plant.clone(),
+            duration: self.duration,
+            log_every: self.log_every,
+        }
+    }
+}
 
 /// Runs `gantry-tau reproduce`.
 pub fn run(args: &Args) -> Result<()> {
     let start = std::time::Instant::now();
-    crate::common::check_range("--duration", args.duration, 1e-3, MAX_DURATION)?;
+    crate::common::check_range(
+        "--duration",
+        args.duration,
+        api::MIN_DURATION,
+        api::MAX_DURATION,
+    )?;
     args.plot.options()?;
     // Inputs first: a bad robot or duration leaves the directory untouched.
     let nominal = crate::common::load_robot(&args.robot)?;
     let plant = crate::common::load_robot(&args.plant)?;
     let prepared = crate::out_dir::prepare(&args.out, "reproduce")?;
-    let result = run_into(args, &nominal, &plant, start);
+    let result = run_into(args, nominal, plant, start);
     // The manifest is written even when the run failed part-way, so the next run removes what
     // this one left (a killed run leaves the manifest `prepare` wrote, which does the same).
     let manifest = crate::out_dir::finish(&args.out, &prepared);
     result.and(manifest)
 }
 
-fn run_into(
-    args: &Args,
-    nominal: &gantry_tau::robot::Robot,
-    plant: &gantry_tau::robot::Robot,
-    start: std::time::Instant,
-) -> Result<()> {
-    let bar = if args.quiet || args.json {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(8)
+/// Runs the experiments, writes the report directory and prints the summary.
+fn run_into(args: &Args, nominal: Robot, plant: Robot, start: std::time::Instant) -> Result<()> {
+    let bar = progress_bar(args.quiet || args.json);
+    let progress = |p: Progress<'_>| match p {
+        Progress::Step(what) => bar.set_message(what.to_owned()),
+        Progress::Advance(n) => bar.inc(n),
     };
-    bar.set_style(
-        ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    bar.set_message("calibration campaign on the LTH prototype");
-    let cal = calibration::table_one(nominal, args, &bar)?;
-    bar.set_message("calibration on the Sec. II-D test robot");
-    let ctl = control::experiments(plant, args, &bar)?;
-    if ctl.runs.iter().all(|r| r.outcome.is_err()) {
-        let why = ctl.runs.first().and_then(|r| r.outcome.as_ref().err());
-        return Err(crate::common::NoAnswer(format!(
-            "every control run stopped (the first: {})",
-            why.map_or("-", String::as_str)
-        ))
-        .into());
-    }
-    bar.set_message("general-model calibration (beyond the paper)");
-    let general = general_calibration::run(nominal, args)?;
-    let ident = dynamic_identification::section(plant, args, &bar)?;
-    bar.set_message("writing the report");
-    let report = markdown::report(&cal, &ctl, args)
-        + &general_calibration::markdown(&general)
-        + &ident.markdown;
-    let path = args.out.join("report.md");
-    crate::output::write_text(&path, &report)?;
-    let html = gantry_tau_report::html::page(markdown::TITLE, &report, |figure| {
-        inline_figure(&args.out, figure)
-    })?;
-    crate::output::write_text(&args.out.join("report.html"), &html)?;
+    let request = ReproduceRequest {
+        options: args.options(),
+        nominal,
+        plant,
+        progress: Some(&progress),
+    };
+    let mut r = api::reproduce(&request).map_err(cli_error)?;
+    let path = write(args, &r)?;
     bar.inc(1);
     bar.finish_and_clear();
     if args.json {
-        let mut v = json::summary(&cal, &ctl);
-        v["general_calibration"] = general_calibration::json(&general);
-        v["dynamic_identification"] = ident.json;
-        v["report_md"] = path.display().to_string().into();
-        v["report_html"] = args.out.join("report.html").display().to_string().into();
-        v["elapsed_s"] = start.elapsed().as_secs_f64().into();
-        return crate::json::print(&v);
+        r.elapsed_s = start.elapsed().as_secs_f64();
+        return crate::json::print(&serde_json::to_value(&r)?);
     }
-    println!("{}\n{}", markdown::summary(&cal, &ctl), ident.summary);
+    println!("{}", report::summary(&r));
     println!(
         "report: {} ({:.1} s)",
         path.display(),
@@ -144,10 +129,41 @@ fn run_into(
     Ok(())
 }
 
-/// The SVG of the figure that the report shows as `figure` (a PNG path relative to `out`): the
-/// SVG written beside it.
-fn inline_figure(out: &Path, figure: &str) -> Result<String, gantry_tau_report::ReportError> {
-    let path = out.join(figure).with_extension("svg");
-    std::fs::read_to_string(&path)
-        .map_err(|source| gantry_tau_report::ReportError::Io { path, source })
+/// Writes the data files, the figures, `report.md` and `report.html`; returns the path of
+/// `report.md`.
+fn write(args: &Args, r: &Reproduction) -> Result<PathBuf> {
+    for f in &r.files {
+        write_text(&args.out.join(&f.path), &f.contents)?;
+    }
+    report::write_figures(&args.out, r, &args.plot.options()?)?;
+    let md = report::markdown(r);
+    let path = args.out.join(api::REPORT_MD);
+    write_text(&path, &md)?;
+    let html = report::html(&args.out, &md)?;
+    write_text(&args.out.join(api::REPORT_HTML), &html)?;
+    Ok(path)
+}
+
+/// The library's error as the CLI's: every run stopped is no answer (exit 1), a range a usage
+/// error.
+fn cli_error(e: ReproduceError) -> anyhow::Error {
+    match e {
+        ReproduceError::EveryRunStopped { .. } => crate::common::NoAnswer(e.to_string()).into(),
+        ReproduceError::OutOfRange { .. } => crate::common::Usage(e.to_string()).into(),
+        e => e.into(),
+    }
+}
+
+/// The progress bar (hidden when `hidden`).
+fn progress_bar(hidden: bool) -> ProgressBar {
+    let bar = if hidden {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(api::PROGRESS_STEPS)
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar
 }
