@@ -12,7 +12,7 @@ use super::{Progress, ReproduceError, ReproduceRequest, forms, push, step};
 use crate::api::OutputFile;
 use crate::dynamics::Friction;
 use crate::identification::{
-    DesignOptions, EstimationOptions, MotionLog, ParameterSet, PhysicalParameters, Regressor,
+    DesignOptions, EstimationOptions, Identification, MotionLog, ParameterSet, PhysicalParameters, Regressor,
     design, estimate, trajectory_condition_number,
 };
 use crate::robot::{FrictionParams, Robot};
@@ -202,49 +202,14 @@ pub fn run(
     request.report(Progress::Step(
         "dynamic identification: excitation experiment and identification",
     ));
-    let measurement = Measurement {
-        position_noise: 1e-6,
-        force_noise: 1.0,
-        seed: o.seed,
-        ..Measurement::default()
-    };
-    let sampled = step(excitation.trajectory.to_sampled(100.0), None)?;
-    let experiment = completed(
-        simulate(&SimulationConfig {
-            plant: plant.clone(),
-            friction: friction_of(&plant),
-            reference: ReferenceModel::General(nominal.clone()),
-            feedforward: FeedforwardModel::General(nominal.clone()),
-            trajectory: TrajectorySpec::Sampled(step(Sampled::new(sampled), None)?),
-            run: RunOptions {
-                measurement,
-                ..RunOptions::default()
-            },
-            ..SimulationConfig::default()
-        }),
-        "excitation experiment",
-    )?;
+    let experiment = excitation_experiment(&plant, nominal, &excitation.trajectory, o.seed)?;
     push(
         files,
         format!("{DIR}/excitation.csv"),
         forms::log_csv(&experiment.log, o.log_every),
     );
     let regressor = Regressor::new(nominal, set);
-    let id = step(
-        estimate(
-            &regressor,
-            &motion_log(&experiment.log),
-            &EstimationOptions {
-                force_noise: Some([1.0; 3]),
-                ..EstimationOptions::default()
-            },
-        ),
-        Some("identification"),
-    )?;
-    let identified = step(
-        id.robot(&regressor, &format!("{}-identified", nominal.params().name)),
-        None,
-    )?;
+    let (id, identified) = identify(&regressor, nominal, &experiment.log)?;
     push(
         files,
         format!("{DIR}/identified.toml"),
@@ -255,14 +220,100 @@ pub fn run(
         "dynamic identification: helix with the identified feedforward",
     ));
     let after = helix(&plant, nominal, &identified, o.duration)?;
+    let table = base_table(&regressor, &id, &plant);
+    let worst = table
+        .iter()
+        .fold(0.0_f64, |w, r| w.max(r.deviation_sigma.abs()));
+    Ok(IdentificationSection {
+        pid_force_rms_nominal: before.summary.pid_force_rms_overall,
+        pid_force_rms_identified: after.summary.pid_force_rms_overall,
+        excitation_condition_number: excitation.condition_number,
+        helix_condition_number: helix_condition,
+        rank: id.base.rank(),
+        parameters: regressor.parameters().len(),
+        worst_deviation_sigma: worst,
+        before: before.summary,
+        after: after.summary,
+        equations: id.equations,
+        condition_number: id.condition_number,
+        table,
+        before_log: before.log,
+        after_log: after.log,
+    })
+}
 
+/// The excitation experiment: `trajectory` sampled at 100 Hz, in closed loop on `plant` with
+/// the nominal's general model as reference and feedforward, 1 µm position noise seen by the
+/// controller and 1 N force noise in the log (noise seed `seed`).
+///
+/// # Errors
+/// The sampling's or the run's (a diverged run included).
+fn excitation_experiment(
+    plant: &Robot,
+    nominal: &Robot,
+    trajectory: &crate::identification::FourierExcitation,
+    seed: u64,
+) -> Result<SimulationResult, ReproduceError> {
+    let measurement = Measurement {
+        position_noise: 1e-6,
+        force_noise: 1.0,
+        seed,
+        ..Measurement::default()
+    };
+    let sampled = step(trajectory.to_sampled(100.0), None)?;
+    completed(
+        simulate(&SimulationConfig {
+            plant: plant.clone(),
+            friction: friction_of(plant),
+            reference: ReferenceModel::General(nominal.clone()),
+            feedforward: FeedforwardModel::General(nominal.clone()),
+            trajectory: TrajectorySpec::Sampled(step(Sampled::new(sampled), None)?),
+            run: RunOptions {
+                measurement,
+                ..RunOptions::default()
+            },
+            ..SimulationConfig::default()
+        }),
+        "excitation experiment",
+    )
+}
+
+/// The identification from the excitation experiment's `log` (1 N force noise) and the
+/// identified robot (`nominal` with the identified dynamic parameters).
+///
+/// # Errors
+/// The identification's or the identified robot's.
+fn identify(
+    regressor: &Regressor,
+    nominal: &Robot,
+    log: &SimulationLog,
+) -> Result<(Identification, Robot), ReproduceError> {
+    let id = step(
+        estimate(
+            regressor,
+            &motion_log(log),
+            &EstimationOptions {
+                force_noise: Some([1.0; 3]),
+                ..EstimationOptions::default()
+            },
+        ),
+        Some("identification"),
+    )?;
+    let identified = step(
+        id.robot(regressor, &format!("{}-identified", nominal.params().name)),
+        None,
+    )?;
+    Ok((id, identified))
+}
+
+/// The identified base parameters against the nominal (the prior) and `plant`'s values.
+fn base_table(regressor: &Regressor, id: &Identification, plant: &Robot) -> Vec<BaseParameterRow> {
     let names = regressor.parameters();
     let truth = id
         .base
-        .of(&regressor.parameters_of(&PhysicalParameters::of(&plant)));
+        .of(&regressor.parameters_of(&PhysicalParameters::of(plant)));
     let formulas = id.base.formulas(names);
-    let table: Vec<BaseParameterRow> = id
-        .base
+    id.base
         .independent
         .iter()
         .enumerate()
@@ -275,24 +326,5 @@ pub fn run(
             sigma: id.sigma[j],
             deviation_sigma: (id.estimate[j] - truth[j]) / id.sigma[j],
         })
-        .collect();
-    let worst = table
-        .iter()
-        .fold(0.0_f64, |w, r| w.max(r.deviation_sigma.abs()));
-    Ok(IdentificationSection {
-        pid_force_rms_nominal: before.summary.pid_force_rms_overall,
-        pid_force_rms_identified: after.summary.pid_force_rms_overall,
-        excitation_condition_number: excitation.condition_number,
-        helix_condition_number: helix_condition,
-        rank: id.base.rank(),
-        parameters: names.len(),
-        worst_deviation_sigma: worst,
-        before: before.summary,
-        after: after.summary,
-        equations: id.equations,
-        condition_number: id.condition_number,
-        table,
-        before_log: before.log,
-        after_log: after.log,
-    })
+        .collect()
 }
