@@ -112,7 +112,17 @@ fn run_into(args: &Args, nominal: Robot, plant: Robot, start: std::time::Instant
         plant,
         progress: Some(&progress),
     };
-    let mut r = api::reproduce(&request).map_err(cli_error)?;
+    let mut r = match api::reproduce(&request) {
+        Ok(r) => r,
+        Err(ReproduceError::EveryRunStopped { first, partial }) => {
+            // What ran is written: the stopped runs' logs show why.
+            write_files(args, &partial.files)?;
+            report::write_partial_figures(&args.out, &partial, &args.plot.options()?)?;
+            let e = ReproduceError::EveryRunStopped { first, partial };
+            return Err(crate::common::NoAnswer(e.to_string()).into());
+        }
+        Err(e) => return Err(cli_error(e)),
+    };
     let path = write(args, &r)?;
     bar.inc(1);
     bar.finish_and_clear();
@@ -132,9 +142,7 @@ fn run_into(args: &Args, nominal: Robot, plant: Robot, start: std::time::Instant
 /// Writes the data files, the figures, `report.md` and `report.html`; returns the path of
 /// `report.md`.
 fn write(args: &Args, r: &Reproduction) -> Result<PathBuf> {
-    for f in &r.files {
-        write_text(&args.out.join(&f.path), &f.contents)?;
-    }
+    write_files(args, &r.files)?;
     report::write_figures(&args.out, r, &args.plot.options()?)?;
     let md = report::markdown(r);
     let path = args.out.join(api::REPORT_MD);
@@ -144,11 +152,17 @@ fn write(args: &Args, r: &Reproduction) -> Result<PathBuf> {
     Ok(path)
 }
 
-/// The library's error as the CLI's: every run stopped is no answer (exit 1), a range a usage
-/// error.
+/// Writes `files` into the report directory.
+fn write_files(args: &Args, files: &[gantry_tau::api::OutputFile]) -> Result<()> {
+    for f in files {
+        write_text(&args.out.join(&f.path), &f.contents)?;
+    }
+    Ok(())
+}
+
+/// The library's error as the CLI's: a range is a usage error.
 fn cli_error(e: ReproduceError) -> anyhow::Error {
     match e {
-        ReproduceError::EveryRunStopped { .. } => crate::common::NoAnswer(e.to_string()).into(),
         ReproduceError::OutOfRange { .. } => crate::common::Usage(e.to_string()).into(),
         e => e.into(),
     }

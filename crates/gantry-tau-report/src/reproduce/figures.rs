@@ -4,7 +4,7 @@ use std::path::Path;
 
 use gantry_tau::ModelKind;
 use gantry_tau::api::reproduce::{
-    CalibrationSection, ControlSection, GeneralSection, IdentificationSection, Reproduction,
+    CalibrationSection, ControlSection, GeneralSection, IdentificationSection, Partial, Reproduction,
     calibration, control, general, identification,
 };
 
@@ -33,6 +33,20 @@ pub fn write_figures(
         &r.dynamic_identification,
         plot,
     )
+}
+
+/// Writes the figures of what ran when every control run stopped (see [`write_figures`]):
+/// those of the calibration and, when the paper's run started, Figs. 7, 8 and the TCP error.
+///
+/// # Errors
+/// [`ReportError`] when a figure cannot be drawn or written.
+pub fn write_partial_figures(
+    out: &Path,
+    p: &Partial,
+    plot: &PlotOptions,
+) -> Result<(), ReportError> {
+    calibration_figures(&out.join(calibration::DIR), &p.calibration, plot)?;
+    control_run_figures(&out.join(control::DIR), &p.control, plot)
 }
 
 /// Fig. 5 of the three models, its histogram and the nominal robot at mid-stroke.

@@ -22,7 +22,7 @@ use gantry_tau::api::reproduce::Reproduction;
 
 use crate::ReportError;
 
-pub use figures::write_figures;
+pub use figures::{write_figures, write_partial_figures};
 pub use text::every_nth;
 
 /// The report's title.

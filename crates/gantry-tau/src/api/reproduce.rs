@@ -182,6 +182,18 @@ pub struct Reproduction {
     pub files: Vec<OutputFile>,
 }
 
+/// What ran before every control run stopped: the calibration, the control runs (their logs
+/// and the paper's run's for Figs. 7–8) and the files of both.
+#[derive(Debug, Clone)]
+pub struct Partial {
+    /// Step 1: the calibration experiment.
+    pub calibration: CalibrationSection,
+    /// Step 2: the control experiments, every one stopped.
+    pub control: ControlSection,
+    /// The data files of both steps (paths relative to the report directory).
+    pub files: Vec<OutputFile>,
+}
+
 /// Why `reproduce` has no result.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -198,11 +210,14 @@ pub enum ReproduceError {
         /// The largest value allowed.
         max: f64,
     },
-    /// Every control run stopped (diverged or failed): there is nothing to report.
+    /// Every control run stopped (diverged or failed): there is no report; what ran before
+    /// is in `partial` (a front-end writes its files, which show why).
     #[error("every control run stopped (the first: {first})")]
     EveryRunStopped {
         /// Why the first run stopped.
         first: String,
+        /// The sections that ran and their files.
+        partial: Box<Partial>,
     },
     /// A step of the pipeline failed; `source` is the library's error.
     #[error("{}", step_message(*.context, .source.as_ref()))]
@@ -248,14 +263,7 @@ pub fn reproduce(request: &ReproduceRequest<'_>) -> Result<Reproduction, Reprodu
     request.report(Progress::Step("calibration on the Sec. II-D test robot"));
     let ctl = control::run(request, &mut files)?;
     if ctl.runs.iter().all(|r| matches!(r.outcome, RunOutcome::Stopped(_))) {
-        let first = ctl.runs.first().map_or_else(
-            || "-".to_owned(),
-            |r| match &r.outcome {
-                RunOutcome::Stopped(why) => why.clone(),
-                RunOutcome::Summary(_) => "-".to_owned(),
-            },
-        );
-        return Err(ReproduceError::EveryRunStopped { first });
+        return Err(every_run_stopped(cal, ctl, files));
     }
     request.report(Progress::Step("general-model calibration (beyond the paper)"));
     let general = general::run(&request.nominal, options.seed, &mut files)?;
@@ -275,6 +283,29 @@ pub fn reproduce(request: &ReproduceRequest<'_>) -> Result<Reproduction, Reprodu
         options: options.clone(),
         files,
     })
+}
+
+/// [`ReproduceError::EveryRunStopped`] with the first run's reason and what ran.
+fn every_run_stopped(
+    calibration: CalibrationSection,
+    control: ControlSection,
+    files: Vec<OutputFile>,
+) -> ReproduceError {
+    let first = control.runs.first().map_or_else(
+        || "-".to_owned(),
+        |r| match &r.outcome {
+            RunOutcome::Stopped(why) => why.clone(),
+            RunOutcome::Summary(_) => "-".to_owned(),
+        },
+    );
+    ReproduceError::EveryRunStopped {
+        first,
+        partial: Box::new(Partial {
+            calibration,
+            control,
+            files,
+        }),
+    }
 }
 
 /// `path` (relative to the report directory) with `contents`, appended to `files`.
