@@ -5,7 +5,8 @@ use std::fmt::Write as _;
 
 use gantry_tau::api::reproduce::{CalibrationSection, Reproduction};
 use gantry_tau::calibration::{
-    ChainReport, GeneralParams, ModelCalibration, TABLE_I, TableIChain, TrackerFrame, general_params,
+    ChainReport, GeneralParams, ModelCalibration, TABLE_I, TableIChain, TrackerFrame,
+    general_params,
 };
 use gantry_tau::robot::{Chain, ChainModel};
 
@@ -150,7 +151,15 @@ impl Chains {
                 format!("{:.d$}", g.c[j]),
             ]
         };
-        let off = |j: usize| [pp.offset[j], p.offset[j], pn.offset[j], n.offset[j], g.offset[j]];
+        let off = |j: usize| {
+            [
+                pp.offset[j],
+                p.offset[j],
+                pn.offset[j],
+                n.offset[j],
+                g.offset[j],
+            ]
+        };
         [
             row(
                 format!("L_{k} (m)"),

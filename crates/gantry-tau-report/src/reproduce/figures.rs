@@ -4,8 +4,8 @@ use std::path::Path;
 
 use gantry_tau::ModelKind;
 use gantry_tau::api::reproduce::{
-    CalibrationSection, ControlSection, GeneralSection, IdentificationSection, Partial, Reproduction,
-    calibration, control, general, identification,
+    CalibrationSection, ControlSection, GeneralSection, IdentificationSection, Partial,
+    Reproduction, calibration, control, general, identification,
 };
 
 use crate::{
@@ -20,11 +20,7 @@ use crate::{
 ///
 /// # Errors
 /// [`ReportError`] when a figure cannot be drawn or written.
-pub fn write_figures(
-    out: &Path,
-    r: &Reproduction,
-    plot: &PlotOptions,
-) -> Result<(), ReportError> {
+pub fn write_figures(out: &Path, r: &Reproduction, plot: &PlotOptions) -> Result<(), ReportError> {
     calibration_figures(&out.join(calibration::DIR), &r.calibration, plot)?;
     control_run_figures(&out.join(control::DIR), &r.control, plot)?;
     general_figures(&out.join(general::DIR), &r.general_calibration, plot)?;
@@ -93,11 +89,7 @@ fn control_run_figures(
 }
 
 /// Fig. 5 of the non-parallel and the general model on the robot of section 3.
-fn general_figures(
-    dir: &Path,
-    g: &GeneralSection,
-    plot: &PlotOptions,
-) -> Result<(), ReportError> {
+fn general_figures(dir: &Path, g: &GeneralSection, plot: &PlotOptions) -> Result<(), ReportError> {
     write_validation_plots(
         dir,
         &[

@@ -235,7 +235,10 @@ fn step_message(context: Option<&str>, source: &dyn std::error::Error) -> String
 }
 
 /// `r` with its error as a [`ReproduceError::Step`] in `context`.
-pub(crate) fn step<T, E>(r: Result<T, E>, context: Option<&'static str>) -> Result<T, ReproduceError>
+pub(crate) fn step<T, E>(
+    r: Result<T, E>,
+    context: Option<&'static str>,
+) -> Result<T, ReproduceError>
 where
     E: std::error::Error + Send + Sync + 'static,
 {
@@ -262,10 +265,16 @@ pub fn reproduce(request: &ReproduceRequest<'_>) -> Result<Reproduction, Reprodu
     })?;
     request.report(Progress::Step("calibration on the Sec. II-D test robot"));
     let ctl = control::run(request, &mut files)?;
-    if ctl.runs.iter().all(|r| matches!(r.outcome, RunOutcome::Stopped(_))) {
+    if ctl
+        .runs
+        .iter()
+        .all(|r| matches!(r.outcome, RunOutcome::Stopped(_)))
+    {
         return Err(every_run_stopped(cal, ctl, files));
     }
-    request.report(Progress::Step("general-model calibration (beyond the paper)"));
+    request.report(Progress::Step(
+        "general-model calibration (beyond the paper)",
+    ));
     let general = general::run(&request.nominal, options.seed, &mut files)?;
     let ident = identification::run(request, &mut files)?;
     request.report(Progress::Step("writing the report"));

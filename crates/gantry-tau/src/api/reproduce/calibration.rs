@@ -109,11 +109,7 @@ pub fn run(
             format!("{DIR}/calibrated_{name}.toml"),
             robot.to_toml_string(),
         );
-        push(
-            files,
-            format!("{DIR}/report_{name}.txt"),
-            m.report.table(),
-        );
+        push(files, format!("{DIR}/report_{name}.txt"), m.report.table());
     }
     push(
         files,

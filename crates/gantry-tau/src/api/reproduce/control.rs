@@ -9,8 +9,8 @@ use serde::Serialize;
 use super::{Progress, ReproduceError, ReproduceRequest, forms, push, step};
 use crate::api::OutputFile;
 use crate::calibration::{
-    CalibrationOptions, CampaignOptions, ErrorStats, TrackerFrame, calibrate_nonparallel,
-    generate, split, validate, validation::Split,
+    CalibrationOptions, CampaignOptions, ErrorStats, TrackerFrame, calibrate_nonparallel, generate,
+    split, validate, validation::Split,
 };
 use crate::math::Vec3;
 use crate::robot::{ChainModel, Robot};
@@ -80,23 +80,7 @@ pub fn run(
     files: &mut Vec<OutputFile>,
 ) -> Result<ControlSection, ReproduceError> {
     let (plant, o) = (&request.plant, &request.options);
-    // As the paper did: calibrate the non-parallel model on measurements of the plant.
-    let nominal = ChainModel::nonparallel(plant);
-    let options = CampaignOptions {
-        seed: o.seed + 1,
-        ..CampaignOptions::default()
-    };
-    let campaign = step(
-        generate(plant, &nominal, &TrackerFrame::default(), &options),
-        None,
-    )?;
-    let (calib, valid) = split(&campaign.measurements.measurements, Split::Alternate);
-    let calibrated = step(
-        calibrate_nonparallel(&calib, &nominal, &CalibrationOptions::default()),
-        None,
-    )?;
-    let calibration_validation = validate(&calibrated.model, &valid).stats;
-    let model = calibrated.model;
+    let (model, calibration_validation) = controller_model(plant, o.seed + 1)?;
     request.report(Progress::Advance(1));
 
     push(files, format!("{DIR}/plant.toml"), plant.to_toml_string());
@@ -128,11 +112,10 @@ pub fn run(
                     paper_log = Some(result.log.clone());
                 }
                 let summary = result.summary;
-                result
-                    .completed()
-                    .map_or_else(|e| RunOutcome::Stopped(e.to_string()), |_| {
-                        RunOutcome::Summary(summary)
-                    })
+                result.completed().map_or_else(
+                    |e| RunOutcome::Stopped(e.to_string()),
+                    |_| RunOutcome::Summary(summary),
+                )
             }
             Err(e) => RunOutcome::Stopped(e.to_string()),
         };
@@ -153,84 +136,96 @@ pub fn run(
     })
 }
 
+/// The controller's model as the paper made it: the non-parallel model calibrated on a
+/// campaign of `plant` (noise seed `seed`, every second pose), and its validation on the
+/// others.
+///
+/// # Errors
+/// The campaign's or the calibration's.
+fn controller_model(plant: &Robot, seed: u64) -> Result<(ChainModel, ErrorStats), ReproduceError> {
+    let nominal = ChainModel::nonparallel(plant);
+    let options = CampaignOptions {
+        seed,
+        ..CampaignOptions::default()
+    };
+    let campaign = step(
+        generate(plant, &nominal, &TrackerFrame::default(), &options),
+        None,
+    )?;
+    let (calib, valid) = split(&campaign.measurements.measurements, Split::Alternate);
+    let calibrated = step(
+        calibrate_nonparallel(&calib, &nominal, &CalibrationOptions::default()),
+        None,
+    )?;
+    let stats = validate(&calibrated.model, &valid).stats;
+    Ok((calibrated.model, stats))
+}
+
 /// The six runs: file key, description, configuration, whether the start is matched.
 fn cases(
     plant: &Robot,
     model: &ChainModel,
     calibrated_robot: &Robot,
     duration: f64,
-) -> [(&'static str, &'static str, SimulationConfig, bool); 6] {
-    let offset = Vec3::from(INITIAL_OFFSET);
-    let base = |feedforward: FeedforwardModel, reference: ReferenceModel, matched: bool| {
-        let mut c = SimulationConfig::with_model(model);
-        c.plant = plant.clone();
-        c.feedforward = feedforward;
-        c.reference = reference;
-        if let TrajectorySpec::Helix(h) = &mut c.trajectory {
-            h.duration = duration;
-        }
-        if !matched {
-            c.run.initial_offset = offset;
-        }
-        c
-    };
+) -> Vec<(&'static str, &'static str, SimulationConfig, bool)> {
     let chain_ref = ReferenceModel::Chain(model.clone());
-    [
+    let runs = [
         (
             "paper",
             "paper's model (11)–(14) of the calibrated non-parallel model",
-            base(
-                FeedforwardModel::Paper(model.clone()),
-                chain_ref.clone(),
-                false,
-            ),
+            FeedforwardModel::Paper(model.clone()),
+            &chain_ref,
             false,
         ),
         (
             "paper_printed",
             "paper's model with G as printed in eq. (11) (errata T1/T2)",
-            base(
-                FeedforwardModel::PaperPrinted(model.clone()),
-                chain_ref.clone(),
-                false,
-            ),
+            FeedforwardModel::PaperPrinted(model.clone()),
+            &chain_ref,
             false,
         ),
         (
             "nonparallel",
             "non-parallel point-mass model of the calibrated model",
-            base(
-                FeedforwardModel::Nonparallel(model.clone()),
-                chain_ref.clone(),
-                false,
-            ),
+            FeedforwardModel::Nonparallel(model.clone()),
+            &chain_ref,
             false,
         ),
         (
             "general_calibrated",
             "general model of the calibrated robot (parallelogram clusters)",
-            base(
-                FeedforwardModel::General(calibrated_robot.clone()),
-                chain_ref.clone(),
-                false,
-            ),
+            FeedforwardModel::General(calibrated_robot.clone()),
+            &chain_ref,
             false,
         ),
         (
             "pid_only",
             "no feedforward (PID only)",
-            base(FeedforwardModel::None, chain_ref, false),
+            FeedforwardModel::None,
+            &chain_ref,
             false,
         ),
         (
             "general_true",
             "general model of the true plant, reference from its IK (model check)",
-            base(
-                FeedforwardModel::General(plant.clone()),
-                ReferenceModel::General(plant.clone()),
-                true,
-            ),
+            FeedforwardModel::General(plant.clone()),
+            &ReferenceModel::General(plant.clone()),
             true,
         ),
-    ]
+    ];
+    runs.into_iter()
+        .map(|(key, description, feedforward, reference, matched)| {
+            let mut c = SimulationConfig::with_model(model);
+            c.plant = plant.clone();
+            c.feedforward = feedforward;
+            c.reference = reference.clone();
+            if let TrajectorySpec::Helix(h) = &mut c.trajectory {
+                h.duration = duration;
+            }
+            if !matched {
+                c.run.initial_offset = Vec3::from(INITIAL_OFFSET);
+            }
+            (key, description, c, matched)
+        })
+        .collect()
 }

@@ -30,10 +30,16 @@ pub struct GeneralSection {
     pub rank: usize,
     /// Mean |FK − noise-free TCP| over the validation poses of the non-parallel model, m (mm in
     /// the JSON).
-    #[serde(rename = "truth_error_nonparallel_mm", serialize_with = "crate::api::units::mm")]
+    #[serde(
+        rename = "truth_error_nonparallel_mm",
+        serialize_with = "crate::api::units::mm"
+    )]
     pub truth_error_nonparallel: f64,
     /// The same of the general model, m (mm in the JSON).
-    #[serde(rename = "truth_error_general_mm", serialize_with = "crate::api::units::mm")]
+    #[serde(
+        rename = "truth_error_general_mm",
+        serialize_with = "crate::api::units::mm"
+    )]
     pub truth_error_general: f64,
     /// The general model's error against the truth over the non-parallel model's.
     pub truth_error_ratio: f64,
@@ -104,7 +110,11 @@ pub fn run(
         format!("{DIR}/measurements.csv"),
         to_csv(&campaign.measurements),
     );
-    push(files, format!("{DIR}/true_robot.toml"), truth.to_toml_string());
+    push(
+        files,
+        format!("{DIR}/true_robot.toml"),
+        truth.to_toml_string(),
+    );
     push(
         files,
         format!("{DIR}/calibrated_general.toml"),

@@ -12,8 +12,8 @@ use super::{Progress, ReproduceError, ReproduceRequest, forms, push, step};
 use crate::api::OutputFile;
 use crate::dynamics::Friction;
 use crate::identification::{
-    DesignOptions, EstimationOptions, Identification, MotionLog, ParameterSet, PhysicalParameters, Regressor,
-    design, estimate, trajectory_condition_number,
+    DesignOptions, EstimationOptions, Identification, MotionLog, ParameterSet, PhysicalParameters,
+    Regressor, design, estimate, trajectory_condition_number,
 };
 use crate::robot::{FrictionParams, Robot};
 use crate::simulation::{
