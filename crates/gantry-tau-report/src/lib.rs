@@ -1,6 +1,7 @@
 //! CSV/JSON writers and plots (SVG and PNG) for gantry-tau results, the paper's figures
 //! built from the library's result types ([`figures`]), and Markdown reports as self-contained
-//! HTML pages with the figures inline ([`html`]).
+//! HTML pages with the figures inline ([`html`]); the report of `gantry-tau reproduce` rendered
+//! from the library's result ([`reproduce`]).
 //!
 //! The plotting functions render the same drawing code to both an SVG file and
 //! a PNG file next to each other (`<stem>.svg`, `<stem>.png`). All text uses

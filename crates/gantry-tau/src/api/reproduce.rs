@@ -324,3 +324,50 @@ fn push(files: &mut Vec<OutputFile>, path: impl Into<String>, contents: impl Int
         contents: contents.into(),
     });
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn options_default_to_the_cli_and_refuse_unknown_names() {
+        let o: ReproduceOptions = serde_json::from_str(r#"{"seed": 3}"#).expect("options");
+        assert_eq!(
+            o,
+            ReproduceOptions {
+                seed: 3,
+                ..ReproduceOptions::default()
+            }
+        );
+        assert_eq!(o.duration, 20.0);
+        assert_eq!(o.log_every.get(), 20);
+        let e = serde_json::from_str::<ReproduceOptions>(r#"{"sed": 3}"#).expect_err("misspelt");
+        assert!(e.to_string().contains("sed"), "{e}");
+    }
+
+    #[test]
+    fn a_duration_out_of_range_is_refused_before_anything_runs() {
+        for duration in [0.0, -1.0, f64::NAN, MAX_DURATION * 2.0] {
+            let options = ReproduceOptions {
+                duration,
+                ..ReproduceOptions::default()
+            };
+            let request = ReproduceRequest::from_samples(options).expect("samples");
+            let e = reproduce(&request).expect_err("out of range");
+            assert!(matches!(e, ReproduceError::OutOfRange { .. }), "{e}");
+            assert!(e.to_string().contains("--duration"), "{e}");
+        }
+    }
+
+    #[test]
+    fn an_unknown_sample_is_a_step_error() {
+        let options = ReproduceOptions {
+            robot: "no-such-robot".to_owned(),
+            ..ReproduceOptions::default()
+        };
+        let e = ReproduceRequest::from_samples(options)
+            .err()
+            .expect("no such sample");
+        assert!(matches!(e, ReproduceError::Step { .. }), "{e}");
+    }
+}
