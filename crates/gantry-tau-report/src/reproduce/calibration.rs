@@ -4,11 +4,8 @@
 use std::fmt::Write as _;
 
 use gantry_tau::api::reproduce::{CalibrationSection, Reproduction};
-use gantry_tau::calibration::{
-    ChainReport, GeneralParams, ModelCalibration, TABLE_I, TableIChain, TrackerFrame,
-    general_params,
-};
-use gantry_tau::robot::{Chain, ChainModel};
+use gantry_tau::calibration::{ChainReport, ModelCalibration, TABLE_I, TableIChain};
+use gantry_tau::robot::Chain;
 
 use super::TITLE;
 use super::text::stats_row;
@@ -88,7 +85,6 @@ fn models_text(cal: &CalibrationSection) -> String {
 fn table_one(cal: &CalibrationSection) -> String {
     let mut s = String::new();
     let ours = |m: &ModelCalibration, i: usize| m.report.chains[i].clone();
-    let general = ChainModel::nonparallel(&cal.general_fit.robot);
     s.push_str("| parameter | paper, parallel | ours, parallel | paper, non-parallel | ours, non-parallel | ours, general (per chain) |\n");
     s.push_str("|---|---|---|---|---|---|\n");
     for i in 0..3 {
@@ -98,7 +94,7 @@ fn table_one(cal: &CalibrationSection) -> String {
             parallel: ours(&cal.result.parallel, i),
             paper_nonparallel: TABLE_I.nonparallel[i],
             nonparallel: ours(&cal.result.nonparallel, i),
-            general: general.chains()[i],
+            general: cal.general_chains[i],
         };
         for [a, b, c, d, e, f] in chains.rows() {
             let _ = writeln!(s, "| {a} | {b} | {c} | {d} | {e} | {f} |");
@@ -187,58 +183,40 @@ impl Chains {
 /// Table I's extension: the general model's own parameters (robot frame) that the per-chain
 /// models cannot express, with each one's σ where it is identifiable by itself.
 fn general_table(cal: &CalibrationSection) -> String {
-    use general_params::{PER_LINK, PER_TRACK, TRACK_BASE};
-    let g = &cal.general_fit;
-    let (theta, nominal) = (
-        g.params.values(),
-        GeneralParams::from_robot(&cal.nominal, &TrackerFrame::default()),
-    );
-    let sigma = |j: usize, unit: f64| {
-        let sd = g.report.std_dev[j];
+    let sigma = |sd: f64, unit: f64| {
         if sd.is_finite() {
             format!("{:.2}", sd * unit)
         } else {
             "only in combinations".to_owned()
         }
     };
-    // |θ − θ_nominal| of the 3-vector at `j..j + 3`, mm.
-    let moved = |j: usize| {
-        let d: f64 = (j..j + 3)
-            .map(|i| (theta[i] - nominal.values()[i]).powi(2))
-            .sum();
-        format!("{:.3}", d.sqrt() * 1e3)
-    };
     let mut s = String::from(
         "| link | L (m) | σ_L (mm) | cart joint moved (mm) | plate joint moved (mm) |\n|---|---|---|---|---|\n",
     );
-    // Per link (`general_params::name`): L, e (cart joint), b (plate joint).
-    for k in 0..6 {
-        let j = k * PER_LINK;
+    for (k, l) in cal.general_links.iter().enumerate() {
         let _ = writeln!(
             s,
-            "| {} | {:.5} | {} | {} | {} |",
+            "| {} | {:.5} | {} | {:.3} | {:.3} |",
             k + 1,
-            theta[j],
-            sigma(j, 1e3),
-            moved(j + 1),
-            moved(j + 4),
+            l.length,
+            sigma(l.length_sigma, 1e3),
+            l.cart_joint_moved * 1e3,
+            l.plate_joint_moved * 1e3,
         );
     }
     s.push_str(
         "\n| track | yaw (°) | elevation (°) | scale | σ_scale (ppm) | encoder zero (mm) |\n|---|---|---|---|---|---|\n",
     );
-    // Per track: origin (3), yaw, elevation, scale, encoder zero.
-    for t in 0..3 {
-        let j = TRACK_BASE + t * PER_TRACK;
+    for (t, r) in cal.general_tracks.iter().enumerate() {
         let _ = writeln!(
             s,
             "| {} | {:.4} | {:.4} | {:.6} | {} | {:.3} |",
             t + 1,
-            theta[j + 3].to_degrees(),
-            theta[j + 4].to_degrees(),
-            theta[j + 5],
-            sigma(j + 5, 1e6),
-            theta[j + 6] * 1e3,
+            r.yaw_deg,
+            r.elevation_deg,
+            r.scale,
+            sigma(r.scale_sigma, 1e6),
+            r.encoder_zero * 1e3,
         );
     }
     s

@@ -11,15 +11,83 @@ use super::{ReproduceError, forms, push, step};
 use crate::api::OutputFile;
 use crate::calibration::{
     CalibrationExperiment, CalibrationExperimentResult, GeneralCalibration, GeneralOptions,
-    Validation, calibrate_general, run_calibration_experiment, to_csv, validate_robot,
+    GeneralParams, TrackerFrame, Validation, calibrate_general, run_calibration_experiment, to_csv,
+    validate_robot,
 };
-use crate::robot::Robot;
+use crate::robot::{Chain, ChainModel, Robot};
 
 /// The directory (in the report directory) of this step's files.
 pub const DIR: &str = "calibration";
 
 /// File stem (in [`DIR`]) of the drawing of the nominal robot at mid-stroke.
 pub const ROBOT_DRAWING: &str = "robot";
+
+/// One link of the general model calibrated beside Table I (robot frame; extends Table I).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GeneralLinkRow {
+    /// Its length, m.
+    pub length: f64,
+    /// The length's σ, m (infinite: identifiable only in combinations).
+    pub length_sigma: f64,
+    /// Distance of the cart-side joint from the nominal's, m.
+    pub cart_joint_moved: f64,
+    /// Distance of the plate-side joint from the nominal's, m.
+    pub plate_joint_moved: f64,
+}
+
+/// One track of the general model calibrated beside Table I (robot frame).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GeneralTrackRow {
+    /// Its yaw, degrees.
+    pub yaw_deg: f64,
+    /// Its elevation, degrees.
+    pub elevation_deg: f64,
+    /// Its scale (m of travel per m of q).
+    pub scale: f64,
+    /// The scale's σ (infinite: identifiable only in combinations).
+    pub scale_sigma: f64,
+    /// Its encoder zero, m.
+    pub encoder_zero: f64,
+}
+
+/// The general model's own parameters that the per-chain models cannot express: per link
+/// (`general_params::name`: L, e the cart joint, b the plate joint) and per track (origin,
+/// yaw, elevation, scale, encoder zero), with σ's and the joints' distances from `nominal`.
+fn general_rows(
+    g: &GeneralCalibration,
+    nominal: &Robot,
+) -> ([GeneralLinkRow; 6], [GeneralTrackRow; 3]) {
+    use crate::calibration::general_params::{PER_LINK, PER_TRACK, TRACK_BASE};
+    let (theta, sd) = (g.params.values(), &g.report.std_dev);
+    let nominal = GeneralParams::from_robot(nominal, &TrackerFrame::default());
+    // |θ − θ_nominal| of the 3-vector at `j..j + 3`, m.
+    let moved = |j: usize| {
+        let d: f64 = (j..j + 3)
+            .map(|i| (theta[i] - nominal.values()[i]).powi(2))
+            .sum();
+        d.sqrt()
+    };
+    let links = std::array::from_fn(|k| {
+        let j = k * PER_LINK;
+        GeneralLinkRow {
+            length: theta[j],
+            length_sigma: sd[j],
+            cart_joint_moved: moved(j + 1),
+            plate_joint_moved: moved(j + 4),
+        }
+    });
+    let tracks = std::array::from_fn(|t| {
+        let j = TRACK_BASE + t * PER_TRACK;
+        GeneralTrackRow {
+            yaw_deg: theta[j + 3].to_degrees(),
+            elevation_deg: theta[j + 4].to_degrees(),
+            scale: theta[j + 5],
+            scale_sigma: sd[j + 5],
+            encoder_zero: theta[j + 6],
+        }
+    });
+    (links, tracks)
+}
 
 /// The calibration experiment: what ran and what it found (`calibration` of the JSON).
 #[derive(Debug, Clone, Serialize)]
@@ -60,6 +128,15 @@ pub struct CalibrationSection {
     /// The general model's validation.
     #[serde(skip)]
     pub general_validation: Validation,
+    /// The general model's per-chain reduction (each chain's first link; Table I's column).
+    #[serde(skip)]
+    pub general_chains: [Chain; 3],
+    /// The general model's links (Table I's extension).
+    #[serde(skip)]
+    pub general_links: [GeneralLinkRow; 6],
+    /// The general model's tracks (Table I's extension).
+    #[serde(skip)]
+    pub general_tracks: [GeneralTrackRow; 3],
 }
 
 /// Runs the experiment with `seed` on `nominal`; its files (data, robot files, reports) go
@@ -122,6 +199,8 @@ pub fn run(
         general_fit.table(),
     );
     advance(1);
+    let general_chains = *ChainModel::nonparallel(&general_fit.robot).chains();
+    let (general_links, general_tracks) = general_rows(&general_fit, nominal);
     Ok(CalibrationSection {
         poses: result.campaign.measurements.measurements.len(),
         calibration_poses: result.calibration_data.len(),
@@ -136,5 +215,8 @@ pub fn run(
         result,
         general_fit,
         general_validation,
+        general_chains,
+        general_links,
+        general_tracks,
     })
 }
