@@ -31,7 +31,7 @@ pub(super) fn section(s: &GeneralSection) -> String {
         um(s.truth_error_nonparallel),
         um(s.nonparallel.mean),
         um(s.truth_error_general),
-        s.truth_error_general / s.truth_error_nonparallel,
+        s.truth_error_ratio,
         um(s.general.mean),
         um(s.noise_floor.mean),
     );
