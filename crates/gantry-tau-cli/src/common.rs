@@ -5,6 +5,7 @@ use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
+use gantry_tau::api::robot::RobotSource;
 use gantry_tau::calibration::data::{LimitedReader, Limits};
 use gantry_tau::math::Vec3;
 use gantry_tau::robot::{Robot, samples};
@@ -26,15 +27,27 @@ impl RobotArg {
 
 /// Loads a robot from a file path or an embedded sample name.
 pub fn load_robot(spec: &str) -> Result<Robot> {
+    Ok(gantry_tau::api::robot::load_robot(&robot_source(spec)?)?)
+}
+
+/// A robot file path (read here) or the name of an embedded sample, as the library takes it.
+pub fn robot_source(spec: &str) -> Result<RobotSource> {
     let path = Path::new(spec);
     if path.exists() {
-        let text = read_text(path, MAX_ROBOT_FILE_BYTES, MAX_LINE_BYTES)?;
-        Robot::from_toml_str(&text).with_context(|| format!("loading robot file {spec}"))
+        robot_file(path)
     } else if spec.ends_with(".toml") {
         bail!("robot file {spec} does not exist")
     } else {
-        Ok(samples::load(spec)?)
+        Ok(RobotSource::Sample(spec.to_owned()))
     }
+}
+
+/// The robot file at `path`, read (at most [`MAX_ROBOT_FILE_BYTES`]).
+pub fn robot_file(path: &Path) -> Result<RobotSource> {
+    Ok(RobotSource::Toml {
+        file: path.display().to_string(),
+        text: read_text(path, MAX_ROBOT_FILE_BYTES, MAX_LINE_BYTES)?,
+    })
 }
 
 /// The options every kinematics command shares: robot, model, JSON output.
@@ -348,6 +361,8 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
             || c.downcast_ref::<SimulationError>()
                 .is_some_and(|s| !matches!(s, SimulationError::InvalidConfig { .. }))
             || c.downcast_ref::<NoAnswer>().is_some()
+            || c.downcast_ref::<gantry_tau::api::failure::Failure>()
+                .is_some_and(|f| matches!(f, gantry_tau::api::failure::Failure::NoAnswer(_)))
             || c.downcast_ref::<gantry_tau::calibration::CalibrationError>()
                 .is_some_and(|e| {
                     matches!(

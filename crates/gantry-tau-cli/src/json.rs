@@ -25,7 +25,13 @@ pub fn requested() -> bool {
 /// (a file could not be read or written), `no_answer` (the computation ran but has no answer,
 /// exit 1) or `data` (an input is invalid).
 pub fn error_kind(e: &anyhow::Error, exit_code: u8) -> &'static str {
-    if e.chain().any(|c| c.downcast_ref::<Usage>().is_some()) {
+    use gantry_tau::api::failure::Failure;
+    let usage = |c: &(dyn std::error::Error + 'static)| {
+        c.downcast_ref::<Usage>().is_some()
+            || c.downcast_ref::<Failure>()
+                .is_some_and(|f| matches!(f, Failure::Usage(_)))
+    };
+    if e.chain().any(usage) {
         "usage"
     } else if exit_code == 1 || e.chain().any(|c| c.downcast_ref::<NoAnswer>().is_some()) {
         "no_answer"

@@ -1,7 +1,8 @@
-//! `gantry-tau robot`: list, show and check robot files.
+//! `gantry-tau robot`: list, show and check robot files ([`gantry_tau::api::robot`]).
 
 use anyhow::{Context, Result};
-use gantry_tau::robot::{ChainModel, Robot, samples};
+use gantry_tau::api::robot::{RobotCheck, RobotShowOptions, robot_check, robot_list, robot_show};
+use gantry_tau::robot::{Robot, samples};
 
 /// Options of `gantry-tau robot`.
 #[derive(Debug, clap::Args)]
@@ -43,27 +44,14 @@ pub enum Action {
 /// Runs `gantry-tau robot`.
 pub fn run(args: &Args) -> Result<()> {
     match &args.action {
-        Action::List if args.json => {
-            let mut list = Vec::new();
-            for (name, text) in samples::SAMPLES {
-                let robot = Robot::from_toml_str(text)?;
-                list.push(serde_json::json!({
-                    "name": name,
-                    "description": robot.params().description,
-                    "default": name == samples::DEFAULT,
-                }));
-            }
-            crate::json::print(&serde_json::json!({"default": samples::DEFAULT, "robots": list}))
-        }
         Action::List => {
-            for (name, text) in samples::SAMPLES {
-                let robot = Robot::from_toml_str(text)?;
-                let mark = if name == samples::DEFAULT {
-                    " (default)"
-                } else {
-                    ""
-                };
-                println!("{name}{mark}: {}", robot.params().description);
+            let list = robot_list()?;
+            if args.json {
+                return crate::json::print(&list);
+            }
+            for r in &list.robots {
+                let mark = if r.default { " (default)" } else { "" };
+                println!("{}{mark}: {}", r.name, r.description);
             }
             Ok(())
         }
@@ -71,94 +59,92 @@ pub fn run(args: &Args) -> Result<()> {
             name,
             plot,
             plot_args,
-        } => {
-            let text = samples::text(name)?;
-            let mut drawing = Vec::new();
-            if let Some(dir) = plot {
-                let robot = Robot::from_toml_str(text)?;
-                let state = gantry_tau_report::mid_stroke_state(&robot)
-                    .with_context(|| format!("`{name}` with every cart at mid-stroke"))?;
-                drawing = gantry_tau_report::write_robot_drawing(
-                    &robot,
-                    &state,
-                    None,
-                    &dir.join("robot"),
-                    &plot_args.options()?,
-                )?;
-            }
-            if args.json {
-                let plots: Vec<String> = drawing.iter().map(|p| p.display().to_string()).collect();
-                return crate::json::print(
-                    &serde_json::json!({"robot": name, "toml": text, "plots": plots}),
-                );
-            }
-            // The robot file stays alone on standard output.
-            for p in drawing {
-                eprintln!("wrote {}", p.display());
-            }
-            print!("{text}");
-            Ok(())
-        }
+        } => show(args.json, name, plot.as_deref(), plot_args),
         Action::Check { file } => {
             // A file, or an embedded sample by name (as every `--robot` takes).
-            let robot = if file.exists() || file.extension().is_some() {
-                let text = crate::common::read_text(
-                    file,
-                    crate::common::MAX_ROBOT_FILE_BYTES,
-                    crate::common::MAX_LINE_BYTES,
-                )?;
-                Robot::from_toml_str(&text)
-                    .with_context(|| format!("{} is not a valid robot file", file.display()))?
+            let source = if file.exists() || file.extension().is_some() {
+                crate::common::robot_file(file)?
             } else {
-                crate::common::load_robot(&file.to_string_lossy())?
+                crate::common::robot_source(&file.to_string_lossy())?
             };
-            let chains = ChainModel::nonparallel(&robot);
+            let check = robot_check(&source)?;
             if args.json {
-                let value = serde_json::json!({
-                    "valid": true,
-                    "robot": robot.params().name,
-                    "file": file.display().to_string(),
-                    "chains": crate::json::chains(chains.chains()),
-                    "parallelogram_clusters": parallelogram_clusters(&robot),
-                });
-                println!("{}", serde_json::to_string_pretty(&value)?);
-            } else {
-                println!("{}: valid robot `{}`", file.display(), robot.params().name);
-                for (i, c) in chains.chains().iter().enumerate() {
-                    println!(
-                        "  chain {}: L = {:.6} m, a = ({:.6}, {:.6}, {:.6}) m, c = ({:.6}, {:.6}, {:.6})",
-                        i + 1,
-                        c.length,
-                        c.offset.x,
-                        c.offset.y,
-                        c.offset.z,
-                        c.c.x,
-                        c.c.y,
-                        c.c.z
-                    );
-                }
-                let exact = parallelogram_clusters(&robot);
-                println!(
-                    "  clusters are {}parallelograms{}",
-                    if exact { "" } else { "not " },
-                    if exact {
-                        " (constant plate orientation; the chain models are exact)"
-                    } else {
-                        " (the plate tilts; only the general model is exact)"
-                    }
-                );
+                return crate::json::print(&check);
             }
+            print_check(&check);
             Ok(())
         }
     }
 }
 
-/// Whether every cluster is an exact parallelogram: equal lengths and equal $e_k - b_k$.
-fn parallelogram_clusters(robot: &Robot) -> bool {
-    let links = robot.links();
-    links.iter().all(|l| {
-        let rep = &links[robot.representative_link(l.chain)];
-        (l.length - rep.length).abs() < 1e-12
-            && ((l.cart_joint - l.plate_joint) - (rep.cart_joint - rep.plate_joint)).norm() < 1e-12
-    })
+/// `robot show`: the file's text on standard output (alone), the drawing into `plot`.
+fn show(
+    json: bool,
+    name: &str,
+    plot: Option<&std::path::Path>,
+    plot_args: &crate::plot_args::PlotArgs,
+) -> Result<()> {
+    let shown = robot_show(&RobotShowOptions {
+        name: name.to_owned(),
+    })?;
+    let mut drawing = Vec::new();
+    if let Some(dir) = plot {
+        let robot = Robot::from_toml_str(&shown.toml)?;
+        let state = gantry_tau_report::mid_stroke_state(&robot)
+            .with_context(|| format!("`{name}` with every cart at mid-stroke"))?;
+        drawing = gantry_tau_report::write_robot_drawing(
+            &robot,
+            &state,
+            None,
+            &dir.join("robot"),
+            &plot_args.options()?,
+        )?;
+    }
+    if json {
+        #[derive(serde::Serialize)]
+        struct Out<'a> {
+            plots: Vec<String>,
+            #[serde(flatten)]
+            shown: &'a gantry_tau::api::robot::RobotShow,
+        }
+        let plots = drawing.iter().map(|p| p.display().to_string()).collect();
+        return crate::json::print(&Out {
+            plots,
+            shown: &shown,
+        });
+    }
+    // The robot file stays alone on standard output.
+    for p in drawing {
+        eprintln!("wrote {}", p.display());
+    }
+    print!("{}", shown.toml);
+    Ok(())
+}
+
+fn print_check(check: &RobotCheck) {
+    println!("{}: valid robot `{}`", check.file, check.robot);
+    for (i, c) in check.chains.iter().enumerate() {
+        let [a, c3] = [c.offset, c.direction];
+        println!(
+            "  chain {}: L = {:.6} m, a = ({:.6}, {:.6}, {:.6}) m, c = ({:.6}, {:.6}, {:.6})",
+            i + 1,
+            c.length,
+            a[0],
+            a[1],
+            a[2],
+            c3[0],
+            c3[1],
+            c3[2]
+        );
+    }
+    let exact = check.parallelogram_clusters;
+    println!(
+        "  clusters are {}parallelograms{}",
+        if exact { "" } else { "not " },
+        if exact {
+            " (constant plate orientation; the chain models are exact)"
+        } else {
+            " (the plate tilts; only the general model is exact)"
+        }
+    );
 }

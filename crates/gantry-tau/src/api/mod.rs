@@ -27,6 +27,7 @@ pub mod calibrate;
 pub mod campaign;
 pub mod dynamics;
 pub mod export;
+pub mod failure;
 pub mod identify;
 pub mod kinematics;
 pub mod robot;
