@@ -128,8 +128,8 @@ pub fn failed_rows(total: u64, failed: u64) -> Result<()> {
 
 pub use gantry_tau::ModelKind;
 
-/// Under `--json`, the object a batch run prints once its output file is written: `robot`,
-/// `model`, `input`, `out` (paths).
+/// Under `--json`, the object a batch run prints once its output file is written
+/// ([`gantry_tau::api::kinematics::BatchRun`]).
 pub fn batch_json(
     json: bool,
     robot: &Robot,
@@ -138,12 +138,28 @@ pub fn batch_json(
     out: Option<&Path>,
 ) -> Result<()> {
     if json {
-        crate::json::print(&serde_json::json!({
-            "robot": robot.params().name,
-            "model": model,
-            "input": input.display().to_string(),
-            "out": out.map(|p| p.display().to_string()),
-        }))?;
+        crate::json::print(&gantry_tau::api::kinematics::BatchRun {
+            input: input.display().to_string(),
+            model,
+            out: out.map(|p| p.display().to_string()),
+            robot: robot.params().name.clone(),
+        })?;
+    }
+    Ok(())
+}
+
+/// The checks of `--out` and `--json` of a batch (`--csv`) command: `--out` needs `--csv`, and
+/// `--json` with `--csv` needs `--out` (the CSV would take standard output).
+pub fn batch_checks(json: bool, csv: Option<&Path>, out: Option<&Path>) -> Result<()> {
+    // clap's `requires = "csv"` on `--out` is not enforced here, so check it.
+    if out.is_some() && csv.is_none() {
+        bail!("--out writes the batch output of --csv; give --csv FILE or drop --out");
+    }
+    if json && csv.is_some() && out.is_none() {
+        return Err(Usage(
+            "--json with --csv needs --out FILE (the CSV would take standard output)".into(),
+        )
+        .into());
     }
     Ok(())
 }

@@ -50,9 +50,13 @@ pub fn error_object(kind: &str, message: &str, exit_code: u8) -> Value {
     json!({"error": {"kind": kind, "message": message, "exit_code": exit_code}})
 }
 
-/// Prints `value` as one pretty-printed JSON object on standard output.
+/// Prints `value` as one pretty-printed JSON object on standard output, the keys of every
+/// object in alphabetical order (as a `serde_json::Value` orders them).
 pub fn print(value: &impl serde::Serialize) -> anyhow::Result<()> {
-    println!("{}", serde_json::to_string_pretty(value)?);
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&serde_json::to_value(value)?)?
+    );
     Ok(())
 }
 

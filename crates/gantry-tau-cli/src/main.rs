@@ -10,7 +10,6 @@ mod cmd;
 mod columns;
 mod common;
 mod json;
-mod kin;
 mod measurements;
 mod out_dir;
 mod output;

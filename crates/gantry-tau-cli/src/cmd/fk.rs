@@ -1,12 +1,13 @@
-//! `gantry-tau fk`: TCP position (and plate orientation) for cart positions.
+//! `gantry-tau fk`: TCP position (and plate orientation) for cart positions
+//! ([`gantry_tau::api::kinematics::fk`]).
 
 use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
-
-use crate::common::{KinArgs, batch_json, map_rows, parse_vec3};
-use crate::kin;
 use gantry_tau::Model;
+use gantry_tau::api::kinematics::{FkOptions, FkRequest, fk, fk_row};
+
+use crate::common::{KinArgs, batch_checks, batch_json, map_rows, parse_vec3};
 
 /// Options of `gantry-tau fk`.
 #[derive(Debug, clap::Args)]
@@ -33,78 +34,45 @@ pub struct Args {
 
 /// Runs `gantry-tau fk`.
 pub fn run(args: &Args) -> Result<()> {
-    // clap's `requires = "csv"` on `--out` is not enforced here, so check it.
-    if args.out.is_some() && args.csv.is_none() {
-        anyhow::bail!("--out writes the batch output of --csv; give --csv FILE or drop --out");
-    }
-    if args.kin.json && args.csv.is_some() && args.out.is_none() {
-        return Err(crate::common::Usage(
-            "--json with --csv needs --out FILE (the CSV would take standard output)".into(),
-        )
-        .into());
-    }
+    let (json, out) = (args.kin.json, args.out.as_deref());
+    batch_checks(json, args.csv.as_deref(), out)?;
     let robot = args.kin.robot.load()?;
+    // The model is checked before the pose is parsed (the order of the errors).
     let model = Model::new(&robot, args.kin.model)?;
     if let Some(path) = &args.csv {
         let outputs = ["x", "y", "z", "rx", "ry", "rz"];
-        map_rows(
-            path,
-            ["q1", "q2", "q3"],
-            outputs,
-            args.out.as_deref(),
-            |q| {
-                let s = kin::forward(&model, &q)?;
-                let [rx, ry, rz] = s.plate_rotation_vector.unwrap_or([0.0; 3]);
-                Ok([s.tcp[0], s.tcp[1], s.tcp[2], rx, ry, rz])
-            },
-        )?;
-        return batch_json(
-            args.kin.json,
-            &robot,
-            args.kin.model,
-            path,
-            args.out.as_deref(),
-        );
+        map_rows(path, ["q1", "q2", "q3"], outputs, out, |q| {
+            Ok(fk_row(&model, &q)?)
+        })?;
+        return batch_json(json, &robot, args.kin.model, path, out);
     }
     let Some(q) = &args.q else {
         bail!("give --q Q1,Q2,Q3 or --csv FILE")
     };
-    let q = parse_vec3(q).context("--q")?;
-    let s = kin::forward(&model, &q)?;
-    let both = if args.both {
-        Some(kin::forward_both(&model, &q)?)
-    } else {
-        None
+    let request = FkRequest {
+        robot,
+        q: parse_vec3(q).context("--q")?,
+        options: FkOptions {
+            model: args.kin.model,
+            both: args.both,
+        },
     };
-    if args.kin.json {
-        let mut v = serde_json::to_value(&s)?;
-        v["model"] = serde_json::to_value(args.kin.model)?;
-        v["robot"] = robot.params().name.clone().into();
-        if let Some(b) = both {
-            v["solutions"] = serde_json::json!({
-                "positive_m": [b[0].x, b[0].y, b[0].z],
-                "negative_m": [b[1].x, b[1].y, b[1].z],
-            });
-        }
-        println!("{}", serde_json::to_string_pretty(&v)?);
-    } else {
-        println!(
-            "TCP = ({:.9}, {:.9}, {:.9}) m  [{} model]",
-            s.tcp[0], s.tcp[1], s.tcp[2], args.kin.model
-        );
-        if let Some(r) = s.plate_rotation_vector {
+    let s = fk(&request)?;
+    if json {
+        return crate::json::print(&s);
+    }
+    let t = s.pose.tcp;
+    println!(
+        "TCP = ({:.9}, {:.9}, {:.9}) m  [{} model]",
+        t[0], t[1], t[2], s.model
+    );
+    super::ik::print_rotation(&s.pose);
+    if let Some(b) = &s.solutions {
+        for (name, x) in [("positive", b.positive_m), ("negative", b.negative_m)] {
             println!(
-                "plate rotation vector = ({:.6}, {:.6}, {:.6}) deg, {} Newton iterations",
-                r[0].to_degrees(),
-                r[1].to_degrees(),
-                r[2].to_degrees(),
-                s.iterations.unwrap_or(0)
+                "  {name} solution: ({:.9}, {:.9}, {:.9}) m",
+                x[0], x[1], x[2]
             );
-        }
-        if let Some(b) = both {
-            for (name, x) in ["positive", "negative"].iter().zip(b) {
-                println!("  {name} solution: ({:.9}, {:.9}, {:.9}) m", x.x, x.y, x.z);
-            }
         }
     }
     Ok(())

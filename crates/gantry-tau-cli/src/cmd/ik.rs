@@ -1,12 +1,12 @@
-//! `gantry-tau ik`: cart positions for TCP positions.
+//! `gantry-tau ik`: cart positions for TCP positions ([`gantry_tau::api::kinematics::ik`]).
 
 use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
-
-use crate::common::{KinArgs, batch_json, map_rows, parse_vec3};
-use crate::kin;
 use gantry_tau::Model;
+use gantry_tau::api::kinematics::{BranchOut, Ik, IkAll, IkOne, IkOptions, IkRequest, ik, ik_row};
+
+use crate::common::{KinArgs, batch_checks, batch_json, map_rows, parse_vec3};
 
 /// Options of `gantry-tau ik`.
 #[derive(Debug, clap::Args)]
@@ -33,98 +33,91 @@ pub struct Args {
 
 /// Runs `gantry-tau ik`.
 pub fn run(args: &Args) -> Result<()> {
-    // clap's `requires = "csv"` on `--out` is not enforced here, so check it.
-    if args.out.is_some() && args.csv.is_none() {
-        bail!("--out writes the batch output of --csv; give --csv FILE or drop --out");
-    }
-    if args.kin.json && args.csv.is_some() && args.out.is_none() {
-        return Err(crate::common::Usage(
-            "--json with --csv needs --out FILE (the CSV would take standard output)".into(),
-        )
-        .into());
-    }
+    let (json, out) = (args.kin.json, args.out.as_deref());
+    batch_checks(json, args.csv.as_deref(), out)?;
     let robot = args.kin.robot.load()?;
+    // The model is checked before the pose is parsed (the order of the errors).
     let model = Model::new(&robot, args.kin.model)?;
     if let Some(path) = &args.csv {
         let outputs = ["q1", "q2", "q3"];
-        map_rows(path, ["x", "y", "z"], outputs, args.out.as_deref(), |tcp| {
-            Ok(kin::inverse(&model, &tcp)?.q)
+        map_rows(path, ["x", "y", "z"], outputs, out, |tcp| {
+            Ok(ik_row(&model, &tcp)?)
         })?;
-        return batch_json(
-            args.kin.json,
-            &robot,
-            args.kin.model,
-            path,
-            args.out.as_deref(),
-        );
+        return batch_json(json, &robot, args.kin.model, path, out);
     }
     let Some(tcp) = &args.tcp else {
         bail!("give --tcp X,Y,Z or --csv FILE")
     };
-    let tcp = parse_vec3(tcp).context("--tcp")?;
-    if args.all {
-        let all = kin::inverse_all(&model, &tcp)?;
-        if args.kin.json {
-            let branches: Vec<_> = all
-                .iter()
-                .map(|(name, s, ok)| match s {
-                    Ok(p) => serde_json::json!({"branch": name, "q_m": p.q, "within_stroke": ok,
-                        "plate_rotation_vector_rad": p.plate_rotation_vector}),
-                    Err(e) => serde_json::json!({"branch": name, "error": e}),
-                })
-                .collect();
-            let q: Vec<_> = all
-                .iter()
-                .filter_map(|(_, s, _)| s.as_ref().ok().map(|p| p.q))
-                .collect();
-            let v = serde_json::json!({"model": args.kin.model, "robot": robot.params().name,
-                "tcp_m": [tcp.x, tcp.y, tcp.z], "q_m": q, "branches": branches});
-            println!("{}", serde_json::to_string_pretty(&v)?);
-        } else {
-            println!(
-                "TCP ({:.6}, {:.6}, {:.6}) m, {} model:",
-                tcp.x, tcp.y, tcp.z, args.kin.model
-            );
-            for (name, s, ok) in &all {
-                match s {
-                    Ok(p) => println!(
-                        "  {name:<21} q = ({:>10.6}, {:>10.6}, {:>10.6}) m{}",
-                        p.q[0],
-                        p.q[1],
-                        p.q[2],
-                        if *ok { "" } else { "  (out of stroke)" }
-                    ),
-                    Err(e) => println!("  {name:<21} no solution: {e}"),
-                }
-            }
-        }
-        return Ok(());
+    let request = IkRequest {
+        robot,
+        tcp: parse_vec3(tcp).context("--tcp")?,
+        options: IkOptions {
+            model: args.kin.model,
+            all: args.all,
+        },
+    };
+    let result = ik(&request)?;
+    if json {
+        return crate::json::print(&result);
     }
-    let s = kin::inverse(&model, &tcp)?;
-    if args.kin.json {
-        let mut v = serde_json::to_value(&s)?;
-        v["model"] = serde_json::to_value(args.kin.model)?;
-        v["robot"] = robot.params().name.clone().into();
-        v["branch"] = serde_json::to_value(robot.assembly().ik_branch)?;
-        println!("{}", serde_json::to_string_pretty(&v)?);
-    } else {
-        println!(
-            "q = ({:.9}, {:.9}, {:.9}) m  [{} model, branch {}]",
-            s.q[0],
-            s.q[1],
-            s.q[2],
-            args.kin.model,
-            robot.assembly().ik_branch.map(|b| b.name()).join(",")
-        );
-        if let Some(r) = s.plate_rotation_vector {
-            println!(
-                "plate rotation vector = ({:.6}, {:.6}, {:.6}) deg, {} Newton iterations",
-                r[0].to_degrees(),
-                r[1].to_degrees(),
-                r[2].to_degrees(),
-                s.iterations.unwrap_or(0)
-            );
-        }
+    match &result {
+        Ik::One(one) => print_one(one),
+        Ik::All(all) => print_all(all),
     }
     Ok(())
+}
+
+fn print_one(s: &IkOne) {
+    let q = s.pose.q;
+    println!(
+        "q = ({:.9}, {:.9}, {:.9}) m  [{} model, branch {}]",
+        q[0],
+        q[1],
+        q[2],
+        s.model,
+        s.branch.map(|b| b.name()).join(",")
+    );
+    print_rotation(&s.pose);
+}
+
+/// The plate's rotation line of the general model.
+pub fn print_rotation(p: &gantry_tau::api::kinematics::PoseOut) {
+    if let Some(r) = p.plate_rotation_vector {
+        println!(
+            "plate rotation vector = ({:.6}, {:.6}, {:.6}) deg, {} Newton iterations",
+            r[0].to_degrees(),
+            r[1].to_degrees(),
+            r[2].to_degrees(),
+            p.iterations.unwrap_or(0)
+        );
+    }
+}
+
+fn print_all(all: &IkAll) {
+    let t = all.tcp_m;
+    println!(
+        "TCP ({:.6}, {:.6}, {:.6}) m, {} model:",
+        t[0], t[1], t[2], all.model
+    );
+    for b in &all.branches {
+        match b {
+            BranchOut::Solved {
+                branch,
+                q_m: q,
+                within_stroke,
+                ..
+            } => println!(
+                "  {branch:<21} q = ({:>10.6}, {:>10.6}, {:>10.6}) m{}",
+                q[0],
+                q[1],
+                q[2],
+                if *within_stroke {
+                    ""
+                } else {
+                    "  (out of stroke)"
+                }
+            ),
+            BranchOut::Failed { branch, error } => println!("  {branch:<21} no solution: {error}"),
+        }
+    }
 }

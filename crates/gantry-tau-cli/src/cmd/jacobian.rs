@@ -1,10 +1,10 @@
-//! `gantry-tau jacobian`: J (eq. 14), J⁻¹ (eq. 12) and singularity measures at a pose.
+//! `gantry-tau jacobian`: J (eq. 14), J⁻¹ (eq. 12) and singularity measures at a pose
+//! ([`gantry_tau::api::kinematics::jacobian`]).
 
 use anyhow::{Context, Result, bail};
+use gantry_tau::api::kinematics::{JacobianAt, JacobianOptions, JacobianRequest, jacobian};
 
 use crate::common::{KinArgs, parse_vec3};
-use crate::kin;
-use gantry_tau::Model;
 
 /// Options of `gantry-tau jacobian`.
 #[derive(Debug, clap::Args)]
@@ -23,27 +23,26 @@ pub struct Args {
 /// Runs `gantry-tau jacobian`.
 pub fn run(args: &Args) -> Result<()> {
     let robot = args.kin.robot.load()?;
-    let model = Model::new(&robot, args.kin.model)?;
-    let q = match (&args.q, &args.tcp) {
-        (Some(q), _) => parse_vec3(q).context("--q")?,
-        (None, Some(t)) => {
-            let tcp = parse_vec3(t).context("--tcp")?;
-            let s = kin::inverse(&model, &tcp)?;
-            gantry_tau::math::Vec3::from(s.q)
-        }
+    // The model is checked before the pose is parsed (the order of the errors).
+    gantry_tau::Model::new(&robot, args.kin.model)?;
+    let at = match (&args.q, &args.tcp) {
+        (Some(q), _) => JacobianAt::Q(parse_vec3(q).context("--q")?),
+        (None, Some(t)) => JacobianAt::Tcp(parse_vec3(t).context("--tcp")?),
         (None, None) => bail!("give --q Q1,Q2,Q3 or --tcp X,Y,Z"),
     };
-    let out = kin::jacobians(&model, &q)?;
+    let out = jacobian(&JacobianRequest {
+        robot,
+        at,
+        options: JacobianOptions {
+            model: args.kin.model,
+        },
+    })?;
     if args.kin.json {
-        let mut v = serde_json::to_value(&out)?;
-        v["model"] = serde_json::to_value(args.kin.model)?;
-        v["robot"] = robot.params().name.clone().into();
-        println!("{}", serde_json::to_string_pretty(&v)?);
-        return Ok(());
+        return crate::json::print(&out);
     }
     println!(
         "q = ({:.6}, {:.6}, {:.6}) m, TCP = ({:.6}, {:.6}, {:.6}) m  [{} model]",
-        out.q[0], out.q[1], out.q[2], out.tcp[0], out.tcp[1], out.tcp[2], args.kin.model
+        out.q[0], out.q[1], out.q[2], out.tcp[0], out.tcp[1], out.tcp[2], out.model
     );
     for (title, m) in [
         ("J = dx/dq (eq. 14)", out.jacobian),
@@ -58,9 +57,10 @@ pub fn run(args: &Args) -> Result<()> {
         "link-matrix condition number: {:.3}",
         out.link_matrix_condition
     );
+    let a = out.link_track_angle_deg;
     println!(
         "link-to-track angles: {:.2}, {:.2}, {:.2} deg (90 deg = serial singularity)",
-        out.link_track_angle_deg[0], out.link_track_angle_deg[1], out.link_track_angle_deg[2]
+        a[0], a[1], a[2]
     );
     if let Some(c) = out.closure_condition {
         println!("6x6 closure-matrix condition number: {c:.3}");
