@@ -1,33 +1,12 @@
-//! `gantry-tau export`: the robot as a MuJoCo model (MJCF) or a URDF with its loop closures.
+//! `gantry-tau export`: the robot as a MuJoCo model (MJCF) or a URDF with its loop closures
+//! ([`gantry_tau::api::export`]).
 
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
-use gantry_tau::export::{MjcfOptions, mjcf, urdf};
-use gantry_tau::kinematics::{Workspace, general};
-use gantry_tau::math::Vec3;
+use gantry_tau::api::export::{ExportOptions, ExportRequest, Format, export};
 
 use crate::common::{RobotArg, parse_vec3};
-
-/// The export formats.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum Format {
-    /// MuJoCo's XML: carts on slide joints, links on ball joints, a free plate, the loops closed
-    /// by `connect` equalities, motors on the carts (docs/export.md).
-    Mjcf,
-    /// URDF of the open tree (spherical joints as three revolute joints, the plate on link 1),
-    /// with the five remaining loop closures in `<out stem>.closures.json` (needs `--out`).
-    Urdf,
-}
-
-impl Format {
-    fn name(self) -> &'static str {
-        match self {
-            Self::Mjcf => "mjcf",
-            Self::Urdf => "urdf",
-        }
-    }
-}
 
 /// Options of `gantry-tau export`.
 #[derive(Debug, clap::Args)]
@@ -37,7 +16,7 @@ pub struct Args {
     pub robot: RobotArg,
     /// Output format.
     #[arg(long, value_enum, default_value = "mjcf")]
-    pub format: Format,
+    pub format: FormatArg,
     /// Output file (default: standard output).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -46,7 +25,7 @@ pub struct Args {
     #[arg(long, allow_hyphen_values = true)]
     pub q: Option<String>,
     /// Radius of the spheres that stand for the point masses (their inertia 2/5 m r²), m.
-    #[arg(long, default_value_t = MjcfOptions::default().point_radius)]
+    #[arg(long, default_value_t = ExportOptions::default().point_radius)]
     pub point_radius: f64,
     /// Print one JSON object (robot, format, reference configuration, file) instead of the model;
     /// needs `--out`.
@@ -54,14 +33,29 @@ pub struct Args {
     pub json: bool,
 }
 
+/// The export formats.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FormatArg {
+    /// MuJoCo's XML: carts on slide joints, links on ball joints, a free plate, the loops closed
+    /// by `connect` equalities, motors on the carts (docs/export.md).
+    Mjcf,
+    /// URDF of the open tree (spherical joints as three revolute joints, the plate on link 1),
+    /// with the five remaining loop closures in `<out stem>.closures.json` (needs `--out`).
+    Urdf,
+}
+
 /// Runs `gantry-tau export`.
 pub fn run(args: &Args) -> Result<()> {
-    if args.format == Format::Urdf && args.out.is_none() {
-        return Err(crate::common::Usage(
-            "--format urdf needs --out FILE (the closures go to a second file next to it)".into(),
-        )
-        .into());
-    }
+    let mut options = ExportOptions {
+        format: match args.format {
+            FormatArg::Mjcf => Format::Mjcf,
+            FormatArg::Urdf => Format::Urdf,
+        },
+        out: args.out.as_ref().map(|p| p.display().to_string()),
+        q: None,
+        point_radius: args.point_radius,
+    };
+    options.check()?;
     if args.json && args.out.is_none() {
         return Err(crate::common::Usage(
             "--json needs --out FILE (the model would take standard output)".into(),
@@ -69,52 +63,22 @@ pub fn run(args: &Args) -> Result<()> {
         .into());
     }
     let robot = args.robot.load()?;
-    let q = match &args.q {
-        Some(s) => parse_vec3(s).context("--q")?,
-        None => {
-            let s = robot.strokes();
-            Vec3::from_fn(|i, _| 0.5 * (s[i][0] + s[i][1]))
-        }
-    };
-    let state = general::forward(&robot, &q, &mut Workspace::default())
-        .with_context(|| format!("the reference configuration q = {q:?} m"))?;
-    let options = MjcfOptions {
-        point_radius: args.point_radius,
-        ..MjcfOptions::default()
-    };
-    let mut closures = None;
-    let text = match args.format {
-        Format::Mjcf => mjcf(&robot, &state, &options).context("--point-radius")?,
-        Format::Urdf => {
-            let u = urdf(&robot, &state, args.point_radius).context("--point-radius")?;
-            closures = Some(u.closures);
-            u.urdf
-        }
-    };
-    match &args.out {
-        Some(path) => crate::output::write_text(path, &text)?,
-        None => print!("{text}"),
+    if let Some(s) = &args.q {
+        let q = parse_vec3(s).context("--q")?;
+        options.q = Some([q.x, q.y, q.z]);
     }
-    let closures_file = match (&closures, &args.out) {
-        (Some(json), Some(path)) => {
-            let file = path.with_extension("closures.json");
-            crate::output::write_text(&file, json)?;
-            Some(file)
-        }
-        _ => None,
-    };
+    let result = export(&ExportRequest { robot, options })?;
+    if args.out.is_none() {
+        print!("{}", result.text);
+    }
+    for f in &result.files {
+        crate::output::write_text(std::path::Path::new(&f.path), &f.contents)?;
+    }
     if args.json {
-        return crate::json::print(&serde_json::json!({
-            "robot": robot.params().name,
-            "format": args.format.name(),
-            "q_m": [q[0], q[1], q[2]],
-            "tcp_m": state.tcp(&robot).as_slice(),
-            "out": args.out.as_ref().map(|p| p.display().to_string()),
-            "closures": closures_file.as_ref().map(|p| p.display().to_string()),
-        }));
+        return crate::json::print(&result);
     }
-    for path in args.out.iter().chain(&closures_file) {
-        eprintln!("wrote {}", path.display());
+    for f in &result.files {
+        eprintln!("wrote {}", f.path);
     }
     Ok(())
 }

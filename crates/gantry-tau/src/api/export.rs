@@ -1,1 +1,174 @@
-//! MJCF and URDF export: `gantry-tau export`.
+//! `gantry-tau export`: the robot as a MuJoCo model (MJCF) or a URDF with its loop closures
+//! (`docs/export.md`).
+
+use serde::{Deserialize, Serialize};
+
+use super::OutputFile;
+use super::failure::{Failure, OrFail};
+use crate::export::{MjcfOptions, mjcf, urdf};
+use crate::kinematics::{Workspace, general};
+use crate::math::Vec3;
+use crate::robot::Robot;
+
+/// The export formats.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Format {
+    /// MuJoCo's XML: carts on slide joints, links on ball joints, a free plate, the loops closed
+    /// by `connect` equalities, motors on the carts.
+    #[default]
+    Mjcf,
+    /// URDF of the open tree (spherical joints as three revolute joints, the plate on link 1),
+    /// with the five remaining loop closures in `<out stem>.closures.json` (needs `out`).
+    Urdf,
+}
+
+impl Format {
+    /// `mjcf` or `urdf`.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Mjcf => "mjcf",
+            Self::Urdf => "urdf",
+        }
+    }
+}
+
+/// Options of `export`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ExportOptions {
+    /// Output format (default `mjcf`).
+    pub format: Format,
+    /// Output file name (`None`: the model is the result's text only; a URDF needs it).
+    pub out: Option<String>,
+    /// Cart positions of the reference configuration the model is assembled in, m (MuJoCo's
+    /// `qpos0`; `None`: every cart at mid-stroke).
+    pub q: Option<[f64; 3]>,
+    /// Radius of the spheres that stand for the point masses (their inertia 2/5 m r²), m.
+    pub point_radius: f64,
+}
+
+impl Default for ExportOptions {
+    fn default() -> Self {
+        Self {
+            format: Format::Mjcf,
+            out: None,
+            q: None,
+            point_radius: MjcfOptions::default().point_radius,
+        }
+    }
+}
+
+impl ExportOptions {
+    /// The options that need no robot: a URDF needs `out` (its closures go to a second file
+    /// next to it).
+    ///
+    /// # Errors
+    /// [`Failure::Usage`].
+    pub fn check(&self) -> Result<(), Failure> {
+        if self.format == Format::Urdf && self.out.is_none() {
+            return Err(Failure::Usage(
+                "--format urdf needs --out FILE (the closures go to a second file next to it)"
+                    .into(),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// `export`: the robot and the options.
+#[derive(Debug, Clone)]
+pub struct ExportRequest {
+    /// The robot.
+    pub robot: Robot,
+    /// Options.
+    pub options: ExportOptions,
+}
+
+/// The result of `export`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Export {
+    /// The closures file's name (URDF), else `null`.
+    pub closures: Option<String>,
+    /// The format.
+    pub format: Format,
+    /// The model file's name (`null`: none given).
+    pub out: Option<String>,
+    /// The reference configuration, m.
+    pub q_m: [f64; 3],
+    /// The robot's name.
+    pub robot: String,
+    /// The TCP of the reference configuration, m (robot frame).
+    pub tcp_m: [f64; 3],
+    /// The model's text (MJCF or URDF).
+    #[serde(skip)]
+    pub text: String,
+    /// The files: the model (named `out`, when given) and, for a URDF, its closures (JSON).
+    #[serde(skip)]
+    pub files: Vec<OutputFile>,
+}
+
+/// `export`.
+///
+/// # Errors
+/// A URDF without `out` (usage), a reference configuration without an assembly, an invalid
+/// point radius (`--point-radius: …`).
+pub fn export(request: &ExportRequest) -> Result<Export, Failure> {
+    let (robot, o) = (&request.robot, &request.options);
+    o.check()?;
+    let q = match o.q {
+        Some(q) => Vec3::from(q),
+        None => {
+            let s = robot.strokes();
+            Vec3::from_fn(|i, _| 0.5 * (s[i][0] + s[i][1]))
+        }
+    };
+    let state = general::forward(robot, &q, &mut Workspace::default())
+        .or_fail_with(|| format!("the reference configuration q = {q:?} m"))?;
+    let options = MjcfOptions {
+        point_radius: o.point_radius,
+        ..MjcfOptions::default()
+    };
+    let mut closures = None;
+    let text = match o.format {
+        Format::Mjcf => mjcf(robot, &state, &options).or_fail_with(|| "--point-radius")?,
+        Format::Urdf => {
+            let u = urdf(robot, &state, o.point_radius).or_fail_with(|| "--point-radius")?;
+            closures = Some(u.closures);
+            u.urdf
+        }
+    };
+    let mut files = Vec::new();
+    if let Some(out) = &o.out {
+        files.push(OutputFile {
+            path: out.clone(),
+            contents: text.clone(),
+        });
+    }
+    let closures_file = match (closures, &o.out) {
+        (Some(json), Some(out)) => {
+            let path = std::path::Path::new(out)
+                .with_extension("closures.json")
+                .display()
+                .to_string();
+            files.push(OutputFile {
+                path: path.clone(),
+                contents: json,
+            });
+            Some(path)
+        }
+        _ => None,
+    };
+    let tcp = state.tcp(robot);
+    Ok(Export {
+        closures: closures_file,
+        format: o.format,
+        out: o.out.clone(),
+        q_m: [q.x, q.y, q.z],
+        robot: robot.params().name.clone(),
+        tcp_m: [tcp.x, tcp.y, tcp.z],
+        text,
+        files,
+    })
+}
