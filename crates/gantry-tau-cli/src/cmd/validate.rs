@@ -1,18 +1,14 @@
-//! `gantry-tau validate`: a robot model against measurements.
+//! `gantry-tau validate`: a robot model against measurements
+//! ([`gantry_tau::api::validate`]; the file streamed into it).
 
 use std::io::Write;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
-use gantry_tau::Model;
-use gantry_tau::calibration::validation::quantile;
-use gantry_tau::calibration::{DataError, ErrorStats, Split};
-use gantry_tau::kinematics::{Workspace, chain, general};
-use serde::Serialize;
+use gantry_tau::api::validate::{ValidateOptions, ValidateRequest, needs_row_count, validate};
 
-use crate::common::{ModelKind, NoAnswer, RobotArg, model_kind};
-use crate::json::stats_mm;
-use crate::measurements::{is_validation, open_data, parse_split};
+use crate::common::{ModelKind, RobotArg, model_kind};
+use crate::measurements::open_data;
 use crate::output::stats_line;
 
 /// Options of `gantry-tau validate`.
@@ -37,105 +33,40 @@ pub struct Args {
     pub json: bool,
 }
 
-/// Runs `gantry-tau validate`: streams the file and keeps one number per validation pose, the
-/// TCP error of [`gantry_tau::calibration::validate`] (chain models) or
-/// [`gantry_tau::calibration::validate_robot`] (general model, FK warm-started from the
-/// previous validation pose), NaN where the forward kinematics failed.
+/// Runs `gantry-tau validate`: streams the file into the library, which keeps one number per
+/// validation pose.
 pub fn run(args: &Args) -> Result<()> {
     let robot = args.robot.load()?;
-    let rule = parse_split(&args.split)?;
-    let model = Model::new(&robot, args.model)?;
-    let path = || format!("{}", args.data.display());
-    let total = match rule {
-        Some(Split::FirstFraction(_)) => count_rows(&args.data)?,
-        _ => 0,
+    let options = ValidateOptions {
+        model: args.model,
+        split: args.split.clone(),
     };
-    let mut workspace = Workspace::default();
-    let mut errors: Vec<f64> = Vec::new();
-    let mut rows = 0;
-    // Rows are parsed a batch at a time and then evaluated, which keeps the parser's and the
-    // solver's code hot (row by row interleaved was 15 % slower with the general model).
-    let mut batch = Vec::with_capacity(BATCH);
-    let mut reader = open_data(&args.data)?.enumerate().peekable();
-    while reader.peek().is_some() {
-        batch.clear();
-        for (k, m) in reader.by_ref().take(BATCH) {
-            let m = m.with_context(path)?;
-            rows += 1;
-            if is_validation(rule, k, total) {
-                batch.push(m);
-            }
-        }
-        for m in &batch {
-            let error = match &model {
-                Model::Chain(c) => chain::forward(c, &m.q).ok().map(|x| (x - m.tcp).norm()),
-                Model::General(r) => general::forward(r, &m.q, &mut workspace)
-                    .ok()
-                    .map(|s| (s.tcp(r) - m.tcp).norm()),
-            };
-            if error.is_some_and(|e| !e.is_finite()) {
-                anyhow::bail!(
-                    "the validation errors are not finite (measurements far from the robot?)"
-                );
-            }
-            errors.push(error.unwrap_or(f64::NAN));
-        }
-    }
-    if rows == 0 {
-        return Err(DataError::Empty).with_context(path);
-    }
-    if errors.is_empty() {
-        anyhow::bail!("--split {} leaves no poses to validate", args.split);
-    }
-    let stats = if args.json {
-        let mut sorted: Vec<f64> = errors.iter().copied().filter(|e| !e.is_nan()).collect();
-        error_stats(&mut sorted, errors.len())
-    } else {
-        let n = errors.len();
-        errors.retain(|e| !e.is_nan());
-        error_stats(&mut errors, n)
+    let count = needs_row_count(&options)?;
+    // The model is checked before the file is opened (the order of the errors).
+    gantry_tau::Model::new(&robot, args.model)?;
+    let total = if count { count_rows(&args.data)? } else { 0 };
+    let request = ValidateRequest {
+        robot,
+        data: args.data.display().to_string(),
+        options,
     };
-    if stats.count == 0 {
-        return Err(NoAnswer(format!(
-            "no pose validated: the forward kinematics failed on all {} poses of {}",
-            stats.failed,
-            args.data.display()
-        ))
-        .into());
-    }
+    let result = validate(&request, open_data(&args.data)?, total)?;
     if args.json {
-        // The keys in the alphabetical order of a `serde_json::Value` object.
-        #[derive(Serialize)]
-        struct Out<'a> {
-            errors_mm: Millimetres<'a>,
-            model: ModelKind,
-            robot: &'a str,
-            stats: serde_json::Value,
-        }
-        let out = Out {
-            errors_mm: Millimetres(&errors),
-            model: args.model,
-            robot: &robot.params().name,
-            stats: stats_mm(&stats),
-        };
         let mut stdout = std::io::BufWriter::new(std::io::stdout().lock());
-        serde_json::to_writer_pretty(&mut stdout, &out)?;
+        serde_json::to_writer_pretty(&mut stdout, &result)?;
         writeln!(stdout)?;
         stdout.flush()?;
     } else {
         println!(
             "{} ({} model) on {}: {}",
-            robot.params().name,
-            args.model,
+            result.robot,
+            result.model,
             args.data.display(),
-            stats_line(&stats)
+            stats_line(&result.stats)
         );
     }
     Ok(())
 }
-
-/// Measurements parsed before they are evaluated (about 90 kB).
-const BATCH: usize = 1024;
 
 /// Data rows of a measurement file (each checked).
 fn count_rows(path: &std::path::Path) -> Result<usize> {
@@ -145,46 +76,4 @@ fn count_rows(path: &std::path::Path) -> Result<usize> {
         n += 1;
     }
     Ok(n)
-}
-
-/// [`gantry_tau::calibration::validation::stats`] of the `successes` (sorted here, in place)
-/// among `total` poses: the same sums in the same (sorted) order, without a copy.
-fn error_stats(successes: &mut [f64], total: usize) -> ErrorStats {
-    successes.sort_unstable_by(f64::total_cmp);
-    let v = &*successes;
-    let n = v.len();
-    let nf = n.max(1) as f64;
-    ErrorStats {
-        count: n,
-        failed: total - n,
-        mean: v.iter().sum::<f64>() / nf,
-        median: quantile(v, 0.5),
-        p95: quantile(v, 0.95),
-        max: v.last().copied().unwrap_or(0.0),
-        rms: (v.iter().map(|e| e * e).sum::<f64>() / nf).sqrt(),
-    }
-}
-
-/// Errors in m (NaN: failed) serialised in mm (`null`: failed), without a copy.
-struct Millimetres<'a>(&'a [f64]);
-
-impl Serialize for Millimetres<'_> {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        s.collect_seq(self.0.iter().map(|e| (!e.is_nan()).then(|| e * 1e3)))
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_statistics_are_the_library_statistics_bit_for_bit() {
-        let errors: Vec<Option<f64>> = (0..997)
-            .map(|k| (k % 13 != 0).then(|| ((k * 7919) % 1009) as f64 * 1.3e-5 + 1e-7))
-            .collect();
-        let mut successes: Vec<f64> = errors.iter().flatten().copied().collect();
-        let ours = error_stats(&mut successes, errors.len());
-        assert_eq!(ours, gantry_tau::calibration::validation::stats(&errors));
-    }
 }
