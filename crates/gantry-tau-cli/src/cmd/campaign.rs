@@ -1,17 +1,14 @@
-//! `gantry-tau campaign`: a synthetic laser-tracker measurement campaign.
+//! `gantry-tau campaign`: a synthetic laser-tracker measurement campaign
+//! ([`gantry_tau::api::campaign`]).
 
 use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
-use gantry_tau::calibration::design::{Design, DesignOptions, design_general};
-use gantry_tau::calibration::validation::noise_floor_mean;
-use gantry_tau::calibration::{
-    Campaign, CampaignOptions, MAX_POSES, MAX_SIGMA, Noise, PriorSigmas, TrackerFrame,
-    TrueRobotErrors, generate, perturb, to_csv,
-};
-use gantry_tau::robot::{ChainModel, Robot};
+use gantry_tau::api::campaign::{CampaignOptions, CampaignRequest, campaign};
+use gantry_tau::calibration::design::Design;
+use gantry_tau::math::Vec3;
 
-use crate::common::{RobotArg, check_range, load_robot, parse_vec3};
+use crate::common::{RobotArg, load_robot, parse_vec3};
 use crate::output::write_text;
 
 /// Options of `gantry-tau campaign`.
@@ -96,37 +93,8 @@ pub struct Args {
 
 /// Runs `gantry-tau campaign`.
 pub fn run(args: &Args) -> Result<()> {
-    if args.poses == 0 || args.poses > MAX_POSES {
-        bail!("--poses must be in [1, {MAX_POSES}] (got {})", args.poses);
-    }
-    if args.layers == 0 || args.layers > MAX_POSES {
-        bail!("--layers must be in [1, {MAX_POSES}] (got {})", args.layers);
-    }
-    check_range("--sigma", args.sigma, 0.0, MAX_SIGMA)?;
-    check_range("--sigma-per-metre", args.sigma_per_metre, 0.0, MAX_SIGMA)?;
-    // The robot errors are standard deviations; beyond these bounds a perturbed robot is noise.
-    check_range(
-        "--track-misalignment-deg",
-        args.track_misalignment_deg,
-        0.0,
-        90.0,
-    )?;
-    check_range("--scale-error", args.scale_error, 0.0, 0.5)?;
-    for (option, v) in [
-        ("--length-error", args.length_error),
-        ("--length-spread", args.length_spread),
-        ("--cart-joint-error", args.cart_joint_error),
-        ("--joint-offset", args.joint_offset),
-    ] {
-        check_range(option, v, 0.0, 1.0)?;
-    }
-    for (option, v) in [
-        ("--tracker-yaw-deg", args.tracker_yaw_deg),
-        ("--tracker-elevation-deg", args.tracker_elevation_deg),
-        ("--tracker-roll-deg", args.tracker_roll_deg),
-    ] {
-        check_range(option, v, -360.0, 360.0)?;
-    }
+    let mut options = options(args);
+    options.check()?;
     let min = parse_vec3(&args.min).context("--min")?;
     let max = parse_vec3(&args.max).context("--max")?;
     if (0..3).any(|i| min[i] > max[i]) {
@@ -136,128 +104,60 @@ pub fn run(args: &Args) -> Result<()> {
             args.max
         );
     }
-    let nominal = args.robot.load()?;
-    let errors = TrueRobotErrors {
-        track_misalignment_deg: args.track_misalignment_deg,
-        scale: args.scale_error,
-        link_length: args.length_error,
-        link_length_spread: args.length_spread,
-        cart_joint: args.cart_joint_error,
-        joint_offset: args.joint_offset,
-    };
-    let truth = match &args.true_robot {
-        Some(spec) => load_robot(spec)?,
-        None => perturb(&nominal, &errors, args.error_seed).context("perturbing the robot")?,
-    };
-    let tracker = TrackerFrame::from_angles_deg(
-        args.tracker_yaw_deg,
-        args.tracker_elevation_deg,
-        args.tracker_roll_deg,
-        parse_vec3(&args.tracker_offset).context("--tracker-offset")?,
-    );
-    let options = CampaignOptions {
-        poses: args.poses,
-        layers: args.layers,
-        min,
-        max,
-        noise: Noise {
-            sigma: args.sigma,
-            per_metre: args.sigma_per_metre,
-        },
-        seed: args.seed,
-        record_orientation: args.orientation,
-    };
-    let mut campaign = generate(
-        &truth,
-        &ChainModel::nonparallel(&nominal),
-        &tracker,
-        &options,
-    )?;
-    let design = match args.design {
-        Some(n) => Some(design_campaign(&nominal, &mut campaign, n)?),
-        None => None,
-    };
-    let truth_tracker = tracker
-        .transform_robot(&truth)
-        .context("expressing the true robot in the tracker frame")?;
-    let toml = truth_tracker.to_toml_string();
-    Robot::from_toml_str(&toml).context("the true robot file does not reload")?;
-    let csv_path = args.out.join("measurements.csv");
-    let robot_path = args.out.join("true_robot.toml");
-    let json_path = args.out.join("campaign.json");
+    (options.min, options.max) = (arr(&min), arr(&max));
+    let robot = args.robot.load()?;
+    let true_robot = args.true_robot.as_deref().map(load_robot).transpose()?;
+    options.tracker_offset = arr(&parse_vec3(&args.tracker_offset).context("--tracker-offset")?);
+    let result = campaign(&CampaignRequest {
+        robot,
+        true_robot,
+        options,
+    })?;
     // Each file is written atomically (the directory is created by the first write).
-    write_text(&csv_path, &to_csv(&campaign.measurements))?;
-    write_text(&robot_path, &toml)?;
-    let info = serde_json::json!({
-        "nominal": nominal.params().name,
-        "true_robot_file": "true_robot.toml (the true robot expressed in the tracker frame)",
-        "errors": errors,
-        "error_seed": args.error_seed,
-        "tracker_frame": tracker,
-        "options": options,
-        "poses": campaign.measurements.len(),
-        "skipped": campaign.skipped,
-        "noise_floor_mean_mm": noise_floor_mean(args.sigma) * 1e3,
-        "design": design,
-    });
-    gantry_tau_report::write_json(&json_path, &info)?;
-    if args.json {
-        return crate::json::print(&serde_json::json!({
-            "robot": nominal.params().name,
-            "true_robot": args.true_robot,
-            "poses": campaign.measurements.len(),
-            "skipped": campaign.skipped,
-            "sigma_m": args.sigma,
-            "sigma_per_metre": args.sigma_per_metre,
-            "noise_floor_mean_mm": noise_floor_mean(args.sigma) * 1e3,
-            "design": design,
-            "measurements": csv_path.display().to_string(),
-            "true_robot_file": robot_path.display().to_string(),
-            "campaign_file": json_path.display().to_string(),
-        }));
+    for f in &result.files {
+        write_text(std::path::Path::new(&f.path), &f.contents)?;
     }
-    if let Some(d) = &design {
+    if args.json {
+        return crate::json::print(&result);
+    }
+    if let Some(d) = &result.design {
         print_design(d);
     }
     println!(
         "wrote {} poses ({} skipped) to {}, the true robot (tracker frame) to {}",
-        campaign.measurements.len(),
-        campaign.skipped,
-        csv_path.display(),
-        robot_path.display()
+        result.poses, result.skipped, result.measurements, result.true_robot_file
     );
     Ok(())
 }
 
-/// Keeps the `n` poses of `campaign` chosen by D-optimal design for the general model of
-/// `nominal` (the candidates' measurement noise stays as drawn: the same as measuring them).
-fn design_campaign(nominal: &Robot, campaign: &mut Campaign, n: usize) -> Result<Design> {
-    let candidates = campaign.measurements.len();
-    if n == 0 || n > candidates {
-        bail!("--design must be in [1, {candidates}] (the candidates from --poses; got {n})");
-    }
-    let q: Vec<_> = campaign
-        .measurements
-        .measurements
-        .iter()
-        .map(|m| m.q)
-        .collect();
-    let design = design_general(
-        nominal,
-        &q,
-        n,
-        &PriorSigmas::default(),
-        &DesignOptions::default(),
-    )
-    .context("designing the calibration poses")?;
-    campaign.measurements.measurements = keep(&campaign.measurements.measurements, &design);
-    campaign.true_tcp = keep(&campaign.true_tcp, &design);
-    campaign.sigma = keep(&campaign.sigma, &design);
-    Ok(design)
+fn arr(v: &Vec3) -> [f64; 3] {
+    [v.x, v.y, v.z]
 }
 
-fn keep<T: Copy>(v: &[T], design: &Design) -> Vec<T> {
-    design.selected.iter().map(|&k| v[k]).collect()
+/// The options of the command line (the box and the tracker offset parsed apart).
+fn options(args: &Args) -> CampaignOptions {
+    CampaignOptions {
+        true_robot: args.true_robot.clone(),
+        poses: args.poses,
+        layers: args.layers,
+        sigma: args.sigma,
+        sigma_per_metre: args.sigma_per_metre,
+        seed: args.seed,
+        error_seed: args.error_seed,
+        track_misalignment_deg: args.track_misalignment_deg,
+        scale_error: args.scale_error,
+        length_error: args.length_error,
+        length_spread: args.length_spread,
+        cart_joint_error: args.cart_joint_error,
+        joint_offset: args.joint_offset,
+        tracker_yaw_deg: args.tracker_yaw_deg,
+        tracker_elevation_deg: args.tracker_elevation_deg,
+        tracker_roll_deg: args.tracker_roll_deg,
+        orientation: args.orientation,
+        design: args.design,
+        out: args.out.display().to_string(),
+        ..CampaignOptions::default()
+    }
 }
 
 fn print_design(d: &Design) {
