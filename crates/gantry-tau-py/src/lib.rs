@@ -3,6 +3,7 @@
 
 mod batch;
 mod calib;
+mod commands;
 mod convert;
 mod errors;
 mod robot;
@@ -16,6 +17,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     m.add_class::<robot::PyRobot>()?;
     calib::register(m)?;
+    commands::register(m)?;
     sim::register(m)?;
     Ok(())
 }
