@@ -25,8 +25,12 @@ from ._native import (  # noqa: F401
     RobotError,
     SimulationError,
     campaign,
+    export,
     perturb,
     read_measurements,
+    run_campaign,
+    validate,
+    workspace,
 )
 from . import _native
 
@@ -46,9 +50,13 @@ __all__ = [
     "CalibrationResult",
     "calibrate",
     "campaign",
+    "export",
     "perturb",
     "read_measurements",
+    "run_campaign",
     "simulate",
+    "validate",
+    "workspace",
 ]
 
 

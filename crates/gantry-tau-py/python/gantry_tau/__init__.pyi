@@ -105,6 +105,38 @@ def campaign(true_robot: Robot, nominal: Optional[Robot] = None, poses: int = 77
              sigma: float = 25e-6, seed: int = 1) -> dict[str, Any]:
     """A synthetic campaign: ``q``, ``tcp``, ``weight``, ``true_tcp``, ``sigma``, ``skipped``."""
 
+RobotArg = Union[Robot, str, None]
+
+def run_campaign(robot: RobotArg = None, *, true_robot: RobotArg = None, poses: int = 779,
+                 layers: int = 12, min: Sequence[float] = (0.0, 2.0, -1.0),
+                 max: Sequence[float] = (1.5, 2.6, -0.4), sigma: float = 25e-6,
+                 sigma_per_metre: float = 0.0, seed: int = 1, error_seed: int = 7,
+                 track_misalignment_deg: float = 0.1, scale_error: float = 2e-4,
+                 length_error: float = 0.3e-3, length_spread: float = 0.0,
+                 cart_joint_error: float = 0.3e-3, joint_offset: float = 0.3e-3,
+                 tracker_yaw_deg: float = 1.6, tracker_elevation_deg: float = 0.05,
+                 tracker_roll_deg: float = 0.02,
+                 tracker_offset: Sequence[float] = (2.0, -0.5, 0.3), orientation: bool = False,
+                 design: Optional[int] = None, out: str = "") -> dict[str, Any]:
+    """``gantry-tau campaign --json``'s fields, and ``files`` (``path``, ``contents``: the
+    measurements, the true robot and campaign.json under ``out``, not written)."""
+
+def validate(robot: RobotArg = None, *, data: PathType, model: ModelName = "general",
+             split: str = "all") -> dict[str, Any]:
+    """``gantry-tau validate --json``: ``errors_mm`` (None: failed), ``model``, ``robot``,
+    ``stats``."""
+
+def workspace(robot: RobotArg = None, *, model: ModelName = "nonparallel",
+              min: Sequence[float] = (-0.5, 1.2, -1.8), max: Sequence[float] = (2.5, 3.4, 0.2),
+              n: int = 21, slice_z: Optional[float] = None,
+              out: str = "gantry-tau-workspace") -> dict[str, Any]:
+    """``gantry-tau workspace --json``'s fields but ``plot``, and ``files`` (workspace.csv)."""
+
+def export(robot: RobotArg = None, *, format: Literal["mjcf", "urdf"] = "mjcf",
+           out: Optional[str] = None, q: Optional[Sequence[float]] = None,
+           point_radius: float = 1e-3) -> dict[str, Any]:
+    """``gantry-tau export --json``'s fields, ``text`` (the model) and ``files``."""
+
 class Result(dict):
     """A CLI JSON object with attribute access."""
     def __getattr__(self, name: str) -> Any: ...

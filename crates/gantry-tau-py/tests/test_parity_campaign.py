@@ -1,0 +1,35 @@
+"""`gt.run_campaign` against `gantry-tau campaign --json` (and the files it writes)."""
+
+import pathlib
+
+import gantry_tau as gt
+
+from _parity import assert_same
+
+
+def _compare(cli, tmp_path, args, kwargs):
+    out = tmp_path / "c"
+    expected = cli("campaign", "--out", out, *args)
+    got = gt.run_campaign(out=str(out), **kwargs)
+    assert_same(got, expected)
+    for f in got["files"]:
+        assert pathlib.Path(f["path"]).read_text() == f["contents"], f["path"]
+
+
+def test_campaign_matches_the_cli(cli, tmp_path):
+    _compare(cli, tmp_path, ["--poses", "40", "--layers", "2", "--sigma-per-metre", "1e-6",
+                             "--seed", "3"],
+             {"poses": 40, "layers": 2, "sigma_per_metre": 1e-6, "seed": 3})
+
+
+def test_campaign_with_design_matches_the_cli(cli, tmp_path):
+    _compare(cli, tmp_path, ["--poses", "40", "--layers", "2", "--design", "12", "--orientation",
+                             "--true-robot", "ideal", "--min", "0.1,2.0,-1.0"],
+             {"poses": 40, "layers": 2, "design": 12, "orientation": True,
+              "true_robot": "ideal", "min": [0.1, 2.0, -1.0]})
+
+
+def test_an_unknown_option_names_itself():
+    import pytest
+    with pytest.raises(ValueError, match="posess"):
+        gt.run_campaign(posess=3)
