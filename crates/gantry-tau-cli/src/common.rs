@@ -461,27 +461,12 @@ pub fn read_text(path: &Path, max_bytes: u64, max_line: usize) -> Result<String>
     })
 }
 
-/// A number as a user reads it at any magnitude: plain in [1e-4, 1e9), else `1e308` style.
-pub fn num(v: f64) -> String {
-    if v == 0.0 || !v.is_finite() || (1e-4..1e9).contains(&v.abs()) {
-        format!("{v}")
-    } else {
-        format!("{v:e}")
-    }
-}
+pub use gantry_tau::api::failure::num;
 
-/// Checks that `v` is finite and within `[lo, hi]`; the error names the option and the bounds.
+/// Checks that `v` is finite and within `[lo, hi]`; the usage error names the option and the
+/// bounds ([`gantry_tau::api::failure::check_range`]).
 pub fn check_range(option: &str, v: f64, lo: f64, hi: f64) -> Result<f64> {
-    if !(v.is_finite() && v >= lo && v <= hi) {
-        return Err(Usage(format!(
-            "{option} must be in [{}, {}] (got {})",
-            num(lo),
-            num(hi),
-            num(v)
-        ))
-        .into());
-    }
-    Ok(v)
+    Ok(gantry_tau::api::failure::check_range(option, v, lo, hi)?)
 }
 
 #[cfg(test)]

@@ -241,9 +241,7 @@ fn export_fn<'py>(
         robot: robot_arg(robot)?,
         options,
     };
-    let result = py
-        .detach(|| export(&request))
-        .map_err(|e| e.to_py(None))?;
+    let result = py.detach(|| export(&request)).map_err(|e| e.to_py(None))?;
     let out = with_files(py, &result, &result.files)?;
     out.set_item("text", PyString::new(py, &result.text))?;
     Ok(out)
