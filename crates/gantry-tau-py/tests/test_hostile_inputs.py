@@ -353,38 +353,38 @@ def _campaign(rng):
     }
 
 
-def _robot_arg(rng):
+def _cmd_robot_arg(rng):
     return _pick(rng, [None, _robot(rng), str(rng.choice(ROBOTS + ["nope", "", "x.toml"])),
                        _hostile(rng)])
 
 
-def _run_campaign(rng):
+def _cmd_run_campaign(rng):
     kwargs = {
         "poses": int(rng.choice([1, 5, 30])) if rng.random() < 0.8
         else _pick(rng, [0, -1, 2 ** 64, 10 ** 7, None, "5", 2.5]),
         "layers": int(rng.choice([1, 2])) if rng.random() < 0.8 else _pick(rng, [0, -1, 2 ** 64]),
         "sigma": _maybe(rng, 25e-6),
         "design": None if rng.random() < 0.6 else _pick(rng, [1, 4, 0, -1, 10 ** 6, "3", 2.5]),
-        "true_robot": None if rng.random() < 0.7 else _robot_arg(rng),
+        "true_robot": None if rng.random() < 0.7 else _cmd_robot_arg(rng),
         "tracker_yaw_deg": _maybe(rng, 1.6),
     }
     if rng.random() < 0.2:
         kwargs["min"] = _vec3(rng, np.array([0.3, 1.8, -1.0]), 0.3)
     if rng.random() < 0.1:
         kwargs["bogus"] = 1
-    return (_robot_arg(rng),), kwargs
+    return (_cmd_robot_arg(rng),), kwargs
 
 
-def _validate(rng):
-    return (_robot_arg(rng),), {
+def _cmd_validate(rng):
+    return (_cmd_robot_arg(rng),), {
         "data": _path(rng, _csv),
         "model": _model(rng),
         "split": _pick(rng, ["all", "alternate", "first:0.5", "every:3", "first:2", "x", 3]),
     }
 
 
-def _workspace(rng):
-    return (_robot_arg(rng),), {
+def _cmd_workspace(rng):
+    return (_cmd_robot_arg(rng),), {
         "n": int(rng.choice([2, 3, 5])) if rng.random() < 0.85 else _pick(rng, [0, 1, -1, 10 ** 9, "3"]),
         "model": _model(rng),
         "min": _vec3(rng, np.array([-0.5, 1.2, -1.8]), 0.5) if rng.random() < 0.5 else [-0.5, 1.2, -1.8],
@@ -392,8 +392,8 @@ def _workspace(rng):
     }
 
 
-def _export(rng):
-    return (_robot_arg(rng),), {
+def _cmd_export(rng):
+    return (_cmd_robot_arg(rng),), {
         "format": _pick(rng, ["mjcf", "urdf", "x", None]),
         "out": None if rng.random() < 0.5 else "m.xml",
         "q": None if rng.random() < 0.6 else _vec3(rng, np.array([0.5, 0.5, 0.5]), 0.3),
@@ -473,14 +473,14 @@ TABLE = {
     "_native.campaign": (_fn(_native.campaign, _campaign), 10),
     "_native.perturb": (_fn(_native.perturb, _perturb), 10),
     "_native.read_measurements": (_fn(_native.read_measurements, lambda r: ((_path(r, _csv),), {})), 10),
-    "run_campaign": (_fn(gt.run_campaign, _run_campaign), 25),
-    "validate": (_fn(gt.validate, _validate), CALLS),
-    "workspace": (_fn(gt.workspace, _workspace), 30),
-    "export": (_fn(gt.export, _export), CALLS),
-    "_native.run_campaign": (_fn(_native.run_campaign, _run_campaign), 10),
-    "_native.validate": (_fn(_native.validate, _validate), 10),
-    "_native.workspace": (_fn(_native.workspace, _workspace), 10),
-    "_native.export": (_fn(_native.export, _export), 10),
+    "run_campaign": (_fn(gt.run_campaign, _cmd_run_campaign), 25),
+    "validate": (_fn(gt.validate, _cmd_validate), CALLS),
+    "workspace": (_fn(gt.workspace, _cmd_workspace), 30),
+    "export": (_fn(gt.export, _cmd_export), CALLS),
+    "_native.run_campaign": (_fn(_native.run_campaign, _cmd_run_campaign), 10),
+    "_native.validate": (_fn(_native.validate, _cmd_validate), 10),
+    "_native.workspace": (_fn(_native.workspace, _cmd_workspace), 10),
+    "_native.export": (_fn(_native.export, _cmd_export), 10),
 }
 
 #: Public names that are not callables to fuzz, with the reason.
