@@ -2,9 +2,10 @@
 
 use std::str::FromStr;
 
+use gantry_tau::api::kinematics::{fk_row, ik_row};
 use gantry_tau::dynamics;
 use gantry_tau::export::{MjcfOptions, mjcf};
-use gantry_tau::kinematics::{Workspace, chain, general};
+use gantry_tau::kinematics::{Workspace, general};
 use gantry_tau::math::Vec3;
 use gantry_tau::robot::{Robot, samples};
 use gantry_tau::{KinematicsError, Model, ModelError, ModelKind};
@@ -157,28 +158,10 @@ impl PyRobot {
         let m = self.model(model)?;
         let (x, n, single) = rows(&tcp, "tcp")?;
         let x: &[f64] = &x;
-        let result = py.detach(|| match m {
-            // A copy of the model per task: its parameters stay in registers or on the stack.
-            Model::Chain(c) => evaluate(
-                n,
-                || c.clone(),
-                |c, k| chain::inverse(c, &vec3(x, k)).map(|q| [q[0], q[1], q[2]]),
-                kinematics_code,
-            ),
-            // Each row from a cold start (a fresh workspace), as the CLI solves it: a row's
-            // answer does not depend on its neighbours or on the batch's split over threads.
-            Model::General(r) => evaluate(
-                n,
-                || (),
-                |_, k| {
-                    general::inverse(r, &vec3(x, k), &mut Workspace::default()).map(|s| {
-                        let q = s.q();
-                        [q[0], q[1], q[2]]
-                    })
-                },
-                kinematics_code,
-            ),
-        });
+        // Each general-model row from a cold start, as the CLI solves it (the CLI's row,
+        // `ik_row`): a row's answer does not depend on its neighbours or on the batch's split.
+        let result =
+            py.detach(|| evaluate(n, || (), |_, k| ik_row(m, &vec3(x, k)), kinematics_code));
         finish(py, result, n, single, &[3], strict)
     }
 
@@ -198,26 +181,9 @@ impl PyRobot {
         let m = self.model(model)?;
         let (qs, n, single) = rows(&q, "q")?;
         let qs: &[f64] = &qs;
-        let result = py.detach(|| match m {
-            Model::Chain(c) => evaluate(
-                n,
-                || c.clone(),
-                |c, k| chain::forward(c, &vec3(qs, k)).map(|x| [x[0], x[1], x[2], 0.0, 0.0, 0.0]),
-                kinematics_code,
-            ),
-            Model::General(r) => evaluate(
-                n,
-                || (),
-                |_, k| {
-                    general::forward(r, &vec3(qs, k), &mut Workspace::default()).map(|s| {
-                        let x = s.tcp(r);
-                        let v = s.pose().rotation_vector();
-                        [x[0], x[1], x[2], v[0], v[1], v[2]]
-                    })
-                },
-                kinematics_code,
-            ),
-        });
+        // The CLI's row (`fk_row`): x, y, z and the rotation vector (zero for the chain models).
+        let result =
+            py.detach(|| evaluate(n, || (), |_, k| fk_row(m, &vec3(qs, k)), kinematics_code));
         let both = finish(py, result, n, single, &[2, 3], strict)?;
         // Split the (…, 2, 3) block into the TCP and the rotation vector.
         let take = |i: usize| -> PyResult<Bound<'py, PyAny>> {
