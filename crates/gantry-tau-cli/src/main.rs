@@ -5,6 +5,7 @@
 //! Under `--json` an error is also printed on standard output as
 //! `{"error": {"kind", "message", "exit_code"}}` (`docs/json.md`).
 
+mod batch;
 mod cli;
 mod cmd;
 mod columns;
