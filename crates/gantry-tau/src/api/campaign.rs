@@ -191,7 +191,7 @@ pub struct CampaignResult {
     pub design: Option<Design>,
     /// `measurements.csv`'s path.
     pub measurements: String,
-    /// E[error] of a perfect model under the noise, mm.
+    /// The mean TCP error of a perfect model under the noise, mm.
     #[serde(rename = "noise_floor_mean_mm", serialize_with = "super::units::mm")]
     pub noise_floor_mean: f64,
     /// Poses measured.

@@ -128,8 +128,8 @@ pub fn needs_row_count(options: &ValidateOptions) -> Result<bool, Failure> {
 /// Measurements parsed before they are evaluated (about 90 kB).
 const BATCH: usize = 1024;
 
-/// `validate` over `rows` (the data rows of the file, as [`crate::calibration::data::
-/// MeasurementReader`] yields them); `total` is their count when [`needs_row_count`] says so
+/// `validate` over `rows` (the data rows of the file, as
+/// [`crate::calibration::data::MeasurementReader`] yields them); `total` is their count when [`needs_row_count`] says so
 /// (else ignored). Chain models use [`chain::forward`], the general model
 /// [`general::forward`] warm-started from the previous validation pose.
 ///
