@@ -16,7 +16,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 
 use crate::convert::{from_py, to_py};
-use crate::errors::{ToPy, exc};
+use crate::errors::{ToPy, exc, value_error};
 use crate::robot::PyRobot;
 
 impl ToPy for Failure {
@@ -91,7 +91,8 @@ fn robot_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Robot> {
     let source = if path.exists() {
         RobotSource::Toml {
             file: spec.clone(),
-            text: std::fs::read_to_string(path)?,
+            text: String::from_utf8(read_at_most(path, 1 << 20)?)
+                .map_err(|e| value_error(format!("{spec}: not UTF-8 text ({e})")))?,
         }
     } else if spec.ends_with(".toml") {
         return Err(pyo3::exceptions::PyFileNotFoundError::new_err(format!(
@@ -101,6 +102,23 @@ fn robot_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Robot> {
         RobotSource::Sample(spec)
     };
     load_robot(&source).map_err(|e| e.to_py(None))
+}
+
+/// The file at `path`, refused (`OSError`) when longer than `cap` bytes (a device such as
+/// `/dev/zero` is read no further).
+fn read_at_most(path: &std::path::Path, cap: u64) -> std::io::Result<Vec<u8>> {
+    use std::io::Read;
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)?
+        .take(cap + 1)
+        .read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > cap {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!("{} is larger than the limit of {cap} bytes", path.display()),
+        ));
+    }
+    Ok(bytes)
 }
 
 /// The keyword arguments as options, `special` keys taken out first (returned in order).
@@ -182,7 +200,7 @@ fn validate_fn<'py>(
     };
     let data: std::path::PathBuf = data.extract()?;
     let robot = robot_arg(robot)?;
-    let bytes = std::fs::read(&data)?;
+    let bytes = read_at_most(&data, 1 << 30)?;
     let name = data.display().to_string();
     let limits = Limits {
         max_bytes: 1 << 30,
