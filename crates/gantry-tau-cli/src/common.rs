@@ -5,6 +5,7 @@ use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
+use gantry_tau::api::robot::RobotSource;
 use gantry_tau::calibration::data::{LimitedReader, Limits};
 use gantry_tau::math::Vec3;
 use gantry_tau::robot::{Robot, samples};
@@ -26,15 +27,27 @@ impl RobotArg {
 
 /// Loads a robot from a file path or an embedded sample name.
 pub fn load_robot(spec: &str) -> Result<Robot> {
+    Ok(gantry_tau::api::robot::load_robot(&robot_source(spec)?)?)
+}
+
+/// A robot file path (read here) or the name of an embedded sample, as the library takes it.
+pub fn robot_source(spec: &str) -> Result<RobotSource> {
     let path = Path::new(spec);
     if path.exists() {
-        let text = read_text(path, MAX_ROBOT_FILE_BYTES, MAX_LINE_BYTES)?;
-        Robot::from_toml_str(&text).with_context(|| format!("loading robot file {spec}"))
+        robot_file(path)
     } else if spec.ends_with(".toml") {
         bail!("robot file {spec} does not exist")
     } else {
-        Ok(samples::load(spec)?)
+        Ok(RobotSource::Sample(spec.to_owned()))
     }
+}
+
+/// The robot file at `path`, read (at most [`MAX_ROBOT_FILE_BYTES`]).
+pub fn robot_file(path: &Path) -> Result<RobotSource> {
+    Ok(RobotSource::Toml {
+        file: path.display().to_string(),
+        text: read_text(path, MAX_ROBOT_FILE_BYTES, MAX_LINE_BYTES)?,
+    })
 }
 
 /// The options every kinematics command shares: robot, model, JSON output.
@@ -51,89 +64,9 @@ pub struct KinArgs {
     pub json: bool,
 }
 
-/// Streams the CSV at `path`, one row at a time: takes the three columns `inputs` of each row
-/// as a vector, maps it with `f` and writes the row — the inputs, the `outputs` and a `status`
-/// cell, `ok` or the one-line reason why `f` failed (its output cells then empty) — to `out`
-/// (standard output when `None`, else a file replaced atomically once every row is written).
-///
-/// A failed row does not stop the run; if any failed, the result is a [`NoAnswer`] (exit 1)
-/// with the count, after the whole output is written. A malformed input row is an error naming
-/// the row (exit 2; a file `out` is then left as it was).
-pub fn map_rows<const N: usize>(
-    path: &Path,
-    inputs: [&str; 3],
-    outputs: [&str; N],
-    out: Option<&Path>,
-    mut f: impl FnMut(Vec3) -> Result<[f64; N]>,
-) -> Result<()> {
-    let mut rows = CsvRows::open(path, csv_limits())?;
-    let cols = [
-        rows.column(inputs[0])?,
-        rows.column(inputs[1])?,
-        rows.column(inputs[2])?,
-    ];
-    let (total, failed) = with_output(out, |sink| {
-        let mut w = RowWriter::new(sink);
-        w.text(inputs.iter().chain(&outputs).chain(&["status"]))?;
-        let (mut total, mut failed) = (0_u64, 0_u64);
-        while let Some(row) = rows.next_row()? {
-            let v = Vec3::new(row[cols[0]], row[cols[1]], row[cols[2]]);
-            total += 1;
-            w.numbers(&v)?;
-            match f(v) {
-                Ok(y) => {
-                    w.numbers(&y)?;
-                    w.cell("ok")?;
-                }
-                Err(e) => {
-                    failed += 1;
-                    for _ in 0..N {
-                        w.cell("")?;
-                    }
-                    w.cell(&crate::output::one_line(&e))?;
-                }
-            }
-            w.end()?;
-        }
-        w.flush()?;
-        Ok((total, failed))
-    })?;
-    failed_rows(total, failed)
-}
-
-/// The end of a batch run with a `status` column: [`NoAnswer`] (exit 1) with the count when any
-/// of the `total` rows failed.
-pub fn failed_rows(total: u64, failed: u64) -> Result<()> {
-    if failed > 0 {
-        return Err(NoAnswer(format!(
-            "{failed} of {total} rows failed; see the status column"
-        ))
-        .into());
-    }
-    Ok(())
-}
+pub use crate::batch::{batch_checks, batch_json, failed_rows, map_rows};
 
 pub use gantry_tau::ModelKind;
-
-/// Under `--json`, the object a batch run prints once its output file is written: `robot`,
-/// `model`, `input`, `out` (paths).
-pub fn batch_json(
-    json: bool,
-    robot: &Robot,
-    model: ModelKind,
-    input: &Path,
-    out: Option<&Path>,
-) -> Result<()> {
-    if json {
-        crate::json::print(&serde_json::json!({
-            "robot": robot.params().name,
-            "model": model,
-            "input": input.display().to_string(),
-            "out": out.map(|p| p.display().to_string()),
-        }))?;
-    }
-    Ok(())
-}
 
 /// The `--model` parser: `parallel` (alias `paper`), `nonparallel`, `general`, listed in
 /// `--help`.
@@ -348,6 +281,8 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
             || c.downcast_ref::<SimulationError>()
                 .is_some_and(|s| !matches!(s, SimulationError::InvalidConfig { .. }))
             || c.downcast_ref::<NoAnswer>().is_some()
+            || c.downcast_ref::<gantry_tau::api::failure::Failure>()
+                .is_some_and(|f| matches!(f, gantry_tau::api::failure::Failure::NoAnswer(_)))
             || c.downcast_ref::<gantry_tau::calibration::CalibrationError>()
                 .is_some_and(|e| {
                     matches!(
@@ -430,27 +365,12 @@ pub fn read_text(path: &Path, max_bytes: u64, max_line: usize) -> Result<String>
     })
 }
 
-/// A number as a user reads it at any magnitude: plain in [1e-4, 1e9), else `1e308` style.
-pub fn num(v: f64) -> String {
-    if v == 0.0 || !v.is_finite() || (1e-4..1e9).contains(&v.abs()) {
-        format!("{v}")
-    } else {
-        format!("{v:e}")
-    }
-}
+pub use gantry_tau::api::failure::num;
 
-/// Checks that `v` is finite and within `[lo, hi]`; the error names the option and the bounds.
+/// Checks that `v` is finite and within `[lo, hi]`; the usage error names the option and the
+/// bounds ([`gantry_tau::api::failure::check_range`]).
 pub fn check_range(option: &str, v: f64, lo: f64, hi: f64) -> Result<f64> {
-    if !(v.is_finite() && v >= lo && v <= hi) {
-        return Err(Usage(format!(
-            "{option} must be in [{}, {}] (got {})",
-            num(lo),
-            num(hi),
-            num(v)
-        ))
-        .into());
-    }
-    Ok(v)
+    Ok(gantry_tau::api::failure::check_range(option, v, lo, hi)?)
 }
 
 #[cfg(test)]

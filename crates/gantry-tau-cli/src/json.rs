@@ -23,7 +23,13 @@ pub fn requested() -> bool {
 /// (a file could not be read or written), `no_answer` (the computation ran but has no answer,
 /// exit 1) or `data` (an input is invalid).
 pub fn error_kind(e: &anyhow::Error, exit_code: u8) -> &'static str {
-    if e.chain().any(|c| c.downcast_ref::<Usage>().is_some()) {
+    use gantry_tau::api::failure::Failure;
+    let usage = |c: &(dyn std::error::Error + 'static)| {
+        c.downcast_ref::<Usage>().is_some()
+            || c.downcast_ref::<Failure>()
+                .is_some_and(|f| matches!(f, Failure::Usage(_)))
+    };
+    if e.chain().any(usage) {
         "usage"
     } else if exit_code == 1 || e.chain().any(|c| c.downcast_ref::<NoAnswer>().is_some()) {
         "no_answer"
@@ -42,9 +48,13 @@ pub fn error_object(kind: &str, message: &str, exit_code: u8) -> Value {
     json!({"error": {"kind": kind, "message": message, "exit_code": exit_code}})
 }
 
-/// Prints `value` as one pretty-printed JSON object on standard output.
+/// Prints `value` as one pretty-printed JSON object on standard output, the keys of every
+/// object in alphabetical order (as a `serde_json::Value` orders them).
 pub fn print(value: &impl serde::Serialize) -> anyhow::Result<()> {
-    println!("{}", serde_json::to_string_pretty(value)?);
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&serde_json::to_value(value)?)?
+    );
     Ok(())
 }
 

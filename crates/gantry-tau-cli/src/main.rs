@@ -5,12 +5,12 @@
 //! Under `--json` an error is also printed on standard output as
 //! `{"error": {"kind", "message", "exit_code"}}` (`docs/json.md`).
 
+mod batch;
 mod cli;
 mod cmd;
 mod columns;
 mod common;
 mod json;
-mod kin;
 mod measurements;
 mod out_dir;
 mod output;

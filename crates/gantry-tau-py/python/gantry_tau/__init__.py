@@ -26,8 +26,12 @@ from ._native import (  # noqa: F401
     RobotError,
     SimulationError,
     campaign,
+    export,
     perturb,
     read_measurements,
+    run_campaign,
+    validate,
+    workspace,
 )
 from . import _native
 
@@ -47,9 +51,13 @@ __all__ = [
     "CalibrationResult",
     "calibrate",
     "campaign",
+    "export",
     "perturb",
     "read_measurements",
+    "run_campaign",
     "simulate",
+    "validate",
+    "workspace",
 ]
 
 
