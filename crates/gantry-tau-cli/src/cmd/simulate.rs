@@ -1,59 +1,25 @@
 //! `gantry-tau simulate`: trajectory tracking (the paper's helix, a point-to-point move, a
 //! straight line or a trajectory file) with inverse-dynamics feedforward and a PID per cart on
-//! the general-model plant [Dressler2007, Sec. III-B, Figs. 6–8].
+//! the general-model plant [Dressler2007, Sec. III-B, Figs. 6–8]: the arguments become a
+//! [`SimulateRequest`], `gantry_tau::api::simulate` runs it, this prints and writes its result.
 
-mod controller_model;
-mod trajectory_file;
+mod text;
 
 use std::num::NonZeroUsize;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
-use gantry_tau::Model;
-use gantry_tau::dynamics::Friction;
-use gantry_tau::identification::{DesignOptions, ParameterSet, design};
-use gantry_tau::math::Vec3;
-use gantry_tau::robot::{ChainModel, Robot};
-use gantry_tau::simulation::{
-    FeedforwardModel, Helix, JointTrajectory, Measurement, PidGains, PointToPoint, RunOptions,
-    Sampled, SimulationConfig, SimulationResult, StraightLine, Termination, Trajectory,
-    TrajectorySpec, simulate,
+use gantry_tau::api::simulate::{
+    CALIBRATED_NAME, FeedforwardKind, ModelRobot, PerCart, SimulateError, SimulateOptions,
+    SimulateRequest, Simulation, TrajectoryInput, TrajectoryKind, parse_trajectory, simulate,
 };
+use gantry_tau::simulation::RunOptions;
 use gantry_tau_report::{control_figures, write_figure};
 
-use crate::common::{ModelKind, check_range, load_robot, model_kind, num, parse_vec3};
-use crate::output::{DEFAULT_LOG_EVERY, every_nth, write_log_csv};
-
-/// Which inverse dynamic model the feedforward uses.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum FeedforwardKind {
-    /// The paper's model, eqs. (11)–(14) (parallel tracks along the mean direction).
-    Paper,
-    /// The paper's model with the gravity vector G as printed in eq. (11) (errata T1/T2).
-    PaperPrinted,
-    /// The non-parallel point-mass model.
-    Nonparallel,
-    /// The exact general model of `--model-robot`.
-    General,
-    /// No feedforward (PID only).
-    None,
-}
-
-/// The built-in trajectories of `--trajectory`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum TrajectoryKind {
-    /// The paper's helix (`--centre`, `--radius`, `--pitch`, `--period`, `--ramp`, `--duration`).
-    Helix,
-    /// A rest-to-rest quintic move from `--start` to `--end` in `--move-time`, then `--hold`.
-    PointToPoint,
-    /// A straight line from `--start` to `--end` at `--speed`, ramped over `--ramp` at each end.
-    Line,
-    /// The excitation for dynamic identification designed on `--model-robot` (as `identify
-    /// design` with its defaults: Fourier series of 0.2 Hz per axis around `--centre`,
-    /// `--duration`, default 20 s).
-    Excitation,
-}
+use crate::common::{
+    MAX_CSV_BYTES, MAX_LINE_BYTES, ModelKind, Usage, load_robot, model_kind, parse_vec3, read_text,
+};
+use crate::output::{self, every_nth};
 
 /// Options of `gantry-tau simulate` (boxed: the option set is large).
 #[derive(Debug, clap::Args)]
@@ -79,10 +45,10 @@ pub struct Options {
     /// The robot the controller believes in (reference and feedforward models are built from
     /// it): a robot file, a sample name, or `calibrated`, the non-parallel model calibrated on
     /// a synthetic measurement campaign of `--robot` (seed 2), as `reproduce` does.
-    #[arg(long, default_value = controller_model::CALIBRATED)]
+    #[arg(long, default_value = CALIBRATED_NAME)]
     pub model_robot: String,
     /// Feedforward model.
-    #[arg(long, value_enum, default_value_t = FeedforwardKind::Paper)]
+    #[arg(long, default_value = "paper", value_parser = kind_parser(FeedforwardKind::ALL, FeedforwardKind::name, FeedforwardKind::help))]
     pub feedforward: FeedforwardKind,
     /// Robot whose dynamics the feedforward uses (default: `--model-robot`): the `general`
     /// feedforward its general model (pass the plant's robot for the exact-model check), the
@@ -95,7 +61,8 @@ pub struct Options {
     #[arg(long, default_value_t = ModelKind::Nonparallel, value_parser = model_kind())]
     pub reference_model: ModelKind,
     /// The trajectory: the paper's helix, a point-to-point move or a straight line.
-    #[arg(long, value_enum, default_value_t = TrajectoryKind::Helix, conflicts_with = "trajectory_file")]
+    #[arg(long, default_value = "helix", conflicts_with = "trajectory_file",
+          value_parser = kind_parser(TrajectoryKind::ALL, TrajectoryKind::name, TrajectoryKind::help))]
     pub trajectory: TrajectoryKind,
     /// A trajectory file (CSV, `#` comments): columns `t,x,y,z` (s; TCP, robot frame, m) with
     /// optional `vx,vy,vz` (m/s) and `ax,ay,az` (m/s²), or `t,q1,q2,q3` (cart positions, m)
@@ -205,296 +172,157 @@ pub struct Options {
     pub out: Option<PathBuf>,
     /// With --out: write every N-th control sample into simulation.csv (1: every sample); the
     /// figures and the summary use every sample [default: 20, 50 Hz at 1 kHz].
-    #[arg(long, value_name = "N", value_parser = crate::output::parse_log_every)]
+    #[arg(long, value_name = "N", value_parser = output::parse_log_every)]
     pub log_every: Option<NonZeroUsize>,
     /// Print the summary as JSON (forces in N, errors in mm, times in s; `docs/json.md`).
     #[arg(long)]
     pub json: bool,
 }
 
-/// The name of `kind` as `--feedforward` takes it (`paper-printed`).
-fn feedforward_name(kind: FeedforwardKind) -> String {
-    clap::ValueEnum::to_possible_value(&kind).map_or_else(String::new, |v| v.get_name().to_owned())
-}
-
-/// One number for all three carts, or three comma-separated numbers.
-fn parse_per_cart(s: &str, what: &str) -> Result<Vec3> {
-    if s.contains(',') {
-        parse_vec3(s).with_context(|| what.to_owned())
-    } else {
-        let v: f64 = s
-            .trim()
-            .parse()
-            .with_context(|| format!("{what}: `{s}` is not a number"))?;
-        if !v.is_finite() {
-            bail!("{what}: `{s}` is not finite");
-        }
-        Ok(Vec3::repeat(v))
-    }
-}
-
-/// TCP error RMS (m) above which the text output says where it comes from.
-const LARGE_TCP_ERROR: f64 = 1e-3;
-
-/// Most RK4 substeps per control period (`--substeps`).
-pub const MAX_SUBSTEPS: usize = 1000;
-/// Most RK4 steps of one run (samples × substeps): 125 times the default run's 80 000.
-pub const MAX_STEPS: f64 = 1e7;
-
-/// `--settling-time`, or its default: 5 s, or half the duration when the run is not longer.
-fn settling_time(args: &Options, duration: f64) -> f64 {
-    let default = if duration > 5.0 { 5.0 } else { 0.5 * duration };
-    args.settling_time.unwrap_or(default)
-}
-
-/// The option checks the library leaves to the caller: work bounds, settling time, friction.
-fn check_options(args: &Options, duration: f64) -> Result<()> {
-    if args.substeps == 0 || args.substeps > MAX_SUBSTEPS {
-        bail!(
-            "--substeps must be in [1, {MAX_SUBSTEPS}] (got {})",
-            args.substeps
-        );
-    }
-    check_range("duration", duration, f64::MIN_POSITIVE, f64::MAX)?;
-    check_range(
-        "--control-rate",
-        args.control_rate,
-        f64::MIN_POSITIVE,
-        f64::MAX,
-    )?;
-    let steps = (duration * args.control_rate).ceil() * args.substeps as f64;
-    if !(steps <= MAX_STEPS) {
-        bail!(
-            "duration × --control-rate × --substeps = {} integration steps exceed the limit of {}",
-            num(steps),
-            num(MAX_STEPS)
-        );
-    }
-    let settling = settling_time(args, duration);
-    if !(settling.is_finite() && settling >= 0.0 && settling < duration) {
-        bail!(
-            "--settling-time must be in [0, duration = {}) (got {})",
-            num(duration),
-            num(settling)
-        );
-    }
-    for (what, s) in [
-        ("--friction-viscous", &args.friction_viscous),
-        ("--friction-coulomb", &args.friction_coulomb),
-    ] {
-        let v = parse_per_cart(s, what)?;
-        if v.iter().any(|c| *c < 0.0) {
-            bail!("{what} must be >= 0 (got {s})");
-        }
-    }
-    Ok(())
-}
-
-/// The trajectory of `--trajectory` / `--trajectory-file`; cart samples are mapped by
-/// `reference` (the controller's reference model).
-fn trajectory(args: &Options, reference: &Model, model_robot: &Robot) -> Result<TrajectorySpec> {
-    if let Some(path) = &args.trajectory_file {
-        if args.duration.is_some() || args.ramp.is_some() {
-            bail!("--duration and --ramp do not apply to --trajectory-file (it has its times)");
-        }
-        let (space, data) = trajectory_file::read(path)?;
-        let context = || format!("{}", path.display());
-        let samples = Sampled::new(data).with_context(context)?;
-        return Ok(match space {
-            trajectory_file::Space::Tcp => TrajectorySpec::Sampled(samples),
-            trajectory_file::Space::Carts => TrajectorySpec::Joint(Box::new(
-                JointTrajectory::new(samples, reference.clone()).with_context(context)?,
-            )),
-        });
-    }
-    if !matches!(
-        args.trajectory,
-        TrajectoryKind::Helix | TrajectoryKind::Excitation
-    ) && args.duration.is_some()
-    {
-        bail!(
-            "--duration applies to the helix; a point-to-point move lasts --move-time + --hold, a line its length / --speed + --ramp"
-        );
-    }
-    let spec = match args.trajectory {
-        TrajectoryKind::Helix => TrajectorySpec::Helix(Helix {
-            centre: parse_vec3(&args.centre).context("--centre")?,
-            radius: args.radius,
-            pitch: args.pitch,
-            period: args.period,
-            duration: args.duration.unwrap_or(20.0),
-            ramp: args.ramp.unwrap_or(2.0),
-        }),
-        TrajectoryKind::PointToPoint => {
-            if args.ramp.is_some() {
-                bail!("--ramp applies to the helix and the line, not to a point-to-point move");
-            }
-            TrajectorySpec::PointToPoint(PointToPoint {
-                start: parse_vec3(&args.start).context("--start")?,
-                end: parse_vec3(&args.end).context("--end")?,
-                move_time: args.move_time,
-                hold: args.hold,
-            })
-        }
-        TrajectoryKind::Excitation => {
-            if args.ramp.is_some() {
-                bail!("--ramp does not apply to the excitation (it fades in over 1 s)");
-            }
-            let Model::General(robot) =
-                Model::new(model_robot, gantry_tau::model::ModelKind::General)?
-            else {
-                bail!("the excitation is designed on the general model");
-            };
-            let options = DesignOptions {
-                centre: parse_vec3(&args.centre).context("--centre")?,
-                duration: args.duration.unwrap_or(20.0),
-                ..DesignOptions::default()
-            };
-            let design = design(&robot, ParameterSet::default(), &options)
-                .context("designing the excitation")?;
-            TrajectorySpec::Sampled(Sampled::new(
-                design
-                    .trajectory
-                    .to_sampled(args.control_rate.min(1000.0))
-                    .context("sampling the excitation")?,
-            )?)
-        }
-        TrajectoryKind::Line => TrajectorySpec::StraightLine(StraightLine {
-            start: parse_vec3(&args.start).context("--start")?,
-            end: parse_vec3(&args.end).context("--end")?,
-            speed: args.speed,
-            ramp: args.ramp.unwrap_or(0.5),
-        }),
-    };
-    spec.validate()?;
-    Ok(spec)
-}
-
-/// The configuration described by `args`, with the reference model built from `model_robot`.
-fn config(
-    args: &Options,
-    plant: Robot,
-    model_robot: &Robot,
-    ff_robot: Option<Robot>,
-) -> Result<SimulationConfig> {
-    let reference = Model::new(model_robot, args.reference_model)?;
-    let trajectory = trajectory(args, &reference, model_robot)?;
-    let duration = trajectory.duration();
-    check_options(args, duration)?;
-    // The per-chain feedforwards use the reference's chain model (the non-parallel one of a
-    // general reference).
-    let chain_model = match &reference {
-        Model::Chain(m) => m.clone(),
-        Model::General(r) => ChainModel::nonparallel(r),
-    };
-    // The chain feedforwards take the feedforward robot's masses on the reference's geometry.
-    let chain_model = match &ff_robot {
-        Some(r) => chain_model
-            .with_masses(*ChainModel::nonparallel(r).masses())
-            .context("--feedforward-robot masses")?,
-        None => chain_model,
-    };
-    let feedforward_friction = ff_robot.as_ref().and_then(|r| r.params().friction);
-    let feedforward = match args.feedforward {
-        FeedforwardKind::Paper => FeedforwardModel::Paper(chain_model),
-        FeedforwardKind::PaperPrinted => FeedforwardModel::PaperPrinted(chain_model),
-        FeedforwardKind::Nonparallel => FeedforwardModel::Nonparallel(chain_model),
-        FeedforwardKind::General => {
-            FeedforwardModel::General(ff_robot.unwrap_or_else(|| model_robot.clone()))
-        }
-        FeedforwardKind::None => FeedforwardModel::None,
-    };
-    let d = PidGains::default();
-    let gains = PidGains {
-        kp: args.kp.unwrap_or(d.kp),
-        ki: args.ki.unwrap_or(d.ki),
-        kd: args.kd.unwrap_or(d.kd),
-        derivative_filter: args.derivative_filter.unwrap_or(d.derivative_filter),
-        output_limit: args.pid_limit.unwrap_or(d.output_limit),
-    };
-    let viscous = parse_per_cart(&args.friction_viscous, "--friction-viscous")?;
-    let coulomb = parse_per_cart(&args.friction_coulomb, "--friction-coulomb")?;
-    let options_given = args.friction_viscous != "0" || args.friction_coulomb != "0";
-    let friction = match plant.params().friction {
-        Some(f) if !options_given => Friction::from(&f),
-        _ => Friction {
-            viscous: viscous.into(),
-            coulomb: coulomb.into(),
-            ..Friction::default()
-        },
-    };
-    let defaults = RunOptions::default();
-    Ok(SimulationConfig {
-        plant,
-        friction,
-        reference,
-        feedforward,
-        feedforward_friction,
-        trajectory,
-        control_rate: args.control_rate,
-        gains,
-        check: Default::default(),
-        run: RunOptions {
-            substeps: args.substeps,
-            force_limit: args.force_limit,
-            initial_offset: parse_per_cart(&args.initial_offset, "--initial-offset")?,
-            settling_time: settling_time(args, duration),
-            divergence: gantry_tau::simulation::DivergenceLimits {
-                max_tracking_error: args.max_tracking_error,
-                ..defaults.divergence
-            },
-            measurement: Measurement {
-                position_noise: args.position_noise,
-                force_noise: args.force_noise,
-                encoder_resolution: args.encoder_resolution,
-                delay: args.delay,
-                seed: args.noise_seed,
-            },
-            ..defaults
-        },
+/// A parser of one of the library's kinds, its values listed in `--help` with their lines.
+fn kind_parser<T: Copy + Send + Sync + 'static, const N: usize>(
+    all: [T; N],
+    name: fn(T) -> &'static str,
+    help: fn(T) -> &'static str,
+) -> impl clap::builder::TypedValueParser<Value = T> {
+    use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
+    let values = all.map(|k| PossibleValue::new(name(k)).help(help(k)));
+    PossibleValuesParser::new(values).map(move |s| {
+        *all.iter()
+            .find(|k| name(**k) == s)
+            .expect("the possible values are the names")
     })
 }
 
-/// The trajectory in a few words, for the summary line.
-fn describe(spec: &TrajectorySpec) -> String {
-    match spec {
-        TrajectorySpec::Helix(_) => "helix".to_owned(),
-        TrajectorySpec::PointToPoint(_) => "point-to-point move".to_owned(),
-        TrajectorySpec::StraightLine(_) => "straight line".to_owned(),
-        TrajectorySpec::Sampled(s) => format!("{} TCP samples", s.len()),
-        TrajectorySpec::Joint(j) => format!("{} cart samples", j.samples().len()),
+/// One number for all three carts, or three comma-separated numbers.
+fn parse_per_cart(s: &str, what: &str) -> Result<PerCart> {
+    if s.contains(',') {
+        let v = parse_vec3(s).with_context(|| what.to_owned())?;
+        return Ok(PerCart::Three(v.into()));
+    }
+    let v: f64 = s
+        .trim()
+        .parse()
+        .with_context(|| format!("{what}: `{s}` is not a number"))?;
+    if !v.is_finite() {
+        bail!("{what}: `{s}` is not finite");
+    }
+    Ok(PerCart::One(v))
+}
+
+/// `X,Y,Z` of option `what`.
+fn vec3(s: &str, what: &str) -> Result<[f64; 3]> {
+    Ok(parse_vec3(s).context(what.to_owned())?.into())
+}
+
+/// The library's options of `args`.
+fn options(args: &Options) -> Result<SimulateOptions> {
+    // `0`, the default, leaves the plant's `[friction]` in place.
+    let friction = |s: &str, what| match s {
+        "0" => Ok(None),
+        _ => parse_per_cart(s, what).map(Some),
+    };
+    Ok(SimulateOptions {
+        feedforward: args.feedforward,
+        reference_model: args.reference_model,
+        trajectory: args.trajectory,
+        start: vec3(&args.start, "--start")?,
+        end: vec3(&args.end, "--end")?,
+        move_time: args.move_time,
+        hold: args.hold,
+        speed: args.speed,
+        centre: vec3(&args.centre, "--centre")?,
+        radius: args.radius,
+        pitch: args.pitch,
+        period: args.period,
+        ramp: args.ramp,
+        duration: args.duration,
+        control_rate: args.control_rate,
+        substeps: args.substeps,
+        kp: args.kp,
+        ki: args.ki,
+        kd: args.kd,
+        derivative_filter: args.derivative_filter,
+        pid_limit: args.pid_limit,
+        friction_viscous: friction(&args.friction_viscous, "--friction-viscous")?,
+        friction_coulomb: friction(&args.friction_coulomb, "--friction-coulomb")?,
+        position_noise: args.position_noise,
+        force_noise: args.force_noise,
+        encoder_resolution: args.encoder_resolution,
+        delay: args.delay,
+        noise_seed: args.noise_seed,
+        force_limit: args.force_limit,
+        initial_offset: parse_per_cart(&args.initial_offset, "--initial-offset")?,
+        settling_time: args.settling_time,
+        max_tracking_error: args.max_tracking_error,
+        log_every: args.log_every.map(NonZeroUsize::get),
+    })
+}
+
+/// The request of `args`: the robots loaded, the trajectory file read and parsed.
+fn request(args: &Options) -> Result<SimulateRequest> {
+    let robot = load_robot(&args.robot).context("--robot")?;
+    let load = |spec: &Option<String>, what: &str| {
+        spec.as_deref()
+            .map(|s| load_robot(s).context(what.to_owned()))
+            .transpose()
+    };
+    let plant = load(&args.plant, "--plant")?;
+    let model_robot = match args.model_robot.as_str() {
+        CALIBRATED_NAME => ModelRobot::Calibrated,
+        spec => ModelRobot::Robot(load_robot(spec).context("--model-robot")?),
+    };
+    let feedforward_robot = load(&args.feedforward_robot, "--feedforward-robot")?;
+    if args.log_every.is_some() && args.out.is_none() {
+        bail!("--log-every needs --out (it decimates the CSV written there)");
+    }
+    let trajectory = match &args.trajectory_file {
+        Some(path) => {
+            let text = read_text(path, MAX_CSV_BYTES, MAX_LINE_BYTES)?;
+            TrajectoryInput::Samples(parse_trajectory(&text, &path.display().to_string())?)
+        }
+        None => TrajectoryInput::BuiltIn,
+    };
+    Ok(SimulateRequest {
+        options: options(args)?,
+        robot,
+        plant,
+        model_robot,
+        feedforward_robot,
+        trajectory,
+    })
+}
+
+/// The library's error as the CLI's: an option out of its range is a usage error (exit 2).
+fn cli_error(e: SimulateError) -> anyhow::Error {
+    match e {
+        SimulateError::Usage(m) => Usage(m).into(),
+        e => e.into(),
     }
 }
 
-/// Writes `simulation.csv` (every `log_every`-th sample), `summary.json` (with `log_every`) and
-/// the three figures (SVG and PNG, from every sample) into `dir`; returns the paths written, each
-/// with a note.
-pub fn write_outputs(
-    dir: &Path,
-    result: &SimulationResult,
-    summary_json: &serde_json::Value,
-    label: &str,
-    log_every: NonZeroUsize,
-) -> Result<Vec<(PathBuf, String)>> {
-    // Each file is written atomically; the directory is created by the first write.
-    let csv = dir.join("simulation.csv");
-    let rows = write_log_csv(&csv, &result.log, log_every)?;
-    let note = format!(
-        " ({} of {}: {rows} rows)",
-        every_nth(log_every),
-        result.log.samples.len()
-    );
-    let json = dir.join("summary.json");
-    let mut file_json = summary_json.clone();
-    file_json["log_every"] = log_every.get().into();
-    gantry_tau_report::write_json(&json, &file_json)?;
-    let mut written = vec![(csv, note), (json, String::new())];
-    for (fig, stem) in control_figures(&result.log, label) {
-        written.extend(
-            write_figure(&fig, &dir.join(stem))?
-                .into_iter()
-                .map(|p| (p, String::new())),
-        );
+/// Writes the result's files (`simulation.csv`, `summary.json`) and the three figures (SVG and
+/// PNG, from every sample) into `dir`; returns the paths written, each with a note.
+fn write_outputs(dir: &Path, sim: &Simulation) -> Result<Vec<(PathBuf, String)>> {
+    let mut written = Vec::new();
+    for file in &sim.files {
+        let path = dir.join(&file.path);
+        output::write_text(&path, &file.contents)?;
+        let note = match file.path.as_str() {
+            "simulation.csv" => format!(
+                " ({} of {}: {} rows)",
+                every_nth(NonZeroUsize::new(sim.log_every).unwrap_or(NonZeroUsize::MIN)),
+                sim.log.samples.len(),
+                sim.log_rows
+            ),
+            _ => String::new(),
+        };
+        written.push((path, note));
+    }
+    let label = format!("{} feedforward", sim.feedforward);
+    for (fig, stem) in control_figures(&sim.log, &label) {
+        let paths = write_figure(&fig, &dir.join(stem))?;
+        written.extend(paths.into_iter().map(|p| (p, String::new())));
     }
     Ok(written)
 }
@@ -502,47 +330,11 @@ pub fn write_outputs(
 /// Runs `gantry-tau simulate`.
 pub fn run(args: &Args) -> Result<()> {
     let args = args.options.as_ref();
-    let nominal = load_robot(&args.robot).context("--robot")?;
-    let plant = match &args.plant {
-        Some(spec) => load_robot(spec).context("--plant")?,
-        None => nominal.clone(),
-    };
-    let model_robot = if args.model_robot == controller_model::CALIBRATED {
-        controller_model::calibrated(&nominal).context("--model-robot calibrated")?
-    } else {
-        load_robot(&args.model_robot).context("--model-robot")?
-    };
-    let ff_robot = match &args.feedforward_robot {
-        Some(spec) => Some(load_robot(spec).context("--feedforward-robot")?),
-        None => None,
-    };
-    if ff_robot.is_some() && args.feedforward == FeedforwardKind::None {
-        bail!("--feedforward-robot needs a feedforward (not `--feedforward none`)");
-    }
-    if args.log_every.is_some() && args.out.is_none() {
-        bail!("--log-every needs --out (it decimates the CSV written there)");
-    }
-    let cfg = config(args, plant, &model_robot, ff_robot)?;
-    let result = simulate(&cfg).context("simulation")?;
-    let diverged = matches!(result.termination, Termination::Diverged { .. });
-    let s = &result.summary;
-    let summary_json = serde_json::json!({
-        "robot": cfg.plant.params().name,
-        "model_robot": model_robot.params().name,
-        "feedforward": args.feedforward,
-        "reference_model": args.reference_model,
-        "trajectory": describe(&cfg.trajectory),
-        "duration_s": cfg.trajectory.duration(),
-        "control_rate_hz": args.control_rate,
-        "substeps": args.substeps,
-        "summary": crate::json::simulation_summary(s),
-    });
+    let sim = simulate(&request(args)?).map_err(cli_error)?;
     if let Some(dir) = &args.out {
-        let label = format!("{} feedforward", feedforward_name(args.feedforward));
-        let log_every = args.log_every.unwrap_or(DEFAULT_LOG_EVERY);
         // One run per directory, as `reproduce --out` (the manifest rule, `crate::out_dir`).
         let prepared = crate::out_dir::prepare(dir, "simulate")?;
-        let written = write_outputs(dir, &result, &summary_json, &label, log_every);
+        let written = write_outputs(dir, &sim);
         crate::out_dir::finish(dir, &prepared)?;
         let written = written?;
         if !args.json {
@@ -551,75 +343,18 @@ pub fn run(args: &Args) -> Result<()> {
             }
         }
     }
-    if args.json && !diverged {
-        println!("{}", serde_json::to_string_pretty(&summary_json)?);
+    let failure = sim.failure();
+    if args.json && failure.is_none() {
+        crate::json::print(&sim)?;
     } else if !args.json {
-        println!(
-            "plant {}, controller model {} ({} reference, {} feedforward), {}, {} samples",
-            cfg.plant.params().name,
-            model_robot.params().name,
-            args.reference_model,
-            feedforward_name(args.feedforward),
-            describe(&cfg.trajectory),
-            result.log.samples.len()
-        );
+        text::header(&sim);
     }
-    if diverged {
+    if let Some(e) = failure {
         // The log up to the divergence has been written; the run has no summary to print.
-        return Err(result.completed().unwrap_err()).context("simulation");
+        return Err(anyhow::Error::new(e).context("simulation"));
     }
     if !args.json {
-        println!("after t = {} s:", s.settling_time);
-        let f = |v: f64| {
-            if v != 0.0 && v.abs() < 0.01 {
-                format!("{v:9.2e}")
-            } else {
-                format!("{v:9.3}")
-            }
-        };
-        let row = |a: [f64; 3], all: f64| {
-            format!(
-                "{} {} {}   overall {}",
-                f(a[0]),
-                f(a[1]),
-                f(a[2]),
-                f(all).trim()
-            )
-        };
-        println!(
-            "  PID force max  [N]: {}",
-            row(s.pid_force_max, s.pid_force_max_overall)
-        );
-        println!(
-            "  PID force RMS  [N]: {}",
-            row(s.pid_force_rms, s.pid_force_rms_overall)
-        );
-        println!(
-            "  feedforward max[N]: {:8.3} {:8.3} {:8.3}",
-            s.ff_force_max[0], s.ff_force_max[1], s.ff_force_max[2]
-        );
-        println!(
-            "  cart error max [mm]: {:.4} {:.4} {:.4} (whole run {:.4})",
-            s.cart_error_max[0] * 1e3,
-            s.cart_error_max[1] * 1e3,
-            s.cart_error_max[2] * 1e3,
-            s.cart_error_max_total * 1e3
-        );
-        println!(
-            "  TCP error [mm]: RMS {:.4}, max {:.4}",
-            s.tcp_error_rms * 1e3,
-            s.tcp_error_max * 1e3
-        );
-        if s.tcp_error_rms > LARGE_TCP_ERROR && s.tcp_error_rms > 10.0 * s.cart_error_max_total {
-            println!(
-                "  note: the carts follow their references, the TCP misses by the controller \
-                 model's error: its kinematics ({} of {}) differ from the plant's general model \
-                 ({}); `--model-robot calibrated` (the default) calibrates it on the plant",
-                args.reference_model,
-                model_robot.params().name,
-                cfg.plant.params().name
-            );
-        }
+        text::summary(&sim);
     }
     Ok(())
 }

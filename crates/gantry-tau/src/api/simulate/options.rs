@@ -46,6 +46,22 @@ impl FeedforwardKind {
             Self::None => "none",
         }
     }
+
+    /// One line on the kind, as `--help` lists it.
+    #[must_use]
+    pub fn help(self) -> &'static str {
+        match self {
+            Self::Paper => {
+                "The paper's model, eqs. (11)–(14) (parallel tracks along the mean direction)"
+            }
+            Self::PaperPrinted => {
+                "The paper's model with the gravity vector G as printed in eq. (11) (errata T1/T2)"
+            }
+            Self::Nonparallel => "The non-parallel point-mass model",
+            Self::General => "The exact general model of `--model-robot`",
+            Self::None => "No feedforward (PID only)",
+        }
+    }
 }
 
 impl std::fmt::Display for FeedforwardKind {
@@ -103,6 +119,30 @@ impl TrajectoryKind {
             Self::PointToPoint => "point-to-point",
             Self::Line => "line",
             Self::Excitation => "excitation",
+        }
+    }
+
+    /// One line on the kind, as `--help` lists it.
+    #[must_use]
+    pub fn help(self) -> &'static str {
+        match self {
+            Self::Helix => {
+                "The paper's helix (`--centre`, `--radius`, `--pitch`, `--period`, `--ramp`, \
+                 `--duration`)"
+            }
+            Self::PointToPoint => {
+                "A rest-to-rest quintic move from `--start` to `--end` in `--move-time`, then \
+                 `--hold`"
+            }
+            Self::Line => {
+                "A straight line from `--start` to `--end` at `--speed`, ramped over `--ramp` at \
+                 each end"
+            }
+            Self::Excitation => {
+                "The excitation for dynamic identification designed on `--model-robot` (as \
+                 `identify design` with its defaults: Fourier series of 0.2 Hz per axis around \
+                 `--centre`, `--duration`, default 20 s)"
+            }
         }
     }
 }
