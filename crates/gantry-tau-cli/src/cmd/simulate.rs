@@ -222,16 +222,26 @@ fn options(args: &Options) -> Result<SimulateOptions> {
         "0" => Ok(None),
         _ => parse_per_cart(s, what).map(Some),
     };
+    // A point the trajectory does not use is not parsed (nor refused).
+    let d = SimulateOptions::default();
+    let file = args.trajectory_file.is_some();
+    let (helix, moves) = match args.trajectory {
+        TrajectoryKind::Helix | TrajectoryKind::Excitation => (!file, false),
+        TrajectoryKind::PointToPoint | TrajectoryKind::Line => (false, !file),
+    };
+    let point = |used: bool, s: &str, what: &str, default| {
+        if used { vec3(s, what) } else { Ok(default) }
+    };
     Ok(SimulateOptions {
         feedforward: args.feedforward,
         reference_model: args.reference_model,
         trajectory: args.trajectory,
-        start: vec3(&args.start, "--start")?,
-        end: vec3(&args.end, "--end")?,
+        start: point(moves, &args.start, "--start", d.start)?,
+        end: point(moves, &args.end, "--end", d.end)?,
         move_time: args.move_time,
         hold: args.hold,
         speed: args.speed,
-        centre: vec3(&args.centre, "--centre")?,
+        centre: point(helix, &args.centre, "--centre", d.centre)?,
         radius: args.radius,
         pitch: args.pitch,
         period: args.period,
