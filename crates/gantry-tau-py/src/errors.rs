@@ -95,7 +95,7 @@ fn variants(debug: &str) -> Vec<String> {
 }
 
 /// The exception of class `T` with `kind`, `message` and `row` set.
-fn raise<T: pyo3::PyTypeInfo>(kind: &str, message: String, row: Option<usize>) -> PyErr {
+pub(crate) fn raise<T: pyo3::PyTypeInfo>(kind: &str, message: String, row: Option<usize>) -> PyErr {
     let text = match row {
         Some(r) => format!("row {r}: {message}"),
         None => message.clone(),

@@ -1,24 +1,25 @@
-//! The control simulation (`gantry-tau simulate`): the built-in PID or a Python controller, the
-//! log as numpy arrays.
+//! `gantry-tau simulate` and `gantry-tau dynamics` from Python: the keyword arguments become the
+//! library's request (`convert::from_py`), the same `gantry_tau::api` call runs, the result comes
+//! back by `convert::to_py` (the CLI's `--json` keys, numeric lists as numpy arrays). A Python
+//! callable can replace the PID.
 
-use std::str::FromStr;
-
-use gantry_tau::dynamics::Friction;
-use gantry_tau::math::Vec3;
-use gantry_tau::robot::{ChainModel, samples};
-use gantry_tau::simulation::{
-    Controller, DivergenceReason, FeedforwardModel, Helix, JointReference, PidGains, RunOptions,
-    SimulationConfig, SimulationError, SimulationResult, Summary, Termination, TrajectorySpec,
-    simulate, simulate_with,
+use gantry_tau::api::dynamics::{DynamicsCommandError, DynamicsOptions, DynamicsRequest, dynamics};
+use gantry_tau::api::simulate::{
+    CALIBRATED_NAME, ModelRobot, SimulateError, SimulateOptions, SimulateRequest, Simulation,
+    TrajectoryArrays, TrajectoryInput, parse_trajectory, simulate, simulate_with,
 };
-use gantry_tau::{Model, ModelKind};
-use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray1};
+use gantry_tau::calibration::{CalibrationError, CampaignError};
+use gantry_tau::dynamics::DynamicsError;
+use gantry_tau::math::Vec3;
+use gantry_tau::robot::{Robot, samples};
+use gantry_tau::simulation::{Controller, JointReference, SimulationError};
+use gantry_tau::{KinematicsError, ModelError};
+use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use serde_json::json;
 
-use crate::errors::{OrRaise, ToPy, value_error};
+use crate::convert::{from_py, to_py};
+use crate::errors::{ToPy, exc, raise, value_error};
 use crate::robot::PyRobot;
 
 /// A Python callable as the feedback controller: `controller(t, q, qd, q_ref, qd_ref, qdd_ref)`
@@ -71,185 +72,69 @@ impl Controller for PyController {
     }
 }
 
-/// The summary as `gantry-tau simulate --json` writes it.
-fn summary(s: &Summary) -> serde_json::Value {
-    let mm = |a: [f64; 3]| a.map(|v| v * 1e3);
-    json!({
-        "settling_time_s": s.settling_time,
-        "samples": s.samples,
-        "pid_force_max_n": s.pid_force_max,
-        "pid_force_rms_n": s.pid_force_rms,
-        "pid_force_max_overall_n": s.pid_force_max_overall,
-        "pid_force_rms_overall_n": s.pid_force_rms_overall,
-        "ff_force_max_n": s.ff_force_max,
-        "tcp_error_rms_mm": s.tcp_error_rms * 1e3,
-        "tcp_error_max_mm": s.tcp_error_max * 1e3,
-        "cart_error_max_mm": mm(s.cart_error_max),
-        "cart_error_max_total_mm": s.cart_error_max_total * 1e3,
-    })
-}
-
-/// The log as a dict of arrays.
-fn log_dict<'py>(py: Python<'py>, r: &SimulationResult) -> PyResult<Bound<'py, PyDict>> {
-    let s = &r.log.samples;
-    let n = s.len();
-    let d = PyDict::new(py);
-    let col = |f: &dyn Fn(usize) -> Vec3| {
-        Array2::from_shape_fn((n, 3), |(k, i)| f(k)[i]).into_pyarray(py)
-    };
-    let t: Vec<f64> = s.iter().map(|x| x.t).collect();
-    d.set_item("t", t.into_pyarray(py))?;
-    d.set_item("q_ref", col(&|k| s[k].q_ref))?;
-    d.set_item("q", col(&|k| s[k].q))?;
-    d.set_item("cart_error", col(&|k| s[k].cart_error))?;
-    d.set_item("tau_ff", col(&|k| s[k].tau_ff))?;
-    d.set_item("tau_pid", col(&|k| s[k].tau_pid))?;
-    d.set_item("tau", col(&|k| s[k].tau))?;
-    d.set_item("tcp_ref", col(&|k| s[k].tcp_ref))?;
-    d.set_item("tcp", col(&|k| s[k].tcp))?;
-    d.set_item("plate_rotation", col(&|k| s[k].plate_rotation))?;
-    let e: Vec<f64> = s.iter().map(|x| x.tcp_error).collect();
-    d.set_item("tcp_error", e.into_pyarray(py))?;
-    Ok(d)
-}
-
-/// Simulates tracking of the paper's helix (`gantry-tau simulate`): the general-model plant
-/// `plant` (default `sec2d-test`), the reference by the IK of model `model` of `model_robot`
-/// (default `ideal`), the feedforward `feedforward` (`paper`, `nonparallel`, `general`,
-/// `none`) of the same robot, and the built-in PID (default gains) or `controller`, a Python
-/// callable `controller(t, q, qd, q_ref, qd_ref, qdd_ref) -> forces (3,)` (N). Returns
-/// `gains` `[kp, ki, kd]` (N/m, N/(m s), N s/m; `None` entries keep the defaults) and
-/// `friction` `(viscous (3,), coulomb (3,))` (N s/m, N) as `gantry-tau simulate --kp … --friction-…`.
-/// Returns `(summary_json, log, termination_json)`; the log is a dict of numpy arrays (`t` (N,), `q`,
-/// `q_ref`, `cart_error`, `tau_ff`, `tau_pid` (the controller's output), `tau`, `tcp`,
-/// `tcp_ref`, `plate_rotation` (N, 3), `tcp_error` (N,)).
-#[pyfunction]
-#[pyo3(signature = (plant = None, model_robot = None, model = "nonparallel", feedforward = "paper", duration = 20.0, settling_time = 5.0, control_rate = 1000.0, initial_offset = None, controller = None, gains = None, friction = None))]
-#[allow(clippy::too_many_arguments)]
-fn simulate_native<'py>(
-    py: Python<'py>,
-    plant: Option<&PyRobot>,
-    model_robot: Option<&PyRobot>,
-    model: &str,
-    feedforward: &str,
-    duration: f64,
-    settling_time: f64,
-    control_rate: f64,
-    initial_offset: Option<[f64; 3]>,
-    controller: Option<Py<PyAny>>,
-    gains: Option<[Option<f64>; 3]>,
-    friction: Option<([f64; 3], [f64; 3])>,
-) -> PyResult<(String, Bound<'py, PyDict>, String)> {
-    let plant = plant.map_or_else(samples::sec2d_test, |p| p.robot.clone());
-    let robot = model_robot.map_or_else(samples::ideal, |p| p.robot.clone());
-    let kind = ModelKind::from_str(model).map_err(value_error)?;
-    let chain = match kind {
-        ModelKind::Parallel => ChainModel::parallel(&robot, None).or_raise()?,
-        _ => ChainModel::nonparallel(&robot),
-    };
-    let reference = Model::new(&robot, kind).or_raise()?;
-    let feedforward = match feedforward {
-        "paper" => FeedforwardModel::Paper(chain.clone()),
-        "nonparallel" => FeedforwardModel::Nonparallel(chain.clone()),
-        "general" => FeedforwardModel::General(robot.clone()),
-        "none" => FeedforwardModel::None,
-        other => {
-            return Err(value_error(format!(
-                "unknown feedforward `{other}` (paper, nonparallel, general, none)"
-            )));
-        }
-    };
-    let base = SimulationConfig::with_model(&chain);
-    let [kp, ki, kd] = gains.unwrap_or_default();
-    let gains = PidGains {
-        kp: kp.unwrap_or(base.gains.kp),
-        ki: ki.unwrap_or(base.gains.ki),
-        kd: kd.unwrap_or(base.gains.kd),
-        ..base.gains
-    };
-    let friction = friction.map_or(base.friction, |(viscous, coulomb)| Friction {
-        viscous,
-        coulomb,
-        ..base.friction
-    });
-    let config = SimulationConfig {
-        plant,
-        gains,
-        friction,
-        reference,
-        feedforward,
-        trajectory: TrajectorySpec::Helix(Helix {
-            duration,
-            ..Helix::default()
-        }),
-        control_rate,
-        run: RunOptions {
-            settling_time,
-            initial_offset: initial_offset.map_or(base.run.initial_offset, Vec3::from),
-            ..base.run
-        },
-        ..base
-    };
-    let result = match controller {
-        None => py.detach(|| simulate(&config)).or_raise()?,
-        Some(callable) => {
-            let mut c = PyController {
-                callable,
-                error: None,
-            };
-            let r = simulate_with(&config, &mut c);
-            if let Some(e) = c.error {
-                return Err(e);
-            }
-            r.or_raise()?
-        }
-    };
-    if let Termination::Diverged {
-        time,
-        reason: reason @ DivergenceReason::NonFiniteCommand { .. },
-    } = &result.termination
-    {
-        return Err(non_finite_command(py, &result, *time, reason));
+/// The exception of a failed simulation request: the class and kind of the library error
+/// that caused it (`SimulationError` for an option or input refused by the command, kind
+/// `Usage` or `Invalid`), the message the CLI prints.
+fn simulate_error(e: &SimulateError) -> PyErr {
+    let message = e.chain_text();
+    let of = |kind: String, f: fn(&str, String) -> PyErr| f(&kind, message.clone());
+    if let Some(s) = e.find::<SimulationError>() {
+        return of(s.kind(), |k, m| raise::<exc::SimulationError>(k, m, None));
     }
-    let termination = match &result.termination {
-        Termination::Completed => json!({"kind": "completed"}),
-        Termination::Diverged { time, reason } => {
-            json!({"kind": "diverged", "time_s": time, "reason": reason.to_string()})
-        }
+    if let Some(x) = e.find::<ModelError>() {
+        return of(x.kind(), |k, m| raise::<exc::RobotError>(k, m, None));
+    }
+    if let Some(x) = e.find::<CalibrationError>() {
+        return of(x.kind(), |k, m| raise::<exc::CalibrationError>(k, m, None));
+    }
+    if let Some(x) = e.find::<CampaignError>() {
+        return of(x.kind(), |k, m| raise::<exc::CampaignError>(k, m, None));
+    }
+    if let Some(x) = e.find::<DynamicsError>() {
+        return x.to_py(None);
+    }
+    if let Some(x) = e.find::<KinematicsError>() {
+        return x.to_py(None);
+    }
+    let kind = match e {
+        SimulateError::Usage(_) => "Usage",
+        SimulateError::Invalid(_) => "Invalid",
+        SimulateError::Failed { .. } => "Failed",
     };
-    Ok((
-        summary(&result.summary).to_string(),
-        log_dict(py, &result)?,
-        termination.to_string(),
-    ))
+    raise::<exc::SimulationError>(kind, message, None)
+}
+
+/// A robot argument: a `Robot` or the name of a sample.
+fn robot_arg(obj: &Bound<'_, PyAny>) -> PyResult<Robot> {
+    if let Ok(r) = obj.cast::<PyRobot>() {
+        return Ok(r.get().robot.clone());
+    }
+    let name: String = obj
+        .extract()
+        .map_err(|_| pyo3::exceptions::PyTypeError::new_err("expected a Robot or a sample name"))?;
+    samples::load(&name).map_err(|e| e.to_py(None))
+}
+
+fn opt_robot(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Robot>> {
+    obj.filter(|o| !o.is_none()).map(robot_arg).transpose()
 }
 
 /// `SimulationError` (kind `NonFiniteCommand`) for a run that the controller (or the
 /// feedforward) stopped with a NaN or infinite force: a run without an answer, not a diverged
-/// plant. The partial result is attached: `log` (the dict of arrays up to the last finite
-/// sample), `summary` and `termination` (dicts, as in a result).
-fn non_finite_command(
-    py: Python<'_>,
-    result: &SimulationResult,
-    time: f64,
-    reason: &DivergenceReason,
-) -> PyErr {
-    let err = SimulationError::Diverged {
-        time,
-        reason: reason.clone(),
-    }
-    .to_py(None);
-    let termination = json!({"kind": "diverged", "time_s": time, "reason": reason.to_string()});
+/// plant. The partial run is attached: `log` (up to the last finite sample), `summary` and
+/// `termination`.
+fn non_finite_command(py: Python<'_>, sim: &Simulation) -> PyErr {
+    let Some(failure) = sim.failure() else {
+        return value_error("the run completed");
+    };
+    let err = failure.to_py(None);
     let attach = || -> PyResult<()> {
-        let loads = py.import("json")?.getattr("loads")?;
+        let full = to_py(py, &sim.with_log())?;
         let value = err.value(py);
         value.setattr("kind", "NonFiniteCommand")?;
-        value.setattr("log", log_dict(py, result)?)?;
-        value.setattr(
-            "summary",
-            loads.call1((summary(&result.summary).to_string(),))?,
-        )?;
-        value.setattr("termination", loads.call1((termination.to_string(),))?)?;
+        for key in ["log", "summary", "termination"] {
+            value.setattr(key, full.get_item(key)?)?;
+        }
         Ok(())
     };
     match attach() {
@@ -258,8 +143,112 @@ fn non_finite_command(
     }
 }
 
+/// Runs `gantry-tau simulate` (see `gantry_tau.simulate`): `options` (a dict of the CLI's
+/// option names, `SimulateOptions`), the robots (a `Robot` or a sample name each; `model_robot`
+/// also `calibrated`, the default), the trajectory as the text of a trajectory file (`name` in
+/// messages) or `arrays` (`t` with `q`, `qd`, `qdd` or `x`, `xd`, `xdd`), and `controller`.
+/// Returns the `simulate --json` object with `log` and `termination`.
+#[pyfunction]
+#[pyo3(signature = (options = None, robot = None, plant = None, model_robot = None, feedforward_robot = None, trajectory_text = None, trajectory_name = None, arrays = None, controller = None))]
+#[allow(clippy::too_many_arguments)]
+fn simulate_native<'py>(
+    py: Python<'py>,
+    options: Option<&Bound<'py, PyDict>>,
+    robot: Option<&Bound<'py, PyAny>>,
+    plant: Option<&Bound<'py, PyAny>>,
+    model_robot: Option<&Bound<'py, PyAny>>,
+    feedforward_robot: Option<&Bound<'py, PyAny>>,
+    trajectory_text: Option<&str>,
+    trajectory_name: Option<&str>,
+    arrays: Option<&Bound<'py, PyDict>>,
+    controller: Option<Py<PyAny>>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let options: SimulateOptions = match options {
+        Some(o) => from_py(o.as_any())?,
+        None => SimulateOptions::default(),
+    };
+    let mut request = SimulateRequest::new(options);
+    if let Some(r) = opt_robot(robot)? {
+        request.robot = r;
+    }
+    request.plant = opt_robot(plant)?;
+    request.feedforward_robot = opt_robot(feedforward_robot)?;
+    request.model_robot = match model_robot.filter(|o| !o.is_none()) {
+        Some(o) if o.extract::<String>().is_ok_and(|s| s == CALIBRATED_NAME) => {
+            ModelRobot::Calibrated
+        }
+        Some(o) => ModelRobot::Robot(robot_arg(o)?),
+        None => ModelRobot::Calibrated,
+    };
+    let arrays: TrajectoryArrays = match arrays {
+        Some(a) => from_py(a.as_any())?,
+        None => TrajectoryArrays::default(),
+    };
+    let samples = arrays.samples().map_err(|e| simulate_error(&e))?;
+    request.trajectory = match (trajectory_text, samples) {
+        (Some(_), Some(_)) => {
+            return Err(value_error(
+                "give trajectory_file or the arrays t and q or x, not both",
+            ));
+        }
+        (Some(text), None) => TrajectoryInput::Samples(
+            parse_trajectory(text, trajectory_name.unwrap_or("the trajectory"))
+                .map_err(|e| simulate_error(&e))?,
+        ),
+        (None, Some(s)) => TrajectoryInput::Samples(s),
+        (None, None) => TrajectoryInput::BuiltIn,
+    };
+    let sim = match controller {
+        None => py.detach(|| simulate(&request)),
+        Some(callable) => {
+            let mut c = PyController {
+                callable,
+                error: None,
+            };
+            let r = simulate_with(&request, &mut c);
+            if let Some(e) = c.error {
+                return Err(e);
+            }
+            r
+        }
+    }
+    .map_err(|e| simulate_error(&e))?;
+    if sim.non_finite_command() {
+        return Err(non_finite_command(py, &sim));
+    }
+    to_py(py, &sim.with_log())
+}
+
+/// Runs `gantry-tau dynamics` for one state (see `gantry_tau.dynamics`): `options` (a dict of
+/// the CLI's option names, `DynamicsOptions`) on `robot` (a `Robot` or a sample name). Returns
+/// the `dynamics --json` object.
+#[pyfunction]
+#[pyo3(signature = (robot, options = None))]
+fn dynamics_native<'py>(
+    py: Python<'py>,
+    robot: &Bound<'py, PyAny>,
+    options: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let options: DynamicsOptions = match options {
+        Some(o) => from_py(o.as_any())?,
+        None => DynamicsOptions::default(),
+    };
+    let request = DynamicsRequest {
+        robot: robot_arg(robot)?,
+        options,
+    };
+    let d = dynamics(&request).map_err(|e| match &e {
+        DynamicsCommandError::Invalid(m) => value_error(m.clone()),
+        DynamicsCommandError::Model(m) => m.to_py(None),
+        DynamicsCommandError::Dynamics(d) => d.to_py(None),
+        DynamicsCommandError::Kinematics(k) => k.to_py(None),
+    })?;
+    to_py(py, &d)
+}
+
 /// Registers the functions.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate_native, m)?)?;
+    m.add_function(wrap_pyfunction!(dynamics_native, m)?)?;
     Ok(())
 }

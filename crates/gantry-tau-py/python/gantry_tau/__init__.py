@@ -12,6 +12,7 @@ error variant, e.g. ``"OutOfStroke"``), ``message`` and ``row``.
 """
 
 import json as _json
+import os as _os
 
 from ._native import (  # noqa: F401
     STATUS,
@@ -46,6 +47,7 @@ __all__ = [
     "CalibrationResult",
     "calibrate",
     "campaign",
+    "dynamics",
     "perturb",
     "read_measurements",
     "simulate",
@@ -78,9 +80,10 @@ class CalibrationResult(Result):
 
 
 class SimulationResult(Result):
-    """``summary`` (the fields of ``gantry-tau simulate --json``'s ``summary``), ``log`` (a dict
-    of numpy arrays) and ``termination`` (``kind``: ``completed`` or ``diverged`` with
-    ``time_s`` and ``reason``)."""
+    """The fields of ``gantry-tau simulate --json`` (``robot``, ``model_robot``,
+    ``feedforward``, ``reference_model``, ``trajectory``, ``duration_s``, ``control_rate_hz``,
+    ``substeps``, ``summary``), ``log`` (a dict of numpy arrays) and ``termination`` (``kind``:
+    ``completed`` or ``diverged`` with ``time_s`` and ``reason``)."""
 
 
 def calibrate(nominal, q=None, tcp=None, *, file=None, models="both", split="alternate"):
@@ -102,29 +105,61 @@ def calibrate(nominal, q=None, tcp=None, *, file=None, models="both", split="alt
     return result
 
 
-def simulate(plant=None, model_robot=None, *, model="nonparallel", feedforward="paper",
-             duration=20.0, settling_time=5.0, control_rate=1000.0, initial_offset=None,
-             controller=None, kp=None, ki=None, kd=None, friction_viscous=None,
-             friction_coulomb=None):
-    """Simulates the paper's helix experiment (``gantry-tau simulate``): the general-model
-    ``plant`` (default ``sec2d-test``), reference by the IK of ``model`` of ``model_robot``
-    (default ``ideal``), ``feedforward`` (``paper``, ``nonparallel``, ``general``, ``none``)
-    and the built-in PID, or ``controller(t, q, qd, q_ref, qd_ref, qdd_ref) -> forces (3,)``
-    (N; its optional ``reset()`` is called first). Returns a ``SimulationResult``; a diverged
-    run is a result (``termination.kind == "diverged"``), an invalid configuration raises
-    ``SimulationError``, an exception of the controller is raised as it is, and a NaN or
-    infinite force of the controller raises ``SimulationError`` (kind ``NonFiniteCommand``)
-    with the partial run attached as ``log``, ``summary`` and ``termination``. ``kp``, ``ki``,
-    ``kd`` (N/m, N/(m s), N s/m) replace the PID's default gains; ``friction_viscous`` and
-    ``friction_coulomb`` (3 values each, N s/m and N) add cart friction to the plant."""
-    gains = None if kp is None and ki is None and kd is None else [kp, ki, kd]
-    friction = None
-    if friction_viscous is not None or friction_coulomb is not None:
-        friction = ([float(v) for v in (friction_viscous if friction_viscous is not None else [0, 0, 0])],
-                    [float(v) for v in (friction_coulomb if friction_coulomb is not None else [0, 0, 0])])
-    summary, log, termination = _native.simulate_native(
-        plant, model_robot, model, feedforward, duration, settling_time, control_rate,
-        None if initial_offset is None else [float(v) for v in initial_offset], controller,
-        gains, friction)
-    return SimulationResult(summary=Result.wrap(_json.loads(summary)), log=dict(log),
-                            termination=Result.wrap(_json.loads(termination)))
+def simulate(plant=None, model_robot=None, *, robot=None, feedforward_robot=None,
+             trajectory_file=None, t=None, q=None, qd=None, qdd=None, x=None, xd=None, xdd=None,
+             controller=None, model=None, **options):
+    """Runs ``gantry-tau simulate``: every option of the CLI under its name (``feedforward``,
+    ``reference_model``, ``trajectory``, ``start``, ``end``, ``move_time``, ``hold``, ``speed``,
+    ``centre``, ``radius``, ``pitch``, ``period``, ``ramp``, ``duration``, ``control_rate``,
+    ``substeps``, ``kp``, ``ki``, ``kd``, ``derivative_filter``, ``pid_limit``,
+    ``friction_viscous``, ``friction_coulomb``, ``position_noise``, ``force_noise``,
+    ``encoder_resolution``, ``delay``, ``noise_seed``, ``force_limit``, ``initial_offset``,
+    ``settling_time``, ``max_tracking_error``, ``log_every``) with the CLI's defaults.
+
+    Robots (a ``Robot`` or a sample name): ``robot`` (``--robot``, default ``sec2d-test``),
+    ``plant`` (``--plant``), ``model_robot`` (``--model-robot``, default ``"calibrated"``),
+    ``feedforward_robot``. ``model`` is an alias of ``reference_model``. The trajectory: the
+    built-in ``trajectory`` (``helix``, ``point-to-point``, ``line``, ``excitation``), or
+    ``trajectory_file`` (a path, or the file's text when it holds a line break), or arrays:
+    times ``t`` (N,) with cart positions ``q`` (N, 3) (optional ``qd``, ``qdd``) or TCP
+    positions ``x`` (optional ``xd``, ``xdd``). ``controller(t, q, qd, q_ref, qd_ref, qdd_ref)
+    -> forces (3,)`` (N; its optional ``reset()`` is called first) replaces the PID.
+
+    Returns a ``SimulationResult``: the keys of ``gantry-tau simulate --json``, ``log`` (numpy
+    arrays) and ``termination``; a diverged run is a result (``termination.kind ==
+    "diverged"``), an invalid request raises (``SimulationError`` for the simulation's own
+    checks, kind ``Usage`` or ``Invalid``), an exception of the controller is raised as it is,
+    and a NaN or infinite force raises ``SimulationError`` (kind ``NonFiniteCommand``) with the
+    partial run attached as ``log``, ``summary`` and ``termination``."""
+    if model is not None:
+        if "reference_model" in options:
+            raise ValueError("give model or reference_model, not both")
+        options["reference_model"] = model
+    text = name = None
+    if trajectory_file is not None:
+        if isinstance(trajectory_file, str) and "\n" in trajectory_file:
+            text, name = trajectory_file, "the trajectory text"
+        else:
+            name = _os.fspath(trajectory_file)
+            with open(name, encoding="utf-8") as f:
+                text = f.read()
+    arrays = {k: v for k, v in (("t", t), ("q", q), ("qd", qd), ("qdd", qdd), ("x", x),
+                                ("xd", xd), ("xdd", xdd)) if v is not None}
+    value = _native.simulate_native(options, robot, plant, model_robot, feedforward_robot,
+                                    text, name, arrays, controller)
+    result = SimulationResult(Result.wrap(value))
+    result["log"] = dict(value["log"])
+    return result
+
+
+def dynamics(robot, *, model="general", q=None, qd=None, qdd=None, tau=None, x=None, xd=None,
+             xdd=None):
+    """Runs ``gantry-tau dynamics`` for one state on ``robot`` (a ``Robot`` or a sample name):
+    ``q`` (m) with ``qd`` (m/s) and ``qdd`` (m/s², default 0) gives the actuator forces
+    ``tau_n``, ``q`` with ``tau`` (N) the accelerations ``qdd_m_s2``, or the TCP ``x`` (m, world
+    frame) with ``xd``, ``xdd`` gives ``q_m`` and ``tau_n``. ``model``: ``general`` (default),
+    ``nonparallel``, ``parallel``. Returns the ``dynamics --json`` object as a ``Result``."""
+    options = {k: v for k, v in (("model", model), ("q", q), ("qd", qd), ("qdd", qdd),
+                                 ("tau", tau), ("x", x), ("xd", xd), ("xdd", xdd))
+               if v is not None}
+    return Result(Result.wrap(_native.dynamics_native(robot, options)))

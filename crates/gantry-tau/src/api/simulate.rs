@@ -256,6 +256,31 @@ impl Simulation {
     }
 }
 
+impl Simulation {
+    /// The run with its log and termination, as Python shows it.
+    #[must_use]
+    pub fn with_log(&self) -> SimulationWithLog<'_> {
+        SimulationWithLog {
+            simulation: self,
+            log: LogColumns::from(&self.log),
+            termination: TerminationJson::from(&self.termination),
+        }
+    }
+}
+
+/// A [`Simulation`] as Python shows it: the keys of `simulate --json`, `log` (the columns of
+/// every sample) and `termination`.
+#[derive(Debug, Clone, Serialize)]
+pub struct SimulationWithLog<'a> {
+    /// The `--json` object.
+    #[serde(flatten)]
+    pub simulation: &'a Simulation,
+    /// The time series.
+    pub log: LogColumns,
+    /// How the run ended.
+    pub termination: TerminationJson,
+}
+
 /// TCP error RMS (m) above which [`Simulation::model_error_dominates`] may hold.
 const LARGE_TCP_ERROR: f64 = 1e-3;
 
