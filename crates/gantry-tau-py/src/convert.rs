@@ -49,14 +49,23 @@ fn is_number(x: &Bound<'_, PyAny>) -> bool {
     !x.is_instance_of::<PyBool>() && (x.is_instance_of::<PyFloat>() || x.is_instance_of::<PyInt>())
 }
 
-/// The length of `x` if it is a non-empty list of numbers.
+/// The items of `x` if it is a list or a tuple (`pythonize` makes a fixed-size array such as
+/// `[f64; 3]` a tuple).
+fn items<'py>(x: &Bound<'py, PyAny>) -> Option<Vec<Bound<'py, PyAny>>> {
+    if let Ok(list) = x.cast::<PyList>() {
+        return Some(list.iter().collect());
+    }
+    x.cast::<PyTuple>().ok().map(|t| t.iter().collect())
+}
+
+/// The length of `x` if it is a non-empty list (or tuple) of numbers.
 fn numeric_len(x: &Bound<'_, PyAny>) -> Option<usize> {
-    let list = x.cast::<PyList>().ok()?;
-    (!list.is_empty() && list.iter().all(|v| is_number(&v))).then(|| list.len())
+    let list = items(x)?;
+    (!list.is_empty() && list.iter().all(is_number)).then(|| list.len())
 }
 
 /// Numeric lists (1-D) and lists of equal-length numeric lists (2-D) as float64 arrays, at any
-/// depth of dicts and lists.
+/// depth of dicts and lists (tuples as lists).
 fn arrays<'py>(py: Python<'py>, obj: Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
     if let Ok(dict) = obj.cast::<PyDict>() {
         let out = PyDict::new(py);
@@ -65,7 +74,7 @@ fn arrays<'py>(py: Python<'py>, obj: Bound<'py, PyAny>) -> PyResult<Bound<'py, P
         }
         return Ok(out.into_any());
     }
-    let Ok(list) = obj.cast::<PyList>() else {
+    let Some(list) = items(&obj) else {
         return Ok(obj);
     };
     let numpy = py.import("numpy")?;
@@ -80,7 +89,7 @@ fn arrays<'py>(py: Python<'py>, obj: Bound<'py, PyAny>) -> PyResult<Bound<'py, P
         return numpy.call_method1("asarray", (obj, "float64"));
     }
     let out = PyList::empty(py);
-    for v in list.iter() {
+    for v in list {
         out.append(arrays(py, v)?)?;
     }
     Ok(out.into_any())

@@ -145,11 +145,23 @@ def simulate(plant=None, model_robot=None, *, robot=None, feedforward_robot=None
                 text = f.read()
     arrays = {k: v for k, v in (("t", t), ("q", q), ("qd", qd), ("qdd", qdd), ("x", x),
                                 ("xd", xd), ("xdd", xdd)) if v is not None}
-    value = _native.simulate_native(options, robot, plant, model_robot, feedforward_robot,
-                                    text, name, arrays, controller)
+    try:
+        value = _native.simulate_native(options, robot, plant, model_robot, feedforward_robot,
+                                        text, name, arrays, controller)
+    except SimulationError as e:
+        if getattr(e, "log", None) is not None:
+            e.log = _log_arrays(e.log)
+        raise
     result = SimulationResult(Result.wrap(value))
-    result["log"] = dict(value["log"])
+    result["log"] = _log_arrays(value["log"])
     return result
+
+
+def _log_arrays(log):
+    """The log's columns as float64 arrays, (N,) or (N, 3) also when the log is empty."""
+    import numpy as np
+    return {k: np.asarray(v, dtype=np.float64).reshape((-1,) if k in ("t", "tcp_error")
+                                                       else (-1, 3)) for k, v in log.items()}
 
 
 def dynamics(robot, *, model="general", q=None, qd=None, qdd=None, tau=None, x=None, xd=None,
