@@ -294,9 +294,41 @@ def _dyn(kinds):
     return make
 
 
+def _trajectory_text(rng):
+    """The text of a trajectory file: TCP or cart samples, sometimes with bad cells."""
+    cols = ["t", "x", "y", "z"] if rng.random() < 0.5 else ["t", "q1", "q2", "q3"]
+    centre = [0.75, 2.3, -0.7] if cols[1] == "x" else [1.0, 0.8, 0.9]
+    lines = [",".join(cols)]
+    for k in range(int(rng.integers(0, 6))):
+        row = [repr(0.02 * k)] + [repr(float(c + 0.01 * rng.normal())) for c in centre]
+        if rng.random() < 0.15:
+            row[int(rng.integers(4))] = str(rng.choice(["nan", "inf", "x", "", "1e400"]))
+        lines.append(",".join(row))
+    return "\n".join(lines) + "\n"
+
+
+def _trajectory(rng):
+    """Keyword arguments of a trajectory: built-in, a file's text, or arrays."""
+    k = int(rng.integers(6))
+    if k == 0:
+        return {"trajectory": str(rng.choice(["point-to-point", "line", "magic"])),
+                "move_time": _maybe(rng, 0.03), "hold": _maybe(rng, 0.01),
+                "speed": _maybe(rng, 5.0), "start": _vec3(rng, np.array([0.75, 2.3, -0.7]), 0.05),
+                "end": _vec3(rng, np.array([0.8, 2.3, -0.7]), 0.05)}
+    if k == 1:
+        return {"trajectory_file": _trajectory_text(rng)}
+    if k == 2:
+        n = int(rng.integers(0, 5))
+        key = "q" if rng.random() < 0.5 else "x"
+        centre = np.array([1.0, 0.8, 0.9] if key == "q" else [0.75, 2.3, -0.7])
+        return {"t": _maybe(rng, lambda r: 0.02 * np.arange(n)),
+                key: _maybe(rng, lambda r: _floats(r, (n, 3), centre, 0.01))}
+    return {}
+
+
 def _simulate_kwargs(rng):
     plant = _robot(rng) if rng.random() < 0.5 else (None if rng.random() < 0.7 else _hostile(rng))
-    return (), {
+    kwargs = {
         "plant": plant,
         "model_robot": None if rng.random() < 0.6 else _robot(rng),
         "model": _model(rng),
@@ -313,6 +345,35 @@ def _simulate_kwargs(rng):
         "friction_viscous": None if rng.random() < 0.8 else _vec3(rng, np.full(3, 20.0), 10.0),
         "friction_coulomb": None if rng.random() < 0.8 else _vec3(rng, np.full(3, 5.0), 5.0),
     }
+    for key, plausible in [("position_noise", 1e-5), ("force_noise", 0.5),
+                           ("encoder_resolution", 1e-6), ("delay", 2), ("noise_seed", 3),
+                           ("substeps", 2), ("force_limit", 100.0),
+                           ("max_tracking_error", 1e-3), ("log_every", 5)]:
+        if rng.random() < 0.1:
+            kwargs[key] = _maybe(rng, plausible)
+    if rng.random() < 0.1:
+        kwargs["feedforward_robot"] = _robot(rng) if rng.random() < 0.7 else _hostile(rng)
+    traj = _trajectory(rng)
+    if traj and kwargs["duration"] is not None and rng.random() < 0.8:
+        kwargs["duration"] = None  # the other trajectories have their own times
+    kwargs.update(traj)
+    return (), {k: v for k, v in kwargs.items() if v is not None}
+
+
+def _dynamics(rng):
+    robot = _robot(rng)
+    kwargs = {"model": _model(rng) if rng.random() < 0.9 else _hostile(rng)}
+    if rng.random() < 0.5:
+        kwargs["q"] = _maybe(rng, lambda r: [float(v) for v in _mid(robot)])
+        for k in ("qd", "qdd", "tau") if rng.random() < 0.5 else ("qd", "qdd"):
+            if rng.random() < 0.5:
+                kwargs[k] = _vec3(rng, np.zeros(3), 2.0)
+    elif rng.random() < 0.9:
+        kwargs["x"] = _vec3(rng, np.array([0.75, 2.3, -0.7]), 0.2)
+        for k in ("xd", "xdd"):
+            if rng.random() < 0.5:
+                kwargs[k] = _vec3(rng, np.zeros(3), 2.0)
+    return (robot if rng.random() < 0.95 else _hostile(rng),), kwargs
 
 
 def _calibrate(rng):
@@ -368,12 +429,18 @@ def _perturb(rng):
 
 def _simulate_native(rng):
     _, kw = _simulate_kwargs(rng)
-    gains = None if rng.random() < 0.7 else [kw["kp"], kw["ki"], kw["kd"]]
-    friction = None if rng.random() < 0.8 else (
-        _vec3(rng, np.full(3, 20.0), 10.0), _vec3(rng, np.full(3, 5.0), 5.0))
-    return (kw["plant"], kw["model_robot"], kw["model"], kw["feedforward"], kw["duration"],
-            kw["settling_time"], kw["control_rate"], kw["initial_offset"], kw["controller"],
-            gains, friction), {}
+    arrays = {k: kw.pop(k) for k in ("t", "q", "x") if k in kw}
+    text = kw.pop("trajectory_file", None)
+    robots = [kw.pop(k, None) for k in ("plant", "model_robot", "feedforward_robot")]
+    controller = kw.pop("controller", None)
+    if "model" in kw:
+        kw["reference_model"] = kw.pop("model")
+    return (kw, None, *robots, text, None, arrays, controller), {}
+
+
+def _dynamics_native(rng):
+    (robot,), kw = _dynamics(rng)
+    return (robot, kw), {}
 
 
 def _export(name):
@@ -419,9 +486,11 @@ TABLE = {
     "campaign": (_fn(gt.campaign, _campaign), 30),
     "calibrate": (_fn(gt.calibrate, _calibrate), 25),
     "simulate": (_fn(gt.simulate, _simulate_kwargs), 30),
+    "dynamics": (_fn(gt.dynamics, _dynamics), CALLS),
     "Result.wrap": (_fn(gt.Result.wrap, lambda r: ((_pick(r, [{"a": [1, {"b": 2}]}, [], None, 1.0, "x"]),), {})), 5),
     "_native.calibrate_native": (_fn(_native.calibrate_native, _calibrate_native), 20),
     "_native.simulate_native": (_fn(_native.simulate_native, _simulate_native), 20),
+    "_native.dynamics_native": (_fn(_native.dynamics_native, _dynamics_native), 20),
     "_native.campaign": (_fn(_native.campaign, _campaign), 10),
     "_native.perturb": (_fn(_native.perturb, _perturb), 10),
     "_native.read_measurements": (_fn(_native.read_measurements, lambda r: ((_path(r, _csv),), {})), 10),

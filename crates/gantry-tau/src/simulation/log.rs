@@ -158,6 +158,17 @@ pub struct SimulationLog {
     pub samples: Vec<LogSample>,
 }
 
+/// The RMS of `values` (`n` of them, their sum of squares `sq`, largest magnitude `max`): the
+/// plain `sqrt(sq / n)`, or, when the squares overflow (forces near `f64::MAX`), the same scaled
+/// by `max` so that finite values keep a finite RMS.
+fn rms(sq: f64, n: f64, max: f64, values: impl Iterator<Item = f64>) -> f64 {
+    if sq.is_finite() || !max.is_finite() || max == 0.0 {
+        return (sq / n).sqrt();
+    }
+    let scaled: f64 = values.map(|v| (v / max) * (v / max)).sum();
+    max * (scaled / n).sqrt()
+}
+
 impl SimulationLog {
     /// The largest plate tilt over the run, rad (see [`LogSample::plate_tilt`]).
     #[must_use]
@@ -193,7 +204,9 @@ impl SimulationLog {
             tcp_max = tcp_max.max(s.tcp_error);
         }
         let denom = n.max(1) as f64;
-        let pid_rms = pid_sq.map(|x| (x / denom).sqrt());
+        let pid_rms: [f64; 3] = std::array::from_fn(|i| {
+            rms(pid_sq[i], denom, pid_max[i], after.iter().map(|s| s.tau_pid[i]))
+        });
         let total = self
             .samples
             .iter()
@@ -205,9 +218,14 @@ impl SimulationLog {
             pid_force_max: pid_max,
             pid_force_rms: pid_rms,
             pid_force_max_overall: pid_max.iter().copied().fold(0.0, f64::max),
-            pid_force_rms_overall: (pid_rms.iter().map(|x| x * x).sum::<f64>() / 3.0).sqrt(),
+            pid_force_rms_overall: rms(
+                pid_rms.iter().map(|x| x * x).sum::<f64>(),
+                3.0,
+                pid_max.iter().copied().fold(0.0, f64::max),
+                pid_rms.iter().copied(),
+            ),
             ff_force_max: ff_max,
-            tcp_error_rms: (tcp_sq / denom).sqrt(),
+            tcp_error_rms: rms(tcp_sq, denom, tcp_max, after.iter().map(|s| s.tcp_error)),
             tcp_error_max: tcp_max,
             cart_error_max: e_max,
             cart_error_max_total: total,
