@@ -125,12 +125,37 @@ def calibrate(nominal: Robot, q: Optional[ArrayLike] = None, tcp: Optional[Array
 
 Controller = Callable[[float, F64, F64, F64, F64, F64], ArrayLike]
 
-def simulate(plant: Optional[Robot] = None, model_robot: Optional[Robot] = None, *,
-             model: ModelName = "nonparallel",
-             feedforward: Literal["paper", "nonparallel", "general", "none"] = "paper",
-             duration: float = 20.0, settling_time: float = 5.0, control_rate: float = 1000.0,
-             initial_offset: Optional[Sequence[float]] = None,
-             controller: Optional[Controller] = None, kp: Optional[float] = None,
+RobotLike = Union[Robot, str]
+PerCart = Union[float, Sequence[float]]
+
+def simulate(plant: Optional[RobotLike] = None,
+             model_robot: Union[RobotLike, Literal["calibrated"], None] = None, *,
+             robot: Optional[RobotLike] = None, feedforward_robot: Optional[RobotLike] = None,
+             trajectory_file: Optional[PathType] = None,
+             t: Optional[ArrayLike] = None, q: Optional[ArrayLike] = None,
+             qd: Optional[ArrayLike] = None, qdd: Optional[ArrayLike] = None,
+             x: Optional[ArrayLike] = None, xd: Optional[ArrayLike] = None,
+             xdd: Optional[ArrayLike] = None,
+             controller: Optional[Controller] = None, model: Optional[ModelName] = None,
+             feedforward: Literal["paper", "paper-printed", "nonparallel", "general", "none"] = "paper",
+             reference_model: ModelName = "nonparallel",
+             trajectory: Literal["helix", "point-to-point", "line", "excitation"] = "helix",
+             start: Sequence[float] = ..., end: Sequence[float] = ...,
+             move_time: float = 2.0, hold: float = 1.0, speed: float = 0.2,
+             centre: Sequence[float] = ..., radius: float = 0.2, pitch: float = 0.1,
+             period: float = 4.0, ramp: Optional[float] = None, duration: Optional[float] = None,
+             control_rate: float = 1000.0, substeps: int = 4, kp: Optional[float] = None,
              ki: Optional[float] = None, kd: Optional[float] = None,
-             friction_viscous: Optional[Sequence[float]] = None,
-             friction_coulomb: Optional[Sequence[float]] = None) -> SimulationResult: ...
+             derivative_filter: Optional[float] = None, pid_limit: Optional[float] = None,
+             friction_viscous: Optional[PerCart] = None,
+             friction_coulomb: Optional[PerCart] = None, position_noise: float = 0.0,
+             force_noise: float = 0.0, encoder_resolution: float = 0.0, delay: int = 0,
+             noise_seed: int = 0, force_limit: float = 3000.0, initial_offset: PerCart = 0.0,
+             settling_time: Optional[float] = None, max_tracking_error: float = 0.05,
+             log_every: Optional[int] = None) -> SimulationResult: ...
+
+def dynamics(robot: RobotLike, *, model: ModelName = "general",
+             q: Optional[ArrayLike] = None, qd: Optional[ArrayLike] = None,
+             qdd: Optional[ArrayLike] = None, tau: Optional[ArrayLike] = None,
+             x: Optional[ArrayLike] = None, xd: Optional[ArrayLike] = None,
+             xdd: Optional[ArrayLike] = None) -> Result: ...

@@ -12,10 +12,16 @@ use crate::math::Vec3;
 use crate::robot::{Robot, TrackLayout};
 use crate::{KinematicsError, Model, ModelError, ModelKind};
 
-/// `parallel` (alias `paper`), `nonparallel` (alias `non-parallel`), `general`.
-fn model_kind<'de, D: Deserializer<'de>>(d: D) -> Result<ModelKind, D::Error> {
+/// `parallel` (alias `paper`), `nonparallel` (alias `non-parallel`), `general`; another name
+/// is serde's unknown variant (Python's `ValueError`).
+pub(crate) fn model_kind<'de, D: Deserializer<'de>>(d: D) -> Result<ModelKind, D::Error> {
     let s = String::deserialize(d)?;
-    s.parse().map_err(serde::de::Error::custom)
+    s.parse().map_err(|_| {
+        serde::de::Error::unknown_variant(
+            &s,
+            &["parallel", "paper", "nonparallel", "non-parallel", "general"],
+        )
+    })
 }
 
 /// The options of `gantry-tau dynamics` for one state (SI units; TCP in the world frame).

@@ -1,6 +1,6 @@
 //! [`SimulateOptions`]: the options of `gantry-tau simulate`, with the CLI's names and defaults.
 
-use serde::{Deserialize, Deserializer, Serialize};
+use serde::{Deserialize, Serialize};
 
 use crate::ModelKind;
 use crate::simulation::RunOptions;
@@ -203,11 +203,6 @@ impl std::fmt::Display for PerCart {
     }
 }
 
-/// `parallel` (alias `paper`), `nonparallel` (alias `non-parallel`), `general`.
-fn model_kind<'de, D: Deserializer<'de>>(d: D) -> Result<ModelKind, D::Error> {
-    let s = String::deserialize(d)?;
-    s.parse().map_err(serde::de::Error::custom)
-}
 
 /// The options of `gantry-tau simulate` (every option but the robots, the trajectory file,
 /// `--out` and `--json`), with the CLI's names and defaults. Positions are in the robot
@@ -219,7 +214,7 @@ pub struct SimulateOptions {
     pub feedforward: FeedforwardKind,
     /// Kinematic model for the reference (IK); the chain feedforwards use the same chain model
     /// (the non-parallel one when this is `general`). Default `nonparallel`.
-    #[serde(deserialize_with = "model_kind")]
+    #[serde(deserialize_with = "crate::api::dynamics::model_kind")]
     pub reference_model: ModelKind,
     /// The built-in trajectory (when the request has no samples). Default `helix`.
     pub trajectory: TrajectoryKind,
