@@ -177,7 +177,7 @@ fn simulate_native<'py>(
         Some(o) if o.extract::<String>().is_ok_and(|s| s == CALIBRATED_NAME) => {
             ModelRobot::Calibrated
         }
-        Some(o) => ModelRobot::Robot(robot_arg(o)?),
+        Some(o) => ModelRobot::Robot(Box::new(robot_arg(o)?)),
         None => ModelRobot::Calibrated,
     };
     let arrays: TrajectoryArrays = match arrays {

@@ -280,7 +280,7 @@ fn request(args: &Options) -> Result<SimulateRequest> {
     let plant = load(&args.plant, "--plant")?;
     let model_robot = match args.model_robot.as_str() {
         CALIBRATED_NAME => ModelRobot::Calibrated,
-        spec => ModelRobot::Robot(load_robot(spec).context("--model-robot")?),
+        spec => ModelRobot::Robot(Box::new(load_robot(spec).context("--model-robot")?)),
     };
     let feedforward_robot = load(&args.feedforward_robot, "--feedforward-robot")?;
     if args.log_every.is_some() && args.out.is_none() {

@@ -19,7 +19,13 @@ pub(crate) fn model_kind<'de, D: Deserializer<'de>>(d: D) -> Result<ModelKind, D
     s.parse().map_err(|_| {
         serde::de::Error::unknown_variant(
             &s,
-            &["parallel", "paper", "nonparallel", "non-parallel", "general"],
+            &[
+                "parallel",
+                "paper",
+                "nonparallel",
+                "non-parallel",
+                "general",
+            ],
         )
     })
 }

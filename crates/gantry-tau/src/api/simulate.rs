@@ -39,8 +39,8 @@ pub enum ModelRobot {
     /// campaign of the request's `robot` (seed 2), as `reproduce` does.
     #[default]
     Calibrated,
-    /// This robot.
-    Robot(Robot),
+    /// This robot (boxed: a robot is large).
+    Robot(Box<Robot>),
 }
 
 /// Everything `gantry-tau simulate` runs on.
@@ -473,7 +473,7 @@ mod tests {
     #[test]
     fn a_short_helix_runs_and_names_its_files() {
         let mut req = SimulateRequest::new(short());
-        req.model_robot = ModelRobot::Robot(crate::robot::samples::ideal());
+        req.model_robot = ModelRobot::Robot(Box::new(crate::robot::samples::ideal()));
         let sim = simulate(&req).unwrap();
         assert!(sim.failure().is_none());
         assert_eq!(sim.log.samples.len(), 201);

@@ -205,7 +205,12 @@ impl SimulationLog {
         }
         let denom = n.max(1) as f64;
         let pid_rms: [f64; 3] = std::array::from_fn(|i| {
-            rms(pid_sq[i], denom, pid_max[i], after.iter().map(|s| s.tau_pid[i]))
+            rms(
+                pid_sq[i],
+                denom,
+                pid_max[i],
+                after.iter().map(|s| s.tau_pid[i]),
+            )
         });
         let total = self
             .samples

@@ -71,7 +71,7 @@ fn num(v: f64) -> String {
 
 /// Checks that `v` is finite and positive; the error names the option.
 fn check_positive(option: &str, v: f64) -> Result<(), SimulateError> {
-    if !(v.is_finite() && v >= f64::MIN_POSITIVE && v <= f64::MAX) {
+    if !(f64::MIN_POSITIVE..=f64::MAX).contains(&v) {
         return Err(SimulateError::Usage(format!(
             "{option} must be in [{}, {}] (got {})",
             num(f64::MIN_POSITIVE),

@@ -203,7 +203,6 @@ impl std::fmt::Display for PerCart {
     }
 }
 
-
 /// The options of `gantry-tau simulate` (every option but the robots, the trajectory file,
 /// `--out` and `--json`), with the CLI's names and defaults. Positions are in the robot
 /// (world) frame, m.

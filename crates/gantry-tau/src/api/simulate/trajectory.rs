@@ -173,11 +173,11 @@ fn group(
     }
 }
 
+/// The columns of a group (position, velocity or acceleration), if the header has it.
+type Group = Option<[usize; 3]>;
+
 /// The space and the column groups of a header.
-fn columns(
-    name: &str,
-    header: &[String],
-) -> Result<(Space, usize, Vec<Option<[usize; 3]>>), SimulateError> {
+fn columns(name: &str, header: &[String]) -> Result<(Space, usize, Vec<Group>), SimulateError> {
     for (i, h) in header.iter().enumerate() {
         if header[..i].contains(h) {
             return invalid(format!("{name}: duplicate column `{h}`"));
@@ -219,7 +219,7 @@ fn columns(
             names[0].join(",")
         ));
     }
-    let cols: Vec<Option<[usize; 3]>> = names
+    let cols: Vec<Group> = names
         .iter()
         .map(|g| group(name, header, *g))
         .collect::<Result<_, _>>()?;
