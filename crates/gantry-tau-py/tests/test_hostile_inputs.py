@@ -353,11 +353,14 @@ def _simulate_kwargs(rng):
             kwargs[key] = _maybe(rng, plausible)
     if rng.random() < 0.1:
         kwargs["feedforward_robot"] = _robot(rng) if rng.random() < 0.7 else _hostile(rng)
-    traj = _trajectory(rng)
-    if traj and kwargs["duration"] is not None and rng.random() < 0.8:
-        kwargs["duration"] = None  # the other trajectories have their own times
-    kwargs.update(traj)
-    return (), {k: v for k, v in kwargs.items() if v is not None}
+    kwargs.update(_trajectory(rng))
+    kwargs = {k: v for k, v in kwargs.items() if v is not None}
+    if any(k in kwargs for k in ("trajectory", "trajectory_file", "t")):
+        if rng.random() < 0.8:
+            kwargs.pop("duration", None)  # the other trajectories have their own times
+    elif "duration" not in kwargs:
+        kwargs["duration"] = 0.05  # not the default 20 s helix
+    return (), kwargs
 
 
 def _dynamics(rng):
