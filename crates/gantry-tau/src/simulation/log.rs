@@ -237,3 +237,17 @@ impl SimulationLog {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::rms;
+
+    #[test]
+    fn an_rms_of_huge_values_is_finite() {
+        let v = [1e308, -1e308, 1e308];
+        let sq: f64 = v.iter().map(|x| x * x).sum();
+        let r = rms(sq, 3.0, 1e308, v.iter().copied());
+        assert!((r - 1e308).abs() < 1e293, "{r}");
+        assert_eq!(rms(12.0, 3.0, 2.0, [2.0, -2.0, 2.0].into_iter()), 2.0);
+    }
+}

@@ -405,3 +405,38 @@ fn excitation(o: &SimulateOptions, model_robot: &Robot) -> Result<TrajectorySpec
         Sampled::new(data).map_err(SimulateError::wrap)?,
     ))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_file_and_its_arrays_give_the_same_samples() {
+        let text = "# TCP\nt,x,y,z\n0,0.75,2.3,-0.7\n\n0.5,0.8,2.32,-0.69\n";
+        let file = parse_trajectory(text, "f.csv").unwrap();
+        assert_eq!(file.space, Space::Tcp);
+        let arrays = TrajectoryArrays {
+            t: Some(vec![0.0, 0.5]),
+            x: Some(vec![[0.75, 2.3, -0.7], [0.8, 2.32, -0.69]]),
+            ..TrajectoryArrays::default()
+        };
+        assert_eq!(arrays.samples().unwrap().unwrap().data, file.data);
+    }
+
+    #[test]
+    fn bad_cells_and_arrays_are_named() {
+        let e = parse_trajectory("t,q1,q2,q3\n0,1,1,1\n1,1,x,1\n", "f.csv").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "f.csv: line 3, column `q2`: `x` is not a number"
+        );
+        let e = TrajectoryArrays {
+            t: Some(vec![0.0, 1.0]),
+            q: Some(vec![[1.0; 3]]),
+            ..TrajectoryArrays::default()
+        }
+        .samples()
+        .unwrap_err();
+        assert!(e.to_string().contains("1 positions for 2 times"), "{e}");
+    }
+}
