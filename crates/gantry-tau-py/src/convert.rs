@@ -61,7 +61,7 @@ fn items<'py>(x: &Bound<'py, PyAny>) -> Option<Vec<Bound<'py, PyAny>>> {
 /// The length of `x` if it is a non-empty list (or tuple) of numbers.
 fn numeric_len(x: &Bound<'_, PyAny>) -> Option<usize> {
     let list = items(x)?;
-    (!list.is_empty() && list.iter().all(is_number)).then(|| list.len())
+    (!list.is_empty() && list.iter().all(is_number)).then_some(list.len())
 }
 
 /// Numeric lists (1-D) and lists of equal-length numeric lists (2-D) as float64 arrays, at any
@@ -81,7 +81,7 @@ fn arrays<'py>(py: Python<'py>, obj: Bound<'py, PyAny>) -> PyResult<Bound<'py, P
     if numeric_len(&obj).is_some() {
         return numpy.call_method1("asarray", (obj, "float64"));
     }
-    let rows: Option<Vec<usize>> = list.iter().map(|row| numeric_len(&row)).collect();
+    let rows: Option<Vec<usize>> = list.iter().map(numeric_len).collect();
     if let Some(rows) = rows
         && !rows.is_empty()
         && rows.iter().all(|n| *n == rows[0])
