@@ -24,26 +24,7 @@ use serde::de::DeserializeOwned;
 pub fn to_py<'py, T: Serialize>(py: Python<'py>, value: &T) -> PyResult<Bound<'py, PyAny>> {
     let obj = pythonize::pythonize(py, value)
         .map_err(|e| PyValueError::new_err(format!("result not representable: {e}")))?;
-    arrays(py, untupled(py, obj)?)
-}
-
-/// Tuples (pythonize's form of fixed-size arrays such as `[f64; 3]`) as lists, at any depth of
-/// dicts and lists, so that [`arrays`] sees every numeric sequence.
-fn untupled<'py>(py: Python<'py>, obj: Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
-    if let Ok(dict) = obj.cast::<PyDict>() {
-        for (k, v) in dict.iter() {
-            dict.set_item(k, untupled(py, v)?)?;
-        }
-        return Ok(obj);
-    }
-    if obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>() {
-        let out = PyList::empty(py);
-        for v in obj.try_iter()? {
-            out.append(untupled(py, v?)?)?;
-        }
-        return Ok(out.into_any());
-    }
-    Ok(obj)
+    arrays(py, obj)
 }
 
 /// A request from Python objects (numpy arrays first become lists).
