@@ -5,6 +5,7 @@ mod batch;
 mod calib;
 mod convert;
 mod errors;
+mod identify;
 mod robot;
 mod sim;
 
@@ -17,5 +18,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<robot::PyRobot>()?;
     calib::register(m)?;
     sim::register(m)?;
+    identify::register(m)?;
     Ok(())
 }

@@ -413,6 +413,93 @@ def _export(name):
     return make
 
 
+def _log_arrays(rng):
+    """A drive log as arrays ``t``, ``q``, ``tau`` at 1 kHz (cart sinusoids near mid-stroke,
+    random forces), sometimes with a hostile or extreme entry, mismatched lengths or a missing
+    key."""
+    robot = gt.Robot.sample("sec2d-test")
+    n = int(rng.choice([0, 1, 3, 400, 1200]))
+    t = np.arange(n) * 1e-3
+    q = _mid(robot) + 0.02 * np.sin(np.outer(t, [6.0, 8.0, 5.0]) + [0.0, 1.0, 2.0])
+    tau = rng.normal(0.0, 50.0, (n, 3))
+    log = {"t": t, "q": q, "tau": tau}
+    r = rng.random()
+    if r < 0.1:
+        log[str(rng.choice(["t", "q", "tau"]))] = _hostile(rng)
+    elif r < 0.2 and n:
+        log[str(rng.choice(["q", "tau"]))][rng.integers(n), rng.integers(3)] = _special(rng)
+    elif r < 0.25:
+        log["q"] = log["q"][: n // 2]
+    elif r < 0.3:
+        del log[str(rng.choice(["t", "q", "tau"]))]
+    elif r < 0.35 and n > 1:
+        log["t"] = log["t"][::-1].copy()
+    return log
+
+
+def _log_csv(rng):
+    log = _log_arrays(rng)
+    names = ["t", "q1", "q2", "q3", "tau1", "tau2", "tau3"]
+    if rng.random() < 0.2:
+        return bytes(rng.integers(0, 256, 64, dtype=np.uint8))
+    try:
+        rows = np.column_stack([np.asarray(log["t"], dtype=float), np.asarray(log["q"], dtype=float),
+                                np.asarray(log["tau"], dtype=float)])
+    except Exception:
+        rows = np.zeros((0, 7))
+    lines = [",".join(names)] + [",".join(repr(float(v)) for v in row) for row in rows]
+    if len(lines) > 1 and rng.random() < 0.2:
+        lines[int(rng.integers(1, len(lines)))] = str(rng.choice(["x", "", "1,2", "nan,1,2,3,4,5,6"]))
+    return "\n".join(lines)
+
+
+def _identify(rng):
+    k = rng.random()
+    data = _log_arrays(rng) if k < 0.5 else (_path(rng, _log_csv) if k < 0.9 else _hostile(rng))
+    robot = _pick(rng, [None, "sec2d-test", "lth-prototype", "nope", _robot(rng), _hostile(rng)])
+    options = {
+        "force": _flag(rng),
+        "force_noise": None if rng.random() < 0.6 else _pick(rng, [_maybe(rng, 1.0), _vec3(rng, np.ones(3), 0.5)]),
+        "position_cutoff": _maybe(rng, 50.0),
+        "parallel_cutoff": _maybe(rng, 40.0),
+        "trim": _maybe(rng, 0.1),
+        "no_zoh_correction": _flag(rng),
+        "per_link": _flag(rng),
+        "plate_inertia": _flag(rng),
+        "no_friction": _flag(rng),
+        "no_offset": _flag(rng),
+        "consistent": _flag(rng),
+        "rank_tolerance": _maybe(rng, 1e-8),
+        "columns": _pick(rng, [None, "t=t", "x=1", "q1=nope", "", _hostile(rng)]),
+        "unknown_option": 1,
+    }
+    kwargs = {k: v for k, v in options.items() if rng.random() < 0.3}
+    if rng.random() < 0.2:
+        kwargs["out"] = str(_TMP / f"id{int(rng.integers(1 << 30))}.toml")
+    return (data, robot), kwargs
+
+
+def _identify_design(rng):
+    robot = _pick(rng, [None, "sec2d-test", "ideal", _robot(rng), _hostile(rng)])
+    options = {
+        "centre": _vec3(rng, np.array([0.75, 2.3, -0.7]), 0.3),
+        "duration": _maybe(rng, lambda r: float(r.uniform(1.0, 4.0))),
+        "base_frequency": _maybe(rng, lambda r: float(r.uniform(0.2, 1.0))),
+        "harmonics": int(rng.choice([1, 2, 3])) if rng.random() < 0.8
+        else _pick(rng, [0, -1, 2 ** 64, 10 ** 7, None, "5", 2.5]),
+        "max_cart_speed": _maybe(rng, 0.8),
+        "rate": _maybe(rng, lambda r: float(r.uniform(1.0, 100.0))),
+        "seed": int(rng.integers(1000)) if rng.random() < 0.9 else _hostile(rng),
+        "unknown_option": 1,
+    }
+    kwargs = {k: v for k, v in options.items() if rng.random() < 0.4}
+    kwargs.setdefault("duration", 2.0)
+    kwargs.setdefault("harmonics", 2)
+    if rng.random() < 0.2:
+        kwargs["out"] = str(_TMP / f"exc{int(rng.integers(1 << 30))}.csv")
+    return (robot,), kwargs
+
+
 TABLE = {
     # Robot: static methods.
     "Robot.sample": (_fn(gt.Robot.sample, lambda r: ((str(r.choice(ROBOTS + ["nope", ""]))
@@ -445,6 +532,10 @@ TABLE = {
     "campaign": (_fn(gt.campaign, _campaign), 30),
     "calibrate": (_fn(gt.calibrate, _calibrate), 25),
     "simulate": (_fn(gt.simulate, _simulate_kwargs), 30),
+    "identify": (_fn(gt.identify, _identify), 30),
+    "identify_design": (_fn(gt.identify_design, _identify_design), 6),
+    "_native.identify": (_fn(_native.identify, _identify), 10),
+    "_native.identify_design": (_fn(_native.identify_design, _identify_design), 3),
     "Result.wrap": (_fn(gt.Result.wrap, lambda r: ((_pick(r, [{"a": [1, {"b": 2}]}, [], None, 1.0, "x"]),), {})), 5),
     "_native.calibrate_native": (_fn(_native.calibrate_native, _calibrate_native), 20),
     "_native.simulate_native": (_fn(_native.simulate_native, _simulate_native), 20),
@@ -463,6 +554,7 @@ NOT_CALLED = {
     "CalibrationError": "an exception class",
     "CampaignError": "an exception class",
     "DataError": "an exception class",
+    "IdentificationError": "an exception class",
     "SimulationError": "an exception class",
     "Robot": "a class: its methods and properties are listed as Robot.*",
     "Result": "a dict subclass: its own method is Result.wrap",
@@ -471,7 +563,8 @@ NOT_CALLED = {
 }
 
 #: Callables that take a path: OSError is a typed answer there.
-PATH_TAKING = {"Robot.from_file", "read_measurements", "_native.read_measurements", "calibrate"}
+PATH_TAKING = {"Robot.from_file", "read_measurements", "_native.read_measurements", "calibrate",
+               "identify", "identify_design", "_native.identify", "_native.identify_design"}
 
 
 def public_callables():

@@ -4,32 +4,19 @@
 //! excitation trajectory for it (`docs/dynamics.md`, section 7).
 
 use std::fs::File;
-use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
-use gantry_tau::calibration::data::{LimitedReader, Limits};
-use gantry_tau::identification::{
-    BaseOptions, Consistency, DesignOptions, EstimationOptions, FilterOptions, Identification,
-    LinkMasses, MotionLog, ParameterSet, Regressor, SigmaSource, design, estimate,
-    trajectory_condition_number,
+use gantry_tau::api::identify::{
+    ExcitationDesign, ExcitationOptions, ExcitationRequest, ForceNoise, Identification,
+    IdentifyError, IdentifyOptions, IdentifyRequest, LOG_KEYS, MAX_RATE, MIN_RATE,
+    design_excitation, identify, read_log,
 };
-use gantry_tau::math::Vec3;
-use gantry_tau::simulation::Helix;
+use gantry_tau::identification::{BaseOptions, FilterOptions, MotionLog};
 
 use crate::columns::ColumnMap;
-use crate::common::{MAX_LINE_BYTES, NoAnswer, load_robot, parse_vec3};
+use crate::common::{NoAnswer, check_range, load_robot, parse_vec3};
 use crate::output::write_text;
-
-/// Largest log read, bytes (16 GiB: hours of a wide `simulate` log; it is streamed, only the
-/// seven used columns are kept).
-pub const MAX_LOG_BYTES: u64 = 1 << 34;
-
-/// Most rows of a log (about 5.5 h at 1 kHz; 56 bytes each in memory).
-pub const MAX_LOG_ROWS: usize = 20_000_000;
-
-/// The canonical keys of `identify --columns`, in the order of [`LogColumns`].
-pub const LOG_KEYS: [&str; 7] = ["t", "q1", "q2", "q3", "tau1", "tau2", "tau3"];
 
 /// Options of `gantry-tau identify`.
 #[derive(Debug, clap::Args)]
@@ -160,137 +147,43 @@ pub fn run(args: &Args) -> Result<()> {
     }
 }
 
-/// The column indices of a log, in the order of [`LOG_KEYS`].
-type LogColumns = [usize; 7];
-
-/// The names a column of `key` may have without `--columns`, in order of preference.
-fn default_names(key: &str) -> Vec<String> {
-    match key {
-        "t" => vec!["t".into(), "time".into()],
-        k => {
-            let (stem, i) = k.split_at(k.len() - 1);
-            let (meas, alt) = if stem == "q" {
-                ("q_meas", "pos")
-            } else {
-                ("tau_meas", "force")
-            };
-            vec![
-                format!("{meas}_{i}"),
-                format!("{stem}_{i}"),
-                format!("{stem}{i}"),
-                format!("{alt}_{i}"),
-            ]
-        }
-    }
-}
-
-/// The columns of `header` for every key: the `--columns` name, else the first default name
-/// present (names compared case-insensitively).
-fn log_columns(header: &[String], map: &ColumnMap, name: &str) -> Result<LogColumns> {
-    let find = |n: &str| header.iter().position(|h| h.eq_ignore_ascii_case(n));
-    let mut cols = [0; 7];
-    for (c, key) in cols.iter_mut().zip(LOG_KEYS) {
-        *c = match map.get(key) {
-            Some(n) => find(n).with_context(|| {
-                format!(
-                    "{name}: no column `{}` (--columns {key}=…; the header has: {})",
-                    n.escape_debug(),
-                    header.join(",").escape_debug()
-                )
-            })?,
-            None => {
-                let names = default_names(key);
-                names.iter().find_map(|n| find(n)).with_context(|| {
-                    format!(
-                        "{name}: no column `{}` (name it with --columns {key}=COLUMN; the header has: {})",
-                        names.join("` or `"),
-                        header.join(",").escape_debug()
-                    )
-                })?
+impl EstimateArgs {
+    /// The library's options (`--force-noise` parsed: one number or three).
+    fn options(&self) -> Result<IdentifyOptions> {
+        let force_noise = match &self.force_noise {
+            None => None,
+            Some(s) if s.contains(',') => Some(ForceNoise::Three(
+                parse_vec3(s).context("--force-noise")?.into(),
+            )),
+            Some(s) => {
+                Some(ForceNoise::One(s.trim().parse().with_context(|| {
+                    format!("--force-noise: `{s}` is not a number")
+                })?))
             }
         };
+        Ok(IdentifyOptions {
+            columns: self.columns.clone(),
+            force: self.force,
+            force_noise,
+            position_cutoff: self.position_cutoff,
+            parallel_cutoff: self.parallel_cutoff,
+            trim: self.trim,
+            no_zoh_correction: self.no_zoh_correction,
+            per_link: self.per_link,
+            plate_inertia: self.plate_inertia,
+            no_friction: self.no_friction,
+            no_offset: self.no_offset,
+            consistent: self.consistent,
+            rank_tolerance: self.rank_tolerance,
+        })
     }
-    Ok(cols)
 }
 
-/// Reads the time, positions and forces of a log row by row (streamed through a `BufRead`
-/// line buffer: only the seven used columns are kept, as arrays), within [`MAX_LOG_BYTES`],
-/// [`MAX_LINE_BYTES`] per line and [`MAX_LOG_ROWS`] rows. Cells are separated by `,` and
-/// trimmed; empty lines and lines starting with `#` are skipped.
-fn read_log(path: &Path, map: &ColumnMap) -> Result<MotionLog> {
+/// Reads the log at `path` (streamed by the library's parser, [`read_log`]).
+fn read_log_file(path: &Path, map: &ColumnMap) -> Result<MotionLog> {
     let name = path.display().to_string();
     let file = File::open(path).with_context(|| format!("reading {name}"))?;
-    let limits = Limits {
-        max_bytes: MAX_LOG_BYTES,
-        max_line: MAX_LINE_BYTES,
-    };
-    let mut reader = BufReader::with_capacity(1 << 16, LimitedReader::new(file, limits));
-    let mut line = String::new();
-    let mut number = 0_u64;
-    // The next line that is not empty or a comment, trimmed; `None` at the end.
-    let mut next = |line: &mut String| -> Result<Option<u64>> {
-        loop {
-            line.clear();
-            if reader
-                .read_line(line)
-                .with_context(|| format!("reading {name}"))?
-                == 0
-            {
-                return Ok(None);
-            }
-            number += 1;
-            let t = line.trim();
-            if !t.is_empty() && !t.starts_with('#') {
-                return Ok(Some(number));
-            }
-        }
-    };
-    if next(&mut line)?.is_none() {
-        bail!("{name}: no header line");
-    }
-    let header: Vec<String> = line
-        .trim()
-        .split(',')
-        .map(|h| h.trim().to_owned())
-        .collect();
-    let cols = log_columns(&header, map, &name)?;
-    let mut log = MotionLog::default();
-    let mut values = [0.0; 7];
-    let last = cols.iter().copied().max().unwrap_or(0);
-    while let Some(at) = next(&mut line)? {
-        if log.time.len() >= MAX_LOG_ROWS {
-            bail!("{name}: more than {MAX_LOG_ROWS} rows");
-        }
-        let mut seen = 0;
-        for (i, text) in line.trim().split(',').enumerate().take(last + 1) {
-            seen = i + 1;
-            for (v, _) in values.iter_mut().zip(&cols).filter(|(_, c)| **c == i) {
-                *v = cell(text.trim(), i, at, &header, &name)?;
-            }
-        }
-        if seen <= last {
-            bail!("{name}: line {at}: missing column `{}`", header[last]);
-        }
-        log.time.push(values[0]);
-        log.q.push(Vec3::new(values[1], values[2], values[3]));
-        log.tau.push(Vec3::new(values[4], values[5], values[6]));
-    }
-    Ok(log)
-}
-
-/// The finite number `text` of column `c` (at `line` of the file `name`).
-fn cell(text: &str, c: usize, line: u64, header: &[String], name: &str) -> Result<f64> {
-    let column = &header[c];
-    let v: f64 = text.parse().with_context(|| {
-        format!(
-            "{name}: line {line}, column `{column}`: `{}` is not a number",
-            text.escape_debug()
-        )
-    })?;
-    if !v.is_finite() {
-        bail!("{name}: line {line}, column `{column}`: `{text}` is not finite");
-    }
-    Ok(v)
+    Ok(read_log(file, &name, map)?)
 }
 
 fn run_estimate(args: &EstimateArgs) -> Result<()> {
@@ -299,130 +192,56 @@ fn run_estimate(args: &EstimateArgs) -> Result<()> {
     };
     let prior = load_robot(&args.robot).context("--robot")?;
     let map = crate::columns::parse(args.columns.as_deref(), &LOG_KEYS)?;
-    let log = read_log(data, &map)?;
-    let set = ParameterSet {
-        links: if args.per_link {
-            LinkMasses::PerLink
-        } else {
-            LinkMasses::PerCluster
-        },
-        plate_inertia: args.plate_inertia,
-        friction: !args.no_friction,
-        offset: !args.no_offset,
+    let log = read_log_file(data, &map)?;
+    let request = IdentifyRequest {
+        options: args.options()?,
+        prior,
+        log,
+        data: data.display().to_string(),
+        out: args.out.as_ref().map(|p| p.display().to_string()),
     };
-    let force_noise = match &args.force_noise {
-        None => None,
-        Some(s) if s.contains(',') => Some(parse_vec3(s).context("--force-noise")?.into()),
-        Some(s) => {
-            let v: f64 = s
-                .trim()
-                .parse()
-                .with_context(|| format!("--force-noise: `{s}` is not a number"))?;
-            Some([v; 3])
-        }
-    };
-    let options = EstimationOptions {
-        filter: FilterOptions {
-            position_cutoff: args.position_cutoff,
-            parallel_cutoff: args.parallel_cutoff,
-            trim: args.trim,
-            ..FilterOptions::default()
-        },
-        zoh_correction: !args.no_zoh_correction,
-        force_noise,
-        base: BaseOptions {
-            rank_tolerance: args.rank_tolerance,
-        },
-        consistency: args.consistent.then(Consistency::default),
-    };
-    let regressor = Regressor::new(&prior, set);
-    let id = estimate(&regressor, &log, &options).with_context(|| {
-        let rate = match log.time.as_slice() {
-            [a, b, ..] => format!("{:.1} Hz", 1.0 / (b - a)),
-            _ => "-".to_owned(),
-        };
-        format!(
-            "identification from {} ({} rows at {rate}; it needs every control sample: \
-             `simulate --out DIR --log-every 1`)",
-            data.display(),
-            log.time.len()
-        )
-    })?;
-    if let Some(u) = &id.unidentifiable {
-        if !args.force {
-            return Err(anyhow::Error::new(NoAnswer(u.hint()))
-                .context(u.to_string())
+    let id = identify(&request).map_err(|e| match e {
+        // Exit 1 (no answer), with the CLI's own words for `--force`.
+        IdentifyError::NotIdentifiable { data, reason } => {
+            anyhow::Error::new(NoAnswer(reason.hint()))
+                .context(reason.to_string())
                 .context(format!(
-                    "not identifiable from {}, nothing written (--force writes it anyway)",
-                    data.display()
-                )));
+                    "not identifiable from {data}, nothing written (--force writes it anyway)"
+                ))
         }
-        eprintln!("warning: {u} ({})", u.hint());
+        e => e.into(),
+    })?;
+    for w in &id.warnings {
+        eprintln!("warning: {w}");
     }
-    if id.sigma_source == SigmaSource::RoundOff {
-        eprintln!(
-            "warning: the equations fit to round-off and no --force-noise is given: the sigmas are the round-off of the solution, not a measure of the noise"
-        );
+    if let (Some(out), Some(file)) = (&args.out, id.files.first()) {
+        write_text(out, &file.contents)?;
     }
-    let robot = id
-        .robot(&regressor, &format!("{}-identified", prior.params().name))
-        .context("the identified parameters")?;
-    if let Some(out) = &args.out {
-        write_text(out, &robot.to_toml_string())?;
-    }
-    let names = regressor.parameters();
-    let formulas = id.base.formulas(names);
-    let words = id.base.words(names);
     if args.json {
-        let base: Vec<serde_json::Value> = id
-            .base
-            .independent
-            .iter()
-            .enumerate()
-            .map(|(j, &i)| {
-                serde_json::json!({
-                    "name": names[i].name(),
-                    "formula": formulas[j],
-                    "unit": names[i].unit(),
-                    "prior": id.prior[j],
-                    "estimate": id.estimate[j],
-                    "sigma": id.sigma[j],
-                })
-            })
-            .collect();
-        let json = serde_json::json!({
-            "robot": prior.params().name,
-            "data": data.display().to_string(),
-            "samples": log.time.len(),
-            "rate_hz": id.rate,
-            "decimation": id.decimation,
-            "equations": id.equations,
-            "parameters": names.len(),
-            "rank": id.base.rank(),
-            "structural_rank": id.structural_rank,
-            "sigma_source": sigma_source(&id),
-            "unidentifiable": id.unidentifiable.as_ref().map(|u| serde_json::json!({
-                "parameters": u.unidentified,
-                "message": format!("{u} ({})", u.hint()),
-            })),
-            "condition_number": id.condition_number,
-            "base": base,
-            "words": words,
-            "residual_rms_n": id.residual_rms,
-            "active_constraints": id.active_constraints,
-            "out": args.out.as_ref().map(|p| p.display().to_string()),
-        });
-        println!("{}", serde_json::to_string_pretty(&json)?);
-        return Ok(());
+        return print_json(&id);
     }
+    print_identification(&id);
+    if let Some(out) = &args.out {
+        println!("wrote {}", out.display());
+    }
+    Ok(())
+}
+
+/// Prints a result as `--json` does: its serialisation with the keys sorted.
+fn print_json(value: &impl serde::Serialize) -> Result<()> {
+    crate::json::print(&serde_json::to_value(value)?)
+}
+
+/// The text output of an identification.
+fn print_identification(id: &Identification) {
     println!(
         "{} samples at {:.1} Hz ({} equations after filtering, every {}th sample), {} parameters, rank {}, condition number {:.1}",
-        log.time.len(),
+        id.samples,
         id.rate,
         id.equations,
         id.decimation,
-        names.len(),
-        id.base.rank(),
+        id.parameters,
+        id.rank,
         id.condition_number
     );
     println!(
@@ -431,112 +250,70 @@ fn run_estimate(args: &EstimateArgs) -> Result<()> {
         "prior",
         "estimate",
         "sigma",
-        sigma_source(&id).replace('_', " ")
+        id.sigma_source_name().replace('_', " ")
     );
-    for (j, &i) in id.base.independent.iter().enumerate() {
+    for b in &id.base {
         println!(
             "{:<48} {:>12.5} {:>12.5} {:>10.2e}  {}",
-            formulas[j],
-            id.prior[j],
-            id.estimate[j],
-            id.sigma[j],
-            names[i].unit()
+            b.formula, b.prior, b.estimate, b.sigma, b.unit
         );
     }
-    for w in &words {
+    for w in &id.words {
         println!("  {w}");
     }
+    let r = id.residual_rms;
     println!(
         "residual RMS of the filtered equations [N]: {:.4} {:.4} {:.4}",
-        id.residual_rms[0], id.residual_rms[1], id.residual_rms[2]
+        r[0], r[1], r[2]
     );
     for c in &id.active_constraints {
         println!("  active constraint: {c}");
-    }
-    if let Some(out) = &args.out {
-        println!("wrote {}", out.display());
-    }
-    Ok(())
-}
-
-/// Where the σ's come from, as the JSON names it.
-fn sigma_source(id: &Identification) -> &'static str {
-    match id.sigma_source {
-        SigmaSource::ForceNoise => "force_noise",
-        SigmaSource::Residual => "residual",
-        SigmaSource::RoundOff => "round_off",
     }
 }
 
 fn run_design(args: &DesignArgs) -> Result<()> {
     let robot = load_robot(&args.robot).context("--robot")?;
-    crate::common::check_range("--rate", args.rate, 1.0, 1e4)?;
-    let options = DesignOptions {
-        centre: parse_vec3(&args.centre).context("--centre")?,
-        duration: args.duration,
-        base_frequency: args.base_frequency,
-        harmonics: args.harmonics,
-        max_cart_speed: args.max_cart_speed,
-        seed: args.seed,
-        ..DesignOptions::default()
+    check_range("--rate", args.rate, MIN_RATE, MAX_RATE)?;
+    let request = ExcitationRequest {
+        options: ExcitationOptions {
+            centre: parse_vec3(&args.centre).context("--centre")?.into(),
+            duration: args.duration,
+            base_frequency: args.base_frequency,
+            harmonics: args.harmonics,
+            max_cart_speed: args.max_cart_speed,
+            rate: args.rate,
+            seed: args.seed,
+        },
+        robot,
+        out: args.out.as_ref().map(|p| p.display().to_string()),
     };
-    let set = ParameterSet::default();
-    let d = design(&robot, set, &options).context("excitation design")?;
-    let helix = trajectory_condition_number(&robot, set, &Helix::default(), 2.0, 4.0, 250).ok();
-    if let Some(out) = &args.out {
-        let s = d
-            .trajectory
-            .to_sampled(args.rate)
-            .context("sampling the excitation")?;
-        let mut text = format!(
-            "# excitation for dynamic identification on {} (gantry-tau identify design): condition number {:.1}\nt,x,y,z,vx,vy,vz,ax,ay,az\n",
-            robot.params().name,
-            d.condition_number
-        );
-        let (v, a) = (
-            s.velocity.unwrap_or_default(),
-            s.acceleration.unwrap_or_default(),
-        );
-        for k in 0..s.t.len() {
-            let (x, xd, xdd) = (s.position[k], v[k], a[k]);
-            text.push_str(&format!(
-                "{},{},{},{},{},{},{},{},{},{}\n",
-                s.t[k], x.x, x.y, x.z, xd.x, xd.y, xd.z, xdd.x, xdd.y, xdd.z
-            ));
-        }
-        write_text(out, &text)?;
+    let d = design_excitation(&request)?;
+    if let (Some(out), Some(file)) = (&args.out, d.files.first()) {
+        write_text(out, &file.contents)?;
     }
     if args.json {
-        let json = serde_json::json!({
-            "robot": robot.params().name,
-            "condition_number": d.condition_number,
-            "helix_condition_number": helix,
-            "max_cart_speed_m_per_s": d.peaks[0],
-            "max_cart_acceleration_m_per_s2": d.peaks[1],
-            "max_force_n": d.peaks[2],
-            "amplitude_m": [d.trajectory.amplitude.x, d.trajectory.amplitude.y, d.trajectory.amplitude.z],
-            "base_frequency_hz": d.trajectory.base_frequency,
-            "duration_s": d.trajectory.duration,
-            "evaluations": d.evaluations,
-            "out": args.out.as_ref().map(|p| p.display().to_string()),
-        });
-        println!("{}", serde_json::to_string_pretty(&json)?);
-        return Ok(());
+        return print_json(&d);
     }
-    println!(
-        "excitation on {}: condition number {:.1} (the paper's helix: {}), peaks |qd| {:.3} m/s, |qdd| {:.2} m/s², |tau| {:.1} N; first-harmonic amplitudes {:.3}, {:.3}, {:.3} m",
-        robot.params().name,
-        d.condition_number,
-        helix.map_or_else(|| "-".to_owned(), |h| format!("{h:.1}")),
-        d.peaks[0],
-        d.peaks[1],
-        d.peaks[2],
-        d.trajectory.amplitude.x,
-        d.trajectory.amplitude.y,
-        d.trajectory.amplitude.z
-    );
+    print_design(&d);
     if let Some(out) = &args.out {
         println!("wrote {}", out.display());
     }
     Ok(())
+}
+
+/// The text output of an excitation design.
+fn print_design(d: &ExcitationDesign) {
+    println!(
+        "excitation on {}: condition number {:.1} (the paper's helix: {}), peaks |qd| {:.3} m/s, |qdd| {:.2} m/s², |tau| {:.1} N; first-harmonic amplitudes {:.3}, {:.3}, {:.3} m",
+        d.robot,
+        d.condition_number,
+        d.helix_condition_number
+            .map_or_else(|| "-".to_owned(), |h| format!("{h:.1}")),
+        d.max_cart_speed,
+        d.max_cart_acceleration,
+        d.max_force,
+        d.amplitude.x,
+        d.amplitude.y,
+        d.amplitude.z
+    );
 }

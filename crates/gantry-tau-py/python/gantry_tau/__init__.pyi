@@ -31,6 +31,7 @@ class DynamicsError(GantryTauError): ...
 class CalibrationError(GantryTauError): ...
 class CampaignError(GantryTauError): ...
 class DataError(GantryTauError): ...
+class IdentificationError(GantryTauError): ...
 class SimulationError(GantryTauError):
     """A simulation that could not be run, or (kind ``NonFiniteCommand``) one that the
     controller stopped with a NaN or infinite force; the latter carries the partial run."""
@@ -150,3 +151,20 @@ def simulate(plant: Optional[Robot] = None, model_robot: Optional[Robot] = None,
              ki: Optional[float] = None, kd: Optional[float] = None,
              friction_viscous: Optional[Sequence[float]] = None,
              friction_coulomb: Optional[Sequence[float]] = None) -> SimulationResult: ...
+
+def identify(data: Union[PathType, Mapping[str, ArrayLike]], robot: Union[Robot, str, None] = None, *,
+             out: Optional[PathType] = None, columns: Optional[str] = None, force: bool = False,
+             force_noise: Union[float, Sequence[float], None] = None, position_cutoff: float = ...,
+             parallel_cutoff: float = ..., trim: float = ..., no_zoh_correction: bool = False,
+             per_link: bool = False, plate_inertia: bool = False, no_friction: bool = False,
+             no_offset: bool = False, consistent: bool = False,
+             rank_tolerance: float = ...) -> dict[str, Any]:
+    """``gantry-tau identify --json``: the base parameters from a log (CSV path, or a dict of
+    ``t`` (N,) s, ``q`` (N, 3) m, ``tau`` (N, 3) N); ``out`` writes the identified robot file."""
+
+def identify_design(robot: Union[Robot, str, None] = None, *, out: Optional[PathType] = None,
+                    centre: Sequence[float] = (0.75, 2.3, -0.7), duration: float = 20.0,
+                    base_frequency: float = 0.2, harmonics: int = 5, max_cart_speed: float = 0.8,
+                    rate: float = 200.0, seed: int = 1) -> dict[str, Any]:
+    """``gantry-tau identify design --json``: an excitation trajectory; ``out`` writes it (CSV
+    for ``simulate --trajectory-file``)."""
