@@ -2,8 +2,8 @@
 //! (`gantry_tau::api::identify`). Keyword arguments under the CLI's option names become the
 //! library's options through `convert::from_py`; the result is `convert::to_py` of the library's
 //! (the CLI's `--json`). The front-end's part here: the robot (a `Robot`, a sample name or a
-//! robot file), the log (a CSV file read by the library's parser, or arrays), writing the `out`
-//! file and the warnings.
+//! robot file), the log (a CSV file read by the library's parser, or arrays), the files of `out`
+//! as `files` (path → text) and the warnings.
 
 use std::path::Path;
 
@@ -93,17 +93,25 @@ fn options_of<T: Default + serde::de::DeserializeOwned>(
     options.map_or_else(|| Ok(T::default()), |o| from_py(o.as_any()))
 }
 
-/// Writes the result's files (under the names the user gave) and issues its warnings.
-fn finish(py: Python<'_>, files: &[OutputFile], warnings: &[String]) -> PyResult<()> {
-    for f in files {
-        std::fs::write(&f.path, &f.contents)
-            .map_err(|e| PyOSError::new_err(format!("writing {}: {e}", f.path)))?;
-    }
+/// The result as Python objects with `files` added (path → text: the files the CLI would
+/// write, not written), after issuing its warnings as `UserWarning`s.
+fn finish<'py>(
+    py: Python<'py>,
+    result: &impl serde::Serialize,
+    files: &[OutputFile],
+    warnings: &[String],
+) -> PyResult<Bound<'py, PyAny>> {
     let category = py.get_type::<PyUserWarning>();
     for w in warnings {
         PyErr::warn(py, &category, &std::ffi::CString::new(w.as_str())?, 1)?;
     }
-    Ok(())
+    let out = to_py(py, result)?;
+    let map = PyDict::new(py);
+    for f in files {
+        map.set_item(&f.path, &f.contents)?;
+    }
+    out.set_item("files", map)?;
+    Ok(out)
 }
 
 /// An error and its causes as one text, `: `-separated, each cause once (a cause whose text
@@ -149,7 +157,7 @@ impl ToPy for ExcitationError {
 
 /// Dynamic identification (`gantry-tau identify --json`): the general model's base parameters
 /// from `data` (a CSV log, or a dict of arrays `t` (N,) s, `q` (N, 3) m, `tau` (N, 3) N) on the
-/// prior `robot`; `out` writes the identified robot file; the options are the CLI's (`columns`,
+/// prior `robot`; `out` names the identified robot file, given in `files` (path → text); the options are the CLI's (`columns`,
 /// `force`, `force_noise`, `position_cutoff`, …). Raises `IdentificationError`.
 #[pyfunction]
 #[pyo3(signature = (data, robot = None, *, out = None, **options))]
@@ -171,13 +179,12 @@ fn identify<'py>(
         out: out.map(|p| p.display().to_string()),
     };
     let id = py.detach(|| identify_log(&request)).or_raise()?;
-    finish(py, &id.files, &id.warnings)?;
-    to_py(py, &id)
+    finish(py, &id, &id.files, &id.warnings)
 }
 
 /// Excitation design (`gantry-tau identify design --json`): a Fourier-series trajectory per axis
-/// on `robot` with the least condition number of the identification's regressor; `out` writes
-/// it as a trajectory file (CSV for `simulate --trajectory-file`); the options are the CLI's
+/// on `robot` with the least condition number of the identification's regressor; `out` names
+/// its trajectory file, given in `files` (CSV for `simulate --trajectory-file`); the options are the CLI's
 /// (`centre`, `duration`, `base_frequency`, `harmonics`, `max_cart_speed`, `rate`, `seed`).
 /// Raises `IdentificationError`.
 #[pyfunction]
@@ -194,8 +201,7 @@ fn identify_design<'py>(
         out: out.map(|p| p.display().to_string()),
     };
     let d = py.detach(|| design_excitation(&request)).or_raise()?;
-    finish(py, &d.files, &[])?;
-    to_py(py, &d)
+    finish(py, &d, &d.files, &[])
 }
 
 /// Registers the functions and the exception class.

@@ -1,5 +1,6 @@
 """`gt.identify` and `gt.identify_design` against `gantry-tau identify [design] --json` on the
-same inputs: every key equal, floats to 1e-12 relative; the written files byte-equal."""
+same inputs: every key equal, floats to 1e-12 relative; the files (`files`, path → text) equal to
+those the CLI writes."""
 
 import math
 
@@ -101,7 +102,9 @@ def kwargs_of(args):
 def test_identify_equals_the_cli(cli, log, args):
     _, path = log
     ref = cli("identify", "--data", path, *args)
-    same(gt.identify(str(path), **kwargs_of(args)), ref)
+    mine = gt.identify(str(path), **kwargs_of(args))
+    assert mine.pop("files") == {}
+    same(mine, ref)
 
 
 def test_arrays_a_robot_and_the_out_file(cli, log, sec2d, tmp_path):
@@ -111,9 +114,10 @@ def test_arrays_a_robot_and_the_out_file(cli, log, sec2d, tmp_path):
               "--force-noise", "1")
     mine = gt.identify(arrays, sec2d, out=out_py, force_noise=1.0)
     assert mine.pop("data") == "<arrays>" and mine.pop("out") == str(out_py)
+    files = mine.pop("files")
     same(mine, {k: v for k, v in ref.items() if k not in ("data", "out")})
-    assert out_py.read_text() == out_cli.read_text()
-    assert gt.Robot.from_file(out_py).name == "sec2d-test-identified"
+    assert files == {str(out_py): out_cli.read_text()} and not out_py.exists()
+    assert gt.Robot.from_toml(files[str(out_py)]).name == "sec2d-test-identified"
 
 
 def test_columns_are_mapped_as_by_the_cli(cli, sec2d, tmp_path):
@@ -124,7 +128,9 @@ def test_columns_are_mapped_as_by_the_cli(cli, sec2d, tmp_path):
     columns = "t=Zeit,q1=A1,q2=A2,q3=A3,tau1=F1,tau2=F2,tau3=F3"
     ref = cli("identify", "--data", path, "--columns", columns, "--force", "--no-friction")
     with pytest.warns(UserWarning, match="not identifiable"):
-        same(gt.identify(path, columns=columns, force=True, no_friction=True), ref)
+        mine = gt.identify(path, columns=columns, force=True, no_friction=True)
+    assert mine.pop("files") == {}
+    same(mine, ref)
     with pytest.raises(gt.DataError, match="--columns t=COLUMN"):
         gt.identify(path)
     with pytest.raises(ValueError, match="unknown key"):
@@ -140,6 +146,7 @@ def test_standing_carts_fail_the_guard_unless_forced(cli, sec2d, tmp_path):
     assert e.value.kind == "NotIdentifiable" and "m_c1" in e.value.message
     with pytest.warns(UserWarning, match="not identifiable"):
         forced = gt.identify(path, force=True)
+    forced.pop("files")
     same(forced, cli("identify", "--data", path, "--force"))
     assert forced["unidentifiable"]["parameters"]
 
@@ -174,8 +181,8 @@ def test_identify_design_equals_the_cli(cli, tmp_path, args):
         kwargs["seed"] = int(kwargs["seed"])
     mine = gt.identify_design("sec2d-test", out=out_py, rate=50.0, **kwargs)
     assert mine.pop("out") == str(out_py)
+    assert mine.pop("files") == {str(out_py): out_cli.read_text()}
     same(mine, {k: v for k, v in ref.items() if k != "out"})
-    assert out_py.read_text() == out_cli.read_text()
 
 
 def test_identify_design_refuses_bad_options():

@@ -160,11 +160,12 @@ def identify(data: Union[PathType, Mapping[str, ArrayLike]], robot: Union[Robot,
              no_offset: bool = False, consistent: bool = False,
              rank_tolerance: float = ...) -> dict[str, Any]:
     """``gantry-tau identify --json``: the base parameters from a log (CSV path, or a dict of
-    ``t`` (N,) s, ``q`` (N, 3) m, ``tau`` (N, 3) N); ``out`` writes the identified robot file."""
+    ``t`` (N,) s, ``q`` (N, 3) m, ``tau`` (N, 3) N), plus ``files`` (path → text): the identified
+    robot file that ``out`` names."""
 
 def identify_design(robot: Union[Robot, str, None] = None, *, out: Optional[PathType] = None,
                     centre: Sequence[float] = (0.75, 2.3, -0.7), duration: float = 20.0,
                     base_frequency: float = 0.2, harmonics: int = 5, max_cart_speed: float = 0.8,
                     rate: float = 200.0, seed: int = 1) -> dict[str, Any]:
-    """``gantry-tau identify design --json``: an excitation trajectory; ``out`` writes it (CSV
-    for ``simulate --trajectory-file``)."""
+    """``gantry-tau identify design --json``: an excitation trajectory, plus ``files`` (path →
+    text): the trajectory file that ``out`` names (CSV for ``simulate --trajectory-file``)."""
