@@ -386,3 +386,44 @@ pub fn identify(request: &IdentifyRequest) -> Result<Identification, IdentifyErr
         warnings,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn options_take_the_cli_names_and_defaults() {
+        let o: IdentifyOptions = serde_json::from_str("{}").unwrap();
+        assert_eq!(o, IdentifyOptions::default());
+        let o: IdentifyOptions =
+            serde_json::from_str(r#"{"force_noise": 2.0, "per_link": true}"#).unwrap();
+        assert_eq!(o.force_noise.map(ForceNoise::per_drive), Some([2.0; 3]));
+        assert_eq!(o.parameter_set().links, LinkMasses::PerLink);
+        let o: IdentifyOptions = serde_json::from_str(r#"{"force_noise": [1, 2, 3]}"#).unwrap();
+        assert_eq!(o.estimation().force_noise, Some([1.0, 2.0, 3.0]));
+        let e = serde_json::from_str::<IdentifyOptions>(r#"{"forse": true}"#).unwrap_err();
+        assert!(e.to_string().contains("forse"), "{e}");
+        let o = IdentifyOptions {
+            columns: Some("x=1".into()),
+            ..IdentifyOptions::default()
+        };
+        assert!(o.column_map().is_err());
+    }
+
+    #[test]
+    fn the_excitation_refuses_a_rate_out_of_range() {
+        let request = ExcitationRequest {
+            options: ExcitationOptions {
+                rate: 0.5,
+                ..ExcitationOptions::default()
+            },
+            robot: crate::robot::samples::sec2d_test(),
+            out: None,
+        };
+        let e = design_excitation(&request).unwrap_err();
+        assert!(
+            matches!(e, ExcitationError::OutOfRange { option: "rate", .. }),
+            "{e}"
+        );
+    }
+}
