@@ -6,6 +6,7 @@ mod calib;
 mod commands;
 mod convert;
 mod errors;
+mod identify;
 mod robot;
 mod sim;
 
@@ -19,5 +20,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     calib::register(m)?;
     commands::register(m)?;
     sim::register(m)?;
+    identify::register(m)?;
     Ok(())
 }
