@@ -5,7 +5,7 @@
 
 use thiserror::Error;
 
-use crate::robot::IkBranch;
+use crate::branch::IkBranch;
 
 /// `ahead,behind,ahead`: the branch names of the three chains.
 fn branch_names(b: &[IkBranch; 3]) -> String {

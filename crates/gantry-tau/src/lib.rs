@@ -89,6 +89,7 @@
 //! ```
 
 pub mod api;
+mod branch;
 pub mod calibration;
 pub mod dynamics;
 pub mod error;

@@ -15,7 +15,7 @@
 //! fixed) of eq. (11). Derivation: `docs/dynamics.md`.
 
 use super::error::{DynamicsError, check_finite};
-use crate::KinematicsError;
+use crate::error::KinematicsError;
 use crate::kinematics::{chain, chain_diff};
 use crate::math::{Mat3, Vec3};
 use crate::robot::ChainModel;
