@@ -32,8 +32,8 @@ use super::subspace::{
 /// Fewest poses of a general calibration.
 const MIN_POSES: usize = 30;
 
-/// Calibrates the general model (all 69 parameters of [`crate::calibration::general_params`]) on the
-/// measurements `data` (measurement frame), starting from the non-parallel calibration of
+/// Calibrates the general model (all 69 parameters of [`crate::calibration::general_params`]) on
+/// the measurements `data` (measurement frame), starting from the non-parallel calibration of
 /// `nominal` (robot frame; it supplies strokes, masses, plate, TCP and assembly). See the
 /// module documentation.
 ///
@@ -42,7 +42,8 @@ const MIN_POSES: usize = 30;
 /// measurements — at least 30 —, invalid ones, its guard, the registration) or the priors or the
 /// result are not valid; [`GeneralCalibrationError::Start`] when the start cannot be
 /// evaluated; [`GeneralCalibrationError::NotIdentifiable`] when the guard fails and
-/// [`CalibrationOptions::enforce_guard`](crate::calibration::per_chain::CalibrationOptions::enforce_guard) is set.
+/// [`CalibrationOptions::enforce_guard`](crate::calibration::CalibrationOptions::enforce_guard)
+/// is set.
 pub fn calibrate_general(
     data: &[Measurement],
     nominal: &Robot,

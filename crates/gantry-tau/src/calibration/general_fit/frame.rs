@@ -8,10 +8,11 @@ use crate::robot::{ChainModel, Robot};
 
 use super::result::GeneralCalibration;
 
-/// A general calibration expressed in the robot frame, as [`to_robot_frame`](crate::calibration::per_chain::to_robot_frame) expresses a
-/// per-chain one: the nominal model registered rigidly to the poses the calibration used gives
-/// the tracker frame $x_T = R x_R + t$, and the measurement-frame robot is mapped by its
-/// inverse ([`TrackerFrame::transform_robot`]).
+/// A general calibration expressed in the robot frame, as
+/// [`to_robot_frame`](crate::calibration::per_chain::to_robot_frame) expresses a per-chain one: the
+/// nominal model registered rigidly to the poses the calibration used gives the tracker frame $x_T
+/// = R x_R + t$, and the measurement-frame robot is mapped by its inverse
+/// ([`TrackerFrame::transform_robot`]).
 ///
 /// # Errors
 /// [`CalibrationError::Registration`] when the registration fails; [`CalibrationError::Model`].

@@ -24,8 +24,8 @@
 //! ([`super::robust`]) and guard), its poses without the blunders are used, it is mapped to the
 //! robot frame as [`super::per_chain::to_robot_frame`] maps it and becomes the start $\theta_0$
 //! (exact parallelograms, tracker frame from the registration). The result is checked by the
-//! guard's limits ([`GuardLimits`](crate::calibration::guard::GuardLimits)): conditioning of the identifiable subspace, the σ of the
-//! predicted TCP, the change of each parameter from the start.
+//! guard's limits ([`GuardLimits`](crate::calibration::guard::GuardLimits)): conditioning of the
+//! identifiable subspace, the σ of the predicted TCP, the change of each parameter from the start.
 
 mod fit;
 mod frame;

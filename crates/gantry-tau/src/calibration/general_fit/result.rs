@@ -91,8 +91,8 @@ pub struct GeneralReport {
     /// With orientations: the structured combinations (gauges and splits) invisible to the
     /// positions that the orientations see (identified, or partly: together with others).
     pub gained_with_orientation: Vec<Combination>,
-    /// Per parameter (order of [`crate::calibration::general_params::names`]): its σ when it is identifiable
-    /// by itself, else `f64::INFINITY`.
+    /// Per parameter (order of [`crate::calibration::general_params::names`]): its σ when it is
+    /// identifiable by itself, else `f64::INFINITY`.
     pub std_dev: Vec<f64>,
     /// Largest σ of the predicted TCP over the poses used, m.
     pub max_tcp_sigma_m: f64,
