@@ -54,13 +54,13 @@ impl Poses {
 #[derive(Default)]
 struct MomentSums {
     /// $\sum w \beta$ ($\beta = 1, x, y, z, xx, xy, xz, yy, yz, zz$).
-    pub(super) base: [f64; 10],
+    base: [f64; 10],
     /// Per chain $\sum w q \beta$, $\sum w q^2 \beta$.
-    pub(super) q1: [[f64; 10]; 3],
-    pub(super) q2: [[f64; 10]; 3],
+    q1: [[f64; 10]; 3],
+    q2: [[f64; 10]; 3],
     /// Per chain $\sum w q^3 (1, x)$ and $\sum w q^4$.
-    pub(super) q3: [[f64; 4]; 3],
-    pub(super) q4: [f64; 3],
+    q3: [[f64; 4]; 3],
+    q4: [f64; 3],
 }
 
 /// Independent partial sums of [`dot`] and [`lane_sum`]: enough to hide the latency of the

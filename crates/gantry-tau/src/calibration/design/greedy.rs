@@ -52,11 +52,11 @@ pub fn pose_rows(
 /// The state of the greedy search: $M^{-1}$ and every candidate's $C_k = B_k M^{-1} B_k^T$.
 struct Greedy<'a> {
     /// $B = J_s V_r$, normalised to a mean information of 1 per pose and direction.
-    pub(super) b: &'a DMatrix<f64>,
-    pub(super) m: usize,
-    pub(super) eps: f64,
-    pub(super) m_inv: DMatrix<f64>,
-    pub(super) c: Vec<DMatrix<f64>>,
+    b: &'a DMatrix<f64>,
+    m: usize,
+    eps: f64,
+    m_inv: DMatrix<f64>,
+    c: Vec<DMatrix<f64>>,
 }
 
 impl<'a> Greedy<'a> {

@@ -20,7 +20,7 @@ pub(super) struct Nonparallel {
     pub(super) poses: Poses,
     pub(super) use_it: Vec<bool>,
     pub(super) fitted: Fitted,
-    pub(super) model: ChainModel,
+    model: ChainModel,
     pub(super) outliers: OutlierReport,
 }
 
