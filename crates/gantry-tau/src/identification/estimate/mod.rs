@@ -32,9 +32,9 @@
 //!    covariance of the estimate is $(W^TW)^{-1}$ over the weighted rows at the full rate,
 //!    i.e. $(W_D^TW_D)^{-1}/(sD)$ over the decimated filtered rows (the zero-phase filters pass
 //!    the band-limited columns unchanged, and the noise low-passed at $f_q$ keeps its density
-//!    in the band $f_p$ when it is subsampled at $f_r$). The position noise's share is neglected
-//! (after    both filters it is far below the force noise's at 1 µm and 1 N). Without a known
-//! noise,    the σ's come from the residual of the filtered equations, which counts the filtered
+//!    in the band $f_p$ when it is subsampled at $f_r$). The position noise's share is neglected (after
+//!    both filters it is far below the force noise's at 1 µm and 1 N). Without a known noise,
+//!    the σ's come from the residual of the filtered equations, which counts the filtered
 //!    noise only and understates them;
 //! 8. optionally imposes physical consistency — masses ≥ a minimum, $|s_j| \le r_{max}m_p$ for
 //!    each component of the plate's first moment, friction ≥ 0 — as a least squares under
