@@ -365,8 +365,6 @@ pub fn read_text(path: &Path, max_bytes: u64, max_line: usize) -> Result<String>
     })
 }
 
-pub use gantry_tau::api::failure::num;
-
 /// Checks that `v` is finite and within `[lo, hi]`; the usage error names the option and the
 /// bounds ([`gantry_tau::api::failure::check_range`]).
 pub fn check_range(option: &str, v: f64, lo: f64, hi: f64) -> Result<f64> {

@@ -2,9 +2,6 @@
 //! built from library results. Rule: every dimensional key names its unit as a suffix (`_m`,
 //! `_mm`, `_deg`, `_n`, …); dimensionless keys have none.
 
-use gantry_tau::calibration::ErrorStats;
-use gantry_tau::robot::Chain;
-use gantry_tau::simulation::Summary;
 use serde_json::{Value, json};
 
 use crate::common::{NoAnswer, Usage};
@@ -56,52 +53,4 @@ pub fn print(value: &impl serde::Serialize) -> anyhow::Result<()> {
         serde_json::to_string_pretty(&serde_json::to_value(value)?)?
     );
     Ok(())
-}
-
-/// Validation statistics in mm: `mean_mm`, `median_mm`, `p95_mm`, `max_mm`, `rms_mm`, and the
-/// counts `count`, `failed`.
-pub fn stats_mm(s: &ErrorStats) -> Value {
-    json!({
-        "mean_mm": s.mean * 1e3,
-        "median_mm": s.median * 1e3,
-        "p95_mm": s.p95 * 1e3,
-        "max_mm": s.max * 1e3,
-        "rms_mm": s.rms * 1e3,
-        "count": s.count,
-        "failed": s.failed,
-    })
-}
-
-/// One chain of a per-chain model: `length_m`, `offset_m`, `direction` (m of travel per m of
-/// q: dimensionless), `stroke_m`.
-pub fn chain(c: &Chain) -> Value {
-    json!({
-        "length_m": c.length,
-        "offset_m": [c.offset.x, c.offset.y, c.offset.z],
-        "direction": [c.c.x, c.c.y, c.c.z],
-        "stroke_m": c.stroke,
-    })
-}
-
-/// The chains of a per-chain model.
-pub fn chains(chains: &[Chain]) -> Value {
-    chains.iter().map(chain).collect()
-}
-
-/// A simulation summary: forces in N, errors in mm (as the text prints them), times in s.
-pub fn simulation_summary(s: &Summary) -> Value {
-    let mm = |a: [f64; 3]| a.map(|v| v * 1e3);
-    json!({
-        "settling_time_s": s.settling_time,
-        "samples": s.samples,
-        "pid_force_max_n": s.pid_force_max,
-        "pid_force_rms_n": s.pid_force_rms,
-        "pid_force_max_overall_n": s.pid_force_max_overall,
-        "pid_force_rms_overall_n": s.pid_force_rms_overall,
-        "ff_force_max_n": s.ff_force_max,
-        "tcp_error_rms_mm": s.tcp_error_rms * 1e3,
-        "tcp_error_max_mm": s.tcp_error_max * 1e3,
-        "cart_error_max_mm": mm(s.cart_error_max),
-        "cart_error_max_total_mm": s.cart_error_max_total * 1e3,
-    })
 }

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 use gantry_tau::calibration::data::MeasurementReader;
-use gantry_tau::calibration::{DataError, MeasurementSet, Split};
+use gantry_tau::calibration::{DataError, MeasurementSet};
 
 use crate::common::csv_limits;
 
@@ -26,9 +26,4 @@ pub fn read_data(path: &Path) -> Result<MeasurementSet> {
         return Err(DataError::Empty).with_context(|| format!("{}", path.display()));
     }
     Ok(MeasurementSet { measurements })
-}
-
-/// Parses a split rule (`all` → `None`): [`gantry_tau::api::validate::parse_split`].
-pub fn parse_split(s: &str) -> Result<Option<Split>> {
-    Ok(gantry_tau::api::validate::parse_split(s)?)
 }

@@ -6,9 +6,7 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 use gantry_tau::calibration::ErrorStats;
-use gantry_tau::simulation::SimulationLog;
-use gantry_tau::simulation::log::COLUMNS;
-use gantry_tau_report::{write_bytes_atomic, write_csv};
+use gantry_tau_report::write_bytes_atomic;
 
 /// One line of statistics in mm.
 pub fn stats_line(s: &ErrorStats) -> String {
@@ -65,10 +63,6 @@ pub fn write_texts(files: &[(&Path, &str)]) -> Result<()> {
     Ok(())
 }
 
-/// Default of `--log-every`: every 20th control sample goes into a time-series CSV (50 Hz at the
-/// default 1 kHz control rate; a 20 s run is 1 001 rows, ~0.6 MB, instead of 20 001).
-pub const DEFAULT_LOG_EVERY: NonZeroUsize = NonZeroUsize::new(20).expect("20 > 0");
-
 /// The `--log-every` parser: a whole number ≥ 1.
 pub fn parse_log_every(s: &str) -> Result<NonZeroUsize, String> {
     s.parse()
@@ -86,19 +80,6 @@ pub fn every_nth(n: NonZeroUsize) -> String {
         _ => "th",
     };
     format!("every {n}{suffix} sample")
-}
-
-/// Writes the time series of `log` as CSV (columns [`COLUMNS`], SI units) to `path`: the
-/// samples `0, every, 2·every, …` (all of them for `every = 1`). Returns the rows written.
-pub fn write_log_csv(path: &Path, log: &SimulationLog, every: NonZeroUsize) -> Result<usize> {
-    let rows: Vec<Vec<f64>> = log
-        .samples
-        .iter()
-        .step_by(every.get())
-        .map(|s| s.values().to_vec())
-        .collect();
-    write_csv(path, &COLUMNS, &rows).with_context(|| format!("writing {}", path.display()))?;
-    Ok(rows.len())
 }
 
 /// The error and its causes on one line: `context: cause: cause`, a cause whose text the
