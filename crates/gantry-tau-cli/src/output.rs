@@ -69,19 +69,6 @@ pub fn parse_log_every(s: &str) -> Result<NonZeroUsize, String> {
         .map_err(|_| "expected a whole number >= 1".to_owned())
 }
 
-/// `N` of "every N-th sample" in words: "every sample", "every 20th sample".
-pub fn every_nth(n: NonZeroUsize) -> String {
-    let n = n.get();
-    let suffix = match (n % 10, n % 100) {
-        _ if n == 1 => return "every sample".to_owned(),
-        (1, r) if r != 11 => "st",
-        (2, r) if r != 12 => "nd",
-        (3, r) if r != 13 => "rd",
-        _ => "th",
-    };
-    format!("every {n}{suffix} sample")
-}
-
 /// The error and its causes on one line: `context: cause: cause`, a cause whose text the
 /// message already contains left out (no "X: X"), multi-line parser messages (TOML) reduced to
 /// their first line (which has the line and column) and the lines that say what is wrong, with

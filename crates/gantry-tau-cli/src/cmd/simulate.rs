@@ -19,7 +19,9 @@ use gantry_tau_report::{control_figures, write_figure};
 use crate::common::{
     MAX_CSV_BYTES, MAX_LINE_BYTES, ModelKind, Usage, load_robot, model_kind, parse_vec3, read_text,
 };
-use crate::output::{self, every_nth};
+use gantry_tau::api::simulate::every_nth;
+
+use crate::output;
 
 /// Options of `gantry-tau simulate` (boxed: the option set is large).
 #[derive(Debug, clap::Args)]

@@ -4,7 +4,10 @@ use std::fmt::Write as _;
 
 use gantry_tau::api::reproduce::{ControlSection, Reproduction, RunOutcome};
 
-use super::text::{every_nth, mm, num, plain};
+use gantry_tau::api::failure::num as plain;
+use gantry_tau::api::simulate::every_nth;
+
+use super::text::{mm, num};
 
 /// Section 2: the plant and controller, the table of the runs, the figures and the data.
 pub(super) fn section(r: &Reproduction) -> String {

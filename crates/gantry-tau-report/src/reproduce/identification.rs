@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 use gantry_tau::api::reproduce::identification::{COULOMB, VISCOUS};
 use gantry_tau::api::reproduce::{IdentificationSection, ReproduceOptions};
 
-use super::text::every_nth;
+use gantry_tau::api::simulate::every_nth;
 
 /// The section: the plant, the four steps, the base parameters, Fig. 8 before and after.
 pub(super) fn section(id: &IdentificationSection, o: &ReproduceOptions) -> String {

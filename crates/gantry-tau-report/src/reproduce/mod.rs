@@ -23,7 +23,6 @@ use gantry_tau::api::reproduce::Reproduction;
 use crate::ReportError;
 
 pub use figures::{write_figures, write_partial_figures};
-pub use text::every_nth;
 
 /// The report's title.
 pub const TITLE: &str = "gantry-tau: reproduction of Dressler, Robertsson, Johansson (ICRA 2007)";

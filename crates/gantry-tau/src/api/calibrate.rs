@@ -23,6 +23,7 @@ use crate::robot::{ChainModel, Robot};
 use options::Plan;
 
 pub use error::{CalibrateError, PriorsError};
+pub(crate) use json::stats_mm;
 pub use models::{ExplicitRefit, GeneralResult, ModelResult};
 pub use options::{
     CalibrateOptions, Frame, GeneralFit, MAX_FLOOR_TRIALS, Outliers, Which, parse_priors,

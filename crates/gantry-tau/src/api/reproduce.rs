@@ -16,7 +16,6 @@
 
 pub mod calibration;
 pub mod control;
-pub mod forms;
 pub mod general;
 pub mod identification;
 
@@ -46,7 +45,8 @@ pub const MAX_DURATION: f64 = 3600.0;
 
 /// Default of `log_every`: every 20th control sample goes into a time-series CSV (50 Hz at the
 /// default 1 kHz control rate).
-pub const DEFAULT_LOG_EVERY: NonZeroUsize = NonZeroUsize::new(20).expect("20 > 0");
+pub const DEFAULT_LOG_EVERY: NonZeroUsize =
+    NonZeroUsize::new(super::simulate::DEFAULT_LOG_EVERY).expect("20 > 0");
 
 /// The options of `gantry-tau reproduce` (the CLI's names; the figures' size and the progress
 /// display are the front-end's).

@@ -16,7 +16,8 @@ use serde::Serialize;
 
 pub use error::SimulateError;
 pub use options::{CALIBRATED_NAME, FeedforwardKind, PerCart, SimulateOptions, TrajectoryKind};
-pub use parts::{LogColumns, SummaryJson, TerminationJson, log_csv};
+pub(crate) use parts::summary_json;
+pub use parts::{LogColumns, SummaryJson, TerminationJson, every_nth, log_csv};
 pub use trajectory::{
     Space, TrajectoryArrays, TrajectoryInput, TrajectorySamples, parse_trajectory,
 };
@@ -249,7 +250,7 @@ fn run(
         log_rows: 0,
         files: Vec::new(),
     };
-    let (csv, rows) = log_csv(&sim.log, log_every)?;
+    let (csv, rows) = log_csv(&sim.log, log_every);
     sim.log_rows = rows;
     let summary = summary_file(&sim)?;
     sim.files = vec![

@@ -17,6 +17,12 @@ use crate::robot::ChainModel;
 /// Validation statistics in mm: `mean_mm`, `median_mm`, `p95_mm`, `max_mm`, `rms_mm`, `count`,
 /// `failed`.
 pub(super) fn stats_of<S: Serializer>(v: &Validation, s: S) -> Result<S::Ok, S::Error> {
+    stats_mm(&v.stats, s)
+}
+
+/// `#[serde(serialize_with)]` of [`ErrorStats`] (m) in mm: `mean_mm`, `median_mm`, `p95_mm`,
+/// `max_mm`, `rms_mm`, `count`, `failed`.
+pub(crate) fn stats_mm<S: Serializer>(st: &ErrorStats, s: S) -> Result<S::Ok, S::Error> {
     #[derive(Serialize)]
     struct Mm {
         mean_mm: f64,
@@ -27,7 +33,6 @@ pub(super) fn stats_of<S: Serializer>(v: &Validation, s: S) -> Result<S::Ok, S::
         count: usize,
         failed: usize,
     }
-    let st: &ErrorStats = &v.stats;
     Mm {
         mean_mm: st.mean * 1e3,
         median_mm: st.median * 1e3,

@@ -7,7 +7,7 @@
 
 use serde::Serialize;
 
-use super::{ReproduceError, forms, push, step};
+use super::{ReproduceError, push, step};
 use crate::api::OutputFile;
 use crate::calibration::{
     CalibrationExperiment, CalibrationExperimentResult, GeneralCalibration, GeneralOptions,
@@ -99,16 +99,16 @@ pub struct CalibrationSection {
     /// Poses validating.
     pub validation_poses: usize,
     /// The parallel model's validation statistics (mm in the JSON).
-    #[serde(serialize_with = "forms::stats_mm")]
+    #[serde(serialize_with = "crate::api::calibrate::stats_mm")]
     pub parallel: crate::calibration::ErrorStats,
     /// The non-parallel model's.
-    #[serde(serialize_with = "forms::stats_mm")]
+    #[serde(serialize_with = "crate::api::calibrate::stats_mm")]
     pub nonparallel: crate::calibration::ErrorStats,
     /// The general model's.
-    #[serde(serialize_with = "forms::stats_mm")]
+    #[serde(serialize_with = "crate::api::calibrate::stats_mm")]
     pub general: crate::calibration::ErrorStats,
     /// The true robot's (the noise floor).
-    #[serde(serialize_with = "forms::stats_mm")]
+    #[serde(serialize_with = "crate::api::calibrate::stats_mm")]
     pub noise_floor: crate::calibration::ErrorStats,
     /// Angle between each recovered track direction and the true one, degrees.
     pub direction_error_deg: [f64; 3],

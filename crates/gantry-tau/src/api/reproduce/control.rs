@@ -6,7 +6,7 @@
 
 use serde::Serialize;
 
-use super::{Progress, ReproduceError, ReproduceRequest, forms, push, step};
+use super::{Progress, ReproduceError, ReproduceRequest, push, step};
 use crate::api::OutputFile;
 use crate::calibration::{
     CalibrationOptions, CampaignOptions, ErrorStats, TrackerFrame, calibrate_nonparallel, generate,
@@ -30,7 +30,10 @@ const INITIAL_OFFSET: [f64; 3] = [1e-3, -1e-3, 0.5e-3];
 #[derive(Debug, Clone, Serialize)]
 pub enum RunOutcome {
     /// It completed: its summary after settling.
-    #[serde(rename = "summary", serialize_with = "forms::summary")]
+    #[serde(
+        rename = "summary",
+        serialize_with = "crate::api::simulate::summary_json"
+    )]
     Summary(Summary),
     /// It stopped (diverged or failed): why.
     #[serde(rename = "stopped")]
@@ -103,7 +106,7 @@ pub fn run(
                 push(
                     files,
                     format!("{DIR}/sim_{key}.csv"),
-                    forms::log_csv(&result.log, o.log_every),
+                    crate::api::simulate::log_csv(&result.log, o.log_every.get()).0,
                 );
                 if key == "general_true" {
                     max_tilt_deg = result.log.max_plate_tilt().to_degrees();

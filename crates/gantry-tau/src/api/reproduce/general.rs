@@ -6,7 +6,7 @@
 
 use serde::Serialize;
 
-use super::{ReproduceError, forms, push, step};
+use super::{ReproduceError, push, step};
 use crate::api::OutputFile;
 use crate::calibration::{
     CampaignOptions, ErrorStats, GeneralOptions, Split, TrackerFrame, TrueRobotErrors, Validation,
@@ -44,13 +44,13 @@ pub struct GeneralSection {
     /// The general model's error against the truth over the non-parallel model's.
     pub truth_error_ratio: f64,
     /// Validation against the measurements of the non-parallel model.
-    #[serde(serialize_with = "forms::stats_mm")]
+    #[serde(serialize_with = "crate::api::calibrate::stats_mm")]
     pub nonparallel: ErrorStats,
     /// Of the general model.
-    #[serde(serialize_with = "forms::stats_mm")]
+    #[serde(serialize_with = "crate::api::calibrate::stats_mm")]
     pub general: ErrorStats,
     /// Of the true robot (the noise floor).
-    #[serde(serialize_with = "forms::stats_mm")]
+    #[serde(serialize_with = "crate::api::calibrate::stats_mm")]
     pub noise_floor: ErrorStats,
     /// The non-parallel model's validation (its figure).
     #[serde(skip)]

@@ -8,7 +8,7 @@
 
 use serde::Serialize;
 
-use super::{Progress, ReproduceError, ReproduceRequest, forms, push, step};
+use super::{Progress, ReproduceError, ReproduceRequest, push, step};
 use crate::api::OutputFile;
 use crate::dynamics::Friction;
 use crate::identification::{
@@ -206,7 +206,7 @@ pub fn run(
     push(
         files,
         format!("{DIR}/excitation.csv"),
-        forms::log_csv(&experiment.log, o.log_every),
+        crate::api::simulate::log_csv(&experiment.log, o.log_every.get()).0,
     );
     let regressor = Regressor::new(nominal, set);
     let (id, identified) = identify(&regressor, nominal, &experiment.log)?;

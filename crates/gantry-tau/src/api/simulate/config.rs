@@ -5,6 +5,7 @@ use super::error::SimulateError;
 use super::options::{FeedforwardKind, PerCart, SimulateOptions};
 use super::trajectory;
 use super::{ModelRobot, SimulateRequest};
+use crate::api::failure::num;
 use crate::calibration::{
     CalibrationOptions, CampaignOptions, TrackerFrame, calibrate_nonparallel, generate, split,
     validation::Split,
@@ -58,15 +59,6 @@ pub fn calibrated_model(plant: &Robot) -> Result<Robot, SimulateError> {
 fn settling_time(o: &SimulateOptions, duration: f64) -> f64 {
     let default = if duration > 5.0 { 5.0 } else { 0.5 * duration };
     o.settling_time.unwrap_or(default)
-}
-
-/// A number as a user reads it at any magnitude: plain in [1e-4, 1e9), else `1e308` style.
-fn num(v: f64) -> String {
-    if v == 0.0 || !v.is_finite() || (1e-4..1e9).contains(&v.abs()) {
-        format!("{v}")
-    } else {
-        format!("{v:e}")
-    }
 }
 
 /// Checks that `v` is finite and positive; the error names the option.

@@ -3,7 +3,6 @@
 
 use serde::Serialize;
 
-use super::SimulateError;
 use crate::simulation::log::COLUMNS;
 use crate::simulation::{SimulationLog, Summary, Termination};
 
@@ -157,23 +156,61 @@ impl From<&SimulationLog> for LogColumns {
     }
 }
 
-/// The time series as CSV (columns [`COLUMNS`], SI units): the samples `0, every, 2·every,
-/// …`; returns the text and the rows written.
-///
-/// # Errors
-/// The CSV writer's (it never fails on numbers).
-pub fn log_csv(log: &SimulationLog, every: usize) -> Result<(String, usize), SimulateError> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    let invalid = |e: csv::Error| SimulateError::Invalid(format!("writing the log: {e}"));
-    w.write_record(COLUMNS).map_err(invalid)?;
+/// The time series as CSV text (columns [`COLUMNS`], SI units, Rust's shortest round-trip
+/// numbers): the samples `0, every, 2·every, …` (`every` 0 is taken as 1); returns the text and
+/// the rows written.
+#[must_use]
+pub fn log_csv(log: &SimulationLog, every: usize) -> (String, usize) {
+    use std::fmt::Write as _;
+    let mut out = COLUMNS.join(",");
+    out.push('\n');
     let mut rows = 0;
     for s in log.samples.iter().step_by(every.max(1)) {
-        w.write_record(s.values().iter().map(f64::to_string))
-            .map_err(invalid)?;
+        for (i, v) in s.values().iter().enumerate() {
+            if i > 0 {
+                out.push(',');
+            }
+            let _ = write!(out, "{v}");
+        }
+        out.push('\n');
         rows += 1;
     }
-    let bytes = w
-        .into_inner()
-        .map_err(|e| SimulateError::Invalid(format!("writing the log: {e}")))?;
-    Ok((String::from_utf8_lossy(&bytes).into_owned(), rows))
+    (out, rows)
+}
+
+/// `N` of "every N-th sample" in words: "every sample", "every 20th sample".
+#[must_use]
+pub fn every_nth(n: std::num::NonZeroUsize) -> String {
+    let n = n.get();
+    let suffix = match (n % 10, n % 100) {
+        _ if n == 1 => return "every sample".to_owned(),
+        (1, r) if r != 11 => "st",
+        (2, r) if r != 12 => "nd",
+        (3, r) if r != 13 => "rd",
+        _ => "th",
+    };
+    format!("every {n}{suffix} sample")
+}
+
+/// `#[serde(serialize_with)]` of a [`Summary`] (SI) as its [`SummaryJson`] form.
+pub(crate) fn summary_json<S: serde::Serializer>(m: &Summary, s: S) -> Result<S::Ok, S::Error> {
+    SummaryJson::from(m).serialize(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use std::num::NonZeroUsize;
+
+    use super::every_nth;
+
+    #[test]
+    fn ordinals_in_words() {
+        let w = |n: usize| every_nth(NonZeroUsize::new(n).expect("n > 0"));
+        assert_eq!(w(1), "every sample");
+        assert_eq!(w(2), "every 2nd sample");
+        assert_eq!(w(11), "every 11th sample");
+        assert_eq!(w(20), "every 20th sample");
+        assert_eq!(w(21), "every 21st sample");
+        assert_eq!(w(113), "every 113th sample");
+    }
 }
