@@ -5,6 +5,7 @@ use std::path::Path;
 
 use anyhow::{Result, bail};
 use gantry_tau::math::Vec3;
+use gantry_tau::KinematicsError;
 use gantry_tau::robot::Robot;
 
 use crate::common::{CsvRows, ModelKind, NoAnswer, RowWriter, Usage, csv_limits, with_output};
@@ -105,4 +106,25 @@ pub fn batch_checks(json: bool, csv: Option<&Path>, out: Option<&Path>) -> Resul
         .into());
     }
     Ok(())
+}
+
+/// The start of `fk` and `ik`: the batch checks, the robot and its model (checked before the
+/// pose is parsed: the order of the errors); with `csv`, its rows (columns `inputs`) mapped by
+/// `row` to `outputs` and the batch JSON (`None`), else the robot, for the single pose.
+pub fn kin_batch<const N: usize>(
+    kin: &crate::common::KinArgs,
+    csv: Option<&Path>,
+    out: Option<&Path>,
+    (inputs, outputs): ([&str; 3], [&str; N]),
+    row: impl Fn(&gantry_tau::Model, &Vec3) -> Result<[f64; N], KinematicsError>,
+) -> Result<Option<Robot>> {
+    batch_checks(kin.json, csv, out)?;
+    let robot = kin.robot.load()?;
+    let model = gantry_tau::Model::new(&robot, kin.model)?;
+    let Some(path) = csv else {
+        return Ok(Some(robot));
+    };
+    map_rows(path, inputs, outputs, out, |x| Ok(row(&model, &x)?))?;
+    batch_json(kin.json, &robot, kin.model, path, out)?;
+    Ok(None)
 }

@@ -64,7 +64,7 @@ pub struct KinArgs {
     pub json: bool,
 }
 
-pub use crate::batch::{batch_checks, batch_json, failed_rows, map_rows};
+pub use crate::batch::{batch_json, failed_rows, kin_batch};
 
 pub use gantry_tau::ModelKind;
 
@@ -309,29 +309,15 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
 
 /// The computation ran but has no answer (nothing reachable, every pose failed, every run
 /// stopped): exit code 1.
-#[derive(Debug)]
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
 pub struct NoAnswer(pub String);
-
-impl std::fmt::Display for NoAnswer {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for NoAnswer {}
 
 /// The command line is wrong (an option out of its range, a missing or conflicting option):
 /// exit code 2, JSON error kind `usage`.
-#[derive(Debug)]
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
 pub struct Usage(pub String);
-
-impl std::fmt::Display for Usage {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for Usage {}
 
 /// Largest robot file read, bytes (1 MiB).
 pub const MAX_ROBOT_FILE_BYTES: u64 = 1 << 20;

@@ -4,10 +4,9 @@
 use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
-use gantry_tau::Model;
 use gantry_tau::api::kinematics::{FkOptions, FkRequest, fk, fk_row};
 
-use crate::common::{KinArgs, batch_checks, batch_json, map_rows, parse_vec3};
+use crate::common::{KinArgs, kin_batch, parse_vec3};
 
 /// Options of `gantry-tau fk`.
 #[derive(Debug, clap::Args)]
@@ -35,17 +34,10 @@ pub struct Args {
 /// Runs `gantry-tau fk`.
 pub fn run(args: &Args) -> Result<()> {
     let (json, out) = (args.kin.json, args.out.as_deref());
-    batch_checks(json, args.csv.as_deref(), out)?;
-    let robot = args.kin.robot.load()?;
-    // The model is checked before the pose is parsed (the order of the errors).
-    let model = Model::new(&robot, args.kin.model)?;
-    if let Some(path) = &args.csv {
-        let outputs = ["x", "y", "z", "rx", "ry", "rz"];
-        map_rows(path, ["q1", "q2", "q3"], outputs, out, |q| {
-            Ok(fk_row(&model, &q)?)
-        })?;
-        return batch_json(json, &robot, args.kin.model, path, out);
-    }
+    let io = (["q1", "q2", "q3"], ["x", "y", "z", "rx", "ry", "rz"]);
+    let Some(robot) = kin_batch(&args.kin, args.csv.as_deref(), out, io, fk_row)? else {
+        return Ok(());
+    };
     let Some(q) = &args.q else {
         bail!("give --q Q1,Q2,Q3 or --csv FILE")
     };

@@ -3,10 +3,9 @@
 use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
-use gantry_tau::Model;
 use gantry_tau::api::kinematics::{BranchOut, Ik, IkAll, IkOne, IkOptions, IkRequest, ik, ik_row};
 
-use crate::common::{KinArgs, batch_checks, batch_json, map_rows, parse_vec3};
+use crate::common::{KinArgs, kin_batch, parse_vec3};
 
 /// Options of `gantry-tau ik`.
 #[derive(Debug, clap::Args)]
@@ -34,17 +33,10 @@ pub struct Args {
 /// Runs `gantry-tau ik`.
 pub fn run(args: &Args) -> Result<()> {
     let (json, out) = (args.kin.json, args.out.as_deref());
-    batch_checks(json, args.csv.as_deref(), out)?;
-    let robot = args.kin.robot.load()?;
-    // The model is checked before the pose is parsed (the order of the errors).
-    let model = Model::new(&robot, args.kin.model)?;
-    if let Some(path) = &args.csv {
-        let outputs = ["q1", "q2", "q3"];
-        map_rows(path, ["x", "y", "z"], outputs, out, |tcp| {
-            Ok(ik_row(&model, &tcp)?)
-        })?;
-        return batch_json(json, &robot, args.kin.model, path, out);
-    }
+    let io = (["x", "y", "z"], ["q1", "q2", "q3"]);
+    let Some(robot) = kin_batch(&args.kin, args.csv.as_deref(), out, io, ik_row)? else {
+        return Ok(());
+    };
     let Some(tcp) = &args.tcp else {
         bail!("give --tcp X,Y,Z or --csv FILE")
     };
