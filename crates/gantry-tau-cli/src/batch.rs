@@ -4,11 +4,11 @@
 use std::path::Path;
 
 use anyhow::{Result, bail};
-use gantry_tau::math::Vec3;
 use gantry_tau::KinematicsError;
+use gantry_tau::math::Vec3;
 use gantry_tau::robot::Robot;
 
-use crate::common::{CsvRows, ModelKind, NoAnswer, RowWriter, Usage, csv_limits, with_output};
+use crate::common::{ModelKind, NoAnswer, RowWriter, Usage, csv_limits, with_output};
 
 /// Streams the CSV at `path`, one row at a time: takes the three columns `inputs` of each row
 /// as a vector, maps it with `f` and writes the row — the inputs, the `outputs` and a `status`
@@ -25,7 +25,7 @@ pub fn map_rows<const N: usize>(
     out: Option<&Path>,
     mut f: impl FnMut(Vec3) -> Result<[f64; N]>,
 ) -> Result<()> {
-    let mut rows = CsvRows::open(path, csv_limits())?;
+    let mut rows = crate::common::open_rows(path, csv_limits())?;
     let cols = [
         rows.column(inputs[0])?,
         rows.column(inputs[1])?,

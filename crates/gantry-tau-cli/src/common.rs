@@ -2,7 +2,7 @@
 
 use std::fs::File;
 use std::io::{Read, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use anyhow::{Context, Result, bail};
 use gantry_tau::api::robot::RobotSource;
@@ -80,22 +80,9 @@ pub fn model_kind() -> impl clap::builder::TypedValueParser<Value = ModelKind> {
     )
 }
 
-/// Parses `X,Y,Z` into a vector.
+/// Parses `X,Y,Z` into a vector ([`gantry_tau::api::failure::parse_vec3`]).
 pub fn parse_vec3(s: &str) -> Result<Vec3> {
-    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
-    if parts.len() != 3 {
-        bail!("expected three comma-separated numbers, got `{s}`");
-    }
-    let mut v = Vec3::zeros();
-    for (i, p) in parts.iter().enumerate() {
-        v[i] = p
-            .parse::<f64>()
-            .with_context(|| format!("`{p}` in `{s}` is not a number"))?;
-        if !v[i].is_finite() {
-            bail!("`{p}` in `{s}` is not finite");
-        }
-    }
-    Ok(v)
+    Ok(gantry_tau::api::failure::parse_vec3(s)?)
 }
 
 /// The caps of every CSV input: [`MAX_CSV_BYTES`] in all, [`MAX_LINE_BYTES`] per line.
@@ -106,90 +93,14 @@ pub fn csv_limits() -> Limits {
     }
 }
 
-/// A numeric CSV file with a header row, read one row at a time within [`Limits`]; every cell
-/// must be a finite number. Errors name the row (1-based, header = row 1) and column.
-pub struct CsvRows {
-    path: PathBuf,
-    reader: csv::Reader<LimitedReader<File>>,
-    header: Vec<String>,
-    record: csv::StringRecord,
-    values: Vec<f64>,
-    /// Rows read so far, the header included.
-    row: u64,
-}
+/// A numeric CSV file, read one row at a time ([`gantry_tau::api::rows`]).
+pub type CsvRows = gantry_tau::api::rows::CsvRows<LimitedReader<File>>;
 
-impl CsvRows {
-    /// Opens `path` and reads its header row.
-    pub fn open(path: &Path, limits: Limits) -> Result<Self> {
-        let file = File::open(path).with_context(|| format!("reading {}", path.display()))?;
-        let mut reader = csv::ReaderBuilder::new()
-            .trim(csv::Trim::All)
-            .comment(Some(b'#'))
-            .from_reader(LimitedReader::new(file, limits));
-        let header: Vec<String> = reader
-            .headers()
-            .with_context(|| format!("{}: reading the header row", path.display()))?
-            .iter()
-            .map(str::to_owned)
-            .collect();
-        for (i, h) in header.iter().enumerate() {
-            if header[..i].contains(h) {
-                bail!("{}: duplicate column `{h}`", path.display());
-            }
-        }
-        Ok(Self {
-            path: path.to_path_buf(),
-            reader,
-            header,
-            record: csv::StringRecord::new(),
-            values: Vec::new(),
-            row: 1,
-        })
-    }
-
-    /// Column names.
-    pub fn header(&self) -> &[String] {
-        &self.header
-    }
-
-    /// Index of column `name`.
-    pub fn column(&self, name: &str) -> Result<usize> {
-        self.header
-            .iter()
-            .position(|h| h == name)
-            .with_context(|| format!("missing column `{name}` (have: {})", self.header.join(",")))
-    }
-
-    /// The values of the next row, `None` at the end of the file.
-    pub fn next_row(&mut self) -> Result<Option<&[f64]>> {
-        let path = self.path.display();
-        let more = self
-            .reader
-            .read_record(&mut self.record)
-            .with_context(|| format!("{path}: row {}", self.row + 1))?;
-        if !more {
-            return Ok(None);
-        }
-        self.row += 1;
-        self.values.clear();
-        for (c, cell) in self.record.iter().enumerate() {
-            let v: f64 = cell.parse().with_context(|| {
-                format!(
-                    "{path}: row {}, column `{}`: `{cell}` is not a number",
-                    self.row, self.header[c]
-                )
-            })?;
-            if !v.is_finite() {
-                bail!(
-                    "{path}: row {}, column `{}`: value is not finite",
-                    self.row,
-                    self.header[c]
-                );
-            }
-            self.values.push(v);
-        }
-        Ok(Some(&self.values))
-    }
+/// Opens `path` within `limits` and reads its header row.
+pub fn open_rows(path: &Path, limits: Limits) -> Result<CsvRows> {
+    let file = File::open(path).with_context(|| format!("reading {}", path.display()))?;
+    let input = LimitedReader::new(file, limits);
+    Ok(CsvRows::new(input, &path.display().to_string())?)
 }
 
 /// Runs `write` on the output: standard output when `path` is `None`, else a temporary file
@@ -273,36 +184,8 @@ impl<W: Write> RowWriter<W> {
 
 /// Exit code for an error: 1 when the library says the computation has no answer, 2 otherwise.
 pub fn exit_code(e: &anyhow::Error) -> u8 {
-    use gantry_tau::simulation::SimulationError;
     let no_answer = |c: &(dyn std::error::Error + 'static)| {
-        c.downcast_ref::<gantry_tau::KinematicsError>().is_some()
-            || c.downcast_ref::<gantry_tau::dynamics::DynamicsError>()
-                .is_some()
-            || c.downcast_ref::<SimulationError>()
-                .is_some_and(|s| !matches!(s, SimulationError::InvalidConfig { .. }))
-            || c.downcast_ref::<NoAnswer>().is_some()
-            || c.downcast_ref::<gantry_tau::api::failure::Failure>()
-                .is_some_and(|f| matches!(f, gantry_tau::api::failure::Failure::NoAnswer(_)))
-            || c.downcast_ref::<gantry_tau::calibration::CalibrationError>()
-                .is_some_and(|e| {
-                    matches!(
-                        e,
-                        gantry_tau::calibration::CalibrationError::NotIdentifiable(_)
-                            | gantry_tau::calibration::CalibrationError::NoForwardKinematics { .. }
-                    )
-                })
-            || c.downcast_ref::<gantry_tau::calibration::GeneralCalibrationError>()
-                .is_some_and(|e| {
-                    use gantry_tau::calibration::{CalibrationError, GeneralCalibrationError};
-                    matches!(
-                        e,
-                        GeneralCalibrationError::NotIdentifiable(_)
-                            | GeneralCalibrationError::Calibration(
-                                CalibrationError::NotIdentifiable(_)
-                                    | CalibrationError::NoForwardKinematics { .. }
-                            )
-                    )
-                })
+        gantry_tau::api::failure::is_no_answer(c) || c.downcast_ref::<NoAnswer>().is_some()
     };
     if e.chain().any(no_answer) { 1 } else { 2 }
 }
@@ -365,7 +248,7 @@ mod tests {
         let dir = tempfile::tempdir()?;
         let path = dir.path().join("t.csv");
         std::fs::write(&path, text)?;
-        let mut table = CsvRows::open(&path, limits)?;
+        let mut table = open_rows(&path, limits)?;
         let mut out = Vec::new();
         while let Some(r) = table.next_row()? {
             out.push(r.to_vec());

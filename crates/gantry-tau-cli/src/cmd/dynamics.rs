@@ -12,8 +12,7 @@ use gantry_tau::api::dynamics::{
 use gantry_tau::robot::Robot;
 
 use crate::common::{
-    CsvRows, ModelKind, RobotArg, RowWriter, csv_limits, failed_rows, model_kind, parse_vec3,
-    with_output,
+    ModelKind, RobotArg, RowWriter, csv_limits, failed_rows, model_kind, parse_vec3, with_output,
 };
 
 /// Options of `gantry-tau dynamics`.
@@ -70,7 +69,7 @@ pub struct Args {
 
 /// The rows of the trajectory CSV at `path`, each answered and written as it is read.
 fn trajectory(args: &Args, robot: &Robot, path: &Path) -> Result<()> {
-    let mut rows = CsvRows::open(path, csv_limits())?;
+    let mut rows = crate::common::open_rows(path, csv_limits())?;
     let name = path.display().to_string();
     let mut batch = DynamicsBatch::new(robot, args.model, rows.header(), &name)?;
     let (total, failed) = with_output(args.out.as_deref(), |sink| {

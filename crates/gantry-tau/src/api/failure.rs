@@ -115,3 +115,76 @@ pub fn num(v: f64) -> String {
         format!("{v:e}")
     }
 }
+
+/// Why `X,Y,Z` is not a vector.
+#[derive(Debug, thiserror::Error)]
+pub enum Vec3Error {
+    /// Not three comma-separated parts.
+    #[error("expected three comma-separated numbers, got `{0}`")]
+    Count(String),
+    /// A part is not a number.
+    #[error("`{part}` in `{text}` is not a number")]
+    NotANumber {
+        /// The part.
+        part: String,
+        /// The whole text.
+        text: String,
+        /// The parser's error.
+        #[source]
+        source: std::num::ParseFloatError,
+    },
+    /// A part is not finite.
+    #[error("`{part}` in `{text}` is not finite")]
+    NotFinite {
+        /// The part.
+        part: String,
+        /// The whole text.
+        text: String,
+    },
+}
+
+/// Parses `X,Y,Z` (parts trimmed, each finite) into a vector.
+///
+/// # Errors
+/// [`Vec3Error`]: not three parts, a part not a number or not finite.
+pub fn parse_vec3(s: &str) -> Result<crate::math::Vec3, Vec3Error> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != 3 {
+        return Err(Vec3Error::Count(s.to_owned()));
+    }
+    let mut v = crate::math::Vec3::zeros();
+    for (i, p) in parts.iter().enumerate() {
+        let (part, text) = ((*p).to_owned(), s.to_owned());
+        v[i] = p.parse::<f64>().map_err(|source| Vec3Error::NotANumber {
+            part: part.clone(),
+            text: text.clone(),
+            source,
+        })?;
+        if !v[i].is_finite() {
+            return Err(Vec3Error::NotFinite { part, text });
+        }
+    }
+    Ok(v)
+}
+
+/// Whether the error `c` (one of a chain) says that the computation ran but has no answer
+/// (exit 1): a kinematics or dynamics error, a simulation that stopped, [`Failure::NoAnswer`],
+/// a calibration that is not identifiable or has no forward kinematics.
+#[must_use]
+pub fn is_no_answer(c: &(dyn std::error::Error + 'static)) -> bool {
+    use crate::calibration::{CalibrationError as C, GeneralCalibrationError as G};
+    use crate::simulation::SimulationError;
+    let calibration = |e: &C| matches!(e, C::NotIdentifiable(_) | C::NoForwardKinematics { .. });
+    c.downcast_ref::<crate::KinematicsError>().is_some()
+        || c.downcast_ref::<crate::dynamics::DynamicsError>().is_some()
+        || c.downcast_ref::<SimulationError>()
+            .is_some_and(|s| !matches!(s, SimulationError::InvalidConfig { .. }))
+        || c.downcast_ref::<Failure>()
+            .is_some_and(|f| matches!(f, Failure::NoAnswer(_)))
+        || c.downcast_ref::<C>().is_some_and(calibration)
+        || c.downcast_ref::<G>().is_some_and(|e| match e {
+            G::NotIdentifiable(_) => true,
+            G::Calibration(e) => calibration(e),
+            _ => false,
+        })
+}

@@ -32,6 +32,7 @@ pub mod identify;
 pub mod kinematics;
 pub mod reproduce;
 pub mod robot;
+pub mod rows;
 pub mod simulate;
 pub mod units;
 pub mod validate;

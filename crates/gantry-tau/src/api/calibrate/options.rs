@@ -197,19 +197,11 @@ pub fn parse_split(s: &str) -> Result<Option<Split>, String> {
 /// `X,Y,Z` as a unit vector; any non-zero finite vector (scaled by its largest component first,
 /// so that neither `1e308,1e308,0` nor `1e-300,0,0` over- or underflows).
 fn parse_direction(s: &str) -> Result<Vec3, String> {
-    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
-    if parts.len() != 3 {
-        return Err(format!("expected three comma-separated numbers, got `{s}`"));
-    }
-    let mut v = Vec3::zeros();
-    for (i, p) in parts.iter().enumerate() {
-        v[i] = p
-            .parse::<f64>()
-            .map_err(|e| format!("`{p}` in `{s}` is not a number: {e}"))?;
-        if !v[i].is_finite() {
-            return Err(format!("`{p}` in `{s}` is not finite"));
-        }
-    }
+    let v = crate::api::failure::parse_vec3(s).map_err(|e| {
+        use std::error::Error as _;
+        e.source()
+            .map_or_else(|| e.to_string(), |c| format!("{e}: {c}"))
+    })?;
     let m = v.amax();
     if m == 0.0 {
         return Err(format!("`{s}` is the zero vector, which has no direction"));
