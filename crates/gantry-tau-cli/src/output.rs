@@ -69,65 +69,9 @@ pub fn parse_log_every(s: &str) -> Result<NonZeroUsize, String> {
         .map_err(|_| "expected a whole number >= 1".to_owned())
 }
 
-/// The error and its causes on one line: `context: cause: cause`, a cause whose text the
-/// message already contains left out (no "X: X"), multi-line parser messages (TOML) reduced to
-/// their first line (which has the line and column) and the lines that say what is wrong, with
-/// the source excerpt dropped; each part at most 300 characters.
+/// The error and its causes on one line ([`gantry_tau::api::failure::one_line`]).
 pub fn one_line(e: &anyhow::Error) -> String {
-    let mut out = String::new();
-    for cause in e.chain() {
-        let text = cause.to_string();
-        let mut parts: Vec<&str> = Vec::new();
-        for (i, l) in text.lines().map(str::trim).enumerate() {
-            // The excerpt of a TOML message: `  |`, `1 | a = [`, `  |    ^`.
-            let excerpt = l.is_empty()
-                || l.starts_with('|')
-                || l.split_once('|')
-                    .is_some_and(|(n, _)| n.trim().chars().all(|c| c.is_ascii_digit()));
-            if i == 0 || !excerpt {
-                parts.push(l);
-            }
-        }
-        let mut text = readable_numbers(&parts.join("; "));
-        if text.chars().count() > 300 {
-            text = text.chars().take(300).collect::<String>() + "…";
-        }
-        if text.is_empty() || out.contains(&text) {
-            continue;
-        }
-        if !out.is_empty() {
-            out.push_str(": ");
-        }
-        out.push_str(&text);
-    }
-    out
+    gantry_tau::api::failure::one_line(e.as_ref())
 }
 
-/// `text` with every decimal number of more than 15 integer digits (`{:.6}` of 1e308 has 309)
-/// written as `2.935052e306`.
-pub fn readable_numbers(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    let mut rest = text;
-    while let Some(start) = rest.find(|c: char| c.is_ascii_digit()) {
-        out.push_str(&rest[..start]);
-        let tail = &rest[start..];
-        let int_len = tail
-            .find(|c: char| !c.is_ascii_digit())
-            .unwrap_or(tail.len());
-        let mut end = int_len;
-        if tail[end..].starts_with('.') {
-            let frac = &tail[end + 1..];
-            end += 1 + frac
-                .find(|c: char| !c.is_ascii_digit())
-                .unwrap_or(frac.len());
-        }
-        let number = &tail[..end];
-        match number.parse::<f64>() {
-            Ok(v) if int_len > 15 => out.push_str(&format!("{v:.6e}")),
-            _ => out.push_str(number),
-        }
-        rest = &tail[end..];
-    }
-    out.push_str(rest);
-    out
-}
+pub use gantry_tau::api::failure::readable_numbers;
