@@ -198,18 +198,7 @@ fn kind_parser<T: Copy + Send + Sync + 'static, const N: usize>(
 
 /// One number for all three carts, or three comma-separated numbers.
 fn parse_per_cart(s: &str, what: &str) -> Result<PerCart> {
-    if s.contains(',') {
-        let v = parse_vec3(s).with_context(|| what.to_owned())?;
-        return Ok(PerCart::Three(v.into()));
-    }
-    let v: f64 = s
-        .trim()
-        .parse()
-        .with_context(|| format!("{what}: `{s}` is not a number"))?;
-    if !v.is_finite() {
-        bail!("{what}: `{s}` is not finite");
-    }
-    Ok(PerCart::One(v))
+    s.parse().with_context(|| what.to_owned())
 }
 
 /// `X,Y,Z` of option `what`.

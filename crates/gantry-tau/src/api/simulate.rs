@@ -15,7 +15,9 @@ mod trajectory;
 use serde::Serialize;
 
 pub use error::SimulateError;
-pub use options::{CALIBRATED_NAME, FeedforwardKind, PerCart, SimulateOptions, TrajectoryKind};
+pub use options::{
+    CALIBRATED_NAME, FeedforwardKind, PerCart, PerCartError, SimulateOptions, TrajectoryKind,
+};
 pub(crate) use parts::summary_json;
 pub use parts::{LogColumns, SummaryJson, TerminationJson, every_nth, log_csv};
 pub use trajectory::{

@@ -187,6 +187,48 @@ impl PerCart {
     }
 }
 
+/// Why an option value is not one number or three comma-separated ones.
+#[derive(Debug, thiserror::Error)]
+pub enum PerCartError {
+    /// Three values, not a vector.
+    #[error(transparent)]
+    Three(#[from] crate::api::failure::Vec3Error),
+    /// One value, not a number.
+    #[error("`{text}` is not a number")]
+    NotANumber {
+        /// The value.
+        text: String,
+        /// The parser's error.
+        #[source]
+        source: std::num::ParseFloatError,
+    },
+    /// One value, not finite.
+    #[error("`{0}` is not finite")]
+    NotFinite(String),
+}
+
+impl std::str::FromStr for PerCart {
+    type Err = PerCartError;
+
+    /// `0.5` (for each cart) or `1,2,3` (cart by cart); every value finite.
+    fn from_str(s: &str) -> Result<Self, PerCartError> {
+        if s.contains(',') {
+            return Ok(Self::Three(crate::api::failure::parse_vec3(s)?.into()));
+        }
+        let v: f64 = s
+            .trim()
+            .parse()
+            .map_err(|source| PerCartError::NotANumber {
+                text: s.to_owned(),
+                source,
+            })?;
+        if !v.is_finite() {
+            return Err(PerCartError::NotFinite(s.to_owned()));
+        }
+        Ok(Self::One(v))
+    }
+}
+
 impl Default for PerCart {
     fn default() -> Self {
         Self::One(0.0)
