@@ -19,7 +19,9 @@ use gantry_tau_report::{control_figures, write_figure};
 use crate::common::{
     MAX_CSV_BYTES, MAX_LINE_BYTES, ModelKind, Usage, load_robot, model_kind, parse_vec3, read_text,
 };
-use crate::output::{self, every_nth};
+use gantry_tau::api::simulate::every_nth;
+
+use crate::output;
 
 /// Options of `gantry-tau simulate` (boxed: the option set is large).
 #[derive(Debug, clap::Args)]
@@ -196,18 +198,7 @@ fn kind_parser<T: Copy + Send + Sync + 'static, const N: usize>(
 
 /// One number for all three carts, or three comma-separated numbers.
 fn parse_per_cart(s: &str, what: &str) -> Result<PerCart> {
-    if s.contains(',') {
-        let v = parse_vec3(s).with_context(|| what.to_owned())?;
-        return Ok(PerCart::Three(v.into()));
-    }
-    let v: f64 = s
-        .trim()
-        .parse()
-        .with_context(|| format!("{what}: `{s}` is not a number"))?;
-    if !v.is_finite() {
-        bail!("{what}: `{s}` is not finite");
-    }
-    Ok(PerCart::One(v))
+    s.parse().with_context(|| what.to_owned())
 }
 
 /// `X,Y,Z` of option `what`.

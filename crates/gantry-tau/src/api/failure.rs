@@ -115,3 +115,141 @@ pub fn num(v: f64) -> String {
         format!("{v:e}")
     }
 }
+
+/// Why `X,Y,Z` is not a vector.
+#[derive(Debug, thiserror::Error)]
+pub enum Vec3Error {
+    /// Not three comma-separated parts.
+    #[error("expected three comma-separated numbers, got `{0}`")]
+    Count(String),
+    /// A part is not a number.
+    #[error("`{part}` in `{text}` is not a number")]
+    NotANumber {
+        /// The part.
+        part: String,
+        /// The whole text.
+        text: String,
+        /// The parser's error.
+        #[source]
+        source: std::num::ParseFloatError,
+    },
+    /// A part is not finite.
+    #[error("`{part}` in `{text}` is not finite")]
+    NotFinite {
+        /// The part.
+        part: String,
+        /// The whole text.
+        text: String,
+    },
+}
+
+/// Parses `X,Y,Z` (parts trimmed, each finite) into a vector.
+///
+/// # Errors
+/// [`Vec3Error`]: not three parts, a part not a number or not finite.
+pub fn parse_vec3(s: &str) -> Result<crate::math::Vec3, Vec3Error> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != 3 {
+        return Err(Vec3Error::Count(s.to_owned()));
+    }
+    let mut v = crate::math::Vec3::zeros();
+    for (i, p) in parts.iter().enumerate() {
+        let (part, text) = ((*p).to_owned(), s.to_owned());
+        v[i] = p.parse::<f64>().map_err(|source| Vec3Error::NotANumber {
+            part: part.clone(),
+            text: text.clone(),
+            source,
+        })?;
+        if !v[i].is_finite() {
+            return Err(Vec3Error::NotFinite { part, text });
+        }
+    }
+    Ok(v)
+}
+
+/// Whether the error `c` (one of a chain) says that the computation ran but has no answer
+/// (exit 1): a kinematics or dynamics error, a simulation that stopped, [`Failure::NoAnswer`],
+/// a calibration that is not identifiable or has no forward kinematics.
+#[must_use]
+pub fn is_no_answer(c: &(dyn std::error::Error + 'static)) -> bool {
+    use crate::calibration::{CalibrationError as C, GeneralCalibrationError as G};
+    use crate::simulation::SimulationError;
+    let calibration = |e: &C| matches!(e, C::NotIdentifiable(_) | C::NoForwardKinematics { .. });
+    c.downcast_ref::<crate::KinematicsError>().is_some()
+        || c.downcast_ref::<crate::dynamics::DynamicsError>().is_some()
+        || c.downcast_ref::<SimulationError>()
+            .is_some_and(|s| !matches!(s, SimulationError::InvalidConfig { .. }))
+        || c.downcast_ref::<Failure>()
+            .is_some_and(|f| matches!(f, Failure::NoAnswer(_)))
+        || c.downcast_ref::<C>().is_some_and(calibration)
+        || c.downcast_ref::<G>().is_some_and(|e| match e {
+            G::NotIdentifiable(_) => true,
+            G::Calibration(e) => calibration(e),
+            _ => false,
+        })
+}
+
+/// The error and its causes on one line: `context: cause: cause`, a cause whose text the
+/// message already contains left out (no "X: X"), multi-line parser messages (TOML) reduced to
+/// their first line (which has the line and column) and the lines that say what is wrong, with
+/// the source excerpt dropped; each part at most 300 characters.
+#[must_use]
+pub fn one_line(e: &(dyn std::error::Error + 'static)) -> String {
+    let mut out = String::new();
+    for cause in std::iter::successors(Some(e), |c| c.source()) {
+        let text = cause.to_string();
+        let mut parts: Vec<&str> = Vec::new();
+        for (i, l) in text.lines().map(str::trim).enumerate() {
+            // The excerpt of a TOML message: `  |`, `1 | a = [`, `  |    ^`.
+            let excerpt = l.is_empty()
+                || l.starts_with('|')
+                || l.split_once('|')
+                    .is_some_and(|(n, _)| n.trim().chars().all(|c| c.is_ascii_digit()));
+            if i == 0 || !excerpt {
+                parts.push(l);
+            }
+        }
+        let mut text = readable_numbers(&parts.join("; "));
+        if text.chars().count() > 300 {
+            text = text.chars().take(300).collect::<String>() + "…";
+        }
+        if text.is_empty() || out.contains(&text) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&text);
+    }
+    out
+}
+
+/// `text` with every decimal number of more than 15 integer digits (`{:.6}` of 1e308 has 309)
+/// written as `2.935052e306`.
+#[must_use]
+pub fn readable_numbers(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(start) = rest.find(|c: char| c.is_ascii_digit()) {
+        out.push_str(&rest[..start]);
+        let tail = &rest[start..];
+        let int_len = tail
+            .find(|c: char| !c.is_ascii_digit())
+            .unwrap_or(tail.len());
+        let mut end = int_len;
+        if tail[end..].starts_with('.') {
+            let frac = &tail[end + 1..];
+            end += 1 + frac
+                .find(|c: char| !c.is_ascii_digit())
+                .unwrap_or(frac.len());
+        }
+        let number = &tail[..end];
+        match number.parse::<f64>() {
+            Ok(v) if int_len > 15 => out.push_str(&format!("{v:.6e}")),
+            _ => out.push_str(number),
+        }
+        rest = &tail[end..];
+    }
+    out.push_str(rest);
+    out
+}
