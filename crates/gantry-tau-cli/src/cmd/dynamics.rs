@@ -147,7 +147,9 @@ pub fn run(args: &Args) -> Result<()> {
     let options = options(args)?;
     let d = dynamics(&DynamicsRequest { robot, options })?;
     if args.json {
-        return crate::json::print(&d);
+        // In the result's field order (robot, model, the state, the answer), as before.
+        println!("{}", serde_json::to_string_pretty(&d)?);
+        return Ok(());
     }
     let result = match (d.forward, d.qdd, d.tau) {
         (true, Some(a), _) => format!("qdd = ({:.9}, {:.9}, {:.9}) m/s²", a[0], a[1], a[2]),
