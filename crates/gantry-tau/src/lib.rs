@@ -99,6 +99,7 @@ pub mod identification;
 pub mod kinematics;
 pub mod math;
 pub mod model;
+pub mod motion;
 pub mod reachability;
 pub mod robot;
 pub mod simulation;

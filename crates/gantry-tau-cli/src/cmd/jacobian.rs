@@ -1,8 +1,8 @@
 //! `gantry-tau jacobian`: J (eq. 14), J⁻¹ (eq. 12) and singularity measures at a pose
-//! ([`gantry_tau::api::kinematics::jacobian`]).
+//! ([`gantry_tau::api::jacobian::jacobian`]).
 
 use anyhow::{Context, Result, bail};
-use gantry_tau::api::kinematics::{JacobianAt, JacobianOptions, JacobianRequest, jacobian};
+use gantry_tau::api::jacobian::{JacobianAt, JacobianOptions, JacobianRequest, jacobian};
 
 use crate::common::{KinArgs, parse_vec3};
 

@@ -1,0 +1,199 @@
+//! The path in cart space: $q(s)$, $q'(s)$, $q''(s)$ and the coefficients of the force along it.
+//!
+//! For a TCP path, $q(s)$ is the general model's inverse kinematics of $p(s)$ (the calibrated
+//! robot's exact geometry, warm-started from the previous point, on the robot's IK branches),
+//! and the derivatives come from the velocity and acceleration maps, not from differences:
+//! $q' = J^{-1}p'$, $q'' = J^{-1}(p'' - \ddot p|_{\dot q = q', \ddot q = 0})$, with $J = J_{TCP}$
+//! of [`crate::kinematics::general_diff`]. For a cart-space path, $q(s)$ is a quintic Hermite
+//! spline through the waypoints ([`crate::simulation::sampled::Sampled`] with $s$ as its time:
+//! C², the natural cubic spline's derivatives at the knots) and the state is its forward
+//! kinematics.
+//!
+//! Along the path the exact inverse dynamics is $\tau = M\ddot q + h(q,\dot q) - Q_g$ with $h$
+//! quadratic in $\dot q$, so with $\dot q = q'\dot s$, $\ddot q = q'u + q''x$:
+//! $\tau = a u + b x + c$, $a = Mq'$, $b = Mq'' + h(q, q')$, $c = -Q_g$ (eq. (17)'s terms of the
+//! general model, [`crate::dynamics::general::terms`]). At any $s$ this *is* the inverse
+//! dynamics, up to round-off.
+
+use super::error::PlanError;
+use super::path::TcpPath;
+use crate::dynamics::general;
+use crate::kinematics::{GeneralState, Workspace, general as gk};
+use crate::math::Vec3;
+use crate::robot::Robot;
+use crate::simulation::sampled::Sampled;
+
+/// The geometric path, in the robot's world frame.
+#[derive(Debug, Clone)]
+pub enum Geometry {
+    /// A TCP path, $s$ its arc length (m).
+    Tcp(TcpPath),
+    /// A cart-space spline, $s$ its chord length in cart space (m).
+    Joint(JointSpline),
+}
+
+impl Geometry {
+    /// $S$, m.
+    #[must_use]
+    pub fn length(&self) -> f64 {
+        match self {
+            Self::Tcp(p) => p.length(),
+            Self::Joint(j) => j.length(),
+        }
+    }
+}
+
+/// A C² spline through cart-space waypoints, parameterised by chord length.
+#[derive(Debug, Clone)]
+pub struct JointSpline {
+    spline: Sampled,
+    length: f64,
+}
+
+impl JointSpline {
+    /// The spline through `waypoints` (cart positions, m; at least 2, consecutive ones
+    /// distinct).
+    ///
+    /// # Errors
+    /// [`PlanError::Option`] for fewer than 2 waypoints, a non-finite one or two equal
+    /// consecutive ones.
+    pub fn new(waypoints: &[Vec3]) -> Result<Self, PlanError> {
+        let bad = |reason: String| PlanError::Option {
+            field: "waypoints",
+            reason,
+        };
+        if waypoints.len() < 2 {
+            return Err(bad("a cart-space path needs at least 2 waypoints".into()));
+        }
+        let mut s = vec![0.0];
+        for (k, w) in waypoints.windows(2).enumerate() {
+            if !w[1].iter().all(|c| c.is_finite()) || !w[0].iter().all(|c| c.is_finite()) {
+                return Err(bad(format!("waypoint {k} or {} is not finite", k + 1)));
+            }
+            let d = (w[1] - w[0]).norm();
+            if !(d > 1e-12) {
+                return Err(bad(format!("waypoints {k} and {} are equal", k + 1)));
+            }
+            s.push(s[k] + d);
+        }
+        let length = s[s.len() - 1];
+        let spline = Sampled::new(crate::simulation::sampled::SampledData {
+            t: s,
+            position: waypoints.to_vec(),
+            velocity: None,
+            acceleration: None,
+        })
+        .map_err(|e| bad(e.to_string()))?;
+        Ok(Self { spline, length })
+    }
+
+    /// $S$, m.
+    #[must_use]
+    pub fn length(&self) -> f64 {
+        self.length
+    }
+}
+
+/// The path's quantities at one arc length.
+#[derive(Debug, Clone, Copy)]
+pub struct PathPoint {
+    /// Arc length, m.
+    pub s: f64,
+    /// The general model's state (cart positions and plate pose).
+    pub state: GeneralState,
+    /// $q'$, m/m.
+    pub dq: Vec3,
+    /// $q''$, 1/m.
+    pub ddq: Vec3,
+    /// $a = Mq'$, N s²/m.
+    pub a: Vec3,
+    /// $b = Mq'' + h(q, q')$, N s²/m².
+    pub b: Vec3,
+    /// $c = -Q_g$, N.
+    pub c: Vec3,
+    /// $|p'|$: TCP speed per unit $\dot s$ (1 on a TCP path).
+    pub tcp_rate: f64,
+}
+
+impl PathPoint {
+    /// Cart positions, m.
+    #[must_use]
+    pub fn q(&self) -> &Vec3 {
+        self.state.q()
+    }
+
+    /// The rigid-body force $\tau = au + bx + c$ (N) at $\ddot s = u$, $\dot s^2 = x$.
+    #[must_use]
+    pub fn force(&self, u: f64, x: f64) -> Vec3 {
+        self.a * u + self.b * x + self.c
+    }
+}
+
+/// Evaluates a [`Geometry`] on one robot, warm-starting each solve from the last.
+#[derive(Debug)]
+pub struct PathEvaluator<'a> {
+    robot: &'a Robot,
+    geometry: &'a Geometry,
+    ws: Workspace,
+}
+
+impl<'a> PathEvaluator<'a> {
+    /// A cold evaluator.
+    #[must_use]
+    pub fn new(robot: &'a Robot, geometry: &'a Geometry) -> Self {
+        Self {
+            robot,
+            geometry,
+            ws: Workspace::default(),
+        }
+    }
+
+    /// The path's quantities at arc length `s` (m, clamped to the path).
+    ///
+    /// # Errors
+    /// [`PlanError::Kinematics`] or [`PlanError::Dynamics`] at `s`.
+    pub fn at(&mut self, s: f64) -> Result<PathPoint, PlanError> {
+        let kin = |source| PlanError::Kinematics { s_m: s, source };
+        let robot = self.robot;
+        let (state, dq, ddq, tcp_rate) = match self.geometry {
+            Geometry::Tcp(path) => {
+                let [p, dp, ddp] = path.at(s);
+                let state = gk::inverse(robot, &p, &mut self.ws).map_err(kin)?;
+                let (dq, ddq) = tcp_to_joint(robot, &state, &dp, &ddp).map_err(kin)?;
+                (state, dq, ddq, dp.norm())
+            }
+            Geometry::Joint(j) => {
+                let [q, dq, ddq] = j.spline.evaluate(s.clamp(0.0, j.length));
+                let state = gk::forward(robot, &q, &mut self.ws).map_err(kin)?;
+                let jt = crate::kinematics::general_diff::tcp_jacobian(robot, &state).map_err(kin)?;
+                (state, dq, ddq, (jt * dq).norm())
+            }
+        };
+        let motion = state.motion(robot, &dq).map_err(kin)?;
+        let terms =
+            general::terms(robot, &motion).map_err(|source| PlanError::Dynamics { s_m: s, source })?;
+        let a = terms.mass_matrix * dq;
+        Ok(PathPoint {
+            s,
+            state,
+            dq,
+            ddq,
+            a,
+            b: terms.mass_matrix * ddq + terms.h,
+            c: -terms.gravity,
+            tcp_rate,
+        })
+    }
+}
+
+/// $q' = J^{-1}p'$ and $q'' = J^{-1}(p'' - \beta)$, $\beta$ the TCP acceleration at
+/// $\dot q = q'$, $\ddot q = 0$ (see [`crate::kinematics::general_diff::joint_motion`]; one
+/// factorisation of the closure matrix for $J$, one for $\beta$).
+fn tcp_to_joint(
+    robot: &Robot,
+    state: &GeneralState,
+    dp: &Vec3,
+    ddp: &Vec3,
+) -> Result<(Vec3, Vec3), crate::KinematicsError> {
+    crate::kinematics::general_diff::joint_motion(robot, state, dp, ddp)
+}
