@@ -34,6 +34,8 @@ pub enum Command {
     Calibrate(cmd::calibrate::Args),
     /// Validate a robot model against measurements.
     Validate(cmd::validate::Args),
+    /// Time-optimal motion along a path within cart velocity, acceleration and force limits.
+    Plan(cmd::plan::Args),
     /// Simulate trajectory tracking with feedforward and PID on the general plant.
     Simulate(cmd::simulate::Args),
     /// Export the robot as a MuJoCo model (MJCF) or a URDF with its loop closures.

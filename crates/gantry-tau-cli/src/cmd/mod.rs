@@ -9,6 +9,7 @@ pub mod fk;
 pub mod identify;
 pub mod ik;
 pub mod jacobian;
+pub mod plan;
 pub mod reproduce;
 pub mod robot;
 pub mod simulate;
@@ -24,6 +25,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Fk(a) => fk::run(&a),
         Command::Jacobian(a) => jacobian::run(&a),
         Command::Workspace(a) => workspace::run(&a),
+        Command::Plan(a) => plan::run(&a),
         Command::Robot(a) => robot::run(&a),
         Command::Dynamics(a) => dynamics::run(&a),
         Command::Campaign(a) => campaign::run(&a),

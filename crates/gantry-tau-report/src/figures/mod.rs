@@ -5,6 +5,7 @@
 
 pub mod control;
 pub mod fig5;
+pub mod plan;
 pub mod robot;
 pub mod view;
 pub mod workspace;

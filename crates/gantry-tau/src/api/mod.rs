@@ -31,6 +31,7 @@ pub mod failure;
 pub mod identify;
 pub mod jacobian;
 pub mod kinematics;
+pub mod plan;
 pub mod reproduce;
 pub mod robot;
 pub mod rows;

@@ -26,8 +26,14 @@ use crate::simulation::sampled::Sampled;
 /// The geometric path, in the robot's world frame.
 #[derive(Debug, Clone)]
 pub enum Geometry {
-    /// A TCP path, $s$ its arc length (m).
-    Tcp(TcpPath),
+    /// A TCP path, $s$ its arc length (m), with a TCP speed limit per segment (m/s; `None`:
+    /// none beyond [`super::Limits::tcp_speed`]), e.g. a G-code feed.
+    Tcp {
+        /// The path.
+        path: TcpPath,
+        /// Speed limit per segment of `path`.
+        speed: Vec<Option<f64>>,
+    },
     /// A cart-space spline, $s$ its chord length in cart space (m).
     Joint(JointSpline),
 }
@@ -37,7 +43,7 @@ impl Geometry {
     #[must_use]
     pub fn length(&self) -> f64 {
         match self {
-            Self::Tcp(p) => p.length(),
+            Self::Tcp { path, .. } => path.length(),
             Self::Joint(j) => j.length(),
         }
     }
@@ -113,6 +119,8 @@ pub struct PathPoint {
     pub c: Vec3,
     /// $|p'|$: TCP speed per unit $\dot s$ (1 on a TCP path).
     pub tcp_rate: f64,
+    /// The path's own TCP speed limit here (the lowest of the segments at a joint), m/s.
+    pub speed_cap: Option<f64>,
 }
 
 impl PathPoint {
@@ -155,23 +163,28 @@ impl<'a> PathEvaluator<'a> {
     pub fn at(&mut self, s: f64) -> Result<PathPoint, PlanError> {
         let kin = |source| PlanError::Kinematics { s_m: s, source };
         let robot = self.robot;
-        let (state, dq, ddq, tcp_rate) = match self.geometry {
-            Geometry::Tcp(path) => {
+        let (state, dq, ddq, tcp_rate, speed_cap) = match self.geometry {
+            Geometry::Tcp { path, speed } => {
                 let [p, dp, ddp] = path.at(s);
                 let state = gk::inverse(robot, &p, &mut self.ws).map_err(kin)?;
                 let (dq, ddq) = tcp_to_joint(robot, &state, &dp, &ddp).map_err(kin)?;
-                (state, dq, ddq, dp.norm())
+                let cap = path
+                    .segments_at(s)
+                    .filter_map(|k| speed.get(k).copied().flatten())
+                    .reduce(f64::min);
+                (state, dq, ddq, dp.norm(), cap)
             }
             Geometry::Joint(j) => {
                 let [q, dq, ddq] = j.spline.evaluate(s.clamp(0.0, j.length));
                 let state = gk::forward(robot, &q, &mut self.ws).map_err(kin)?;
-                let jt = crate::kinematics::general_diff::tcp_jacobian(robot, &state).map_err(kin)?;
-                (state, dq, ddq, (jt * dq).norm())
+                let jt =
+                    crate::kinematics::general_diff::tcp_jacobian(robot, &state).map_err(kin)?;
+                (state, dq, ddq, (jt * dq).norm(), None)
             }
         };
         let motion = state.motion(robot, &dq).map_err(kin)?;
-        let terms =
-            general::terms(robot, &motion).map_err(|source| PlanError::Dynamics { s_m: s, source })?;
+        let terms = general::terms(robot, &motion)
+            .map_err(|source| PlanError::Dynamics { s_m: s, source })?;
         let a = terms.mass_matrix * dq;
         Ok(PathPoint {
             s,
@@ -182,6 +195,7 @@ impl<'a> PathEvaluator<'a> {
             b: terms.mass_matrix * ddq + terms.h,
             c: -terms.gravity,
             tcp_rate,
+            speed_cap,
         })
     }
 }

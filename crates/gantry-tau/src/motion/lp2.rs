@@ -112,7 +112,12 @@ mod tests {
     /// The optimum by enumeration of every vertex of the box and the rows.
     fn brute(c: [f64; 2], lo: [f64; 2], hi: [f64; 2], rows: &[HalfPlane]) -> Option<f64> {
         let mut all = rows.to_vec();
-        all.extend([h(1.0, 0.0, hi[0]), h(-1.0, 0.0, -lo[0]), h(0.0, 1.0, hi[1]), h(0.0, -1.0, -lo[1])]);
+        all.extend([
+            h(1.0, 0.0, hi[0]),
+            h(-1.0, 0.0, -lo[0]),
+            h(0.0, 1.0, hi[1]),
+            h(0.0, -1.0, -lo[1]),
+        ]);
         let mut best: Option<f64> = None;
         for i in 0..all.len() {
             for j in i + 1..all.len() {
@@ -125,7 +130,10 @@ mod tests {
                     (a.gamma * b.beta - a.beta * b.gamma) / det,
                     (a.alpha * b.gamma - a.gamma * b.alpha) / det,
                 ];
-                if all.iter().all(|r| r.alpha * v[0] + r.beta * v[1] <= r.gamma + 1e-9) {
+                if all
+                    .iter()
+                    .all(|r| r.alpha * v[0] + r.beta * v[1] <= r.gamma + 1e-9)
+                {
                     let f = c[0] * v[0] + c[1] * v[1];
                     best = Some(best.map_or(f, |b: f64| b.max(f)));
                 }
@@ -138,7 +146,9 @@ mod tests {
     fn random_programs_agree_with_vertex_enumeration() {
         let mut seed = 12345_u64;
         let mut rand = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
         };
         let (mut feasible, mut infeasible) = (0, 0);
@@ -151,7 +161,10 @@ mod tests {
                 (Some(v), Some(best)) => {
                     feasible += 1;
                     assert!((c[0] * v[0] + c[1] * v[1] - best).abs() < 1e-9);
-                    assert!(rows.iter().all(|r| r.alpha * v[0] + r.beta * v[1] <= r.gamma + 1e-9));
+                    assert!(
+                        rows.iter()
+                            .all(|r| r.alpha * v[0] + r.beta * v[1] <= r.gamma + 1e-9)
+                    );
                 }
                 (None, None) => infeasible += 1,
                 (a, b) => panic!("{a:?} vs {b:?} for {rows:?}"),

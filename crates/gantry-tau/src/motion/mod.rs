@@ -8,4 +8,14 @@
 //! $u = \ddot s$ (TOPP-RA's variables, $x' = 2u$) every limit is linear in $(u, x)$ except viscous
 //! friction, which is $b_v q'\sqrt{x}$ (see [`topp`]). Derivation and numbers: `docs/motion.md`.
 
+pub mod error;
+pub mod joint_path;
+pub mod limits;
+pub mod lp2;
 pub mod path;
+pub mod plan;
+pub mod topp;
+
+pub use error::PlanError;
+pub use limits::Limits;
+pub use plan::{Plan, PlanOptions, plan};

@@ -121,10 +121,8 @@ impl Piece {
                 sweep,
                 rise,
             } => {
-                if !(finite(&centre) && finite(&axis) && finite(&start))
-                    || !sweep.is_finite()
-                    || !rise.is_finite()
-                {
+                let all = finite(&centre) && finite(&axis) && finite(&start);
+                if !(all && sweep.is_finite() && rise.is_finite()) {
                     return Err(PathError::NonFinite { segment: index });
                 }
                 let axis = Vec3::from(axis);
@@ -266,6 +264,51 @@ impl TcpPath {
         self.pieces[k].at(s - self.starts[k])
     }
 
+    /// The segments that contain arc length `s` (m): one, or two at a joint (within
+    /// [`JOIN_TOLERANCE`]).
+    #[must_use]
+    pub fn segments_at(&self, s: f64) -> std::ops::RangeInclusive<usize> {
+        let n = self.pieces.len();
+        let s = s.clamp(0.0, self.length());
+        let k = self.starts[1..n].partition_point(|&b| b <= s);
+        if k > 0 && s - self.starts[k] <= JOIN_TOLERANCE {
+            k - 1..=k
+        } else if k + 1 < n && self.starts[k + 1] - s <= JOIN_TOLERANCE {
+            k..=k + 1
+        } else {
+            k..=k
+        }
+    }
+
+    /// The path cut at its [`TcpPath::corners`]: the pieces between stops, each with the
+    /// indices of its segments in this path.
+    #[must_use]
+    pub fn split_at_corners(&self) -> Vec<(TcpPath, std::ops::Range<usize>)> {
+        let corners = self.corners();
+        let mut cuts: Vec<usize> = corners
+            .iter()
+            .map(|c| self.starts.iter().position(|s| s == c).unwrap_or(0))
+            .collect();
+        cuts.push(self.pieces.len());
+        let mut out = Vec::with_capacity(cuts.len());
+        let mut from = 0;
+        for to in cuts {
+            out.push((
+                Self {
+                    segments: self.segments[from..to].to_vec(),
+                    pieces: self.pieces[from..to].to_vec(),
+                    starts: self.starts[from..=to]
+                        .iter()
+                        .map(|s| s - self.starts[from])
+                        .collect(),
+                },
+                from..to,
+            ));
+            from = to;
+        }
+        out
+    }
+
     /// Arc lengths (m) of the joints where the tangent turns by more than
     /// [`CORNER_TOLERANCE`]: the velocity must be zero there.
     #[must_use]
@@ -282,14 +325,18 @@ impl TcpPath {
 }
 
 /// The paper's helix as segments: `turns` turns about the vertical axis through `centre`
-/// (m), radius `radius` (m), rising `pitch` (m) per turn, starting at $\theta = 0$ on the
-/// $+x$ side.
+/// (m, the middle of the helix's axis, as [`crate::simulation::Helix`]), radius `radius` (m),
+/// rising `pitch` (m) per turn along $+z$, starting on the $+x$ side.
 #[must_use]
 pub fn helix(centre: [f64; 3], radius: f64, pitch: f64, turns: f64) -> Vec<Segment> {
     vec![Segment::Arc {
         centre,
         axis: [0.0, 0.0, 1.0],
-        start: [centre[0] + radius, centre[1], centre[2]],
+        start: [
+            centre[0] + radius,
+            centre[1],
+            centre[2] - 0.5 * pitch * turns,
+        ],
         sweep: turns * std::f64::consts::TAU,
         rise: pitch * turns,
     }]
@@ -339,9 +386,9 @@ mod tests {
     fn the_helix_has_its_radius_and_pitch() {
         let path = TcpPath::new(helix([0.75, 2.3, -0.7], 0.2, 0.1, 2.0)).unwrap();
         let end = path.at(path.length())[0];
-        assert!((end - Vec3::new(0.95, 2.3, -0.5)).norm() < 1e-12);
+        assert!((end - Vec3::new(0.95, 2.3, -0.6)).norm() < 1e-12);
         let mid = path.at(path.length() / 4.0)[0];
-        assert!((mid - Vec3::new(0.55, 2.3, -0.65)).norm() < 1e-12);
+        assert!((mid - Vec3::new(0.55, 2.3, -0.75)).norm() < 1e-12);
         let curvature = path.at(0.3)[2].norm();
         let expected = 0.2 / (0.2 * 0.2 + (0.1 / std::f64::consts::TAU).powi(2));
         assert!(
@@ -360,6 +407,14 @@ mod tests {
         ])
         .unwrap();
         assert_eq!(p.corners(), vec![2.0]);
+        let parts = p.split_at_corners();
+        assert_eq!(parts.len(), 2);
+        assert_eq!((parts[0].0.length(), parts[0].1.clone()), (2.0, 0..2));
+        assert_eq!((parts[1].0.length(), parts[1].1.clone()), (1.0, 2..3));
+        assert!((parts[1].0.at(0.5)[0] - Vec3::new(2.0, 0.5, 0.0)).norm() < 1e-15);
+        assert_eq!(p.segments_at(1.0), 0..=1);
+        assert_eq!(p.segments_at(0.5), 0..=0);
+        assert_eq!(p.segments_at(2.5), 2..=2);
         assert_eq!(
             TcpPath::new(vec![
                 l([0.0; 3], [1.0, 0.0, 0.0]),

@@ -9,6 +9,7 @@ mod export;
 mod general_calibration;
 mod identification;
 mod kinematics;
+mod plan;
 mod properties;
 mod robot;
 mod sampled;

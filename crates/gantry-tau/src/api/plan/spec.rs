@@ -1,0 +1,157 @@
+//! The path of a `plan` request, as the user gives it, and its pieces between stops.
+
+use serde::{Deserialize, Serialize};
+
+use super::super::failure::{Failure, OrFail};
+use crate::math::Vec3;
+use crate::motion::joint_path::{Geometry, JointSpline};
+use crate::motion::path::{Segment, TcpPath, helix};
+
+/// The path to plan along (robot frame, m).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum PathSpec {
+    /// The paper's helix about a vertical axis ([`helix`]).
+    Helix {
+        /// The middle of its axis, m. Default (0.75, 2.3, −0.7).
+        #[serde(default = "helix_centre")]
+        centre: [f64; 3],
+        /// Radius, m. Default 0.2.
+        #[serde(default = "helix_radius")]
+        radius: f64,
+        /// Rise per turn, m. Default 0.1.
+        #[serde(default = "helix_pitch")]
+        pitch: f64,
+        /// Turns. Default 2.
+        #[serde(default = "helix_turns")]
+        turns: f64,
+    },
+    /// A straight line.
+    Line {
+        /// Start, m.
+        from: [f64; 3],
+        /// End, m.
+        to: [f64; 3],
+    },
+    /// Segments end to end (lines, arcs, helices: [`Segment`]); the motion stops at corners.
+    Segments {
+        /// The segments.
+        segments: Vec<Segment>,
+    },
+    /// A C² spline through cart positions (m), parameterised by chord length.
+    Joint {
+        /// Waypoints, m.
+        waypoints: Vec<[f64; 3]>,
+    },
+}
+
+fn helix_centre() -> [f64; 3] {
+    [0.75, 2.3, -0.7]
+}
+fn helix_radius() -> f64 {
+    0.2
+}
+fn helix_pitch() -> f64 {
+    0.1
+}
+fn helix_turns() -> f64 {
+    2.0
+}
+
+impl PathSpec {
+    /// The paper's helix with its defaults.
+    #[must_use]
+    pub fn default_helix() -> Self {
+        Self::Helix {
+            centre: helix_centre(),
+            radius: helix_radius(),
+            pitch: helix_pitch(),
+            turns: helix_turns(),
+        }
+    }
+}
+
+/// The path in a few words.
+#[must_use]
+pub fn describe(spec: &PathSpec) -> String {
+    match spec {
+        PathSpec::Helix { turns, .. } => format!("helix, {turns} turns"),
+        PathSpec::Line { .. } => "straight line".into(),
+        PathSpec::Segments { segments } => format!("{} segments", segments.len()),
+        PathSpec::Joint { waypoints } => format!("{} cart-space waypoints", waypoints.len()),
+    }
+}
+
+/// A TCP path cut at its corners, each piece with its segments' speed limits.
+fn tcp_pieces(segments: Vec<Segment>, speed: &[Option<f64>]) -> Result<Vec<Geometry>, Failure> {
+    let path = TcpPath::new(segments).or_fail()?;
+    Ok(path
+        .split_at_corners()
+        .into_iter()
+        .map(|(path, range)| Geometry::Tcp {
+            path,
+            speed: speed.get(range).map_or_else(Vec::new, <[_]>::to_vec),
+        })
+        .collect())
+}
+
+/// The pieces of the path between stops, and notes on the input.
+///
+/// # Errors
+/// The path's [`crate::motion::path::PathError`] or [`crate::motion::PlanError`].
+pub fn pieces(spec: &PathSpec) -> Result<(Vec<Geometry>, Vec<String>), Failure> {
+    match spec {
+        PathSpec::Helix {
+            centre,
+            radius,
+            pitch,
+            turns,
+        } => Ok((
+            tcp_pieces(helix(*centre, *radius, *pitch, *turns), &[])?,
+            vec![],
+        )),
+        PathSpec::Line { from, to } => Ok((
+            tcp_pieces(
+                vec![Segment::Line {
+                    from: *from,
+                    to: *to,
+                }],
+                &[],
+            )?,
+            vec![],
+        )),
+        PathSpec::Segments { segments } => Ok((tcp_pieces(segments.clone(), &[])?, vec![])),
+        PathSpec::Joint { waypoints } => {
+            let w: Vec<Vec3> = waypoints.iter().map(|p| Vec3::from(*p)).collect();
+            Ok((
+                vec![Geometry::Joint(JointSpline::new(&w).or_fail()?)],
+                vec![],
+            ))
+        }
+    }
+}
+
+/// The points of the columns `names` of a CSV text (the file `path`, as messages name it):
+/// TCP points `x,y,z` or cart positions `q1,q2,q3`, m; other columns are ignored.
+///
+/// # Errors
+/// The reader's [`super::super::rows::RowsError`] naming the row and column; fewer than 2 rows.
+pub fn read_points(text: &str, path: &str, names: [&str; 3]) -> Result<Vec<[f64; 3]>, Failure> {
+    let mut rows = super::super::rows::CsvRows::new(text.as_bytes(), path).or_fail()?;
+    let cols = [
+        rows.column(names[0]).or_fail()?,
+        rows.column(names[1]).or_fail()?,
+        rows.column(names[2]).or_fail()?,
+    ];
+    let mut out = Vec::new();
+    while let Some(r) = rows.next_row().or_fail()? {
+        out.push(cols.map(|c| r[c]));
+    }
+    if out.len() < 2 {
+        return Err(Failure::Invalid(format!(
+            "{path}: a path needs at least 2 rows, got {}",
+            out.len()
+        )));
+    }
+    Ok(out)
+}

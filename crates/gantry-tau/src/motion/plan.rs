@@ -1,0 +1,470 @@
+//! The plan: grid, passes, the check at the control rate and the refinement rounds.
+//!
+//! Each round solves [`super::topp`] on every piece of the path (the path is cut at its
+//! corners, where the motion stops), samples the result at the control rate and evaluates at
+//! every sample the exact quantities: $\dot q = q'\dot s$, $\ddot q = q'u + q''x$ and
+//! $\tau = au + bx + c + f(\dot q)$ (the exact inverse dynamics of the general model with the
+//! smooth friction of [`crate::dynamics::Friction`]). Between nodes $u$ is constant, so every
+//! sample is exact; a sample over a limit tightens that limit at the two nodes of its interval
+//! by the excess, and the next round solves again. The viscous friction's tangent points move
+//! to the last solution each round. The plan ends when no sample exceeds a limit and the
+//! duration has settled.
+
+use super::error::PlanError;
+use super::joint_path::{Geometry, PathEvaluator, PathPoint};
+use super::limits::Limits;
+use super::topp::{self, Limit, Node, Tightening};
+use crate::dynamics::Friction;
+use crate::math::Vec3;
+use crate::robot::Robot;
+
+/// A sample over its limit by less than this fraction counts as within.
+pub const CHECK_TOLERANCE: f64 = 1e-9;
+
+/// Most samples a plan writes.
+pub const MAX_SAMPLES: usize = 3_600_000;
+
+/// Most grid points.
+pub const MAX_GRID: usize = 1_000_000;
+
+/// Options of [`plan`].
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PlanOptions {
+    /// Grid intervals over the whole path (each piece gets its share by length, at least 8).
+    pub grid: usize,
+    /// Control rate, Hz: the samples of the trajectory and of the check.
+    pub rate: f64,
+    /// Most rounds of solve and check.
+    pub max_rounds: usize,
+}
+
+impl Default for PlanOptions {
+    fn default() -> Self {
+        Self {
+            grid: 400,
+            rate: 1000.0,
+            max_rounds: 12,
+        }
+    }
+}
+
+/// One sample of the planned trajectory.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// Time, s.
+    pub t: f64,
+    /// Arc length along the whole path, m.
+    pub s: f64,
+    /// $\dot s$, m/s.
+    pub sd: f64,
+    /// Cart positions, m.
+    pub q: Vec3,
+    /// Cart velocities, m/s.
+    pub qd: Vec3,
+    /// Cart accelerations, m/s².
+    pub qdd: Vec3,
+    /// Actuator forces (friction included when the limits have it), N.
+    pub tau: Vec3,
+    /// TCP speed, m/s.
+    pub tcp_speed: f64,
+}
+
+/// One node of the final grid.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct NodeOut {
+    /// Arc length along the whole path, m.
+    pub s: f64,
+    /// $\dot s$ of the plan, m/s.
+    pub sd: f64,
+    /// $\dot s$ of the maximum-velocity curve, m/s.
+    pub sd_max: f64,
+    /// The limit that bounds the motion here.
+    pub active: Limit,
+}
+
+/// The largest value over its limit, over all samples.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Worst {
+    /// $\max|\dot q_i|/\bar v_i$ per cart.
+    pub velocity: [f64; 3],
+    /// $\max|\ddot q_i|/\bar a_i$.
+    pub acceleration: [f64; 3],
+    /// $\max|\tau_i|/\bar\tau_i$.
+    pub force: [f64; 3],
+    /// $\max|\dot p|/\bar v$ (0 without a TCP limit).
+    pub tcp_speed: f64,
+}
+
+/// A planned motion.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    /// Duration, s.
+    pub duration: f64,
+    /// Samples at the control rate, from $t = 0$ to the duration (the last at the duration).
+    pub samples: Vec<Sample>,
+    /// The final grid.
+    pub nodes: Vec<NodeOut>,
+    /// Arc lengths where the path was cut (corners: the motion stops), m.
+    pub stops: Vec<f64>,
+    /// Rounds of solve and check done.
+    pub rounds: usize,
+    /// The worst ratios over the samples.
+    pub worst: Worst,
+    /// Duration of each round, s (how the refinement and the friction settled).
+    pub round_durations: Vec<f64>,
+}
+
+/// One piece of the path between stops, as the rounds see it.
+struct Piece<'a> {
+    geometry: &'a Geometry,
+    offset: f64,
+    nodes: Vec<Node>,
+    x: Vec<f64>,
+    u: Vec<f64>,
+    active: Vec<Limit>,
+    /// Time at each node from the piece's start, s.
+    t: Vec<f64>,
+}
+
+impl Piece<'_> {
+    fn duration(&self) -> f64 {
+        self.t[self.t.len() - 1]
+    }
+}
+
+fn build_piece<'a>(
+    robot: &Robot,
+    geometry: &'a Geometry,
+    offset: f64,
+    intervals: usize,
+) -> Result<Piece<'a>, PlanError> {
+    let length = geometry.length();
+    let mut eval = PathEvaluator::new(robot, geometry);
+    let points: Vec<PathPoint> = (0..=intervals)
+        .map(|i| eval.at(length * i as f64 / intervals as f64))
+        .collect::<Result<_, _>>()?;
+    let nodes = (0..points.len())
+        .map(|i| {
+            let lo = i.saturating_sub(1);
+            let hi = (i + 1).min(points.len() - 1);
+            let around: Vec<&PathPoint> = points[lo..=hi].iter().collect();
+            Node {
+                point: points[i],
+                coulomb_sign: topp::coulomb_signs(&around),
+                tightening: Tightening::default(),
+                tangent_at: 0.0,
+            }
+        })
+        .collect();
+    Ok(Piece {
+        geometry,
+        offset,
+        nodes,
+        x: Vec::new(),
+        u: Vec::new(),
+        active: Vec::new(),
+        t: Vec::new(),
+    })
+}
+
+fn solve_piece(piece: &mut Piece<'_>, limits: &Limits, first: bool) -> Result<(), PlanError> {
+    for (i, node) in piece.nodes.iter_mut().enumerate() {
+        let (xcap, _) = topp::cap(node, limits);
+        let floor = if xcap.is_finite() { xcap * 1e-4 } else { 1e-4 };
+        node.tangent_at = if first || piece.x.is_empty() {
+            if xcap.is_finite() { xcap } else { 1.0 }
+        } else {
+            piece.x[i].max(floor)
+        };
+    }
+    let sets = topp::controllable_sets(&piece.nodes, limits)?;
+    let (x, u, active) = topp::forward_pass(&piece.nodes, limits, &sets);
+    let mut t = vec![0.0; x.len()];
+    for i in 0..x.len() - 1 {
+        let ds = piece.nodes[i + 1].point.s - piece.nodes[i].point.s;
+        let v = x[i].max(0.0).sqrt() + x[i + 1].max(0.0).sqrt();
+        if !(v > 0.0) {
+            return Err(PlanError::Infeasible {
+                s_m: piece.offset + piece.nodes[i].point.s,
+                reason: "the path speed is zero inside the path".into(),
+            });
+        }
+        t[i + 1] = t[i] + 2.0 * ds / v;
+    }
+    piece.x = x;
+    piece.u = u;
+    piece.active = active;
+    piece.t = t;
+    Ok(())
+}
+
+/// A sample's excess over a limit, to tighten.
+struct Excess {
+    piece: usize,
+    interval: usize,
+    limit: Limit,
+    ratio: f64,
+}
+
+/// The samples of one round and what the check found.
+struct Checked {
+    samples: Vec<Sample>,
+    worst: Worst,
+    /// The worst sample of all: its limit, value / limit and time (s).
+    worst_one: (Limit, f64, f64),
+}
+
+/// Samples every piece at `rate` and records each sample's ratios.
+fn sample_all(
+    robot: &Robot,
+    pieces: &[Piece<'_>],
+    limits: &Limits,
+    rate: f64,
+    excesses: &mut Vec<Excess>,
+) -> Result<Checked, PlanError> {
+    let total: f64 = pieces.iter().map(Piece::duration).sum();
+    let dt = 1.0 / rate;
+    let count = (total * rate).floor() as usize + 2;
+    if count > MAX_SAMPLES {
+        return Err(PlanError::TooLarge {
+            what: "samples",
+            count,
+            max: MAX_SAMPLES,
+        });
+    }
+    let friction = limits.friction.unwrap_or(Friction {
+        viscous: [0.0; 3],
+        coulomb: [0.0; 3],
+        smoothing_velocity: 1e-3,
+    });
+    let mut worst = Worst {
+        velocity: [0.0; 3],
+        acceleration: [0.0; 3],
+        force: [0.0; 3],
+        tcp_speed: 0.0,
+    };
+    let mut worst_one = (Limit::Reach, 0.0, 0.0);
+    let mut samples = Vec::with_capacity(count);
+    let mut start = 0.0;
+    let mut k = 0usize;
+    for (pi, piece) in pieces.iter().enumerate() {
+        let mut eval = PathEvaluator::new(robot, piece.geometry);
+        let end = start + piece.duration();
+        let last_piece = pi + 1 == pieces.len();
+        let mut interval = 0;
+        loop {
+            let t_global = k as f64 * dt;
+            let t = if t_global > end || (last_piece && t_global >= end) {
+                if !last_piece {
+                    break;
+                }
+                end
+            } else {
+                t_global
+            };
+            let tl = t - start;
+            while interval + 2 < piece.t.len() && piece.t[interval + 1] <= tl {
+                interval += 1;
+            }
+            let i = interval;
+            let tau_t = (tl - piece.t[i]).max(0.0);
+            let sd0 = piece.x[i].max(0.0).sqrt();
+            let u = piece.u[i];
+            let s_lo = piece.nodes[i].point.s;
+            let s_hi = piece.nodes[i + 1].point.s;
+            let sd = (sd0 + u * tau_t).max(0.0);
+            let s = (s_lo + sd0 * tau_t + 0.5 * u * tau_t * tau_t).clamp(s_lo, s_hi);
+            let x = sd * sd;
+            let p = eval.at(s)?;
+            let qd = p.dq * sd;
+            let qdd = p.dq * u + p.ddq * x;
+            let tau = p.force(u, x) + friction.force(&qd);
+            let tcp_speed = p.tcp_rate * sd;
+            let mut note = |limit: Limit, ratio: f64, slot: &mut f64| {
+                if ratio > *slot {
+                    *slot = ratio;
+                }
+                if ratio > worst_one.1 {
+                    worst_one = (limit, ratio, t);
+                }
+                if ratio > 1.0 + CHECK_TOLERANCE {
+                    excesses.push(Excess {
+                        piece: pi,
+                        interval: i,
+                        limit,
+                        ratio,
+                    });
+                }
+            };
+            for j in 0..3 {
+                note(
+                    Limit::Velocity(j),
+                    qd[j].abs() / limits.velocity[j],
+                    &mut worst.velocity[j],
+                );
+                note(
+                    Limit::Acceleration(j),
+                    qdd[j].abs() / limits.acceleration[j],
+                    &mut worst.acceleration[j],
+                );
+                note(
+                    Limit::Force(j),
+                    tau[j].abs() / limits.force[j],
+                    &mut worst.force[j],
+                );
+            }
+            if let Some(v) = topp::tcp_speed_limit(limits, &p) {
+                note(Limit::TcpSpeed, tcp_speed / v, &mut worst.tcp_speed);
+            }
+            samples.push(Sample {
+                t,
+                s: piece.offset + s,
+                sd,
+                q: *p.q(),
+                qd,
+                qdd,
+                tau,
+                tcp_speed,
+            });
+            if t >= end {
+                break;
+            }
+            k += 1;
+        }
+        start = end;
+    }
+    Ok(Checked {
+        samples,
+        worst,
+        worst_one,
+    })
+}
+
+fn tighten(pieces: &mut [Piece<'_>], excesses: &[Excess]) {
+    for e in excesses {
+        let factor = 1.0 / (e.ratio * (1.0 + 1e-6));
+        let nodes = &mut pieces[e.piece].nodes;
+        for node in &mut nodes[e.interval..=e.interval + 1] {
+            let t = &mut node.tightening;
+            let slot = match e.limit {
+                Limit::Velocity(j) => &mut t.velocity[j],
+                Limit::Acceleration(j) => &mut t.acceleration[j],
+                Limit::Force(j) => &mut t.force[j],
+                Limit::TcpSpeed => &mut t.tcp_speed,
+                Limit::Reach => continue,
+            };
+            *slot = slot.min(1.0) * factor.min(1.0);
+        }
+    }
+}
+
+/// The time-optimal motion along `pieces` (consecutive parts of one path, each starting and
+/// ending at rest; `stops` their start arc lengths after the first) within `limits`.
+///
+/// # Errors
+/// [`PlanError`]: bad options or limits, kinematic or dynamic failures along the path (with
+/// $s$), no feasible motion, or limits still exceeded after `max_rounds`.
+pub fn plan(
+    robot: &Robot,
+    pieces: &[Geometry],
+    limits: &Limits,
+    options: &PlanOptions,
+) -> Result<Plan, PlanError> {
+    limits.validate()?;
+    if !(options.rate.is_finite() && options.rate > 0.0) {
+        return Err(PlanError::Option {
+            field: "rate",
+            reason: format!("must be positive and finite, got {}", options.rate),
+        });
+    }
+    if options.grid < 2 || options.grid > MAX_GRID {
+        return Err(PlanError::Option {
+            field: "grid",
+            reason: format!("must be within 2..={MAX_GRID}, got {}", options.grid),
+        });
+    }
+    if options.max_rounds == 0 {
+        return Err(PlanError::Option {
+            field: "max_rounds",
+            reason: "must be at least 1".into(),
+        });
+    }
+    if pieces.is_empty() {
+        return Err(PlanError::Option {
+            field: "path",
+            reason: "no path to plan".into(),
+        });
+    }
+    let total: f64 = pieces.iter().map(Geometry::length).sum();
+    let mut built = Vec::with_capacity(pieces.len());
+    let mut offset = 0.0;
+    let mut stops = Vec::new();
+    for (k, g) in pieces.iter().enumerate() {
+        let share = (options.grid as f64 * g.length() / total).ceil() as usize;
+        if k > 0 {
+            stops.push(offset);
+        }
+        built.push(build_piece(robot, g, offset, share.max(8))?);
+        offset += g.length();
+    }
+    let mut excesses = Vec::new();
+    let mut durations = Vec::new();
+    let mut round = 0;
+    loop {
+        round += 1;
+        for p in &mut built {
+            solve_piece(p, limits, round == 1)?;
+        }
+        excesses.clear();
+        let Checked {
+            samples,
+            worst,
+            worst_one,
+        } = sample_all(robot, &built, limits, options.rate, &mut excesses)?;
+        let duration: f64 = built.iter().map(Piece::duration).sum();
+        let settled = durations
+            .last()
+            .is_some_and(|d: &f64| (d - duration).abs() <= 1e-6 * duration);
+        let friction = limits.friction.is_some_and(|f| !f.is_off());
+        durations.push(duration);
+        if excesses.is_empty() && (settled || !friction) {
+            let nodes = node_out(&built, limits);
+            return Ok(Plan {
+                duration,
+                samples,
+                nodes,
+                stops,
+                rounds: round,
+                worst,
+                round_durations: durations,
+            });
+        }
+        if round >= options.max_rounds {
+            let (limit, ratio, t_s) = worst_one;
+            return Err(PlanError::NotConverged {
+                rounds: round,
+                what: limit.name(),
+                ratio,
+                t_s,
+            });
+        }
+        tighten(&mut built, &excesses);
+    }
+}
+
+fn node_out(pieces: &[Piece<'_>], limits: &Limits) -> Vec<NodeOut> {
+    let mut out = Vec::new();
+    for p in pieces {
+        let mvc = topp::maximum_velocity_curve(&p.nodes, limits);
+        for (i, node) in p.nodes.iter().enumerate() {
+            out.push(NodeOut {
+                s: p.offset + node.point.s,
+                sd: p.x[i].max(0.0).sqrt(),
+                sd_max: mvc[i].max(0.0).sqrt(),
+                active: p.active[i],
+            });
+        }
+    }
+    out
+}
