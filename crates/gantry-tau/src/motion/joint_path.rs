@@ -18,7 +18,7 @@
 use super::error::PlanError;
 use super::path::TcpPath;
 use crate::dynamics::general;
-use crate::kinematics::{GeneralState, Workspace, general as gk};
+use crate::kinematics::{GeneralState, Workspace, general as gk, general_diff};
 use crate::math::Vec3;
 use crate::robot::Robot;
 use crate::simulation::sampled::Sampled;
@@ -163,26 +163,40 @@ impl<'a> PathEvaluator<'a> {
     pub fn at(&mut self, s: f64) -> Result<PathPoint, PlanError> {
         let kin = |source| PlanError::Kinematics { s_m: s, source };
         let robot = self.robot;
-        let (state, dq, ddq, tcp_rate, speed_cap) = match self.geometry {
+        let (state, jt, dp, ddp, given, speed_cap) = match self.geometry {
             Geometry::Tcp { path, speed } => {
                 let [p, dp, ddp] = path.at(s);
                 let state = gk::inverse(robot, &p, &mut self.ws).map_err(kin)?;
-                let (dq, ddq) = tcp_to_joint(robot, &state, &dp, &ddp).map_err(kin)?;
+                let jt = general_diff::tcp_jacobian(robot, &state).map_err(kin)?;
                 let cap = path
                     .segments_at(s)
                     .filter_map(|k| speed.get(k).copied().flatten())
                     .reduce(f64::min);
-                (state, dq, ddq, dp.norm(), cap)
+                (state, jt, dp, ddp, None, cap)
             }
             Geometry::Joint(j) => {
                 let [q, dq, ddq] = j.spline.evaluate(s.clamp(0.0, j.length));
                 let state = gk::forward(robot, &q, &mut self.ws).map_err(kin)?;
-                let jt =
-                    crate::kinematics::general_diff::tcp_jacobian(robot, &state).map_err(kin)?;
-                (state, dq, ddq, (jt * dq).norm(), None)
+                let jt = general_diff::tcp_jacobian(robot, &state).map_err(kin)?;
+                let dp = jt * dq;
+                (state, jt, dp, Vec3::zeros(), Some((dq, ddq)), None)
             }
         };
+        let singular = || kin(crate::KinematicsError::ParallelSingularity { rcond: 0.0 });
+        let lu = jt.lu();
+        let dq = match given {
+            Some((dq, _)) => dq,
+            None => lu.solve(&dp).ok_or_else(singular)?,
+        };
+        // One factorisation of the closure matrix for q' (in J) and one for the motion at
+        // q̇ = q', which gives both the TCP's bias acceleration (for q'') and the dynamics.
         let motion = state.motion(robot, &dq).map_err(kin)?;
+        let ddq = match given {
+            Some((_, ddq)) => ddq,
+            None => lu
+                .solve(&(ddp - tcp_bias(robot, &motion)))
+                .ok_or_else(singular)?,
+        };
         let terms = general::terms(robot, &motion)
             .map_err(|source| PlanError::Dynamics { s_m: s, source })?;
         let a = terms.mass_matrix * dq;
@@ -194,20 +208,135 @@ impl<'a> PathEvaluator<'a> {
             a,
             b: terms.mass_matrix * ddq + terms.h,
             c: -terms.gravity,
-            tcp_rate,
+            tcp_rate: dp.norm(),
             speed_cap,
         })
     }
 }
 
-/// $q' = J^{-1}p'$ and $q'' = J^{-1}(p'' - \beta)$, $\beta$ the TCP acceleration at
-/// $\dot q = q'$, $\ddot q = 0$ (see [`crate::kinematics::general_diff::joint_motion`]; one
-/// factorisation of the closure matrix for $J$, one for $\beta$).
-fn tcp_to_joint(
-    robot: &Robot,
-    state: &GeneralState,
-    dp: &Vec3,
-    ddp: &Vec3,
-) -> Result<(Vec3, Vec3), crate::KinematicsError> {
-    crate::kinematics::general_diff::joint_motion(robot, state, dp, ddp)
+/// The TCP's acceleration at $\ddot q = 0$ for the motion's $\dot q$ (world frame, m/s²):
+/// $a_0 + \alpha_0\times Rt + \omega\times(\omega\times Rt)$, $[a_0;\alpha_0] = A^{-1}\gamma$
+/// (as [`crate::kinematics::general_diff::tcp_motion`]).
+fn tcp_bias(robot: &Robot, motion: &crate::kinematics::Motion<'_>) -> Vec3 {
+    let arm = motion.state().pose().rotation * robot.plate().tcp;
+    let twist = motion.twist();
+    let bias = motion.bias_acceleration();
+    let w = Vec3::new(twist[3], twist[4], twist[5]);
+    let a0 = Vec3::new(bias[0], bias[1], bias[2]);
+    let alpha0 = Vec3::new(bias[3], bias[4], bias[5]);
+    a0 + alpha0.cross(&arm) + w.cross(&w.cross(&arm))
+}
+
+/// The path between the grid's nodes, as the samples see it: $q(s)$ is the quintic Hermite
+/// polynomial through $q, q', q''$ of the two nodes around $s$ (C²; its distance from the
+/// general model's IK of the TCP path is $O(\Delta^6)$, below 1e-12 m on the default grids,
+/// tested), and the state is the forward kinematics of that $q$, warm-started from the previous
+/// sample. The trajectory's $q$ columns are these positions, and its forces are the exact
+/// inverse dynamics at them.
+#[derive(Debug)]
+pub struct Interpolant<'a> {
+    robot: &'a Robot,
+    geometry: &'a Geometry,
+    spline: Sampled,
+    ws: Workspace,
+}
+
+/// The spline at one arc length.
+#[derive(Debug, Clone, Copy)]
+pub struct SplinePoint {
+    /// $q$, m.
+    pub q: Vec3,
+    /// $q'$, m/m.
+    pub dq: Vec3,
+    /// $q''$, 1/m.
+    pub ddq: Vec3,
+    /// The path's TCP speed limit here, m/s.
+    pub speed_cap: Option<f64>,
+}
+
+impl<'a> Interpolant<'a> {
+    /// The interpolant through `nodes` (increasing $s$) of `geometry`.
+    ///
+    /// # Errors
+    /// [`PlanError::Option`] when the nodes cannot make a spline (not increasing).
+    pub fn new(
+        robot: &'a Robot,
+        geometry: &'a Geometry,
+        nodes: &[PathPoint],
+    ) -> Result<Self, PlanError> {
+        let spline = Sampled::new(crate::simulation::sampled::SampledData {
+            t: nodes.iter().map(|n| n.s).collect(),
+            position: nodes.iter().map(|n| *n.q()).collect(),
+            velocity: Some(nodes.iter().map(|n| n.dq).collect()),
+            acceleration: Some(nodes.iter().map(|n| n.ddq).collect()),
+        })
+        .map_err(|e| PlanError::Option {
+            field: "grid",
+            reason: e.to_string(),
+        })?;
+        let mut ws = Workspace::default();
+        ws.start_from(&nodes[0].state);
+        Ok(Self {
+            robot,
+            geometry,
+            spline,
+            ws,
+        })
+    }
+
+    /// Warm-starts the next [`Interpolant::state`] from the first node again.
+    pub fn restart(&mut self, first: &PathPoint) {
+        self.ws.start_from(&first.state);
+    }
+
+    /// $q, q', q''$ of the spline and the path's TCP speed limit at arc length `s` (m), on the
+    /// grid's interval `i` ($s_i \le s \le s_{i+1}$).
+    #[must_use]
+    pub fn at(&self, i: usize, s: f64) -> SplinePoint {
+        let [q, dq, ddq] = self.spline.evaluate_on(i, s);
+        let speed_cap = match self.geometry {
+            Geometry::Tcp { path, speed } => path
+                .segments_at(s)
+                .filter_map(|k| speed.get(k).copied().flatten())
+                .reduce(f64::min),
+            Geometry::Joint(_) => None,
+        };
+        SplinePoint {
+            q,
+            dq,
+            ddq,
+            speed_cap,
+        }
+    }
+
+    /// The general model's state at the spline's $q$ (forward kinematics, warm-started from
+    /// the last call).
+    ///
+    /// # Errors
+    /// [`PlanError::Kinematics`] when the forward kinematics fails.
+    pub fn state(&mut self, point: &SplinePoint, s: f64) -> Result<GeneralState, PlanError> {
+        gk::forward(self.robot, &point.q, &mut self.ws)
+            .map_err(|source| PlanError::Kinematics { s_m: s, source })
+    }
+
+    /// $|p'|$ at a sample point: 1 on a TCP path (its $s$ is arc length), $|J q'|$ on a
+    /// cart-space path.
+    ///
+    /// # Errors
+    /// [`PlanError::Kinematics`] for a singular $J$.
+    pub fn tcp_rate(
+        &self,
+        point: &SplinePoint,
+        state: &GeneralState,
+        s: f64,
+    ) -> Result<f64, PlanError> {
+        match self.geometry {
+            Geometry::Tcp { .. } => Ok(1.0),
+            Geometry::Joint(_) => {
+                let jt = crate::kinematics::general_diff::tcp_jacobian(self.robot, state)
+                    .map_err(|source| PlanError::Kinematics { s_m: s, source })?;
+                Ok((jt * point.dq).norm())
+            }
+        }
+    }
 }

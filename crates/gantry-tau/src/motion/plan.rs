@@ -11,10 +11,10 @@
 //! duration has settled.
 
 use super::error::PlanError;
-use super::joint_path::{Geometry, PathEvaluator, PathPoint};
+use super::joint_path::{Geometry, Interpolant, PathEvaluator, PathPoint};
 use super::limits::Limits;
 use super::topp::{self, Limit, Node, Tightening};
-use crate::dynamics::Friction;
+use crate::dynamics::{DynamicsError, Friction, general as gd};
 use crate::math::Vec3;
 use crate::robot::Robot;
 
@@ -118,8 +118,16 @@ pub struct Plan {
 /// One piece of the path between stops, as the rounds see it.
 struct Piece<'a> {
     geometry: &'a Geometry,
+    /// The spline through the nodes, for the samples.
+    interp: Interpolant<'a>,
     offset: f64,
     nodes: Vec<Node>,
+    /// The nodes' path points (as `nodes[i].point`).
+    points: Vec<PathPoint>,
+    /// $a$, $b$, $c$ per node (for [`Check::Screen`]).
+    coef: [Vec<Vec3>; 3],
+    /// $|p'|$ per node.
+    rate: Vec<f64>,
     x: Vec<f64>,
     u: Vec<f64>,
     active: Vec<Limit>,
@@ -134,7 +142,7 @@ impl Piece<'_> {
 }
 
 fn build_piece<'a>(
-    robot: &Robot,
+    robot: &'a Robot,
     geometry: &'a Geometry,
     offset: f64,
     intervals: usize,
@@ -157,10 +165,20 @@ fn build_piece<'a>(
             }
         })
         .collect();
+    let coef = [
+        points.iter().map(|p| p.a).collect(),
+        points.iter().map(|p| p.b).collect(),
+        points.iter().map(|p| p.c).collect(),
+    ];
+    let rate = points.iter().map(|p| p.tcp_rate).collect();
     Ok(Piece {
         geometry,
+        interp: Interpolant::new(robot, geometry, &points)?,
         offset,
         nodes,
+        points,
+        coef,
+        rate,
         x: Vec::new(),
         u: Vec::new(),
         active: Vec::new(),
@@ -178,8 +196,9 @@ fn solve_piece(piece: &mut Piece<'_>, limits: &Limits, first: bool) -> Result<()
             piece.x[i].max(floor)
         };
     }
-    let sets = topp::controllable_sets(&piece.nodes, limits)?;
-    let (x, u, active) = topp::forward_pass(&piece.nodes, limits, &sets);
+    let table = topp::RowTable::new(&piece.nodes, limits);
+    let sets = topp::controllable_sets(&piece.nodes, &table)?;
+    let (x, u, active) = topp::forward_pass(&piece.nodes, &table, &sets);
     let mut t = vec![0.0; x.len()];
     for i in 0..x.len() - 1 {
         let ds = piece.nodes[i + 1].point.s - piece.nodes[i].point.s;
@@ -215,12 +234,102 @@ struct Checked {
     worst_one: (Limit, f64, f64),
 }
 
+/// How a round evaluates the forces (and a cart-space path's TCP speed) at the samples.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Check {
+    /// From the nodes' coefficients $a, b, c$ (and $|p'|$), interpolated by cubics through four
+    /// nodes: $O(\Delta^4)$, within [`SCREEN_MARGIN`] of the exact values on the default grids.
+    /// Samples within the margin of a limit count as over it.
+    Screen,
+    /// The exact inverse dynamics at the spline's $q, \dot q, \ddot q$ (the written file's).
+    Exact,
+}
+
+/// The screening rounds hold every limit to this fraction below it, so that the exact pass
+/// finds none exceeded.
+pub const SCREEN_MARGIN: f64 = 2e-5;
+
+/// The cubic through the values at nodes $j-1..j+2$ (shifted to stay inside), at $s_i + w\Delta$.
+fn cubic<T>(v: &[T], i: usize, w: f64) -> T
+where
+    T: Copy + std::ops::Mul<f64, Output = T> + std::ops::Add<Output = T>,
+{
+    let n = v.len();
+    if n < 4 {
+        return if n == 1 {
+            v[0]
+        } else {
+            v[i] * (1.0 - w) + v[i + 1] * w
+        };
+    }
+    let j = i.clamp(1, n - 3);
+    let x = w + (i as f64 - j as f64);
+    // Lagrange weights at nodes -1, 0, 1, 2 for the local coordinate x.
+    let l = [
+        -x * (x - 1.0) * (x - 2.0) / 6.0,
+        (x + 1.0) * (x - 1.0) * (x - 2.0) / 2.0,
+        -(x + 1.0) * x * (x - 2.0) / 2.0,
+        (x + 1.0) * x * (x - 1.0) / 6.0,
+    ];
+    v[j - 1] * l[0] + v[j] * l[1] + v[j + 1] * l[2] + v[j + 2] * l[3]
+}
+
+/// The forces and TCP speed of one sample.
+#[allow(clippy::too_many_arguments)]
+fn sample_dynamics(
+    robot: &Robot,
+    piece: &mut Piece<'_>,
+    check: Check,
+    spline: &super::joint_path::SplinePoint,
+    (i, w, s): (usize, f64, f64),
+    (u, x, sd): (f64, f64, f64),
+    friction: &Friction,
+    speed_limited: bool,
+) -> Result<(Vec3, f64), PlanError> {
+    let qd = spline.dq * sd;
+    let qdd = spline.dq * u + spline.ddq * x;
+    match check {
+        Check::Screen => {
+            let a = cubic(&piece.coef[0], i, w);
+            let b = cubic(&piece.coef[1], i, w);
+            let c = cubic(&piece.coef[2], i, w);
+            let rate = cubic(&piece.rate, i, w);
+            Ok((a * u + b * x + c + friction_force(friction, &qd), rate * sd))
+        }
+        Check::Exact => {
+            let state = piece.interp.state(spline, s)?;
+            let dynamics = |source| PlanError::Dynamics { s_m: s, source };
+            let motion = state
+                .motion(robot, &qd)
+                .map_err(|e| dynamics(DynamicsError::from(e)))?;
+            let tau = gd::inverse(robot, &motion, &qdd).map_err(dynamics)?
+                + friction_force(friction, &qd);
+            let rate = if speed_limited {
+                piece.interp.tcp_rate(spline, &state, s)?
+            } else {
+                1.0
+            };
+            Ok((tau, rate * sd))
+        }
+    }
+}
+
+/// The friction force at `qd` (zero without friction, without evaluating its smooth sign).
+fn friction_force(friction: &Friction, qd: &Vec3) -> Vec3 {
+    if friction.is_off() {
+        Vec3::zeros()
+    } else {
+        friction.force(qd)
+    }
+}
+
 /// Samples every piece at `rate` and records each sample's ratios.
 fn sample_all(
     robot: &Robot,
-    pieces: &[Piece<'_>],
+    pieces: &mut [Piece<'_>],
     limits: &Limits,
     rate: f64,
+    check: Check,
     excesses: &mut Vec<Excess>,
 ) -> Result<Checked, PlanError> {
     let total: f64 = pieces.iter().map(Piece::duration).sum();
@@ -233,6 +342,10 @@ fn sample_all(
             max: MAX_SAMPLES,
         });
     }
+    let threshold = match check {
+        Check::Screen => 1.0 - SCREEN_MARGIN,
+        Check::Exact => 1.0 + CHECK_TOLERANCE,
+    };
     let friction = limits.friction.unwrap_or(Friction {
         viscous: [0.0; 3],
         coulomb: [0.0; 3],
@@ -248,10 +361,12 @@ fn sample_all(
     let mut samples = Vec::with_capacity(count);
     let mut start = 0.0;
     let mut k = 0usize;
-    for (pi, piece) in pieces.iter().enumerate() {
-        let mut eval = PathEvaluator::new(robot, piece.geometry);
+    let last = pieces.len() - 1;
+    for (pi, piece) in pieces.iter_mut().enumerate() {
+        piece.interp.restart(&piece.points[0]);
+        let limited = speed_limited(limits, piece.geometry);
         let end = start + piece.duration();
-        let last_piece = pi + 1 == pieces.len();
+        let last_piece = pi == last;
         let mut interval = 0;
         loop {
             let t_global = k as f64 * dt;
@@ -271,16 +386,25 @@ fn sample_all(
             let tau_t = (tl - piece.t[i]).max(0.0);
             let sd0 = piece.x[i].max(0.0).sqrt();
             let u = piece.u[i];
-            let s_lo = piece.nodes[i].point.s;
-            let s_hi = piece.nodes[i + 1].point.s;
+            let s_lo = piece.points[i].s;
+            let s_hi = piece.points[i + 1].s;
             let sd = (sd0 + u * tau_t).max(0.0);
             let s = (s_lo + sd0 * tau_t + 0.5 * u * tau_t * tau_t).clamp(s_lo, s_hi);
             let x = sd * sd;
-            let p = eval.at(s)?;
+            let w = (s - s_lo) / (s_hi - s_lo);
+            let p = piece.interp.at(i, s);
             let qd = p.dq * sd;
             let qdd = p.dq * u + p.ddq * x;
-            let tau = p.force(u, x) + friction.force(&qd);
-            let tcp_speed = p.tcp_rate * sd;
+            let (tau, tcp_speed) = sample_dynamics(
+                robot,
+                piece,
+                check,
+                &p,
+                (i, w, s),
+                (u, x, sd),
+                &friction,
+                limited,
+            )?;
             let mut note = |limit: Limit, ratio: f64, slot: &mut f64| {
                 if ratio > *slot {
                     *slot = ratio;
@@ -288,12 +412,12 @@ fn sample_all(
                 if ratio > worst_one.1 {
                     worst_one = (limit, ratio, t);
                 }
-                if ratio > 1.0 + CHECK_TOLERANCE {
+                if ratio > threshold {
                     excesses.push(Excess {
                         piece: pi,
                         interval: i,
                         limit,
-                        ratio,
+                        ratio: ratio / threshold.min(1.0),
                     });
                 }
             };
@@ -314,14 +438,14 @@ fn sample_all(
                     &mut worst.force[j],
                 );
             }
-            if let Some(v) = topp::tcp_speed_limit(limits, &p) {
+            if let Some(v) = topp::speed_limit(limits.tcp_speed, p.speed_cap) {
                 note(Limit::TcpSpeed, tcp_speed / v, &mut worst.tcp_speed);
             }
             samples.push(Sample {
                 t,
                 s: piece.offset + s,
                 sd,
-                q: *p.q(),
+                q: p.q,
                 qd,
                 qdd,
                 tau,
@@ -339,6 +463,12 @@ fn sample_all(
         worst,
         worst_one,
     })
+}
+
+/// Whether the TCP speed has a limit anywhere on `geometry`.
+fn speed_limited(limits: &Limits, geometry: &Geometry) -> bool {
+    limits.tcp_speed.is_some()
+        || matches!(geometry, Geometry::Tcp { speed, .. } if speed.iter().any(Option::is_some))
 }
 
 fn tighten(pieces: &mut [Piece<'_>], excesses: &[Excess]) {
@@ -411,34 +541,54 @@ pub fn plan(
     let mut excesses = Vec::new();
     let mut durations = Vec::new();
     let mut round = 0;
+    let mut check = Check::Screen;
+    let friction = limits.friction.is_some_and(|f| !f.is_off());
     loop {
         round += 1;
-        for p in &mut built {
-            solve_piece(p, limits, round == 1)?;
+        if check == Check::Screen {
+            for p in &mut built {
+                solve_piece(p, limits, round == 1)?;
+            }
         }
         excesses.clear();
         let Checked {
             samples,
             worst,
             worst_one,
-        } = sample_all(robot, &built, limits, options.rate, &mut excesses)?;
+        } = sample_all(
+            robot,
+            &mut built,
+            limits,
+            options.rate,
+            check,
+            &mut excesses,
+        )?;
         let duration: f64 = built.iter().map(Piece::duration).sum();
-        let settled = durations
-            .last()
-            .is_some_and(|d: &f64| (d - duration).abs() <= 1e-6 * duration);
-        let friction = limits.friction.is_some_and(|f| !f.is_off());
-        durations.push(duration);
-        if excesses.is_empty() && (settled || !friction) {
-            let nodes = node_out(&built, limits);
-            return Ok(Plan {
-                duration,
-                samples,
-                nodes,
-                stops,
-                rounds: round,
-                worst,
-                round_durations: durations,
-            });
+        let settled = !friction
+            || durations
+                .last()
+                .is_some_and(|d: &f64| (d - duration).abs() <= 1e-6 * duration);
+        if check == Check::Screen {
+            durations.push(duration);
+        }
+        match (check, excesses.is_empty()) {
+            (Check::Exact, true) => {
+                let nodes = node_out(&built, limits);
+                return Ok(Plan {
+                    duration,
+                    samples,
+                    nodes,
+                    stops,
+                    rounds: round,
+                    worst,
+                    round_durations: durations,
+                });
+            }
+            (Check::Screen, true) if settled => {
+                check = Check::Exact;
+                continue;
+            }
+            _ => {}
         }
         if round >= options.max_rounds {
             let (limit, ratio, t_s) = worst_one;
@@ -450,13 +600,14 @@ pub fn plan(
             });
         }
         tighten(&mut built, &excesses);
+        check = Check::Screen;
     }
 }
 
 fn node_out(pieces: &[Piece<'_>], limits: &Limits) -> Vec<NodeOut> {
     let mut out = Vec::new();
     for p in pieces {
-        let mvc = topp::maximum_velocity_curve(&p.nodes, limits);
+        let mvc = topp::maximum_velocity_curve(&topp::RowTable::new(&p.nodes, limits));
         for (i, node) in p.nodes.iter().enumerate() {
             out.push(NodeOut {
                 s: p.offset + node.point.s,

@@ -124,7 +124,13 @@ pub fn coulomb_signs(neighbours: &[&PathPoint]) -> [[f64; 2]; 3] {
 /// (a G-code feed), if any.
 #[must_use]
 pub fn tcp_speed_limit(limits: &Limits, point: &PathPoint) -> Option<f64> {
-    match (limits.tcp_speed, point.speed_cap) {
+    speed_limit(limits.tcp_speed, point.speed_cap)
+}
+
+/// The lower of two optional speed limits, m/s.
+#[must_use]
+pub fn speed_limit(a: Option<f64>, b: Option<f64>) -> Option<f64> {
+    match (a, b) {
         (Some(a), Some(b)) => Some(a.min(b)),
         (a, b) => a.or(b),
     }
@@ -243,26 +249,106 @@ pub fn rows(node: &Node, limits: &Limits, cap: f64, out: &mut Vec<(HalfPlane, Li
     }
 }
 
+/// Every node's half-planes and cap, computed once per solve.
+#[derive(Debug, Clone, Default)]
+pub struct RowTable {
+    rows: Vec<(HalfPlane, Limit)>,
+    start: Vec<usize>,
+    caps: Vec<(f64, Limit)>,
+}
+
+impl RowTable {
+    /// The rows of every node of `nodes`.
+    #[must_use]
+    pub fn new(nodes: &[Node], limits: &Limits) -> Self {
+        let mut table = Self {
+            rows: Vec::with_capacity(nodes.len() * 24),
+            start: Vec::with_capacity(nodes.len() + 1),
+            caps: Vec::with_capacity(nodes.len()),
+        };
+        let mut buf = Vec::with_capacity(32);
+        for node in nodes {
+            let c = cap(node, limits);
+            rows(node, limits, c.0, &mut buf);
+            table.start.push(table.rows.len());
+            table.rows.extend_from_slice(&buf);
+            table.caps.push(c);
+        }
+        table.start.push(table.rows.len());
+        table
+    }
+
+    /// Node `i`'s half-planes.
+    #[must_use]
+    pub fn node(&self, i: usize) -> &[(HalfPlane, Limit)] {
+        &self.rows[self.start[i]..self.start[i + 1]]
+    }
+
+    /// Node `i`'s cap on $x$ and the limit that sets it.
+    #[must_use]
+    pub fn cap(&self, i: usize) -> (f64, Limit) {
+        self.caps[i]
+    }
+}
+
+/// The half-planes of interval $i$ in $(u_i, x_i)$: node $i$'s, and node $i+1$'s at
+/// $x_{i+1} = x_i + 2\Delta_i u_i$ (TOPP-RA's first-order interpolation: $u_i$ satisfies the
+/// limits at both ends of its interval, so between them a limit is exceeded only by the
+/// curvature of the path's coefficients, $O(\Delta^2)$). Returns node $i$'s cap.
+fn interval_rows(
+    nodes: &[Node],
+    table: &RowTable,
+    i: usize,
+    out: &mut Vec<(HalfPlane, Limit)>,
+) -> (f64, Limit) {
+    out.clear();
+    out.extend_from_slice(table.node(i));
+    if i + 1 < nodes.len() {
+        let two_delta = 2.0 * (nodes[i + 1].point.s - nodes[i].point.s);
+        let (next_cap, next_limit) = table.cap(i + 1);
+        out.extend(table.node(i + 1).iter().map(|(h, l)| {
+            (
+                HalfPlane {
+                    alpha: h.alpha + two_delta * h.beta,
+                    beta: h.beta,
+                    gamma: h.gamma,
+                },
+                *l,
+            )
+        }));
+        if next_cap.is_finite() {
+            out.push((
+                HalfPlane {
+                    alpha: two_delta,
+                    beta: 1.0,
+                    gamma: next_cap,
+                },
+                next_limit,
+            ));
+        }
+    }
+    table.cap(i)
+}
+
+/// A lower bound of a controllable set below this fraction of its upper bound is rest.
+const REST: f64 = 1e-9;
+
 /// The controllable sets $K_i$ (backward pass), ending at rest.
 ///
 /// # Errors
 /// [`PlanError::Infeasible`] at the first node (from the end) where no motion reaches the
 /// rest at the end within the limits.
-pub fn controllable_sets(nodes: &[Node], limits: &Limits) -> Result<Vec<[f64; 2]>, PlanError> {
+pub fn controllable_sets(nodes: &[Node], table: &RowTable) -> Result<Vec<[f64; 2]>, PlanError> {
     let n = nodes.len();
     let mut sets = vec![[0.0, 0.0]; n];
-    let mut buf = Vec::with_capacity(32);
-    let mut planes = Vec::with_capacity(32);
-    let (cap_end, _) = cap(&nodes[n - 1], limits);
-    rows(&nodes[n - 1], limits, cap_end, &mut buf);
-    planes.clear();
-    planes.extend(buf.iter().map(|r| r.0));
+    let mut buf = Vec::with_capacity(64);
+    let mut planes = Vec::with_capacity(64);
+    planes.extend(table.node(n - 1).iter().map(|r| r.0));
     if maximise([0.0, 1.0], [-U_BOUND, 0.0], [U_BOUND, 0.0], &planes).is_none() {
         return Err(infeasible(&nodes[n - 1], "holding the end at rest"));
     }
     for i in (0..n - 1).rev() {
-        let (xcap, _) = cap(&nodes[i], limits);
-        rows(&nodes[i], limits, xcap, &mut buf);
+        let (xcap, _) = interval_rows(nodes, table, i, &mut buf);
         let two_delta = 2.0 * (nodes[i + 1].point.s - nodes[i].point.s);
         let [next_lo, next_hi] = sets[i + 1];
         planes.clear();
@@ -282,7 +368,13 @@ pub fn controllable_sets(nodes: &[Node], limits: &Limits) -> Result<Vec<[f64; 2]
             .ok_or_else(|| infeasible(&nodes[i], "reaching the next node"))?;
         let bottom = maximise([0.0, -1.0], lo, hi, &planes)
             .ok_or_else(|| infeasible(&nodes[i], "reaching the next node"))?;
-        sets[i] = [bottom[1].max(0.0), top[1].max(0.0)];
+        let top = top[1].max(0.0);
+        let bottom = if bottom[1] <= REST * top {
+            0.0
+        } else {
+            bottom[1]
+        };
+        sets[i] = [bottom, top];
     }
     if sets[0][0] > 0.0 {
         return Err(infeasible(&nodes[0], "starting from rest"));
@@ -303,17 +395,16 @@ fn infeasible(node: &Node, what: &str) -> PlanError {
 #[must_use]
 pub fn forward_pass(
     nodes: &[Node],
-    limits: &Limits,
+    table: &RowTable,
     sets: &[[f64; 2]],
 ) -> (Vec<f64>, Vec<f64>, Vec<Limit>) {
     let n = nodes.len();
     let mut x = vec![0.0; n];
     let mut u = vec![0.0; n - 1];
     let mut active = vec![Limit::Reach; n];
-    let mut buf = Vec::with_capacity(32);
+    let mut buf = Vec::with_capacity(64);
     for i in 0..n - 1 {
-        let (xcap, cap_limit) = cap(&nodes[i], limits);
-        rows(&nodes[i], limits, xcap, &mut buf);
+        let (xcap, cap_limit) = interval_rows(nodes, table, i, &mut buf);
         let two_delta = 2.0 * (nodes[i + 1].point.s - nodes[i].point.s);
         let xi = x[i];
         let [next_lo, next_hi] = sets[i + 1];
@@ -349,16 +440,13 @@ pub fn forward_pass(
 /// The maximum-velocity curve: the largest $x$ each node's limits admit, whatever comes before
 /// or after (the upper curve of the phase-plane figure).
 #[must_use]
-pub fn maximum_velocity_curve(nodes: &[Node], limits: &Limits) -> Vec<f64> {
-    let mut buf = Vec::with_capacity(32);
+pub fn maximum_velocity_curve(table: &RowTable) -> Vec<f64> {
     let mut planes = Vec::with_capacity(32);
-    nodes
-        .iter()
-        .map(|node| {
-            let (xcap, _) = cap(node, limits);
-            rows(node, limits, xcap, &mut buf);
+    (0..table.caps.len())
+        .map(|i| {
+            let (xcap, _) = table.cap(i);
             planes.clear();
-            planes.extend(buf.iter().map(|r| r.0));
+            planes.extend(table.node(i).iter().map(|r| r.0));
             let hi = if xcap.is_finite() { xcap } else { 1e12 };
             maximise([0.0, 1.0], [-U_BOUND, 0.0], [U_BOUND, hi], &planes).map_or(0.0, |v| v[1])
         })

@@ -281,6 +281,14 @@ impl Sampled {
             return [self.p[n - 1], self.v[n - 1], self.a[n - 1]];
         }
         let k = self.t.partition_point(|&x| x <= t) - 1;
+        self.evaluate_on(k, t)
+    }
+
+    /// [`Sampled::evaluate`] at `t` on the knot interval `k` (`t` within
+    /// $[t_k, t_{k+1}]$, `k + 1 <` [`Sampled::len`]): no search, for callers that walk the
+    /// knots in order.
+    #[must_use]
+    pub fn evaluate_on(&self, k: usize, t: f64) -> [Vec3; 3] {
         let h = self.t[k + 1] - self.t[k];
         let s = (t - self.t[k]) / h;
         let (p0, p1) = (self.p[k], self.p[k + 1]);

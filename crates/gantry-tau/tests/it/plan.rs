@@ -225,3 +225,52 @@ fn impossible_limits_and_paths_are_typed_errors() {
         Err(PlanError::Option { field: "rate", .. })
     ));
 }
+
+#[test]
+fn the_path_derivatives_are_those_of_its_ik_by_finite_differences() {
+    use gantry_tau::motion::joint_path::PathEvaluator;
+    let robot = samples::sec2d_test();
+    let geometry = &helix_path()[0];
+    let mut eval = PathEvaluator::new(&robot, geometry);
+    let h = 1e-4;
+    for s in [0.1, 0.9, 1.7, 2.4] {
+        let p = eval.at(s).unwrap();
+        let (lo, hi) = (eval.at(s - h).unwrap(), eval.at(s + h).unwrap());
+        let dq = (hi.q() - lo.q()) / (2.0 * h);
+        let ddq = (hi.q() - p.q() * 2.0 + lo.q()) / (h * h);
+        assert!((dq - p.dq).norm() < 1e-7 * p.dq.norm(), "q' at {s}");
+        assert!(
+            (ddq - p.ddq).norm() < 1e-4 * p.ddq.norm().max(1.0),
+            "q'' at {s}"
+        );
+        // The force coefficients are the inverse dynamics: τ(q, q'ṡ, q'u + q''ṡ²).
+        let (u, x) = (3.0, 1.7_f64);
+        let motion = p.state.motion(&robot, &(p.dq * x.sqrt())).unwrap();
+        let tau = gantry_tau::dynamics::general::inverse(&robot, &motion, &(p.dq * u + p.ddq * x))
+            .unwrap();
+        assert!(
+            (tau - p.force(u, x)).norm() < 1e-9 * tau.norm(),
+            "force at {s}"
+        );
+    }
+}
+
+#[test]
+fn the_written_positions_are_the_ik_of_the_path_to_round_off() {
+    let robot = samples::sec2d_test();
+    let p = plan(
+        &robot,
+        &helix_path(),
+        &anchor_limits(),
+        &PlanOptions::default(),
+    )
+    .unwrap();
+    let path = TcpPath::new(helix([0.75, 2.3, -0.7], 0.2, 0.1, 2.0)).unwrap();
+    let mut ws = Workspace::default();
+    let mut worst = 0.0_f64;
+    for s in &p.samples {
+        let ik = gk::inverse(&robot, &path.at(s.s)[0], &mut ws).unwrap();
+        worst = worst.max((ik.q() - s.q).norm());
+    }
+    assert!(worst < 1e-11, "spline vs IK: {worst:e} m");
+}
