@@ -8,4 +8,6 @@
 //! $u = \ddot s$ (TOPP-RA's variables, $x' = 2u$) every limit is linear in $(u, x)$ except viscous
 //! friction, which is $b_v q'\sqrt{x}$ (see [`topp`]). Derivation and numbers: `docs/motion.md`.
 
+pub mod blend;
+pub mod gcode;
 pub mod path;
