@@ -1046,55 +1046,57 @@ N140 M30
         );
     }
 
-    /// Each refused line, as the third line of a program, with the word its error names.
-    const REFUSED: &[(&str, &str)] = &[
-        ("G18", "G18"),
-        ("G19 X1", "G19"),
-        ("G4 P1", "G4"),
-        ("G28", "G28"),
-        ("G41 D1", "G41"),
-        ("G42.1 D1", "G42.1"),
-        ("G43 H1", "G43"),
-        ("G55", "G55"),
-        ("G59.1", "G59.1"),
-        ("G53 G0 X1", "G53"),
-        ("G81 X1 Y1 Z-1 R1 F100", "G81"),
-        ("G92 X0", "G92"),
-        ("G93", "G93"),
-        ("G1.5", "G1.5"),
-        ("G-1", "G-1"),
-        ("G1 X1", "G1"),
-        ("Q1", "Q1"),
-        ("K1", "K1"),
-        ("P1", "P1"),
-        ("G0 X1e400", "E400"),
-        ("G0 XNaN", "X"),
-        ("G0 X-", "X-"),
-        ("G0 X.", "X."),
-        ("G0 X1000000001", "X1000000001"),
-        ("G1 X1 F0", "F0"),
-        ("G1 X1 F-5", "F-5"),
-        ("G2 X10 Y0 I3 J0 F100", "G2"),
-        ("G3 X10 Y0 R2 F100", "G3"),
-        ("G2 X0 Y0 R5 F100", "G2"),
-        ("G2 X0 Y0 I0 J0 F100", "G2"),
-        ("G2 X1 Y1 F100", "G2"),
-        ("G2 X1 R1 I1 F100", "R and I/J"),
-        ("G1 X1 I1 F100", "I1"),
-        ("G0 X1 X2", "X appears twice"),
-        ("G0 G1 X1", "G0 and G1"),
-        ("G20 G21", "G20 and G21"),
-        ("G1 X1 F100 (unclosed", "not closed"),
-        ("#1=5", "'#'"),
-        ("G0 X1 ü", "'ü'"),
-        ("/G0 X1", "'/'"),
+    /// Each refused line, as the third line of a program, with the word its error names
+    /// and the error's variant.
+    const REFUSED: &[(&str, &str, &str)] = &[
+        ("G18", "G18", "Unsupported"),
+        ("G19 X1", "G19", "Unsupported"),
+        ("G4 P1", "G4", "Unsupported"),
+        ("G28", "G28", "Unsupported"),
+        ("G41 D1", "G41", "Unsupported"),
+        ("G42.1 D1", "G42.1", "Unsupported"),
+        ("G43 H1", "G43", "Unsupported"),
+        ("G55", "G55", "Unsupported"),
+        ("G59.1", "G59.1", "Unsupported"),
+        ("G53 G0 X1", "G53", "Unsupported"),
+        ("G81 X1 Y1 Z-1 R1 F100", "G81", "Unsupported"),
+        ("G92 X0", "G92", "Unsupported"),
+        ("G93", "G93", "Unsupported"),
+        ("G1.5", "G1.5", "Unsupported"),
+        ("G-1", "G-1", "Unsupported"),
+        ("G1 X1", "G1", "MissingFeed"),
+        ("Q1", "Q1", "Unsupported"),
+        ("K1", "K1", "Unsupported"),
+        ("P1", "P1", "Unsupported"),
+        ("G0 X1e400", "E400", "Unsupported"),
+        ("G0 XNaN", "X", "BadNumber"),
+        ("G0 X-", "X-", "BadNumber"),
+        ("G0 X.", "X.", "BadNumber"),
+        ("G0 X1000000001", "X1000000001", "BadNumber"),
+        ("G1 X1 F0", "F0", "NonPositiveFeed"),
+        ("G1 X1 F-5", "F-5", "NonPositiveFeed"),
+        ("G2 X10 Y0 I3 J0 F100", "G2", "ArcRadiusMismatch"),
+        ("G3 X10 Y0 R2 F100", "G3", "ChordTooLong"),
+        ("G2 X0 Y0 R5 F100", "G2", "DegenerateArc"),
+        ("G2 X0 Y0 I0 J0 F100", "G2", "DegenerateArc"),
+        ("G2 X1 Y1 F100", "G2", "MissingArcCentre"),
+        ("G2 X1 R1 I1 F100", "R and I/J", "Conflicting"),
+        ("G1 X1 I1 F100", "I1", "Unsupported"),
+        ("G0 X1 X2", "X appears twice", "DuplicateWord"),
+        ("G0 G1 X1", "G0 and G1", "Conflicting"),
+        ("G20 G21", "G20 and G21", "Conflicting"),
+        ("G1 X1 F100 (unclosed", "not closed", "UnclosedComment"),
+        ("#1=5", "'#'", "UnexpectedCharacter"),
+        ("G0 X1 ü", "'ü'", "UnexpectedCharacter"),
+        ("/G0 X1", "'/'", "UnexpectedCharacter"),
     ];
 
     #[test]
     fn every_refusal_names_its_line_and_word() {
-        for (text, word) in REFUSED {
+        for (text, word, variant) in REFUSED {
             let program = format!("G21 G90\nG0 X0 Y0 Z0\n{text}\nG0 X5");
             let e = parse(&program, &OPTIONS).expect_err(text);
+            assert!(format!("{e:?}").starts_with(variant), "{text}: {e:?}");
             let message = e.to_string();
             assert!(message.starts_with("line 3: "), "{text}: {message}");
             assert!(message.contains(word), "{text}: {message}");
