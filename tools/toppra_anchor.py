@@ -114,13 +114,15 @@ def helix_points(s):
 
 
 def helix_distance(tcp):
-    """Distance of points from the helix (Newton on theta from the polar angle; m)."""
+    """Distance of points from the helix (m): the nearest of 20001 points on it, then Newton
+    steps on |p - h(theta)|^2 from there."""
+    from scipy.spatial import cKDTree
+
     d = tcp - CENTRE - np.array([0.0, 0.0, Z_START])
     k = PITCH / (2 * math.pi)
-    phi = np.arctan2(d[:, 1], d[:, 0])
-    # the turn whose height is nearest, then a few Newton steps on |p - h(theta)|^2
-    theta = phi + 2 * math.pi * np.round((d[:, 2] / k - phi) / (2 * math.pi))
-    theta = np.clip(theta, 0.0, TURNS * 2 * math.pi)
+    grid = np.linspace(0.0, TURNS * 2 * math.pi, 20001)
+    pts = np.column_stack([RADIUS * np.cos(grid), RADIUS * np.sin(grid), k * grid])
+    theta = grid[cKDTree(pts).query(d)[1]]
     for _ in range(6):
         c, s_ = np.cos(theta), np.sin(theta)
         r = np.column_stack([d[:, 0] - RADIUS * c, d[:, 1] - RADIUS * s_, d[:, 2] - k * theta])
@@ -317,7 +319,8 @@ def main():
         if args.save_csv and not batched and not interpolation and n == max(grids):
             save_csv(args.save_csv, t, traj(t), traj(t, 1), traj(t, 2),
                      f"toppra {n} intervals, default discretisation, helix-z {args.helix_z}")
-        r.update({"grid_intervals": n, "grid_points": n + 1, "discretisation": disc, "compute_ms": best * 1e3,
+        r.update({"grid_intervals": n, "grid_points": n + 1, "discretisation": disc,
+                  "compute_ms": best * 1e3,
                   "schemes": {"acceleration": schemes[0], "torque": schemes[1]},
                   "label": label})
         results.append(r)
@@ -336,8 +339,8 @@ def main():
           f"(max cart step {jumps * 1e3:.2f} mm); best of {args.repeats}"
           + (f"; load average {load[0]:.2f}" if load else ""))
     print()
-    print("| grid n (n+1 points) | discretisation | duration (s) | compute (ms) | max q̇ / limit | "
-          "max q̈ / limit | max τ / limit | max path error (mm) |")
+    print("| grid n (n+1 points) | discretisation | duration (s) | compute (ms) "
+          "| max q̇ / limit | max q̈ / limit | max τ / limit | max path error (mm) |")
     print("|---|---|---|---|---|---|---|---|")
     for r in results:
         if r.get("failed"):
