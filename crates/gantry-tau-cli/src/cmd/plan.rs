@@ -21,6 +21,12 @@ pub enum PathKind {
     Line,
     /// Lines, arcs and helices from a JSON file (`--file`, a list of segments, docs/motion.md).
     Segments,
+    /// Lines through the `x,y,z` rows of a CSV file of TCP points (`--file`, m), corners
+    /// blended within `--tolerance`.
+    Points,
+    /// A G-code program (`--file`; G0/G1/G2/G3 in G17, G20/G21, G90/G91, F), from `--start`,
+    /// placed by `--origin`, corners blended within `--tolerance`.
+    Gcode,
     /// A C² cart-space spline through the `q1,q2,q3` rows of a CSV file (`--file`, m).
     Joint,
 }
@@ -34,7 +40,7 @@ pub struct Args {
     /// The path.
     #[arg(long, value_enum, default_value_t = PathKind::Helix)]
     pub path: PathKind,
-    /// The path's file (`--path segments|joint`).
+    /// The path's file (`--path segments|points|gcode|joint`).
     #[arg(long)]
     pub file: Option<PathBuf>,
     /// Helix: the middle of its axis `X,Y,Z` (m).
@@ -55,6 +61,16 @@ pub struct Args {
     /// Line: end `X,Y,Z` (m).
     #[arg(long, allow_hyphen_values = true)]
     pub to: Option<String>,
+    /// Points, G-code: largest distance of a corner's blend from the corner (m; 0: sharp
+    /// corners, where the motion stops).
+    #[arg(long, default_value_t = 5e-4)]
+    pub tolerance: f64,
+    /// G-code: the TCP position `X,Y,Z` before the program (m).
+    #[arg(long, allow_hyphen_values = true, default_value = "0.75,2.3,-0.7")]
+    pub start: String,
+    /// G-code: the robot-frame position `X,Y,Z` of the program's origin (work offset, m).
+    #[arg(long, allow_hyphen_values = true, default_value = "0,0,0")]
+    pub origin: String,
     /// Cart velocity limit, m/s: one value or `V1,V2,V3`.
     #[arg(long, default_value = "1.5")]
     pub velocity: PerCart,
@@ -133,6 +149,22 @@ fn path_spec(args: &Args) -> Result<PathSpec> {
             let (name, text) = file()?;
             PathSpec::Segments {
                 segments: serde_json::from_str(&text).with_context(|| name.clone())?,
+            }
+        }
+        PathKind::Points => {
+            let (name, text) = file()?;
+            PathSpec::Polyline {
+                points: read_points(&text, &name, ["x", "y", "z"])?,
+                tolerance: args.tolerance,
+            }
+        }
+        PathKind::Gcode => {
+            let (_, text) = file()?;
+            PathSpec::Gcode {
+                text,
+                start: parse_vec3(&args.start).context("--start")?.into(),
+                origin: parse_vec3(&args.origin).context("--origin")?.into(),
+                tolerance: args.tolerance,
             }
         }
         PathKind::Joint => {

@@ -21,7 +21,7 @@ use crate::dynamics::general;
 use crate::kinematics::{GeneralState, Workspace, general as gk, general_diff};
 use crate::math::Vec3;
 use crate::robot::Robot;
-use crate::simulation::sampled::Sampled;
+use crate::simulation::sampled::{Sampled, quintic_hermite};
 
 /// The geometric path, in the robot's world frame.
 #[derive(Debug, Clone)]
@@ -39,6 +39,16 @@ pub enum Geometry {
 }
 
 impl Geometry {
+    /// Arc length at each segment's start, then $S$ (m): the joints where the grid puts a
+    /// node on each side (one segment for a cart-space path).
+    #[must_use]
+    pub fn segment_starts(&self) -> Vec<f64> {
+        match self {
+            Self::Tcp { path, .. } => path.segment_starts().to_vec(),
+            Self::Joint(j) => vec![0.0, j.length()],
+        }
+    }
+
     /// $S$, m.
     #[must_use]
     pub fn length(&self) -> f64 {
@@ -161,17 +171,29 @@ impl<'a> PathEvaluator<'a> {
     /// # Errors
     /// [`PlanError::Kinematics`] or [`PlanError::Dynamics`] at `s`.
     pub fn at(&mut self, s: f64) -> Result<PathPoint, PlanError> {
+        self.at_on(None, s)
+    }
+
+    /// [`PathEvaluator::at`] on segment `segment` (the one-sided values at a joint; `None`:
+    /// the later segment at a joint).
+    ///
+    /// # Errors
+    /// As [`PathEvaluator::at`].
+    pub fn at_on(&mut self, segment: Option<usize>, s: f64) -> Result<PathPoint, PlanError> {
         let kin = |source| PlanError::Kinematics { s_m: s, source };
         let robot = self.robot;
         let (state, jt, dp, ddp, given, speed_cap) = match self.geometry {
             Geometry::Tcp { path, speed } => {
-                let [p, dp, ddp] = path.at(s);
+                let [p, dp, ddp] = segment.map_or_else(|| path.at(s), |k| path.at_in(k, s));
                 let state = gk::inverse(robot, &p, &mut self.ws).map_err(kin)?;
                 let jt = general_diff::tcp_jacobian(robot, &state).map_err(kin)?;
-                let cap = path
-                    .segments_at(s)
-                    .filter_map(|k| speed.get(k).copied().flatten())
-                    .reduce(f64::min);
+                let cap = match segment {
+                    Some(k) => speed.get(k).copied().flatten(),
+                    None => path
+                        .segments_at(s)
+                        .filter_map(|k| speed.get(k).copied().flatten())
+                        .reduce(f64::min),
+                };
                 (state, jt, dp, ddp, None, cap)
             }
             Geometry::Joint(j) => {
@@ -227,17 +249,19 @@ fn tcp_bias(robot: &Robot, motion: &crate::kinematics::Motion<'_>) -> Vec3 {
     a0 + alpha0.cross(&arm) + w.cross(&w.cross(&arm))
 }
 
-/// The path between the grid's nodes, as the samples see it: $q(s)$ is the quintic Hermite
-/// polynomial through $q, q', q''$ of the two nodes around $s$ (C²; its distance from the
-/// general model's IK of the TCP path is $O(\Delta^6)$, below 1e-12 m on the default grids,
-/// tested), and the state is the forward kinematics of that $q$, warm-started from the previous
-/// sample. The trajectory's $q$ columns are these positions, and its forces are the exact
-/// inverse dynamics at them.
+/// The path between the grid's nodes, as the samples see it: on each interval $q(s)$ is the
+/// quintic Hermite polynomial through $q, q', q''$ of its two nodes
+/// ([`crate::simulation::sampled::quintic_hermite`]; C² inside a segment, with the one-sided
+/// $q''$ of each segment at a joint; its distance from the general model's IK of the TCP path
+/// is $O(\Delta^6)$, below 1e-11 m on the default grids, tested). The state is the forward
+/// kinematics of that $q$, warm-started from the previous sample. The trajectory's $q$ columns
+/// are these positions, and its forces are the exact inverse dynamics at them.
 #[derive(Debug)]
 pub struct Interpolant<'a> {
     robot: &'a Robot,
     geometry: &'a Geometry,
-    spline: Sampled,
+    /// $s$ and $[q, q', q'']$ per node.
+    knots: Vec<(f64, [Vec3; 3])>,
     ws: Workspace,
 }
 
@@ -255,33 +279,18 @@ pub struct SplinePoint {
 }
 
 impl<'a> Interpolant<'a> {
-    /// The interpolant through `nodes` (increasing $s$) of `geometry`.
-    ///
-    /// # Errors
-    /// [`PlanError::Option`] when the nodes cannot make a spline (not increasing).
-    pub fn new(
-        robot: &'a Robot,
-        geometry: &'a Geometry,
-        nodes: &[PathPoint],
-    ) -> Result<Self, PlanError> {
-        let spline = Sampled::new(crate::simulation::sampled::SampledData {
-            t: nodes.iter().map(|n| n.s).collect(),
-            position: nodes.iter().map(|n| *n.q()).collect(),
-            velocity: Some(nodes.iter().map(|n| n.dq).collect()),
-            acceleration: Some(nodes.iter().map(|n| n.ddq).collect()),
-        })
-        .map_err(|e| PlanError::Option {
-            field: "grid",
-            reason: e.to_string(),
-        })?;
+    /// The interpolant through `nodes` (non-decreasing $s$; a joint is two nodes at one $s$)
+    /// of `geometry`.
+    #[must_use]
+    pub fn new(robot: &'a Robot, geometry: &'a Geometry, nodes: &[PathPoint]) -> Self {
         let mut ws = Workspace::default();
         ws.start_from(&nodes[0].state);
-        Ok(Self {
+        Self {
             robot,
             geometry,
-            spline,
+            knots: nodes.iter().map(|n| (n.s, [*n.q(), n.dq, n.ddq])).collect(),
             ws,
-        })
+        }
     }
 
     /// Warm-starts the next [`Interpolant::state`] from the first node again.
@@ -289,16 +298,20 @@ impl<'a> Interpolant<'a> {
         self.ws.start_from(&first.state);
     }
 
-    /// $q, q', q''$ of the spline and the path's TCP speed limit at arc length `s` (m), on the
-    /// grid's interval `i` ($s_i \le s \le s_{i+1}$).
+    /// $q, q', q''$ and the path's TCP speed limit at arc length `s` (m) on the grid's
+    /// interval `i` ($s_i \le s \le s_{i+1}$, $s_i < s_{i+1}$); `speed_cap` is the interval's
+    /// segment's.
     #[must_use]
     pub fn at(&self, i: usize, s: f64) -> SplinePoint {
-        let [q, dq, ddq] = self.spline.evaluate_on(i, s);
+        let (s0, start) = self.knots[i];
+        let (s1, end) = self.knots[i + 1];
+        let h = s1 - s0;
+        let [q, dq, ddq] = quintic_hermite(start, end, h, ((s - s0) / h).clamp(0.0, 1.0));
         let speed_cap = match self.geometry {
-            Geometry::Tcp { path, speed } => path
-                .segments_at(s)
-                .filter_map(|k| speed.get(k).copied().flatten())
-                .reduce(f64::min),
+            Geometry::Tcp { path, speed } => {
+                let k = path.segments_at(0.5 * (s0 + s1));
+                speed.get(*k.start()).copied().flatten()
+            }
             Geometry::Joint(_) => None,
         };
         SplinePoint {
@@ -333,7 +346,7 @@ impl<'a> Interpolant<'a> {
         match self.geometry {
             Geometry::Tcp { .. } => Ok(1.0),
             Geometry::Joint(_) => {
-                let jt = crate::kinematics::general_diff::tcp_jacobian(self.robot, state)
+                let jt = general_diff::tcp_jacobian(self.robot, state)
                     .map_err(|source| PlanError::Kinematics { s_m: s, source })?;
                 Ok((jt * point.dq).norm())
             }

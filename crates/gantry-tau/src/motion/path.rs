@@ -264,6 +264,15 @@ impl TcpPath {
         self.pieces[k].at(s - self.starts[k])
     }
 
+    /// $[p(s), p'(s), p''(s)]$ on segment `k` (`s` clamped to the segment): at a joint, the
+    /// one-sided values of that segment.
+    #[must_use]
+    pub fn at_in(&self, k: usize, s: f64) -> [Vec3; 3] {
+        let k = k.min(self.pieces.len() - 1);
+        let local = (s - self.starts[k]).clamp(0.0, self.pieces[k].length());
+        self.pieces[k].at(local)
+    }
+
     /// The segments that contain arc length `s` (m): one, or two at a joint (within
     /// [`JOIN_TOLERANCE`]).
     #[must_use]

@@ -128,6 +128,9 @@ struct Piece<'a> {
     coef: [Vec<Vec3>; 3],
     /// $|p'|$ per node.
     rate: Vec<f64>,
+    /// The nodes of each node's segment (a joint is the last node of one segment and the
+    /// first of the next, at one $s$).
+    run_of: Vec<std::ops::Range<usize>>,
     x: Vec<f64>,
     u: Vec<f64>,
     active: Vec<Limit>,
@@ -145,17 +148,41 @@ fn build_piece<'a>(
     robot: &'a Robot,
     geometry: &'a Geometry,
     offset: f64,
-    intervals: usize,
+    grid: usize,
+    total: f64,
 ) -> Result<Piece<'a>, PlanError> {
-    let length = geometry.length();
+    let starts = geometry.segment_starts();
     let mut eval = PathEvaluator::new(robot, geometry);
-    let points: Vec<PathPoint> = (0..=intervals)
-        .map(|i| eval.at(length * i as f64 / intervals as f64))
-        .collect::<Result<_, _>>()?;
+    let mut points: Vec<PathPoint> = Vec::new();
+    let mut runs = Vec::new();
+    let single = starts.len() == 2;
+    for (k, w) in starts.windows(2).enumerate() {
+        let share = (grid as f64 * (w[1] - w[0]) / total).ceil() as usize;
+        let intervals = share.max(if single { 8 } else { 2 });
+        let first = points.len();
+        for m in 0..=intervals {
+            let s = w[0] + (w[1] - w[0]) * m as f64 / intervals as f64;
+            let segment = (!single).then_some(k);
+            points.push(eval.at_on(segment, s)?);
+        }
+        runs.push(first..points.len());
+    }
+    if points.len() > MAX_GRID {
+        return Err(PlanError::TooLarge {
+            what: "grid nodes",
+            count: points.len(),
+            max: MAX_GRID,
+        });
+    }
+    let run_of: Vec<std::ops::Range<usize>> = runs
+        .iter()
+        .flat_map(|r| std::iter::repeat_n(r.clone(), r.len()))
+        .collect();
     let nodes = (0..points.len())
         .map(|i| {
-            let lo = i.saturating_sub(1);
-            let hi = (i + 1).min(points.len() - 1);
+            let r = &run_of[i];
+            let lo = i.saturating_sub(1).max(r.start);
+            let hi = (i + 1).min(r.end - 1);
             let around: Vec<&PathPoint> = points[lo..=hi].iter().collect();
             Node {
                 point: points[i],
@@ -173,12 +200,13 @@ fn build_piece<'a>(
     let rate = points.iter().map(|p| p.tcp_rate).collect();
     Ok(Piece {
         geometry,
-        interp: Interpolant::new(robot, geometry, &points)?,
+        interp: Interpolant::new(robot, geometry, &points),
         offset,
         nodes,
         points,
         coef,
         rate,
+        run_of,
         x: Vec::new(),
         u: Vec::new(),
         active: Vec::new(),
@@ -203,6 +231,10 @@ fn solve_piece(piece: &mut Piece<'_>, limits: &Limits, first: bool) -> Result<()
     for i in 0..x.len() - 1 {
         let ds = piece.nodes[i + 1].point.s - piece.nodes[i].point.s;
         let v = x[i].max(0.0).sqrt() + x[i + 1].max(0.0).sqrt();
+        if ds == 0.0 {
+            t[i + 1] = t[i];
+            continue;
+        }
         if !(v > 0.0) {
             return Err(PlanError::Infeasible {
                 s_m: piece.offset + piece.nodes[i].point.s,
@@ -249,18 +281,17 @@ enum Check {
 /// finds none exceeded.
 pub const SCREEN_MARGIN: f64 = 2e-5;
 
-/// The cubic through the values at nodes $j-1..j+2$ (shifted to stay inside), at $s_i + w\Delta$.
-fn cubic<T>(v: &[T], i: usize, w: f64) -> T
+/// The cubic through the values at nodes $j-1..j+2$ of one segment's run (equally spaced;
+/// the stencil shifted to stay inside the run), at $s_i + w\Delta$.
+fn cubic<T>(v: &[T], run: &std::ops::Range<usize>, i: usize, w: f64) -> T
 where
     T: Copy + std::ops::Mul<f64, Output = T> + std::ops::Add<Output = T>,
 {
+    let v = &v[run.clone()];
+    let i = i - run.start;
     let n = v.len();
     if n < 4 {
-        return if n == 1 {
-            v[0]
-        } else {
-            v[i] * (1.0 - w) + v[i + 1] * w
-        };
+        return v[i] * (1.0 - w) + v[i + 1] * w;
     }
     let j = i.clamp(1, n - 3);
     let x = w + (i as f64 - j as f64);
@@ -290,10 +321,11 @@ fn sample_dynamics(
     let qdd = spline.dq * u + spline.ddq * x;
     match check {
         Check::Screen => {
-            let a = cubic(&piece.coef[0], i, w);
-            let b = cubic(&piece.coef[1], i, w);
-            let c = cubic(&piece.coef[2], i, w);
-            let rate = cubic(&piece.rate, i, w);
+            let run = &piece.run_of[i];
+            let a = cubic(&piece.coef[0], run, i, w);
+            let b = cubic(&piece.coef[1], run, i, w);
+            let c = cubic(&piece.coef[2], run, i, w);
+            let rate = cubic(&piece.rate, run, i, w);
             Ok((a * u + b * x + c + friction_force(friction, &qd), rate * sd))
         }
         Check::Exact => {
@@ -471,8 +503,26 @@ fn speed_limited(limits: &Limits, geometry: &Geometry) -> bool {
         || matches!(geometry, Geometry::Tcp { speed, .. } if speed.iter().any(Option::is_some))
 }
 
-fn tighten(pieces: &mut [Piece<'_>], excesses: &[Excess]) {
-    for e in excesses {
+/// Tightens each limit at the two nodes of every interval with an excess, by the largest
+/// excess of that limit in the interval.
+fn tighten(pieces: &mut [Piece<'_>], excesses: &mut [Excess]) {
+    excesses.sort_by(|a, b| {
+        (a.piece, a.interval)
+            .cmp(&(b.piece, b.interval))
+            .then(b.ratio.total_cmp(&a.ratio))
+    });
+    // The limits done in the current interval (the excesses come grouped by interval).
+    let mut done: Vec<Limit> = Vec::new();
+    let mut group = (usize::MAX, usize::MAX);
+    for e in excesses.iter() {
+        if (e.piece, e.interval) != group {
+            group = (e.piece, e.interval);
+            done.clear();
+        }
+        if done.contains(&e.limit) {
+            continue;
+        }
+        done.push(e.limit);
         let factor = 1.0 / (e.ratio * (1.0 + 1e-6));
         let nodes = &mut pieces[e.piece].nodes;
         for node in &mut nodes[e.interval..=e.interval + 1] {
@@ -484,7 +534,7 @@ fn tighten(pieces: &mut [Piece<'_>], excesses: &[Excess]) {
                 Limit::TcpSpeed => &mut t.tcp_speed,
                 Limit::Reach => continue,
             };
-            *slot = slot.min(1.0) * factor.min(1.0);
+            *slot *= factor.min(1.0);
         }
     }
 }
@@ -531,11 +581,10 @@ pub fn plan(
     let mut offset = 0.0;
     let mut stops = Vec::new();
     for (k, g) in pieces.iter().enumerate() {
-        let share = (options.grid as f64 * g.length() / total).ceil() as usize;
         if k > 0 {
             stops.push(offset);
         }
-        built.push(build_piece(robot, g, offset, share.max(8))?);
+        built.push(build_piece(robot, g, offset, options.grid, total)?);
         offset += g.length();
     }
     let mut excesses = Vec::new();
@@ -599,7 +648,7 @@ pub fn plan(
                 t_s,
             });
         }
-        tighten(&mut built, &excesses);
+        tighten(&mut built, &mut excesses);
         check = Check::Screen;
     }
 }

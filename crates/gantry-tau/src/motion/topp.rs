@@ -340,7 +340,7 @@ const REST: f64 = 1e-9;
 /// rest at the end within the limits.
 pub fn controllable_sets(nodes: &[Node], table: &RowTable) -> Result<Vec<[f64; 2]>, PlanError> {
     let n = nodes.len();
-    let mut sets = vec![[0.0, 0.0]; n];
+    let mut sets = vec![[0.0_f64, 0.0]; n];
     let mut buf = Vec::with_capacity(64);
     let mut planes = Vec::with_capacity(64);
     planes.extend(table.node(n - 1).iter().map(|r| r.0));
@@ -348,9 +348,14 @@ pub fn controllable_sets(nodes: &[Node], table: &RowTable) -> Result<Vec<[f64; 2
         return Err(infeasible(&nodes[n - 1], "holding the end at rest"));
     }
     for i in (0..n - 1).rev() {
-        let (xcap, _) = interval_rows(nodes, table, i, &mut buf);
         let two_delta = 2.0 * (nodes[i + 1].point.s - nodes[i].point.s);
         let [next_lo, next_hi] = sets[i + 1];
+        if two_delta == 0.0 {
+            // A joint: the same x on both sides; each side's limits hold on its interval.
+            sets[i] = [next_lo, next_hi.min(table.cap(i).0)];
+            continue;
+        }
+        let (xcap, _) = interval_rows(nodes, table, i, &mut buf);
         planes.clear();
         planes.push(HalfPlane {
             alpha: two_delta,
@@ -404,8 +409,13 @@ pub fn forward_pass(
     let mut active = vec![Limit::Reach; n];
     let mut buf = Vec::with_capacity(64);
     for i in 0..n - 1 {
-        let (xcap, cap_limit) = interval_rows(nodes, table, i, &mut buf);
         let two_delta = 2.0 * (nodes[i + 1].point.s - nodes[i].point.s);
+        if two_delta == 0.0 {
+            x[i + 1] = x[i];
+            active[i] = Limit::Reach;
+            continue;
+        }
+        let (xcap, cap_limit) = interval_rows(nodes, table, i, &mut buf);
         let xi = x[i];
         let [next_lo, next_hi] = sets[i + 1];
         let reach_hi = (next_hi - xi) / two_delta;
@@ -430,10 +440,6 @@ pub fn forward_pass(
         };
     }
     x[n - 1] = 0.0;
-    if n >= 2 {
-        let two_delta = 2.0 * (nodes[n - 1].point.s - nodes[n - 2].point.s);
-        u[n - 2] = -x[n - 2] / two_delta;
-    }
     (x, u, active)
 }
 

@@ -281,33 +281,38 @@ impl Sampled {
             return [self.p[n - 1], self.v[n - 1], self.a[n - 1]];
         }
         let k = self.t.partition_point(|&x| x <= t) - 1;
-        self.evaluate_on(k, t)
-    }
-
-    /// [`Sampled::evaluate`] at `t` on the knot interval `k` (`t` within
-    /// $[t_k, t_{k+1}]$, `k + 1 <` [`Sampled::len`]): no search, for callers that walk the
-    /// knots in order.
-    #[must_use]
-    pub fn evaluate_on(&self, k: usize, t: f64) -> [Vec3; 3] {
         let h = self.t[k + 1] - self.t[k];
-        let s = (t - self.t[k]) / h;
-        let (p0, p1) = (self.p[k], self.p[k + 1]);
-        let (v0, v1) = (self.v[k] * h, self.v[k + 1] * h);
-        let (a0, a1) = (self.a[k] * (h * h), self.a[k + 1] * (h * h));
-        let d = p1 - p0;
-        let c = [
-            p0,
-            v0,
-            a0 * 0.5,
-            d * 10.0 - v0 * 6.0 - v1 * 4.0 - a0 * 1.5 + a1 * 0.5,
-            d * -15.0 + v0 * 8.0 + v1 * 7.0 + a0 * 1.5 - a1,
-            d * 6.0 - v0 * 3.0 - v1 * 3.0 - a0 * 0.5 + a1 * 0.5,
-        ];
-        let pos = c[0] + (c[1] + (c[2] + (c[3] + (c[4] + c[5] * s) * s) * s) * s) * s;
-        let vel = c[1] + (c[2] * 2.0 + (c[3] * 3.0 + (c[4] * 4.0 + c[5] * (5.0 * s)) * s) * s) * s;
-        let acc = c[2] * 2.0 + (c[3] * 6.0 + (c[4] * 12.0 + c[5] * (20.0 * s)) * s) * s;
-        [pos, vel / h, acc / (h * h)]
+        quintic_hermite(
+            [self.p[k], self.v[k], self.a[k]],
+            [self.p[k + 1], self.v[k + 1], self.a[k + 1]],
+            h,
+            (t - self.t[k]) / h,
+        )
     }
+}
+
+/// The quintic Hermite polynomial on $[t_0, t_0 + h]$ that matches position, velocity and
+/// acceleration `start` $= [p, v, a]$ at $t_0$ and `end` at $t_0 + h$, evaluated at
+/// $t_0 + wh$: $[p, \dot p, \ddot p]$.
+#[must_use]
+pub fn quintic_hermite(start: [Vec3; 3], end: [Vec3; 3], h: f64, w: f64) -> [Vec3; 3] {
+    let s = w;
+    let (p0, p1) = (start[0], end[0]);
+    let (v0, v1) = (start[1] * h, end[1] * h);
+    let (a0, a1) = (start[2] * (h * h), end[2] * (h * h));
+    let d = p1 - p0;
+    let c = [
+        p0,
+        v0,
+        a0 * 0.5,
+        d * 10.0 - v0 * 6.0 - v1 * 4.0 - a0 * 1.5 + a1 * 0.5,
+        d * -15.0 + v0 * 8.0 + v1 * 7.0 + a0 * 1.5 - a1,
+        d * 6.0 - v0 * 3.0 - v1 * 3.0 - a0 * 0.5 + a1 * 0.5,
+    ];
+    let pos = c[0] + (c[1] + (c[2] + (c[3] + (c[4] + c[5] * s) * s) * s) * s) * s;
+    let vel = c[1] + (c[2] * 2.0 + (c[3] * 3.0 + (c[4] * 4.0 + c[5] * (5.0 * s)) * s) * s) * s;
+    let acc = c[2] * 2.0 + (c[3] * 6.0 + (c[4] * 12.0 + c[5] * (20.0 * s)) * s) * s;
+    [pos, vel / h, acc / (h * h)]
 }
 
 impl Trajectory for Sampled {

@@ -4,6 +4,8 @@ use serde::{Deserialize, Serialize};
 
 use super::super::failure::{Failure, OrFail};
 use crate::math::Vec3;
+use crate::motion::blend;
+use crate::motion::gcode::{self, GcodeOptions};
 use crate::motion::joint_path::{Geometry, JointSpline};
 use crate::motion::path::{Segment, TcpPath, helix};
 
@@ -38,6 +40,31 @@ pub enum PathSpec {
         /// The segments.
         segments: Vec<Segment>,
     },
+    /// Lines through TCP points (m) with their corners blended by arcs within `tolerance`
+    /// ([`crate::motion::blend::polyline`]; 0: sharp corners, where the motion stops).
+    Polyline {
+        /// The points, m.
+        points: Vec<[f64; 3]>,
+        /// Largest distance of a blend from its corner, m. Default 0.5 mm.
+        #[serde(default = "blend_tolerance")]
+        tolerance: f64,
+    },
+    /// A G-code program (G0/G1/G2/G3 in G17, G20/G21, G90/G91, F; [`crate::motion::gcode`]),
+    /// corners between lines blended within `tolerance`; G0 moves at the drives' limits, G1–G3
+    /// at most at their feed.
+    Gcode {
+        /// The program's text.
+        text: String,
+        /// The TCP position before the program, m. Default the helix centre (0.75, 2.3, −0.7).
+        #[serde(default = "helix_centre")]
+        start: [f64; 3],
+        /// The robot-frame position of the program's origin (work offset), m. Default 0.
+        #[serde(default)]
+        origin: [f64; 3],
+        /// Largest distance of a blend from its corner, m. Default 0.5 mm.
+        #[serde(default = "blend_tolerance")]
+        tolerance: f64,
+    },
     /// A C² spline through cart positions (m), parameterised by chord length.
     Joint {
         /// Waypoints, m.
@@ -56,6 +83,9 @@ fn helix_pitch() -> f64 {
 }
 fn helix_turns() -> f64 {
     2.0
+}
+fn blend_tolerance() -> f64 {
+    5e-4
 }
 
 impl PathSpec {
@@ -79,6 +109,8 @@ pub fn describe(spec: &PathSpec) -> String {
         PathSpec::Line { .. } => "straight line".into(),
         PathSpec::Segments { segments } => format!("{} segments", segments.len()),
         PathSpec::Joint { waypoints } => format!("{} cart-space waypoints", waypoints.len()),
+        PathSpec::Polyline { points, .. } => format!("polyline through {} points", points.len()),
+        PathSpec::Gcode { .. } => "G-code program".into(),
     }
 }
 
@@ -127,6 +159,31 @@ pub fn pieces(spec: &PathSpec) -> Result<(Vec<Geometry>, Vec<String>), Failure> 
                 vec![Geometry::Joint(JointSpline::new(&w).or_fail()?)],
                 vec![],
             ))
+        }
+        PathSpec::Polyline { points, tolerance } => Ok((
+            tcp_pieces(blend::polyline(points, *tolerance).or_fail()?, &[])?,
+            vec![],
+        )),
+        PathSpec::Gcode {
+            text,
+            start,
+            origin,
+            tolerance,
+        } => {
+            let options = GcodeOptions {
+                start: *start,
+                origin: *origin,
+            };
+            let program = gcode::parse(text, &options).or_fail()?;
+            let moves = blend::blend_moves(&program.moves, *tolerance).or_fail()?;
+            let speed: Vec<Option<f64>> = moves.iter().map(|m| m.feed).collect();
+            let segments = moves.into_iter().map(|m| m.segment).collect();
+            let notes = program
+                .notes
+                .iter()
+                .map(|n| format!("line {}: {}", n.line, n.text))
+                .collect();
+            Ok((tcp_pieces(segments, &speed)?, notes))
         }
     }
 }
