@@ -3,8 +3,14 @@
 //! general FK warm-started ≤ 1.5 µs and cold ≤ 5 µs, general IK ≤ 3 µs.
 //!
 //! Inputs cycle through a fixed set of workspace poses so no call sees a constant.
+//!
+//! `batch/*`: the batched IK and FK of `kinematics::batch` on a 1024-pose helical path (targets
+//! ≤ 5 ns and ≤ 15 ns per pose on one core), as slices of `Vec3` and as columns, and the scalar
+//! functions in a loop over the same poses; per-pose time = time / 1024 (criterion prints the
+//! throughput in poses/s).
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use gantry_tau::kinematics::batch::{self, PoseStatus, SoaVec3, SoaVec3Mut};
 use gantry_tau::kinematics::{GeneralState, Workspace, general};
 use gantry_tau::kinematics::{chain, chain_diff};
 use gantry_tau::math::Vec3;
@@ -107,5 +113,101 @@ fn general_model(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, closed_form, general_model);
+/// 1024 TCPs along a helix through the workspace box (two turns, radius 0.6 m in x and 0.25 m
+/// in y, rising 0.6 m in z), every one reachable and in stroke.
+fn path_1024(model: &ChainModel) -> Vec<Vec3> {
+    let xs: Vec<Vec3> = (0..1024)
+        .map(|k| {
+            let t = f64::from(k) / 1024.0;
+            let phi = 4.0 * std::f64::consts::PI * t;
+            Vec3::new(
+                0.75 + 0.6 * phi.cos(),
+                2.3 + 0.25 * phi.sin(),
+                -1.0 + 0.6 * t,
+            )
+        })
+        .collect();
+    assert!(xs.iter().all(|x| chain::inverse(model, x).is_ok()));
+    xs
+}
+
+/// The columns of `v`.
+fn columns(v: &[Vec3]) -> [Vec<f64>; 3] {
+    std::array::from_fn(|m| v.iter().map(|x| x[m]).collect())
+}
+
+fn batched(c: &mut Criterion) {
+    println!("batch code path: {}", batch::code_path());
+    let model = ChainModel::nonparallel(&samples::lth_prototype());
+    let xs = path_1024(&model);
+    let qs: Vec<Vec3> = xs
+        .iter()
+        .map(|x| chain::inverse(&model, x).unwrap())
+        .collect();
+    let n = xs.len();
+    let (xc, qc) = (columns(&xs), columns(&qs));
+    let mut out = vec![Vec3::zeros(); n];
+    let mut cols: [Vec<f64>; 3] = std::array::from_fn(|_| vec![0.0; n]);
+    let mut status = vec![PoseStatus::Ok; n];
+    let mut g = c.benchmark_group("batch");
+    g.throughput(Throughput::Elements(n as u64));
+    g.bench_function("nonparallel_ik_1024", |b| {
+        b.iter(|| batch::inverse_batch(black_box(&model), black_box(&xs), &mut out, &mut status))
+    });
+    g.bench_function("nonparallel_ik_1024_soa", |b| {
+        b.iter(|| {
+            let [x, y, z] = &mut cols;
+            batch::inverse_batch_soa(
+                black_box(&model),
+                SoaVec3 {
+                    x: black_box(&xc[0]),
+                    y: &xc[1],
+                    z: &xc[2],
+                },
+                SoaVec3Mut { x, y, z },
+                &mut status,
+            )
+        })
+    });
+    g.bench_function("nonparallel_ik_1024_scalar", |b| {
+        b.iter(|| {
+            for (x, q) in black_box(&xs).iter().zip(&mut out) {
+                *q = chain::inverse(black_box(&model), x).unwrap_or_default();
+            }
+        })
+    });
+    g.bench_function("nonparallel_fk_1024", |b| {
+        b.iter(|| batch::forward_batch(black_box(&model), black_box(&qs), &mut out, &mut status))
+    });
+    g.bench_function("nonparallel_fk_1024_soa", |b| {
+        b.iter(|| {
+            let [x, y, z] = &mut cols;
+            batch::forward_batch_soa(
+                black_box(&model),
+                SoaVec3 {
+                    x: black_box(&qc[0]),
+                    y: &qc[1],
+                    z: &qc[2],
+                },
+                SoaVec3Mut { x, y, z },
+                &mut status,
+            )
+        })
+    });
+    g.bench_function("nonparallel_fk_1024_scalar", |b| {
+        b.iter(|| {
+            for (q, x) in black_box(&qs).iter().zip(&mut out) {
+                *x = chain::forward(black_box(&model), q).unwrap_or_default();
+            }
+        })
+    });
+    let parallel = ChainModel::parallel(&samples::lth_prototype(), None).unwrap();
+    let xp = path_1024(&parallel);
+    g.bench_function("parallel_ik_1024", |b| {
+        b.iter(|| batch::inverse_batch(black_box(&parallel), black_box(&xp), &mut out, &mut status))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, closed_form, general_model, batched);
 criterion_main!(benches);

@@ -138,3 +138,19 @@ pub enum KinematicsError {
         residual: f64,
     },
 }
+
+/// Slices of a batched kinematics call ([`crate::kinematics::batch`]) whose lengths differ.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Error)]
+#[non_exhaustive]
+pub enum BatchError {
+    /// Slice `what` has `len` entries where the input has `expected` poses.
+    #[error("batch length mismatch: `{what}` has {len} entries, the input has {expected} poses")]
+    LengthMismatch {
+        /// Which slice: `q_out`, `tcp_out`, `status`, or a component such as `tcp.y`.
+        what: &'static str,
+        /// Its length.
+        len: usize,
+        /// The number of poses (the length of the input's first component).
+        expected: usize,
+    },
+}

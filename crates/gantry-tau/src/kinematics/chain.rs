@@ -2,6 +2,7 @@
 //!
 //! Chain $i$ closes $|\Delta_i|^2 = L_i^2$ with $\Delta_i = x - a_i - c_i q_i$ (TCP $x$, world frame).
 
+use super::batch::PoseStatus;
 use super::{check_finite, check_stroke};
 use crate::error::KinematicsError;
 use crate::math::Vec3;
@@ -238,106 +239,18 @@ pub fn forward(model: &ChainModel, q: &Vec3) -> Result<Vec3, KinematicsError> {
     })
 }
 
-/// Lanes of [`forward_many`]: poses solved side by side (the compiler packs their operations).
-const FK_LANES: usize = 4;
-
-/// The per-pose constants of [`forward_many`].
-struct Trilateration {
-    a: [[f64; 3]; 3],
-    c: [[f64; 3]; 3],
-    l2: [f64; 3],
-    stroke: [[f64; 2]; 3],
-    sign: f64,
-}
-
-/// `L` values of a lane expression.
-#[inline(always)]
-fn lanes<const L: usize>(f: impl FnMut(usize) -> f64) -> [f64; L] {
-    std::array::from_fn(f)
-}
-
-impl Trilateration {
-    /// [`forward_both`]'s solution of `sign` and whether [`forward`] accepts it, for `L` poses
-    /// (`q[i][l]`: cart `i` of pose `l`): the same operations in the same order, branch-free.
-    #[inline(always)]
-    fn solve<const L: usize>(&self, q: &[[f64; L]; 3]) -> ([[f64; L]; 3], [bool; L]) {
-        let (a, c, l2) = (&self.a, &self.c, &self.l2);
-        let s: [[[f64; L]; 3]; 3] = std::array::from_fn(|i| {
-            std::array::from_fn(|m| lanes(|l| a[i][m] + c[i][m] * q[i][l]))
-        });
-        let d12: [[f64; L]; 3] = std::array::from_fn(|m| lanes(|l| s[1][m][l] - s[0][m][l]));
-        let d13: [[f64; L]; 3] = std::array::from_fn(|m| lanes(|l| s[2][m][l] - s[0][m][l]));
-        let dot = |u: &[[f64; L]; 3], v: &[[f64; L]; 3]| -> [f64; L] {
-            lanes(|l| u[0][l] * v[0][l] + u[1][l] * v[1][l] + u[2][l] * v[2][l])
-        };
-        let d: [f64; L] = dot(&d12, &d12).map(f64::sqrt);
-        let d13n: [f64; L] = dot(&d13, &d13).map(f64::sqrt);
-        let scale: [f64; L] = lanes(|l| d[l] + d13n[l]);
-        let ex: [[f64; L]; 3] = std::array::from_fn(|m| lanes(|l| d12[m][l] / d[l]));
-        let i = dot(&ex, &d13);
-        let ey_raw: [[f64; L]; 3] = std::array::from_fn(|m| lanes(|l| d13[m][l] - ex[m][l] * i[l]));
-        let j: [f64; L] = dot(&ey_raw, &ey_raw).map(f64::sqrt);
-        let ey: [[f64; L]; 3] = std::array::from_fn(|m| lanes(|l| ey_raw[m][l] / j[l]));
-        let ez: [[f64; L]; 3] = std::array::from_fn(|m| {
-            let (u, v) = ((m + 1) % 3, (m + 2) % 3);
-            lanes(|l| ex[u][l] * ey[v][l] - ex[v][l] * ey[u][l])
-        });
-        let xx: [f64; L] = lanes(|l| (l2[0] - l2[1] + d[l] * d[l]) / (2.0 * d[l]));
-        let yy: [f64; L] = lanes(|l| {
-            (l2[0] - l2[2] + i[l] * i[l] + j[l] * j[l]) / (2.0 * j[l]) - i[l] / j[l] * xx[l]
-        });
-        let zz: [f64; L] = lanes(|l| l2[0] - xx[l] * xx[l] - yy[l] * yy[l]);
-        let z: [f64; L] = zz.map(|zz| self.sign * zz.max(0.0).sqrt());
-        let x: [[f64; L]; 3] = std::array::from_fn(|m| {
-            lanes(|l| s[0][m][l] + ex[m][l] * xx[l] + ey[m][l] * yy[l] + ez[m][l] * z[l])
-        });
-        let ok = std::array::from_fn(|l| {
-            let within =
-                (0..3).all(|m| q[m][l] >= self.stroke[m][0] && q[m][l] <= self.stroke[m][1]);
-            within
-                && scale[l].is_finite()
-                && d[l] >= 1e-9 * scale[l].max(1e-300)
-                && j[l] >= 1e-9 * scale[l]
-                && zz[l] >= 0.0
-                && (0..3).all(|m| x[m][l].is_finite())
-        });
-        (x, ok)
-    }
-}
-
 /// [`forward`] at many cart positions `q` (m): the TCP (m, world frame), `None` where
-/// [`forward`] fails (the reasons are not distinguished). The same operations in the same order
-/// as [`forward_both`], several poses side by side so that they vectorise (the chain of square
-/// roots and divisions of one solve is what a pose-by-pose loop waits on).
+/// [`forward`] fails (the reasons are not distinguished; [`super::batch::forward_batch`] gives
+/// them). The batched kernel: the same result as [`forward`], bit for bit.
 #[must_use]
 pub fn forward_many(model: &ChainModel, q: &[Vec3]) -> Vec<Option<Vec3>> {
-    let ch = model.chains();
-    let t = Trilateration {
-        a: std::array::from_fn(|i| ch[i].offset.into()),
-        c: std::array::from_fn(|i| ch[i].c.into()),
-        l2: std::array::from_fn(|i| ch[i].length * ch[i].length),
-        stroke: strokes(model),
-        sign: match model.assembly().fk_solution {
-            FkSolution::Positive => 1.0,
-            FkSolution::Negative => -1.0,
-        },
-    };
-    let mut out = Vec::with_capacity(q.len());
-    let mut push = |x: [f64; 3], ok: bool| out.push(ok.then(|| Vec3::from(x)));
-    let chunks = q.chunks_exact(FK_LANES);
-    let rest = chunks.remainder();
-    for chunk in chunks {
-        let qs: [[f64; FK_LANES]; 3] = std::array::from_fn(|i| lanes(|l| chunk[l][i]));
-        let (x, ok) = t.solve(&qs);
-        for l in 0..FK_LANES {
-            push([x[0][l], x[1][l], x[2][l]], ok[l]);
-        }
-    }
-    for qk in rest {
-        let (x, ok) = t.solve::<1>(&std::array::from_fn(|i| [qk[i]]));
-        push([x[0][0], x[1][0], x[2][0]], ok[0]);
-    }
-    out
+    let mut tcp = vec![Vec3::zeros(); q.len()];
+    let mut status = vec![PoseStatus::Ok; q.len()];
+    super::batch::forward_unchecked(model, q, &mut tcp, &mut status);
+    tcp.into_iter()
+        .zip(status)
+        .map(|(x, s)| s.is_ok().then_some(x))
+        .collect()
 }
 
 /// The link vectors $\Delta_i = x - a_i - c_i q_i$ (world frame, m).

@@ -2,6 +2,7 @@
 //!
 //! - [`chain`]: closed-form inverse and forward kinematics of the per-chain models (parallel
 //!   tracks, eqs. (1)–(2); non-parallel tracks, eq. (3)), all branches;
+//! - [`batch`]: the closed-form IK and FK of many poses at once (SIMD), with a status per pose;
 //! - [`chain_diff`]: their Jacobians $J^{-1}$ (eq. (12)), $J$ (eq. (14)) and acceleration map
 //!   (eq. (13));
 //! - [`closure`]: the general model's six closure equations (Sec. II-D): link vectors, the
@@ -16,6 +17,7 @@
 //! [`crate::model::Model`] puts the three behind one selector for callers that pick a model at
 //! run time.
 
+pub mod batch;
 pub mod chain;
 pub mod chain_diff;
 pub mod closure;

@@ -1,5 +1,6 @@
 //! The single integration-test binary: one module per library module.
 
+mod batch;
 mod calibration;
 mod calibration_trust;
 mod data;

@@ -1,0 +1,106 @@
+//! The FK kernel of [`super::forward_batch`]: `chain::forward` on `L` cart positions at once.
+
+use super::{Kernel, PoseStatus, lanes, masks};
+use crate::robot::{ChainModel, FkSolution};
+
+/// The per-model constants of the FK kernel.
+pub(super) struct Forward {
+    /// $a_i$, m.
+    a: [[f64; 3]; 3],
+    /// $c_i$.
+    c: [[f64; 3]; 3],
+    /// $L_i^2$, m².
+    l2: [f64; 3],
+    /// Strokes `[min, max]`, m.
+    stroke: [[f64; 2]; 3],
+    /// `+1` for the positive solution, `-1` for the negative one.
+    sign: f64,
+}
+
+impl Forward {
+    pub(super) fn new(model: &ChainModel) -> Self {
+        let ch = model.chains();
+        Self {
+            a: std::array::from_fn(|i| ch[i].offset.into()),
+            c: std::array::from_fn(|i| ch[i].c.into()),
+            l2: std::array::from_fn(|i| ch[i].length * ch[i].length),
+            stroke: std::array::from_fn(|i| ch[i].stroke),
+            sign: match model.assembly().fk_solution {
+                FkSolution::Positive => 1.0,
+                FkSolution::Negative => -1.0,
+            },
+        }
+    }
+}
+
+/// $u\cdot v$ per lane, as nalgebra's `dot` evaluates it.
+#[inline(always)]
+fn dot<const L: usize>(u: &[[f64; L]; 3], v: &[[f64; L]; 3]) -> [f64; L] {
+    lanes(|l| u[0][l] * v[0][l] + u[1][l] * v[1][l] + u[2][l] * v[2][l])
+}
+
+impl Kernel for Forward {
+    /// Trilateration as `chain::forward_both`, the same operations in the same order: the
+    /// carts $s_i = a_i + c_i q_i$; $e_x = (s_2 - s_1)/d$, $d = |s_2 - s_1|$;
+    /// $i = e_x\cdot(s_3 - s_1)$, $e_y = (s_3 - s_1 - i e_x)/j$; $e_z = e_x\times e_y$;
+    /// $x = (L_1^2 - L_2^2 + d^2)/(2d)$, $y = (L_1^2 - L_3^2 + i^2 + j^2)/(2j) - (i/j)x$,
+    /// $z = \pm\sqrt{L_1^2 - x^2 - y^2}$; TCP $= s_1 + x e_x + y e_y + z e_z$. The status is
+    /// the scalar function's: a non-finite $q$, then a singular or non-closing geometry (the
+    /// carts overflow, $d$ or $j$ below $10^{-9}$ of $d + |s_3 - s_1|$, $z^2 < 0$, a non-finite
+    /// TCP), then the strokes.
+    #[inline(always)]
+    fn solve<const L: usize>(&self, q: &[[f64; L]; 3]) -> ([[f64; L]; 3], [PoseStatus; L]) {
+        let (a, c, l2) = (&self.a, &self.c, &self.l2);
+        let s: [[[f64; L]; 3]; 3] = std::array::from_fn(|i| {
+            std::array::from_fn(|m| lanes(|l| a[i][m] + c[i][m] * q[i][l]))
+        });
+        let d12: [[f64; L]; 3] = std::array::from_fn(|m| lanes(|l| s[1][m][l] - s[0][m][l]));
+        let d13: [[f64; L]; 3] = std::array::from_fn(|m| lanes(|l| s[2][m][l] - s[0][m][l]));
+        let d = dot(&d12, &d12).map(f64::sqrt);
+        let d13n = dot(&d13, &d13).map(f64::sqrt);
+        let scale = lanes::<L>(|l| d[l] + d13n[l]);
+        let ex: [[f64; L]; 3] = std::array::from_fn(|m| lanes(|l| d12[m][l] / d[l]));
+        let i = dot(&ex, &d13);
+        let ey_raw: [[f64; L]; 3] = std::array::from_fn(|m| lanes(|l| d13[m][l] - ex[m][l] * i[l]));
+        let j = dot(&ey_raw, &ey_raw).map(f64::sqrt);
+        let ey: [[f64; L]; 3] = std::array::from_fn(|m| lanes(|l| ey_raw[m][l] / j[l]));
+        let ez: [[f64; L]; 3] = std::array::from_fn(|m| {
+            let (u, v) = ((m + 1) % 3, (m + 2) % 3);
+            lanes(|l| ex[u][l] * ey[v][l] - ex[v][l] * ey[u][l])
+        });
+        let xx = lanes::<L>(|l| (l2[0] - l2[1] + d[l] * d[l]) / (2.0 * d[l]));
+        let yy = lanes::<L>(|l| {
+            (l2[0] - l2[2] + i[l] * i[l] + j[l] * j[l]) / (2.0 * j[l]) - i[l] / j[l] * xx[l]
+        });
+        let zz = lanes::<L>(|l| l2[0] - xx[l] * xx[l] - yy[l] * yy[l]);
+        // A select, not `max`: `zz` may be NaN (a failed lane).
+        let z = lanes::<L>(|l| self.sign * if zz[l] >= 0.0 { zz[l] } else { 0.0 }.sqrt());
+        let x: [[f64; L]; 3] = std::array::from_fn(|m| {
+            lanes(|l| s[0][m][l] + ex[m][l] * xx[l] + ey[m][l] * yy[l] + ez[m][l] * z[l])
+        });
+        let finite = masks::<L>(|l| q.iter().all(|qm| qm[l].is_finite()));
+        let closes = masks::<L>(|l| {
+            let floor = if scale[l] > 1e-300 { scale[l] } else { 1e-300 };
+            scale[l].is_finite()
+                && d[l] >= 1e-9 * floor
+                && j[l] >= 1e-9 * scale[l]
+                && zz[l] >= 0.0
+                && x.iter().all(|xm| xm[l].is_finite())
+        });
+        let status: [PoseStatus; L] = std::array::from_fn(|l| {
+            let within =
+                (0..3).all(|m| q[m][l] >= self.stroke[m][0] && q[m][l] <= self.stroke[m][1]);
+            if !finite[l] {
+                PoseStatus::NonFinite
+            } else if !closes[l] {
+                PoseStatus::Singular
+            } else if !within {
+                PoseStatus::OutOfStroke
+            } else {
+                PoseStatus::Ok
+            }
+        });
+        let out = std::array::from_fn(|m| lanes(|l| if status[l].is_ok() { x[m][l] } else { 0.0 }));
+        (out, status)
+    }
+}
