@@ -121,9 +121,11 @@ impl Piece {
                 sweep,
                 rise,
             } => {
-                if !(finite(&centre) && finite(&axis) && finite(&start))
-                    || !sweep.is_finite()
-                    || !rise.is_finite()
+                if !(finite(&centre)
+                    && finite(&axis)
+                    && finite(&start)
+                    && sweep.is_finite()
+                    && rise.is_finite())
                 {
                     return Err(PathError::NonFinite { segment: index });
                 }

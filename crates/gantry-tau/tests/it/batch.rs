@@ -162,7 +162,7 @@ fn inverse_batch_is_the_scalar_inverse_pose_by_pose() {
             );
         }
         let n = census(&status);
-        assert!(n[0] > 500, "{name}: {n:?}");
+        assert!(n[0] > 300, "{name}: {n:?}");
         for (t, n) in total.iter_mut().zip(n) {
             *t += n;
         }

@@ -41,10 +41,13 @@ fn tcps(rng: &mut StdRng) -> Vec<Vec3> {
 }
 
 /// Both builds of `kernel` on `input`, as slices of vectors and as columns.
+/// One build of a kernel: inputs, outputs, statuses.
+type Build<'a> = &'a dyn Fn(&[Vec3], &mut super::Aos<'_>, &mut [PoseStatus]);
+
 fn builds<K: Kernel>(kernel: &K, input: &[Vec3]) -> Vec<(Vec<Vec3>, Vec<PoseStatus>)> {
     let n = input.len();
     let mut results = Vec::new();
-    let mut aos = |f: &dyn Fn(&[Vec3], &mut super::Aos<'_>, &mut [PoseStatus])| {
+    let mut aos = |f: Build<'_>| {
         let mut out = vec![Vec3::repeat(7.0); n];
         let mut status = vec![PoseStatus::Singular; n];
         f(input, &mut super::Aos(&mut out), &mut status);
