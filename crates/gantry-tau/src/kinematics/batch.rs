@@ -265,16 +265,73 @@ fn check_soa(
 /// independent work to hide the latency of the square roots and divisions.
 const LANES: usize = 8;
 
-/// `L` values of a lane expression.
+/// `L` values of a lane expression (a plain loop: it unrolls and vectorises, where
+/// `std::array::from_fn` may leave a call per lane).
 #[inline(always)]
-fn lanes<const L: usize>(f: impl FnMut(usize) -> f64) -> [f64; L] {
-    std::array::from_fn(f)
+fn lanes<const L: usize>(mut f: impl FnMut(usize) -> f64) -> [f64; L] {
+    let mut out = [0.0; L];
+    for (l, o) in out.iter_mut().enumerate() {
+        *o = f(l);
+    }
+    out
 }
 
-/// Lane masks: `L` booleans.
+/// Three components of `L` lanes: `f(m, l)` is component `m` of lane `l`.
 #[inline(always)]
-fn masks<const L: usize>(f: impl FnMut(usize) -> bool) -> [bool; L] {
-    std::array::from_fn(f)
+fn vectors<const L: usize>(mut f: impl FnMut(usize, usize) -> f64) -> [[f64; L]; 3] {
+    let mut out = [[0.0; L]; 3];
+    for (m, om) in out.iter_mut().enumerate() {
+        for (l, o) in om.iter_mut().enumerate() {
+            *o = f(m, l);
+        }
+    }
+    out
+}
+
+/// Lane masks: `L` booleans (write the conditions with `&`, not `&&`, so that they stay
+/// branch-free).
+#[inline(always)]
+fn masks<const L: usize>(mut f: impl FnMut(usize) -> bool) -> [bool; L] {
+    let mut out = [false; L];
+    for (l, o) in out.iter_mut().enumerate() {
+        *o = f(l);
+    }
+    out
+}
+
+/// Whether the three components of lane `l` are finite.
+#[inline(always)]
+fn finite<const L: usize>(v: &[[f64; L]; 3], l: usize) -> bool {
+    v[0][l].is_finite() & v[1][l].is_finite() & v[2][l].is_finite()
+}
+
+/// Whether lane `l` of `q` is inside the strokes.
+#[inline(always)]
+fn within<const L: usize>(q: &[[f64; L]; 3], stroke: &[[f64; 2]; 3], l: usize) -> bool {
+    (q[0][l] >= stroke[0][0])
+        & (q[0][l] <= stroke[0][1])
+        & (q[1][l] >= stroke[1][0])
+        & (q[1][l] <= stroke[1][1])
+        & (q[2][l] >= stroke[2][0])
+        & (q[2][l] <= stroke[2][1])
+}
+
+/// The status of discriminant `code` (`PoseStatus as u8`; anything above is `Singular`).
+#[inline(always)]
+fn status_of(code: u8) -> PoseStatus {
+    match code {
+        0 => PoseStatus::Ok,
+        1 => PoseStatus::Unreachable,
+        2 => PoseStatus::OutOfStroke,
+        3 => PoseStatus::NonFinite,
+        _ => PoseStatus::Singular,
+    }
+}
+
+/// `v` where lane `l` is ok, zero elsewhere.
+#[inline(always)]
+fn zero_failed<const L: usize>(v: &[[f64; L]; 3], ok: &[bool; L]) -> [[f64; L]; 3] {
+    vectors(|m, l| if ok[l] { v[m][l] } else { 0.0 })
 }
 
 /// A batched solver: `L` inputs (`v[m][l]`: component `m` of pose `l`) to `L` outputs and

@@ -1,6 +1,6 @@
 //! The FK kernel of [`super::forward_batch`]: `chain::forward` on `L` cart positions at once.
 
-use super::{Kernel, PoseStatus, lanes, masks};
+use super::{Kernel, PoseStatus, finite, lanes, masks, status_of, vectors, within, zero_failed};
 use crate::robot::{ChainModel, FkSolution};
 
 /// The per-model constants of the FK kernel.
@@ -51,22 +51,23 @@ impl Kernel for Forward {
     #[inline(always)]
     fn solve<const L: usize>(&self, q: &[[f64; L]; 3]) -> ([[f64; L]; 3], [PoseStatus; L]) {
         let (a, c, l2) = (&self.a, &self.c, &self.l2);
-        let s: [[[f64; L]; 3]; 3] = std::array::from_fn(|i| {
-            std::array::from_fn(|m| lanes(|l| a[i][m] + c[i][m] * q[i][l]))
-        });
-        let d12: [[f64; L]; 3] = std::array::from_fn(|m| lanes(|l| s[1][m][l] - s[0][m][l]));
-        let d13: [[f64; L]; 3] = std::array::from_fn(|m| lanes(|l| s[2][m][l] - s[0][m][l]));
-        let d = dot(&d12, &d12).map(f64::sqrt);
-        let d13n = dot(&d13, &d13).map(f64::sqrt);
+        let s: [[[f64; L]; 3]; 3] =
+            std::array::from_fn(|i| vectors(|m, l| a[i][m] + c[i][m] * q[i][l]));
+        let d12 = vectors::<L>(|m, l| s[1][m][l] - s[0][m][l]);
+        let d13 = vectors::<L>(|m, l| s[2][m][l] - s[0][m][l]);
+        let (d2, d13n2) = (dot(&d12, &d12), dot(&d13, &d13));
+        let d = lanes::<L>(|l| d2[l].sqrt());
+        let d13n = lanes::<L>(|l| d13n2[l].sqrt());
         let scale = lanes::<L>(|l| d[l] + d13n[l]);
-        let ex: [[f64; L]; 3] = std::array::from_fn(|m| lanes(|l| d12[m][l] / d[l]));
+        let ex = vectors::<L>(|m, l| d12[m][l] / d[l]);
         let i = dot(&ex, &d13);
-        let ey_raw: [[f64; L]; 3] = std::array::from_fn(|m| lanes(|l| d13[m][l] - ex[m][l] * i[l]));
-        let j = dot(&ey_raw, &ey_raw).map(f64::sqrt);
-        let ey: [[f64; L]; 3] = std::array::from_fn(|m| lanes(|l| ey_raw[m][l] / j[l]));
-        let ez: [[f64; L]; 3] = std::array::from_fn(|m| {
+        let ey_raw = vectors::<L>(|m, l| d13[m][l] - ex[m][l] * i[l]);
+        let j2 = dot(&ey_raw, &ey_raw);
+        let j = lanes::<L>(|l| j2[l].sqrt());
+        let ey = vectors::<L>(|m, l| ey_raw[m][l] / j[l]);
+        let ez = vectors::<L>(|m, l| {
             let (u, v) = ((m + 1) % 3, (m + 2) % 3);
-            lanes(|l| ex[u][l] * ey[v][l] - ex[v][l] * ey[u][l])
+            ex[u][l] * ey[v][l] - ex[v][l] * ey[u][l]
         });
         let xx = lanes::<L>(|l| (l2[0] - l2[1] + d[l] * d[l]) / (2.0 * d[l]));
         let yy = lanes::<L>(|l| {
@@ -75,32 +76,27 @@ impl Kernel for Forward {
         let zz = lanes::<L>(|l| l2[0] - xx[l] * xx[l] - yy[l] * yy[l]);
         // A select, not `max`: `zz` may be NaN (a failed lane).
         let z = lanes::<L>(|l| self.sign * if zz[l] >= 0.0 { zz[l] } else { 0.0 }.sqrt());
-        let x: [[f64; L]; 3] = std::array::from_fn(|m| {
-            lanes(|l| s[0][m][l] + ex[m][l] * xx[l] + ey[m][l] * yy[l] + ez[m][l] * z[l])
-        });
-        let finite = masks::<L>(|l| q.iter().all(|qm| qm[l].is_finite()));
-        let closes = masks::<L>(|l| {
+        let x =
+            vectors::<L>(|m, l| s[0][m][l] + ex[m][l] * xx[l] + ey[m][l] * yy[l] + ez[m][l] * z[l]);
+        let mut code = [0u8; L];
+        for (l, code) in code.iter_mut().enumerate() {
             let floor = if scale[l] > 1e-300 { scale[l] } else { 1e-300 };
-            scale[l].is_finite()
-                && d[l] >= 1e-9 * floor
-                && j[l] >= 1e-9 * scale[l]
-                && zz[l] >= 0.0
-                && x.iter().all(|xm| xm[l].is_finite())
-        });
-        let status: [PoseStatus; L] = std::array::from_fn(|l| {
-            let within =
-                (0..3).all(|m| q[m][l] >= self.stroke[m][0] && q[m][l] <= self.stroke[m][1]);
-            if !finite[l] {
-                PoseStatus::NonFinite
-            } else if !closes[l] {
-                PoseStatus::Singular
-            } else if !within {
-                PoseStatus::OutOfStroke
+            let closes = scale[l].is_finite()
+                & (d[l] >= 1e-9 * floor)
+                & (j[l] >= 1e-9 * scale[l])
+                & (zz[l] >= 0.0)
+                & finite(&x, l);
+            *code = if !finite(q, l) {
+                PoseStatus::NonFinite as u8
+            } else if !closes {
+                PoseStatus::Singular as u8
+            } else if !within(q, &self.stroke, l) {
+                PoseStatus::OutOfStroke as u8
             } else {
-                PoseStatus::Ok
-            }
-        });
-        let out = std::array::from_fn(|m| lanes(|l| if status[l].is_ok() { x[m][l] } else { 0.0 }));
-        (out, status)
+                PoseStatus::Ok as u8
+            };
+        }
+        let ok = masks::<L>(|l| code[l] == 0);
+        (zero_failed(&x, &ok), code.map(status_of))
     }
 }

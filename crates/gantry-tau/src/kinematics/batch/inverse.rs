@@ -1,6 +1,6 @@
 //! The IK kernel of [`super::inverse_batch`]: `chain::inverse_branch` on `L` TCPs at once.
 
-use super::{Kernel, PoseStatus, lanes, masks};
+use super::{Kernel, PoseStatus, finite, lanes, masks, status_of, vectors, within, zero_failed};
 use crate::robot::ChainModel;
 
 /// The per-model constants of the IK kernel, computed as `chain::root_parts` computes them.
@@ -43,18 +43,17 @@ impl Kernel for Inverse {
     /// discriminant (unreachable) or an overflowed root (out of stroke), then the strokes.
     #[inline(always)]
     fn solve<const L: usize>(&self, x: &[[f64; L]; 3]) -> ([[f64; L]; 3], [PoseStatus; L]) {
-        let finite = masks::<L>(|l| x.iter().all(|xm| xm[l].is_finite()));
         let mut q = [[0.0; L]; 3];
         let mut reach = [[false; L]; 3];
         let mut root_finite = [[false; L]; 3];
         for i in 0..3 {
             let (a, c) = (&self.a[i], &self.c[i]);
-            let w: [[f64; L]; 3] = std::array::from_fn(|m| lanes(|l| x[m][l] - a[m]));
+            let w = vectors::<L>(|m, l| x[m][l] - a[m]);
             // c·w and c × w as nalgebra's `dot` and `cross` evaluate them.
             let cw = lanes::<L>(|l| c[0] * w[0][l] + c[1] * w[1][l] + c[2] * w[2][l]);
-            let cross: [[f64; L]; 3] = std::array::from_fn(|m| {
+            let cross = vectors::<L>(|m, l| {
                 let (u, v) = ((m + 1) % 3, (m + 2) % 3);
-                lanes(|l| c[u] * w[v][l] - c[v] * w[u][l])
+                c[u] * w[v][l] - c[v] * w[u][l]
             });
             let disc = lanes::<L>(|l| {
                 let n2 = cross[0][l] * cross[0][l]
@@ -68,27 +67,26 @@ impl Kernel for Inverse {
             q[i] = lanes(|l| (cw[l] - self.sign[i] * r[l]) * self.inv_cc[i]);
             root_finite[i] = masks(|l| q[i][l].is_finite());
         }
-        let status: [PoseStatus; L] = std::array::from_fn(|l| {
-            let within =
-                (0..3).all(|i| q[i][l] >= self.stroke[i][0] && q[i][l] <= self.stroke[i][1]);
-            let mut s = if within {
-                PoseStatus::Ok
+        // The first failure, branch-free: chain 1 before 2 before 3, and within a chain the
+        // discriminant before the root; the strokes last.
+        let mut code = [0u8; L];
+        for (l, code) in code.iter_mut().enumerate() {
+            let fails = |i: usize| !reach[i][l] | !root_finite[i][l];
+            let unreachable =
+                !reach[0][l] | (!fails(0) & !reach[1][l]) | (!fails(0) & !fails(1) & !reach[2][l]);
+            let any = fails(0) | fails(1) | fails(2) | !within(&q, &self.stroke, l);
+            let nonfinite = !finite(x, l);
+            *code = if nonfinite {
+                PoseStatus::NonFinite as u8
+            } else if unreachable {
+                PoseStatus::Unreachable as u8
+            } else if any {
+                PoseStatus::OutOfStroke as u8
             } else {
-                PoseStatus::OutOfStroke
+                PoseStatus::Ok as u8
             };
-            // Later assignments win: chain 1 before chain 2 before chain 3, and within a chain
-            // the discriminant before the root.
-            for i in (0..3).rev() {
-                if !root_finite[i][l] {
-                    s = PoseStatus::OutOfStroke;
-                }
-                if !reach[i][l] {
-                    s = PoseStatus::Unreachable;
-                }
-            }
-            if finite[l] { s } else { PoseStatus::NonFinite }
-        });
-        let out = std::array::from_fn(|i| lanes(|l| if status[l].is_ok() { q[i][l] } else { 0.0 }));
-        (out, status)
+        }
+        let ok = masks::<L>(|l| code[l] == 0);
+        (zero_failed(&q, &ok), code.map(status_of))
     }
 }
