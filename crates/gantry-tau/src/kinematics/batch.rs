@@ -288,17 +288,6 @@ fn vectors<const L: usize>(mut f: impl FnMut(usize, usize) -> f64) -> [[f64; L];
     out
 }
 
-/// Lane masks: `L` booleans (write the conditions with `&`, not `&&`, so that they stay
-/// branch-free).
-#[inline(always)]
-fn masks<const L: usize>(mut f: impl FnMut(usize) -> bool) -> [bool; L] {
-    let mut out = [false; L];
-    for (l, o) in out.iter_mut().enumerate() {
-        *o = f(l);
-    }
-    out
-}
-
 /// Whether the three components of lane `l` are finite.
 #[inline(always)]
 fn finite<const L: usize>(v: &[[f64; L]; 3], l: usize) -> bool {
@@ -316,22 +305,33 @@ fn within<const L: usize>(q: &[[f64; L]; 3], stroke: &[[f64; 2]; 3], l: usize) -
         & (q[2][l] <= stroke[2][1])
 }
 
-/// The status of discriminant `code` (`PoseStatus as u8`; anything above is `Singular`).
+/// Status codes are carried as `f64` lanes (`PoseStatus as u8` as a float) so that they are
+/// chosen by vector compares and blends; [`PoseStatus::Ok`] is `0.0`.
 #[inline(always)]
-fn status_of(code: u8) -> PoseStatus {
-    match code {
-        0 => PoseStatus::Ok,
-        1 => PoseStatus::Unreachable,
-        2 => PoseStatus::OutOfStroke,
-        3 => PoseStatus::NonFinite,
-        _ => PoseStatus::Singular,
-    }
+fn code(status: PoseStatus) -> f64 {
+    f64::from(status as u8)
 }
 
-/// `v` where lane `l` is ok, zero elsewhere.
+/// The statuses of `codes` (see [`code`]).
 #[inline(always)]
-fn zero_failed<const L: usize>(v: &[[f64; L]; 3], ok: &[bool; L]) -> [[f64; L]; 3] {
-    vectors(|m, l| if ok[l] { v[m][l] } else { 0.0 })
+fn statuses<const L: usize>(codes: &[f64; L]) -> [PoseStatus; L] {
+    let mut out = [PoseStatus::Ok; L];
+    for (o, &c) in out.iter_mut().zip(codes) {
+        *o = match c as u8 {
+            0 => PoseStatus::Ok,
+            1 => PoseStatus::Unreachable,
+            2 => PoseStatus::OutOfStroke,
+            3 => PoseStatus::NonFinite,
+            _ => PoseStatus::Singular,
+        };
+    }
+    out
+}
+
+/// `v` where lane `l`'s code is `Ok`, zero elsewhere.
+#[inline(always)]
+fn zero_failed<const L: usize>(v: &[[f64; L]; 3], codes: &[f64; L]) -> [[f64; L]; 3] {
+    vectors(|m, l| if codes[l] == 0.0 { v[m][l] } else { 0.0 })
 }
 
 /// A batched solver: `L` inputs (`v[m][l]`: component `m` of pose `l`) to `L` outputs and
@@ -360,12 +360,12 @@ impl Input for &[Vec3] {
     #[inline(always)]
     fn load<const L: usize>(&self, start: usize) -> [[f64; L]; 3] {
         let chunk = &self[start..start + L];
-        std::array::from_fn(|m| lanes(|l| chunk[l][m]))
+        vectors(|m, l| chunk[l][m])
     }
     #[inline(always)]
     fn load_partial<const L: usize>(&self, start: usize, count: usize) -> [[f64; L]; 3] {
         let chunk = &self[start..start + count];
-        std::array::from_fn(|m| lanes(|l| chunk.get(l).map_or(0.0, |v| v[m])))
+        vectors(|m, l| chunk.get(l).map_or(0.0, |v| v[m]))
     }
 }
 
@@ -392,38 +392,41 @@ impl Output for Aos<'_> {
 impl Input for SoaVec3<'_> {
     #[inline(always)]
     fn load<const L: usize>(&self, start: usize) -> [[f64; L]; 3] {
-        [self.x, self.y, self.z].map(|col| {
-            let chunk = &col[start..start + L];
-            lanes(|l| chunk[l])
-        })
+        let (x, y, z) = (
+            &self.x[start..start + L],
+            &self.y[start..start + L],
+            &self.z[start..start + L],
+        );
+        [lanes(|l| x[l]), lanes(|l| y[l]), lanes(|l| z[l])]
     }
     #[inline(always)]
     fn load_partial<const L: usize>(&self, start: usize, count: usize) -> [[f64; L]; 3] {
-        [self.x, self.y, self.z].map(|col| {
-            let chunk = &col[start..start + count];
-            lanes(|l| chunk.get(l).copied().unwrap_or(0.0))
-        })
+        let (x, y, z) = (
+            &self.x[start..start + count],
+            &self.y[start..start + count],
+            &self.z[start..start + count],
+        );
+        let at = |col: &[f64], l: usize| col.get(l).copied().unwrap_or(0.0);
+        [
+            lanes(|l| at(x, l)),
+            lanes(|l| at(y, l)),
+            lanes(|l| at(z, l)),
+        ]
     }
 }
 
 impl Output for SoaVec3Mut<'_> {
     #[inline(always)]
     fn store<const L: usize>(&mut self, start: usize, v: &[[f64; L]; 3]) {
-        for (col, v) in [&mut *self.x, &mut *self.y, &mut *self.z]
-            .into_iter()
-            .zip(v)
-        {
-            col[start..start + L].copy_from_slice(v);
-        }
+        self.x[start..start + L].copy_from_slice(&v[0]);
+        self.y[start..start + L].copy_from_slice(&v[1]);
+        self.z[start..start + L].copy_from_slice(&v[2]);
     }
     #[inline(always)]
     fn store_partial<const L: usize>(&mut self, start: usize, count: usize, v: &[[f64; L]; 3]) {
-        for (col, v) in [&mut *self.x, &mut *self.y, &mut *self.z]
-            .into_iter()
-            .zip(v)
-        {
-            col[start..start + count].copy_from_slice(&v[..count]);
-        }
+        self.x[start..start + count].copy_from_slice(&v[0][..count]);
+        self.y[start..start + count].copy_from_slice(&v[1][..count]);
+        self.z[start..start + count].copy_from_slice(&v[2][..count]);
     }
 }
 

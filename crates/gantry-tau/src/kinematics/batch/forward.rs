@@ -1,6 +1,6 @@
 //! The FK kernel of [`super::forward_batch`]: `chain::forward` on `L` cart positions at once.
 
-use super::{Kernel, PoseStatus, finite, lanes, masks, status_of, vectors, within, zero_failed};
+use super::{Kernel, PoseStatus, code, finite, lanes, statuses, vectors, within, zero_failed};
 use crate::robot::{ChainModel, FkSolution};
 
 /// The per-model constants of the FK kernel.
@@ -51,8 +51,8 @@ impl Kernel for Forward {
     #[inline(always)]
     fn solve<const L: usize>(&self, q: &[[f64; L]; 3]) -> ([[f64; L]; 3], [PoseStatus; L]) {
         let (a, c, l2) = (&self.a, &self.c, &self.l2);
-        let s: [[[f64; L]; 3]; 3] =
-            std::array::from_fn(|i| vectors(|m, l| a[i][m] + c[i][m] * q[i][l]));
+        let cart = |i: usize| vectors::<L>(|m, l| a[i][m] + c[i][m] * q[i][l]);
+        let s = [cart(0), cart(1), cart(2)];
         let d12 = vectors::<L>(|m, l| s[1][m][l] - s[0][m][l]);
         let d13 = vectors::<L>(|m, l| s[2][m][l] - s[0][m][l]);
         let (d2, d13n2) = (dot(&d12, &d12), dot(&d13, &d13));
@@ -78,25 +78,23 @@ impl Kernel for Forward {
         let z = lanes::<L>(|l| self.sign * if zz[l] >= 0.0 { zz[l] } else { 0.0 }.sqrt());
         let x =
             vectors::<L>(|m, l| s[0][m][l] + ex[m][l] * xx[l] + ey[m][l] * yy[l] + ez[m][l] * z[l]);
-        let mut code = [0u8; L];
-        for (l, code) in code.iter_mut().enumerate() {
+        let codes = lanes::<L>(|l| {
             let floor = if scale[l] > 1e-300 { scale[l] } else { 1e-300 };
             let closes = scale[l].is_finite()
                 & (d[l] >= 1e-9 * floor)
                 & (j[l] >= 1e-9 * scale[l])
                 & (zz[l] >= 0.0)
                 & finite(&x, l);
-            *code = if !finite(q, l) {
-                PoseStatus::NonFinite as u8
+            if !finite(q, l) {
+                code(PoseStatus::NonFinite)
             } else if !closes {
-                PoseStatus::Singular as u8
+                code(PoseStatus::Singular)
             } else if !within(q, &self.stroke, l) {
-                PoseStatus::OutOfStroke as u8
+                code(PoseStatus::OutOfStroke)
             } else {
-                PoseStatus::Ok as u8
-            };
-        }
-        let ok = masks::<L>(|l| code[l] == 0);
-        (zero_failed(&x, &ok), code.map(status_of))
+                0.0
+            }
+        });
+        (zero_failed(&x, &codes), statuses(&codes))
     }
 }

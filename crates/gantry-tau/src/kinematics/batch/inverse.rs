@@ -1,6 +1,6 @@
 //! The IK kernel of [`super::inverse_batch`]: `chain::inverse_branch` on `L` TCPs at once.
 
-use super::{Kernel, PoseStatus, finite, lanes, masks, status_of, vectors, within, zero_failed};
+use super::{Kernel, PoseStatus, code, finite, lanes, statuses, vectors, within, zero_failed};
 use crate::robot::ChainModel;
 
 /// The per-model constants of the IK kernel, computed as `chain::root_parts` computes them.
@@ -43,9 +43,10 @@ impl Kernel for Inverse {
     /// discriminant (unreachable) or an overflowed root (out of stroke), then the strokes.
     #[inline(always)]
     fn solve<const L: usize>(&self, x: &[[f64; L]; 3]) -> ([[f64; L]; 3], [PoseStatus; L]) {
+        // The first failure wins: chain 1 before 2 before 3, and within a chain the
+        // discriminant before the root; then the strokes; a non-finite TCP above all.
+        let mut failure = [0.0; L];
         let mut q = [[0.0; L]; 3];
-        let mut reach = [[false; L]; 3];
-        let mut root_finite = [[false; L]; 3];
         for i in 0..3 {
             let (a, c) = (&self.a[i], &self.c[i]);
             let w = vectors::<L>(|m, l| x[m][l] - a[m]);
@@ -61,32 +62,32 @@ impl Kernel for Inverse {
                     + cross[2][l] * cross[2][l];
                 self.cc_l2[i] - n2
             });
-            reach[i] = masks(|l| disc[l] >= 0.0);
             // A select, not `max`: `disc` may be NaN (a failed lane) and `max` costs more.
             let r = lanes::<L>(|l| if disc[l] >= 0.0 { disc[l] } else { 0.0 }.sqrt());
             q[i] = lanes(|l| (cw[l] - self.sign[i] * r[l]) * self.inv_cc[i]);
-            root_finite[i] = masks(|l| q[i][l].is_finite());
+            failure = lanes(|l| {
+                if failure[l] != 0.0 {
+                    failure[l]
+                } else if !(disc[l] >= 0.0) {
+                    code(PoseStatus::Unreachable)
+                } else if !q[i][l].is_finite() {
+                    code(PoseStatus::OutOfStroke)
+                } else {
+                    0.0
+                }
+            });
         }
-        // The first failure, branch-free: chain 1 before 2 before 3, and within a chain the
-        // discriminant before the root; the strokes last.
-        let mut code = [0u8; L];
-        for (l, code) in code.iter_mut().enumerate() {
-            let fails = |i: usize| !reach[i][l] | !root_finite[i][l];
-            let unreachable =
-                !reach[0][l] | (!fails(0) & !reach[1][l]) | (!fails(0) & !fails(1) & !reach[2][l]);
-            let any = fails(0) | fails(1) | fails(2) | !within(&q, &self.stroke, l);
-            let nonfinite = !finite(x, l);
-            *code = if nonfinite {
-                PoseStatus::NonFinite as u8
-            } else if unreachable {
-                PoseStatus::Unreachable as u8
-            } else if any {
-                PoseStatus::OutOfStroke as u8
+        let codes = lanes::<L>(|l| {
+            if !finite(x, l) {
+                code(PoseStatus::NonFinite)
+            } else if failure[l] != 0.0 {
+                failure[l]
+            } else if !within(&q, &self.stroke, l) {
+                code(PoseStatus::OutOfStroke)
             } else {
-                PoseStatus::Ok as u8
-            };
-        }
-        let ok = masks::<L>(|l| code[l] == 0);
-        (zero_failed(&q, &ok), code.map(status_of))
+                0.0
+            }
+        });
+        (zero_failed(&q, &codes), statuses(&codes))
     }
 }
