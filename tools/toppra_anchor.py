@@ -4,14 +4,14 @@
 What it measures
 ----------------
 The anchor of `motion-notes.md` ("Measured anchor"): time-optimal motion along two turns of a
-helix (centre (0.75, 2.3, -0.7) m, radius 0.2 m, pitch 0.1 m, axis +z, starting at theta = 0 on
-the +x side, i.e. at (0.95, 2.3, -0.7), rising to z = -0.5: `motion::path::helix`, the default
-`--helix-z start`), on a robot (default the sample `sec2d-test`), general model, with per-cart
+helix (centre (0.75, 2.3, -0.7) m at mid-height, radius 0.2 m, pitch 0.1 m, axis +z, starting
+on the +x side at (0.95, 2.3, -0.8), rising to z = -0.6: `motion::path::helix` and
+`simulation::Helix`, the default `--helix-z mid`), on a robot (default the sample `sec2d-test`), general model, with per-cart
 limits |qd| <= 1.5 m/s, |qdd| <= 15 m/s^2 and |tau| <= 500 N, tau the rigid-body inverse
 dynamics of the general model with gravity and no friction (our bindings).
 
-- The notes' table was measured on the other convention, `--helix-z mid` (that of
-  `simulation::Helix`, the simulator's helix: the centre at mid-height, z from -0.8 to -0.6);
+- The notes' table was measured on this convention (`--helix-z mid`, the centre at
+  mid-height, z from -0.8 to -0.6; `--helix-z start` starts at the centre's height instead);
   with it this script reproduces that table's durations and ratios to their last digit (not
   the 1600-point compute time: 81-85 ms here at load ~1.7 on 2 cores, linear in n, against
   the notes' 52). The two paths differ by 0.1 m in height, which changes the gravity load and
@@ -98,8 +98,8 @@ def helix_length():
     return TURNS * math.sqrt((2 * math.pi * RADIUS) ** 2 + PITCH ** 2)
 
 
-# Height of the start above CENTRE[2]: 0 for `--helix-z start` (motion::path::helix), or
-# -PITCH * TURNS / 2 for `--helix-z mid` (simulation::Helix: the centre at mid-height).
+# Height of the start above CENTRE[2]: -PITCH * TURNS / 2 for `--helix-z mid` (motion::path::helix
+# and simulation::Helix: the centre at mid-height), or 0 for `--helix-z start`.
 Z_START = 0.0
 
 
@@ -268,10 +268,10 @@ def main():
                     "1 kHz in the --ours format")
     ap.add_argument("--batched", action="store_true",
                     help="also time toppra with batched inverse dynamics (not as shipped)")
-    ap.add_argument("--helix-z", choices=["start", "mid"], default="start",
-                    help="start: the helix starts at the centre's height and rises to +0.2 m "
-                    "(motion::path::helix, the brief); mid: the centre is at mid-height, "
-                    "z from -0.1 to +0.1 m about it (simulation::Helix; the notes' table)")
+    ap.add_argument("--helix-z", choices=["start", "mid"], default="mid",
+                    help="mid: the centre is at mid-height, z from -0.1 to +0.1 m about it "
+                    "(motion::path::helix and simulation::Helix; the notes' table); start: "
+                    "the helix starts at the centre's height and rises to +0.2 m")
     args = ap.parse_args()
     global Z_START
     Z_START = 0.0 if args.helix_z == "start" else -PITCH * TURNS / 2

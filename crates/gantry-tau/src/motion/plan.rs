@@ -10,11 +10,11 @@
 //! to the last solution each round. The plan ends when no sample exceeds a limit and the
 //! duration has settled.
 
+use super::check::{Check, Checked, sample_all, tighten};
 use super::error::PlanError;
 use super::joint_path::{Geometry, Interpolant, PathEvaluator, PathPoint};
 use super::limits::Limits;
 use super::topp::{self, Limit, Node, Tightening};
-use crate::dynamics::{DynamicsError, Friction, general as gd};
 use crate::math::Vec3;
 use crate::robot::Robot;
 
@@ -116,30 +116,30 @@ pub struct Plan {
 }
 
 /// One piece of the path between stops, as the rounds see it.
-struct Piece<'a> {
-    geometry: &'a Geometry,
+pub(super) struct Piece<'a> {
+    pub(super) geometry: &'a Geometry,
     /// The spline through the nodes, for the samples.
-    interp: Interpolant<'a>,
-    offset: f64,
-    nodes: Vec<Node>,
+    pub(super) interp: Interpolant<'a>,
+    pub(super) offset: f64,
+    pub(super) nodes: Vec<Node>,
     /// The nodes' path points (as `nodes[i].point`).
-    points: Vec<PathPoint>,
+    pub(super) points: Vec<PathPoint>,
     /// $a$, $b$, $c$ per node (for [`Check::Screen`]).
-    coef: [Vec<Vec3>; 3],
+    pub(super) coef: [Vec<Vec3>; 3],
     /// $|p'|$ per node.
-    rate: Vec<f64>,
+    pub(super) rate: Vec<f64>,
     /// The nodes of each node's segment (a joint is the last node of one segment and the
     /// first of the next, at one $s$).
-    run_of: Vec<std::ops::Range<usize>>,
-    x: Vec<f64>,
-    u: Vec<f64>,
-    active: Vec<Limit>,
+    pub(super) run_of: Vec<std::ops::Range<usize>>,
+    pub(super) x: Vec<f64>,
+    pub(super) u: Vec<f64>,
+    pub(super) active: Vec<Limit>,
     /// Time at each node from the piece's start, s.
-    t: Vec<f64>,
+    pub(super) t: Vec<f64>,
 }
 
 impl Piece<'_> {
-    fn duration(&self) -> f64 {
+    pub(super) fn duration(&self) -> f64 {
         self.t[self.t.len() - 1]
     }
 }
@@ -248,295 +248,6 @@ fn solve_piece(piece: &mut Piece<'_>, limits: &Limits, first: bool) -> Result<()
     piece.active = active;
     piece.t = t;
     Ok(())
-}
-
-/// A sample's excess over a limit, to tighten.
-struct Excess {
-    piece: usize,
-    interval: usize,
-    limit: Limit,
-    ratio: f64,
-}
-
-/// The samples of one round and what the check found.
-struct Checked {
-    samples: Vec<Sample>,
-    worst: Worst,
-    /// The worst sample of all: its limit, value / limit and time (s).
-    worst_one: (Limit, f64, f64),
-}
-
-/// How a round evaluates the forces (and a cart-space path's TCP speed) at the samples.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Check {
-    /// From the nodes' coefficients $a, b, c$ (and $|p'|$), interpolated by cubics through four
-    /// nodes: $O(\Delta^4)$, within [`SCREEN_MARGIN`] of the exact values on the default grids.
-    /// Samples within the margin of a limit count as over it.
-    Screen,
-    /// The exact inverse dynamics at the spline's $q, \dot q, \ddot q$ (the written file's).
-    Exact,
-}
-
-/// The screening rounds hold every limit to this fraction below it, so that the exact pass
-/// finds none exceeded.
-pub const SCREEN_MARGIN: f64 = 2e-5;
-
-/// The cubic through the values at nodes $j-1..j+2$ of one segment's run (equally spaced;
-/// the stencil shifted to stay inside the run), at $s_i + w\Delta$.
-fn cubic<T>(v: &[T], run: &std::ops::Range<usize>, i: usize, w: f64) -> T
-where
-    T: Copy + std::ops::Mul<f64, Output = T> + std::ops::Add<Output = T>,
-{
-    let v = &v[run.clone()];
-    let i = i - run.start;
-    let n = v.len();
-    if n < 4 {
-        return v[i] * (1.0 - w) + v[i + 1] * w;
-    }
-    let j = i.clamp(1, n - 3);
-    let x = w + (i as f64 - j as f64);
-    // Lagrange weights at nodes -1, 0, 1, 2 for the local coordinate x.
-    let l = [
-        -x * (x - 1.0) * (x - 2.0) / 6.0,
-        (x + 1.0) * (x - 1.0) * (x - 2.0) / 2.0,
-        -(x + 1.0) * x * (x - 2.0) / 2.0,
-        (x + 1.0) * x * (x - 1.0) / 6.0,
-    ];
-    v[j - 1] * l[0] + v[j] * l[1] + v[j + 1] * l[2] + v[j + 2] * l[3]
-}
-
-/// The forces and TCP speed of one sample.
-#[allow(clippy::too_many_arguments)]
-fn sample_dynamics(
-    robot: &Robot,
-    piece: &mut Piece<'_>,
-    check: Check,
-    spline: &super::joint_path::SplinePoint,
-    (i, w, s): (usize, f64, f64),
-    (u, x, sd): (f64, f64, f64),
-    friction: &Friction,
-    speed_limited: bool,
-) -> Result<(Vec3, f64), PlanError> {
-    let qd = spline.dq * sd;
-    let qdd = spline.dq * u + spline.ddq * x;
-    match check {
-        Check::Screen => {
-            let run = &piece.run_of[i];
-            let a = cubic(&piece.coef[0], run, i, w);
-            let b = cubic(&piece.coef[1], run, i, w);
-            let c = cubic(&piece.coef[2], run, i, w);
-            let rate = cubic(&piece.rate, run, i, w);
-            Ok((a * u + b * x + c + friction_force(friction, &qd), rate * sd))
-        }
-        Check::Exact => {
-            let state = piece.interp.state(spline, s)?;
-            let dynamics = |source| PlanError::Dynamics { s_m: s, source };
-            let motion = state
-                .motion(robot, &qd)
-                .map_err(|e| dynamics(DynamicsError::from(e)))?;
-            let tau = gd::inverse(robot, &motion, &qdd).map_err(dynamics)?
-                + friction_force(friction, &qd);
-            let rate = if speed_limited {
-                piece.interp.tcp_rate(spline, &state, s)?
-            } else {
-                1.0
-            };
-            Ok((tau, rate * sd))
-        }
-    }
-}
-
-/// The friction force at `qd` (zero without friction, without evaluating its smooth sign).
-fn friction_force(friction: &Friction, qd: &Vec3) -> Vec3 {
-    if friction.is_off() {
-        Vec3::zeros()
-    } else {
-        friction.force(qd)
-    }
-}
-
-/// Samples every piece at `rate` and records each sample's ratios.
-fn sample_all(
-    robot: &Robot,
-    pieces: &mut [Piece<'_>],
-    limits: &Limits,
-    rate: f64,
-    check: Check,
-    excesses: &mut Vec<Excess>,
-) -> Result<Checked, PlanError> {
-    let total: f64 = pieces.iter().map(Piece::duration).sum();
-    let dt = 1.0 / rate;
-    let count = (total * rate).floor() as usize + 2;
-    if count > MAX_SAMPLES {
-        return Err(PlanError::TooLarge {
-            what: "samples",
-            count,
-            max: MAX_SAMPLES,
-        });
-    }
-    let threshold = match check {
-        Check::Screen => 1.0 - SCREEN_MARGIN,
-        Check::Exact => 1.0 + CHECK_TOLERANCE,
-    };
-    let friction = limits.friction.unwrap_or(Friction {
-        viscous: [0.0; 3],
-        coulomb: [0.0; 3],
-        smoothing_velocity: 1e-3,
-    });
-    let mut worst = Worst {
-        velocity: [0.0; 3],
-        acceleration: [0.0; 3],
-        force: [0.0; 3],
-        tcp_speed: 0.0,
-    };
-    let mut worst_one = (Limit::Reach, 0.0, 0.0);
-    let mut samples = Vec::with_capacity(count);
-    let mut start = 0.0;
-    let mut k = 0usize;
-    let last = pieces.len() - 1;
-    for (pi, piece) in pieces.iter_mut().enumerate() {
-        piece.interp.restart(&piece.points[0]);
-        let limited = speed_limited(limits, piece.geometry);
-        let end = start + piece.duration();
-        let last_piece = pi == last;
-        let mut interval = 0;
-        loop {
-            let t_global = k as f64 * dt;
-            let t = if t_global > end || (last_piece && t_global >= end) {
-                if !last_piece {
-                    break;
-                }
-                end
-            } else {
-                t_global
-            };
-            let tl = t - start;
-            while interval + 2 < piece.t.len() && piece.t[interval + 1] <= tl {
-                interval += 1;
-            }
-            let i = interval;
-            let tau_t = (tl - piece.t[i]).max(0.0);
-            let sd0 = piece.x[i].max(0.0).sqrt();
-            let u = piece.u[i];
-            let s_lo = piece.points[i].s;
-            let s_hi = piece.points[i + 1].s;
-            let sd = (sd0 + u * tau_t).max(0.0);
-            let s = (s_lo + sd0 * tau_t + 0.5 * u * tau_t * tau_t).clamp(s_lo, s_hi);
-            let x = sd * sd;
-            let w = (s - s_lo) / (s_hi - s_lo);
-            let p = piece.interp.at(i, s);
-            let qd = p.dq * sd;
-            let qdd = p.dq * u + p.ddq * x;
-            let (tau, tcp_speed) = sample_dynamics(
-                robot,
-                piece,
-                check,
-                &p,
-                (i, w, s),
-                (u, x, sd),
-                &friction,
-                limited,
-            )?;
-            let mut note = |limit: Limit, ratio: f64, slot: &mut f64| {
-                if ratio > *slot {
-                    *slot = ratio;
-                }
-                if ratio > worst_one.1 {
-                    worst_one = (limit, ratio, t);
-                }
-                if ratio > threshold {
-                    excesses.push(Excess {
-                        piece: pi,
-                        interval: i,
-                        limit,
-                        ratio: ratio / threshold.min(1.0),
-                    });
-                }
-            };
-            for j in 0..3 {
-                note(
-                    Limit::Velocity(j),
-                    qd[j].abs() / limits.velocity[j],
-                    &mut worst.velocity[j],
-                );
-                note(
-                    Limit::Acceleration(j),
-                    qdd[j].abs() / limits.acceleration[j],
-                    &mut worst.acceleration[j],
-                );
-                note(
-                    Limit::Force(j),
-                    tau[j].abs() / limits.force[j],
-                    &mut worst.force[j],
-                );
-            }
-            if let Some(v) = topp::speed_limit(limits.tcp_speed, p.speed_cap) {
-                note(Limit::TcpSpeed, tcp_speed / v, &mut worst.tcp_speed);
-            }
-            samples.push(Sample {
-                t,
-                s: piece.offset + s,
-                sd,
-                q: p.q,
-                qd,
-                qdd,
-                tau,
-                tcp_speed,
-            });
-            if t >= end {
-                break;
-            }
-            k += 1;
-        }
-        start = end;
-    }
-    Ok(Checked {
-        samples,
-        worst,
-        worst_one,
-    })
-}
-
-/// Whether the TCP speed has a limit anywhere on `geometry`.
-fn speed_limited(limits: &Limits, geometry: &Geometry) -> bool {
-    limits.tcp_speed.is_some()
-        || matches!(geometry, Geometry::Tcp { speed, .. } if speed.iter().any(Option::is_some))
-}
-
-/// Tightens each limit at the two nodes of every interval with an excess, by the largest
-/// excess of that limit in the interval.
-fn tighten(pieces: &mut [Piece<'_>], excesses: &mut [Excess]) {
-    excesses.sort_by(|a, b| {
-        (a.piece, a.interval)
-            .cmp(&(b.piece, b.interval))
-            .then(b.ratio.total_cmp(&a.ratio))
-    });
-    // The limits done in the current interval (the excesses come grouped by interval).
-    let mut done: Vec<Limit> = Vec::new();
-    let mut group = (usize::MAX, usize::MAX);
-    for e in excesses.iter() {
-        if (e.piece, e.interval) != group {
-            group = (e.piece, e.interval);
-            done.clear();
-        }
-        if done.contains(&e.limit) {
-            continue;
-        }
-        done.push(e.limit);
-        let factor = 1.0 / (e.ratio * (1.0 + 1e-6));
-        let nodes = &mut pieces[e.piece].nodes;
-        for node in &mut nodes[e.interval..=e.interval + 1] {
-            let t = &mut node.tightening;
-            let slot = match e.limit {
-                Limit::Velocity(j) => &mut t.velocity[j],
-                Limit::Acceleration(j) => &mut t.acceleration[j],
-                Limit::Force(j) => &mut t.force[j],
-                Limit::TcpSpeed => &mut t.tcp_speed,
-                Limit::Reach => continue,
-            };
-            *slot *= factor.min(1.0);
-        }
-    }
 }
 
 /// The time-optimal motion along `pieces` (consecutive parts of one path, each starting and

@@ -8,8 +8,8 @@
 //! - force: $|a_ju + b_jx + c_j + f_j| \le \bar\tau_j$ ([`super::joint_path`] for $a, b, c$).
 //!
 //! **Friction** $f_j = b_{v,j}q_j'\sqrt x + F_{c,j}\,\mathrm{sign}(q_j'\dot s)$ is not linear in
-//! $(u, x)$. The Coulomb part is bounded by its sign range: $\sigma\in[0,1]$ where $q_j'$ keeps
-//! its sign over the node's neighbours, $[-1,1]$ where it changes sign (the smooth sign of
+//! $(u, x)$. The Coulomb part is bounded by its sign range: $\sigma\in[0, 1]$ where $q_j'$ keeps
+//! its sign over the node's neighbours, $[-1, 1]$ where it changes sign (the smooth sign of
 //! [`crate::dynamics::Friction`] lies within). For the viscous part $\kappa\sqrt x$ on one side
 //! of a limit ($\kappa = \pm b_{v,j}q_j'$): $\sqrt x$ is concave, so
 //! - $\kappa > 0$ (friction pushes towards the limit): the tangent at $\hat x$,

@@ -84,6 +84,9 @@ fn helix_pitch() -> f64 {
 fn helix_turns() -> f64 {
     2.0
 }
+/// Notes on a G-code program shown one by one; the rest are counted.
+pub const MAX_NOTES: usize = 6;
+
 fn blend_tolerance() -> f64 {
     5e-4
 }
@@ -178,11 +181,18 @@ pub fn pieces(spec: &PathSpec) -> Result<(Vec<Geometry>, Vec<String>), Failure> 
             let moves = blend::blend_moves(&program.moves, *tolerance).or_fail()?;
             let speed: Vec<Option<f64>> = moves.iter().map(|m| m.feed).collect();
             let segments = moves.into_iter().map(|m| m.segment).collect();
-            let notes = program
+            let mut notes: Vec<String> = program
                 .notes
                 .iter()
+                .take(MAX_NOTES)
                 .map(|n| format!("line {}: {}", n.line, n.text))
                 .collect();
+            if program.notes.len() > MAX_NOTES {
+                notes.push(format!(
+                    "… and {} more lines with ignored words",
+                    program.notes.len() - MAX_NOTES
+                ));
+            }
             Ok((tcp_pieces(segments, &speed)?, notes))
         }
     }
