@@ -170,6 +170,61 @@ fn kinematics_and_dynamics_follow_the_schema() {
 }
 
 #[test]
+fn plan_follows_the_schema() {
+    let dir = std::env::temp_dir().join(format!("gantry-tau-json-plan-{}", std::process::id()));
+    let out = dir.to_str().unwrap();
+    let v = success(&[
+        "plan",
+        "--robot",
+        "sec2d-test",
+        "--grid",
+        "60",
+        "--tcp-speed",
+        "1",
+        "--out",
+        out,
+        "--json",
+    ]);
+    assert!(
+        v["worst"]["force_ratio"][0].as_f64().unwrap() <= 1.0 + 1e-9,
+        "{v}"
+    );
+    assert!(dir.join("trajectory.csv").exists());
+    failure(
+        &[
+            "plan",
+            "--robot",
+            "sec2d-test",
+            "--friction",
+            "--out",
+            out,
+            "--json",
+        ],
+        2,
+        "usage",
+    );
+    failure(
+        &[
+            "plan",
+            "--robot",
+            "sec2d-test",
+            "--path",
+            "line",
+            "--from",
+            "0.75,2.3,-0.7",
+            "--to",
+            "0.75,2.3,9",
+            "--out",
+            out,
+            "--json",
+        ],
+        1,
+        "no_answer",
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn robot_workspace_completions_follow_the_schema() {
     success(&["robot", "list", "--json"]);
     success(&["robot", "show", "ideal", "--json"]);

@@ -169,7 +169,8 @@ pub fn parse_vec3(s: &str) -> Result<crate::math::Vec3, Vec3Error> {
 
 /// Whether the error `c` (one of a chain) says that the computation ran but has no answer
 /// (exit 1): a kinematics or dynamics error, a simulation that stopped, [`Failure::NoAnswer`],
-/// a calibration that is not identifiable or has no forward kinematics.
+/// a calibration that is not identifiable or has no forward kinematics, a plan with no feasible
+/// motion.
 #[must_use]
 pub fn is_no_answer(c: &(dyn std::error::Error + 'static)) -> bool {
     use crate::calibration::{CalibrationError as C, GeneralCalibrationError as G};
@@ -182,6 +183,17 @@ pub fn is_no_answer(c: &(dyn std::error::Error + 'static)) -> bool {
         || c.downcast_ref::<Failure>()
             .is_some_and(|f| matches!(f, Failure::NoAnswer(_)))
         || c.downcast_ref::<C>().is_some_and(calibration)
+        || c.downcast_ref::<crate::motion::PlanError>()
+            .is_some_and(|e| {
+                use crate::motion::PlanError as P;
+                matches!(
+                    e,
+                    P::Kinematics { .. }
+                        | P::Dynamics { .. }
+                        | P::Infeasible { .. }
+                        | P::NotConverged { .. }
+                )
+            })
         || c.downcast_ref::<G>().is_some_and(|e| match e {
             G::NotIdentifiable(_) => true,
             G::Calibration(e) => calibration(e),

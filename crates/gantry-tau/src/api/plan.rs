@@ -90,8 +90,10 @@ pub struct Planned {
     /// Duration after each round, s.
     pub round_durations_s: Vec<f64>,
     /// The limits planned to (the force after the margin).
+    #[serde(serialize_with = "limits_json")]
     pub limits: Limits,
     /// The friction included in the forces (`null`: none).
+    #[serde(serialize_with = "friction_json")]
     pub friction: Option<Friction>,
     /// The worst sample of every limit, as value / limit.
     pub worst: Worst,
@@ -115,6 +117,40 @@ pub struct Planned {
     /// `trajectory.csv`, `forces.csv`, `phase.csv`.
     #[serde(skip)]
     pub files: Vec<OutputFile>,
+}
+
+/// [`Limits`] under the keys of `docs/json.md` (its friction is [`Planned::friction`]).
+fn limits_json<S: serde::Serializer>(l: &Limits, s: S) -> Result<S::Ok, S::Error> {
+    #[derive(Serialize)]
+    struct Json {
+        velocity_m_s: [f64; 3],
+        acceleration_m_s2: [f64; 3],
+        force_n: [f64; 3],
+        tcp_speed_m_s: Option<f64>,
+    }
+    Json {
+        velocity_m_s: l.velocity,
+        acceleration_m_s2: l.acceleration,
+        force_n: l.force,
+        tcp_speed_m_s: l.tcp_speed,
+    }
+    .serialize(s)
+}
+
+/// [`Friction`] under the keys of `docs/json.md`.
+fn friction_json<S: serde::Serializer>(f: &Option<Friction>, s: S) -> Result<S::Ok, S::Error> {
+    #[derive(Serialize)]
+    struct Json {
+        viscous_n_s_per_m: [f64; 3],
+        coulomb_n: [f64; 3],
+        smoothing_velocity_m_s: f64,
+    }
+    f.map(|f| Json {
+        viscous_n_s_per_m: f.viscous,
+        coulomb_n: f.coulomb,
+        smoothing_velocity_m_s: f.smoothing_velocity,
+    })
+    .serialize(s)
 }
 
 /// The trajectory's columns, for Python.

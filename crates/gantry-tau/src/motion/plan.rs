@@ -74,10 +74,13 @@ pub struct Sample {
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct NodeOut {
     /// Arc length along the whole path, m.
+    #[serde(rename = "s_m")]
     pub s: f64,
     /// $\dot s$ of the plan, m/s.
+    #[serde(rename = "sd_m_s")]
     pub sd: f64,
     /// $\dot s$ of the maximum-velocity curve, m/s.
+    #[serde(rename = "sd_max_m_s")]
     pub sd_max: f64,
     /// The limit that bounds the motion here.
     pub active: Limit,
@@ -87,12 +90,16 @@ pub struct NodeOut {
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Worst {
     /// $\max|\dot q_i|/\bar v_i$ per cart.
+    #[serde(rename = "velocity_ratio")]
     pub velocity: [f64; 3],
     /// $\max|\ddot q_i|/\bar a_i$.
+    #[serde(rename = "acceleration_ratio")]
     pub acceleration: [f64; 3],
     /// $\max|\tau_i|/\bar\tau_i$.
+    #[serde(rename = "force_ratio")]
     pub force: [f64; 3],
     /// $\max|\dot p|/\bar v$ (0 without a TCP limit).
+    #[serde(rename = "tcp_speed_ratio")]
     pub tcp_speed: f64,
 }
 
