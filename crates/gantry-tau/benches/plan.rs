@@ -7,6 +7,7 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use gantry_tau::kinematics::{Workspace, general};
 use gantry_tau::motion::joint_path::{Geometry, PathEvaluator};
 use gantry_tau::motion::path::{TcpPath, helix};
 use gantry_tau::motion::{Limits, PlanOptions, plan};
@@ -48,6 +49,17 @@ fn anchor(c: &mut Criterion) {
         b.iter(|| {
             s = (s + 0.001) % 2.5;
             eval.at(black_box(s)).unwrap()
+        });
+    });
+    g.bench_function("general_ik_warm_along_the_helix", |b| {
+        let mut ws = Workspace::default();
+        let Geometry::Tcp { path, .. } = &geometry[0] else {
+            unreachable!()
+        };
+        let mut s = 0.0;
+        b.iter(|| {
+            s = (s + 0.001) % 2.5;
+            general::inverse(&robot, &path.at(black_box(s))[0], &mut ws).unwrap()
         });
     });
     g.finish();
