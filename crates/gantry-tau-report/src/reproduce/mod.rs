@@ -1,5 +1,5 @@
 //! The report of `gantry-tau reproduce`, rendered from the library's
-//! [`Reproduction`](gantry_tau::api::reproduce::Reproduction): the Markdown report
+//! [`gantry_tau::api::reproduce::Reproduction`]: the Markdown report
 //! ([`markdown`]), the same as one self-contained HTML page with the figures inline ([`html`]),
 //! the figures ([`write_figures`]) and the short summary a front-end prints ([`summary`]).
 //!
