@@ -14,6 +14,7 @@ mod control;
 mod figures;
 mod general;
 mod identification;
+mod planning;
 mod text;
 
 use std::path::Path;
@@ -34,6 +35,7 @@ pub fn markdown(r: &Reproduction) -> String {
         + &control::section(r)
         + &general::section(&r.general_calibration)
         + &identification::section(&r.dynamic_identification, &r.options)
+        + &planning::section(&r.planning)
 }
 
 /// The report `markdown` as one self-contained HTML page, each figure inline as the SVG written
@@ -65,8 +67,9 @@ pub fn summary(r: &Reproduction) -> String {
     );
     let lines = head + &control::summary(&r.control);
     format!(
-        "{}\n{}",
+        "{}\n{}\n{}",
         lines.trim_end(),
-        identification::summary(&r.dynamic_identification)
+        identification::summary(&r.dynamic_identification),
+        planning::summary(&r.planning)
     )
 }

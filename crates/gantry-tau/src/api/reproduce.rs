@@ -18,6 +18,7 @@ pub mod calibration;
 pub mod control;
 pub mod general;
 pub mod identification;
+pub mod planning;
 
 use std::num::NonZeroUsize;
 
@@ -30,6 +31,7 @@ pub use calibration::CalibrationSection;
 pub use control::{ControlRun, ControlSection, RunOutcome};
 pub use general::GeneralSection;
 pub use identification::{BaseParameterRow, IdentificationSection};
+pub use planning::PlanningSection;
 
 /// The Markdown report's file name (in the report directory).
 pub const REPORT_MD: &str = "report.md";
@@ -166,6 +168,8 @@ pub struct Reproduction {
     pub general_calibration: GeneralSection,
     /// The dynamic identification.
     pub dynamic_identification: IdentificationSection,
+    /// The helix as fast as the drives allow, planned with the nominal and the identified model.
+    pub planning: PlanningSection,
     /// The Markdown report's path (`options.out`/[`REPORT_MD`]).
     pub report_md: String,
     /// The HTML report's path (`options.out`/[`REPORT_HTML`]).
@@ -276,7 +280,11 @@ pub fn reproduce(request: &ReproduceRequest<'_>) -> Result<Reproduction, Reprodu
         "general-model calibration (beyond the paper)",
     ));
     let general = general::run(&request.nominal, options.seed, &mut files)?;
-    let ident = identification::run(request, &mut files)?;
+    let (ident, identified, plant) = identification::run(request, &mut files)?;
+    request.report(Progress::Step(
+        "time-optimal helix: nominal and identified plans",
+    ));
+    let planning = planning::run(&request.plant, &identified, &plant)?;
     request.report(Progress::Step("writing the report"));
     let out = std::path::Path::new(&options.out);
     Ok(Reproduction {
@@ -286,6 +294,7 @@ pub fn reproduce(request: &ReproduceRequest<'_>) -> Result<Reproduction, Reprodu
         control: ctl,
         general_calibration: general,
         dynamic_identification: ident,
+        planning,
         report_md: out.join(REPORT_MD).display().to_string(),
         report_html: out.join(REPORT_HTML).display().to_string(),
         elapsed_s: start.elapsed().as_secs_f64(),

@@ -176,7 +176,7 @@ fn motion_log(log: &SimulationLog) -> MotionLog {
 pub fn run(
     request: &ReproduceRequest<'_>,
     files: &mut Vec<OutputFile>,
-) -> Result<IdentificationSection, ReproduceError> {
+) -> Result<(IdentificationSection, Robot, Robot), ReproduceError> {
     let (nominal, o) = (&request.plant, &request.options);
     let plant = plant_of(nominal)?;
     push(files, format!("{DIR}/plant.toml"), plant.to_toml_string());
@@ -224,7 +224,7 @@ pub fn run(
     let worst = table
         .iter()
         .fold(0.0_f64, |w, r| w.max(r.deviation_sigma.abs()));
-    Ok(IdentificationSection {
+    let section = IdentificationSection {
         pid_force_rms_nominal: before.summary.pid_force_rms_overall,
         pid_force_rms_identified: after.summary.pid_force_rms_overall,
         excitation_condition_number: excitation.condition_number,
@@ -239,7 +239,8 @@ pub fn run(
         table,
         before_log: before.log,
         after_log: after.log,
-    })
+    };
+    Ok((section, identified, plant))
 }
 
 /// The excitation experiment: `trajectory` sampled at 100 Hz, in closed loop on `plant` with
