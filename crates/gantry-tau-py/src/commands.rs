@@ -41,7 +41,7 @@ impl ToPy for Failure {
 }
 
 /// `context: cause: …`, each text once.
-fn chain(e: &(dyn std::error::Error + 'static)) -> String {
+pub(crate) fn chain(e: &(dyn std::error::Error + 'static)) -> String {
     let mut out = e.to_string();
     let mut cause = e.source();
     while let Some(c) = cause {
@@ -79,7 +79,7 @@ fn library(e: &(dyn std::error::Error + 'static), message: &str, row: Option<usi
 
 /// A robot argument: a `Robot`, the name of a sample or the path of a robot file (the CLI's
 /// `--robot`); `None`: the default sample.
-fn robot_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Robot> {
+pub(crate) fn robot_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Robot> {
     let Some(obj) = obj else {
         return samples::load(samples::DEFAULT).map_err(|e| e.to_py(None));
     };
@@ -106,7 +106,7 @@ fn robot_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Robot> {
 
 /// The file at `path`, refused (`OSError`) when longer than `cap` bytes (a device such as
 /// `/dev/zero` is read no further).
-fn read_at_most(path: &std::path::Path, cap: u64) -> std::io::Result<Vec<u8>> {
+pub(crate) fn read_at_most(path: &std::path::Path, cap: u64) -> std::io::Result<Vec<u8>> {
     use std::io::Read;
     let mut bytes = Vec::new();
     std::fs::File::open(path)?

@@ -7,6 +7,7 @@ mod commands;
 mod convert;
 mod errors;
 mod identify;
+mod plan;
 mod robot;
 mod sim;
 
@@ -21,5 +22,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     commands::register(m)?;
     sim::register(m)?;
     identify::register(m)?;
+    plan::register(m)?;
     Ok(())
 }

@@ -618,6 +618,110 @@ def _identify_design(rng):
     return (robot,), kwargs
 
 
+_GCODE_LINES = ["G21 G90", "G1 X10 F600", "G1 X10 Y10", "G2 X0 Y10 R5", "G0 Z5", "G1 X=3",
+                "G1 Y1e999", "G7", "G1 F0 X1", "M30", "G20", "G91 G1 X1", "(comment", "\u0000",
+                "G3 X0 Y0 I0 J0", "G1 X1e300"]
+
+
+def _gcode_text(rng):
+    return "\n".join(str(rng.choice(_GCODE_LINES)) for _ in range(int(rng.integers(0, 8))))
+
+
+def _points_text(rng, names, centre):
+    lines = [",".join(names)]
+    for _ in range(int(rng.integers(0, 5))):
+        row = [repr(float(c + 0.1 * rng.normal())) for c in centre]
+        if rng.random() < 0.15:
+            row[int(rng.integers(3))] = str(rng.choice(["nan", "inf", "x", "", "1e400"]))
+        lines.append(",".join(row))
+    if rng.random() < 0.1:
+        return bytes(rng.integers(0, 256, 64, dtype=np.uint8))
+    return "\n".join(lines)
+
+
+def _plan(rng):
+    """A plan: every path kind in its forms (kind and keywords, file, PathSpec dict), limits
+    and options mostly plausible (small grids, so that each call is fast), some hostile."""
+    robot = _pick(rng, ["sec2d-test", "sec2d-test", "lth-prototype", None, _robot(rng),
+                        "nope", _hostile(rng)])
+    tcp = np.array([0.75, 2.3, -0.7])
+    k = int(rng.integers(9))
+    kwargs = {}
+    path = None
+    if k == 0:
+        path = _pick(rng, ["helix", None])
+        for key, plausible in (("radius", 0.1), ("pitch", 0.05), ("turns", 0.5)):
+            if rng.random() < 0.3:
+                kwargs[key] = _maybe(rng, plausible)
+        kwargs.setdefault("turns", 0.5)
+        if rng.random() < 0.3:
+            kwargs["centre"] = _vec3(rng, tcp, 0.1)
+    elif k == 1:
+        path = _pick(rng, ["line", None])
+        kwargs["line"] = _maybe(rng, lambda r: [_vec3(r, tcp, 0.3), _vec3(r, tcp, 0.3)])
+    elif k == 2:
+        path = "points"
+        if rng.random() < 0.5:
+            kwargs["points"] = _floats(rng, (int(rng.choice([0, 1, 2, 4])), 3), tcp, 0.15)
+        else:
+            kwargs["file"] = _path(rng, lambda r: _points_text(r, ["x", "y", "z"], tcp))
+        if rng.random() < 0.3:
+            kwargs["tolerance"] = _maybe(rng, 1e-3)
+    elif k == 3:
+        path = "gcode"
+        if rng.random() < 0.6:
+            kwargs["gcode"] = _gcode_text(rng) if rng.random() < 0.9 else _hostile(rng)
+        else:
+            kwargs["file"] = _path(rng, _gcode_text)
+        kwargs["origin"] = _vec3(rng, np.array([0.7, 2.25, -0.7]), 0.05)
+        if rng.random() < 0.3:
+            kwargs["start"] = _vec3(rng, tcp, 0.05)
+    elif k == 4:
+        path = "joint"
+        q = gt.Robot.sample("sec2d-test").ik(tcp)
+        if rng.random() < 0.5:
+            kwargs["waypoints"] = _floats(rng, (int(rng.choice([0, 1, 3])), 3), q, 0.05)
+        else:
+            kwargs["file"] = _path(rng, lambda r: _points_text(r, ["q1", "q2", "q3"], q))
+    elif k == 5:
+        path = "segments"
+        seg = [{"kind": "line", "from": _vec3(rng, tcp, 0.1), "to": _vec3(rng, tcp, 0.1)}]
+        if rng.random() < 0.3:
+            seg.append({"kind": _pick(rng, ["arc", "spiral"]), "centre": list(tcp),
+                        "axis": _vec3(rng, np.array([0.0, 0.0, 1.0]), 0.5),
+                        "start": seg[0]["to"], "sweep": _maybe(rng, 1.0), "rise": 0.0})
+        if rng.random() < 0.6:
+            kwargs["segments"] = seg if rng.random() < 0.9 else _hostile(rng)
+        else:
+            kwargs["file"] = _path(rng, lambda r: json.dumps(seg) if r.random() < 0.8 else "[{")
+    elif k == 6:
+        path = _pick(rng, [{"kind": "line", "from": list(tcp), "to": list(tcp + 0.1)},
+                           {"kind": "helix", "turns": 0.25},
+                           {"kind": "polyline", "points": [list(tcp), list(tcp + 0.1)]},
+                           {"kind": "circle"}, {"kind": "line", "from": [0, 0]}, {}])
+    elif k == 7:
+        path = _pick(rng, ["circle", "", "LINE", _hostile(rng)])
+    else:
+        path = _pick(rng, ["line", "helix"])
+        kwargs[str(rng.choice(["points", "gcode", "tolerance", "radius", "file"]))] = 1.0
+    limits = {
+        "velocity": lambda r: _pick(r, [1.5, [1.0, 1.5, 2.0], -1.0, 0.0, [1.0, 2.0]]),
+        "acceleration": lambda r: _maybe(r, 15.0),
+        "force": lambda r: _pick(r, [500.0, [400.0, 500.0, 600.0], 1e-3, -5.0, math.nan]),
+        "tcp_speed": lambda r: _maybe(r, 1.0),
+        "force_margin": lambda r: _pick(r, [0.9, 1.0, 0.0, 2.0, math.nan]),
+        "friction": _flag,
+        "rate": lambda r: _pick(r, [500.0, 1000.0, 0.0, -1.0, 1e308, math.inf]),
+        "max_rounds": lambda r: _pick(r, [1, 4, 0, -1, 2 ** 64]),
+        "bogus": lambda r: 1,
+    }
+    for name in rng.choice(sorted(limits), size=int(rng.integers(0, 3)), replace=False):
+        kwargs[str(name)] = limits[str(name)](rng) if rng.random() < 0.9 else _hostile(rng)
+    kwargs["grid"] = _pick(rng, [20, 40, 60]) if rng.random() < 0.85 \
+        else _pick(rng, [0, 1, -1, 10 ** 7, 2 ** 64, "3", 2.5])
+    return (robot, path), kwargs
+
+
 TABLE = {
     # Robot: static methods.
     "Robot.sample": (_fn(gt.Robot.sample, lambda r: ((str(r.choice(ROBOTS + ["nope", ""]))
@@ -670,6 +774,8 @@ TABLE = {
     "_native.validate": (_fn(_native.validate, _cmd_validate), 10),
     "_native.workspace": (_fn(_native.workspace, _cmd_workspace), 10),
     "_native.export": (_fn(_native.export, _cmd_export), 10),
+    "plan": (_fn(gt.plan, _plan), 40),
+    "_native.plan": (_fn(_native.plan, _plan), 15),
 }
 
 #: Public names that are not callables to fuzz, with the reason.
@@ -683,6 +789,7 @@ NOT_CALLED = {
     "CampaignError": "an exception class",
     "DataError": "an exception class",
     "IdentificationError": "an exception class",
+    "PlanError": "an exception class",
     "SimulationError": "an exception class",
     "Robot": "a class: its methods and properties are listed as Robot.*",
     "Result": "a dict subclass: its own method is Result.wrap",
@@ -694,7 +801,8 @@ NOT_CALLED = {
 PATH_TAKING = {"Robot.from_file", "read_measurements", "_native.read_measurements", "calibrate",
                "run_campaign", "validate", "workspace", "export", "_native.run_campaign",
                "_native.validate", "_native.workspace", "_native.export",
-               "identify", "identify_design", "_native.identify", "_native.identify_design"}
+               "identify", "identify_design", "_native.identify", "_native.identify_design",
+               "plan", "_native.plan"}
 
 
 def public_callables():

@@ -23,6 +23,7 @@ from ._native import (  # noqa: F401
     GantryTauError,
     IdentificationError,
     KinematicsError,
+    PlanError,
     Robot,
     RobotError,
     SimulationError,
@@ -47,6 +48,7 @@ __all__ = [
     "GantryTauError",
     "IdentificationError",
     "KinematicsError",
+    "PlanError",
     "Result",
     "Robot",
     "RobotError",
@@ -60,6 +62,7 @@ __all__ = [
     "identify",
     "identify_design",
     "perturb",
+    "plan",
     "read_measurements",
     "run_campaign",
     "simulate",
@@ -223,3 +226,37 @@ def dynamics(robot, *, model="general", q=None, qd=None, qdd=None, tau=None, x=N
                                  ("tau", tau), ("x", x), ("xd", xd), ("xdd", xdd))
                if v is not None}
     return Result(Result.wrap(_native.dynamics_native(robot, options)))
+
+
+def plan(robot=None, path=None, *, file=None, **options):
+    """Runs ``gantry-tau plan``: the time-optimal motion of ``robot`` (a ``Robot``, a sample name
+    or a robot file; default ``lth-prototype``) along a path within the drives' limits, every
+    option of the CLI under its name with the CLI's default: ``velocity`` (m/s), ``acceleration``
+    (m/s²), ``force`` (N; each one number or three, per cart), ``tcp_speed``, ``force_margin``,
+    ``friction``, ``grid``, ``rate``, ``max_rounds``.
+
+    The path: ``path`` is a kind of ``--path`` with its keywords, or a dict in the library's
+    ``PathSpec`` form (``{"kind": "line", "from": [...], "to": [...]}``; kinds ``helix``,
+    ``line``, ``segments``, ``polyline``, ``gcode``, ``joint``):
+
+    - ``"helix"``: ``centre``, ``radius``, ``pitch``, ``turns``;
+    - ``"line"``: ``line=(from, to)`` (2 × 3, m);
+    - ``"segments"``: ``segments=[{"kind": "line", ...}, {"kind": "arc", ...}]`` or ``file``
+      (the CLI's JSON);
+    - ``"points"``: TCP points ``points`` (N, 3) or ``file`` (CSV ``x,y,z``), ``tolerance``;
+    - ``"gcode"``: the program's text ``gcode`` or ``file``, ``start``, ``origin``,
+      ``tolerance``;
+    - ``"joint"``: cart positions ``waypoints`` (N, 3) or ``file`` (CSV ``q1,q2,q3``).
+
+    ``path=None`` is the kind that the one data keyword given names (``line``, ``segments``,
+    ``points``, ``gcode``, ``waypoints``), else the helix. A keyword of another kind is a
+    ``ValueError``.
+
+    Returns a ``Result``: the keys of ``gantry-tau plan --json`` (but ``files``),
+    ``trajectory`` (numpy columns ``t``, ``s``, ``sd``, ``q``, ``qd``, ``qdd``, ``tau`` (N, 3),
+    ``tcp_speed``), ``phase`` (``s``, ``sd``, ``sd_max`` per grid node and the ``active`` limit)
+    and ``files`` (``path``, ``contents``: trajectory.csv, forces.csv, phase.csv, not written).
+    Raises ``ValueError`` (an option out of range, a path file that is not points),
+    ``PlanError`` (``kind``: the library's variant, e.g. ``Option``, ``Unreachable``,
+    ``Infeasible``, ``BadNumber`` for G-code) or ``OSError`` (``file`` unreadable)."""
+    return Result(Result.wrap(_native.plan(robot, path, file=file, **options)))

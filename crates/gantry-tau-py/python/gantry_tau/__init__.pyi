@@ -32,6 +32,9 @@ class CalibrationError(GantryTauError): ...
 class CampaignError(GantryTauError): ...
 class DataError(GantryTauError): ...
 class IdentificationError(GantryTauError): ...
+class PlanError(GantryTauError):
+    """A plan that could not be made (``kind``: ``Option``, ``Unreachable``, ``Infeasible``,
+    ``NotConverged``, a G-code error such as ``BadNumber``, …)."""
 class SimulationError(GantryTauError):
     """A simulation that could not be run, or (kind ``NonFiniteCommand``) one that the
     controller stopped with a NaN or infinite force; the latter carries the partial run."""
@@ -226,3 +229,22 @@ def identify_design(robot: Union[Robot, str, None] = None, *, out: Optional[Path
                     rate: float = 200.0, seed: int = 1) -> dict[str, Any]:
     """``gantry-tau identify design --json``: an excitation trajectory, plus ``files`` (path →
     text): the trajectory file that ``out`` names (CSV for ``simulate --trajectory-file``)."""
+
+PathKind = Literal["helix", "line", "segments", "points", "gcode", "joint"]
+Vec3 = Sequence[float]
+
+def plan(robot: RobotArg = None, path: Union[PathKind, Mapping[str, Any], None] = None, *,
+         file: Optional[PathType] = None,
+         velocity: PerCart = 1.5, acceleration: PerCart = 15.0, force: PerCart = 500.0,
+         tcp_speed: Optional[float] = None, force_margin: float = 1.0, friction: bool = False,
+         grid: int = 400, rate: float = 1000.0, max_rounds: int = 12,
+         centre: Vec3 = (0.75, 2.3, -0.7), radius: float = 0.2, pitch: float = 0.1,
+         turns: float = 2.0, line: Optional[Tuple[Vec3, Vec3]] = None,
+         segments: Optional[Sequence[Mapping[str, Any]]] = None,
+         points: Optional[ArrayLike] = None, waypoints: Optional[ArrayLike] = None,
+         gcode: Optional[str] = None, start: Vec3 = (0.75, 2.3, -0.7),
+         origin: Vec3 = (0.0, 0.0, 0.0), tolerance: float = 5e-4) -> Result:
+    """``gantry-tau plan --json``'s keys (but ``files`` of written paths), ``trajectory``
+    (numpy columns ``t``, ``s``, ``sd``, ``q``, ``qd``, ``qdd``, ``tau``, ``tcp_speed``),
+    ``phase`` (``s``, ``sd``, ``sd_max``, ``active``) and ``files`` (``path``, ``contents``:
+    trajectory.csv, forces.csv, phase.csv)."""
