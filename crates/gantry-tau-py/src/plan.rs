@@ -121,8 +121,12 @@ const KINDS: [(&str, &[&str], Option<&str>); 6] = [
 /// at most 1 GiB here, `OSError` when it cannot be read).
 fn read_file(file: &std::path::Path) -> PyResult<(String, String)> {
     let name = file.display().to_string();
-    let bytes = read_at_most(file, 1 << 30)
-        .map_err(|e| PyErr::from(std::io::Error::new(e.kind(), format!("reading {name}: {e}"))))?;
+    let bytes = read_at_most(file, 1 << 30).map_err(|e| {
+        PyErr::from(std::io::Error::new(
+            e.kind(),
+            format!("reading {name}: {e}"),
+        ))
+    })?;
     let text = String::from_utf8(bytes).map_err(|e| {
         value_error(format!(
             "{name}: not UTF-8 text (byte {})",
@@ -188,7 +192,10 @@ fn path_spec(
             }
         }
     };
-    let (_, allowed, data) = KINDS.iter().find(|(name, ..)| *name == kind).unwrap_or(&KINDS[0]);
+    let (_, allowed, data) = KINDS
+        .iter()
+        .find(|(name, ..)| *name == kind)
+        .unwrap_or(&KINDS[0]);
     if let Some(k) = given.iter().find(|k| !allowed.contains(k)) {
         return Err(value_error(format!(
             "`{k}` is not an option of path `{kind}` (it takes {})",
@@ -238,8 +245,9 @@ fn path_spec(
         "segments" => PathSpec::Segments {
             segments: match (kw.segments.take(), text) {
                 (Some(s), _) => s,
-                (None, Some((name, text))) => serde_json::from_str(&text)
-                    .map_err(|e| value_error(format!("{name}: {e}")))?,
+                (None, Some((name, text))) => {
+                    serde_json::from_str(&text).map_err(|e| value_error(format!("{name}: {e}")))?
+                }
                 (None, None) => unreachable!("checked above"),
             },
         },
@@ -378,9 +386,7 @@ fn plan_fn<'py>(
         limits: kw.limits(),
         options: kw.options(),
     };
-    let planned = py
-        .detach(|| plan(&request))
-        .map_err(|e| plan_error(&e))?;
+    let planned = py.detach(|| plan(&request)).map_err(|e| plan_error(&e))?;
     let out = to_py(py, &planned.with_trajectory())?;
     out.set_item("phase", to_py(py, &PhaseColumns::of(&planned.nodes))?)?;
     out.set_item("files", to_py(py, &planned.files.as_slice())?)?;

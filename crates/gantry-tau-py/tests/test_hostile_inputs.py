@@ -658,7 +658,8 @@ def _plan(rng):
             kwargs["centre"] = _vec3(rng, tcp, 0.1)
     elif k == 1:
         path = _pick(rng, ["line", None])
-        kwargs["line"] = _maybe(rng, lambda r: [_vec3(r, tcp, 0.3), _vec3(r, tcp, 0.3)])
+        kwargs["line"] = [list(tcp - 0.1), list(tcp + [0.1, 0.05, 0.02])] if rng.random() < 0.5 \
+            else _maybe(rng, lambda r: [_vec3(r, tcp, 0.3), _vec3(r, tcp, 0.3)])
     elif k == 2:
         path = "points"
         if rng.random() < 0.5:
@@ -673,7 +674,8 @@ def _plan(rng):
             kwargs["gcode"] = _gcode_text(rng) if rng.random() < 0.9 else _hostile(rng)
         else:
             kwargs["file"] = _path(rng, _gcode_text)
-        kwargs["origin"] = _vec3(rng, np.array([0.7, 2.25, -0.7]), 0.05)
+        kwargs["origin"] = [0.7, 2.25, -0.7] if rng.random() < 0.7 \
+            else _vec3(rng, np.array([0.7, 2.25, -0.7]), 0.05)
         if rng.random() < 0.3:
             kwargs["start"] = _vec3(rng, tcp, 0.05)
     elif k == 4:

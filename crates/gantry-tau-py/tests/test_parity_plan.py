@@ -164,7 +164,7 @@ def test_gcode(cli, tmp_path):
 
 def test_points(cli, tmp_path):
     f = tmp_path / "points.csv"
-    f.write_text("x,y,z,label\n" + "".join(f"{vec(p)},p{k}\n" for k, p in enumerate(POINTS)))
+    f.write_text("x,y,z,w\n" + "".join(f"{vec(p)},{k}\n" for k, p in enumerate(POINTS)))
     compare(cli, tmp_path,
             ["--grid", "80", "--path", "points", "--file", f, "--tolerance", "0.01"],
             lambda: gt.plan(ROBOT, "points", file=str(f), tolerance=0.01, grid=80),

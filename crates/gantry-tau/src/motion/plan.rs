@@ -366,7 +366,8 @@ fn sample_all(
 ) -> Result<Checked, PlanError> {
     let total: f64 = pieces.iter().map(Piece::duration).sum();
     let dt = 1.0 / rate;
-    let count = (total * rate).floor() as usize + 2;
+    // Saturating: a huge rate (1e308) must fail the check below, not wrap to one sample.
+    let count = ((total * rate).floor() as usize).saturating_add(2);
     if count > MAX_SAMPLES {
         return Err(PlanError::TooLarge {
             what: "samples",
