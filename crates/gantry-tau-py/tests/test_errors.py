@@ -12,7 +12,7 @@ import pytest
 import gantry_tau as gt
 
 NAMES = ["GantryTauError", "RobotError", "KinematicsError", "DynamicsError", "CalibrationError",
-         "CampaignError", "DataError", "SimulationError"]
+         "CampaignError", "DataError", "SimulationError", "PlanError"]
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -41,6 +41,7 @@ def test_raised_errors_and_their_tracebacks_show_the_documented_names():
         "SimulationError": lambda: gt.simulate(duration=1.0, kp=-1.0),
         "RobotError": lambda: gt.Robot.from_toml("name = 1"),
         "KinematicsError": lambda: lth.ik(np.array([100.0, 0.0, 0.0])),
+        "PlanError": lambda: gt.plan(velocity=-1.0),
     }
     for name, f in cases.items():
         e = _raised(f)
