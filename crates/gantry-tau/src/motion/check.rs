@@ -127,7 +127,7 @@ pub(super) fn sample_all(
 ) -> Result<Checked, PlanError> {
     let total: f64 = pieces.iter().map(Piece::duration).sum();
     let dt = 1.0 / rate;
-    let count = (total * rate).floor() as usize + 2;
+    let count = ((total * rate).floor() as usize).saturating_add(2);
     if count > MAX_SAMPLES {
         return Err(PlanError::TooLarge {
             what: "samples",
