@@ -224,6 +224,14 @@ fn impossible_limits_and_paths_are_typed_errors() {
         plan(&robot, &helix_path(), &anchor_limits(), &zero_rate),
         Err(PlanError::Option { field: "rate", .. })
     ));
+    let huge_rate = PlanOptions {
+        rate: 1e308,
+        ..PlanOptions::default()
+    };
+    assert!(matches!(
+        plan(&robot, &helix_path(), &anchor_limits(), &huge_rate),
+        Err(PlanError::TooLarge { what: "samples", .. })
+    ));
 }
 
 #[test]
