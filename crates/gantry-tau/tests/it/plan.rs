@@ -230,7 +230,10 @@ fn impossible_limits_and_paths_are_typed_errors() {
     };
     assert!(matches!(
         plan(&robot, &helix_path(), &anchor_limits(), &huge_rate),
-        Err(PlanError::TooLarge { what: "samples", .. })
+        Err(PlanError::TooLarge {
+            what: "samples",
+            ..
+        })
     ));
 }
 
