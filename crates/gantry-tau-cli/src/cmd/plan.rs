@@ -96,7 +96,7 @@ pub struct Args {
     #[arg(long, default_value_t = 1000.0)]
     pub rate: f64,
     /// Most rounds of solve and check.
-    #[arg(long, default_value_t = 12)]
+    #[arg(long, default_value_t = 20)]
     pub max_rounds: usize,
     /// Output directory: `trajectory.csv`, `forces.csv`, `phase.csv`, `plan.json`, figures.
     #[arg(long, default_value = "gantry-tau-plan")]

@@ -237,7 +237,7 @@ def plan(robot: RobotArg = None, path: Union[PathKind, Mapping[str, Any], None] 
          file: Optional[PathType] = None,
          velocity: PerCart = 1.5, acceleration: PerCart = 15.0, force: PerCart = 500.0,
          tcp_speed: Optional[float] = None, force_margin: float = 1.0, friction: bool = False,
-         grid: int = 400, rate: float = 1000.0, max_rounds: int = 12,
+         grid: int = 400, rate: float = 1000.0, max_rounds: int = 20,
          centre: Vec3 = (0.75, 2.3, -0.7), radius: float = 0.2, pitch: float = 0.1,
          turns: float = 2.0, line: Optional[Tuple[Vec3, Vec3]] = None,
          segments: Optional[Sequence[Mapping[str, Any]]] = None,

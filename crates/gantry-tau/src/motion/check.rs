@@ -266,7 +266,9 @@ pub(super) fn speed_limited(limits: &Limits, geometry: &Geometry) -> bool {
 
 /// Tightens each limit at the two nodes of every interval with an excess, by the largest
 /// excess of that limit in the interval.
-pub(super) fn tighten(pieces: &mut [Piece<'_>], excesses: &mut [Excess]) {
+/// `extra` is the relative amount beyond the excess: small after a screening round, larger
+/// after the exact pass, whose excess the screening missed (so that one more round settles it).
+pub(super) fn tighten(pieces: &mut [Piece<'_>], excesses: &mut [Excess], extra: f64) {
     excesses.sort_by(|a, b| {
         (a.piece, a.interval)
             .cmp(&(b.piece, b.interval))
@@ -284,7 +286,7 @@ pub(super) fn tighten(pieces: &mut [Piece<'_>], excesses: &mut [Excess]) {
             continue;
         }
         done.push(e.limit);
-        let factor = 1.0 / (e.ratio * (1.0 + 1e-6));
+        let factor = 1.0 / (e.ratio * (1.0 + extra));
         let nodes = &mut pieces[e.piece].nodes;
         for node in &mut nodes[e.interval..=e.interval + 1] {
             let t = &mut node.tightening;

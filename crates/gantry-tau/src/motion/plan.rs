@@ -21,6 +21,11 @@ use crate::robot::Robot;
 /// A sample over its limit by less than this fraction counts as within.
 pub const CHECK_TOLERANCE: f64 = 1e-9;
 
+/// How much further than its excess a limit is tightened after the exact pass found it
+/// exceeded (the screening's interpolation missed it there: on short segments, a blend's few
+/// nodes).
+pub const EXACT_EXTRA: f64 = 1e-3;
+
 /// Most samples a plan writes.
 pub const MAX_SAMPLES: usize = 3_600_000;
 
@@ -44,7 +49,7 @@ impl Default for PlanOptions {
         Self {
             grid: 400,
             rate: 1000.0,
-            max_rounds: 12,
+            max_rounds: 20,
         }
     }
 }
@@ -366,7 +371,12 @@ pub fn plan(
                 t_s,
             });
         }
-        tighten(&mut built, &mut excesses);
+        let extra = if check == Check::Exact {
+            EXACT_EXTRA
+        } else {
+            1e-6
+        };
+        tighten(&mut built, &mut excesses, extra);
         check = Check::Screen;
     }
 }
