@@ -126,6 +126,12 @@ pub(super) fn sample_all(
     excesses: &mut Vec<Excess>,
 ) -> Result<Checked, PlanError> {
     let total: f64 = pieces.iter().map(Piece::duration).sum();
+    if !total.is_finite() {
+        return Err(PlanError::Infeasible {
+            s_m: 0.0,
+            reason: format!("the motion's duration is not finite ({total} s)"),
+        });
+    }
     let dt = 1.0 / rate;
     let count = ((total * rate).floor() as usize).saturating_add(2);
     if count > MAX_SAMPLES {

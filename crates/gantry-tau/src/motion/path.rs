@@ -105,6 +105,9 @@ impl Piece {
                 }
                 let (from, to) = (Vec3::from(from), Vec3::from(to));
                 let length = (to - from).norm();
+                if !length.is_finite() {
+                    return Err(PathError::NonFinite { segment: index });
+                }
                 if !(length > JOIN_TOLERANCE) {
                     return Err(PathError::ZeroLength { segment: index });
                 }
@@ -125,12 +128,13 @@ impl Piece {
                 if !(all && sweep.is_finite() && rise.is_finite()) {
                     return Err(PathError::NonFinite { segment: index });
                 }
+                // Scaled by its largest component first, so that a huge axis has a finite norm.
                 let axis = Vec3::from(axis);
-                let n = axis.norm();
-                if !(n > 0.0) {
+                let big = axis.amax();
+                if !(big > 0.0) {
                     return Err(PathError::DegenerateArc { segment: index });
                 }
-                let axis = axis / n;
+                let axis = (axis / big).normalize();
                 let arm = Vec3::from(start) - Vec3::from(centre);
                 let h0 = arm.dot(&axis);
                 let radial = arm - axis * h0;
@@ -139,6 +143,9 @@ impl Piece {
                     return Err(PathError::DegenerateArc { segment: index });
                 }
                 let length = (radius * sweep).hypot(rise);
+                if !length.is_finite() {
+                    return Err(PathError::NonFinite { segment: index });
+                }
                 if !(length > JOIN_TOLERANCE) {
                     return Err(PathError::ZeroLength { segment: index });
                 }
@@ -293,11 +300,7 @@ impl TcpPath {
     /// indices of its segments in this path.
     #[must_use]
     pub fn split_at_corners(&self) -> Vec<(TcpPath, std::ops::Range<usize>)> {
-        let corners = self.corners();
-        let mut cuts: Vec<usize> = corners
-            .iter()
-            .map(|c| self.starts.iter().position(|s| s == c).unwrap_or(0))
-            .collect();
+        let mut cuts = self.corner_segments();
         cuts.push(self.pieces.len());
         let mut out = Vec::with_capacity(cuts.len());
         let mut from = 0;
@@ -322,13 +325,20 @@ impl TcpPath {
     /// [`CORNER_TOLERANCE`]: the velocity must be zero there.
     #[must_use]
     pub fn corners(&self) -> Vec<f64> {
+        self.corner_segments()
+            .into_iter()
+            .map(|k| self.starts[k])
+            .collect()
+    }
+
+    /// The segments that start at a corner (indices ≥ 1).
+    fn corner_segments(&self) -> Vec<usize> {
         (1..self.pieces.len())
             .filter(|&k| {
                 let before = self.pieces[k - 1].at(self.pieces[k - 1].length())[1];
                 let after = self.pieces[k].at(0.0)[1];
                 before.cross(&after).norm().atan2(before.dot(&after)) > CORNER_TOLERANCE
             })
-            .map(|k| self.starts[k])
             .collect()
     }
 }

@@ -168,8 +168,25 @@ fn build_piece<'a>(
     let mut points: Vec<PathPoint> = Vec::new();
     let mut runs = Vec::new();
     let single = starts.len() == 2;
+    let mut count = 0usize;
+    for w in starts.windows(2) {
+        let share = (grid as f64 * ((w[1] - w[0]) / total)).ceil();
+        let intervals = if share.is_finite() && share < MAX_GRID as f64 {
+            (share as usize).max(if single { 8 } else { 2 })
+        } else {
+            MAX_GRID
+        };
+        count = count.saturating_add(intervals + 1);
+    }
+    if count > MAX_GRID {
+        return Err(PlanError::TooLarge {
+            what: "grid nodes",
+            count,
+            max: MAX_GRID,
+        });
+    }
     for (k, w) in starts.windows(2).enumerate() {
-        let share = (grid as f64 * (w[1] - w[0]) / total).ceil() as usize;
+        let share = (grid as f64 * ((w[1] - w[0]) / total)).ceil() as usize;
         let intervals = share.max(if single { 8 } else { 2 });
         let first = points.len();
         for m in 0..=intervals {
@@ -300,6 +317,12 @@ pub fn plan(
         });
     }
     let total: f64 = pieces.iter().map(Geometry::length).sum();
+    if !(total.is_finite() && total > 0.0) {
+        return Err(PlanError::Option {
+            field: "path",
+            reason: format!("the path's length must be positive and finite, got {total} m"),
+        });
+    }
     let mut built = Vec::with_capacity(pieces.len());
     let mut offset = 0.0;
     let mut stops = Vec::new();
