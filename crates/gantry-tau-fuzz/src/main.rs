@@ -54,7 +54,8 @@ struct Args {
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Target: all, robot, csv, kinematics, dynamics, calibration, simulation,
-    /// general_calibration, pose_design, identification, export, or a comma-separated list.
+    /// general_calibration, pose_design, identification, export, plan, or a comma-separated
+    /// list.
     #[arg(long, default_value = "all")]
     target: String,
     /// Wall-clock budget in seconds for the whole run, shared equally by the targets.
@@ -350,7 +351,14 @@ fn report(
         stats.non_finite,
         stats.round_trip,
         stats.contract,
-        if not_run == 0 {
+        if target == "plan" {
+            let probe_failed = ctx.plan_probe_failed.swap(0, Ordering::Relaxed);
+            format!(
+                "; not run at their control rate: {not_run} plans over the budget of {} grid nodes + samples per round or {} samples, {probe_failed} whose probe failed",
+                ctx.plan_budget,
+                more::MAX_FUZZ_SAMPLES
+            )
+        } else if not_run == 0 {
             String::new()
         } else {
             format!(

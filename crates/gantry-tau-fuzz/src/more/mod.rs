@@ -1,6 +1,7 @@
 //! The targets of the newer entry points: the general-model calibration, the calibration-pose
 //! design, the dynamic identification (regressor, base parameters, estimation, excitation
-//! design, condition number) and the export (MJCF, URDF and its companion JSON).
+//! design, condition number), the export (MJCF, URDF and its companion JSON) and the
+//! time-optimal planner (`plan`).
 //!
 //! Each checks a contract, not only "no panic": an `Ok` result holds finite numbers (a
 //! condition number may be `+inf`, and a singular
@@ -19,6 +20,7 @@ mod export;
 mod gen_cal;
 mod ident;
 mod ident_input;
+mod plan;
 mod pose_design;
 
 pub use data::Data;
@@ -26,6 +28,7 @@ pub use export::{ExportInput, export_input, run_export};
 pub use gen_cal::{GenCalInput, gen_cal_input, run_gen_cal};
 pub use ident::run_ident;
 pub use ident_input::{IdentInput, ident_input};
+pub use plan::{MAX_FUZZ_SAMPLES, PlanInput, plan_input, run_plan};
 pub use pose_design::{PoseDesignInput, pose_design_input, run_pose_design};
 
 use crate::mutate::extreme;

@@ -49,6 +49,15 @@ macro_rules! design_case {
     };
 }
 
+macro_rules! plan_case {
+    ($name:literal, $mode:literal) => {
+        Case {
+            name: $name,
+            generate: |c, r| Input::Plan(crate::more::plan_input(c, r, $mode)),
+        }
+    };
+}
+
 macro_rules! ident_case {
     ($name:literal, $op:literal, $mode:literal) => {
         Case {
@@ -208,12 +217,23 @@ pub fn cases(target: &str) -> &'static [Case] {
                 generate: |c, r| Input::Export(crate::more::export_input(c, r, 2)),
             },
         ],
+        "plan" => &[
+            plan_case!("plan.helix", 0),
+            plan_case!("plan.line", 1),
+            plan_case!("plan.segments", 2),
+            plan_case!("plan.polyline", 3),
+            plan_case!("plan.waypoints", 4),
+            plan_case!("plan.gcode", 5),
+            plan_case!("plan.extreme_limits", 6),
+            plan_case!("plan.friction", 7),
+            plan_case!("plan.sample_count_overflow", 8),
+        ],
         _ => &[],
     }
 }
 
 /// Every target name, in the order `--target all` runs them.
-pub const TARGETS: [&str; 10] = [
+pub const TARGETS: [&str; 11] = [
     "robot",
     "csv",
     "kinematics",
@@ -224,4 +244,5 @@ pub const TARGETS: [&str; 10] = [
     "pose_design",
     "identification",
     "export",
+    "plan",
 ];

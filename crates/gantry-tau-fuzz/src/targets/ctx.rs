@@ -23,6 +23,10 @@ pub const SECONDS_PER_WORK_UNIT: f64 = 8e-6;
 /// cost.
 pub const HANG_MARGIN: f64 = 0.5;
 
+/// Wall time of one unit of planner work (a grid node or a sample, per round; see
+/// [`crate::more::run_plan`]) at worst, with a margin, s.
+pub const SECONDS_PER_PLAN_UNIT: f64 = 4e-6;
+
 /// The fixed inputs shared by every execution: the sample robots, their models and the corpus.
 pub struct Ctx {
     /// Most work units ([`gantry_tau::simulation::Work`], samples + RK4 steps) of a simulation
@@ -31,6 +35,11 @@ pub struct Ctx {
     pub simulation_budget: usize,
     /// Simulations accepted by the library but not run: their declared work is over the budget.
     pub not_run: AtomicU64,
+    /// Most work units (grid nodes + samples, times rounds) of a plan that is run at its own
+    /// control rate; one over it is only planned by the probe.
+    pub plan_budget: usize,
+    /// Plans whose probe failed (not run at their control rate).
+    pub plan_probe_failed: AtomicU64,
     pub(crate) robots: Vec<Robot>,
     /// Per robot: the parallel and non-parallel chain models.
     pub(super) chains: Vec<[ChainModel; 2]>,
@@ -90,6 +99,8 @@ impl Ctx {
             more,
             simulation_budget: (HANG_MARGIN * hang_secs / SECONDS_PER_WORK_UNIT) as usize,
             not_run: AtomicU64::new(0),
+            plan_budget: (HANG_MARGIN * hang_secs / SECONDS_PER_PLAN_UNIT) as usize,
+            plan_probe_failed: AtomicU64::new(0),
             robots,
             chains,
             models,

@@ -41,6 +41,8 @@ pub enum Input {
     Identification(crate::more::IdentInput),
     /// An MJCF/URDF export.
     Export(crate::more::ExportInput),
+    /// A time-optimal plan along a path.
+    Plan(crate::more::PlanInput),
 }
 
 /// A kinematics or conditioning query.

@@ -31,6 +31,7 @@ pub fn execute(ctx: &Ctx, input: &Input) -> Result<(), Problem> {
         Input::PoseDesign(d) => crate::more::run_pose_design(ctx, d),
         Input::Identification(i) => crate::more::run_ident(ctx, i),
         Input::Export(e) => crate::more::run_export(ctx, e),
+        Input::Plan(p) => crate::more::run_plan(ctx, p),
     }
 }
 
