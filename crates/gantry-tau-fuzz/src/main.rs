@@ -10,7 +10,8 @@
 //!   that is then rejected),
 //! - broken contracts of successful results (`more`): fewer poses than asked for, an `Ok` of
 //!   an input or option holding a non-finite number, exported XML that is not well-formed or
-//!   does not name the robot, a companion JSON that does not parse,
+//!   does not name the robot, a companion JSON that does not parse, a plan that exceeds a limit
+//!   on a sample or an error message of more than one line,
 //!
 //! and records the slowest input. One summary line per target; the exit code is nonzero when
 //! anything was found.
@@ -23,7 +24,9 @@
 //! and runs it only when that work fits `targets::HANG_MARGIN` of the hang limit at
 //! `targets::SECONDS_PER_WORK_UNIT`; the others are counted in the summary as "accepted but not
 //! run". A hang is then a run that took several times longer than its declared work allows:
-//! non-termination or a cost that grows faster than the work, not a long legitimate run.
+//! non-termination or a cost that grows faster than the work, not a long legitimate run. The
+//! planner likewise: a plan runs at its control rate only when its declared work (grid nodes +
+//! the samples of a probe's duration, per round) fits the budget (`more::plan`).
 
 mod more;
 mod mutate;

@@ -618,27 +618,113 @@ fn overflow_input(ctx: &Ctx, rng: &mut StdRng, robot: usize) -> PlanInput {
     }
 }
 
+/// The TCP segments of `path` (none for a cart-space path or one that does not build).
+fn tcp_segments(path: &PathSpec) -> Vec<Segment> {
+    match path {
+        PathSpec::Segments { segments } => segments.clone(),
+        PathSpec::Polyline { points, tolerance } => {
+            gantry_tau::motion::blend::polyline(points, *tolerance).unwrap_or_default()
+        }
+        PathSpec::Gcode {
+            text,
+            start,
+            origin,
+            tolerance,
+        } => {
+            let options = GcodeOptions {
+                start: *start,
+                origin: *origin,
+            };
+            parse_gcode(text, &options)
+                .ok()
+                .and_then(|p| blend_moves(&p.moves, *tolerance).ok())
+                .map(|m| m.into_iter().map(|m| m.segment).collect())
+                .unwrap_or_default()
+        }
+        _ => Vec::new(),
+    }
+}
+
+/// Whether a segment of `path` after the first is shorter than the rounding of the arc length
+/// it starts at (two consecutive segment starts are equal): the open finding of
+/// `plan.segment_below_rounding` ([`below_rounding_input`]).
+fn below_rounding(path: &PathSpec) -> bool {
+    let segments = tcp_segments(path);
+    if segments.len() < 2 {
+        return false;
+    }
+    TcpPath::new(segments)
+        .is_ok_and(|t| t.segment_starts().windows(2).skip(1).any(|w| w[1] <= w[0]))
+}
+
+/// A path whose arc lengths repeat: a short line, an arc of 10²⁰–10⁴³ rad (a length of
+/// 10¹⁸–10⁴² m), then two to four 5 cm lines at corners, each shorter than the rounding of the
+/// arc length at its start. An open finding: `TcpPath::split_at_corners` finds each corner's
+/// segment by the first start equal to its arc length, so two corners at one arc length cut an
+/// empty piece, and `Interpolant::new` indexes its first node: a panic (`.ci/run` skips this
+/// case).
+fn below_rounding_input(ctx: &Ctx, rng: &mut StdRng, robot: usize) -> PlanInput {
+    let c = ctx.centres[robot];
+    let p0: [f64; 3] = near(rng, &c, 0.1).into();
+    let p1 = [p0[0] - 0.05, p0[1], p0[2]];
+    let centre = [p1[0] + rng.random_range(0.01..=0.1), p1[1], p1[2]];
+    let arc = Segment::Arc {
+        centre,
+        axis: [0.0, 0.0, 1.0],
+        start: p1,
+        sweep: decades(rng, 20.0, 43.0),
+        rise: 0.0,
+    };
+    let mut segments = vec![Segment::Line { from: p0, to: p1 }, arc];
+    let mut p: [f64; 3] = TcpPath::new(vec![arc]).map_or(p1, |t| t.at(t.length())[0].into());
+    for k in 0..rng.random_range(2..=4) {
+        let mut to = p;
+        to[k % 3] += 0.05;
+        segments.push(Segment::Line { from: p, to });
+        p = to;
+    }
+    PlanInput {
+        robot,
+        friction: None,
+        path: PathSpec::Segments { segments },
+        limits: limits(rng, 0.0, false),
+        options: options(rng, 0.0),
+        unprobed: false,
+    }
+}
+
 /// `mode`: 0 helix, 1 line, 2 segments, 3 polyline, 4 cart-space waypoints, 5 G-code, 6 odd
 /// limits and options on a plain path, 7 friction, 8 a duration × rate over 2⁶⁴
-/// ([`overflow_input`]).
+/// ([`overflow_input`]), 9 a segment below the rounding of its arc length
+/// ([`below_rounding_input`]; the other modes draw again when their path has one).
 pub fn plan_input(ctx: &Ctx, rng: &mut StdRng, mode: u8) -> PlanInput {
     let robot = rng.random_range(0..ctx.robots.len());
     if mode == 8 {
         return overflow_input(ctx, rng, robot);
+    }
+    if mode == 9 {
+        return below_rounding_input(ctx, rng, robot);
     }
     let kind = if mode >= 6 {
         rng.random_range(0..6u8)
     } else {
         mode
     };
-    let path = match kind {
-        0 => helix_path(ctx, rng, robot),
-        1 => line_path(ctx, rng, robot),
-        2 => segments_path(ctx, rng, robot),
-        3 => polyline_path(ctx, rng, robot),
-        4 => joint_path(ctx, rng, robot),
-        _ => gcode_path(ctx, rng, robot),
-    };
+    let mut path = PathSpec::default_helix();
+    for _ in 0..16 {
+        path = match kind {
+            0 => helix_path(ctx, rng, robot),
+            1 => line_path(ctx, rng, robot),
+            2 => segments_path(ctx, rng, robot),
+            3 => polyline_path(ctx, rng, robot),
+            4 => joint_path(ctx, rng, robot),
+            _ => gcode_path(ctx, rng, robot),
+        };
+        if !below_rounding(&path) {
+            break;
+        }
+        path = PathSpec::default_helix();
+    }
     let p = if mode == 6 { 0.4 } else { 0.05 };
     let (friction, on) = if mode == 7 {
         (

@@ -24,8 +24,10 @@ pub const SECONDS_PER_WORK_UNIT: f64 = 8e-6;
 pub const HANG_MARGIN: f64 = 0.5;
 
 /// Wall time of one unit of planner work (a grid node or a sample, per round; see
-/// [`crate::more::run_plan`]) at worst, with a margin, s.
-pub const SECONDS_PER_PLAN_UNIT: f64 = 4e-6;
+/// [`crate::more::run_plan`]) at worst, with a margin, s. Measured in a release build on the
+/// 2-core machine: ≤ 2.3 µs (a 3-node helix at 900 Hz, 0.58 s: `plan.helix` execution 9695 of
+/// seed 3); four times that, as the machine may be shared.
+pub const SECONDS_PER_PLAN_UNIT: f64 = 8e-6;
 
 /// The fixed inputs shared by every execution: the sample robots, their models and the corpus.
 pub struct Ctx {
