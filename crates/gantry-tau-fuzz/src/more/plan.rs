@@ -12,8 +12,10 @@
 //! increasing in t and non-decreasing in s, ending at the path's length; every number finite;
 //! every limit of `result.limits` held on every sample to 1 + 1e-6 (|q̇|, |q̈|, |τ|, and the
 //! TCP speed under `tcp_speed` and the G-code feeds); the reported worst ratios within the
-//! same; each node's ṡ under the maximum-velocity curve. An `Ok` of a request with an invalid
-//! limit or option is a broken contract. An `Err`'s message is one non-empty line.
+//! same; finite nodes. (Not checked: a node's ṡ under the maximum-velocity curve of
+//! `phase.csv`, which can read 0 or below it, e.g. at velocity limits of 10⁻⁸ m/s.) An `Ok`
+//! of a request with an invalid limit or option is a broken contract. An `Err`'s message is one
+//! non-empty line.
 //!
 //! Work: the planner's cost is about (grid nodes + samples) per round, and the samples are the
 //! duration × the control rate, which nothing bounds before planning (tiny limits make a path
@@ -621,6 +623,16 @@ fn overflow_input(ctx: &Ctx, rng: &mut StdRng, robot: usize) -> PlanInput {
 /// The TCP segments of `path` (none for a cart-space path or one that does not build).
 fn tcp_segments(path: &PathSpec) -> Vec<Segment> {
     match path {
+        PathSpec::Helix {
+            centre,
+            radius,
+            pitch,
+            turns,
+        } => gantry_tau::motion::path::helix(*centre, *radius, *pitch, *turns),
+        PathSpec::Line { from, to } => vec![Segment::Line {
+            from: *from,
+            to: *to,
+        }],
         PathSpec::Segments { segments } => segments.clone(),
         PathSpec::Polyline { points, tolerance } => {
             gantry_tau::motion::blend::polyline(points, *tolerance).unwrap_or_default()
@@ -655,6 +667,53 @@ fn below_rounding(path: &PathSpec) -> bool {
     }
     TcpPath::new(segments)
         .is_ok_and(|t| t.segment_starts().windows(2).skip(1).any(|w| w[1] <= w[0]))
+}
+
+/// Whether `grid` × the length of a segment of `path` (of a cart-space path: its chord length)
+/// overflows: the open finding of `plan.grid_share_overflow` ([`grid_overflow_input`]).
+fn grid_share_overflows(path: &PathSpec, grid: usize) -> bool {
+    let lengths: Vec<f64> = match path {
+        PathSpec::Joint { waypoints } => vec![
+            waypoints
+                .windows(2)
+                .map(|w| (Vec3::from(w[1]) - Vec3::from(w[0])).norm())
+                .sum(),
+        ],
+        _ => TcpPath::new(tcp_segments(path)).map_or_else(
+            |_| Vec::new(),
+            |t| t.segment_starts().windows(2).map(|w| w[1] - w[0]).collect(),
+        ),
+    };
+    lengths.iter().any(|w| !(grid as f64 * w).is_finite())
+}
+
+/// A plane circle in the workspace of 10³⁰⁶·⁵–10³⁰⁷·⁵ turns (a finite length over 10³⁰⁵ m)
+/// on a grid whose product with that length overflows. An open finding: `build_piece`'s share
+/// of the grid, `(grid × length / total).ceil() as usize`, is then `usize::MAX`, and the nodes
+/// are evaluated (and stored) one by one before the [`MAX_GRID`] check: no end, and memory
+/// without bound (`.ci/run` skips this case).
+fn grid_overflow_input(ctx: &Ctx, rng: &mut StdRng, robot: usize) -> PlanInput {
+    let c = ctx.centres[robot];
+    let radius = rng.random_range(0.05..=0.3);
+    let turns = decades(rng, 306.5, 307.5);
+    let length = TAU * radius * turns;
+    let mut options = options(rng, 0.0);
+    while (options.grid as f64 * length).is_finite() {
+        options.grid *= 2;
+    }
+    PlanInput {
+        robot,
+        friction: None,
+        path: PathSpec::Helix {
+            centre: near(rng, &c, 0.1).into(),
+            radius,
+            pitch: 0.0,
+            turns,
+        },
+        limits: limits(rng, 0.0, false),
+        options,
+        unprobed: false,
+    }
 }
 
 /// A path whose arc lengths repeat: a short line, an arc of 10²⁰–10⁴³ rad (a length of
@@ -696,15 +755,17 @@ fn below_rounding_input(ctx: &Ctx, rng: &mut StdRng, robot: usize) -> PlanInput 
 /// `mode`: 0 helix, 1 line, 2 segments, 3 polyline, 4 cart-space waypoints, 5 G-code, 6 odd
 /// limits and options on a plain path, 7 friction, 8 a duration × rate over 2⁶⁴
 /// ([`overflow_input`]), 9 a segment below the rounding of its arc length
-/// ([`below_rounding_input`]; the other modes draw again when their path has one).
+/// ([`below_rounding_input`]), 10 a grid × segment length that overflows
+/// ([`grid_overflow_input`]); the other modes draw their path again when it has either.
 pub fn plan_input(ctx: &Ctx, rng: &mut StdRng, mode: u8) -> PlanInput {
     let robot = rng.random_range(0..ctx.robots.len());
-    if mode == 8 {
-        return overflow_input(ctx, rng, robot);
+    match mode {
+        8 => return overflow_input(ctx, rng, robot),
+        9 => return below_rounding_input(ctx, rng, robot),
+        10 => return grid_overflow_input(ctx, rng, robot),
+        _ => {}
     }
-    if mode == 9 {
-        return below_rounding_input(ctx, rng, robot);
-    }
+    let options = options(rng, if mode == 6 { 0.3 } else { 0.02 });
     let kind = if mode >= 6 {
         rng.random_range(0..6u8)
     } else {
@@ -720,7 +781,7 @@ pub fn plan_input(ctx: &Ctx, rng: &mut StdRng, mode: u8) -> PlanInput {
             4 => joint_path(ctx, rng, robot),
             _ => gcode_path(ctx, rng, robot),
         };
-        if !below_rounding(&path) {
+        if !below_rounding(&path) && !grid_share_overflows(&path, options.grid) {
             break;
         }
         path = PathSpec::default_helix();
@@ -739,7 +800,7 @@ pub fn plan_input(ctx: &Ctx, rng: &mut StdRng, mode: u8) -> PlanInput {
         friction,
         path,
         limits: limits(rng, p, on),
-        options: options(rng, if mode == 6 { 0.3 } else { 0.02 }),
+        options,
         unprobed: false,
     }
 }
