@@ -716,6 +716,46 @@ fn grid_overflow_input(ctx: &Ctx, rng: &mut StdRng, robot: usize) -> PlanInput {
     }
 }
 
+/// Whether an arc of `path` has an axis whose norm overflows: the open finding of
+/// `plan.arc_axis_overflow` ([`axis_overflow_input`]).
+fn axis_overflows(path: &PathSpec) -> bool {
+    tcp_segments(path).iter().any(|s| {
+        matches!(s, Segment::Arc { axis, .. }
+            if axis.iter().all(|c| c.is_finite()) && !Vec3::from(*axis).norm().is_finite())
+    })
+}
+
+/// An arc in the workspace whose axis has a component of 10¹⁵⁵–10³⁰⁰ (its norm overflows to
+/// inf), with a rise of 10⁻³–10⁹ m, under a TCP speed limit. An open finding: the arc is built
+/// with the axis divided by an infinite norm, a zero axis (no rise, no `e2`), while its length
+/// counts the rise: the plan's TCP speed never meets its limit, and at the control rate the
+/// sampling does not end (4 GB in 4 s; `.ci/run` skips this case).
+fn axis_overflow_input(ctx: &Ctx, rng: &mut StdRng, robot: usize) -> PlanInput {
+    let c = ctx.centres[robot];
+    let start: [f64; 3] = near(rng, &c, 0.1).into();
+    let centre = [start[0] + rng.random_range(0.05..=0.2), start[1], start[2]];
+    let mut axis = [0.0, 0.0, 1.0];
+    axis[rng.random_range(0..2)] = decades(rng, 155.0, 300.0);
+    let mut limits = limits(rng, 0.0, false);
+    limits.tcp_speed = Some(decades(rng, -1.0, 0.5));
+    PlanInput {
+        robot,
+        friction: None,
+        path: PathSpec::Segments {
+            segments: vec![Segment::Arc {
+                centre,
+                axis,
+                start,
+                sweep: rng.random_range(-TAU..=TAU),
+                rise: decades(rng, -3.0, 9.0),
+            }],
+        },
+        limits,
+        options: options(rng, 0.0),
+        unprobed: false,
+    }
+}
+
 /// A path whose arc lengths repeat: a short line, an arc of 10²⁰–10⁴³ rad (a length of
 /// 10¹⁸–10⁴² m), then two to four 5 cm lines at corners, each shorter than the rounding of the
 /// arc length at its start. An open finding: `TcpPath::split_at_corners` finds each corner's
@@ -756,13 +796,15 @@ fn below_rounding_input(ctx: &Ctx, rng: &mut StdRng, robot: usize) -> PlanInput 
 /// limits and options on a plain path, 7 friction, 8 a duration × rate over 2⁶⁴
 /// ([`overflow_input`]), 9 a segment below the rounding of its arc length
 /// ([`below_rounding_input`]), 10 a grid × segment length that overflows
-/// ([`grid_overflow_input`]); the other modes draw their path again when it has either.
+/// ([`grid_overflow_input`]), 11 an arc axis whose norm overflows ([`axis_overflow_input`]);
+/// the other modes draw their path again when it has any of the last three.
 pub fn plan_input(ctx: &Ctx, rng: &mut StdRng, mode: u8) -> PlanInput {
     let robot = rng.random_range(0..ctx.robots.len());
     match mode {
         8 => return overflow_input(ctx, rng, robot),
         9 => return below_rounding_input(ctx, rng, robot),
         10 => return grid_overflow_input(ctx, rng, robot),
+        11 => return axis_overflow_input(ctx, rng, robot),
         _ => {}
     }
     let options = options(rng, if mode == 6 { 0.3 } else { 0.02 });
@@ -781,7 +823,10 @@ pub fn plan_input(ctx: &Ctx, rng: &mut StdRng, mode: u8) -> PlanInput {
             4 => joint_path(ctx, rng, robot),
             _ => gcode_path(ctx, rng, robot),
         };
-        if !below_rounding(&path) && !grid_share_overflows(&path, options.grid) {
+        if !below_rounding(&path)
+            && !grid_share_overflows(&path, options.grid)
+            && !axis_overflows(&path)
+        {
             break;
         }
         path = PathSpec::default_helix();

@@ -229,6 +229,7 @@ pub fn cases(target: &str) -> &'static [Case] {
             plan_case!("plan.sample_count_overflow", 8),
             plan_case!("plan.segment_below_rounding", 9),
             plan_case!("plan.grid_share_overflow", 10),
+            plan_case!("plan.arc_axis_overflow", 11),
         ],
         _ => &[],
     }
