@@ -118,8 +118,9 @@ fn default_report_is_small_and_its_html_is_self_contained_and_complete() {
     // Every table, every row.
     let tabs = tables(&md);
     // Table I, its extension by the general model's links and tracks, the validation, the
-    // control runs, the general model (beyond the paper), the identified base parameters.
-    assert_eq!(tabs.len(), 7);
+    // control runs, the general model (beyond the paper), the identified base parameters, the
+    // time-optimal helix planned with the nominal and the identified model.
+    assert_eq!(tabs.len(), 8);
     assert_eq!(html.matches("<table>").count(), tabs.len());
     let rows: usize = tabs.iter().map(Vec::len).sum();
     assert_eq!(html.matches("<tr>").count(), rows);

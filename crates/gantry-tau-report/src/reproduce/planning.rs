@@ -9,7 +9,7 @@ fn verdict(ratio: f64) -> &'static str {
     if ratio <= 1.0 + 1e-9 {
         "within the limit"
     } else {
-        "**over the limit**"
+        "over the limit"
     }
 }
 
