@@ -591,8 +591,8 @@ fn friction_params(rng: &mut StdRng) -> FrictionParams {
 
 /// A plan whose duration × rate is at least 10²⁰ (a line of ≥ 1 cm at a TCP speed ≤ 10⁻²⁴ m/s,
 /// ≥ 1 Hz), run at its rate without the probe: the planner must refuse it (too many samples)
-/// at once. An open finding: `(duration × rate).floor() as usize + 2` wraps to 1 over 2⁶⁴ in a
-/// release build, and the sampling loop then runs for ever (`.ci/run` skips this case).
+/// at once. A fixed finding: `(duration × rate).floor() as usize + 2` wrapped to 1 over 2⁶⁴ in a
+/// release build, and the sampling loop then ran for ever (the count now saturates).
 fn overflow_input(ctx: &Ctx, rng: &mut StdRng, robot: usize) -> PlanInput {
     let c = ctx.centres[robot];
     let from: [f64; 3] = near(rng, &c, 0.2).into();
@@ -620,78 +620,11 @@ fn overflow_input(ctx: &Ctx, rng: &mut StdRng, robot: usize) -> PlanInput {
     }
 }
 
-/// The TCP segments of `path` (none for a cart-space path or one that does not build).
-fn tcp_segments(path: &PathSpec) -> Vec<Segment> {
-    match path {
-        PathSpec::Helix {
-            centre,
-            radius,
-            pitch,
-            turns,
-        } => gantry_tau::motion::path::helix(*centre, *radius, *pitch, *turns),
-        PathSpec::Line { from, to } => vec![Segment::Line {
-            from: *from,
-            to: *to,
-        }],
-        PathSpec::Segments { segments } => segments.clone(),
-        PathSpec::Polyline { points, tolerance } => {
-            gantry_tau::motion::blend::polyline(points, *tolerance).unwrap_or_default()
-        }
-        PathSpec::Gcode {
-            text,
-            start,
-            origin,
-            tolerance,
-        } => {
-            let options = GcodeOptions {
-                start: *start,
-                origin: *origin,
-            };
-            parse_gcode(text, &options)
-                .ok()
-                .and_then(|p| blend_moves(&p.moves, *tolerance).ok())
-                .map(|m| m.into_iter().map(|m| m.segment).collect())
-                .unwrap_or_default()
-        }
-        _ => Vec::new(),
-    }
-}
-
-/// Whether a segment of `path` after the first is shorter than the rounding of the arc length
-/// it starts at (two consecutive segment starts are equal): the open finding of
-/// `plan.segment_below_rounding` ([`below_rounding_input`]).
-fn below_rounding(path: &PathSpec) -> bool {
-    let segments = tcp_segments(path);
-    if segments.len() < 2 {
-        return false;
-    }
-    TcpPath::new(segments)
-        .is_ok_and(|t| t.segment_starts().windows(2).skip(1).any(|w| w[1] <= w[0]))
-}
-
-/// Whether `grid` × the length of a segment of `path` (of a cart-space path: its chord length)
-/// overflows: the open finding of `plan.grid_share_overflow` ([`grid_overflow_input`]).
-fn grid_share_overflows(path: &PathSpec, grid: usize) -> bool {
-    let lengths: Vec<f64> = match path {
-        PathSpec::Joint { waypoints } => vec![
-            waypoints
-                .windows(2)
-                .map(|w| (Vec3::from(w[1]) - Vec3::from(w[0])).norm())
-                .sum(),
-        ],
-        _ => TcpPath::new(tcp_segments(path)).map_or_else(
-            |_| Vec::new(),
-            |t| t.segment_starts().windows(2).map(|w| w[1] - w[0]).collect(),
-        ),
-    };
-    lengths.iter().any(|w| !(grid as f64 * w).is_finite())
-}
-
 /// A plane circle in the workspace of 10³⁰⁶·⁵–10³⁰⁷·⁵ turns (a finite length over 10³⁰⁵ m)
-/// on a grid whose product with that length overflows. An open finding: `build_piece`'s share
-/// of the grid, `(grid × length / total).ceil() as usize`, is then `usize::MAX`, and the nodes
-/// are evaluated (and stored) one by one before the [`MAX_GRID`] check: no end, and memory
-/// without bound (`.ci/run` skips this case).
+/// on a grid whose product with that length overflows. A fixed finding: `build_piece`'s share
+/// of the grid, `(grid × length / total).ceil() as usize`, was `usize::MAX`, and the nodes
+/// were evaluated (and stored) one by one before the [`MAX_GRID`] check: no end, and memory
+/// without bound (the nodes are now counted first).
 fn grid_overflow_input(ctx: &Ctx, rng: &mut StdRng, robot: usize) -> PlanInput {
     let c = ctx.centres[robot];
     let radius = rng.random_range(0.05..=0.3);
@@ -716,20 +649,11 @@ fn grid_overflow_input(ctx: &Ctx, rng: &mut StdRng, robot: usize) -> PlanInput {
     }
 }
 
-/// Whether an arc of `path` has an axis whose norm overflows: the open finding of
-/// `plan.arc_axis_overflow` ([`axis_overflow_input`]).
-fn axis_overflows(path: &PathSpec) -> bool {
-    tcp_segments(path).iter().any(|s| {
-        matches!(s, Segment::Arc { axis, .. }
-            if axis.iter().all(|c| c.is_finite()) && !Vec3::from(*axis).norm().is_finite())
-    })
-}
-
 /// An arc in the workspace whose axis has a component of 10¹⁵⁵–10³⁰⁰ (its norm overflows to
-/// inf), with a rise of 10⁻³–10⁹ m, under a TCP speed limit. An open finding: the arc is built
-/// with the axis divided by an infinite norm, a zero axis (no rise, no `e2`), while its length
-/// counts the rise: the plan's TCP speed never meets its limit, and at the control rate the
-/// sampling does not end (4 GB in 4 s; `.ci/run` skips this case).
+/// inf), with a rise of 10⁻³–10⁹ m, under a TCP speed limit. A fixed finding: the arc was
+/// built with the axis divided by an infinite norm, a zero axis (no rise, no `e2`), while its
+/// length counted the rise: the plan's TCP speed never met its limit, and at the control rate
+/// the sampling did not end (the axis is now scaled by its largest component first).
 fn axis_overflow_input(ctx: &Ctx, rng: &mut StdRng, robot: usize) -> PlanInput {
     let c = ctx.centres[robot];
     let start: [f64; 3] = near(rng, &c, 0.1).into();
@@ -758,10 +682,10 @@ fn axis_overflow_input(ctx: &Ctx, rng: &mut StdRng, robot: usize) -> PlanInput {
 
 /// A path whose arc lengths repeat: a short line, an arc of 10²⁰–10⁴³ rad (a length of
 /// 10¹⁸–10⁴² m), then two to four 5 cm lines at corners, each shorter than the rounding of the
-/// arc length at its start. An open finding: `TcpPath::split_at_corners` finds each corner's
+/// arc length at its start. A fixed finding: `TcpPath::split_at_corners` found each corner's
 /// segment by the first start equal to its arc length, so two corners at one arc length cut an
-/// empty piece, and `Interpolant::new` indexes its first node: a panic (`.ci/run` skips this
-/// case).
+/// empty piece, and `Interpolant::new` indexed its first node: a panic (corners are now cut by
+/// segment index).
 fn below_rounding_input(ctx: &Ctx, rng: &mut StdRng, robot: usize) -> PlanInput {
     let c = ctx.centres[robot];
     let p0: [f64; 3] = near(rng, &c, 0.1).into();
@@ -813,24 +737,14 @@ pub fn plan_input(ctx: &Ctx, rng: &mut StdRng, mode: u8) -> PlanInput {
     } else {
         mode
     };
-    let mut path = PathSpec::default_helix();
-    for _ in 0..16 {
-        path = match kind {
-            0 => helix_path(ctx, rng, robot),
-            1 => line_path(ctx, rng, robot),
-            2 => segments_path(ctx, rng, robot),
-            3 => polyline_path(ctx, rng, robot),
-            4 => joint_path(ctx, rng, robot),
-            _ => gcode_path(ctx, rng, robot),
-        };
-        if !below_rounding(&path)
-            && !grid_share_overflows(&path, options.grid)
-            && !axis_overflows(&path)
-        {
-            break;
-        }
-        path = PathSpec::default_helix();
-    }
+    let path = match kind {
+        0 => helix_path(ctx, rng, robot),
+        1 => line_path(ctx, rng, robot),
+        2 => segments_path(ctx, rng, robot),
+        3 => polyline_path(ctx, rng, robot),
+        4 => joint_path(ctx, rng, robot),
+        _ => gcode_path(ctx, rng, robot),
+    };
     let p = if mode == 6 { 0.4 } else { 0.05 };
     let (friction, on) = if mode == 7 {
         (
