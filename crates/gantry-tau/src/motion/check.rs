@@ -66,41 +66,59 @@ where
     v[j - 1] * l[0] + v[j] * l[1] + v[j + 1] * l[2] + v[j + 2] * l[3]
 }
 
-/// The forces and TCP speed of one sample.
-#[allow(clippy::too_many_arguments)]
+/// Where one sample is on the profile: its grid interval `i`, the fraction `w` of the interval
+/// and arc length `s` (m); $u = \ddot s$, $x = \dot s^2$, $\dot s$; and the spline there with
+/// $\dot q = q'\dot s$, $\ddot q = q'u + q''x$.
+pub(super) struct SampleAt {
+    pub(super) i: usize,
+    pub(super) w: f64,
+    pub(super) s: f64,
+    pub(super) u: f64,
+    pub(super) x: f64,
+    pub(super) sd: f64,
+    pub(super) spline: SplinePoint,
+    pub(super) qd: Vec3,
+    pub(super) qdd: Vec3,
+}
+
+/// The forces and TCP speed of one sample. The TCP speed is $|p'|\dot s$: $|p'|$ exact where a
+/// TCP speed limit applies, interpolated from the nodes otherwise (1 on a TCP path).
 pub(super) fn sample_dynamics(
     robot: &Robot,
     piece: &mut Piece<'_>,
     check: Check,
-    spline: &SplinePoint,
-    (i, w, s): (usize, f64, f64),
-    (u, x, sd): (f64, f64, f64),
+    at: &SampleAt,
     friction: &Friction,
     speed_limited: bool,
 ) -> Result<(Vec3, f64), PlanError> {
-    let qd = spline.dq * sd;
-    let qdd = spline.dq * u + spline.ddq * x;
+    let SampleAt {
+        i, w, s, u, x, sd, ..
+    } = *at;
+    let run = &piece.run_of[i];
+    let interpolated_rate = || cubic(&piece.rate, run, i, w);
     match check {
         Check::Screen => {
-            let run = &piece.run_of[i];
             let a = cubic(&piece.coef[0], run, i, w);
             let b = cubic(&piece.coef[1], run, i, w);
             let c = cubic(&piece.coef[2], run, i, w);
-            let rate = cubic(&piece.rate, run, i, w);
-            Ok((a * u + b * x + c + friction_force(friction, &qd), rate * sd))
+            Ok((
+                a * u + b * x + c + friction_force(friction, &at.qd),
+                interpolated_rate() * sd,
+            ))
         }
         Check::Exact => {
-            let state = piece.interp.state(spline, s)?;
+            let rate = interpolated_rate();
+            let state = piece.interp.state(&at.spline, s)?;
             let dynamics = |source| PlanError::Dynamics { s_m: s, source };
             let motion = state
-                .motion(robot, &qd)
+                .motion(robot, &at.qd)
                 .map_err(|e| dynamics(DynamicsError::from(e)))?;
-            let tau = gd::inverse(robot, &motion, &qdd).map_err(dynamics)?
-                + friction_force(friction, &qd);
+            let tau = gd::inverse(robot, &motion, &at.qdd).map_err(dynamics)?
+                + friction_force(friction, &at.qd);
             let rate = if speed_limited {
-                piece.interp.tcp_rate(spline, &state, s)?
+                piece.interp.tcp_rate(&at.spline, &state, s)?
             } else {
-                1.0
+                rate
             };
             Ok((tau, rate * sd))
         }
@@ -194,16 +212,18 @@ pub(super) fn sample_all(
             let p = piece.interp.at(i, s);
             let qd = p.dq * sd;
             let qdd = p.dq * u + p.ddq * x;
-            let (tau, tcp_speed) = sample_dynamics(
-                robot,
-                piece,
-                check,
-                &p,
-                (i, w, s),
-                (u, x, sd),
-                &friction,
-                limited,
-            )?;
+            let at = SampleAt {
+                i,
+                w,
+                s,
+                u,
+                x,
+                sd,
+                spline: p,
+                qd,
+                qdd,
+            };
+            let (tau, tcp_speed) = sample_dynamics(robot, piece, check, &at, &friction, limited)?;
             let mut note = |limit: Limit, ratio: f64, slot: &mut f64| {
                 if ratio > *slot {
                     *slot = ratio;

@@ -212,10 +212,9 @@ fn build_piece<'a>(
             let r = &run_of[i];
             let lo = i.saturating_sub(1).max(r.start);
             let hi = (i + 1).min(r.end - 1);
-            let around: Vec<&PathPoint> = points[lo..=hi].iter().collect();
             Node {
                 point: points[i],
-                coulomb_sign: topp::coulomb_signs(&around),
+                coulomb_sign: topp::coulomb_signs(&points[lo..=hi]),
                 tightening: Tightening::default(),
                 tangent_at: 0.0,
             }

@@ -106,7 +106,7 @@ pub struct Node {
 
 /// Coulomb sign ranges from $q_j'$ at a node and its neighbours.
 #[must_use]
-pub fn coulomb_signs(neighbours: &[&PathPoint]) -> [[f64; 2]; 3] {
+pub fn coulomb_signs(neighbours: &[PathPoint]) -> [[f64; 2]; 3] {
     std::array::from_fn(|j| {
         let pos = neighbours.iter().all(|p| p.dq[j] > 0.0);
         let neg = neighbours.iter().all(|p| p.dq[j] < 0.0);
