@@ -13,11 +13,10 @@ use gantry_tau::api::simulate::PerCart;
 use gantry_tau::motion::blend::BlendError;
 use gantry_tau::motion::gcode::GcodeError;
 use gantry_tau::motion::path::{PathError, Segment};
-use gantry_tau::motion::plan::NodeOut;
 use gantry_tau::motion::{PlanError as LibPlanError, PlanOptions};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use serde::{Deserialize, Serialize};
+use serde::Deserialize;
 
 use crate::commands::{chain, read_at_most, robot_arg};
 use crate::convert::{from_py, to_py};
@@ -339,26 +338,6 @@ impl ToPy for GcodeError {
     }
 }
 
-/// The phase plane as columns: `s`, `sd`, `sd_max` (m, m/s) and the `active` limit per node.
-#[derive(Serialize)]
-struct PhaseColumns {
-    s: Vec<f64>,
-    sd: Vec<f64>,
-    sd_max: Vec<f64>,
-    active: Vec<String>,
-}
-
-impl PhaseColumns {
-    fn of(nodes: &[NodeOut]) -> Self {
-        Self {
-            s: nodes.iter().map(|n| n.s).collect(),
-            sd: nodes.iter().map(|n| n.sd).collect(),
-            sd_max: nodes.iter().map(|n| n.sd_max).collect(),
-            active: nodes.iter().map(|n| n.active.name()).collect(),
-        }
-    }
-}
-
 /// `gantry-tau plan` (see `gantry_tau.plan`): the time-optimal motion of `robot` (a `Robot`, a
 /// sample name or a robot file; default `lth-prototype`) along `path` (a kind of `--path`, or a
 /// dict in `PathSpec`'s form; `None`: the kind that the one path keyword given names, else the
@@ -388,7 +367,6 @@ fn plan_fn<'py>(
     };
     let planned = py.detach(|| plan(&request)).map_err(|e| plan_error(&e))?;
     let out = to_py(py, &planned.with_trajectory())?;
-    out.set_item("phase", to_py(py, &PhaseColumns::of(&planned.nodes))?)?;
     out.set_item("files", to_py(py, &planned.files.as_slice())?)?;
     Ok(out)
 }

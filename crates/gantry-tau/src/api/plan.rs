@@ -174,8 +174,22 @@ pub struct TrajectoryColumns {
     pub tcp_speed: Vec<f64>,
 }
 
+/// The phase plane as columns, for Python: per grid node `s` (m), `sd` and `sd_max` (m/s) and
+/// the `active` limit's name.
+#[derive(Debug, Clone, Serialize)]
+pub struct PhaseColumns {
+    /// Arc length, m.
+    pub s: Vec<f64>,
+    /// $\dot s$ of the plan, m/s.
+    pub sd: Vec<f64>,
+    /// $\dot s$ of the maximum-velocity curve, m/s.
+    pub sd_max: Vec<f64>,
+    /// The limit that bounds the motion at the node ([`crate::motion::topp::Limit::name`]).
+    pub active: Vec<String>,
+}
+
 /// A [`Planned`] as Python shows it: the keys of `plan --json`, the trajectory's columns and
-/// the phase plane.
+/// the phase plane's.
 #[derive(Debug, Clone, Serialize)]
 pub struct PlannedWithTrajectory<'a> {
     /// The `--json` object.
@@ -183,8 +197,8 @@ pub struct PlannedWithTrajectory<'a> {
     pub planned: &'a Planned,
     /// The samples, as columns.
     pub trajectory: TrajectoryColumns,
-    /// The grid nodes.
-    pub phase: &'a [NodeOut],
+    /// The grid nodes, as columns.
+    pub phase: PhaseColumns,
 }
 
 impl Planned {
@@ -205,7 +219,12 @@ impl Planned {
                 tau: col(|x| x.tau.into()),
                 tcp_speed: s.iter().map(|x| x.tcp_speed).collect(),
             },
-            phase: &self.nodes,
+            phase: PhaseColumns {
+                s: self.nodes.iter().map(|n| n.s).collect(),
+                sd: self.nodes.iter().map(|n| n.sd).collect(),
+                sd_max: self.nodes.iter().map(|n| n.sd_max).collect(),
+                active: self.nodes.iter().map(|n| n.active.name()).collect(),
+            },
         }
     }
 }
