@@ -261,111 +261,85 @@ fn check_soa(
     check_len("status", status.len(), n)
 }
 
-/// Poses per chunk: two 256-bit registers (or four 128-bit ones) per operation, enough
-/// independent work to hide the latency of the square roots and divisions.
-const LANES: usize = 8;
-
-/// `L` values of a lane expression (a plain loop: it unrolls and vectorises, where
-/// `std::array::from_fn` may leave a call per lane).
+/// `a` where `m`, else `b`: both computed, a blend per lane once vectorised.
 #[inline(always)]
-fn lanes<const L: usize>(mut f: impl FnMut(usize) -> f64) -> [f64; L] {
-    let mut out = [0.0; L];
-    for (l, o) in out.iter_mut().enumerate() {
-        *o = f(l);
-    }
-    out
+fn select(m: bool, a: f64, b: f64) -> f64 {
+    if m { a } else { b }
 }
 
-/// Three components of `L` lanes: `f(m, l)` is component `m` of lane `l`.
+/// Whether the three components of `v` are finite: $0\cdot v$ is $\pm0$ for a finite $v$ and
+/// NaN for an infinite or NaN one (arithmetic, not `&&` of three tests, which the compiler
+/// turns into branches).
 #[inline(always)]
-fn vectors<const L: usize>(mut f: impl FnMut(usize, usize) -> f64) -> [[f64; L]; 3] {
-    let mut out = [[0.0; L]; 3];
-    for (m, om) in out.iter_mut().enumerate() {
-        for (l, o) in om.iter_mut().enumerate() {
-            *o = f(m, l);
-        }
-    }
-    out
+fn finite(v: &[f64; 3]) -> bool {
+    v[0] * 0.0 + v[1] * 0.0 + v[2] * 0.0 == 0.0
 }
 
-/// Whether the three components of lane `l` are finite.
+/// Whether `q` is inside the strokes: the smallest of the six margins $q_i - q_{i,\min}$,
+/// $q_{i,\max} - q_i$ is not negative (the sign of a floating-point difference is exact, so
+/// this is `min ≤ q ≤ max`), and `q` is finite.
 #[inline(always)]
-fn finite<const L: usize>(v: &[[f64; L]; 3], l: usize) -> bool {
-    v[0][l].is_finite() & v[1][l].is_finite() & v[2][l].is_finite()
+fn within(q: &[f64; 3], stroke: &[[f64; 2]; 3]) -> bool {
+    let smaller = |u: f64, v: f64| select(u < v, u, v);
+    let margin = |i: usize| smaller(q[i] - stroke[i][0], stroke[i][1] - q[i]);
+    let smallest = smaller(smaller(margin(0), margin(1)), margin(2));
+    select(smallest >= 0.0, q[0] * 0.0 + q[1] * 0.0 + q[2] * 0.0, 1.0) == 0.0
 }
 
-/// Whether lane `l` of `q` is inside the strokes.
-#[inline(always)]
-fn within<const L: usize>(q: &[[f64; L]; 3], stroke: &[[f64; 2]; 3], l: usize) -> bool {
-    (q[0][l] >= stroke[0][0])
-        & (q[0][l] <= stroke[0][1])
-        & (q[1][l] >= stroke[1][0])
-        & (q[1][l] <= stroke[1][1])
-        & (q[2][l] >= stroke[2][0])
-        & (q[2][l] <= stroke[2][1])
-}
-
-/// Status codes are carried as `f64` lanes (`PoseStatus as u8` as a float) so that they are
-/// chosen by vector compares and blends; [`PoseStatus::Ok`] is `0.0`.
+/// Status codes are carried as `f64` (`PoseStatus as u8` as a float) so that they are chosen
+/// by vector compares and blends; [`PoseStatus::Ok`] is `0.0`.
 #[inline(always)]
 fn code(status: PoseStatus) -> f64 {
     f64::from(status as u8)
 }
 
-/// The statuses of `codes` (see [`code`]).
+/// The status of `code` (see [`code`]). A code $k \in \{0..4\}$ is read from the low bits of
+/// $k + 2^{52}$ (whose unit in the last place is 1), not by a saturating float-to-integer cast,
+/// which compiles to a compare and a branch per pose.
 #[inline(always)]
-fn statuses<const L: usize>(codes: &[f64; L]) -> [PoseStatus; L] {
-    let mut out = [PoseStatus::Ok; L];
-    for (o, &c) in out.iter_mut().zip(codes) {
-        *o = match c as u8 {
-            0 => PoseStatus::Ok,
-            1 => PoseStatus::Unreachable,
-            2 => PoseStatus::OutOfStroke,
-            3 => PoseStatus::NonFinite,
-            _ => PoseStatus::Singular,
-        };
+fn status_of(code: f64) -> PoseStatus {
+    const TWO_52: f64 = 4_503_599_627_370_496.0;
+    match (code + TWO_52).to_bits() as u8 & 0x7 {
+        0 => PoseStatus::Ok,
+        1 => PoseStatus::Unreachable,
+        2 => PoseStatus::OutOfStroke,
+        3 => PoseStatus::NonFinite,
+        _ => PoseStatus::Singular,
     }
-    out
 }
 
-/// `v` where lane `l`'s code is `Ok`, zero elsewhere.
-#[inline(always)]
-fn zero_failed<const L: usize>(v: &[[f64; L]; 3], codes: &[f64; L]) -> [[f64; L]; 3] {
-    vectors(|m, l| if codes[l] == 0.0 { v[m][l] } else { 0.0 })
-}
-
-/// A batched solver: `L` inputs (`v[m][l]`: component `m` of pose `l`) to `L` outputs and
-/// statuses, branch-free (failed lanes are computed anyway and zeroed).
+/// A batched solver, written for one pose and branch-free (a failed pose is computed anyway
+/// and zeroed) so that the loop over the poses vectorises: the input `v` (three components)
+/// to the output and its status code (see [`code`]).
 trait Kernel {
-    fn solve<const L: usize>(&self, v: &[[f64; L]; 3]) -> ([[f64; L]; 3], [PoseStatus; L]);
+    fn solve(&self, v: &[f64; 3]) -> ([f64; 3], f64);
 }
 
-/// Where the inputs come from, `L` poses at a time.
+/// Where the inputs come from.
 trait Input {
-    /// Poses `start..start + L`.
-    fn load<const L: usize>(&self, start: usize) -> [[f64; L]; 3];
-    /// Poses `start..start + count` (`count < L`), the other lanes zero.
-    fn load_partial<const L: usize>(&self, start: usize, count: usize) -> [[f64; L]; 3];
+    /// Number of poses.
+    fn len(&self) -> usize;
+    /// Pose `k < len()`.
+    fn get(&self, k: usize) -> [f64; 3];
 }
 
-/// Where the outputs go, `L` poses at a time.
+/// Where the outputs go.
 trait Output {
-    /// Poses `start..start + L`.
-    fn store<const L: usize>(&mut self, start: usize, v: &[[f64; L]; 3]);
-    /// Poses `start..start + count` (`count < L`).
-    fn store_partial<const L: usize>(&mut self, start: usize, count: usize, v: &[[f64; L]; 3]);
+    /// Number of poses.
+    fn len(&self) -> usize;
+    /// Pose `k < len()`.
+    fn set(&mut self, k: usize, v: &[f64; 3]);
 }
 
 impl Input for &[Vec3] {
     #[inline(always)]
-    fn load<const L: usize>(&self, start: usize) -> [[f64; L]; 3] {
-        let chunk = &self[start..start + L];
-        vectors(|m, l| chunk[l][m])
+    fn len(&self) -> usize {
+        <[Vec3]>::len(self)
     }
     #[inline(always)]
-    fn load_partial<const L: usize>(&self, start: usize, count: usize) -> [[f64; L]; 3] {
-        let chunk = &self[start..start + count];
-        vectors(|m, l| chunk.get(l).map_or(0.0, |v| v[m]))
+    fn get(&self, k: usize) -> [f64; 3] {
+        let v = &self[k];
+        [v[0], v[1], v[2]]
     }
 }
 
@@ -374,64 +348,42 @@ struct Aos<'a>(&'a mut [Vec3]);
 
 impl Output for Aos<'_> {
     #[inline(always)]
-    fn store<const L: usize>(&mut self, start: usize, v: &[[f64; L]; 3]) {
-        let chunk = &mut self.0[start..start + L];
-        for (l, out) in chunk.iter_mut().enumerate() {
-            *out = Vec3::new(v[0][l], v[1][l], v[2][l]);
-        }
+    fn len(&self) -> usize {
+        self.0.len()
     }
     #[inline(always)]
-    fn store_partial<const L: usize>(&mut self, start: usize, count: usize, v: &[[f64; L]; 3]) {
-        let chunk = &mut self.0[start..start + count];
-        for (l, out) in chunk.iter_mut().enumerate() {
-            *out = Vec3::new(v[0][l], v[1][l], v[2][l]);
-        }
+    fn set(&mut self, k: usize, v: &[f64; 3]) {
+        self.0[k] = Vec3::new(v[0], v[1], v[2]);
     }
 }
 
 impl Input for SoaVec3<'_> {
     #[inline(always)]
-    fn load<const L: usize>(&self, start: usize) -> [[f64; L]; 3] {
-        let (x, y, z) = (
-            &self.x[start..start + L],
-            &self.y[start..start + L],
-            &self.z[start..start + L],
-        );
-        [lanes(|l| x[l]), lanes(|l| y[l]), lanes(|l| z[l])]
+    fn len(&self) -> usize {
+        self.x.len().min(self.y.len()).min(self.z.len())
     }
     #[inline(always)]
-    fn load_partial<const L: usize>(&self, start: usize, count: usize) -> [[f64; L]; 3] {
-        let (x, y, z) = (
-            &self.x[start..start + count],
-            &self.y[start..start + count],
-            &self.z[start..start + count],
-        );
-        let at = |col: &[f64], l: usize| col.get(l).copied().unwrap_or(0.0);
-        [
-            lanes(|l| at(x, l)),
-            lanes(|l| at(y, l)),
-            lanes(|l| at(z, l)),
-        ]
+    fn get(&self, k: usize) -> [f64; 3] {
+        [self.x[k], self.y[k], self.z[k]]
     }
 }
 
 impl Output for SoaVec3Mut<'_> {
     #[inline(always)]
-    fn store<const L: usize>(&mut self, start: usize, v: &[[f64; L]; 3]) {
-        self.x[start..start + L].copy_from_slice(&v[0]);
-        self.y[start..start + L].copy_from_slice(&v[1]);
-        self.z[start..start + L].copy_from_slice(&v[2]);
+    fn len(&self) -> usize {
+        self.x.len().min(self.y.len()).min(self.z.len())
     }
     #[inline(always)]
-    fn store_partial<const L: usize>(&mut self, start: usize, count: usize, v: &[[f64; L]; 3]) {
-        self.x[start..start + count].copy_from_slice(&v[0][..count]);
-        self.y[start..start + count].copy_from_slice(&v[1][..count]);
-        self.z[start..start + count].copy_from_slice(&v[2][..count]);
+    fn set(&mut self, k: usize, v: &[f64; 3]) {
+        self.x[k] = v[0];
+        self.y[k] = v[1];
+        self.z[k] = v[2];
     }
 }
 
-/// Solves every pose: full chunks of [`LANES`], then the rest padded with zeros. The lengths
-/// are equal (checked by the callers).
+/// Solves every pose in one plain loop, which LLVM vectorises (four poses per 256-bit
+/// register under AVX2, two under SSE2, the rest one by one). The lengths are equal (checked
+/// by the callers); the asserts let the compiler drop the bounds checks from the loop.
 #[inline(always)]
 fn drive<K: Kernel, I: Input, O: Output>(
     kernel: &K,
@@ -440,19 +392,12 @@ fn drive<K: Kernel, I: Input, O: Output>(
     status: &mut [PoseStatus],
 ) {
     let n = status.len();
-    let full = n - n % LANES;
-    let mut start = 0;
-    while start < full {
-        let (v, st) = kernel.solve::<LANES>(&input.load(start));
-        output.store(start, &v);
-        status[start..start + LANES].copy_from_slice(&st);
-        start += LANES;
-    }
-    if start < n {
-        let count = n - start;
-        let (v, st) = kernel.solve::<LANES>(&input.load_partial(start, count));
-        output.store_partial(start, count, &v);
-        status[start..].copy_from_slice(&st[..count]);
+    assert!(input.len() >= n && output.len() >= n);
+    for (k, st) in status.iter_mut().enumerate() {
+        let (v, c) = kernel.solve(&input.get(k));
+        let ok = c == 0.0;
+        output.set(k, &v.map(|x| select(ok, x, 0.0)));
+        *st = status_of(c);
     }
 }
 

@@ -201,17 +201,20 @@ pub fn forward_both(model: &ChainModel, q: &Vec3) -> Result<[Vec3; 2], Kinematic
     if d < 1e-9 * scale.max(1e-300) {
         return Err(KinematicsError::ParallelSingularity { rcond: 0.0 });
     }
-    let ex = d12 / d;
+    // Two reciprocals instead of nine divisions (the batched kernel's cost is its divider).
+    let inv_d = 1.0 / d;
+    let ex = d12 * inv_d;
     let i = ex.dot(&d13);
     let ey_raw = d13 - ex * i;
     let j = ey_raw.norm();
     if j < 1e-9 * scale {
         return Err(KinematicsError::ParallelSingularity { rcond: 0.0 });
     }
-    let ey = ey_raw / j;
+    let inv_j = 1.0 / j;
+    let ey = ey_raw * inv_j;
     let ez = ex.cross(&ey);
-    let xx = (l2[0] - l2[1] + d * d) / (2.0 * d);
-    let yy = (l2[0] - l2[2] + i * i + j * j) / (2.0 * j) - i / j * xx;
+    let xx = (l2[0] - l2[1] + d * d) * (0.5 * inv_d);
+    let yy = (l2[0] - l2[2] + i * i + j * j) * (0.5 * inv_j) - i * inv_j * xx;
     let zz = l2[0] - xx * xx - yy * yy;
     if zz < 0.0 {
         return Err(KinematicsError::NoAssembly { gap: -zz });

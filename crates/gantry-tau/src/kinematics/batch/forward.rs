@@ -1,6 +1,6 @@
-//! The FK kernel of [`super::forward_batch`]: `chain::forward` on `L` cart positions at once.
+//! The FK kernel of [`super::forward_batch`]: `chain::forward`, one pose at a time in a vectorised loop.
 
-use super::{Kernel, PoseStatus, code, finite, lanes, statuses, vectors, within, zero_failed};
+use super::{Kernel, PoseStatus, code, finite, select, within};
 use crate::robot::{ChainModel, FkSolution};
 
 /// The per-model constants of the FK kernel.
@@ -33,15 +33,22 @@ impl Forward {
     }
 }
 
-/// $u\cdot v$ per lane, as nalgebra's `dot` evaluates it.
+/// $u\cdot v$, as nalgebra's `dot` evaluates it.
 #[inline(always)]
-fn dot<const L: usize>(u: &[[f64; L]; 3], v: &[[f64; L]; 3]) -> [f64; L] {
-    lanes(|l| u[0][l] * v[0][l] + u[1][l] * v[1][l] + u[2][l] * v[2][l])
+fn dot(u: &[f64; 3], v: &[f64; 3]) -> f64 {
+    u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
+}
+
+/// $u - v$.
+#[inline(always)]
+fn sub(u: &[f64; 3], v: &[f64; 3]) -> [f64; 3] {
+    [u[0] - v[0], u[1] - v[1], u[2] - v[2]]
 }
 
 impl Kernel for Forward {
     /// Trilateration as `chain::forward_both`, the same operations in the same order: the
-    /// carts $s_i = a_i + c_i q_i$; $e_x = (s_2 - s_1)/d$, $d = |s_2 - s_1|$;
+    /// carts $s_i = a_i + c_i q_i$; $e_x = (s_2 - s_1)/d$, $d = |s_2 - s_1|$ (each division
+    /// by $d$ or $j$ a product with its reciprocal, as there);
     /// $i = e_x\cdot(s_3 - s_1)$, $e_y = (s_3 - s_1 - i e_x)/j$; $e_z = e_x\times e_y$;
     /// $x = (L_1^2 - L_2^2 + d^2)/(2d)$, $y = (L_1^2 - L_3^2 + i^2 + j^2)/(2j) - (i/j)x$,
     /// $z = \pm\sqrt{L_1^2 - x^2 - y^2}$; TCP $= s_1 + x e_x + y e_y + z e_z$. The status is
@@ -49,52 +56,49 @@ impl Kernel for Forward {
     /// carts overflow, $d$ or $j$ below $10^{-9}$ of $d + |s_3 - s_1|$, $z^2 < 0$, a non-finite
     /// TCP), then the strokes.
     #[inline(always)]
-    fn solve<const L: usize>(&self, q: &[[f64; L]; 3]) -> ([[f64; L]; 3], [PoseStatus; L]) {
+    fn solve(&self, q: &[f64; 3]) -> ([f64; 3], f64) {
         let (a, c, l2) = (&self.a, &self.c, &self.l2);
-        let cart = |i: usize| vectors::<L>(|m, l| a[i][m] + c[i][m] * q[i][l]);
+        let cart = |i: usize| {
+            [
+                a[i][0] + c[i][0] * q[i],
+                a[i][1] + c[i][1] * q[i],
+                a[i][2] + c[i][2] * q[i],
+            ]
+        };
         let s = [cart(0), cart(1), cart(2)];
-        let d12 = vectors::<L>(|m, l| s[1][m][l] - s[0][m][l]);
-        let d13 = vectors::<L>(|m, l| s[2][m][l] - s[0][m][l]);
-        let (d2, d13n2) = (dot(&d12, &d12), dot(&d13, &d13));
-        let d = lanes::<L>(|l| d2[l].sqrt());
-        let d13n = lanes::<L>(|l| d13n2[l].sqrt());
-        let scale = lanes::<L>(|l| d[l] + d13n[l]);
-        let ex = vectors::<L>(|m, l| d12[m][l] / d[l]);
+        let d12 = sub(&s[1], &s[0]);
+        let d13 = sub(&s[2], &s[0]);
+        let d = dot(&d12, &d12).sqrt();
+        let d13n = dot(&d13, &d13).sqrt();
+        let scale = d + d13n;
+        let inv_d = 1.0 / d;
+        let ex = d12.map(|v| v * inv_d);
         let i = dot(&ex, &d13);
-        let ey_raw = vectors::<L>(|m, l| d13[m][l] - ex[m][l] * i[l]);
-        let j2 = dot(&ey_raw, &ey_raw);
-        let j = lanes::<L>(|l| j2[l].sqrt());
-        let ey = vectors::<L>(|m, l| ey_raw[m][l] / j[l]);
-        let ez = vectors::<L>(|m, l| {
-            let (u, v) = ((m + 1) % 3, (m + 2) % 3);
-            ex[u][l] * ey[v][l] - ex[v][l] * ey[u][l]
-        });
-        let xx = lanes::<L>(|l| (l2[0] - l2[1] + d[l] * d[l]) / (2.0 * d[l]));
-        let yy = lanes::<L>(|l| {
-            (l2[0] - l2[2] + i[l] * i[l] + j[l] * j[l]) / (2.0 * j[l]) - i[l] / j[l] * xx[l]
-        });
-        let zz = lanes::<L>(|l| l2[0] - xx[l] * xx[l] - yy[l] * yy[l]);
-        // A select, not `max`: `zz` may be NaN (a failed lane).
-        let z = lanes::<L>(|l| self.sign * if zz[l] >= 0.0 { zz[l] } else { 0.0 }.sqrt());
-        let x =
-            vectors::<L>(|m, l| s[0][m][l] + ex[m][l] * xx[l] + ey[m][l] * yy[l] + ez[m][l] * z[l]);
-        let codes = lanes::<L>(|l| {
-            let floor = if scale[l] > 1e-300 { scale[l] } else { 1e-300 };
-            let closes = scale[l].is_finite()
-                & (d[l] >= 1e-9 * floor)
-                & (j[l] >= 1e-9 * scale[l])
-                & (zz[l] >= 0.0)
-                & finite(&x, l);
-            if !finite(q, l) {
-                code(PoseStatus::NonFinite)
-            } else if !closes {
-                code(PoseStatus::Singular)
-            } else if !within(q, &self.stroke, l) {
-                code(PoseStatus::OutOfStroke)
-            } else {
-                0.0
-            }
-        });
-        (zero_failed(&x, &codes), statuses(&codes))
+        let ey_raw = [d13[0] - ex[0] * i, d13[1] - ex[1] * i, d13[2] - ex[2] * i];
+        let j = dot(&ey_raw, &ey_raw).sqrt();
+        let inv_j = 1.0 / j;
+        let ey = ey_raw.map(|v| v * inv_j);
+        let ez = [
+            ex[1] * ey[2] - ex[2] * ey[1],
+            ex[2] * ey[0] - ex[0] * ey[2],
+            ex[0] * ey[1] - ex[1] * ey[0],
+        ];
+        let xx = (l2[0] - l2[1] + d * d) * (0.5 * inv_d);
+        let yy = (l2[0] - l2[2] + i * i + j * j) * (0.5 * inv_j) - i * inv_j * xx;
+        let zz = l2[0] - xx * xx - yy * yy;
+        // A select, not `max`: `zz` may be NaN (a failed pose).
+        let z = self.sign * select(zz >= 0.0, zz, 0.0).sqrt();
+        let x: [f64; 3] = std::array::from_fn(|m| s[0][m] + ex[m] * xx + ey[m] * yy + ez[m] * z);
+        let floor = select(scale > 1e-300, scale, 1e-300);
+        // Each test a 0/1 factor (a chain of `&` becomes branches).
+        let pass = |t: bool| select(t, 1.0, 0.0);
+        let closes = pass(scale.is_finite())
+            * pass(d >= 1e-9 * floor)
+            * pass(j >= 1e-9 * scale)
+            * pass(zz >= 0.0)
+            * pass(finite(&x));
+        let strokes = select(within(q, &self.stroke), 0.0, code(PoseStatus::OutOfStroke));
+        let solved = select(closes == 1.0, strokes, code(PoseStatus::Singular));
+        (x, select(finite(q), solved, code(PoseStatus::NonFinite)))
     }
 }

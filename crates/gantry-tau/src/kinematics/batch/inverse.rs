@@ -1,6 +1,6 @@
-//! The IK kernel of [`super::inverse_batch`]: `chain::inverse_branch` on `L` TCPs at once.
+//! The IK kernel of [`super::inverse_batch`]: `chain::inverse_branch`, one TCP at a time in a vectorised loop.
 
-use super::{Kernel, PoseStatus, code, finite, lanes, statuses, vectors, within, zero_failed};
+use super::{Kernel, PoseStatus, code, finite, select, within};
 use crate::robot::ChainModel;
 
 /// The per-model constants of the IK kernel, computed as `chain::root_parts` computes them.
@@ -35,6 +35,33 @@ impl Inverse {
     }
 }
 
+impl Inverse {
+    /// Chain `i` of the kernel: its root $q_i$ and its failure code (`0` solved, else
+    /// unreachable before an overflowed root), computed without a branch.
+    #[inline(always)]
+    fn chain(&self, i: usize, x: &[f64; 3]) -> (f64, f64) {
+        let (a, c) = (&self.a[i], &self.c[i]);
+        let w = [x[0] - a[0], x[1] - a[1], x[2] - a[2]];
+        // c·w and c × w as nalgebra's `dot` and `cross` evaluate them.
+        let cw = c[0] * w[0] + c[1] * w[1] + c[2] * w[2];
+        let cross = [
+            c[1] * w[2] - c[2] * w[1],
+            c[2] * w[0] - c[0] * w[2],
+            c[0] * w[1] - c[1] * w[0],
+        ];
+        let n2 = cross[0] * cross[0] + cross[1] * cross[1] + cross[2] * cross[2];
+        let disc = self.cc_l2[i] - n2;
+        // A select, not `max`: `disc` may be NaN (a failed pose) and `max` costs more.
+        let r = select(disc >= 0.0, disc, 0.0).sqrt();
+        let q = (cw - self.sign[i] * r) * self.inv_cc[i];
+        let overflow = select(q.is_finite(), 0.0, code(PoseStatus::OutOfStroke));
+        (
+            q,
+            select(disc >= 0.0, overflow, code(PoseStatus::Unreachable)),
+        )
+    }
+}
+
 impl Kernel for Inverse {
     /// Per chain $i$: $w = x - a_i$, $\text{disc} = |c_i|^2L_i^2 - |c_i\times w|^2$ (Lagrange's
     /// identity), $q_i = (c_i\cdot w - \sigma_i\sqrt{\text{disc}})/|c_i|^2$ — the operations of
@@ -42,52 +69,14 @@ impl Kernel for Inverse {
     /// of the scalar function: a non-finite TCP, then per chain in order a negative (or NaN)
     /// discriminant (unreachable) or an overflowed root (out of stroke), then the strokes.
     #[inline(always)]
-    fn solve<const L: usize>(&self, x: &[[f64; L]; 3]) -> ([[f64; L]; 3], [PoseStatus; L]) {
-        // The first failure wins: chain 1 before 2 before 3, and within a chain the
-        // discriminant before the root; then the strokes; a non-finite TCP above all.
-        let mut failure = [0.0; L];
-        let mut q = [[0.0; L]; 3];
-        for i in 0..3 {
-            let (a, c) = (&self.a[i], &self.c[i]);
-            let w = vectors::<L>(|m, l| x[m][l] - a[m]);
-            // c·w and c × w as nalgebra's `dot` and `cross` evaluate them.
-            let cw = lanes::<L>(|l| c[0] * w[0][l] + c[1] * w[1][l] + c[2] * w[2][l]);
-            let cross = vectors::<L>(|m, l| {
-                let (u, v) = ((m + 1) % 3, (m + 2) % 3);
-                c[u] * w[v][l] - c[v] * w[u][l]
-            });
-            let disc = lanes::<L>(|l| {
-                let n2 = cross[0][l] * cross[0][l]
-                    + cross[1][l] * cross[1][l]
-                    + cross[2][l] * cross[2][l];
-                self.cc_l2[i] - n2
-            });
-            // A select, not `max`: `disc` may be NaN (a failed lane) and `max` costs more.
-            let r = lanes::<L>(|l| if disc[l] >= 0.0 { disc[l] } else { 0.0 }.sqrt());
-            q[i] = lanes(|l| (cw[l] - self.sign[i] * r[l]) * self.inv_cc[i]);
-            failure = lanes(|l| {
-                if failure[l] != 0.0 {
-                    failure[l]
-                } else if !(disc[l] >= 0.0) {
-                    code(PoseStatus::Unreachable)
-                } else if !q[i][l].is_finite() {
-                    code(PoseStatus::OutOfStroke)
-                } else {
-                    0.0
-                }
-            });
-        }
-        let codes = lanes::<L>(|l| {
-            if !finite(x, l) {
-                code(PoseStatus::NonFinite)
-            } else if failure[l] != 0.0 {
-                failure[l]
-            } else if !within(&q, &self.stroke, l) {
-                code(PoseStatus::OutOfStroke)
-            } else {
-                0.0
-            }
-        });
-        (zero_failed(&q, &codes), statuses(&codes))
+    fn solve(&self, x: &[f64; 3]) -> ([f64; 3], f64) {
+        let (q0, f0) = self.chain(0, x);
+        let (q1, f1) = self.chain(1, x);
+        let (q2, f2) = self.chain(2, x);
+        let q = [q0, q1, q2];
+        let chains = select(f0 != 0.0, f0, select(f1 != 0.0, f1, f2));
+        let strokes = select(within(&q, &self.stroke), 0.0, code(PoseStatus::OutOfStroke));
+        let solved = select(chains != 0.0, chains, strokes);
+        (q, select(finite(x), solved, code(PoseStatus::NonFinite)))
     }
 }

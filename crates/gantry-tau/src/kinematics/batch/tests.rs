@@ -4,7 +4,7 @@
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
-use super::{Input, Kernel, Output, PoseStatus, SoaVec3, SoaVec3Mut, drive, forward, inverse};
+use super::{Kernel, PoseStatus, SoaVec3, SoaVec3Mut, drive, forward, inverse};
 use crate::kinematics::chain;
 use crate::math::Vec3;
 use crate::robot::{AssemblyParams, ChainModel, FkSolution, IkBranch, samples};
@@ -23,7 +23,7 @@ fn models() -> Vec<ChainModel> {
 }
 
 /// TCPs around the workspace (some out of reach or stroke) and a few non-finite ones; an odd
-/// count, so the last chunk is partial.
+/// count, so the vectorised loop's scalar remainder runs too.
 fn tcps(rng: &mut StdRng) -> Vec<Vec3> {
     (0..1001)
         .map(|k| {
@@ -128,29 +128,4 @@ fn forward_kernel_is_the_scalar_forward_bit_for_bit() {
         let results = builds(&forward::Forward::new(&model), &q);
         assert_matches("fk", &q, &results, |q| chain::forward(&model, q));
     }
-}
-
-/// Unused trait methods would hide a layout that is never exercised.
-#[test]
-fn partial_chunks_touch_only_their_poses() {
-    let v = [Vec3::new(1.0, 2.0, 3.0), Vec3::new(4.0, 5.0, 6.0)];
-    let loaded: [[f64; 4]; 3] = (&v[..]).load_partial(0, 2);
-    assert_eq!(
-        loaded,
-        [
-            [1.0, 4.0, 0.0, 0.0],
-            [2.0, 5.0, 0.0, 0.0],
-            [3.0, 6.0, 0.0, 0.0]
-        ]
-    );
-    let mut out = [Vec3::repeat(9.0); 3];
-    super::Aos(&mut out[..]).store_partial(1, 2, &loaded);
-    assert_eq!(
-        out,
-        [
-            Vec3::repeat(9.0),
-            Vec3::new(1.0, 2.0, 3.0),
-            Vec3::new(4.0, 5.0, 6.0)
-        ]
-    );
 }
