@@ -338,3 +338,76 @@ pub fn generate(
     }
     Ok(out)
 }
+
+/// Bent tracks for a synthetic "true" robot ([`bend_tracks`]): the sizes of three smooth
+/// errors per track over its stroke $[q_0, q_1]$, $\xi = (q - q_0)/(q_1 - q_0)$; each size is
+/// drawn per track in $[0.8, 1.2]$ times the value given, each phase uniformly.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct TrackBends {
+    /// Sag between supports at the stroke's ends, $e_w = -a\sin(\pi\xi)$, m. Default 80 µm.
+    pub sag_m: f64,
+    /// Lateral waviness $e_v = a\sin(2\pi k\xi + \varphi)$, m. Default 100 µm.
+    pub waviness_m: f64,
+    /// Periods $k$ of the waviness over the stroke. Default 3.
+    pub waviness_periods: f64,
+    /// Pitch (positioning) error $e_\parallel = a(0.6\sin(3\pi\xi + \varphi) + 0.4(2\xi - 1)^2)$,
+    /// m. Default 200 µm.
+    pub pitch_m: f64,
+}
+
+impl Default for TrackBends {
+    fn default() -> Self {
+        Self {
+            sag_m: 80e-6,
+            waviness_m: 100e-6,
+            waviness_periods: 3.0,
+            pitch_m: 200e-6,
+        }
+    }
+}
+
+/// Coefficients of the truth maps of [`bend_tracks`] (many: the truth is not in the fit's
+/// spline space).
+const TRUTH_MAP_COEFFICIENTS: usize = 67;
+
+/// `robot` with bent tracks ([`TrackBends`], seeded by `seed`): each track gets an error map
+/// ([`crate::robot::track_map`]) over its stroke whose coefficients are the shapes at the
+/// Greville abscissae (the shapes smoothed by the cubic B-spline, at 64 intervals by less than
+/// 0.2 % of their size).
+///
+/// # Errors
+/// [`ModelError`] if the result fails validation (bends over 0.1 m).
+pub fn bend_tracks(robot: &Robot, bends: &TrackBends, seed: u64) -> Result<Robot, ModelError> {
+    use crate::robot::track_map::{TrackMapParams, UniformBasis};
+    use std::f64::consts::PI;
+    let mut rng = StdRng::seed_from_u64(seed);
+    let mut p = robot.params().clone();
+    for t in &mut p.tracks {
+        let [q0, q1] = t.stroke;
+        let basis = UniformBasis::new(q0, q1, TRUTH_MAP_COEFFICIENTS);
+        let mut size = || rng.random_range(0.8..1.2);
+        let (sag, wave, pitch) = (
+            bends.sag_m * size(),
+            bends.waviness_m * size(),
+            bends.pitch_m * size(),
+        );
+        let (phase_w, phase_p) = (
+            rng.random_range(0.0..2.0 * PI),
+            rng.random_range(0.0..2.0 * PI),
+        );
+        let xi = |j: usize| (basis.greville(j) - q0) / (q1 - q0);
+        let shape = |f: &dyn Fn(f64) -> f64| (0..basis.len()).map(|j| f(xi(j))).collect();
+        t.error_map = Some(TrackMapParams {
+            q_range: t.stroke,
+            along_m: shape(&|x| {
+                pitch * (0.6 * (3.0 * PI * x + phase_p).sin() + 0.4 * (2.0 * x - 1.0).powi(2))
+            }),
+            across_v_m: shape(&|x| {
+                wave * (2.0 * PI * bends.waviness_periods * x + phase_w).sin()
+            }),
+            across_w_m: shape(&|x| -sag * (PI * x).sin()),
+        });
+    }
+    p.description = format!("{} + bent tracks (seed {seed}, {bends:?})", p.description);
+    Robot::new(p)
+}

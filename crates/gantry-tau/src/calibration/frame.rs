@@ -4,6 +4,7 @@ use serde::Serialize;
 
 use crate::error::ModelError;
 use crate::math::{Mat3, Rot3, Vec3};
+use crate::robot::track_map::track_normals;
 use crate::robot::{Robot, RobotParams};
 
 /// A rigid transform from the robot frame to the tracker frame: $x_T = R\,x_R + t$.
@@ -68,7 +69,19 @@ impl TrackerFrame {
         p.gravity = rot(p.gravity);
         for t in &mut p.tracks {
             t.origin = self.point(&Vec3::from(t.origin)).into();
+            let u = Vec3::from(t.direction).normalize();
             t.direction = rot(t.direction);
+            if let Some(map) = &mut t.error_map {
+                // The normals of the turned direction span the plane of the turned normals:
+                // re-express the two straightness components in them.
+                let (v, w) = track_normals(&u);
+                let (v2, w2) = track_normals(&(r * u));
+                let (rv, rw) = (r * v, r * w);
+                let (a, b, c, d) = (rv.dot(&v2), rw.dot(&v2), rv.dot(&w2), rw.dot(&w2));
+                for (ev, ew) in map.across_v_m.iter_mut().zip(map.across_w_m.iter_mut()) {
+                    (*ev, *ew) = (a * *ev + b * *ew, c * *ev + d * *ew);
+                }
+            }
         }
         for l in &mut p.links {
             l.cart_joint = rot(l.cart_joint);

@@ -33,11 +33,12 @@ pub mod registration;
 pub mod report;
 pub mod robust;
 mod symmetric;
+pub mod track_maps;
 pub mod validation;
 
 pub use campaign::{
     Campaign, CampaignError, CampaignOptions, MAX_POSES, MAX_SIGMA, Noise, TrueRobotErrors,
-    generate, perturb, perturb_joints,
+    TrackBends, bend_tracks, generate, perturb, perturb_joints,
 };
 pub use data::{
     DataError, MAX_COORDINATE, MAX_WEIGHT, MIN_WEIGHT, Measurement, MeasurementSet, parse_csv,
@@ -69,6 +70,10 @@ pub use per_chain::{
 };
 pub use report::{CalibrationReport, ChainReport, FrameReport};
 pub use robust::{Outlier, OutlierOptions, OutlierPolicy, OutlierReport};
+pub use track_maps::{
+    Adequacy, MapSelection, MappedCalibration, TrackMapFit, TrackMapOptions,
+    calibrate_general_with_maps,
+};
 pub use validation::{
     ErrorStats, Split, Validation, split, split_indices, validate, validate_robot,
 };

@@ -7,7 +7,9 @@
 //! the link vector $\Delta_k = B_k - A_k$ (world frame, m). Differentiating the closures gives
 //! $A [v;\omega] = B\dot q$ with
 //! - $A$ (6×6): rows $[\Delta_k^T, (\rho_k\times\Delta_k)^T]$,
-//! - $B$ (6×3): $B_{k,t(k)} = \Delta_k\cdot c_{t(k)}$, zero elsewhere,
+//! - $B$ (6×3): $B_{k,t(k)} = \Delta_k\cdot c_{t(k)}$, zero elsewhere (with a track map
+//!   ([`crate::robot::track_map`]) the cart point is $p_t(q_t)$ and $c_t$ is its tangent
+//!   $p_t'(q_t)$; $\gamma_k$ gains $\Delta_k\cdot p_t''(q_t)\dot q_t^2$),
 //!
 //! and, once more, $A [a;\alpha] = B\ddot q + \gamma$ with
 //! $\gamma_k = -|\dot\Delta_k|^2 - \Delta_k\cdot(\omega\times(\omega\times\rho_k))$,
@@ -33,6 +35,11 @@ pub struct LinkVectors {
     pub delta: [Vec3; 6],
     /// $\rho_k = R b_k$: from the plate origin to the plate joint.
     pub rho: [Vec3; 6],
+    /// Per track the tangent $p_t'(q_t) = c_t + e_t'(q_t)$ of the cart path (the track vector
+    /// $c_t$ on a straight track; [`crate::robot::track_map`]).
+    pub tangent: [Vec3; 3],
+    /// Per track the curvature vector $p_t''(q_t) = e_t''(q_t)$, 1/m (zero on a straight track).
+    pub curvature: [Vec3; 3],
 }
 
 impl LinkVectors {
@@ -40,14 +47,19 @@ impl LinkVectors {
     #[must_use]
     #[inline]
     pub fn new(robot: &Robot, q: &Vec3, pose: &PlatePose) -> Self {
-        let tracks = robot.tracks();
         let links = robot.links();
+        let carts: [(Vec3, Vec3, Vec3); 3] = std::array::from_fn(|t| robot.cart_motion(t, q[t]));
         let rho: [Vec3; 6] = std::array::from_fn(|k| pose.rotation * links[k].plate_joint);
         let delta = std::array::from_fn(|k| {
             let l = &links[k];
-            pose.position + rho[k] - tracks[l.chain].point(q[l.chain]) - l.cart_joint
+            pose.position + rho[k] - carts[l.chain].0 - l.cart_joint
         });
-        Self { delta, rho }
+        Self {
+            delta,
+            rho,
+            tangent: carts.map(|c| c.1),
+            curvature: carts.map(|c| c.2),
+        }
     }
 
     /// The closure residuals $|\Delta_k|^2 - L_k^2$, m².
@@ -85,15 +97,15 @@ impl LinkVectors {
     /// The columns of $B$ (always inlined, as `Lu6::solve_n`).
     #[inline(always)]
     fn track_columns(&self, robot: &Robot) -> [[f64; 6]; 3] {
-        let tracks = robot.tracks();
         let mut b = [[0.0; 6]; 3];
         for (k, l) in robot.links().iter().enumerate() {
-            b[l.chain][k] = self.delta[k].dot(&tracks[l.chain].c);
+            b[l.chain][k] = self.delta[k].dot(&self.tangent[l.chain]);
         }
         b
     }
 
-    /// The velocity-product term $\gamma_k = -|\dot\Delta_k|^2 - \Delta_k\cdot(\omega\times(\omega\times\rho_k))$
+    /// The velocity-product term $\gamma_k = -|\dot\Delta_k|^2 - \Delta_k\cdot(\omega\times(\omega\times\rho_k))
+    /// + \Delta_k\cdot p_t''\dot q_t^2$ (the last term from a track map's curvature)
     /// for cart velocities `qd` (m/s) and plate twist `twist` $= [v;\omega]$, so that
     /// $A[a;\alpha] = B\ddot q + \gamma$; m²/s².
     #[must_use]
@@ -102,12 +114,12 @@ impl LinkVectors {
         let v = Vec3::new(twist[0], twist[1], twist[2]);
         let w = Vec3::new(twist[3], twist[4], twist[5]);
         let links = robot.links();
-        let tracks = robot.tracks();
         Vec6::from_fn(|k, _| {
             let t = links[k].chain;
             let wr = w.cross(&self.rho[k]);
-            let dd = v + wr - tracks[t].c * qd[t];
-            -dd.norm_squared() - self.delta[k].dot(&w.cross(&wr))
+            let dd = v + wr - self.tangent[t] * qd[t];
+            let bend = self.delta[k].dot(&self.curvature[t]) * qd[t] * qd[t];
+            -dd.norm_squared() - self.delta[k].dot(&w.cross(&wr)) + bend
         })
     }
 }

@@ -298,6 +298,7 @@ impl ChainModel {
                 scale,
                 stroke: ch.stroke,
                 cart_mass: self.masses.cart[i],
+                error_map: None,
             });
         }
         let links = template

@@ -6,6 +6,7 @@ mod mass;
 mod model;
 mod params;
 pub mod samples;
+pub mod track_map;
 mod validate;
 
 pub use chain_model::{Chain, ChainMasses, ChainModel, TrackLayout};
@@ -15,6 +16,7 @@ pub use params::{
     AssemblyParams, FkSolution, FrictionParams, IkBranch, LinkParams, PlateParams, RobotParams,
     TrackParams,
 };
+pub use track_map::{TrackMap, TrackMapParams};
 pub use validate::{
     MAX_COORDINATE, MAX_FRICTION, MAX_GRAVITY, MAX_INERTIA, MAX_LENGTH, MAX_MASS, MAX_TRACK_SCALE,
     MIN_LENGTH, MIN_TRACK_SCALE,

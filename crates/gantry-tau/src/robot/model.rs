@@ -2,6 +2,7 @@
 
 use super::mass::MassDistribution;
 use super::params::{AssemblyParams, RobotParams};
+use super::track_map::{MapPoint, TrackMap};
 use super::validate::{unit_direction, validate};
 use crate::error::ModelError;
 use crate::math::{Mat3, Vec3, v3};
@@ -71,6 +72,7 @@ pub struct Robot {
     gravity: Vec3,
     representative: [usize; 3],
     masses: MassDistribution,
+    maps: [Option<TrackMap>; 3],
 }
 
 impl Robot {
@@ -136,7 +138,18 @@ impl Robot {
         };
         let gravity = v3(params.gravity);
         let masses = MassDistribution::new(&tracks, &links, &plate, &gravity);
+        let mut maps = [None, None, None];
+        for (i, t) in params.tracks.iter().enumerate() {
+            if let Some(m) = &t.error_map {
+                maps[i] = Some(TrackMap::new(
+                    m,
+                    &tracks[i].unit,
+                    &format!("tracks[{i}].error_map"),
+                )?);
+            }
+        }
         Ok(Self {
+            maps,
             gravity,
             params,
             tracks,
@@ -191,6 +204,47 @@ impl Robot {
     #[must_use]
     pub fn tracks(&self) -> &[Track; 3] {
         &self.tracks
+    }
+    /// The error map of track `t`, if it has one ([`crate::robot::track_map`]).
+    #[inline]
+    #[must_use]
+    pub fn track_map(&self, t: usize) -> Option<&TrackMap> {
+        self.maps[t].as_ref()
+    }
+    /// Whether any track has an error map.
+    #[inline]
+    #[must_use]
+    pub fn has_track_maps(&self) -> bool {
+        self.maps.iter().any(Option::is_some)
+    }
+    /// The cart reference point of track `t` at `q` (m), world frame, m: $o_t + c_t q$ plus the
+    /// track's error map.
+    #[inline]
+    #[must_use]
+    pub fn cart_point(&self, t: usize, q: f64) -> Vec3 {
+        let straight = self.tracks[t].point(q);
+        match &self.maps[t] {
+            Some(m) => straight + m.at(q).offset,
+            None => straight,
+        }
+    }
+    /// The cart point of track `t` at `q` with its tangent $dp_t/dq = c_t + e'(q)$ and
+    /// curvature vector $d^2p_t/dq^2 = e''(q)$ (1/m), world frame.
+    #[inline]
+    #[must_use]
+    pub fn cart_motion(&self, t: usize, q: f64) -> (Vec3, Vec3, Vec3) {
+        let tr = &self.tracks[t];
+        match &self.maps[t] {
+            Some(m) => {
+                let MapPoint {
+                    offset,
+                    slope,
+                    curvature,
+                } = m.at(q);
+                (tr.point(q) + offset, tr.c + slope, curvature)
+            }
+            None => (tr.point(q), tr.c, Vec3::zeros()),
+        }
     }
     /// The stroke `[min, max]` of each cart, m.
     #[inline]

@@ -6,6 +6,7 @@
 
 use serde::{Deserialize, Serialize};
 
+pub use super::track_map::TrackMapParams;
 pub use crate::branch::{FkSolution, IkBranch};
 
 /// A general Gantry-Tau robot as written in a robot file [Dressler2007, Sec. II-D].
@@ -81,6 +82,11 @@ pub struct TrackParams {
     pub stroke: [f64; 2],
     /// Cart mass $m_{c,i}$ (including the cart-side joints), kg.
     pub cart_mass: f64,
+    /// Optional error map of the track (`[tracks.error_map]`): positioning and straightness
+    /// errors as functions of $q_i$ (see [`TrackMapParams`]), e.g. from
+    /// `gantry-tau calibrate --model general --track-maps`. Absent means a straight track.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub error_map: Option<TrackMapParams>,
 }
 
 /// One link with a spherical joint at each end.

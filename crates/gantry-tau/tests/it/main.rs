@@ -14,4 +14,5 @@ mod plan;
 mod properties;
 mod robot;
 mod sampled;
+mod track_maps;
 mod simulation;

@@ -1,0 +1,74 @@
+//! Options of the track-map calibration.
+
+use serde::Serialize;
+
+use crate::calibration::per_chain::CalibrationError;
+
+/// Whether the maps are fitted.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MapSelection {
+    /// Only when the straight model fails the adequacy test (default).
+    Auto,
+    /// Always.
+    Always,
+}
+
+/// Options of [`calibrate_general_with_maps`](super::calibrate_general_with_maps).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct TrackMapOptions {
+    /// Knots per map over the data's range, ends included (`knots + 2` B-spline coefficients,
+    /// `knots` of them free after the two gauge constraints). Default 16.
+    pub knots: usize,
+    /// Whether to map. Default [`MapSelection::Auto`].
+    pub selection: MapSelection,
+    /// $\tau$: the prior σ of a second difference of a map's coefficients, m (the smoothness:
+    /// a 3-period waviness of 0.1 mm over 16 knots has second differences of ~0.07 mm, a sag of
+    /// 0.1 mm ~3 µm). Default 30 µm.
+    pub roughness_m: f64,
+    /// Level of the adequacy test: the straight model is rejected when its χ² is above the
+    /// $1 - $ `significance` quantile. Default $10^{-3}$.
+    pub significance: f64,
+}
+
+impl Default for TrackMapOptions {
+    fn default() -> Self {
+        Self {
+            knots: 16,
+            selection: MapSelection::Auto,
+            roughness_m: 30e-6,
+            significance: 1e-3,
+        }
+    }
+}
+
+/// Range of [`TrackMapOptions::knots`].
+pub const KNOTS_RANGE: std::ops::RangeInclusive<usize> = 2..=200;
+
+impl TrackMapOptions {
+    /// Checks the options.
+    ///
+    /// # Errors
+    /// [`CalibrationError::InvalidOption`] naming the option.
+    pub fn validate(&self) -> Result<(), CalibrationError> {
+        if !KNOTS_RANGE.contains(&self.knots) {
+            return Err(CalibrationError::InvalidOption {
+                option: "track_maps.knots".into(),
+                reason: format!("must be 2 to 200 (got {})", self.knots),
+            });
+        }
+        if !(1e-9..=1.0).contains(&self.roughness_m) {
+            return Err(CalibrationError::InvalidOption {
+                option: "track_maps.roughness_m".into(),
+                reason: format!("must be in [1e-9, 1] m (got {:e})", self.roughness_m),
+            });
+        }
+        if !(self.significance > 0.0 && self.significance < 0.5) {
+            return Err(CalibrationError::InvalidOption {
+                option: "track_maps.significance".into(),
+                reason: format!("must be in (0, 0.5) (got {})", self.significance),
+            });
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,251 @@
+//! Track error maps: the robot with maps (FK/IK round trips, derivatives against differences),
+//! and the calibration with maps on synthetic bent- and straight-track campaigns (issue 24's
+//! "must show").
+
+use gantry_tau::calibration::{
+    CampaignOptions, GeneralOptions, MapSelection, MappedCalibration, Measurement, Split,
+    TrackBends, TrackMapOptions, TrackerFrame, TrueRobotErrors, bend_tracks,
+    calibrate_general_with_maps, generate, perturb, split_indices, validate_robot,
+};
+use gantry_tau::kinematics::{Workspace, general};
+use gantry_tau::math::Vec3;
+use gantry_tau::robot::{ChainModel, Robot, samples};
+
+/// The LTH prototype with the benches' errors (clusters not parallelograms), optionally with
+/// bent tracks.
+fn truth(bent: bool) -> Robot {
+    let errors = TrueRobotErrors {
+        link_length_spread: 0.3e-3,
+        ..Default::default()
+    };
+    let straight = perturb(&samples::lth_prototype(), &errors, 7).unwrap();
+    if bent {
+        bend_tracks(&straight, &TrackBends::default(), 11).unwrap()
+    } else {
+        straight
+    }
+}
+
+#[test]
+fn ik_with_maps_round_trips_through_fk_with_maps() {
+    let robot = truth(true);
+    assert!(robot.has_track_maps());
+    let mut ws = Workspace::default();
+    let mut worst: f64 = 0.0;
+    for k in 0..60 {
+        let f = |a: u32, m: u32| f64::from((k * a + 1) % m) / f64::from(m - 1);
+        let x = Vec3::new(0.1 + 1.3 * f(7, 11), 2.05 + 0.5 * f(5, 7), -0.95 + 0.5 * f(3, 5));
+        let s = general::inverse(&robot, &x, &mut ws).unwrap();
+        let mut fws = Workspace::default();
+        let back = general::forward(&robot, s.q(), &mut fws).unwrap();
+        worst = worst.max((back.tcp(&robot) - x).norm());
+    }
+    assert!(worst < 1e-12, "IK → FK with maps: {worst:e} m");
+    // The maps move the TCP: the straight robot's IK differs by the bends' size.
+    let straight = truth(false);
+    let x = Vec3::new(0.75, 2.3, -0.7);
+    let qb = *general::inverse(&robot, &x, &mut Workspace::default()).unwrap().q();
+    let qs = *general::inverse(&straight, &x, &mut Workspace::default()).unwrap().q();
+    let d = (qb - qs).amax();
+    assert!(d > 1e-5 && d < 1e-3, "{d:e}");
+}
+
+#[test]
+fn cart_tangent_and_curvature_match_differences() {
+    let robot = truth(true);
+    for t in 0..3 {
+        let [a, b] = robot.tracks()[t].stroke;
+        // Inside the stroke (the maps' range) and beyond it (the linear continuation).
+        for q in [0.1, 0.37, 0.55, 0.9, 1.2].map(|f| a + f * (b - a)) {
+            let (h, h2) = (1e-5, 1e-3);
+            let (_, tangent, curvature) = robot.cart_motion(t, q);
+            let p = |q: f64| robot.cart_point(t, q);
+            let fd1 = (p(q + h) - p(q - h)) / (2.0 * h);
+            let fd2 = (p(q + h2) - 2.0 * p(q) + p(q - h2)) / (h2 * h2);
+            assert!((fd1 - tangent).norm() < 1e-9, "{t} {q}");
+            assert!(
+                (fd2 - curvature).norm() < 1e-3 * curvature.norm().max(1e-3),
+                "{t} {q}: {fd2:?} {curvature:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn robot_file_with_maps_round_trips() {
+    let robot = truth(true);
+    let text = robot.to_toml_string();
+    assert!(text.contains("[tracks.error_map]"), "{text}");
+    assert_eq!(Robot::from_toml_str(&text).unwrap(), robot);
+    let bad = text.replacen("along_m = [", "along_m = [1.0, ", 1);
+    let err = Robot::from_toml_str(&bad).unwrap_err().to_string();
+    assert!(err.contains("tracks[0].error_map"), "{err}");
+}
+
+/// A campaign of `truth` (the paper-like design, 779 poses, tracker frame as in the paper) split
+/// into 390 calibration and 389 validation poses; with the validation poses' noise-free TCPs.
+struct Case {
+    cal: Vec<Measurement>,
+    val: Vec<Measurement>,
+    val_truth: Vec<Vec3>,
+    floor: f64,
+}
+
+fn case(truth: &Robot) -> Case {
+    let nominal = samples::lth_prototype();
+    let tracker = TrackerFrame::paper_like();
+    let c = generate(
+        truth,
+        &ChainModel::nonparallel(&nominal),
+        &tracker,
+        &CampaignOptions::default(),
+    )
+    .unwrap();
+    let data = &c.measurements.measurements;
+    let (ci, vi) = split_indices(data.len(), Split::Alternate);
+    let pick = |idx: &[usize]| idx.iter().map(|&k| data[k]).collect::<Vec<_>>();
+    let val = pick(&vi);
+    let floor = validate_robot(&tracker.transform_robot(truth).unwrap(), &val)
+        .stats
+        .rms;
+    Case {
+        cal: pick(&ci),
+        val_truth: vi.iter().map(|&k| c.true_tcp[k]).collect(),
+        val,
+        floor,
+    }
+}
+
+/// Mean distance of the calibrated robot's FK from the noise-free TCP on the validation poses,
+/// and its validation RMS against the measurements.
+fn judge(robot: &Robot, c: &Case) -> (f64, f64) {
+    let mut ws = Workspace::default();
+    let err: f64 = c
+        .val
+        .iter()
+        .zip(&c.val_truth)
+        .map(|(m, x)| {
+            let s = general::forward(robot, &m.q, &mut ws).unwrap();
+            (s.tcp(robot) - x).norm()
+        })
+        .sum::<f64>()
+        / c.val.len() as f64;
+    (err, validate_robot(robot, &c.val).stats.rms)
+}
+
+fn calibrate(c: &Case, selection: MapSelection) -> MappedCalibration {
+    calibrate_general_with_maps(
+        &c.cal,
+        &samples::lth_prototype(),
+        &GeneralOptions::default(),
+        &TrackMapOptions {
+            selection,
+            ..Default::default()
+        },
+    )
+    .unwrap()
+}
+
+#[test]
+fn maps_recover_bent_tracks_and_stay_off_straight_ones() {
+    let bent = case(&truth(true));
+    let straight = case(&truth(false));
+    let t0 = std::time::Instant::now();
+    let sb = calibrate(&bent, MapSelection::Auto);
+    println!("calibration with maps: {:?}", t0.elapsed());
+    let ss = calibrate(&straight, MapSelection::Auto);
+    let sa = calibrate(&straight, MapSelection::Always);
+    let (e_bent_nomap, v_bent_nomap) = judge(&sb.straight.robot, &bent);
+    let (e_bent, v_bent) = judge(&sb.robot, &bent);
+    let (e_straight, v_straight) = judge(&ss.robot, &straight);
+    let (e_always, _) = judge(&sa.robot, &straight);
+    let fit = sb.maps.as_ref().expect("maps fitted on the bent campaign");
+    println!(
+        "bent, no maps: truth {:.4} mm, validation {:.4} mm (floor {:.4}), σ̂/σ {:.3} p {:.1e}: {}",
+        e_bent_nomap * 1e3,
+        v_bent_nomap * 1e3,
+        bent.floor * 1e3,
+        sb.adequacy.ratio,
+        sb.adequacy.p_value,
+        sb.adequacy.verdict
+    );
+    println!(
+        "bent, maps: truth {:.4} mm, validation {:.4} mm, σ̂/σ {:.3}, edf {:.1}, {} evaluations",
+        e_bent * 1e3,
+        v_bent * 1e3,
+        fit.adequacy.ratio,
+        fit.effective_parameters,
+        fit.evaluations
+    );
+    println!(
+        "straight, auto: truth {:.4} mm, validation {:.4} mm (floor {:.4}), σ̂/σ {:.3}, maps {}; always: truth {:.4} mm",
+        e_straight * 1e3,
+        v_straight * 1e3,
+        straight.floor * 1e3,
+        ss.adequacy.ratio,
+        ss.maps.is_some(),
+        e_always * 1e3
+    );
+    // The maps against the truth's, both without their gauge part ({1, q} over the data).
+    let truth_robot = truth(true);
+    let mut worst_fraction: f64 = 1.0;
+    for band in &fit.bands {
+        let t = band.track - 1;
+        let c = ["along", "across_v", "across_w"]
+            .iter()
+            .position(|n| *n == band.component)
+            .unwrap();
+        let map = truth_robot.track_map(t).unwrap();
+        let truth_values: Vec<f64> = band.q.iter().map(|&q| map.components(q)[c]).collect();
+        let q: Vec<f64> = bent.cal.iter().map(|m| m.q[t]).collect();
+        let degauge = |values: &[f64], at: &[f64]| -> Vec<f64> {
+            // Least-squares line of the truth over the data's q, removed.
+            let tq: Vec<f64> = q.iter().map(|&qq| map.components(qq)[c]).collect();
+            let n = q.len() as f64;
+            let (sq, sv) = (q.iter().sum::<f64>() / n, tq.iter().sum::<f64>() / n);
+            let cov: f64 = q.iter().zip(&tq).map(|(a, b)| (a - sq) * (b - sv)).sum();
+            let var: f64 = q.iter().map(|a| (a - sq) * (a - sq)).sum();
+            let slope = cov / var;
+            values
+                .iter()
+                .zip(at)
+                .map(|(v, x)| v - (sv + slope * (x - sq)))
+                .collect()
+        };
+        let truth_free = degauge(&truth_values, &band.q);
+        let inside = band
+            .value
+            .iter()
+            .zip(&truth_free)
+            .zip(&band.sigma)
+            .filter(|((v, t), s)| (*v - *t).abs() <= 2.0 * **s)
+            .count();
+        let fraction = inside as f64 / band.q.len() as f64;
+        worst_fraction = worst_fraction.min(fraction);
+        let outside: Vec<String> = band
+            .q
+            .iter()
+            .zip(band.value.iter().zip(&truth_free).zip(&band.sigma))
+            .filter(|(_, ((v, t), s))| (*v - *t).abs() > 2.0 * **s)
+            .map(|(q, ((v, t), s))| format!("{q:.2}:{:.1}σ", (v - t) / s))
+            .collect();
+        if !outside.is_empty() {
+            println!("  outside: {}", outside.join(" "));
+        }
+        println!(
+            "track {} {}: {:.0} % within 2σ (σ {:.1}–{:.1} µm)",
+            band.track,
+            band.component,
+            100.0 * fraction,
+            band.sigma.iter().copied().fold(f64::INFINITY, f64::min) * 1e6,
+            band.sigma.iter().copied().fold(0.0, f64::max) * 1e6
+        );
+    }
+    assert!(!sb.adequacy.adequate, "the bent campaign fails the adequacy test");
+    assert!(ss.adequacy.adequate, "the straight campaign passes it");
+    assert!(ss.maps.is_none());
+    assert!(e_bent <= 2.0 * e_straight, "{e_bent} vs {e_straight}");
+    assert!(v_bent <= 1.05 * bent.floor, "{v_bent} vs floor {}", bent.floor);
+    assert!(e_straight <= 1.15 * judge(&ss.straight.robot, &straight).0);
+    assert!(worst_fraction >= 0.9, "{worst_fraction}");
+}
