@@ -1,12 +1,14 @@
 //! Benchmarks of the general model's calibration (criterion): the σ-scaled identification
 //! Jacobian of 390 poses and the whole general calibration of the 390 calibration poses of a
 //! campaign whose clusters are not parallelograms (target ≤ 5 ms; it includes the non-parallel
-//! calibration that starts it).
+//! calibration that starts it), and the calibration with track maps on a bent-track campaign
+//! (target ≤ 20 ms: the straight fit, the adequacy test, the choice of the roughness and the
+//! joint fit).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use gantry_tau::calibration::{
-    GeneralFitMode, GeneralOptions, PriorSigmas, TrueRobotErrors, calibrate_general,
-    identification_jacobian,
+    GeneralFitMode, GeneralOptions, PriorSigmas, TrackMapOptions, TrueRobotErrors,
+    calibrate_general, calibrate_general_with_maps, identification_jacobian,
 };
 
 // This bench needs only the nominal robot and the calibration poses of the shared campaign.
@@ -31,6 +33,17 @@ fn bench(c: &mut Criterion) {
     };
     c.bench_function("calibrate_general_390_poses_subspace", |b| {
         b.iter(|| calibrate_general(&cal, &nominal, &subspace).expect("runs"));
+    });
+    let bent = common::bent_campaign(&TrueRobotErrors {
+        link_length_spread: 0.3e-3,
+        ..Default::default()
+    });
+    let maps = TrackMapOptions::default();
+    c.bench_function("calibrate_general_with_maps_390_poses_bent", |b| {
+        b.iter(|| {
+            calibrate_general_with_maps(&bent.cal, &nominal, &GeneralOptions::default(), &maps)
+                .expect("runs")
+        });
     });
 }
 

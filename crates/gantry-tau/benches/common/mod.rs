@@ -3,7 +3,8 @@
 //! into 390 calibration and 389 validation poses.
 
 use gantry_tau::calibration::{
-    CampaignOptions, Measurement, Split, TrackerFrame, TrueRobotErrors, generate, perturb, split,
+    CampaignOptions, Measurement, Split, TrackBends, TrackerFrame, TrueRobotErrors, bend_tracks,
+    generate, perturb, split,
 };
 use gantry_tau::robot::{ChainModel, Robot, samples};
 
@@ -23,8 +24,17 @@ pub struct BenchCampaign {
 
 /// The campaign of a true robot with `errors`.
 pub fn campaign(errors: &TrueRobotErrors) -> BenchCampaign {
+    campaign_of(perturb(&samples::lth_prototype(), errors, 7).expect("valid errors"))
+}
+
+/// The campaign of a true robot with `errors` and bent tracks (the default bends, seed 11).
+pub fn bent_campaign(errors: &TrueRobotErrors) -> BenchCampaign {
+    let straight = perturb(&samples::lth_prototype(), errors, 7).expect("valid errors");
+    campaign_of(bend_tracks(&straight, &TrackBends::default(), 11).expect("valid bends"))
+}
+
+fn campaign_of(truth: Robot) -> BenchCampaign {
     let nominal = samples::lth_prototype();
-    let truth = perturb(&nominal, errors, 7).expect("valid errors");
     let model = ChainModel::nonparallel(&nominal);
     let campaign = generate(
         &truth,

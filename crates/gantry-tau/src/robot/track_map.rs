@@ -265,11 +265,18 @@ impl TrackMap {
             slope: Vec3::zeros(),
             curvature: Vec3::zeros(),
         };
+        let edge = q.clamp(self.basis.a, self.basis.b);
+        let s = self.basis.span(edge);
+        let beyond = q - edge;
         for (c, d) in self.directions.iter().enumerate() {
-            let [v, d1, d2] = self.basis.evaluate(&self.coefficients[c], q);
-            p.offset += d * v;
+            let beta = &self.coefficients[c][s.first..s.first + 4];
+            let dot = |w: &[f64; 4]| w[0] * beta[0] + w[1] * beta[1] + w[2] * beta[2] + w[3] * beta[3];
+            let (v, d1) = (dot(&s.value), dot(&s.d1));
+            p.offset += d * (v + d1 * beyond);
             p.slope += d * d1;
-            p.curvature += d * d2;
+            if beyond == 0.0 {
+                p.curvature += d * dot(&s.d2);
+            }
         }
         p
     }

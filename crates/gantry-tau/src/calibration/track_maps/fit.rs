@@ -22,14 +22,17 @@ use crate::robot::{Robot, RobotParams};
 
 /// Maps per track: along, across v, across w.
 const COMPONENTS: usize = 3;
+/// Maps: per track its components (index `COMPONENTS * t + c`).
+const MAPS: usize = 3 * COMPONENTS;
 /// Prior σ of a gauge-free map coordinate, m: a weak ridge that keeps the normal matrix
 /// regular where a map has no data (it is 10–100× the maps' size).
 const RIDGE_SIGMA: f64 = 1e-3;
 /// Most Levenberg–Marquardt evaluations of the joint fit.
 const MAX_EVALUATIONS: usize = 12;
-/// Relative cost decrease below which the joint fit stops (the residuals carry the round-off
-/// of 390 Newton solves; see [`GeneralOptions::lm`]).
-const COST_TOLERANCE: f64 = 1e-7;
+/// Relative cost decrease below which the joint fit stops: 1e-6 of the cost is 5e-7 of σ̂
+/// (the second Gauss–Newton step of a bent-track campaign decreases it by ~1e-7, moving the
+/// parameters by ~2 µm, the third by ~1e-10).
+const COST_TOLERANCE: f64 = 1e-6;
 /// Points of a map's σ band along the data's range.
 const BAND_POINTS: usize = 101;
 
@@ -40,6 +43,12 @@ pub struct MapBand {
     pub track: usize,
     /// `along`, `across_v` or `across_w`.
     pub component: &'static str,
+    /// What the data determine of the map: its free coordinates less the smoothness prior's
+    /// share, $m - \operatorname{tr}(\Sigma_{zz} R_{zz})$ (near `parameters`: the data;
+    /// near 0: the prior).
+    pub effective_parameters: f64,
+    /// Its free coordinates $m$.
+    pub parameters: usize,
     /// Cart positions, m.
     #[serde(rename = "q_m")]
     pub q: Vec<f64>,
@@ -56,8 +65,10 @@ pub struct MapBand {
 pub struct TrackMapFit {
     /// Knots per map.
     pub knots: usize,
-    /// The roughness prior τ, m.
-    pub roughness_m: f64,
+    /// The roughness prior τ of each map (track by track: along, across v, across w), m.
+    pub roughness_m: [f64; MAPS],
+    /// Whether τ was chosen by the marginal likelihood (else stated).
+    pub roughness_chosen: bool,
     /// The 69 parameters fitted with the maps.
     pub params: GeneralParams,
     /// The maps, robot frame, as written into the robot file.
@@ -168,7 +179,8 @@ pub fn calibrate_general_with_maps(
         adequacy: test,
         maps: Some(TrackMapFit {
             knots: maps.knots,
-            roughness_m: maps.roughness_m,
+            roughness_m: fit.roughness,
+            roughness_chosen: maps.roughness_m.is_none(),
             params: fit.params,
             maps: fit.maps,
             map_parameters: joint.map_parameters(),
@@ -185,6 +197,7 @@ pub fn calibrate_general_with_maps(
 
 /// The solution of the joint problem.
 struct JointSolution {
+    roughness: [f64; MAPS],
     params: GeneralParams,
     maps: Vec<TrackMapParams>,
     effective_parameters: f64,
@@ -206,9 +219,14 @@ struct JointProblem<'a> {
     prior_w: Vec<f64>,
     bases: [UniformBasis; 3],
     gauges: [GaugeFree; 3],
-    /// Penalty weight $(\sigma_p/\tau)^2$ and ridge weight $(\sigma_p/\sigma_z)^2$.
-    penalty_w: f64,
+    /// The stated σ of a TCP coordinate, m.
+    sigma_p: f64,
+    /// The stated roughness τ (m), or `None` to choose it.
+    roughness: Option<f64>,
+    /// Ridge weight $(\sigma_p/\sigma_z)^2$.
     ridge_w: f64,
+    /// Per track the eigenvalues of the gauge-free penalty (for its log-determinant).
+    penalty_eigen: [Vec<f64>; 3],
 }
 
 /// The sums of one chunk of poses: costs, the 69-column normal equations, and the map
@@ -248,6 +266,8 @@ impl Part {
 
 /// The normal equations of the measurement rows at one point.
 struct Evaluated {
+    /// Data rows.
+    rows: usize,
     cost: f64,
     tcp_cost: f64,
     /// $J^TJ$ and $J^Tr$ in $(\theta, z)$.
@@ -275,9 +295,17 @@ impl<'a> JointProblem<'a> {
             let hi = if hi > lo { hi } else { lo + 1e-3 };
             UniformBasis::new(lo, hi, maps.knots + 2)
         });
-        let gauges = std::array::from_fn(|t| {
+        let gauges: [GaugeFree; 3] = std::array::from_fn(|t| {
             let q: Vec<f64> = data.iter().map(|m| m.q[t]).collect();
             GaugeFree::new(&bases[t], &q)
+        });
+        let penalty_eigen = std::array::from_fn(|t| {
+            gauges[t]
+                .penalty
+                .symmetric_eigenvalues()
+                .iter()
+                .map(|v| v.max(0.0))
+                .collect()
         });
         let sp = options.position_sigma_m;
         Self {
@@ -294,7 +322,9 @@ impl<'a> JointProblem<'a> {
             prior_w: sigma.iter().map(|s| sp / (factor * s)).collect(),
             bases,
             gauges,
-            penalty_w: (sp / maps.roughness_m).powi(2),
+            penalty_eigen,
+            sigma_p: sp,
+            roughness: maps.roughness_m,
             ridge_w: (sp / RIDGE_SIGMA).powi(2),
         }
     }
@@ -414,6 +444,7 @@ impl<'a> JointProblem<'a> {
             return Err(CalibrationError::NonFinite.into());
         }
         Ok(Evaluated {
+            rows: self.data.iter().map(|m| if self.orient_w > 0.0 && m.orientation.is_some() { 6 } else { 3 }).sum(),
             cost: total.cost,
             tcp_cost: total.tcp_cost,
             jtj,
@@ -506,7 +537,6 @@ impl<'a> JointProblem<'a> {
         bb: &mut DMatrix<f64>,
         br: &mut DVector<f64>,
     ) {
-        const MAPS: usize = 3 * COMPONENTS;
         // Per map (t, c): g = ∂y/∂o_t d_{t,c}, f = Jᵀ g (69), its first coefficient and weights.
         let js = j.as_slice();
         let mut g = [Vec3::zeros(); MAPS];
@@ -554,7 +584,11 @@ impl<'a> JointProblem<'a> {
     }
     /// The regularisation (θ prior, map penalty and ridge) as a matrix and the cost and
     /// gradient at `p`.
-    fn regularisation(&self, p: &DVector<f64>) -> (DMatrix<f64>, DVector<f64>, f64) {
+    fn regularisation(
+        &self,
+        p: &DVector<f64>,
+        penalty_w: &[f64; MAPS],
+    ) -> (DMatrix<f64>, DVector<f64>, f64) {
         let n = self.dim();
         let mut a = DMatrix::zeros(n, n);
         let mut g = DVector::zeros(n);
@@ -568,9 +602,9 @@ impl<'a> JointProblem<'a> {
         }
         for t in 0..3 {
             let m = self.per_map(t);
-            let pen = &self.gauges[t].penalty * self.penalty_w
-                + DMatrix::identity(m, m) * self.ridge_w;
             for c in 0..COMPONENTS {
+                let pw = penalty_w[COMPONENTS * t + c];
+                let pen = &self.gauges[t].penalty * pw + DMatrix::identity(m, m) * self.ridge_w;
                 let o = self.offset(t, c);
                 let z = p.rows(o, m).into_owned();
                 let pz = &pen * &z;
@@ -581,6 +615,70 @@ impl<'a> JointProblem<'a> {
         }
         (a, g, cost)
     }
+    /// The roughness τ that maximises the marginal likelihood of the data (empirical Bayes,
+    /// σ profiled out) on the linearisation at `p` (the straight solution with flat maps; the
+    /// problem is nearly linear in the maps): for each τ of a log grid from 3 µm to 1 mm,
+    /// $-2\log L = N\log \hat f + \log\det A - \log\det R$ with $\hat f$ the least-squares
+    /// cost (data, prior and penalty) after the Gauss–Newton step, $A$ its normal matrix, $R$
+    /// the regularisation's and $N$ the data rows; a parabola through the best grid point and
+    /// its neighbours (in $\log\tau$) refines it.
+    fn choose_roughness(
+        &self,
+        p: &DVector<f64>,
+        ev: &Evaluated,
+    ) -> Result<[f64; MAPS], GeneralCalibrationError> {
+        const GRID: usize = 9;
+        let (lo, hi) = (3e-6_f64.ln(), 1e-3_f64.ln());
+        let step = (hi - lo) / (GRID - 1) as f64;
+        let rows = ev.rows as f64;
+        let score = |lt: &[f64; MAPS]| -> f64 {
+            let pw = lt.map(|l| (self.sigma_p / l.exp()).powi(2));
+            let (reg, g_reg, reg_cost) = self.regularisation(p, &pw);
+            let a = &ev.jtj + &reg;
+            let g = &ev.jtr + &g_reg;
+            let Some(chol) = a.cholesky() else {
+                return f64::INFINITY;
+            };
+            let delta = chol.solve(&g);
+            let fitted = ev.cost + reg_cost - g.dot(&delta);
+            let log_det_a: f64 =
+                2.0 * chol.l_dirty().diagonal().iter().map(|v| v.ln()).sum::<f64>();
+            let log_det_r: f64 = pw
+                .iter()
+                .enumerate()
+                .map(|(x, w)| {
+                    self.penalty_eigen[x / COMPONENTS]
+                        .iter()
+                        .map(|mu| (w * mu + self.ridge_w).ln())
+                        .sum::<f64>()
+                })
+                .sum();
+            let value = rows * fitted.max(f64::MIN_POSITIVE).ln() + log_det_a - log_det_r;
+            if value.is_finite() { value } else { f64::INFINITY }
+        };
+        // One τ for all maps on the grid, then each map on its own around it.
+        let common: Vec<f64> = (0..GRID)
+            .map(|i| score(&[lo + step * i as f64; MAPS]))
+            .collect();
+        let (best, value) = minimum(&common);
+        if !value.is_finite() {
+            return Err(CalibrationError::NonFinite.into());
+        }
+        let mut lt = [lo + step * best as f64; MAPS];
+        for c in 0..MAPS {
+            let centre = lt[c];
+            let local: Vec<f64> = (0..5)
+                .map(|k| {
+                    let mut x = lt;
+                    x[c] = (centre + step * (k as f64 - 2.0)).clamp(lo, hi);
+                    score(&x)
+                })
+                .collect();
+            let (k, _) = minimum(&local);
+            lt[c] = (centre + step * (k as f64 - 2.0) + refine(&local, k, step)).clamp(lo, hi);
+        }
+        Ok(lt.map(f64::exp))
+    }
     /// Levenberg–Marquardt from the straight solution with flat maps.
     fn solve(&self) -> Result<JointSolution, GeneralCalibrationError> {
         let n = self.dim();
@@ -589,7 +687,12 @@ impl<'a> JointProblem<'a> {
             .copy_from(&DVector::from_column_slice(&self.theta_start));
         let mut ws: Vec<Workspace> = vec![Workspace::default(); self.data.len()];
         let mut ev = self.evaluate(&p, &mut ws)?;
-        let (mut reg, mut g_reg, reg_cost) = self.regularisation(&p);
+        let roughness = match self.roughness {
+            Some(tau) => [tau; MAPS],
+            None => self.choose_roughness(&p, &ev)?,
+        };
+        let penalty_w = roughness.map(|tau| (self.sigma_p / tau).powi(2));
+        let (mut reg, mut g_reg, reg_cost) = self.regularisation(&p, &penalty_w);
         let mut total = ev.cost + reg_cost;
         let mut lambda = 1e-9;
         let mut evaluations = 1;
@@ -611,7 +714,7 @@ impl<'a> JointProblem<'a> {
             let mut trial_ws = ws.clone();
             let accepted = match self.evaluate(&trial, &mut trial_ws) {
                 Ok(tev) => {
-                    let (treg, tg, tcost) = self.regularisation(&trial);
+                    let (treg, tg, tcost) = self.regularisation(&trial, &penalty_w);
                     let t_total = tev.cost + tcost;
                     if t_total <= total {
                         let decrease = (total - t_total) / total.max(f64::MIN_POSITIVE);
@@ -632,18 +735,43 @@ impl<'a> JointProblem<'a> {
                 None => lambda *= 10.0,
             }
         }
-        let a = &ev.jtj + &reg;
-        let chol = a.cholesky().ok_or(CalibrationError::NonFinite)?;
-        let inverse = chol.inverse();
-        let effective_parameters = (&inverse * &ev.jtj).trace();
-        let rows = 3 * self.data.len();
+        // The diagonal blocks of A⁻¹ = XᵀX with X = L⁻¹ (A = LLᵀ): the σ bands, and the
+        // effective number of parameters tr(A⁻¹ J) = n − tr(A⁻¹ R) (R block diagonal).
+        let chol = (&ev.jtj + &reg)
+            .cholesky()
+            .ok_or(CalibrationError::NonFinite)?;
+        let x = lower_inverse(&chol.l());
+        let block = |o: usize, m: usize| -> DMatrix<f64> {
+            let cols = x.view((o, o), (n - o, m));
+            cols.transpose() * cols
+        };
+        let mut reg_trace = 0.0;
+        for c in 0..NUM_PARAMS {
+            reg_trace += reg[(c, c)] * x.view((c, c), (n - c, 1)).norm_squared();
+        }
+        let mut covariances = Vec::with_capacity(MAPS);
+        let mut map_dof = Vec::with_capacity(MAPS);
+        for t in 0..3 {
+            let m = self.per_map(t);
+            for c in 0..COMPONENTS {
+                let o = self.offset(t, c);
+                let cov = block(o, m);
+                let prior = (reg.view((o, o), (m, m)) * &cov).trace();
+                reg_trace += prior;
+                map_dof.push(m as f64 - prior);
+                covariances.push(cov);
+            }
+        }
+        let effective_parameters = n as f64 - reg_trace;
+        let rows = ev.rows;
         // The posterior covariance σ̂² A⁻¹ with the residual variance of the fit.
         let scale2 = ev.tcp_cost / (rows as f64 - effective_parameters).max(1.0);
         let params = GeneralParams::from_values(p.rows(0, NUM_PARAMS).iter().copied().collect())
             .ok_or(CalibrationError::NonFinite)?;
         let maps = self.maps_of(&p);
-        let bands = self.bands(&maps, &inverse, scale2);
+        let bands = self.bands(&maps, &covariances, &map_dof, scale2);
         Ok(JointSolution {
+            roughness,
             params,
             maps,
             effective_parameters,
@@ -653,8 +781,15 @@ impl<'a> JointProblem<'a> {
         })
     }
     /// The maps with their σ: $\sigma(q)^2 = s^2\, b^T \Sigma_{zz} b$ with $b = N^T w(q)$ and
-    /// $\Sigma = A^{-1}$ scaled by the residual variance `scale2`.
-    fn bands(&self, maps: &[TrackMapParams], inverse: &DMatrix<f64>, scale2: f64) -> Vec<MapBand> {
+    /// $\Sigma_{zz}$ the map's diagonal block of $A^{-1}$ (`covariances`, one per map) scaled by
+    /// the residual variance `scale2`.
+    fn bands(
+        &self,
+        maps: &[TrackMapParams],
+        covariances: &[DMatrix<f64>],
+        map_dof: &[f64],
+        scale2: f64,
+    ) -> Vec<MapBand> {
         let names = ["along", "across_v", "across_w"];
         let mut out = Vec::new();
         for t in 0..3 {
@@ -662,8 +797,7 @@ impl<'a> JointProblem<'a> {
             let [a, b] = basis.range();
             let m = self.per_map(t);
             for (c, name) in names.iter().enumerate() {
-                let o = self.offset(t, c);
-                let cov = inverse.view((o, o), (m, m));
+                let cov = &covariances[COMPONENTS * t + c];
                 let beta = match c {
                     0 => &maps[t].along_m,
                     1 => &maps[t].across_v_m,
@@ -672,6 +806,8 @@ impl<'a> JointProblem<'a> {
                 let mut band = MapBand {
                     track: t + 1,
                     component: name,
+                    effective_parameters: map_dof[COMPONENTS * t + c],
+                    parameters: m,
                     q: Vec::with_capacity(BAND_POINTS),
                     value: Vec::with_capacity(BAND_POINTS),
                     sigma: Vec::with_capacity(BAND_POINTS),
@@ -684,10 +820,77 @@ impl<'a> JointProblem<'a> {
                     band.q.push(q);
                     band.value.push(basis.evaluate(beta, q)[0]);
                     band.sigma.push((scale2 * bz.dot(&(cov * &bz))).max(0.0).sqrt());
+                    debug_assert_eq!(bz.len(), m);
                 }
                 out.push(band);
             }
         }
         out
+    }
+}
+
+/// $L^{-1}$ of a lower-triangular `l` with a positive diagonal (column by column, forward
+/// substitution on the nonzero part only: $n^3/6$ multiply-adds).
+fn lower_inverse(l: &DMatrix<f64>) -> DMatrix<f64> {
+    let n = l.nrows();
+    let mut x = DMatrix::zeros(n, n);
+    let ls = l.as_slice();
+    let xs = x.as_mut_slice();
+    for j in 0..n {
+        // Column j of X solves L x = e_j; x_i = 0 for i < j.
+        let col = &mut xs[j * n..(j + 1) * n];
+        col[j] = 1.0 / ls[j * n + j];
+        for k in j..n {
+            let v = col[k];
+            if k > j {
+                col[k] = v / ls[k * n + k];
+            }
+            let v = col[k];
+            let lk = &ls[k * n..(k + 1) * n];
+            for i in k + 1..n {
+                col[i] -= lk[i] * v;
+            }
+        }
+    }
+    x
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lower_inverse_inverts() {
+        let a = DMatrix::from_fn(7, 7, |i, j| 1.0 / (1.0 + i as f64 + j as f64))
+            + DMatrix::identity(7, 7);
+        let l = a.cholesky().unwrap().l();
+        let x = lower_inverse(&l);
+        assert!((&x * &l - DMatrix::identity(7, 7)).amax() < 1e-13);
+        assert!((0..7).all(|j| (0..j).all(|i| x[(i, j)] == 0.0)));
+    }
+}
+
+/// Index and value of the smallest entry.
+fn minimum(values: &[f64]) -> (usize, f64) {
+    values
+        .iter()
+        .copied()
+        .enumerate()
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .unwrap_or((0, f64::INFINITY))
+}
+
+/// The parabola's shift of the minimum at `k` of equally spaced `values` (spacing `h`),
+/// within ±h; 0 at an end or without curvature.
+fn refine(values: &[f64], k: usize, h: f64) -> f64 {
+    if k == 0 || k + 1 >= values.len() {
+        return 0.0;
+    }
+    let (y0, y1, y2) = (values[k - 1], values[k], values[k + 1]);
+    let curvature = y0 - 2.0 * y1 + y2;
+    if curvature > 0.0 && curvature.is_finite() {
+        (0.5 * h * (y0 - y2) / curvature).clamp(-h, h)
+    } else {
+        0.0
     }
 }

@@ -23,9 +23,9 @@ pub struct TrackMapOptions {
     /// Whether to map. Default [`MapSelection::Auto`].
     pub selection: MapSelection,
     /// $\tau$: the prior σ of a second difference of a map's coefficients, m (the smoothness:
-    /// a 3-period waviness of 0.1 mm over 16 knots has second differences of ~0.07 mm, a sag of
-    /// 0.1 mm ~3 µm). Default 30 µm.
-    pub roughness_m: f64,
+    /// a 3-period waviness of 0.1 mm over 16 knots has second differences of ~0.14 mm, a sag
+    /// of 0.1 mm ~4 µm); `None` (default) chooses it by the marginal likelihood of the data.
+    pub roughness_m: Option<f64>,
     /// Level of the adequacy test: the straight model is rejected when its χ² is above the
     /// $1 - $ `significance` quantile. Default $10^{-3}$.
     pub significance: f64,
@@ -36,7 +36,7 @@ impl Default for TrackMapOptions {
         Self {
             knots: 16,
             selection: MapSelection::Auto,
-            roughness_m: 30e-6,
+            roughness_m: None,
             significance: 1e-3,
         }
     }
@@ -57,10 +57,12 @@ impl TrackMapOptions {
                 reason: format!("must be 2 to 200 (got {})", self.knots),
             });
         }
-        if !(1e-9..=1.0).contains(&self.roughness_m) {
+        if let Some(tau) = self.roughness_m
+            && !(1e-9..=1.0).contains(&tau)
+        {
             return Err(CalibrationError::InvalidOption {
                 option: "track_maps.roughness_m".into(),
-                reason: format!("must be in [1e-9, 1] m (got {:e})", self.roughness_m),
+                reason: format!("must be in [1e-9, 1] m (got {tau:e})"),
             });
         }
         if !(self.significance > 0.0 && self.significance < 0.5) {
