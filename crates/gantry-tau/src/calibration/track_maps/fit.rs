@@ -631,18 +631,40 @@ impl<'a> JointProblem<'a> {
         let (lo, hi) = (3e-6_f64.ln(), 1e-3_f64.ln());
         let step = (hi - lo) / (GRID - 1) as f64;
         let rows = ev.rows as f64;
+        // The θ block does not depend on τ: it is eliminated once (Schur complement onto the
+        // map coordinates), so that each τ costs one factorisation of the maps' block only.
+        let (reg0, g0, reg_cost0) = self.regularisation(p, &[0.0; MAPS]);
+        let a = &ev.jtj + &reg0;
+        let g = &ev.jtr + &g0;
+        let nz = self.dim() - NUM_PARAMS;
+        let a_tt = a.view((0, 0), (NUM_PARAMS, NUM_PARAMS)).into_owned();
+        let a_tz = a.view((0, NUM_PARAMS), (NUM_PARAMS, nz)).into_owned();
+        let chol_tt = a_tt.cholesky().ok_or(CalibrationError::NonFinite)?;
+        let y = chol_tt.solve(&a_tz);
+        let s0 = a.view((NUM_PARAMS, NUM_PARAMS), (nz, nz)) - a_tz.transpose() * &y;
+        let g_t = g.rows(0, NUM_PARAMS).into_owned();
+        let gt_sol = chol_tt.solve(&g_t);
+        let g_z = g.rows(NUM_PARAMS, nz) - a_tz.transpose() * &gt_sol;
+        let quad_t = g_t.dot(&gt_sol);
+        let log_det_tt: f64 = 2.0 * chol_tt.l_dirty().diagonal().iter().map(|v| v.ln()).sum::<f64>();
         let score = |lt: &[f64; MAPS]| -> f64 {
             let pw = lt.map(|l| (self.sigma_p / l.exp()).powi(2));
-            let (reg, g_reg, reg_cost) = self.regularisation(p, &pw);
-            let a = &ev.jtj + &reg;
-            let g = &ev.jtr + &g_reg;
-            let Some(chol) = a.cholesky() else {
+            let mut sm = s0.clone();
+            for t in 0..3 {
+                let m = self.per_map(t);
+                for c in 0..COMPONENTS {
+                    let o = self.offset(t, c) - NUM_PARAMS;
+                    let mut block = sm.view_mut((o, o), (m, m));
+                    block += &self.gauges[t].penalty * pw[COMPONENTS * t + c];
+                }
+            }
+            let Some(chol) = sm.cholesky() else {
                 return f64::INFINITY;
             };
-            let delta = chol.solve(&g);
-            let fitted = ev.cost + reg_cost - g.dot(&delta);
-            let log_det_a: f64 =
-                2.0 * chol.l_dirty().diagonal().iter().map(|v| v.ln()).sum::<f64>();
+            let quad = quad_t + g_z.dot(&chol.solve(&g_z));
+            let fitted = ev.cost + reg_cost0 - quad;
+            let log_det_a =
+                log_det_tt + 2.0 * chol.l_dirty().diagonal().iter().map(|v| v.ln()).sum::<f64>();
             let log_det_r: f64 = pw
                 .iter()
                 .enumerate()
@@ -667,15 +689,15 @@ impl<'a> JointProblem<'a> {
         let mut lt = [lo + step * best as f64; MAPS];
         for c in 0..MAPS {
             let centre = lt[c];
-            let local: Vec<f64> = (0..5)
+            let local: Vec<f64> = (0..3)
                 .map(|k| {
                     let mut x = lt;
-                    x[c] = (centre + step * (k as f64 - 2.0)).clamp(lo, hi);
+                    x[c] = (centre + step * (k as f64 - 1.0)).clamp(lo, hi);
                     score(&x)
                 })
                 .collect();
             let (k, _) = minimum(&local);
-            lt[c] = (centre + step * (k as f64 - 2.0) + refine(&local, k, step)).clamp(lo, hi);
+            lt[c] = (centre + step * (k as f64 - 1.0) + refine(&local, k, step)).clamp(lo, hi);
         }
         Ok(lt.map(f64::exp))
     }
