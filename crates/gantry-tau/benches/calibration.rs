@@ -12,6 +12,8 @@ use gantry_tau::calibration::{
     calibrate_explicit, generate, validate,
 };
 
+// The bent-track campaign of the shared module is the general calibration bench's.
+#[allow(dead_code)]
 mod common;
 
 fn bench(c: &mut Criterion) {

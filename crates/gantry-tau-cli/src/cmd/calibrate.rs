@@ -43,6 +43,15 @@ pub enum GeneralFit {
     Subspace,
 }
 
+/// `--track-map-selection`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum TrackMapSelection {
+    /// Only when the straight model fails the adequacy test.
+    Auto,
+    /// Always.
+    Always,
+}
+
 /// `--units`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Units {
@@ -167,6 +176,22 @@ pub struct Args {
     /// General model: ignore the `rx,ry,rz` columns.
     #[arg(long)]
     pub no_orientation: bool,
+    /// General model: fit per-track error maps (positioning and straightness as cubic
+    /// B-splines of q with KNOTS knots over the data's range, default 16) jointly with the 69
+    /// parameters; written into the robot file (`[tracks.error_map]`).
+    #[arg(long, value_name = "KNOTS", num_args = 0..=1, default_missing_value = "16")]
+    pub track_maps: Option<usize>,
+    /// General model, `--track-maps`: fit the maps only when the straight model fails the
+    /// adequacy test (`auto`), or always.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub track_map_selection: TrackMapSelection,
+    /// General model, `--track-maps`: the maps' roughness prior τ (m; the σ of a second
+    /// difference of their coefficients). Default: chosen per map by the marginal likelihood.
+    #[arg(long)]
+    pub track_map_roughness: Option<f64>,
+    /// General model: level of the adequacy test (χ² of the residuals against --tcp-sigma).
+    #[arg(long, default_value_t = 1e-3)]
+    pub adequacy_level: f64,
     /// Print JSON (keys `parallel`, `nonparallel`, `general`; validation in mm) instead of text.
     #[arg(long)]
     pub json: bool,
@@ -241,6 +266,10 @@ fn options(args: &Args) -> Result<CalibrateOptions> {
         tcp_sigma: args.tcp_sigma,
         orientation_sigma: args.orientation_sigma,
         no_orientation: args.no_orientation,
+        track_maps: args.track_maps,
+        track_map_selection: same(args.track_map_selection)?,
+        track_map_roughness: args.track_map_roughness,
+        adequacy_level: args.adequacy_level,
     })
 }
 

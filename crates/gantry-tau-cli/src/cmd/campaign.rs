@@ -83,6 +83,11 @@ pub struct Args {
     /// candidates are printed and written to campaign.json.
     #[arg(long, value_name = "N")]
     pub design: Option<usize>,
+    /// Bend the true robot's tracks: `SAG,WAVINESS,PITCH` in m (a half-sine sag between the
+    /// stroke's ends, a 3-period lateral waviness and a pitch error along each track, sizes
+    /// drawn per track within ±20 %; seeded by --error-seed), e.g. `80e-6,100e-6,200e-6`.
+    #[arg(long, value_name = "SAG,WAVINESS,PITCH")]
+    pub track_bends: Option<String>,
     /// Output directory (measurements.csv, true_robot.toml, campaign.json).
     #[arg(long)]
     pub out: PathBuf,
@@ -108,6 +113,12 @@ pub fn run(args: &Args) -> Result<()> {
     let robot = args.robot.load()?;
     let true_robot = args.true_robot.as_deref().map(load_robot).transpose()?;
     options.tracker_offset = arr(&parse_vec3(&args.tracker_offset).context("--tracker-offset")?);
+    options.track_bends = args
+        .track_bends
+        .as_deref()
+        .map(|b| parse_vec3(b).context("--track-bends").map(|v| arr(&v)))
+        .transpose()?;
+    options.check()?;
     let result = campaign(&CampaignRequest {
         robot,
         true_robot,

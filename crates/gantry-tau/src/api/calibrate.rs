@@ -13,10 +13,11 @@ mod options;
 mod result;
 
 use crate::calibration::floor::{FloorOptions, monte_carlo};
+use crate::calibration::track_maps::{Adequacy, adequacy, calibrate_general_with_maps};
 use crate::calibration::{
-    CalibrationError, CalibrationOptions, ExplicitCalibration, Measurement, MeasurementSet,
-    ModelCalibration, OutlierPolicy, Split, calibrate_both, calibrate_explicit, calibrate_general,
-    calibrate_nonparallel, calibrate_parallel, split_indices,
+    CalibrationError, CalibrationOptions, ExplicitCalibration, GeneralCalibration, Measurement,
+    MeasurementSet, ModelCalibration, OutlierPolicy, Split, calibrate_both, calibrate_explicit,
+    calibrate_general, calibrate_nonparallel, calibrate_parallel, split_indices,
 };
 use crate::robot::{ChainModel, Robot};
 
@@ -24,7 +25,7 @@ use options::Plan;
 
 pub use error::{CalibrateError, PriorsError};
 pub(crate) use json::stats_mm;
-pub use models::{ExplicitRefit, GeneralResult, ModelResult};
+pub use models::{ExplicitRefit, GeneralResult, ModelResult, TrackMapsResult};
 pub use options::{
     CalibrateOptions, Frame, GeneralFit, MAX_FLOOR_TRIALS, Outliers, Which, parse_priors,
     parse_split,
@@ -165,6 +166,44 @@ fn explicit_refit(
     Ok(ex)
 }
 
+/// The general fit of the plan: with track maps when asked for (the result then holds the
+/// joint fit's parameters and the robot with its maps), else the straight fit; with the
+/// adequacy test of the straight fit either way.
+fn general_fit(
+    cal: &[Measurement],
+    nominal: &Robot,
+    plan: &Plan,
+) -> Result<(GeneralCalibration, Adequacy, Option<TrackMapsResult>), CalibrateError> {
+    if plan.with_maps {
+        let m = calibrate_general_with_maps(cal, nominal, &plan.general, &plan.maps)?;
+        let mut g = m.straight;
+        if let Some(f) = &m.maps {
+            g.params = f.params.clone();
+            g.robot = m.robot;
+        }
+        let maps = TrackMapsResult {
+            knots: plan.maps.knots,
+            decision: m.decision,
+            fitted: m.maps,
+        };
+        return Ok((g, m.adequacy, Some(maps)));
+    }
+    let g = calibrate_general(cal, nominal, &plan.general)?;
+    let used = g
+        .start
+        .report
+        .outliers
+        .kept(cal, &g.start.report.outliers.outliers);
+    let test = adequacy(
+        &g.robot,
+        &used,
+        plan.general.position_sigma_m,
+        g.report.identifiability.rank as f64,
+        plan.maps.significance,
+    );
+    Ok((g, test, None))
+}
+
 /// Runs the calibration study of `request`.
 ///
 /// # Errors
@@ -179,14 +218,12 @@ pub fn calibrate(request: &CalibrateRequest) -> Result<Calibration, CalibrateErr
     let h = halves(&request.measurements, plan.split)?;
     let fits = per_chain_fits(options.model, &h.cal, &nominal, &plan)?;
     let general = match options.model {
-        Which::General | Which::All => {
-            Some(calibrate_general(&h.cal, nominal_robot, &plan.general)?)
-        }
+        Which::General | Which::All => Some(general_fit(&h.cal, nominal_robot, &plan)?),
         _ => None,
     };
     let detector = detector(
         &fits,
-        general.as_ref().map(|g| &g.start),
+        general.as_ref().map(|g| &g.0.start),
         &h.cal,
         &nominal,
         &plan.per_chain,
@@ -218,7 +255,7 @@ pub fn calibrate(request: &CalibrateRequest) -> Result<Calibration, CalibrateErr
         )?);
     }
     let general = general
-        .map(|g| GeneralResult::new(g, &h.cal, &val_used, &names))
+        .map(|(g, adequacy, maps)| GeneralResult::new(g, adequacy, maps, &h.cal, &val_used, &names))
         .transpose()?;
     let noise_floor = match (
         options.floor_sigma,

@@ -14,7 +14,7 @@ use crate::calibration::design::{Design, DesignOptions, design_general};
 use crate::calibration::validation::noise_floor_mean;
 use crate::calibration::{
     Campaign, CampaignOptions as GenerateOptions, MAX_POSES, MAX_SIGMA, Noise, PriorSigmas,
-    TrackerFrame, TrueRobotErrors, generate, perturb, to_csv,
+    TrackBends, TrackerFrame, TrueRobotErrors, bend_tracks, generate, perturb, to_csv,
 };
 use crate::math::Vec3;
 use crate::robot::{ChainModel, Robot};
@@ -68,6 +68,9 @@ pub struct CampaignOptions {
     /// Keep only N of the candidate poses, chosen by greedy D-optimal design for the general
     /// model's calibration (the nominal robot's identification Jacobian, default prior σ's).
     pub design: Option<usize>,
+    /// Bend the true robot's tracks ([`crate::calibration::bend_tracks`], seeded by
+    /// `error_seed`): sag, lateral waviness and pitch error, m each (`None`: straight tracks).
+    pub track_bends: Option<[f64; 3]>,
     /// Output directory of the files.
     pub out: String,
 }
@@ -96,6 +99,7 @@ impl Default for CampaignOptions {
             tracker_offset: [2.0, -0.5, 0.3],
             orientation: false,
             design: None,
+            track_bends: None,
             out: String::new(),
         }
     }
@@ -140,6 +144,11 @@ impl CampaignOptions {
             ("--tracker-roll-deg", self.tracker_roll_deg),
         ] {
             check_range(option, v, -360.0, 360.0)?;
+        }
+        if let Some(b) = self.track_bends {
+            for (option, v) in ["sag", "waviness", "pitch"].iter().zip(b) {
+                check_range(&format!("--track-bends ({option})"), v, 0.0, 0.05)?;
+            }
         }
         Ok(())
     }
@@ -234,6 +243,18 @@ pub fn campaign(request: &CampaignRequest) -> Result<CampaignResult, Failure> {
     let truth = match &request.true_robot {
         Some(r) => r.clone(),
         None => perturb(nominal, &errors, o.error_seed).or_fail_with(|| "perturbing the robot")?,
+    };
+    let truth = match o.track_bends {
+        Some([sag, waviness, pitch]) => {
+            let bends = TrackBends {
+                sag_m: sag,
+                waviness_m: waviness,
+                pitch_m: pitch,
+                ..TrackBends::default()
+            };
+            bend_tracks(&truth, &bends, o.error_seed).or_fail_with(|| "bending the tracks")?
+        }
+        None => truth,
     };
     let [x, y, z] = o.tracker_offset;
     let tracker = TrackerFrame::from_angles_deg(

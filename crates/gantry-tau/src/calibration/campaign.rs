@@ -402,9 +402,7 @@ pub fn bend_tracks(robot: &Robot, bends: &TrackBends, seed: u64) -> Result<Robot
             along_m: shape(&|x| {
                 pitch * (0.6 * (3.0 * PI * x + phase_p).sin() + 0.4 * (2.0 * x - 1.0).powi(2))
             }),
-            across_v_m: shape(&|x| {
-                wave * (2.0 * PI * bends.waviness_periods * x + phase_w).sin()
-            }),
+            across_v_m: shape(&|x| wave * (2.0 * PI * bends.waviness_periods * x + phase_w).sin()),
             across_w_m: shape(&|x| -sag * (PI * x).sin()),
         });
     }

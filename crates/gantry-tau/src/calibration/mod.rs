@@ -37,8 +37,8 @@ pub mod track_maps;
 pub mod validation;
 
 pub use campaign::{
-    Campaign, CampaignError, CampaignOptions, MAX_POSES, MAX_SIGMA, Noise, TrueRobotErrors,
-    TrackBends, bend_tracks, generate, perturb, perturb_joints,
+    Campaign, CampaignError, CampaignOptions, MAX_POSES, MAX_SIGMA, Noise, TrackBends,
+    TrueRobotErrors, bend_tracks, generate, perturb, perturb_joints,
 };
 pub use data::{
     DataError, MAX_COORDINATE, MAX_WEIGHT, MIN_WEIGHT, Measurement, MeasurementSet, parse_csv,

@@ -105,7 +105,7 @@ impl LinkVectors {
     }
 
     /// The velocity-product term $\gamma_k = -|\dot\Delta_k|^2 - \Delta_k\cdot(\omega\times(\omega\times\rho_k))
-    /// + \Delta_k\cdot p_t''\dot q_t^2$ (the last term from a track map's curvature)
+    /// \;+\; \Delta_k\cdot p_t''\dot q_t^2$ (the last term from a track map's curvature)
     /// for cart velocities `qd` (m/s) and plate twist `twist` $= [v;\omega]$, so that
     /// $A[a;\alpha] = B\ddot q + \gamma$; m²/s².
     #[must_use]

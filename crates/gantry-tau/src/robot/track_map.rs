@@ -162,7 +162,11 @@ impl UniformBasis {
 /// The normals $v$, $w$ of a unit track direction `u` (see the module documentation).
 #[must_use]
 pub fn track_normals(u: &Vec3) -> (Vec3, Vec3) {
-    let axis = if u.z.abs() > 0.9 { Vec3::x() } else { Vec3::z() };
+    let axis = if u.z.abs() > 0.9 {
+        Vec3::x()
+    } else {
+        Vec3::z()
+    };
     let v = axis.cross(u).normalize();
     (v, u.cross(&v))
 }
@@ -196,7 +200,10 @@ impl TrackMap {
         if !(a.is_finite() && b.is_finite() && a < b && a.abs().max(b.abs()) <= 1e6) {
             return Err(ModelError::invalid(
                 format!("{field}.q_range"),
-                format!("must be finite [min, max] with min < max (got {:?})", params.q_range),
+                format!(
+                    "must be finite [min, max] with min < max (got {:?})",
+                    params.q_range
+                ),
             ));
         }
         let n = params.along_m.len();
@@ -222,7 +229,9 @@ impl TrackMap {
             {
                 return Err(ModelError::invalid(
                     format!("{field}.{name}[{j}]"),
-                    format!("must be finite and at most {MAX_MAP_COEFFICIENT} m in magnitude (got {v:e})"),
+                    format!(
+                        "must be finite and at most {MAX_MAP_COEFFICIENT} m in magnitude (got {v:e})"
+                    ),
                 ));
             }
         }
@@ -270,7 +279,8 @@ impl TrackMap {
         let beyond = q - edge;
         for (c, d) in self.directions.iter().enumerate() {
             let beta = &self.coefficients[c][s.first..s.first + 4];
-            let dot = |w: &[f64; 4]| w[0] * beta[0] + w[1] * beta[1] + w[2] * beta[2] + w[3] * beta[3];
+            let dot =
+                |w: &[f64; 4]| w[0] * beta[0] + w[1] * beta[1] + w[2] * beta[2] + w[3] * beta[3];
             let (v, d1) = (dot(&s.value), dot(&s.d1));
             p.offset += d * (v + d1 * beyond);
             p.slope += d * d1;

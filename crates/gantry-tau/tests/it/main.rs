@@ -14,5 +14,5 @@ mod plan;
 mod properties;
 mod robot;
 mod sampled;
-mod track_maps;
 mod simulation;
+mod track_maps;

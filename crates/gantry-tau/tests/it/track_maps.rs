@@ -34,7 +34,11 @@ fn ik_with_maps_round_trips_through_fk_with_maps() {
     let mut worst: f64 = 0.0;
     for k in 0..60 {
         let f = |a: u32, m: u32| f64::from((k * a + 1) % m) / f64::from(m - 1);
-        let x = Vec3::new(0.1 + 1.3 * f(7, 11), 2.05 + 0.5 * f(5, 7), -0.95 + 0.5 * f(3, 5));
+        let x = Vec3::new(
+            0.1 + 1.3 * f(7, 11),
+            2.05 + 0.5 * f(5, 7),
+            -0.95 + 0.5 * f(3, 5),
+        );
         let s = general::inverse(&robot, &x, &mut ws).unwrap();
         let mut fws = Workspace::default();
         let back = general::forward(&robot, s.q(), &mut fws).unwrap();
@@ -44,8 +48,12 @@ fn ik_with_maps_round_trips_through_fk_with_maps() {
     // The maps move the TCP: the straight robot's IK differs by the bends' size.
     let straight = truth(false);
     let x = Vec3::new(0.75, 2.3, -0.7);
-    let qb = *general::inverse(&robot, &x, &mut Workspace::default()).unwrap().q();
-    let qs = *general::inverse(&straight, &x, &mut Workspace::default()).unwrap().q();
+    let qb = *general::inverse(&robot, &x, &mut Workspace::default())
+        .unwrap()
+        .q();
+    let qs = *general::inverse(&straight, &x, &mut Workspace::default())
+        .unwrap()
+        .q();
     let d = (qb - qs).amax();
     assert!(d > 1e-5 && d < 1e-3, "{d:e}");
 }
@@ -253,11 +261,18 @@ fn maps_recover_bent_tracks_and_stay_off_straight_ones() {
             band.sigma.iter().copied().fold(0.0, f64::max) * 1e6
         );
     }
-    assert!(!sb.adequacy.adequate, "the bent campaign fails the adequacy test");
+    assert!(
+        !sb.adequacy.adequate,
+        "the bent campaign fails the adequacy test"
+    );
     assert!(ss.adequacy.adequate, "the straight campaign passes it");
     assert!(ss.maps.is_none());
     assert!(e_bent <= 2.0 * e_straight, "{e_bent} vs {e_straight}");
-    assert!(v_bent <= 1.05 * bent.floor, "{v_bent} vs floor {}", bent.floor);
+    assert!(
+        v_bent <= 1.05 * bent.floor,
+        "{v_bent} vs floor {}",
+        bent.floor
+    );
     assert!(e_straight <= 1.15 * judge(&ss.straight.robot, &straight).0);
     // Issue 24 asks ≥ 90 % on every map; the two maps of the one-link cart of track 1 that
     // its link sees least fall short (57 % and 77 %, see docs/track-maps.md): what holds is

@@ -37,6 +37,38 @@ pub(super) fn print_text(r: &Calibration, plots: &[PathBuf]) {
     if let Some(g) = &r.general {
         println!();
         print!("{}", g.calibration.table());
+        println!("adequacy: {}", g.adequacy.verdict);
+        if let Some(m) = &g.track_maps {
+            println!("track maps ({} knots per map): {}", m.knots, m.decision);
+            if let Some(f) = &m.fitted {
+                println!(
+                    "  with the maps: rms {:.4} mm on the calibration poses, {} map coordinates ({:.1} effective parameters in all); adequacy: {}",
+                    f.rms_tcp_m * 1e3,
+                    f.map_parameters,
+                    f.effective_parameters,
+                    f.adequacy.verdict
+                );
+                for b in &f.bands {
+                    let (lo, hi) = b
+                        .value
+                        .iter()
+                        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, c), v| {
+                            (a.min(*v), c.max(*v))
+                        });
+                    let sigma = b.sigma.iter().copied().fold(0.0, f64::max);
+                    println!(
+                        "  track {} {:<8}: {:+.4} to {:+.4} mm over q {:.3}..{:.3} m, σ ≤ {:.4} mm",
+                        b.track,
+                        b.component,
+                        lo * 1e3,
+                        hi * 1e3,
+                        b.q.first().copied().unwrap_or(0.0),
+                        b.q.last().copied().unwrap_or(0.0),
+                        sigma * 1e3
+                    );
+                }
+            }
+        }
         println!("validation: {}", stats_line(&g.validation.stats));
         wrote(&g.robot_file, &g.robot_file_holds);
     }

@@ -9,6 +9,7 @@ use super::{CalibrateError, Frame};
 use crate::api::{OutputFile, units};
 use crate::calibration::identify::Identifiability;
 use crate::calibration::lm::Termination;
+use crate::calibration::track_maps::{Adequacy, TrackMapFit};
 use crate::calibration::{
     ExplicitCalibration, GeneralCalibration, Measurement, ModelCalibration, TrackerFrame,
     Validation, general_to_robot_frame, to_robot_frame, validate, validate_robot,
@@ -179,11 +180,28 @@ pub struct GeneralResult {
     /// The tracker frame of the robot-frame conversion.
     #[serde(skip)]
     pub frame: Option<TrackerFrame>,
+    /// The adequacy test of the straight-track fit against the stated σ (`--tcp-sigma`).
+    pub adequacy: Adequacy,
+    /// The track maps, when `--track-maps` asked for them.
+    pub track_maps: Option<TrackMapsResult>,
+}
+
+/// The track maps of a general calibration (`--track-maps`).
+#[derive(Clone, Debug, Serialize)]
+pub struct TrackMapsResult {
+    /// Knots per map.
+    pub knots: usize,
+    /// Why the maps were or were not fitted, in words.
+    pub decision: String,
+    /// The fitted maps (`None`: not fitted, the straight fit stands).
+    pub fitted: Option<TrackMapFit>,
 }
 
 impl GeneralResult {
     pub(super) fn new(
         g: GeneralCalibration,
+        adequacy: Adequacy,
+        track_maps: Option<TrackMapsResult>,
         cal: &[Measurement],
         val: &[Measurement],
         names: &Names<'_>,
@@ -204,8 +222,10 @@ impl GeneralResult {
             };
             let mut p = robot.params().clone();
             p.name = format!("{}-calibrated-general", nominal.params().name);
+            let mapped = track_maps.as_ref().is_some_and(|m| m.fitted.is_some());
             p.description = format!(
-                "general-model calibration (69 parameters) of `{}` from {} poses of {}",
+                "general-model calibration (69 parameters{}) of `{}` from {} poses of {}",
+                if mapped { " and track error maps" } else { "" },
                 nominal.params().name,
                 g.report.measurements,
                 names.request.data
@@ -224,6 +244,8 @@ impl GeneralResult {
             robot_file_holds: holds,
             file,
             frame,
+            adequacy,
+            track_maps,
         })
     }
 }

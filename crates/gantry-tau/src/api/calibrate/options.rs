@@ -5,6 +5,7 @@ use serde::Deserialize;
 use super::{CalibrateError, PriorsError};
 use crate::calibration::import::LengthUnit;
 use crate::calibration::lm::LmOptions;
+use crate::calibration::track_maps::{MapSelection, TrackMapOptions};
 use crate::calibration::{
     CalibrationOptions, GeneralFitMode, GeneralOptions, OutlierOptions, OutlierPolicy,
     ParallelDirection, PriorSigmas, ScaleMode, Split,
@@ -109,6 +110,17 @@ pub struct CalibrateOptions {
     pub orientation_sigma: f64,
     /// General model: ignore the measured orientations.
     pub no_orientation: bool,
+    /// General model: fit per-track error maps with this many knots per map
+    /// ([`crate::calibration::track_maps`]; `None`: straight tracks only).
+    pub track_maps: Option<usize>,
+    /// General model with `track_maps`: fit them only when the straight model fails the
+    /// adequacy test (`auto`, default) or always.
+    pub track_map_selection: MapSelection,
+    /// General model with `track_maps`: the roughness prior τ of the maps, m (`None`: chosen
+    /// by the marginal likelihood).
+    pub track_map_roughness: Option<f64>,
+    /// General model: level of the adequacy test.
+    pub adequacy_level: f64,
 }
 
 impl Default for CalibrateOptions {
@@ -133,6 +145,10 @@ impl Default for CalibrateOptions {
             tcp_sigma: 25e-6,
             orientation_sigma: 1e-4,
             no_orientation: false,
+            track_maps: None,
+            track_map_selection: MapSelection::Auto,
+            track_map_roughness: None,
+            adequacy_level: TrackMapOptions::default().significance,
         }
     }
 }
@@ -219,6 +235,9 @@ pub(super) struct Plan {
     pub(super) split: Option<Split>,
     pub(super) per_chain: CalibrationOptions,
     pub(super) general: GeneralOptions,
+    /// The track maps' options (`knots` 0 when none are asked for).
+    pub(super) maps: TrackMapOptions,
+    pub(super) with_maps: bool,
 }
 
 impl CalibrateOptions {
@@ -303,11 +322,32 @@ impl CalibrateOptions {
             orientation_sigma_rad: self.orientation_sigma,
             ..GeneralOptions::default()
         };
+        let maps = TrackMapOptions {
+            knots: self.track_maps.unwrap_or(TrackMapOptions::default().knots),
+            selection: self.track_map_selection,
+            roughness_m: self.track_map_roughness,
+            significance: self.adequacy_level,
+        };
+        maps.validate().map_err(|e| {
+            CalibrateError::Invalid(
+                e.to_string()
+                    .replace("track_maps.knots", "--track-maps")
+                    .replace("track_maps.roughness_m", "--track-map-roughness")
+                    .replace("track_maps.significance", "--adequacy-level"),
+            )
+        })?;
+        if self.track_maps.is_some() && !matches!(self.model, Which::General | Which::All) {
+            return Err(CalibrateError::Invalid(
+                "--track-maps needs the general model (--model general or all): the per-chain models fit tracker points chain by chain on straight tracks".into(),
+            ));
+        }
         Ok(Plan {
             direction,
             split,
             per_chain,
             general,
+            maps,
+            with_maps: self.track_maps.is_some(),
         })
     }
 

@@ -8,8 +8,7 @@ use super::gauge::GaugeFree;
 use super::options::{MapSelection, TrackMapOptions};
 use crate::calibration::data::Measurement;
 use crate::calibration::general_fit::{
-    GeneralCalibration, GeneralCalibrationError, GeneralFitMode, GeneralOptions,
-    calibrate_general,
+    GeneralCalibration, GeneralCalibrationError, GeneralFitMode, GeneralOptions, calibrate_general,
 };
 use crate::calibration::general_jacobian::{GeneralModel, PoseBlock, predict};
 use crate::calibration::general_params::{GeneralParams, NUM_PARAMS, PER_TRACK, TRACK_BASE};
@@ -164,7 +163,9 @@ pub fn calibrate_general_with_maps(
     let joint = JointProblem::new(&used, nominal, &straight, options, maps);
     let fit = joint.solve()?;
     let name = format!("{}-general-mapped", nominal.params().name);
-    let robot_frame_robot = fit.params.to_robot(&joint.template_with(&fit.maps), &name)?;
+    let robot_frame_robot = fit
+        .params
+        .to_robot(&joint.template_with(&fit.maps), &name)?;
     let robot = fit.params.frame().transform_robot(&robot_frame_robot)?;
     let after = adequacy(
         &robot,
@@ -289,9 +290,11 @@ impl<'a> JointProblem<'a> {
             GeneralFitMode::Subspace => 1.0,
         };
         let bases: [UniformBasis; 3] = std::array::from_fn(|t| {
-            let (lo, hi) = data.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), m| {
-                (a.min(m.q[t]), b.max(m.q[t]))
-            });
+            let (lo, hi) = data
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), m| {
+                    (a.min(m.q[t]), b.max(m.q[t]))
+                });
             let hi = if hi > lo { hi } else { lo + 1e-3 };
             UniformBasis::new(lo, hi, maps.knots + 2)
         });
@@ -386,7 +389,10 @@ impl<'a> JointProblem<'a> {
     /// Index of the first B-spline coefficient of map (`t`, `c`) among all maps'
     /// coefficients.
     fn beta_offset(&self, t: usize, c: usize) -> usize {
-        (0..t).map(|s| COMPONENTS * self.bases[s].len()).sum::<usize>() + c * self.bases[t].len()
+        (0..t)
+            .map(|s| COMPONENTS * self.bases[s].len())
+            .sum::<usize>()
+            + c * self.bases[t].len()
     }
     /// The measurement rows' normal equations at `p`. The 69 columns of the rows are stacked
     /// (one matrix product for their normal matrix); the map columns are accumulated in
@@ -444,7 +450,17 @@ impl<'a> JointProblem<'a> {
             return Err(CalibrationError::NonFinite.into());
         }
         Ok(Evaluated {
-            rows: self.data.iter().map(|m| if self.orient_w > 0.0 && m.orientation.is_some() { 6 } else { 3 }).sum(),
+            rows: self
+                .data
+                .iter()
+                .map(|m| {
+                    if self.orient_w > 0.0 && m.orientation.is_some() {
+                        6
+                    } else {
+                        3
+                    }
+                })
+                .sum(),
             cost: total.cost,
             tcp_cost: total.tcp_cost,
             jtj,
@@ -463,7 +479,13 @@ impl<'a> JointProblem<'a> {
         let data = &self.data[start..start + ws.len()];
         let rows: usize = data
             .iter()
-            .map(|m| if self.orient_w > 0.0 && m.orientation.is_some() { 6 } else { 3 })
+            .map(|m| {
+                if self.orient_w > 0.0 && m.orientation.is_some() {
+                    6
+                } else {
+                    3
+                }
+            })
             .sum();
         let mut j69 = DMatrix::<f64>::zeros(rows, NUM_PARAMS);
         let mut r_all = DVector::<f64>::zeros(rows);
@@ -491,8 +513,7 @@ impl<'a> JointProblem<'a> {
             let spans: [(usize, [f64; 4]); 3] =
                 std::array::from_fn(|t| self.bases[t].weights(m.q[t]));
             let s = self.sw[start + i];
-            let mut blocks: Vec<(Vec3, PoseBlock)> =
-                vec![((pred.tcp - m.tcp) * s, pred.d_tcp * s)];
+            let mut blocks: Vec<(Vec3, PoseBlock)> = vec![((pred.tcp - m.tcp) * s, pred.d_tcp * s)];
             if let (true, Some(or)) = (self.orient_w > 0.0, m.orientation) {
                 let w = s * self.orient_w;
                 let e = log_so3(&(pred.rotation * exp_so3(&or).inverse()));
@@ -646,7 +667,13 @@ impl<'a> JointProblem<'a> {
         let gt_sol = chol_tt.solve(&g_t);
         let g_z = g.rows(NUM_PARAMS, nz) - a_tz.transpose() * &gt_sol;
         let quad_t = g_t.dot(&gt_sol);
-        let log_det_tt: f64 = 2.0 * chol_tt.l_dirty().diagonal().iter().map(|v| v.ln()).sum::<f64>();
+        let log_det_tt: f64 = 2.0
+            * chol_tt
+                .l_dirty()
+                .diagonal()
+                .iter()
+                .map(|v| v.ln())
+                .sum::<f64>();
         let score = |lt: &[f64; MAPS]| -> f64 {
             let pw = lt.map(|l| (self.sigma_p / l.exp()).powi(2));
             let mut sm = s0.clone();
@@ -663,8 +690,14 @@ impl<'a> JointProblem<'a> {
             };
             let quad = quad_t + g_z.dot(&chol.solve(&g_z));
             let fitted = ev.cost + reg_cost0 - quad;
-            let log_det_a =
-                log_det_tt + 2.0 * chol.l_dirty().diagonal().iter().map(|v| v.ln()).sum::<f64>();
+            let log_det_a = log_det_tt
+                + 2.0
+                    * chol
+                        .l_dirty()
+                        .diagonal()
+                        .iter()
+                        .map(|v| v.ln())
+                        .sum::<f64>();
             let log_det_r: f64 = pw
                 .iter()
                 .enumerate()
@@ -676,7 +709,11 @@ impl<'a> JointProblem<'a> {
                 })
                 .sum();
             let value = rows * fitted.max(f64::MIN_POSITIVE).ln() + log_det_a - log_det_r;
-            if value.is_finite() { value } else { f64::INFINITY }
+            if value.is_finite() {
+                value
+            } else {
+                f64::INFINITY
+            }
         };
         // One τ for all maps on the grid, then each map on its own around it.
         let common: Vec<f64> = (0..GRID)
@@ -841,7 +878,8 @@ impl<'a> JointProblem<'a> {
                         * DVector::from_column_slice(&w);
                     band.q.push(q);
                     band.value.push(basis.evaluate(beta, q)[0]);
-                    band.sigma.push((scale2 * bz.dot(&(cov * &bz))).max(0.0).sqrt());
+                    band.sigma
+                        .push((scale2 * bz.dot(&(cov * &bz))).max(0.0).sqrt());
                     debug_assert_eq!(bz.len(), m);
                 }
                 out.push(band);
@@ -877,21 +915,6 @@ fn lower_inverse(l: &DMatrix<f64>) -> DMatrix<f64> {
     x
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn lower_inverse_inverts() {
-        let a = DMatrix::from_fn(7, 7, |i, j| 1.0 / (1.0 + i as f64 + j as f64))
-            + DMatrix::identity(7, 7);
-        let l = a.cholesky().unwrap().l();
-        let x = lower_inverse(&l);
-        assert!((&x * &l - DMatrix::identity(7, 7)).amax() < 1e-13);
-        assert!((0..7).all(|j| (0..j).all(|i| x[(i, j)] == 0.0)));
-    }
-}
-
 /// Index and value of the smallest entry.
 fn minimum(values: &[f64]) -> (usize, f64) {
     values
@@ -914,5 +937,20 @@ fn refine(values: &[f64], k: usize, h: f64) -> f64 {
         (0.5 * h * (y0 - y2) / curvature).clamp(-h, h)
     } else {
         0.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lower_inverse_inverts() {
+        let a = DMatrix::from_fn(7, 7, |i, j| 1.0 / (1.0 + i as f64 + j as f64))
+            + DMatrix::identity(7, 7);
+        let l = a.cholesky().unwrap().l();
+        let x = lower_inverse(&l);
+        assert!((&x * &l - DMatrix::identity(7, 7)).amax() < 1e-13);
+        assert!((0..7).all(|j| (0..j).all(|i| x[(i, j)] == 0.0)));
     }
 }

@@ -69,7 +69,9 @@ mod tests {
     #[test]
     fn null_space_splines_are_orthogonal_to_constants_and_lines_over_the_data() {
         let basis = UniformBasis::new(-0.2, 1.6, 18);
-        let q: Vec<f64> = (0..97).map(|k| -0.2 + 1.8 * ((k * 37) % 97) as f64 / 96.0).collect();
+        let q: Vec<f64> = (0..97)
+            .map(|k| -0.2 + 1.8 * ((k * 37) % 97) as f64 / 96.0)
+            .collect();
         let g = GaugeFree::new(&basis, &q);
         assert_eq!(g.len(), 16);
         let ntn = g.null.transpose() * &g.null;

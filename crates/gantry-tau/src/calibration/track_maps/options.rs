@@ -1,14 +1,15 @@
 //! Options of the track-map calibration.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::calibration::per_chain::CalibrationError;
 
 /// Whether the maps are fitted.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum MapSelection {
     /// Only when the straight model fails the adequacy test (default).
+    #[default]
     Auto,
     /// Always.
     Always,
