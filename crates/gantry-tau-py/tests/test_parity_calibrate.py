@@ -59,6 +59,12 @@ CASES = [
      {"outliers": "keep", "split": "all", "scale": "fixed"}),
     (["--floor-sigma", "25e-6", "--floor-trials", "3", "--model", "nonparallel"],
      {"floor_sigma": 25e-6, "floor_trials": 3, "model": "nonparallel"}),
+    (["--model", "general", "--track-maps", "8", "--track-map-selection", "always"],
+     {"model": "general", "track_maps": 8, "track_map_selection": "always"}),
+    (["--model", "general", "--track-maps", "--track-map-roughness", "2e-5",
+      "--adequacy-level", "0.01"],
+     {"model": "general", "track_maps": 16, "track_map_roughness": 2e-5,
+      "adequacy_level": 0.01}),
 ]
 
 

@@ -29,6 +29,14 @@ def test_campaign_with_design_matches_the_cli(cli, tmp_path):
               "true_robot": "ideal", "min": [0.1, 2.0, -1.0]})
 
 
+def test_campaign_with_bent_tracks_matches_the_cli(cli, tmp_path):
+    _compare(cli, tmp_path, ["--poses", "40", "--layers", "2", "--track-bends",
+                             "8e-5,1e-4,2e-4"],
+             {"poses": 40, "layers": 2, "track_bends": [8e-5, 1e-4, 2e-4]})
+    true_robot = (tmp_path / "c" / "true_robot.toml").read_text()
+    assert "[tracks.error_map]" in true_robot
+
+
 def test_an_unknown_option_names_itself():
     import pytest
     with pytest.raises(ValueError, match="posess"):

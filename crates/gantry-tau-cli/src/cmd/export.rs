@@ -68,6 +68,9 @@ pub fn run(args: &Args) -> Result<()> {
         options.q = Some([q.x, q.y, q.z]);
     }
     let result = export(&ExportRequest { robot, options })?;
+    if let Some(note) = &result.not_represented {
+        eprintln!("note: {note}");
+    }
     if args.out.is_none() {
         print!("{}", result.text);
     }

@@ -315,6 +315,21 @@ fn campaign_calibrate_validate_simulate_reproduce_follow_the_schema() {
     assert!(v["nonparallel"]["validation"]["mean_mm"].is_number(), "{v}");
     let v = success(&["calibrate", "--data", s(&data), "--json", "--model", "all"]);
     assert!(v["general"]["validation"]["mean_mm"].is_number(), "{v}");
+    assert!(v["general"]["adequacy"]["ratio"].is_number(), "{v}");
+    let v = success(&[
+        "calibrate",
+        "--data",
+        s(&data),
+        "--json",
+        "--model",
+        "general",
+        "--track-maps",
+        "8",
+        "--track-map-selection",
+        "always",
+    ]);
+    let fitted = &v["general"]["track_maps"]["fitted"];
+    assert_eq!(fitted["bands"].as_array().map(Vec::len), Some(9), "{v}");
     failure(
         &["calibrate", "--data", s(&d.join("none.csv")), "--json"],
         2,

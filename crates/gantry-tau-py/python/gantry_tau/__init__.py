@@ -112,7 +112,11 @@ def calibrate(nominal, q=None, tcp=None, *, data=None, joints=None, out=None, pr
     ``parallel_direction``, ``outliers``, ``force``, ``frame``, ``explicit``,
     ``max_iterations``, ``floor_sigma``, ``floor_trials``, ``units``, ``columns`` and the
     general model's ``priors`` (a TOML file, or a dict of its keys), ``general_fit``,
-    ``prior_factor``, ``tcp_sigma``, ``orientation_sigma``, ``no_orientation``.
+    ``prior_factor``, ``tcp_sigma``, ``orientation_sigma``, ``no_orientation``, its track
+    error maps ``track_maps`` (knots per map, e.g. 16; ``None``: straight tracks),
+    ``track_map_selection`` (``auto``: only when the adequacy test fails, or ``always``),
+    ``track_map_roughness`` (m; ``None``: chosen by the marginal likelihood) and the
+    ``adequacy_level`` of the adequacy test.
 
     The measurements are the cart positions ``q`` and TCPs ``tcp`` ((N, 3) arrays, m, tracker
     frame) or the measurement file ``data`` (``--data``; with ``joints``, a tracker export

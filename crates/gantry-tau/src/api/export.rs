@@ -101,6 +101,9 @@ pub struct Export {
     pub robot: String,
     /// The TCP of the reference configuration, m (robot frame).
     pub tcp_m: [f64; 3],
+    /// What the format cannot represent of this robot (`null`: nothing): the track error maps,
+    /// with their largest displacement. The model is then that of the straight-track robot.
+    pub not_represented: Option<String>,
     /// The model's text (MJCF or URDF).
     #[serde(skip)]
     pub text: String,
@@ -109,14 +112,46 @@ pub struct Export {
     pub files: Vec<OutputFile>,
 }
 
+/// The robot without its track error maps, and the note that says so (MJCF and URDF joints
+/// are straight prismatic joints).
+fn without_maps(robot: &Robot) -> Result<(Robot, Option<String>), Failure> {
+    if !robot.has_track_maps() {
+        return Ok((robot.clone(), None));
+    }
+    let mut largest: f64 = 0.0;
+    for t in 0..3 {
+        if let Some(map) = robot.track_map(t) {
+            let [a, b] = robot.tracks()[t].stroke;
+            for i in 0..=200 {
+                let q = a + (b - a) * f64::from(i) / 200.0;
+                largest = largest.max(map.at(q).offset.norm());
+            }
+        }
+    }
+    let mut p = robot.params().clone();
+    for t in &mut p.tracks {
+        t.error_map = None;
+    }
+    let straight = Robot::new(p).or_fail_with(|| "the robot without its track maps")?;
+    Ok((
+        straight,
+        Some(format!(
+            "the track error maps (largest displacement {:.4} mm over the strokes) are not represented: MJCF and URDF prismatic joints are straight, so the model is the straight-track robot",
+            largest * 1e3
+        )),
+    ))
+}
+
 /// `export`.
 ///
 /// # Errors
 /// A URDF without `out` (usage), a reference configuration without an assembly, an invalid
 /// point radius (`--point-radius: …`).
 pub fn export(request: &ExportRequest) -> Result<Export, Failure> {
-    let (robot, o) = (&request.robot, &request.options);
+    let o = &request.options;
     o.check()?;
+    let (straight, not_represented) = without_maps(&request.robot)?;
+    let robot = &straight;
     let q = match o.q {
         Some(q) => Vec3::from(q),
         None => {
@@ -168,6 +203,7 @@ pub fn export(request: &ExportRequest) -> Result<Export, Failure> {
         q_m: [q.x, q.y, q.z],
         robot: robot.params().name.clone(),
         tcp_m: [tcp.x, tcp.y, tcp.z],
+        not_represented,
         text,
         files,
     })

@@ -281,3 +281,42 @@ fn maps_recover_bent_tracks_and_stay_off_straight_ones() {
     assert!(covered >= 7, "{fractions:?}");
     assert!(fractions.iter().all(|f| *f >= 0.5), "{fractions:?}");
 }
+
+/// The power balance $\tau\cdot\dot q = dE/dt$ along $q(t) = q_0 + \dot q t + \tfrac12\ddot q t^2$
+/// (central difference of the exact energy, which uses the bent cart paths): the relative
+/// mismatch, worst over a few states.
+fn power_mismatch(robot: &Robot) -> f64 {
+    use gantry_tau::dynamics::general as dynamics;
+    let mut worst: f64 = 0.0;
+    let mut ws = Workspace::default();
+    for k in 0..8 {
+        let f = f64::from(k);
+        let x = Vec3::new(0.4 + 0.1 * f, 2.2 + 0.03 * f, -0.8 + 0.04 * f);
+        let q0 = *general::inverse(robot, &x, &mut ws).unwrap().q();
+        let qd = Vec3::new(1.5 - 0.3 * f, -1.2 + 0.2 * f, 0.9);
+        let qdd = Vec3::new(15.0, -10.0 + 2.0 * f, 8.0 - f);
+        let energy = |t: f64, ws: &mut Workspace| {
+            let q = q0 + qd * t + qdd * (0.5 * t * t);
+            let v = qd + qdd * t;
+            let s = general::forward(robot, &q, ws).unwrap();
+            let m = s.motion(robot, &v).unwrap();
+            dynamics::energy(robot, &m).unwrap().total()
+        };
+        let h = 1e-5;
+        let s0 = general::forward(robot, &q0, &mut ws).unwrap();
+        let m0 = s0.motion(robot, &qd).unwrap();
+        let tau = dynamics::inverse(robot, &m0, &qdd).unwrap();
+        let de = (energy(h, &mut ws) - energy(-h, &mut ws)) / (2.0 * h);
+        worst = worst.max((tau.dot(&qd) - de).abs() / (tau.abs().dot(&qd.abs())));
+    }
+    worst
+}
+
+#[test]
+fn dynamics_on_bent_tracks_neglect_only_the_carts_own_curvature_terms() {
+    let (straight, bent) = (power_mismatch(&truth(false)), power_mismatch(&truth(true)));
+    println!("power balance mismatch: straight {straight:.1e}, bent {bent:.1e}");
+    assert!(straight < 1e-7, "{straight:e}");
+    // The carts' own terms use the straight c: measured 1.5e-4 (the maps' slope is ~5e-4).
+    assert!(bent < 5e-4, "{bent:e}");
+}

@@ -224,7 +224,7 @@ mod tests {
     fn chi2_tail_is_a_half_at_the_median_and_small_far_out() {
         assert!((chi2_upper(1000.0 - 2.0 / 3.0, 1000.0) - 0.5).abs() < 0.01);
         assert!(chi2_upper(1200.0, 1000.0) < 1e-3);
-        assert!(chi2_upper(900.0, 1000.0) > 0.99);
+        assert!(chi2_upper(850.0, 1000.0) > 0.999);
         assert!((erfc(0.0) - 1.0).abs() < 1e-7 && (erfc(1.0) - 0.157_299_2).abs() < 1e-7);
         assert!((erfc(-1.0) - 1.842_700_8).abs() < 1e-7);
     }

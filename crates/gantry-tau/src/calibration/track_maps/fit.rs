@@ -68,9 +68,12 @@ pub struct TrackMapFit {
     pub roughness_m: [f64; MAPS],
     /// Whether τ was chosen by the marginal likelihood (else stated).
     pub roughness_chosen: bool,
-    /// The 69 parameters fitted with the maps.
+    /// The 69 parameters fitted with the maps (in the JSON as the general model's `values`).
+    #[serde(skip)]
     pub params: GeneralParams,
-    /// The maps, robot frame, as written into the robot file.
+    /// The maps, robot frame, as written into the robot file (not in the JSON: the file has
+    /// them).
+    #[serde(skip)]
     pub maps: Vec<TrackMapParams>,
     /// Free map coordinates (after the gauges).
     pub map_parameters: usize,
