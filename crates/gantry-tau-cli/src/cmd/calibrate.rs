@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use gantry_tau::ModelKind;
 use gantry_tau::api::calibrate::{CalibrateOptions, CalibrateRequest, Calibration, calibrate};
+use gantry_tau_report::write_figure_with;
 use gantry_tau_report::write_validation_plots;
 
 use crate::common::RobotArg;
@@ -310,5 +311,29 @@ fn write_plots(dir: &Path, r: &Calibration, plot: &PlotArgs) -> Result<Vec<PathB
     if let Some(g) = &r.general {
         named.push((ModelKind::General, &g.validation));
     }
-    Ok(write_validation_plots(dir, &named, &plot.options()?)?)
+    let options = plot.options()?;
+    let mut paths = write_validation_plots(dir, &named, &options)?;
+    if let Some(g) = &r.general {
+        use gantry_tau_report::figures::track_maps::{map_bands, residual_pattern};
+        let straight = residual_pattern(&g.adequacy, "straight tracks");
+        paths.extend(write_figure_with(
+            &straight,
+            &dir.join("residuals_straight"),
+            &options,
+        )?);
+        if let Some(f) = g.track_maps.as_ref().and_then(|m| m.fitted.as_ref()) {
+            let mapped = residual_pattern(&f.adequacy, "with the track maps");
+            paths.extend(write_figure_with(
+                &mapped,
+                &dir.join("residuals_mapped"),
+                &options,
+            )?);
+            paths.extend(write_figure_with(
+                &map_bands(f),
+                &dir.join("track_maps"),
+                &options,
+            )?);
+        }
+    }
+    Ok(paths)
 }

@@ -7,5 +7,6 @@ pub mod control;
 pub mod fig5;
 pub mod plan;
 pub mod robot;
+pub mod track_maps;
 pub mod view;
 pub mod workspace;
