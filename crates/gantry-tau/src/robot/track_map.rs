@@ -8,8 +8,10 @@
 //!
 //! Each function is a uniform cubic B-spline $e(q) = \sum_j \beta_j B_j(q)$ on
 //! $[q_{\min}, q_{\max}]$ (the range the calibration's data covered) with `n` coefficients and
-//! `n - 3` intervals of width $h = (q_{\max} - q_{\min})/(n - 3)$; beyond the range it is
-//! continued linearly (value and slope of the end: $C^1$, the second derivative jumps to 0).
+//! `n - 3` intervals of width $h = (q_{\max} - q_{\min})/(n - 3)$. Beyond the range, where the
+//! data said nothing, it levels off: $e(b + x) = e(b) + e'(b)\,h\,(1 - e^{-x/h})$ (and alike
+//! below $a$), $C^1$ at the end and bounded by $|e'(b)|h$ beyond it (a straight continuation
+//! of a noisy end slope would grow without bound over the rest of the stroke).
 
 use serde::{Deserialize, Serialize};
 
@@ -53,7 +55,8 @@ pub struct BasisSpan {
     pub d2: [f64; 4],
 }
 
-/// A uniform cubic B-spline basis of `n` functions on `[a, b]`, continued linearly beyond.
+/// A uniform cubic B-spline basis of `n` functions on `[a, b]`, levelled off beyond (see the
+/// module documentation).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct UniformBasis {
     a: f64,
@@ -126,35 +129,45 @@ impl UniformBasis {
             ],
         }
     }
-    /// The weights $w_j$ with $e(q) = \sum_j w_j \beta_j$, including the linear continuation
-    /// beyond `[a, b]`: `(first, [w; 4])`.
+    /// Beyond the range by `x` (signed, 0 inside): the factors $(g, g', g'')$ of the end
+    /// slope in the value, slope and curvature, $g = h(1 - e^{-|x|/h})\operatorname{sgn}x$.
+    #[inline]
     #[must_use]
-    pub fn weights(&self, q: f64) -> (usize, [f64; 4]) {
-        let (edge, beyond) = if q < self.a {
-            (self.a, q - self.a)
-        } else if q > self.b {
-            (self.b, q - self.b)
-        } else {
-            let s = self.span(q);
-            return (s.first, s.value);
-        };
-        let s = self.span(edge);
+    pub fn beyond(&self, q: f64) -> (f64, [f64; 3]) {
+        let edge = q.clamp(self.a, self.b);
+        let x = q - edge;
+        if x == 0.0 {
+            return (edge, [0.0, 1.0, 0.0]);
+        }
+        let decay = (-x.abs() / self.h).exp();
         (
-            s.first,
-            std::array::from_fn(|j| s.value[j] + s.d1[j] * beyond),
+            edge,
+            [
+                self.h * (1.0 - decay) * x.signum(),
+                decay,
+                -decay / self.h * x.signum(),
+            ],
         )
     }
-    /// $(e, e', e'')$ of coefficients `beta` at `q` (with the linear continuation).
+    /// The weights $w_j$ with $e(q) = \sum_j w_j \beta_j$, including the continuation beyond
+    /// `[a, b]`: `(first, [w; 4])`.
+    #[must_use]
+    pub fn weights(&self, q: f64) -> (usize, [f64; 4]) {
+        let (edge, [g, _, _]) = self.beyond(q);
+        let s = self.span(edge);
+        (s.first, std::array::from_fn(|j| s.value[j] + s.d1[j] * g))
+    }
+    /// $(e, e', e'')$ of coefficients `beta` at `q` (with the continuation beyond the range).
     #[must_use]
     pub fn evaluate(&self, beta: &[f64], q: f64) -> [f64; 3] {
-        let edge = q.clamp(self.a, self.b);
+        let (edge, [g, g1, g2]) = self.beyond(q);
         let s = self.span(edge);
         let dot = |w: &[f64; 4]| (0..4).map(|j| w[j] * beta[s.first + j]).sum::<f64>();
-        let (v, d1, d2) = (dot(&s.value), dot(&s.d1), dot(&s.d2));
+        let (v, d1) = (dot(&s.value), dot(&s.d1));
         if q == edge {
-            [v, d1, d2]
+            [v, d1, dot(&s.d2)]
         } else {
-            [v + d1 * (q - edge), d1, 0.0]
+            [v + d1 * g, d1 * g1, d1 * g2]
         }
     }
 }
@@ -313,13 +326,22 @@ mod tests {
                 assert!(((f(q + h)[1] - f(q - h)[1]) / (2.0 * h) - d2).abs() < 1e-7);
             }
         }
-        // Linear continuation beyond the range: C¹ at the ends.
+        // Beyond the range: C¹ at the ends, levelling off, its derivatives the differences'.
         let [v, d1, _] = basis.evaluate(&beta, 1.7);
-        let [v2, d12, d22] = basis.evaluate(&beta, 1.9);
-        assert!((v2 - (v + 0.2 * d1)).abs() < 1e-18 && d12 == d1 && d22 == 0.0);
-        let (first, w) = basis.weights(1.9);
-        let by_weights: f64 = (0..4).map(|j| w[j] * beta[first + j]).sum();
-        assert!((by_weights - v2).abs() < 1e-18);
+        let just = basis.evaluate(&beta, 1.7 + 1e-12);
+        assert!((just[0] - v).abs() < 1e-15 && (just[1] - d1).abs() < 1e-12);
+        let far = basis.evaluate(&beta, 50.0);
+        assert!((far[0] - (v + d1 * 2.0 / 15.0)).abs() < 1e-15 && far[1].abs() < 1e-12);
+        for q in [-0.9, -0.35, 1.75, 2.3] {
+            let h = 1e-6;
+            let [_, d1, d2] = basis.evaluate(&beta, q);
+            let f = |q: f64| basis.evaluate(&beta, q);
+            assert!(((f(q + h)[0] - f(q - h)[0]) / (2.0 * h) - d1).abs() < 1e-9);
+            assert!(((f(q + h)[1] - f(q - h)[1]) / (2.0 * h) - d2).abs() < 1e-7);
+            let (first, w) = basis.weights(q);
+            let by_weights: f64 = (0..4).map(|j| w[j] * beta[first + j]).sum();
+            assert!((by_weights - f(q)[0]).abs() < 1e-18);
+        }
     }
 
     #[test]

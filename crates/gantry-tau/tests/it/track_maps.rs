@@ -142,12 +142,17 @@ fn judge(robot: &Robot, c: &Case) -> (f64, f64) {
 }
 
 fn calibrate(c: &Case, selection: MapSelection) -> MappedCalibration {
+    calibrate_with(c, selection, 16)
+}
+
+fn calibrate_with(c: &Case, selection: MapSelection, knots: usize) -> MappedCalibration {
     calibrate_general_with_maps(
         &c.cal,
         &samples::lth_prototype(),
         &GeneralOptions::default(),
         &TrackMapOptions {
             selection,
+            knots,
             ..Default::default()
         },
     )
@@ -167,6 +172,12 @@ fn maps_recover_bent_tracks_and_stay_off_straight_ones() {
     let (e_bent, v_bent) = judge(&sb.robot, &bent);
     let (e_straight, v_straight) = judge(&ss.robot, &straight);
     let (e_always, _) = judge(&sa.robot, &straight);
+    let (e_eight, v_eight) = judge(&calibrate_with(&bent, MapSelection::Auto, 8).robot, &bent);
+    println!(
+        "bent, maps with 8 knots: truth {:.4} mm, validation {:.4} mm",
+        e_eight * 1e3,
+        v_eight * 1e3
+    );
     let fit = sb.maps.as_ref().expect("maps fitted on the bent campaign");
     println!(
         "bent, no maps: truth {:.4} mm, validation {:.4} mm (floor {:.4}), σ̂/σ {:.3} p {:.1e}: {}",
