@@ -319,14 +319,15 @@ pub fn energy(robot: &Robot, motion: &Motion) -> Result<Energy, DynamicsError> {
     let mut kinetic = 0.0;
     let mut potential = 0.0;
     let links = state.links();
+    let tangent = links.tangents(robot);
     for (t, tr) in tracks.iter().enumerate() {
-        kinetic += 0.5 * tr.cart_mass * (links.tangent[t] * qd[t]).norm_squared();
+        kinetic += 0.5 * tr.cart_mass * (tangent[t] * qd[t]).norm_squared();
         potential -= tr.cart_mass * gravity.dot(&robot.cart_point(t, q[t]));
     }
     for (k, l) in robot.links().iter().enumerate() {
         let t = l.chain;
         let rho = &links.rho[k];
-        let vel = (links.tangent[t] * qd[t] + v + w.cross(rho)) * 0.5;
+        let vel = (tangent[t] * qd[t] + v + w.cross(rho)) * 0.5;
         let pos = (robot.cart_point(t, q[t]) + l.cart_joint + x + rho) * 0.5;
         kinetic += 0.5 * l.mass * vel.norm_squared();
         potential -= l.mass * gravity.dot(&pos);

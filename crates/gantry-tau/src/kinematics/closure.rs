@@ -35,11 +35,8 @@ pub struct LinkVectors {
     pub delta: [Vec3; 6],
     /// $\rho_k = R b_k$: from the plate origin to the plate joint.
     pub rho: [Vec3; 6],
-    /// Per track the tangent $p_t'(q_t) = c_t + e_t'(q_t)$ of the cart path (the track vector
-    /// $c_t$ on a straight track; [`crate::robot::track_map`]).
-    pub tangent: [Vec3; 3],
-    /// Per track the curvature vector $p_t''(q_t) = e_t''(q_t)$, 1/m (zero on a straight track).
-    pub curvature: [Vec3; 3],
+    /// The cart positions they were built at, m (for the tangents of bent tracks).
+    pub q: Vec3,
 }
 
 impl LinkVectors {
@@ -48,18 +45,36 @@ impl LinkVectors {
     #[inline]
     pub fn new(robot: &Robot, q: &Vec3, pose: &PlatePose) -> Self {
         let links = robot.links();
-        let carts: [(Vec3, Vec3, Vec3); 3] = std::array::from_fn(|t| robot.cart_motion(t, q[t]));
+        let carts: [Vec3; 3] = std::array::from_fn(|t| robot.cart_point(t, q[t]));
         let rho: [Vec3; 6] = std::array::from_fn(|k| pose.rotation * links[k].plate_joint);
         let delta = std::array::from_fn(|k| {
             let l = &links[k];
-            pose.position + rho[k] - carts[l.chain].0 - l.cart_joint
+            pose.position + rho[k] - carts[l.chain] - l.cart_joint
         });
-        Self {
-            delta,
-            rho,
-            tangent: carts.map(|c| c.1),
-            curvature: carts.map(|c| c.2),
-        }
+        Self { delta, rho, q: *q }
+    }
+
+    /// Per track the tangent $p_t'(q_t) = c_t + e_t'(q_t)$ of the cart path at [`Self::q`]
+    /// (the track vector $c_t$ on a straight track; [`crate::robot::track_map`]).
+    #[must_use]
+    #[inline]
+    pub fn tangents(&self, robot: &Robot) -> [Vec3; 3] {
+        std::array::from_fn(|t| match robot.track_map(t) {
+            Some(m) => robot.tracks()[t].c + m.at(self.q[t]).slope,
+            None => robot.tracks()[t].c,
+        })
+    }
+
+    /// Per track the curvature vector $p_t''(q_t) = e_t''(q_t)$ (1/m) at [`Self::q`]: zero on
+    /// a straight track.
+    #[must_use]
+    #[inline]
+    pub fn curvatures(&self, robot: &Robot) -> [Vec3; 3] {
+        std::array::from_fn(|t| {
+            robot
+                .track_map(t)
+                .map_or_else(Vec3::zeros, |m| m.at(self.q[t]).curvature)
+        })
     }
 
     /// The closure residuals $|\Delta_k|^2 - L_k^2$, m².
@@ -98,8 +113,9 @@ impl LinkVectors {
     #[inline(always)]
     fn track_columns(&self, robot: &Robot) -> [[f64; 6]; 3] {
         let mut b = [[0.0; 6]; 3];
+        let tangent = self.tangents(robot);
         for (k, l) in robot.links().iter().enumerate() {
-            b[l.chain][k] = self.delta[k].dot(&self.tangent[l.chain]);
+            b[l.chain][k] = self.delta[k].dot(&tangent[l.chain]);
         }
         b
     }
@@ -114,12 +130,23 @@ impl LinkVectors {
         let v = Vec3::new(twist[0], twist[1], twist[2]);
         let w = Vec3::new(twist[3], twist[4], twist[5]);
         let links = robot.links();
+        let tangent = self.tangents(robot);
+        let bent = robot.has_track_maps();
+        let curvature = if bent {
+            self.curvatures(robot)
+        } else {
+            [Vec3::zeros(); 3]
+        };
         Vec6::from_fn(|k, _| {
             let t = links[k].chain;
             let wr = w.cross(&self.rho[k]);
-            let dd = v + wr - self.tangent[t] * qd[t];
-            let bend = self.delta[k].dot(&self.curvature[t]) * qd[t] * qd[t];
-            -dd.norm_squared() - self.delta[k].dot(&w.cross(&wr)) + bend
+            let dd = v + wr - tangent[t] * qd[t];
+            let straight = -dd.norm_squared() - self.delta[k].dot(&w.cross(&wr));
+            if bent {
+                straight + self.delta[k].dot(&curvature[t]) * qd[t] * qd[t]
+            } else {
+                straight
+            }
         })
     }
 }

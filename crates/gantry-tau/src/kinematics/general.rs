@@ -232,12 +232,13 @@ impl Unknowns for TcpUnknowns {
     }
     fn step_rows(&self, robot: &Robot, links: &LinkVectors) -> [[f64; 6]; 6] {
         let arm = self.rotation * self.tool;
+        let tangent = links.tangents(robot);
         std::array::from_fn(|k| {
             let ch = robot.links()[k].chain;
             let d = &links.delta[k];
             let m = (links.rho[k] - arm).cross(d);
             let mut row = [0.0, 0.0, 0.0, m.x, m.y, m.z];
-            row[ch] = -d.dot(&links.tangent[ch]);
+            row[ch] = -d.dot(&tangent[ch]);
             row
         })
     }

@@ -224,7 +224,7 @@ impl Robot {
     pub fn cart_point(&self, t: usize, q: f64) -> Vec3 {
         let straight = self.tracks[t].point(q);
         match &self.maps[t] {
-            Some(m) => straight + m.at(q).offset,
+            Some(m) => straight + m.offset(q),
             None => straight,
         }
     }

@@ -9,15 +9,18 @@
 //! Each function is a uniform cubic B-spline $e(q) = \sum_j \beta_j B_j(q)$ on
 //! $[q_{\min}, q_{\max}]$ (the range the calibration's data covered) with `n` coefficients and
 //! `n - 3` intervals of width $h = (q_{\max} - q_{\min})/(n - 3)$. Beyond the range, where the
-//! data said nothing, it levels off: $e(b + x) = e(b) + e'(b)\,h\,(1 - e^{-x/h})$ (and alike
-//! below $a$), $C^1$ at the end and bounded by $|e'(b)|h$ beyond it (a straight continuation
-//! of a noisy end slope would grow without bound over the rest of the stroke).
+//! data said nothing, it levels off: $e(b + x) = e(b) + e'(b)\,\ell\,(1 - e^{-x/\ell})$ with
+//! $\ell = 3h$ (and alike below $a$), $C^1$ at the end, nearly straight just beyond it and
+//! bounded by $|e'(b)|\ell$ (a straight continuation of a noisy end slope would grow without
+//! bound over the rest of the stroke).
 
 use serde::{Deserialize, Serialize};
 
 use crate::error::ModelError;
 use crate::math::Vec3;
 
+/// The length over which a map levels off beyond its range, in knot intervals $h$.
+pub const LEVEL_OFF_INTERVALS: f64 = 3.0;
 /// Fewest coefficients of a map (one cubic interval).
 pub const MIN_MAP_COEFFICIENTS: usize = 4;
 /// Most coefficients of a map.
@@ -130,7 +133,8 @@ impl UniformBasis {
         }
     }
     /// Beyond the range by `x` (signed, 0 inside): the factors $(g, g', g'')$ of the end
-    /// slope in the value, slope and curvature, $g = h(1 - e^{-|x|/h})\operatorname{sgn}x$.
+    /// slope in the value, slope and curvature, $g = \ell(1 - e^{-|x|/\ell})\operatorname{sgn}x$,
+    /// $\ell$ = [`LEVEL_OFF_INTERVALS`] $h$.
     #[inline]
     #[must_use]
     pub fn beyond(&self, q: f64) -> (f64, [f64; 3]) {
@@ -139,13 +143,14 @@ impl UniformBasis {
         if x == 0.0 {
             return (edge, [0.0, 1.0, 0.0]);
         }
-        let decay = (-x.abs() / self.h).exp();
+        let l = LEVEL_OFF_INTERVALS * self.h;
+        let decay = (-x.abs() / l).exp();
         (
             edge,
             [
-                self.h * (1.0 - decay) * x.signum(),
+                l * (1.0 - decay) * x.signum(),
                 decay,
-                -decay / self.h * x.signum(),
+                -decay / l * x.signum(),
             ],
         )
     }
@@ -279,7 +284,23 @@ impl TrackMap {
     pub fn components(&self, q: f64) -> Vec3 {
         Vec3::from_fn(|c, _| self.basis.evaluate(&self.coefficients[c], q)[0])
     }
-    /// The displacement and its derivatives at `q`.
+    /// The displacement $e(q)$ alone, m, world frame. Not inlined: the straight tracks' path
+    /// of the kinematics stays as small as it was.
+    #[inline(never)]
+    #[must_use]
+    pub fn offset(&self, q: f64) -> Vec3 {
+        let (edge, [g, _, _]) = self.basis.beyond(q);
+        let s = self.basis.span(edge);
+        let mut e = Vec3::zeros();
+        for (c, d) in self.directions.iter().enumerate() {
+            let beta = &self.coefficients[c][s.first..s.first + 4];
+            let w: [f64; 4] = std::array::from_fn(|j| s.value[j] + s.d1[j] * g);
+            e += d * (w[0] * beta[0] + w[1] * beta[1] + w[2] * beta[2] + w[3] * beta[3]);
+        }
+        e
+    }
+    /// The displacement and its derivatives at `q` (not inlined, as [`Self::offset`]).
+    #[inline(never)]
     #[must_use]
     pub fn at(&self, q: f64) -> MapPoint {
         let mut p = MapPoint {
@@ -287,18 +308,22 @@ impl TrackMap {
             slope: Vec3::zeros(),
             curvature: Vec3::zeros(),
         };
-        let edge = q.clamp(self.basis.a, self.basis.b);
+        let (edge, [g, g1, g2]) = self.basis.beyond(q);
         let s = self.basis.span(edge);
-        let beyond = q - edge;
+        let inside = q == edge;
         for (c, d) in self.directions.iter().enumerate() {
             let beta = &self.coefficients[c][s.first..s.first + 4];
             let dot =
                 |w: &[f64; 4]| w[0] * beta[0] + w[1] * beta[1] + w[2] * beta[2] + w[3] * beta[3];
             let (v, d1) = (dot(&s.value), dot(&s.d1));
-            p.offset += d * (v + d1 * beyond);
-            p.slope += d * d1;
-            if beyond == 0.0 {
+            if inside {
+                p.offset += d * v;
+                p.slope += d * d1;
                 p.curvature += d * dot(&s.d2);
+            } else {
+                p.offset += d * (v + d1 * g);
+                p.slope += d * (d1 * g1);
+                p.curvature += d * (d1 * g2);
             }
         }
         p
@@ -331,7 +356,7 @@ mod tests {
         let just = basis.evaluate(&beta, 1.7 + 1e-12);
         assert!((just[0] - v).abs() < 1e-15 && (just[1] - d1).abs() < 1e-12);
         let far = basis.evaluate(&beta, 50.0);
-        assert!((far[0] - (v + d1 * 2.0 / 15.0)).abs() < 1e-15 && far[1].abs() < 1e-12);
+        assert!((far[0] - (v + d1 * 3.0 * 2.0 / 15.0)).abs() < 1e-15 && far[1].abs() < 1e-12);
         for q in [-0.9, -0.35, 1.75, 2.3] {
             let h = 1e-6;
             let [_, d1, d2] = basis.evaluate(&beta, q);
