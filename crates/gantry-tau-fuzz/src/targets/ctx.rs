@@ -2,6 +2,7 @@
 //! work budget.
 
 use super::corpus::{CSV_CORPUS, ROBOT_CORPUS};
+use gantry_tau::calibration::{TrackBends, bend_tracks};
 use gantry_tau::kinematics::chain;
 use gantry_tau::math::Vec3;
 use gantry_tau::robot::{ChainModel, Robot, samples};
@@ -59,10 +60,17 @@ impl Ctx {
     /// Loads the samples and the corpus; `hang_secs` is the watchdog's limit, from which the
     /// simulation budget follows.
     pub fn new(hang_secs: f64) -> Self {
-        let robots: Vec<Robot> = samples::SAMPLES
+        let mut robots: Vec<Robot> = samples::SAMPLES
             .iter()
             .map(|(n, _)| samples::load(n).expect("embedded sample is valid"))
             .collect();
+        // A robot with track error maps (the LTH prototype bent by the campaign's default
+        // bends): every kinematics, dynamics, simulation, export and plan case may draw it, and
+        // its file seeds the robot-file mutations of the maps' fields.
+        let bent = bend_tracks(&robots[0], &TrackBends::default(), 11)
+            .expect("the default bends are valid");
+        let bent_text = bent.to_toml_string();
+        robots.push(bent);
         let chains = robots
             .iter()
             .map(|r| {
@@ -87,6 +95,7 @@ impl Ctx {
             .iter()
             .map(|(n, t)| (format!("samples::{n}"), (*t).to_owned()))
             .collect();
+        robot_seeds.push(("bent-tracks".to_owned(), bent_text));
         robot_seeds.extend(
             ROBOT_CORPUS
                 .iter()
