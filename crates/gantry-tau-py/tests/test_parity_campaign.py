@@ -37,6 +37,12 @@ def test_campaign_with_bent_tracks_matches_the_cli(cli, tmp_path):
     assert "[tracks.error_map]" in true_robot
 
 
+def test_campaign_with_a_design_for_track_maps_matches_the_cli(cli, tmp_path):
+    _compare(cli, tmp_path, ["--poses", "60", "--layers", "3", "--design", "40",
+                             "--design-track-maps", "4"],
+             {"poses": 60, "layers": 3, "design": 40, "design_track_maps": 4})
+
+
 def test_an_unknown_option_names_itself():
     import pytest
     with pytest.raises(ValueError, match="posess"):

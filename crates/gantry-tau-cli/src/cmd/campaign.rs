@@ -83,6 +83,10 @@ pub struct Args {
     /// candidates are printed and written to campaign.json.
     #[arg(long, value_name = "N")]
     pub design: Option<usize>,
+    /// With --design: include per-track error maps of KNOTS knots in the design's Jacobian
+    /// (their gauge-free coordinates, prior σ 50 µm), for `calibrate --track-maps`.
+    #[arg(long, value_name = "KNOTS")]
+    pub design_track_maps: Option<usize>,
     /// Bend the true robot's tracks: `SAG,WAVINESS,PITCH` in m (a half-sine sag between the
     /// stroke's ends, a 3-period lateral waviness and a pitch error along each track, sizes
     /// drawn per track within ±20 %; seeded by --error-seed), e.g. `80e-6,100e-6,200e-6`.
@@ -166,6 +170,7 @@ fn options(args: &Args) -> CampaignOptions {
         tracker_roll_deg: args.tracker_roll_deg,
         orientation: args.orientation,
         design: args.design,
+        design_track_maps: args.design_track_maps,
         out: args.out.display().to_string(),
         ..CampaignOptions::default()
     }

@@ -10,7 +10,8 @@ use serde::{Deserialize, Serialize};
 
 use super::OutputFile;
 use super::failure::{Failure, OrFail, check_range};
-use crate::calibration::design::{Design, DesignOptions, design_general};
+use crate::calibration::design::{Design, DesignOptions, design_d_optimal, design_general};
+use crate::calibration::track_maps::identification_jacobian_with_maps;
 use crate::calibration::validation::noise_floor_mean;
 use crate::calibration::{
     Campaign, CampaignOptions as GenerateOptions, MAX_POSES, MAX_SIGMA, Noise, PriorSigmas,
@@ -68,6 +69,10 @@ pub struct CampaignOptions {
     /// Keep only N of the candidate poses, chosen by greedy D-optimal design for the general
     /// model's calibration (the nominal robot's identification Jacobian, default prior σ's).
     pub design: Option<usize>,
+    /// With `design`: include the gauge-free coordinates of per-track error maps with this
+    /// many knots (prior σ 50 µm each) in the design's Jacobian, so that the poses determine
+    /// the maps of `calibrate --track-maps` too.
+    pub design_track_maps: Option<usize>,
     /// Bend the true robot's tracks ([`crate::calibration::bend_tracks`], seeded by
     /// `error_seed`): sag, lateral waviness and pitch error, m each (`None`: straight tracks).
     pub track_bends: Option<[f64; 3]>,
@@ -99,6 +104,7 @@ impl Default for CampaignOptions {
             tracker_offset: [2.0, -0.5, 0.3],
             orientation: false,
             design: None,
+            design_track_maps: None,
             track_bends: None,
             out: String::new(),
         }
@@ -144,6 +150,18 @@ impl CampaignOptions {
             ("--tracker-roll-deg", self.tracker_roll_deg),
         ] {
             check_range(option, v, -360.0, 360.0)?;
+        }
+        if let Some(k) = self.design_track_maps {
+            if self.design.is_none() {
+                return Err(Failure::Invalid(
+                    "--design-track-maps needs --design".into(),
+                ));
+            }
+            if !(2..=200).contains(&k) {
+                return Err(Failure::Invalid(format!(
+                    "--design-track-maps must be in [2, 200] knots (got {k})"
+                )));
+            }
         }
         if let Some(b) = self.track_bends {
             for (option, v) in ["sag", "waviness", "pitch"].iter().zip(b) {
@@ -272,7 +290,12 @@ pub fn campaign(request: &CampaignRequest) -> Result<CampaignResult, Failure> {
     )
     .or_fail()?;
     let design = match o.design {
-        Some(n) => Some(design_campaign(nominal, &mut campaign, n)?),
+        Some(n) => Some(design_campaign(
+            nominal,
+            &mut campaign,
+            n,
+            o.design_track_maps,
+        )?),
         None => None,
     };
     let toml = tracker
@@ -331,7 +354,15 @@ pub fn campaign(request: &CampaignRequest) -> Result<CampaignResult, Failure> {
 
 /// Keeps the `n` poses of `campaign` chosen by D-optimal design for the general model of
 /// `nominal` (the candidates' measurement noise stays as drawn: the same as measuring them).
-fn design_campaign(nominal: &Robot, campaign: &mut Campaign, n: usize) -> Result<Design, Failure> {
+/// Prior σ of a map coordinate in a design with maps, m.
+const DESIGN_MAP_SIGMA: f64 = 50e-6;
+
+fn design_campaign(
+    nominal: &Robot,
+    campaign: &mut Campaign,
+    n: usize,
+    maps: Option<usize>,
+) -> Result<Design, Failure> {
     let candidates = campaign.measurements.len();
     if n == 0 || n > candidates {
         return Err(Failure::Invalid(format!(
@@ -344,13 +375,24 @@ fn design_campaign(nominal: &Robot, campaign: &mut Campaign, n: usize) -> Result
         .iter()
         .map(|m| m.q)
         .collect();
-    let design = design_general(
-        nominal,
-        &q,
-        n,
-        &PriorSigmas::default(),
-        &DesignOptions::default(),
-    )
+    let design = match maps {
+        None => design_general(
+            nominal,
+            &q,
+            n,
+            &PriorSigmas::default(),
+            &DesignOptions::default(),
+        ),
+        Some(knots) => identification_jacobian_with_maps(
+            nominal,
+            &q,
+            &PriorSigmas::default(),
+            knots,
+            DESIGN_MAP_SIGMA,
+        )
+        .map_err(Into::into)
+        .and_then(|j| design_d_optimal(&j, 3, n, &DesignOptions::default())),
+    }
     .or_fail_with(|| "designing the calibration poses")?;
     campaign.measurements.measurements = keep(&campaign.measurements.measurements, &design);
     campaign.true_tcp = keep(&campaign.true_tcp, &design);

@@ -331,3 +331,49 @@ fn dynamics_on_bent_tracks_neglect_only_the_carts_own_curvature_terms() {
     // The carts' own terms use the straight c: measured 1.5e-4 (the maps' slope is ~5e-4).
     assert!(bent < 5e-4, "{bent:e}");
 }
+
+/// $\log\det(J_s^TJ_s + \varepsilon I)$ of the rows of the poses `selected` (3 rows each).
+fn log_det(j: &nalgebra::DMatrix<f64>, selected: &[usize]) -> f64 {
+    let rows = gantry_tau::calibration::design::pose_rows(j, 3, selected).unwrap();
+    let n = rows.ncols();
+    let info = rows.transpose() * &rows + nalgebra::DMatrix::identity(n, n) * 1e-9;
+    2.0 * info
+        .cholesky()
+        .unwrap()
+        .l()
+        .diagonal()
+        .iter()
+        .map(|v| v.ln())
+        .sum::<f64>()
+}
+
+#[test]
+fn a_design_with_the_maps_determines_them_better_than_one_without() {
+    use gantry_tau::calibration::PriorSigmas;
+    use gantry_tau::calibration::design::{DesignOptions, design_d_optimal, design_general};
+    use gantry_tau::calibration::track_maps::identification_jacobian_with_maps;
+    let nominal = samples::lth_prototype();
+    let c = generate(
+        &nominal,
+        &ChainModel::nonparallel(&nominal),
+        &TrackerFrame::default(),
+        &CampaignOptions {
+            poses: 400,
+            layers: 8,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let q: Vec<Vec3> = c.measurements.measurements.iter().map(|m| m.q).collect();
+    let priors = PriorSigmas::default();
+    let j = identification_jacobian_with_maps(&nominal, &q, &priors, 8, 50e-6).unwrap();
+    assert_eq!(j.ncols(), 69 + 9 * 8);
+    let options = DesignOptions::default();
+    let with = design_d_optimal(&j, 3, 80, &options).unwrap().selected;
+    let without = design_general(&nominal, &q, 80, &priors, &options)
+        .unwrap()
+        .selected;
+    let (a, b) = (log_det(&j, &with), log_det(&j, &without));
+    println!("log det with the maps' columns: designed with them {a:.1}, without {b:.1}");
+    assert!(a > b + 1.0, "{a} vs {b}");
+}

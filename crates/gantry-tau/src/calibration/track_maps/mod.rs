@@ -25,10 +25,12 @@
 //! [`crate::robot::track_map`]); residuals in the measurement frame.
 
 mod adequacy_test;
+mod design;
 mod fit;
 pub mod gauge;
 mod options;
 
 pub use adequacy_test::{Adequacy, ResidualBin, TrackPattern, adequacy, residuals};
+pub use design::identification_jacobian_with_maps;
 pub use fit::{MapBand, MappedCalibration, TrackMapFit, calibrate_general_with_maps};
 pub use options::{MapSelection, TrackMapOptions};
