@@ -13,7 +13,7 @@ mod options;
 mod result;
 
 use crate::calibration::floor::{FloorOptions, monte_carlo};
-use crate::calibration::track_maps::{Adequacy, adequacy, calibrate_general_with_maps};
+use crate::calibration::track_maps::{Adequacy, calibrate_general_with_maps, general_adequacy};
 use crate::calibration::{
     CalibrationError, CalibrationOptions, ExplicitCalibration, GeneralCalibration, Measurement,
     MeasurementSet, ModelCalibration, OutlierPolicy, Split, calibrate_both, calibrate_explicit,
@@ -189,16 +189,10 @@ fn general_fit(
         return Ok((g, m.adequacy, Some(maps)));
     }
     let g = calibrate_general(cal, nominal, &plan.general)?;
-    let used = g
-        .start
-        .report
-        .outliers
-        .kept(cal, &g.start.report.outliers.outliers);
-    let test = adequacy(
-        &g.robot,
-        &used,
+    let test = general_adequacy(
+        &g,
+        cal,
         plan.general.position_sigma_m,
-        g.report.identifiability.rank as f64,
         plan.maps.significance,
     );
     Ok((g, test, None))

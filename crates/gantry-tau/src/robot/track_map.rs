@@ -154,27 +154,44 @@ impl UniformBasis {
             ],
         )
     }
+    /// The weights of $e$, $e'$ and $e''$ at `q` on the coefficients `first..first + 4`,
+    /// including the continuation beyond `[a, b]`: $e^{(d)}(q) = \sum_j w_{d,j}\beta_{first+j}$.
+    #[inline]
+    #[must_use]
+    pub fn derivative_weights(&self, q: f64) -> (usize, [[f64; 4]; 3]) {
+        let (edge, [g, g1, g2]) = self.beyond(q);
+        let s = self.span(edge);
+        if q == edge {
+            return (s.first, [s.value, s.d1, s.d2]);
+        }
+        (
+            s.first,
+            [
+                std::array::from_fn(|j| s.value[j] + s.d1[j] * g),
+                s.d1.map(|d| d * g1),
+                s.d1.map(|d| d * g2),
+            ],
+        )
+    }
     /// The weights $w_j$ with $e(q) = \sum_j w_j \beta_j$, including the continuation beyond
     /// `[a, b]`: `(first, [w; 4])`.
     #[must_use]
     pub fn weights(&self, q: f64) -> (usize, [f64; 4]) {
-        let (edge, [g, _, _]) = self.beyond(q);
-        let s = self.span(edge);
-        (s.first, std::array::from_fn(|j| s.value[j] + s.d1[j] * g))
+        let (first, [w, _, _]) = self.derivative_weights(q);
+        (first, w)
     }
     /// $(e, e', e'')$ of coefficients `beta` at `q` (with the continuation beyond the range).
     #[must_use]
     pub fn evaluate(&self, beta: &[f64], q: f64) -> [f64; 3] {
-        let (edge, [g, g1, g2]) = self.beyond(q);
-        let s = self.span(edge);
-        let dot = |w: &[f64; 4]| (0..4).map(|j| w[j] * beta[s.first + j]).sum::<f64>();
-        let (v, d1) = (dot(&s.value), dot(&s.d1));
-        if q == edge {
-            [v, d1, dot(&s.d2)]
-        } else {
-            [v + d1 * g, d1 * g1, d1 * g2]
-        }
+        let (first, w) = self.derivative_weights(q);
+        w.map(|wd| dot4(&wd, &beta[first..first + 4]))
     }
+}
+
+/// $\sum_{j<4} w_j\beta_j$.
+#[inline]
+fn dot4(w: &[f64; 4], beta: &[f64]) -> f64 {
+    w[0] * beta[0] + w[1] * beta[1] + w[2] * beta[2] + w[3] * beta[3]
 }
 
 /// The normals $v$, $w$ of a unit track direction `u` (see the module documentation).
@@ -289,42 +306,28 @@ impl TrackMap {
     #[inline(never)]
     #[must_use]
     pub fn offset(&self, q: f64) -> Vec3 {
-        let (edge, [g, _, _]) = self.basis.beyond(q);
-        let s = self.basis.span(edge);
-        let mut e = Vec3::zeros();
-        for (c, d) in self.directions.iter().enumerate() {
-            let beta = &self.coefficients[c][s.first..s.first + 4];
-            let w: [f64; 4] = std::array::from_fn(|j| s.value[j] + s.d1[j] * g);
-            e += d * (w[0] * beta[0] + w[1] * beta[1] + w[2] * beta[2] + w[3] * beta[3]);
-        }
-        e
+        let (first, w) = self.basis.weights(q);
+        self.directions
+            .iter()
+            .zip(&self.coefficients)
+            .map(|(d, beta)| d * dot4(&w, &beta[first..first + 4]))
+            .sum()
     }
     /// The displacement and its derivatives at `q` (not inlined, as [`Self::offset`]).
     #[inline(never)]
     #[must_use]
     pub fn at(&self, q: f64) -> MapPoint {
+        let (first, [w, w1, w2]) = self.basis.derivative_weights(q);
         let mut p = MapPoint {
             offset: Vec3::zeros(),
             slope: Vec3::zeros(),
             curvature: Vec3::zeros(),
         };
-        let (edge, [g, g1, g2]) = self.basis.beyond(q);
-        let s = self.basis.span(edge);
-        let inside = q == edge;
-        for (c, d) in self.directions.iter().enumerate() {
-            let beta = &self.coefficients[c][s.first..s.first + 4];
-            let dot =
-                |w: &[f64; 4]| w[0] * beta[0] + w[1] * beta[1] + w[2] * beta[2] + w[3] * beta[3];
-            let (v, d1) = (dot(&s.value), dot(&s.d1));
-            if inside {
-                p.offset += d * v;
-                p.slope += d * d1;
-                p.curvature += d * dot(&s.d2);
-            } else {
-                p.offset += d * (v + d1 * g);
-                p.slope += d * (d1 * g1);
-                p.curvature += d * (d1 * g2);
-            }
+        for (d, beta) in self.directions.iter().zip(&self.coefficients) {
+            let beta = &beta[first..first + 4];
+            p.offset += d * dot4(&w, beta);
+            p.slope += d * dot4(&w1, beta);
+            p.curvature += d * dot4(&w2, beta);
         }
         p
     }

@@ -4,6 +4,7 @@
 use serde::Serialize;
 
 use crate::calibration::data::Measurement;
+use crate::calibration::general_fit::GeneralCalibration;
 use crate::calibration::robust::normalised_sqrt_weights;
 use crate::kinematics::{Workspace, general};
 use crate::math::Vec3;
@@ -83,6 +84,27 @@ pub fn residuals(robot: &Robot, data: &[Measurement]) -> Vec<Option<(Vec3, Vec3)
                 .map(|st| (m.q, (st.tcp(robot) - m.tcp) * *s))
         })
         .collect()
+}
+
+/// The adequacy test of a straight-track general calibration `g` of `data` (the poses its
+/// blunder rule kept; effective parameters: its identifiable rank) against the stated σ
+/// `sigma` (m) at level `significance`.
+#[must_use]
+pub fn general_adequacy(
+    g: &GeneralCalibration,
+    data: &[Measurement],
+    sigma: f64,
+    significance: f64,
+) -> Adequacy {
+    let outliers = &g.start.report.outliers;
+    let used = outliers.kept(data, &outliers.outliers);
+    adequacy(
+        &g.robot,
+        &used,
+        sigma,
+        g.report.identifiability.rank as f64,
+        significance,
+    )
 }
 
 /// Upper tail of the standard normal.

@@ -2,12 +2,12 @@
 
 use nalgebra::DMatrix;
 
-use super::gauge::GaugeFree;
+use super::gauge::track_bases;
 use crate::calibration::general_jacobian::{JacobianError, identification_jacobian};
 use crate::calibration::general_params::{PER_TRACK, PriorSigmas, TRACK_BASE};
 use crate::math::Vec3;
 use crate::robot::Robot;
-use crate::robot::track_map::{UniformBasis, track_normals};
+use crate::robot::track_map::track_normals;
 
 /// [`identification_jacobian`] of the cart positions `q` with the gauge-free coordinates of
 /// per-track maps of `knots` knots over the range of `q` appended (three maps per track), each
@@ -27,20 +27,7 @@ pub fn identification_jacobian_with_maps(
 ) -> Result<DMatrix<f64>, JacobianError> {
     let j = identification_jacobian(robot, q, priors)?;
     let sigma_origin = priors.track_origin_m;
-    let per_track: Vec<(UniformBasis, GaugeFree)> = (0..3)
-        .map(|t| {
-            let (lo, hi) = q
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-                    (a.min(v[t]), b.max(v[t]))
-                });
-            let hi = if hi > lo { hi } else { lo + 1e-3 };
-            let basis = UniformBasis::new(lo, hi, knots.max(2) + 2);
-            let qt: Vec<f64> = q.iter().map(|v| v[t]).collect();
-            let gauge = GaugeFree::new(&basis, &qt);
-            (basis, gauge)
-        })
-        .collect();
+    let per_track = track_bases(q, knots.max(2));
     let extra: usize = per_track.iter().map(|(_, g)| 3 * g.len()).sum();
     let n0 = j.ncols();
     let mut out = DMatrix::zeros(j.nrows(), n0 + extra);

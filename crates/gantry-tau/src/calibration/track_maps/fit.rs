@@ -3,8 +3,8 @@
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
-use super::adequacy_test::{Adequacy, adequacy};
-use super::gauge::GaugeFree;
+use super::adequacy_test::{Adequacy, adequacy, general_adequacy};
+use super::gauge::{GaugeFree, track_bases};
 use super::options::{MapSelection, TrackMapOptions};
 use crate::calibration::data::Measurement;
 use crate::calibration::general_fit::{
@@ -103,9 +103,6 @@ pub struct MappedCalibration {
     /// The final robot in the measurement frame (with the maps when fitted).
     #[serde(skip)]
     pub robot: Robot,
-    /// The final robot in the robot frame (with the maps when fitted).
-    #[serde(skip)]
-    pub robot_frame_robot: Robot,
 }
 
 /// The general calibration with track maps (see the [module documentation](super)): the
@@ -125,22 +122,9 @@ pub fn calibrate_general_with_maps(
 ) -> Result<MappedCalibration, GeneralCalibrationError> {
     maps.validate()?;
     let straight = calibrate_general(data, nominal, options)?;
-    let used = straight
-        .start
-        .report
-        .outliers
-        .kept(data, &straight.start.report.outliers.outliers);
-    let rank = straight.report.identifiability.rank as f64;
-    let test = adequacy(
-        &straight.robot,
-        &used,
-        options.position_sigma_m,
-        rank,
-        maps.significance,
-    );
-    let robot_frame = straight
-        .params
-        .to_robot(nominal, &format!("{}-general", nominal.params().name))?;
+    let outliers = &straight.start.report.outliers;
+    let used = outliers.kept(data, &outliers.outliers);
+    let test = general_adequacy(&straight, data, options.position_sigma_m, maps.significance);
     if maps.selection == MapSelection::Auto && test.adequate {
         let decision = format!(
             "no maps: the straight model passes the adequacy test (σ̂/σ = {:.3}, p = {:.3} ≥ {})",
@@ -148,7 +132,6 @@ pub fn calibrate_general_with_maps(
         );
         return Ok(MappedCalibration {
             robot: straight.robot.clone(),
-            robot_frame_robot: robot_frame,
             straight,
             adequacy: test,
             maps: None,
@@ -166,10 +149,10 @@ pub fn calibrate_general_with_maps(
     let joint = JointProblem::new(&used, nominal, &straight, options, maps);
     let fit = joint.solve()?;
     let name = format!("{}-general-mapped", nominal.params().name);
-    let robot_frame_robot = fit
-        .params
-        .to_robot(&joint.template_with(&fit.maps), &name)?;
-    let robot = fit.params.frame().transform_robot(&robot_frame_robot)?;
+    let robot = fit.params.frame().transform_robot(
+        &fit.params
+            .to_robot(&joint.template_with(&fit.maps)?, &name)?,
+    )?;
     let after = adequacy(
         &robot,
         &used,
@@ -179,7 +162,6 @@ pub fn calibrate_general_with_maps(
     );
     Ok(MappedCalibration {
         robot,
-        robot_frame_robot,
         adequacy: test,
         maps: Some(TrackMapFit {
             knots: maps.knots,
@@ -236,6 +218,8 @@ struct JointProblem<'a> {
 /// The sums of one chunk of poses: costs, the 69-column normal equations, and the map
 /// columns' blocks in B-spline coordinates (θ–β, β–β, $J_\beta^T r$).
 struct Part {
+    /// Measurement rows (3 per pose, 3 more with an orientation).
+    rows: usize,
     cost: f64,
     tcp_cost: f64,
     jtj: DMatrix<f64>,
@@ -248,6 +232,7 @@ struct Part {
 impl Part {
     fn clone_empty(&self) -> Self {
         Self {
+            rows: 0,
             cost: 0.0,
             tcp_cost: 0.0,
             jtj: DMatrix::zeros(self.jtj.nrows(), self.jtj.ncols()),
@@ -258,6 +243,7 @@ impl Part {
         }
     }
     fn add(&mut self, o: Self) {
+        self.rows += o.rows;
         self.cost += o.cost;
         self.tcp_cost += o.tcp_cost;
         self.jtj += o.jtj;
@@ -292,19 +278,10 @@ impl<'a> JointProblem<'a> {
             GeneralFitMode::Prior { factor } => factor,
             GeneralFitMode::Subspace => 1.0,
         };
-        let bases: [UniformBasis; 3] = std::array::from_fn(|t| {
-            let (lo, hi) = data
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), m| {
-                    (a.min(m.q[t]), b.max(m.q[t]))
-                });
-            let hi = if hi > lo { hi } else { lo + 1e-3 };
-            UniformBasis::new(lo, hi, maps.knots + 2)
-        });
-        let gauges: [GaugeFree; 3] = std::array::from_fn(|t| {
-            let q: Vec<f64> = data.iter().map(|m| m.q[t]).collect();
-            GaugeFree::new(&bases[t], &q)
-        });
+        let q: Vec<Vec3> = data.iter().map(|m| m.q).collect();
+        let [b0, b1, b2] = track_bases(&q, maps.knots);
+        let bases = [b0.0, b1.0, b2.0];
+        let gauges = [b0.1, b1.1, b2.1];
         let penalty_eigen = std::array::from_fn(|t| {
             gauges[t]
                 .penalty
@@ -368,25 +345,20 @@ impl<'a> JointProblem<'a> {
             })
             .collect()
     }
-    /// The nominal robot with `maps` on its tracks (the template of the model).
-    fn template_with(&self, maps: &[TrackMapParams]) -> Robot {
+    /// The nominal robot with `maps` on its tracks (the template of the model); a map whose
+    /// coefficients left the valid range (a diverged fit) is [`CalibrationError::NonFinite`].
+    fn template_with(&self, maps: &[TrackMapParams]) -> Result<Robot, CalibrationError> {
         let mut p: RobotParams = self.nominal.params().clone();
         for (t, m) in p.tracks.iter_mut().zip(maps) {
             t.error_map = Some(m.clone());
         }
-        // The maps' coefficients are bounded by the fit's divergence check before this.
-        Robot::new(p).unwrap_or_else(|_| self.nominal.clone())
+        Robot::new(p).map_err(|_| CalibrationError::NonFinite)
     }
     /// The model at `p`.
     fn model(&self, p: &DVector<f64>) -> Result<GeneralModel, GeneralCalibrationError> {
         let theta = GeneralParams::from_values(p.rows(0, NUM_PARAMS).iter().copied().collect())
             .ok_or(CalibrationError::NonFinite)?;
-        let maps = self.maps_of(p);
-        let mut rp: RobotParams = self.nominal.params().clone();
-        for (t, m) in rp.tracks.iter_mut().zip(&maps) {
-            t.error_map = Some(m.clone());
-        }
-        let template = Robot::new(rp).map_err(|_| CalibrationError::NonFinite)?;
+        let template = self.template_with(&self.maps_of(p))?;
         Ok(GeneralModel::new(theta, &template)?)
     }
     /// Index of the first B-spline coefficient of map (`t`, `c`) among all maps'
@@ -453,17 +425,7 @@ impl<'a> JointProblem<'a> {
             return Err(CalibrationError::NonFinite.into());
         }
         Ok(Evaluated {
-            rows: self
-                .data
-                .iter()
-                .map(|m| {
-                    if self.orient_w > 0.0 && m.orientation.is_some() {
-                        6
-                    } else {
-                        3
-                    }
-                })
-                .sum(),
+            rows: total.rows,
             cost: total.cost,
             tcp_cost: total.tcp_cost,
             jtj,
@@ -493,6 +455,7 @@ impl<'a> JointProblem<'a> {
         let mut j69 = DMatrix::<f64>::zeros(rows, NUM_PARAMS);
         let mut r_all = DVector::<f64>::zeros(rows);
         let mut part = Part {
+            rows,
             cost: 0.0,
             tcp_cost: 0.0,
             jtj: DMatrix::zeros(0, 0),

@@ -2,6 +2,7 @@
 
 use nalgebra::{DMatrix, SymmetricEigen};
 
+use crate::math::Vec3;
 use crate::robot::track_map::UniformBasis;
 
 /// The coordinates of one track's maps: $\beta = N z$ with $N$ (`n × (n-2)`, orthonormal
@@ -60,6 +61,24 @@ impl GaugeFree {
     pub fn is_empty(&self) -> bool {
         self.null.ncols() == 0
     }
+}
+
+/// Per track the basis of `knots` knots over the range of the cart positions `q` (a range of
+/// 1 mm when they do not move) and its gauge-free coordinates over them.
+#[must_use]
+pub fn track_bases(q: &[Vec3], knots: usize) -> [(UniformBasis, GaugeFree); 3] {
+    std::array::from_fn(|t| {
+        let qt: Vec<f64> = q.iter().map(|v| v[t]).collect();
+        let (lo, hi) = qt
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            });
+        let hi = if hi > lo { hi } else { lo + 1e-3 };
+        let basis = UniformBasis::new(lo, hi, knots + 2);
+        let gauge = GaugeFree::new(&basis, &qt);
+        (basis, gauge)
+    })
 }
 
 #[cfg(test)]

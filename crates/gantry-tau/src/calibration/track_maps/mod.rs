@@ -30,7 +30,9 @@ mod fit;
 pub mod gauge;
 mod options;
 
-pub use adequacy_test::{Adequacy, ResidualBin, TrackPattern, adequacy, residuals};
+pub use adequacy_test::{
+    Adequacy, ResidualBin, TrackPattern, adequacy, general_adequacy, residuals,
+};
 pub use design::identification_jacobian_with_maps;
 pub use fit::{MapBand, MappedCalibration, TrackMapFit, calibrate_general_with_maps};
 pub use options::{MapSelection, TrackMapOptions};
