@@ -25,6 +25,7 @@ pub mod general_params;
 pub mod guard;
 pub mod identify;
 pub mod import;
+pub mod instruments;
 pub mod lm;
 mod normal_lm;
 pub mod paper;

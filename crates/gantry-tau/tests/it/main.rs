@@ -9,6 +9,7 @@ mod dynamics;
 mod export;
 mod general_calibration;
 mod identification;
+mod instruments;
 mod kinematics;
 mod plan;
 mod properties;

@@ -1,0 +1,167 @@
+//! The instruments' analytic Jacobian against central differences, and the gauges' generators
+//! against the data: a generator the instrument cannot see has (numerically) no information.
+
+use nalgebra::{DMatrix, DVector};
+use std::sync::Mutex;
+
+use super::gauges::{data_sigma, robot_information, rotation, scale, translation};
+use super::nuisance;
+use super::problem::Problem;
+use super::session::InstrumentData;
+use super::synthetic::{BallbarPlan, ProbePlan, ballbar_session, probe_session};
+use crate::calibration::campaign::{TrueRobotErrors, perturb, perturb_joints};
+use crate::calibration::frame::TrackerFrame;
+use crate::calibration::general_jacobian::{GeneralModel, measure};
+use crate::calibration::general_params::{FRAME_BASE, GeneralParams, NUM_PARAMS, PriorSigmas};
+use crate::kinematics::Workspace;
+use crate::math::Vec3;
+use crate::robot::{ChainModel, Robot, samples};
+
+fn truth() -> Robot {
+    let errors = TrueRobotErrors {
+        link_length_spread: 0.3e-3,
+        ..Default::default()
+    };
+    perturb_joints(
+        &perturb(&samples::lth_prototype(), &errors, 7).unwrap(),
+        0.2e-3,
+        8,
+    )
+    .unwrap()
+}
+
+/// A small mixed data set (a few samples per instrument) and the problem at the nominal start.
+fn with_problem<R>(
+    length_known: bool,
+    with_probe: bool,
+    f: impl FnOnce(&Problem<'_>, Vec<f64>) -> R,
+) -> R {
+    let nominal = samples::lth_prototype();
+    let truth = truth();
+    let chain = ChainModel::nonparallel(&nominal);
+    let mut bb = BallbarPlan::lth_default(1);
+    bb.samples_per_pivot = 12;
+    bb.length_known = length_known;
+    let mut pr = ProbePlan::lth_default(2, true, 6, 2);
+    pr.plates[1].offsets_known = false;
+    let mut probe = probe_session(&truth, &chain, &pr).unwrap();
+    probe.plates[1].offsets_m = vec![None, None];
+    let data = InstrumentData {
+        tracker: Vec::new(),
+        ballbar: Some(ballbar_session(&truth, &chain, &bb).unwrap()),
+        probe: with_probe.then_some(probe),
+    };
+    let theta = GeneralParams::from_robot(&nominal, &TrackerFrame::default());
+    let model = GeneralModel::new(theta.clone(), &nominal).unwrap();
+    let mut ws = Workspace::default();
+    let mut y = |q: &Vec3| measure(&model, q, &mut ws).unwrap().0;
+    let by: Vec<Vec3> = data
+        .ballbar
+        .as_ref()
+        .unwrap()
+        .samples
+        .iter()
+        .map(|s| y(&s.q))
+        .collect();
+    let py: Vec<Vec3> = data
+        .probe
+        .as_ref()
+        .map_or(Vec::new(), |p| p.contacts.iter().map(|c| y(&c.q)).collect());
+    let (layout, values) =
+        nuisance::start(data.ballbar.as_ref(), &by, data.probe.as_ref(), &py).unwrap();
+    let samples = by.len() + py.len();
+    let problem = Problem {
+        data: &data,
+        template: &nominal,
+        theta0: theta.values().to_vec(),
+        prior_w: PriorSigmas::default()
+            .per_param()
+            .iter()
+            .map(|s| 1.0 / s)
+            .collect(),
+        frame_free: false,
+        tracker_w: Vec::new(),
+        orientation_w: Vec::new(),
+        layout,
+        workspaces: (0..samples).map(|_| Mutex::default()).collect(),
+    };
+    let mut p = theta.values().to_vec();
+    p.extend(values);
+    f(&problem, p)
+}
+
+#[test]
+fn jacobian_matches_central_differences() {
+    with_problem(false, true, |problem, mut p| {
+        // Away from the start: tilted plates, moved pivots, a longer bar, a perturbed robot.
+        for (i, v) in p.iter_mut().enumerate().skip(NUM_PARAMS) {
+            *v += 1e-4 * ((i % 5) as f64 - 2.0);
+        }
+        for (i, v) in p.iter_mut().enumerate().take(FRAME_BASE) {
+            *v += 2e-4 * ((i % 3) as f64 - 1.0);
+        }
+        let m = problem.measurement_rows() + NUM_PARAMS;
+        let n = problem.layout.total;
+        let mut r = DVector::zeros(m);
+        let mut j = DMatrix::zeros(m, n);
+        problem.evaluate(&p, &mut r, Some(&mut j)).unwrap();
+        let mut worst: f64 = 0.0;
+        for c in 0..n {
+            if (FRAME_BASE..NUM_PARAMS).contains(&c) {
+                continue;
+            }
+            let h = 1e-7;
+            let (mut a, mut b) = (p.clone(), p.clone());
+            a[c] += h;
+            b[c] -= h;
+            let (mut ra, mut rb) = (DVector::zeros(m), DVector::zeros(m));
+            problem.evaluate(&a, &mut ra, None).unwrap();
+            problem.evaluate(&b, &mut rb, None).unwrap();
+            let fd = (ra - rb) / (2.0 * h);
+            let scale = j.column(c).amax().max(1.0);
+            worst = worst.max((fd - j.column(c)).amax() / scale);
+        }
+        // Whitened residuals (σ 1 µm): entries up to ~1e6 per unit; central differences of
+        // FK solved to ~1e-15 m give a relative error of ~1e-6.
+        assert!(worst < 1e-5, "largest relative difference {worst:e}");
+    });
+}
+
+#[test]
+fn the_instruments_do_not_see_the_placement_and_a_free_bar_length_hides_the_scale() {
+    for (known, with_probe) in [(true, false), (false, false), (false, true)] {
+        with_problem(known, with_probe, |problem, p| {
+            let m = problem.measurement_rows() + NUM_PARAMS;
+            let mut r = DVector::zeros(m);
+            let mut j = DMatrix::zeros(m, problem.layout.total);
+            problem.evaluate(&p, &mut r, Some(&mut j)).unwrap();
+            let rows = problem.measurement_rows();
+            let mut cols: Vec<usize> = (0..FRAME_BASE).collect();
+            cols.extend(NUM_PARAMS..problem.layout.total);
+            let js = j.rows(0, rows).select_columns(&cols);
+            let s = robot_information(&(js.transpose() * &js), FRAME_BASE);
+            for i in 0..3 {
+                // Unseen: σ of a metre or a radian and more, against µm for what is seen.
+                assert!(
+                    data_sigma(&s, &translation(&p, i, false)) > 0.1,
+                    "translation {i}"
+                );
+                assert!(
+                    data_sigma(&s, &rotation(&p, i, false)) > 0.1,
+                    "rotation {i}"
+                );
+            }
+            // The bar's known length, or a plate at known offsets, fixes the scale to ppm; a
+            // free length leaves it to the readings' spread over the robot's errors (≳ 1e-4).
+            let sc = data_sigma(&s, &scale(&p));
+            if known || with_probe {
+                assert!(
+                    sc < 1e-5,
+                    "known {known}, probe {with_probe}: scale σ {sc:e}"
+                );
+            } else {
+                assert!(sc > 1e-4, "free length: scale σ {sc:e}");
+            }
+        });
+    }
+}
