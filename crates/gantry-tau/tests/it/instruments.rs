@@ -307,7 +307,9 @@ fn tracker_poses_and_a_ballbar_together_are_no_worse_than_either_alone() {
         .unwrap();
         let poses = campaign.measurements.measurements;
         let alone = calibrate_general(&poses, &nominal, &Default::default()).unwrap();
-        let alone_robot = alone.params.to_robot(&nominal, "tracker").unwrap();
+        // Absolute errors in the tracker's frame, where the tracker measures: the robot frame
+        // itself is placed by the priors (a gauge of the tracker too).
+        let truth_t = tracker.transform_robot(&truth).unwrap();
         let ballbar = ballbar_data(&truth, &nominal, true, seed);
         let bb = calibrate_instruments(&ballbar, &nominal, &InstrumentOptions::default()).unwrap();
         let mixed = InstrumentData {
@@ -315,8 +317,9 @@ fn tracker_poses_and_a_ballbar_together_are_no_worse_than_either_alone() {
             ..ballbar
         };
         let m = calibrate_instruments(&mixed, &nominal, &InstrumentOptions::default()).unwrap();
-        abs_t.push(absolute_error(&alone_robot, &truth, &q).unwrap());
-        abs_m.push(absolute_error(&m.robot, &truth, &q).unwrap());
+        let mixed_t = m.params.frame().transform_robot(&m.robot).unwrap();
+        abs_t.push(absolute_error(&alone.robot, &truth_t, &q).unwrap());
+        abs_m.push(absolute_error(&mixed_t, &truth_t, &q).unwrap());
         rel_b.push(relative_error(&bb.robot, &truth, &q).unwrap());
         rel_m.push(relative_error(&m.robot, &truth, &q).unwrap());
     }
