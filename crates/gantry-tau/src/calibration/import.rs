@@ -146,13 +146,13 @@ pub struct Row {
     pub sigma: Option<f64>,
 }
 
-fn normalise(header: &str) -> String {
+pub(crate) fn normalise(header: &str) -> String {
     let h = header.trim().to_lowercase();
     let h = h.split(['[', '(']).next().unwrap_or("").trim().to_owned();
     h.replace([' ', '_'], "")
 }
 
-fn delimiter(text: &str) -> u8 {
+pub(crate) fn delimiter(text: &str) -> u8 {
     let header = text
         .lines()
         .find(|l| !l.trim_start().starts_with('#') && !l.trim().is_empty())

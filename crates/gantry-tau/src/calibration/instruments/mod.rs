@@ -23,6 +23,7 @@
 
 pub mod accuracy;
 mod error;
+pub mod files;
 mod fit;
 pub mod gauges;
 mod nuisance;
@@ -32,6 +33,7 @@ pub mod synthetic;
 mod validate;
 
 pub use error::InstrumentError;
+pub use files::{InstrumentFileError, ballbar_csv, parse_ballbar, parse_probe, probe_csv};
 pub use fit::{
     FittedPlate, InstrumentCalibration, InstrumentIdentifiability, InstrumentOptions,
     InstrumentReport, InstrumentResiduals, Nuisance, calibrate_instruments,
