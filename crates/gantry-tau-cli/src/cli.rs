@@ -32,6 +32,8 @@ pub enum Command {
     Campaign(cmd::campaign::Args),
     /// Calibrate the parallel and/or non-parallel model from measurements.
     Calibrate(cmd::calibrate::Args),
+    /// Calibrate the general model from a ballbar, a touch probe and/or tracker poses.
+    CalibrateInstruments(cmd::instruments::Args),
     /// Validate a robot model against measurements.
     Validate(cmd::validate::Args),
     /// Time-optimal motion along a path within cart velocity, acceleration and force limits.

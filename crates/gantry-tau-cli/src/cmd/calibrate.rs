@@ -19,6 +19,11 @@ mod text;
 
 use inputs::{load, priors, study_error};
 
+/// The general model's prior σ's from a TOML file (`--priors`).
+pub(crate) fn priors_file(path: &Path) -> Result<gantry_tau::calibration::PriorSigmas> {
+    priors(path)
+}
+
 /// Which model(s) to calibrate.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Which {

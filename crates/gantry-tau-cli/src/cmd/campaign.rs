@@ -92,6 +92,30 @@ pub struct Args {
     /// drawn per track within ±20 %; seeded by --error-seed), e.g. `80e-6,100e-6,200e-6`.
     #[arg(long, value_name = "SAG,WAVINESS,PITCH")]
     pub track_bends: Option<String>,
+    /// The instrument: a laser tracker (measurements.csv), a ballbar on spheres around three
+    /// pivots (ballbar.csv) or a touch probe on three plate orientations (probe.csv); the true
+    /// robot of a ballbar or probe session is written in the robot frame.
+    #[arg(long, value_enum, default_value = "tracker")]
+    pub instrument: InstrumentArg,
+    /// Ballbar or probe: samples per pivot or contacts per plate placement (default 150 for a
+    /// ballbar, 100 for a probe).
+    #[arg(long)]
+    pub samples: Option<usize>,
+    /// Ballbar or probe: σ of a reading or a contact, m.
+    #[arg(long, default_value_t = 1e-6)]
+    pub instrument_sigma: f64,
+    /// Ballbar: the session does not know the bar's length (it states it 40 µm off).
+    #[arg(long)]
+    pub length_unknown: bool,
+    /// Probe: placements per plate orientation, spread over the workspace along its normal.
+    #[arg(long, default_value_t = 3)]
+    pub placements: usize,
+    /// Probe: the session does not state the placements' offsets.
+    #[arg(long)]
+    pub offsets_unknown: bool,
+    /// Cart- and plate-joint error σ per link and component, m (e.g. 2e-4: a typical assembly).
+    #[arg(long, default_value_t = 0.0)]
+    pub joint_spread: f64,
     /// Output directory (measurements.csv, true_robot.toml, campaign.json).
     #[arg(long)]
     pub out: PathBuf,
@@ -100,8 +124,22 @@ pub struct Args {
     pub json: bool,
 }
 
+/// `--instrument`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum InstrumentArg {
+    /// A laser tracker.
+    Tracker,
+    /// A telescopic ballbar.
+    Ballbar,
+    /// A touch probe on flat plates.
+    Probe,
+}
+
 /// Runs `gantry-tau campaign`.
 pub fn run(args: &Args) -> Result<()> {
+    if args.instrument != InstrumentArg::Tracker {
+        return run_instrument(args);
+    }
     let mut options = options(args);
     options.check()?;
     let min = parse_vec3(&args.min).context("--min")?;
@@ -204,4 +242,62 @@ fn print_design(d: &Design) {
     for (name, a, b) in rows {
         println!("  {name:<30} {a:>10.4e}    {b:>10.4e}");
     }
+}
+
+/// `campaign --instrument ballbar|probe`.
+fn run_instrument(args: &Args) -> Result<()> {
+    use gantry_tau::api::instruments::{
+        Instrument, InstrumentCampaignOptions, InstrumentCampaignRequest, instrument_campaign,
+    };
+    let instrument = if args.instrument == InstrumentArg::Ballbar {
+        Instrument::Ballbar
+    } else {
+        Instrument::Probe
+    };
+    let options = InstrumentCampaignOptions {
+        instrument,
+        seed: args.seed,
+        error_seed: args.error_seed,
+        track_misalignment_deg: args.track_misalignment_deg,
+        scale_error: args.scale_error,
+        length_error: args.length_error,
+        length_spread: args.length_spread,
+        cart_joint_error: args.cart_joint_error,
+        joint_offset: args.joint_offset,
+        joint_spread: args.joint_spread,
+        samples: args
+            .samples
+            .unwrap_or(if instrument == Instrument::Ballbar {
+                150
+            } else {
+                100
+            }),
+        instrument_sigma: args.instrument_sigma,
+        length_unknown: args.length_unknown,
+        placements: args.placements,
+        offsets_unknown: args.offsets_unknown,
+        out: args.out.display().to_string(),
+    };
+    let robot = args.robot.load()?;
+    let true_robot = args.true_robot.as_deref().map(load_robot).transpose()?;
+    let result = instrument_campaign(&InstrumentCampaignRequest {
+        robot,
+        true_robot,
+        options,
+    })?;
+    for f in &result.files {
+        write_text(std::path::Path::new(&f.path), &f.contents)?;
+    }
+    if args.json {
+        return crate::json::print(&result);
+    }
+    println!(
+        "wrote {} samples at {} placements to {}, the true robot (robot frame) to {}",
+        result.samples, result.placements, result.measurements, result.true_robot_file
+    );
+    println!(
+        "calibrate with: gantry-tau calibrate-instruments {}",
+        result.calibrate_arguments
+    );
+    Ok(())
 }

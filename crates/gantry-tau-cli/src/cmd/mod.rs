@@ -8,6 +8,7 @@ pub mod export;
 pub mod fk;
 pub mod identify;
 pub mod ik;
+pub mod instruments;
 pub mod jacobian;
 pub mod plan;
 pub mod reproduce;
@@ -30,6 +31,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Dynamics(a) => dynamics::run(&a),
         Command::Campaign(a) => campaign::run(&a),
         Command::Calibrate(a) => calibrate::run(&a),
+        Command::CalibrateInstruments(a) => instruments::run(&a),
         Command::Validate(a) => validate::run(&a),
         Command::Simulate(a) => simulate::run(&a),
         Command::Export(a) => export::run(&a),

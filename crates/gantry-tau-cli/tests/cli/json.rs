@@ -376,3 +376,53 @@ fn campaign_calibrate_validate_simulate_reproduce_follow_the_schema() {
         "usage",
     );
 }
+
+#[test]
+fn instrument_campaigns_and_their_calibration_follow_the_schema() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let c = success(&[
+        "campaign",
+        "--instrument",
+        "ballbar",
+        "--samples",
+        "40",
+        "--json",
+        "--out",
+        s(&d.join("bb")),
+    ]);
+    assert_eq!(c["instrument"], "ballbar");
+    let bb = d.join("bb/ballbar.csv");
+    let v = success(&[
+        "calibrate-instruments",
+        "--json",
+        "--ballbar",
+        s(&bb),
+        "--ballbar-length",
+        "0.3",
+        "--ballbar-length-known",
+    ]);
+    assert!(v["identifiability"]["gauges"].is_array(), "{v}");
+    failure(
+        &[
+            "calibrate-instruments",
+            "--json",
+            "--ballbar",
+            s(&bb),
+            "--ballbar-length",
+            "0.3",
+        ],
+        1,
+        "no_answer",
+    );
+    success(&[
+        "campaign",
+        "--instrument",
+        "probe",
+        "--samples",
+        "20",
+        "--json",
+        "--out",
+        s(&d.join("pr")),
+    ]);
+}

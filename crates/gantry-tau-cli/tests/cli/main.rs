@@ -10,6 +10,7 @@ mod figures;
 mod files;
 mod hostile;
 mod identify;
+mod instruments;
 mod json;
 mod kill;
 mod kinematics;

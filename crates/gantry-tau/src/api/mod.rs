@@ -29,6 +29,7 @@ pub mod dynamics;
 pub mod export;
 pub mod failure;
 pub mod identify;
+pub mod instruments;
 pub mod jacobian;
 pub mod kinematics;
 pub mod plan;

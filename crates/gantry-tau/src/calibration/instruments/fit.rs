@@ -410,7 +410,7 @@ fn words_of(
 fn scale_explanation(data: &InstrumentData, id: &InstrumentIdentifiability) -> String {
     let mut why = Vec::new();
     if data.ballbar.as_ref().is_some_and(|b| !b.length_known) {
-        why.push("a ballbar without a known length sees distances only up to a common scale of the robot and the bar");
+        why.push("a ballbar of unknown length sees the robot only up to a common scale");
     }
     if data
         .probe
@@ -422,7 +422,7 @@ fn scale_explanation(data: &InstrumentData, id: &InstrumentIdentifiability) -> S
         );
     }
     format!(
-        "{}; the data determine {} combinations of the robot's shape, not its size. Give the bar's calibrated length, the plates' offsets (gauge blocks) or tracker poses, or force the fit to hold the scale at the nominal",
+        "{}; {} combinations of its shape are determined. Fix the scale with the bar's calibrated length, the plates' offsets or tracker poses, or force it to the nominal",
         why.join("; "),
         id.determined
     )
