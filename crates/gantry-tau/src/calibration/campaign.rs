@@ -327,6 +327,7 @@ pub fn generate(
             tcp: tcp + noise,
             weight,
             orientation,
+            axis_sigma: None,
         });
         out.true_tcp.push(tcp);
         out.sigma.push(sigma);

@@ -144,6 +144,88 @@ pub struct Row {
     pub values: Vec3,
     /// σ, m (tracker files with a `sigma` column).
     pub sigma: Option<f64>,
+    /// σ per axis, m (tracker files with `U(95)` columns: [`U95_COVERAGE_FACTOR`]).
+    pub axis_sigma: Option<Vec3>,
+    /// The orientation as a rotation vector, rad (tracker files with a 6-DOF probe's
+    /// quaternion `Q0..Q3`, scalar first).
+    pub orientation: Option<Vec3>,
+}
+
+/// $U(95) = k\sigma$: the coverage factor by which a tracker export's 95 % uncertainty is
+/// divided to give σ. 1.96, the normal distribution's 95 % quantile (GUM's $k = 2$ would
+/// give σ's 2 % smaller; the weights' ratios, which are what the fits use, are the same).
+pub const U95_COVERAGE_FACTOR: f64 = 1.96;
+
+/// The axis of a `U(95)` column by its raw header (`U(95) X [mm]`, `u95_y`, `U(95)`): `Some(None)`
+/// for an isotropic one, `Some(Some(axis))` for one axis, `None` for another column.
+fn u95_axis(raw: &str) -> Option<Option<usize>> {
+    let h = raw.to_lowercase().replace([' ', '_'], "");
+    let h = h.split('[').next().unwrap_or("");
+    let rest = h.strip_prefix("u(95)").or_else(|| h.strip_prefix("u95"))?;
+    match rest.split('(').next().unwrap_or("") {
+        "" => Some(None),
+        "x" => Some(Some(0)),
+        "y" => Some(Some(1)),
+        "z" => Some(Some(2)),
+        _ => None,
+    }
+}
+
+/// Which columns of a tracker export's header the import reads (by role) and which it
+/// ignores.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct ExportColumns {
+    /// The columns read, as the header names them.
+    pub read: Vec<String>,
+    /// The columns ignored (time stamps, temperatures, flags, …).
+    pub ignored: Vec<String>,
+}
+
+/// The columns of the tracker export `text` that [`parse_points`] reads and ignores.
+#[must_use]
+pub fn export_columns(text: &str) -> ExportColumns {
+    let mut rdr = csv::ReaderBuilder::new()
+        .delimiter(delimiter(text))
+        .trim(csv::Trim::All)
+        .comment(Some(b'#'))
+        .flexible(true)
+        .from_reader(text.as_bytes());
+    let header: Vec<String> = rdr
+        .headers()
+        .map(|h| h.iter().map(str::to_owned).collect())
+        .unwrap_or_default();
+    let names: Vec<String> = header.iter().map(|h| normalise(h)).collect();
+    let quaternion = ["q0", "q1", "q2", "q3"]
+        .iter()
+        .all(|q| names.iter().any(|n| n == q));
+    let u95 = header.iter().any(|h| u95_axis(h).is_some());
+    let mut out = ExportColumns::default();
+    for (h, n) in header.iter().zip(&names) {
+        let read = u95_axis(h).is_some()
+            || [
+                "x",
+                "y",
+                "z",
+                "point",
+                "name",
+                "id",
+                "label",
+                "pointname",
+                "pointid",
+            ]
+            .contains(&n.as_str())
+            || (n == "sigma" && !u95)
+            || (quaternion && ["q0", "q1", "q2", "q3"].contains(&n.as_str()));
+        if h.is_empty() {
+            continue;
+        }
+        if read {
+            out.read.push(h.clone());
+        } else {
+            out.ignored.push(h.clone());
+        }
+    }
+    out
 }
 
 pub(crate) fn normalise(header: &str) -> String {
@@ -168,7 +250,12 @@ pub(crate) fn delimiter(text: &str) -> u8 {
 
 /// Reads the rows of a table in `unit` whose value columns are the first of each of `names`
 /// present (normalised header names, in order of preference).
-fn parse_table(text: &str, names: [&[&str]; 3], unit: LengthUnit) -> Result<Vec<Row>, ImportError> {
+fn parse_table(
+    text: &str,
+    names: [&[&str]; 3],
+    unit: LengthUnit,
+    points: bool,
+) -> Result<Vec<Row>, ImportError> {
     let mut rdr = csv::ReaderBuilder::new()
         .delimiter(delimiter(text))
         .trim(csv::Trim::All)
@@ -204,6 +291,35 @@ fn parse_table(text: &str, names: [&[&str]; 3], unit: LengthUnit) -> Result<Vec<
         .iter()
         .find_map(|n| find(n));
     let sigma_col = find("sigma");
+    // A tracker export's per-point uncertainty: one isotropic `U(95)` or one per axis.
+    let mut u95: [Option<usize>; 4] = [None; 4];
+    if points {
+        for (i, h) in header.iter().enumerate() {
+            match u95_axis(h) {
+                Some(None) => u95[3] = Some(i),
+                Some(Some(a)) => u95[a] = Some(i),
+                None => {}
+            }
+        }
+        if u95[..3].iter().any(Option::is_some) {
+            for (a, c) in u95[..3].iter().enumerate() {
+                if c.is_none() {
+                    return Err(ImportError::MissingColumn {
+                        column: format!("U(95) {}", ["X", "Y", "Z"][a]),
+                        header: header.join(", "),
+                    });
+                }
+            }
+        }
+    }
+    let quaternion: Option<[usize; 4]> = if points {
+        let q = ["q0", "q1", "q2", "q3"].map(find);
+        q.iter()
+            .all(Option::is_some)
+            .then(|| q.map(|c| c.unwrap_or(0)))
+    } else {
+        None
+    };
     let mut rows = Vec::new();
     for rec in rdr.records() {
         let rec = rec.map_err(syntax)?;
@@ -231,11 +347,57 @@ fn parse_table(text: &str, names: [&[&str]; 3], unit: LengthUnit) -> Result<Vec<
                 value: rec.get(sigma_col.unwrap_or(0)).unwrap_or("").to_owned(),
             });
         }
+        let positive = |c: usize| -> Result<f64, ImportError> {
+            let v = value(c)?;
+            if v > 0.0 && v <= 1.0 {
+                Ok(v / U95_COVERAGE_FACTOR)
+            } else {
+                Err(ImportError::InvalidValue {
+                    line,
+                    column: header[c].clone(),
+                    value: rec.get(c).unwrap_or("").to_owned(),
+                })
+            }
+        };
+        let axis_sigma = match u95 {
+            [Some(x), Some(y), Some(z), _] => {
+                Some(Vec3::new(positive(x)?, positive(y)?, positive(z)?))
+            }
+            [_, _, _, Some(u)] => Some(Vec3::repeat(positive(u)?)),
+            _ => None,
+        };
+        let orientation = match quaternion {
+            Some(c) => {
+                let number = |i: usize| -> Result<f64, ImportError> {
+                    let cell = rec.get(c[i]).unwrap_or("");
+                    cell.parse::<f64>()
+                        .ok()
+                        .filter(|v| v.is_finite())
+                        .ok_or_else(|| ImportError::InvalidValue {
+                            line,
+                            column: header[c[i]].clone(),
+                            value: cell.to_owned(),
+                        })
+                };
+                let q = nalgebra::Quaternion::new(number(0)?, number(1)?, number(2)?, number(3)?);
+                if (q.norm() - 1.0).abs() > 1e-3 {
+                    return Err(ImportError::InvalidValue {
+                        line,
+                        column: header[c[0]].clone(),
+                        value: format!("|q| = {}", q.norm()),
+                    });
+                }
+                Some(nalgebra::UnitQuaternion::from_quaternion(q).scaled_axis())
+            }
+            None => None,
+        };
         rows.push(Row {
             line,
             name: name_col.and_then(|c| rec.get(c)).map(str::to_owned),
             values: Vec3::new(value(cols[0])?, value(cols[1])?, value(cols[2])?),
-            sigma,
+            sigma: if axis_sigma.is_some() { None } else { sigma },
+            axis_sigma,
+            orientation,
         });
     }
     if rows.is_empty() {
@@ -249,7 +411,7 @@ fn parse_table(text: &str, names: [&[&str]; 3], unit: LengthUnit) -> Result<Vec<
 /// # Errors
 /// [`ImportError`] naming the line and column.
 pub fn parse_points(text: &str, unit: LengthUnit) -> Result<Vec<Row>, ImportError> {
-    parse_table(text, [&["x"], &["y"], &["z"]], unit)
+    parse_table(text, [&["x"], &["y"], &["z"]], unit, true)
 }
 
 /// The names of cart `i`'s column (1-based) a joint log may use, normalised, in order of
@@ -266,7 +428,7 @@ fn joint_names(i: usize) -> [String; 3] {
 pub fn parse_joints(text: &str, unit: LengthUnit) -> Result<Vec<Row>, ImportError> {
     let names = [joint_names(1), joint_names(2), joint_names(3)];
     let refs = names.each_ref().map(|n| n.each_ref().map(String::as_str));
-    parse_table(text, [&refs[0], &refs[1], &refs[2]], unit)
+    parse_table(text, [&refs[0], &refs[1], &refs[2]], unit, false)
 }
 
 /// [`parse_joints`] with the cart columns named by `columns` (header names, matched as every
@@ -280,7 +442,12 @@ pub fn parse_joints_named(
     columns: [&str; 3],
 ) -> Result<Vec<Row>, ImportError> {
     let names = columns.map(normalise);
-    parse_table(text, [&[&names[0]], &[&names[1]], &[&names[2]]], unit)
+    parse_table(
+        text,
+        [&[&names[0]], &[&names[1]], &[&names[2]]],
+        unit,
+        false,
+    )
 }
 
 /// Joins tracker points with joint rows: by name when both have names, else by row order. The
@@ -294,6 +461,11 @@ pub fn join(points: &[Row], joints: &[Row]) -> Result<MeasurementSet, ImportErro
         if let Some(s) = p.sigma {
             m.weight = (1.0 / s).powi(2);
         }
+        if let Some(s) = p.axis_sigma {
+            m.axis_sigma = Some(s);
+            m.weight = 3.0 / s.norm_squared();
+        }
+        m.orientation = p.orientation;
         m
     };
     let named = |rows: &[Row]| {
@@ -590,5 +762,41 @@ mod tests {
         };
         assert!(check_units(&metres_as_mm, LengthUnit::Mm).is_err());
         assert!(check_units(&set, LengthUnit::Mm).is_ok());
+    }
+
+    #[test]
+    fn a_leica_like_export_gives_per_axis_sigmas_and_orientations_and_says_what_it_ignores() {
+        let text = "Point;X  [mm];Y  [mm];Z  [mm];U(95) X [mm];U(95) Y [mm];U(95) Z [mm];Q0;Q1;Q2;Q3;Temperature [C];Time;\n\
+                    P1;1000;2000;-700;0.0196;0.0392;0.196;1;0;0;0;20.1;'10:00:01;\n\
+                    P2;1100;2100;-600;0.0196;0.0196;0.0196;0.70710678;0;0;0.70710678;20.2;'10:00:02;\n";
+        let rows = parse_points(text, LengthUnit::Mm).unwrap();
+        let s = rows[0].axis_sigma.unwrap();
+        assert!((s - Vec3::new(1e-5, 2e-5, 1e-4)).norm() < 1e-15, "{s}");
+        assert_eq!(rows[0].sigma, None);
+        assert!(rows[0].orientation.unwrap().norm() < 1e-15);
+        let r = rows[1].orientation.unwrap();
+        assert!(
+            (r - Vec3::new(0.0, 0.0, std::f64::consts::FRAC_PI_2)).norm() < 1e-7,
+            "{r}"
+        );
+        let joints = "Point,q1,q2,q3\nP2,0.1,0.2,0.3\nP1,0.4,0.5,0.6\n";
+        let set = join(&rows, &parse_joints(joints, LengthUnit::M).unwrap()).unwrap();
+        let m = &set.measurements[0];
+        assert_eq!(m.axis_sigma, Some(s));
+        assert!((m.weight - 3.0 / s.norm_squared()).abs() < 1e-6 * m.weight);
+        let c = export_columns(text);
+        assert_eq!(
+            c.ignored,
+            vec!["Temperature [C]".to_owned(), "Time".to_owned()]
+        );
+        assert_eq!(c.read.len(), 11);
+        let partial = "X,Y,Z,U(95) X,U(95) Y\n1,2,3,0.01,0.01\n";
+        let e = parse_points(partial, LengthUnit::Mm).unwrap_err();
+        assert!(e.to_string().contains("U(95) Z"), "{e}");
+        let bad = "X,Y,Z,Q0,Q1,Q2,Q3\n1,2,3,1,1,0,0\n";
+        let e = parse_points(bad, LengthUnit::Mm).unwrap_err();
+        assert!(e.to_string().contains("line 2, column `Q0`"), "{e}");
+        let iso = parse_points("X,Y,Z,U(95)\n1,2,3,0.0392\n", LengthUnit::Mm).unwrap();
+        assert!((iso[0].axis_sigma.unwrap() - Vec3::repeat(2e-5)).norm() < 1e-15);
     }
 }

@@ -146,6 +146,29 @@ pub struct OutlierReport {
     pub outliers: Vec<Outlier>,
 }
 
+/// Per pose the square roots of its three coordinates' weights, normalised to mean 1 over
+/// every coordinate of every pose: $1/\sigma_a^2$ for a pose with per-axis σ's
+/// ([`Measurement::axis_sigma`]), else its [`Measurement::weight`] on each axis. Without per-axis
+/// σ's these are [`normalised_sqrt_weights`] on each axis.
+pub(crate) fn normalised_sqrt_axis_weights(data: &[Measurement]) -> Vec<crate::math::Vec3> {
+    use crate::math::Vec3;
+    if data.iter().all(|m| m.axis_sigma.is_none()) {
+        return normalised_sqrt_weights(data)
+            .into_iter()
+            .map(Vec3::repeat)
+            .collect();
+    }
+    let w: Vec<Vec3> = data
+        .iter()
+        .map(|m| match m.axis_sigma {
+            Some(s) => s.map(|v| 1.0 / (v * v)),
+            None => Vec3::repeat(m.weight),
+        })
+        .collect();
+    let mean = w.iter().map(Vec3::sum).sum::<f64>() / (3 * data.len().max(1)) as f64;
+    w.iter().map(|v| v.map(|a| (a / mean).sqrt())).collect()
+}
+
 impl OutlierReport {
     /// The report of a fit without detection.
     #[must_use]

@@ -334,3 +334,81 @@ fn tracker_poses_and_a_ballbar_together_are_no_worse_than_either_alone() {
     assert!(am <= at, "absolute: mixed {am:e} > tracker {at:e}");
     assert!(rm <= rb, "relative: mixed {rm:e} > ballbar {rb:e}");
 }
+
+/// Tracker poses whose per-point, per-axis uncertainties (as an export's `U(95)` columns give
+/// them) vary tenfold: 10–100 µm, log-uniform per pose and axis. Fitted with the per-axis
+/// weights the truth error is smaller than fitted unweighted.
+#[test]
+fn per_point_uncertainties_that_vary_tenfold_weigh_the_general_fit_to_a_smaller_truth_error() {
+    use gantry_tau::kinematics::{Workspace, general};
+    use rand::prelude::*;
+    use rand_distr::StandardNormal;
+    let nominal = samples::lth_prototype();
+    let chain = ChainModel::nonparallel(&nominal);
+    let tracker = TrackerFrame::paper_like();
+    let mut errors = Vec::new();
+    for seed in 1..=3 {
+        let truth = assembled(&nominal, 300 + seed);
+        let mut c = generate(
+            &truth,
+            &chain,
+            &tracker,
+            &CampaignOptions {
+                poses: 400,
+                layers: 8,
+                noise: gantry_tau::calibration::Noise {
+                    sigma: 0.0,
+                    per_metre: 0.0,
+                },
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let mut rng = StdRng::seed_from_u64(seed);
+        for m in &mut c.measurements.measurements {
+            let s = Vec3::from_fn(|_, _| 10e-6 * 10f64.powf(rng.random::<f64>()));
+            for a in 0..3 {
+                let n: f64 = rng.sample(StandardNormal);
+                m.tcp[a] += s[a] * n;
+            }
+            m.axis_sigma = Some(s);
+            m.weight = 3.0 / s.norm_squared();
+        }
+        let weighted = c.measurements.measurements.clone();
+        let unweighted: Vec<_> = weighted
+            .iter()
+            .map(|m| gantry_tau::calibration::Measurement {
+                axis_sigma: None,
+                weight: 1.0,
+                ..*m
+            })
+            .collect();
+        let options = gantry_tau::calibration::GeneralOptions {
+            position_sigma_m: 40e-6,
+            ..Default::default()
+        };
+        let truth_error = |data: &[gantry_tau::calibration::Measurement]| {
+            let g = calibrate_general(data, &nominal, &options).unwrap();
+            let mut ws = Workspace::default();
+            let robot = &g.robot;
+            let e: f64 = c
+                .measurements
+                .measurements
+                .iter()
+                .zip(&c.true_tcp)
+                .map(|(m, t)| {
+                    (general::forward(robot, &m.q, &mut ws).unwrap().tcp(robot) - t).norm()
+                })
+                .sum();
+            e / c.true_tcp.len() as f64
+        };
+        let (w, u) = (truth_error(&weighted), truth_error(&unweighted));
+        eprintln!(
+            "seed {seed}: truth error weighted {:.4} mm, unweighted {:.4} mm",
+            w * 1e3,
+            u * 1e3
+        );
+        errors.push((w, u));
+    }
+    assert!(errors.iter().all(|(w, u)| w < u), "{errors:?}");
+}

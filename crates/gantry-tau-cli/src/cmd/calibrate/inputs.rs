@@ -5,7 +5,9 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 use gantry_tau::api::calibrate::{CalibrateError, PriorsError, parse_priors};
-use gantry_tau::calibration::import::{MeasurementsError, check_units, in_metres, join_export};
+use gantry_tau::calibration::import::{
+    MeasurementsError, check_units, export_columns, in_metres, join_export,
+};
 use gantry_tau::calibration::{LengthUnit, MeasurementSet, PriorSigmas};
 
 use super::Args;
@@ -50,6 +52,16 @@ pub(super) fn load(args: &Args, unit: LengthUnit) -> Result<MeasurementSet> {
         Some(joints) => {
             let read = |p: &Path| read_text(p, MAX_CSV_BYTES, MAX_LINE_BYTES);
             let (points, log) = (read(&args.data)?, read(joints)?);
+            let columns = export_columns(&points);
+            let ignored = if columns.ignored.is_empty() {
+                "none".to_owned()
+            } else {
+                columns.ignored.join(", ")
+            };
+            eprintln!(
+                "note: {data}: columns read: {}; ignored: {ignored}",
+                columns.read.join(", ")
+            );
             let joints = joints.display().to_string();
             join_export(&points, &log, args.columns.as_deref(), unit).map_err(|e| match e {
                 MeasurementsError::Points(e) => anyhow::Error::new(e).context(data.clone()),

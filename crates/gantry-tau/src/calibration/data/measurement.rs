@@ -16,6 +16,11 @@ pub struct Measurement {
     pub weight: f64,
     /// The measured plate orientation as a rotation vector (rad), if recorded.
     pub orientation: Option<Vec3>,
+    /// The TCP's σ per axis of the measurement frame (m), when the export states a per-point,
+    /// per-axis uncertainty (`U(95) X, Y, Z`): the general model's fits then weigh each
+    /// coordinate by $1/\sigma_a^2$ (and [`Measurement::weight`] is $1/\overline{\sigma_a^2}$
+    /// for the per-chain fits, which weigh a pose as a whole).
+    pub axis_sigma: Option<Vec3>,
 }
 
 impl Measurement {
@@ -27,6 +32,7 @@ impl Measurement {
             tcp,
             weight: 1.0,
             orientation: None,
+            axis_sigma: None,
         }
     }
 }

@@ -124,6 +124,7 @@ impl Layout {
             tcp: v3(&self.required[3..6])?,
             weight,
             orientation: self.orientation.as_ref().map(|c| v3(c)).transpose()?,
+            axis_sigma: None,
         })
     }
 }

@@ -16,7 +16,7 @@ use crate::calibration::normal_lm::minimize_normal_from;
 use crate::calibration::per_chain::{
     CalibrationError, ModelCalibration, calibrate_nonparallel, to_robot_frame,
 };
-use crate::calibration::robust::normalised_sqrt_weights;
+use crate::calibration::robust::normalised_sqrt_axis_weights;
 use crate::math::{Vec3, finite_values};
 use crate::robot::{ChainModel, Robot};
 
@@ -125,7 +125,7 @@ pub(super) fn fit(
     }
     let mut problem = Problem {
         data: used,
-        sw: normalised_sqrt_weights(used),
+        sw: normalised_sqrt_axis_weights(used),
         orient_w,
         rows,
         template: nominal,

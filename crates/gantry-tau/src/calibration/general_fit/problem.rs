@@ -30,7 +30,8 @@ pub(super) enum Map {
 /// The least-squares problem.
 pub(super) struct Problem<'a> {
     pub(super) data: &'a [Measurement],
-    pub(super) sw: Vec<f64>,
+    /// Per pose the square roots of its coordinates' normalised weights.
+    pub(super) sw: Vec<crate::math::Vec3>,
     /// σ_p/σ_o, or 0 without orientation rows.
     pub(super) orient_w: f64,
     /// Measurement rows.
@@ -99,15 +100,11 @@ impl Problem<'_> {
             let s = self.sw[k];
             rows.r_tcp
                 .fixed_rows_mut::<3>(3 * i)
-                .copy_from(&((tcp - m.tcp) * s));
-            f.write_rows(
-                &Mat3::from_diagonal_element(s),
-                false,
-                &mut rows.j_tcp,
-                3 * i,
-            );
+                .copy_from(&(tcp - m.tcp).component_mul(&s));
+            f.write_rows(&Mat3::from_diagonal(&s), false, &mut rows.j_tcp, 3 * i);
             if let (true, Some(or)) = (self.has_orientation(k), m.orientation) {
-                let w = s * self.orient_w;
+                // The orientation rows take the pose's mean weight.
+                let w = (s.norm_squared() / 3.0).sqrt() * self.orient_w;
                 let e = log_so3(&(rotation * exp_so3(&or).inverse()));
                 rows.r_rot.fixed_rows_mut::<3>(3 * o).copy_from(&(e * w));
                 f.write_rows(

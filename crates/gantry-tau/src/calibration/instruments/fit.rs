@@ -17,7 +17,7 @@ use crate::calibration::general_fit::{GeneralOptions, calibrate_general};
 use crate::calibration::general_jacobian::{GeneralModel, measure};
 use crate::calibration::general_params::{FRAME_BASE, GeneralParams, NUM_PARAMS};
 use crate::calibration::lm::{LmOptions, Termination, minimize};
-use crate::calibration::robust::normalised_sqrt_weights;
+use crate::calibration::robust::normalised_sqrt_axis_weights;
 use crate::kinematics::Workspace;
 use crate::math::{Vec3, finite_values};
 use crate::robot::Robot;
@@ -232,7 +232,7 @@ pub fn calibrate_instruments(
     }
     let g = &options.general;
     let sigma = g.priors.per_param();
-    let sw = normalised_sqrt_weights(&data.tracker);
+    let sw = normalised_sqrt_axis_weights(&data.tracker);
     let samples = data.tracker.len()
         + data.ballbar.as_ref().map_or(0, |b| b.samples.len())
         + data.probe.as_ref().map_or(0, |p| p.contacts.len());
@@ -242,17 +242,14 @@ pub fn calibrate_instruments(
         theta0: theta0.values().to_vec(),
         prior_w: sigma.iter().map(|s| 1.0 / s).collect(),
         frame_free,
-        tracker_w: sw
-            .iter()
-            .map(|s| Vec3::repeat(s / g.position_sigma_m))
-            .collect(),
+        tracker_w: sw.iter().map(|s| s / g.position_sigma_m).collect(),
         orientation_w: data
             .tracker
             .iter()
             .zip(&sw)
             .map(|(m, s)| {
                 if g.orientation && m.orientation.is_some() {
-                    s / g.orientation_sigma_rad
+                    (s.norm_squared() / 3.0).sqrt() / g.orientation_sigma_rad
                 } else {
                     0.0
                 }

@@ -5,7 +5,7 @@ use serde::Serialize;
 
 use crate::calibration::data::Measurement;
 use crate::calibration::general_fit::GeneralCalibration;
-use crate::calibration::robust::normalised_sqrt_weights;
+use crate::calibration::robust::normalised_sqrt_axis_weights;
 use crate::kinematics::{Workspace, general};
 use crate::math::Vec3;
 use crate::robot::Robot;
@@ -74,14 +74,14 @@ pub struct Adequacy {
 /// kinematics cannot solve.
 #[must_use]
 pub fn residuals(robot: &Robot, data: &[Measurement]) -> Vec<Option<(Vec3, Vec3)>> {
-    let sw = normalised_sqrt_weights(data);
+    let sw = normalised_sqrt_axis_weights(data);
     let mut ws = Workspace::default();
     data.iter()
         .zip(&sw)
         .map(|(m, s)| {
             general::forward(robot, &m.q, &mut ws)
                 .ok()
-                .map(|st| (m.q, (st.tcp(robot) - m.tcp) * *s))
+                .map(|st| (m.q, (st.tcp(robot) - m.tcp).component_mul(s)))
         })
         .collect()
 }

@@ -13,9 +13,9 @@ use crate::calibration::general_fit::{
 use crate::calibration::general_jacobian::{GeneralModel, PoseBlock, predict};
 use crate::calibration::general_params::{GeneralParams, NUM_PARAMS, PER_TRACK, TRACK_BASE};
 use crate::calibration::per_chain::CalibrationError;
-use crate::calibration::robust::normalised_sqrt_weights;
+use crate::calibration::robust::normalised_sqrt_axis_weights;
 use crate::kinematics::Workspace;
-use crate::math::{Vec3, exp_so3, left_jacobian_inv_so3, log_so3};
+use crate::math::{Mat3, Vec3, exp_so3, left_jacobian_inv_so3, log_so3};
 use crate::robot::track_map::{TrackMapParams, UniformBasis, track_normals};
 use crate::robot::{Robot, RobotParams};
 
@@ -195,7 +195,7 @@ struct JointSolution {
 /// The joint least-squares problem in the coordinates $p = (\theta, z)$.
 struct JointProblem<'a> {
     data: &'a [Measurement],
-    sw: Vec<f64>,
+    sw: Vec<Vec3>,
     nominal: &'a Robot,
     /// σ_p/σ_o, or 0 without orientation rows.
     orient_w: f64,
@@ -293,7 +293,7 @@ impl<'a> JointProblem<'a> {
         let sp = options.position_sigma_m;
         Self {
             data,
-            sw: normalised_sqrt_weights(data),
+            sw: normalised_sqrt_axis_weights(data),
             nominal,
             orient_w: if options.orientation {
                 sp / options.orientation_sigma_rad
@@ -479,9 +479,12 @@ impl<'a> JointProblem<'a> {
             let spans: [(usize, [f64; 4]); 3] =
                 std::array::from_fn(|t| self.bases[t].weights(m.q[t]));
             let s = self.sw[start + i];
-            let mut blocks: Vec<(Vec3, PoseBlock)> = vec![((pred.tcp - m.tcp) * s, pred.d_tcp * s)];
+            let mut blocks: Vec<(Vec3, PoseBlock)> = vec![(
+                (pred.tcp - m.tcp).component_mul(&s),
+                Mat3::from_diagonal(&s) * pred.d_tcp,
+            )];
             if let (true, Some(or)) = (self.orient_w > 0.0, m.orientation) {
-                let w = s * self.orient_w;
+                let w = (s.norm_squared() / 3.0).sqrt() * self.orient_w;
                 let e = log_so3(&(pred.rotation * exp_so3(&or).inverse()));
                 blocks.push((e * w, left_jacobian_inv_so3(&e) * w * pred.d_rotation));
             }
