@@ -122,7 +122,7 @@ pub(crate) fn read_at_most(path: &std::path::Path, cap: u64) -> std::io::Result<
 }
 
 /// The keyword arguments as options, `special` keys taken out first (returned in order).
-fn split_kwargs<'py, T: serde::de::DeserializeOwned>(
+pub(crate) fn split_kwargs<'py, T: serde::de::DeserializeOwned>(
     py: Python<'py>,
     kwargs: Option<&Bound<'py, PyDict>>,
     special: &[&str],
@@ -143,7 +143,7 @@ fn split_kwargs<'py, T: serde::de::DeserializeOwned>(
 }
 
 /// The result with its `files`.
-fn with_files<'py, T: serde::Serialize>(
+pub(crate) fn with_files<'py, T: serde::Serialize>(
     py: Python<'py>,
     result: &T,
     files: &[OutputFile],

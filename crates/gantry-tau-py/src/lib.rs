@@ -7,6 +7,7 @@ mod commands;
 mod convert;
 mod errors;
 mod identify;
+mod instruments;
 mod plan;
 mod robot;
 mod sim;
@@ -20,6 +21,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<robot::PyRobot>()?;
     calib::register(m)?;
     commands::register(m)?;
+    instruments::register(m)?;
     sim::register(m)?;
     identify::register(m)?;
     plan::register(m)?;

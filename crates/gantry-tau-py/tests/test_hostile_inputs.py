@@ -465,6 +465,59 @@ def _cmd_run_campaign(rng):
     return (_cmd_robot_arg(rng),), kwargs
 
 
+def _ballbar_csv(rng):
+    lines = ["placement,q1,q2,q3,deviation"]
+    for k in range(int(rng.integers(0, 40))):
+        q = rng.uniform(-0.5, 2.0, 3)
+        row = [str(k % 3), *(repr(float(v)) for v in q), repr(float(rng.normal(0, 1e-4)))]
+        if rng.random() < 0.1:
+            row[int(rng.integers(5))] = str(rng.choice(["nan", "inf", "x", "", "1e400"]))
+        lines.append(",".join(row))
+    return "\n".join(lines) + "\n"
+
+
+def _probe_csv(rng):
+    lines = ["plate,placement,q1,q2,q3" + (",offset" if rng.random() < 0.5 else "")]
+    offsets = "offset" in lines[0]
+    for k in range(int(rng.integers(0, 40))):
+        q = rng.uniform(-0.5, 2.0, 3)
+        row = [str(k % 3), str(k % 2), *(repr(float(v)) for v in q)]
+        if offsets:
+            row.append(_pick(rng, ["0", "0.1", "", "nan"]))
+        lines.append(",".join(row))
+    return "\n".join(lines) + "\n"
+
+
+def _cmd_calibrate_instruments(rng):
+    kwargs = {
+        "ballbar": None if rng.random() < 0.4 else _path(rng, _ballbar_csv),
+        "probe": None if rng.random() < 0.6 else _path(rng, _probe_csv),
+        "data": None if rng.random() < 0.9 else _path(rng, _csv),
+        "ballbar_length": None if rng.random() < 0.2 else _maybe(rng, 0.3),
+        "ballbar_length_known": bool(rng.random() < 0.5),
+        "ballbar_sigma": _maybe(rng, 1e-6, p=0.2),
+        "force": bool(rng.random() < 0.5),
+    }
+    if rng.random() < 0.1:
+        kwargs["bogus"] = 1
+    return (_cmd_robot_arg(rng),), kwargs
+
+
+def _cmd_run_instrument_campaign(rng):
+    kwargs = {
+        "instrument": _pick(rng, ["ballbar", "probe", "probe", "laser", 3]),
+        "samples": int(rng.choice([4, 10, 20])) if rng.random() < 0.8
+        else _pick(rng, [0, -1, 2 ** 64, 10 ** 7, None, "5", 2.5]),
+        "placements": int(rng.choice([1, 2, 3])) if rng.random() < 0.8 else _pick(rng, [0, -1, 500]),
+        "instrument_sigma": _maybe(rng, 1e-6, p=0.2),
+        "length_unknown": bool(rng.random() < 0.5),
+        "true_robot": None if rng.random() < 0.8 else _cmd_robot_arg(rng),
+    }
+    if rng.random() < 0.1:
+        kwargs["bogus"] = 1
+    return (_cmd_robot_arg(rng),), kwargs
+
+
 def _cmd_validate(rng):
     return (_cmd_robot_arg(rng),), {
         "data": _path(rng, _csv),
@@ -773,6 +826,10 @@ TABLE = {
     "workspace": (_fn(gt.workspace, _cmd_workspace), 30),
     "export": (_fn(gt.export, _cmd_export), CALLS),
     "_native.run_campaign": (_fn(_native.run_campaign, _cmd_run_campaign), 10),
+    "calibrate_instruments": (_fn(gt.calibrate_instruments, _cmd_calibrate_instruments), 25),
+    "run_instrument_campaign": (_fn(gt.run_instrument_campaign, _cmd_run_instrument_campaign), 15),
+    "_native.calibrate_instruments": (_fn(_native.calibrate_instruments, _cmd_calibrate_instruments), 5),
+    "_native.run_instrument_campaign": (_fn(_native.run_instrument_campaign, _cmd_run_instrument_campaign), 5),
     "_native.validate": (_fn(_native.validate, _cmd_validate), 10),
     "_native.workspace": (_fn(_native.workspace, _cmd_workspace), 10),
     "_native.export": (_fn(_native.export, _cmd_export), 10),
@@ -804,7 +861,8 @@ PATH_TAKING = {"Robot.from_file", "read_measurements", "_native.read_measurement
                "run_campaign", "validate", "workspace", "export", "_native.run_campaign",
                "_native.validate", "_native.workspace", "_native.export",
                "identify", "identify_design", "_native.identify", "_native.identify_design",
-               "plan", "_native.plan"}
+               "plan", "_native.plan", "calibrate_instruments", "_native.calibrate_instruments",
+               "run_instrument_campaign", "_native.run_instrument_campaign"}
 
 
 def public_callables():

@@ -125,6 +125,31 @@ def run_campaign(robot: RobotArg = None, *, true_robot: RobotArg = None, poses: 
     """``gantry-tau campaign --json``'s fields, and ``files`` (``path``, ``contents``: the
     measurements, the true robot and campaign.json under ``out``, not written)."""
 
+def run_instrument_campaign(robot: RobotArg = None, *, true_robot: RobotArg = None,
+                            instrument: str = "ballbar", seed: int = 1, error_seed: int = 7,
+                            track_misalignment_deg: float = 0.1, scale_error: float = 2e-4,
+                            length_error: float = 0.3e-3, length_spread: float = 0.0,
+                            cart_joint_error: float = 0.3e-3, joint_offset: float = 0.3e-3,
+                            joint_spread: float = 0.0, samples: int = 150,
+                            instrument_sigma: float = 1e-6, length_unknown: bool = False,
+                            placements: int = 3, offsets_unknown: bool = False,
+                            out: str = "") -> dict[str, Any]:
+    """``gantry-tau campaign --instrument ballbar|probe --json``'s fields, and ``files`` (the
+    session CSV and the true robot, robot frame, under ``out``, not written)."""
+
+def calibrate_instruments(robot: RobotArg = None, *, ballbar: Optional[PathType] = None,
+                          probe: Optional[PathType] = None, data: Optional[PathType] = None,
+                          out: Optional[str] = None, units: str = "m",
+                          ballbar_length: Optional[float] = None,
+                          ballbar_length_known: bool = False, ballbar_sigma: float = 1e-6,
+                          probe_sigma: float = 1e-6, tcp_sigma: float = 25e-6,
+                          orientation_sigma: float = 1e-4, no_orientation: bool = False,
+                          force: bool = False, gauge_limit: float = 10e-6,
+                          priors: Optional[dict[str, float]] = None) -> dict[str, Any]:
+    """``gantry-tau calibrate-instruments --json``: the general model from a ballbar, a probe
+    and/or tracker poses; ``files`` holds the robot file ``out`` names (not written). A scale
+    the data do not determine raises ``GantryTauError`` unless ``force``."""
+
 def validate(robot: RobotArg = None, *, data: PathType, model: ModelName = "general",
              split: str = "all") -> dict[str, Any]:
     """``gantry-tau validate --json``: ``errors_mm`` (None: failed), ``model``, ``robot``,
