@@ -296,6 +296,12 @@ fn run_instrument(args: &Args) -> Result<()> {
         result.samples, result.placements, result.measurements, result.true_robot_file
     );
     println!(
+        "planned on the nominal robot: {} combinations determined, predicted relative accuracy \
+         {:.4} mm RMS over the workspace (the priors as the robot's spread)",
+        result.predicted_determined,
+        result.predicted_relative_sigma_m * 1e3
+    );
+    println!(
         "calibrate with: gantry-tau calibrate-instruments {}",
         result.calibrate_arguments
     );

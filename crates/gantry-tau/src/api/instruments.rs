@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 use super::OutputFile;
 use super::failure::{Failure, OrFail, check_range};
 use crate::calibration::general_params::names;
+use crate::calibration::instruments::design::predict_session;
 use crate::calibration::instruments::gauges::GaugeKind;
 use crate::calibration::instruments::synthetic::{
     BallbarPlan, ProbePlan, ballbar_session, probe_session,
@@ -464,6 +465,13 @@ pub struct InstrumentCampaign {
     pub true_robot_file: String,
     /// The `calibrate-instruments` arguments that read this session.
     pub calibrate_arguments: String,
+    /// The session planned on the nominal robot: the RMS relative error over the workspace
+    /// that its calibration is predicted to reach, m
+    /// ([`crate::calibration::instruments::design::predict_session`], the priors as the
+    /// robot's spread).
+    pub predicted_relative_sigma_m: f64,
+    /// The combinations it is predicted to determine better than the priors.
+    pub predicted_determined: usize,
     /// The files.
     #[serde(skip)]
     pub files: Vec<OutputFile>,
@@ -519,13 +527,25 @@ pub fn instrument_campaign(
         }
     };
     let chain = ChainModel::nonparallel(nominal);
+    let grid: Vec<_> = crate::calibration::campaign::grid(&crate::calibration::CampaignOptions {
+        poses: 200,
+        layers: 5,
+        ..Default::default()
+    })
+    .iter()
+    .filter_map(|x| crate::kinematics::chain::inverse(&chain, x).ok())
+    .collect();
+    let predict = |data: InstrumentData| {
+        predict_session(&data, nominal, &grid, &InstrumentOptions::default())
+            .or_fail_with(|| "predicting the session on the nominal robot")
+    };
     let path = |name: &str| {
         std::path::Path::new(&o.out)
             .join(name)
             .display()
             .to_string()
     };
-    let (name, contents, samples, placements, length, known) = match o.instrument {
+    let (name, contents, samples, placements, length, known, planned) = match o.instrument {
         Instrument::Ballbar => {
             let mut plan = BallbarPlan::lth_default(o.seed);
             plan.samples_per_pivot = o.samples;
@@ -536,6 +556,13 @@ pub fn instrument_campaign(
             }
             let s =
                 ballbar_session(&truth, &chain, &plan).or_fail_with(|| "the ballbar session")?;
+            let planned = predict(InstrumentData {
+                ballbar: Some(
+                    ballbar_session(nominal, &chain, &plan)
+                        .or_fail_with(|| "the ballbar session on the nominal robot")?,
+                ),
+                ..InstrumentData::default()
+            })?;
             (
                 "ballbar.csv",
                 ballbar_csv(&s),
@@ -543,6 +570,7 @@ pub fn instrument_campaign(
                 s.placements,
                 Some(s.length_m),
                 s.length_known,
+                planned,
             )
         }
         Instrument::Probe => {
@@ -552,6 +580,13 @@ pub fn instrument_campaign(
                 ..plan
             };
             let s = probe_session(&truth, &chain, &plan).or_fail_with(|| "the probe session")?;
+            let planned = predict(InstrumentData {
+                probe: Some(
+                    probe_session(nominal, &chain, &plan)
+                        .or_fail_with(|| "the probe session on the nominal robot")?,
+                ),
+                ..InstrumentData::default()
+            })?;
             let placements = s.plates.iter().map(|p| p.offsets_m.len()).sum();
             (
                 "probe.csv",
@@ -560,6 +595,7 @@ pub fn instrument_campaign(
                 placements,
                 None,
                 !o.offsets_unknown,
+                planned,
             )
         }
     };
@@ -586,6 +622,8 @@ pub fn instrument_campaign(
         gauge_known: known,
         true_robot_file: path("true_robot.toml"),
         calibrate_arguments,
+        predicted_relative_sigma_m: planned.relative_sigma_m,
+        predicted_determined: planned.determined,
         files: vec![
             OutputFile {
                 path: path(name),

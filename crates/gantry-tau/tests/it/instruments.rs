@@ -412,3 +412,67 @@ fn per_point_uncertainties_that_vary_tenfold_weigh_the_general_fit_to_a_smaller_
     }
     assert!(errors.iter().all(|(w, u)| w < u), "{errors:?}");
 }
+
+/// The prediction on the nominal robot ranks sessions as their calibrations on assembled
+/// truths do: pivots on one line worse than spread ones, an unknown bar length much worse, one
+/// plate placement worse than three.
+#[test]
+fn predicted_relative_accuracy_ranks_sessions_as_their_calibrations_do() {
+    use gantry_tau::calibration::instruments::design::predict_session;
+    let nominal = samples::lth_prototype();
+    let chain = ChainModel::nonparallel(&nominal);
+    let q = workspace_q(&nominal);
+    let options = InstrumentOptions::default();
+    let predict = |data: InstrumentData| predict_session(&data, &nominal, &q, &options).unwrap();
+    let ballbar = |plan: &BallbarPlan| InstrumentData {
+        ballbar: Some(ballbar_session(&nominal, &chain, plan).unwrap()),
+        ..Default::default()
+    };
+    let spread = BallbarPlan::lth_default(1);
+    let mut collinear = spread.clone();
+    collinear.pivots = vec![
+        Vec3::new(0.35, 2.3, -0.7),
+        Vec3::new(0.75, 2.3, -0.7),
+        Vec3::new(1.15, 2.3, -0.7),
+    ];
+    let mut unknown = spread.clone();
+    unknown.length_known = false;
+    let probe = |placements: usize| InstrumentData {
+        probe: Some(
+            probe_session(
+                &nominal,
+                &chain,
+                &ProbePlan::lth_default(placements, true, 100, 1),
+            )
+            .unwrap(),
+        ),
+        ..Default::default()
+    };
+    let p = [
+        predict(ballbar(&spread)),
+        predict(ballbar(&collinear)),
+        predict(ballbar(&unknown)),
+        predict(probe(3)),
+        predict(probe(1)),
+    ];
+    for (name, x) in [
+        "ballbar spread",
+        "ballbar collinear",
+        "ballbar length unknown",
+        "probe 3 placements",
+        "probe 1 placement",
+    ]
+    .iter()
+    .zip(&p)
+    {
+        eprintln!(
+            "{name}: predicted relative σ {:.4} mm, {} combinations, scale σ {:.2e}",
+            x.relative_sigma_m * 1e3,
+            x.determined,
+            x.scale_sigma
+        );
+    }
+    assert!(p[0].relative_sigma_m < p[1].relative_sigma_m);
+    assert!(p[2].relative_sigma_m > 10.0 * p[0].relative_sigma_m);
+    assert!(p[3].relative_sigma_m < p[4].relative_sigma_m);
+}

@@ -190,76 +190,7 @@ pub fn calibrate_instruments(
         ballbar: data.ballbar.clone(),
         probe: data.probe.clone(),
     };
-    if data.tracker.is_empty() && data.equations() < MIN_EQUATIONS {
-        return Err(InstrumentError::TooFewEquations {
-            got: data.equations(),
-            needed: MIN_EQUATIONS,
-        });
-    }
-    let model0 = GeneralModel::new(start.clone(), nominal)?;
-    let predict_all = |q: &mut dyn Iterator<Item = (usize, Vec3)>, what: &'static str| {
-        let mut ws = Workspace::default();
-        q.map(|(i, q)| {
-            measure(&model0, &q, &mut ws)
-                .map(|(y, _)| y)
-                .map_err(|e| InstrumentError::Kinematics {
-                    instrument: what,
-                    index: i,
-                    reason: e.to_string(),
-                })
-        })
-        .collect::<Result<Vec<_>, _>>()
-    };
-    let ballbar_y = match &data.ballbar {
-        Some(b) => predict_all(&mut b.samples.iter().map(|s| s.q).enumerate(), "ballbar")?,
-        None => Vec::new(),
-    };
-    let probe_y = match &data.probe {
-        Some(p) => predict_all(&mut p.contacts.iter().map(|c| c.q).enumerate(), "probe")?,
-        None => Vec::new(),
-    };
-    let (layout, nuisance0) = nuisance::start(
-        data.ballbar.as_ref(),
-        &ballbar_y,
-        data.probe.as_ref(),
-        &probe_y,
-    )?;
-    if data.equations() < layout.count() + 1 {
-        return Err(InstrumentError::TooFewEquations {
-            got: data.equations(),
-            needed: layout.count(),
-        });
-    }
-    let g = &options.general;
-    let sigma = g.priors.per_param();
-    let sw = normalised_sqrt_axis_weights(&data.tracker);
-    let samples = data.tracker.len()
-        + data.ballbar.as_ref().map_or(0, |b| b.samples.len())
-        + data.probe.as_ref().map_or(0, |p| p.contacts.len());
-    let problem = Problem {
-        data: &data,
-        template: nominal,
-        theta0: theta0.values().to_vec(),
-        prior_w: sigma.iter().map(|s| 1.0 / s).collect(),
-        frame_free,
-        tracker_w: sw.iter().map(|s| s / g.position_sigma_m).collect(),
-        orientation_w: data
-            .tracker
-            .iter()
-            .zip(&sw)
-            .map(|(m, s)| {
-                if g.orientation && m.orientation.is_some() {
-                    (s.norm_squared() / 3.0).sqrt() / g.orientation_sigma_rad
-                } else {
-                    0.0
-                }
-            })
-            .collect(),
-        layout,
-        workspaces: (0..samples).map(|_| Mutex::default()).collect(),
-    };
-    let mut p0 = start.values().to_vec();
-    p0.extend(nuisance0);
+    let (problem, p0) = setup(&data, nominal, &theta0, &start, frame_free, options)?;
     let rep = minimize(&problem, &p0, &options.lm);
     if !finite_values(&rep.params) || !rep.cost.is_finite() {
         return Err(InstrumentError::NonFinite);
@@ -320,6 +251,90 @@ pub fn calibrate_instruments(
             held,
         },
     })
+}
+
+/// The problem of `data` (tracker poses already the kept ones) with the prior centred on
+/// `theta0`, and its start vector: `start` and the nuisance parameters' start from its
+/// predictions.
+pub(super) fn setup<'a>(
+    data: &'a InstrumentData,
+    nominal: &'a Robot,
+    theta0: &GeneralParams,
+    start: &GeneralParams,
+    frame_free: bool,
+    options: &InstrumentOptions,
+) -> Result<(Problem<'a>, Vec<f64>), InstrumentError> {
+    if data.tracker.is_empty() && data.equations() < MIN_EQUATIONS {
+        return Err(InstrumentError::TooFewEquations {
+            got: data.equations(),
+            needed: MIN_EQUATIONS,
+        });
+    }
+    let model0 = GeneralModel::new(start.clone(), nominal)?;
+    let predict_all = |q: &mut dyn Iterator<Item = (usize, Vec3)>, what: &'static str| {
+        let mut ws = Workspace::default();
+        q.map(|(i, q)| {
+            measure(&model0, &q, &mut ws)
+                .map(|(y, _)| y)
+                .map_err(|e| InstrumentError::Kinematics {
+                    instrument: what,
+                    index: i,
+                    reason: e.to_string(),
+                })
+        })
+        .collect::<Result<Vec<_>, _>>()
+    };
+    let ballbar_y = match &data.ballbar {
+        Some(b) => predict_all(&mut b.samples.iter().map(|s| s.q).enumerate(), "ballbar")?,
+        None => Vec::new(),
+    };
+    let probe_y = match &data.probe {
+        Some(p) => predict_all(&mut p.contacts.iter().map(|c| c.q).enumerate(), "probe")?,
+        None => Vec::new(),
+    };
+    let (layout, nuisance0) = nuisance::start(
+        data.ballbar.as_ref(),
+        &ballbar_y,
+        data.probe.as_ref(),
+        &probe_y,
+    )?;
+    if data.equations() < layout.count() + 1 {
+        return Err(InstrumentError::TooFewEquations {
+            got: data.equations(),
+            needed: layout.count(),
+        });
+    }
+    let g = &options.general;
+    let sigma = g.priors.per_param();
+    let sw = normalised_sqrt_axis_weights(&data.tracker);
+    let samples = data.tracker.len()
+        + data.ballbar.as_ref().map_or(0, |b| b.samples.len())
+        + data.probe.as_ref().map_or(0, |p| p.contacts.len());
+    let problem = Problem {
+        data,
+        template: nominal,
+        theta0: theta0.values().to_vec(),
+        prior_w: sigma.iter().map(|s| 1.0 / s).collect(),
+        frame_free,
+        tracker_w: sw.iter().map(|s| s / g.position_sigma_m).collect(),
+        orientation_w: data
+            .tracker
+            .iter()
+            .zip(&sw)
+            .map(|(m, s)| {
+                if g.orientation && m.orientation.is_some() {
+                    (s.norm_squared() / 3.0).sqrt() / g.orientation_sigma_rad
+                } else {
+                    0.0
+                }
+            })
+            .collect(),
+        layout,
+        workspaces: (0..samples).map(|_| Mutex::default()).collect(),
+    };
+    let mut p0 = start.values().to_vec();
+    p0.extend(nuisance0);
+    Ok((problem, p0))
 }
 
 /// The identifiability of the measurement rows `j` at `p`.

@@ -22,6 +22,7 @@
 //! general model takes these instruments.
 
 pub mod accuracy;
+pub mod design;
 mod error;
 pub mod files;
 mod fit;
