@@ -30,7 +30,7 @@ pub enum Command {
     Dynamics(cmd::dynamics::Args),
     /// Generate a synthetic laser-tracker measurement campaign.
     Campaign(cmd::campaign::Args),
-    /// Calibrate the parallel and/or non-parallel model from measurements.
+    /// Calibrate the parallel, non-parallel and/or general model from tracker measurements.
     Calibrate(cmd::calibrate::Args),
     /// Calibrate the general model from a ballbar, a touch probe and/or tracker poses.
     CalibrateInstruments(cmd::instruments::Args),

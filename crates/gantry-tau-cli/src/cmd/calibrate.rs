@@ -91,7 +91,9 @@ pub enum Frame {
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Measurement file (CSV: q1,q2,q3,x,y,z[,sigma|weight][,rx,ry,rz]); with `--joints`, a
-    /// tracker export of points (columns x,y,z by header name, optional point name and sigma).
+    /// tracker export of points (columns x,y,z by header name, optional point name, sigma or
+    /// U(95) [X,Y,Z] per point, a 6-DOF probe's Q0..Q3; the columns read and ignored are
+    /// printed). A ballbar or a touch probe: `calibrate-instruments`.
     #[arg(long)]
     pub data: PathBuf,
     /// Log of the commanded cart positions (columns `q1,q2,q3`, `pos_1..3` or
