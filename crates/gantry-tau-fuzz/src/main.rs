@@ -57,7 +57,7 @@ struct Args {
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Target: all, robot, csv, kinematics, dynamics, calibration, simulation,
-    /// general_calibration, pose_design, identification, export, plan, or a comma-separated
+    /// general_calibration, pose_design, identification, export, plan, instruments, or a comma-separated
     /// list.
     #[arg(long, default_value = "all")]
     target: String,

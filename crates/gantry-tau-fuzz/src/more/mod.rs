@@ -20,6 +20,7 @@ mod export;
 mod gen_cal;
 mod ident;
 mod ident_input;
+mod instruments;
 mod plan;
 mod pose_design;
 
@@ -28,6 +29,7 @@ pub use export::{ExportInput, export_input, run_export};
 pub use gen_cal::{GenCalInput, gen_cal_input, run_gen_cal};
 pub use ident::run_ident;
 pub use ident_input::{IdentInput, ident_input};
+pub use instruments::{InstrumentInput, InstrumentSeeds, instrument_input, run_instruments};
 pub use plan::{MAX_FUZZ_SAMPLES, PlanInput, plan_input, run_plan};
 pub use pose_design::{PoseDesignInput, pose_design_input, run_pose_design};
 

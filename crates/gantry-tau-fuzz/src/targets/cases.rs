@@ -49,6 +49,22 @@ macro_rules! design_case {
     };
 }
 
+macro_rules! instrument_case {
+    ($name:literal, $how:ident, $which:literal) => {
+        Case {
+            name: $name,
+            generate: |c, r| {
+                Input::Instruments(crate::more::instrument_input(
+                    c,
+                    r,
+                    TextMutation::$how,
+                    $which,
+                ))
+            },
+        }
+    };
+}
+
 macro_rules! plan_case {
     ($name:literal, $mode:literal) => {
         Case {
@@ -231,12 +247,19 @@ pub fn cases(target: &str) -> &'static [Case] {
             plan_case!("plan.grid_share_overflow", 10),
             plan_case!("plan.arc_axis_overflow", 11),
         ],
+        "instruments" => &[
+            instrument_case!("instruments.ballbar_extreme_numbers", ExtremeNumbers, 0),
+            instrument_case!("instruments.ballbar_structure", Structure, 0),
+            instrument_case!("instruments.probe_extreme_numbers", ExtremeNumbers, 1),
+            instrument_case!("instruments.probe_structure", Structure, 1),
+            instrument_case!("instruments.both_scaled_numbers", ScaledNumbers, 2),
+        ],
         _ => &[],
     }
 }
 
 /// Every target name, in the order `--target all` runs them.
-pub const TARGETS: [&str; 11] = [
+pub const TARGETS: [&str; 12] = [
     "robot",
     "csv",
     "kinematics",
@@ -248,4 +271,5 @@ pub const TARGETS: [&str; 11] = [
     "identification",
     "export",
     "plan",
+    "instruments",
 ];

@@ -52,6 +52,8 @@ pub struct Ctx {
     pub(crate) centres: Vec<Vec3>,
     /// The base data of the newer targets ([`crate::more`]).
     pub(crate) more: crate::more::Data,
+    /// The seed files of the instrument target.
+    pub(crate) instruments: crate::more::InstrumentSeeds,
     pub(super) robot_seeds: Vec<(String, String)>,
     pub(super) csv_seeds: Vec<(String, String)>,
 }
@@ -106,8 +108,10 @@ impl Ctx {
             .map(|(n, t)| ((*n).to_owned(), (*t).to_owned()))
             .collect();
         let more = crate::more::Data::new(&robots);
+        let instruments = crate::more::InstrumentSeeds::new(&robots);
         Self {
             more,
+            instruments,
             simulation_budget: (HANG_MARGIN * hang_secs / SECONDS_PER_WORK_UNIT) as usize,
             not_run: AtomicU64::new(0),
             plan_budget: (HANG_MARGIN * hang_secs / SECONDS_PER_PLAN_UNIT) as usize,

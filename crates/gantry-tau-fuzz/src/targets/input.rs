@@ -43,6 +43,8 @@ pub enum Input {
     Export(crate::more::ExportInput),
     /// A time-optimal plan along a path.
     Plan(crate::more::PlanInput),
+    /// Ballbar and probe files, parsed and calibrated.
+    Instruments(crate::more::InstrumentInput),
 }
 
 /// A kinematics or conditioning query.

@@ -32,6 +32,7 @@ pub fn execute(ctx: &Ctx, input: &Input) -> Result<(), Problem> {
         Input::Identification(i) => crate::more::run_ident(ctx, i),
         Input::Export(e) => crate::more::run_export(ctx, e),
         Input::Plan(p) => crate::more::run_plan(ctx, p),
+        Input::Instruments(i) => crate::more::run_instruments(ctx, i),
     }
 }
 
