@@ -113,6 +113,10 @@ pub struct Args {
     /// Probe: the session does not state the placements' offsets.
     #[arg(long)]
     pub offsets_unknown: bool,
+    /// Ballbar: choose N pivots from a 3 × 2 × 2 grid over the workspace for the predicted
+    /// relative accuracy (greedy, then exchanges) instead of the default three.
+    #[arg(long, value_name = "N")]
+    pub design_pivots: Option<usize>,
     /// Cart- and plate-joint error σ per link and component, m (e.g. 2e-4: a typical assembly).
     #[arg(long, default_value_t = 0.0)]
     pub joint_spread: f64,
@@ -276,6 +280,7 @@ fn run_instrument(args: &Args) -> Result<()> {
         length_unknown: args.length_unknown,
         placements: args.placements,
         offsets_unknown: args.offsets_unknown,
+        design_pivots: args.design_pivots,
         out: args.out.display().to_string(),
     };
     let robot = args.robot.load()?;
@@ -295,6 +300,9 @@ fn run_instrument(args: &Args) -> Result<()> {
         "wrote {} samples at {} placements to {}, the true robot (robot frame) to {}",
         result.samples, result.placements, result.measurements, result.true_robot_file
     );
+    for (k, p) in result.pivots_m.iter().enumerate() {
+        println!("pivot {}: ({:.3}, {:.3}, {:.3}) m", k + 1, p.x, p.y, p.z);
+    }
     println!(
         "planned on the nominal robot: {} combinations determined, predicted relative accuracy \
          {:.4} mm RMS over the workspace (the priors as the robot's spread)",

@@ -133,6 +133,7 @@ def run_instrument_campaign(robot: RobotArg = None, *, true_robot: RobotArg = No
                             joint_spread: float = 0.0, samples: int = 150,
                             instrument_sigma: float = 1e-6, length_unknown: bool = False,
                             placements: int = 3, offsets_unknown: bool = False,
+                            design_pivots: Optional[int] = None,
                             out: str = "") -> dict[str, Any]:
     """``gantry-tau campaign --instrument ballbar|probe --json``'s fields, and ``files`` (the
     session CSV and the true robot, robot frame, under ``out``, not written)."""

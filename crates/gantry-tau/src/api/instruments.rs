@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 use super::OutputFile;
 use super::failure::{Failure, OrFail, check_range};
 use crate::calibration::general_params::names;
-use crate::calibration::instruments::design::predict_session;
+use crate::calibration::instruments::design::{design_pivots, predict_session};
 use crate::calibration::instruments::gauges::GaugeKind;
 use crate::calibration::instruments::synthetic::{
     BallbarPlan, ProbePlan, ballbar_session, probe_session,
@@ -402,6 +402,10 @@ pub struct InstrumentCampaignOptions {
     pub placements: usize,
     /// Probe: the placements' offsets are not stated.
     pub offsets_unknown: bool,
+    /// Ballbar: choose this many pivots from a 3 × 2 × 2 grid of candidates over the
+    /// workspace (x 0.3/0.75/1.2, y 2.2/2.4, z −0.8/−0.6 m) for the relative accuracy
+    /// ([`crate::calibration::instruments::design::design_pivots`]) instead of the default three.
+    pub design_pivots: Option<usize>,
     /// Output directory.
     pub out: String,
 }
@@ -425,6 +429,7 @@ impl Default for InstrumentCampaignOptions {
             length_unknown: false,
             placements: 3,
             offsets_unknown: false,
+            design_pivots: None,
             out: String::new(),
         }
     }
@@ -459,6 +464,8 @@ pub struct InstrumentCampaign {
     pub sigma_m: f64,
     /// The ballbar's stated length, m (`null` for a probe).
     pub ballbar_length_m: Option<f64>,
+    /// The ballbar's pivots, robot frame (empty for a probe).
+    pub pivots_m: Vec<Vec3>,
     /// Whether the session states its gauge (the bar's length, the plates' offsets).
     pub gauge_known: bool,
     /// `true_robot.toml`'s path (robot frame).
@@ -545,11 +552,33 @@ pub fn instrument_campaign(
             .display()
             .to_string()
     };
+    let mut pivots = Vec::new();
     let (name, contents, samples, placements, length, known, planned) = match o.instrument {
         Instrument::Ballbar => {
             let mut plan = BallbarPlan::lth_default(o.seed);
             plan.samples_per_pivot = o.samples;
             plan.sigma_m = o.instrument_sigma;
+            if let Some(n) = o.design_pivots {
+                let mut candidates = Vec::new();
+                for x in [0.3, 0.75, 1.2] {
+                    for y in [2.2, 2.4] {
+                        for z in [-0.8, -0.6] {
+                            candidates.push(Vec3::new(x, y, z));
+                        }
+                    }
+                }
+                let d = design_pivots(
+                    nominal,
+                    &candidates,
+                    n,
+                    &plan,
+                    &grid,
+                    &InstrumentOptions::default(),
+                )
+                .or_fail_with(|| "designing the pivots")?;
+                plan.pivots = d.chosen.iter().map(|&i| candidates[i]).collect();
+            }
+            pivots = plan.pivots.clone();
             if o.length_unknown {
                 plan.length_known = false;
                 plan.stated_length_m = plan.length_m + 40e-6;
@@ -619,6 +648,7 @@ pub fn instrument_campaign(
         placements,
         sigma_m: o.instrument_sigma,
         ballbar_length_m: length,
+        pivots_m: pivots,
         gauge_known: known,
         true_robot_file: path("true_robot.toml"),
         calibrate_arguments,

@@ -476,3 +476,45 @@ fn predicted_relative_accuracy_ranks_sessions_as_their_calibrations_do() {
     assert!(p[2].relative_sigma_m > 10.0 * p[0].relative_sigma_m);
     assert!(p[3].relative_sigma_m < p[4].relative_sigma_m);
 }
+
+/// Three pivots chosen from a 3 × 2 × 2 grid of candidates by the greedy design predict no worse
+/// than the hand-placed default (within 5 %), each choice and the exchanges improving the
+/// prediction.
+#[test]
+fn designed_pivots_predict_at_least_the_default_accuracy() {
+    use gantry_tau::calibration::instruments::design::{design_pivots, predict_session};
+    let nominal = samples::lth_prototype();
+    let chain = ChainModel::nonparallel(&nominal);
+    let q = workspace_q(&nominal);
+    let options = InstrumentOptions::default();
+    let mut candidates = Vec::new();
+    for x in [0.3, 0.75, 1.2] {
+        for y in [2.2, 2.4] {
+            for z in [-0.8, -0.6] {
+                candidates.push(Vec3::new(x, y, z));
+            }
+        }
+    }
+    let plan = BallbarPlan::lth_default(1);
+    let d = design_pivots(&nominal, &candidates, 3, &plan, &q, &options).unwrap();
+    let default = predict_session(
+        &InstrumentData {
+            ballbar: Some(ballbar_session(&nominal, &chain, &plan).unwrap()),
+            ..Default::default()
+        },
+        &nominal,
+        &q,
+        &options,
+    )
+    .unwrap();
+    eprintln!(
+        "designed pivots {:?}: predicted {:.4} mm (after each choice {:?} m); default {:.4} mm",
+        d.chosen.iter().map(|&i| candidates[i]).collect::<Vec<_>>(),
+        d.prediction.relative_sigma_m * 1e3,
+        d.relative_sigma_m,
+        default.relative_sigma_m * 1e3
+    );
+    assert_eq!(d.chosen.len(), 3);
+    assert!(d.relative_sigma_m.windows(2).all(|w| w[1] <= w[0]));
+    assert!(d.prediction.relative_sigma_m <= 1.05 * default.relative_sigma_m);
+}

@@ -84,10 +84,30 @@ pub fn predict_session(
         .iter()
         .filter(|l| **l >= 1.0)
         .count();
-    let c = (scaled + DMatrix::identity(n, n))
-        .cholesky()
-        .ok_or(InstrumentError::NonFinite)?
-        .inverse();
+    let (pj, m) = relative_field(nominal, &theta, q, &sigma)?;
+    let variance = relative_variance(&pj, m, &(scaled + DMatrix::identity(n, n)))?;
+    let gauges = named_gauges(&s, &p0, false, options.gauge_limit);
+    let scale_sigma = gauges
+        .iter()
+        .find(|g| g.kind == GaugeKind::Scale)
+        .map_or(f64::MAX, |g| g.data_sigma);
+    Ok(SessionPrediction {
+        relative_sigma_m: variance.max(0.0).sqrt(),
+        determined,
+        scale_sigma,
+        points: m,
+    })
+}
+
+/// $PJ_\sigma$ over the grid `q` (the rigid motion projected out of the σ-scaled TCP
+/// Jacobian of the robot part, 3 rows per point with kinematics) and the number of points.
+fn relative_field(
+    nominal: &Robot,
+    theta: &GeneralParams,
+    q: &[Vec3],
+    sigma: &[f64],
+) -> Result<(DMatrix<f64>, usize), InstrumentError> {
+    let n = FRAME_BASE;
     let model = GeneralModel::new(theta.clone(), nominal)?;
     let mut ws = Workspace::default();
     let mut blocks = Vec::new();
@@ -120,17 +140,177 @@ pub fn predict_session(
         .cholesky()
         .ok_or(InstrumentError::NonFinite)?;
     let pj = &jt - &rigid * rtr.solve(&(rigid.transpose() * &jt));
-    let pjc = &pj * &c;
-    let variance = pjc.component_mul(&pj).sum() / m as f64;
-    let gauges = named_gauges(&s, &p0, false, options.gauge_limit);
-    let scale_sigma = gauges
-        .iter()
-        .find(|g| g.kind == GaugeKind::Scale)
-        .map_or(f64::MAX, |g| g.data_sigma);
-    Ok(SessionPrediction {
-        relative_sigma_m: variance.max(0.0).sqrt(),
-        determined,
-        scale_sigma,
-        points: m,
+    Ok((pj, m))
+}
+
+/// $\operatorname{tr}(PJ\,A^{-1}J^TP)/N$ for the information `a` (priors included).
+fn relative_variance(
+    pj: &DMatrix<f64>,
+    m: usize,
+    a: &DMatrix<f64>,
+) -> Result<f64, InstrumentError> {
+    let c = a
+        .clone()
+        .cholesky()
+        .ok_or(InstrumentError::NonFinite)?
+        .inverse();
+    Ok((pj * &c).component_mul(pj).sum() / m as f64)
+}
+
+/// A ballbar session's pivots chosen from candidates ([`design_pivots`]).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PivotDesign {
+    /// The chosen candidates (0-based), in the order chosen.
+    pub chosen: Vec<usize>,
+    /// The predicted RMS relative error after each greedy choice and, last, after the
+    /// exchanges, m.
+    pub relative_sigma_m: Vec<f64>,
+    /// The prediction of the session on the chosen pivots.
+    pub prediction: SessionPrediction,
+}
+
+/// Chooses `n` pivots among `candidates` (robot frame, m) for a ballbar session of `plan`
+/// (its pivots replaced) on the nominal robot, greedily for the relative accuracy over the grid
+/// `q`: each step adds the pivot that most reduces the predicted relative variance
+/// $\operatorname{tr}(PJ(I + \sum_p S_p)^{-1}J^TP)/N$ (see the module documentation), with
+/// $S_p$ the σ-scaled information of a pivot's own samples, its pivot eliminated. With the bar's
+/// length known the pivots' nuisance parameters are their own, so the information of a set is
+/// the sum. Exchanges (Fedorov) then replace a chosen pivot by an unchosen one while that
+/// lowers the variance. (D-optimality, $\log\det$, weighs combinations that do not move the TCP relative to
+/// itself as much as those that do: on the LTH prototype it picks pivots that predict 1.0 µm
+/// where these predict 0.8 µm.)
+///
+/// # Errors
+/// [`InstrumentError::InvalidOption`] for `n` of 0 or more than the candidates, or a
+/// candidate with fewer than 30 reachable samples; the prediction's errors.
+pub fn design_pivots(
+    nominal: &Robot,
+    candidates: &[Vec3],
+    n: usize,
+    plan: &super::synthetic::BallbarPlan,
+    q: &[Vec3],
+    options: &InstrumentOptions,
+) -> Result<PivotDesign, InstrumentError> {
+    use super::synthetic::ballbar_session;
+    if n == 0 || n > candidates.len() {
+        return Err(InstrumentError::InvalidOption {
+            option: "n",
+            reason: format!("must be in [1, {}] (the candidates)", candidates.len()),
+        });
+    }
+    let chain = crate::robot::ChainModel::nonparallel(nominal);
+    let theta = GeneralParams::from_robot(nominal, &TrackerFrame::default());
+    let sigma = options.general.priors.per_param();
+    let nr = FRAME_BASE;
+    let mut known = plan.clone();
+    known.length_known = true;
+    let mut infos = Vec::with_capacity(candidates.len());
+    for (i, c) in candidates.iter().enumerate() {
+        let one = super::synthetic::BallbarPlan {
+            pivots: vec![*c],
+            ..known.clone()
+        };
+        let session =
+            ballbar_session(nominal, &chain, &one).map_err(|e| InstrumentError::InvalidOption {
+                option: "candidates",
+                reason: format!("candidate {i}: {e}"),
+            })?;
+        let data = InstrumentData {
+            ballbar: Some(session),
+            ..InstrumentData::default()
+        };
+        let (problem, p0) = setup(&data, nominal, &theta, &theta, false, options).map_err(|e| {
+            InstrumentError::InvalidOption {
+                option: "candidates",
+                reason: format!("candidate {i}: {e}"),
+            }
+        })?;
+        let rows = problem.measurement_rows();
+        let mut r = DVector::zeros(rows + NUM_PARAMS);
+        let mut j = DMatrix::zeros(rows + NUM_PARAMS, problem.layout.total);
+        problem
+            .evaluate(&p0, &mut r, Some(&mut j))
+            .map_err(|(instrument, index, reason)| InstrumentError::Kinematics {
+                instrument,
+                index,
+                reason,
+            })?;
+        let mut cols: Vec<usize> = (0..nr).collect();
+        cols.extend(NUM_PARAMS..problem.layout.total);
+        let js = j.rows(0, rows).select_columns(&cols);
+        let s = robot_information(&(js.transpose() * &js), nr);
+        infos.push(DMatrix::from_fn(nr, nr, |a, b| {
+            sigma[a] * s[(a, b)] * sigma[b]
+        }));
+    }
+    let (pj, m) = relative_field(nominal, &theta, q, &sigma)?;
+    let mut total = DMatrix::identity(nr, nr);
+    let mut chosen = Vec::new();
+    let mut relative_sigma_m = Vec::new();
+    for _ in 0..n {
+        let mut best: Option<(usize, f64)> = None;
+        for (i, s) in infos.iter().enumerate() {
+            if chosen.contains(&i) {
+                continue;
+            }
+            let Ok(v) = relative_variance(&pj, m, &(&total + s)) else {
+                continue;
+            };
+            if best.is_none_or(|(_, b)| v < b) {
+                best = Some((i, v));
+            }
+        }
+        let (i, v) = best.ok_or(InstrumentError::NonFinite)?;
+        total += &infos[i];
+        chosen.push(i);
+        relative_sigma_m.push(v.max(0.0).sqrt());
+    }
+    // Exchanges (Fedorov): replace a chosen pivot by an unchosen one while that lowers the
+    // variance (the greedy order is myopic).
+    let mut current = relative_variance(&pj, m, &total)?;
+    let mut improved = true;
+    let mut rounds = 0;
+    while improved && rounds < 10 {
+        improved = false;
+        rounds += 1;
+        for slot in 0..chosen.len() {
+            for i in 0..infos.len() {
+                if chosen.contains(&i) {
+                    continue;
+                }
+                let trial = &total - &infos[chosen[slot]] + &infos[i];
+                if let Ok(v) = relative_variance(&pj, m, &trial)
+                    && v < current * (1.0 - 1e-9)
+                {
+                    total = trial;
+                    chosen[slot] = i;
+                    current = v;
+                    improved = true;
+                }
+            }
+        }
+    }
+    relative_sigma_m.push(current.max(0.0).sqrt());
+    let mut session_plan = plan.clone();
+    session_plan.pivots = chosen.iter().map(|&i| candidates[i]).collect();
+    let session = ballbar_session(nominal, &chain, &session_plan).map_err(|e| {
+        InstrumentError::InvalidOption {
+            option: "candidates",
+            reason: e.to_string(),
+        }
+    })?;
+    let prediction = predict_session(
+        &InstrumentData {
+            ballbar: Some(session),
+            ..InstrumentData::default()
+        },
+        nominal,
+        q,
+        options,
+    )?;
+    Ok(PivotDesign {
+        chosen,
+        relative_sigma_m,
+        prediction,
     })
 }
