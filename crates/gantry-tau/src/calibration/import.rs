@@ -184,12 +184,7 @@ pub struct ExportColumns {
 /// The columns of the tracker export `text` that [`parse_points`] reads and ignores.
 #[must_use]
 pub fn export_columns(text: &str) -> ExportColumns {
-    let mut rdr = csv::ReaderBuilder::new()
-        .delimiter(delimiter(text))
-        .trim(csv::Trim::All)
-        .comment(Some(b'#'))
-        .flexible(true)
-        .from_reader(text.as_bytes());
+    let mut rdr = csv_reader(text);
     let header: Vec<String> = rdr
         .headers()
         .map(|h| h.iter().map(str::to_owned).collect())
@@ -234,7 +229,18 @@ pub(crate) fn normalise(header: &str) -> String {
     h.replace([' ', '_'], "")
 }
 
-pub(crate) fn delimiter(text: &str) -> u8 {
+/// A reader of `text` as the imports read tables: its delimiter ([`delimiter`]), cells
+/// trimmed, `#` comment lines, rows of any length.
+pub(crate) fn csv_reader(text: &str) -> csv::Reader<&[u8]> {
+    csv::ReaderBuilder::new()
+        .delimiter(delimiter(text))
+        .trim(csv::Trim::All)
+        .comment(Some(b'#'))
+        .flexible(true)
+        .from_reader(text.as_bytes())
+}
+
+fn delimiter(text: &str) -> u8 {
     let header = text
         .lines()
         .find(|l| !l.trim_start().starts_with('#') && !l.trim().is_empty())
@@ -256,12 +262,7 @@ fn parse_table(
     unit: LengthUnit,
     points: bool,
 ) -> Result<Vec<Row>, ImportError> {
-    let mut rdr = csv::ReaderBuilder::new()
-        .delimiter(delimiter(text))
-        .trim(csv::Trim::All)
-        .comment(Some(b'#'))
-        .flexible(true)
-        .from_reader(text.as_bytes());
+    let mut rdr = csv_reader(text);
     let syntax = |e: csv::Error| ImportError::Syntax {
         line: e.position().map_or(0, csv::Position::line),
         message: e.to_string(),

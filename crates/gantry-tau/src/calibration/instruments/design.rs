@@ -11,16 +11,17 @@
 //! the robot is built better than its tolerances; it ranks sessions, and says which gauge a
 //! session leaves to the priors.
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DMatrix;
 use serde::Serialize;
 
 use super::error::InstrumentError;
 use super::fit::{InstrumentOptions, setup};
-use super::gauges::{GaugeKind, named_gauges, robot_information};
+use super::gauges::{GaugeKind, named_gauges};
+use super::problem::scaled_information;
 use super::session::InstrumentData;
 use crate::calibration::frame::TrackerFrame;
 use crate::calibration::general_jacobian::{GeneralModel, predict};
-use crate::calibration::general_params::{FRAME_BASE, GeneralParams, NUM_PARAMS};
+use crate::calibration::general_params::{FRAME_BASE, GeneralParams};
 use crate::kinematics::Workspace;
 use crate::math::{Vec3, skew};
 use crate::robot::Robot;
@@ -60,23 +61,10 @@ pub fn predict_session(
     super::validate::validate(data, options)?;
     let theta = GeneralParams::from_robot(nominal, &TrackerFrame::default());
     let (problem, p0) = setup(data, nominal, &theta, &theta, false, options)?;
-    let rows = problem.measurement_rows();
-    let mut r = DVector::zeros(rows + NUM_PARAMS);
-    let mut j = DMatrix::zeros(rows + NUM_PARAMS, problem.layout.total);
-    problem
-        .evaluate(&p0, &mut r, Some(&mut j))
-        .map_err(|(instrument, index, reason)| InstrumentError::Kinematics {
-            instrument,
-            index,
-            reason,
-        })?;
-    let n = FRAME_BASE;
-    let mut cols: Vec<usize> = (0..n).collect();
-    cols.extend(NUM_PARAMS..problem.layout.total);
-    let js = j.rows(0, rows).select_columns(&cols);
-    let s = robot_information(&(js.transpose() * &js), n);
+    let (_, s) = problem.information(&p0)?;
+    let n = s.ncols();
     let sigma = options.general.priors.per_param();
-    let scaled = DMatrix::from_fn(n, n, |a, b| sigma[a] * s[(a, b)] * sigma[b]);
+    let scaled = scaled_information(&s, &sigma);
     let determined = scaled
         .clone()
         .symmetric_eigen()
@@ -225,23 +213,8 @@ pub fn design_pivots(
                 reason: format!("candidate {i}: {e}"),
             }
         })?;
-        let rows = problem.measurement_rows();
-        let mut r = DVector::zeros(rows + NUM_PARAMS);
-        let mut j = DMatrix::zeros(rows + NUM_PARAMS, problem.layout.total);
-        problem
-            .evaluate(&p0, &mut r, Some(&mut j))
-            .map_err(|(instrument, index, reason)| InstrumentError::Kinematics {
-                instrument,
-                index,
-                reason,
-            })?;
-        let mut cols: Vec<usize> = (0..nr).collect();
-        cols.extend(NUM_PARAMS..problem.layout.total);
-        let js = j.rows(0, rows).select_columns(&cols);
-        let s = robot_information(&(js.transpose() * &js), nr);
-        infos.push(DMatrix::from_fn(nr, nr, |a, b| {
-            sigma[a] * s[(a, b)] * sigma[b]
-        }));
+        let (_, s) = problem.information(&p0)?;
+        infos.push(scaled_information(&s, &sigma));
     }
     let (pj, m) = relative_field(nominal, &theta, q, &sigma)?;
     let mut total = DMatrix::identity(nr, nr);

@@ -19,7 +19,7 @@ use thiserror::Error;
 
 use super::session::{BallbarSample, BallbarSession, Plate, ProbeContact, ProbeSession};
 use crate::calibration::data::MAX_COORDINATE;
-use crate::calibration::import::{LengthUnit, delimiter, normalise};
+use crate::calibration::import::{LengthUnit, csv_reader, normalise};
 use crate::math::Vec3;
 
 /// Why an instrument file could not be read.
@@ -76,12 +76,7 @@ struct Table {
 
 impl Table {
     fn parse(text: &str) -> Result<Self, InstrumentFileError> {
-        let mut rdr = csv::ReaderBuilder::new()
-            .delimiter(delimiter(text))
-            .trim(csv::Trim::All)
-            .comment(Some(b'#'))
-            .flexible(true)
-            .from_reader(text.as_bytes());
+        let mut rdr = csv_reader(text);
         let syntax = |e: csv::Error| InstrumentFileError::Syntax {
             line: e.position().map_or(0, csv::Position::line),
             message: e.to_string(),

@@ -8,14 +8,14 @@ use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
 use super::error::InstrumentError;
-use super::gauges::{Gauge, GaugeKind, named_gauges, robot_information};
+use super::gauges::{Gauge, GaugeKind, named_gauges};
 use super::nuisance::{self, Layout};
-use super::problem::Problem;
+use super::problem::{Problem, scaled_information};
 use super::session::InstrumentData;
 use crate::calibration::frame::TrackerFrame;
 use crate::calibration::general_fit::{GeneralOptions, calibrate_general};
 use crate::calibration::general_jacobian::{GeneralModel, measure};
-use crate::calibration::general_params::{FRAME_BASE, GeneralParams, NUM_PARAMS};
+use crate::calibration::general_params::{GeneralParams, NUM_PARAMS};
 use crate::calibration::lm::{LmOptions, Termination, minimize};
 use crate::calibration::robust::normalised_sqrt_axis_weights;
 use crate::kinematics::Workspace;
@@ -196,20 +196,8 @@ pub fn calibrate_instruments(
         return Err(InstrumentError::NonFinite);
     }
     let p = rep.params.clone();
-    let rows = problem.measurement_rows();
-    let mut r = DVector::zeros(rows + NUM_PARAMS);
-    let mut j = DMatrix::zeros(rows + NUM_PARAMS, problem.layout.total);
-    problem
-        .evaluate(&p, &mut r, Some(&mut j))
-        .map_err(|(instrument, index, reason)| InstrumentError::Kinematics {
-            instrument,
-            index,
-            reason,
-        })?;
-    if !finite_values(j.as_slice()) {
-        return Err(InstrumentError::NonFinite);
-    }
-    let identifiability = identifiability(&problem, &j.rows(0, rows).into_owned(), &p, options);
+    let (r, s) = problem.information(&p)?;
+    let identifiability = identifiability(&problem, &s, &p, options);
     let residuals = residuals_of(&problem, &r);
     let mut held = Vec::new();
     for gauge in &identifiability.gauges {
@@ -340,22 +328,12 @@ pub(super) fn setup<'a>(
 /// The identifiability of the measurement rows `j` at `p`.
 fn identifiability(
     problem: &Problem<'_>,
-    j: &DMatrix<f64>,
+    s: &DMatrix<f64>,
     p: &[f64],
     options: &InstrumentOptions,
 ) -> InstrumentIdentifiability {
-    let robot = if problem.frame_free {
-        NUM_PARAMS
-    } else {
-        FRAME_BASE
-    };
-    let mut cols: Vec<usize> = (0..robot).collect();
-    cols.extend(NUM_PARAMS..problem.layout.total);
-    let js = j.select_columns(&cols);
-    let f = js.transpose() * &js;
-    let s = robot_information(&f, robot);
-    let sigma = options.general.priors.per_param();
-    let scaled = DMatrix::from_fn(robot, robot, |a, b| sigma[a] * s[(a, b)] * sigma[b]);
+    let robot = problem.robot_columns();
+    let scaled = scaled_information(s, &options.general.priors.per_param());
     let mut eigenvalues: Vec<f64> = scaled
         .clone()
         .symmetric_eigen()
@@ -365,7 +343,7 @@ fn identifiability(
         .collect();
     eigenvalues.sort_by(|a, b| b.total_cmp(a));
     let determined = eigenvalues.iter().filter(|l| **l >= 1.0).count();
-    let gauges = named_gauges(&s, p, problem.frame_free, options.gauge_limit);
+    let gauges = named_gauges(s, p, problem.frame_free, options.gauge_limit);
     let words = words_of(problem.data, &gauges, determined, robot);
     InstrumentIdentifiability {
         parameters: robot,

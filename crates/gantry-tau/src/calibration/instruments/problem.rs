@@ -6,9 +6,11 @@ use std::sync::{Mutex, PoisonError};
 
 use nalgebra::{DMatrix, DVector};
 
+use super::error::InstrumentError;
+use super::gauges::robot_information;
 use super::nuisance::Layout;
 use super::session::InstrumentData;
-use crate::calibration::general_jacobian::{GeneralModel, predict_factored};
+use crate::calibration::general_jacobian::{FactoredJacobian, GeneralModel, predict_factored};
 use crate::calibration::general_params::{FRAME_BASE, GeneralParams, NUM_PARAMS};
 use crate::calibration::lm::LeastSquaresProblem;
 use crate::kinematics::Workspace;
@@ -116,12 +118,7 @@ impl Problem<'_> {
                 let n = d / dist;
                 r[row] = w * (dist - rho - s.deviation_m);
                 if let Some(j) = jac.as_deref_mut() {
-                    let mut t = Mat3::zeros();
-                    t.row_mut(0).copy_from(&(n.transpose() * w));
-                    scratch.fill(0.0);
-                    f.write_rows(&t, false, &mut scratch, 0);
-                    j.view_mut((row, 0), (1, NUM_PARAMS))
-                        .copy_from(&scratch.row(0));
+                    write_scalar_row(&f, &n, w, &mut scratch, j, row);
                     for a in 0..3 {
                         j[(row, ci + a)] = -w * n[a];
                     }
@@ -142,12 +139,7 @@ impl Problem<'_> {
                 let (di, h) = plate.delta[c.placement];
                 r[row] = w * (n.dot(&y) - p[di] - h);
                 if let Some(j) = jac.as_deref_mut() {
-                    let mut t = Mat3::zeros();
-                    t.row_mut(0).copy_from(&(n.transpose() * w));
-                    scratch.fill(0.0);
-                    f.write_rows(&t, false, &mut scratch, 0);
-                    j.view_mut((row, 0), (1, NUM_PARAMS))
-                        .copy_from(&scratch.row(0));
+                    write_scalar_row(&f, &n, w, &mut scratch, j, row);
                     j[(row, plate.tilt)] = w * dn_a.dot(&y);
                     j[(row, plate.tilt + 1)] = w * dn_b.dot(&y);
                     j[(row, di)] = -w;
@@ -168,6 +160,73 @@ impl Problem<'_> {
         }
         Ok(())
     }
+}
+
+impl Problem<'_> {
+    /// The robot parameters the identifiability analyses: all 69 with a tracker frame in the
+    /// fit, else the 63 without the frame.
+    pub(super) fn robot_columns(&self) -> usize {
+        if self.frame_free {
+            NUM_PARAMS
+        } else {
+            FRAME_BASE
+        }
+    }
+
+    /// The whitened residuals at `p` and the information about the robot's parameters
+    /// ([`Problem::robot_columns`]) of the measurement rows there, the nuisance eliminated
+    /// ([`super::gauges::robot_information`]; raw units).
+    ///
+    /// # Errors
+    /// [`InstrumentError::Kinematics`] at a sample without kinematics,
+    /// [`InstrumentError::NonFinite`] for a non-finite Jacobian.
+    pub(super) fn information(
+        &self,
+        p: &[f64],
+    ) -> Result<(DVector<f64>, DMatrix<f64>), InstrumentError> {
+        let rows = self.measurement_rows();
+        let mut r = DVector::zeros(rows + NUM_PARAMS);
+        let mut j = DMatrix::zeros(rows + NUM_PARAMS, self.layout.total);
+        self.evaluate(p, &mut r, Some(&mut j))
+            .map_err(|(instrument, index, reason)| InstrumentError::Kinematics {
+                instrument,
+                index,
+                reason,
+            })?;
+        if !crate::math::finite_values(j.as_slice()) {
+            return Err(InstrumentError::NonFinite);
+        }
+        let robot = self.robot_columns();
+        let mut cols: Vec<usize> = (0..robot).collect();
+        cols.extend(NUM_PARAMS..self.layout.total);
+        let js = j.rows(0, rows).select_columns(&cols);
+        Ok((r, robot_information(&(js.transpose() * &js), robot)))
+    }
+}
+
+/// $D S D$ with $D = \operatorname{diag}(\sigma)$: the information `s` about the first
+/// `s.ncols()` parameters in units of their prior σ's.
+pub(super) fn scaled_information(s: &DMatrix<f64>, sigma: &[f64]) -> DMatrix<f64> {
+    let n = s.ncols();
+    DMatrix::from_fn(n, n, |a, b| sigma[a] * s[(a, b)] * sigma[b])
+}
+
+/// Writes row `row` of `j`: the robot columns of the scalar equation $w\,n\cdot y$, from the
+/// factored Jacobian `f` of $y$ (`scratch` a 3×[`NUM_PARAMS`] work matrix).
+fn write_scalar_row(
+    f: &FactoredJacobian,
+    n: &Vec3,
+    w: f64,
+    scratch: &mut DMatrix<f64>,
+    j: &mut DMatrix<f64>,
+    row: usize,
+) {
+    let mut t = Mat3::zeros();
+    t.row_mut(0).copy_from(&(n.transpose() * w));
+    scratch.fill(0.0);
+    f.write_rows(&t, false, scratch, 0);
+    j.view_mut((row, 0), (1, NUM_PARAMS))
+        .copy_from(&scratch.row(0));
 }
 
 impl LeastSquaresProblem for Problem<'_> {
