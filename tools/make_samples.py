@@ -103,3 +103,70 @@ def write(name, m, rot=(0, 0, 0), dl=(0,) * 6):
 write("lth-prototype", NONPAR)
 write("ideal", PAR)
 write("sec2d-test", PAR, rot=(1.0, -1.0, 0.0), dl=(0, 0, 0.005, 0, 0, -0.005))
+
+
+# ---------------------------------------------------------------------------------------------
+# The linear delta (2-2-2): three vertical towers, a parallelogram pair of rods per carriage.
+DELTA_ANGLES = (210.0, 330.0, 90.0)  # tower angles A, B, C about z (Klipper's defaults), deg
+DELTA_RADIUS = 0.135     # horizontal carriage-joint-centre to effector-joint-centre distance, m
+DELTA_ARM = 0.27         # rod length (ball centre to ball centre), m
+DELTA_EFFECTOR = 0.03    # horizontal distance of each effector joint-pair centre from the nozzle, m
+DELTA_JOINT_Z = 0.02     # height of the effector joints above the nozzle, m
+DELTA_HALF_PAIR = 0.025  # half the spacing of a rod pair, m
+DELTA_STROKE = (0.05, 0.65)  # carriage travel along the tower, m (endstops at the top)
+DELTA_ROD_MASS = 0.015   # carbon rod with two ball cups, kg
+DELTA_HEADER = """# Robot file: a linear delta (2-2-2 layout), printer-sized. SI units: metres, kilograms, seconds.
+#
+# The same mechanism as the Gantry-Tau with another assignment of the six links to the three carts:
+# three vertical towers at 210, 330 and 90 deg about z (Klipper's towers A, B, C), each carriage
+# carrying a parallelogram pair of rods to the effector. World frame: z up along the towers, the
+# origin on the bed at the centre of the towers; the plate frame's origin is the nozzle (the TCP).
+#  * delta radius R = 0.135 m (horizontal distance from a carriage's joint-pair centre to the
+#    effector's joint-pair centre), rods L = 0.27 m, rod pairs 0.05 m apart (horizontal,
+#    perpendicular to the tower's radial direction);
+#  * effector joint-pair centres 0.03 m from the nozzle's axis and 0.02 m above the nozzle;
+#  * track i: origin o_i = the carriage joint-pair centre at q_i = 0, at horizontal radius
+#    R + 0.03 m, z = 0; direction +z, scale 1; q in [0.05, 0.65] m (a 0.6 m rail);
+#  * carriages 0.15 kg, rods 0.015 kg (a point mass at the midpoint), effector 0.1 kg at the TCP;
+#  * assembly: the effector below its carriages (c_i . Delta_i < 0: "behind"), FK solution with
+#    the sign of det[Delta_1; Delta_2; Delta_3] of the effector below the carriage plane.
+# The nozzle on the bed at the centre (x = 0) puts every carriage at q = 0.02 + sqrt(L^2 - R^2).
+# Written by tools/make_samples.py.
+"""
+
+
+def write_delta():
+    name = "linear-delta"
+    desc = "Linear delta (2-2-2): printer-sized, towers at 210/330/90 deg, R = 0.135 m, L = 0.27 m"
+    lines = [DELTA_HEADER, f'name = "{name}"', f'description = "{desc}"', "gravity = [0.0, 0.0, -9.81]", ""]
+    deltas = []
+    for i, ang in enumerate(DELTA_ANGLES):
+        t = math.radians(ang)
+        radial = (math.cos(t), math.sin(t), 0.0)
+        r = DELTA_RADIUS + DELTA_EFFECTOR
+        lines += ["[[tracks]]", f"origin = {fmt(tuple(r * x for x in radial))}",
+                  "direction = [0.0, 0.0, 1.0]", "scale = 1.0",
+                  f"stroke = {fmt(DELTA_STROKE)}", "cart_mass = 0.15", ""]
+        # Delta_i at the centre, nozzle on the bed: effector joint minus carriage joint.
+        h = DELTA_JOINT_Z + math.sqrt(DELTA_ARM ** 2 - DELTA_RADIUS ** 2)
+        deltas.append((-DELTA_RADIUS * radial[0], -DELTA_RADIUS * radial[1], DELTA_JOINT_Z - h))
+    for i, ang in enumerate(DELTA_ANGLES):
+        t = math.radians(ang)
+        radial = (math.cos(t), math.sin(t), 0.0)
+        tangent = (-math.sin(t), math.cos(t), 0.0)
+        for side in (-1.0, 1.0):
+            e = tuple(side * DELTA_HALF_PAIR * x for x in tangent)
+            b = tuple(DELTA_EFFECTOR * radial[j] + side * DELTA_HALF_PAIR * tangent[j] for j in range(2)) + (DELTA_JOINT_Z,)
+            lines += ["[[links]]", f"chain = {i + 1}", f"cart_joint = {fmt(e)}", f"plate_joint = {fmt(b)}",
+                      f"length = {DELTA_ARM!r}", f"mass = {DELTA_ROD_MASS!r}", ""]
+    d = deltas
+    det = (d[0][0] * (d[1][1] * d[2][2] - d[1][2] * d[2][1])
+           - d[0][1] * (d[1][0] * d[2][2] - d[1][2] * d[2][0])
+           + d[0][2] * (d[1][0] * d[2][1] - d[1][1] * d[2][0]))
+    sol = "positive" if det > 0 else "negative"
+    lines += ["[plate]", "mass = 0.1", "com = [0.0, 0.0, 0.0]", "tcp = [0.0, 0.0, 0.0]", "",
+              "[assembly]", 'ik_branch = ["behind", "behind", "behind"]', f'fk_solution = "{sol}"', ""]
+    (OUT / f"{name}.toml").write_text("\n".join(lines))
+
+
+write_delta()

@@ -2,6 +2,7 @@
 //! ([`Robot`]), the per-chain models ([`ChainModel`]) and the embedded samples.
 
 mod chain_model;
+mod layout;
 mod mass;
 mod model;
 mod params;
@@ -10,6 +11,7 @@ pub mod track_map;
 mod validate;
 
 pub use chain_model::{Chain, ChainMasses, ChainModel, TrackLayout};
+pub use layout::{Layout, check_layout, home_pose};
 pub(crate) use mass::MassDistribution;
 pub use model::{Link, Plate, Robot, Track};
 pub use params::{

@@ -1,5 +1,6 @@
 //! The validated, immutable general robot model [Dressler2007, Sec. II-D].
 
+use super::layout::check_layout;
 use super::mass::MassDistribution;
 use super::params::{AssemblyParams, RobotParams};
 use super::track_map::{MapPoint, TrackMap};
@@ -148,7 +149,7 @@ impl Robot {
                 )?);
             }
         }
-        Ok(Self {
+        let robot = Self {
             maps,
             gravity,
             params,
@@ -157,7 +158,9 @@ impl Robot {
             plate,
             representative,
             masses,
-        })
+        };
+        check_layout(&robot)?;
+        Ok(robot)
     }
 
     /// Parses and validates a robot file (TOML).

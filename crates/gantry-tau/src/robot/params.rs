@@ -25,9 +25,12 @@ pub struct RobotParams {
     /// Gravity acceleration in the world frame, m s⁻². Default `[0, 0, -9.81]`.
     #[serde(default = "default_gravity")]
     pub gravity: [f64; 3],
-    /// Exactly three tracks; track `i` carries link cluster `i + 1` (1, 2 and 3 links).
+    /// Exactly three tracks; track `i` carries link cluster `i + 1` (the links whose `chain` is
+    /// `i + 1`).
     pub tracks: Vec<TrackParams>,
-    /// Exactly six links in a 3-2-1 layout (one on chain 1, two on chain 2, three on chain 3).
+    /// Exactly six links, at least one per chain, that constrain the plate: 3-2-1 (one on chain 1,
+    /// two on chain 2, three on chain 3) for the Gantry-Tau, 2-2-2 for the linear delta, or any
+    /// other assignment (see [`crate::robot::check_layout`]).
     pub links: Vec<LinkParams>,
     /// The end-effector plate.
     pub plate: PlateParams,
@@ -93,7 +96,8 @@ pub struct TrackParams {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LinkParams {
-    /// The chain (= link cluster = track) this link belongs to: 1, 2 or 3 as in the paper.
+    /// The chain (= link cluster = track) this link belongs to: 1, 2 or 3 as in the paper (the
+    /// layout is free; see [`RobotParams::links`]).
     pub chain: usize,
     /// $e_k$: cart-side joint centre relative to the cart reference point, world frame, m.
     /// (Carts translate without rotating, so this offset is constant.)

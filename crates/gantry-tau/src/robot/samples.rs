@@ -17,10 +17,11 @@ use super::model::Robot;
 use crate::error::ModelError;
 
 /// `(name, robot file)` of every embedded sample; the first is the default.
-pub const SAMPLES: [(&str, &str); 3] = [
+pub const SAMPLES: [(&str, &str); 4] = [
     ("lth-prototype", include_str!("samples/lth-prototype.toml")),
     ("ideal", include_str!("samples/ideal.toml")),
     ("sec2d-test", include_str!("samples/sec2d-test.toml")),
+    ("linear-delta", include_str!("samples/linear-delta.toml")),
 ];
 
 /// Name of the default robot: the LTH prototype consistent with Table I
@@ -68,4 +69,11 @@ pub fn ideal() -> Robot {
 #[must_use]
 pub fn sec2d_test() -> Robot {
     load("sec2d-test").expect("embedded sample is valid (tested)")
+}
+
+/// A printer-sized linear delta (2-2-2 layout): three vertical towers with a parallelogram pair
+/// of rods per carriage (geometry in its file).
+#[must_use]
+pub fn linear_delta() -> Robot {
+    load("linear-delta").expect("embedded sample is valid (tested)")
 }

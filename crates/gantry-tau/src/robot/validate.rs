@@ -224,7 +224,6 @@ pub(super) fn validate(p: &RobotParams) -> Result<(), ModelError> {
             format!("must have exactly 6 entries (got {})", p.links.len()),
         ));
     }
-    let mut count = [0usize; 3];
     for (k, l) in p.links.iter().enumerate() {
         let f = |name: &str| format!("links[{k}].{name}");
         if !(1..=3).contains(&l.chain) {
@@ -233,23 +232,10 @@ pub(super) fn validate(p: &RobotParams) -> Result<(), ModelError> {
                 format!("must be 1, 2 or 3 (got {})", l.chain),
             ));
         }
-        count[l.chain - 1] += 1;
         bounded(&f("cart_joint"), &l.cart_joint, MAX_COORDINATE)?;
         bounded(&f("plate_joint"), &l.plate_joint, MAX_COORDINATE)?;
         in_range(&f("length"), l.length, MIN_LENGTH, MAX_LENGTH)?;
         mass(&f("mass"), l.mass, MAX_MASS)?;
-    }
-    for (i, &n) in count.iter().enumerate() {
-        if n != i + 1 {
-            return Err(ModelError::invalid(
-                "links",
-                format!(
-                    "must form a 3-2-1 layout: chain {} needs {} link(s), found {n}",
-                    i + 1,
-                    i + 1
-                ),
-            ));
-        }
     }
     mass("plate.mass", p.plate.mass, MAX_MASS)?;
     bounded("plate.com", &p.plate.com, MAX_COORDINATE)?;

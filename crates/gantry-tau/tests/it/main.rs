@@ -11,6 +11,7 @@ mod general_calibration;
 mod identification;
 mod instruments;
 mod kinematics;
+mod layouts;
 mod plan;
 mod properties;
 mod robot;

@@ -393,8 +393,9 @@ proptest! {
     }
 }
 
-/// The draws are not all rejected: most robots of the first property validate, and most of
-/// those assemble at the drawn poses (else the property would test nothing).
+/// The draws are not all rejected: about half the robots of the first property validate (a
+/// valid robot must assemble at a home pose, [`gantry_tau::robot::check_layout`]), and most of
+/// those assemble at mid-stroke (else the property would test nothing).
 #[test]
 fn most_drawn_robots_validate_and_assemble() {
     use proptest::strategy::ValueTree;
@@ -411,9 +412,9 @@ fn most_drawn_robots_validate_and_assemble() {
             assembled += usize::from(model.forward(&q).is_ok());
         }
     }
-    assert!(valid >= 60, "{valid} of 100 drawn robots validate");
+    assert!(valid >= 40, "{valid} of 100 drawn robots validate");
     assert!(
-        assembled >= 40,
+        assembled >= 35,
         "{assembled} of {valid} assemble at mid-stroke"
     );
 }

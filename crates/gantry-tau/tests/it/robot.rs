@@ -112,15 +112,13 @@ fn validation_names_the_field() {
 
 #[test]
 fn wrong_link_counts_are_reported() {
-    // Chain 3 gets a link of chain 2: 1-3-2 instead of 1-2-3.
+    // Chain 1's only link moved to chain 2: cart 1 would move freely (other layouts than
+    // 3-2-1 are valid when they constrain the plate: tests/it/layouts.rs).
     let mut p = params("lth-prototype");
-    p.links[3].chain = 2;
+    p.links[0].chain = 2;
     let (field, reason) = invalid_field(p);
     assert_eq!(field, "links");
-    assert!(
-        reason.contains("chain 2 needs 2 link(s), found 3"),
-        "{reason}"
-    );
+    assert!(reason.contains("cart 1 carries no link"), "{reason}");
 
     let mut p = params("lth-prototype");
     p.links.pop();

@@ -149,6 +149,31 @@ fn true_tcp(truth: &Robot, q: &Vec3, ws: &mut Workspace) -> Option<Vec3> {
     general::forward(truth, q, ws).ok().map(|s| s.tcp(truth))
 }
 
+/// The cart positions where the true TCP of `truth`, commanded by `commanded` along the line
+/// `base + λ n` (robot frame), touches the plane $n\cdot y = h$ (m): Newton on $\lambda$ to
+/// round-off (1e-13 m), as a probe descending the normal until it triggers. `None` when the
+/// line leaves the workspace or 20 steps do not converge.
+pub fn touch(
+    truth: &Robot,
+    commanded: &ChainModel,
+    base: &Vec3,
+    n: &Vec3,
+    h: f64,
+    ws: &mut Workspace,
+) -> Option<Vec3> {
+    let mut lambda = 0.0;
+    for _ in 0..20 {
+        let q = chain::inverse(commanded, &(base + n * lambda)).ok()?;
+        let x = true_tcp(truth, &q, ws)?;
+        let f = n.dot(&x) - h;
+        if f.abs() < 1e-13 {
+            return Some(q);
+        }
+        lambda -= f;
+    }
+    None
+}
+
 /// The ballbar session of `truth` (robot frame) commanded by `commanded`: per pivot the
 /// reachable points of a sphere of the bar's length, the reading
 /// $|x_{true}(q) - c| - \rho_{stated} + N(0,\sigma^2)$.
@@ -278,23 +303,7 @@ pub fn probe_session(
                     let base =
                         plate.centre + t1 * s(a, side_a, ha) + t2 * s(b, side_b, hb) + n * *h;
                     let trigger = plan.sigma_m * normal(&mut rng);
-                    let mut lambda = 0.0;
-                    let mut found = None;
-                    for _ in 0..20 {
-                        let Ok(q) = chain::inverse(commanded, &(base + n * lambda)) else {
-                            break;
-                        };
-                        let Some(x) = true_tcp(truth, &q, &mut ws) else {
-                            break;
-                        };
-                        let f = n.dot(&x) - delta - trigger;
-                        if f.abs() < 1e-13 {
-                            found = Some(q);
-                            break;
-                        }
-                        lambda -= f;
-                    }
-                    match found {
+                    match touch(truth, commanded, &base, &n, delta + trigger, &mut ws) {
                         Some(q) => {
                             contacts.push(ProbeContact {
                                 plate: j,
