@@ -25,6 +25,9 @@ use crate::math::{Mat6, Rot3, Vec3};
 pub struct Layout(pub [usize; 3]);
 
 impl Layout {
+    /// The Gantry-Tau's: carts 1, 2, 3 carry 1, 2, 3 links.
+    pub const GANTRY_TAU: Self = Self([1, 2, 3]);
+
     /// The layout of `robot`'s links.
     #[must_use]
     pub fn of(robot: &Robot) -> Self {

@@ -6,6 +6,7 @@ mod layout;
 mod mass;
 mod model;
 mod params;
+mod region;
 pub mod samples;
 pub mod track_map;
 mod validate;
@@ -17,6 +18,10 @@ pub use model::{Link, Plate, Robot, Track};
 pub use params::{
     AssemblyParams, FkSolution, FrictionParams, IkBranch, LinkParams, PlateParams, RobotParams,
     TrackParams,
+};
+pub use region::{
+    GANTRY_TAU_CAMPAIGN_BOX, GANTRY_TAU_CART_MASS, GANTRY_TAU_LINK_LENGTH, GANTRY_TAU_MOVE_END,
+    GANTRY_TAU_WORKSPACE_BOX, PAPER_CENTRE, PAPER_HELIX_PITCH, PAPER_HELIX_RADIUS, WorkRegion,
 };
 pub use track_map::{TrackMap, TrackMapParams};
 pub use validate::{

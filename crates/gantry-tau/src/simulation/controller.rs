@@ -44,7 +44,18 @@ pub struct PidGains {
 
 impl Default for PidGains {
     fn default() -> Self {
-        let (m, w) = (30.0, 30.0);
+        Self::for_mass(crate::robot::GANTRY_TAU_CART_MASS)
+    }
+}
+
+impl PidGains {
+    /// The default gains for a cart of effective mass `m` (kg) instead of 30 kg: the three
+    /// poles at $-\omega_c = -30$ rad/s, $k_p = 3m\omega_c^2$, $k_i = m\omega_c^3$,
+    /// $k_d = 3m\omega_c$ (the filter and the output limit as the default's). A 30 kg loop
+    /// on a 0.3 kg delta carriage would put its poles near 300 rad/s and diverge at 1 kHz.
+    #[must_use]
+    pub fn for_mass(m: f64) -> Self {
+        let w = 30.0;
         Self {
             kp: 3.0 * m * w * w,
             ki: m * w * w * w,
@@ -53,9 +64,7 @@ impl Default for PidGains {
             output_limit: 2000.0,
         }
     }
-}
 
-impl PidGains {
     /// Checks that the gains are finite and non-negative and the limit positive.
     ///
     /// # Errors
