@@ -187,7 +187,10 @@ pub enum IdentifyError {
         reason: Box<Unidentifiable>,
     },
     /// The identified values do not make a valid robot.
-    #[error("the identified parameters")]
+    #[error(
+        "the identified parameters (an unconstrained fit can leave a mass or a friction that is \
+         nil in truth slightly negative; `consistent` bounds them)"
+    )]
     Robot(#[source] IdentificationError),
 }
 

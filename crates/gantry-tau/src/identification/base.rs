@@ -10,6 +10,11 @@
 //! $$W\theta \approx W_1\beta,\qquad \beta = \theta_1 + K\theta_2:$$
 //! the base parameters $\beta$ are what the data determine; exact when $R_{22} = 0$ (a
 //! structural dependency), an approximation of relative size $|R_{22}|$ otherwise.
+//!
+//! A column whose norm is at most [`ZERO_COLUMN`] of the largest is round-off of a parameter
+//! the motion does not excite (the plate's first moment and inertia when the plate keeps its
+//! orientation, as the linear delta's parallelograms make it: seen ~1e-14 of the largest) and
+//! is taken as zero before the scaling, so its parameter is dependent, held at the prior.
 
 use nalgebra::{DMatrix, DVector};
 
@@ -74,6 +79,12 @@ pub struct BaseParameters {
     /// $|R_{ii}|/|R_{00}|$ of every pivot, in pivot order (length $p$).
     pub pivot_ratios: Vec<f64>,
 }
+
+/// A column of the regressor counts as zero when its norm is at most this fraction of the
+/// largest column's (round-off is ~1e-14 of it on the linear delta; the smallest excited
+/// column of the sec2d-test robot's excitation, the plate inertia's on a plate tilting by
+/// degrees, is ~4e-5 of it).
+pub const ZERO_COLUMN: f64 = 1e-10;
 
 /// A dependent parameter counts as part of a base parameter in [`BaseParameters::words`] when
 /// its normalised coefficient exceeds this.
@@ -413,8 +424,17 @@ pub(crate) fn factor(
             "must be finite",
         ));
     }
-    let norms: Vec<f64> = (0..p).map(|j| column_norm(w, j)).collect();
+    let mut norms: Vec<f64> = (0..p).map(|j| column_norm(w, j)).collect();
     let mut a = w.clone();
+    // Round-off columns are zero columns: normalised, they would be unit columns of noise,
+    // independent of everything, and their parameters "identified" at any value.
+    let largest = norms.iter().fold(0.0_f64, |m, v| m.max(*v));
+    for (j, norm) in norms.iter_mut().enumerate() {
+        if *norm <= ZERO_COLUMN * largest {
+            a.column_mut(j).fill(0.0);
+            *norm = 0.0;
+        }
+    }
     for (j, &norm) in norms.iter().enumerate() {
         if norm > 0.0 {
             let inverse = 1.0 / norm;

@@ -12,7 +12,7 @@ pub mod guard;
 pub mod parameters;
 pub mod regressor;
 
-pub use base::{BaseOptions, BaseParameters, MIN_RANK_TOLERANCE, base_parameters};
+pub use base::{BaseOptions, BaseParameters, MIN_RANK_TOLERANCE, ZERO_COLUMN, base_parameters};
 pub use error::IdentificationError;
 pub use estimate::{
     Consistency, EstimationOptions, FilterOptions, Identification, MAX_FORCE, MAX_RATE, MAX_STATE,

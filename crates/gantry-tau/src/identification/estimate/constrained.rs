@@ -119,3 +119,28 @@ pub(super) fn constrained(
         sol.active.iter().map(|&i| names[i].clone()).collect(),
     ))
 }
+
+/// Moves the parameters that miss a bound of `consistency` (a mass ≥ its minimum, friction
+/// ≥ 0) by round-off only (the constrained β holds the bounds to round-off; the map back to θ
+/// adds its own: −2e-19 N of Coulomb friction seen on the linear delta) onto the bound, so that
+/// the identified robot file is valid.
+pub(super) fn snap_to_bounds(
+    parameters: &[Parameter],
+    consistency: &Consistency,
+    theta: &mut [f64],
+) {
+    for (par, value) in parameters.iter().zip(theta.iter_mut()) {
+        let bound = if par.is_mass() {
+            consistency.min_mass
+        } else if consistency.nonnegative_friction
+            && matches!(par, Parameter::Viscous(_) | Parameter::Coulomb(_))
+        {
+            0.0
+        } else {
+            continue;
+        };
+        if *value < bound && *value >= bound - 1e-9 * (1.0 + bound.abs()) {
+            *value = bound;
+        }
+    }
+}

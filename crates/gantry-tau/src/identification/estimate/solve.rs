@@ -1,7 +1,7 @@
 //! The weighted least squares of the base parameters and the σ's of the estimate.
 
 use super::checks::{finite, weights};
-use super::constrained::{Problem, constrained};
+use super::constrained::{Problem, constrained, snap_to_bounds};
 use super::options::EstimationOptions;
 use super::result::{Identification, ROUND_OFF, SigmaSource};
 use crate::identification::base::{Factored, back_substitute, factor};
@@ -93,7 +93,10 @@ pub(super) fn solve(
         }
     };
     finite("estimate", &estimate)?;
-    let theta = base.parameters(&estimate, &theta_prior);
+    let mut theta = base.parameters(&estimate, &theta_prior);
+    if let Some(c) = &options.consistency {
+        snap_to_bounds(&parameters, c, &mut theta);
+    }
     finite("theta", &theta)?;
     let physical = regressor.physical(&theta)?;
     let structural = guard::structural_base(regressor, data.positions, &options.base)?;
