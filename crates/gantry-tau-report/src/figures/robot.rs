@@ -8,7 +8,7 @@ use gantry_tau::calibration::TrackerFrame;
 use gantry_tau::kinematics::general::{self, NewtonOptions};
 use gantry_tau::kinematics::{GeneralState, Workspace};
 use gantry_tau::math::Vec3;
-use gantry_tau::robot::Robot;
+use gantry_tau::robot::{Robot, WorkRegion};
 
 use super::view::{AXIS, View};
 use crate::{
@@ -27,7 +27,8 @@ const PLATE: (u8, u8, u8) = (120, 60, 160);
 const TCP: (u8, u8, u8) = (200, 30, 30);
 /// Colours of the tracker frame's x, y, z axes.
 const FRAME: [(u8, u8, u8); 3] = [(220, 40, 40), (40, 170, 40), (40, 70, 220)];
-/// Length of the drawn tracker axes, m.
+/// Length of the drawn tracker axes on the Gantry-Tau, m (scaled to other robots by
+/// [`WorkRegion::length`]).
 const FRAME_AXIS_LENGTH: f64 = 0.3;
 
 /// The general-model state with every cart at the middle of its stroke (forward kinematics,
@@ -107,9 +108,10 @@ fn parts(robot: &Robot, state: &GeneralState, tracker: Option<&TrackerFrame>) ->
     if let Some(f) = tracker {
         // The tracker's origin and axes in the robot frame: $-R^T t$ and $R^T e_j$.
         let origin = -(f.rotation.inverse() * f.translation);
+        let length = WorkRegion::of(robot).length(FRAME_AXIS_LENGTH);
         for (j, color) in FRAME.iter().enumerate() {
             let mut e = Vec3::zeros();
-            e[j] = FRAME_AXIS_LENGTH;
+            e[j] = length;
             out.push(Series3 {
                 name: format!("tracker {}", AXIS[j]),
                 points: vec![origin, origin + f.rotation.inverse() * e],
@@ -295,5 +297,34 @@ mod tests {
         .expect("drawing");
         check_outputs(&[framed[0].clone(), framed[1].clone()], &["tracker z"]);
         cleanup(&dir);
+    }
+
+    #[test]
+    fn the_delta_is_three_vertical_towers_with_two_rods_each() {
+        let robot = samples::linear_delta();
+        let state = mid_stroke_state(&robot).expect("fk");
+        let tracker = TrackerFrame::default();
+        let parts = parts(&robot, &state, Some(&tracker));
+        // The towers: vertical, the 0.6 m rails.
+        for t in &parts[..3] {
+            let (a, b) = (t.points[0], t.points[1]);
+            assert!((a.xy() - b.xy()).norm() < 1e-15 && (b.z - a.z - 0.6).abs() < 1e-12);
+        }
+        // Two rods per carriage, each from its carriage down to the effector.
+        for chain in 0..3 {
+            let rods: Vec<&Series3> = parts[3..9]
+                .iter()
+                .filter(|p| p.color == CHAIN[chain])
+                .collect();
+            assert_eq!(rods.len(), 2, "chain {}", chain + 1);
+            for r in rods {
+                assert!((r.points[1] - r.points[0]).norm() - 0.27 < 1e-9);
+                assert!(r.points[1].z < r.points[0].z);
+            }
+        }
+        // The tracker axes at the delta's size, not 0.3 m across a 0.3 m printer.
+        let axis = &parts[parts.len() - 1].points;
+        let length = (axis[1] - axis[0]).norm();
+        assert!((length - 0.3 * 0.27 / 2.06).abs() < 1e-12, "{length}");
     }
 }

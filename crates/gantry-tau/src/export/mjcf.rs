@@ -25,6 +25,10 @@
 //! two other axes changes the dynamics, by a relative $\tfrac25 (2r/L_k)^2$ of the link's
 //! contribution (4e-7 of it for $r$ = 1 mm, $L$ = 2 m). A plate inertia from the robot file is
 //! written unchanged when it is positive definite; otherwise the sphere's is added to it.
+//!
+//! The drawn sizes (the geoms of tracks, carts, links and plate joints, the sites; contacts are
+//! off and no inertia comes from them) are the Gantry-Tau's, scaled to the robot by
+//! [`WorkRegion::length`] (a printer-sized delta's carts are 1 cm boxes, not 16 cm ones).
 
 use std::fmt::Write;
 
@@ -33,7 +37,7 @@ use nalgebra::UnitQuaternion;
 use crate::error::ModelError;
 use crate::kinematics::GeneralState;
 use crate::math::Vec3;
-use crate::robot::Robot;
+use crate::robot::{Robot, WorkRegion};
 
 pub use super::text::{MIN_INERTIA, MIN_MASS};
 use super::text::{
@@ -125,6 +129,9 @@ pub fn mjcf(
 ) -> Result<String, ModelError> {
     options.validate()?;
     let r = options.point_radius;
+    // A drawn size of the Gantry-Tau's on this robot.
+    let region = WorkRegion::of(robot);
+    let size = |gantry_tau: f64| num(region.length(gantry_tau));
     let q = reference.q();
     let pose = reference.pose();
     let g = robot.gravity();
@@ -162,7 +169,8 @@ pub fn mjcf(
         let n = i + 1;
         let _ = writeln!(
             x,
-            "    <geom name=\"track{n}\" type=\"capsule\" size=\"0.01\" fromto=\"{} {}\" rgba=\"0.3 0.3 0.3 1\"/>",
+            "    <geom name=\"track{n}\" type=\"capsule\" size=\"{}\" fromto=\"{} {}\" rgba=\"0.3 0.3 0.3 1\"/>",
+            size(0.01),
             vec(&t.point(t.stroke[0])),
             vec(&t.point(t.stroke[1])),
         );
@@ -174,7 +182,7 @@ pub fn mjcf(
             "    <body name=\"cart{n}\" pos=\"{}\">\n      \
              <joint name=\"cart{n}\" type=\"slide\" axis=\"{}\" ref=\"{}\" range=\"{} {}\"/>\n      \
              <inertial pos=\"0 0 0\" mass=\"{}\" diaginertia=\"{i3}\"/>\n      \
-             <geom type=\"box\" size=\"0.08 0.08 0.04\" rgba=\"0.2 0.4 0.8 1\"/>",
+             <geom type=\"box\" size=\"{b} {b} {h}\" rgba=\"0.2 0.4 0.8 1\"/>",
             vec(&t.point(q[i])),
             vec(&t.unit),
             num(t.scale * q[i]),
@@ -182,6 +190,8 @@ pub fn mjcf(
             num(t.scale * t.stroke[1]),
             num(mass(t.cart_mass)),
             i3 = triple(sphere(t.cart_mass, r)),
+            b = size(0.08),
+            h = size(0.04),
         );
         for (k, l) in robot.links().iter().enumerate() {
             if l.chain != i {
@@ -198,13 +208,15 @@ pub fn mjcf(
                 "      <body name=\"link{m}\" pos=\"{}\" quat=\"{}\">\n        \
                  <joint name=\"link{m}\" type=\"ball\"/>\n        \
                  <inertial pos=\"0 0 {}\" mass=\"{}\" diaginertia=\"{}\"/>\n        \
-                 <geom type=\"capsule\" size=\"0.012\" fromto=\"0 0 0 0 0 {len}\" rgba=\"0.85 0.85 0.85 1\"/>\n        \
-                 <site name=\"link{m}_end\" pos=\"0 0 {len}\" size=\"0.015\"/>\n      </body>",
+                 <geom type=\"capsule\" size=\"{}\" fromto=\"0 0 0 0 0 {len}\" rgba=\"0.85 0.85 0.85 1\"/>\n        \
+                 <site name=\"link{m}_end\" pos=\"0 0 {len}\" size=\"{}\"/>\n      </body>",
                 vec(&l.cart_joint),
                 quaternion(&quat),
                 num(0.5 * l.length),
                 num(mass(l.mass)),
                 triple(sphere(l.mass, r)),
+                size(0.012),
+                size(0.015),
             );
         }
         x.push_str("    </body>\n");
@@ -215,22 +227,24 @@ pub fn mjcf(
         x,
         "    <body name=\"plate\" pos=\"{}\" quat=\"{}\">\n      <freejoint name=\"plate\"/>\n      \
          <inertial pos=\"{}\" mass=\"{}\" fullinertia=\"{}\"/>\n      \
-         <site name=\"tcp\" pos=\"{}\" size=\"0.02\" rgba=\"1 0.2 0.2 1\"/>",
+         <site name=\"tcp\" pos=\"{}\" size=\"{}\" rgba=\"1 0.2 0.2 1\"/>",
         vec(&pose.position),
         quaternion(&plate_quat),
         vec(&plate.com),
         num(mass(plate.mass)),
         full_inertia(&plate_inertia(&plate.inertia, plate.mass, r)),
         vec(&plate.tcp),
+        size(0.02),
     );
     for (k, l) in robot.links().iter().enumerate() {
         let m = k + 1;
         let _ = writeln!(
             x,
-            "      <site name=\"plate_joint{m}\" pos=\"{}\" size=\"0.015\"/>\n      \
-             <geom type=\"sphere\" size=\"0.02\" pos=\"{}\" rgba=\"0.8 0.5 0.2 1\"/>",
-            vec(&l.plate_joint),
-            vec(&l.plate_joint),
+            "      <site name=\"plate_joint{m}\" pos=\"{p}\" size=\"{}\"/>\n      \
+             <geom type=\"sphere\" size=\"{}\" pos=\"{p}\" rgba=\"0.8 0.5 0.2 1\"/>",
+            size(0.015),
+            size(0.02),
+            p = vec(&l.plate_joint),
         );
     }
     x.push_str("    </body>\n  </worldbody>\n  <equality>\n");
