@@ -13,7 +13,8 @@ use gantry_tau::robot::{Robot, samples};
 /// `--robot FILE|NAME`: a robot file path, or the name of an embedded sample.
 #[derive(Debug, Clone, clap::Args)]
 pub struct RobotArg {
-    /// Robot file (TOML) or embedded sample name (`lth-prototype`, `ideal`, `sec2d-test`).
+    /// Robot file (TOML) or embedded sample name (`lth-prototype`, `ideal`, `sec2d-test`,
+    /// `linear-delta`).
     #[arg(long, default_value = samples::DEFAULT)]
     pub robot: String,
 }

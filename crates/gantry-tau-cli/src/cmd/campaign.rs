@@ -26,12 +26,15 @@ pub struct Args {
     /// Number of layers (constant Z), same pattern on each.
     #[arg(long, default_value_t = 12)]
     pub layers: usize,
-    /// Lower corner of the TCP box, robot frame, m.
-    #[arg(long, default_value = "0,2.0,-1.0", allow_hyphen_values = true)]
-    pub min: String,
-    /// Upper corner of the TCP box, robot frame, m.
-    #[arg(long, default_value = "1.5,2.6,-0.4", allow_hyphen_values = true)]
-    pub max: String,
+    /// Lower corner of the TCP box, robot frame, m [default: the Gantry-Tau's 0,2.0,-1.0; for
+    /// a robot of another layout than the Gantry-Tau's 3-2-1 (the linear delta), that box
+    /// moved to the robot's home pose and scaled by its link length].
+    #[arg(long, allow_hyphen_values = true)]
+    pub min: Option<String>,
+    /// Upper corner of the TCP box, robot frame, m [default: the Gantry-Tau's 1.5,2.6,-0.4,
+    /// or the robot's as for `--min`].
+    #[arg(long, allow_hyphen_values = true)]
+    pub max: Option<String>,
     /// Tracker noise σ (isotropic Gaussian), m.
     #[arg(long, default_value_t = 25e-6)]
     pub sigma: f64,
@@ -146,16 +149,21 @@ pub fn run(args: &Args) -> Result<()> {
     }
     let mut options = options(args);
     options.check()?;
-    let min = parse_vec3(&args.min).context("--min")?;
-    let max = parse_vec3(&args.max).context("--max")?;
-    if (0..3).any(|i| min[i] > max[i]) {
+    let corner = |v: &Option<String>, option: &str| {
+        v.as_deref()
+            .map(|v| parse_vec3(v).context(option.to_owned()).map(|v| arr(&v)))
+            .transpose()
+    };
+    (options.min, options.max) = (corner(&args.min, "--min")?, corner(&args.max, "--max")?);
+    if let (Some(min), Some(max)) = (&options.min, &options.max)
+        && (0..3).any(|i| min[i] > max[i])
+    {
         bail!(
             "--min must not exceed --max on any axis (min {}, max {})",
-            args.min,
-            args.max
+            args.min.as_deref().unwrap_or_default(),
+            args.max.as_deref().unwrap_or_default()
         );
     }
-    (options.min, options.max) = (arr(&min), arr(&max));
     let robot = args.robot.load()?;
     let true_robot = args.true_robot.as_deref().map(load_robot).transpose()?;
     options.tracker_offset = arr(&parse_vec3(&args.tracker_offset).context("--tracker-offset")?);

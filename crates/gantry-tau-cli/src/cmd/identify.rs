@@ -113,9 +113,10 @@ pub struct DesignArgs {
     /// The trajectory file to write (CSV: t,x,y,z,vx,vy,vz,ax,ay,az).
     #[arg(long, value_name = "F.csv")]
     pub out: Option<PathBuf>,
-    /// Centre X,Y,Z (m).
-    #[arg(long, default_value = "0.75,2.3,-0.7", allow_hyphen_values = true)]
-    pub centre: String,
+    /// Centre X,Y,Z (m) [default: the paper's helix centre 0.75,2.3,-0.7 on the Gantry-Tau;
+    /// the home pose's TCP on a robot of another layout, e.g. the linear delta].
+    #[arg(long, allow_hyphen_values = true)]
+    pub centre: Option<String>,
     /// Duration (s).
     #[arg(long, default_value_t = 20.0)]
     pub duration: f64,
@@ -276,7 +277,11 @@ fn run_design(args: &DesignArgs) -> Result<()> {
     check_range("--rate", args.rate, MIN_RATE, MAX_RATE)?;
     let request = ExcitationRequest {
         options: ExcitationOptions {
-            centre: parse_vec3(&args.centre).context("--centre")?.into(),
+            centre: args
+                .centre
+                .as_deref()
+                .map(|c| parse_vec3(c).context("--centre").map(<[f64; 3]>::from))
+                .transpose()?,
             duration: args.duration,
             base_frequency: args.base_frequency,
             harmonics: args.harmonics,

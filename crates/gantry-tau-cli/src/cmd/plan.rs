@@ -7,6 +7,7 @@ use anyhow::{Context, Result};
 use gantry_tau::api::plan::{LimitOptions, PathSpec, PlanRequest, Planned, plan, read_points};
 use gantry_tau::api::simulate::PerCart;
 use gantry_tau::motion::PlanOptions;
+use gantry_tau::robot::WorkRegion;
 use gantry_tau_report::figures::plan::plan_figures;
 use serde::Serialize;
 
@@ -43,15 +44,18 @@ pub struct Args {
     /// The path's file (`--path segments|points|gcode|joint`).
     #[arg(long)]
     pub file: Option<PathBuf>,
-    /// Helix: the middle of its axis `X,Y,Z` (m).
-    #[arg(long, allow_hyphen_values = true, default_value = "0.75,2.3,-0.7")]
-    pub centre: String,
-    /// Helix: radius (m).
-    #[arg(long, default_value_t = 0.2)]
-    pub radius: f64,
-    /// Helix: rise per turn (m).
-    #[arg(long, allow_hyphen_values = true, default_value_t = 0.1)]
-    pub pitch: f64,
+    /// Helix: the middle of its axis `X,Y,Z` (m) [default: the paper's 0.75,2.3,-0.7 on the
+    /// Gantry-Tau; on a robot of another layout (the linear delta) the TCP of its home
+    /// pose].
+    #[arg(long, allow_hyphen_values = true)]
+    pub centre: Option<String>,
+    /// Helix: radius (m) [default: 0.2 on the Gantry-Tau, scaled by the link length on a robot
+    /// of another layout: 0.026 on the linear delta].
+    #[arg(long)]
+    pub radius: Option<f64>,
+    /// Helix: rise per turn (m) [default: 0.1, scaled as `--radius`].
+    #[arg(long, allow_hyphen_values = true)]
+    pub pitch: Option<f64>,
     /// Helix: turns.
     #[arg(long, default_value_t = 2.0)]
     pub turns: f64,
@@ -65,9 +69,10 @@ pub struct Args {
     /// corners, where the motion stops).
     #[arg(long, default_value_t = 5e-4)]
     pub tolerance: f64,
-    /// G-code: the TCP position `X,Y,Z` before the program (m).
-    #[arg(long, allow_hyphen_values = true, default_value = "0.75,2.3,-0.7")]
-    pub start: String,
+    /// G-code: the TCP position `X,Y,Z` before the program (m) [default: the helix's default
+    /// centre].
+    #[arg(long, allow_hyphen_values = true)]
+    pub start: Option<String>,
     /// G-code: the robot-frame position `X,Y,Z` of the program's origin (work offset, m).
     #[arg(long, allow_hyphen_values = true, default_value = "0,0,0")]
     pub origin: String,
@@ -117,7 +122,9 @@ struct Summary<'a> {
     files: Vec<PathBuf>,
 }
 
-fn path_spec(args: &Args) -> Result<PathSpec> {
+/// The path of `args`; what they leave out of the helix and the G-code start is placed by
+/// `region`.
+fn path_spec(args: &Args, region: &WorkRegion) -> Result<PathSpec> {
     let file = || {
         let f = args
             .file
@@ -128,12 +135,26 @@ fn path_spec(args: &Args) -> Result<PathSpec> {
         Ok::<_, anyhow::Error>((f.display().to_string(), text))
     };
     Ok(match args.path {
-        PathKind::Helix => PathSpec::Helix {
-            centre: parse_vec3(&args.centre).context("--centre")?.into(),
-            radius: args.radius,
-            pitch: args.pitch,
-            turns: args.turns,
-        },
+        PathKind::Helix => {
+            let PathSpec::Helix {
+                centre,
+                radius,
+                pitch,
+                ..
+            } = PathSpec::helix_in(region)
+            else {
+                unreachable!("helix_in is a helix")
+            };
+            PathSpec::Helix {
+                centre: match &args.centre {
+                    Some(c) => parse_vec3(c).context("--centre")?.into(),
+                    None => centre,
+                },
+                radius: args.radius.unwrap_or(radius),
+                pitch: args.pitch.unwrap_or(pitch),
+                turns: args.turns,
+            }
+        }
         PathKind::Line => {
             let need = |v: &Option<String>, name: &str| {
                 v.as_deref()
@@ -162,7 +183,10 @@ fn path_spec(args: &Args) -> Result<PathSpec> {
             let (_, text) = file()?;
             PathSpec::Gcode {
                 text,
-                start: parse_vec3(&args.start).context("--start")?.into(),
+                start: match &args.start {
+                    Some(s) => parse_vec3(s).context("--start")?.into(),
+                    None => region.centre.into(),
+                },
                 origin: parse_vec3(&args.origin).context("--origin")?.into(),
                 tolerance: args.tolerance,
             }
@@ -179,8 +203,8 @@ fn path_spec(args: &Args) -> Result<PathSpec> {
 /// Runs `gantry-tau plan`.
 pub fn run(args: &Args) -> Result<()> {
     let plot = args.plot.options()?;
-    let path = path_spec(args)?;
     let robot = args.robot.load()?;
+    let path = path_spec(args, &WorkRegion::of(&robot))?;
     let request = PlanRequest {
         robot,
         path,

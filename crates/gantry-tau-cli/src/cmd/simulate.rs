@@ -75,12 +75,15 @@ pub struct Options {
     /// TCP by the forward kinematics of the controller's reference model.
     #[arg(long, value_name = "F.csv")]
     pub trajectory_file: Option<PathBuf>,
-    /// Point-to-point and line: start X,Y,Z (robot frame, m).
-    #[arg(long, default_value = "0.75,2.3,-0.7", allow_hyphen_values = true)]
-    pub start: String,
-    /// Point-to-point and line: end X,Y,Z (robot frame, m).
-    #[arg(long, default_value = "0.95,2.4,-0.6", allow_hyphen_values = true)]
-    pub end: String,
+    /// Point-to-point and line: start X,Y,Z (robot frame, m) [default: 0.75,2.3,-0.7 on the
+    /// Gantry-Tau; on a robot of another layout than the Gantry-Tau's 3-2-1 (the linear delta)
+    /// the TCP of its home pose].
+    #[arg(long, allow_hyphen_values = true)]
+    pub start: Option<String>,
+    /// Point-to-point and line: end X,Y,Z (robot frame, m) [default: 0.95,2.4,-0.6 on the
+    /// Gantry-Tau; elsewhere that offset from the start scaled by the robot's link length].
+    #[arg(long, allow_hyphen_values = true)]
+    pub end: Option<String>,
     /// Point-to-point: duration of the move (s).
     #[arg(long, default_value_t = 2.0)]
     pub move_time: f64,
@@ -90,15 +93,17 @@ pub struct Options {
     /// Line: cruise speed (m/s).
     #[arg(long, default_value_t = 0.2)]
     pub speed: f64,
-    /// Helix centre X,Y,Z (m).
-    #[arg(long, default_value = "0.75,2.3,-0.7", allow_hyphen_values = true)]
-    pub centre: String,
-    /// Helix radius (m).
-    #[arg(long, default_value_t = 0.2)]
-    pub radius: f64,
-    /// Helix rise per turn along z (m).
-    #[arg(long, default_value_t = 0.1, allow_hyphen_values = true)]
-    pub pitch: f64,
+    /// Helix centre X,Y,Z (m) [default: the paper's 0.75,2.3,-0.7 on the Gantry-Tau; on a
+    /// robot of another layout (the linear delta) the TCP of its home pose].
+    #[arg(long, allow_hyphen_values = true)]
+    pub centre: Option<String>,
+    /// Helix radius (m) [default: 0.2 on the Gantry-Tau, scaled by the link length on a robot
+    /// of another layout: 0.026 on the linear delta].
+    #[arg(long)]
+    pub radius: Option<f64>,
+    /// Helix rise per turn along z (m) [default: 0.1, scaled as `--radius`].
+    #[arg(long, allow_hyphen_values = true)]
+    pub pitch: Option<f64>,
     /// Helix period of one turn at full speed (s).
     #[arg(long, default_value_t = 4.0)]
     pub period: f64,
@@ -115,7 +120,9 @@ pub struct Options {
     /// RK4 sub-steps per control period.
     #[arg(long, default_value_t = 4)]
     pub substeps: usize,
-    /// PID proportional gain (N/m); default: poles at -30 rad/s for 30 kg.
+    /// PID proportional gain (N/m); default: poles at -30 rad/s for the robot's effective cart
+    /// mass (30 kg on the Gantry-Tau; the mass matrix's mean diagonal at the home pose on a
+    /// robot of another layout than the Gantry-Tau's 3-2-1).
     #[arg(long)]
     pub kp: Option<f64>,
     /// PID integral gain (N/(m s)).
@@ -214,25 +221,25 @@ fn options(args: &Options) -> Result<SimulateOptions> {
         _ => parse_per_cart(s, what).map(Some),
     };
     // A point the trajectory does not use is not parsed (nor refused).
-    let d = SimulateOptions::default();
     let file = args.trajectory_file.is_some();
     let (helix, moves) = match args.trajectory {
         TrajectoryKind::Helix | TrajectoryKind::Excitation => (!file, false),
         TrajectoryKind::PointToPoint | TrajectoryKind::Line => (false, !file),
     };
-    let point = |used: bool, s: &str, what: &str, default| {
-        if used { vec3(s, what) } else { Ok(default) }
+    let point = |used: bool, s: &Option<String>, what: &str| match s {
+        Some(s) if used => vec3(s, what).map(Some),
+        _ => Ok(None),
     };
     Ok(SimulateOptions {
         feedforward: args.feedforward,
         reference_model: args.reference_model,
         trajectory: args.trajectory,
-        start: point(moves, &args.start, "--start", d.start)?,
-        end: point(moves, &args.end, "--end", d.end)?,
+        start: point(moves, &args.start, "--start")?,
+        end: point(moves, &args.end, "--end")?,
         move_time: args.move_time,
         hold: args.hold,
         speed: args.speed,
-        centre: point(helix, &args.centre, "--centre", d.centre)?,
+        centre: point(helix, &args.centre, "--centre")?,
         radius: args.radius,
         pitch: args.pitch,
         period: args.period,

@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use gantry_tau::api::workspace::{Workspace, WorkspaceOptions, WorkspaceRequest, workspace};
 use gantry_tau_report::write_workspace_views;
 use serde::Serialize;
@@ -16,12 +16,15 @@ pub struct Args {
     /// Robot, model, output format.
     #[command(flatten)]
     pub kin: KinArgs,
-    /// Lower corner `X,Y,Z` of the box (m).
-    #[arg(long, allow_hyphen_values = true, default_value = "-0.5,1.2,-1.8")]
-    pub min: String,
-    /// Upper corner `X,Y,Z` of the box (m).
-    #[arg(long, allow_hyphen_values = true, default_value = "2.5,3.4,0.2")]
-    pub max: String,
+    /// Lower corner `X,Y,Z` of the box (m) [default: the Gantry-Tau's -0.5,1.2,-1.8; for a
+    /// robot of another layout than the Gantry-Tau's 3-2-1 (the linear delta), the box of what
+    /// its carts reach, 5 % larger on each side].
+    #[arg(long, allow_hyphen_values = true)]
+    pub min: Option<String>,
+    /// Upper corner `X,Y,Z` of the box (m) [default: the Gantry-Tau's 2.5,3.4,0.2, or the
+    /// robot's as for `--min`].
+    #[arg(long, allow_hyphen_values = true)]
+    pub max: Option<String>,
     /// Grid points per axis.
     #[arg(long, default_value_t = 21)]
     pub n: usize,
@@ -48,19 +51,19 @@ struct Summary<'a> {
 /// Runs `gantry-tau workspace`.
 pub fn run(args: &Args) -> Result<()> {
     let robot = args.kin.robot.load()?;
-    let lo = parse_vec3(&args.min).context("--min")?;
-    let hi = parse_vec3(&args.max).context("--max")?;
-    if !(hi - lo).iter().all(|d| d.is_finite()) {
-        bail!(
-            "the box --min {} --max {} is too large (its size is not finite)",
-            args.min,
-            args.max
-        );
-    }
+    let corner = |v: &Option<String>, option: &str| {
+        v.as_deref()
+            .map(|v| {
+                parse_vec3(v)
+                    .context(option.to_owned())
+                    .map(<[f64; 3]>::from)
+            })
+            .transpose()
+    };
     let options = WorkspaceOptions {
         model: args.kin.model,
-        min: [lo.x, lo.y, lo.z],
-        max: [hi.x, hi.y, hi.z],
+        min: corner(&args.min, "--min")?,
+        max: corner(&args.max, "--max")?,
         n: args.n,
         slice_z: args.slice_z,
         out: args.out.display().to_string(),
@@ -98,12 +101,14 @@ fn print_summary(slice_z: Option<f64>, s: &Workspace, plot: &[PathBuf]) {
         _ => println!("x-y view at z = {z_used:.4} m"),
     }
     println!(
-        "{} ({} model): {} of {} grid points reachable ({:.1} %)",
+        "{} ({} model): {} of {} grid points reachable ({:.1} %) in the box [{}] to [{}] m",
         s.robot,
         s.model,
         s.reachable,
         s.points,
-        100.0 * s.reachable_fraction
+        100.0 * s.reachable_fraction,
+        corner(&s.bounds[0]),
+        corner(&s.bounds[1])
     );
     println!(
         "link-matrix condition number: min {:.2}, median {:.2}, max {:.2}",
@@ -123,4 +128,9 @@ fn print_summary(slice_z: Option<f64>, s: &Workspace, plot: &[PathBuf]) {
     for p in plot {
         println!("wrote {}", p.display());
     }
+}
+
+/// `x, y, z` in mm-readable metres.
+fn corner(v: &[f64; 3]) -> String {
+    format!("{:.3}, {:.3}, {:.3}", v[0], v[1], v[2])
 }

@@ -18,7 +18,7 @@ use crate::calibration::{
     TrackBends, TrackerFrame, TrueRobotErrors, bend_tracks, generate, perturb, to_csv,
 };
 use crate::math::Vec3;
-use crate::robot::{ChainModel, Robot};
+use crate::robot::{ChainModel, Robot, WorkRegion};
 
 /// Options of `campaign` (the CLI's names and defaults; lengths in m, angles in degrees,
 /// robot frame).
@@ -32,10 +32,13 @@ pub struct CampaignOptions {
     pub poses: usize,
     /// Number of layers (constant Z), same pattern on each.
     pub layers: usize,
-    /// Lower corner of the TCP box, m.
-    pub min: [f64; 3],
-    /// Upper corner of the TCP box, m.
-    pub max: [f64; 3],
+    /// Lower corner of the TCP box, m; `None`: the robot's ([`WorkRegion::campaign_box`]:
+    /// the Gantry-Tau's (0, 2.0, −1.0), or that box moved to the robot's home pose and
+    /// scaled to its size).
+    pub min: Option<[f64; 3]>,
+    /// Upper corner of the TCP box, m; `None`: the robot's (the Gantry-Tau's
+    /// (1.5, 2.6, −0.4)).
+    pub max: Option<[f64; 3]>,
     /// Tracker noise σ (isotropic Gaussian), m.
     pub sigma: f64,
     /// Distance-dependent noise: σ = sigma + sigma_per_metre · distance to the tracker.
@@ -86,8 +89,8 @@ impl Default for CampaignOptions {
             true_robot: None,
             poses: 779,
             layers: 12,
-            min: [0.0, 2.0, -1.0],
-            max: [1.5, 2.6, -0.4],
+            min: None,
+            max: None,
             sigma: 25e-6,
             sigma_per_metre: 0.0,
             seed: 1,
@@ -182,12 +185,21 @@ impl CampaignOptions {
         }
     }
 
-    fn generate_options(&self) -> GenerateOptions {
+    /// The box of the poses: the options' corners, the robot's where not given.
+    fn pose_box(&self, robot: &Robot) -> [Vec3; 2] {
+        let [lo, hi] = WorkRegion::of(robot).campaign_box();
+        [
+            self.min.map_or(lo, Vec3::from),
+            self.max.map_or(hi, Vec3::from),
+        ]
+    }
+
+    fn generate_options(&self, [min, max]: [Vec3; 2]) -> GenerateOptions {
         GenerateOptions {
             poses: self.poses,
             layers: self.layers,
-            min: Vec3::from(self.min),
-            max: Vec3::from(self.max),
+            min,
+            max,
             noise: Noise {
                 sigma: self.sigma,
                 per_metre: self.sigma_per_metre,
@@ -251,10 +263,13 @@ pub struct CampaignResult {
 pub fn campaign(request: &CampaignRequest) -> Result<CampaignResult, Failure> {
     let (nominal, o) = (&request.robot, &request.options);
     o.check()?;
-    if (0..3).any(|i| o.min[i] > o.max[i]) {
+    let pose_box = o.pose_box(nominal);
+    let [min, max] = pose_box;
+    if (0..3).any(|i| min[i] > max[i]) {
         return Err(Failure::Invalid(format!(
             "--min must not exceed --max on any axis (min {:?}, max {:?})",
-            o.min, o.max
+            <[f64; 3]>::from(min),
+            <[f64; 3]>::from(max)
         )));
     }
     let errors = o.errors();
@@ -281,7 +296,7 @@ pub fn campaign(request: &CampaignRequest) -> Result<CampaignResult, Failure> {
         o.tracker_roll_deg,
         Vec3::new(x, y, z),
     );
-    let options = o.generate_options();
+    let options = o.generate_options(pose_box);
     let mut campaign = generate(
         &truth,
         &ChainModel::nonparallel(nominal),

@@ -11,7 +11,7 @@ use super::failure::{Failure, OrFail, num};
 use super::kinematics::model_kind;
 use crate::math::Vec3;
 use crate::reachability::{self, Grid, Reachability};
-use crate::robot::Robot;
+use crate::robot::{Robot, WorkRegion};
 use crate::{Model, ModelKind};
 
 /// Options of `workspace`.
@@ -21,10 +21,12 @@ pub struct WorkspaceOptions {
     /// Kinematic model (default `nonparallel`).
     #[serde(deserialize_with = "model_kind")]
     pub model: ModelKind,
-    /// Lower corner of the box, m.
-    pub min: [f64; 3],
-    /// Upper corner of the box, m.
-    pub max: [f64; 3],
+    /// Lower corner of the box, m; `None`: the robot's
+    /// ([`WorkRegion::workspace_box`]: the Gantry-Tau's (−0.5, 1.2, −1.8), or the box of
+    /// what the robot reaches).
+    pub min: Option<[f64; 3]>,
+    /// Upper corner of the box, m; `None`: the robot's (the Gantry-Tau's (2.5, 3.4, 0.2)).
+    pub max: Option<[f64; 3]>,
     /// Grid points per axis.
     pub n: usize,
     /// z of the plotted x-y slice, m (`None`: the grid layer nearest the box centre).
@@ -37,8 +39,8 @@ impl Default for WorkspaceOptions {
     fn default() -> Self {
         Self {
             model: ModelKind::Nonparallel,
-            min: [-0.5, 1.2, -1.8],
-            max: [2.5, 3.4, 0.2],
+            min: None,
+            max: None,
             n: 21,
             slice_z: None,
             out: "gantry-tau-workspace".into(),
@@ -81,6 +83,9 @@ pub struct Workspace {
     /// Each cart's stroke, m.
     #[serde(rename = "stroke_m")]
     pub stroke: [[f64; 2]; 3],
+    /// The box swept, `[min, max]`, m (the options', or the robot's).
+    #[serde(rename = "box_m")]
+    pub bounds: [[f64; 3]; 2],
     /// The CSV file's path (`<out>/workspace.csv`).
     pub csv: String,
     /// The sweep (for the plots).
@@ -107,12 +112,18 @@ pub struct Workspace {
 /// reachable ([`Failure::NoAnswer`]).
 pub fn workspace(request: &WorkspaceRequest) -> Result<Workspace, Failure> {
     let (robot, o) = (&request.robot, &request.options);
-    let (lo, hi) = (Vec3::from(o.min), Vec3::from(o.max));
+    let [lo, hi] = match (o.min, o.max) {
+        (Some(lo), Some(hi)) => [Vec3::from(lo), Vec3::from(hi)],
+        (min, max) => {
+            let [lo, hi] = WorkRegion::of(robot).workspace_box();
+            [min.map_or(lo, Vec3::from), max.map_or(hi, Vec3::from)]
+        }
+    };
     if !(hi - lo).iter().all(|d| d.is_finite()) {
         return Err(Failure::Invalid(format!(
             "the box --min {} --max {} is too large (its size is not finite)",
-            corner(&o.min),
-            corner(&o.max)
+            corner(&lo.into()),
+            corner(&hi.into())
         )));
     }
     let grid = Grid::new(lo, hi, o.n).or_fail()?;
@@ -163,6 +174,7 @@ pub fn workspace(request: &WorkspaceRequest) -> Result<Workspace, Failure> {
         condition_max: c_max,
         cart_range,
         stroke: robot.strokes(),
+        bounds: [lo.into(), hi.into()],
         files: vec![OutputFile {
             path: csv.clone(),
             contents: csv_text(&sweep).or_fail()?,

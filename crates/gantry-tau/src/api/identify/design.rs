@@ -9,7 +9,7 @@ use crate::identification::{
     DesignOptions, IdentificationError, ParameterSet, design, trajectory_condition_number,
 };
 use crate::math::Vec3;
-use crate::robot::Robot;
+use crate::robot::{PAPER_HELIX_PITCH, PAPER_HELIX_RADIUS, Robot, WorkRegion};
 use crate::simulation::Helix;
 
 /// Lowest [`ExcitationOptions::rate`], Hz.
@@ -21,8 +21,10 @@ pub const MAX_RATE: f64 = 1e4;
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ExcitationOptions {
-    /// Centre of the motion, TCP in the robot frame, m. Default (0.75, 2.3, −0.7).
-    pub centre: [f64; 3],
+    /// Centre of the motion, TCP in the robot frame, m; `None`: the robot's
+    /// [`WorkRegion::centre`] (the paper's (0.75, 2.3, −0.7) on the Gantry-Tau, the home pose's
+    /// TCP on the linear delta).
+    pub centre: Option<[f64; 3]>,
     /// Duration, s. Default 20.
     pub duration: f64,
     /// Base frequency, Hz. Default 0.2.
@@ -42,7 +44,7 @@ impl Default for ExcitationOptions {
     fn default() -> Self {
         let d = DesignOptions::default();
         Self {
-            centre: [0.75, 2.3, -0.7],
+            centre: None,
             duration: d.duration,
             base_frequency: d.base_frequency,
             harmonics: d.harmonics,
@@ -100,10 +102,12 @@ impl ExcitationOptions {
                 value: rate,
             });
         }
-        if !self.centre.iter().all(|c| c.is_finite()) {
+        if let Some(centre) = self.centre
+            && !centre.iter().all(|c| c.is_finite())
+        {
             return Err(ExcitationError::Invalid {
                 option: "centre",
-                message: format!("not finite (got {:?})", self.centre),
+                message: format!("not finite (got {centre:?})"),
             });
         }
         Ok(())
@@ -128,8 +132,9 @@ pub struct ExcitationDesign {
     pub robot: String,
     /// Condition number of the design's base regressor.
     pub condition_number: f64,
-    /// Condition number of the paper's helix on the same robot, for comparison (`None` when
-    /// it cannot be evaluated).
+    /// Condition number of the paper's helix on the same robot, for comparison (placed and
+    /// scaled by the robot's [`WorkRegion`]: the paper's own on the Gantry-Tau; `None` when it
+    /// cannot be evaluated).
     pub helix_condition_number: Option<f64>,
     /// Peak cart speed, m/s.
     #[serde(rename = "max_cart_speed_m_per_s")]
@@ -161,7 +166,8 @@ pub struct ExcitationDesign {
 
 /// Designs the excitation (`identify design`): the search over the phases of a Fourier series
 /// per axis for the least condition number of the base regressor within the speed limit, the
-/// paper's helix's condition number for comparison, and the sampled trajectory file.
+/// paper's helix's condition number for comparison (the helix placed on the robot by its
+/// [`WorkRegion`]), and the sampled trajectory file.
 ///
 /// # Errors
 /// [`ExcitationError::OutOfRange`]/[`ExcitationError::Invalid`] for the options;
@@ -171,8 +177,9 @@ pub fn design_excitation(request: &ExcitationRequest) -> Result<ExcitationDesign
     let o = &request.options;
     o.validate()?;
     let robot = &request.robot;
+    let region = WorkRegion::of(robot);
     let options = DesignOptions {
-        centre: Vec3::from(o.centre),
+        centre: o.centre.map_or(region.centre, Vec3::from),
         duration: o.duration,
         base_frequency: o.base_frequency,
         harmonics: o.harmonics,
@@ -182,7 +189,13 @@ pub fn design_excitation(request: &ExcitationRequest) -> Result<ExcitationDesign
     };
     let set = ParameterSet::default();
     let d = design(robot, set, &options).map_err(ExcitationError::Design)?;
-    let helix = trajectory_condition_number(robot, set, &Helix::default(), 2.0, 4.0, 250).ok();
+    let helix = Helix {
+        centre: region.centre,
+        radius: region.length(PAPER_HELIX_RADIUS),
+        pitch: region.length(PAPER_HELIX_PITCH),
+        ..Helix::default()
+    };
+    let helix = trajectory_condition_number(robot, set, &helix, 2.0, 4.0, 250).ok();
     let mut files = Vec::new();
     if let Some(out) = &request.out {
         let s = d

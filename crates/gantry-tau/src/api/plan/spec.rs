@@ -8,6 +8,7 @@ use crate::motion::blend;
 use crate::motion::gcode::{self, GcodeOptions};
 use crate::motion::joint_path::{Geometry, JointSpline};
 use crate::motion::path::{Segment, TcpPath, helix};
+use crate::robot::WorkRegion;
 
 /// The path to plan along (robot frame, m).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -55,7 +56,8 @@ pub enum PathSpec {
     Gcode {
         /// The program's text.
         text: String,
-        /// The TCP position before the program, m. Default the helix centre (0.75, 2.3, −0.7).
+        /// The TCP position before the program, m. Default the helix centre (0.75, 2.3, −0.7)
+        /// (front-ends give a robot of another layout its [`WorkRegion::centre`]).
         #[serde(default = "helix_centre")]
         start: [f64; 3],
         /// The robot-frame position of the program's origin (work offset), m. Default 0.
@@ -99,6 +101,19 @@ impl PathSpec {
             centre: helix_centre(),
             radius: helix_radius(),
             pitch: helix_pitch(),
+            turns: helix_turns(),
+        }
+    }
+
+    /// The paper's helix placed on a robot by its work region: about
+    /// [`WorkRegion::centre`], radius and pitch scaled by [`WorkRegion::length`] (the
+    /// [`default_helix`](Self::default_helix) itself on the Gantry-Tau).
+    #[must_use]
+    pub fn helix_in(region: &WorkRegion) -> Self {
+        Self::Helix {
+            centre: region.centre.into(),
+            radius: region.length(helix_radius()),
+            pitch: region.length(helix_pitch()),
             turns: helix_turns(),
         }
     }

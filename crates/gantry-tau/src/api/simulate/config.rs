@@ -13,7 +13,7 @@ use crate::calibration::{
 use crate::dynamics::Friction;
 use crate::math::Vec3;
 use crate::model::Model;
-use crate::robot::{ChainModel, Robot};
+use crate::robot::{ChainModel, Robot, WorkRegion};
 use crate::simulation::{
     DivergenceLimits, FeedforwardModel, Measurement, PidGains, RunOptions, SimulationConfig,
     Trajectory,
@@ -35,14 +35,18 @@ pub(super) struct Prepared {
 }
 
 /// The non-parallel model of `plant` calibrated as `reproduce` does (default campaign, seed 2,
-/// alternate rows for calibration), as a robot named `calibrated-on-plant`.
+/// alternate rows for calibration), as a robot named `calibrated-on-plant`; the campaign's poses
+/// in the plant's [`WorkRegion::campaign_box`] (the default box on the Gantry-Tau).
 ///
 /// # Errors
 /// [`SimulateError::Failed`]: the campaign or the calibration failed.
 pub fn calibrated_model(plant: &Robot) -> Result<Robot, SimulateError> {
     let nominal = ChainModel::nonparallel(plant);
+    let [min, max] = WorkRegion::of(plant).campaign_box();
     let options = CampaignOptions {
         seed: CALIBRATION_SEED,
+        min,
+        max,
         ..CampaignOptions::default()
     };
     let campaign = generate(plant, &nominal, &TrackerFrame::default(), &options)
@@ -155,9 +159,9 @@ fn feedforward(
     })
 }
 
-/// The PID gains of the options (the defaults where not given).
-fn gains(o: &SimulateOptions) -> PidGains {
-    let d = PidGains::default();
+/// The PID gains of the options (where not given, those for the region's cart mass).
+fn gains(o: &SimulateOptions, region: &WorkRegion) -> PidGains {
+    let d = PidGains::for_mass(region.cart_mass);
     PidGains {
         kp: o.kp.unwrap_or(d.kp),
         ki: o.ki.unwrap_or(d.ki),
@@ -226,7 +230,9 @@ pub(super) fn prepare(request: &SimulateRequest) -> Result<Prepared, SimulateErr
     };
     let plant = request.plant.as_ref().unwrap_or(&request.robot).clone();
     let reference = Model::new(model_robot, o.reference_model).map_err(SimulateError::wrap)?;
-    let trajectory = trajectory::spec(o, &request.trajectory, &reference, model_robot)?;
+    // The defaults of the trajectory and the gains are placed by the robot's work region.
+    let region = WorkRegion::of(&request.robot);
+    let trajectory = trajectory::spec(o, &request.trajectory, &reference, model_robot, &region)?;
     let duration = trajectory.duration();
     check_options(o, duration)?;
     let feedforward = feedforward(o.feedforward, &reference, model_robot, ff_robot)?;
@@ -239,7 +245,7 @@ pub(super) fn prepare(request: &SimulateRequest) -> Result<Prepared, SimulateErr
             feedforward_friction: ff_robot.and_then(|r| r.params().friction),
             trajectory,
             control_rate: o.control_rate,
-            gains: gains(o),
+            gains: gains(o, &region),
             check: Default::default(),
             run: run_options(o, duration),
         },

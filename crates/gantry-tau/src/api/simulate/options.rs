@@ -259,22 +259,27 @@ pub struct SimulateOptions {
     pub reference_model: ModelKind,
     /// The built-in trajectory (when the request has no samples). Default `helix`.
     pub trajectory: TrajectoryKind,
-    /// Point-to-point and line: start (m). Default (0.75, 2.3, −0.7).
-    pub start: [f64; 3],
-    /// Point-to-point and line: end (m). Default (0.95, 2.4, −0.6).
-    pub end: [f64; 3],
+    /// Point-to-point and line: start (m); `None`: (0.75, 2.3, −0.7) placed on the model
+    /// robot by [`WorkRegion::place`](crate::robot::WorkRegion::place) (unchanged on the
+    /// Gantry-Tau).
+    pub start: Option<[f64; 3]>,
+    /// Point-to-point and line: end (m); `None`: (0.95, 2.4, −0.6) placed as `start`.
+    pub end: Option<[f64; 3]>,
     /// Point-to-point: duration of the move (s). Default 2.
     pub move_time: f64,
     /// Point-to-point: time at rest at the end (s). Default 1.
     pub hold: f64,
     /// Line: cruise speed (m/s). Default 0.2.
     pub speed: f64,
-    /// Helix (and excitation) centre (m). Default (0.75, 2.3, −0.7).
-    pub centre: [f64; 3],
-    /// Helix radius (m). Default 0.2.
-    pub radius: f64,
-    /// Helix rise per turn along z (m). Default 0.1.
-    pub pitch: f64,
+    /// Helix (and excitation) centre (m); `None`: the model robot's
+    /// [`WorkRegion::centre`](crate::robot::WorkRegion::centre) (the paper's (0.75, 2.3, −0.7)
+    /// on the Gantry-Tau).
+    pub centre: Option<[f64; 3]>,
+    /// Helix radius (m); `None`: 0.2 scaled by
+    /// [`WorkRegion::length`](crate::robot::WorkRegion::length) (0.2 on the Gantry-Tau).
+    pub radius: Option<f64>,
+    /// Helix rise per turn along z (m); `None`: 0.1, scaled as the radius.
+    pub pitch: Option<f64>,
     /// Helix period of one turn at full speed (s). Default 4.
     pub period: f64,
     /// Helix: smooth start from rest; line: ramp at each end (s); `None`: 2 for the helix,
@@ -287,7 +292,9 @@ pub struct SimulateOptions {
     pub control_rate: f64,
     /// RK4 sub-steps per control period. Default 4.
     pub substeps: usize,
-    /// PID proportional gain (N/m); `None`: poles at −30 rad/s for 30 kg.
+    /// PID proportional gain (N/m); `None`: poles at −30 rad/s for the model robot's
+    /// [`WorkRegion::cart_mass`](crate::robot::WorkRegion::cart_mass) (30 kg on the
+    /// Gantry-Tau; [`PidGains::for_mass`](crate::simulation::PidGains::for_mass)).
     pub kp: Option<f64>,
     /// PID integral gain (N/(m s)).
     pub ki: Option<f64>,
@@ -332,14 +339,14 @@ impl Default for SimulateOptions {
             feedforward: FeedforwardKind::Paper,
             reference_model: ModelKind::Nonparallel,
             trajectory: TrajectoryKind::Helix,
-            start: [0.75, 2.3, -0.7],
-            end: [0.95, 2.4, -0.6],
+            start: None,
+            end: None,
             move_time: 2.0,
             hold: 1.0,
             speed: 0.2,
-            centre: [0.75, 2.3, -0.7],
-            radius: 0.2,
-            pitch: 0.1,
+            centre: None,
+            radius: None,
+            pitch: None,
             period: 4.0,
             ramp: None,
             duration: None,

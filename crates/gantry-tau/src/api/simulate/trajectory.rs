@@ -11,7 +11,9 @@ use super::options::{SimulateOptions, TrajectoryKind};
 use crate::identification::{DesignOptions, ParameterSet, design};
 use crate::math::Vec3;
 use crate::model::{Model, ModelKind};
-use crate::robot::Robot;
+use crate::robot::{
+    GANTRY_TAU_MOVE_END, PAPER_CENTRE, PAPER_HELIX_PITCH, PAPER_HELIX_RADIUS, Robot, WorkRegion,
+};
 use crate::simulation::sampled::MAX_KNOTS;
 use crate::simulation::{
     Helix, JointTrajectory, PointToPoint, Sampled, SampledData, StraightLine, TrajectorySpec,
@@ -312,12 +314,14 @@ pub fn parse_trajectory(text: &str, name: &str) -> Result<TrajectorySamples, Sim
 }
 
 /// The trajectory of `o` (built-in) or of `samples`; cart samples are mapped by `reference`
-/// (the controller's reference model), the excitation designed on `model_robot`.
+/// (the controller's reference model), the excitation designed on `model_robot`; the positions
+/// and sizes `o` leaves out are the Gantry-Tau's placed by `region`.
 pub(super) fn spec(
     o: &SimulateOptions,
     input: &TrajectoryInput,
     reference: &Model,
     model_robot: &Robot,
+    region: &WorkRegion,
 ) -> Result<TrajectorySpec, SimulateError> {
     if let TrajectoryInput::Samples(s) = input {
         if o.duration.is_some() || o.ramp.is_some() {
@@ -345,11 +349,20 @@ pub(super) fn spec(
                 .into(),
         );
     }
+    let centre = o.centre.map_or(region.centre, Vec3::from);
+    let start = o
+        .start
+        .map_or_else(|| region.place(PAPER_CENTRE), Vec3::from);
+    let end = o
+        .end
+        .map_or_else(|| region.place(GANTRY_TAU_MOVE_END), Vec3::from);
     let spec = match o.trajectory {
         TrajectoryKind::Helix => TrajectorySpec::Helix(Helix {
-            centre: o.centre.into(),
-            radius: o.radius,
-            pitch: o.pitch,
+            centre,
+            radius: o
+                .radius
+                .unwrap_or_else(|| region.length(PAPER_HELIX_RADIUS)),
+            pitch: o.pitch.unwrap_or_else(|| region.length(PAPER_HELIX_PITCH)),
             period: o.period,
             duration: o.duration.unwrap_or(20.0),
             ramp: o.ramp.unwrap_or(2.0),
@@ -361,16 +374,16 @@ pub(super) fn spec(
                 );
             }
             TrajectorySpec::PointToPoint(PointToPoint {
-                start: o.start.into(),
-                end: o.end.into(),
+                start,
+                end,
                 move_time: o.move_time,
                 hold: o.hold,
             })
         }
-        TrajectoryKind::Excitation => excitation(o, model_robot)?,
+        TrajectoryKind::Excitation => excitation(o, model_robot, centre)?,
         TrajectoryKind::Line => TrajectorySpec::StraightLine(StraightLine {
-            start: o.start.into(),
-            end: o.end.into(),
+            start,
+            end,
             speed: o.speed,
             ramp: o.ramp.unwrap_or(0.5),
         }),
@@ -379,9 +392,13 @@ pub(super) fn spec(
     Ok(spec)
 }
 
-/// The excitation of `identify design` (its defaults, `o.centre`, `o.duration`) on the general
+/// The excitation of `identify design` (its defaults, `centre`, `o.duration`) on the general
 /// model of `model_robot`, sampled at the control rate (at most 1 kHz).
-fn excitation(o: &SimulateOptions, model_robot: &Robot) -> Result<TrajectorySpec, SimulateError> {
+fn excitation(
+    o: &SimulateOptions,
+    model_robot: &Robot,
+    centre: Vec3,
+) -> Result<TrajectorySpec, SimulateError> {
     if o.ramp.is_some() {
         return invalid("--ramp does not apply to the excitation (it fades in over 1 s)".into());
     }
@@ -391,7 +408,7 @@ fn excitation(o: &SimulateOptions, model_robot: &Robot) -> Result<TrajectorySpec
         return invalid("the excitation is designed on the general model".into());
     };
     let options = DesignOptions {
-        centre: o.centre.into(),
+        centre,
         duration: o.duration.unwrap_or(20.0),
         ..DesignOptions::default()
     };
