@@ -4,6 +4,7 @@
 mod batch;
 mod calibration;
 mod completions;
+mod delta;
 mod dynamics;
 mod export;
 mod figures;
