@@ -1,5 +1,5 @@
-//! `gantry-tau export`: the robot as a MuJoCo model (MJCF) or a URDF with its loop closures
-//! ([`gantry_tau::api::export`]).
+//! `gantry-tau export`: the robot as a MuJoCo model (MJCF), a URDF with its loop closures, or a
+//! linear delta's Klipper or RepRapFirmware configuration ([`gantry_tau::api::export`]).
 
 use std::path::PathBuf;
 
@@ -42,6 +42,12 @@ pub enum FormatArg {
     /// URDF of the open tree (spherical joints as three revolute joints, the plate on link 1),
     /// with the five remaining loop closures in `<out stem>.closures.json` (needs `--out`).
     Urdf,
+    /// A linear delta's Klipper `[printer] kinematics: delta` and `[stepper_a|b|c]` values
+    /// (mm, degrees), fitted to the robot over its build volume; what Klipper's model cannot hold
+    /// (tower lean, per-rod lengths, …) is listed with the error it leaves.
+    Klipper,
+    /// A linear delta's RepRapFirmware `M665`/`M666` lines, fitted likewise.
+    Rrf,
 }
 
 /// Runs `gantry-tau export`.
@@ -50,6 +56,8 @@ pub fn run(args: &Args) -> Result<()> {
         format: match args.format {
             FormatArg::Mjcf => Format::Mjcf,
             FormatArg::Urdf => Format::Urdf,
+            FormatArg::Klipper => Format::Klipper,
+            FormatArg::Rrf => Format::Rrf,
         },
         out: args.out.as_ref().map(|p| p.display().to_string()),
         q: None,

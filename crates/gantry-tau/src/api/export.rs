@@ -1,10 +1,13 @@
-//! `gantry-tau export`: the robot as a MuJoCo model (MJCF) or a URDF with its loop closures
-//! (`docs/export.md`).
+//! `gantry-tau export`: the robot as a MuJoCo model (MJCF), a URDF with its loop closures, or,
+//! for a linear delta, printer-firmware configuration (Klipper, RepRapFirmware) (`docs/export.md`).
 
 use serde::{Deserialize, Serialize};
 
 use super::OutputFile;
 use super::failure::{Failure, OrFail};
+use crate::calibration::delta::{
+    FirmwareFit, build_volume_grid, fit_firmware, klipper_config, rrf_config,
+};
 use crate::export::{MjcfOptions, mjcf, urdf};
 use crate::kinematics::{Workspace, general};
 use crate::math::Vec3;
@@ -21,6 +24,11 @@ pub enum Format {
     /// URDF of the open tree (spherical joints as three revolute joints, the plate on link 1),
     /// with the five remaining loop closures in `<out stem>.closures.json` (needs `out`).
     Urdf,
+    /// A linear delta's Klipper `[printer] kinematics: delta` and `[stepper_a|b|c]` values,
+    /// fitted to the robot over its build volume ([`crate::calibration::delta`]).
+    Klipper,
+    /// A linear delta's RepRapFirmware `M665`/`M666` lines, fitted likewise.
+    Rrf,
 }
 
 impl Format {
@@ -30,6 +38,8 @@ impl Format {
         match self {
             Self::Mjcf => "mjcf",
             Self::Urdf => "urdf",
+            Self::Klipper => "klipper",
+            Self::Rrf => "rrf",
         }
     }
 }
@@ -102,8 +112,12 @@ pub struct Export {
     /// The TCP of the reference configuration, m (robot frame).
     pub tcp_m: [f64; 3],
     /// What the format cannot represent of this robot (`null`: nothing): the track error maps,
-    /// with their largest displacement. The model is then that of the straight-track robot.
+    /// with their largest displacement (the model is then that of the straight-track robot);
+    /// for firmware, what its delta model cannot hold and the position error that leaves.
     pub not_represented: Option<String>,
+    /// For `klipper` and `rrf`: the fitted firmware parameters, the error they leave over the
+    /// build volume and what they cannot hold.
+    pub firmware: Option<FirmwareFit>,
     /// The model's text (MJCF or URDF).
     #[serde(skip)]
     pub text: String,
@@ -166,7 +180,30 @@ pub fn export(request: &ExportRequest) -> Result<Export, Failure> {
         ..MjcfOptions::default()
     };
     let mut closures = None;
+    let mut firmware = None;
+    let mut not_represented = not_represented;
     let text = match o.format {
+        Format::Klipper | Format::Rrf => {
+            let fit = fit_firmware(&request.robot, &build_volume_grid(&request.robot))
+                .or_fail_with(|| "the firmware export")?;
+            let name = &request.robot.params().name;
+            let text = if o.format == Format::Klipper {
+                klipper_config(&fit, name)
+            } else {
+                rrf_config(&fit, name)
+            };
+            let unheld = fit.unheld.lines();
+            if !unheld.is_empty() {
+                not_represented = Some(format!(
+                    "the firmware's delta model leaves {:.4} mm RMS ({:.4} mm max) over the build volume; it cannot hold: {}",
+                    fit.rms_m * 1e3,
+                    fit.max_m * 1e3,
+                    unheld.join("; ")
+                ));
+            }
+            firmware = Some(fit);
+            text
+        }
         Format::Mjcf => mjcf(robot, &state, &options).or_fail_with(|| "--point-radius")?,
         Format::Urdf => {
             let u = urdf(robot, &state, o.point_radius).or_fail_with(|| "--point-radius")?;
@@ -197,6 +234,7 @@ pub fn export(request: &ExportRequest) -> Result<Export, Failure> {
     };
     let tcp = state.tcp(robot);
     Ok(Export {
+        firmware,
         closures: closures_file,
         format: o.format,
         out: o.out.clone(),

@@ -20,7 +20,8 @@ use nalgebra::{Const, DMatrix, Matrix, SMatrix, StorageMut, U3};
 use thiserror::Error;
 
 use super::general_params::{
-    FRAME_BASE, GeneralParams, NUM_PARAMS, PER_LINK, PER_TRACK, PriorSigmas, TRACK_BASE, direction,
+    DirectionBasis, FRAME_BASE, GeneralParams, NUM_PARAMS, PER_LINK, PER_TRACK, PriorSigmas,
+    TRACK_BASE, direction,
 };
 use crate::error::{KinematicsError, ModelError};
 use crate::kinematics::closure::CLOSURE_TOLERANCE;
@@ -51,9 +52,10 @@ impl GeneralModel {
     pub fn new(params: GeneralParams, template: &Robot) -> Result<Self, ModelError> {
         let robot = params.to_robot(template, &template.params().name)?;
         let v = params.values();
+        let bases = DirectionBasis::of(template);
         let directions = std::array::from_fn(|t| {
             let b = TRACK_BASE + PER_TRACK * t;
-            direction(v[b + 3], v[b + 4])
+            direction(bases[t], v[b + 3], v[b + 4])
         });
         Ok(Self {
             params,

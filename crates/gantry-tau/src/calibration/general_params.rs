@@ -7,7 +7,8 @@
 //! - per track $t = 1..3$ (7 each, from index [`TRACK_BASE`] `+ 7(t-1)`): the origin $o_t$
 //!   (world frame, 3, m), the direction's yaw $\psi_t$ and elevation $\varepsilon_t$ (rad,
 //!   $u_t = (\cos\varepsilon\cos\psi, \cos\varepsilon\sin\psi, \sin\varepsilon)$, as
-//!   [`super::report::yaw_elevation_deg`]), the scale $s_t$ and the encoder zero $z_t$ (m of
+//!   [`super::report::yaw_elevation_deg`], for a track within 30° of vertical in a turned frame:
+//!   [`DirectionBasis`]), the scale $s_t$ and the encoder zero $z_t$ (m of
 //!   the articular coordinate: the cart is at $o_t + s_t u_t (q_t + z_t)$);
 //! - the tracker frame (from index [`FRAME_BASE`]): translation $t_f$ (3, m) and rotation vector
 //!   $\phi$ (3, rad), $R_f = \exp(S(\phi))$, so that a robot-frame point $x$ is measured at
@@ -217,16 +218,73 @@ pub fn names() -> Vec<String> {
     (0..NUM_PARAMS).map(name).collect()
 }
 
-/// The unit direction of yaw $\psi$ and elevation $\varepsilon$ and its two derivatives
-/// $(u, \partial u/\partial\psi, \partial u/\partial\varepsilon)$.
+/// The frame a track's yaw and elevation are measured in. Yaw and elevation are singular at
+/// the poles (a track along $\pm z$), so a track within 30° of vertical (a delta's tower) has
+/// them measured in the world turned by −90° about $y$ ($x \to z$), where it lies on the
+/// equator; every other track (the Gantry-Tau's) in the world frame.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DirectionBasis {
+    /// $u = (\cos\varepsilon\cos\psi, \cos\varepsilon\sin\psi, \sin\varepsilon)$.
+    World,
+    /// $u = (-\sin\varepsilon, \cos\varepsilon\sin\psi, \cos\varepsilon\cos\psi)$: the
+    /// world-frame formula with $(x, y, z) \to (z, y, -x)$.
+    Turned,
+}
+
+impl DirectionBasis {
+    /// The basis for a track of (not necessarily unit) direction `u`.
+    #[must_use]
+    pub fn for_direction(u: &Vec3) -> Self {
+        if u.z.abs() > 30.0_f64.to_radians().cos() * u.norm() {
+            Self::Turned
+        } else {
+            Self::World
+        }
+    }
+
+    /// The bases of a robot's three tracks.
+    #[must_use]
+    pub fn of(robot: &Robot) -> [Self; 3] {
+        std::array::from_fn(|t| Self::for_direction(&robot.tracks()[t].unit))
+    }
+
+    /// A vector of the parameterisation's frame in the world frame.
+    #[must_use]
+    pub fn to_world(self, v: Vec3) -> Vec3 {
+        match self {
+            Self::World => v,
+            Self::Turned => Vec3::new(-v.z, v.y, v.x),
+        }
+    }
+
+    /// A world vector in the parameterisation's frame.
+    #[must_use]
+    pub fn from_world(self, v: Vec3) -> Vec3 {
+        match self {
+            Self::World => v,
+            Self::Turned => Vec3::new(v.z, v.y, -v.x),
+        }
+    }
+
+    /// Yaw and elevation (rad) of the unit direction `u` (world frame).
+    #[must_use]
+    pub fn angles(self, u: &Vec3) -> (f64, f64) {
+        let w = self.from_world(*u);
+        (w.y.atan2(w.x), w.z.clamp(-1.0, 1.0).asin())
+    }
+}
+
+/// The unit direction of yaw $\psi$ and elevation $\varepsilon$ in `basis` and its two
+/// derivatives $(u, \partial u/\partial\psi, \partial u/\partial\varepsilon)$, world frame.
 #[must_use]
-pub fn direction(yaw: f64, elevation: f64) -> (Vec3, Vec3, Vec3) {
+pub fn direction(basis: DirectionBasis, yaw: f64, elevation: f64) -> (Vec3, Vec3, Vec3) {
     let (sy, cy) = yaw.sin_cos();
     let (se, ce) = elevation.sin_cos();
     (
-        Vec3::new(ce * cy, ce * sy, se),
-        Vec3::new(-ce * sy, ce * cy, 0.0),
-        Vec3::new(-se * cy, -se * sy, ce),
+        basis.to_world(Vec3::new(ce * cy, ce * sy, se)),
+        basis.to_world(Vec3::new(-ce * sy, ce * cy, 0.0)),
+        basis.to_world(Vec3::new(-se * cy, -se * sy, ce)),
     )
 }
 
@@ -248,9 +306,9 @@ impl GeneralParams {
         }
         for t in robot.tracks() {
             v.extend(t.origin.iter());
-            let u = t.unit;
-            v.push(u.y.atan2(u.x));
-            v.push(u.z.clamp(-1.0, 1.0).asin());
+            let (yaw, elevation) = DirectionBasis::for_direction(&t.unit).angles(&t.unit);
+            v.push(yaw);
+            v.push(elevation);
             v.push(t.scale);
             v.push(0.0);
         }
@@ -310,7 +368,8 @@ impl GeneralParams {
         }
         for (t, tr) in p.tracks.iter_mut().enumerate() {
             let b = TRACK_BASE + PER_TRACK * t;
-            let (u, _, _) = direction(v[b + 3], v[b + 4]);
+            let basis = DirectionBasis::for_direction(&Vec3::from(tr.direction));
+            let (u, _, _) = direction(basis, v[b + 3], v[b + 4]);
             let origin = Vec3::new(v[b], v[b + 1], v[b + 2]) + u * (v[b + 5] * v[b + 6]);
             tr.origin = origin.into();
             tr.direction = u.into();

@@ -13,6 +13,7 @@
 pub mod campaign;
 mod closure_fit;
 pub mod data;
+pub mod delta;
 pub mod design;
 pub mod experiment;
 pub mod explicit;

@@ -2,7 +2,9 @@
 
 use gantry_tau::calibration::general_identify::{Status, eigen_basis, subspace_of};
 use gantry_tau::calibration::general_jacobian::predict;
-use gantry_tau::calibration::general_params::{NUM_PARAMS, PER_TRACK, TRACK_BASE, direction, name};
+use gantry_tau::calibration::general_params::{
+    DirectionBasis, NUM_PARAMS, PER_TRACK, TRACK_BASE, direction, name,
+};
 use gantry_tau::calibration::{
     CalibrationError, Campaign, CampaignOptions, GeneralCalibrationError, GeneralFitMode,
     GeneralModel, GeneralOptions, GeneralParams, Measurement, Noise, PriorSigmas, Split,
@@ -306,7 +308,9 @@ fn noise_free_data_of_a_robot_with_every_kind_of_error_is_fitted_to_round_off() 
     let (t, f) = (truth.params().values(), g.params.values());
     for tr in 0..3 {
         let b = TRACK_BASE + PER_TRACK * tr;
-        let u = |v: &[f64], p: &GeneralParams| p.frame().rotation * direction(v[b + 3], v[b + 4]).0;
+        let u = |v: &[f64], p: &GeneralParams| {
+            p.frame().rotation * direction(DirectionBasis::World, v[b + 3], v[b + 4]).0
+        };
         let angle = u(t, truth.params()).cross(&u(f, &g.params)).norm();
         assert!(angle < 3e-9, "track {tr}: {angle:e} rad");
         assert!((t[b + 5] - f[b + 5]).abs() < 3e-9, "scale {tr}");

@@ -4,6 +4,7 @@ mod batch;
 mod calibration;
 mod calibration_trust;
 mod data;
+mod delta;
 mod design;
 mod dynamics;
 mod export;

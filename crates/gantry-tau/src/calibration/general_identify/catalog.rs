@@ -16,6 +16,7 @@ pub(super) fn catalog(robot: &Robot, params: &GeneralParams) -> Vec<(String, DVe
     const AXES: [&str; 3] = ["x", "y", "z"];
     let v = params.values();
     let links = robot.links();
+    let bases = crate::calibration::general_params::DirectionBasis::of(robot);
     let tcp = robot.plate().tcp;
     let mut out = Vec::new();
     let unit = |a: usize| {
@@ -63,7 +64,8 @@ pub(super) fn catalog(robot: &Robot, params: &GeneralParams) -> Vec<(String, DVe
                 c,
             ));
         }
-        let (u, _, _) = crate::calibration::general_params::direction(v[tb + 3], v[tb + 4]);
+        let (u, _, _) =
+            crate::calibration::general_params::direction(bases[t], v[tb + 3], v[tb + 4]);
         let mut c = DVector::zeros(NUM_PARAMS);
         c[tb + 6] = 1.0;
         for a in 0..3 {
@@ -133,7 +135,7 @@ pub(super) fn catalog(robot: &Robot, params: &GeneralParams) -> Vec<(String, DVe
                 c[tb + i] = d[i];
             }
             let (u, du_yaw, du_elev) =
-                crate::calibration::general_params::direction(v[tb + 3], v[tb + 4]);
+                crate::calibration::general_params::direction(bases[t], v[tb + 3], v[tb + 4]);
             let du = w.cross(&u);
             c[tb + 3] = du.dot(&du_yaw) / du_yaw.norm_squared();
             c[tb + 4] = du.dot(&du_elev) / du_elev.norm_squared();

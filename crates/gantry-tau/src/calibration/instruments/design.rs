@@ -21,7 +21,7 @@ use super::problem::scaled_information;
 use super::session::InstrumentData;
 use crate::calibration::frame::TrackerFrame;
 use crate::calibration::general_jacobian::{GeneralModel, predict};
-use crate::calibration::general_params::{FRAME_BASE, GeneralParams};
+use crate::calibration::general_params::{DirectionBasis, FRAME_BASE, GeneralParams};
 use crate::kinematics::Workspace;
 use crate::math::{Vec3, skew};
 use crate::robot::Robot;
@@ -74,7 +74,13 @@ pub fn predict_session(
         .count();
     let (pj, m) = relative_field(nominal, &theta, q, &sigma)?;
     let variance = relative_variance(&pj, m, &(scaled + DMatrix::identity(n, n)))?;
-    let gauges = named_gauges(&s, &p0, false, options.gauge_limit);
+    let gauges = named_gauges(
+        &s,
+        &p0,
+        DirectionBasis::of(nominal),
+        false,
+        options.gauge_limit,
+    );
     let scale_sigma = gauges
         .iter()
         .find(|g| g.kind == GaugeKind::Scale)

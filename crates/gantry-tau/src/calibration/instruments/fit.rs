@@ -15,7 +15,7 @@ use super::session::InstrumentData;
 use crate::calibration::frame::TrackerFrame;
 use crate::calibration::general_fit::{GeneralOptions, calibrate_general};
 use crate::calibration::general_jacobian::{GeneralModel, measure};
-use crate::calibration::general_params::{GeneralParams, NUM_PARAMS};
+use crate::calibration::general_params::{DirectionBasis, GeneralParams, NUM_PARAMS};
 use crate::calibration::lm::{LmOptions, Termination, minimize};
 use crate::calibration::robust::normalised_sqrt_axis_weights;
 use crate::kinematics::Workspace;
@@ -205,7 +205,7 @@ pub fn calibrate_instruments(
             if !options.force {
                 return Err(InstrumentError::NotDetermined {
                     gauge: "the scale".into(),
-                    explanation: scale_explanation(&data, &identifiability),
+                    explanation: scale_explanation(&data, &identifiability, options.gauge_limit),
                 });
             }
             held.push("scale".to_owned());
@@ -343,7 +343,13 @@ fn identifiability(
         .collect();
     eigenvalues.sort_by(|a, b| b.total_cmp(a));
     let determined = eigenvalues.iter().filter(|l| **l >= 1.0).count();
-    let gauges = named_gauges(s, p, problem.frame_free, options.gauge_limit);
+    let gauges = named_gauges(
+        s,
+        p,
+        DirectionBasis::of(problem.template),
+        problem.frame_free,
+        options.gauge_limit,
+    );
     let words = words_of(problem.data, &gauges, determined, robot);
     InstrumentIdentifiability {
         parameters: robot,
@@ -397,7 +403,7 @@ fn words_of(
     w
 }
 
-fn scale_explanation(data: &InstrumentData, id: &InstrumentIdentifiability) -> String {
+fn scale_explanation(data: &InstrumentData, id: &InstrumentIdentifiability, limit: f64) -> String {
     let mut why = Vec::new();
     if data.ballbar.as_ref().is_some_and(|b| !b.length_known) {
         why.push("a ballbar of unknown length sees the robot only up to a common scale");
@@ -410,6 +416,23 @@ fn scale_explanation(data: &InstrumentData, id: &InstrumentIdentifiability) -> S
         why.push(
             "plates at unknown offsets see only the directions they face, not distances along them",
         );
+    }
+    let weak;
+    if why.is_empty() {
+        let sigma = id
+            .gauges
+            .iter()
+            .find(|g| g.kind == GaugeKind::Scale)
+            .map_or(f64::MAX, |g| g.data_sigma);
+        weak = format!(
+            "the data see it, but only to σ = {:.1} ppm, above the limit of {:.1} ppm \
+             (gauge_limit {:e} m at 1 m): longer lengths along the measured directions (a longer \
+             bar, blocks of more different heights), more samples, or a larger gauge_limit",
+            sigma * 1e6,
+            limit * 1e6,
+            limit
+        );
+        why.push(&weak);
     }
     format!(
         "{}; {} combinations of its shape are determined. Fix the scale with the bar's calibrated length, the plates' offsets or tracker poses, or force it to the nominal",

@@ -27,7 +27,8 @@ use nalgebra::DMatrix;
 use serde::Serialize;
 
 use crate::calibration::general_params::{
-    FRAME_BASE, NUM_PARAMS, PER_LINK, PER_TRACK, ParamGroup, TRACK_BASE, direction, group,
+    DirectionBasis, FRAME_BASE, NUM_PARAMS, PER_LINK, PER_TRACK, ParamGroup, TRACK_BASE, direction,
+    group,
 };
 use crate::math::{Vec3, exp_so3, left_jacobian_inv_so3};
 
@@ -81,7 +82,12 @@ fn frame_rotation(theta: &[f64]) -> nalgebra::Matrix3<f64> {
 }
 
 /// The generator of a placement rotation about axis `i`.
-pub(super) fn rotation(theta: &[f64], i: usize, frame_free: bool) -> Vec<f64> {
+pub(super) fn rotation(
+    theta: &[f64],
+    bases: [DirectionBasis; 3],
+    i: usize,
+    frame_free: bool,
+) -> Vec<f64> {
     let mut g = vec![0.0; NUM_PARAMS];
     let w = Vec3::from_fn(|r, _| if r == i { 1.0 } else { 0.0 });
     let point = |base: usize| Vec3::new(theta[base], theta[base + 1], theta[base + 2]);
@@ -94,7 +100,7 @@ pub(super) fn rotation(theta: &[f64], i: usize, frame_free: bool) -> Vec<f64> {
         let b = TRACK_BASE + PER_TRACK * t;
         let d = w.cross(&point(b));
         g[b..b + 3].copy_from_slice(d.as_slice());
-        let (u, du_yaw, du_elev) = direction(theta[b + 3], theta[b + 4]);
+        let (u, du_yaw, du_elev) = direction(bases[t], theta[b + 3], theta[b + 4]);
         let du = w.cross(&u);
         let ce = theta[b + 4].cos();
         g[b + 3] = du.dot(&du_yaw) / (ce * ce);
@@ -167,6 +173,7 @@ pub(super) fn data_sigma(s: &DMatrix<f64>, g: &[f64]) -> f64 {
 pub(super) fn named_gauges(
     s: &DMatrix<f64>,
     theta: &[f64],
+    bases: [DirectionBasis; 3],
     frame_free: bool,
     limit_m: f64,
 ) -> Vec<Gauge> {
@@ -192,7 +199,7 @@ pub(super) fn named_gauges(
         push(
             format!("rotation about {a}"),
             GaugeKind::Placement,
-            rotation(theta, i, frame_free),
+            rotation(theta, bases, i, frame_free),
         );
     }
     push("scale".into(), GaugeKind::Scale, scale(theta));

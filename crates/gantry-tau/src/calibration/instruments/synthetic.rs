@@ -151,7 +151,8 @@ fn true_tcp(truth: &Robot, q: &Vec3, ws: &mut Workspace) -> Option<Vec3> {
 
 /// The cart positions where the true TCP of `truth`, commanded by `commanded` along the line
 /// `base + λ n` (robot frame), touches the plane $n\cdot y = h$ (m): Newton on $\lambda$ to
-/// round-off (1e-13 m), as a probe descending the normal until it triggers. `None` when the
+/// 1e-13 m, or to where the forward kinematics' round-off stalls it below 1e-12 m, as a probe
+/// descending the normal until it triggers. `None` when the
 /// line leaves the workspace or 20 steps do not converge.
 pub fn touch(
     truth: &Robot,
@@ -162,13 +163,15 @@ pub fn touch(
     ws: &mut Workspace,
 ) -> Option<Vec3> {
     let mut lambda = 0.0;
+    let mut last = f64::INFINITY;
     for _ in 0..20 {
         let q = chain::inverse(commanded, &(base + n * lambda)).ok()?;
         let x = true_tcp(truth, &q, ws)?;
         let f = n.dot(&x) - h;
-        if f.abs() < 1e-13 {
+        if f.abs() < 1e-13 || (f.abs() < 1e-12 && f.abs() >= last) {
             return Some(q);
         }
+        last = f.abs();
         lambda -= f;
     }
     None

@@ -12,7 +12,9 @@ use super::synthetic::{BallbarPlan, ProbePlan, ballbar_session, probe_session};
 use crate::calibration::campaign::{TrueRobotErrors, perturb, perturb_joints};
 use crate::calibration::frame::TrackerFrame;
 use crate::calibration::general_jacobian::{GeneralModel, measure};
-use crate::calibration::general_params::{FRAME_BASE, GeneralParams, NUM_PARAMS, PriorSigmas};
+use crate::calibration::general_params::{
+    DirectionBasis, FRAME_BASE, GeneralParams, NUM_PARAMS, PriorSigmas,
+};
 use crate::kinematics::Workspace;
 use crate::math::Vec3;
 use crate::robot::{ChainModel, Robot, samples};
@@ -147,7 +149,7 @@ fn the_instruments_do_not_see_the_placement_and_a_free_bar_length_hides_the_scal
                     "translation {i}"
                 );
                 assert!(
-                    data_sigma(&s, &rotation(&p, i, false)) > 0.1,
+                    data_sigma(&s, &rotation(&p, [DirectionBasis::World; 3], i, false)) > 0.1,
                     "rotation {i}"
                 );
             }
@@ -164,4 +166,77 @@ fn the_instruments_do_not_see_the_placement_and_a_free_bar_length_hides_the_scal
             }
         });
     }
+}
+
+/// The same on a linear delta (2-2-2, vertical tracks) probed on its bed and two gauge blocks.
+#[test]
+fn jacobian_matches_central_differences_on_a_delta() {
+    use crate::calibration::delta::study::{BedPlan, DeltaErrors, generate};
+    let nominal = samples::linear_delta();
+    let study = generate(&nominal, &DeltaErrors::default(), &BedPlan::default()).unwrap();
+    let data = InstrumentData {
+        tracker: Vec::new(),
+        ballbar: None,
+        probe: Some(study.whole.clone()),
+    };
+    let theta = GeneralParams::from_robot(&nominal, &TrackerFrame::default());
+    let model = GeneralModel::new(theta.clone(), &nominal).unwrap();
+    let mut ws = Workspace::default();
+    let py: Vec<Vec3> = study
+        .whole
+        .contacts
+        .iter()
+        .map(|c| measure(&model, &c.q, &mut ws).unwrap().0)
+        .collect();
+    let (layout, values) = nuisance::start(None, &[], data.probe.as_ref(), &py).unwrap();
+    let problem = Problem {
+        data: &data,
+        template: &nominal,
+        theta0: theta.values().to_vec(),
+        prior_w: PriorSigmas::default()
+            .per_param()
+            .iter()
+            .map(|s| 1.0 / s)
+            .collect(),
+        frame_free: false,
+        tracker_w: Vec::new(),
+        orientation_w: Vec::new(),
+        layout,
+        workspaces: (0..py.len()).map(|_| Mutex::default()).collect(),
+    };
+    let mut p = theta.values().to_vec();
+    p.extend(values);
+    for (i, v) in p.iter_mut().enumerate().take(FRAME_BASE) {
+        *v += 2e-5 * ((i % 3) as f64 - 1.0);
+    }
+    let m = problem.measurement_rows() + NUM_PARAMS;
+    let n = problem.layout.total;
+    let mut r = DVector::zeros(m);
+    let mut j = DMatrix::zeros(m, n);
+    problem.evaluate(&p, &mut r, Some(&mut j)).unwrap();
+    let mut worst: (f64, usize) = (0.0, 0);
+    for c in 0..n {
+        if (FRAME_BASE..NUM_PARAMS).contains(&c) {
+            continue;
+        }
+        let h = 1e-7;
+        let (mut a, mut b) = (p.clone(), p.clone());
+        a[c] += h;
+        b[c] -= h;
+        let (mut ra, mut rb) = (DVector::zeros(m), DVector::zeros(m));
+        problem.evaluate(&a, &mut ra, None).unwrap();
+        problem.evaluate(&b, &mut rb, None).unwrap();
+        let fd = (ra - rb) / (2.0 * h);
+        let scale = j.column(c).amax().max(1.0);
+        let e = (fd - j.column(c)).amax() / scale;
+        if e > worst.0 {
+            worst = (e, c);
+        }
+    }
+    assert!(
+        worst.0 < 1e-5,
+        "largest relative difference {:e} in column {}",
+        worst.0,
+        worst.1
+    );
 }
