@@ -40,8 +40,11 @@ pub enum Command {
     Plan(cmd::plan::Args),
     /// Simulate trajectory tracking with feedforward and PID on the general plant.
     Simulate(cmd::simulate::Args),
-    /// Export the robot as a MuJoCo model (MJCF) or a URDF with its loop closures.
+    /// Export the robot as a MuJoCo model (MJCF), a URDF with its loop closures, or a linear
+    /// delta's Klipper or RepRapFirmware configuration.
     Export(cmd::export::Args),
+    /// Bed-probe calibration of a linear delta against Klipper's DELTA_CALIBRATE.
+    DeltaStudy(cmd::delta_study::Args),
     /// Identify masses and friction from a log of positions and forces; `design` an excitation.
     Identify(cmd::identify::Args),
     /// Reproduce the paper's results (Table I, Figs. 5, 7, 8) as a report with plots.

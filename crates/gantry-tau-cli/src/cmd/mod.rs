@@ -3,6 +3,7 @@
 pub mod calibrate;
 pub mod campaign;
 pub mod completions;
+pub mod delta_study;
 pub mod dynamics;
 pub mod export;
 pub mod fk;
@@ -35,6 +36,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Validate(a) => validate::run(&a),
         Command::Simulate(a) => simulate::run(&a),
         Command::Export(a) => export::run(&a),
+        Command::DeltaStudy(a) => delta_study::run(&a),
         Command::Identify(a) => identify::run(&a),
         Command::Reproduce(a) => reproduce::run(&a),
         Command::Completions(a) => completions::run(&a),

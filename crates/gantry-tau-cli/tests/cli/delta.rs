@@ -472,3 +472,84 @@ fn a_campaign_and_its_calibration_run_on_the_delta() {
         assert!((c["length_m"].as_f64().unwrap() - ROD).abs() < 2e-3, "{c}");
     }
 }
+
+/// `export --format klipper|rrf`: the ideal delta's values are its geometry (in mm) with nothing
+/// left unheld; a Gantry-Tau is refused with the reason.
+#[test]
+fn firmware_export_of_the_delta_and_refusal_of_a_gantry_tau() {
+    let out = gantry()
+        .args(["export", "--robot", "linear-delta", "--format", "klipper"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("kinematics: delta"), "{text}");
+    assert!(text.contains("delta_radius: 135.000000000"), "{text}");
+    assert!(text.contains("arm_length: 270.000000000"), "{text}");
+    assert!(text.contains("holds every feature"), "{text}");
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("delta.g");
+    let v = json(&[
+        "export",
+        "--robot",
+        "linear-delta",
+        "--format",
+        "rrf",
+        "--out",
+        s(&file),
+        "--json",
+    ]);
+    assert_eq!(v["format"], "rrf");
+    assert!(v["firmware"]["rms_m"].as_f64().unwrap() < 1e-12);
+    let g = std::fs::read_to_string(&file).unwrap();
+    assert!(
+        g.contains("M665 L270.000000000:270.000000000:270.000000000 R135.000000000"),
+        "{g}"
+    );
+    assert!(g.contains("M666 X"), "{g}");
+    let out = gantry()
+        .args(["export", "--robot", "lth-prototype", "--format", "klipper"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("not a firmware delta"), "{err}");
+}
+
+/// `delta-study`: the comparison with the embedded Klipper results, ours at most half Klipper's
+/// error, the exported configuration written; another study has no Klipper rows and says why.
+#[test]
+fn delta_study_against_klipper() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("printer.cfg");
+    let v = json(&["delta-study", "--klipper-out", s(&cfg), "--json"]);
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 6);
+    let ratio = v["ours_over_klipper"].as_f64().unwrap();
+    assert!(ratio <= 0.5, "{ratio}");
+    assert!(v["klipper_version"].as_str().unwrap().starts_with('v'));
+    let text = std::fs::read_to_string(&cfg).unwrap();
+    assert!(
+        text.contains("[stepper_c]") && text.contains("tower lean"),
+        "{text}"
+    );
+    let inputs = dir.path().join("inputs.json");
+    let v = json(&[
+        "delta-study",
+        "--seed",
+        "7",
+        "--klipper-inputs-out",
+        s(&inputs),
+        "--json",
+    ]);
+    assert!(v["ours_over_klipper"].is_null());
+    assert!(
+        v["klipper_note"]
+            .as_str()
+            .unwrap()
+            .contains("tools/klipper_delta.py")
+    );
+    assert_eq!(v["rows"].as_array().unwrap().len(), 4);
+    let written: Value = serde_json::from_str(&std::fs::read_to_string(&inputs).unwrap()).unwrap();
+    assert_eq!(written["heights"].as_array().unwrap().len(), 37);
+}

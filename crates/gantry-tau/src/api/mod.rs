@@ -25,6 +25,7 @@
 
 pub mod calibrate;
 pub mod campaign;
+pub mod delta_study;
 pub mod dynamics;
 pub mod export;
 pub mod failure;

@@ -251,7 +251,8 @@ fn bed_alone_does_not_see_scale_or_lean_and_the_blocks_add_them() {
 fn ours_on_the_whole_session_beats_klipper_by_half() {
     let data = study_data();
     let results = committed_results();
-    let report = study::compare(&data, &results).unwrap();
+    assert!(study::same_inputs(&data.klipper, &committed_inputs()));
+    let report = study::compare(&data, Some(&results)).unwrap();
     println!(
         "{} grid points, {} bed and {} block contacts (Klipper {})",
         report.grid_points, report.contacts[0], report.contacts[1], results.klipper_version
@@ -264,8 +265,13 @@ fn ours_on_the_whole_session_beats_klipper_by_half() {
             r.absolute_rms_m * 1e3
         );
     }
-    let rel = |i: usize| report.rows[i].relative_rms_m;
-    let (nominal, klipper, ours_bed, ours) = (rel(0), rel(1), rel(3), rel(4));
+    let rel = |m: &str| report.relative(m).unwrap();
+    let (nominal, klipper, ours_bed, ours) = (
+        rel("nominal model"),
+        rel(study::KLIPPER_BED),
+        rel(study::OURS_BED),
+        rel(study::OURS_WHOLE),
+    );
     assert!(klipper < nominal, "Klipper improves on the nominal");
     assert!(ours_bed < klipper, "ours on the same heights beats Klipper");
     assert!(

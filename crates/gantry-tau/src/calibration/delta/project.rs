@@ -21,8 +21,9 @@ pub struct Unheld {
     pub tower_lean_deg: [f64; 3],
     /// Per tower, the largest difference of its rods' lengths, m (per-rod lengths).
     pub rod_length_spread_m: [f64; 3],
-    /// Per tower, the horizontal distance of its carriage joints from the firmware's circle
-    /// after the fit (per-tower radius, and a tower layout off the circle), m.
+    /// Per tower, the horizontal distance of its carriage joints (seen from the effector, at
+    /// mid-stroke) from the firmware's tower after the fit (per-tower radius, and a tower
+    /// layout off the circle), m.
     pub tower_radius_offset_m: [f64; 3],
     /// Per track, the scale error $s_i - 1$ (steps per mm; Klipper's `rotation_distance`).
     pub track_scale_error: [f64; 3],
@@ -38,6 +39,10 @@ pub struct FirmwareFit {
     pub firmware: FirmwareDelta,
     /// The convention $s_i = q_{end,i} - q_i$ they hold under.
     pub convention: DeltaConvention,
+    /// The firmware's origin (the centre of its tower circle) in the robot frame, horizontal,
+    /// m: the firmware's effector position is the robot's minus this. Neither a probe nor the
+    /// firmware sees where the robot frame's origin is, so the fit chooses it.
+    pub origin_m: [f64; 2],
     /// RMS of $|x_{fw}(q) - x_{robot}(q)|$ over the fit's points, m: the error left when only
     /// the firmware's parameters are used.
     pub rms_m: f64,
@@ -51,7 +56,8 @@ pub struct FirmwareFit {
     pub unheld: Unheld,
 }
 
-const PARAMS: usize = 10;
+/// The firmware's 10 parameters and the centre of its tower circle in the robot frame (2).
+const PARAMS: usize = 12;
 
 fn unpack(p: &DVector<f64>) -> FirmwareDelta {
     FirmwareDelta {
@@ -74,11 +80,13 @@ fn pack(f: &FirmwareDelta) -> DVector<f64> {
         f.endstops_m[0],
         f.endstops_m[1],
         f.endstops_m[2],
+        0.0,
+        0.0,
     ])
 }
 
-/// The residuals $x_{fw}(q_g) - x_g$ (m, 3 per point), `None` where the firmware's model does
-/// not assemble.
+/// The residuals $x_{fw}(q_g) - (x_g - c)$ (m, 3 per point) with the firmware's origin $c$
+/// (horizontal) in the robot frame, `None` where the firmware's model does not assemble.
 fn residuals(
     robot: &Robot,
     convention: &DeltaConvention,
@@ -87,16 +95,18 @@ fn residuals(
     x: &[Vec3],
 ) -> Option<DVector<f64>> {
     let model = unpack(p).chain_model(robot, convention).ok()?;
+    let c = Vec3::new(p[10], p[11], 0.0);
     let mut r = DVector::zeros(3 * q.len());
     for (g, (q, x)) in q.iter().zip(x).enumerate() {
         let y = chain::forward(&model, q).ok()?;
-        r.fixed_rows_mut::<3>(3 * g).copy_from(&(y - x));
+        r.fixed_rows_mut::<3>(3 * g).copy_from(&(y - (x - c)));
     }
     Some(r)
 }
 
 /// Fits the firmware's parameters to `robot` at the cart positions `q` (m): Gauss–Newton on
-/// $\sum_g |x_{fw}(q_g) - x(q_g)|^2$ with $x$ the general model's TCP, from
+/// $\sum_g |x_{fw}(q_g) - (x(q_g) - c)|^2$ with $x$ the general model's TCP and $c$ the
+/// firmware's origin in the robot frame ([`FirmwareFit::origin_m`]), from
 /// [`FirmwareDelta::from_chain_model`] of the robot's per-chain model, with central-difference
 /// derivatives (steps $10^{-7}$ m or degree), to a step below $10^{-12}$.
 ///
@@ -182,14 +192,16 @@ pub fn fit_firmware(robot: &Robot, q: &[Vec3]) -> Result<FirmwareFit, DeltaError
         }
     }
     let firmware = unpack(&p);
+    let origin_m = [p[10], p[11]];
     let n = qs.len();
     let norms: Vec<f64> = (0..n).map(|g| r.fixed_rows::<3>(3 * g).norm()).collect();
     let rms_m = (norms.iter().map(|v| v * v).sum::<f64>() / n as f64).sqrt();
     let max_m = norms.iter().fold(0.0_f64, |m, v| m.max(*v));
-    let unheld = unheld(robot, &firmware, max_tilt);
+    let unheld = unheld(robot, &firmware, origin_m, max_tilt);
     Ok(FirmwareFit {
         firmware,
         convention,
+        origin_m,
         rms_m,
         max_m,
         points: n,
@@ -198,7 +210,7 @@ pub fn fit_firmware(robot: &Robot, q: &[Vec3]) -> Result<FirmwareFit, DeltaError
     })
 }
 
-fn unheld(robot: &Robot, fw: &FirmwareDelta, max_tilt_rad: f64) -> Unheld {
+fn unheld(robot: &Robot, fw: &FirmwareDelta, origin: [f64; 2], max_tilt_rad: f64) -> Unheld {
     let model = ChainModel::nonparallel(robot);
     let tracks = robot.tracks();
     Unheld {
@@ -216,9 +228,11 @@ fn unheld(robot: &Robot, fw: &FirmwareDelta, max_tilt_rad: f64) -> Unheld {
             hi - lo
         }),
         tower_radius_offset_m: std::array::from_fn(|i| {
-            let a = model.chains()[i].offset;
+            let ch = &model.chains()[i];
+            let mid = 0.5 * (ch.stroke[0] + ch.stroke[1]);
+            let a = ch.offset + ch.c * mid;
             let [x, y] = fw.tower(i);
-            (a.xy() - nalgebra::Vector2::new(x, y)).norm()
+            (a.xy() - nalgebra::Vector2::new(x + origin[0], y + origin[1])).norm()
         }),
         track_scale_error: std::array::from_fn(|i| tracks[i].scale - 1.0),
         max_effector_tilt_deg: max_tilt_rad.to_degrees(),
@@ -324,4 +338,21 @@ pub fn build_volume_grid(robot: &Robot) -> Vec<Vec3> {
         }
     }
     q
+}
+
+impl FirmwareFit {
+    /// The firmware's model in the robot frame: [`FirmwareDelta::chain_model`] moved by the
+    /// firmware's origin [`FirmwareFit::origin_m`].
+    ///
+    /// # Errors
+    /// As [`FirmwareDelta::chain_model`].
+    pub fn robot_frame_model(&self, robot: &Robot) -> Result<ChainModel, crate::ModelError> {
+        let m = self.firmware.chain_model(robot, &self.convention)?;
+        let c = Vec3::new(self.origin_m[0], self.origin_m[1], 0.0);
+        let mut chains = *m.chains();
+        for ch in &mut chains {
+            ch.offset += c;
+        }
+        ChainModel::new(m.layout(), chains, *m.masses(), m.gravity(), m.assembly())
+    }
 }

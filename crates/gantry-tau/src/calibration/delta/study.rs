@@ -451,6 +451,13 @@ pub fn study_options(force: bool) -> InstrumentOptions {
     o
 }
 
+/// The method of Klipper's row on the bed heights.
+pub const KLIPPER_BED: &str = "Klipper DELTA_CALIBRATE, bed heights";
+/// The method of our row on the bed heights alone.
+pub const OURS_BED: &str = "ours (general model), bed heights alone";
+/// The method of our row on the whole session.
+pub const OURS_WHOLE: &str = "ours (general model), whole session";
+
 /// One row of the comparison.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct StudyRow {
@@ -465,8 +472,9 @@ pub struct StudyRow {
 /// The comparison.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct StudyReport {
-    /// Rows: nominal, Klipper (bed), Klipper (bed + blocks as manual heights), ours (bed),
-    /// ours (whole session), ours exported to the firmware's parameters.
+    /// Rows: nominal, Klipper (bed) and Klipper (bed + blocks as manual heights) when its
+    /// results were given, ours (bed), ours (whole session), ours exported to the firmware's
+    /// parameters.
     pub rows: Vec<StudyRow>,
     /// Grid points evaluated.
     pub grid_points: usize,
@@ -474,6 +482,17 @@ pub struct StudyReport {
     pub contacts: [usize; 2],
     /// The firmware fit of our whole-session calibration (the exported configuration).
     pub export: FirmwareFit,
+}
+
+impl StudyReport {
+    /// The relative RMS error of the row called `method`, m.
+    #[must_use]
+    pub fn relative(&self, method: &str) -> Option<f64> {
+        self.rows
+            .iter()
+            .find(|r| r.method == method)
+            .map(|r| r.relative_rms_m)
+    }
 }
 
 fn row(method: &str, model: &Robot, data: &StudyData) -> Result<StudyRow, DeltaError> {
@@ -504,11 +523,44 @@ fn firmware_robot(
         })
 }
 
-/// Runs the comparison on `data` with Klipper's results.
+/// Whether two sets of Klipper inputs are the same study (heights to 1e-6 steps, parameters to
+/// 1e-9 mm or degree): Klipper's results of one hold for the other.
+#[must_use]
+pub fn same_inputs(a: &KlipperInputs, b: &KlipperInputs) -> bool {
+    let heights = |x: &[(f64, [f64; 3])], y: &[(f64, [f64; 3])]| {
+        x.len() == y.len()
+            && x.iter().zip(y).all(|((h, p), (g, q))| {
+                (h - g).abs() < 1e-9 && p.iter().zip(q).all(|(u, v)| (u - v).abs() < 1e-6)
+            })
+    };
+    let params = |k: &KlipperParams| {
+        let mut v = vec![k.delta_radius];
+        v.extend(k.angles);
+        v.extend(k.arm_lengths);
+        v.extend(k.position_endstops);
+        v
+    };
+    let close = |x: &KlipperParams, y: &KlipperParams| {
+        params(x)
+            .iter()
+            .zip(params(y))
+            .all(|(u, v)| (u - v).abs() < 1e-9)
+    };
+    (a.step_distance_mm - b.step_distance_mm).abs() < 1e-15
+        && heights(&a.heights, &b.heights)
+        && heights(&a.block_heights, &b.block_heights)
+        && close(&a.start, &b.start)
+        && close(&a.export_check.config, &b.export_check.config)
+}
+
+/// Runs the comparison on `data`, with Klipper's rows when its results are given.
 ///
 /// # Errors
 /// [`DeltaError::Step`] when a calibration fails or a model does not assemble on the grid.
-pub fn compare(data: &StudyData, klipper: &KlipperResults) -> Result<StudyReport, DeltaError> {
+pub fn compare(
+    data: &StudyData,
+    klipper: Option<&KlipperResults>,
+) -> Result<StudyReport, DeltaError> {
     let calibrate = |session: &ProbeSession, force: bool| {
         calibrate_instruments(
             &InstrumentData {
@@ -527,41 +579,32 @@ pub fn compare(data: &StudyData, klipper: &KlipperResults) -> Result<StudyReport
     let ours_whole = calibrate(&data.whole, false)?;
     let export = fit_firmware(&ours_whole.robot, &data.grid_q)?;
     let exported = export
-        .firmware
-        .chain_model(&data.nominal, &export.convention)
+        .robot_frame_model(&data.nominal)
         .and_then(|m| m.to_robot(&data.nominal, "exported"))
         .map_err(|e| DeltaError::Step {
             step: "the export",
             reason: e.to_string(),
         })?;
-    let rows = vec![
-        row("nominal model", &data.nominal, data)?,
-        row(
-            "Klipper DELTA_CALIBRATE, bed heights",
-            &firmware_robot(data, &klipper.bed_heights, "klipper-bed")?,
+    let mut rows = vec![row("nominal model", &data.nominal, data)?];
+    if let Some(k) = klipper {
+        rows.push(row(
+            KLIPPER_BED,
+            &firmware_robot(data, &k.bed_heights, "klipper-bed")?,
             data,
-        )?,
-        row(
+        )?);
+        rows.push(row(
             "Klipper DELTA_CALIBRATE, bed + block heights (manual heights)",
-            &firmware_robot(data, &klipper.with_block_heights, "klipper-blocks")?,
+            &firmware_robot(data, &k.with_block_heights, "klipper-blocks")?,
             data,
-        )?,
-        row(
-            "ours (general model), bed heights alone",
-            &ours_bed.robot,
-            data,
-        )?,
-        row(
-            "ours (general model), whole session",
-            &ours_whole.robot,
-            data,
-        )?,
-        row(
-            "ours, whole session, exported to the firmware's parameters",
-            &exported,
-            data,
-        )?,
-    ];
+        )?);
+    }
+    rows.push(row(OURS_BED, &ours_bed.robot, data)?);
+    rows.push(row(OURS_WHOLE, &ours_whole.robot, data)?);
+    rows.push(row(
+        "ours, whole session, exported to the firmware's parameters",
+        &exported,
+        data,
+    )?);
     Ok(StudyReport {
         rows,
         grid_points: data.grid_q.len(),
