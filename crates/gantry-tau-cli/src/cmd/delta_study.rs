@@ -130,6 +130,14 @@ pub fn run(args: &Args) -> Result<()> {
     for line in result.export.unheld.lines() {
         println!("  not held: {line}");
     }
+    let scale = |v: Option<f64>| v.map_or("not seen".to_owned(), |v| format!("σ {v:.1} ppm"));
+    println!(
+        "determined better than the priors: bed {} combinations (scale {}), whole session {} (scale {})",
+        l.bed.determined,
+        scale(l.bed.scale_ppm),
+        l.whole.determined,
+        scale(l.whole.scale_ppm)
+    );
     for f in &result.files {
         eprintln!("wrote {}", f.path);
     }

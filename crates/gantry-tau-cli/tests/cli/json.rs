@@ -426,3 +426,35 @@ fn instrument_campaigns_and_their_calibration_follow_the_schema() {
         s(&d.join("pr")),
     ]);
 }
+
+#[test]
+fn delta_study_and_firmware_export_follow_the_schema() {
+    let dir = tempfile::tempdir().unwrap();
+    let v = success(&["delta-study", "--json"]);
+    assert_eq!(v["robot"], "linear-delta");
+    assert!(v["rows"].as_array().is_some_and(|r| r.len() == 6));
+    let v = success(&[
+        "export",
+        "--robot",
+        "linear-delta",
+        "--format",
+        "klipper",
+        "--json",
+        "--out",
+        s(&dir.path().join("printer.cfg")),
+    ]);
+    assert_eq!(v["format"], "klipper");
+    assert!(v["firmware"]["firmware"]["radius_m"].is_number());
+    failure(
+        &[
+            "export",
+            "--format",
+            "rrf",
+            "--json",
+            "--out",
+            s(&dir.path().join("x.g")),
+        ],
+        2,
+        "data",
+    );
+}

@@ -199,6 +199,11 @@ pub fn is_no_answer(c: &(dyn std::error::Error + 'static)) -> bool {
             G::Calibration(e) => calibration(e),
             _ => false,
         })
+        || c.downcast_ref::<crate::calibration::delta::DeltaError>()
+            .is_some_and(|e| {
+                use crate::calibration::delta::DeltaError as D;
+                matches!(e, D::NoPoints { .. } | D::NoFit { .. } | D::Step { .. })
+            })
 }
 
 /// The error and its causes on one line: `context: cause: cause`, a cause whose text the

@@ -628,6 +628,11 @@ pub struct LeanModes {
     pub unseen_deg: f64,
     /// Largest posterior σ of a combination orthogonal to them, degrees.
     pub seen_deg: f64,
+    /// Besides the lean: combinations of the robot's parameters the session determines better
+    /// than the priors.
+    pub determined: usize,
+    /// And the data's σ of the scale, ppm (`null` when the data do not see it at all).
+    pub scale_ppm: Option<f64>,
 }
 
 /// [`LeanModes`] of the study's two sessions, from the σ-scaled information $S$ of each
@@ -703,9 +708,18 @@ pub fn lean_sigmas(data: &StudyData, nominal: &Robot) -> Result<LeanSigmas, Delt
             .iter()
             .fold(0.0_f64, |m, v| m.max(*v));
         let _: DVector<f64> = differential.eigenvalues;
+        let id = &c.report.identifiability;
+        let scale = id
+            .gauges
+            .iter()
+            .find(|g| g.kind == crate::calibration::instruments::gauges::GaugeKind::Scale)
+            .map(|g| g.data_sigma)
+            .filter(|v| *v < f64::MAX);
         Ok(LeanModes {
             unseen_deg: (prior * common_var.sqrt()).to_degrees(),
             seen_deg: (prior * worst.sqrt()).to_degrees(),
+            determined: id.determined,
+            scale_ppm: scale.map(|v| v * 1e6),
         })
     };
     Ok(LeanSigmas {
