@@ -40,6 +40,13 @@ pub struct Args {
     /// Write Klipper's inputs (for tools/klipper_delta.py) to this file.
     #[arg(long)]
     pub klipper_inputs_out: Option<PathBuf>,
+    /// Write the whole probe session (bed and gauge blocks) as a probe file (m) for
+    /// `calibrate-instruments --probe`.
+    #[arg(long)]
+    pub probe_out: Option<PathBuf>,
+    /// Write the true printer's robot file.
+    #[arg(long)]
+    pub true_robot_out: Option<PathBuf>,
     /// Write the calibrated printer's Klipper configuration to this file.
     #[arg(long)]
     pub klipper_out: Option<PathBuf>,
@@ -64,10 +71,10 @@ pub fn run(args: &Args) -> Result<()> {
     options.errors.tower_m = args.tower_mm * 1e-3;
     options.errors.seed = args.seed;
     options.plan.sigma_m = args.sigma_um * 1e-6;
-    options.klipper_inputs_out = args
-        .klipper_inputs_out
-        .as_ref()
-        .map(|p| p.display().to_string());
+    let path = |p: &Option<PathBuf>| p.as_ref().map(|p| p.display().to_string());
+    options.klipper_inputs_out = path(&args.klipper_inputs_out);
+    options.probe_out = path(&args.probe_out);
+    options.true_robot_out = path(&args.true_robot_out);
     let klipper = match &args.klipper_results {
         Some(path) => {
             let text = read_text(path, MAX_RESULTS_BYTES, MAX_LINE_BYTES)?;

@@ -54,9 +54,14 @@ pub struct Args {
     /// of refusing (exit 1).
     #[arg(long)]
     pub force: bool,
-    /// Prior σ's of the parameter groups (TOML, as `calibrate --priors`).
+    /// Prior σ's of the parameter groups (TOML, as `calibrate --priors`; a printer's in
+    /// docs/examples/delta_priors.toml).
     #[arg(long)]
     pub priors: Option<PathBuf>,
+    /// A gauge (the scale) counts as determined when the data's σ of it moves a point 1 m away
+    /// by at most this, m (10 ppm by default; 1e-4, 100 ppm, suits a printer's build volume).
+    #[arg(long, default_value_t = InstrumentsOptions::default().gauge_limit)]
+    pub gauge_limit: f64,
     /// Output robot file (robot frame).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -78,6 +83,7 @@ pub fn run(args: &Args) -> Result<()> {
         probe_sigma: args.probe_sigma,
         tcp_sigma: args.tcp_sigma,
         force: args.force,
+        gauge_limit: args.gauge_limit,
         priors: args
             .priors
             .as_deref()

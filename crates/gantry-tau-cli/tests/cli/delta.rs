@@ -553,3 +553,57 @@ fn delta_study_against_klipper() {
     let written: Value = serde_json::from_str(&std::fs::read_to_string(&inputs).unwrap()).unwrap();
     assert_eq!(written["heights"].as_array().unwrap().len(), 37);
 }
+
+/// A user's pipeline: a probe session of bed and gauge-block heights (written by `delta-study`),
+/// calibrated with a printer's priors, exported to Klipper with what it cannot hold.
+#[test]
+fn bed_probe_calibration_and_klipper_export_from_the_command_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let probe = dir.path().join("probe.csv");
+    let cal = dir.path().join("cal.toml");
+    let cfg = dir.path().join("printer.cfg");
+    let priors =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/examples/delta_priors.toml");
+    json(&["delta-study", "--probe-out", s(&probe), "--json"]);
+    let args = [
+        "calibrate-instruments",
+        "--robot",
+        "linear-delta",
+        "--probe",
+        s(&probe),
+        "--probe-sigma",
+        "1e-5",
+        "--priors",
+        s(&priors),
+    ];
+    // With the default gauge limit (10 ppm) the blocks' 39 ppm is not enough: refused.
+    let out = gantry().args(args).output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("ppm"));
+    let mut with_limit = args.to_vec();
+    with_limit.extend(["--gauge-limit", "1e-4", "--out", s(&cal), "--json"]);
+    let v = json(&with_limit);
+    assert!(
+        v["held"].as_array().unwrap().iter().all(|h| h != "scale"),
+        "{v}"
+    );
+    let rms = v["probe"]["rms_m"].as_f64().unwrap();
+    assert!(rms < 15e-6, "{rms}");
+    let e = json(&[
+        "export",
+        "--robot",
+        s(&cal),
+        "--format",
+        "klipper",
+        "--out",
+        s(&cfg),
+        "--json",
+    ]);
+    let note = e["not_represented"].as_str().unwrap();
+    assert!(note.contains("tower lean"), "{note}");
+    assert!(
+        std::fs::read_to_string(&cfg)
+            .unwrap()
+            .contains("[stepper_a]")
+    );
+}

@@ -13,6 +13,7 @@ use crate::calibration::delta::study::{
     self, BedPlan, DeltaErrors, KlipperInputs, KlipperResults, LeanSigmas, StudyRow,
 };
 use crate::calibration::delta::{FirmwareFit, klipper_config, rrf_config};
+use crate::calibration::instruments::probe_csv;
 use crate::robot::Robot;
 
 /// Klipper's inputs of the default study (written by `examples/delta_klipper_inputs.rs`).
@@ -31,6 +32,11 @@ pub struct DeltaStudyOptions {
     pub plan: BedPlan,
     /// Write Klipper's inputs (for `tools/klipper_delta.py`) to this file.
     pub klipper_inputs_out: Option<String>,
+    /// Write the whole probe session (bed and blocks) as a probe file (m, as
+    /// `calibrate-instruments --probe` reads it) to this file.
+    pub probe_out: Option<String>,
+    /// Write the true printer's robot file to this file.
+    pub true_robot_out: Option<String>,
 }
 
 /// `delta-study`: the nominal robot, the options, and Klipper's results if the front-end read
@@ -72,7 +78,7 @@ pub struct DeltaStudy {
     /// And as RepRapFirmware M665/M666 lines.
     #[serde(skip)]
     pub rrf_config: String,
-    /// Klipper's inputs, when `klipper_inputs_out` was given.
+    /// The files asked for: Klipper's inputs, the probe session, the true robot.
     #[serde(skip)]
     pub files: Vec<OutputFile>,
 }
@@ -114,6 +120,18 @@ pub fn delta_study(request: &DeltaStudyRequest) -> Result<DeltaStudy, Failure> {
         .map(|(k, ours)| ours / k);
     let name = format!("{}-calibrated", request.robot.params().name);
     let mut files = Vec::new();
+    if let Some(path) = &o.probe_out {
+        files.push(OutputFile {
+            path: path.clone(),
+            contents: probe_csv(&data.whole),
+        });
+    }
+    if let Some(path) = &o.true_robot_out {
+        files.push(OutputFile {
+            path: path.clone(),
+            contents: data.truth.to_toml_string(),
+        });
+    }
     if let Some(path) = &o.klipper_inputs_out {
         files.push(OutputFile {
             path: path.clone(),
