@@ -5,6 +5,7 @@
 
 use gantry_tau::api::OutputFile;
 use gantry_tau::api::campaign::{CampaignOptions, CampaignRequest, campaign};
+use gantry_tau::api::delta_study::{DeltaStudyOptions, DeltaStudyRequest, delta_study};
 use gantry_tau::api::export::{ExportOptions, ExportRequest, export};
 use gantry_tau::api::failure::Failure;
 use gantry_tau::api::robot::{RobotSource, load_robot};
@@ -265,11 +266,44 @@ fn export_fn<'py>(
     Ok(out)
 }
 
+/// `gantry-tau delta-study`: `errors` and `plan` as dicts of the library's fields (SI), the
+/// output files' names; `klipper_results` a dict as `tools/klipper_delta.py` writes it (default:
+/// the embedded results, for the default study); the robot defaults to `linear-delta`. The
+/// Klipper and RRF configuration as `klipper_config` and `rrf_config`.
+#[pyfunction]
+#[pyo3(signature = (robot = None, **options))]
+fn delta_study_fn<'py>(
+    py: Python<'py>,
+    robot: Option<&Bound<'py, PyAny>>,
+    options: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let (options, special): (DeltaStudyOptions, _) =
+        split_kwargs(py, options, &["klipper_results"])?;
+    let klipper = special[0].as_ref().map(|v| from_py(v)).transpose()?;
+    let robot = match robot {
+        Some(r) => robot_arg(Some(r))?,
+        None => samples::load("linear-delta").map_err(|e| e.to_py(None))?,
+    };
+    let request = DeltaStudyRequest {
+        robot,
+        options,
+        klipper,
+    };
+    let result = py
+        .detach(|| delta_study(&request))
+        .map_err(|e| e.to_py(None))?;
+    let out = with_files(py, &result, &result.files)?;
+    out.set_item("klipper_config", PyString::new(py, &result.klipper_config))?;
+    out.set_item("rrf_config", PyString::new(py, &result.rrf_config))?;
+    Ok(out)
+}
+
 /// Registers the functions.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run_campaign, m)?)?;
     m.add("validate", wrap_pyfunction!(validate_fn, m)?)?;
     m.add("workspace", wrap_pyfunction!(workspace_fn, m)?)?;
     m.add("export", wrap_pyfunction!(export_fn, m)?)?;
+    m.add("delta_study", wrap_pyfunction!(delta_study_fn, m)?)?;
     Ok(())
 }

@@ -96,7 +96,7 @@ def test_robots_from_text_files_and_samples(tmp_path, sec2d):
     same = gt.Robot.from_file(path)
     assert same.name == "sec2d-test" and same.to_toml() == text
     assert gt.Robot.from_toml(text).strokes.shape == (3, 2)
-    assert set(gt.Robot.samples()) == {"lth-prototype", "ideal", "sec2d-test"}
+    assert set(gt.Robot.samples()) == {"lth-prototype", "ideal", "sec2d-test", "linear-delta"}
     np.testing.assert_array_equal(sec2d.gravity, [0, 0, -9.81])
 
 

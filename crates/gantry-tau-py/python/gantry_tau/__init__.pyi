@@ -162,10 +162,21 @@ def workspace(robot: RobotArg = None, *, model: ModelName = "nonparallel",
               out: str = "gantry-tau-workspace") -> dict[str, Any]:
     """``gantry-tau workspace --json``'s fields but ``plot``, and ``files`` (workspace.csv)."""
 
-def export(robot: RobotArg = None, *, format: Literal["mjcf", "urdf"] = "mjcf",
+def export(robot: RobotArg = None, *,
+           format: Literal["mjcf", "urdf", "klipper", "rrf"] = "mjcf",
            out: Optional[str] = None, q: Optional[Sequence[float]] = None,
            point_radius: float = 1e-3) -> dict[str, Any]:
-    """``gantry-tau export --json``'s fields, ``text`` (the model) and ``files``."""
+    """``gantry-tau export --json``'s fields, ``text`` (the model or firmware configuration)
+    and ``files``."""
+
+def delta_study(robot: RobotArg = None, *, errors: Optional[dict[str, Any]] = None,
+                plan: Optional[dict[str, Any]] = None,
+                klipper_results: Optional[dict[str, Any]] = None,
+                klipper_inputs_out: Optional[str] = None, probe_out: Optional[str] = None,
+                true_robot_out: Optional[str] = None) -> dict[str, Any]:
+    """``gantry-tau delta-study --json``'s fields, ``klipper_config``, ``rrf_config`` and
+    ``files``. ``errors``/``plan``: the library's ``DeltaErrors``/``BedPlan`` fields (SI);
+    the robot defaults to ``linear-delta``."""
 
 class Result(dict):
     """A CLI JSON object with attribute access."""

@@ -12,7 +12,7 @@ use super::failure::{Failure, OrFail};
 use crate::calibration::delta::study::{
     self, BedPlan, DeltaErrors, KlipperInputs, KlipperResults, LeanSigmas, StudyRow,
 };
-use crate::calibration::delta::{FirmwareFit, klipper_config, rrf_config};
+use crate::calibration::delta::{DeltaError, FirmwareFit, klipper_config, rrf_config};
 use crate::calibration::instruments::probe_csv;
 use crate::robot::Robot;
 
@@ -89,7 +89,10 @@ pub struct DeltaStudy {
 /// Invalid options, a robot that is not a delta, a calibration or fit that fails.
 pub fn delta_study(request: &DeltaStudyRequest) -> Result<DeltaStudy, Failure> {
     let o = &request.options;
-    let data = study::generate(&request.robot, &o.errors, &o.plan).or_fail()?;
+    let data = study::generate(&request.robot, &o.errors, &o.plan).map_err(|e| match e {
+        DeltaError::InvalidOption { .. } => Failure::Usage(e.to_string()),
+        e => Failure::library(e),
+    })?;
     let (klipper, klipper_note) = match &request.klipper {
         Some(k) => (Some(k.clone()), None),
         None => {
