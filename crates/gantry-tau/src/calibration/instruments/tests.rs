@@ -53,18 +53,23 @@ fn with_problem<R>(
         ballbar: Some(ballbar_session(&truth, &chain, &bb).unwrap()),
         probe: with_probe.then_some(probe),
     };
-    let theta = GeneralParams::from_robot(&nominal, &TrackerFrame::default());
-    let model = GeneralModel::new(theta.clone(), &nominal).unwrap();
+    problem_at_nominal(&data, &nominal, f)
+}
+
+/// The problem of `data` at the nominal start (nuisance from the data, default priors).
+fn problem_at_nominal<R>(
+    data: &InstrumentData,
+    nominal: &Robot,
+    f: impl FnOnce(&Problem<'_>, Vec<f64>) -> R,
+) -> R {
+    let theta = GeneralParams::from_robot(nominal, &TrackerFrame::default());
+    let model = GeneralModel::new(theta.clone(), nominal).unwrap();
     let mut ws = Workspace::default();
     let mut y = |q: &Vec3| measure(&model, q, &mut ws).unwrap().0;
     let by: Vec<Vec3> = data
         .ballbar
         .as_ref()
-        .unwrap()
-        .samples
-        .iter()
-        .map(|s| y(&s.q))
-        .collect();
+        .map_or(Vec::new(), |b| b.samples.iter().map(|s| y(&s.q)).collect());
     let py: Vec<Vec3> = data
         .probe
         .as_ref()
@@ -73,8 +78,8 @@ fn with_problem<R>(
         nuisance::start(data.ballbar.as_ref(), &by, data.probe.as_ref(), &py).unwrap();
     let samples = by.len() + py.len();
     let problem = Problem {
-        data: &data,
-        template: &nominal,
+        data,
+        template: nominal,
         theta0: theta.values().to_vec(),
         prior_w: PriorSigmas::default()
             .per_param()
@@ -102,27 +107,7 @@ fn jacobian_matches_central_differences() {
         for (i, v) in p.iter_mut().enumerate().take(FRAME_BASE) {
             *v += 2e-4 * ((i % 3) as f64 - 1.0);
         }
-        let m = problem.measurement_rows() + NUM_PARAMS;
-        let n = problem.layout.total;
-        let mut r = DVector::zeros(m);
-        let mut j = DMatrix::zeros(m, n);
-        problem.evaluate(&p, &mut r, Some(&mut j)).unwrap();
-        let mut worst: f64 = 0.0;
-        for c in 0..n {
-            if (FRAME_BASE..NUM_PARAMS).contains(&c) {
-                continue;
-            }
-            let h = 1e-7;
-            let (mut a, mut b) = (p.clone(), p.clone());
-            a[c] += h;
-            b[c] -= h;
-            let (mut ra, mut rb) = (DVector::zeros(m), DVector::zeros(m));
-            problem.evaluate(&a, &mut ra, None).unwrap();
-            problem.evaluate(&b, &mut rb, None).unwrap();
-            let fd = (ra - rb) / (2.0 * h);
-            let scale = j.column(c).amax().max(1.0);
-            worst = worst.max((fd - j.column(c)).amax() / scale);
-        }
+        let (worst, _) = largest_jacobian_difference(problem, &p);
         // Whitened residuals (σ 1 µm): entries up to ~1e6 per unit; central differences of
         // FK solved to ~1e-15 m give a relative error of ~1e-6.
         assert!(worst < 1e-5, "largest relative difference {worst:e}");
@@ -179,48 +164,38 @@ fn jacobian_matches_central_differences_on_a_delta() {
         ballbar: None,
         probe: Some(study.whole.clone()),
     };
-    let theta = GeneralParams::from_robot(&nominal, &TrackerFrame::default());
-    let model = GeneralModel::new(theta.clone(), &nominal).unwrap();
-    let mut ws = Workspace::default();
-    let py: Vec<Vec3> = study
-        .whole
-        .contacts
-        .iter()
-        .map(|c| measure(&model, &c.q, &mut ws).unwrap().0)
-        .collect();
-    let (layout, values) = nuisance::start(None, &[], data.probe.as_ref(), &py).unwrap();
-    let problem = Problem {
-        data: &data,
-        template: &nominal,
-        theta0: theta.values().to_vec(),
-        prior_w: PriorSigmas::default()
-            .per_param()
-            .iter()
-            .map(|s| 1.0 / s)
-            .collect(),
-        frame_free: false,
-        tracker_w: Vec::new(),
-        orientation_w: Vec::new(),
-        layout,
-        workspaces: (0..py.len()).map(|_| Mutex::default()).collect(),
-    };
-    let mut p = theta.values().to_vec();
-    p.extend(values);
+    problem_at_nominal(&data, &nominal, |problem, p| {
+        delta_jacobian_check(problem, p)
+    });
+}
+
+fn delta_jacobian_check(problem: &Problem<'_>, mut p: Vec<f64>) {
     for (i, v) in p.iter_mut().enumerate().take(FRAME_BASE) {
         *v += 2e-5 * ((i % 3) as f64 - 1.0);
     }
+    let (worst, column) = largest_jacobian_difference(problem, &p);
+    assert!(
+        worst < 1e-5,
+        "largest relative difference {worst:e} in column {column}"
+    );
+}
+
+/// The largest difference between the analytic Jacobian at `p` and central differences
+/// (h = 1e-7), relative to its column's largest entry (at least 1), and its column; the tracker
+/// frame's columns left out.
+fn largest_jacobian_difference(problem: &Problem<'_>, p: &[f64]) -> (f64, usize) {
     let m = problem.measurement_rows() + NUM_PARAMS;
     let n = problem.layout.total;
     let mut r = DVector::zeros(m);
     let mut j = DMatrix::zeros(m, n);
-    problem.evaluate(&p, &mut r, Some(&mut j)).unwrap();
+    problem.evaluate(p, &mut r, Some(&mut j)).unwrap();
     let mut worst: (f64, usize) = (0.0, 0);
     for c in 0..n {
         if (FRAME_BASE..NUM_PARAMS).contains(&c) {
             continue;
         }
         let h = 1e-7;
-        let (mut a, mut b) = (p.clone(), p.clone());
+        let (mut a, mut b) = (p.to_vec(), p.to_vec());
         a[c] += h;
         b[c] -= h;
         let (mut ra, mut rb) = (DVector::zeros(m), DVector::zeros(m));
@@ -233,10 +208,5 @@ fn jacobian_matches_central_differences_on_a_delta() {
             worst = (e, c);
         }
     }
-    assert!(
-        worst.0 < 1e-5,
-        "largest relative difference {:e} in column {}",
-        worst.0,
-        worst.1
-    );
+    worst
 }
