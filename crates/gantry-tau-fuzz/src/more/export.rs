@@ -217,5 +217,37 @@ pub fn run_export(ctx: &Ctx, e: &ExportInput) -> Result<(), Problem> {
             )));
         }
     }
+    firmware_export(&robot)
+}
+
+/// The firmware export of a delta-like robot (the delta sample, mutated): a fit that succeeds
+/// has finite values and errors, and its Klipper and RRF text no NaN or infinity.
+fn firmware_export(robot: &gantry_tau::robot::Robot) -> Result<(), Problem> {
+    use gantry_tau::calibration::delta::{
+        build_volume_grid, fit_firmware, klipper_config, rrf_config,
+    };
+    let Ok(fit) = fit_firmware(robot, &build_volume_grid(robot)) else {
+        return Ok(());
+    };
+    let f = &fit.firmware;
+    let values = [f.radius_m, fit.rms_m, fit.max_m]
+        .into_iter()
+        .chain(f.angles_deg)
+        .chain(f.arms_m)
+        .chain(f.endstops_m)
+        .chain(fit.origin_m);
+    if values.into_iter().any(|v| !v.is_finite()) {
+        return Err(contract(format!(
+            "firmware fit: a non-finite value in {fit:?}"
+        )));
+    }
+    for text in [klipper_config(&fit, "fuzz"), rrf_config(&fit, "fuzz")] {
+        let lower = text.to_lowercase();
+        if lower.contains("nan") || lower.contains("inf") {
+            return Err(contract(format!(
+                "firmware text with a non-finite number:\n{text}"
+            )));
+        }
+    }
     Ok(())
 }
