@@ -544,6 +544,29 @@ def _cmd_export(rng):
     }
 
 
+def _cmd_delta_study(rng):
+    robot = _pick(rng, [None, "linear-delta", "linear-delta", "lth-prototype", _hostile(rng)])
+    errors = {k: _maybe(rng, v) for k, v in
+              [("lean_deg", 0.2), ("rod_m", 1e-4), ("endstop_m", 5e-4), ("tower_m", 3e-4)]
+              if rng.random() < 0.5}
+    if rng.random() < 0.3:
+        errors["seed"] = _pick(rng, [0, 7, -1, 2 ** 64, "x"])
+    plan = {k: _maybe(rng, v) for k, v in
+            [("bed_radius_m", 0.085), ("sigma_m", 1e-5)] if rng.random() < 0.5}
+    if rng.random() < 0.4:
+        plan["rings"] = _pick(rng, [0, 1, 2, 21, -1, 10 ** 9, "3"])
+    if rng.random() < 0.3:
+        plan["blocks"] = _pick(rng, [[], [{"height_m": 0.05, "places_m": [[0.0, 0.0]]}],
+                                     [{"height_m": _special(rng), "places_m": [[0.0, 0.0]]}],
+                                     [{"height_m": 0.05, "places_m": [[float("nan"), 0.0]]}],
+                                     "x"])
+    kwargs = {"errors": errors if rng.random() < 0.9 else _hostile(rng),
+              "plan": plan if rng.random() < 0.9 else _hostile(rng)}
+    if rng.random() < 0.2:
+        kwargs["klipper_results"] = _pick(rng, [{}, {"klipper_version": "x"}, _hostile(rng)])
+    return (robot,), kwargs
+
+
 def _perturb(rng):
     robot = _robot(rng)
     return (robot if rng.random() < 0.95 else _hostile(rng),), {
@@ -833,6 +856,8 @@ TABLE = {
     "_native.validate": (_fn(_native.validate, _cmd_validate), 10),
     "_native.workspace": (_fn(_native.workspace, _cmd_workspace), 10),
     "_native.export": (_fn(_native.export, _cmd_export), 10),
+    "delta_study": (_fn(gt.delta_study, _cmd_delta_study), 12),
+    "_native.delta_study": (_fn(_native.delta_study, _cmd_delta_study), 4),
     "plan": (_fn(gt.plan, _plan), 40),
     "_native.plan": (_fn(_native.plan, _plan), 15),
 }

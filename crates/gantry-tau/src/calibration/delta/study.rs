@@ -226,11 +226,86 @@ fn hex_grid(radius: f64, rings: usize) -> Vec<[f64; 2]> {
     v
 }
 
+fn check(option: &'static str, v: f64, max: f64, unit: &str) -> Result<(), DeltaError> {
+    if (0.0..=max).contains(&v) {
+        Ok(())
+    } else {
+        Err(DeltaError::InvalidOption {
+            option,
+            reason: format!("must be in [0, {max}] {unit} (got {v})"),
+        })
+    }
+}
+
+impl DeltaErrors {
+    /// Checks the ranges: lean in [0, 10]°, rod, endstop and tower errors in [0, 10 mm].
+    ///
+    /// # Errors
+    /// [`DeltaError::InvalidOption`] naming the field.
+    pub fn validate(&self) -> Result<(), DeltaError> {
+        check("errors.lean_deg", self.lean_deg, 10.0, "deg")?;
+        check("errors.rod_m", self.rod_m, 1e-2, "m")?;
+        check("errors.endstop_m", self.endstop_m, 1e-2, "m")?;
+        check("errors.tower_m", self.tower_m, 1e-2, "m")
+    }
+}
+
+/// Largest number of rings of the bed grid (1 + 3 r (r + 1) points: 1261).
+pub const MAX_RINGS: usize = 20;
+/// Largest number of gauge blocks, and of places per block.
+pub const MAX_BLOCKS: usize = 10;
+/// Largest number of places of one gauge block.
+pub const MAX_PLACES: usize = 100;
+
+impl BedPlan {
+    /// Checks the ranges: bed radius in (0, 1] m, at most [`MAX_RINGS`] rings, σ in
+    /// [0, 1 mm], at most [`MAX_BLOCKS`] blocks of heights in [0, 1] m with at most
+    /// [`MAX_PLACES`] finite places each.
+    ///
+    /// # Errors
+    /// [`DeltaError::InvalidOption`] naming the field.
+    pub fn validate(&self) -> Result<(), DeltaError> {
+        if !(self.bed_radius_m > 0.0 && self.bed_radius_m <= 1.0) {
+            return Err(DeltaError::InvalidOption {
+                option: "plan.bed_radius_m",
+                reason: format!("must be in (0, 1] m (got {})", self.bed_radius_m),
+            });
+        }
+        if self.rings > MAX_RINGS {
+            return Err(DeltaError::InvalidOption {
+                option: "plan.rings",
+                reason: format!("must be at most {MAX_RINGS} (got {})", self.rings),
+            });
+        }
+        check("plan.sigma_m", self.sigma_m, 1e-3, "m")?;
+        if self.blocks.len() > MAX_BLOCKS {
+            return Err(DeltaError::InvalidOption {
+                option: "plan.blocks",
+                reason: format!("at most {MAX_BLOCKS} blocks (got {})", self.blocks.len()),
+            });
+        }
+        for b in &self.blocks {
+            check("plan.blocks[].height_m", b.height_m, 1.0, "m")?;
+            if b.places_m.len() > MAX_PLACES
+                || b.places_m.iter().flatten().any(|v| !(v.abs() <= 1.0))
+            {
+                return Err(DeltaError::InvalidOption {
+                    option: "plan.blocks[].places_m",
+                    reason: format!("at most {MAX_PLACES} places, each coordinate in [-1, 1] m"),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
 /// The true printer: `nominal` with `errors`.
 ///
 /// # Errors
+/// [`DeltaError::InvalidOption`] for errors out of range ([`DeltaErrors::validate`]);
 /// [`DeltaError::Step`] when the perturbed robot is not valid.
 pub fn perturbed(nominal: &Robot, errors: &DeltaErrors) -> Result<Robot, DeltaError> {
+    errors.validate()?;
     let mut rng = StdRng::seed_from_u64(errors.seed);
     let mut p = nominal.params().clone();
     let lean = errors.lean_deg.to_radians();
@@ -278,25 +353,14 @@ fn evaluation_grid(truth: &Robot) -> Vec<Vec3> {
 /// Generates the study: the true robot, the sessions, the evaluation grid and Klipper's inputs.
 ///
 /// # Errors
-/// [`DeltaError::InvalidOption`] for a plan without bed points or with σ outside [0, 1 mm];
-/// [`DeltaError::Step`] when a probe point cannot be reached.
+/// [`DeltaError::InvalidOption`] for errors or a plan out of range ([`DeltaErrors::validate`],
+/// [`BedPlan::validate`]); [`DeltaError::Step`] when a probe point cannot be reached.
 pub fn generate(
     nominal: &Robot,
     errors: &DeltaErrors,
     plan: &BedPlan,
 ) -> Result<StudyData, DeltaError> {
-    if !(plan.bed_radius_m > 0.0 && plan.bed_radius_m.is_finite()) {
-        return Err(DeltaError::InvalidOption {
-            option: "bed_radius_m",
-            reason: format!("must be > 0 (got {})", plan.bed_radius_m),
-        });
-    }
-    if !(0.0..=1e-3).contains(&plan.sigma_m) {
-        return Err(DeltaError::InvalidOption {
-            option: "sigma_m",
-            reason: format!("must be in [0, 1e-3] m (got {})", plan.sigma_m),
-        });
-    }
+    plan.validate()?;
     let truth = perturbed(nominal, errors)?;
     let commanded = ChainModel::parallel(nominal, None).map_err(|e| DeltaError::Step {
         step: "the nominal per-chain model",
