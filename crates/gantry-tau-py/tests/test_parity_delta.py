@@ -50,7 +50,7 @@ def test_another_study_needs_klipper_results_and_takes_them_as_a_dict(tmp_path):
     assert [r["relative_rms_m"] for r in given["rows"]] == \
         [r["relative_rms_m"] for r in default["rows"]]
     assert given["klipper_version"] == results["klipper_version"]
-    with pytest.raises(ValueError, match="sigma_m"):
+    with pytest.raises(ValueError, match="plan.sigma_m"):
         gt.delta_study(plan={"sigma_m": 1.0})
 
 

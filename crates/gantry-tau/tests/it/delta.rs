@@ -281,3 +281,58 @@ fn ours_on_the_whole_session_beats_klipper_by_half() {
     // The export's own fit error is what the exported row shows against the truth, roughly.
     assert!(report.export.rms_m > ours);
 }
+
+/// Errors and plans out of range are typed errors naming the field, never a panic of the
+/// random ranges (NaN or negative bounds).
+#[test]
+fn hostile_study_options_are_named() {
+    let nominal = samples::linear_delta();
+    let cases: [(DeltaErrors, BedPlan, &str); 5] = [
+        (
+            DeltaErrors {
+                lean_deg: f64::NAN,
+                ..DeltaErrors::default()
+            },
+            BedPlan::default(),
+            "errors.lean_deg",
+        ),
+        (
+            DeltaErrors {
+                rod_m: -1e-4,
+                ..DeltaErrors::default()
+            },
+            BedPlan::default(),
+            "errors.rod_m",
+        ),
+        (
+            DeltaErrors::default(),
+            BedPlan {
+                rings: 10_000,
+                ..BedPlan::default()
+            },
+            "plan.rings",
+        ),
+        (
+            DeltaErrors::default(),
+            BedPlan {
+                bed_radius_m: f64::INFINITY,
+                ..BedPlan::default()
+            },
+            "plan.bed_radius_m",
+        ),
+        (
+            DeltaErrors::default(),
+            BedPlan {
+                sigma_m: 1.0,
+                ..BedPlan::default()
+            },
+            "plan.sigma_m",
+        ),
+    ];
+    for (errors, plan, field) in cases {
+        match study::generate(&nominal, &errors, &plan) {
+            Err(DeltaError::InvalidOption { option, .. }) => assert_eq!(option, field),
+            other => panic!("{field}: {:?}", other.err()),
+        }
+    }
+}
