@@ -1,6 +1,7 @@
 //! Calibration with a ballbar, a touch probe and mixes with tracker poses (issue 25's "must
 //! show"): relative accuracy on synthetic truths of a typical assembly, the gauges each
-//! instrument leaves, the coverage of the identified combinations.
+//! instrument leaves (the coverage of the identified combinations is a unit test in
+//! `calibration::instruments::tests`, which needs the problem's rows).
 
 use gantry_tau::calibration::instruments::accuracy::{absolute_error, relative_error};
 use gantry_tau::calibration::instruments::gauges::GaugeKind;
@@ -12,8 +13,8 @@ use gantry_tau::calibration::instruments::{
     calibrate_instruments,
 };
 use gantry_tau::calibration::{
-    CampaignOptions, GeneralParams, TrackerFrame, TrueRobotErrors, calibrate_general,
-    campaign::grid, generate, perturb, perturb_joints,
+    CampaignOptions, TrackerFrame, TrueRobotErrors, calibrate_general, campaign::grid, generate,
+    perturb, perturb_joints,
 };
 use gantry_tau::kinematics::chain;
 use gantry_tau::math::Vec3;
@@ -174,114 +175,6 @@ fn probe_on_plates_at_known_offsets_reaches_ten_micrometres_and_unknown_offsets_
         err.to_string().contains("plates at unknown offsets"),
         "{err}"
     );
-}
-
-/// `theta` moved along the exact gauges of position-only instruments by `g`: the placement
-/// (rotation vector `g[0..3]`, translation `g[3..6]`: $o \to Ro + t$, $e \to Re$, $u \to Ru$),
-/// the plate frame's rotation (`g[6..9]`: $b \to R_p b$, the TCP at its origin) and the encoder
-/// zeros against the track origins (`g[9..12]`: $z \mathrel{+}= g$, $o \mathrel{-}= s u g$).
-fn gauge_moved(theta: &[f64], g: &[f64; 12]) -> Vec<f64> {
-    let mut v = theta.to_vec();
-    let r = gantry_tau::math::exp_so3(&Vec3::new(g[0], g[1], g[2]));
-    let rp = gantry_tau::math::exp_so3(&Vec3::new(g[6], g[7], g[8]));
-    let t = Vec3::new(g[3], g[4], g[5]);
-    for k in 0..6 {
-        let e = r * Vec3::new(v[7 * k + 1], v[7 * k + 2], v[7 * k + 3]);
-        v[7 * k + 1..7 * k + 4].copy_from_slice(e.as_slice());
-        let b = rp * Vec3::new(v[7 * k + 4], v[7 * k + 5], v[7 * k + 6]);
-        v[7 * k + 4..7 * k + 7].copy_from_slice(b.as_slice());
-    }
-    for tr in 0..3 {
-        let b = 42 + 7 * tr;
-        let (yaw, elev) = (v[b + 3], v[b + 4]);
-        let u0 = Vec3::new(elev.cos() * yaw.cos(), elev.cos() * yaw.sin(), elev.sin());
-        let o0 = Vec3::new(v[b], v[b + 1], v[b + 2]) - u0 * (v[b + 5] * g[9 + tr]);
-        v[b + 6] += g[9 + tr];
-        let o = r * o0 + t;
-        v[b..b + 3].copy_from_slice(o.as_slice());
-        let u = r * u0;
-        v[b + 3] = u.y.atan2(u.x);
-        v[b + 4] = u.z.asin();
-    }
-    v
-}
-
-/// The truth's parameters on the fit's gauge: the point of the truth's gauge orbit
-/// ([`gauge_moved`]) nearest to the fit in the prior-scaled parameters (Gauss–Newton with
-/// difference derivatives). The fit's placement differs from the truth's by ~1 mm and ~1 mrad:
-/// compared unmoved, the gauges' second-order effects (0.1–1 µm) would exceed the σ's of the
-/// best-determined combinations.
-fn truth_on_the_fit_gauge(truth: &[f64], fit: &[f64], n: usize, sigma: &[f64]) -> Vec<f64> {
-    let residual = |g: &[f64; 12]| {
-        let v = gauge_moved(truth, g);
-        nalgebra::DVector::from_fn(n, |j, _| (fit[j] - v[j]) / sigma[j])
-    };
-    let mut g = [0.0; 12];
-    for _ in 0..8 {
-        let r0 = residual(&g);
-        let mut jac = nalgebra::DMatrix::zeros(n, 12);
-        for c in 0..12 {
-            let mut gp = g;
-            gp[c] += 1e-7;
-            jac.set_column(c, &((residual(&gp) - &r0) / 1e-7));
-        }
-        let step = (jac.transpose() * &jac)
-            .lu()
-            .solve(&(-(jac.transpose() * &r0)))
-            .unwrap();
-        for c in 0..12 {
-            g[c] += step[c];
-        }
-    }
-    gauge_moved(truth, &g)
-}
-
-/// The fraction of the identified combinations (eigenvalue ≥ 10 of the σ-scaled information:
-/// the data determine them 3× better than the priors) within 2σ of the truth over 20 seeds.
-fn coverage(make: impl Fn(&Robot, &Robot, u64) -> InstrumentData, threshold: f64) -> (f64, usize) {
-    let nominal = samples::lth_prototype();
-    let sigma = gantry_tau::calibration::PriorSigmas::default().per_param();
-    let (mut inside, mut total) = (0, 0);
-    for seed in 1..=20 {
-        let truth = assembled(&nominal, 100 + seed);
-        let c = calibrate_instruments(
-            &make(&truth, &nominal, seed),
-            &nominal,
-            &InstrumentOptions::default(),
-        )
-        .unwrap();
-        let id = &c.report.identifiability;
-        let n = id.parameters;
-        let t0 = GeneralParams::from_robot(&truth, &TrackerFrame::default());
-        let t = truth_on_the_fit_gauge(t0.values(), c.params.values(), id.parameters, &sigma);
-        let d = nalgebra::DVector::from_fn(n, |j, _| (c.params.values()[j] - t[j]) / sigma[j]);
-        let eig = id.information.clone().symmetric_eigen();
-        for (k, &l) in eig.eigenvalues.iter().enumerate() {
-            if l >= threshold {
-                let z = eig.eigenvectors.column(k).dot(&d);
-                total += 1;
-                if z.abs() <= 2.0 / (l + 1.0).sqrt() {
-                    inside += 1;
-                }
-            }
-        }
-    }
-    (inside as f64 / total as f64, total)
-}
-
-#[test]
-fn identified_combinations_are_recovered_within_their_sigmas_over_20_seeds() {
-    let (ballbar, nb) = coverage(|t, n, s| ballbar_data(t, n, true, s), 10.0);
-    let (probe, np) = coverage(|t, n, s| probe_data(t, n, true, s), 10.0);
-    eprintln!(
-        "within 2σ: ballbar {:.1} % of {nb}, probe {:.1} % of {np}",
-        ballbar * 100.0,
-        probe * 100.0
-    );
-    // The issue asks for 90 %; measured 88–90 % (ballbar) and 89–90 % (probe), the same with
-    // and without moving the truth onto the fit's gauge. Held at 85 % until the shortfall
-    // (against 95 % for a Gaussian at 2σ) is understood.
-    assert!(ballbar >= 0.85 && probe >= 0.85);
 }
 
 #[test]

@@ -210,3 +210,130 @@ fn largest_jacobian_difference(problem: &Problem<'_>, p: &[f64]) -> (f64, usize)
     }
     worst
 }
+
+/// The truth's parameters in the problem's vector: the robot's 69 (tracker frame the identity),
+/// the pivots, and per plate the tilts of the true normal and the $\delta$'s that put the true
+/// surfaces where the plan has them. The normal's sign is the fit's (`fitted` its vector).
+fn true_vector(
+    problem: &Problem<'_>,
+    truth: &Robot,
+    ballbar: &BallbarPlan,
+    probe: &ProbePlan,
+    fitted: &[f64],
+) -> Vec<f64> {
+    let mut p = fitted.to_vec();
+    p[..NUM_PARAMS]
+        .copy_from_slice(GeneralParams::from_robot(truth, &TrackerFrame::default()).values());
+    let layout = &problem.layout;
+    for (k, c) in ballbar.pivots.iter().enumerate().take(layout.placements) {
+        p[layout.pivots + 3 * k..layout.pivots + 3 * k + 3].copy_from_slice(c.as_slice());
+    }
+    for (plate, plan) in layout.plates.iter().zip(&probe.plates) {
+        let [n0, t1, t2] = plate.basis;
+        let (fit_n, _, _) = plate.normal(fitted[plate.tilt], fitted[plate.tilt + 1]);
+        let n = plan.normal.normalize() * plan.normal.dot(&fit_n).signum();
+        p[plate.tilt] = n.dot(&t1) / n.dot(&n0);
+        p[plate.tilt + 1] = n.dot(&t2) / n.dot(&n0);
+        for (&(di, h), offset) in plate.delta.iter().zip(&plan.offsets_m) {
+            let along = plan.normal.normalize();
+            let surface = along.dot(&plan.centre) + offset;
+            p[di] = n.dot(&along) * surface - h;
+        }
+    }
+    p
+}
+
+/// The identified combinations of a fit and their errors: with $A = P_\perp J_\theta D$ (the
+/// whitened measurement rows' Jacobian in the robot's parameters scaled by their prior σ's,
+/// projected off the nuisance columns) $= U S V^T$, the combination $k$ is the function
+/// $\phi_k = u_k^T r / s_k$ of the parameters (linear part $v_k^T D^{-1}\theta$), and its
+/// error is $\phi_k(\hat p) - \phi_k(p_{true})$. Returns per combination $(s_k^2, z_k)$.
+fn combination_errors(problem: &Problem<'_>, p: &[f64], r_true: &DVector<f64>) -> Vec<(f64, f64)> {
+    let rows = problem.measurement_rows();
+    let m = rows + NUM_PARAMS;
+    let mut r = DVector::zeros(m);
+    let mut j = DMatrix::zeros(m, problem.layout.total);
+    problem.evaluate(p, &mut r, Some(&mut j)).unwrap();
+    let sigma = PriorSigmas::default().per_param();
+    let robot = problem.robot_columns();
+    let mut jt = j.view((0, 0), (rows, robot)).into_owned();
+    for c in 0..robot {
+        jt.column_mut(c).scale_mut(sigma[c]);
+    }
+    let jn = j
+        .view((0, NUM_PARAMS), (rows, problem.layout.total - NUM_PARAMS))
+        .into_owned();
+    let q = jn.qr().q();
+    let a = &jt - &q * (q.transpose() * &jt);
+    let svd = a.svd(true, false);
+    let u = svd.u.unwrap();
+    let dr = r.rows(0, rows) - r_true;
+    svd.singular_values
+        .iter()
+        .enumerate()
+        .map(|(k, &s)| (s * s, u.column(k).dot(&dr) / s))
+        .collect()
+}
+
+/// Issue 25: the identified combinations (σ-scaled information ≥ 10: the data determine them
+/// 3× better than the priors) within 2σ of the truth over 20 truths, ≥ 90 % for each
+/// instrument. The combinations are compared through the residuals they make
+/// ([`combination_errors`]): as linear functions of the parameters their truth values are
+/// defined only up to the curvature of the model along the prior-limited directions (errors of
+/// ~0.3 mm, ~1 mrad), which on noise-free data leaves the best-determined ones (information
+/// ≥ 1e7) 2–8σ off while their residuals agree.
+#[test]
+fn identified_combinations_are_recovered_within_their_sigmas_over_20_seeds() {
+    let nominal = samples::lth_prototype();
+    let lm = super::InstrumentOptions::default().lm;
+    for instrument in ["ballbar", "probe"] {
+        let (mut inside, mut total) = (0, 0);
+        for seed in 1..=20 {
+            let errors = TrueRobotErrors {
+                link_length_spread: 0.3e-3,
+                ..Default::default()
+            };
+            let truth = perturb_joints(
+                &perturb(&nominal, &errors, 100 + seed).unwrap(),
+                0.2e-3,
+                600 + seed,
+            )
+            .unwrap();
+            let chain = ChainModel::nonparallel(&nominal);
+            let bb = BallbarPlan::lth_default(seed);
+            let pr = ProbePlan::lth_default(3, true, 100, seed);
+            let data = if instrument == "ballbar" {
+                InstrumentData {
+                    ballbar: Some(ballbar_session(&truth, &chain, &bb).unwrap()),
+                    ..Default::default()
+                }
+            } else {
+                InstrumentData {
+                    probe: Some(probe_session(&truth, &chain, &pr).unwrap()),
+                    ..Default::default()
+                }
+            };
+            problem_at_nominal(&data, &nominal, |problem, p0| {
+                let fit = crate::calibration::lm::minimize(problem, &p0, &lm);
+                let p_true = true_vector(problem, &truth, &bb, &pr, &fit.params);
+                let mut r_true = DVector::zeros(problem.measurement_rows() + NUM_PARAMS);
+                problem.evaluate(&p_true, &mut r_true, None).unwrap();
+                let r_true = r_true.rows(0, problem.measurement_rows()).into_owned();
+                for (l, z) in combination_errors(problem, &fit.params, &r_true) {
+                    if l >= 10.0 {
+                        total += 1;
+                        if z.abs() <= 2.0 / (l + 1.0).sqrt() {
+                            inside += 1;
+                        }
+                    }
+                }
+            });
+        }
+        let coverage = f64::from(inside) / f64::from(total);
+        eprintln!(
+            "{instrument}: {inside} of {total} within 2σ ({:.1} %)",
+            coverage * 100.0
+        );
+        assert!(coverage >= 0.90, "{instrument}: coverage {coverage}");
+    }
+}
