@@ -6,6 +6,7 @@ use serde::Serialize;
 use super::adequacy_test::{Adequacy, adequacy, general_adequacy};
 use super::gauge::{GaugeFree, track_bases};
 use super::options::{MapSelection, TrackMapOptions};
+use super::roughness::RoughnessProblem;
 use crate::calibration::data::Measurement;
 use crate::calibration::general_fit::{
     GeneralCalibration, GeneralCalibrationError, GeneralFitMode, GeneralOptions, calibrate_general,
@@ -605,24 +606,16 @@ impl<'a> JointProblem<'a> {
         }
         (a, g, cost)
     }
-    /// The roughness τ that maximises the marginal likelihood of the data (empirical Bayes,
-    /// σ profiled out) on the linearisation at `p` (the straight solution with flat maps; the
-    /// problem is nearly linear in the maps): for each τ of a log grid from 3 µm to 1 mm,
-    /// $-2\log L = N\log \hat f + \log\det A - \log\det R$ with $\hat f$ the least-squares
-    /// cost (data, prior and penalty) after the Gauss–Newton step, $A$ its normal matrix, $R$
-    /// the regularisation's and $N$ the data rows; a parabola through the best grid point and
-    /// its neighbours (in $\log\tau$) refines it.
+    /// The roughness τ of each map by the marginal likelihood on the linearisation at `p`
+    /// (the straight solution with flat maps; the problem is nearly linear in the maps):
+    /// [`super::roughness`].
     fn choose_roughness(
         &self,
         p: &DVector<f64>,
         ev: &Evaluated,
     ) -> Result<[f64; MAPS], GeneralCalibrationError> {
-        const GRID: usize = 9;
-        let (lo, hi) = (3e-6_f64.ln(), 1e-3_f64.ln());
-        let step = (hi - lo) / (GRID - 1) as f64;
-        let rows = ev.rows as f64;
         // The θ block does not depend on τ: it is eliminated once (Schur complement onto the
-        // map coordinates), so that each τ costs one factorisation of the maps' block only.
+        // map coordinates).
         let (reg0, g0, reg_cost0) = self.regularisation(p, &[0.0; MAPS]);
         let a = &ev.jtj + &reg0;
         let g = &ev.jtr + &g0;
@@ -634,80 +627,41 @@ impl<'a> JointProblem<'a> {
         let s0 = a.view((NUM_PARAMS, NUM_PARAMS), (nz, nz)) - a_tz.transpose() * &y;
         let g_t = g.rows(0, NUM_PARAMS).into_owned();
         let gt_sol = chol_tt.solve(&g_t);
-        let g_z = g.rows(NUM_PARAMS, nz) - a_tz.transpose() * &gt_sol;
-        let quad_t = g_t.dot(&gt_sol);
-        let log_det_tt: f64 = 2.0
-            * chol_tt
-                .l_dirty()
-                .diagonal()
-                .iter()
-                .map(|v| v.ln())
-                .sum::<f64>();
-        let score = |lt: &[f64; MAPS]| -> f64 {
-            let pw = lt.map(|l| (self.sigma_p / l.exp()).powi(2));
-            let mut sm = s0.clone();
-            for t in 0..3 {
-                let m = self.per_map(t);
-                for c in 0..COMPONENTS {
-                    let o = self.offset(t, c) - NUM_PARAMS;
-                    let mut block = sm.view_mut((o, o), (m, m));
-                    block += &self.gauges[t].penalty * pw[COMPONENTS * t + c];
-                }
-            }
-            let Some(chol) = sm.cholesky() else {
-                return f64::INFINITY;
-            };
-            let quad = quad_t + g_z.dot(&chol.solve(&g_z));
-            let fitted = ev.cost + reg_cost0 - quad;
-            let log_det_a = log_det_tt
-                + 2.0
-                    * chol
-                        .l_dirty()
-                        .diagonal()
-                        .iter()
-                        .map(|v| v.ln())
-                        .sum::<f64>();
-            let log_det_r: f64 = pw
-                .iter()
-                .enumerate()
-                .map(|(x, w)| {
-                    self.penalty_eigen[x / COMPONENTS]
-                        .iter()
-                        .map(|mu| (w * mu + self.ridge_w).ln())
-                        .sum::<f64>()
+        let problem = RoughnessProblem {
+            s0,
+            g_z: g.rows(NUM_PARAMS, nz) - a_tz.transpose() * &gt_sol,
+            quad_t: g_t.dot(&gt_sol),
+            log_det_tt: 2.0
+                * chol_tt
+                    .l_dirty()
+                    .diagonal()
+                    .iter()
+                    .map(|v| v.ln())
+                    .sum::<f64>(),
+            cost0: ev.cost + reg_cost0,
+            rows: ev.rows as f64,
+            sigma_p: self.sigma_p,
+            ridge_w: self.ridge_w,
+            maps: (0..MAPS)
+                .map(|x| {
+                    let t = x / COMPONENTS;
+                    (self.offset(t, x % COMPONENTS) - NUM_PARAMS, t)
                 })
-                .sum();
-            let value = rows * fitted.max(f64::MIN_POSITIVE).ln() + log_det_a - log_det_r;
-            if value.is_finite() {
-                value
-            } else {
-                f64::INFINITY
-            }
+                .collect(),
+            // One τ per kind of error, shared by the three tracks (see the module
+            // documentation of `roughness`).
+            groups: (0..COMPONENTS)
+                .map(|c| (0..3).map(|t| COMPONENTS * t + c).collect())
+                .collect(),
+            penalties: std::array::from_fn(|t| &self.gauges[t].penalty),
+            penalty_eigen: &self.penalty_eigen,
         };
-        // One τ for all maps on the grid, then each map on its own around it.
-        let common: Vec<f64> = (0..GRID)
-            .map(|i| score(&[lo + step * i as f64; MAPS]))
-            .collect();
-        let (best, value) = minimum(&common);
-        if !value.is_finite() {
-            return Err(CalibrationError::NonFinite.into());
-        }
-        let mut lt = [lo + step * best as f64; MAPS];
-        for c in 0..MAPS {
-            let centre = lt[c];
-            let local: Vec<f64> = (0..3)
-                .map(|k| {
-                    let mut x = lt;
-                    x[c] = (centre + step * (k as f64 - 1.0)).clamp(lo, hi);
-                    score(&x)
-                })
-                .collect();
-            let (k, _) = minimum(&local);
-            lt[c] = (centre + step * (k as f64 - 1.0) + refine(&local, k, step)).clamp(lo, hi);
-        }
-        Ok(lt.map(f64::exp))
+        let tau = problem.choose().ok_or(CalibrationError::NonFinite)?;
+        Ok(std::array::from_fn(|x| tau[x]))
     }
-    /// Levenberg–Marquardt from the straight solution with flat maps.
+    /// Levenberg–Marquardt from the straight solution with flat maps. A last step whose
+    /// predicted decrease is below the tolerance is taken unevaluated: the residual statistics
+    /// and the σ bands are those of the point before it (they differ by ~1e-7 relative).
     fn solve(&self) -> Result<JointSolution, GeneralCalibrationError> {
         let n = self.dim();
         let mut p = DVector::zeros(n);
@@ -737,6 +691,16 @@ impl<'a> JointProblem<'a> {
                 continue;
             };
             let step = -chol.solve(&g);
+            // The decrease the Gauss–Newton model predicts (cost Σr², g half its gradient).
+            // Below the tolerance the step is taken without evaluating it: the problem is
+            // nearly linear there (a bent-track campaign's third step moves the parameters by
+            // ~2 µm and decreases the cost by ~1e-7, as predicted), and the robot it gives is
+            // evaluated on every pose by the adequacy test after the fit.
+            let predicted = -(2.0 * g.dot(&step) + step.dot(&(&a * &step)));
+            if lambda <= 1e-9 && predicted < COST_TOLERANCE * total {
+                p += &step;
+                break;
+            }
             let trial = &p + &step;
             evaluations += 1;
             let mut trial_ws = ws.clone();
@@ -860,7 +824,7 @@ impl<'a> JointProblem<'a> {
 
 /// $L^{-1}$ of a lower-triangular `l` with a positive diagonal (column by column, forward
 /// substitution on the nonzero part only: $n^3/6$ multiply-adds).
-fn lower_inverse(l: &DMatrix<f64>) -> DMatrix<f64> {
+pub(super) fn lower_inverse(l: &DMatrix<f64>) -> DMatrix<f64> {
     let n = l.nrows();
     let mut x = DMatrix::zeros(n, n);
     let ls = l.as_slice();
@@ -882,31 +846,6 @@ fn lower_inverse(l: &DMatrix<f64>) -> DMatrix<f64> {
         }
     }
     x
-}
-
-/// Index and value of the smallest entry.
-fn minimum(values: &[f64]) -> (usize, f64) {
-    values
-        .iter()
-        .copied()
-        .enumerate()
-        .min_by(|a, b| a.1.total_cmp(&b.1))
-        .unwrap_or((0, f64::INFINITY))
-}
-
-/// The parabola's shift of the minimum at `k` of equally spaced `values` (spacing `h`),
-/// within ±h; 0 at an end or without curvature.
-fn refine(values: &[f64], k: usize, h: f64) -> f64 {
-    if k == 0 || k + 1 >= values.len() {
-        return 0.0;
-    }
-    let (y0, y1, y2) = (values[k - 1], values[k], values[k + 1]);
-    let curvature = y0 - 2.0 * y1 + y2;
-    if curvature > 0.0 && curvature.is_finite() {
-        (0.5 * h * (y0 - y2) / curvature).clamp(-h, h)
-    } else {
-        0.0
-    }
 }
 
 #[cfg(test)]

@@ -29,6 +29,7 @@ mod design;
 mod fit;
 pub mod gauge;
 mod options;
+mod roughness;
 
 pub use adequacy_test::{
     Adequacy, ResidualBin, TrackPattern, adequacy, general_adequacy, residuals,
