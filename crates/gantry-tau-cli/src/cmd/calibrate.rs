@@ -58,6 +58,16 @@ pub enum TrackMapSelection {
     Always,
 }
 
+/// `--orientation-mount`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum OrientationMount {
+    /// The probe's axes are the plate's; a constant offset over 1.15° is refused.
+    Known,
+    /// The probe sits on the plate turned by an unknown constant rotation, estimated with the
+    /// fit (the orientations then inform it only through how the plate turns between poses).
+    Estimated,
+}
+
 /// `--units`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Units {
@@ -184,6 +194,9 @@ pub struct Args {
     /// General model: ignore the `rx,ry,rz` columns.
     #[arg(long)]
     pub no_orientation: bool,
+    /// General model: how the measured orientations (a 6-DOF probe's) sit on the plate.
+    #[arg(long, value_enum, default_value = "known")]
+    pub orientation_mount: OrientationMount,
     /// General model: fit per-track error maps (positioning and straightness as cubic
     /// B-splines of q with KNOTS knots over the data's range, default 16) jointly with the 69
     /// parameters; written into the robot file (`[tracks.error_map]`).
@@ -194,7 +207,8 @@ pub struct Args {
     #[arg(long, value_enum, default_value = "auto")]
     pub track_map_selection: TrackMapSelection,
     /// General model, `--track-maps`: the maps' roughness prior τ (m; the σ of a second
-    /// difference of their coefficients). Default: chosen per map by the marginal likelihood.
+    /// difference of their coefficients). Default: chosen by the marginal likelihood, one per
+    /// kind of error (positioning, horizontal and vertical straightness) for the three tracks.
     #[arg(long)]
     pub track_map_roughness: Option<f64>,
     /// General model: level of the adequacy test (χ² of the residuals against --tcp-sigma).
@@ -274,6 +288,7 @@ fn options(args: &Args) -> Result<CalibrateOptions> {
         tcp_sigma: args.tcp_sigma,
         orientation_sigma: args.orientation_sigma,
         no_orientation: args.no_orientation,
+        orientation_mount: same(args.orientation_mount)?,
         track_maps: args.track_maps,
         track_map_selection: same(args.track_map_selection)?,
         track_map_roughness: args.track_map_roughness,

@@ -7,7 +7,7 @@ use anyhow::Result;
 use gantry_tau::api::instruments::{
     Instruments, InstrumentsOptions, InstrumentsRequest, calibrate_instruments, instrument_data,
 };
-use gantry_tau::calibration::LengthUnit;
+use gantry_tau::calibration::{LengthUnit, OrientationMount};
 
 use crate::cmd::calibrate::Units;
 use crate::common::{MAX_CSV_BYTES, MAX_LINE_BYTES, RobotArg, read_text};
@@ -50,6 +50,9 @@ pub struct Args {
     /// σ of a tracker TCP coordinate, m.
     #[arg(long, default_value_t = 25e-6)]
     pub tcp_sigma: f64,
+    /// How the tracker's measured orientations (a 6-DOF probe's) sit on the plate.
+    #[arg(long, value_enum, default_value = "known")]
+    pub orientation_mount: super::calibrate::OrientationMount,
     /// Hold a gauge the data do not determine (the scale) at the nominal and say so, instead
     /// of refusing (exit 1).
     #[arg(long)]
@@ -82,6 +85,10 @@ pub fn run(args: &Args) -> Result<()> {
         ballbar_sigma: args.ballbar_sigma,
         probe_sigma: args.probe_sigma,
         tcp_sigma: args.tcp_sigma,
+        orientation_mount: match args.orientation_mount {
+            super::calibrate::OrientationMount::Known => OrientationMount::Known,
+            super::calibrate::OrientationMount::Estimated => OrientationMount::Estimated,
+        },
         force: args.force,
         gauge_limit: args.gauge_limit,
         priors: args

@@ -322,3 +322,63 @@ fn calibrate_explicit_that_cannot_refit_exits_1_and_writes_nothing() {
     assert!(!out.exists());
     assert!(!dir.path().join("cal-tracker.toml").exists());
 }
+
+/// A campaign whose 6-DOF probe sits on the plate turned by 20°: `calibrate --model general`
+/// refuses its orientations as mounted known (naming the offset and the option), and with
+/// `--orientation-mount estimated` fits and reports the mounting.
+#[test]
+fn a_probe_turned_on_the_plate_is_refused_unless_its_mounting_is_estimated() {
+    use gantry_tau::calibration::{CampaignOptions, TrackerFrame, generate};
+    use gantry_tau::math::{Vec3, exp_so3, log_so3};
+    use gantry_tau::robot::{ChainModel, samples};
+    let nominal = samples::lth_prototype();
+    let campaign = generate(
+        &nominal,
+        &ChainModel::nonparallel(&nominal),
+        &TrackerFrame::paper_like(),
+        &CampaignOptions {
+            poses: 120,
+            layers: 4,
+            record_orientation: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let mount = exp_so3(&(Vec3::new(0.0, 0.6, 0.8) * 20f64.to_radians()));
+    let mut csv = String::from("q1,q2,q3,x,y,z,rx,ry,rz\n");
+    for m in &campaign.measurements.measurements {
+        let r = log_so3(&(exp_so3(&m.orientation.unwrap()) * mount));
+        csv.push_str(&format!(
+            "{},{},{},{},{},{},{},{},{}\n",
+            m.q.x, m.q.y, m.q.z, m.tcp.x, m.tcp.y, m.tcp.z, r.x, r.y, r.z
+        ));
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("six_dof.csv");
+    std::fs::write(&data, csv).unwrap();
+    let out = gantry()
+        .args(["calibrate", "--model", "general", "--data"])
+        .arg(&data)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{err}");
+    assert!(
+        err.contains("constant rotation of 20.0") && err.contains("--orientation-mount estimated"),
+        "{err}"
+    );
+    let v = json(&[
+        "calibrate",
+        "--json",
+        "--model",
+        "general",
+        "--orientation-mount",
+        "estimated",
+        "--data",
+        data.to_str().unwrap(),
+    ]);
+    let angle = v["general"]["parameters"]["orientation_mount"]["angle_deg"]
+        .as_f64()
+        .unwrap();
+    assert!((angle - 20.0).abs() < 0.05, "{angle}");
+}

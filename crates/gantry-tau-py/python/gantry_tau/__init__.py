@@ -118,7 +118,9 @@ def calibrate(nominal, q=None, tcp=None, *, data=None, joints=None, out=None, pr
     ``parallel_direction``, ``outliers``, ``force``, ``frame``, ``explicit``,
     ``max_iterations``, ``floor_sigma``, ``floor_trials``, ``units``, ``columns`` and the
     general model's ``priors`` (a TOML file, or a dict of its keys), ``general_fit``,
-    ``prior_factor``, ``tcp_sigma``, ``orientation_sigma``, ``no_orientation``, its track
+    ``prior_factor``, ``tcp_sigma``, ``orientation_sigma``, ``no_orientation``,
+    ``orientation_mount`` (``known``, or ``estimated``: a 6-DOF probe turned on the plate by an
+    unknown rotation, reported as ``general.report.orientation_mount``), its track
     error maps ``track_maps`` (knots per map, e.g. 16; ``None``: straight tracks),
     ``track_map_selection`` (``auto``: only when the adequacy test fails, or ``always``),
     ``track_map_roughness`` (m; ``None``: chosen by the marginal likelihood) and the

@@ -145,6 +145,7 @@ def calibrate_instruments(robot: RobotArg = None, *, ballbar: Optional[PathType]
                           ballbar_length_known: bool = False, ballbar_sigma: float = 1e-6,
                           probe_sigma: float = 1e-6, tcp_sigma: float = 25e-6,
                           orientation_sigma: float = 1e-4, no_orientation: bool = False,
+                          orientation_mount: Literal["known", "estimated"] = "known",
                           force: bool = False, gauge_limit: float = 10e-6,
                           priors: Optional[dict[str, float]] = None) -> dict[str, Any]:
     """``gantry-tau calibrate-instruments --json``: the general model from a ballbar, a probe
@@ -209,7 +210,8 @@ def calibrate(nominal: Robot, q: Optional[ArrayLike] = None, tcp: Optional[Array
               columns: Optional[str] = None,
               general_fit: Literal["prior", "subspace"] = "prior", prior_factor: float = 1.0,
               tcp_sigma: float = 25e-6, orientation_sigma: float = 1e-4,
-              no_orientation: bool = False) -> CalibrationResult:
+              no_orientation: bool = False,
+              orientation_mount: Literal["known", "estimated"] = "known") -> CalibrationResult:
     """The calibration study of ``gantry-tau calibrate`` (every CLI option by its name)."""
 
 Controller = Callable[[float, F64, F64, F64, F64, F64], ArrayLike]

@@ -23,8 +23,8 @@ use crate::calibration::instruments::{
 };
 use crate::calibration::lm::Termination;
 use crate::calibration::{
-    GeneralOptions, LengthUnit, MeasurementSet, PriorSigmas, TrueRobotErrors, perturb,
-    perturb_joints,
+    GeneralOptions, LengthUnit, MeasurementSet, OrientationMount, PriorSigmas, TrueRobotErrors,
+    perturb, perturb_joints,
 };
 use crate::math::Vec3;
 use crate::robot::{ChainModel, Robot};
@@ -50,6 +50,8 @@ pub struct InstrumentsOptions {
     pub orientation_sigma: f64,
     /// Ignore the tracker's `rx,ry,rz` columns.
     pub no_orientation: bool,
+    /// The 6-DOF probe's mounting on the plate, `known` (default) or `estimated`.
+    pub orientation_mount: OrientationMount,
     /// Hold a gauge the data do not determine (the scale) at the nominal instead of refusing.
     pub force: bool,
     /// A gauge is determined when its σ moves a point 1 m away by at most this, m.
@@ -70,6 +72,7 @@ impl Default for InstrumentsOptions {
             tcp_sigma: i.general.position_sigma_m,
             orientation_sigma: i.general.orientation_sigma_rad,
             no_orientation: false,
+            orientation_mount: OrientationMount::Known,
             force: false,
             gauge_limit: i.gauge_limit,
             priors: None,
@@ -328,6 +331,7 @@ pub fn calibrate_instruments(request: &InstrumentsRequest) -> Result<Instruments
             position_sigma_m: o.tcp_sigma,
             orientation_sigma_rad: o.orientation_sigma,
             orientation: !o.no_orientation,
+            orientation_mount: o.orientation_mount,
             ..GeneralOptions::default()
         },
         force: o.force,

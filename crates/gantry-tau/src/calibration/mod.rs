@@ -53,8 +53,8 @@ pub use explicit::{ExplicitCalibration, calibrate_explicit};
 pub use frame::TrackerFrame;
 pub use general_fit::{
     GeneralCalibration, GeneralCalibrationError, GeneralFitMode, GeneralGuardFailure,
-    GeneralOptions, GeneralReport, calibrate_general, calibrate_general_from,
-    general_to_robot_frame,
+    GeneralOptions, GeneralReport, MOUNT_LIMIT_RAD, MountReport, OrientationMount,
+    calibrate_general, calibrate_general_from, general_to_robot_frame,
 };
 pub use general_identify::GeneralIdentifiability;
 pub use general_jacobian::{

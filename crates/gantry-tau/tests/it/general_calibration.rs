@@ -371,6 +371,93 @@ fn the_general_model_beats_the_nonparallel_one_on_robots_whose_clusters_are_not_
     }
 }
 
+/// A 6-DOF probe mounted turned on the plate by 25° ($R_{probe} = R_{plate}M$): with the
+/// mounting taken as known the fit is refused, naming the offset; estimated, it recovers $M$
+/// and the fit equals the one of the same data with the probe aligned (the estimate is
+/// equivariant), with the plate frame's rotation no longer gained from the orientations.
+#[test]
+fn a_probe_mounted_turned_is_refused_as_known_and_recovered_when_estimated() {
+    use gantry_tau::calibration::OrientationMount;
+    use gantry_tau::math::exp_so3;
+    let nominal = samples::lth_prototype();
+    let tracker = TrackerFrame::paper_like();
+    let truth = twisted(&nominal, 4);
+    let (campaign, mut aligned, vi) = campaign_of(&truth, &tracker, 25e-6, true);
+    let mut rng = StdRng::seed_from_u64(3);
+    for m in &mut aligned {
+        let n = Vec3::from_fn(|_, _| 1e-4 * rng.sample::<f64, _>(StandardNormal));
+        m.orientation = Some(log_so3(&(exp_so3(&n) * exp_so3(&m.orientation.unwrap()))));
+    }
+    let mount_vector = Vec3::new(0.2, -0.5, 0.8).normalize() * 25f64.to_radians();
+    let mount = exp_so3(&mount_vector);
+    let turned: Vec<Measurement> = aligned
+        .iter()
+        .map(|m| Measurement {
+            orientation: Some(log_so3(&(exp_so3(&m.orientation.unwrap()) * mount))),
+            ..*m
+        })
+        .collect();
+    let err = calibrate_general(&turned, &nominal, &GeneralOptions::default()).unwrap_err();
+    println!("{err}");
+    match err {
+        GeneralCalibrationError::MountedProbe { angle_deg, .. } => {
+            assert!((angle_deg - 25.0).abs() < 0.2, "{angle_deg}");
+        }
+        other => panic!("{other}"),
+    }
+    assert!(err.to_string().contains("--orientation-mount estimated"));
+    let estimated = GeneralOptions {
+        orientation_mount: OrientationMount::Estimated,
+        ..Default::default()
+    };
+    let on_turned = calibrate_general(&turned, &nominal, &estimated).unwrap();
+    let on_aligned = calibrate_general(&aligned, &nominal, &estimated).unwrap();
+    let known = calibrate_general(&aligned, &nominal, &GeneralOptions::default()).unwrap();
+    let m_turned = on_turned.report.orientation_mount.unwrap().rotation();
+    let m_aligned = on_aligned.report.orientation_mount.unwrap().rotation();
+    // The turned data's mounting is the aligned data's turned by M.
+    let off = log_so3(&(m_aligned * mount * m_turned.inverse())).norm();
+    println!(
+        "mount: estimated {:.4}°, error against the aligned estimate × M {off:.2e} rad; aligned {:.4}°",
+        on_turned.report.orientation_mount.unwrap().angle_deg,
+        on_aligned.report.orientation_mount.unwrap().angle_deg
+    );
+    assert!(off < 1e-9, "{off:e}");
+    let sigma = PriorSigmas::default().per_param();
+    let worst = on_turned
+        .params
+        .values()
+        .iter()
+        .zip(on_aligned.params.values())
+        .zip(&sigma)
+        .map(|((a, b), s)| ((a - b) / s).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        worst < 1e-6,
+        "largest parameter difference {worst:e} prior σ"
+    );
+    // What M absorbs is no longer gained from the orientations.
+    let plate_gained = |c: &gantry_tau::calibration::GeneralCalibration| {
+        c.report
+            .gained_with_orientation
+            .iter()
+            .filter(|g| g.words.starts_with("the plate frame's rotation"))
+            .count()
+    };
+    assert_eq!(plate_gained(&known), 3);
+    assert_eq!(plate_gained(&on_turned), 0);
+    let (e_turned, e_known) = (
+        truth_error(&on_turned.robot, &campaign, &vi),
+        truth_error(&known.robot, &campaign, &vi),
+    );
+    println!(
+        "truth error: mounting estimated {:.4} mm, known (aligned probe) {:.4} mm",
+        e_turned * 1e3,
+        e_known * 1e3
+    );
+    assert!(e_turned < 1.5 * e_known, "{e_turned:e} vs {e_known:e}");
+}
+
 #[test]
 fn orientation_measurements_identify_the_plate_frame_and_the_robot_frame_turns() {
     let nominal = samples::lth_prototype();

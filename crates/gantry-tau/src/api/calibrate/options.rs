@@ -7,8 +7,8 @@ use crate::calibration::import::LengthUnit;
 use crate::calibration::lm::LmOptions;
 use crate::calibration::track_maps::{MapSelection, TrackMapOptions};
 use crate::calibration::{
-    CalibrationOptions, GeneralFitMode, GeneralOptions, OutlierOptions, OutlierPolicy,
-    ParallelDirection, PriorSigmas, ScaleMode, Split,
+    CalibrationOptions, GeneralFitMode, GeneralOptions, OrientationMount, OutlierOptions,
+    OutlierPolicy, ParallelDirection, PriorSigmas, ScaleMode, Split,
 };
 use crate::math::Vec3;
 
@@ -110,6 +110,9 @@ pub struct CalibrateOptions {
     pub orientation_sigma: f64,
     /// General model: ignore the measured orientations.
     pub no_orientation: bool,
+    /// General model: the 6-DOF probe's mounting on the plate, `known` (default) or
+    /// `estimated`.
+    pub orientation_mount: OrientationMount,
     /// General model: fit per-track error maps with this many knots per map
     /// ([`crate::calibration::track_maps`]; `None`: straight tracks only).
     pub track_maps: Option<usize>,
@@ -145,6 +148,7 @@ impl Default for CalibrateOptions {
             tcp_sigma: 25e-6,
             orientation_sigma: 1e-4,
             no_orientation: false,
+            orientation_mount: OrientationMount::Known,
             track_maps: None,
             track_map_selection: MapSelection::Auto,
             track_map_roughness: None,
@@ -320,6 +324,7 @@ impl CalibrateOptions {
             orientation: !self.no_orientation,
             position_sigma_m: self.tcp_sigma,
             orientation_sigma_rad: self.orientation_sigma,
+            orientation_mount: self.orientation_mount,
             ..GeneralOptions::default()
         };
         let maps = TrackMapOptions {

@@ -9,7 +9,7 @@ use crate::calibration::data::Measurement;
 use crate::calibration::general_identify::{
     GeneralIdentifiability, eigen_basis, subspace_of, subspace_of_normal,
 };
-use crate::calibration::general_jacobian::GeneralModel;
+use crate::calibration::general_jacobian::{GeneralModel, measure};
 use crate::calibration::general_params::{GeneralParams, NUM_PARAMS};
 use crate::calibration::guard::{GuardCheck, GuardLimits, pose_hint};
 use crate::calibration::normal_lm::minimize_normal_from;
@@ -17,13 +17,14 @@ use crate::calibration::per_chain::{
     CalibrationError, ModelCalibration, calibrate_nonparallel, to_robot_frame,
 };
 use crate::calibration::robust::normalised_sqrt_axis_weights;
-use crate::math::{Vec3, finite_values};
+use crate::kinematics::Workspace;
+use crate::math::{Rot3, Vec3, exp_so3, finite_values, log_so3};
 use crate::robot::{ChainModel, Robot};
 
-use super::options::{GeneralFitMode, GeneralOptions};
+use super::options::{GeneralFitMode, GeneralOptions, MOUNT_LIMIT_RAD, OrientationMount};
 use super::problem::{Map, P69, Problem};
 use super::result::{
-    GeneralCalibration, GeneralCalibrationError, GeneralGuardFailure, GeneralReport,
+    GeneralCalibration, GeneralCalibrationError, GeneralGuardFailure, GeneralReport, MountReport,
 };
 use super::subspace::{
     gained_combinations, guard, max_tcp_sigma, restrict, scaled, scaled_normal, std_devs,
@@ -123,18 +124,40 @@ pub(super) fn fit(
             with_orientation += 1;
         }
     }
+    let model0 = GeneralModel::new(theta0.clone(), nominal)?;
+    let start_error = |(index, reason)| GeneralCalibrationError::Start { index, reason };
+    let estimate_mount =
+        with_orientation > 0 && options.orientation_mount == OrientationMount::Estimated;
+    let mount = if with_orientation > 0 {
+        let offset = mean_orientation_offset(used, &model0).map_err(start_error)?;
+        let v = log_so3(&offset);
+        if !estimate_mount && v.norm() > MOUNT_LIMIT_RAD {
+            let axis = v.normalize();
+            return Err(GeneralCalibrationError::MountedProbe {
+                angle_deg: v.norm().to_degrees(),
+                axis: [axis.x, axis.y, axis.z],
+            });
+        }
+        if estimate_mount {
+            offset
+        } else {
+            Rot3::identity()
+        }
+    } else {
+        Rot3::identity()
+    };
     let mut problem = Problem {
         data: used,
         sw: normalised_sqrt_axis_weights(used),
         orient_w,
+        mount,
+        estimate_mount,
         rows,
         template: nominal,
         theta0: theta0.values().to_vec(),
         map: Map::Prior { w: Vec::new() },
         workspaces: used.iter().map(|_| Mutex::default()).collect(),
     };
-    let model0 = GeneralModel::new(theta0.clone(), nominal)?;
-    let start_error = |(index, reason)| GeneralCalibrationError::Start { index, reason };
     // One pass at the start gives its identifiable subspace, the TCP rows' Jacobian (for the
     // σ of the predicted TCP) and the solver's first normal equations.
     let (data0, j0) = problem.data_normal(&model0, true).map_err(start_error)?;
@@ -244,6 +267,16 @@ pub(super) fn fit(
     } else {
         (None, Vec::new())
     };
+    // The mounting at the solution: the start's, turned by the step its elimination implies
+    // there.
+    let orientation_mount = if estimate_mount {
+        let model = GeneralModel::new(theta.clone(), nominal)?;
+        let (at_solution, _) = problem.data_normal(&model, false).map_err(start_error)?;
+        let step = at_solution.mount_step.ok_or(CalibrationError::NonFinite)?;
+        Some(MountReport::of(&(problem.mount * exp_so3(&step))))
+    } else {
+        None
+    };
     let std_dev = std_devs(&sub, &sigma, residual_sigma);
     let max_tcp_sigma_m = max_tcp_sigma(&j0, &sub, residual_sigma);
     let robot_meas = theta.frame().transform_robot(
@@ -265,6 +298,7 @@ pub(super) fn fit(
         max_tcp_sigma_m,
         outliers: start.report.outliers.clone(),
         guard: Vec::new(),
+        orientation_mount,
     };
     if !finite_report(&report) {
         return Err(CalibrationError::NonFinite.into());
@@ -291,6 +325,33 @@ pub(super) fn fit(
         start,
         report,
     })
+}
+
+/// The mean rotation $\bar M$ (Karcher mean, three Gauss–Newton steps from the first pose's)
+/// of $R_{model,k}^T R_{measured,k}$ over the poses with an orientation: the constant offset
+/// between the measured orientations and those of `model`.
+fn mean_orientation_offset(
+    used: &[Measurement],
+    model: &GeneralModel,
+) -> Result<Rot3, (usize, String)> {
+    let mut ws = Workspace::default();
+    let mut relative = Vec::new();
+    for (k, m) in used.iter().enumerate() {
+        if let Some(or) = m.orientation {
+            let (_, rotation) = measure(model, &m.q, &mut ws).map_err(|e| (k, e.to_string()))?;
+            relative.push(rotation.inverse() * exp_so3(&or));
+        }
+    }
+    let mut mean = relative.first().copied().unwrap_or_else(Rot3::identity);
+    for _ in 0..3 {
+        let step = relative
+            .iter()
+            .map(|r| log_so3(&(mean.inverse() * r)))
+            .sum::<Vec3>()
+            / relative.len().max(1) as f64;
+        mean *= exp_so3(&step);
+    }
+    Ok(mean)
 }
 
 /// The error of a start whose σ-scaled Jacobian has rank 0 (nothing identifiable, e.g. all

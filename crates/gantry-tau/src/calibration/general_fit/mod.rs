@@ -38,6 +38,9 @@ mod subspace;
 pub use fit::{calibrate_general, calibrate_general_from};
 pub use frame::general_to_robot_frame;
 pub use options::{
-    GeneralFitMode, GeneralOptions, PRIOR_FACTOR_RANGE, RANK_TOLERANCE_RANGE, SIGMA_RANGE,
+    GeneralFitMode, GeneralOptions, MOUNT_LIMIT_RAD, OrientationMount, PRIOR_FACTOR_RANGE,
+    RANK_TOLERANCE_RANGE, SIGMA_RANGE,
 };
-pub use result::{GeneralCalibration, GeneralCalibrationError, GeneralGuardFailure, GeneralReport};
+pub use result::{
+    GeneralCalibration, GeneralCalibrationError, GeneralGuardFailure, GeneralReport, MountReport,
+};

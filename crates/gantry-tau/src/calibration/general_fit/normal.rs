@@ -4,6 +4,7 @@
 use nalgebra::{DMatrix, DVector};
 
 use crate::calibration::general_params::NUM_PARAMS;
+use crate::math::{Mat3, Vec3};
 
 /// The weighted measurement rows of a block of poses and their Jacobian by θ: the TCP rows
 /// (3 per pose, in pose order) and the orientation rows (3 per pose with a used orientation).
@@ -12,6 +13,9 @@ pub(super) struct Rows {
     pub(super) j_tcp: DMatrix<f64>,
     pub(super) r_rot: DVector<f64>,
     pub(super) j_rot: DMatrix<f64>,
+    /// The orientation rows' columns of the probe's mounting rotation (3), when it is
+    /// estimated; else no rows.
+    pub(super) b_rot: DMatrix<f64>,
 }
 
 /// $V$, $J^TJ$ and $J^Tr$ of the measurement rows at one θ (without the prior or pin rows).
@@ -24,6 +28,11 @@ pub(super) struct DataNormal {
     pub(super) jtj_rot: DMatrix<f64>,
     /// $J^Tr$ of all rows.
     pub(super) jtr: DVector<f64>,
+    /// The mounting columns' sums $B^TB$, $B^TJ$, $B^Tr$ over the orientation rows (zero when
+    /// the mounting is known).
+    pub(super) mount: (Mat3, DMatrix<f64>, Vec3),
+    /// The mounting's step of [`DataNormal::eliminate_mount`], once eliminated.
+    pub(super) mount_step: Option<Vec3>,
 }
 
 impl DataNormal {
@@ -33,6 +42,8 @@ impl DataNormal {
             jtj_tcp: DMatrix::zeros(NUM_PARAMS, NUM_PARAMS),
             jtj_rot: DMatrix::zeros(NUM_PARAMS, NUM_PARAMS),
             jtr: DVector::zeros(NUM_PARAMS),
+            mount: (Mat3::zeros(), DMatrix::zeros(3, NUM_PARAMS), Vec3::zeros()),
+            mount_step: None,
         }
     }
     /// Adds the rows' shares (dense products, matrixmultiply, not nalgebra's dot-product
@@ -44,6 +55,13 @@ impl DataNormal {
             self.parts[1] += rows.r_rot.norm_squared();
             add_upper(&mut self.jtj_rot, &mut self.jtr, &rows.j_rot, &rows.r_rot);
         }
+        if rows.b_rot.nrows() > 0 {
+            let bt = rows.b_rot.transpose();
+            let (btb, btj, btr) = &mut self.mount;
+            *btb += Mat3::from_iterator((&bt * &rows.b_rot).iter().copied());
+            btj.gemm(1.0, &bt, &rows.j_rot, 1.0);
+            *btr += Vec3::from_iterator((&bt * &rows.r_rot).iter().copied());
+        }
     }
     pub(super) fn merge(mut self, other: Self) -> Self {
         self.parts[0] += other.parts[0];
@@ -51,7 +69,27 @@ impl DataNormal {
         self.jtj_tcp += other.jtj_tcp;
         self.jtj_rot += other.jtj_rot;
         self.jtr += other.jtr;
+        self.mount.0 += other.mount.0;
+        self.mount.1 += other.mount.1;
+        self.mount.2 += other.mount.2;
         self
+    }
+    /// Eliminates the probe's mounting rotation (Schur complement of its three columns, after
+    /// [`mirror_upper`]): $J^TJ \mathrel{-}= (B^TJ)^T(B^TB)^{-1}B^TJ$, the same for $J^Tr$ and
+    /// the cost, so that the normal equations are those of the residuals minimised over the
+    /// mounting (variable projection, Kaufman's form). Returns the mounting's step $\delta$
+    /// ($M \to M\exp(\delta)$); `None` without mounting columns.
+    pub(super) fn eliminate_mount(&mut self) -> Option<Vec3> {
+        let (btb, btj, btr) = &self.mount;
+        let inv = btb.try_inverse().filter(|_| btb.amax() > 0.0)?;
+        let inv = DMatrix::from_iterator(3, 3, inv.iter().copied());
+        let btr = DVector::from_iterator(3, btr.iter().copied());
+        let x = &inv * btj;
+        self.jtj_rot -= btj.transpose() * &x;
+        self.jtr -= x.transpose() * &btr;
+        let step = -(&inv * &btr);
+        self.parts[1] = (self.parts[1] + btr.dot(&step)).max(0.0);
+        Some(Vec3::new(step[0], step[1], step[2]))
     }
     /// $V$ of all measurement rows.
     pub(super) fn cost(&self) -> f64 {

@@ -1,7 +1,7 @@
 //! The options of the general fit ([`GeneralOptions`], [`GeneralFitMode`]), their defaults,
 //! ranges and check.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::calibration::general_params::PriorSigmas;
 use crate::calibration::lm::LmOptions;
@@ -20,6 +20,20 @@ pub enum GeneralFitMode {
         /// $10^3$ nearly none (an exact fit of noise-free data).
         factor: f64,
     },
+}
+
+/// How a measured orientation (a 6-DOF probe's) relates to the plate frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OrientationMount {
+    /// The probe's axes are the plate frame's (default): a measured orientation is the plate's.
+    #[default]
+    Known,
+    /// The probe sits on the plate turned by an unknown constant rotation $M$
+    /// ($R_{probe} = R_{plate} M$), estimated with the fit. The orientations then inform the
+    /// fit only through how the plate turns from pose to pose; the plate frame's own rotation
+    /// (which $M$ absorbs) is left to the priors, as with positions alone.
+    Estimated,
 }
 
 /// Options of [`calibrate_general`](super::calibrate_general).
@@ -46,7 +60,16 @@ pub struct GeneralOptions {
     pub position_sigma_m: f64,
     /// σ of a measured orientation component, rad. Default $10^{-4}$ (0.006°).
     pub orientation_sigma_rad: f64,
+    /// The probe's mounting on the plate. Default [`OrientationMount::Known`]; with it, a
+    /// constant offset of more than [`MOUNT_LIMIT_RAD`] between the measured and the modelled
+    /// orientations is refused ([`super::GeneralCalibrationError::MountedProbe`]).
+    pub orientation_mount: OrientationMount,
 }
+
+/// The largest constant offset between the measured orientations and those of the start model
+/// that [`OrientationMount::Known`] accepts, rad (20 mrad, 1.15°: a robot's geometric errors
+/// turn its plate by ~1 mrad).
+pub const MOUNT_LIMIT_RAD: f64 = 0.02;
 
 impl Default for GeneralOptions {
     fn default() -> Self {
@@ -68,6 +91,7 @@ impl Default for GeneralOptions {
             orientation: true,
             position_sigma_m: 25e-6,
             orientation_sigma_rad: 1e-4,
+            orientation_mount: OrientationMount::Known,
         }
     }
 }

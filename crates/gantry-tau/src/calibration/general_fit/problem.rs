@@ -10,7 +10,7 @@ use crate::calibration::general_jacobian::{GeneralModel, predict_factored};
 use crate::calibration::general_params::{GeneralParams, NUM_PARAMS};
 use crate::calibration::normal_lm::{Normal, NormalEquations};
 use crate::kinematics::Workspace;
-use crate::math::{Mat3, exp_so3, left_jacobian_inv_so3, log_so3};
+use crate::math::{Mat3, Rot3, exp_so3, left_jacobian_inv_so3, log_so3};
 use crate::robot::Robot;
 
 use super::normal::{DataNormal, Rows, mirror_upper};
@@ -34,6 +34,11 @@ pub(super) struct Problem<'a> {
     pub(super) sw: Vec<crate::math::Vec3>,
     /// σ_p/σ_o, or 0 without orientation rows.
     pub(super) orient_w: f64,
+    /// The probe's mounting rotation $M$ the orientations are compared with
+    /// ($\log(R_{model} M R_{measured}^T)$; the identity when it is known).
+    pub(super) mount: Rot3,
+    /// Whether the mounting is eliminated from the normal equations (estimated).
+    pub(super) estimate_mount: bool,
     /// Measurement rows.
     pub(super) rows: usize,
     pub(super) template: &'a Robot,
@@ -82,6 +87,7 @@ impl Problem<'_> {
             j_tcp: DMatrix::zeros(3 * n, NUM_PARAMS),
             r_rot: DVector::zeros(3 * n_rot),
             j_rot: DMatrix::zeros(3 * n_rot, NUM_PARAMS),
+            b_rot: DMatrix::zeros(if self.estimate_mount { 3 * n_rot } else { 0 }, 3),
         };
         let mut previous: Option<Workspace> = None;
         let mut o = 0;
@@ -105,8 +111,15 @@ impl Problem<'_> {
             if let (true, Some(or)) = (self.has_orientation(k), m.orientation) {
                 // The orientation rows take the pose's mean weight.
                 let w = (s.norm_squared() / 3.0).sqrt() * self.orient_w;
-                let e = log_so3(&(rotation * exp_so3(&or).inverse()));
+                let measured = exp_so3(&or);
+                let e = log_so3(&(rotation * self.mount * measured.inverse()));
                 rows.r_rot.fixed_rows_mut::<3>(3 * o).copy_from(&(e * w));
+                if self.estimate_mount {
+                    // M → M exp(δ): e → e + J_r⁻¹(e) R_measured δ, J_r⁻¹(e) = J_l⁻¹(−e).
+                    rows.b_rot
+                        .fixed_view_mut::<3, 3>(3 * o, 0)
+                        .copy_from(&(left_jacobian_inv_so3(&-e) * measured.matrix() * w));
+                }
                 f.write_rows(
                     &(left_jacobian_inv_so3(&e) * w),
                     true,
@@ -159,6 +172,9 @@ impl Problem<'_> {
         }
         mirror_upper(&mut total.jtj_tcp);
         mirror_upper(&mut total.jtj_rot);
+        if self.estimate_mount {
+            total.mount_step = total.eliminate_mount();
+        }
         let jacobian = keep.then(|| {
             let mut j = DMatrix::zeros(3 * n, NUM_PARAMS);
             let mut i = 0;

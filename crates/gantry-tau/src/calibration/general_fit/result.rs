@@ -4,6 +4,7 @@
 use serde::Serialize;
 use thiserror::Error;
 
+use crate::calibration::data::Measurement;
 use crate::calibration::general_identify::{Combination, GeneralIdentifiability, Status};
 use crate::calibration::general_params::{GeneralParams, ParamGroup, group};
 use crate::calibration::guard::GuardCheck;
@@ -57,6 +58,18 @@ pub enum GeneralCalibrationError {
     /// The guard failed.
     #[error(transparent)]
     NotIdentifiable(Box<GeneralGuardFailure>),
+    /// The measured orientations differ from the start model's by a constant rotation larger
+    /// than [`super::MOUNT_LIMIT_RAD`] while the probe's mounting is taken as known.
+    #[error(
+        "the measured orientations differ from the model's by a constant rotation of {angle_deg:.2}° about ({:.3}, {:.3}, {:.3}): a 6-DOF probe mounted turned on the plate; estimate its mounting (orientation_mount = \"estimated\", CLI --orientation-mount estimated) or leave the orientations out (--no-orientation)",
+        axis[0], axis[1], axis[2]
+    )]
+    MountedProbe {
+        /// The offset's angle, degrees.
+        angle_deg: f64,
+        /// Its axis (unit, measurement frame).
+        axis: [f64; 3],
+    },
 }
 
 impl From<ModelError> for GeneralCalibrationError {
@@ -100,6 +113,35 @@ pub struct GeneralReport {
     pub outliers: OutlierReport,
     /// Failed checks of the guard (empty when it passed, or listed when it is not enforced).
     pub guard: Vec<GeneralGuardFailure>,
+    /// The probe's mounting rotation, when it was estimated
+    /// ([`super::OrientationMount::Estimated`] with orientations in the data).
+    pub orientation_mount: Option<MountReport>,
+}
+
+/// The estimated mounting rotation $M$ of a 6-DOF probe on the plate ($R_{probe} = R_{plate}M$).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct MountReport {
+    /// $M$ as a rotation vector (axis × angle), rad.
+    pub rotation_vector_rad: [f64; 3],
+    /// Its angle, degrees.
+    pub angle_deg: f64,
+}
+
+impl MountReport {
+    /// The report of the rotation `m`.
+    #[must_use]
+    pub fn of(m: &crate::math::Rot3) -> Self {
+        let v = crate::math::log_so3(m);
+        Self {
+            rotation_vector_rad: [v.x, v.y, v.z],
+            angle_deg: v.norm().to_degrees(),
+        }
+    }
+    /// $M$.
+    #[must_use]
+    pub fn rotation(&self) -> crate::math::Rot3 {
+        crate::math::exp_so3(&crate::math::Vec3::from(self.rotation_vector_rad))
+    }
 }
 
 impl GeneralReport {
@@ -128,6 +170,24 @@ pub struct GeneralCalibration {
 }
 
 impl GeneralCalibration {
+    /// `data` with its orientations re-expressed as the plate's,
+    /// $\log(R_{measured} M^T)$ with the estimated mounting $M$
+    /// ([`GeneralReport::orientation_mount`]); `data` as it is when the mounting was known.
+    /// The fits that follow this one (track maps, instruments) hold the mounting there.
+    #[must_use]
+    pub fn plate_orientations(&self, data: &[Measurement]) -> Vec<Measurement> {
+        let Some(mount) = self.report.orientation_mount.map(|m| m.rotation()) else {
+            return data.to_vec();
+        };
+        data.iter()
+            .map(|m| Measurement {
+                orientation: m
+                    .orientation
+                    .map(|o| crate::math::log_so3(&(crate::math::exp_so3(&o) * mount.inverse()))),
+                ..*m
+            })
+            .collect()
+    }
     /// The result as text: the fit, the identifiable combinations in words with their σ's, what
     /// orientations add, the σ of each parameter identifiable by itself, the guard's failures.
     #[must_use]
@@ -157,6 +217,18 @@ impl GeneralCalibration {
             r.termination,
             r.max_tcp_sigma_m * 1e3
         );
+        if let Some(m) = &r.orientation_mount {
+            let [x, y, z] = m.rotation_vector_rad;
+            let axis = crate::math::Vec3::new(x, y, z)
+                .try_normalize(0.0)
+                .unwrap_or_else(crate::math::Vec3::z);
+            let _ = writeln!(
+                s,
+                "6-DOF probe mounting estimated: {:.3}° about ({:.3}, {:.3}, {:.3}) (it includes \
+                 the plate's own constant rotation, which the orientations cannot tell from it)",
+                m.angle_deg, axis.x, axis.y, axis.z
+            );
+        }
         s.push_str(&r.identifiability.text());
         if let Some(p) = &r.position_only {
             let _ = writeln!(

@@ -177,11 +177,12 @@ pub fn calibrate_instruments(
     } else {
         let g = calibrate_general(&data.tracker, nominal, &options.general)
             .map_err(|e| InstrumentError::Tracker(Box::new(e)))?;
-        let used = g
-            .start
-            .report
-            .outliers
-            .kept(&data.tracker, &g.start.report.outliers.outliers);
+        let used = g.plate_orientations(
+            &g.start
+                .report
+                .outliers
+                .kept(&data.tracker, &g.start.report.outliers.outliers),
+        );
         (used, g.start_params, g.params)
     };
     let frame_free = !tracker.is_empty();

@@ -124,7 +124,7 @@ pub fn calibrate_general_with_maps(
     maps.validate()?;
     let straight = calibrate_general(data, nominal, options)?;
     let outliers = &straight.start.report.outliers;
-    let used = outliers.kept(data, &outliers.outliers);
+    let used = straight.plate_orientations(&outliers.kept(data, &outliers.outliers));
     let test = general_adequacy(&straight, data, options.position_sigma_m, maps.significance);
     if maps.selection == MapSelection::Auto && test.adequate {
         let decision = format!(
