@@ -371,6 +371,16 @@ fn the_general_model_beats_the_nonparallel_one_on_robots_whose_clusters_are_not_
     }
 }
 
+/// Orientation noise of 0.1 mrad on every pose (the campaign records them noise-free).
+fn add_orientation_noise(data: &mut [Measurement]) {
+    use gantry_tau::math::exp_so3;
+    let mut rng = StdRng::seed_from_u64(3);
+    for m in data {
+        let n = Vec3::from_fn(|_, _| 1e-4 * rng.sample::<f64, _>(StandardNormal));
+        m.orientation = Some(log_so3(&(exp_so3(&n) * exp_so3(&m.orientation.unwrap()))));
+    }
+}
+
 /// A 6-DOF probe mounted turned on the plate by 25° ($R_{probe} = R_{plate}M$): with the
 /// mounting taken as known the fit is refused, naming the offset; estimated, it recovers $M$
 /// and the fit equals the one of the same data with the probe aligned (the estimate is
@@ -383,11 +393,7 @@ fn a_probe_mounted_turned_is_refused_as_known_and_recovered_when_estimated() {
     let tracker = TrackerFrame::paper_like();
     let truth = twisted(&nominal, 4);
     let (campaign, mut aligned, vi) = campaign_of(&truth, &tracker, 25e-6, true);
-    let mut rng = StdRng::seed_from_u64(3);
-    for m in &mut aligned {
-        let n = Vec3::from_fn(|_, _| 1e-4 * rng.sample::<f64, _>(StandardNormal));
-        m.orientation = Some(log_so3(&(exp_so3(&n) * exp_so3(&m.orientation.unwrap()))));
-    }
+    add_orientation_noise(&mut aligned);
     let mount_vector = Vec3::new(0.2, -0.5, 0.8).normalize() * 25f64.to_radians();
     let mount = exp_so3(&mount_vector);
     let turned: Vec<Measurement> = aligned
@@ -464,15 +470,7 @@ fn orientation_measurements_identify_the_plate_frame_and_the_robot_frame_turns()
     let tracker = TrackerFrame::paper_like();
     let truth = twisted(&nominal, 4);
     let (campaign, mut cal, vi) = campaign_of(&truth, &tracker, 25e-6, true);
-    // Orientation noise of 0.1 mrad (the campaign records it noise-free).
-    let mut rng = StdRng::seed_from_u64(3);
-    for m in &mut cal {
-        let o = m.orientation.unwrap();
-        let n = Vec3::from_fn(|_, _| 1e-4 * rng.sample::<f64, _>(StandardNormal));
-        m.orientation = Some(log_so3(
-            &(gantry_tau::math::exp_so3(&n) * gantry_tau::math::exp_so3(&o)),
-        ));
-    }
+    add_orientation_noise(&mut cal);
     let with = calibrate_general(&cal, &nominal, &GeneralOptions::default()).unwrap();
     let without = calibrate_general(
         &cal,

@@ -210,57 +210,10 @@ fn maps_recover_bent_tracks_and_stay_off_straight_ones() {
     let truth_robot = truth(true);
     let mut fractions = Vec::new();
     for band in &fit.bands {
-        let t = band.track - 1;
-        let c = ["along", "across_v", "across_w"]
-            .iter()
-            .position(|n| *n == band.component)
-            .unwrap();
-        let map = truth_robot.track_map(t).unwrap();
-        let truth_values: Vec<f64> = band.q.iter().map(|&q| map.components(q)[c]).collect();
-        let q: Vec<f64> = bent.cal.iter().map(|m| m.q[t]).collect();
-        let degauge = |values: &[f64], at: &[f64]| -> Vec<f64> {
-            // Least-squares line of the truth over the data's q, removed.
-            let tq: Vec<f64> = q.iter().map(|&qq| map.components(qq)[c]).collect();
-            let n = q.len() as f64;
-            let (sq, sv) = (q.iter().sum::<f64>() / n, tq.iter().sum::<f64>() / n);
-            let cov: f64 = q.iter().zip(&tq).map(|(a, b)| (a - sq) * (b - sv)).sum();
-            let var: f64 = q.iter().map(|a| (a - sq) * (a - sq)).sum();
-            let slope = cov / var;
-            values
-                .iter()
-                .zip(at)
-                .map(|(v, x)| v - (sv + slope * (x - sq)))
-                .collect()
-        };
-        let truth_free = degauge(&truth_values, &band.q);
-        let inside = band
-            .value
-            .iter()
-            .zip(&truth_free)
-            .zip(&band.sigma)
-            .filter(|((v, t), s)| (*v - *t).abs() <= 2.0 * **s)
-            .count();
-        let fraction = inside as f64 / band.q.len() as f64;
+        let q: Vec<f64> = bent.cal.iter().map(|m| m.q[band.track - 1]).collect();
+        let (inside, total) = band_coverage(band, &truth_robot, &q);
+        let fraction = inside as f64 / total as f64;
         fractions.push(fraction);
-        let outside: Vec<String> = band
-            .q
-            .iter()
-            .zip(band.value.iter().zip(&truth_free).zip(&band.sigma))
-            .filter(|(_, ((v, t), s))| (*v - *t).abs() > 2.0 * **s)
-            .map(|(q, ((v, t), s))| format!("{q:.2}:{:.1}σ", (v - t) / s))
-            .collect();
-        if !outside.is_empty() {
-            println!("  outside: {}", outside.len());
-            for i in (0..band.q.len()).step_by(20) {
-                println!(
-                    "    q {:.2} m: fit {:7.1} truth {:7.1} σ {:5.1} µm",
-                    band.q[i],
-                    band.value[i] * 1e6,
-                    truth_free[i] * 1e6,
-                    band.sigma[i] * 1e6
-                );
-            }
-        }
         println!(
             "track {} {}: {:.0} % within 2σ, edf {:.1} of {} (σ {:.1}–{:.1} µm)",
             band.track,
