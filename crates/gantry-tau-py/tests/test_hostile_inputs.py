@@ -403,6 +403,7 @@ def _calibrate(rng):
         "orientation_sigma": lambda r: _maybe(r, 1e-4),
         "no_orientation": _flag,
         "general_fit": lambda r: str(r.choice(["prior", "subspace"])),
+        "orientation_mount": lambda r: str(r.choice(["known", "estimated", "sideways"])),
         "priors": lambda r: _pick(r, [{"length_m": 1e-3}, {"length_m": -1.0}, {"nope": 1.0}]),
         "out": lambda r: _pick(r, ["c.toml", "", "/"]),
         "modle": lambda r: 1,

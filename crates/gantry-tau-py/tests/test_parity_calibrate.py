@@ -51,6 +51,8 @@ CASES = [
      {"model": "general", "general_fit": "subspace", "no_orientation": True}),
     (["--model", "general", "--prior-factor", "2", "--tcp-sigma", "3e-5"],
      {"model": "general", "prior_factor": 2.0, "tcp_sigma": 3e-5}),
+    (["--model", "general", "--orientation-mount", "estimated"],
+     {"model": "general", "orientation_mount": "estimated"}),
     (["--model", "parallel", "--parallel-direction", "mean", "--outliers", "report"],
      {"model": "parallel", "parallel_direction": "mean", "outliers": "report"}),
     (["--explicit", "--split", "every:3", "--max-iterations", "50"],
