@@ -607,3 +607,45 @@ fn bed_probe_calibration_and_klipper_export_from_the_command_line() {
             .contains("[stepper_a]")
     );
 }
+
+/// `campaign --instrument ballbar|probe` on the delta plans its pivots and plates in the
+/// delta's own work region (the Gantry-Tau's plans, moved and scaled), and
+/// `calibrate-instruments` fits the sessions it writes to about the readings' σ.
+#[test]
+fn instrument_campaigns_on_the_delta_are_planned_in_its_work_region_and_calibrate() {
+    let dir = tempfile::tempdir().unwrap();
+    for instrument in ["ballbar", "probe"] {
+        let out = dir.path().join(instrument);
+        let v = json(&[
+            "campaign",
+            "--json",
+            "--robot",
+            "linear-delta",
+            "--instrument",
+            instrument,
+            "--out",
+            s(&out),
+        ]);
+        let file = out.join(format!("{instrument}.csv"));
+        assert!(file.exists(), "{v}");
+        let mut args = vec![
+            "calibrate-instruments".to_owned(),
+            "--json".into(),
+            "--robot".into(),
+            "linear-delta".into(),
+            format!("--{instrument}"),
+            s(&file).into(),
+        ];
+        if instrument == "ballbar" {
+            let length = v["ballbar_length_m"].as_f64().expect("the bar's length");
+            // Scaled to the delta: the Gantry-Tau's 300 mm bar × its links' length ratio.
+            assert!(length > 0.02 && length < 0.1, "{length}");
+            args.extend(["--ballbar-length".into(), length.to_string()]);
+            args.push("--ballbar-length-known".into());
+        }
+        let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+        let c = json(&refs);
+        let rms = c[instrument]["rms_m"].as_f64().unwrap();
+        assert!(rms < 1.2e-6, "{instrument}: rms {rms:e}");
+    }
+}

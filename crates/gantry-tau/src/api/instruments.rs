@@ -27,7 +27,7 @@ use crate::calibration::{
     perturb, perturb_joints,
 };
 use crate::math::Vec3;
-use crate::robot::{ChainModel, Robot};
+use crate::robot::{ChainModel, Robot, WorkRegion};
 
 /// Options of `calibrate-instruments` (the CLI's names and defaults; m, rad).
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -538,9 +538,15 @@ pub fn instrument_campaign(
         }
     };
     let chain = ChainModel::nonparallel(nominal);
+    // The plans and the grid are written for the Gantry-Tau; another layout (the linear
+    // delta) gets them moved into its own work region.
+    let region = WorkRegion::of(nominal);
+    let [min, max] = region.campaign_box();
     let grid: Vec<_> = crate::calibration::campaign::grid(&crate::calibration::CampaignOptions {
         poses: 200,
         layers: 5,
+        min,
+        max,
         ..Default::default()
     })
     .iter()
@@ -559,7 +565,7 @@ pub fn instrument_campaign(
     let mut pivots = Vec::new();
     let (name, contents, samples, placements, length, known, planned) = match o.instrument {
         Instrument::Ballbar => {
-            let mut plan = BallbarPlan::lth_default(o.seed);
+            let mut plan = BallbarPlan::lth_default(o.seed).placed(&region);
             plan.samples_per_pivot = o.samples;
             plan.sigma_m = o.instrument_sigma;
             if let Some(n) = o.design_pivots {
@@ -567,7 +573,7 @@ pub fn instrument_campaign(
                 for x in [0.3, 0.75, 1.2] {
                     for y in [2.2, 2.4] {
                         for z in [-0.8, -0.6] {
-                            candidates.push(Vec3::new(x, y, z));
+                            candidates.push(region.place([x, y, z]));
                         }
                     }
                 }
@@ -607,7 +613,8 @@ pub fn instrument_campaign(
             )
         }
         Instrument::Probe => {
-            let plan = ProbePlan::lth_default(o.placements, !o.offsets_unknown, o.samples, o.seed);
+            let plan = ProbePlan::lth_default(o.placements, !o.offsets_unknown, o.samples, o.seed)
+                .placed(&region);
             let plan = ProbePlan {
                 sigma_m: o.instrument_sigma,
                 ..plan

@@ -9,7 +9,7 @@ use super::session::{BallbarSample, BallbarSession, Plate, ProbeContact, ProbeSe
 use crate::calibration::campaign::CampaignError;
 use crate::kinematics::{Workspace, chain, general};
 use crate::math::Vec3;
-use crate::robot::{ChainModel, Robot};
+use crate::robot::{ChainModel, Robot, WorkRegion};
 
 /// A ballbar session to simulate.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -52,6 +52,20 @@ impl BallbarPlan {
             sigma_m: 1e-6,
             seed,
         }
+    }
+}
+
+impl BallbarPlan {
+    /// This plan moved into `region` ([`WorkRegion::place`] for the pivots,
+    /// [`WorkRegion::length`] for the bar): unchanged on a robot of the Gantry-Tau's layout.
+    #[must_use]
+    pub fn placed(mut self, region: &WorkRegion) -> Self {
+        for p in &mut self.pivots {
+            *p = region.place([p.x, p.y, p.z]);
+        }
+        self.length_m = region.length(self.length_m);
+        self.stated_length_m = region.length(self.stated_length_m);
+        self
     }
 }
 
@@ -138,6 +152,24 @@ impl ProbePlan {
             sigma_m: 1e-6,
             seed,
         }
+    }
+}
+
+impl ProbePlan {
+    /// This plan moved into `region`: the plates' centres placed ([`WorkRegion::place`]),
+    /// their sizes and offsets scaled ([`WorkRegion::length`]), their normals kept; unchanged
+    /// on a robot of the Gantry-Tau's layout.
+    #[must_use]
+    pub fn placed(mut self, region: &WorkRegion) -> Self {
+        for plate in &mut self.plates {
+            let c = plate.centre;
+            plate.centre = region.place([c.x, c.y, c.z]);
+            plate.half_size_m = plate.half_size_m.map(|h| region.length(h));
+            for o in &mut plate.offsets_m {
+                *o = region.length(*o);
+            }
+        }
+        self
     }
 }
 
