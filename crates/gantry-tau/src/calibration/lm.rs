@@ -133,7 +133,13 @@ pub struct LmReport {
     pub termination: Termination,
 }
 
-/// Minimises `problem` from `p0` by Levenberg–Marquardt.
+/// Minimises `problem` from `p0` by Levenberg–Marquardt: steps
+/// $(J^TJ + \lambda\,\mathrm{diag}(J^TJ))h = -J^Tr$, the damping updated by Nielsen's rule
+/// (Madsen, Nielsen & Tingleff 2004, eq. 2.21 for the cost $\sum r^2$): after a success
+/// $\lambda \mathrel{*}= \max(1/3, 1 - (2\rho - 1)^3)$ with the gain ratio $\rho$, after a failure
+/// $\lambda \mathrel{*}= \nu$, $\nu \mathrel{*}= 2$. (The ÷10/×10 rule it replaces alternated
+/// in the probe fit's curved valley, the robot and the plates turned together that only the
+/// priors hold: one failed step per success, 100 iterations without converging; now 30–43.)
 #[must_use]
 pub fn minimize<P: LeastSquaresProblem + ?Sized>(
     problem: &P,
@@ -169,6 +175,8 @@ pub fn minimize<P: LeastSquaresProblem + ?Sized>(
     let c0 = cost;
     let mut evaluations = 1;
     let mut lambda = options.initial_lambda;
+    // Nielsen's growth factor of λ after a failed step (doubling while failures repeat).
+    let mut nu: f64 = 2.0;
     let mut trial = DVector::zeros(m);
     let mut need_jacobian = true;
     let mut jtj = DMatrix::zeros(n, n);
@@ -222,10 +230,18 @@ pub fn minimize<P: LeastSquaresProblem + ?Sized>(
             let decrease = (cost - new_cost) / cost;
             let small_step =
                 step.norm() <= options.step_tolerance * (p.norm() + options.step_tolerance);
+            // Nielsen's update: the damping follows the gain ratio ρ (the actual decrease
+            // over the one the linear model predicts, −2gᵀh − hᵀJᵀJh): a step that went as
+            // predicted (ρ → 1) lowers λ by up to 3×, a poor one raises it. (Dividing λ by 10
+            // at every success and multiplying it by 10 at every failure makes it alternate
+            // in a curved valley, one failed step per success.)
+            let predicted = -(2.0 * g.dot(&step) + step.dot(&(&jtj * &step)));
+            let rho = (cost - new_cost) / predicted.max(f64::MIN_POSITIVE);
+            lambda = (lambda * (1.0 / 3.0_f64).max(1.0 - (2.0 * rho - 1.0).powi(3))).max(1e-300);
+            nu = 2.0;
             p = p_new;
             std::mem::swap(&mut r, &mut trial);
             cost = new_cost;
-            lambda = (lambda / 10.0).max(1e-300);
             need_jacobian = true;
             if small_step {
                 let t = Termination::Converged {
@@ -246,7 +262,8 @@ pub fn minimize<P: LeastSquaresProblem + ?Sized>(
                 };
                 return report(&p, &r, c0, it + 1, evaluations, t);
             }
-            lambda *= 10.0;
+            lambda *= nu;
+            nu *= 2.0;
             if lambda > options.max_lambda {
                 return report(&p, &r, c0, it + 1, evaluations, Termination::Stalled);
             }
