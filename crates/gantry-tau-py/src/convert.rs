@@ -7,7 +7,8 @@
 //! - [`from_py`]: Python arguments (dicts of keyword arguments, numpy arrays) as a
 //!   `serde::Deserialize` request by `pythonize::depythonize`, after numpy arrays became lists.
 //!   A complex array is refused with `TypeError` (numpy's float conversion would drop the
-//!   imaginary part); a misspelt option is a `ValueError` naming it (`deny_unknown_fields`).
+//!   imaginary part); a misspelt option is a `ValueError` naming it (`deny_unknown_fields`), a
+//!   value of the wrong type a `TypeError` naming its path (`serde_path_to_error`).
 
 use numpy::PyUntypedArrayMethods;
 use numpy::{PyArrayDescrMethods, PyUntypedArray};
@@ -34,9 +35,18 @@ pub fn to_py<'py, T: Serialize>(py: Python<'py>, value: &T) -> PyResult<Bound<'p
 /// key or an invalid value (the message names the field).
 pub fn from_py<T: DeserializeOwned>(obj: &Bound<'_, PyAny>) -> PyResult<T> {
     let plain = lists(obj)?;
-    pythonize::depythonize(&plain).map_err(|e| {
-        let text = e.to_string();
-        if text.contains("unknown field") || text.contains("unknown variant") {
+    let mut de = pythonize::Depythonizer::from_object(&plain);
+    serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let inner = e.inner().to_string();
+        // The path of the value that failed (`options.prior_factor`), unless the message
+        // already names it.
+        let path = e.path().to_string();
+        let text = if path == "." || inner.contains(&path) {
+            inner.clone()
+        } else {
+            format!("{path}: {inner}")
+        };
+        if inner.contains("unknown field") || inner.contains("unknown variant") {
             PyValueError::new_err(text)
         } else {
             PyTypeError::new_err(text)

@@ -61,3 +61,11 @@ def test_an_uncaught_error_prints_the_documented_name():
     assert run.returncode == 1
     assert run.stderr.splitlines()[-1].startswith("gantry_tau.CalibrationError: "), run.stderr
     assert "Error_" not in run.stderr
+
+
+def test_a_value_of_the_wrong_type_is_a_type_error_naming_its_option():
+    with pytest.raises(TypeError, match="force_margin"):
+        gt.plan(force_margin="much")
+    with pytest.raises(TypeError, match="prior_factor"):
+        gt.calibrate(gt.Robot.sample("lth-prototype"), np.zeros((40, 3)), np.zeros((40, 3)),
+                     prior_factor="wide")
