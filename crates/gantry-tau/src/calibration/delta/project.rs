@@ -149,6 +149,8 @@ pub fn fit_firmware(robot: &Robot, q: &[Vec3]) -> Result<FirmwareFit, DeltaError
     })?;
     let h = 1e-7;
     let mut iterations = 0;
+    // Relative cost decrease below which the Gauss–Newton steps stop.
+    const COST_FLOOR: f64 = 1e-12;
     for _ in 0..30 {
         iterations += 1;
         let mut jac = DMatrix::zeros(r.len(), PARAMS);
@@ -187,7 +189,12 @@ pub fn fit_firmware(robot: &Robot, q: &[Vec3]) -> Result<FirmwareFit, DeltaError
             }
             t *= 0.5;
         }
-        if !accepted || step.norm() * t < 1e-12 {
+        // Stop at the round-off floor: a step that no longer lowers the cost by 1e-12 of it.
+        // On the delta study the third step lowers it by ~1e-10 and the fourth by ~1e-14;
+        // without this test the steps went on at the difference Jacobian's noise, their count
+        // (6 or 8) depending on the build.
+        let decrease = (cost - r.norm_squared()) / cost.max(f64::MIN_POSITIVE);
+        if !accepted || step.norm() * t < 1e-12 || decrease < COST_FLOOR {
             break;
         }
     }
