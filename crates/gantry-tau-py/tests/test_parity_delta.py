@@ -10,7 +10,9 @@ from _parity import assert_same
 
 
 def close(py, cli, path="result"):
-    """``py`` equals the CLI's JSON ``cli``, floats to 1e-6 relative or 1e-10 (m, degrees)."""
+    """``py`` equals the CLI's JSON ``cli``, floats to 1e-6 relative or 1e-9 (m, degrees): the
+    firmware fit's difference Jacobian leaves its parameters ~3e-10 m apart between the wheel's
+    build and the CLI's (0.3 nm; its Gauss–Newton stops at that noise floor)."""
     if isinstance(cli, dict):
         assert set(cli) <= set(py), f"{path}: missing {sorted(set(cli) - set(py))}"
         for k in cli:
@@ -21,7 +23,7 @@ def close(py, cli, path="result"):
         for i, (a, b) in enumerate(zip(py, cli)):
             close(a, b, f"{path}[{i}]")
     elif isinstance(cli, float):
-        assert abs(float(py) - cli) <= 1e-6 * abs(cli) + 1e-10, f"{path}: {py!r} vs {cli!r}"
+        assert abs(float(py) - cli) <= 1e-6 * abs(cli) + 1e-9, f"{path}: {py!r} vs {cli!r}"
     else:
         assert py == cli, f"{path}: {py!r} vs {cli!r}"
 
